@@ -1,0 +1,497 @@
+//! One typed configuration for every parameter (SPEC §4–§8, §13), with the paper's values
+//! as defaults. Loaded from TOML with unknown keys rejected and validated once, so the hot
+//! path only ever sees valid values.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+
+/// The paper's process noise Q as printed (Results section), in state order (SPEC §4).
+pub const PAPER_Q: [f64; 6] = [0.0625, 0.0625, 1.44e-4, 9e-6, 9e-4, 0.25];
+/// The paper's measurement noise R as printed (Results section), in state order (SPEC §4).
+pub const PAPER_R: [f64; 6] = [25.0, 25.0, 0.01, 0.01, 0.01, 0.09];
+
+/// The fusion method to run (SPEC §8).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default, PartialOrd, Ord,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Visual odometry alone.
+    Vo,
+    /// Raw UWB positions.
+    Uwb,
+    /// The CTRA EKF on UWB only (the paper's PCTRA).
+    CtraUwb,
+    /// CTRA EKF on the average of both sensors (the paper's "CTRA Kalman fusion").
+    FusionAvg,
+    /// One CTRA EKF updated by both sensors (the paper's "Direct CTRA Kalman fusion").
+    FusionDirect,
+    /// The paper's method: components A, B and C.
+    #[default]
+    SelfCorrective,
+    /// The paper's future work: fusion while the sensors agree, self-corrective otherwise.
+    Hybrid,
+}
+
+impl Method {
+    /// Every method, in the order tables list them.
+    pub const ALL: [Method; 7] = [
+        Method::SelfCorrective,
+        Method::Hybrid,
+        Method::FusionAvg,
+        Method::FusionDirect,
+        Method::Vo,
+        Method::Uwb,
+        Method::CtraUwb,
+    ];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Vo => "vo",
+            Method::Uwb => "uwb",
+            Method::CtraUwb => "ctra-uwb",
+            Method::FusionAvg => "fusion-avg",
+            Method::FusionDirect => "fusion-direct",
+            Method::SelfCorrective => "self-corrective",
+            Method::Hybrid => "hybrid",
+        }
+    }
+
+    /// Parses a command-line name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// Whether the method runs the stop detector (component B) and so reports stops.
+    pub fn has_detector(self) -> bool {
+        matches!(self, Method::SelfCorrective | Method::Hybrid)
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The motion model of component A (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionModel {
+    /// Exact CTRA: acceleration enters the position.
+    #[default]
+    Ctra,
+    /// Eq. (1) as printed: acceleration does not enter the position.
+    Paper,
+}
+
+/// How the printed Q and R entries map onto the state (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoiseOrder {
+    /// In the declared state order (x, y, v, ψ, ω, a).
+    #[default]
+    Paper,
+    /// The notebook's order: the 3rd and 4th printed entries swapped.
+    Notebook,
+}
+
+/// How ω is measured from positions (SPEC §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum OmegaMeas {
+    /// ω measured as 0: the drone flies straight segments.
+    #[default]
+    Zero,
+    /// The slope of the unwrapped course over the window.
+    Slope,
+}
+
+/// When the mutual error sets the divergence flag (SPEC §7.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Divergence {
+    /// e ≥ β at any VO sample.
+    #[default]
+    Any,
+    /// e ≥ β continuously for `persist_s`.
+    Persist,
+}
+
+/// The frame of the VO log (SPEC §7.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum VoFrame {
+    /// `world` unless the VO log has a `reset` column, then `session`.
+    #[default]
+    Auto,
+    /// The VO is already in the plan frame; a reboot only changes w.
+    World,
+    /// Each VO session has its own frame, anchored at a stop.
+    Session,
+}
+
+/// Time handling (SPEC §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeConfig {
+    /// Delay (s) subtracted from UWB timestamps.
+    pub uwb_delay_s: f64,
+    /// Delay (s) subtracted from VO timestamps.
+    pub vo_delay_s: f64,
+}
+
+impl Default for TimeConfig {
+    fn default() -> Self {
+        Self {
+            uwb_delay_s: 0.0,
+            vo_delay_s: 0.0,
+        }
+    }
+}
+
+/// Component A: the CTRA EKF (SPEC §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EkfConfig {
+    /// Motion model.
+    pub model: MotionModel,
+    /// Reading of the printed Q and R.
+    pub noise_order: NoiseOrder,
+    /// 1, or 1000 for the reading "rates in m/s, m/s²".
+    pub rate_scale: f64,
+    /// Process noise per nominal step `t0_s`, as printed (mm, rad, s).
+    pub q: [f64; 6],
+    /// Measurement noise, as printed (mm, rad, s).
+    pub r: [f64; 6],
+    /// Initial covariance diagonal entry.
+    pub p0: f64,
+    /// Nominal Pozyx step (s) that Q refers to.
+    pub t0_s: f64,
+    /// A UWB gap longer than this (s) re-initialises the filter.
+    pub gap_s: f64,
+}
+
+impl Default for EkfConfig {
+    fn default() -> Self {
+        Self {
+            model: MotionModel::Ctra,
+            noise_order: NoiseOrder::Paper,
+            rate_scale: 1.0,
+            q: PAPER_Q,
+            r: PAPER_R,
+            p0: 1000.0,
+            t0_s: 1.0 / 27.0,
+            gap_s: 1.0,
+        }
+    }
+}
+
+/// Deriving (x, y, v, ψ, ω, a) from positions (SPEC §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeriveConfig {
+    /// Least-squares window W (s).
+    pub window_s: f64,
+    /// Speed floor of the static test (mm/s).
+    pub v_min_mm_s: f64,
+    /// Sigma multiplier of the static test.
+    pub k_sig: f64,
+    /// How ω is measured.
+    pub omega_meas: OmegaMeas,
+    /// Clip of the measured ω (rad/s).
+    pub omega_clip_rad_s: f64,
+    /// Clip of the measured a (mm/s²).
+    pub a_clip_mm_s2: f64,
+}
+
+impl Default for DeriveConfig {
+    fn default() -> Self {
+        Self {
+            window_s: 0.5,
+            v_min_mm_s: 30.0,
+            k_sig: 3.0,
+            omega_meas: OmegaMeas::Zero,
+            omega_clip_rad_s: 1.0,
+            a_clip_mm_s2: 2000.0,
+        }
+    }
+}
+
+/// Component B: Algorithm 1 (SPEC §6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectorConfig {
+    /// Activation distance γ (mm).
+    pub gamma_mm: f64,
+    /// Maximum intra-cluster distance α (mm).
+    pub alpha_mm: f64,
+    /// Neighbour count above which a point joins the candidates C.
+    pub k1: u32,
+    /// Neighbour count that ends the instance.
+    pub k2: u32,
+    /// Cap on |L|; reaching it ends the instance as K2 would.
+    pub max_points: usize,
+    /// VO speed (mm/s) below which the drone hovers.
+    pub hover_speed_mm_s: f64,
+    /// VO speed (mm/s) above which a hovering drone has departed.
+    pub depart_speed_mm_s: f64,
+    /// Span (s) of the VO speed window.
+    pub vo_speed_window_s: f64,
+    /// Minimum span (s) of VO samples for the speed to be defined.
+    pub vo_speed_min_span_s: f64,
+    /// The instance ends after this long (s) with no estimate within γ.
+    pub absent_s: f64,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        Self {
+            gamma_mm: 100.0,
+            alpha_mm: 10.0,
+            k1: 100,
+            k2: 500,
+            max_points: 20_000,
+            hover_speed_mm_s: 30.0,
+            depart_speed_mm_s: 80.0,
+            vo_speed_window_s: 0.2,
+            vo_speed_min_span_s: 0.15,
+            absent_s: 0.3,
+        }
+    }
+}
+
+/// Component C: correction and output selection (SPEC §7), and the fusion baselines (§8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CorrectionConfig {
+    /// Mutual error threshold β (mm).
+    pub beta_mm: f64,
+    /// When the divergence flag is set.
+    pub divergence: Divergence,
+    /// Duration (s) for `divergence = "persist"`.
+    pub persist_s: f64,
+    /// Frame of the VO log.
+    pub vo_frame: VoFrame,
+    /// VO older than this (s) is stale.
+    pub vo_stale_s: f64,
+    /// UWB older than this (s) is stale: no divergence decisions.
+    pub uwb_stale_s: f64,
+    /// Travel (mm) of a new VO session before its rotation is estimated.
+    pub theta_min_travel_mm: f64,
+    /// Maximum age (s) of the VO sample averaged by `fusion-avg`.
+    pub fusion_vo_max_age_s: f64,
+    /// Cap on the VO samples one instance keeps for y_o,i.
+    pub max_instance_vo: usize,
+}
+
+impl Default for CorrectionConfig {
+    fn default() -> Self {
+        Self {
+            beta_mm: 30.0,
+            divergence: Divergence::Any,
+            persist_s: 0.5,
+            vo_frame: VoFrame::Auto,
+            vo_stale_s: 0.1,
+            uwb_stale_s: 0.2,
+            theta_min_travel_mm: 150.0,
+            fusion_vo_max_age_s: 0.1,
+            max_instance_vo: 200_000,
+        }
+    }
+}
+
+/// Every parameter of scfuse.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// The method `fuse` runs.
+    pub method: Method,
+    /// Time handling.
+    pub time: TimeConfig,
+    /// Component A.
+    pub ekf: EkfConfig,
+    /// Measurement derivation.
+    pub derive: DeriveConfig,
+    /// Component B.
+    pub detector: DetectorConfig,
+    /// Component C.
+    pub correction: CorrectionConfig,
+}
+
+impl Config {
+    /// Parses TOML text, rejecting unknown keys, and validates it. `origin` names the
+    /// source in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, Error> {
+        let cfg: Config = toml::from_str(text).map_err(|e| {
+            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+            Error::Config {
+                file: origin.to_string(),
+                line,
+                col,
+                msg: e.message().replace('\n', " "),
+            }
+        })?;
+        cfg.validate().map_err(|msg| Error::Config {
+            file: origin.to_string(),
+            line: 0,
+            col: 0,
+            msg,
+        })?;
+        Ok(cfg)
+    }
+
+    /// The defaults as TOML, with every key (what `scfuse config --defaults` prints).
+    pub fn defaults_toml() -> String {
+        // Serialising a plain struct of numbers, strings and arrays cannot fail.
+        toml::to_string_pretty(&Config::default()).unwrap_or_default()
+    }
+
+    /// Checks every constraint the algorithms rely on (SPEC §9).
+    pub fn validate(&self) -> Result<(), String> {
+        fn pos(name: &str, v: f64) -> Result<(), String> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be a positive finite number, got {v}"))
+            }
+        }
+        fn nonneg(name: &str, v: f64) -> Result<(), String> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} must be a non-negative finite number, got {v}"
+                ))
+            }
+        }
+        let t = &self.time;
+        for (n, v) in [
+            ("time.uwb_delay_s", t.uwb_delay_s),
+            ("time.vo_delay_s", t.vo_delay_s),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{n} must be finite, got {v}"));
+            }
+        }
+        let e = &self.ekf;
+        pos("ekf.rate_scale", e.rate_scale)?;
+        pos("ekf.p0", e.p0)?;
+        pos("ekf.t0_s", e.t0_s)?;
+        pos("ekf.gap_s", e.gap_s)?;
+        for (i, v) in e.q.iter().enumerate() {
+            nonneg(&format!("ekf.q[{i}]"), *v)?;
+        }
+        for (i, v) in e.r.iter().enumerate() {
+            pos(&format!("ekf.r[{i}]"), *v)?;
+        }
+        let d = &self.derive;
+        pos("derive.window_s", d.window_s)?;
+        nonneg("derive.v_min_mm_s", d.v_min_mm_s)?;
+        nonneg("derive.k_sig", d.k_sig)?;
+        pos("derive.omega_clip_rad_s", d.omega_clip_rad_s)?;
+        pos("derive.a_clip_mm_s2", d.a_clip_mm_s2)?;
+        let b = &self.detector;
+        pos("detector.gamma_mm", b.gamma_mm)?;
+        pos("detector.alpha_mm", b.alpha_mm)?;
+        if b.k1 == 0 {
+            return Err("detector.k1 must be at least 1".into());
+        }
+        if b.k2 < b.k1 {
+            return Err(format!(
+                "detector.k2 ({}) must not be below detector.k1 ({})",
+                b.k2, b.k1
+            ));
+        }
+        if b.max_points == 0 {
+            return Err("detector.max_points must be at least 1".into());
+        }
+        pos("detector.hover_speed_mm_s", b.hover_speed_mm_s)?;
+        pos("detector.depart_speed_mm_s", b.depart_speed_mm_s)?;
+        if b.depart_speed_mm_s < b.hover_speed_mm_s {
+            return Err(
+                "detector.depart_speed_mm_s must not be below detector.hover_speed_mm_s".into(),
+            );
+        }
+        pos("detector.vo_speed_window_s", b.vo_speed_window_s)?;
+        pos("detector.vo_speed_min_span_s", b.vo_speed_min_span_s)?;
+        if b.vo_speed_min_span_s > b.vo_speed_window_s {
+            return Err(
+                "detector.vo_speed_min_span_s must not exceed detector.vo_speed_window_s".into(),
+            );
+        }
+        pos("detector.absent_s", b.absent_s)?;
+        let c = &self.correction;
+        pos("correction.beta_mm", c.beta_mm)?;
+        pos("correction.persist_s", c.persist_s)?;
+        pos("correction.vo_stale_s", c.vo_stale_s)?;
+        pos("correction.uwb_stale_s", c.uwb_stale_s)?;
+        pos("correction.theta_min_travel_mm", c.theta_min_travel_mm)?;
+        pos("correction.fusion_vo_max_age_s", c.fusion_vo_max_age_s)?;
+        if c.max_instance_vo == 0 {
+            return Err("correction.max_instance_vo must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// 1-based line and column of byte offset `pos` in `text`.
+pub(crate) fn line_col(text: &str, pos: usize) -> (usize, usize) {
+    let pos = pos.min(text.len());
+    let before = &text.as_bytes()[..pos];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let col = pos
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |p| p + 1)
+        + 1;
+    (line, col)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let text = Config::defaults_toml();
+        let cfg = Config::from_toml(&text, "defaults").expect("defaults parse");
+        assert_eq!(cfg, Config::default());
+        assert!(text.contains("alpha_mm = 10.0"), "{text}");
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_position() {
+        let err =
+            Config::from_toml("[detector]\nalpha_mm = 5.0\nbogus = 1\n", "c.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.starts_with("c.toml:3:1:"), "{msg}");
+        assert!(msg.contains("bogus"), "{msg}");
+    }
+
+    #[test]
+    fn invalid_values_are_rejected() {
+        for (text, what) in [
+            ("[detector]\nalpha_mm = 0.0\n", "alpha_mm"),
+            ("[detector]\ngamma_mm = -1.0\n", "gamma_mm"),
+            ("[correction]\nbeta_mm = 0.0\n", "beta_mm"),
+            ("[detector]\nk1 = 600\n", "k2"),
+            ("[ekf]\nrate_scale = 0.0\n", "rate_scale"),
+        ] {
+            let msg = Config::from_toml(text, "c.toml").unwrap_err().to_string();
+            assert!(msg.contains(what), "{text}: {msg}");
+        }
+    }
+
+    #[test]
+    fn partial_files_keep_defaults() {
+        let cfg =
+            Config::from_toml("method = \"vo\"\n[correction]\nbeta_mm = 60.0\n", "c").expect("ok");
+        assert_eq!(cfg.method, Method::Vo);
+        assert_eq!(cfg.correction.beta_mm, 60.0);
+        assert_eq!(cfg.detector, DetectorConfig::default());
+    }
+}

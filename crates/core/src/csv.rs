@@ -1,0 +1,542 @@
+//! A small, strict CSV reader for the SPEC §3 files: a header line, `#` comments, columns
+//! by name in any order with unit suffixes, and errors that name the file, the 1-based
+//! line and character column, and what was expected (SPEC §9).
+//!
+//! It is hand-written rather than built on a general CSV crate so that every error can
+//! point at the exact character column, and so that a replay parses at memory speed with
+//! no allocation per row.
+
+use crate::error::{quote, Error};
+
+/// What a column holds and how its name is matched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A length: `NAME_mm`, `NAME_cm` or `NAME_m`; read in mm.
+    Length,
+    /// A time: `t_s`, `t_ms`, `t_us` or `t_ns` (NAME = "t"); read in s.
+    Time,
+    /// A number under its exact name.
+    Number,
+    /// An integer under its exact name.
+    Integer,
+    /// Text under its exact name.
+    Text,
+}
+
+/// A column the reader looks for.
+#[derive(Clone, Copy, Debug)]
+pub struct Spec {
+    /// Base name (`x` for `x_mm`), or the exact name for plain kinds.
+    pub name: &'static str,
+    /// Kind.
+    pub kind: Kind,
+    /// Whether a missing column is an error.
+    pub required: bool,
+}
+
+impl Spec {
+    /// A required column.
+    pub const fn req(name: &'static str, kind: Kind) -> Self {
+        Self {
+            name,
+            kind,
+            required: true,
+        }
+    }
+    /// An optional column.
+    pub const fn opt(name: &'static str, kind: Kind) -> Self {
+        Self {
+            name,
+            kind,
+            required: false,
+        }
+    }
+
+    fn expected(&self) -> String {
+        match self.kind {
+            Kind::Length => format!("{0}_mm, {0}_cm or {0}_m", self.name),
+            Kind::Time => "t_s, t_ms, t_us or t_ns".to_string(),
+            _ => self.name.to_string(),
+        }
+    }
+
+    /// Scale to internal units if `header` names this column.
+    fn matches(&self, header: &str) -> Option<f64> {
+        match self.kind {
+            Kind::Length => {
+                let rest = header.strip_prefix(self.name)?.strip_prefix('_')?;
+                match rest {
+                    "mm" => Some(1.0),
+                    "cm" => Some(10.0),
+                    "m" => Some(1000.0),
+                    _ => None,
+                }
+            }
+            Kind::Time => match header {
+                "t_s" => Some(1.0),
+                "t_ms" => Some(1e-3),
+                "t_us" => Some(1e-6),
+                "t_ns" => Some(1e-9),
+                _ => None,
+            },
+            _ => (header == self.name).then_some(1.0),
+        }
+    }
+}
+
+/// One located column.
+#[derive(Clone, Debug)]
+pub struct Col {
+    /// Field index in a row.
+    pub idx: usize,
+    /// Factor to internal units.
+    pub scale: f64,
+    /// The name in the header.
+    pub name: String,
+    /// Whether an empty field is an error.
+    pub required: bool,
+}
+
+/// Where each spec'd column sits.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// Per spec: where its field is, if the header has it.
+    pub cols: Vec<Option<Col>>,
+    /// Number of fields in the header.
+    pub width: usize,
+    /// 1-based line of the header (0 for a headerless file).
+    pub header_line: usize,
+}
+
+impl Layout {
+    /// Whether the spec at `i` was found.
+    pub fn has(&self, i: usize) -> bool {
+        self.cols.get(i).is_some_and(Option::is_some)
+    }
+}
+
+/// One data row being read.
+pub struct Row<'a> {
+    file: &'a str,
+    /// 1-based line number.
+    pub line: usize,
+    fields: &'a [(usize, &'a str)],
+    layout: &'a Layout,
+}
+
+impl Row<'_> {
+    fn field(&self, i: usize) -> Option<(usize, &str, &Col)> {
+        let c = self.layout.cols.get(i)?.as_ref()?;
+        let (col, text) = self.fields[c.idx];
+        Some((col, text, c))
+    }
+
+    /// The position (line, column) of spec `i`'s field, for errors raised by callers.
+    pub fn pos(&self, i: usize) -> (usize, usize) {
+        (self.line, self.field(i).map_or(1, |f| f.0))
+    }
+
+    /// An error at spec `i`'s field.
+    pub fn error(&self, i: usize, msg: impl Into<String>) -> Error {
+        let (line, col) = self.pos(i);
+        Error::parse(self.file, line, col, msg)
+    }
+
+    /// The number in spec `i`, scaled to internal units; `None` for an absent column or
+    /// an empty field of an optional column.
+    pub fn num(&self, i: usize) -> Result<Option<f64>, Error> {
+        let Some((col, text, c)) = self.field(i) else {
+            return Ok(None);
+        };
+        let name = c.name.as_str();
+        if text.is_empty() {
+            if c.required {
+                return Err(Error::parse(
+                    self.file,
+                    self.line,
+                    col,
+                    format!("column {name}: expected a number, found an empty field"),
+                ));
+            }
+            return Ok(None);
+        }
+        let scale = c.scale;
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => {
+                // Dividing by an exact power of ten rounds once: 5 µs reads as 5e-6 s.
+                let v = if scale < 1.0 {
+                    v / (1.0 / scale).round()
+                } else {
+                    v * scale
+                };
+                if v.is_finite() {
+                    Ok(Some(v))
+                } else {
+                    Err(Error::parse(
+                        self.file,
+                        self.line,
+                        col,
+                        format!("column {name}: {} overflows", quote(text)),
+                    ))
+                }
+            }
+            _ => Err(Error::parse(
+                self.file,
+                self.line,
+                col,
+                format!(
+                    "column {name}: expected a finite number, found {}",
+                    quote(text)
+                ),
+            )),
+        }
+    }
+
+    /// A required number (the layout guarantees the column exists).
+    pub fn req(&self, i: usize) -> Result<f64, Error> {
+        self.num(i)?
+            .ok_or_else(|| self.error(i, "expected a number, found an empty field"))
+    }
+
+    /// An integer in spec `i`.
+    pub fn int(&self, i: usize) -> Result<Option<i64>, Error> {
+        let Some((col, text, c)) = self.field(i) else {
+            return Ok(None);
+        };
+        let name = c.name.as_str();
+        if text.is_empty() {
+            return Ok(None);
+        }
+        text.parse::<i64>().map(Some).map_err(|_| {
+            Error::parse(
+                self.file,
+                self.line,
+                col,
+                format!("column {name}: expected an integer, found {}", quote(text)),
+            )
+        })
+    }
+
+    /// The text in spec `i`.
+    pub fn text(&self, i: usize) -> Option<&str> {
+        self.field(i).map(|f| f.1)
+    }
+}
+
+fn split<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
+    out.clear();
+    let mut start = 0;
+    let bytes = line.as_bytes();
+    loop {
+        let end = bytes[start..]
+            .iter()
+            .position(|&b| b == b',')
+            .map_or(line.len(), |p| start + p);
+        let raw = &line[start..end];
+        let lead = raw.len() - raw.trim_start().len();
+        let mut f = raw.trim();
+        if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
+            f = &f[1..f.len() - 1];
+        }
+        // Character column (1-based) of the field's first non-blank character.
+        let col = line[..start + lead].chars().count() + 1;
+        out.push((col, f));
+        if end == line.len() {
+            break;
+        }
+        start = end + 1;
+    }
+}
+
+/// Decodes `bytes` as UTF-8 or reports where it is not.
+pub fn utf8<'a>(file: &str, bytes: &'a [u8]) -> Result<&'a str, Error> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let good = &bytes[..e.valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+        let col = String::from_utf8_lossy(&good[line_start..]).chars().count() + 1;
+        Error::parse(
+            file,
+            line,
+            col,
+            "expected UTF-8 text, found an invalid byte",
+        )
+    })
+}
+
+/// Reads `text` as CSV with the columns `specs`, calling `f` for every data row. With
+/// `headerless` given, a file whose first non-comment line consists of exactly that many
+/// numbers has no header and its fields are the specs in order. Returns the layout and
+/// the number of data rows; a file with no data rows is an error.
+pub fn read(
+    file: &str,
+    text: &str,
+    specs: &[Spec],
+    headerless: Option<usize>,
+    mut f: impl FnMut(&Row) -> Result<(), Error>,
+) -> Result<(Layout, usize), Error> {
+    let mut fields: Vec<(usize, &str)> = Vec::with_capacity(16);
+    let mut layout: Option<Layout> = None;
+    let mut rows = 0usize;
+    let mut last_line = 0;
+    for (k, raw) in text.split('\n').enumerate() {
+        let line_no = k + 1;
+        let line = raw.strip_suffix('\r').unwrap_or(raw);
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        last_line = line_no;
+        let line = if k == 0 {
+            line.strip_prefix('\u{feff}').unwrap_or(line)
+        } else {
+            line
+        };
+        split(line, &mut fields);
+        if layout.is_none() {
+            let headerless_now = headerless.is_some_and(|n| {
+                fields.len() == n && fields.iter().all(|(_, s)| s.parse::<f64>().is_ok())
+            });
+            if !headerless_now {
+                layout = Some(header(file, line_no, &fields, specs)?);
+                continue;
+            }
+            layout = Some(Layout {
+                cols: specs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        (i < fields.len()).then(|| Col {
+                            idx: i,
+                            scale: 1.0,
+                            name: default_name(s),
+                            required: s.required,
+                        })
+                    })
+                    .collect(),
+                width: fields.len(),
+                header_line: 0,
+            });
+        }
+        let Some(lay) = layout.as_ref() else {
+            continue;
+        };
+        if fields.len() != lay.width {
+            let col = if fields.len() > lay.width {
+                fields[lay.width].0
+            } else {
+                line.chars().count() + 1
+            };
+            return Err(Error::parse(
+                file,
+                line_no,
+                col,
+                format!(
+                    "expected {} fields as in the header, found {}",
+                    lay.width,
+                    fields.len()
+                ),
+            ));
+        }
+        let row = Row {
+            file,
+            line: line_no,
+            fields: &fields,
+            layout: lay,
+        };
+        f(&row)?;
+        rows += 1;
+    }
+    let Some(layout) = layout else {
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            "expected a header line, found an empty file",
+        ));
+    };
+    if rows == 0 {
+        return Err(Error::parse(
+            file,
+            last_line.max(1) + 1,
+            1,
+            "expected data rows after the header, found none",
+        ));
+    }
+    Ok((layout, rows))
+}
+
+fn default_name(s: &Spec) -> String {
+    match s.kind {
+        Kind::Length => format!("{}_mm", s.name),
+        Kind::Time => "t_s".into(),
+        _ => s.name.into(),
+    }
+}
+
+fn header(
+    file: &str,
+    line: usize,
+    fields: &[(usize, &str)],
+    specs: &[Spec],
+) -> Result<Layout, Error> {
+    let mut cols: Vec<Option<Col>> = vec![None; specs.len()];
+    for (idx, &(col, name)) in fields.iter().enumerate() {
+        for (i, s) in specs.iter().enumerate() {
+            if let Some(scale) = s.matches(name) {
+                if let Some(prev) = &cols[i] {
+                    return Err(Error::parse(
+                        file,
+                        line,
+                        col,
+                        format!(
+                            "column {} repeats column {} (both are {})",
+                            quote(name),
+                            quote(&prev.name),
+                            s.expected()
+                        ),
+                    ));
+                }
+                cols[i] = Some(Col {
+                    idx,
+                    scale,
+                    name: name.to_string(),
+                    required: s.required,
+                });
+            }
+        }
+    }
+    for (i, s) in specs.iter().enumerate() {
+        if s.required && cols[i].is_none() {
+            return Err(Error::parse(
+                file,
+                line,
+                1,
+                format!("missing column: expected {} in the header", s.expected()),
+            ));
+        }
+    }
+    Ok(Layout {
+        cols,
+        width: fields.len(),
+        header_line: line,
+    })
+}
+
+/// Appends `v` with exactly `decimals` decimals (fast path for the writers).
+pub fn push_fixed(buf: &mut String, v: f64, decimals: u32) {
+    use std::fmt::Write;
+    let scale = 10f64.powi(decimals as i32);
+    let scaled = (v * scale).round();
+    if scaled.abs() < 9.0e15 {
+        let n = scaled as i64;
+        if n < 0 {
+            buf.push('-');
+        }
+        let n = n.unsigned_abs();
+        let p = 10u64.pow(decimals);
+        let _ = write!(buf, "{}", n / p);
+        if decimals > 0 {
+            let frac = n % p;
+            let _ = write!(buf, ".{:0width$}", frac, width = decimals as usize);
+        }
+    } else {
+        let _ = write!(buf, "{:.*}", decimals as usize, v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPECS: [Spec; 3] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("x", Kind::Length),
+        Spec::opt("q", Kind::Number),
+    ];
+
+    fn collect(text: &str) -> Result<Vec<(f64, f64, Option<f64>)>, Error> {
+        let mut v = vec![];
+        read("f.csv", text, &SPECS, None, |r| {
+            v.push((r.req(0)?, r.req(1)?, r.num(2)?));
+            Ok(())
+        })?;
+        Ok(v)
+    }
+
+    #[test]
+    fn units_comments_and_column_order() {
+        let v = collect("# a comment\nx_cm, t_ms ,extra\n1.5,1000,foo\n\n# mid\n2,2000,bar\n")
+            .expect("ok");
+        assert_eq!(v, vec![(1.0, 15.0, None), (2.0, 20.0, None)]);
+        let v = collect("t_us,x_m,q\r\n5,0.001,3\r\n").expect("ok");
+        assert_eq!(v, vec![(5e-6, 1.0, Some(3.0))]);
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let e = collect("t_s,x_mm\n0,1\n1,abc\n").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "f.csv:3:3: column x_mm: expected a finite number, found \"abc\""
+        );
+        let e = collect("t_s,x_mm\n0,NaN\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:2:3:"), "{e}");
+        let e = collect("t_s,y_mm\n0,1\n").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "f.csv:1:1: missing column: expected x_mm, x_cm or x_m in the header"
+        );
+        let e = collect("").unwrap_err().to_string();
+        assert!(e.contains("empty file"), "{e}");
+        let e = collect("t_s,x_mm\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:2:1: expected data rows"), "{e}");
+        let e = collect("t_s,x_mm\n0,1,2\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:2:5: expected 2 fields"), "{e}");
+        let e = collect("t_s,x_mm\n0\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:2:2: expected 2 fields"), "{e}");
+        let e = collect("t_s,x_mm,x_cm\n0,1,2\n").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:1:10: column \"x_cm\" repeats"), "{e}");
+        let e = collect("t_s,x_mm\n0,\n").unwrap_err().to_string();
+        assert!(e.contains("empty field"), "{e}");
+    }
+
+    #[test]
+    fn quoting_in_errors_is_escaped_and_cut() {
+        let long = "z".repeat(100);
+        let e = collect(&format!("t_s,x_mm\n0,\"{long}\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 120, "{e}");
+        let e = collect("t_s,x_mm\n0,a\tb\n").unwrap_err().to_string();
+        assert!(e.contains("a\\tb"), "{e}");
+    }
+
+    #[test]
+    fn invalid_utf8_is_located() {
+        let e = utf8("f.csv", b"t_s,x_mm\n0,\xff\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("f.csv:2:3:"), "{e}");
+    }
+
+    #[test]
+    fn fixed_formatting() {
+        let mut s = String::new();
+        for (v, d) in [
+            (1.5, 3),
+            (-0.0004, 3),
+            (-2.25, 1),
+            (123456.123456789, 6),
+            (0.0, 0),
+            (1e300, 3),
+        ] {
+            push_fixed(&mut s, v, d);
+            s.push(' ');
+        }
+        assert!(
+            s.starts_with("1.500 0.000 -2.3 123456.123457 0 1000000000"),
+            "{s}"
+        );
+    }
+}

@@ -1,0 +1,261 @@
+//! Deriving the six-vector `(x, y, v, ψ, ω, a)` from positions alone (SPEC §5).
+//!
+//! The paper says "all measurements u_k are calculated from positioning data" without
+//! saying how. Naive finite differences of 27 Hz UWB give metres per second of speed
+//! noise, so each sample gets a causal least-squares velocity over the last W seconds,
+//! a static test against the fit's own uncertainty, and slopes of the speed and course
+//! histories for a and ω.
+
+use std::collections::VecDeque;
+
+use crate::config::{DeriveConfig, OmegaMeas};
+use crate::ekf::{Mask, State, IA, IOMEGA, IPSI, IV, IX, IY, MASK_XY};
+
+/// Hard cap on the samples a window keeps, whatever the rate (bounded memory).
+pub const MAX_WINDOW: usize = 4096;
+
+/// The measurement derived for one position sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derived {
+    /// The measurement vector.
+    pub u: State,
+    /// Which components are measured.
+    pub mask: Mask,
+    /// Whether the static test flagged the sample.
+    pub is_static: bool,
+}
+
+impl Derived {
+    /// The measured course, when the sample measures one.
+    pub fn psi(&self) -> Option<f64> {
+        self.mask[IPSI].then_some(self.u[IPSI])
+    }
+}
+
+/// The causal measurement deriver of SPEC §5 for one position stream.
+#[derive(Clone, Debug)]
+pub struct Deriver {
+    cfg: DeriveConfig,
+    window: VecDeque<(f64, f64, f64)>,
+    v_hist: VecDeque<(f64, f64)>,
+    psi_hist: VecDeque<(f64, f64)>,
+}
+
+impl Deriver {
+    /// A deriver with empty window and histories.
+    pub fn new(cfg: DeriveConfig) -> Self {
+        Self {
+            cfg,
+            window: VecDeque::new(),
+            v_hist: VecDeque::new(),
+            psi_hist: VecDeque::new(),
+        }
+    }
+
+    /// Clears the window and the histories (a filter re-initialisation, SPEC §5).
+    pub fn clear(&mut self) {
+        self.window.clear();
+        self.v_hist.clear();
+        self.psi_hist.clear();
+    }
+
+    /// Derives the measurement for the position `(x, y)` (mm) at `t` (s).
+    pub fn push(&mut self, t: f64, x: f64, y: f64) -> Derived {
+        let w = self.cfg.window_s;
+        let horizon = t - w - 1e-9;
+        trim(&mut self.window, horizon, |e| e.0);
+        trim(&mut self.v_hist, horizon, |e| e.0);
+        trim(&mut self.psi_hist, horizon, |e| e.0);
+        if self.window.len() == MAX_WINDOW {
+            self.window.pop_front();
+        }
+        self.window.push_back((t, x, y));
+
+        let mut u = State::zeros();
+        u[IX] = x;
+        u[IY] = y;
+        let xy_only = Derived {
+            u,
+            mask: MASK_XY,
+            is_static: false,
+        };
+        let n = self.window.len();
+        if n < 4 {
+            return xy_only;
+        }
+        // Least squares of (x_j − x_n, y_j − y_n) against τ_j = t_j − t_n.
+        let nf = n as f64;
+        let (mut st, mut sx, mut sy) = (0.0, 0.0, 0.0);
+        for &(tj, xj, yj) in &self.window {
+            st += tj - t;
+            sx += xj - x;
+            sy += yj - y;
+        }
+        let (mt, mx, my) = (st / nf, sx / nf, sy / nf);
+        let (mut stt, mut stx, mut sty) = (0.0, 0.0, 0.0);
+        for &(tj, xj, yj) in &self.window {
+            let dt = tj - t - mt;
+            stt += dt * dt;
+            stx += dt * (xj - x - mx);
+            sty += dt * (yj - y - my);
+        }
+        if stt <= 1e-12 {
+            return xy_only;
+        }
+        let (vx, vy) = (stx / stt, sty / stt);
+        let mut rss = 0.0;
+        for &(tj, xj, yj) in &self.window {
+            let dt = tj - t - mt;
+            let rx = xj - x - mx - vx * dt;
+            let ry = yj - y - my - vy * dt;
+            rss += rx * rx + ry * ry;
+        }
+        let s2 = rss / (2.0 * (nf - 2.0));
+        let sigma_v = (s2 / stt).sqrt();
+        let speed = vx.hypot(vy);
+        let is_static = speed <= self.cfg.v_min_mm_s.max(self.cfg.k_sig * sigma_v);
+
+        let mut mask = [true; 6];
+        if is_static {
+            self.v_hist.push_back((t, 0.0));
+            self.psi_hist.clear();
+            mask[IPSI] = false;
+            u[IV] = 0.0;
+            u[IOMEGA] = 0.0;
+            u[IA] = 0.0;
+        } else {
+            let psi = vy.atan2(vx);
+            let psi_unwrapped = match self.psi_hist.back() {
+                Some(&(_, prev)) => prev + crate::ekf::wrap_angle(psi - prev),
+                None => psi,
+            };
+            self.v_hist.push_back((t, speed));
+            self.psi_hist.push_back((t, psi_unwrapped));
+            u[IV] = speed;
+            u[IPSI] = psi;
+            u[IOMEGA] = match self.cfg.omega_meas {
+                OmegaMeas::Zero => 0.0,
+                OmegaMeas::Slope => slope(&self.psi_hist)
+                    .clamp(-self.cfg.omega_clip_rad_s, self.cfg.omega_clip_rad_s),
+            };
+            u[IA] = slope(&self.v_hist).clamp(-self.cfg.a_clip_mm_s2, self.cfg.a_clip_mm_s2);
+        }
+        Derived { u, mask, is_static }
+    }
+}
+
+fn trim<T>(q: &mut VecDeque<T>, horizon: f64, t: impl Fn(&T) -> f64) {
+    while q.front().is_some_and(|e| t(e) < horizon) {
+        q.pop_front();
+    }
+}
+
+/// Least-squares slope of `(t, value)` pairs; 0 with fewer than 3 or no time spread.
+fn slope(h: &VecDeque<(f64, f64)>) -> f64 {
+    let n = h.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let t0 = h[n - 1].0;
+    let nf = n as f64;
+    let (mut st, mut sv) = (0.0, 0.0);
+    for &(t, v) in h {
+        st += t - t0;
+        sv += v;
+    }
+    let (mt, mv) = (st / nf, sv / nf);
+    let (mut stt, mut stv) = (0.0, 0.0);
+    for &(t, v) in h {
+        let dt = t - t0 - mt;
+        stt += dt * dt;
+        stv += dt * (v - mv);
+    }
+    if stt <= 1e-12 {
+        0.0
+    } else {
+        stv / stt
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn fewer_than_four_samples_measure_position_only() {
+        let mut d = Deriver::new(DeriveConfig::default());
+        for k in 0..3 {
+            let m = d.push(k as f64 / 27.0, 10.0 * k as f64, 0.0);
+            assert_eq!(m.mask, MASK_XY);
+        }
+        assert_eq!(d.push(3.0 / 27.0, 30.0, 0.0).mask, [true; 6]);
+    }
+
+    #[test]
+    fn straight_constant_speed_is_measured_exactly() {
+        let mut d = Deriver::new(DeriveConfig::default());
+        let mut last = None;
+        for k in 0..30 {
+            let t = k as f64 / 27.0;
+            last = Some(d.push(t, 300.0 * t, 400.0 * t));
+        }
+        let m = last.expect("pushed");
+        assert!(!m.is_static);
+        assert_relative_eq!(m.u[IV], 500.0, epsilon = 1e-6);
+        assert_relative_eq!(m.u[IPSI], (400.0f64).atan2(300.0), epsilon = 1e-9);
+        assert_relative_eq!(m.u[IA], 0.0, epsilon = 1e-6);
+        assert_eq!(m.u[IOMEGA], 0.0);
+    }
+
+    #[test]
+    fn hover_is_static() {
+        let mut d = Deriver::new(DeriveConfig::default());
+        let mut m = None;
+        for k in 0..30 {
+            let wobble = if k % 2 == 0 { 3.0 } else { -3.0 };
+            m = Some(d.push(k as f64 / 27.0, 1000.0 + wobble, 500.0 - wobble));
+        }
+        let m = m.expect("pushed");
+        assert!(m.is_static);
+        assert!(!m.mask[IPSI]);
+        assert_eq!(m.u[IV], 0.0);
+    }
+
+    #[test]
+    fn acceleration_is_the_slope_of_speed() {
+        let mut d = Deriver::new(DeriveConfig::default());
+        let mut m = None;
+        for k in 0..150 {
+            let t = k as f64 / 100.0;
+            m = Some(d.push(t, 100.0 * t + 200.0 * t * t, 0.0));
+        }
+        // v(t) = 100 + 400 t: once the window is full the LS speed lags by W/2 but its slope
+        // is still 400 mm/s².
+        assert_relative_eq!(m.expect("pushed").u[IA], 400.0, epsilon = 1.0);
+    }
+
+    #[test]
+    fn equal_timestamps_measure_position_only() {
+        let mut d = Deriver::new(DeriveConfig::default());
+        for _ in 0..10 {
+            assert_eq!(d.push(1.0, 0.0, 0.0).mask, MASK_XY);
+        }
+    }
+
+    #[test]
+    fn omega_slope_option() {
+        let cfg = DeriveConfig {
+            omega_meas: OmegaMeas::Slope,
+            ..DeriveConfig::default()
+        };
+        let mut d = Deriver::new(cfg);
+        let mut m = None;
+        let (r, om) = (1000.0, 0.4);
+        for k in 0..60 {
+            let t = k as f64 / 50.0;
+            m = Some(d.push(t, r * (om * t).cos(), r * (om * t).sin()));
+        }
+        assert_relative_eq!(m.expect("pushed").u[IOMEGA], om, epsilon = 0.02);
+    }
+}

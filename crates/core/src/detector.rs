@@ -1,0 +1,664 @@
+//! Component B of the paper: Algorithm 1, the density-based stream clustering that
+//! estimates each stopping point from filtered UWB (SPEC §6).
+//!
+//! One *instance* runs per stop. Filtered UWB posteriors within γ of the stop are inserted
+//! into `L`; each insertion counts the neighbours within α (both ways); a point with at
+//! least K1 neighbours joins the candidates `C`; a count reaching K2 ends the instance.
+//! Because K2 is rarely reached at 27 Hz, SPEC §6 adds termination by departure, absence,
+//! arrival at the next stop and end of data. The estimate is the densest point, a real
+//! filtered sample (ties to the earliest inserted).
+//!
+//! Neighbour counting uses a uniform grid hash with cell α (3×3 cells searched), so an
+//! insertion costs the size of its neighbourhood, not of `L`.
+
+use std::collections::{HashMap, VecDeque};
+
+use crate::config::DetectorConfig;
+use crate::types::{StopSource, P2};
+
+/// The §6 VO speed: displacement between the first and last raw VO samples of the last
+/// `window` seconds over their time span, defined once the span reaches `min_span`.
+/// Frame-free: it uses raw VO positions.
+#[derive(Clone, Debug)]
+pub struct VoSpeed {
+    window_s: f64,
+    min_span_s: f64,
+    buf: VecDeque<(f64, P2)>,
+}
+
+impl VoSpeed {
+    /// A speed estimator with the detector's window.
+    pub fn new(cfg: &DetectorConfig) -> Self {
+        Self {
+            window_s: cfg.vo_speed_window_s,
+            min_span_s: cfg.vo_speed_min_span_s,
+            buf: VecDeque::new(),
+        }
+    }
+
+    /// Adds a raw VO sample and returns the speed (mm/s), if defined.
+    pub fn push(&mut self, t: f64, p_vo: P2) -> Option<f64> {
+        while self
+            .buf
+            .front()
+            .is_some_and(|&(tf, _)| tf < t - self.window_s - 1e-9)
+        {
+            self.buf.pop_front();
+        }
+        if self.buf.len() >= crate::derive::MAX_WINDOW {
+            self.buf.pop_front();
+        }
+        self.buf.push_back((t, p_vo));
+        self.speed()
+    }
+
+    /// The current speed (mm/s), if defined.
+    pub fn speed(&self) -> Option<f64> {
+        let (&(t0, p0), &(t1, p1)) = (self.buf.front()?, self.buf.back()?);
+        let span = t1 - t0;
+        (span >= self.min_span_s).then(|| (p1 - p0).norm() / span)
+    }
+
+    /// Forgets the history (a new VO session: positions jump).
+    pub fn clear(&mut self) {
+        self.buf.clear();
+    }
+}
+
+/// What one sample shows the detector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Obs {
+    /// A UWB sample: the filtered posterior y_u, inserted into L when within γ.
+    Uwb {
+        /// Timestamp (s).
+        t: f64,
+        /// Filtered UWB posterior (mm).
+        y_u: P2,
+    },
+    /// A VO sample: the world-frame y_o (if aligned), y_u predicted to its time, and the
+    /// VO speed.
+    Vo {
+        /// Timestamp (s).
+        t: f64,
+        /// Corrected VO position in the world (mm), when aligned.
+        y_o: Option<P2>,
+        /// Filtered UWB predicted to `t` (mm).
+        y_u: Option<P2>,
+        /// The §6 VO speed (mm/s).
+        speed: Option<f64>,
+    },
+}
+
+impl Obs {
+    fn t(&self) -> f64 {
+        match *self {
+            Obs::Uwb { t, .. } | Obs::Vo { t, .. } => t,
+        }
+    }
+    fn y_u(&self) -> Option<P2> {
+        match *self {
+            Obs::Uwb { y_u, .. } => Some(y_u),
+            Obs::Vo { y_u, .. } => y_u,
+        }
+    }
+    fn y_o(&self) -> Option<P2> {
+        match *self {
+            Obs::Uwb { .. } => None,
+            Obs::Vo { y_o, .. } => y_o,
+        }
+    }
+    fn within(&self, s: P2, r: f64) -> bool {
+        let near = |p: Option<P2>| p.is_some_and(|p| (p - s).norm() <= r);
+        near(self.y_u()) || near(self.y_o())
+    }
+}
+
+/// Why an instance ended (SPEC §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EndReason {
+    /// Some count reached K2.
+    K2,
+    /// |L| reached its cap.
+    Cap,
+    /// The VO showed a hover and then a departure.
+    Departure,
+    /// Nothing within γ for the absence time.
+    Absent,
+    /// y_u came within γ of the next stop.
+    NextStop,
+    /// End of data.
+    EndOfData,
+}
+
+/// The outcome of one instance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceEnd {
+    /// 0-based plan index.
+    pub stop: usize,
+    /// When the instance started (s).
+    pub t_start: f64,
+    /// When it ended (s).
+    pub t_end: f64,
+    /// s'_i from Algorithm 1, if L was not empty.
+    pub estimate: Option<P2>,
+    /// `Cluster` (K2 or cap) or `Density`.
+    pub source: StopSource,
+    /// |L|.
+    pub n_points: usize,
+    /// Whether K2 (or the cap) ended it.
+    pub k2_reached: bool,
+    /// Why it ended.
+    pub reason: EndReason,
+    /// Whether the candidates C were non-empty.
+    pub had_candidates: bool,
+}
+
+/// What a step of the detector did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Step {
+    /// An instance that ended at this sample.
+    pub ended: Option<InstanceEnd>,
+    /// Stops skipped over (missed) at this sample, in order.
+    pub skipped: std::ops::Range<usize>,
+    /// The stop whose instance started at this sample.
+    pub started: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    p: P2,
+    count: u32,
+}
+
+#[derive(Clone, Debug)]
+struct Instance {
+    stop: usize,
+    t_start: f64,
+    last_near: f64,
+    saw_hover: bool,
+    best: Option<usize>,
+    n_candidates: usize,
+}
+
+/// Algorithm 1 over a whole plan: one instance per stop, in order, never stalling.
+#[derive(Clone, Debug)]
+pub struct Detector {
+    cfg: DetectorConfig,
+    plan: Vec<P2>,
+    next: usize,
+    last_ended: Option<usize>,
+    active: Option<Instance>,
+    points: Vec<Point>,
+    grid: HashMap<(i64, i64), Vec<u32>>,
+}
+
+impl Detector {
+    /// A detector for the plan (stops in flight order, mm).
+    pub fn new(cfg: DetectorConfig, plan: Vec<P2>) -> Self {
+        Self {
+            cfg,
+            plan,
+            next: 0,
+            last_ended: None,
+            active: None,
+            points: Vec::new(),
+            grid: HashMap::new(),
+        }
+    }
+
+    /// The plan.
+    pub fn plan(&self) -> &[P2] {
+        &self.plan
+    }
+
+    /// The stop whose instance is active, if any.
+    pub fn active_stop(&self) -> Option<usize> {
+        self.active.as_ref().map(|a| a.stop)
+    }
+
+    /// The stop being hovered at or approached: the active one, else the next to start.
+    pub fn current_stop(&self) -> Option<usize> {
+        self.active_stop()
+            .or((self.next < self.plan.len()).then_some(self.next))
+    }
+
+    /// Whether every stop has been resolved.
+    pub fn done(&self) -> bool {
+        self.active.is_none() && self.next >= self.plan.len()
+    }
+
+    /// Processes one observation: termination tests of the active instance, then start or
+    /// skip, then insertion into L (SPEC §6 order).
+    pub fn step(&mut self, obs: &Obs) -> Step {
+        let mut out = Step {
+            skipped: self.next..self.next,
+            ..Step::default()
+        };
+        let t = obs.t();
+        if let Some(reason) = self.termination(obs) {
+            out.ended = Some(self.end(t, reason));
+        }
+        if self.active.is_none() && out.ended.is_none() {
+            self.start_or_skip(obs, &mut out);
+        }
+        if let (Some(inst), Obs::Uwb { y_u, .. }) = (self.active.as_ref(), obs) {
+            if (y_u - self.plan[inst.stop]).norm() <= self.cfg.gamma_mm {
+                if let Some(reason) = self.insert(*y_u) {
+                    out.ended = Some(self.end(t, reason));
+                }
+            }
+        }
+        out
+    }
+
+    /// Ends the active instance at the end of data.
+    pub fn finish(&mut self, t: f64) -> Option<InstanceEnd> {
+        self.active
+            .is_some()
+            .then(|| self.end(t, EndReason::EndOfData))
+    }
+
+    fn termination(&mut self, obs: &Obs) -> Option<EndReason> {
+        let cfg = &self.cfg;
+        let inst = self.active.as_mut()?;
+        let t = obs.t();
+        let s = self.plan[inst.stop];
+        if obs.within(s, cfg.gamma_mm) {
+            inst.last_near = t;
+        } else if t - inst.last_near >= cfg.absent_s {
+            return Some(EndReason::Absent);
+        }
+        if let Obs::Vo { speed: Some(v), .. } = *obs {
+            if v < cfg.hover_speed_mm_s {
+                inst.saw_hover = true;
+            } else if inst.saw_hover && v > cfg.depart_speed_mm_s {
+                return Some(EndReason::Departure);
+            }
+        }
+        if let (Some(next), Some(y_u)) = (self.plan.get(inst.stop + 1), obs.y_u()) {
+            if (y_u - next).norm() <= cfg.gamma_mm {
+                return Some(EndReason::NextStop);
+            }
+        }
+        None
+    }
+
+    fn start_or_skip(&mut self, obs: &Obs, out: &mut Step) {
+        let Some(&s) = self.plan.get(self.next) else {
+            return;
+        };
+        let gamma = self.cfg.gamma_mm;
+        if obs.within(s, gamma) {
+            self.start(self.next, obs.t());
+            out.started = Some(self.next);
+            return;
+        }
+        // Skip only while the VO shows a hover: otherwise the drone may just be flying past
+        // a later stop on its way to this one.
+        let hovering =
+            matches!(*obs, Obs::Vo { speed: Some(v), .. } if v < self.cfg.hover_speed_mm_s);
+        if !hovering {
+            return;
+        }
+        let ignore = self.last_ended.map(|k| self.plan[k]);
+        let j = (self.next + 1..self.plan.len()).find(|&j| {
+            let sj = self.plan[j];
+            let near_last = ignore.is_some_and(|sl| (sj - sl).norm() <= gamma);
+            !near_last && obs.within(sj, gamma)
+        });
+        if let Some(j) = j {
+            out.skipped = self.next..j;
+            self.start(j, obs.t());
+            out.started = Some(j);
+        }
+    }
+
+    fn start(&mut self, stop: usize, t: f64) {
+        self.points.clear();
+        self.grid.clear();
+        self.next = stop;
+        self.active = Some(Instance {
+            stop,
+            t_start: t,
+            last_near: t,
+            saw_hover: false,
+            best: None,
+            n_candidates: 0,
+        });
+    }
+
+    fn cell(&self, p: P2) -> (i64, i64) {
+        let a = self.cfg.alpha_mm;
+        // Points are within γ of a stop, so the cell indices are small and finite.
+        ((p.x / a).floor() as i64, (p.y / a).floor() as i64)
+    }
+
+    /// Inserts z into L and updates the counts; returns a termination reason if K2 or the
+    /// cap was reached.
+    fn insert(&mut self, z: P2) -> Option<EndReason> {
+        let (k1, k2, alpha) = (self.cfg.k1, self.cfg.k2, self.cfg.alpha_mm);
+        let idx = self.points.len();
+        let (cx, cy) = self.cell(z);
+        let mut count = 0u32;
+        let inst = self.active.as_mut()?;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(cell) = self.grid.get(&(cx + dx, cy + dy)) else {
+                    continue;
+                };
+                for &j in cell {
+                    let q = &mut self.points[j as usize];
+                    if (q.p - z).norm() <= alpha {
+                        count += 1;
+                        q.count += 1;
+                        if q.count == k1 {
+                            inst.n_candidates += 1;
+                        }
+                        consider(&mut inst.best, &self.points, j as usize);
+                    }
+                }
+            }
+        }
+        self.points.push(Point { p: z, count });
+        if count >= k1 {
+            inst.n_candidates += 1;
+        }
+        consider(&mut inst.best, &self.points, idx);
+        self.grid.entry((cx, cy)).or_default().push(idx as u32);
+        let best = inst.best.map_or(0, |b| self.points[b].count);
+        if best >= k2 {
+            Some(EndReason::K2)
+        } else if self.points.len() >= self.cfg.max_points {
+            Some(EndReason::Cap)
+        } else {
+            None
+        }
+    }
+
+    fn end(&mut self, t: f64, reason: EndReason) -> InstanceEnd {
+        let inst = self.active.take();
+        let inst = match inst {
+            Some(i) => i,
+            None => unreachable_instance(),
+        };
+        let k2_reached = matches!(reason, EndReason::K2 | EndReason::Cap);
+        self.last_ended = Some(inst.stop);
+        self.next = inst.stop + 1;
+        InstanceEnd {
+            stop: inst.stop,
+            t_start: inst.t_start,
+            t_end: t,
+            // argmax over C equals argmax over L whenever C is non-empty (counts only
+            // grow, and C holds every point with a count ≥ K1), so one running best serves
+            // both cases of SPEC §6.
+            estimate: inst.best.map(|b| self.points[b].p),
+            source: if k2_reached {
+                StopSource::Cluster
+            } else {
+                StopSource::Density
+            },
+            n_points: self.points.len(),
+            k2_reached,
+            reason,
+            had_candidates: inst.n_candidates > 0,
+        }
+    }
+}
+
+/// `end` is only called with an active instance; this keeps the signature infallible
+/// without a panic path in release builds.
+#[cold]
+fn unreachable_instance() -> Instance {
+    debug_assert!(false, "end() without an active instance");
+    Instance {
+        stop: 0,
+        t_start: 0.0,
+        last_near: 0.0,
+        saw_hover: false,
+        best: None,
+        n_candidates: 0,
+    }
+}
+
+/// Keeps `best` at the highest count, ties to the earliest index.
+fn consider(best: &mut Option<usize>, points: &[Point], j: usize) {
+    match *best {
+        None => *best = Some(j),
+        Some(b) => {
+            let (cb, cj) = (points[b].count, points[j].count);
+            if cj > cb || (cj == cb && j < b) {
+                *best = Some(j);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::p2;
+
+    fn cfg(k1: u32, k2: u32) -> DetectorConfig {
+        DetectorConfig {
+            k1,
+            k2,
+            ..DetectorConfig::default()
+        }
+    }
+
+    fn uwb(t: f64, x: f64, y: f64) -> Obs {
+        Obs::Uwb { t, y_u: p2(x, y) }
+    }
+
+    #[test]
+    fn known_mode_of_a_skewed_cloud() {
+        // A dense core at (1000, 5) and a sparse tail to the right: the estimate is a point
+        // of the core, not the centroid (which the tail drags right).
+        let mut d = Detector::new(cfg(5, 10_000), vec![p2(1000.0, 0.0), p2(2000.0, 0.0)]);
+        let mut t = 0.0;
+        let mut pts = vec![];
+        for k in 0..40 {
+            pts.push(p2(1000.0 + (k % 5) as f64, 5.0 + (k % 3) as f64));
+        }
+        for k in 0..40 {
+            pts.push(p2(1020.0 + 2.0 * k as f64, 0.0));
+        }
+        for p in pts {
+            t += 0.04;
+            d.step(&uwb(t, p.x, p.y));
+        }
+        let e = d.finish(t).expect("active");
+        let s = e.estimate.expect("estimate");
+        assert!((s - p2(1002.0, 6.0)).norm() < 4.0, "{s}");
+        assert_eq!(e.source, StopSource::Density);
+        assert_eq!(e.reason, EndReason::EndOfData);
+        assert!(e.had_candidates);
+    }
+
+    #[test]
+    fn ties_go_to_the_earliest_point() {
+        let mut d = Detector::new(cfg(1, 100), vec![p2(0.0, 0.0)]);
+        // Two separated pairs: every point has count 1.
+        for (k, p) in [p2(0.0, 0.0), p2(5.0, 0.0), p2(50.0, 0.0), p2(55.0, 0.0)]
+            .iter()
+            .enumerate()
+        {
+            d.step(&uwb(k as f64 * 0.04, p.x, p.y));
+        }
+        let e = d.finish(1.0).expect("active");
+        assert_eq!(e.estimate, Some(p2(0.0, 0.0)));
+    }
+
+    #[test]
+    fn a_count_that_jumps_past_k2_ends_the_instance() {
+        // k2 = 5: with identical points the best count goes 1, 2, ..; a point inserted
+        // into a cloud of 6 raises counts from 5 to 6 at once, past "= K2".
+        let mut d = Detector::new(cfg(2, 5), vec![p2(0.0, 0.0), p2(1000.0, 0.0)]);
+        let mut ended = None;
+        for k in 0..10 {
+            let st = d.step(&uwb(k as f64 * 0.04, 1.0, 1.0));
+            if st.ended.is_some() {
+                ended = st.ended;
+                break;
+            }
+        }
+        let e = ended.expect("ended by K2");
+        assert_eq!(e.reason, EndReason::K2);
+        assert_eq!(e.source, StopSource::Cluster);
+        assert_eq!(e.n_points, 6);
+        // A count of ≥ K2 when checked with a tolerance ≥, even if = K2 was never hit.
+        let mut d = Detector::new(cfg(1, 3), vec![p2(0.0, 0.0)]);
+        // Build two separate clusters of 2, then one point in the middle of both: counts
+        // jump from 1 to 2 while a new point gets 4 at once (4 ≥ 3, never = 3).
+        for (k, p) in [p2(0.0, 0.0), p2(0.0, 1.0), p2(15.0, 0.0), p2(15.0, 1.0)]
+            .iter()
+            .enumerate()
+        {
+            assert!(d.step(&uwb(k as f64 * 0.04, p.x, p.y)).ended.is_none());
+        }
+        let st = d.step(&uwb(0.2, 7.5, 0.5));
+        let e = st.ended.expect("K2 passed");
+        assert_eq!(e.reason, EndReason::K2);
+        assert_eq!(e.estimate, Some(p2(7.5, 0.5)));
+    }
+
+    #[test]
+    fn departure_ends_the_instance() {
+        let mut d = Detector::new(cfg(100, 500), vec![p2(0.0, 0.0), p2(2000.0, 0.0)]);
+        d.step(&uwb(0.0, 0.0, 0.0));
+        let vo = |t: f64, v: f64| Obs::Vo {
+            t,
+            y_o: Some(p2(0.0, 0.0)),
+            y_u: Some(p2(0.0, 0.0)),
+            speed: Some(v),
+        };
+        assert!(d.step(&vo(0.1, 100.0)).ended.is_none(), "no hover seen yet");
+        assert!(d.step(&vo(0.2, 10.0)).ended.is_none());
+        assert!(d.step(&vo(0.3, 50.0)).ended.is_none(), "hysteresis");
+        let e = d.step(&vo(0.4, 90.0)).ended.expect("departed");
+        assert_eq!(e.reason, EndReason::Departure);
+        assert_eq!(e.source, StopSource::Density);
+    }
+
+    #[test]
+    fn absence_ends_the_instance() {
+        let mut d = Detector::new(cfg(100, 500), vec![p2(0.0, 0.0), p2(2000.0, 0.0)]);
+        d.step(&uwb(0.0, 0.0, 0.0));
+        assert!(d.step(&uwb(0.2, 500.0, 0.0)).ended.is_none());
+        let e = d.step(&uwb(0.31, 500.0, 0.0)).ended.expect("absent");
+        assert_eq!(e.reason, EndReason::Absent);
+        assert_eq!(e.estimate, Some(p2(0.0, 0.0)));
+    }
+
+    #[test]
+    fn next_stop_ends_the_instance() {
+        let mut d = Detector::new(cfg(100, 500), vec![p2(0.0, 0.0), p2(150.0, 0.0)]);
+        d.step(&uwb(0.0, 0.0, 0.0));
+        d.step(&uwb(0.04, 40.0, 0.0));
+        let st = d.step(&uwb(0.08, 60.0, 0.0));
+        assert_eq!(st.ended.expect("next").reason, EndReason::NextStop);
+        // The next instance starts on the next sample, not on this one.
+        assert_eq!(st.started, None);
+        assert_eq!(d.step(&uwb(0.12, 60.0, 0.0)).started, Some(1));
+    }
+
+    #[test]
+    fn end_of_data() {
+        let mut d = Detector::new(cfg(100, 500), vec![p2(0.0, 0.0)]);
+        assert!(d.finish(1.0).is_none());
+        d.step(&uwb(0.0, 0.0, 0.0));
+        assert_eq!(d.finish(1.0).expect("active").reason, EndReason::EndOfData);
+        assert!(d.done());
+    }
+
+    #[test]
+    fn the_point_cap_ends_the_instance() {
+        let c = DetectorConfig {
+            max_points: 50,
+            ..DetectorConfig::default()
+        };
+        let mut d = Detector::new(c, vec![p2(0.0, 0.0)]);
+        let mut n = 0;
+        loop {
+            n += 1;
+            // Points spread on a 20 mm lattice: no neighbours, counts stay 0.
+            let p = p2(
+                20.0 * (n % 5) as f64 - 40.0,
+                20.0 * ((n / 5) % 5) as f64 - 40.0,
+            );
+            if let Some(e) = d.step(&uwb(n as f64 * 0.01, p.x, p.y)).ended {
+                assert_eq!(e.reason, EndReason::Cap);
+                assert_eq!(e.n_points, 50);
+                assert_eq!(e.source, StopSource::Cluster);
+                break;
+            }
+            assert!(n < 50);
+        }
+    }
+
+    #[test]
+    fn a_missed_stop_does_not_stall_the_detector() {
+        // Stop 1 is never visited (its UWB bias is larger than γ); the drone hovers at stop 2.
+        let plan = vec![p2(0.0, 0.0), p2(1000.0, 0.0), p2(2000.0, 0.0)];
+        let mut d = Detector::new(cfg(100, 500), plan);
+        d.step(&uwb(0.0, 0.0, 0.0));
+        let vo = |t: f64, x: f64, v: f64| Obs::Vo {
+            t,
+            y_o: Some(p2(x, 0.0)),
+            y_u: Some(p2(x, 0.0)),
+            speed: Some(v),
+        };
+        d.step(&vo(0.1, 0.0, 5.0));
+        assert!(d.step(&vo(0.2, 0.0, 200.0)).ended.is_some());
+        // Passing near stop 2 at speed does not skip stop 1.
+        let st = d.step(&vo(3.0, 2000.0, 400.0));
+        assert_eq!(st.started, None);
+        // Hovering there does.
+        let st = d.step(&vo(3.5, 2000.0, 5.0));
+        assert_eq!(st.skipped, 1..2);
+        assert_eq!(st.started, Some(2));
+    }
+
+    #[test]
+    fn a_closed_plan_does_not_skip_to_its_return() {
+        let plan = vec![p2(0.0, 0.0), p2(1000.0, 0.0), p2(0.0, 0.0)];
+        let mut d = Detector::new(cfg(100, 500), plan);
+        d.step(&uwb(0.0, 0.0, 0.0));
+        let e = d.step(&uwb(0.5, 500.0, 0.0)).ended;
+        assert!(e.is_some());
+        let vo = Obs::Vo {
+            t: 0.6,
+            y_o: Some(p2(0.0, 0.0)),
+            y_u: Some(p2(0.0, 0.0)),
+            speed: Some(1.0),
+        };
+        let st = d.step(&vo);
+        assert_eq!(st.started, None, "stop 2 is at the stop that just ended");
+    }
+
+    #[test]
+    fn grid_counts_equal_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let c = DetectorConfig {
+            k1: 1_000_000,
+            k2: 1_000_000,
+            ..DetectorConfig::default()
+        };
+        let mut d = Detector::new(c, vec![p2(0.0, 0.0)]);
+        let mut pts = vec![];
+        for k in 0..600 {
+            let p = p2(rng.gen_range(-60.0..60.0), rng.gen_range(-60.0..60.0));
+            pts.push(p);
+            d.step(&uwb(k as f64 * 0.001, p.x, p.y));
+        }
+        for (i, p) in pts.iter().enumerate() {
+            let brute = pts
+                .iter()
+                .enumerate()
+                .filter(|&(j, q)| j != i && (p - q).norm() <= 10.0)
+                .count();
+            assert_eq!(d.points[i].count as usize, brute, "point {i}");
+        }
+    }
+}

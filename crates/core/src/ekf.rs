@@ -1,0 +1,556 @@
+//! Component A of the paper: the CTRA extended Kalman filter (SPEC §4).
+//!
+//! The filter is a small state machine the caller drives: [`Ctra::predict`] to a
+//! timestamp, then [`Ctra::update`] with a masked six-vector of derived measurements
+//! (see [`crate::derive`]). Units are mm, mm/s, mm/s², rad, rad/s and seconds.
+//!
+//! The motion model integrates speed and course exactly over the step:
+//! `x' = x + v·C0 + a·C1`, `y' = y + v·S0 + a·S1`, with `C_n = ∫₀ᵀ τⁿ cos(ψ+ωτ) dτ` and
+//! `S_n = ∫₀ᵀ τⁿ sin(ψ+ωτ) dτ` (SPEC §4). For `|ωT| ≤ 1e-3` a series replaces the closed
+//! forms, so the state is never nudged away from ω = 0.
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+
+use crate::config::{EkfConfig, MotionModel};
+
+/// The CTRA state `(x, y, v, ψ, ω, a)` in mm, mm/s, rad, rad/s, mm/s².
+pub type State = SVector<f64, 6>;
+/// A 6×6 covariance or Jacobian.
+pub type Mat6 = SMatrix<f64, 6, 6>;
+
+/// Index of x (mm) in [`State`].
+pub const IX: usize = 0;
+/// Index of y (mm) in [`State`].
+pub const IY: usize = 1;
+/// Index of the speed v (mm/s) in [`State`].
+pub const IV: usize = 2;
+/// Index of the course ψ (rad) in [`State`].
+pub const IPSI: usize = 3;
+/// Index of the turn rate ω (rad/s) in [`State`].
+pub const IOMEGA: usize = 4;
+/// Index of the tangential acceleration a (mm/s²) in [`State`].
+pub const IA: usize = 5;
+
+/// Below this |ωT| the series expansion of the integrals is used (SPEC §4).
+pub const SERIES_LIMIT: f64 = 1e-3;
+
+/// Wraps an angle to `[−π, π)`.
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    // rem_euclid can return exactly 2π for tiny negative inputs through rounding.
+    if w >= PI {
+        w - 2.0 * PI
+    } else {
+        w
+    }
+}
+
+/// The integrals `C_n`, `S_n` (n = 0, 1, 2) of SPEC §4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnIntegrals {
+    /// `C_n = ∫₀ᵀ τⁿ cos(ψ+ωτ) dτ`.
+    pub c: [f64; 3],
+    /// `S_n = ∫₀ᵀ τⁿ sin(ψ+ωτ) dτ`.
+    pub s: [f64; 3],
+}
+
+impl TurnIntegrals {
+    /// Computes the integrals for course `psi`, turn rate `omega` over `t` seconds.
+    pub fn new(psi: f64, omega: f64, t: f64) -> Self {
+        if (omega * t).abs() > SERIES_LIMIT {
+            Self::closed(psi, omega, t)
+        } else {
+            Self::series(psi, omega, t)
+        }
+    }
+
+    /// The closed forms, valid for ω ≠ 0.
+    pub fn closed(psi: f64, omega: f64, t: f64) -> Self {
+        let (s0p, c0p) = psi.sin_cos();
+        let (s1p, c1p) = (psi + omega * t).sin_cos();
+        let c0 = (s1p - s0p) / omega;
+        let s0 = (c0p - c1p) / omega;
+        let c1 = (t * s1p - s0) / omega;
+        let s1 = (c0 - t * c1p) / omega;
+        let c2 = (t * t * s1p - 2.0 * s1) / omega;
+        let s2 = (2.0 * c1 - t * t * c1p) / omega;
+        Self {
+            c: [c0, c1, c2],
+            s: [s0, s1, s2],
+        }
+    }
+
+    /// The series expansion to third order in ω, used for small |ωT|.
+    pub fn series(psi: f64, omega: f64, t: f64) -> Self {
+        let (sp, cp) = psi.sin_cos();
+        let mut c = [0.0; 3];
+        let mut s = [0.0; 3];
+        for n in 0..3 {
+            let nf = n as f64;
+            let e = t.powi(n + 1) / (nf + 1.0) - omega * omega * t.powi(n + 3) / (2.0 * (nf + 3.0));
+            let o = omega * t.powi(n + 2) / (nf + 2.0)
+                - omega.powi(3) * t.powi(n + 4) / (6.0 * (nf + 4.0));
+            c[n as usize] = cp * e - sp * o;
+            s[n as usize] = sp * e + cp * o;
+        }
+        Self { c, s }
+    }
+}
+
+/// The motion model g of SPEC §4 applied to `s` over `t` seconds.
+pub fn motion(s: &State, t: f64, model: MotionModel) -> State {
+    let ti = TurnIntegrals::new(s[IPSI], s[IOMEGA], t);
+    let (dx, dy) = displacement(s, &ti, model);
+    State::new(
+        s[IX] + dx,
+        s[IY] + dy,
+        s[IV] + s[IA] * t,
+        wrap_angle(s[IPSI] + s[IOMEGA] * t),
+        s[IOMEGA],
+        s[IA],
+    )
+}
+
+fn displacement(s: &State, ti: &TurnIntegrals, model: MotionModel) -> (f64, f64) {
+    let (v, a) = (s[IV], s[IA]);
+    match model {
+        MotionModel::Ctra => (v * ti.c[0] + a * ti.c[1], v * ti.s[0] + a * ti.s[1]),
+        MotionModel::Paper => (v * ti.c[0], v * ti.s[0]),
+    }
+}
+
+/// The Jacobian of [`motion`] with respect to the state, at the prior `s` (SPEC §4).
+pub fn jacobian(s: &State, t: f64, model: MotionModel) -> Mat6 {
+    let ti = TurnIntegrals::new(s[IPSI], s[IOMEGA], t);
+    let (dx, dy) = displacement(s, &ti, model);
+    let (v, a) = (s[IV], s[IA]);
+    let (c, sn) = (ti.c, ti.s);
+    let mut f = Mat6::identity();
+    f[(IX, IV)] = c[0];
+    f[(IX, IPSI)] = -dy;
+    f[(IY, IV)] = sn[0];
+    f[(IY, IPSI)] = dx;
+    match model {
+        MotionModel::Ctra => {
+            f[(IX, IOMEGA)] = -(v * sn[1] + a * sn[2]);
+            f[(IX, IA)] = c[1];
+            f[(IY, IOMEGA)] = v * c[1] + a * c[2];
+            f[(IY, IA)] = sn[1];
+        }
+        MotionModel::Paper => {
+            f[(IX, IOMEGA)] = -v * sn[1];
+            f[(IY, IOMEGA)] = v * c[1];
+        }
+    }
+    f[(IV, IA)] = t;
+    f[(IPSI, IOMEGA)] = t;
+    f
+}
+
+/// Which of the six measurement components are present (SPEC §4 "mask").
+pub type Mask = [bool; 6];
+
+/// Mask with only x and y measured.
+pub const MASK_XY: Mask = [true, true, false, false, false, false];
+
+/// A failure of the update: the innovation covariance was not positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotPositiveDefinite;
+
+/// The resolved noise matrices of SPEC §4 after `noise_order` and `rate_scale`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Noise {
+    /// Process noise per nominal step T0 (diagonal).
+    pub q: [f64; 6],
+    /// Measurement noise (diagonal).
+    pub r: [f64; 6],
+    /// Initial covariance diagonal.
+    pub p0: [f64; 6],
+    /// Nominal step T0 in seconds that `q` refers to.
+    pub t0_s: f64,
+}
+
+impl Noise {
+    /// Resolves the printed Q, R and P0 with the configured reading (SPEC §4): swap the
+    /// 3rd and 4th entries of Q and R for `noise_order = "notebook"`, then multiply the
+    /// v and a entries of Q, R and P0 by `rate_scale²`.
+    pub fn from_config(cfg: &EkfConfig) -> Self {
+        let mut q = cfg.q;
+        let mut r = cfg.r;
+        let mut p0 = [cfg.p0; 6];
+        if cfg.noise_order == crate::config::NoiseOrder::Notebook {
+            q.swap(2, 3);
+            r.swap(2, 3);
+        }
+        let k = cfg.rate_scale * cfg.rate_scale;
+        for m in [&mut q, &mut r, &mut p0] {
+            m[IV] *= k;
+            m[IA] *= k;
+        }
+        Self {
+            q,
+            r,
+            p0,
+            t0_s: cfg.t0_s,
+        }
+    }
+}
+
+/// The CTRA EKF: state, covariance and the time of the last sample.
+#[derive(Clone, Debug)]
+pub struct Ctra {
+    /// Posterior state.
+    pub s: State,
+    /// Posterior covariance.
+    pub p: Mat6,
+    /// Timestamp (s) the state refers to.
+    pub t_s: f64,
+    model: MotionModel,
+    noise: Noise,
+}
+
+impl Ctra {
+    /// A filter at state `s`, time `t_s`, with `P = P0`.
+    pub fn new(s: State, t_s: f64, model: MotionModel, noise: Noise) -> Self {
+        Self {
+            s,
+            p: Mat6::from_diagonal(&SVector::from(noise.p0)),
+            t_s,
+            model,
+            noise,
+        }
+    }
+
+    /// Resets the state to `s` and the covariance to P0, keeping the time (SPEC §4 restart).
+    pub fn reset(&mut self, s: State) {
+        self.s = s;
+        self.p = Mat6::from_diagonal(&SVector::from(self.noise.p0));
+    }
+
+    /// Propagates to `t_s`: `P⁻ = F P Fᵀ + Q·(T/T0)`. A non-positive step does nothing
+    /// (equal timestamps: no prediction, SPEC §4).
+    pub fn predict(&mut self, t_s: f64) {
+        let t = t_s - self.t_s;
+        if t <= 0.0 {
+            return;
+        }
+        let f = jacobian(&self.s, t, self.model);
+        self.s = motion(&self.s, t, self.model);
+        let scale = t / self.noise.t0_s;
+        let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
+        self.p = f * self.p * f.transpose() + q;
+        self.t_s = t_s;
+    }
+
+    /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
+    /// Joseph-form covariance, symmetrised. On failure the filter is unchanged.
+    pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
+        // H = rows of I selected by the mask. Working with full 6×6 matrices keeps every
+        // type static: unselected rows of H are zero and their block of S is the identity,
+        // which leaves the selected block's inverse untouched.
+        let mut h = Mat6::zeros();
+        let mut rm = Mat6::zeros();
+        let mut resid = State::zeros();
+        for i in 0..6 {
+            if mask[i] {
+                h[(i, i)] = 1.0;
+                rm[(i, i)] = self.noise.r[i];
+                resid[i] = u[i] - self.s[i];
+            }
+        }
+        if mask[IPSI] {
+            resid[IPSI] = wrap_angle(resid[IPSI]);
+        }
+        let mut s_mat = h * self.p * h.transpose() + rm;
+        for i in 0..6 {
+            if !mask[i] {
+                s_mat[(i, i)] = 1.0;
+            }
+        }
+        let chol = Cholesky::new(s_mat).ok_or(NotPositiveDefinite)?;
+        // K = P Hᵀ S⁻¹  ⇔  S Kᵀ = H P (S symmetric).
+        let kt = chol.solve(&(h * self.p));
+        let k = kt.transpose();
+        let s_new = self.s + k * resid;
+        let ikh = Mat6::identity() - k * h;
+        let p_new = ikh * self.p * ikh.transpose() + k * rm * k.transpose();
+        let p_new = (p_new + p_new.transpose()) * 0.5;
+        if !s_new.iter().all(|v| v.is_finite()) || !p_new.iter().all(|v| v.is_finite()) {
+            return Err(NotPositiveDefinite);
+        }
+        self.s = s_new;
+        self.s[IPSI] = wrap_angle(self.s[IPSI]);
+        self.p = p_new;
+        Ok(())
+    }
+
+    /// The position (mm) predicted to `t_s`, with the horizon clamped to `[0, 0.2]` s
+    /// (SPEC §4: comparisons at VO timestamps).
+    pub fn position_at(&self, t_s: f64) -> [f64; 2] {
+        let dt = (t_s - self.t_s).clamp(0.0, 0.2);
+        if dt == 0.0 {
+            return [self.s[IX], self.s[IY]];
+        }
+        let ti = TurnIntegrals::new(self.s[IPSI], self.s[IOMEGA], dt);
+        let (dx, dy) = displacement(&self.s, &ti, self.model);
+        [self.s[IX] + dx, self.s[IY] + dy]
+    }
+
+    /// Posterior position (mm).
+    pub fn position(&self) -> [f64; 2] {
+        [self.s[IX], self.s[IY]]
+    }
+
+    /// The motion model in use.
+    pub fn model(&self) -> MotionModel {
+        self.model
+    }
+
+    /// The resolved noise.
+    pub fn noise(&self) -> &Noise {
+        &self.noise
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn noise() -> Noise {
+        Noise::from_config(&EkfConfig::default())
+    }
+
+    fn numeric_jacobian(s: &State, t: f64, model: MotionModel) -> Mat6 {
+        let mut j = Mat6::zeros();
+        for c in 0..6 {
+            let h = 1e-6 * (1.0 + s[c].abs());
+            let mut sp = *s;
+            let mut sm = *s;
+            sp[c] += h;
+            sm[c] -= h;
+            let gp = motion(&sp, t, model);
+            let gm = motion(&sm, t, model);
+            for r in 0..6 {
+                let mut d = gp[r] - gm[r];
+                if r == IPSI {
+                    d = wrap_angle(d);
+                }
+                j[(r, c)] = d / (2.0 * h);
+            }
+        }
+        j
+    }
+
+    proptest! {
+        #[test]
+        fn jacobian_matches_central_differences(
+            x in -5000.0..5000.0f64, y in -5000.0..5000.0f64,
+            v in -800.0..800.0f64, psi in -3.1..3.1f64,
+            omega in prop_oneof![Just(0.0), -1e-6..1e-6f64, -2.0..2.0f64],
+            a in -500.0..500.0f64, t in 0.001..0.2f64,
+            paper in any::<bool>(),
+        ) {
+            let model = if paper { MotionModel::Paper } else { MotionModel::Ctra };
+            let s = State::new(x, y, v, psi, omega, a);
+            let ja = jacobian(&s, t, model);
+            let jn = numeric_jacobian(&s, t, model);
+            for r in 0..6 {
+                for c in 0..6 {
+                    let tol = 1e-5 * (1.0 + ja[(r, c)].abs()) + 1e-4;
+                    prop_assert!((ja[(r, c)] - jn[(r, c)]).abs() < tol,
+                        "J[{r},{c}] analytic {} numeric {}", ja[(r, c)], jn[(r, c)]);
+                }
+            }
+        }
+
+        #[test]
+        fn covariance_stays_symmetric_psd(seed in any::<u64>()) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut f = Ctra::new(State::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0, MotionModel::Ctra, noise());
+            let mut t = 0.0;
+            for _ in 0..2000 {
+                t += rng.gen_range(0.0..0.1);
+                f.predict(t);
+                let u = State::new(rng.gen_range(-3000.0..3000.0), rng.gen_range(-3000.0..3000.0),
+                    rng.gen_range(0.0..800.0), rng.gen_range(-3.2..3.2),
+                    rng.gen_range(-1.0..1.0), rng.gen_range(-2000.0..2000.0));
+                let mut mask = [false; 6];
+                for m in mask.iter_mut() { *m = rng.gen_bool(0.7); }
+                mask[IX] = true; mask[IY] = true;
+                prop_assert!(f.update(&u, &mask).is_ok());
+                let p = f.p;
+                prop_assert!((p - p.transpose()).abs().max() <= 1e-9 * (1.0 + p.abs().max()));
+                let eig = p.symmetric_eigenvalues();
+                prop_assert!(eig.min() >= -1e-9 * (1.0 + p.abs().max()), "eigenvalues {eig}");
+                prop_assert!(f.s.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
+
+    /// Reference integrals by composite Simpson quadrature.
+    fn quadrature(psi: f64, omega: f64, t: f64) -> TurnIntegrals {
+        let n = 2000;
+        let h = t / n as f64;
+        let mut c = [0.0; 3];
+        let mut s = [0.0; 3];
+        for k in 0..=n {
+            let tau = k as f64 * h;
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            let (sn, cs) = (psi + omega * tau).sin_cos();
+            for m in 0..3 {
+                c[m] += w * tau.powi(m as i32) * cs * h / 3.0;
+                s[m] += w * tau.powi(m as i32) * sn * h / 3.0;
+            }
+        }
+        TurnIntegrals { c, s }
+    }
+
+    #[test]
+    fn series_and_closed_forms_agree_at_the_switch() {
+        // At |ωT| = 1e-3 the closed forms of C2 and S2 lose about 1e-7 of their natural
+        // scale T^(n+1) to cancellation (each divides a difference by ω), while the series
+        // is exact to ~1e-14. The switch is continuous to well within that.
+        for &psi in &[0.0, 0.7, -2.5, 3.1] {
+            for &t in &[0.01, 0.037, 0.2] {
+                for omega in [SERIES_LIMIT / t, -SERIES_LIMIT / t] {
+                    let a = TurnIntegrals::closed(psi, omega, t);
+                    let b = TurnIntegrals::series(psi, omega, t);
+                    let q = quadrature(psi, omega, t);
+                    for n in 0..3 {
+                        let scale = t.powi(n as i32 + 1);
+                        assert!(
+                            (a.c[n] - b.c[n]).abs() / scale < 1e-6,
+                            "C{n} psi {psi} t {t}"
+                        );
+                        assert!(
+                            (a.s[n] - b.s[n]).abs() / scale < 1e-6,
+                            "S{n} psi {psi} t {t}"
+                        );
+                        assert!((b.c[n] - q.c[n]).abs() / scale < 1e-10, "series C{n}");
+                        assert!((b.s[n] - q.s[n]).abs() / scale < 1e-10, "series S{n}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closed_forms_match_quadrature_for_real_turns() {
+        for &(psi, omega, t) in &[(0.3, 1.5, 0.2), (-1.0, -0.8, 0.05), (2.0, 0.1, 0.1)] {
+            let a = TurnIntegrals::new(psi, omega, t);
+            let q = quadrature(psi, omega, t);
+            for n in 0..3 {
+                let scale = t.powi(n as i32 + 1);
+                assert!((a.c[n] - q.c[n]).abs() / scale < 1e-8);
+                assert!((a.s[n] - q.s[n]).abs() / scale < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn straight_motion_with_acceleration() {
+        let s = State::new(0.0, 0.0, 100.0, 0.0, 0.0, 200.0);
+        let n = motion(&s, 0.5, MotionModel::Ctra);
+        assert_relative_eq!(n[IX], 100.0 * 0.5 + 0.5 * 200.0 * 0.25, epsilon = 1e-9);
+        assert_relative_eq!(n[IY], 0.0, epsilon = 1e-9);
+        assert_relative_eq!(n[IV], 200.0, epsilon = 1e-9);
+        let p = motion(&s, 0.5, MotionModel::Paper);
+        assert_relative_eq!(p[IX], 50.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn quarter_turn_lands_on_the_circle() {
+        use std::f64::consts::FRAC_PI_2;
+        // v = 100 mm/s, ω = π/2 rad/s for 1 s: a quarter circle of radius 200/π.
+        let s = State::new(0.0, 0.0, 100.0, 0.0, FRAC_PI_2, 0.0);
+        let n = motion(&s, 1.0, MotionModel::Ctra);
+        let r = 100.0 / FRAC_PI_2;
+        assert_relative_eq!(n[IX], r, epsilon = 1e-9);
+        assert_relative_eq!(n[IY], r, epsilon = 1e-9);
+        assert_relative_eq!(n[IPSI], FRAC_PI_2, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        use std::f64::consts::PI;
+        for a in [-10.0, -PI, -1e-18, 0.0, PI, 3.0 * PI, 7.0] {
+            let w = wrap_angle(a);
+            assert!((-PI..PI).contains(&w), "{a} -> {w}");
+            assert_relative_eq!(
+                (a - w)
+                    .rem_euclid(2.0 * PI)
+                    .min((w - a).rem_euclid(2.0 * PI)),
+                0.0,
+                epsilon = 1e-9
+            );
+        }
+    }
+
+    #[test]
+    fn update_pulls_towards_measurement_and_wraps_psi() {
+        let mut f = Ctra::new(
+            State::new(0.0, 0.0, 0.0, 3.0, 0.0, 0.0),
+            0.0,
+            MotionModel::Ctra,
+            noise(),
+        );
+        let u = State::new(100.0, -50.0, 0.0, -3.0, 0.0, 0.0);
+        f.update(&u, &[true, true, false, true, false, false])
+            .expect("pd");
+        assert!(f.s[IX] > 90.0 && f.s[IY] < -45.0);
+        // -3.0 is 0.283 rad from 3.0 across ±π: the course must move the short way.
+        assert!(f.s[IPSI] > 3.0 || f.s[IPSI] < -3.0, "psi {}", f.s[IPSI]);
+    }
+
+    #[test]
+    fn masked_components_are_not_measured() {
+        let mut f = Ctra::new(
+            State::new(0.0, 0.0, 50.0, 0.0, 0.0, 0.0),
+            0.0,
+            MotionModel::Ctra,
+            noise(),
+        );
+        let u = State::new(10.0, 10.0, 999.0, 1.0, 1.0, 999.0);
+        f.update(&u, &MASK_XY).expect("pd");
+        // P0 is diagonal, so unmeasured components get no gain.
+        assert_relative_eq!(f.s[IV], 50.0, epsilon = 1e-9);
+        assert_relative_eq!(f.s[IPSI], 0.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn noise_readings() {
+        let mut cfg = EkfConfig::default();
+        let n = Noise::from_config(&cfg);
+        assert_eq!(n.q, [0.0625, 0.0625, 1.44e-4, 9e-6, 9e-4, 0.25]);
+        cfg.noise_order = crate::config::NoiseOrder::Notebook;
+        cfg.rate_scale = 1000.0;
+        let n = Noise::from_config(&cfg);
+        assert_relative_eq!(n.q[IV], 9e-6 * 1e6);
+        assert_relative_eq!(n.q[IPSI], 1.44e-4);
+        assert_relative_eq!(n.r[IA], 0.09 * 1e6);
+        assert_relative_eq!(n.p0[IV], 1000.0 * 1e6);
+    }
+
+    #[test]
+    fn position_at_clamps_horizon() {
+        let f = Ctra::new(
+            State::new(0.0, 0.0, 100.0, 0.0, 0.0, 0.0),
+            1.0,
+            MotionModel::Ctra,
+            noise(),
+        );
+        assert_relative_eq!(f.position_at(1.1)[0], 10.0, epsilon = 1e-9);
+        assert_relative_eq!(f.position_at(5.0)[0], 20.0, epsilon = 1e-9);
+        assert_relative_eq!(f.position_at(0.5)[0], 0.0, epsilon = 1e-9);
+    }
+}

@@ -1,0 +1,73 @@
+//! The one error type of the core (SPEC §9). Every variant that comes from a file names
+//! the file, the 1-based line and column, and what was expected.
+
+/// Errors of the scfuse core.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A malformed data file (CSV log, plan).
+    #[error("{file}:{line}:{col}: {msg}")]
+    Parse {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line (0 when the file as a whole is at fault).
+        line: usize,
+        /// 1-based character column (0 when the line as a whole is at fault).
+        col: usize,
+        /// What was expected and what was found.
+        msg: String,
+    },
+    /// A malformed or invalid configuration file.
+    #[error("{file}:{line}:{col}: {msg}")]
+    Config {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line (0 when the file as a whole is at fault).
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// Input that is well-formed but cannot be used (e.g. streams that do not overlap).
+    #[error("{0}")]
+    Invalid(String),
+    /// An I/O failure, with the path it concerns.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path being read or written.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// Builds a [`Error::Parse`].
+    pub fn parse(file: &str, line: usize, col: usize, msg: impl Into<String>) -> Self {
+        Error::Parse {
+            file: file.to_string(),
+            line,
+            col,
+            msg: msg.into(),
+        }
+    }
+}
+
+/// Escapes `s` for an error message and cuts it to 40 characters (SPEC §9).
+pub fn quote(s: &str) -> String {
+    let mut out = String::with_capacity(s.len().min(48) + 2);
+    out.push('"');
+    let mut n = 0;
+    for c in s.chars() {
+        if n == 40 {
+            out.push('…');
+            break;
+        }
+        out.extend(c.escape_default());
+        n += 1;
+    }
+    out.push('"');
+    out
+}

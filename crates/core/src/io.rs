@@ -1,0 +1,510 @@
+//! Readers and writers of the SPEC §3 files. Readers take the file's name (for errors)
+//! and its text; they never touch the file system, so the binary, tests and fuzzers feed
+//! them the same way.
+
+use std::fmt::Write;
+
+use crate::csv::{push_fixed, read, Kind, Spec};
+use crate::error::{quote, Error};
+use crate::types::{p2, Estimate, Event, Source, StopRecord, StopSource, UwbSample, VoSample, P2};
+
+/// A truth sample (motion capture or simulation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TruthSample {
+    /// Timestamp (s).
+    pub t_s: f64,
+    /// Position (mm), world frame.
+    pub p_world_mm: P2,
+    /// Index of the stop being hovered at, when known (the simulator writes it; −1 or
+    /// empty while moving).
+    pub stop: Option<i64>,
+}
+
+/// One stopping point of the plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanStop {
+    /// Position (mm), world frame.
+    pub p_mm: P2,
+    /// Planned hover time (s), if given.
+    pub hover_s: Option<f64>,
+}
+
+/// A VO log and whether it carries the `reset` column (SPEC §7.3).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct VoLog {
+    /// Samples in file order.
+    pub samples: Vec<VoSample>,
+    /// Whether the file has a `reset` column.
+    pub has_reset: bool,
+}
+
+fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result<(), Error> {
+    if t < *prev {
+        return Err(row.error(
+            i,
+            format!(
+                "expected non-decreasing timestamps, found {t} after {}",
+                *prev
+            ),
+        ));
+    }
+    *prev = t;
+    Ok(())
+}
+
+/// Reads a UWB log: `t_s,x_mm,y_mm` and optional `z_mm`, `quality`.
+pub fn read_uwb(file: &str, text: &str) -> Result<Vec<UwbSample>, Error> {
+    const S: [Spec; 5] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::opt("z", Kind::Length),
+        Spec::opt("quality", Kind::Number),
+    ];
+    let mut out = Vec::with_capacity(text.len() / 24);
+    let mut prev = f64::NEG_INFINITY;
+    read(file, text, &S, None, |r| {
+        let t = r.req(0)?;
+        check_time(r, 0, t, &mut prev)?;
+        out.push(UwbSample {
+            t_s: t,
+            p_world_mm: p2(r.req(1)?, r.req(2)?),
+            z_mm: r.num(3)?,
+            quality: r.num(4)?,
+        });
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Reads a VO log: `t_s,x_mm,y_mm` and optional `z_mm`, `yaw_rad`, `reset`,
+/// `confidence` (0..3), `platform_yaw_rad`.
+pub fn read_vo(file: &str, text: &str) -> Result<VoLog, Error> {
+    const S: [Spec; 8] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::opt("z", Kind::Length),
+        Spec::opt("yaw_rad", Kind::Number),
+        Spec::opt("reset", Kind::Integer),
+        Spec::opt("confidence", Kind::Number),
+        Spec::opt("platform_yaw_rad", Kind::Number),
+    ];
+    let mut samples = Vec::with_capacity(text.len() / 24);
+    let mut prev = f64::NEG_INFINITY;
+    let (layout, _) = read(file, text, &S, None, |r| {
+        let t = r.req(0)?;
+        check_time(r, 0, t, &mut prev)?;
+        let confidence = r.num(6)?;
+        if let Some(c) = confidence {
+            if !(0.0..=3.0).contains(&c) {
+                return Err(r.error(
+                    6,
+                    format!("column confidence: expected a value in 0..3, found {c}"),
+                ));
+            }
+        }
+        samples.push(VoSample {
+            t_s: t,
+            p_vo_mm: p2(r.req(1)?, r.req(2)?),
+            z_mm: r.num(3)?,
+            yaw_rad: r.num(4)?,
+            reset: r.int(5)?,
+            confidence,
+            platform_yaw_rad: r.num(7)?,
+        });
+        Ok(())
+    })?;
+    Ok(VoLog {
+        samples,
+        has_reset: layout.has(5),
+    })
+}
+
+/// Reads a truth file: `t_s,x_mm,y_mm` and an optional `stop` (hovered stop index).
+pub fn read_truth(file: &str, text: &str) -> Result<Vec<TruthSample>, Error> {
+    const S: [Spec; 4] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::opt("stop", Kind::Integer),
+    ];
+    let mut out = Vec::new();
+    let mut prev = f64::NEG_INFINITY;
+    read(file, text, &S, None, |r| {
+        let t = r.req(0)?;
+        check_time(r, 0, t, &mut prev)?;
+        out.push(TruthSample {
+            t_s: t,
+            p_world_mm: p2(r.req(1)?, r.req(2)?),
+            stop: r.int(3)?.filter(|&s| s >= 0),
+        });
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Reads a plan: `x_mm,y_mm` (optional `hover_s`), or headerless `x,y` rows in mm.
+/// At least two stops are required.
+pub fn read_plan(file: &str, text: &str) -> Result<Vec<PlanStop>, Error> {
+    const S: [Spec; 3] = [
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::opt("hover_s", Kind::Number),
+    ];
+    let mut out = Vec::new();
+    let mut last_line = 0;
+    read(file, text, &S, Some(2), |r| {
+        last_line = r.line;
+        let hover_s = r.num(2)?;
+        if hover_s.is_some_and(|h| h < 0.0) {
+            return Err(r.error(2, "column hover_s: expected a non-negative number"));
+        }
+        out.push(PlanStop {
+            p_mm: p2(r.req(0)?, r.req(1)?),
+            hover_s,
+        });
+        Ok(())
+    })?;
+    if out.len() < 2 {
+        return Err(Error::parse(
+            file,
+            last_line,
+            1,
+            "expected a plan of at least two stopping points, found one",
+        ));
+    }
+    Ok(out)
+}
+
+/// Reads a fused output file (`t_s,x_mm,y_mm,source`, optional `mutual_err_mm`).
+pub fn read_fused(file: &str, text: &str) -> Result<Vec<Estimate>, Error> {
+    const S: [Spec; 5] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::req("source", Kind::Text),
+        Spec::opt("mutual_err", Kind::Length),
+    ];
+    let mut out = Vec::new();
+    let mut prev = f64::NEG_INFINITY;
+    read(file, text, &S, None, |r| {
+        let t = r.req(0)?;
+        check_time(r, 0, t, &mut prev)?;
+        let source = match r.text(3).unwrap_or("") {
+            "vo" => Source::Vo,
+            "uwb" => Source::Uwb,
+            "fused" => Source::Fused,
+            other => {
+                return Err(r.error(
+                    3,
+                    format!(
+                        "column source: expected vo, uwb or fused, found {}",
+                        quote(other)
+                    ),
+                ))
+            }
+        };
+        out.push(Estimate {
+            t_s: t,
+            p_world_mm: p2(r.req(1)?, r.req(2)?),
+            source,
+            mutual_err_mm: r.num(4)?,
+            var_mm2: None,
+        });
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Reads a stops output file (SPEC §3) back: index, estimate and source of each stop.
+pub fn read_stops(file: &str, text: &str) -> Result<Vec<(usize, Option<P2>, StopSource)>, Error> {
+    const S: [Spec; 4] = [
+        Spec::req("index", Kind::Integer),
+        Spec::req("est_x", Kind::Length),
+        Spec::req("est_y", Kind::Length),
+        Spec::req("source", Kind::Text),
+    ];
+    let mut out = Vec::new();
+    read(file, text, &S, None, |r| {
+        let idx = r
+            .int(0)?
+            .ok_or_else(|| r.error(0, "column index: expected an integer, found an empty field"))?;
+        let idx = usize::try_from(idx)
+            .map_err(|_| r.error(0, "column index: expected a non-negative integer"))?;
+        let source = match r.text(3).unwrap_or("") {
+            "vo" => StopSource::Vo,
+            "cluster" => StopSource::Cluster,
+            "density" => StopSource::Density,
+            "missed" => StopSource::Missed,
+            other => {
+                return Err(r.error(
+                    3,
+                    format!(
+                        "column source: expected vo, cluster, density or missed, found {}",
+                        quote(other)
+                    ),
+                ))
+            }
+        };
+        let est = match (r.text(1).unwrap_or(""), r.text(2).unwrap_or("")) {
+            ("", "") => None,
+            _ => Some(p2(r.req(1)?, r.req(2)?)),
+        };
+        out.push((idx, est, source));
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+fn opt_fixed(buf: &mut String, v: Option<f64>, d: u32) {
+    if let Some(v) = v {
+        push_fixed(buf, v, d);
+    }
+}
+
+/// Writes the fused output (SPEC §3): `t_s,x_mm,y_mm,source,mutual_err_mm`.
+pub fn write_fused(rows: &[Estimate]) -> String {
+    let mut s = String::with_capacity(40 * rows.len() + 64);
+    s.push_str("t_s,x_mm,y_mm,source,mutual_err_mm\n");
+    for e in rows {
+        push_fixed(&mut s, e.t_s, 6);
+        s.push(',');
+        push_fixed(&mut s, e.p_world_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, e.p_world_mm.y, 3);
+        s.push(',');
+        s.push_str(e.source.name());
+        s.push(',');
+        opt_fixed(&mut s, e.mutual_err_mm, 3);
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes the stops output (SPEC §3), with `n_points,k2_reached,diverged` at the end.
+pub fn write_stops(stops: &[StopRecord]) -> String {
+    let mut s = String::from(
+        "index,plan_x_mm,plan_y_mm,est_x_mm,est_y_mm,source,t_start_s,t_end_s,corrected,wx_mm,wy_mm,n_points,k2_reached,diverged\n",
+    );
+    for r in stops {
+        let _ = write!(s, "{},", r.index);
+        push_fixed(&mut s, r.plan_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, r.plan_mm.y, 3);
+        s.push(',');
+        opt_fixed(&mut s, r.est_mm.map(|p| p.x), 3);
+        s.push(',');
+        opt_fixed(&mut s, r.est_mm.map(|p| p.y), 3);
+        s.push(',');
+        s.push_str(r.source.name());
+        s.push(',');
+        opt_fixed(&mut s, r.t_start_s, 6);
+        s.push(',');
+        opt_fixed(&mut s, r.t_end_s, 6);
+        let _ = write!(s, ",{},", u8::from(r.corrected));
+        push_fixed(&mut s, r.w_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, r.w_mm.y, 3);
+        let _ = writeln!(
+            s,
+            ",{},{},{}",
+            r.n_points,
+            u8::from(r.k2_reached),
+            u8::from(r.diverged)
+        );
+    }
+    s
+}
+
+/// Writes events as NDJSON, one object a line with `t_s` and `event` first.
+pub fn write_events(events: &[Event]) -> String {
+    let mut s = String::with_capacity(96 * events.len());
+    for e in events {
+        s.push_str(&event_json(e));
+        s.push('\n');
+    }
+    s
+}
+
+/// One event as a JSON object (no newline).
+pub fn event_json(e: &Event) -> String {
+    // Events hold only finite numbers, strings and enums: serialisation cannot fail.
+    serde_json::to_string(e).unwrap_or_default()
+}
+
+/// Writes a UWB log in SPEC §3 format.
+pub fn write_uwb(samples: &[UwbSample]) -> String {
+    let mut s = String::with_capacity(32 * samples.len() + 32);
+    s.push_str("t_s,x_mm,y_mm\n");
+    for u in samples {
+        push_fixed(&mut s, u.t_s, 6);
+        s.push(',');
+        push_fixed(&mut s, u.p_world_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, u.p_world_mm.y, 3);
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes a VO log in SPEC §3 format; `with_reset` adds the `reset` column.
+pub fn write_vo(samples: &[VoSample], with_reset: bool) -> String {
+    let mut s = String::with_capacity(40 * samples.len() + 32);
+    s.push_str(if with_reset {
+        "t_s,x_mm,y_mm,reset\n"
+    } else {
+        "t_s,x_mm,y_mm\n"
+    });
+    for v in samples {
+        push_fixed(&mut s, v.t_s, 6);
+        s.push(',');
+        push_fixed(&mut s, v.p_vo_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, v.p_vo_mm.y, 3);
+        if with_reset {
+            let _ = write!(s, ",{}", v.reset.unwrap_or(0));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes a truth file with the `stop` column.
+pub fn write_truth(samples: &[TruthSample]) -> String {
+    let mut s = String::with_capacity(40 * samples.len() + 32);
+    s.push_str("t_s,x_mm,y_mm,stop\n");
+    for v in samples {
+        push_fixed(&mut s, v.t_s, 6);
+        s.push(',');
+        push_fixed(&mut s, v.p_world_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, v.p_world_mm.y, 3);
+        let _ = writeln!(s, ",{}", v.stop.unwrap_or(-1));
+    }
+    s
+}
+
+/// Writes a plan with its hover times where known.
+pub fn write_plan(stops: &[PlanStop]) -> String {
+    let mut s = String::from("x_mm,y_mm,hover_s\n");
+    for p in stops {
+        push_fixed(&mut s, p.p_mm.x, 3);
+        s.push(',');
+        push_fixed(&mut s, p.p_mm.y, 3);
+        s.push(',');
+        opt_fixed(&mut s, p.hover_s, 3);
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uwb_round_trip_and_backwards_time() {
+        let u = read_uwb("u.csv", "t_s,x_mm,y_mm\n0.0,1.0,2.0\n0.5,3,4\n").expect("ok");
+        assert_eq!(u.len(), 2);
+        let back = read_uwb("u.csv", &write_uwb(&u)).expect("ok");
+        assert_eq!(u, back);
+        let e = read_uwb("u.csv", "t_s,x_mm,y_mm\n1.0,1,2\n0.5,3,4\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "u.csv:3:1: expected non-decreasing timestamps, found 0.5 after 1"
+        );
+    }
+
+    #[test]
+    fn vo_reset_and_confidence() {
+        let v = read_vo(
+            "v.csv",
+            "reset,t_s,x_m,y_m,confidence\n0,0,0.001,0,3\n1,0.005,0,0,\n",
+        )
+        .expect("ok");
+        assert!(v.has_reset);
+        assert_eq!(v.samples[0].p_vo_mm, p2(1.0, 0.0));
+        assert_eq!(v.samples[1].reset, Some(1));
+        assert_eq!(v.samples[1].confidence, None);
+        let e = read_vo("v.csv", "t_s,x_mm,y_mm,confidence\n0,0,0,7\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("v.csv:2:7:"), "{e}");
+        let e = read_vo("v.csv", "t_s,x_mm,y_mm,reset\n0,0,0,1.5\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("v.csv:2:7: column reset: expected an integer"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn plans_with_and_without_header() {
+        let p = read_plan("p.csv", "# plan\n1000,0\n1500,0\n").expect("headerless");
+        assert_eq!(p.len(), 2);
+        let p = read_plan("p.csv", "y_m,x_m,hover_s\n0,1,5\n1,1,\n").expect("header");
+        assert_eq!(p[0].p_mm, p2(1000.0, 0.0));
+        assert_eq!(p[0].hover_s, Some(5.0));
+        let e = read_plan("p.csv", "1000,0\n").unwrap_err().to_string();
+        assert!(e.contains("at least two"), "{e}");
+        let e = read_plan("p.csv", "").unwrap_err().to_string();
+        assert!(e.contains("empty file"), "{e}");
+        let e = read_plan("p.csv", "1000,0\n1500,x\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:2:6:"), "{e}");
+    }
+
+    #[test]
+    fn fused_and_stops_round_trip() {
+        let rows = vec![Estimate {
+            t_s: 1.25,
+            p_world_mm: p2(1.0, -2.0),
+            source: Source::Vo,
+            mutual_err_mm: Some(3.5),
+            var_mm2: None,
+        }];
+        let text = write_fused(&rows);
+        assert_eq!(
+            text,
+            "t_s,x_mm,y_mm,source,mutual_err_mm\n1.250000,1.000,-2.000,vo,3.500\n"
+        );
+        assert_eq!(
+            read_fused("f", &text).expect("ok")[0].mutual_err_mm,
+            Some(3.5)
+        );
+        let e = read_fused("f", "t_s,x_mm,y_mm,source\n0,0,0,gps\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("f:2:7: column source"), "{e}");
+        let st = vec![StopRecord {
+            index: 0,
+            plan_mm: p2(1000.0, 0.0),
+            est_mm: None,
+            source: StopSource::Missed,
+            t_start_s: None,
+            t_end_s: None,
+            corrected: false,
+            w_mm: P2::zeros(),
+            n_points: 0,
+            k2_reached: false,
+            diverged: false,
+        }];
+        let text = write_stops(&st);
+        assert!(
+            text.lines()
+                .nth(1)
+                .expect("row")
+                .starts_with("0,1000.000,0.000,,,missed,,,0,0.000,0.000"),
+            "{text}"
+        );
+        assert_eq!(
+            read_stops("s", &text).expect("ok"),
+            vec![(0, None, StopSource::Missed)]
+        );
+    }
+}

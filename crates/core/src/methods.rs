@@ -1,0 +1,855 @@
+//! Every method of the paper behind one streaming interface (SPEC §7, §8): samples in
+//! timestamp order in, estimates and events out.
+//!
+//! [`SelfCorrective`] is the paper's method (components A, B and C); the baselines of
+//! Table 1 and the `hybrid` variant reuse its pieces. [`Pipeline`] wraps any of them with
+//! the input checks every caller needs (finite values, per-sensor time order).
+
+use crate::config::{Config, Divergence, Method, VoFrame};
+use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
+use crate::filter::{Init, Tracker};
+use crate::frame::{FrameChange, Frames};
+use crate::types::{
+    Estimate, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample, VoSample, P2,
+};
+
+/// A fusion method as a streaming state machine.
+pub trait Fuser: Send {
+    /// Processes one sample; appends what it produces to `out`.
+    fn push(&mut self, sample: &Sample, out: &mut Outputs);
+    /// Ends the data: closes an open stop instance and reports stops never reached.
+    fn finish(&mut self, out: &mut Outputs);
+    /// The stops resolved so far (empty for methods without a detector).
+    fn stops(&self) -> &[StopRecord];
+    /// Number of VO restarts (corrections) requested.
+    fn restarts(&self) -> usize;
+    /// Which method this is.
+    fn method(&self) -> Method;
+}
+
+/// Whether VO positions are per-session frames (SPEC §7.3 default rule).
+pub fn session_mode(cfg: &Config, vo_has_reset: bool) -> bool {
+    match cfg.correction.vo_frame {
+        VoFrame::World => false,
+        VoFrame::Session => true,
+        VoFrame::Auto => vo_has_reset,
+    }
+}
+
+/// Builds the method `m`.
+pub fn build(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Box<dyn Fuser> {
+    match m {
+        Method::SelfCorrective => Box::new(SelfCorrective::new(cfg, plan, session, true)),
+        Method::Hybrid => Box::new(Hybrid::new(cfg, plan, session)),
+        Method::Vo => Box::new(Baseline::new(m, cfg, plan, session)),
+        Method::Uwb => Box::new(Baseline::new(m, cfg, plan, session)),
+        Method::CtraUwb => Box::new(Baseline::new(m, cfg, plan, session)),
+        Method::FusionAvg => Box::new(Baseline::new(m, cfg, plan, session)),
+        Method::FusionDirect => Box::new(Baseline::new(m, cfg, plan, session)),
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct InstVo {
+    x_o: P2,
+    y_o: Option<P2>,
+    hovering: bool,
+    session: i64,
+}
+
+fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {
+    out.event(
+        t,
+        EventKind::FilterRestart {
+            reason: init.reason(),
+            x_mm: p.x,
+            y_mm: p.y,
+        },
+    );
+}
+
+/// The paper's method: independent CTRA filtering of UWB (A), stream clustering at the
+/// stops (B), and cumulative correction of the VO with output selection at β (C).
+///
+/// With `correct = false` it corrects nothing: the §7.3 aligner that gives the baselines
+/// their `world_from_vo` in session mode (SPEC §8).
+#[derive(Clone, Debug)]
+pub struct SelfCorrective {
+    beta_mm: f64,
+    gamma_mm: f64,
+    hover_speed_mm_s: f64,
+    vo_stale_s: f64,
+    uwb_stale_s: f64,
+    divergence: Divergence,
+    persist_s: f64,
+    max_instance_vo: usize,
+    correct: bool,
+    plan: Vec<P2>,
+    uwb: Tracker<1>,
+    det: Detector,
+    frames: Frames,
+    vo_speed: VoSpeed,
+    last_t: f64,
+    last_uwb_t: Option<f64>,
+    last_vo_t: Option<f64>,
+    last_cmp_ok: bool,
+    mode: Option<Source>,
+    diverged: bool,
+    persist_since: Option<f64>,
+    last_end_t: f64,
+    inst_vo: Vec<InstVo>,
+    inst_vo_capped: bool,
+    last_stop_est: Option<P2>,
+    stops: Vec<StopRecord>,
+    restarts: usize,
+    last_y_o: Option<(f64, P2)>,
+}
+
+impl SelfCorrective {
+    /// The method for `plan` (stops in flight order, mm).
+    pub fn new(cfg: &Config, plan: &[P2], session: bool, correct: bool) -> Self {
+        Self {
+            beta_mm: cfg.correction.beta_mm,
+            gamma_mm: cfg.detector.gamma_mm,
+            hover_speed_mm_s: cfg.detector.hover_speed_mm_s,
+            vo_stale_s: cfg.correction.vo_stale_s,
+            uwb_stale_s: cfg.correction.uwb_stale_s,
+            divergence: cfg.correction.divergence,
+            persist_s: cfg.correction.persist_s,
+            max_instance_vo: cfg.correction.max_instance_vo,
+            correct,
+            plan: plan.to_vec(),
+            uwb: Tracker::new(cfg),
+            det: Detector::new(cfg.detector.clone(), plan.to_vec()),
+            frames: Frames::new(session, cfg.correction.theta_min_travel_mm),
+            vo_speed: VoSpeed::new(&cfg.detector),
+            last_t: 0.0,
+            last_uwb_t: None,
+            last_vo_t: None,
+            last_cmp_ok: true,
+            mode: None,
+            diverged: false,
+            persist_since: None,
+            last_end_t: f64::NEG_INFINITY,
+            inst_vo: Vec::new(),
+            inst_vo_capped: false,
+            last_stop_est: None,
+            stops: Vec::new(),
+            restarts: 0,
+            last_y_o: None,
+        }
+    }
+
+    /// The latest corrected VO position `(t, y_o)`, if any (for `hybrid`).
+    pub fn last_y_o(&self) -> Option<(f64, P2)> {
+        self.last_y_o
+    }
+
+    /// The VO frame state.
+    pub fn frames(&self) -> &Frames {
+        &self.frames
+    }
+
+    /// The filtered UWB tracker (component A).
+    pub fn uwb_tracker(&self) -> &Tracker<1> {
+        &self.uwb
+    }
+
+    fn emit(&mut self, out: &mut Outputs, e: Estimate) {
+        if self.mode != Some(e.source) {
+            self.mode = Some(e.source);
+            out.event(e.t_s, EventKind::Mode { source: e.source });
+        }
+        out.estimate(e);
+    }
+
+    fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
+        let t = u.t_s;
+        if let Some(init) = self.uwb.push(0, t, u.p_world_mm) {
+            filter_event(out, t, init, u.p_world_mm);
+        }
+        self.last_uwb_t = Some(t);
+        let Some(y_u) = self.uwb.position() else {
+            return;
+        };
+        let step = self.det.step(&Obs::Uwb { t, y_u });
+        self.handle_step(t, step, out);
+        let vo_stale = self.last_vo_t.is_none_or(|tv| t - tv > self.vo_stale_s);
+        if vo_stale || !self.frames.session().aligned() {
+            if let Some(y_u) = self.uwb.position() {
+                let e = Estimate {
+                    t_s: t,
+                    p_world_mm: y_u,
+                    source: Source::Uwb,
+                    mutual_err_mm: None,
+                    var_mm2: self.uwb.position_var(),
+                };
+                self.emit(out, e);
+            }
+        }
+    }
+
+    fn push_vo(&mut self, v: &VoSample, out: &mut Outputs) {
+        let t = v.t_s;
+        let x_o = v.p_vo_mm;
+        if self.frames.is_new_session(v.reset) {
+            self.vo_speed.clear();
+        }
+        let speed = self.vo_speed.push(t, x_o);
+        let hovering = speed.is_some_and(|s| s < self.hover_speed_mm_s);
+        let y_u = self.uwb.position_at(t);
+        let near_last = match (self.det.active_stop(), self.last_stop_est, y_u) {
+            (None, Some(s), Some(y)) if (y - s).norm() <= self.gamma_mm => Some(s),
+            _ => None,
+        };
+        let bearing = self.det.current_stop().filter(|&k| k > 0).map(|k| {
+            let d = self.plan[k] - self.plan[k - 1];
+            d.y.atan2(d.x)
+        });
+        let change = self.frames.see(
+            x_o,
+            v.reset,
+            v.platform_yaw_rad,
+            near_last,
+            self.det.active_stop().is_some(),
+            bearing,
+        );
+        self.frame_change_events(t, change, out);
+        let y_o_pre = self.frames.map(x_o);
+        let step = self.det.step(&Obs::Vo {
+            t,
+            y_o: y_o_pre,
+            y_u,
+            speed,
+        });
+        self.handle_step(t, step, out);
+        let y_o = self.frames.map(x_o);
+        if self.det.active_stop().is_some() {
+            if self.inst_vo.len() < self.max_instance_vo {
+                self.inst_vo.push(InstVo {
+                    x_o,
+                    y_o,
+                    hovering,
+                    session: self.frames.session().id,
+                });
+            } else if !self.inst_vo_capped {
+                self.inst_vo_capped = true;
+                out.event(
+                    t,
+                    EventKind::Warning {
+                        message: format!(
+                            "stop instance holds {} VO samples; later ones are not kept",
+                            self.max_instance_vo
+                        ),
+                    },
+                );
+            }
+        }
+        self.last_vo_t = Some(t);
+        let Some(y_o) = y_o else {
+            return;
+        };
+        self.last_y_o = Some((t, y_o));
+        let y_u = self.uwb.position_at(t);
+        let uwb_fresh = self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s);
+        let (p, source, mutual) = match y_u {
+            None => (y_o, Source::Vo, None),
+            Some(y_u) if !uwb_fresh => {
+                // A frozen y_u is not evidence: keep the last selection, break a run.
+                self.persist_since = None;
+                if self.last_cmp_ok {
+                    (y_o, Source::Vo, None)
+                } else {
+                    (y_u, Source::Uwb, None)
+                }
+            }
+            Some(y_u) => {
+                let e = (y_o - y_u).norm();
+                let ok = e < self.beta_mm;
+                self.last_cmp_ok = ok;
+                if ok {
+                    self.persist_since = None;
+                } else {
+                    match self.divergence {
+                        Divergence::Any => self.diverged = true,
+                        Divergence::Persist => {
+                            let since = *self.persist_since.get_or_insert(t.max(self.last_end_t));
+                            if t - since >= self.persist_s {
+                                self.diverged = true;
+                            }
+                        }
+                    }
+                }
+                if ok {
+                    (y_o, Source::Vo, Some(e))
+                } else {
+                    (y_u, Source::Uwb, Some(e))
+                }
+            }
+        };
+        let var = match source {
+            Source::Uwb => self.uwb.position_var(),
+            _ => None,
+        };
+        self.emit(
+            out,
+            Estimate {
+                t_s: t,
+                p_world_mm: p,
+                source,
+                mutual_err_mm: mutual,
+                var_mm2: var,
+            },
+        );
+    }
+
+    fn frame_change_events(&mut self, t: f64, change: FrameChange, out: &mut Outputs) {
+        let s = self.frames.session();
+        match change {
+            FrameChange::Aligned => {
+                if let (Some(th), Some(tb)) = (s.theta, s.translation()) {
+                    out.event(
+                        t,
+                        EventKind::VoAligned {
+                            session: s.id,
+                            theta_rad: th,
+                            tx_mm: tb.x,
+                            ty_mm: tb.y,
+                        },
+                    );
+                }
+            }
+            FrameChange::NewSession | FrameChange::None => {}
+        }
+    }
+
+    fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
+        if let Some(end) = step.ended {
+            self.end_instance(end, out);
+        }
+        for k in step.skipped {
+            self.record_missed(k, t, "skipped: the drone hovered at a later stop", out);
+        }
+        if step.started.is_some() {
+            self.inst_vo.clear();
+            self.inst_vo_capped = false;
+        }
+    }
+
+    fn record_missed(&mut self, k: usize, t: f64, why: &str, out: &mut Outputs) {
+        out.event(
+            t,
+            EventKind::Stop {
+                index: k,
+                x_mm: None,
+                y_mm: None,
+                source: StopSource::Missed,
+                n_points: 0,
+            },
+        );
+        out.event(
+            t,
+            EventKind::Warning {
+                message: format!("stop {k} missed ({why})"),
+            },
+        );
+        self.stops.push(StopRecord {
+            index: k,
+            plan_mm: self.plan[k],
+            est_mm: None,
+            source: StopSource::Missed,
+            t_start_s: None,
+            t_end_s: None,
+            corrected: false,
+            w_mm: self.frames.w(),
+            n_points: 0,
+            k2_reached: false,
+            diverged: self.diverged,
+        });
+    }
+
+    /// Component C at the end of instance i (SPEC §7.2).
+    fn end_instance(&mut self, end: InstanceEnd, out: &mut Outputs) {
+        let t = end.t_end;
+        let s_i = self.plan[end.stop];
+        let closest = |vo: &[InstVo], target: P2, hover_only: bool| -> Option<P2> {
+            vo.iter()
+                .filter(|v| v.hovering || !hover_only)
+                .filter_map(|v| v.y_o)
+                .min_by(|a, b| (a - target).norm().total_cmp(&(b - target).norm()))
+        };
+        let mut delta = None;
+        let (est, source) = if !self.diverged {
+            match closest(&self.inst_vo, s_i, true) {
+                Some(v) => (Some(v), StopSource::Vo),
+                None => (end.estimate, end.source),
+            }
+        } else {
+            match end.estimate {
+                Some(s) => {
+                    let y_oi = closest(&self.inst_vo, s, true)
+                        .or_else(|| closest(&self.inst_vo, s, false));
+                    if let Some(y_oi) = y_oi {
+                        let d = s - y_oi;
+                        if self.correct && d.norm() >= self.beta_mm {
+                            delta = Some(d);
+                        }
+                    }
+                    (Some(s), end.source)
+                }
+                None => match closest(&self.inst_vo, s_i, true) {
+                    Some(v) => (Some(v), StopSource::Vo),
+                    None => (None, StopSource::Missed),
+                },
+            }
+        };
+        let source = if est.is_none() {
+            StopSource::Missed
+        } else {
+            source
+        };
+        if let Some(d) = delta {
+            self.frames.correct(d);
+            self.restarts += 1;
+            let w = self.frames.w();
+            out.event(
+                t,
+                EventKind::Correction {
+                    index: end.stop,
+                    dx_mm: d.x,
+                    dy_mm: d.y,
+                    wx_mm: w.x,
+                    wy_mm: w.y,
+                },
+            );
+            out.event(t, EventKind::VoRestart { index: end.stop });
+        }
+        out.event(
+            t,
+            EventKind::Stop {
+                index: end.stop,
+                x_mm: est.map(|p| p.x),
+                y_mm: est.map(|p| p.y),
+                source,
+                n_points: end.n_points,
+            },
+        );
+        if end.reason == crate::detector::EndReason::Cap {
+            out.event(
+                t,
+                EventKind::Warning {
+                    message: format!(
+                        "stop {} ended by the cap of {} points",
+                        end.stop, end.n_points
+                    ),
+                },
+            );
+        }
+        match est {
+            Some(p) => {
+                self.uwb.restart(p);
+                filter_event(out, t, Init::Stop, p);
+            }
+            None => {
+                out.event(
+                    t,
+                    EventKind::Warning {
+                        message: format!(
+                            "stop {} missed (no UWB within gamma and no hovering VO)",
+                            end.stop
+                        ),
+                    },
+                );
+                if let Some(p) = self.uwb.position() {
+                    self.uwb.restart(p);
+                    filter_event(out, t, Init::Stop, p);
+                }
+            }
+        }
+        self.stops.push(StopRecord {
+            index: end.stop,
+            plan_mm: s_i,
+            est_mm: est,
+            source,
+            t_start_s: Some(end.t_start),
+            t_end_s: Some(t),
+            corrected: delta.is_some(),
+            w_mm: self.frames.w(),
+            n_points: end.n_points,
+            k2_reached: end.k2_reached,
+            diverged: self.diverged,
+        });
+        // §7.3: a session waiting for a stop anchors on s'_i and its hovering samples.
+        let sid = self.frames.session().id;
+        let was_aligned = self.frames.session().aligned();
+        let mut hover: Vec<P2> = self
+            .inst_vo
+            .iter()
+            .filter(|v| v.hovering && v.session == sid)
+            .map(|v| v.x_o)
+            .collect();
+        self.frames.instance_ended(est, &mut hover);
+        if !was_aligned && self.frames.session().aligned() {
+            self.frame_change_events(t, FrameChange::Aligned, out);
+        }
+        self.last_stop_est = est;
+        self.diverged = false;
+        if let Some(since) = self.persist_since.as_mut() {
+            *since = since.max(t);
+        }
+        self.last_end_t = t;
+        self.inst_vo.clear();
+    }
+}
+
+impl Fuser for SelfCorrective {
+    fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        self.last_t = sample.t_s();
+        match sample {
+            Sample::Uwb(u) => self.push_uwb(u, out),
+            Sample::Vo(v) => self.push_vo(v, out),
+        }
+    }
+
+    fn finish(&mut self, out: &mut Outputs) {
+        if let Some(end) = self.det.finish(self.last_t) {
+            self.end_instance(end, out);
+        }
+        let done = self.stops.iter().map(|s| s.index + 1).max().unwrap_or(0);
+        for k in done..self.plan.len() {
+            self.record_missed(k, self.last_t, "never reached", out);
+        }
+    }
+
+    fn stops(&self) -> &[StopRecord] {
+        &self.stops
+    }
+
+    fn restarts(&self) -> usize {
+        self.restarts
+    }
+
+    fn method(&self) -> Method {
+        if self.correct {
+            Method::SelfCorrective
+        } else {
+            Method::Vo
+        }
+    }
+}
+
+/// World positions of VO samples for the baselines: the identity in world mode, the §7.3
+/// aligner (a self-corrective run that corrects nothing) in session mode (SPEC §8).
+#[derive(Clone, Debug)]
+struct VoWorld {
+    aligner: Option<Box<SelfCorrective>>,
+    scratch: Outputs,
+}
+
+impl VoWorld {
+    fn new(cfg: &Config, plan: &[P2], session: bool) -> Self {
+        Self {
+            aligner: session.then(|| Box::new(SelfCorrective::new(cfg, plan, true, false))),
+            scratch: Outputs::default(),
+        }
+    }
+
+    /// Feeds the aligner; returns the world position of a VO sample, if aligned.
+    fn see(&mut self, s: &Sample) -> Option<P2> {
+        match self.aligner.as_mut() {
+            None => match s {
+                Sample::Vo(v) => Some(v.p_vo_mm),
+                Sample::Uwb(_) => None,
+            },
+            Some(a) => {
+                a.push(s, &mut self.scratch);
+                self.scratch.clear();
+                match s {
+                    Sample::Vo(v) => a.frames().map(v.p_vo_mm),
+                    Sample::Uwb(_) => None,
+                }
+            }
+        }
+    }
+}
+
+/// The Table 1 baselines (SPEC §8): `vo`, `uwb`, `ctra-uwb`, `fusion-avg`,
+/// `fusion-direct`.
+#[derive(Clone, Debug)]
+pub struct Baseline {
+    method: Method,
+    vo_world: VoWorld,
+    single: Tracker<1>,
+    direct: Tracker<2>,
+    last_vo: Option<(f64, P2)>,
+    fusion_vo_max_age_s: f64,
+}
+
+impl Baseline {
+    /// The baseline `method` (which must not be `self-corrective` or `hybrid`).
+    pub fn new(method: Method, cfg: &Config, plan: &[P2], session: bool) -> Self {
+        Self {
+            method,
+            vo_world: VoWorld::new(cfg, plan, session),
+            single: Tracker::new(cfg),
+            direct: Tracker::new(cfg),
+            last_vo: None,
+            fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
+        }
+    }
+
+    fn row(out: &mut Outputs, t: f64, p: P2, source: Source, var: Option<f64>) {
+        out.estimate(Estimate {
+            t_s: t,
+            p_world_mm: p,
+            source,
+            mutual_err_mm: None,
+            var_mm2: var,
+        });
+    }
+}
+
+impl Fuser for Baseline {
+    fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        let world = self.vo_world.see(sample);
+        let t = sample.t_s();
+        match (self.method, sample) {
+            (Method::Vo, Sample::Vo(_)) => {
+                if let Some(p) = world {
+                    Self::row(out, t, p, Source::Vo, None);
+                }
+            }
+            (Method::Uwb, Sample::Uwb(u)) => Self::row(out, t, u.p_world_mm, Source::Uwb, None),
+            (Method::CtraUwb, Sample::Uwb(u)) => {
+                if let Some(init) = self.single.push(0, t, u.p_world_mm) {
+                    filter_event(out, t, init, u.p_world_mm);
+                }
+                if let Some(p) = self.single.position() {
+                    Self::row(out, t, p, Source::Uwb, self.single.position_var());
+                }
+            }
+            (Method::FusionAvg, Sample::Vo(_)) => {
+                if let Some(p) = world {
+                    self.last_vo = Some((t, p));
+                }
+            }
+            (Method::FusionAvg, Sample::Uwb(u)) => {
+                let x = match self.last_vo {
+                    Some((tv, p)) if t - tv <= self.fusion_vo_max_age_s => (p + u.p_world_mm) * 0.5,
+                    _ => u.p_world_mm,
+                };
+                if let Some(init) = self.single.push(0, t, x) {
+                    filter_event(out, t, init, x);
+                }
+                if let Some(p) = self.single.position() {
+                    Self::row(out, t, p, Source::Fused, self.single.position_var());
+                }
+            }
+            (Method::FusionDirect, s) => {
+                let (ch, p) = match s {
+                    Sample::Uwb(u) => (0, Some(u.p_world_mm)),
+                    Sample::Vo(_) => (1, world),
+                };
+                if let Some(p) = p {
+                    if let Some(init) = self.direct.push(ch, t, p) {
+                        filter_event(out, t, init, p);
+                    }
+                    if let Some(q) = self.direct.position() {
+                        Self::row(out, t, q, Source::Fused, self.direct.position_var());
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn finish(&mut self, _out: &mut Outputs) {}
+
+    fn stops(&self) -> &[StopRecord] {
+        &[]
+    }
+
+    fn restarts(&self) -> usize {
+        0
+    }
+
+    fn method(&self) -> Method {
+        self.method
+    }
+}
+
+/// The paper's future work (SPEC §8): a `fusion-avg` filter fed the corrected VO, used
+/// while the self-corrective mutual error is below β; the self-corrective output otherwise.
+#[derive(Clone, Debug)]
+pub struct Hybrid {
+    sc: SelfCorrective,
+    fusion: Tracker<1>,
+    beta_mm: f64,
+    fusion_vo_max_age_s: f64,
+    scratch: Outputs,
+}
+
+impl Hybrid {
+    /// The hybrid method for `plan`.
+    pub fn new(cfg: &Config, plan: &[P2], session: bool) -> Self {
+        Self {
+            sc: SelfCorrective::new(cfg, plan, session, true),
+            fusion: Tracker::new(cfg),
+            beta_mm: cfg.correction.beta_mm,
+            fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
+            scratch: Outputs::default(),
+        }
+    }
+}
+
+impl Fuser for Hybrid {
+    fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        if let Sample::Uwb(u) = sample {
+            let x = match self.sc.last_y_o() {
+                Some((tv, p)) if u.t_s - tv <= self.fusion_vo_max_age_s => (p + u.p_world_mm) * 0.5,
+                _ => u.p_world_mm,
+            };
+            self.fusion.push(0, u.t_s, x);
+        }
+        self.scratch.clear();
+        self.sc.push(sample, &mut self.scratch);
+        out.events.append(&mut self.scratch.events);
+        for e in self.scratch.estimates.drain(..) {
+            let agree = matches!(sample, Sample::Vo(_))
+                && e.mutual_err_mm.is_some_and(|m| m < self.beta_mm);
+            match self.fusion.position_at(e.t_s).filter(|_| agree) {
+                Some(p) => out.estimate(Estimate {
+                    p_world_mm: p,
+                    source: Source::Fused,
+                    var_mm2: self.fusion.position_var(),
+                    ..e
+                }),
+                None => out.estimate(e),
+            }
+        }
+    }
+
+    fn finish(&mut self, out: &mut Outputs) {
+        self.sc.finish(out);
+    }
+
+    fn stops(&self) -> &[StopRecord] {
+        self.sc.stops()
+    }
+
+    fn restarts(&self) -> usize {
+        self.sc.restarts()
+    }
+
+    fn method(&self) -> Method {
+        Method::Hybrid
+    }
+}
+
+/// Counters of the input checks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct InputStats {
+    /// Samples accepted.
+    pub accepted: u64,
+    /// Samples dropped for a non-finite value.
+    pub non_finite: u64,
+    /// Samples dropped for a timestamp before the previous one of the same sensor.
+    pub out_of_order: u64,
+}
+
+/// A method with the input checks every caller needs: a sample with a non-finite value,
+/// or with a timestamp before the previous sample of the same sensor, is dropped with a
+/// `warning` event and counted, never processed (SPEC §2, §9).
+pub struct Pipeline {
+    fuser: Box<dyn Fuser>,
+    last_uwb_t: f64,
+    last_vo_t: f64,
+    stats: InputStats,
+}
+
+impl Pipeline {
+    /// A pipeline running method `m`.
+    pub fn new(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Self {
+        Self {
+            fuser: build(m, cfg, plan, session),
+            last_uwb_t: f64::NEG_INFINITY,
+            last_vo_t: f64::NEG_INFINITY,
+            stats: InputStats::default(),
+        }
+    }
+
+    /// Checks and processes one sample; returns whether it was accepted.
+    pub fn push(&mut self, s: &Sample, out: &mut Outputs) -> bool {
+        let finite = match s {
+            Sample::Uwb(u) => u.t_s.is_finite() && u.p_world_mm.iter().all(|v| v.is_finite()),
+            Sample::Vo(v) => {
+                v.t_s.is_finite()
+                    && v.p_vo_mm.iter().all(|x| x.is_finite())
+                    && v.yaw_rad.is_none_or(f64::is_finite)
+                    && v.platform_yaw_rad.is_none_or(f64::is_finite)
+            }
+        };
+        if !finite {
+            self.stats.non_finite += 1;
+            let t = if s.t_s().is_finite() {
+                s.t_s()
+            } else {
+                self.last_uwb_t.max(self.last_vo_t).max(0.0)
+            };
+            out.event(
+                t,
+                EventKind::Warning {
+                    message: "sample with a non-finite value dropped".into(),
+                },
+            );
+            return false;
+        }
+        let last = match s {
+            Sample::Uwb(_) => &mut self.last_uwb_t,
+            Sample::Vo(_) => &mut self.last_vo_t,
+        };
+        if s.t_s() < *last {
+            self.stats.out_of_order += 1;
+            out.event(
+                s.t_s(),
+                EventKind::Warning {
+                    message: format!(
+                        "sample at {:.6} s before the previous one at {:.6} s dropped",
+                        s.t_s(),
+                        *last
+                    ),
+                },
+            );
+            return false;
+        }
+        *last = s.t_s();
+        self.stats.accepted += 1;
+        self.fuser.push(s, out);
+        true
+    }
+
+    /// Ends the data.
+    pub fn finish(&mut self, out: &mut Outputs) {
+        self.fuser.finish(out);
+    }
+
+    /// The stops resolved so far.
+    pub fn stops(&self) -> &[StopRecord] {
+        self.fuser.stops()
+    }
+
+    /// VO restarts requested.
+    pub fn restarts(&self) -> usize {
+        self.fuser.restarts()
+    }
+
+    /// The input counters.
+    pub fn stats(&self) -> InputStats {
+        self.stats
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.fuser.method()
+    }
+}

@@ -1,0 +1,406 @@
+//! The evaluation of SPEC §10: stop accuracy over the hover windows, detection error,
+//! path and truth RMSE, restarts, missed stops and how often the VO was selected.
+
+use crate::io::TruthSample;
+use crate::types::{Estimate, Source, StopRecord, StopSource, P2};
+
+/// Truth speed (mm/s) below which a motion-capture sample counts as hovering.
+pub const HOVER_SPEED_MM_S: f64 = 100.0;
+/// Minimum duration (s) of a hover window derived from truth.
+pub const MIN_HOVER_S: f64 = 1.0;
+/// A derived hover window belongs to a stop within this distance (mm).
+pub const NEAR_STOP_MM: f64 = 300.0;
+
+/// A hover window: when the drone was truly at stop `stop`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoverWindow {
+    /// 0-based plan index.
+    pub stop: usize,
+    /// Start (s).
+    pub t0: f64,
+    /// End (s).
+    pub t1: f64,
+    /// Mean truth position over the window (mm).
+    pub truth_mean: P2,
+}
+
+/// Hover windows from truth: the `stop` column where the truth has it (simulation), else
+/// runs with truth speed below 100 mm/s for at least 1 s, each assigned in plan order to
+/// the next stop within 300 mm (SPEC §10).
+pub fn hover_windows(truth: &[TruthSample], plan: &[P2]) -> Vec<HoverWindow> {
+    let mut runs: Vec<(Option<usize>, usize, usize)> = Vec::new();
+    if truth.iter().any(|s| s.stop.is_some()) {
+        let mut i = 0;
+        while i < truth.len() {
+            let Some(k) = truth[i].stop else {
+                i += 1;
+                continue;
+            };
+            let j = (i..truth.len())
+                .find(|&j| truth[j].stop != Some(k))
+                .unwrap_or(truth.len());
+            if let Ok(k) = usize::try_from(k) {
+                if k < plan.len() {
+                    runs.push((Some(k), i, j - 1));
+                }
+            }
+            i = j;
+        }
+    } else {
+        let slow = speeds(truth)
+            .map(|v| v < HOVER_SPEED_MM_S)
+            .collect::<Vec<_>>();
+        let mut i = 0;
+        while i < truth.len() {
+            if !slow[i] {
+                i += 1;
+                continue;
+            }
+            let j = (i..truth.len()).find(|&j| !slow[j]).unwrap_or(truth.len());
+            if truth[j - 1].t_s - truth[i].t_s >= MIN_HOVER_S {
+                runs.push((None, i, j - 1));
+            }
+            i = j;
+        }
+    }
+    let mut out = Vec::new();
+    let mut next = 0;
+    for (k, a, b) in runs {
+        let seg = &truth[a..=b];
+        let mean = seg.iter().fold(P2::zeros(), |m, s| m + s.p_world_mm) / seg.len() as f64;
+        let stop = match k {
+            Some(k) => Some(k),
+            None => (next..plan.len()).find(|&j| (plan[j] - mean).norm() <= NEAR_STOP_MM),
+        };
+        if let Some(stop) = stop {
+            next = stop + 1;
+            out.push(HoverWindow {
+                stop,
+                t0: truth[a].t_s,
+                t1: truth[b].t_s,
+                truth_mean: mean,
+            });
+        }
+    }
+    out
+}
+
+/// Truth speed at each sample: displacement over the samples ±0.1 s around it.
+fn speeds(truth: &[TruthSample]) -> impl Iterator<Item = f64> + '_ {
+    let n = truth.len();
+    let mut lo = 0;
+    let mut hi = 0;
+    (0..n).map(move |i| {
+        let t = truth[i].t_s;
+        while truth[lo].t_s < t - 0.1 {
+            lo += 1;
+        }
+        while hi + 1 < n && truth[hi + 1].t_s <= t + 0.1 {
+            hi += 1;
+        }
+        hi = hi.max(i);
+        let dt = truth[hi].t_s - truth[lo].t_s;
+        if dt <= 0.0 {
+            0.0
+        } else {
+            (truth[hi].p_world_mm - truth[lo].p_world_mm).norm() / dt
+        }
+    })
+}
+
+/// Truth interpolated linearly at `t`, if `t` lies within the truth's time range.
+pub fn truth_at(truth: &[TruthSample], t: f64) -> Option<P2> {
+    let first = truth.first()?;
+    let last = truth.last()?;
+    if t < first.t_s || t > last.t_s {
+        return None;
+    }
+    let j = truth.partition_point(|s| s.t_s < t);
+    if j == 0 {
+        return Some(first.p_world_mm);
+    }
+    let (a, b) = (&truth[j - 1], &truth[j.min(truth.len() - 1)]);
+    let dt = b.t_s - a.t_s;
+    if dt <= 0.0 {
+        return Some(b.p_world_mm);
+    }
+    let f = (t - a.t_s) / dt;
+    Some(a.p_world_mm + (b.p_world_mm - a.p_world_mm) * f)
+}
+
+/// Distance (mm) from `p` to the polyline through `path`.
+pub fn dist_to_path(p: P2, path: &[P2]) -> f64 {
+    match path {
+        [] => 0.0,
+        [a] => (p - a).norm(),
+        _ => path
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let ab = b - a;
+                let l2 = ab.norm_squared();
+                let f = if l2 > 0.0 {
+                    ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (p - (a + ab * f)).norm()
+            })
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// The ideal path: the plan polyline, closed back to the first stop when the truth ends
+/// nearer the first stop than the last (the testbed's loop, SPEC §11).
+pub fn ideal_path(plan: &[P2], truth: &[TruthSample]) -> Vec<P2> {
+    let mut path = plan.to_vec();
+    if let (Some(end), Some(&first), Some(&last)) = (truth.last(), plan.first(), plan.last()) {
+        if (end.p_world_mm - first).norm() < (end.p_world_mm - last).norm() {
+            path.push(first);
+        }
+    }
+    path
+}
+
+/// Metrics of one stop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopMetric {
+    /// 0-based plan index.
+    pub index: usize,
+    /// Mean instantaneous error over the hover window (mm).
+    pub stop_err_mm: Option<f64>,
+    /// Error of the window mean (mm).
+    pub stop_bias_mm: Option<f64>,
+    /// |s'_i − truth hover position| (mm), for methods with a detector.
+    pub detect_err_mm: Option<f64>,
+    /// Outputs in the window.
+    pub n: usize,
+}
+
+/// Metrics of one run (SPEC §10).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Metrics {
+    /// Per hovered stop.
+    pub per_stop: Vec<StopMetric>,
+    /// RMS distance of all outputs to the ideal path (mm).
+    pub rmse_path_mm: Option<f64>,
+    /// RMS distance of outputs to the interpolated truth (mm).
+    pub rmse_truth_mm: Option<f64>,
+    /// VO restarts requested.
+    pub restarts: usize,
+    /// Stops without an estimate.
+    pub stops_missed: usize,
+    /// Share of outputs whose source is the VO (%).
+    pub vo_selected_pct: Option<f64>,
+    /// Number of outputs.
+    pub n_outputs: usize,
+}
+
+/// Evaluates one run against truth.
+pub fn evaluate(
+    plan: &[P2],
+    truth: &[TruthSample],
+    out: &[Estimate],
+    stops: Option<&[StopRecord]>,
+    restarts: usize,
+) -> Metrics {
+    let windows = hover_windows(truth, plan);
+    let path = ideal_path(plan, truth);
+    let mut per_stop = Vec::with_capacity(windows.len());
+    for w in &windows {
+        let a = out.partition_point(|e| e.t_s < w.t0);
+        let b = out.partition_point(|e| e.t_s <= w.t1);
+        let (mut err, mut mo, mut mt, mut n) = (0.0, P2::zeros(), P2::zeros(), 0usize);
+        for e in &out[a..b.max(a)] {
+            if let Some(tr) = truth_at(truth, e.t_s) {
+                err += (e.p_world_mm - tr).norm();
+                mo += e.p_world_mm;
+                mt += tr;
+                n += 1;
+            }
+        }
+        let detect = stops
+            .and_then(|s| s.iter().find(|r| r.index == w.stop))
+            .and_then(|r| r.est_mm)
+            .map(|e| (e - w.truth_mean).norm());
+        per_stop.push(StopMetric {
+            index: w.stop,
+            stop_err_mm: (n > 0).then(|| err / n as f64),
+            stop_bias_mm: (n > 0).then(|| ((mo - mt) / n as f64).norm()),
+            detect_err_mm: detect,
+            n,
+        });
+    }
+    let rms = |it: &mut dyn Iterator<Item = f64>| {
+        let (mut s, mut n) = (0.0, 0usize);
+        for d in it {
+            s += d * d;
+            n += 1;
+        }
+        (n > 0).then(|| (s / n as f64).sqrt())
+    };
+    let rmse_path_mm = rms(&mut out.iter().map(|e| dist_to_path(e.p_world_mm, &path)));
+    let rmse_truth_mm = rms(&mut out
+        .iter()
+        .filter_map(|e| truth_at(truth, e.t_s).map(|tr| (e.p_world_mm - tr).norm())));
+    let vo = out.iter().filter(|e| e.source == Source::Vo).count();
+    Metrics {
+        per_stop,
+        rmse_path_mm,
+        rmse_truth_mm,
+        restarts,
+        stops_missed: stops.map_or(0, |s| {
+            s.iter().filter(|r| r.source == StopSource::Missed).count()
+        }),
+        vo_selected_pct: (!out.is_empty()).then(|| 100.0 * vo as f64 / out.len() as f64),
+        n_outputs: out.len(),
+    }
+}
+
+/// Mean and sample standard deviation; `None` when empty (sd 0 for one value).
+pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
+    if v.is_empty() {
+        return None;
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    Some((m, sd))
+}
+
+/// The table row over several runs: stop statistics over all stops of all runs, the
+/// other figures averaged over runs (SPEC §10, the paper's Table 1).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Summary {
+    /// Mean stop error (mm).
+    pub stop_err_mean_mm: Option<f64>,
+    /// Standard deviation of the stop error (mm).
+    pub stop_err_sd_mm: Option<f64>,
+    /// Mean stop bias (mm).
+    pub stop_bias_mm: Option<f64>,
+    /// Mean detection error (mm).
+    pub detect_err_mean_mm: Option<f64>,
+    /// Mean path RMSE (mm).
+    pub rmse_path_mm: Option<f64>,
+    /// Mean truth RMSE (mm).
+    pub rmse_truth_mm: Option<f64>,
+    /// Mean restarts per run.
+    pub restarts: f64,
+    /// Mean missed stops per run.
+    pub stops_missed: f64,
+    /// Mean VO-selected share (%).
+    pub vo_selected_pct: Option<f64>,
+}
+
+/// Summarises runs.
+pub fn summarize(runs: &[Metrics]) -> Summary {
+    let all = |f: fn(&StopMetric) -> Option<f64>| -> Vec<f64> {
+        runs.iter()
+            .flat_map(|m| m.per_stop.iter().filter_map(f))
+            .collect()
+    };
+    let per_run = |f: fn(&Metrics) -> Option<f64>| {
+        mean_sd(&runs.iter().filter_map(f).collect::<Vec<_>>()).map(|x| x.0)
+    };
+    let err = mean_sd(&all(|s| s.stop_err_mm));
+    let n = runs.len().max(1) as f64;
+    Summary {
+        stop_err_mean_mm: err.map(|x| x.0),
+        stop_err_sd_mm: err.map(|x| x.1),
+        stop_bias_mm: mean_sd(&all(|s| s.stop_bias_mm)).map(|x| x.0),
+        detect_err_mean_mm: mean_sd(&all(|s| s.detect_err_mm)).map(|x| x.0),
+        rmse_path_mm: per_run(|m| m.rmse_path_mm),
+        rmse_truth_mm: per_run(|m| m.rmse_truth_mm),
+        restarts: runs.iter().map(|m| m.restarts as f64).sum::<f64>() / n,
+        stops_missed: runs.iter().map(|m| m.stops_missed as f64).sum::<f64>() / n,
+        vo_selected_pct: per_run(|m| m.vo_selected_pct),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::p2;
+
+    fn ts(t: f64, x: f64, y: f64, stop: Option<i64>) -> TruthSample {
+        TruthSample {
+            t_s: t,
+            p_world_mm: p2(x, y),
+            stop,
+        }
+    }
+
+    #[test]
+    fn windows_from_speed_and_from_column() {
+        let plan = vec![p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let mut truth = vec![];
+        let mut t = 0.0;
+        for _ in 0..200 {
+            truth.push(ts(t, 0.0, 0.0, None));
+            t += 0.01;
+        }
+        for k in 0..100 {
+            truth.push(ts(t, 10.0 * k as f64, 0.0, None));
+            t += 0.01;
+        }
+        for _ in 0..200 {
+            truth.push(ts(t, 1000.0, 0.0, None));
+            t += 0.01;
+        }
+        let w = hover_windows(&truth, &plan);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert_eq!(w[1].stop, 1);
+        assert!((w[1].truth_mean - p2(1000.0, 0.0)).norm() < 30.0);
+        let tagged: Vec<_> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, s)| TruthSample {
+                stop: (i >= 300).then_some(1),
+                ..*s
+            })
+            .collect();
+        let w = hover_windows(&tagged, &plan);
+        assert_eq!(w.len(), 1);
+        assert_eq!(w[0].stop, 1);
+    }
+
+    #[test]
+    fn path_distance_and_interpolation() {
+        let path = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
+        assert!((dist_to_path(p2(500.0, 30.0), &path) - 30.0).abs() < 1e-9);
+        assert!((dist_to_path(p2(1100.0, 500.0), &path) - 100.0).abs() < 1e-9);
+        let truth = [ts(0.0, 0.0, 0.0, None), ts(1.0, 100.0, 0.0, None)];
+        assert_eq!(truth_at(&truth, 0.25), Some(p2(25.0, 0.0)));
+        assert_eq!(truth_at(&truth, 2.0), None);
+    }
+
+    #[test]
+    fn evaluate_a_constant_offset() {
+        let plan = vec![p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let truth: Vec<_> = (0..300)
+            .map(|k| ts(k as f64 * 0.01, 0.0, 0.0, Some(0)))
+            .collect();
+        let out: Vec<_> = (0..300)
+            .map(|k| Estimate {
+                t_s: k as f64 * 0.01,
+                p_world_mm: p2(3.0, 4.0),
+                source: if k % 2 == 0 { Source::Vo } else { Source::Uwb },
+                mutual_err_mm: None,
+                var_mm2: None,
+            })
+            .collect();
+        let m = evaluate(&plan, &truth, &out, None, 2);
+        assert_eq!(m.per_stop.len(), 1);
+        assert!((m.per_stop[0].stop_err_mm.expect("err") - 5.0).abs() < 1e-9);
+        assert!((m.rmse_truth_mm.expect("rmse") - 5.0).abs() < 1e-9);
+        assert!((m.rmse_path_mm.expect("path") - 4.0).abs() < 1e-9);
+        assert_eq!(m.vo_selected_pct, Some(50.0));
+        let s = summarize(&[m.clone(), m]);
+        assert_eq!(s.restarts, 2.0);
+        assert!((s.stop_err_sd_mm.expect("sd")).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,274 @@
+//! Samples in, estimates and events out: the vocabulary shared by every method (SPEC §3).
+
+use serde::Serialize;
+
+/// A planar point or vector in mm.
+pub type P2 = nalgebra::Vector2<f64>;
+
+/// Builds a [`P2`].
+pub fn p2(x: f64, y: f64) -> P2 {
+    P2::new(x, y)
+}
+
+/// One UWB position fix in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UwbSample {
+    /// Timestamp (s).
+    pub t_s: f64,
+    /// Position (mm), world frame.
+    pub p_world_mm: P2,
+    /// Height (mm), passed through, never fused.
+    pub z_mm: Option<f64>,
+    /// Quality figure from the tag or the multilateration.
+    pub quality: Option<f64>,
+}
+
+/// One visual-odometry pose in the VO's own frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoSample {
+    /// Timestamp (s).
+    pub t_s: f64,
+    /// Position (mm), VO frame.
+    pub p_vo_mm: P2,
+    /// Height (mm).
+    pub z_mm: Option<f64>,
+    /// Yaw (rad) as the VO reports it, in its own frame.
+    pub yaw_rad: Option<f64>,
+    /// Platform yaw (rad) in the world frame (e.g. from the autopilot), when logged; gives
+    /// a new session's rotation at once (SPEC §7.3).
+    pub platform_yaw_rad: Option<f64>,
+    /// Boot/reset counter; a change is a new VO session (SPEC §7.3).
+    pub reset: Option<i64>,
+    /// Tracker confidence 0..3.
+    pub confidence: Option<f64>,
+}
+
+/// A sample of either sensor, as merged in timestamp order (SPEC §2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sample {
+    /// A UWB fix.
+    Uwb(UwbSample),
+    /// A VO pose.
+    Vo(VoSample),
+}
+
+impl Sample {
+    /// The timestamp (s).
+    pub fn t_s(&self) -> f64 {
+        match self {
+            Sample::Uwb(u) => u.t_s,
+            Sample::Vo(v) => v.t_s,
+        }
+    }
+}
+
+/// Where an output row comes from (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Source {
+    /// Corrected visual odometry.
+    Vo,
+    /// UWB (raw or filtered).
+    Uwb,
+    /// A Kalman fusion of both.
+    Fused,
+}
+
+impl Source {
+    /// The name written in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Vo => "vo",
+            Source::Uwb => "uwb",
+            Source::Fused => "fused",
+        }
+    }
+}
+
+/// One output row (SPEC §3 fused output).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Timestamp (s).
+    pub t_s: f64,
+    /// Position (mm), world frame.
+    pub p_world_mm: P2,
+    /// Which sensor the row comes from.
+    pub source: Source,
+    /// Mutual error |y_o − y_u| (mm) where it was evaluated.
+    pub mutual_err_mm: Option<f64>,
+    /// Position variance (mm²) of the active source, for consumers such as MAVLink.
+    pub var_mm2: Option<f64>,
+}
+
+/// How a stop estimate was obtained (SPEC §3, §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StopSource {
+    /// The hovering VO sample closest to the stop (VO and UWB agreed).
+    Vo,
+    /// Algorithm 1 ended by K2 or the |L| cap.
+    Cluster,
+    /// Algorithm 1 ended otherwise; the densest point.
+    Density,
+    /// No estimate.
+    Missed,
+}
+
+impl StopSource {
+    /// The name written in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopSource::Vo => "vo",
+            StopSource::Cluster => "cluster",
+            StopSource::Density => "density",
+            StopSource::Missed => "missed",
+        }
+    }
+}
+
+/// One row of the stops output (SPEC §3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopRecord {
+    /// 0-based position in the plan.
+    pub index: usize,
+    /// Planned position (mm).
+    pub plan_mm: P2,
+    /// The estimate s'_i, if any.
+    pub est_mm: Option<P2>,
+    /// How the estimate was obtained.
+    pub source: StopSource,
+    /// Start of the detector instance (s), if one started.
+    pub t_start_s: Option<f64>,
+    /// End of the detector instance (s), if one started.
+    pub t_end_s: Option<f64>,
+    /// Whether a correction was applied at this stop.
+    pub corrected: bool,
+    /// Cumulative correction after this stop (mm).
+    pub w_mm: P2,
+    /// |L| when the instance ended.
+    pub n_points: usize,
+    /// Whether K2 (or the |L| cap) ended the instance.
+    pub k2_reached: bool,
+    /// Whether the divergence flag was set for this stop.
+    pub diverged: bool,
+}
+
+/// What happened, beside the estimates (SPEC §3 events).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum EventKind {
+    /// A stop was resolved (found, taken from VO, or missed).
+    Stop {
+        /// 0-based plan index.
+        index: usize,
+        /// Estimate x (mm), absent when missed.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        x_mm: Option<f64>,
+        /// Estimate y (mm), absent when missed.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        y_mm: Option<f64>,
+        /// How it was obtained.
+        source: StopSource,
+        /// Number of filtered UWB points the instance held.
+        n_points: usize,
+    },
+    /// A correction vector was added to w (SPEC §7.2).
+    Correction {
+        /// 0-based plan index.
+        index: usize,
+        /// The increment (mm).
+        dx_mm: f64,
+        /// The increment (mm).
+        dy_mm: f64,
+        /// Cumulative w after it (mm).
+        wx_mm: f64,
+        /// Cumulative w after it (mm).
+        wy_mm: f64,
+    },
+    /// The VO should be rebooted (SPEC §7.2).
+    VoRestart {
+        /// 0-based plan index of the stop that asked for it.
+        index: usize,
+    },
+    /// The output source changed (VO selected / Kalman selected).
+    Mode {
+        /// The new source.
+        source: Source,
+    },
+    /// The UWB filter was (re-)initialised or restarted.
+    FilterRestart {
+        /// Why.
+        reason: &'static str,
+        /// Position it restarted at (mm).
+        x_mm: f64,
+        /// Position it restarted at (mm).
+        y_mm: f64,
+    },
+    /// A VO session was aligned to the world (SPEC §7.3).
+    VoAligned {
+        /// The session's reset counter value.
+        session: i64,
+        /// Rotation θ_b (rad).
+        theta_rad: f64,
+        /// Translation t_b (mm).
+        tx_mm: f64,
+        /// Translation t_b (mm).
+        ty_mm: f64,
+    },
+    /// Something a user should know: a missed stop, dropped data, a capped buffer.
+    Warning {
+        /// What happened.
+        message: String,
+    },
+}
+
+/// An event at a time.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Event {
+    /// Timestamp (s).
+    pub t_s: f64,
+    /// What happened.
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// Where a method writes its outputs. The caller owns it and drains it as it likes, so a
+/// step allocates nothing once the buffers have grown.
+#[derive(Clone, Debug, Default)]
+pub struct Outputs {
+    /// Estimates in order.
+    pub estimates: Vec<Estimate>,
+    /// Events in order.
+    pub events: Vec<Event>,
+}
+
+impl Outputs {
+    /// Empties both buffers, keeping their capacity.
+    pub fn clear(&mut self) {
+        self.estimates.clear();
+        self.events.clear();
+    }
+
+    /// Appends an estimate; a non-finite one becomes a warning instead (no NaN ever
+    /// leaves the core, SPEC §9).
+    pub fn estimate(&mut self, e: Estimate) {
+        let finite = e.t_s.is_finite()
+            && e.p_world_mm.iter().all(|v| v.is_finite())
+            && e.mutual_err_mm.is_none_or(f64::is_finite);
+        if finite {
+            self.estimates.push(e);
+        } else {
+            self.events.push(Event {
+                t_s: if e.t_s.is_finite() { e.t_s } else { 0.0 },
+                kind: EventKind::Warning {
+                    message: "non-finite estimate dropped".into(),
+                },
+            });
+        }
+    }
+
+    /// Appends an event.
+    pub fn event(&mut self, t_s: f64, kind: EventKind) {
+        self.events.push(Event { t_s, kind });
+    }
+}
