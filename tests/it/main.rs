@@ -1,1 +1,10 @@
-fn main() {}
+//! Integration tests of the `scfuse` binary: real processes, real files.
+// Tests and benchmarks may panic on a broken fixture.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+#[path = "../../crates/core/tests/it/flight.rs"]
+mod flight;
+
+mod bad_input;
+mod cli;
+mod util;

@@ -322,9 +322,9 @@ pub struct Config {
 }
 
 impl Config {
-    /// Parses TOML text, rejecting unknown keys, and validates it. `origin` names the
+    /// Parses TOML `text`, rejecting unknown keys, and validates it. `origin` names the
     /// source in errors.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self, Error> {
+    pub fn from_toml(origin: &str, text: &str) -> Result<Self, Error> {
         let cfg: Config = toml::from_str(text).map_err(|e| {
             let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
             Error::Config {
@@ -458,7 +458,7 @@ mod tests {
     #[test]
     fn defaults_round_trip_through_toml() {
         let text = Config::defaults_toml();
-        let cfg = Config::from_toml(&text, "defaults").expect("defaults parse");
+        let cfg = Config::from_toml("defaults", &text).expect("defaults parse");
         assert_eq!(cfg, Config::default());
         assert!(text.contains("alpha_mm = 10.0"), "{text}");
     }
@@ -466,7 +466,7 @@ mod tests {
     #[test]
     fn unknown_keys_are_rejected_with_position() {
         let err =
-            Config::from_toml("[detector]\nalpha_mm = 5.0\nbogus = 1\n", "c.toml").unwrap_err();
+            Config::from_toml("c.toml", "[detector]\nalpha_mm = 5.0\nbogus = 1\n").unwrap_err();
         let msg = err.to_string();
         assert!(msg.starts_with("c.toml:3:1:"), "{msg}");
         assert!(msg.contains("bogus"), "{msg}");
@@ -481,7 +481,7 @@ mod tests {
             ("[detector]\nk1 = 600\n", "k2"),
             ("[ekf]\nrate_scale = 0.0\n", "rate_scale"),
         ] {
-            let msg = Config::from_toml(text, "c.toml").unwrap_err().to_string();
+            let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();
             assert!(msg.contains(what), "{text}: {msg}");
         }
     }
@@ -489,7 +489,7 @@ mod tests {
     #[test]
     fn partial_files_keep_defaults() {
         let cfg =
-            Config::from_toml("method = \"vo\"\n[correction]\nbeta_mm = 60.0\n", "c").expect("ok");
+            Config::from_toml("c", "method = \"vo\"\n[correction]\nbeta_mm = 60.0\n").expect("ok");
         assert_eq!(cfg.method, Method::Vo);
         assert_eq!(cfg.correction.beta_mm, 60.0);
         assert_eq!(cfg.detector, DetectorConfig::default());

@@ -59,14 +59,12 @@ impl Error {
 pub fn quote(s: &str) -> String {
     let mut out = String::with_capacity(s.len().min(48) + 2);
     out.push('"');
-    let mut n = 0;
-    for c in s.chars() {
+    for (n, c) in s.chars().enumerate() {
         if n == 40 {
             out.push('…');
             break;
         }
         out.extend(c.escape_default());
-        n += 1;
     }
     out.push('"');
     out

@@ -1,0 +1,29 @@
+//! `scfuse config`: the configuration file.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use scfuse_core::Config;
+
+#[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["defaults", "check"])))]
+pub struct Args {
+    /// Print every parameter with its default (the paper's values), as TOML.
+    #[arg(long)]
+    defaults: bool,
+    /// Check a configuration file and print it with every default filled in.
+    #[arg(long, value_name = "FILE")]
+    check: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let text = match a.check {
+        Some(p) => {
+            let cfg = crate::files::config(Some(&p))?;
+            toml::to_string_pretty(&cfg)?
+        }
+        None => Config::defaults_toml(),
+    };
+    print!("{text}");
+    Ok(())
+}

@@ -1,0 +1,88 @@
+//! `scfuse fuse`: replay logs through one method (SPEC §13).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use scfuse_core::{io, run, Method};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Flight plan: stopping points in flight order.
+    #[arg(long)]
+    plan: PathBuf,
+    /// UWB log (SPEC §3).
+    #[arg(long)]
+    uwb: PathBuf,
+    /// VO log (SPEC §3).
+    #[arg(long)]
+    vo: PathBuf,
+    /// Method: self-corrective, hybrid, fusion-avg, fusion-direct, vo, uwb, ctra-uwb.
+    #[arg(long, value_parser = parse_method)]
+    method: Option<Method>,
+    /// Configuration file (TOML; `scfuse config --defaults` prints one).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Mutual error threshold β (mm); overrides the configuration.
+    #[arg(long)]
+    beta_mm: Option<f64>,
+    /// Fused output CSV (`-` for standard output).
+    #[arg(long, default_value = "-")]
+    out: PathBuf,
+    /// Stops output CSV.
+    #[arg(long)]
+    stops: Option<PathBuf>,
+    /// Events output (NDJSON).
+    #[arg(long)]
+    events: Option<PathBuf>,
+}
+
+pub fn parse_method(s: &str) -> Result<Method, String> {
+    Method::from_name(s).ok_or_else(|| {
+        let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
+        format!("unknown method {s:?}; expected one of {}", names.join(", "))
+    })
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let mut cfg = crate::files::config(a.config.as_deref())?;
+    if let Some(m) = a.method {
+        cfg.method = m;
+    }
+    if let Some(b) = a.beta_mm {
+        cfg.correction.beta_mm = b;
+    }
+    if let Err(msg) = cfg.validate() {
+        bail!("{msg}");
+    }
+    let plan: Vec<_> = crate::files::plan(&a.plan)?
+        .iter()
+        .map(|s| s.p_mm)
+        .collect();
+    let uwb = crate::files::uwb(&a.uwb)?;
+    let vo = crate::files::vo(&a.vo)?;
+    let out = run::replay(cfg.method, &cfg, &plan, &uwb, &vo);
+    crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
+    if let Some(p) = &a.stops {
+        if !cfg.method.has_detector() {
+            eprintln!(
+                "scfuse: note: {} has no stop detector; {} holds the header only",
+                cfg.method,
+                p.display()
+            );
+        }
+        crate::files::write(p, &io::write_stops(&out.stops))?;
+    }
+    if let Some(p) = &a.events {
+        crate::files::write(p, &io::write_events(&out.events))?;
+    }
+    let st = out.stats;
+    if st.out_of_order + st.non_finite > 0 {
+        eprintln!(
+            "scfuse: warning: {} samples dropped ({} out of order, {} non-finite); see the warning events",
+            st.out_of_order + st.non_finite,
+            st.out_of_order,
+            st.non_finite
+        );
+    }
+    Ok(())
+}

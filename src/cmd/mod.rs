@@ -1,0 +1,34 @@
+//! The subcommands (SPEC §13).
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+mod config;
+mod eval;
+mod fuse;
+
+/// Self-corrective UWB + visual-odometry fusion for indoor drones.
+#[derive(Parser, Debug)]
+#[command(name = "scfuse", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Replay UWB and VO logs through one method.
+    Fuse(fuse::Args),
+    /// Evaluate a fused output against truth (SPEC §10 metrics).
+    Eval(eval::Args),
+    /// Print or check the configuration.
+    Config(config::Args),
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Fuse(a) => fuse::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Config(a) => config::run(a),
+    }
+}

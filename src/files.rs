@@ -1,0 +1,65 @@
+//! Reading and writing files for the commands: every error names the path.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use scfuse_core::io::{self, PlanStop, TruthSample, VoLog};
+use scfuse_core::{Config, UwbSample};
+
+/// Reads a file as UTF-8 text (`-` is standard input).
+pub fn read_text(path: &Path) -> Result<String> {
+    let name = path.display().to_string();
+    let bytes = if name == "-" {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
+            .context("reading standard input")?;
+        b
+    } else {
+        std::fs::read(path).with_context(|| format!("{name}: cannot read"))?
+    };
+    Ok(scfuse_core::csv::utf8(&name, &bytes)?.to_string())
+}
+
+fn named<T>(path: &Path, f: impl FnOnce(&str, &str) -> Result<T, scfuse_core::Error>) -> Result<T> {
+    let text = read_text(path)?;
+    Ok(f(&path.display().to_string(), &text)?)
+}
+
+pub fn plan(path: &Path) -> Result<Vec<PlanStop>> {
+    named(path, io::read_plan)
+}
+
+pub fn uwb(path: &Path) -> Result<Vec<UwbSample>> {
+    named(path, io::read_uwb)
+}
+
+pub fn vo(path: &Path) -> Result<VoLog> {
+    named(path, io::read_vo)
+}
+
+pub fn truth(path: &Path) -> Result<Vec<TruthSample>> {
+    named(path, io::read_truth)
+}
+
+pub fn config(path: Option<&Path>) -> Result<Config> {
+    match path {
+        None => Ok(Config::default()),
+        Some(p) => named(p, Config::from_toml),
+    }
+}
+
+/// Writes `text` to `path` (`-` is standard output), creating parent folders.
+pub fn write(path: &Path, text: &str) -> Result<()> {
+    if path.as_os_str() == "-" {
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes())
+            .context("writing standard output")?;
+        return out.flush().context("writing standard output");
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+}

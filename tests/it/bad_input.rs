@@ -1,0 +1,218 @@
+//! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
+
+use crate::util::{scfuse, stderr, Scratch};
+
+const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
+const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
+const VO: &str = "t_s,x_mm,y_mm\n0.000,0,0\n0.005,0,0\n";
+
+fn fuse_with(
+    plan: &str,
+    uwb: &str,
+    vo: &str,
+    config: Option<&str>,
+) -> (Option<i32>, String, Scratch) {
+    let d = Scratch::new(&format!(
+        "bad-{:x}",
+        fxhash(plan, uwb, vo, config.unwrap_or(""))
+    ));
+    let (p, u, v) = (
+        d.write("plan.csv", plan),
+        d.write("uwb.csv", uwb),
+        d.write("vo.csv", vo),
+    );
+    let mut args = vec!["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", "-"];
+    let c;
+    if let Some(text) = config {
+        c = d.write("c.toml", text);
+        args.extend(["--config", &c]);
+    }
+    let o = scfuse(&args);
+    (o.status.code(), stderr(&o), d)
+}
+
+fn fxhash(a: &str, b: &str, c: &str, e: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (a, b, c, e).hash(&mut h);
+    h.finish()
+}
+
+fn expect_error(
+    case: (Option<i32>, String, Scratch),
+    file: &str,
+    line: usize,
+    col: usize,
+    what: &str,
+) {
+    let (code, err, d) = case;
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let loc = format!("{}:{line}:{col}: ", d.s(file));
+    assert!(err.contains(&loc), "expected {loc} in {err}");
+    assert!(err.contains(what), "expected {what:?} in {err}");
+}
+
+#[test]
+fn non_finite_numbers() {
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm,y_mm\n0,0,0\n0.04,nan,1\n", VO, None),
+        "uwb.csv",
+        3,
+        6,
+        "finite number",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, "t_s,x_mm,y_mm\n0,0,0\n0.005,1,inf\n", None),
+        "vo.csv",
+        3,
+        9,
+        "finite number",
+    );
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm,y_mm\n0,0,0\n0.04,1e999,1\n", VO, None),
+        "uwb.csv",
+        3,
+        6,
+        "finite number",
+    );
+}
+
+#[test]
+fn backwards_timestamp() {
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm,y_mm\n1,0,0\n0.5,1,1\n", VO, None),
+        "uwb.csv",
+        3,
+        1,
+        "non-decreasing",
+    );
+}
+
+#[test]
+fn missing_column() {
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm\n0,0\n", VO, None),
+        "uwb.csv",
+        1,
+        1,
+        "y_mm, y_cm or y_m",
+    );
+}
+
+#[test]
+fn empty_files_and_no_rows() {
+    expect_error(fuse_with(PLAN, "", VO, None), "uwb.csv", 1, 1, "empty file");
+    expect_error(
+        fuse_with(PLAN, UWB, "# only a comment\nt_s,x_mm,y_mm\n", None),
+        "vo.csv",
+        3,
+        1,
+        "data rows",
+    );
+}
+
+#[test]
+fn bad_plans() {
+    expect_error(fuse_with("", UWB, VO, None), "plan.csv", 1, 1, "empty file");
+    expect_error(
+        fuse_with("x_mm,y_mm\n0,0\n", UWB, VO, None),
+        "plan.csv",
+        2,
+        1,
+        "at least two",
+    );
+    expect_error(
+        fuse_with("x_mm,y_mm\n0,0\n1,zz\n", UWB, VO, None),
+        "plan.csv",
+        3,
+        3,
+        "finite number",
+    );
+}
+
+#[test]
+fn bad_config() {
+    expect_error(
+        fuse_with(PLAN, UWB, VO, Some("[detector]\nbogus = 3\n")),
+        "c.toml",
+        2,
+        1,
+        "bogus",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, VO, Some("[detector]\nalpha_mm = -5.0\n")),
+        "c.toml",
+        0,
+        0,
+        "alpha_mm",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, VO, Some("[detector]\nk1 = 600\nk2 = 500\n")),
+        "c.toml",
+        0,
+        0,
+        "k2",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, VO, Some("[correction]\nbeta_mm = 0.0\n")),
+        "c.toml",
+        0,
+        0,
+        "beta_mm",
+    );
+}
+
+#[test]
+fn missing_file_and_wrong_fields() {
+    let d = Scratch::new("missing");
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("nope.csv"),
+        "--uwb",
+        "u",
+        "--vo",
+        "v",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nope.csv"));
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm,y_mm\n0,0,0,9\n", VO, None),
+        "uwb.csv",
+        2,
+        7,
+        "fields",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, "t_s,x_mm,y_mm,reset\n0,0,0,x\n", None),
+        "vo.csv",
+        2,
+        7,
+        "integer",
+    );
+}
+
+#[test]
+fn beta_override_is_validated() {
+    let d = Scratch::new("beta");
+    let (p, u, v) = (
+        d.write("plan.csv", PLAN),
+        d.write("uwb.csv", UWB),
+        d.write("vo.csv", VO),
+    );
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &p,
+        "--uwb",
+        &u,
+        "--vo",
+        &v,
+        "--beta-mm",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("beta_mm"), "{}", stderr(&o));
+}

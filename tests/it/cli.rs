@@ -1,0 +1,210 @@
+//! `scfuse fuse`, `eval` and `config` on logs written by the test.
+
+use crate::flight::FlightSpec;
+use crate::util::{scfuse, stderr, stdout, write_flight, Scratch};
+use scfuse_core::{io, Method};
+
+#[test]
+fn fuse_every_method_writes_spec_files() {
+    let d = Scratch::new("fuse");
+    let f = write_flight(
+        &d.0,
+        &FlightSpec {
+            vo_scale: vec![(4, 0.6)],
+            ..FlightSpec::default()
+        },
+    );
+    for m in Method::ALL {
+        let name = m.name();
+        let o = scfuse(&[
+            "fuse",
+            "--plan",
+            &d.s("plan.csv"),
+            "--uwb",
+            &d.s("uwb.csv"),
+            "--vo",
+            &d.s("vo.csv"),
+            "--method",
+            name,
+            "--out",
+            &d.s(&format!("{name}.csv")),
+            "--stops",
+            &d.s(&format!("{name}-stops.csv")),
+            "--events",
+            &d.s(&format!("{name}.ndjson")),
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let fused = d.read(&format!("{name}.csv"));
+        assert!(fused.starts_with("t_s,x_mm,y_mm,source,mutual_err_mm\n"));
+        assert!(!fused.contains("NaN") && !fused.contains("inf"), "{name}");
+        let rows = io::read_fused("f", &fused).expect("parses back");
+        let (nu, nv) = (f.uwb.len(), f.vo.samples.len());
+        let expected = match m {
+            Method::Vo => nv,
+            Method::Uwb | Method::CtraUwb | Method::FusionAvg => nu,
+            Method::FusionDirect => nu + nv,
+            Method::SelfCorrective | Method::Hybrid => nv + 1,
+        };
+        assert_eq!(rows.len(), expected, "{name}");
+        // Six decimals for time, three for lengths.
+        let first = fused.lines().nth(1).expect("row");
+        let fields: Vec<_> = first.split(',').collect();
+        assert_eq!(
+            fields[0].split('.').nth(1).map(str::len),
+            Some(6),
+            "{first}"
+        );
+        assert_eq!(
+            fields[1].split('.').nth(1).map(str::len),
+            Some(3),
+            "{first}"
+        );
+        let sources: std::collections::BTreeSet<_> = rows.iter().map(|r| r.source.name()).collect();
+        let allowed: &[&str] = match m {
+            Method::Vo => &["vo"],
+            Method::Uwb | Method::CtraUwb => &["uwb"],
+            Method::FusionAvg | Method::FusionDirect => &["fused"],
+            Method::SelfCorrective => &["vo", "uwb"],
+            Method::Hybrid => &["vo", "uwb", "fused"],
+        };
+        assert!(
+            sources.iter().all(|s| allowed.contains(s)),
+            "{name}: {sources:?}"
+        );
+        let stops = d.read(&format!("{name}-stops.csv"));
+        assert!(stops.starts_with("index,plan_x_mm,plan_y_mm,est_x_mm,est_y_mm,source,t_start_s,t_end_s,corrected,wx_mm,wy_mm"));
+        let st = io::read_stops("s", &stops);
+        if m.has_detector() {
+            assert_eq!(st.expect("rows").len(), 16, "{name}");
+        } else {
+            assert!(st.is_err(), "header only for {name}");
+            assert!(stderr(&o).contains("no stop detector"));
+        }
+        let events = d.read(&format!("{name}.ndjson"));
+        for line in events.lines() {
+            let v: serde_json::Value = serde_json::from_str(line).expect("json line");
+            assert!(v["t_s"].is_f64(), "{line}");
+            let e = v["event"].as_str().expect("event");
+            assert!(
+                [
+                    "stop",
+                    "correction",
+                    "vo_restart",
+                    "mode",
+                    "filter_restart",
+                    "warning",
+                    "vo_aligned"
+                ]
+                .contains(&e),
+                "{line}"
+            );
+        }
+        if m == Method::SelfCorrective {
+            assert!(events.contains("\"event\":\"correction\""));
+            assert!(events.contains("\"event\":\"vo_restart\""));
+            assert_eq!(events.matches("\"event\":\"stop\"").count(), 16);
+        }
+    }
+}
+
+#[test]
+fn eval_prints_the_metrics() {
+    let d = Scratch::new("eval");
+    write_flight(
+        &d.0,
+        &FlightSpec {
+            vo_scale: vec![(4, 0.6)],
+            ..FlightSpec::default()
+        },
+    );
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("plan.csv"),
+        "--uwb",
+        &d.s("uwb.csv"),
+        "--vo",
+        &d.s("vo.csv"),
+        "--out",
+        &d.s("fused.csv"),
+        "--stops",
+        &d.s("stops.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = scfuse(&[
+        "eval",
+        "--plan",
+        &d.s("plan.csv"),
+        "--truth",
+        &d.s("truth.csv"),
+        &d.s("fused.csv"),
+        "--stops",
+        &d.s("stops.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for key in [
+        "stop_err_mean_mm",
+        "stop_err_sd_mm",
+        "stop_bias_mm",
+        "detect_err_mean_mm",
+        "rmse_path_mm",
+        "rmse_truth_mm",
+        "restarts",
+        "stops_missed",
+        "vo_selected_pct",
+    ] {
+        assert!(text.contains(&format!("| {key} |")), "{key} in {text}");
+    }
+    let value = |key: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("| {key} |")))
+            .expect("line");
+        line.split('|')
+            .nth(2)
+            .expect("value")
+            .trim()
+            .parse()
+            .expect("number")
+    };
+    assert_eq!(value("stops_missed"), 0.0);
+    assert!(value("restarts") >= 1.0);
+    assert!(value("stop_err_mean_mm") < 40.0, "{text}");
+    assert!(text.matches("\n| ").count() >= 16);
+}
+
+#[test]
+fn config_defaults_print_and_check() {
+    let o = scfuse(&["config", "--defaults"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    for key in [
+        "beta_mm = 30.0",
+        "gamma_mm = 100.0",
+        "alpha_mm = 10.0",
+        "k1 = 100",
+        "k2 = 500",
+        "model = \"ctra\"",
+        "noise_order = \"paper\"",
+        "rate_scale = 1.0",
+    ] {
+        assert!(text.contains(key), "{key} in {text}");
+    }
+    let d = Scratch::new("config");
+    let p = d.write("c.toml", &text);
+    let o = scfuse(&["config", "--check", &p]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), text);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let o = scfuse(&["fuse", "--plan"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = scfuse(&[
+        "fuse", "--plan", "p", "--uwb", "u", "--vo", "v", "--method", "kalman",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("self-corrective"));
+}

@@ -1,0 +1,69 @@
+//! Shared helpers: run the binary, make a scratch folder, write a synthetic flight.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use scfuse_core::io;
+
+pub fn scfuse(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .args(args)
+        .output()
+        .expect("run scfuse")
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    pub fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("scfuse-it-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        Scratch(dir)
+    }
+    pub fn path(&self, f: &str) -> PathBuf {
+        self.0.join(f)
+    }
+    pub fn s(&self, f: &str) -> String {
+        self.path(f).display().to_string()
+    }
+    pub fn write(&self, f: &str, text: &str) -> String {
+        std::fs::write(self.path(f), text).expect("write");
+        self.s(f)
+    }
+    pub fn read(&self, f: &str) -> String {
+        std::fs::read_to_string(self.path(f)).unwrap_or_else(|e| panic!("{f}: {e}"))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Writes plan.csv, uwb.csv, vo.csv and truth.csv of a synthetic flight into `dir`.
+pub fn write_flight(dir: &Path, spec: &crate::flight::FlightSpec) -> crate::flight::Flight {
+    let f = crate::flight::fly(spec);
+    let plan: Vec<_> = f
+        .plan
+        .iter()
+        .map(|&p| io::PlanStop {
+            p_mm: p,
+            hover_s: Some(spec.hover_s),
+        })
+        .collect();
+    std::fs::write(dir.join("plan.csv"), io::write_plan(&plan)).expect("plan");
+    std::fs::write(dir.join("uwb.csv"), io::write_uwb(&f.uwb)).expect("uwb");
+    std::fs::write(dir.join("vo.csv"), io::write_vo(&f.vo.samples, false)).expect("vo");
+    std::fs::write(dir.join("truth.csv"), io::write_truth(&f.truth)).expect("truth");
+    f
+}
