@@ -7,6 +7,7 @@ use clap::Parser;
 
 mod cmd;
 mod files;
+mod report;
 
 fn main() -> ExitCode {
     let cli = cmd::Cli::parse();

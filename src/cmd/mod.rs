@@ -4,8 +4,10 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod config;
+mod demo;
 mod eval;
 mod fuse;
+mod simulate;
 
 /// Self-corrective UWB + visual-odometry fusion for indoor drones.
 #[derive(Parser, Debug)]
@@ -17,6 +19,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The paper's experiment on the simulated lab testbed: Table 1, figures, report.
+    Demo(demo::Args),
+    /// Simulate a flight of the lab testbed and write its logs.
+    Simulate(simulate::Args),
     /// Replay UWB and VO logs through one method.
     Fuse(fuse::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
@@ -27,6 +33,8 @@ enum Command {
 
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Simulate(a) => simulate::run(a),
         Command::Fuse(a) => fuse::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Config(a) => config::run(a),

@@ -37,6 +37,7 @@ pub mod frame;
 pub mod io;
 pub mod methods;
 pub mod metrics;
+pub mod multilat;
 pub mod run;
 pub mod types;
 

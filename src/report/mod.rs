@@ -1,0 +1,298 @@
+//! The demo's outputs: the Table 1 analogue (markdown and CSV), the figures and the
+//! self-contained HTML report (SPEC §13).
+
+pub mod plots;
+
+use std::fmt::Write;
+
+use scfuse_core::metrics::Summary;
+use scfuse_core::Method;
+use scfuse_sim::experiment::{Key, Reading, Row};
+use scfuse_sim::Case;
+
+/// The paper's Table 1 (SPEC §12): stop accuracy mean, sd, path RMSE (mm).
+pub fn paper_value(key: &Key) -> Option<[f64; 3]> {
+    if key.reading != Reading::Paper {
+        return None;
+    }
+    let b = key.beta_mm.map(|b| b.round() as i64);
+    Some(match (key.method, key.case, b) {
+        (Method::SelfCorrective, Case::Worst, Some(30)) => [5.13, 4.52, 9.51],
+        (Method::SelfCorrective, Case::Worst, Some(60)) => [16.67, 18.06, 10.58],
+        (Method::FusionAvg, Case::Best, _) => [9.25, 12.26, 14.24],
+        (Method::FusionAvg, Case::Worst, _) => [125.80, 80.16, 121.32],
+        (Method::FusionDirect, Case::Best, _) => [7.92, 11.27, 15.87],
+        (Method::FusionDirect, Case::Worst, _) => [212.04, 134.06, 203.58],
+        (Method::Vo, Case::Best, _) => [7.25, 9.8, 10.61],
+        (Method::Vo, Case::Worst, _) => [72.64, 193.07, 84.55],
+        _ => return None,
+    })
+}
+
+/// The paper's "average" rows (over both cases).
+pub fn paper_average(m: Method) -> Option<[f64; 3]> {
+    match m {
+        Method::Uwb => Some([131.90, 47.59, 76.50]),
+        Method::CtraUwb => Some([10.87, 14.9, 12.7]),
+        _ => None,
+    }
+}
+
+/// The paper's name of a method.
+pub fn paper_name(m: Method) -> &'static str {
+    match m {
+        Method::SelfCorrective => "Self-corrective",
+        Method::Hybrid => "Hybrid (future work)",
+        Method::FusionAvg => "CTRA Kalman fusion (avg)",
+        Method::FusionDirect => "Direct CTRA Kalman fusion",
+        Method::Vo => "RealSense (VO)",
+        Method::Uwb => "Raw Pozyx (UWB)",
+        Method::CtraUwb => "CTRA-filtered Pozyx",
+    }
+}
+
+/// A row of the printed table: our key (case `None` = average over cases) and summary.
+#[derive(Clone, Debug)]
+pub struct TableRow {
+    /// The method.
+    pub method: Method,
+    /// The case, or `None` for the average over both.
+    pub case: Option<Case>,
+    /// β (mm).
+    pub beta_mm: Option<f64>,
+    /// Reading of reboots.
+    pub reading: Reading,
+    /// Our figures.
+    pub summary: Summary,
+    /// The paper's figures, where it has them.
+    pub paper: Option<[f64; 3]>,
+}
+
+/// Orders the experiment's rows like the paper's Table 1, then the extra rows.
+pub fn table(rows: &[Row], averages: &[(Method, Summary)]) -> Vec<TableRow> {
+    let mut out = Vec::new();
+    let find = |m: Method, c: Case, b: Option<f64>, r: Reading| {
+        rows.iter().find(|x| {
+            x.key.method == m && x.key.case == c && x.key.beta_mm == b && x.key.reading == r
+        })
+    };
+    let push = |m: Method, c: Case, b: Option<f64>, r: Reading, out: &mut Vec<TableRow>| {
+        if let Some(x) = find(m, c, b, r) {
+            out.push(TableRow {
+                method: m,
+                case: Some(c),
+                beta_mm: b,
+                reading: r,
+                summary: x.summary.clone(),
+                paper: paper_value(&x.key),
+            });
+        }
+    };
+    let betas: Vec<Option<f64>> = {
+        let mut v: Vec<f64> = rows.iter().filter_map(|r| r.key.beta_mm).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.into_iter().map(Some).collect()
+    };
+    for &b in &betas {
+        push(
+            Method::SelfCorrective,
+            Case::Worst,
+            b,
+            Reading::Paper,
+            &mut out,
+        );
+    }
+    for m in [Method::FusionAvg, Method::FusionDirect, Method::Vo] {
+        for c in Case::ALL {
+            push(m, c, None, Reading::Paper, &mut out);
+        }
+    }
+    for (m, s) in averages {
+        out.push(TableRow {
+            method: *m,
+            case: None,
+            beta_mm: None,
+            reading: Reading::Paper,
+            summary: s.clone(),
+            paper: paper_average(*m),
+        });
+    }
+    for &b in &betas {
+        push(
+            Method::SelfCorrective,
+            Case::Best,
+            b,
+            Reading::Paper,
+            &mut out,
+        );
+    }
+    for c in Case::ALL {
+        for &b in &betas {
+            push(Method::Hybrid, c, b, Reading::Paper, &mut out);
+        }
+    }
+    for c in Case::ALL {
+        for &b in &betas {
+            push(Method::SelfCorrective, c, b, Reading::ClosedLoop, &mut out);
+        }
+    }
+    out
+}
+
+fn f(v: Option<f64>) -> String {
+    v.map_or_else(|| "–".into(), |v| format!("{v:.2}"))
+}
+
+fn label(r: &TableRow) -> (String, String, String) {
+    let mut name = paper_name(r.method).to_string();
+    if r.reading == Reading::ClosedLoop {
+        name.push_str(", closed loop");
+    }
+    let case = r.case.map_or("average", |c| c.name()).to_string();
+    let beta = r.beta_mm.map_or_else(|| "–".into(), |b| format!("{b:.0}"));
+    (name, case, beta)
+}
+
+/// The Table 1 analogue as markdown, ours beside the paper's.
+pub fn markdown(rows: &[TableRow]) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "| method | case | β mm | stop err mean (paper) | stop err sd (paper) | path RMSE (paper) | detect err | restarts | missed |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let (name, case, beta) = label(r);
+        let p = |i: usize| {
+            r.paper
+                .map_or_else(String::new, |p| format!(" ({:.2})", p[i]))
+        };
+        let s = &r.summary;
+        let _ = writeln!(
+            t,
+            "| {name} | {case} | {beta} | {}{} | {}{} | {}{} | {} | {:.1} | {:.1} |",
+            f(s.stop_err_mean_mm),
+            p(0),
+            f(s.stop_err_sd_mm),
+            p(1),
+            f(s.rmse_path_mm),
+            p(2),
+            f(s.detect_err_mean_mm),
+            s.restarts,
+            s.stops_missed
+        );
+    }
+    t
+}
+
+/// `table.csv` (SPEC §13 columns, then `reading`).
+pub fn csv(rows: &[TableRow]) -> String {
+    let mut t = String::from(
+        "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,reading\n",
+    );
+    let g = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.3}"));
+    for r in rows {
+        let s = &r.summary;
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            r.method.name(),
+            r.case.map_or("average", |c| c.name()),
+            r.beta_mm.map_or_else(String::new, |b| format!("{b:.0}")),
+            g(s.stop_err_mean_mm),
+            g(s.stop_err_sd_mm),
+            g(s.stop_bias_mm),
+            g(s.detect_err_mean_mm),
+            g(s.rmse_path_mm),
+            g(s.rmse_truth_mm),
+            s.restarts,
+            s.stops_missed,
+            r.reading.name()
+        );
+    }
+    t
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// A figure of the report.
+pub struct Figure {
+    /// File stem (`fig4a_raw`).
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// What it shows and what to look for.
+    pub caption: String,
+    /// The SVG text.
+    pub svg: String,
+}
+
+/// The self-contained HTML report.
+pub fn html(rows: &[TableRow], figures: &[Figure], header: &str, notes: &[String]) -> String {
+    let mut h = String::new();
+    h.push_str("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">");
+    h.push_str("<title>scfuse demo: Table 1 on the simulated lab testbed</title><style>");
+    h.push_str("body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:0 auto;padding:1.2em;color:#222;line-height:1.45}");
+    h.push_str("table{border-collapse:collapse;font-size:0.9em;margin:0.8em 0}th,td{border:1px solid #ccc;padding:3px 7px}td{text-align:right}td:first-child,td:nth-child(2){text-align:left}");
+    h.push_str("th{background:#f3f3f3}.paper{color:#777}figure{margin:1.6em 0;border-top:1px solid #eee;padding-top:0.8em}figure svg{max-width:100%;height:auto;display:block}");
+    h.push_str("figcaption{font-size:0.92em;color:#444;max-width:62em}code{background:#f5f5f5;padding:0 3px}</style></head><body>\n");
+    let _ = writeln!(
+        h,
+        "<h1>scfuse: the paper's Table 1 on the simulated lab testbed</h1>\n<p>{}</p>",
+        esc(header)
+    );
+    h.push_str("<h2>Table 1 analogue</h2>\n<p>Ours, with the paper's value in grey where it reports one (mm; stop error = mean instantaneous error over the hover windows, SPEC §10).</p>\n<table><tr><th>method</th><th>case</th><th>β mm</th><th>stop err mean</th><th>stop err sd</th><th>path RMSE</th><th>detect err</th><th>restarts</th><th>missed</th></tr>\n");
+    for r in rows {
+        let (name, case, beta) = label(r);
+        let s = &r.summary;
+        let p = |i: usize| {
+            r.paper.map_or_else(String::new, |p| {
+                format!(" <span class=\"paper\">({:.2})</span>", p[i])
+            })
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}{}</td><td>{}{}</td><td>{}{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td></tr>",
+            esc(&name),
+            case,
+            beta,
+            f(s.stop_err_mean_mm),
+            p(0),
+            f(s.stop_err_sd_mm),
+            p(1),
+            f(s.rmse_path_mm),
+            p(2),
+            f(s.detect_err_mean_mm),
+            s.restarts,
+            s.stops_missed
+        );
+    }
+    h.push_str("</table>\n");
+    if !notes.is_empty() {
+        h.push_str("<h2>Reading the results</h2>\n<ul>\n");
+        for n in notes {
+            let _ = writeln!(h, "<li>{}</li>", esc(n));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("<h2>Figures</h2>\n");
+    for fig in figures {
+        let _ = writeln!(
+            h,
+            "<figure id=\"{}\"><h3>{}</h3>\n{}\n<figcaption>{}</figcaption></figure>",
+            fig.name,
+            esc(&fig.title),
+            fig.svg
+                .trim_start_matches("<?xml version=\"1.0\" encoding=\"UTF-8\"?>")
+                .trim(),
+            esc(&fig.caption)
+        );
+    }
+    h.push_str("</body></html>\n");
+    h
+}
