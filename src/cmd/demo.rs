@@ -222,13 +222,11 @@ impl Case1 {
         Self { logs, outs }
     }
     fn out(&self, m: Method) -> &RunOutput {
-        // Every method was run above.
-        &self
-            .outs
+        // Every method was run in `new`; the first run stands in if one were missing.
+        self.outs
             .iter()
             .find(|o| o.0 == m)
-            .map_or_else(|| &self.outs[0], |o| o)
-            .1
+            .map_or(&self.outs[0].1, |o| &o.1)
     }
     fn est(&self, m: Method, max: usize) -> Vec<(f64, f64)> {
         pts(self.out(m).estimates.iter().map(|e| e.p_world_mm), max)
@@ -288,7 +286,7 @@ fn figures(
             worst.logs.vo_loss_scale
         ),
         plan_size,
-        Plot::Plan { title: "Raw trajectories (worst case)".into(), series: s, bounds },
+        Plot::Plan { title: "Raw trajectories (worst case)".into(), series: s, bounds, legend_mid: true },
     )?;
 
     let mut s = path_layers(&worst.logs, sc);
@@ -310,7 +308,7 @@ fn figures(
         "Independently filtered signals y_u and y_o (paper Fig. 4b)",
         "Component A: the CTRA EKF on UWB alone smooths the zig-zag and the noise; the VO is used as it is (y_o = x_o). The two disagree by hundreds of mm after surface X.".into(),
         plan_size,
-        Plot::Plan { title: "Filtered UWB and VO (worst case)".into(), series: s, bounds },
+        Plot::Plan { title: "Filtered UWB and VO (worst case)".into(), series: s, bounds, legend_mid: true },
     )?;
 
     let scout = worst.out(Method::SelfCorrective);
@@ -345,7 +343,7 @@ fn figures(
             restarts.len()
         ),
         plan_size,
-        Plot::Plan { title: "Self-corrective, worst case, β = 30 mm".into(), series: s, bounds },
+        Plot::Plan { title: "Self-corrective, worst case, β = 30 mm".into(), series: s, bounds, legend_mid: true },
     )?;
 
     let fusion_view = |c: &Case1, title: &str| {
@@ -372,6 +370,7 @@ fn figures(
             title: title.into(),
             series: s,
             bounds,
+            legend_mid: true,
         }
     };
     add(
@@ -527,7 +526,7 @@ fn figures(
                 anchor + 1
             ),
             (820, 780),
-            Plot::Plan { title: format!("Outlier cloud at stop {k}"), series, bounds: (c.x - 350.0, c.x + 350.0, c.y - 350.0, c.y + 350.0) },
+            Plot::Plan { title: format!("Outlier cloud at stop {k}"), series, bounds: (c.x - 350.0, c.x + 350.0, c.y - 350.0, c.y + 350.0), legend_mid: false },
         )?;
     }
 

@@ -47,6 +47,12 @@ impl Series {
     }
 }
 
+/// One group of bars: name, colour, and per category the mean and sd (if any).
+pub type BarGroup = (String, RGBColor, Vec<Option<(f64, f64)>>);
+
+/// A legend glyph: two strokes and a circle of radius r with its style.
+type Glyph = (Vec<(i32, i32)>, Vec<(i32, i32)>, i32, ShapeStyle);
+
 /// What a figure draws.
 #[derive(Clone, Debug)]
 pub enum Plot {
@@ -58,6 +64,8 @@ pub enum Plot {
         series: Vec<Series>,
         /// (x0, x1, y0, y1) in mm.
         bounds: (f64, f64, f64, f64),
+        /// Put the legend in the middle (where a loop leaves room) instead of a corner.
+        legend_mid: bool,
     },
     /// Plan views side by side.
     Panels(Vec<Plot>),
@@ -68,7 +76,7 @@ pub enum Plot {
         /// Category labels.
         labels: Vec<String>,
         /// (name, colour, per category: mean and sd).
-        groups: Vec<(String, RGBColor, Vec<Option<(f64, f64)>>)>,
+        groups: Vec<BarGroup>,
         /// Y axis label.
         y_desc: String,
     },
@@ -146,7 +154,7 @@ where
     if !s.name.is_empty() {
         let style = s.style;
         let none = c.mix(0.0);
-        let (a, b, r, cs): (Vec<(i32, i32)>, Vec<(i32, i32)>, i32, ShapeStyle) = match style {
+        let (a, b, r, cs): Glyph = match style {
             Style::Line(_) => (vec![(0, 0), (18, 0)], vec![], 1, none.filled()),
             Style::Dots(_) => (vec![], vec![], 4, c.filled()),
             Style::Rings(_) => (vec![], vec![], 5, c.stroke_width(2)),
@@ -186,6 +194,7 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
             title,
             series,
             bounds,
+            legend_mid,
         } => {
             let (x0, x1, y0, y1) = *bounds;
             let mut chart = ChartBuilder::on(root)
@@ -199,10 +208,14 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                 .configure_mesh()
                 .x_desc("x (mm)")
                 .y_desc("y (mm)")
+                .x_labels(9)
+                .y_labels(9)
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
-                .light_line_style(RGBColor(235, 235, 235))
-                .bold_line_style(RGBColor(215, 215, 215))
+                .light_line_style(RGBColor(246, 246, 246))
+                .bold_line_style(RGBColor(222, 222, 222))
                 .draw()
                 .map_err(err)?;
             for s in series {
@@ -210,7 +223,11 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(if *legend_mid {
+                    SeriesLabelPosition::MiddleMiddle
+                } else {
+                    SeriesLabelPosition::UpperRight
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(150, 150, 150))
                 .label_font((FONT, 13))
@@ -250,6 +267,7 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                     }
                 })
                 .y_desc(y_desc.as_str())
+                .y_label_formatter(&|v| format!("{v:.0}"))
                 .label_style((FONT, 12))
                 .axis_desc_style((FONT, 14))
                 .draw()
@@ -318,9 +336,11 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                 .configure_mesh()
                 .x_desc("time (s)")
                 .y_desc(y_desc.as_str())
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
-                .light_line_style(RGBColor(235, 235, 235))
+                .light_line_style(RGBColor(246, 246, 246))
                 .draw()
                 .map_err(err)?;
             for &x in vlines {

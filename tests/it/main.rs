@@ -7,4 +7,5 @@ mod flight;
 
 mod bad_input;
 mod cli;
+mod demo;
 mod util;

@@ -231,7 +231,7 @@ mod tests {
     fn the_lab_flight_hovers_at_every_stop_and_returns() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let f = Flight::new(&FlightModel::default(), &mut rng);
-        let mut seen = vec![false; 16];
+        let mut seen = [false; 16];
         let mut t = 0.0;
         let mut prev = f.pose(0.0).p;
         while t < f.duration() {

@@ -164,7 +164,7 @@ impl Default for UwbModel {
             rate_hz: 27.0,
             jitter_s: 0.003,
             dropout: 0.03,
-            range_sd_mm: 72.0,
+            range_sd_mm: 82.0,
             columns: vec![
                 Column {
                     x: 1800.0,
@@ -185,11 +185,11 @@ impl Default for UwbModel {
                 x1: 400.0,
                 y1: 2050.0,
             }),
-            multipath_mm: 120.0,
+            multipath_mm: 150.0,
             multipath_wavelength_mm: 250.0,
             anchor_loss_stops: 2,
-            anchor_loss_prob: 0.4,
-            anchor_loss_mean_mm: 300.0,
+            anchor_loss_prob: 0.25,
+            anchor_loss_mean_mm: 250.0,
         }
     }
 }

@@ -1,0 +1,141 @@
+//! `scfuse simulate` and `scfuse demo` as a user runs them.
+
+use crate::util::{scfuse, stderr, stdout, Scratch};
+
+const FIGURES: [&str; 7] = [
+    "fig4a_raw",
+    "fig4b_filtered",
+    "fig5_outliers",
+    "fig6_self_corrective",
+    "fig7_fusions",
+    "fig8_bars",
+    "mutual_error",
+];
+
+#[test]
+fn simulate_is_deterministic_and_writes_spec_files() {
+    let d = Scratch::new("simulate");
+    for (dir, seed) in [("a", "4"), ("b", "4"), ("c", "5")] {
+        let o = scfuse(&[
+            "simulate",
+            "--case",
+            "worst",
+            "--seed",
+            seed,
+            "--out",
+            &d.s(dir),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for f in [
+        "uwb.csv",
+        "vo.csv",
+        "truth.csv",
+        "plan.csv",
+        "scenario.toml",
+    ] {
+        assert_eq!(
+            d.read(&format!("a/{f}")),
+            d.read(&format!("b/{f}")),
+            "{f} differs for one seed"
+        );
+    }
+    assert_ne!(d.read("a/uwb.csv"), d.read("c/uwb.csv"));
+    // The written logs replay through `fuse`, and the scenario file reads back.
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("a/plan.csv"),
+        "--uwb",
+        &d.s("a/uwb.csv"),
+        "--vo",
+        &d.s("a/vo.csv"),
+        "--out",
+        &d.s("a/fused.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = scfuse(&[
+        "simulate",
+        "--scenario",
+        &d.s("a/scenario.toml"),
+        "--seed",
+        "4",
+        "--out",
+        &d.s("e"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(d.read("a/uwb.csv"), d.read("e/uwb.csv"));
+    // Closed loop: the VO log gets its reset column.
+    let o = scfuse(&[
+        "simulate",
+        "--closed-loop",
+        "--seed",
+        "4",
+        "--out",
+        &d.s("f"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.read("f/vo.csv").starts_with("t_s,x_mm,y_mm,reset\n"));
+}
+
+#[test]
+fn a_bad_scenario_is_reported_with_its_position() {
+    let d = Scratch::new("scenario");
+    let p = d.write("s.toml", "[uwb]\nrate_hz = 27.0\nbogus = 1\n");
+    let o = scfuse(&["simulate", "--scenario", &p, "--out", &d.s("x")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains(&format!("{p}:3:1:")), "{}", stderr(&o));
+}
+
+#[test]
+fn demo_parallel_equals_serial_and_the_report_is_complete() {
+    let d = Scratch::new("demo");
+    let o = scfuse(&["demo", "--trials", "2", "--out", &d.s("par")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = stdout(&o);
+    let o2 = scfuse(&[
+        "demo",
+        "--trials",
+        "2",
+        "--serial",
+        "--no-figures",
+        "--out",
+        &d.s("ser"),
+    ]);
+    assert!(o2.status.success(), "{}", stderr(&o2));
+    assert_eq!(
+        d.read("par/table.csv"),
+        d.read("ser/table.csv"),
+        "parallel differs from serial"
+    );
+    assert_eq!(table, stdout(&o2));
+    // The markdown table has the paper's rows with the paper's values beside ours.
+    for needle in [
+        "Self-corrective | worst | 30 |",
+        "(5.13)",
+        "(212.04)",
+        "Raw Pozyx (UWB) | average",
+        "closed loop",
+    ] {
+        assert!(table.contains(needle), "{needle} in {table}");
+    }
+    let csv = d.read("par/table.csv");
+    assert!(csv.starts_with(
+        "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed"
+    ));
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    let html = d.read("par/report.html");
+    assert_eq!(html.matches("<svg").count(), FIGURES.len());
+    for f in FIGURES {
+        assert!(html.contains(&format!("<figure id=\"{f}\">")), "{f}");
+        for ext in ["svg", "png"] {
+            let meta = std::fs::metadata(d.path(&format!("par/{f}.{ext}"))).expect("figure file");
+            assert!(meta.len() > 1000, "{f}.{ext} is empty");
+        }
+    }
+    assert!(html.contains("<table>") && html.contains("Direct CTRA Kalman fusion"));
+    // Self-contained: nothing is fetched from elsewhere.
+    for external in ["<link", "<script", "src=\"http", "href=\"http", "@import"] {
+        assert!(!html.contains(external), "{external} in the report");
+    }
+}
