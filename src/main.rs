@@ -7,6 +7,7 @@ use clap::Parser;
 
 mod cmd;
 mod files;
+mod mavlink_out;
 mod report;
 
 fn main() -> ExitCode {

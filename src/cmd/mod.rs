@@ -8,6 +8,7 @@ mod demo;
 mod eval;
 mod fuse;
 mod simulate;
+mod stream;
 
 /// Self-corrective UWB + visual-odometry fusion for indoor drones.
 #[derive(Parser, Debug)]
@@ -23,6 +24,8 @@ enum Command {
     Demo(demo::Args),
     /// Simulate a flight of the lab testbed and write its logs.
     Simulate(simulate::Args),
+    /// Real time: records from stdin or UDP in, NDJSON and MAVLink out.
+    Stream(stream::Args),
     /// Replay UWB and VO logs through one method.
     Fuse(fuse::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
@@ -35,6 +38,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Stream(a) => stream::run(a),
         Command::Fuse(a) => fuse::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Config(a) => config::run(a),

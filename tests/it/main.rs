@@ -8,4 +8,5 @@ mod flight;
 mod bad_input;
 mod cli;
 mod demo;
+mod stream;
 mod util;

@@ -303,6 +303,45 @@ impl Default for CorrectionConfig {
     }
 }
 
+/// The fused position to the autopilot (SPEC §13 `scfuse stream --mavlink`). Pure data:
+/// the MAVLink encoding lives in the binary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MavlinkConfig {
+    /// Maximum VISION_POSITION_ESTIMATE rate, in data time (Hz).
+    pub rate_hz: f64,
+    /// Rotation (rad, counter-clockwise) from the world frame to ENU: 0 when world x is
+    /// east and world y is north.
+    pub world_to_enu_rad: f64,
+    /// World position (mm) of the autopilot's local origin.
+    pub origin_mm: [f64; 3],
+    /// Position variance (m²) sent while the VO is the active source.
+    pub vo_var_m2: f64,
+    /// Variance of z (m²).
+    pub z_var_m2: f64,
+    /// Variance of roll, pitch and yaw (rad²).
+    pub angle_var_rad2: f64,
+    /// MAVLink system id of this component.
+    pub system_id: u8,
+    /// MAVLink component id (197: MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY).
+    pub component_id: u8,
+}
+
+impl Default for MavlinkConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 30.0,
+            world_to_enu_rad: 0.0,
+            origin_mm: [0.0; 3],
+            vo_var_m2: 1e-4,
+            z_var_m2: 1e-4,
+            angle_var_rad2: 0.01,
+            system_id: 1,
+            component_id: 197,
+        }
+    }
+}
+
 /// Every parameter of scfuse.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -319,6 +358,8 @@ pub struct Config {
     pub detector: DetectorConfig,
     /// Component C.
     pub correction: CorrectionConfig,
+    /// Output to the autopilot.
+    pub mavlink: MavlinkConfig,
 }
 
 impl Config {
@@ -433,6 +474,14 @@ impl Config {
         if c.max_instance_vo == 0 {
             return Err("correction.max_instance_vo must be at least 1".into());
         }
+        let m = &self.mavlink;
+        pos("mavlink.rate_hz", m.rate_hz)?;
+        if !m.world_to_enu_rad.is_finite() || !m.origin_mm.iter().all(|v| v.is_finite()) {
+            return Err("mavlink.world_to_enu_rad and mavlink.origin_mm must be finite".into());
+        }
+        pos("mavlink.vo_var_m2", m.vo_var_m2)?;
+        pos("mavlink.z_var_m2", m.z_var_m2)?;
+        pos("mavlink.angle_var_rad2", m.angle_var_rad2)?;
         Ok(())
     }
 }

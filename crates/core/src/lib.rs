@@ -39,6 +39,7 @@ pub mod methods;
 pub mod metrics;
 pub mod multilat;
 pub mod run;
+pub mod stream;
 pub mod types;
 
 pub use config::{Config, Method};

@@ -1,0 +1,383 @@
+//! Real-time records (SPEC §13 `scfuse stream`): one record a line, NDJSON or CSV, parsed
+//! without panics, run through the same [`Pipeline`] as file replay, and formatted back as
+//! NDJSON. The caller owns the transport (stdin, UDP), the clock and the sinks.
+
+use serde::Deserialize;
+
+use crate::csv::push_fixed;
+use crate::error::quote;
+use crate::methods::Pipeline;
+use crate::types::{p2, Estimate, EventKind, Outputs, Sample, UwbSample, VoSample};
+use crate::{Config, P2};
+
+/// Longest record line (bytes) accepted by default; longer ones are counted and skipped.
+pub const MAX_LINE_BYTES: usize = 4096;
+
+#[derive(Deserialize)]
+struct Raw {
+    sensor: String,
+    t_s: f64,
+    x_mm: f64,
+    y_mm: f64,
+    #[serde(default)]
+    z_mm: Option<f64>,
+    #[serde(default)]
+    reset: Option<i64>,
+    #[serde(default)]
+    confidence: Option<f64>,
+    #[serde(default)]
+    yaw_rad: Option<f64>,
+    #[serde(default)]
+    platform_yaw_rad: Option<f64>,
+    #[serde(default)]
+    quality: Option<f64>,
+}
+
+/// What a line holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Line {
+    /// A sample.
+    Record(Sample),
+    /// A blank line, a `#` comment or a CSV header: nothing to do.
+    Skip,
+}
+
+fn finite(name: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{name}: expected a finite number"))
+    }
+}
+
+fn opt_finite(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
+    v.map(|v| finite(name, v)).transpose()
+}
+
+fn build(sensor: &str, t: f64, x: f64, y: f64, r: Option<&Raw>) -> Result<Sample, String> {
+    let (t, x, y) = (finite("t_s", t)?, finite("x_mm", x)?, finite("y_mm", y)?);
+    let z = opt_finite("z_mm", r.and_then(|r| r.z_mm))?;
+    match sensor {
+        "uwb" => Ok(Sample::Uwb(UwbSample {
+            t_s: t,
+            p_world_mm: p2(x, y),
+            z_mm: z,
+            quality: opt_finite("quality", r.and_then(|r| r.quality))?,
+        })),
+        "vo" => {
+            let confidence = opt_finite("confidence", r.and_then(|r| r.confidence))?;
+            if confidence.is_some_and(|c| !(0.0..=3.0).contains(&c)) {
+                return Err("confidence: expected a value in 0..3".into());
+            }
+            Ok(Sample::Vo(VoSample {
+                t_s: t,
+                p_vo_mm: p2(x, y),
+                z_mm: z,
+                yaw_rad: opt_finite("yaw_rad", r.and_then(|r| r.yaw_rad))?,
+                platform_yaw_rad: opt_finite(
+                    "platform_yaw_rad",
+                    r.and_then(|r| r.platform_yaw_rad),
+                )?,
+                reset: r.and_then(|r| r.reset),
+                confidence,
+            }))
+        }
+        other => Err(format!(
+            "sensor: expected \"uwb\" or \"vo\", found {}",
+            quote(other)
+        )),
+    }
+}
+
+/// Parses one record line: a JSON object `{"sensor":"uwb"|"vo","t_s":..,"x_mm":..,
+/// "y_mm":..}` with optional `reset`, `confidence`, `z_mm`, `yaw_rad`,
+/// `platform_yaw_rad`, `quality`, or CSV `sensor,t_s,x_mm,y_mm[,reset]`. Any byte string
+/// gives a value or an error message, never a panic.
+pub fn parse_line(bytes: &[u8]) -> Result<Line, String> {
+    let text = std::str::from_utf8(bytes).map_err(|_| "expected UTF-8 text".to_string())?;
+    let line = text.trim();
+    if line.is_empty() || line.starts_with('#') {
+        return Ok(Line::Skip);
+    }
+    if line.starts_with('{') {
+        let r: Raw = serde_json::from_str(line).map_err(|e| format!("invalid JSON record: {e}"))?;
+        return build(&r.sensor, r.t_s, r.x_mm, r.y_mm, Some(&r)).map(Line::Record);
+    }
+    let f: Vec<&str> = line.split(',').map(str::trim).collect();
+    if f.first() == Some(&"sensor") {
+        return Ok(Line::Skip);
+    }
+    if !(4..=5).contains(&f.len()) {
+        return Err(format!(
+            "expected sensor,t_s,x_mm,y_mm[,reset], found {} fields",
+            f.len()
+        ));
+    }
+    let num = |i: usize, name: &str| -> Result<f64, String> {
+        f[i].parse::<f64>()
+            .map_err(|_| format!("{name}: expected a number, found {}", quote(f[i])))
+    };
+    let (t, x, y) = (num(1, "t_s")?, num(2, "x_mm")?, num(3, "y_mm")?);
+    let mut s = build(f[0], t, x, y, None)?;
+    if let (Some(r), Sample::Vo(v)) = (f.get(4), &mut s) {
+        v.reset = Some(
+            r.parse::<i64>()
+                .map_err(|_| format!("reset: expected an integer, found {}", quote(r)))?,
+        );
+    }
+    Ok(Line::Record(s))
+}
+
+/// Counters of a stream (what the summary reports).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StreamStats {
+    /// Lines seen (records, skips, malformed, oversize).
+    pub lines: u64,
+    /// Records parsed.
+    pub records: u64,
+    /// Records accepted by the pipeline.
+    pub accepted: u64,
+    /// Lines that did not parse.
+    pub malformed: u64,
+    /// Lines over the size cap.
+    pub oversize: u64,
+    /// Records the pipeline dropped (time going backwards, non-finite values).
+    pub rejected: u64,
+    /// Estimates produced.
+    pub estimates: u64,
+    /// Events produced.
+    pub events: u64,
+}
+
+/// The stream engine: a [`Pipeline`] fed line by line.
+pub struct StreamEngine {
+    pipeline: Pipeline,
+    out: Outputs,
+    stats: StreamStats,
+    last_t: f64,
+    last_vo_yaw: Option<f64>,
+    last_z: Option<f64>,
+}
+
+impl StreamEngine {
+    /// An engine running `cfg.method` over `plan`.
+    pub fn new(cfg: &Config, plan: &[P2], session: bool) -> Self {
+        Self {
+            pipeline: Pipeline::new(cfg.method, cfg, plan, session),
+            out: Outputs::default(),
+            stats: StreamStats::default(),
+            last_t: 0.0,
+            last_vo_yaw: None,
+            last_z: None,
+        }
+    }
+
+    fn warn(&mut self, msg: String) {
+        self.out
+            .event(self.last_t, EventKind::Warning { message: msg });
+    }
+
+    fn tally(&mut self) -> &Outputs {
+        self.stats.estimates += self.out.estimates.len() as u64;
+        self.stats.events += self.out.events.len() as u64;
+        &self.out
+    }
+
+    /// Processes one line; returns what it produced (valid until the next call).
+    pub fn push_line(&mut self, bytes: &[u8]) -> &Outputs {
+        self.out.clear();
+        self.stats.lines += 1;
+        match parse_line(bytes) {
+            Ok(Line::Skip) => {}
+            Ok(Line::Record(s)) => {
+                self.stats.records += 1;
+                if self.pipeline.push(&s, &mut self.out) {
+                    self.stats.accepted += 1;
+                    self.last_t = self.last_t.max(s.t_s());
+                    match s {
+                        Sample::Vo(v) => {
+                            self.last_vo_yaw = v.yaw_rad.or(self.last_vo_yaw);
+                            self.last_z = v.z_mm.or(self.last_z);
+                        }
+                        Sample::Uwb(u) => self.last_z = u.z_mm.or(self.last_z),
+                    }
+                } else {
+                    self.stats.rejected += 1;
+                }
+            }
+            Err(e) => {
+                self.stats.malformed += 1;
+                let n = self.stats.lines;
+                self.warn(format!("malformed record on input line {n} skipped: {e}"));
+            }
+        }
+        self.tally()
+    }
+
+    /// Counts a line that exceeded the size cap (the transport dropped its bytes).
+    pub fn oversize(&mut self, len: usize) -> &Outputs {
+        self.out.clear();
+        self.stats.lines += 1;
+        self.stats.oversize += 1;
+        let n = self.stats.lines;
+        self.warn(format!(
+            "input line {n} of {len} bytes exceeds the size cap; skipped"
+        ));
+        self.tally()
+    }
+
+    /// Reports input the transport had to drop (e.g. a full queue under a UDP flood).
+    pub fn dropped(&mut self, n: u64, why: &str) -> &Outputs {
+        self.out.clear();
+        self.warn(format!("{n} input records dropped: {why}"));
+        self.tally()
+    }
+
+    /// Ends the stream: closes the open stop, reports the stops never reached.
+    pub fn finish(&mut self) -> &Outputs {
+        self.out.clear();
+        self.pipeline.finish(&mut self.out);
+        self.tally()
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> StreamStats {
+        self.stats
+    }
+
+    /// The pipeline (stops, restarts).
+    pub fn pipeline(&self) -> &Pipeline {
+        &self.pipeline
+    }
+
+    /// Yaw (rad) of the latest VO record that had one.
+    pub fn last_vo_yaw(&self) -> Option<f64> {
+        self.last_vo_yaw
+    }
+
+    /// Height (mm) of the latest record that had one.
+    pub fn last_z_mm(&self) -> Option<f64> {
+        self.last_z
+    }
+}
+
+/// Appends an estimate as one NDJSON object (no newline).
+pub fn estimate_json(buf: &mut String, e: &Estimate) {
+    buf.push_str("{\"t_s\":");
+    push_fixed(buf, e.t_s, 6);
+    buf.push_str(",\"x_mm\":");
+    push_fixed(buf, e.p_world_mm.x, 3);
+    buf.push_str(",\"y_mm\":");
+    push_fixed(buf, e.p_world_mm.y, 3);
+    buf.push_str(",\"source\":\"");
+    buf.push_str(e.source.name());
+    buf.push('"');
+    if let Some(m) = e.mutual_err_mm {
+        buf.push_str(",\"mutual_err_mm\":");
+        push_fixed(buf, m, 3);
+    }
+    buf.push('}');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn json_and_csv_records() {
+        let r = parse_line(
+            br#"{"sensor":"vo","t_s":1.5,"x_mm":10,"y_mm":-2,"reset":3,"confidence":2,"extra":1}"#,
+        );
+        match r {
+            Ok(Line::Record(Sample::Vo(v))) => {
+                assert_eq!(v.t_s, 1.5);
+                assert_eq!(v.reset, Some(3));
+                assert_eq!(v.confidence, Some(2.0));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            parse_line(b"uwb,0.5,1000,2"),
+            Ok(Line::Record(Sample::Uwb(_)))
+        ));
+        assert!(matches!(
+            parse_line(b"vo,0.5,1,2,7"),
+            Ok(Line::Record(Sample::Vo(VoSample { reset: Some(7), .. })))
+        ));
+        assert_eq!(parse_line(b"sensor,t_s,x_mm,y_mm"), Ok(Line::Skip));
+        assert_eq!(parse_line(b"  # note"), Ok(Line::Skip));
+        assert_eq!(parse_line(b""), Ok(Line::Skip));
+    }
+
+    #[test]
+    fn malformed_records_are_errors() {
+        for bad in [
+            &b"gps,0,0,0"[..],
+            b"uwb,0,0",
+            b"uwb,x,0,0",
+            b"uwb,0,nan,0",
+            b"uwb,0,inf,0",
+            br#"{"sensor":"uwb","t_s":0,"x_mm":0}"#,
+            br#"{"sensor":"uwb","t_s":"0","x_mm":0,"y_mm":0}"#,
+            br#"{"sensor":"vo","t_s":0,"x_mm":0,"y_mm":0,"confidence":9}"#,
+            br#"{"sensor":"uwb","t_s":1e999,"x_mm":0,"y_mm":0}"#,
+            b"\xff\xfe",
+            b"{",
+        ] {
+            assert!(
+                parse_line(bad).is_err(),
+                "{:?}",
+                String::from_utf8_lossy(bad)
+            );
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn any_bytes_give_a_value_or_an_error(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+            let _ = parse_line(&bytes);
+        }
+
+        #[test]
+        fn any_text_line_through_the_engine_gives_finite_output(lines in proptest::collection::vec(".{0,60}", 0..50)) {
+            let mut e = StreamEngine::new(&Config::default(), &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
+            for l in &lines {
+                let out = e.push_line(l.as_bytes());
+                for est in &out.estimates {
+                    prop_assert!(est.p_world_mm.iter().all(|v| v.is_finite()));
+                }
+            }
+            e.finish();
+            let s = e.stats();
+            prop_assert_eq!(s.lines, lines.len() as u64);
+        }
+    }
+
+    #[test]
+    fn engine_counts_and_warns() {
+        let mut e = StreamEngine::new(&Config::default(), &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
+        assert_eq!(e.push_line(b"uwb,0.0,0,0").estimates.len(), 1);
+        let out = e.push_line(b"garbage");
+        assert!(matches!(out.events[0].kind, EventKind::Warning { .. }));
+        e.push_line(b"uwb,-1.0,0,0");
+        e.oversize(10_000);
+        let s = e.stats();
+        assert_eq!(
+            (
+                s.lines,
+                s.records,
+                s.accepted,
+                s.malformed,
+                s.rejected,
+                s.oversize
+            ),
+            (4, 2, 1, 1, 1, 1)
+        );
+        let mut buf = String::new();
+        estimate_json(&mut buf, &e.push_line(b"vo,0.1,1,2").estimates[0]);
+        let v: serde_json::Value = serde_json::from_str(&buf).expect("json");
+        assert_eq!(v["source"], "vo");
+        assert_eq!(v["y_mm"], 2.0);
+    }
+}

@@ -1,0 +1,397 @@
+//! `scfuse stream`: the same pipeline as `fuse`, NDJSON out, MAVLink to a real MAVLink
+//! implementation (pymavlink), and robustness against bad input.
+
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::util::{scfuse, stderr, Scratch};
+use scfuse_core::{io, Sample};
+use scfuse_sim::{simulate, Case, Scenario};
+
+/// Records of a simulated worst-case flight in merged time order, as NDJSON lines. The
+/// samples go through the CSV writers first, so that the records carry exactly the values
+/// `scfuse fuse` reads from the files.
+fn records(seed: u64) -> (Vec<String>, scfuse_sim::SimLogs) {
+    let mut logs = simulate(&Scenario::default(), Case::Worst, seed);
+    logs.uwb = io::read_uwb("u", &io::write_uwb(&logs.uwb)).expect("uwb");
+    let yaws: Vec<_> = logs.vo.samples.iter().map(|v| v.yaw_rad).collect();
+    logs.vo = io::read_vo("v", &io::write_vo(&logs.vo.samples, false)).expect("vo");
+    for (v, y) in logs.vo.samples.iter_mut().zip(yaws) {
+        v.yaw_rad = y;
+    }
+    let cfg = scfuse_core::Config::default();
+    let lines = scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
+        .map(|s| match s {
+            Sample::Uwb(u) => format!(
+                r#"{{"sensor":"uwb","t_s":{},"x_mm":{},"y_mm":{}}}"#,
+                u.t_s, u.p_world_mm.x, u.p_world_mm.y
+            ),
+            Sample::Vo(v) => format!(
+                r#"{{"sensor":"vo","t_s":{},"x_mm":{},"y_mm":{},"yaw_rad":{},"z_mm":1000}}"#,
+                v.t_s,
+                v.p_vo_mm.x,
+                v.p_vo_mm.y,
+                v.yaw_rad.unwrap_or(0.0)
+            ),
+        })
+        .collect();
+    (lines, logs)
+}
+
+fn spawn_stream(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .arg("stream")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn scfuse stream")
+}
+
+/// Feeds `input` on stdin, closes it, and collects stdout and stderr.
+fn run_stream(args: &[&str], input: &str) -> (i32, Vec<serde_json::Value>, String) {
+    let mut child = spawn_stream(args);
+    let mut stdin = child.stdin.take().expect("stdin");
+    let text = input.to_string();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(text.as_bytes());
+    });
+    let out = child.wait_with_output().expect("wait");
+    feeder.join().expect("feeder");
+    let lines = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| {
+            serde_json::from_str(l).unwrap_or_else(|e| panic!("stdout line is not JSON ({e}): {l}"))
+        })
+        .collect();
+    (
+        out.status.code().unwrap_or(-1),
+        lines,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn summary_value(stderr: &str, key: &str) -> u64 {
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("stream summary"))
+        .unwrap_or_else(|| panic!("no summary in {stderr}"));
+    line.split_whitespace()
+        .find_map(|kv| kv.strip_prefix(&format!("{key}=")))
+        .unwrap_or_else(|| panic!("{key} not in {line}"))
+        .parse()
+        .expect("number")
+}
+
+fn estimates(lines: &[serde_json::Value]) -> Vec<&serde_json::Value> {
+    lines.iter().filter(|v| v.get("event").is_none()).collect()
+}
+
+fn events<'a>(lines: &'a [serde_json::Value], kind: &str) -> Vec<&'a serde_json::Value> {
+    lines.iter().filter(|v| v["event"] == kind).collect()
+}
+
+fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .expect("bind")
+        .local_addr()
+        .expect("addr")
+        .port()
+}
+
+fn require_pymavlink() {
+    let ok = Command::new("python3")
+        .args(["-c", "import pymavlink"])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "pymavlink is required for this test: `pip install pymavlink` (.ci/run installs it)"
+    );
+}
+
+#[test]
+fn stream_equals_fuse_and_flushes_at_end_of_input() {
+    let d = Scratch::new("stream-fuse");
+    let (lines, logs) = records(11);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
+    std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("plan.csv"),
+        "--uwb",
+        &d.s("uwb.csv"),
+        "--vo",
+        &d.s("vo.csv"),
+        "--out",
+        &d.s("fused.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fused = io::read_fused("f", &d.read("fused.csv")).expect("fused");
+    let (code, out, err) = run_stream(&["--plan", &d.s("plan.csv")], &(lines.join("\n") + "\n"));
+    assert_eq!(code, 0, "{err}");
+    let est = estimates(&out);
+    assert_eq!(
+        est.len(),
+        fused.len(),
+        "one code path: the same rows as fuse"
+    );
+    for (a, b) in est.iter().zip(&fused) {
+        assert!((a["t_s"].as_f64().expect("t") - b.t_s).abs() < 1e-6);
+        assert!((a["x_mm"].as_f64().expect("x") - b.p_world_mm.x).abs() < 2e-3);
+        assert!((a["y_mm"].as_f64().expect("y") - b.p_world_mm.y).abs() < 2e-3);
+        assert_eq!(a["source"], b.source.name());
+    }
+    // End of input closes the last stop and reports all 16.
+    assert_eq!(events(&out, "stop").len(), 16);
+    assert_eq!(summary_value(&err, "records"), lines.len() as u64);
+    assert_eq!(summary_value(&err, "accepted"), lines.len() as u64);
+    assert_eq!(summary_value(&err, "estimates"), est.len() as u64);
+}
+
+#[test]
+fn malformed_out_of_order_and_oversize_records_are_counted_and_skipped() {
+    let d = Scratch::new("stream-bad");
+    let (lines, logs) = records(12);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let mut input = String::new();
+    let mut bad = 0;
+    for (k, l) in lines.iter().take(4000).enumerate() {
+        input.push_str(l);
+        input.push('\n');
+        if k % 100 == 50 {
+            for g in [
+                "garbage",
+                "{\"sensor\":\"uwb\"",
+                "uwb,1,2",
+                "vo,abc,1,2",
+                "{\"sensor\":\"lidar\",\"t_s\":1,\"x_mm\":0,\"y_mm\":0}",
+                "uwb,1,nan,0",
+            ] {
+                input.push_str(g);
+                input.push('\n');
+                bad += 1;
+            }
+        }
+    }
+    // Time going backwards for one sensor, and a line over the cap.
+    input.push_str("uwb,0.0,0,0\n");
+    input.push_str(&"x".repeat(10_000));
+    input.push('\n');
+    input.push_str("sensor,t_s,x_mm,y_mm\n# a comment\n\n");
+    let (code, out, err) = run_stream(&["--plan", &d.s("plan.csv")], &input);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_value(&err, "malformed"), bad);
+    assert_eq!(summary_value(&err, "rejected"), 1);
+    assert_eq!(summary_value(&err, "oversize"), 1);
+    assert_eq!(summary_value(&err, "accepted"), 4000);
+    let warnings = events(&out, "warning");
+    let malformed = warnings
+        .iter()
+        .filter(|w| w["message"].as_str().unwrap_or("").contains("malformed"))
+        .count();
+    assert_eq!(malformed as u64, bad);
+    assert!(warnings.iter().any(|w| w["message"]
+        .as_str()
+        .unwrap_or("")
+        .contains("before the previous")));
+    assert!(warnings
+        .iter()
+        .any(|w| w["message"].as_str().unwrap_or("").contains("size cap")));
+    // The flight up to the cut still produced its estimates; stops never reached are reported.
+    assert!(estimates(&out).len() > 3000);
+    assert_eq!(events(&out, "stop").len(), 16);
+}
+
+#[test]
+fn a_udp_flood_of_garbage_does_not_stop_the_stream() {
+    let d = Scratch::new("stream-udp");
+    let (lines, logs) = records(13);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let port = free_udp_port();
+    let addr = format!("127.0.0.1:{port}");
+    let mut child = spawn_stream(&["--plan", &d.s("plan.csv"), "--listen", &addr]);
+    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
+    // Read stdout as it comes, as a consumer would: a full pipe must not be what we test.
+    let mut child_out = child.stdout.take().expect("stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut child_out, &mut s);
+        s
+    });
+    let mut first = String::new();
+    err.read_line(&mut first).expect("listening line");
+    assert!(first.contains("listening"), "{first}");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for k in 0..20_000 {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        let len = (rng % 300) as usize + 1;
+        let junk: Vec<u8> = (0..len).map(|i| (rng >> (i % 56)) as u8).collect();
+        let _ = sock.send_to(&junk, &addr);
+        if k % 1000 == 0 {
+            let _ = sock.send_to(&vec![b'a'; 9000], &addr);
+        }
+    }
+    // Then real records, paced so the socket buffer keeps up.
+    for chunk in lines[..3000].chunks(20) {
+        let _ = sock.send_to((chunk.join("\n") + "\n").as_bytes(), &addr);
+        std::thread::sleep(Duration::from_micros(300));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let stdout = reader.join().expect("stdout reader");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).expect("read");
+    let status = child.wait().expect("wait");
+    assert!(
+        status.success(),
+        "SIGTERM ends the stream cleanly: {status:?} {rest}"
+    );
+    assert!(rest.contains("stream summary"), "{rest}");
+    let accepted = summary_value(&rest, "accepted");
+    assert!(
+        accepted >= 2500,
+        "valid records after the flood were processed: {accepted}\n{rest}"
+    );
+    assert!(
+        summary_value(&rest, "malformed") + summary_value(&rest, "queue_dropped") > 1000,
+        "{rest}"
+    );
+    assert!(summary_value(&rest, "oversize") >= 1, "{rest}");
+    let est = stdout.lines().filter(|l| !l.contains("\"event\"")).count();
+    assert!(est >= 2000, "{est}");
+}
+
+#[test]
+fn udp_refuses_a_non_loopback_address_by_default() {
+    let d = Scratch::new("stream-remote");
+    let p = d.write("plan.csv", "0,0\n1000,0\n");
+    let o = scfuse(&["stream", "--plan", &p, "--listen", "0.0.0.0:0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--allow-remote"), "{}", stderr(&o));
+}
+
+#[test]
+fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
+    require_pymavlink();
+    let d = Scratch::new("stream-mavlink");
+    let (lines, logs) = records(14);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let port = free_udp_port();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/mavlink_rx.py");
+    let mut rx = Command::new("python3")
+        .args([script, &port.to_string(), "3", "120"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3");
+    let mut rx_out = BufReader::new(rx.stdout.take().expect("stdout"));
+    let mut ready = String::new();
+    rx_out.read_line(&mut ready).expect("ready");
+    assert_eq!(ready.trim(), "ready");
+    let restarts_file = d.path("restarts.txt");
+    let on_restart = format!("echo $SCFUSE_STOP >> {}", restarts_file.display());
+    let started = Instant::now();
+    let (code, out, err) = run_stream(
+        &[
+            "--plan",
+            &d.s("plan.csv"),
+            "--mavlink",
+            &format!("udpout:127.0.0.1:{port}"),
+            "--on-restart",
+            &on_restart,
+        ],
+        &(lines.join("\n") + "\n"),
+    );
+    assert_eq!(code, 0, "{err}");
+    let mut received = String::new();
+    std::io::Read::read_to_string(&mut rx_out, &mut received).expect("receiver output");
+    let status = rx.wait().expect("receiver");
+    assert!(status.success(), "receiver failed");
+    assert!(started.elapsed() < Duration::from_secs(100));
+    let msgs: Vec<serde_json::Value> = received
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    let vpe: Vec<_> = msgs
+        .iter()
+        .filter(|m| m["type"] == "VISION_POSITION_ESTIMATE")
+        .collect();
+    let hb = msgs.iter().filter(|m| m["type"] == "HEARTBEAT").count();
+    assert!(hb >= 1, "no HEARTBEAT");
+    assert_eq!(
+        vpe.len() as u64,
+        summary_value(&err, "mavlink_vpe"),
+        "every message arrived"
+    );
+    // ~30 Hz in data time over the flight.
+    let span = logs.truth.last().expect("truth").t_s;
+    assert!(
+        (vpe.len() as f64 - 30.0 * span).abs() < 0.05 * 30.0 * span,
+        "{} messages over {span} s",
+        vpe.len()
+    );
+    let est = estimates(&out);
+    let corrections: Vec<f64> = events(&out, "correction")
+        .iter()
+        .map(|e| e["t_s"].as_f64().expect("t"))
+        .collect();
+    assert!(!corrections.is_empty(), "the worst case needs corrections");
+    let mut k = 0;
+    for m in &vpe {
+        let usec = m["usec"].as_u64().expect("usec");
+        // The estimate this message was made from: same timestamp (µs).
+        while k < est.len() && ((est[k]["t_s"].as_f64().expect("t") * 1e6).round() as u64) < usec {
+            k += 1;
+        }
+        let e = est
+            .get(k)
+            .unwrap_or_else(|| panic!("no estimate at {usec} µs"));
+        let (x_mm, y_mm) = (
+            e["x_mm"].as_f64().expect("x"),
+            e["y_mm"].as_f64().expect("y"),
+        );
+        // NED: x = north = world y, y = east = world x, metres; z = −1 m.
+        assert!(
+            (m["x"].as_f64().expect("x") * 1000.0 - y_mm).abs() <= 1.0,
+            "{m} vs {e}"
+        );
+        assert!(
+            (m["y"].as_f64().expect("y") * 1000.0 - x_mm).abs() <= 1.0,
+            "{m} vs {e}"
+        );
+        assert!((m["z"].as_f64().expect("z") + 1.0).abs() < 1e-6);
+        let t = usec as f64 / 1e6;
+        let expected = corrections.iter().filter(|&&c| c <= t + 1e-7).count() as u64 % 256;
+        assert_eq!(
+            m["reset_counter"].as_u64(),
+            Some(expected),
+            "reset_counter at {t} s"
+        );
+        let cov = m["covariance"].as_array().expect("covariance");
+        assert_eq!(cov.len(), 21);
+        assert!(cov[0].as_f64().expect("var") > 0.0 && cov[1].as_f64() == Some(0.0));
+        assert_eq!(m["compid"], 197);
+    }
+    let last = vpe.last().expect("messages")["reset_counter"]
+        .as_u64()
+        .expect("counter");
+    assert_eq!(last, corrections.len() as u64);
+    // The restart command ran once per VO restart request.
+    std::thread::sleep(Duration::from_millis(300));
+    let ran = std::fs::read_to_string(&restarts_file).unwrap_or_default();
+    assert_eq!(
+        ran.lines().count(),
+        events(&out, "vo_restart").len(),
+        "{ran}"
+    );
+}
