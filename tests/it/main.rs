@@ -6,6 +6,7 @@
 mod flight;
 
 mod bad_input;
+mod bridge;
 mod cli;
 mod demo;
 mod stream;

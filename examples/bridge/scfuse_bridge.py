@@ -1,0 +1,146 @@
+#!/usr/bin/env python3
+"""Reads a Pozyx tag and a RealSense T265 and sends their samples to `scfuse stream` over UDP.
+
+    scfuse stream --plan plan.csv --listen 127.0.0.1:9870 --mavlink serial:/dev/ttyACM0:57600 &
+    python3 scfuse_bridge.py --udp 127.0.0.1:9870 --pozyx /dev/ttyACM1
+
+Needs `pypozyx` for the tag and `pyrealsense2==2.53.1.*` for the T265 (T265 support was
+removed from later librealsense releases). Both are imported only when their device is
+opened, so the record-building functions below run (and are tested) without them.
+
+One record per datagram, as JSON (SPEC §13):
+    {"sensor":"uwb","t_s":..,"x_mm":..,"y_mm":..,"z_mm":..}
+    {"sensor":"vo","t_s":..,"x_mm":..,"y_mm":..,"z_mm":..,"yaw_rad":..,"confidence":..,"reset":..}
+Both sensors are stamped with this computer's monotonic clock, so they share one time base.
+"""
+import argparse
+import json
+import math
+import socket
+import threading
+import time
+
+#: A jump of the T265 pose larger than this between two samples (m) is a relocalisation:
+#: the pose frame changed, so the record starts a new VO session (`reset` + 1).
+RELOCALISATION_JUMP_M = 0.25
+
+
+def uwb_record(t_s, x_mm, y_mm, z_mm=None):
+    """A UWB record from a Pozyx position (mm, in the anchors' frame)."""
+    rec = {"sensor": "uwb", "t_s": float(t_s), "x_mm": float(x_mm), "y_mm": float(y_mm)}
+    if z_mm is not None:
+        rec["z_mm"] = float(z_mm)
+    return rec
+
+
+def t265_planar(translation_m, rotation_wxyz):
+    """T265 pose -> planar VO pose: (x_mm, y_mm, z_mm, yaw_rad).
+
+    The T265 frame has x right, y up and z backwards; the planar frame has x forward, y
+    left and z up, so forward = -z, left = -x, up = y. The yaw is the heading of the
+    camera's forward axis (-z of the body) in that plane.
+    """
+    tx, ty, tz = translation_m
+    w, qx, qy, qz = rotation_wxyz
+    # Third column of the rotation matrix: the body z axis in the T265 world frame.
+    bz = (2 * (qx * qz + w * qy), 2 * (qy * qz - w * qx), 1 - 2 * (qx * qx + qy * qy))
+    fwd_x, fwd_z = -bz[0], -bz[2]
+    yaw = math.atan2(-fwd_x, -fwd_z)
+    return (-tz * 1000.0, -tx * 1000.0, ty * 1000.0, yaw)
+
+
+class VoRecorder:
+    """Builds VO records from T265 poses, counting relocalisation jumps as new sessions."""
+
+    def __init__(self, reset=0):
+        self.reset = reset
+        self._last = None
+
+    def record(self, t_s, translation_m, rotation_wxyz, confidence):
+        if self._last is not None:
+            jump = math.dist(self._last, translation_m)
+            if jump > RELOCALISATION_JUMP_M:
+                self.reset += 1
+        self._last = tuple(translation_m)
+        x, y, z, yaw = t265_planar(translation_m, rotation_wxyz)
+        return {
+            "sensor": "vo", "t_s": float(t_s), "x_mm": x, "y_mm": y, "z_mm": z,
+            "yaw_rad": yaw, "confidence": int(confidence), "reset": self.reset,
+        }
+
+    def rebooted(self):
+        """The T265 was restarted (scfuse asked for it): a new session."""
+        self.reset += 1
+        self._last = None
+
+
+def encode(record):
+    """One datagram: the record as compact JSON."""
+    return json.dumps(record, separators=(",", ":")).encode()
+
+
+class Sender:
+    def __init__(self, addr):
+        host, port = addr.rsplit(":", 1)
+        self.addr = (host, int(port))
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def send(self, record):
+        self.sock.sendto(encode(record), self.addr)
+
+
+def run_pozyx(port, sender, stop):  # pragma: no cover - needs the device
+    import pypozyx  # noqa: PLC0415 - imported only with the device
+
+    tag = pypozyx.PozyxSerial(port)
+    pos = pypozyx.Coordinates()
+    while not stop.is_set():
+        if tag.doPositioning(pos, pypozyx.PozyxConstants.DIMENSION_3D) == pypozyx.POZYX_SUCCESS:
+            sender.send(uwb_record(time.monotonic(), pos.x, pos.y, pos.z))
+
+
+def run_t265(sender, stop):  # pragma: no cover - needs the device
+    import pyrealsense2 as rs  # noqa: PLC0415 - imported only with the device
+
+    pipe = rs.pipeline()
+    cfg = rs.config()
+    cfg.enable_stream(rs.stream.pose)
+    pipe.start(cfg)
+    vo = VoRecorder()
+    try:
+        while not stop.is_set():
+            frames = pipe.wait_for_frames()
+            pose = frames.get_pose_frame()
+            if not pose:
+                continue
+            d = pose.get_pose_data()
+            t, r = d.translation, d.rotation
+            sender.send(vo.record(time.monotonic(), (t.x, t.y, t.z), (r.w, r.x, r.y, r.z), d.tracker_confidence))
+    finally:
+        pipe.stop()
+
+
+def main():  # pragma: no cover - needs the devices
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--udp", default="127.0.0.1:9870", help="where scfuse stream --listen is")
+    ap.add_argument("--pozyx", help="serial port of the Pozyx tag (omit to skip UWB)")
+    ap.add_argument("--no-t265", action="store_true", help="do not open the T265")
+    a = ap.parse_args()
+    sender = Sender(a.udp)
+    stop = threading.Event()
+    threads = []
+    if a.pozyx:
+        threads.append(threading.Thread(target=run_pozyx, args=(a.pozyx, sender, stop), daemon=True))
+    if not a.no_t265:
+        threads.append(threading.Thread(target=run_t265, args=(sender, stop), daemon=True))
+    for th in threads:
+        th.start()
+    try:
+        while any(th.is_alive() for th in threads):
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        stop.set()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
