@@ -7,6 +7,8 @@ mod config;
 mod demo;
 mod eval;
 mod fuse;
+mod import;
+mod plan;
 mod simulate;
 mod stream;
 
@@ -28,6 +30,10 @@ enum Command {
     Stream(stream::Args),
     /// Replay UWB and VO logs through one method.
     Fuse(fuse::Args),
+    /// Convert a real log (Pozyx, T265, raw ranges, any CSV) to a SPEC §3 file.
+    Import(import::Args),
+    /// Derive a flight plan from motion-capture truth.
+    Plan(plan::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
     Eval(eval::Args),
     /// Print or check the configuration.
@@ -40,6 +46,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Simulate(a) => simulate::run(a),
         Command::Stream(a) => stream::run(a),
         Command::Fuse(a) => fuse::run(a),
+        Command::Import(a) => import::run(a),
+        Command::Plan(a) => plan::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Config(a) => config::run(a),
     }

@@ -9,5 +9,6 @@ mod bad_input;
 mod bridge;
 mod cli;
 mod demo;
+mod real_data;
 mod stream;
 mod util;

@@ -52,8 +52,42 @@ fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result
     Ok(())
 }
 
+/// How a reader treats a timestamp before the previous one.
+#[derive(Debug)]
+pub enum Backwards<'a> {
+    /// A data error (SPEC §9): the default for SPEC §3 files.
+    Error,
+    /// Drop the row and count it (importers of real logs).
+    Drop(&'a mut usize),
+}
+
+fn time_ok(
+    row: &crate::csv::Row,
+    t: f64,
+    prev: &mut f64,
+    back: &mut Backwards,
+) -> Result<bool, Error> {
+    match back {
+        Backwards::Error => check_time(row, 0, t, prev).map(|()| true),
+        Backwards::Drop(n) => {
+            if t < *prev {
+                **n += 1;
+                Ok(false)
+            } else {
+                *prev = t;
+                Ok(true)
+            }
+        }
+    }
+}
+
 /// Reads a UWB log: `t_s,x_mm,y_mm` and optional `z_mm`, `quality`.
 pub fn read_uwb(file: &str, text: &str) -> Result<Vec<UwbSample>, Error> {
+    read_uwb_with(file, text, Backwards::Error)
+}
+
+/// [`read_uwb`] with a choice for timestamps that go back.
+pub fn read_uwb_with(file: &str, text: &str, mut back: Backwards) -> Result<Vec<UwbSample>, Error> {
     const S: [Spec; 5] = [
         Spec::req("t", Kind::Time),
         Spec::req("x", Kind::Length),
@@ -65,7 +99,9 @@ pub fn read_uwb(file: &str, text: &str) -> Result<Vec<UwbSample>, Error> {
     let mut prev = f64::NEG_INFINITY;
     read(file, text, &S, None, |r| {
         let t = r.req(0)?;
-        check_time(r, 0, t, &mut prev)?;
+        if !time_ok(r, t, &mut prev, &mut back)? {
+            return Ok(());
+        }
         out.push(UwbSample {
             t_s: t,
             p_world_mm: p2(r.req(1)?, r.req(2)?),
@@ -80,6 +116,11 @@ pub fn read_uwb(file: &str, text: &str) -> Result<Vec<UwbSample>, Error> {
 /// Reads a VO log: `t_s,x_mm,y_mm` and optional `z_mm`, `yaw_rad`, `reset`,
 /// `confidence` (0..3), `platform_yaw_rad`.
 pub fn read_vo(file: &str, text: &str) -> Result<VoLog, Error> {
+    read_vo_with(file, text, Backwards::Error)
+}
+
+/// [`read_vo`] with a choice for timestamps that go back.
+pub fn read_vo_with(file: &str, text: &str, mut back: Backwards) -> Result<VoLog, Error> {
     const S: [Spec; 8] = [
         Spec::req("t", Kind::Time),
         Spec::req("x", Kind::Length),
@@ -94,7 +135,9 @@ pub fn read_vo(file: &str, text: &str) -> Result<VoLog, Error> {
     let mut prev = f64::NEG_INFINITY;
     let (layout, _) = read(file, text, &S, None, |r| {
         let t = r.req(0)?;
-        check_time(r, 0, t, &mut prev)?;
+        if !time_ok(r, t, &mut prev, &mut back)? {
+            return Ok(());
+        }
         let confidence = r.num(6)?;
         if let Some(c) = confidence {
             if !(0.0..=3.0).contains(&c) {
@@ -335,14 +378,26 @@ pub fn event_json(e: &Event) -> String {
 
 /// Writes a UWB log in SPEC §3 format.
 pub fn write_uwb(samples: &[UwbSample]) -> String {
+    let with_z = samples.iter().any(|u| u.z_mm.is_some());
+    let with_q = samples.iter().any(|u| u.quality.is_some());
     let mut s = String::with_capacity(32 * samples.len() + 32);
-    s.push_str("t_s,x_mm,y_mm\n");
+    s.push_str("t_s,x_mm,y_mm");
+    s.push_str(if with_z { ",z_mm" } else { "" });
+    s.push_str(if with_q { ",quality\n" } else { "\n" });
     for u in samples {
         push_fixed(&mut s, u.t_s, 6);
         s.push(',');
         push_fixed(&mut s, u.p_world_mm.x, 3);
         s.push(',');
         push_fixed(&mut s, u.p_world_mm.y, 3);
+        if with_z {
+            s.push(',');
+            opt_fixed(&mut s, u.z_mm, 3);
+        }
+        if with_q {
+            s.push(',');
+            opt_fixed(&mut s, u.quality, 3);
+        }
         s.push('\n');
     }
     s

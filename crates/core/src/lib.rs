@@ -34,6 +34,7 @@ pub mod ekf;
 pub mod error;
 pub mod filter;
 pub mod frame;
+pub mod import;
 pub mod io;
 pub mod methods;
 pub mod metrics;

@@ -85,6 +85,27 @@ pub fn hover_windows(truth: &[TruthSample], plan: &[P2]) -> Vec<HoverWindow> {
     out
 }
 
+/// Runs of truth speed below `max_speed_mm_s` lasting at least `min_s`: `(t0, t1, mean)`.
+pub fn hover_runs(truth: &[TruthSample], max_speed_mm_s: f64, min_s: f64) -> Vec<(f64, f64, P2)> {
+    let slow: Vec<bool> = speeds(truth).map(|v| v < max_speed_mm_s).collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < truth.len() {
+        if !slow[i] {
+            i += 1;
+            continue;
+        }
+        let j = (i..truth.len()).find(|&j| !slow[j]).unwrap_or(truth.len());
+        if truth[j - 1].t_s - truth[i].t_s >= min_s {
+            let seg = &truth[i..j];
+            let mean = seg.iter().fold(P2::zeros(), |m, s| m + s.p_world_mm) / seg.len() as f64;
+            out.push((truth[i].t_s, truth[j - 1].t_s, mean));
+        }
+        i = j;
+    }
+    out
+}
+
 /// Truth speed at each sample: displacement over the samples ±0.1 s around it.
 fn speeds(truth: &[TruthSample]) -> impl Iterator<Item = f64> + '_ {
     let n = truth.len();

@@ -1,0 +1,1047 @@
+//! Converters from what real sensors and tools write to the SPEC §3 samples: Pozyx tag
+//! exports, T265 pose logs, generic CSV with renamed columns, and raw UWB ranges (wide rows
+//! or one range per line) multilaterated with outlier rejection. Pure functions of text;
+//! every malformed line is an error naming file, line and column, except the rows a real
+//! log legitimately holds and that cannot be used (NaN, a missing field, time going back),
+//! which are dropped and counted.
+
+use std::collections::BTreeMap;
+
+use crate::csv::{read, Kind, Spec};
+use crate::error::{quote, Error};
+use crate::multilat::{self, Anchor};
+use crate::types::{p2, UwbSample, VoSample, P2};
+
+/// What an import produced beside the samples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Report {
+    /// Rows read.
+    pub rows: usize,
+    /// Rows dropped, by reason.
+    pub dropped: BTreeMap<String, usize>,
+    /// Notes for the user (the tag chosen, the sessions found, ...).
+    pub notes: Vec<String>,
+}
+
+impl Report {
+    fn drop(&mut self, why: &str) {
+        *self.dropped.entry(why.to_string()).or_default() += 1;
+    }
+
+    /// Total rows dropped.
+    pub fn n_dropped(&self) -> usize {
+        self.dropped.values().sum()
+    }
+}
+
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    // Howard Hinnant's algorithm: days since 1970-01-01 of a proleptic Gregorian date.
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// Parses a wall-clock time `YYYY-MM-DD[ T]H:MM:SS[.fff]` (no time zone: the log's local
+/// time) or a number (UNIX seconds, or milliseconds when above 1e11) into seconds.
+pub fn parse_time(s: &str) -> Option<f64> {
+    let s = s.trim();
+    if let Ok(v) = s.parse::<f64>() {
+        return v
+            .is_finite()
+            .then_some(if v.abs() > 1e11 { v / 1000.0 } else { v });
+    }
+    let (date, time) = s.split_once([' ', 'T'])?;
+    let mut d = date.split('-');
+    let (y, mo, da) = (
+        d.next()?.parse::<i64>().ok()?,
+        d.next()?.parse::<i64>().ok()?,
+        d.next()?.parse::<i64>().ok()?,
+    );
+    if d.next().is_some() || !(1..=12).contains(&mo) || !(1..=31).contains(&da) {
+        return None;
+    }
+    let mut t = time.trim_end_matches('Z').split(':');
+    let (h, mi, sec) = (
+        t.next()?.parse::<i64>().ok()?,
+        t.next()?.parse::<i64>().ok()?,
+        t.next()?.parse::<f64>().ok()?,
+    );
+    if t.next().is_some()
+        || !(0..24).contains(&h)
+        || !(0..60).contains(&mi)
+        || !(0.0..61.0).contains(&sec)
+    {
+        return None;
+    }
+    Some((days_from_civil(y, mo, da) * 86_400 + h * 3600 + mi * 60) as f64 + sec)
+}
+
+/// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
+/// wall-clock time, several tags in one file. Without `tag`, the tag with most rows is taken
+/// (and named in the report). `t_s` counts from the first record of the chosen tag. Rows
+/// whose time goes back are dropped and counted.
+pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample>, Report), Error> {
+    let mut rows: Vec<(String, f64, f64, f64, f64, usize)> = Vec::new();
+    let mut header = None;
+    for (k, raw) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let line = raw.trim().trim_start_matches('\u{feff}');
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = line.split(';').map(str::trim).collect();
+        let Some(h) = &header else {
+            let names: Vec<String> = f.iter().map(|s| s.to_ascii_lowercase()).collect();
+            let find = |n: &str| names.iter().position(|x| x == n);
+            match (find("id"), find("x"), find("y"), find("z"), find("time")) {
+                (Some(i), Some(x), Some(y), Some(z), Some(t)) => header = Some([i, x, y, z, t]),
+                _ => {
+                    return Err(Error::parse(
+                        file,
+                        line_no,
+                        1,
+                        format!(
+                            "expected the Pozyx header id;x;y;z;time, found {}",
+                            quote(line)
+                        ),
+                    ))
+                }
+            }
+            continue;
+        };
+        let col = |i: usize| {
+            line.split(';')
+                .take(i)
+                .map(|s| s.chars().count() + 1)
+                .sum::<usize>()
+                + 1
+        };
+        let width = h.iter().max().copied().unwrap_or(0) + 1;
+        if f.len() < width {
+            return Err(Error::parse(
+                file,
+                line_no,
+                line.chars().count() + 1,
+                format!(
+                    "expected {width} fields separated by ';', found {}",
+                    f.len()
+                ),
+            ));
+        }
+        let num = |i: usize, name: &str| -> Result<f64, Error> {
+            f[i].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::parse(
+                        file,
+                        line_no,
+                        col(i),
+                        format!(
+                            "column {name}: expected a finite number, found {}",
+                            quote(f[i])
+                        ),
+                    )
+                })
+        };
+        let t = parse_time(f[h[4]]).ok_or_else(|| {
+            Error::parse(
+                file,
+                line_no,
+                col(h[4]),
+                format!(
+                    "column time: expected YYYY-MM-DD HH:MM:SS.fff, found {}",
+                    quote(f[h[4]])
+                ),
+            )
+        })?;
+        rows.push((
+            f[h[0]].to_string(),
+            num(h[1], "x")?,
+            num(h[2], "y")?,
+            num(h[3], "z")?,
+            t,
+            line_no,
+        ));
+    }
+    if header.is_none() {
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            "expected the Pozyx header id;x;y;z;time, found an empty file",
+        ));
+    }
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in &rows {
+        *counts.entry(r.0.as_str()).or_default() += 1;
+    }
+    let mut report = Report {
+        rows: rows.len(),
+        ..Report::default()
+    };
+    let chosen = match tag {
+        Some(t) => {
+            if !counts.contains_key(t) {
+                let known: Vec<&str> = counts.keys().copied().collect();
+                return Err(Error::Invalid(format!(
+                    "{file}: tag {} not found; the file has {}",
+                    quote(t),
+                    known.join(", ")
+                )));
+            }
+            t.to_string()
+        }
+        None => {
+            let best = counts
+                .iter()
+                .max_by_key(|(_, &n)| n)
+                .map(|(t, _)| t.to_string());
+            let best = best.ok_or_else(|| {
+                Error::parse(
+                    file,
+                    2,
+                    1,
+                    "expected data rows after the header, found none",
+                )
+            })?;
+            if counts.len() > 1 {
+                report.notes.push(format!(
+                    "{} tags in the file; took {best} ({} rows); choose with --tag",
+                    counts.len(),
+                    counts[best.as_str()]
+                ));
+            }
+            best
+        }
+    };
+    let mut out = Vec::new();
+    let mut t0 = None;
+    let mut last = f64::NEG_INFINITY;
+    for (id, x, y, z, t, _) in rows.iter().filter(|r| r.0 == chosen) {
+        if *t < last {
+            report.drop("time before the previous row");
+            continue;
+        }
+        last = *t;
+        let base = *t0.get_or_insert(*t);
+        out.push(UwbSample {
+            t_s: t - base,
+            p_world_mm: p2(*x, *y),
+            z_mm: Some(*z),
+            quality: None,
+        });
+        let _ = id;
+    }
+    for (id, n) in &counts {
+        if *id != chosen {
+            *report.dropped.entry(format!("other tag {id}")).or_default() += n;
+        }
+    }
+    Ok((out, report))
+}
+
+/// The T265 pose, mapped to the plane: (x_mm, y_mm, z_mm, yaw_rad). The T265 frame has x
+/// right, y up, z backwards; the plane has x forward, y left, z up.
+pub fn t265_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
+    let [w, qx, qy, qz] = q_wxyz;
+    let bz = [
+        2.0 * (qx * qz + w * qy),
+        2.0 * (qy * qz - w * qx),
+        1.0 - 2.0 * (qx * qx + qy * qy),
+    ];
+    let (fwd_x, fwd_z) = (-bz[0], -bz[2]);
+    (
+        -t_m[2] * 1000.0,
+        -t_m[0] * 1000.0,
+        t_m[1] * 1000.0,
+        (-fwd_x).atan2(-fwd_z),
+    )
+}
+
+/// T265 pose log, as librealsense's pose stream gives it, one pose a row: a time column
+/// (`timestamp_ms`, or `t_s`/`t_ms`/`t_us`/`t_ns`), `translation_x`, `translation_y`,
+/// `translation_z` (m, or with a `_m`/`_mm` suffix), `rotation_w`, `rotation_x`,
+/// `rotation_y`, `rotation_z`, optional `tracker_confidence` (0–3). A jump between two
+/// poses larger than `jump_mm` is a relocalisation and starts a new session (`reset` + 1).
+pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Report), Error> {
+    // librealsense's frame timestamp is in ms, its translation in m.
+    let text = rename_header(
+        text,
+        &[
+            ("timestamp_ms", "t_ms"),
+            ("translation_x", "translation_x_m"),
+            ("translation_y", "translation_y_m"),
+            ("translation_z", "translation_z_m"),
+        ],
+    );
+    const S: [Spec; 9] = [
+        Spec::req("t", Kind::Time),
+        Spec::req("translation_x", Kind::Length),
+        Spec::req("translation_y", Kind::Length),
+        Spec::req("translation_z", Kind::Length),
+        Spec::req("rotation_w", Kind::Number),
+        Spec::req("rotation_x", Kind::Number),
+        Spec::req("rotation_y", Kind::Number),
+        Spec::req("rotation_z", Kind::Number),
+        Spec::opt("tracker_confidence", Kind::Number),
+    ];
+    let mut out: Vec<VoSample> = Vec::new();
+    let mut report = Report::default();
+    let mut reset = 0i64;
+    let mut last: Option<(f64, [f64; 3])> = None;
+    let mut t0 = None;
+    read(file, &text, &S, None, |r| {
+        report.rows += 1;
+        let t = r.req(0)?;
+        let tr = [r.req(1)? / 1000.0, r.req(2)? / 1000.0, r.req(3)? / 1000.0];
+        let q = [r.req(4)?, r.req(5)?, r.req(6)?, r.req(7)?];
+        let conf = r.num(8)?;
+        if conf.is_some_and(|c| !(0.0..=3.0).contains(&c)) {
+            return Err(r.error(8, "column tracker_confidence: expected a value in 0..3"));
+        }
+        if last.is_some_and(|(tl, _)| t < tl) {
+            report.drop("time before the previous row");
+            return Ok(());
+        }
+        if let Some((_, pl)) = last {
+            let d = ((tr[0] - pl[0]).powi(2) + (tr[1] - pl[1]).powi(2) + (tr[2] - pl[2]).powi(2))
+                .sqrt()
+                * 1000.0;
+            if d > jump_mm {
+                reset += 1;
+            }
+        }
+        last = Some((t, tr));
+        let (x, y, z, yaw) = t265_planar(tr, q);
+        out.push(VoSample {
+            t_s: t - *t0.get_or_insert(t),
+            p_vo_mm: p2(x, y),
+            z_mm: Some(z),
+            yaw_rad: Some(yaw),
+            platform_yaw_rad: None,
+            reset: Some(reset),
+            confidence: conf,
+        });
+        Ok(())
+    })?;
+    if reset > 0 {
+        report.notes.push(format!(
+            "{reset} relocalisation jumps over {jump_mm} mm: {} VO sessions",
+            reset + 1
+        ));
+    }
+    Ok((out, report))
+}
+
+/// What a generic CSV holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogKind {
+    /// UWB positions.
+    Uwb,
+    /// VO positions.
+    Vo,
+}
+
+/// Samples of a generic CSV.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Samples {
+    /// UWB fixes.
+    Uwb(Vec<UwbSample>),
+    /// VO poses.
+    Vo(crate::io::VoLog),
+}
+
+/// A generic CSV log: `map` renames its columns to SPEC §3 names with unit suffixes
+/// (`("t_ms", "time")` takes `t_ms` from the column `time`), `delimiter` is its field
+/// separator. Rows holding `nan`, `null` or an empty cell are dropped and counted, and so
+/// are rows whose time goes back; everything else malformed is an error.
+pub fn csv_log(
+    file: &str,
+    text: &str,
+    kind: LogKind,
+    map: &[(String, String)],
+    delimiter: char,
+) -> Result<(Samples, Report), Error> {
+    let mut report = Report::default();
+    let mut cleaned = String::with_capacity(text.len());
+    let mut header_seen = false;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim();
+        let data = header_seen && !t.is_empty() && !t.starts_with('#');
+        if !t.is_empty() && !t.starts_with('#') {
+            header_seen = true;
+        }
+        let line = if delimiter == ',' {
+            line.to_string()
+        } else {
+            line.replace(delimiter, ",")
+        };
+        if data {
+            report.rows += 1;
+            let bad = line.trim_end_matches(['\n', '\r']).split(',').any(|f| {
+                let f = f.trim();
+                f.is_empty() || f.eq_ignore_ascii_case("nan") || f.eq_ignore_ascii_case("null")
+            });
+            if bad {
+                report.drop("row with nan or an empty cell");
+                cleaned.push('\n');
+                continue;
+            }
+        }
+        cleaned.push_str(&line);
+    }
+    let pairs: Vec<(&str, &str)> = map
+        .iter()
+        .map(|(to, from)| (from.as_str(), to.as_str()))
+        .collect();
+    let renamed = rename_header(&cleaned, &pairs);
+    let mut back = 0usize;
+    let out = match kind {
+        LogKind::Uwb => Samples::Uwb(crate::io::read_uwb_with(
+            file,
+            &renamed,
+            crate::io::Backwards::Drop(&mut back),
+        )?),
+        LogKind::Vo => Samples::Vo(crate::io::read_vo_with(
+            file,
+            &renamed,
+            crate::io::Backwards::Drop(&mut back),
+        )?),
+    };
+    if back > 0 {
+        *report
+            .dropped
+            .entry("time before the previous row".into())
+            .or_default() += back;
+    }
+    Ok((out, report))
+}
+
+/// Rewrites the header line's column names (`from` → `to`), leaving the rest untouched.
+pub fn rename_header(text: &str, map: &[(&str, &str)]) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut done = false;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim();
+        if done || t.is_empty() || t.starts_with('#') {
+            out.push_str(line);
+            continue;
+        }
+        done = true;
+        let ending = &line[line.trim_end_matches(['\n', '\r']).len()..];
+        let names: Vec<String> = line
+            .trim_end_matches(['\n', '\r'])
+            .split(',')
+            .map(|n| {
+                let n = n.trim();
+                map.iter()
+                    .find(|(f, _)| *f == n)
+                    .map_or_else(|| n.to_string(), |(_, to)| to.to_string())
+            })
+            .collect();
+        out.push_str(&names.join(","));
+        out.push_str(ending);
+    }
+    out
+}
+
+/// Anchors file: `id,x_mm,y_mm,z_mm` (any length unit by suffix), one anchor a row.
+pub fn anchors(file: &str, text: &str) -> Result<Vec<(String, Anchor)>, Error> {
+    const S: [Spec; 4] = [
+        Spec::req("id", Kind::Text),
+        Spec::req("x", Kind::Length),
+        Spec::req("y", Kind::Length),
+        Spec::opt("z", Kind::Length),
+    ];
+    let mut out = Vec::new();
+    read(file, text, &S, None, |r| {
+        out.push((
+            r.text(0).unwrap_or("").to_string(),
+            Anchor {
+                x: r.req(1)?,
+                y: r.req(2)?,
+                z: r.num(3)?.unwrap_or(0.0),
+            },
+        ));
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Multilateration with outlier rejection: solve with every range; while the largest range
+/// residual exceeds `reject_mm` and more than three ranges remain, drop that range (it is
+/// inconsistent with the others) and solve again.
+pub fn robust_fix(
+    ranges: &mut Vec<(Anchor, f64)>,
+    tag_z_mm: f64,
+    start: P2,
+    reject_mm: f64,
+) -> Option<(multilat::Fix, usize)> {
+    let mut dropped = 0;
+    loop {
+        let fix = multilat::solve(ranges, tag_z_mm, start)?;
+        if ranges.len() <= 3 {
+            return Some((fix, dropped));
+        }
+        let (worst, resid) = ranges
+            .iter()
+            .enumerate()
+            .map(|(i, &(a, r))| {
+                let pred = ((fix.p_mm.x - a.x).powi(2)
+                    + (fix.p_mm.y - a.y).powi(2)
+                    + (tag_z_mm - a.z).powi(2))
+                .sqrt();
+                (i, (r - pred).abs())
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        if resid <= reject_mm {
+            return Some((fix, dropped));
+        }
+        ranges.swap_remove(worst);
+        dropped += 1;
+    }
+}
+
+/// Options of the range importers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RangeOptions {
+    /// Tag height (mm); `None`: the mean anchor height (a planar problem).
+    pub tag_z_mm: Option<f64>,
+    /// Range residual (mm) above which the worst range of a fix is dropped.
+    pub reject_mm: f64,
+    /// Sequential layout: ranges older than this (s) are not combined.
+    pub window_s: f64,
+}
+
+impl Default for RangeOptions {
+    fn default() -> Self {
+        Self {
+            tag_z_mm: None,
+            reject_mm: 500.0,
+            window_s: 0.6,
+        }
+    }
+}
+
+fn mean_z(a: &[Anchor]) -> f64 {
+    a.iter().map(|a| a.z).sum::<f64>() / a.len().max(1) as f64
+}
+
+fn centroid(a: &[Anchor]) -> P2 {
+    a.iter().fold(P2::zeros(), |s, a| s + p2(a.x, a.y)) / a.len().max(1) as f64
+}
+
+/// Wide rows of ranges: a headerless time column, then one range (m) per anchor–tag pair in
+/// the order a0-t0, a0-t1, …, a0-t(n−1), a1-t0, … (the cuhksz-trolley layout). Empty cells
+/// are missing ranges. Returns the fixes of tag `tag`; each fix's `quality` is its RMS range
+/// residual (mm) after outlier rejection.
+pub fn ranges_wide(
+    file: &str,
+    text: &str,
+    anchors: &[Anchor],
+    n_tags: usize,
+    tag: usize,
+    opt: &RangeOptions,
+) -> Result<(Vec<UwbSample>, Report), Error> {
+    if tag >= n_tags || n_tags == 0 {
+        return Err(Error::Invalid(format!(
+            "{file}: tag {tag} out of range (the layout has {n_tags} tags)"
+        )));
+    }
+    let tag_z = opt.tag_z_mm.unwrap_or_else(|| mean_z(anchors));
+    let width = 1 + anchors.len() * n_tags;
+    let mut report = Report::default();
+    let mut out = Vec::new();
+    let mut t0 = None;
+    let mut last = centroid(anchors);
+    let mut last_t = f64::NEG_INFINITY;
+    let mut ranges = Vec::with_capacity(anchors.len());
+    for (k, raw) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != width {
+            return Err(Error::parse(
+                file,
+                line_no,
+                1,
+                format!(
+                    "expected {width} fields (time and {} ranges), found {}",
+                    width - 1,
+                    f.len()
+                ),
+            ));
+        }
+        report.rows += 1;
+        let t = parse_time(f[0]).ok_or_else(|| {
+            Error::parse(
+                file,
+                line_no,
+                1,
+                format!("expected a time, found {}", quote(f[0])),
+            )
+        })?;
+        ranges.clear();
+        let mut col = f[0].chars().count() + 2;
+        for (i, cell) in f.iter().enumerate().skip(1) {
+            let (a, tg) = ((i - 1) / n_tags, (i - 1) % n_tags);
+            if tg == tag && !cell.is_empty() {
+                let r: f64 = cell
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+                    .ok_or_else(|| {
+                        Error::parse(
+                            file,
+                            line_no,
+                            col,
+                            format!(
+                                "expected a range in m or an empty cell, found {}",
+                                quote(cell)
+                            ),
+                        )
+                    })?;
+                ranges.push((anchors[a], r * 1000.0));
+            }
+            col += cell.chars().count() + 1;
+        }
+        if t < last_t {
+            report.drop("time before the previous row");
+            continue;
+        }
+        last_t = t;
+        if ranges.len() < 3 {
+            report.drop("fewer than three ranges");
+            continue;
+        }
+        match robust_fix(&mut ranges, tag_z, last, opt.reject_mm) {
+            Some((fix, dropped)) => {
+                if dropped > 0 {
+                    *report
+                        .dropped
+                        .entry("ranges rejected as outliers".into())
+                        .or_default() += dropped;
+                }
+                last = fix.p_mm;
+                out.push(UwbSample {
+                    t_s: t - *t0.get_or_insert(t),
+                    p_world_mm: fix.p_mm,
+                    z_mm: None,
+                    quality: Some(fix.rms_residual_mm),
+                });
+            }
+            None => report.drop("no fix (degenerate geometry)"),
+        }
+    }
+    if report.rows == 0 {
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            "expected rows of ranges, found none",
+        ));
+    }
+    Ok((out, report))
+}
+
+/// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
+/// separated `range2 t range_m cov anchor_x_m anchor_y_m anchor_id snr`; other record types
+/// (`odom2diff`, …) are skipped. At each range, the latest range of every anchor heard in the
+/// last `window_s` is combined, each corrected for the motion since it was measured with
+/// the velocity of the last two fixes.
+pub fn ranges_sequential(
+    file: &str,
+    text: &str,
+    opt: &RangeOptions,
+) -> Result<(Vec<UwbSample>, Report), Error> {
+    let mut report = Report::default();
+    let mut latest: BTreeMap<String, (f64, Anchor, f64)> = BTreeMap::new();
+    let mut out: Vec<UwbSample> = Vec::new();
+    let mut last_t = f64::NEG_INFINITY;
+    let tag_z = opt.tag_z_mm.unwrap_or(0.0);
+    for (k, raw) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let f: Vec<&str> = raw.split_whitespace().collect();
+        if f.is_empty() || f[0].starts_with('#') || f[0] != "range2" {
+            continue;
+        }
+        report.rows += 1;
+        if f.len() < 7 {
+            return Err(Error::parse(
+                file,
+                line_no,
+                1,
+                format!(
+                    "expected range2 t range cov x y id, found {} fields",
+                    f.len()
+                ),
+            ));
+        }
+        let num = |i: usize| -> Result<f64, Error> {
+            f[i].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    let col = raw.find(f[i]).map_or(1, |c| raw[..c].chars().count() + 1);
+                    Error::parse(
+                        file,
+                        line_no,
+                        col,
+                        format!("expected a finite number, found {}", quote(f[i])),
+                    )
+                })
+        };
+        let (t, r, ax, ay) = (
+            num(1)?,
+            num(2)? * 1000.0,
+            num(4)? * 1000.0,
+            num(5)? * 1000.0,
+        );
+        if t < last_t {
+            report.drop("time before the previous row");
+            continue;
+        }
+        last_t = t;
+        latest.insert(
+            f[6].to_string(),
+            (
+                t,
+                Anchor {
+                    x: ax,
+                    y: ay,
+                    z: tag_z,
+                },
+                r,
+            ),
+        );
+        latest.retain(|_, v| t - v.0 <= opt.window_s);
+        if latest.len() < 3 {
+            report.drop("fewer than three recent anchors");
+            continue;
+        }
+        let vel = match out.as_slice() {
+            [.., a, b] if b.t_s > a.t_s => (b.p_world_mm - a.p_world_mm) / (b.t_s - a.t_s),
+            _ => P2::zeros(),
+        };
+        // A range measured dt ago saw the tag at p − v·dt; moving its anchor by +v·dt keeps
+        // the geometry of that range while solving for the position now.
+        let mut ranges: Vec<(Anchor, f64)> = latest
+            .values()
+            .map(|&(tr, a, r)| {
+                let dt = t - tr;
+                (
+                    Anchor {
+                        x: a.x + vel.x * dt,
+                        y: a.y + vel.y * dt,
+                        z: a.z,
+                    },
+                    r,
+                )
+            })
+            .collect();
+        let anchors: Vec<Anchor> = ranges.iter().map(|r| r.0).collect();
+        let start = out
+            .last()
+            .map_or_else(|| centroid(&anchors), |s| s.p_world_mm);
+        match robust_fix(&mut ranges, tag_z, start, opt.reject_mm) {
+            Some((fix, dropped)) => {
+                if dropped > 0 {
+                    *report
+                        .dropped
+                        .entry("ranges rejected as outliers".into())
+                        .or_default() += dropped;
+                }
+                out.push(UwbSample {
+                    t_s: t,
+                    p_world_mm: fix.p_mm,
+                    z_mm: None,
+                    quality: Some(fix.rms_residual_mm),
+                });
+            }
+            None => report.drop("no fix (degenerate geometry)"),
+        }
+    }
+    if report.rows == 0 {
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            "expected range2 lines, found none",
+        ));
+    }
+    Ok((out, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Real lines from ../shared/data/sdu-pozyx-occupant/raw_uwbtags.csv (CC BY 4.0).
+    const POZYX: &str = "id;x;y;z;time\n0x6733;1995;946;552;2019-05-16 10:24:06.577\n0x6733;1981;961;0;2019-05-16 10:24:06.685\n0x6733;2247;926;0;2019-05-16 10:24:07.057\n0x6733;1997;955;0;2019-05-16 10:24:07.237\n";
+
+    #[test]
+    fn wall_clock_times() {
+        let a = parse_time("2019-05-16 10:24:06.577").expect("time");
+        let b = parse_time("2019-05-16 10:24:07.057").expect("time");
+        assert!((b - a - 0.48).abs() < 1e-6);
+        assert!(
+            (parse_time("2022-08-15 9:37:27.039").expect("t")
+                - parse_time("2022-08-15 09:37:27").expect("t")
+                - 0.039)
+                .abs()
+                < 1e-6
+        );
+        assert_eq!(parse_time("1970-01-02 00:00:00"), Some(86_400.0));
+        assert_eq!(parse_time("1557995046577"), Some(1_557_995_046.577));
+        for bad in [
+            "2019-13-16 10:24:06",
+            "10:24:06",
+            "2019-05-16 25:00:00",
+            "yesterday",
+        ] {
+            assert!(parse_time(bad).is_none(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn pozyx_real_lines_and_corrupt_variants() {
+        let (u, r) = pozyx("p.csv", POZYX, None).expect("import");
+        assert_eq!(u.len(), 4);
+        assert_eq!(u[0].t_s, 0.0);
+        assert!((u[2].t_s - 0.48).abs() < 1e-6);
+        assert_eq!(u[1].p_world_mm, p2(1981.0, 961.0));
+        assert_eq!(r.n_dropped(), 0);
+        let two = format!("{POZYX}0x1111;1;2;3;2019-05-16 10:24:08.000\n");
+        let (u, r) = pozyx("p.csv", &two, None).expect("import");
+        assert_eq!(u.len(), 4);
+        assert!(r.notes[0].contains("2 tags"), "{:?}", r.notes);
+        assert_eq!(
+            pozyx("p.csv", &two, Some("0x1111")).expect("tag").0.len(),
+            1
+        );
+        assert!(pozyx("p.csv", &two, Some("0x9"))
+            .unwrap_err()
+            .to_string()
+            .contains("0x1111"));
+        let e = pozyx(
+            "p.csv",
+            "id;x;y;z;time\n0x6733;19x5;946;552;2019-05-16 10:24:06.577\n",
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            e,
+            "p.csv:2:8: column x: expected a finite number, found \"19x5\""
+        );
+        let e = pozyx(
+            "p.csv",
+            "id;x;y;z;time\n0x6733;1995;946;552;16/05/2019\n",
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("p.csv:2:21: column time"), "{e}");
+        let e = pozyx("p.csv", "id,x,y,z,time\n", None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:1:1: expected the Pozyx header"), "{e}");
+        let e = pozyx("p.csv", "id;x;y;z;time\n0x6733;1995;946\n", None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:2:"), "{e}");
+        let back = "id;x;y;z;time\n0x6733;1;1;0;2019-05-16 10:24:07.000\n0x6733;2;2;0;2019-05-16 10:24:06.000\n";
+        let (u, r) = pozyx("p.csv", back, None).expect("import");
+        assert_eq!((u.len(), r.n_dropped()), (1, 1));
+    }
+
+    #[test]
+    fn t265_axes_yaw_and_relocalisation() {
+        let text = "timestamp_ms,translation_x,translation_y,translation_z,rotation_w,rotation_x,rotation_y,rotation_z,tracker_confidence\n\
+                    1000.0,0.5,0.2,-1.0,1,0,0,0,3\n\
+                    1005.0,0.5,0.2,-1.002,0.9659258,0,0.2588190,0,3\n\
+                    1010.0,1.5,0.2,-2.0,1,0,0,0,1\n";
+        let (v, r) = t265("t.csv", text, 250.0).expect("import");
+        assert_eq!(v.len(), 3);
+        assert!((v[0].p_vo_mm - p2(1000.0, -500.0)).norm() < 1e-9);
+        assert!((v[1].t_s - 0.005).abs() < 1e-12);
+        assert!((v[1].yaw_rad.expect("yaw") - 30f64.to_radians()).abs() < 1e-6);
+        assert_eq!(
+            v.iter().map(|s| s.reset.unwrap_or(-1)).collect::<Vec<_>>(),
+            vec![0, 0, 1]
+        );
+        assert!(r.notes[0].contains("2 VO sessions"));
+        let e = t265(
+            "t.csv",
+            "timestamp_ms,translation_x,translation_y\n1,2,3\n",
+            250.0,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("translation_z"), "{e}");
+        let bad = text.replace("1010.0,1.5", "1010.0,nan");
+        assert!(t265("t.csv", &bad, 250.0)
+            .unwrap_err()
+            .to_string()
+            .starts_with("t.csv:4:"));
+    }
+
+    fn trolley_anchors() -> Vec<Anchor> {
+        [
+            (-3.4203, 3.0053, 1.0442),
+            (0.0016, 3.0110, 1.0446),
+            (3.6056, 2.9795, 1.0463),
+            (3.6011, -0.0008, 1.0422),
+            (3.5674, -3.0087, 1.0443),
+            (-0.0072, -2.9652, 1.0444),
+            (-3.4673, -2.9587, 1.0445),
+            (-3.4858, -0.0098, 1.0457),
+        ]
+        .iter()
+        .map(|&(x, y, z)| Anchor {
+            x: x * 1000.0,
+            y: y * 1000.0,
+            z: z * 1000.0,
+        })
+        .collect()
+    }
+
+    // Real rows of ../shared/data/cuhksz-trolley/Dynamic/UWB_dynamic_exp_mid.csv (MIT).
+    const WIDE: &str = "2022-08-15 9:37:27.039,4.09,3.81,4.19,1.46,1.02,1.17,3.72,3.74,3.38,3.99,4.04,4.04,6.04,6.2,6.18,4.9,5.21,5.15,6.18,6.4,6.52,4.36,4.45,4.64\n\
+                        2022-08-15 9:37:27.044,4.11,3.81,4.17,1.45,1.03,1.13,3.79,3.75,3.39,4.01,4.05,3.78,6.1,6.16,6.18,4.88,5.18,5.17,6.18,6.4,6.51,4.43,4.41,4.67\n";
+
+    #[test]
+    fn wide_ranges_real_rows_and_outliers() {
+        let a = trolley_anchors();
+        let (u, r) =
+            ranges_wide("w.csv", WIDE, &a, 3, 0, &RangeOptions::default()).expect("import");
+        assert_eq!(u.len(), 2);
+        // The trolley starts near (0.29, 1.86) m (its motion capture).
+        assert!(
+            (u[0].p_world_mm - p2(290.0, 1860.0)).norm() < 400.0,
+            "{}",
+            u[0].p_world_mm
+        );
+        assert!((u[1].t_s - 0.005).abs() < 1e-6);
+        assert!(u[0].quality.expect("quality") < 300.0);
+        // One range off by 3 m is rejected and the fix stays put.
+        let corrupt = WIDE.replacen(",1.46,", ",4.46,", 1);
+        let (v, r2) =
+            ranges_wide("w.csv", &corrupt, &a, 3, 0, &RangeOptions::default()).expect("import");
+        assert!(
+            (v[0].p_world_mm - u[0].p_world_mm).norm() < 150.0,
+            "{} vs {}",
+            v[0].p_world_mm,
+            u[0].p_world_mm
+        );
+        assert!(
+            r2.dropped
+                .get("ranges rejected as outliers")
+                .copied()
+                .unwrap_or(0)
+                >= 1
+        );
+        assert_eq!(r.rows, 2);
+        let e = ranges_wide(
+            "w.csv",
+            &WIDE.replacen(",4.09,", ",4.x9,", 1),
+            &a,
+            3,
+            0,
+            &RangeOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("w.csv:1:24: expected a range"), "{e}");
+        let e = ranges_wide(
+            "w.csv",
+            "2022-08-15 9:37:27.039,4.09\n",
+            &a,
+            3,
+            0,
+            &RangeOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("expected 25 fields"), "{e}");
+        // Missing cells are missing ranges.
+        let holes = WIDE.replacen(",4.09,3.81,4.19,", ",,3.81,4.19,", 1);
+        assert_eq!(
+            ranges_wide("w.csv", &holes, &a, 3, 0, &RangeOptions::default())
+                .expect("ok")
+                .0
+                .len(),
+            2
+        );
+    }
+
+    // Real lines of ../shared/data/tuc-labyrinth/Indoor_UWB_Input.txt (CC BY-SA 4.0).
+    const SEQ: &str = "range2 0.127943992614746 2.95522014829822 0.01 -0.02 -0.01 105 0 \n\
+                       range2 0.255912780761719 1.60500394277233 0.01 -0.02 2.365 107 0 \n\
+                       range2 0.383954286575317 0.893085013229014 0.01 2.385 2.36 108 0 \n\
+                       range2 0.511939525604248 2.31995642755202 0.01 2.385 -0.005 109 0 \n\
+                       range2 0.639900207519531 2.98484776993592 0.01 -0.02 -0.01 105 0 \n";
+
+    #[test]
+    fn sequential_ranges_real_lines() {
+        let (u, r) = ranges_sequential("s.txt", SEQ, &RangeOptions::default()).expect("import");
+        // Fixes from the third range on; the robot starts at (1.652, 2.219) m (its truth).
+        assert_eq!(u.len(), 3);
+        assert_eq!(r.dropped.get("fewer than three recent anchors"), Some(&2));
+        let last = u.last().expect("fix").p_world_mm;
+        assert!((last - p2(1652.0, 2219.0)).norm() < 200.0, "{last}");
+        let e = ranges_sequential(
+            "s.txt",
+            &SEQ.replacen("2.95522014829822", "x", 1),
+            &RangeOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("s.txt:1:"), "{e}");
+        assert!(ranges_sequential(
+            "s.txt",
+            "odom2diff 0.1 0 0 0 0.5 0 0 0\n",
+            &RangeOptions::default()
+        )
+        .is_err());
+    }
+
+    #[test]
+    fn generic_csv_with_mapping_nan_rows_and_delimiter() {
+        let text = "time;posX;posY\n0.0;1.0;2.0\n0.1;nan;2.0\n0.2;1.1;2.1\n0.15;1;1\n";
+        let map = vec![
+            ("t_s".to_string(), "time".to_string()),
+            ("x_m".to_string(), "posX".to_string()),
+            ("y_m".to_string(), "posY".to_string()),
+        ];
+        let (s, r) = csv_log("g.csv", text, LogKind::Uwb, &map, ';').expect("import");
+        let Samples::Uwb(u) = s else { panic!("uwb") };
+        assert_eq!(u.len(), 2);
+        assert_eq!(u[1].p_world_mm, p2(1100.0, 2100.0));
+        assert_eq!(r.n_dropped(), 2);
+        let e = csv_log("g.csv", "time;posX\n0;1\n", LogKind::Uwb, &map, ';')
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("y_mm, y_cm or y_m"), "{e}");
+        let e = csv_log("g.csv", "time;posX;posY\n0;1;x\n", LogKind::Uwb, &map, ';')
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("g.csv:2:5:"), "{e}");
+    }
+
+    #[test]
+    fn header_renaming() {
+        assert_eq!(
+            rename_header("# c\ntime,X\n1,2\n", &[("time", "t_s"), ("X", "x_m")]),
+            "# c\nt_s,x_m\n1,2\n"
+        );
+    }
+}

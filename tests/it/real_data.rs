@@ -1,0 +1,230 @@
+//! Real data, end to end: a vendored 20 s slice of the cuhksz-trolley dataset (MIT; see
+//! tests/data/cuhksz-trolley/SOURCE.md). Raw UWB ranges of tag 0 are multilaterated by
+//! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
+//! against the tag position computed from the motion-capture pose and the tag's lever arm.
+
+use crate::util::{scfuse, stderr, stdout, Scratch};
+use scfuse_core::import::parse_time;
+use scfuse_core::io::{self, TruthSample};
+use scfuse_core::metrics::truth_at;
+use scfuse_core::p2;
+
+const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cuhksz-trolley");
+/// Tag 0's lever arm in the body frame (m), from the dataset's README.
+const LEVER_M: (f64, f64) = (-0.0689, -0.1423);
+
+/// Truth of tag 0: the rigid body's centroid plus its lever arm turned by the body's yaw.
+/// The yaw is that of the body x axis projected on the floor: the motion-capture body frame
+/// is flipped upside down (|q_w| ≈ 0), so only the heading of x is meaningful. Times count
+/// from the first UWB row, as `scfuse import` writes them.
+fn tag0_truth() -> Vec<TruthSample> {
+    let uwb = std::fs::read_to_string(format!("{DIR}/UWB_dynamic_exp_mid_20s.csv")).expect("uwb");
+    let t0 = parse_time(uwb.split(',').next().expect("time")).expect("t0");
+    let mocap = std::fs::read_to_string(format!("{DIR}/motion_capture_dynamic_exp_mid_20s.csv"))
+        .expect("mocap");
+    mocap
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let v: Vec<f64> = f[1..8].iter().map(|s| s.parse().expect("number")).collect();
+            let (w, x, y, z) = (v[3], v[4], v[5], v[6]);
+            let ex = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z));
+            let yaw = ex.1.atan2(ex.0);
+            let (s, c) = yaw.sin_cos();
+            let (lx, ly) = LEVER_M;
+            TruthSample {
+                t_s: parse_time(f[0]).expect("time") - t0,
+                p_world_mm: p2(
+                    1000.0 * (v[0] + c * lx - s * ly),
+                    1000.0 * (v[1] + s * lx + c * ly),
+                ),
+                stop: None,
+            }
+        })
+        .collect()
+}
+
+fn errors(samples: &[(f64, scfuse_core::P2)], truth: &[TruthSample]) -> Vec<f64> {
+    let mut e: Vec<f64> = samples
+        .iter()
+        .filter_map(|&(t, p)| truth_at(truth, t).map(|tr| (p - tr).norm()))
+        .collect();
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+fn pct(v: &[f64], p: f64) -> f64 {
+    v[((v.len() - 1) as f64 * p) as usize]
+}
+
+fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample> {
+    let input = d.path("uwb_in.csv");
+    if !input.exists() {
+        std::fs::copy(format!("{DIR}/UWB_dynamic_exp_mid_20s.csv"), &input).expect("copy");
+    }
+    let mut args = vec!["import", "ranges"];
+    let (i, a, o) = (
+        input.display().to_string(),
+        format!("{DIR}/anchors.csv"),
+        d.s(out),
+    );
+    args.extend([
+        i.as_str(),
+        "--anchors",
+        &a,
+        "--layout",
+        "wide",
+        "--tags",
+        "3",
+        "--tag",
+        "0",
+        "--out",
+        &o,
+    ]);
+    args.extend(extra);
+    let r = scfuse(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    io::read_uwb(out, &d.read(out)).expect("imported log")
+}
+
+#[test]
+fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
+    let d = Scratch::new("real-trolley");
+    let truth = tag0_truth();
+    let raw = import(&d, "uwb.csv", &[]);
+    assert_eq!(raw.len(), 2000, "one fix per epoch");
+    let e_raw = errors(
+        &raw.iter()
+            .map(|u| (u.t_s, u.p_world_mm))
+            .collect::<Vec<_>>(),
+        &truth,
+    );
+    // The tolerance comes from the data: multilateration inside the anchors' hull errs by
+    // about the ranges' own inconsistency, the RMS residual of each fix (its quality).
+    let mut q: Vec<f64> = raw.iter().filter_map(|u| u.quality).collect();
+    q.sort_by(f64::total_cmp);
+    let (med_err, med_q) = (pct(&e_raw, 0.5), pct(&q, 0.5));
+    assert!(
+        med_err <= 1.5 * med_q,
+        "median error {med_err:.0} mm vs median range residual {med_q:.0} mm"
+    );
+    assert!(med_err < 400.0, "{med_err}");
+
+    // End to end through the CTRA filter: better than the raw fixes against the truth.
+    let plan = d.write("plan.csv", "0,0\n1000,0\n");
+    std::fs::write(d.path("truth.csv"), io::write_truth(&truth)).expect("truth");
+    let mut rmse = Vec::new();
+    for m in ["uwb", "ctra-uwb"] {
+        let vo = d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+        let o = scfuse(&[
+            "fuse",
+            "--plan",
+            &plan,
+            "--uwb",
+            &d.s("uwb.csv"),
+            "--vo",
+            &vo,
+            "--method",
+            m,
+            "--out",
+            &d.s(&format!("{m}.csv")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = scfuse(&[
+            "eval",
+            "--plan",
+            &plan,
+            "--truth",
+            &d.s("truth.csv"),
+            &d.s(&format!("{m}.csv")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = stdout(&o);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("| rmse_truth_mm |"))
+            .expect("rmse");
+        rmse.push(
+            line.split('|')
+                .nth(2)
+                .expect("v")
+                .trim()
+                .parse::<f64>()
+                .expect("number"),
+        );
+    }
+    assert!(
+        rmse[1] < rmse[0],
+        "filtered {:.1} mm vs raw {:.1} mm",
+        rmse[1],
+        rmse[0]
+    );
+}
+
+#[test]
+fn outlier_rejection_removes_injected_gross_range_errors() {
+    // Corrupt 5 % of tag 0's ranges by +2 m (a reflection): with rejection the fixes stay
+    // near the clean ones; without it they are dragged.
+    let d = Scratch::new("real-outliers");
+    let clean = std::fs::read_to_string(format!("{DIR}/UWB_dynamic_exp_mid_20s.csv")).expect("uwb");
+    let mut k = 0u64;
+    let corrupt: String = clean
+        .lines()
+        .map(|l| {
+            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+            for (i, cell) in f.iter_mut().enumerate().skip(1) {
+                k = k
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                if (i - 1) % 3 == 0 && !cell.is_empty() && (k >> 33).is_multiple_of(20) {
+                    *cell = format!("{:.2}", cell.parse::<f64>().expect("range") + 2.0);
+                }
+            }
+            f.join(",") + "\n"
+        })
+        .collect();
+    std::fs::write(d.path("uwb_in.csv"), corrupt).expect("write");
+    let truth = tag0_truth();
+    let with = import(&d, "with.csv", &[]);
+    let without = import(&d, "without.csv", &["--reject-mm", "1e9"]);
+    let e = |s: &[scfuse_core::UwbSample]| {
+        errors(
+            &s.iter().map(|u| (u.t_s, u.p_world_mm)).collect::<Vec<_>>(),
+            &truth,
+        )
+    };
+    let (ew, eo) = (e(&with), e(&without));
+    assert!(
+        pct(&ew, 0.95) < 0.7 * pct(&eo, 0.95),
+        "p95 with rejection {:.0} mm, without {:.0} mm",
+        pct(&ew, 0.95),
+        pct(&eo, 0.95)
+    );
+}
+
+#[test]
+fn the_real_pozyx_export_imports() {
+    let d = Scratch::new("real-pozyx");
+    let input = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/sdu-pozyx-occupant/raw_uwbtags.csv"
+    );
+    let input = if std::path::Path::new(input).exists() {
+        input.to_string()
+    } else {
+        // A fresh clone has ../shared beside it; inside the repository the slice of
+        // tests/data is the same file's first lines.
+        format!(
+            "{}/tests/data/sdu-pozyx-occupant/raw_uwbtags_head.csv",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    };
+    let o = scfuse(&["import", "pozyx", &input, "--out", &d.s("uwb.csv")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let u = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("SPEC log");
+    assert!(u.len() > 50, "{}", u.len());
+    assert_eq!(u[0].t_s, 0.0);
+    assert!(u.windows(2).all(|w| w[1].t_s >= w[0].t_s));
+    assert!(stderr(&o).contains("samples written"));
+}
