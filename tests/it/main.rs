@@ -5,6 +5,7 @@
 #[path = "../../crates/core/tests/it/flight.rs"]
 mod flight;
 
+mod alignment;
 mod bad_input;
 mod bridge;
 mod cli;

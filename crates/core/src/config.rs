@@ -131,23 +131,63 @@ pub enum VoFrame {
     World,
     /// Each VO session has its own frame, anchored at a stop.
     Session,
+    /// Fit world_from_vo (2D rigid, optionally with scale) to time-matched UWB and VO over
+    /// the first `frame_fit_s` seconds (replay only).
+    Estimate,
+}
+
+/// `"auto"` in the configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Auto {
+    /// Estimate it from the data.
+    Auto,
+}
+
+/// A delay (s): a number, or `"auto"` to estimate it (SPEC §2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum DelaySetting {
+    /// A fixed delay (s).
+    Fixed(f64),
+    /// Estimated by cross-correlating the sensors' speed profiles.
+    Auto(Auto),
+}
+
+impl Default for DelaySetting {
+    fn default() -> Self {
+        DelaySetting::Fixed(0.0)
+    }
 }
 
 /// Time handling (SPEC §2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
-    /// Delay (s) subtracted from UWB timestamps.
-    pub uwb_delay_s: f64,
+    /// Delay (s) subtracted from UWB timestamps, or `"auto"` (replay only).
+    pub uwb_delay_s: DelaySetting,
     /// Delay (s) subtracted from VO timestamps.
     pub vo_delay_s: f64,
+    /// Largest delay (s) `"auto"` looks for, either way (also covers a clock offset).
+    pub max_delay_s: f64,
 }
 
 impl Default for TimeConfig {
     fn default() -> Self {
         Self {
-            uwb_delay_s: 0.0,
+            uwb_delay_s: DelaySetting::Fixed(0.0),
             vo_delay_s: 0.0,
+            max_delay_s: 2.0,
+        }
+    }
+}
+
+impl TimeConfig {
+    /// The fixed UWB delay (0 while `"auto"` has not been resolved).
+    pub fn uwb_delay(&self) -> f64 {
+        match self.uwb_delay_s {
+            DelaySetting::Fixed(d) => d,
+            DelaySetting::Auto(_) => 0.0,
         }
     }
 }
@@ -285,6 +325,10 @@ pub struct CorrectionConfig {
     pub fusion_vo_max_age_s: f64,
     /// Cap on the VO samples one instance keeps for y_o,i.
     pub max_instance_vo: usize,
+    /// `vo_frame = "estimate"`: seconds of overlap the fit uses.
+    pub frame_fit_s: f64,
+    /// `vo_frame = "estimate"`: also fit a scale.
+    pub frame_fit_scale: bool,
 }
 
 impl Default for CorrectionConfig {
@@ -299,6 +343,8 @@ impl Default for CorrectionConfig {
             theta_min_travel_mm: 150.0,
             fusion_vo_max_age_s: 0.1,
             max_instance_vo: 200_000,
+            frame_fit_s: 30.0,
+            frame_fit_scale: false,
         }
     }
 }
@@ -409,8 +455,9 @@ impl Config {
             }
         }
         let t = &self.time;
+        pos("time.max_delay_s", t.max_delay_s)?;
         for (n, v) in [
-            ("time.uwb_delay_s", t.uwb_delay_s),
+            ("time.uwb_delay_s", t.uwb_delay()),
             ("time.vo_delay_s", t.vo_delay_s),
         ] {
             if !v.is_finite() {
@@ -471,6 +518,7 @@ impl Config {
         pos("correction.uwb_stale_s", c.uwb_stale_s)?;
         pos("correction.theta_min_travel_mm", c.theta_min_travel_mm)?;
         pos("correction.fusion_vo_max_age_s", c.fusion_vo_max_age_s)?;
+        pos("correction.frame_fit_s", c.frame_fit_s)?;
         if c.max_instance_vo == 0 {
             return Err("correction.max_instance_vo must be at least 1".into());
         }

@@ -26,6 +26,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod align;
 pub mod config;
 pub mod csv;
 pub mod derive;

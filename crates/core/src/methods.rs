@@ -30,7 +30,7 @@ pub trait Fuser: Send {
 /// Whether VO positions are per-session frames (SPEC §7.3 default rule).
 pub fn session_mode(cfg: &Config, vo_has_reset: bool) -> bool {
     match cfg.correction.vo_frame {
-        VoFrame::World => false,
+        VoFrame::World | VoFrame::Estimate => false,
         VoFrame::Session => true,
         VoFrame::Auto => vo_has_reset,
     }

@@ -2,10 +2,15 @@
 //! Simulation, `scfuse fuse` and the tests all go through [`replay`]; `scfuse stream`
 //! drives the same [`Pipeline`] sample by sample.
 
-use crate::config::{Config, Method};
+use std::borrow::Cow;
+
+use crate::align;
+use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::io::VoLog;
 use crate::methods::{session_mode, InputStats, Pipeline};
-use crate::types::{Estimate, Event, Outputs, Sample, StopRecord, UwbSample, VoSample, P2};
+use crate::types::{
+    Estimate, Event, EventKind, Outputs, Sample, StopRecord, UwbSample, VoSample, P2,
+};
 
 /// Both logs merged in timestamp order after subtracting each sensor's delay; on equal
 /// timestamps the UWB sample comes first (SPEC §2).
@@ -14,7 +19,7 @@ pub fn merged<'a>(
     vo: &'a [VoSample],
     cfg: &Config,
 ) -> impl Iterator<Item = Sample> + 'a {
-    let (du, dv) = (cfg.time.uwb_delay_s, cfg.time.vo_delay_s);
+    let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
     let (mut i, mut j) = (0, 0);
     std::iter::from_fn(move || {
         let u = uwb.get(i).map(|s| UwbSample {
@@ -58,7 +63,94 @@ pub struct RunOutput {
     pub stats: InputStats,
 }
 
-/// Replays both logs through `method`.
+/// Resolves what replay can look ahead for: `time.uwb_delay_s = "auto"` (cross-correlated
+/// speed profiles) and `vo_frame = "estimate"` (a fitted world_from_vo applied to the VO).
+/// Returns the configuration with a fixed delay, the VO to use, and the events that report
+/// what was estimated.
+pub fn prepare<'a>(
+    cfg: &Config,
+    uwb: &[UwbSample],
+    vo: &'a VoLog,
+) -> (Config, Cow<'a, VoLog>, Vec<Event>) {
+    let mut cfg = cfg.clone();
+    let mut events = Vec::new();
+    let t0 = uwb
+        .first()
+        .map_or(0.0, |u| u.t_s)
+        .min(vo.samples.first().map_or(0.0, |v| v.t_s));
+    let shift_vo = |vo: &[VoSample], d: f64| -> Vec<VoSample> {
+        vo.iter()
+            .map(|v| VoSample {
+                t_s: v.t_s - d,
+                ..*v
+            })
+            .collect()
+    };
+    if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
+        let vo_shifted = shift_vo(&vo.samples, cfg.time.vo_delay_s);
+        let kind = match align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s) {
+            Some(d) => {
+                cfg.time.uwb_delay_s = DelaySetting::Fixed(d.uwb_delay_s);
+                EventKind::DelayEstimate {
+                    uwb_delay_s: d.uwb_delay_s,
+                    correlation: d.correlation,
+                }
+            }
+            None => {
+                cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+                EventKind::Warning {
+                    message:
+                        "uwb delay not estimated (too little overlap or speed variation); using 0 s"
+                            .into(),
+                }
+            }
+        };
+        events.push(Event { t_s: t0, kind });
+    }
+    let mut vo = Cow::Borrowed(vo);
+    if cfg.correction.vo_frame == VoFrame::Estimate {
+        let uwb_shifted: Vec<UwbSample> = uwb
+            .iter()
+            .map(|u| UwbSample {
+                t_s: u.t_s - cfg.time.uwb_delay(),
+                ..*u
+            })
+            .collect();
+        let vo_shifted = shift_vo(&vo.samples, cfg.time.vo_delay_s);
+        let fit = align::estimate_frame(
+            &uwb_shifted,
+            &vo_shifted,
+            cfg.correction.frame_fit_s,
+            cfg.correction.frame_fit_scale,
+        );
+        let kind = match fit {
+            Some(tr) => {
+                for v in &mut vo.to_mut().samples {
+                    v.p_vo_mm = tr.apply(v.p_vo_mm);
+                }
+                EventKind::FrameEstimate {
+                    theta_rad: tr.theta_rad,
+                    tx_mm: tr.t_mm.x,
+                    ty_mm: tr.t_mm.y,
+                    scale: tr.scale,
+                    rms_mm: tr.rms_mm,
+                    pairs: tr.n,
+                }
+            }
+            None => EventKind::Warning {
+                message:
+                    "vo frame not estimated (too little motion in the fit span); VO taken as world"
+                        .into(),
+            },
+        };
+        events.push(Event { t_s: t0, kind });
+        vo.to_mut().has_reset = false;
+        cfg.correction.vo_frame = VoFrame::World;
+    }
+    (cfg, vo, events)
+}
+
+/// Replays both logs through `method`, after [`prepare`].
 pub fn replay(
     method: Method,
     cfg: &Config,
@@ -66,10 +158,12 @@ pub fn replay(
     uwb: &[UwbSample],
     vo: &VoLog,
 ) -> RunOutput {
+    let (cfg, vo, pre) = prepare(cfg, uwb, vo);
+    let (cfg, vo) = (&cfg, vo.as_ref());
     let mut p = Pipeline::new(method, cfg, plan, session_mode(cfg, vo.has_reset));
     let mut out = Outputs {
         estimates: Vec::with_capacity(uwb.len() + vo.samples.len()),
-        events: Vec::new(),
+        events: pre,
     };
     for s in merged(uwb, &vo.samples, cfg) {
         p.push(&s, &mut out);

@@ -215,6 +215,28 @@ pub enum EventKind {
         /// Translation t_b (mm).
         ty_mm: f64,
     },
+    /// The UWB delay found by `time.uwb_delay_s = "auto"`.
+    DelayEstimate {
+        /// Seconds subtracted from the UWB timestamps.
+        uwb_delay_s: f64,
+        /// Correlation of the speed profiles at that delay.
+        correlation: f64,
+    },
+    /// The world_from_vo found by `vo_frame = "estimate"`.
+    FrameEstimate {
+        /// Rotation (rad).
+        theta_rad: f64,
+        /// Translation (mm).
+        tx_mm: f64,
+        /// Translation (mm).
+        ty_mm: f64,
+        /// Scale.
+        scale: f64,
+        /// RMS residual of the fit (mm).
+        rms_mm: f64,
+        /// UWB–VO pairs used.
+        pairs: usize,
+    },
     /// Something a user should know: a missed stop, dropped data, a capped buffer.
     Warning {
         /// What happened.
