@@ -72,6 +72,10 @@ pub struct Args {
     /// CSV: field separator.
     #[arg(long, default_value_t = ',')]
     delimiter: char,
+    /// The time that `t_s = 0` stands for (a wall-clock time or seconds on the log's clock),
+    /// so logs of different sensors share one origin. Default: each file's first row.
+    #[arg(long, value_name = "TIME")]
+    t0: Option<String>,
     /// Output file (SPEC §3 UWB or VO log).
     #[arg(long)]
     out: PathBuf,
@@ -100,14 +104,26 @@ fn tell(name: &str, n: usize, r: &Report) {
 pub fn run(a: Args) -> Result<()> {
     let name = a.input.display().to_string();
     let text = crate::files::read_text(&a.input)?;
-    let (out, n, report) = match a.format {
+    let t0 = match &a.t0 {
+        None => None,
+        Some(s) => Some(import::parse_time(s).ok_or_else(|| {
+            anyhow::anyhow!("--t0: expected YYYY-MM-DD HH:MM:SS.fff or seconds, got {s:?}")
+        })?),
+    };
+    let (mut uwb, mut vo): (
+        Option<Vec<scfuse_core::UwbSample>>,
+        Option<(Vec<scfuse_core::VoSample>, bool)>,
+    ) = (None, None);
+    let report = match a.format {
         Format::Pozyx => {
             let (u, r) = import::pozyx(&name, &text, a.tag.as_deref())?;
-            (io::write_uwb(&u), u.len(), r)
+            uwb = Some(u);
+            r
         }
         Format::T265 => {
             let (v, r) = import::t265(&name, &text, a.jump_mm)?;
-            (io::write_vo(&v, true), v.len(), r)
+            vo = Some((v, true));
+            r
         }
         Format::Ranges => {
             let opt = RangeOptions {
@@ -140,7 +156,8 @@ pub fn run(a: Args) -> Result<()> {
                 }
                 Layout::Sequential => import::ranges_sequential(&name, &text, &opt)?,
             };
-            (io::write_uwb(&u), u.len(), r)
+            uwb = Some(u);
+            r
         }
         Format::Csv => {
             let mut map = Vec::new();
@@ -156,10 +173,28 @@ pub fn run(a: Args) -> Result<()> {
             };
             let (s, r) = import::csv_log(&name, &text, kind, &map, a.delimiter)?;
             match s {
-                Samples::Uwb(u) => (io::write_uwb(&u), u.len(), r),
-                Samples::Vo(v) => (io::write_vo(&v.samples, v.has_reset), v.samples.len(), r),
+                Samples::Uwb(u) => uwb = Some(u),
+                Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),
             }
+            r
         }
+    };
+    // Move the origin to --t0: t_s = absolute time − t0.
+    let shift = match (t0, report.t0_abs) {
+        (Some(t0), Some(abs)) => abs - t0,
+        (Some(_), None) => bail!("--t0: {name} has no absolute times to shift"),
+        _ => 0.0,
+    };
+    let (out, n) = match (uwb, vo) {
+        (Some(mut u), _) => {
+            u.iter_mut().for_each(|s| s.t_s += shift);
+            (io::write_uwb(&u), u.len())
+        }
+        (None, Some((mut v, reset))) => {
+            v.iter_mut().for_each(|s| s.t_s += shift);
+            (io::write_vo(&v, reset), v.len())
+        }
+        (None, None) => (String::new(), 0),
     };
     if n == 0 {
         bail!("{name}: no usable samples");

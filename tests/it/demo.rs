@@ -75,7 +75,7 @@ fn simulate_is_deterministic_and_writes_spec_files() {
         &d.s("f"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(d.read("f/vo.csv").starts_with("t_s,x_mm,y_mm,reset\n"));
+    assert!(d.read("f/vo.csv").starts_with("t_s,x_mm,y_mm,reset,"));
 }
 
 #[test]

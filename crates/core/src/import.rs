@@ -21,6 +21,8 @@ pub struct Report {
     pub dropped: BTreeMap<String, usize>,
     /// Notes for the user (the tag chosen, the sessions found, ...).
     pub notes: Vec<String>,
+    /// The absolute time (s; UNIX or the log's own clock) that `t_s = 0` stands for.
+    pub t0_abs: Option<f64>,
 }
 
 impl Report {
@@ -318,6 +320,7 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
         }
         last = Some((t, tr));
         let (x, y, z, yaw) = t265_planar(tr, q);
+        report.t0_abs = Some(*t0.get_or_insert(t));
         out.push(VoSample {
             t_s: t - *t0.get_or_insert(t),
             p_vo_mm: p2(x, y),
@@ -399,7 +402,7 @@ pub fn csv_log(
         .iter()
         .map(|(to, from)| (from.as_str(), to.as_str()))
         .collect();
-    let renamed = rename_header(&cleaned, &pairs);
+    let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs), &mut report);
     let mut back = 0usize;
     let out = match kind {
         LogKind::Uwb => Samples::Uwb(crate::io::read_uwb_with(
@@ -420,6 +423,50 @@ pub fn csv_log(
             .or_default() += back;
     }
     Ok((out, report))
+}
+
+/// A `t_s` column of wall-clock times (`YYYY-MM-DD HH:MM:SS.fff`) becomes seconds since
+/// its first row; numeric times are left alone.
+fn wallclock_to_seconds(text: &str, report: &mut Report) -> String {
+    let mut lines = text.split_inclusive('\n');
+    let mut out = String::with_capacity(text.len());
+    let mut col = None;
+    for line in lines.by_ref() {
+        out.push_str(line);
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        col = t.split(',').position(|h| h.trim() == "t_s");
+        break;
+    }
+    let Some(col) = col else {
+        out.extend(lines);
+        return out;
+    };
+    let mut t0 = None;
+    let mut converted = false;
+    for line in lines {
+        let body = line.trim_end_matches(['\n', '\r']);
+        let mut f: Vec<String> = body.split(',').map(str::to_string).collect();
+        if let Some(cell) = f.get_mut(col) {
+            if cell.trim().parse::<f64>().is_err() {
+                if let Some(t) = parse_time(cell) {
+                    *cell = format!("{:.6}", t - *t0.get_or_insert(t));
+                    converted = true;
+                }
+            }
+        }
+        out.push_str(&f.join(","));
+        out.push_str(&line[body.len()..]);
+    }
+    if converted {
+        report.t0_abs = t0;
+        report
+            .notes
+            .push("wall-clock times converted to seconds since the first row".into());
+    }
+    out
 }
 
 /// Rewrites the header line's column names (`from` → `to`), leaving the rest untouched.

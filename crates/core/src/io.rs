@@ -405,12 +405,22 @@ pub fn write_uwb(samples: &[UwbSample]) -> String {
 
 /// Writes a VO log in SPEC §3 format; `with_reset` adds the `reset` column.
 pub fn write_vo(samples: &[VoSample], with_reset: bool) -> String {
-    let mut s = String::with_capacity(40 * samples.len() + 32);
-    s.push_str(if with_reset {
-        "t_s,x_mm,y_mm,reset\n"
-    } else {
-        "t_s,x_mm,y_mm\n"
-    });
+    let with_z = samples.iter().any(|v| v.z_mm.is_some());
+    let with_yaw = samples.iter().any(|v| v.yaw_rad.is_some());
+    let with_conf = samples.iter().any(|v| v.confidence.is_some());
+    let mut s = String::with_capacity(48 * samples.len() + 64);
+    s.push_str("t_s,x_mm,y_mm");
+    for (on, name) in [
+        (with_reset, ",reset"),
+        (with_z, ",z_mm"),
+        (with_yaw, ",yaw_rad"),
+        (with_conf, ",confidence"),
+    ] {
+        if on {
+            s.push_str(name);
+        }
+    }
+    s.push('\n');
     for v in samples {
         push_fixed(&mut s, v.t_s, 6);
         s.push(',');
@@ -419,6 +429,18 @@ pub fn write_vo(samples: &[VoSample], with_reset: bool) -> String {
         push_fixed(&mut s, v.p_vo_mm.y, 3);
         if with_reset {
             let _ = write!(s, ",{}", v.reset.unwrap_or(0));
+        }
+        if with_z {
+            s.push(',');
+            opt_fixed(&mut s, v.z_mm, 3);
+        }
+        if with_yaw {
+            s.push(',');
+            opt_fixed(&mut s, v.yaw_rad, 6);
+        }
+        if with_conf {
+            s.push(',');
+            opt_fixed(&mut s, v.confidence, 0);
         }
         s.push('\n');
     }
