@@ -110,10 +110,9 @@ pub fn run(a: Args) -> Result<()> {
             anyhow::anyhow!("--t0: expected YYYY-MM-DD HH:MM:SS.fff or seconds, got {s:?}")
         })?),
     };
-    let (mut uwb, mut vo): (
-        Option<Vec<scfuse_core::UwbSample>>,
-        Option<(Vec<scfuse_core::VoSample>, bool)>,
-    ) = (None, None);
+    let mut uwb: Option<Vec<scfuse_core::UwbSample>> = None;
+    // VO samples and whether the log has a reset column.
+    let mut vo: Option<(Vec<scfuse_core::VoSample>, bool)> = None;
     let report = match a.format {
         Format::Pozyx => {
             let (u, r) = import::pozyx(&name, &text, a.tag.as_deref())?;

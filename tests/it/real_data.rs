@@ -86,15 +86,18 @@ fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
         &truth,
     );
     // The tolerance comes from the data: multilateration inside the anchors' hull errs by
-    // about the ranges' own inconsistency, the RMS residual of each fix (its quality).
+    // about the ranges' own inconsistency, the RMS residual of each fix (its quality), and
+    // the truth is the centroid, one lever arm away from the tag.
     let mut q: Vec<f64> = raw.iter().filter_map(|u| u.quality).collect();
     q.sort_by(f64::total_cmp);
+    let lever = 1000.0 * LEVER_M.0.hypot(LEVER_M.1);
     let (med_err, med_q) = (pct(&e_raw, 0.5), pct(&q, 0.5));
     assert!(
-        med_err <= 1.5 * med_q,
-        "median error {med_err:.0} mm vs median range residual {med_q:.0} mm"
+        med_err <= med_q + lever,
+        "median error {med_err:.0} mm vs range residual {med_q:.0} + lever arm {lever:.0} mm"
     );
-    assert!(med_err < 400.0, "{med_err}");
+    let p95 = pct(&e_raw, 0.95);
+    assert!(p95 <= 2.0 * (med_q + lever), "p95 {p95:.0} mm");
 
     // End to end through the CTRA filter: better than the raw fixes against the truth.
     let plan = d.write("plan.csv", "0,0\n1000,0\n");
