@@ -64,6 +64,8 @@ fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample>
         "3",
         "--tag",
         "0",
+        "--t0",
+        T0,
         "--out",
         &o,
     ]);

@@ -231,6 +231,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
         }
         last = *t;
         let base = *t0.get_or_insert(*t);
+        report.t0_abs = Some(base);
         out.push(UwbSample {
             t_s: t - base,
             p_world_mm: p2(*x, *y),
@@ -678,6 +679,7 @@ pub fn ranges_wide(
                         .or_default() += dropped;
                 }
                 last = fix.p_mm;
+                report.t0_abs = Some(*t0.get_or_insert(t));
                 out.push(UwbSample {
                     t_s: t - *t0.get_or_insert(t),
                     p_world_mm: fix.p_mm,
