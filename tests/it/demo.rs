@@ -139,3 +139,47 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         assert!(!html.contains(external), "{external} in the report");
     }
 }
+
+#[test]
+fn plan_from_truth_finds_the_hovers() {
+    let d = Scratch::new("plan-from-truth");
+    let o = scfuse(&[
+        "simulate",
+        "--case",
+        "best",
+        "--seed",
+        "2",
+        "--out",
+        &d.s("f"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = scfuse(&[
+        "plan",
+        "--from-truth",
+        &d.s("f/truth.csv"),
+        "--out",
+        &d.s("plan.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let derived = scfuse_core::io::read_plan("plan.csv", &d.read("plan.csv")).expect("plan");
+    let planned = scfuse_core::io::read_plan("p", &d.read("f/plan.csv")).expect("plan");
+    // 16 stops, plus the final hover back at the start.
+    assert_eq!(derived.len(), planned.len() + 1);
+    for (a, b) in derived.iter().zip(&planned) {
+        assert!(
+            (a.p_mm - b.p_mm).norm() < 5.0,
+            "{:?} vs {:?}",
+            a.p_mm,
+            b.p_mm
+        );
+        assert!((a.hover_s.expect("h") - b.hover_s.expect("h")).abs() < 1.0);
+    }
+    let bad = d.write("still.csv", "t_s,x_mm,y_mm\n0,0,0\n1,1000,0\n");
+    let o = scfuse(&["plan", "--from-truth", &bad, "--out", &d.s("p2.csv")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("a plan needs two stops"),
+        "{}",
+        stderr(&o)
+    );
+}
