@@ -92,3 +92,90 @@ fn agreeing_sensors_get_no_correction() {
     eprintln!("VO selected {:.1} %", 100.0 * share);
     assert!(share > 0.6, "VO selected {share}");
 }
+
+#[test]
+fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
+    // The VO reboots mid-segment between stops 6 and 7: from then on it reports positions
+    // from (0, 0) with axes turned by 0.7 rad, under a new `reset` value (SPEC §7.3).
+    let mut f = fly(&FlightSpec {
+        uwb_sd_mm: 30.0,
+        ..FlightSpec::default()
+    });
+    let stop6_end = f
+        .truth
+        .iter()
+        .rev()
+        .find(|s| s.stop == Some(6))
+        .expect("stop 6")
+        .t_s;
+    let t_reboot = stop6_end + 0.8;
+    let i_reboot =
+        f.vo.samples
+            .iter()
+            .position(|v| v.t_s >= t_reboot)
+            .expect("reboot sample");
+    let origin = f.vo.samples[i_reboot].p_vo_mm;
+    let (s, c) = (-0.7f64).sin_cos();
+    for (i, v) in f.vo.samples.iter_mut().enumerate() {
+        if i >= i_reboot {
+            let q = v.p_vo_mm - origin;
+            v.p_vo_mm = scfuse_core::p2(c * q.x - s * q.y, s * q.x + c * q.y);
+            v.reset = Some(1);
+        } else {
+            v.reset = Some(0);
+        }
+    }
+    f.vo.has_reset = true;
+    let out = run::replay(
+        Method::SelfCorrective,
+        &Config::default(),
+        &f.plan,
+        &f.uwb,
+        &f.vo,
+    );
+    let aligned: Vec<_> = out
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            EventKind::VoAligned {
+                session, theta_rad, ..
+            } => Some((e.t_s, session, theta_rad)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        aligned.iter().map(|a| a.1).collect::<Vec<_>>(),
+        vec![0, 1],
+        "{aligned:?}"
+    );
+    let (t_aligned, _, theta) = aligned[1];
+    assert!((theta - 0.7).abs() < 0.05, "θ {theta}");
+    let stop7_end = out
+        .stops
+        .iter()
+        .find(|s| s.index == 7)
+        .and_then(|s| s.t_end_s)
+        .expect("stop 7");
+    assert!(
+        t_aligned >= t_reboot && t_aligned <= stop7_end + 1.0,
+        "anchored at the next stop: {t_aligned}"
+    );
+    // Until then the VO is unused; afterwards it is back on the truth.
+    assert!(out
+        .estimates
+        .iter()
+        .filter(|e| e.t_s > t_reboot && e.t_s < t_aligned)
+        .all(|e| e.source != scfuse_core::Source::Vo));
+    let errs: Vec<f64> = out
+        .estimates
+        .iter()
+        .filter(|e| e.t_s > t_aligned && e.source == scfuse_core::Source::Vo)
+        .filter_map(|e| {
+            scfuse_core::metrics::truth_at(&f.truth, e.t_s).map(|t| (e.p_world_mm - t).norm())
+        })
+        .collect();
+    assert!(errs.len() > 1000);
+    let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+    assert!(mean < 30.0, "mean VO error after re-anchoring {mean:.1} mm");
+    assert!(out.stops.iter().all(|s| s.est_mm.is_some()));
+}
