@@ -236,7 +236,7 @@ impl Detector {
         };
         let t = obs.t();
         if let Some(reason) = self.termination(obs) {
-            out.ended = Some(self.end(t, reason));
+            out.ended = self.end(t, reason);
         }
         if self.active.is_none() && out.ended.is_none() {
             self.start_or_skip(obs, &mut out);
@@ -244,7 +244,7 @@ impl Detector {
         if let (Some(inst), Obs::Uwb { y_u, .. }) = (self.active.as_ref(), obs) {
             if (y_u - self.plan[inst.stop]).norm() <= self.cfg.gamma_mm {
                 if let Some(reason) = self.insert(*y_u) {
-                    out.ended = Some(self.end(t, reason));
+                    out.ended = self.end(t, reason);
                 }
             }
         }
@@ -253,9 +253,7 @@ impl Detector {
 
     /// Ends the active instance at the end of data.
     pub fn finish(&mut self, t: f64) -> Option<InstanceEnd> {
-        self.active
-            .is_some()
-            .then(|| self.end(t, EndReason::EndOfData))
+        self.end(t, EndReason::EndOfData)
     }
 
     fn termination(&mut self, obs: &Obs) -> Option<EndReason> {
@@ -375,16 +373,13 @@ impl Detector {
         }
     }
 
-    fn end(&mut self, t: f64, reason: EndReason) -> InstanceEnd {
-        let inst = self.active.take();
-        let inst = match inst {
-            Some(i) => i,
-            None => unreachable_instance(),
-        };
+    /// Ends the active instance, if any.
+    fn end(&mut self, t: f64, reason: EndReason) -> Option<InstanceEnd> {
+        let inst = self.active.take()?;
         let k2_reached = matches!(reason, EndReason::K2 | EndReason::Cap);
         self.last_ended = Some(inst.stop);
         self.next = inst.stop + 1;
-        InstanceEnd {
+        Some(InstanceEnd {
             stop: inst.stop,
             t_start: inst.t_start,
             t_end: t,
@@ -401,22 +396,7 @@ impl Detector {
             k2_reached,
             reason,
             had_candidates: inst.n_candidates > 0,
-        }
-    }
-}
-
-/// `end` is only called with an active instance; this keeps the signature infallible
-/// without a panic path in release builds.
-#[cold]
-fn unreachable_instance() -> Instance {
-    debug_assert!(false, "end() without an active instance");
-    Instance {
-        stop: 0,
-        t_start: 0.0,
-        last_near: 0.0,
-        saw_hover: false,
-        best: None,
-        n_candidates: 0,
+        })
     }
 }
 

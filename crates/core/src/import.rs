@@ -224,7 +224,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
     let mut out = Vec::new();
     let mut t0 = None;
     let mut last = f64::NEG_INFINITY;
-    for (id, x, y, z, t, _) in rows.iter().filter(|r| r.0 == chosen) {
+    for (_, x, y, z, t, _) in rows.iter().filter(|r| r.0 == chosen) {
         if *t < last {
             report.drop("time before the previous row");
             continue;
@@ -238,7 +238,6 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
             z_mm: Some(*z),
             quality: None,
         });
-        let _ = id;
     }
     for (id, n) in &counts {
         if *id != chosen {
