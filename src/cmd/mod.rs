@@ -11,6 +11,7 @@ mod import;
 mod plan;
 mod simulate;
 mod stream;
+mod tune;
 
 /// Self-corrective UWB + visual-odometry fusion for indoor drones.
 #[derive(Parser, Debug)]
@@ -36,6 +37,8 @@ enum Command {
     Plan(plan::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
     Eval(eval::Args),
+    /// Search α, β, γ, K1, K2 and the Q/R readings on simulated trials or logs with truth.
+    Tune(tune::Args),
     /// Print or check the configuration.
     Config(config::Args),
 }
@@ -49,6 +52,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Import(a) => import::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Tune(a) => tune::run(a),
         Command::Config(a) => config::run(a),
     }
 }

@@ -6,6 +6,7 @@ use std::path::Path;
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug)]
@@ -95,9 +96,29 @@ pub enum Plot {
         /// Y axis label.
         y_desc: String,
     },
+    /// A heatmap of values (mm) with the value printed in each cell; `None` is left blank.
+    Heat {
+        /// Title.
+        title: String,
+        /// Column labels (x).
+        x_labels: Vec<String>,
+        /// Row labels (y).
+        y_labels: Vec<String>,
+        /// Axis names (x, y).
+        axes: (String, String),
+        /// `values[row][col]`.
+        values: Vec<Vec<Option<f64>>>,
+    },
 }
 
 const FONT: &str = "sans-serif";
+
+/// Light yellow (low) to dark red (high).
+fn heat_color(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(lerp(255.0, 178.0), lerp(247.0, 24.0), lerp(188.0, 43.0))
+}
 
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
@@ -312,6 +333,82 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                 .label_font((FONT, 13))
                 .draw()
                 .map_err(err)?;
+        }
+        Plot::Heat {
+            title,
+            x_labels,
+            y_labels,
+            axes,
+            values,
+        } => {
+            let (nx, ny) = (x_labels.len().max(1), y_labels.len().max(1));
+            let flat: Vec<f64> = values.iter().flatten().flatten().copied().collect();
+            let lo = flat.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = flat.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let longest = y_labels
+                .iter()
+                .map(|l| l.chars().count())
+                .max()
+                .unwrap_or(4) as u32;
+            let mut chart = ChartBuilder::on(root)
+                .caption(title, (FONT, 18))
+                .margin(12)
+                .x_label_area_size(50)
+                .y_label_area_size((longest * 8 + 40).min(360))
+                .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+                .map_err(err)?;
+            let (xl, yl) = (x_labels.clone(), y_labels.clone());
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(nx * 2 + 1)
+                .y_labels(ny * 2 + 1)
+                .x_label_formatter(&move |x| {
+                    let i = x.floor() as usize;
+                    if (x - i as f64 - 0.5).abs() < 0.01 {
+                        xl.get(i).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_label_formatter(&move |y| {
+                    let i = y.floor() as usize;
+                    if (y - i as f64 - 0.5).abs() < 0.01 {
+                        yl.get(i).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .x_desc(axes.0.as_str())
+                .y_desc(axes.1.as_str())
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .draw()
+                .map_err(err)?;
+            for (r, row) in values.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    let Some(v) = *v else { continue };
+                    let f = if hi > lo { (v - lo) / (hi - lo) } else { 0.0 };
+                    let (x, y) = (c as f64, r as f64);
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x, y), (x + 1.0, y + 1.0)],
+                            heat_color(f).filled(),
+                        )))
+                        .map_err(err)?;
+                    let ink = if f > 0.6 { WHITE } else { BLACK };
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            format!("{v:.1}"),
+                            (x + 0.5, y + 0.5),
+                            (FONT, 14)
+                                .into_font()
+                                .color(&ink)
+                                .pos(Pos::new(HPos::Center, VPos::Center)),
+                        )))
+                        .map_err(err)?;
+                }
+            }
         }
         Plot::Time {
             title,

@@ -183,3 +183,93 @@ fn plan_from_truth_finds_the_hovers() {
         stderr(&o)
     );
 }
+
+#[test]
+fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
+    let d = Scratch::new("tune");
+    let grid = [
+        "--alpha-mm",
+        "5,10",
+        "--beta-mm",
+        "30,60",
+        "--k1",
+        "50,100",
+        "--noise-order",
+        "paper",
+        "--rate-scale",
+        "1,1000",
+        "--trials",
+        "1",
+    ];
+    let mut a = vec!["tune", "--out"];
+    let par = d.s("par");
+    a.push(&par);
+    a.extend(grid);
+    let o = scfuse(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("best at β = 30 mm") && stdout(&o).contains("best at β = 60 mm"));
+    let mut b = vec!["tune", "--serial", "--out"];
+    let ser = d.s("ser");
+    b.push(&ser);
+    b.extend(grid);
+    let o = scfuse(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = d.read("par/tune.csv");
+    assert_eq!(csv, d.read("ser/tune.csv"), "parallel equals serial");
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2 * 2 * 2 * 2);
+    let errs: Vec<f64> = rows
+        .iter()
+        .map(|r| r[9].parse().expect("stop error"))
+        .collect();
+    assert!(
+        errs.windows(2).all(|w| w[0] <= w[1]),
+        "ranked best first: {errs:?}"
+    );
+    for f in [
+        "heatmap_alpha_k1_beta30",
+        "heatmap_alpha_k1_beta60",
+        "heatmap_readings",
+    ] {
+        for ext in ["svg", "png"] {
+            assert!(d.path(&format!("par/{f}.{ext}")).exists(), "{f}.{ext}");
+        }
+    }
+    // On a recording with truth.
+    let o = scfuse(&["simulate", "--seed", "8", "--out", &d.s("rec")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (p, u, v, t) = (
+        d.s("rec/plan.csv"),
+        d.s("rec/uwb.csv"),
+        d.s("rec/vo.csv"),
+        d.s("rec/truth.csv"),
+    );
+    let o = scfuse(&[
+        "tune",
+        "--plan",
+        &p,
+        "--uwb",
+        &u,
+        "--vo",
+        &v,
+        "--truth",
+        &t,
+        "--alpha-mm",
+        "10",
+        "--k1",
+        "100",
+        "--noise-order",
+        "paper",
+        "--rate-scale",
+        "1",
+        "--out",
+        &d.s("logs"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("on the recording"));
+    assert_eq!(d.read("logs/tune.csv").lines().count(), 1 + 2);
+}

@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod flight;
 pub mod scenario;
 pub mod sensors;
+pub mod tune;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -1,0 +1,231 @@
+//! Parameter search (the paper tuned α, K1, K2 and β "by successive trials" and left the Q/R
+//! reading open, SPEC §4): every point of a grid scored on the same simulated trials,
+//! parallel over points, results in grid order (parallel equals serial).
+
+use rayon::prelude::*;
+use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_core::metrics::{evaluate, summarize, Summary};
+use scfuse_core::run::replay;
+use scfuse_core::{Config, Method};
+
+use crate::experiment::trial_seed;
+use crate::{simulate, Case, Scenario, SimLogs};
+
+/// One setting of the tuned parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// α (mm).
+    pub alpha_mm: f64,
+    /// β (mm).
+    pub beta_mm: f64,
+    /// γ (mm).
+    pub gamma_mm: f64,
+    /// K1.
+    pub k1: u32,
+    /// K2.
+    pub k2: u32,
+    /// Motion model.
+    pub model: MotionModel,
+    /// Q/R order.
+    pub noise_order: NoiseOrder,
+    /// Rate scale of Q/R.
+    pub rate_scale: f64,
+}
+
+impl Point {
+    /// `cfg` with this point's values.
+    pub fn apply(&self, cfg: &Config) -> Config {
+        let mut c = cfg.clone();
+        c.detector.alpha_mm = self.alpha_mm;
+        c.correction.beta_mm = self.beta_mm;
+        c.detector.gamma_mm = self.gamma_mm;
+        c.detector.k1 = self.k1;
+        c.detector.k2 = self.k2;
+        c.ekf.model = self.model;
+        c.ekf.noise_order = self.noise_order;
+        c.ekf.rate_scale = self.rate_scale;
+        c
+    }
+
+    /// The Q/R reading as a label (`ctra/paper/×1`).
+    pub fn reading(&self) -> String {
+        let m = match self.model {
+            MotionModel::Ctra => "ctra",
+            MotionModel::Paper => "paper-eq1",
+        };
+        let o = match self.noise_order {
+            NoiseOrder::Paper => "paper-order",
+            NoiseOrder::Notebook => "notebook-order",
+        };
+        format!("{m}/{o}/×{}", self.rate_scale)
+    }
+}
+
+/// The values to combine.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// α values (mm).
+    pub alpha_mm: Vec<f64>,
+    /// β values (mm).
+    pub beta_mm: Vec<f64>,
+    /// γ values (mm).
+    pub gamma_mm: Vec<f64>,
+    /// K1 values.
+    pub k1: Vec<u32>,
+    /// K2 values.
+    pub k2: Vec<u32>,
+    /// Motion models.
+    pub model: Vec<MotionModel>,
+    /// Q/R orders.
+    pub noise_order: Vec<NoiseOrder>,
+    /// Rate scales.
+    pub rate_scale: Vec<f64>,
+}
+
+impl Grid {
+    /// Every combination, skipping K2 < K1, in a fixed order.
+    pub fn points(&self) -> Vec<Point> {
+        let mut out = Vec::new();
+        for &model in &self.model {
+            for &noise_order in &self.noise_order {
+                for &rate_scale in &self.rate_scale {
+                    for &beta_mm in &self.beta_mm {
+                        for &gamma_mm in &self.gamma_mm {
+                            for &k2 in &self.k2 {
+                                for &k1 in &self.k1 {
+                                    for &alpha_mm in &self.alpha_mm {
+                                        if k2 >= k1 {
+                                            out.push(Point {
+                                                alpha_mm,
+                                                beta_mm,
+                                                gamma_mm,
+                                                k1,
+                                                k2,
+                                                model,
+                                                noise_order,
+                                                rate_scale,
+                                            });
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A scored point.
+#[derive(Clone, Debug)]
+pub struct Scored {
+    /// The setting.
+    pub point: Point,
+    /// Its figures over the trials.
+    pub summary: Summary,
+    /// Trials scored.
+    pub trials: usize,
+}
+
+/// Flights to score on: simulated trials, or any logs with truth.
+pub struct Flights {
+    /// One entry per flight.
+    pub logs: Vec<SimLogs>,
+}
+
+impl Flights {
+    /// `trials` simulated flights of `case`.
+    pub fn simulated(sc: &Scenario, case: Case, trials: usize, seed: u64) -> Self {
+        Self {
+            logs: (0..trials)
+                .map(|t| simulate(sc, case, trial_seed(seed, case, t)))
+                .collect(),
+        }
+    }
+}
+
+/// Scores every point (self-corrective) on every flight; `tick` after each point.
+pub fn run(
+    flights: &Flights,
+    base: &Config,
+    points: &[Point],
+    parallel: bool,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<Scored> {
+    let one = |p: &Point| {
+        let cfg = p.apply(base);
+        let ms: Vec<_> = flights
+            .logs
+            .iter()
+            .map(|l| {
+                let plan = l.plan_points();
+                let out = replay(Method::SelfCorrective, &cfg, &plan, &l.uwb, &l.vo);
+                evaluate(
+                    &plan,
+                    &l.truth,
+                    &out.estimates,
+                    Some(&out.stops),
+                    out.restarts,
+                )
+            })
+            .collect();
+        tick();
+        Scored {
+            point: *p,
+            summary: summarize(&ms),
+            trials: ms.len(),
+        }
+    };
+    if parallel {
+        points.par_iter().map(one).collect()
+    } else {
+        points.iter().map(one).collect()
+    }
+}
+
+/// Best first: lowest mean stop error, then lowest path RMSE; unscored last.
+pub fn ranked(scored: &[Scored]) -> Vec<Scored> {
+    let mut v = scored.to_vec();
+    let key = |s: &Scored| {
+        (
+            s.summary.stop_err_mean_mm.unwrap_or(f64::INFINITY),
+            s.summary.rmse_path_mm.unwrap_or(f64::INFINITY),
+        )
+    };
+    v.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_skips_k2_below_k1_and_parallel_equals_serial() {
+        let g = Grid {
+            alpha_mm: vec![5.0, 10.0],
+            beta_mm: vec![30.0],
+            gamma_mm: vec![100.0],
+            k1: vec![50, 600],
+            k2: vec![500],
+            model: vec![MotionModel::Ctra],
+            noise_order: vec![NoiseOrder::Paper],
+            rate_scale: vec![1.0],
+        };
+        let pts = g.points();
+        assert_eq!(pts.len(), 2);
+        let f = Flights::simulated(&Scenario::default(), Case::Worst, 1, 3);
+        let a = run(&f, &Config::default(), &pts, true, &|| {});
+        let b = run(&f, &Config::default(), &pts, false, &|| {});
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.summary, y.summary);
+        }
+        let r = ranked(&a);
+        assert!(r[0].summary.stop_err_mean_mm <= r[1].summary.stop_err_mean_mm);
+    }
+}

@@ -1,0 +1,309 @@
+//! `scfuse tune`: a grid over α, β, γ, K1, K2 and the Q/R readings, scored on simulated
+//! trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and the best settings.
+
+use std::fmt::Write;
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_sim::tune::{self, Flights, Grid, Scored};
+use scfuse_sim::{Case, SimLogs};
+
+use crate::report::plots::{self, Plot};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum ModelArg {
+    Ctra,
+    Paper,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum OrderArg {
+    Paper,
+    Notebook,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Simulated case to tune on.
+    #[arg(long, default_value = "worst", value_parser = super::simulate::parse_case)]
+    case: Case,
+    /// Simulated trials per setting.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
+    trials: u64,
+    /// Base seed of the trials.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// α values (mm).
+    #[arg(long, value_delimiter = ',', default_value = "5,10,15,20")]
+    alpha_mm: Vec<f64>,
+    /// β values (mm).
+    #[arg(long, value_delimiter = ',', default_value = "30,60")]
+    beta_mm: Vec<f64>,
+    /// γ values (mm).
+    #[arg(long, value_delimiter = ',', default_value = "100")]
+    gamma_mm: Vec<f64>,
+    /// K1 values.
+    #[arg(long, value_delimiter = ',', default_value = "25,50,100")]
+    k1: Vec<u32>,
+    /// K2 values.
+    #[arg(long, value_delimiter = ',', default_value = "500")]
+    k2: Vec<u32>,
+    /// Motion models.
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "ctra")]
+    model: Vec<ModelArg>,
+    /// Q/R orders.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_enum,
+        default_value = "paper,notebook"
+    )]
+    noise_order: Vec<OrderArg>,
+    /// Q/R rate scales.
+    #[arg(long, value_delimiter = ',', default_value = "1,1000")]
+    rate_scale: Vec<f64>,
+    /// Scenario of the simulated trials.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Base configuration (the grid overrides its tuned keys).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Tune on a recording instead: its plan (with --uwb, --vo, --truth).
+    #[arg(long, requires_all = ["uwb", "vo", "truth"])]
+    plan: Option<PathBuf>,
+    /// The recording's UWB log.
+    #[arg(long)]
+    uwb: Option<PathBuf>,
+    /// The recording's VO log.
+    #[arg(long)]
+    vo: Option<PathBuf>,
+    /// The recording's truth.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Score the settings one after the other (the results are the same).
+    #[arg(long)]
+    serial: bool,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn f(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |v| format!("{v:.3}"))
+}
+
+fn csv(ranked: &[Scored]) -> String {
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    for (i, s) in ranked.iter().enumerate() {
+        let p = &s.point;
+        let m = &s.summary;
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            i + 1,
+            p.alpha_mm,
+            p.beta_mm,
+            p.gamma_mm,
+            p.k1,
+            p.k2,
+            match p.model {
+                MotionModel::Ctra => "ctra",
+                MotionModel::Paper => "paper",
+            },
+            match p.noise_order {
+                NoiseOrder::Paper => "paper",
+                NoiseOrder::Notebook => "notebook",
+            },
+            p.rate_scale,
+            f(m.stop_err_mean_mm),
+            f(m.stop_err_sd_mm),
+            f(m.stop_bias_mm),
+            f(m.detect_err_mean_mm),
+            f(m.rmse_path_mm),
+            f(m.rmse_truth_mm),
+            m.restarts,
+            m.stops_missed,
+            s.trials
+        );
+    }
+    t
+}
+
+fn load_flights(a: &Args) -> Result<Flights> {
+    let (Some(plan), Some(uwb), Some(vo), Some(truth)) = (&a.plan, &a.uwb, &a.vo, &a.truth) else {
+        let sc = super::simulate::load_scenario(a.scenario.as_deref())?;
+        return Ok(Flights::simulated(&sc, a.case, a.trials as usize, a.seed));
+    };
+    Ok(Flights {
+        logs: vec![SimLogs {
+            plan: crate::files::plan(plan)?,
+            truth: crate::files::truth(truth)?,
+            uwb: crate::files::uwb(uwb)?,
+            vo: crate::files::vo(vo)?,
+            anchor_loss: vec![],
+            vo_loss_scale: 1.0,
+        }],
+    })
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let base = crate::files::config(a.config.as_deref())?;
+    let grid = Grid {
+        alpha_mm: a.alpha_mm.clone(),
+        beta_mm: a.beta_mm.clone(),
+        gamma_mm: a.gamma_mm.clone(),
+        k1: a.k1.clone(),
+        k2: a.k2.clone(),
+        model: a
+            .model
+            .iter()
+            .map(|m| {
+                if *m == ModelArg::Ctra {
+                    MotionModel::Ctra
+                } else {
+                    MotionModel::Paper
+                }
+            })
+            .collect(),
+        noise_order: a
+            .noise_order
+            .iter()
+            .map(|o| {
+                if *o == OrderArg::Paper {
+                    NoiseOrder::Paper
+                } else {
+                    NoiseOrder::Notebook
+                }
+            })
+            .collect(),
+        rate_scale: a.rate_scale.clone(),
+    };
+    let points = grid.points();
+    if points.is_empty() {
+        bail!("the grid is empty (every K2 is below every K1?)");
+    }
+    for p in &points {
+        if let Err(e) = p.apply(&base).validate() {
+            bail!("grid point {p:?}: {e}");
+        }
+    }
+    let flights = load_flights(&a)?;
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(points.len() as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let scored = tune::run(&flights, &base, &points, !a.serial, &|| pb.inc(1));
+    pb.finish_and_clear();
+    let ranked = tune::ranked(&scored);
+    crate::files::write(&a.out.join("tune.csv"), &csv(&ranked))?;
+
+    // Heatmaps: stop error over α × K1 for each β (at the first reading and γ, K2 of the
+    // grid), and the best stop error of each reading at each β.
+    plots::init_fonts()?;
+    let first = points[0];
+    let err = |pred: &dyn Fn(&tune::Point) -> bool| -> Option<f64> {
+        scored
+            .iter()
+            .filter(|s| pred(&s.point))
+            .filter_map(|s| s.summary.stop_err_mean_mm)
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
+    };
+    for &b in &grid.beta_mm {
+        let values: Vec<Vec<Option<f64>>> = grid
+            .k1
+            .iter()
+            .map(|&k1| {
+                grid.alpha_mm
+                    .iter()
+                    .map(|&al| {
+                        err(&|p| {
+                            p.k1 == k1
+                                && p.alpha_mm == al
+                                && p.beta_mm == b
+                                && p.gamma_mm == first.gamma_mm
+                                && p.k2 == first.k2
+                                && p.reading() == first.reading()
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        let plot = Plot::Heat {
+            title: format!("Mean stop error (mm), β = {b} mm, {}", first.reading()),
+            x_labels: grid.alpha_mm.iter().map(|v| format!("{v}")).collect(),
+            y_labels: grid.k1.iter().map(|v| format!("{v}")).collect(),
+            axes: ("α (mm)".into(), "K1".into()),
+            values,
+        };
+        plots::save(
+            &a.out,
+            &format!("heatmap_alpha_k1_beta{b}"),
+            (760, 520),
+            &plot,
+        )?;
+    }
+    let mut readings: Vec<String> = points.iter().map(tune::Point::reading).collect();
+    readings.dedup();
+    readings.sort();
+    readings.dedup();
+    let values: Vec<Vec<Option<f64>>> = readings
+        .iter()
+        .map(|r| {
+            grid.beta_mm
+                .iter()
+                .map(|&b| err(&|p| p.reading() == *r && p.beta_mm == b))
+                .collect()
+        })
+        .collect();
+    let plot = Plot::Heat {
+        title: "Best mean stop error (mm) of each Q/R reading".into(),
+        x_labels: grid.beta_mm.iter().map(|v| format!("β = {v}")).collect(),
+        y_labels: readings.clone(),
+        axes: ("β (mm)".into(), String::new()),
+        values,
+    };
+    plots::save(
+        &a.out,
+        "heatmap_readings",
+        (900, 140 + 70 * readings.len() as u32),
+        &plot,
+    )?;
+
+    let source = if a.plan.is_some() {
+        "the recording".to_string()
+    } else {
+        format!("{} simulated {} trials", a.trials, a.case.name())
+    };
+    println!(
+        "{} settings scored on {source}; best first (full list in {}):",
+        points.len(),
+        a.out.join("tune.csv").display()
+    );
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | stop err mean | sd | path RMSE | restarts | missed |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (i, s) in ranked.iter().take(5).enumerate() {
+        let (p, m) = (&s.point, &s.summary);
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            i + 1,
+            p.alpha_mm,
+            p.beta_mm,
+            p.gamma_mm,
+            p.k1,
+            p.k2,
+            p.reading(),
+            f(m.stop_err_mean_mm),
+            f(m.stop_err_sd_mm),
+            f(m.rmse_path_mm),
+            m.restarts,
+            m.stops_missed
+        );
+    }
+    for &b in &grid.beta_mm {
+        if let Some(e) = err(&|p| p.beta_mm == b) {
+            println!("best at β = {b} mm: {e:.2} mm mean stop error");
+        }
+    }
+    Ok(())
+}
