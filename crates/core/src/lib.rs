@@ -14,6 +14,9 @@
 //! | baselines of Table 1, `hybrid` | [`methods`] |
 //! | files (SPEC §3), errors (§9) | [`io`], [`csv`], [`error`] |
 //! | metrics (§10) | [`metrics`] |
+//! | real logs: importers, multilateration | [`import`], [`multilat`] |
+//! | time and frame alignment (§2, §7.3) | [`align`], [`run::prepare`] |
+//! | real-time records (§13 stream) | [`stream`] |
 //!
 //! ```
 //! use scfuse_core::{config::{Config, Method}, io, run};
