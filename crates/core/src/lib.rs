@@ -8,7 +8,7 @@
 //!
 //! | paper | module |
 //! |---|---|
-//! | A. independent CTRA EKF on UWB | [`ekf`], [`derive`], [`filter`] |
+//! | A. independent CTRA EKF on UWB | [`ekf`], [`derive`](mod@derive), [`filter`] |
 //! | B. stream clustering (Algorithm 1) | [`detector`] |
 //! | C. cumulative correction, output selection | [`methods::SelfCorrective`], [`frame`] |
 //! | baselines of Table 1, `hybrid` | [`methods`] |
