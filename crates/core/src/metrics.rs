@@ -28,7 +28,7 @@ pub struct HoverWindow {
 /// runs with truth speed below 100 mm/s for at least 1 s, each assigned in plan order to
 /// the next stop within 300 mm (SPEC §10).
 pub fn hover_windows(truth: &[TruthSample], plan: &[P2]) -> Vec<HoverWindow> {
-    let mut runs: Vec<(Option<usize>, usize, usize)> = Vec::new();
+    let mut out = Vec::new();
     if truth.iter().any(|s| s.stop.is_some()) {
         let mut i = 0;
         while i < truth.len() {
@@ -39,45 +39,28 @@ pub fn hover_windows(truth: &[TruthSample], plan: &[P2]) -> Vec<HoverWindow> {
             let j = (i..truth.len())
                 .find(|&j| truth[j].stop != Some(k))
                 .unwrap_or(truth.len());
-            if let Ok(k) = usize::try_from(k) {
-                if k < plan.len() {
-                    runs.push((Some(k), i, j - 1));
-                }
+            if let Some(stop) = usize::try_from(k).ok().filter(|&k| k < plan.len()) {
+                let seg = &truth[i..j];
+                let mean = seg.iter().fold(P2::zeros(), |m, s| m + s.p_world_mm) / seg.len() as f64;
+                out.push(HoverWindow {
+                    stop,
+                    t0: truth[i].t_s,
+                    t1: truth[j - 1].t_s,
+                    truth_mean: mean,
+                });
             }
             i = j;
         }
-    } else {
-        let slow = speeds(truth)
-            .map(|v| v < HOVER_SPEED_MM_S)
-            .collect::<Vec<_>>();
-        let mut i = 0;
-        while i < truth.len() {
-            if !slow[i] {
-                i += 1;
-                continue;
-            }
-            let j = (i..truth.len()).find(|&j| !slow[j]).unwrap_or(truth.len());
-            if truth[j - 1].t_s - truth[i].t_s >= MIN_HOVER_S {
-                runs.push((None, i, j - 1));
-            }
-            i = j;
-        }
+        return out;
     }
-    let mut out = Vec::new();
     let mut next = 0;
-    for (k, a, b) in runs {
-        let seg = &truth[a..=b];
-        let mean = seg.iter().fold(P2::zeros(), |m, s| m + s.p_world_mm) / seg.len() as f64;
-        let stop = match k {
-            Some(k) => Some(k),
-            None => (next..plan.len()).find(|&j| (plan[j] - mean).norm() <= NEAR_STOP_MM),
-        };
-        if let Some(stop) = stop {
+    for (t0, t1, mean) in hover_runs(truth, HOVER_SPEED_MM_S, MIN_HOVER_S) {
+        if let Some(stop) = (next..plan.len()).find(|&j| (plan[j] - mean).norm() <= NEAR_STOP_MM) {
             next = stop + 1;
             out.push(HoverWindow {
                 stop,
-                t0: truth[a].t_s,
-                t1: truth[b].t_s,
+                t0,
+                t1,
                 truth_mean: mean,
             });
         }
