@@ -137,12 +137,7 @@ fn notes(table: &[TableRow]) -> Vec<String> {
         Some(30.0),
         Reading::Paper,
     );
-    let avg = get(
-        Method::FusionAvg,
-        None.or(Some(Case::Worst)),
-        None,
-        Reading::Paper,
-    );
+    let avg = get(Method::FusionAvg, Some(Case::Worst), None, Reading::Paper);
     let dir = get(
         Method::FusionDirect,
         Some(Case::Worst),

@@ -154,6 +154,24 @@ fn label(r: &TableRow) -> (String, String, String) {
     (name, case, beta)
 }
 
+/// The printed cells of a row; `paper` formats the paper's value shown beside ours.
+fn cells(r: &TableRow, paper: impl Fn(f64) -> String) -> [String; 9] {
+    let (name, case, beta) = label(r);
+    let s = &r.summary;
+    let p = |i: usize| r.paper.map_or_else(String::new, |v| paper(v[i]));
+    [
+        name,
+        case,
+        beta,
+        format!("{}{}", f(s.stop_err_mean_mm), p(0)),
+        format!("{}{}", f(s.stop_err_sd_mm), p(1)),
+        format!("{}{}", f(s.rmse_path_mm), p(2)),
+        f(s.detect_err_mean_mm),
+        format!("{:.1}", s.restarts),
+        format!("{:.1}", s.stops_missed),
+    ]
+}
+
 /// The Table 1 analogue as markdown, ours beside the paper's.
 pub fn markdown(rows: &[TableRow]) -> String {
     let mut t = String::new();
@@ -163,25 +181,7 @@ pub fn markdown(rows: &[TableRow]) -> String {
     );
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
     for r in rows {
-        let (name, case, beta) = label(r);
-        let p = |i: usize| {
-            r.paper
-                .map_or_else(String::new, |p| format!(" ({:.2})", p[i]))
-        };
-        let s = &r.summary;
-        let _ = writeln!(
-            t,
-            "| {name} | {case} | {beta} | {}{} | {}{} | {}{} | {} | {:.1} | {:.1} |",
-            f(s.stop_err_mean_mm),
-            p(0),
-            f(s.stop_err_sd_mm),
-            p(1),
-            f(s.rmse_path_mm),
-            p(2),
-            f(s.detect_err_mean_mm),
-            s.restarts,
-            s.stops_missed
-        );
+        let _ = writeln!(t, "| {} |", cells(r, |v| format!(" ({v:.2})")).join(" | "));
     }
     t
 }
@@ -248,29 +248,9 @@ pub fn html(rows: &[TableRow], figures: &[Figure], header: &str, notes: &[String
     );
     h.push_str("<h2>Table 1 analogue</h2>\n<p>Ours, with the paper's value in grey where it reports one (mm; stop error = mean instantaneous error over the hover windows, SPEC §10).</p>\n<table><tr><th>method</th><th>case</th><th>β mm</th><th>stop err mean</th><th>stop err sd</th><th>path RMSE</th><th>detect err</th><th>restarts</th><th>missed</th></tr>\n");
     for r in rows {
-        let (name, case, beta) = label(r);
-        let s = &r.summary;
-        let p = |i: usize| {
-            r.paper.map_or_else(String::new, |p| {
-                format!(" <span class=\"paper\">({:.2})</span>", p[i])
-            })
-        };
-        let _ = writeln!(
-            h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}{}</td><td>{}{}</td><td>{}{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td></tr>",
-            esc(&name),
-            case,
-            beta,
-            f(s.stop_err_mean_mm),
-            p(0),
-            f(s.stop_err_sd_mm),
-            p(1),
-            f(s.rmse_path_mm),
-            p(2),
-            f(s.detect_err_mean_mm),
-            s.restarts,
-            s.stops_missed
-        );
+        let mut c = cells(r, |v| format!(" <span class=\"paper\">({v:.2})</span>"));
+        c[0] = esc(&c[0]);
+        let _ = writeln!(h, "<tr><td>{}</td></tr>", c.join("</td><td>"));
     }
     h.push_str("</table>\n");
     if !notes.is_empty() {

@@ -1,7 +1,7 @@
 //! `scfuse fuse`, `eval` and `config` on logs written by the test.
 
 use crate::flight::FlightSpec;
-use crate::util::{scfuse, stderr, stdout, write_flight, Scratch};
+use crate::util::{fuse, scfuse, stderr, stdout, write_flight, Scratch};
 use scfuse_core::{io, Method};
 
 #[test]
@@ -16,23 +16,17 @@ fn fuse_every_method_writes_spec_files() {
     );
     for m in Method::ALL {
         let name = m.name();
-        let o = scfuse(&[
-            "fuse",
-            "--plan",
-            &d.s("plan.csv"),
-            "--uwb",
-            &d.s("uwb.csv"),
-            "--vo",
-            &d.s("vo.csv"),
-            "--method",
-            name,
-            "--out",
-            &d.s(&format!("{name}.csv")),
-            "--stops",
-            &d.s(&format!("{name}-stops.csv")),
-            "--events",
-            &d.s(&format!("{name}.ndjson")),
-        ]);
+        let (out, stops, events) = (
+            d.s(&format!("{name}.csv")),
+            d.s(&format!("{name}-stops.csv")),
+            d.s(&format!("{name}.ndjson")),
+        );
+        let o = fuse(
+            &d,
+            &[
+                "--method", name, "--out", &out, "--stops", &stops, "--events", &events,
+            ],
+        );
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         let fused = d.read(&format!("{name}.csv"));
         assert!(fused.starts_with("t_s,x_mm,y_mm,source,mutual_err_mm\n"));
@@ -117,19 +111,10 @@ fn eval_prints_the_metrics() {
             ..FlightSpec::default()
         },
     );
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("plan.csv"),
-        "--uwb",
-        &d.s("uwb.csv"),
-        "--vo",
-        &d.s("vo.csv"),
-        "--out",
-        &d.s("fused.csv"),
-        "--stops",
-        &d.s("stops.csv"),
-    ]);
+    let o = fuse(
+        &d,
+        &["--out", &d.s("fused.csv"), "--stops", &d.s("stops.csv")],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let o = scfuse(&[
         "eval",

@@ -5,7 +5,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{scfuse, stderr, Scratch};
+use crate::util::{fuse, scfuse, stderr, Scratch};
 use scfuse_core::{io, Sample};
 use scfuse_sim::{simulate, Case, Scenario};
 
@@ -119,17 +119,7 @@ fn stream_equals_fuse_and_flushes_at_end_of_input() {
     std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
     std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
     std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("plan.csv"),
-        "--uwb",
-        &d.s("uwb.csv"),
-        "--vo",
-        &d.s("vo.csv"),
-        "--out",
-        &d.s("fused.csv"),
-    ]);
+    let o = fuse(&d, &["--out", &d.s("fused.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
     let fused = io::read_fused("f", &d.read("fused.csv")).expect("fused");
     let (code, out, err) = run_stream(&["--plan", &d.s("plan.csv")], &(lines.join("\n") + "\n"));

@@ -20,6 +20,14 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `scfuse fuse` on the plan.csv, uwb.csv and vo.csv of `d`, with more arguments.
+pub fn fuse(d: &Scratch, extra: &[&str]) -> Output {
+    let (p, u, v) = (d.s("plan.csv"), d.s("uwb.csv"), d.s("vo.csv"));
+    let mut args = vec!["fuse", "--plan", &p, "--uwb", &u, "--vo", &v];
+    args.extend_from_slice(extra);
+    scfuse(&args)
+}
+
 pub struct Scratch(pub PathBuf);
 
 impl Scratch {

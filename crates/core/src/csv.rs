@@ -120,20 +120,31 @@ pub struct Row<'a> {
     file: &'a str,
     /// 1-based line number.
     pub line: usize,
+    text: &'a str,
     fields: &'a [(usize, &'a str)],
     layout: &'a Layout,
 }
 
+/// 1-based character column of byte offset `at` in `line` (only computed for errors: it
+/// walks the line).
+fn char_col(line: &str, at: usize) -> usize {
+    line.get(..at).map_or(1, |p| p.chars().count() + 1)
+}
+
 impl Row<'_> {
+    /// Spec `i`'s field: its byte offset in the line, its text and its column.
     fn field(&self, i: usize) -> Option<(usize, &str, &Col)> {
         let c = self.layout.cols.get(i)?.as_ref()?;
-        let (col, text) = self.fields[c.idx];
-        Some((col, text, c))
+        let (at, text) = self.fields[c.idx];
+        Some((at, text, c))
     }
 
     /// The position (line, column) of spec `i`'s field, for errors raised by callers.
     pub fn pos(&self, i: usize) -> (usize, usize) {
-        (self.line, self.field(i).map_or(1, |f| f.0))
+        (
+            self.line,
+            self.field(i).map_or(1, |f| char_col(self.text, f.0)),
+        )
     }
 
     /// An error at spec `i`'s field.
@@ -145,7 +156,7 @@ impl Row<'_> {
     /// The number in spec `i`, scaled to internal units; `None` for an absent column or
     /// an empty field of an optional column.
     pub fn num(&self, i: usize) -> Result<Option<f64>, Error> {
-        let Some((col, text, c)) = self.field(i) else {
+        let Some((at, text, c)) = self.field(i) else {
             return Ok(None);
         };
         let name = c.name.as_str();
@@ -154,7 +165,7 @@ impl Row<'_> {
                 return Err(Error::parse(
                     self.file,
                     self.line,
-                    col,
+                    char_col(self.text, at),
                     format!("column {name}: expected a number, found an empty field"),
                 ));
             }
@@ -175,7 +186,7 @@ impl Row<'_> {
                     Err(Error::parse(
                         self.file,
                         self.line,
-                        col,
+                        char_col(self.text, at),
                         format!("column {name}: {} overflows", quote(text)),
                     ))
                 }
@@ -183,7 +194,7 @@ impl Row<'_> {
             _ => Err(Error::parse(
                 self.file,
                 self.line,
-                col,
+                char_col(self.text, at),
                 format!(
                     "column {name}: expected a finite number, found {}",
                     quote(text)
@@ -200,7 +211,7 @@ impl Row<'_> {
 
     /// An integer in spec `i`.
     pub fn int(&self, i: usize) -> Result<Option<i64>, Error> {
-        let Some((col, text, c)) = self.field(i) else {
+        let Some((at, text, c)) = self.field(i) else {
             return Ok(None);
         };
         let name = c.name.as_str();
@@ -211,7 +222,7 @@ impl Row<'_> {
             Error::parse(
                 self.file,
                 self.line,
-                col,
+                char_col(self.text, at),
                 format!("column {name}: expected an integer, found {}", quote(text)),
             )
         })
@@ -238,9 +249,9 @@ fn split<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
         if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
             f = &f[1..f.len() - 1];
         }
-        // Character column (1-based) of the field's first non-blank character.
-        let col = line[..start + lead].chars().count() + 1;
-        out.push((col, f));
+        // Byte offset of the field's first non-blank character (its column is computed
+        // only when an error needs it).
+        out.push((start + lead, f));
         if end == line.len() {
             break;
         }
@@ -298,7 +309,7 @@ pub fn read(
                 fields.len() == n && fields.iter().all(|(_, s)| s.parse::<f64>().is_ok())
             });
             if !headerless_now {
-                layout = Some(header(file, line_no, &fields, specs)?);
+                layout = Some(header(file, line_no, line, &fields, specs)?);
                 continue;
             }
             layout = Some(Layout {
@@ -323,7 +334,7 @@ pub fn read(
         };
         if fields.len() != lay.width {
             let col = if fields.len() > lay.width {
-                fields[lay.width].0
+                char_col(line, fields[lay.width].0)
             } else {
                 line.chars().count() + 1
             };
@@ -341,6 +352,7 @@ pub fn read(
         let row = Row {
             file,
             line: line_no,
+            text: line,
             fields: &fields,
             layout: lay,
         };
@@ -377,18 +389,19 @@ fn default_name(s: &Spec) -> String {
 fn header(
     file: &str,
     line: usize,
+    text: &str,
     fields: &[(usize, &str)],
     specs: &[Spec],
 ) -> Result<Layout, Error> {
     let mut cols: Vec<Option<Col>> = vec![None; specs.len()];
-    for (idx, &(col, name)) in fields.iter().enumerate() {
+    for (idx, &(at, name)) in fields.iter().enumerate() {
         for (i, s) in specs.iter().enumerate() {
             if let Some(scale) = s.matches(name) {
                 if let Some(prev) = &cols[i] {
                     return Err(Error::parse(
                         file,
                         line,
-                        col,
+                        char_col(text, at),
                         format!(
                             "column {} repeats column {} (both are {})",
                             quote(name),

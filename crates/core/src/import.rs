@@ -27,7 +27,13 @@ pub struct Report {
 
 impl Report {
     fn drop(&mut self, why: &str) {
-        *self.dropped.entry(why.to_string()).or_default() += 1;
+        self.add(why, 1);
+    }
+
+    fn add(&mut self, why: &str, n: usize) {
+        if n > 0 {
+            *self.dropped.entry(why.to_string()).or_default() += n;
+        }
     }
 
     /// Total rows dropped.
@@ -241,7 +247,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
     }
     for (id, n) in &counts {
         if *id != chosen {
-            *report.dropped.entry(format!("other tag {id}")).or_default() += n;
+            report.add(&format!("other tag {id}"), *n);
         }
     }
     Ok((out, report))
@@ -417,10 +423,7 @@ pub fn csv_log(
         )?),
     };
     if back > 0 {
-        *report
-            .dropped
-            .entry("time before the previous row".into())
-            .or_default() += back;
+        report.add("time before the previous row", back);
     }
     Ok((out, report))
 }
@@ -554,6 +557,26 @@ pub fn robust_fix(
     }
 }
 
+/// [`robust_fix`], with the rejected ranges and failed fixes counted in `report`.
+fn counted_fix(
+    ranges: &mut Vec<(Anchor, f64)>,
+    tag_z_mm: f64,
+    start: P2,
+    reject_mm: f64,
+    report: &mut Report,
+) -> Option<multilat::Fix> {
+    match robust_fix(ranges, tag_z_mm, start, reject_mm) {
+        Some((fix, dropped)) => {
+            report.add("ranges rejected as outliers", dropped);
+            Some(fix)
+        }
+        None => {
+            report.drop("no fix (degenerate geometry)");
+            None
+        }
+    }
+}
+
 /// Options of the range importers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RangeOptions {
@@ -669,24 +692,16 @@ pub fn ranges_wide(
             report.drop("fewer than three ranges");
             continue;
         }
-        match robust_fix(&mut ranges, tag_z, last, opt.reject_mm) {
-            Some((fix, dropped)) => {
-                if dropped > 0 {
-                    *report
-                        .dropped
-                        .entry("ranges rejected as outliers".into())
-                        .or_default() += dropped;
-                }
-                last = fix.p_mm;
-                report.t0_abs = Some(*t0.get_or_insert(t));
-                out.push(UwbSample {
-                    t_s: t - *t0.get_or_insert(t),
-                    p_world_mm: fix.p_mm,
-                    z_mm: None,
-                    quality: Some(fix.rms_residual_mm),
-                });
-            }
-            None => report.drop("no fix (degenerate geometry)"),
+        if let Some(fix) = counted_fix(&mut ranges, tag_z, last, opt.reject_mm, &mut report) {
+            last = fix.p_mm;
+            let base = *t0.get_or_insert(t);
+            report.t0_abs = Some(base);
+            out.push(UwbSample {
+                t_s: t - base,
+                p_world_mm: fix.p_mm,
+                z_mm: None,
+                quality: Some(fix.rms_residual_mm),
+            });
         }
     }
     if report.rows == 0 {
@@ -799,22 +814,13 @@ pub fn ranges_sequential(
         let start = out
             .last()
             .map_or_else(|| centroid(&anchors), |s| s.p_world_mm);
-        match robust_fix(&mut ranges, tag_z, start, opt.reject_mm) {
-            Some((fix, dropped)) => {
-                if dropped > 0 {
-                    *report
-                        .dropped
-                        .entry("ranges rejected as outliers".into())
-                        .or_default() += dropped;
-                }
-                out.push(UwbSample {
-                    t_s: t,
-                    p_world_mm: fix.p_mm,
-                    z_mm: None,
-                    quality: Some(fix.rms_residual_mm),
-                });
-            }
-            None => report.drop("no fix (degenerate geometry)"),
+        if let Some(fix) = counted_fix(&mut ranges, tag_z, start, opt.reject_mm, &mut report) {
+            out.push(UwbSample {
+                t_s: t,
+                p_world_mm: fix.p_mm,
+                z_mm: None,
+                quality: Some(fix.rms_residual_mm),
+            });
         }
     }
     if report.rows == 0 {

@@ -41,11 +41,9 @@ pub fn build(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Box<dyn Fus
     match m {
         Method::SelfCorrective => Box::new(SelfCorrective::new(cfg, plan, session, true)),
         Method::Hybrid => Box::new(Hybrid::new(cfg, plan, session)),
-        Method::Vo => Box::new(Baseline::new(m, cfg, plan, session)),
-        Method::Uwb => Box::new(Baseline::new(m, cfg, plan, session)),
-        Method::CtraUwb => Box::new(Baseline::new(m, cfg, plan, session)),
-        Method::FusionAvg => Box::new(Baseline::new(m, cfg, plan, session)),
-        Method::FusionDirect => Box::new(Baseline::new(m, cfg, plan, session)),
+        Method::Vo | Method::Uwb | Method::CtraUwb | Method::FusionAvg | Method::FusionDirect => {
+            Box::new(Baseline::new(m, cfg, plan, session))
+        }
     }
 }
 
@@ -84,7 +82,6 @@ pub struct SelfCorrective {
     persist_s: f64,
     max_instance_vo: usize,
     correct: bool,
-    plan: Vec<P2>,
     uwb: Tracker<1>,
     det: Detector,
     frames: Frames,
@@ -118,7 +115,6 @@ impl SelfCorrective {
             persist_s: cfg.correction.persist_s,
             max_instance_vo: cfg.correction.max_instance_vo,
             correct,
-            plan: plan.to_vec(),
             uwb: Tracker::new(cfg),
             det: Detector::new(cfg.detector.clone(), plan.to_vec()),
             frames: Frames::new(session, cfg.correction.theta_min_travel_mm),
@@ -203,7 +199,8 @@ impl SelfCorrective {
             _ => None,
         };
         let bearing = self.det.current_stop().filter(|&k| k > 0).map(|k| {
-            let d = self.plan[k] - self.plan[k - 1];
+            let plan = self.det.plan();
+            let d = plan[k] - plan[k - 1];
             d.y.atan2(d.x)
         });
         let change = self.frames.see(
@@ -355,7 +352,7 @@ impl SelfCorrective {
         );
         self.stops.push(StopRecord {
             index: k,
-            plan_mm: self.plan[k],
+            plan_mm: self.det.plan()[k],
             est_mm: None,
             source: StopSource::Missed,
             t_start_s: None,
@@ -371,7 +368,7 @@ impl SelfCorrective {
     /// Component C at the end of instance i (SPEC §7.2).
     fn end_instance(&mut self, end: InstanceEnd, out: &mut Outputs) {
         let t = end.t_end;
-        let s_i = self.plan[end.stop];
+        let s_i = self.det.plan()[end.stop];
         let closest = |vo: &[InstVo], target: P2, hover_only: bool| -> Option<P2> {
             vo.iter()
                 .filter(|v| v.hovering || !hover_only)
@@ -516,7 +513,7 @@ impl Fuser for SelfCorrective {
             self.end_instance(end, out);
         }
         let done = self.stops.iter().map(|s| s.index + 1).max().unwrap_or(0);
-        for k in done..self.plan.len() {
+        for k in done..self.det.plan().len() {
             self.record_missed(k, self.last_t, "never reached", out);
         }
     }
@@ -530,11 +527,7 @@ impl Fuser for SelfCorrective {
     }
 
     fn method(&self) -> Method {
-        if self.correct {
-            Method::SelfCorrective
-        } else {
-            Method::Vo
-        }
+        Method::SelfCorrective
     }
 }
 
