@@ -172,7 +172,7 @@ impl Row<'_> {
             return Ok(None);
         }
         let scale = c.scale;
-        match text.parse::<f64>() {
+        match parse_f64(text) {
             Ok(v) if v.is_finite() => {
                 // Dividing by an exact power of ten rounds once: 5 µs reads as 5e-6 s.
                 let v = if scale < 1.0 {
@@ -244,6 +244,17 @@ fn split<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
             .position(|&b| b == b',')
             .map_or(line.len(), |p| start + p);
         let raw = &line[start..end];
+        // Fast path: a field that starts and ends with a plain ASCII character needs no
+        // trimming or unquoting.
+        let plain = |b: Option<&u8>| b.is_some_and(|&b| b > b' ' && b < 0x80 && b != b'"');
+        if plain(raw.as_bytes().first()) && plain(raw.as_bytes().last()) {
+            out.push((start, raw));
+            if end == line.len() {
+                break;
+            }
+            start = end + 1;
+            continue;
+        }
         let lead = raw.len() - raw.trim_start().len();
         let mut f = raw.trim();
         if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
@@ -293,9 +304,17 @@ pub fn read(
     for (k, raw) in text.split('\n').enumerate() {
         let line_no = k + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
+        // Blank and comment lines; a line starting with a plain character is neither, and
+        // skips the Unicode trim.
+        let plain = line
+            .as_bytes()
+            .first()
+            .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
+        if !plain {
+            let trimmed = line.trim();
+            if trimmed.is_empty() || trimmed.starts_with('#') {
+                continue;
+            }
         }
         last_line = line_no;
         let line = if k == 0 {
@@ -436,31 +455,168 @@ fn header(
     })
 }
 
-/// Appends `v` with exactly `decimals` decimals (fast path for the writers).
+/// Appends `v` with exactly `decimals` decimals (the writers' fast path: digits are
+/// produced by integer arithmetic, not the `fmt` machinery; the text is the same as
+/// `format!("{v:.decimals$}")` up to the rounding of exact ties).
 pub fn push_fixed(buf: &mut String, v: f64, decimals: u32) {
-    use std::fmt::Write;
-    let scale = 10f64.powi(decimals as i32);
+    let decimals = decimals.min(9);
+    let scale = POW10[decimals as usize];
     let scaled = (v * scale).round();
-    if scaled.abs() < 9.0e15 {
-        let n = scaled as i64;
-        if n < 0 {
-            buf.push('-');
-        }
-        let n = n.unsigned_abs();
-        let p = 10u64.pow(decimals);
-        let _ = write!(buf, "{}", n / p);
-        if decimals > 0 {
-            let frac = n % p;
-            let _ = write!(buf, ".{:0width$}", frac, width = decimals as usize);
-        }
-    } else {
+    if !(scaled.abs() < 9.0e15) {
+        use std::fmt::Write;
         let _ = write!(buf, "{:.*}", decimals as usize, v);
+        return;
     }
+    let n = scaled as i64;
+    if n < 0 {
+        buf.push('-');
+    }
+    let n = n.unsigned_abs();
+    let p = POW10_U[decimals as usize];
+    let mut b = itoa::Buffer::new();
+    buf.push_str(b.format(n / p));
+    if decimals > 0 {
+        // p + frac has exactly decimals + 1 digits: drop the leading 1.
+        buf.push('.');
+        buf.push_str(&b.format(p + n % p)[1..]);
+    }
+}
+
+const POW10: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+const POW10_U: [u64; 10] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+    1_000_000_000,
+];
+/// Exact powers of ten for the fast decimal path (10²² is the largest exact in f64).
+const POW10_EXACT: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Parses a number as `str::parse::<f64>` does, with a fast path for plain decimals
+/// (`[-+]digits[.digits]`, at most 15 significant digits): the digits accumulate exactly
+/// in an integer below 2⁵³ and one division by an exact power of ten rounds once, so the
+/// result is the correctly rounded value, bit for bit what the standard parser gives
+/// (Clinger's fast path). Anything else goes to the standard parser.
+pub fn parse_f64(text: &str) -> Result<f64, std::num::ParseFloatError> {
+    let b = text.as_bytes();
+    let (neg, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let mut mant: u64 = 0;
+    let mut i = 0;
+    while let Some(&c) = digits.get(i).filter(|c| c.is_ascii_digit()) {
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+        i += 1;
+    }
+    let int_digits = i;
+    let mut frac_digits = 0;
+    if digits.get(i) == Some(&b'.') {
+        i += 1;
+        let start = i;
+        while let Some(&c) = digits.get(i).filter(|c| c.is_ascii_digit()) {
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+            i += 1;
+        }
+        frac_digits = i - start;
+    }
+    // At most 15 digits (leading zeros included) keep the mantissa below 10¹⁵ < 2⁵³.
+    if i != digits.len() || int_digits + frac_digits == 0 || int_digits + frac_digits > 15 {
+        return text.parse();
+    }
+    let v = mant as f64 / POW10_EXACT[frac_digits];
+    Ok(if neg { -v } else { v })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_decimal_parse_is_bit_identical_to_std() {
+        let cases = [
+            "0",
+            "-0",
+            "-0.0",
+            "1",
+            "1.",
+            ".5",
+            "+.5",
+            "-.5",
+            "0.1",
+            "0.3",
+            "123.456",
+            "-98765.4321",
+            "999999999999999",
+            "9999999999999999",
+            "0.000000000000000000001",
+            "0.0000000000000000000001",
+            "00000000000000000000012.5",
+            "1e3",
+            "1E-3",
+            "inf",
+            "NaN",
+            "-",
+            ".",
+            "",
+            "1.2.3",
+            "12a",
+            "+-1",
+            "0x10",
+            "1_000",
+            "  1",
+            "1 ",
+            "4503599627370497.5",
+            "2.2250738585072014e-308",
+            "179769313486231570000000000000",
+        ];
+        for c in cases {
+            let (a, b) = (parse_f64(c), c.parse::<f64>());
+            match (a, b) {
+                (Ok(a), Ok(b)) => assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "{c}: {a} vs {b}"
+                ),
+                (Err(_), Err(_)) => {}
+                (a, b) => panic!("{c}: {a:?} vs {b:?}"),
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn fast_parse_matches_std_on_decimals(int in -10_000_000i64..10_000_000, frac in 0u64..1_000_000_000, d in 0usize..10) {
+            let f = format!("{:09}", frac);
+            let text = format!("{int}.{}", &f[..d]);
+            let a = parse_f64(&text).unwrap();
+            let b: f64 = text.parse().unwrap();
+            proptest::prop_assert_eq!(a.to_bits(), b.to_bits(), "{}", text);
+        }
+
+        #[test]
+        fn push_fixed_matches_format(v in -1.0e9f64..1.0e9, d in 0u32..7) {
+            let mut s = String::new();
+            push_fixed(&mut s, v, d);
+            // Both round to the same decimal except at exact binary ties, where
+            // the scaled rounding may differ by one unit in the last place.
+            let back: f64 = s.parse().unwrap();
+            let unit = 10f64.powi(-(d as i32));
+            proptest::prop_assert!((back - v).abs() <= 0.5 * unit * (1.0 + 1e-9) + v.abs() * 1e-15, "{} -> {}", v, s);
+            let std = format!("{v:.*}", d as usize);
+            let std_back: f64 = std.parse().unwrap();
+            proptest::prop_assert!((back - std_back).abs() <= unit * 1.000001 + v.abs() * 1e-15, "{} vs {}", s, std);
+        }
+    }
 
     const SPECS: [Spec; 3] = [
         Spec::req("t", Kind::Time),

@@ -189,7 +189,48 @@ pub struct Detector {
     last_ended: Option<usize>,
     active: Option<Instance>,
     points: Vec<Point>,
-    grid: HashMap<(i64, i64), Vec<u32>>,
+    grid: HashMap<(i64, i64), Vec<u32>, CellHash>,
+    /// The plan's stops by cell of side γ, so the skip rule looks only at stops near the
+    /// drone instead of scanning the rest of the plan on every hovering sample.
+    stops_by_cell: HashMap<(i64, i64), Vec<usize>, CellHash>,
+}
+
+/// A cheap hasher for grid cells (multiply–rotate, as in FxHash): cell keys come from
+/// positions within γ of a stop, so SipHash's flooding resistance buys nothing here.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellHash;
+
+impl std::hash::BuildHasher for CellHash {
+    type Hasher = CellHasher;
+    fn build_hasher(&self) -> CellHasher {
+        CellHasher(0)
+    }
+}
+
+/// The hasher of [`CellHash`].
+#[derive(Clone, Copy, Debug)]
+pub struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+fn cell_of(p: P2, side: f64) -> (i64, i64) {
+    // `as` saturates, so even a far-off position gives a valid (if shared) cell.
+    ((p.x / side).floor() as i64, (p.y / side).floor() as i64)
 }
 
 impl Detector {
@@ -202,7 +243,34 @@ impl Detector {
             last_ended: None,
             active: None,
             points: Vec::new(),
-            grid: HashMap::new(),
+            grid: HashMap::default(),
+            stops_by_cell: HashMap::default(),
+        }
+        .index_stops()
+    }
+
+    fn index_stops(mut self) -> Self {
+        let side = self.cfg.gamma_mm.max(1e-6);
+        for (j, &s) in self.plan.iter().enumerate() {
+            self.stops_by_cell
+                .entry(cell_of(s, side))
+                .or_default()
+                .push(j);
+        }
+        self
+    }
+
+    /// Calls `f` on the stops within one cell of side γ of `p`: a superset of those
+    /// within γ of it.
+    fn stops_near(&self, p: P2, mut f: impl FnMut(usize)) {
+        let (cx, cy) = cell_of(p, self.cfg.gamma_mm.max(1e-6));
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
+                if let Some(v) = self.stops_by_cell.get(&key) {
+                    v.iter().for_each(|&j| f(j));
+                }
+            }
         }
     }
 
@@ -299,11 +367,19 @@ impl Detector {
             return;
         }
         let ignore = self.last_ended.map(|k| self.plan[k]);
-        let j = (self.next + 1..self.plan.len()).find(|&j| {
-            let sj = self.plan[j];
-            let near_last = ignore.is_some_and(|sl| (sj - sl).norm() <= gamma);
-            !near_last && obs.within(sj, gamma)
-        });
+        // The first later stop in plan order, as a scan of the plan would find it.
+        let mut j = None::<usize>;
+        for p in [obs.y_u(), obs.y_o()].into_iter().flatten() {
+            self.stops_near(p, |k| {
+                if k > self.next && j.is_none_or(|j| k < j) {
+                    let sk = self.plan[k];
+                    let near_last = ignore.is_some_and(|sl| (sk - sl).norm() <= gamma);
+                    if !near_last && obs.within(sk, gamma) {
+                        j = Some(k);
+                    }
+                }
+            });
+        }
         if let Some(j) = j {
             out.skipped = self.next..j;
             self.start(j, obs.t());
@@ -326,9 +402,8 @@ impl Detector {
     }
 
     fn cell(&self, p: P2) -> (i64, i64) {
-        let a = self.cfg.alpha_mm;
         // Points are within γ of a stop, so the cell indices are small and finite.
-        ((p.x / a).floor() as i64, (p.y / a).floor() as i64)
+        cell_of(p, self.cfg.alpha_mm)
     }
 
     /// Inserts z into L and updates the counts; returns a termination reason if K2 or the

@@ -248,33 +248,41 @@ impl Ctra {
     pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
         // H = rows of I selected by the mask. Working with full 6×6 matrices keeps every
         // type static: unselected rows of H are zero and their block of S is the identity,
-        // which leaves the selected block's inverse untouched.
-        let mut h = Mat6::zeros();
-        let mut rm = Mat6::zeros();
+        // which leaves the selected block's inverse untouched. Products with H only select
+        // or zero rows and columns, so they are written as such (the results are exactly
+        // those of the matrix products).
+        let mut r_diag = State::zeros();
         let mut resid = State::zeros();
+        let mut s_mat = Mat6::identity();
+        let mut hp = Mat6::zeros();
         for i in 0..6 {
             if mask[i] {
-                h[(i, i)] = 1.0;
-                rm[(i, i)] = self.noise.r[i];
+                r_diag[i] = self.noise.r[i];
                 resid[i] = u[i] - self.s[i];
+                hp.set_row(i, &self.p.row(i));
             }
+        }
+        for i in (0..6).filter(|&i| mask[i]) {
+            for j in (0..6).filter(|&j| mask[j]) {
+                s_mat[(i, j)] = self.p[(i, j)];
+            }
+            s_mat[(i, i)] += r_diag[i];
         }
         if mask[IPSI] {
             resid[IPSI] = wrap_angle(resid[IPSI]);
         }
-        let mut s_mat = h * self.p * h.transpose() + rm;
-        for i in 0..6 {
-            if !mask[i] {
-                s_mat[(i, i)] = 1.0;
-            }
-        }
         let chol = Cholesky::new(s_mat).ok_or(NotPositiveDefinite)?;
-        // K = P Hᵀ S⁻¹  ⇔  S Kᵀ = H P (S symmetric).
-        let kt = chol.solve(&(h * self.p));
-        let k = kt.transpose();
+        // K = P Hᵀ S⁻¹  ⇔  S Kᵀ = H P (S symmetric). The columns of K for unmeasured
+        // components are zero, so K H = K.
+        let k = chol.solve(&hp).transpose();
         let s_new = self.s + k * resid;
-        let ikh = Mat6::identity() - k * h;
-        let p_new = ikh * self.p * ikh.transpose() + k * rm * k.transpose();
+        let ikh = Mat6::identity() - k;
+        // K R Kᵀ with R diagonal: scale K's columns.
+        let mut kr = k;
+        for j in 0..6 {
+            kr.column_mut(j).scale_mut(r_diag[j]);
+        }
+        let p_new = ikh * self.p * ikh.transpose() + kr * k.transpose();
         let p_new = (p_new + p_new.transpose()) * 0.5;
         if !s_new.iter().all(|v| v.is_finite()) || !p_new.iter().all(|v| v.is_finite()) {
             return Err(NotPositiveDefinite);

@@ -219,6 +219,9 @@ impl SelfCorrective {
             y_u,
             speed,
         });
+        // Only the end of an instance restarts the UWB filter (SPEC §7.2): otherwise its
+        // prediction to t is unchanged and need not be recomputed.
+        let restarted = step.ended.is_some();
         self.handle_step(t, step, out);
         let y_o = self.frames.map(x_o);
         if self.det.active_stop().is_some() {
@@ -247,7 +250,11 @@ impl SelfCorrective {
             return;
         };
         self.last_y_o = Some((t, y_o));
-        let y_u = self.uwb.position_at(t);
+        let y_u = if restarted {
+            self.uwb.position_at(t)
+        } else {
+            y_u
+        };
         let uwb_fresh = self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s);
         let (p, source, mutual) = match y_u {
             None => (y_o, Source::Vo, None),
