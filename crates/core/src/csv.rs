@@ -462,7 +462,7 @@ pub fn push_fixed(buf: &mut String, v: f64, decimals: u32) {
     let decimals = decimals.min(9);
     let scale = POW10[decimals as usize];
     let scaled = (v * scale).round();
-    if !(scaled.abs() < 9.0e15) {
+    if scaled.is_nan() || scaled.abs() >= 9.0e15 {
         use std::fmt::Write;
         let _ = write!(buf, "{:.*}", decimals as usize, v);
         return;
