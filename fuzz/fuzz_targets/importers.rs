@@ -1,0 +1,67 @@
+//! Every importer on any bytes (the first byte picks one): a value or an error, never a
+//! panic, and every imported number is finite.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use scfuse_core::import::{self, LogKind, RangeOptions, Samples};
+use scfuse_core::multilat::Anchor;
+
+fn finite_uwb(u: &[scfuse_core::UwbSample]) {
+    assert!(u.iter().all(|s| s.t_s.is_finite() && s.p_world_mm.iter().all(|v| v.is_finite())));
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let Ok(text) = std::str::from_utf8(rest) else {
+        return;
+    };
+    // Eight anchors and three tags: the cuhksz-trolley layout of the wide-rows seed.
+    let anchors: Vec<Anchor> = (0..8)
+        .map(|k| {
+            let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            Anchor { x: 4000.0 * a.cos(), y: 4000.0 * a.sin(), z: 1000.0 + 200.0 * f64::from(k % 2) }
+        })
+        .collect();
+    let opt = RangeOptions::default();
+    match pick % 7 {
+        0 => {
+            if let Ok((u, _)) = import::pozyx("f", text, None) {
+                finite_uwb(&u);
+            }
+        }
+        1 => {
+            if let Ok((v, _)) = import::t265("f", text, 300.0) {
+                assert!(v.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())));
+            }
+        }
+        2 | 3 => {
+            let kind = if pick % 7 == 2 { LogKind::Uwb } else { LogKind::Vo };
+            let map = [("t_s".to_string(), "time".to_string())];
+            let delim = if pick & 0x80 != 0 { ';' } else { ',' };
+            if let Ok((s, _)) = import::csv_log("f", text, kind, &map, delim) {
+                match s {
+                    Samples::Uwb(u) => finite_uwb(&u),
+                    Samples::Vo(v) => {
+                        assert!(v.samples.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())))
+                    }
+                }
+            }
+        }
+        4 => {
+            if let Ok((u, _)) = import::ranges_wide("f", text, &anchors, 3, usize::from(pick >> 6) % 3, &opt) {
+                finite_uwb(&u);
+            }
+        }
+        5 => {
+            if let Ok((u, _)) = import::ranges_sequential("f", text, &opt) {
+                finite_uwb(&u);
+            }
+        }
+        _ => {
+            let _ = import::anchors("f", text);
+            let _ = import::parse_time(text);
+        }
+    }
+});

@@ -1,0 +1,28 @@
+//! NDJSON stream records on any bytes, one or many lines through a live engine: never a
+//! panic, every output finite, and the counters add up.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use scfuse_core::stream::{parse_line, StreamEngine};
+use scfuse_core::{p2, Config};
+
+fuzz_target!(|data: &[u8]| {
+    let _ = parse_line(data);
+    let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
+    let mut engine = StreamEngine::new(&Config::default(), &plan, false);
+    let mut lines = 0u64;
+    for line in data.split(|&b| b == b'\n') {
+        lines += 1;
+        let out = engine.push_line(line);
+        assert!(out
+            .estimates
+            .iter()
+            .all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
+    }
+    let out = engine.finish();
+    assert!(out.estimates.iter().all(|e| e.p_world_mm.iter().all(|v| v.is_finite())));
+    let st = engine.stats();
+    assert_eq!(st.lines, lines, "{st:?}");
+    assert!(st.records + st.malformed <= st.lines, "{st:?}");
+    assert_eq!(st.accepted + st.rejected, st.records, "{st:?}");
+});
