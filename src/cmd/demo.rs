@@ -41,6 +41,9 @@ pub struct Args {
     /// Skip the figures and the HTML report.
     #[arg(long)]
     no_figures: bool,
+    /// Skip the fault matrix (issue 7; `faults.csv` and its section of the report).
+    #[arg(long)]
+    no_faults: bool,
 }
 
 const GREY: RGBColor = RGBColor(150, 150, 150);
@@ -98,6 +101,25 @@ pub fn run(a: Args) -> Result<()> {
     let md = report::markdown(&table);
     print!("{md}");
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
+    let faults = if a.no_faults {
+        Vec::new()
+    } else {
+        let rows = scfuse_sim::fault::matrix(
+            &scenario,
+            Case::Worst,
+            &config,
+            a.trials as usize,
+            a.seed,
+            !a.serial,
+        );
+        print!(
+            "\n## Fault matrix\n\n{}\n\n{}",
+            report::FAULT_INTRO,
+            report::fault_markdown(&rows)
+        );
+        crate::files::write(&a.out.join("faults.csv"), &report::fault_csv(&rows))?;
+        rows
+    };
     if !a.no_figures {
         let figures = figures(&a.out, &scenario, &config, a.seed, &table)?;
         let header = format!(
@@ -111,7 +133,7 @@ pub fn run(a: Args) -> Result<()> {
             a.trials,
             a.seed
         );
-        let html = report::html(&table, &figures, &header, &notes(&table));
+        let html = report::html(&table, &figures, &header, &notes(&table), &faults);
         crate::files::write(&a.out.join("report.html"), &html)?;
     }
     eprintln!(

@@ -4,16 +4,23 @@ use std::path::PathBuf;
 
 use anyhow::{anyhow, Result};
 use scfuse_core::{io, Method};
-use scfuse_sim::{closed_loop, simulate, Case, Scenario};
+use scfuse_sim::{closed_loop, fault, simulate_with, Case, Fault, Scenario};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// best (the VO keeps its references) or worst (it loses them near surface X).
     #[arg(long, default_value = "worst", value_parser = parse_case)]
     case: Case,
-    /// Scenario file (TOML); the paper's laboratory by default. `--print-scenario` shows it.
+    /// Scenario file (TOML); the paper's laboratory by default (`scenario.toml` in the
+    /// output folder shows it).
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// Inject a fault of the matrix (issue 7): none, uwb-outage-segment-1s|5s|10s,
+    /// uwb-outage-stop-1s|5s|10s, anchor-loss-stop, nlos-burst, vo-freeze, vo-jump,
+    /// vo-reset-storm, vo-scale-loss, clock-step, nan-rows. nan-rows writes `NaN` cells,
+    /// which `scfuse fuse` refuses (SPEC §9) and `scfuse import csv` drops and counts.
+    #[arg(long, default_value = "none", value_parser = parse_fault)]
+    fault: Fault,
     /// Seed of the flight.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -30,6 +37,11 @@ pub fn parse_case(s: &str) -> Result<Case, String> {
     Case::from_name(s).ok_or_else(|| format!("unknown case {s:?}; expected best or worst"))
 }
 
+fn parse_fault(s: &str) -> Result<Fault, String> {
+    fault::by_name(s)
+        .ok_or_else(|| format!("unknown fault {s:?}; expected one of {}", fault::names()))
+}
+
 pub fn load_scenario(p: Option<&std::path::Path>) -> Result<Scenario> {
     match p {
         None => Ok(Scenario::default()),
@@ -42,6 +54,9 @@ pub fn load_scenario(p: Option<&std::path::Path>) -> Result<Scenario> {
 
 pub fn run(a: Args) -> Result<()> {
     let sc = load_scenario(a.scenario.as_deref())?;
+    if a.closed_loop && a.fault != Fault::None {
+        anyhow::bail!("--fault and --closed-loop cannot be combined");
+    }
     let logs = if a.closed_loop {
         closed_loop(
             &sc,
@@ -52,7 +67,7 @@ pub fn run(a: Args) -> Result<()> {
         )
         .0
     } else {
-        simulate(&sc, a.case, a.seed)
+        simulate_with(&sc, a.case, a.seed, &a.fault)
     };
     let w = |f: &str, text: String| crate::files::write(&a.out.join(f), &text);
     w("uwb.csv", io::write_uwb(&logs.uwb))?;

@@ -8,6 +8,7 @@ use std::fmt::Write;
 use scfuse_core::metrics::Summary;
 use scfuse_core::Method;
 use scfuse_sim::experiment::{Key, Reading, Row};
+use scfuse_sim::fault::MatrixRow;
 use scfuse_sim::Case;
 
 /// The paper's Table 1 (SPEC §12): stop accuracy mean, sd, path RMSE (mm).
@@ -233,7 +234,13 @@ pub struct Figure {
 }
 
 /// The self-contained HTML report.
-pub fn html(rows: &[TableRow], figures: &[Figure], header: &str, notes: &[String]) -> String {
+pub fn html(
+    rows: &[TableRow],
+    figures: &[Figure],
+    header: &str,
+    notes: &[String],
+    faults: &[MatrixRow],
+) -> String {
     let mut h = String::new();
     h.push_str("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">");
     h.push_str("<title>scfuse demo: Table 1 on the simulated lab testbed</title><style>");
@@ -260,6 +267,20 @@ pub fn html(rows: &[TableRow], figures: &[Figure], header: &str, notes: &[String
         }
         h.push_str("</ul>\n");
     }
+    if !faults.is_empty() {
+        h.push_str("<h2>Fault matrix</h2>\n<p>");
+        h.push_str(&esc(FAULT_INTRO));
+        h.push_str("</p>\n<table><tr>");
+        for c in FAULT_COLUMNS {
+            let _ = write!(h, "<th>{}</th>", esc(c));
+        }
+        h.push_str("</tr>\n");
+        for r in faults {
+            let c: Vec<String> = fault_cells(r).iter().map(|c| esc(c)).collect();
+            let _ = writeln!(h, "<tr><td>{}</td></tr>", c.join("</td><td>"));
+        }
+        h.push_str("</table>\n");
+    }
     h.push_str("<h2>Figures</h2>\n");
     for fig in figures {
         let _ = writeln!(
@@ -275,4 +296,73 @@ pub fn html(rows: &[TableRow], figures: &[Figure], header: &str, notes: &[String
     }
     h.push_str("</body></html>\n");
     h
+}
+
+/// What the fault matrix shows, for the report and the markdown.
+pub const FAULT_INTRO: &str = "self-corrective, β = 30 mm, simulated worst case; each fault hits the 9th stop (2000, 3000) or the segment leaving it (SPEC §11 testbed, issue 7). Stops: found / total; missed stops are all reported by a warning event. Stop error: SPEC §10 mean over hover windows, over all stops and at the two stops the fault reaches (with its documented bound, asserted by a test; every fault is also bounded by 50 mm over all stops and 700 mm worst). Worst: largest |output − truth| anywhere in the flight. NaN: non-finite numbers in any output. Dropped: input samples refused and reported (non-finite or out of order).";
+
+const FAULT_COLUMNS: [&str; 11] = [
+    "fault",
+    "what",
+    "stops found",
+    "missed, warned",
+    "stop err mm",
+    "stops 9–10 err mm",
+    "bound mm",
+    "worst err mm",
+    "NaN out",
+    "dropped in",
+    "restarts",
+];
+
+fn fault_cells(r: &MatrixRow) -> [String; 11] {
+    [
+        r.name.to_string(),
+        r.what.to_string(),
+        format!("{}/{}", r.found, r.stops),
+        format!("{}/{}", r.missed_warned, r.stops - r.found),
+        format!("{:.2}", r.stop_err_mean_mm),
+        format!("{:.2}", r.fault_stop_err_mm),
+        format!("{:.0}", r.bound_mm),
+        format!("{:.1}", r.worst_err_mm),
+        r.nan_count.to_string(),
+        r.dropped.to_string(),
+        r.restarts.to_string(),
+    ]
+}
+
+/// The fault matrix as a markdown table.
+pub fn fault_markdown(rows: &[MatrixRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| {} |", FAULT_COLUMNS.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(FAULT_COLUMNS.len()));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", fault_cells(r).join(" | "));
+    }
+    s
+}
+
+/// The fault matrix as CSV.
+pub fn fault_csv(rows: &[MatrixRow]) -> String {
+    let mut s = String::from(
+        "fault,trials,stops,found,missed_warned,stop_err_mean_mm,fault_stop_err_mm,worst_err_mm,nan_count,dropped,restarts\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{},{},{}",
+            r.name,
+            r.trials,
+            r.stops,
+            r.found,
+            r.missed_warned,
+            r.stop_err_mean_mm,
+            r.fault_stop_err_mm,
+            r.worst_err_mm,
+            r.nan_count,
+            r.dropped,
+            r.restarts
+        );
+    }
+    s
 }

@@ -79,6 +79,55 @@ fn simulate_is_deterministic_and_writes_spec_files() {
 }
 
 #[test]
+fn simulate_injects_a_named_fault() {
+    let d = Scratch::new("fault");
+    let o = scfuse(&["simulate", "--fault", "vo-reset-storm", "--out", &d.s("s")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let vo = d.read("s/vo.csv");
+    assert!(vo.starts_with("t_s,x_mm,y_mm,reset,"), "session-framed VO");
+    let sessions: std::collections::BTreeSet<&str> = vo
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(3))
+        .collect();
+    assert_eq!(sessions.len(), 9);
+    // The storm replays through `fuse` without NaN.
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("s/plan.csv"),
+        "--uwb",
+        &d.s("s/uwb.csv"),
+        "--vo",
+        &d.s("s/vo.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stdout(&o).to_lowercase().contains("nan"));
+    // NaN rows are written as NaN, and `fuse` refuses them with a position (SPEC §9).
+    let o = scfuse(&["simulate", "--fault", "nan-rows", "--out", &d.s("n")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("n/plan.csv"),
+        "--uwb",
+        &d.s("n/uwb.csv"),
+        "--vo",
+        &d.s("n/vo.csv"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("expected a finite number"),
+        "{}",
+        stderr(&o)
+    );
+    // An unknown fault is a usage error that lists the names.
+    let o = scfuse(&["simulate", "--fault", "gremlins", "--out", &d.s("x")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("uwb-outage-stop-10s"), "{}", stderr(&o));
+}
+
+#[test]
 fn a_bad_scenario_is_reported_with_its_position() {
     let d = Scratch::new("scenario");
     let p = d.write("s.toml", "[uwb]\nrate_hz = 27.0\nbogus = 1\n");
@@ -134,6 +183,28 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         }
     }
     assert!(html.contains("<table>") && html.contains("Direct CTRA Kalman fusion"));
+    // The fault matrix: in stdout, faults.csv and the report, one row per fault.
+    assert!(table.contains("## Fault matrix"), "{table}");
+    for f in scfuse_sim::fault::ALL {
+        assert!(
+            table.contains(&format!("| {} |", f.name)),
+            "{} in stdout",
+            f.name
+        );
+        assert!(
+            html.contains(&format!("<tr><td>{}</td>", f.name)),
+            "{} in the report",
+            f.name
+        );
+    }
+    let faults = d.read("par/faults.csv");
+    assert_eq!(faults.lines().count(), 1 + scfuse_sim::fault::ALL.len());
+    assert_eq!(
+        faults,
+        d.read("ser/faults.csv"),
+        "fault matrix parallel differs from serial"
+    );
+    assert!(!faults.contains("NaN") && !faults.contains("inf"));
     // Self-contained: nothing is fetched from elsewhere.
     for external in ["<link", "<script", "src=\"http", "href=\"http", "@import"] {
         assert!(!html.contains(external), "{external} in the report");

@@ -319,6 +319,11 @@ pub struct CorrectionConfig {
     pub vo_stale_s: f64,
     /// UWB older than this (s) is stale: no divergence decisions.
     pub uwb_stale_s: f64,
+    /// Beyond SPEC: after this long (s) without UWB, output the VO even if the last
+    /// selection was the UWB. SPEC §7.1 keeps the last selection however long the
+    /// silence, which holds a frozen y_u while the drone flies on; 0 (the default) is
+    /// SPEC's behaviour.
+    pub uwb_lost_vo_after_s: f64,
     /// Travel (mm) of a new VO session before its rotation is estimated.
     pub theta_min_travel_mm: f64,
     /// Maximum age (s) of the VO sample averaged by `fusion-avg`.
@@ -340,6 +345,7 @@ impl Default for CorrectionConfig {
             vo_frame: VoFrame::Auto,
             vo_stale_s: 0.1,
             uwb_stale_s: 0.2,
+            uwb_lost_vo_after_s: 0.0,
             theta_min_travel_mm: 150.0,
             fusion_vo_max_age_s: 0.1,
             max_instance_vo: 200_000,
@@ -516,6 +522,12 @@ impl Config {
         pos("correction.persist_s", c.persist_s)?;
         pos("correction.vo_stale_s", c.vo_stale_s)?;
         pos("correction.uwb_stale_s", c.uwb_stale_s)?;
+        if !(c.uwb_lost_vo_after_s.is_finite() && c.uwb_lost_vo_after_s >= 0.0) {
+            return Err(format!(
+                "correction.uwb_lost_vo_after_s must be 0 (off) or positive, got {}",
+                c.uwb_lost_vo_after_s
+            ));
+        }
         pos("correction.theta_min_travel_mm", c.theta_min_travel_mm)?;
         pos("correction.fusion_vo_max_age_s", c.fusion_vo_max_age_s)?;
         pos("correction.frame_fit_s", c.frame_fit_s)?;

@@ -78,6 +78,7 @@ pub struct SelfCorrective {
     hover_speed_mm_s: f64,
     vo_stale_s: f64,
     uwb_stale_s: f64,
+    uwb_lost_vo_after_s: f64,
     divergence: Divergence,
     persist_s: f64,
     max_instance_vo: usize,
@@ -111,6 +112,7 @@ impl SelfCorrective {
             hover_speed_mm_s: cfg.detector.hover_speed_mm_s,
             vo_stale_s: cfg.correction.vo_stale_s,
             uwb_stale_s: cfg.correction.uwb_stale_s,
+            uwb_lost_vo_after_s: cfg.correction.uwb_lost_vo_after_s,
             divergence: cfg.correction.divergence,
             persist_s: cfg.correction.persist_s,
             max_instance_vo: cfg.correction.max_instance_vo,
@@ -259,9 +261,14 @@ impl SelfCorrective {
         let (p, source, mutual) = match y_u {
             None => (y_o, Source::Vo, None),
             Some(y_u) if !uwb_fresh => {
-                // A frozen y_u is not evidence: keep the last selection, break a run.
+                // A frozen y_u is not evidence: keep the last selection, break a run;
+                // with `uwb_lost_vo_after_s`, the VO once the UWB has been silent that long.
                 self.persist_since = None;
-                if self.last_cmp_ok {
+                let lost = self.uwb_lost_vo_after_s > 0.0
+                    && self
+                        .last_uwb_t
+                        .is_some_and(|tu| t - tu > self.uwb_lost_vo_after_s);
+                if self.last_cmp_ok || lost {
                     (y_o, Source::Vo, None)
                 } else {
                     (y_u, Source::Uwb, None)

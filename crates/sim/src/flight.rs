@@ -151,6 +151,14 @@ impl Flight {
         }
     }
 
+    /// The first hover at plan stop `stop`: `(start, end)` in s.
+    pub fn hover_interval(&self, stop: usize) -> Option<(f64, f64)> {
+        self.phases.iter().find_map(|ph| match ph.kind {
+            Kind::Hover { stop: Some(s), .. } if s == stop => Some((ph.t0, ph.t0 + ph.dur)),
+            _ => None,
+        })
+    }
+
     /// Duration of the flight (s).
     pub fn duration(&self) -> f64 {
         self.phases.last().map_or(0.0, |p| p.t0 + p.dur)

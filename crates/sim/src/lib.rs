@@ -13,6 +13,7 @@
 //! Everything is a pure function of `(scenario, case, seed)`: no global RNG, no clock.
 
 pub mod experiment;
+pub mod fault;
 pub mod flight;
 pub mod scenario;
 pub mod sensors;
@@ -25,6 +26,7 @@ use scfuse_core::methods::{session_mode, Pipeline};
 use scfuse_core::run::RunOutput;
 use scfuse_core::{Config, EventKind, Method, Outputs, Sample, UwbSample, P2};
 
+pub use fault::Fault;
 pub use scenario::{Case, Scenario};
 
 /// A seed for one stream of one run, from a base seed and indices (SplitMix64 mixing).
@@ -76,12 +78,14 @@ struct Parts {
     vo_rng: ChaCha8Rng,
 }
 
-fn parts(sc: &Scenario, seed: u64) -> Parts {
+fn parts(sc: &Scenario, seed: u64, fault: &Fault) -> Parts {
     let mut frng = ChaCha8Rng::seed_from_u64(seed_for(seed, &[STREAM_FLIGHT]));
     let flight = flight::Flight::new(&sc.flight, &mut frng);
     let mut urng = ChaCha8Rng::seed_from_u64(seed_for(seed, &[STREAM_UWB]));
-    let faults = sensors::UwbFaults::draw(&sc.uwb, flight.plan.len(), &mut urng);
-    let uwb = sensors::uwb(&sc.uwb, &flight, sc.flight.tag_z_mm, &faults, &mut urng);
+    let mut faults = sensors::UwbFaults::draw(&sc.uwb, flight.plan.len(), &mut urng);
+    faults.windows = fault.uwb_windows(&flight);
+    let mut uwb = sensors::uwb(&sc.uwb, &flight, sc.flight.tag_z_mm, &faults, &mut urng);
+    fault.post_uwb(&mut uwb);
     let vo_rng = ChaCha8Rng::seed_from_u64(seed_for(seed, &[STREAM_VO]));
     Parts {
         flight,
@@ -113,25 +117,40 @@ fn truth_at(f: &flight::Flight, t: f64) -> TruthSample {
 
 /// Simulates a flight with world-frame VO that never reboots (the paper's reading).
 pub fn simulate(sc: &Scenario, case: Case, seed: u64) -> SimLogs {
-    let p = parts(sc, seed);
-    let mut vo = sensors::Vo::new(&sc.vo, case, true, &p.flight, p.vo_rng);
+    simulate_with(sc, case, seed, &Fault::None)
+}
+
+/// [`simulate`] with a fault of the matrix injected ([`fault`]). A fault that reboots the
+/// VO makes its log session-framed, with a `reset` column.
+pub fn simulate_with(sc: &Scenario, case: Case, seed: u64, fault: &Fault) -> SimLogs {
+    let sc = &fault.scenario(sc);
+    let p = parts(sc, seed, fault);
+    let sessions = fault.vo_sessions();
+    let mut vo = sensors::Vo::new(&sc.vo, case, !sessions, &p.flight, p.vo_rng);
+    let (reboots, gap) = fault.vo_reboots(&p.flight);
+    let mut reboots = reboots.into_iter().peekable();
     let end = p.flight.duration();
     let mut samples = Vec::new();
     let mut truth = Vec::new();
     while vo.next_t() <= end {
+        while let Some(t) = reboots.next_if(|&t| t <= vo.next_t()) {
+            vo.reboot_with_gap(t, gap);
+        }
         truth.push(truth_at(&p.flight, vo.next_t()));
         if let Some(s) = vo.next(&p.flight) {
             samples.push(s);
         }
     }
+    let mut vo_log = VoLog {
+        samples,
+        has_reset: sessions,
+    };
+    fault.post_vo(&p.flight, &mut vo_log);
     SimLogs {
         plan: plan_of(&p.flight),
         truth,
         uwb: p.uwb,
-        vo: VoLog {
-            samples,
-            has_reset: false,
-        },
+        vo: vo_log,
         anchor_loss: p.faults.anchor_loss,
         vo_loss_scale: vo.loss_scale(),
     }
@@ -146,7 +165,7 @@ pub fn closed_loop(
     method: Method,
     cfg: &Config,
 ) -> (SimLogs, RunOutput) {
-    let p = parts(sc, seed);
+    let p = parts(sc, seed, &Fault::None);
     let plan = plan_of(&p.flight);
     let points: Vec<P2> = plan.iter().map(|s| s.p_mm).collect();
     let mut vo = sensors::Vo::new(&sc.vo, case, false, &p.flight, p.vo_rng);

@@ -23,11 +23,45 @@ fn seg_dist(c: P2, a: P2, b: P2) -> f64 {
     (c - (a + ab * f)).norm()
 }
 
-/// Per-flight draws of the UWB faults: which stops lose which anchor.
+/// Per-flight draws of the UWB faults: which stops lose which anchor; plus the injected
+/// faults of the fault matrix ([`crate::fault`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct UwbFaults {
     /// `(stop, anchor index)` pairs with an intermittent anchor during the hover.
     pub anchor_loss: Vec<(usize, usize)>,
+    /// Injected faults over time windows.
+    pub windows: Vec<UwbWindow>,
+}
+
+/// An injected UWB fault over `[t0, t1)` (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UwbWindow {
+    /// Start (s).
+    pub t0: f64,
+    /// End (s).
+    pub t1: f64,
+    /// What happens.
+    pub kind: UwbFault,
+}
+
+/// What an injected UWB fault does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum UwbFault {
+    /// No fix at all.
+    Outage,
+    /// The anchor is not heard: fixes from the others.
+    AnchorOut(usize),
+    /// The anchor's ranges gain a bias (mm): an NLOS burst.
+    RangeBias(usize, f64),
+}
+
+impl UwbFaults {
+    fn at(&self, t: f64) -> impl Iterator<Item = UwbFault> + '_ {
+        self.windows
+            .iter()
+            .filter(move |w| w.t0 <= t && t < w.t1)
+            .map(|w| w.kind)
+    }
 }
 
 impl UwbFaults {
@@ -41,7 +75,10 @@ impl UwbFaults {
             anchor_loss.push((s, rng.gen_range(0..m.anchors.len())));
         }
         anchor_loss.sort_unstable();
-        Self { anchor_loss }
+        Self {
+            anchor_loss,
+            windows: Vec::new(),
+        }
     }
 }
 
@@ -107,9 +144,19 @@ pub fn uwb(
             if lossy && corrupt {
                 r += extra;
             }
-            ranges.push((*a, r.max(0.0)));
+            let mut heard = true;
+            for f in faults.at(t) {
+                match f {
+                    UwbFault::AnchorOut(k) if k == ai => heard = false,
+                    UwbFault::RangeBias(k, b) if k == ai => r += b,
+                    _ => {}
+                }
+            }
+            if heard {
+                ranges.push((*a, r.max(0.0)));
+            }
         }
-        if dropped {
+        if dropped || faults.at(t).any(|f| f == UwbFault::Outage) {
             continue;
         }
         if let Some(fix) = multilat::solve(&ranges, tag_z, last) {
@@ -193,8 +240,13 @@ impl Vo {
     /// Asks for a reboot at `t`: no output for the reboot gap, then a new session whose
     /// frame starts at the current pose with its accumulated error reset.
     pub fn reboot(&mut self, t: f64) {
+        self.reboot_with_gap(t, self.m.reboot_gap_s);
+    }
+
+    /// [`Vo::reboot`] with its own output gap (s): a storm of resets has short ones.
+    pub fn reboot_with_gap(&mut self, t: f64, gap_s: f64) {
         if !self.world_frame && self.pending_reboot.is_none() && t >= self.outage_until {
-            self.outage_until = t + self.m.reboot_gap_s;
+            self.outage_until = t + gap_s;
             self.pending_reboot = Some(t);
         }
     }

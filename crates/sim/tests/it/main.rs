@@ -118,3 +118,121 @@ fn parallel_equals_serial() {
         assert_eq!(x.metrics, y.metrics);
     }
 }
+
+mod faults {
+    use scfuse_core::Config;
+    use scfuse_sim::fault::{self, Fault, Place, BOUND_ALL_STOPS_MM, BOUND_WORST_MM};
+    use scfuse_sim::{simulate_with, Case, Scenario};
+
+    /// Every fault of the matrix keeps its documented bounds (issue 7): no NaN out, every
+    /// stop found or reported missed with a warning, the stop error at the faulted stops
+    /// within the fault's bound, and the global bounds.
+    #[test]
+    fn every_fault_keeps_its_documented_bounds() {
+        let rows = fault::matrix(
+            &Scenario::default(),
+            Case::Worst,
+            &Config::default(),
+            3,
+            1,
+            true,
+        );
+        assert_eq!(rows.len(), fault::ALL.len());
+        for r in &rows {
+            assert_eq!(r.nan_count, 0, "{}: NaN in the outputs", r.name);
+            assert_eq!(
+                r.found + r.missed_warned,
+                r.stops,
+                "{}: a missed stop without a warning",
+                r.name
+            );
+            assert!(
+                r.stop_err_mean_mm <= BOUND_ALL_STOPS_MM,
+                "{}: stop error {:.1} mm over all stops",
+                r.name,
+                r.stop_err_mean_mm
+            );
+            assert!(
+                r.fault_stop_err_mm <= r.bound_mm,
+                "{}: {:.1} mm at the faulted stops, bound {}",
+                r.name,
+                r.fault_stop_err_mm,
+                r.bound_mm
+            );
+            assert!(
+                r.worst_err_mm <= BOUND_WORST_MM,
+                "{}: worst {:.0} mm",
+                r.name,
+                r.worst_err_mm
+            );
+        }
+        let nan = rows.iter().find(|r| r.name == "nan-rows").expect("row");
+        assert!(nan.dropped > 0, "NaN rows are dropped and counted");
+        let none = rows.iter().find(|r| r.name == "none").expect("row");
+        assert_eq!(none.dropped, 0);
+    }
+
+    /// The faults do what they say on the logs.
+    #[test]
+    fn faults_change_the_logs_as_named() {
+        let sc = Scenario::default();
+        let base = simulate_with(&sc, Case::Worst, 4, &Fault::None);
+        let gap = |f: &Fault| {
+            let l = simulate_with(&sc, Case::Worst, 4, f);
+            l.uwb
+                .windows(2)
+                .map(|w| w[1].t_s - w[0].t_s)
+                .fold(0.0, f64::max)
+        };
+        assert!(gap(&Fault::None) < 0.9);
+        let g = gap(&Fault::UwbOutage {
+            at: Place::Segment,
+            secs: 5.0,
+        });
+        assert!((5.0..5.2).contains(&g), "outage gap {g}");
+        let storm = simulate_with(&sc, Case::Worst, 4, &Fault::VoResetStorm);
+        assert!(storm.vo.has_reset);
+        let sessions: std::collections::BTreeSet<_> =
+            storm.vo.samples.iter().filter_map(|v| v.reset).collect();
+        assert_eq!(sessions.len(), 9, "8 reboots make 9 sessions");
+        let step = simulate_with(&sc, Case::Worst, 4, &Fault::ClockStep);
+        let jump = step
+            .vo
+            .samples
+            .windows(2)
+            .map(|w| w[1].t_s - w[0].t_s)
+            .fold(0.0, f64::max);
+        assert!((0.5..0.51).contains(&jump), "clock step {jump}");
+        let nan = simulate_with(&sc, Case::Worst, 4, &Fault::NanRows);
+        assert!(nan.uwb.iter().any(|u| u.p_world_mm.x.is_nan()));
+        assert!(nan.vo.samples.iter().any(|v| v.p_vo_mm.y.is_nan()));
+        // The flight and the UWB draws are those of the reference.
+        assert_eq!(nan.truth, base.truth);
+        assert_eq!(nan.uwb.len(), base.uwb.len());
+    }
+
+    /// Beyond SPEC: `uwb_lost_vo_after_s` hands the output to the VO during a long UWB
+    /// outage instead of holding the frozen UWB position.
+    #[test]
+    fn uwb_lost_option_bounds_long_outages() {
+        let mut cfg = Config::default();
+        let spec = fault::matrix(&Scenario::default(), Case::Worst, &cfg, 3, 1, true);
+        cfg.correction.uwb_lost_vo_after_s = 1.0;
+        let lost = fault::matrix(&Scenario::default(), Case::Worst, &cfg, 3, 1, true);
+        let get = |rows: &[fault::MatrixRow], n: &str| {
+            rows.iter().find(|r| r.name == n).expect("row").clone()
+        };
+        for n in ["uwb-outage-segment-10s", "uwb-outage-stop-10s"] {
+            let (a, b) = (get(&spec, n), get(&lost, n));
+            assert!(
+                b.fault_stop_err_mm < 0.6 * a.fault_stop_err_mm && b.fault_stop_err_mm < 35.0,
+                "{n}: {:.1} mm with the option, {:.1} without",
+                b.fault_stop_err_mm,
+                a.fault_stop_err_mm
+            );
+            assert!(b.worst_err_mm < a.worst_err_mm, "{n}");
+        }
+        // Without an outage the option changes nothing.
+        assert_eq!(get(&spec, "none"), get(&lost, "none"));
+    }
+}
