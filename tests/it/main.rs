@@ -11,5 +11,6 @@ mod bridge;
 mod cli;
 mod demo;
 mod real_data;
+mod soak;
 mod stream;
 mod util;
