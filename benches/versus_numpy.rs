@@ -1,0 +1,97 @@
+//! Side by side with Python (issue 6): the 12-minute flight of `examples/lab-12min.toml`
+//! (the lab loop flown six times, about 160,000 samples and 6 MB of CSV), replayed through
+//! `self-corrective`, CSV in and CSV out, by `scfuse fuse` and by the plain numpy
+//! implementation in `bench/numpy_fuse.py` on the same files. Checks that both write the
+//! same fused CSV byte for byte, then prints both wall times and their ratio.
+//!
+//! `cargo bench --bench versus_numpy` (needs `python3` with numpy).
+// A benchmark may panic on a broken fixture.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+use scfuse_core::io;
+use scfuse_sim::{simulate, Case, Scenario};
+
+fn time(cmd: &mut Command) -> f64 {
+    let t0 = Instant::now();
+    let o = cmd.output().expect("run");
+    assert!(
+        o.status.success(),
+        "{:?} failed: {}",
+        cmd,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    t0.elapsed().as_secs_f64()
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("examples/lab-12min.toml")).unwrap();
+    let sc = Scenario::from_toml("lab-12min.toml", &text).unwrap();
+    let logs = simulate(&sc, Case::Worst, 1);
+    let dir = std::env::temp_dir().join(format!("scfuse-vs-numpy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (p, u, v) = (
+        dir.join("plan.csv"),
+        dir.join("uwb.csv"),
+        dir.join("vo.csv"),
+    );
+    std::fs::write(&p, io::write_plan(&logs.plan)).unwrap();
+    std::fs::write(&u, io::write_uwb(&logs.uwb)).unwrap();
+    std::fs::write(&v, io::write_vo(&logs.vo.samples, false)).unwrap();
+    let n = logs.uwb.len() + logs.vo.samples.len();
+    let mb =
+        (std::fs::metadata(&u).unwrap().len() + std::fs::metadata(&v).unwrap().len()) as f64 / 1e6;
+    let (rs_out, py_out) = (dir.join("fused_rust.csv"), dir.join("fused_numpy.csv"));
+    let fuse = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_scfuse"));
+        c.arg("fuse");
+        for (k, f) in [
+            ("--plan", &p),
+            ("--uwb", &u),
+            ("--vo", &v),
+            ("--out", &rs_out),
+        ] {
+            c.arg(k).arg(f);
+        }
+        c
+    };
+    time(&mut fuse()); // warm the page cache
+    let mut rust: Vec<f64> = (0..21).map(|_| time(&mut fuse())).collect();
+    rust.sort_by(f64::total_cmp);
+    let numpy_run = || {
+        let mut c = Command::new("python3");
+        c.arg(root.join("bench/numpy_fuse.py"))
+            .args([&p, &u, &v, &py_out]);
+        c
+    };
+    let mut numpy: Vec<f64> = (0..3).map(|_| time(&mut numpy_run())).collect();
+    numpy.sort_by(f64::total_cmp);
+    let same = std::fs::read(&rs_out).unwrap() == std::fs::read(&py_out).unwrap();
+    let (r_med, n_med) = (rust[rust.len() / 2], numpy[numpy.len() / 2]);
+    println!(
+        "12-minute flight: {n} samples, {mb:.1} MB of CSV in; fused CSVs identical: {}",
+        if same { "yes" } else { "NO" }
+    );
+    println!(
+        "scfuse fuse (self-corrective): median {:.1} ms, best {:.1} ms over {} runs ({:.2} M samples/s)",
+        r_med * 1e3,
+        rust[0] * 1e3,
+        rust.len(),
+        n as f64 / r_med / 1e6
+    );
+    println!(
+        "numpy (bench/numpy_fuse.py): median {:.2} s over {} runs",
+        n_med,
+        numpy.len()
+    );
+    println!(
+        "ratio (median numpy / median scfuse): {:.0}×",
+        n_med / r_med
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(same, "the numpy implementation and scfuse disagree");
+}
