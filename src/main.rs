@@ -9,6 +9,7 @@ mod cmd;
 mod files;
 mod mavlink_out;
 mod report;
+mod streaming;
 
 fn main() -> ExitCode {
     let cli = cmd::Cli::parse();

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
+use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::{io, run, Method};
 
 #[derive(clap::Args, Debug)]
@@ -58,10 +59,18 @@ pub fn run(a: Args) -> Result<()> {
         .iter()
         .map(|s| s.p_mm)
         .collect();
-    let uwb = crate::files::uwb(&a.uwb)?;
-    let vo = crate::files::vo(&a.vo)?;
-    let out = run::replay(cfg.method, &cfg, &plan, &uwb, &vo);
-    crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
+    let needs_whole_logs = matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_))
+        || cfg.correction.vo_frame == VoFrame::Estimate;
+    let out = if needs_whole_logs {
+        // The delay and frame estimates look at both logs whole (`run::prepare`).
+        let uwb = crate::files::uwb(&a.uwb)?;
+        let vo = crate::files::vo(&a.vo)?;
+        let out = run::replay(cfg.method, &cfg, &plan, &uwb, &vo);
+        crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
+        out
+    } else {
+        crate::streaming::fuse(&cfg, &plan, &a.uwb, &a.vo, &a.out)?
+    };
     if let Some(p) = &a.stops {
         if !cfg.method.has_detector() {
             eprintln!(

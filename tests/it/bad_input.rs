@@ -216,3 +216,40 @@ fn beta_override_is_validated() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("beta_mm"), "{}", stderr(&o));
 }
+
+/// `fuse` streams its logs a chunk at a time: an error deep in a log of several chunks
+/// still names its line, and no partial output is left behind.
+#[test]
+fn an_error_deep_in_a_long_log_leaves_no_output() {
+    let d = Scratch::new("bad-deep");
+    let mut vo = String::from("t_s,x_mm,y_mm\n");
+    for k in 0..100_000 {
+        if k == 77_776 {
+            vo.push_str("388.880000,12.5,oops\n");
+        } else {
+            vo.push_str(&format!(
+                "{:.6},{:.3},0.000\n",
+                k as f64 * 0.005,
+                k as f64 * 0.01
+            ));
+        }
+    }
+    assert!(vo.len() > 2 << 20, "the log spans several 1 MiB chunks");
+    let (p, u, v) = (
+        d.write("plan.csv", PLAN),
+        d.write("uwb.csv", UWB),
+        d.write("vo.csv", &vo),
+    );
+    let out = d.s("out/fused.csv");
+    let o = scfuse(&["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", &out]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("{v}:77778:")) && err.contains("oops"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(d.path("out"))
+        .map(|r| r.filter_map(Result::ok).map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

@@ -272,9 +272,14 @@ fn split<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
 
 /// Decodes `bytes` as UTF-8 or reports where it is not.
 pub fn utf8<'a>(file: &str, bytes: &'a [u8]) -> Result<&'a str, Error> {
+    utf8_from(file, bytes, 1)
+}
+
+/// [`utf8`] for a chunk of a file whose first line is line `first_line`.
+pub fn utf8_from<'a>(file: &str, bytes: &'a [u8], first_line: usize) -> Result<&'a str, Error> {
     std::str::from_utf8(bytes).map_err(|e| {
         let good = &bytes[..e.valid_up_to()];
-        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line = good.iter().filter(|&&b| b == b'\n').count() + first_line;
         let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
         let col = String::from_utf8_lossy(&good[line_start..]).chars().count() + 1;
         Error::parse(
@@ -295,106 +300,160 @@ pub fn read(
     text: &str,
     specs: &[Spec],
     headerless: Option<usize>,
-    mut f: impl FnMut(&Row) -> Result<(), Error>,
+    f: impl FnMut(&Row) -> Result<(), Error>,
 ) -> Result<(Layout, usize), Error> {
-    let mut fields: Vec<(usize, &str)> = Vec::with_capacity(16);
-    let mut layout: Option<Layout> = None;
-    let mut rows = 0usize;
-    let mut last_line = 0;
-    for (k, raw) in text.split('\n').enumerate() {
-        let line_no = k + 1;
-        let line = raw.strip_suffix('\r').unwrap_or(raw);
-        // Blank and comment lines; a line starting with a plain character is neither, and
-        // skips the Unicode trim.
-        let plain = line
-            .as_bytes()
-            .first()
-            .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
-        if !plain {
-            let trimmed = line.trim();
-            if trimmed.is_empty() || trimmed.starts_with('#') {
-                continue;
-            }
+    let mut r = Reader::new(specs, headerless);
+    r.feed(file, text, f)?;
+    r.finish(file)
+}
+
+/// The reader of [`read`] fed a chunk at a time (a streaming replay): chunks must end at
+/// a line boundary, except the last. Lines are numbered across chunks.
+#[derive(Clone, Debug)]
+pub struct Reader<'s> {
+    specs: &'s [Spec],
+    headerless: Option<usize>,
+    layout: Option<Layout>,
+    rows: usize,
+    last_line: usize,
+    /// Lines consumed by earlier chunks.
+    base: usize,
+}
+
+impl<'s> Reader<'s> {
+    /// A reader for `specs` (see [`read`] for `headerless`).
+    pub fn new(specs: &'s [Spec], headerless: Option<usize>) -> Self {
+        Self {
+            specs,
+            headerless,
+            layout: None,
+            rows: 0,
+            last_line: 0,
+            base: 0,
         }
-        last_line = line_no;
-        let line = if k == 0 {
-            line.strip_prefix('\u{feff}').unwrap_or(line)
-        } else {
-            line
-        };
-        split(line, &mut fields);
-        if layout.is_none() {
-            let headerless_now = headerless.is_some_and(|n| {
-                fields.len() == n && fields.iter().all(|(_, s)| s.parse::<f64>().is_ok())
-            });
-            if !headerless_now {
-                layout = Some(header(file, line_no, line, &fields, specs)?);
-                continue;
+    }
+
+    /// The layout, once the header has been read.
+    pub fn layout(&self) -> Option<&Layout> {
+        self.layout.as_ref()
+    }
+
+    /// Reads the lines of `chunk`, calling `f` for every data row.
+    pub fn feed(
+        &mut self,
+        file: &str,
+        chunk: &str,
+        mut f: impl FnMut(&Row) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        let mut fields: Vec<(usize, &str)> = Vec::with_capacity(16);
+        let body = chunk.strip_suffix('\n').unwrap_or(chunk);
+        let mut consumed = 0;
+        for (k, raw) in body.split('\n').enumerate() {
+            consumed = k + 1;
+            let line_no = self.base + k + 1;
+            let line = raw.strip_suffix('\r').unwrap_or(raw);
+            // Blank and comment lines; a line starting with a plain character is neither,
+            // and skips the Unicode trim.
+            let plain = line
+                .as_bytes()
+                .first()
+                .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
+            if !plain {
+                let trimmed = line.trim();
+                if trimmed.is_empty() || trimmed.starts_with('#') {
+                    continue;
+                }
             }
-            layout = Some(Layout {
-                cols: specs
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| {
-                        (i < fields.len()).then(|| Col {
-                            idx: i,
-                            scale: 1.0,
-                            name: default_name(s),
-                            required: s.required,
-                        })
-                    })
-                    .collect(),
-                width: fields.len(),
-                header_line: 0,
-            });
-        }
-        let Some(lay) = layout.as_ref() else {
-            continue;
-        };
-        if fields.len() != lay.width {
-            let col = if fields.len() > lay.width {
-                char_col(line, fields[lay.width].0)
+            self.last_line = line_no;
+            let line = if line_no == 1 {
+                line.strip_prefix('\u{feff}').unwrap_or(line)
             } else {
-                line.chars().count() + 1
+                line
             };
+            split(line, &mut fields);
+            if self.layout.is_none() {
+                let headerless_now = self.headerless.is_some_and(|n| {
+                    fields.len() == n && fields.iter().all(|(_, s)| s.parse::<f64>().is_ok())
+                });
+                if !headerless_now {
+                    self.layout = Some(header(file, line_no, line, &fields, self.specs)?);
+                    continue;
+                }
+                self.layout = Some(Layout {
+                    cols: self
+                        .specs
+                        .iter()
+                        .enumerate()
+                        .map(|(i, s)| {
+                            (i < fields.len()).then(|| Col {
+                                idx: i,
+                                scale: 1.0,
+                                name: default_name(s),
+                                required: s.required,
+                            })
+                        })
+                        .collect(),
+                    width: fields.len(),
+                    header_line: 0,
+                });
+            }
+            let Some(lay) = self.layout.as_ref() else {
+                continue;
+            };
+            if fields.len() != lay.width {
+                let col = if fields.len() > lay.width {
+                    char_col(line, fields[lay.width].0)
+                } else {
+                    line.chars().count() + 1
+                };
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    col,
+                    format!(
+                        "expected {} fields as in the header, found {}",
+                        lay.width,
+                        fields.len()
+                    ),
+                ));
+            }
+            let row = Row {
+                file,
+                line: line_no,
+                text: line,
+                fields: &fields,
+                layout: lay,
+            };
+            f(&row)?;
+            self.rows += 1;
+        }
+        if !chunk.is_empty() {
+            self.base += consumed;
+        }
+        Ok(())
+    }
+
+    /// Ends the input: the layout and the number of data rows, or the error of an empty
+    /// file or one without data rows.
+    pub fn finish(self, file: &str) -> Result<(Layout, usize), Error> {
+        let Some(layout) = self.layout else {
             return Err(Error::parse(
                 file,
-                line_no,
-                col,
-                format!(
-                    "expected {} fields as in the header, found {}",
-                    lay.width,
-                    fields.len()
-                ),
+                1,
+                1,
+                "expected a header line, found an empty file",
+            ));
+        };
+        if self.rows == 0 {
+            return Err(Error::parse(
+                file,
+                self.last_line.max(1) + 1,
+                1,
+                "expected data rows after the header, found none",
             ));
         }
-        let row = Row {
-            file,
-            line: line_no,
-            text: line,
-            fields: &fields,
-            layout: lay,
-        };
-        f(&row)?;
-        rows += 1;
+        Ok((layout, self.rows))
     }
-    let Some(layout) = layout else {
-        return Err(Error::parse(
-            file,
-            1,
-            1,
-            "expected a header line, found an empty file",
-        ));
-    };
-    if rows == 0 {
-        return Err(Error::parse(
-            file,
-            last_line.max(1) + 1,
-            1,
-            "expected data rows after the header, found none",
-        ));
-    }
-    Ok((layout, rows))
 }
 
 fn default_name(s: &Spec) -> String {
@@ -590,6 +649,47 @@ mod tests {
                 (Err(_), Err(_)) => {}
                 (a, b) => panic!("{c}: {a:?} vs {b:?}"),
             }
+        }
+    }
+
+    proptest::proptest! {
+        /// A text fed in chunks cut at line boundaries reads exactly as the whole text:
+        /// the same rows, and the same error at the same line and column.
+        #[test]
+        fn chunked_reading_equals_whole(
+            rows in proptest::collection::vec((0u32..1000, -5000i32..5000, proptest::bool::weighted(0.03)), 1..60),
+            cuts in proptest::collection::vec(0usize..80, 0..6),
+        ) {
+            let mut text = String::from("# a comment\nt_ms,x_m\n");
+            for (t, x, bad) in &rows {
+                if *bad {
+                    text.push_str(&format!("{t},x{x}\n"));
+                } else {
+                    text.push_str(&format!("{t},{}\n", f64::from(*x) / 1000.0));
+                }
+            }
+            let whole = collect(&text);
+            let lines: Vec<&str> = text.split_inclusive('\n').collect();
+            let mut bounds: Vec<usize> = cuts.iter().map(|c| c % (lines.len() + 1)).collect();
+            bounds.sort_unstable();
+            bounds.dedup();
+            let mut r = Reader::new(&SPECS, None);
+            let mut got = vec![];
+            let mut start = 0;
+            let mut res = Ok(());
+            for b in bounds.into_iter().chain([lines.len()]) {
+                let chunk: String = lines[start..b.max(start)].concat();
+                start = b.max(start);
+                res = r.feed("f.csv", &chunk, |row| {
+                    got.push((row.req(0)?, row.req(1)?, row.num(2)?));
+                    Ok(())
+                });
+                if res.is_err() {
+                    break;
+                }
+            }
+            let chunked = res.and_then(|()| r.finish("f.csv")).map(|_| got);
+            proptest::prop_assert_eq!(format!("{whole:?}"), format!("{chunked:?}"));
         }
     }
 

@@ -87,30 +87,62 @@ pub fn read_uwb(file: &str, text: &str) -> Result<Vec<UwbSample>, Error> {
 }
 
 /// [`read_uwb`] with a choice for timestamps that go back.
-pub fn read_uwb_with(file: &str, text: &str, mut back: Backwards) -> Result<Vec<UwbSample>, Error> {
-    const S: [Spec; 5] = [
-        Spec::req("t", Kind::Time),
-        Spec::req("x", Kind::Length),
-        Spec::req("y", Kind::Length),
-        Spec::opt("z", Kind::Length),
-        Spec::opt("quality", Kind::Number),
-    ];
+pub fn read_uwb_with(file: &str, text: &str, back: Backwards) -> Result<Vec<UwbSample>, Error> {
+    let mut r = UwbReader::new(back);
     let mut out = Vec::with_capacity(text.len() / 24);
-    let mut prev = f64::NEG_INFINITY;
-    read(file, text, &S, None, |r| {
-        let t = r.req(0)?;
-        if !time_ok(r, t, &mut prev, &mut back)? {
-            return Ok(());
-        }
-        out.push(UwbSample {
-            t_s: t,
-            p_world_mm: p2(r.req(1)?, r.req(2)?),
-            z_mm: r.num(3)?,
-            quality: r.num(4)?,
-        });
-        Ok(())
-    })?;
+    r.feed(file, text, &mut out)?;
+    r.finish(file)?;
     Ok(out)
+}
+
+const UWB_SPECS: [Spec; 5] = [
+    Spec::req("t", Kind::Time),
+    Spec::req("x", Kind::Length),
+    Spec::req("y", Kind::Length),
+    Spec::opt("z", Kind::Length),
+    Spec::opt("quality", Kind::Number),
+];
+
+/// The UWB reader fed a chunk at a time (see [`crate::csv::Reader`]).
+#[derive(Debug)]
+pub struct UwbReader<'a> {
+    csv: crate::csv::Reader<'static>,
+    prev: f64,
+    back: Backwards<'a>,
+}
+
+impl<'a> UwbReader<'a> {
+    /// A reader with the given rule for timestamps that go back.
+    pub fn new(back: Backwards<'a>) -> Self {
+        Self {
+            csv: crate::csv::Reader::new(&UWB_SPECS, None),
+            prev: f64::NEG_INFINITY,
+            back,
+        }
+    }
+
+    /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
+    pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<UwbSample>) -> Result<(), Error> {
+        let (prev, back) = (&mut self.prev, &mut self.back);
+        self.csv.feed(file, chunk, |r| {
+            let t = r.req(0)?;
+            if !time_ok(r, t, prev, back)? {
+                return Ok(());
+            }
+            out.push(UwbSample {
+                t_s: t,
+                p_world_mm: p2(r.req(1)?, r.req(2)?),
+                z_mm: r.num(3)?,
+                quality: r.num(4)?,
+            });
+            Ok(())
+        })
+    }
+
+    /// Ends the input (an empty file or one without rows is an error).
+    pub fn finish(self, file: &str) -> Result<(), Error> {
+        self.csv.finish(file).map(|_| ())
+    }
 }
 
 /// Reads a VO log: `t_s,x_mm,y_mm` and optional `z_mm`, `yaw_rad`, `reset`,
@@ -120,48 +152,82 @@ pub fn read_vo(file: &str, text: &str) -> Result<VoLog, Error> {
 }
 
 /// [`read_vo`] with a choice for timestamps that go back.
-pub fn read_vo_with(file: &str, text: &str, mut back: Backwards) -> Result<VoLog, Error> {
-    const S: [Spec; 8] = [
-        Spec::req("t", Kind::Time),
-        Spec::req("x", Kind::Length),
-        Spec::req("y", Kind::Length),
-        Spec::opt("z", Kind::Length),
-        Spec::opt("yaw_rad", Kind::Number),
-        Spec::opt("reset", Kind::Integer),
-        Spec::opt("confidence", Kind::Number),
-        Spec::opt("platform_yaw_rad", Kind::Number),
-    ];
+pub fn read_vo_with(file: &str, text: &str, back: Backwards) -> Result<VoLog, Error> {
+    let mut r = VoReader::new(back);
     let mut samples = Vec::with_capacity(text.len() / 24);
-    let mut prev = f64::NEG_INFINITY;
-    let (layout, _) = read(file, text, &S, None, |r| {
-        let t = r.req(0)?;
-        if !time_ok(r, t, &mut prev, &mut back)? {
-            return Ok(());
+    r.feed(file, text, &mut samples)?;
+    let has_reset = r.finish(file)?;
+    Ok(VoLog { samples, has_reset })
+}
+
+const VO_SPECS: [Spec; 8] = [
+    Spec::req("t", Kind::Time),
+    Spec::req("x", Kind::Length),
+    Spec::req("y", Kind::Length),
+    Spec::opt("z", Kind::Length),
+    Spec::opt("yaw_rad", Kind::Number),
+    Spec::opt("reset", Kind::Integer),
+    Spec::opt("confidence", Kind::Number),
+    Spec::opt("platform_yaw_rad", Kind::Number),
+];
+
+/// The VO reader fed a chunk at a time (see [`crate::csv::Reader`]).
+#[derive(Debug)]
+pub struct VoReader<'a> {
+    csv: crate::csv::Reader<'static>,
+    prev: f64,
+    back: Backwards<'a>,
+}
+
+impl<'a> VoReader<'a> {
+    /// A reader with the given rule for timestamps that go back.
+    pub fn new(back: Backwards<'a>) -> Self {
+        Self {
+            csv: crate::csv::Reader::new(&VO_SPECS, None),
+            prev: f64::NEG_INFINITY,
+            back,
         }
-        let confidence = r.num(6)?;
-        if let Some(c) = confidence {
-            if !(0.0..=3.0).contains(&c) {
-                return Err(r.error(
-                    6,
-                    format!("column confidence: expected a value in 0..3, found {c}"),
-                ));
+    }
+
+    /// Whether the header has a `reset` column (known once the header has been read).
+    pub fn has_reset(&self) -> Option<bool> {
+        self.csv.layout().map(|l| l.has(5))
+    }
+
+    /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
+    pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<VoSample>) -> Result<(), Error> {
+        let (prev, back) = (&mut self.prev, &mut self.back);
+        self.csv.feed(file, chunk, |r| {
+            let t = r.req(0)?;
+            if !time_ok(r, t, prev, back)? {
+                return Ok(());
             }
-        }
-        samples.push(VoSample {
-            t_s: t,
-            p_vo_mm: p2(r.req(1)?, r.req(2)?),
-            z_mm: r.num(3)?,
-            yaw_rad: r.num(4)?,
-            reset: r.int(5)?,
-            confidence,
-            platform_yaw_rad: r.num(7)?,
-        });
-        Ok(())
-    })?;
-    Ok(VoLog {
-        samples,
-        has_reset: layout.has(5),
-    })
+            let confidence = r.num(6)?;
+            if let Some(c) = confidence {
+                if !(0.0..=3.0).contains(&c) {
+                    return Err(r.error(
+                        6,
+                        format!("column confidence: expected a value in 0..3, found {c}"),
+                    ));
+                }
+            }
+            out.push(VoSample {
+                t_s: t,
+                p_vo_mm: p2(r.req(1)?, r.req(2)?),
+                z_mm: r.num(3)?,
+                yaw_rad: r.num(4)?,
+                reset: r.int(5)?,
+                confidence,
+                platform_yaw_rad: r.num(7)?,
+            });
+            Ok(())
+        })
+    }
+
+    /// Ends the input; returns whether the log has a `reset` column.
+    pub fn finish(self, file: &str) -> Result<bool, Error> {
+        self.csv.finish(file).map(|(layout, _)| layout.has(5))
+    }
 }
 
 /// Reads a truth file: `t_s,x_mm,y_mm` and an optional `stop` (hovered stop index).
@@ -309,20 +375,28 @@ fn opt_fixed(buf: &mut String, v: Option<f64>, d: u32) {
 /// Writes the fused output (SPEC §3): `t_s,x_mm,y_mm,source,mutual_err_mm`.
 pub fn write_fused(rows: &[Estimate]) -> String {
     let mut s = String::with_capacity(40 * rows.len() + 64);
-    s.push_str("t_s,x_mm,y_mm,source,mutual_err_mm\n");
+    s.push_str(FUSED_HEADER);
+    push_fused(&mut s, rows);
+    s
+}
+
+/// The header line of the fused output.
+pub const FUSED_HEADER: &str = "t_s,x_mm,y_mm,source,mutual_err_mm\n";
+
+/// Appends fused output rows (no header) to `s`: [`write_fused`] a chunk at a time.
+pub fn push_fused(s: &mut String, rows: &[Estimate]) {
     for e in rows {
-        push_fixed(&mut s, e.t_s, 6);
+        push_fixed(s, e.t_s, 6);
         s.push(',');
-        push_fixed(&mut s, e.p_world_mm.x, 3);
+        push_fixed(s, e.p_world_mm.x, 3);
         s.push(',');
-        push_fixed(&mut s, e.p_world_mm.y, 3);
+        push_fixed(s, e.p_world_mm.y, 3);
         s.push(',');
         s.push_str(e.source.name());
         s.push(',');
-        opt_fixed(&mut s, e.mutual_err_mm, 3);
+        opt_fixed(s, e.mutual_err_mm, 3);
         s.push('\n');
     }
-    s
 }
 
 /// Writes the stops output (SPEC §3), with `n_points,k2_reached,diverged` at the end.

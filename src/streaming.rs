@@ -1,0 +1,298 @@
+//! `scfuse fuse` as a stream: the two logs are read and parsed a chunk at a time on their
+//! own threads, merged in timestamp order (SPEC §2, as [`scfuse_core::run::merged`]),
+//! pushed through the same [`Pipeline`] as every other mode, and the fused rows are
+//! formatted and written on a third thread. Memory stays bounded by the chunk size and
+//! the channel depths whatever the length of the flight (the stops and events are kept:
+//! a few per stop), and parsing, fusing and writing overlap on a multi-core machine.
+//!
+//! The output goes to a temporary file beside the target, renamed into place when the
+//! whole replay succeeded, so that a reader error half-way never leaves a truncated
+//! output behind (standard output is written as it goes).
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+
+use anyhow::{anyhow, Context, Result};
+use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
+use scfuse_core::methods::{session_mode, Pipeline};
+use scfuse_core::run::RunOutput;
+use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
+
+/// Bytes read from a log at a time.
+const CHUNK_BYTES: usize = 1 << 20;
+/// Chunks in flight between a reader and the fuser, and between the fuser and the writer.
+const DEPTH: usize = 4;
+/// Estimates handed to the writer at a time.
+const OUT_BATCH: usize = 16_384;
+
+/// A parsed chunk, or the error that ended the log.
+type Msg<T> = Result<Vec<T>>;
+
+fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
+    if path.as_os_str() == "-" {
+        return Ok(Box::new(std::io::stdin()));
+    }
+    let f =
+        std::fs::File::open(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    Ok(Box::new(f))
+}
+
+/// Reads `path` in chunks that end at line boundaries and parses each with `parse(name,
+/// Some(text), out)`; `parse(name, None, out)` ends the input. Runs on its own thread.
+fn spawn_reader<T: Send + 'static>(
+    path: PathBuf,
+    mut parse: impl FnMut(&str, Option<&str>, &mut Vec<T>) -> Result<(), scfuse_core::Error>
+        + Send
+        + 'static,
+) -> Receiver<Msg<T>> {
+    let (tx, rx) = sync_channel::<Msg<T>>(DEPTH);
+    std::thread::spawn(move || {
+        let name = path.display().to_string();
+        let mut run = |tx: &SyncSender<Msg<T>>| -> Result<()> {
+            let mut src = open(&path)?;
+            let mut buf: Vec<u8> = Vec::with_capacity(2 * CHUNK_BYTES);
+            let mut line = 1usize;
+            let mut eof = false;
+            while !eof {
+                let start = buf.len();
+                buf.resize(start + CHUNK_BYTES, 0);
+                let n = src
+                    .read(&mut buf[start..])
+                    .with_context(|| format!("{name}: cannot read"))?;
+                buf.truncate(start + n);
+                eof = n == 0;
+                // Parse up to the last complete line (everything at the end of input).
+                let cut = if eof {
+                    buf.len()
+                } else {
+                    match buf.iter().rposition(|&b| b == b'\n') {
+                        Some(p) => p + 1,
+                        None => continue,
+                    }
+                };
+                let text = scfuse_core::csv::utf8_from(&name, &buf[..cut], line)?;
+                let mut out = Vec::with_capacity(cut / 24);
+                parse(&name, Some(text), &mut out)?;
+                line += buf[..cut].iter().filter(|&&b| b == b'\n').count();
+                buf.drain(..cut);
+                if !out.is_empty() && tx.send(Ok(out)).is_err() {
+                    return Ok(()); // the fuser stopped
+                }
+            }
+            parse(&name, None, &mut Vec::new())?;
+            Ok(())
+        };
+        if let Err(e) = run(&tx) {
+            let _ = tx.send(Err(e));
+        }
+    });
+    rx
+}
+
+/// One log as a sequence of samples pulled from its reader thread.
+struct Feed<T> {
+    rx: Receiver<Msg<T>>,
+    chunk: Vec<T>,
+    at: usize,
+    ended: bool,
+}
+
+impl<T: Copy> Feed<T> {
+    fn new(rx: Receiver<Msg<T>>) -> Self {
+        Self {
+            rx,
+            chunk: Vec::new(),
+            at: 0,
+            ended: false,
+        }
+    }
+
+    /// The next sample, without taking it.
+    fn peek(&mut self) -> Result<Option<T>> {
+        while self.at == self.chunk.len() && !self.ended {
+            match self.rx.recv() {
+                Ok(Ok(c)) => {
+                    self.chunk = c;
+                    self.at = 0;
+                }
+                Ok(Err(e)) => return Err(e),
+                Err(_) => self.ended = true,
+            }
+        }
+        Ok(self.chunk.get(self.at).copied())
+    }
+
+    fn take(&mut self) {
+        self.at += 1;
+    }
+}
+
+/// What the fuser hands the writer.
+enum Batch {
+    /// Rows to write.
+    Rows(Vec<Estimate>),
+    /// The replay succeeded: put the output in place. Without it the output is dropped.
+    Commit,
+}
+
+/// Formats and writes fused rows on its own thread.
+fn spawn_writer(path: PathBuf) -> Result<(SyncSender<Batch>, std::thread::JoinHandle<Result<()>>)> {
+    let (tx, rx) = sync_channel::<Batch>(DEPTH);
+    let stdout = path.as_os_str() == "-";
+    let tmp = (!stdout).then(|| temp_path(&path));
+    let mut sink: Box<dyn Write + Send> = match &tmp {
+        None => Box::new(std::io::stdout()),
+        Some(t) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            }
+            Box::new(
+                std::fs::File::create(t)
+                    .with_context(|| format!("{}: cannot write", path.display()))?,
+            )
+        }
+    };
+    let h = std::thread::spawn(move || -> Result<()> {
+        let name = path.display().to_string();
+        let mut text = String::with_capacity(48 * OUT_BATCH);
+        text.push_str(io::FUSED_HEADER);
+        let mut commit = false;
+        let written = (|| -> Result<()> {
+            for b in rx {
+                match b {
+                    Batch::Rows(rows) => {
+                        io::push_fused(&mut text, &rows);
+                        sink.write_all(text.as_bytes())
+                            .with_context(|| format!("{name}: cannot write"))?;
+                        text.clear();
+                    }
+                    Batch::Commit => commit = true,
+                }
+            }
+            sink.write_all(text.as_bytes())
+                .and_then(|()| sink.flush())
+                .with_context(|| format!("{name}: cannot write"))
+        })();
+        drop(sink);
+        if let Some(t) = tmp {
+            if commit && written.is_ok() {
+                std::fs::rename(&t, &path).with_context(|| format!("{name}: cannot write"))?;
+            } else {
+                let _ = std::fs::remove_file(&t);
+            }
+        }
+        written
+    });
+    Ok((tx, h))
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
+}
+
+/// Replays the logs at `uwb` and `vo` through `cfg.method` (which must not need the
+/// whole logs: no `uwb_delay_s = "auto"`, no `vo_frame = "estimate"`), writing the fused
+/// rows to `out` as they come. Returns everything but the estimates.
+pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Result<RunOutput> {
+    let u_rx = spawn_reader(uwb.to_path_buf(), {
+        let mut r = Some(UwbReader::new(Backwards::Error));
+        move |name, text, out: &mut Vec<UwbSample>| match (text, r.take()) {
+            (Some(text), Some(mut rd)) => {
+                let res = rd.feed(name, text, out);
+                r = Some(rd);
+                res
+            }
+            (None, Some(rd)) => rd.finish(name),
+            (_, None) => Ok(()),
+        }
+    });
+    // The VO reader reports the `reset` column with its first chunk (SPEC §7.3 mode).
+    let (has_reset_tx, has_reset_rx) = sync_channel::<bool>(1);
+    let v_rx = spawn_reader(vo.to_path_buf(), {
+        let mut r = Some(VoReader::new(Backwards::Error));
+        move |name, text, out: &mut Vec<VoSample>| match (text, r.take()) {
+            (Some(text), Some(mut rd)) => {
+                let res = rd.feed(name, text, out);
+                if let Some(h) = rd.has_reset() {
+                    let _ = has_reset_tx.try_send(h);
+                }
+                r = Some(rd);
+                res
+            }
+            (None, Some(rd)) => rd.finish(name).map(|_| ()),
+            (_, None) => Ok(()),
+        }
+    });
+    let mut uf = Feed::new(u_rx);
+    let mut vf = Feed::new(v_rx);
+    // Pull the first VO chunk so the header has been read.
+    vf.peek()?;
+    let has_reset = has_reset_rx.try_recv().unwrap_or(false);
+    let mut p = Pipeline::new(cfg.method, cfg, plan, session_mode(cfg, has_reset));
+    let (w_tx, writer) = spawn_writer(out.to_path_buf())?;
+    let mut o = Outputs {
+        estimates: Vec::with_capacity(OUT_BATCH),
+        events: Vec::new(),
+    };
+    let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
+    let result = (|| -> Result<()> {
+        loop {
+            let u = uf.peek()?.map(|s| UwbSample {
+                t_s: s.t_s - du,
+                ..s
+            });
+            let v = vf.peek()?.map(|s| VoSample {
+                t_s: s.t_s - dv,
+                ..s
+            });
+            let s = match (u, v) {
+                (Some(u), Some(v)) if u.t_s <= v.t_s => {
+                    uf.take();
+                    Sample::Uwb(u)
+                }
+                (_, Some(v)) => {
+                    vf.take();
+                    Sample::Vo(v)
+                }
+                (Some(u), None) => {
+                    uf.take();
+                    Sample::Uwb(u)
+                }
+                (None, None) => break,
+            };
+            p.push(&s, &mut o);
+            if o.estimates.len() >= OUT_BATCH {
+                let rows = std::mem::replace(&mut o.estimates, Vec::with_capacity(OUT_BATCH));
+                w_tx.send(Batch::Rows(rows))
+                    .map_err(|_| anyhow!("the output writer stopped"))?;
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        drop(w_tx);
+        // The writer sees no commit and removes its temporary file.
+        let _ = writer.join();
+        return Err(e);
+    }
+    p.finish(&mut o);
+    let rows = std::mem::take(&mut o.estimates);
+    let _ = w_tx.send(Batch::Rows(rows));
+    let _ = w_tx.send(Batch::Commit);
+    drop(w_tx);
+    writer
+        .join()
+        .map_err(|_| anyhow!("the output writer panicked"))??;
+    Ok(RunOutput {
+        stops: p.stops().to_vec(),
+        restarts: p.restarts(),
+        stats: p.stats(),
+        estimates: Vec::new(),
+        events: o.events,
+    })
+}
