@@ -410,6 +410,7 @@ impl Detector {
     /// cap was reached.
     fn insert(&mut self, z: P2) -> Option<EndReason> {
         let (k1, k2, alpha) = (self.cfg.k1, self.cfg.k2, self.cfg.alpha_mm);
+        let alpha2 = alpha * alpha;
         let idx = self.points.len();
         let (cx, cy) = self.cell(z);
         let mut count = 0u32;
@@ -421,7 +422,8 @@ impl Detector {
                 };
                 for &j in cell {
                     let q = &mut self.points[j as usize];
-                    if (q.p - z).norm() <= alpha {
+                    // Squared distances: no square root per neighbour.
+                    if (q.p - z).norm_squared() <= alpha2 {
                         count += 1;
                         q.count += 1;
                         if q.count == k1 {

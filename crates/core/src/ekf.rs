@@ -100,8 +100,12 @@ impl TurnIntegrals {
 
 /// The motion model g of SPEC §4 applied to `s` over `t` seconds.
 pub fn motion(s: &State, t: f64, model: MotionModel) -> State {
-    let ti = TurnIntegrals::new(s[IPSI], s[IOMEGA], t);
-    let (dx, dy) = displacement(s, &ti, model);
+    motion_with(s, &TurnIntegrals::new(s[IPSI], s[IOMEGA], t), t, model)
+}
+
+/// [`motion`] with the turn integrals of `s` over `t` already computed.
+fn motion_with(s: &State, ti: &TurnIntegrals, t: f64, model: MotionModel) -> State {
+    let (dx, dy) = displacement(s, ti, model);
     State::new(
         s[IX] + dx,
         s[IY] + dy,
@@ -122,8 +126,12 @@ fn displacement(s: &State, ti: &TurnIntegrals, model: MotionModel) -> (f64, f64)
 
 /// The Jacobian of [`motion`] with respect to the state, at the prior `s` (SPEC §4).
 pub fn jacobian(s: &State, t: f64, model: MotionModel) -> Mat6 {
-    let ti = TurnIntegrals::new(s[IPSI], s[IOMEGA], t);
-    let (dx, dy) = displacement(s, &ti, model);
+    jacobian_with(s, &TurnIntegrals::new(s[IPSI], s[IOMEGA], t), t, model)
+}
+
+/// [`jacobian`] with the turn integrals of `s` over `t` already computed.
+fn jacobian_with(s: &State, ti: &TurnIntegrals, t: f64, model: MotionModel) -> Mat6 {
+    let (dx, dy) = displacement(s, ti, model);
     let (v, a) = (s[IV], s[IA]);
     let (c, sn) = (ti.c, ti.s);
     let mut f = Mat6::identity();
@@ -235,8 +243,9 @@ impl Ctra {
         if t <= 0.0 {
             return;
         }
-        let f = jacobian(&self.s, t, self.model);
-        self.s = motion(&self.s, t, self.model);
+        let ti = TurnIntegrals::new(self.s[IPSI], self.s[IOMEGA], t);
+        let f = jacobian_with(&self.s, &ti, t, self.model);
+        self.s = motion_with(&self.s, &ti, t, self.model);
         let scale = t / self.noise.t0_s;
         let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
         self.p = f * self.p * f.transpose() + q;
