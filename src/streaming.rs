@@ -195,10 +195,65 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
 }
 
+/// The events file, written as events come (NDJSON), into place on success.
+struct EventSink {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: std::io::BufWriter<std::fs::File>,
+}
+
+impl EventSink {
+    fn create(path: &Path) -> Result<Self> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+        }
+        let tmp = temp_path(path);
+        let file = std::fs::File::create(&tmp)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp,
+            file: std::io::BufWriter::new(file),
+        })
+    }
+
+    fn write(&mut self, events: &[scfuse_core::Event]) -> Result<()> {
+        for e in events {
+            writeln!(self.file, "{}", io::event_json(e))
+                .with_context(|| format!("{}: cannot write", self.path.display()))?;
+        }
+        Ok(())
+    }
+
+    fn commit(mut self) -> Result<()> {
+        self.file
+            .flush()
+            .with_context(|| format!("{}: cannot write", self.path.display()))?;
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("{}: cannot write", self.path.display()))
+    }
+}
+
+impl Drop for EventSink {
+    fn drop(&mut self) {
+        // After a commit the temporary file has been renamed and this does nothing.
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
 /// Replays the logs at `uwb` and `vo` through `cfg.method` (which must not need the
 /// whole logs: no `uwb_delay_s = "auto"`, no `vo_frame = "estimate"`), writing the fused
-/// rows to `out` as they come. Returns everything but the estimates.
-pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Result<RunOutput> {
+/// rows to `out` and the events to `events` as they come. Returns the stops, restarts and
+/// counters (the estimates and events are not kept).
+pub fn fuse(
+    cfg: &Config,
+    plan: &[P2],
+    uwb: &Path,
+    vo: &Path,
+    out: &Path,
+    events: Option<&Path>,
+) -> Result<RunOutput> {
     let u_rx = spawn_reader(uwb.to_path_buf(), {
         let mut r = Some(UwbReader::new(Backwards::Error));
         move |name, text, out: &mut Vec<UwbSample>| match (text, r.take()) {
@@ -239,6 +294,12 @@ pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Res
         estimates: Vec::with_capacity(OUT_BATCH),
         events: Vec::new(),
     };
+    // Events to standard output are kept and written at the end, after the rows.
+    let keep_events = events.is_some_and(|p| p.as_os_str() == "-");
+    let mut ev_sink = events
+        .filter(|_| !keep_events)
+        .map(EventSink::create)
+        .transpose()?;
     let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
     let result = (|| -> Result<()> {
         loop {
@@ -266,6 +327,12 @@ pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Res
                 (None, None) => break,
             };
             p.push(&s, &mut o);
+            if !o.events.is_empty() && !keep_events {
+                if let Some(e) = ev_sink.as_mut() {
+                    e.write(&o.events)?;
+                }
+                o.events.clear();
+            }
             if o.estimates.len() >= OUT_BATCH {
                 let rows = std::mem::replace(&mut o.estimates, Vec::with_capacity(OUT_BATCH));
                 w_tx.send(Batch::Rows(rows))
@@ -281,6 +348,10 @@ pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Res
         return Err(e);
     }
     p.finish(&mut o);
+    if let Some(e) = ev_sink.as_mut() {
+        e.write(&o.events)?;
+        o.events.clear();
+    }
     let rows = std::mem::take(&mut o.estimates);
     let _ = w_tx.send(Batch::Rows(rows));
     let _ = w_tx.send(Batch::Commit);
@@ -288,11 +359,17 @@ pub fn fuse(cfg: &Config, plan: &[P2], uwb: &Path, vo: &Path, out: &Path) -> Res
     writer
         .join()
         .map_err(|_| anyhow!("the output writer panicked"))??;
+    if let Some(e) = ev_sink {
+        e.commit()?;
+    }
+    if keep_events {
+        crate::files::write(Path::new("-"), &io::write_events(&o.events))?;
+    }
     Ok(RunOutput {
         stops: p.stops().to_vec(),
         restarts: p.restarts(),
         stats: p.stats(),
         estimates: Vec::new(),
-        events: o.events,
+        events: Vec::new(),
     })
 }

@@ -67,9 +67,12 @@ pub fn run(a: Args) -> Result<()> {
         let vo = crate::files::vo(&a.vo)?;
         let out = run::replay(cfg.method, &cfg, &plan, &uwb, &vo);
         crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
+        if let Some(p) = &a.events {
+            crate::files::write(p, &io::write_events(&out.events))?;
+        }
         out
     } else {
-        crate::streaming::fuse(&cfg, &plan, &a.uwb, &a.vo, &a.out)?
+        crate::streaming::fuse(&cfg, &plan, &a.uwb, &a.vo, &a.out, a.events.as_deref())?
     };
     if let Some(p) = &a.stops {
         if !cfg.method.has_detector() {
@@ -80,9 +83,6 @@ pub fn run(a: Args) -> Result<()> {
             );
         }
         crate::files::write(p, &io::write_stops(&out.stops))?;
-    }
-    if let Some(p) = &a.events {
-        crate::files::write(p, &io::write_events(&out.events))?;
     }
     let st = out.stats;
     if st.out_of_order + st.non_finite > 0 {
