@@ -40,13 +40,16 @@ fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
 
 /// Reads `path` in chunks that end at line boundaries and parses each with `parse(name,
 /// Some(text), out)`; `parse(name, None, out)` ends the input. Runs on its own thread.
+/// Parsed chunks come back emptied through the returned sender, so their memory is reused
+/// instead of being mapped and faulted in afresh for every chunk.
 fn spawn_reader<T: Send + 'static>(
     path: PathBuf,
     mut parse: impl FnMut(&str, Option<&str>, &mut Vec<T>) -> Result<(), scfuse_core::Error>
         + Send
         + 'static,
-) -> Receiver<Msg<T>> {
+) -> (Receiver<Msg<T>>, SyncSender<Vec<T>>) {
     let (tx, rx) = sync_channel::<Msg<T>>(DEPTH);
+    let (back_tx, back_rx) = sync_channel::<Vec<T>>(DEPTH + 2);
     std::thread::spawn(move || {
         let name = path.display().to_string();
         let mut run = |tx: &SyncSender<Msg<T>>| -> Result<()> {
@@ -72,7 +75,9 @@ fn spawn_reader<T: Send + 'static>(
                     }
                 };
                 let text = scfuse_core::csv::utf8_from(&name, &buf[..cut], line)?;
-                let mut out = Vec::with_capacity(cut / 24);
+                let mut out = back_rx
+                    .try_recv()
+                    .unwrap_or_else(|_| Vec::with_capacity(cut / 32));
                 parse(&name, Some(text), &mut out)?;
                 line += buf[..cut].iter().filter(|&&b| b == b'\n').count();
                 buf.drain(..cut);
@@ -87,21 +92,23 @@ fn spawn_reader<T: Send + 'static>(
             let _ = tx.send(Err(e));
         }
     });
-    rx
+    (rx, back_tx)
 }
 
 /// One log as a sequence of samples pulled from its reader thread.
 struct Feed<T> {
     rx: Receiver<Msg<T>>,
+    back: SyncSender<Vec<T>>,
     chunk: Vec<T>,
     at: usize,
     ended: bool,
 }
 
 impl<T: Copy> Feed<T> {
-    fn new(rx: Receiver<Msg<T>>) -> Self {
+    fn new((rx, back): (Receiver<Msg<T>>, SyncSender<Vec<T>>)) -> Self {
         Self {
             rx,
+            back,
             chunk: Vec::new(),
             at: 0,
             ended: false,
@@ -113,7 +120,9 @@ impl<T: Copy> Feed<T> {
         while self.at == self.chunk.len() && !self.ended {
             match self.rx.recv() {
                 Ok(Ok(c)) => {
-                    self.chunk = c;
+                    let mut done = std::mem::replace(&mut self.chunk, c);
+                    done.clear();
+                    let _ = self.back.try_send(done);
                     self.at = 0;
                 }
                 Ok(Err(e)) => return Err(e),
@@ -137,8 +146,17 @@ enum Batch {
 }
 
 /// Formats and writes fused rows on its own thread.
-fn spawn_writer(path: PathBuf) -> Result<(SyncSender<Batch>, std::thread::JoinHandle<Result<()>>)> {
+/// Emptied batches come back through the returned receiver for reuse.
+#[allow(clippy::type_complexity)]
+fn spawn_writer(
+    path: PathBuf,
+) -> Result<(
+    SyncSender<Batch>,
+    Receiver<Vec<Estimate>>,
+    std::thread::JoinHandle<Result<()>>,
+)> {
     let (tx, rx) = sync_channel::<Batch>(DEPTH);
+    let (back_tx, back_rx) = sync_channel::<Vec<Estimate>>(DEPTH + 2);
     let stdout = path.as_os_str() == "-";
     let tmp = (!stdout).then(|| temp_path(&path));
     let mut sink: Box<dyn Write + Send> = match &tmp {
@@ -162,11 +180,13 @@ fn spawn_writer(path: PathBuf) -> Result<(SyncSender<Batch>, std::thread::JoinHa
         let written = (|| -> Result<()> {
             for b in rx {
                 match b {
-                    Batch::Rows(rows) => {
+                    Batch::Rows(mut rows) => {
                         io::push_fused(&mut text, &rows);
                         sink.write_all(text.as_bytes())
                             .with_context(|| format!("{name}: cannot write"))?;
                         text.clear();
+                        rows.clear();
+                        let _ = back_tx.try_send(rows);
                     }
                     Batch::Commit => commit = true,
                 }
@@ -185,7 +205,7 @@ fn spawn_writer(path: PathBuf) -> Result<(SyncSender<Batch>, std::thread::JoinHa
         }
         written
     });
-    Ok((tx, h))
+    Ok((tx, back_rx, h))
 }
 
 fn temp_path(path: &Path) -> PathBuf {
@@ -289,7 +309,7 @@ pub fn fuse(
     vf.peek()?;
     let has_reset = has_reset_rx.try_recv().unwrap_or(false);
     let mut p = Pipeline::new(cfg.method, cfg, plan, session_mode(cfg, has_reset));
-    let (w_tx, writer) = spawn_writer(out.to_path_buf())?;
+    let (w_tx, w_back, writer) = spawn_writer(out.to_path_buf())?;
     let mut o = Outputs {
         estimates: Vec::with_capacity(OUT_BATCH),
         events: Vec::new(),
@@ -334,7 +354,10 @@ pub fn fuse(
                 o.events.clear();
             }
             if o.estimates.len() >= OUT_BATCH {
-                let rows = std::mem::replace(&mut o.estimates, Vec::with_capacity(OUT_BATCH));
+                let fresh = w_back
+                    .try_recv()
+                    .unwrap_or_else(|_| Vec::with_capacity(OUT_BATCH));
+                let rows = std::mem::replace(&mut o.estimates, fresh);
                 w_tx.send(Batch::Rows(rows))
                     .map_err(|_| anyhow!("the output writer stopped"))?;
             }
