@@ -58,16 +58,26 @@ pub struct TurnIntegrals {
 impl TurnIntegrals {
     /// Computes the integrals for course `psi`, turn rate `omega` over `t` seconds.
     pub fn new(psi: f64, omega: f64, t: f64) -> Self {
+        let (sp, cp) = psi.sin_cos();
+        Self::with_trig(psi, sp, cp, omega, t)
+    }
+
+    /// [`TurnIntegrals::new`] with `sin ψ` and `cos ψ` already computed.
+    fn with_trig(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         if (omega * t).abs() > SERIES_LIMIT {
-            Self::closed(psi, omega, t)
+            Self::closed_trig(psi, sp, cp, omega, t)
         } else {
-            Self::series(psi, omega, t)
+            Self::series_trig(sp, cp, omega, t)
         }
     }
 
     /// The closed forms, valid for ω ≠ 0.
     pub fn closed(psi: f64, omega: f64, t: f64) -> Self {
-        let (s0p, c0p) = psi.sin_cos();
+        let (sp, cp) = psi.sin_cos();
+        Self::closed_trig(psi, sp, cp, omega, t)
+    }
+
+    fn closed_trig(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
         let (s1p, c1p) = (psi + omega * t).sin_cos();
         let c0 = (s1p - s0p) / omega;
         let s0 = (c0p - c1p) / omega;
@@ -84,6 +94,10 @@ impl TurnIntegrals {
     /// The series expansion to third order in ω, used for small |ωT|.
     pub fn series(psi: f64, omega: f64, t: f64) -> Self {
         let (sp, cp) = psi.sin_cos();
+        Self::series_trig(sp, cp, omega, t)
+    }
+
+    fn series_trig(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         let mut c = [0.0; 3];
         let mut s = [0.0; 3];
         for n in 0..3 {
@@ -216,17 +230,40 @@ pub struct Ctra {
     pub t_s: f64,
     model: MotionModel,
     noise: Noise,
+    /// `(ψ, sin ψ, cos ψ)` of the last state this filter set: every prediction to a VO
+    /// timestamp needs them, and ψ only changes at a UWB fix. Used only while ψ still
+    /// equals the cached angle (the state is public).
+    trig: [f64; 3],
 }
 
 impl Ctra {
     /// A filter at state `s`, time `t_s`, with `P = P0`.
     pub fn new(s: State, t_s: f64, model: MotionModel, noise: Noise) -> Self {
-        Self {
+        let mut f = Self {
             s,
             p: Mat6::from_diagonal(&SVector::from(noise.p0)),
             t_s,
             model,
             noise,
+            trig: [f64::NAN; 3],
+        };
+        f.cache_trig();
+        f
+    }
+
+    fn cache_trig(&mut self) {
+        let psi = self.s[IPSI];
+        let (sp, cp) = psi.sin_cos();
+        self.trig = [psi, sp, cp];
+    }
+
+    /// The turn integrals from the current state over `t` seconds.
+    fn integrals(&self, t: f64) -> TurnIntegrals {
+        let (psi, omega) = (self.s[IPSI], self.s[IOMEGA]);
+        if self.trig[0].to_bits() == psi.to_bits() {
+            TurnIntegrals::with_trig(psi, self.trig[1], self.trig[2], omega, t)
+        } else {
+            TurnIntegrals::new(psi, omega, t)
         }
     }
 
@@ -234,6 +271,7 @@ impl Ctra {
     pub fn reset(&mut self, s: State) {
         self.s = s;
         self.p = Mat6::from_diagonal(&SVector::from(self.noise.p0));
+        self.cache_trig();
     }
 
     /// Propagates to `t_s`: `P⁻ = F P Fᵀ + Q·(T/T0)`. A non-positive step does nothing
@@ -243,13 +281,14 @@ impl Ctra {
         if t <= 0.0 {
             return;
         }
-        let ti = TurnIntegrals::new(self.s[IPSI], self.s[IOMEGA], t);
+        let ti = self.integrals(t);
         let f = jacobian_with(&self.s, &ti, t, self.model);
         self.s = motion_with(&self.s, &ti, t, self.model);
         let scale = t / self.noise.t0_s;
         let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
         self.p = f * self.p * f.transpose() + q;
         self.t_s = t_s;
+        // ψ moved: the cache no longer matches, and the update that follows refreshes it.
     }
 
     /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
@@ -299,6 +338,7 @@ impl Ctra {
         self.s = s_new;
         self.s[IPSI] = wrap_angle(self.s[IPSI]);
         self.p = p_new;
+        self.cache_trig();
         Ok(())
     }
 
@@ -309,7 +349,7 @@ impl Ctra {
         if dt == 0.0 {
             return [self.s[IX], self.s[IY]];
         }
-        let ti = TurnIntegrals::new(self.s[IPSI], self.s[IOMEGA], dt);
+        let ti = self.integrals(dt);
         let (dx, dy) = displacement(&self.s, &ti, self.model);
         [self.s[IX] + dx, self.s[IY] + dy]
     }
