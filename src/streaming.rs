@@ -25,6 +25,8 @@ const CHUNK_BYTES: usize = 1 << 20;
 const DEPTH: usize = 4;
 /// Estimates handed to the writer at a time.
 const OUT_BATCH: usize = 16_384;
+/// The longest line a log may have (its reader's buffer never grows past it).
+const MAX_LINE_BYTES: usize = 16 << 20;
 
 /// A parsed chunk, or the error that ended the log.
 type Msg<T> = Result<Vec<T>>;
@@ -71,6 +73,11 @@ fn spawn_reader<T: Send + 'static>(
                 } else {
                     match buf.iter().rposition(|&b| b == b'\n') {
                         Some(p) => p + 1,
+                        None if buf.len() > MAX_LINE_BYTES => {
+                            return Err(anyhow!(
+                                "{name}:{line}:1: expected a line of at most 16 MiB, found a longer one"
+                            ));
+                        }
                         None => continue,
                     }
                 };

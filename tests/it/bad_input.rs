@@ -253,3 +253,22 @@ fn an_error_deep_in_a_long_log_leaves_no_output() {
         .unwrap_or_default();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// A log line without end cannot make `fuse` buffer without bound.
+#[test]
+fn a_line_longer_than_the_cap_is_an_error() {
+    let d = Scratch::new("bad-longline");
+    let vo = format!("t_s,x_mm,y_mm\n{}", "7".repeat(17 << 20));
+    let (p, u, v) = (
+        d.write("plan.csv", PLAN),
+        d.write("uwb.csv", UWB),
+        d.write("vo.csv", &vo),
+    );
+    let o = scfuse(&["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", "-"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("{v}:2:1:")) && err.contains("16 MiB"),
+        "{err}"
+    );
+}
