@@ -1,9 +1,10 @@
 //! `scfuse fuse` as a stream: the two logs are read and parsed a chunk at a time on their
 //! own threads, merged in timestamp order (SPEC §2, as [`scfuse_core::run::merged`]),
 //! pushed through the same [`Pipeline`] as every other mode, and the fused rows are
-//! formatted and written on a third thread. Memory stays bounded by the chunk size and
-//! the channel depths whatever the length of the flight (the stops and events are kept:
-//! a few per stop), and parsing, fusing and writing overlap on a multi-core machine.
+//! formatted and written on a third thread, the events as they come. Memory stays bounded
+//! by the chunk size and the channel depths whatever the length of the flight (only the
+//! stop records, one per plan stop, are kept), and parsing, fusing and writing overlap on
+//! a multi-core machine.
 //!
 //! The output goes to a temporary file beside the target, renamed into place when the
 //! whole replay succeeded, so that a reader error half-way never leaves a truncated
@@ -373,9 +374,12 @@ pub fn fuse(
     })();
     if let Err(e) = result {
         drop(w_tx);
-        // The writer sees no commit and removes its temporary file.
-        let _ = writer.join();
-        return Err(e);
+        // The writer sees no commit and removes its temporary file. If it stopped first
+        // (a full disk), its error is the one to report.
+        return match writer.join() {
+            Ok(Err(we)) => Err(we),
+            _ => Err(e),
+        };
     }
     p.finish(&mut o);
     if let Some(e) = ev_sink.as_mut() {
