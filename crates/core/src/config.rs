@@ -324,6 +324,11 @@ pub struct CorrectionConfig {
     /// silence, which holds a frozen y_u while the drone flies on; 0 (the default) is
     /// SPEC's behaviour.
     pub uwb_lost_vo_after_s: f64,
+    /// Beyond SPEC: do not restart the UWB filter at s'_i (SPEC §7.2) when fresh UWB puts
+    /// it farther than γ from s'_i. An instance that ends late (the next stop reached
+    /// while a frozen VO still "hovers" at this one) would otherwise put the filter back at
+    /// a stop the drone left seconds ago. Off (false) is SPEC's behaviour.
+    pub restart_near_only: bool,
     /// Travel (mm) of a new VO session before its rotation is estimated.
     pub theta_min_travel_mm: f64,
     /// Maximum age (s) of the VO sample averaged by `fusion-avg`.
@@ -346,6 +351,7 @@ impl Default for CorrectionConfig {
             vo_stale_s: 0.1,
             uwb_stale_s: 0.2,
             uwb_lost_vo_after_s: 0.0,
+            restart_near_only: false,
             theta_min_travel_mm: 150.0,
             fusion_vo_max_age_s: 0.1,
             max_instance_vo: 200_000,

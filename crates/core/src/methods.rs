@@ -79,6 +79,7 @@ pub struct SelfCorrective {
     vo_stale_s: f64,
     uwb_stale_s: f64,
     uwb_lost_vo_after_s: f64,
+    restart_near_only: bool,
     divergence: Divergence,
     persist_s: f64,
     max_instance_vo: usize,
@@ -113,6 +114,7 @@ impl SelfCorrective {
             vo_stale_s: cfg.correction.vo_stale_s,
             uwb_stale_s: cfg.correction.uwb_stale_s,
             uwb_lost_vo_after_s: cfg.correction.uwb_lost_vo_after_s,
+            restart_near_only: cfg.correction.restart_near_only,
             divergence: cfg.correction.divergence,
             persist_s: cfg.correction.persist_s,
             max_instance_vo: cfg.correction.max_instance_vo,
@@ -456,11 +458,23 @@ impl SelfCorrective {
                 },
             );
         }
+        // With `restart_near_only`, not while fresh UWB puts the filter farther than γ
+        // from s'_i (a silent UWB is no evidence: then s'_i is the better position).
+        let fresh = self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s);
+        let near = |p: P2| {
+            !self.restart_near_only
+                || !fresh
+                || self
+                    .uwb
+                    .position()
+                    .is_some_and(|y| (y - p).norm() <= self.gamma_mm)
+        };
         match est {
-            Some(p) => {
+            Some(p) if near(p) => {
                 self.uwb.restart(p);
                 filter_event(out, t, Init::Stop, p);
             }
+            Some(_) => {}
             None => {
                 out.event(
                     t,

@@ -235,4 +235,27 @@ mod faults {
         // Without an outage the option changes nothing.
         assert_eq!(get(&spec, "none"), get(&lost, "none"));
     }
+
+    /// Beyond SPEC: `restart_near_only` keeps a late instance end (a frozen VO still
+    /// "hovering" at the stop the drone left) from pulling the UWB filter back there.
+    #[test]
+    fn restart_near_only_removes_the_freeze_glitch() {
+        let mut cfg = Config::default();
+        let spec = fault::matrix(&Scenario::default(), Case::Worst, &cfg, 3, 1, true);
+        cfg.correction.restart_near_only = true;
+        let near = fault::matrix(&Scenario::default(), Case::Worst, &cfg, 3, 1, true);
+        let get = |rows: &[fault::MatrixRow], n: &str| {
+            rows.iter().find(|r| r.name == n).expect("row").clone()
+        };
+        let (a, b) = (get(&spec, "vo-freeze"), get(&near, "vo-freeze"));
+        assert!(
+            b.worst_err_mm < 0.8 * a.worst_err_mm,
+            "worst {:.0} mm with the option, {:.0} without",
+            b.worst_err_mm,
+            a.worst_err_mm
+        );
+        let (a, b) = (get(&spec, "none"), get(&near, "none"));
+        assert!((a.stop_err_mean_mm - b.stop_err_mean_mm).abs() < 0.5);
+        assert!(b.worst_err_mm <= a.worst_err_mm + 1.0);
+    }
 }
