@@ -18,12 +18,7 @@ fuzz_target!(|data: &[u8]| {
     let uwb: Vec<_> = stops
         .iter()
         .enumerate()
-        .map(|(k, &p)| scfuse_core::UwbSample {
-            t_s: k as f64,
-            p_world_mm: p,
-            z_mm: None,
-            quality: None,
-        })
+        .map(|(k, &p)| scfuse_core::UwbSample::at(k as f64, p))
         .collect();
     let vo = io::VoLog::default();
     let out = run::replay(Method::SelfCorrective, &Config::default(), &stops, &uwb, &vo);

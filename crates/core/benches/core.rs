@@ -100,26 +100,16 @@ fn flight(minutes: f64) -> (Vec<scfuse_core::P2>, Vec<UwbSample>, VoLog) {
     let vo = (0..n)
         .map(|i| {
             let t = i as f64 / 200.0;
-            VoSample {
-                t_s: t,
-                p_vo_mm: pos(t),
-                z_mm: None,
-                yaw_rad: None,
-                platform_yaw_rad: None,
-                reset: None,
-                confidence: None,
-            }
+            VoSample::at(t, pos(t))
         })
         .collect();
     let uwb = (0..(n as f64 * 27.0 / 200.0) as usize)
         .map(|i| {
             let t = i as f64 / 27.0;
-            UwbSample {
-                t_s: t,
-                p_world_mm: pos(t) + p2(rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0)),
-                z_mm: None,
-                quality: None,
-            }
+            UwbSample::at(
+                t,
+                pos(t) + p2(rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0)),
+            )
         })
         .collect();
     (

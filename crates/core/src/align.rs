@@ -251,12 +251,7 @@ mod tests {
             .map(|k| {
                 let t = k as f64 / 27.0;
                 let noise = p2(n.sample(&mut rng), n.sample(&mut rng));
-                UwbSample {
-                    t_s: t,
-                    p_world_mm: track(t - delay) + noise,
-                    z_mm: None,
-                    quality: None,
-                }
+                UwbSample::at(t, track(t - delay) + noise)
             })
             .collect();
         // The VO in its own frame: rotated and shifted; speed does not care.
@@ -264,15 +259,7 @@ mod tests {
             .map(|k| {
                 let t = k as f64 / 200.0;
                 let p = track(t);
-                VoSample {
-                    t_s: t,
-                    p_vo_mm: p2(-p.y, p.x) + p2(50.0, 7.0),
-                    z_mm: None,
-                    yaw_rad: None,
-                    platform_yaw_rad: None,
-                    reset: None,
-                    confidence: None,
-                }
+                VoSample::at(t, p2(-p.y, p.x) + p2(50.0, 7.0))
             })
             .collect();
         let d = estimate_delay(&uwb, &vo, 1.0).expect("delay");
@@ -307,26 +294,13 @@ mod tests {
         let uwb: Vec<UwbSample> = (0..300)
             .map(|k| {
                 let t = k as f64 / 27.0;
-                UwbSample {
-                    t_s: t,
-                    p_world_mm: track(t),
-                    z_mm: None,
-                    quality: None,
-                }
+                UwbSample::at(t, track(t))
             })
             .collect();
         let vo: Vec<VoSample> = (0..2000)
             .map(|k| {
                 let t = k as f64 / 200.0;
-                VoSample {
-                    t_s: t,
-                    p_vo_mm: track(t) * 0.8,
-                    z_mm: None,
-                    yaw_rad: None,
-                    platform_yaw_rad: None,
-                    reset: None,
-                    confidence: None,
-                }
+                VoSample::at(t, track(t) * 0.8)
             })
             .collect();
         let f = estimate_frame(&uwb, &vo, 20.0, true).expect("frame");

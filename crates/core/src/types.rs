@@ -43,6 +43,33 @@ pub struct VoSample {
     pub confidence: Option<f64>,
 }
 
+impl UwbSample {
+    /// A fix at `t_s` and `p_world_mm` with no height or quality.
+    pub fn at(t_s: f64, p_world_mm: P2) -> Self {
+        Self {
+            t_s,
+            p_world_mm,
+            z_mm: None,
+            quality: None,
+        }
+    }
+}
+
+impl VoSample {
+    /// A pose at `t_s` and `p_vo_mm` with none of the optional fields.
+    pub fn at(t_s: f64, p_vo_mm: P2) -> Self {
+        Self {
+            t_s,
+            p_vo_mm,
+            z_mm: None,
+            yaw_rad: None,
+            platform_yaw_rad: None,
+            reset: None,
+            confidence: None,
+        }
+    }
+}
+
 /// A sample of either sensor, as merged in timestamp order (SPEC §2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Sample {

@@ -127,15 +127,10 @@ pub fn fly(spec: &FlightSpec) -> Flight {
                 p_world_mm: p,
                 stop: stop.map(|s| s as i64),
             });
-            vo.push(VoSample {
-                t_s: t,
-                p_vo_mm: vo_pos + p2(vo_noise.sample(&mut rng), vo_noise.sample(&mut rng)),
-                z_mm: None,
-                yaw_rad: None,
-                platform_yaw_rad: None,
-                reset: None,
-                confidence: None,
-            });
+            vo.push(VoSample::at(
+                t,
+                vo_pos + p2(vo_noise.sample(&mut rng), vo_noise.sample(&mut rng)),
+            ));
             n += 1;
         }
         t0 += dur;
@@ -146,12 +141,10 @@ pub fn fly(spec: &FlightSpec) -> Flight {
     while t <= end {
         let j = ((t / dt).round() as usize).min(truth.len() - 1);
         let p = truth[j].p_world_mm;
-        uwb.push(UwbSample {
-            t_s: t,
-            p_world_mm: p + p2(uwb_noise.sample(&mut rng), uwb_noise.sample(&mut rng)),
-            z_mm: None,
-            quality: None,
-        });
+        uwb.push(UwbSample::at(
+            t,
+            p + p2(uwb_noise.sample(&mut rng), uwb_noise.sample(&mut rng)),
+        ));
         t += 1.0 / spec.uwb_hz;
     }
     Flight {

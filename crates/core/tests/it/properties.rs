@@ -15,12 +15,7 @@ fn sample() -> impl Strategy<Value = Sample> {
     )
         .prop_map(|(is_uwb, t, x, y, reset)| {
             if is_uwb {
-                Sample::Uwb(UwbSample {
-                    t_s: t,
-                    p_world_mm: p2(x, y),
-                    z_mm: None,
-                    quality: None,
-                })
+                Sample::Uwb(UwbSample::at(t, p2(x, y)))
             } else {
                 Sample::Vo(VoSample {
                     t_s: t,
@@ -119,7 +114,7 @@ proptest! {
         let mut sc_out = Outputs::default();
         let (mut backwards, mut gaps) = (0u64, 0usize);
         for &(t, x, y, k) in &line {
-            let s = Sample::Uwb(UwbSample { t_s: t, p_world_mm: p2(x, y), z_mm: None, quality: None });
+            let s = Sample::Uwb(UwbSample::at(t, p2(x, y)));
             let accepted = pipe.push(&s, &mut out);
             prop_assert_eq!(accepted, k != 2, "sample kind {}", k);
             backwards += u64::from(k == 2);
