@@ -13,6 +13,7 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::{Arc, OnceLock};
 
 use anyhow::{anyhow, Context, Result};
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
@@ -283,39 +284,34 @@ pub fn fuse(
     events: Option<&Path>,
 ) -> Result<RunOutput> {
     let u_rx = spawn_reader(uwb.to_path_buf(), {
-        let mut r = Some(UwbReader::new(Backwards::Error));
-        move |name, text, out: &mut Vec<UwbSample>| match (text, r.take()) {
-            (Some(text), Some(mut rd)) => {
-                let res = rd.feed(name, text, out);
-                r = Some(rd);
-                res
-            }
-            (None, Some(rd)) => rd.finish(name),
-            (_, None) => Ok(()),
+        let mut r = UwbReader::new(Backwards::Error);
+        move |name, text, out: &mut Vec<UwbSample>| match text {
+            Some(text) => r.feed(name, text, out),
+            None => r.finish(name),
         }
     });
-    // The VO reader reports the `reset` column with its first chunk (SPEC §7.3 mode).
-    let (has_reset_tx, has_reset_rx) = sync_channel::<bool>(1);
+    // The VO header says whether the log is in sessions (SPEC §7.3); the pipeline needs it
+    // before its first sample.
+    let has_reset = Arc::new(OnceLock::new());
     let v_rx = spawn_reader(vo.to_path_buf(), {
-        let mut r = Some(VoReader::new(Backwards::Error));
-        move |name, text, out: &mut Vec<VoSample>| match (text, r.take()) {
-            (Some(text), Some(mut rd)) => {
-                let res = rd.feed(name, text, out);
-                if let Some(h) = rd.has_reset() {
-                    let _ = has_reset_tx.try_send(h);
-                }
-                r = Some(rd);
-                res
+        let mut r = VoReader::new(Backwards::Error);
+        let has_reset = Arc::clone(&has_reset);
+        move |name, text, out: &mut Vec<VoSample>| {
+            let res = match text {
+                Some(text) => r.feed(name, text, out),
+                None => r.finish(name).map(|_| ()),
+            };
+            if let Some(h) = r.has_reset() {
+                let _ = has_reset.set(h);
             }
-            (None, Some(rd)) => rd.finish(name).map(|_| ()),
-            (_, None) => Ok(()),
+            res
         }
     });
     let mut uf = Feed::new(u_rx);
     let mut vf = Feed::new(v_rx);
     // Pull the first VO chunk so the header has been read.
     vf.peek()?;
-    let has_reset = has_reset_rx.try_recv().unwrap_or(false);
+    let has_reset = has_reset.get().copied().unwrap_or(false);
     let mut p = Pipeline::new(cfg.method, cfg, plan, session_mode(cfg, has_reset));
     let (w_tx, w_back, writer) = spawn_writer(out.to_path_buf())?;
     let mut o = Outputs {

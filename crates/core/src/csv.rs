@@ -304,7 +304,7 @@ pub fn read(
 ) -> Result<(Layout, usize), Error> {
     let mut r = Reader::new(specs, headerless);
     r.feed(file, text, f)?;
-    r.finish(file)
+    r.finish(file).map(|(layout, rows)| (layout.clone(), rows))
 }
 
 /// The reader of [`read`] fed a chunk at a time (a streaming replay): chunks must end at
@@ -435,8 +435,8 @@ impl<'s> Reader<'s> {
 
     /// Ends the input: the layout and the number of data rows, or the error of an empty
     /// file or one without data rows.
-    pub fn finish(self, file: &str) -> Result<(Layout, usize), Error> {
-        let Some(layout) = self.layout else {
+    pub fn finish(&self, file: &str) -> Result<(&Layout, usize), Error> {
+        let Some(layout) = self.layout.as_ref() else {
             return Err(Error::parse(
                 file,
                 1,

@@ -140,7 +140,7 @@ impl<'a> UwbReader<'a> {
     }
 
     /// Ends the input (an empty file or one without rows is an error).
-    pub fn finish(self, file: &str) -> Result<(), Error> {
+    pub fn finish(&self, file: &str) -> Result<(), Error> {
         self.csv.finish(file).map(|_| ())
     }
 }
@@ -225,7 +225,7 @@ impl<'a> VoReader<'a> {
     }
 
     /// Ends the input; returns whether the log has a `reset` column.
-    pub fn finish(self, file: &str) -> Result<bool, Error> {
+    pub fn finish(&self, file: &str) -> Result<bool, Error> {
         self.csv.finish(file).map(|(layout, _)| layout.has(5))
     }
 }
