@@ -101,6 +101,12 @@ pub fn run(a: Args) -> Result<()> {
     let md = report::markdown(&table);
     print!("{md}");
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
+    let fault_stop = scenario
+        .flight
+        .stops
+        .get(scfuse_sim::fault::FAULT_STOP)
+        .map_or(scfuse_core::P2::zeros(), |p| scfuse_core::p2(p[0], p[1]));
+    let fault_intro = report::fault_intro(config.correction.beta_mm, fault_stop);
     let faults = if a.no_faults {
         Vec::new()
     } else {
@@ -114,7 +120,7 @@ pub fn run(a: Args) -> Result<()> {
         );
         print!(
             "\n## Fault matrix\n\n{}\n\n{}",
-            report::FAULT_INTRO,
+            fault_intro,
             report::fault_markdown(&rows)
         );
         crate::files::write(&a.out.join("faults.csv"), &report::fault_csv(&rows))?;
@@ -133,7 +139,14 @@ pub fn run(a: Args) -> Result<()> {
             a.trials,
             a.seed
         );
-        let html = report::html(&table, &figures, &header, &notes(&table), &faults);
+        let html = report::html(
+            &table,
+            &figures,
+            &header,
+            &notes(&table),
+            &faults,
+            &fault_intro,
+        );
         crate::files::write(&a.out.join("report.html"), &html)?;
     }
     eprintln!(

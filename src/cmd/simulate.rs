@@ -15,11 +15,10 @@ pub struct Args {
     /// output folder shows it).
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Inject a fault of the matrix (issue 7): none, uwb-outage-segment-1s|5s|10s,
-    /// uwb-outage-stop-1s|5s|10s, anchor-loss-stop, nlos-burst, vo-freeze, vo-jump,
-    /// vo-reset-storm, vo-scale-loss, clock-step, nan-rows. nan-rows writes `NaN` cells,
-    /// which `scfuse fuse` refuses (SPEC §9) and `scfuse import csv` drops and counts.
-    #[arg(long, default_value = "none", value_parser = parse_fault)]
+    /// Inject a fault of the matrix (issue 7; `scfuse demo` reports them all). nan-rows
+    /// writes `NaN` cells, which `scfuse fuse` refuses (SPEC §9) and `scfuse import csv`
+    /// drops and counts.
+    #[arg(long, default_value = "none", value_parser = fault_parser())]
     fault: Fault,
     /// Seed of the flight.
     #[arg(long, default_value_t = 1)]
@@ -37,9 +36,11 @@ pub fn parse_case(s: &str) -> Result<Case, String> {
     Case::from_name(s).ok_or_else(|| format!("unknown case {s:?}; expected best or worst"))
 }
 
-fn parse_fault(s: &str) -> Result<Fault, String> {
-    fault::by_name(s)
-        .ok_or_else(|| format!("unknown fault {s:?}; expected one of {}", fault::names()))
+/// The fault names as clap's possible values, so `--help` and errors list them.
+fn fault_parser() -> impl clap::builder::TypedValueParser<Value = Fault> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(fault::ALL.iter().map(|n| n.name))
+        .map(|s| fault::by_name(&s).unwrap_or(Fault::None))
 }
 
 pub fn load_scenario(p: Option<&std::path::Path>) -> Result<Scenario> {

@@ -201,11 +201,6 @@ pub fn by_name(name: &str) -> Option<Fault> {
     ALL.iter().find(|n| n.name == name).map(|n| n.fault)
 }
 
-/// The names, comma separated (for error messages).
-pub fn names() -> String {
-    ALL.iter().map(|n| n.name).collect::<Vec<_>>().join(", ")
-}
-
 /// Start and end of the hover at [`FAULT_STOP`] (the last stop's for a shorter plan).
 fn hover(flight: &Flight) -> (f64, f64) {
     let k = FAULT_STOP.min(flight.plan.len().saturating_sub(1));
