@@ -6,21 +6,12 @@
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use scfuse_core::io;
 use scfuse_sim::{simulate, Case, Scenario};
-
-fn peak_kib(pid: &str) -> Option<u64> {
-    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    s.lines()
-        .find(|l| l.starts_with("VmHWM:"))?
-        .split_whitespace()
-        .nth(1)?
-        .parse()
-        .ok()
-}
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("scfuse-scaling-{}", std::process::id()));
@@ -39,14 +30,7 @@ fn main() {
         let stops: Vec<[f64; 2]> = one.flight.stops[..stops_per_loop].to_vec();
         sc.flight.stops = (0..loops).flat_map(|_| stops.clone()).collect();
         let logs = simulate(&sc, Case::Worst, 1);
-        let (p, u, v) = (
-            dir.join("plan.csv"),
-            dir.join("uwb.csv"),
-            dir.join("vo.csv"),
-        );
-        std::fs::write(&p, io::write_plan(&logs.plan)).unwrap();
-        std::fs::write(&u, io::write_uwb(&logs.uwb)).unwrap();
-        std::fs::write(&v, io::write_vo(&logs.vo.samples, false)).unwrap();
+        let [p, u, v] = common::write_logs(&dir, &logs);
         let bytes = std::fs::metadata(&u).unwrap().len() + std::fs::metadata(&v).unwrap().len();
         let n = logs.uwb.len() + logs.vo.samples.len();
         drop(logs);
@@ -73,7 +57,7 @@ fn main() {
         let pid = child.id().to_string();
         let mut peak = 0;
         while child.try_wait().unwrap().is_none() {
-            peak = peak.max(peak_kib(&pid).unwrap_or(0));
+            peak = peak.max(common::status_kib(&pid, "VmHWM").unwrap_or(0));
             std::thread::sleep(Duration::from_millis(2));
         }
         let el = t0.elapsed().as_secs_f64();

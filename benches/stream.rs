@@ -11,22 +11,14 @@
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::io::Write;
 use std::time::{Duration, Instant};
 
 use scfuse_core::stream::{estimate_json, StreamEngine};
 use scfuse_core::{io, run, Config, Sample};
 use scfuse_sim::{simulate, Case, Scenario};
-
-fn rss_kib(pid: &str) -> Option<u64> {
-    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    s.lines()
-        .find(|l| l.starts_with("VmRSS:"))?
-        .split_whitespace()
-        .nth(1)?
-        .parse()
-        .ok()
-}
 
 fn main() {
     let mut sc = Scenario::default();
@@ -85,7 +77,7 @@ fn main() {
         hist[((ns / 10) as usize).min(20_000)] += 1;
         let t = engine.pipeline().stats().accepted as f64 / lines.len() as f64 * span;
         if t >= next_mark {
-            marks.push((t / 60.0, rss_kib("self").unwrap_or(0)));
+            marks.push((t / 60.0, common::status_kib("self", "VmRSS").unwrap_or(0)));
             next_mark += 600.0;
         }
     }
@@ -134,7 +126,7 @@ fn main() {
     let t0 = Instant::now();
     let mut samples = Vec::new();
     while child.try_wait().unwrap().is_none() {
-        if let Some(k) = rss_kib(&pid) {
+        if let Some(k) = common::status_kib(&pid, "VmRSS") {
             samples.push((t0.elapsed().as_secs_f64(), k));
         }
         std::thread::sleep(Duration::from_millis(20));

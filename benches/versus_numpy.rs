@@ -8,11 +8,12 @@
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use scfuse_core::io;
 use scfuse_sim::{simulate, Case, Scenario};
 
 fn time(cmd: &mut Command) -> f64 {
@@ -33,15 +34,7 @@ fn main() {
     let sc = Scenario::from_toml("lab-12min.toml", &text).unwrap();
     let logs = simulate(&sc, Case::Worst, 1);
     let dir = std::env::temp_dir().join(format!("scfuse-vs-numpy-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let (p, u, v) = (
-        dir.join("plan.csv"),
-        dir.join("uwb.csv"),
-        dir.join("vo.csv"),
-    );
-    std::fs::write(&p, io::write_plan(&logs.plan)).unwrap();
-    std::fs::write(&u, io::write_uwb(&logs.uwb)).unwrap();
-    std::fs::write(&v, io::write_vo(&logs.vo.samples, false)).unwrap();
+    let [p, u, v] = common::write_logs(&dir, &logs);
     let n = logs.uwb.len() + logs.vo.samples.len();
     let mb =
         (std::fs::metadata(&u).unwrap().len() + std::fs::metadata(&v).unwrap().len()) as f64 / 1e6;

@@ -10,6 +10,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::util::Scratch;
+
+#[path = "../../benches/common/mod.rs"]
+mod procfs;
 use scfuse_core::stream::StreamEngine;
 use scfuse_core::{io, run, Config, Sample};
 use scfuse_sim::{simulate, Case, Scenario};
@@ -25,16 +28,6 @@ const BAD: [&str; 8] = [
     "[1,2,3]",
     "uwb,1.0,2.0",
 ];
-
-fn rss_kib(pid: u32) -> Option<u64> {
-    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    s.lines()
-        .find(|l| l.starts_with("VmRSS:"))?
-        .split_whitespace()
-        .nth(1)?
-        .parse()
-        .ok()
-}
 
 fn summary_value(line: &str, key: &str) -> u64 {
     line.split_whitespace()
@@ -123,7 +116,7 @@ fn one_hour_of_stream_loses_nothing_and_memory_stays_flat() {
         stdin.write_all(text.as_bytes()).expect("feed");
         stdin.flush().expect("flush");
         std::thread::sleep(Duration::from_millis(5));
-        if let Some(k) = rss_kib(pid) {
+        if let Some(k) = procfs::status_kib(&pid.to_string(), "VmRSS") {
             rss.push((i, k));
         }
     }
