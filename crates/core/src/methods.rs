@@ -86,6 +86,9 @@ pub struct SelfCorrective {
     correct: bool,
     uwb: Tracker<1>,
     det: Detector,
+    /// Course of the planned segment arriving at each stop (none for the first): the
+    /// rotation hint of a new VO session (SPEC §7.3), computed once per plan.
+    bearings: Vec<Option<f64>>,
     frames: Frames,
     vo_speed: VoSpeed,
     last_t: f64,
@@ -121,6 +124,12 @@ impl SelfCorrective {
             correct,
             uwb: Tracker::new(cfg),
             det: Detector::new(cfg.detector.clone(), plan.to_vec()),
+            bearings: std::iter::once(None)
+                .chain(plan.windows(2).map(|w| {
+                    let d = w[1] - w[0];
+                    Some(d.y.atan2(d.x))
+                }))
+                .collect(),
             frames: Frames::new(session, cfg.correction.theta_min_travel_mm),
             vo_speed: VoSpeed::new(&cfg.detector),
             last_t: 0.0,
@@ -202,11 +211,10 @@ impl SelfCorrective {
             (None, Some(s), Some(y)) if (y - s).norm() <= self.gamma_mm => Some(s),
             _ => None,
         };
-        let bearing = self.det.current_stop().filter(|&k| k > 0).map(|k| {
-            let plan = self.det.plan();
-            let d = plan[k] - plan[k - 1];
-            d.y.atan2(d.x)
-        });
+        let bearing = self
+            .det
+            .current_stop()
+            .and_then(|k| self.bearings.get(k).copied().flatten());
         let change = self.frames.see(
             x_o,
             v.reset,
