@@ -23,6 +23,24 @@ enum OrderArg {
     Notebook,
 }
 
+impl From<ModelArg> for MotionModel {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Ctra => MotionModel::Ctra,
+            ModelArg::Paper => MotionModel::Paper,
+        }
+    }
+}
+
+impl From<OrderArg> for NoiseOrder {
+    fn from(o: OrderArg) -> Self {
+        match o {
+            OrderArg::Paper => NoiseOrder::Paper,
+            OrderArg::Notebook => NoiseOrder::Notebook,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Simulated case to tune on.
@@ -155,28 +173,8 @@ pub fn run(a: Args) -> Result<()> {
         gamma_mm: a.gamma_mm.clone(),
         k1: a.k1.clone(),
         k2: a.k2.clone(),
-        model: a
-            .model
-            .iter()
-            .map(|m| {
-                if *m == ModelArg::Ctra {
-                    MotionModel::Ctra
-                } else {
-                    MotionModel::Paper
-                }
-            })
-            .collect(),
-        noise_order: a
-            .noise_order
-            .iter()
-            .map(|o| {
-                if *o == OrderArg::Paper {
-                    NoiseOrder::Paper
-                } else {
-                    NoiseOrder::Notebook
-                }
-            })
-            .collect(),
+        model: a.model.iter().map(|&m| m.into()).collect(),
+        noise_order: a.noise_order.iter().map(|&o| o.into()).collect(),
         rate_scale: a.rate_scale.clone(),
     };
     let points = grid.points();
