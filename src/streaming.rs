@@ -22,11 +22,11 @@ use scfuse_core::run::RunOutput;
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 /// Bytes read from a log at a time.
-const CHUNK_BYTES: usize = 1 << 20;
+const CHUNK_BYTES: usize = 1 << 17;
 /// Chunks in flight between a reader and the fuser, and between the fuser and the writer.
 const DEPTH: usize = 4;
 /// Estimates handed to the writer at a time.
-const OUT_BATCH: usize = 16_384;
+const OUT_BATCH: usize = 4096;
 /// The longest line a log may have (its reader's buffer never grows past it).
 const MAX_LINE_BYTES: usize = 16 << 20;
 
@@ -62,18 +62,17 @@ fn spawn_reader<T: Send + 'static>(
             let mut line = 1usize;
             let mut eof = false;
             while !eof {
-                let start = buf.len();
-                buf.resize(start + CHUNK_BYTES, 0);
-                let n = src
-                    .read(&mut buf[start..])
+                // Appends up to a chunk into the spare capacity, without zeroing it first.
+                let n = (&mut src)
+                    .take(CHUNK_BYTES as u64)
+                    .read_to_end(&mut buf)
                     .with_context(|| format!("{name}: cannot read"))?;
-                buf.truncate(start + n);
                 eof = n == 0;
                 // Parse up to the last complete line (everything at the end of input).
                 let cut = if eof {
                     buf.len()
                 } else {
-                    match buf.iter().rposition(|&b| b == b'\n') {
+                    match memchr::memrchr(b'\n', &buf) {
                         Some(p) => p + 1,
                         None if buf.len() > MAX_LINE_BYTES => {
                             return Err(anyhow!(
@@ -88,7 +87,7 @@ fn spawn_reader<T: Send + 'static>(
                     .try_recv()
                     .unwrap_or_else(|_| Vec::with_capacity(cut / 32));
                 parse(&name, Some(text), &mut out)?;
-                line += buf[..cut].iter().filter(|&&b| b == b'\n').count();
+                line += memchr::memchr_iter(b'\n', &buf[..cut]).count();
                 buf.drain(..cut);
                 if !out.is_empty() && tx.send(Ok(out)).is_err() {
                     return Ok(()); // the fuser stopped
@@ -183,15 +182,15 @@ fn spawn_writer(
     };
     let h = std::thread::spawn(move || -> Result<()> {
         let name = path.display().to_string();
-        let mut text = String::with_capacity(48 * OUT_BATCH);
-        text.push_str(io::FUSED_HEADER);
+        let mut text = Vec::with_capacity(48 * OUT_BATCH);
+        text.extend_from_slice(io::FUSED_HEADER.as_bytes());
         let mut commit = false;
         let written = (|| -> Result<()> {
             for b in rx {
                 match b {
                     Batch::Rows(mut rows) => {
                         io::push_fused(&mut text, &rows);
-                        sink.write_all(text.as_bytes())
+                        sink.write_all(&text)
                             .with_context(|| format!("{name}: cannot write"))?;
                         text.clear();
                         rows.clear();
@@ -200,7 +199,7 @@ fn spawn_writer(
                     Batch::Commit => commit = true,
                 }
             }
-            sink.write_all(text.as_bytes())
+            sink.write_all(&text)
                 .and_then(|()| sink.flush())
                 .with_context(|| format!("{name}: cannot write"))
         })();

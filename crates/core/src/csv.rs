@@ -121,7 +121,7 @@ pub struct Row<'a> {
     /// 1-based line number.
     pub line: usize,
     text: &'a str,
-    fields: &'a [(usize, &'a str)],
+    fields: &'a [Field<'a>],
     layout: &'a Layout,
 }
 
@@ -133,17 +133,17 @@ fn char_col(line: &str, at: usize) -> usize {
 
 impl Row<'_> {
     /// Spec `i`'s field: its byte offset in the line, its text and its column.
-    fn field(&self, i: usize) -> Option<(usize, &str, &Col)> {
+    #[inline]
+    fn field(&self, i: usize) -> Option<(&Field<'_>, &Col)> {
         let c = self.layout.cols.get(i)?.as_ref()?;
-        let (at, text) = self.fields[c.idx];
-        Some((at, text, c))
+        Some((&self.fields[c.idx], c))
     }
 
     /// The position (line, column) of spec `i`'s field, for errors raised by callers.
     pub fn pos(&self, i: usize) -> (usize, usize) {
         (
             self.line,
-            self.field(i).map_or(1, |f| char_col(self.text, f.0)),
+            self.field(i).map_or(1, |(f, _)| char_col(self.text, f.at)),
         )
     }
 
@@ -155,10 +155,22 @@ impl Row<'_> {
 
     /// The number in spec `i`, scaled to internal units; `None` for an absent column or
     /// an empty field of an optional column.
+    #[inline]
     pub fn num(&self, i: usize) -> Result<Option<f64>, Error> {
-        let Some((at, text, c)) = self.field(i) else {
+        let Some((f, c)) = self.field(i) else {
             return Ok(None);
         };
+        // A plain decimal in internal units: read by the split, finite.
+        if c.scale == 1.0 && !f.fast.is_nan() {
+            return Ok(Some(f.fast));
+        }
+        self.num_slow(f, c)
+    }
+
+    /// [`Row::num`] for a field the split did not read, or one in other units.
+    #[cold]
+    fn num_slow(&self, f: &Field, c: &Col) -> Result<Option<f64>, Error> {
+        let Field { at, text, fast, .. } = *f;
         let name = c.name.as_str();
         if text.is_empty() {
             if c.required {
@@ -172,7 +184,12 @@ impl Row<'_> {
             return Ok(None);
         }
         let scale = c.scale;
-        match parse_f64(text) {
+        let parsed = if fast.is_nan() {
+            parse_f64(text)
+        } else {
+            Ok(fast)
+        };
+        match parsed {
             Ok(v) if v.is_finite() => {
                 // Dividing by an exact power of ten rounds once: 5 µs reads as 5e-6 s.
                 let v = if scale < 1.0 {
@@ -210,10 +227,21 @@ impl Row<'_> {
     }
 
     /// An integer in spec `i`.
+    #[inline]
     pub fn int(&self, i: usize) -> Result<Option<i64>, Error> {
-        let Some((at, text, c)) = self.field(i) else {
+        let Some((f, c)) = self.field(i) else {
             return Ok(None);
         };
+        if f.int {
+            // A plain integer of at most 15 digits: exact in the f64.
+            return Ok(Some(f.fast as i64));
+        }
+        self.int_slow(f, c)
+    }
+
+    #[cold]
+    fn int_slow(&self, f: &Field, c: &Col) -> Result<Option<i64>, Error> {
+        let Field { at, text, .. } = *f;
         let name = c.name.as_str();
         if text.is_empty() {
             return Ok(None);
@@ -230,43 +258,133 @@ impl Row<'_> {
 
     /// The text in spec `i`.
     pub fn text(&self, i: usize) -> Option<&str> {
-        self.field(i).map(|f| f.1)
+        self.field(i).map(|(f, _)| f.text)
     }
 }
 
-fn split<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
+/// One field of a row.
+#[derive(Clone, Copy, Debug)]
+struct Field<'a> {
+    /// Byte offset of its first non-blank character in the line.
+    at: usize,
+    /// Its text, trimmed and unquoted.
+    text: &'a str,
+    /// Its value when [`split`] read it as a plain decimal (bit for bit what
+    /// [`parse_f64`] gives); NaN when it did not.
+    fast: f64,
+    /// Whether `fast` holds an integer written without a decimal point.
+    int: bool,
+}
+
+/// The field of `line` at `start` that is not a plain decimal (the scan stopped at `i`):
+/// trimmed and unquoted, pushed unread. Returns where it ends.
+#[cold]
+fn split_other<'a>(line: &'a str, start: usize, i: usize, out: &mut Vec<Field<'a>>) -> usize {
+    let b = line.as_bytes();
+    let end = memchr::memchr(b',', &b[i..]).map_or(b.len(), |p| i + p);
+    let raw = &line[start..end];
+    let lead = raw.len() - raw.trim_start().len();
+    let mut f = raw.trim();
+    if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
+        f = &f[1..f.len() - 1];
+    }
+    out.push(Field {
+        at: start + lead,
+        text: f,
+        fast: f64::NAN,
+        int: false,
+    });
+    end
+}
+
+/// The run of ASCII digits at `b[i..]`: its value (wrapping beyond 19 digits, where the
+/// caller no longer uses it) and its length.
+fn digit_run(b: &[u8], mut i: usize) -> (u64, usize) {
+    let start = i;
+    let mut value: u64 = 0;
+    while let Some(d) = b.get(i).map(|c| c.wrapping_sub(b'0')).filter(|&d| d <= 9) {
+        value = value.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    (value, i - start)
+}
+
+const POW10_U64: [u64; 20] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+    1_000_000_000,
+    10_000_000_000,
+    100_000_000_000,
+    1_000_000_000_000,
+    10_000_000_000_000,
+    100_000_000_000_000,
+    1_000_000_000_000_000,
+    10_000_000_000_000_000,
+    100_000_000_000_000_000,
+    1_000_000_000_000_000_000,
+    10_000_000_000_000_000_000,
+];
+
+/// Splits `line` at its commas into `out`. A field that is a plain decimal
+/// (`[-+]digits[.digits]`, at most 15 digits) is parsed in the same pass (the fast path of
+/// [`parse_f64`]), so a replay reads each byte once; anything else is trimmed and unquoted
+/// and parsed when asked for.
+fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
     out.clear();
+    let b = line.as_bytes();
+    let n = b.len();
     let mut start = 0;
-    let bytes = line.as_bytes();
     loop {
-        let end = bytes[start..]
-            .iter()
-            .position(|&b| b == b',')
-            .map_or(line.len(), |p| start + p);
-        let raw = &line[start..end];
-        // Fast path: a field that starts and ends with a plain ASCII character needs no
-        // trimming or unquoting.
-        let plain = |b: Option<&u8>| b.is_some_and(|&b| b > b' ' && b < 0x80 && b != b'"');
-        if plain(raw.as_bytes().first()) && plain(raw.as_bytes().last()) {
-            out.push((start, raw));
-            if end == line.len() {
-                break;
-            }
-            start = end + 1;
-            continue;
+        let mut i = start;
+        let neg = b.get(i) == Some(&b'-');
+        if neg || b.get(i) == Some(&b'+') {
+            i += 1;
         }
-        let lead = raw.len() - raw.trim_start().len();
-        let mut f = raw.trim();
-        if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
-            f = &f[1..f.len() - 1];
+        let d0 = i;
+        let (mut mant, run) = digit_run(b, i);
+        i += run;
+        let int_digits = run;
+        let dot = i < n && b[i] == b'.';
+        let mut frac = 0;
+        if dot {
+            i += 1;
+            let (f, run) = digit_run(b, i);
+            i += run;
+            frac = run;
+            mant = if run < 20 {
+                mant.wrapping_mul(POW10_U64[run]).wrapping_add(f)
+            } else {
+                u64::MAX
+            };
         }
-        // Byte offset of the field's first non-blank character (its column is computed
-        // only when an error needs it).
-        out.push((start + lead, f));
-        if end == line.len() {
+        debug_assert_eq!(int_digits, i - d0 - frac - usize::from(dot));
+        let digits = int_digits + frac;
+        // The scan stops at the first byte that is not part of a number, so a comma ends
+        // the field at i or lies beyond it.
+        if (i == n || b[i] == b',') && digits > 0 && digits <= 15 {
+            // At most 15 digits keep the mantissa below 10¹⁵ < 2⁵³: one division by an
+            // exact power of ten rounds once (Clinger's fast path).
+            let v = mant as f64 / POW10_EXACT[frac];
+            out.push(Field {
+                at: start,
+                text: &line[start..i],
+                fast: if neg { -v } else { v },
+                int: !dot,
+            });
+        } else {
+            i = split_other(line, start, i, out);
+        }
+        if i == n {
             break;
         }
-        start = end + 1;
+        start = i + 1;
     }
 }
 
@@ -345,10 +463,15 @@ impl<'s> Reader<'s> {
         chunk: &str,
         mut f: impl FnMut(&Row) -> Result<(), Error>,
     ) -> Result<(), Error> {
-        let mut fields: Vec<(usize, &str)> = Vec::with_capacity(16);
+        let mut fields: Vec<Field> = Vec::with_capacity(16);
         let body = chunk.strip_suffix('\n').unwrap_or(chunk);
         let mut consumed = 0;
-        for (k, raw) in body.split('\n').enumerate() {
+        let mut from = 0;
+        // The lines of `body`, found with the SIMD `memchr` (the last one has no newline).
+        let ends = memchr::memchr_iter(b'\n', body.as_bytes()).chain([body.len()]);
+        for (k, end) in ends.enumerate() {
+            let raw = &body[from..end];
+            from = end + 1;
             consumed = k + 1;
             let line_no = self.base + k + 1;
             let line = raw.strip_suffix('\r').unwrap_or(raw);
@@ -373,7 +496,7 @@ impl<'s> Reader<'s> {
             split(line, &mut fields);
             if self.layout.is_none() {
                 let headerless_now = self.headerless.is_some_and(|n| {
-                    fields.len() == n && fields.iter().all(|(_, s)| s.parse::<f64>().is_ok())
+                    fields.len() == n && fields.iter().all(|f| f.text.parse::<f64>().is_ok())
                 });
                 if !headerless_now {
                     self.layout = Some(header(file, line_no, line, &fields, self.specs)?);
@@ -402,7 +525,7 @@ impl<'s> Reader<'s> {
             };
             if fields.len() != lay.width {
                 let col = if fields.len() > lay.width {
-                    char_col(line, fields[lay.width].0)
+                    char_col(line, fields[lay.width].at)
                 } else {
                     line.chars().count() + 1
                 };
@@ -468,11 +591,11 @@ fn header(
     file: &str,
     line: usize,
     text: &str,
-    fields: &[(usize, &str)],
+    fields: &[Field],
     specs: &[Spec],
 ) -> Result<Layout, Error> {
     let mut cols: Vec<Option<Col>> = vec![None; specs.len()];
-    for (idx, &(at, name)) in fields.iter().enumerate() {
+    for (idx, &Field { at, text: name, .. }) in fields.iter().enumerate() {
         for (i, s) in specs.iter().enumerate() {
             if let Some(scale) = s.matches(name) {
                 if let Some(prev) = &cols[i] {
@@ -518,28 +641,109 @@ fn header(
 /// produced by integer arithmetic, not the `fmt` machinery; the text is the same as
 /// `format!("{v:.decimals$}")` up to the rounding of exact ties).
 pub fn push_fixed(buf: &mut String, v: f64, decimals: u32) {
-    let decimals = decimals.min(9);
-    let scale = POW10[decimals as usize];
-    let scaled = (v * scale).round();
-    if scaled.is_nan() || scaled.abs() >= 9.0e15 {
-        use std::fmt::Write;
-        let _ = write!(buf, "{:.*}", decimals as usize, v);
-        return;
-    }
-    let n = scaled as i64;
-    if n < 0 {
-        buf.push('-');
-    }
-    let n = n.unsigned_abs();
-    let p = POW10_U[decimals as usize];
-    let mut b = itoa::Buffer::new();
-    buf.push_str(b.format(n / p));
-    if decimals > 0 {
-        // p + frac has exactly decimals + 1 digits: drop the leading 1.
-        buf.push('.');
-        buf.push_str(&b.format(p + n % p)[1..]);
+    let mut tmp = [0u8; FIXED_MAX];
+    match fixed(&mut tmp, v, decimals) {
+        // The digits are ASCII.
+        Some(len) => buf.push_str(std::str::from_utf8(&tmp[..len]).unwrap_or_default()),
+        None => fixed_fallback(buf, v, decimals),
     }
 }
+
+/// [`push_fixed`] into bytes (the fused writer's buffer). Always inlined, so that a
+/// constant `decimals` turns the divisions by powers of ten into multiplications.
+#[inline(always)]
+pub fn push_fixed_bytes(buf: &mut Vec<u8>, v: f64, decimals: u32) {
+    let mut tmp = [0u8; FIXED_MAX];
+    match fixed(&mut tmp, v, decimals) {
+        Some(len) => {
+            // A copy of constant size (no call) and a truncation.
+            let old = buf.len();
+            buf.extend_from_slice(&tmp);
+            buf.truncate(old + len);
+        }
+        None => {
+            let mut s = String::new();
+            fixed_fallback(&mut s, v, decimals);
+            buf.extend_from_slice(s.as_bytes());
+        }
+    }
+}
+
+/// Room for the sign, 16 integer digits, the point and 9 decimals.
+const FIXED_MAX: usize = 32;
+
+#[cold]
+fn fixed_fallback(buf: &mut String, v: f64, decimals: u32) {
+    use std::fmt::Write;
+    let _ = write!(buf, "{:.*}", decimals.min(9) as usize, v);
+}
+
+/// `v` rounded to `decimals` (at most 9) decimals, written at the start of `tmp`; its
+/// length, or `None` for a value too large for the integer path (or NaN).
+#[inline(always)]
+fn fixed(tmp: &mut [u8; FIXED_MAX], v: f64, decimals: u32) -> Option<usize> {
+    let d = decimals.min(9) as usize;
+    let x = v * POW10[d];
+    if !(x.abs() < 9.0e15) {
+        return None;
+    }
+    // Below 2⁵³ the fraction x − trunc(x) is exact, so this is `x.round()` (half away
+    // from zero) without the libm call.
+    let t = x as i64;
+    let f = x - t as f64;
+    let n = if f >= 0.5 {
+        t + 1
+    } else if f <= -0.5 {
+        t - 1
+    } else {
+        t
+    };
+    let u = n.unsigned_abs();
+    let (mut int, mut frac) = (u / POW10_U[d], u % POW10_U[d]);
+    let int_digits = POW10_U[1..].iter().take_while(|&&p| int >= p).count() + 1;
+    let len = usize::from(n < 0) + int_digits + usize::from(d > 0) + d;
+    // Digits from the right, two at a time.
+    let mut pos = len;
+    let put2 = |tmp: &mut [u8; FIXED_MAX], pos: &mut usize, r: u64| {
+        *pos -= 2;
+        let r = 2 * r as usize;
+        tmp[*pos..*pos + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+    };
+    if d > 0 {
+        for _ in 0..d / 2 {
+            put2(tmp, &mut pos, frac % 100);
+            frac /= 100;
+        }
+        if d % 2 == 1 {
+            pos -= 1;
+            tmp[pos] = b'0' + frac as u8;
+        }
+        pos -= 1;
+        tmp[pos] = b'.';
+    }
+    while int >= 100 {
+        put2(tmp, &mut pos, int % 100);
+        int /= 100;
+    }
+    if int >= 10 {
+        put2(tmp, &mut pos, int);
+    } else {
+        pos -= 1;
+        tmp[pos] = b'0' + int as u8;
+    }
+    if n < 0 {
+        tmp[0] = b'-';
+    }
+    Some(len)
+}
+
+/// "00", "01", …, "99".
+const DIGIT_PAIRS: &[u8; 200] = b"\
+0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
 
 const POW10: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
 const POW10_U: [u64; 10] = [
@@ -701,6 +905,38 @@ mod tests {
             let a = parse_f64(&text).unwrap();
             let b: f64 = text.parse().unwrap();
             proptest::prop_assert_eq!(a.to_bits(), b.to_bits(), "{}", text);
+        }
+
+        #[test]
+        fn split_reads_fields_as_std(
+            fields in proptest::collection::vec(
+                proptest::string::string_regex("[-+]?[0-9]{0,22}(\\.[0-9]{0,22})?|[ x\"0-9.e-]{0,6}").unwrap(),
+                1..6,
+            ),
+        ) {
+            // Every field of a row, read through the split's one-pass path or its
+            // fallback, has the value (and the integer) the standard parsers give.
+            let line = fields.join(",");
+            let mut out = Vec::new();
+            split(&line, &mut out);
+            proptest::prop_assert_eq!(out.len(), fields.len());
+            for (f, raw) in out.iter().zip(&fields) {
+                let t = raw.trim();
+                let t = if t.len() >= 2 && t.starts_with('"') && t.ends_with('"') {
+                    &t[1..t.len() - 1]
+                } else {
+                    t
+                };
+                let want = t.parse::<f64>().ok();
+                if !f.fast.is_nan() {
+                    proptest::prop_assert_eq!(Some(f.fast.to_bits()), want.map(f64::to_bits), "{}", raw);
+                    if f.int {
+                        proptest::prop_assert_eq!(Some(f.fast as i64), raw.parse::<i64>().ok(), "{}", raw);
+                    }
+                } else if let Some(w) = want {
+                    proptest::prop_assert_eq!(parse_f64(f.text).map(f64::to_bits).ok(), Some(w.to_bits()), "{}", raw);
+                }
+            }
         }
 
         #[test]

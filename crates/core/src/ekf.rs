@@ -170,6 +170,52 @@ fn jacobian_with(s: &State, ti: &TurnIntegrals, t: f64, model: MotionModel) -> M
     f
 }
 
+/// `F P Fᵀ` for the Jacobian of [`jacobian_with`], which is the identity but for rows x
+/// and y (columns v, ψ, ω, a), `F[v,a]` and `F[ψ,ω]`: the rows and then the columns that
+/// F changes are combined, term by term in the order of the dense product, so the result
+/// is bit for bit `f * p * f.transpose()` at a sixth of the multiplications.
+fn propagate(p: &Mat6, f: &Mat6) -> Mat6 {
+    let g = |i: usize, j: usize| f[(i, j)];
+    let (xv, xp, xw, xa) = (g(IX, IV), g(IX, IPSI), g(IX, IOMEGA), g(IX, IA));
+    let (yv, yp, yw, ya) = (g(IY, IV), g(IY, IPSI), g(IY, IOMEGA), g(IY, IA));
+    let (va, pw) = (g(IV, IA), g(IPSI, IOMEGA));
+    // Column-major: m[j][i] is element (i, j).
+    let mut m = p.data.0;
+    for col in &mut m {
+        let c = *col;
+        col[IX] = c[IX] + xv * c[IV] + xp * c[IPSI] + xw * c[IOMEGA] + xa * c[IA];
+        col[IY] = c[IY] + yv * c[IV] + yp * c[IPSI] + yw * c[IOMEGA] + ya * c[IA];
+        col[IV] = c[IV] + va * c[IA];
+        col[IPSI] = c[IPSI] + pw * c[IOMEGA];
+    }
+    let c = m;
+    for i in 0..6 {
+        m[IX][i] = c[IX][i] + c[IV][i] * xv + c[IPSI][i] * xp + c[IOMEGA][i] * xw + c[IA][i] * xa;
+        m[IY][i] = c[IY][i] + c[IV][i] * yv + c[IPSI][i] * yp + c[IOMEGA][i] * yw + c[IA][i] * ya;
+        m[IV][i] = c[IV][i] + c[IA][i] * va;
+        m[IPSI][i] = c[IPSI][i] + c[IOMEGA][i] * pw;
+    }
+    Mat6::from_data(nalgebra::ArrayStorage(m))
+}
+
+/// The 6×6 product `a b`, each element summed in the order of k as nalgebra's product
+/// does (so the bits are the same), with the loops fixed at compile time.
+fn mul(a: &Mat6, b: &Mat6) -> Mat6 {
+    let (a, b) = (&a.data.0, &b.data.0);
+    let mut c = [[0.0; 6]; 6];
+    for (cj, bj) in c.iter_mut().zip(b) {
+        for i in 0..6 {
+            cj[i] = a[0][i] * bj[0];
+        }
+        for k in 1..6 {
+            for i in 0..6 {
+                cj[i] += a[k][i] * bj[k];
+            }
+        }
+    }
+    Mat6::from_data(nalgebra::ArrayStorage(c))
+}
+
 /// Which of the six measurement components are present (SPEC §4 "mask").
 pub type Mask = [bool; 6];
 
@@ -286,7 +332,7 @@ impl Ctra {
         self.s = motion_with(&self.s, &ti, t, self.model);
         let scale = t / self.noise.t0_s;
         let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
-        self.p = f * self.p * f.transpose() + q;
+        self.p = propagate(&self.p, &f) + q;
         self.t_s = t_s;
         // ψ moved: the cache no longer matches, and the update that follows refreshes it.
     }
@@ -330,7 +376,7 @@ impl Ctra {
         for j in 0..6 {
             kr.column_mut(j).scale_mut(r_diag[j]);
         }
-        let p_new = ikh * self.p * ikh.transpose() + kr * k.transpose();
+        let p_new = mul(&mul(&ikh, &self.p), &ikh.transpose()) + mul(&kr, &k.transpose());
         let p_new = (p_new + p_new.transpose()) * 0.5;
         if !s_new.iter().all(|v| v.is_finite()) || !p_new.iter().all(|v| v.is_finite()) {
             return Err(NotPositiveDefinite);

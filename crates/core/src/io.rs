@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::csv::{push_fixed, read, Kind, Spec};
+use crate::csv::{push_fixed, push_fixed_bytes, read, Kind, Spec};
 use crate::error::{quote, Error};
 use crate::types::{p2, Estimate, Event, Source, StopRecord, StopSource, UwbSample, VoSample, P2};
 
@@ -374,28 +374,32 @@ fn opt_fixed(buf: &mut String, v: Option<f64>, d: u32) {
 
 /// Writes the fused output (SPEC §3): `t_s,x_mm,y_mm,source,mutual_err_mm`.
 pub fn write_fused(rows: &[Estimate]) -> String {
-    let mut s = String::with_capacity(40 * rows.len() + 64);
-    s.push_str(FUSED_HEADER);
+    let mut s = Vec::with_capacity(40 * rows.len() + 64);
+    s.extend_from_slice(FUSED_HEADER.as_bytes());
     push_fused(&mut s, rows);
-    s
+    // Only ASCII was written.
+    String::from_utf8(s).unwrap_or_default()
 }
 
 /// The header line of the fused output.
 pub const FUSED_HEADER: &str = "t_s,x_mm,y_mm,source,mutual_err_mm\n";
 
 /// Appends fused output rows (no header) to `s`: [`write_fused`] a chunk at a time.
-pub fn push_fused(s: &mut String, rows: &[Estimate]) {
+pub fn push_fused(s: &mut Vec<u8>, rows: &[Estimate]) {
+    s.reserve(48 * rows.len());
     for e in rows {
-        push_fixed(s, e.t_s, 6);
-        s.push(',');
-        push_fixed(s, e.p_world_mm.x, 3);
-        s.push(',');
-        push_fixed(s, e.p_world_mm.y, 3);
-        s.push(',');
-        s.push_str(e.source.name());
-        s.push(',');
-        opt_fixed(s, e.mutual_err_mm, 3);
-        s.push('\n');
+        push_fixed_bytes(s, e.t_s, 6);
+        s.push(b',');
+        push_fixed_bytes(s, e.p_world_mm.x, 3);
+        s.push(b',');
+        push_fixed_bytes(s, e.p_world_mm.y, 3);
+        s.push(b',');
+        s.extend_from_slice(e.source.name().as_bytes());
+        s.push(b',');
+        if let Some(m) = e.mutual_err_mm {
+            push_fixed_bytes(s, m, 3);
+        }
+        s.push(b'\n');
     }
 }
 
