@@ -684,7 +684,7 @@ fn fixed_fallback(buf: &mut String, v: f64, decimals: u32) {
 fn fixed(tmp: &mut [u8; FIXED_MAX], v: f64, decimals: u32) -> Option<usize> {
     let d = decimals.min(9) as usize;
     let x = v * POW10[d];
-    if !(x.abs() < 9.0e15) {
+    if x.is_nan() || x.abs() >= 9.0e15 {
         return None;
     }
     // Below 2⁵³ the fraction x − trunc(x) is exact, so this is `x.round()` (half away
