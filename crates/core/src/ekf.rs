@@ -9,7 +9,9 @@
 //! `S_n = ∫₀ᵀ τⁿ sin(ψ+ωτ) dτ` (SPEC §4). For `|ωT| ≤ 1e-3` a series replaces the closed
 //! forms, so the state is never nudged away from ω = 0.
 
-use nalgebra::{Cholesky, SMatrix, SVector};
+#[cfg(test)]
+use nalgebra::Cholesky;
+use nalgebra::{SMatrix, SVector};
 
 use crate::config::{EkfConfig, MotionModel};
 
@@ -200,6 +202,7 @@ fn propagate(p: &Mat6, f: &Mat6) -> Mat6 {
 
 /// The 6×6 product `a b`, each element summed in the order of k as nalgebra's product
 /// does (so the bits are the same), with the loops fixed at compile time.
+#[cfg(test)]
 fn mul(a: &Mat6, b: &Mat6) -> Mat6 {
     let (a, b) = (&a.data.0, &b.data.0);
     let mut c = [[0.0; 6]; 6];
@@ -339,7 +342,138 @@ impl Ctra {
 
     /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
     /// Joseph-form covariance, symmetrised. On failure the filter is unchanged.
+    ///
+    /// H selects rows of I, so every product with H is a selection: S = P[m,m] + R[m] is
+    /// factored by Cholesky, Kᵀ = S⁻¹ H P by two triangular solves, and the Joseph form
+    /// (I − KH) P (I − KH)ᵀ + K R Kᵀ is expanded as A + B Kᵀ with A = P − K H P and
+    /// B = K R − A Hᵀ: two 6×6 products instead of three, and no generic matrix code.
     pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
+        // Fixed 6×6 loops (unrolled by the compiler) with the unmeasured components
+        // padded: their rows of S are those of the identity and their rows of P[m,:] and
+        // columns of K are zero, which leaves the measured block exactly as it is.
+        let on: [f64; 6] = std::array::from_fn(|i| if mask[i] { 1.0 } else { 0.0 });
+        // Column-major: p[j][i] is element (i, j); P is symmetric.
+        let p = &self.p.data.0;
+        let mut resid = [0.0; 6];
+        let mut r = [0.0; 6];
+        for i in 0..6 {
+            if mask[i] {
+                resid[i] = u[i] - self.s[i];
+                r[i] = self.noise.r[i];
+            }
+        }
+        if mask[IPSI] {
+            resid[IPSI] = wrap_angle(resid[IPSI]);
+        }
+        let s_at = |i: usize, j: usize| {
+            if i == j {
+                if mask[i] {
+                    p[i][i] + r[i]
+                } else {
+                    1.0
+                }
+            } else {
+                p[j][i] * on[i] * on[j]
+            }
+        };
+        // Cholesky S = L Lᵀ (lower, row-major l[i][j]).
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = s_at(j, j);
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return Err(NotPositiveDefinite);
+            }
+            let djj = d.sqrt();
+            l[j][j] = djj;
+            for i in j + 1..6 {
+                let mut v = s_at(i, j);
+                for k in 0..j {
+                    v -= l[i][k] * l[j][k];
+                }
+                l[i][j] = v / djj;
+            }
+        }
+        // kt[k] = row k of Kᵀ = column k of K: solve L Lᵀ Kᵀ = H P (zero rows where
+        // unmeasured, so those columns of K are zero).
+        let mut kt = [[0.0; 6]; 6];
+        for c in 0..6 {
+            let mut y = [0.0; 6];
+            for i in 0..6 {
+                let mut v = p[c][i] * on[i];
+                for k in 0..i {
+                    v -= l[i][k] * y[k];
+                }
+                y[i] = v / l[i][i];
+            }
+            for i in (0..6).rev() {
+                let mut v = y[i];
+                for k in i + 1..6 {
+                    v -= l[k][i] * kt[k][c];
+                }
+                kt[i][c] = v / l[i][i];
+            }
+        }
+        let mut s_new = self.s;
+        for (ktk, rk) in kt.iter().zip(resid) {
+            for (s, k) in s_new.iter_mut().zip(ktk) {
+                *s += k * rk;
+            }
+        }
+        // A = P − K H P, column-major like P.
+        let mut a = *p;
+        for (j, col) in a.iter_mut().enumerate() {
+            for (k, ktk) in kt.iter().enumerate() {
+                let hp = p[j][k] * on[k];
+                for (v, kik) in col.iter_mut().zip(ktk) {
+                    *v -= kik * hp;
+                }
+            }
+        }
+        // B = K R − A Hᵀ (by component k: b[k][i]); where k is unmeasured its column of K
+        // is zero and so is its term of B Kᵀ.
+        let mut b = [[0.0; 6]; 6];
+        for k in 0..6 {
+            for i in 0..6 {
+                b[k][i] = kt[k][i] * r[k] - a[k][i];
+            }
+        }
+        // P' = A + B Kᵀ, then symmetrised.
+        let mut pn = a;
+        for (j, col) in pn.iter_mut().enumerate() {
+            for (bk, ktk) in b.iter().zip(&kt) {
+                let kjk = ktk[j];
+                for (v, bki) in col.iter_mut().zip(bk) {
+                    *v += bki * kjk;
+                }
+            }
+        }
+        let mut sym = [[0.0; 6]; 6];
+        for j in 0..6 {
+            for i in 0..6 {
+                sym[j][i] = (pn[j][i] + pn[i][j]) * 0.5;
+            }
+        }
+        let finite =
+            s_new.iter().all(|v| v.is_finite()) && sym.iter().flatten().all(|v| v.is_finite());
+        if !finite {
+            return Err(NotPositiveDefinite);
+        }
+        self.s = s_new;
+        self.s[IPSI] = wrap_angle(self.s[IPSI]);
+        self.p = Mat6::from_data(nalgebra::ArrayStorage(sym));
+        self.cache_trig();
+        Ok(())
+    }
+
+    /// The update as three dense 6×6 products (the reference [`Ctra::update`] is tested
+    /// against).
+    #[cfg(test)]
+    /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
+    /// Joseph-form covariance, symmetrised. On failure the filter is unchanged.
+    pub fn update_dense(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
         // H = rows of I selected by the mask. Working with full 6×6 matrices keeps every
         // type static: unselected rows of H are zero and their block of S is the identity,
         // which leaves the selected block's inverse untouched. Products with H only select
@@ -490,6 +624,43 @@ mod tests {
                 let eig = p.symmetric_eigenvalues();
                 prop_assert!(eig.min() >= -1e-9 * (1.0 + p.abs().max()), "eigenvalues {eig}");
                 prop_assert!(f.s.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn structured_algebra_matches_dense_products(seed in any::<u64>()) {
+            // The sparse F P Fᵀ is bit for bit the dense product; the masked update
+            // agrees with the dense Cholesky and three 6×6 products to rounding.
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut f = Ctra::new(State::new(100.0, -50.0, 300.0, 0.4, 0.05, 20.0), 0.0, MotionModel::Ctra, noise());
+            let mut g = f.clone();
+            let mut t = 0.0;
+            for _ in 0..200 {
+                t += rng.gen_range(0.001..0.2);
+                let ti = f.integrals(t - f.t_s);
+                let jac = jacobian_with(&f.s, &ti, t - f.t_s, f.model);
+                let dense = jac * f.p * jac.transpose();
+                let sparse = propagate(&f.p, &jac);
+                prop_assert!(dense.iter().zip(sparse.iter()).all(|(a, b)| a == b));
+                prop_assert!(mul(&jac, &f.p) == jac * f.p);
+                f.predict(t);
+                g.predict(t);
+                let u = State::new(rng.gen_range(-3000.0..3000.0), rng.gen_range(-3000.0..3000.0),
+                    rng.gen_range(0.0..800.0), rng.gen_range(-3.2..3.2),
+                    rng.gen_range(-1.0..1.0), rng.gen_range(-2000.0..2000.0));
+                let mut mask = [false; 6];
+                for m in mask.iter_mut() { *m = rng.gen_bool(0.7); }
+                mask[IX] = true; mask[IY] = true;
+                prop_assert!(f.update(&u, &mask).is_ok());
+                prop_assert!(g.update_dense(&u, &mask).is_ok());
+                let scale = 1.0 + g.p.abs().max();
+                prop_assert!((f.p - g.p).abs().max() <= 1e-9 * scale, "{} vs {}", f.p, g.p);
+                prop_assert!((f.s - g.s).abs().max() <= 1e-9 * (1.0 + g.s.abs().max()));
+                // Keep the two on the same trajectory.
+                g = f.clone();
             }
         }
     }

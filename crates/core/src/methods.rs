@@ -397,7 +397,12 @@ impl SelfCorrective {
             vo.iter()
                 .filter(|v| v.hovering || !hover_only)
                 .filter_map(|v| v.y_o)
-                .min_by(|a, b| (a - target).norm().total_cmp(&(b - target).norm()))
+                // Squared distances order the samples as the distances do.
+                .min_by(|a, b| {
+                    (a - target)
+                        .norm_squared()
+                        .total_cmp(&(b - target).norm_squared())
+                })
         };
         let mut delta = None;
         let (est, source) = if !self.diverged {
