@@ -9,6 +9,7 @@
 //! direction of its first motion before it is used.
 
 use crate::types::{p2, P2};
+use std::cell::Cell;
 
 fn rot(theta: f64, v: P2) -> P2 {
     let (s, c) = theta.sin_cos();
@@ -39,6 +40,9 @@ pub struct Session {
     pub pending: Pending,
     /// VO point from which the motion for θ is measured.
     motion_ref: Option<P2>,
+    /// `(θ, sin θ, cos θ)` of the last rotation: every VO sample is mapped (twice), and θ
+    /// changes once a session. Used only while θ still equals the cached angle.
+    trig: Cell<[f64; 3]>,
 }
 
 impl Session {
@@ -50,7 +54,15 @@ impl Session {
     /// `world_from_vo(x_o)`, when aligned.
     pub fn map(&self, x_o: P2) -> Option<P2> {
         let (pa, qa) = self.anchor?;
-        Some(pa + rot(self.theta?, x_o - qa))
+        let theta = self.theta?;
+        let [t, mut s, mut c] = self.trig.get();
+        if t.to_bits() != theta.to_bits() {
+            (s, c) = theta.sin_cos();
+            self.trig.set([theta, s, c]);
+        }
+        let v = x_o - qa;
+        // As `rot`, with the cached sine and cosine.
+        Some(pa + p2(c * v.x - s * v.y, s * v.x + c * v.y))
     }
 
     /// The translation `t_b` of `y = R(θ) x + t_b`, when aligned.
@@ -97,6 +109,7 @@ impl Frames {
                     Pending::None
                 },
                 motion_ref: None,
+                trig: Cell::new([f64::NAN; 3]),
             },
             started: false,
             w_sum: P2::zeros(),
@@ -161,6 +174,7 @@ impl Frames {
                 anchor,
                 pending,
                 motion_ref: Some(x_o),
+                trig: Cell::new([f64::NAN; 3]),
             };
         }
         let s = &mut self.current;
