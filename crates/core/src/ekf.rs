@@ -347,6 +347,9 @@ impl Ctra {
     /// factored by Cholesky, Kᵀ = S⁻¹ H P by two triangular solves, and the Joseph form
     /// (I − KH) P (I − KH)ᵀ + K R Kᵀ is expanded as A + B Kᵀ with A = P − K H P and
     /// B = K R − A Hᵀ: two 6×6 products instead of three, and no generic matrix code.
+    // The factorisation and the solves index two arrays by the same counters: written as
+    // the textbook loops.
+    #[allow(clippy::needless_range_loop)]
     pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
         // Fixed 6×6 loops (unrolled by the compiler) with the unmeasured components
         // padded: their rows of S are those of the identity and their rows of P[m,:] and
@@ -383,7 +386,7 @@ impl Ctra {
             for k in 0..j {
                 d -= l[j][k] * l[j][k];
             }
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 return Err(NotPositiveDefinite);
             }
             let djj = d.sqrt();
