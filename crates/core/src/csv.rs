@@ -347,7 +347,6 @@ fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
         if neg || b.get(i) == Some(&b'+') {
             i += 1;
         }
-        let d0 = i;
         let (mut mant, run) = digit_run(b, i);
         i += run;
         let int_digits = run;
@@ -364,7 +363,6 @@ fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
                 u64::MAX
             };
         }
-        debug_assert_eq!(int_digits, i - d0 - frac - usize::from(dot));
         let digits = int_digits + frac;
         // The scan stops at the first byte that is not part of a number, so a comma ends
         // the field at i or lies beyond it.
