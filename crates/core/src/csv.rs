@@ -309,75 +309,60 @@ fn digit_run(b: &[u8], mut i: usize) -> (u64, usize) {
     (value, i - start)
 }
 
-const POW10_U64: [u64; 20] = [
-    1,
-    10,
-    100,
-    1_000,
-    10_000,
-    100_000,
-    1_000_000,
-    10_000_000,
-    100_000_000,
-    1_000_000_000,
-    10_000_000_000,
-    100_000_000_000,
-    1_000_000_000_000,
-    10_000_000_000_000,
-    100_000_000_000_000,
-    1_000_000_000_000_000,
-    10_000_000_000_000_000,
-    100_000_000_000_000_000,
-    1_000_000_000_000_000_000,
-    10_000_000_000_000_000_000,
-];
+/// A plain decimal (`[-+]digits[.digits]`) at `b[start..]`: where the scan stopped (the
+/// first byte that cannot continue a number), and the value with whether it was written
+/// without a point, when it has 1 to 15 digits (leading zeros included). The digits then
+/// accumulate exactly in an integer below 10¹⁵ < 2⁵³ and one division by an exact power
+/// of ten rounds once, so the value is the correctly rounded one, bit for bit what
+/// `str::parse` gives (Clinger's fast path). Inlined into the split, where it runs on
+/// every field.
+#[inline(always)]
+fn plain_decimal(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
+    let mut i = start;
+    let neg = b.get(i) == Some(&b'-');
+    if neg || b.get(i) == Some(&b'+') {
+        i += 1;
+    }
+    let (mut mant, int_digits) = digit_run(b, i);
+    i += int_digits;
+    let dot = b.get(i) == Some(&b'.');
+    let mut frac = 0;
+    if dot {
+        i += 1;
+        let (f, run) = digit_run(b, i);
+        i += run;
+        frac = run;
+        // Past 19 digits the mantissa is garbage, and unused (more than 15 digits).
+        mant = mant.wrapping_mul(POW10_U[run.min(19)]).wrapping_add(f);
+    }
+    let digits = int_digits + frac;
+    if digits == 0 || digits > 15 {
+        return (i, None);
+    }
+    let v = mant as f64 / POW10_EXACT[frac];
+    (i, Some((if neg { -v } else { v }, !dot)))
+}
 
-/// Splits `line` at its commas into `out`. A field that is a plain decimal
-/// (`[-+]digits[.digits]`, at most 15 digits) is parsed in the same pass (the fast path of
-/// [`parse_f64`]), so a replay reads each byte once; anything else is trimmed and unquoted
-/// and parsed when asked for.
+/// Splits `line` at its commas into `out`. A field that is a plain decimal is parsed in
+/// the same pass ([`plain_decimal`]), so a replay reads each byte once; anything else is
+/// trimmed and unquoted and parsed when asked for.
 fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
     out.clear();
     let b = line.as_bytes();
     let n = b.len();
     let mut start = 0;
     loop {
-        let mut i = start;
-        let neg = b.get(i) == Some(&b'-');
-        if neg || b.get(i) == Some(&b'+') {
-            i += 1;
-        }
-        let (mut mant, run) = digit_run(b, i);
-        i += run;
-        let int_digits = run;
-        let dot = i < n && b[i] == b'.';
-        let mut frac = 0;
-        if dot {
-            i += 1;
-            let (f, run) = digit_run(b, i);
-            i += run;
-            frac = run;
-            mant = if run < 20 {
-                mant.wrapping_mul(POW10_U64[run]).wrapping_add(f)
-            } else {
-                u64::MAX
-            };
-        }
-        let digits = int_digits + frac;
-        // The scan stops at the first byte that is not part of a number, so a comma ends
-        // the field at i or lies beyond it.
-        if (i == n || b[i] == b',') && digits > 0 && digits <= 15 {
-            // At most 15 digits keep the mantissa below 10¹⁵ < 2⁵³: one division by an
-            // exact power of ten rounds once (Clinger's fast path).
-            let v = mant as f64 / POW10_EXACT[frac];
-            out.push(Field {
+        let (mut i, num) = plain_decimal(b, start);
+        // The scan stops at the first byte that cannot continue a number, so a comma
+        // ends the field at i or lies beyond it.
+        match num {
+            Some((fast, int)) if i == n || b[i] == b',' => out.push(Field {
                 at: start,
                 text: &line[start..i],
-                fast: if neg { -v } else { v },
-                int: !dot,
-            });
-        } else {
-            i = split_other(line, start, i, out);
+                fast,
+                int,
+            }),
+            _ => i = split_other(line, start, i, out),
         }
         if i == n {
             break;
@@ -681,7 +666,7 @@ fn fixed_fallback(buf: &mut String, v: f64, decimals: u32) {
 #[inline(always)]
 fn fixed(tmp: &mut [u8; FIXED_MAX], v: f64, decimals: u32) -> Option<usize> {
     let d = decimals.min(9) as usize;
-    let x = v * POW10[d];
+    let x = v * POW10_EXACT[d];
     if x.is_nan() || x.abs() >= 9.0e15 {
         return None;
     }
@@ -743,8 +728,8 @@ const DIGIT_PAIRS: &[u8; 200] = b"\
 6061626364656667686970717273747576777879\
 8081828384858687888990919293949596979899";
 
-const POW10: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
-const POW10_U: [u64; 10] = [
+/// Powers of ten as integers, up to the largest below 2⁶⁴.
+const POW10_U: [u64; 20] = [
     1,
     10,
     100,
@@ -755,6 +740,16 @@ const POW10_U: [u64; 10] = [
     10_000_000,
     100_000_000,
     1_000_000_000,
+    10_000_000_000,
+    100_000_000_000,
+    1_000_000_000_000,
+    10_000_000_000_000,
+    100_000_000_000_000,
+    1_000_000_000_000_000,
+    10_000_000_000_000_000,
+    100_000_000_000_000_000,
+    1_000_000_000_000_000_000,
+    10_000_000_000_000_000_000,
 ];
 /// Exact powers of ten for the fast decimal path (10²² is the largest exact in f64).
 const POW10_EXACT: [f64; 23] = [
@@ -762,41 +757,13 @@ const POW10_EXACT: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// Parses a number as `str::parse::<f64>` does, with a fast path for plain decimals
-/// (`[-+]digits[.digits]`, at most 15 significant digits): the digits accumulate exactly
-/// in an integer below 2⁵³ and one division by an exact power of ten rounds once, so the
-/// result is the correctly rounded value, bit for bit what the standard parser gives
-/// (Clinger's fast path). Anything else goes to the standard parser.
+/// Parses a number as `str::parse::<f64>` does, bit for bit, through [`plain_decimal`]
+/// when the text is a plain decimal and through the standard parser otherwise.
 pub fn parse_f64(text: &str) -> Result<f64, std::num::ParseFloatError> {
-    let b = text.as_bytes();
-    let (neg, digits) = match b.first() {
-        Some(b'-') => (true, &b[1..]),
-        Some(b'+') => (false, &b[1..]),
-        _ => (false, b),
-    };
-    let mut mant: u64 = 0;
-    let mut i = 0;
-    while let Some(&c) = digits.get(i).filter(|c| c.is_ascii_digit()) {
-        mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
-        i += 1;
+    match plain_decimal(text.as_bytes(), 0) {
+        (end, Some((v, _))) if end == text.len() => Ok(v),
+        _ => text.parse(),
     }
-    let int_digits = i;
-    let mut frac_digits = 0;
-    if digits.get(i) == Some(&b'.') {
-        i += 1;
-        let start = i;
-        while let Some(&c) = digits.get(i).filter(|c| c.is_ascii_digit()) {
-            mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
-            i += 1;
-        }
-        frac_digits = i - start;
-    }
-    // At most 15 digits (leading zeros included) keep the mantissa below 10¹⁵ < 2⁵³.
-    if i != digits.len() || int_digits + frac_digits == 0 || int_digits + frac_digits > 15 {
-        return text.parse();
-    }
-    let v = mant as f64 / POW10_EXACT[frac_digits];
-    Ok(if neg { -v } else { v })
 }
 
 #[cfg(test)]
