@@ -9,8 +9,6 @@
 //! `S_n = ∫₀ᵀ τⁿ sin(ψ+ωτ) dτ` (SPEC §4). For `|ωT| ≤ 1e-3` a series replaces the closed
 //! forms, so the state is never nudged away from ω = 0.
 
-#[cfg(test)]
-use nalgebra::Cholesky;
 use nalgebra::{SMatrix, SVector};
 
 use crate::config::{EkfConfig, MotionModel};
@@ -198,25 +196,6 @@ fn propagate(p: &Mat6, f: &Mat6) -> Mat6 {
         m[IPSI][i] = c[IPSI][i] + c[IOMEGA][i] * pw;
     }
     Mat6::from_data(nalgebra::ArrayStorage(m))
-}
-
-/// The 6×6 product `a b`, each element summed in the order of k as nalgebra's product
-/// does (so the bits are the same), with the loops fixed at compile time.
-#[cfg(test)]
-fn mul(a: &Mat6, b: &Mat6) -> Mat6 {
-    let (a, b) = (&a.data.0, &b.data.0);
-    let mut c = [[0.0; 6]; 6];
-    for (cj, bj) in c.iter_mut().zip(b) {
-        for i in 0..6 {
-            cj[i] = a[0][i] * bj[0];
-        }
-        for k in 1..6 {
-            for i in 0..6 {
-                cj[i] += a[k][i] * bj[k];
-            }
-        }
-    }
-    Mat6::from_data(nalgebra::ArrayStorage(c))
 }
 
 /// Which of the six measurement components are present (SPEC §4 "mask").
@@ -471,60 +450,6 @@ impl Ctra {
         Ok(())
     }
 
-    /// The update as three dense 6×6 products (the reference [`Ctra::update`] is tested
-    /// against).
-    #[cfg(test)]
-    /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
-    /// Joseph-form covariance, symmetrised. On failure the filter is unchanged.
-    pub fn update_dense(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
-        // H = rows of I selected by the mask. Working with full 6×6 matrices keeps every
-        // type static: unselected rows of H are zero and their block of S is the identity,
-        // which leaves the selected block's inverse untouched. Products with H only select
-        // or zero rows and columns, so they are written as such (the results are exactly
-        // those of the matrix products).
-        let mut r_diag = State::zeros();
-        let mut resid = State::zeros();
-        let mut s_mat = Mat6::identity();
-        let mut hp = Mat6::zeros();
-        for i in 0..6 {
-            if mask[i] {
-                r_diag[i] = self.noise.r[i];
-                resid[i] = u[i] - self.s[i];
-                hp.set_row(i, &self.p.row(i));
-            }
-        }
-        for i in (0..6).filter(|&i| mask[i]) {
-            for j in (0..6).filter(|&j| mask[j]) {
-                s_mat[(i, j)] = self.p[(i, j)];
-            }
-            s_mat[(i, i)] += r_diag[i];
-        }
-        if mask[IPSI] {
-            resid[IPSI] = wrap_angle(resid[IPSI]);
-        }
-        let chol = Cholesky::new(s_mat).ok_or(NotPositiveDefinite)?;
-        // K = P Hᵀ S⁻¹  ⇔  S Kᵀ = H P (S symmetric). The columns of K for unmeasured
-        // components are zero, so K H = K.
-        let k = chol.solve(&hp).transpose();
-        let s_new = self.s + k * resid;
-        let ikh = Mat6::identity() - k;
-        // K R Kᵀ with R diagonal: scale K's columns.
-        let mut kr = k;
-        for j in 0..6 {
-            kr.column_mut(j).scale_mut(r_diag[j]);
-        }
-        let p_new = mul(&mul(&ikh, &self.p), &ikh.transpose()) + mul(&kr, &k.transpose());
-        let p_new = (p_new + p_new.transpose()) * 0.5;
-        if !s_new.iter().all(|v| v.is_finite()) || !p_new.iter().all(|v| v.is_finite()) {
-            return Err(NotPositiveDefinite);
-        }
-        self.s = s_new;
-        self.s[IPSI] = wrap_angle(self.s[IPSI]);
-        self.p = p_new;
-        self.cache_trig();
-        Ok(())
-    }
-
     /// The position (mm) predicted to `t_s`, with the horizon clamped to `[0, 0.2]` s
     /// (SPEC §4: comparisons at VO timestamps).
     pub fn position_at(&self, t_s: f64) -> [f64; 2] {
@@ -615,12 +540,7 @@ mod tests {
             for _ in 0..2000 {
                 t += rng.gen_range(0.0..0.1);
                 f.predict(t);
-                let u = State::new(rng.gen_range(-3000.0..3000.0), rng.gen_range(-3000.0..3000.0),
-                    rng.gen_range(0.0..800.0), rng.gen_range(-3.2..3.2),
-                    rng.gen_range(-1.0..1.0), rng.gen_range(-2000.0..2000.0));
-                let mut mask = [false; 6];
-                for m in mask.iter_mut() { *m = rng.gen_bool(0.7); }
-                mask[IX] = true; mask[IY] = true;
+                let (u, mask) = random_measurement(&mut rng);
                 prop_assert!(f.update(&u, &mask).is_ok());
                 let p = f.p;
                 prop_assert!((p - p.transpose()).abs().max() <= 1e-9 * (1.0 + p.abs().max()));
@@ -629,17 +549,14 @@ mod tests {
                 prop_assert!(f.s.iter().all(|v| v.is_finite()));
             }
         }
-    }
 
-    proptest! {
         #[test]
         fn structured_algebra_matches_dense_products(seed in any::<u64>()) {
             // The sparse F P Fᵀ is bit for bit the dense product; the masked update
-            // agrees with the dense Cholesky and three 6×6 products to rounding.
+            // agrees with nalgebra's Cholesky and three 6×6 products to rounding.
             use rand::{Rng, SeedableRng};
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let mut f = Ctra::new(State::new(100.0, -50.0, 300.0, 0.4, 0.05, 20.0), 0.0, MotionModel::Ctra, noise());
-            let mut g = f.clone();
             let mut t = 0.0;
             for _ in 0..200 {
                 t += rng.gen_range(0.001..0.2);
@@ -648,24 +565,83 @@ mod tests {
                 let dense = jac * f.p * jac.transpose();
                 let sparse = propagate(&f.p, &jac);
                 prop_assert!(dense.iter().zip(sparse.iter()).all(|(a, b)| a == b));
-                prop_assert!(mul(&jac, &f.p) == jac * f.p);
                 f.predict(t);
-                g.predict(t);
-                let u = State::new(rng.gen_range(-3000.0..3000.0), rng.gen_range(-3000.0..3000.0),
-                    rng.gen_range(0.0..800.0), rng.gen_range(-3.2..3.2),
-                    rng.gen_range(-1.0..1.0), rng.gen_range(-2000.0..2000.0));
-                let mut mask = [false; 6];
-                for m in mask.iter_mut() { *m = rng.gen_bool(0.7); }
-                mask[IX] = true; mask[IY] = true;
+                let (u, mask) = random_measurement(&mut rng);
+                let mut g = f.clone();
                 prop_assert!(f.update(&u, &mask).is_ok());
-                prop_assert!(g.update_dense(&u, &mask).is_ok());
+                prop_assert!(update_dense(&mut g, &u, &mask).is_ok());
                 let scale = 1.0 + g.p.abs().max();
                 prop_assert!((f.p - g.p).abs().max() <= 1e-9 * scale, "{} vs {}", f.p, g.p);
                 prop_assert!((f.s - g.s).abs().max() <= 1e-9 * (1.0 + g.s.abs().max()));
-                // Keep the two on the same trajectory.
-                g = f.clone();
             }
         }
+    }
+
+    /// The update as it was written before [`Ctra::update`]: nalgebra's Cholesky and the
+    /// Joseph form as three dense 6×6 products; the reference the update is tested against.
+    fn update_dense(f: &mut Ctra, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
+        // H = rows of I selected by the mask. Working with full 6×6 matrices keeps every
+        // type static: unselected rows of H are zero and their block of S is the identity,
+        // which leaves the selected block's inverse untouched. Products with H only select
+        // or zero rows and columns, so they are written as such (the results are exactly
+        // those of the matrix products).
+        let mut r_diag = State::zeros();
+        let mut resid = State::zeros();
+        let mut s_mat = Mat6::identity();
+        let mut hp = Mat6::zeros();
+        for i in 0..6 {
+            if mask[i] {
+                r_diag[i] = f.noise.r[i];
+                resid[i] = u[i] - f.s[i];
+                hp.set_row(i, &f.p.row(i));
+            }
+        }
+        for i in (0..6).filter(|&i| mask[i]) {
+            for j in (0..6).filter(|&j| mask[j]) {
+                s_mat[(i, j)] = f.p[(i, j)];
+            }
+            s_mat[(i, i)] += r_diag[i];
+        }
+        if mask[IPSI] {
+            resid[IPSI] = wrap_angle(resid[IPSI]);
+        }
+        let chol = nalgebra::Cholesky::new(s_mat).ok_or(NotPositiveDefinite)?;
+        // K = P Hᵀ S⁻¹  ⇔  S Kᵀ = H P (S symmetric). The columns of K for unmeasured
+        // components are zero, so K H = K.
+        let k = chol.solve(&hp).transpose();
+        let s_new = f.s + k * resid;
+        let ikh = Mat6::identity() - k;
+        // K R Kᵀ with R diagonal: scale K's columns.
+        let mut kr = k;
+        for j in 0..6 {
+            kr.column_mut(j).scale_mut(r_diag[j]);
+        }
+        let p_new = ikh * f.p * ikh.transpose() + kr * k.transpose();
+        let p_new = (p_new + p_new.transpose()) * 0.5;
+        if !s_new.iter().all(|v| v.is_finite()) || !p_new.iter().all(|v| v.is_finite()) {
+            return Err(NotPositiveDefinite);
+        }
+        f.s = s_new;
+        f.s[IPSI] = wrap_angle(f.s[IPSI]);
+        f.p = p_new;
+        f.cache_trig();
+        Ok(())
+    }
+
+    /// A measurement anywhere in the lab with a random mask that always has x and y.
+    fn random_measurement(rng: &mut impl rand::Rng) -> (State, Mask) {
+        let u = State::new(
+            rng.gen_range(-3000.0..3000.0),
+            rng.gen_range(-3000.0..3000.0),
+            rng.gen_range(0.0..800.0),
+            rng.gen_range(-3.2..3.2),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-2000.0..2000.0),
+        );
+        let mut mask: Mask = std::array::from_fn(|_| rng.gen_bool(0.7));
+        mask[IX] = true;
+        mask[IY] = true;
+        (u, mask)
     }
 
     /// Reference integrals by composite Simpson quadrature.
