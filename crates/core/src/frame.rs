@@ -11,8 +11,8 @@
 use crate::types::{p2, P2};
 use std::cell::Cell;
 
-fn rot(theta: f64, v: P2) -> P2 {
-    let (s, c) = theta.sin_cos();
+/// `R(θ) v` for `(sin θ, cos θ)`.
+fn rot((s, c): (f64, f64), v: P2) -> P2 {
     p2(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
@@ -51,24 +51,27 @@ impl Session {
         self.theta.is_some() && self.anchor.is_some()
     }
 
+    /// `(sin θ, cos θ)`, computed once per angle.
+    fn sin_cos(&self, theta: f64) -> (f64, f64) {
+        let [t, s, c] = self.trig.get();
+        if t.to_bits() == theta.to_bits() {
+            return (s, c);
+        }
+        let (s, c) = theta.sin_cos();
+        self.trig.set([theta, s, c]);
+        (s, c)
+    }
+
     /// `world_from_vo(x_o)`, when aligned.
     pub fn map(&self, x_o: P2) -> Option<P2> {
         let (pa, qa) = self.anchor?;
-        let theta = self.theta?;
-        let [t, mut s, mut c] = self.trig.get();
-        if t.to_bits() != theta.to_bits() {
-            (s, c) = theta.sin_cos();
-            self.trig.set([theta, s, c]);
-        }
-        let v = x_o - qa;
-        // As `rot`, with the cached sine and cosine.
-        Some(pa + p2(c * v.x - s * v.y, s * v.x + c * v.y))
+        Some(pa + rot(self.sin_cos(self.theta?), x_o - qa))
     }
 
     /// The translation `t_b` of `y = R(θ) x + t_b`, when aligned.
     pub fn translation(&self) -> Option<P2> {
         let (pa, qa) = self.anchor?;
-        Some(pa - rot(self.theta?, qa))
+        Some(pa - rot(self.sin_cos(self.theta?), qa))
     }
 }
 

@@ -231,11 +231,16 @@ impl SelfCorrective {
             y_u,
             speed,
         });
-        // Only the end of an instance restarts the UWB filter (SPEC §7.2): otherwise its
-        // prediction to t is unchanged and need not be recomputed.
+        // Only the end of an instance restarts the UWB filter and corrects or anchors the
+        // VO (SPEC §7.2, §7.3): otherwise y_u(t) and y_o are unchanged and need not be
+        // recomputed.
         let restarted = step.ended.is_some();
         self.handle_step(t, step, out);
-        let y_o = self.frames.map(x_o);
+        let y_o = if restarted {
+            self.frames.map(x_o)
+        } else {
+            y_o_pre
+        };
         if self.det.active_stop().is_some() {
             if self.inst_vo.len() < self.max_instance_vo {
                 self.inst_vo.push(InstVo {
