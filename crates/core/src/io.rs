@@ -103,32 +103,56 @@ const UWB_SPECS: [Spec; 5] = [
     Spec::opt("quality", Kind::Number),
 ];
 
-/// The UWB reader fed a chunk at a time (see [`crate::csv::Reader`]).
+/// A sensor log's rows with their timestamps checked (SPEC §2: non-decreasing), fed a
+/// chunk at a time (see [`crate::csv::Reader`]): what the UWB and VO readers share.
 #[derive(Debug)]
-pub struct UwbReader<'a> {
+struct TimedRows<'a> {
     csv: crate::csv::Reader<'static>,
     prev: f64,
     back: Backwards<'a>,
 }
 
-impl<'a> UwbReader<'a> {
-    /// A reader with the given rule for timestamps that go back.
-    pub fn new(back: Backwards<'a>) -> Self {
+impl<'a> TimedRows<'a> {
+    fn new(specs: &'static [Spec], back: Backwards<'a>) -> Self {
         Self {
-            csv: crate::csv::Reader::new(&UWB_SPECS, None),
+            csv: crate::csv::Reader::new(specs, None),
             prev: f64::NEG_INFINITY,
             back,
         }
     }
 
-    /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
-    pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<UwbSample>) -> Result<(), Error> {
+    /// Calls `f` with every row of `chunk` and its time (spec 0), skipping the rows
+    /// [`Backwards::Drop`] drops.
+    fn feed(
+        &mut self,
+        file: &str,
+        chunk: &str,
+        mut f: impl FnMut(&crate::csv::Row, f64) -> Result<(), Error>,
+    ) -> Result<(), Error> {
         let (prev, back) = (&mut self.prev, &mut self.back);
         self.csv.feed(file, chunk, |r| {
             let t = r.req(0)?;
-            if !time_ok(r, t, prev, back)? {
-                return Ok(());
+            if time_ok(r, t, prev, back)? {
+                f(r, t)?;
             }
+            Ok(())
+        })
+    }
+}
+
+/// The UWB reader fed a chunk at a time (see [`crate::csv::Reader`]).
+#[derive(Debug)]
+pub struct UwbReader<'a>(TimedRows<'a>);
+
+impl<'a> UwbReader<'a> {
+    /// A reader with the given rule for timestamps that go back.
+    pub fn new(back: Backwards<'a>) -> Self {
+        Self(TimedRows::new(&UWB_SPECS, back))
+    }
+
+    /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
+    pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<UwbSample>) -> Result<(), Error> {
+        self.0.feed(file, chunk, |r, t| {
             out.push(UwbSample {
                 t_s: t,
                 p_world_mm: p2(r.req(1)?, r.req(2)?),
@@ -141,7 +165,7 @@ impl<'a> UwbReader<'a> {
 
     /// Ends the input (an empty file or one without rows is an error).
     pub fn finish(&self, file: &str) -> Result<(), Error> {
-        self.csv.finish(file).map(|_| ())
+        self.0.csv.finish(file).map(|_| ())
     }
 }
 
@@ -173,35 +197,22 @@ const VO_SPECS: [Spec; 8] = [
 
 /// The VO reader fed a chunk at a time (see [`crate::csv::Reader`]).
 #[derive(Debug)]
-pub struct VoReader<'a> {
-    csv: crate::csv::Reader<'static>,
-    prev: f64,
-    back: Backwards<'a>,
-}
+pub struct VoReader<'a>(TimedRows<'a>);
 
 impl<'a> VoReader<'a> {
     /// A reader with the given rule for timestamps that go back.
     pub fn new(back: Backwards<'a>) -> Self {
-        Self {
-            csv: crate::csv::Reader::new(&VO_SPECS, None),
-            prev: f64::NEG_INFINITY,
-            back,
-        }
+        Self(TimedRows::new(&VO_SPECS, back))
     }
 
     /// Whether the header has a `reset` column (known once the header has been read).
     pub fn has_reset(&self) -> Option<bool> {
-        self.csv.layout().map(|l| l.has(5))
+        self.0.csv.layout().map(|l| l.has(5))
     }
 
     /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
     pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<VoSample>) -> Result<(), Error> {
-        let (prev, back) = (&mut self.prev, &mut self.back);
-        self.csv.feed(file, chunk, |r| {
-            let t = r.req(0)?;
-            if !time_ok(r, t, prev, back)? {
-                return Ok(());
-            }
+        self.0.feed(file, chunk, |r, t| {
             let confidence = r.num(6)?;
             if let Some(c) = confidence {
                 if !(0.0..=3.0).contains(&c) {
@@ -226,7 +237,7 @@ impl<'a> VoReader<'a> {
 
     /// Ends the input; returns whether the log has a `reset` column.
     pub fn finish(&self, file: &str) -> Result<bool, Error> {
-        self.csv.finish(file).map(|(layout, _)| layout.has(5))
+        self.0.csv.finish(file).map(|(layout, _)| layout.has(5))
     }
 }
 
