@@ -1,6 +1,6 @@
 //! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
 
-use crate::util::{scfuse, stderr, Scratch};
+use crate::util::{fuse, scfuse, stderr, Scratch};
 
 const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
 const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
@@ -16,18 +16,16 @@ fn fuse_with(
         "bad-{:x}",
         fxhash(plan, uwb, vo, config.unwrap_or(""))
     ));
-    let (p, u, v) = (
-        d.write("plan.csv", plan),
-        d.write("uwb.csv", uwb),
-        d.write("vo.csv", vo),
-    );
-    let mut args = vec!["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", "-"];
+    d.write("plan.csv", plan);
+    d.write("uwb.csv", uwb);
+    d.write("vo.csv", vo);
+    let mut args = vec!["--out", "-"];
     let c;
     if let Some(text) = config {
         c = d.write("c.toml", text);
         args.extend(["--config", &c]);
     }
-    let o = scfuse(&args);
+    let o = fuse(&d, &args);
     (o.status.code(), stderr(&o), d)
 }
 
@@ -197,22 +195,10 @@ fn missing_file_and_wrong_fields() {
 #[test]
 fn beta_override_is_validated() {
     let d = Scratch::new("beta");
-    let (p, u, v) = (
-        d.write("plan.csv", PLAN),
-        d.write("uwb.csv", UWB),
-        d.write("vo.csv", VO),
-    );
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &p,
-        "--uwb",
-        &u,
-        "--vo",
-        &v,
-        "--beta-mm",
-        "0",
-    ]);
+    d.write("plan.csv", PLAN);
+    d.write("uwb.csv", UWB);
+    d.write("vo.csv", VO);
+    let o = fuse(&d, &["--beta-mm", "0"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("beta_mm"), "{}", stderr(&o));
 }

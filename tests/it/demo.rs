@@ -1,6 +1,6 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
-use crate::util::{scfuse, stderr, stdout, Scratch};
+use crate::util::{fuse_in, scfuse, stderr, stdout, Scratch};
 
 const FIGURES: [&str; 7] = [
     "fig4a_raw",
@@ -42,17 +42,7 @@ fn simulate_is_deterministic_and_writes_spec_files() {
     }
     assert_ne!(d.read("a/uwb.csv"), d.read("c/uwb.csv"));
     // The written logs replay through `fuse`, and the scenario file reads back.
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("a/plan.csv"),
-        "--uwb",
-        &d.s("a/uwb.csv"),
-        "--vo",
-        &d.s("a/vo.csv"),
-        "--out",
-        &d.s("a/fused.csv"),
-    ]);
+    let o = fuse_in(&d, "a", &["--out", &d.s("a/fused.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
     let o = scfuse(&[
         "simulate",
@@ -92,29 +82,13 @@ fn simulate_injects_a_named_fault() {
         .collect();
     assert_eq!(sessions.len(), 9);
     // The storm replays through `fuse` without NaN.
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("s/plan.csv"),
-        "--uwb",
-        &d.s("s/uwb.csv"),
-        "--vo",
-        &d.s("s/vo.csv"),
-    ]);
+    let o = fuse_in(&d, "s", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stdout(&o).to_lowercase().contains("nan"));
     // NaN rows are written as NaN, and `fuse` refuses them with a position (SPEC §9).
     let o = scfuse(&["simulate", "--fault", "nan-rows", "--out", &d.s("n")]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("n/plan.csv"),
-        "--uwb",
-        &d.s("n/uwb.csv"),
-        "--vo",
-        &d.s("n/vo.csv"),
-    ]);
+    let o = fuse_in(&d, "n", &[]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("expected a finite number"),

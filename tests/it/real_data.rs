@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::util::{scfuse, stderr, stdout, Scratch};
+use crate::util::{fuse, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
 
@@ -103,22 +103,10 @@ fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
 
     // End to end through the CTRA filter: better than the raw fixes against the truth.
     let plan = d.write("plan.csv", "0,0\n1000,0\n");
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
     let mut rmse = Vec::new();
     for m in ["uwb", "ctra-uwb"] {
-        let vo = d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
-        let o = scfuse(&[
-            "fuse",
-            "--plan",
-            &plan,
-            "--uwb",
-            &d.s("uwb.csv"),
-            "--vo",
-            &vo,
-            "--method",
-            m,
-            "--out",
-            &d.s(&format!("{m}.csv")),
-        ]);
+        let o = fuse(&d, &["--method", m, "--out", &d.s(&format!("{m}.csv"))]);
         assert!(o.status.success(), "{}", stderr(&o));
         let o = scfuse(&[
             "eval",

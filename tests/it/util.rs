@@ -22,7 +22,14 @@ pub fn stderr(o: &Output) -> String {
 
 /// `scfuse fuse` on the plan.csv, uwb.csv and vo.csv of `d`, with more arguments.
 pub fn fuse(d: &Scratch, extra: &[&str]) -> Output {
-    let (p, u, v) = (d.s("plan.csv"), d.s("uwb.csv"), d.s("vo.csv"));
+    fuse_in(d, "", extra)
+}
+
+/// [`fuse`] on the logs in the folder `dir` of `d` (as `simulate --out` writes them;
+/// `""` for `d` itself).
+pub fn fuse_in(d: &Scratch, dir: &str, extra: &[&str]) -> Output {
+    let log = |f: &str| d.s(&Path::new(dir).join(f).to_string_lossy());
+    let (p, u, v) = (log("plan.csv"), log("uwb.csv"), log("vo.csv"));
     let mut args = vec!["fuse", "--plan", &p, "--uwb", &u, "--vo", &v];
     args.extend_from_slice(extra);
     scfuse(&args)
