@@ -76,18 +76,9 @@ pub fn run(a: Args) -> Result<()> {
             let rows = io::read_stops(&name, &crate::files::read_text(p)?)?;
             Some(
                 rows.into_iter()
-                    .map(|(index, est, source)| StopRecord {
-                        index,
-                        plan_mm: plan.get(index).copied().unwrap_or_else(P2::zeros),
-                        est_mm: est,
-                        source,
-                        t_start_s: None,
-                        t_end_s: None,
-                        corrected: false,
-                        w_mm: P2::zeros(),
-                        n_points: 0,
-                        k2_reached: false,
-                        diverged: false,
+                    .map(|(index, est, source)| {
+                        let plan_mm = plan.get(index).copied().unwrap_or_else(P2::zeros);
+                        StopRecord::bare(index, plan_mm, est, source)
                     })
                     .collect(),
             )

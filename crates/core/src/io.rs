@@ -647,19 +647,12 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("f:2:7: column source"), "{e}");
-        let st = vec![StopRecord {
-            index: 0,
-            plan_mm: p2(1000.0, 0.0),
-            est_mm: None,
-            source: StopSource::Missed,
-            t_start_s: None,
-            t_end_s: None,
-            corrected: false,
-            w_mm: P2::zeros(),
-            n_points: 0,
-            k2_reached: false,
-            diverged: false,
-        }];
+        let st = vec![StopRecord::bare(
+            0,
+            p2(1000.0, 0.0),
+            None,
+            StopSource::Missed,
+        )];
         let text = write_stops(&st);
         assert!(
             text.lines()

@@ -380,17 +380,9 @@ impl SelfCorrective {
             },
         );
         self.stops.push(StopRecord {
-            index: k,
-            plan_mm: self.det.plan()[k],
-            est_mm: None,
-            source: StopSource::Missed,
-            t_start_s: None,
-            t_end_s: None,
-            corrected: false,
             w_mm: self.frames.w(),
-            n_points: 0,
-            k2_reached: false,
             diverged: self.diverged,
+            ..StopRecord::bare(k, self.det.plan()[k], None, StopSource::Missed)
         });
     }
 

@@ -180,6 +180,26 @@ pub struct StopRecord {
     pub diverged: bool,
 }
 
+impl StopRecord {
+    /// A record with only its plan position, estimate and source, as a stops file read
+    /// back carries them: no instance, no correction, no divergence.
+    pub fn bare(index: usize, plan_mm: P2, est_mm: Option<P2>, source: StopSource) -> Self {
+        Self {
+            index,
+            plan_mm,
+            est_mm,
+            source,
+            t_start_s: None,
+            t_end_s: None,
+            corrected: false,
+            w_mm: P2::zeros(),
+            n_points: 0,
+            k2_reached: false,
+            diverged: false,
+        }
+    }
+}
+
 /// What happened, beside the estimates (SPEC §3 events).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
