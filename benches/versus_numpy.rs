@@ -4,6 +4,12 @@
 //! implementation in `bench/numpy_fuse.py` on the same files. Checks that both write the
 //! same fused CSV byte for byte, then prints both wall times and their ratio.
 //!
+//! Then the same work in process, one phase at a time on one thread (median of 21 each):
+//! parsing both logs, the pipeline on the parsed samples, formatting the fused rows. The
+//! pipeline's own time bounds what any arrangement of the I/O can reach: its stages feed
+//! each other (an instance's end, found from both sensors, restarts the UWB filter and
+//! moves the VO frame), so it runs on one thread.
+//!
 //! `cargo bench --bench versus_numpy` (needs `python3` with numpy).
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -14,6 +20,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+use scfuse_core::config::Config;
+use scfuse_core::{io, run, Method};
 use scfuse_sim::{simulate, Case, Scenario};
 
 fn time(cmd: &mut Command) -> f64 {
@@ -26,6 +34,52 @@ fn time(cmd: &mut Command) -> f64 {
         String::from_utf8_lossy(&o.stderr)
     );
     t0.elapsed().as_secs_f64()
+}
+
+/// Median of 21 timed calls of `f` (after one untimed call), in seconds.
+fn median_of<T>(mut f: impl FnMut() -> T) -> f64 {
+    std::hint::black_box(f());
+    let mut t: Vec<f64> = (0..21)
+        .map(|_| {
+            let t0 = Instant::now();
+            std::hint::black_box(f());
+            t0.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// The phases of `scfuse fuse` in process: (parse, pipeline, format) median seconds. Checks
+/// that they produce the very file `fuse` wrote.
+fn phases(p: &Path, u: &Path, v: &Path, fused: &[u8]) -> (f64, f64, f64) {
+    let read = |f: &Path| std::fs::read_to_string(f).unwrap();
+    let (pt, ut, vt) = (read(p), read(u), read(v));
+    let plan: Vec<_> = io::read_plan("plan.csv", &pt)
+        .unwrap()
+        .iter()
+        .map(|s| s.p_mm)
+        .collect();
+    let parse = || {
+        (
+            io::read_uwb("uwb.csv", &ut).unwrap(),
+            io::read_vo("vo.csv", &vt).unwrap(),
+        )
+    };
+    let (uwb, vo) = parse();
+    let cfg = Config::default();
+    let replay = || run::replay(Method::SelfCorrective, &cfg, &plan, &uwb, &vo);
+    let est = replay().estimates;
+    let format = || {
+        let mut b = io::FUSED_HEADER.as_bytes().to_vec();
+        io::push_fused(&mut b, &est);
+        b
+    };
+    assert!(
+        format() == fused,
+        "the in-process phases disagree with scfuse fuse"
+    );
+    (median_of(parse), median_of(replay), median_of(format))
 }
 
 fn main() {
@@ -84,6 +138,15 @@ fn main() {
     println!(
         "ratio (median numpy / median scfuse): {:.0}×",
         n_med / r_med
+    );
+    let (parse, pipeline, format) = phases(&p, &u, &v, &std::fs::read(&rs_out).unwrap());
+    println!(
+        "in process, one thread, median of 21: parse both logs {:.1} ms, pipeline {:.1} ms, \
+         format the fused rows {:.1} ms (sum {:.1} ms)",
+        parse * 1e3,
+        pipeline * 1e3,
+        format * 1e3,
+        (parse + pipeline + format) * 1e3
     );
     let _ = std::fs::remove_dir_all(&dir);
     assert!(same, "the numpy implementation and scfuse disagree");
