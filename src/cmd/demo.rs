@@ -101,12 +101,12 @@ pub fn run(a: Args) -> Result<()> {
     let md = report::markdown(&table);
     print!("{md}");
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
-    let fault_stop = scenario
-        .flight
-        .stops
-        .get(scfuse_sim::fault::FAULT_STOP)
+    let stops = &scenario.flight.stops;
+    let k = scfuse_sim::fault::target_stop(stops.len());
+    let fault_stop = stops
+        .get(k)
         .map_or(scfuse_core::P2::zeros(), |p| scfuse_core::p2(p[0], p[1]));
-    let fault_intro = report::fault_intro(config.correction.beta_mm, fault_stop);
+    let fault_text = report::FaultText::new(config.correction.beta_mm, k, fault_stop);
     let faults = if a.no_faults {
         Vec::new()
     } else {
@@ -120,8 +120,8 @@ pub fn run(a: Args) -> Result<()> {
         );
         print!(
             "\n## Fault matrix\n\n{}\n\n{}",
-            fault_intro,
-            report::fault_markdown(&rows)
+            fault_text.intro,
+            report::fault_markdown(&rows, &fault_text)
         );
         crate::files::write(&a.out.join("faults.csv"), &report::fault_csv(&rows))?;
         rows
@@ -145,7 +145,7 @@ pub fn run(a: Args) -> Result<()> {
             &header,
             &notes(&table),
             &faults,
-            &fault_intro,
+            &fault_text,
         );
         crate::files::write(&a.out.join("report.html"), &html)?;
     }

@@ -8,7 +8,7 @@ use std::fmt::Write;
 use scfuse_core::metrics::Summary;
 use scfuse_core::Method;
 use scfuse_sim::experiment::{Key, Reading, Row};
-use scfuse_sim::fault::{MatrixRow, BOUND_ALL_STOPS_MM, BOUND_WORST_MM, FAULT_STOP};
+use scfuse_sim::fault::{MatrixRow, BOUND_ALL_STOPS_MM, BOUND_WORST_MM};
 use scfuse_sim::Case;
 
 /// The paper's Table 1 (SPEC §12): stop accuracy mean, sd, path RMSE (mm).
@@ -240,7 +240,7 @@ pub fn html(
     header: &str,
     notes: &[String],
     faults: &[MatrixRow],
-    fault_intro: &str,
+    fault_text: &FaultText,
 ) -> String {
     let mut h = String::new();
     h.push_str("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">");
@@ -270,10 +270,10 @@ pub fn html(
     }
     if !faults.is_empty() {
         h.push_str("<h2>Fault matrix</h2>\n<p>");
-        h.push_str(&esc(fault_intro));
+        h.push_str(&esc(&fault_text.intro));
         h.push_str("</p>\n<table><tr>");
-        for c in fault_columns() {
-            let _ = write!(h, "<th>{}</th>", esc(&c));
+        for c in &fault_text.columns {
+            let _ = write!(h, "<th>{}</th>", esc(c));
         }
         h.push_str("</tr>\n");
         for r in faults {
@@ -299,34 +299,42 @@ pub fn html(
     h
 }
 
-/// What the fault matrix shows, for the report and the markdown: `beta_mm` is the β it
-/// ran with, `stop_mm` the stop the faults hit (plan index [`FAULT_STOP`]).
-pub fn fault_intro(beta_mm: f64, stop_mm: scfuse_core::P2) -> String {
-    format!(
-        "self-corrective, β = {beta_mm} mm, simulated worst case; each fault hits stop {} ({:.0}, {:.0}) or the segment leaving it (SPEC §11 testbed, issue 7). \
-         Stops: found / total; missed stops are all reported by a warning event. Stop error: SPEC §10 mean over hover windows, over all stops and at the two stops the fault reaches \
-         (with its documented bound, asserted by a test; every fault is also bounded by {BOUND_ALL_STOPS_MM} mm over all stops and {BOUND_WORST_MM} mm worst). \
-         Worst: largest |output − truth| anywhere in the flight. NaN: non-finite numbers in any output. Dropped: input samples refused and reported (non-finite or out of order).",
-        FAULT_STOP + 1,
-        stop_mm.x,
-        stop_mm.y
-    )
+/// The text around the fault matrix, for the report and the markdown.
+pub struct FaultText {
+    /// What the matrix shows.
+    pub intro: String,
+    /// The column headers.
+    pub columns: [String; 11],
 }
 
-fn fault_columns() -> [String; 11] {
-    [
-        "fault".into(),
-        "what".into(),
-        "stops found".into(),
-        "missed, warned".into(),
-        "stop err mm".into(),
-        format!("stops {}–{} err mm", FAULT_STOP + 1, FAULT_STOP + 2),
-        "bound mm".into(),
-        "worst err mm".into(),
-        "NaN out".into(),
-        "dropped in".into(),
-        "restarts".into(),
-    ]
+impl FaultText {
+    /// For a matrix run with `beta_mm`, whose faults hit the stop of plan index `stop`
+    /// (`scfuse_sim::fault::target_stop`) at `stop_mm`.
+    pub fn new(beta_mm: f64, stop: usize, stop_mm: scfuse_core::P2) -> Self {
+        let intro = format!(
+            "self-corrective, β = {beta_mm} mm, simulated worst case; each fault hits stop {} ({:.0}, {:.0}) or the segment leaving it (SPEC §11 testbed, issue 7). \
+             Stops: found / total; missed stops are all reported by a warning event. Stop error: SPEC §10 mean over hover windows, over all stops and at the two stops the fault reaches \
+             (with its documented bound, asserted by a test; every fault is also bounded by {BOUND_ALL_STOPS_MM} mm over all stops and {BOUND_WORST_MM} mm worst). \
+             Worst: largest |output − truth| anywhere in the flight. NaN: non-finite numbers in any output. Dropped: input samples refused and reported (non-finite or out of order).",
+            stop + 1,
+            stop_mm.x,
+            stop_mm.y
+        );
+        let columns = [
+            "fault".into(),
+            "what".into(),
+            "stops found".into(),
+            "missed, warned".into(),
+            "stop err mm".into(),
+            format!("stops {}–{} err mm", stop + 1, stop + 2),
+            "bound mm".into(),
+            "worst err mm".into(),
+            "NaN out".into(),
+            "dropped in".into(),
+            "restarts".into(),
+        ];
+        Self { intro, columns }
+    }
 }
 
 fn fault_cells(r: &MatrixRow) -> [String; 11] {
@@ -346,9 +354,9 @@ fn fault_cells(r: &MatrixRow) -> [String; 11] {
 }
 
 /// The fault matrix as a markdown table.
-pub fn fault_markdown(rows: &[MatrixRow]) -> String {
+pub fn fault_markdown(rows: &[MatrixRow], text: &FaultText) -> String {
     let mut s = String::new();
-    let cols = fault_columns();
+    let cols = &text.columns;
     let _ = writeln!(s, "| {} |", cols.join(" | "));
     let _ = writeln!(s, "|{}", "---|".repeat(cols.len()));
     for r in rows {

@@ -17,6 +17,12 @@ use crate::sensors::{UwbFault, UwbWindow};
 /// The stop whose hover (or departing segment) the faults hit.
 pub const FAULT_STOP: usize = 8;
 
+/// The plan index the faults hit in a plan of `n_stops`: [`FAULT_STOP`], or the last stop
+/// of a shorter plan.
+pub fn target_stop(n_stops: usize) -> usize {
+    FAULT_STOP.min(n_stops.saturating_sub(1))
+}
+
 /// Where an outage starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Place {
@@ -201,11 +207,10 @@ pub fn by_name(name: &str) -> Option<Fault> {
     ALL.iter().find(|n| n.name == name).map(|n| n.fault)
 }
 
-/// Start and end of the hover at [`FAULT_STOP`] (the last stop's for a shorter plan).
+/// Start and end of the hover at [`target_stop`].
 fn hover(flight: &Flight) -> (f64, f64) {
-    let k = FAULT_STOP.min(flight.plan.len().saturating_sub(1));
     flight
-        .hover_interval(k)
+        .hover_interval(target_stop(flight.plan.len()))
         .unwrap_or((0.5 * flight.duration(), 0.5 * flight.duration()))
 }
 
@@ -468,11 +473,12 @@ fn trial(
             .map(|s| s.est_mm.map_or(0, |p| bad(p.x) + bad(p.y)) + bad(s.w_mm.x) + bad(s.w_mm.y))
             .sum::<usize>()
         + out.events.iter().map(|e| bad(e.t_s)).sum::<usize>();
+    let k = target_stop(plan.len());
     Trial {
         fault_errs: m
             .per_stop
             .iter()
-            .filter(|s| s.index == FAULT_STOP || s.index == FAULT_STOP + 1)
+            .filter(|s| s.index == k || s.index == k + 1)
             .filter_map(|s| s.stop_err_mm)
             .collect(),
         stops: plan.len(),

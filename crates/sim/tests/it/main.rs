@@ -172,6 +172,24 @@ mod faults {
         assert_eq!(none.dropped, 0);
     }
 
+    /// A plan shorter than FAULT_STOP is faulted at its last stop, and the matrix scores
+    /// that stop (not the absent ninth, which would read as 0 mm).
+    #[test]
+    fn a_short_plan_is_faulted_and_scored_at_its_last_stop() {
+        let mut sc = Scenario::default();
+        sc.flight.stops.truncate(4);
+        assert_eq!(fault::target_stop(sc.flight.stops.len()), 3);
+        let rows = fault::matrix(&sc, Case::Worst, &Config::default(), 1, 1, true);
+        for r in &rows {
+            assert!(
+                r.fault_stop_err_mm > 0.0 && r.fault_stop_err_mm.is_finite(),
+                "{}: {} mm at the faulted stop",
+                r.name,
+                r.fault_stop_err_mm
+            );
+        }
+    }
+
     /// The faults do what they say on the logs.
     #[test]
     fn faults_change_the_logs_as_named() {
