@@ -46,6 +46,29 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// `sin θ` and `cos θ` of the last angle asked for, computed once per angle: for an angle
+/// that changes rarely but is rotated by on every sample (the filter's course between UWB
+/// fixes, a VO session's rotation). Keyed by the angle's bits, so it never goes stale.
+#[derive(Clone, Debug)]
+pub(crate) struct SinCos(std::cell::Cell<[f64; 3]>);
+
+impl SinCos {
+    pub(crate) fn new() -> Self {
+        Self(std::cell::Cell::new([f64::NAN; 3]))
+    }
+
+    /// `(sin θ, cos θ)`.
+    pub(crate) fn of(&self, theta: f64) -> (f64, f64) {
+        let [t, s, c] = self.0.get();
+        if t.to_bits() == theta.to_bits() {
+            return (s, c);
+        }
+        let (s, c) = theta.sin_cos();
+        self.0.set([theta, s, c]);
+        (s, c)
+    }
+}
+
 /// The integrals `C_n`, `S_n` (n = 0, 1, 2) of SPEC §4.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TurnIntegrals {
@@ -258,48 +281,35 @@ pub struct Ctra {
     pub t_s: f64,
     model: MotionModel,
     noise: Noise,
-    /// `(ψ, sin ψ, cos ψ)` of the last state this filter set: every prediction to a VO
-    /// timestamp needs them, and ψ only changes at a UWB fix. Used only while ψ still
-    /// equals the cached angle (the state is public).
-    trig: [f64; 3],
+    /// `sin ψ`, `cos ψ`: every prediction to a VO timestamp needs them, and ψ only
+    /// changes at a UWB fix.
+    trig: SinCos,
 }
 
 impl Ctra {
     /// A filter at state `s`, time `t_s`, with `P = P0`.
     pub fn new(s: State, t_s: f64, model: MotionModel, noise: Noise) -> Self {
-        let mut f = Self {
+        Self {
             s,
             p: Mat6::from_diagonal(&SVector::from(noise.p0)),
             t_s,
             model,
             noise,
-            trig: [f64::NAN; 3],
-        };
-        f.cache_trig();
-        f
-    }
-
-    fn cache_trig(&mut self) {
-        let psi = self.s[IPSI];
-        let (sp, cp) = psi.sin_cos();
-        self.trig = [psi, sp, cp];
+            trig: SinCos::new(),
+        }
     }
 
     /// The turn integrals from the current state over `t` seconds.
     fn integrals(&self, t: f64) -> TurnIntegrals {
         let (psi, omega) = (self.s[IPSI], self.s[IOMEGA]);
-        if self.trig[0].to_bits() == psi.to_bits() {
-            TurnIntegrals::with_trig(psi, self.trig[1], self.trig[2], omega, t)
-        } else {
-            TurnIntegrals::new(psi, omega, t)
-        }
+        let (sp, cp) = self.trig.of(psi);
+        TurnIntegrals::with_trig(psi, sp, cp, omega, t)
     }
 
     /// Resets the state to `s` and the covariance to P0, keeping the time (SPEC §4 restart).
     pub fn reset(&mut self, s: State) {
         self.s = s;
         self.p = Mat6::from_diagonal(&SVector::from(self.noise.p0));
-        self.cache_trig();
     }
 
     /// Propagates to `t_s`: `P⁻ = F P Fᵀ + Q·(T/T0)`. A non-positive step does nothing
@@ -316,7 +326,6 @@ impl Ctra {
         let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
         self.p = propagate(&self.p, &f) + q;
         self.t_s = t_s;
-        // ψ moved: the cache no longer matches, and the update that follows refreshes it.
     }
 
     /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
@@ -446,7 +455,6 @@ impl Ctra {
         self.s = s_new;
         self.s[IPSI] = wrap_angle(self.s[IPSI]);
         self.p = Mat6::from_data(nalgebra::ArrayStorage(sym));
-        self.cache_trig();
         Ok(())
     }
 
@@ -624,7 +632,6 @@ mod tests {
         f.s = s_new;
         f.s[IPSI] = wrap_angle(f.s[IPSI]);
         f.p = p_new;
-        f.cache_trig();
         Ok(())
     }
 

@@ -8,8 +8,8 @@
 //! counter) starts a session that must be anchored at a stop and rotated by the planned
 //! direction of its first motion before it is used.
 
+use crate::ekf::SinCos;
 use crate::types::{p2, P2};
-use std::cell::Cell;
 
 /// `R(θ) v` for `(sin θ, cos θ)`.
 fn rot((s, c): (f64, f64), v: P2) -> P2 {
@@ -40,9 +40,8 @@ pub struct Session {
     pub pending: Pending,
     /// VO point from which the motion for θ is measured.
     motion_ref: Option<P2>,
-    /// `(θ, sin θ, cos θ)` of the last rotation: every VO sample is mapped (twice), and θ
-    /// changes once a session. Used only while θ still equals the cached angle.
-    trig: Cell<[f64; 3]>,
+    /// `sin θ`, `cos θ`: every VO sample is mapped, and θ changes once a session.
+    trig: SinCos,
 }
 
 impl Session {
@@ -51,27 +50,16 @@ impl Session {
         self.theta.is_some() && self.anchor.is_some()
     }
 
-    /// `(sin θ, cos θ)`, computed once per angle.
-    fn sin_cos(&self, theta: f64) -> (f64, f64) {
-        let [t, s, c] = self.trig.get();
-        if t.to_bits() == theta.to_bits() {
-            return (s, c);
-        }
-        let (s, c) = theta.sin_cos();
-        self.trig.set([theta, s, c]);
-        (s, c)
-    }
-
     /// `world_from_vo(x_o)`, when aligned.
     pub fn map(&self, x_o: P2) -> Option<P2> {
         let (pa, qa) = self.anchor?;
-        Some(pa + rot(self.sin_cos(self.theta?), x_o - qa))
+        Some(pa + rot(self.trig.of(self.theta?), x_o - qa))
     }
 
     /// The translation `t_b` of `y = R(θ) x + t_b`, when aligned.
     pub fn translation(&self) -> Option<P2> {
         let (pa, qa) = self.anchor?;
-        Some(pa - rot(self.sin_cos(self.theta?), qa))
+        Some(pa - rot(self.trig.of(self.theta?), qa))
     }
 }
 
@@ -112,7 +100,7 @@ impl Frames {
                     Pending::None
                 },
                 motion_ref: None,
-                trig: Cell::new([f64::NAN; 3]),
+                trig: SinCos::new(),
             },
             started: false,
             w_sum: P2::zeros(),
@@ -177,7 +165,7 @@ impl Frames {
                 anchor,
                 pending,
                 motion_ref: Some(x_o),
-                trig: Cell::new([f64::NAN; 3]),
+                trig: SinCos::new(),
             };
         }
         let s = &mut self.current;
