@@ -172,6 +172,12 @@ impl SelfCorrective {
         out.estimate(e);
     }
 
+    /// Whether a UWB fix came within `uwb_stale_s` of `t` (SPEC §7.1: a frozen y_u is no
+    /// evidence).
+    fn uwb_fresh(&self, t: f64) -> bool {
+        self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s)
+    }
+
     fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
         let t = u.t_s;
         if let Some(init) = self.uwb.push(0, t, u.p_world_mm) {
@@ -272,7 +278,7 @@ impl SelfCorrective {
         } else {
             y_u
         };
-        let uwb_fresh = self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s);
+        let uwb_fresh = self.uwb_fresh(t);
         let (p, source, mutual) = match y_u {
             None => (y_o, Source::Vo, None),
             Some(y_u) if !uwb_fresh => {
@@ -470,7 +476,7 @@ impl SelfCorrective {
         }
         // With `restart_near_only`, not while fresh UWB puts the filter farther than γ
         // from s'_i (a silent UWB is no evidence: then s'_i is the better position).
-        let fresh = self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s);
+        let fresh = self.uwb_fresh(t);
         let near = |p: P2| {
             !self.restart_near_only
                 || !fresh
