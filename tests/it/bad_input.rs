@@ -220,14 +220,11 @@ fn an_error_deep_in_a_long_log_leaves_no_output() {
             ));
         }
     }
-    assert!(vo.len() > 2 << 20, "the log spans several 1 MiB chunks");
-    let (p, u, v) = (
-        d.write("plan.csv", PLAN),
-        d.write("uwb.csv", UWB),
-        d.write("vo.csv", &vo),
-    );
-    let out = d.s("out/fused.csv");
-    let o = scfuse(&["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", &out]);
+    assert!(vo.len() > 2 << 20, "the log spans many read chunks");
+    d.write("plan.csv", PLAN);
+    d.write("uwb.csv", UWB);
+    let v = d.write("vo.csv", &vo);
+    let o = fuse(&d, &["--out", &d.s("out/fused.csv")]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(
@@ -245,12 +242,10 @@ fn an_error_deep_in_a_long_log_leaves_no_output() {
 fn a_line_longer_than_the_cap_is_an_error() {
     let d = Scratch::new("bad-longline");
     let vo = format!("t_s,x_mm,y_mm\n{}", "7".repeat(17 << 20));
-    let (p, u, v) = (
-        d.write("plan.csv", PLAN),
-        d.write("uwb.csv", UWB),
-        d.write("vo.csv", &vo),
-    );
-    let o = scfuse(&["fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--out", "-"]);
+    d.write("plan.csv", PLAN);
+    d.write("uwb.csv", UWB);
+    let v = d.write("vo.csv", &vo);
+    let o = fuse(&d, &["--out", "-"]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(

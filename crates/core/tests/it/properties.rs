@@ -18,13 +18,8 @@ fn sample() -> impl Strategy<Value = Sample> {
                 Sample::Uwb(UwbSample::at(t, p2(x, y)))
             } else {
                 Sample::Vo(VoSample {
-                    t_s: t,
-                    p_vo_mm: p2(x, y),
-                    z_mm: None,
-                    yaw_rad: None,
-                    platform_yaw_rad: None,
                     reset,
-                    confidence: None,
+                    ..VoSample::at(t, p2(x, y))
                 })
             }
         })
