@@ -1,5 +1,6 @@
 //! `scfuse fuse` as a stream: the two logs are read and parsed a chunk at a time on their
-//! own threads, merged in timestamp order (SPEC §2, as [`scfuse_core::run::merged`]),
+//! own threads, merged in timestamp order (SPEC §2, by [`scfuse_core::run::next_merged`],
+//! the rule of `run::merged`),
 //! pushed through the same [`Pipeline`] as every other mode, and the fused rows are
 //! formatted and written on a third thread, the events as they come. Memory stays bounded
 //! by the chunk size and the channel depths whatever the length of the flight (only the
@@ -18,7 +19,7 @@ use std::sync::{Arc, OnceLock};
 use anyhow::{anyhow, Context, Result};
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
 use scfuse_core::methods::{session_mode, Pipeline};
-use scfuse_core::run::RunOutput;
+use scfuse_core::run::{self, RunOutput};
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 /// Bytes read from a log at a time.
@@ -112,7 +113,7 @@ struct Feed<T> {
     ended: bool,
 }
 
-impl<T: Copy> Feed<T> {
+impl<T> Feed<T> {
     fn new((rx, back): (Receiver<Msg<T>>, SyncSender<Vec<T>>)) -> Self {
         Self {
             rx,
@@ -124,7 +125,7 @@ impl<T: Copy> Feed<T> {
     }
 
     /// The next sample, without taking it.
-    fn peek(&mut self) -> Result<Option<T>> {
+    fn peek(&mut self) -> Result<Option<&T>> {
         while self.at == self.chunk.len() && !self.ended {
             match self.rx.recv() {
                 Ok(Ok(c)) => {
@@ -137,7 +138,7 @@ impl<T: Copy> Feed<T> {
                 Err(_) => self.ended = true,
             }
         }
-        Ok(self.chunk.get(self.at).copied())
+        Ok(self.chunk.get(self.at))
     }
 
     fn take(&mut self) {
@@ -323,32 +324,16 @@ pub fn fuse(
         .filter(|_| !keep_events)
         .map(EventSink::create)
         .transpose()?;
-    let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
+    let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
     let result = (|| -> Result<()> {
         loop {
-            let u = uf.peek()?.map(|s| UwbSample {
-                t_s: s.t_s - du,
-                ..s
-            });
-            let v = vf.peek()?.map(|s| VoSample {
-                t_s: s.t_s - dv,
-                ..s
-            });
-            let s = match (u, v) {
-                (Some(u), Some(v)) if u.t_s <= v.t_s => {
-                    uf.take();
-                    Sample::Uwb(u)
-                }
-                (_, Some(v)) => {
-                    vf.take();
-                    Sample::Vo(v)
-                }
-                (Some(u), None) => {
-                    uf.take();
-                    Sample::Uwb(u)
-                }
-                (None, None) => break,
+            let Some(s) = run::next_merged(uf.peek()?, vf.peek()?, delays) else {
+                break;
             };
+            match s {
+                Sample::Uwb(_) => uf.take(),
+                Sample::Vo(_) => vf.take(),
+            }
             p.push(&s, &mut o);
             if !o.events.is_empty() && !keep_events {
                 if let Some(e) = ev_sink.as_mut() {

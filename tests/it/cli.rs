@@ -2,7 +2,7 @@
 
 use crate::flight::FlightSpec;
 use crate::util::{fuse, scfuse, stderr, stdout, write_flight, Scratch};
-use scfuse_core::{io, Method};
+use scfuse_core::{io, run, Config, Method};
 
 #[test]
 fn fuse_every_method_writes_spec_files() {
@@ -192,4 +192,42 @@ fn usage_errors_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("self-corrective"));
+}
+
+/// The streaming `fuse` (chunked readers, the merge over two feeds, the writer thread) writes
+/// exactly what the in-memory replay of the same files gives, sensor delays included.
+#[test]
+fn streaming_fuse_equals_the_in_memory_replay() {
+    let d = Scratch::new("fuse-equals-replay");
+    write_flight(&d.0, &FlightSpec::default());
+    let toml = "[time]\nuwb_delay_s = 0.013\nvo_delay_s = 0.004\n";
+    let c = d.write("delays.toml", toml);
+    let cfg = Config::from_toml("delays.toml", toml).expect("config");
+    let plan: Vec<_> = io::read_plan("plan", &d.read("plan.csv"))
+        .expect("plan")
+        .iter()
+        .map(|s| s.p_mm)
+        .collect();
+    let uwb = io::read_uwb("uwb", &d.read("uwb.csv")).expect("uwb");
+    let vo = io::read_vo("vo", &d.read("vo.csv")).expect("vo");
+    for m in Method::ALL {
+        // Not `uwb.csv`: the `uwb` method's output must not replace the UWB log.
+        let out = d.s(&format!("out-{}.csv", m.name()));
+        let o = fuse(&d, &["--method", m.name(), "--config", &c, "--out", &out]);
+        assert!(o.status.success(), "{}: {}", m.name(), stderr(&o));
+        let want = io::write_fused(&run::replay(m, &cfg, &plan, &uwb, &vo).estimates);
+        let got = d.read(&format!("out-{}.csv", m.name()));
+        let diff = got
+            .lines()
+            .zip(want.lines())
+            .enumerate()
+            .find(|(_, (a, b))| a != b);
+        assert!(
+            got == want,
+            "{}: first difference (line, fuse, replay) {diff:?}, {} vs {} lines",
+            m.name(),
+            got.lines().count(),
+            want.lines().count()
+        );
+    }
 }

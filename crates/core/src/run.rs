@@ -19,33 +19,45 @@ pub fn merged<'a>(
     vo: &'a [VoSample],
     cfg: &Config,
 ) -> impl Iterator<Item = Sample> + 'a {
-    let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
+    let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
     let (mut i, mut j) = (0, 0);
     std::iter::from_fn(move || {
-        let u = uwb.get(i).map(|s| UwbSample {
-            t_s: s.t_s - du,
-            ..*s
-        });
-        let v = vo.get(j).map(|s| VoSample {
-            t_s: s.t_s - dv,
-            ..*s
-        });
-        match (u, v) {
-            (Some(u), Some(v)) if u.t_s <= v.t_s => {
-                i += 1;
-                Some(Sample::Uwb(u))
-            }
-            (_, Some(v)) => {
-                j += 1;
-                Some(Sample::Vo(v))
-            }
-            (Some(u), None) => {
-                i += 1;
-                Some(Sample::Uwb(u))
-            }
-            (None, None) => None,
+        let s = next_merged(uwb.get(i), vo.get(j), delays)?;
+        match s {
+            Sample::Uwb(_) => i += 1,
+            Sample::Vo(_) => j += 1,
         }
+        Some(s)
     })
+}
+
+/// One step of the merge of [`merged`], for any source of the two logs (the streaming
+/// `fuse` reads them in chunks): given each log's next sample, the one that comes first
+/// after subtracting the sensors' delays `(uwb, vo)` (the UWB one on equal timestamps),
+/// with its delay subtracted. The caller takes it from its log.
+pub fn next_merged(
+    uwb: Option<&UwbSample>,
+    vo: Option<&VoSample>,
+    (du, dv): (f64, f64),
+) -> Option<Sample> {
+    let u = |u: &UwbSample| {
+        Sample::Uwb(UwbSample {
+            t_s: u.t_s - du,
+            ..*u
+        })
+    };
+    let v = |v: &VoSample| {
+        Sample::Vo(VoSample {
+            t_s: v.t_s - dv,
+            ..*v
+        })
+    };
+    match (uwb, vo) {
+        (Some(a), Some(b)) if a.t_s - du <= b.t_s - dv => Some(u(a)),
+        (_, Some(b)) => Some(v(b)),
+        (Some(a), None) => Some(u(a)),
+        (None, None) => None,
+    }
 }
 
 /// Everything one replay produced.
@@ -175,5 +187,46 @@ pub fn replay(
         stats: p.stats(),
         estimates: out.estimates,
         events: out.events,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::p2;
+
+    #[test]
+    fn merge_orders_by_corrected_time_uwb_first_on_ties() {
+        let uwb = [0.0, 0.1, 0.3].map(|t| UwbSample::at(t, p2(t, 0.0)));
+        let vo = [0.0, 0.05, 0.3].map(|t| VoSample::at(t, p2(t, 1.0)));
+        let seq = |cfg: &Config| -> Vec<(char, f64)> {
+            merged(&uwb, &vo, cfg)
+                .map(|s| match s {
+                    Sample::Uwb(u) => ('u', u.t_s),
+                    Sample::Vo(v) => ('v', v.t_s),
+                })
+                .collect()
+        };
+        let cfg = Config::default();
+        assert_eq!(
+            seq(&cfg),
+            [
+                ('u', 0.0),
+                ('v', 0.0),
+                ('v', 0.05),
+                ('u', 0.1),
+                ('u', 0.3),
+                ('v', 0.3)
+            ]
+        );
+        // A UWB delay of 0.1 s moves its samples 0.1 s earlier, times corrected.
+        let mut late = cfg.clone();
+        late.time.uwb_delay_s = crate::config::DelaySetting::Fixed(0.1);
+        let s = seq(&late);
+        assert_eq!(s[0], ('u', -0.1));
+        assert_eq!(s[1].0, 'u');
+        assert!((s[1].1).abs() < 1e-12, "{s:?}");
+        assert_eq!(s[2], ('v', 0.0));
+        assert_eq!(s.len(), 6);
     }
 }
