@@ -10,6 +10,11 @@
 //! each other (an instance's end, found from both sensors, restarts the UWB filter and
 //! moves the VO frame), so it runs on one thread.
 //!
+//! Last, the floor under any CSV-in, CSV-out run on this machine (median of 21 each):
+//! starting and ending the `scfuse` process (`scfuse --version`), and the file system work
+//! alone, step by step as `fuse` does it: reading both logs, writing the fused file's bytes
+//! to a temporary file, renaming it over the previous output.
+//!
 //! `cargo bench --bench versus_numpy` (needs `python3` with numpy).
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -82,6 +87,37 @@ fn phases(p: &Path, u: &Path, v: &Path, fused: &[u8]) -> (f64, f64, f64) {
     (median_of(parse), median_of(replay), median_of(format))
 }
 
+/// The floor of a `fuse` run, median seconds of 21 (after one untimed run): process start
+/// and exit; reading both logs; writing the fused bytes to a temporary file; renaming it
+/// over the previous output.
+fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 4] {
+    let spawn = median_of(|| time(Command::new(env!("CARGO_BIN_EXE_scfuse")).arg("--version")));
+    let (tmp, dest) = (
+        out.with_extension("floor.tmp"),
+        out.with_extension("floor.csv"),
+    );
+    let mut t: [Vec<f64>; 3] = Default::default();
+    for run in 0..22 {
+        let t0 = Instant::now();
+        std::hint::black_box((std::fs::read(u).unwrap(), std::fs::read(v).unwrap()));
+        let t1 = Instant::now();
+        std::fs::write(&tmp, fused).unwrap();
+        let t2 = Instant::now();
+        std::fs::rename(&tmp, &dest).unwrap();
+        let t3 = Instant::now();
+        if run > 0 {
+            for (k, d) in [t1 - t0, t2 - t1, t3 - t2].into_iter().enumerate() {
+                t[k].push(d.as_secs_f64());
+            }
+        }
+    }
+    let [read, write, rename] = t.map(|mut v| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    });
+    [spawn, read, write, rename]
+}
+
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("examples/lab-12min.toml")).unwrap();
@@ -139,7 +175,8 @@ fn main() {
         "ratio (median numpy / median scfuse): {:.0}×",
         n_med / r_med
     );
-    let (parse, pipeline, format) = phases(&p, &u, &v, &std::fs::read(&rs_out).unwrap());
+    let fused = std::fs::read(&rs_out).unwrap();
+    let (parse, pipeline, format) = phases(&p, &u, &v, &fused);
     println!(
         "in process, one thread, median of 21: parse both logs {:.1} ms, pipeline {:.1} ms, \
          format the fused rows {:.1} ms (sum {:.1} ms)",
@@ -147,6 +184,17 @@ fn main() {
         pipeline * 1e3,
         format * 1e3,
         (parse + pipeline + format) * 1e3
+    );
+    let [spawn, read, write, rename] = floor(&u, &v, &rs_out, &fused);
+    println!(
+        "floor, median of 21: start and exit scfuse {:.1} ms, read both logs {:.1} ms, write \
+         the fused bytes to a new file {:.1} ms, rename it over the previous output {:.1} ms \
+         (sum {:.1} ms)",
+        spawn * 1e3,
+        read * 1e3,
+        write * 1e3,
+        rename * 1e3,
+        (spawn + read + write + rename) * 1e3
     );
     let _ = std::fs::remove_dir_all(&dir);
     assert!(same, "the numpy implementation and scfuse disagree");
