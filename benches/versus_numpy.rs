@@ -13,13 +13,16 @@
 //! Last, the floor under any CSV-in, CSV-out run on this machine (median of 21 each):
 //! starting and ending the `scfuse` process (`scfuse --version`), and the file system work
 //! alone, step by step as `fuse` does it: reading both logs, writing the fused file's bytes
-//! to a temporary file, renaming it over the previous output.
+//! to a temporary file, putting it into place (`src/replace.rs`); and, for comparison, the
+//! plain rename over the previous output that `fuse` avoids.
 //!
 //! `cargo bench --bench versus_numpy` (needs `python3` with numpy).
 // A benchmark may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+#[path = "../src/replace.rs"]
+mod replace;
 
 use std::path::Path;
 use std::process::Command;
@@ -88,34 +91,41 @@ fn phases(p: &Path, u: &Path, v: &Path, fused: &[u8]) -> (f64, f64, f64) {
 }
 
 /// The floor of a `fuse` run, median seconds of 21 (after one untimed run): process start
-/// and exit; reading both logs; writing the fused bytes to a temporary file; renaming it
-/// over the previous output.
-fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 4] {
+/// and exit; reading both logs; writing the fused bytes to a temporary file; putting it
+/// into place over the previous output as `fuse` does ([`replace::replace`]), and with a
+/// plain rename (a run of its own, so that neither waits on the other's write-back).
+fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 5] {
     let spawn = median_of(|| time(Command::new(env!("CARGO_BIN_EXE_scfuse")).arg("--version")));
-    let (tmp, dest) = (
-        out.with_extension("floor.tmp"),
-        out.with_extension("floor.csv"),
-    );
-    let mut t: [Vec<f64>; 3] = Default::default();
-    for run in 0..22 {
-        let t0 = Instant::now();
-        std::hint::black_box((std::fs::read(u).unwrap(), std::fs::read(v).unwrap()));
-        let t1 = Instant::now();
-        std::fs::write(&tmp, fused).unwrap();
-        let t2 = Instant::now();
-        std::fs::rename(&tmp, &dest).unwrap();
-        let t3 = Instant::now();
-        if run > 0 {
-            for (k, d) in [t1 - t0, t2 - t1, t3 - t2].into_iter().enumerate() {
-                t[k].push(d.as_secs_f64());
+    let tmp = out.with_extension("floor.tmp");
+    let mut t: [Vec<f64>; 4] = Default::default();
+    for (k, dest) in ["floor-fuse.csv", "floor-rename.csv"].iter().enumerate() {
+        let dest = out.with_file_name(dest);
+        for run in 0..22 {
+            let t0 = Instant::now();
+            std::hint::black_box((std::fs::read(u).unwrap(), std::fs::read(v).unwrap()));
+            let t1 = Instant::now();
+            std::fs::write(&tmp, fused).unwrap();
+            let t2 = Instant::now();
+            if k == 0 {
+                replace::replace(&tmp, &dest).unwrap();
+            } else {
+                std::fs::rename(&tmp, &dest).unwrap();
+            }
+            let t3 = Instant::now();
+            if run > 0 {
+                if k == 0 {
+                    t[0].push((t1 - t0).as_secs_f64());
+                    t[1].push((t2 - t1).as_secs_f64());
+                }
+                t[2 + k].push((t3 - t2).as_secs_f64());
             }
         }
     }
-    let [read, write, rename] = t.map(|mut v| {
+    let [read, write, replace, rename] = t.map(|mut v| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     });
-    [spawn, read, write, rename]
+    [spawn, read, write, replace, rename]
 }
 
 fn main() {
@@ -185,16 +195,17 @@ fn main() {
         format * 1e3,
         (parse + pipeline + format) * 1e3
     );
-    let [spawn, read, write, rename] = floor(&u, &v, &rs_out, &fused);
+    let [spawn, read, write, replace, rename] = floor(&u, &v, &rs_out, &fused);
     println!(
         "floor, median of 21: start and exit scfuse {:.1} ms, read both logs {:.1} ms, write \
-         the fused bytes to a new file {:.1} ms, rename it over the previous output {:.1} ms \
-         (sum {:.1} ms)",
+         the fused bytes to a new file {:.1} ms, put it into place {:.1} ms as fuse does \
+         (renamed over the previous output: {:.1} ms); sum {:.1} ms",
         spawn * 1e3,
         read * 1e3,
         write * 1e3,
+        replace * 1e3,
         rename * 1e3,
-        (spawn + read + write + rename) * 1e3
+        (spawn + read + write + replace) * 1e3
     );
     let _ = std::fs::remove_dir_all(&dir);
     assert!(same, "the numpy implementation and scfuse disagree");

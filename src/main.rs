@@ -8,6 +8,7 @@ use clap::Parser;
 mod cmd;
 mod files;
 mod mavlink_out;
+mod replace;
 mod report;
 mod streaming;
 

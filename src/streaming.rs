@@ -206,11 +206,16 @@ fn spawn_writer(
         })();
         drop(sink);
         if let Some(t) = tmp {
-            if commit && written.is_ok() {
-                std::fs::rename(&t, &path).with_context(|| format!("{name}: cannot write"))?;
+            let placed = commit && written.is_ok();
+            let r = if placed {
+                crate::replace::replace(&t, &path)
             } else {
+                Ok(())
+            };
+            if !placed || r.is_err() {
                 let _ = std::fs::remove_file(&t);
             }
+            r.with_context(|| format!("{name}: cannot write"))?;
         }
         written
     });
@@ -259,7 +264,7 @@ impl EventSink {
         self.file
             .flush()
             .with_context(|| format!("{}: cannot write", self.path.display()))?;
-        std::fs::rename(&self.tmp, &self.path)
+        crate::replace::replace(&self.tmp, &self.path)
             .with_context(|| format!("{}: cannot write", self.path.display()))
     }
 }

@@ -231,3 +231,64 @@ fn streaming_fuse_equals_the_in_memory_replay() {
         );
     }
 }
+
+/// `fuse` run again into the same outputs replaces each one whole (src/replace.rs puts
+/// a file into place by exchanging it with the previous one), and leaves nothing else in
+/// the folder; an output path that is a folder is refused and left as it was.
+#[test]
+fn fuse_replaces_its_previous_outputs_and_leaves_nothing_else() {
+    let d = Scratch::new("replace");
+    write_flight(&d.0, &FlightSpec::default());
+    let outputs = |dir: &str| {
+        let names = ["fused.csv", "stops.csv", "events.ndjson"].map(|f| format!("{dir}/{f}"));
+        names.map(|f| d.s(&f))
+    };
+    let run = |dir: &str, beta: &str| {
+        let [f, s, e] = outputs(dir);
+        let o = fuse(
+            &d,
+            &[
+                "--beta-mm",
+                beta,
+                "--out",
+                &f,
+                "--stops",
+                &s,
+                "--events",
+                &e,
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let read = |dir: &str| outputs(dir).map(|f| std::fs::read_to_string(&f).expect("output"));
+    run("fresh", "60");
+    run("again", "30");
+    let before = read("again");
+    run("again", "60");
+    let after = read("again");
+    assert_eq!(after, read("fresh"), "not what a run into new files writes");
+    assert_ne!(
+        after, before,
+        "β did not change the output: the test shows nothing"
+    );
+    let mut left: Vec<_> = std::fs::read_dir(d.path("again"))
+        .expect("folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["events.ndjson", "fused.csv", "stops.csv"]);
+
+    std::fs::create_dir_all(d.path("taken/fused.csv/inside")).expect("mkdir");
+    let o = fuse(&d, &["--out", &d.s("taken/fused.csv")]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("fused.csv"), "{}", stderr(&o));
+    assert!(
+        d.path("taken/fused.csv/inside").is_dir(),
+        "the folder was moved"
+    );
+    let left: Vec<_> = std::fs::read_dir(d.path("taken"))
+        .expect("folder")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "left behind: {left:?}");
+}

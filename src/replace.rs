@@ -1,0 +1,29 @@
+//! Putting a finished output file into place.
+//!
+//! The outputs of `fuse` are written to a temporary file beside the target and moved into
+//! place only when the replay succeeded, in one step: a reader sees the previous file or
+//! the new one, never a part. Tested through `fuse` (tests/it/cli.rs).
+
+use std::path::Path;
+
+/// Moves the complete file `tmp` to `dest` in one step.
+///
+/// Over an existing regular file on Linux the two are exchanged (`renameat2` with
+/// `RENAME_EXCHANGE`) and the previous output, now at `tmp`, is removed, instead of a
+/// rename over it: ext4 (`auto_da_alloc`) starts writing back a file renamed over another
+/// before the rename returns, 4–6 ms for the 5.5 MB of the 12-minute flight's output on the
+/// machine of the README, where the whole `fuse` takes 40–60 ms (`cargo bench --bench
+/// versus_numpy` times both). That write-back only narrows the window in which a crash of
+/// the machine leaves an empty file; nothing here is fsynced either way, and an output is
+/// regenerated from its logs. Anywhere else, and when the exchange is refused (a file
+/// system without it), a plain rename.
+pub fn replace(tmp: &Path, dest: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    if std::fs::symlink_metadata(dest).is_ok_and(|m| m.is_file()) {
+        use rustix::fs::{renameat_with, RenameFlags, CWD};
+        if renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE).is_ok() {
+            return std::fs::remove_file(tmp);
+        }
+    }
+    std::fs::rename(tmp, dest)
+}
