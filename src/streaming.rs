@@ -278,8 +278,8 @@ impl Drop for EventSink {
 
 /// Replays the logs at `uwb` and `vo` through `cfg.method` (which must not need the
 /// whole logs: no `uwb_delay_s = "auto"`, no `vo_frame = "estimate"`), writing the fused
-/// rows to `out` and the events to `events` as they come. Returns the stops, restarts and
-/// counters (the estimates and events are not kept).
+/// rows to `out` and the events to `events` as they come. Returns the stops, restarts,
+/// counters and frame warning (the estimates and events are not kept).
 pub fn fuse(
     cfg: &Config,
     plan: &[P2],
@@ -384,11 +384,5 @@ pub fn fuse(
     if keep_events {
         crate::files::write(Path::new("-"), &io::write_events(&o.events))?;
     }
-    Ok(RunOutput {
-        stops: p.stops().to_vec(),
-        restarts: p.restarts(),
-        stats: p.stats(),
-        estimates: Vec::new(),
-        events: Vec::new(),
-    })
+    Ok(RunOutput::of(&p, Outputs::default()))
 }

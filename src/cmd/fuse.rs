@@ -84,6 +84,9 @@ pub fn run(a: Args) -> Result<()> {
         }
         crate::files::write(p, &io::write_stops(&out.stops))?;
     }
+    if let Some(w) = &out.frame_warning {
+        eprintln!("scfuse: warning: {w}");
+    }
     let st = out.stats;
     if st.out_of_order + st.non_finite > 0 {
         eprintln!(

@@ -1,7 +1,7 @@
 //! `scfuse fuse`, `eval` and `config` on logs written by the test.
 
 use crate::flight::FlightSpec;
-use crate::util::{fuse, scfuse, stderr, stdout, write_flight, Scratch};
+use crate::util::{fuse, fuse_in, scfuse, stderr, stdout, write_flight, Scratch};
 use scfuse_core::{io, run, Config, Method};
 
 #[test]
@@ -291,4 +291,64 @@ fn fuse_replaces_its_previous_outputs_and_leaves_nothing_else() {
         .map(|e| e.expect("entry").file_name())
         .collect();
     assert_eq!(left.len(), 1, "left behind: {left:?}");
+}
+
+/// A VO log in a rotated frame of its own, taken to be in the world frame (no `reset`
+/// column, `vo_frame` left at its default): `fuse` says so on standard error and in the
+/// events, and names the setting that handles it; the same log in the world frame, or
+/// with `vo_frame = "estimate"`, draws no such warning.
+#[test]
+fn fuse_warns_about_a_rotated_vo_frame() {
+    let d = Scratch::new("rotated-vo");
+    write_flight(&d.0, &FlightSpec::default());
+    let vo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
+    let (s, c) = 25f64.to_radians().sin_cos();
+    let mut text = String::from("t_s,x_mm,y_mm\n");
+    for v in &vo.samples {
+        let p = v.p_vo_mm - vo.samples[0].p_vo_mm;
+        text += &format!(
+            "{:.6},{:.3},{:.3}\n",
+            v.t_s,
+            c * p.x - s * p.y,
+            s * p.x + c * p.y
+        );
+    }
+    std::fs::create_dir_all(d.path("rot")).expect("mkdir");
+    d.write("rot/vo.csv", &text);
+    for f in ["plan.csv", "uwb.csv"] {
+        std::fs::copy(d.path(f), d.path(&format!("rot/{f}"))).expect("copy");
+    }
+    let ev = d.s("rot/events.ndjson");
+    let o = fuse_in(
+        &d,
+        "rot",
+        &["--out", &d.s("rot/fused.csv"), "--events", &ev],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("scfuse: warning: the VO frame looks rotated by -2"))
+        .unwrap_or_else(|| panic!("no frame warning: {err}"));
+    assert!(line.contains("vo_frame = \"estimate\""), "{line}");
+    let warned = d
+        .read("rot/events.ndjson")
+        .lines()
+        .filter(|l| l.contains("\"event\":\"warning\"") && l.contains("rotated by"))
+        .count();
+    assert_eq!(warned, 1);
+
+    let o = fuse(&d, &["--out", &d.s("fused.csv")]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("rotated"),
+        "{}",
+        stderr(&o)
+    );
+    let c = d.write("estimate.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let o = fuse_in(&d, "rot", &["--config", &c, "--out", &d.s("rot/fused.csv")]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("rotated"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -4,7 +4,7 @@
 //! `vo_frame = "estimate"`). Both look at whole logs, so they belong to replay; the stream
 //! anchors VO sessions online instead (SPEC §7.3).
 
-use crate::types::{p2, UwbSample, VoSample, P2};
+use crate::types::{p2, Sample, UwbSample, VoSample, P2};
 
 /// Grid step (s) of the speed profiles.
 const GRID_S: f64 = 0.05;
@@ -146,6 +146,9 @@ pub struct Transform {
     pub scale: f64,
     /// RMS residual of the fit (mm).
     pub rms_mm: f64,
+    /// RMS distance of the paired VO points from their centroid (mm): how far a rotation
+    /// of the frame moves the track.
+    pub spread_mm: f64,
     /// Pairs used.
     pub n: usize,
 }
@@ -206,6 +209,7 @@ pub fn estimate_frame(
         t_mm: t,
         scale,
         rms_mm: 0.0,
+        spread_mm: (var_v / n).sqrt(),
         n: pairs.len(),
     };
     let rms = (pairs
@@ -215,6 +219,92 @@ pub fn estimate_frame(
         / n)
         .sqrt();
     Some(Transform { rms_mm: rms, ..tr })
+}
+
+/// The check of a VO log taken to be in the world frame (SPEC §7.3 `vo_frame = "world"`,
+/// the default for a log without a `reset` column).
+///
+/// The correction vectors of SPEC §7.2 only shift the VO. A VO in a frame of its own,
+/// rotated (a T265 starts along the drone's heading), is then never put right: wherever
+/// the rotation moves it more than β from the UWB the output is the filtered UWB, and
+/// every stop is "corrected" again. SPEC is silent on this; the check leaves the method
+/// as it is and warns, once: over the first `span_s` seconds of data (`frame_fit_s`, the
+/// window of `vo_frame = "estimate"`) it fits the rigid transform [`estimate_frame`]
+/// would apply, and warns when its rotation moves the VO track, at the track's RMS
+/// distance from its centroid, by β or more. Holds at most `span_s` seconds of samples
+/// (and no more than [`FrameCheck::MAX_SAMPLES`]).
+#[derive(Clone, Debug)]
+pub struct FrameCheck {
+    span_s: f64,
+    beta_mm: f64,
+    t0: Option<f64>,
+    t_last: f64,
+    uwb: Vec<UwbSample>,
+    vo: Vec<VoSample>,
+    done: bool,
+}
+
+impl FrameCheck {
+    /// Samples held before the check is made early.
+    pub const MAX_SAMPLES: usize = 400_000;
+
+    /// A check over the first `span_s` seconds, against the tolerance `beta_mm`.
+    pub fn new(span_s: f64, beta_mm: f64) -> Self {
+        Self {
+            span_s,
+            beta_mm,
+            t0: None,
+            t_last: f64::NEG_INFINITY,
+            uwb: Vec::new(),
+            vo: Vec::new(),
+            done: false,
+        }
+    }
+
+    /// Takes an accepted sample (delays applied); returns the warning when the window
+    /// closes on a rotated VO.
+    pub fn push(&mut self, s: &Sample) -> Option<String> {
+        if self.done {
+            return None;
+        }
+        let t0 = *self.t0.get_or_insert(s.t_s());
+        if s.t_s() - t0 > self.span_s || self.uwb.len() + self.vo.len() >= Self::MAX_SAMPLES {
+            return self.finish();
+        }
+        self.t_last = s.t_s();
+        match s {
+            Sample::Uwb(u) => self.uwb.push(*u),
+            Sample::Vo(v) => self.vo.push(*v),
+        }
+        None
+    }
+
+    /// Makes the check now if it has not been made (the end of the data); the warning,
+    /// if any. Later calls return `None`.
+    pub fn finish(&mut self) -> Option<String> {
+        if std::mem::replace(&mut self.done, true) {
+            return None;
+        }
+        let (uwb, vo) = (std::mem::take(&mut self.uwb), std::mem::take(&mut self.vo));
+        let f = estimate_frame(&uwb, &vo, self.span_s, false)?;
+        let span = (self.t_last - self.t0.unwrap_or(self.t_last)).min(self.span_s);
+        let moved = f.theta_rad.abs() * f.spread_mm;
+        (moved >= self.beta_mm).then(|| {
+            format!(
+                "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
+                 fixes over the first {:.0} s, {:.0} mm RMS residual), which moves the VO \
+                 track by about {:.0} mm; the VO is taken to be in the world frame \
+                 (vo_frame = \"world\"), where a rotation is never corrected: set \
+                 correction.vo_frame = \"estimate\", or give the VO log a reset column \
+                 (SPEC §7.3)",
+                f.theta_rad.to_degrees(),
+                f.n,
+                span,
+                f.rms_mm,
+                moved
+            )
+        })
+    }
 }
 
 #[cfg(test)]
@@ -306,5 +396,81 @@ mod tests {
         let f = estimate_frame(&uwb, &vo, 20.0, true).expect("frame");
         assert!((f.scale - 1.25).abs() < 0.01, "{f:?}");
         assert!(f.rms_mm < 5.0);
+    }
+
+    /// Samples of the square track for `secs` seconds: UWB at 27 Hz with noise, the VO at
+    /// 200 Hz through `vo_from_world`.
+    fn square_flight(secs: f64, vo_from_world: impl Fn(P2) -> P2) -> Vec<Sample> {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let n = Normal::new(0.0, 40.0).expect("sd");
+        let mut out: Vec<Sample> = (0..(secs * 27.0) as usize)
+            .map(|k| {
+                let t = k as f64 / 27.0;
+                let noise = p2(n.sample(&mut rng), n.sample(&mut rng));
+                Sample::Uwb(UwbSample::at(t, track(t) + noise))
+            })
+            .chain((0..(secs * 200.0) as usize).map(|k| {
+                let t = k as f64 / 200.0;
+                Sample::Vo(VoSample::at(t, vo_from_world(track(t))))
+            }))
+            .collect();
+        out.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+        out
+    }
+
+    /// The angle (°) a frame warning names.
+    fn angle(msg: &str) -> f64 {
+        let rest = msg.split("rotated by ").nth(1).expect("an angle");
+        rest.split('°')
+            .next()
+            .and_then(|a| a.parse().ok())
+            .expect("a number")
+    }
+
+    fn warnings(check: &mut FrameCheck, flight: &[Sample]) -> Vec<(f64, String)> {
+        let mut w: Vec<_> = flight
+            .iter()
+            .filter_map(|s| check.push(s).map(|m| (s.t_s(), m)))
+            .collect();
+        w.extend(check.finish().map(|m| (f64::INFINITY, m)));
+        w
+    }
+
+    #[test]
+    fn a_rotated_vo_is_warned_about_once_when_the_window_closes() {
+        let rot = 10f64.to_radians();
+        let (s, c) = rot.sin_cos();
+        let flight = square_flight(40.0, |p| p2(c * p.x - s * p.y, s * p.x + c * p.y));
+        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+        assert_eq!(w.len(), 1, "{w:?}");
+        let (t, msg) = &w[0];
+        assert!((30.0..30.1).contains(t), "warned at {t} s");
+        // world_from_vo undoes the rotation: −10°.
+        assert!((angle(msg) + 10.0).abs() < 1.0, "{msg}");
+        assert!(msg.contains("first 30 s"), "{msg}");
+        assert!(msg.contains("vo_frame = \"estimate\""), "{msg}");
+    }
+
+    #[test]
+    fn an_aligned_vo_is_not_warned_about_even_shifted_or_scaled() {
+        // A shift is what the correction vectors put right, and a scale is what the
+        // paper's VO gets wrong: neither is a rotation.
+        let flight = square_flight(40.0, |p| p * 0.85 + p2(120.0, -60.0));
+        assert_eq!(warnings(&mut FrameCheck::new(30.0, 30.0), &flight), []);
+    }
+
+    #[test]
+    fn a_log_shorter_than_the_window_is_checked_at_its_end() {
+        let flight = square_flight(12.0, |p| p2(-p.y, p.x));
+        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].0.is_infinite(), "{w:?}");
+        assert!((angle(&w[0].1) + 90.0).abs() < 1.0, "{w:?}");
+        assert!(w[0].1.contains("first 12 s"), "{w:?}");
+        // Too little data for a fit: nothing to say.
+        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight[..5]);
+        assert_eq!(w, []);
     }
 }

@@ -5,6 +5,7 @@
 //! Table 1 and the `hybrid` variant reuse its pieces. [`Pipeline`] wraps any of them with
 //! the input checks every caller needs (finite values, per-sensor time order).
 
+use crate::align::FrameCheck;
 use crate::config::{Config, Divergence, Method, VoFrame};
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Init, Tracker};
@@ -802,17 +803,42 @@ pub struct Pipeline {
     last_uwb_t: f64,
     last_vo_t: f64,
     stats: InputStats,
+    frame_check: Option<FrameCheck>,
+    frame_warning: Option<String>,
 }
 
 impl Pipeline {
-    /// A pipeline running method `m`.
+    /// A pipeline running method `m`. A method that reads the VO taken to be in the world
+    /// frame (`session` false, `vo_frame` not `"estimate"`) also runs the [`FrameCheck`].
     pub fn new(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Self {
+        let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
+        let checked = reads_vo && !session && cfg.correction.vo_frame != VoFrame::Estimate;
         Self {
             fuser: build(m, cfg, plan, session),
             last_uwb_t: f64::NEG_INFINITY,
             last_vo_t: f64::NEG_INFINITY,
             stats: InputStats::default(),
+            frame_check: checked
+                .then(|| FrameCheck::new(cfg.correction.frame_fit_s, cfg.correction.beta_mm)),
+            frame_warning: None,
         }
+    }
+
+    fn frame_warn(&mut self, t: f64, warning: Option<String>, out: &mut Outputs) {
+        if let Some(message) = warning {
+            out.event(
+                t,
+                EventKind::Warning {
+                    message: message.clone(),
+                },
+            );
+            self.frame_warning = Some(message);
+        }
+    }
+
+    /// The warning of the [`FrameCheck`], once it has been given.
+    pub fn frame_warning(&self) -> Option<&str> {
+        self.frame_warning.as_deref()
     }
 
     /// Checks and processes one sample; returns whether it was accepted.
@@ -861,12 +887,21 @@ impl Pipeline {
         }
         *last = s.t_s();
         self.stats.accepted += 1;
+        if let Some(c) = self.frame_check.as_mut() {
+            let w = c.push(s);
+            self.frame_warn(s.t_s(), w, out);
+        }
         self.fuser.push(s, out);
         true
     }
 
     /// Ends the data.
     pub fn finish(&mut self, out: &mut Outputs) {
+        if let Some(c) = self.frame_check.as_mut() {
+            let w = c.finish();
+            let t = self.last_uwb_t.max(self.last_vo_t).max(0.0);
+            self.frame_warn(t, w, out);
+        }
         self.fuser.finish(out);
     }
 

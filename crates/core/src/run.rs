@@ -73,6 +73,23 @@ pub struct RunOutput {
     pub restarts: usize,
     /// Input counters.
     pub stats: InputStats,
+    /// The warning of the VO frame check ([`crate::align::FrameCheck`]), also among the
+    /// events.
+    pub frame_warning: Option<String>,
+}
+
+impl RunOutput {
+    /// What the finished pipeline `p` produced, with the estimates and events of `out`.
+    pub fn of(p: &Pipeline, out: Outputs) -> Self {
+        Self {
+            stops: p.stops().to_vec(),
+            restarts: p.restarts(),
+            stats: p.stats(),
+            frame_warning: p.frame_warning().map(str::to_string),
+            estimates: out.estimates,
+            events: out.events,
+        }
+    }
 }
 
 /// Resolves what replay can look ahead for: `time.uwb_delay_s = "auto"` (cross-correlated
@@ -181,13 +198,7 @@ pub fn replay(
         p.push(&s, &mut out);
     }
     p.finish(&mut out);
-    RunOutput {
-        stops: p.stops().to_vec(),
-        restarts: p.restarts(),
-        stats: p.stats(),
-        estimates: out.estimates,
-        events: out.events,
-    }
+    RunOutput::of(&p, out)
 }
 
 #[cfg(test)]

@@ -199,13 +199,7 @@ pub fn closed_loop(
         seen_events = out.events.len();
     }
     pipe.finish(&mut out);
-    let run = RunOutput {
-        stops: pipe.stops().to_vec(),
-        restarts: pipe.restarts(),
-        stats: pipe.stats(),
-        estimates: out.estimates,
-        events: out.events,
-    };
+    let run = RunOutput::of(&pipe, out);
     let logs = SimLogs {
         plan,
         truth,
