@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::{io, run, Method};
+use scfuse_core::{io, run, Method, StopSource};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -86,6 +86,20 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(w) = &out.frame_warning {
         eprintln!("scfuse: warning: {w}");
+    }
+    let missed: Vec<String> = out
+        .stops
+        .iter()
+        .filter(|s| s.source == StopSource::Missed)
+        .map(|s| s.index.to_string())
+        .collect();
+    if !missed.is_empty() {
+        eprintln!(
+            "scfuse: warning: {} of {} stops missed (index {}): no estimate, no correction; see the warning events",
+            missed.len(),
+            out.stops.len(),
+            missed.join(", ")
+        );
     }
     let st = out.stats;
     if st.out_of_order + st.non_finite > 0 {

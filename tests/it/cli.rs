@@ -352,3 +352,38 @@ fn fuse_warns_about_a_rotated_vo_frame() {
         stderr(&o)
     );
 }
+
+/// A stop the flight never reaches is skipped over and reported missed; `fuse` says which
+/// on standard error, so that it is not lost without `--stops` or `--events`.
+#[test]
+fn fuse_names_the_missed_stops_on_stderr() {
+    let d = Scratch::new("missed");
+    write_flight(&d.0, &FlightSpec::default());
+    let plan = d.read("plan.csv");
+    let mut lines: Vec<String> = plan.lines().map(str::to_string).collect();
+    let width = lines[1].split(',').count();
+    let far = ["90000", "90000"]
+        .into_iter()
+        .chain(std::iter::repeat("5"))
+        .take(width)
+        .collect::<Vec<_>>()
+        .join(",");
+    lines.insert(3, far);
+    d.write("plan.csv", &(lines.join("\n") + "\n"));
+    let n = lines.len() - 1;
+    let o = fuse(
+        &d,
+        &["--out", &d.s("fused.csv"), "--stops", &d.s("stops.csv")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("1 of {n} stops missed (index 2)")),
+        "{}",
+        stderr(&o)
+    );
+    assert!(d
+        .read("stops.csv")
+        .lines()
+        .nth(3)
+        .is_some_and(|l| l.contains(",missed,")));
+}
