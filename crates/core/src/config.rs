@@ -335,7 +335,8 @@ pub struct CorrectionConfig {
     pub fusion_vo_max_age_s: f64,
     /// Cap on the VO samples one instance keeps for y_o,i.
     pub max_instance_vo: usize,
-    /// `vo_frame = "estimate"`: seconds of overlap the fit uses.
+    /// `vo_frame = "estimate"`: seconds of overlap the fit uses; in world mode, also the
+    /// window of the check for a rotated VO frame (`align::FrameCheck`).
     pub frame_fit_s: f64,
     /// `vo_frame = "estimate"`: also fit a scale.
     pub frame_fit_scale: bool,
