@@ -55,7 +55,7 @@ fn main() {
     let mut buf = String::with_capacity(512);
     // Latency histogram in 10 ns buckets up to 200 µs (fixed size: it must not be what grows).
     let mut hist = vec![0u64; 20_001];
-    let mut max_ns = 0u64;
+    let (mut max_ns, mut max_at_s) = (0u64, 0.0);
     let mut next_mark = 0.0;
     let mut marks = Vec::new();
     let t0 = Instant::now();
@@ -73,9 +73,11 @@ fn main() {
         }
         std::hint::black_box(&buf);
         let ns = a.elapsed().as_nanos() as u64;
-        max_ns = max_ns.max(ns);
         hist[((ns / 10) as usize).min(20_000)] += 1;
         let t = engine.pipeline().stats().accepted as f64 / lines.len() as f64 * span;
+        if ns > max_ns {
+            (max_ns, max_at_s) = (ns, t);
+        }
         if t >= next_mark {
             marks.push((t / 60.0, common::status_kib("self", "VmRSS").unwrap_or(0)));
             next_mark += 600.0;
@@ -96,12 +98,13 @@ fn main() {
     };
     let s = engine.stats();
     println!(
-        "in process: {:.0} records/s ({:.0}× real time); latency p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs; malformed {} skipped",
+        "in process: {:.0} records/s ({:.0}× real time); latency p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs (about {:.1} s into the flight); malformed {} skipped",
         lines.len() as f64 / el,
         span / el,
         q(0.5),
         q(0.99),
         max_ns as f64 / 1000.0,
+        max_at_s,
         s.malformed
     );
     let marks: Vec<String> = marks

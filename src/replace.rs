@@ -22,7 +22,15 @@ pub fn replace(tmp: &Path, dest: &Path) -> std::io::Result<()> {
     if std::fs::symlink_metadata(dest).is_ok_and(|m| m.is_file()) {
         use rustix::fs::{renameat_with, RenameFlags, CWD};
         if renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE).is_ok() {
-            return std::fs::remove_file(tmp);
+            return std::fs::remove_file(tmp).map_err(|e| {
+                std::io::Error::new(
+                    e.kind(),
+                    format!(
+                        "written, but the previous file, moved to {}, cannot be removed: {e}",
+                        tmp.display()
+                    ),
+                )
+            });
         }
     }
     std::fs::rename(tmp, dest)

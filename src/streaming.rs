@@ -206,13 +206,13 @@ fn spawn_writer(
         })();
         drop(sink);
         if let Some(t) = tmp {
-            let placed = commit && written.is_ok();
-            let r = if placed {
+            let complete = commit && written.is_ok();
+            let r = if complete {
                 crate::replace::replace(&t, &path)
             } else {
                 Ok(())
             };
-            if !placed || r.is_err() {
+            if !complete || r.is_err() {
                 let _ = std::fs::remove_file(&t);
             }
             r.with_context(|| format!("{name}: cannot write"))?;
