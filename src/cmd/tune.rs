@@ -1,4 +1,4 @@
-//! `scfuse tune`: a grid over α, β, γ, K1, K2 and the Q/R readings, scored on simulated
+//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings and k_sig, scored on simulated
 //! trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and the best settings.
 
 use std::fmt::Write;
@@ -81,6 +81,9 @@ pub struct Args {
     /// Q/R rate scales.
     #[arg(long, value_delimiter = ',', default_value = "1,1000")]
     rate_scale: Vec<f64>,
+    /// Static-test thresholds k_sig of the measurement derivation (SPEC §5).
+    #[arg(long, value_delimiter = ',', default_value = "3")]
+    k_sig: Vec<f64>,
     /// Scenario of the simulated trials.
     #[arg(long)]
     scenario: Option<PathBuf>,
@@ -112,13 +115,13 @@ fn f(v: Option<f64>) -> String {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -134,6 +137,7 @@ fn csv(ranked: &[Scored]) -> String {
                 NoiseOrder::Notebook => "notebook",
             },
             p.rate_scale,
+            p.k_sig,
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.stop_bias_mm),
@@ -176,6 +180,7 @@ pub fn run(a: Args) -> Result<()> {
         model: a.model.iter().map(|&m| m.into()).collect(),
         noise_order: a.noise_order.iter().map(|&o| o.into()).collect(),
         rate_scale: a.rate_scale.clone(),
+        k_sig: a.k_sig.clone(),
     };
     let points = grid.points();
     if points.is_empty() {
@@ -221,6 +226,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.beta_mm == b
                                 && p.gamma_mm == first.gamma_mm
                                 && p.k2 == first.k2
+                                && p.k_sig == first.k_sig
                                 && p.reading() == first.reading()
                         })
                     })
@@ -278,12 +284,12 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | stop err mean | sd | path RMSE | restarts | missed |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | stop err mean | sd | path RMSE | restarts | missed |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -291,6 +297,7 @@ pub fn run(a: Args) -> Result<()> {
             p.k1,
             p.k2,
             p.reading(),
+            p.k_sig,
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.rmse_path_mm),

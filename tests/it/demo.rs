@@ -261,15 +261,11 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = d.read("par/tune.csv");
     assert_eq!(csv, d.read("ser/tune.csv"), "parallel equals serial");
-    let rows: Vec<Vec<&str>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect())
-        .collect();
+    let (rows, col) = table(&csv);
     assert_eq!(rows.len(), 2 * 2 * 2 * 2);
     let errs: Vec<f64> = rows
         .iter()
-        .map(|r| r[9].parse().expect("stop error"))
+        .map(|r| r[col("stop_err_mean_mm")].parse().expect("stop error"))
         .collect();
     assert!(
         errs.windows(2).all(|w| w[0] <= w[1]),
@@ -311,10 +307,38 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
         "paper",
         "--rate-scale",
         "1",
+        "--k-sig",
+        "3,5",
         "--out",
         &d.s("logs"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("on the recording"));
-    assert_eq!(d.read("logs/tune.csv").lines().count(), 1 + 2);
+    let csv = d.read("logs/tune.csv");
+    let (rows, col) = table(&csv);
+    assert_eq!(rows.len(), 2 * 2, "β 30, 60 × k_sig 3, 5");
+    // k_sig reaches the filter: at each β the two thresholds score differently.
+    for beta in ["30", "60"] {
+        let errs: Vec<(&str, &str)> = rows
+            .iter()
+            .filter(|r| r[col("beta_mm")] == beta)
+            .map(|r| (r[col("k_sig")], r[col("stop_err_mean_mm")]))
+            .collect();
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].0 != errs[1].0 && errs[0].1 != errs[1].1, "{errs:?}");
+    }
+}
+
+/// The rows of a CSV and the index of a header column.
+fn table(csv: &str) -> (Vec<Vec<&str>>, impl Fn(&str) -> usize + '_) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let rows = lines.map(|l| l.split(',').collect()).collect();
+    let col = move |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    (rows, col)
 }

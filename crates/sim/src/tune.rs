@@ -1,6 +1,7 @@
 //! Parameter search (the paper tuned α, K1, K2 and β "by successive trials" and left the Q/R
-//! reading open, SPEC §4): every point of a grid scored on the same simulated trials,
-//! parallel over points, results in grid order (parallel equals serial).
+//! reading open, SPEC §4; component A's static test, SPEC §5, is the other knob that sets
+//! the stop accuracy): every point of a grid scored on the same simulated trials, parallel
+//! over points, results in grid order (parallel equals serial).
 
 use rayon::prelude::*;
 use scfuse_core::config::{MotionModel, NoiseOrder};
@@ -30,6 +31,8 @@ pub struct Point {
     pub noise_order: NoiseOrder,
     /// Rate scale of Q/R.
     pub rate_scale: f64,
+    /// The §5 static test's k_sig: a sample is static when |v| ≤ max(v_min, k_sig σ_v).
+    pub k_sig: f64,
 }
 
 impl Point {
@@ -44,6 +47,7 @@ impl Point {
         c.ekf.model = self.model;
         c.ekf.noise_order = self.noise_order;
         c.ekf.rate_scale = self.rate_scale;
+        c.derive.k_sig = self.k_sig;
         c
     }
 
@@ -80,31 +84,36 @@ pub struct Grid {
     pub noise_order: Vec<NoiseOrder>,
     /// Rate scales.
     pub rate_scale: Vec<f64>,
+    /// Static-test thresholds k_sig (SPEC §5).
+    pub k_sig: Vec<f64>,
 }
 
 impl Grid {
     /// Every combination, skipping K2 < K1, in a fixed order.
     pub fn points(&self) -> Vec<Point> {
         let mut out = Vec::new();
-        for &model in &self.model {
-            for &noise_order in &self.noise_order {
-                for &rate_scale in &self.rate_scale {
-                    for &beta_mm in &self.beta_mm {
-                        for &gamma_mm in &self.gamma_mm {
-                            for &k2 in &self.k2 {
-                                for &k1 in &self.k1 {
-                                    for &alpha_mm in &self.alpha_mm {
-                                        if k2 >= k1 {
-                                            out.push(Point {
-                                                alpha_mm,
-                                                beta_mm,
-                                                gamma_mm,
-                                                k1,
-                                                k2,
-                                                model,
-                                                noise_order,
-                                                rate_scale,
-                                            });
+        for &k_sig in &self.k_sig {
+            for &model in &self.model {
+                for &noise_order in &self.noise_order {
+                    for &rate_scale in &self.rate_scale {
+                        for &beta_mm in &self.beta_mm {
+                            for &gamma_mm in &self.gamma_mm {
+                                for &k2 in &self.k2 {
+                                    for &k1 in &self.k1 {
+                                        for &alpha_mm in &self.alpha_mm {
+                                            if k2 >= k1 {
+                                                out.push(Point {
+                                                    alpha_mm,
+                                                    beta_mm,
+                                                    gamma_mm,
+                                                    k1,
+                                                    k2,
+                                                    model,
+                                                    noise_order,
+                                                    rate_scale,
+                                                    k_sig,
+                                                });
+                                            }
                                         }
                                     }
                                 }
@@ -216,6 +225,7 @@ mod tests {
             model: vec![MotionModel::Ctra],
             noise_order: vec![NoiseOrder::Paper],
             rate_scale: vec![1.0],
+            k_sig: vec![3.0],
         };
         let pts = g.points();
         assert_eq!(pts.len(), 2);
