@@ -37,8 +37,9 @@ enum Command {
     Plan(plan::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
     Eval(eval::Args),
-    /// Search α, β, γ, K1, K2 and the Q/R readings on simulated trials or logs with truth.
-    Tune(tune::Args),
+    /// Search α, β, γ, K1, K2, the Q/R readings and k_sig on simulated trials or logs with truth.
+    // Boxed: its lists make it the largest variant by far.
+    Tune(Box<tune::Args>),
     /// Print or check the configuration.
     Config(config::Args),
 }
@@ -52,7 +53,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Import(a) => import::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Eval(a) => eval::run(a),
-        Command::Tune(a) => tune::run(a),
+        Command::Tune(a) => tune::run(*a),
         Command::Config(a) => config::run(a),
     }
 }
