@@ -279,6 +279,11 @@ impl FrameCheck {
         None
     }
 
+    /// Whether the check has been made.
+    pub fn done(&self) -> bool {
+        self.done
+    }
+
     /// Makes the check now if it has not been made (the end of the data); the warning,
     /// if any. Later calls return `None`.
     pub fn finish(&mut self) -> Option<String> {

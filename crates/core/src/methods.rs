@@ -824,16 +824,15 @@ impl Pipeline {
         }
     }
 
-    fn frame_warn(&mut self, t: f64, warning: Option<String>, out: &mut Outputs) {
-        if let Some(message) = warning {
-            out.event(
-                t,
-                EventKind::Warning {
-                    message: message.clone(),
-                },
-            );
-            self.frame_warning = Some(message);
-        }
+    #[cold]
+    fn frame_warn(&mut self, t: f64, message: String, out: &mut Outputs) {
+        out.event(
+            t,
+            EventKind::Warning {
+                message: message.clone(),
+            },
+        );
+        self.frame_warning = Some(message);
     }
 
     /// The warning of the [`FrameCheck`], once it has been given.
@@ -889,7 +888,13 @@ impl Pipeline {
         self.stats.accepted += 1;
         if let Some(c) = self.frame_check.as_mut() {
             let w = c.push(s);
-            self.frame_warn(s.t_s(), w, out);
+            if c.done() {
+                // Checked: nothing more to do per sample.
+                self.frame_check = None;
+            }
+            if let Some(m) = w {
+                self.frame_warn(s.t_s(), m, out);
+            }
         }
         self.fuser.push(s, out);
         true
@@ -897,10 +902,9 @@ impl Pipeline {
 
     /// Ends the data.
     pub fn finish(&mut self, out: &mut Outputs) {
-        if let Some(c) = self.frame_check.as_mut() {
-            let w = c.finish();
+        if let Some(m) = self.frame_check.take().and_then(|mut c| c.finish()) {
             let t = self.last_uwb_t.max(self.last_vo_t).max(0.0);
-            self.frame_warn(t, w, out);
+            self.frame_warn(t, m, out);
         }
         self.fuser.finish(out);
     }
