@@ -11,9 +11,9 @@ use std::path::Path;
 /// Over an existing regular file on Linux the two are exchanged (`renameat2` with
 /// `RENAME_EXCHANGE`) and the previous output, now at `tmp`, is removed, instead of a
 /// rename over it: ext4 (`auto_da_alloc`) starts writing back a file renamed over another
-/// before the rename returns, 4–6 ms for the 5.5 MB of the 12-minute flight's output on the
-/// machine of the README, where the whole `fuse` takes 40–60 ms (`cargo bench --bench
-/// versus_numpy` times both). That write-back only narrows the window in which a crash of
+/// before the rename returns, 3.5–4.6 ms for the 5.5 MB of the 12-minute flight's output
+/// on the machine of the README, where the whole `fuse` takes 40–70 ms (`cargo bench
+/// --bench versus_numpy` times both). That write-back only narrows the window in which a crash of
 /// the machine leaves an empty file; nothing here is fsynced either way, and an output is
 /// regenerated from its logs. Anywhere else, and when the exchange is refused (a file
 /// system without it), a plain rename.
