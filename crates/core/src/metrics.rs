@@ -119,20 +119,62 @@ pub fn truth_at(truth: &[TruthSample], t: f64) -> Option<P2> {
     if t < first.t_s || t > last.t_s {
         return None;
     }
-    let j = truth.partition_point(|s| s.t_s < t);
+    Some(between(truth, truth.partition_point(|s| s.t_s < t), t))
+}
+
+/// The truth at `t` from `j`, the first sample at or after `t` (`t` within the truth).
+fn between(truth: &[TruthSample], j: usize, t: f64) -> P2 {
     if j == 0 {
-        return Some(first.p_world_mm);
+        return truth[0].p_world_mm;
     }
     let (a, b) = (&truth[j - 1], &truth[j.min(truth.len() - 1)]);
     let dt = b.t_s - a.t_s;
     if dt <= 0.0 {
-        return Some(b.p_world_mm);
+        return b.p_world_mm;
     }
     let f = (t - a.t_s) / dt;
-    Some(a.p_world_mm + (b.p_world_mm - a.p_world_mm) * f)
+    a.p_world_mm + (b.p_world_mm - a.p_world_mm) * f
 }
 
-/// Distance (mm) from `p` to the polyline through `path`.
+/// [`truth_at`] for times that mostly come in order (a run's outputs): the search goes on
+/// from the previous time instead of bisecting the whole truth, and gives the same values.
+pub struct TruthCursor<'a> {
+    truth: &'a [TruthSample],
+    j: usize,
+    last_t: f64,
+}
+
+impl<'a> TruthCursor<'a> {
+    /// A cursor at the start of `truth`.
+    pub fn new(truth: &'a [TruthSample]) -> Self {
+        Self {
+            truth,
+            j: 0,
+            last_t: f64::NEG_INFINITY,
+        }
+    }
+
+    /// [`truth_at`]`(truth, t)`.
+    pub fn at(&mut self, t: f64) -> Option<P2> {
+        let (first, last) = (self.truth.first()?, self.truth.last()?);
+        if t < first.t_s || t > last.t_s {
+            return None;
+        }
+        if t < self.last_t || t.is_nan() {
+            // Back in time (or NaN): search afresh.
+            self.j = self.truth.partition_point(|s| s.t_s < t);
+        }
+        self.last_t = t;
+        while self.truth.get(self.j).is_some_and(|s| s.t_s < t) {
+            self.j += 1;
+        }
+        Some(between(self.truth, self.j, t))
+    }
+}
+
+/// Distance (mm) from `p` to the polyline through `path`. The nearest segment is found on
+/// squared distances and one square root taken: the same value as the least of the
+/// distances, since the square root is monotonic and correctly rounded.
 pub fn dist_to_path(p: P2, path: &[P2]) -> f64 {
     match path {
         [] => 0.0,
@@ -148,9 +190,10 @@ pub fn dist_to_path(p: P2, path: &[P2]) -> f64 {
                 } else {
                     0.0
                 };
-                (p - (a + ab * f)).norm()
+                (p - (a + ab * f)).norm_squared()
             })
-            .fold(f64::INFINITY, f64::min),
+            .fold(f64::INFINITY, f64::min)
+            .sqrt(),
     }
 }
 
@@ -211,12 +254,13 @@ pub fn evaluate(
     let windows = hover_windows(truth, plan);
     let path = ideal_path(plan, truth);
     let mut per_stop = Vec::with_capacity(windows.len());
+    let mut truth_in_window = TruthCursor::new(truth);
     for w in &windows {
         let a = out.partition_point(|e| e.t_s < w.t0);
         let b = out.partition_point(|e| e.t_s <= w.t1);
         let (mut err, mut mo, mut mt, mut n) = (0.0, P2::zeros(), P2::zeros(), 0usize);
         for e in &out[a..b.max(a)] {
-            if let Some(tr) = truth_at(truth, e.t_s) {
+            if let Some(tr) = truth_in_window.at(e.t_s) {
                 err += (e.p_world_mm - tr).norm();
                 mo += e.p_world_mm;
                 mt += tr;
@@ -244,9 +288,10 @@ pub fn evaluate(
         (n > 0).then(|| (s / n as f64).sqrt())
     };
     let rmse_path_mm = rms(&mut out.iter().map(|e| dist_to_path(e.p_world_mm, &path)));
+    let mut truth_now = TruthCursor::new(truth);
     let rmse_truth_mm = rms(&mut out
         .iter()
-        .filter_map(|e| truth_at(truth, e.t_s).map(|tr| (e.p_world_mm - tr).norm())));
+        .filter_map(|e| truth_now.at(e.t_s).map(|tr| (e.p_world_mm - tr).norm())));
     let vo = out.iter().filter(|e| e.source == Source::Vo).count();
     Metrics {
         per_stop,
@@ -370,6 +415,43 @@ mod tests {
         let w = hover_windows(&tagged, &plan);
         assert_eq!(w.len(), 1);
         assert_eq!(w[0].stop, 1);
+    }
+
+    #[test]
+    fn the_truth_cursor_gives_what_truth_at_gives_in_any_order() {
+        // Uneven steps, a repeated timestamp, and times before, inside and after the truth.
+        let mut t = 0.0;
+        let truth: Vec<TruthSample> = (0..200)
+            .map(|k| {
+                t += if k % 17 == 0 {
+                    0.0
+                } else {
+                    0.003 + 0.002 * f64::from(k % 5)
+                };
+                ts(t, (k as f64 * 0.7).sin() * 900.0, k as f64 * 3.0, None)
+            })
+            .collect();
+        let end = truth[199].t_s;
+        let mut times: Vec<f64> = (0..600)
+            .map(|k| -0.1 + k as f64 * (end + 0.2) / 599.0)
+            .collect();
+        times.extend(truth.iter().map(|s| s.t_s));
+        let in_order = {
+            let mut v = times.clone();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        // A fixed shuffle: backwards jumps of every size.
+        let shuffled: Vec<f64> = (0..times.len())
+            .map(|k| times[(k * 389) % times.len()])
+            .collect();
+        for order in [&in_order, &shuffled] {
+            let mut c = TruthCursor::new(&truth);
+            for &t in order {
+                assert_eq!(c.at(t), truth_at(&truth, t), "t = {t}");
+            }
+        }
+        assert_eq!(TruthCursor::new(&[]).at(0.0), None);
     }
 
     #[test]

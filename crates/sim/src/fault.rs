@@ -450,10 +450,11 @@ fn trial(
         .filter(|s| s.est_mm.is_none())
         .map(|s| s.index)
         .collect();
+    let mut truth = metrics::TruthCursor::new(&logs.truth);
     let worst = out
         .estimates
         .iter()
-        .filter_map(|e| metrics::truth_at(&logs.truth, e.t_s).map(|t| (e.p_world_mm - t).norm()))
+        .filter_map(|e| truth.at(e.t_s).map(|t| (e.p_world_mm - t).norm()))
         .fold(0.0, f64::max);
     let bad = |v: f64| usize::from(!v.is_finite());
     let nan = out
