@@ -387,3 +387,28 @@ fn fuse_names_the_missed_stops_on_stderr() {
         .nth(3)
         .is_some_and(|l| l.contains(",missed,")));
 }
+
+/// Every configuration and scenario shipped in `examples/` loads, so that a command of the
+/// README that names one works.
+#[test]
+fn the_example_files_load() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("examples") {
+        let path = e.expect("entry").path();
+        if path.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(&path).expect("read");
+        if text.contains("[flight]") {
+            scfuse_sim::Scenario::from_toml(&name, &text).unwrap_or_else(|e| panic!("{e}"));
+        } else {
+            Config::from_toml(&name, &text).unwrap_or_else(|e| panic!("{e}"));
+            let o = scfuse(&["config", "--check", &name]);
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+        }
+        n += 1;
+    }
+    assert!(n >= 6, "{n} example files");
+}
