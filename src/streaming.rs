@@ -7,8 +7,8 @@
 //! stop records, one per plan stop, are kept), and parsing, fusing and writing overlap on
 //! a multi-core machine.
 //!
-//! The output goes to a temporary file beside the target, renamed into place when the
-//! whole replay succeeded, so that a reader error half-way never leaves a truncated
+//! The output goes to a temporary file beside the target, put into place
+//! ([`crate::replace::replace`]) when the whole replay succeeded, so that a reader error half-way never leaves a truncated
 //! output behind (standard output is written as it goes).
 
 use std::io::{Read, Write};
@@ -271,7 +271,7 @@ impl EventSink {
 
 impl Drop for EventSink {
     fn drop(&mut self) {
-        // After a commit the temporary file has been renamed and this does nothing.
+        // After a commit the temporary file has been moved into place and this does nothing.
         let _ = std::fs::remove_file(&self.tmp);
     }
 }
