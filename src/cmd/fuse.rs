@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::{io, run, Method, StopSource};
+use scfuse_core::{io, run, EventKind, Method, StopSource};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -37,6 +37,32 @@ pub struct Args {
     events: Option<PathBuf>,
 }
 
+/// One line on what the preparation of the logs found (`time.uwb_delay_s = "auto"`,
+/// `vo_frame = "estimate"`).
+fn estimate_note(kind: &EventKind) -> String {
+    match kind {
+        EventKind::DelayEstimate {
+            uwb_delay_s,
+            correlation,
+        } => format!(
+            "note: UWB delay estimated at {uwb_delay_s:.3} s (speed profiles correlate at {correlation:.2})"
+        ),
+        EventKind::FrameEstimate {
+            theta_rad,
+            tx_mm,
+            ty_mm,
+            scale,
+            rms_mm,
+            pairs,
+        } => format!(
+            "note: VO frame fitted: rotation {:.1}°, translation ({tx_mm:.0}, {ty_mm:.0}) mm, scale {scale:.3}, {rms_mm:.0} mm RMS residual over {pairs} UWB fixes",
+            theta_rad.to_degrees()
+        ),
+        EventKind::Warning { message } => format!("warning: {message}"),
+        other => format!("note: {other:?}"),
+    }
+}
+
 pub fn parse_method(s: &str) -> Result<Method, String> {
     Method::from_name(s).ok_or_else(|| {
         let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
@@ -65,7 +91,13 @@ pub fn run(a: Args) -> Result<()> {
         // The delay and frame estimates look at both logs whole (`run::prepare`).
         let uwb = crate::files::uwb(&a.uwb)?;
         let vo = crate::files::vo(&a.vo)?;
-        let out = run::replay(cfg.method, &cfg, &plan, &uwb, &vo);
+        let (fixed, vo, pre) = run::prepare(&cfg, &uwb, &vo);
+        for e in &pre {
+            eprintln!("scfuse: {}", estimate_note(&e.kind));
+        }
+        // Prepared already: replay's own preparation has nothing left to do.
+        let mut out = run::replay(cfg.method, &fixed, &plan, &uwb, &vo);
+        out.events.splice(0..0, pre);
         crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
         if let Some(p) = &a.events {
             crate::files::write(p, &io::write_events(&out.events))?;

@@ -412,3 +412,63 @@ fn the_example_files_load() {
     }
     assert!(n >= 6, "{n} example files");
 }
+
+/// With `examples/real-logs.toml` (`uwb_delay_s = "auto"`, `vo_frame = "estimate"`), `fuse`
+/// says on standard error what it estimated, and the events file has the same estimates.
+#[test]
+fn fuse_reports_the_estimated_delay_and_frame() {
+    let d = Scratch::new("estimates");
+    write_flight(&d.0, &FlightSpec::default());
+    let uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
+    let mut text = String::from("t_s,x_mm,y_mm\n");
+    for u in &uwb {
+        let p = u.p_world_mm;
+        text += &format!("{:.6},{:.3},{:.3}\n", u.t_s + 0.3, p.x, p.y);
+    }
+    d.write("uwb.csv", &text);
+    let vo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let mut text = String::from("t_s,x_mm,y_mm\n");
+    for v in &vo.samples {
+        let p = v.p_vo_mm;
+        text += &format!(
+            "{:.6},{:.3},{:.3}\n",
+            v.t_s,
+            c * p.x - s * p.y,
+            s * p.x + c * p.y
+        );
+    }
+    d.write("vo.csv", &text);
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/real-logs.toml");
+    let ev = d.s("events.ndjson");
+    let o = fuse(
+        &d,
+        &["--config", cfg, "--out", &d.s("fused.csv"), "--events", &ev],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let delay: f64 = err
+        .split("note: UWB delay estimated at ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no delay note: {err}"));
+    assert!((delay - 0.3).abs() < 0.05, "{err}");
+    let theta: f64 = err
+        .split("note: VO frame fitted: rotation ")
+        .nth(1)
+        .and_then(|r| r.split('°').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no frame note: {err}"));
+    assert!((theta + 30.0).abs() < 2.0, "{err}");
+    assert!(
+        !err.contains("looks rotated"),
+        "the fitted VO is not rotated: {err}"
+    );
+    let events = d.read("events.ndjson");
+    let first: Vec<&str> = events.lines().take(2).collect();
+    assert!(
+        first[0].contains("\"delay_estimate\"") && first[1].contains("\"frame_estimate\""),
+        "{first:?}"
+    );
+}
