@@ -447,19 +447,9 @@ fn fuse_reports_the_estimated_delay_and_frame() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    let delay: f64 = err
-        .split("note: UWB delay estimated at ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no delay note: {err}"));
+    let delay = number_after(&err, "note: UWB delay estimated at ", ' ');
     assert!((delay - 0.3).abs() < 0.05, "{err}");
-    let theta: f64 = err
-        .split("note: VO frame fitted: rotation ")
-        .nth(1)
-        .and_then(|r| r.split('°').next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no frame note: {err}"));
+    let theta = number_after(&err, "note: VO frame fitted: rotation ", '°');
     assert!((theta + 30.0).abs() < 2.0, "{err}");
     assert!(
         !err.contains("looks rotated"),
@@ -471,4 +461,13 @@ fn fuse_reports_the_estimated_delay_and_frame() {
         first[0].contains("\"delay_estimate\"") && first[1].contains("\"frame_estimate\""),
         "{first:?}"
     );
+}
+
+/// The number in `text` between `prefix` and the next `end`.
+fn number_after(text: &str, prefix: &str, end: char) -> f64 {
+    text.split(prefix)
+        .nth(1)
+        .and_then(|r| r.split(end).next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {prefix:?} in {text}"))
 }
