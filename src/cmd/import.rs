@@ -113,7 +113,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut uwb: Option<Vec<scfuse_core::UwbSample>> = None;
     // VO samples and whether the log has a reset column.
     let mut vo: Option<(Vec<scfuse_core::VoSample>, bool)> = None;
-    let report = match a.format {
+    let mut report = match a.format {
         Format::Pozyx => {
             let (u, r) = import::pozyx(&name, &text, a.tag.as_deref())?;
             uwb = Some(u);
@@ -184,6 +184,13 @@ pub fn run(a: Args) -> Result<()> {
         (Some(_), None) => bail!("--t0: {name} has no absolute times to shift"),
         _ => 0.0,
     };
+    if report.t0_abs.is_some() {
+        let from = a.t0.as_deref().map_or_else(
+            || "the first time stamp of the log".to_string(),
+            |t| format!("--t0 {t}"),
+        );
+        report.notes.push(format!("times are seconds since {from}"));
+    }
     let (out, n) = match (uwb, vo) {
         (Some(mut u), _) => {
             u.iter_mut().for_each(|s| s.t_s += shift);

@@ -467,7 +467,7 @@ fn wallclock_to_seconds(text: &str, report: &mut Report) -> String {
         report.t0_abs = t0;
         report
             .notes
-            .push("wall-clock times converted to seconds since the first row".into());
+            .push("wall-clock times converted to seconds".into());
     }
     out
 }
