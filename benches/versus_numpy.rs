@@ -10,6 +10,9 @@
 //! each other (an instance's end, found from both sensors, restarts the UWB filter and
 //! moves the VO frame), so it runs on one thread.
 //!
+//! Then `fuse --method vo` on the same logs: the reading and writing side of the process
+//! around a pipeline that only maps the VO.
+//!
 //! Last, the floor under any CSV-in, CSV-out run on this machine (median of 21 each):
 //! starting and ending the `scfuse` process (`scfuse --version`), and the file system work
 //! alone, step by step as `fuse` does it: reading both logs, writing the fused file's bytes
@@ -139,19 +142,20 @@ fn main() {
     let mb =
         (std::fs::metadata(&u).unwrap().len() + std::fs::metadata(&v).unwrap().len()) as f64 / 1e6;
     let (rs_out, py_out) = (dir.join("fused_rust.csv"), dir.join("fused_numpy.csv"));
-    let fuse = || {
+    let fuse_with = |method: &str, out: &Path| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_scfuse"));
-        c.arg("fuse");
+        c.args(["fuse", "--method", method]);
         for (k, f) in [
-            ("--plan", &p),
+            ("--plan", p.as_path()),
             ("--uwb", &u),
             ("--vo", &v),
-            ("--out", &rs_out),
+            ("--out", out),
         ] {
             c.arg(k).arg(f);
         }
         c
     };
+    let fuse = || fuse_with("self-corrective", &rs_out);
     time(&mut fuse()); // warm the page cache
     let mut rust: Vec<f64> = (0..21).map(|_| time(&mut fuse())).collect();
     rust.sort_by(f64::total_cmp);
@@ -186,6 +190,10 @@ fn main() {
         n_med / r_med
     );
     let fused = std::fs::read(&rs_out).unwrap();
+    // The same files through `--method vo` (each VO sample mapped and written, no filter,
+    // no detector): what the reading and writing side costs in the real process.
+    let vo_out = dir.join("fused_vo.csv");
+    let vo_only = median_of(|| time(&mut fuse_with("vo", &vo_out)));
     let (parse, pipeline, format) = phases(&p, &u, &v, &fused);
     println!(
         "in process, one thread, median of 21: parse both logs {:.1} ms, pipeline {:.1} ms, \
@@ -194,6 +202,10 @@ fn main() {
         pipeline * 1e3,
         format * 1e3,
         (parse + pipeline + format) * 1e3
+    );
+    println!(
+        "scfuse fuse --method vo on the same logs (parse and write, no fusion): median {:.1} ms over 21 runs",
+        vo_only * 1e3
     );
     let [spawn, read, write, replace, rename] = floor(&u, &v, &rs_out, &fused);
     println!(
