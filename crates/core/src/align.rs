@@ -466,6 +466,33 @@ mod tests {
         assert_eq!(warnings(&mut FrameCheck::new(30.0, 30.0), &flight), []);
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// Whatever the shift and scale, a clearly rotated VO is warned about with its angle,
+        /// and a VO within a degree of the world frame is not (the square track moves by
+        /// β = 30 mm at about 3.5°).
+        #[test]
+        fn the_check_tells_rotation_from_shift_and_scale(
+            deg in -180.0f64..180.0,
+            dx in -2000.0f64..2000.0,
+            dy in -2000.0f64..2000.0,
+            scale in 0.8f64..1.2,
+        ) {
+            let (s, c) = deg.to_radians().sin_cos();
+            let flight = square_flight(35.0, |p| {
+                p2(c * p.x - s * p.y, s * p.x + c * p.y) * scale + p2(dx, dy)
+            });
+            let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+            if deg.abs() >= 8.0 {
+                proptest::prop_assert_eq!(w.len(), 1);
+                let off = crate::ekf::wrap_angle((angle(&w[0].1) + deg).to_radians());
+                proptest::prop_assert!(off.abs() < 1.5f64.to_radians(), "{:?}", w);
+            } else if deg.abs() <= 1.0 {
+                proptest::prop_assert!(w.is_empty(), "{:?}", w);
+            }
+        }
+    }
+
     #[test]
     fn a_log_shorter_than_the_window_is_checked_at_its_end() {
         let flight = square_flight(12.0, |p| p2(-p.y, p.x));
