@@ -279,7 +279,7 @@ impl Drop for EventSink {
 /// Replays the logs at `uwb` and `vo` through `cfg.method` (which must not need the
 /// whole logs: no `uwb_delay_s = "auto"`, no `vo_frame = "estimate"`), writing the fused
 /// rows to `out` and the events to `events` as they come. Returns the stops, restarts,
-/// counters and frame warning (the estimates and events are not kept).
+/// counters and warnings (the estimates and events are not kept).
 pub fn fuse(
     cfg: &Config,
     plan: &[P2],

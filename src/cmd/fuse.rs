@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::{io, run, EventKind, Method, StopSource};
+use scfuse_core::{io, run, EventKind, Method};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -116,21 +116,14 @@ pub fn run(a: Args) -> Result<()> {
         }
         crate::files::write(p, &io::write_stops(&out.stops))?;
     }
-    if let Some(w) = &out.frame_warning {
-        eprintln!("scfuse: warning: {w}");
+    let w = &out.warnings;
+    for (t, message) in &w.first {
+        eprintln!("scfuse: warning: at {t:.3} s: {message}");
     }
-    let missed: Vec<String> = out
-        .stops
-        .iter()
-        .filter(|s| s.source == StopSource::Missed)
-        .map(|s| s.index.to_string())
-        .collect();
-    if !missed.is_empty() {
+    if w.total > w.first.len() {
         eprintln!(
-            "scfuse: warning: {} of {} stops missed (index {}): no estimate, no correction; see the warning events",
-            missed.len(),
-            out.stops.len(),
-            missed.join(", ")
+            "scfuse: warning: {} more warnings; --events FILE keeps them all",
+            w.total - w.first.len()
         );
     }
     let st = out.stats;

@@ -328,7 +328,9 @@ fn fuse_warns_about_a_rotated_vo_frame() {
     let err = stderr(&o);
     let line = err
         .lines()
-        .find(|l| l.starts_with("scfuse: warning: the VO frame looks rotated by -2"))
+        .find(|l| {
+            l.starts_with("scfuse: warning: at ") && l.contains("the VO frame looks rotated by -2")
+        })
         .unwrap_or_else(|| panic!("no frame warning: {err}"));
     assert!(line.contains("vo_frame = \"estimate\""), "{line}");
     let warned = d
@@ -353,8 +355,9 @@ fn fuse_warns_about_a_rotated_vo_frame() {
     );
 }
 
-/// A stop the flight never reaches is skipped over and reported missed; `fuse` says which
-/// on standard error, so that it is not lost without `--stops` or `--events`.
+/// A stop the flight never reaches is skipped over and reported missed; `fuse` says so on
+/// standard error (the pipeline's warnings), so that it is not lost without `--stops` or
+/// `--events`.
 #[test]
 fn fuse_names_the_missed_stops_on_stderr() {
     let d = Scratch::new("missed");
@@ -377,15 +380,18 @@ fn fuse_names_the_missed_stops_on_stderr() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains(&format!("1 of {n} stops missed (index 2)")),
+        stderr(&o)
+            .lines()
+            .filter(|l| l.starts_with("scfuse: warning: at ") && l.contains(": stop 2 missed ("))
+            .count()
+            == 1,
         "{}",
         stderr(&o)
     );
-    assert!(d
-        .read("stops.csv")
-        .lines()
-        .nth(3)
-        .is_some_and(|l| l.contains(",missed,")));
+    let stops = d.read("stops.csv");
+    assert_eq!(stops.lines().count(), 1 + n);
+    let missed: Vec<_> = stops.lines().filter(|l| l.contains(",missed,")).collect();
+    assert!(missed.len() == 1 && missed[0].starts_with("2,"), "{stops}");
 }
 
 /// Every configuration and scenario shipped in `examples/` loads, so that a command of the

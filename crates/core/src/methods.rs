@@ -11,7 +11,8 @@ use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::types::{
-    Estimate, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample, VoSample, P2,
+    Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample,
+    VoSample, P2,
 };
 
 /// A fusion method as a streaming state machine.
@@ -795,6 +796,34 @@ pub struct InputStats {
     pub out_of_order: u64,
 }
 
+/// The warning events of a run besides the dropped input samples (which [`InputStats`]
+/// counts): a missed stop, a capped instance, a rotated VO frame, a non-finite estimate
+/// dropped. The first [`Warnings::KEPT`] are kept with their time, and all are counted, so
+/// that a caller without an events sink can still say what went wrong.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Warnings {
+    /// The first warnings: time (s) and message.
+    pub first: Vec<(f64, String)>,
+    /// How many there were.
+    pub total: usize,
+}
+
+impl Warnings {
+    /// Warnings kept with their message.
+    pub const KEPT: usize = 20;
+
+    fn see(&mut self, events: &[Event]) {
+        for e in events {
+            if let EventKind::Warning { message } = &e.kind {
+                if self.first.len() < Self::KEPT {
+                    self.first.push((e.t_s, message.clone()));
+                }
+                self.total += 1;
+            }
+        }
+    }
+}
+
 /// A method with the input checks every caller needs: a sample with a non-finite value,
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
 /// `warning` event and counted, never processed (SPEC §2, §9).
@@ -804,7 +833,7 @@ pub struct Pipeline {
     last_vo_t: f64,
     stats: InputStats,
     frame_check: Option<FrameCheck>,
-    frame_warning: Option<String>,
+    warnings: Warnings,
 }
 
 impl Pipeline {
@@ -820,24 +849,13 @@ impl Pipeline {
             stats: InputStats::default(),
             frame_check: checked
                 .then(|| FrameCheck::new(cfg.correction.frame_fit_s, cfg.correction.beta_mm)),
-            frame_warning: None,
+            warnings: Warnings::default(),
         }
     }
 
-    #[cold]
-    fn frame_warn(&mut self, t: f64, message: String, out: &mut Outputs) {
-        out.event(
-            t,
-            EventKind::Warning {
-                message: message.clone(),
-            },
-        );
-        self.frame_warning = Some(message);
-    }
-
-    /// The warning of the [`FrameCheck`], once it has been given.
-    pub fn frame_warning(&self) -> Option<&str> {
-        self.frame_warning.as_deref()
+    /// The warnings so far, besides the dropped samples.
+    pub fn warnings(&self) -> &Warnings {
+        &self.warnings
     }
 
     /// Checks and processes one sample; returns whether it was accepted.
@@ -886,27 +904,31 @@ impl Pipeline {
         }
         *last = s.t_s();
         self.stats.accepted += 1;
+        let before = out.events.len();
         if let Some(c) = self.frame_check.as_mut() {
             let w = c.push(s);
             if c.done() {
                 // Checked: nothing more to do per sample.
                 self.frame_check = None;
             }
-            if let Some(m) = w {
-                self.frame_warn(s.t_s(), m, out);
+            if let Some(message) = w {
+                out.event(s.t_s(), EventKind::Warning { message });
             }
         }
         self.fuser.push(s, out);
+        self.warnings.see(&out.events[before..]);
         true
     }
 
     /// Ends the data.
     pub fn finish(&mut self, out: &mut Outputs) {
-        if let Some(m) = self.frame_check.take().and_then(|mut c| c.finish()) {
+        let before = out.events.len();
+        if let Some(message) = self.frame_check.take().and_then(|mut c| c.finish()) {
             let t = self.last_uwb_t.max(self.last_vo_t).max(0.0);
-            self.frame_warn(t, m, out);
+            out.event(t, EventKind::Warning { message });
         }
         self.fuser.finish(out);
+        self.warnings.see(&out.events[before..]);
     }
 
     /// The stops resolved so far.

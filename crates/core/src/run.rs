@@ -7,7 +7,7 @@ use std::borrow::Cow;
 use crate::align;
 use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::io::VoLog;
-use crate::methods::{session_mode, InputStats, Pipeline};
+use crate::methods::{session_mode, InputStats, Pipeline, Warnings};
 use crate::types::{
     Estimate, Event, EventKind, Outputs, Sample, StopRecord, UwbSample, VoSample, P2,
 };
@@ -73,9 +73,8 @@ pub struct RunOutput {
     pub restarts: usize,
     /// Input counters.
     pub stats: InputStats,
-    /// The warning of the VO frame check ([`crate::align::FrameCheck`]), also among the
-    /// events.
-    pub frame_warning: Option<String>,
+    /// The warnings besides the dropped samples (also among the events).
+    pub warnings: Warnings,
 }
 
 impl RunOutput {
@@ -85,7 +84,7 @@ impl RunOutput {
             stops: p.stops().to_vec(),
             restarts: p.restarts(),
             stats: p.stats(),
-            frame_warning: p.frame_warning().map(str::to_string),
+            warnings: p.warnings().clone(),
             estimates: out.estimates,
             events: out.events,
         }

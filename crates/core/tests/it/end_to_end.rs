@@ -73,3 +73,53 @@ fn every_method_produces_finite_rows_of_its_kind() {
         assert_eq!(out.stops.is_empty(), !m.has_detector(), "{m}");
     }
 }
+
+/// The pipeline's warnings: what the method warns about (here a stop the flight never
+/// reaches, and a VO frame rotated by 90°) is kept and counted, while the dropped input
+/// samples are left to their own counter.
+#[test]
+fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
+    let mut f = fly(&FlightSpec::default());
+    f.plan.insert(2, scfuse_core::p2(90_000.0, 90_000.0));
+    for v in &mut f.vo.samples {
+        v.p_vo_mm = scfuse_core::p2(-v.p_vo_mm.y, v.p_vo_mm.x);
+    }
+    let mut uwb = f.uwb.clone();
+    uwb[100].p_world_mm.x = f64::NAN;
+    uwb[200].t_s = -1.0;
+    let out = run::replay(
+        Method::SelfCorrective,
+        &Config::default(),
+        &f.plan,
+        &uwb,
+        &f.vo,
+    );
+    assert_eq!(out.stats.non_finite + out.stats.out_of_order, 2);
+    let w = &out.warnings;
+    let all: Vec<&str> = out
+        .events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            scfuse_core::EventKind::Warning { message } => Some(message.as_str()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        w.total + 2,
+        all.len(),
+        "every warning but the two drops: {all:?}"
+    );
+    assert_eq!(
+        w.first.len(),
+        w.total.min(scfuse_core::methods::Warnings::KEPT)
+    );
+    assert!(
+        w.first.iter().any(|(_, m)| m.starts_with("stop 2 missed")),
+        "{w:?}"
+    );
+    assert!(
+        w.first.iter().any(|(_, m)| m.contains("looks rotated by")),
+        "{w:?}"
+    );
+    assert!(w.first.iter().all(|(_, m)| !m.contains("dropped")), "{w:?}");
+}
