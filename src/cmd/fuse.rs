@@ -95,9 +95,7 @@ pub fn run(a: Args) -> Result<()> {
         for e in &pre {
             eprintln!("scfuse: {}", estimate_note(&e.kind));
         }
-        // Prepared already: replay's own preparation has nothing left to do.
-        let mut out = run::replay(cfg.method, &fixed, &plan, &uwb, &vo);
-        out.events.splice(0..0, pre);
+        let out = run::replay_prepared(cfg.method, &fixed, &plan, &uwb, &vo, pre);
         crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
         if let Some(p) = &a.events {
             crate::files::write(p, &io::write_events(&out.events))?;

@@ -187,7 +187,19 @@ pub fn replay(
     vo: &VoLog,
 ) -> RunOutput {
     let (cfg, vo, pre) = prepare(cfg, uwb, vo);
-    let (cfg, vo) = (&cfg, vo.as_ref());
+    replay_prepared(method, &cfg, plan, uwb, &vo, pre)
+}
+
+/// [`replay`] of logs [`prepare`] has already resolved (its configuration and VO), its
+/// events `pre` first: for a caller that reports the estimates before the replay.
+pub fn replay_prepared(
+    method: Method,
+    cfg: &Config,
+    plan: &[P2],
+    uwb: &[UwbSample],
+    vo: &VoLog,
+    pre: Vec<Event>,
+) -> RunOutput {
     let mut p = Pipeline::new(method, cfg, plan, session_mode(cfg, vo.has_reset));
     let mut out = Outputs {
         estimates: Vec::with_capacity(uwb.len() + vo.samples.len()),
