@@ -24,6 +24,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+// The binary's own way of putting a file into place, of which the floor uses `replace`.
+#[allow(dead_code)]
 #[path = "../src/replace.rs"]
 mod replace;
 

@@ -49,7 +49,8 @@ pub fn config(path: Option<&Path>) -> Result<Config> {
     }
 }
 
-/// Writes `text` to `path` (`-` is standard output), creating parent folders.
+/// Writes `text` to `path` (`-` is standard output), creating parent folders; a file is put
+/// into place whole ([`crate::replace::write`]).
 pub fn write(path: &Path, text: &str) -> Result<()> {
     if path.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();
@@ -61,5 +62,6 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create folder", dir.display()))?;
     }
-    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+    crate::replace::write(path, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))
 }

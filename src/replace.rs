@@ -1,10 +1,31 @@
 //! Putting a finished output file into place.
 //!
-//! The outputs of `fuse` are written to a temporary file beside the target and moved into
-//! place only when the replay succeeded, in one step: a reader sees the previous file or
-//! the new one, never a part. Tested through `fuse` (tests/it/cli.rs).
+//! Every output file is written to a temporary file beside the target ([`temp_path`]) and
+//! moved into place only when it is complete, in one step: a reader sees the previous file
+//! or the new one, never a part. The streaming `fuse` writes its temporary files as it
+//! goes; every other output goes through [`write`]. Tested through `fuse`
+//! (tests/it/cli.rs).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The temporary file beside `path` that becomes it.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
+}
+
+/// Writes `bytes` to `path` in one step: to [`temp_path`], then [`replace`] (the temporary
+/// file is removed if that fails).
+pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_path(path);
+    let r = std::fs::write(&tmp, bytes).and_then(|()| replace(&tmp, path));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
 
 /// Moves the complete file `tmp` to `dest` in one step.
 ///

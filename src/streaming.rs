@@ -167,7 +167,7 @@ fn spawn_writer(
     let (tx, rx) = sync_channel::<Batch>(DEPTH);
     let (back_tx, back_rx) = sync_channel::<Vec<Estimate>>(DEPTH + 2);
     let stdout = path.as_os_str() == "-";
-    let tmp = (!stdout).then(|| temp_path(&path));
+    let tmp = (!stdout).then(|| crate::replace::temp_path(&path));
     let mut sink: Box<dyn Write + Send> = match &tmp {
         None => Box::new(std::io::stdout()),
         Some(t) => {
@@ -222,13 +222,6 @@ fn spawn_writer(
     Ok((tx, back_rx, h))
 }
 
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
-}
-
 /// The events file, written as events come (NDJSON), into place on success.
 struct EventSink {
     path: PathBuf,
@@ -242,7 +235,7 @@ impl EventSink {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("{}: cannot create folder", dir.display()))?;
         }
-        let tmp = temp_path(path);
+        let tmp = crate::replace::temp_path(path);
         let file = std::fs::File::create(&tmp)
             .with_context(|| format!("{}: cannot write", path.display()))?;
         Ok(Self {
