@@ -301,20 +301,8 @@ fn fuse_replaces_its_previous_outputs_and_leaves_nothing_else() {
 fn fuse_warns_about_a_rotated_vo_frame() {
     let d = Scratch::new("rotated-vo");
     write_flight(&d.0, &FlightSpec::default());
-    let vo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
-    let (s, c) = 25f64.to_radians().sin_cos();
-    let mut text = String::from("t_s,x_mm,y_mm\n");
-    for v in &vo.samples {
-        let p = v.p_vo_mm - vo.samples[0].p_vo_mm;
-        text += &format!(
-            "{:.6},{:.3},{:.3}\n",
-            v.t_s,
-            c * p.x - s * p.y,
-            s * p.x + c * p.y
-        );
-    }
     std::fs::create_dir_all(d.path("rot")).expect("mkdir");
-    d.write("rot/vo.csv", &text);
+    d.write("rot/vo.csv", &rotated_vo(&d, 25.0));
     for f in ["plan.csv", "uwb.csv"] {
         std::fs::copy(d.path(f), d.path(&format!("rot/{f}"))).expect("copy");
     }
@@ -425,26 +413,10 @@ fn the_example_files_load() {
 fn fuse_reports_the_estimated_delay_and_frame() {
     let d = Scratch::new("estimates");
     write_flight(&d.0, &FlightSpec::default());
-    let uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
-    let mut text = String::from("t_s,x_mm,y_mm\n");
-    for u in &uwb {
-        let p = u.p_world_mm;
-        text += &format!("{:.6},{:.3},{:.3}\n", u.t_s + 0.3, p.x, p.y);
-    }
-    d.write("uwb.csv", &text);
-    let vo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
-    let (s, c) = 30f64.to_radians().sin_cos();
-    let mut text = String::from("t_s,x_mm,y_mm\n");
-    for v in &vo.samples {
-        let p = v.p_vo_mm;
-        text += &format!(
-            "{:.6},{:.3},{:.3}\n",
-            v.t_s,
-            c * p.x - s * p.y,
-            s * p.x + c * p.y
-        );
-    }
-    d.write("vo.csv", &text);
+    let mut uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
+    uwb.iter_mut().for_each(|u| u.t_s += 0.3);
+    d.write("uwb.csv", &io::write_uwb(&uwb));
+    d.write("vo.csv", &rotated_vo(&d, 30.0));
     let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/real-logs.toml");
     let ev = d.s("events.ndjson");
     let o = fuse(
@@ -476,4 +448,19 @@ fn number_after(text: &str, prefix: &str, end: char) -> f64 {
         .and_then(|r| r.split(end).next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no number after {prefix:?} in {text}"))
+}
+
+/// `d`'s VO log as a VO in a frame of its own would log it: rotated by `deg` about its
+/// first sample, without a `reset` column.
+fn rotated_vo(d: &Scratch, deg: f64) -> String {
+    let mut vo = io::read_vo("vo.csv", &d.read("vo.csv"))
+        .expect("vo")
+        .samples;
+    let (s, c) = deg.to_radians().sin_cos();
+    let first = vo[0].p_vo_mm;
+    for v in &mut vo {
+        let p = v.p_vo_mm - first;
+        v.p_vo_mm = scfuse_core::p2(c * p.x - s * p.y, s * p.x + c * p.y);
+    }
+    io::write_vo(&vo, false)
 }
