@@ -102,34 +102,31 @@ fn phases(p: &Path, u: &Path, v: &Path, fused: &[u8]) -> (f64, f64, f64) {
 fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 5] {
     let spawn = median_of(|| time(Command::new(env!("CARGO_BIN_EXE_scfuse")).arg("--version")));
     let tmp = out.with_extension("floor.tmp");
-    let mut t: [Vec<f64>; 4] = Default::default();
-    for (k, dest) in ["floor-fuse.csv", "floor-rename.csv"].iter().enumerate() {
+    // (read, write, put into place) medians, moving the file with `put`.
+    let steps = |dest: &str, put: fn(&Path, &Path) -> std::io::Result<()>| {
         let dest = out.with_file_name(dest);
+        let mut t: [Vec<f64>; 3] = Default::default();
         for run in 0..22 {
             let t0 = Instant::now();
             std::hint::black_box((std::fs::read(u).unwrap(), std::fs::read(v).unwrap()));
             let t1 = Instant::now();
             std::fs::write(&tmp, fused).unwrap();
             let t2 = Instant::now();
-            if k == 0 {
-                replace::replace(&tmp, &dest).unwrap();
-            } else {
-                std::fs::rename(&tmp, &dest).unwrap();
-            }
+            put(&tmp, &dest).unwrap();
             let t3 = Instant::now();
             if run > 0 {
-                if k == 0 {
-                    t[0].push((t1 - t0).as_secs_f64());
-                    t[1].push((t2 - t1).as_secs_f64());
+                for (k, d) in [t1 - t0, t2 - t1, t3 - t2].into_iter().enumerate() {
+                    t[k].push(d.as_secs_f64());
                 }
-                t[2 + k].push((t3 - t2).as_secs_f64());
             }
         }
-    }
-    let [read, write, replace, rename] = t.map(|mut v| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    });
+        t.map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        })
+    };
+    let [read, write, replace] = steps("floor-fuse.csv", replace::replace);
+    let [_, _, rename] = steps("floor-rename.csv", |a, b| std::fs::rename(a, b));
     [spawn, read, write, replace, rename]
 }
 

@@ -8,8 +8,9 @@
 //! a multi-core machine.
 //!
 //! The output goes to a temporary file beside the target, put into place
-//! ([`crate::replace::replace`]) when the whole replay succeeded, so that a reader error half-way never leaves a truncated
-//! output behind (standard output is written as it goes).
+//! ([`crate::replace::replace`]) when the whole replay succeeded, so that a reader error
+//! half-way never leaves a truncated output behind (standard output is written as it
+//! goes).
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};

@@ -2,7 +2,8 @@
 //! correlation of their speed profiles, SPEC §2 `delay_s = "auto"`) and the VO frame in the
 //! world (a 2D rigid transform, optionally with scale, fitted to time-matched UWB and VO:
 //! `vo_frame = "estimate"`). Both look at whole logs, so they belong to replay; the stream
-//! anchors VO sessions online instead (SPEC §7.3).
+//! anchors VO sessions online instead (SPEC §7.3). [`FrameCheck`] runs the same fit online,
+//! over the first seconds of any run, to warn about a VO whose frame is rotated.
 
 use crate::types::{p2, Sample, UwbSample, VoSample, P2};
 
