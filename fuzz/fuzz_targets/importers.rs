@@ -38,9 +38,15 @@ fuzz_target!(|data: &[u8]| {
         }
         2 | 3 => {
             let kind = if pick % 7 == 2 { LogKind::Uwb } else { LogKind::Vo };
-            let map = [("t_s".to_string(), "time".to_string())];
-            let delim = if pick & 0x80 != 0 { ';' } else { ',' };
-            if let Ok((s, _)) = import::csv_log("f", text, kind, &map, delim) {
+            let header = pick & 0x40 == 0;
+            let map = [("t_s".to_string(), if header { "time" } else { "1" }.to_string())];
+            let delimiter = match pick >> 7 {
+                0 => ',',
+                _ if header => ';',
+                _ => ' ',
+            };
+            let layout = import::CsvLayout { delimiter, header };
+            if let Ok((s, _)) = import::csv_log("f", text, kind, &map, layout) {
                 match s {
                     Samples::Uwb(u) => finite_uwb(&u),
                     Samples::Vo(v) => {

@@ -69,9 +69,12 @@ pub struct Args {
     /// CSV: take SPEC column NAME (with its unit suffix) from the file's column COL.
     #[arg(long = "map", value_name = "NAME=COL")]
     map: Vec<String>,
-    /// CSV: field separator.
+    /// CSV: field separator (`' '`: any run of spaces or tabs).
     #[arg(long, default_value_t = ',')]
     delimiter: char,
+    /// CSV: the file has no header line; `--map` then names columns by position (1, 2, …).
+    #[arg(long)]
+    no_header: bool,
     /// The time that `t_s = 0` stands for (a wall-clock time or seconds on the log's clock),
     /// so logs of different sensors share one origin. Default: each file's first row.
     #[arg(long, value_name = "TIME")]
@@ -170,7 +173,16 @@ pub fn run(a: Args) -> Result<()> {
                 KindArg::Uwb => LogKind::Uwb,
                 KindArg::Vo => LogKind::Vo,
             };
-            let (s, r) = import::csv_log(&name, &text, kind, &map, a.delimiter)?;
+            let (s, r) = import::csv_log(
+                &name,
+                &text,
+                kind,
+                &map,
+                import::CsvLayout {
+                    delimiter: a.delimiter,
+                    header: !a.no_header,
+                },
+            )?;
             match s {
                 Samples::Uwb(u) => uwb = Some(u),
                 Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),

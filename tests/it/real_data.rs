@@ -205,3 +205,124 @@ fn the_real_pozyx_export_imports() {
     assert!(u.windows(2).all(|w| w[1].t_s >= w[0].t_s));
     assert!(stderr(&o).contains("samples written"));
 }
+
+const LABYRINTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tuc-labyrinth");
+
+/// The numbers of the labyrinth file `name` whose lines start with `kind`, a line each.
+fn labyrinth_lines(name: &str, kind: &str) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(format!("{LABYRINTH}/{name}"))
+        .expect("labyrinth file")
+        .lines()
+        .filter(|l| l.starts_with(kind))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|v| v.parse().expect("number"))
+                .collect()
+        })
+        .collect()
+}
+
+/// The labyrinth truth (`point2 t x_m y_m …`, on the ranges' clock).
+fn labyrinth_truth() -> Vec<TruthSample> {
+    labyrinth_lines("Indoor_UWB_GT.txt", "point2")
+        .into_iter()
+        .filter_map(|f| {
+            (f.len() >= 3).then(|| TruthSample {
+                t_s: f[0],
+                p_world_mm: scfuse_core::p2(f[1] * 1000.0, f[2] * 1000.0),
+                stop: None,
+            })
+        })
+        .collect()
+}
+
+/// The whole labyrinth log (vendored, CC BY-SA 4.0; see tests/data/tuc-labyrinth/SOURCE.md):
+/// four anchors polled in turn while the robot drives at ~0.35 m/s. Every epoch with three
+/// recent anchors gives a fix inside the anchors' 2.4 m square, within the ranges' own
+/// error of the truth. An earlier importer moved each range's anchor by the velocity of
+/// the last two fixes; that loop diverged on this log (140 epochs without a fix, the rest
+/// kilometres away), which the first five lines of the unit test could not show.
+#[test]
+fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
+    let d = Scratch::new("real-labyrinth");
+    let o = scfuse(&[
+        "import",
+        "ranges",
+        "--layout",
+        "sequential",
+        &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
+        "--out",
+        &d.s("uwb.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("233 rows read, 231 samples written"),
+        "{}",
+        stderr(&o)
+    );
+    let fixes = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("imported log");
+    // The truth as a user imports it: headerless, blank-separated, columns by position.
+    let o = scfuse(&[
+        "import",
+        "csv",
+        &format!("{LABYRINTH}/Indoor_UWB_GT.txt"),
+        "--no-header",
+        "--delimiter",
+        " ",
+        "--map",
+        "t_s=2",
+        "--map",
+        "x_m=3",
+        "--map",
+        "y_m=4",
+        "--out",
+        &d.s("truth.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let truth = io::read_truth("truth.csv", &d.read("truth.csv")).expect("truth");
+    let reference = labyrinth_truth();
+    assert_eq!(truth.len(), reference.len());
+    for (a, b) in truth.iter().zip(&reference) {
+        // SPEC §3 files hold µs and µm.
+        assert!((a.t_s - b.t_s).abs() <= 1e-6 && (a.p_world_mm - b.p_world_mm).norm() <= 1e-3);
+    }
+    let e = errors(
+        &fixes
+            .iter()
+            .map(|u| (u.t_s, u.p_world_mm))
+            .collect::<Vec<_>>(),
+        &truth,
+    );
+    assert_eq!(e.len(), 231, "every fix lies in the truth's span");
+    // The ranges themselves err by about +0.1 m (their mean against the truth's
+    // distances) with a spread of the same size, and the oldest range of a fix is half a
+    // second old at 0.35 m/s: a fix within 0.3 m at the median and 0.7 m at worst.
+    let (med, max) = (pct(&e, 0.5), pct(&e, 1.0));
+    assert!(
+        med < 300.0 && max < 700.0,
+        "median {med:.0} mm, max {max:.0} mm"
+    );
+    for u in &fixes {
+        let p = u.p_world_mm;
+        assert!(
+            (-500.0..2900.0).contains(&p.x) && (-500.0..2900.0).contains(&p.y),
+            "fix at {p} mm, outside the anchors' square"
+        );
+    }
+    // The ranges read long against the truth's distances: the fixes' error is mostly a
+    // bias (README, "Your own logs"), which is why filtering does not help on this log.
+    let excess: Vec<f64> = labyrinth_lines("Indoor_UWB_Input.txt", "range2")
+        .iter()
+        .filter_map(|f| {
+            let at = truth_at(&truth, f[0])?;
+            let anchor = scfuse_core::p2(f[3] * 1000.0, f[4] * 1000.0);
+            Some(f[1] * 1000.0 - (at - anchor).norm())
+        })
+        .collect();
+    let bias = excess.iter().sum::<f64>() / excess.len() as f64;
+    assert!(
+        excess.len() > 200 && bias > 50.0,
+        "mean range excess {bias:.0} mm"
+    );
+}

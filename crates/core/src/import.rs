@@ -365,31 +365,84 @@ pub enum Samples {
     Vo(crate::io::VoLog),
 }
 
+/// How a generic CSV is laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CsvLayout {
+    /// Field separator; `' '` stands for any run of spaces or tabs (a whitespace-separated
+    /// text file, trailing blanks allowed).
+    pub delimiter: char,
+    /// Whether the first line names the columns. Without a header the columns are named
+    /// by their 1-based position (`--map t_s=2`).
+    pub header: bool,
+}
+
+impl Default for CsvLayout {
+    fn default() -> Self {
+        Self {
+            delimiter: ',',
+            header: true,
+        }
+    }
+}
+
+/// `line` with its separators turned into commas. A run of blanks between two fields
+/// becomes a comma and blanks, the same width, so the columns in errors stay the file's.
+fn to_commas(line: &str, delimiter: char) -> String {
+    match delimiter {
+        ',' => line.to_string(),
+        ' ' => {
+            let body = line.trim_end().len();
+            let mut out = String::with_capacity(line.len());
+            let (mut in_field, mut prev_blank) = (false, false);
+            for (i, c) in line.char_indices() {
+                let blank = c == ' ' || c == '\t';
+                out.push(if blank && in_field && !prev_blank && i < body {
+                    ','
+                } else {
+                    c
+                });
+                in_field |= !blank;
+                prev_blank = blank;
+            }
+            out
+        }
+        d => line.replace(d, ","),
+    }
+}
+
 /// A generic CSV log: `map` renames its columns to SPEC §3 names with unit suffixes
-/// (`("t_ms", "time")` takes `t_ms` from the column `time`), `delimiter` is its field
-/// separator. Rows holding `nan`, `null` or an empty cell are dropped and counted, and so
-/// are rows whose time goes back; everything else malformed is an error.
+/// (`("t_ms", "time")` takes `t_ms` from the column `time`; `("t_s", "2")` the second
+/// column of a file without a header), `layout` gives its separator and whether it has a
+/// header. Rows holding `nan`, `null` or an empty cell are dropped and counted, and so are
+/// rows whose time goes back; everything else malformed is an error.
 pub fn csv_log(
     file: &str,
     text: &str,
     kind: LogKind,
     map: &[(String, String)],
-    delimiter: char,
+    layout: CsvLayout,
 ) -> Result<(Samples, Report), Error> {
     let mut report = Report::default();
-    let mut cleaned = String::with_capacity(text.len());
-    let mut header_seen = false;
+    let mut cleaned = String::with_capacity(text.len() + 64);
+    let mut header_seen = !layout.header;
+    if !layout.header {
+        // Name the columns 1, 2, … after the first data line's fields.
+        let n = text
+            .lines()
+            .map(str::trim)
+            .find(|t| !t.is_empty() && !t.starts_with('#'))
+            .map_or(0, |l| to_commas(l, layout.delimiter).split(',').count());
+        let names: Vec<String> = (1..=n).map(|i| i.to_string()).collect();
+        cleaned.push_str(&names.join(","));
+        cleaned.push('\n');
+    }
     for line in text.split_inclusive('\n') {
         let t = line.trim();
         let data = header_seen && !t.is_empty() && !t.starts_with('#');
         if !t.is_empty() && !t.starts_with('#') {
             header_seen = true;
         }
-        let line = if delimiter == ',' {
-            line.to_string()
-        } else {
-            line.replace(delimiter, ",")
-        };
+        let line = to_commas(line, layout.delimiter);
         if data {
             report.rows += 1;
             let bad = line.trim_end_matches(['\n', '\r']).split(',').any(|f| {
@@ -410,18 +463,31 @@ pub fn csv_log(
         .collect();
     let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs), &mut report);
     let mut back = 0usize;
-    let out = match kind {
-        LogKind::Uwb => Samples::Uwb(crate::io::read_uwb_with(
-            file,
-            &renamed,
-            crate::io::Backwards::Drop(&mut back),
-        )?),
-        LogKind::Vo => Samples::Vo(crate::io::read_vo_with(
-            file,
-            &renamed,
-            crate::io::Backwards::Drop(&mut back),
-        )?),
+    let read = match kind {
+        LogKind::Uwb => {
+            crate::io::read_uwb_with(file, &renamed, crate::io::Backwards::Drop(&mut back))
+                .map(Samples::Uwb)
+        }
+        LogKind::Vo => {
+            crate::io::read_vo_with(file, &renamed, crate::io::Backwards::Drop(&mut back))
+                .map(Samples::Vo)
+        }
     };
+    // The header made up for a headerless file is not one of its lines.
+    let out = read.map_err(|e| match e {
+        Error::Parse {
+            file,
+            line,
+            col,
+            msg,
+        } if !layout.header && line > 1 => Error::Parse {
+            file,
+            line: line - 1,
+            col,
+            msg,
+        },
+        e => e,
+    })?;
     if back > 0 {
         report.add("time before the previous row", back);
     }
@@ -565,7 +631,12 @@ fn counted_fix(
     reject_mm: f64,
     report: &mut Report,
 ) -> Option<multilat::Fix> {
-    match robust_fix(ranges, tag_z_mm, start, reject_mm) {
+    // A start far from the tag (a bad previous fix) can send Gauss–Newton off the
+    // geometry; the anchors' centroid is then a second start.
+    let retry = centroid(&ranges.iter().map(|r| r.0).collect::<Vec<_>>());
+    let fixed = robust_fix(ranges, tag_z_mm, start, reject_mm)
+        .or_else(|| robust_fix(ranges, tag_z_mm, retry, reject_mm));
+    match fixed {
         Some((fix, dropped)) => {
             report.add("ranges rejected as outliers", dropped);
             Some(fix)
@@ -718,8 +789,13 @@ pub fn ranges_wide(
 /// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
 /// separated `range2 t range_m cov anchor_x_m anchor_y_m anchor_id snr`; other record types
 /// (`odom2diff`, …) are skipped. At each range, the latest range of every anchor heard in the
-/// last `window_s` is combined, each corrected for the motion since it was measured with
-/// the velocity of the last two fixes.
+/// last `window_s` is combined as if measured now: the fix lags by about half the window,
+/// which the EKF downstream sees as measurement noise. (Moving each range's anchor by the
+/// velocity of the last two fixes, as an earlier version did, is a feedback loop: on the
+/// labyrinth log one bad fix gave a wrong velocity, the next fix was worse, and 140 of the
+/// 233 epochs failed while the rest drifted kilometres away. A velocity fitted over the
+/// fixes of the last second is stable but did not help there either: 233 mm RMS against
+/// 211 mm without it.)
 pub fn ranges_sequential(
     file: &str,
     text: &str,
@@ -790,26 +866,7 @@ pub fn ranges_sequential(
             report.drop("fewer than three recent anchors");
             continue;
         }
-        let vel = match out.as_slice() {
-            [.., a, b] if b.t_s > a.t_s => (b.p_world_mm - a.p_world_mm) / (b.t_s - a.t_s),
-            _ => P2::zeros(),
-        };
-        // A range measured dt ago saw the tag at p − v·dt; moving its anchor by +v·dt keeps
-        // the geometry of that range while solving for the position now.
-        let mut ranges: Vec<(Anchor, f64)> = latest
-            .values()
-            .map(|&(tr, a, r)| {
-                let dt = t - tr;
-                (
-                    Anchor {
-                        x: a.x + vel.x * dt,
-                        y: a.y + vel.y * dt,
-                        z: a.z,
-                    },
-                    r,
-                )
-            })
-            .collect();
+        let mut ranges: Vec<(Anchor, f64)> = latest.values().map(|&(_, a, r)| (a, r)).collect();
         let anchors: Vec<Anchor> = ranges.iter().map(|r| r.0).collect();
         let start = out
             .last()
@@ -1076,19 +1133,54 @@ mod tests {
             ("x_m".to_string(), "posX".to_string()),
             ("y_m".to_string(), "posY".to_string()),
         ];
-        let (s, r) = csv_log("g.csv", text, LogKind::Uwb, &map, ';').expect("import");
+        let semi = CsvLayout {
+            delimiter: ';',
+            header: true,
+        };
+        let (s, r) = csv_log("g.csv", text, LogKind::Uwb, &map, semi).expect("import");
         let Samples::Uwb(u) = s else { panic!("uwb") };
         assert_eq!(u.len(), 2);
         assert_eq!(u[1].p_world_mm, p2(1100.0, 2100.0));
         assert_eq!(r.n_dropped(), 2);
-        let e = csv_log("g.csv", "time;posX\n0;1\n", LogKind::Uwb, &map, ';')
+        let e = csv_log("g.csv", "time;posX\n0;1\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
             .to_string();
         assert!(e.contains("y_mm, y_cm or y_m"), "{e}");
-        let e = csv_log("g.csv", "time;posX;posY\n0;1;x\n", LogKind::Uwb, &map, ';')
+        let e = csv_log("g.csv", "time;posX;posY\n0;1;x\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("g.csv:2:5:"), "{e}");
+    }
+
+    // Real lines of ../shared/data/tuc-labyrinth/Indoor_UWB_GT.txt (CC BY-SA 4.0):
+    // blank-separated, trailing blank, no header.
+    const GT: &str = "point2 0.127943992614746 1.65205474853516 2.2191780090332 0 0 0 0 \n\
+                      point2 0.255912780761719 1.65205474853516 2.2191780090332 0 0 0 0 \n\
+                      point2 29.9021980762482 0.1763950791323 0.354996161516054 0 0 0 0 \n";
+
+    #[test]
+    fn headerless_blank_separated_columns_by_position() {
+        let map: Vec<(String, String)> = [("t_s", "2"), ("x_m", "3"), ("y_m", "4")]
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect();
+        let blanks = CsvLayout {
+            delimiter: ' ',
+            header: false,
+        };
+        let (s, r) = csv_log("gt.txt", GT, LogKind::Uwb, &map, blanks).expect("import");
+        let Samples::Uwb(u) = s else { panic!("uwb") };
+        assert_eq!((u.len(), r.rows, r.n_dropped()), (3, 3, 0));
+        assert_eq!(u[2].t_s, 29.9021980762482);
+        assert!((u[2].p_world_mm - p2(176.395_079_132_3, 354.996_161_516_054)).norm() < 1e-9);
+        // Runs of blanks and tabs are one separator; errors name the file's own line and
+        // column.
+        let bad = "point2  0.1\t1.0 2.0 \npoint2 0.2 1.0  x\n";
+        let e = csv_log("gt.txt", bad, LogKind::Uwb, &map, blanks)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("gt.txt:2:17:"), "{e}");
+        assert_eq!(to_commas("a  b\t c \n", ' '), "a, b, c \n");
     }
 
     #[test]
