@@ -65,3 +65,47 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
     crate::replace::write(path, text.as_bytes())
         .with_context(|| format!("{}: cannot write", path.display()))
 }
+
+/// Where `path` points, for telling two paths to one file apart: the canonical path of
+/// a file that exists, else its canonical folder joined with its name, else the absolute
+/// path as written (standard streams: none).
+fn identity(path: &Path) -> Option<std::path::PathBuf> {
+    if path.as_os_str() == "-" {
+        return None;
+    }
+    std::fs::canonicalize(path)
+        .or_else(|e| {
+            let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+            match (
+                dir.map_or_else(|| Path::new(".").canonicalize(), Path::canonicalize),
+                path.file_name(),
+            ) {
+                (Ok(d), Some(name)) => Ok(d.join(name)),
+                _ => Err(e),
+            }
+        })
+        .or_else(|_| std::path::absolute(path))
+        .ok()
+}
+
+/// Refuses a command whose outputs would overwrite one of its inputs or each other
+/// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows). Each path
+/// comes with the option that named it.
+pub fn distinct_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    for (k, &(out_opt, out)) in outputs.iter().enumerate() {
+        let Some(id) = identity(out) else {
+            continue;
+        };
+        let earlier = inputs.iter().chain(&outputs[..k]);
+        if let Some((opt, _)) = earlier
+            .into_iter()
+            .find(|(_, p)| identity(p).as_ref() == Some(&id))
+        {
+            anyhow::bail!(
+                "{out_opt} {} is also {opt}: it would be overwritten; write to another file",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}

@@ -65,6 +65,11 @@ fuzz_target!(|data: &[u8]| {
                 finite_uwb(&u);
             }
         }
+        6 if pick & 0x80 != 0 => {
+            if let Ok((v, _)) = import::wheel_odometry("f", text) {
+                assert!(v.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())));
+            }
+        }
         _ => {
             let _ = import::anchors("f", text);
             let _ = import::parse_time(text);

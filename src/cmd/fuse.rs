@@ -71,6 +71,16 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let mut inputs = vec![
+        ("--plan", a.plan.as_path()),
+        ("--uwb", a.uwb.as_path()),
+        ("--vo", a.vo.as_path()),
+    ];
+    inputs.extend(a.config.as_deref().map(|c| ("--config", c)));
+    let mut outputs = vec![("--out", a.out.as_path())];
+    outputs.extend(a.stops.as_deref().map(|p| ("--stops", p)));
+    outputs.extend(a.events.as_deref().map(|p| ("--events", p)));
+    crate::files::distinct_outputs(&inputs, &outputs)?;
     let mut cfg = crate::files::config(a.config.as_deref())?;
     if let Some(m) = a.method {
         cfg.method = m;

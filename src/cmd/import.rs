@@ -14,6 +14,9 @@ enum Format {
     T265,
     /// Raw UWB ranges plus an anchors file: positions by multilateration.
     Ranges,
+    /// Differential-drive wheel odometry (`odom2diff t v_right v_left v_y wheelbase …`),
+    /// dead-reckoned into a VO log.
+    Odometry,
     /// Any CSV with a column mapping.
     Csv,
 }
@@ -105,6 +108,9 @@ fn tell(name: &str, n: usize, r: &Report) {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let mut inputs = vec![("the input", a.input.as_path())];
+    inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
+    crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;
     let name = a.input.display().to_string();
     let text = crate::files::read_text(&a.input)?;
     let t0 = match &a.t0 {
@@ -125,6 +131,11 @@ pub fn run(a: Args) -> Result<()> {
         Format::T265 => {
             let (v, r) = import::t265(&name, &text, a.jump_mm)?;
             vo = Some((v, true));
+            r
+        }
+        Format::Odometry => {
+            let (v, r) = import::wheel_odometry(&name, &text)?;
+            vo = Some((v, false));
             r
         }
         Format::Ranges => {

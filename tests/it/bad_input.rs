@@ -253,3 +253,44 @@ fn a_line_longer_than_the_cap_is_an_error() {
         "{err}"
     );
 }
+
+/// An output that names an input (or another output) is refused before anything is read
+/// or written: `--out vo.csv` would replace the VO log with the fused rows.
+#[test]
+fn an_output_over_an_input_is_refused() {
+    let d = Scratch::new("out-over-in");
+    d.write("plan.csv", PLAN);
+    d.write("uwb.csv", UWB);
+    d.write("vo.csv", VO);
+    let refused = |args: &[&str], what: &str| {
+        let o = fuse(&d, args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.lines().count() == 1 && e.contains(what), "{e}");
+    };
+    // The same file written another way, an input, then two outputs.
+    let vo_again = format!(
+        "{}/../{}/vo.csv",
+        d.0.display(),
+        d.0.file_name().expect("name").to_string_lossy()
+    );
+    refused(&["--out", &vo_again], "--out");
+    refused(
+        &["--out", &d.s("f.csv"), "--stops", &d.s("plan.csv")],
+        "is also --plan",
+    );
+    refused(
+        &["--out", &d.s("f.csv"), "--events", &d.s("f.csv")],
+        "is also --out",
+    );
+    assert_eq!(d.read("vo.csv"), VO);
+    assert_eq!(d.read("plan.csv"), PLAN);
+    assert!(!d.path("f.csv").exists());
+    let o = scfuse(&["import", "csv", &d.s("uwb.csv"), "--out", &d.s("uwb.csv")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is also the input"), "{}", stderr(&o));
+    assert_eq!(d.read("uwb.csv"), UWB);
+    // Distinct files are fine.
+    let o = fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("s.csv")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

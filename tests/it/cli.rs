@@ -1,7 +1,7 @@
 //! `scfuse fuse`, `eval` and `config` on logs written by the test.
 
 use crate::flight::FlightSpec;
-use crate::util::{fuse, fuse_in, scfuse, stderr, stdout, write_flight, Scratch};
+use crate::util::{eval_value, fuse, fuse_in, scfuse, stderr, stdout, write_flight, Scratch};
 use scfuse_core::{io, run, Config, Method};
 
 #[test]
@@ -17,7 +17,7 @@ fn fuse_every_method_writes_spec_files() {
     for m in Method::ALL {
         let name = m.name();
         let (out, stops, events) = (
-            d.s(&format!("{name}.csv")),
+            d.s(&format!("fused-{name}.csv")),
             d.s(&format!("{name}-stops.csv")),
             d.s(&format!("{name}.ndjson")),
         );
@@ -28,7 +28,7 @@ fn fuse_every_method_writes_spec_files() {
             ],
         );
         assert!(o.status.success(), "{name}: {}", stderr(&o));
-        let fused = d.read(&format!("{name}.csv"));
+        let fused = d.read(&format!("fused-{name}.csv"));
         assert!(fused.starts_with("t_s,x_mm,y_mm,source,mutual_err_mm\n"));
         assert!(!fused.contains("NaN") && !fused.contains("inf"), "{name}");
         let rows = io::read_fused("f", &fused).expect("parses back");
@@ -141,18 +141,7 @@ fn eval_prints_the_metrics() {
     ] {
         assert!(text.contains(&format!("| {key} |")), "{key} in {text}");
     }
-    let value = |key: &str| -> f64 {
-        let line = text
-            .lines()
-            .find(|l| l.starts_with(&format!("| {key} |")))
-            .expect("line");
-        line.split('|')
-            .nth(2)
-            .expect("value")
-            .trim()
-            .parse()
-            .expect("number")
-    };
+    let value = |key: &str| eval_value(&text, key);
     assert_eq!(value("stops_missed"), 0.0);
     assert!(value("restarts") >= 1.0);
     assert!(value("stop_err_mean_mm") < 40.0, "{text}");

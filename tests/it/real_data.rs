@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::util::{fuse, scfuse, stderr, stdout, Scratch};
+use crate::util::{eval_value, fuse, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
 
@@ -106,30 +106,10 @@ fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
     d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
     let mut rmse = Vec::new();
     for m in ["uwb", "ctra-uwb"] {
-        let o = fuse(&d, &["--method", m, "--out", &d.s(&format!("{m}.csv"))]);
+        let out = format!("fused-{m}.csv");
+        let o = fuse(&d, &["--method", m, "--out", &d.s(&out)]);
         assert!(o.status.success(), "{}", stderr(&o));
-        let o = scfuse(&[
-            "eval",
-            "--plan",
-            &plan,
-            "--truth",
-            &d.s("truth.csv"),
-            &d.s(&format!("{m}.csv")),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let text = stdout(&o);
-        let line = text
-            .lines()
-            .find(|l| l.starts_with("| rmse_truth_mm |"))
-            .expect("rmse");
-        rmse.push(
-            line.split('|')
-                .nth(2)
-                .expect("v")
-                .trim()
-                .parse::<f64>()
-                .expect("number"),
-        );
+        rmse.push(rmse_truth(&d, &plan, &d.s("truth.csv"), &out));
     }
     assert!(
         rmse[1] < rmse[0],
@@ -237,21 +217,16 @@ fn labyrinth_truth() -> Vec<TruthSample> {
         .collect()
 }
 
-/// The whole labyrinth log (vendored, CC BY-SA 4.0; see tests/data/tuc-labyrinth/SOURCE.md):
-/// four anchors polled in turn while the robot drives at ~0.35 m/s. Every epoch with three
-/// recent anchors gives a fix inside the anchors' 2.4 m square, within the ranges' own
-/// error of the truth. An earlier importer moved each range's anchor by the velocity of
-/// the last two fixes; that loop diverged on this log (140 epochs without a fix, the rest
-/// kilometres away), which the first five lines of the unit test could not show.
-#[test]
-fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
-    let d = Scratch::new("real-labyrinth");
+/// Imports the labyrinth's ranges (`uwb.csv`) and truth (`truth.csv`) into `d` as a user
+/// would, checking what the importers report.
+fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
+    let input = format!("{LABYRINTH}/Indoor_UWB_Input.txt");
     let o = scfuse(&[
         "import",
         "ranges",
         "--layout",
         "sequential",
-        &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
+        &input,
         "--out",
         &d.s("uwb.csv"),
     ]);
@@ -287,6 +262,26 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
         // SPEC §3 files hold µs and µm.
         assert!((a.t_s - b.t_s).abs() <= 1e-6 && (a.p_world_mm - b.p_world_mm).norm() <= 1e-3);
     }
+    (fixes, truth)
+}
+
+/// `scfuse eval`'s `rmse_truth_mm` of the fused file `fused` in `d`.
+fn rmse_truth(d: &Scratch, plan: &str, truth: &str, fused: &str) -> f64 {
+    let o = scfuse(&["eval", "--plan", plan, "--truth", truth, &d.s(fused)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    eval_value(&stdout(&o), "rmse_truth_mm")
+}
+
+/// The whole labyrinth log (vendored, CC BY-SA 4.0; see tests/data/tuc-labyrinth/SOURCE.md):
+/// four anchors polled in turn while the robot drives at ~0.35 m/s. Every epoch with three
+/// recent anchors gives a fix inside the anchors' 2.4 m square, within the ranges' own
+/// error of the truth. An earlier importer moved each range's anchor by the velocity of
+/// the last two fixes; that loop diverged on this log (140 epochs without a fix, the rest
+/// kilometres away), which the first five lines of the unit test could not show.
+#[test]
+fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
+    let d = Scratch::new("real-labyrinth");
+    let (fixes, truth) = labyrinth(&d);
     let e = errors(
         &fixes
             .iter()
@@ -324,5 +319,44 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
     assert!(
         excess.len() > 200 && bias > 50.0,
         "mean range excess {bias:.0} mm"
+    );
+}
+
+/// Both sensors of the labyrinth: its wheel odometry, dead-reckoned by `import odometry`
+/// and placed in the world by the frame fit, stands for the VO. It drifts by about a metre,
+/// so at nearly every sample it disagrees with the filtered UWB by more than β, and
+/// self-corrective outputs the filtered UWB: its error is the filter's, not the odometer's.
+#[test]
+fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
+    let d = Scratch::new("real-labyrinth-odometry");
+    labyrinth(&d);
+    let o = scfuse(&[
+        "import",
+        "odometry",
+        &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
+        "--out",
+        &d.s("vo.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("233 rows read, 233 samples written"));
+    // The two hovers of the run: the start and 13 s in.
+    let plan = d.write("plan.csv", "1652,2219\n1936,2208\n");
+    let cfg = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let truth = d.s("truth.csv");
+    let mut rmse = Vec::new();
+    for m in ["vo", "ctra-uwb", "self-corrective"] {
+        let out = format!("fused-{m}.csv");
+        let o = fuse(&d, &["--method", m, "--config", &cfg, "--out", &d.s(&out)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("VO frame fitted"), "{}", stderr(&o));
+        rmse.push(rmse_truth(&d, &plan, &truth, &out));
+    }
+    let [vo, filtered, sc] = rmse[..] else {
+        unreachable!()
+    };
+    assert!(vo > 600.0, "the odometry alone: {vo:.0} mm");
+    assert!(
+        sc <= 1.1 * filtered && sc < 0.4 * vo,
+        "self-corrective {sc:.0} mm, filtered UWB {filtered:.0} mm, odometry {vo:.0} mm"
     );
 }

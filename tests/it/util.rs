@@ -82,3 +82,17 @@ pub fn write_flight(dir: &Path, spec: &crate::flight::FlightSpec) -> crate::flig
     std::fs::write(dir.join("truth.csv"), io::write_truth(&f.truth)).expect("truth");
     f
 }
+
+/// The value of row `key` in the markdown table `scfuse eval` prints.
+pub fn eval_value(text: &str, key: &str) -> f64 {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("| {key} |")))
+        .unwrap_or_else(|| panic!("no {key} in {text}"));
+    line.split('|')
+        .nth(2)
+        .expect("value")
+        .trim()
+        .parse()
+        .expect("number")
+}

@@ -786,6 +786,79 @@ pub fn ranges_wide(
     Ok((out, report))
 }
 
+/// One line of a blank-separated record file (the tuc-labyrinth layout: a record type,
+/// then numbers), with each field's byte offset so that errors name its column.
+struct Record<'a> {
+    file: &'a str,
+    line: usize,
+    raw: &'a str,
+    fields: Vec<(usize, &'a str)>,
+}
+
+/// The lines of `text` that hold records of type `kind`, in order.
+fn records<'a>(file: &'a str, text: &'a str, kind: &'a str) -> impl Iterator<Item = Record<'a>> {
+    text.lines()
+        .enumerate()
+        .map(move |(k, raw)| Record::new(file, k + 1, raw))
+        .filter(move |r| r.kind() == Some(kind))
+}
+
+impl<'a> Record<'a> {
+    fn new(file: &'a str, line: usize, raw: &'a str) -> Self {
+        let base = raw.as_ptr() as usize;
+        let fields = raw
+            .split_whitespace()
+            .map(|f| (f.as_ptr() as usize - base, f))
+            .collect();
+        Self {
+            file,
+            line,
+            raw,
+            fields,
+        }
+    }
+
+    /// The record type (the first field).
+    fn kind(&self) -> Option<&'a str> {
+        self.fields.first().map(|f| f.1)
+    }
+
+    fn error(&self, i: usize, msg: String) -> Error {
+        let col = self
+            .fields
+            .get(i)
+            .map_or(1, |&(at, _)| self.raw[..at].chars().count() + 1);
+        Error::parse(self.file, self.line, col, msg)
+    }
+
+    /// At least `n` fields, or the error naming what the line should hold.
+    fn expect(&self, n: usize, layout: &str) -> Result<(), Error> {
+        if self.fields.len() >= n {
+            return Ok(());
+        }
+        Err(Error::parse(
+            self.file,
+            self.line,
+            1,
+            format!("expected {layout}, found {} fields", self.fields.len()),
+        ))
+    }
+
+    /// Field `i` as a finite number.
+    fn num(&self, i: usize) -> Result<f64, Error> {
+        let text = self.fields[i].1;
+        text.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                self.error(
+                    i,
+                    format!("expected a finite number, found {}", quote(text)),
+                )
+            })
+    }
+}
+
 /// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
 /// separated `range2 t range_m cov anchor_x_m anchor_y_m anchor_id snr`; other record types
 /// (`odom2diff`, …) are skipped. At each range, the latest range of every anchor heard in the
@@ -806,43 +879,14 @@ pub fn ranges_sequential(
     let mut out: Vec<UwbSample> = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
     let tag_z = opt.tag_z_mm.unwrap_or(0.0);
-    for (k, raw) in text.lines().enumerate() {
-        let line_no = k + 1;
-        let f: Vec<&str> = raw.split_whitespace().collect();
-        if f.is_empty() || f[0].starts_with('#') || f[0] != "range2" {
-            continue;
-        }
+    for rec in records(file, text, "range2") {
         report.rows += 1;
-        if f.len() < 7 {
-            return Err(Error::parse(
-                file,
-                line_no,
-                1,
-                format!(
-                    "expected range2 t range cov x y id, found {} fields",
-                    f.len()
-                ),
-            ));
-        }
-        let num = |i: usize| -> Result<f64, Error> {
-            f[i].parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    let col = raw.find(f[i]).map_or(1, |c| raw[..c].chars().count() + 1);
-                    Error::parse(
-                        file,
-                        line_no,
-                        col,
-                        format!("expected a finite number, found {}", quote(f[i])),
-                    )
-                })
-        };
+        rec.expect(7, "range2 t range cov x y id")?;
         let (t, r, ax, ay) = (
-            num(1)?,
-            num(2)? * 1000.0,
-            num(4)? * 1000.0,
-            num(5)? * 1000.0,
+            rec.num(1)?,
+            rec.num(2)? * 1000.0,
+            rec.num(4)? * 1000.0,
+            rec.num(5)? * 1000.0,
         );
         if t < last_t {
             report.drop("time before the previous row");
@@ -850,7 +894,7 @@ pub fn ranges_sequential(
         }
         last_t = t;
         latest.insert(
-            f[6].to_string(),
+            rec.fields[6].1.to_string(),
             (
                 t,
                 Anchor {
@@ -886,6 +930,73 @@ pub fn ranges_sequential(
             1,
             1,
             "expected range2 lines, found none",
+        ));
+    }
+    Ok((out, report))
+}
+
+/// Differential-drive wheel odometry, one record a line (the tuc-labyrinth layout):
+/// whitespace separated `odom2diff t v_right v_left v_y wheelbase …` (m/s, m); other
+/// record types (`range2`, …) are skipped. Dead-reckoned into a VO log in its own frame:
+/// the first record at (0, 0) heading along x, then between two records the mean of their
+/// forward speeds (v_right + v_left) / 2 and lateral speeds v_y, turned by the mean
+/// heading over the step, with the turn rate (v_right − v_left) / wheelbase. Times stay on
+/// the log's clock. The VO is then as good as the wheels: place it in the world with
+/// `vo_frame = "estimate"` (a fit to the UWB) or a plan whose first stop is the start.
+pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report), Error> {
+    let mut report = Report::default();
+    let mut out: Vec<VoSample> = Vec::new();
+    // The previous record: time, forward and lateral speed (mm/s), turn rate (rad/s).
+    let mut prev: Option<(f64, f64, f64, f64)> = None;
+    let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, 0.0f64);
+    for rec in records(file, text, "odom2diff") {
+        report.rows += 1;
+        rec.expect(6, "odom2diff t v_right v_left v_y wheelbase")?;
+        let num = |i| rec.num(i);
+        let (t, vr, vl, vy, base) = (num(1)?, num(2)?, num(3)?, num(4)?, num(5)?);
+        if base <= 0.0 {
+            let found = quote(rec.fields[5].1);
+            return Err(rec.error(
+                5,
+                format!("expected a positive wheelbase (m), found {found}"),
+            ));
+        }
+        let now = (t, 500.0 * (vr + vl), 1000.0 * vy, (vr - vl) / base);
+        if let Some((t0, v0, l0, w0)) = prev {
+            if t < t0 {
+                report.drop("time before the previous row");
+                continue;
+            }
+            let dt = t - t0;
+            let (v, lat, w) = ((v0 + now.1) / 2.0, (l0 + now.2) / 2.0, (w0 + now.3) / 2.0);
+            let (s, c) = (yaw + w * dt / 2.0).sin_cos();
+            x += (v * c - lat * s) * dt;
+            y += (v * s + lat * c) * dt;
+            yaw = crate::ekf::wrap_angle(yaw + w * dt);
+        }
+        if !(x.is_finite() && y.is_finite() && yaw.is_finite()) {
+            return Err(rec.error(
+                0,
+                "expected speeds whose integral stays finite, found an overflow".into(),
+            ));
+        }
+        prev = Some(now);
+        out.push(VoSample {
+            t_s: t,
+            p_vo_mm: p2(x, y),
+            z_mm: None,
+            yaw_rad: Some(yaw),
+            platform_yaw_rad: None,
+            reset: None,
+            confidence: None,
+        });
+    }
+    if report.rows == 0 {
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            "expected odom2diff lines, found none",
         ));
     }
     Ok((out, report))
@@ -1123,6 +1234,46 @@ mod tests {
             &RangeOptions::default()
         )
         .is_err());
+    }
+
+    #[test]
+    fn wheel_odometry_dead_reckons_a_square_turn() {
+        // 1 s straight at 0.4 m/s, then a quarter turn on the spot (wheels ±0.1 m/s,
+        // wheelbase 0.2 m: 1 rad/s) for π/2 s, then 1 s straight: (400, 400) mm, heading +y.
+        let q = std::f64::consts::FRAC_PI_2;
+        let text = format!(
+            "range2 0 1 0.01 0 0 1 0\n\
+             odom2diff 0 0.4 0.4 0 0.2 0 0 0\n\
+             odom2diff 1 0.4 0.4 0 0.2 0 0 0\n\
+             odom2diff 1 0.1 -0.1 0 0.2 0 0 0\n\
+             odom2diff {} 0.1 -0.1 0 0.2 0 0 0\n\
+             odom2diff {} 0.4 0.4 0 0.2 0 0 0\n\
+             odom2diff {} 0.4 0.4 0 0.2 0 0 0\n",
+            1.0 + q,
+            1.0 + q,
+            2.0 + q
+        );
+        let (v, r) = wheel_odometry("o.txt", &text).expect("import");
+        assert_eq!((v.len(), r.rows), (6, 6));
+        let last = v.last().expect("pose");
+        assert!(
+            (last.p_vo_mm - p2(400.0, 400.0)).norm() < 1e-6,
+            "{}",
+            last.p_vo_mm
+        );
+        assert!((last.yaw_rad.expect("yaw") - q).abs() < 1e-12);
+        let e = wheel_odometry("o.txt", &text.replacen("0.2 0 0 0", "0 0 0 0", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("o.txt:2:23:") && e.contains("wheelbase"),
+            "{e}"
+        );
+        let e = wheel_odometry("o.txt", "odom2diff 0 x 0 0 0.2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("o.txt:1:13:"), "{e}");
+        assert!(wheel_odometry("o.txt", "range2 0 1 0.01 0 0 1 0\n").is_err());
     }
 
     #[test]
