@@ -25,6 +25,7 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.max_speed_mm_s > 0.0 && a.min_hover_s > 0.0) {
         bail!("--max-speed-mm-s and --min-hover-s must be positive");
     }
+    crate::files::distinct_outputs(&[("--from-truth", &a.from_truth)], &[("--out", &a.out)])?;
     let truth = crate::files::truth(&a.from_truth)?;
     let runs = scfuse_core::metrics::hover_runs(&truth, a.max_speed_mm_s, a.min_hover_s);
     if runs.len() < 2 {

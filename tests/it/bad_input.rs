@@ -290,6 +290,14 @@ fn an_output_over_an_input_is_refused() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("is also the input"), "{}", stderr(&o));
     assert_eq!(d.read("uwb.csv"), UWB);
+    let truth = d.write("truth.csv", UWB);
+    let o = scfuse(&["plan", "--from-truth", &truth, "--out", &truth]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("is also --from-truth"),
+        "{}",
+        stderr(&o)
+    );
     // Distinct files are fine.
     let o = fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("s.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
