@@ -339,8 +339,29 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("233 rows read, 233 samples written"));
-    // The two hovers of the run: the start and 13 s in.
-    let plan = d.write("plan.csv", "1652,2219\n1936,2208\n");
+    // The plan from the truth's two hovers, the start and 13 s in (7.8 Hz truth: its
+    // speed is taken over neighbouring samples).
+    let plan = d.s("plan.csv");
+    let o = scfuse(&[
+        "plan",
+        "--from-truth",
+        &d.s("truth.csv"),
+        "--min-hover-s",
+        "1",
+        "--out",
+        &plan,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stops = io::read_plan("plan.csv", &d.read("plan.csv")).expect("plan");
+    let at = [(1652.0, 2219.0), (1934.0, 2208.0)];
+    assert_eq!(stops.len(), 2);
+    for (s, (x, y)) in stops.iter().zip(at) {
+        assert!(
+            (s.p_mm - scfuse_core::p2(x, y)).norm() < 10.0,
+            "{:?}",
+            s.p_mm
+        );
+    }
     let cfg = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
     let truth = d.s("truth.csv");
     let mut rmse = Vec::new();

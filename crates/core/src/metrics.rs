@@ -89,7 +89,9 @@ pub fn hover_runs(truth: &[TruthSample], max_speed_mm_s: f64, min_s: f64) -> Vec
     out
 }
 
-/// Truth speed at each sample: displacement over the samples ±0.1 s around it.
+/// Truth speed at each sample: displacement over the samples ±0.1 s around it, widened to
+/// its neighbours when the truth is sparser than that (below 10 Hz a ±0.1 s window holds
+/// the sample alone, and every speed would read 0).
 fn speeds(truth: &[TruthSample]) -> impl Iterator<Item = f64> + '_ {
     let n = truth.len();
     let mut lo = 0;
@@ -103,11 +105,12 @@ fn speeds(truth: &[TruthSample]) -> impl Iterator<Item = f64> + '_ {
             hi += 1;
         }
         hi = hi.max(i);
-        let dt = truth[hi].t_s - truth[lo].t_s;
+        let (a, b) = (lo.min(i.saturating_sub(1)), hi.max((i + 1).min(n - 1)));
+        let dt = truth[b].t_s - truth[a].t_s;
         if dt <= 0.0 {
             0.0
         } else {
-            (truth[hi].p_world_mm - truth[lo].p_world_mm).norm() / dt
+            (truth[b].p_world_mm - truth[a].p_world_mm).norm() / dt
         }
     })
 }
@@ -381,6 +384,29 @@ mod tests {
             p_world_mm: p2(x, y),
             stop,
         }
+    }
+
+    #[test]
+    fn hovers_are_found_in_sparse_truth_too() {
+        // 7.8 Hz, as the labyrinth's truth: 2 s still, 3 s at 300 mm/s, 2 s still, 3 s on.
+        let dt = 0.128;
+        let truth: Vec<TruthSample> = (0..79)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let x = 300.0 * ((t - 2.0).clamp(0.0, 3.0) + (t - 7.0).clamp(0.0, 3.0));
+                ts(t, x, 0.0, None)
+            })
+            .collect();
+        let runs = hover_runs(&truth, 50.0, 1.0);
+        assert_eq!(runs.len(), 2, "{runs:?}");
+        assert!(
+            runs[0].2.x.abs() < 1.0 && (runs[1].2.x - 900.0).abs() < 1.0,
+            "{runs:?}"
+        );
+        assert!(
+            runs.iter().all(|r| (1.5..2.2).contains(&(r.1 - r.0))),
+            "{runs:?}"
+        );
     }
 
     #[test]
