@@ -24,6 +24,10 @@ pub struct VoSpeed {
     window_s: f64,
     min_span_s: f64,
     buf: VecDeque<(f64, P2)>,
+    /// The newest sample that left the window: it widens a window that holds too short
+    /// a span because the VO is sparse (below ~7.5 Hz no two samples of 0.2 s span
+    /// 0.15 s, and the speed would never be defined).
+    before: Option<(f64, P2)>,
 }
 
 impl VoSpeed {
@@ -33,6 +37,7 @@ impl VoSpeed {
             window_s: cfg.vo_speed_window_s,
             min_span_s: cfg.vo_speed_min_span_s,
             buf: VecDeque::new(),
+            before: None,
         }
     }
 
@@ -43,25 +48,35 @@ impl VoSpeed {
             .front()
             .is_some_and(|&(tf, _)| tf < t - self.window_s - 1e-9)
         {
-            self.buf.pop_front();
+            self.before = self.buf.pop_front();
         }
         if self.buf.len() >= crate::derive::MAX_WINDOW {
-            self.buf.pop_front();
+            self.before = self.buf.pop_front();
         }
         self.buf.push_back((t, p_vo));
         self.speed()
     }
 
-    /// The current speed (mm/s), if defined.
+    /// The current speed (mm/s), if defined: SPEC §6's displacement over the window
+    /// once its samples span `min_span_s`. When they span less only because the VO is
+    /// sparser than the window, the sample just before the window starts the span
+    /// instead, provided it is no further than `window_s` from the window's first sample
+    /// (a longer gap in the data is not bridged, and at SPEC's 200 Hz nothing changes).
     pub fn speed(&self) -> Option<f64> {
         let (&(t0, p0), &(t1, p1)) = (self.buf.front()?, self.buf.back()?);
         let span = t1 - t0;
-        (span >= self.min_span_s).then(|| (p1 - p0).norm() / span)
+        if span >= self.min_span_s {
+            return Some((p1 - p0).norm() / span);
+        }
+        let (tb, pb) = self.before.filter(|&(tb, _)| t0 - tb <= self.window_s)?;
+        let span = t1 - tb;
+        (span >= self.min_span_s).then(|| (p1 - pb).norm() / span)
     }
 
     /// Forgets the history (a new VO session: positions jump).
     pub fn clear(&mut self) {
         self.buf.clear();
+        self.before = None;
     }
 }
 
@@ -505,6 +520,39 @@ mod tests {
 
     fn uwb(t: f64, x: f64, y: f64) -> Obs {
         Obs::Uwb { t, y_u: p2(x, y) }
+    }
+
+    #[test]
+    fn vo_speed_is_spec_at_200_hz_and_defined_when_sparse() {
+        let d = DetectorConfig::default();
+        let run = |hz: f64, n: usize, gap_after: Option<(usize, f64)>| {
+            let mut s = VoSpeed::new(&d);
+            let mut t = 0.0;
+            let mut out = Vec::new();
+            for k in 0..n {
+                if gap_after.is_some_and(|(g, _)| g == k) {
+                    t += gap_after.map_or(0.0, |g| g.1);
+                }
+                out.push(s.push(t, p2(300.0 * t, 0.0)));
+                t += 1.0 / hz;
+            }
+            out
+        };
+        // 200 Hz: undefined until the window spans 0.15 s, then the speed.
+        let fast = run(200.0, 100, None);
+        assert!(fast[..30].iter().all(Option::is_none));
+        assert!(fast[30..]
+            .iter()
+            .all(|v| v.is_some_and(|v| (v - 300.0).abs() < 1e-6)));
+        // 7.5 Hz: a window of 0.2 s never spans 0.15 s; the sample before it does.
+        let sparse = run(7.5, 10, None);
+        assert!(sparse[..2].iter().all(Option::is_none));
+        assert!(sparse[2..]
+            .iter()
+            .all(|v| v.is_some_and(|v| (v - 300.0).abs() < 1e-6)));
+        // A gap longer than the window is not bridged: undefined again until it refills.
+        let gap = run(200.0, 100, Some((50, 0.5)));
+        assert!(gap[50..80].iter().all(Option::is_none) && gap[80].is_some());
     }
 
     #[test]

@@ -57,6 +57,42 @@ struct InstVo {
     session: i64,
 }
 
+/// A sensor's recent sampling interval, so that a staleness limit written for SPEC's rates
+/// (VO 0.1 s, UWB 0.2 s: several samples at 200 and 27 Hz) does not flicker between the
+/// samples of a sparser sensor. The shorter of the last two intervals, so that a single
+/// gap does not stretch the limit.
+#[derive(Clone, Copy, Debug)]
+struct Cadence {
+    last: Option<f64>,
+    intervals: [f64; 2],
+}
+
+impl Cadence {
+    fn new() -> Self {
+        Self {
+            last: None,
+            intervals: [f64::INFINITY; 2],
+        }
+    }
+
+    fn push(&mut self, t: f64) {
+        if let Some(dt) = self.last.map(|l| t - l).filter(|&dt| dt > 0.0) {
+            self.intervals = [self.intervals[1], dt];
+        }
+        self.last = Some(t);
+    }
+
+    /// `base_s`, or 1.5 sampling intervals when the sensor is sparser than that.
+    fn limit(&self, base_s: f64) -> f64 {
+        let iv = self.intervals[0].min(self.intervals[1]);
+        if iv.is_finite() {
+            base_s.max(1.5 * iv)
+        } else {
+            base_s
+        }
+    }
+}
+
 fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {
     out.event(
         t,
@@ -96,6 +132,8 @@ pub struct SelfCorrective {
     last_t: f64,
     last_uwb_t: Option<f64>,
     last_vo_t: Option<f64>,
+    uwb_cadence: Cadence,
+    vo_cadence: Cadence,
     last_cmp_ok: bool,
     mode: Option<Source>,
     diverged: bool,
@@ -137,6 +175,8 @@ impl SelfCorrective {
             last_t: 0.0,
             last_uwb_t: None,
             last_vo_t: None,
+            uwb_cadence: Cadence::new(),
+            vo_cadence: Cadence::new(),
             last_cmp_ok: true,
             mode: None,
             diverged: false,
@@ -175,9 +215,10 @@ impl SelfCorrective {
     }
 
     /// Whether a UWB fix came within `uwb_stale_s` of `t` (SPEC §7.1: a frozen y_u is no
-    /// evidence).
+    /// evidence), or within 1.5 of its sampling intervals for UWB sparser than that.
     fn uwb_fresh(&self, t: f64) -> bool {
-        self.last_uwb_t.is_some_and(|tu| t - tu <= self.uwb_stale_s)
+        let limit = self.uwb_cadence.limit(self.uwb_stale_s);
+        self.last_uwb_t.is_some_and(|tu| t - tu <= limit)
     }
 
     fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
@@ -186,12 +227,14 @@ impl SelfCorrective {
             filter_event(out, t, init, u.p_world_mm);
         }
         self.last_uwb_t = Some(t);
+        self.uwb_cadence.push(t);
         let Some(y_u) = self.uwb.position() else {
             return;
         };
         let step = self.det.step(&Obs::Uwb { t, y_u });
         self.handle_step(t, step, out);
-        let vo_stale = self.last_vo_t.is_none_or(|tv| t - tv > self.vo_stale_s);
+        let vo_limit = self.vo_cadence.limit(self.vo_stale_s);
+        let vo_stale = self.last_vo_t.is_none_or(|tv| t - tv > vo_limit);
         if vo_stale || !self.frames.session().aligned() {
             if let Some(y_u) = self.uwb.position() {
                 let e = Estimate {
@@ -271,6 +314,7 @@ impl SelfCorrective {
             }
         }
         self.last_vo_t = Some(t);
+        self.vo_cadence.push(t);
         let Some(y_o) = y_o else {
             return;
         };
@@ -621,6 +665,7 @@ pub struct Baseline {
     single: Tracker<1>,
     direct: Tracker<2>,
     last_vo: Option<(f64, P2)>,
+    vo_cadence: Cadence,
     fusion_vo_max_age_s: f64,
 }
 
@@ -633,6 +678,7 @@ impl Baseline {
             single: Tracker::new(cfg),
             direct: Tracker::new(cfg),
             last_vo: None,
+            vo_cadence: Cadence::new(),
             fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
         }
     }
@@ -668,13 +714,15 @@ impl Fuser for Baseline {
                 }
             }
             (Method::FusionAvg, Sample::Vo(_)) => {
+                self.vo_cadence.push(t);
                 if let Some(p) = world {
                     self.last_vo = Some((t, p));
                 }
             }
             (Method::FusionAvg, Sample::Uwb(u)) => {
+                let max_age = self.vo_cadence.limit(self.fusion_vo_max_age_s);
                 let x = match self.last_vo {
-                    Some((tv, p)) if t - tv <= self.fusion_vo_max_age_s => (p + u.p_world_mm) * 0.5,
+                    Some((tv, p)) if t - tv <= max_age => (p + u.p_world_mm) * 0.5,
                     _ => u.p_world_mm,
                 };
                 if let Some(init) = self.single.push(0, t, x) {
@@ -725,6 +773,7 @@ pub struct Hybrid {
     fusion: Tracker<1>,
     beta_mm: f64,
     fusion_vo_max_age_s: f64,
+    vo_cadence: Cadence,
     scratch: Outputs,
 }
 
@@ -736,6 +785,7 @@ impl Hybrid {
             fusion: Tracker::new(cfg),
             beta_mm: cfg.correction.beta_mm,
             fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
+            vo_cadence: Cadence::new(),
             scratch: Outputs::default(),
         }
     }
@@ -743,9 +793,13 @@ impl Hybrid {
 
 impl Fuser for Hybrid {
     fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        if let Sample::Vo(v) = sample {
+            self.vo_cadence.push(v.t_s);
+        }
         if let Sample::Uwb(u) = sample {
+            let max_age = self.vo_cadence.limit(self.fusion_vo_max_age_s);
             let x = match self.sc.last_y_o() {
-                Some((tv, p)) if u.t_s - tv <= self.fusion_vo_max_age_s => (p + u.p_world_mm) * 0.5,
+                Some((tv, p)) if u.t_s - tv <= max_age => (p + u.p_world_mm) * 0.5,
                 _ => u.p_world_mm,
             };
             self.fusion.push(0, u.t_s, x);

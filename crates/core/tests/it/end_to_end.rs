@@ -123,3 +123,38 @@ fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
     );
     assert!(w.first.iter().all(|(_, m)| !m.contains("dropped")), "{w:?}");
 }
+
+/// A VO sparser than SPEC's windows were written for (every 27th sample of 200 Hz,
+/// 7.4 Hz): its staleness limit and its §6 speed adapt to its rate. Self-corrective then
+/// writes one row per VO sample, as at 200 Hz, instead of filtered UWB rows at every UWB
+/// fix that falls more than 0.1 s after a VO sample; the VO has a speed, so hovering VO
+/// samples give the stops that did not diverge; and every stop is found.
+#[test]
+fn a_sparse_vo_is_neither_stale_between_samples_nor_without_a_speed() {
+    let mut f = fly(&FlightSpec {
+        seed: 5,
+        ..FlightSpec::default()
+    });
+    f.vo.samples = f.vo.samples.iter().step_by(27).copied().collect();
+    let out = run::replay(
+        Method::SelfCorrective,
+        &Config::default(),
+        &f.plan,
+        &f.uwb,
+        &f.vo,
+    );
+    // Beyond one row per VO sample: the first UWB fix, which comes before every VO sample,
+    // and one between the first two VO samples, before the VO's rate is known. (A fixed
+    // 0.1 s limit adds a UWB row at about a quarter of the 27 Hz fixes.)
+    let extra = out.estimates.len() - f.vo.samples.len();
+    assert!(extra <= 2, "{extra} UWB rows");
+    assert_eq!(out.stops.len(), 16);
+    assert!(out.stops.iter().all(|s| s.source != StopSource::Missed));
+    // With β wide enough that no stop diverges, each stop is the hovering VO sample
+    // closest to it (SPEC §7.2), which needs the VO's speed.
+    let mut wide = Config::default();
+    wide.correction.beta_mm = 300.0;
+    let out = run::replay(Method::SelfCorrective, &wide, &f.plan, &f.uwb, &f.vo);
+    let sources: Vec<_> = out.stops.iter().map(|s| s.source).collect();
+    assert!(sources.iter().all(|&s| s == StopSource::Vo), "{sources:?}");
+}
