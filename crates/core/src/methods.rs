@@ -63,33 +63,35 @@ struct InstVo {
 /// gap does not stretch the limit.
 #[derive(Clone, Copy, Debug)]
 struct Cadence {
+    base_s: f64,
     last: Option<f64>,
     intervals: [f64; 2],
+    limit_s: f64,
 }
 
 impl Cadence {
-    fn new() -> Self {
+    /// A limit of `base_s` for a sensor at SPEC's rate.
+    fn new(base_s: f64) -> Self {
         Self {
+            base_s,
             last: None,
             intervals: [f64::INFINITY; 2],
+            limit_s: base_s,
         }
     }
 
     fn push(&mut self, t: f64) {
         if let Some(dt) = self.last.map(|l| t - l).filter(|&dt| dt > 0.0) {
             self.intervals = [self.intervals[1], dt];
+            let iv = self.intervals[0].min(dt);
+            self.limit_s = self.base_s.max(1.5 * iv);
         }
         self.last = Some(t);
     }
 
     /// `base_s`, or 1.5 sampling intervals when the sensor is sparser than that.
-    fn limit(&self, base_s: f64) -> f64 {
-        let iv = self.intervals[0].min(self.intervals[1]);
-        if iv.is_finite() {
-            base_s.max(1.5 * iv)
-        } else {
-            base_s
-        }
+    fn limit(&self) -> f64 {
+        self.limit_s
     }
 }
 
@@ -114,8 +116,6 @@ pub struct SelfCorrective {
     beta_mm: f64,
     gamma_mm: f64,
     hover_speed_mm_s: f64,
-    vo_stale_s: f64,
-    uwb_stale_s: f64,
     uwb_lost_vo_after_s: f64,
     restart_near_only: bool,
     divergence: Divergence,
@@ -154,8 +154,6 @@ impl SelfCorrective {
             beta_mm: cfg.correction.beta_mm,
             gamma_mm: cfg.detector.gamma_mm,
             hover_speed_mm_s: cfg.detector.hover_speed_mm_s,
-            vo_stale_s: cfg.correction.vo_stale_s,
-            uwb_stale_s: cfg.correction.uwb_stale_s,
             uwb_lost_vo_after_s: cfg.correction.uwb_lost_vo_after_s,
             restart_near_only: cfg.correction.restart_near_only,
             divergence: cfg.correction.divergence,
@@ -175,8 +173,8 @@ impl SelfCorrective {
             last_t: 0.0,
             last_uwb_t: None,
             last_vo_t: None,
-            uwb_cadence: Cadence::new(),
-            vo_cadence: Cadence::new(),
+            uwb_cadence: Cadence::new(cfg.correction.uwb_stale_s),
+            vo_cadence: Cadence::new(cfg.correction.vo_stale_s),
             last_cmp_ok: true,
             mode: None,
             diverged: false,
@@ -217,7 +215,7 @@ impl SelfCorrective {
     /// Whether a UWB fix came within `uwb_stale_s` of `t` (SPEC §7.1: a frozen y_u is no
     /// evidence), or within 1.5 of its sampling intervals for UWB sparser than that.
     fn uwb_fresh(&self, t: f64) -> bool {
-        let limit = self.uwb_cadence.limit(self.uwb_stale_s);
+        let limit = self.uwb_cadence.limit();
         self.last_uwb_t.is_some_and(|tu| t - tu <= limit)
     }
 
@@ -233,7 +231,7 @@ impl SelfCorrective {
         };
         let step = self.det.step(&Obs::Uwb { t, y_u });
         self.handle_step(t, step, out);
-        let vo_limit = self.vo_cadence.limit(self.vo_stale_s);
+        let vo_limit = self.vo_cadence.limit();
         let vo_stale = self.last_vo_t.is_none_or(|tv| t - tv > vo_limit);
         if vo_stale || !self.frames.session().aligned() {
             if let Some(y_u) = self.uwb.position() {
@@ -666,7 +664,6 @@ pub struct Baseline {
     direct: Tracker<2>,
     last_vo: Option<(f64, P2)>,
     vo_cadence: Cadence,
-    fusion_vo_max_age_s: f64,
 }
 
 impl Baseline {
@@ -678,8 +675,7 @@ impl Baseline {
             single: Tracker::new(cfg),
             direct: Tracker::new(cfg),
             last_vo: None,
-            vo_cadence: Cadence::new(),
-            fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
+            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s),
         }
     }
 
@@ -720,7 +716,7 @@ impl Fuser for Baseline {
                 }
             }
             (Method::FusionAvg, Sample::Uwb(u)) => {
-                let max_age = self.vo_cadence.limit(self.fusion_vo_max_age_s);
+                let max_age = self.vo_cadence.limit();
                 let x = match self.last_vo {
                     Some((tv, p)) if t - tv <= max_age => (p + u.p_world_mm) * 0.5,
                     _ => u.p_world_mm,
@@ -772,7 +768,6 @@ pub struct Hybrid {
     sc: SelfCorrective,
     fusion: Tracker<1>,
     beta_mm: f64,
-    fusion_vo_max_age_s: f64,
     vo_cadence: Cadence,
     scratch: Outputs,
 }
@@ -784,8 +779,7 @@ impl Hybrid {
             sc: SelfCorrective::new(cfg, plan, session, true),
             fusion: Tracker::new(cfg),
             beta_mm: cfg.correction.beta_mm,
-            fusion_vo_max_age_s: cfg.correction.fusion_vo_max_age_s,
-            vo_cadence: Cadence::new(),
+            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s),
             scratch: Outputs::default(),
         }
     }
@@ -797,7 +791,7 @@ impl Fuser for Hybrid {
             self.vo_cadence.push(v.t_s);
         }
         if let Sample::Uwb(u) = sample {
-            let max_age = self.vo_cadence.limit(self.fusion_vo_max_age_s);
+            let max_age = self.vo_cadence.limit();
             let x = match self.sc.last_y_o() {
                 Some((tv, p)) if u.t_s - tv <= max_age => (p + u.p_world_mm) * 0.5,
                 _ => u.p_world_mm,
