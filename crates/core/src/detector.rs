@@ -123,9 +123,16 @@ impl Obs {
         }
     }
     fn within(&self, s: P2, r: f64) -> bool {
-        let near = |p: Option<P2>| p.is_some_and(|p| (p - s).norm() <= r);
+        let near = |p: Option<P2>| p.is_some_and(|p| near(p, s, r));
         near(self.y_u()) || near(self.y_o())
     }
+}
+
+/// Whether `p` lies within `r` of `s`: the distance test of SPEC §6, without the square
+/// root it does not need (it runs at every sample, for every stop a skip may reach).
+#[inline]
+fn near(p: P2, s: P2, r: f64) -> bool {
+    (p - s).norm_squared() <= r * r
 }
 
 /// Why an instance ended (SPEC §6).
@@ -325,7 +332,7 @@ impl Detector {
             self.start_or_skip(obs, &mut out);
         }
         if let (Some(inst), Obs::Uwb { y_u, .. }) = (self.active.as_ref(), obs) {
-            if (y_u - self.plan[inst.stop]).norm() <= self.cfg.gamma_mm {
+            if near(*y_u, self.plan[inst.stop], self.cfg.gamma_mm) {
                 if let Some(reason) = self.insert(*y_u) {
                     out.ended = self.end(t, reason);
                 }
@@ -357,7 +364,7 @@ impl Detector {
             }
         }
         if let (Some(next), Some(y_u)) = (self.plan.get(inst.stop + 1), obs.y_u()) {
-            if (y_u - next).norm() <= cfg.gamma_mm {
+            if near(y_u, *next, cfg.gamma_mm) {
                 return Some(EndReason::NextStop);
             }
         }
@@ -388,7 +395,7 @@ impl Detector {
             self.stops_near(p, |k| {
                 if k > self.next && j.is_none_or(|j| k < j) {
                     let sk = self.plan[k];
-                    let near_last = ignore.is_some_and(|sl| (sk - sl).norm() <= gamma);
+                    let near_last = ignore.is_some_and(|sl| near(sk, sl, gamma));
                     if !near_last && obs.within(sk, gamma) {
                         j = Some(k);
                     }
