@@ -202,32 +202,40 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     // Move the origin to --t0: t_s = absolute time − t0.
+    // Logs with absolute times start at 0 (their first time stamp, or --t0); logs on
+    // their own clock (numeric times, labyrinth records) keep it unless --t0 is given.
     let shift = match (t0, report.t0_abs) {
         (Some(t0), Some(abs)) => abs - t0,
-        (Some(_), None) => bail!("--t0: {name} has no absolute times to shift"),
+        (Some(t0), None) => -t0,
         _ => 0.0,
     };
-    if report.t0_abs.is_some() {
+    let (out, times) = match (uwb, vo) {
+        (Some(mut u), _) => {
+            u.iter_mut().for_each(|s| s.t_s += shift);
+            (
+                io::write_uwb(&u),
+                u.iter().map(|s| s.t_s).collect::<Vec<_>>(),
+            )
+        }
+        (None, Some((mut v, reset))) => {
+            v.iter_mut().for_each(|s| s.t_s += shift);
+            (io::write_vo(&v, reset), v.iter().map(|s| s.t_s).collect())
+        }
+        (None, None) => (String::new(), Vec::new()),
+    };
+    let (Some(first), Some(last)) = (times.first(), times.last()) else {
+        bail!("{name}: no usable samples");
+    };
+    if report.t0_abs.is_some() || t0.is_some() {
         let from = a.t0.as_deref().map_or_else(
             || "the first time stamp of the log".to_string(),
             |t| format!("--t0 {t}"),
         );
-        report.notes.push(format!("times are seconds since {from}"));
+        report.notes.push(format!(
+            "times are seconds since {from} ({first:.3} to {last:.3} s)"
+        ));
     }
-    let (out, n) = match (uwb, vo) {
-        (Some(mut u), _) => {
-            u.iter_mut().for_each(|s| s.t_s += shift);
-            (io::write_uwb(&u), u.len())
-        }
-        (None, Some((mut v, reset))) => {
-            v.iter_mut().for_each(|s| s.t_s += shift);
-            (io::write_vo(&v, reset), v.len())
-        }
-        (None, None) => (String::new(), 0),
-    };
-    if n == 0 {
-        bail!("{name}: no usable samples");
-    }
+    let n = times.len();
     crate::files::write(&a.out, &out)?;
     tell(&name, n, &report);
     Ok(())

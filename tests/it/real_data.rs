@@ -339,6 +339,24 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("233 rows read, 233 samples written"));
+    // On its own clock, like the ranges; --t0 moves the origin of such a log too.
+    let odo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
+    assert_eq!(odo.samples[0].t_s, 0.127944);
+    let o = scfuse(&[
+        "import",
+        "odometry",
+        &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
+        "--t0",
+        "10",
+        "--out",
+        &d.s("vo10.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("times are seconds since --t0 10 (-9.872 to 19.902 s)"),
+        "{}",
+        stderr(&o)
+    );
     // The plan from the truth's two hovers, the start and 13 s in (7.8 Hz truth: its
     // speed is taken over neighbouring samples).
     let plan = d.s("plan.csv");
