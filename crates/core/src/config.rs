@@ -170,6 +170,12 @@ pub struct TimeConfig {
     pub vo_delay_s: f64,
     /// Largest delay (s) `"auto"` looks for, either way (also covers a clock offset).
     pub max_delay_s: f64,
+    /// Beyond SPEC: the §6 VO speed window and the §7.1 staleness limits widen to a
+    /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz
+    /// VO the speed is otherwise never defined, and below 10 Hz VO or 5 Hz UWB the
+    /// staleness flickers between samples). At SPEC's rates nothing changes; `false`
+    /// keeps SPEC's fixed windows at every rate.
+    pub rate_adaptive: bool,
 }
 
 impl Default for TimeConfig {
@@ -178,6 +184,7 @@ impl Default for TimeConfig {
             uwb_delay_s: DelaySetting::Fixed(0.0),
             vo_delay_s: 0.0,
             max_delay_s: 2.0,
+            rate_adaptive: true,
         }
     }
 }

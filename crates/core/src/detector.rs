@@ -28,16 +28,19 @@ pub struct VoSpeed {
     /// a span because the VO is sparse (below ~7.5 Hz no two samples of 0.2 s span
     /// 0.15 s, and the speed would never be defined).
     before: Option<(f64, P2)>,
+    /// Whether `before` may widen the window (`time.rate_adaptive`).
+    adaptive: bool,
 }
 
 impl VoSpeed {
-    /// A speed estimator with the detector's window.
-    pub fn new(cfg: &DetectorConfig) -> Self {
+    /// A speed estimator with the detector's window; `adaptive` as `time.rate_adaptive`.
+    pub fn new(cfg: &DetectorConfig, adaptive: bool) -> Self {
         Self {
             window_s: cfg.vo_speed_window_s,
             min_span_s: cfg.vo_speed_min_span_s,
             buf: VecDeque::new(),
             before: None,
+            adaptive,
         }
     }
 
@@ -68,7 +71,9 @@ impl VoSpeed {
         if span >= self.min_span_s {
             return Some((p1 - p0).norm() / span);
         }
-        let (tb, pb) = self.before.filter(|&(tb, _)| t0 - tb <= self.window_s)?;
+        let (tb, pb) = self
+            .before
+            .filter(|&(tb, _)| self.adaptive && t0 - tb <= self.window_s)?;
         let span = t1 - tb;
         (span >= self.min_span_s).then(|| (p1 - pb).norm() / span)
     }
@@ -532,8 +537,8 @@ mod tests {
     #[test]
     fn vo_speed_is_spec_at_200_hz_and_defined_when_sparse() {
         let d = DetectorConfig::default();
-        let run = |hz: f64, n: usize, gap_after: Option<(usize, f64)>| {
-            let mut s = VoSpeed::new(&d);
+        let run = |hz: f64, n: usize, gap_after: Option<(usize, f64)>, adaptive: bool| {
+            let mut s = VoSpeed::new(&d, adaptive);
             let mut t = 0.0;
             let mut out = Vec::new();
             for k in 0..n {
@@ -546,19 +551,21 @@ mod tests {
             out
         };
         // 200 Hz: undefined until the window spans 0.15 s, then the speed.
-        let fast = run(200.0, 100, None);
+        let fast = run(200.0, 100, None, true);
+        assert_eq!(fast, run(200.0, 100, None, false));
         assert!(fast[..30].iter().all(Option::is_none));
         assert!(fast[30..]
             .iter()
             .all(|v| v.is_some_and(|v| (v - 300.0).abs() < 1e-6)));
         // 7.5 Hz: a window of 0.2 s never spans 0.15 s; the sample before it does.
-        let sparse = run(7.5, 10, None);
+        let sparse = run(7.5, 10, None, true);
+        assert!(run(7.5, 10, None, false).iter().all(Option::is_none));
         assert!(sparse[..2].iter().all(Option::is_none));
         assert!(sparse[2..]
             .iter()
             .all(|v| v.is_some_and(|v| (v - 300.0).abs() < 1e-6)));
         // A gap longer than the window is not bridged: undefined again until it refills.
-        let gap = run(200.0, 100, Some((50, 0.5)));
+        let gap = run(200.0, 100, Some((50, 0.5)), true);
         assert!(gap[50..80].iter().all(Option::is_none) && gap[80].is_some());
     }
 

@@ -67,20 +67,26 @@ struct Cadence {
     last: Option<f64>,
     intervals: [f64; 2],
     limit_s: f64,
+    adaptive: bool,
 }
 
 impl Cadence {
-    /// A limit of `base_s` for a sensor at SPEC's rate.
-    fn new(base_s: f64) -> Self {
+    /// A limit of `base_s` for a sensor at SPEC's rate, widened for a sparser one when
+    /// `time.rate_adaptive` is on.
+    fn new(base_s: f64, cfg: &Config) -> Self {
         Self {
             base_s,
             last: None,
             intervals: [f64::INFINITY; 2],
             limit_s: base_s,
+            adaptive: cfg.time.rate_adaptive,
         }
     }
 
     fn push(&mut self, t: f64) {
+        if !self.adaptive {
+            return;
+        }
         if let Some(dt) = self.last.map(|l| t - l).filter(|&dt| dt > 0.0) {
             self.intervals = [self.intervals[1], dt];
             let iv = self.intervals[0].min(dt);
@@ -169,12 +175,12 @@ impl SelfCorrective {
                 }))
                 .collect(),
             frames: Frames::new(session, cfg.correction.theta_min_travel_mm),
-            vo_speed: VoSpeed::new(&cfg.detector),
+            vo_speed: VoSpeed::new(&cfg.detector, cfg.time.rate_adaptive),
             last_t: 0.0,
             last_uwb_t: None,
             last_vo_t: None,
-            uwb_cadence: Cadence::new(cfg.correction.uwb_stale_s),
-            vo_cadence: Cadence::new(cfg.correction.vo_stale_s),
+            uwb_cadence: Cadence::new(cfg.correction.uwb_stale_s, cfg),
+            vo_cadence: Cadence::new(cfg.correction.vo_stale_s, cfg),
             last_cmp_ok: true,
             mode: None,
             diverged: false,
@@ -675,7 +681,7 @@ impl Baseline {
             single: Tracker::new(cfg),
             direct: Tracker::new(cfg),
             last_vo: None,
-            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s),
+            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s, cfg),
         }
     }
 
@@ -779,7 +785,7 @@ impl Hybrid {
             sc: SelfCorrective::new(cfg, plan, session, true),
             fusion: Tracker::new(cfg),
             beta_mm: cfg.correction.beta_mm,
-            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s),
+            vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s, cfg),
             scratch: Outputs::default(),
         }
     }

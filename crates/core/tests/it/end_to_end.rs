@@ -148,6 +148,15 @@ fn a_sparse_vo_is_neither_stale_between_samples_nor_without_a_speed() {
     // 0.1 s limit adds a UWB row at about a quarter of the 27 Hz fixes.)
     let extra = out.estimates.len() - f.vo.samples.len();
     assert!(extra <= 2, "{extra} UWB rows");
+    // SPEC's fixed limits, kept with `time.rate_adaptive = false`.
+    let mut fixed = Config::default();
+    fixed.time.rate_adaptive = false;
+    let spec = run::replay(Method::SelfCorrective, &fixed, &f.plan, &f.uwb, &f.vo);
+    let extra = spec.estimates.len() - f.vo.samples.len();
+    assert!(
+        extra > f.uwb.len() / 5,
+        "{extra} UWB rows with SPEC's limits"
+    );
     assert_eq!(out.stops.len(), 16);
     assert!(out.stops.iter().all(|s| s.source != StopSource::Missed));
     // With β wide enough that no stop diverges, each stop is the hovering VO sample
