@@ -3,7 +3,7 @@
 //! Every output file is written to a temporary file beside the target ([`temp_path`]) and
 //! moved into place only when it is complete, in one step: a reader sees the previous file
 //! or the new one, never a part. The streaming `fuse` writes its temporary files as it
-//! goes; every other output goes through [`write`]. Tested through `fuse`
+//! goes; every other output goes through [`write()`]. Tested through `fuse`
 //! (tests/it/cli.rs).
 
 use std::path::{Path, PathBuf};

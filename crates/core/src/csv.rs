@@ -757,7 +757,7 @@ const POW10_EXACT: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// Parses a number as `str::parse::<f64>` does, bit for bit, through [`plain_decimal`]
+/// Parses a number as `str::parse::<f64>` does, bit for bit, through the split's own fast path
 /// when the text is a plain decimal and through the standard parser otherwise.
 pub fn parse_f64(text: &str) -> Result<f64, std::num::ParseFloatError> {
     match plain_decimal(text.as_bytes(), 0) {

@@ -331,7 +331,7 @@ impl Ctra {
     /// Masked update with measurement `u` (SPEC §4): wrapped ψ innovation, Cholesky gain,
     /// Joseph-form covariance, symmetrised. On failure the filter is unchanged.
     ///
-    /// H selects rows of I, so every product with H is a selection: S = P[m,m] + R[m] is
+    /// H selects rows of I, so every product with H is a selection: S = `P[m,m] + R[m]` is
     /// factored by Cholesky, Kᵀ = S⁻¹ H P by two triangular solves, and the Joseph form
     /// (I − KH) P (I − KH)ᵀ + K R Kᵀ is expanded as A + B Kᵀ with A = P − K H P and
     /// B = K R − A Hᵀ: two 6×6 products instead of three, and no generic matrix code.
