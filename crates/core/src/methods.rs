@@ -57,45 +57,52 @@ struct InstVo {
     session: i64,
 }
 
-/// A sensor's recent sampling interval, so that a staleness limit written for SPEC's rates
-/// (VO 0.1 s, UWB 0.2 s: several samples at 200 and 27 Hz) does not flicker between the
-/// samples of a sparser sensor. The shorter of the last two intervals, so that a single
-/// gap does not stretch the limit.
+/// A sensor's last sample and its staleness limit (SPEC §7.1: VO 0.1 s, UWB 0.2 s, several
+/// samples at 200 and 27 Hz). With `time.rate_adaptive` the limit is at least 1.5 times
+/// the shorter of the last two sampling intervals, so that it does not flicker between
+/// the samples of a sparser sensor, while a single gap does not stretch it.
 #[derive(Clone, Copy, Debug)]
 struct Cadence {
     base_s: f64,
+    adaptive: bool,
     last: Option<f64>,
     intervals: [f64; 2],
     limit_s: f64,
-    adaptive: bool,
 }
 
 impl Cadence {
-    /// A limit of `base_s` for a sensor at SPEC's rate, widened for a sparser one when
-    /// `time.rate_adaptive` is on.
+    /// No sample yet, a limit of `base_s`.
     fn new(base_s: f64, cfg: &Config) -> Self {
         Self {
             base_s,
+            adaptive: cfg.time.rate_adaptive,
             last: None,
             intervals: [f64::INFINITY; 2],
             limit_s: base_s,
-            adaptive: cfg.time.rate_adaptive,
         }
     }
 
+    /// A sample at `t`.
     fn push(&mut self, t: f64) {
-        if !self.adaptive {
-            return;
-        }
-        if let Some(dt) = self.last.map(|l| t - l).filter(|&dt| dt > 0.0) {
-            self.intervals = [self.intervals[1], dt];
-            let iv = self.intervals[0].min(dt);
-            self.limit_s = self.base_s.max(1.5 * iv);
-        }
+        let dt = self.last.map(|l| t - l);
         self.last = Some(t);
+        if let Some(dt) = dt.filter(|&dt| self.adaptive && dt > 0.0) {
+            self.intervals = [self.intervals[1], dt];
+            self.limit_s = self.base_s.max(1.5 * self.intervals[0].min(dt));
+        }
     }
 
-    /// `base_s`, or 1.5 sampling intervals when the sensor is sparser than that.
+    /// The time of the last sample.
+    fn last(&self) -> Option<f64> {
+        self.last
+    }
+
+    /// Whether a sample came within the limit before `t`.
+    fn fresh(&self, t: f64) -> bool {
+        self.last.is_some_and(|l| t - l <= self.limit_s)
+    }
+
+    /// The limit (s).
     fn limit(&self) -> f64 {
         self.limit_s
     }
@@ -136,8 +143,7 @@ pub struct SelfCorrective {
     frames: Frames,
     vo_speed: VoSpeed,
     last_t: f64,
-    last_uwb_t: Option<f64>,
-    last_vo_t: Option<f64>,
+    /// The UWB's and the VO's last samples and staleness limits.
     uwb_cadence: Cadence,
     vo_cadence: Cadence,
     last_cmp_ok: bool,
@@ -177,8 +183,6 @@ impl SelfCorrective {
             frames: Frames::new(session, cfg.correction.theta_min_travel_mm),
             vo_speed: VoSpeed::new(&cfg.detector, cfg.time.rate_adaptive),
             last_t: 0.0,
-            last_uwb_t: None,
-            last_vo_t: None,
             uwb_cadence: Cadence::new(cfg.correction.uwb_stale_s, cfg),
             vo_cadence: Cadence::new(cfg.correction.vo_stale_s, cfg),
             last_cmp_ok: true,
@@ -218,28 +222,18 @@ impl SelfCorrective {
         out.estimate(e);
     }
 
-    /// Whether a UWB fix came within `uwb_stale_s` of `t` (SPEC §7.1: a frozen y_u is no
-    /// evidence), or within 1.5 of its sampling intervals for UWB sparser than that.
-    fn uwb_fresh(&self, t: f64) -> bool {
-        let limit = self.uwb_cadence.limit();
-        self.last_uwb_t.is_some_and(|tu| t - tu <= limit)
-    }
-
     fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
         let t = u.t_s;
         if let Some(init) = self.uwb.push(0, t, u.p_world_mm) {
             filter_event(out, t, init, u.p_world_mm);
         }
-        self.last_uwb_t = Some(t);
         self.uwb_cadence.push(t);
         let Some(y_u) = self.uwb.position() else {
             return;
         };
         let step = self.det.step(&Obs::Uwb { t, y_u });
         self.handle_step(t, step, out);
-        let vo_limit = self.vo_cadence.limit();
-        let vo_stale = self.last_vo_t.is_none_or(|tv| t - tv > vo_limit);
-        if vo_stale || !self.frames.session().aligned() {
+        if !self.vo_cadence.fresh(t) || !self.frames.session().aligned() {
             if let Some(y_u) = self.uwb.position() {
                 let e = Estimate {
                     t_s: t,
@@ -317,7 +311,6 @@ impl SelfCorrective {
                 );
             }
         }
-        self.last_vo_t = Some(t);
         self.vo_cadence.push(t);
         let Some(y_o) = y_o else {
             return;
@@ -328,7 +321,8 @@ impl SelfCorrective {
         } else {
             y_u
         };
-        let uwb_fresh = self.uwb_fresh(t);
+        // SPEC §7.1: a frozen y_u is no evidence.
+        let uwb_fresh = self.uwb_cadence.fresh(t);
         let (p, source, mutual) = match y_u {
             None => (y_o, Source::Vo, None),
             Some(y_u) if !uwb_fresh => {
@@ -337,7 +331,8 @@ impl SelfCorrective {
                 self.persist_since = None;
                 let lost = self.uwb_lost_vo_after_s > 0.0
                     && self
-                        .last_uwb_t
+                        .uwb_cadence
+                        .last()
                         .is_some_and(|tu| t - tu > self.uwb_lost_vo_after_s);
                 if self.last_cmp_ok || lost {
                     (y_o, Source::Vo, None)
@@ -526,7 +521,7 @@ impl SelfCorrective {
         }
         // With `restart_near_only`, not while fresh UWB puts the filter farther than γ
         // from s'_i (a silent UWB is no evidence: then s'_i is the better position).
-        let fresh = self.uwb_fresh(t);
+        let fresh = self.uwb_cadence.fresh(t);
         let near = |p: P2| {
             !self.restart_near_only
                 || !fresh
