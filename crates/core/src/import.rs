@@ -623,19 +623,25 @@ pub fn robust_fix(
     }
 }
 
-/// [`robust_fix`], with the rejected ranges and failed fixes counted in `report`.
+/// [`robust_fix`] from `start` (the previous fix), or from the centroid of the ranged
+/// anchors when there is none or it fails: a start far from the tag (a bad previous fix)
+/// can send Gauss–Newton off the geometry. The rejected ranges and failed fixes are
+/// counted in `report`.
 fn counted_fix(
     ranges: &mut Vec<(Anchor, f64)>,
     tag_z_mm: f64,
-    start: P2,
+    start: Option<P2>,
     reject_mm: f64,
     report: &mut Report,
 ) -> Option<multilat::Fix> {
-    // A start far from the tag (a bad previous fix) can send Gauss–Newton off the
-    // geometry; the anchors' centroid is then a second start.
-    let retry = centroid(&ranges.iter().map(|r| r.0).collect::<Vec<_>>());
-    let fixed = robust_fix(ranges, tag_z_mm, start, reject_mm)
-        .or_else(|| robust_fix(ranges, tag_z_mm, retry, reject_mm));
+    let from_centroid = |ranges: &mut Vec<(Anchor, f64)>| {
+        let c = centroid(ranges.iter().map(|r| &r.0));
+        robust_fix(ranges, tag_z_mm, c, reject_mm)
+    };
+    let fixed = match start {
+        Some(p) => robust_fix(ranges, tag_z_mm, p, reject_mm).or_else(|| from_centroid(ranges)),
+        None => from_centroid(ranges),
+    };
     match fixed {
         Some((fix, dropped)) => {
             report.add("ranges rejected as outliers", dropped);
@@ -673,8 +679,11 @@ fn mean_z(a: &[Anchor]) -> f64 {
     a.iter().map(|a| a.z).sum::<f64>() / a.len().max(1) as f64
 }
 
-fn centroid(a: &[Anchor]) -> P2 {
-    a.iter().fold(P2::zeros(), |s, a| s + p2(a.x, a.y)) / a.len().max(1) as f64
+fn centroid<'a>(anchors: impl IntoIterator<Item = &'a Anchor>) -> P2 {
+    let (sum, n) = anchors
+        .into_iter()
+        .fold((P2::zeros(), 0usize), |(s, n), a| (s + p2(a.x, a.y), n + 1));
+    sum / n.max(1) as f64
 }
 
 /// Wide rows of ranges: a headerless time column, then one range (m) per anchor–tag pair in
@@ -763,7 +772,7 @@ pub fn ranges_wide(
             report.drop("fewer than three ranges");
             continue;
         }
-        if let Some(fix) = counted_fix(&mut ranges, tag_z, last, opt.reject_mm, &mut report) {
+        if let Some(fix) = counted_fix(&mut ranges, tag_z, Some(last), opt.reject_mm, &mut report) {
             last = fix.p_mm;
             let base = *t0.get_or_insert(t);
             report.t0_abs = Some(base);
@@ -911,10 +920,7 @@ pub fn ranges_sequential(
             continue;
         }
         let mut ranges: Vec<(Anchor, f64)> = latest.values().map(|&(_, a, r)| (a, r)).collect();
-        let anchors: Vec<Anchor> = ranges.iter().map(|r| r.0).collect();
-        let start = out
-            .last()
-            .map_or_else(|| centroid(&anchors), |s| s.p_world_mm);
+        let start = out.last().map(|s| s.p_world_mm);
         if let Some(fix) = counted_fix(&mut ranges, tag_z, start, opt.reject_mm, &mut report) {
             out.push(UwbSample {
                 t_s: t,
