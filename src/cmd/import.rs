@@ -209,21 +209,27 @@ pub fn run(a: Args) -> Result<()> {
         (Some(t0), None) => -t0,
         _ => 0.0,
     };
-    let (out, times) = match (uwb, vo) {
+    // The written log, with its sample count and its first and last times.
+    let (out, written) = match (uwb, vo) {
         (Some(mut u), _) => {
             u.iter_mut().for_each(|s| s.t_s += shift);
-            (
-                io::write_uwb(&u),
-                u.iter().map(|s| s.t_s).collect::<Vec<_>>(),
-            )
+            let span = u
+                .first()
+                .zip(u.last())
+                .map(|(a, b)| (u.len(), a.t_s, b.t_s));
+            (io::write_uwb(&u), span)
         }
         (None, Some((mut v, reset))) => {
             v.iter_mut().for_each(|s| s.t_s += shift);
-            (io::write_vo(&v, reset), v.iter().map(|s| s.t_s).collect())
+            let span = v
+                .first()
+                .zip(v.last())
+                .map(|(a, b)| (v.len(), a.t_s, b.t_s));
+            (io::write_vo(&v, reset), span)
         }
-        (None, None) => (String::new(), Vec::new()),
+        (None, None) => (String::new(), None),
     };
-    let (Some(first), Some(last)) = (times.first(), times.last()) else {
+    let Some((n, first, last)) = written else {
         bail!("{name}: no usable samples");
     };
     if report.t0_abs.is_some() || t0.is_some() {
@@ -235,7 +241,6 @@ pub fn run(a: Args) -> Result<()> {
             "times are seconds since {from} ({first:.3} to {last:.3} s)"
         ));
     }
-    let n = times.len();
     crate::files::write(&a.out, &out)?;
     tell(&name, n, &report);
     Ok(())
