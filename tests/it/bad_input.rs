@@ -262,10 +262,10 @@ fn an_output_over_an_input_is_refused() {
     d.write("plan.csv", PLAN);
     d.write("uwb.csv", UWB);
     d.write("vo.csv", VO);
-    let refused = |args: &[&str], what: &str| {
-        let o = fuse(&d, args);
-        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    // One line, exit code 1, naming the option of the input that would be overwritten.
+    let refused = |o: std::process::Output, what: &str| {
         let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
         assert!(e.lines().count() == 1 && e.contains(what), "{e}");
     };
     // The same file written another way, an input, then two outputs.
@@ -274,30 +274,30 @@ fn an_output_over_an_input_is_refused() {
         d.0.display(),
         d.0.file_name().expect("name").to_string_lossy()
     );
-    refused(&["--out", &vo_again], "--out");
+    refused(fuse(&d, &["--out", &vo_again]), "is also --vo");
     refused(
-        &["--out", &d.s("f.csv"), "--stops", &d.s("plan.csv")],
+        fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("plan.csv")]),
         "is also --plan",
     );
     refused(
-        &["--out", &d.s("f.csv"), "--events", &d.s("f.csv")],
+        fuse(&d, &["--out", &d.s("f.csv"), "--events", &d.s("f.csv")]),
         "is also --out",
     );
     assert_eq!(d.read("vo.csv"), VO);
     assert_eq!(d.read("plan.csv"), PLAN);
     assert!(!d.path("f.csv").exists());
-    let o = scfuse(&["import", "csv", &d.s("uwb.csv"), "--out", &d.s("uwb.csv")]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("is also the input"), "{}", stderr(&o));
+    let uwb = d.s("uwb.csv");
+    refused(
+        scfuse(&["import", "csv", &uwb, "--out", &uwb]),
+        "is also the input",
+    );
     assert_eq!(d.read("uwb.csv"), UWB);
     let truth = d.write("truth.csv", UWB);
-    let o = scfuse(&["plan", "--from-truth", &truth, "--out", &truth]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("is also --from-truth"),
-        "{}",
-        stderr(&o)
+    refused(
+        scfuse(&["plan", "--from-truth", &truth, "--out", &truth]),
+        "is also --from-truth",
     );
+    assert_eq!(d.read("truth.csv"), UWB);
     // Distinct files are fine.
     let o = fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("s.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -136,13 +136,8 @@ fn a_sparse_vo_is_neither_stale_between_samples_nor_without_a_speed() {
         ..FlightSpec::default()
     });
     f.vo.samples = f.vo.samples.iter().step_by(27).copied().collect();
-    let out = run::replay(
-        Method::SelfCorrective,
-        &Config::default(),
-        &f.plan,
-        &f.uwb,
-        &f.vo,
-    );
+    let replay = |cfg: &Config| run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo);
+    let out = replay(&Config::default());
     // Beyond one row per VO sample: the first UWB fix, which comes before every VO sample,
     // and one between the first two VO samples, before the VO's rate is known. (A fixed
     // 0.1 s limit adds a UWB row at about a quarter of the 27 Hz fixes.)
@@ -151,7 +146,7 @@ fn a_sparse_vo_is_neither_stale_between_samples_nor_without_a_speed() {
     // SPEC's fixed limits, kept with `time.rate_adaptive = false`.
     let mut fixed = Config::default();
     fixed.time.rate_adaptive = false;
-    let spec = run::replay(Method::SelfCorrective, &fixed, &f.plan, &f.uwb, &f.vo);
+    let spec = replay(&fixed);
     let extra = spec.estimates.len() - f.vo.samples.len();
     assert!(
         extra > f.uwb.len() / 5,
@@ -163,7 +158,7 @@ fn a_sparse_vo_is_neither_stale_between_samples_nor_without_a_speed() {
     // closest to it (SPEC §7.2), which needs the VO's speed.
     let mut wide = Config::default();
     wide.correction.beta_mm = 300.0;
-    let out = run::replay(Method::SelfCorrective, &wide, &f.plan, &f.uwb, &f.vo);
+    let out = replay(&wide);
     let sources: Vec<_> = out.stops.iter().map(|s| s.source).collect();
     assert!(sources.iter().all(|&s| s == StopSource::Vo), "{sources:?}");
 }
