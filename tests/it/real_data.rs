@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::util::{eval_value, fuse, scfuse, stderr, stdout, Scratch};
+use crate::util::{eval_value, fuse, ok, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
 
@@ -21,12 +21,11 @@ const T0: &str = "2022-08-15 9:37:27.039";
 fn centroid_truth(d: &Scratch) -> Vec<TruthSample> {
     let mocap = format!("{DIR}/motion_capture_dynamic_exp_mid_20s.csv");
     let out = d.s("truth.csv");
-    let o = scfuse(&[
+    let e = ok(scfuse(&[
         "import", "csv", &mocap, "--map", "t_s=time", "--map", "x_m=x", "--map", "y_m=y", "--t0",
         T0, "--out", &out,
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("wall-clock"));
+    ]));
+    assert!(e.contains("wall-clock"));
     io::read_truth("truth.csv", &d.read("truth.csv")).expect("truth")
 }
 
@@ -70,8 +69,7 @@ fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample>
         &o,
     ]);
     args.extend(extra);
-    let r = scfuse(&args);
-    assert!(r.status.success(), "{}", stderr(&r));
+    ok(scfuse(&args));
     io::read_uwb(out, &d.read(out)).expect("imported log")
 }
 
@@ -107,8 +105,7 @@ fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
     let mut rmse = Vec::new();
     for m in ["uwb", "ctra-uwb"] {
         let out = format!("fused-{m}.csv");
-        let o = fuse(&d, &["--method", m, "--out", &d.s(&out)]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        ok(fuse(&d, &["--method", m, "--out", &d.s(&out)]));
         rmse.push(rmse_truth(&d, &plan, &d.s("truth.csv"), &out));
     }
     assert!(
@@ -177,13 +174,18 @@ fn the_real_pozyx_export_imports() {
             env!("CARGO_MANIFEST_DIR")
         )
     };
-    let o = scfuse(&["import", "pozyx", &input, "--out", &d.s("uwb.csv")]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let e = ok(scfuse(&[
+        "import",
+        "pozyx",
+        &input,
+        "--out",
+        &d.s("uwb.csv"),
+    ]));
     let u = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("SPEC log");
     assert!(u.len() > 50, "{}", u.len());
     assert_eq!(u[0].t_s, 0.0);
     assert!(u.windows(2).all(|w| w[1].t_s >= w[0].t_s));
-    assert!(stderr(&o).contains("samples written"));
+    assert!(e.contains("samples written"), "{e}");
 }
 
 const LABYRINTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tuc-labyrinth");
@@ -221,7 +223,7 @@ fn labyrinth_truth() -> Vec<TruthSample> {
 /// would, checking what the importers report.
 fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
     let input = format!("{LABYRINTH}/Indoor_UWB_Input.txt");
-    let o = scfuse(&[
+    let e = ok(scfuse(&[
         "import",
         "ranges",
         "--layout",
@@ -229,16 +231,11 @@ fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
         &input,
         "--out",
         &d.s("uwb.csv"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("233 rows read, 231 samples written"),
-        "{}",
-        stderr(&o)
-    );
+    ]));
+    assert!(e.contains("233 rows read, 231 samples written"), "{e}");
     let fixes = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("imported log");
     // The truth as a user imports it: headerless, blank-separated, columns by position.
-    let o = scfuse(&[
+    ok(scfuse(&[
         "import",
         "csv",
         &format!("{LABYRINTH}/Indoor_UWB_GT.txt"),
@@ -253,8 +250,7 @@ fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
         "y_m=4",
         "--out",
         &d.s("truth.csv"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ]));
     let truth = io::read_truth("truth.csv", &d.read("truth.csv")).expect("truth");
     let reference = labyrinth_truth();
     assert_eq!(truth.len(), reference.len());
@@ -330,19 +326,18 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
 fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     let d = Scratch::new("real-labyrinth-odometry");
     labyrinth(&d);
-    let o = scfuse(&[
+    let e = ok(scfuse(&[
         "import",
         "odometry",
         &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
         "--out",
         &d.s("vo.csv"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("233 rows read, 233 samples written"));
+    ]));
+    assert!(e.contains("233 rows read, 233 samples written"), "{e}");
     // On its own clock, like the ranges; --t0 moves the origin of such a log too.
     let odo = io::read_vo("vo.csv", &d.read("vo.csv")).expect("vo");
     assert_eq!(odo.samples[0].t_s, 0.127944);
-    let o = scfuse(&[
+    let e = ok(scfuse(&[
         "import",
         "odometry",
         &format!("{LABYRINTH}/Indoor_UWB_Input.txt"),
@@ -350,17 +345,15 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
         "10",
         "--out",
         &d.s("vo10.csv"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ]));
     assert!(
-        stderr(&o).contains("times are seconds since --t0 10 (-9.872 to 19.902 s)"),
-        "{}",
-        stderr(&o)
+        e.contains("times are seconds since --t0 10 (-9.872 to 19.902 s)"),
+        "{e}"
     );
     // The plan from the truth's two hovers, the start and 13 s in (7.8 Hz truth: its
     // speed is taken over neighbouring samples).
     let plan = d.s("plan.csv");
-    let o = scfuse(&[
+    ok(scfuse(&[
         "plan",
         "--from-truth",
         &d.s("truth.csv"),
@@ -368,8 +361,7 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
         "1",
         "--out",
         &plan,
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ]));
     let stops = io::read_plan("plan.csv", &d.read("plan.csv")).expect("plan");
     let at = [(1652.0, 2219.0), (1934.0, 2208.0)];
     assert_eq!(stops.len(), 2);
@@ -385,9 +377,11 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     let mut rmse = Vec::new();
     for m in ["vo", "ctra-uwb", "self-corrective"] {
         let out = format!("fused-{m}.csv");
-        let o = fuse(&d, &["--method", m, "--config", &cfg, "--out", &d.s(&out)]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        assert!(stderr(&o).contains("VO frame fitted"), "{}", stderr(&o));
+        let e = ok(fuse(
+            &d,
+            &["--method", m, "--config", &cfg, "--out", &d.s(&out)],
+        ));
+        assert!(e.contains("VO frame fitted"), "{e}");
         rmse.push(rmse_truth(&d, &plan, &truth, &out));
     }
     let [vo, filtered, sc] = rmse[..] else {

@@ -21,6 +21,13 @@ pub fn stderr(o: &Output) -> String {
 }
 
 /// `scfuse fuse` on the plan.csv, uwb.csv and vo.csv of `d`, with more arguments.
+/// Asserts that the command of `o` succeeded; its standard error.
+pub fn ok(o: Output) -> String {
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    e
+}
+
 pub fn fuse(d: &Scratch, extra: &[&str]) -> Output {
     fuse_in(d, "", extra)
 }
