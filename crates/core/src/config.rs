@@ -347,6 +347,15 @@ pub struct CorrectionConfig {
     pub frame_fit_s: f64,
     /// `vo_frame = "estimate"`: also fit a scale.
     pub frame_fit_scale: bool,
+    /// Beyond SPEC: while the VO hovers, anchor it on the raw UWB fixes of the hover
+    /// averaged so far (`methods::HoverAnchor`), instead of choosing between y_o and a
+    /// single filtered fix (SPEC §7.1). Off (false) is SPEC's behaviour.
+    pub hover_anchor: bool,
+    /// `hover_anchor`: raw UWB fixes a hover needs before their mean anchors the VO.
+    pub hover_anchor_min_fixes: u32,
+    /// `hover_anchor`: the VO is output unmoved while the hover's mean UWB offset is
+    /// within this many of its standard errors of zero.
+    pub hover_anchor_k: f64,
 }
 
 impl Default for CorrectionConfig {
@@ -365,6 +374,9 @@ impl Default for CorrectionConfig {
             max_instance_vo: 200_000,
             frame_fit_s: 30.0,
             frame_fit_scale: false,
+            hover_anchor: false,
+            hover_anchor_min_fixes: 10,
+            hover_anchor_k: 2.0,
         }
     }
 }
@@ -534,6 +546,13 @@ impl Config {
         let c = &self.correction;
         pos("correction.beta_mm", c.beta_mm)?;
         pos("correction.persist_s", c.persist_s)?;
+        pos("correction.hover_anchor_k", c.hover_anchor_k)?;
+        if c.hover_anchor_min_fixes < 2 {
+            return Err(format!(
+                "correction.hover_anchor_min_fixes must be at least 2 (a standard error needs two fixes), got {}",
+                c.hover_anchor_min_fixes
+            ));
+        }
         pos("correction.vo_stale_s", c.vo_stale_s)?;
         pos("correction.uwb_stale_s", c.uwb_stale_s)?;
         if !(c.uwb_lost_vo_after_s.is_finite() && c.uwb_lost_vo_after_s >= 0.0) {

@@ -108,6 +108,89 @@ impl Cadence {
     }
 }
 
+/// Beyond the paper: the VO anchored on the raw UWB of the current hover
+/// (`correction.hover_anchor`, off by default; SPEC §7.1 outputs y_o or one filtered fix).
+///
+/// While the drone hovers, the corrected VO y_o follows it closely and is wrong by an
+/// offset, the error accumulated since the last correction. The fixes of the UWB measure
+/// that offset as d = u − y_o, each with the UWB's full noise, and their mean over the
+/// hover so far measures it with a standard error that falls as 1/√n: at a hover it is
+/// a better position than either single source, the filtered UWB lagging at each arrival
+/// (ARCHITECTURE.md, "What the reproduction found", item 1) and the VO off by its drift.
+/// The raw fixes are averaged, not the filtered ones, whose errors are correlated and
+/// lag. Nothing is fitted to a noise level: the standard error is the fixes' own.
+///
+/// Once a hover has `hover_anchor_min_fixes` fixes, each hovering VO sample is output as
+/// y_o where the mean offset is within `hover_anchor_k` standard errors of zero (the two
+/// sensors agree) and as y_o plus the mean offset elsewhere (source `fused`). A sample
+/// that does not hover, a correction, a restart or a change of VO frame starts over. The
+/// divergence decisions and the corrections of §7.2 are SPEC's, unchanged.
+#[derive(Clone, Copy, Debug)]
+struct HoverAnchor {
+    min_fixes: u32,
+    k: f64,
+    /// The last hovering VO sample (t, y_o), while the hover lasts.
+    vo: Option<(f64, P2)>,
+    n: u32,
+    sum: P2,
+    sum_sq: f64,
+}
+
+impl HoverAnchor {
+    fn new(cfg: &Config) -> Self {
+        Self {
+            min_fixes: cfg.correction.hover_anchor_min_fixes.max(2),
+            k: cfg.correction.hover_anchor_k,
+            vo: None,
+            n: 0,
+            sum: P2::zeros(),
+            sum_sq: 0.0,
+        }
+    }
+
+    /// Ends the hover.
+    fn reset(&mut self) {
+        self.vo = None;
+        self.n = 0;
+        self.sum = P2::zeros();
+        self.sum_sq = 0.0;
+    }
+
+    /// A hovering VO sample.
+    fn see_vo(&mut self, t: f64, y_o: P2) {
+        self.vo = Some((t, y_o));
+    }
+
+    /// A raw UWB fix while the last VO sample, fresh, hovers.
+    fn see_uwb(&mut self, u: P2) {
+        if let Some((_, y_o)) = self.vo {
+            let d = u - y_o;
+            self.n += 1;
+            self.sum += d;
+            self.sum_sq += d.norm_squared();
+        }
+    }
+
+    /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
+    /// offset's), and whether it moved y_o; `None` before enough fixes.
+    fn anchor(&self, y_o: P2) -> Option<(P2, f64, bool)> {
+        if self.n < self.min_fixes {
+            return None;
+        }
+        let n = f64::from(self.n);
+        let mean = self.sum / n;
+        // Unbiased variance of the fixes' offsets (both axes), then of their mean.
+        let var = ((self.sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
+        let var_mean = var / n;
+        let agree = mean.norm() <= self.k * var_mean.sqrt();
+        Some(if agree {
+            (y_o, var_mean, false)
+        } else {
+            (y_o + mean, var_mean, true)
+        })
+    }
+}
+
 fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {
     out.event(
         t,
@@ -157,6 +240,8 @@ pub struct SelfCorrective {
     stops: Vec<StopRecord>,
     restarts: usize,
     last_y_o: Option<(f64, P2)>,
+    /// `correction.hover_anchor` (never for the aligner, which corrects nothing).
+    hover: Option<HoverAnchor>,
 }
 
 impl SelfCorrective {
@@ -196,6 +281,7 @@ impl SelfCorrective {
             stops: Vec::new(),
             restarts: 0,
             last_y_o: None,
+            hover: (correct && cfg.correction.hover_anchor).then(|| HoverAnchor::new(cfg)),
         }
     }
 
@@ -231,6 +317,11 @@ impl SelfCorrective {
         let Some(y_u) = self.uwb.position() else {
             return;
         };
+        if let Some(h) = self.hover.as_mut() {
+            if self.vo_cadence.fresh(t) {
+                h.see_uwb(u.p_world_mm);
+            }
+        }
         let step = self.det.step(&Obs::Uwb { t, y_u });
         self.handle_step(t, step, out);
         if !self.vo_cadence.fresh(t) || !self.frames.session().aligned() {
@@ -272,6 +363,9 @@ impl SelfCorrective {
             self.det.active_stop().is_some(),
             bearing,
         );
+        if let (Some(h), false) = (self.hover.as_mut(), matches!(change, FrameChange::None)) {
+            h.reset();
+        }
         self.frame_change_events(t, change, out);
         let y_o_pre = self.frames.map(x_o);
         let step = self.det.step(&Obs::Vo {
@@ -313,9 +407,19 @@ impl SelfCorrective {
         }
         self.vo_cadence.push(t);
         let Some(y_o) = y_o else {
+            if let Some(h) = self.hover.as_mut() {
+                h.reset();
+            }
             return;
         };
         self.last_y_o = Some((t, y_o));
+        if let Some(h) = self.hover.as_mut() {
+            if hovering {
+                h.see_vo(t, y_o);
+            } else {
+                h.reset();
+            }
+        }
         let y_u = if restarted {
             self.uwb.position_at(t)
         } else {
@@ -364,9 +468,21 @@ impl SelfCorrective {
                 }
             }
         };
-        let var = match source {
-            Source::Uwb => self.uwb.position_var(),
-            _ => None,
+        let anchored = self
+            .hover
+            .as_ref()
+            .filter(|_| hovering)
+            .and_then(|h| h.anchor(y_o));
+        let (p, source, var) = match anchored {
+            Some((q, var, true)) => (q, Source::Fused, Some(var)),
+            Some((q, _, false)) => (q, Source::Vo, None),
+            None => {
+                let var = match source {
+                    Source::Uwb => self.uwb.position_var(),
+                    _ => None,
+                };
+                (p, source, var)
+            }
         };
         self.emit(
             out,
@@ -403,6 +519,10 @@ impl SelfCorrective {
     fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
         if let Some(end) = step.ended {
             self.end_instance(end, out);
+            // A restart, and perhaps a correction: the hover's offsets are to another y_o.
+            if let Some(h) = self.hover.as_mut() {
+                h.reset();
+            }
         }
         for k in step.skipped {
             self.record_missed(k, t, "skipped: the drone hovered at a later stop", out);

@@ -97,7 +97,8 @@ pub enum Source {
     Vo,
     /// UWB (raw or filtered).
     Uwb,
-    /// A Kalman fusion of both.
+    /// A fusion of both: a Kalman fusion (SPEC §8), or the hover-anchored VO
+    /// (`correction.hover_anchor`).
     Fused,
 }
 

@@ -179,3 +179,69 @@ fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
     assert!(mean < 30.0, "mean VO error after re-anchoring {mean:.1} mm");
     assert!(out.stops.iter().all(|s| s.est_mm.is_some()));
 }
+
+/// Beyond SPEC, `correction.hover_anchor`: at the hover after an under-reported segment,
+/// before the stop's correction, the VO is off by the segment's shortfall; the hover's
+/// mean raw UWB offset (70 mm fixes) puts it back within a few cm, where SPEC's output
+/// is one filtered fix. With sensors that agree, the VO is output unmoved.
+#[test]
+fn hover_anchor_moves_an_offset_vo_and_keeps_an_agreeing_one() {
+    let hover_rows = |f: &crate::flight::Flight, anchor: bool, stop: i64| {
+        let mut cfg = Config::default();
+        cfg.correction.hover_anchor = anchor;
+        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
+        // Rows while the truth hovers at `stop`, from 1 s into the hover, with their error.
+        let start = f
+            .truth
+            .iter()
+            .find(|s| s.stop == Some(stop))
+            .expect("the hover")
+            .t_s;
+        out.estimates
+            .iter()
+            .filter_map(|e| {
+                let k = f
+                    .truth
+                    .partition_point(|s| s.t_s < e.t_s)
+                    .min(f.truth.len() - 1);
+                let s = f.truth[k];
+                (s.stop == Some(stop) && e.t_s > start + 1.0)
+                    .then(|| (e.source, (e.p_world_mm - s.p_world_mm).norm()))
+            })
+            .collect::<Vec<_>>()
+    };
+    let mean = |rows: &[(scfuse_core::Source, f64)]| {
+        rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64
+    };
+    let offset = fly(&FlightSpec {
+        vo_scale: vec![(4, 0.6)],
+        ..FlightSpec::default()
+    });
+    let (spec, anchored) = (hover_rows(&offset, false, 5), hover_rows(&offset, true, 5));
+    assert!(spec.len() > 500 && spec.len() == anchored.len());
+    let (a, h) = (mean(&spec), mean(&anchored));
+    assert!(
+        h < 25.0 && h < 0.7 * a,
+        "anchored {h:.1} mm, SPEC {a:.1} mm"
+    );
+    assert!(anchored
+        .iter()
+        .all(|r| r.0 == scfuse_core::Source::Fused || r.0 == scfuse_core::Source::Vo));
+    assert!(!spec.iter().any(|r| r.0 == scfuse_core::Source::Fused));
+    // Sensors that agree (no shortfall, 8 mm UWB): mostly the VO itself.
+    let agree = fly(&FlightSpec {
+        uwb_sd_mm: 8.0,
+        ..FlightSpec::default()
+    });
+    let rows = hover_rows(&agree, true, 5);
+    let moved = rows
+        .iter()
+        .filter(|r| r.0 == scfuse_core::Source::Fused)
+        .count();
+    assert!(
+        moved * 4 < rows.len(),
+        "{moved} of {} rows moved",
+        rows.len()
+    );
+    assert!(mean(&rows) < 10.0, "{:.1} mm", mean(&rows));
+}

@@ -104,6 +104,49 @@ fn the_papers_qualitative_claims_hold() {
     );
 }
 
+/// Beyond SPEC: `correction.hover_anchor` anchors the hovering VO on the hover's mean raw
+/// UWB offset. In both cases and at both β it must lower self-corrective's stop error,
+/// by 15 % over the four, and not worsen the path; the stops found stay SPEC's.
+#[test]
+fn hover_anchor_lowers_the_stop_error() {
+    let run_with = |anchor: bool| {
+        let mut e = Experiment {
+            trials: 4,
+            methods: vec![Method::SelfCorrective],
+            closed_loop_methods: vec![],
+            ..Experiment::default()
+        };
+        e.config.correction.hover_anchor = anchor;
+        rows(&run(&e, true, &|| {}))
+    };
+    let (spec, anchored) = (run_with(false), run_with(true));
+    let (mut total_spec, mut total_anchored) = (0.0, 0.0);
+    for c in Case::ALL {
+        for b in [30.0, 60.0] {
+            let (a, h) = (
+                summary(&spec, Method::SelfCorrective, c, Some(b)),
+                summary(&anchored, Method::SelfCorrective, c, Some(b)),
+            );
+            let (sa, sh) = (a.stop_err_mean_mm.unwrap(), h.stop_err_mean_mm.unwrap());
+            assert!(
+                sh < sa,
+                "{c:?} β {b}: stop error {sh:.2} mm anchored, {sa:.2} mm SPEC"
+            );
+            total_spec += sa;
+            total_anchored += sh;
+            let (pa, ph) = (a.rmse_path_mm.unwrap(), h.rmse_path_mm.unwrap());
+            assert!(ph <= pa + 0.5, "{c:?} β {b}: path {ph:.2} vs {pa:.2} mm");
+            // The same stops found and corrected: only the output rows change.
+            assert_eq!(a.restarts, h.restarts);
+            assert_eq!(a.detect_err_mean_mm, h.detect_err_mean_mm);
+        }
+    }
+    assert!(
+        total_anchored < 0.85 * total_spec,
+        "stop error summed over the cases and β: {total_anchored:.1} mm anchored, {total_spec:.1} mm SPEC"
+    );
+}
+
 #[test]
 fn parallel_equals_serial() {
     let e = Experiment {
