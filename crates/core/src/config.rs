@@ -453,11 +453,18 @@ impl Config {
                 msg: e.message().replace('\n', " "),
             }
         })?;
-        cfg.validate().map_err(|msg| Error::Config {
-            file: origin.to_string(),
-            line: 0,
-            col: 0,
-            msg,
+        cfg.validate().map_err(|msg| {
+            // Messages start with the key at fault: point at its value when the file sets it.
+            let (line, col) = msg
+                .split_whitespace()
+                .next()
+                .map_or((0, 0), |key| locate_key(text, key));
+            Error::Config {
+                file: origin.to_string(),
+                line,
+                col,
+                msg,
+            }
         })?;
         Ok(cfg)
     }
@@ -580,6 +587,34 @@ impl Config {
 }
 
 /// 1-based line and column of byte offset `pos` in `text`.
+/// Where TOML `text` sets `dotted` (`section.key`, or `section.key[i]` for an element),
+/// as a 1-based line and the character column of its value; (0, 0) when the file leaves
+/// it at its default. A plain line scan: `[section]` headers and `key = value` lines,
+/// or `section.key = value` before the first header.
+fn locate_key(text: &str, dotted: &str) -> (usize, usize) {
+    let dotted = dotted.split('[').next().unwrap_or(dotted);
+    let Some((section, key)) = dotted.split_once('.') else {
+        return (0, 0);
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim_start();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h.split(']').next().unwrap_or("").trim().to_string();
+            continue;
+        }
+        let Some((k, rest)) = t.split_once('=') else {
+            continue;
+        };
+        let k = k.trim();
+        if (current == section && k == key) || (current.is_empty() && k == dotted) {
+            let at = line.len() - rest.trim_start().len();
+            return (i + 1, line[..at].chars().count() + 1);
+        }
+    }
+    (0, 0)
+}
+
 pub(crate) fn line_col(text: &str, pos: usize) -> (usize, usize) {
     let pos = pos.min(text.len());
     let before = &text.as_bytes()[..pos];
@@ -616,15 +651,32 @@ mod tests {
 
     #[test]
     fn invalid_values_are_rejected() {
-        for (text, what) in [
-            ("[detector]\nalpha_mm = 0.0\n", "alpha_mm"),
-            ("[detector]\ngamma_mm = -1.0\n", "gamma_mm"),
-            ("[correction]\nbeta_mm = 0.0\n", "beta_mm"),
-            ("[detector]\nk1 = 600\n", "k2"),
-            ("[ekf]\nrate_scale = 0.0\n", "rate_scale"),
+        // Each error points at the value that is wrong when the file sets it.
+        for (text, what, at) in [
+            ("[detector]\nalpha_mm = 0.0\n", "alpha_mm", "c.toml:2:12:"),
+            ("[detector]\ngamma_mm = -1.0\n", "gamma_mm", "c.toml:2:12:"),
+            ("[correction]\nbeta_mm = 0.0\n", "beta_mm", "c.toml:2:11:"),
+            ("[detector]\nk1 = 600\n", "k2", "c.toml:0:0:"),
+            (
+                "# ekf\n[ekf]\n  rate_scale=0.0\n",
+                "rate_scale",
+                "c.toml:3:14:",
+            ),
+            (
+                "[ekf]\nr = [25.0, 25.0, 0.01, 0.01, 0.0, 0.09]\n",
+                "ekf.r[4]",
+                "c.toml:2:5:",
+            ),
+            ("correction.persist_s = 0\n", "persist_s", "c.toml:1:24:"),
+            (
+                "[correction]\nhover_anchor = true\nhover_anchor_min_fixes = 1\n",
+                "hover_anchor_min_fixes",
+                "c.toml:3:26:",
+            ),
         ] {
             let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();
             assert!(msg.contains(what), "{text}: {msg}");
+            assert!(msg.starts_with(at), "{text}: {msg}");
         }
     }
 
