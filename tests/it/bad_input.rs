@@ -142,22 +142,22 @@ fn bad_config() {
     expect_error(
         fuse_with(PLAN, UWB, VO, Some("[detector]\nalpha_mm = -5.0\n")),
         "c.toml",
-        0,
-        0,
+        2,
+        12,
         "alpha_mm",
     );
     expect_error(
         fuse_with(PLAN, UWB, VO, Some("[detector]\nk1 = 600\nk2 = 500\n")),
         "c.toml",
-        0,
-        0,
+        3,
+        6,
         "k2",
     );
     expect_error(
         fuse_with(PLAN, UWB, VO, Some("[correction]\nbeta_mm = 0.0\n")),
         "c.toml",
-        0,
-        0,
+        2,
+        11,
         "beta_mm",
     );
 }
