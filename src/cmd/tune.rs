@@ -1,4 +1,4 @@
-//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings and k_sig, scored on simulated
+//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig and hover anchoring, scored on simulated
 //! trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and the best settings.
 
 use std::fmt::Write;
@@ -84,6 +84,10 @@ pub struct Args {
     /// Static-test thresholds k_sig of the measurement derivation (SPEC §5).
     #[arg(long, value_delimiter = ',', default_value = "3")]
     k_sig: Vec<f64>,
+    /// Hover anchoring off and/or on (`correction.hover_anchor`, beyond SPEC): `false,true`
+    /// scores both.
+    #[arg(long, value_delimiter = ',', default_value = "false", action = clap::ArgAction::Set)]
+    hover_anchor: Vec<bool>,
     /// Scenario of the simulated trials.
     #[arg(long)]
     scenario: Option<PathBuf>,
@@ -115,13 +119,13 @@ fn f(v: Option<f64>) -> String {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -138,6 +142,7 @@ fn csv(ranked: &[Scored]) -> String {
             },
             p.rate_scale,
             p.k_sig,
+            p.hover_anchor,
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.stop_bias_mm),
@@ -181,6 +186,7 @@ pub fn run(a: Args) -> Result<()> {
         noise_order: a.noise_order.iter().map(|&o| o.into()).collect(),
         rate_scale: a.rate_scale.clone(),
         k_sig: a.k_sig.clone(),
+        hover_anchor: a.hover_anchor.clone(),
     };
     let points = grid.points();
     if points.is_empty() {
@@ -227,6 +233,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.gamma_mm == first.gamma_mm
                                 && p.k2 == first.k2
                                 && p.k_sig == first.k_sig
+                                && p.hover_anchor == first.hover_anchor
                                 && p.reading() == first.reading()
                         })
                     })
@@ -284,12 +291,12 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | stop err mean | sd | path RMSE | restarts | missed |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | stop err mean | sd | path RMSE | restarts | missed |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -298,6 +305,7 @@ pub fn run(a: Args) -> Result<()> {
             p.k2,
             p.reading(),
             p.k_sig,
+            if p.hover_anchor { "on" } else { "off" },
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.rmse_path_mm),

@@ -309,6 +309,8 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
         "1",
         "--k-sig",
         "3,5",
+        "--hover-anchor",
+        "false,true",
         "--out",
         &d.s("logs"),
     ]);
@@ -316,16 +318,35 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     assert!(stdout(&o).contains("on the recording"));
     let csv = d.read("logs/tune.csv");
     let (rows, col) = table(&csv);
-    assert_eq!(rows.len(), 2 * 2, "β 30, 60 × k_sig 3, 5");
-    // k_sig reaches the filter: at each β the two thresholds score differently.
-    for beta in ["30", "60"] {
-        let errs: Vec<(&str, &str)> = rows
+    assert_eq!(
+        rows.len(),
+        2 * 2 * 2,
+        "β 30, 60 × k_sig 3, 5 × hover anchor off, on"
+    );
+    // k_sig reaches the filter and hover_anchor the output: at each β the settings of
+    // one score differently for each value of the other.
+    let err = |beta: &str, k_sig: &str, anchor: &str| -> f64 {
+        let r = rows
             .iter()
-            .filter(|r| r[col("beta_mm")] == beta)
-            .map(|r| (r[col("k_sig")], r[col("stop_err_mean_mm")]))
-            .collect();
-        assert_eq!(errs.len(), 2, "{errs:?}");
-        assert!(errs[0].0 != errs[1].0 && errs[0].1 != errs[1].1, "{errs:?}");
+            .find(|r| {
+                r[col("beta_mm")] == beta
+                    && r[col("k_sig")] == k_sig
+                    && r[col("hover_anchor")] == anchor
+            })
+            .expect("the row");
+        r[col("stop_err_mean_mm")].parse().expect("stop error")
+    };
+    for beta in ["30", "60"] {
+        for anchor in ["false", "true"] {
+            assert_ne!(err(beta, "3", anchor), err(beta, "5", anchor), "β {beta}");
+        }
+        for k_sig in ["3", "5"] {
+            let (off, on) = (err(beta, k_sig, "false"), err(beta, k_sig, "true"));
+            assert!(
+                on < off,
+                "β {beta}, k_sig {k_sig}: anchored {on}, SPEC {off}"
+            );
+        }
     }
 }
 

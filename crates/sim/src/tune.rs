@@ -33,6 +33,8 @@ pub struct Point {
     pub rate_scale: f64,
     /// The §5 static test's k_sig: a sample is static when |v| ≤ max(v_min, k_sig σ_v).
     pub k_sig: f64,
+    /// Beyond SPEC: `correction.hover_anchor`.
+    pub hover_anchor: bool,
 }
 
 impl Point {
@@ -48,6 +50,7 @@ impl Point {
         c.ekf.noise_order = self.noise_order;
         c.ekf.rate_scale = self.rate_scale;
         c.derive.k_sig = self.k_sig;
+        c.correction.hover_anchor = self.hover_anchor;
         c
     }
 
@@ -86,13 +89,19 @@ pub struct Grid {
     pub rate_scale: Vec<f64>,
     /// Static-test thresholds k_sig (SPEC §5).
     pub k_sig: Vec<f64>,
+    /// `correction.hover_anchor` off and/or on.
+    pub hover_anchor: Vec<bool>,
 }
 
 impl Grid {
     /// Every combination, skipping K2 < K1, in a fixed order.
     pub fn points(&self) -> Vec<Point> {
         let mut out = Vec::new();
-        for &k_sig in &self.k_sig {
+        for (&hover_anchor, &k_sig) in self
+            .hover_anchor
+            .iter()
+            .flat_map(|h| self.k_sig.iter().map(move |k| (h, k)))
+        {
             for &model in &self.model {
                 for &noise_order in &self.noise_order {
                     for &rate_scale in &self.rate_scale {
@@ -112,6 +121,7 @@ impl Grid {
                                                     noise_order,
                                                     rate_scale,
                                                     k_sig,
+                                                    hover_anchor,
                                                 });
                                             }
                                         }
@@ -226,6 +236,7 @@ mod tests {
             noise_order: vec![NoiseOrder::Paper],
             rate_scale: vec![1.0],
             k_sig: vec![3.0],
+            hover_anchor: vec![false],
         };
         let pts = g.points();
         assert_eq!(pts.len(), 2);
@@ -237,5 +248,17 @@ mod tests {
         }
         let r = ranked(&a);
         assert!(r[0].summary.stop_err_mean_mm <= r[1].summary.stop_err_mean_mm);
+        // Hover anchoring doubles the grid and reaches the configuration.
+        let both = Grid {
+            hover_anchor: vec![false, true],
+            ..g
+        };
+        let pts = both.points();
+        assert_eq!(pts.len(), 4);
+        let on: Vec<bool> = pts
+            .iter()
+            .map(|p| p.apply(&Config::default()).correction.hover_anchor)
+            .collect();
+        assert_eq!(on, [false, false, true, true]);
     }
 }
