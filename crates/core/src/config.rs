@@ -590,8 +590,9 @@ impl Config {
 /// Where TOML `text` sets `dotted` (`section.key`, or `section.key[i]` for an element),
 /// as a 1-based line and the character column of its value; (0, 0) when the file leaves
 /// it at its default. A plain line scan: `[section]` headers and `key = value` lines,
-/// or `section.key = value` before the first header.
-fn locate_key(text: &str, dotted: &str) -> (usize, usize) {
+/// or `section.key = value` before the first header. The scenario files of `scfuse-sim`
+/// locate their validation errors with it too.
+pub fn locate_key(text: &str, dotted: &str) -> (usize, usize) {
     let dotted = dotted.split('[').next().unwrap_or(dotted);
     let Some((section, key)) = dotted.split_once('.') else {
         return (0, 0);

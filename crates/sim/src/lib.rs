@@ -248,6 +248,10 @@ mod tests {
         assert!(e.starts_with("s.toml:2:1:"), "{e}");
         let e = Scenario::from_toml("s.toml", "[flight]\nstops = [[0.0, 0.0]]\n").unwrap_err();
         assert!(e.contains("two stopping points"), "{e}");
+        // A validation error points at the value at fault.
+        assert!(e.starts_with("s.toml:2:9:"), "{e}");
+        let e = Scenario::from_toml("s.toml", "# lab\n[uwb]\ndropout = 1.5\n").unwrap_err();
+        assert!(e.starts_with("s.toml:3:11: uwb.dropout"), "{e}");
     }
 
     #[test]

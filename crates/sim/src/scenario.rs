@@ -258,7 +258,14 @@ impl Scenario {
             });
             format!("{origin}:{line}:{col}: {}", e.message().replace('\n', " "))
         })?;
-        s.validate().map_err(|m| format!("{origin}:0:0: {m}"))?;
+        s.validate().map_err(|m| {
+            // Messages start with the key at fault: point at its value when the file sets it.
+            let (line, col) = m
+                .split_whitespace()
+                .next()
+                .map_or((0, 0), |key| scfuse_core::config::locate_key(text, key));
+            format!("{origin}:{line}:{col}: {m}")
+        })?;
         Ok(s)
     }
 
