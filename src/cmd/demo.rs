@@ -130,7 +130,8 @@ pub fn run(a: Args) -> Result<()> {
         let figures = figures(&a.out, &scenario, &config, a.seed, &table)?;
         let header = format!(
             "scfuse {} — {} trials per case, seed {}, β ∈ {:?} mm; {:.1} s. Command: scfuse demo --trials {} --seed {}. \
-             Table 1 uses the paper's reading of VO reboots (world-frame VO, a reboot only changes w); the closed-loop rows reboot the simulated VO (SPEC §13).",
+             Table 1 uses the paper's reading of VO reboots (world-frame VO, a reboot only changes w); the closed-loop rows reboot the simulated VO (SPEC §13); \
+             the hover-anchored rows turn on correction.hover_anchor, an output rule beyond SPEC (README, \"Beyond the paper: hover anchoring\").",
             env!("CARGO_PKG_VERSION"),
             a.trials,
             a.seed,

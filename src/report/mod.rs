@@ -138,6 +138,11 @@ pub fn table(rows: &[Row], averages: &[(Method, Summary)]) -> Vec<TableRow> {
             push(Method::SelfCorrective, c, b, Reading::ClosedLoop, &mut out);
         }
     }
+    for c in Case::ALL {
+        for &b in &betas {
+            push(Method::SelfCorrective, c, b, Reading::HoverAnchor, &mut out);
+        }
+    }
     out
 }
 
@@ -147,8 +152,10 @@ fn f(v: Option<f64>) -> String {
 
 fn label(r: &TableRow) -> (String, String, String) {
     let mut name = paper_name(r.method).to_string();
-    if r.reading == Reading::ClosedLoop {
-        name.push_str(", closed loop");
+    match r.reading {
+        Reading::Paper => {}
+        Reading::ClosedLoop => name.push_str(", closed loop"),
+        Reading::HoverAnchor => name.push_str(", hover-anchored"),
     }
     let case = r.case.map_or("average", |c| c.name()).to_string();
     let beta = r.beta_mm.map_or_else(|| "–".into(), |b| format!("{b:.0}"));

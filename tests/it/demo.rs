@@ -139,6 +139,7 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         "(212.04)",
         "Raw Pozyx (UWB) | average",
         "closed loop",
+        "Self-corrective, hover-anchored | worst | 30 |",
     ] {
         assert!(table.contains(needle), "{needle} in {table}");
     }
@@ -147,6 +148,12 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed"
     ));
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    // Beside SPEC's self-corrective rows, the hover-anchored ones: one per case and β.
+    let anchored = csv
+        .lines()
+        .filter(|l| l.ends_with(",hover-anchored"))
+        .count();
+    assert_eq!(anchored, 2 * 2, "{csv}");
     let html = d.read("par/report.html");
     assert_eq!(html.matches("<svg").count(), FIGURES.len());
     for f in FIGURES {

@@ -9,13 +9,16 @@ use scfuse_core::{Config, Method};
 
 use crate::{closed_loop, seed_for, simulate, Case, Scenario, SimLogs};
 
-/// How a VO reboot is modelled (SPEC §13).
+/// How a row is run: the reading of VO reboots (SPEC §13), or the paper's reading with
+/// the output rule beyond SPEC.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Reading {
     /// World-frame VO; a reboot only changes w (Table 1).
     Paper,
     /// The simulated VO really reboots into a new session.
     ClosedLoop,
+    /// The paper's reading with `correction.hover_anchor` on (beyond SPEC).
+    HoverAnchor,
 }
 
 impl Reading {
@@ -24,6 +27,7 @@ impl Reading {
         match self {
             Reading::Paper => "paper",
             Reading::ClosedLoop => "closed-loop",
+            Reading::HoverAnchor => "hover-anchored",
         }
     }
 }
@@ -60,6 +64,8 @@ pub struct Experiment {
     pub methods: Vec<Method>,
     /// Methods also run in the closed loop.
     pub closed_loop_methods: Vec<Method>,
+    /// Methods also run in the paper's reading with `correction.hover_anchor` on.
+    pub anchored_methods: Vec<Method>,
 }
 
 impl Default for Experiment {
@@ -73,6 +79,7 @@ impl Default for Experiment {
             cases: Case::ALL.to_vec(),
             methods: Method::ALL.to_vec(),
             closed_loop_methods: vec![Method::SelfCorrective],
+            anchored_methods: vec![Method::SelfCorrective],
         }
     }
 }
@@ -132,6 +139,24 @@ pub fn run_trial(e: &Experiment, case: Case, trial: usize) -> Vec<RunResult> {
                     case,
                     beta_mm: beta,
                     reading: Reading::Paper,
+                },
+                trial,
+                metrics: metrics_of(&logs, m, &out),
+            });
+        }
+    }
+    for &m in &e.anchored_methods {
+        for &b in &e.betas {
+            let mut cfg = e.config.clone();
+            cfg.correction.beta_mm = b;
+            cfg.correction.hover_anchor = true;
+            let out = replay(m, &cfg, &plan, &logs.uwb, &logs.vo);
+            res.push(RunResult {
+                key: Key {
+                    method: m,
+                    case,
+                    beta_mm: Some(b),
+                    reading: Reading::HoverAnchor,
                 },
                 trial,
                 metrics: metrics_of(&logs, m, &out),

@@ -105,28 +105,35 @@ fn the_papers_qualitative_claims_hold() {
 }
 
 /// Beyond SPEC: `correction.hover_anchor` anchors the hovering VO on the hover's mean raw
-/// UWB offset. In both cases and at both β it must lower self-corrective's stop error,
-/// by 15 % over the four, and not worsen the path; the stops found stay SPEC's.
+/// UWB offset (the demo's "hover-anchored" rows). In both cases and at both β it must
+/// lower self-corrective's stop error, by 15 % over the four, and not worsen the path;
+/// the stops found stay SPEC's.
 #[test]
 fn hover_anchor_lowers_the_stop_error() {
-    let run_with = |anchor: bool| {
-        let mut e = Experiment {
-            trials: 4,
-            methods: vec![Method::SelfCorrective],
-            closed_loop_methods: vec![],
-            ..Experiment::default()
-        };
-        e.config.correction.hover_anchor = anchor;
-        rows(&run(&e, true, &|| {}))
+    let e = Experiment {
+        trials: 4,
+        methods: vec![Method::SelfCorrective],
+        closed_loop_methods: vec![],
+        ..Experiment::default()
     };
-    let (spec, anchored) = (run_with(false), run_with(true));
+    assert_eq!(e.anchored_methods, [Method::SelfCorrective]);
+    let r = rows(&run(&e, true, &|| {}));
+    let row = |c: Case, b: f64, reading: Reading| {
+        r.iter()
+            .find(|x| {
+                x.key.method == Method::SelfCorrective
+                    && x.key.case == c
+                    && x.key.beta_mm == Some(b)
+                    && x.key.reading == reading
+            })
+            .expect("the row")
+            .summary
+            .clone()
+    };
     let (mut total_spec, mut total_anchored) = (0.0, 0.0);
     for c in Case::ALL {
         for b in [30.0, 60.0] {
-            let (a, h) = (
-                summary(&spec, Method::SelfCorrective, c, Some(b)),
-                summary(&anchored, Method::SelfCorrective, c, Some(b)),
-            );
+            let (a, h) = (row(c, b, Reading::Paper), row(c, b, Reading::HoverAnchor));
             let (sa, sh) = (a.stop_err_mean_mm.unwrap(), h.stop_err_mean_mm.unwrap());
             assert!(
                 sh < sa,
