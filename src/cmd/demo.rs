@@ -199,6 +199,24 @@ fn notes(table: &[TableRow]) -> Vec<String> {
             "Best case: self-corrective {scb:.1} mm against VO's {vob:.1} mm. With SPEC's reading of the filter (R_v = 0.01 mm²/s² on a windowed velocity), the filtered UWB strays past β = 30 mm at hover arrivals, so the output switches to UWB and some stops are 'corrected' by a UWB error; see ARCHITECTURE.md, 'What the reproduction found'."
         ));
     }
+    let anchored = |c: Case| {
+        (
+            get(Method::SelfCorrective, Some(c), Some(30.0), Reading::Paper),
+            get(
+                Method::SelfCorrective,
+                Some(c),
+                Some(30.0),
+                Reading::HoverAnchor,
+            ),
+        )
+    };
+    if let ((Some(w), Some(wa)), (Some(b), Some(ba))) =
+        (anchored(Case::Worst), anchored(Case::Best))
+    {
+        n.push(format!(
+            "Beyond the paper, β = 30 mm: anchoring the hovering VO on the hover's mean raw UWB offset (the hover-anchored rows) gives {wa:.1} mm at the stops in the worst case instead of {w:.1}, and {ba:.1} instead of {b:.1} in the best, with the same stops found and corrected; off by default (README, 'Beyond the paper: hover anchoring')."
+        ));
+    }
     n.push("Raw rows (VO and raw UWB path RMSE) are calibrated to the paper within ±25 %; every processed row is an outcome, not a fit.".into());
     n
 }
