@@ -1,5 +1,6 @@
 //! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig and hover anchoring,
-//! scored on simulated trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and the best settings.
+//! scored on simulated trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and
+//! the best settings.
 
 use std::fmt::Write;
 use std::path::PathBuf;

@@ -129,8 +129,8 @@ impl Cadence {
 struct HoverAnchor {
     min_fixes: u32,
     k: f64,
-    /// The last hovering VO sample (t, y_o), while the hover lasts.
-    vo: Option<(f64, P2)>,
+    /// The last hovering VO sample's y_o, while the hover lasts.
+    vo: Option<P2>,
     n: u32,
     sum: P2,
     sum_sq: f64,
@@ -157,13 +157,13 @@ impl HoverAnchor {
     }
 
     /// A hovering VO sample.
-    fn see_vo(&mut self, t: f64, y_o: P2) {
-        self.vo = Some((t, y_o));
+    fn see_vo(&mut self, y_o: P2) {
+        self.vo = Some(y_o);
     }
 
     /// A raw UWB fix while the last VO sample, fresh, hovers.
     fn see_uwb(&mut self, u: P2) {
-        if let Some((_, y_o)) = self.vo {
+        if let Some(y_o) = self.vo {
             let d = u - y_o;
             self.n += 1;
             self.sum += d;
@@ -415,7 +415,7 @@ impl SelfCorrective {
         self.last_y_o = Some((t, y_o));
         if let Some(h) = self.hover.as_mut() {
             if hovering {
-                h.see_vo(t, y_o);
+                h.see_vo(y_o);
             } else {
                 h.reset();
             }

@@ -121,46 +121,38 @@ pub fn run_trial(e: &Experiment, case: Case, trial: usize) -> Vec<RunResult> {
     let logs = simulate(&e.scenario, case, seed);
     let plan = logs.plan_points();
     let mut res = Vec::new();
+    let mut replay_row = |m: Method, beta: Option<f64>, reading: Reading| {
+        let mut cfg = e.config.clone();
+        if let Some(b) = beta {
+            cfg.correction.beta_mm = b;
+        }
+        if reading == Reading::HoverAnchor {
+            cfg.correction.hover_anchor = true;
+        }
+        let out = replay(m, &cfg, &plan, &logs.uwb, &logs.vo);
+        res.push(RunResult {
+            key: Key {
+                method: m,
+                case,
+                beta_mm: beta,
+                reading,
+            },
+            trial,
+            metrics: metrics_of(&logs, m, &out),
+        });
+    };
     for &m in &e.methods {
-        let betas: Vec<Option<f64>> = if uses_beta(m) {
-            e.betas.iter().map(|&b| Some(b)).collect()
-        } else {
-            vec![None]
-        };
-        for beta in betas {
-            let mut cfg = e.config.clone();
-            if let Some(b) = beta {
-                cfg.correction.beta_mm = b;
+        if uses_beta(m) {
+            for &b in &e.betas {
+                replay_row(m, Some(b), Reading::Paper);
             }
-            let out = replay(m, &cfg, &plan, &logs.uwb, &logs.vo);
-            res.push(RunResult {
-                key: Key {
-                    method: m,
-                    case,
-                    beta_mm: beta,
-                    reading: Reading::Paper,
-                },
-                trial,
-                metrics: metrics_of(&logs, m, &out),
-            });
+        } else {
+            replay_row(m, None, Reading::Paper);
         }
     }
     for &m in &e.anchored_methods {
         for &b in &e.betas {
-            let mut cfg = e.config.clone();
-            cfg.correction.beta_mm = b;
-            cfg.correction.hover_anchor = true;
-            let out = replay(m, &cfg, &plan, &logs.uwb, &logs.vo);
-            res.push(RunResult {
-                key: Key {
-                    method: m,
-                    case,
-                    beta_mm: Some(b),
-                    reading: Reading::HoverAnchor,
-                },
-                trial,
-                metrics: metrics_of(&logs, m, &out),
-            });
+            replay_row(m, Some(b), Reading::HoverAnchor);
         }
     }
     for &m in &e.closed_loop_methods {
