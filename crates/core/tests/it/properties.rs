@@ -32,13 +32,16 @@ proptest! {
         mut samples in proptest::collection::vec(sample(), 0..400),
         sorted in any::<bool>(),
         session in any::<bool>(),
+        hover_anchor in any::<bool>(),
     ) {
         if sorted {
             samples.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
         }
         let plan = vec![p2(1000.0, 0.0), p2(1500.0, 0.0), p2(1000.0, 0.0)];
+        let mut cfg = Config::default();
+        cfg.correction.hover_anchor = hover_anchor;
         for m in Method::ALL {
-            let mut p = Pipeline::new(m, &Config::default(), &plan, session);
+            let mut p = Pipeline::new(m, &cfg, &plan, session);
             let mut out = Outputs::default();
             for s in &samples {
                 p.push(s, &mut out);
@@ -47,6 +50,7 @@ proptest! {
             for e in &out.estimates {
                 prop_assert!(e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite()));
                 prop_assert!(e.mutual_err_mm.is_none_or(f64::is_finite));
+                prop_assert!(e.var_mm2.is_none_or(|v| v.is_finite() && v >= 0.0));
             }
             let text = scfuse_core::io::write_events(&out.events);
             prop_assert!(!text.contains("null") && !text.contains("NaN"));
