@@ -394,6 +394,18 @@ fn the_example_files_load() {
         n += 1;
     }
     assert!(n >= 6, "{n} example files");
+    // The stress scenarios (README, "Beyond the paper: hover anchoring"): partial scenario
+    // files, each a variation of the default testbed.
+    let mut n = 0;
+    for e in std::fs::read_dir(dir.join("stress")).expect("examples/stress") {
+        let path = e.expect("entry").path();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(&path).expect("read");
+        let sc = scfuse_sim::Scenario::from_toml(&name, &text).unwrap_or_else(|e| panic!("{e}"));
+        assert_ne!(sc, scfuse_sim::Scenario::default(), "{name}");
+        n += 1;
+    }
+    assert_eq!(n, 4, "stress scenarios");
 }
 
 /// With `examples/real-logs.toml` (`uwb_delay_s = "auto"`, `vo_frame = "estimate"`), `fuse`
