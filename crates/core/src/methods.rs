@@ -425,13 +425,45 @@ impl SelfCorrective {
         } else {
             y_u
         };
-        // SPEC §7.1: a frozen y_u is no evidence.
+        let (p, source, mutual) = self.select(t, y_o, y_u);
+        let anchored = self
+            .hover
+            .as_ref()
+            .filter(|_| hovering)
+            .and_then(|h| h.anchor(y_o));
+        let (p, source, var) = match anchored {
+            Some((q, var, true)) => (q, Source::Fused, Some(var)),
+            Some((q, _, false)) => (q, Source::Vo, None),
+            None => {
+                let var = match source {
+                    Source::Uwb => self.uwb.position_var(),
+                    _ => None,
+                };
+                (p, source, var)
+            }
+        };
+        self.emit(
+            out,
+            Estimate {
+                t_s: t,
+                p_world_mm: p,
+                source,
+                mutual_err_mm: mutual,
+                var_mm2: var,
+            },
+        );
+    }
+
+    /// SPEC §7.1 at a VO sample: the output (y_o or y_u) and the mutual error, with the
+    /// divergence flag and the `persist` run brought up to date.
+    fn select(&mut self, t: f64, y_o: P2, y_u: Option<P2>) -> (P2, Source, Option<f64>) {
+        // A frozen y_u is no evidence.
         let uwb_fresh = self.uwb_cadence.fresh(t);
-        let (p, source, mutual) = match y_u {
+        match y_u {
             None => (y_o, Source::Vo, None),
             Some(y_u) if !uwb_fresh => {
-                // A frozen y_u is not evidence: keep the last selection, break a run;
-                // with `uwb_lost_vo_after_s`, the VO once the UWB has been silent that long.
+                // Keep the last selection, break a run; with `uwb_lost_vo_after_s`, the VO
+                // once the UWB has been silent that long.
                 self.persist_since = None;
                 let lost = self.uwb_lost_vo_after_s > 0.0
                     && self
@@ -467,33 +499,7 @@ impl SelfCorrective {
                     (y_u, Source::Uwb, Some(e))
                 }
             }
-        };
-        let anchored = self
-            .hover
-            .as_ref()
-            .filter(|_| hovering)
-            .and_then(|h| h.anchor(y_o));
-        let (p, source, var) = match anchored {
-            Some((q, var, true)) => (q, Source::Fused, Some(var)),
-            Some((q, _, false)) => (q, Source::Vo, None),
-            None => {
-                let var = match source {
-                    Source::Uwb => self.uwb.position_var(),
-                    _ => None,
-                };
-                (p, source, var)
-            }
-        };
-        self.emit(
-            out,
-            Estimate {
-                t_s: t,
-                p_world_mm: p,
-                source,
-                mutual_err_mm: mutual,
-                var_mm2: var,
-            },
-        );
+        }
     }
 
     fn frame_change_events(&mut self, t: f64, change: FrameChange, out: &mut Outputs) {
