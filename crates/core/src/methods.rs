@@ -385,25 +385,7 @@ impl SelfCorrective {
             y_o_pre
         };
         if self.det.active_stop().is_some() {
-            if self.inst_vo.len() < self.max_instance_vo {
-                self.inst_vo.push(InstVo {
-                    x_o,
-                    y_o,
-                    hovering,
-                    session: self.frames.session().id,
-                });
-            } else if !self.inst_vo_capped {
-                self.inst_vo_capped = true;
-                out.event(
-                    t,
-                    EventKind::Warning {
-                        message: format!(
-                            "stop instance holds {} VO samples; later ones are not kept",
-                            self.max_instance_vo
-                        ),
-                    },
-                );
-            }
+            self.keep_instance_vo(t, x_o, y_o, hovering, out);
         }
         self.vo_cadence.push(t);
         let Some(y_o) = y_o else {
@@ -452,6 +434,36 @@ impl SelfCorrective {
                 var_mm2: var,
             },
         );
+    }
+
+    /// Keeps a VO sample of the active instance for y_o,i (SPEC §7.2), up to the cap.
+    fn keep_instance_vo(
+        &mut self,
+        t: f64,
+        x_o: P2,
+        y_o: Option<P2>,
+        hovering: bool,
+        out: &mut Outputs,
+    ) {
+        if self.inst_vo.len() < self.max_instance_vo {
+            self.inst_vo.push(InstVo {
+                x_o,
+                y_o,
+                hovering,
+                session: self.frames.session().id,
+            });
+        } else if !self.inst_vo_capped {
+            self.inst_vo_capped = true;
+            out.event(
+                t,
+                EventKind::Warning {
+                    message: format!(
+                        "stop instance holds {} VO samples; later ones are not kept",
+                        self.max_instance_vo
+                    ),
+                },
+            );
+        }
     }
 
     /// SPEC §7.1 at a VO sample: the output (y_o or y_u) and the mutual error, with the
