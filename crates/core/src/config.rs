@@ -681,6 +681,38 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// On any text, and on text that sets the key somewhere in it, a located key is a
+        /// position inside the file, at a value after `=`; a key the text sets is found.
+        #[test]
+        fn located_keys_are_inside_the_file(
+            before in "([\\[\\]a-z_.= \n#é\"]|[0-9]){0,60}",
+            after in "([\\[\\]a-z_.= \n#é\"]|[0-9]){0,60}",
+            section in "[a-z]{1,3}",
+            name in "[a-z]{1,3}",
+            form in 0u8..3,
+        ) {
+            let key = format!("{section}.{name}");
+            let set = match form {
+                0 => String::new(),
+                1 => format!("\n[{section}]\n  {name} =  1.5\n"),
+                _ => format!("\n{key}=1.5\n"),
+            };
+            let text = format!("{before}{set}{after}");
+            let (line, col) = locate_key(&text, &key);
+            if line > 0 {
+                let l = text.lines().nth(line - 1).expect("the line");
+                proptest::prop_assert!(col >= 1 && col <= l.chars().count() + 1);
+                let head: String = l.chars().take(col - 1).collect();
+                proptest::prop_assert!(head.contains('='), "{l:?} {col}");
+            } else {
+                proptest::prop_assert_eq!(col, 0);
+                // Only a header before the setting (an unclosed table, say) can hide it.
+                proptest::prop_assert!(form == 0 || before.contains('[') || (form == 2 && before.contains(']')), "{text:?}");
+            }
+        }
+    }
+
     #[test]
     fn partial_files_keep_defaults() {
         let cfg =
