@@ -430,59 +430,86 @@ fn figures(
         Plot::Panels(vec![fusion_view(&best, "Best case"), fusion_view(&worst, "Worst case")]),
     )?;
 
-    let cats: Vec<(&str, Method, Option<Case>, Option<f64>)> = vec![
-        ("RS-B", Method::Vo, Some(Case::Best), None),
-        ("RS-W", Method::Vo, Some(Case::Worst), None),
-        ("CTRA-B", Method::FusionAvg, Some(Case::Best), None),
-        ("CTRA-W", Method::FusionAvg, Some(Case::Worst), None),
-        ("DCTRA-B", Method::FusionDirect, Some(Case::Best), None),
-        ("DCTRA-W", Method::FusionDirect, Some(Case::Worst), None),
-        ("Pozyx", Method::Uwb, None, None),
-        ("PCTRA", Method::CtraUwb, None, None),
+    let paper = Reading::Paper;
+    let cats: Vec<(&str, Method, Option<Case>, Option<f64>, Reading)> = vec![
+        ("RS-B", Method::Vo, Some(Case::Best), None, paper),
+        ("RS-W", Method::Vo, Some(Case::Worst), None, paper),
+        ("CTRA-B", Method::FusionAvg, Some(Case::Best), None, paper),
+        ("CTRA-W", Method::FusionAvg, Some(Case::Worst), None, paper),
+        (
+            "DCTRA-B",
+            Method::FusionDirect,
+            Some(Case::Best),
+            None,
+            paper,
+        ),
+        (
+            "DCTRA-W",
+            Method::FusionDirect,
+            Some(Case::Worst),
+            None,
+            paper,
+        ),
+        ("Pozyx", Method::Uwb, None, None, paper),
+        ("PCTRA", Method::CtraUwb, None, None, paper),
         (
             "SC(3)-W",
             Method::SelfCorrective,
             Some(Case::Worst),
             Some(30.0),
+            paper,
         ),
         (
             "SC(6)-W",
             Method::SelfCorrective,
             Some(Case::Worst),
             Some(60.0),
+            paper,
+        ),
+        (
+            "SC-HA(3)-W",
+            Method::SelfCorrective,
+            Some(Case::Worst),
+            Some(30.0),
+            Reading::HoverAnchor,
+        ),
+        (
+            "SC-HA(6)-W",
+            Method::SelfCorrective,
+            Some(Case::Worst),
+            Some(60.0),
+            Reading::HoverAnchor,
         ),
     ];
-    let row = |m: Method, c: Option<Case>, b: Option<f64>| {
+    let row = |&(_, m, c, b, reading): &(&str, Method, Option<Case>, Option<f64>, Reading)| {
         table
             .iter()
-            .find(|r| r.method == m && r.case == c && r.beta_mm == b && r.reading == Reading::Paper)
+            .find(|r| r.method == m && r.case == c && r.beta_mm == b && r.reading == reading)
     };
     let ours_stop: Vec<_> = cats
         .iter()
-        .map(|&(_, m, c, b)| {
-            row(m, c, b).and_then(|r| r.summary.stop_err_mean_mm.zip(r.summary.stop_err_sd_mm))
-        })
+        .map(|k| row(k).and_then(|r| r.summary.stop_err_mean_mm.zip(r.summary.stop_err_sd_mm)))
         .collect();
     let paper_stop: Vec<_> = cats
         .iter()
-        .map(|&(_, m, c, b)| row(m, c, b).and_then(|r| r.paper).map(|p| (p[0], p[1])))
+        .map(|k| row(k).and_then(|r| r.paper).map(|p| (p[0], p[1])))
         .collect();
     let ours_rmse: Vec<_> = cats
         .iter()
-        .map(|&(_, m, c, b)| {
-            row(m, c, b)
+        .map(|k| {
+            row(k)
                 .and_then(|r| r.summary.rmse_path_mm)
                 .map(|v| (v, 0.0))
         })
         .collect();
     let paper_rmse: Vec<_> = cats
         .iter()
-        .map(|&(_, m, c, b)| row(m, c, b).and_then(|r| r.paper).map(|p| (p[2], 0.0)))
+        .map(|k| row(k).and_then(|r| r.paper).map(|p| (p[2], 0.0)))
         .collect();
     add(
         "fig8_bars",
         "Stop accuracy and path RMSE, ours beside the paper's (paper Fig. 8)",
-        "Bars: mean stop error (± sd whiskers) and path RMSE of each method, ours and the paper's Table 1. RS: VO, CTRA: average fusion, DCTRA: direct fusion, PCTRA: filtered UWB, SC(x): self-corrective at β = x cm; B best, W worst.".into(),
+        "Bars: mean stop error (± sd whiskers) and path RMSE of each method, ours and the paper's Table 1. RS: VO, CTRA: average fusion, DCTRA: direct fusion, PCTRA: filtered UWB, SC(x): self-corrective at β = x cm, SC-HA(x) with hover anchoring (beyond the paper, no paper bar); B best, W worst.".into(),
         (1400, 640),
         Plot::Bars {
             title: "Table 1 as bars (mm)".into(),
