@@ -430,8 +430,10 @@ fn figures(
         Plot::Panels(vec![fusion_view(&best, "Best case"), fusion_view(&worst, "Worst case")]),
     )?;
 
+    /// A bar group: its label and the table row it shows.
+    type Cat = (&'static str, Method, Option<Case>, Option<f64>, Reading);
     let paper = Reading::Paper;
-    let cats: Vec<(&str, Method, Option<Case>, Option<f64>, Reading)> = vec![
+    let cats: Vec<Cat> = vec![
         ("RS-B", Method::Vo, Some(Case::Best), None, paper),
         ("RS-W", Method::Vo, Some(Case::Worst), None, paper),
         ("CTRA-B", Method::FusionAvg, Some(Case::Best), None, paper),
@@ -481,7 +483,7 @@ fn figures(
             Reading::HoverAnchor,
         ),
     ];
-    let row = |&(_, m, c, b, reading): &(&str, Method, Option<Case>, Option<f64>, Reading)| {
+    let row = |&(_, m, c, b, reading): &Cat| {
         table
             .iter()
             .find(|r| r.method == m && r.case == c && r.beta_mm == b && r.reading == reading)
