@@ -123,14 +123,24 @@ impl Cadence {
 /// Once a hover has `hover_anchor_min_fixes` fixes, each hovering VO sample is output as
 /// y_o where the mean offset is within `hover_anchor_k` standard errors of zero (the two
 /// sensors agree) and as y_o plus the mean offset elsewhere (source `fused`). A sample
-/// that does not hover, a correction, a restart or a change of VO frame starts over. The
-/// divergence decisions and the corrections of §7.2 are SPEC's, unchanged.
+/// that does not hover, a correction, a restart or a change of VO frame starts over. A
+/// frozen VO "hovers" while the drone flies on: a VO sample with confidence 0 (the
+/// tracker's own "failed") is never anchored, and for a VO log without a confidence, fresh
+/// filtered UWB farther than γ from the anchored position for `absent_s` (SPEC §6's
+/// absence rule) lets go until the VO moves again. The divergence decisions and the corrections of §7.2 are
+/// SPEC's, unchanged.
 #[derive(Clone, Copy, Debug)]
 struct HoverAnchor {
     min_fixes: u32,
     k: f64,
+    gamma_mm: f64,
+    absent_s: f64,
     /// The last hovering VO sample's y_o, while the hover lasts.
     vo: Option<P2>,
+    /// Since when fresh UWB has put the drone farther than γ from the anchored position.
+    far_since: Option<f64>,
+    /// Let go of (see [`HoverAnchor::left`]): no anchoring until the VO moves again.
+    let_go: bool,
     n: u32,
     sum: P2,
     sum_sq: f64,
@@ -141,24 +151,55 @@ impl HoverAnchor {
         Self {
             min_fixes: cfg.correction.hover_anchor_min_fixes.max(2),
             k: cfg.correction.hover_anchor_k,
+            gamma_mm: cfg.detector.gamma_mm,
+            absent_s: cfg.detector.absent_s,
             vo: None,
+            far_since: None,
+            let_go: false,
             n: 0,
             sum: P2::zeros(),
             sum_sq: 0.0,
         }
     }
 
-    /// Ends the hover.
+    /// A VO sample that does not hover: the hover ends, and a new one may be anchored.
+    fn moved(&mut self) {
+        self.reset();
+        self.let_go = false;
+    }
+
+    /// The drone left while the VO still hovers (a frozen VO): no anchoring until the VO
+    /// moves again.
+    fn let_go(&mut self) {
+        self.reset();
+        self.let_go = true;
+    }
+
+    /// Starts the hover's offsets over.
     fn reset(&mut self) {
         self.vo = None;
+        self.far_since = None;
         self.n = 0;
         self.sum = P2::zeros();
         self.sum_sq = 0.0;
     }
 
+    /// Whether fresh filtered UWB (`y_u`, `None` when stale) has put the drone farther than
+    /// γ from the anchored position `q` for `absent_s` at `t`.
+    fn left(&mut self, t: f64, q: P2, y_u: Option<P2>) -> bool {
+        if y_u.is_some_and(|y| (q - y).norm() > self.gamma_mm) {
+            t - *self.far_since.get_or_insert(t) >= self.absent_s
+        } else {
+            self.far_since = None;
+            false
+        }
+    }
+
     /// A hovering VO sample.
     fn see_vo(&mut self, y_o: P2) {
-        self.vo = Some(y_o);
+        if !self.let_go {
+            self.vo = Some(y_o);
+        }
     }
 
     /// A raw UWB fix while the last VO sample, fresh, hovers.
@@ -395,11 +436,14 @@ impl SelfCorrective {
             return;
         };
         self.last_y_o = Some((t, y_o));
+        // A VO the tracker itself reports as failed (confidence 0, a T265's "failed") is
+        // no hover to anchor, whatever its speed.
+        let anchorable = hovering && v.confidence.is_none_or(|c| c > 0.0);
         if let Some(h) = self.hover.as_mut() {
-            if hovering {
+            if anchorable {
                 h.see_vo(y_o);
             } else {
-                h.reset();
+                h.moved();
             }
         }
         let y_u = if restarted {
@@ -408,11 +452,25 @@ impl SelfCorrective {
             y_u
         };
         let (p, source, mutual) = self.select(t, y_o, y_u);
-        let anchored = self
+        let mut anchored = self
             .hover
             .as_ref()
-            .filter(|_| hovering)
+            .filter(|_| anchorable)
             .and_then(|h| h.anchor(y_o));
+        // A VO that froze while the drone flew on also "hovers". A VO that reports its
+        // confidence says so itself (0, above). One that does not is checked against the
+        // UWB: once fresh UWB has put the drone farther than γ from the anchored position
+        // for `absent_s` (SPEC §6's absence rule), this is no hover, and nothing is
+        // anchored until the VO moves. (With a confidence, an NLOS burst at a true hover
+        // would only lose the anchoring to this check: 51.6 against 62.6 mm at the stops of
+        // the fault matrix's burst.)
+        let fresh_y_u = y_u.filter(|_| self.uwb_cadence.fresh(t));
+        if let (Some((q, ..)), Some(h)) = (anchored, self.hover.as_mut()) {
+            if v.confidence.is_none() && h.left(t, q, fresh_y_u) {
+                anchored = None;
+                h.let_go();
+            }
+        }
         let (p, source, var) = match anchored {
             Some((q, var, true)) => (q, Source::Fused, Some(var)),
             Some((q, _, false)) => (q, Source::Vo, None),

@@ -245,3 +245,65 @@ fn hover_anchor_moves_an_offset_vo_and_keeps_an_agreeing_one() {
     );
     assert!(mean(&rows) < 10.0, "{:.1} mm", mean(&rows));
 }
+
+/// A VO that freezes as the drone leaves a stop still "hovers". With hover anchoring on,
+/// once the filtered UWB has put the drone farther than γ from the anchored position for
+/// `absent_s`, the hover must start over: no anchored row may hold the frozen position
+/// while the drone flies on.
+#[test]
+fn hover_anchor_lets_go_of_a_frozen_vo() {
+    let mut f = fly(&FlightSpec {
+        uwb_sd_mm: 8.0,
+        ..FlightSpec::default()
+    });
+    // The hover at stop 5 ends at `depart`; the VO then stays where it was for 2 s.
+    let depart = f
+        .truth
+        .iter()
+        .filter(|s| s.stop == Some(5))
+        .map(|s| s.t_s)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let frozen =
+        f.vo.samples
+            .iter()
+            .rev()
+            .find(|v| v.t_s <= depart)
+            .expect("a VO sample")
+            .p_vo_mm;
+    for v in f.vo.samples.iter_mut() {
+        if v.t_s > depart && v.t_s <= depart + 2.0 {
+            v.p_vo_mm = frozen;
+        }
+    }
+    let mut cfg = Config::default();
+    cfg.correction.hover_anchor = true;
+    // Rows anchored on the frozen VO, from `from` s after the departure to the thaw.
+    let held = |f: &crate::flight::Flight, from: f64| {
+        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
+        let late: Vec<_> = out
+            .estimates
+            .iter()
+            .filter(|e| e.t_s > depart + from && e.t_s <= depart + 2.0)
+            .collect();
+        assert!(late.len() > 100);
+        let n = late
+            .iter()
+            .filter(|e| e.source == scfuse_core::Source::Fused)
+            .count();
+        (n, late.len())
+    };
+    // A VO log without a confidence: checked against the UWB (the drone is past γ, 100 mm,
+    // from the stop well within 1.2 s of its departure).
+    let (n, of) = held(&f, 1.2);
+    assert_eq!(n, 0, "{n} of {of} rows anchored on the frozen VO");
+    // A VO that reports its failure (confidence 0 while frozen): never anchored.
+    for v in f.vo.samples.iter_mut() {
+        v.confidence = Some(if v.t_s > depart && v.t_s <= depart + 2.0 {
+            0.0
+        } else {
+            3.0
+        });
+    }
+    let (n, of) = held(&f, 0.0);
+    assert_eq!(n, 0, "{n} of {of} rows anchored on the failed VO");
+}
