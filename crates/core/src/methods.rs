@@ -139,7 +139,8 @@ struct HoverAnchor {
     vo: Option<P2>,
     /// Since when fresh UWB has put the drone farther than γ from the anchored position.
     far_since: Option<f64>,
-    /// Let go of (see [`HoverAnchor::left`]): no anchoring until the VO moves again.
+    /// Set when the drone left a frozen VO ([`HoverAnchor::left`]): no anchoring until the
+    /// VO moves again.
     let_go: bool,
     n: u32,
     sum: P2,
