@@ -66,7 +66,8 @@ struct Cadence {
     base_s: f64,
     adaptive: bool,
     last: Option<f64>,
-    intervals: [f64; 2],
+    /// The interval before the last one.
+    last_dt: f64,
     limit_s: f64,
 }
 
@@ -77,7 +78,7 @@ impl Cadence {
             base_s,
             adaptive: cfg.time.rate_adaptive,
             last: None,
-            intervals: [f64::INFINITY; 2],
+            last_dt: f64::INFINITY,
             limit_s: base_s,
         }
     }
@@ -87,8 +88,8 @@ impl Cadence {
         let dt = self.last.map(|l| t - l);
         self.last = Some(t);
         if let Some(dt) = dt.filter(|&dt| self.adaptive && dt > 0.0) {
-            self.intervals = [self.intervals[1], dt];
-            self.limit_s = self.base_s.max(1.5 * self.intervals[0].min(dt));
+            self.limit_s = self.base_s.max(1.5 * self.last_dt.min(dt));
+            self.last_dt = dt;
         }
     }
 
@@ -127,8 +128,8 @@ impl Cadence {
 /// frozen VO "hovers" while the drone flies on: a VO sample with confidence 0 (the
 /// tracker's own "failed") is never anchored, and for a VO log without a confidence, fresh
 /// filtered UWB farther than γ from the anchored position for `absent_s` (SPEC §6's
-/// absence rule) lets go until the VO moves again. The divergence decisions and the corrections of §7.2 are
-/// SPEC's, unchanged.
+/// absence rule) lets go until the VO moves again. The divergence decisions and the
+/// corrections of §7.2 are SPEC's, unchanged.
 #[derive(Clone, Copy, Debug)]
 struct HoverAnchor {
     min_fixes: u32,
@@ -437,52 +438,21 @@ impl SelfCorrective {
             return;
         };
         self.last_y_o = Some((t, y_o));
-        // A VO the tracker itself reports as failed (confidence 0, a T265's "failed") is
-        // no hover to anchor, whatever its speed.
-        let anchorable = hovering && v.confidence.is_none_or(|c| c > 0.0);
-        if let Some(h) = self.hover.as_mut() {
-            if anchorable {
-                h.see_vo(y_o);
-            } else {
-                h.moved();
-            }
-        }
         let y_u = if restarted {
             self.uwb.position_at(t)
         } else {
             y_u
         };
         let (p, source, mutual) = self.select(t, y_o, y_u);
-        let mut anchored = self
-            .hover
-            .as_ref()
-            .filter(|_| anchorable)
-            .and_then(|h| h.anchor(y_o));
-        // A VO that froze while the drone flew on also "hovers". A VO that reports its
-        // confidence says so itself (0, above). One that does not is checked against the
-        // UWB: once fresh UWB has put the drone farther than γ from the anchored position
-        // for `absent_s` (SPEC §6's absence rule), this is no hover, and nothing is
-        // anchored until the VO moves. (With a confidence, an NLOS burst at a true hover
-        // would only lose the anchoring to this check: 51.6 against 62.6 mm at the stops of
-        // the fault matrix's burst.)
-        let fresh_y_u = y_u.filter(|_| self.uwb_cadence.fresh(t));
-        if let (Some((q, ..)), Some(h)) = (anchored, self.hover.as_mut()) {
-            if v.confidence.is_none() && h.left(t, q, fresh_y_u) {
-                anchored = None;
-                h.let_go();
-            }
-        }
-        let (p, source, var) = match anchored {
-            Some((q, var, true)) => (q, Source::Fused, Some(var)),
-            Some((q, _, false)) => (q, Source::Vo, None),
-            None => {
+        let (p, source, var) = self
+            .hover_output(t, v, y_o, y_u, hovering)
+            .unwrap_or_else(|| {
                 let var = match source {
                     Source::Uwb => self.uwb.position_var(),
                     _ => None,
                 };
                 (p, source, var)
-            }
-        };
+            });
         self.emit(
             out,
             Estimate {
@@ -493,6 +463,46 @@ impl SelfCorrective {
                 var_mm2: var,
             },
         );
+    }
+
+    /// `correction.hover_anchor` at a VO sample (see [`HoverAnchor`]): the anchored output
+    /// (position, source, variance), or `None` for SPEC's selection.
+    fn hover_output(
+        &mut self,
+        t: f64,
+        v: &VoSample,
+        y_o: P2,
+        y_u: Option<P2>,
+        hovering: bool,
+    ) -> Option<(P2, Source, Option<f64>)> {
+        let h = self.hover.as_mut()?;
+        // A VO the tracker itself reports as failed (confidence 0, a T265's "failed") is
+        // no hover to anchor, whatever its speed.
+        if !(hovering && v.confidence.is_none_or(|c| c > 0.0)) {
+            h.moved();
+            return None;
+        }
+        h.see_vo(y_o);
+        let (q, var, moved) = h.anchor(y_o)?;
+        // A VO that froze while the drone flew on also "hovers". One that reports its
+        // confidence says so itself (above). One that does not is checked against the
+        // UWB: once fresh UWB has put the drone farther than γ from the anchored position
+        // for `absent_s` (SPEC §6's absence rule), this is no hover, and nothing is
+        // anchored until the VO moves. (With a confidence the check would only cost: at a
+        // true hover during an NLOS burst it lets go of a right anchor; ARCHITECTURE.md,
+        // "What the reproduction found", item 8.)
+        if v.confidence.is_none() {
+            let fresh_y_u = y_u.filter(|_| self.uwb_cadence.fresh(t));
+            if h.left(t, q, fresh_y_u) {
+                h.let_go();
+                return None;
+            }
+        }
+        Some(if moved {
+            (q, Source::Fused, Some(var))
+        } else {
+            (q, Source::Vo, None)
+        })
     }
 
     /// Keeps a VO sample of the active instance for y_o,i (SPEC §7.2), up to the cap.
