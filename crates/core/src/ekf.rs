@@ -499,7 +499,16 @@ mod tests {
     fn numeric_jacobian(s: &State, t: f64, model: MotionModel) -> Mat6 {
         let mut j = Mat6::zeros();
         for c in 0..6 {
-            let h = 1e-6 * (1.0 + s[c].abs());
+            // g depends on the angles ψ and ω through sines of ψ + ωτ (τ ≤ 0.2 s), whose
+            // closed forms carry rounding of ~1e-9 mm near the series switch: over a 2e-6
+            // step that is a 5e-4 error in the quotient, above the test's tolerance. A 1e-4
+            // step keeps the rounding near 1e-5 and the truncation (h²/6 · ∂³g, at most
+            // ~3e-7 here) below it. g is affine in the other components.
+            let h = if c == IPSI || c == IOMEGA {
+                1e-4
+            } else {
+                1e-6 * (1.0 + s[c].abs())
+            };
             let mut sp = *s;
             let mut sm = *s;
             sp[c] += h;
@@ -515,6 +524,32 @@ mod tests {
             }
         }
         j
+    }
+
+    /// The input CI's property run found (|ωT| ≈ 1.07e-3, just past the series switch): the
+    /// analytic ∂x'/∂ω = −a S2 was right, and the numeric reference's 2e-6 step was noise.
+    #[test]
+    fn jacobian_matches_near_the_series_switch() {
+        let s = State::new(
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -0.005639884507908244,
+            335.16409336801775,
+        );
+        let t = 0.18951027814801485;
+        let (ja, jn) = (
+            jacobian(&s, t, MotionModel::Ctra),
+            numeric_jacobian(&s, t, MotionModel::Ctra),
+        );
+        assert_relative_eq!(ja, jn, epsilon = 2e-5, max_relative = 1e-5);
+        // −a S2 with S2 ≈ ω T⁴ / 4 at ψ = 0.
+        assert_relative_eq!(
+            ja[(IX, IOMEGA)],
+            335.16409336801775 * 0.005639884507908244 * t.powi(4) / 4.0,
+            max_relative = 1e-3
+        );
     }
 
     proptest! {
