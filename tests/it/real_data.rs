@@ -393,3 +393,92 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
         "self-corrective {sc:.0} mm, filtered UWB {filtered:.0} mm, odometry {vo:.0} mm"
     );
 }
+
+/// Beyond SPEC, `correction.hover_anchor` on genuine static UWB: 400 epochs (5 s) of the
+/// trolley standing still (tests/data/cuhksz-trolley, `UWB_static_pos1_deg0_400rows.csv`),
+/// one fix of which is 4 m off, under a VO that hovers 40 mm from the UWB. The anchored
+/// position must be the mean of the good fixes: the 4 m fix alone would move a plain mean
+/// by 10 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows.
+#[test]
+fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
+    let d = Scratch::new("real-static-anchor");
+    let input = format!("{DIR}/UWB_static_pos1_deg0_400rows.csv");
+    let a = format!("{DIR}/anchors.csv");
+    ok(scfuse(&[
+        "import",
+        "ranges",
+        &input,
+        "--anchors",
+        &a,
+        "--tags",
+        "3",
+        "--tag",
+        "0",
+        "--out",
+        &d.s("uwb.csv"),
+    ]));
+    let uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("imported log");
+    assert_eq!(uwb.len(), 400);
+    let median = |f: fn(&scfuse_core::UwbSample) -> f64| {
+        let mut v: Vec<f64> = uwb.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let centre = scfuse_core::P2::new(median(|u| u.p_world_mm.x), median(|u| u.p_world_mm.y));
+    let (good, gross): (Vec<&scfuse_core::UwbSample>, Vec<_>) = uwb
+        .iter()
+        .partition(|u| (u.p_world_mm - centre).norm() < 1000.0);
+    assert_eq!(gross.len(), 1, "the log's one gross fix");
+    let good_mean = good
+        .iter()
+        .map(|u| u.p_world_mm)
+        .fold(scfuse_core::P2::zeros(), |s, p| s + p)
+        / good.len() as f64;
+    let t_end = uwb[uwb.len() - 1].t_s;
+    // The VO: 200 Hz, still, 40 mm from the good mean; the plan: this stop and one 3 m on.
+    let vo_at = good_mean + scfuse_core::P2::new(40.0, 0.0);
+    let mut vo = String::from("t_s,x_mm,y_mm\n");
+    for k in 0..=(t_end * 200.0) as usize {
+        vo.push_str(&format!(
+            "{:.3},{:.3},{:.3}\n",
+            k as f64 / 200.0,
+            vo_at.x,
+            vo_at.y
+        ));
+    }
+    d.write("vo.csv", &vo);
+    d.write(
+        "plan.csv",
+        &format!(
+            "x_mm,y_mm\n{:.1},{:.1}\n{:.1},{:.1}\n",
+            good_mean.x,
+            good_mean.y,
+            good_mean.x + 3000.0,
+            good_mean.y
+        ),
+    );
+    let gross_t = gross[0].t_s;
+    // The anchored rows after the gross fix: their distance from the good mean.
+    let after = |reject_k: &str| {
+        let cfg = d.write(
+            &format!("anchor-{reject_k}.toml"),
+            &format!("[correction]\nhover_anchor = true\nhover_anchor_reject_k = {reject_k}\n"),
+        );
+        let out = format!("fused-{reject_k}.csv");
+        ok(fuse(&d, &["--config", &cfg, "--out", &d.s(&out)]));
+        let rows = io::read_fused(&out, &d.read(&out)).expect("fused");
+        let late: Vec<f64> = rows
+            .iter()
+            .filter(|e| e.t_s > gross_t + 0.1 && e.source == scfuse_core::Source::Fused)
+            .map(|e| (e.p_world_mm - good_mean).norm())
+            .collect();
+        assert!(late.len() > 100, "{} anchored rows", late.len());
+        late.iter().copied().fold(0.0, f64::max)
+    };
+    let (robust, plain) = (after("3.0"), after("0.0"));
+    assert!(
+        robust < 2.0,
+        "robust anchor {robust:.1} mm from the good fixes' mean"
+    );
+    assert!(plain > 6.0, "plain mean {plain:.1} mm (the gross fix kept)");
+}

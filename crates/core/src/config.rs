@@ -356,6 +356,10 @@ pub struct CorrectionConfig {
     /// `hover_anchor`: the VO is output unmoved while the hover's mean UWB offset is
     /// within this many of its standard errors of zero.
     pub hover_anchor_k: f64,
+    /// `hover_anchor`: a fix farther from the hover's median offset than this many times
+    /// the fixes' median distance from it (and farther than `detector.alpha_mm`) is left
+    /// out of the mean; 0 keeps every fix.
+    pub hover_anchor_reject_k: f64,
 }
 
 impl Default for CorrectionConfig {
@@ -377,6 +381,7 @@ impl Default for CorrectionConfig {
             hover_anchor: false,
             hover_anchor_min_fixes: 10,
             hover_anchor_k: 2.0,
+            hover_anchor_reject_k: 3.0,
         }
     }
 }
@@ -554,6 +559,7 @@ impl Config {
         pos("correction.beta_mm", c.beta_mm)?;
         pos("correction.persist_s", c.persist_s)?;
         pos("correction.hover_anchor_k", c.hover_anchor_k)?;
+        nonneg("correction.hover_anchor_reject_k", c.hover_anchor_reject_k)?;
         if c.hover_anchor_min_fixes < 2 {
             return Err(format!(
                 "correction.hover_anchor_min_fixes must be at least 2 (a standard error needs two fixes), got {}",

@@ -5,6 +5,8 @@
 //! Table 1 and the `hybrid` variant reuse its pieces. [`Pipeline`] wraps any of them with
 //! the input checks every caller needs (finite values, per-sensor time order).
 
+use std::collections::VecDeque;
+
 use crate::align::FrameCheck;
 use crate::config::{Config, Divergence, Method, VoFrame};
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
@@ -130,10 +132,16 @@ impl Cadence {
 /// filtered UWB farther than γ from the anchored position for `absent_s` (SPEC §6's
 /// absence rule) lets go until the VO moves again. The divergence decisions and the
 /// corrections of §7.2 are SPEC's, unchanged.
-#[derive(Clone, Copy, Debug)]
+///
+/// The mean is taken over the hover's inliers ([`HoverAnchor::estimate`]): an NLOS burst
+/// or a multipath fix would otherwise move it by its error over n (one 4 m fix of a real
+/// static log in a 5 s hover at 27 Hz moves it by 30 mm).
+#[derive(Clone, Debug)]
 struct HoverAnchor {
     min_fixes: u32,
     k: f64,
+    reject_k: f64,
+    floor_mm: f64,
     gamma_mm: f64,
     absent_s: f64,
     /// The last hovering VO sample's y_o, while the hover lasts.
@@ -143,24 +151,32 @@ struct HoverAnchor {
     /// Set when the drone left a frozen VO ([`HoverAnchor::left`]): no anchoring until the
     /// VO moves again.
     let_go: bool,
-    n: u32,
-    sum: P2,
-    sum_sq: f64,
+    /// The offsets u − y_o of the hover's fixes, oldest first (the newest
+    /// [`HOVER_MAX_FIXES`]).
+    offsets: VecDeque<P2>,
+    /// [`HoverAnchor::estimate`] of `offsets`, brought up to date at each fix.
+    est: Option<(P2, f64)>,
+    scratch: Vec<f64>,
 }
+
+/// The fixes one hover anchor keeps (2.5 minutes at 27 Hz); older ones are forgotten.
+const HOVER_MAX_FIXES: usize = 4096;
 
 impl HoverAnchor {
     fn new(cfg: &Config) -> Self {
         Self {
             min_fixes: cfg.correction.hover_anchor_min_fixes.max(2),
             k: cfg.correction.hover_anchor_k,
+            reject_k: cfg.correction.hover_anchor_reject_k,
+            floor_mm: cfg.detector.alpha_mm,
             gamma_mm: cfg.detector.gamma_mm,
             absent_s: cfg.detector.absent_s,
             vo: None,
             far_since: None,
             let_go: false,
-            n: 0,
-            sum: P2::zeros(),
-            sum_sq: 0.0,
+            offsets: VecDeque::new(),
+            est: None,
+            scratch: Vec::new(),
         }
     }
 
@@ -181,13 +197,14 @@ impl HoverAnchor {
     fn reset(&mut self) {
         self.vo = None;
         self.far_since = None;
-        self.n = 0;
-        self.sum = P2::zeros();
-        self.sum_sq = 0.0;
+        self.offsets.clear();
+        self.est = None;
     }
 
     /// Whether fresh filtered UWB (`y_u`, `None` when stale) has put the drone farther than
-    /// γ from the anchored position `q` for `absent_s` at `t`.
+    /// γ from the anchored position `q` for `absent_s` at `t`, with no inlier fix of the
+    /// hover in that time (with `reject_k` > 0): one gross fix moves the filtered UWB for
+    /// several fixes, a departure moves every fix.
     fn left(&mut self, t: f64, q: P2, y_u: Option<P2>) -> bool {
         if y_u.is_some_and(|y| (q - y).norm() > self.gamma_mm) {
             t - *self.far_since.get_or_insert(t) >= self.absent_s
@@ -207,24 +224,72 @@ impl HoverAnchor {
     /// A raw UWB fix while the last VO sample, fresh, hovers.
     fn see_uwb(&mut self, u: P2) {
         if let Some(y_o) = self.vo {
-            let d = u - y_o;
-            self.n += 1;
-            self.sum += d;
-            self.sum_sq += d.norm_squared();
+            if self.offsets.len() == HOVER_MAX_FIXES {
+                self.offsets.pop_front();
+            }
+            self.offsets.push_back(u - y_o);
+            let inlier;
+            (self.est, inlier) = self.estimate();
+            // A fix that agrees with the hover is evidence that the drone is still there,
+            // whatever a gross fix did to the filtered UWB ([`HoverAnchor::left`]).
+            if inlier && self.reject_k > 0.0 {
+                self.far_since = None;
+            }
         }
+    }
+
+    /// The mean offset of the hover's inliers and its variance (mm², σ²/n), once there
+    /// are `min_fixes` fixes. An inlier lies within `reject_k` times the median distance
+    /// from the offsets' coordinate-wise median, or within α (SPEC §6's intra-cluster
+    /// distance) of it, whichever is wider; `reject_k` = 0 keeps every fix. The median
+    /// ignores up to half the fixes whatever their errors, and for Gaussian fixes the
+    /// distance from the centre exceeds 3 times its median with probability e^(−6.2),
+    /// 0.2 %. The scale is the fixes' own, as the standard error is: nothing is fitted to
+    /// a noise level.
+    /// Also returns whether the newest fix is an inlier.
+    fn estimate(&mut self) -> (Option<(P2, f64)>, bool) {
+        if self.offsets.len() < self.min_fixes as usize {
+            return (None, false);
+        }
+        let (centre, limit) = if self.reject_k > 0.0 {
+            let centre = P2::new(
+                median(&mut self.scratch, self.offsets.iter().map(|d| d.x)),
+                median(&mut self.scratch, self.offsets.iter().map(|d| d.y)),
+            );
+            let spread = median(
+                &mut self.scratch,
+                self.offsets.iter().map(|d| (d - centre).norm()),
+            );
+            (centre, (self.reject_k * spread).max(self.floor_mm))
+        } else {
+            (P2::zeros(), f64::INFINITY)
+        };
+        let (mut n, mut sum, mut sum_sq) = (0u32, P2::zeros(), 0.0);
+        for d in &self.offsets {
+            if (d - centre).norm() <= limit {
+                n += 1;
+                sum += d;
+                sum_sq += d.norm_squared();
+            }
+        }
+        let newest = self
+            .offsets
+            .back()
+            .is_some_and(|d| (d - centre).norm() <= limit);
+        if n < 2 {
+            return (None, newest);
+        }
+        let n = f64::from(n);
+        let mean = sum / n;
+        // Unbiased variance of the offsets (both axes), then of their mean.
+        let var = ((sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
+        (Some((mean, var / n)), newest)
     }
 
     /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
     /// offset's), and whether it moved y_o; `None` before enough fixes.
     fn anchor(&self, y_o: P2) -> Option<(P2, f64, bool)> {
-        if self.n < self.min_fixes {
-            return None;
-        }
-        let n = f64::from(self.n);
-        let mean = self.sum / n;
-        // Unbiased variance of the fixes' offsets (both axes), then of their mean.
-        let var = ((self.sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
-        let var_mean = var / n;
+        let (mean, var_mean) = self.est?;
         let agree = mean.norm() <= self.k * var_mean.sqrt();
         Some(if agree {
             (y_o, var_mean, false)
@@ -232,6 +297,16 @@ impl HoverAnchor {
             (y_o + mean, var_mean, true)
         })
     }
+}
+
+/// The median of `values` (the upper one of an even count), using `scratch`; `values`
+/// must not be empty.
+fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(values);
+    let mid = scratch.len() / 2;
+    let (_, m, _) = scratch.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
 }
 
 fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {

@@ -246,6 +246,54 @@ fn hover_anchor_moves_an_offset_vo_and_keeps_an_agreeing_one() {
     assert!(mean(&rows) < 10.0, "{:.1} mm", mean(&rows));
 }
 
+/// Beyond SPEC, `correction.hover_anchor` keeps to the hover's inliers: with every tenth
+/// fix of a hover 1.5 m off (multipath), the rows stay within a few mm of the truth. With
+/// every fix kept (`hover_anchor_reject_k = 0`) the gross fixes hold the filtered UWB
+/// farther than γ from the anchor for longer than `absent_s`, the anchor lets go as if the
+/// VO had frozen, and SPEC's selection outputs that filtered UWB, 13 cm off.
+#[test]
+fn hover_anchor_leaves_gross_fixes_out_of_its_mean() {
+    let mut f = fly(&FlightSpec {
+        uwb_sd_mm: 8.0,
+        ..FlightSpec::default()
+    });
+    let hover: Vec<f64> = f
+        .truth
+        .iter()
+        .filter(|s| s.stop == Some(5))
+        .map(|s| s.t_s)
+        .collect();
+    let (start, end) = (hover[0], hover[hover.len() - 1]);
+    let mut k = 0;
+    for u in f.uwb.iter_mut().filter(|u| u.t_s > start && u.t_s < end) {
+        k += 1;
+        if k % 10 == 0 {
+            u.p_world_mm.x += 1500.0;
+        }
+    }
+    assert!(k > 100);
+    let anchored_err = |reject_k: f64| {
+        let mut cfg = Config::default();
+        cfg.correction.hover_anchor = true;
+        cfg.correction.hover_anchor_reject_k = reject_k;
+        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
+        let rows: Vec<f64> = out
+            .estimates
+            .iter()
+            .filter(|e| e.t_s > start + 1.0 && e.t_s < end)
+            .map(|e| {
+                let i = f.truth.partition_point(|s| s.t_s < e.t_s);
+                (e.p_world_mm - f.truth[i.min(f.truth.len() - 1)].p_world_mm).norm()
+            })
+            .collect();
+        assert!(rows.len() > 500);
+        rows.iter().sum::<f64>() / rows.len() as f64
+    };
+    let (robust, plain) = (anchored_err(3.0), anchored_err(0.0));
+    assert!(robust < 10.0, "inliers' mean: {robust:.1} mm");
+    assert!(plain > 50.0, "every fix's mean: {plain:.1} mm");
+}
+
 /// A VO that freezes as the drone leaves a stop still "hovers". With hover anchoring on,
 /// once the filtered UWB has put the drone farther than γ from the anchored position for
 /// `absent_s`, the hover must start over: no anchored row may hold the frozen position
