@@ -399,9 +399,10 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
 /// one fix of which is 4 m off, under a VO that hovers 40 mm from the UWB. The anchored
 /// position must be the mean of the good fixes: the 4 m fix alone would move a plain mean
 /// by 10 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows.
-#[test]
-fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
-    let d = Scratch::new("real-static-anchor");
+/// Tag 0's fixes of the vendored static slice (`UWB_static_pos1_deg0_400rows.csv`),
+/// imported into `uwb.csv` of `d`, with the coordinate-wise median of the fixes and the
+/// mean of the good ones (within 1 m of it: all but the one gross fix).
+fn static_fixes(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, scfuse_core::P2) {
     let input = format!("{DIR}/UWB_static_pos1_deg0_400rows.csv");
     let a = format!("{DIR}/anchors.csv");
     ok(scfuse(&[
@@ -419,6 +420,11 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
     ]));
     let uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("imported log");
     assert_eq!(uwb.len(), 400);
+    let good_mean = good_mean(&uwb);
+    (uwb, good_mean)
+}
+
+fn good_mean(uwb: &[scfuse_core::UwbSample]) -> scfuse_core::P2 {
     let median = |f: fn(&scfuse_core::UwbSample) -> f64| {
         let mut v: Vec<f64> = uwb.iter().map(f).collect();
         v.sort_by(f64::total_cmp);
@@ -429,11 +435,21 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
         .iter()
         .partition(|u| (u.p_world_mm - centre).norm() < 1000.0);
     assert_eq!(gross.len(), 1, "the log's one gross fix");
-    let good_mean = good
-        .iter()
+    good.iter()
         .map(|u| u.p_world_mm)
         .fold(scfuse_core::P2::zeros(), |s, p| s + p)
-        / good.len() as f64;
+        / good.len() as f64
+}
+
+#[test]
+fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
+    let d = Scratch::new("real-static-anchor");
+    let (uwb, good_mean) = static_fixes(&d);
+    let gross_t = uwb
+        .iter()
+        .find(|u| (u.p_world_mm - good_mean).norm() > 1000.0)
+        .expect("the gross fix")
+        .t_s;
     let t_end = uwb[uwb.len() - 1].t_s;
     // The VO: 200 Hz, still, 40 mm from the good mean; the plan: this stop and one 3 m on.
     let vo_at = good_mean + scfuse_core::P2::new(40.0, 0.0);
@@ -457,7 +473,6 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
             good_mean.y
         ),
     );
-    let gross_t = gross[0].t_s;
     // The anchored rows after the gross fix: their distance from the good mean.
     let after = |reject_k: &str| {
         let cfg = d.write(
@@ -481,4 +496,71 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
         "robust anchor {robust:.1} mm from the good fixes' mean"
     );
     assert!(plain > 6.0, "plain mean {plain:.1} mm (the gross fix kept)");
+}
+
+/// Component A on the genuine static log, fixes at ~90 Hz with gaps of up to 0.95 s, one
+/// fix 4 m off. SPEC's §5 rule (a full fit from 4 fixes) measures a speed of 4 m/s from 4
+/// fixes 9 ms apart after a gap, and the filter, whose R trusts that speed, jumps 1 m:
+/// `time.rate_adaptive = false` shows it. With the default, a fit waits until its fixes
+/// span 1.5 nominal steps, and the track stays within the gross fix's pull; with
+/// `ekf.gate_k = 5` the gross fix is left out too, with a warning, and the track stays
+/// within a few cm of the good fixes' mean.
+#[test]
+fn the_filter_holds_a_real_static_log_at_its_rate() {
+    let d = Scratch::new("real-static-filter");
+    let (uwb, good_mean) = static_fixes(&d);
+    d.write("plan.csv", "0,0\n1000,0\n");
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    let worst = |name: &str, config: &str| {
+        let cfg = d.write(&format!("{name}.toml"), config);
+        let out = format!("{name}.csv");
+        let o = fuse(
+            &d,
+            &[
+                "--method",
+                "ctra-uwb",
+                "--config",
+                &cfg,
+                "--out",
+                &d.s(&out),
+            ],
+        );
+        // The times of the refused fixes, from the warnings.
+        let warned: Vec<f64> = stderr(&o)
+            .lines()
+            .filter(|l| l.contains("gross fix left out"))
+            .filter_map(|l| l.split("at ").nth(1)?.split(" s:").next()?.parse().ok())
+            .collect();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let rows = io::read_fused(&out, &d.read(&out)).expect("fused");
+        assert_eq!(rows.len(), uwb.len());
+        let worst = rows
+            .iter()
+            .map(|e| (e.p_world_mm - good_mean).norm())
+            .fold(0.0, f64::max);
+        (worst, warned)
+    };
+    let (spec, _) = worst("spec", "[time]\nrate_adaptive = false\n");
+    let (adaptive, none) = worst("default", "");
+    let (gated, warned) = worst("gated", "[ekf]\ngate_k = 5\n");
+    assert!(spec > 500.0, "SPEC's rule: {spec:.0} mm");
+    assert!(
+        adaptive < 150.0 && none.is_empty(),
+        "default: {adaptive:.0} mm"
+    );
+    assert!(gated < 40.0, "gated: {gated:.0} mm");
+    // Every fix refused is far off (the good fixes scatter by 17 mm RMS), the 4 m one too.
+    let off: Vec<f64> = warned
+        .iter()
+        .map(|&t| {
+            let u = uwb
+                .iter()
+                .find(|u| (u.t_s - t).abs() < 5e-4)
+                .expect("a fix");
+            (u.p_world_mm - good_mean).norm()
+        })
+        .collect();
+    assert!(!off.is_empty() && off.len() <= 4, "{off:?}");
+    assert!(off.iter().all(|&e| e > 150.0), "{off:?}");
+    assert!(off.iter().any(|&e| e > 3000.0), "{off:?}");
 }

@@ -219,6 +219,13 @@ pub struct EkfConfig {
     pub t0_s: f64,
     /// A UWB gap longer than this (s) re-initialises the filter.
     pub gap_s: f64,
+    /// Beyond SPEC: a position farther from the filter's prediction than `gate_k` times
+    /// the median distance of the last `gate_window_s` of positions from theirs is a gross
+    /// fix (a multipath spike, a logger glitch): it updates neither the filter nor the §5
+    /// window, and is reported as a `warning` event. 0 (SPEC's) keeps every fix.
+    pub gate_k: f64,
+    /// `gate_k`: the window (s) of the median distance.
+    pub gate_window_s: f64,
 }
 
 impl Default for EkfConfig {
@@ -232,6 +239,8 @@ impl Default for EkfConfig {
             p0: 1000.0,
             t0_s: 1.0 / 27.0,
             gap_s: 1.0,
+            gate_k: 0.0,
+            gate_window_s: 1.0,
         }
     }
 }
@@ -513,6 +522,8 @@ impl Config {
         pos("ekf.p0", e.p0)?;
         pos("ekf.t0_s", e.t0_s)?;
         pos("ekf.gap_s", e.gap_s)?;
+        nonneg("ekf.gate_k", e.gate_k)?;
+        pos("ekf.gate_window_s", e.gate_window_s)?;
         for (i, v) in e.q.iter().enumerate() {
             nonneg(&format!("ekf.q[{i}]"), *v)?;
         }

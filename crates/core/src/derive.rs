@@ -36,6 +36,8 @@ impl Derived {
 #[derive(Clone, Debug)]
 pub struct Deriver {
     cfg: DeriveConfig,
+    /// Shortest time span (s) of a window that gets a full fit ([`Deriver::with_min_span`]).
+    min_span_s: f64,
     window: VecDeque<(f64, f64, f64)>,
     v_hist: VecDeque<(f64, f64)>,
     psi_hist: VecDeque<(f64, f64)>,
@@ -46,10 +48,23 @@ impl Deriver {
     pub fn new(cfg: DeriveConfig) -> Self {
         Self {
             cfg,
+            min_span_s: 0.0,
             window: VecDeque::new(),
             v_hist: VecDeque::new(),
             psi_hist: VecDeque::new(),
         }
+    }
+
+    /// Beyond SPEC (`time.rate_adaptive`): a window whose samples span less than
+    /// `min_span_s` measures x, y only, as one of fewer than 4 samples does. SPEC's 4
+    /// samples span 0.11 s at its 27 Hz, but only 12 ms at 250 Hz, where the first fit after
+    /// a gap or a restart measured a speed of 4 m/s from the fixes' noise on a real static
+    /// log, with σ_v estimated from 2 residual degrees of freedom too small for the static
+    /// test, and the filter, whose R trusts a measured speed to 0.1 mm/s, jumped 1 m
+    /// (ARCHITECTURE.md, "What the reproduction found", item 9).
+    pub fn with_min_span(mut self, min_span_s: f64) -> Self {
+        self.min_span_s = min_span_s;
+        self
     }
 
     /// Clears the window and the histories (a filter re-initialisation, SPEC §5).
@@ -80,7 +95,12 @@ impl Deriver {
             is_static: false,
         };
         let n = self.window.len();
-        if n < 4 {
+        if n < 4
+            || self
+                .window
+                .front()
+                .is_some_and(|w| t - w.0 < self.min_span_s)
+        {
             return xy_only;
         }
         // Least squares of (x_j − x_n, y_j − y_n) against τ_j = t_j − t_n.
@@ -257,5 +277,26 @@ mod tests {
             m = Some(d.push(t, r * (om * t).cos(), r * (om * t).sin()));
         }
         assert_relative_eq!(m.expect("pushed").u[IOMEGA], om, epsilon = 0.02);
+    }
+
+    #[test]
+    fn a_minimum_span_waits_for_time_not_for_four_samples() {
+        // 250 Hz after a restart: SPEC's 4 samples span 12 ms; a 56 ms minimum span (1.5
+        // nominal 27 Hz steps) holds the full fit back until the 15th sample, while at
+        // 27 Hz it changes nothing.
+        let span = 1.5 / 27.0;
+        let first_fit = |hz: f64, min_span: f64| {
+            let mut d = Deriver::new(DeriveConfig::default()).with_min_span(min_span);
+            (0..40)
+                .position(|k| {
+                    let t = k as f64 / hz;
+                    d.push(t, 100.0 * t, 0.0).mask != MASK_XY
+                })
+                .expect("a full fit")
+        };
+        assert_eq!(first_fit(250.0, 0.0), 3);
+        assert_eq!(first_fit(250.0, span), 14);
+        assert_eq!(first_fit(27.0, 0.0), 3);
+        assert_eq!(first_fit(27.0, span), 3);
     }
 }

@@ -4,6 +4,8 @@
 //! One tracker may have several input channels, each with its own deriver, updating the
 //! same state: `fusion-direct` feeds UWB and VO into one tracker (SPEC §8).
 
+use std::collections::VecDeque;
+
 use crate::config::Config;
 use crate::derive::Deriver;
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
@@ -34,6 +36,121 @@ impl Init {
     }
 }
 
+/// A fix the gate refused (`ekf.gate_k`): its distance from the fixes before it and the
+/// limit it exceeded (mm).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gated {
+    /// Distance of the fix from the median of the fixes just before it.
+    pub distance_mm: f64,
+    /// `gate_k` times the window's median of that distance (at least α).
+    pub limit_mm: f64,
+}
+
+/// Beyond SPEC, `ekf.gate_k`: a gross fix (a multipath spike, a logger glitch) is far from
+/// the fixes around it. Its distance from the coordinate-wise median of the
+/// [`GATE_NEIGHBOURS`] fixes before it is compared with `k` times the median of that same
+/// distance over the last `window_s`, so the scale is the data's own: the UWB's scatter
+/// at a hover, scatter plus motion along a segment. Not SPEC's R (σ = 5 mm for the
+/// paper's UWB, whose fixes scatter by ~70 mm, so a χ² gate on R would refuse nearly every
+/// fix), and not the filter's prediction, which lags at every turn and arrival: a gate on
+/// the innovation refused the good fixes of a real robot's turns and made its track worse
+/// (ARCHITECTURE.md, "What the reproduction found", item 9). Every fix enters both
+/// windows, refused or not, so a shift that lasts (the drone did move) becomes the median
+/// within three fixes, while a spike of one or two fixes does not. The floor of the limit
+/// is α, SPEC §6's intra-cluster distance (quantised fixes at a standstill are not gross).
+#[derive(Clone, Debug)]
+struct Gate {
+    k: f64,
+    window_s: f64,
+    floor_mm: f64,
+    /// The last [`GATE_NEIGHBOURS`] fixes.
+    before: VecDeque<P2>,
+    /// (time, distance from the fixes before) over the window.
+    recent: VecDeque<(f64, f64)>,
+    scratch: Vec<f64>,
+}
+
+/// The fixes before a fix whose median it is compared with.
+pub const GATE_NEIGHBOURS: usize = 5;
+/// Distances the gate's window needs before it refuses a fix.
+const GATE_MIN_FIXES: usize = 5;
+
+impl Gate {
+    fn new(cfg: &Config) -> Self {
+        Self {
+            k: cfg.ekf.gate_k,
+            window_s: cfg.ekf.gate_window_s,
+            floor_mm: cfg.detector.alpha_mm,
+            before: VecDeque::new(),
+            recent: VecDeque::new(),
+            scratch: Vec::new(),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.before.clear();
+        self.recent.clear();
+    }
+
+    /// Whether the fix `p` at `t` is gross; it enters the windows either way.
+    fn check(&mut self, t: f64, p: P2) -> Option<Gated> {
+        let mut gated = None;
+        if self.before.len() == GATE_NEIGHBOURS {
+            let centre = p2(
+                median(&mut self.scratch, self.before.iter().map(|q| q.x)),
+                median(&mut self.scratch, self.before.iter().map(|q| q.y)),
+            );
+            let d = (p - centre).norm();
+            while self
+                .recent
+                .front()
+                .is_some_and(|&(tf, _)| tf < t - self.window_s)
+            {
+                self.recent.pop_front();
+            }
+            if self.recent.len() >= crate::derive::MAX_WINDOW {
+                self.recent.pop_front();
+            }
+            if self.recent.len() >= GATE_MIN_FIXES {
+                let scale = median(&mut self.scratch, self.recent.iter().map(|e| e.1));
+                let limit_mm = (self.k * scale).max(self.floor_mm);
+                if d > limit_mm {
+                    gated = Some(Gated {
+                        distance_mm: d,
+                        limit_mm,
+                    });
+                }
+            }
+            self.recent.push_back((t, d));
+            self.before.pop_front();
+        }
+        self.before.push_back(p);
+        gated
+    }
+}
+
+/// The shortest span (s) of a §5 window of UWB fixes that gets a full fit: with
+/// `time.rate_adaptive`, 1.5 nominal Pozyx steps (`ekf.t0_s`), half of what SPEC's 4 fixes
+/// span at its 27 Hz, so that nothing changes at SPEC's rate or below it, and above it the
+/// fit waits for the time SPEC's rule meant rather than for 4 fixes
+/// ([`Deriver::with_min_span`]); 0 (SPEC's 4 fixes at any rate) without.
+fn uwb_min_span_s(cfg: &Config) -> f64 {
+    if cfg.time.rate_adaptive {
+        1.5 * cfg.ekf.t0_s
+    } else {
+        0.0
+    }
+}
+
+/// The median of `values` (the upper one of an even count), using `scratch`; `values`
+/// must not be empty.
+pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(values);
+    let mid = scratch.len() / 2;
+    *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
 /// The CTRA tracker of SPEC §4 with `N` measurement channels.
 #[derive(Clone, Debug)]
 pub struct Tracker<const N: usize> {
@@ -42,6 +159,9 @@ pub struct Tracker<const N: usize> {
     cfg_model: crate::config::MotionModel,
     noise: Noise,
     gap_s: f64,
+    /// Per channel, with `ekf.gate_k` > 0.
+    gates: Option<[Gate; N]>,
+    gated: Option<Gated>,
 }
 
 impl<const N: usize> Tracker<N> {
@@ -49,11 +169,29 @@ impl<const N: usize> Tracker<N> {
     pub fn new(cfg: &Config) -> Self {
         Self {
             ekf: None,
-            derivers: std::array::from_fn(|_| Deriver::new(cfg.derive.clone())),
+            derivers: std::array::from_fn(|_| {
+                Deriver::new(cfg.derive.clone()).with_min_span(uwb_min_span_s(cfg))
+            }),
             cfg_model: cfg.ekf.model,
             noise: Noise::from_config(&cfg.ekf),
             gap_s: cfg.ekf.gap_s,
+            gates: (cfg.ekf.gate_k > 0.0).then(|| std::array::from_fn(|_| Gate::new(cfg))),
+            gated: None,
         }
+    }
+
+    /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
+    /// need no minimum span ([`uwb_min_span_s`]).
+    pub fn precise_channel(mut self, ch: usize) -> Self {
+        if let Some(d) = self.derivers.get_mut(ch) {
+            *d = d.clone().with_min_span(0.0);
+        }
+        self
+    }
+
+    /// Whether the gate (`ekf.gate_k`) refused the last fix pushed, and by how much.
+    pub fn gated(&self) -> Option<Gated> {
+        self.gated
     }
 
     /// Feeds the position `p` (mm) at `t` (s) on channel `ch`; returns the initialisation
@@ -65,8 +203,18 @@ impl<const N: usize> Tracker<N> {
             Some(true) => Some(Init::Gap),
             Some(false) => None,
         };
+        self.gated = None;
         if init.is_some() {
             self.derivers.iter_mut().for_each(Deriver::clear);
+            if let Some(g) = self.gates.as_mut() {
+                g.iter_mut().for_each(Gate::clear);
+            }
+        }
+        if let Some(g) = self.gates.as_mut() {
+            self.gated = g[ch].check(t, p);
+            if self.gated.is_some() {
+                return None;
+            }
         }
         let m = self.derivers[ch].push(t, p.x, p.y);
         if let Some(f) = self.ekf.as_mut().filter(|_| init.is_none()) {
@@ -155,6 +303,83 @@ mod tests {
             filt / cnt,
             raw / cnt
         );
+    }
+
+    /// 27 Hz fixes of a still drone with 30 mm noise, then `extra` (time offset, position).
+    fn gated_run(cfg: &Config, extra: &[(f64, P2)]) -> (Tracker<1>, Vec<Option<Gated>>) {
+        let mut tr = Tracker::<1>::new(cfg);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let n = Normal::new(0.0, 30.0).expect("sd");
+        for k in 0..100 {
+            tr.push(
+                0,
+                k as f64 / 27.0,
+                p2(n.sample(&mut rng), n.sample(&mut rng)),
+            );
+            assert_eq!(tr.gated(), None, "fix {k}");
+        }
+        let gated = extra
+            .iter()
+            .map(|&(dt, p)| {
+                tr.push(0, 100.0 / 27.0 + dt, p);
+                tr.gated()
+            })
+            .collect();
+        (tr, gated)
+    }
+
+    fn gate_cfg(k: f64) -> Config {
+        let mut cfg = Config::default();
+        cfg.ekf.gate_k = k;
+        cfg
+    }
+
+    #[test]
+    fn the_gate_refuses_a_spike_and_follows_a_step() {
+        let spike = [
+            (0.0, p2(5.0, -3.0)),
+            (0.037, p2(2000.0, 0.0)),
+            (0.074, p2(-4.0, 8.0)),
+        ];
+        let (tr, g) = gated_run(&gate_cfg(5.0), &spike);
+        assert_eq!(g[0], None);
+        let refused = g[1].expect("the spike is refused");
+        assert!(
+            refused.distance_mm > 1900.0 && refused.limit_mm < 300.0,
+            "{refused:?}"
+        );
+        assert_eq!(g[2], None);
+        let p = tr.position().expect("init");
+        assert!(p.norm() < 30.0, "the spike left the track at {p}");
+        // Without the gate (SPEC) the same spike moves the track.
+        let (spec, g) = gated_run(&Config::default(), &spike);
+        assert!(g.iter().all(Option::is_none));
+        assert!(spec.position().expect("init").norm() > 100.0);
+        // A step that lasts is followed: three fixes refused at most, then the median of
+        // the five before has moved.
+        let step: Vec<(f64, P2)> = (0..27).map(|k| (k as f64 / 27.0, p2(600.0, 0.0))).collect();
+        let (tr, g) = gated_run(&gate_cfg(5.0), &step);
+        assert!(g.iter().skip(3).all(Option::is_none), "{g:?}");
+        let p = tr.position().expect("init");
+        assert!(
+            (p - p2(600.0, 0.0)).norm() < 100.0,
+            "after 1 s at the step: {:?}",
+            (p.x, p.y)
+        );
+    }
+
+    #[test]
+    fn the_gate_does_not_refuse_within_alpha_of_still_fixes() {
+        // Quantised fixes of a standstill: identical, so the median distance is 0; a fix
+        // 5 mm off is within α (10 mm) and kept.
+        let mut tr = Tracker::<1>::new(&gate_cfg(5.0));
+        for k in 0..60 {
+            tr.push(0, k as f64 / 27.0, p2(1000.0, 0.0));
+        }
+        tr.push(0, 60.0 / 27.0, p2(1005.0, 0.0));
+        assert_eq!(tr.gated(), None);
+        tr.push(0, 61.0 / 27.0, p2(1050.0, 0.0));
+        assert!(tr.gated().is_some());
     }
 
     #[test]

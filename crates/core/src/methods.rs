@@ -10,7 +10,7 @@ use std::collections::VecDeque;
 use crate::align::FrameCheck;
 use crate::config::{Config, Divergence, Method, VoFrame};
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
-use crate::filter::{Init, Tracker};
+use crate::filter::{median, Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::types::{
     Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample,
@@ -299,14 +299,19 @@ impl HoverAnchor {
     }
 }
 
-/// The median of `values` (the upper one of an even count), using `scratch`; `values`
-/// must not be empty.
-fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
-    scratch.clear();
-    scratch.extend(values);
-    let mid = scratch.len() / 2;
-    let (_, m, _) = scratch.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
+/// The `warning` of a fix the tracker's gate refused (`ekf.gate_k`), if it did.
+fn gate_event<const N: usize>(out: &mut Outputs, t: f64, tracker: &Tracker<N>) {
+    if let Some(g) = tracker.gated() {
+        out.event(
+            t,
+            EventKind::Warning {
+                message: format!(
+                    "gross fix left out of the filter (ekf.gate_k): {:.0} mm from the fixes before it, limit {:.0} mm",
+                    g.distance_mm, g.limit_mm
+                ),
+            },
+        );
+    }
 }
 
 fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {
@@ -431,6 +436,7 @@ impl SelfCorrective {
         if let Some(init) = self.uwb.push(0, t, u.p_world_mm) {
             filter_event(out, t, init, u.p_world_mm);
         }
+        gate_event(out, t, &self.uwb);
         self.uwb_cadence.push(t);
         let Some(y_u) = self.uwb.position() else {
             return;
@@ -956,7 +962,7 @@ impl Baseline {
             method,
             vo_world: VoWorld::new(cfg, plan, session),
             single: Tracker::new(cfg),
-            direct: Tracker::new(cfg),
+            direct: Tracker::new(cfg).precise_channel(1),
             last_vo: None,
             vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s, cfg),
         }
@@ -988,6 +994,7 @@ impl Fuser for Baseline {
                 if let Some(init) = self.single.push(0, t, u.p_world_mm) {
                     filter_event(out, t, init, u.p_world_mm);
                 }
+                gate_event(out, t, &self.single);
                 if let Some(p) = self.single.position() {
                     Self::row(out, t, p, Source::Uwb, self.single.position_var());
                 }
@@ -1007,6 +1014,7 @@ impl Fuser for Baseline {
                 if let Some(init) = self.single.push(0, t, x) {
                     filter_event(out, t, init, x);
                 }
+                gate_event(out, t, &self.single);
                 if let Some(p) = self.single.position() {
                     Self::row(out, t, p, Source::Fused, self.single.position_var());
                 }
@@ -1020,6 +1028,7 @@ impl Fuser for Baseline {
                     if let Some(init) = self.direct.push(ch, t, p) {
                         filter_event(out, t, init, p);
                     }
+                    gate_event(out, t, &self.direct);
                     if let Some(q) = self.direct.position() {
                         Self::row(out, t, q, Source::Fused, self.direct.position_var());
                     }
@@ -1080,6 +1089,7 @@ impl Fuser for Hybrid {
                 _ => u.p_world_mm,
             };
             self.fusion.push(0, u.t_s, x);
+            gate_event(out, u.t_s, &self.fusion);
         }
         self.scratch.clear();
         self.sc.push(sample, &mut self.scratch);
