@@ -1,6 +1,6 @@
-//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig and hover anchoring,
-//! scored on simulated trials or on logs with truth (SPEC §13); a ranked CSV, heatmaps and
-//! the best settings.
+//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig, hover anchoring and
+//! the gross-fix gate, scored on simulated trials or on logs with truth (SPEC §13); a ranked
+//! CSV, heatmaps and the best settings.
 
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -89,6 +89,10 @@ pub struct Args {
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "false", action = clap::ArgAction::Set)]
     hover_anchor: Vec<bool>,
+    /// Gross-fix gates of component A (`ekf.gate_k`, beyond SPEC; 0 is off): `0,5`
+    /// scores both.
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    gate_k: Vec<f64>,
     /// Scenario of the simulated trials.
     #[arg(long)]
     scenario: Option<PathBuf>,
@@ -120,13 +124,13 @@ fn f(v: Option<f64>) -> String {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -144,6 +148,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.rate_scale,
             p.k_sig,
             p.hover_anchor,
+            p.gate_k,
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.stop_bias_mm),
@@ -188,6 +193,7 @@ pub fn run(a: Args) -> Result<()> {
         rate_scale: a.rate_scale.clone(),
         k_sig: a.k_sig.clone(),
         hover_anchor: a.hover_anchor.clone(),
+        gate_k: a.gate_k.clone(),
     };
     let points = grid.points();
     if points.is_empty() {
@@ -235,6 +241,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.k2 == first.k2
                                 && p.k_sig == first.k_sig
                                 && p.hover_anchor == first.hover_anchor
+                                && p.gate_k == first.gate_k
                                 && p.reading() == first.reading()
                         })
                     })
@@ -292,12 +299,12 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | stop err mean | sd | path RMSE | restarts | missed |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | stop err mean | sd | path RMSE | restarts | missed |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -307,6 +314,11 @@ pub fn run(a: Args) -> Result<()> {
             p.reading(),
             p.k_sig,
             if p.hover_anchor { "on" } else { "off" },
+            if p.gate_k > 0.0 {
+                p.gate_k.to_string()
+            } else {
+                "off".to_string()
+            },
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
             f(m.rmse_path_mm),

@@ -318,6 +318,8 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
         "3,5",
         "--hover-anchor",
         "false,true",
+        "--gate-k",
+        "0,5",
         "--out",
         &d.s("logs"),
     ]);
@@ -327,22 +329,27 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     let (rows, col) = table(&csv);
     assert_eq!(
         rows.len(),
-        2 * 2 * 2,
-        "β 30, 60 × k_sig 3, 5 × hover anchor off, on"
+        2 * 2 * 2 * 2,
+        "β 30, 60 × k_sig 3, 5 × hover anchor off, on × gate off, 5"
     );
-    // k_sig reaches the filter and hover_anchor the output: at each β the settings of
-    // one score differently for each value of the other.
-    let err = |beta: &str, k_sig: &str, anchor: &str| -> f64 {
+    // k_sig reaches the filter, hover_anchor the output and gate_k the filter's input: at
+    // each β the settings of one score differently for each value of the other.
+    let err_gated = |beta: &str, k_sig: &str, anchor: &str, gate: &str| -> f64 {
         let r = rows
             .iter()
             .find(|r| {
                 r[col("beta_mm")] == beta
                     && r[col("k_sig")] == k_sig
                     && r[col("hover_anchor")] == anchor
+                    && r[col("gate_k")] == gate
             })
             .expect("the row");
         r[col("stop_err_mean_mm")].parse().expect("stop error")
     };
+    let err = |beta: &str, k_sig: &str, anchor: &str| err_gated(beta, k_sig, anchor, "0");
+    for beta in ["30", "60"] {
+        assert_ne!(err(beta, "3", "false"), err_gated(beta, "3", "false", "5"));
+    }
     for beta in ["30", "60"] {
         for anchor in ["false", "true"] {
             assert_ne!(err(beta, "3", anchor), err(beta, "5", anchor), "β {beta}");

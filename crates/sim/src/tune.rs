@@ -35,6 +35,8 @@ pub struct Point {
     pub k_sig: f64,
     /// Beyond SPEC: `correction.hover_anchor`.
     pub hover_anchor: bool,
+    /// Beyond SPEC: `ekf.gate_k` (0: off).
+    pub gate_k: f64,
 }
 
 impl Point {
@@ -51,6 +53,7 @@ impl Point {
         c.ekf.rate_scale = self.rate_scale;
         c.derive.k_sig = self.k_sig;
         c.correction.hover_anchor = self.hover_anchor;
+        c.ekf.gate_k = self.gate_k;
         c
     }
 
@@ -91,17 +94,20 @@ pub struct Grid {
     pub k_sig: Vec<f64>,
     /// `correction.hover_anchor` off and/or on.
     pub hover_anchor: Vec<bool>,
+    /// `ekf.gate_k` values (0: off).
+    pub gate_k: Vec<f64>,
 }
 
 impl Grid {
     /// Every combination, skipping K2 < K1, in a fixed order.
     pub fn points(&self) -> Vec<Point> {
         let mut out = Vec::new();
-        for (&hover_anchor, &k_sig) in self
-            .hover_anchor
-            .iter()
-            .flat_map(|h| self.k_sig.iter().map(move |k| (h, k)))
-        {
+        let outer = self.gate_k.iter().flat_map(|g| {
+            self.hover_anchor
+                .iter()
+                .flat_map(move |h| self.k_sig.iter().map(move |k| (g, h, k)))
+        });
+        for (&gate_k, &hover_anchor, &k_sig) in outer {
             for &model in &self.model {
                 for &noise_order in &self.noise_order {
                     for &rate_scale in &self.rate_scale {
@@ -122,6 +128,7 @@ impl Grid {
                                                     rate_scale,
                                                     k_sig,
                                                     hover_anchor,
+                                                    gate_k,
                                                 });
                                             }
                                         }
@@ -237,6 +244,7 @@ mod tests {
             rate_scale: vec![1.0],
             k_sig: vec![3.0],
             hover_anchor: vec![false],
+            gate_k: vec![0.0],
         };
         let pts = g.points();
         assert_eq!(pts.len(), 2);
@@ -260,5 +268,16 @@ mod tests {
             .map(|p| p.apply(&Config::default()).correction.hover_anchor)
             .collect();
         assert_eq!(on, [false, false, true, true]);
+        // So does the gate.
+        let gated = Grid {
+            gate_k: vec![0.0, 5.0],
+            ..both
+        };
+        let k: Vec<f64> = gated
+            .points()
+            .iter()
+            .map(|p| p.apply(&Config::default()).ekf.gate_k)
+            .collect();
+        assert_eq!(k, [0.0, 0.0, 0.0, 0.0, 5.0, 5.0, 5.0, 5.0]);
     }
 }
