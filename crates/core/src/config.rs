@@ -219,10 +219,11 @@ pub struct EkfConfig {
     pub t0_s: f64,
     /// A UWB gap longer than this (s) re-initialises the filter.
     pub gap_s: f64,
-    /// Beyond SPEC: a position farther from the filter's prediction than `gate_k` times
-    /// the median distance of the last `gate_window_s` of positions from theirs is a gross
-    /// fix (a multipath spike, a logger glitch): it updates neither the filter nor the §5
-    /// window, and is reported as a `warning` event. 0 (SPEC's) keeps every fix.
+    /// Beyond SPEC: a position farther from the median of the 5 positions before it than
+    /// `gate_k` times that distance's median over the last `gate_window_s` (and farther
+    /// than `detector.alpha_mm`) is a gross fix (a multipath spike, a logger glitch): it
+    /// updates neither the filter nor the §5 window, and is reported as a `warning` event
+    /// (`filter::Gate`). 0 (SPEC's) keeps every fix.
     pub gate_k: f64,
     /// `gate_k`: the window (s) of the median distance.
     pub gate_window_s: f64,

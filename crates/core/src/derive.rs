@@ -61,7 +61,7 @@ impl Deriver {
     /// a gap or a restart measured a speed of 4 m/s from the fixes' noise on a real static
     /// log, with σ_v estimated from 2 residual degrees of freedom too small for the static
     /// test, and the filter, whose R trusts a measured speed to 0.1 mm/s, jumped 1 m
-    /// (ARCHITECTURE.md, "What the reproduction found", item 9).
+    /// (ARCHITECTURE.md, "Sensor rates").
     pub fn with_min_span(mut self, min_span_s: f64) -> Self {
         self.min_span_s = min_span_s;
         self

@@ -133,9 +133,10 @@ impl Cadence {
 /// absence rule) lets go until the VO moves again. The divergence decisions and the
 /// corrections of §7.2 are SPEC's, unchanged.
 ///
-/// The mean is taken over the hover's inliers ([`HoverAnchor::estimate`]): an NLOS burst
-/// or a multipath fix would otherwise move it by its error over n (one 4 m fix of a real
-/// static log in a 5 s hover at 27 Hz moves it by 30 mm).
+/// The mean is taken over the hover's inliers ([`HoverAnchor::estimate`]): a multipath
+/// spike or a logger glitch would otherwise move it by its error over n (one 4 m fix of a
+/// real static log in a 5 s hover at 27 Hz moves it by 30 mm). An NLOS burst that makes
+/// up most of the fixes seen so far moves the median with it, and is not left out.
 #[derive(Clone, Debug)]
 struct HoverAnchor {
     min_fixes: u32,
@@ -246,6 +247,7 @@ impl HoverAnchor {
     /// distance from the centre exceeds 3 times its median with probability e^(−6.2),
     /// 0.2 %. The scale is the fixes' own, as the standard error is: nothing is fitted to
     /// a noise level.
+    ///
     /// Also returns whether the newest fix is an inlier.
     fn estimate(&mut self) -> (Option<(P2, f64)>, bool) {
         if self.offsets.len() < self.min_fixes as usize {
