@@ -121,7 +121,7 @@ pub struct Row<'a> {
     /// 1-based line number.
     pub line: usize,
     text: &'a str,
-    fields: &'a [Field<'a>],
+    fields: &'a [Field],
     layout: &'a Layout,
 }
 
@@ -134,7 +134,7 @@ fn char_col(line: &str, at: usize) -> usize {
 impl Row<'_> {
     /// Spec `i`'s field: its byte offset in the line, its text and its column.
     #[inline]
-    fn field(&self, i: usize) -> Option<(&Field<'_>, &Col)> {
+    fn field(&self, i: usize) -> Option<(&Field, &Col)> {
         let c = self.layout.cols.get(i)?.as_ref()?;
         Some((&self.fields[c.idx], c))
     }
@@ -170,7 +170,7 @@ impl Row<'_> {
     /// [`Row::num`] for a field the split did not read, or one in other units.
     #[cold]
     fn num_slow(&self, f: &Field, c: &Col) -> Result<Option<f64>, Error> {
-        let Field { at, text, fast, .. } = *f;
+        let (at, text, fast) = (f.at, f.text(self.text), f.fast);
         let name = c.name.as_str();
         if text.is_empty() {
             if c.required {
@@ -241,7 +241,7 @@ impl Row<'_> {
 
     #[cold]
     fn int_slow(&self, f: &Field, c: &Col) -> Result<Option<i64>, Error> {
-        let Field { at, text, .. } = *f;
+        let (at, text) = (f.at, f.text(self.text));
         let name = c.name.as_str();
         if text.is_empty() {
             return Ok(None);
@@ -258,17 +258,19 @@ impl Row<'_> {
 
     /// The text in spec `i`.
     pub fn text(&self, i: usize) -> Option<&str> {
-        self.field(i).map(|(f, _)| f.text)
+        self.field(i).map(|(f, _)| f.text(self.text))
     }
 }
 
-/// One field of a row.
+/// One field of a row: where it is in the line, not a borrow of it, so that the split
+/// slices nothing (a `str` slice checks both ends for a character boundary).
 #[derive(Clone, Copy, Debug)]
-struct Field<'a> {
+struct Field {
     /// Byte offset of its first non-blank character in the line.
     at: usize,
-    /// Its text, trimmed and unquoted.
-    text: &'a str,
+    /// Byte range of its text in the line, trimmed and unquoted.
+    start: usize,
+    end: usize,
     /// Its value when [`split`] read it as a plain decimal (bit for bit what
     /// [`parse_f64`] gives); NaN when it did not.
     fast: f64,
@@ -276,21 +278,30 @@ struct Field<'a> {
     int: bool,
 }
 
+impl Field {
+    /// Its text in `line`, the line it was split from.
+    fn text<'l>(&self, line: &'l str) -> &'l str {
+        line.get(self.start..self.end).unwrap_or_default()
+    }
+}
+
 /// The field of `line` at `start` that is not a plain decimal (the scan stopped at `i`):
 /// trimmed and unquoted, pushed unread. Returns where it ends.
 #[cold]
-fn split_other<'a>(line: &'a str, start: usize, i: usize, out: &mut Vec<Field<'a>>) -> usize {
+fn split_other(line: &str, start: usize, i: usize, out: &mut Vec<Field>) -> usize {
     let b = line.as_bytes();
     let end = memchr::memchr(b',', &b[i..]).map_or(b.len(), |p| i + p);
     let raw = &line[start..end];
     let lead = raw.len() - raw.trim_start().len();
-    let mut f = raw.trim();
-    if f.len() >= 2 && f.starts_with('"') && f.ends_with('"') {
-        f = &f[1..f.len() - 1];
+    let trimmed = raw.trim();
+    let (mut from, mut to) = (start + lead, start + lead + trimmed.len());
+    if trimmed.len() >= 2 && trimmed.starts_with('"') && trimmed.ends_with('"') {
+        (from, to) = (from + 1, to - 1);
     }
     out.push(Field {
         at: start + lead,
-        text: f,
+        start: from,
+        end: to,
         fast: f64::NAN,
         int: false,
     });
@@ -346,7 +357,7 @@ fn plain_decimal(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
 /// Splits `line` at its commas into `out`. A field that is a plain decimal is parsed in
 /// the same pass ([`plain_decimal`]), so a replay reads each byte once; anything else is
 /// trimmed and unquoted and parsed when asked for.
-fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
+fn split(line: &str, out: &mut Vec<Field>) {
     out.clear();
     let b = line.as_bytes();
     let n = b.len();
@@ -358,7 +369,8 @@ fn split<'a>(line: &'a str, out: &mut Vec<Field<'a>>) {
         match num {
             Some((fast, int)) if i == n || b[i] == b',' => out.push(Field {
                 at: start,
-                text: &line[start..i],
+                start,
+                end: i,
                 fast,
                 int,
             }),
@@ -479,7 +491,7 @@ impl<'s> Reader<'s> {
             split(line, &mut fields);
             if self.layout.is_none() {
                 let headerless_now = self.headerless.is_some_and(|n| {
-                    fields.len() == n && fields.iter().all(|f| f.text.parse::<f64>().is_ok())
+                    fields.len() == n && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
                 });
                 if !headerless_now {
                     self.layout = Some(header(file, line_no, line, &fields, self.specs)?);
@@ -578,7 +590,8 @@ fn header(
     specs: &[Spec],
 ) -> Result<Layout, Error> {
     let mut cols: Vec<Option<Col>> = vec![None; specs.len()];
-    for (idx, &Field { at, text: name, .. }) in fields.iter().enumerate() {
+    for (idx, f) in fields.iter().enumerate() {
+        let (at, name) = (f.at, f.text(text));
         for (i, s) in specs.iter().enumerate() {
             if let Some(scale) = s.matches(name) {
                 if let Some(prev) = &cols[i] {
@@ -892,6 +905,8 @@ mod tests {
                 } else {
                     t
                 };
+                // The field's text is the trimmed, unquoted field.
+                proptest::prop_assert_eq!(f.text(&line), t, "{}", raw);
                 let want = t.parse::<f64>().ok();
                 if !f.fast.is_nan() {
                     proptest::prop_assert_eq!(Some(f.fast.to_bits()), want.map(f64::to_bits), "{}", raw);
@@ -899,7 +914,7 @@ mod tests {
                         proptest::prop_assert_eq!(Some(f.fast as i64), raw.parse::<i64>().ok(), "{}", raw);
                     }
                 } else if let Some(w) = want {
-                    proptest::prop_assert_eq!(parse_f64(f.text).map(f64::to_bits).ok(), Some(w.to_bits()), "{}", raw);
+                    proptest::prop_assert_eq!(parse_f64(f.text(&line)).map(f64::to_bits).ok(), Some(w.to_bits()), "{}", raw);
                 }
             }
         }
