@@ -173,8 +173,9 @@ pub struct TimeConfig {
     /// Beyond SPEC: the §6 VO speed window and the §7.1 staleness limits widen to a
     /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz
     /// VO the speed is otherwise never defined, and below 10 Hz VO or 5 Hz UWB the
-    /// staleness flickers between samples). At SPEC's rates nothing changes; `false`
-    /// keeps SPEC's fixed windows at every rate.
+    /// staleness flickers between samples), and a §5 fit of UWB denser than 54 Hz waits
+    /// until its fixes span 1.5 nominal steps (`derive::Deriver::with_min_span`). At
+    /// SPEC's rates nothing changes; `false` keeps SPEC's fixed windows at every rate.
     pub rate_adaptive: bool,
 }
 
