@@ -605,7 +605,6 @@ impl Config {
     }
 }
 
-/// 1-based line and column of byte offset `pos` in `text`.
 /// Where TOML `text` sets `dotted` (`section.key`, or `section.key[i]` for an element),
 /// as a 1-based line and the character column of its value; (0, 0) when the file leaves
 /// it at its default. A plain line scan: `[section]` headers and `key = value` lines,
@@ -635,6 +634,7 @@ pub fn locate_key(text: &str, dotted: &str) -> (usize, usize) {
     (0, 0)
 }
 
+/// 1-based line and column of byte offset `pos` in `text`.
 pub(crate) fn line_col(text: &str, pos: usize) -> (usize, usize) {
     let pos = pos.min(text.len());
     let before = &text.as_bytes()[..pos];

@@ -301,6 +301,15 @@ impl HoverAnchor {
     }
 }
 
+/// Feeds `p` at `t` to `tracker`'s channel `ch` and reports what the tracker did: a
+/// (re-)initialisation ([`filter_event`]) and a refused fix ([`gate_event`]).
+fn track<const N: usize>(out: &mut Outputs, tracker: &mut Tracker<N>, ch: usize, t: f64, p: P2) {
+    if let Some(init) = tracker.push(ch, t, p) {
+        filter_event(out, t, init, p);
+    }
+    gate_event(out, t, tracker);
+}
+
 /// The `warning` of a fix the tracker's gate refused (`ekf.gate_k`), if it did.
 fn gate_event<const N: usize>(out: &mut Outputs, t: f64, tracker: &Tracker<N>) {
     if let Some(g) = tracker.gated() {
@@ -435,10 +444,7 @@ impl SelfCorrective {
 
     fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
         let t = u.t_s;
-        if let Some(init) = self.uwb.push(0, t, u.p_world_mm) {
-            filter_event(out, t, init, u.p_world_mm);
-        }
-        gate_event(out, t, &self.uwb);
+        track(out, &mut self.uwb, 0, t, u.p_world_mm);
         self.uwb_cadence.push(t);
         let Some(y_u) = self.uwb.position() else {
             return;
@@ -993,10 +999,7 @@ impl Fuser for Baseline {
             }
             (Method::Uwb, Sample::Uwb(u)) => Self::row(out, t, u.p_world_mm, Source::Uwb, None),
             (Method::CtraUwb, Sample::Uwb(u)) => {
-                if let Some(init) = self.single.push(0, t, u.p_world_mm) {
-                    filter_event(out, t, init, u.p_world_mm);
-                }
-                gate_event(out, t, &self.single);
+                track(out, &mut self.single, 0, t, u.p_world_mm);
                 if let Some(p) = self.single.position() {
                     Self::row(out, t, p, Source::Uwb, self.single.position_var());
                 }
@@ -1013,10 +1016,7 @@ impl Fuser for Baseline {
                     Some((tv, p)) if t - tv <= max_age => (p + u.p_world_mm) * 0.5,
                     _ => u.p_world_mm,
                 };
-                if let Some(init) = self.single.push(0, t, x) {
-                    filter_event(out, t, init, x);
-                }
-                gate_event(out, t, &self.single);
+                track(out, &mut self.single, 0, t, x);
                 if let Some(p) = self.single.position() {
                     Self::row(out, t, p, Source::Fused, self.single.position_var());
                 }
@@ -1027,10 +1027,7 @@ impl Fuser for Baseline {
                     Sample::Vo(_) => (1, world),
                 };
                 if let Some(p) = p {
-                    if let Some(init) = self.direct.push(ch, t, p) {
-                        filter_event(out, t, init, p);
-                    }
-                    gate_event(out, t, &self.direct);
+                    track(out, &mut self.direct, ch, t, p);
                     if let Some(q) = self.direct.position() {
                         Self::row(out, t, q, Source::Fused, self.direct.position_var());
                     }
