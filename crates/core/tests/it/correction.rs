@@ -1,8 +1,8 @@
 //! Component C on scripted flights with low-noise UWB (≤ 10 mm per axis), so that only
 //! real divergences cross β.
 
-use crate::flight::{fly, FlightSpec};
-use scfuse_core::{run, Config, EventKind, Method};
+use crate::flight::{fly, Flight, FlightSpec};
+use scfuse_core::{run, Config, EventKind, Method, Source};
 
 #[test]
 fn one_under_reported_segment_gets_one_correction_of_its_size() {
@@ -86,7 +86,7 @@ fn agreeing_sensors_get_no_correction() {
     let vo = out
         .estimates
         .iter()
-        .filter(|e| e.source == scfuse_core::Source::Vo)
+        .filter(|e| e.source == Source::Vo)
         .count();
     let share = vo as f64 / out.estimates.len() as f64;
     eprintln!("VO selected {:.1} %", 100.0 * share);
@@ -165,11 +165,11 @@ fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
         .estimates
         .iter()
         .filter(|e| e.t_s > t_reboot && e.t_s < t_aligned)
-        .all(|e| e.source != scfuse_core::Source::Vo));
+        .all(|e| e.source != Source::Vo));
     let errs: Vec<f64> = out
         .estimates
         .iter()
-        .filter(|e| e.t_s > t_aligned && e.source == scfuse_core::Source::Vo)
+        .filter(|e| e.t_s > t_aligned && e.source == Source::Vo)
         .filter_map(|e| {
             scfuse_core::metrics::truth_at(&f.truth, e.t_s).map(|t| (e.p_world_mm - t).norm())
         })
@@ -180,70 +180,86 @@ fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
     assert!(out.stops.iter().all(|s| s.est_mm.is_some()));
 }
 
+/// The first and last truth times of the hover at `stop`.
+fn hover_span(f: &Flight, stop: i64) -> (f64, f64) {
+    let t: Vec<f64> = f
+        .truth
+        .iter()
+        .filter(|s| s.stop == Some(stop))
+        .map(|s| s.t_s)
+        .collect();
+    (t[0], t[t.len() - 1])
+}
+
+/// Self-corrective's rows under `cfg` while the truth hovers at `stop`, from 1 s into the
+/// hover: their source and their distance from the truth.
+fn hover_rows(f: &Flight, cfg: &Config, stop: i64) -> Vec<(Source, f64)> {
+    let out = run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo);
+    let start = hover_span(f, stop).0;
+    out.estimates
+        .iter()
+        .filter_map(|e| {
+            let k = f
+                .truth
+                .partition_point(|s| s.t_s < e.t_s)
+                .min(f.truth.len() - 1);
+            let s = f.truth[k];
+            (s.stop == Some(stop) && e.t_s > start + 1.0)
+                .then(|| (e.source, (e.p_world_mm - s.p_world_mm).norm()))
+        })
+        .collect()
+}
+
+fn mean_err(rows: &[(Source, f64)]) -> f64 {
+    rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64
+}
+
+fn anchoring(reject_k: f64) -> Config {
+    let mut cfg = Config::default();
+    cfg.correction.hover_anchor = true;
+    cfg.correction.hover_anchor_reject_k = reject_k;
+    cfg
+}
+
 /// Beyond SPEC, `correction.hover_anchor`: at the hover after an under-reported segment,
 /// before the stop's correction, the VO is off by the segment's shortfall; the hover's
 /// mean raw UWB offset (70 mm fixes) puts it back within a few cm, where SPEC's output
 /// is one filtered fix. With sensors that agree, the VO is output unmoved.
 #[test]
 fn hover_anchor_moves_an_offset_vo_and_keeps_an_agreeing_one() {
-    let hover_rows = |f: &crate::flight::Flight, anchor: bool, stop: i64| {
-        let mut cfg = Config::default();
-        cfg.correction.hover_anchor = anchor;
-        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
-        // Rows while the truth hovers at `stop`, from 1 s into the hover, with their error.
-        let start = f
-            .truth
-            .iter()
-            .find(|s| s.stop == Some(stop))
-            .expect("the hover")
-            .t_s;
-        out.estimates
-            .iter()
-            .filter_map(|e| {
-                let k = f
-                    .truth
-                    .partition_point(|s| s.t_s < e.t_s)
-                    .min(f.truth.len() - 1);
-                let s = f.truth[k];
-                (s.stop == Some(stop) && e.t_s > start + 1.0)
-                    .then(|| (e.source, (e.p_world_mm - s.p_world_mm).norm()))
-            })
-            .collect::<Vec<_>>()
-    };
-    let mean = |rows: &[(scfuse_core::Source, f64)]| {
-        rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64
-    };
+    let spec_cfg = Config::default();
+    let anchored_cfg = anchoring(Config::default().correction.hover_anchor_reject_k);
     let offset = fly(&FlightSpec {
         vo_scale: vec![(4, 0.6)],
         ..FlightSpec::default()
     });
-    let (spec, anchored) = (hover_rows(&offset, false, 5), hover_rows(&offset, true, 5));
+    let (spec, anchored) = (
+        hover_rows(&offset, &spec_cfg, 5),
+        hover_rows(&offset, &anchored_cfg, 5),
+    );
     assert!(spec.len() > 500 && spec.len() == anchored.len());
-    let (a, h) = (mean(&spec), mean(&anchored));
+    let (a, h) = (mean_err(&spec), mean_err(&anchored));
     assert!(
         h < 25.0 && h < 0.7 * a,
         "anchored {h:.1} mm, SPEC {a:.1} mm"
     );
     assert!(anchored
         .iter()
-        .all(|r| r.0 == scfuse_core::Source::Fused || r.0 == scfuse_core::Source::Vo));
-    assert!(!spec.iter().any(|r| r.0 == scfuse_core::Source::Fused));
+        .all(|r| r.0 == Source::Fused || r.0 == Source::Vo));
+    assert!(!spec.iter().any(|r| r.0 == Source::Fused));
     // Sensors that agree (no shortfall, 8 mm UWB): mostly the VO itself.
     let agree = fly(&FlightSpec {
         uwb_sd_mm: 8.0,
         ..FlightSpec::default()
     });
-    let rows = hover_rows(&agree, true, 5);
-    let moved = rows
-        .iter()
-        .filter(|r| r.0 == scfuse_core::Source::Fused)
-        .count();
+    let rows = hover_rows(&agree, &anchored_cfg, 5);
+    let moved = rows.iter().filter(|r| r.0 == Source::Fused).count();
     assert!(
         moved * 4 < rows.len(),
         "{moved} of {} rows moved",
         rows.len()
     );
-    assert!(mean(&rows) < 10.0, "{:.1} mm", mean(&rows));
+    assert!(mean_err(&rows) < 10.0, "{:.1} mm", mean_err(&rows));
 }
 
 /// Beyond SPEC, `correction.hover_anchor` keeps to the hover's inliers: with every tenth
@@ -257,13 +273,7 @@ fn hover_anchor_leaves_gross_fixes_out_of_its_mean() {
         uwb_sd_mm: 8.0,
         ..FlightSpec::default()
     });
-    let hover: Vec<f64> = f
-        .truth
-        .iter()
-        .filter(|s| s.stop == Some(5))
-        .map(|s| s.t_s)
-        .collect();
-    let (start, end) = (hover[0], hover[hover.len() - 1]);
+    let (start, end) = hover_span(&f, 5);
     let mut k = 0;
     for u in f.uwb.iter_mut().filter(|u| u.t_s > start && u.t_s < end) {
         k += 1;
@@ -272,24 +282,12 @@ fn hover_anchor_leaves_gross_fixes_out_of_its_mean() {
         }
     }
     assert!(k > 100);
-    let anchored_err = |reject_k: f64| {
-        let mut cfg = Config::default();
-        cfg.correction.hover_anchor = true;
-        cfg.correction.hover_anchor_reject_k = reject_k;
-        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
-        let rows: Vec<f64> = out
-            .estimates
-            .iter()
-            .filter(|e| e.t_s > start + 1.0 && e.t_s < end)
-            .map(|e| {
-                let i = f.truth.partition_point(|s| s.t_s < e.t_s);
-                (e.p_world_mm - f.truth[i.min(f.truth.len() - 1)].p_world_mm).norm()
-            })
-            .collect();
-        assert!(rows.len() > 500);
-        rows.iter().sum::<f64>() / rows.len() as f64
-    };
-    let (robust, plain) = (anchored_err(3.0), anchored_err(0.0));
+    let (robust, plain) = (
+        hover_rows(&f, &anchoring(3.0), 5),
+        hover_rows(&f, &anchoring(0.0), 5),
+    );
+    assert!(robust.len() > 500 && robust.len() == plain.len());
+    let (robust, plain) = (mean_err(&robust), mean_err(&plain));
     assert!(robust < 10.0, "inliers' mean: {robust:.1} mm");
     assert!(plain > 50.0, "every fix's mean: {plain:.1} mm");
 }
@@ -305,12 +303,7 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
         ..FlightSpec::default()
     });
     // The hover at stop 5 ends at `depart`; the VO then stays where it was for 2 s.
-    let depart = f
-        .truth
-        .iter()
-        .filter(|s| s.stop == Some(5))
-        .map(|s| s.t_s)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let depart = hover_span(&f, 5).1;
     let frozen =
         f.vo.samples
             .iter()
@@ -323,10 +316,9 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
             v.p_vo_mm = frozen;
         }
     }
-    let mut cfg = Config::default();
-    cfg.correction.hover_anchor = true;
+    let cfg = anchoring(Config::default().correction.hover_anchor_reject_k);
     // Rows anchored on the frozen VO, from `from` s after the departure to the thaw.
-    let held = |f: &crate::flight::Flight, from: f64| {
+    let held = |f: &Flight, from: f64| {
         let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
         let late: Vec<_> = out
             .estimates
@@ -334,10 +326,7 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
             .filter(|e| e.t_s > depart + from && e.t_s <= depart + 2.0)
             .collect();
         assert!(late.len() > 100);
-        let n = late
-            .iter()
-            .filter(|e| e.source == scfuse_core::Source::Fused)
-            .count();
+        let n = late.iter().filter(|e| e.source == Source::Fused).count();
         (n, late.len())
     };
     // A VO log without a confidence: checked against the UWB (the drone is past γ, 100 mm,
