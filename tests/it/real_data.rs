@@ -42,19 +42,14 @@ fn pct(v: &[f64], p: f64) -> f64 {
     v[((v.len() - 1) as f64 * p) as usize]
 }
 
-fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample> {
-    let input = d.path("uwb_in.csv");
-    if !input.exists() {
-        std::fs::copy(format!("{DIR}/UWB_dynamic_exp_mid_20s.csv"), &input).expect("copy");
-    }
-    let mut args = vec!["import", "ranges"];
-    let (i, a, o) = (
-        input.display().to_string(),
-        format!("{DIR}/anchors.csv"),
-        d.s(out),
-    );
-    args.extend([
-        i.as_str(),
+/// Tag 0's fixes of `input`, a ranges file of this dataset (one row per epoch), imported
+/// into `out` of `d` with the `extra` arguments.
+fn import_tag0(d: &Scratch, input: &str, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample> {
+    let (a, o) = (format!("{DIR}/anchors.csv"), d.s(out));
+    let mut args = vec![
+        "import",
+        "ranges",
+        input,
         "--anchors",
         &a,
         "--layout",
@@ -63,14 +58,24 @@ fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample>
         "3",
         "--tag",
         "0",
-        "--t0",
-        T0,
         "--out",
         &o,
-    ]);
+    ];
     args.extend(extra);
     ok(scfuse(&args));
     io::read_uwb(out, &d.read(out)).expect("imported log")
+}
+
+/// [`import_tag0`] of the dynamic slice, copied to `uwb_in.csv` (where a test may corrupt
+/// it first), on the motion capture's time origin.
+fn import(d: &Scratch, out: &str, extra: &[&str]) -> Vec<scfuse_core::UwbSample> {
+    let input = d.path("uwb_in.csv");
+    if !input.exists() {
+        std::fs::copy(format!("{DIR}/UWB_dynamic_exp_mid_20s.csv"), &input).expect("copy");
+    }
+    let mut args = vec!["--t0", T0];
+    args.extend(extra);
+    import_tag0(d, &input.display().to_string(), out, &args)
 }
 
 #[test]
@@ -394,36 +399,18 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     );
 }
 
-/// Beyond SPEC, `correction.hover_anchor` on genuine static UWB: 400 epochs (5 s) of the
-/// trolley standing still (tests/data/cuhksz-trolley, `UWB_static_pos1_deg0_400rows.csv`),
-/// one fix of which is 4 m off, under a VO that hovers 40 mm from the UWB. The anchored
-/// position must be the mean of the good fixes: the 4 m fix alone would move a plain mean
-/// by 10 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows.
 /// Tag 0's fixes of the vendored static slice (`UWB_static_pos1_deg0_400rows.csv`),
-/// imported into `uwb.csv` of `d`, with the coordinate-wise median of the fixes and the
-/// mean of the good ones (within 1 m of it: all but the one gross fix).
+/// imported into `uwb.csv` of `d`, and the mean of the good ones ([`good_mean`]).
 fn static_fixes(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, scfuse_core::P2) {
     let input = format!("{DIR}/UWB_static_pos1_deg0_400rows.csv");
-    let a = format!("{DIR}/anchors.csv");
-    ok(scfuse(&[
-        "import",
-        "ranges",
-        &input,
-        "--anchors",
-        &a,
-        "--tags",
-        "3",
-        "--tag",
-        "0",
-        "--out",
-        &d.s("uwb.csv"),
-    ]));
-    let uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("imported log");
+    let uwb = import_tag0(d, &input, "uwb.csv", &[]);
     assert_eq!(uwb.len(), 400);
     let good_mean = good_mean(&uwb);
     (uwb, good_mean)
 }
 
+/// The mean of the fixes within 1 m of their coordinate-wise median: all but the log's one
+/// gross fix.
 fn good_mean(uwb: &[scfuse_core::UwbSample]) -> scfuse_core::P2 {
     let median = |f: fn(&scfuse_core::UwbSample) -> f64| {
         let mut v: Vec<f64> = uwb.iter().map(f).collect();
@@ -441,6 +428,12 @@ fn good_mean(uwb: &[scfuse_core::UwbSample]) -> scfuse_core::P2 {
         / good.len() as f64
 }
 
+/// Beyond SPEC, `correction.hover_anchor` on genuine static UWB: 400 epochs (5 s) of the
+/// trolley standing still (tests/data/cuhksz-trolley, `UWB_static_pos1_deg0_400rows.csv`),
+/// one fix of which is 4 m off, under a VO that hovers 40 mm from the UWB. The anchored
+/// position must be the mean of the good fixes: the 4 m fix alone would move a plain mean
+/// by 10 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows. Prints the figures
+/// of the README's "Beyond the paper: hover anchoring".
 #[test]
 fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
     let d = Scratch::new("real-static-anchor");
@@ -491,11 +484,27 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
         late.iter().copied().fold(0.0, f64::max)
     };
     let (robust, plain) = (after("3.0"), after("0.0"));
+    eprintln!(
+        "anchored rows after the 4 m fix, farthest from the good fixes' mean: {robust:.1} mm \
+         with reject_k = 3, {plain:.1} mm with every fix kept"
+    );
     assert!(
         robust < 2.0,
         "robust anchor {robust:.1} mm from the good fixes' mean"
     );
     assert!(plain > 6.0, "plain mean {plain:.1} mm (the gross fix kept)");
+}
+
+/// The largest and the RMS distance of `points` from `centre` (mm).
+fn spread(points: impl Iterator<Item = scfuse_core::P2>, centre: scfuse_core::P2) -> (f64, f64) {
+    let (mut worst, mut sum_sq, mut n) = (0.0f64, 0.0, 0.0);
+    for p in points {
+        let e = (p - centre).norm();
+        worst = worst.max(e);
+        sum_sq += e * e;
+        n += 1.0;
+    }
+    (worst, (sum_sq / n).sqrt())
 }
 
 /// Component A on the genuine static log, fixes at ~90 Hz with gaps of up to 0.95 s, one
@@ -504,7 +513,8 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
 /// `time.rate_adaptive = false` shows it. With the default, a fit waits until its fixes
 /// span 1.5 nominal steps, and the track stays within the gross fix's pull; with
 /// `ekf.gate_k = 5` the gross fix is left out too, with a warning, and the track stays
-/// within a few cm of the good fixes' mean.
+/// within a few cm of the good fixes' mean. Prints the figures of the README's "Dense
+/// UWB" and "Gross fixes".
 #[test]
 fn the_filter_holds_a_real_static_log_at_its_rate() {
     let d = Scratch::new("real-static-filter");
@@ -534,12 +544,20 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
         assert!(o.status.success(), "{}", stderr(&o));
         let rows = io::read_fused(&out, &d.read(&out)).expect("fused");
         assert_eq!(rows.len(), uwb.len());
-        let worst = rows
-            .iter()
-            .map(|e| (e.p_world_mm - good_mean).norm())
-            .fold(0.0, f64::max);
+        let (worst, rms) = spread(rows.iter().map(|e| e.p_world_mm), good_mean);
+        eprintln!(
+            "ctra-uwb, {name}: farthest {worst:.0} mm, RMS {rms:.1} mm from the good fixes' mean"
+        );
         (worst, warned)
     };
+    let good = uwb
+        .iter()
+        .map(|u| u.p_world_mm)
+        .filter(|p| (p - good_mean).norm() < 1000.0);
+    eprintln!(
+        "the good fixes: RMS {:.1} mm from their mean",
+        spread(good, good_mean).1
+    );
     let (spec, _) = worst("spec", "[time]\nrate_adaptive = false\n");
     let (adaptive, none) = worst("default", "");
     let (gated, warned) = worst("gated", "[ekf]\ngate_k = 5\n");
@@ -560,6 +578,7 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
             (u.p_world_mm - good_mean).norm()
         })
         .collect();
+    eprintln!("refused by the gate: fixes {off:.0?} mm from the good fixes' mean");
     assert!(!off.is_empty() && off.len() <= 4, "{off:?}");
     assert!(off.iter().all(|&e| e > 150.0), "{off:?}");
     assert!(off.iter().any(|&e| e > 3000.0), "{off:?}");
