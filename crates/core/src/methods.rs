@@ -157,11 +157,25 @@ struct HoverAnchor {
     offsets: VecDeque<P2>,
     /// [`HoverAnchor::estimate`] of `offsets`, brought up to date at each fix.
     est: Option<(P2, f64)>,
+    /// The inlier test in force ([`HoverAnchor::fit`]): the offsets' centre and the
+    /// largest distance from it of an inlier.
+    centre: P2,
+    limit: f64,
+    /// Fixes added since the last [`HoverAnchor::fit`]; `None` before the first.
+    since_fit: Option<usize>,
+    /// The inliers of `offsets` under the test in force: their count, sum and sum of
+    /// squared norms.
+    inliers: (u32, P2, f64),
     scratch: Vec<f64>,
 }
 
 /// The fixes one hover anchor keeps (2.5 minutes at 27 Hz); older ones are forgotten.
 const HOVER_MAX_FIXES: usize = 4096;
+
+/// Up to this many fixes the inlier test is refitted at every fix; beyond, once the hover
+/// has gained 1/[`HOVER_REFIT_FRACTION`] of its fixes since the last fit.
+const HOVER_EXACT_FIXES: usize = 256;
+const HOVER_REFIT_FRACTION: usize = 64;
 
 impl HoverAnchor {
     fn new(cfg: &Config) -> Self {
@@ -177,6 +191,10 @@ impl HoverAnchor {
             let_go: false,
             offsets: VecDeque::new(),
             est: None,
+            centre: P2::zeros(),
+            limit: f64::INFINITY,
+            since_fit: None,
+            inliers: (0, P2::zeros(), 0.0),
             scratch: Vec::new(),
         }
     }
@@ -200,6 +218,8 @@ impl HoverAnchor {
         self.far_since = None;
         self.offsets.clear();
         self.est = None;
+        self.since_fit = None;
+        self.inliers = (0, P2::zeros(), 0.0);
     }
 
     /// Whether fresh filtered UWB (`y_u`, `None` when stale) has put the drone farther than
@@ -226,11 +246,14 @@ impl HoverAnchor {
     fn see_uwb(&mut self, u: P2) {
         if let Some(y_o) = self.vo {
             if self.offsets.len() == HOVER_MAX_FIXES {
-                self.offsets.pop_front();
+                if let Some(d) = self.offsets.pop_front() {
+                    self.count(d, -1.0);
+                }
             }
-            self.offsets.push_back(u - y_o);
-            let inlier;
-            (self.est, inlier) = self.estimate();
+            let d = u - y_o;
+            self.offsets.push_back(d);
+            let inlier = self.add(d);
+            self.est = self.estimate();
             // A fix that agrees with the hover is evidence that the drone is still there,
             // whatever a gross fix did to the filtered UWB ([`HoverAnchor::left`]).
             if inlier && self.reject_k > 0.0 {
@@ -239,21 +262,58 @@ impl HoverAnchor {
         }
     }
 
-    /// The mean offset of the hover's inliers and its variance (mm², σ²/n), once there
-    /// are `min_fixes` fixes. An inlier lies within `reject_k` times the median distance
-    /// from the offsets' coordinate-wise median, or within α (SPEC §6's intra-cluster
-    /// distance) of it, whichever is wider; `reject_k` = 0 keeps every fix. The median
-    /// ignores up to half the fixes whatever their errors, and for Gaussian fixes the
-    /// distance from the centre exceeds 3 times its median with probability e^(−6.2),
-    /// 0.2 %. The scale is the fixes' own, as the standard error is: nothing is fitted to
-    /// a noise level.
-    ///
-    /// Also returns whether the newest fix is an inlier.
-    fn estimate(&mut self) -> (Option<(P2, f64)>, bool) {
-        if self.offsets.len() < self.min_fixes as usize {
-            return (None, false);
+    /// Whether offset `d` passes the inlier test in force.
+    fn is_inlier(&self, d: P2) -> bool {
+        (d - self.centre).norm() <= self.limit
+    }
+
+    /// Adds (`sign` 1) or removes (−1) offset `d` from the inlier sums, if an inlier.
+    fn count(&mut self, d: P2, sign: f64) {
+        if self.is_inlier(d) {
+            let (n, sum, sum_sq) = &mut self.inliers;
+            *n = if sign > 0.0 {
+                *n + 1
+            } else {
+                n.saturating_sub(1)
+            };
+            *sum += d * sign;
+            *sum_sq += sign * d.norm_squared();
         }
-        let (centre, limit) = if self.reject_k > 0.0 {
+    }
+
+    /// Takes the newest offset `d` into the inlier test: refits it once there are
+    /// `min_fixes` fixes, at every fix up to [`HOVER_EXACT_FIXES`] and then whenever the
+    /// hover has grown by 1/[`HOVER_REFIT_FRACTION`] since the last fit (its centre and
+    /// spread then move by a small part of their standard error, and a long hover on
+    /// dense UWB costs O(1) per fix, not O(n)); counts `d` under the test in force
+    /// otherwise. Returns whether `d` is an inlier.
+    fn add(&mut self, d: P2) -> bool {
+        let n = self.offsets.len();
+        if n < self.min_fixes as usize {
+            return false;
+        }
+        let due = match self.since_fit {
+            None => true,
+            Some(k) => n <= HOVER_EXACT_FIXES || k + 1 >= n / HOVER_REFIT_FRACTION,
+        };
+        if due {
+            self.fit();
+        } else {
+            self.since_fit = self.since_fit.map(|k| k + 1);
+            self.count(d, 1.0);
+        }
+        self.is_inlier(d)
+    }
+
+    /// Fits the inlier test to the hover's offsets and counts its inliers afresh. An
+    /// inlier lies within `reject_k` times the median distance from the offsets'
+    /// coordinate-wise median, or within α (SPEC §6's intra-cluster distance) of it,
+    /// whichever is wider; `reject_k` = 0 keeps every fix. The median ignores up to half
+    /// the fixes whatever their errors, and for Gaussian fixes the distance from the centre
+    /// exceeds 3 times its median with probability e^(−6.2), 0.2 %. The scale is the
+    /// fixes' own, as the standard error is: nothing is fitted to a noise level.
+    fn fit(&mut self) {
+        (self.centre, self.limit) = if self.reject_k > 0.0 {
             let centre = P2::new(
                 median(&mut self.scratch, self.offsets.iter().map(|d| d.x)),
                 median(&mut self.scratch, self.offsets.iter().map(|d| d.y)),
@@ -266,26 +326,25 @@ impl HoverAnchor {
         } else {
             (P2::zeros(), f64::INFINITY)
         };
-        let (mut n, mut sum, mut sum_sq) = (0u32, P2::zeros(), 0.0);
-        for d in &self.offsets {
-            if (d - centre).norm() <= limit {
-                n += 1;
-                sum += d;
-                sum_sq += d.norm_squared();
-            }
+        self.since_fit = Some(0);
+        self.inliers = (0, P2::zeros(), 0.0);
+        for i in 0..self.offsets.len() {
+            self.count(self.offsets[i], 1.0);
         }
-        let newest = self
-            .offsets
-            .back()
-            .is_some_and(|d| (d - centre).norm() <= limit);
-        if n < 2 {
-            return (None, newest);
+    }
+
+    /// The mean offset of the hover's inliers ([`HoverAnchor::fit`]) and its variance
+    /// (mm², σ²/n), once there are `min_fixes` fixes and 2 inliers.
+    fn estimate(&self) -> Option<(P2, f64)> {
+        let (n, sum, sum_sq) = self.inliers;
+        if self.since_fit.is_none() || n < 2 {
+            return None;
         }
         let n = f64::from(n);
         let mean = sum / n;
         // Unbiased variance of the offsets (both axes), then of their mean.
         let var = ((sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
-        (Some((mean, var / n)), newest)
+        Some((mean, var / n))
     }
 
     /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
@@ -1289,5 +1348,96 @@ impl Pipeline {
     /// The method.
     pub fn method(&self) -> Method {
         self.fuser.method()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, Normal};
+
+    /// A hover anchor fed `n` fixes around `offset` (sd 70 mm, 2 % of them 4 m off) with
+    /// the VO still at the origin; `check` sees it after each fix.
+    fn feed(
+        anchor: &mut HoverAnchor,
+        n: usize,
+        offset: P2,
+        seed: u64,
+        mut check: impl FnMut(&HoverAnchor),
+    ) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 70.0).expect("sd");
+        for _ in 0..n {
+            let gross = if rng.gen_bool(0.02) { 4000.0 } else { 0.0 };
+            let u = offset + P2::new(gross + noise.sample(&mut rng), noise.sample(&mut rng));
+            anchor.see_vo(P2::zeros());
+            anchor.see_uwb(u);
+            check(anchor);
+        }
+    }
+
+    fn anchor() -> HoverAnchor {
+        HoverAnchor::new(&Config::default())
+    }
+
+    /// The inlier test refitted now, from all the hover's offsets.
+    fn refitted(a: &HoverAnchor) -> Option<(P2, f64)> {
+        let mut exact = a.clone();
+        exact.fit();
+        exact.estimate()
+    }
+
+    /// A long hover on dense UWB refits its inlier test only now and then (O(1) per fix):
+    /// bit for bit a full refit up to `HOVER_EXACT_FIXES`, and beyond it, over 6,000 fixes
+    /// (the window of 4,096 sliding), within a quarter of a standard error of one (a fix
+    /// near the limit counted on one side of it until the next refit) and with the gross
+    /// fixes left out.
+    #[test]
+    fn a_long_hover_stays_on_its_full_refit() {
+        let mut a = anchor();
+        let offset = P2::new(30.0, -20.0);
+        let mut worst_rel: f64 = 0.0;
+        feed(&mut a, 6000, offset, 11, |a| {
+            let (Some((mean, var)), Some((m0, v0))) = (a.est, refitted(a)) else {
+                assert!(a.offsets.len() < a.min_fixes as usize);
+                return;
+            };
+            if a.offsets.len() <= HOVER_EXACT_FIXES {
+                assert_eq!((mean, var), (m0, v0));
+            }
+            worst_rel = worst_rel.max((mean - m0).norm() / v0.sqrt());
+            assert!((var / v0 - 1.0).abs() < 0.02, "variance {var} against {v0}");
+        });
+        assert_eq!(a.offsets.len(), HOVER_MAX_FIXES);
+        assert!(
+            worst_rel < 0.25,
+            "{worst_rel} standard errors from a full refit"
+        );
+        let (mean, var) = a.est.expect("anchored");
+        assert!(
+            (mean - offset).norm() < 4.0 * var.sqrt(),
+            "mean {mean:?}, standard error {:.1} mm",
+            var.sqrt()
+        );
+    }
+
+    /// The fixes that leave the window leave the sums: after a full window at one offset
+    /// and a full window at another, the mean is the second's.
+    #[test]
+    fn a_hover_forgets_the_fixes_beyond_its_window() {
+        let mut a = anchor();
+        feed(&mut a, HOVER_MAX_FIXES, P2::new(300.0, 0.0), 1, |_| {});
+        feed(&mut a, HOVER_MAX_FIXES, P2::new(0.0, 50.0), 2, |_| {});
+        let (mean, var) = a.est.expect("anchored");
+        let (m0, _) = refitted(&a).expect("anchored");
+        assert!(
+            (mean - P2::new(0.0, 50.0)).norm() < 4.0 * var.sqrt(),
+            "{mean:?}"
+        );
+        assert!(
+            (mean - m0).norm() < 0.05 * var.sqrt(),
+            "{mean:?} against {m0:?}"
+        );
     }
 }
