@@ -1,5 +1,6 @@
-//! Criterion benchmarks of the core: one EKF step, one Algorithm 1 insertion stream, and
-//! the whole self-corrective pipeline per input sample on a seeded synthetic flight.
+//! Criterion benchmarks of the core: one EKF step, one Algorithm 1 insertion stream,
+//! the whole self-corrective pipeline per input sample on a seeded synthetic flight, and one
+//! long hover with and without the hover anchor.
 // Tests and benchmarks may panic on a broken fixture.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -122,6 +123,26 @@ fn flight(minutes: f64) -> (Vec<scfuse_core::P2>, Vec<UwbSample>, VoLog) {
     )
 }
 
+/// Benchmarks `run::replay` of `self-corrective` on the logs as `name` in `g`.
+fn bench_replay(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    cfg: &Config,
+    plan: &[scfuse_core::P2],
+    uwb: &[UwbSample],
+    vo: &VoLog,
+) {
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            black_box(
+                run::replay(Method::SelfCorrective, cfg, plan, uwb, vo)
+                    .estimates
+                    .len(),
+            )
+        })
+    });
+}
+
 fn pipeline(c: &mut Criterion) {
     let (plan, uwb, vo) = flight(12.0);
     let n = (uwb.len() + vo.samples.len()) as u64;
@@ -129,15 +150,7 @@ fn pipeline(c: &mut Criterion) {
     let mut g = c.benchmark_group("pipeline");
     g.throughput(Throughput::Elements(n));
     g.sample_size(10);
-    g.bench_function("self_corrective_12min", |b| {
-        b.iter(|| {
-            black_box(
-                run::replay(Method::SelfCorrective, &cfg, &plan, &uwb, &vo)
-                    .estimates
-                    .len(),
-            )
-        })
-    });
+    bench_replay(&mut g, "self_corrective_12min", &cfg, &plan, &uwb, &vo);
     g.finish();
     let samples: Vec<_> = run::merged(&uwb, &vo.samples, &cfg).collect();
     c.bench_function("pipeline_per_sample", |b| {
@@ -162,5 +175,35 @@ fn pipeline(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, ekf_step, detector_insert, pipeline);
+/// One long hover on dense UWB (2 minutes at 90 Hz, VO at 200 Hz, still) through
+/// `self-corrective`, with `correction.hover_anchor` off and on: the anchor's cost per fix
+/// must not grow with the hover.
+fn long_hover(c: &mut Criterion) {
+    let (plan, at) = (vec![p2(1000.0, 0.0), p2(4000.0, 0.0)], p2(1000.0, 0.0));
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let uwb: Vec<_> = (0..120 * 90)
+        .map(|i| {
+            let noise = p2(rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0));
+            UwbSample::at(f64::from(i) / 90.0, at + noise)
+        })
+        .collect();
+    let vo = VoLog {
+        samples: (0..120 * 200)
+            .map(|i| VoSample::at(f64::from(i) / 200.0, at + p2(40.0, 0.0)))
+            .collect(),
+        has_reset: false,
+    };
+    let mut g = c.benchmark_group("long_hover");
+    g.throughput(Throughput::Elements((uwb.len() + vo.samples.len()) as u64));
+    g.sample_size(10);
+    for anchor in [false, true] {
+        let mut cfg = Config::default();
+        cfg.correction.hover_anchor = anchor;
+        let name = if anchor { "anchor_on" } else { "anchor_off" };
+        bench_replay(&mut g, name, &cfg, &plan, &uwb, &vo);
+    }
+    g.finish();
+}
+
+criterion_group!(benches, ekf_step, detector_insert, pipeline, long_hover);
 criterion_main!(benches);
