@@ -1,7 +1,7 @@
 //! `scfuse fuse`, `eval` and `config` on logs written by the test.
 
 use crate::flight::FlightSpec;
-use crate::util::{eval_value, fuse, fuse_in, scfuse, stderr, stdout, write_flight, Scratch};
+use crate::util::{eval_value, fuse, fuse_in, ok, scfuse, stderr, stdout, write_flight, Scratch};
 use scfuse_core::{io, run, Config, Method};
 
 #[test]
@@ -464,4 +464,56 @@ fn rotated_vo(d: &Scratch, deg: f64) -> String {
         v.p_vo_mm = scfuse_core::p2(c * p.x - s * p.y, s * p.x + c * p.y);
     }
     io::write_vo(&vo, false)
+}
+
+/// Real logs often carry Unix times (1.7e9 s), where an f64 keeps 0.2 µs: the same flight
+/// with every time stamp moved by 1,734,220,000 s gives the same fused rows (times moved by
+/// the same amount, sources equal, positions within 0.5 mm) and the same stops.
+#[test]
+fn fuse_reads_unix_times() {
+    const SHIFT_S: f64 = 1_734_220_000.0;
+    let d = Scratch::new("unix-times");
+    let f = write_flight(&d.0, &FlightSpec::default());
+    std::fs::create_dir_all(d.path("unix")).expect("mkdir");
+    std::fs::copy(d.path("plan.csv"), d.path("unix/plan.csv")).expect("plan");
+    let mut uwb = f.uwb.clone();
+    uwb.iter_mut().for_each(|u| u.t_s += SHIFT_S);
+    let mut vo = f.vo.samples.clone();
+    vo.iter_mut().for_each(|v| v.t_s += SHIFT_S);
+    d.write("unix/uwb.csv", &io::write_uwb(&uwb));
+    d.write("unix/vo.csv", &io::write_vo(&vo, false));
+    let run = |dir: &str| {
+        let (out, stops) = (format!("{dir}fused.csv"), format!("{dir}stops.csv"));
+        ok(fuse_in(
+            &d,
+            dir,
+            &["--out", &d.s(&out), "--stops", &d.s(&stops)],
+        ));
+        (
+            io::read_fused(&out, &d.read(&out)).expect("fused"),
+            io::read_stops(&stops, &d.read(&stops)).expect("stops"),
+        )
+    };
+    let ((rows, stops), (unix_rows, unix_stops)) = (run(""), run("unix/"));
+    assert_eq!(rows.len(), unix_rows.len());
+    assert!(rows.len() > 1000, "{} rows", rows.len());
+    for (a, b) in rows.iter().zip(&unix_rows) {
+        assert!(
+            (b.t_s - SHIFT_S - a.t_s).abs() < 2e-6,
+            "{} against {}",
+            b.t_s,
+            a.t_s
+        );
+        assert_eq!(a.source, b.source, "at {} s", a.t_s);
+        let e = (a.p_world_mm - b.p_world_mm).norm();
+        assert!(e < 0.5, "{e} mm apart at {} s", a.t_s);
+    }
+    assert_eq!(stops.len(), unix_stops.len());
+    for ((i, p, s), (j, q, r)) in stops.iter().zip(&unix_stops) {
+        assert_eq!((i, s), (j, r));
+        match (p, q) {
+            (Some(p), Some(q)) => assert!((p - q).norm() < 0.5, "stop {i}: {p:?} {q:?}"),
+            _ => assert_eq!(p.is_some(), q.is_some(), "stop {i}"),
+        }
+    }
 }
