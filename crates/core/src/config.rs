@@ -362,7 +362,8 @@ pub struct CorrectionConfig {
     /// averaged so far (`methods::HoverAnchor`), instead of choosing between y_o and a
     /// single filtered fix (SPEC §7.1). Off (false) is SPEC's behaviour.
     pub hover_anchor: bool,
-    /// `hover_anchor`: raw UWB fixes a hover needs before their mean anchors the VO.
+    /// `hover_anchor`: raw UWB fixes a hover needs before their mean anchors the VO (2 to
+    /// 4096, the fixes a hover keeps).
     pub hover_anchor_min_fixes: u32,
     /// `hover_anchor`: the VO is output unmoved while the hover's mean UWB offset is
     /// within this many of its standard errors of zero.
@@ -579,6 +580,13 @@ impl Config {
                 c.hover_anchor_min_fixes
             ));
         }
+        if c.hover_anchor_min_fixes as usize > crate::methods::HOVER_MAX_FIXES {
+            return Err(format!(
+                "correction.hover_anchor_min_fixes must be at most {} (the fixes a hover keeps), got {}",
+                crate::methods::HOVER_MAX_FIXES,
+                c.hover_anchor_min_fixes
+            ));
+        }
         pos("correction.vo_stale_s", c.vo_stale_s)?;
         pos("correction.uwb_stale_s", c.uwb_stale_s)?;
         if !(c.uwb_lost_vo_after_s.is_finite() && c.uwb_lost_vo_after_s >= 0.0) {
@@ -692,6 +700,11 @@ mod tests {
                 "[correction]\nhover_anchor = true\nhover_anchor_min_fixes = 1\n",
                 "hover_anchor_min_fixes",
                 "c.toml:3:26:",
+            ),
+            (
+                "[correction]\nhover_anchor_min_fixes = 5000\n",
+                "at most 4096",
+                "c.toml:2:26:",
             ),
         ] {
             let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();

@@ -170,7 +170,7 @@ struct HoverAnchor {
 }
 
 /// The fixes one hover anchor keeps (2.5 minutes at 27 Hz); older ones are forgotten.
-const HOVER_MAX_FIXES: usize = 4096;
+pub(crate) const HOVER_MAX_FIXES: usize = 4096;
 
 /// Up to this many fixes the inlier test is refitted at every fix; beyond, once the hover
 /// has gained 1/[`HOVER_REFIT_FRACTION`] of its fixes since the last fit.
