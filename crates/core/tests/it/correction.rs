@@ -295,7 +295,7 @@ fn hover_anchor_leaves_gross_fixes_out_of_its_mean() {
 /// A VO that freezes as the drone leaves a stop still "hovers". With hover anchoring on,
 /// once the filtered UWB has put the drone farther than γ from the anchored position for
 /// `absent_s`, the hover must start over: no anchored row may hold the frozen position
-/// while the drone flies on.
+/// while the drone flies on, and the output is SPEC's.
 #[test]
 fn hover_anchor_lets_go_of_a_frozen_vo() {
     let mut f = fly(&FlightSpec {
@@ -317,22 +317,34 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
         }
     }
     let cfg = anchoring(Config::default().correction.hover_anchor_reject_k);
-    // Rows anchored on the frozen VO, from `from` s after the departure to the thaw.
-    let held = |f: &Flight, from: f64| {
-        let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
-        let late: Vec<_> = out
-            .estimates
-            .iter()
-            .filter(|e| e.t_s > depart + from && e.t_s <= depart + 2.0)
-            .collect();
-        assert!(late.len() > 100);
-        let n = late.iter().filter(|e| e.source == Source::Fused).count();
-        (n, late.len())
+    // From `from` s after the departure to the thaw, the anchored run's rows must be SPEC's
+    // (the anchor changes rows only, never stops or restarts): a row held on the frozen VO,
+    // moved (`fused`) or not (`vo`, where the offset agrees), would differ from SPEC's,
+    // which turns to the UWB once the drone is β away. Returns the rows compared.
+    let spec_after = |f: &Flight, from: f64| {
+        let window = |cfg: &Config| {
+            run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo)
+                .estimates
+                .into_iter()
+                .filter(|e| e.t_s > depart + from && e.t_s <= depart + 2.0)
+                .map(|e| (e.t_s, e.source, e.p_world_mm))
+                .collect::<Vec<_>>()
+        };
+        let (anchored, spec) = (window(&cfg), window(&Config::default()));
+        assert!(spec.len() > 100);
+        assert!(
+            spec.iter().any(|r| r.1 == Source::Uwb),
+            "SPEC leaves the VO"
+        );
+        let first_held = anchored.iter().zip(&spec).find(|(a, s)| a != s);
+        assert!(
+            first_held.is_none() && anchored.len() == spec.len(),
+            "anchored row against SPEC's row: {first_held:?}"
+        );
     };
     // A VO log without a confidence: checked against the UWB (the drone is past γ, 100 mm,
     // from the stop well within 1.2 s of its departure).
-    let (n, of) = held(&f, 1.2);
-    assert_eq!(n, 0, "{n} of {of} rows anchored on the frozen VO");
+    spec_after(&f, 1.2);
     // A VO that reports its failure (confidence 0 while frozen): never anchored.
     for v in f.vo.samples.iter_mut() {
         v.confidence = Some(if v.t_s > depart && v.t_s <= depart + 2.0 {
@@ -341,6 +353,5 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
             3.0
         });
     }
-    let (n, of) = held(&f, 0.0);
-    assert_eq!(n, 0, "{n} of {of} rows anchored on the failed VO");
+    spec_after(&f, 0.0);
 }
