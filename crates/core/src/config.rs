@@ -174,7 +174,7 @@ pub struct TimeConfig {
     /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz
     /// VO the speed is otherwise never defined, and below 10 Hz VO or 5 Hz UWB the
     /// staleness flickers between samples), and a §5 fit of UWB denser than 54 Hz waits
-    /// until its fixes span 1.5 nominal steps (`derive::Deriver::with_min_span`). At
+    /// until its fixes span 1.5 nominal steps (`derive::Deriver::set_min_span`). At
     /// SPEC's rates nothing changes; `false` keeps SPEC's fixed windows at every rate.
     pub rate_adaptive: bool,
 }

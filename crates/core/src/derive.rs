@@ -36,7 +36,7 @@ impl Derived {
 #[derive(Clone, Debug)]
 pub struct Deriver {
     cfg: DeriveConfig,
-    /// Shortest time span (s) of a window that gets a full fit ([`Deriver::with_min_span`]).
+    /// Shortest time span (s) of a window that gets a full fit ([`Deriver::set_min_span`]).
     min_span_s: f64,
     window: VecDeque<(f64, f64, f64)>,
     v_hist: VecDeque<(f64, f64)>,
@@ -62,9 +62,8 @@ impl Deriver {
     /// log, with σ_v estimated from 2 residual degrees of freedom too small for the static
     /// test, and the filter, whose R trusts a measured speed to 0.1 mm/s, jumped 1 m
     /// (ARCHITECTURE.md, "Sensor rates").
-    pub fn with_min_span(mut self, min_span_s: f64) -> Self {
+    pub fn set_min_span(&mut self, min_span_s: f64) {
         self.min_span_s = min_span_s;
-        self
     }
 
     /// Clears the window and the histories (a filter re-initialisation, SPEC §5).
@@ -286,7 +285,8 @@ mod tests {
         // 27 Hz it changes nothing.
         let span = 1.5 / 27.0;
         let first_fit = |hz: f64, min_span: f64| {
-            let mut d = Deriver::new(DeriveConfig::default()).with_min_span(min_span);
+            let mut d = Deriver::new(DeriveConfig::default());
+            d.set_min_span(min_span);
             (0..40)
                 .position(|k| {
                     let t = k as f64 / hz;

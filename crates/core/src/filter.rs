@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 use crate::config::Config;
 use crate::derive::Deriver;
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
-use crate::types::{p2, P2};
+use crate::types::{median, median_p2, p2, P2};
 
 /// Why the tracker (re-)initialised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,10 +96,7 @@ impl Gate {
     fn check(&mut self, t: f64, p: P2) -> Option<Gated> {
         let mut gated = None;
         if self.before.len() == GATE_NEIGHBOURS {
-            let centre = p2(
-                median(&mut self.scratch, self.before.iter().map(|q| q.x)),
-                median(&mut self.scratch, self.before.iter().map(|q| q.y)),
-            );
+            let centre = median_p2(&mut self.scratch, self.before.iter().copied());
             let d = (p - centre).norm();
             while self
                 .recent
@@ -133,22 +130,13 @@ impl Gate {
 /// `time.rate_adaptive`, 1.5 nominal Pozyx steps (`ekf.t0_s`), half of what SPEC's 4 fixes
 /// span at its 27 Hz, so that nothing changes at SPEC's rate or below it, and above it the
 /// fit waits for the time SPEC's rule meant rather than for 4 fixes
-/// ([`Deriver::with_min_span`]); 0 (SPEC's 4 fixes at any rate) without.
+/// ([`Deriver::set_min_span`]); 0 (SPEC's 4 fixes at any rate) without.
 fn uwb_min_span_s(cfg: &Config) -> f64 {
     if cfg.time.rate_adaptive {
         1.5 * cfg.ekf.t0_s
     } else {
         0.0
     }
-}
-
-/// The median of `values` (the upper one of an even count), using `scratch`; `values`
-/// must not be empty.
-pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
-    scratch.clear();
-    scratch.extend(values);
-    let mid = scratch.len() / 2;
-    *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The CTRA tracker of SPEC §4 with `N` measurement channels.
@@ -170,7 +158,9 @@ impl<const N: usize> Tracker<N> {
         Self {
             ekf: None,
             derivers: std::array::from_fn(|_| {
-                Deriver::new(cfg.derive.clone()).with_min_span(uwb_min_span_s(cfg))
+                let mut d = Deriver::new(cfg.derive.clone());
+                d.set_min_span(uwb_min_span_s(cfg));
+                d
             }),
             cfg_model: cfg.ekf.model,
             noise: Noise::from_config(&cfg.ekf),
@@ -184,7 +174,7 @@ impl<const N: usize> Tracker<N> {
     /// need no minimum span ([`uwb_min_span_s`]).
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
-            *d = d.clone().with_min_span(0.0);
+            d.set_min_span(0.0);
         }
         self
     }

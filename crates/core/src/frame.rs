@@ -9,7 +9,7 @@
 //! direction of its first motion before it is used.
 
 use crate::ekf::SinCos;
-use crate::types::{p2, P2};
+use crate::types::{median_p2, p2, P2};
 
 /// `R(θ) v` for `(sin θ, cos θ)`.
 fn rot((s, c): (f64, f64), v: P2) -> P2 {
@@ -199,7 +199,7 @@ impl Frames {
     /// the current session that hovered during it. Anchors a waiting session; returns
     /// whether it did. Also restarts the θ motion reference (SPEC §7.3: motion since the
     /// later of the session start and the end of the last instance).
-    pub fn instance_ended(&mut self, s_est: Option<P2>, hover_vo: &mut [P2]) -> bool {
+    pub fn instance_ended(&mut self, s_est: Option<P2>, hover_vo: &[P2]) -> bool {
         if !self.session_mode {
             return false;
         }
@@ -210,7 +210,9 @@ impl Frames {
         if s.pending == Pending::None {
             return false;
         }
-        match (s_est, median(hover_vo)) {
+        let median =
+            (!hover_vo.is_empty()).then(|| median_p2(&mut Vec::new(), hover_vo.iter().copied()));
+        match (s_est, median) {
             (Some(est), Some(m)) => {
                 s.anchor = Some((est, m));
                 s.pending = Pending::None;
@@ -222,19 +224,6 @@ impl Frames {
             }
         }
     }
-}
-
-/// Component-wise median, `None` for an empty slice. Reorders the slice.
-pub fn median(v: &mut [P2]) -> Option<P2> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    let mut xs: Vec<f64> = v.iter().map(|p| p.x).collect();
-    let mut ys: Vec<f64> = v.iter().map(|p| p.y).collect();
-    let (_, mx, _) = xs.select_nth_unstable_by(mid, f64::total_cmp);
-    let (_, my, _) = ys.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(p2(*mx, *my))
 }
 
 #[cfg(test)]
@@ -305,8 +294,8 @@ mod tests {
         f.see(p2(0.0, 0.0), Some(2), Some(0.0), None, false, None);
         assert_eq!(f.session().pending, Pending::NextStop);
         assert!(f.map(p2(0.0, 0.0)).is_none());
-        let mut hover = vec![p2(500.0, 1.0), p2(501.0, -1.0), p2(499.0, 0.0)];
-        assert!(f.instance_ended(Some(p2(2000.0, 0.0)), &mut hover));
+        let hover = [p2(500.0, 1.0), p2(501.0, -1.0), p2(499.0, 0.0)];
+        assert!(f.instance_ended(Some(p2(2000.0, 0.0)), &hover));
         assert_eq!(f.map(p2(500.0, 0.0)), Some(p2(2000.0, 0.0)));
         f.correct(p2(0.0, 10.0));
         assert_eq!(f.map(p2(500.0, 0.0)), Some(p2(2000.0, 10.0)));

@@ -10,11 +10,11 @@ use std::collections::VecDeque;
 use crate::align::FrameCheck;
 use crate::config::{Config, Divergence, Method, VoFrame};
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
-use crate::filter::{median, Init, Tracker};
+use crate::filter::{Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::types::{
-    Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample,
-    VoSample, P2,
+    median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
+    UwbSample, VoSample, P2,
 };
 
 /// A fusion method as a streaming state machine.
@@ -155,8 +155,6 @@ struct HoverAnchor {
     /// The offsets u − y_o of the hover's fixes, oldest first (the newest
     /// [`HOVER_MAX_FIXES`]).
     offsets: VecDeque<P2>,
-    /// [`HoverAnchor::estimate`] of `offsets`, brought up to date at each fix.
-    est: Option<(P2, f64)>,
     /// The inlier test in force ([`HoverAnchor::fit`]): the offsets' centre and the
     /// largest distance from it of an inlier.
     centre: P2,
@@ -190,7 +188,6 @@ impl HoverAnchor {
             far_since: None,
             let_go: false,
             offsets: VecDeque::new(),
-            est: None,
             centre: P2::zeros(),
             limit: f64::INFINITY,
             since_fit: None,
@@ -217,7 +214,6 @@ impl HoverAnchor {
         self.vo = None;
         self.far_since = None;
         self.offsets.clear();
-        self.est = None;
         self.since_fit = None;
         self.inliers = (0, P2::zeros(), 0.0);
     }
@@ -253,7 +249,6 @@ impl HoverAnchor {
             let d = u - y_o;
             self.offsets.push_back(d);
             let inlier = self.add(d);
-            self.est = self.estimate();
             // A fix that agrees with the hover is evidence that the drone is still there,
             // whatever a gross fix did to the filtered UWB ([`HoverAnchor::left`]).
             if inlier && self.reject_k > 0.0 {
@@ -314,10 +309,7 @@ impl HoverAnchor {
     /// fixes' own, as the standard error is: nothing is fitted to a noise level.
     fn fit(&mut self) {
         (self.centre, self.limit) = if self.reject_k > 0.0 {
-            let centre = P2::new(
-                median(&mut self.scratch, self.offsets.iter().map(|d| d.x)),
-                median(&mut self.scratch, self.offsets.iter().map(|d| d.y)),
-            );
+            let centre = median_p2(&mut self.scratch, self.offsets.iter().copied());
             let spread = median(
                 &mut self.scratch,
                 self.offsets.iter().map(|d| (d - centre).norm()),
@@ -350,7 +342,7 @@ impl HoverAnchor {
     /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
     /// offset's), and whether it moved y_o; `None` before enough fixes.
     fn anchor(&self, y_o: P2) -> Option<(P2, f64, bool)> {
-        let (mean, var_mean) = self.est?;
+        let (mean, var_mean) = self.estimate()?;
         let agree = mean.norm() <= self.k * var_mean.sqrt();
         Some(if agree {
             (y_o, var_mean, false)
@@ -923,13 +915,13 @@ impl SelfCorrective {
         // §7.3: a session waiting for a stop anchors on s'_i and its hovering samples.
         let sid = self.frames.session().id;
         let was_aligned = self.frames.session().aligned();
-        let mut hover: Vec<P2> = self
+        let hover: Vec<P2> = self
             .inst_vo
             .iter()
             .filter(|v| v.hovering && v.session == sid)
             .map(|v| v.x_o)
             .collect();
-        self.frames.instance_ended(est, &mut hover);
+        self.frames.instance_ended(est, &hover);
         if !was_aligned && self.frames.session().aligned() {
             self.frame_change_events(t, FrameChange::Aligned, out);
         }
@@ -1146,6 +1138,8 @@ impl Fuser for Hybrid {
                 Some((tv, p)) if u.t_s - tv <= max_age => (p + u.p_world_mm) * 0.5,
                 _ => u.p_world_mm,
             };
+            // Not `track`: this filter restarts at the same UWB gaps as the self-corrective
+            // one, whose `filter_restart` events `sc` already reports below.
             self.fusion.push(0, u.t_s, x);
             gate_event(out, u.t_s, &self.fusion);
         }
@@ -1399,7 +1393,7 @@ mod tests {
         let offset = P2::new(30.0, -20.0);
         let mut worst_rel: f64 = 0.0;
         feed(&mut a, 6000, offset, 11, |a| {
-            let (Some((mean, var)), Some((m0, v0))) = (a.est, refitted(a)) else {
+            let (Some((mean, var)), Some((m0, v0))) = (a.estimate(), refitted(a)) else {
                 assert!(a.offsets.len() < a.min_fixes as usize);
                 return;
             };
@@ -1414,7 +1408,7 @@ mod tests {
             worst_rel < 0.25,
             "{worst_rel} standard errors from a full refit"
         );
-        let (mean, var) = a.est.expect("anchored");
+        let (mean, var) = a.estimate().expect("anchored");
         assert!(
             (mean - offset).norm() < 4.0 * var.sqrt(),
             "mean {mean:?}, standard error {:.1} mm",
@@ -1429,7 +1423,7 @@ mod tests {
         let mut a = anchor();
         feed(&mut a, HOVER_MAX_FIXES, P2::new(300.0, 0.0), 1, |_| {});
         feed(&mut a, HOVER_MAX_FIXES, P2::new(0.0, 50.0), 2, |_| {});
-        let (mean, var) = a.est.expect("anchored");
+        let (mean, var) = a.estimate().expect("anchored");
         let (m0, _) = refitted(&a).expect("anchored");
         assert!(
             (mean - P2::new(0.0, 50.0)).norm() < 4.0 * var.sqrt(),

@@ -10,6 +10,23 @@ pub fn p2(x: f64, y: f64) -> P2 {
     P2::new(x, y)
 }
 
+/// The median of `values` (the upper one of an even count), using `scratch`; `values`
+/// must not be empty.
+pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(values);
+    let mid = scratch.len() / 2;
+    *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The coordinate-wise [`median`] of `points`, which must not be empty.
+pub(crate) fn median_p2(scratch: &mut Vec<f64>, points: impl Iterator<Item = P2> + Clone) -> P2 {
+    p2(
+        median(scratch, points.clone().map(|p| p.x)),
+        median(scratch, points.map(|p| p.y)),
+    )
+}
+
 /// One UWB position fix in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UwbSample {
