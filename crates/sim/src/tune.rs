@@ -99,49 +99,52 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// Every combination, skipping K2 < K1, in a fixed order.
+    /// Every combination, skipping K2 < K1, in a fixed order: the dimensions below from the
+    /// outermost (`gate_k`) to the innermost (`alpha_mm`).
     pub fn points(&self) -> Vec<Point> {
-        let mut out = Vec::new();
-        let outer = self.gate_k.iter().flat_map(|g| {
-            self.hover_anchor
-                .iter()
-                .flat_map(move |h| self.k_sig.iter().map(move |k| (g, h, k)))
-        });
-        for (&gate_k, &hover_anchor, &k_sig) in outer {
-            for &model in &self.model {
-                for &noise_order in &self.noise_order {
-                    for &rate_scale in &self.rate_scale {
-                        for &beta_mm in &self.beta_mm {
-                            for &gamma_mm in &self.gamma_mm {
-                                for &k2 in &self.k2 {
-                                    for &k1 in &self.k1 {
-                                        for &alpha_mm in &self.alpha_mm {
-                                            if k2 >= k1 {
-                                                out.push(Point {
-                                                    alpha_mm,
-                                                    beta_mm,
-                                                    gamma_mm,
-                                                    k1,
-                                                    k2,
-                                                    model,
-                                                    noise_order,
-                                                    rate_scale,
-                                                    k_sig,
-                                                    hover_anchor,
-                                                    gate_k,
-                                                });
-                                            }
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        out
+        let d = Config::default();
+        // Every field is set by one dimension below; these values are only placeholders.
+        let mut points = vec![Point {
+            alpha_mm: d.detector.alpha_mm,
+            beta_mm: d.correction.beta_mm,
+            gamma_mm: d.detector.gamma_mm,
+            k1: d.detector.k1,
+            k2: d.detector.k2,
+            model: d.ekf.model,
+            noise_order: d.ekf.noise_order,
+            rate_scale: d.ekf.rate_scale,
+            k_sig: d.derive.k_sig,
+            hover_anchor: d.correction.hover_anchor,
+            gate_k: d.ekf.gate_k,
+        }];
+        expand(&mut points, &self.gate_k, |p, v| p.gate_k = v);
+        expand(&mut points, &self.hover_anchor, |p, v| p.hover_anchor = v);
+        expand(&mut points, &self.k_sig, |p, v| p.k_sig = v);
+        expand(&mut points, &self.model, |p, v| p.model = v);
+        expand(&mut points, &self.noise_order, |p, v| p.noise_order = v);
+        expand(&mut points, &self.rate_scale, |p, v| p.rate_scale = v);
+        expand(&mut points, &self.beta_mm, |p, v| p.beta_mm = v);
+        expand(&mut points, &self.gamma_mm, |p, v| p.gamma_mm = v);
+        expand(&mut points, &self.k2, |p, v| p.k2 = v);
+        expand(&mut points, &self.k1, |p, v| p.k1 = v);
+        expand(&mut points, &self.alpha_mm, |p, v| p.alpha_mm = v);
+        points.retain(|p| p.k2 >= p.k1);
+        points
     }
+}
+
+/// Replaces each of `points` by one copy per value of `values`, in order, set by `set`.
+fn expand<T: Copy>(points: &mut Vec<Point>, values: &[T], set: impl Fn(&mut Point, T)) {
+    *points = points
+        .iter()
+        .flat_map(|p| {
+            values.iter().map(|&v| {
+                let mut q = *p;
+                set(&mut q, v);
+                q
+            })
+        })
+        .collect();
 }
 
 /// A scored point.
