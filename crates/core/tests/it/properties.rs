@@ -158,3 +158,295 @@ proptest! {
         }
     }
 }
+
+/// A stop-and-go flight as the sensors would log it, with its sensor rates, noise, hover
+/// lengths, VO scale and drift, outliers, gaps and reboots all drawn at random, so that
+/// stops are found, corrections made and the options beyond SPEC engage.
+#[derive(Clone, Debug)]
+struct Flight {
+    plan: Vec<scfuse_core::P2>,
+    uwb: Vec<UwbSample>,
+    vo: scfuse_core::io::VoLog,
+}
+
+fn flight() -> impl Strategy<Value = Flight> {
+    (
+        proptest::collection::vec((-3000.0..3000.0f64, -3000.0..3000.0f64), 2..5),
+        (5.0..100.0f64, 20.0..220.0f64),  // UWB and VO rates (Hz)
+        (0.0..150.0f64, 0.0..0.2f64),     // UWB noise σ (mm), outlier fraction
+        (0.5..10.0f64, 200.0..1500.0f64), // hover (s), speed (mm/s)
+        (0.6..1.05f64, -20.0..20.0f64),   // VO scale along segments, drift (mm/s)
+        (any::<bool>(), any::<bool>(), any::<bool>(), any::<u64>()), // reset and confidence columns, a UWB gap, noise seed
+    )
+        .prop_map(
+            |(
+                stops,
+                (f_u, f_v),
+                (sig, out_frac),
+                (hover, speed),
+                (scale, drift),
+                (resets, conf, gap, seed),
+            )| {
+                let plan: Vec<_> = stops.into_iter().map(|(x, y)| p2(x, y)).collect();
+                // The truth: hover, then fly straight to the next stop, at each stop in turn.
+                let mut legs = Vec::new(); // (t_start, t_end, from, to)
+                let mut t = 0.0;
+                for (i, &s) in plan.iter().enumerate() {
+                    legs.push((t, t + hover, s, s));
+                    t += hover;
+                    if let Some(&n) = plan.get(i + 1) {
+                        let d = ((n.x - s.x).powi(2) + (n.y - s.y).powi(2)).sqrt();
+                        let dt = (d / speed).max(0.05);
+                        legs.push((t, t + dt, s, n));
+                        t += dt;
+                    }
+                }
+                let end = t;
+                let truth = |t: f64| -> (scfuse_core::P2, bool) {
+                    let leg = legs
+                        .iter()
+                        .find(|l| t <= l.1)
+                        .unwrap_or(legs.last().unwrap());
+                    let u = ((t - leg.0) / (leg.1 - leg.0)).clamp(0.0, 1.0);
+                    (
+                        p2(
+                            leg.2.x + u * (leg.3.x - leg.2.x),
+                            leg.2.y + u * (leg.3.y - leg.2.y),
+                        ),
+                        leg.2 != leg.3,
+                    )
+                };
+                // A small deterministic generator, so that a failing case replays.
+                let mut state = seed | 1;
+                let mut unit = move || {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                };
+                let mut uwb = Vec::new();
+                let mut t = 0.0;
+                while t < end {
+                    let in_gap = gap && t > 0.4 * end && t < 0.4 * end + 1.5;
+                    if !in_gap {
+                        let (p, _) = truth(t);
+                        let big = unit() < out_frac;
+                        let k = if big { 20.0 } else { 1.0 };
+                        let n = p2(
+                            sig * k * (unit() - 0.5) * 3.4,
+                            sig * k * (unit() - 0.5) * 3.4,
+                        );
+                        uwb.push(UwbSample::at(t, p2(p.x + n.x, p.y + n.y)));
+                    }
+                    t += (1.0 + 0.3 * (unit() - 0.5)) / f_u;
+                }
+                let mut vo = Vec::new();
+                // The VO starts a little after the UWB, and its period jitters by ±1 %, as a real
+                // clock does (no two samples of the sensors fall exactly a threshold apart).
+                let t_vo = 0.01 * unit();
+                let (mut t, mut prev_t, mut p_vo) = (t_vo, t_vo, truth(t_vo).0);
+                let mut prev_truth = p_vo;
+                let mut reset = 0i64;
+                while t < end {
+                    let (p, moving) = truth(t);
+                    let k = if moving { scale } else { 1.0 };
+                    p_vo = p2(
+                        p_vo.x + k * (p.x - prev_truth.x) + drift * (t - prev_t),
+                        p_vo.y + k * (p.y - prev_truth.y),
+                    );
+                    if resets && unit() < 0.002 {
+                        reset += 1;
+                        p_vo = p2(0.0, 0.0);
+                    }
+                    vo.push(VoSample {
+                        yaw_rad: Some(0.3 * (unit() - 0.5)),
+                        // A T265 reports 3 (high) nearly always; 1 and 0 (failed) are rare.
+                        confidence: conf.then(|| match unit() {
+                            c if c < 0.001 => 0.0,
+                            c if c < 0.01 => 1.0,
+                            _ => 3.0,
+                        }),
+                        z_mm: Some(1000.0),
+                        reset: resets.then_some(reset),
+                        ..VoSample::at(t, p_vo)
+                    });
+                    prev_truth = p;
+                    prev_t = t;
+                    t += (1.0 + 0.02 * (unit() - 0.5)) / f_v;
+                }
+                Flight {
+                    plan,
+                    uwb,
+                    vo: scfuse_core::io::VoLog {
+                        samples: vo,
+                        has_reset: resets,
+                    },
+                }
+            },
+        )
+}
+
+/// Every option beyond SPEC and every reading of SPEC's open points, drawn at random.
+fn options() -> impl Strategy<Value = Config> {
+    (
+        (
+            any::<bool>(),
+            any::<bool>(),
+            prop_oneof![Just(1.0), Just(1000.0)],
+            prop_oneof![Just(0.0), Just(5.0)],
+        ),
+        (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
+        (any::<bool>(), 0u8..4, any::<bool>(), any::<bool>()),
+        (
+            prop_oneof![Just(0.0), Just(1.0)],
+            any::<bool>(),
+            prop_oneof![Just(30.0), Just(60.0)],
+        ),
+    )
+        .prop_map(
+            |(
+                (paper_model, notebook, rate_scale, gate_k),
+                (adaptive, auto_delay, slope, persist),
+                (anchor, frame, fit_scale, near_only),
+                (lost_after, fixed_delay, beta),
+            )| {
+                use scfuse_core::config::{
+                    Auto, DelaySetting, Divergence, MotionModel, NoiseOrder, OmegaMeas, VoFrame,
+                };
+                let mut cfg = Config::default();
+                if paper_model {
+                    cfg.ekf.model = MotionModel::Paper;
+                }
+                if notebook {
+                    cfg.ekf.noise_order = NoiseOrder::Notebook;
+                }
+                cfg.ekf.rate_scale = rate_scale;
+                cfg.ekf.gate_k = gate_k;
+                cfg.time.rate_adaptive = adaptive;
+                cfg.time.uwb_delay_s = if auto_delay {
+                    DelaySetting::Auto(Auto::Auto)
+                } else if fixed_delay {
+                    DelaySetting::Fixed(0.05)
+                } else {
+                    DelaySetting::Fixed(0.0)
+                };
+                if slope {
+                    cfg.derive.omega_meas = OmegaMeas::Slope;
+                }
+                if persist {
+                    cfg.correction.divergence = Divergence::Persist;
+                }
+                cfg.correction.hover_anchor = anchor;
+                cfg.correction.vo_frame = [
+                    VoFrame::Auto,
+                    VoFrame::World,
+                    VoFrame::Session,
+                    VoFrame::Estimate,
+                ][usize::from(frame)];
+                cfg.correction.frame_fit_scale = fit_scale;
+                cfg.correction.restart_near_only = near_only;
+                cfg.correction.uwb_lost_vo_after_s = lost_after;
+                cfg.correction.beta_mm = beta;
+                cfg
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// Over random stop-and-go flights and any combination of the configuration's options,
+    /// every method replays to finite outputs and finite events, counts every sample, and
+    /// accounts for every stop of the plan.
+    #[test]
+    fn any_options_on_any_flight_give_finite_outputs(f in flight(), cfg in options()) {
+        for m in Method::ALL {
+            let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
+            for e in &r.estimates {
+                prop_assert!(e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite()), "{m:?}: {e:?}");
+                prop_assert!(e.mutual_err_mm.is_none_or(f64::is_finite));
+                prop_assert!(e.var_mm2.is_none_or(|v| v.is_finite() && v >= 0.0));
+            }
+            let text = scfuse_core::io::write_events(&r.events);
+            prop_assert!(!text.contains("null") && !text.contains("NaN") && !text.contains("inf"), "{m:?}: {text}");
+            let fused = scfuse_core::io::write_fused(&r.estimates);
+            prop_assert!(!fused.contains("NaN") && !fused.contains("inf"));
+            prop_assert_eq!(r.stats.accepted + r.stats.out_of_order + r.stats.non_finite, (f.uwb.len() + f.vo.samples.len()) as u64);
+            if m.has_detector() {
+                prop_assert_eq!(r.stops.len(), f.plan.len(), "{:?}", m);
+                for s in &r.stops {
+                    prop_assert!(format!("{s:?}").find("NaN").is_none(), "{s:?}");
+                }
+            }
+        }
+    }
+}
+
+/// `t` on a grid of 2⁻²⁰ s (about 1 µs), where adding [`LATER_S`] is exact.
+fn on_grid(t: f64) -> f64 {
+    (t * 1048576.0).round() / 1048576.0
+}
+
+/// A clock origin 1024 s later: a power of two, so that every time of the grid moves
+/// exactly and every difference of two times stays the same, bit for bit.
+const LATER_S: f64 = 1024.0;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+    /// Nothing in the methods depends on when the logs' clock started, only on time
+    /// differences: the same flight with its clock 1024 s later gives every method's
+    /// outputs, stops and events bit for bit, their times 1024 s later. (No such test for
+    /// the facility's origin: the filter's state is in absolute coordinates, so a moved
+    /// facility rounds differently, and Algorithm 1's hard α and the §5 static test turn
+    /// some of those 1e-13 mm differences into different decisions; ARCHITECTURE.md,
+    /// "What the reproduction found".)
+    #[test]
+    fn a_later_clock_origin_changes_nothing_but_the_times(f in flight(), cfg in options()) {
+        // A delay on the grid too (an estimated one is not, and `t − delay` would round
+        // differently 1024 s later).
+        let mut cfg = cfg;
+        cfg.time.uwb_delay_s = match cfg.time.uwb_delay_s {
+            scfuse_core::config::DelaySetting::Fixed(d) if d > 0.0 => scfuse_core::config::DelaySetting::Fixed(on_grid(d)),
+            _ => scfuse_core::config::DelaySetting::Fixed(0.0),
+        };
+        let mut f = f;
+        for u in &mut f.uwb {
+            u.t_s = on_grid(u.t_s);
+        }
+        for v in &mut f.vo.samples {
+            v.t_s = on_grid(v.t_s);
+        }
+        let later = |t: f64| t + LATER_S;
+        let uwb: Vec<_> = f.uwb.iter().map(|u| UwbSample { t_s: later(u.t_s), ..*u }).collect();
+        let mut vo = f.vo.clone();
+        for v in &mut vo.samples {
+            v.t_s = later(v.t_s);
+        }
+        for m in Method::ALL {
+            let a = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
+            let b = scfuse_core::run::replay(m, &cfg, &f.plan, &uwb, &vo);
+            prop_assert_eq!(a.estimates.len(), b.estimates.len(), "{:?}", m);
+            for (x, y) in a.estimates.iter().zip(&b.estimates) {
+                let x_later = scfuse_core::Estimate { t_s: later(x.t_s), ..*x };
+                prop_assert_eq!(&x_later, y, "{:?}", m);
+            }
+            prop_assert_eq!(a.events.len(), b.events.len(), "{:?}", m);
+            for (x, y) in a.events.iter().zip(&b.events) {
+                // Events carry times in their fields too (a delay, a stop's instance):
+                // compare them as text with the event's own time put right.
+                let x_later = scfuse_core::Event { t_s: later(x.t_s), kind: x.kind.clone() };
+                prop_assert_eq!(
+                    scfuse_core::io::write_events(std::slice::from_ref(&x_later)),
+                    scfuse_core::io::write_events(std::slice::from_ref(y)),
+                    "{:?}", m
+                );
+            }
+            prop_assert_eq!(a.restarts, b.restarts);
+            prop_assert_eq!(a.stops.len(), b.stops.len());
+            for (x, y) in a.stops.iter().zip(&b.stops) {
+                prop_assert_eq!((x.est_mm, x.source, x.corrected, x.w_mm, x.n_points), (y.est_mm, y.source, y.corrected, y.w_mm, y.n_points), "{:?}", m);
+                prop_assert_eq!(x.t_end_s.map(later), y.t_end_s);
+                prop_assert_eq!(x.t_start_s.map(later), y.t_start_s);
+            }
+        }
+    }
+}
