@@ -323,6 +323,42 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
     );
 }
 
+/// The labyrinth's fixes come at 7.8 Hz, so a §5 window of 0.5 s never holds more than 4
+/// of them: with SPEC's fixed rule every fit is a minimal one, whose speed the filter takes
+/// as exact. The default (`time.rate_adaptive`) measures x, y only once the window has
+/// been filling for W and still holds 4 (`derive::Deriver::set_steady_min_samples`), and
+/// the filtered track comes closer to the truth.
+#[test]
+fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
+    let d = Scratch::new("real-labyrinth-sparse");
+    labyrinth(&d);
+    d.write("plan.csv", "0,0\n1000,0\n");
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    let spec = d.write("spec.toml", "[time]\nrate_adaptive = false\n");
+    let truth = d.s("truth.csv");
+    let plan = d.s("plan.csv");
+    let mut rmse = Vec::new();
+    for (name, extra) in [
+        ("default", vec![]),
+        ("spec", vec!["--config", spec.as_str()]),
+    ] {
+        let out = format!("fused-{name}.csv");
+        let mut args = vec!["--method", "ctra-uwb", "--out"];
+        let path = d.s(&out);
+        args.push(&path);
+        args.extend(extra);
+        ok(fuse(&d, &args));
+        rmse.push(rmse_truth(&d, &plan, &truth, &out));
+    }
+    let [adaptive, spec] = rmse[..] else {
+        unreachable!()
+    };
+    assert!(
+        adaptive < spec - 5.0,
+        "default {adaptive:.1} mm, SPEC's fixed rule {spec:.1} mm"
+    );
+}
+
 /// Both sensors of the labyrinth: its wheel odometry, dead-reckoned by `import odometry`
 /// and placed in the world by the frame fit, stands for the VO. It drifts by about a metre,
 /// so at nearly every sample it disagrees with the filtered UWB by more than β, and

@@ -14,6 +14,9 @@ use crate::ekf::{Mask, State, IA, IOMEGA, IPSI, IV, IX, IY, MASK_XY};
 /// Hard cap on the samples a window keeps, whatever the rate (bounded memory).
 pub const MAX_WINDOW: usize = 4096;
 
+/// Fewest samples of a full fit (SPEC §5: with fewer than 4, x and y only).
+const MIN_FIT: usize = 4;
+
 /// The measurement derived for one position sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derived {
@@ -38,6 +41,11 @@ pub struct Deriver {
     cfg: DeriveConfig,
     /// Shortest time span (s) of a window that gets a full fit ([`Deriver::set_min_span`]).
     min_span_s: f64,
+    /// Fewest samples of a full fit once the window has been filling for W
+    /// ([`Deriver::set_steady_min_samples`]).
+    steady_min: usize,
+    /// Time of the first sample since the window was last cleared.
+    filling_since: Option<f64>,
     window: VecDeque<(f64, f64, f64)>,
     v_hist: VecDeque<(f64, f64)>,
     psi_hist: VecDeque<(f64, f64)>,
@@ -49,6 +57,8 @@ impl Deriver {
         Self {
             cfg,
             min_span_s: 0.0,
+            steady_min: MIN_FIT,
+            filling_since: None,
             window: VecDeque::new(),
             v_hist: VecDeque::new(),
             psi_hist: VecDeque::new(),
@@ -66,8 +76,21 @@ impl Deriver {
         self.min_span_s = min_span_s;
     }
 
+    /// Beyond SPEC (`time.rate_adaptive`): once the window has been filling for W, a full
+    /// fit needs `n` samples (at least SPEC's 4). At SPEC's 27 Hz a window of W = 0.5 s
+    /// holds 13 fixes, and a fit of 4 only happens while it refills after a restart. A
+    /// sensor below 8 Hz never puts more than 4 in it: every fit is then a minimal one,
+    /// two residual degrees of freedom per axis, whose σ_v is too uncertain for the static
+    /// test, and whose speed R takes as exact. On the real labyrinth log (7.8 Hz) and in the
+    /// simulator at 7 Hz such fits made the filter worse than none (ARCHITECTURE.md,
+    /// "Sensor rates").
+    pub fn set_steady_min_samples(&mut self, n: usize) {
+        self.steady_min = n.max(MIN_FIT);
+    }
+
     /// Clears the window and the histories (a filter re-initialisation, SPEC §5).
     pub fn clear(&mut self) {
+        self.filling_since = None;
         self.window.clear();
         self.v_hist.clear();
         self.psi_hist.clear();
@@ -84,6 +107,7 @@ impl Deriver {
             self.window.pop_front();
         }
         self.window.push_back((t, x, y));
+        let filling_since = *self.filling_since.get_or_insert(t);
 
         let mut u = State::zeros();
         u[IX] = x;
@@ -94,7 +118,8 @@ impl Deriver {
             is_static: false,
         };
         let n = self.window.len();
-        if n < 4
+        if n < MIN_FIT
+            || (n < self.steady_min && t - filling_since >= w)
             || self
                 .window
                 .front()
@@ -298,5 +323,42 @@ mod tests {
         assert_eq!(first_fit(250.0, span), 14);
         assert_eq!(first_fit(27.0, 0.0), 3);
         assert_eq!(first_fit(27.0, span), 3);
+    }
+
+    #[test]
+    fn a_sparse_sensor_s_minimal_fits_measure_position_only_once_the_window_is_full() {
+        // Which of 30 fixes get a full fit, at `hz`, with SPEC's rule (4) or 5 once the
+        // window has been filling for W = 0.5 s.
+        let fits = |hz: f64, steady_min: usize| -> Vec<usize> {
+            let mut d = Deriver::new(DeriveConfig::default());
+            d.set_steady_min_samples(steady_min);
+            (0..30)
+                .filter(|&k| {
+                    let t = k as f64 / hz;
+                    d.push(t, 200.0 * t, 0.0).mask != MASK_XY
+                })
+                .collect()
+        };
+        // 7 Hz: the window holds 4 fixes at most (3.5 intervals). SPEC fits every one from
+        // the 4th; the rule keeps the one fit while the window first fills (0.43 s after the
+        // first fix), then measures x, y only.
+        assert_eq!(fits(7.0, 4), (3..30).collect::<Vec<_>>());
+        assert_eq!(fits(7.0, 5), vec![3]);
+        // A restart clears the window, and its refill fits again.
+        let mut d = Deriver::new(DeriveConfig::default());
+        d.set_steady_min_samples(5);
+        for k in 0..10 {
+            d.push(k as f64 / 7.0, 0.0, 0.0);
+        }
+        d.clear();
+        let refill: Vec<bool> = (10..14)
+            .map(|k| d.push(k as f64 / 7.0, 0.0, 0.0).mask != MASK_XY)
+            .collect();
+        assert_eq!(refill, [false, false, false, true]);
+        // 27 Hz: 13 fixes a window; nothing changes.
+        assert_eq!(fits(27.0, 5), fits(27.0, 4));
+        // SPEC's 4 is the floor.
+        d.set_steady_min_samples(2);
+        assert_eq!(d.steady_min, MIN_FIT);
     }
 }

@@ -139,6 +139,19 @@ fn uwb_min_span_s(cfg: &Config) -> f64 {
     }
 }
 
+/// The fixes a full §5 fit of UWB needs once its window has been filling for W: with
+/// `time.rate_adaptive`, 5, so that a sensor too sparse to put more than SPEC's minimal 4
+/// in a window measures x, y only rather than a speed from 2 residual degrees of freedom
+/// per axis; SPEC's 4 without ([`Deriver::set_steady_min_samples`]). At SPEC's 27 Hz a
+/// window holds 13 fixes and nothing changes.
+fn uwb_steady_min_fixes(cfg: &Config) -> usize {
+    if cfg.time.rate_adaptive {
+        5
+    } else {
+        4
+    }
+}
+
 /// The CTRA tracker of SPEC §4 with `N` measurement channels.
 #[derive(Clone, Debug)]
 pub struct Tracker<const N: usize> {
@@ -160,6 +173,7 @@ impl<const N: usize> Tracker<N> {
             derivers: std::array::from_fn(|_| {
                 let mut d = Deriver::new(cfg.derive.clone());
                 d.set_min_span(uwb_min_span_s(cfg));
+                d.set_steady_min_samples(uwb_steady_min_fixes(cfg));
                 d
             }),
             cfg_model: cfg.ekf.model,
@@ -171,10 +185,12 @@ impl<const N: usize> Tracker<N> {
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
-    /// need no minimum span ([`uwb_min_span_s`]).
+    /// need no minimum span ([`uwb_min_span_s`]) and SPEC's 4 samples at any rate
+    /// ([`uwb_steady_min_fixes`]).
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
             d.set_min_span(0.0);
+            d.set_steady_min_samples(4);
         }
         self
     }
