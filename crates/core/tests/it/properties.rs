@@ -450,3 +450,75 @@ proptest! {
         }
     }
 }
+
+/// A sample as `scfuse stream` reads it: one NDJSON record, every number written so that it
+/// reads back to the same bits.
+fn record(s: &Sample) -> String {
+    let opt =
+        |name: &str, v: Option<f64>| v.map_or(String::new(), |v| format!(",\"{name}\":{v:?}"));
+    match s {
+        Sample::Uwb(u) => format!(
+            "{{\"sensor\":\"uwb\",\"t_s\":{:?},\"x_mm\":{:?},\"y_mm\":{:?}{}{}}}",
+            u.t_s,
+            u.p_world_mm.x,
+            u.p_world_mm.y,
+            opt("z_mm", u.z_mm),
+            opt("quality", u.quality)
+        ),
+        Sample::Vo(v) => format!(
+            "{{\"sensor\":\"vo\",\"t_s\":{:?},\"x_mm\":{:?},\"y_mm\":{:?}{}{}{}{}}}",
+            v.t_s,
+            v.p_vo_mm.x,
+            v.p_vo_mm.y,
+            opt("z_mm", v.z_mm),
+            opt("yaw_rad", v.yaw_rad),
+            opt("confidence", v.confidence),
+            v.reset.map_or(String::new(), |r| format!(",\"reset\":{r}"))
+        ),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// Real time runs the same code as replay: the same flight sent record by record
+    /// through the stream engine, under any options a stream can take (not the replay's
+    /// look-ahead: an estimated delay or VO frame), gives every method's estimates and
+    /// events bit for bit, and the same stops.
+    #[test]
+    fn the_stream_engine_equals_replay_under_any_options(f in flight(), cfg in options()) {
+        use scfuse_core::config::{DelaySetting, VoFrame};
+        let mut cfg = cfg;
+        if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
+            cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+        }
+        if cfg.correction.vo_frame == VoFrame::Estimate {
+            cfg.correction.vo_frame = VoFrame::Auto;
+        }
+        let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
+        let lines: Vec<String> = scfuse_core::run::merged(&f.uwb, &f.vo.samples, &cfg)
+            .map(|s| record(&s))
+            .collect();
+        for m in Method::ALL {
+            cfg.method = m;
+            let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
+            let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
+            let mut got = Outputs::default();
+            for l in &lines {
+                let o = engine.push_line(l.as_bytes());
+                got.estimates.extend_from_slice(&o.estimates);
+                got.events.extend_from_slice(&o.events);
+            }
+            let o = engine.finish();
+            got.estimates.extend_from_slice(&o.estimates);
+            got.events.extend_from_slice(&o.events);
+            prop_assert_eq!(engine.stats().malformed, 0);
+            prop_assert_eq!(&got.estimates, &r.estimates, "{:?}", m);
+            prop_assert_eq!(
+                scfuse_core::io::write_events(&got.events),
+                scfuse_core::io::write_events(&r.events),
+                "{:?}", m
+            );
+            prop_assert_eq!(engine.pipeline().stops(), &r.stops[..]);
+        }
+    }
+}
