@@ -176,7 +176,8 @@ fn flight() -> impl Strategy<Value = Flight> {
         (0.0..150.0f64, 0.0..0.2f64),     // UWB noise σ (mm), outlier fraction
         (0.5..10.0f64, 200.0..1500.0f64), // hover (s), speed (mm/s)
         (0.6..1.05f64, -20.0..20.0f64),   // VO scale along segments, drift (mm/s)
-        (any::<bool>(), any::<bool>(), any::<bool>(), any::<u64>()), // reset and confidence columns, a UWB gap, noise seed
+        // Reset and confidence columns, a UWB gap, the noise seed.
+        (any::<bool>(), any::<bool>(), any::<bool>(), any::<u64>()),
     )
         .prop_map(
             |(
@@ -362,15 +363,25 @@ proptest! {
         for m in Method::ALL {
             let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
             for e in &r.estimates {
-                prop_assert!(e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite()), "{m:?}: {e:?}");
+                prop_assert!(
+                    e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite()),
+                    "{m:?}: {e:?}"
+                );
                 prop_assert!(e.mutual_err_mm.is_none_or(f64::is_finite));
                 prop_assert!(e.var_mm2.is_none_or(|v| v.is_finite() && v >= 0.0));
             }
             let text = scfuse_core::io::write_events(&r.events);
-            prop_assert!(!text.contains("null") && !text.contains("NaN") && !text.contains("inf"), "{m:?}: {text}");
+            prop_assert!(
+                !text.contains("null") && !text.contains("NaN") && !text.contains("inf"),
+                "{m:?}: {text}"
+            );
             let fused = scfuse_core::io::write_fused(&r.estimates);
             prop_assert!(!fused.contains("NaN") && !fused.contains("inf"));
-            prop_assert_eq!(r.stats.accepted + r.stats.out_of_order + r.stats.non_finite, (f.uwb.len() + f.vo.samples.len()) as u64);
+            let st = r.stats;
+            prop_assert_eq!(
+                st.accepted + st.out_of_order + st.non_finite,
+                (f.uwb.len() + f.vo.samples.len()) as u64
+            );
             if m.has_detector() {
                 prop_assert_eq!(r.stops.len(), f.plan.len(), "{:?}", m);
                 for s in &r.stops {
@@ -396,17 +407,18 @@ proptest! {
     /// differences: the same flight with its clock 1024 s later gives every method's
     /// outputs, stops and events bit for bit, their times 1024 s later. (No such test for
     /// the facility's origin: the filter's state is in absolute coordinates, so a moved
-    /// facility rounds differently, and Algorithm 1's hard α and the §5 static test turn
-    /// some of those 1e-13 mm differences into different decisions; ARCHITECTURE.md,
-    /// "What the reproduction found".)
+    /// facility rounds differently, and hard thresholds (Algorithm 1's α, §7's β and γ)
+    /// turn some of those 1e-13 mm differences into different decisions; ARCHITECTURE.md,
+    /// "What the reproduction found", item 10.)
     #[test]
     fn a_later_clock_origin_changes_nothing_but_the_times(f in flight(), cfg in options()) {
         // A delay on the grid too (an estimated one is not, and `t − delay` would round
         // differently 1024 s later).
+        use scfuse_core::config::DelaySetting;
         let mut cfg = cfg;
         cfg.time.uwb_delay_s = match cfg.time.uwb_delay_s {
-            scfuse_core::config::DelaySetting::Fixed(d) if d > 0.0 => scfuse_core::config::DelaySetting::Fixed(on_grid(d)),
-            _ => scfuse_core::config::DelaySetting::Fixed(0.0),
+            DelaySetting::Fixed(d) if d > 0.0 => DelaySetting::Fixed(on_grid(d)),
+            _ => DelaySetting::Fixed(0.0),
         };
         let mut f = f;
         for u in &mut f.uwb {
@@ -431,8 +443,8 @@ proptest! {
             }
             prop_assert_eq!(a.events.len(), b.events.len(), "{:?}", m);
             for (x, y) in a.events.iter().zip(&b.events) {
-                // Events carry times in their fields too (a delay, a stop's instance):
-                // compare them as text with the event's own time put right.
+                // As NDJSON text, with the event's own time moved: a field holding an
+                // absolute time would differ.
                 let x_later = scfuse_core::Event { t_s: later(x.t_s), kind: x.kind.clone() };
                 prop_assert_eq!(
                     scfuse_core::io::write_events(std::slice::from_ref(&x_later)),
@@ -443,7 +455,11 @@ proptest! {
             prop_assert_eq!(a.restarts, b.restarts);
             prop_assert_eq!(a.stops.len(), b.stops.len());
             for (x, y) in a.stops.iter().zip(&b.stops) {
-                prop_assert_eq!((x.est_mm, x.source, x.corrected, x.w_mm, x.n_points), (y.est_mm, y.source, y.corrected, y.w_mm, y.n_points), "{:?}", m);
+                prop_assert_eq!(
+                    (x.est_mm, x.source, x.corrected, x.w_mm, x.n_points),
+                    (y.est_mm, y.source, y.corrected, y.w_mm, y.n_points),
+                    "{:?}", m
+                );
                 prop_assert_eq!(x.t_end_s.map(later), y.t_end_s);
                 prop_assert_eq!(x.t_start_s.map(later), y.t_start_s);
             }
