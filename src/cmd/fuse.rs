@@ -63,6 +63,29 @@ fn estimate_note(kind: &EventKind) -> String {
     }
 }
 
+/// What the rate rules beyond SPEC (`time.rate_adaptive`) did, said once each, so that
+/// a behaviour that changes the filter on sparse or dense UWB is never silent.
+fn rate_notes(r: scfuse_core::derive::RateRules) -> Vec<String> {
+    let mut notes = Vec::new();
+    if r.sparse > 0 {
+        notes.push(format!(
+            "{} UWB fixes filtered on their position alone: their §5 window, filled, \
+             held only 4 fixes (UWB below 8 Hz, or after a gap; time.rate_adaptive; \
+             README, \"Sparse UWB\")",
+            r.sparse
+        ));
+    }
+    if r.dense > 0 {
+        notes.push(format!(
+            "{} UWB fixes filtered on their position alone: their §5 window spanned \
+             less than 1.5 nominal steps (UWB above 54 Hz; time.rate_adaptive; README, \
+             \"Dense UWB\")",
+            r.dense
+        ));
+    }
+    notes
+}
+
 pub fn parse_method(s: &str) -> Result<Method, String> {
     Method::from_name(s).ok_or_else(|| {
         let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
@@ -123,6 +146,9 @@ pub fn run(a: Args) -> Result<()> {
             );
         }
         crate::files::write(p, &io::write_stops(&out.stops))?;
+    }
+    for note in rate_notes(out.rate_rules) {
+        eprintln!("scfuse: note: {note}");
     }
     let w = &out.warnings;
     for (t, message) in &w.first {

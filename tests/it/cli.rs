@@ -28,6 +28,12 @@ fn fuse_every_method_writes_spec_files() {
             ],
         );
         assert!(o.status.success(), "{name}: {}", stderr(&o));
+        // At SPEC's rates the rate rules beyond SPEC do nothing, and say nothing.
+        assert!(
+            !stderr(&o).contains("filtered on their position alone"),
+            "{name}: {}",
+            stderr(&o)
+        );
         let fused = d.read(&format!("fused-{name}.csv"));
         assert!(fused.starts_with("t_s,x_mm,y_mm,source,mutual_err_mm\n"));
         assert!(!fused.contains("NaN") && !fused.contains("inf"), "{name}");

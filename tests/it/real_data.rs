@@ -326,8 +326,8 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
 /// The labyrinth's fixes come at 7.8 Hz, so a §5 window of 0.5 s never holds more than 4
 /// of them: with SPEC's fixed rule every fit is a minimal one, whose speed the filter takes
 /// as exact. The default (`time.rate_adaptive`) measures x, y only once the window has
-/// been filling for W and still holds 4 (`derive::Deriver::set_steady_min_samples`), and
-/// the filtered track comes closer to the truth.
+/// been filling for W and still holds 4 (`derive::Deriver::set_steady_min_samples`), says
+/// so on stderr, and the filtered track comes closer to the truth.
 #[test]
 fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
     let d = Scratch::new("real-labyrinth-sparse");
@@ -338,6 +338,7 @@ fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
     let truth = d.s("truth.csv");
     let plan = d.s("plan.csv");
     let mut rmse = Vec::new();
+    let mut notes = Vec::new();
     for (name, extra) in [
         ("default", vec![]),
         ("spec", vec!["--config", spec.as_str()]),
@@ -347,9 +348,14 @@ fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
         let path = d.s(&out);
         args.push(&path);
         args.extend(extra);
-        ok(fuse(&d, &args));
+        let e = ok(fuse(&d, &args));
+        notes.push(
+            e.contains("filtered on their position alone: their §5 window, filled, held only 4"),
+        );
         rmse.push(rmse_truth(&d, &plan, &truth, &out));
     }
+    // `fuse` says what the rule did, and says nothing with SPEC's windows.
+    assert_eq!(notes, [true, false]);
     let [adaptive, spec] = rmse[..] else {
         unreachable!()
     };
@@ -578,13 +584,14 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
             .filter_map(|l| l.split("at ").nth(1)?.split(" s:").next()?.parse().ok())
             .collect();
         assert!(o.status.success(), "{}", stderr(&o));
+        let said = stderr(&o).contains("their §5 window spanned less than 1.5 nominal steps");
         let rows = io::read_fused(&out, &d.read(&out)).expect("fused");
         assert_eq!(rows.len(), uwb.len());
         let (worst, rms) = spread(rows.iter().map(|e| e.p_world_mm), good_mean);
         eprintln!(
             "ctra-uwb, {name}: farthest {worst:.0} mm, RMS {rms:.1} mm from the good fixes' mean"
         );
-        (worst, warned)
+        (worst, warned, said)
     };
     let good = uwb
         .iter()
@@ -594,9 +601,11 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
         "the good fixes: RMS {:.1} mm from their mean",
         spread(good, good_mean).1
     );
-    let (spec, _) = worst("spec", "[time]\nrate_adaptive = false\n");
-    let (adaptive, none) = worst("default", "");
-    let (gated, warned) = worst("gated", "[ekf]\ngate_k = 5\n");
+    let (spec, _, spec_said) = worst("spec", "[time]\nrate_adaptive = false\n");
+    let (adaptive, none, said) = worst("default", "");
+    let (gated, warned, _) = worst("gated", "[ekf]\ngate_k = 5\n");
+    // `fuse` says when the dense rule held fits back, and only then.
+    assert!(said && !spec_said);
     assert!(spec > 500.0, "SPEC's rule: {spec:.0} mm");
     assert!(
         adaptive < 150.0 && none.is_empty(),

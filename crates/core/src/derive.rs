@@ -17,6 +17,28 @@ pub const MAX_WINDOW: usize = 4096;
 /// Fewest samples of a full fit (SPEC §5: with fewer than 4, x and y only).
 const MIN_FIT: usize = 4;
 
+/// How often the rate rules beyond SPEC (`time.rate_adaptive`) measured a sample's x, y
+/// only where SPEC's rule would have fitted its window, so that a caller can say so.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RateRules {
+    /// Samples of a filled window holding fewer than the steady minimum
+    /// ([`Deriver::set_steady_min_samples`]): a sensor too sparse for a fit.
+    pub sparse: u64,
+    /// Samples whose window spanned less than the minimum span
+    /// ([`Deriver::set_min_span`]): a sensor too dense for SPEC's 4 samples.
+    pub dense: u64,
+}
+
+impl std::ops::Add for RateRules {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self {
+            sparse: self.sparse + o.sparse,
+            dense: self.dense + o.dense,
+        }
+    }
+}
+
 /// The measurement derived for one position sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derived {
@@ -44,8 +66,10 @@ pub struct Deriver {
     /// Fewest samples of a full fit once the window has been filling for W
     /// ([`Deriver::set_steady_min_samples`]).
     steady_min: usize,
-    /// Time of the first sample since the window was last cleared.
+    /// Time of the first sample since the window was last empty (cleared, or emptied by a
+    /// gap longer than W).
     filling_since: Option<f64>,
+    rules: RateRules,
     window: VecDeque<(f64, f64, f64)>,
     v_hist: VecDeque<(f64, f64)>,
     psi_hist: VecDeque<(f64, f64)>,
@@ -59,6 +83,7 @@ impl Deriver {
             min_span_s: 0.0,
             steady_min: MIN_FIT,
             filling_since: None,
+            rules: RateRules::default(),
             window: VecDeque::new(),
             v_hist: VecDeque::new(),
             psi_hist: VecDeque::new(),
@@ -76,8 +101,8 @@ impl Deriver {
         self.min_span_s = min_span_s;
     }
 
-    /// Beyond SPEC (`time.rate_adaptive`): once the window has been filling for W, a full
-    /// fit needs `n` samples (at least SPEC's 4). At SPEC's 27 Hz a window of W = 0.5 s
+    /// Beyond SPEC (`time.rate_adaptive`): once the window has been filling for W since it
+    /// was last empty, a full fit needs `n` samples (at least SPEC's 4). At SPEC's 27 Hz a window of W = 0.5 s
     /// holds 13 fixes, and a fit of 4 only happens while it refills after a restart. A
     /// sensor below 8 Hz never puts more than 4 in it: every fit is then a minimal one,
     /// two residual degrees of freedom per axis, whose σ_v is too uncertain for the static
@@ -86,6 +111,11 @@ impl Deriver {
     /// "Sensor rates").
     pub fn set_steady_min_samples(&mut self, n: usize) {
         self.steady_min = n.max(MIN_FIT);
+    }
+
+    /// What the rate rules did so far (kept across [`Deriver::clear`]).
+    pub fn rate_rules(&self) -> RateRules {
+        self.rules
     }
 
     /// Clears the window and the histories (a filter re-initialisation, SPEC §5).
@@ -106,6 +136,10 @@ impl Deriver {
         if self.window.len() == MAX_WINDOW {
             self.window.pop_front();
         }
+        if self.window.is_empty() {
+            // A gap longer than W empties the window as a restart does: it refills anew.
+            self.filling_since = None;
+        }
         self.window.push_back((t, x, y));
         let filling_since = *self.filling_since.get_or_insert(t);
 
@@ -118,13 +152,19 @@ impl Deriver {
             is_static: false,
         };
         let n = self.window.len();
-        if n < MIN_FIT
-            || (n < self.steady_min && t - filling_since >= w)
-            || self
-                .window
-                .front()
-                .is_some_and(|w| t - w.0 < self.min_span_s)
+        if n < MIN_FIT {
+            return xy_only;
+        }
+        if n < self.steady_min && t - filling_since >= w {
+            self.rules.sparse += 1;
+            return xy_only;
+        }
+        if self
+            .window
+            .front()
+            .is_some_and(|w| t - w.0 < self.min_span_s)
         {
+            self.rules.dense += 1;
             return xy_only;
         }
         // Least squares of (x_j − x_n, y_j − y_n) against τ_j = t_j − t_n.
@@ -312,17 +352,19 @@ mod tests {
         let first_fit = |hz: f64, min_span: f64| {
             let mut d = Deriver::new(DeriveConfig::default());
             d.set_min_span(min_span);
-            (0..40)
+            let k = (0..40)
                 .position(|k| {
                     let t = k as f64 / hz;
                     d.push(t, 100.0 * t, 0.0).mask != MASK_XY
                 })
-                .expect("a full fit")
+                .expect("a full fit");
+            (k, d.rate_rules().dense)
         };
-        assert_eq!(first_fit(250.0, 0.0), 3);
-        assert_eq!(first_fit(250.0, span), 14);
-        assert_eq!(first_fit(27.0, 0.0), 3);
-        assert_eq!(first_fit(27.0, span), 3);
+        assert_eq!(first_fit(250.0, 0.0), (3, 0));
+        // The 4th to the 14th sample are held back, and counted.
+        assert_eq!(first_fit(250.0, span), (14, 11));
+        assert_eq!(first_fit(27.0, 0.0), (3, 0));
+        assert_eq!(first_fit(27.0, span), (3, 0));
     }
 
     #[test]
@@ -344,17 +386,37 @@ mod tests {
         // first fix), then measures x, y only.
         assert_eq!(fits(7.0, 4), (3..30).collect::<Vec<_>>());
         assert_eq!(fits(7.0, 5), vec![3]);
-        // A restart clears the window, and its refill fits again.
+        // A restart clears the window, and its refill fits again. The fixes held back are
+        // counted, across the restart.
         let mut d = Deriver::new(DeriveConfig::default());
         d.set_steady_min_samples(5);
         for k in 0..10 {
             d.push(k as f64 / 7.0, 0.0, 0.0);
         }
+        assert_eq!(
+            d.rate_rules(),
+            RateRules {
+                sparse: 6,
+                dense: 0
+            }
+        );
         d.clear();
         let refill: Vec<bool> = (10..14)
             .map(|k| d.push(k as f64 / 7.0, 0.0, 0.0).mask != MASK_XY)
             .collect();
         assert_eq!(refill, [false, false, false, true]);
+        assert_eq!(d.rate_rules().sparse, 6);
+        // So does a gap longer than W, without a restart: 27 Hz after 0.8 s without fixes.
+        let mut d = Deriver::new(DeriveConfig::default());
+        d.set_steady_min_samples(5);
+        let after_gap: Vec<bool> = (0..30)
+            .map(|k| {
+                let t = k as f64 / 27.0 + if k >= 20 { 0.8 } else { 0.0 };
+                d.push(t, 0.0, 0.0).mask != MASK_XY
+            })
+            .collect();
+        assert_eq!(after_gap[20..24], [false, false, false, true]);
+        assert_eq!(d.rate_rules().sparse, 0);
         // 27 Hz: 13 fixes a window; nothing changes.
         assert_eq!(fits(27.0, 5), fits(27.0, 4));
         // SPEC's 4 is the floor.

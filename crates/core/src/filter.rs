@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 
 use crate::config::Config;
-use crate::derive::Deriver;
+use crate::derive::{Deriver, RateRules};
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
 use crate::types::{median, median_p2, p2, P2};
 
@@ -193,6 +193,13 @@ impl<const N: usize> Tracker<N> {
             d.set_steady_min_samples(4);
         }
         self
+    }
+
+    /// What the rate rules beyond SPEC did, over every channel.
+    pub fn rate_rules(&self) -> RateRules {
+        self.derivers
+            .iter()
+            .fold(RateRules::default(), |a, d| a + d.rate_rules())
     }
 
     /// Whether the gate (`ekf.gate_k`) refused the last fix pushed, and by how much.

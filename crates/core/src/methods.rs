@@ -9,6 +9,7 @@ use std::collections::VecDeque;
 
 use crate::align::FrameCheck;
 use crate::config::{Config, Divergence, Method, VoFrame};
+use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Init, Tracker};
 use crate::frame::{FrameChange, Frames};
@@ -29,6 +30,11 @@ pub trait Fuser: Send {
     fn restarts(&self) -> usize;
     /// Which method this is.
     fn method(&self) -> Method;
+    /// What the rate rules beyond SPEC did to the UWB filter's measurements (none for a
+    /// method without one).
+    fn rate_rules(&self) -> RateRules {
+        RateRules::default()
+    }
 }
 
 /// Whether VO positions are per-session frames (SPEC §7.3 default rule).
@@ -962,6 +968,10 @@ impl Fuser for SelfCorrective {
         self.restarts
     }
 
+    fn rate_rules(&self) -> RateRules {
+        self.uwb.rate_rules()
+    }
+
     fn method(&self) -> Method {
         Method::SelfCorrective
     }
@@ -1098,6 +1108,11 @@ impl Fuser for Baseline {
         0
     }
 
+    fn rate_rules(&self) -> RateRules {
+        // One of the two runs, by method; the VO channel of `direct` is exempt.
+        self.single.rate_rules() + self.direct.rate_rules()
+    }
+
     fn method(&self) -> Method {
         self.method
     }
@@ -1171,6 +1186,11 @@ impl Fuser for Hybrid {
 
     fn restarts(&self) -> usize {
         self.sc.restarts()
+    }
+
+    fn rate_rules(&self) -> RateRules {
+        // The UWB filter's; the fusion filter sees the same fixes, averaged.
+        self.sc.rate_rules()
     }
 
     fn method(&self) -> Method {
@@ -1332,6 +1352,11 @@ impl Pipeline {
     /// VO restarts requested.
     pub fn restarts(&self) -> usize {
         self.fuser.restarts()
+    }
+
+    /// What the rate rules beyond SPEC did to the UWB filter's measurements.
+    pub fn rate_rules(&self) -> RateRules {
+        self.fuser.rate_rules()
     }
 
     /// The input counters.

@@ -6,6 +6,7 @@ use std::borrow::Cow;
 
 use crate::align;
 use crate::config::{Config, DelaySetting, Method, VoFrame};
+use crate::derive::RateRules;
 use crate::io::VoLog;
 use crate::methods::{session_mode, InputStats, Pipeline, Warnings};
 use crate::types::{
@@ -75,6 +76,8 @@ pub struct RunOutput {
     pub stats: InputStats,
     /// The warnings besides the dropped samples (also among the events).
     pub warnings: Warnings,
+    /// What the rate rules beyond SPEC did to the UWB filter's measurements.
+    pub rate_rules: RateRules,
 }
 
 impl RunOutput {
@@ -85,6 +88,7 @@ impl RunOutput {
             restarts: p.restarts(),
             stats: p.stats(),
             warnings: p.warnings().clone(),
+            rate_rules: p.rate_rules(),
             estimates: out.estimates,
             events: out.events,
         }
