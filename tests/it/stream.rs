@@ -141,6 +141,36 @@ fn stream_equals_fuse_and_flushes_at_end_of_input() {
     assert_eq!(summary_value(&err, "records"), lines.len() as u64);
     assert_eq!(summary_value(&err, "accepted"), lines.len() as u64);
     assert_eq!(summary_value(&err, "estimates"), est.len() as u64);
+    // At SPEC's rates the rate rules beyond SPEC hold nothing back.
+    assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0);
+    assert_eq!(summary_value(&err, "uwb_position_only_dense"), 0);
+}
+
+/// UWB at 7 Hz puts at most 4 fixes in a §5 window: once the window has filled, the
+/// filter measures their position alone (`time.rate_adaptive`), and the summary counts
+/// them; with SPEC's fixed windows it counts none.
+#[test]
+fn the_summary_counts_the_sparse_fixes_filtered_on_position_alone() {
+    let d = Scratch::new("stream-sparse");
+    std::fs::write(d.path("plan.csv"), "1000,0\n2000,0\n").expect("plan");
+    let spec = d.write("spec.toml", "[time]\nrate_adaptive = false\n");
+    let mut lines = Vec::new();
+    for k in 0..500 {
+        let t = f64::from(k) * 0.02;
+        if k % 7 == 0 {
+            lines.push(format!("uwb,{:.3},1000,0", f64::from(k / 7) / 7.0));
+        }
+        lines.push(format!("vo,{t:.3},1000,0"));
+    }
+    let input = lines.join("\n") + "\n";
+    let (code, _, err) = run_stream(&["--plan", &d.s("plan.csv")], &input);
+    assert_eq!(code, 0, "{err}");
+    // 72 fixes: the 4th fits while the window first fills; the 5th to the 72nd do not.
+    assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 68, "{err}");
+    assert_eq!(summary_value(&err, "uwb_position_only_dense"), 0);
+    let (code, _, err) = run_stream(&["--plan", &d.s("plan.csv"), "--config", &spec], &input);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0, "{err}");
 }
 
 #[test]
