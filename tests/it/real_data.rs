@@ -326,7 +326,7 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
 /// The labyrinth's fixes come at 7.8 Hz, so a §5 window of 0.5 s never holds more than 4
 /// of them: with SPEC's fixed rule every fit is a minimal one, whose speed the filter takes
 /// as exact. The default (`time.rate_adaptive`) measures x, y only once the window has
-/// been filling for W and still holds 4 (`derive::Deriver::set_steady_min_samples`), says
+/// been filling for W and still holds 4 (`derive::FitLimits`), says
 /// so on stderr, and the filtered track comes closer to the truth.
 #[test]
 fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {

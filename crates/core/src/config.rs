@@ -173,10 +173,9 @@ pub struct TimeConfig {
     /// Beyond SPEC: the §6 VO speed window and the §7.1 staleness limits widen to a
     /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz
     /// VO the speed is otherwise never defined, and below 10 Hz VO or 5 Hz UWB the
-    /// staleness flickers between samples), and a §5 fit of UWB denser than 54 Hz waits
-    /// until its fixes span 1.5 nominal steps (`derive::Deriver::set_min_span`), while one
-    /// of UWB below 8 Hz, whose window never holds more than 4 fixes, measures x, y only
-    /// once the window has been filling for W (`derive::Deriver::set_steady_min_samples`).
+    /// staleness flickers between samples), and a §5 fit of UWB waits until its fixes
+    /// span 1.5 nominal steps (above 54 Hz) and, once its window has been filling for W,
+    /// for 5 of them (below 8 Hz a window never holds more than 4): `derive::FitLimits`.
     /// At SPEC's rates nothing changes; `false` keeps SPEC's fixed windows at every rate.
     pub rate_adaptive: bool,
 }

@@ -17,15 +17,43 @@ pub const MAX_WINDOW: usize = 4096;
 /// Fewest samples of a full fit (SPEC §5: with fewer than 4, x and y only).
 const MIN_FIT: usize = 4;
 
+/// What a §5 window needs for a full fit besides SPEC's 4 samples: the rate rules beyond
+/// SPEC (`time.rate_adaptive`; ARCHITECTURE.md, "Sensor rates"). SPEC's windows were written
+/// for its 27 Hz, where 4 samples span 0.11 s and a window of W = 0.5 s holds 13.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitLimits {
+    /// A window whose samples span less than this (s) measures x, y only. SPEC's 4
+    /// samples span only 12 ms at 250 Hz, where the first fit after a gap or a restart
+    /// measured a speed of 4 m/s from the fixes' noise on a real static log, with σ_v from
+    /// 2 residual degrees of freedom too small for the static test, and the filter, whose R
+    /// trusts a measured speed to 0.1 mm/s, jumped 1 m.
+    pub min_span_s: f64,
+    /// Once the window has been filling for W since it was last empty, a full fit needs
+    /// this many samples (at least SPEC's 4). At 27 Hz a fit of 4 only happens while the
+    /// window refills after a restart; a sensor below 8 Hz never puts more than 4 in it, so
+    /// every fit would be a minimal one, whose σ_v is too uncertain for the static test and
+    /// whose speed R takes as exact. On the real labyrinth log (7.8 Hz) and in the simulator
+    /// at 7 Hz such fits made the filter worse than none.
+    pub steady_min: usize,
+}
+
+impl FitLimits {
+    /// SPEC §5's rule alone: 4 samples at any rate.
+    pub const SPEC: Self = Self {
+        min_span_s: 0.0,
+        steady_min: MIN_FIT,
+    };
+}
+
 /// How often the rate rules beyond SPEC (`time.rate_adaptive`) measured a sample's x, y
 /// only where SPEC's rule would have fitted its window, so that a caller can say so.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RateRules {
-    /// Samples of a filled window holding fewer than the steady minimum
-    /// ([`Deriver::set_steady_min_samples`]): a sensor too sparse for a fit.
+    /// Samples of a filled window holding fewer than [`FitLimits::steady_min`]: a sensor
+    /// too sparse for a fit.
     pub sparse: u64,
-    /// Samples whose window spanned less than the minimum span
-    /// ([`Deriver::set_min_span`]): a sensor too dense for SPEC's 4 samples.
+    /// Samples whose window spanned less than [`FitLimits::min_span_s`]: a sensor too
+    /// dense for SPEC's 4 samples.
     pub dense: u64,
 }
 
@@ -61,11 +89,7 @@ impl Derived {
 #[derive(Clone, Debug)]
 pub struct Deriver {
     cfg: DeriveConfig,
-    /// Shortest time span (s) of a window that gets a full fit ([`Deriver::set_min_span`]).
-    min_span_s: f64,
-    /// Fewest samples of a full fit once the window has been filling for W
-    /// ([`Deriver::set_steady_min_samples`]).
-    steady_min: usize,
+    limits: FitLimits,
     /// Time of the first sample since the window was last empty (cleared, or emptied by a
     /// gap longer than W).
     filling_since: Option<f64>,
@@ -80,8 +104,7 @@ impl Deriver {
     pub fn new(cfg: DeriveConfig) -> Self {
         Self {
             cfg,
-            min_span_s: 0.0,
-            steady_min: MIN_FIT,
+            limits: FitLimits::SPEC,
             filling_since: None,
             rules: RateRules::default(),
             window: VecDeque::new(),
@@ -90,27 +113,12 @@ impl Deriver {
         }
     }
 
-    /// Beyond SPEC (`time.rate_adaptive`): a window whose samples span less than
-    /// `min_span_s` measures x, y only, as one of fewer than 4 samples does. SPEC's 4
-    /// samples span 0.11 s at its 27 Hz, but only 12 ms at 250 Hz, where the first fit after
-    /// a gap or a restart measured a speed of 4 m/s from the fixes' noise on a real static
-    /// log, with σ_v estimated from 2 residual degrees of freedom too small for the static
-    /// test, and the filter, whose R trusts a measured speed to 0.1 mm/s, jumped 1 m
-    /// (ARCHITECTURE.md, "Sensor rates").
-    pub fn set_min_span(&mut self, min_span_s: f64) {
-        self.min_span_s = min_span_s;
-    }
-
-    /// Beyond SPEC (`time.rate_adaptive`): once the window has been filling for W since it
-    /// was last empty, a full fit needs `n` samples (at least SPEC's 4). At SPEC's 27 Hz a window of W = 0.5 s
-    /// holds 13 fixes, and a fit of 4 only happens while it refills after a restart. A
-    /// sensor below 8 Hz never puts more than 4 in it: every fit is then a minimal one,
-    /// two residual degrees of freedom per axis, whose σ_v is too uncertain for the static
-    /// test, and whose speed R takes as exact. On the real labyrinth log (7.8 Hz) and in the
-    /// simulator at 7 Hz such fits made the filter worse than none (ARCHITECTURE.md,
-    /// "Sensor rates").
-    pub fn set_steady_min_samples(&mut self, n: usize) {
-        self.steady_min = n.max(MIN_FIT);
+    /// Sets what a full fit needs besides SPEC's 4 samples (SPEC's rule alone by default).
+    pub fn set_limits(&mut self, limits: FitLimits) {
+        self.limits = FitLimits {
+            steady_min: limits.steady_min.max(MIN_FIT),
+            ..limits
+        };
     }
 
     /// What the rate rules did so far (kept across [`Deriver::clear`]).
@@ -155,14 +163,14 @@ impl Deriver {
         if n < MIN_FIT {
             return xy_only;
         }
-        if n < self.steady_min && t - filling_since >= w {
+        if n < self.limits.steady_min && t - filling_since >= w {
             self.rules.sparse += 1;
             return xy_only;
         }
         if self
             .window
             .front()
-            .is_some_and(|w| t - w.0 < self.min_span_s)
+            .is_some_and(|w| t - w.0 < self.limits.min_span_s)
         {
             self.rules.dense += 1;
             return xy_only;
@@ -351,7 +359,10 @@ mod tests {
         let span = 1.5 / 27.0;
         let first_fit = |hz: f64, min_span: f64| {
             let mut d = Deriver::new(DeriveConfig::default());
-            d.set_min_span(min_span);
+            d.set_limits(FitLimits {
+                min_span_s: min_span,
+                ..FitLimits::SPEC
+            });
             let k = (0..40)
                 .position(|k| {
                     let t = k as f64 / hz;
@@ -373,7 +384,10 @@ mod tests {
         // window has been filling for W = 0.5 s.
         let fits = |hz: f64, steady_min: usize| -> Vec<usize> {
             let mut d = Deriver::new(DeriveConfig::default());
-            d.set_steady_min_samples(steady_min);
+            d.set_limits(FitLimits {
+                steady_min,
+                ..FitLimits::SPEC
+            });
             (0..30)
                 .filter(|&k| {
                     let t = k as f64 / hz;
@@ -388,8 +402,12 @@ mod tests {
         assert_eq!(fits(7.0, 5), vec![3]);
         // A restart clears the window, and its refill fits again. The fixes held back are
         // counted, across the restart.
+        let sparse = FitLimits {
+            steady_min: 5,
+            ..FitLimits::SPEC
+        };
         let mut d = Deriver::new(DeriveConfig::default());
-        d.set_steady_min_samples(5);
+        d.set_limits(sparse);
         for k in 0..10 {
             d.push(k as f64 / 7.0, 0.0, 0.0);
         }
@@ -408,7 +426,7 @@ mod tests {
         assert_eq!(d.rate_rules().sparse, 6);
         // So does a gap longer than W, without a restart: 27 Hz after 0.8 s without fixes.
         let mut d = Deriver::new(DeriveConfig::default());
-        d.set_steady_min_samples(5);
+        d.set_limits(sparse);
         let after_gap: Vec<bool> = (0..30)
             .map(|k| {
                 let t = k as f64 / 27.0 + if k >= 20 { 0.8 } else { 0.0 };
@@ -420,7 +438,10 @@ mod tests {
         // 27 Hz: 13 fixes a window; nothing changes.
         assert_eq!(fits(27.0, 5), fits(27.0, 4));
         // SPEC's 4 is the floor.
-        d.set_steady_min_samples(2);
-        assert_eq!(d.steady_min, MIN_FIT);
+        d.set_limits(FitLimits {
+            steady_min: 2,
+            ..FitLimits::SPEC
+        });
+        assert_eq!(d.limits, FitLimits::SPEC);
     }
 }

@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 
 use crate::config::Config;
-use crate::derive::{Deriver, RateRules};
+use crate::derive::{Deriver, FitLimits, RateRules};
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
 use crate::types::{median, median_p2, p2, P2};
 
@@ -126,29 +126,19 @@ impl Gate {
     }
 }
 
-/// The shortest span (s) of a §5 window of UWB fixes that gets a full fit: with
-/// `time.rate_adaptive`, 1.5 nominal Pozyx steps (`ekf.t0_s`), half of what SPEC's 4 fixes
-/// span at its 27 Hz, so that nothing changes at SPEC's rate or below it, and above it the
-/// fit waits for the time SPEC's rule meant rather than for 4 fixes
-/// ([`Deriver::set_min_span`]); 0 (SPEC's 4 fixes at any rate) without.
-fn uwb_min_span_s(cfg: &Config) -> f64 {
+/// What a §5 fit of UWB fixes needs besides SPEC's 4 ([`FitLimits`]): with
+/// `time.rate_adaptive`, fixes spanning 1.5 nominal Pozyx steps (`ekf.t0_s`, half of what
+/// SPEC's 4 span at its 27 Hz, so that above that rate the fit waits for the time SPEC's
+/// rule meant), and 5 of them once the window has been filling for W (a window holds 13 at
+/// 27 Hz). Nothing changes at SPEC's rate; SPEC's rule alone without.
+fn uwb_fit_limits(cfg: &Config) -> FitLimits {
     if cfg.time.rate_adaptive {
-        1.5 * cfg.ekf.t0_s
+        FitLimits {
+            min_span_s: 1.5 * cfg.ekf.t0_s,
+            steady_min: 5,
+        }
     } else {
-        0.0
-    }
-}
-
-/// The fixes a full §5 fit of UWB needs once its window has been filling for W: with
-/// `time.rate_adaptive`, 5, so that a sensor too sparse to put more than SPEC's minimal 4
-/// in a window measures x, y only rather than a speed from 2 residual degrees of freedom
-/// per axis; SPEC's 4 without ([`Deriver::set_steady_min_samples`]). At SPEC's 27 Hz a
-/// window holds 13 fixes and nothing changes.
-fn uwb_steady_min_fixes(cfg: &Config) -> usize {
-    if cfg.time.rate_adaptive {
-        5
-    } else {
-        4
+        FitLimits::SPEC
     }
 }
 
@@ -172,8 +162,7 @@ impl<const N: usize> Tracker<N> {
             ekf: None,
             derivers: std::array::from_fn(|_| {
                 let mut d = Deriver::new(cfg.derive.clone());
-                d.set_min_span(uwb_min_span_s(cfg));
-                d.set_steady_min_samples(uwb_steady_min_fixes(cfg));
+                d.set_limits(uwb_fit_limits(cfg));
                 d
             }),
             cfg_model: cfg.ekf.model,
@@ -185,12 +174,10 @@ impl<const N: usize> Tracker<N> {
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
-    /// need no minimum span ([`uwb_min_span_s`]) and SPEC's 4 samples at any rate
-    /// ([`uwb_steady_min_fixes`]).
+    /// follow SPEC's rule alone, not [`uwb_fit_limits`].
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
-            d.set_min_span(0.0);
-            d.set_steady_min_samples(4);
+            d.set_limits(FitLimits::SPEC);
         }
         self
     }
