@@ -6,7 +6,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::util::{fuse, scfuse, stderr, Scratch};
-use scfuse_core::{io, Sample};
+use scfuse_core::io;
 use scfuse_sim::{simulate, Case, Scenario};
 
 /// Records of a simulated worst-case flight in merged time order, as NDJSON lines. The
@@ -21,19 +21,14 @@ fn records(seed: u64) -> (Vec<String>, scfuse_sim::SimLogs) {
         v.yaw_rad = y;
     }
     let cfg = scfuse_core::Config::default();
+    for v in &mut logs.vo.samples {
+        v.z_mm = Some(1000.0);
+    }
     let lines = scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
-        .map(|s| match s {
-            Sample::Uwb(u) => format!(
-                r#"{{"sensor":"uwb","t_s":{},"x_mm":{},"y_mm":{}}}"#,
-                u.t_s, u.p_world_mm.x, u.p_world_mm.y
-            ),
-            Sample::Vo(v) => format!(
-                r#"{{"sensor":"vo","t_s":{},"x_mm":{},"y_mm":{},"yaw_rad":{},"z_mm":1000}}"#,
-                v.t_s,
-                v.p_vo_mm.x,
-                v.p_vo_mm.y,
-                v.yaw_rad.unwrap_or(0.0)
-            ),
+        .map(|s| {
+            let mut line = String::new();
+            scfuse_core::stream::sample_json(&mut line, &s);
+            line
         })
         .collect();
     (lines, logs)

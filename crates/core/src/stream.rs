@@ -261,6 +261,41 @@ impl StreamEngine {
     }
 }
 
+/// Appends a sample as one NDJSON record of [`parse_line`] (no newline), every field it
+/// has, each number in the shortest form that reads back to the same bits (a simulated or
+/// replayed log sent to `scfuse stream`). The sample's numbers must be finite.
+pub fn sample_json(buf: &mut String, s: &Sample) {
+    use std::fmt::Write;
+    fn num(buf: &mut String, name: &str, v: Option<f64>) {
+        if let Some(v) = v {
+            let _ = write!(buf, ",\"{name}\":{v}");
+        }
+    }
+    let (sensor, t, p) = match s {
+        Sample::Uwb(u) => ("uwb", u.t_s, u.p_world_mm),
+        Sample::Vo(v) => ("vo", v.t_s, v.p_vo_mm),
+    };
+    let _ = write!(buf, "{{\"sensor\":\"{sensor}\",\"t_s\":{t}");
+    num(buf, "x_mm", Some(p.x));
+    num(buf, "y_mm", Some(p.y));
+    match s {
+        Sample::Uwb(u) => {
+            num(buf, "z_mm", u.z_mm);
+            num(buf, "quality", u.quality);
+        }
+        Sample::Vo(v) => {
+            num(buf, "z_mm", v.z_mm);
+            num(buf, "yaw_rad", v.yaw_rad);
+            num(buf, "platform_yaw_rad", v.platform_yaw_rad);
+            num(buf, "confidence", v.confidence);
+            if let Some(r) = v.reset {
+                let _ = write!(buf, ",\"reset\":{r}");
+            }
+        }
+    }
+    buf.push('}');
+}
+
 /// Appends an estimate as one NDJSON object (no newline).
 pub fn estimate_json(buf: &mut String, e: &Estimate) {
     buf.push_str("{\"t_s\":");
@@ -283,6 +318,36 @@ pub fn estimate_json(buf: &mut String, e: &Estimate) {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_sample_written_as_a_record_reads_back_bit_for_bit() {
+        let vo = VoSample {
+            z_mm: Some(1000.25),
+            yaw_rad: Some(-0.1),
+            platform_yaw_rad: Some(3.0e-9),
+            reset: Some(2),
+            confidence: Some(3.0),
+            ..VoSample::at(0.160_284_346_085_826_53, p2(1e-7, -2_500.123_456_789))
+        };
+        let uwb = UwbSample {
+            z_mm: None,
+            quality: Some(75.486),
+            ..UwbSample::at(1734000000.123456, p2(986.6, -23.672))
+        };
+        for s in [
+            Sample::Vo(vo),
+            Sample::Uwb(uwb),
+            Sample::Vo(VoSample::at(0.0, p2(0.0, 0.0))),
+        ] {
+            let mut line = String::from("kept ");
+            sample_json(&mut line, &s);
+            let record = line.strip_prefix("kept ").expect("appended");
+            match parse_line(record.as_bytes()) {
+                Ok(Line::Record(r)) => assert_eq!(r, s, "{record}"),
+                other => panic!("{record}: {other:?}"),
+            }
+        }
+    }
 
     #[test]
     fn json_and_csv_records() {

@@ -467,33 +467,6 @@ proptest! {
     }
 }
 
-/// A sample as `scfuse stream` reads it: one NDJSON record, every number written so that it
-/// reads back to the same bits.
-fn record(s: &Sample) -> String {
-    let opt =
-        |name: &str, v: Option<f64>| v.map_or(String::new(), |v| format!(",\"{name}\":{v:?}"));
-    match s {
-        Sample::Uwb(u) => format!(
-            "{{\"sensor\":\"uwb\",\"t_s\":{:?},\"x_mm\":{:?},\"y_mm\":{:?}{}{}}}",
-            u.t_s,
-            u.p_world_mm.x,
-            u.p_world_mm.y,
-            opt("z_mm", u.z_mm),
-            opt("quality", u.quality)
-        ),
-        Sample::Vo(v) => format!(
-            "{{\"sensor\":\"vo\",\"t_s\":{:?},\"x_mm\":{:?},\"y_mm\":{:?}{}{}{}{}}}",
-            v.t_s,
-            v.p_vo_mm.x,
-            v.p_vo_mm.y,
-            opt("z_mm", v.z_mm),
-            opt("yaw_rad", v.yaw_rad),
-            opt("confidence", v.confidence),
-            v.reset.map_or(String::new(), |r| format!(",\"reset\":{r}"))
-        ),
-    }
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     /// Real time runs the same code as replay: the same flight sent record by record
@@ -512,7 +485,11 @@ proptest! {
         }
         let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
         let lines: Vec<String> = scfuse_core::run::merged(&f.uwb, &f.vo.samples, &cfg)
-            .map(|s| record(&s))
+            .map(|s| {
+                let mut line = String::new();
+                scfuse_core::stream::sample_json(&mut line, &s);
+                line
+            })
             .collect();
         for m in Method::ALL {
             cfg.method = m;
