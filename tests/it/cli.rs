@@ -411,7 +411,7 @@ fn the_example_files_load() {
         assert_ne!(sc, scfuse_sim::Scenario::default(), "{name}");
         n += 1;
     }
-    assert_eq!(n, 5, "stress scenarios");
+    assert_eq!(n, 6, "stress scenarios");
 }
 
 /// With `examples/real-logs.toml` (`uwb_delay_s = "auto"`, `vo_frame = "estimate"`), `fuse`

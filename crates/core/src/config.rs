@@ -373,6 +373,11 @@ pub struct CorrectionConfig {
     /// the fixes' median distance from it (and farther than `detector.alpha_mm`) is left
     /// out of the mean; 0 keeps every fix.
     pub hover_anchor_reject_k: f64,
+    /// `hover_anchor`: a hover lasts while the VO stays within this distance (mm) of where
+    /// it began, whatever its speed, so that a drone wobbling faster than
+    /// `detector.hover_speed_mm_s` keeps one hover; 0 ends it at the first VO sample that
+    /// does not hover (SPEC §6's speed test at every sample).
+    pub hover_anchor_radius_mm: f64,
 }
 
 impl Default for CorrectionConfig {
@@ -395,6 +400,7 @@ impl Default for CorrectionConfig {
             hover_anchor_min_fixes: 10,
             hover_anchor_k: 2.0,
             hover_anchor_reject_k: 3.0,
+            hover_anchor_radius_mm: 100.0,
         }
     }
 }
@@ -575,6 +581,10 @@ impl Config {
         pos("correction.persist_s", c.persist_s)?;
         pos("correction.hover_anchor_k", c.hover_anchor_k)?;
         nonneg("correction.hover_anchor_reject_k", c.hover_anchor_reject_k)?;
+        nonneg(
+            "correction.hover_anchor_radius_mm",
+            c.hover_anchor_radius_mm,
+        )?;
         if c.hover_anchor_min_fixes < 2 {
             return Err(format!(
                 "correction.hover_anchor_min_fixes must be at least 2 (a standard error needs two fixes), got {}",

@@ -131,8 +131,14 @@ impl Cadence {
 ///
 /// Once a hover has `hover_anchor_min_fixes` fixes, each hovering VO sample is output as
 /// y_o where the mean offset is within `hover_anchor_k` standard errors of zero (the two
-/// sensors agree) and as y_o plus the mean offset elsewhere (source `fused`). A sample
-/// that does not hover, a correction, a restart or a change of VO frame starts over. A
+/// sensors agree) and as y_o plus the mean offset elsewhere (source `fused`). A hover
+/// begins at a VO sample slower than SPEC §6's hover speed and lasts while the VO stays
+/// within `hover_anchor_radius_mm` of where it began, whatever its speed
+/// ([`HoverAnchor::holds`]): a drone holding position wobbles, and the VO's own noise
+/// crosses the hover speed now and then, neither of which changes the offset. A VO sample
+/// beyond the radius, a change of VO frame or a VO with no world position starts over; the
+/// end of a stop instance does not, and its correction, if any, moves the hover's offsets
+/// with the VO ([`HoverAnchor::shift`]). A
 /// frozen VO "hovers" while the drone flies on: a VO sample with confidence 0 (the
 /// tracker's own "failed") is never anchored, and for a VO log without a confidence, fresh
 /// filtered UWB farther than γ from the anchored position for `absent_s` (SPEC §6's
@@ -151,8 +157,11 @@ struct HoverAnchor {
     floor_mm: f64,
     gamma_mm: f64,
     absent_s: f64,
+    radius_mm: f64,
     /// The last hovering VO sample's y_o, while the hover lasts.
     vo: Option<P2>,
+    /// Where the hover began (its first VO sample's y_o), with `radius_mm` > 0.
+    began: Option<P2>,
     /// Since when fresh UWB has put the drone farther than γ from the anchored position.
     far_since: Option<f64>,
     /// Set when the drone left a frozen VO ([`HoverAnchor::left`]): no anchoring until the
@@ -190,7 +199,9 @@ impl HoverAnchor {
             floor_mm: cfg.detector.alpha_mm,
             gamma_mm: cfg.detector.gamma_mm,
             absent_s: cfg.detector.absent_s,
+            radius_mm: cfg.correction.hover_anchor_radius_mm,
             vo: None,
+            began: None,
             far_since: None,
             let_go: false,
             offsets: VecDeque::new(),
@@ -202,7 +213,8 @@ impl HoverAnchor {
         }
     }
 
-    /// A VO sample that does not hover: the hover ends, and a new one may be anchored.
+    /// A VO sample outside the hover ([`HoverAnchor::holds`]): the hover ends, and a new one
+    /// may be anchored.
     fn moved(&mut self) {
         self.reset();
         self.let_go = false;
@@ -218,6 +230,7 @@ impl HoverAnchor {
     /// Starts the hover's offsets over.
     fn reset(&mut self) {
         self.vo = None;
+        self.began = None;
         self.far_since = None;
         self.offsets.clear();
         self.since_fit = None;
@@ -237,10 +250,54 @@ impl HoverAnchor {
         }
     }
 
-    /// A hovering VO sample.
+    /// The VO frame's mapping of two points, `before` and `after` the end of a stop
+    /// instance: unchanged, the hover goes on; translated (a correction), the hover's
+    /// offsets follow ([`HoverAnchor::shift`]); otherwise (a new alignment), and always
+    /// with `radius_mm` = 0 (the rule before the radius), it starts over.
+    fn follow(&mut self, before: [Option<P2>; 2], after: [Option<P2>; 2]) {
+        match (before, after) {
+            _ if self.radius_mm <= 0.0 => self.reset(),
+            _ if before == after => {}
+            ([Some(a0), Some(a1)], [Some(b0), Some(b1)])
+                if ((b1 - b0) - (a1 - a0)).norm() <= 1e-9 =>
+            {
+                self.shift(b0 - a0);
+            }
+            _ => self.reset(),
+        }
+    }
+
+    /// The VO moved by `delta` (a correction): the offsets to it move by −`delta`.
+    fn shift(&mut self, delta: P2) {
+        self.vo = self.vo.map(|v| v + delta);
+        self.began = self.began.map(|b| b + delta);
+        for d in &mut self.offsets {
+            *d -= delta;
+        }
+        if self.since_fit.is_some() {
+            self.fit();
+        }
+    }
+
+    /// Whether the VO sample `y_o` belongs to the hover: with `radius_mm` > 0, once a hover
+    /// has begun, while it stays within `radius_mm` of where the hover began, whatever its
+    /// speed (a drone wobbling faster than `detector.hover_speed_mm_s` keeps one hover,
+    /// and one creeping away ends it); otherwise, and before, while it `hovers` (SPEC §6's
+    /// VO speed test).
+    fn holds(&self, y_o: P2, hovers: bool) -> bool {
+        match self.began {
+            Some(b) if self.radius_mm > 0.0 => (y_o - b).norm() <= self.radius_mm,
+            _ => hovers,
+        }
+    }
+
+    /// A VO sample of the hover.
     fn see_vo(&mut self, y_o: P2) {
         if !self.let_go {
             self.vo = Some(y_o);
+            if self.radius_mm > 0.0 {
+                self.began.get_or_insert(y_o);
+            }
         }
     }
 
@@ -590,15 +647,13 @@ impl SelfCorrective {
             y_u
         };
         let (p, source, mutual) = self.select(t, y_o, y_u);
-        let (p, source, var) = self
-            .hover_output(t, v, y_o, y_u, hovering)
-            .unwrap_or_else(|| {
-                let var = match source {
-                    Source::Uwb => self.uwb.position_var(),
-                    _ => None,
-                };
-                (p, source, var)
-            });
+        let (p, source, var) = self.hover_output(t, v, y_o, y_u, speed).unwrap_or_else(|| {
+            let var = match source {
+                Source::Uwb => self.uwb.position_var(),
+                _ => None,
+            };
+            (p, source, var)
+        });
         self.emit(
             out,
             Estimate {
@@ -619,9 +674,10 @@ impl SelfCorrective {
         v: &VoSample,
         y_o: P2,
         y_u: Option<P2>,
-        hovering: bool,
+        speed: Option<f64>,
     ) -> Option<(P2, Source, Option<f64>)> {
         let h = self.hover.as_mut()?;
+        let hovering = h.holds(y_o, speed.is_some_and(|s| s < self.hover_speed_mm_s));
         // A VO the tracker itself reports as failed (confidence 0, a T265's "failed") is
         // no hover to anchor, whatever its speed.
         if !(hovering && v.confidence.is_none_or(|c| c > 0.0)) {
@@ -751,10 +807,13 @@ impl SelfCorrective {
 
     fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
         if let Some(end) = step.ended {
+            // A restart, and perhaps a correction. Ending the instance does not end the
+            // hover; a correction moves y_o, and the hover's offsets with it.
+            let probe = |f: &Frames| [P2::zeros(), P2::new(1000.0, 0.0)].map(|x| f.map(x));
+            let before = probe(&self.frames);
             self.end_instance(end, out);
-            // A restart, and perhaps a correction: the hover's offsets are to another y_o.
             if let Some(h) = self.hover.as_mut() {
-                h.reset();
+                h.follow(before, probe(&self.frames));
             }
         }
         for k in step.skipped {
@@ -1458,5 +1517,40 @@ mod tests {
             (mean - m0).norm() < 0.05 * var.sqrt(),
             "{mean:?} against {m0:?}"
         );
+    }
+
+    /// A correction moves the VO, and the hover's offsets with it: the mean moves by the
+    /// correction's opposite, its standard error and inlier count stay, and so does where
+    /// the hover began (moved with the VO).
+    #[test]
+    fn a_correction_shifts_the_hover_instead_of_starting_it_over() {
+        let mut a = anchor();
+        feed(&mut a, 200, P2::new(120.0, -40.0), 5, |_| {});
+        let (mean, var) = a.estimate().expect("anchored");
+        let n = a.inliers.0;
+        let delta = P2::new(100.0, -50.0);
+        a.shift(delta);
+        let (mean2, var2) = a.estimate().expect("still anchored");
+        assert!((mean2 - (mean - delta)).norm() < 1e-9, "{mean2:?}");
+        assert!((var2 - var).abs() < 1e-9 * var && a.inliers.0 == n);
+        assert_eq!(a.began, Some(delta));
+    }
+
+    /// With a radius, a hover that has begun holds the VO samples within it whatever their
+    /// speed, and ends at the first one beyond it, however slow; before it begins, and with
+    /// radius 0 always, SPEC's speed test decides.
+    #[test]
+    fn a_hover_holds_its_ball_whatever_the_speed() {
+        let mut a = anchor();
+        assert_eq!(a.radius_mm, 100.0);
+        assert!(!a.holds(P2::zeros(), false) && a.holds(P2::zeros(), true));
+        a.see_vo(P2::new(10.0, 0.0));
+        assert!(a.holds(P2::new(60.0, 50.0), false), "wobbling, 71 mm away");
+        assert!(!a.holds(P2::new(111.0, 0.0), true), "creeping, 101 mm away");
+        a.radius_mm = 0.0;
+        a.reset();
+        a.see_vo(P2::new(10.0, 0.0));
+        assert_eq!(a.began, None);
+        assert!(!a.holds(P2::new(10.0, 0.0), false) && a.holds(P2::new(500.0, 0.0), true));
     }
 }

@@ -355,3 +355,89 @@ fn hover_anchor_lets_go_of_a_frozen_vo() {
     }
     spec_after(&f, 0.0);
 }
+
+/// Beyond SPEC, `correction.hover_anchor_radius_mm`: a drone that wobbles at its stop
+/// (10 mm at 1 Hz, up to ~60 mm/s, twice SPEC's hover speed and below its departure
+/// speed) keeps one hover while its VO stays within the radius of where the hover began,
+/// and the mean offset of all its fixes puts the under-reported VO back on the truth.
+/// With the radius 0 every VO sample above 30 mm/s starts the hover over, and the anchor
+/// rarely gathers enough fixes to move the VO.
+#[test]
+fn hover_anchor_keeps_one_hover_through_a_wobble() {
+    let f = fly(&FlightSpec {
+        vo_scale: vec![(4, 0.6)],
+        wobble_mm: 10.0,
+        ..FlightSpec::default()
+    });
+    let ball = anchoring(Config::default().correction.hover_anchor_reject_k);
+    let mut speed_only = ball.clone();
+    speed_only.correction.hover_anchor_radius_mm = 0.0;
+    let (ball, speed_only, spec) = (
+        hover_rows(&f, &ball, 5),
+        hover_rows(&f, &speed_only, 5),
+        hover_rows(&f, &Config::default(), 5),
+    );
+    assert!(ball.len() > 500 && ball.len() == speed_only.len() && ball.len() == spec.len());
+    let (b, s, p) = (mean_err(&ball), mean_err(&speed_only), mean_err(&spec));
+    let fused = |rows: &[(Source, f64)]| rows.iter().filter(|r| r.0 == Source::Fused).count();
+    assert!(
+        b < 25.0 && b < 0.7 * s,
+        "radius {b:.1} mm, speed only {s:.1} mm, SPEC {p:.1} mm"
+    );
+    assert!(
+        fused(&ball) * 5 > ball.len() * 4,
+        "{} of {} rows anchored",
+        fused(&ball),
+        ball.len()
+    );
+}
+
+/// Beyond SPEC, `correction.hover_anchor`: a stop instance that ends while the drone still
+/// hovers (here at K2, lowered so that the filtered fixes reach it within 2 s) does not
+/// end the hover. With β = 300 mm the VO's 200 mm shortfall is no divergence, so nothing
+/// is corrected and the anchor alone moves the VO: the rows after the instance's end stay
+/// anchored on the offsets gathered before it, where an anchor started over would leave
+/// ~10 fixes' worth of rows to SPEC's selection, the VO unmoved. With
+/// `hover_anchor_radius_mm = 0` (the rule before the radius) it does.
+#[test]
+fn hover_anchor_outlives_an_instance_that_ends_mid_hover() {
+    let f = fly(&FlightSpec {
+        vo_scale: vec![(4, 0.6)],
+        ..FlightSpec::default()
+    });
+    let mut cfg = anchoring(Config::default().correction.hover_anchor_reject_k);
+    cfg.detector.k1 = 10;
+    cfg.detector.k2 = 40;
+    cfg.correction.beta_mm = 300.0;
+    let (start, end) = hover_span(&f, 5);
+    let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
+    let ended = out
+        .stops
+        .iter()
+        .find(|s| s.index == 5)
+        .and_then(|s| s.t_end_s)
+        .expect("stop 5 ended");
+    assert!(
+        ended > start + 1.0 && ended < end - 1.5,
+        "instance 5 ended at {ended:.2} s, hover {start:.2}..{end:.2} s"
+    );
+    let after = |cfg: &Config| {
+        run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo)
+            .estimates
+            .into_iter()
+            .filter(|e| e.t_s > ended && e.t_s < end - 0.5)
+            .map(|e| e.source)
+            .collect::<Vec<_>>()
+    };
+    let rows = after(&cfg);
+    assert!(rows.len() > 200);
+    assert!(
+        rows.iter().all(|s| *s == Source::Fused),
+        "{} of {} rows after the instance's end anchored",
+        rows.iter().filter(|s| **s == Source::Fused).count(),
+        rows.len()
+    );
+    cfg.correction.hover_anchor_radius_mm = 0.0;
+    let rows = after(&cfg);
+    assert!(rows.iter().filter(|s| **s != Source::Fused).count() > 50);
+}

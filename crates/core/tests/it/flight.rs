@@ -46,6 +46,9 @@ pub struct FlightSpec {
     pub vo_scale: Vec<(usize, f64)>,
     pub hover_s: f64,
     pub uwb_hz: f64,
+    /// Amplitude (mm) of a 1 Hz wobble at every hover, vanishing at both of its ends
+    /// (peak speed about 6 × this per second).
+    pub wobble_mm: f64,
 }
 
 impl Default for FlightSpec {
@@ -56,6 +59,7 @@ impl Default for FlightSpec {
             vo_scale: vec![],
             hover_s: 5.0,
             uwb_hz: 27.0,
+            wobble_mm: 0.0,
         }
     }
 }
@@ -118,7 +122,10 @@ pub fn fly(spec: &FlightSpec) -> Flight {
             let p = if l > 0.0 {
                 a + dir * trapezoid(l, t - t0, 400.0, 400.0).0
             } else {
-                a
+                let tau = t - t0;
+                let w = spec.wobble_mm * (std::f64::consts::PI * tau / dur).sin();
+                let turn = std::f64::consts::TAU * tau;
+                a + p2(w * turn.sin(), w * (0.7 * turn).cos())
             };
             vo_pos += (p - prev_truth) * scale;
             prev_truth = p;

@@ -297,7 +297,7 @@ fn options() -> impl Strategy<Value = Config> {
             prop_oneof![Just(0.0), Just(5.0)],
         ),
         (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
-        (any::<bool>(), 0u8..4, any::<bool>(), any::<bool>()),
+        (0u8..3, 0u8..4, any::<bool>(), any::<bool>()),
         (
             prop_oneof![Just(0.0), Just(1.0)],
             any::<bool>(),
@@ -337,7 +337,11 @@ fn options() -> impl Strategy<Value = Config> {
                 if persist {
                     cfg.correction.divergence = Divergence::Persist;
                 }
-                cfg.correction.hover_anchor = anchor;
+                // Off, on with SPEC's speed test at every sample, on with the radius.
+                cfg.correction.hover_anchor = anchor > 0;
+                if anchor == 1 {
+                    cfg.correction.hover_anchor_radius_mm = 0.0;
+                }
                 cfg.correction.vo_frame = [
                     VoFrame::Auto,
                     VoFrame::World,
