@@ -717,6 +717,11 @@ mod tests {
                 "at most 4096",
                 "c.toml:2:26:",
             ),
+            (
+                "[correction]\nhover_anchor_radius_mm = -5\n",
+                "hover_anchor_radius_mm must be a non-negative",
+                "c.toml:2:26:",
+            ),
         ] {
             let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();
             assert!(msg.contains(what), "{text}: {msg}");
