@@ -338,6 +338,76 @@ fn fuse_warns_about_a_rotated_vo_frame() {
     );
 }
 
+/// A UWB log that lags the VO by 0.25 s, fused with `time.uwb_delay_s` at its default 0:
+/// `fuse` says so on standard error and in the events, with the delay that would remove it;
+/// the warning changes no output row. With the delay set, with the check off
+/// (`time.delay_check_s = 0`) or on the logs without a lag, it says nothing.
+#[test]
+fn fuse_warns_about_a_uwb_delay_left_uncorrected() {
+    let d = Scratch::new("uwb-lag");
+    write_flight(&d.0, &FlightSpec::default());
+    std::fs::create_dir_all(d.path("lag")).expect("mkdir");
+    let mut uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
+    for u in &mut uwb {
+        u.t_s += 0.25;
+    }
+    d.write("lag/uwb.csv", &io::write_uwb(&uwb));
+    for f in ["plan.csv", "vo.csv"] {
+        std::fs::copy(d.path(f), d.path(&format!("lag/{f}"))).expect("copy");
+    }
+    let lagged = |cfg: Option<&str>, out: &str| {
+        let (ev, out) = (
+            d.s(&format!("lag/{out}.ndjson")),
+            d.s(&format!("lag/{out}.csv")),
+        );
+        let mut args = vec!["--out", &out, "--events", &ev];
+        if let Some(c) = cfg {
+            args.extend(["--config", c]);
+        }
+        let o = fuse_in(&d, "lag", &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let err = lagged(None, "default");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("scfuse: warning: at ") && l.contains("s behind the VO"))
+        .unwrap_or_else(|| panic!("no delay warning: {err}"));
+    let said: f64 = line
+        .split("the UWB looks ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no delay in {line}"));
+    assert!((said - 0.25).abs() <= 0.05, "{line}");
+    assert!(
+        line.contains(&format!("set time.uwb_delay_s = {said:.2}")),
+        "{line}"
+    );
+    let warned = d
+        .read("lag/default.ndjson")
+        .lines()
+        .filter(|l| l.contains("\"event\":\"warning\"") && l.contains("behind the VO"))
+        .count();
+    assert_eq!(warned, 1);
+    let off = d.write("off.toml", "[time]\ndelay_check_s = 0\n");
+    assert!(!lagged(Some(&off), "off").contains("behind the VO"));
+    assert_eq!(
+        d.read("lag/off.csv"),
+        d.read("lag/default.csv"),
+        "the warning moved a row"
+    );
+    let set = d.write("set.toml", "[time]\nuwb_delay_s = 0.25\n");
+    let err = lagged(Some(&set), "set");
+    assert!(!err.contains("the UWB looks"), "{err}");
+    let o = fuse(&d, &["--out", &d.s("fused.csv")]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("the UWB looks"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// A stop the flight never reaches is skipped over and reported missed; `fuse` says so on
 /// standard error (the pipeline's warnings), so that it is not lost without `--stops` or
 /// `--events`.

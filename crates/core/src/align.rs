@@ -2,8 +2,9 @@
 //! correlation of their speed profiles, SPEC §2 `delay_s = "auto"`) and the VO frame in the
 //! world (a 2D rigid transform, optionally with scale, fitted to time-matched UWB and VO:
 //! `vo_frame = "estimate"`). Both look at whole logs, so they belong to replay; the stream
-//! anchors VO sessions online instead (SPEC §7.3). [`FrameCheck`] runs the same fit online,
-//! over the first seconds of any run, to warn about a VO whose frame is rotated.
+//! anchors VO sessions online instead (SPEC §7.3). [`OpeningCheck`] runs the same two
+//! estimates online, over the first seconds of any run, to warn about a VO whose frame is
+//! rotated and about a UWB delay left uncorrected.
 
 use crate::types::{p2, Sample, UwbSample, VoSample, P2};
 
@@ -39,7 +40,9 @@ fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
 }
 
 /// Speed (mm/s) on a grid from `t0` with step `GRID_S`: positions averaged over
-/// `SMOOTH_S`, then central differences over the same span.
+/// `SMOOTH_S`, then central differences over the same span. Only whole windows count: at
+/// the ends of a log a one-sided mean of a moving position lags or leads it, and over a
+/// short span (the opening check's 30 s) that skewed the delay by 0.03 s.
 fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
     let half = (SMOOTH_S / GRID_S / 2.0).round() as isize;
     let raw: Vec<Option<P2>> = (0..n)
@@ -47,14 +50,14 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
         .collect();
     let smooth: Vec<Option<P2>> = (0..n as isize)
         .map(|k| {
-            let (mut s, mut c) = (P2::zeros(), 0.0);
-            for j in (k - half).max(0)..=(k + half).min(n as isize - 1) {
-                if let Some(p) = raw[j as usize] {
-                    s += p;
-                    c += 1.0;
-                }
+            if k < half || k + half >= n as isize {
+                return None;
             }
-            (c > 0.0).then(|| s / c)
+            let mut s = P2::zeros();
+            for j in k - half..=k + half {
+                s += raw[j as usize]?;
+            }
+            Some(s / (2 * half + 1) as f64)
         })
         .collect();
     // Differences over the smoothing span itself: the noise of a fix averages out in both.
@@ -90,25 +93,25 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     let su = speed_profile(&tu, &pu, t0, n);
     let sv = speed_profile(&tv, &pv, t0, n);
     let max_k = (max_lag_s / GRID_S).round() as isize;
+    let (su, sv) = (&su, &sv);
     let corr = |k: isize| -> Option<f64> {
-        // uwb(t) ≈ vo(t − d): compare su[i] with sv[i − k].
-        let pairs: Vec<(f64, f64)> = (0..n as isize)
-            .filter_map(|i| {
-                let j = i - k;
-                (j >= 0 && (j as usize) < n).then_some(())?;
-                Some((su[i as usize]?, sv[j as usize]?))
-            })
-            .collect();
-        if pairs.len() < 40 {
+        // uwb(t) ≈ vo(t − d): compare su[i] with sv[i − k], over the i where both are
+        // defined, in two passes (means, then centred sums) without collecting the pairs.
+        let lo = k.max(0) as usize;
+        let hi = (n as isize + k.min(0)) as usize;
+        let pairs = || (lo..hi).filter_map(move |i| Some((su[i]?, sv[(i as isize - k) as usize]?)));
+        let (mut m, mut sa, mut sb) = (0usize, 0.0, 0.0);
+        for (a, b) in pairs() {
+            m += 1;
+            sa += a;
+            sb += b;
+        }
+        if m < 40 {
             return None;
         }
-        let m = pairs.len() as f64;
-        let (ma, mb) = (
-            pairs.iter().map(|p| p.0).sum::<f64>() / m,
-            pairs.iter().map(|p| p.1).sum::<f64>() / m,
-        );
+        let (ma, mb) = (sa / m as f64, sb / m as f64);
         let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-        for (a, b) in pairs {
+        for (a, b) in pairs() {
             sab += (a - ma) * (b - mb);
             saa += (a - ma).powi(2);
             sbb += (b - mb).powi(2);
@@ -222,95 +225,231 @@ pub fn estimate_frame(
     Some(Transform { rms_mm: rms, ..tr })
 }
 
-/// The check of a VO log taken to be in the world frame (SPEC §7.3 `vo_frame = "world"`,
-/// the default for a log without a `reset` column).
+/// Below this residual delay (s) the opening check says nothing: over 30 to 120 s of the
+/// simulated flights at no delay, the estimate of [`estimate_delay`] scatters by about
+/// 0.02 s (at most 0.037 s), and at the paper's 400 mm/s cruise 0.1 s is 40 mm, past
+/// β = 30 mm.
+pub const DELAY_WARN_S: f64 = 0.1;
+/// The correlation of the speed profiles the delay warning needs.
+pub const DELAY_WARN_CORRELATION: f64 = 0.5;
+
+/// The checks of a run's opening seconds, which leave the method as it is and warn, once
+/// each, about a setting the data contradict. SPEC is silent on both.
 ///
-/// The correction vectors of SPEC §7.2 only shift the VO. A VO in a frame of its own,
-/// rotated (a T265 starts along the drone's heading), is then never put right: wherever
-/// the rotation moves it more than β from the UWB the output is the filtered UWB, and
-/// every stop is "corrected" again. SPEC is silent on this; the check leaves the method
-/// as it is and warns, once: over the first `span_s` seconds of data (`frame_fit_s`, the
-/// window of `vo_frame = "estimate"`) it fits the rigid transform [`estimate_frame`]
-/// would apply, and warns when its rotation moves the VO track, at the track's RMS
-/// distance from its centroid, by β or more. Holds at most `span_s` seconds of samples
-/// (and no more than [`FrameCheck::MAX_SAMPLES`]).
+/// - **The VO frame** ([`OpeningCheck::frame`]), for a VO log taken to be in the world
+///   frame (SPEC §7.3 `vo_frame = "world"`, the default for a log without a `reset`
+///   column), over the first `frame_fit_s` seconds (the window of `vo_frame =
+///   "estimate"`). The correction vectors of SPEC §7.2 only shift the VO. A VO in a frame
+///   of its own, rotated (a T265 starts along the drone's heading), is then never put
+///   right: wherever the rotation moves it more than β from the UWB the output is the
+///   filtered UWB, and every stop is "corrected" again. The check fits the rigid
+///   transform [`estimate_frame`] would apply, and warns when its rotation moves the VO
+///   track, at the track's RMS distance from its centroid, by β or more.
+/// - **The UWB delay** ([`OpeningCheck::delay`]), for a fixed `time.uwb_delay_s` (0 by
+///   default), over the first `time.delay_check_s` seconds. Real UWB lags the VO by
+///   0.05–0.5 s (SPEC §2), and a lag taken for simultaneity puts the two sensors apart by
+///   the lag times the speed along every segment, which β reads as a divergence. The check
+///   estimates the delay left in the samples it is given (delays applied) as `delay_s =
+///   "auto"` would ([`estimate_delay`]), and warns when it is [`DELAY_WARN_S`] or more, at
+///   a correlation of [`DELAY_WARN_CORRELATION`] or more, and puts β/2 or more between the
+///   sensors at the VO's top speed, naming the setting that would remove it.
+///
+/// The check holds the samples of its longer window, and no more than
+/// [`OpeningCheck::MAX_SAMPLES`].
 #[derive(Clone, Debug)]
-pub struct FrameCheck {
-    span_s: f64,
-    beta_mm: f64,
+pub struct OpeningCheck {
+    /// The frame check's window (s) and tolerance (β, mm), until it is made.
+    frame: Option<(f64, f64)>,
+    /// The delay check's window (s), search range (s), configured UWB delay (s) and β
+    /// (mm), until it is made.
+    delay: Option<(f64, f64, f64, f64)>,
     t0: Option<f64>,
     t_last: f64,
     uwb: Vec<UwbSample>,
     vo: Vec<VoSample>,
-    done: bool,
 }
 
-impl FrameCheck {
-    /// Samples held before the check is made early.
+impl OpeningCheck {
+    /// Samples held before the checks are made early.
     pub const MAX_SAMPLES: usize = 400_000;
 
-    /// A check over the first `span_s` seconds, against the tolerance `beta_mm`.
-    pub fn new(span_s: f64, beta_mm: f64) -> Self {
+    /// A check that checks nothing yet.
+    pub fn new() -> Self {
         Self {
-            span_s,
-            beta_mm,
+            frame: None,
+            delay: None,
             t0: None,
             t_last: f64::NEG_INFINITY,
             uwb: Vec::new(),
             vo: Vec::new(),
-            done: false,
         }
     }
 
-    /// Takes an accepted sample (delays applied); returns the warning when the window
-    /// closes on a rotated VO.
-    pub fn push(&mut self, s: &Sample) -> Option<String> {
-        if self.done {
-            return None;
+    /// Also checks the VO frame over the first `span_s` seconds, against the tolerance
+    /// `beta_mm`.
+    pub fn frame(mut self, span_s: f64, beta_mm: f64) -> Self {
+        self.frame = Some((span_s, beta_mm));
+        self
+    }
+
+    /// Also checks the UWB delay left in the samples over the first `span_s` seconds (none
+    /// when 0), within ±`max_lag_s`, the configured `time.uwb_delay_s` being
+    /// `configured_s`, against β = `beta_mm`.
+    pub fn delay(mut self, span_s: f64, max_lag_s: f64, configured_s: f64, beta_mm: f64) -> Self {
+        if span_s > 0.0 {
+            self.delay = Some((span_s, max_lag_s, configured_s, beta_mm));
+        }
+        self
+    }
+
+    /// Whether a check is still to be made.
+    pub fn pending(&self) -> bool {
+        self.frame.is_some() || self.delay.is_some()
+    }
+
+    /// Takes an accepted sample (delays applied); returns the warnings of the checks whose
+    /// window it closes.
+    pub fn push(&mut self, s: &Sample) -> Vec<String> {
+        if !self.pending() {
+            return Vec::new();
         }
         let t0 = *self.t0.get_or_insert(s.t_s());
-        if s.t_s() - t0 > self.span_s || self.uwb.len() + self.vo.len() >= Self::MAX_SAMPLES {
-            return self.finish();
+        let (elapsed, full) = (
+            s.t_s() - t0,
+            self.uwb.len() + self.vo.len() >= Self::MAX_SAMPLES,
+        );
+        let mut out = Vec::new();
+        if self.frame.is_some_and(|f| elapsed > f.0) || full {
+            out.extend(self.check_frame());
         }
-        self.t_last = s.t_s();
-        match s {
-            Sample::Uwb(u) => self.uwb.push(*u),
-            Sample::Vo(v) => self.vo.push(*v),
+        if self.delay.is_some_and(|d| elapsed > d.0) || full {
+            out.extend(self.check_delay());
         }
-        None
+        if self.pending() {
+            self.t_last = s.t_s();
+            match s {
+                Sample::Uwb(u) => self.uwb.push(*u),
+                Sample::Vo(v) => self.vo.push(*v),
+            }
+        } else {
+            (self.uwb, self.vo) = (Vec::new(), Vec::new());
+        }
+        out
     }
 
-    /// Whether the check has been made.
-    pub fn done(&self) -> bool {
-        self.done
+    /// Makes the checks not yet made (the end of the data); their warnings, if any. Later
+    /// calls return none.
+    pub fn finish(&mut self) -> Vec<String> {
+        let out: Vec<String> = self
+            .check_frame()
+            .into_iter()
+            .chain(self.check_delay())
+            .collect();
+        (self.uwb, self.vo) = (Vec::new(), Vec::new());
+        out
     }
 
-    /// Makes the check now if it has not been made (the end of the data); the warning,
-    /// if any. Later calls return `None`.
-    pub fn finish(&mut self) -> Option<String> {
-        if std::mem::replace(&mut self.done, true) {
-            return None;
-        }
-        let (uwb, vo) = (std::mem::take(&mut self.uwb), std::mem::take(&mut self.vo));
-        let f = estimate_frame(&uwb, &vo, self.span_s, false)?;
-        let span = (self.t_last - self.t0.unwrap_or(self.t_last)).min(self.span_s);
-        let moved = f.theta_rad.abs() * f.spread_mm;
-        (moved >= self.beta_mm).then(|| {
-            format!(
-                "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
-                 fixes over the first {:.0} s, {:.0} mm RMS residual), which moves the VO \
-                 track by about {:.0} mm; the VO is taken to be in the world frame \
-                 (vo_frame = \"world\"), where a rotation is never corrected: set \
-                 correction.vo_frame = \"estimate\", or give the VO log a reset column \
-                 (SPEC §7.3)",
-                f.theta_rad.to_degrees(),
-                f.n,
-                span,
-                f.rms_mm,
-                moved
-            )
-        })
+    /// Seconds of data seen, up to `span_s`.
+    fn seen(&self, span_s: f64) -> f64 {
+        (self.t_last - self.t0.unwrap_or(self.t_last)).min(span_s)
     }
+
+    fn check_frame(&mut self) -> Option<String> {
+        let (span_s, beta_mm) = self.frame.take()?;
+        frame_warning(&self.uwb, &self.vo, span_s, self.seen(span_s), beta_mm)
+    }
+
+    fn check_delay(&mut self) -> Option<String> {
+        let (span_s, max_lag_s, configured_s, beta_mm) = self.delay.take()?;
+        delay_warning(
+            &self.uwb,
+            &self.vo,
+            max_lag_s,
+            configured_s,
+            beta_mm,
+            self.seen(span_s),
+        )
+    }
+}
+
+impl Default for OpeningCheck {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn frame_warning(
+    uwb: &[UwbSample],
+    vo: &[VoSample],
+    span_s: f64,
+    span: f64,
+    beta_mm: f64,
+) -> Option<String> {
+    let f = estimate_frame(uwb, vo, span_s, false)?;
+    let moved = f.theta_rad.abs() * f.spread_mm;
+    (moved >= beta_mm).then(|| {
+        format!(
+            "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
+             fixes over the first {:.0} s, {:.0} mm RMS residual), which moves the VO \
+             track by about {:.0} mm; the VO is taken to be in the world frame \
+             (vo_frame = \"world\"), where a rotation is never corrected: set \
+             correction.vo_frame = \"estimate\", or give the VO log a reset column \
+             (SPEC §7.3)",
+            f.theta_rad.to_degrees(),
+            f.n,
+            span,
+            f.rms_mm,
+            moved
+        )
+    })
+}
+
+fn delay_warning(
+    uwb: &[UwbSample],
+    vo: &[VoSample],
+    max_lag_s: f64,
+    configured_s: f64,
+    beta_mm: f64,
+    span: f64,
+) -> Option<String> {
+    let d = estimate_delay(uwb, vo, max_lag_s)?;
+    let top = top_speed(vo)?;
+    if d.uwb_delay_s.abs() < DELAY_WARN_S
+        || d.correlation < DELAY_WARN_CORRELATION
+        || top * d.uwb_delay_s.abs() < 0.5 * beta_mm
+    {
+        return None;
+    }
+    Some(format!(
+        "the UWB looks {:.2} s {} the VO (their speed profiles over the first {:.0} s \
+         correlate best at that lag, at {:.2}) with time.uwb_delay_s = {}: at the VO's top \
+         speed there, {:.0} mm/s, that puts {:.0} mm between two samples of the same \
+         moment, which β can take for a divergence; set time.uwb_delay_s = {:.2}, or \
+         \"auto\" (SPEC §2)",
+        d.uwb_delay_s.abs(),
+        if d.uwb_delay_s > 0.0 {
+            "behind"
+        } else {
+            "ahead of"
+        },
+        span,
+        d.correlation,
+        configured_s,
+        top,
+        top * d.uwb_delay_s.abs(),
+        configured_s + d.uwb_delay_s
+    ))
+}
+
+/// The VO's top speed (mm/s) on the speed profile [`estimate_delay`] correlates.
+fn top_speed(vo: &[VoSample]) -> Option<f64> {
+    let (tv, pv): (Vec<f64>, Vec<P2>) = vo.iter().map(|s| (s.t_s, s.p_vo_mm)).unzip();
+    let t0 = *tv.first()?;
+    let n = ((tv.last()? - t0) / GRID_S).ceil() as usize + 1;
+    speed_profile(&tv, &pv, t0, n.min(2_000_000))
+        .into_iter()
+        .flatten()
+        .max_by(f64::total_cmp)
 }
 
 #[cfg(test)]
@@ -435,13 +574,17 @@ mod tests {
             .expect("a number")
     }
 
-    fn warnings(check: &mut FrameCheck, flight: &[Sample]) -> Vec<(f64, String)> {
+    fn warnings(check: &mut OpeningCheck, flight: &[Sample]) -> Vec<(f64, String)> {
         let mut w: Vec<_> = flight
             .iter()
-            .filter_map(|s| check.push(s).map(|m| (s.t_s(), m)))
+            .flat_map(|s| check.push(s).into_iter().map(|m| (s.t_s(), m)))
             .collect();
-        w.extend(check.finish().map(|m| (f64::INFINITY, m)));
+        w.extend(check.finish().into_iter().map(|m| (f64::INFINITY, m)));
         w
+    }
+
+    fn frame_check() -> OpeningCheck {
+        OpeningCheck::new().frame(30.0, 30.0)
     }
 
     #[test]
@@ -449,7 +592,7 @@ mod tests {
         let rot = 10f64.to_radians();
         let (s, c) = rot.sin_cos();
         let flight = square_flight(40.0, |p| p2(c * p.x - s * p.y, s * p.x + c * p.y));
-        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+        let w = warnings(&mut frame_check(), &flight);
         assert_eq!(w.len(), 1, "{w:?}");
         let (t, msg) = &w[0];
         assert!((30.0..30.1).contains(t), "warned at {t} s");
@@ -464,7 +607,7 @@ mod tests {
         // A shift is what the correction vectors put right, and a scale is what the
         // paper's VO gets wrong: neither is a rotation.
         let flight = square_flight(40.0, |p| p * 0.85 + p2(120.0, -60.0));
-        assert_eq!(warnings(&mut FrameCheck::new(30.0, 30.0), &flight), []);
+        assert_eq!(warnings(&mut frame_check(), &flight), []);
     }
 
     proptest::proptest! {
@@ -483,7 +626,7 @@ mod tests {
             let flight = square_flight(35.0, |p| {
                 p2(c * p.x - s * p.y, s * p.x + c * p.y) * scale + p2(dx, dy)
             });
-            let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+            let w = warnings(&mut frame_check(), &flight);
             if deg.abs() >= 8.0 {
                 proptest::prop_assert_eq!(w.len(), 1);
                 let off = crate::ekf::wrap_angle((angle(&w[0].1) + deg).to_radians());
@@ -497,13 +640,81 @@ mod tests {
     #[test]
     fn a_log_shorter_than_the_window_is_checked_at_its_end() {
         let flight = square_flight(12.0, |p| p2(-p.y, p.x));
-        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight);
+        let w = warnings(&mut frame_check(), &flight);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].0.is_infinite(), "{w:?}");
         assert!((angle(&w[0].1) + 90.0).abs() < 1.0, "{w:?}");
         assert!(w[0].1.contains("first 12 s"), "{w:?}");
         // Too little data for a fit: nothing to say.
-        let w = warnings(&mut FrameCheck::new(30.0, 30.0), &flight[..5]);
+        let w = warnings(&mut frame_check(), &flight[..5]);
         assert_eq!(w, []);
+    }
+
+    /// The square flight with its UWB `lag_s` late (positive) or early.
+    fn lagged_flight(secs: f64, lag_s: f64) -> Vec<Sample> {
+        let mut f = square_flight(secs, |p| p);
+        for s in &mut f {
+            if let Sample::Uwb(u) = s {
+                u.t_s += lag_s;
+            }
+        }
+        f.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+        f
+    }
+
+    fn delay_check() -> OpeningCheck {
+        OpeningCheck::new().delay(60.0, 2.0, 0.1, 30.0)
+    }
+
+    /// A delay left in the logs is warned about once, when the window closes, with the
+    /// setting that removes it (the configured 0.1 s plus what is left); within
+    /// [`DELAY_WARN_S`], or with the check off, nothing is said.
+    #[test]
+    fn a_uwb_delay_left_in_the_logs_is_warned_about_with_its_setting() {
+        for (lag, word) in [(0.3, "behind"), (-0.25, "ahead of")] {
+            let w = warnings(&mut delay_check(), &lagged_flight(70.0, lag));
+            assert_eq!(w.len(), 1, "{w:?}");
+            let (t, msg) = &w[0];
+            assert!((59.5..60.5).contains(t), "warned at {t} s");
+            assert!(msg.contains(&format!("{word} the VO")), "{msg}");
+            let said: f64 = msg
+                .split("set time.uwb_delay_s = ")
+                .nth(1)
+                .and_then(|r| r.split(',').next())
+                .and_then(|x| x.parse().ok())
+                .expect("a setting");
+            assert!((said - (0.1 + lag)).abs() < 0.04, "{msg}");
+        }
+        assert_eq!(warnings(&mut delay_check(), &lagged_flight(70.0, 0.03)), []);
+        let off = OpeningCheck::new().delay(0.0, 2.0, 0.0, 30.0);
+        assert!(!off.pending());
+    }
+
+    /// Both checks share one buffer: the frame's is made when its 30 s close, the delay's
+    /// at 60 s, and a rotated and late VO gets both warnings.
+    #[test]
+    fn the_frame_and_the_delay_are_checked_each_at_its_window() {
+        let (s, c) = 20f64.to_radians().sin_cos();
+        let mut f = square_flight(70.0, |p| p2(c * p.x - s * p.y, s * p.x + c * p.y));
+        for x in &mut f {
+            if let Sample::Uwb(u) = x {
+                u.t_s += 0.3;
+            }
+        }
+        f.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+        let mut check = OpeningCheck::new()
+            .frame(30.0, 30.0)
+            .delay(60.0, 2.0, 0.0, 30.0);
+        let w = warnings(&mut check, &f);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            (30.0..30.5).contains(&w[0].0) && w[0].1.contains("rotated"),
+            "{w:?}"
+        );
+        assert!(
+            (60.0..60.5).contains(&w[1].0) && w[1].1.contains("behind"),
+            "{w:?}"
+        );
+        assert!(!check.pending() && check.uwb.is_empty() && check.vo.is_empty());
     }
 }

@@ -170,6 +170,10 @@ pub struct TimeConfig {
     pub vo_delay_s: f64,
     /// Largest delay (s) `"auto"` looks for, either way (also covers a clock offset).
     pub max_delay_s: f64,
+    /// Beyond SPEC: with a fixed `uwb_delay_s`, the seconds at the start of the data over
+    /// which the delay left in the logs is estimated, with a `warning` when it matters
+    /// (`align::OpeningCheck`); 0 checks nothing. The output is unchanged either way.
+    pub delay_check_s: f64,
     /// Beyond SPEC: the §6 VO speed window and the §7.1 staleness limits widen to a
     /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz
     /// VO the speed is otherwise never defined, and below 10 Hz VO or 5 Hz UWB the
@@ -186,6 +190,7 @@ impl Default for TimeConfig {
             uwb_delay_s: DelaySetting::Fixed(0.0),
             vo_delay_s: 0.0,
             max_delay_s: 2.0,
+            delay_check_s: 60.0,
             rate_adaptive: true,
         }
     }
@@ -355,7 +360,7 @@ pub struct CorrectionConfig {
     /// Cap on the VO samples one instance keeps for y_o,i.
     pub max_instance_vo: usize,
     /// `vo_frame = "estimate"`: seconds of overlap the fit uses; in world mode, also the
-    /// window of the check for a rotated VO frame (`align::FrameCheck`).
+    /// window of the check for a rotated VO frame (`align::OpeningCheck`).
     pub frame_fit_s: f64,
     /// `vo_frame = "estimate"`: also fit a scale.
     pub frame_fit_scale: bool,
@@ -519,6 +524,7 @@ impl Config {
         }
         let t = &self.time;
         pos("time.max_delay_s", t.max_delay_s)?;
+        nonneg("time.delay_check_s", t.delay_check_s)?;
         for (n, v) in [
             ("time.uwb_delay_s", t.uwb_delay()),
             ("time.vo_delay_s", t.vo_delay_s),

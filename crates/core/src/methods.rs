@@ -7,8 +7,8 @@
 
 use std::collections::VecDeque;
 
-use crate::align::FrameCheck;
-use crate::config::{Config, Divergence, Method, VoFrame};
+use crate::align::OpeningCheck;
+use crate::config::{Config, DelaySetting, Divergence, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Init, Tracker};
@@ -805,16 +805,23 @@ impl SelfCorrective {
         }
     }
 
+    /// [`SelfCorrective::end_instance`], and the hover anchor told: a restart, and perhaps
+    /// a correction. Ending the instance does not end the hover; a correction moves y_o,
+    /// and the hover's offsets with it ([`HoverAnchor::follow`]).
+    #[inline(never)]
+    fn end_instance_in_hover(&mut self, end: InstanceEnd, out: &mut Outputs) {
+        let probe = |f: &Frames| [P2::zeros(), P2::new(1000.0, 0.0)].map(|x| f.map(x));
+        let before = probe(&self.frames);
+        self.end_instance(end, out);
+        if let Some(h) = self.hover.as_mut() {
+            h.follow(before, probe(&self.frames));
+        }
+    }
+
+    #[inline(always)]
     fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
         if let Some(end) = step.ended {
-            // A restart, and perhaps a correction. Ending the instance does not end the
-            // hover; a correction moves y_o, and the hover's offsets with it.
-            let probe = |f: &Frames| [P2::zeros(), P2::new(1000.0, 0.0)].map(|x| f.map(x));
-            let before = probe(&self.frames);
-            self.end_instance(end, out);
-            if let Some(h) = self.hover.as_mut() {
-                h.follow(before, probe(&self.frames));
-            }
+            self.end_instance_in_hover(end, out);
         }
         for k in step.skipped {
             self.record_missed(k, t, "skipped: the drone hovered at a later stop", out);
@@ -1304,23 +1311,30 @@ pub struct Pipeline {
     last_uwb_t: f64,
     last_vo_t: f64,
     stats: InputStats,
-    frame_check: Option<FrameCheck>,
+    opening: Option<OpeningCheck>,
     warnings: Warnings,
 }
 
 impl Pipeline {
-    /// A pipeline running method `m`. A method that reads the VO taken to be in the world
-    /// frame (`session` false, `vo_frame` not `"estimate"`) also runs the [`FrameCheck`].
+    /// A pipeline running method `m`, with the [`OpeningCheck`] of a method that reads the
+    /// VO: of its frame when it is taken to be in the world frame (`session` false,
+    /// `vo_frame` not `"estimate"`), and of the UWB delay when that is fixed.
     pub fn new(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Self {
         let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
-        let checked = reads_vo && !session && cfg.correction.vo_frame != VoFrame::Estimate;
+        let (c, time) = (&cfg.correction, &cfg.time);
+        let mut opening = OpeningCheck::new();
+        if reads_vo && !session && c.vo_frame != VoFrame::Estimate {
+            opening = opening.frame(c.frame_fit_s, c.beta_mm);
+        }
+        if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
+            opening = opening.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);
+        }
         Self {
             fuser: build(m, cfg, plan, session),
             last_uwb_t: f64::NEG_INFINITY,
             last_vo_t: f64::NEG_INFINITY,
             stats: InputStats::default(),
-            frame_check: checked
-                .then(|| FrameCheck::new(cfg.correction.frame_fit_s, cfg.correction.beta_mm)),
+            opening: opening.pending().then_some(opening),
             warnings: Warnings::default(),
         }
     }
@@ -1377,13 +1391,13 @@ impl Pipeline {
         *last = s.t_s();
         self.stats.accepted += 1;
         let before = out.events.len();
-        if let Some(c) = self.frame_check.as_mut() {
+        if let Some(c) = self.opening.as_mut() {
             let w = c.push(s);
-            if c.done() {
+            if !c.pending() {
                 // Checked: nothing more to do per sample.
-                self.frame_check = None;
+                self.opening = None;
             }
-            if let Some(message) = w {
+            for message in w {
                 out.event(s.t_s(), EventKind::Warning { message });
             }
         }
@@ -1395,8 +1409,13 @@ impl Pipeline {
     /// Ends the data.
     pub fn finish(&mut self, out: &mut Outputs) {
         let before = out.events.len();
-        if let Some(message) = self.frame_check.take().and_then(|mut c| c.finish()) {
-            let t = self.last_uwb_t.max(self.last_vo_t).max(0.0);
+        let t = self.last_uwb_t.max(self.last_vo_t).max(0.0);
+        for message in self
+            .opening
+            .take()
+            .map(|mut c| c.finish())
+            .unwrap_or_default()
+        {
             out.event(t, EventKind::Warning { message });
         }
         self.fuser.finish(out);
