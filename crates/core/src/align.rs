@@ -41,8 +41,8 @@ fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
 
 /// Speed (mm/s) on a grid from `t0` with step `GRID_S`: positions averaged over
 /// `SMOOTH_S`, then central differences over the same span. Only whole windows count: at
-/// the ends of a log a one-sided mean of a moving position lags or leads it, and over a
-/// short span (the opening check's 30 s) that skewed the delay by 0.03 s.
+/// the ends of a log a one-sided mean of a moving position lags or leads it (the opening
+/// check correlates windows as short as its seconds, where the ends weigh more).
 fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
     let half = (SMOOTH_S / GRID_S / 2.0).round() as isize;
     let raw: Vec<Option<P2>> = (0..n)
