@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_core::Method;
 use scfuse_sim::tune::{self, Flights, Grid, Scored};
 use scfuse_sim::{Case, SimLogs};
 
@@ -205,6 +206,12 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     let flights = load_flights(&a)?;
+    if let (Some(_), [l]) = (&a.plan, flights.logs.as_slice()) {
+        // Every setting would meet the same opening checks: said once, not per setting.
+        for w in scfuse_core::run::opening_warnings(Method::SelfCorrective, &base, &l.uwb, &l.vo) {
+            eprintln!("scfuse: warning: the recording: {w}");
+        }
+    }
     let pb = indicatif::ProgressBar::with_draw_target(
         Some(points.len() as u64),
         indicatif::ProgressDrawTarget::stderr(),

@@ -1,7 +1,9 @@
 //! `scfuse fuse`, `eval` and `config` on logs written by the test.
 
 use crate::flight::FlightSpec;
-use crate::util::{eval_value, fuse, fuse_in, ok, scfuse, stderr, stdout, write_flight, Scratch};
+use crate::util::{
+    eval_value, fuse, fuse_in, ok, scfuse, stderr, stdout, tune_in, write_flight, Scratch,
+};
 use scfuse_core::{io, run, Config, Method};
 
 #[test]
@@ -406,6 +408,29 @@ fn fuse_warns_about_a_uwb_delay_left_uncorrected() {
         "{}",
         stderr(&o)
     );
+    // `tune` on the lagged recording says it once, not once per setting.
+    std::fs::copy(d.path("truth.csv"), d.path("lag/truth.csv")).expect("copy");
+    let out = d.s("lag/tune");
+    let o = tune_in(
+        &d,
+        "lag",
+        &[
+            "--alpha-mm",
+            "5,10",
+            "--beta-mm",
+            "30",
+            "--k1",
+            "100",
+            "--out",
+            &out,
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = stderr(&o)
+        .lines()
+        .filter(|l| l.starts_with("scfuse: warning: the recording: the UWB looks 0.2"))
+        .count();
+    assert_eq!(said, 1, "{}", stderr(&o));
 }
 
 /// A stop the flight never reaches is skipped over and reported missed; `fuse` says so on

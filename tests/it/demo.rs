@@ -1,6 +1,6 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
-use crate::util::{fuse_in, scfuse, stderr, stdout, Scratch};
+use crate::util::{fuse_in, scfuse, stderr, stdout, tune_in, Scratch};
 
 const FIGURES: [&str; 7] = [
     "fig4a_raw",
@@ -290,39 +290,28 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     // On a recording with truth.
     let o = scfuse(&["simulate", "--seed", "8", "--out", &d.s("rec")]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let (p, u, v, t) = (
-        d.s("rec/plan.csv"),
-        d.s("rec/uwb.csv"),
-        d.s("rec/vo.csv"),
-        d.s("rec/truth.csv"),
+    let o = tune_in(
+        &d,
+        "rec",
+        &[
+            "--alpha-mm",
+            "10",
+            "--k1",
+            "100",
+            "--noise-order",
+            "paper",
+            "--rate-scale",
+            "1",
+            "--k-sig",
+            "3,5",
+            "--hover-anchor",
+            "false,true",
+            "--gate-k",
+            "0,5",
+            "--out",
+            &d.s("logs"),
+        ],
     );
-    let o = scfuse(&[
-        "tune",
-        "--plan",
-        &p,
-        "--uwb",
-        &u,
-        "--vo",
-        &v,
-        "--truth",
-        &t,
-        "--alpha-mm",
-        "10",
-        "--k1",
-        "100",
-        "--noise-order",
-        "paper",
-        "--rate-scale",
-        "1",
-        "--k-sig",
-        "3,5",
-        "--hover-anchor",
-        "false,true",
-        "--gate-k",
-        "0,5",
-        "--out",
-        &d.s("logs"),
-    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("on the recording"));
     let csv = d.read("logs/tune.csv");

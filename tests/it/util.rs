@@ -42,6 +42,21 @@ pub fn fuse_in(d: &Scratch, dir: &str, extra: &[&str]) -> Output {
     scfuse(&args)
 }
 
+/// `scfuse tune` on the recording in the folder `dir` of `d` (its plan, logs and truth),
+/// with `extra` arguments.
+pub fn tune_in(d: &Scratch, dir: &str, extra: &[&str]) -> Output {
+    let log = |f: &str| d.s(&Path::new(dir).join(f).to_string_lossy());
+    let (p, u, v, t) = (
+        log("plan.csv"),
+        log("uwb.csv"),
+        log("vo.csv"),
+        log("truth.csv"),
+    );
+    let mut args = vec!["tune", "--plan", &p, "--uwb", &u, "--vo", &v, "--truth", &t];
+    args.extend_from_slice(extra);
+    scfuse(&args)
+}
+
 pub struct Scratch(pub PathBuf);
 
 impl Scratch {

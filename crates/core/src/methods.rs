@@ -1303,6 +1303,22 @@ impl Warnings {
     }
 }
 
+/// The [`OpeningCheck`] a [`Pipeline`] running `m` under `cfg` makes, if any: of the VO
+/// frame when the VO is taken to be in the world frame (`session` false, `vo_frame` not
+/// `"estimate"`), and of the UWB delay when that is fixed, for a method that reads the VO.
+pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCheck> {
+    let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
+    let (c, time) = (&cfg.correction, &cfg.time);
+    let mut check = OpeningCheck::new();
+    if reads_vo && !session && c.vo_frame != VoFrame::Estimate {
+        check = check.frame(c.frame_fit_s, c.beta_mm);
+    }
+    if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
+        check = check.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);
+    }
+    check.pending().then_some(check)
+}
+
 /// A method with the input checks every caller needs: a sample with a non-finite value,
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
 /// `warning` event and counted, never processed (SPEC §2, §9).
@@ -1316,25 +1332,14 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// A pipeline running method `m`, with the [`OpeningCheck`] of a method that reads the
-    /// VO: of its frame when it is taken to be in the world frame (`session` false,
-    /// `vo_frame` not `"estimate"`), and of the UWB delay when that is fixed.
+    /// A pipeline running method `m`, with its [`opening_check`].
     pub fn new(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Self {
-        let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
-        let (c, time) = (&cfg.correction, &cfg.time);
-        let mut opening = OpeningCheck::new();
-        if reads_vo && !session && c.vo_frame != VoFrame::Estimate {
-            opening = opening.frame(c.frame_fit_s, c.beta_mm);
-        }
-        if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
-            opening = opening.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);
-        }
         Self {
             fuser: build(m, cfg, plan, session),
             last_uwb_t: f64::NEG_INFINITY,
             last_vo_t: f64::NEG_INFINITY,
             stats: InputStats::default(),
-            opening: opening.pending().then_some(opening),
+            opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
         }
     }

@@ -216,6 +216,33 @@ pub fn replay_prepared(
     RunOutput::of(&p, out)
 }
 
+/// What the [`Pipeline`] of `method` under `cfg` would warn about the opening seconds of
+/// these logs ([`crate::methods::opening_check`]: a rotated VO frame, a UWB delay left in
+/// them), without running the method: for a caller that runs many settings on one
+/// recording (`scfuse tune`) and says it once.
+pub fn opening_warnings(
+    method: Method,
+    cfg: &Config,
+    uwb: &[UwbSample],
+    vo: &VoLog,
+) -> Vec<String> {
+    let (cfg, vo, _) = prepare(cfg, uwb, vo);
+    let Some(mut check) =
+        crate::methods::opening_check(method, &cfg, session_mode(&cfg, vo.has_reset))
+    else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for s in merged(uwb, &vo.samples, &cfg) {
+        out.extend(check.push(&s));
+        if !check.pending() {
+            return out;
+        }
+    }
+    out.extend(check.finish());
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
