@@ -17,8 +17,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
+use scfuse_core::config::DelaySetting;
 use scfuse_core::stream::{estimate_json, StreamEngine};
-use scfuse_core::{EventKind, Outputs};
+use scfuse_core::{Config, EventKind, Outputs};
 
 use crate::mavlink_out::{UsecClock, VpeBuilder};
 
@@ -241,8 +242,31 @@ impl<W: Write> Sinks<W> {
     }
 }
 
+/// The configuration a live stream runs: its records are fused as they come, on their own
+/// `t_s`, so the sensors' delays (replay settings, SPEC §2) are not applied; one set is said
+/// on stderr, and taken as 0 so that the pipeline's opening check measures the delay the
+/// records carry.
+fn live(mut cfg: Config) -> Config {
+    let (u, v) = (&cfg.time.uwb_delay_s, cfg.time.vo_delay_s);
+    if !matches!(u, DelaySetting::Fixed(d) if *d == 0.0) || v != 0.0 {
+        let u = match u {
+            DelaySetting::Fixed(d) => format!("{d}"),
+            DelaySetting::Auto(_) => "\"auto\"".into(),
+        };
+        eprintln!(
+            "scfuse: warning: time.uwb_delay_s = {u} and time.vo_delay_s = {v} are not applied \
+             by stream, which fuses records as they come, on their own t_s (README, \"On the \
+             drone\"); a UWB delay the records carry is measured over the first \
+             time.delay_check_s seconds and reported"
+        );
+    }
+    cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+    cfg.time.vo_delay_s = 0.0;
+    cfg
+}
+
 pub fn run(a: Args) -> Result<()> {
-    let cfg = crate::files::config(a.config.as_deref())?;
+    let cfg = live(crate::files::config(a.config.as_deref())?);
     let plan: Vec<_> = crate::files::plan(&a.plan)?
         .iter()
         .map(|s| s.p_mm)

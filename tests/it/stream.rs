@@ -168,6 +168,54 @@ fn the_summary_counts_the_sparse_fixes_filtered_on_position_alone() {
     assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0, "{err}");
 }
 
+/// A live stream whose UWB records carry a 0.25 s lag in their stamps: the records are
+/// fused as they come, and the pipeline's opening check reports the lag in a `warning`
+/// event. A delay in the configuration is not applied by `stream`, and it says so.
+#[test]
+fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_said_not_applied() {
+    let d = Scratch::new("stream-lag");
+    let (_, mut logs) = records(5);
+    for u in &mut logs.uwb {
+        u.t_s += 0.25;
+    }
+    let cfg = scfuse_core::Config::default();
+    let input: String = scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
+        .map(|s| {
+            let mut line = String::new();
+            scfuse_core::stream::sample_json(&mut line, &s);
+            line + "\n"
+        })
+        .collect();
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let plan = d.s("plan.csv");
+    let (code, lines, err) = run_stream(&["--plan", &plan], &input);
+    assert_eq!(code, 0, "{err}");
+    let lag: Vec<_> = events(&lines, "warning")
+        .into_iter()
+        .filter(|e| {
+            e["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("s behind the VO"))
+        })
+        .collect();
+    assert_eq!(lag.len(), 1, "{err}");
+    assert!(!err.contains("not applied by stream"), "{err}");
+    let set = d.write("set.toml", "[time]\nuwb_delay_s = 0.25\n");
+    let (code, lines2, err) = run_stream(&["--plan", &plan, "--config", &set], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.lines().any(
+            |l| l.starts_with("scfuse: warning: time.uwb_delay_s = 0.25")
+                && l.contains("not applied by stream")
+        ),
+        "{err}"
+    );
+    assert_eq!(
+        lines2, lines,
+        "the configured delay changed the stream's output"
+    );
+}
+
 #[test]
 fn malformed_out_of_order_and_oversize_records_are_counted_and_skipped() {
     let d = Scratch::new("stream-bad");
