@@ -22,6 +22,10 @@ pub struct Delay {
     pub correlation: f64,
 }
 
+/// A gap (s) between two samples across which the speed profiles do not interpolate: a
+/// sensor outage or a VO reboot is no motion to correlate.
+const MAX_GAP_S: f64 = 0.5;
+
 fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
     if ts.is_empty() || t < ts[0] || t > ts[ts.len() - 1] {
         return None;
@@ -32,6 +36,9 @@ fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
     }
     let (a, b) = (j - 1, j.min(ts.len() - 1));
     let dt = ts[b] - ts[a];
+    if dt > MAX_GAP_S {
+        return None;
+    }
     Some(if dt <= 0.0 {
         ps[b]
     } else {
@@ -75,13 +82,33 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// The VO's times and positions with its sessions (SPEC §7.3, a change of `reset`) joined:
+/// each new session is moved to start where the last one ended, so that a reboot's jump
+/// back to (0, 0) is no speed (a new session's rotation leaves its speed as it is).
+fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
+    let mut shift = P2::zeros();
+    let mut last: Option<(Option<i64>, P2)> = None;
+    vo.iter()
+        .map(|s| {
+            if let Some((reset, p)) = last {
+                if s.reset != reset {
+                    shift = p - s.p_vo_mm;
+                }
+            }
+            let p = s.p_vo_mm + shift;
+            last = Some((s.reset, p));
+            (s.t_s, p)
+        })
+        .unzip()
+}
+
 /// Estimates how late the UWB is relative to the VO, within ±`max_lag_s`, by maximising the
 /// normalised cross-correlation of the two speed profiles (speed is frame-free, so it
 /// needs no frame alignment). `None` when the logs do not overlap enough or the flight has
 /// too little speed variation to tell.
 pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Option<Delay> {
     let (tu, pu): (Vec<f64>, Vec<P2>) = uwb.iter().map(|s| (s.t_s, s.p_world_mm)).unzip();
-    let (tv, pv): (Vec<f64>, Vec<P2>) = vo.iter().map(|s| (s.t_s, s.p_vo_mm)).unzip();
+    let (tv, pv) = vo_track(vo);
     let (t0, t1) = (
         tu.first()?.min(*tv.first()?) - max_lag_s,
         tu.last()?.max(*tv.last()?) + max_lag_s,
@@ -443,7 +470,7 @@ fn delay_warning(
 
 /// The VO's top speed (mm/s) on the speed profile [`estimate_delay`] correlates.
 fn top_speed(vo: &[VoSample]) -> Option<f64> {
-    let (tv, pv): (Vec<f64>, Vec<P2>) = vo.iter().map(|s| (s.t_s, s.p_vo_mm)).unzip();
+    let (tv, pv) = vo_track(vo);
     let t0 = *tv.first()?;
     let n = ((tv.last()? - t0) / GRID_S).ceil() as usize + 1;
     speed_profile(&tv, &pv, t0, n.min(2_000_000))
@@ -716,5 +743,54 @@ mod tests {
             "{w:?}"
         );
         assert!(!check.pending() && check.uwb.is_empty() && check.vo.is_empty());
+    }
+
+    /// A VO reboot (a new session at (0, 0), rotated, after a 1 s gap) and a relocalisation
+    /// (a new session with no gap) are no motion: the delay of a flight without one is
+    /// still found near 0, and nothing is warned about.
+    /// (Before the sessions were joined, a closed-loop flight of the simulator read 0.21 s
+    /// at a VO "speed" of 1588 mm/s.)
+    #[test]
+    fn a_vo_reboot_is_no_speed_to_correlate() {
+        let (s, c) = 0.6f64.sin_cos();
+        let mut f: Vec<Sample> = square_flight(70.0, |p| p)
+            .into_iter()
+            .filter_map(|x| match x {
+                Sample::Vo(v) if v.t_s >= 20.0 && v.t_s < 21.0 => None,
+                Sample::Vo(mut v) => {
+                    v.reset = Some(0);
+                    if v.t_s >= 45.0 {
+                        // A relocalisation: a new session with no gap.
+                        v.p_vo_mm -= track(45.0);
+                        v.reset = Some(2);
+                    } else if v.t_s >= 21.0 {
+                        let d = v.p_vo_mm - track(21.0);
+                        v.p_vo_mm = p2(c * d.x - s * d.y, s * d.x + c * d.y);
+                        v.reset = Some(1);
+                    }
+                    Some(Sample::Vo(v))
+                }
+                u => Some(u),
+            })
+            .collect();
+        f.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+        let (uwb, vo): (Vec<UwbSample>, Vec<VoSample>) = (
+            f.iter()
+                .filter_map(|x| match x {
+                    Sample::Uwb(u) => Some(*u),
+                    Sample::Vo(_) => None,
+                })
+                .collect(),
+            f.iter()
+                .filter_map(|x| match x {
+                    Sample::Vo(v) => Some(*v),
+                    Sample::Uwb(_) => None,
+                })
+                .collect(),
+        );
+        let d = estimate_delay(&uwb, &vo, 2.0).expect("a delay");
+        assert!(d.uwb_delay_s.abs() < 0.05, "{d:?}");
+        assert!(top_speed(&vo).is_some_and(|v| v < 1000.0));
+        assert_eq!(warnings(&mut delay_check(), &f), []);
     }
 }
