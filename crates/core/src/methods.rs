@@ -250,20 +250,15 @@ impl HoverAnchor {
         }
     }
 
-    /// The VO frame's mapping of two points, `before` and `after` the end of a stop
-    /// instance: unchanged, the hover goes on; translated (a correction), the hover's
-    /// offsets follow ([`HoverAnchor::shift`]); otherwise (a new alignment), and always
-    /// with `radius_mm` = 0 (the rule before the radius), it starts over.
-    fn follow(&mut self, before: [Option<P2>; 2], after: [Option<P2>; 2]) {
-        match (before, after) {
-            _ if self.radius_mm <= 0.0 => self.reset(),
-            _ if before == after => {}
-            ([Some(a0), Some(a1)], [Some(b0), Some(b1)])
-                if ((b1 - b0) - (a1 - a0)).norm() <= 1e-9 =>
-            {
-                self.shift(b0 - a0);
-            }
-            _ => self.reset(),
+    /// The end of a stop instance, which moved the VO by the correction `delta`, if any,
+    /// or `aligned` a waiting VO session: the hover goes on, its offsets moved with the VO
+    /// ([`HoverAnchor::shift`]); a new alignment, and with `radius_mm` = 0 (the rule before
+    /// the radius) any end, starts it over.
+    fn instance_ended(&mut self, delta: Option<P2>, aligned: bool) {
+        match delta {
+            _ if aligned || self.radius_mm <= 0.0 => self.reset(),
+            Some(d) => self.shift(d),
+            None => {}
         }
     }
 
@@ -805,23 +800,9 @@ impl SelfCorrective {
         }
     }
 
-    /// [`SelfCorrective::end_instance`], and the hover anchor told: a restart, and perhaps
-    /// a correction. Ending the instance does not end the hover; a correction moves y_o,
-    /// and the hover's offsets with it ([`HoverAnchor::follow`]).
-    #[inline(never)]
-    fn end_instance_in_hover(&mut self, end: InstanceEnd, out: &mut Outputs) {
-        let probe = |f: &Frames| [P2::zeros(), P2::new(1000.0, 0.0)].map(|x| f.map(x));
-        let before = probe(&self.frames);
-        self.end_instance(end, out);
-        if let Some(h) = self.hover.as_mut() {
-            h.follow(before, probe(&self.frames));
-        }
-    }
-
-    #[inline(always)]
     fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
         if let Some(end) = step.ended {
-            self.end_instance_in_hover(end, out);
+            self.end_instance(end, out);
         }
         for k in step.skipped {
             self.record_missed(k, t, "skipped: the drone hovered at a later stop", out);
@@ -993,7 +974,12 @@ impl SelfCorrective {
             .filter(|v| v.hovering && v.session == sid)
             .map(|v| v.x_o)
             .collect();
-        self.frames.instance_ended(est, &hover);
+        let anchored = self.frames.instance_ended(est, &hover);
+        // Ending the instance does not end the hover: a correction moves y_o, and the
+        // hover's offsets with it (`Frames::correct` translates the session's mapping).
+        if let Some(h) = self.hover.as_mut() {
+            h.instance_ended(delta, anchored);
+        }
         if !was_aligned && self.frames.session().aligned() {
             self.frame_change_events(t, FrameChange::Aligned, out);
         }
@@ -1545,7 +1531,7 @@ mod tests {
 
     /// A correction moves the VO, and the hover's offsets with it: the mean moves by the
     /// correction's opposite, its standard error and inlier count stay, and so does where
-    /// the hover began (moved with the VO).
+    /// the hover began (moved with the VO). What the end of an instance does with it.
     #[test]
     fn a_correction_shifts_the_hover_instead_of_starting_it_over() {
         let mut a = anchor();
@@ -1558,6 +1544,20 @@ mod tests {
         assert!((mean2 - (mean - delta)).norm() < 1e-9, "{mean2:?}");
         assert!((var2 - var).abs() < 1e-9 * var && a.inliers.0 == n);
         assert_eq!(a.began, Some(delta));
+        // The end of a stop instance: a correction shifts, none keeps, a new alignment
+        // (or the rule before the radius) starts over.
+        a.instance_ended(Some(delta), false);
+        let (mean3, _) = a.estimate().expect("still anchored");
+        assert!((mean3 - (mean - delta * 2.0)).norm() < 1e-9, "{mean3:?}");
+        a.instance_ended(None, false);
+        assert_eq!(a.estimate().map(|e| e.0), Some(mean3));
+        a.instance_ended(None, true);
+        assert!(a.estimate().is_none() && a.began.is_none());
+        let mut b = anchor();
+        b.radius_mm = 0.0;
+        feed(&mut b, 50, P2::new(120.0, -40.0), 6, |_| {});
+        b.instance_ended(None, false);
+        assert!(b.estimate().is_none());
     }
 
     /// With a radius, a hover that has begun holds the VO samples within it whatever their
