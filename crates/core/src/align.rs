@@ -20,6 +20,9 @@ pub struct Delay {
     pub uwb_delay_s: f64,
     /// Normalised cross-correlation at the peak (−1..1).
     pub correlation: f64,
+    /// The VO's top speed on the profile correlated (mm/s): what a delay taken for
+    /// simultaneity puts between the sensors, per second of it.
+    pub vo_top_speed_mm_s: f64,
 }
 
 /// A gap (s) between two samples across which the speed profiles do not interpolate: a
@@ -163,6 +166,7 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     Some(Delay {
         uwb_delay_s: (kb as f64 + frac) * GRID_S,
         correlation: cb,
+        vo_top_speed_mm_s: sv.iter().flatten().copied().fold(0.0, f64::max),
     })
 }
 
@@ -260,6 +264,19 @@ pub const DELAY_WARN_S: f64 = 0.1;
 /// The correlation of the speed profiles the delay warning needs.
 pub const DELAY_WARN_CORRELATION: f64 = 0.5;
 
+/// The settings of [`OpeningCheck::delay`].
+#[derive(Clone, Copy, Debug)]
+struct DelayCheck {
+    /// Its window (s).
+    span_s: f64,
+    /// The search range of the delay (s).
+    max_lag_s: f64,
+    /// The configured `time.uwb_delay_s` (s).
+    configured_s: f64,
+    /// β (mm).
+    beta_mm: f64,
+}
+
 /// The checks of a run's opening seconds, which leave the method as it is and warn, once
 /// each, about a setting the data contradict. SPEC is silent on both.
 ///
@@ -287,9 +304,8 @@ pub const DELAY_WARN_CORRELATION: f64 = 0.5;
 pub struct OpeningCheck {
     /// The frame check's window (s) and tolerance (β, mm), until it is made.
     frame: Option<(f64, f64)>,
-    /// The delay check's window (s), search range (s), configured UWB delay (s) and β
-    /// (mm), until it is made.
-    delay: Option<(f64, f64, f64, f64)>,
+    /// The delay check, until it is made.
+    delay: Option<DelayCheck>,
     t0: Option<f64>,
     t_last: f64,
     uwb: Vec<UwbSample>,
@@ -324,7 +340,12 @@ impl OpeningCheck {
     /// `configured_s`, against β = `beta_mm`.
     pub fn delay(mut self, span_s: f64, max_lag_s: f64, configured_s: f64, beta_mm: f64) -> Self {
         if span_s > 0.0 {
-            self.delay = Some((span_s, max_lag_s, configured_s, beta_mm));
+            self.delay = Some(DelayCheck {
+                span_s,
+                max_lag_s,
+                configured_s,
+                beta_mm,
+            });
         }
         self
     }
@@ -349,7 +370,7 @@ impl OpeningCheck {
         if self.frame.is_some_and(|f| elapsed > f.0) || full {
             out.extend(self.check_frame());
         }
-        if self.delay.is_some_and(|d| elapsed > d.0) || full {
+        if self.delay.is_some_and(|d| elapsed > d.span_s) || full {
             out.extend(self.check_delay());
         }
         if self.pending() {
@@ -387,15 +408,8 @@ impl OpeningCheck {
     }
 
     fn check_delay(&mut self) -> Option<String> {
-        let (span_s, max_lag_s, configured_s, beta_mm) = self.delay.take()?;
-        delay_warning(
-            &self.uwb,
-            &self.vo,
-            max_lag_s,
-            configured_s,
-            beta_mm,
-            self.seen(span_s),
-        )
+        let c = self.delay.take()?;
+        delay_warning(&self.uwb, &self.vo, c, self.seen(c.span_s))
     }
 }
 
@@ -431,16 +445,15 @@ fn frame_warning(
     })
 }
 
-fn delay_warning(
-    uwb: &[UwbSample],
-    vo: &[VoSample],
-    max_lag_s: f64,
-    configured_s: f64,
-    beta_mm: f64,
-    span: f64,
-) -> Option<String> {
+fn delay_warning(uwb: &[UwbSample], vo: &[VoSample], c: DelayCheck, span: f64) -> Option<String> {
+    let DelayCheck {
+        max_lag_s,
+        configured_s,
+        beta_mm,
+        ..
+    } = c;
     let d = estimate_delay(uwb, vo, max_lag_s)?;
-    let top = top_speed(vo)?;
+    let top = d.vo_top_speed_mm_s;
     if d.uwb_delay_s.abs() < DELAY_WARN_S
         || d.correlation < DELAY_WARN_CORRELATION
         || top * d.uwb_delay_s.abs() < 0.5 * beta_mm
@@ -466,17 +479,6 @@ fn delay_warning(
         top * d.uwb_delay_s.abs(),
         configured_s + d.uwb_delay_s
     ))
-}
-
-/// The VO's top speed (mm/s) on the speed profile [`estimate_delay`] correlates.
-fn top_speed(vo: &[VoSample]) -> Option<f64> {
-    let (tv, pv) = vo_track(vo);
-    let t0 = *tv.first()?;
-    let n = ((tv.last()? - t0) / GRID_S).ceil() as usize + 1;
-    speed_profile(&tv, &pv, t0, n.min(2_000_000))
-        .into_iter()
-        .flatten()
-        .max_by(f64::total_cmp)
 }
 
 #[cfg(test)]
@@ -790,7 +792,7 @@ mod tests {
         );
         let d = estimate_delay(&uwb, &vo, 2.0).expect("a delay");
         assert!(d.uwb_delay_s.abs() < 0.05, "{d:?}");
-        assert!(top_speed(&vo).is_some_and(|v| v < 1000.0));
+        assert!(d.vo_top_speed_mm_s < 1000.0, "{d:?}");
         assert_eq!(warnings(&mut delay_check(), &f), []);
     }
 }
