@@ -290,6 +290,14 @@ fn fuse_replaces_its_previous_outputs_and_leaves_nothing_else() {
     assert_eq!(left.len(), 1, "left behind: {left:?}");
 }
 
+/// The `warning` events of an events file whose line holds `needle`.
+fn warnings_in(events: &str, needle: &str) -> usize {
+    events
+        .lines()
+        .filter(|l| l.contains("\"event\":\"warning\"") && l.contains(needle))
+        .count()
+}
+
 /// A VO log in a rotated frame of its own, taken to be in the world frame (no `reset`
 /// column, `vo_frame` left at its default): `fuse` says so on standard error and in the
 /// events, and names the setting that handles it; the same log in the world frame, or
@@ -318,12 +326,7 @@ fn fuse_warns_about_a_rotated_vo_frame() {
         })
         .unwrap_or_else(|| panic!("no frame warning: {err}"));
     assert!(line.contains("vo_frame = \"estimate\""), "{line}");
-    let warned = d
-        .read("rot/events.ndjson")
-        .lines()
-        .filter(|l| l.contains("\"event\":\"warning\"") && l.contains("rotated by"))
-        .count();
-    assert_eq!(warned, 1);
+    assert_eq!(warnings_in(&d.read("rot/events.ndjson"), "rotated by"), 1);
 
     let o = fuse(&d, &["--out", &d.s("fused.csv")]);
     assert!(
@@ -386,12 +389,10 @@ fn fuse_warns_about_a_uwb_delay_left_uncorrected() {
         line.contains(&format!("set time.uwb_delay_s = {said:.2}")),
         "{line}"
     );
-    let warned = d
-        .read("lag/default.ndjson")
-        .lines()
-        .filter(|l| l.contains("\"event\":\"warning\"") && l.contains("behind the VO"))
-        .count();
-    assert_eq!(warned, 1);
+    assert_eq!(
+        warnings_in(&d.read("lag/default.ndjson"), "behind the VO"),
+        1
+    );
     let off = d.write("off.toml", "[time]\ndelay_check_s = 0\n");
     assert!(!lagged(Some(&off), "off").contains("behind the VO"));
     assert_eq!(

@@ -150,12 +150,7 @@ fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
     );
     let (t_aligned, _, theta) = aligned[1];
     assert!((theta - 0.7).abs() < 0.05, "θ {theta}");
-    let stop7_end = out
-        .stops
-        .iter()
-        .find(|s| s.index == 7)
-        .and_then(|s| s.t_end_s)
-        .expect("stop 7");
+    let stop7_end = stop_end(&out, 7);
     assert!(
         t_aligned >= t_reboot && t_aligned <= stop7_end + 1.0,
         "anchored at the next stop: {t_aligned}"
@@ -178,6 +173,15 @@ fn a_vo_session_change_is_re_anchored_at_the_next_stop() {
     let mean = errs.iter().sum::<f64>() / errs.len() as f64;
     assert!(mean < 30.0, "mean VO error after re-anchoring {mean:.1} mm");
     assert!(out.stops.iter().all(|s| s.est_mm.is_some()));
+}
+
+/// When the instance of stop `k` ended.
+fn stop_end(out: &run::RunOutput, k: usize) -> f64 {
+    out.stops
+        .iter()
+        .find(|s| s.index == k)
+        .and_then(|s| s.t_end_s)
+        .unwrap_or_else(|| panic!("stop {k} never ended"))
 }
 
 /// The first and last truth times of the hover at `stop`.
@@ -411,12 +415,7 @@ fn hover_anchor_outlives_an_instance_that_ends_mid_hover() {
     cfg.correction.beta_mm = 300.0;
     let (start, end) = hover_span(&f, 5);
     let out = run::replay(Method::SelfCorrective, &cfg, &f.plan, &f.uwb, &f.vo);
-    let ended = out
-        .stops
-        .iter()
-        .find(|s| s.index == 5)
-        .and_then(|s| s.t_end_s)
-        .expect("stop 5 ended");
+    let ended = stop_end(&out, 5);
     assert!(
         ended > start + 1.0 && ended < end - 1.5,
         "instance 5 ended at {ended:.2} s, hover {start:.2}..{end:.2} s"
