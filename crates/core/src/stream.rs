@@ -149,7 +149,10 @@ pub struct StreamStats {
     pub events: u64,
 }
 
-/// The stream engine: a [`Pipeline`] fed line by line.
+/// The stream engine: a [`Pipeline`] fed line by line, in the order the records come and on
+/// their own `t_s`. The sensors' delays of `cfg.time` are not applied to them (replay
+/// merges its logs on the corrected times, [`crate::run::merged`]); they only tell the
+/// pipeline's opening check what was configured. The `stream` command takes them as 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
     out: Outputs,
