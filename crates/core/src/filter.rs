@@ -174,7 +174,7 @@ impl<const N: usize> Tracker<N> {
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
-    /// follow SPEC's rule alone, not [`uwb_fit_limits`].
+    /// follow SPEC's rule alone, not the UWB's `uwb_fit_limits`.
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
             d.set_limits(FitLimits::SPEC);
