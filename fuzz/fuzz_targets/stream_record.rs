@@ -1,28 +1,36 @@
 //! NDJSON stream records on any bytes, one or many lines through a live engine: never a
-//! panic, every output finite, and the counters add up.
+//! panic, every output finite, and the counters add up, with and without sensor delays.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use scfuse_core::stream::{parse_line, StreamEngine};
+use scfuse_core::config::DelaySetting;
 use scfuse_core::{p2, Config};
 
 fuzz_target!(|data: &[u8]| {
     let _ = parse_line(data);
     let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
-    let mut engine = StreamEngine::new(&Config::default(), &plan, false);
-    let mut lines = 0u64;
-    for line in data.split(|&b| b == b'\n') {
-        lines += 1;
-        let out = engine.push_line(line);
-        assert!(out
-            .estimates
-            .iter()
-            .all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
+    // Records fused as they come, and held for the sensors' delays (`Reorder`).
+    let mut delayed = Config::default();
+    delayed.time.uwb_delay_s = DelaySetting::Fixed(0.25);
+    delayed.time.vo_delay_s = -0.01;
+    for cfg in [Config::default(), delayed] {
+        let mut engine = StreamEngine::new(&cfg, &plan, false);
+        let mut lines = 0u64;
+        for line in data.split(|&b| b == b'\n') {
+            lines += 1;
+            let out = engine.push_line(line);
+            assert!(out
+                .estimates
+                .iter()
+                .all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
+        }
+        let out = engine.finish();
+        assert!(out.estimates.iter().all(|e| e.p_world_mm.iter().all(|v| v.is_finite())));
+        assert_eq!(engine.held(), 0);
+        let st = engine.stats();
+        assert_eq!(st.lines, lines, "{st:?}");
+        assert!(st.records + st.malformed <= st.lines, "{st:?}");
+        assert_eq!(st.accepted + st.rejected, st.records, "{st:?}");
     }
-    let out = engine.finish();
-    assert!(out.estimates.iter().all(|e| e.p_world_mm.iter().all(|v| v.is_finite())));
-    let st = engine.stats();
-    assert_eq!(st.lines, lines, "{st:?}");
-    assert!(st.records + st.malformed <= st.lines, "{st:?}");
-    assert_eq!(st.accepted + st.rejected, st.records, "{st:?}");
 });

@@ -242,26 +242,20 @@ impl<W: Write> Sinks<W> {
     }
 }
 
-/// The configuration a live stream runs: its records are fused as they come, on their own
-/// `t_s`, so the sensors' delays (replay settings, SPEC §2) are not applied; one set is said
-/// on stderr, and taken as 0 so that the pipeline's opening check measures the delay the
-/// records carry.
+/// The configuration a live stream runs: an estimated delay (`"auto"`) needs the whole
+/// log, so it is said on stderr and taken as 0 (the pipeline's opening check then measures
+/// the delay the records carry). Fixed delays are applied as replay applies them
+/// ([`StreamEngine`] holds records for them); how long that holds the records is said on
+/// stderr.
 fn live(mut cfg: Config) -> Config {
-    let (u, v) = (&cfg.time.uwb_delay_s, cfg.time.vo_delay_s);
-    if !matches!(u, DelaySetting::Fixed(d) if *d == 0.0) || v != 0.0 {
-        let u = match u {
-            DelaySetting::Fixed(d) => format!("{d}"),
-            DelaySetting::Auto(_) => "\"auto\"".into(),
-        };
+    if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
         eprintln!(
-            "scfuse: warning: time.uwb_delay_s = {u} and time.vo_delay_s = {v} are not applied \
-             by stream, which fuses records as they come, on their own t_s (README, \"On the \
-             drone\"); a UWB delay the records carry is measured over the first \
-             time.delay_check_s seconds and reported"
+            "scfuse: warning: time.uwb_delay_s = \"auto\" needs the whole log and is taken as 0 \
+             by stream; a UWB delay the records carry is measured over the first \
+             time.delay_check_s seconds and reported, to be set as a number"
         );
+        cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
     }
-    cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
-    cfg.time.vo_delay_s = 0.0;
     cfg
 }
 
@@ -280,6 +274,16 @@ pub fn run(a: Args) -> Result<()> {
         None => cfg.correction.vo_frame == scfuse_core::config::VoFrame::Session,
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
+    if engine.hold_s() > 0.0 {
+        eprintln!(
+            "scfuse: time.uwb_delay_s = {} and time.vo_delay_s = {} applied: records are held \
+             up to {} s (of their own time) to be merged on the corrected times, and the \
+             estimates come that much later (README, \"On the drone\")",
+            cfg.time.uwb_delay(),
+            cfg.time.vo_delay_s,
+            engine.hold_s()
+        );
+    }
 
     #[cfg(not(feature = "mavlink"))]
     if a.mavlink.is_some() {

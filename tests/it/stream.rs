@@ -168,11 +168,13 @@ fn the_summary_counts_the_sparse_fixes_filtered_on_position_alone() {
     assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0, "{err}");
 }
 
-/// A live stream whose UWB records carry a 0.25 s lag in their stamps: the records are
-/// fused as they come, and the pipeline's opening check reports the lag in a `warning`
-/// event. A delay in the configuration is not applied by `stream`, and it says so.
+/// A live stream whose UWB records carry a 0.25 s lag in their stamps, sent in the order
+/// of those stamps: the pipeline's opening check reports the lag in a `warning` event.
+/// With the delay in the configuration, `stream` holds the records to merge them on the
+/// corrected times, says so, reports no lag, and gives `fuse`'s rows on the same logs and
+/// configuration.
 #[test]
-fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_said_not_applied() {
+fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_does() {
     let d = Scratch::new("stream-lag");
     let (_, mut logs) = records(5);
     for u in &mut logs.uwb {
@@ -187,33 +189,58 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_said_not_applied()
         })
         .collect();
     std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
+    std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
     let plan = d.s("plan.csv");
+    let lag_warnings = |lines: &[serde_json::Value]| {
+        events(lines, "warning")
+            .into_iter()
+            .filter(|e| {
+                e["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("s behind the VO"))
+            })
+            .count()
+    };
     let (code, lines, err) = run_stream(&["--plan", &plan], &input);
     assert_eq!(code, 0, "{err}");
-    let lag: Vec<_> = events(&lines, "warning")
-        .into_iter()
-        .filter(|e| {
-            e["message"]
-                .as_str()
-                .is_some_and(|m| m.contains("s behind the VO"))
-        })
-        .collect();
-    assert_eq!(lag.len(), 1, "{err}");
-    assert!(!err.contains("not applied by stream"), "{err}");
+    assert_eq!(lag_warnings(&lines), 1, "{err}");
+    assert!(!err.contains("records are held"), "{err}");
+
     let set = d.write("set.toml", "[time]\nuwb_delay_s = 0.25\n");
-    let (code, lines2, err) = run_stream(&["--plan", &plan, "--config", &set], &input);
+    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &set], &input);
     assert_eq!(code, 0, "{err}");
     assert!(
-        err.lines().any(
-            |l| l.starts_with("scfuse: warning: time.uwb_delay_s = 0.25")
-                && l.contains("not applied by stream")
-        ),
+        err.lines()
+            .any(|l| l.starts_with("scfuse: time.uwb_delay_s = 0.25")
+                && l.contains("held up to 0.25 s")),
         "{err}"
     );
-    assert_eq!(
-        lines2, lines,
-        "the configured delay changed the stream's output"
-    );
+    assert_eq!(lag_warnings(&lines), 0, "{err}");
+    let o = fuse(&d, &["--config", &set, "--out", &d.s("fused.csv")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fused = io::read_fused("f", &d.read("fused.csv")).expect("fused");
+    let est = estimates(&lines);
+    assert_eq!(est.len(), fused.len());
+    for (a, b) in est.iter().zip(&fused) {
+        assert!(
+            (a["t_s"].as_f64().expect("t") - b.t_s).abs() < 1e-6,
+            "{a} {b:?}"
+        );
+        assert!((a["x_mm"].as_f64().expect("x") - b.p_world_mm.x).abs() < 2e-3);
+        assert!((a["y_mm"].as_f64().expect("y") - b.p_world_mm.y).abs() < 2e-3);
+        assert_eq!(a["source"], b.source.name());
+    }
+    assert_eq!(events(&lines, "stop").len(), 16);
+    let n = (logs.uwb.len() + logs.vo.samples.len()) as u64;
+    assert_eq!(summary_value(&err, "accepted"), n);
+
+    // "auto" cannot look ahead live: said, and taken as 0 (the lag is reported again).
+    let auto = d.write("auto.toml", "[time]\nuwb_delay_s = \"auto\"\n");
+    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &auto], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("\"auto\" needs the whole log"), "{err}");
+    assert_eq!(lag_warnings(&lines), 1, "{err}");
 }
 
 #[test]

@@ -1335,6 +1335,24 @@ impl Pipeline {
         &self.warnings
     }
 
+    /// Counts and reports a sample at `t_s` dropped because its sensor's previous sample
+    /// was at `previous_t_s`, later (SPEC §2: non-decreasing times per sensor). [`push`]
+    /// does it; so does a caller that holds samples before pushing them
+    /// ([`crate::stream::StreamEngine`] applying the sensors' delays).
+    ///
+    /// [`push`]: Self::push
+    pub fn drop_out_of_order(&mut self, t_s: f64, previous_t_s: f64, out: &mut Outputs) {
+        self.stats.out_of_order += 1;
+        out.event(
+            t_s,
+            EventKind::Warning {
+                message: format!(
+                    "sample at {t_s:.6} s before the previous one at {previous_t_s:.6} s dropped"
+                ),
+            },
+        );
+    }
+
     /// Checks and processes one sample; returns whether it was accepted.
     pub fn push(&mut self, s: &Sample, out: &mut Outputs) -> bool {
         let finite = match s {
@@ -1366,17 +1384,8 @@ impl Pipeline {
             Sample::Vo(_) => &mut self.last_vo_t,
         };
         if s.t_s() < *last {
-            self.stats.out_of_order += 1;
-            out.event(
-                s.t_s(),
-                EventKind::Warning {
-                    message: format!(
-                        "sample at {:.6} s before the previous one at {:.6} s dropped",
-                        s.t_s(),
-                        *last
-                    ),
-                },
-            );
+            let previous = *last;
+            self.drop_out_of_order(s.t_s(), previous, out);
             return false;
         }
         *last = s.t_s();

@@ -2,6 +2,8 @@
 //! without panics, run through the same [`Pipeline`] as file replay, and formatted back as
 //! NDJSON. The caller owns the transport (stdin, UDP), the clock and the sinks.
 
+use std::collections::VecDeque;
+
 use serde::Deserialize;
 
 use crate::csv::push_fixed;
@@ -149,29 +151,184 @@ pub struct StreamStats {
     pub events: u64,
 }
 
-/// The stream engine: a [`Pipeline`] fed line by line, in the order the records come and on
-/// their own `t_s`. The sensors' delays of `cfg.time` are not applied to them (replay
-/// merges its logs on the corrected times, [`crate::run::merged`]); they only tell the
-/// pipeline's opening check what was configured. The `stream` command takes them as 0.
+/// Most records [`Reorder`] holds; past it the earliest is released out of turn, with a
+/// warning (a delay far longer than a real sensor's, or one sensor's clock far ahead).
+pub const MAX_HELD: usize = 65_536;
+
+/// The sensors' delays (SPEC §2: subtracted from each sensor's timestamps, the logs then
+/// merged on the corrected times, UWB first on equal times) applied to records as they
+/// come: each is held until no record still to come can precede it.
+///
+/// Records arrive in the order of their own (uncorrected) times, as a companion computer
+/// stamping both sensors on one clock forwards them; within a sensor they never go back
+/// (SPEC §2). A record still to come is then at or after the latest time seen, `t_max`,
+/// and after its delay at or after `t_max − d`; so a held UWB record is released once its
+/// corrected time is at most `t_max − d_vo`, a held VO record once its corrected time is
+/// below `t_max − d_uwb` (UWB first on equal times), the earlier first. On records in that
+/// order the releases are exactly [`crate::run::merged`]'s order; a record that comes later
+/// than its turn (transport jitter) is released as soon as it comes, the pipeline taking
+/// either sensor's samples in any order between them. What the delays cost is latency:
+/// the later sensor's records wait |d_uwb − d_vo| and one record more.
+#[derive(Debug)]
+struct Reorder {
+    uwb_delay_s: f64,
+    vo_delay_s: f64,
+    uwb: VecDeque<UwbSample>,
+    vo: VecDeque<VoSample>,
+    /// The latest uncorrected time seen.
+    t_max: f64,
+    /// The corrected time of the latest record held of each sensor.
+    last_uwb: f64,
+    last_vo: f64,
+}
+
+impl Reorder {
+    fn new(uwb_delay_s: f64, vo_delay_s: f64) -> Self {
+        Self {
+            uwb_delay_s,
+            vo_delay_s,
+            uwb: VecDeque::new(),
+            vo: VecDeque::new(),
+            t_max: f64::NEG_INFINITY,
+            last_uwb: f64::NEG_INFINITY,
+            last_vo: f64::NEG_INFINITY,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.uwb.len() + self.vo.len()
+    }
+
+    /// Holds `s` (its own time) with its delay subtracted; `Err` with the corrected times
+    /// of `s` and of its sensor's previous record when it goes back (the pipeline would
+    /// drop it, SPEC §2).
+    fn hold(&mut self, s: Sample) -> Result<(), (f64, f64)> {
+        match s {
+            Sample::Uwb(u) => {
+                let t = u.t_s - self.uwb_delay_s;
+                if t < self.last_uwb {
+                    return Err((t, self.last_uwb));
+                }
+                self.last_uwb = t;
+                self.uwb.push_back(UwbSample { t_s: t, ..u });
+            }
+            Sample::Vo(v) => {
+                let t = v.t_s - self.vo_delay_s;
+                if t < self.last_vo {
+                    return Err((t, self.last_vo));
+                }
+                self.last_vo = t;
+                self.vo.push_back(VoSample { t_s: t, ..v });
+            }
+        }
+        self.t_max = self.t_max.max(s.t_s());
+        Ok(())
+    }
+
+    /// The next record whose turn has come; with `all`, the next in turn whatever may still
+    /// come (the end of the stream, or a full buffer).
+    fn release(&mut self, all: bool) -> Option<Sample> {
+        // Both held: the earlier goes, as nothing still to come of either sensor can be
+        // earlier than what that sensor already holds.
+        let uwb_first = match (self.uwb.front(), self.vo.front()) {
+            (Some(u), Some(v)) => u.t_s <= v.t_s,
+            (Some(u), None) if all || u.t_s <= self.t_max - self.vo_delay_s => true,
+            (None, Some(v)) if all || v.t_s < self.t_max - self.uwb_delay_s => false,
+            _ => return None,
+        };
+        if uwb_first {
+            self.uwb.pop_front().map(Sample::Uwb)
+        } else {
+            self.vo.pop_front().map(Sample::Vo)
+        }
+    }
+}
+
+/// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
+/// `cfg.time` at 0 (SPEC's default), each record goes to the pipeline as it comes; with a
+/// delay, through a [`Reorder`] that subtracts it and merges the sensors on the corrected
+/// times as replay does ([`crate::run::merged`]). An estimated delay (`"auto"`) needs the
+/// whole log and is taken as 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
+    reorder: Option<Reorder>,
     out: Outputs,
     stats: StreamStats,
     last_t: f64,
     last_vo_yaw: Option<f64>,
     last_z: Option<f64>,
+    warned_full: bool,
 }
 
 impl StreamEngine {
     /// An engine running `cfg.method` over `plan`.
     pub fn new(cfg: &Config, plan: &[P2], session: bool) -> Self {
+        let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
         Self {
             pipeline: Pipeline::new(cfg.method, cfg, plan, session),
+            reorder: (du != 0.0 || dv != 0.0).then(|| Reorder::new(du, dv)),
             out: Outputs::default(),
             stats: StreamStats::default(),
             last_t: 0.0,
             last_vo_yaw: None,
             last_z: None,
+            warned_full: false,
+        }
+    }
+
+    /// Longest a record waits for the other sensor's (s of data time): |d_uwb − d_vo|, 0
+    /// without delays.
+    pub fn hold_s(&self) -> f64 {
+        self.reorder
+            .as_ref()
+            .map_or(0.0, |r| (r.uwb_delay_s - r.vo_delay_s).abs())
+    }
+
+    /// Records held, their turn not yet come.
+    pub fn held(&self) -> usize {
+        self.reorder.as_ref().map_or(0, Reorder::len)
+    }
+
+    /// Gives the pipeline one sample, in turn.
+    fn feed(&mut self, s: Sample) {
+        if self.pipeline.push(&s, &mut self.out) {
+            self.stats.accepted += 1;
+            self.last_t = self.last_t.max(s.t_s());
+            match s {
+                Sample::Vo(v) => {
+                    self.last_vo_yaw = v.yaw_rad.or(self.last_vo_yaw);
+                    self.last_z = v.z_mm.or(self.last_z);
+                }
+                Sample::Uwb(u) => self.last_z = u.z_mm.or(self.last_z),
+            }
+        } else {
+            self.stats.rejected += 1;
+        }
+    }
+
+    /// A record: to the pipeline, or held and what is due released.
+    fn record(&mut self, s: Sample) {
+        let Some(r) = self.reorder.as_mut() else {
+            return self.feed(s);
+        };
+        if let Err((t, previous)) = r.hold(s) {
+            self.stats.rejected += 1;
+            return self.pipeline.drop_out_of_order(t, previous, &mut self.out);
+        }
+        let full = r.len() > MAX_HELD;
+        while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(false)) {
+            self.feed(s);
+        }
+        if full {
+            if let Some(s) = self.reorder.as_mut().and_then(|r| r.release(true)) {
+                self.feed(s);
+            }
+            if !std::mem::replace(&mut self.warned_full, true) {
+                self.warn(format!(
+                    "more than {MAX_HELD} records held for the sensors' delays; the \
+                     earliest are released before their turn"
+                ));
+            }
         }
     }
 
@@ -194,19 +351,7 @@ impl StreamEngine {
             Ok(Line::Skip) => {}
             Ok(Line::Record(s)) => {
                 self.stats.records += 1;
-                if self.pipeline.push(&s, &mut self.out) {
-                    self.stats.accepted += 1;
-                    self.last_t = self.last_t.max(s.t_s());
-                    match s {
-                        Sample::Vo(v) => {
-                            self.last_vo_yaw = v.yaw_rad.or(self.last_vo_yaw);
-                            self.last_z = v.z_mm.or(self.last_z);
-                        }
-                        Sample::Uwb(u) => self.last_z = u.z_mm.or(self.last_z),
-                    }
-                } else {
-                    self.stats.rejected += 1;
-                }
+                self.record(s);
             }
             Err(e) => {
                 self.stats.malformed += 1;
@@ -236,9 +381,13 @@ impl StreamEngine {
         self.tally()
     }
 
-    /// Ends the stream: closes the open stop, reports the stops never reached.
+    /// Ends the stream: releases the records held, closes the open stop, reports the stops
+    /// never reached.
     pub fn finish(&mut self) -> &Outputs {
         self.out.clear();
+        while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(true)) {
+            self.feed(s);
+        }
         self.pipeline.finish(&mut self.out);
         self.tally()
     }
@@ -420,6 +569,95 @@ mod tests {
             let s = e.stats();
             prop_assert_eq!(s.lines, lines.len() as u64);
         }
+    }
+
+    /// What `r` releases after each record (`"u"`/`"v"` and the corrected time).
+    fn releases(r: &mut Reorder, all: bool) -> Vec<(&'static str, f64)> {
+        std::iter::from_fn(|| r.release(all))
+            .map(|s| match s {
+                Sample::Uwb(u) => ("u", u.t_s),
+                Sample::Vo(v) => ("v", v.t_s),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_reorder_buffer_merges_on_the_corrected_times_as_replay_does() {
+        let uwb = |t| Sample::Uwb(UwbSample::at(t, p2(0.0, 0.0)));
+        let vo = |t| Sample::Vo(VoSample::at(t, p2(0.0, 0.0)));
+        // UWB 0.25 s late (times on a binary grid, so that every difference is exact).
+        let mut r = Reorder::new(0.25, 0.0);
+        let mut got = Vec::new();
+        for s in [vo(0.0), vo(0.125), uwb(0.25), vo(0.25), vo(0.375), uwb(0.5)] {
+            r.hold(s).expect("in order");
+            got.push(releases(&mut r, false));
+        }
+        let none: Vec<(&str, f64)> = Vec::new();
+        assert_eq!(
+            got,
+            [
+                // VO waits for any UWB that could still precede it...
+                none.clone(),
+                none.clone(),
+                // ...and the UWB fix of 0.25 s, corrected to 0, goes first on the tie.
+                vec![("u", 0.0)],
+                // VO at 0 is due once anything later than 0.25 s of raw time came.
+                none.clone(),
+                vec![("v", 0.0)],
+                // A fix corrected to 0.25 s: VO before it, then it (first on the tie).
+                vec![("v", 0.125), ("u", 0.25)],
+            ]
+        );
+        assert_eq!(releases(&mut r, false), none);
+        assert_eq!(releases(&mut r, true), [("v", 0.25), ("v", 0.375)]);
+        // A record going back within its sensor is refused with both corrected times.
+        assert_eq!(r.hold(uwb(0.375)), Err((0.125, 0.25)));
+        // A late VO delay holds the UWB instead.
+        let mut r = Reorder::new(0.0, 0.5);
+        r.hold(uwb(1.0)).expect("first");
+        assert_eq!(releases(&mut r, false), none);
+        r.hold(vo(1.0)).expect("in order");
+        assert_eq!(releases(&mut r, false), [("v", 0.5)]);
+        r.hold(vo(1.5)).expect("in order");
+        assert_eq!(releases(&mut r, false), [("u", 1.0), ("v", 1.0)]);
+    }
+
+    #[test]
+    fn the_engine_applies_the_delays_and_bounds_what_it_holds() {
+        let mut cfg = Config {
+            method: crate::Method::Vo,
+            ..Config::default()
+        };
+        // A UWB delay holds the VO (any UWB fix still to come could be due first).
+        cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(1e9);
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let mut e = StreamEngine::new(&cfg, &plan, false);
+        assert_eq!(e.hold_s(), 1e9);
+        let mut warnings = 0;
+        let mut estimates = 0;
+        for k in 0..MAX_HELD + 10 {
+            let out = e.push_line(format!("vo,{}.5,1,2", k).as_bytes());
+            estimates += out.estimates.len();
+            warnings += out.events.len();
+        }
+        assert_eq!((e.held(), estimates, warnings), (MAX_HELD, 10, 1));
+        let out = e.push_line(b"vo,3.0,1,2");
+        assert!(
+            matches!(&out.events[0].kind, EventKind::Warning { message } if message.contains("dropped")),
+            "{:?}",
+            out.events
+        );
+        assert_eq!(e.stats().rejected, 1);
+        assert_eq!(e.finish().estimates.len(), MAX_HELD);
+        assert_eq!(e.held(), 0);
+        let s = e.stats();
+        assert_eq!(
+            (s.accepted, s.estimates),
+            (MAX_HELD as u64 + 10, MAX_HELD as u64 + 10)
+        );
+        // Without delays nothing is held.
+        let e = StreamEngine::new(&Config::default(), &plan, false);
+        assert_eq!((e.hold_s(), e.held()), (0.0, 0));
     }
 
     #[test]

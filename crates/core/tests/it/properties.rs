@@ -302,6 +302,8 @@ fn options() -> impl Strategy<Value = Config> {
             prop_oneof![Just(0.0), Just(1.0)],
             any::<bool>(),
             prop_oneof![Just(30.0), Just(60.0)],
+            // On the grid of `on_grid`, either way.
+            prop_oneof![Just(0.0), Just(0.03125), Just(-0.0625)],
         ),
     )
         .prop_map(
@@ -309,7 +311,7 @@ fn options() -> impl Strategy<Value = Config> {
                 (paper_model, notebook, rate_scale, gate_k),
                 (adaptive, auto_delay, slope, persist),
                 (anchor, frame, fit_scale, near_only),
-                (lost_after, fixed_delay, beta),
+                (lost_after, fixed_delay, beta, vo_delay),
             )| {
                 use scfuse_core::config::{
                     Auto, DelaySetting, Divergence, MotionModel, NoiseOrder, OmegaMeas, VoFrame,
@@ -331,6 +333,7 @@ fn options() -> impl Strategy<Value = Config> {
                 } else {
                     DelaySetting::Fixed(0.0)
                 };
+                cfg.time.vo_delay_s = vo_delay;
                 if slope {
                     cfg.derive.omega_meas = OmegaMeas::Slope;
                 }
@@ -474,9 +477,10 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     /// Real time runs the same code as replay: the same flight sent record by record
-    /// through the stream engine, under any options a stream can take (not the replay's
-    /// look-ahead: an estimated delay or VO frame), gives every method's estimates and
-    /// events bit for bit, and the same stops.
+    /// through the stream engine, in the order of the records' own times as a live feed
+    /// sends them, under any options a stream can take (not the replay's look-ahead: an
+    /// estimated delay or VO frame), gives every method's estimates and events bit for bit,
+    /// and the same stops. With the sensors' delays that takes the engine's reordering.
     #[test]
     fn the_stream_engine_equals_replay_under_any_options(f in flight(), cfg in options()) {
         use scfuse_core::config::{DelaySetting, VoFrame};
@@ -488,7 +492,10 @@ proptest! {
             cfg.correction.vo_frame = VoFrame::Auto;
         }
         let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
-        let lines: Vec<String> = scfuse_core::run::merged(&f.uwb, &f.vo.samples, &cfg)
+        let mut arrival = cfg.clone();
+        arrival.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+        arrival.time.vo_delay_s = 0.0;
+        let lines: Vec<String> = scfuse_core::run::merged(&f.uwb, &f.vo.samples, &arrival)
             .map(|s| {
                 let mut line = String::new();
                 scfuse_core::stream::sample_json(&mut line, &s);
@@ -516,6 +523,8 @@ proptest! {
                 "{:?}", m
             );
             prop_assert_eq!(engine.pipeline().stops(), &r.stops[..]);
+            prop_assert_eq!(engine.held(), 0);
+            prop_assert_eq!(engine.stats().accepted, r.stats.accepted);
         }
     }
 }
