@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::{io, run, EventKind, Method};
+use scfuse_core::{io, run, Config, EventKind, Method};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -65,22 +65,27 @@ fn estimate_note(kind: &EventKind) -> String {
 
 /// What the rate rules beyond SPEC (`time.rate_adaptive`) did, said once each, so that
 /// a behaviour that changes the filter on sparse or dense UWB is never silent.
-fn rate_notes(r: scfuse_core::derive::RateRules) -> Vec<String> {
+/// The rates named are those of `cfg`: a window of `derive.window_s` holds 4 fixes at
+/// 4 / W (8 Hz at SPEC's 0.5 s), and SPEC's 4 fixes span 1.5 steps of `ekf.t0_s` at
+/// 2 / T0 (54 Hz at SPEC's 1/27 s).
+fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
     let mut notes = Vec::new();
     if r.sparse > 0 {
         notes.push(format!(
             "{} UWB fixes filtered on their position alone: their §5 window, filled, \
-             held only 4 fixes (UWB below 8 Hz, or after a gap; time.rate_adaptive; \
+             held only 4 fixes (UWB below {:.0} Hz, or after a gap; time.rate_adaptive; \
              README, \"Sparse UWB\")",
-            r.sparse
+            r.sparse,
+            4.0 / cfg.derive.window_s
         ));
     }
     if r.dense > 0 {
         notes.push(format!(
             "{} UWB fixes filtered on their position alone: their §5 window spanned \
-             less than 1.5 nominal steps (UWB above 54 Hz; time.rate_adaptive; README, \
+             less than 1.5 nominal steps (UWB above {:.0} Hz; time.rate_adaptive; README, \
              \"Dense UWB\")",
-            r.dense
+            r.dense,
+            2.0 / cfg.ekf.t0_s
         ));
     }
     notes
@@ -147,7 +152,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         crate::files::write(p, &io::write_stops(&out.stops))?;
     }
-    for note in rate_notes(out.rate_rules) {
+    for note in rate_notes(out.rate_rules, &cfg) {
         eprintln!("scfuse: note: {note}");
     }
     let w = &out.warnings;
@@ -170,4 +175,35 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rate_notes_name_the_rates_of_the_configuration() {
+        let r = scfuse_core::derive::RateRules {
+            sparse: 3,
+            dense: 2,
+        };
+        let spec = rate_notes(r, &Config::default()).join("\n");
+        assert!(
+            spec.contains("3 UWB fixes") && spec.contains("below 8 Hz"),
+            "{spec}"
+        );
+        assert!(
+            spec.contains("2 UWB fixes") && spec.contains("above 54 Hz"),
+            "{spec}"
+        );
+        let mut cfg = Config::default();
+        cfg.derive.window_s = 0.25;
+        cfg.ekf.t0_s = 0.02;
+        let other = rate_notes(r, &cfg).join("\n");
+        assert!(
+            other.contains("below 16 Hz") && other.contains("above 100 Hz"),
+            "{other}"
+        );
+        assert!(rate_notes(scfuse_core::derive::RateRules::default(), &cfg).is_empty());
+    }
 }
