@@ -274,13 +274,16 @@ pub fn run(a: Args) -> Result<()> {
         None => cfg.correction.vo_frame == scfuse_core::config::VoFrame::Session,
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
-    if engine.hold_s() > 0.0 {
+    let t = &cfg.time;
+    if t.uwb_delay() != 0.0 || t.vo_delay_s != 0.0 || t.arrival_jitter_s > 0.0 {
         eprintln!(
-            "scfuse: time.uwb_delay_s = {} and time.vo_delay_s = {} applied: records are held \
-             up to {} s (of their own time) to be merged on the corrected times, and the \
-             estimates come that much later (README, \"On the drone\")",
-            cfg.time.uwb_delay(),
-            cfg.time.vo_delay_s,
+            "scfuse: time.uwb_delay_s = {}, time.vo_delay_s = {} and time.arrival_jitter_s = \
+             {} applied: records are held up to {} s (of their own time) to be merged on the \
+             corrected times, and the estimates come that much later (README, \"On the \
+             drone\")",
+            t.uwb_delay(),
+            t.vo_delay_s,
+            t.arrival_jitter_s,
             engine.hold_s()
         );
     }

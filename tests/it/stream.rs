@@ -211,9 +211,10 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &set], &input);
     assert_eq!(code, 0, "{err}");
     assert!(
-        err.lines()
-            .any(|l| l.starts_with("scfuse: time.uwb_delay_s = 0.25")
-                && l.contains("held up to 0.25 s")),
+        err.lines().any(
+            |l| l.starts_with("scfuse: time.uwb_delay_s = 0.25, time.vo_delay_s = 0")
+                && l.contains("held up to 0.25 s")
+        ),
         "{err}"
     );
     assert_eq!(lag_warnings(&lines), 0, "{err}");

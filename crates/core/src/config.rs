@@ -182,6 +182,13 @@ pub struct TimeConfig {
     /// for 5 of them (below 8 Hz a window never holds more than 4): `derive::FitLimits`.
     /// At SPEC's rates nothing changes; `false` keeps SPEC's fixed windows at every rate.
     pub rate_adaptive: bool,
+    /// Beyond SPEC, `stream` only: how far (s of the records' own time) a record may come
+    /// behind a later-stamped record of the other sensor (two sensors forwarded by two
+    /// processes or links). Records are held that much longer so that they are still
+    /// merged in the order of their (corrected) times, as replay merges them; the
+    /// estimates come that much later. 0 fuses each record as it comes (with no delays
+    /// set); replay is unaffected.
+    pub arrival_jitter_s: f64,
 }
 
 impl Default for TimeConfig {
@@ -192,6 +199,7 @@ impl Default for TimeConfig {
             max_delay_s: 2.0,
             delay_check_s: 60.0,
             rate_adaptive: true,
+            arrival_jitter_s: 0.0,
         }
     }
 }
@@ -525,6 +533,7 @@ impl Config {
         let t = &self.time;
         pos("time.max_delay_s", t.max_delay_s)?;
         nonneg("time.delay_check_s", t.delay_check_s)?;
+        nonneg("time.arrival_jitter_s", t.arrival_jitter_s)?;
         for (n, v) in [
             ("time.uwb_delay_s", t.uwb_delay()),
             ("time.vo_delay_s", t.vo_delay_s),
@@ -727,6 +736,11 @@ mod tests {
                 "[correction]\nhover_anchor_radius_mm = -5\n",
                 "hover_anchor_radius_mm must be a non-negative",
                 "c.toml:2:26:",
+            ),
+            (
+                "[time]\narrival_jitter_s = -0.01\n",
+                "arrival_jitter_s must be a non-negative",
+                "c.toml:2:20:",
             ),
         ] {
             let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();

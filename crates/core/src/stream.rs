@@ -160,19 +160,21 @@ pub const MAX_HELD: usize = 65_536;
 /// come: each is held until no record still to come can precede it.
 ///
 /// Records arrive in the order of their own (uncorrected) times, as a companion computer
-/// stamping both sensors on one clock forwards them; within a sensor they never go back
-/// (SPEC §2). A record still to come is then at or after the latest time seen, `t_max`,
-/// and after its delay at or after `t_max − d`; so a held UWB record is released once its
-/// corrected time is at most `t_max − d_vo`, a held VO record once its corrected time is
-/// below `t_max − d_uwb` (UWB first on equal times), the earlier first. On records in that
-/// order the releases are exactly [`crate::run::merged`]'s order; a record that comes later
-/// than its turn (transport jitter) is released as soon as it comes, the pipeline taking
-/// either sensor's samples in any order between them. What the delays cost is latency:
-/// the later sensor's records wait |d_uwb − d_vo| and one record more.
+/// stamping both sensors on one clock forwards them, or at most `time.arrival_jitter_s`
+/// (J) behind a later-stamped record; within a sensor they never go back (SPEC §2). A
+/// record still to come is then at or after `t_max − J`, `t_max` the latest time seen, and
+/// after its delay at or after `t_max − J − d`; so a held UWB record is released once its
+/// corrected time is at most `t_max − J − d_vo`, a held VO record once its corrected time
+/// is below `t_max − J − d_uwb` (UWB first on equal times), the earlier first. On such
+/// records the releases are exactly [`crate::run::merged`]'s order; a record that comes
+/// later still is released as soon as it comes, the pipeline taking either sensor's
+/// samples in any order between them. What it costs is latency: the later sensor's
+/// records wait |d_uwb − d_vo| + J and one record more.
 #[derive(Debug)]
 struct Reorder {
     uwb_delay_s: f64,
     vo_delay_s: f64,
+    jitter_s: f64,
     uwb: VecDeque<UwbSample>,
     vo: VecDeque<VoSample>,
     /// The latest uncorrected time seen.
@@ -183,10 +185,11 @@ struct Reorder {
 }
 
 impl Reorder {
-    fn new(uwb_delay_s: f64, vo_delay_s: f64) -> Self {
+    fn new(uwb_delay_s: f64, vo_delay_s: f64, jitter_s: f64) -> Self {
         Self {
             uwb_delay_s,
             vo_delay_s,
+            jitter_s,
             uwb: VecDeque::new(),
             vo: VecDeque::new(),
             t_max: f64::NEG_INFINITY,
@@ -230,10 +233,11 @@ impl Reorder {
     fn release(&mut self, all: bool) -> Option<Sample> {
         // Both held: the earlier goes, as nothing still to come of either sensor can be
         // earlier than what that sensor already holds.
+        let due = self.t_max - self.jitter_s;
         let uwb_first = match (self.uwb.front(), self.vo.front()) {
             (Some(u), Some(v)) => u.t_s <= v.t_s,
-            (Some(u), None) if all || u.t_s <= self.t_max - self.vo_delay_s => true,
-            (None, Some(v)) if all || v.t_s < self.t_max - self.uwb_delay_s => false,
+            (Some(u), None) if all || u.t_s <= due - self.vo_delay_s => true,
+            (None, Some(v)) if all || v.t_s < due - self.uwb_delay_s => false,
             _ => return None,
         };
         if uwb_first {
@@ -245,10 +249,10 @@ impl Reorder {
 }
 
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
-/// `cfg.time` at 0 (SPEC's default), each record goes to the pipeline as it comes; with a
-/// delay, through a [`Reorder`] that subtracts it and merges the sensors on the corrected
-/// times as replay does ([`crate::run::merged`]). An estimated delay (`"auto"`) needs the
-/// whole log and is taken as 0.
+/// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
+/// pipeline as it comes; otherwise through a [`Reorder`] that subtracts the delays and
+/// merges the sensors on the corrected times as replay does ([`crate::run::merged`]). An
+/// estimated delay (`"auto"`) needs the whole log and is taken as 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
@@ -263,10 +267,14 @@ pub struct StreamEngine {
 impl StreamEngine {
     /// An engine running `cfg.method` over `plan`.
     pub fn new(cfg: &Config, plan: &[P2], session: bool) -> Self {
-        let (du, dv) = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
+        let (du, dv, j) = (
+            cfg.time.uwb_delay(),
+            cfg.time.vo_delay_s,
+            cfg.time.arrival_jitter_s,
+        );
         Self {
             pipeline: Pipeline::new(cfg.method, cfg, plan, session),
-            reorder: (du != 0.0 || dv != 0.0).then(|| Reorder::new(du, dv)),
+            reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
             out: Outputs::default(),
             stats: StreamStats::default(),
             last_t: 0.0,
@@ -276,12 +284,12 @@ impl StreamEngine {
         }
     }
 
-    /// Longest a record waits for the other sensor's (s of data time): |d_uwb − d_vo|, 0
-    /// without delays.
+    /// Longest a record waits for the other sensor's (s of data time): |d_uwb − d_vo| + J,
+    /// 0 without delays or jitter.
     pub fn hold_s(&self) -> f64 {
         self.reorder
             .as_ref()
-            .map_or(0.0, |r| (r.uwb_delay_s - r.vo_delay_s).abs())
+            .map_or(0.0, |r| (r.uwb_delay_s - r.vo_delay_s).abs() + r.jitter_s)
     }
 
     /// Records held, their turn not yet come.
@@ -586,7 +594,7 @@ mod tests {
         let uwb = |t| Sample::Uwb(UwbSample::at(t, p2(0.0, 0.0)));
         let vo = |t| Sample::Vo(VoSample::at(t, p2(0.0, 0.0)));
         // UWB 0.25 s late (times on a binary grid, so that every difference is exact).
-        let mut r = Reorder::new(0.25, 0.0);
+        let mut r = Reorder::new(0.25, 0.0, 0.0);
         let mut got = Vec::new();
         for s in [vo(0.0), vo(0.125), uwb(0.25), vo(0.25), vo(0.375), uwb(0.5)] {
             r.hold(s).expect("in order");
@@ -613,7 +621,7 @@ mod tests {
         // A record going back within its sensor is refused with both corrected times.
         assert_eq!(r.hold(uwb(0.375)), Err((0.125, 0.25)));
         // A late VO delay holds the UWB instead.
-        let mut r = Reorder::new(0.0, 0.5);
+        let mut r = Reorder::new(0.0, 0.5, 0.0);
         r.hold(uwb(1.0)).expect("first");
         assert_eq!(releases(&mut r, false), none);
         r.hold(vo(1.0)).expect("in order");

@@ -474,57 +474,116 @@ proptest! {
     }
 }
 
+/// A stream configuration of `cfg`: without the replay's look-ahead (an estimated delay or
+/// VO frame).
+fn live(mut cfg: Config) -> Config {
+    use scfuse_core::config::{DelaySetting, VoFrame};
+    if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
+        cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+    }
+    if cfg.correction.vo_frame == VoFrame::Estimate {
+        cfg.correction.vo_frame = VoFrame::Auto;
+    }
+    cfg
+}
+
+/// `f`'s samples, their own times kept, in the order they arrive when the UWB records come
+/// `late_uwb_s` and the VO records `late_vo_s` after their stamps (on equal arrival, the
+/// UWB first), as NDJSON records.
+fn arriving(f: &Flight, late_uwb_s: f64, late_vo_s: f64) -> Vec<String> {
+    let (mut i, mut j) = (0, 0);
+    let mut lines = Vec::new();
+    while i < f.uwb.len() || j < f.vo.samples.len() {
+        let s = match (f.uwb.get(i), f.vo.samples.get(j)) {
+            (Some(u), Some(v)) if u.t_s + late_uwb_s <= v.t_s + late_vo_s => {
+                i += 1;
+                Sample::Uwb(*u)
+            }
+            (_, Some(v)) => {
+                j += 1;
+                Sample::Vo(*v)
+            }
+            (Some(u), None) => {
+                i += 1;
+                Sample::Uwb(*u)
+            }
+            (None, None) => unreachable!(),
+        };
+        let mut line = String::new();
+        scfuse_core::stream::sample_json(&mut line, &s);
+        lines.push(line);
+    }
+    lines
+}
+
+/// Sends `lines` through a stream engine running method `m` with `cfg`, and checks that it
+/// gives replay's estimates, events and stops bit for bit, and holds nothing at the end.
+fn stream_equals_replay(
+    f: &Flight,
+    cfg: &Config,
+    m: Method,
+    lines: &[String],
+) -> Result<(), TestCaseError> {
+    let cfg = Config {
+        method: m,
+        ..cfg.clone()
+    };
+    let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
+    let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
+    let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
+    let mut got = Outputs::default();
+    for l in lines {
+        let o = engine.push_line(l.as_bytes());
+        got.estimates.extend_from_slice(&o.estimates);
+        got.events.extend_from_slice(&o.events);
+    }
+    let o = engine.finish();
+    got.estimates.extend_from_slice(&o.estimates);
+    got.events.extend_from_slice(&o.events);
+    prop_assert_eq!(engine.stats().malformed, 0);
+    prop_assert_eq!(&got.estimates, &r.estimates, "{:?}", m);
+    prop_assert_eq!(
+        scfuse_core::io::write_events(&got.events),
+        scfuse_core::io::write_events(&r.events),
+        "{:?}",
+        m
+    );
+    prop_assert_eq!(engine.pipeline().stops(), &r.stops[..]);
+    prop_assert_eq!(engine.held(), 0);
+    prop_assert_eq!(engine.stats().accepted, r.stats.accepted);
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     /// Real time runs the same code as replay: the same flight sent record by record
     /// through the stream engine, in the order of the records' own times as a live feed
-    /// sends them, under any options a stream can take (not the replay's look-ahead: an
-    /// estimated delay or VO frame), gives every method's estimates and events bit for bit,
-    /// and the same stops. With the sensors' delays that takes the engine's reordering.
+    /// sends them, under any options a stream can take, gives every method's estimates and
+    /// events bit for bit, and the same stops. With the sensors' delays that takes the
+    /// engine's reordering.
     #[test]
     fn the_stream_engine_equals_replay_under_any_options(f in flight(), cfg in options()) {
-        use scfuse_core::config::{DelaySetting, VoFrame};
-        let mut cfg = cfg;
-        if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
-            cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
-        }
-        if cfg.correction.vo_frame == VoFrame::Estimate {
-            cfg.correction.vo_frame = VoFrame::Auto;
-        }
-        let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
-        let mut arrival = cfg.clone();
-        arrival.time.uwb_delay_s = DelaySetting::Fixed(0.0);
-        arrival.time.vo_delay_s = 0.0;
-        let lines: Vec<String> = scfuse_core::run::merged(&f.uwb, &f.vo.samples, &arrival)
-            .map(|s| {
-                let mut line = String::new();
-                scfuse_core::stream::sample_json(&mut line, &s);
-                line
-            })
-            .collect();
+        let cfg = live(cfg);
+        let lines = arriving(&f, 0.0, 0.0);
         for m in Method::ALL {
-            cfg.method = m;
-            let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
-            let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
-            let mut got = Outputs::default();
-            for l in &lines {
-                let o = engine.push_line(l.as_bytes());
-                got.estimates.extend_from_slice(&o.estimates);
-                got.events.extend_from_slice(&o.events);
-            }
-            let o = engine.finish();
-            got.estimates.extend_from_slice(&o.estimates);
-            got.events.extend_from_slice(&o.events);
-            prop_assert_eq!(engine.stats().malformed, 0);
-            prop_assert_eq!(&got.estimates, &r.estimates, "{:?}", m);
-            prop_assert_eq!(
-                scfuse_core::io::write_events(&got.events),
-                scfuse_core::io::write_events(&r.events),
-                "{:?}", m
-            );
-            prop_assert_eq!(engine.pipeline().stops(), &r.stops[..]);
-            prop_assert_eq!(engine.held(), 0);
-            prop_assert_eq!(engine.stats().accepted, r.stats.accepted);
+            stream_equals_replay(&f, &cfg, m, &lines)?;
+        }
+    }
+
+    /// Records that come behind later-stamped records of the other sensor, by no more than
+    /// `time.arrival_jitter_s`, are still merged as replay merges them.
+    #[test]
+    fn records_arriving_late_within_the_jitter_are_merged_as_replay_does(
+        f in flight(),
+        cfg in options(),
+        late_uwb_s in prop_oneof![Just(0.0), Just(0.01), Just(0.03)],
+        late_vo_s in prop_oneof![Just(0.0), Just(0.02)],
+    ) {
+        let mut cfg = live(cfg);
+        cfg.time.arrival_jitter_s = 0.03;
+        let lines = arriving(&f, late_uwb_s, late_vo_s);
+        for m in [Method::SelfCorrective, Method::FusionDirect] {
+            stream_equals_replay(&f, &cfg, m, &lines)?;
         }
     }
 }
