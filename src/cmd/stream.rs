@@ -274,8 +274,8 @@ pub fn run(a: Args) -> Result<()> {
         None => cfg.correction.vo_frame == scfuse_core::config::VoFrame::Session,
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
-    let t = &cfg.time;
-    if t.uwb_delay() != 0.0 || t.vo_delay_s != 0.0 || t.arrival_jitter_s > 0.0 {
+    if let Some(hold_s) = engine.hold_s() {
+        let t = &cfg.time;
         eprintln!(
             "scfuse: time.uwb_delay_s = {}, time.vo_delay_s = {} and time.arrival_jitter_s = \
              {} applied: records are held up to {} s (of their own time) to be merged on the \
@@ -284,7 +284,7 @@ pub fn run(a: Args) -> Result<()> {
             t.uwb_delay(),
             t.vo_delay_s,
             t.arrival_jitter_s,
-            engine.hold_s()
+            hold_s
         );
     }
 

@@ -9,6 +9,7 @@ use serde::Deserialize;
 use crate::csv::push_fixed;
 use crate::error::quote;
 use crate::methods::Pipeline;
+use crate::run::next_merged;
 use crate::types::{p2, Estimate, EventKind, Outputs, Sample, UwbSample, VoSample};
 use crate::{Config, P2};
 
@@ -175,6 +176,7 @@ struct Reorder {
     uwb_delay_s: f64,
     vo_delay_s: f64,
     jitter_s: f64,
+    /// The records held, on their own times ([`next_merged`] subtracts the delays).
     uwb: VecDeque<UwbSample>,
     vo: VecDeque<VoSample>,
     /// The latest uncorrected time seen.
@@ -202,49 +204,53 @@ impl Reorder {
         self.uwb.len() + self.vo.len()
     }
 
-    /// Holds `s` (its own time) with its delay subtracted; `Err` with the corrected times
-    /// of `s` and of its sensor's previous record when it goes back (the pipeline would
-    /// drop it, SPEC §2).
+    /// Holds `s`; `Err` with the corrected times of `s` and of its sensor's previous record
+    /// when it goes back on them (the pipeline would drop it, SPEC §2).
     fn hold(&mut self, s: Sample) -> Result<(), (f64, f64)> {
-        match s {
-            Sample::Uwb(u) => {
-                let t = u.t_s - self.uwb_delay_s;
-                if t < self.last_uwb {
-                    return Err((t, self.last_uwb));
-                }
-                self.last_uwb = t;
-                self.uwb.push_back(UwbSample { t_s: t, ..u });
-            }
-            Sample::Vo(v) => {
-                let t = v.t_s - self.vo_delay_s;
-                if t < self.last_vo {
-                    return Err((t, self.last_vo));
-                }
-                self.last_vo = t;
-                self.vo.push_back(VoSample { t_s: t, ..v });
-            }
+        let (last, delay) = match s {
+            Sample::Uwb(_) => (&mut self.last_uwb, self.uwb_delay_s),
+            Sample::Vo(_) => (&mut self.last_vo, self.vo_delay_s),
+        };
+        let t = s.t_s() - delay;
+        if t < *last {
+            return Err((t, *last));
         }
+        *last = t;
         self.t_max = self.t_max.max(s.t_s());
+        match s {
+            Sample::Uwb(u) => self.uwb.push_back(u),
+            Sample::Vo(v) => self.vo.push_back(v),
+        }
         Ok(())
     }
 
-    /// The next record whose turn has come; with `all`, the next in turn whatever may still
-    /// come (the end of the stream, or a full buffer).
+    /// The next record in replay's order ([`next_merged`], its delay subtracted) if its
+    /// turn has come; with `all`, whatever may still come (the end of the stream, or a
+    /// full buffer).
     fn release(&mut self, all: bool) -> Option<Sample> {
+        let next = next_merged(
+            self.uwb.front(),
+            self.vo.front(),
+            (self.uwb_delay_s, self.vo_delay_s),
+        )?;
         // Both held: the earlier goes, as nothing still to come of either sensor can be
         // earlier than what that sensor already holds.
+        let both = !self.uwb.is_empty() && !self.vo.is_empty();
         let due = self.t_max - self.jitter_s;
-        let uwb_first = match (self.uwb.front(), self.vo.front()) {
-            (Some(u), Some(v)) => u.t_s <= v.t_s,
-            (Some(u), None) if all || u.t_s <= due - self.vo_delay_s => true,
-            (None, Some(v)) if all || v.t_s < due - self.uwb_delay_s => false,
-            _ => return None,
-        };
-        if uwb_first {
-            self.uwb.pop_front().map(Sample::Uwb)
-        } else {
-            self.vo.pop_front().map(Sample::Vo)
+        let turn = all
+            || both
+            || match next {
+                Sample::Uwb(u) => u.t_s <= due - self.vo_delay_s,
+                Sample::Vo(v) => v.t_s < due - self.uwb_delay_s,
+            };
+        if !turn {
+            return None;
         }
+        match next {
+            Sample::Uwb(_) => drop(self.uwb.pop_front()),
+            Sample::Vo(_) => drop(self.vo.pop_front()),
+        }
+        Some(next)
     }
 }
 
@@ -284,12 +290,13 @@ impl StreamEngine {
         }
     }
 
-    /// Longest a record waits for the other sensor's (s of data time): |d_uwb − d_vo| + J,
-    /// 0 without delays or jitter.
-    pub fn hold_s(&self) -> f64 {
+    /// With sensor delays or an arrival jitter, the longest a record waits for the other
+    /// sensor's (s of data time): |d_uwb − d_vo| + J, and one record more. `None` when
+    /// each record goes to the pipeline as it comes.
+    pub fn hold_s(&self) -> Option<f64> {
         self.reorder
             .as_ref()
-            .map_or(0.0, |r| (r.uwb_delay_s - r.vo_delay_s).abs() + r.jitter_s)
+            .map(|r| (r.uwb_delay_s - r.vo_delay_s).abs() + r.jitter_s)
     }
 
     /// Records held, their turn not yet come.
@@ -640,7 +647,7 @@ mod tests {
         cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(1e9);
         let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
         let mut e = StreamEngine::new(&cfg, &plan, false);
-        assert_eq!(e.hold_s(), 1e9);
+        assert_eq!(e.hold_s(), Some(1e9));
         let mut warnings = 0;
         let mut estimates = 0;
         for k in 0..MAX_HELD + 10 {
@@ -665,7 +672,7 @@ mod tests {
         );
         // Without delays nothing is held.
         let e = StreamEngine::new(&Config::default(), &plan, false);
-        assert_eq!((e.hold_s(), e.held()), (0.0, 0));
+        assert_eq!((e.hold_s(), e.held()), (None, 0));
     }
 
     #[test]
