@@ -64,28 +64,26 @@ fn estimate_note(kind: &EventKind) -> String {
 }
 
 /// What the rate rules beyond SPEC (`time.rate_adaptive`) did, said once each, so that
-/// a behaviour that changes the filter on sparse or dense UWB is never silent.
-/// The rates named are those of `cfg`: a window of `derive.window_s` holds 4 fixes at
-/// 4 / W (8 Hz at SPEC's 0.5 s), and SPEC's 4 fixes span 1.5 steps of `ekf.t0_s` at
-/// 2 / T0 (54 Hz at SPEC's 1/27 s).
+/// a behaviour that changes the filter on sparse or dense UWB is never silent. The rates
+/// named are those the rules take under `cfg` ([`scfuse_core::derive::FitLimits::rates_hz`]:
+/// 8 and 54 Hz at SPEC's window and Pozyx step).
 fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
+    let limits = scfuse_core::filter::uwb_fit_limits(cfg);
+    let (sparse_hz, dense_hz) = limits.rates_hz(cfg.derive.window_s);
     let mut notes = Vec::new();
-    if r.sparse > 0 {
+    if let (n @ 1.., Some(hz)) = (r.sparse, sparse_hz) {
         notes.push(format!(
-            "{} UWB fixes filtered on their position alone: their §5 window, filled, \
-             held only 4 fixes (UWB below {:.0} Hz, or after a gap; time.rate_adaptive; \
-             README, \"Sparse UWB\")",
-            r.sparse,
-            4.0 / cfg.derive.window_s
+            "{n} UWB fixes filtered on their position alone: their §5 window, filled, \
+             held only {} fixes (UWB below {hz:.0} Hz, or after a gap; \
+             time.rate_adaptive; README, \"Sparse UWB\")",
+            limits.steady_min - 1
         ));
     }
-    if r.dense > 0 {
+    if let (n @ 1.., Some(hz)) = (r.dense, dense_hz) {
         notes.push(format!(
-            "{} UWB fixes filtered on their position alone: their §5 window spanned \
-             less than 1.5 nominal steps (UWB above {:.0} Hz; time.rate_adaptive; README, \
-             \"Dense UWB\")",
-            r.dense,
-            2.0 / cfg.ekf.t0_s
+            "{n} UWB fixes filtered on their position alone: their §5 window spanned \
+             less than 1.5 nominal steps (UWB above {hz:.0} Hz; time.rate_adaptive; README, \
+             \"Dense UWB\")"
         ));
     }
     notes

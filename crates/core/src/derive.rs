@@ -43,6 +43,17 @@ impl FitLimits {
         min_span_s: 0.0,
         steady_min: MIN_FIT,
     };
+
+    /// The sampling rates (Hz) past which these limits take a fit SPEC's rule would make,
+    /// for a window of `window_s`: below the first, a filled window holds fewer than
+    /// `steady_min` samples; above the second, SPEC's 4 samples span less than
+    /// `min_span_s`. `None` for a limit that is SPEC's.
+    pub fn rates_hz(&self, window_s: f64) -> (Option<f64>, Option<f64>) {
+        (
+            (self.steady_min > MIN_FIT).then(|| (self.steady_min - 1) as f64 / window_s),
+            (self.min_span_s > 0.0).then(|| (MIN_FIT - 1) as f64 / self.min_span_s),
+        )
+    }
 }
 
 /// How often the rate rules beyond SPEC (`time.rate_adaptive`) measured a sample's x, y
@@ -376,6 +387,34 @@ mod tests {
         assert_eq!(first_fit(250.0, span), (14, 11));
         assert_eq!(first_fit(27.0, 0.0), (3, 0));
         assert_eq!(first_fit(27.0, span), (3, 0));
+    }
+
+    /// The rates [`FitLimits::rates_hz`] names are where the rules start to hold fits
+    /// back: a tenth past them they do, a tenth short of them they do not.
+    #[test]
+    fn the_rates_named_are_where_the_rules_start_to_hold_fits_back() {
+        let limits = FitLimits {
+            min_span_s: 1.5 / 27.0,
+            steady_min: 5,
+        };
+        let (sparse, dense) = limits.rates_hz(0.5);
+        let (sparse, dense) = (sparse.expect("sparse"), dense.expect("dense"));
+        assert_relative_eq!(sparse, 8.0);
+        assert_relative_eq!(dense, 54.0, epsilon = 1e-9);
+        assert_eq!(FitLimits::SPEC.rates_hz(0.5), (None, None));
+        let rules = |hz: f64| {
+            let mut d = Deriver::new(DeriveConfig::default());
+            d.set_limits(limits);
+            for k in 0..60 {
+                let t = k as f64 / hz;
+                d.push(t, 200.0 * t, 0.0);
+            }
+            d.rate_rules()
+        };
+        assert!(rules(0.9 * sparse).sparse > 0);
+        assert_eq!(rules(1.1 * sparse).sparse, 0);
+        assert!(rules(1.1 * dense).dense > 0);
+        assert_eq!(rules(0.9 * dense).dense, 0);
     }
 
     #[test]

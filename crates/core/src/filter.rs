@@ -131,7 +131,7 @@ impl Gate {
 /// SPEC's 4 span at its 27 Hz, so that above that rate the fit waits for the time SPEC's
 /// rule meant), and 5 of them once the window has been filling for W (a window holds 13 at
 /// 27 Hz). Nothing changes at SPEC's rate; SPEC's rule alone without.
-fn uwb_fit_limits(cfg: &Config) -> FitLimits {
+pub fn uwb_fit_limits(cfg: &Config) -> FitLimits {
     if cfg.time.rate_adaptive {
         FitLimits {
             min_span_s: 1.5 * cfg.ekf.t0_s,
@@ -174,7 +174,7 @@ impl<const N: usize> Tracker<N> {
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
-    /// follow SPEC's rule alone, not the UWB's `uwb_fit_limits`.
+    /// follow SPEC's rule alone, not [`uwb_fit_limits`].
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
             d.set_limits(FitLimits::SPEC);
