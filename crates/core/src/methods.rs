@@ -255,10 +255,10 @@ impl HoverAnchor {
     /// ([`HoverAnchor::shift`]); a new alignment, and with `radius_mm` = 0 (the rule before
     /// the radius) any end, starts it over.
     fn instance_ended(&mut self, delta: Option<P2>, aligned: bool) {
-        match delta {
-            _ if aligned || self.radius_mm <= 0.0 => self.reset(),
-            Some(d) => self.shift(d),
-            None => {}
+        if aligned || self.radius_mm <= 0.0 {
+            self.reset();
+        } else if let Some(d) = delta {
+            self.shift(d);
         }
     }
 
@@ -280,10 +280,9 @@ impl HoverAnchor {
     /// and one creeping away ends it); otherwise, and before, while it `hovers` (SPEC §6's
     /// VO speed test).
     fn holds(&self, y_o: P2, hovers: bool) -> bool {
-        match self.began {
-            Some(b) if self.radius_mm > 0.0 => (y_o - b).norm() <= self.radius_mm,
-            _ => hovers,
-        }
+        // `began` is only set with a radius (`see_vo`).
+        self.began
+            .map_or(hovers, |b| (y_o - b).norm() <= self.radius_mm)
     }
 
     /// A VO sample of the hover.
