@@ -20,18 +20,29 @@ fn records(seed: u64) -> (Vec<String>, scfuse_sim::SimLogs) {
     for (v, y) in logs.vo.samples.iter_mut().zip(yaws) {
         v.yaw_rad = y;
     }
-    let cfg = scfuse_core::Config::default();
     for v in &mut logs.vo.samples {
         v.z_mm = Some(1000.0);
     }
-    let lines = scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
+    (lines_of(&logs), logs)
+}
+
+/// The logs' samples in merged time order, on their own times, as NDJSON lines.
+fn lines_of(logs: &scfuse_sim::SimLogs) -> Vec<String> {
+    let cfg = scfuse_core::Config::default();
+    scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
         .map(|s| {
             let mut line = String::new();
             scfuse_core::stream::sample_json(&mut line, &s);
             line
         })
-        .collect();
-    (lines, logs)
+        .collect()
+}
+
+/// Writes the logs as `scfuse fuse` reads them: plan.csv, uwb.csv and vo.csv in `d`.
+fn write_logs(d: &Scratch, logs: &scfuse_sim::SimLogs) {
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
+    std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
 }
 
 fn spawn_stream(args: &[&str]) -> Child {
@@ -111,9 +122,7 @@ fn require_pymavlink() {
 fn stream_equals_fuse_and_flushes_at_end_of_input() {
     let d = Scratch::new("stream-fuse");
     let (lines, logs) = records(11);
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
-    std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
-    std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
+    write_logs(&d, &logs);
     let o = fuse(&d, &["--out", &d.s("fused.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
     let fused = io::read_fused("f", &d.read("fused.csv")).expect("fused");
@@ -180,17 +189,8 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     for u in &mut logs.uwb {
         u.t_s += 0.25;
     }
-    let cfg = scfuse_core::Config::default();
-    let input: String = scfuse_core::run::merged(&logs.uwb, &logs.vo.samples, &cfg)
-        .map(|s| {
-            let mut line = String::new();
-            scfuse_core::stream::sample_json(&mut line, &s);
-            line + "\n"
-        })
-        .collect();
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
-    std::fs::write(d.path("uwb.csv"), io::write_uwb(&logs.uwb)).expect("uwb");
-    std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
+    let input = lines_of(&logs).join("\n") + "\n";
+    write_logs(&d, &logs);
     let plan = d.s("plan.csv");
     let lag_warnings = |lines: &[serde_json::Value]| {
         events(lines, "warning")

@@ -679,9 +679,8 @@ mod tests {
         assert_eq!(w, []);
     }
 
-    /// The square flight with its UWB `lag_s` late (positive) or early.
-    fn lagged_flight(secs: f64, lag_s: f64) -> Vec<Sample> {
-        let mut f = square_flight(secs, |p| p);
+    /// The flight `f` with its UWB `lag_s` late (positive) or early.
+    fn lagged(mut f: Vec<Sample>, lag_s: f64) -> Vec<Sample> {
         for s in &mut f {
             if let Sample::Uwb(u) = s {
                 u.t_s += lag_s;
@@ -689,6 +688,11 @@ mod tests {
         }
         f.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
         f
+    }
+
+    /// The square flight in the world frame with its UWB `lag_s` late.
+    fn lagged_flight(secs: f64, lag_s: f64) -> Vec<Sample> {
+        lagged(square_flight(secs, |p| p), lag_s)
     }
 
     fn delay_check() -> OpeningCheck {
@@ -724,13 +728,10 @@ mod tests {
     #[test]
     fn the_frame_and_the_delay_are_checked_each_at_its_window() {
         let (s, c) = 20f64.to_radians().sin_cos();
-        let mut f = square_flight(70.0, |p| p2(c * p.x - s * p.y, s * p.x + c * p.y));
-        for x in &mut f {
-            if let Sample::Uwb(u) = x {
-                u.t_s += 0.3;
-            }
-        }
-        f.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+        let f = lagged(
+            square_flight(70.0, |p| p2(c * p.x - s * p.y, s * p.x + c * p.y)),
+            0.3,
+        );
         let mut check = OpeningCheck::new()
             .frame(30.0, 30.0)
             .delay(60.0, 2.0, 0.0, 30.0);

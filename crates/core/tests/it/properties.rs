@@ -491,23 +491,20 @@ fn live(mut cfg: Config) -> Config {
 /// `late_uwb_s` and the VO records `late_vo_s` after their stamps (on equal arrival, the
 /// UWB first), as NDJSON records.
 fn arriving(f: &Flight, late_uwb_s: f64, late_vo_s: f64) -> Vec<String> {
+    // Replay's merge on the arrival times, a negative delay being a lateness.
+    let late = (-late_uwb_s, -late_vo_s);
     let (mut i, mut j) = (0, 0);
     let mut lines = Vec::new();
-    while i < f.uwb.len() || j < f.vo.samples.len() {
-        let s = match (f.uwb.get(i), f.vo.samples.get(j)) {
-            (Some(u), Some(v)) if u.t_s + late_uwb_s <= v.t_s + late_vo_s => {
+    while let Some(next) = scfuse_core::run::next_merged(f.uwb.get(i), f.vo.samples.get(j), late) {
+        let s = match next {
+            Sample::Uwb(_) => {
                 i += 1;
-                Sample::Uwb(*u)
+                Sample::Uwb(f.uwb[i - 1])
             }
-            (_, Some(v)) => {
+            Sample::Vo(_) => {
                 j += 1;
-                Sample::Vo(*v)
+                Sample::Vo(f.vo.samples[j - 1])
             }
-            (Some(u), None) => {
-                i += 1;
-                Sample::Uwb(*u)
-            }
-            (None, None) => unreachable!(),
         };
         let mut line = String::new();
         scfuse_core::stream::sample_json(&mut line, &s);
