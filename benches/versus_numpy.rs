@@ -1,8 +1,10 @@
 //! Side by side with Python (issue 6): the 12-minute flight of `examples/lab-12min.toml`
 //! (the lab loop flown six times, about 160,000 samples and 6 MB of CSV), replayed through
 //! `self-corrective`, CSV in and CSV out, by `scfuse fuse` and by the plain numpy
-//! implementation in `bench/numpy_fuse.py` on the same files. Checks that both write the
-//! same fused CSV byte for byte, then prints both wall times and their ratio.
+//! implementation in `bench/numpy_fuse.py` on the same files, timed in turns (three rounds
+//! of seven `fuse` runs and one numpy run, as this machine's speed drifts within minutes).
+//! Checks that both write the same fused CSV byte for byte, then prints both wall times
+//! and their ratio, overall and round by round.
 //!
 //! Then the same work in process, one phase at a time on one thread (median of 21 each):
 //! parsing both logs, the pipeline on the parsed samples, formatting the fused rows. The
@@ -156,15 +158,26 @@ fn main() {
     };
     let fuse = || fuse_with("self-corrective", &rs_out);
     time(&mut fuse()); // warm the page cache
-    let mut rust: Vec<f64> = (0..21).map(|_| time(&mut fuse())).collect();
-    rust.sort_by(f64::total_cmp);
     let numpy_run = || {
         let mut c = Command::new("python3");
         c.arg(root.join("bench/numpy_fuse.py"))
             .args([&p, &u, &v, &py_out]);
         c
     };
-    let mut numpy: Vec<f64> = (0..3).map(|_| time(&mut numpy_run())).collect();
+    // This machine's speed drifts by tens of percent within minutes, so the two are timed
+    // in turns: ROUNDS rounds of 7 `fuse` runs and one numpy run, each round's ratio taken
+    // within the same seconds.
+    const ROUNDS: usize = 3;
+    let (mut rust, mut numpy, mut round_ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        let mut r: Vec<f64> = (0..7).map(|_| time(&mut fuse())).collect();
+        let n = time(&mut numpy_run());
+        r.sort_by(f64::total_cmp);
+        round_ratios.push(n / r[r.len() / 2]);
+        rust.extend(r);
+        numpy.push(n);
+    }
+    rust.sort_by(f64::total_cmp);
     numpy.sort_by(f64::total_cmp);
     let same = std::fs::read(&rs_out).unwrap() == std::fs::read(&py_out).unwrap();
     let (r_med, n_med) = (rust[rust.len() / 2], numpy[numpy.len() / 2]);
@@ -185,8 +198,13 @@ fn main() {
         numpy.len()
     );
     println!(
-        "ratio (median numpy / median scfuse): {:.0}×",
-        n_med / r_med
+        "ratio (median numpy / median scfuse): {:.0}×; by round (numpy / the round's median fuse): {}",
+        n_med / r_med,
+        round_ratios
+            .iter()
+            .map(|r| format!("{r:.0}×"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let fused = std::fs::read(&rs_out).unwrap();
     // The same files through `--method vo` (each VO sample mapped and written, no filter,
