@@ -1,5 +1,6 @@
 //! Every importer on any bytes (the first byte picks one): a value or an error, never a
-//! panic, and every imported number is finite.
+//! panic, every imported number finite and the times in order (the rows out of order are
+//! dropped, `import::keep_in_order`).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -8,6 +9,12 @@ use scfuse_core::multilat::Anchor;
 
 fn finite_uwb(u: &[scfuse_core::UwbSample]) {
     assert!(u.iter().all(|s| s.t_s.is_finite() && s.p_world_mm.iter().all(|v| v.is_finite())));
+    assert!(u.windows(2).all(|w| w[0].t_s <= w[1].t_s));
+}
+
+fn finite_vo(v: &[scfuse_core::VoSample]) {
+    assert!(v.iter().all(|s| s.t_s.is_finite() && s.p_vo_mm.iter().all(|x| x.is_finite())));
+    assert!(v.windows(2).all(|w| w[0].t_s <= w[1].t_s));
 }
 
 fuzz_target!(|data: &[u8]| {
@@ -33,7 +40,7 @@ fuzz_target!(|data: &[u8]| {
         }
         1 => {
             if let Ok((v, _)) = import::t265("f", text, 300.0) {
-                assert!(v.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())));
+                finite_vo(&v);
             }
         }
         2 | 3 => {
@@ -49,9 +56,7 @@ fuzz_target!(|data: &[u8]| {
             if let Ok((s, _)) = import::csv_log("f", text, kind, &map, layout) {
                 match s {
                     Samples::Uwb(u) => finite_uwb(&u),
-                    Samples::Vo(v) => {
-                        assert!(v.samples.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())))
-                    }
+                    Samples::Vo(v) => finite_vo(&v.samples),
                 }
             }
         }
@@ -67,7 +72,7 @@ fuzz_target!(|data: &[u8]| {
         }
         6 if pick & 0x80 != 0 => {
             if let Ok((v, _)) = import::wheel_odometry("f", text) {
-                assert!(v.iter().all(|s| s.p_vo_mm.iter().all(|x| x.is_finite())));
+                finite_vo(&v);
             }
         }
         _ => {

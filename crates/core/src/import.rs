@@ -2,8 +2,8 @@
 //! exports, T265 pose logs, generic CSV with renamed columns, and raw UWB ranges (wide rows
 //! or one range per line) multilaterated with outlier rejection. Pure functions of text;
 //! every malformed line is an error naming file, line and column, except the rows a real
-//! log legitimately holds and that cannot be used (NaN, a missing field, time going back),
-//! which are dropped and counted.
+//! log legitimately holds and that cannot be used (NaN, a missing field, a time out of
+//! order), which are dropped and counted.
 
 use std::collections::BTreeMap;
 
@@ -40,6 +40,70 @@ impl Report {
     pub fn n_dropped(&self) -> usize {
         self.dropped.values().sum()
     }
+}
+
+/// The reason a row dropped by [`keep_in_order`] is counted under.
+const OUT_OF_ORDER: &str = "time out of order";
+
+/// Which of the rows, whose times are `times` in row order, to keep so that the times
+/// never go back, dropping as few rows as possible: a longest non-decreasing subsequence,
+/// and of those the first in row order. A lone row stamped far ahead (a glitch) is then
+/// dropped alone, where a row-by-row check ("before the previous row kept?") keeps it and
+/// drops every row after it until the times catch up. Where dropping the rows after a step
+/// back is as good as any other choice, as when a clock really went back, the rows kept
+/// are those of the row-by-row check. A non-finite time is never kept. O(n log n) time,
+/// O(n) memory.
+pub fn keep_in_order(times: &[f64]) -> Vec<bool> {
+    let n = times.len();
+    if times.windows(2).all(|w| w[0] <= w[1]) && times.iter().all(|t| t.is_finite()) {
+        return vec![true; n];
+    }
+    // run[i]: the length of the longest subsequence in order that starts at row i;
+    // tails[k]: the latest first time of such a subsequence of k + 1 rows in the suffix
+    // seen so far (so tails is non-increasing).
+    let mut run = vec![0u32; n];
+    let mut tails: Vec<f64> = Vec::new();
+    for i in (0..n).rev() {
+        let t = times[i];
+        if !t.is_finite() {
+            continue;
+        }
+        let p = tails.partition_point(|&x| x >= t);
+        run[i] = p as u32 + 1;
+        if p == tails.len() {
+            tails.push(t);
+        } else {
+            tails[p] = t;
+        }
+    }
+    // The first row that starts a longest subsequence, then each first row after it that
+    // is not earlier and continues one.
+    let mut keep = vec![false; n];
+    let mut need = tails.len() as u32;
+    let mut last = f64::NEG_INFINITY;
+    for i in 0..n {
+        if need == 0 {
+            break;
+        }
+        if run[i] == need && times[i] >= last {
+            keep[i] = true;
+            last = times[i];
+            need -= 1;
+        }
+    }
+    keep
+}
+
+/// `items` without the fewest that put their times (`t`) out of order ([`keep_in_order`]),
+/// counted in `report`.
+fn in_order<T>(items: Vec<T>, t: impl Fn(&T) -> f64, report: &mut Report) -> Vec<T> {
+    let keep = keep_in_order(&items.iter().map(t).collect::<Vec<_>>());
+    report.add(OUT_OF_ORDER, keep.iter().filter(|&&k| !k).count());
+    items
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(s, k)| k.then_some(s))
+        .collect()
 }
 
 fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
@@ -90,8 +154,8 @@ pub fn parse_time(s: &str) -> Option<f64> {
 
 /// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
 /// wall-clock time, several tags in one file. Without `tag`, the tag with most rows is taken
-/// (and named in the report). `t_s` counts from the first record of the chosen tag. Rows
-/// whose time goes back are dropped and counted.
+/// (and named in the report). `t_s` counts from the first record of the chosen tag. The
+/// fewest rows that put the times out of order are dropped and counted ([`keep_in_order`]).
 pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample>, Report), Error> {
     let mut rows: Vec<(String, f64, f64, f64, f64, usize)> = Vec::new();
     let mut header = None;
@@ -227,15 +291,10 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
             best
         }
     };
+    let mine = rows.iter().filter(|r| r.0 == chosen).collect();
     let mut out = Vec::new();
     let mut t0 = None;
-    let mut last = f64::NEG_INFINITY;
-    for (_, x, y, z, t, _) in rows.iter().filter(|r| r.0 == chosen) {
-        if *t < last {
-            report.drop("time before the previous row");
-            continue;
-        }
-        last = *t;
+    for (_, x, y, z, t, _) in in_order(mine, |r| r.4, &mut report) {
         let base = *t0.get_or_insert(*t);
         report.t0_abs = Some(base);
         out.push(UwbSample {
@@ -300,9 +359,9 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
     ];
     let mut out: Vec<VoSample> = Vec::new();
     let mut report = Report::default();
-    let mut reset = 0i64;
-    let mut last: Option<(f64, [f64; 3])> = None;
-    let mut t0 = None;
+    /// Time, translation (m), quaternion (w, x, y, z) and confidence of a row, checked.
+    type Pose = (f64, [f64; 3], [f64; 4], Option<f64>);
+    let mut poses: Vec<Pose> = Vec::new();
     read(file, &text, &S, None, |r| {
         report.rows += 1;
         let t = r.req(0)?;
@@ -312,11 +371,14 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
         if conf.is_some_and(|c| !(0.0..=3.0).contains(&c)) {
             return Err(r.error(8, "column tracker_confidence: expected a value in 0..3"));
         }
-        if last.is_some_and(|(tl, _)| t < tl) {
-            report.drop("time before the previous row");
-            return Ok(());
-        }
-        if let Some((_, pl)) = last {
+        poses.push((t, tr, q, conf));
+        Ok(())
+    })?;
+    let mut reset = 0i64;
+    let mut last: Option<[f64; 3]> = None;
+    let mut t0 = None;
+    for (t, tr, q, conf) in in_order(poses, |p| p.0, &mut report) {
+        if let Some(pl) = last {
             let d = ((tr[0] - pl[0]).powi(2) + (tr[1] - pl[1]).powi(2) + (tr[2] - pl[2]).powi(2))
                 .sqrt()
                 * 1000.0;
@@ -324,11 +386,12 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
                 reset += 1;
             }
         }
-        last = Some((t, tr));
+        last = Some(tr);
         let (x, y, z, yaw) = t265_planar(tr, q);
-        report.t0_abs = Some(*t0.get_or_insert(t));
+        let base = *t0.get_or_insert(t);
+        report.t0_abs = Some(base);
         out.push(VoSample {
-            t_s: t - *t0.get_or_insert(t),
+            t_s: t - base,
             p_vo_mm: p2(x, y),
             z_mm: Some(z),
             yaw_rad: Some(yaw),
@@ -336,8 +399,7 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
             reset: Some(reset),
             confidence: conf,
         });
-        Ok(())
-    })?;
+    }
     if reset > 0 {
         report.notes.push(format!(
             "{reset} relocalisation jumps over {jump_mm} mm: {} VO sessions",
@@ -414,7 +476,8 @@ fn to_commas(line: &str, delimiter: char) -> String {
 /// (`("t_ms", "time")` takes `t_ms` from the column `time`; `("t_s", "2")` the second
 /// column of a file without a header), `layout` gives its separator and whether it has a
 /// header. Rows holding `nan`, `null` or an empty cell are dropped and counted, and so are
-/// rows whose time goes back; everything else malformed is an error.
+/// the fewest rows that put the times out of order ([`keep_in_order`]); everything else
+/// malformed is an error.
 pub fn csv_log(
     file: &str,
     text: &str,
@@ -462,16 +525,10 @@ pub fn csv_log(
         .map(|(to, from)| (from.as_str(), to.as_str()))
         .collect();
     let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs), &mut report);
-    let mut back = 0usize;
+    let keep = crate::io::Backwards::Keep;
     let read = match kind {
-        LogKind::Uwb => {
-            crate::io::read_uwb_with(file, &renamed, crate::io::Backwards::Drop(&mut back))
-                .map(Samples::Uwb)
-        }
-        LogKind::Vo => {
-            crate::io::read_vo_with(file, &renamed, crate::io::Backwards::Drop(&mut back))
-                .map(Samples::Vo)
-        }
+        LogKind::Uwb => crate::io::read_uwb_with(file, &renamed, keep).map(Samples::Uwb),
+        LogKind::Vo => crate::io::read_vo_with(file, &renamed, keep).map(Samples::Vo),
     };
     // The header made up for a headerless file is not one of its lines.
     let out = read.map_err(|e| match e {
@@ -488,9 +545,13 @@ pub fn csv_log(
         },
         e => e,
     })?;
-    if back > 0 {
-        report.add("time before the previous row", back);
-    }
+    let out = match out {
+        Samples::Uwb(v) => Samples::Uwb(in_order(v, |s| s.t_s, &mut report)),
+        Samples::Vo(mut log) => {
+            log.samples = in_order(log.samples, |s| s.t_s, &mut report);
+            Samples::Vo(log)
+        }
+    };
     Ok((out, report))
 }
 
@@ -709,14 +770,21 @@ pub fn ranges_wide(
     let mut out = Vec::new();
     let mut t0 = None;
     let mut last = centroid(anchors);
-    let mut last_t = f64::NEG_INFINITY;
+    let data = |l: &&str| !l.is_empty() && !l.starts_with('#');
+    // The rows' times first, for the rows to keep (a time that does not parse is an error
+    // below).
+    let times: Vec<f64> = (text.lines().map(str::trim).filter(data))
+        .map(|l| parse_time(l.split(',').next().unwrap_or_default().trim()).unwrap_or(f64::NAN))
+        .collect();
+    let mut keep = keep_in_order(&times).into_iter();
     let mut ranges = Vec::with_capacity(anchors.len());
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
         let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
+        if !data(&line) {
             continue;
         }
+        let kept = keep.next().unwrap_or(false);
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != width {
             return Err(Error::parse(
@@ -763,11 +831,10 @@ pub fn ranges_wide(
             }
             col += cell.chars().count() + 1;
         }
-        if t < last_t {
-            report.drop("time before the previous row");
+        if !kept {
+            report.drop(OUT_OF_ORDER);
             continue;
         }
-        last_t = t;
         if ranges.len() < 3 {
             report.drop("fewer than three ranges");
             continue;
@@ -868,6 +935,14 @@ impl<'a> Record<'a> {
     }
 }
 
+/// The times (field 1) of the records of `kind`, NaN where one does not parse (the
+/// record is an error when read).
+fn record_times(file: &str, text: &str, kind: &str) -> Vec<f64> {
+    records(file, text, kind)
+        .map(|r| r.num(1).unwrap_or(f64::NAN))
+        .collect()
+}
+
 /// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
 /// separated `range2 t range_m cov anchor_x_m anchor_y_m anchor_id snr`; other record types
 /// (`odom2diff`, …) are skipped. At each range, the latest range of every anchor heard in the
@@ -886,9 +961,9 @@ pub fn ranges_sequential(
     let mut report = Report::default();
     let mut latest: BTreeMap<String, (f64, Anchor, f64)> = BTreeMap::new();
     let mut out: Vec<UwbSample> = Vec::new();
-    let mut last_t = f64::NEG_INFINITY;
     let tag_z = opt.tag_z_mm.unwrap_or(0.0);
-    for rec in records(file, text, "range2") {
+    let keep = keep_in_order(&record_times(file, text, "range2"));
+    for (rec, kept) in records(file, text, "range2").zip(keep) {
         report.rows += 1;
         rec.expect(7, "range2 t range cov x y id")?;
         let (t, r, ax, ay) = (
@@ -897,11 +972,10 @@ pub fn ranges_sequential(
             rec.num(4)? * 1000.0,
             rec.num(5)? * 1000.0,
         );
-        if t < last_t {
-            report.drop("time before the previous row");
+        if !kept {
+            report.drop(OUT_OF_ORDER);
             continue;
         }
-        last_t = t;
         latest.insert(
             rec.fields[6].1.to_string(),
             (
@@ -955,7 +1029,8 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
     // The previous record: time, forward and lateral speed (mm/s), turn rate (rad/s).
     let mut prev: Option<(f64, f64, f64, f64)> = None;
     let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, 0.0f64);
-    for rec in records(file, text, "odom2diff") {
+    let keep = keep_in_order(&record_times(file, text, "odom2diff"));
+    for (rec, kept) in records(file, text, "odom2diff").zip(keep) {
         report.rows += 1;
         rec.expect(6, "odom2diff t v_right v_left v_y wheelbase")?;
         let num = |i| rec.num(i);
@@ -967,12 +1042,12 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
                 format!("expected a positive wheelbase (m), found {found}"),
             ));
         }
+        if !kept {
+            report.drop(OUT_OF_ORDER);
+            continue;
+        }
         let now = (t, 500.0 * (vr + vl), 1000.0 * vy, (vr - vl) / base);
         if let Some((t0, v0, l0, w0)) = prev {
-            if t < t0 {
-                report.drop("time before the previous row");
-                continue;
-            }
             let dt = t - t0;
             let (v, lat, w) = ((v0 + now.1) / 2.0, (l0 + now.2) / 2.0, (w0 + now.3) / 2.0);
             let (s, c) = (yaw + w * dt / 2.0).sin_cos();
@@ -1346,5 +1421,102 @@ mod tests {
             rename_header("# c\ntime,X\n1,2\n", &[("time", "t_s"), ("X", "x_m")]),
             "# c\nt_s,x_m\n1,2\n"
         );
+    }
+
+    /// The rows kept, as indices.
+    fn kept(times: &[f64]) -> Vec<usize> {
+        let k = keep_in_order(times);
+        (0..times.len()).filter(|&i| k[i]).collect()
+    }
+
+    #[test]
+    fn a_lone_row_stamped_ahead_is_dropped_alone() {
+        let t = [0.0, 0.1, 0.2, 99_999.0, 0.3, 0.4, 0.5];
+        assert_eq!(kept(&t), [0, 1, 2, 4, 5, 6]);
+        // A row stamped behind, too.
+        assert_eq!(kept(&[0.0, 0.1, -5.0, 0.2]), [0, 1, 3]);
+        // Rows in order, ties included, are all kept; a NaN never is.
+        assert_eq!(kept(&[0.0, 0.0, 1.0, 1.0]), [0, 1, 2, 3]);
+        assert_eq!(kept(&[0.0, f64::NAN, 1.0]), [0, 2]);
+        assert_eq!(kept(&[]), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_clock_that_went_back_keeps_what_a_row_by_row_check_keeps() {
+        // 0.0 .. 1.0, then the clock back to 0.5 for good, at the same rate: dropping the
+        // new rows up to 1.0 or the old ones from 0.5 costs the same, and the old are kept.
+        let mut t: Vec<f64> = (0..=10).map(|k| k as f64 / 10.0).collect();
+        t.extend((5..=20).map(|k| k as f64 / 10.0));
+        let greedy: Vec<usize> = {
+            let mut last = f64::NEG_INFINITY;
+            (0..t.len())
+                .filter(|&i| {
+                    let ok = t[i] >= last;
+                    if ok {
+                        last = t[i];
+                    }
+                    ok
+                })
+                .collect()
+        };
+        assert_eq!(kept(&t), greedy);
+    }
+
+    proptest::proptest! {
+        /// Against every subset of a short log: the rows kept are in order, as many as any
+        /// subset in order holds, and the first such subset in row order.
+        #[test]
+        fn the_rows_kept_are_the_first_longest_run_in_order(
+            t in proptest::collection::vec(0u8..6, 0..11)
+        ) {
+            let t: Vec<f64> = t.into_iter().map(f64::from).collect();
+            let n = t.len();
+            let mut best: Vec<usize> = Vec::new();
+            for mask in 0u32..(1 << n) {
+                let idx: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).collect();
+                let in_order = idx.windows(2).all(|w| t[w[0]] <= t[w[1]]);
+                if in_order && (idx.len() > best.len() || (idx.len() == best.len() && idx < best)) {
+                    best = idx;
+                }
+            }
+            proptest::prop_assert_eq!(kept(&t), best);
+        }
+    }
+
+    #[test]
+    fn importers_drop_only_the_row_stamped_ahead() {
+        let rows: Vec<String> = (0..20)
+            .map(|k| {
+                let t = if k == 7 { 9_999.0 } else { f64::from(k) / 10.0 };
+                format!("{t},{k},0")
+            })
+            .collect();
+        let text = format!("t_s,x_mm,y_mm\n{}\n", rows.join("\n"));
+        let (s, r) =
+            csv_log("u.csv", &text, LogKind::Uwb, &[], CsvLayout::default()).expect("import");
+        let Samples::Uwb(u) = s else { panic!("uwb") };
+        assert_eq!(u.len(), 19);
+        assert!(u.iter().all(|s| s.p_world_mm.x != 7.0));
+        assert_eq!(r.dropped.get(OUT_OF_ORDER), Some(&1));
+        // The T265 log: the pose stamped ahead goes, its neighbours stay one session.
+        let poses: Vec<String> = (0..20)
+            .map(|k| {
+                let t = if k == 7 {
+                    9_999_000.0
+                } else {
+                    f64::from(k) * 5.0
+                };
+                format!("{t},0,0,{},1,0,0,0", -f64::from(k) * 0.001)
+            })
+            .collect();
+        let text = format!(
+            "timestamp_ms,translation_x,translation_y,translation_z,rotation_w,rotation_x,rotation_y,rotation_z\n{}\n",
+            poses.join("\n")
+        );
+        let (v, r) = t265("t.csv", &text, 250.0).expect("import");
+        assert_eq!(v.len(), 19);
+        assert!(v.iter().all(|s| s.reset == Some(0)));
+        assert_eq!(r.dropped.get(OUT_OF_ORDER), Some(&1));
+        assert!((v.last().expect("pose").t_s - 0.095).abs() < 1e-12);
     }
 }

@@ -57,8 +57,11 @@ fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result
 pub enum Backwards<'a> {
     /// A data error (SPEC §9): the default for SPEC §3 files.
     Error,
-    /// Drop the row and count it (importers of real logs).
+    /// Drop the row and count it.
     Drop(&'a mut usize),
+    /// Keep every row as it comes: the caller decides which to drop (the importers of
+    /// real logs, by [`crate::import::keep_in_order`]).
+    Keep,
 }
 
 fn time_ok(
@@ -78,6 +81,7 @@ fn time_ok(
                 Ok(true)
             }
         }
+        Backwards::Keep => Ok(true),
     }
 }
 
