@@ -939,7 +939,12 @@ impl<'a> Record<'a> {
 /// record is an error when read).
 fn record_times(file: &str, text: &str, kind: &str) -> Vec<f64> {
     records(file, text, kind)
-        .map(|r| r.num(1).unwrap_or(f64::NAN))
+        .map(|r| {
+            (r.fields.len() > 1)
+                .then(|| r.num(1).ok())
+                .flatten()
+                .unwrap_or(f64::NAN)
+        })
         .collect()
 }
 
@@ -1481,6 +1486,17 @@ mod tests {
             }
             proptest::prop_assert_eq!(kept(&t), best);
         }
+    }
+
+    /// A crash the importers fuzz target found: a record of the right kind with no time
+    /// field panicked while the times were gathered, before the record's own check.
+    #[test]
+    fn a_record_without_its_time_is_an_error_not_a_panic() {
+        let seq = "range2 0.1 2.9 0.01 -0.02 -0.01 105 0\nrange2\n";
+        let e = ranges_sequential("s.txt", seq, &RangeOptions::default()).unwrap_err();
+        assert!(e.to_string().starts_with("s.txt:2:"), "{e}");
+        let e = wheel_odometry("o.txt", "odom2diff\n").unwrap_err();
+        assert!(e.to_string().starts_with("o.txt:1:"), "{e}");
     }
 
     #[test]

@@ -43,7 +43,8 @@ fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result
         return Err(row.error(
             i,
             format!(
-                "expected non-decreasing timestamps, found {t} after {}",
+                "expected non-decreasing timestamps, found {t} after {} (`scfuse import csv` \
+                 drops the fewest rows out of order)",
                 *prev
             ),
         ));
@@ -584,7 +585,8 @@ mod tests {
             .to_string();
         assert_eq!(
             e,
-            "u.csv:3:1: expected non-decreasing timestamps, found 0.5 after 1"
+            "u.csv:3:1: expected non-decreasing timestamps, found 0.5 after 1 (`scfuse import \
+             csv` drops the fewest rows out of order)"
         );
     }
 
