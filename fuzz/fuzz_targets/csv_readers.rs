@@ -1,5 +1,5 @@
-//! The SPEC §3 readers on any bytes: a value or an error, never a panic, and every
-//! number read is finite.
+//! The SPEC §3 readers on any bytes: a value or an error, never a panic, every number
+//! read finite, and the times in order where the reader checks them.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -9,23 +9,16 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = scfuse_core::csv::utf8("f.csv", data) else {
         return;
     };
-    for drop in [false, true] {
-        let mut dropped = 0usize;
-        fn back(drop: bool, d: &mut usize) -> Backwards<'_> {
-            if drop {
-                Backwards::Drop(d)
-            } else {
-                Backwards::Error
-            }
-        }
-        if let Ok(u) = io::read_uwb_with("f.csv", text, back(drop, &mut dropped)) {
+    for back in [Backwards::Error, Backwards::Keep] {
+        // Kept as they come, the times are in order only where the reader checks them.
+        let ordered = back == Backwards::Error;
+        if let Ok(u) = io::read_uwb_with("f.csv", text, back) {
             assert!(u.iter().all(|s| s.t_s.is_finite() && s.p_world_mm.iter().all(|v| v.is_finite())));
-            assert!(u.windows(2).all(|w| w[0].t_s <= w[1].t_s));
+            assert!(!ordered || u.windows(2).all(|w| w[0].t_s <= w[1].t_s));
         }
-        let mut dropped_vo = 0usize;
-        if let Ok(v) = io::read_vo_with("f.csv", text, back(drop, &mut dropped_vo)) {
+        if let Ok(v) = io::read_vo_with("f.csv", text, back) {
             assert!(v.samples.iter().all(|s| s.t_s.is_finite() && s.p_vo_mm.iter().all(|v| v.is_finite())));
-            assert!(v.samples.windows(2).all(|w| w[0].t_s <= w[1].t_s));
+            assert!(!ordered || v.samples.windows(2).all(|w| w[0].t_s <= w[1].t_s));
         }
     }
     if let Ok(t) = io::read_truth("f.csv", text) {

@@ -54,36 +54,13 @@ fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result
 }
 
 /// How a reader treats a timestamp before the previous one.
-#[derive(Debug)]
-pub enum Backwards<'a> {
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backwards {
     /// A data error (SPEC §9): the default for SPEC §3 files.
     Error,
-    /// Drop the row and count it.
-    Drop(&'a mut usize),
     /// Keep every row as it comes: the caller decides which to drop (the importers of
     /// real logs, by [`crate::import::keep_in_order`]).
     Keep,
-}
-
-fn time_ok(
-    row: &crate::csv::Row,
-    t: f64,
-    prev: &mut f64,
-    back: &mut Backwards,
-) -> Result<bool, Error> {
-    match back {
-        Backwards::Error => check_time(row, 0, t, prev).map(|()| true),
-        Backwards::Drop(n) => {
-            if t < *prev {
-                **n += 1;
-                Ok(false)
-            } else {
-                *prev = t;
-                Ok(true)
-            }
-        }
-        Backwards::Keep => Ok(true),
-    }
 }
 
 /// Reads a UWB log: `t_s,x_mm,y_mm` and optional `z_mm`, `quality`.
@@ -111,14 +88,14 @@ const UWB_SPECS: [Spec; 5] = [
 /// A sensor log's rows with their timestamps checked (SPEC §2: non-decreasing), fed a
 /// chunk at a time (see [`crate::csv::Reader`]): what the UWB and VO readers share.
 #[derive(Debug)]
-struct TimedRows<'a> {
+struct TimedRows {
     csv: crate::csv::Reader<'static>,
     prev: f64,
-    back: Backwards<'a>,
+    back: Backwards,
 }
 
-impl<'a> TimedRows<'a> {
-    fn new(specs: &'static [Spec], back: Backwards<'a>) -> Self {
+impl TimedRows {
+    fn new(specs: &'static [Spec], back: Backwards) -> Self {
         Self {
             csv: crate::csv::Reader::new(specs, None),
             prev: f64::NEG_INFINITY,
@@ -126,32 +103,32 @@ impl<'a> TimedRows<'a> {
         }
     }
 
-    /// Calls `f` with every row of `chunk` and its time (spec 0), skipping the rows
-    /// [`Backwards::Drop`] drops.
+    /// Calls `f` with every row of `chunk` and its time (spec 0), its order checked as
+    /// `back` says.
     fn feed(
         &mut self,
         file: &str,
         chunk: &str,
         mut f: impl FnMut(&crate::csv::Row, f64) -> Result<(), Error>,
     ) -> Result<(), Error> {
-        let (prev, back) = (&mut self.prev, &mut self.back);
+        let (prev, back) = (&mut self.prev, self.back);
         self.csv.feed(file, chunk, |r| {
             let t = r.req(0)?;
-            if time_ok(r, t, prev, back)? {
-                f(r, t)?;
+            if back == Backwards::Error {
+                check_time(r, 0, t, prev)?;
             }
-            Ok(())
+            f(r, t)
         })
     }
 }
 
 /// The UWB reader fed a chunk at a time (see [`crate::csv::Reader`]).
 #[derive(Debug)]
-pub struct UwbReader<'a>(TimedRows<'a>);
+pub struct UwbReader(TimedRows);
 
-impl<'a> UwbReader<'a> {
+impl UwbReader {
     /// A reader with the given rule for timestamps that go back.
-    pub fn new(back: Backwards<'a>) -> Self {
+    pub fn new(back: Backwards) -> Self {
         Self(TimedRows::new(&UWB_SPECS, back))
     }
 
@@ -202,11 +179,11 @@ const VO_SPECS: [Spec; 8] = [
 
 /// The VO reader fed a chunk at a time (see [`crate::csv::Reader`]).
 #[derive(Debug)]
-pub struct VoReader<'a>(TimedRows<'a>);
+pub struct VoReader(TimedRows);
 
-impl<'a> VoReader<'a> {
+impl VoReader {
     /// A reader with the given rule for timestamps that go back.
-    pub fn new(back: Backwards<'a>) -> Self {
+    pub fn new(back: Backwards) -> Self {
         Self(TimedRows::new(&VO_SPECS, back))
     }
 
