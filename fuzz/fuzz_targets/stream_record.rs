@@ -1,5 +1,6 @@
 //! NDJSON stream records on any bytes, one or many lines through a live engine: never a
-//! panic, every output finite, and the counters add up, with and without sensor delays.
+//! panic, every output finite, and the counters add up, with and without sensor delays
+//! and the glitch hold.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -10,10 +11,12 @@ use scfuse_core::{p2, Config};
 fuzz_target!(|data: &[u8]| {
     let _ = parse_line(data);
     let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
-    // Records fused as they come, and held for the sensors' delays (`Reorder`).
+    // Records fused as they come, and held for the sensors' delays (`Reorder`) with
+    // records stamped far ahead held as possible glitches (`time.glitch_ahead_s`).
     let mut delayed = Config::default();
     delayed.time.uwb_delay_s = DelaySetting::Fixed(0.25);
     delayed.time.vo_delay_s = -0.01;
+    delayed.time.glitch_ahead_s = 1.0;
     for cfg in [Config::default(), delayed] {
         let mut engine = StreamEngine::new(&cfg, &plan, false);
         let mut lines = 0u64;

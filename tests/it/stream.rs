@@ -245,6 +245,47 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
 }
 
 #[test]
+fn a_record_stamped_far_ahead_loses_its_sensor_unless_held_as_a_glitch() {
+    let d = Scratch::new("stream-glitch");
+    let (mut lines, logs) = records(7);
+    write_logs(&d, &logs);
+    let plan = d.s("plan.csv");
+    let clean = lines.join("\n") + "\n";
+    // A UWB record stamped 1000 s ahead, half-way through the flight.
+    let k = lines.len() / 2;
+    lines.insert(
+        k,
+        r#"{"sensor":"uwb","t_s":99999.0,"x_mm":0,"y_mm":0}"#.to_string(),
+    );
+    let glitched = lines.join("\n") + "\n";
+    let later_uwb = lines[k + 1..]
+        .iter()
+        .filter(|l| l.contains("\"uwb\""))
+        .count() as u64;
+    // SPEC's reading: every later UWB record is a backwards step.
+    let (code, _, err) = run_stream(&["--plan", &plan], &glitched);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_value(&err, "rejected"), later_uwb, "{err}");
+    // Held as a glitch: dropped alone, the estimates those of the flight without it.
+    let cfg = d.write("glitch.toml", "[time]\nglitch_ahead_s = 1.0\n");
+    let (code, out, err) = run_stream(&["--plan", &plan, "--config", &cfg], &glitched);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_value(&err, "rejected"), 1, "{err}");
+    let glitch = events(&out, "warning")
+        .into_iter()
+        .filter(|e| {
+            e["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("dropped as a glitch"))
+        })
+        .count();
+    assert_eq!(glitch, 1, "{err}");
+    let (_, want, _) = run_stream(&["--plan", &plan], &clean);
+    assert_eq!(estimates(&out), estimates(&want));
+    assert_eq!(events(&out, "stop"), events(&want, "stop"));
+}
+
+#[test]
 fn malformed_out_of_order_and_oversize_records_are_counted_and_skipped() {
     let d = Scratch::new("stream-bad");
     let (lines, logs) = records(12);

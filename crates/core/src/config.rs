@@ -189,6 +189,14 @@ pub struct TimeConfig {
     /// estimates come that much later. 0 fuses each record as it comes (with no delays
     /// set); replay is unaffected.
     pub arrival_jitter_s: f64,
+    /// Beyond SPEC, `stream` only: a record stamped more than this (s) ahead of every
+    /// record before it waits for the next record, and is dropped as a glitch, counted
+    /// and warned about, if that one is earlier than it (records come in stamp order, so a
+    /// true record cannot be followed by an earlier one). Otherwise the sensors resumed
+    /// after a pause and it goes on first. Without this (0, SPEC §2), one record stamped
+    /// far ahead makes every later record of its sensor a backwards step, skipped for the
+    /// rest of the stream.
+    pub glitch_ahead_s: f64,
 }
 
 impl Default for TimeConfig {
@@ -200,6 +208,7 @@ impl Default for TimeConfig {
             delay_check_s: 60.0,
             rate_adaptive: true,
             arrival_jitter_s: 0.0,
+            glitch_ahead_s: 0.0,
         }
     }
 }
@@ -534,6 +543,7 @@ impl Config {
         pos("time.max_delay_s", t.max_delay_s)?;
         nonneg("time.delay_check_s", t.delay_check_s)?;
         nonneg("time.arrival_jitter_s", t.arrival_jitter_s)?;
+        nonneg("time.glitch_ahead_s", t.glitch_ahead_s)?;
         for (n, v) in [
             ("time.uwb_delay_s", t.uwb_delay()),
             ("time.vo_delay_s", t.vo_delay_s),
@@ -741,6 +751,11 @@ mod tests {
                 "[time]\narrival_jitter_s = -0.01\n",
                 "arrival_jitter_s must be a non-negative",
                 "c.toml:2:20:",
+            ),
+            (
+                "[time]\nglitch_ahead_s = -1\n",
+                "glitch_ahead_s must be a non-negative",
+                "c.toml:2:18:",
             ),
         ] {
             let msg = Config::from_toml("c.toml", text).unwrap_err().to_string();

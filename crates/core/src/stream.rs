@@ -262,6 +262,13 @@ impl Reorder {
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
+    /// `time.glitch_ahead_s` (0: off) and `time.arrival_jitter_s`.
+    glitch_ahead_s: f64,
+    jitter_s: f64,
+    /// The latest stamp of the records passed on, and a record stamped too far ahead of
+    /// it, waiting for the next record ([`StreamEngine::screen`]).
+    latest_t: f64,
+    suspect: Option<Sample>,
     out: Outputs,
     stats: StreamStats,
     last_t: f64,
@@ -281,6 +288,10 @@ impl StreamEngine {
         Self {
             pipeline: Pipeline::new(cfg.method, cfg, plan, session),
             reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
+            glitch_ahead_s: cfg.time.glitch_ahead_s,
+            jitter_s: j,
+            latest_t: f64::NEG_INFINITY,
+            suspect: None,
             out: Outputs::default(),
             stats: StreamStats::default(),
             last_t: 0.0,
@@ -301,7 +312,7 @@ impl StreamEngine {
 
     /// Records held, their turn not yet come.
     pub fn held(&self) -> usize {
-        self.reorder.as_ref().map_or(0, Reorder::len)
+        self.reorder.as_ref().map_or(0, Reorder::len) + usize::from(self.suspect.is_some())
     }
 
     /// Gives the pipeline one sample, in turn.
@@ -319,6 +330,46 @@ impl StreamEngine {
         } else {
             self.stats.rejected += 1;
         }
+    }
+
+    /// Beyond SPEC, `time.glitch_ahead_s`: a record stamped more than that ahead of every
+    /// record before it waits for the next record. If the next is not earlier than it (by
+    /// more than the arrival jitter), the sensors resumed after a pause, and it goes on
+    /// first; if the next is earlier, it is a glitch, dropped and warned about, where it
+    /// would otherwise turn every later record of its sensor into a backwards step (SPEC
+    /// §2). Records in stamp order are passed on in the same order either way.
+    fn screen(&mut self, s: Sample) {
+        if let Some(held) = self.suspect.take() {
+            if s.t_s() >= held.t_s() - self.jitter_s {
+                self.pass(held);
+            } else {
+                self.stats.rejected += 1;
+                let name = match held {
+                    Sample::Uwb(_) => "UWB",
+                    Sample::Vo(_) => "VO",
+                };
+                let t = held.t_s();
+                self.warn(format!(
+                    "{name} record at {t:.6} s, {:.3} s ahead of the stream, dropped as a \
+                     glitch: the next record came at {:.6} s (time.glitch_ahead_s)",
+                    t - self.latest_t,
+                    s.t_s()
+                ));
+            }
+        }
+        if self.glitch_ahead_s > 0.0
+            && self.latest_t.is_finite()
+            && s.t_s() > self.latest_t + self.glitch_ahead_s
+        {
+            self.suspect = Some(s);
+            return;
+        }
+        self.pass(s);
+    }
+
+    fn pass(&mut self, s: Sample) {
+        self.latest_t = self.latest_t.max(s.t_s());
+        self.record(s);
     }
 
     /// A record: to the pipeline, or held and what is due released.
@@ -366,7 +417,7 @@ impl StreamEngine {
             Ok(Line::Skip) => {}
             Ok(Line::Record(s)) => {
                 self.stats.records += 1;
-                self.record(s);
+                self.screen(s);
             }
             Err(e) => {
                 self.stats.malformed += 1;
@@ -400,6 +451,10 @@ impl StreamEngine {
     /// never reached.
     pub fn finish(&mut self) -> &Outputs {
         self.out.clear();
+        // Nothing came to contradict a record stamped ahead.
+        if let Some(held) = self.suspect.take() {
+            self.pass(held);
+        }
         while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(true)) {
             self.feed(s);
         }
@@ -700,5 +755,80 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&buf).expect("json");
         assert_eq!(v["source"], "vo");
         assert_eq!(v["y_mm"], 2.0);
+    }
+
+    /// `lines` through an engine with `cfg`: the estimates, the warnings and the counters.
+    fn run_lines(cfg: &Config, lines: &[String]) -> (Vec<Estimate>, Vec<String>, StreamStats) {
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let mut e = StreamEngine::new(cfg, &plan, false);
+        let (mut est, mut warn) = (Vec::new(), Vec::new());
+        let mut take = |o: &Outputs| {
+            est.extend_from_slice(&o.estimates);
+            warn.extend(o.events.iter().filter_map(|e| match &e.kind {
+                EventKind::Warning { message } => Some(message.clone()),
+                _ => None,
+            }));
+        };
+        for l in lines {
+            take(e.push_line(l.as_bytes()));
+        }
+        take(e.finish());
+        assert_eq!(e.held(), 0);
+        (est, warn, e.stats())
+    }
+
+    #[test]
+    fn a_record_stamped_far_ahead_is_dropped_as_a_glitch_and_a_pause_is_not() {
+        // UWB at 20 Hz and VO at 100 Hz for 4 s, the UWB fix at 2 s stamped 1000 s ahead.
+        let flight = |glitch: bool, pause_s: f64| -> Vec<String> {
+            let mut lines = Vec::new();
+            for k in 0..400 {
+                let t = f64::from(k) * 0.01 + if k >= 200 { pause_s } else { 0.0 };
+                if k % 5 == 0 {
+                    let tu = if glitch && k == 200 { t + 1000.0 } else { t };
+                    lines.push(format!("uwb,{tu},{},0", f64::from(k)));
+                }
+                lines.push(format!("vo,{t},{},1", f64::from(k)));
+            }
+            lines
+        };
+        let mut on = Config::default();
+        on.time.glitch_ahead_s = 1.0;
+        let off = Config::default();
+        // SPEC's reading: the glitch is taken, every later UWB fix is a backwards step.
+        let (_, warn, s) = run_lines(&off, &flight(true, 0.0));
+        assert_eq!(s.rejected, 39);
+        assert!(warn.iter().all(|w| !w.contains("glitch")));
+        // Held, it is dropped alone when the next record comes earlier; the rest is what
+        // the stream without it gives, bit for bit.
+        let (est, warn, s) = run_lines(&on, &flight(true, 0.0));
+        let clean: Vec<String> = flight(false, 0.0)
+            .into_iter()
+            .filter(|l| l != "uwb,2,200,0")
+            .collect();
+        let (est_clean, warn_clean, s_clean) = run_lines(&off, &clean);
+        assert_eq!(est, est_clean);
+        assert_eq!((s.rejected, s.accepted), (1, s_clean.accepted));
+        let glitch: Vec<&String> = warn.iter().filter(|w| w.contains("glitch")).collect();
+        assert_eq!(glitch.len(), 1, "{warn:?}");
+        assert!(
+            glitch[0].starts_with("UWB record at 1002.000000 s"),
+            "{}",
+            glitch[0]
+        );
+        assert_eq!(warn.len(), warn_clean.len() + 1);
+        // Both sensors silent for 5 s: the first record after the pause waits for the
+        // next one and goes on; nothing changes.
+        let paused = flight(false, 5.0);
+        let (a, wa, sa) = run_lines(&on, &paused);
+        let (b, wb, sb) = run_lines(&off, &paused);
+        assert_eq!((a, wa), (b, wb));
+        assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+        // A last record stamped ahead, with nothing after it, is kept.
+        let mut last = flight(false, 0.0);
+        last.push("uwb,500,0,0".into());
+        let (a, _, sa) = run_lines(&on, &last);
+        let (b, _, sb) = run_lines(&off, &last);
+        assert_eq!((a, sa.accepted), (b, sb.accepted));
     }
 }

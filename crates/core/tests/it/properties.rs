@@ -491,12 +491,20 @@ fn live(mut cfg: Config) -> Config {
 /// `late_uwb_s` and the VO records `late_vo_s` after their stamps (on equal arrival, the
 /// UWB first), as NDJSON records.
 fn arriving(f: &Flight, late_uwb_s: f64, late_vo_s: f64) -> Vec<String> {
+    arriving_samples(f, late_uwb_s, late_vo_s)
+        .iter()
+        .map(record)
+        .collect()
+}
+
+/// [`arriving`]'s samples.
+fn arriving_samples(f: &Flight, late_uwb_s: f64, late_vo_s: f64) -> Vec<Sample> {
     // Replay's merge on the arrival times, a negative delay being a lateness.
     let late = (-late_uwb_s, -late_vo_s);
     let (mut i, mut j) = (0, 0);
-    let mut lines = Vec::new();
+    let mut out = Vec::new();
     while let Some(next) = scfuse_core::run::next_merged(f.uwb.get(i), f.vo.samples.get(j), late) {
-        let s = match next {
+        out.push(match next {
             Sample::Uwb(_) => {
                 i += 1;
                 Sample::Uwb(f.uwb[i - 1])
@@ -505,21 +513,39 @@ fn arriving(f: &Flight, late_uwb_s: f64, late_vo_s: f64) -> Vec<String> {
                 j += 1;
                 Sample::Vo(f.vo.samples[j - 1])
             }
-        };
-        let mut line = String::new();
-        scfuse_core::stream::sample_json(&mut line, &s);
-        lines.push(line);
+        });
     }
-    lines
+    out
+}
+
+/// A sample as an NDJSON stream record.
+fn record(s: &Sample) -> String {
+    let mut line = String::new();
+    scfuse_core::stream::sample_json(&mut line, s);
+    line
 }
 
 /// Sends `lines` through a stream engine running method `m` with `cfg`, and checks that it
-/// gives replay's estimates, events and stops bit for bit, and holds nothing at the end.
+/// gives the replay of `f`'s estimates, events and stops bit for bit, and holds nothing at
+/// the end.
 fn stream_equals_replay(
     f: &Flight,
     cfg: &Config,
     m: Method,
     lines: &[String],
+) -> Result<(), TestCaseError> {
+    stream_equals_replay_but_glitches(f, cfg, m, lines, 0)
+}
+
+/// [`stream_equals_replay`] where `lines` also holds `glitches` records that the engine
+/// drops as glitches (`time.glitch_ahead_s`), each with its warning, which replay of `f`
+/// does not have.
+fn stream_equals_replay_but_glitches(
+    f: &Flight,
+    cfg: &Config,
+    m: Method,
+    lines: &[String],
+    glitches: usize,
 ) -> Result<(), TestCaseError> {
     let cfg = Config {
         method: m,
@@ -537,6 +563,16 @@ fn stream_equals_replay(
     let o = engine.finish();
     got.estimates.extend_from_slice(&o.estimates);
     got.events.extend_from_slice(&o.events);
+    let n = got.events.len();
+    got.events.retain(|e| {
+        !matches!(
+            &e.kind,
+            scfuse_core::EventKind::Warning { message } if message.contains("dropped as a glitch")
+        )
+    });
+    prop_assert_eq!(n, got.events.len() + glitches);
+    let rejected = r.stats.non_finite + r.stats.out_of_order + glitches as u64;
+    prop_assert_eq!(engine.stats().rejected, rejected);
     prop_assert_eq!(engine.stats().malformed, 0);
     prop_assert_eq!(&got.estimates, &r.estimates, "{:?}", m);
     prop_assert_eq!(
@@ -581,6 +617,46 @@ proptest! {
         let lines = arriving(&f, late_uwb_s, late_vo_s);
         for m in [Method::SelfCorrective, Method::FusionDirect] {
             stream_equals_replay(&f, &cfg, m, &lines)?;
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// With `time.glitch_ahead_s`, a UWB record stamped far ahead of the stream, anywhere
+    /// in a flight, is dropped as a glitch, and the rest is replay of the flight without it
+    /// bit for bit (its one warning apart); both sensors falling silent for a while changes
+    /// nothing.
+    #[test]
+    fn a_record_stamped_far_ahead_is_dropped_and_a_pause_changes_nothing(
+        f in flight(),
+        cfg in options(),
+        at in 0.2f64..0.8,
+    ) {
+        let mut cfg = live(cfg);
+        cfg.time.glitch_ahead_s = 1.0;
+        // The pause: every sample from `at` of the flight on, 3 s later.
+        let end = f.vo.samples.last().map_or(0.0, |v| v.t_s);
+        let cut = at * end;
+        let mut paused = f.clone();
+        for u in paused.uwb.iter_mut().filter(|u| u.t_s >= cut) {
+            u.t_s += 3.0;
+        }
+        for v in paused.vo.samples.iter_mut().filter(|v| v.t_s >= cut) {
+            v.t_s += 3.0;
+        }
+        let lines = arriving(&paused, 0.0, 0.0);
+        for m in [Method::SelfCorrective, Method::FusionDirect] {
+            stream_equals_replay(&paused, &cfg, m, &lines)?;
+        }
+        // The glitch: one UWB record 1000 s ahead, inserted at `at` of the records.
+        let samples = arriving_samples(&f, 0.0, 0.0);
+        let k = ((at * samples.len() as f64) as usize).clamp(1, samples.len() - 1);
+        let latest = samples[..k].iter().map(Sample::t_s).fold(f64::MIN, f64::max);
+        let mut lines: Vec<String> = samples.iter().map(record).collect();
+        lines.insert(k, record(&Sample::Uwb(UwbSample::at(latest + 1000.0, p2(5.0, 5.0)))));
+        for m in [Method::SelfCorrective, Method::FusionDirect] {
+            stream_equals_replay_but_glitches(&f, &cfg, m, &lines, 1)?;
         }
     }
 }
