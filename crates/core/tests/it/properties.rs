@@ -304,6 +304,7 @@ fn options() -> impl Strategy<Value = Config> {
             prop_oneof![Just(30.0), Just(60.0)],
             // On the grid of `on_grid`, either way.
             prop_oneof![Just(0.0), Just(0.03125), Just(-0.0625)],
+            prop_oneof![Just(0.0), Just(1.0)],
         ),
     )
         .prop_map(
@@ -311,7 +312,7 @@ fn options() -> impl Strategy<Value = Config> {
                 (paper_model, notebook, rate_scale, gate_k),
                 (adaptive, auto_delay, slope, persist),
                 (anchor, frame, fit_scale, near_only),
-                (lost_after, fixed_delay, beta, vo_delay),
+                (lost_after, fixed_delay, beta, vo_delay, glitch_ahead),
             )| {
                 use scfuse_core::config::{
                     Auto, DelaySetting, Divergence, MotionModel, NoiseOrder, OmegaMeas, VoFrame,
@@ -334,6 +335,7 @@ fn options() -> impl Strategy<Value = Config> {
                     DelaySetting::Fixed(0.0)
                 };
                 cfg.time.vo_delay_s = vo_delay;
+                cfg.time.glitch_ahead_s = glitch_ahead;
                 if slope {
                     cfg.derive.omega_meas = OmegaMeas::Slope;
                 }
