@@ -190,12 +190,13 @@ pub struct TimeConfig {
     /// set); replay is unaffected.
     pub arrival_jitter_s: f64,
     /// Beyond SPEC, `stream` only: a record stamped more than this (s) ahead of every
-    /// record before it waits for the next record, and is dropped as a glitch, counted
-    /// and warned about, if that one is earlier than it (records come in stamp order, so a
-    /// true record cannot be followed by an earlier one). Otherwise the sensors resumed
-    /// after a pause and it goes on first. Without this (0, SPEC §2), one record stamped
-    /// far ahead makes every later record of its sensor a backwards step, skipped for the
-    /// rest of the stream.
+    /// record before it, and the first record, wait for the next record, and are dropped
+    /// as glitches, counted and warned about, if that one is more than this (or than
+    /// `arrival_jitter_s`) earlier (records come in stamp order, so a true record cannot
+    /// be followed by a much earlier one). Otherwise the sensors resumed after a pause and
+    /// it goes on first. Without this (0, SPEC §2), one record stamped far ahead makes
+    /// every later record of its sensor a backwards step, skipped for the rest of the
+    /// stream.
     pub glitch_ahead_s: f64,
 }
 

@@ -332,15 +332,18 @@ impl StreamEngine {
         }
     }
 
-    /// Beyond SPEC, `time.glitch_ahead_s`: a record stamped more than that ahead of every
-    /// record before it waits for the next record. If the next is not earlier than it (by
-    /// more than the arrival jitter), the sensors resumed after a pause, and it goes on
-    /// first; if the next is earlier, it is a glitch, dropped and warned about, where it
-    /// would otherwise turn every later record of its sensor into a backwards step (SPEC
-    /// §2). Records in stamp order are passed on in the same order either way.
+    /// Beyond SPEC, `time.glitch_ahead_s` (X): a record stamped more than X ahead of every
+    /// record before it, or the first record of the stream, waits for the next record.
+    /// Records come in stamp order (within the arrival jitter J), so a next record more
+    /// than max(X, J) earlier shows the one held to be a glitch: it is dropped and warned
+    /// about, where it would otherwise turn every later record of its sensor into a
+    /// backwards step (SPEC §2). Otherwise the sensors resumed after a pause (or the
+    /// stream began), and it goes on first. Records in stamp order are passed on in the
+    /// same order either way.
     fn screen(&mut self, s: Sample) {
         if let Some(held) = self.suspect.take() {
-            if s.t_s() >= held.t_s() - self.jitter_s {
+            let margin = self.glitch_ahead_s.max(self.jitter_s);
+            if s.t_s() >= held.t_s() - margin {
                 self.pass(held);
             } else {
                 self.stats.rejected += 1;
@@ -348,19 +351,16 @@ impl StreamEngine {
                     Sample::Uwb(_) => "UWB",
                     Sample::Vo(_) => "VO",
                 };
-                let t = held.t_s();
+                let (t, next) = (held.t_s(), s.t_s());
                 self.warn(format!(
-                    "{name} record at {t:.6} s, {:.3} s ahead of the stream, dropped as a \
-                     glitch: the next record came at {:.6} s (time.glitch_ahead_s)",
-                    t - self.latest_t,
-                    s.t_s()
+                    "{name} record at {t:.6} s dropped as a glitch: the next record came \
+                     {:.3} s earlier, at {next:.6} s (time.glitch_ahead_s)",
+                    t - next
                 ));
             }
         }
-        if self.glitch_ahead_s > 0.0
-            && self.latest_t.is_finite()
-            && s.t_s() > self.latest_t + self.glitch_ahead_s
-        {
+        let ahead = !self.latest_t.is_finite() || s.t_s() > self.latest_t + self.glitch_ahead_s;
+        if self.glitch_ahead_s > 0.0 && ahead {
             self.suspect = Some(s);
             return;
         }
@@ -824,6 +824,15 @@ mod tests {
         let (b, wb, sb) = run_lines(&off, &paused);
         assert_eq!((a, wa), (b, wb));
         assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+        // The very first record stamped ahead goes too.
+        let mut first = flight(false, 0.0);
+        first.insert(0, "uwb,5000,0,0".into());
+        let (a, warn, sa) = run_lines(&on, &first);
+        let (b, _, sb) = run_lines(&off, &flight(false, 0.0));
+        assert_eq!((a, sa.accepted, sa.rejected), (b, sb.accepted, 1));
+        assert!(warn
+            .iter()
+            .any(|w| w.starts_with("UWB record at 5000.000000 s dropped as a glitch")));
         // A last record stamped ahead, with nothing after it, is kept.
         let mut last = flight(false, 0.0);
         last.push("uwb,500,0,0".into());

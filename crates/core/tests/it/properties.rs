@@ -626,20 +626,20 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     /// With `time.glitch_ahead_s`, a UWB record stamped far ahead of the stream, anywhere
-    /// in a flight, is dropped as a glitch, and the rest is replay of the flight without it
-    /// bit for bit (its one warning apart); both sensors falling silent for a while changes
-    /// nothing.
+    /// in a flight (the first record too), is dropped as a glitch, and the rest is replay
+    /// of the flight without it bit for bit (its one warning apart); both sensors falling
+    /// silent for a while changes nothing.
     #[test]
     fn a_record_stamped_far_ahead_is_dropped_and_a_pause_changes_nothing(
         f in flight(),
         cfg in options(),
-        at in 0.2f64..0.8,
+        at in 0.0f64..0.8,
     ) {
         let mut cfg = live(cfg);
         cfg.time.glitch_ahead_s = 1.0;
-        // The pause: every sample from `at` of the flight on, 3 s later.
+        // The pause: every sample from `at` of the flight on (a fifth at least), 3 s later.
         let end = f.vo.samples.last().map_or(0.0, |v| v.t_s);
-        let cut = at * end;
+        let cut = at.max(0.2) * end;
         let mut paused = f.clone();
         for u in paused.uwb.iter_mut().filter(|u| u.t_s >= cut) {
             u.t_s += 3.0;
@@ -651,10 +651,15 @@ proptest! {
         for m in [Method::SelfCorrective, Method::FusionDirect] {
             stream_equals_replay(&paused, &cfg, m, &lines)?;
         }
-        // The glitch: one UWB record 1000 s ahead, inserted at `at` of the records.
+        // The glitch: one UWB record 1000 s ahead, inserted at `at` of the records (first,
+        // when `at` is below 0.05).
         let samples = arriving_samples(&f, 0.0, 0.0);
-        let k = ((at * samples.len() as f64) as usize).clamp(1, samples.len() - 1);
-        let latest = samples[..k].iter().map(Sample::t_s).fold(f64::MIN, f64::max);
+        let k = if at < 0.05 {
+            0
+        } else {
+            ((at * samples.len() as f64) as usize).clamp(1, samples.len() - 1)
+        };
+        let latest = samples[..k.max(1)].iter().map(Sample::t_s).fold(f64::MIN, f64::max);
         let mut lines: Vec<String> = samples.iter().map(record).collect();
         lines.insert(k, record(&Sample::Uwb(UwbSample::at(latest + 1000.0, p2(5.0, 5.0)))));
         for m in [Method::SelfCorrective, Method::FusionDirect] {
