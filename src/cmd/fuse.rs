@@ -82,8 +82,9 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
     if let (n @ 1.., Some(hz)) = (r.dense, dense_hz) {
         notes.push(format!(
             "{n} UWB fixes filtered on their position alone: their §5 window spanned \
-             less than 1.5 nominal steps (UWB above {hz:.0} Hz; time.rate_adaptive; README, \
-             \"Dense UWB\")"
+             less than {:.0} ms (UWB above {hz:.0} Hz; time.rate_adaptive; README, \
+             \"Dense UWB\")",
+            1000.0 * limits.min_span_s
         ));
     }
     notes
@@ -191,7 +192,7 @@ mod tests {
             "{spec}"
         );
         assert!(
-            spec.contains("2 UWB fixes") && spec.contains("above 54 Hz"),
+            spec.contains("2 UWB fixes") && spec.contains("less than 56 ms (UWB above 54 Hz"),
             "{spec}"
         );
         let mut cfg = Config::default();
@@ -199,7 +200,7 @@ mod tests {
         cfg.ekf.t0_s = 0.02;
         let other = rate_notes(r, &cfg).join("\n");
         assert!(
-            other.contains("below 16 Hz") && other.contains("above 100 Hz"),
+            other.contains("below 16 Hz") && other.contains("less than 30 ms (UWB above 100 Hz"),
             "{other}"
         );
         assert!(rate_notes(scfuse_core::derive::RateRules::default(), &cfg).is_empty());

@@ -584,7 +584,7 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
             .filter_map(|l| l.split("at ").nth(1)?.split(" s:").next()?.parse().ok())
             .collect();
         assert!(o.status.success(), "{}", stderr(&o));
-        let said = stderr(&o).contains("their §5 window spanned less than 1.5 nominal steps");
+        let said = stderr(&o).contains("their §5 window spanned less than 56 ms (UWB above 54 Hz");
         let rows = io::read_fused(&out, &d.read(&out)).expect("fused");
         assert_eq!(rows.len(), uwb.len());
         let (worst, rms) = spread(rows.iter().map(|e| e.p_world_mm), good_mean);

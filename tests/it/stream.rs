@@ -248,8 +248,7 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
 fn a_record_stamped_far_ahead_loses_its_sensor_unless_held_as_a_glitch() {
     let d = Scratch::new("stream-glitch");
     let (mut lines, logs) = records(7);
-    write_logs(&d, &logs);
-    let plan = d.s("plan.csv");
+    let plan = d.write("plan.csv", &io::write_plan(&logs.plan));
     let clean = lines.join("\n") + "\n";
     // A UWB record stamped 1000 s ahead, half-way through the flight.
     let k = lines.len() / 2;

@@ -770,21 +770,18 @@ pub fn ranges_wide(
     let mut out = Vec::new();
     let mut t0 = None;
     let mut last = centroid(anchors);
-    let data = |l: &&str| !l.is_empty() && !l.starts_with('#');
-    // The rows' times first, for the rows to keep (a time that does not parse is an error
-    // below).
-    let times: Vec<f64> = (text.lines().map(str::trim).filter(data))
-        .map(|l| parse_time(l.split(',').next().unwrap_or_default().trim()).unwrap_or(f64::NAN))
+    // The data rows (line number, text), and their times first, for the rows to keep (a
+    // time that does not parse is an error below).
+    let rows: Vec<(usize, &str)> = (text.lines().map(str::trim).enumerate())
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+        .map(|(k, l)| (k + 1, l))
         .collect();
-    let mut keep = keep_in_order(&times).into_iter();
+    let times: Vec<f64> = (rows.iter())
+        .map(|(_, l)| parse_time(l.split(',').next().unwrap_or_default().trim()))
+        .map(|t| t.unwrap_or(f64::NAN))
+        .collect();
     let mut ranges = Vec::with_capacity(anchors.len());
-    for (k, raw) in text.lines().enumerate() {
-        let line_no = k + 1;
-        let line = raw.trim();
-        if !data(&line) {
-            continue;
-        }
-        let kept = keep.next().unwrap_or(false);
+    for ((line_no, line), kept) in rows.into_iter().zip(keep_in_order(&times)) {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != width {
             return Err(Error::parse(
@@ -935,17 +932,19 @@ impl<'a> Record<'a> {
     }
 }
 
-/// The times (field 1) of the records of `kind`, NaN where one does not parse (the
-/// record is an error when read).
-fn record_times(file: &str, text: &str, kind: &str) -> Vec<f64> {
-    records(file, text, kind)
+/// The records of `kind` with whether to keep each ([`keep_in_order`] on their times,
+/// field 1; a record whose time does not parse is an error when read).
+fn records_in_order<'a>(file: &'a str, text: &'a str, kind: &'a str) -> Vec<(Record<'a>, bool)> {
+    let recs: Vec<Record> = records(file, text, kind).collect();
+    let times: Vec<f64> = (recs.iter())
         .map(|r| {
             (r.fields.len() > 1)
                 .then(|| r.num(1).ok())
                 .flatten()
                 .unwrap_or(f64::NAN)
         })
-        .collect()
+        .collect();
+    recs.into_iter().zip(keep_in_order(&times)).collect()
 }
 
 /// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
@@ -967,8 +966,7 @@ pub fn ranges_sequential(
     let mut latest: BTreeMap<String, (f64, Anchor, f64)> = BTreeMap::new();
     let mut out: Vec<UwbSample> = Vec::new();
     let tag_z = opt.tag_z_mm.unwrap_or(0.0);
-    let keep = keep_in_order(&record_times(file, text, "range2"));
-    for (rec, kept) in records(file, text, "range2").zip(keep) {
+    for (rec, kept) in records_in_order(file, text, "range2") {
         report.rows += 1;
         rec.expect(7, "range2 t range cov x y id")?;
         let (t, r, ax, ay) = (
@@ -1034,8 +1032,7 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
     // The previous record: time, forward and lateral speed (mm/s), turn rate (rad/s).
     let mut prev: Option<(f64, f64, f64, f64)> = None;
     let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, 0.0f64);
-    let keep = keep_in_order(&record_times(file, text, "odom2diff"));
-    for (rec, kept) in records(file, text, "odom2diff").zip(keep) {
+    for (rec, kept) in records_in_order(file, text, "odom2diff") {
         report.rows += 1;
         rec.expect(6, "odom2diff t v_right v_left v_y wheelbase")?;
         let num = |i| rec.num(i);

@@ -262,9 +262,8 @@ impl Reorder {
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
-    /// `time.glitch_ahead_s` (0: off) and `time.arrival_jitter_s`.
+    /// `time.glitch_ahead_s` (0: off).
     glitch_ahead_s: f64,
-    jitter_s: f64,
     /// The latest stamp of the records passed on, and a record stamped too far ahead of
     /// it, waiting for the next record ([`StreamEngine::screen`]).
     latest_t: f64,
@@ -289,7 +288,6 @@ impl StreamEngine {
             pipeline: Pipeline::new(cfg.method, cfg, plan, session),
             reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
             glitch_ahead_s: cfg.time.glitch_ahead_s,
-            jitter_s: j,
             latest_t: f64::NEG_INFINITY,
             suspect: None,
             out: Outputs::default(),
@@ -342,7 +340,9 @@ impl StreamEngine {
     /// same order either way.
     fn screen(&mut self, s: Sample) {
         if let Some(held) = self.suspect.take() {
-            let margin = self.glitch_ahead_s.max(self.jitter_s);
+            // The arrival jitter is the reorder's (a jitter always has one).
+            let jitter = self.reorder.as_ref().map_or(0.0, |r| r.jitter_s);
+            let margin = self.glitch_ahead_s.max(jitter);
             if s.t_s() >= held.t_s() - margin {
                 self.pass(held);
             } else {
