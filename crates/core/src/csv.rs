@@ -668,6 +668,87 @@ pub fn push_fixed_bytes(buf: &mut Vec<u8>, v: f64, decimals: u32) {
 /// Room for the sign, 16 integer digits, the point and 9 decimals.
 const FIXED_MAX: usize = 32;
 
+/// One output line built on the stack and appended to its buffer whole: the numbers are
+/// written in place by [`fixed`], the separators are single stores, and the buffer's
+/// capacity is checked once a line instead of once a field (the fused writer's path).
+pub struct LineOut {
+    buf: [u8; LINE_MAX],
+    n: usize,
+    fits: bool,
+}
+
+/// Room for a fused row of ordinary numbers (a row that does not fit is written the slow
+/// way); small enough for its copy to be a few vector moves rather than a call.
+const LINE_MAX: usize = 3 * FIXED_MAX;
+
+impl LineOut {
+    /// An empty line.
+    #[inline(always)]
+    pub fn new() -> Self {
+        Self {
+            buf: [0; LINE_MAX],
+            n: 0,
+            fits: true,
+        }
+    }
+
+    /// Appends `v` with `decimals` decimals, the text of [`push_fixed`]. A value the
+    /// integer path cannot write (too large), or one past the line's room, marks the line
+    /// as not fitting: [`LineOut::append_to`] then says so and the caller writes the line
+    /// the slow way.
+    #[inline(always)]
+    pub fn fixed(&mut self, v: f64, decimals: u32) {
+        let n = self.n;
+        let Some(Ok(tmp)) = self
+            .buf
+            .get_mut(n..n + FIXED_MAX)
+            .map(<&mut [u8; FIXED_MAX]>::try_from)
+        else {
+            self.fits = false;
+            return;
+        };
+        match fixed(tmp, v, decimals) {
+            Some(len) => self.n = n + len,
+            None => self.fits = false,
+        }
+    }
+
+    /// Appends a short text or a separator.
+    #[inline(always)]
+    pub fn text(&mut self, t: &[u8]) {
+        let n = self.n;
+        match self.buf.get_mut(n..n + t.len()) {
+            Some(dst) => {
+                dst.copy_from_slice(t);
+                self.n = n + t.len();
+            }
+            None => self.fits = false,
+        }
+    }
+
+    /// Appends the line to `out` and empties it for the next; `false`, with nothing
+    /// appended, if it did not fit.
+    #[inline(always)]
+    pub fn append_to(&mut self, out: &mut Vec<u8>) -> bool {
+        let fits = self.fits;
+        if fits {
+            // A copy of constant size (no call) and a truncation.
+            let old = out.len();
+            out.extend_from_slice(&self.buf);
+            out.truncate(old + self.n);
+        }
+        self.n = 0;
+        self.fits = true;
+        fits
+    }
+}
+
+impl Default for LineOut {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 #[cold]
 fn fixed_fallback(buf: &mut String, v: f64, decimals: u32) {
     use std::fmt::Write;

@@ -356,35 +356,44 @@ impl Ctra {
         if mask[IPSI] {
             resid[IPSI] = wrap_angle(resid[IPSI]);
         }
-        let s_at = |i: usize, j: usize| {
-            if i == j {
-                if mask[i] {
-                    p[i][i] + r[i]
-                } else {
-                    1.0
-                }
-            } else {
-                p[j][i] * on[i] * on[j]
+        // S = P[m,m] + R[m], padded with the identity, and H P, both column-major; the
+        // factorisation and the solves below then run on plain arrays with constant
+        // bounds, which the compiler unrolls (multiplying by `on` = 1 is exact, so a full
+        // mask gives the same bits as no mask at all).
+        let mut sm = [[0.0; 6]; 6];
+        let mut hp = [[0.0; 6]; 6];
+        for j in 0..6 {
+            for i in 0..6 {
+                sm[j][i] = p[j][i] * on[i] * on[j];
+                hp[j][i] = p[j][i] * on[i];
             }
-        };
-        // Cholesky S = L Lᵀ (lower, row-major l[i][j]).
+            sm[j][j] = if mask[j] { p[j][j] + r[j] } else { 1.0 };
+        }
+        // Cholesky S = L Lᵀ (lower, row-major l[i][j]); the `k < j` guards keep the
+        // textbook order of the sums inside loops of constant length.
         let mut l = [[0.0; 6]; 6];
         for j in 0..6 {
-            let mut d = s_at(j, j);
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
+            let mut d = sm[j][j];
+            for k in 0..6 {
+                if k < j {
+                    d -= l[j][k] * l[j][k];
+                }
             }
             if d.is_nan() || d <= 0.0 {
                 return Err(NotPositiveDefinite);
             }
             let djj = d.sqrt();
             l[j][j] = djj;
-            for i in j + 1..6 {
-                let mut v = s_at(i, j);
-                for k in 0..j {
-                    v -= l[i][k] * l[j][k];
+            for i in 0..6 {
+                if i > j {
+                    let mut v = sm[j][i];
+                    for k in 0..6 {
+                        if k < j {
+                            v -= l[i][k] * l[j][k];
+                        }
+                    }
+                    l[i][j] = v / djj;
                 }
-                l[i][j] = v / djj;
             }
         }
         // kt[k] = row k of Kᵀ = column k of K: solve L Lᵀ Kᵀ = H P (zero rows where
@@ -393,16 +402,20 @@ impl Ctra {
         for c in 0..6 {
             let mut y = [0.0; 6];
             for i in 0..6 {
-                let mut v = p[c][i] * on[i];
-                for k in 0..i {
-                    v -= l[i][k] * y[k];
+                let mut v = hp[c][i];
+                for k in 0..6 {
+                    if k < i {
+                        v -= l[i][k] * y[k];
+                    }
                 }
                 y[i] = v / l[i][i];
             }
             for i in (0..6).rev() {
                 let mut v = y[i];
-                for k in i + 1..6 {
-                    v -= l[k][i] * kt[k][c];
+                for k in 0..6 {
+                    if k > i {
+                        v -= l[k][i] * kt[k][c];
+                    }
                 }
                 kt[i][c] = v / l[i][i];
             }

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::csv::{push_fixed, push_fixed_bytes, read, Kind, Spec};
+use crate::csv::{push_fixed, push_fixed_bytes, read, Kind, LineOut, Spec};
 use crate::error::{quote, Error};
 use crate::types::{p2, Estimate, Event, Source, StopRecord, StopSource, UwbSample, VoSample, P2};
 
@@ -380,20 +380,41 @@ pub const FUSED_HEADER: &str = "t_s,x_mm,y_mm,source,mutual_err_mm\n";
 /// Appends fused output rows (no header) to `s`: [`write_fused`] a chunk at a time.
 pub fn push_fused(s: &mut Vec<u8>, rows: &[Estimate]) {
     s.reserve(48 * rows.len());
+    let mut line = LineOut::new();
     for e in rows {
-        push_fixed_bytes(s, e.t_s, 6);
-        s.push(b',');
-        push_fixed_bytes(s, e.p_world_mm.x, 3);
-        s.push(b',');
-        push_fixed_bytes(s, e.p_world_mm.y, 3);
-        s.push(b',');
-        s.extend_from_slice(e.source.name().as_bytes());
-        s.push(b',');
+        line.fixed(e.t_s, 6);
+        line.text(b",");
+        line.fixed(e.p_world_mm.x, 3);
+        line.text(b",");
+        line.fixed(e.p_world_mm.y, 3);
+        line.text(b",");
+        line.text(e.source.name().as_bytes());
+        line.text(b",");
         if let Some(m) = e.mutual_err_mm {
-            push_fixed_bytes(s, m, 3);
+            line.fixed(m, 3);
         }
-        s.push(b'\n');
+        line.text(b"\n");
+        if !line.append_to(s) {
+            push_fused_slow(s, e);
+        }
     }
+}
+
+/// [`push_fused`] for a row with a number too large for the line's integer path.
+#[cold]
+fn push_fused_slow(s: &mut Vec<u8>, e: &Estimate) {
+    push_fixed_bytes(s, e.t_s, 6);
+    s.push(b',');
+    push_fixed_bytes(s, e.p_world_mm.x, 3);
+    s.push(b',');
+    push_fixed_bytes(s, e.p_world_mm.y, 3);
+    s.push(b',');
+    s.extend_from_slice(e.source.name().as_bytes());
+    s.push(b',');
+    if let Some(m) = e.mutual_err_mm {
+        push_fixed_bytes(s, m, 3);
+    }
+    s.push(b'\n');
 }
 
 /// Writes the stops output (SPEC §3), with `n_points,k2_reached,diverged` at the end.
@@ -550,6 +571,34 @@ pub fn write_plan(stops: &[PlanStop]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        #[test]
+        fn fused_rows_built_on_the_stack_read_as_field_by_field(
+            rows in proptest::collection::vec(
+                (0.0f64..1e7, proptest::prop_oneof![-3e4f64..3e4, -1e16f64..1e16], -3e4f64..3e4, 0u8..3, proptest::option::of(proptest::prop_oneof![0.0f64..1e4, 0.0f64..1e17])),
+                1..20,
+            ),
+        ) {
+            // The line path gives the bytes of the field-by-field one, including rows
+            // with numbers too large for it.
+            let est: Vec<Estimate> = rows
+                .iter()
+                .map(|&(t, x, y, s, m)| Estimate {
+                    t_s: t,
+                    p_world_mm: p2(x, y),
+                    source: [Source::Vo, Source::Uwb, Source::Fused][usize::from(s)],
+                    mutual_err_mm: m,
+                    var_mm2: None,
+                })
+                .collect();
+            let mut fast = Vec::new();
+            push_fused(&mut fast, &est);
+            let mut slow = Vec::new();
+            est.iter().for_each(|e| push_fused_slow(&mut slow, e));
+            proptest::prop_assert_eq!(String::from_utf8(fast).unwrap(), String::from_utf8(slow).unwrap());
+        }
+    }
 
     #[test]
     fn uwb_round_trip_and_backwards_time() {
