@@ -123,6 +123,8 @@ pub struct Row<'a> {
     text: &'a str,
     fields: &'a [Field],
     layout: &'a Layout,
+    /// See `Reader::plain`.
+    plain: &'a [usize],
 }
 
 /// 1-based character column of byte offset `at` in `line` (only computed for errors: it
@@ -157,6 +159,12 @@ impl Row<'_> {
     /// an empty field of an optional column.
     #[inline]
     pub fn num(&self, i: usize) -> Result<Option<f64>, Error> {
+        // A plain decimal in a column in internal units: read by the split, finite.
+        if let Some(f) = self.plain.get(i).and_then(|&k| self.fields.get(k)) {
+            if !f.fast.is_nan() {
+                return Ok(Some(f.fast));
+            }
+        }
         let Some((f, c)) = self.field(i) else {
             return Ok(None);
         };
@@ -427,6 +435,9 @@ pub struct Reader<'s> {
     specs: &'s [Spec],
     headerless: Option<usize>,
     layout: Option<Layout>,
+    /// Per spec, the index of its field when its column is in internal units, else
+    /// `usize::MAX`: the rows' fast lookup ([`Row::num`]), set with the layout.
+    plain: Vec<usize>,
     rows: usize,
     last_line: usize,
     /// Lines consumed by earlier chunks.
@@ -440,6 +451,7 @@ impl<'s> Reader<'s> {
             specs,
             headerless,
             layout: None,
+            plain: Vec::new(),
             rows: 0,
             last_line: 0,
             base: 0,
@@ -518,6 +530,16 @@ impl<'s> Reader<'s> {
             let Some(lay) = self.layout.as_ref() else {
                 continue;
             };
+            if self.plain.len() != lay.cols.len() {
+                self.plain = lay
+                    .cols
+                    .iter()
+                    .map(|c| match c {
+                        Some(c) if c.scale == 1.0 => c.idx,
+                        _ => usize::MAX,
+                    })
+                    .collect();
+            }
             if fields.len() != lay.width {
                 let col = if fields.len() > lay.width {
                     char_col(line, fields[lay.width].at)
@@ -541,6 +563,7 @@ impl<'s> Reader<'s> {
                 text: line,
                 fields: &fields,
                 layout: lay,
+                plain: &self.plain,
             };
             f(&row)?;
             self.rows += 1;
