@@ -358,7 +358,9 @@ fn plain_decimal(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
     if digits == 0 || digits > 15 {
         return (i, None);
     }
-    let v = mant as f64 / POW10_EXACT[frac];
+    // Below 10¹⁵ the mantissa is exact as a signed integer too, whose conversion is one
+    // instruction (an unsigned one is several).
+    let v = (mant as i64) as f64 / POW10_EXACT[frac];
     (i, Some((if neg { -v } else { v }, !dot)))
 }
 
