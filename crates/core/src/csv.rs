@@ -270,6 +270,112 @@ impl Row<'_> {
     }
 }
 
+/// What a sensor reader asks of a row, answered alike by the general [`Row`] and by the
+/// fast [`PlainRow`], so that a reader's row logic is written once (generic over both).
+pub trait Values {
+    /// Why a value could not be given: the data error itself ([`Row`]), or, for a
+    /// [`PlainRow`], [`Fallback`]: read the row the general way, which decides.
+    type Fail;
+    /// The number in spec `i`, in internal units; `None` for an absent column.
+    fn num(&self, i: usize) -> Result<Option<f64>, Self::Fail>;
+    /// A required number.
+    fn req(&self, i: usize) -> Result<f64, Self::Fail>;
+    /// The integer in spec `i`; `None` for an absent column.
+    fn int(&self, i: usize) -> Result<Option<i64>, Self::Fail>;
+    /// A data error at spec `i`'s field (the message is only made by [`Row`]).
+    fn fail(&self, i: usize, msg: impl FnOnce() -> String) -> Self::Fail;
+}
+
+impl Values for Row<'_> {
+    type Fail = Error;
+    #[inline]
+    fn num(&self, i: usize) -> Result<Option<f64>, Error> {
+        Row::num(self, i)
+    }
+    #[inline]
+    fn req(&self, i: usize) -> Result<f64, Error> {
+        Row::req(self, i)
+    }
+    #[inline]
+    fn int(&self, i: usize) -> Result<Option<i64>, Error> {
+        Row::int(self, i)
+    }
+    fn fail(&self, i: usize, msg: impl FnOnce() -> String) -> Error {
+        self.error(i, msg())
+    }
+}
+
+/// A [`PlainRow`] cannot answer: read the row the general way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fallback;
+
+/// Fields a [`PlainRow`] may have.
+pub const PLAIN_MAX: usize = 16;
+
+/// A data row whose every field is a plain decimal, in a layout whose columns are all in
+/// internal units: the values as [`split`] would read them, bit for bit, without its
+/// per-field records.
+pub struct PlainRow<'a> {
+    vals: &'a [f64],
+    /// Bit k: field k was written without a decimal point.
+    ints: u32,
+    /// See `Reader::plain`.
+    plain: &'a [usize],
+}
+
+impl Values for PlainRow<'_> {
+    type Fail = Fallback;
+    #[inline]
+    fn num(&self, i: usize) -> Result<Option<f64>, Fallback> {
+        Ok(self.plain.get(i).and_then(|&k| self.vals.get(k)).copied())
+    }
+    #[inline]
+    fn req(&self, i: usize) -> Result<f64, Fallback> {
+        self.num(i)?.ok_or(Fallback)
+    }
+    #[inline]
+    fn int(&self, i: usize) -> Result<Option<i64>, Fallback> {
+        match self.plain.get(i).copied().filter(|&k| k < self.vals.len()) {
+            None => Ok(None),
+            // A plain integer of at most 15 digits: exact in the f64 (as `Row::int`).
+            Some(k) if self.ints >> k & 1 == 1 => Ok(Some(self.vals[k] as i64)),
+            Some(_) => Err(Fallback),
+        }
+    }
+    #[inline]
+    fn fail(&self, _i: usize, _msg: impl FnOnce() -> String) -> Fallback {
+        Fallback
+    }
+}
+
+/// A data row as [`Reader::feed_any`] offers it.
+pub enum AnyRow<'r, 'a> {
+    /// Every field a plain decimal in internal units.
+    Plain(&'r PlainRow<'a>),
+    /// Any other row, or a plain one its reader sent back.
+    Full(&'r Row<'a>),
+}
+
+/// The fields of `b` when every one is a plain decimal ([`plain_decimal`]) and there are
+/// at most [`PLAIN_MAX`]: their count and which were written without a point, the values
+/// in `vals`. `None` for any other line.
+#[inline]
+fn plain_fields(b: &[u8], vals: &mut [f64; PLAIN_MAX]) -> Option<(usize, u32)> {
+    let n = b.len();
+    let (mut start, mut k, mut ints) = (0, 0, 0u32);
+    loop {
+        let (i, num) = plain_decimal(b, start);
+        let (v, int) = num.filter(|_| i == n || b[i] == b',')?;
+        *vals.get_mut(k)? = v;
+        ints |= u32::from(int) << k;
+        k += 1;
+        if i == n {
+            return Some((k, ints));
+        }
+        start = i + 1;
+    }
+}
+
 /// One field of a row: where it is in the line, not a borrow of it, so that the split
 /// slices nothing (a `str` slice checks both ends for a character boundary).
 #[derive(Clone, Copy, Debug)]
@@ -438,8 +544,12 @@ pub struct Reader<'s> {
     headerless: Option<usize>,
     layout: Option<Layout>,
     /// Per spec, the index of its field when its column is in internal units, else
-    /// `usize::MAX`: the rows' fast lookup ([`Row::num`]), set with the layout.
+    /// `usize::MAX`: the rows' fast lookup ([`Row::num`], [`PlainRow`]), set with the
+    /// layout.
     plain: Vec<usize>,
+    /// Whether every column of the layout is in internal units and there are at most
+    /// [`PLAIN_MAX`] fields: rows may then be read as [`PlainRow`]s.
+    all_plain: bool,
     rows: usize,
     last_line: usize,
     /// Lines consumed by earlier chunks.
@@ -454,6 +564,7 @@ impl<'s> Reader<'s> {
             headerless,
             layout: None,
             plain: Vec::new(),
+            all_plain: false,
             rows: 0,
             last_line: 0,
             base: 0,
@@ -472,7 +583,48 @@ impl<'s> Reader<'s> {
         chunk: &str,
         mut f: impl FnMut(&Row) -> Result<(), Error>,
     ) -> Result<(), Error> {
+        self.feed_rows(file, chunk, false, |row| match row {
+            AnyRow::Full(r) => f(r).map(|()| true),
+            AnyRow::Plain(_) => Ok(false),
+        })
+    }
+
+    /// [`Reader::feed`] offering each data row whose fields are all plain decimals in
+    /// internal units first as a [`PlainRow`] (no per-field records, no layout walk: the
+    /// sensor logs' rows). When `f` returns `false` for it, the row is read again the
+    /// general way and offered as a [`Row`], which decides any error.
+    pub fn feed_any(
+        &mut self,
+        file: &str,
+        chunk: &str,
+        f: impl FnMut(AnyRow) -> Result<bool, Error>,
+    ) -> Result<(), Error> {
+        self.feed_rows(file, chunk, true, f)
+    }
+
+    fn set_layout(&mut self, layout: Layout) {
+        self.plain = layout
+            .cols
+            .iter()
+            .map(|c| match c {
+                Some(c) if c.scale == 1.0 => c.idx,
+                _ => usize::MAX,
+            })
+            .collect();
+        self.all_plain =
+            layout.width <= PLAIN_MAX && layout.cols.iter().flatten().all(|c| c.scale == 1.0);
+        self.layout = Some(layout);
+    }
+
+    fn feed_rows(
+        &mut self,
+        file: &str,
+        chunk: &str,
+        try_plain: bool,
+        mut f: impl FnMut(AnyRow) -> Result<bool, Error>,
+    ) -> Result<(), Error> {
         let mut fields: Vec<Field> = Vec::with_capacity(16);
+        let mut vals = [0.0; PLAIN_MAX];
         let body = chunk.strip_suffix('\n').unwrap_or(chunk);
         let mut consumed = 0;
         let mut from = 0;
@@ -502,16 +654,31 @@ impl<'s> Reader<'s> {
             } else {
                 line
             };
+            if try_plain && self.all_plain {
+                let width = self.layout.as_ref().map_or(0, |l| l.width);
+                if let Some((n, ints)) = plain_fields(line.as_bytes(), &mut vals) {
+                    let p = PlainRow {
+                        vals: &vals[..n],
+                        ints,
+                        plain: &self.plain,
+                    };
+                    if n == width && f(AnyRow::Plain(&p))? {
+                        self.rows += 1;
+                        continue;
+                    }
+                }
+            }
             split(line, &mut fields);
             if self.layout.is_none() {
                 let headerless_now = self.headerless.is_some_and(|n| {
                     fields.len() == n && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
                 });
                 if !headerless_now {
-                    self.layout = Some(header(file, line_no, line, &fields, self.specs)?);
+                    let layout = header(file, line_no, line, &fields, self.specs)?;
+                    self.set_layout(layout);
                     continue;
                 }
-                self.layout = Some(Layout {
+                self.set_layout(Layout {
                     cols: self
                         .specs
                         .iter()
@@ -532,16 +699,6 @@ impl<'s> Reader<'s> {
             let Some(lay) = self.layout.as_ref() else {
                 continue;
             };
-            if self.plain.len() != lay.cols.len() {
-                self.plain = lay
-                    .cols
-                    .iter()
-                    .map(|c| match c {
-                        Some(c) if c.scale == 1.0 => c.idx,
-                        _ => usize::MAX,
-                    })
-                    .collect();
-            }
             if fields.len() != lay.width {
                 let col = if fields.len() > lay.width {
                     char_col(line, fields[lay.width].at)
@@ -567,7 +724,7 @@ impl<'s> Reader<'s> {
                 layout: lay,
                 plain: &self.plain,
             };
-            f(&row)?;
+            f(AnyRow::Full(&row))?;
             self.rows += 1;
         }
         if !chunk.is_empty() {

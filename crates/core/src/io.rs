@@ -4,7 +4,10 @@
 
 use std::fmt::Write;
 
-use crate::csv::{push_fixed, push_fixed_bytes, read, Kind, LineOut, Spec};
+use crate::csv::{
+    push_fixed, push_fixed_bytes, read, AnyRow, Fallback, Kind, LineOut, PlainRow, Row, Spec,
+    Values,
+};
 use crate::error::{quote, Error};
 use crate::types::{p2, Estimate, Event, Source, StopRecord, StopSource, UwbSample, VoSample, P2};
 
@@ -38,7 +41,7 @@ pub struct VoLog {
     pub has_reset: bool,
 }
 
-fn check_time(row: &crate::csv::Row, i: usize, t: f64, prev: &mut f64) -> Result<(), Error> {
+fn check_time(row: &Row, i: usize, t: f64, prev: &mut f64) -> Result<(), Error> {
     if t < *prev {
         return Err(row.error(
             i,
@@ -103,21 +106,125 @@ impl TimedRows {
         }
     }
 
-    /// Calls `f` with every row of `chunk` and its time (spec 0), its order checked as
-    /// `back` says.
-    fn feed(
+    /// Reads the rows of `chunk` as `K` into `out`, each with its time (spec 0), their
+    /// order checked as `back` says. A plain row ([`crate::csv::Reader::feed_any`]) that
+    /// `K` cannot take as it is, or whose time goes back, is read again as a general row,
+    /// which decides the error.
+    fn feed<K: SensorRow>(
         &mut self,
         file: &str,
         chunk: &str,
-        mut f: impl FnMut(&crate::csv::Row, f64) -> Result<(), Error>,
+        out: &mut Vec<K::Sample>,
     ) -> Result<(), Error> {
-        let (prev, back) = (&mut self.prev, self.back);
-        self.csv.feed(file, chunk, |r| {
-            let t = r.req(0)?;
-            if back == Backwards::Error {
-                check_time(r, 0, t, prev)?;
+        self.feed_with::<K>(file, chunk, out, true)
+    }
+
+    /// [`TimedRows::feed`]; with `plain = false` every row is read the general way (the
+    /// reference the tests hold the plain path to).
+    fn feed_with<K: SensorRow>(
+        &mut self,
+        file: &str,
+        chunk: &str,
+        out: &mut Vec<K::Sample>,
+        plain: bool,
+    ) -> Result<(), Error> {
+        let (prev, check) = (&mut self.prev, self.back == Backwards::Error);
+        if plain {
+            self.csv.feed_any(file, chunk, |row| match row {
+                AnyRow::Plain(p) => Ok(plain_row::<K>(p, prev, check, out)),
+                AnyRow::Full(r) => full_row::<K>(r, prev, check, out).map(|()| true),
+            })
+        } else {
+            self.csv
+                .feed(file, chunk, |r| full_row::<K>(r, prev, check, out))
+        }
+    }
+}
+
+/// A plain row as `K`, if it can be taken as it is (its time not going back when
+/// `check`).
+#[inline]
+fn plain_row<K: SensorRow>(
+    p: &PlainRow,
+    prev: &mut f64,
+    check: bool,
+    out: &mut Vec<K::Sample>,
+) -> bool {
+    let Ok(t) = p.req(0) else {
+        return false;
+    };
+    if check && t < *prev {
+        return false;
+    }
+    match K::read(p, t) {
+        Ok(s) => {
+            out.push(s);
+            *prev = t;
+            true
+        }
+        Err(Fallback) => false,
+    }
+}
+
+/// A general row as `K`, its time checked when `check`.
+fn full_row<K: SensorRow>(
+    r: &Row,
+    prev: &mut f64,
+    check: bool,
+    out: &mut Vec<K::Sample>,
+) -> Result<(), Error> {
+    let t = r.req(0)?;
+    if check {
+        check_time(r, 0, t, prev)?;
+    }
+    out.push(K::read(r, t)?);
+    Ok(())
+}
+
+/// How a sensor log's row becomes a sample, written once for both kinds of row
+/// ([`Values`]).
+trait SensorRow {
+    type Sample;
+    fn read<R: Values>(r: &R, t: f64) -> Result<Self::Sample, R::Fail>;
+}
+
+struct UwbRow;
+
+impl SensorRow for UwbRow {
+    type Sample = UwbSample;
+    #[inline]
+    fn read<R: Values>(r: &R, t: f64) -> Result<UwbSample, R::Fail> {
+        Ok(UwbSample {
+            t_s: t,
+            p_world_mm: p2(r.req(1)?, r.req(2)?),
+            z_mm: r.num(3)?,
+            quality: r.num(4)?,
+        })
+    }
+}
+
+struct VoRow;
+
+impl SensorRow for VoRow {
+    type Sample = VoSample;
+    #[inline]
+    fn read<R: Values>(r: &R, t: f64) -> Result<VoSample, R::Fail> {
+        let confidence = r.num(6)?;
+        if let Some(c) = confidence {
+            if !(0.0..=3.0).contains(&c) {
+                return Err(r.fail(6, || {
+                    format!("column confidence: expected a value in 0..3, found {c}")
+                }));
             }
-            f(r, t)
+        }
+        Ok(VoSample {
+            t_s: t,
+            p_vo_mm: p2(r.req(1)?, r.req(2)?),
+            z_mm: r.num(3)?,
+            yaw_rad: r.num(4)?,
+            reset: r.int(5)?,
+            confidence,
+            platform_yaw_rad: r.num(7)?,
         })
     }
 }
@@ -134,15 +241,7 @@ impl UwbReader {
 
     /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
     pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<UwbSample>) -> Result<(), Error> {
-        self.0.feed(file, chunk, |r, t| {
-            out.push(UwbSample {
-                t_s: t,
-                p_world_mm: p2(r.req(1)?, r.req(2)?),
-                z_mm: r.num(3)?,
-                quality: r.num(4)?,
-            });
-            Ok(())
-        })
+        self.0.feed::<UwbRow>(file, chunk, out)
     }
 
     /// Ends the input (an empty file or one without rows is an error).
@@ -194,27 +293,7 @@ impl VoReader {
 
     /// Reads the rows of `chunk` (ending at a line boundary) into `out`.
     pub fn feed(&mut self, file: &str, chunk: &str, out: &mut Vec<VoSample>) -> Result<(), Error> {
-        self.0.feed(file, chunk, |r, t| {
-            let confidence = r.num(6)?;
-            if let Some(c) = confidence {
-                if !(0.0..=3.0).contains(&c) {
-                    return Err(r.error(
-                        6,
-                        format!("column confidence: expected a value in 0..3, found {c}"),
-                    ));
-                }
-            }
-            out.push(VoSample {
-                t_s: t,
-                p_vo_mm: p2(r.req(1)?, r.req(2)?),
-                z_mm: r.num(3)?,
-                yaw_rad: r.num(4)?,
-                reset: r.int(5)?,
-                confidence,
-                platform_yaw_rad: r.num(7)?,
-            });
-            Ok(())
-        })
+        self.0.feed::<VoRow>(file, chunk, out)
     }
 
     /// Ends the input; returns whether the log has a `reset` column.
@@ -571,6 +650,94 @@ pub fn write_plan(stops: &[PlanStop]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use proptest::strategy::Strategy;
+
+    #[test]
+    fn vo_confidence_out_of_range_is_located() {
+        let text = "t_s,x_mm,y_mm,confidence\n0.0,1,2,3\n0.1,1,2,4\n";
+        let e = read_vo("v.csv", text).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "v.csv:3:9: column confidence: expected a value in 0..3, found 4"
+        );
+        let ok = read_vo(
+            "v.csv",
+            "t_s,x_mm,y_mm,confidence\n0.0,1,2,0\n0.1,1,2,2.5\n",
+        )
+        .unwrap();
+        assert_eq!(ok.samples[1].confidence, Some(2.5));
+    }
+
+    /// Reads `text` as a `K` log with every row read the general way.
+    fn read_general_as<K: SensorRow>(specs: &'static [Spec], text: &str, back: Backwards) -> String
+    where
+        K::Sample: std::fmt::Debug,
+    {
+        let mut r = TimedRows::new(specs, back);
+        let mut out = Vec::new();
+        let res = r
+            .feed_with::<K>("f.csv", text, &mut out, false)
+            .and_then(|()| r.csv.finish("f.csv").map(|_| ()))
+            .map(|()| out);
+        format!("{res:?}")
+    }
+
+    /// Reads `text` as a VO log and as a UWB log with every row read the general way.
+    fn read_general(text: &str, back: Backwards) -> String {
+        let vo = read_general_as::<VoRow>(&VO_SPECS, text, back);
+        let uwb = read_general_as::<UwbRow>(&UWB_SPECS, text, back);
+        format!("{vo}\n{uwb}")
+    }
+
+    /// The same through the readers, whose rows of plain decimals take the fast path.
+    fn read_fast(text: &str, back: Backwards) -> String {
+        let vo = read_vo_with("f.csv", text, back).map(|l| l.samples);
+        let uwb = read_uwb_with("f.csv", text, back);
+        format!("{vo:?}\n{uwb:?}")
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn plain_rows_read_as_general_rows(
+            header in proptest::sample::select(vec![
+                "t_s,x_mm,y_mm,yaw_rad,confidence",
+                "t_s,x_mm,y_mm,z_mm,reset,confidence,quality",
+                "x_mm,t_s,y_mm,reset,platform_yaw_rad",
+                "t_ms,x_m,y_mm,reset",
+                "t_s,x_mm,y_mm",
+            ]),
+            rows in proptest::collection::vec(
+                (
+                    proptest::collection::vec(
+                        proptest::prop_oneof![
+                            12 => (-3000i32..3000, 0u32..4).prop_map(|(v, d)| format!("{:.*}", d as usize, f64::from(v) / 7.0)),
+                            4 => (0i32..6).prop_map(|v| v.to_string()),
+                            1 => proptest::sample::select(vec!["", "-1", "4", "1.0", "1e3", " 2", "x", "+3", "-0", "0012", "1234567890123456"]).prop_map(str::to_string),
+                        ],
+                        8,
+                    ),
+                    proptest::prop_oneof![20 => proptest::strategy::Just(0i32), 1 => -1i32..=1],
+                ),
+                1..12,
+            ),
+            keep in proptest::bool::ANY,
+        ) {
+            // Whatever the rows (out of order, wrong width, confidence out of range, an
+            // integer column with a point, units to scale, text), the readers give the
+            // samples, or the error, of reading every row the general way. Most rows
+            // have the header's width, so that most files are read to the end.
+            let width = header.split(',').count() as i32;
+            let mut text = format!("{header}\n");
+            for (fields, off) in &rows {
+                let n = (width + off).clamp(1, 8) as usize;
+                text.push_str(&fields[..n].join(","));
+                text.push('\n');
+            }
+            let back = if keep { Backwards::Keep } else { Backwards::Error };
+            proptest::prop_assert_eq!(read_fast(&text, back), read_general(&text, back), "{}", text);
+        }
+    }
 
     proptest::proptest! {
         #[test]
