@@ -183,8 +183,9 @@ pub struct InstanceEnd {
 /// What a step of the detector did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Step {
-    /// An instance that ended at this sample.
-    pub ended: Option<InstanceEnd>,
+    /// An instance that ended at this sample (boxed: it is rare, and a small `Step` is
+    /// cheap to make and return at every sample).
+    pub ended: Option<Box<InstanceEnd>>,
     /// Stops skipped over (missed) at this sample, in order.
     pub skipped: std::ops::Range<usize>,
     /// The stop whose instance started at this sample.
@@ -331,7 +332,7 @@ impl Detector {
         };
         let t = obs.t();
         if let Some(reason) = self.termination(obs) {
-            out.ended = self.end(t, reason);
+            out.ended = self.end(t, reason).map(Box::new);
         }
         if self.active.is_none() && out.ended.is_none() {
             self.start_or_skip(obs, &mut out);
@@ -339,7 +340,7 @@ impl Detector {
         if let (Some(inst), Obs::Uwb { y_u, .. }) = (self.active.as_ref(), obs) {
             if near(*y_u, self.plan[inst.stop], self.cfg.gamma_mm) {
                 if let Some(reason) = self.insert(*y_u) {
-                    out.ended = self.end(t, reason);
+                    out.ended = self.end(t, reason).map(Box::new);
                 }
             }
         }

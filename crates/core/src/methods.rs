@@ -801,7 +801,7 @@ impl SelfCorrective {
 
     fn handle_step(&mut self, t: f64, step: Step, out: &mut Outputs) {
         if let Some(end) = step.ended {
-            self.end_instance(end, out);
+            self.end_instance(*end, out);
         }
         for k in step.skipped {
             self.record_missed(k, t, "skipped: the drone hovered at a later stop", out);
