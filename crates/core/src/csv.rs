@@ -313,8 +313,8 @@ pub struct Fallback;
 pub const PLAIN_MAX: usize = 16;
 
 /// A data row whose every field is a plain decimal, in a layout whose columns are all in
-/// internal units: the values as [`split`] would read them, bit for bit, without its
-/// per-field records.
+/// internal units: the values as the general split would read them, bit for bit, without
+/// its per-field records.
 pub struct PlainRow<'a> {
     vals: &'a [f64],
     /// Bit k: field k was written without a decimal point.
@@ -851,8 +851,9 @@ pub fn push_fixed_bytes(buf: &mut Vec<u8>, v: f64, decimals: u32) {
 const FIXED_MAX: usize = 32;
 
 /// One output line built on the stack and appended to its buffer whole: the numbers are
-/// written in place by [`fixed`], the separators are single stores, and the buffer's
-/// capacity is checked once a line instead of once a field (the fused writer's path).
+/// written in place by the integer digit path, the separators are single stores, and the
+/// buffer's capacity is checked once a line instead of once a field (the fused writer's
+/// path).
 pub struct LineOut {
     buf: [u8; LINE_MAX],
     n: usize,

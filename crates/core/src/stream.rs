@@ -152,7 +152,7 @@ pub struct StreamStats {
     pub events: u64,
 }
 
-/// Most records [`Reorder`] holds; past it the earliest is released out of turn, with a
+/// Most records the reorder holds; past it the earliest is released out of turn, with a
 /// warning (a delay far longer than a real sensor's, or one sensor's clock far ahead).
 pub const MAX_HELD: usize = 65_536;
 
@@ -256,8 +256,8 @@ impl Reorder {
 
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
 /// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
-/// pipeline as it comes; otherwise through a [`Reorder`] that subtracts the delays and
-/// merges the sensors on the corrected times as replay does ([`crate::run::merged`]). An
+/// pipeline as it comes; otherwise through a reorder (`Reorder`) that subtracts the delays
+/// and merges the sensors on the corrected times as replay does ([`crate::run::merged`]). An
 /// estimated delay (`"auto"`) needs the whole log and is taken as 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
