@@ -168,10 +168,6 @@ impl Row<'_> {
         let Some((f, c)) = self.field(i) else {
             return Ok(None);
         };
-        // A plain decimal in internal units: read by the split, finite.
-        if c.scale == 1.0 && !f.fast.is_nan() {
-            return Ok(Some(f.fast));
-        }
         self.num_slow(f, c)
     }
 
@@ -929,6 +925,36 @@ impl LineOut {
 impl Default for LineOut {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// Where a writer's row goes, field by field: a [`LineOut`] (the fast path) or straight
+/// into a byte buffer (the path of a row that does not fit the line), so that a row's
+/// format is written once for both.
+pub trait RowSink {
+    /// `v` with `decimals` decimals ([`push_fixed`]).
+    fn fixed(&mut self, v: f64, decimals: u32);
+    /// A short text or a separator.
+    fn text(&mut self, t: &[u8]);
+}
+
+impl RowSink for LineOut {
+    #[inline(always)]
+    fn fixed(&mut self, v: f64, decimals: u32) {
+        LineOut::fixed(self, v, decimals);
+    }
+    #[inline(always)]
+    fn text(&mut self, t: &[u8]) {
+        LineOut::text(self, t);
+    }
+}
+
+impl RowSink for Vec<u8> {
+    fn fixed(&mut self, v: f64, decimals: u32) {
+        push_fixed_bytes(self, v, decimals);
+    }
+    fn text(&mut self, t: &[u8]) {
+        self.extend_from_slice(t);
     }
 }
 

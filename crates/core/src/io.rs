@@ -5,8 +5,7 @@
 use std::fmt::Write;
 
 use crate::csv::{
-    push_fixed, push_fixed_bytes, read, AnyRow, Fallback, Kind, LineOut, PlainRow, Row, Spec,
-    Values,
+    push_fixed, read, AnyRow, Fallback, Kind, LineOut, PlainRow, Row, RowSink, Spec, Values,
 };
 use crate::error::{quote, Error};
 use crate::types::{p2, Estimate, Event, Source, StopRecord, StopSource, UwbSample, VoSample, P2};
@@ -456,44 +455,41 @@ pub fn write_fused(rows: &[Estimate]) -> String {
 /// The header line of the fused output.
 pub const FUSED_HEADER: &str = "t_s,x_mm,y_mm,source,mutual_err_mm\n";
 
-/// Appends fused output rows (no header) to `s`: [`write_fused`] a chunk at a time.
+/// Appends fused output rows (no header) to `s`: [`write_fused`] a chunk at a time. Each
+/// row is built on the stack ([`LineOut`]) and appended whole; a row with a number too
+/// large for that is written field by field instead.
 pub fn push_fused(s: &mut Vec<u8>, rows: &[Estimate]) {
     s.reserve(48 * rows.len());
     let mut line = LineOut::new();
     for e in rows {
-        line.fixed(e.t_s, 6);
-        line.text(b",");
-        line.fixed(e.p_world_mm.x, 3);
-        line.text(b",");
-        line.fixed(e.p_world_mm.y, 3);
-        line.text(b",");
-        line.text(e.source.name().as_bytes());
-        line.text(b",");
-        if let Some(m) = e.mutual_err_mm {
-            line.fixed(m, 3);
-        }
-        line.text(b"\n");
+        fused_row(&mut line, e);
         if !line.append_to(s) {
-            push_fused_slow(s, e);
+            fused_row_slow(s, e);
         }
     }
 }
 
-/// [`push_fused`] for a row with a number too large for the line's integer path.
+/// [`fused_row`] straight into `s`, out of line: it only runs for huge numbers.
 #[cold]
-fn push_fused_slow(s: &mut Vec<u8>, e: &Estimate) {
-    push_fixed_bytes(s, e.t_s, 6);
-    s.push(b',');
-    push_fixed_bytes(s, e.p_world_mm.x, 3);
-    s.push(b',');
-    push_fixed_bytes(s, e.p_world_mm.y, 3);
-    s.push(b',');
-    s.extend_from_slice(e.source.name().as_bytes());
-    s.push(b',');
+fn fused_row_slow(s: &mut Vec<u8>, e: &Estimate) {
+    fused_row(s, e);
+}
+
+/// One fused row, `t_s,x_mm,y_mm,source,mutual_err_mm` and its newline, into `w`.
+#[inline(always)]
+fn fused_row(w: &mut impl RowSink, e: &Estimate) {
+    w.fixed(e.t_s, 6);
+    w.text(b",");
+    w.fixed(e.p_world_mm.x, 3);
+    w.text(b",");
+    w.fixed(e.p_world_mm.y, 3);
+    w.text(b",");
+    w.text(e.source.name().as_bytes());
+    w.text(b",");
     if let Some(m) = e.mutual_err_mm {
-        push_fixed_bytes(s, m, 3);
+        w.fixed(m, 3);
     }
-    s.push(b'\n');
+    w.text(b"\n");
 }
 
 /// Writes the stops output (SPEC §3), with `n_points,k2_reached,diverged` at the end.
@@ -762,7 +758,7 @@ mod tests {
             let mut fast = Vec::new();
             push_fused(&mut fast, &est);
             let mut slow = Vec::new();
-            est.iter().for_each(|e| push_fused_slow(&mut slow, e));
+            est.iter().for_each(|e| fused_row(&mut slow, e));
             proptest::prop_assert_eq!(String::from_utf8(fast).unwrap(), String::from_utf8(slow).unwrap());
         }
     }
