@@ -360,7 +360,7 @@ fn plain_fields(b: &[u8], vals: &mut [f64; PLAIN_MAX]) -> Option<(usize, u32)> {
     let n = b.len();
     let (mut start, mut k, mut ints) = (0, 0, 0u32);
     loop {
-        let (i, num) = plain_decimal(b, start);
+        let (i, num) = plain_decimal_wide(b, start);
         let (v, int) = num.filter(|_| i == n || b[i] == b',')?;
         *vals.get_mut(k)? = v;
         ints |= u32::from(int) << k;
@@ -430,6 +430,52 @@ fn digit_run(b: &[u8], mut i: usize) -> (u64, usize) {
     (value, i - start)
 }
 
+/// The non-digit bytes of `w` (eight bytes of text, the first lowest): bit 7 of each byte
+/// that is not an ASCII digit. Each byte is tested on its own (no carry or borrow crosses
+/// a byte), so every set bit, not only the lowest, marks a non-digit.
+#[inline(always)]
+fn non_digits(w: u64) -> u64 {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    // A digit becomes 0..=9; adding 0x76 to the low seven bits sets bit 7 from 10 up.
+    let t = w ^ 0x3030_3030_3030_3030;
+    ((t & LOW7).wrapping_add(0x7676_7676_7676_7676) | t) & HIGH
+}
+
+/// The value of the first `len` (1 to 8) bytes of `w`, all ASCII digits, read as a
+/// decimal: the digits are moved to the top of the word, so the bytes below read as
+/// leading zeros, and combined in pairs, fours and eights (three multiplications).
+#[inline(always)]
+fn digits_value(w: u64, len: u32) -> u64 {
+    let v = (w << (64 - 8 * len)) & 0x0f0f_0f0f_0f0f_0f0f;
+    let v = (v.wrapping_mul(10 << 8 | 1) >> 8) & 0x00ff_00ff_00ff_00ff;
+    let v = (v.wrapping_mul(100 << 16 | 1) >> 16) & 0x0000_ffff_0000_ffff;
+    v.wrapping_mul(10_000 << 32 | 1) >> 32
+}
+
+/// [`digit_run`] eight bytes at a time: a run shorter than eight digits that has eight
+/// bytes of `b` from `i` is found and valued in one step, anything else byte by byte.
+#[inline(always)]
+fn digit_run_wide(b: &[u8], i: usize) -> (u64, usize) {
+    if let Some(w) = b.get(i..i + 8).and_then(|s| s.try_into().ok()) {
+        let w = u64::from_le_bytes(w);
+        let len = non_digits(w).trailing_zeros() / 8;
+        match len {
+            0 => return (0, 0),
+            1..=7 => return (digits_value(w, len), len as usize),
+            _ => {}
+        }
+    }
+    digit_run(b, i)
+}
+
+/// [`plain_decimal`] with the digit runs read eight bytes at a time ([`digit_run_wide`]):
+/// the same scan end and the same value, bit for bit (the row reader's fast path).
+#[inline(always)]
+fn plain_decimal_wide(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
+    decimal_by(b, start, digit_run_wide)
+}
+
 /// A plain decimal (`[-+]digits[.digits]`) at `b[start..]`: where the scan stopped (the
 /// first byte that cannot continue a number), and the value with whether it was written
 /// without a point, when it has 1 to 15 digits (leading zeros included). The digits then
@@ -439,22 +485,33 @@ fn digit_run(b: &[u8], mut i: usize) -> (u64, usize) {
 /// every field.
 #[inline(always)]
 fn plain_decimal(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
+    decimal_by(b, start, digit_run)
+}
+
+/// [`plain_decimal`] with the digit runs read by `run` ([`digit_run`] or
+/// [`digit_run_wide`], which agree).
+#[inline(always)]
+fn decimal_by(
+    b: &[u8],
+    start: usize,
+    run: impl Fn(&[u8], usize) -> (u64, usize),
+) -> (usize, Option<(f64, bool)>) {
     let mut i = start;
     let neg = b.get(i) == Some(&b'-');
     if neg || b.get(i) == Some(&b'+') {
         i += 1;
     }
-    let (mut mant, int_digits) = digit_run(b, i);
+    let (mut mant, int_digits) = run(b, i);
     i += int_digits;
     let dot = b.get(i) == Some(&b'.');
     let mut frac = 0;
     if dot {
         i += 1;
-        let (f, run) = digit_run(b, i);
-        i += run;
-        frac = run;
+        let (f, len) = run(b, i);
+        i += len;
+        frac = len;
         // Past 19 digits the mantissa is garbage, and unused (more than 15 digits).
-        mant = mant.wrapping_mul(POW10_U[run.min(19)]).wrapping_add(f);
+        mant = mant.wrapping_mul(POW10_U[len.min(19)]).wrapping_add(f);
     }
     let digits = int_digits + frac;
     if digits == 0 || digits > 15 {
@@ -1173,6 +1230,22 @@ mod tests {
             let a = parse_f64(&text).unwrap();
             let b: f64 = text.parse().unwrap();
             proptest::prop_assert_eq!(a.to_bits(), b.to_bits(), "{}", text);
+        }
+
+        #[test]
+        fn wide_decimal_scan_equals_bytewise(
+            text in "[-+]?[0-9]{0,20}(\\.[0-9]{0,20})?[-+,\n.xé/:0-9]{0,12}",
+            start in 0usize..6,
+        ) {
+            // The eight-bytes-at-a-time scan of the row reader's fast path stops where the
+            // byte-by-byte one does, with the same value, whatever follows the number
+            // (digits, another point, a comma, a newline, a multi-byte character).
+            let b = text.as_bytes();
+            let start = start.min(b.len());
+            let (i, v) = plain_decimal(b, start);
+            let (j, w) = plain_decimal_wide(b, start);
+            proptest::prop_assert_eq!(i, j, "{}", text);
+            proptest::prop_assert_eq!(v.map(|(v, int)| (v.to_bits(), int)), w.map(|(v, int)| (v.to_bits(), int)), "{}", text);
         }
 
         #[test]

@@ -87,10 +87,18 @@ impl TurnIntegrals {
 
     /// [`TurnIntegrals::new`] with `sin ψ` and `cos ψ` already computed.
     fn with_trig(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
+        Self::first::<3>(psi, sp, cp, omega, t)
+    }
+
+    /// The first `N` (2 or 3) integrals of each kind, the others 0: a position needs
+    /// n = 0, 1 only (the Jacobian also n = 2). Each one is computed as in the full set,
+    /// bit for bit.
+    #[inline(always)]
+    fn first<const N: usize>(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         if (omega * t).abs() > SERIES_LIMIT {
-            Self::closed_trig(psi, sp, cp, omega, t)
+            Self::closed_first::<N>(psi, sp, cp, omega, t)
         } else {
-            Self::series_trig(sp, cp, omega, t)
+            Self::series_first::<N>(sp, cp, omega, t)
         }
     }
 
@@ -101,13 +109,24 @@ impl TurnIntegrals {
     }
 
     fn closed_trig(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
+        Self::closed_first::<3>(psi, s0p, c0p, omega, t)
+    }
+
+    #[inline(always)]
+    fn closed_first<const N: usize>(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
         let (s1p, c1p) = (psi + omega * t).sin_cos();
         let c0 = (s1p - s0p) / omega;
         let s0 = (c0p - c1p) / omega;
         let c1 = (t * s1p - s0) / omega;
         let s1 = (c0 - t * c1p) / omega;
-        let c2 = (t * t * s1p - 2.0 * s1) / omega;
-        let s2 = (2.0 * c1 - t * t * c1p) / omega;
+        let (c2, s2) = if N > 2 {
+            (
+                (t * t * s1p - 2.0 * s1) / omega,
+                (2.0 * c1 - t * t * c1p) / omega,
+            )
+        } else {
+            (0.0, 0.0)
+        };
         Self {
             c: [c0, c1, c2],
             s: [s0, s1, s2],
@@ -121,9 +140,14 @@ impl TurnIntegrals {
     }
 
     fn series_trig(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
+        Self::series_first::<3>(sp, cp, omega, t)
+    }
+
+    #[inline(always)]
+    fn series_first<const N: usize>(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         let mut c = [0.0; 3];
         let mut s = [0.0; 3];
-        for n in 0..3 {
+        for n in 0..N as i32 {
             let nf = n as f64;
             let e = t.powi(n + 1) / (nf + 1.0) - omega * omega * t.powi(n + 3) / (2.0 * (nf + 3.0));
             let o = omega * t.powi(n + 2) / (nf + 2.0)
@@ -478,7 +502,9 @@ impl Ctra {
         if dt == 0.0 {
             return [self.s[IX], self.s[IY]];
         }
-        let ti = self.integrals(dt);
+        let (psi, omega) = (self.s[IPSI], self.s[IOMEGA]);
+        let (sp, cp) = self.trig.of(psi);
+        let ti = TurnIntegrals::first::<2>(psi, sp, cp, omega, dt);
         let (dx, dy) = displacement(&self.s, &ti, self.model);
         [self.s[IX] + dx, self.s[IY] + dy]
     }
