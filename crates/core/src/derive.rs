@@ -186,17 +186,19 @@ impl Deriver {
             self.rules.dense += 1;
             return xy_only;
         }
-        // Least squares of (x_j − x_n, y_j − y_n) against τ_j = t_j − t_n.
+        // Least squares of (x_j − x_n, y_j − y_n) against τ_j = t_j − t_n, over the window
+        // as one slice (the ring buffer is rotated into place when it wraps).
+        let window: &[(f64, f64, f64)] = self.window.make_contiguous();
         let nf = n as f64;
         let (mut st, mut sx, mut sy) = (0.0, 0.0, 0.0);
-        for &(tj, xj, yj) in &self.window {
+        for &(tj, xj, yj) in window {
             st += tj - t;
             sx += xj - x;
             sy += yj - y;
         }
         let (mt, mx, my) = (st / nf, sx / nf, sy / nf);
         let (mut stt, mut stx, mut sty) = (0.0, 0.0, 0.0);
-        for &(tj, xj, yj) in &self.window {
+        for &(tj, xj, yj) in window {
             let dt = tj - t - mt;
             stt += dt * dt;
             stx += dt * (xj - x - mx);
@@ -207,7 +209,7 @@ impl Deriver {
         }
         let (vx, vy) = (stx / stt, sty / stt);
         let mut rss = 0.0;
-        for &(tj, xj, yj) in &self.window {
+        for &(tj, xj, yj) in window {
             let dt = tj - t - mt;
             let rx = xj - x - mx - vx * dt;
             let ry = yj - y - my - vy * dt;
@@ -238,10 +240,11 @@ impl Deriver {
             u[IPSI] = psi;
             u[IOMEGA] = match self.cfg.omega_meas {
                 OmegaMeas::Zero => 0.0,
-                OmegaMeas::Slope => slope(&self.psi_hist)
+                OmegaMeas::Slope => slope(self.psi_hist.make_contiguous())
                     .clamp(-self.cfg.omega_clip_rad_s, self.cfg.omega_clip_rad_s),
             };
-            u[IA] = slope(&self.v_hist).clamp(-self.cfg.a_clip_mm_s2, self.cfg.a_clip_mm_s2);
+            u[IA] = slope(self.v_hist.make_contiguous())
+                .clamp(-self.cfg.a_clip_mm_s2, self.cfg.a_clip_mm_s2);
         }
         Derived { u, mask, is_static }
     }
@@ -254,7 +257,7 @@ fn trim<T>(q: &mut VecDeque<T>, horizon: f64, t: impl Fn(&T) -> f64) {
 }
 
 /// Least-squares slope of `(t, value)` pairs; 0 with fewer than 3 or no time spread.
-fn slope(h: &VecDeque<(f64, f64)>) -> f64 {
+fn slope(h: &[(f64, f64)]) -> f64 {
     let n = h.len();
     if n < 3 {
         return 0.0;
