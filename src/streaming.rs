@@ -20,7 +20,7 @@ use std::sync::{Arc, OnceLock};
 use anyhow::{anyhow, Context, Result};
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
 use scfuse_core::methods::{session_mode, Pipeline};
-use scfuse_core::run::{self, RunOutput};
+use scfuse_core::run::RunOutput;
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 /// Bytes read from a log at a time.
@@ -127,6 +127,12 @@ impl<T> Feed<T> {
 
     /// The next sample, without taking it.
     fn peek(&mut self) -> Result<Option<&T>> {
+        Ok(self.rest()?.first())
+    }
+
+    /// The samples of the current chunk not yet taken, the next chunk once it is done
+    /// (empty at the end of the log), without taking them.
+    fn rest(&mut self) -> Result<&[T]> {
         while self.at == self.chunk.len() && !self.ended {
             match self.rx.recv() {
                 Ok(Ok(c)) => {
@@ -139,11 +145,16 @@ impl<T> Feed<T> {
                 Err(_) => self.ended = true,
             }
         }
-        Ok(self.chunk.get(self.at))
+        Ok(self.chunk.get(self.at..).unwrap_or_default())
     }
 
     fn take(&mut self) {
-        self.at += 1;
+        self.advance(1);
+    }
+
+    /// Takes the next `n` samples (at most those [`Feed::rest`] gave).
+    fn advance(&mut self, n: usize) {
+        self.at += n;
     }
 }
 
@@ -324,16 +335,10 @@ pub fn fuse(
         .map(EventSink::create)
         .transpose()?;
     let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
+    let (du, dv) = delays;
     let result = (|| -> Result<()> {
-        loop {
-            let Some(s) = run::next_merged(uf.peek()?, vf.peek()?, delays) else {
-                break;
-            };
-            match s {
-                Sample::Uwb(_) => uf.take(),
-                Sample::Vo(_) => vf.take(),
-            }
-            p.push(&s, &mut o);
+        // After each sample: its events to their sink, a full batch of rows to the writer.
+        let mut after = |o: &mut Outputs| -> Result<()> {
             if !o.events.is_empty() && !keep_events {
                 if let Some(e) = ev_sink.as_mut() {
                     e.write(&o.events)?;
@@ -348,6 +353,40 @@ pub fn fuse(
                 w_tx.send(Batch::Rows(rows))
                     .map_err(|_| anyhow!("the output writer stopped"))?;
             }
+            Ok(())
+        };
+        // Replay's merge (`run::next_merged`: on the corrected times, the UWB first on
+        // equal ones), with the VO samples before each UWB one read straight from their
+        // chunk: at 200 Hz against 27 Hz, most samples need no look at the UWB feed.
+        loop {
+            let next_uwb = uf.peek()?.map(|u| UwbSample {
+                t_s: u.t_s - du,
+                ..*u
+            });
+            loop {
+                let vo = vf.rest()?;
+                let mut used = 0;
+                for v in vo {
+                    let t = v.t_s - dv;
+                    if next_uwb.is_some_and(|u| u.t_s <= t) {
+                        break;
+                    }
+                    used += 1;
+                    p.push(&Sample::Vo(VoSample { t_s: t, ..*v }), &mut o);
+                    after(&mut o)?;
+                }
+                let chunk_done = used == vo.len() && used > 0;
+                vf.advance(used);
+                if !chunk_done {
+                    break;
+                }
+            }
+            let Some(u) = next_uwb else {
+                break;
+            };
+            uf.take();
+            p.push(&Sample::Uwb(u), &mut o);
+            after(&mut o)?;
         }
         Ok(())
     })();
