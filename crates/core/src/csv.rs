@@ -352,23 +352,29 @@ pub enum AnyRow<'r, 'a> {
     Full(&'r Row<'a>),
 }
 
-/// The fields of `b` when every one is a plain decimal ([`plain_decimal`]) and there are
-/// at most [`PLAIN_MAX`]: their count and which were written without a point, the values
-/// in `vals`. `None` for any other line.
+/// The row of `b` (a chunk of lines) from `start` when its every field is a plain decimal
+/// ([`plain_decimal`]) and there are at most [`PLAIN_MAX`]: their count, which were written
+/// without a point, and where the row's line ends (its newline, or the end of `b`), the
+/// values in `vals`. The fields end at a comma, at the newline, or at a carriage return
+/// just before it (a CRLF line, whose `\r` the general path cuts too). `None` for any
+/// other line, which the general path then reads.
 #[inline]
-fn plain_fields(b: &[u8], vals: &mut [f64; PLAIN_MAX]) -> Option<(usize, u32)> {
-    let n = b.len();
-    let (mut start, mut k, mut ints) = (0, 0, 0u32);
+fn plain_row(b: &[u8], start: usize, vals: &mut [f64; PLAIN_MAX]) -> Option<(usize, u32, usize)> {
+    let (mut start, mut k, mut ints) = (start, 0, 0u32);
     loop {
         let (i, num) = plain_decimal_wide(b, start);
-        let (v, int) = num.filter(|_| i == n || b[i] == b',')?;
+        let (v, int) = num?;
         *vals.get_mut(k)? = v;
         ints |= u32::from(int) << k;
         k += 1;
-        if i == n {
-            return Some((k, ints));
+        match b.get(i) {
+            Some(b',') => start = i + 1,
+            None | Some(b'\n') => return Some((k, ints, i)),
+            Some(b'\r') if matches!(b.get(i + 1), None | Some(b'\n')) => {
+                return Some((k, ints, i + 1))
+            }
+            Some(_) => return None,
         }
-        start = i + 1;
     }
 }
 
@@ -679,37 +685,19 @@ impl<'s> Reader<'s> {
         let mut fields: Vec<Field> = Vec::with_capacity(16);
         let mut vals = [0.0; PLAIN_MAX];
         let body = chunk.strip_suffix('\n').unwrap_or(chunk);
+        let bytes = body.as_bytes();
         let mut consumed = 0;
         let mut from = 0;
-        // The lines of `body`, found with the SIMD `memchr` (the last one has no newline).
-        let ends = memchr::memchr_iter(b'\n', body.as_bytes()).chain([body.len()]);
-        for (k, end) in ends.enumerate() {
-            let raw = &body[from..end];
-            from = end + 1;
-            consumed = k + 1;
+        // The lines of `body` (the last one has no newline): line `k` starts at `from`.
+        for k in 0.. {
             let line_no = self.base + k + 1;
-            let line = raw.strip_suffix('\r').unwrap_or(raw);
-            // Blank and comment lines; a line starting with a plain character is neither,
-            // and skips the Unicode trim.
-            let plain = line
-                .as_bytes()
-                .first()
-                .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
-            if !plain {
-                let trimmed = line.trim();
-                if trimmed.is_empty() || trimmed.starts_with('#') {
-                    continue;
-                }
-            }
-            self.last_line = line_no;
-            let line = if line_no == 1 {
-                line.strip_prefix('\u{feff}').unwrap_or(line)
-            } else {
-                line
-            };
-            if try_plain && self.all_plain {
+            consumed = k + 1;
+            // A row of plain decimals in internal units is read straight from the chunk
+            // and finds its own end, the newline; the first line may carry a BOM.
+            if try_plain && self.all_plain && line_no > 1 {
                 let width = self.layout.as_ref().map_or(0, |l| l.width);
-                if let Some((n, ints)) = plain_fields(line.as_bytes(), &mut vals) {
+                if let Some((n, ints, end)) = plain_row(bytes, from, &mut vals) {
+                    self.last_line = line_no;
                     let p = PlainRow {
                         vals: &vals[..n],
                         ints,
@@ -717,68 +705,101 @@ impl<'s> Reader<'s> {
                     };
                     if n == width && f(AnyRow::Plain(&p))? {
                         self.rows += 1;
+                        if end >= bytes.len() {
+                            break;
+                        }
+                        from = end + 1;
                         continue;
                     }
                 }
             }
-            split(line, &mut fields);
-            if self.layout.is_none() {
-                let headerless_now = self.headerless.is_some_and(|n| {
-                    fields.len() == n && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
-                });
-                if !headerless_now {
-                    let layout = header(file, line_no, line, &fields, self.specs)?;
-                    self.set_layout(layout);
-                    continue;
+            // Any other line, its end found with the SIMD `memchr`, the general way.
+            let end = memchr::memchr(b'\n', &bytes[from..]).map_or(bytes.len(), |e| from + e);
+            let raw = &body[from..end];
+            'line: {
+                let line = raw.strip_suffix('\r').unwrap_or(raw);
+                // Blank and comment lines; a line starting with a plain character is neither,
+                // and skips the Unicode trim.
+                let plain = line
+                    .as_bytes()
+                    .first()
+                    .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
+                if !plain {
+                    let trimmed = line.trim();
+                    if trimmed.is_empty() || trimmed.starts_with('#') {
+                        break 'line;
+                    }
                 }
-                self.set_layout(Layout {
-                    cols: self
-                        .specs
-                        .iter()
-                        .enumerate()
-                        .map(|(i, s)| {
-                            (i < fields.len()).then(|| Col {
-                                idx: i,
-                                scale: 1.0,
-                                name: default_name(s),
-                                required: s.required,
-                            })
-                        })
-                        .collect(),
-                    width: fields.len(),
-                    header_line: 0,
-                });
-            }
-            let Some(lay) = self.layout.as_ref() else {
-                continue;
-            };
-            if fields.len() != lay.width {
-                let col = if fields.len() > lay.width {
-                    char_col(line, fields[lay.width].at)
+                self.last_line = line_no;
+                let line = if line_no == 1 {
+                    line.strip_prefix('\u{feff}').unwrap_or(line)
                 } else {
-                    line.chars().count() + 1
+                    line
                 };
-                return Err(Error::parse(
+                split(line, &mut fields);
+                if self.layout.is_none() {
+                    let headerless_now = self.headerless.is_some_and(|n| {
+                        fields.len() == n
+                            && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
+                    });
+                    if !headerless_now {
+                        let layout = header(file, line_no, line, &fields, self.specs)?;
+                        self.set_layout(layout);
+                        break 'line;
+                    }
+                    self.set_layout(Layout {
+                        cols: self
+                            .specs
+                            .iter()
+                            .enumerate()
+                            .map(|(i, s)| {
+                                (i < fields.len()).then(|| Col {
+                                    idx: i,
+                                    scale: 1.0,
+                                    name: default_name(s),
+                                    required: s.required,
+                                })
+                            })
+                            .collect(),
+                        width: fields.len(),
+                        header_line: 0,
+                    });
+                }
+                let Some(lay) = self.layout.as_ref() else {
+                    break 'line;
+                };
+                if fields.len() != lay.width {
+                    let col = if fields.len() > lay.width {
+                        char_col(line, fields[lay.width].at)
+                    } else {
+                        line.chars().count() + 1
+                    };
+                    return Err(Error::parse(
+                        file,
+                        line_no,
+                        col,
+                        format!(
+                            "expected {} fields as in the header, found {}",
+                            lay.width,
+                            fields.len()
+                        ),
+                    ));
+                }
+                let row = Row {
                     file,
-                    line_no,
-                    col,
-                    format!(
-                        "expected {} fields as in the header, found {}",
-                        lay.width,
-                        fields.len()
-                    ),
-                ));
+                    line: line_no,
+                    text: line,
+                    fields: &fields,
+                    layout: lay,
+                    plain: &self.plain,
+                };
+                f(AnyRow::Full(&row))?;
+                self.rows += 1;
             }
-            let row = Row {
-                file,
-                line: line_no,
-                text: line,
-                fields: &fields,
-                layout: lay,
-                plain: &self.plain,
-            };
-            f(AnyRow::Full(&row))?;
-            self.rows += 1;
+            if end >= bytes.len() {
+                break;
+            }
+            from = end + 1;
         }
         if !chunk.is_empty() {
             self.base += consumed;

@@ -686,10 +686,38 @@ mod tests {
         format!("{vo}\n{uwb}")
     }
 
-    /// The same through the readers, whose rows of plain decimals take the fast path.
-    fn read_fast(text: &str, back: Backwards) -> String {
-        let vo = read_vo_with("f.csv", text, back).map(|l| l.samples);
-        let uwb = read_uwb_with("f.csv", text, back);
+    /// The same through the readers, whose rows of plain decimals take the fast path, fed
+    /// in chunks cut after the lines `cuts` name (as `fuse` reads a log).
+    fn read_fast(text: &str, back: Backwards, cuts: &[usize]) -> String {
+        let lines: Vec<&str> = text.split_inclusive('\n').collect();
+        let mut bounds: Vec<usize> = cuts.iter().map(|c| c % (lines.len() + 1)).collect();
+        bounds.push(lines.len());
+        bounds.sort_unstable();
+        let chunks: Vec<String> = bounds
+            .iter()
+            .scan(0, |start, &b| {
+                let c = lines[*start..b].concat();
+                *start = b;
+                Some(c)
+            })
+            .collect();
+        // Every chunk through `feed`: the samples or the first error.
+        fn fed<T>(
+            chunks: &[String],
+            mut feed: impl FnMut(&str, &mut Vec<T>) -> Result<(), Error>,
+        ) -> Result<Vec<T>, Error> {
+            let mut out = Vec::new();
+            chunks
+                .iter()
+                .try_for_each(|c| feed(c, &mut out))
+                .map(|()| out)
+        }
+        let mut vr = VoReader::new(back);
+        let vo =
+            fed(&chunks, |c, o| vr.feed("f.csv", c, o)).and_then(|v| vr.finish("f.csv").map(|_| v));
+        let mut ur = UwbReader::new(back);
+        let uwb = fed(&chunks, |c, o| ur.feed("f.csv", c, o))
+            .and_then(|v| ur.finish("f.csv").map(|()| v));
         format!("{vo:?}\n{uwb:?}")
     }
 
@@ -718,20 +746,30 @@ mod tests {
                 1..12,
             ),
             keep in proptest::bool::ANY,
+            ends in proptest::collection::vec(
+                proptest::sample::select(vec!["\n", "\n", "\n", "\n", "\n", "\r\n", "\n\n", "\n# note\n", "\n  \n", "\r"]),
+                12,
+            ),
+            last_newline in proptest::bool::ANY,
+            cuts in proptest::collection::vec(0usize..30, 0..4),
         ) {
             // Whatever the rows (out of order, wrong width, confidence out of range, an
-            // integer column with a point, units to scale, text), the readers give the
-            // samples, or the error, of reading every row the general way. Most rows
-            // have the header's width, so that most files are read to the end.
+            // integer column with a point, units to scale, text) and the lines between
+            // them (CRLF, blank, comments, a lone carriage return), fed whole or in chunks
+            // cut at line boundaries, the readers give the samples, or the error at its
+            // line and column, of reading every row the general way. Most rows have the
+            // header's width, so that most files are read to the end.
             let width = header.split(',').count() as i32;
             let mut text = format!("{header}\n");
-            for (fields, off) in &rows {
+            for (i, (fields, off)) in rows.iter().enumerate() {
                 let n = (width + off).clamp(1, 8) as usize;
                 text.push_str(&fields[..n].join(","));
-                text.push('\n');
+                if i + 1 < rows.len() || last_newline {
+                    text.push_str(ends[i]);
+                }
             }
             let back = if keep { Backwards::Keep } else { Backwards::Error };
-            proptest::prop_assert_eq!(read_fast(&text, back), read_general(&text, back), "{}", text);
+            proptest::prop_assert_eq!(read_fast(&text, back, &cuts), read_general(&text, back), "{:?}", text);
         }
     }
 
