@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+mod affinity;
 mod cmd;
 mod files;
 mod mavlink_out;

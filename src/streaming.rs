@@ -18,6 +18,8 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::{anyhow, Context, Result};
+
+use crate::affinity::Helpers;
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
 use scfuse_core::methods::{session_mode, Pipeline};
 use scfuse_core::run::RunOutput;
@@ -50,6 +52,7 @@ fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
 /// instead of being mapped and faulted in afresh for every chunk.
 fn spawn_reader<T: Send + 'static>(
     path: PathBuf,
+    helpers: Helpers,
     mut parse: impl FnMut(&str, Option<&str>, &mut Vec<T>) -> Result<(), scfuse_core::Error>
         + Send
         + 'static,
@@ -57,6 +60,7 @@ fn spawn_reader<T: Send + 'static>(
     let (tx, rx) = sync_channel::<Msg<T>>(DEPTH);
     let (back_tx, back_rx) = sync_channel::<Vec<T>>(DEPTH + 2);
     std::thread::spawn(move || {
+        helpers.enter();
         let name = path.display().to_string();
         let mut run = |tx: &SyncSender<Msg<T>>| -> Result<()> {
             let mut src = open(&path)?;
@@ -171,6 +175,7 @@ enum Batch {
 #[allow(clippy::type_complexity)]
 fn spawn_writer(
     path: PathBuf,
+    helpers: Helpers,
 ) -> Result<(
     SyncSender<Batch>,
     Receiver<Vec<Estimate>>,
@@ -194,6 +199,7 @@ fn spawn_writer(
         }
     };
     let h = std::thread::spawn(move || -> Result<()> {
+        helpers.enter();
         let name = path.display().to_string();
         let mut text = Vec::with_capacity(48 * OUT_BATCH);
         text.extend_from_slice(io::FUSED_HEADER.as_bytes());
@@ -284,7 +290,8 @@ impl Drop for EventSink {
 /// Replays the logs at `uwb` and `vo` through `cfg.method` (which must not need the
 /// whole logs: no `uwb_delay_s = "auto"`, no `vo_frame = "estimate"`), writing the fused
 /// rows to `out` and the events to `events` as they come. Returns the stops, restarts,
-/// counters and warnings (the estimates and events are not kept).
+/// counters and warnings (the estimates and events are not kept). The reader and writer
+/// threads run where `helpers` says ([`crate::affinity`]).
 pub fn fuse(
     cfg: &Config,
     plan: &[P2],
@@ -292,8 +299,9 @@ pub fn fuse(
     vo: &Path,
     out: &Path,
     events: Option<&Path>,
+    helpers: &Helpers,
 ) -> Result<RunOutput> {
-    let u_rx = spawn_reader(uwb.to_path_buf(), {
+    let u_rx = spawn_reader(uwb.to_path_buf(), helpers.clone(), {
         let mut r = UwbReader::new(Backwards::Error);
         move |name, text, out: &mut Vec<UwbSample>| match text {
             Some(text) => r.feed(name, text, out),
@@ -303,7 +311,7 @@ pub fn fuse(
     // The VO header says whether the log is in sessions (SPEC §7.3); the pipeline needs it
     // before its first sample.
     let has_reset = Arc::new(OnceLock::new());
-    let v_rx = spawn_reader(vo.to_path_buf(), {
+    let v_rx = spawn_reader(vo.to_path_buf(), helpers.clone(), {
         let mut r = VoReader::new(Backwards::Error);
         let has_reset = Arc::clone(&has_reset);
         move |name, text, out: &mut Vec<VoSample>| {
@@ -323,7 +331,7 @@ pub fn fuse(
     vf.peek()?;
     let has_reset = has_reset.get().copied().unwrap_or(false);
     let mut p = Pipeline::new(cfg.method, cfg, plan, session_mode(cfg, has_reset));
-    let (w_tx, w_back, writer) = spawn_writer(out.to_path_buf())?;
+    let (w_tx, w_back, writer) = spawn_writer(out.to_path_buf(), helpers.clone())?;
     let mut o = Outputs {
         estimates: Vec::with_capacity(OUT_BATCH),
         events: Vec::new(),

@@ -35,6 +35,10 @@ pub struct Args {
     /// Events output (NDJSON).
     #[arg(long)]
     events: Option<PathBuf>,
+    /// Let the reader and writer threads run on every CPU (by default they keep off one,
+    /// left to the fusing thread; README, "Performance").
+    #[arg(long)]
+    no_affinity: bool,
 }
 
 /// One line on what the preparation of the logs found (`time.uwb_delay_s = "auto"`,
@@ -139,7 +143,20 @@ pub fn run(a: Args) -> Result<()> {
         }
         out
     } else {
-        crate::streaming::fuse(&cfg, &plan, &a.uwb, &a.vo, &a.out, a.events.as_deref())?
+        let helpers = if a.no_affinity {
+            crate::affinity::Helpers::anywhere()
+        } else {
+            crate::affinity::Helpers::off_one_cpu()
+        };
+        crate::streaming::fuse(
+            &cfg,
+            &plan,
+            &a.uwb,
+            &a.vo,
+            &a.out,
+            a.events.as_deref(),
+            &helpers,
+        )?
     };
     if let Some(p) = &a.stops {
         if !cfg.method.has_detector() {

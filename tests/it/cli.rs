@@ -226,6 +226,26 @@ fn streaming_fuse_equals_the_in_memory_replay() {
             got.lines().count(),
             want.lines().count()
         );
+        // Where the helper threads run changes nothing (src/affinity.rs).
+        let anywhere = d.s(&format!("anywhere-{}.csv", m.name()));
+        let o = fuse(
+            &d,
+            &[
+                "--method",
+                m.name(),
+                "--config",
+                &c,
+                "--out",
+                &anywhere,
+                "--no-affinity",
+            ],
+        );
+        assert!(o.status.success(), "{}: {}", m.name(), stderr(&o));
+        assert!(
+            d.read(&format!("anywhere-{}.csv", m.name())) == want,
+            "{}: --no-affinity",
+            m.name()
+        );
     }
 }
 
