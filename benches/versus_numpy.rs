@@ -13,7 +13,8 @@
 //! moves the VO frame), so it runs on one thread.
 //!
 //! Then `fuse --method vo` on the same logs: the reading and writing side of the process
-//! around a pipeline that only maps the VO.
+//! around a pipeline that only maps the VO. And `fuse` timed in turns with `fuse
+//! --no-affinity`: what keeping the helper threads off one CPU (src/affinity.rs) buys.
 //!
 //! Last, the floor under any CSV-in, CSV-out run on this machine (median of 21 each):
 //! starting and ending the `scfuse` process (`scfuse --version`), and the file system work
@@ -211,6 +212,18 @@ fn main() {
     // no detector): what the reading and writing side costs in the real process.
     let vo_out = dir.join("fused_vo.csv");
     let vo_only = median_of(|| time(&mut fuse_with("vo", &vo_out)));
+    // The reader and writer threads off one CPU (the default, src/affinity.rs) against
+    // anywhere (`--no-affinity`), in turns.
+    let (mut kept_off, mut anywhere) = (Vec::new(), Vec::new());
+    for _ in 0..21 {
+        kept_off.push(time(&mut fuse()));
+        anywhere.push(time(fuse().arg("--no-affinity")));
+    }
+    let median = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let (kept_off, anywhere) = (median(&mut kept_off), median(&mut anywhere));
     let (parse, pipeline, format) = phases(&p, &u, &v, &fused);
     println!(
         "in process, one thread, median of 21: parse both logs {:.1} ms, pipeline {:.1} ms, \
@@ -223,6 +236,12 @@ fn main() {
     println!(
         "scfuse fuse --method vo on the same logs (parse and write, no fusion): median {:.1} ms over 21 runs",
         vo_only * 1e3
+    );
+    println!(
+        "scfuse fuse in turns, 21 runs each: readers and writer off one CPU (the default) \
+         median {:.1} ms, anywhere (--no-affinity) {:.1} ms",
+        kept_off * 1e3,
+        anywhere * 1e3
     );
     let [spawn, read, write, replace, rename] = floor(&u, &v, &rs_out, &fused);
     println!(

@@ -9,6 +9,26 @@
 //! still spread over the machine, their fusing threads free to go anywhere. With fewer
 //! than two CPUs allowed (`taskset -c 0`, say), off Linux, or with `fuse --no-affinity`,
 //! nothing is restricted. The output never depends on it.
+//!
+//! This only pays where the fusing thread does more than the helpers: the methods that
+//! work at every VO sample ([`pipeline_bound`]). On the 12-minute flight, callgrind
+//! (README, "Performance") counts 231 M instructions on the fusing thread for
+//! `self-corrective`, 354 M for `hybrid` and 1,303 M for `fusion-direct`, against about
+//! 199 M for the readers and the writer together; `fusion-avg` and `ctra-uwb` take 112–124 M
+//! against 142 M, `vo` and `uwb` 32–44 M against 142–188 M. For those the helpers would
+//! crowd onto one CPU with more work than the fusing thread, and `fuse --method vo` was
+//! slower so (the figures are in docs/performance-history.md).
+
+use scfuse_core::Method;
+
+/// Whether `method`'s fusing thread outworks the readers and the writer: filtering or
+/// detecting at every VO sample (see the module's figures).
+pub fn pipeline_bound(method: Method) -> bool {
+    matches!(
+        method,
+        Method::SelfCorrective | Method::Hybrid | Method::FusionDirect
+    )
+}
 
 /// The CPUs the helpers may use, of the `allowed` ones (ascending): all but the first;
 /// `None` (no restriction) for fewer than two.
@@ -61,6 +81,18 @@ pub fn allowed_cpus() -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_methods_working_at_every_vo_sample_keep_their_helpers_off_a_cpu() {
+        let bound: Vec<_> = Method::ALL
+            .into_iter()
+            .filter(|&m| pipeline_bound(m))
+            .collect();
+        assert_eq!(
+            bound,
+            [Method::SelfCorrective, Method::Hybrid, Method::FusionDirect]
+        );
+    }
 
     #[test]
     fn helpers_leave_the_lowest_cpu_when_there_are_two_or_more() {

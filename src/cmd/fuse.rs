@@ -35,8 +35,9 @@ pub struct Args {
     /// Events output (NDJSON).
     #[arg(long)]
     events: Option<PathBuf>,
-    /// Let the reader and writer threads run on every CPU (by default they keep off one,
-    /// left to the fusing thread; README, "Performance").
+    /// Let the reader and writer threads run on every CPU (by default, for the methods that
+    /// work at every VO sample, they keep off one, left to the fusing thread; README,
+    /// "Performance").
     #[arg(long)]
     no_affinity: bool,
 }
@@ -143,7 +144,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         out
     } else {
-        let helpers = if a.no_affinity {
+        let helpers = if a.no_affinity || !crate::affinity::pipeline_bound(cfg.method) {
             crate::affinity::Helpers::anywhere()
         } else {
             crate::affinity::Helpers::off_one_cpu()
