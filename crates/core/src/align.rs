@@ -105,49 +105,23 @@ fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
         .unzip()
 }
 
-/// A profile's defined values when they are one run: its first index and its values.
-type Run = (usize, Vec<f64>);
-
-/// Where `s` is defined, when that is one run.
-fn defined_run(s: &[Option<f64>]) -> Option<Run> {
-    let first = s.iter().position(Option::is_some)?;
-    let last = s.iter().rposition(Option::is_some)?;
-    let run: Option<Vec<f64>> = s[first..=last].iter().copied().collect();
-    run.map(|v| (first, v))
-}
-
-/// The correlation of `su[i]` with `sv[i − k]` over the `i` where both are defined (the
-/// profiles have one length). With `runs`, each profile's [`defined_run`], the pairs are
-/// those of one range of `i`, read as plain numbers: the same pairs in the same order as
-/// the general path, which takes any profiles.
-fn lag_correlation(
-    su: &[Option<f64>],
-    sv: &[Option<f64>],
-    runs: (Option<&Run>, Option<&Run>),
-    k: isize,
-) -> Option<f64> {
+/// The correlation of `su[i]` with `sv[i − k]` over the `i` where both are defined (NaN
+/// marks an undefined value, so that the pairs are read as plain numbers; the profiles have
+/// one length).
+fn lag_correlation(su: &[f64], sv: &[f64], k: isize) -> Option<f64> {
     let n = su.len().min(sv.len()) as isize;
     let (lo, hi) = (k.max(0), n + k.min(0));
-    if let (Some((fa, va)), Some((fb, vb))) = runs {
-        let (fa, fb) = (*fa as isize, *fb as isize);
-        let from = lo.max(fa).max(fb + k);
-        let to = hi
-            .min(fa + va.len() as isize)
-            .min(fb + vb.len() as isize + k);
-        if to <= from {
-            return None;
-        }
-        let at = |i: isize, f: isize| (i - f) as usize;
-        let a = &va[at(from, fa)..at(to, fa)];
-        let b = &vb[at(from - k, fb)..at(to - k, fb)];
-        return correlation(|| a.iter().copied().zip(b.iter().copied()));
-    }
     if hi <= lo {
         return None;
     }
     let a = &su[lo as usize..hi as usize];
     let b = &sv[(lo - k) as usize..(hi - k) as usize];
-    correlation(|| a.iter().zip(b).filter_map(|(&a, &b)| Some((a?, b?))))
+    correlation(|| {
+        a.iter()
+            .zip(b)
+            .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+            .map(|(&a, &b)| (a, b))
+    })
 }
 
 /// The normalised correlation of the pairs `pairs` yields, in two passes (means, then
@@ -191,8 +165,10 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     let su = speed_profile(&tu, &pu, t0, n);
     let sv = speed_profile(&tv, &pv, t0, n);
     let max_k = (max_lag_s / GRID_S).round() as isize;
-    let runs = (defined_run(&su), defined_run(&sv));
-    let corr = |k: isize| lag_correlation(&su, &sv, (runs.0.as_ref(), runs.1.as_ref()), k);
+    let undefined_as_nan =
+        |s: &[Option<f64>]| -> Vec<f64> { s.iter().map(|v| v.unwrap_or(f64::NAN)).collect() };
+    let (fu, fv) = (undefined_as_nan(&su), undefined_as_nan(&sv));
+    let corr = |k: isize| lag_correlation(&fu, &fv, k);
     let scores: Vec<(isize, f64)> = (-max_k..=max_k)
         .filter_map(|k| corr(k).map(|c| (k, c)))
         .collect();
@@ -682,34 +658,6 @@ mod tests {
         // paper's VO gets wrong: neither is a rotation.
         let flight = square_flight(40.0, |p| p * 0.85 + p2(120.0, -60.0));
         assert_eq!(warnings(&mut frame_check(), &flight), []);
-    }
-
-    proptest::proptest! {
-        /// The correlation read from the profiles' defined runs equals the general one,
-        /// pair for pair, at every lag: runs that overlap, nest, touch or miss each other.
-        #[test]
-        fn correlation_of_runs_equals_the_general_path(
-            n in 40usize..160,
-            (a0, al, b0, bl) in (0usize..160, 0usize..160, 0usize..160, 0usize..160),
-            seed in 0u64..1000,
-        ) {
-            let profile = |from: usize, len: usize, salt: u64| -> Vec<Option<f64>> {
-                (0..n)
-                    .map(|i| {
-                        let x = (i as u64 * 7919 + seed * 104_729 + salt) % 1000;
-                        (i >= from && i < from + len).then_some(x as f64 * 0.37)
-                    })
-                    .collect()
-            };
-            let (su, sv) = (profile(a0 % n, al, 1), profile(b0 % n, bl, 2));
-            let runs = (defined_run(&su), defined_run(&sv));
-            let n = n as isize;
-            for k in -n - 2..=n + 2 {
-                let fast = lag_correlation(&su, &sv, (runs.0.as_ref(), runs.1.as_ref()), k);
-                let general = lag_correlation(&su, &sv, (None, None), k);
-                proptest::prop_assert_eq!(fast.map(f64::to_bits), general.map(f64::to_bits), "k = {}", k);
-            }
-        }
     }
 
     proptest::proptest! {
