@@ -82,38 +82,29 @@ impl TurnIntegrals {
     /// Computes the integrals for course `psi`, turn rate `omega` over `t` seconds.
     pub fn new(psi: f64, omega: f64, t: f64) -> Self {
         let (sp, cp) = psi.sin_cos();
-        Self::with_trig(psi, sp, cp, omega, t)
+        Self::with_trig::<3>(psi, sp, cp, omega, t)
     }
 
-    /// [`TurnIntegrals::new`] with `sin ψ` and `cos ψ` already computed.
-    fn with_trig(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
-        Self::first::<3>(psi, sp, cp, omega, t)
-    }
-
-    /// The first `N` (2 or 3) integrals of each kind, the others 0: a position needs
-    /// n = 0, 1 only (the Jacobian also n = 2). Each one is computed as in the full set,
-    /// bit for bit.
+    /// The first `N` (2 or 3) integrals of each kind, with `sin ψ` and `cos ψ` already
+    /// computed; the others 0. A position needs n = 0, 1 only (the Jacobian also n = 2);
+    /// each one is computed as in the full set, bit for bit.
     #[inline(always)]
-    fn first<const N: usize>(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
+    fn with_trig<const N: usize>(psi: f64, sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         if (omega * t).abs() > SERIES_LIMIT {
-            Self::closed_first::<N>(psi, sp, cp, omega, t)
+            Self::closed_trig::<N>(psi, sp, cp, omega, t)
         } else {
-            Self::series_first::<N>(sp, cp, omega, t)
+            Self::series_trig::<N>(sp, cp, omega, t)
         }
     }
 
     /// The closed forms, valid for ω ≠ 0.
     pub fn closed(psi: f64, omega: f64, t: f64) -> Self {
         let (sp, cp) = psi.sin_cos();
-        Self::closed_trig(psi, sp, cp, omega, t)
-    }
-
-    fn closed_trig(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
-        Self::closed_first::<3>(psi, s0p, c0p, omega, t)
+        Self::closed_trig::<3>(psi, sp, cp, omega, t)
     }
 
     #[inline(always)]
-    fn closed_first<const N: usize>(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
+    fn closed_trig<const N: usize>(psi: f64, s0p: f64, c0p: f64, omega: f64, t: f64) -> Self {
         let (s1p, c1p) = (psi + omega * t).sin_cos();
         let c0 = (s1p - s0p) / omega;
         let s0 = (c0p - c1p) / omega;
@@ -136,15 +127,11 @@ impl TurnIntegrals {
     /// The series expansion to third order in ω, used for small |ωT|.
     pub fn series(psi: f64, omega: f64, t: f64) -> Self {
         let (sp, cp) = psi.sin_cos();
-        Self::series_trig(sp, cp, omega, t)
-    }
-
-    fn series_trig(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
-        Self::series_first::<3>(sp, cp, omega, t)
+        Self::series_trig::<3>(sp, cp, omega, t)
     }
 
     #[inline(always)]
-    fn series_first<const N: usize>(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
+    fn series_trig<const N: usize>(sp: f64, cp: f64, omega: f64, t: f64) -> Self {
         let mut c = [0.0; 3];
         let mut s = [0.0; 3];
         for n in 0..N as i32 {
@@ -323,11 +310,12 @@ impl Ctra {
         }
     }
 
-    /// The turn integrals from the current state over `t` seconds.
-    fn integrals(&self, t: f64) -> TurnIntegrals {
+    /// The first `N` turn integrals from the current state over `t` seconds
+    /// ([`TurnIntegrals::with_trig`]).
+    fn integrals<const N: usize>(&self, t: f64) -> TurnIntegrals {
         let (psi, omega) = (self.s[IPSI], self.s[IOMEGA]);
         let (sp, cp) = self.trig.of(psi);
-        TurnIntegrals::with_trig(psi, sp, cp, omega, t)
+        TurnIntegrals::with_trig::<N>(psi, sp, cp, omega, t)
     }
 
     /// Resets the state to `s` and the covariance to P0, keeping the time (SPEC §4 restart).
@@ -343,7 +331,7 @@ impl Ctra {
         if t <= 0.0 {
             return;
         }
-        let ti = self.integrals(t);
+        let ti = self.integrals::<3>(t);
         let f = jacobian_with(&self.s, &ti, t, self.model);
         self.s = motion_with(&self.s, &ti, t, self.model);
         let scale = t / self.noise.t0_s;
@@ -502,9 +490,7 @@ impl Ctra {
         if dt == 0.0 {
             return [self.s[IX], self.s[IY]];
         }
-        let (psi, omega) = (self.s[IPSI], self.s[IOMEGA]);
-        let (sp, cp) = self.trig.of(psi);
-        let ti = TurnIntegrals::first::<2>(psi, sp, cp, omega, dt);
+        let ti = self.integrals::<2>(dt);
         let (dx, dy) = displacement(&self.s, &ti, self.model);
         [self.s[IX] + dx, self.s[IY] + dy]
     }
@@ -642,7 +628,7 @@ mod tests {
             let mut t = 0.0;
             for _ in 0..200 {
                 t += rng.gen_range(0.001..0.2);
-                let ti = f.integrals(t - f.t_s);
+                let ti = f.integrals::<3>(t - f.t_s);
                 let jac = jacobian_with(&f.s, &ti, t - f.t_s, f.model);
                 let dense = jac * f.p * jac.transpose();
                 let sparse = propagate(&f.p, &jac);
