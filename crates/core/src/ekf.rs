@@ -619,6 +619,23 @@ mod tests {
         }
 
         #[test]
+        fn a_position_s_two_integrals_are_those_of_the_full_set(
+            psi in -4.0f64..4.0,
+            omega in prop_oneof![-2.0f64..2.0, -1e-3f64..1e-3],
+            t in 0.0f64..0.3,
+        ) {
+            // `position_at` takes n = 0, 1 alone (closed form or series, as |ωT| says):
+            // the same bits as the full set the prediction uses.
+            let (sp, cp) = psi.sin_cos();
+            let two = TurnIntegrals::with_trig::<2>(psi, sp, cp, omega, t);
+            let three = TurnIntegrals::with_trig::<3>(psi, sp, cp, omega, t);
+            for n in 0..2 {
+                prop_assert_eq!(two.c[n].to_bits(), three.c[n].to_bits());
+                prop_assert_eq!(two.s[n].to_bits(), three.s[n].to_bits());
+            }
+        }
+
+        #[test]
         fn structured_algebra_matches_dense_products(seed in any::<u64>()) {
             // The sparse F P Fᵀ is bit for bit the dense product; the masked update
             // agrees with nalgebra's Cholesky and three 6×6 products to rounding.
