@@ -359,7 +359,11 @@ pub enum AnyRow<'r, 'a> {
 /// just before it (a CRLF line, whose `\r` the general path cuts too). `None` for any
 /// other line, which the general path then reads.
 #[inline]
-fn plain_row(b: &[u8], start: usize, vals: &mut [f64; PLAIN_MAX]) -> Option<(usize, u32, usize)> {
+fn scan_plain_row(
+    b: &[u8],
+    start: usize,
+    vals: &mut [f64; PLAIN_MAX],
+) -> Option<(usize, u32, usize)> {
     let (mut start, mut k, mut ints) = (start, 0, 0u32);
     loop {
         let (i, num) = plain_decimal_wide(b, start);
@@ -694,108 +698,21 @@ impl<'s> Reader<'s> {
             consumed = k + 1;
             // A row of plain decimals in internal units is read straight from the chunk
             // and finds its own end, the newline; the first line may carry a BOM.
-            if try_plain && self.all_plain && line_no > 1 {
-                let width = self.layout.as_ref().map_or(0, |l| l.width);
-                if let Some((n, ints, end)) = plain_row(bytes, from, &mut vals) {
-                    self.last_line = line_no;
-                    let p = PlainRow {
-                        vals: &vals[..n],
-                        ints,
-                        plain: &self.plain,
-                    };
-                    if n == width && f(AnyRow::Plain(&p))? {
-                        self.rows += 1;
-                        if end >= bytes.len() {
-                            break;
-                        }
-                        from = end + 1;
-                        continue;
-                    }
+            let taken = if try_plain && self.all_plain && line_no > 1 {
+                self.plain_line(bytes, from, line_no, &mut vals, &mut f)?
+            } else {
+                None
+            };
+            let end = match taken {
+                Some(end) => end,
+                None => {
+                    // Any other line, its end found with the SIMD `memchr`.
+                    let end =
+                        memchr::memchr(b'\n', &bytes[from..]).map_or(bytes.len(), |e| from + e);
+                    self.general_line(file, line_no, &body[from..end], &mut fields, &mut f)?;
+                    end
                 }
-            }
-            // Any other line, its end found with the SIMD `memchr`, the general way.
-            let end = memchr::memchr(b'\n', &bytes[from..]).map_or(bytes.len(), |e| from + e);
-            let raw = &body[from..end];
-            'line: {
-                let line = raw.strip_suffix('\r').unwrap_or(raw);
-                // Blank and comment lines; a line starting with a plain character is neither,
-                // and skips the Unicode trim.
-                let plain = line
-                    .as_bytes()
-                    .first()
-                    .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
-                if !plain {
-                    let trimmed = line.trim();
-                    if trimmed.is_empty() || trimmed.starts_with('#') {
-                        break 'line;
-                    }
-                }
-                self.last_line = line_no;
-                let line = if line_no == 1 {
-                    line.strip_prefix('\u{feff}').unwrap_or(line)
-                } else {
-                    line
-                };
-                split(line, &mut fields);
-                if self.layout.is_none() {
-                    let headerless_now = self.headerless.is_some_and(|n| {
-                        fields.len() == n
-                            && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
-                    });
-                    if !headerless_now {
-                        let layout = header(file, line_no, line, &fields, self.specs)?;
-                        self.set_layout(layout);
-                        break 'line;
-                    }
-                    self.set_layout(Layout {
-                        cols: self
-                            .specs
-                            .iter()
-                            .enumerate()
-                            .map(|(i, s)| {
-                                (i < fields.len()).then(|| Col {
-                                    idx: i,
-                                    scale: 1.0,
-                                    name: default_name(s),
-                                    required: s.required,
-                                })
-                            })
-                            .collect(),
-                        width: fields.len(),
-                        header_line: 0,
-                    });
-                }
-                let Some(lay) = self.layout.as_ref() else {
-                    break 'line;
-                };
-                if fields.len() != lay.width {
-                    let col = if fields.len() > lay.width {
-                        char_col(line, fields[lay.width].at)
-                    } else {
-                        line.chars().count() + 1
-                    };
-                    return Err(Error::parse(
-                        file,
-                        line_no,
-                        col,
-                        format!(
-                            "expected {} fields as in the header, found {}",
-                            lay.width,
-                            fields.len()
-                        ),
-                    ));
-                }
-                let row = Row {
-                    file,
-                    line: line_no,
-                    text: line,
-                    fields: &fields,
-                    layout: lay,
-                    plain: &self.plain,
-                };
-                f(AnyRow::Full(&row))?;
-                self.rows += 1;
-            }
+            };
             if end >= bytes.len() {
                 break;
             }
@@ -804,6 +721,125 @@ impl<'s> Reader<'s> {
         if !chunk.is_empty() {
             self.base += consumed;
         }
+        Ok(())
+    }
+
+    /// Line `line_no` of a chunk, from `from` in its `bytes`, as a [`PlainRow`] if it is
+    /// one of the layout's width and `f` takes it: where its line ends. `None` sends the
+    /// line to [`Reader::general_line`].
+    fn plain_line(
+        &mut self,
+        bytes: &[u8],
+        from: usize,
+        line_no: usize,
+        vals: &mut [f64; PLAIN_MAX],
+        f: &mut impl FnMut(AnyRow) -> Result<bool, Error>,
+    ) -> Result<Option<usize>, Error> {
+        let width = self.layout.as_ref().map_or(0, |l| l.width);
+        let Some((n, ints, end)) = scan_plain_row(bytes, from, vals) else {
+            return Ok(None);
+        };
+        self.last_line = line_no;
+        let p = PlainRow {
+            vals: &vals[..n],
+            ints,
+            plain: &self.plain,
+        };
+        if n == width && f(AnyRow::Plain(&p))? {
+            self.rows += 1;
+            return Ok(Some(end));
+        }
+        Ok(None)
+    }
+
+    /// Line `line_no` of a chunk (`raw`, its newline cut) the general way: skipped when
+    /// blank or a comment, the header (or the first row of a headerless file), else a row
+    /// split into fields and offered to `f` as a [`Row`].
+    fn general_line(
+        &mut self,
+        file: &str,
+        line_no: usize,
+        raw: &str,
+        fields: &mut Vec<Field>,
+        f: &mut impl FnMut(AnyRow) -> Result<bool, Error>,
+    ) -> Result<(), Error> {
+        let line = raw.strip_suffix('\r').unwrap_or(raw);
+        // Blank and comment lines; a line starting with a plain character is neither,
+        // and skips the Unicode trim.
+        let plain = line
+            .as_bytes()
+            .first()
+            .is_some_and(|&b| b > b' ' && b < 0x80 && b != b'#');
+        if !plain {
+            let trimmed = line.trim();
+            if trimmed.is_empty() || trimmed.starts_with('#') {
+                return Ok(());
+            }
+        }
+        self.last_line = line_no;
+        let line = if line_no == 1 {
+            line.strip_prefix('\u{feff}').unwrap_or(line)
+        } else {
+            line
+        };
+        split(line, fields);
+        if self.layout.is_none() {
+            let headerless_now = self.headerless.is_some_and(|n| {
+                fields.len() == n && fields.iter().all(|f| f.text(line).parse::<f64>().is_ok())
+            });
+            if !headerless_now {
+                let layout = header(file, line_no, line, fields, self.specs)?;
+                self.set_layout(layout);
+                return Ok(());
+            }
+            self.set_layout(Layout {
+                cols: self
+                    .specs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        (i < fields.len()).then(|| Col {
+                            idx: i,
+                            scale: 1.0,
+                            name: default_name(s),
+                            required: s.required,
+                        })
+                    })
+                    .collect(),
+                width: fields.len(),
+                header_line: 0,
+            });
+        }
+        let Some(lay) = self.layout.as_ref() else {
+            return Ok(());
+        };
+        if fields.len() != lay.width {
+            let col = if fields.len() > lay.width {
+                char_col(line, fields[lay.width].at)
+            } else {
+                line.chars().count() + 1
+            };
+            return Err(Error::parse(
+                file,
+                line_no,
+                col,
+                format!(
+                    "expected {} fields as in the header, found {}",
+                    lay.width,
+                    fields.len()
+                ),
+            ));
+        }
+        let row = Row {
+            file,
+            line: line_no,
+            text: line,
+            fields,
+            layout: lay,
+            plain: &self.plain,
+        };
+        f(AnyRow::Full(&row))?;
+        self.rows += 1;
         Ok(())
     }
 
