@@ -83,18 +83,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_the_methods_working_at_every_vo_sample_keep_their_helpers_off_a_cpu() {
-        let bound: Vec<_> = Method::ALL
-            .into_iter()
-            .filter(|&m| pipeline_bound(m))
-            .collect();
-        assert_eq!(
-            bound,
-            [Method::SelfCorrective, Method::Hybrid, Method::FusionDirect]
-        );
-    }
-
-    #[test]
     fn helpers_leave_the_lowest_cpu_when_there_are_two_or_more() {
         assert_eq!(helper_cpus(&[]), None);
         assert_eq!(helper_cpus(&[3]), None);

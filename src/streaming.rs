@@ -18,12 +18,12 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::{anyhow, Context, Result};
-
-use crate::affinity::Helpers;
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
 use scfuse_core::methods::{session_mode, Pipeline};
 use scfuse_core::run::RunOutput;
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
+
+use crate::affinity::Helpers;
 
 /// Bytes read from a log at a time.
 const CHUNK_BYTES: usize = 1 << 17;
