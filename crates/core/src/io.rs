@@ -115,28 +115,25 @@ impl TimedRows {
         chunk: &str,
         out: &mut Vec<K::Sample>,
     ) -> Result<(), Error> {
-        self.feed_with::<K>(file, chunk, out, true)
+        let (prev, check) = (&mut self.prev, self.back == Backwards::Error);
+        self.csv.feed_any(file, chunk, |row| match row {
+            AnyRow::Plain(p) => Ok(plain_row::<K>(p, prev, check, out)),
+            AnyRow::Full(r) => full_row::<K>(r, prev, check, out).map(|()| true),
+        })
     }
 
-    /// [`TimedRows::feed`]; with `plain = false` every row is read the general way (the
-    /// reference the tests hold the plain path to).
-    fn feed_with<K: SensorRow>(
+    /// [`TimedRows::feed`] with every row read the general way: the reference the tests
+    /// hold the plain path to.
+    #[cfg(test)]
+    fn feed_general<K: SensorRow>(
         &mut self,
         file: &str,
         chunk: &str,
         out: &mut Vec<K::Sample>,
-        plain: bool,
     ) -> Result<(), Error> {
         let (prev, check) = (&mut self.prev, self.back == Backwards::Error);
-        if plain {
-            self.csv.feed_any(file, chunk, |row| match row {
-                AnyRow::Plain(p) => Ok(plain_row::<K>(p, prev, check, out)),
-                AnyRow::Full(r) => full_row::<K>(r, prev, check, out).map(|()| true),
-            })
-        } else {
-            self.csv
-                .feed(file, chunk, |r| full_row::<K>(r, prev, check, out))
-        }
+        self.csv
+            .feed(file, chunk, |r| full_row::<K>(r, prev, check, out))
     }
 }
 
@@ -673,7 +670,7 @@ mod tests {
         let mut r = TimedRows::new(specs, back);
         let mut out = Vec::new();
         let res = r
-            .feed_with::<K>("f.csv", text, &mut out, false)
+            .feed_general::<K>("f.csv", text, &mut out)
             .and_then(|()| r.csv.finish("f.csv").map(|_| ()))
             .map(|()| out);
         format!("{res:?}")
