@@ -14,7 +14,7 @@
 #    and prints their medians.
 #
 # The profile is made from the checked-out code each time, so it is never stale. Takes
-# about six minutes on a 2-core machine (two release builds).
+# about five minutes on a 2-core machine (two release builds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
