@@ -236,6 +236,18 @@ fn plan_from_truth_finds_the_hovers() {
     );
 }
 
+/// A `tune` grid of one α, K1 and Q/R reading.
+const ONE_READING: [&str; 8] = [
+    "--alpha-mm",
+    "10",
+    "--k1",
+    "100",
+    "--noise-order",
+    "paper",
+    "--rate-scale",
+    "1",
+];
+
 #[test]
 fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     let d = Scratch::new("tune");
@@ -294,23 +306,19 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
         &d,
         "rec",
         &[
-            "--alpha-mm",
-            "10",
-            "--k1",
-            "100",
-            "--noise-order",
-            "paper",
-            "--rate-scale",
-            "1",
-            "--k-sig",
-            "3,5",
-            "--hover-anchor",
-            "false,true",
-            "--gate-k",
-            "0,5",
-            "--out",
-            &d.s("logs"),
-        ],
+            &ONE_READING[..],
+            &[
+                "--k-sig",
+                "3,5",
+                "--hover-anchor",
+                "false,true",
+                "--gate-k",
+                "0,5",
+                "--out",
+                &d.s("logs"),
+            ],
+        ]
+        .concat(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("on the recording"));
@@ -351,6 +359,55 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
             );
         }
     }
+}
+
+#[test]
+fn tune_scores_several_recordings_together() {
+    let d = Scratch::new("tune-recordings");
+    for (dir, seed) in [("a", "8"), ("b", "9")] {
+        let o = scfuse(&["simulate", "--seed", seed, "--out", &d.s(dir)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let tune = |recordings: &[&str], out: &str| -> (String, Vec<f64>) {
+        let mut args = vec!["tune", "--out"];
+        let out_dir = d.s(out);
+        args.push(&out_dir);
+        let dirs: Vec<String> = recordings.iter().map(|r| d.s(r)).collect();
+        for r in &dirs {
+            args.extend(["--recording", r]);
+        }
+        args.extend(ONE_READING);
+        args.extend(["--beta-mm", "30"]);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = d.read(&format!("{out}/tune.csv"));
+        let (rows, col) = table(&csv);
+        assert_eq!(rows.len(), 1);
+        let v = ["stop_err_mean_mm", "rmse_path_mm", "trials"]
+            .map(|c| rows[0][col(c)].parse::<f64>().expect(c))
+            .to_vec();
+        (stdout(&o), v)
+    };
+    let (_, a) = tune(&["a"], "oa");
+    let (_, b) = tune(&["b"], "ob");
+    let (said, both) = tune(&["a", "b"], "oab");
+    assert!(said.contains("on 2 recordings"), "{said}");
+    assert_eq!((a[2], b[2], both[2]), (1.0, 1.0, 2.0), "flights scored");
+    assert_ne!(a[0], b[0], "two different flights");
+    // The path RMSE is the mean of the flights', the stop error pooled over their stops.
+    assert!(
+        (both[1] - (a[1] + b[1]) / 2.0).abs() <= 0.0011,
+        "{a:?} {b:?} {both:?}"
+    );
+    assert!(a[0].min(b[0]) < both[0] && both[0] < a[0].max(b[0]));
+    // A recording's log without its plan is refused, not ignored for a simulation.
+    let u = d.s("a/uwb.csv");
+    let o = scfuse(&["tune", "--uwb", &u, "--out", &d.s("no")]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--plan"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// The rows of a CSV and the index of a header column.
