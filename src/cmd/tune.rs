@@ -43,16 +43,21 @@ impl From<OrderArg> for NoiseOrder {
     }
 }
 
+/// The options that tune on recordings: the simulated trials' options conflict with them.
+const RECORDED: [&str; 2] = ["plan", "recordings"];
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Simulated case to tune on.
-    #[arg(long, default_value = "worst", value_parser = super::simulate::parse_case)]
+    #[arg(long, default_value = "worst", value_parser = super::simulate::parse_case,
+          conflicts_with_all = RECORDED)]
     case: Case,
     /// Simulated trials per setting.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100),
+          conflicts_with_all = RECORDED)]
     trials: u64,
     /// Base seed of the trials.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, conflicts_with_all = RECORDED)]
     seed: u64,
     /// α values (mm).
     #[arg(long, value_delimiter = ',', default_value = "5,10,15,20")]
@@ -95,7 +100,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "0")]
     gate_k: Vec<f64>,
     /// Scenario of the simulated trials.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = RECORDED)]
     scenario: Option<PathBuf>,
     /// Base configuration (the grid overrides its tuned keys).
     #[arg(long)]

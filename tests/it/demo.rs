@@ -400,13 +400,18 @@ fn tune_scores_several_recordings_together() {
         "{a:?} {b:?} {both:?}"
     );
     assert!(a[0].min(b[0]) < both[0] && both[0] < a[0].max(b[0]));
-    // A recording's log without its plan is refused, not ignored for a simulation.
-    let u = d.s("a/uwb.csv");
-    let o = scfuse(&["tune", "--uwb", &u, "--out", &d.s("no")]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("--plan"),
-        "{}",
-        stderr(&o)
+    // A recording's log without its plan is refused, not ignored for a simulation, and so
+    // is an option of the simulated trials given with recordings.
+    let refused = |args: &[&str], named: &str| {
+        let o = scfuse(args);
+        let e = stderr(&o);
+        assert!(!o.status.success() && e.contains(named), "{e}");
+    };
+    let (u, a, no) = (d.s("a/uwb.csv"), d.s("a"), d.s("no"));
+    refused(&["tune", "--uwb", &u, "--out", &no], "--plan");
+    refused(
+        &["tune", "--recording", &a, "--trials", "5", "--out", &no],
+        "--trials",
     );
 }
 
