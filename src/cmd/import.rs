@@ -29,6 +29,16 @@ enum Layout {
     Sequential,
 }
 
+/// The command-line name of a value.
+trait Named: clap::ValueEnum {
+    fn name(&self) -> String {
+        self.to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string())
+    }
+}
+impl Named for Format {}
+impl Named for Layout {}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum KindArg {
     Uwb,
@@ -48,33 +58,35 @@ pub struct Args {
     /// Anchors file (`id,x_m,y_m,z_m`, any length unit) for `ranges --layout wide`.
     #[arg(long)]
     anchors: Option<PathBuf>,
-    /// Layout of a ranges file.
-    #[arg(long, value_enum, default_value = "wide")]
-    layout: Layout,
-    /// Tags per epoch in a wide ranges file.
-    #[arg(long, default_value_t = 1)]
-    tags: usize,
+    /// Layout of a ranges file (default: wide).
+    #[arg(long, value_enum)]
+    layout: Option<Layout>,
+    /// Tags per epoch in a wide ranges file (default: 1).
+    #[arg(long)]
+    tags: Option<usize>,
     /// Tag height (mm) for multilateration (default: the anchors' mean height).
     #[arg(long)]
     tag_z_mm: Option<f64>,
-    /// Range residual (mm) above which the worst range of a fix is dropped.
-    #[arg(long, default_value_t = 500.0)]
-    reject_mm: f64,
-    /// Sequential ranges: newest range per anchor within this window (s) are combined.
-    #[arg(long, default_value_t = 0.6)]
-    window_s: f64,
-    /// T265: a pose jump above this (mm) is a relocalisation (a new VO session).
-    #[arg(long, default_value_t = 250.0)]
-    jump_mm: f64,
-    /// CSV: what the file holds.
-    #[arg(long, value_enum, default_value = "uwb")]
-    kind: KindArg,
+    /// Range residual (mm) above which the worst range of a fix is dropped (default: 500).
+    #[arg(long)]
+    reject_mm: Option<f64>,
+    /// Sequential ranges: newest range per anchor within this window (s) are combined
+    /// (default: 0.6).
+    #[arg(long)]
+    window_s: Option<f64>,
+    /// T265: a pose jump above this (mm) is a relocalisation (a new VO session; default:
+    /// 250).
+    #[arg(long)]
+    jump_mm: Option<f64>,
+    /// CSV: what the file holds (default: uwb).
+    #[arg(long, value_enum)]
+    kind: Option<KindArg>,
     /// CSV: take SPEC column NAME (with its unit suffix) from the file's column COL.
     #[arg(long = "map", value_name = "NAME=COL")]
     map: Vec<String>,
-    /// CSV: field separator (`' '`: any run of spaces or tabs).
-    #[arg(long, default_value_t = ',')]
-    delimiter: char,
+    /// CSV: field separator (`' '`: any run of spaces or tabs; default: `,`).
+    #[arg(long)]
+    delimiter: Option<char>,
     /// CSV: the file has no header line; `--map` then names columns by position (1, 2, …).
     #[arg(long)]
     no_header: bool,
@@ -107,7 +119,61 @@ fn tell(name: &str, n: usize, r: &Report) {
     );
 }
 
+/// Refuses an option the format (or the ranges layout) does not read, which would
+/// otherwise be ignored without a word.
+fn refuse_unread(a: &Args) -> Result<()> {
+    let (f, layout) = (a.format, a.layout.unwrap_or(Layout::Wide));
+    let ranges = f == Format::Ranges;
+    let wide = ranges && layout == Layout::Wide;
+    let csv = f == Format::Csv;
+    let (by_ranges, by_wide, by_csv) = (
+        "`import ranges`",
+        "`import ranges --layout wide`",
+        "`import csv`",
+    );
+    let options = [
+        (
+            "--tag",
+            a.tag.is_some(),
+            f == Format::Pozyx || wide,
+            "`import pozyx` and `import ranges --layout wide`",
+        ),
+        ("--anchors", a.anchors.is_some(), wide, by_wide),
+        ("--layout", a.layout.is_some(), ranges, by_ranges),
+        ("--tags", a.tags.is_some(), wide, by_wide),
+        ("--tag-z-mm", a.tag_z_mm.is_some(), ranges, by_ranges),
+        ("--reject-mm", a.reject_mm.is_some(), ranges, by_ranges),
+        (
+            "--window-s",
+            a.window_s.is_some(),
+            ranges && !wide,
+            "`import ranges --layout sequential`",
+        ),
+        (
+            "--jump-mm",
+            a.jump_mm.is_some(),
+            f == Format::T265,
+            "`import t265`",
+        ),
+        ("--kind", a.kind.is_some(), csv, by_csv),
+        ("--map", !a.map.is_empty(), csv, by_csv),
+        ("--delimiter", a.delimiter.is_some(), csv, by_csv),
+        ("--no-header", a.no_header, csv, by_csv),
+    ];
+    for (name, given, read, by) in options {
+        if given && !read {
+            let what = match f {
+                Format::Ranges => format!("ranges --layout {}", layout.name()),
+                _ => f.name().to_string(),
+            };
+            bail!("{name} is not read by `import {what}`; it is for {by}");
+        }
+    }
+    Ok(())
+}
+
 pub fn run(a: Args) -> Result<()> {
+    refuse_unread(&a)?;
     let mut inputs = vec![("the input", a.input.as_path())];
     inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
     crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;
@@ -129,7 +195,7 @@ pub fn run(a: Args) -> Result<()> {
             r
         }
         Format::T265 => {
-            let (v, r) = import::t265(&name, &text, a.jump_mm)?;
+            let (v, r) = import::t265(&name, &text, a.jump_mm.unwrap_or(250.0))?;
             vo = Some((v, true));
             r
         }
@@ -141,10 +207,10 @@ pub fn run(a: Args) -> Result<()> {
         Format::Ranges => {
             let opt = RangeOptions {
                 tag_z_mm: a.tag_z_mm,
-                reject_mm: a.reject_mm,
-                window_s: a.window_s,
+                reject_mm: a.reject_mm.unwrap_or(RangeOptions::default().reject_mm),
+                window_s: a.window_s.unwrap_or(RangeOptions::default().window_s),
             };
-            let (u, r) = match a.layout {
+            let (u, r) = match a.layout.unwrap_or(Layout::Wide) {
                 Layout::Wide => {
                     let Some(ap) = &a.anchors else {
                         bail!("ranges --layout wide needs --anchors ANCHORS.csv");
@@ -165,7 +231,7 @@ pub fn run(a: Args) -> Result<()> {
                             )
                         })?,
                     };
-                    import::ranges_wide(&name, &text, &anchors, a.tags, tag, &opt)?
+                    import::ranges_wide(&name, &text, &anchors, a.tags.unwrap_or(1), tag, &opt)?
                 }
                 Layout::Sequential => import::ranges_sequential(&name, &text, &opt)?,
             };
@@ -180,7 +246,7 @@ pub fn run(a: Args) -> Result<()> {
                 };
                 map.push((to.trim().to_string(), from.trim().to_string()));
             }
-            let kind = match a.kind {
+            let kind = match a.kind.unwrap_or(KindArg::Uwb) {
                 KindArg::Uwb => LogKind::Uwb,
                 KindArg::Vo => LogKind::Vo,
             };
@@ -190,7 +256,7 @@ pub fn run(a: Args) -> Result<()> {
                 kind,
                 &map,
                 import::CsvLayout {
-                    delimiter: a.delimiter,
+                    delimiter: a.delimiter.unwrap_or(','),
                     header: !a.no_header,
                 },
             )?;

@@ -302,3 +302,48 @@ fn an_output_over_an_input_is_refused() {
     let o = fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("s.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn import_refuses_an_option_its_format_does_not_read() {
+    let d = Scratch::new("import-unread");
+    let input = d.write("in.csv", UWB);
+    let out = d.s("out.csv");
+    let run = |args: &[&str]| {
+        let mut all = vec!["import"];
+        all.extend_from_slice(args);
+        all.extend([input.as_str(), "--out", out.as_str()]);
+        scfuse(&all)
+    };
+    for (args, option, format) in [
+        (&["pozyx", "--map", "t_s=t"][..], "--map", "`import pozyx`"),
+        (&["t265", "--tag", "1"], "--tag", "`import t265`"),
+        (&["csv", "--jump-mm", "100"], "--jump-mm", "`import csv`"),
+        (
+            &["ranges", "--layout", "sequential", "--anchors", "a.csv"],
+            "--anchors",
+            "`import ranges --layout sequential`",
+        ),
+        (
+            &["ranges", "--window-s", "0.5"],
+            "--window-s",
+            "`import ranges --layout wide`",
+        ),
+        (
+            &["odometry", "--no-header"],
+            "--no-header",
+            "`import odometry`",
+        ),
+    ] {
+        let o = run(args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains(option) && e.contains(format),
+            "{args:?}: {e}"
+        );
+        assert!(!d.path("out.csv").exists(), "{args:?}");
+    }
+    // The options a format does read are taken.
+    let o = run(&["csv", "--kind", "uwb", "--delimiter", ","]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
