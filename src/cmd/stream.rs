@@ -47,14 +47,14 @@ pub struct Args {
     #[arg(long, value_name = "ADDR")]
     listen: Option<SocketAddr>,
     /// Allow --listen on a non-loopback address.
-    #[arg(long)]
+    #[arg(long, requires = "listen")]
     allow_remote: bool,
     /// Send VISION_POSITION_ESTIMATE and HEARTBEAT here (`udpout:127.0.0.1:14550`,
     /// `serial:/dev/ttyUSB0:57600`).
     #[arg(long, value_name = "ADDR")]
     mavlink: Option<String>,
     /// Clock of the MAVLink `usec` field.
-    #[arg(long, value_enum, default_value = "sensor")]
+    #[arg(long, value_enum, default_value = "sensor", requires = "mavlink")]
     usec_clock: UsecClock,
     /// Frame of the VO records (default: the configuration's, `auto` meaning world).
     #[arg(long, value_enum)]

@@ -189,6 +189,17 @@ fn usage_errors_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("self-corrective"));
+    // An option that only qualifies another is refused without it, not ignored.
+    for (args, missing) in [
+        (&["--usec-clock", "system"][..], "--mavlink"),
+        (&["--allow-remote"], "--listen"),
+    ] {
+        let mut all = vec!["stream", "--plan", "p"];
+        all.extend_from_slice(args);
+        let o = scfuse(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        assert!(stderr(&o).contains(missing), "{}", stderr(&o));
+    }
 }
 
 /// The streaming `fuse` (chunked readers, the merge over two feeds, the writer thread) writes
