@@ -320,6 +320,9 @@ pub fn run(a: Args) -> Result<()> {
     let (tx, rx) = sync_channel::<Input>(QUEUE);
     let queue_dropped = Arc::new(AtomicU64::new(0));
     let cap = a.max_line_bytes;
+    // A quiet spell releases the records held for the sensors' delays only on live input
+    // (`StreamEngine::idle`): a file given as stdin has no clock.
+    let live = a.listen.is_some() || !stdin_is_file();
     match a.listen {
         Some(addr) => {
             if !addr.ip().is_loopback() && !a.allow_remote {
@@ -339,6 +342,7 @@ pub fn run(a: Args) -> Result<()> {
     }
 
     let started = Instant::now();
+    let mut last_input = Instant::now();
     let mut next_heartbeat = Instant::now();
     let mut reported_dropped = 0u64;
     #[cfg(feature = "mavlink")]
@@ -367,7 +371,14 @@ pub fn run(a: Args) -> Result<()> {
         }
         match rx.recv_timeout(Duration::from_millis(100)) {
             Ok(Input::Eof) | Err(RecvTimeoutError::Disconnected) => break,
-            Ok(m) => handle(m, &mut engine, &mut sinks)?,
+            Ok(m) => {
+                last_input = Instant::now();
+                handle(m, &mut engine, &mut sinks)?;
+            }
+            Err(RecvTimeoutError::Timeout) if live && engine.held() > 0 => {
+                let out = engine.idle(last_input.elapsed().as_secs_f64()).clone();
+                sinks.emit(&out, engine.last_vo_yaw(), engine.last_z_mm())?;
+            }
             Err(RecvTimeoutError::Timeout) => {}
         }
         sinks.reap();
@@ -385,6 +396,24 @@ pub fn run(a: Args) -> Result<()> {
     sinks.out.flush().context("writing standard output")?;
     summary(&engine, &sinks, reported_dropped, started.elapsed());
     Ok(())
+}
+
+/// Whether standard input is a regular file (`stream < records.ndjson`), not a live pipe or
+/// terminal.
+#[cfg(unix)]
+fn stdin_is_file() -> bool {
+    use std::os::fd::AsFd;
+    std::io::stdin()
+        .as_fd()
+        .try_clone_to_owned()
+        .map(std::fs::File::from)
+        .and_then(|f| f.metadata())
+        .is_ok_and(|m| m.is_file())
+}
+
+#[cfg(not(unix))]
+fn stdin_is_file() -> bool {
+    false
 }
 
 /// Reports (as a warning event) datagrams the UDP reader could not queue since last time.

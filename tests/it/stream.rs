@@ -2,6 +2,7 @@
 //! implementation (pymavlink), and robustness against bad input.
 
 use std::io::{BufRead, BufReader, Write};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -66,6 +67,23 @@ fn run_stream(args: &[&str], input: &str) -> (i32, Vec<serde_json::Value>, Strin
     });
     let out = child.wait_with_output().expect("wait");
     feeder.join().expect("feeder");
+    parse_output(&out)
+}
+
+/// [`run_stream`] with a file as stdin, which `stream` takes for a replay with no clock:
+/// no quiet spell releases a held record early, whatever the machine's load.
+fn run_stream_file(args: &[&str], input: &Path) -> (i32, Vec<serde_json::Value>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .arg("stream")
+        .args(args)
+        .stdin(std::fs::File::open(input).expect("input"))
+        .output()
+        .expect("run scfuse stream");
+    parse_output(&out)
+}
+
+/// The exit code, the NDJSON lines and the standard error of a `stream` run.
+fn parse_output(out: &std::process::Output) -> (i32, Vec<serde_json::Value>, String) {
     let lines = String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| {
@@ -208,7 +226,11 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     assert!(!err.contains("records are held"), "{err}");
 
     let set = d.write("set.toml", "[time]\nuwb_delay_s = 0.25\n");
-    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &set], &input);
+    d.write("records.ndjson", &input);
+    let (code, lines, err) = run_stream_file(
+        &["--plan", &plan, "--config", &set],
+        &d.path("records.ndjson"),
+    );
     assert_eq!(code, 0, "{err}");
     assert!(
         err.lines().any(
@@ -242,6 +264,51 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("\"auto\" needs the whole log"), "{err}");
     assert_eq!(lag_warnings(&lines), 1, "{err}");
+}
+
+/// On live input, the records held for the sensors' delays come out once a quiet spell has
+/// made them due, not with the next record (here: the end of the input, which never comes
+/// while the test waits).
+#[test]
+fn held_records_come_out_when_the_live_input_goes_quiet() {
+    let d = Scratch::new("stream-quiet");
+    let plan = d.write("plan.csv", "x_mm,y_mm\n0,0\n1000,0\n");
+    let cfg = d.write("c.toml", "method = \"vo\"\n[time]\nuwb_delay_s = 0.25\n");
+    let mut child = spawn_stream(&["--plan", &plan, "--config", &cfg]);
+    let mut stdin = child.stdin.take().expect("stdin");
+    let stdout = child.stdout.take().expect("stdout");
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    // 1 s of VO at 8 Hz; the last 0.25 s wait for any UWB fix that could precede them.
+    let n = 9;
+    let input: String = (0..n)
+        .map(|k| format!("vo,{},{k},0\n", f64::from(k) * 0.125))
+        .collect();
+    stdin.write_all(input.as_bytes()).expect("write");
+    stdin.flush().expect("flush");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut got = 0;
+    while got < n {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let line = rx
+            .recv_timeout(left)
+            .unwrap_or_else(|_| panic!("{got} of {n} estimates before the input ended"));
+        let v: serde_json::Value = serde_json::from_str(&line).expect("JSON");
+        if v.get("event").is_none() {
+            assert_eq!(v["t_s"].as_f64(), Some(f64::from(got) * 0.125), "{line}");
+            got += 1;
+        }
+    }
+    drop(stdin);
+    let status = child.wait().expect("wait");
+    reader.join().expect("reader");
+    assert!(status.success());
 }
 
 #[test]

@@ -170,7 +170,8 @@ pub const MAX_HELD: usize = 65_536;
 /// records the releases are exactly [`crate::run::merged`]'s order; a record that comes
 /// later still is released as soon as it comes, the pipeline taking either sensor's
 /// samples in any order between them. What it costs is latency: the later sensor's
-/// records wait |d_uwb − d_vo| + J and one record more.
+/// records wait |d_uwb − d_vo| + J and one record more, or, on live input, until a quiet
+/// spell has made them due ([`StreamEngine::idle`]).
 #[derive(Debug)]
 struct Reorder {
     uwb_delay_s: f64,
@@ -184,6 +185,9 @@ struct Reorder {
     /// The corrected time of the latest record held of each sensor.
     last_uwb: f64,
     last_vo: f64,
+    /// How long no record has come (s of the caller's clock), from
+    /// [`StreamEngine::idle`]; 0 again at the next record.
+    quiet_s: f64,
 }
 
 impl Reorder {
@@ -197,6 +201,7 @@ impl Reorder {
             t_max: f64::NEG_INFINITY,
             last_uwb: f64::NEG_INFINITY,
             last_vo: f64::NEG_INFINITY,
+            quiet_s: 0.0,
         }
     }
 
@@ -217,6 +222,7 @@ impl Reorder {
         }
         *last = t;
         self.t_max = self.t_max.max(s.t_s());
+        self.quiet_s = 0.0;
         match s {
             Sample::Uwb(u) => self.uwb.push_back(u),
             Sample::Vo(v) => self.vo.push_back(v),
@@ -236,7 +242,7 @@ impl Reorder {
         // Both held: the earlier goes, as nothing still to come of either sensor can be
         // earlier than what that sensor already holds.
         let both = !self.uwb.is_empty() && !self.vo.is_empty();
-        let due = self.t_max - self.jitter_s;
+        let due = self.t_max + self.quiet_s - self.jitter_s;
         let turn = all
             || both
             || match next {
@@ -423,6 +429,28 @@ impl StreamEngine {
                 self.stats.malformed += 1;
                 let n = self.stats.lines;
                 self.warn(format!("malformed record on input line {n} skipped: {e}"));
+            }
+        }
+        self.tally()
+    }
+
+    /// No record has come for `quiet_s` seconds of the caller's clock: releases the held
+    /// records this makes due. On live input the records are stamped on a clock that runs
+    /// as the caller's and arrive at most J (`time.arrival_jitter_s`) after their stamp
+    /// plus the latency of the quickest (SPEC §2's companion computer stamping both
+    /// sensors), so the record stamped `t_max` came at least `quiet_s` ago and every
+    /// record still to come is stamped after `t_max + quiet_s − J`. Without it, when both
+    /// sensors go silent the records of their last |d_uwb − d_vo| + J wait for the next
+    /// record, however late, and reach the autopilot stale. A replay that stalls breaks
+    /// the premise: a record released early is then followed by an earlier one of the
+    /// other sensor, fused as it comes, as any record later than J is. Nothing to do
+    /// without a reorder.
+    pub fn idle(&mut self, quiet_s: f64) -> &Outputs {
+        self.out.clear();
+        if let Some(r) = self.reorder.as_mut() {
+            r.quiet_s = quiet_s.max(0.0);
+            while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(false)) {
+                self.feed(s);
             }
         }
         self.tally()
@@ -728,6 +756,38 @@ mod tests {
         // Without delays nothing is held.
         let e = StreamEngine::new(&Config::default(), &plan, false);
         assert_eq!((e.hold_s(), e.held()), (None, 0));
+    }
+
+    #[test]
+    fn a_quiet_spell_releases_what_it_makes_due() {
+        let mut cfg = Config {
+            method: crate::Method::Vo,
+            ..Config::default()
+        };
+        cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(0.25);
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let mut e = StreamEngine::new(&cfg, &plan, false);
+        let times = |out: &Outputs| -> Vec<f64> { out.estimates.iter().map(|x| x.t_s).collect() };
+        // Times on a binary grid, so that every comparison is exact.
+        for l in ["vo,0.0,0,0", "vo,0.125,0,0", "uwb,0.25,0,0", "vo,0.25,0,0"] {
+            e.push_line(l.as_bytes());
+        }
+        assert_eq!(times(e.push_line(b"vo,0.375,0,0")), [0.0]);
+        assert_eq!(e.held(), 3);
+        // Any UWB fix still to come is stamped after 0.375 + quiet; its corrected time is
+        // 0.25 s earlier, so VO before 0.125 + quiet is due (a record resets the spell).
+        assert!(times(e.idle(0.0)).is_empty());
+        assert_eq!(times(e.idle(0.125)), [0.125]);
+        assert!(times(e.idle(0.125)).is_empty());
+        // A record ends the spell: due again from its own stamp.
+        assert!(times(e.push_line(b"vo,0.4375,0,0")).is_empty());
+        assert_eq!(e.held(), 3);
+        assert_eq!(times(e.idle(0.5)), [0.25, 0.375, 0.4375]);
+        assert_eq!(e.held(), 0);
+        // Without a reorder every record went on as it came: nothing is held.
+        let mut e = StreamEngine::new(&Config::default(), &plan, false);
+        e.push_line(b"vo,0.0,0,0");
+        assert!(e.idle(10.0).estimates.is_empty());
     }
 
     #[test]
