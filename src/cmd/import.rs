@@ -29,6 +29,12 @@ enum Layout {
     Sequential,
 }
 
+/// The defaults of the options below that take a value (their help says them too; an
+/// option is `None` when not given, so that one a format does not read can be refused).
+const JUMP_MM: f64 = 250.0;
+const TAGS: usize = 1;
+const DELIMITER: char = ',';
+
 /// The command-line name of a value.
 trait Named: clap::ValueEnum {
     fn name(&self) -> String {
@@ -195,7 +201,7 @@ pub fn run(a: Args) -> Result<()> {
             r
         }
         Format::T265 => {
-            let (v, r) = import::t265(&name, &text, a.jump_mm.unwrap_or(250.0))?;
+            let (v, r) = import::t265(&name, &text, a.jump_mm.unwrap_or(JUMP_MM))?;
             vo = Some((v, true));
             r
         }
@@ -231,7 +237,7 @@ pub fn run(a: Args) -> Result<()> {
                             )
                         })?,
                     };
-                    import::ranges_wide(&name, &text, &anchors, a.tags.unwrap_or(1), tag, &opt)?
+                    import::ranges_wide(&name, &text, &anchors, a.tags.unwrap_or(TAGS), tag, &opt)?
                 }
                 Layout::Sequential => import::ranges_sequential(&name, &text, &opt)?,
             };
@@ -256,7 +262,7 @@ pub fn run(a: Args) -> Result<()> {
                 kind,
                 &map,
                 import::CsvLayout {
-                    delimiter: a.delimiter.unwrap_or(','),
+                    delimiter: a.delimiter.unwrap_or(DELIMITER),
                     header: !a.no_header,
                 },
             )?;
