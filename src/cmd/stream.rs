@@ -342,7 +342,9 @@ pub fn run(a: Args) -> Result<()> {
     }
 
     let started = Instant::now();
-    let mut last_input = Instant::now();
+    // Polls in a row that found no input: a lower bound on the quiet time, with no clock
+    // read per record.
+    let mut quiet_polls: u32 = 0;
     let mut next_heartbeat = Instant::now();
     let mut reported_dropped = 0u64;
     #[cfg(feature = "mavlink")]
@@ -369,17 +371,20 @@ pub fn run(a: Args) -> Result<()> {
             drain(&rx, &mut engine, &mut sinks)?;
             break;
         }
-        match rx.recv_timeout(Duration::from_millis(100)) {
+        match rx.recv_timeout(POLL) {
             Ok(Input::Eof) | Err(RecvTimeoutError::Disconnected) => break,
             Ok(m) => {
-                last_input = Instant::now();
+                quiet_polls = 0;
                 handle(m, &mut engine, &mut sinks)?;
             }
-            Err(RecvTimeoutError::Timeout) if live && engine.held() > 0 => {
-                let out = engine.idle(last_input.elapsed().as_secs_f64()).clone();
-                sinks.emit(&out, engine.last_vo_yaw(), engine.last_z_mm())?;
+            Err(RecvTimeoutError::Timeout) => {
+                quiet_polls = quiet_polls.saturating_add(1);
+                if live && engine.held() > 0 {
+                    let quiet_s = f64::from(quiet_polls) * POLL.as_secs_f64();
+                    let out = engine.idle(quiet_s).clone();
+                    sinks.emit(&out, engine.last_vo_yaw(), engine.last_z_mm())?;
+                }
             }
-            Err(RecvTimeoutError::Timeout) => {}
         }
         sinks.reap();
     }
@@ -397,6 +402,10 @@ pub fn run(a: Args) -> Result<()> {
     summary(&engine, &sinks, reported_dropped, started.elapsed());
     Ok(())
 }
+
+/// How long the loop waits for input before it does its timed work (heartbeat, signals,
+/// reaping, the quiet release); a timeout also measures the quiet.
+const POLL: Duration = Duration::from_millis(100);
 
 /// Whether standard input is a regular file (`stream < records.ndjson`), not a live pipe or
 /// terminal.
