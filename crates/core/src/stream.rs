@@ -435,16 +435,15 @@ impl StreamEngine {
     }
 
     /// No record has come for `quiet_s` seconds of the caller's clock: releases the held
-    /// records this makes due. On live input the records are stamped on a clock that runs
-    /// as the caller's and arrive at most J (`time.arrival_jitter_s`) after their stamp
-    /// plus the latency of the quickest (SPEC §2's companion computer stamping both
-    /// sensors), so the record stamped `t_max` came at least `quiet_s` ago and every
-    /// record still to come is stamped after `t_max + quiet_s − J`. Without it, when both
-    /// sensors go silent the records of their last |d_uwb − d_vo| + J wait for the next
-    /// record, however late, and reach the autopilot stale. A replay that stalls breaks
-    /// the premise: a record released early is then followed by an earlier one of the
-    /// other sensor, fused as it comes, as any record later than J is. Nothing to do
-    /// without a reorder.
+    /// records this makes due. Live records are stamped on a clock that runs as the
+    /// caller's (SPEC §2's companion computer stamping both sensors), and their latencies
+    /// from stamp to arrival differ by at most J (`time.arrival_jitter_s`). The record
+    /// stamped `t_max` came at least `quiet_s` ago, so every record still to come is
+    /// stamped after `t_max + quiet_s − J`. Without it, when both sensors go silent the
+    /// records of their last |d_uwb − d_vo| + J wait for the next record, however late,
+    /// and reach the autopilot stale. A replay that stalls breaks the premise: a record
+    /// released early is then followed by an earlier one of the other sensor, fused as it
+    /// comes, as any record later than J is. Nothing to do without a reorder.
     pub fn idle(&mut self, quiet_s: f64) -> &Outputs {
         self.out.clear();
         if let Some(r) = self.reorder.as_mut() {
