@@ -3,12 +3,14 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+mod compare;
 mod config;
 mod demo;
 mod eval;
 mod fuse;
 mod import;
 mod plan;
+mod recorded;
 mod simulate;
 mod stream;
 mod tune;
@@ -37,6 +39,8 @@ enum Command {
     Plan(plan::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
     Eval(eval::Args),
+    /// Every method of the paper's Table 1 on recordings with truth, side by side.
+    Compare(compare::Args),
     /// Search α, β, γ, K1, K2, the Q/R readings and k_sig on simulated trials or logs with truth.
     // Boxed: its lists make it the largest variant by far.
     Tune(Box<tune::Args>),
@@ -53,6 +57,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Import(a) => import::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Tune(a) => tune::run(*a),
         Command::Config(a) => config::run(a),
     }

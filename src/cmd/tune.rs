@@ -7,9 +7,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
-use scfuse_core::Method;
 use scfuse_sim::tune::{self, Flights, Grid, Scored};
-use scfuse_sim::{Case, SimLogs};
+use scfuse_sim::Case;
 
 use crate::report::plots::{self, Plot};
 
@@ -105,23 +104,9 @@ pub struct Args {
     /// Base configuration (the grid overrides its tuned keys).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Tune on a recording instead: its plan (with --uwb, --vo, --truth).
-    #[arg(long, requires_all = ["uwb", "vo", "truth"])]
-    plan: Option<PathBuf>,
-    /// The recording's UWB log.
-    #[arg(long, requires = "plan")]
-    uwb: Option<PathBuf>,
-    /// The recording's VO log.
-    #[arg(long, requires = "plan")]
-    vo: Option<PathBuf>,
-    /// The recording's truth.
-    #[arg(long, requires = "plan")]
-    truth: Option<PathBuf>,
-    /// Tune on recordings instead, scored together: a folder holding `plan.csv`,
-    /// `uwb.csv`, `vo.csv` and `truth.csv` (as `scfuse simulate --out` writes them).
-    /// Repeat it for each recording.
-    #[arg(long = "recording", value_name = "DIR", conflicts_with = "plan")]
-    recordings: Vec<PathBuf>,
+    /// Tune on recordings with truth instead of simulated trials.
+    #[command(flatten)]
+    recorded: super::recorded::Recorded,
     /// Score the settings one after the other (the results are the same).
     #[arg(long)]
     serial: bool,
@@ -174,43 +159,6 @@ fn csv(ranked: &[Scored]) -> String {
     t
 }
 
-/// The recorded flights of `a` (`--plan` with its logs, or each `--recording`), with a
-/// name for each; none when the trials are simulated.
-fn recordings(a: &Args) -> Vec<(String, [PathBuf; 4])> {
-    if let (Some(plan), Some(uwb), Some(vo), Some(truth)) = (&a.plan, &a.uwb, &a.vo, &a.truth) {
-        let files = [plan, uwb, vo, truth].map(Clone::clone);
-        return vec![("the recording".to_string(), files)];
-    }
-    a.recordings
-        .iter()
-        .map(|d| {
-            let files = ["plan.csv", "uwb.csv", "vo.csv", "truth.csv"].map(|f| d.join(f));
-            (format!("the recording {}", d.display()), files)
-        })
-        .collect()
-}
-
-fn load_flights(a: &Args, recorded: &[(String, [PathBuf; 4])]) -> Result<Flights> {
-    if recorded.is_empty() {
-        let sc = super::simulate::load_scenario(a.scenario.as_deref())?;
-        return Ok(Flights::simulated(&sc, a.case, a.trials as usize, a.seed));
-    }
-    let logs = recorded
-        .iter()
-        .map(|(_, [plan, uwb, vo, truth])| {
-            Ok(SimLogs {
-                plan: crate::files::plan(plan)?,
-                truth: crate::files::truth(truth)?,
-                uwb: crate::files::uwb(uwb)?,
-                vo: crate::files::vo(vo)?,
-                anchor_loss: vec![],
-                vo_loss_scale: 1.0,
-            })
-        })
-        .collect::<Result<_>>()?;
-    Ok(Flights { logs })
-}
-
 pub fn run(a: Args) -> Result<()> {
     let base = crate::files::config(a.config.as_deref())?;
     let grid = Grid {
@@ -235,14 +183,20 @@ pub fn run(a: Args) -> Result<()> {
             bail!("grid point {p:?}: {e}");
         }
     }
-    let recorded = recordings(&a);
-    let flights = load_flights(&a, &recorded)?;
-    for ((name, _), l) in recorded.iter().zip(&flights.logs) {
-        // Every setting would meet the same opening checks: said once, not per setting.
-        for w in scfuse_core::run::opening_warnings(Method::SelfCorrective, &base, &l.uwb, &l.vo) {
-            eprintln!("scfuse: warning: {name}: {w}");
+    let recorded = a.recorded.load(&base)?;
+    let source = if recorded.is_empty() {
+        format!("{} simulated {} trials", a.trials, a.case.name())
+    } else {
+        super::recorded::described(&recorded)
+    };
+    let flights = if recorded.is_empty() {
+        let sc = super::simulate::load_scenario(a.scenario.as_deref())?;
+        Flights::simulated(&sc, a.case, a.trials as usize, a.seed)
+    } else {
+        Flights {
+            logs: recorded.into_iter().map(|r| r.logs).collect(),
         }
-    }
+    };
     let pb = indicatif::ProgressBar::with_draw_target(
         Some(points.len() as u64),
         indicatif::ProgressDrawTarget::stderr(),
@@ -327,11 +281,6 @@ pub fn run(a: Args) -> Result<()> {
         &plot,
     )?;
 
-    let source = match recorded.as_slice() {
-        [] => format!("{} simulated {} trials", a.trials, a.case.name()),
-        [(name, _)] => name.clone(),
-        more => format!("{} recordings", more.len()),
-    };
     println!(
         "{} settings scored on {source}; best first (full list in {}):",
         points.len(),

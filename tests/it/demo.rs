@@ -1,6 +1,6 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
-use crate::util::{fuse_in, scfuse, stderr, stdout, tune_in, Scratch};
+use crate::util::{eval_value, fuse_in, scfuse, stderr, stdout, tune_in, Scratch};
 
 const FIGURES: [&str; 7] = [
     "fig4a_raw",
@@ -413,6 +413,122 @@ fn tune_scores_several_recordings_together() {
         &["tune", "--recording", &a, "--trials", "5", "--out", &no],
         "--trials",
     );
+}
+
+#[test]
+fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
+    let d = Scratch::new("compare");
+    for (dir, seed) in [("a", "8"), ("b", "9")] {
+        let o = scfuse(&["simulate", "--seed", seed, "--out", &d.s(dir)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let (a, b) = (d.s("a"), d.s("b"));
+    let compare = |recordings: &[&str], out: &str| -> (String, String) {
+        let mut args = vec!["compare", "--out"];
+        let csv = d.s(out);
+        args.push(&csv);
+        for r in recordings {
+            args.extend(["--recording", r]);
+        }
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (stdout(&o), d.read(out))
+    };
+    let (said, csv) = compare(&[&a, &b], "both.csv");
+    assert!(said.contains("every method on 2 recordings"), "{said}");
+    let (rows, col) = table(&csv);
+    // Self-corrective and hybrid at β = 30, 60; the five baselines; self-corrective
+    // hover-anchored at both β.
+    assert_eq!(rows.len(), 2 + 2 + 5 + 2);
+    let mut methods: Vec<&str> = rows.iter().map(|r| r[col("method")]).collect();
+    methods.dedup();
+    assert_eq!(
+        methods,
+        [
+            "self-corrective",
+            "hybrid",
+            "fusion-avg",
+            "fusion-direct",
+            "vo",
+            "uwb",
+            "ctra-uwb",
+            "self-corrective"
+        ]
+    );
+    assert!(rows.iter().all(|r| r[col("recordings")] == "2"));
+    let value = |rows: &[Vec<&str>], method: &str, reading: &str, beta: &str, c: &str| -> f64 {
+        rows.iter()
+            .find(|r| {
+                r[col("method")] == method
+                    && r[col("reading")] == reading
+                    && r[col("beta_mm")] == beta
+            })
+            .unwrap_or_else(|| panic!("no row {method} {reading} {beta}"))[col(c)]
+        .parse()
+        .expect(c)
+    };
+    // β and the hover anchor reach the runs.
+    let stop = |reading: &str, beta: &str| {
+        value(&rows, "self-corrective", reading, beta, "stop_err_mean_mm")
+    };
+    assert_ne!(stop("spec", "30"), stop("spec", "60"));
+    assert!(stop("hover-anchored", "30") < stop("spec", "30"));
+    // Self-corrective at SPEC's settings scores as `tune` scores the same point.
+    let out = d.s("tune");
+    let mut args = vec!["tune", "--out", &out, "--recording", &a, "--recording", &b];
+    args.extend(ONE_READING);
+    args.extend(["--beta-mm", "30"]);
+    let o = scfuse(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tuned = d.read("tune/tune.csv");
+    let (t, tcol) = table(&tuned);
+    let sc = value(&rows, "self-corrective", "spec", "30", "stop_err_mean_mm");
+    assert_eq!(
+        sc,
+        t[0][tcol("stop_err_mean_mm")].parse::<f64>().expect("tune")
+    );
+    // One recording's baseline row is what `fuse` then `eval` give.
+    let (_, one) = compare(&[&a], "a.csv");
+    let (rows_a, _) = table(&one);
+    let fused = d.s("ctra.csv");
+    let plan = d.s("a/plan.csv");
+    let o = scfuse(&[
+        "fuse",
+        "--method",
+        "ctra-uwb",
+        "--plan",
+        &plan,
+        "--uwb",
+        &d.s("a/uwb.csv"),
+        "--vo",
+        &d.s("a/vo.csv"),
+        "--out",
+        &fused,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = scfuse(&[
+        "eval",
+        "--plan",
+        &plan,
+        "--truth",
+        &d.s("a/truth.csv"),
+        &fused,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for key in ["stop_err_mean_mm", "rmse_path_mm", "rmse_truth_mm"] {
+        let (ours, evaluated) = (
+            value(&rows_a, "ctra-uwb", "spec", "", key),
+            eval_value(&stdout(&o), key),
+        );
+        assert!(
+            (ours - evaluated).abs() <= 0.006,
+            "{key}: {ours} against eval's {evaluated}"
+        );
+    }
+    // Without a recording there is nothing to compare on.
+    let o = scfuse(&["compare"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--recording"), "{}", stderr(&o));
 }
 
 /// The rows of a CSV and the index of a header column.
