@@ -525,6 +525,16 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
             "{key}: {ours} against eval's {evaluated}"
         );
     }
+    // Its table never overwrites a recording.
+    let uwb = d.read("a/uwb.csv");
+    let o = scfuse(&["compare", "--recording", &a, "--out", &d.s("a/uwb.csv")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("is also a recording's file"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(d.read("a/uwb.csv"), uwb);
     // Without a recording there is nothing to compare on.
     let o = scfuse(&["compare"]);
     assert_eq!(o.status.code(), Some(2));
