@@ -30,8 +30,8 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// One row: a method, with β where it has a detector, in SPEC's reading or with
-/// `correction.hover_anchor` on.
+/// One row: a method, with β where it has a detector, as configured (SPEC's defaults unless
+/// `--config` changes them) or with `correction.hover_anchor` turned on.
 struct Row {
     method: Method,
     beta_mm: Option<f64>,
@@ -39,9 +39,9 @@ struct Row {
     summary: Summary,
 }
 
-/// The rows to run: every method in SPEC's reading at each β it uses, then
-/// self-corrective hover-anchored at each β (as `demo`'s table).
-fn plan_rows(betas: &[f64]) -> Vec<(Method, Option<f64>, bool)> {
+/// The rows to run: every method as configured at each β it uses, then self-corrective
+/// hover-anchored at each β (as `demo`'s table), unless the configuration anchors already.
+fn plan_rows(betas: &[f64], anchored: bool) -> Vec<(Method, Option<f64>, bool)> {
     let mut rows = Vec::new();
     for m in Method::ALL {
         if m.has_detector() {
@@ -50,11 +50,13 @@ fn plan_rows(betas: &[f64]) -> Vec<(Method, Option<f64>, bool)> {
             rows.push((m, None, false));
         }
     }
-    rows.extend(
-        betas
-            .iter()
-            .map(|&b| (Method::SelfCorrective, Some(b), true)),
-    );
+    if !anchored {
+        rows.extend(
+            betas
+                .iter()
+                .map(|&b| (Method::SelfCorrective, Some(b), true)),
+        );
+    }
     rows
 }
 
@@ -66,7 +68,9 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
     if let Some(b) = beta_mm {
         cfg.correction.beta_mm = b;
     }
-    cfg.correction.hover_anchor |= anchored;
+    if anchored {
+        cfg.correction.hover_anchor = true;
+    }
     let metrics: Vec<_> = recordings
         .iter()
         .map(|r| {
@@ -88,7 +92,7 @@ fn reading(r: &Row) -> &'static str {
     if r.anchored {
         "hover-anchored"
     } else {
-        "spec"
+        "configured"
     }
 }
 
@@ -171,7 +175,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let recordings = a.recorded.load(&base)?;
     // Rows in parallel, each on every recording; collected in the rows' order.
-    let rows: Vec<Row> = plan_rows(&a.beta_mm)
+    let rows: Vec<Row> = plan_rows(&a.beta_mm, base.correction.hover_anchor)
         .into_par_iter()
         .map(|r| score(&base, &recordings, r))
         .collect();

@@ -471,8 +471,8 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     let stop = |reading: &str, beta: &str| {
         value(&rows, "self-corrective", reading, beta, "stop_err_mean_mm")
     };
-    assert_ne!(stop("spec", "30"), stop("spec", "60"));
-    assert!(stop("hover-anchored", "30") < stop("spec", "30"));
+    assert_ne!(stop("configured", "30"), stop("configured", "60"));
+    assert!(stop("hover-anchored", "30") < stop("configured", "30"));
     // Self-corrective at SPEC's settings scores as `tune` scores the same point.
     let out = d.s("tune");
     let mut args = vec!["tune", "--out", &out, "--recording", &a, "--recording", &b];
@@ -482,7 +482,13 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     let tuned = d.read("tune/tune.csv");
     let (t, tcol) = table(&tuned);
-    let sc = value(&rows, "self-corrective", "spec", "30", "stop_err_mean_mm");
+    let sc = value(
+        &rows,
+        "self-corrective",
+        "configured",
+        "30",
+        "stop_err_mean_mm",
+    );
     assert_eq!(
         sc,
         t[0][tcol("stop_err_mean_mm")].parse::<f64>().expect("tune")
@@ -517,7 +523,7 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     for key in ["stop_err_mean_mm", "rmse_path_mm", "rmse_truth_mm"] {
         let (ours, evaluated) = (
-            value(&rows_a, "ctra-uwb", "spec", "", key),
+            value(&rows_a, "ctra-uwb", "configured", "", key),
             eval_value(&stdout(&o), key),
         );
         assert!(
@@ -525,6 +531,38 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
             "{key}: {ours} against eval's {evaluated}"
         );
     }
+    // A configuration that anchors already gets no second set of anchored rows.
+    let anchoring = d.write("anchor.toml", "[correction]\nhover_anchor = true\n");
+    let out = d.s("anchored.csv");
+    let o = scfuse(&[
+        "compare",
+        "--recording",
+        &a,
+        "--config",
+        &anchoring,
+        "--out",
+        &out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let anchored_csv = d.read("anchored.csv");
+    let (rows_anchored, _) = table(&anchored_csv);
+    assert_eq!(rows_anchored.len(), 2 + 2 + 5);
+    assert_eq!(
+        value(
+            &rows_anchored,
+            "self-corrective",
+            "configured",
+            "30",
+            "stop_err_mean_mm"
+        ),
+        value(
+            &rows_a,
+            "self-corrective",
+            "hover-anchored",
+            "30",
+            "stop_err_mean_mm"
+        )
+    );
     // Its table never overwrites a recording.
     let uwb = d.read("a/uwb.csv");
     let o = scfuse(&["compare", "--recording", &a, "--out", &d.s("a/uwb.csv")]);
