@@ -3,15 +3,18 @@
 //! own flights. A markdown table on stdout, the same as CSV.
 
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
+use plotters::style::RGBColor;
 use rayon::prelude::*;
-use scfuse_core::metrics::{evaluate, summarize, Summary};
+use scfuse_core::metrics::{evaluate, summarize, Summary, TruthCursor};
 use scfuse_core::run::replay;
 use scfuse_core::{Config, Method};
 
+use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
+use crate::report::plots::{self, Plot, Series, Style};
 
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("recordings_given").required(true).args(["plan", "recordings"])))]
@@ -28,6 +31,11 @@ pub struct Args {
     /// Also write the table as CSV here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write figures of the first recording here (SVG and PNG): the paths of
+    /// self-corrective, the filtered UWB, the VO and the average fusion over the truth,
+    /// and their errors against the truth over time.
+    #[arg(long, value_name = "DIR")]
+    figures: Option<PathBuf>,
 }
 
 /// One row: a method, with β where it has a detector, as configured (SPEC's defaults unless
@@ -188,5 +196,144 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(out) = &a.out {
         crate::files::write(out, &csv(&rows, recordings.len()))?;
     }
+    if let (Some(dir), Some(first)) = (&a.figures, recordings.first()) {
+        let beta = a
+            .beta_mm
+            .first()
+            .copied()
+            .unwrap_or(base.correction.beta_mm);
+        figures(dir, &base, beta, first)?;
+        eprintln!("scfuse: figures of {} in {}", first.name, dir.display());
+    }
     Ok(())
+}
+
+/// The methods the figures show, with their colours.
+const SHOWN: [(Method, RGBColor); 4] = [
+    (Method::SelfCorrective, SC_C),
+    (Method::CtraUwb, FILT_C),
+    (Method::Vo, VO_C),
+    (Method::FusionAvg, AVG_C),
+];
+
+/// `compare_paths` (each shown method's output over the truth and the plan) and
+/// `compare_error` (its distance to the truth at each output) for one recording.
+fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()> {
+    plots::init_fonts()?;
+    let mut cfg = base.clone();
+    cfg.correction.beta_mm = beta_mm;
+    let plan = r.logs.plan_points();
+    let truth: Vec<(f64, f64)> = r
+        .logs
+        .truth
+        .iter()
+        .map(|s| (s.p_world_mm.x, s.p_world_mm.y))
+        .collect();
+    let stops: Vec<(f64, f64)> = plan.iter().map(|p| (p.x, p.y)).collect();
+    let outs: Vec<_> = SHOWN
+        .iter()
+        .map(|&(m, _)| replay(m, &cfg, &plan, &r.logs.uwb, &r.logs.vo).estimates)
+        .collect();
+    // The truth, the stops and the bulk of every output (a far stray point would shrink
+    // the rest to nothing).
+    let bulk: Vec<(f64, f64)> = outs
+        .iter()
+        .flat_map(|est| {
+            let (mut xs, mut ys): (Vec<f64>, Vec<f64>) =
+                est.iter().map(|e| (e.p_world_mm.x, e.p_world_mm.y)).unzip();
+            let q = |v: &mut Vec<f64>, f: f64| {
+                v.sort_by(f64::total_cmp);
+                v.get(((v.len() as f64 - 1.0) * f).round() as usize)
+                    .copied()
+            };
+            let corner = |f: f64, xs: &mut Vec<f64>, ys: &mut Vec<f64>| q(xs, f).zip(q(ys, f));
+            [
+                corner(0.01, &mut xs, &mut ys),
+                corner(0.99, &mut xs, &mut ys),
+            ]
+        })
+        .flatten()
+        .collect();
+    let bounds = bounds(truth.iter().chain(&stops).chain(&bulk));
+    let label = |m: Method| match m {
+        Method::SelfCorrective => format!("self-corrective, β = {beta_mm} mm"),
+        m => m.name().to_string(),
+    };
+    let panels = SHOWN
+        .iter()
+        .zip(&outs)
+        .map(|(&(m, colour), est)| Plot::Plan {
+            title: label(m),
+            series: vec![
+                Series::new("truth", GREY, Style::Line(1), truth.clone()),
+                Series::new(
+                    "output",
+                    colour,
+                    Style::Line(2),
+                    plots::thin(est.iter().map(|e| (e.p_world_mm.x, e.p_world_mm.y)), 4000),
+                ),
+                Series::new(
+                    "stops",
+                    RGBColor(60, 60, 60),
+                    Style::Pluses(6),
+                    stops.clone(),
+                ),
+            ],
+            bounds,
+            legend_mid: false,
+        })
+        .collect();
+    plots::save(dir, "compare_paths", (1800, 520), &Plot::Panels(panels))?;
+    let mut y_max: f64 = 0.0;
+    let series = SHOWN
+        .iter()
+        .zip(&outs)
+        .map(|(&(m, colour), est)| {
+            let mut cursor = TruthCursor::new(&r.logs.truth);
+            let err: Vec<(f64, f64)> = est
+                .iter()
+                .filter_map(|e| Some((e.t_s, (e.p_world_mm - cursor.at(e.t_s)?).norm())))
+                .collect();
+            let mut sorted: Vec<f64> = err.iter().map(|p| p.1).collect();
+            sorted.sort_by(f64::total_cmp);
+            if let Some(&p95) = sorted.get(sorted.len() * 95 / 100) {
+                y_max = y_max.max(p95);
+            }
+            Series::new(
+                &label(m),
+                colour,
+                Style::Line(1),
+                plots::thin(err.into_iter(), 6000),
+            )
+        })
+        .collect();
+    let plot = Plot::Time {
+        title: format!("Distance to the truth, {}", r.name),
+        series,
+        hlines: vec![(beta_mm, format!("β = {beta_mm} mm"))],
+        vlines: Vec::new(),
+        y_max: (1.2 * y_max).max(2.0 * beta_mm),
+        y_desc: "mm".into(),
+    };
+    plots::save(dir, "compare_error", (1400, 520), &plot)?;
+    Ok(())
+}
+
+/// The box around `points` with a margin of 10 % of its larger side, as
+/// `(x0, x1, y0, y1)`.
+fn bounds<'a>(points: impl Iterator<Item = &'a (f64, f64)>) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in points {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        return (-1000.0, 1000.0, -1000.0, 1000.0);
+    }
+    let pad = 0.1 * (x1 - x0).max(y1 - y0).max(100.0);
+    (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
 }

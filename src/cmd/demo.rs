@@ -46,12 +46,12 @@ pub struct Args {
     no_faults: bool,
 }
 
-const GREY: RGBColor = RGBColor(150, 150, 150);
+pub(super) const GREY: RGBColor = RGBColor(150, 150, 150);
 const UWB_C: RGBColor = RGBColor(230, 120, 30);
-const VO_C: RGBColor = RGBColor(40, 90, 200);
-const FILT_C: RGBColor = RGBColor(200, 40, 40);
-const SC_C: RGBColor = RGBColor(20, 140, 60);
-const AVG_C: RGBColor = RGBColor(150, 60, 170);
+pub(super) const VO_C: RGBColor = RGBColor(40, 90, 200);
+pub(super) const FILT_C: RGBColor = RGBColor(200, 40, 40);
+pub(super) const SC_C: RGBColor = RGBColor(20, 140, 60);
+pub(super) const AVG_C: RGBColor = RGBColor(150, 60, 170);
 const DIR_C: RGBColor = RGBColor(20, 150, 170);
 const ANCHOR_C: RGBColor = RGBColor(0, 0, 0);
 
@@ -246,9 +246,7 @@ fn path_layers(logs: &SimLogs, sc: &Scenario) -> Vec<Series> {
 }
 
 fn pts(v: impl Iterator<Item = P2>, max: usize) -> Vec<(f64, f64)> {
-    let all: Vec<(f64, f64)> = v.map(|p| (p.x, p.y)).collect();
-    let step = all.len().div_ceil(max.max(1)).max(1);
-    all.into_iter().step_by(step).collect()
+    plots::thin(v.map(|p| (p.x, p.y)), max)
 }
 
 struct Case1 {

@@ -478,6 +478,14 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
 }
 
 /// Draws `plot` to `dir/name.svg` and `dir/name.png`; returns the SVG text.
+/// At most about `max` of `points`, evenly spaced, in order (what a figure needs of a
+/// long run).
+pub fn thin<T>(points: impl Iterator<Item = T>, max: usize) -> Vec<T> {
+    let all: Vec<T> = points.collect();
+    let step = all.len().div_ceil(max.max(1)).max(1);
+    all.into_iter().step_by(step).collect()
+}
+
 pub fn save(dir: &Path, name: &str, size: (u32, u32), plot: &Plot) -> Result<String> {
     let mut svg = String::new();
     {

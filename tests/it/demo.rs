@@ -563,6 +563,29 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
             "stop_err_mean_mm"
         )
     );
+    // Figures of the first recording.
+    let figs = d.s("figs");
+    let o = scfuse(&[
+        "compare",
+        "--recording",
+        &a,
+        "--recording",
+        &b,
+        "--figures",
+        &figs,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("figures of the recording {a}")),
+        "{}",
+        stderr(&o)
+    );
+    for f in ["compare_paths", "compare_error"] {
+        let png = std::fs::read(d.path(&format!("figs/{f}.png"))).expect("png");
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000, "{f}.png");
+        let svg = d.read(&format!("figs/{f}.svg"));
+        assert!(svg.contains("<svg") && svg.contains("<polyline"), "{f}.svg");
+    }
     // Its table never overwrites a recording.
     let uwb = d.read("a/uwb.csv");
     let o = scfuse(&["compare", "--recording", &a, "--out", &d.s("a/uwb.csv")]);
