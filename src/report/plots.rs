@@ -477,7 +477,6 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
     Ok(())
 }
 
-/// Draws `plot` to `dir/name.svg` and `dir/name.png`; returns the SVG text.
 /// At most about `max` of `points`, evenly spaced, in order (what a figure needs of a
 /// long run).
 pub fn thin<T>(points: impl Iterator<Item = T>, max: usize) -> Vec<T> {
@@ -486,6 +485,7 @@ pub fn thin<T>(points: impl Iterator<Item = T>, max: usize) -> Vec<T> {
     all.into_iter().step_by(step).collect()
 }
 
+/// Draws `plot` to `dir/name.svg` and `dir/name.png`; returns the SVG text.
 pub fn save(dir: &Path, name: &str, size: (u32, u32), plot: &Plot) -> Result<String> {
     let mut svg = String::new();
     {
