@@ -20,7 +20,7 @@ use std::sync::{Arc, OnceLock};
 use anyhow::{anyhow, Context, Result};
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
 use scfuse_core::methods::{session_mode, Pipeline};
-use scfuse_core::run::RunOutput;
+use scfuse_core::run::{self, RunOutput};
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 use crate::affinity::Helpers;
@@ -343,7 +343,6 @@ pub fn fuse(
         .map(EventSink::create)
         .transpose()?;
     let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
-    let (du, dv) = delays;
     let result = (|| -> Result<()> {
         // After each sample: its events to their sink, a full batch of rows to the writer.
         let mut after = |o: &mut Outputs| -> Result<()> {
@@ -363,24 +362,22 @@ pub fn fuse(
             }
             Ok(())
         };
-        // Replay's merge (`run::next_merged`: on the corrected times, the UWB first on
-        // equal ones), with the VO samples before each UWB one read straight from their
-        // chunk: at 200 Hz against 27 Hz, most samples need no look at the UWB feed.
+        // Replay's merge (`run::next_merged`), with the VO samples before each UWB one read
+        // straight from their chunk against the one UWB sample ahead: at 200 Hz against
+        // 27 Hz, most samples need no look at the UWB feed.
         loop {
-            let next_uwb = uf.peek()?.map(|u| UwbSample {
-                t_s: u.t_s - du,
-                ..*u
-            });
+            let next_uwb = uf.peek()?.copied();
             loop {
                 let vo = vf.rest()?;
                 let mut used = 0;
                 for v in vo {
-                    let t = v.t_s - dv;
-                    if next_uwb.is_some_and(|u| u.t_s <= t) {
+                    let Some(s @ Sample::Vo(_)) =
+                        run::next_merged(next_uwb.as_ref(), Some(v), delays)
+                    else {
                         break;
-                    }
+                    };
                     used += 1;
-                    p.push(&Sample::Vo(VoSample { t_s: t, ..*v }), &mut o);
+                    p.push(&s, &mut o);
                     after(&mut o)?;
                 }
                 let chunk_done = used == vo.len() && used > 0;
@@ -389,11 +386,11 @@ pub fn fuse(
                     break;
                 }
             }
-            let Some(u) = next_uwb else {
+            let Some(s) = run::next_merged(next_uwb.as_ref(), None, delays) else {
                 break;
             };
             uf.take();
-            p.push(&Sample::Uwb(u), &mut o);
+            p.push(&s, &mut o);
             after(&mut o)?;
         }
         Ok(())
