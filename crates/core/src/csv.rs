@@ -366,7 +366,7 @@ fn scan_plain_row(
 ) -> Option<(usize, u32, usize)> {
     let (mut start, mut k, mut ints) = (start, 0, 0u32);
     loop {
-        let (i, num) = plain_decimal_wide(b, start);
+        let (i, num) = plain_decimal(b, start);
         let (v, int) = num?;
         *vals.get_mut(k)? = v;
         ints |= u32::from(int) << k;
@@ -479,45 +479,28 @@ fn digit_run_wide(b: &[u8], i: usize) -> (u64, usize) {
     digit_run(b, i)
 }
 
-/// [`plain_decimal`] with the digit runs read eight bytes at a time ([`digit_run_wide`]):
-/// the same scan end and the same value, bit for bit (the row reader's fast path).
-#[inline(always)]
-fn plain_decimal_wide(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
-    decimal_by(b, start, digit_run_wide)
-}
-
 /// A plain decimal (`[-+]digits[.digits]`) at `b[start..]`: where the scan stopped (the
 /// first byte that cannot continue a number), and the value with whether it was written
 /// without a point, when it has 1 to 15 digits (leading zeros included). The digits then
 /// accumulate exactly in an integer below 10¹⁵ < 2⁵³ and one division by an exact power
 /// of ten rounds once, so the value is the correctly rounded one, bit for bit what
-/// `str::parse` gives (Clinger's fast path). Inlined into the split, where it runs on
+/// `str::parse` gives (Clinger's fast path). The digit runs are read eight bytes at a time
+/// ([`digit_run_wide`]). Inlined into the split and the plain-row scan, where it runs on
 /// every field.
 #[inline(always)]
 fn plain_decimal(b: &[u8], start: usize) -> (usize, Option<(f64, bool)>) {
-    decimal_by(b, start, digit_run)
-}
-
-/// [`plain_decimal`] with the digit runs read by `run` ([`digit_run`] or
-/// [`digit_run_wide`], which agree).
-#[inline(always)]
-fn decimal_by(
-    b: &[u8],
-    start: usize,
-    run: impl Fn(&[u8], usize) -> (u64, usize),
-) -> (usize, Option<(f64, bool)>) {
     let mut i = start;
     let neg = b.get(i) == Some(&b'-');
     if neg || b.get(i) == Some(&b'+') {
         i += 1;
     }
-    let (mut mant, int_digits) = run(b, i);
+    let (mut mant, int_digits) = digit_run_wide(b, i);
     i += int_digits;
     let dot = b.get(i) == Some(&b'.');
     let mut frac = 0;
     if dot {
         i += 1;
-        let (f, len) = run(b, i);
+        let (f, len) = digit_run_wide(b, i);
         i += len;
         frac = len;
         // Past 19 digits the mantissa is garbage, and unused (more than 15 digits).
@@ -1290,19 +1273,16 @@ mod tests {
         }
 
         #[test]
-        fn wide_decimal_scan_equals_bytewise(
+        fn digit_runs_read_eight_bytes_at_a_time_as_one_by_one(
             text in "[-+]?[0-9]{0,20}(\\.[0-9]{0,20})?[-+,\n.xé/:0-9]{0,12}",
-            start in 0usize..6,
         ) {
-            // The eight-bytes-at-a-time scan of the row reader's fast path stops where the
-            // byte-by-byte one does, with the same value, whatever follows the number
-            // (digits, another point, a comma, a newline, a multi-byte character).
+            // From every byte, the eight-bytes-at-a-time run ends where the byte-by-byte
+            // one does, with the same value, whatever follows it (digits, a point, a comma,
+            // a newline, a multi-byte character, the end of the text).
             let b = text.as_bytes();
-            let start = start.min(b.len());
-            let (i, v) = plain_decimal(b, start);
-            let (j, w) = plain_decimal_wide(b, start);
-            proptest::prop_assert_eq!(i, j, "{}", text);
-            proptest::prop_assert_eq!(v.map(|(v, int)| (v.to_bits(), int)), w.map(|(v, int)| (v.to_bits(), int)), "{}", text);
+            for i in 0..=b.len() {
+                proptest::prop_assert_eq!(digit_run_wide(b, i), digit_run(b, i), "{} at {}", text, i);
+            }
         }
 
         #[test]
