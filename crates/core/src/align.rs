@@ -52,8 +52,9 @@ fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
 /// Speed (mm/s) on a grid from `t0` with step `GRID_S`: positions averaged over
 /// `SMOOTH_S`, then central differences over the same span. Only whole windows count: at
 /// the ends of a log a one-sided mean of a moving position lags or leads it (the opening
-/// check correlates windows as short as its seconds, where the ends weigh more).
-fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
+/// check correlates windows as short as its seconds, where the ends weigh more). NaN marks
+/// an undefined speed, so that [`lag_correlation`] reads the profiles as plain numbers.
+fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<f64> {
     let half = (SMOOTH_S / GRID_S / 2.0).round() as isize;
     let raw: Vec<Option<P2>> = (0..n)
         .map(|k| interp(ts, ps, t0 + k as f64 * GRID_S))
@@ -78,8 +79,8 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<Option<f64>> {
                 k.checked_sub(h).and_then(|a| smooth[a]),
                 smooth.get(k + h).copied().flatten(),
             ) {
-                (Some(a), Some(b)) => Some((b - a).norm() / (2.0 * h as f64 * GRID_S)),
-                _ => None,
+                (Some(a), Some(b)) => (b - a).norm() / (2.0 * h as f64 * GRID_S),
+                _ => f64::NAN,
             }
         })
         .collect()
@@ -105,9 +106,8 @@ fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
         .unzip()
 }
 
-/// The correlation of `su[i]` with `sv[i − k]` over the `i` where both are defined (NaN
-/// marks an undefined value, so that the pairs are read as plain numbers; the profiles have
-/// one length).
+/// The correlation of `su[i]` with `sv[i − k]` over the `i` where both are defined (not
+/// NaN; the profiles have one length).
 fn lag_correlation(su: &[f64], sv: &[f64], k: isize) -> Option<f64> {
     let n = su.len().min(sv.len()) as isize;
     let (lo, hi) = (k.max(0), n + k.min(0));
@@ -165,12 +165,8 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     let su = speed_profile(&tu, &pu, t0, n);
     let sv = speed_profile(&tv, &pv, t0, n);
     let max_k = (max_lag_s / GRID_S).round() as isize;
-    let undefined_as_nan =
-        |s: &[Option<f64>]| -> Vec<f64> { s.iter().map(|v| v.unwrap_or(f64::NAN)).collect() };
-    let (fu, fv) = (undefined_as_nan(&su), undefined_as_nan(&sv));
-    let corr = |k: isize| lag_correlation(&fu, &fv, k);
     let scores: Vec<(isize, f64)> = (-max_k..=max_k)
-        .filter_map(|k| corr(k).map(|c| (k, c)))
+        .filter_map(|k| lag_correlation(&su, &sv, k).map(|c| (k, c)))
         .collect();
     let &(kb, cb) = scores.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
     if cb < 0.3 {
@@ -187,7 +183,8 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     Some(Delay {
         uwb_delay_s: (kb as f64 + frac) * GRID_S,
         correlation: cb,
-        vo_top_speed_mm_s: sv.iter().flatten().copied().fold(0.0, f64::max),
+        // `f64::max` passes over the NaN of undefined speeds.
+        vo_top_speed_mm_s: sv.iter().copied().fold(0.0, f64::max),
     })
 }
 
