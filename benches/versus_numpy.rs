@@ -52,18 +52,24 @@ fn time(cmd: &mut Command) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
+/// The median of `v` (the upper one of an even count); `v` must not be empty.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 /// Median of 21 timed calls of `f` (after one untimed call), in seconds.
 fn median_of<T>(mut f: impl FnMut() -> T) -> f64 {
     std::hint::black_box(f());
-    let mut t: Vec<f64> = (0..21)
-        .map(|_| {
-            let t0 = Instant::now();
-            std::hint::black_box(f());
-            t0.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    median(
+        (0..21)
+            .map(|_| {
+                let t0 = Instant::now();
+                std::hint::black_box(f());
+                t0.elapsed().as_secs_f64()
+            })
+            .collect(),
+    )
 }
 
 /// The phases of `scfuse fuse` in process: (parse, pipeline, format) median seconds. Checks
@@ -123,10 +129,7 @@ fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 5] {
                 }
             }
         }
-        t.map(|mut v| {
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        })
+        t.map(median)
     };
     let [read, write, replace] = steps("floor-fuse.csv", replace::replace);
     let [_, _, rename] = steps("floor-rename.csv", |a, b| std::fs::rename(a, b));
@@ -171,17 +174,15 @@ fn main() {
     const ROUNDS: usize = 3;
     let (mut rust, mut numpy, mut round_ratios) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
-        let mut r: Vec<f64> = (0..7).map(|_| time(&mut fuse())).collect();
+        let r: Vec<f64> = (0..7).map(|_| time(&mut fuse())).collect();
         let n = time(&mut numpy_run());
-        r.sort_by(f64::total_cmp);
-        round_ratios.push(n / r[r.len() / 2]);
+        round_ratios.push(n / median(r.clone()));
         rust.extend(r);
         numpy.push(n);
     }
-    rust.sort_by(f64::total_cmp);
-    numpy.sort_by(f64::total_cmp);
     let same = std::fs::read(&rs_out).unwrap() == std::fs::read(&py_out).unwrap();
-    let (r_med, n_med) = (rust[rust.len() / 2], numpy[numpy.len() / 2]);
+    let best = rust.iter().copied().fold(f64::INFINITY, f64::min);
+    let (r_med, n_med) = (median(rust.clone()), median(numpy.clone()));
     println!(
         "12-minute flight: {n} samples, {mb:.1} MB of CSV in; fused CSVs identical: {}",
         if same { "yes" } else { "NO" }
@@ -189,7 +190,7 @@ fn main() {
     println!(
         "scfuse fuse (self-corrective): median {:.1} ms, best {:.1} ms over {} runs ({:.2} M samples/s)",
         r_med * 1e3,
-        rust[0] * 1e3,
+        best * 1e3,
         rust.len(),
         n as f64 / r_med / 1e6
     );
@@ -219,11 +220,7 @@ fn main() {
         kept_off.push(time(&mut fuse()));
         anywhere.push(time(fuse().arg("--no-affinity")));
     }
-    let median = |t: &mut Vec<f64>| {
-        t.sort_by(f64::total_cmp);
-        t[t.len() / 2]
-    };
-    let (kept_off, anywhere) = (median(&mut kept_off), median(&mut anywhere));
+    let (kept_off, anywhere) = (median(kept_off), median(anywhere));
     let (parse, pipeline, format) = phases(&p, &u, &v, &fused);
     println!(
         "in process, one thread, median of 21: parse both logs {:.1} ms, pipeline {:.1} ms, \
