@@ -36,14 +36,10 @@ const TAGS: usize = 1;
 const DELIMITER: char = ',';
 
 /// The command-line name of a value.
-trait Named: clap::ValueEnum {
-    fn name(&self) -> String {
-        self.to_possible_value()
-            .map_or_else(String::new, |v| v.get_name().to_string())
-    }
+fn value_name(v: &impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |v| v.get_name().to_string())
 }
-impl Named for Format {}
-impl Named for Layout {}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum KindArg {
@@ -105,6 +101,13 @@ pub struct Args {
     out: PathBuf,
 }
 
+impl Args {
+    /// The ranges layout, wide unless `--layout` says otherwise.
+    fn layout(&self) -> Layout {
+        self.layout.unwrap_or(Layout::Wide)
+    }
+}
+
 fn tell(name: &str, n: usize, r: &Report) {
     for note in &r.notes {
         eprintln!("scfuse: {name}: {note}");
@@ -128,7 +131,7 @@ fn tell(name: &str, n: usize, r: &Report) {
 /// Refuses an option the format (or the ranges layout) does not read, which would
 /// otherwise be ignored without a word.
 fn refuse_unread(a: &Args) -> Result<()> {
-    let (f, layout) = (a.format, a.layout.unwrap_or(Layout::Wide));
+    let (f, layout) = (a.format, a.layout());
     let ranges = f == Format::Ranges;
     let wide = ranges && layout == Layout::Wide;
     let csv = f == Format::Csv;
@@ -169,8 +172,8 @@ fn refuse_unread(a: &Args) -> Result<()> {
     for (name, given, read, by) in options {
         if given && !read {
             let what = match f {
-                Format::Ranges => format!("ranges --layout {}", layout.name()),
-                _ => f.name().to_string(),
+                Format::Ranges => format!("ranges --layout {}", value_name(&layout)),
+                _ => value_name(&f),
             };
             bail!("{name} is not read by `import {what}`; it is for {by}");
         }
@@ -216,7 +219,7 @@ pub fn run(a: Args) -> Result<()> {
                 reject_mm: a.reject_mm.unwrap_or(RangeOptions::default().reject_mm),
                 window_s: a.window_s.unwrap_or(RangeOptions::default().window_s),
             };
-            let (u, r) = match a.layout.unwrap_or(Layout::Wide) {
+            let (u, r) = match a.layout() {
                 Layout::Wide => {
                     let Some(ap) = &a.anchors else {
                         bail!("ranges --layout wide needs --anchors ANCHORS.csv");
