@@ -10,7 +10,7 @@ use plotters::style::RGBColor;
 use rayon::prelude::*;
 use scfuse_core::metrics::{evaluate, summarize, Summary, TruthCursor};
 use scfuse_core::run::replay;
-use scfuse_core::{Config, Method};
+use scfuse_core::{Config, Estimate, Method};
 
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
@@ -236,24 +236,7 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
         .collect();
     // The truth, the stops and the bulk of every output (a far stray point would shrink
     // the rest to nothing).
-    let bulk: Vec<(f64, f64)> = outs
-        .iter()
-        .flat_map(|est| {
-            let (mut xs, mut ys): (Vec<f64>, Vec<f64>) =
-                est.iter().map(|e| (e.p_world_mm.x, e.p_world_mm.y)).unzip();
-            let q = |v: &mut Vec<f64>, f: f64| {
-                v.sort_by(f64::total_cmp);
-                v.get(((v.len() as f64 - 1.0) * f).round() as usize)
-                    .copied()
-            };
-            let corner = |f: f64, xs: &mut Vec<f64>, ys: &mut Vec<f64>| q(xs, f).zip(q(ys, f));
-            [
-                corner(0.01, &mut xs, &mut ys),
-                corner(0.99, &mut xs, &mut ys),
-            ]
-        })
-        .flatten()
-        .collect();
+    let bulk: Vec<(f64, f64)> = outs.iter().flat_map(|est| bulk_corners(est)).collect();
     let bounds = bounds(truth.iter().chain(&stops).chain(&bulk));
     let label = |m: Method| match m {
         Method::SelfCorrective => format!("self-corrective, β = {beta_mm} mm"),
@@ -317,6 +300,25 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
     };
     plots::save(dir, "compare_error", (1400, 520), &plot)?;
     Ok(())
+}
+
+/// The corners of the box holding the middle 98 % of the outputs' x and of their y (none
+/// without outputs).
+fn bulk_corners(est: &[Estimate]) -> Vec<(f64, f64)> {
+    let quantiles = |mut v: Vec<f64>| -> Option<(f64, f64)> {
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+        };
+        at(0.01).zip(at(0.99))
+    };
+    let xs = quantiles(est.iter().map(|e| e.p_world_mm.x).collect());
+    let ys = quantiles(est.iter().map(|e| e.p_world_mm.y).collect());
+    match xs.zip(ys) {
+        Some(((x0, x1), (y0, y1))) => vec![(x0, y0), (x1, y1)],
+        None => Vec::new(),
+    }
 }
 
 /// The box around `points` with a margin of 10 % of its larger side, as

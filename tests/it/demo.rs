@@ -361,13 +361,18 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     }
 }
 
-#[test]
-fn tune_scores_several_recordings_together() {
-    let d = Scratch::new("tune-recordings");
+/// Two simulated flights with their truth, as recordings in the folders `a` and `b` of `d`.
+fn two_recordings(d: &Scratch) {
     for (dir, seed) in [("a", "8"), ("b", "9")] {
         let o = scfuse(&["simulate", "--seed", seed, "--out", &d.s(dir)]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
+}
+
+#[test]
+fn tune_scores_several_recordings_together() {
+    let d = Scratch::new("tune-recordings");
+    two_recordings(&d);
     let tune = |recordings: &[&str], out: &str| -> (String, Vec<f64>) {
         let mut args = vec!["tune", "--out"];
         let out_dir = d.s(out);
@@ -418,10 +423,7 @@ fn tune_scores_several_recordings_together() {
 #[test]
 fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     let d = Scratch::new("compare");
-    for (dir, seed) in [("a", "8"), ("b", "9")] {
-        let o = scfuse(&["simulate", "--seed", seed, "--out", &d.s(dir)]);
-        assert!(o.status.success(), "{}", stderr(&o));
-    }
+    two_recordings(&d);
     let (a, b) = (d.s("a"), d.s("b"));
     let compare = |recordings: &[&str], out: &str| -> (String, String) {
         let mut args = vec!["compare", "--out"];
