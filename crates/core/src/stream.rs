@@ -719,16 +719,20 @@ mod tests {
         assert_eq!(releases(&mut r, false), [("u", 1.0), ("v", 1.0)]);
     }
 
-    #[test]
-    fn the_engine_applies_the_delays_and_bounds_what_it_holds() {
+    /// An engine running `vo` (an estimate per VO record) with the UWB `delay_s` late.
+    fn vo_with_uwb_delay(delay_s: f64) -> StreamEngine {
         let mut cfg = Config {
             method: crate::Method::Vo,
             ..Config::default()
         };
+        cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(delay_s);
+        StreamEngine::new(&cfg, &[p2(0.0, 0.0), p2(1000.0, 0.0)], false)
+    }
+
+    #[test]
+    fn the_engine_applies_the_delays_and_bounds_what_it_holds() {
         // A UWB delay holds the VO (any UWB fix still to come could be due first).
-        cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(1e9);
-        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
-        let mut e = StreamEngine::new(&cfg, &plan, false);
+        let mut e = vo_with_uwb_delay(1e9);
         assert_eq!(e.hold_s(), Some(1e9));
         let mut warnings = 0;
         let mut estimates = 0;
@@ -753,19 +757,13 @@ mod tests {
             (MAX_HELD as u64 + 10, MAX_HELD as u64 + 10)
         );
         // Without delays nothing is held.
-        let e = StreamEngine::new(&Config::default(), &plan, false);
+        let e = StreamEngine::new(&Config::default(), &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
         assert_eq!((e.hold_s(), e.held()), (None, 0));
     }
 
     #[test]
     fn a_quiet_spell_releases_what_it_makes_due() {
-        let mut cfg = Config {
-            method: crate::Method::Vo,
-            ..Config::default()
-        };
-        cfg.time.uwb_delay_s = crate::config::DelaySetting::Fixed(0.25);
-        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
-        let mut e = StreamEngine::new(&cfg, &plan, false);
+        let mut e = vo_with_uwb_delay(0.25);
         let times = |out: &Outputs| -> Vec<f64> { out.estimates.iter().map(|x| x.t_s).collect() };
         // Times on a binary grid, so that every comparison is exact.
         for l in ["vo,0.0,0,0", "vo,0.125,0,0", "uwb,0.25,0,0", "vo,0.25,0,0"] {
@@ -784,7 +782,7 @@ mod tests {
         assert_eq!(times(e.idle(0.5)), [0.25, 0.375, 0.4375]);
         assert_eq!(e.held(), 0);
         // Without a reorder every record went on as it came: nothing is held.
-        let mut e = StreamEngine::new(&Config::default(), &plan, false);
+        let mut e = StreamEngine::new(&Config::default(), &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
         e.push_line(b"vo,0.0,0,0");
         assert!(e.idle(10.0).estimates.is_empty());
     }
