@@ -38,6 +38,16 @@ pub fn vo(path: &Path) -> Result<VoLog> {
     named(path, io::read_vo)
 }
 
+/// [`uwb`] keeping rows whose time goes back (`scfuse inspect` counts them).
+pub fn uwb_any_order(path: &Path) -> Result<Vec<UwbSample>> {
+    named(path, |f, t| io::read_uwb_with(f, t, io::Backwards::Keep))
+}
+
+/// [`vo`] keeping rows whose time goes back (`scfuse inspect` counts them).
+pub fn vo_any_order(path: &Path) -> Result<VoLog> {
+    named(path, |f, t| io::read_vo_with(f, t, io::Backwards::Keep))
+}
+
 pub fn truth(path: &Path) -> Result<Vec<TruthSample>> {
     named(path, io::read_truth)
 }

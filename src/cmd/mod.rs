@@ -9,6 +9,7 @@ mod demo;
 mod eval;
 mod fuse;
 mod import;
+mod inspect;
 mod plan;
 mod recorded;
 mod simulate;
@@ -35,6 +36,8 @@ enum Command {
     Fuse(fuse::Args),
     /// Convert a real log (Pozyx, T265, raw ranges, any CSV) to a SPEC §3 file.
     Import(import::Args),
+    /// What a pair of logs holds before fusion: rates, gaps, noise, sessions, delay, frame, plan fit.
+    Inspect(inspect::Args),
     /// Derive a flight plan from motion-capture truth.
     Plan(plan::Args),
     /// Evaluate a fused output against truth (SPEC §10 metrics).
@@ -55,6 +58,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Stream(a) => stream::run(a),
         Command::Fuse(a) => fuse::run(a),
         Command::Import(a) => import::run(a),
+        Command::Inspect(a) => inspect::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Compare(a) => compare::run(a),

@@ -10,6 +10,7 @@ mod bad_input;
 mod bridge;
 mod cli;
 mod demo;
+mod inspect;
 mod real_data;
 mod soak;
 mod stream;

@@ -17,6 +17,7 @@
 //! | real logs: importers, multilateration | [`import`], [`multilat`] |
 //! | time and frame alignment (§2, §7.3) | [`align`], [`run::prepare`] |
 //! | real-time records (§13 stream) | [`stream`] |
+//! | what a pair of logs holds (beyond SPEC) | [`inspect`](mod@inspect) |
 //!
 //! ```
 //! use scfuse_core::{config::{Config, Method}, io, run};
@@ -39,6 +40,7 @@ pub mod error;
 pub mod filter;
 pub mod frame;
 pub mod import;
+pub mod inspect;
 pub mod io;
 pub mod methods;
 pub mod metrics;

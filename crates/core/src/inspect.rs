@@ -1,0 +1,348 @@
+//! What a pair of logs holds, before they are fused: each sensor's rate, gaps and
+//! repeated or backward times, the UWB's noise, the VO's sessions, confidence and speed,
+//! the delay and frame between the two, and how close the UWB comes to each stop of a
+//! plan. Beyond SPEC (§13 has no such command): `scfuse inspect` prints it, so that an
+//! integrator can see, before any fusion, whether the logs are what the configuration
+//! assumes (SPEC §2's delay, §3's units and frames, §4's noise, §5's rates, §7.3's
+//! sessions). Pure: the logs in, numbers out.
+
+use crate::align::{estimate_delay, estimate_frame, Delay, Transform};
+use crate::config::Config;
+use crate::detector::VoSpeed;
+use crate::io::VoLog;
+use crate::types::{median, median_p2, UwbSample, VoSample, P2};
+
+/// The timing of one sensor's log, in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Cadence {
+    /// Rows.
+    pub n: usize,
+    /// Time of the first and of the last row (s).
+    pub span_s: Option<(f64, f64)>,
+    /// Median of the positive intervals between consecutive rows (s).
+    pub median_dt_s: Option<f64>,
+    /// 95th percentile of the positive intervals (s).
+    pub p95_dt_s: Option<f64>,
+    /// Rows with the same time as the row before.
+    pub repeated: usize,
+    /// Rows with a time before the row before (`fuse` refuses such a log, SPEC §9).
+    pub backwards: usize,
+    /// Intervals longer than the gap limit the cadence was taken with.
+    pub gaps: usize,
+    /// The longest interval: its start (s) and length (s).
+    pub longest: Option<(f64, f64)>,
+}
+
+impl Cadence {
+    /// The sampling rate (Hz): the inverse of the median interval.
+    pub fn rate_hz(&self) -> Option<f64> {
+        self.median_dt_s.map(|d| 1.0 / d)
+    }
+}
+
+/// The cadence of the times `ts` (file order), counting intervals over `gap_s` as gaps.
+pub fn cadence(ts: &[f64], gap_s: f64) -> Cadence {
+    let mut c = Cadence {
+        n: ts.len(),
+        span_s: ts.first().zip(ts.last()).map(|(&a, &b)| (a, b)),
+        ..Cadence::default()
+    };
+    let mut dts = Vec::with_capacity(ts.len().saturating_sub(1));
+    for w in ts.windows(2) {
+        let dt = w[1] - w[0];
+        if dt < 0.0 {
+            c.backwards += 1;
+            continue;
+        }
+        if dt == 0.0 {
+            c.repeated += 1;
+            continue;
+        }
+        if dt > gap_s {
+            c.gaps += 1;
+        }
+        if c.longest.is_none_or(|(_, l)| dt > l) {
+            c.longest = Some((w[0], dt));
+        }
+        dts.push(dt);
+    }
+    dts.sort_by(f64::total_cmp);
+    let at = |q: f64| {
+        dts.get(((dts.len() - 1) as f64 * q).round() as usize)
+            .copied()
+    };
+    if !dts.is_empty() {
+        c.median_dt_s = at(0.5);
+        c.p95_dt_s = at(0.95);
+    }
+    c
+}
+
+/// The median distance of a 2D Gaussian point from the coordinate-wise median of four
+/// others, in units of the per-axis σ (1.337, by simulation; a test checks it).
+const NEIGHBOUR_FACTOR: f64 = 1.337;
+/// The longest span (s) of the five fixes a noise estimate looks at: the §5 window, so that
+/// a gap or a turn does not pass for noise.
+const NOISE_SPAN_S: f64 = 0.5;
+
+/// The UWB fixes' noise, as a per-axis σ (mm): the median distance of each fix from the
+/// coordinate-wise median of its four neighbours (two before, two after, within
+/// [`NOISE_SPAN_S`]), divided by what that distance is for Gaussian noise. Motion along a
+/// line cancels in the neighbours' median, so a flight gives the noise as well as a hover
+/// does; `None` with fewer than five fixes so close together.
+pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
+    // The median of four: the mean of the middle two, so that a steady motion cancels.
+    let mid4 = |mut v: [f64; 4]| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[1] + v[2])
+    };
+    let d: Vec<f64> = uwb
+        .windows(5)
+        .filter(|w| w[4].t_s - w[0].t_s <= NOISE_SPAN_S)
+        .map(|w| {
+            let n = [w[0], w[1], w[3], w[4]].map(|u| u.p_world_mm);
+            let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
+            (w[2].p_world_mm - m).norm()
+        })
+        .collect();
+    (!d.is_empty()).then(|| median(&mut Vec::new(), d.into_iter()) / NEIGHBOUR_FACTOR)
+}
+
+/// What the VO log says of itself.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VoSummary {
+    /// Sessions: 1, plus one for each change of the `reset` column (SPEC §7.3).
+    pub sessions: usize,
+    /// Samples at each tracker confidence 0, 1, 2, 3 (rounded).
+    pub confidence: [usize; 4],
+    /// Samples without a confidence.
+    pub no_confidence: usize,
+    /// The top speed (mm/s) of SPEC §6's VO speed over the log, within each session.
+    pub top_speed_mm_s: Option<f64>,
+}
+
+/// The [`VoSummary`] of `vo` (in order), its speed taken as the detector takes it.
+pub fn vo_summary(vo: &[VoSample], cfg: &Config) -> VoSummary {
+    let mut s = VoSummary {
+        sessions: usize::from(!vo.is_empty()),
+        ..VoSummary::default()
+    };
+    let mut speed = VoSpeed::new(&cfg.detector, cfg.time.rate_adaptive);
+    let mut reset = vo.first().and_then(|v| v.reset);
+    for v in vo {
+        if v.reset != reset {
+            s.sessions += 1;
+            reset = v.reset;
+            speed.clear();
+        }
+        match v.confidence {
+            Some(c) => s.confidence[c.round().clamp(0.0, 3.0) as usize] += 1,
+            None => s.no_confidence += 1,
+        }
+        if let Some(v) = speed.push(v.t_s, v.p_vo_mm) {
+            s.top_speed_mm_s = Some(s.top_speed_mm_s.map_or(v, |t: f64| t.max(v)));
+        }
+    }
+    s
+}
+
+/// For each stop of `plan`, the distance (mm) of the closest UWB position to it, if one is
+/// within `radius_mm`. A UWB position is the coordinate-wise median of a fix and its two
+/// neighbours on each side, so that a spike alone does not reach a stop.
+pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Option<f64>> {
+    let cell = |p: P2| {
+        (
+            (p.x / radius_mm).floor() as i64,
+            (p.y / radius_mm).floor() as i64,
+        )
+    };
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, &s) in plan.iter().enumerate() {
+        grid.entry(cell(s)).or_default().push(k);
+    }
+    let mut best: Vec<Option<f64>> = vec![None; plan.len()];
+    let mut scratch = Vec::new();
+    for w in uwb.windows(5) {
+        let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            continue;
+        }
+        let (cx, cy) = cell(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &k in grid.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                    let d = (p - plan[k]).norm();
+                    if d <= radius_mm && best[k].is_none_or(|b| d < b) {
+                        best[k] = Some(d);
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Everything [`inspect`] finds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inspection {
+    /// The UWB log's timing (gaps: longer than `correction.uwb_stale_s`).
+    pub uwb: Cadence,
+    /// The VO log's timing (gaps: longer than `correction.vo_stale_s`).
+    pub vo: Cadence,
+    /// UWB intervals longer than `ekf.gap_s`, where the filter re-initialises (SPEC §4).
+    pub uwb_filter_gaps: usize,
+    /// [`uwb_noise_sigma_mm`].
+    pub uwb_sigma_mm: Option<f64>,
+    /// [`vo_summary`].
+    pub vo_summary: VoSummary,
+    /// Whether the VO is taken in sessions (SPEC §7.3: a `reset` column, or `vo_frame`).
+    pub session_mode: bool,
+    /// The time both logs cover (s).
+    pub overlap_s: Option<(f64, f64)>,
+    /// The delay left between the logs ([`estimate_delay`], within `time.max_delay_s`).
+    pub delay: Option<Delay>,
+    /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]),
+    /// when the VO is taken to be in the world frame.
+    pub frame: Option<Transform>,
+    /// [`stop_approaches`] within 10 γ, when a plan is given.
+    pub stops: Vec<Option<f64>>,
+}
+
+/// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
+/// `plan` (empty for none). The delay and frame estimates look at the rows in time order
+/// only (a row whose time goes back is left out of them, and counted in the cadence).
+pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Inspection {
+    let tu: Vec<f64> = uwb.iter().map(|u| u.t_s).collect();
+    let tv: Vec<f64> = vo.samples.iter().map(|v| v.t_s).collect();
+    let in_order = |ts: &[f64]| {
+        let mut last = f64::NEG_INFINITY;
+        ts.iter()
+            .map(|&t| {
+                let keep = t >= last;
+                last = last.max(t);
+                keep
+            })
+            .collect::<Vec<bool>>()
+    };
+    let uwb_ok: Vec<UwbSample> = uwb
+        .iter()
+        .zip(in_order(&tu))
+        .filter_map(|(u, k)| k.then_some(*u))
+        .collect();
+    let vo_ok: Vec<VoSample> = vo
+        .samples
+        .iter()
+        .zip(in_order(&tv))
+        .filter_map(|(v, k)| k.then_some(*v))
+        .collect();
+    let uc = cadence(&tu, cfg.correction.uwb_stale_s);
+    let vc = cadence(&tv, cfg.correction.vo_stale_s);
+    let overlap_s = uc.span_s.zip(vc.span_s).and_then(|((a0, a1), (b0, b1))| {
+        let (s, e) = (a0.max(b0), a1.min(b1));
+        (s < e).then_some((s, e))
+    });
+    let session_mode = crate::methods::session_mode(cfg, vo.has_reset);
+    Inspection {
+        uwb_filter_gaps: cadence(&tu, cfg.ekf.gap_s).gaps,
+        uwb: uc,
+        vo: vc,
+        uwb_sigma_mm: uwb_noise_sigma_mm(&uwb_ok),
+        vo_summary: vo_summary(&vo_ok, cfg),
+        session_mode,
+        overlap_s,
+        delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
+        frame: (!session_mode)
+            .then(|| estimate_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s, false))
+            .flatten(),
+        stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::p2;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    #[test]
+    fn the_cadence_counts_rates_gaps_repeats_and_steps_back() {
+        let mut ts: Vec<f64> = (0..100).map(|k| k as f64 * 0.04).collect();
+        ts.extend((0..50).map(|k| 5.0 + k as f64 * 0.04)); // a gap of 1.04 s after 3.96 s
+        ts.push(ts[ts.len() - 1]); // a repeated time
+        ts.push(6.0); // back in time
+        ts.push(7.0);
+        let c = cadence(&ts, 0.2);
+        assert_eq!(c.n, 153);
+        assert_eq!((c.repeated, c.backwards, c.gaps), (1, 1, 2), "{c:?}");
+        assert!((c.rate_hz().expect("rate") - 25.0).abs() < 1e-6, "{c:?}");
+        let (at, len) = c.longest.expect("longest");
+        assert!(
+            (at - 3.96).abs() < 1e-9 && (len - 1.04).abs() < 1e-9,
+            "{c:?}"
+        );
+        assert_eq!(c.span_s, Some((0.0, 7.0)));
+        assert_eq!(cadence(&[], 0.2), Cadence::default());
+        assert_eq!(cadence(&[1.0], 0.2).median_dt_s, None);
+    }
+
+    fn noisy(sigma: f64, v_mm_s: f64, n: usize, seed: u64) -> Vec<UwbSample> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let e = Normal::new(0.0, sigma).expect("sd");
+        (0..n)
+            .map(|k| {
+                let t = k as f64 / 27.0;
+                UwbSample::at(
+                    t,
+                    p2(
+                        1000.0 + v_mm_s * t + e.sample(&mut rng),
+                        500.0 + e.sample(&mut rng),
+                    ),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_noise_estimate_reads_sigma_at_a_hover_and_in_flight() {
+        for (sigma, v) in [(50.0, 0.0), (50.0, 400.0), (10.0, 0.0), (70.0, 1000.0)] {
+            let s = uwb_noise_sigma_mm(&noisy(sigma, v, 20_000, 5)).expect("estimate");
+            assert!((s / sigma - 1.0).abs() < 0.05, "σ {sigma} at {v} mm/s: {s}");
+        }
+        // Five fixes spanning more than the §5 window give no estimate.
+        let sparse: Vec<_> = (0..20)
+            .map(|k| UwbSample::at(k as f64, p2(0.0, 0.0)))
+            .collect();
+        assert_eq!(uwb_noise_sigma_mm(&sparse), None);
+    }
+
+    #[test]
+    fn stops_are_approached_by_the_median_track_not_by_a_spike() {
+        let plan = [p2(1000.0, 500.0), p2(3000.0, 500.0), p2(1000.0, 900.0)];
+        let mut uwb = noisy(5.0, 0.0, 200, 2);
+        // A spike of one fix onto the second stop does not reach it.
+        uwb[100].p_world_mm = p2(3000.0, 500.0);
+        let a = stop_approaches(&plan, &uwb, 1000.0);
+        assert!(a[0].expect("hovered") < 10.0, "{a:?}");
+        assert_eq!(a[1], None, "{a:?}");
+        assert!((a[2].expect("near") - 400.0).abs() < 10.0, "{a:?}");
+    }
+
+    #[test]
+    fn the_vo_summary_counts_sessions_confidence_and_top_speed() {
+        let vo: Vec<VoSample> = (0..400)
+            .map(|k| {
+                let t = k as f64 * 0.005;
+                let mut v = VoSample::at(t, p2(300.0 * t, 0.0));
+                v.reset = Some(i64::from(k >= 200));
+                v.confidence = (k % 2 == 0).then_some(3.0);
+                v
+            })
+            .collect();
+        let s = vo_summary(&vo, &Config::default());
+        assert_eq!(s.sessions, 2);
+        assert_eq!((s.confidence, s.no_confidence), ([0, 0, 0, 200], 200));
+        let top = s.top_speed_mm_s.expect("speed");
+        assert!((top - 300.0).abs() < 1.0, "{top}");
+    }
+}

@@ -1,0 +1,310 @@
+//! `scfuse inspect`: what a pair of logs holds, before they are fused (beyond SPEC §13;
+//! [`scfuse_core::inspect`]). One line a finding on standard output, and a `warning:` line
+//! for each thing the configuration does not expect, with what to do about it.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use scfuse_core::align::{DELAY_WARN_CORRELATION, DELAY_WARN_S};
+use scfuse_core::config::DelaySetting;
+use scfuse_core::inspect::{inspect, Cadence, Inspection};
+use scfuse_core::Config;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// UWB log (SPEC §3).
+    #[arg(long)]
+    uwb: PathBuf,
+    /// VO log (SPEC §3); without it, the UWB alone.
+    #[arg(long)]
+    vo: Option<PathBuf>,
+    /// Flight plan: how close the UWB comes to each stop.
+    #[arg(long)]
+    plan: Option<PathBuf>,
+    /// Configuration file (the limits the logs are held to: staleness, gap, γ, β, delay).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let cfg = crate::files::config(a.config.as_deref())?;
+    if let Err(msg) = cfg.validate() {
+        bail!("{msg}");
+    }
+    let uwb = crate::files::uwb_any_order(&a.uwb)?;
+    let vo = match &a.vo {
+        Some(p) => crate::files::vo_any_order(p)?,
+        None => scfuse_core::io::VoLog {
+            samples: Vec::new(),
+            has_reset: false,
+        },
+    };
+    let plan: Vec<_> = match &a.plan {
+        Some(p) => crate::files::plan(p)?.iter().map(|s| s.p_mm).collect(),
+        None => Vec::new(),
+    };
+    let found = inspect(&cfg, &uwb, &vo, &plan);
+    print!("{}", report(&cfg, &found, &a));
+    Ok(())
+}
+
+fn ms(s: f64) -> String {
+    format!("{:.1} ms", 1000.0 * s)
+}
+
+/// One sensor's timing: rows, span, rate, gaps, repeated and backward times.
+fn timing(c: &Cadence, what: &str, gap_key: &str, gap_s: f64) -> String {
+    let mut t = format!("{} {what}", c.n);
+    if let Some((a, b)) = c.span_s {
+        let _ = write!(t, ", {a:.3}–{b:.3} s");
+    }
+    if let (Some(hz), Some(m), Some(p)) = (c.rate_hz(), c.median_dt_s, c.p95_dt_s) {
+        let _ = write!(
+            t,
+            "; {hz:.1} Hz (median interval {}, 95 % within {})",
+            ms(m),
+            ms(p)
+        );
+    }
+    if let Some((at, len)) = c.longest {
+        let _ = write!(t, "; longest interval {} at {at:.3} s", ms(len));
+    }
+    let _ = write!(
+        t,
+        "; {} over {gap_s} s ({gap_key}); {} repeated times; {} going back",
+        c.gaps, c.repeated, c.backwards
+    );
+    t
+}
+
+fn report(cfg: &Config, f: &Inspection, a: &Args) -> String {
+    let mut out = String::new();
+    let mut warn = Vec::<String>::new();
+    let c = &cfg.correction;
+    // The limits a sparse sensor's interval is held to widen with `time.rate_adaptive`.
+    let widened = if cfg.time.rate_adaptive {
+        ", which time.rate_adaptive widens on a sparse sensor"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        out,
+        "uwb {}: {}; {} over {} s (ekf.gap_s: the filter restarts there)",
+        a.uwb.display(),
+        timing(
+            &f.uwb,
+            "fixes",
+            &format!("correction.uwb_stale_s{widened}"),
+            c.uwb_stale_s
+        ),
+        f.uwb_filter_gaps,
+        cfg.ekf.gap_s
+    );
+    if let Some(s) = f.uwb_sigma_mm {
+        let _ = writeln!(
+            out,
+            "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours)"
+        );
+    }
+    rate_warnings(cfg, f, &mut warn);
+    if let Some(vo) = &a.vo {
+        vo_lines(cfg, f, vo, widened, &mut out);
+    }
+    for (c, file) in [(&f.uwb, Some(&a.uwb)), (&f.vo, a.vo.as_ref())] {
+        if let (true, Some(file)) = (c.backwards > 0, file) {
+            warn.push(format!(
+                "{}: {} rows have a time before the row above; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
+                file.display(),
+                c.backwards
+            ));
+        }
+    }
+    if a.vo.is_some() {
+        both_lines(cfg, f, &mut out, &mut warn);
+    }
+    if let Some(p) = &a.plan {
+        stop_lines(cfg, f, p, &mut out, &mut warn);
+    }
+    for w in warn {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
+}
+
+/// The §5 rate rules the UWB's rate falls under.
+fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
+    let limits = scfuse_core::filter::uwb_fit_limits(cfg);
+    let (sparse_hz, dense_hz) = limits.rates_hz(cfg.derive.window_s);
+    let Some(hz) = f.uwb.rate_hz() else {
+        return;
+    };
+    if let Some(s) = sparse_hz.filter(|&s| hz < s) {
+        warn.push(format!(
+            "the UWB runs at {hz:.1} Hz, below {s:.0} Hz: a §5 window of {} s holds too few fixes for a fit, and the filter measures x, y only (time.rate_adaptive; README, \"Sparse UWB\")",
+            cfg.derive.window_s
+        ));
+    }
+    if let Some(d) = dense_hz.filter(|&d| hz > d) {
+        warn.push(format!(
+            "the UWB runs at {hz:.1} Hz, above {d:.0} Hz: a §5 fit waits for its time span (time.rate_adaptive; README, \"Dense UWB\")"
+        ));
+    }
+}
+
+/// The VO's timing, sessions, confidence and speed.
+fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut String) {
+    let v = &f.vo_summary;
+    let mode = if f.session_mode {
+        "taken in sessions, each anchored at a stop, SPEC §7.3"
+    } else {
+        "taken in the world frame, SPEC §7.3"
+    };
+    let _ = writeln!(
+        out,
+        "vo {}: {}",
+        vo.display(),
+        timing(
+            &f.vo,
+            "poses",
+            &format!("correction.vo_stale_s{widened}"),
+            cfg.correction.vo_stale_s
+        )
+    );
+    let conf = if v.no_confidence == f.vo.n {
+        "none logged".to_string()
+    } else {
+        format!(
+            "0: {}, 1: {}, 2: {}, 3: {}, none: {}",
+            v.confidence[0], v.confidence[1], v.confidence[2], v.confidence[3], v.no_confidence
+        )
+    };
+    let _ = writeln!(
+        out,
+        "vo sessions: {} ({mode}); confidence {conf}; top speed {}",
+        v.sessions,
+        v.top_speed_mm_s
+            .map_or_else(|| "undefined".into(), |s| format!("{s:.0} mm/s"))
+    );
+}
+
+/// What the two logs say together: their overlap, delay and frame.
+fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
+    let c = &cfg.correction;
+    match f.overlap_s {
+        Some((s, e)) => {
+            let _ = writeln!(out, "overlap: {s:.3}–{e:.3} s ({:.1} s)", e - s);
+        }
+        None => warn.push(
+            "the two logs share no time: they need a common origin (`scfuse import … --t0`)".into(),
+        ),
+    }
+    delay_lines(cfg, f, out, warn);
+    if let Some(fr) = &f.frame {
+        let moved = fr.theta_rad.abs() * fr.spread_mm;
+        let _ = writeln!(
+            out,
+            "vo frame: a rigid fit to {} UWB fixes over the first {} s: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual",
+            fr.n,
+            c.frame_fit_s,
+            fr.theta_rad.to_degrees(),
+            fr.t_mm.x,
+            fr.t_mm.y,
+            fr.rms_mm
+        );
+        if moved >= c.beta_mm {
+            warn.push(format!(
+                "that rotation moves the VO track by about {moved:.0} mm, past β = {} mm, and a VO taken in the world frame is never rotated back: set correction.vo_frame = \"estimate\", or log a reset column (SPEC §7.3)",
+                c.beta_mm
+            ));
+        }
+    }
+}
+
+/// The delay left between the logs, and the setting that removes it when it matters (the
+/// rule of `fuse`'s opening check).
+fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
+    let Some(d) = f.delay else {
+        let _ = writeln!(
+            out,
+            "delay: not estimated (too little overlap or speed variation to correlate)"
+        );
+        return;
+    };
+    let word = if d.uwb_delay_s >= 0.0 {
+        "behind"
+    } else {
+        "ahead of"
+    };
+    let _ = writeln!(
+        out,
+        "delay: the UWB looks {:.3} s {word} the VO (their speed profiles correlate at {:.2} at that lag; VO top speed {:.0} mm/s)",
+        d.uwb_delay_s.abs(),
+        d.correlation,
+        d.vo_top_speed_mm_s
+    );
+    let DelaySetting::Fixed(configured) = cfg.time.uwb_delay_s else {
+        return;
+    };
+    let apart = d.vo_top_speed_mm_s * d.uwb_delay_s.abs();
+    if d.uwb_delay_s.abs() >= DELAY_WARN_S
+        && d.correlation >= DELAY_WARN_CORRELATION
+        && apart >= 0.5 * cfg.correction.beta_mm
+    {
+        warn.push(format!(
+            "that delay puts up to {apart:.0} mm between two samples of the same moment, against β = {} mm: set time.uwb_delay_s = {:.2} (or \"auto\")",
+            cfg.correction.beta_mm,
+            configured + d.uwb_delay_s
+        ));
+    }
+}
+
+/// How close the UWB track comes to each stop of the plan.
+fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn: &mut Vec<String>) {
+    let gamma = cfg.detector.gamma_mm;
+    let near: Vec<(usize, f64)> = f
+        .stops
+        .iter()
+        .enumerate()
+        .filter_map(|(k, d)| d.filter(|&d| d <= gamma).map(|d| (k, d)))
+        .collect();
+    let mut line = format!(
+        "plan {}: {} stops; the UWB track comes within γ = {gamma} mm of {}",
+        plan.display(),
+        f.stops.len(),
+        near.len()
+    );
+    if let Some(&(kw, w)) = near.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        let mut d: Vec<f64> = near.iter().map(|n| n.1).collect();
+        d.sort_by(f64::total_cmp);
+        let _ = write!(
+            line,
+            " (closest approach: median {:.0} mm, farthest {w:.0} mm at stop {kw})",
+            d[d.len() / 2]
+        );
+    }
+    let _ = writeln!(out, "{line}");
+    let far: Vec<String> = f
+        .stops
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.is_none_or(|d| d > gamma))
+        .map(|(k, d)| match d {
+            Some(d) => format!("{k} ({d:.0} mm)"),
+            None => format!("{k} (none within {:.0} mm)", 10.0 * gamma),
+        })
+        .collect();
+    if !far.is_empty() {
+        let shown = far.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
+        let more = far.len().saturating_sub(10);
+        warn.push(format!(
+            "the UWB track never comes within γ = {gamma} mm of {} stops: {shown}{}; Algorithm 1 cannot find them there (a plan in another frame or unit, or stops the flight skipped)",
+            far.len(),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        ));
+    }
+}

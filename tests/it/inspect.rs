@@ -1,0 +1,172 @@
+//! `scfuse inspect` on a simulated flight, and on copies of it with what real rigs get
+//! wrong: a UWB delay, a sparse UWB, a plan in another frame, a time going back.
+
+use crate::util::{ok, scfuse, stderr, stdout, Scratch};
+
+/// `scfuse inspect` on the uwb.csv, vo.csv and plan.csv of `d`, the UWB log named `uwb`.
+fn inspect(d: &Scratch, uwb: &str, plan: &str) -> String {
+    let o = scfuse(&[
+        "inspect",
+        "--uwb",
+        &d.s(uwb),
+        "--vo",
+        &d.s("f/vo.csv"),
+        "--plan",
+        &d.s(plan),
+    ]);
+    ok(o.clone());
+    stdout(&o)
+}
+
+/// The number after `key` in `text` (the first occurrence).
+fn number_after(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(key)
+        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
+        + key.len();
+    let s: String = text[at..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-')
+        .collect();
+    s.parse()
+        .unwrap_or_else(|_| panic!("{key:?} then {s:?} in {text}"))
+}
+
+/// The UWB log of `d` with `edit` applied to each data row's fields.
+fn edited_uwb(d: &Scratch, name: &str, mut edit: impl FnMut(usize, &mut Vec<String>) -> bool) {
+    let text = d.read("f/uwb.csv");
+    let mut lines = text.lines();
+    let mut out = format!("{}\n", lines.next().expect("header"));
+    for (k, l) in lines.enumerate() {
+        let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+        if edit(k, &mut f) {
+            out.push_str(&f.join(","));
+            out.push('\n');
+        }
+    }
+    d.write(name, &out);
+}
+
+#[test]
+fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_miss() {
+    let d = Scratch::new("inspect");
+    ok(scfuse(&[
+        "simulate",
+        "--case",
+        "best",
+        "--seed",
+        "4",
+        "--out",
+        &d.s("f"),
+    ]));
+    let stops = d.read("f/plan.csv").lines().count() - 1;
+    // As simulated: SPEC's rates, no delay, nothing to warn about.
+    let clean = inspect(&d, "f/uwb.csv", "f/plan.csv");
+    assert!(!clean.contains("warning:"), "{clean}");
+    let rate = |line: &str| {
+        let end = line
+            .find(" Hz (median")
+            .unwrap_or_else(|| panic!("no rate in {line}"));
+        let start = line[..end].rfind(' ').expect("space") + 1;
+        line[start..end].parse::<f64>().expect("rate")
+    };
+    let line = |text: &str, head: &str| {
+        text.lines()
+            .find(|l| l.starts_with(head))
+            .unwrap_or_else(|| panic!("no {head} line in {text}"))
+            .to_string()
+    };
+    assert!((rate(&line(&clean, "uwb ")) - 27.0).abs() < 1.0, "{clean}");
+    assert!((rate(&line(&clean, "vo ")) - 200.0).abs() < 1.0, "{clean}");
+    let sigma = number_after(&clean, "σ ≈ ");
+    assert!((30.0..120.0).contains(&sigma), "{clean}");
+    assert!(
+        number_after(&clean, "the UWB looks ").abs() < 0.05,
+        "{clean}"
+    );
+    assert!(
+        clean.contains(&format!(
+            "{stops} stops; the UWB track comes within γ = 100 mm of {stops}"
+        )),
+        "{clean}"
+    );
+    // The UWB stamped 0.3 s late: the delay, and the setting that removes it.
+    edited_uwb(&d, "late.csv", |_, f| {
+        let t: f64 = f[0].parse().expect("t");
+        f[0] = format!("{:.6}", t + 0.3);
+        true
+    });
+    let late = inspect(&d, "late.csv", "f/plan.csv");
+    let lag = number_after(&late, "the UWB looks ");
+    assert!((lag - 0.3).abs() < 0.05, "{late}");
+    assert!(late.contains("s behind the VO"), "{late}");
+    assert!(late.contains("warning: that delay puts up to"), "{late}");
+    assert!(late.contains("set time.uwb_delay_s = 0.3"), "{late}");
+    // One fix in five: 5.4 Hz, below the rate of a §5 fit.
+    edited_uwb(&d, "sparse.csv", |k, _| k % 5 == 0);
+    let sparse = inspect(&d, "sparse.csv", "f/plan.csv");
+    assert!(
+        sparse.contains("warning: the UWB runs at 5.4 Hz, below 8 Hz"),
+        "{sparse}"
+    );
+    // A plan in metres read as millimetres: no stop is reached.
+    let plan_m: String = d
+        .read("f/plan.csv")
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == 0 {
+                format!("{l}\n")
+            } else {
+                let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+                for v in &mut f[..2] {
+                    *v = (v.parse::<f64>().expect("number") / 1000.0).to_string();
+                }
+                format!("{}\n", f.join(","))
+            }
+        })
+        .collect();
+    d.write("plan-m.csv", &plan_m);
+    let wrong = inspect(&d, "f/uwb.csv", "plan-m.csv");
+    assert!(
+        wrong.contains("the UWB track never comes within γ = 100 mm of"),
+        "{wrong}"
+    );
+    // A time going back is counted and named, not refused as `fuse` refuses it.
+    edited_uwb(&d, "back.csv", |k, f| {
+        if k == 300 {
+            f[0] = "1.000000".into();
+        }
+        true
+    });
+    let back = inspect(&d, "back.csv", "f/plan.csv");
+    assert!(back.contains("; 1 going back"), "{back}");
+    assert!(
+        back.contains("1 rows have a time before the row above"),
+        "{back}"
+    );
+    // The UWB alone: its lines and the plan's, nothing of a VO.
+    let o = scfuse(&[
+        "inspect",
+        "--uwb",
+        &d.s("sparse.csv"),
+        "--plan",
+        &d.s("f/plan.csv"),
+    ]);
+    let alone = stdout(&o);
+    ok(o);
+    assert!(
+        alone.starts_with("uwb ") && alone.contains("\nplan "),
+        "{alone}"
+    );
+    assert!(
+        !alone.contains("\nvo ") && !alone.contains("delay:"),
+        "{alone}"
+    );
+    assert!(alone.contains("below 8 Hz"), "{alone}");
+    // A malformed log is refused with its file, line and column, as everywhere.
+    let bad = d.write("bad.csv", "t_s,x_mm,y_mm\n0.0,1,2\n0.1,nan,2\n");
+    let o = scfuse(&["inspect", "--uwb", &bad, "--vo", &d.s("f/vo.csv")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("bad.csv:3:"), "{}", stderr(&o));
+}
