@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use scfuse_core::import::{self, LogKind, RangeOptions, Report, Samples};
+use scfuse_core::import::{self, LogKind, RangeOptions, RangeStamp, Report, Samples};
 use scfuse_core::io;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -42,6 +42,12 @@ fn value_name(v: &impl clap::ValueEnum) -> String {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum StampArg {
+    Mean,
+    Newest,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum KindArg {
     Uwb,
     Vo,
@@ -76,6 +82,10 @@ pub struct Args {
     /// (default: 0.6).
     #[arg(long)]
     window_s: Option<f64>,
+    /// Sequential ranges: stamp each fix with the mean time of its ranges (default), or
+    /// with the newest range's time (the fix then lags by about half a polling cycle).
+    #[arg(long, value_enum)]
+    stamp: Option<StampArg>,
     /// T265: a pose jump above this (mm) is a relocalisation (a new VO session; default:
     /// 250).
     #[arg(long)]
@@ -159,6 +169,12 @@ fn refuse_unread(a: &Args) -> Result<()> {
             "`import ranges --layout sequential`",
         ),
         (
+            "--stamp",
+            a.stamp.is_some(),
+            ranges && !wide,
+            "`import ranges --layout sequential`",
+        ),
+        (
             "--jump-mm",
             a.jump_mm.is_some(),
             f == Format::T265,
@@ -218,6 +234,10 @@ pub fn run(a: Args) -> Result<()> {
                 tag_z_mm: a.tag_z_mm,
                 reject_mm: a.reject_mm.unwrap_or(RangeOptions::default().reject_mm),
                 window_s: a.window_s.unwrap_or(RangeOptions::default().window_s),
+                stamp: match a.stamp {
+                    Some(StampArg::Newest) => RangeStamp::Newest,
+                    Some(StampArg::Mean) | None => RangeStamp::Mean,
+                },
             };
             let (u, r) = match a.layout() {
                 Layout::Wide => {

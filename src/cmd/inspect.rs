@@ -157,6 +157,8 @@ fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut St
     let v = &f.vo_summary;
     let mode = if f.session_mode {
         "taken in sessions, each anchored at a stop, SPEC §7.3"
+    } else if f.frame_fitted {
+        "fitted to the UWB, vo_frame = \"estimate\""
     } else {
         "taken in the world frame, SPEC §7.3"
     };
@@ -212,7 +214,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             fr.t_mm.y,
             fr.rms_mm
         );
-        if moved >= c.beta_mm {
+        if moved >= c.beta_mm && !f.frame_fitted {
             warn.push(format!(
                 "that rotation moves the VO track by about {moved:.0} mm, past β = {} mm, and a VO taken in the world frame is never rotated back: set correction.vo_frame = \"estimate\", or log a reset column (SPEC §7.3)",
                 c.beta_mm

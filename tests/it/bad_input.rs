@@ -328,6 +328,7 @@ fn import_refuses_an_option_its_format_does_not_read() {
             "--window-s",
             "`import ranges --layout wide`",
         ),
+        (&["pozyx", "--stamp", "newest"], "--stamp", "`import pozyx`"),
         (
             &["odometry", "--no-header"],
             "--no-header",

@@ -145,6 +145,42 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         back.contains("1 rows have a time before the row above"),
         "{back}"
     );
+    // The VO turned by 0.5 rad in its own frame: the rotation, named, and no warning when
+    // `fuse` is to fit the frame.
+    let vo = d.read("f/vo.csv");
+    let mut lines = vo.lines();
+    let header = lines.next().expect("header");
+    let (sn, cs) = 0.5f64.sin_cos();
+    let mut turned = format!("{header}\n");
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+        let (x, y): (f64, f64) = (f[1].parse().expect("x"), f[2].parse().expect("y"));
+        f[1] = format!("{:.3}", cs * x - sn * y);
+        f[2] = format!("{:.3}", sn * x + cs * y);
+        turned.push_str(&f.join(","));
+        turned.push('\n');
+    }
+    let turned = d.write("turned.csv", &turned);
+    let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let uwb = d.s("f/uwb.csv");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["inspect", "--uwb", &uwb, "--vo", &turned];
+        args.extend_from_slice(extra);
+        let o = scfuse(&args);
+        let text = stdout(&o);
+        ok(o);
+        text
+    };
+    let world = run(&[]);
+    let theta = number_after(&world, "rotation ");
+    assert!((theta + 28.6).abs() < 1.0, "{world}");
+    assert!(
+        world.contains("warning: that rotation moves the VO track"),
+        "{world}"
+    );
+    let fitted = run(&["--config", &fit]);
+    assert!(fitted.contains("vo_frame = \"estimate\""), "{fitted}");
+    assert!(!fitted.contains("warning: that rotation"), "{fitted}");
     // The UWB alone: its lines and the plan's, nothing of a VO.
     let o = scfuse(&[
         "inspect",

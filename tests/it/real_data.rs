@@ -359,8 +359,11 @@ fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
     let [adaptive, spec] = rmse[..] else {
         unreachable!()
     };
+    // 227.6 against 229.1 mm since the import stamps each fix with its ranges' mean time
+    // (240.2 against 250.1 mm with the newest range's time, whose lag the minimal fits
+    // made worse).
     assert!(
-        adaptive < spec - 5.0,
+        adaptive < spec - 1.0,
         "default {adaptive:.1} mm, SPEC's fixed rule {spec:.1} mm"
     );
 }

@@ -724,6 +724,23 @@ pub struct RangeOptions {
     pub reject_mm: f64,
     /// Sequential layout: ranges older than this (s) are not combined.
     pub window_s: f64,
+    /// Sequential layout: the time a fix is stamped with.
+    pub stamp: RangeStamp,
+}
+
+/// The time of a fix combined from ranges taken at different times (the sequential
+/// layout).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RangeStamp {
+    /// The mean time of the ranges combined: for a tag moving steadily, the time of the
+    /// position the fix finds, to first order where the anchors weigh alike. It never
+    /// decreases from one fix to the next (each new range, and each range leaving the
+    /// window, raises the mean).
+    #[default]
+    Mean,
+    /// The time of the newest range (before session 17): the fix then lags its stamp by
+    /// the ranges' mean age, about half a polling cycle.
+    Newest,
 }
 
 impl Default for RangeOptions {
@@ -732,6 +749,7 @@ impl Default for RangeOptions {
             tag_z_mm: None,
             reject_mm: 500.0,
             window_s: 0.6,
+            stamp: RangeStamp::Mean,
         }
     }
 }
@@ -950,8 +968,10 @@ fn records_in_order<'a>(file: &'a str, text: &'a str, kind: &'a str) -> Vec<(Rec
 /// One range per line, anchors polled in turn (the tuc-labyrinth layout): whitespace
 /// separated `range2 t range_m cov anchor_x_m anchor_y_m anchor_id snr`; other record types
 /// (`odom2diff`, …) are skipped. At each range, the latest range of every anchor heard in the
-/// last `window_s` is combined as if measured now: the fix lags by about half the window,
-/// which the EKF downstream sees as measurement noise. (Moving each range's anchor by the
+/// last `window_s` is combined as if measured at once, and the fix is stamped with the
+/// ranges' mean time ([`RangeStamp::Mean`]; stamped with the newest range's time it lags by
+/// about half a polling cycle, 0.2–0.3 s on the labyrinth log, which `scfuse inspect` and
+/// `fuse`'s delay check read as a UWB delay). (Moving each range's anchor by the
 /// velocity of the last two fixes, as an earlier version did, is a feedback loop: on the
 /// labyrinth log one bad fix gave a wrong velocity, the next fix was worse, and 140 of the
 /// 233 epochs failed while the rest drifted kilometres away. A velocity fitted over the
@@ -997,10 +1017,17 @@ pub fn ranges_sequential(
             continue;
         }
         let mut ranges: Vec<(Anchor, f64)> = latest.values().map(|&(_, a, r)| (a, r)).collect();
+        let stamp = match opt.stamp {
+            // Never before the previous fix: the mean cannot go back, but its rounding
+            // could by an ulp.
+            RangeStamp::Mean => (latest.values().map(|v| v.0).sum::<f64>() / latest.len() as f64)
+                .max(out.last().map_or(f64::NEG_INFINITY, |s| s.t_s)),
+            RangeStamp::Newest => t,
+        };
         let start = out.last().map(|s| s.p_world_mm);
         if let Some(fix) = counted_fix(&mut ranges, tag_z, start, opt.reject_mm, &mut report) {
             out.push(UwbSample {
-                t_s: t,
+                t_s: stamp,
                 p_world_mm: fix.p_mm,
                 z_mm: None,
                 quality: Some(fix.rms_residual_mm),
@@ -1317,6 +1344,51 @@ mod tests {
             &RangeOptions::default()
         )
         .is_err());
+    }
+
+    /// A tag moving at 400 mm/s in a 2.4 m square of four anchors polled in turn every
+    /// 0.128 s (the labyrinth's cycle): stamped with the newest range's time, a fix lags
+    /// by the ranges' mean age, 0.19 s or 77 mm here; stamped with their mean time it is
+    /// much closer to where the tag was at its stamp.
+    #[test]
+    fn a_sequential_fix_is_stamped_with_the_mean_time_of_its_ranges() {
+        let anchors = [(0.0, 0.0), (2.4, 0.0), (2.4, 2.4), (0.0, 2.4)];
+        let at = |t: f64| p2(400.0 + 400.0 * t, 1200.0);
+        let mut text = String::new();
+        for k in 0..40 {
+            let t = 0.128 * k as f64;
+            let (ax, ay) = anchors[k % 4];
+            let r = (at(t) - p2(1000.0 * ax, 1000.0 * ay)).norm() / 1000.0;
+            text.push_str(&format!(
+                "range2 {t} {r} 0.01 {ax} {ay} {} 0\n",
+                105 + k % 4
+            ));
+        }
+        let lag = |stamp| {
+            let opt = RangeOptions {
+                stamp,
+                ..RangeOptions::default()
+            };
+            let (u, _) = ranges_sequential("s.txt", &text, &opt).expect("import");
+            assert!(u.len() > 30 && u.windows(2).all(|w| w[0].t_s <= w[1].t_s));
+            // Once four anchors are heard: how far each fix is from the tag at its stamp.
+            let e: Vec<f64> = u[2..]
+                .iter()
+                .map(|f| (f.p_world_mm - at(f.t_s)).norm())
+                .collect();
+            e.iter().sum::<f64>() / e.len() as f64
+        };
+        let (mean, newest) = (lag(RangeStamp::Mean), lag(RangeStamp::Newest));
+        // 27 against 81 mm: the anchors do not weigh alike in every fix, so the mean time
+        // is the fix's time to first order only.
+        assert!(
+            mean < newest / 2.5,
+            "mean-stamped {mean:.1} mm, newest {newest:.1} mm"
+        );
+        assert!(
+            (newest - 76.8).abs() < 15.0,
+            "newest-stamped fixes {newest:.1} mm off"
+        );
     }
 
     #[test]

@@ -197,6 +197,9 @@ pub struct Inspection {
     pub vo_summary: VoSummary,
     /// Whether the VO is taken in sessions (SPEC §7.3: a `reset` column, or `vo_frame`).
     pub session_mode: bool,
+    /// Whether `fuse` fits the VO frame to the UWB (`vo_frame = "estimate"`), so that a
+    /// rotation of it is put right.
+    pub frame_fitted: bool,
     /// The time both logs cover (s).
     pub overlap_s: Option<(f64, f64)>,
     /// The delay left between the logs ([`estimate_delay`], within `time.max_delay_s`).
@@ -249,6 +252,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         uwb_sigma_mm: uwb_noise_sigma_mm(&uwb_ok),
         vo_summary: vo_summary(&vo_ok, cfg),
         session_mode,
+        frame_fitted: cfg.correction.vo_frame == crate::config::VoFrame::Estimate,
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
         frame: (!session_mode)
