@@ -248,15 +248,18 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
     let DelaySetting::Fixed(configured) = cfg.time.uwb_delay_s else {
         return;
     };
-    let apart = d.vo_top_speed_mm_s * d.uwb_delay_s.abs();
-    if d.uwb_delay_s.abs() >= DELAY_WARN_S
+    // What the configured delays leave of it (each is subtracted from its sensor's times).
+    let vo_delay = cfg.time.vo_delay_s;
+    let left = d.uwb_delay_s - (configured - vo_delay);
+    let apart = d.vo_top_speed_mm_s * left.abs();
+    if left.abs() >= DELAY_WARN_S
         && d.correlation >= DELAY_WARN_CORRELATION
         && apart >= 0.5 * cfg.correction.beta_mm
     {
         warn.push(format!(
-            "that delay puts up to {apart:.0} mm between two samples of the same moment, against β = {} mm: set time.uwb_delay_s = {:.2} (or \"auto\")",
+            "with time.uwb_delay_s = {configured} and vo_delay_s = {vo_delay}, {left:.2} s of that delay is left, which puts up to {apart:.0} mm between two samples of the same moment, against β = {} mm: set time.uwb_delay_s = {:.2} (or \"auto\")",
             cfg.correction.beta_mm,
-            configured + d.uwb_delay_s
+            d.uwb_delay_s + vo_delay
         ));
     }
 }

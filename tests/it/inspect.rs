@@ -100,8 +100,23 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let lag = number_after(&late, "the UWB looks ");
     assert!((lag - 0.3).abs() < 0.05, "{late}");
     assert!(late.contains("s behind the VO"), "{late}");
-    assert!(late.contains("warning: that delay puts up to"), "{late}");
-    assert!(late.contains("set time.uwb_delay_s = 0.3"), "{late}");
+    assert!(late.contains("0.30 s of that delay is left"), "{late}");
+    assert!(late.contains("set time.uwb_delay_s = 0.30"), "{late}");
+    // Configured, the delay is left out of the warning.
+    let set = d.write("late.toml", "[time]\nuwb_delay_s = 0.3\n");
+    let o = scfuse(&[
+        "inspect",
+        "--uwb",
+        &d.s("late.csv"),
+        "--vo",
+        &d.s("f/vo.csv"),
+        "--config",
+        &set,
+    ]);
+    let configured = stdout(&o);
+    ok(o);
+    assert!(configured.contains("s behind the VO"), "{configured}");
+    assert!(!configured.contains("warning:"), "{configured}");
     // One fix in five: 5.4 Hz, below the rate of a §5 fit.
     edited_uwb(&d, "sparse.csv", |k, _| k % 5 == 0);
     let sparse = inspect(&d, "sparse.csv", "f/plan.csv");
