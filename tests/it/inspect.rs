@@ -3,19 +3,20 @@
 
 use crate::util::{ok, scfuse, stderr, stdout, Scratch};
 
-/// `scfuse inspect` on the uwb.csv, vo.csv and plan.csv of `d`, the UWB log named `uwb`.
+/// `scfuse inspect` with `args`, which must succeed: its standard output.
+fn inspect_args(args: &[&str]) -> String {
+    let mut all = vec!["inspect"];
+    all.extend_from_slice(args);
+    let o = scfuse(&all);
+    let text = stdout(&o);
+    ok(o);
+    text
+}
+
+/// `scfuse inspect` on the UWB log `uwb` of `d`, its simulated VO and the plan `plan`.
 fn inspect(d: &Scratch, uwb: &str, plan: &str) -> String {
-    let o = scfuse(&[
-        "inspect",
-        "--uwb",
-        &d.s(uwb),
-        "--vo",
-        &d.s("f/vo.csv"),
-        "--plan",
-        &d.s(plan),
-    ]);
-    ok(o.clone());
-    stdout(&o)
+    let (u, v, p) = (d.s(uwb), d.s("f/vo.csv"), d.s(plan));
+    inspect_args(&["--uwb", &u, "--vo", &v, "--plan", &p])
 }
 
 /// The number after `key` in `text` (the first occurrence).
@@ -104,17 +105,8 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     assert!(late.contains("set time.uwb_delay_s = 0.30"), "{late}");
     // Configured, the delay is left out of the warning.
     let set = d.write("late.toml", "[time]\nuwb_delay_s = 0.3\n");
-    let o = scfuse(&[
-        "inspect",
-        "--uwb",
-        &d.s("late.csv"),
-        "--vo",
-        &d.s("f/vo.csv"),
-        "--config",
-        &set,
-    ]);
-    let configured = stdout(&o);
-    ok(o);
+    let (late_uwb, vo) = (d.s("late.csv"), d.s("f/vo.csv"));
+    let configured = inspect_args(&["--uwb", &late_uwb, "--vo", &vo, "--config", &set]);
     assert!(configured.contains("s behind the VO"), "{configured}");
     assert!(!configured.contains("warning:"), "{configured}");
     // One fix in five: 5.4 Hz, below the rate of a §5 fit.
@@ -179,12 +171,9 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
     let uwb = d.s("f/uwb.csv");
     let run = |extra: &[&str]| {
-        let mut args = vec!["inspect", "--uwb", &uwb, "--vo", &turned];
+        let mut args = vec!["--uwb", uwb.as_str(), "--vo", &turned];
         args.extend_from_slice(extra);
-        let o = scfuse(&args);
-        let text = stdout(&o);
-        ok(o);
-        text
+        inspect_args(&args)
     };
     let world = run(&[]);
     let theta = number_after(&world, "rotation ");
@@ -197,15 +186,8 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     assert!(fitted.contains("vo_frame = \"estimate\""), "{fitted}");
     assert!(!fitted.contains("warning: that rotation"), "{fitted}");
     // The UWB alone: its lines and the plan's, nothing of a VO.
-    let o = scfuse(&[
-        "inspect",
-        "--uwb",
-        &d.s("sparse.csv"),
-        "--plan",
-        &d.s("f/plan.csv"),
-    ]);
-    let alone = stdout(&o);
-    ok(o);
+    let (sparse_uwb, plan) = (d.s("sparse.csv"), d.s("f/plan.csv"));
+    let alone = inspect_args(&["--uwb", &sparse_uwb, "--plan", &plan]);
     assert!(
         alone.starts_with("uwb ") && alone.contains("\nplan "),
         "{alone}"
