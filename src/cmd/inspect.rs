@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use scfuse_core::align::{DELAY_WARN_CORRELATION, DELAY_WARN_S};
 use scfuse_core::config::DelaySetting;
-use scfuse_core::inspect::{inspect, Cadence, Inspection};
+use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::Config;
 
 #[derive(clap::Args, Debug)]
@@ -202,6 +202,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         ),
     }
     delay_lines(cfg, f, out, warn);
+    scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {
         let moved = fr.theta_rad.abs() * fr.spread_mm;
         let _ = writeln!(
@@ -220,6 +221,33 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
                 c.beta_mm
             ));
         }
+    }
+}
+
+/// The VO's lengths against the UWB's.
+fn scale_lines(f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
+    let Some(sc) = f.vo_scale else {
+        let _ = writeln!(
+            out,
+            "vo scale: not compared (no {SCALE_WINDOW_S} s window in which the UWB moved {SCALE_MIN_MM} mm)"
+        );
+        return;
+    };
+    let _ = writeln!(
+        out,
+        "vo scale: over {} windows of {SCALE_WINDOW_S} s in which the UWB moved {SCALE_MIN_MM} mm or more, the VO covered {:.2} of the UWB's distance (median; 10th percentile {:.2}, 90th {:.2})",
+        sc.windows, sc.median, sc.p10, sc.p90
+    );
+    if !(0.5..=2.0).contains(&sc.median) {
+        warn.push(format!(
+            "the VO's lengths are {:.2} of the UWB's: check the VO log's length unit (mm, or a _m suffix)",
+            sc.median
+        ));
+    } else if (sc.median - 1.0).abs() > 0.1 {
+        warn.push(format!(
+            "the VO's lengths are {:.2} of the UWB's over the windows compared: one of the two misreads distances, and `fuse` corrects the VO at the stops only",
+            sc.median
+        ));
     }
 }
 

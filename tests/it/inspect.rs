@@ -1,5 +1,6 @@
 //! `scfuse inspect` on a simulated flight, and on copies of it with what real rigs get
-//! wrong: a UWB delay, a sparse UWB, a plan in another frame, a time going back.
+//! wrong: a UWB delay, a sparse UWB, a plan in another unit, a time going back, a VO frame
+//! turned, a VO in metres, a malformed line.
 
 use crate::util::{ok, scfuse, stderr, stdout, Scratch};
 
@@ -168,8 +169,32 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         turned.push('\n');
     }
     let turned = d.write("turned.csv", &turned);
-    let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    // The VO in metres under an _mm header: its lengths are a thousandth of the UWB's.
+    let vo_m: String = vo
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+            if k > 0 {
+                for v in &mut f[1..3] {
+                    *v = format!("{:.6}", v.parse::<f64>().expect("number") / 1000.0);
+                }
+            }
+            format!("{}\n", f.join(","))
+        })
+        .collect();
+    let vo_m = d.write("vo-m.csv", &vo_m);
     let uwb = d.s("f/uwb.csv");
+    let metres = inspect_args(&["--uwb", &uwb, "--vo", &vo_m]);
+    assert!(
+        metres.contains(
+            "warning: the VO's lengths are 0.00 of the UWB's: check the VO log's length unit"
+        ),
+        "{metres}"
+    );
+    let scale = number_after(&clean, "the VO covered ");
+    assert!((scale - 1.0).abs() < 0.05, "{clean}");
+    let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
     let run = |extra: &[&str]| {
         let mut args = vec!["--uwb", uwb.as_str(), "--vo", &turned];
         args.extend_from_slice(extra);

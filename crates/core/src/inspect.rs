@@ -182,6 +182,91 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
     best
 }
 
+/// The VO's distances against the UWB's: over windows of [`SCALE_WINDOW_S`] in which the
+/// UWB moved at least [`SCALE_MIN_MM`], the VO's displacement over the UWB's. Both are
+/// chords of the same motion, so a rotation or shift of the VO frame leaves them alike,
+/// while a VO that loses its visual references and underestimates lengths (the paper's
+/// failure of the RealSense) shows as ratios below 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoScale {
+    /// Windows compared.
+    pub windows: usize,
+    /// The ratios' median, 10th and 90th percentiles.
+    pub median: f64,
+    /// 10th percentile.
+    pub p10: f64,
+    /// 90th percentile.
+    pub p90: f64,
+}
+
+/// The span (s) of a [`VoScale`] window.
+pub const SCALE_WINDOW_S: f64 = 2.0;
+/// How often (s) a [`VoScale`] window starts: the windows overlap, so that a flight of
+/// short hops still gives a few dozen.
+const SCALE_STEP_S: f64 = 0.25;
+/// How far (mm) the UWB must move in a window for it to count: several times the UWB's
+/// noise, so that the noise does not pass for a scale.
+pub const SCALE_MIN_MM: f64 = 500.0;
+/// Half the span (s) of the UWB fixes whose median stands for the UWB position at a time.
+const SCALE_UWB_HALF_S: f64 = 0.25;
+
+/// [`VoScale`] of `uwb` and `vo` (each in time order), `None` with no window to compare.
+pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
+    let (tu, tv): (Vec<f64>, Vec<f64>) = (
+        uwb.iter().map(|u| u.t_s).collect(),
+        vo.iter().map(|v| v.t_s).collect(),
+    );
+    let mut scratch = Vec::new();
+    let mut uwb_at = |t: f64| {
+        let (a, b) = (
+            tu.partition_point(|&x| x < t - SCALE_UWB_HALF_S),
+            tu.partition_point(|&x| x <= t + SCALE_UWB_HALF_S),
+        );
+        (b >= a + 3).then(|| median_p2(&mut scratch, uwb[a..b].iter().map(|u| u.p_world_mm)))
+    };
+    // The VO position at `t`, between two samples of one session, with that session.
+    let vo_at = |t: f64| {
+        let j = tv.partition_point(|&x| x < t);
+        let (a, b) = (vo.get(j.checked_sub(1)?)?, vo.get(j)?);
+        if a.reset != b.reset {
+            return None;
+        }
+        let w = if b.t_s > a.t_s {
+            (t - a.t_s) / (b.t_s - a.t_s)
+        } else {
+            0.0
+        };
+        Some((a.p_vo_mm + (b.p_vo_mm - a.p_vo_mm) * w, a.reset))
+    };
+    let start = tu.first()?.max(*tv.first()?);
+    let end = tu.last()?.min(*tv.last()?);
+    let mut ratios = Vec::new();
+    let mut t = start;
+    while t + SCALE_WINDOW_S <= end {
+        let t1 = t + SCALE_WINDOW_S;
+        if let (Some(u0), Some(u1), Some((v0, s0)), Some((v1, s1))) =
+            (uwb_at(t), uwb_at(t1), vo_at(t), vo_at(t1))
+        {
+            let du = (u1 - u0).norm();
+            if du >= SCALE_MIN_MM && s0 == s1 {
+                ratios.push((v1 - v0).norm() / du);
+            }
+        }
+        t += SCALE_STEP_S;
+    }
+    if ratios.is_empty() {
+        return None;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let at = |q: f64| ratios[((ratios.len() - 1) as f64 * q).round() as usize];
+    Some(VoScale {
+        windows: ratios.len(),
+        median: at(0.5),
+        p10: at(0.1),
+        p90: at(0.9),
+    })
+}
+
 /// Everything [`inspect`] finds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Inspection {
@@ -207,6 +292,8 @@ pub struct Inspection {
     /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]),
     /// when the VO is taken to be in the world frame.
     pub frame: Option<Transform>,
+    /// [`vo_scale`].
+    pub vo_scale: Option<VoScale>,
     /// [`stop_approaches`] within 10 γ, when a plan is given.
     pub stops: Vec<Option<f64>>,
 }
@@ -258,6 +345,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         frame: (!session_mode)
             .then(|| estimate_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s, false))
             .flatten(),
+        vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
     }
 }
@@ -330,6 +418,52 @@ mod tests {
         assert!(a[0].expect("hovered") < 10.0, "{a:?}");
         assert_eq!(a[1], None, "{a:?}");
         assert!((a[2].expect("near") - 400.0).abs() < 10.0, "{a:?}");
+    }
+
+    #[test]
+    fn the_vo_scale_reads_a_vo_that_loses_lengths_in_any_frame() {
+        // Out and back along x at 400 mm/s, 30 s: the UWB with 50 mm noise, the VO turned
+        // by 1 rad and shifted, and, in `lossy`, covering 60 % of the distance from 10 s
+        // to 20 s.
+        let uwb: Vec<_> = noisy(50.0, 0.0, 30 * 27, 9)
+            .into_iter()
+            .map(|mut u| {
+                let x = 400.0 * (u.t_s % 10.0);
+                u.p_world_mm += p2(x, 0.0);
+                u
+            })
+            .collect();
+        let vo = |lossy: bool| -> Vec<VoSample> {
+            let (s, c) = 1.0f64.sin_cos();
+            let mut x = 0.0;
+            (0..6000)
+                .map(|k| {
+                    let t = k as f64 * 0.005;
+                    let scale = if lossy && (10.0..20.0).contains(&t) {
+                        0.6
+                    } else {
+                        1.0
+                    };
+                    // Speed along x: 400 mm/s, then back to 0 at each 10 s.
+                    let p = p2(c * x, s * x) + p2(-300.0, 800.0);
+                    if (t + 0.005) % 10.0 < 0.005 {
+                        x -= 4000.0 * scale - 2.0 * scale;
+                    } else {
+                        x += 2.0 * scale;
+                    }
+                    VoSample::at(t, p)
+                })
+                .collect()
+        };
+        let good = vo_scale(&uwb, &vo(false)).expect("windows");
+        assert!(good.windows > 60, "{good:?}");
+        assert!(
+            (good.median - 1.0).abs() < 0.03 && good.p10 > 0.9,
+            "{good:?}"
+        );
+        let lossy = vo_scale(&uwb, &vo(true)).expect("windows");
+        assert!((lossy.p10 - 0.6).abs() < 0.05, "{lossy:?}");
+        assert!(lossy.p90 > 0.95, "{lossy:?}");
     }
 
     #[test]
