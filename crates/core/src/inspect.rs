@@ -207,6 +207,9 @@ const SCALE_STEP_S: f64 = 0.25;
 /// How far (mm) the UWB must move in a window for it to count: several times the UWB's
 /// noise, so that the noise does not pass for a scale.
 pub const SCALE_MIN_MM: f64 = 500.0;
+/// The most windows a [`VoScale`] compares (40 hours at [`SCALE_STEP_S`]); over a longer
+/// span they start farther apart.
+const MAX_SCALE_WINDOWS: usize = 576_000;
 /// Half the span (s) of the UWB fixes whose median stands for the UWB position at a time.
 const SCALE_UWB_HALF_S: f64 = 0.25;
 
@@ -240,9 +243,17 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
     };
     let start = tu.first()?.max(*tv.first()?);
     let end = tu.last()?.min(*tv.last()?);
+    // Windows counted, not stepped in time, so that no span of times (however long, or
+    // however far from 0) loops for ever; at most MAX_SCALE_WINDOWS, spread over the span.
+    let span = end - start - SCALE_WINDOW_S;
+    if span.is_nan() || span < 0.0 {
+        return None;
+    }
+    let step = SCALE_STEP_S.max(span / MAX_SCALE_WINDOWS as f64);
+    let n = (span / step).floor().min(MAX_SCALE_WINDOWS as f64) as usize + 1;
     let mut ratios = Vec::new();
-    let mut t = start;
-    while t + SCALE_WINDOW_S <= end {
+    for k in 0..n {
+        let t = start + k as f64 * step;
         let t1 = t + SCALE_WINDOW_S;
         if let (Some(u0), Some(u1), Some((v0, s0)), Some((v1, s1))) =
             (uwb_at(t), uwb_at(t1), vo_at(t), vo_at(t1))
@@ -252,7 +263,6 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
                 ratios.push((v1 - v0).norm() / du);
             }
         }
-        t += SCALE_STEP_S;
     }
     if ratios.is_empty() {
         return None;
@@ -464,6 +474,27 @@ mod tests {
         let lossy = vo_scale(&uwb, &vo(true)).expect("windows");
         assert!((lossy.p10 - 0.6).abs() < 0.05, "{lossy:?}");
         assert!(lossy.p90 > 0.95, "{lossy:?}");
+    }
+
+    /// The fuzz target's timeout: fixes 8.9e14 s apart, and times where adding a window
+    /// changes nothing. The windows are counted, so both end at once.
+    #[test]
+    fn the_vo_scale_ends_on_any_span_of_times() {
+        for (a, b) in [
+            (1.0, 888_888_888_888_888.0),
+            (1e300, 1e300),
+            (1e300, 1.0000001e300),
+        ] {
+            let uwb = [
+                UwbSample::at(a, p2(0.0, 0.0)),
+                UwbSample::at(b, p2(50.0, 0.0)),
+            ];
+            let vo = [
+                VoSample::at(a, p2(0.0, 0.0)),
+                VoSample::at(b, p2(13.0, 0.0)),
+            ];
+            assert_eq!(vo_scale(&uwb, &vo), None, "{a} {b}");
+        }
     }
 
     #[test]

@@ -1,0 +1,31 @@
+//! `scfuse inspect`'s findings on any pair of logs the readers accept (the bytes before the
+//! first NUL are the UWB log, the rest the VO log, read keeping times that go back, as
+//! `inspect` reads them): never a panic, and every number found finite.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use scfuse_core::io::{read_uwb_with, read_vo_with, Backwards};
+use scfuse_core::{inspect, p2, Config};
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let (u, v) = text.split_once('\0').unwrap_or((text, ""));
+    let Ok(uwb) = read_uwb_with("u", u, Backwards::Keep) else {
+        return;
+    };
+    let Ok(vo) = read_vo_with("v", v, Backwards::Keep) else {
+        return;
+    };
+    let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
+    let f = inspect::inspect(&Config::default(), &uwb, &vo, &plan);
+    let finite = |x: Option<f64>| x.is_none_or(f64::is_finite);
+    for c in [&f.uwb, &f.vo] {
+        assert!(finite(c.median_dt_s) && finite(c.p95_dt_s));
+        assert!(c.longest.is_none_or(|(a, l)| a.is_finite() && l.is_finite()));
+    }
+    assert!(finite(f.uwb_sigma_mm) && finite(f.vo_summary.top_speed_mm_s));
+    assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
+    assert!(f.stops.iter().all(|d| finite(*d)));
+});
