@@ -158,10 +158,13 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
         tu.first()?.min(*tv.first()?) - max_lag_s,
         tu.last()?.max(*tv.last()?) + max_lag_s,
     );
-    let n = ((t1 - t0) / GRID_S).ceil() as usize + 1;
-    if n > 2_000_000 {
+    // Checked before the conversion: two finite times can be further apart than an f64
+    // holds, and an infinite span would saturate the count.
+    let steps = ((t1 - t0) / GRID_S).ceil();
+    if !(0.0..2_000_000.0).contains(&steps) {
         return None;
     }
+    let n = steps as usize + 1;
     let su = speed_profile(&tu, &pu, t0, n);
     let sv = speed_profile(&tv, &pv, t0, n);
     let max_k = (max_lag_s / GRID_S).round() as isize;

@@ -445,7 +445,10 @@ impl Detector {
         let inst = self.active.as_mut()?;
         for dx in -1..=1 {
             for dy in -1..=1 {
-                let Some(cell) = self.grid.get(&(cx + dx, cy + dy)) else {
+                let Some(cell) = self
+                    .grid
+                    .get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
+                else {
                     continue;
                 };
                 for &j in cell {

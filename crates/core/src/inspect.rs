@@ -50,6 +50,11 @@ pub fn cadence(ts: &[f64], gap_s: f64) -> Cadence {
     let mut dts = Vec::with_capacity(ts.len().saturating_sub(1));
     for w in ts.windows(2) {
         let dt = w[1] - w[0];
+        // Two finite times can be further apart than an f64 holds: a gap, of no length.
+        if !dt.is_finite() {
+            c.gaps += 1;
+            continue;
+        }
         if dt < 0.0 {
             c.backwards += 1;
             continue;
@@ -104,6 +109,7 @@ pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
             let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
             (w[2].p_world_mm - m).norm()
         })
+        .filter(|d| d.is_finite())
         .collect();
     (!d.is_empty()).then(|| median(&mut Vec::new(), d.into_iter()) / NEIGHBOUR_FACTOR)
 }
@@ -139,7 +145,7 @@ pub fn vo_summary(vo: &[VoSample], cfg: &Config) -> VoSummary {
             Some(c) => s.confidence[c.round().clamp(0.0, 3.0) as usize] += 1,
             None => s.no_confidence += 1,
         }
-        if let Some(v) = speed.push(v.t_s, v.p_vo_mm) {
+        if let Some(v) = speed.push(v.t_s, v.p_vo_mm).filter(|v| v.is_finite()) {
             s.top_speed_mm_s = Some(s.top_speed_mm_s.map_or(v, |t: f64| t.max(v)));
         }
     }
@@ -170,9 +176,13 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
         let (cx, cy) = cell(p);
         for dx in -1..=1 {
             for dy in -1..=1 {
-                for &k in grid.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                for &k in grid
+                    .get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
+                    .into_iter()
+                    .flatten()
+                {
                     let d = (p - plan[k]).norm();
-                    if d <= radius_mm && best[k].is_none_or(|b| d < b) {
+                    if d.is_finite() && d <= radius_mm && best[k].is_none_or(|b| d < b) {
                         best[k] = Some(d);
                     }
                 }
@@ -258,9 +268,9 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
         if let (Some(u0), Some(u1), Some((v0, s0)), Some((v1, s1))) =
             (uwb_at(t), uwb_at(t1), vo_at(t), vo_at(t1))
         {
-            let du = (u1 - u0).norm();
-            if du >= SCALE_MIN_MM && s0 == s1 {
-                ratios.push((v1 - v0).norm() / du);
+            let (du, r) = ((u1 - u0).norm(), (v1 - v0).norm() / (u1 - u0).norm());
+            if du.is_finite() && du >= SCALE_MIN_MM && s0 == s1 && r.is_finite() {
+                ratios.push(r);
             }
         }
     }
@@ -495,6 +505,49 @@ mod tests {
             ];
             assert_eq!(vo_scale(&uwb, &vo), None, "{a} {b}");
         }
+    }
+
+    /// Finite times and positions further apart than an f64 holds give no infinite finding.
+    #[test]
+    fn extreme_finite_values_give_finite_findings() {
+        let big = f64::MAX / 2.0;
+        let uwb: Vec<_> = (0..12)
+            .map(|k| {
+                let s = if k % 2 == 0 { big } else { -big };
+                UwbSample::at(if k == 11 { big } else { k as f64 * 0.04 }, p2(s, -s))
+            })
+            .collect();
+        let vo = VoLog {
+            samples: (0..12)
+                .map(|k| {
+                    VoSample::at(
+                        k as f64 * 0.04,
+                        p2(if k % 2 == 0 { big } else { -big }, 0.0),
+                    )
+                })
+                .collect(),
+            has_reset: false,
+        };
+        let f = inspect(
+            &Config::default(),
+            &uwb,
+            &vo,
+            &[p2(0.0, 0.0), p2(big, -big)],
+        );
+        let finite = |x: Option<f64>| x.is_none_or(f64::is_finite);
+        assert!(finite(f.uwb.median_dt_s) && finite(f.uwb.p95_dt_s), "{f:?}");
+        assert!(
+            f.uwb
+                .longest
+                .is_none_or(|(a, l)| a.is_finite() && l.is_finite()),
+            "{f:?}"
+        );
+        assert!(
+            finite(f.uwb_sigma_mm) && finite(f.vo_summary.top_speed_mm_s),
+            "{f:?}"
+        );
+        assert!(f.stops.iter().all(|d| finite(*d)), "{f:?}");
+        assert_eq!(cadence(&[-big, big], 1.0).gaps, 1);
     }
 
     #[test]
