@@ -25,6 +25,9 @@ pub struct Args {
     /// Configuration file (the limits the logs are held to: staleness, gap, γ, β, delay).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Print one JSON object (the findings as numbers, and the warnings) instead of lines.
+    #[arg(long)]
+    json: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -45,8 +48,71 @@ pub fn run(a: Args) -> Result<()> {
         None => Vec::new(),
     };
     let found = inspect(&cfg, &uwb, &vo, &plan);
-    print!("{}", report(&cfg, &found, &a));
+    let (lines, warnings) = report(&cfg, &found, &a);
+    if a.json {
+        println!("{}", json(&found, &warnings));
+    } else {
+        print!("{lines}");
+        for w in warnings {
+            println!("warning: {w}");
+        }
+    }
     Ok(())
+}
+
+/// The findings as one JSON object: every number as found (null where there is none), and
+/// the warnings' texts.
+fn json(f: &Inspection, warnings: &[String]) -> serde_json::Value {
+    use serde_json::json;
+    let cadence = |c: &Cadence| {
+        json!({
+            "rows": c.n,
+            "first_s": c.span_s.map(|s| s.0),
+            "last_s": c.span_s.map(|s| s.1),
+            "rate_hz": c.rate_hz(),
+            "median_interval_s": c.median_dt_s,
+            "p95_interval_s": c.p95_dt_s,
+            "longest_interval_s": c.longest.map(|l| l.1),
+            "longest_interval_at_s": c.longest.map(|l| l.0),
+            "gaps": c.gaps,
+            "repeated_times": c.repeated,
+            "times_going_back": c.backwards,
+        })
+    };
+    let v = &f.vo_summary;
+    json!({
+        "uwb": cadence(&f.uwb),
+        "uwb_filter_gaps": f.uwb_filter_gaps,
+        "uwb_sigma_mm": f.uwb_sigma_mm,
+        "vo": cadence(&f.vo),
+        "vo_sessions": v.sessions,
+        "vo_confidence": v.confidence,
+        "vo_no_confidence": v.no_confidence,
+        "vo_top_speed_mm_s": v.top_speed_mm_s,
+        "vo_session_mode": f.session_mode,
+        "vo_frame_fitted": f.frame_fitted,
+        "overlap_s": f.overlap_s.map(|(a, b)| [a, b]),
+        "delay": f.delay.map(|d| json!({
+            "uwb_delay_s": d.uwb_delay_s,
+            "correlation": d.correlation,
+            "vo_top_speed_mm_s": d.vo_top_speed_mm_s,
+        })),
+        "vo_frame": f.frame.map(|t| json!({
+            "theta_rad": t.theta_rad,
+            "tx_mm": t.t_mm.x,
+            "ty_mm": t.t_mm.y,
+            "rms_mm": t.rms_mm,
+            "fixes": t.n,
+        })),
+        "vo_scale": f.vo_scale.map(|s| json!({
+            "windows": s.windows,
+            "median": s.median,
+            "p10": s.p10,
+            "p90": s.p90,
+        })),
+        "stop_closest_uwb_mm": f.stops,
+        "warnings": warnings,
+    })
 }
 
 fn ms(s: f64) -> String {
@@ -78,7 +144,8 @@ fn timing(c: &Cadence, what: &str, gap_key: &str, gap_s: f64) -> String {
     t
 }
 
-fn report(cfg: &Config, f: &Inspection, a: &Args) -> String {
+/// The findings as lines, and the warnings.
+fn report(cfg: &Config, f: &Inspection, a: &Args) -> (String, Vec<String>) {
     let mut out = String::new();
     let mut warn = Vec::<String>::new();
     let c = &cfg.correction;
@@ -126,10 +193,7 @@ fn report(cfg: &Config, f: &Inspection, a: &Args) -> String {
     if let Some(p) = &a.plan {
         stop_lines(cfg, f, p, &mut out, &mut warn);
     }
-    for w in warn {
-        let _ = writeln!(out, "warning: {w}");
-    }
-    out
+    (out, warn)
 }
 
 /// The §5 rate rules the UWB's rate falls under.

@@ -92,6 +92,26 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         )),
         "{clean}"
     );
+    // The same findings as JSON, numbers as found.
+    let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
+    let j: serde_json::Value = serde_json::from_str(&inspect_args(&[
+        "--uwb", &u, "--vo", &v, "--plan", &p, "--json",
+    ]))
+    .expect("JSON");
+    assert!(
+        (j["uwb"]["rate_hz"].as_f64().expect("rate") - 27.0).abs() < 1.0,
+        "{j}"
+    );
+    assert!(
+        (j["uwb_sigma_mm"].as_f64().expect("σ") - sigma).abs() < 0.05,
+        "{j}"
+    );
+    assert_eq!(
+        j["stop_closest_uwb_mm"].as_array().map(Vec::len),
+        Some(stops),
+        "{j}"
+    );
+    assert_eq!(j["warnings"].as_array().map(Vec::len), Some(0), "{j}");
     // The UWB stamped 0.3 s late: the delay, and the setting that removes it.
     edited_uwb(&d, "late.csv", |_, f| {
         let t: f64 = f[0].parse().expect("t");
