@@ -201,7 +201,7 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
 pub struct VoScale {
     /// Windows compared.
     pub windows: usize,
-    /// The ratios' median, 10th and 90th percentiles.
+    /// The ratios' median.
     pub median: f64,
     /// 10th percentile.
     pub p10: f64,
@@ -307,7 +307,8 @@ pub struct Inspection {
     pub frame_fitted: bool,
     /// The time both logs cover (s).
     pub overlap_s: Option<(f64, f64)>,
-    /// The delay left between the logs ([`estimate_delay`], within `time.max_delay_s`).
+    /// The delay between the logs as they are, before any configured delay
+    /// ([`estimate_delay`], within `time.max_delay_s`).
     pub delay: Option<Delay>,
     /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]),
     /// when the VO is taken to be in the world frame.
