@@ -92,7 +92,7 @@ const NOISE_SPAN_S: f64 = 0.5;
 
 /// The UWB fixes' noise, as a per-axis σ (mm): the median distance of each fix from the
 /// coordinate-wise median of its four neighbours (two before, two after, within
-/// [`NOISE_SPAN_S`]), divided by what that distance is for Gaussian noise. Motion along a
+/// 0.5 s, the §5 window), divided by what that distance is for Gaussian noise. Motion along a
 /// line cancels in the neighbours' median, so a flight gives the noise as well as a hover
 /// does; `None` with fewer than five fixes so close together.
 pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
