@@ -220,7 +220,40 @@ pub struct Detector {
     grid: HashMap<(i64, i64), Vec<u32>, CellHash>,
     /// The plan's stops by cell of side γ, so the skip rule looks only at stops near the
     /// drone instead of scanning the rest of the plan on every hovering sample.
-    stops_by_cell: HashMap<(i64, i64), Vec<usize>, CellHash>,
+    stops: StopIndex,
+}
+
+/// Points (a plan's stops) by square cell of a side, to find those near a position
+/// without scanning them all.
+#[derive(Clone, Debug)]
+pub(crate) struct StopIndex {
+    side: f64,
+    by_cell: HashMap<(i64, i64), Vec<usize>, CellHash>,
+}
+
+impl StopIndex {
+    /// `points` indexed by cell of side `side` (positive).
+    pub(crate) fn new(points: &[P2], side: f64) -> Self {
+        let mut by_cell: HashMap<(i64, i64), Vec<usize>, CellHash> = HashMap::default();
+        for (j, &s) in points.iter().enumerate() {
+            by_cell.entry(cell_of(s, side)).or_default().push(j);
+        }
+        Self { side, by_cell }
+    }
+
+    /// Calls `f` on the index of every point within one cell of `p`: a superset of those
+    /// within `side` of it.
+    pub(crate) fn near(&self, p: P2, mut f: impl FnMut(usize)) {
+        let (cx, cy) = cell_of(p, self.side);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
+                if let Some(v) = self.by_cell.get(&key) {
+                    v.iter().for_each(|&j| f(j));
+                }
+            }
+        }
+    }
 }
 
 /// A cheap hasher for grid cells (multiply–rotate, as in FxHash): cell keys come from
@@ -265,40 +298,14 @@ impl Detector {
     /// A detector for the plan (stops in flight order, mm).
     pub fn new(cfg: DetectorConfig, plan: Vec<P2>) -> Self {
         Self {
-            cfg,
-            plan,
             next: 0,
             last_ended: None,
             active: None,
             points: Vec::new(),
             grid: HashMap::default(),
-            stops_by_cell: HashMap::default(),
-        }
-        .index_stops()
-    }
-
-    fn index_stops(mut self) -> Self {
-        let side = self.cfg.gamma_mm.max(1e-6);
-        for (j, &s) in self.plan.iter().enumerate() {
-            self.stops_by_cell
-                .entry(cell_of(s, side))
-                .or_default()
-                .push(j);
-        }
-        self
-    }
-
-    /// Calls `f` on the stops within one cell of side γ of `p`: a superset of those
-    /// within γ of it.
-    fn stops_near(&self, p: P2, mut f: impl FnMut(usize)) {
-        let (cx, cy) = cell_of(p, self.cfg.gamma_mm.max(1e-6));
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
-                if let Some(v) = self.stops_by_cell.get(&key) {
-                    v.iter().for_each(|&j| f(j));
-                }
-            }
+            stops: StopIndex::new(&plan, cfg.gamma_mm.max(1e-6)),
+            cfg,
+            plan,
         }
     }
 
@@ -398,7 +405,7 @@ impl Detector {
         // The first later stop in plan order, as a scan of the plan would find it.
         let mut j = None::<usize>;
         for p in [obs.y_u(), obs.y_o()].into_iter().flatten() {
-            self.stops_near(p, |k| {
+            self.stops.near(p, |k| {
                 if k > self.next && j.is_none_or(|j| k < j) {
                     let sk = self.plan[k];
                     let near_last = ignore.is_some_and(|sl| near(sk, sl, gamma));

@@ -8,7 +8,7 @@
 
 use crate::align::{estimate_delay, estimate_frame, Delay, Transform};
 use crate::config::Config;
-use crate::detector::VoSpeed;
+use crate::detector::{StopIndex, VoSpeed};
 use crate::io::VoLog;
 use crate::types::{median, median_p2, UwbSample, VoSample, P2};
 
@@ -156,38 +156,17 @@ pub fn vo_summary(vo: &[VoSample], cfg: &Config) -> VoSummary {
 /// within `radius_mm`. A UWB position is the coordinate-wise median of a fix and its two
 /// neighbours on each side, so that a spike alone does not reach a stop.
 pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Option<f64>> {
-    let cell = |p: P2| {
-        (
-            (p.x / radius_mm).floor() as i64,
-            (p.y / radius_mm).floor() as i64,
-        )
-    };
-    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
-    for (k, &s) in plan.iter().enumerate() {
-        grid.entry(cell(s)).or_default().push(k);
-    }
+    let index = StopIndex::new(plan, radius_mm);
     let mut best: Vec<Option<f64>> = vec![None; plan.len()];
     let mut scratch = Vec::new();
     for w in uwb.windows(5) {
         let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            continue;
-        }
-        let (cx, cy) = cell(p);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for &k in grid
-                    .get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
-                    .into_iter()
-                    .flatten()
-                {
-                    let d = (p - plan[k]).norm();
-                    if d.is_finite() && d <= radius_mm && best[k].is_none_or(|b| d < b) {
-                        best[k] = Some(d);
-                    }
-                }
+        index.near(p, |k| {
+            let d = (p - plan[k]).norm();
+            if d.is_finite() && d <= radius_mm && best[k].is_none_or(|b| d < b) {
+                best[k] = Some(d);
             }
-        }
+        });
     }
     best
 }
