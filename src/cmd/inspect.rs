@@ -6,7 +6,6 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
-use scfuse_core::align::{DELAY_WARN_CORRELATION, DELAY_WARN_S};
 use scfuse_core::config::DelaySetting;
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::Config;
@@ -268,7 +267,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
     delay_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {
-        let moved = fr.theta_rad.abs() * fr.spread_mm;
+        let moved = fr.rotation_moves_mm();
         let _ = writeln!(
             out,
             "vo frame: a rigid fit to {} UWB fixes over the first {} s: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual",
@@ -343,11 +342,8 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
     // What the configured delays leave of it (each is subtracted from its sensor's times).
     let vo_delay = cfg.time.vo_delay_s;
     let left = d.uwb_delay_s - (configured - vo_delay);
-    let apart = d.vo_top_speed_mm_s * left.abs();
-    if left.abs() >= DELAY_WARN_S
-        && d.correlation >= DELAY_WARN_CORRELATION
-        && apart >= 0.5 * cfg.correction.beta_mm
-    {
+    let apart = d.apart_mm(left);
+    if d.matters(left, cfg.correction.beta_mm) {
         warn.push(format!(
             "with time.uwb_delay_s = {configured} and vo_delay_s = {vo_delay}, {left:.2} s of that delay is left, which puts up to {apart:.0} mm between two samples of the same moment, against β = {} mm: set time.uwb_delay_s = {:.2} (or \"auto\")",
             cfg.correction.beta_mm,

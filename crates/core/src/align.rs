@@ -25,6 +25,24 @@ pub struct Delay {
     pub vo_top_speed_mm_s: f64,
 }
 
+impl Delay {
+    /// What `left_s` seconds of this delay (the part the configured delays leave) put
+    /// between two samples of the same moment at the VO's top speed (mm).
+    pub fn apart_mm(&self, left_s: f64) -> f64 {
+        self.vo_top_speed_mm_s * left_s.abs()
+    }
+
+    /// Whether `left_s` of this delay matters against β = `beta_mm`: [`DELAY_WARN_S`] or
+    /// more, found at a correlation of [`DELAY_WARN_CORRELATION`] or more, putting β/2 or
+    /// more between the sensors ([`Delay::apart_mm`]). The rule of the opening check and
+    /// of `scfuse inspect`.
+    pub fn matters(&self, left_s: f64, beta_mm: f64) -> bool {
+        left_s.abs() >= DELAY_WARN_S
+            && self.correlation >= DELAY_WARN_CORRELATION
+            && self.apart_mm(left_s) >= 0.5 * beta_mm
+    }
+}
+
 /// A gap (s) between two samples across which the speed profiles do not interpolate: a
 /// sensor outage or a VO reboot is no motion to correlate.
 const MAX_GAP_S: f64 = 0.5;
@@ -210,6 +228,12 @@ pub struct Transform {
 }
 
 impl Transform {
+    /// How far (mm) the fit's rotation moves the VO track, at the track's RMS distance
+    /// from its centroid: what the check of a world-frame VO holds to β.
+    pub fn rotation_moves_mm(&self) -> f64 {
+        self.theta_rad.abs() * self.spread_mm
+    }
+
     /// Applies the transform to a VO point.
     pub fn apply(&self, p: P2) -> P2 {
         let (s, c) = self.theta_rad.sin_cos();
@@ -448,7 +472,7 @@ fn frame_warning(
     beta_mm: f64,
 ) -> Option<String> {
     let f = estimate_frame(uwb, vo, span_s, false)?;
-    let moved = f.theta_rad.abs() * f.spread_mm;
+    let moved = f.rotation_moves_mm();
     (moved >= beta_mm).then(|| {
         format!(
             "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
@@ -473,12 +497,9 @@ fn delay_warning(uwb: &[UwbSample], vo: &[VoSample], c: DelayCheck, span: f64) -
         beta_mm,
         ..
     } = c;
+    // The samples come with the configured delays applied: all that is found is left.
     let d = estimate_delay(uwb, vo, max_lag_s)?;
-    let top = d.vo_top_speed_mm_s;
-    if d.uwb_delay_s.abs() < DELAY_WARN_S
-        || d.correlation < DELAY_WARN_CORRELATION
-        || top * d.uwb_delay_s.abs() < 0.5 * beta_mm
-    {
+    if !d.matters(d.uwb_delay_s, beta_mm) {
         return None;
     }
     Some(format!(
@@ -496,8 +517,8 @@ fn delay_warning(uwb: &[UwbSample], vo: &[VoSample], c: DelayCheck, span: f64) -
         span,
         d.correlation,
         configured_s,
-        top,
-        top * d.uwb_delay_s.abs(),
+        d.vo_top_speed_mm_s,
+        d.apart_mm(d.uwb_delay_s),
         configured_s + d.uwb_delay_s
     ))
 }
