@@ -6,7 +6,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
-use scfuse_core::config::DelaySetting;
+use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::Config;
 
@@ -49,7 +49,7 @@ pub fn run(a: Args) -> Result<()> {
     let found = inspect(&cfg, &uwb, &vo, &plan);
     let (lines, warnings) = report(&cfg, &found, &a);
     if a.json {
-        println!("{}", json(&found, &warnings));
+        println!("{}", json(&cfg, &found, &warnings));
     } else {
         print!("{lines}");
         for w in warnings {
@@ -61,7 +61,7 @@ pub fn run(a: Args) -> Result<()> {
 
 /// The findings as one JSON object: every number as found (null where there is none), and
 /// the warnings' texts.
-fn json(f: &Inspection, warnings: &[String]) -> serde_json::Value {
+fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value {
     use serde_json::json;
     let cadence = |c: &Cadence| {
         json!({
@@ -89,7 +89,7 @@ fn json(f: &Inspection, warnings: &[String]) -> serde_json::Value {
         "vo_no_confidence": v.no_confidence,
         "vo_top_speed_mm_s": v.top_speed_mm_s,
         "vo_session_mode": f.session_mode,
-        "vo_frame_fitted": f.frame_fitted,
+        "vo_frame_fitted": frame_fitted(cfg),
         "overlap_s": f.overlap_s.map(|(a, b)| [a, b]),
         "delay": f.delay.map(|d| json!({
             "uwb_delay_s": d.uwb_delay_s,
@@ -112,6 +112,12 @@ fn json(f: &Inspection, warnings: &[String]) -> serde_json::Value {
         "stop_closest_uwb_mm": f.stops,
         "warnings": warnings,
     })
+}
+
+/// Whether `fuse` fits the VO frame to the UWB (`vo_frame = "estimate"`), so that a
+/// rotation of it is put right.
+fn frame_fitted(cfg: &Config) -> bool {
+    cfg.correction.vo_frame == VoFrame::Estimate
 }
 
 fn ms(s: f64) -> String {
@@ -220,7 +226,7 @@ fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut St
     let v = &f.vo_summary;
     let mode = if f.session_mode {
         "taken in sessions, each anchored at a stop, SPEC §7.3"
-    } else if f.frame_fitted {
+    } else if frame_fitted(cfg) {
         "fitted to the UWB, vo_frame = \"estimate\""
     } else {
         "taken in the world frame, SPEC §7.3"
@@ -278,7 +284,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             fr.t_mm.y,
             fr.rms_mm
         );
-        if moved >= c.beta_mm && !f.frame_fitted {
+        if moved >= c.beta_mm && !frame_fitted(cfg) {
             warn.push(format!(
                 "that rotation moves the VO track by about {moved:.0} mm, past β = {} mm, and a VO taken in the world frame is never rotated back: set correction.vo_frame = \"estimate\", or log a reset column (SPEC §7.3)",
                 c.beta_mm

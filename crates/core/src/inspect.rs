@@ -9,6 +9,7 @@
 use crate::align::{estimate_delay, estimate_frame, Delay, Transform};
 use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
+use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, UwbSample, VoSample, P2};
 
@@ -47,40 +48,45 @@ pub fn cadence(ts: &[f64], gap_s: f64) -> Cadence {
         span_s: ts.first().zip(ts.last()).map(|(&a, &b)| (a, b)),
         ..Cadence::default()
     };
+    c.gaps = count_gaps(ts, gap_s);
     let mut dts = Vec::with_capacity(ts.len().saturating_sub(1));
     for w in ts.windows(2) {
         let dt = w[1] - w[0];
-        // Two finite times can be further apart than an f64 holds: a gap, of no length.
         if !dt.is_finite() {
-            c.gaps += 1;
             continue;
         }
         if dt < 0.0 {
             c.backwards += 1;
-            continue;
-        }
-        if dt == 0.0 {
+        } else if dt == 0.0 {
             c.repeated += 1;
-            continue;
+        } else {
+            if c.longest.is_none_or(|(_, l)| dt > l) {
+                c.longest = Some((w[0], dt));
+            }
+            dts.push(dt);
         }
-        if dt > gap_s {
-            c.gaps += 1;
-        }
-        if c.longest.is_none_or(|(_, l)| dt > l) {
-            c.longest = Some((w[0], dt));
-        }
-        dts.push(dt);
     }
     dts.sort_by(f64::total_cmp);
-    let at = |q: f64| {
-        dts.get(((dts.len() - 1) as f64 * q).round() as usize)
-            .copied()
-    };
-    if !dts.is_empty() {
-        c.median_dt_s = at(0.5);
-        c.p95_dt_s = at(0.95);
-    }
+    c.median_dt_s = quantile(&dts, 0.5);
+    c.p95_dt_s = quantile(&dts, 0.95);
     c
+}
+
+/// The intervals of `ts` longer than `gap_s`; an interval too long for an f64 (two finite
+/// times far enough apart) is a gap too.
+pub fn count_gaps(ts: &[f64], gap_s: f64) -> usize {
+    ts.windows(2)
+        .filter(|w| {
+            let dt = w[1] - w[0];
+            dt > gap_s || !dt.is_finite()
+        })
+        .count()
+}
+
+/// The `q` quantile of the ascending `sorted` (the nearest rank); `None` when empty.
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    let last = sorted.len().checked_sub(1)?;
+    sorted.get((last as f64 * q).round() as usize).copied()
 }
 
 /// The median distance of a 2D Gaussian point from the coordinate-wise median of four
@@ -253,16 +259,12 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
             }
         }
     }
-    if ratios.is_empty() {
-        return None;
-    }
     ratios.sort_by(f64::total_cmp);
-    let at = |q: f64| ratios[((ratios.len() - 1) as f64 * q).round() as usize];
     Some(VoScale {
         windows: ratios.len(),
-        median: at(0.5),
-        p10: at(0.1),
-        p90: at(0.9),
+        median: quantile(&ratios, 0.5)?,
+        p10: quantile(&ratios, 0.1)?,
+        p90: quantile(&ratios, 0.9)?,
     })
 }
 
@@ -281,9 +283,6 @@ pub struct Inspection {
     pub vo_summary: VoSummary,
     /// Whether the VO is taken in sessions (SPEC §7.3: a `reset` column, or `vo_frame`).
     pub session_mode: bool,
-    /// Whether `fuse` fits the VO frame to the UWB (`vo_frame = "estimate"`), so that a
-    /// rotation of it is put right.
-    pub frame_fitted: bool,
     /// The time both logs cover (s).
     pub overlap_s: Option<(f64, f64)>,
     /// The delay between the logs as they are, before any configured delay
@@ -299,30 +298,22 @@ pub struct Inspection {
 }
 
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
-/// `plan` (empty for none). The delay and frame estimates look at the rows in time order
-/// only (a row whose time goes back is left out of them, and counted in the cadence).
+/// `plan` (empty for none). The estimates look at the rows in time order only: the rows
+/// [`keep_in_order`] keeps, as the importers would (the others are counted in the
+/// cadence).
 pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Inspection {
     let tu: Vec<f64> = uwb.iter().map(|u| u.t_s).collect();
     let tv: Vec<f64> = vo.samples.iter().map(|v| v.t_s).collect();
-    let in_order = |ts: &[f64]| {
-        let mut last = f64::NEG_INFINITY;
-        ts.iter()
-            .map(|&t| {
-                let keep = t >= last;
-                last = last.max(t);
-                keep
-            })
-            .collect::<Vec<bool>>()
-    };
+    // The rows the importers would keep: the fewest dropped for the times to be in order.
     let uwb_ok: Vec<UwbSample> = uwb
         .iter()
-        .zip(in_order(&tu))
+        .zip(keep_in_order(&tu))
         .filter_map(|(u, k)| k.then_some(*u))
         .collect();
     let vo_ok: Vec<VoSample> = vo
         .samples
         .iter()
-        .zip(in_order(&tv))
+        .zip(keep_in_order(&tv))
         .filter_map(|(v, k)| k.then_some(*v))
         .collect();
     let uc = cadence(&tu, cfg.correction.uwb_stale_s);
@@ -333,13 +324,12 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
     });
     let session_mode = crate::methods::session_mode(cfg, vo.has_reset);
     Inspection {
-        uwb_filter_gaps: cadence(&tu, cfg.ekf.gap_s).gaps,
+        uwb_filter_gaps: count_gaps(&tu, cfg.ekf.gap_s),
         uwb: uc,
         vo: vc,
         uwb_sigma_mm: uwb_noise_sigma_mm(&uwb_ok),
         vo_summary: vo_summary(&vo_ok, cfg),
         session_mode,
-        frame_fitted: cfg.correction.vo_frame == crate::config::VoFrame::Estimate,
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
         frame: (!session_mode)
