@@ -34,9 +34,15 @@ fn number_after(text: &str, key: &str) -> f64 {
         .unwrap_or_else(|_| panic!("{key:?} then {s:?} in {text}"))
 }
 
-/// The UWB log of `d` with `edit` applied to each data row's fields.
-fn edited_uwb(d: &Scratch, name: &str, mut edit: impl FnMut(usize, &mut Vec<String>) -> bool) {
-    let text = d.read("f/uwb.csv");
+/// Writes `to` in `d`: the CSV file `from` of `d` with `edit` applied to each data row's
+/// fields (row index from 0), the row kept when it returns true. Its path.
+fn edited(
+    d: &Scratch,
+    from: &str,
+    to: &str,
+    mut edit: impl FnMut(usize, &mut Vec<String>) -> bool,
+) -> String {
+    let text = d.read(from);
     let mut lines = text.lines();
     let mut out = format!("{}\n", lines.next().expect("header"));
     for (k, l) in lines.enumerate() {
@@ -46,7 +52,16 @@ fn edited_uwb(d: &Scratch, name: &str, mut edit: impl FnMut(usize, &mut Vec<Stri
             out.push('\n');
         }
     }
-    d.write(name, &out);
+    d.write(to, &out)
+}
+
+/// `fields` of a row, read as numbers, replaced by `f` of them, written with `dp`
+/// decimals.
+fn map_fields(fields: &mut [String], dp: usize, f: impl Fn(&[f64]) -> Vec<f64>) {
+    let v: Vec<f64> = fields.iter().map(|x| x.parse().expect("number")).collect();
+    for (x, y) in fields.iter_mut().zip(f(&v)) {
+        *x = format!("{y:.dp$}");
+    }
 }
 
 #[test]
@@ -92,6 +107,8 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         )),
         "{clean}"
     );
+    let scale = number_after(&clean, "the VO covered ");
+    assert!((scale - 1.0).abs() < 0.05, "{clean}");
     // The same findings as JSON, numbers as found.
     let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
     let j: serde_json::Value = serde_json::from_str(&inspect_args(&[
@@ -113,9 +130,8 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     );
     assert_eq!(j["warnings"].as_array().map(Vec::len), Some(0), "{j}");
     // The UWB stamped 0.3 s late: the delay, and the setting that removes it.
-    edited_uwb(&d, "late.csv", |_, f| {
-        let t: f64 = f[0].parse().expect("t");
-        f[0] = format!("{:.6}", t + 0.3);
+    edited(&d, "f/uwb.csv", "late.csv", |_, f| {
+        map_fields(&mut f[..1], 6, |t| vec![t[0] + 0.3]);
         true
     });
     let late = inspect(&d, "late.csv", "f/plan.csv");
@@ -131,37 +147,24 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     assert!(configured.contains("s behind the VO"), "{configured}");
     assert!(!configured.contains("warning:"), "{configured}");
     // One fix in five: 5.4 Hz, below the rate of a §5 fit.
-    edited_uwb(&d, "sparse.csv", |k, _| k % 5 == 0);
+    edited(&d, "f/uwb.csv", "sparse.csv", |k, _| k % 5 == 0);
     let sparse = inspect(&d, "sparse.csv", "f/plan.csv");
     assert!(
         sparse.contains("warning: the UWB runs at 5.4 Hz, below 8 Hz"),
         "{sparse}"
     );
     // A plan in metres read as millimetres: no stop is reached.
-    let plan_m: String = d
-        .read("f/plan.csv")
-        .lines()
-        .enumerate()
-        .map(|(k, l)| {
-            if k == 0 {
-                format!("{l}\n")
-            } else {
-                let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
-                for v in &mut f[..2] {
-                    *v = (v.parse::<f64>().expect("number") / 1000.0).to_string();
-                }
-                format!("{}\n", f.join(","))
-            }
-        })
-        .collect();
-    d.write("plan-m.csv", &plan_m);
+    edited(&d, "f/plan.csv", "plan-m.csv", |_, f| {
+        map_fields(&mut f[..2], 6, |p| vec![p[0] / 1000.0, p[1] / 1000.0]);
+        true
+    });
     let wrong = inspect(&d, "f/uwb.csv", "plan-m.csv");
     assert!(
         wrong.contains("the UWB track never comes within γ = 100 mm of"),
         "{wrong}"
     );
     // A time going back is counted and named, not refused as `fuse` refuses it.
-    edited_uwb(&d, "back.csv", |k, f| {
+    edited(&d, "f/uwb.csv", "back.csv", |k, f| {
         if k == 300 {
             f[0] = "1.000000".into();
         }
@@ -175,35 +178,18 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     );
     // The VO turned by 0.5 rad in its own frame: the rotation, named, and no warning when
     // `fuse` is to fit the frame.
-    let vo = d.read("f/vo.csv");
-    let mut lines = vo.lines();
-    let header = lines.next().expect("header");
     let (sn, cs) = 0.5f64.sin_cos();
-    let mut turned = format!("{header}\n");
-    for l in lines {
-        let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
-        let (x, y): (f64, f64) = (f[1].parse().expect("x"), f[2].parse().expect("y"));
-        f[1] = format!("{:.3}", cs * x - sn * y);
-        f[2] = format!("{:.3}", sn * x + cs * y);
-        turned.push_str(&f.join(","));
-        turned.push('\n');
-    }
-    let turned = d.write("turned.csv", &turned);
+    let turned = edited(&d, "f/vo.csv", "turned.csv", |_, f| {
+        map_fields(&mut f[1..3], 3, |p| {
+            vec![cs * p[0] - sn * p[1], sn * p[0] + cs * p[1]]
+        });
+        true
+    });
     // The VO in metres under an _mm header: its lengths are a thousandth of the UWB's.
-    let vo_m: String = vo
-        .lines()
-        .enumerate()
-        .map(|(k, l)| {
-            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
-            if k > 0 {
-                for v in &mut f[1..3] {
-                    *v = format!("{:.6}", v.parse::<f64>().expect("number") / 1000.0);
-                }
-            }
-            format!("{}\n", f.join(","))
-        })
-        .collect();
-    let vo_m = d.write("vo-m.csv", &vo_m);
+    let vo_m = edited(&d, "f/vo.csv", "vo-m.csv", |_, f| {
+        map_fields(&mut f[1..3], 6, |p| vec![p[0] / 1000.0, p[1] / 1000.0]);
+        true
+    });
     let uwb = d.s("f/uwb.csv");
     let metres = inspect_args(&["--uwb", &uwb, "--vo", &vo_m]);
     assert!(
@@ -212,8 +198,6 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         ),
         "{metres}"
     );
-    let scale = number_after(&clean, "the VO covered ");
-    assert!((scale - 1.0).abs() < 0.05, "{clean}");
     let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
     let run = |extra: &[&str]| {
         let mut args = vec!["--uwb", uwb.as_str(), "--vo", &turned];
