@@ -10,6 +10,7 @@ use plotters::style::RGBColor;
 use rayon::prelude::*;
 use scfuse_core::metrics::{evaluate, summarize, Summary, TruthCursor};
 use scfuse_core::run::replay;
+use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
 
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
@@ -279,7 +280,7 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
                 .collect();
             let mut sorted: Vec<f64> = err.iter().map(|p| p.1).collect();
             sorted.sort_by(f64::total_cmp);
-            if let Some(&p95) = sorted.get(sorted.len() * 95 / 100) {
+            if let Some(p95) = quantile(&sorted, 0.95) {
                 y_max = y_max.max(p95);
             }
             Series::new(
@@ -307,11 +308,7 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
 fn bulk_corners(est: &[Estimate]) -> Vec<(f64, f64)> {
     let quantiles = |mut v: Vec<f64>| -> Option<(f64, f64)> {
         v.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
-                .copied()
-        };
-        at(0.01).zip(at(0.99))
+        quantile(&v, 0.01).zip(quantile(&v, 0.99))
     };
     let xs = quantiles(est.iter().map(|e| e.p_world_mm.x).collect());
     let ys = quantiles(est.iter().map(|e| e.p_world_mm.y).collect());

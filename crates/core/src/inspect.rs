@@ -11,7 +11,7 @@ use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
-use crate::types::{median, median_p2, UwbSample, VoSample, P2};
+use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -81,12 +81,6 @@ pub fn count_gaps(ts: &[f64], gap_s: f64) -> usize {
             dt > gap_s || !dt.is_finite()
         })
         .count()
-}
-
-/// The `q` quantile of the ascending `sorted` (the nearest rank); `None` when empty.
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    let last = sorted.len().checked_sub(1)?;
-    sorted.get((last as f64 * q).round() as usize).copied()
 }
 
 /// The median distance of a 2D Gaussian point from the coordinate-wise median of four

@@ -19,6 +19,13 @@ pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) 
     *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
+/// The `q` quantile (0 to 1) of the ascending `sorted`, by nearest rank; `None` when it is
+/// empty.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    let last = sorted.len().checked_sub(1)?;
+    sorted.get((last as f64 * q).round() as usize).copied()
+}
+
 /// The coordinate-wise [`median`] of `points`, which must not be empty.
 pub(crate) fn median_p2(scratch: &mut Vec<f64>, points: impl Iterator<Item = P2> + Clone) -> P2 {
     p2(
@@ -357,5 +364,22 @@ impl Outputs {
     /// Appends an event.
     pub fn event(&mut self, t_s: f64, kind: EventKind) {
         self.events.push(Event { t_s, kind });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let q = |q| quantile(&v, q);
+        assert_eq!(
+            (q(0.0), q(0.1), q(0.5), q(0.9), q(1.0)),
+            (Some(1.0), Some(1.0), Some(3.0), Some(5.0), Some(5.0))
+        );
+        assert_eq!(quantile(&[2.0, 4.0], 0.5), Some(4.0));
+        assert_eq!(quantile(&[], 0.5), None);
     }
 }
