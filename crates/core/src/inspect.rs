@@ -209,17 +209,28 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
         vo.iter().map(|v| v.t_s).collect(),
     );
     let mut scratch = Vec::new();
+    // The median of the fixes within ±SCALE_UWB_HALF_S of `t`, the whole span inside the
+    // log (at its ends a one-sided median would lag or lead a moving UWB).
+    let (u_first, u_last) = (*tu.first()?, *tu.last()?);
     let mut uwb_at = |t: f64| {
+        if t - SCALE_UWB_HALF_S < u_first || t + SCALE_UWB_HALF_S > u_last {
+            return None;
+        }
         let (a, b) = (
             tu.partition_point(|&x| x < t - SCALE_UWB_HALF_S),
             tu.partition_point(|&x| x <= t + SCALE_UWB_HALF_S),
         );
         (b >= a + 3).then(|| median_p2(&mut scratch, uwb[a..b].iter().map(|u| u.p_world_mm)))
     };
-    // The VO position at `t`, between two samples of one session, with that session.
+    // The VO position at `t`: a sample's own, or between two samples of one session; with
+    // that session.
     let vo_at = |t: f64| {
         let j = tv.partition_point(|&x| x < t);
-        let (a, b) = (vo.get(j.checked_sub(1)?)?, vo.get(j)?);
+        let b = vo.get(j)?;
+        if b.t_s == t {
+            return Some((b.p_vo_mm, b.reset));
+        }
+        let a = vo.get(j.checked_sub(1)?)?;
         if a.reset != b.reset {
             return None;
         }
@@ -451,14 +462,26 @@ mod tests {
     }
 
     /// The fuzz target's timeout: fixes 8.9e14 s apart, and times where adding a window
-    /// changes nothing. The windows are counted, so both end at once.
+    /// changes nothing. The windows are counted, so both end at once, and the first
+    /// window of the long span still compares the motion at its start.
     #[test]
     fn the_vo_scale_ends_on_any_span_of_times() {
-        for (a, b) in [
-            (1.0, 888_888_888_888_888.0),
-            (1e300, 1e300),
-            (1e300, 1.0000001e300),
-        ] {
+        // 4 s at 400 mm/s, the UWB at 27 Hz from t = 0, the VO at 200 Hz from 0.5 s, then
+        // one last sample of each 8.9e14 s later.
+        let far = 888_888_888_888_888.0;
+        let at = |t: f64| p2(400.0 * t, 0.0);
+        let mut uwb: Vec<_> = (0..108)
+            .map(|k| UwbSample::at(k as f64 / 27.0, at(k as f64 / 27.0)))
+            .collect();
+        let mut vo: Vec<_> = (100..800)
+            .map(|k| VoSample::at(k as f64 / 200.0, at(k as f64 / 200.0)))
+            .collect();
+        uwb.push(UwbSample::at(far, p2(50.0, 0.0)));
+        vo.push(VoSample::at(far, p2(13.0, 0.0)));
+        let s = vo_scale(&uwb, &vo).expect("the first window");
+        assert_eq!(s.windows, 1, "{s:?}");
+        assert!((s.median - 1.0).abs() < 1e-9, "{s:?}");
+        for (a, b) in [(1e300, 1e300), (1e300, 1.0000001e300)] {
             let uwb = [
                 UwbSample::at(a, p2(0.0, 0.0)),
                 UwbSample::at(b, p2(50.0, 0.0)),
