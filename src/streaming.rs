@@ -18,9 +18,8 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::{anyhow, Context, Result};
-use scfuse_core::filter::Front;
 use scfuse_core::io::{self, Backwards, UwbReader, VoReader};
-use scfuse_core::methods::{self, session_mode, Pipeline};
+use scfuse_core::methods::{session_mode, Pipeline};
 use scfuse_core::run::{self, RunOutput};
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
@@ -302,26 +301,10 @@ pub fn fuse(
     events: Option<&Path>,
     helpers: &Helpers,
 ) -> Result<RunOutput> {
-    let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
-    // The UWB filter's front (its gap test, gate and §5 derivation) depends on the UWB
-    // log alone: it runs here, on the UWB reader's thread, off the fusing thread.
-    let mut front = methods::uwb_front(cfg.method, cfg);
     let u_rx = spawn_reader(uwb.to_path_buf(), helpers.clone(), {
         let mut r = UwbReader::new(Backwards::Error);
-        let mut parsed = Vec::new();
-        move |name, text, out: &mut Vec<(UwbSample, Option<Front>)>| match text {
-            Some(text) => {
-                parsed.clear();
-                r.feed(name, text, &mut parsed)?;
-                out.extend(parsed.iter().map(|u| {
-                    // The time the merge gives the sample (`run::next_merged`).
-                    let f = front
-                        .as_mut()
-                        .and_then(|f| f.push(u.t_s - delays.0, u.p_world_mm));
-                    (*u, f)
-                }));
-                Ok(())
-            }
+        move |name, text, out: &mut Vec<UwbSample>| match text {
+            Some(text) => r.feed(name, text, out),
             None => r.finish(name),
         }
     });
@@ -359,6 +342,7 @@ pub fn fuse(
         .filter(|_| !keep_events)
         .map(EventSink::create)
         .transpose()?;
+    let delays = (cfg.time.uwb_delay(), cfg.time.vo_delay_s);
     let result = (|| -> Result<()> {
         // After each sample: its events to their sink, a full batch of rows to the writer.
         let mut after = |o: &mut Outputs| -> Result<()> {
@@ -382,8 +366,7 @@ pub fn fuse(
         // straight from their chunk against the one UWB sample ahead: at 200 Hz against
         // 27 Hz, most samples need no look at the UWB feed.
         loop {
-            let next = uf.peek()?.copied();
-            let next_uwb = next.map(|(u, _)| u);
+            let next_uwb = uf.peek()?.copied();
             loop {
                 let vo = vf.rest()?;
                 let mut used = 0;
@@ -407,10 +390,7 @@ pub fn fuse(
                 break;
             };
             uf.take();
-            match (s, next) {
-                (Sample::Uwb(u), Some((_, f))) => p.push_uwb_front(&u, f.as_ref(), &mut o),
-                (s, _) => p.push(&s, &mut o),
-            };
+            p.push(&s, &mut o);
             after(&mut o)?;
         }
         Ok(())

@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 
 use crate::config::Config;
-use crate::derive::{Derived, Deriver, FitLimits, RateRules};
+use crate::derive::{Deriver, FitLimits, RateRules};
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
 use crate::types::{median, median_p2, p2, P2};
 
@@ -142,128 +142,17 @@ pub fn uwb_fit_limits(cfg: &Config) -> FitLimits {
     }
 }
 
-/// One position stream's share of the tracker that depends on that stream alone: the gate
-/// (`ekf.gate_k`) and the §5 measurement deriver.
-#[derive(Clone, Debug)]
-struct Channel {
-    deriver: Deriver,
-    gate: Option<Gate>,
-}
-
-impl Channel {
-    fn new(cfg: &Config) -> Self {
-        let mut deriver = Deriver::new(cfg.derive.clone());
-        deriver.set_limits(uwb_fit_limits(cfg));
-        Self {
-            deriver,
-            gate: (cfg.ekf.gate_k > 0.0).then(|| Gate::new(cfg)),
-        }
-    }
-
-    /// A re-initialisation (SPEC §5): the windows start anew.
-    fn clear(&mut self) {
-        self.deriver.clear();
-        if let Some(g) = self.gate.as_mut() {
-            g.clear();
-        }
-    }
-
-    /// The gate's verdict on the fix, and its measurement when the gate let it through.
-    fn step(&mut self, t: f64, p: P2) -> (Option<Gated>, Option<Derived>) {
-        match self.gate.as_mut().and_then(|g| g.check(t, p)) {
-            Some(g) => (Some(g), None),
-            None => (None, Some(self.deriver.push(t, p.x, p.y))),
-        }
-    }
-}
-
-/// What a one-channel tracker does at a fix before its filter, decided from that fix's
-/// stream alone ([`UwbFront`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Front {
-    /// The fix's time (s) and position (mm), as the front saw them.
-    pub t_s: f64,
-    /// See `t_s`.
-    pub p_mm: P2,
-    /// [`Init::First`] or [`Init::Gap`] when the filter (re-)initialises at this fix.
-    pub init: Option<Init>,
-    /// The gate's refusal, if it refused the fix.
-    pub gated: Option<Gated>,
-    /// The §5 measurement, unless the gate refused the fix.
-    pub m: Option<Derived>,
-    /// The rate rules' counts up to and including this fix.
-    pub rules: RateRules,
-}
-
-/// The part of a one-channel [`Tracker`] that depends on its input stream alone, run
-/// apart from it: the gap test of SPEC §4 (a fix more than `ekf.gap_s` after the last one
-/// the filter took), the gate and the §5 derivation. A [`Tracker::restart`] changes none
-/// of these (it keeps the filter's time and the windows), so a front fed the UWB log
-/// gives, fix by fix, what the tracker of a pipeline would compute itself; `scfuse fuse`
-/// runs it on the UWB reader's thread ([`Tracker::push_front`]). It takes the samples a
-/// [`crate::methods::Pipeline`] would take (finite, not before the one before) and
-/// answers `None` for the others.
-#[derive(Clone, Debug)]
-pub struct UwbFront {
-    channel: Channel,
-    gap_s: f64,
-    /// The time of the last fix the filter took (not refused by the gate).
-    last_fix_t: Option<f64>,
-    /// The time of the last sample taken.
-    last_t: f64,
-}
-
-impl UwbFront {
-    /// The front of a [`Tracker::new`] for the same configuration.
-    pub fn new(cfg: &Config) -> Self {
-        Self {
-            channel: Channel::new(cfg),
-            gap_s: cfg.ekf.gap_s,
-            last_fix_t: None,
-            last_t: f64::NEG_INFINITY,
-        }
-    }
-
-    /// The front of the fix `p` (mm) at `t` (s), or `None` for a sample a pipeline drops.
-    pub fn push(&mut self, t: f64, p: P2) -> Option<Front> {
-        if !(t.is_finite() && p.x.is_finite() && p.y.is_finite()) || t < self.last_t {
-            return None;
-        }
-        self.last_t = t;
-        let init = match self.last_fix_t {
-            None => Some(Init::First),
-            Some(l) if t - l > self.gap_s => Some(Init::Gap),
-            Some(_) => None,
-        };
-        if init.is_some() {
-            self.channel.clear();
-        }
-        let (gated, m) = self.channel.step(t, p);
-        if m.is_some() {
-            self.last_fix_t = Some(t);
-        }
-        Some(Front {
-            t_s: t,
-            p_mm: p,
-            init,
-            gated,
-            m,
-            rules: self.channel.deriver.rate_rules(),
-        })
-    }
-}
-
 /// The CTRA tracker of SPEC §4 with `N` measurement channels.
 #[derive(Clone, Debug)]
 pub struct Tracker<const N: usize> {
     ekf: Option<Ctra>,
-    channels: [Channel; N],
+    derivers: [Deriver; N],
     cfg_model: crate::config::MotionModel,
     noise: Noise,
     gap_s: f64,
+    /// Per channel, with `ekf.gate_k` > 0.
+    gates: Option<[Gate; N]>,
     gated: Option<Gated>,
-    /// The rate rules of the fronts fed in ([`Tracker::push_front`]).
-    front_rules: RateRules,
 }
 
 impl<const N: usize> Tracker<N> {
@@ -271,29 +160,33 @@ impl<const N: usize> Tracker<N> {
     pub fn new(cfg: &Config) -> Self {
         Self {
             ekf: None,
-            channels: std::array::from_fn(|_| Channel::new(cfg)),
+            derivers: std::array::from_fn(|_| {
+                let mut d = Deriver::new(cfg.derive.clone());
+                d.set_limits(uwb_fit_limits(cfg));
+                d
+            }),
             cfg_model: cfg.ekf.model,
             noise: Noise::from_config(&cfg.ekf),
             gap_s: cfg.ekf.gap_s,
+            gates: (cfg.ekf.gate_k > 0.0).then(|| std::array::from_fn(|_| Gate::new(cfg))),
             gated: None,
-            front_rules: RateRules::default(),
         }
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
     /// follow SPEC's rule alone, not [`uwb_fit_limits`].
     pub fn precise_channel(mut self, ch: usize) -> Self {
-        if let Some(c) = self.channels.get_mut(ch) {
-            c.deriver.set_limits(FitLimits::SPEC);
+        if let Some(d) = self.derivers.get_mut(ch) {
+            d.set_limits(FitLimits::SPEC);
         }
         self
     }
 
     /// What the rate rules beyond SPEC did, over every channel.
     pub fn rate_rules(&self) -> RateRules {
-        self.channels
+        self.derivers
             .iter()
-            .fold(self.front_rules, |a, c| a + c.deriver.rate_rules())
+            .fold(RateRules::default(), |a, d| a + d.rate_rules())
     }
 
     /// Whether the gate (`ekf.gate_k`) refused the last fix pushed, and by how much.
@@ -305,35 +198,25 @@ impl<const N: usize> Tracker<N> {
     /// reason when the filter (re-)started on this sample.
     pub fn push(&mut self, ch: usize, t: f64, p: P2) -> Option<Init> {
         let gap = self.ekf.as_ref().map(|f| t - f.t_s > self.gap_s);
-        let init = match gap {
+        let mut init = match gap {
             None => Some(Init::First),
             Some(true) => Some(Init::Gap),
             Some(false) => None,
         };
+        self.gated = None;
         if init.is_some() {
-            self.channels.iter_mut().for_each(Channel::clear);
+            self.derivers.iter_mut().for_each(Deriver::clear);
+            if let Some(g) = self.gates.as_mut() {
+                g.iter_mut().for_each(Gate::clear);
+            }
         }
-        let (gated, m) = self.channels[ch].step(t, p);
-        self.gated = gated;
-        self.filter(t, p, m?, init)
-    }
-
-    /// [`Tracker::push`] of a fix on channel 0 whose front ran apart ([`UwbFront`], fed
-    /// every fix of this tracker's stream, and only those): the same state, events and
-    /// counts, without deriving again. The fronts of a stream must come in its order.
-    pub fn push_front(&mut self, f: &Front) -> Option<Init> {
-        debug_assert_eq!(
-            f.init.is_some(),
-            self.ekf.as_ref().is_none_or(|e| f.t_s - e.t_s > self.gap_s),
-            "a front out of step with its tracker"
-        );
-        self.gated = f.gated;
-        self.front_rules = f.rules;
-        self.filter(f.t_s, f.p_mm, f.m?, f.init)
-    }
-
-    /// The filter's step at a fix the gate let through, with its measurement `m`.
-    fn filter(&mut self, t: f64, p: P2, m: Derived, mut init: Option<Init>) -> Option<Init> {
+        if let Some(g) = self.gates.as_mut() {
+            self.gated = g[ch].check(t, p);
+            if self.gated.is_some() {
+                return None;
+            }
+        }
+        let m = self.derivers[ch].push(t, p.x, p.y);
         if let Some(f) = self.ekf.as_mut().filter(|_| init.is_none()) {
             f.predict(t);
             if f.update(&m.u, &m.mask).is_err() {

@@ -11,7 +11,7 @@ use crate::align::OpeningCheck;
 use crate::config::{Config, DelaySetting, Divergence, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
-use crate::filter::{Front, Init, Tracker, UwbFront};
+use crate::filter::{Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::types::{
     median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
@@ -35,12 +35,6 @@ pub trait Fuser: Send {
     fn rate_rules(&self) -> RateRules {
         RateRules::default()
     }
-    /// [`Fuser::push`] of a UWB sample whose front ran apart, for a method that takes one
-    /// ([`uwb_front`]), with the same outputs as [`Fuser::push`].
-    fn push_uwb_front(&mut self, u: &UwbSample, f: &Front, out: &mut Outputs) {
-        let _ = f;
-        self.push(&Sample::Uwb(*u), out);
-    }
 }
 
 /// Whether VO positions are per-session frames (SPEC §7.3 default rule).
@@ -50,16 +44,6 @@ pub fn session_mode(cfg: &Config, vo_has_reset: bool) -> bool {
         VoFrame::Session => true,
         VoFrame::Auto => vo_has_reset,
     }
-}
-
-/// The front of method `m`'s UWB filter ([`UwbFront`]: its gap test, gate and §5
-/// derivation), for a method whose filter sees the UWB fixes alone (self-corrective), so
-/// that the front may run apart, on another thread, ahead of the merge. Feed it every UWB
-/// sample the pipeline will be pushed, in order, with the sensors' delays subtracted, and
-/// hand each answer to [`Pipeline::push_uwb_front`] with its sample. `None` for the
-/// other methods: their samples go to [`Pipeline::push`].
-pub fn uwb_front(m: Method, cfg: &Config) -> Option<UwbFront> {
-    matches!(m, Method::SelfCorrective).then(|| UwbFront::new(cfg))
 }
 
 /// Builds the method `m`.
@@ -428,19 +412,7 @@ impl HoverAnchor {
 /// Feeds `p` at `t` to `tracker`'s channel `ch` and reports what the tracker did: a
 /// (re-)initialisation ([`filter_event`]) and a refused fix ([`gate_event`]).
 fn track<const N: usize>(out: &mut Outputs, tracker: &mut Tracker<N>, ch: usize, t: f64, p: P2) {
-    let init = tracker.push(ch, t, p);
-    tracked(out, tracker, t, p, init);
-}
-
-/// The events of a fix `tracker` took at `t`, with the initialisation it answered.
-fn tracked<const N: usize>(
-    out: &mut Outputs,
-    tracker: &Tracker<N>,
-    t: f64,
-    p: P2,
-    init: Option<Init>,
-) {
-    if let Some(init) = init {
+    if let Some(init) = tracker.push(ch, t, p) {
         filter_event(out, t, init, p);
     }
     gate_event(out, t, tracker);
@@ -578,14 +550,9 @@ impl SelfCorrective {
         out.estimate(e);
     }
 
-    /// A UWB sample, with its [`UwbFront`] when that ran apart.
-    fn push_uwb(&mut self, u: &UwbSample, front: Option<&Front>, out: &mut Outputs) {
+    fn push_uwb(&mut self, u: &UwbSample, out: &mut Outputs) {
         let t = u.t_s;
-        let init = match front {
-            Some(f) => self.uwb.push_front(f),
-            None => self.uwb.push(0, t, u.p_world_mm),
-        };
-        tracked(out, &self.uwb, t, u.p_world_mm, init);
+        track(out, &mut self.uwb, 0, t, u.p_world_mm);
         self.uwb_cadence.push(t);
         let Some(y_u) = self.uwb.position() else {
             return;
@@ -1029,14 +996,9 @@ impl Fuser for SelfCorrective {
     fn push(&mut self, sample: &Sample, out: &mut Outputs) {
         self.last_t = sample.t_s();
         match sample {
-            Sample::Uwb(u) => self.push_uwb(u, None, out),
+            Sample::Uwb(u) => self.push_uwb(u, out),
             Sample::Vo(v) => self.push_vo(v, out),
         }
-    }
-
-    fn push_uwb_front(&mut self, u: &UwbSample, f: &Front, out: &mut Outputs) {
-        self.last_t = u.t_s;
-        self.push_uwb(u, Some(f), out);
     }
 
     fn finish(&mut self, out: &mut Outputs) {
@@ -1352,8 +1314,6 @@ pub struct Pipeline {
     stats: InputStats,
     opening: Option<OpeningCheck>,
     warnings: Warnings,
-    /// Whether the method's UWB filter takes its front apart ([`uwb_front`]).
-    takes_front: bool,
 }
 
 impl Pipeline {
@@ -1366,7 +1326,6 @@ impl Pipeline {
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
-            takes_front: uwb_front(m, cfg).is_some(),
         }
     }
 
@@ -1395,34 +1354,6 @@ impl Pipeline {
 
     /// Checks and processes one sample; returns whether it was accepted.
     pub fn push(&mut self, s: &Sample, out: &mut Outputs) -> bool {
-        let Some(before) = self.admit(s, out) else {
-            return false;
-        };
-        self.fuser.push(s, out);
-        self.warnings.see(&out.events[before..]);
-        true
-    }
-
-    /// [`Pipeline::push`] of a UWB sample with the answer of the front ([`uwb_front`])
-    /// that saw it: the same outputs, without the work the front did. A sample the front
-    /// did not take (`None`) is one this pipeline drops.
-    pub fn push_uwb_front(&mut self, u: &UwbSample, f: Option<&Front>, out: &mut Outputs) -> bool {
-        let s = Sample::Uwb(*u);
-        let Some(f) = f.filter(|_| self.takes_front) else {
-            return self.push(&s, out);
-        };
-        debug_assert!(f.t_s.to_bits() == u.t_s.to_bits() && f.p_mm == u.p_world_mm);
-        let Some(before) = self.admit(&s, out) else {
-            return false;
-        };
-        self.fuser.push_uwb_front(u, f, out);
-        self.warnings.see(&out.events[before..]);
-        true
-    }
-
-    /// The checks of every sample and the opening checks: where the sample's events begin
-    /// in `out` when it was accepted.
-    fn admit(&mut self, s: &Sample, out: &mut Outputs) -> Option<usize> {
         let finite = match s {
             Sample::Uwb(u) => u.t_s.is_finite() && u.p_world_mm.iter().all(|v| v.is_finite()),
             Sample::Vo(v) => {
@@ -1445,7 +1376,7 @@ impl Pipeline {
                     message: "sample with a non-finite value dropped".into(),
                 },
             );
-            return None;
+            return false;
         }
         let last = match s {
             Sample::Uwb(_) => &mut self.last_uwb_t,
@@ -1454,7 +1385,7 @@ impl Pipeline {
         if s.t_s() < *last {
             let previous = *last;
             self.drop_out_of_order(s.t_s(), previous, out);
-            return None;
+            return false;
         }
         *last = s.t_s();
         self.stats.accepted += 1;
@@ -1469,7 +1400,9 @@ impl Pipeline {
                 out.event(s.t_s(), EventKind::Warning { message });
             }
         }
-        Some(before)
+        self.fuser.push(s, out);
+        self.warnings.see(&out.events[before..]);
+        true
     }
 
     /// Ends the data.
