@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
-use scfuse_core::Config;
+use scfuse_core::{Config, P2};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -47,7 +47,7 @@ pub fn run(a: Args) -> Result<()> {
         None => Vec::new(),
     };
     let found = inspect(&cfg, &uwb, &vo, &plan);
-    let (lines, warnings) = report(&cfg, &found, &a);
+    let (lines, warnings) = report(&cfg, &found, &plan, &a);
     if a.json {
         println!("{}", json(&cfg, &found, &warnings));
     } else {
@@ -150,7 +150,7 @@ fn timing(c: &Cadence, what: &str, gap_key: &str, gap_s: f64) -> String {
 }
 
 /// The findings as lines, and the warnings.
-fn report(cfg: &Config, f: &Inspection, a: &Args) -> (String, Vec<String>) {
+fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<String>) {
     let mut out = String::new();
     let mut warn = Vec::<String>::new();
     let c = &cfg.correction;
@@ -197,6 +197,7 @@ fn report(cfg: &Config, f: &Inspection, a: &Args) -> (String, Vec<String>) {
     }
     if let Some(p) = &a.plan {
         stop_lines(cfg, f, p, &mut out, &mut warn);
+        warn.extend(scfuse_core::detector::close_stops(plan, cfg.detector.gamma_mm).1);
     }
     (out, warn)
 }

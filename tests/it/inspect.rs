@@ -163,6 +163,12 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         wrong.contains("the UWB track never comes within γ = 100 mm of"),
         "{wrong}"
     );
+    // Its stops are a few millimetres apart, closer than 2γ: the detector would end each
+    // instance as it starts, and `fuse` says so too.
+    assert!(
+        wrong.contains("warning: the plan's stops ") && wrong.contains("less than 2γ = 200 mm"),
+        "{wrong}"
+    );
     // A time going back is counted and named, not refused as `fuse` refuses it.
     edited(&d, "f/uwb.csv", "back.csv", |k, f| {
         if k == 300 {

@@ -484,6 +484,9 @@ pub struct SelfCorrective {
     last_y_o: Option<(f64, P2)>,
     /// `correction.hover_anchor` (never for the aligner, which corrects nothing).
     hover: Option<HoverAnchor>,
+    /// Warnings about the plan ([`crate::detector::close_stops`]), emitted at the first
+    /// sample.
+    plan_warnings: Vec<String>,
 }
 
 impl SelfCorrective {
@@ -524,6 +527,10 @@ impl SelfCorrective {
             restarts: 0,
             last_y_o: None,
             hover: (correct && cfg.correction.hover_anchor).then(|| HoverAnchor::new(cfg)),
+            plan_warnings: crate::detector::close_stops(plan, cfg.detector.gamma_mm)
+                .1
+                .into_iter()
+                .collect(),
         }
     }
 
@@ -940,8 +947,9 @@ impl SelfCorrective {
                     t,
                     EventKind::Warning {
                         message: format!(
-                            "stop {} missed (no UWB within gamma and no hovering VO)",
-                            end.stop
+                            "stop {} missed (no filtered UWB gathered within gamma and no hovering VO; its instance ended when {})",
+                            end.stop,
+                            end.reason.describe()
                         ),
                     },
                 );
@@ -995,6 +1003,11 @@ impl SelfCorrective {
 impl Fuser for SelfCorrective {
     fn push(&mut self, sample: &Sample, out: &mut Outputs) {
         self.last_t = sample.t_s();
+        if !self.plan_warnings.is_empty() {
+            for message in std::mem::take(&mut self.plan_warnings) {
+                out.event(self.last_t, EventKind::Warning { message });
+            }
+        }
         match sample {
             Sample::Uwb(u) => self.push_uwb(u, out),
             Sample::Vo(v) => self.push_vo(v, out),
@@ -1470,6 +1483,44 @@ mod tests {
             anchor.see_vo(P2::zeros());
             anchor.see_uwb(u);
             check(anchor);
+        }
+    }
+
+    /// A plan whose consecutive stops are closer than 2γ is warned about once, at the first
+    /// sample, by the methods with a detector; the others and a plan spread out say nothing.
+    #[test]
+    fn a_plan_of_close_stops_is_warned_about_once() {
+        let cfg = Config::default();
+        let close = [P2::new(0.0, 0.0), P2::new(120.0, 0.0), P2::new(1000.0, 0.0)];
+        let apart = [P2::new(0.0, 0.0), P2::new(500.0, 0.0)];
+        let uwb = |t: f64| {
+            Sample::Uwb(UwbSample {
+                t_s: t,
+                p_world_mm: P2::new(2000.0, 0.0),
+                z_mm: None,
+                quality: None,
+            })
+        };
+        for (m, plan, want) in [
+            (Method::SelfCorrective, &close[..], 1),
+            (Method::Hybrid, &close[..], 1),
+            (Method::CtraUwb, &close[..], 0),
+            (Method::SelfCorrective, &apart[..], 0),
+        ] {
+            let mut p = Pipeline::new(m, &cfg, plan, false);
+            let mut out = Outputs::default();
+            for k in 0..3 {
+                p.push(&uwb(0.5 + 0.04 * f64::from(k)), &mut out);
+            }
+            let warned: Vec<_> = out
+                .events
+                .iter()
+                .filter(|e| {
+                    matches!(&e.kind, EventKind::Warning { message } if message.starts_with("the plan's stops 0 and 1 are 120 mm apart"))
+                })
+                .collect();
+            assert_eq!(warned.len(), want, "{m:?}: {:?}", out.events);
+            assert!(warned.iter().all(|e| e.t_s == 0.5));
         }
     }
 
