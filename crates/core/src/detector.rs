@@ -581,6 +581,7 @@ fn consider(best: &mut Option<usize>, points: &[Point], j: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::types::p2;
 
     #[test]
     fn consecutive_stops_within_two_gamma_are_named() {
@@ -611,7 +612,6 @@ mod tests {
         let (close, w) = close_stops(&[plan[0], P2::new(200.0, 0.0), plan[0]], 100.0);
         assert_eq!((close, w), (vec![], None));
     }
-    use crate::types::p2;
 
     fn cfg(k1: u32, k2: u32) -> DetectorConfig {
         DetectorConfig {
