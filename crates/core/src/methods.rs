@@ -549,6 +549,15 @@ impl SelfCorrective {
         &self.uwb
     }
 
+    /// The plan's warnings, at the first sample (then none are left).
+    #[cold]
+    #[inline(never)]
+    fn warn_about_plan(&mut self, out: &mut Outputs) {
+        for message in std::mem::take(&mut self.plan_warnings) {
+            out.event(self.last_t, EventKind::Warning { message });
+        }
+    }
+
     fn emit(&mut self, out: &mut Outputs, e: Estimate) {
         if self.mode != Some(e.source) {
             self.mode = Some(e.source);
@@ -1004,9 +1013,7 @@ impl Fuser for SelfCorrective {
     fn push(&mut self, sample: &Sample, out: &mut Outputs) {
         self.last_t = sample.t_s();
         if !self.plan_warnings.is_empty() {
-            for message in std::mem::take(&mut self.plan_warnings) {
-                out.event(self.last_t, EventKind::Warning { message });
-            }
+            self.warn_about_plan(out);
         }
         match sample {
             Sample::Uwb(u) => self.push_uwb(u, out),
