@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
+use scfuse_core::types::quantile;
 use scfuse_core::{Config, P2};
 
 #[derive(clap::Args, Debug)]
@@ -197,7 +198,10 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
     }
     if let Some(p) = &a.plan {
         stop_lines(cfg, f, p, &mut out, &mut warn);
-        warn.extend(scfuse_core::detector::close_stops(plan, cfg.detector.gamma_mm).1);
+        warn.extend(scfuse_core::detector::close_stops(
+            plan,
+            cfg.detector.gamma_mm,
+        ));
     }
     (out, warn)
 }
@@ -377,11 +381,12 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
     if let Some(&(kw, w)) = near.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
         let mut d: Vec<f64> = near.iter().map(|n| n.1).collect();
         d.sort_by(f64::total_cmp);
-        let _ = write!(
-            line,
-            " (closest approach: median {:.0} mm, farthest {w:.0} mm at stop {kw})",
-            d[d.len() / 2]
-        );
+        if let Some(median) = quantile(&d, 0.5) {
+            let _ = write!(
+                line,
+                " (closest approach: median {median:.0} mm, farthest {w:.0} mm at stop {kw})"
+            );
+        }
     }
     let _ = writeln!(out, "{line}");
     let far: Vec<String> = f

@@ -222,40 +222,35 @@ struct Instance {
     n_candidates: usize,
 }
 
-/// Consecutive stops of `plan` closer than 2γ, as `(k, distance)` for stops k and k + 1,
-/// and the warning that names them. Hovering within γ of one, the filtered UWB can come
-/// within γ of the other: that ends the first one's instance (SPEC §6, "y_u comes within γ
-/// of s_{i+1}"), at once when they are closer than γ, and a stop left no estimate is
-/// reported missed. The plan is valid (a stop may be planned anywhere); the warning says
-/// which stops and how far γ would have to shrink for them.
-pub fn close_stops(plan: &[P2], gamma_mm: f64) -> (Vec<(usize, f64)>, Option<String>) {
+/// The warning about consecutive stops of `plan` closer than 2γ, if any are: it names the
+/// closest pair, counts the others and says how far γ would have to shrink. Hovering within
+/// γ of one, the filtered UWB can come within γ of the other: that ends the first one's
+/// instance (SPEC §6, "y_u comes within γ of s_{i+1}"), at once when they are closer than
+/// γ, and a stop left no estimate is reported missed. The plan is valid (a stop may be
+/// planned anywhere), so this only warns.
+pub fn close_stops(plan: &[P2], gamma_mm: f64) -> Option<String> {
     let close: Vec<(usize, f64)> = plan
         .windows(2)
         .enumerate()
         .map(|(k, w)| (k, (w[1] - w[0]).norm()))
         .filter(|&(_, d)| d < 2.0 * gamma_mm)
         .collect();
-    let warning = close
-        .iter()
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|&(k, d)| {
-            let others = match close.len() - 1 {
-                0 => String::new(),
-                1 => " (and 1 more pair)".to_string(),
-                n => format!(" (and {n} more pairs)"),
-            };
-            let remedy = if d >= 1.0 {
-                format!("detector.gamma_mm below {:.0} keeps them apart", d / 2.0)
-            } else {
-                "one stop there instead of two keeps the detector from ending it at once".into()
-            };
-            format!(
-                "the plan's stops {k} and {} are {d:.0} mm apart{others}, less than 2γ = {:.0} mm: hovering at one, the filtered UWB can come within γ of the other, which ends its stop's instance (SPEC §6) and may leave it missed; {remedy}",
-                k + 1,
-                2.0 * gamma_mm,
-            )
-        });
-    (close, warning)
+    let &(k, d) = close.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let others = match close.len() - 1 {
+        0 => String::new(),
+        1 => " (and 1 more pair)".to_string(),
+        n => format!(" (and {n} more pairs)"),
+    };
+    let remedy = if d >= 1.0 {
+        format!("detector.gamma_mm below {:.0} keeps them apart", d / 2.0)
+    } else {
+        "one stop there instead of two keeps the detector from ending it at once".into()
+    };
+    Some(format!(
+        "the plan's stops {k} and {} are {d:.0} mm apart{others}, less than 2γ = {:.0} mm: hovering at one, the filtered UWB can come within γ of the other, which ends its stop's instance (SPEC §6) and may leave it missed; {remedy}",
+        k + 1,
+        2.0 * gamma_mm,
+    ))
 }
 
 /// Algorithm 1 over a whole plan: one instance per stop, in order, never stalling.
@@ -592,16 +587,22 @@ mod tests {
             P2::new(650.0, 190.0),
             P2::new(0.0, 0.0),
         ];
-        let (close, w) = close_stops(&plan, 100.0);
-        assert_eq!(close, vec![(1, 150.0), (2, 190.0)]);
-        let w = w.expect("a warning");
+        // The closest pair named, the other one (190 mm) counted.
+        let w = close_stops(&plan, 100.0).expect("a warning");
         assert!(
-            w.starts_with("the plan's stops 1 and 2 are 150 mm apart (and 1 more pair)"),
+            w.starts_with("the plan's stops 1 and 2 are 150 mm apart (and 1 more pair), less than 2γ = 200 mm"),
             "{w}"
         );
-        assert!(w.contains("below 75"), "{w}");
-        let (_, w) = close_stops(&[plan[1], plan[1], plan[2]], 100.0);
-        let w = w.expect("a warning");
+        assert!(
+            w.ends_with("detector.gamma_mm below 75 keeps them apart"),
+            "{w}"
+        );
+        let w = close_stops(&plan[2..4], 100.0).expect("a warning");
+        assert!(
+            w.starts_with("the plan's stops 0 and 1 are 190 mm apart, less"),
+            "{w}"
+        );
+        let w = close_stops(&[plan[1], plan[1], plan[2]], 100.0).expect("a warning");
         assert!(w.contains("are 0 mm apart (and 1 more pair)"), "{w}");
         assert!(
             w.ends_with("one stop there instead of two keeps the detector from ending it at once"),
@@ -609,8 +610,10 @@ mod tests {
         );
         // 200 mm apart is not closer than 2γ, and the loop's return to its start is not
         // consecutive.
-        let (close, w) = close_stops(&[plan[0], P2::new(200.0, 0.0), plan[0]], 100.0);
-        assert_eq!((close, w), (vec![], None));
+        assert_eq!(
+            close_stops(&[plan[0], P2::new(200.0, 0.0), plan[0]], 100.0),
+            None
+        );
     }
 
     fn cfg(k1: u32, k2: u32) -> DetectorConfig {

@@ -310,17 +310,13 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
     let tu: Vec<f64> = uwb.iter().map(|u| u.t_s).collect();
     let tv: Vec<f64> = vo.samples.iter().map(|v| v.t_s).collect();
     // The rows the importers would keep: the fewest dropped for the times to be in order.
-    let uwb_ok: Vec<UwbSample> = uwb
-        .iter()
-        .zip(keep_in_order(&tu))
-        .filter_map(|(u, k)| k.then_some(*u))
-        .collect();
-    let vo_ok: Vec<VoSample> = vo
-        .samples
-        .iter()
-        .zip(keep_in_order(&tv))
-        .filter_map(|(v, k)| k.then_some(*v))
-        .collect();
+    fn in_order<T: Copy>(rows: &[T], ts: &[f64]) -> Vec<T> {
+        rows.iter()
+            .zip(keep_in_order(ts))
+            .filter_map(|(r, k)| k.then_some(*r))
+            .collect()
+    }
+    let (uwb_ok, vo_ok) = (in_order(uwb, &tu), in_order(&vo.samples, &tv));
     let uc = cadence(&tu, cfg.correction.uwb_stale_s);
     let vc = cadence(&tv, cfg.correction.vo_stale_s);
     let overlap_s = uc.span_s.zip(vc.span_s).and_then(|((a0, a1), (b0, b1))| {

@@ -484,9 +484,9 @@ pub struct SelfCorrective {
     last_y_o: Option<(f64, P2)>,
     /// `correction.hover_anchor` (never for the aligner, which corrects nothing).
     hover: Option<HoverAnchor>,
-    /// Warnings about the plan ([`crate::detector::close_stops`]), emitted at the first
+    /// The warning about the plan ([`crate::detector::close_stops`]), emitted at the first
     /// sample.
-    plan_warnings: Vec<String>,
+    plan_warning: Option<String>,
 }
 
 impl SelfCorrective {
@@ -527,10 +527,7 @@ impl SelfCorrective {
             restarts: 0,
             last_y_o: None,
             hover: (correct && cfg.correction.hover_anchor).then(|| HoverAnchor::new(cfg)),
-            plan_warnings: crate::detector::close_stops(plan, cfg.detector.gamma_mm)
-                .1
-                .into_iter()
-                .collect(),
+            plan_warning: crate::detector::close_stops(plan, cfg.detector.gamma_mm),
         }
     }
 
@@ -549,11 +546,11 @@ impl SelfCorrective {
         &self.uwb
     }
 
-    /// The plan's warnings, at the first sample (then none are left).
+    /// The plan's warning, at the first sample (then it is gone).
     #[cold]
     #[inline(never)]
     fn warn_about_plan(&mut self, out: &mut Outputs) {
-        for message in std::mem::take(&mut self.plan_warnings) {
+        if let Some(message) = self.plan_warning.take() {
             out.event(self.last_t, EventKind::Warning { message });
         }
     }
@@ -1012,7 +1009,7 @@ impl SelfCorrective {
 impl Fuser for SelfCorrective {
     fn push(&mut self, sample: &Sample, out: &mut Outputs) {
         self.last_t = sample.t_s();
-        if !self.plan_warnings.is_empty() {
+        if self.plan_warning.is_some() {
             self.warn_about_plan(out);
         }
         match sample {
