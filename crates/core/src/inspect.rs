@@ -258,7 +258,8 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
         if let (Some(u0), Some(u1), Some((v0, s0)), Some((v1, s1))) =
             (uwb_at(t), uwb_at(t1), vo_at(t), vo_at(t1))
         {
-            let (du, r) = ((u1 - u0).norm(), (v1 - v0).norm() / (u1 - u0).norm());
+            let du = (u1 - u0).norm();
+            let r = (v1 - v0).norm() / du;
             if du.is_finite() && du >= SCALE_MIN_MM && s0 == s1 && r.is_finite() {
                 ratios.push(r);
             }

@@ -1497,14 +1497,7 @@ mod tests {
         let cfg = Config::default();
         let close = [P2::new(0.0, 0.0), P2::new(120.0, 0.0), P2::new(1000.0, 0.0)];
         let apart = [P2::new(0.0, 0.0), P2::new(500.0, 0.0)];
-        let uwb = |t: f64| {
-            Sample::Uwb(UwbSample {
-                t_s: t,
-                p_world_mm: P2::new(2000.0, 0.0),
-                z_mm: None,
-                quality: None,
-            })
-        };
+        let uwb = |t: f64| Sample::Uwb(UwbSample::at(t, P2::new(2000.0, 0.0)));
         for (m, plan, want) in [
             (Method::SelfCorrective, &close[..], 1),
             (Method::Hybrid, &close[..], 1),
