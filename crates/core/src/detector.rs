@@ -488,13 +488,23 @@ impl Detector {
 
     /// Inserts z into L and updates the counts; returns a termination reason if K2 or the
     /// cap was reached.
+    ///
+    /// The neighbour loop has no branch on a neighbour's distance: at a hover about half
+    /// the points of the nine cells lie within α of the new one, so such a branch is
+    /// mispredicted about every other time, and the misses cost more than adding the
+    /// comparison's 0 or 1 to the counts and selecting the running best (highest count,
+    /// ties to the earliest point) by value.
     fn insert(&mut self, z: P2) -> Option<EndReason> {
         let (k1, k2, alpha) = (self.cfg.k1, self.cfg.k2, self.cfg.alpha_mm);
         let alpha2 = alpha * alpha;
         let idx = self.points.len();
         let (cx, cy) = self.cell(z);
-        let mut count = 0u32;
         let inst = self.active.as_mut()?;
+        // No best yet: any point beats (index past every point, count 0).
+        let (mut bi, mut bc) = inst
+            .best
+            .map_or((usize::MAX, 0), |b| (b, self.points[b].count));
+        let (mut count, mut new_candidates) = (0u32, 0usize);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 let Some(cell) = self
@@ -504,27 +514,28 @@ impl Detector {
                     continue;
                 };
                 for &j in cell {
-                    let q = &mut self.points[j as usize];
+                    let j = j as usize;
+                    let q = &mut self.points[j];
                     // Squared distances: no square root per neighbour.
-                    if (q.p - z).norm_squared() <= alpha2 {
-                        count += 1;
-                        q.count += 1;
-                        if q.count == k1 {
-                            inst.n_candidates += 1;
-                        }
-                        consider(&mut inst.best, &self.points, j as usize);
-                    }
+                    let hit = (q.p - z).norm_squared() <= alpha2;
+                    let c = q.count + u32::from(hit);
+                    q.count = c;
+                    count += u32::from(hit);
+                    new_candidates += usize::from(hit & (c == k1));
+                    let better = hit & ((c > bc) | ((c == bc) & (j < bi)));
+                    bi = if better { j } else { bi };
+                    bc = if better { c } else { bc };
                 }
             }
         }
         self.points.push(Point { p: z, count });
-        if count >= k1 {
-            inst.n_candidates += 1;
+        inst.n_candidates += new_candidates + usize::from(count >= k1);
+        if count > bc || (count == bc && idx < bi) {
+            (bi, bc) = (idx, count);
         }
-        consider(&mut inst.best, &self.points, idx);
+        inst.best = Some(bi);
         self.grid.entry((cx, cy)).or_default().push(idx as u32);
-        let best = inst.best.map_or(0, |b| self.points[b].count);
-        if best >= k2 {
+        if bc >= k2 {
             Some(EndReason::K2)
         } else if self.points.len() >= self.cfg.max_points {
             Some(EndReason::Cap)
@@ -557,19 +568,6 @@ impl Detector {
             reason,
             had_candidates: inst.n_candidates > 0,
         })
-    }
-}
-
-/// Keeps `best` at the highest count, ties to the earliest index.
-fn consider(best: &mut Option<usize>, points: &[Point], j: usize) {
-    match *best {
-        None => *best = Some(j),
-        Some(b) => {
-            let (cb, cj) = (points[b].count, points[j].count);
-            if cj > cb || (cj == cb && j < b) {
-                *best = Some(j);
-            }
-        }
     }
 }
 
@@ -853,25 +851,49 @@ mod tests {
     fn grid_counts_equal_brute_force() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let k1 = 12;
         let c = DetectorConfig {
-            k1: 1_000_000,
+            k1,
             k2: 1_000_000,
             ..DetectorConfig::default()
         };
         let mut d = Detector::new(c, vec![p2(0.0, 0.0)]);
         let mut pts = vec![];
+        let mut max_count = 0;
         for k in 0..600 {
-            let p = p2(rng.gen_range(-60.0..60.0), rng.gen_range(-60.0..60.0));
+            // Whole millimetres now and then, so that some points coincide.
+            let mut p = p2(rng.gen_range(-60.0..60.0), rng.gen_range(-60.0..60.0));
+            if k % 3 == 0 {
+                p = p2(p.x.round(), p.y.round());
+            }
             pts.push(p);
             d.step(&uwb(k as f64 * 0.001, p.x, p.y));
-        }
-        for (i, p) in pts.iter().enumerate() {
-            let brute = pts
+            // Every count, the best point (highest count, ties to the earliest) and the
+            // number of candidates (count ≥ K1) after each insertion.
+            let counts: Vec<usize> = pts
                 .iter()
                 .enumerate()
-                .filter(|&(j, q)| j != i && (p - q).norm() <= 10.0)
-                .count();
-            assert_eq!(d.points[i].count as usize, brute, "point {i}");
+                .map(|(i, p)| {
+                    pts.iter()
+                        .enumerate()
+                        .filter(|&(j, q)| j != i && (p - q).norm() <= 10.0)
+                        .count()
+                })
+                .collect();
+            for (i, &n) in counts.iter().enumerate() {
+                assert_eq!(d.points[i].count as usize, n, "point {i} after {k}");
+            }
+            let top = *counts.iter().max().unwrap();
+            max_count = max_count.max(top);
+            let inst = d.active.as_ref().unwrap();
+            assert_eq!(
+                inst.best,
+                counts.iter().position(|&n| n == top),
+                "after {k}"
+            );
+            let candidates = counts.iter().filter(|&&n| n >= k1 as usize).count();
+            assert_eq!(inst.n_candidates, candidates, "after {k}");
         }
+        assert!(max_count > k1 as usize, "{max_count}");
     }
 }
