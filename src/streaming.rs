@@ -27,8 +27,18 @@ use crate::affinity::Helpers;
 
 /// Bytes read from a log at a time.
 const CHUNK_BYTES: usize = 1 << 17;
-/// Chunks in flight between a reader and the fuser, and between the fuser and the writer.
+/// Bytes of a log's first read. The reads double from it up to [`CHUNK_BYTES`], so that
+/// the fusing thread, which waits for the first chunk of both logs, starts early, and
+/// each next chunk is parsed while it works through the one before.
+const FIRST_CHUNK_BYTES: usize = 1 << 14;
+/// Chunks in flight between the VO reader and the fuser, and between the fuser and the
+/// writer.
 const DEPTH: usize = 4;
+/// Chunks in flight between the UWB reader and the fuser. A UWB chunk holds minutes of
+/// flight at 27 Hz where a VO chunk holds seconds: read further ahead, the UWB reader
+/// would parse its whole log in one turn on the helpers' CPU while the fuser waited for
+/// the VO reader there.
+const UWB_DEPTH: usize = 1;
 /// Estimates handed to the writer at a time.
 const OUT_BATCH: usize = 4096;
 /// The longest line a log may have (its reader's buffer never grows past it).
@@ -52,17 +62,23 @@ fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
 /// instead of being mapped and faulted in afresh for every chunk.
 fn spawn_reader<T: Send + 'static>(
     path: PathBuf,
+    depth: usize,
     helpers: Helpers,
     mut parse: impl FnMut(&str, Option<&str>, &mut Vec<T>) -> Result<(), scfuse_core::Error>
         + Send
         + 'static,
 ) -> (Receiver<Msg<T>>, SyncSender<Vec<T>>) {
-    let (tx, rx) = sync_channel::<Msg<T>>(DEPTH);
-    let (back_tx, back_rx) = sync_channel::<Vec<T>>(DEPTH + 2);
+    let (tx, rx) = sync_channel::<Msg<T>>(depth);
+    let (back_tx, back_rx) = sync_channel::<Vec<T>>(depth + 2);
     std::thread::spawn(move || {
-        helpers.enter();
         let name = path.display().to_string();
         let mut run = |tx: &SyncSender<Msg<T>>| -> Result<()> {
+            // The first chunk is read wherever the scheduler puts this thread, and only
+            // then is the thread kept to the helpers' CPUs: the fusing thread waits for
+            // the first chunk of both logs, and on two CPUs the readers would otherwise
+            // take turns on one of them while the other stood idle.
+            let mut entered = false;
+            let mut chunk = FIRST_CHUNK_BYTES;
             let mut src = open(&path)?;
             let mut buf: Vec<u8> = Vec::with_capacity(2 * CHUNK_BYTES);
             let mut line = 1usize;
@@ -70,7 +86,7 @@ fn spawn_reader<T: Send + 'static>(
             while !eof {
                 // Appends up to a chunk into the spare capacity, without zeroing it first.
                 let n = (&mut src)
-                    .take(CHUNK_BYTES as u64)
+                    .take(chunk as u64)
                     .read_to_end(&mut buf)
                     .with_context(|| format!("{name}: cannot read"))?;
                 eof = n == 0;
@@ -98,6 +114,11 @@ fn spawn_reader<T: Send + 'static>(
                 if !out.is_empty() && tx.send(Ok(out)).is_err() {
                     return Ok(()); // the fuser stopped
                 }
+                if !entered {
+                    helpers.enter();
+                    entered = true;
+                }
+                chunk = (2 * chunk).min(CHUNK_BYTES);
             }
             parse(&name, None, &mut Vec::new())?;
             Ok(())
@@ -301,17 +322,10 @@ pub fn fuse(
     events: Option<&Path>,
     helpers: &Helpers,
 ) -> Result<RunOutput> {
-    let u_rx = spawn_reader(uwb.to_path_buf(), helpers.clone(), {
-        let mut r = UwbReader::new(Backwards::Error);
-        move |name, text, out: &mut Vec<UwbSample>| match text {
-            Some(text) => r.feed(name, text, out),
-            None => r.finish(name),
-        }
-    });
     // The VO header says whether the log is in sessions (SPEC §7.3); the pipeline needs it
     // before its first sample.
     let has_reset = Arc::new(OnceLock::new());
-    let v_rx = spawn_reader(vo.to_path_buf(), helpers.clone(), {
+    let v_rx = spawn_reader(vo.to_path_buf(), DEPTH, helpers.clone(), {
         let mut r = VoReader::new(Backwards::Error);
         let has_reset = Arc::clone(&has_reset);
         move |name, text, out: &mut Vec<VoSample>| {
@@ -323,6 +337,14 @@ pub fn fuse(
                 let _ = has_reset.set(h);
             }
             res
+        }
+    });
+    // Spawned second: the fusing thread waits for the VO log's first chunk first.
+    let u_rx = spawn_reader(uwb.to_path_buf(), UWB_DEPTH, helpers.clone(), {
+        let mut r = UwbReader::new(Backwards::Error);
+        move |name, text, out: &mut Vec<UwbSample>| match text {
+            Some(text) => r.feed(name, text, out),
+            None => r.finish(name),
         }
     });
     let mut uf = Feed::new(u_rx);
