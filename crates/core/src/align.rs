@@ -104,24 +104,41 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The VO's times and positions with its sessions (SPEC §7.3, a change of `reset`) joined:
-/// each new session is moved to start where the last one ended, so that a reboot's jump
-/// back to (0, 0) is no speed (a new session's rotation leaves its speed as it is).
-fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
-    let mut shift = P2::zeros();
-    let mut last: Option<(Option<i64>, P2)> = None;
-    vo.iter()
-        .map(|s| {
-            if let Some((reset, p)) = last {
-                if s.reset != reset {
-                    shift = p - s.p_vo_mm;
-                }
+/// The VO's positions with its sessions (SPEC §7.3, a change of `reset`) joined, a sample
+/// at a time: each new session is moved to start where the last one ended, so that a
+/// reboot's jump back to (0, 0) is no speed (a new session's rotation leaves its speed as
+/// it is).
+#[derive(Clone, Copy, Debug, Default)]
+struct SessionJoin {
+    shift: P2,
+    last: Option<(Option<i64>, P2)>,
+}
+
+impl SessionJoin {
+    /// The joined position of the next sample.
+    fn push(&mut self, s: &VoSample) -> P2 {
+        if let Some((reset, p)) = self.last {
+            if s.reset != reset {
+                self.shift = p - s.p_vo_mm;
             }
-            let p = s.p_vo_mm + shift;
-            last = Some((s.reset, p));
-            (s.t_s, p)
-        })
-        .unzip()
+        }
+        let p = s.p_vo_mm + self.shift;
+        self.last = Some((s.reset, p));
+        p
+    }
+}
+
+/// The VO's times and joined positions ([`SessionJoin`]).
+fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
+    let mut join = SessionJoin::default();
+    vo.iter().map(|s| (s.t_s, join.push(s))).unzip()
+}
+
+/// A sensor's times and positions, as the estimates read them.
+#[derive(Clone, Copy, Debug)]
+struct Track<'a> {
+    t: &'a [f64],
+    p: &'a [P2],
 }
 
 /// The correlation of `su[i]` with `sv[i − k]` over the `i` where both are defined (not
@@ -172,6 +189,16 @@ fn correlation<I: Iterator<Item = (f64, f64)>>(pairs: impl Fn() -> I) -> Option<
 pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Option<Delay> {
     let (tu, pu): (Vec<f64>, Vec<P2>) = uwb.iter().map(|s| (s.t_s, s.p_world_mm)).unzip();
     let (tv, pv) = vo_track(vo);
+    delay_of(
+        Track { t: &tu, p: &pu },
+        Track { t: &tv, p: &pv },
+        max_lag_s,
+    )
+}
+
+/// [`estimate_delay`] of the UWB track `u` and the VO track `v` (its sessions joined).
+fn delay_of(u: Track, v: Track, max_lag_s: f64) -> Option<Delay> {
+    let (tu, pu, tv, pv) = (u.t, u.p, v.t, v.p);
     let (t0, t1) = (
         tu.first()?.min(*tv.first()?) - max_lag_s,
         tu.last()?.max(*tv.last()?) + max_lag_s,
@@ -183,8 +210,8 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
         return None;
     }
     let n = steps as usize + 1;
-    let su = speed_profile(&tu, &pu, t0, n);
-    let sv = speed_profile(&tv, &pv, t0, n);
+    let su = speed_profile(tu, pu, t0, n);
+    let sv = speed_profile(tv, pv, t0, n);
     let max_k = (max_lag_s / GRID_S).round() as isize;
     let scores: Vec<(isize, f64)> = (-max_k..=max_k)
         .filter_map(|k| lag_correlation(&su, &sv, k).map(|c| (k, c)))
@@ -249,13 +276,26 @@ pub fn estimate_frame(
     span_s: f64,
     with_scale: bool,
 ) -> Option<Transform> {
+    let (tu, pu): (Vec<f64>, Vec<P2>) = uwb.iter().map(|s| (s.t_s, s.p_world_mm)).unzip();
     let (tv, pv): (Vec<f64>, Vec<P2>) = vo.iter().map(|s| (s.t_s, s.p_vo_mm)).unzip();
-    let start = uwb.first()?.t_s.max(*tv.first()?);
-    let pairs: Vec<(P2, P2)> = uwb
-        .iter()
-        .filter(|u| u.t_s >= start && u.t_s <= start + span_s)
-        .filter_map(|u| interp(&tv, &pv, u.t_s).map(|v| (v, u.p_world_mm)))
-        .collect();
+    frame_of(
+        Track { t: &tu, p: &pu },
+        Track { t: &tv, p: &pv },
+        span_s,
+        with_scale,
+    )
+}
+
+/// [`estimate_frame`] of the UWB track `u` and the VO track `v` (its own positions).
+fn frame_of(u: Track, v: Track, span_s: f64, with_scale: bool) -> Option<Transform> {
+    let (tv, pv) = (v.t, v.p);
+    let start = u.t.first()?.max(*tv.first()?);
+    let pairs: Vec<(P2, P2)> =
+        u.t.iter()
+            .zip(u.p)
+            .filter(|(&t, _)| t >= start && t <= start + span_s)
+            .filter_map(|(&t, &p)| interp(tv, pv, t).map(|v| (v, p)))
+            .collect();
     if pairs.len() < 10 {
         return None;
     }
@@ -353,8 +393,64 @@ pub struct OpeningCheck {
     delay: Option<DelayCheck>,
     t0: Option<f64>,
     t_last: f64,
-    uwb: Vec<UwbSample>,
-    vo: Vec<VoSample>,
+    held: Held,
+}
+
+/// What the opening check keeps of its samples: the times and positions its estimates
+/// read, 40 bytes a VO sample instead of its 104 and 24 a UWB fix instead of 56. On the
+/// fusing thread of `fuse` the samples held over the first 60 s were about a third of its
+/// page faults.
+#[derive(Clone, Debug, Default)]
+struct Held {
+    tu: Vec<f64>,
+    pu: Vec<P2>,
+    tv: Vec<f64>,
+    /// The VO's positions as logged (the frame check).
+    pv: Vec<P2>,
+    /// The same with its sessions joined (the delay check, as [`vo_track`] gives them).
+    pj: Vec<P2>,
+    join: SessionJoin,
+}
+
+impl Held {
+    fn push(&mut self, s: &Sample) {
+        match s {
+            Sample::Uwb(u) => {
+                self.tu.push(u.t_s);
+                self.pu.push(u.p_world_mm);
+            }
+            Sample::Vo(v) => {
+                self.tv.push(v.t_s);
+                self.pv.push(v.p_vo_mm);
+                self.pj.push(self.join.push(v));
+            }
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.tu.len() + self.tv.len()
+    }
+
+    fn uwb(&self) -> Track<'_> {
+        Track {
+            t: &self.tu,
+            p: &self.pu,
+        }
+    }
+
+    fn vo(&self) -> Track<'_> {
+        Track {
+            t: &self.tv,
+            p: &self.pv,
+        }
+    }
+
+    fn vo_joined(&self) -> Track<'_> {
+        Track {
+            t: &self.tv,
+            p: &self.pj,
+        }
+    }
 }
 
 impl OpeningCheck {
@@ -368,8 +464,7 @@ impl OpeningCheck {
             delay: None,
             t0: None,
             t_last: f64::NEG_INFINITY,
-            uwb: Vec::new(),
-            vo: Vec::new(),
+            held: Held::default(),
         }
     }
 
@@ -407,10 +502,7 @@ impl OpeningCheck {
             return Vec::new();
         }
         let t0 = *self.t0.get_or_insert(s.t_s());
-        let (elapsed, full) = (
-            s.t_s() - t0,
-            self.uwb.len() + self.vo.len() >= Self::MAX_SAMPLES,
-        );
+        let (elapsed, full) = (s.t_s() - t0, self.held.len() >= Self::MAX_SAMPLES);
         let mut out = Vec::new();
         if self.frame.is_some_and(|f| elapsed > f.0) || full {
             out.extend(self.check_frame());
@@ -420,12 +512,9 @@ impl OpeningCheck {
         }
         if self.pending() {
             self.t_last = s.t_s();
-            match s {
-                Sample::Uwb(u) => self.uwb.push(*u),
-                Sample::Vo(v) => self.vo.push(*v),
-            }
+            self.held.push(s);
         } else {
-            (self.uwb, self.vo) = (Vec::new(), Vec::new());
+            self.held = Held::default();
         }
         out
     }
@@ -438,7 +527,7 @@ impl OpeningCheck {
             .into_iter()
             .chain(self.check_delay())
             .collect();
-        (self.uwb, self.vo) = (Vec::new(), Vec::new());
+        self.held = Held::default();
         out
     }
 
@@ -449,12 +538,12 @@ impl OpeningCheck {
 
     fn check_frame(&mut self) -> Option<String> {
         let (span_s, beta_mm) = self.frame.take()?;
-        frame_warning(&self.uwb, &self.vo, span_s, self.seen(span_s), beta_mm)
+        frame_warning(&self.held, span_s, self.seen(span_s), beta_mm)
     }
 
     fn check_delay(&mut self) -> Option<String> {
         let c = self.delay.take()?;
-        delay_warning(&self.uwb, &self.vo, c, self.seen(c.span_s))
+        delay_warning(&self.held, c, self.seen(c.span_s))
     }
 }
 
@@ -464,14 +553,8 @@ impl Default for OpeningCheck {
     }
 }
 
-fn frame_warning(
-    uwb: &[UwbSample],
-    vo: &[VoSample],
-    span_s: f64,
-    span: f64,
-    beta_mm: f64,
-) -> Option<String> {
-    let f = estimate_frame(uwb, vo, span_s, false)?;
+fn frame_warning(held: &Held, span_s: f64, span: f64, beta_mm: f64) -> Option<String> {
+    let f = frame_of(held.uwb(), held.vo(), span_s, false)?;
     let moved = f.rotation_moves_mm();
     (moved >= beta_mm).then(|| {
         format!(
@@ -490,7 +573,7 @@ fn frame_warning(
     })
 }
 
-fn delay_warning(uwb: &[UwbSample], vo: &[VoSample], c: DelayCheck, span: f64) -> Option<String> {
+fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
     let DelayCheck {
         max_lag_s,
         configured_s,
@@ -498,7 +581,7 @@ fn delay_warning(uwb: &[UwbSample], vo: &[VoSample], c: DelayCheck, span: f64) -
         ..
     } = c;
     // The samples come with the configured delays applied: all that is found is left.
-    let d = estimate_delay(uwb, vo, max_lag_s)?;
+    let d = delay_of(held.uwb(), held.vo_joined(), max_lag_s)?;
     if !d.matters(d.uwb_delay_s, beta_mm) {
         return None;
     }
@@ -787,7 +870,19 @@ mod tests {
             (60.0..60.5).contains(&w[1].0) && w[1].1.contains("behind"),
             "{w:?}"
         );
-        assert!(!check.pending() && check.uwb.is_empty() && check.vo.is_empty());
+        // Nothing is held once both checks are made.
+        let h = &check.held;
+        assert!(!check.pending() && h.len() == 0);
+        assert_eq!(
+            [
+                h.tu.capacity(),
+                h.pu.capacity(),
+                h.tv.capacity(),
+                h.pv.capacity(),
+                h.pj.capacity()
+            ],
+            [0; 5]
+        );
     }
 
     /// A VO reboot (a new session at (0, 0), rotated, after a 1 s gap) and a relocalisation
@@ -837,5 +932,13 @@ mod tests {
         assert!(d.uwb_delay_s.abs() < 0.05, "{d:?}");
         assert!(d.vo_top_speed_mm_s < 1000.0, "{d:?}");
         assert_eq!(warnings(&mut delay_check(), &f), []);
+        // What the opening check holds of the samples gives the estimates of the samples
+        // themselves, sessions and all.
+        let mut held = Held::default();
+        f.iter().for_each(|s| held.push(s));
+        assert_eq!(delay_of(held.uwb(), held.vo_joined(), 2.0), Some(d));
+        let fit = estimate_frame(&uwb, &vo, 30.0, true);
+        assert!(fit.is_some());
+        assert_eq!(frame_of(held.uwb(), held.vo(), 30.0, true), fit);
     }
 }
