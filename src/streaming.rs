@@ -41,19 +41,6 @@ const DEPTH: usize = 4;
 const UWB_DEPTH: usize = 1;
 /// Estimates handed to the writer at a time.
 const OUT_BATCH: usize = 4096;
-/// Emptied batches the writer hands the fusing thread before any come back: about as
-/// many as it fills before the first one is written and returned.
-const PREFAULTED_BATCHES: usize = DEPTH;
-/// What a prefaulted batch is filled with before it is emptied. Not all zero bits: a
-/// batch of zeros is allocated zeroed (the compiler turns the allocation and the filling
-/// into one `calloc`), and its pages are then left untouched.
-const PREFAULT_ROW: Estimate = Estimate {
-    t_s: -1.0,
-    p_world_mm: P2::new(0.0, 0.0),
-    source: scfuse_core::Source::Vo,
-    mutual_err_mm: None,
-    var_mm2: None,
-};
 /// The longest line a log may have (its reader's buffer never grows past it).
 const MAX_LINE_BYTES: usize = 16 << 20;
 
@@ -235,15 +222,6 @@ fn spawn_writer(
     let h = std::thread::spawn(move || -> Result<()> {
         helpers.enter();
         let name = path.display().to_string();
-        // Batches for the fusing thread to fill, their memory touched here so that the
-        // page faults of fresh batches are taken off the critical path.
-        for _ in 0..PREFAULTED_BATCHES {
-            let mut rows = vec![PREFAULT_ROW; OUT_BATCH];
-            rows.clear();
-            if back_tx.try_send(rows).is_err() {
-                break;
-            }
-        }
         let mut text = Vec::with_capacity(48 * OUT_BATCH);
         text.extend_from_slice(io::FUSED_HEADER.as_bytes());
         let mut commit = false;
