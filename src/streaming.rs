@@ -90,6 +90,8 @@ fn spawn_reader<T: Send + 'static>(
                     .read_to_end(&mut buf)
                     .with_context(|| format!("{name}: cannot read"))?;
                 eof = n == 0;
+                // Doubled here, before a line too long for the buffer reads on.
+                chunk = (2 * chunk).min(CHUNK_BYTES);
                 // Parse up to the last complete line (everything at the end of input).
                 let cut = if eof {
                     buf.len()
@@ -118,7 +120,6 @@ fn spawn_reader<T: Send + 'static>(
                     helpers.enter();
                     entered = true;
                 }
-                chunk = (2 * chunk).min(CHUNK_BYTES);
             }
             parse(&name, None, &mut Vec::new())?;
             Ok(())
