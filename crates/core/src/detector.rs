@@ -522,7 +522,7 @@ impl Detector {
                     q.count = c;
                     count += u32::from(hit);
                     new_candidates += usize::from(hit & (c == k1));
-                    let better = hit & ((c > bc) | ((c == bc) & (j < bi)));
+                    let better = hit & beats(c, j, bc, bi);
                     bi = if better { j } else { bi };
                     bc = if better { c } else { bc };
                 }
@@ -530,7 +530,7 @@ impl Detector {
         }
         self.points.push(Point { p: z, count });
         inst.n_candidates += new_candidates + usize::from(count >= k1);
-        if count > bc || (count == bc && idx < bi) {
+        if beats(count, idx, bc, bi) {
             (bi, bc) = (idx, count);
         }
         inst.best = Some(bi);
@@ -569,6 +569,14 @@ impl Detector {
             had_candidates: inst.n_candidates > 0,
         })
     }
+}
+
+/// Whether point `j` with count `c` takes the best's place from point `b` with count `cb`:
+/// the highest count, ties to the earliest point. Without short-circuits, so that the
+/// neighbour loop compiles it to flags rather than branches.
+#[inline(always)]
+fn beats(c: u32, j: usize, cb: u32, b: usize) -> bool {
+    (c > cb) | ((c == cb) & (j < b))
 }
 
 #[cfg(test)]
