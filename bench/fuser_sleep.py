@@ -28,6 +28,8 @@ import subprocess
 import sys
 import tempfile
 
+from flight import fuse_command
+
 SWITCH = re.compile(
     r"\[(\d+)\]\s+([\d.]+): sched:sched_switch: prev_comm=(.+?) prev_pid=(\d+) .*?"
     r"prev_state=(\S+) ==> next_comm=(.+?) next_pid=(\d+)"
@@ -36,14 +38,8 @@ SWITCH = re.compile(
 
 def one_run(binary, flight, data):
     out = os.path.join(os.path.dirname(data), "fused.csv")
-    cmd = [
-        "perf", "record", "-q", "-a", "-e", "sched:sched_switch", "-o", data, "--",
-        binary, "fuse",
-        "--plan", os.path.join(flight, "plan.csv"),
-        "--uwb", os.path.join(flight, "uwb.csv"),
-        "--vo", os.path.join(flight, "vo.csv"),
-        "--out", out,
-    ]
+    cmd = ["perf", "record", "-q", "-a", "-e", "sched:sched_switch", "-o", data, "--"]
+    cmd += fuse_command(binary, flight, out)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     text = subprocess.run(
         ["perf", "script", "-i", data], check=True, capture_output=True, text=True

@@ -17,6 +17,8 @@ import subprocess
 import tempfile
 import time
 
+from flight import fuse_command
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -29,13 +31,8 @@ def main():
         for i in range(a.runs):
             order = a.bins if i % 2 == 0 else a.bins[::-1]
             for b in order:
-                cmd = [
-                    b, "fuse",
-                    "--plan", os.path.join(a.flight, "plan.csv"),
-                    "--uwb", os.path.join(a.flight, "uwb.csv"),
-                    "--vo", os.path.join(a.flight, "vo.csv"),
-                    "--out", os.path.join(d, f"fused-{a.bins.index(b)}.csv"),
-                ]
+                out = os.path.join(d, f"fused-{a.bins.index(b)}.csv")
+                cmd = fuse_command(b, a.flight, out)
                 t0 = time.perf_counter()
                 subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
                 times[b].append(time.perf_counter() - t0)
