@@ -180,7 +180,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     for p in &points {
         if let Err(e) = p.apply(&base).validate() {
-            bail!("grid point {p:?}: {e}");
+            bail!("the grid's setting {p}: {e}");
         }
     }
     let recorded = a.recorded.load(&base)?;

@@ -203,6 +203,25 @@ fn beta_override_is_validated() {
     assert!(stderr(&o).contains("beta_mm"), "{}", stderr(&o));
 }
 
+/// A grid value `tune` cannot run is refused before any trial, on one line that names the
+/// setting as the ranked table does and the configuration key it breaks.
+#[test]
+fn tune_refuses_a_setting_it_cannot_run() {
+    let d = Scratch::new("tune-bad");
+    for (flag, value, key, named) in [
+        ("--alpha-mm", "10,0", "detector.alpha_mm", "α 0 mm, β 30 mm"),
+        ("--beta-mm", "nan", "correction.beta_mm", "β NaN mm"),
+    ] {
+        let o = scfuse(&["tune", "--trials", "1", flag, value, "--out", &d.s("t")]);
+        assert_eq!(o.status.code(), Some(1), "{flag} {value}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains(key) && e.contains(named), "{e}");
+        assert!(!e.contains("Point {"), "{e}");
+    }
+    assert!(!d.path("t/tune.csv").exists(), "nothing written");
+}
+
 /// `fuse` streams its logs a chunk at a time: an error deep in a log of several chunks
 /// still names its line, and no partial output is left behind.
 #[test]

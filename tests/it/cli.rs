@@ -200,6 +200,26 @@ fn usage_errors_exit_2() {
         assert_eq!(o.status.code(), Some(2), "{all:?}");
         assert!(stderr(&o).contains(missing), "{}", stderr(&o));
     }
+    // On one line, as every other error, with clap's tip and usage kept.
+    for args in [
+        &["fuse", "--plan"][..],
+        &["tune", "--alpha-mm", "-5", "--out", "t"],
+        &["stream", "--plan", "p", "--allow-remote"],
+        &["nonsense"],
+    ] {
+        let o = scfuse(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{args:?}: {e}");
+        assert!(
+            e.starts_with("scfuse: error: ") && e.contains("--help"),
+            "{e}"
+        );
+    }
+    // Help and the version are still clap's own, on stdout.
+    let o = scfuse(&["fuse", "--help"]);
+    assert!(o.status.success() && stdout(&o).contains("Usage: scfuse fuse"));
+    assert!(scfuse(&["--version"]).status.success());
 }
 
 /// The streaming `fuse` (chunked readers, the merge over two feeds, the writer thread) writes

@@ -71,6 +71,30 @@ impl Point {
     }
 }
 
+/// The setting in the words of `tune`'s ranked table: `α 10 mm, β 30 mm, γ 100 mm, K1 25,
+/// K2 500, ctra/paper-order/×1, k_sig 3, hover anchor off, gate k off`.
+impl std::fmt::Display for Point {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "α {} mm, β {} mm, γ {} mm, K1 {}, K2 {}, {}, k_sig {}, hover anchor {}, gate k ",
+            self.alpha_mm,
+            self.beta_mm,
+            self.gamma_mm,
+            self.k1,
+            self.k2,
+            self.reading(),
+            self.k_sig,
+            if self.hover_anchor { "on" } else { "off" },
+        )?;
+        if self.gate_k > 0.0 {
+            write!(f, "{}", self.gate_k)
+        } else {
+            f.write_str("off")
+        }
+    }
+}
+
 /// The values to combine.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
