@@ -493,7 +493,7 @@ impl Detector {
     /// the points of the nine cells lie within α of the new one, in no order a branch
     /// predictor can learn, and its misses cost more than adding the comparison's 0 or 1
     /// to the counts and selecting the running best (highest count, ties to the earliest
-    /// point) by value (README, "Time the instruction counts miss").
+    /// point) by value (docs/performance-history.md, "Session 20").
     fn insert(&mut self, z: P2) -> Option<EndReason> {
         let (k1, k2, alpha) = (self.cfg.k1, self.cfg.k2, self.cfg.alpha_mm);
         let alpha2 = alpha * alpha;
