@@ -128,12 +128,6 @@ impl SessionJoin {
     }
 }
 
-/// The VO's times and joined positions ([`SessionJoin`]).
-fn vo_track(vo: &[VoSample]) -> (Vec<f64>, Vec<P2>) {
-    let mut join = SessionJoin::default();
-    vo.iter().map(|s| (s.t_s, join.push(s))).unzip()
-}
-
 /// A sensor's times and positions, as the estimates read them.
 #[derive(Clone, Copy, Debug)]
 struct Track<'a> {
@@ -187,13 +181,8 @@ fn correlation<I: Iterator<Item = (f64, f64)>>(pairs: impl Fn() -> I) -> Option<
 /// needs no frame alignment). `None` when the logs do not overlap enough or the flight has
 /// too little speed variation to tell.
 pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Option<Delay> {
-    let (tu, pu): (Vec<f64>, Vec<P2>) = uwb.iter().map(|s| (s.t_s, s.p_world_mm)).unzip();
-    let (tv, pv) = vo_track(vo);
-    delay_of(
-        Track { t: &tu, p: &pu },
-        Track { t: &tv, p: &pv },
-        max_lag_s,
-    )
+    let h = Held::of(uwb, vo);
+    delay_of(h.uwb(), h.vo_joined(), max_lag_s)
 }
 
 /// [`estimate_delay`] of the UWB track `u` and the VO track `v` (its sessions joined).
@@ -276,14 +265,8 @@ pub fn estimate_frame(
     span_s: f64,
     with_scale: bool,
 ) -> Option<Transform> {
-    let (tu, pu): (Vec<f64>, Vec<P2>) = uwb.iter().map(|s| (s.t_s, s.p_world_mm)).unzip();
-    let (tv, pv): (Vec<f64>, Vec<P2>) = vo.iter().map(|s| (s.t_s, s.p_vo_mm)).unzip();
-    frame_of(
-        Track { t: &tu, p: &pu },
-        Track { t: &tv, p: &pv },
-        span_s,
-        with_scale,
-    )
+    let h = Held::of(uwb, vo);
+    frame_of(h.uwb(), h.vo(), span_s, with_scale)
 }
 
 /// [`estimate_frame`] of the UWB track `u` and the VO track `v` (its own positions).
@@ -396,10 +379,11 @@ pub struct OpeningCheck {
     held: Held,
 }
 
-/// What the opening check keeps of its samples: the times and positions its estimates
-/// read, 40 bytes a VO sample instead of its 104 and 24 a UWB fix instead of 56. On the
-/// fusing thread of `fuse` the samples held over the first 60 s were about a third of its
-/// page faults.
+/// The times and positions the estimates of a delay and a frame read: what the opening
+/// check keeps of its samples (40 bytes a VO sample instead of its 104 and 24 a UWB fix
+/// instead of 56; on the fusing thread of `fuse` the samples held over the first 60 s were
+/// about a third of its page faults), and what [`estimate_delay`] and [`estimate_frame`]
+/// take of whole logs.
 #[derive(Clone, Debug, Default)]
 struct Held {
     tu: Vec<f64>,
@@ -407,24 +391,36 @@ struct Held {
     tv: Vec<f64>,
     /// The VO's positions as logged (the frame check).
     pv: Vec<P2>,
-    /// The same with its sessions joined (the delay check, as [`vo_track`] gives them).
+    /// The same with its sessions joined ([`SessionJoin`]; the delay check).
     pj: Vec<P2>,
     join: SessionJoin,
 }
 
 impl Held {
+    /// The tracks of two whole logs.
+    fn of(uwb: &[UwbSample], vo: &[VoSample]) -> Self {
+        let mut h = Self::default();
+        uwb.iter().for_each(|u| h.push_uwb(u));
+        vo.iter().for_each(|v| h.push_vo(v));
+        h
+    }
+
     fn push(&mut self, s: &Sample) {
         match s {
-            Sample::Uwb(u) => {
-                self.tu.push(u.t_s);
-                self.pu.push(u.p_world_mm);
-            }
-            Sample::Vo(v) => {
-                self.tv.push(v.t_s);
-                self.pv.push(v.p_vo_mm);
-                self.pj.push(self.join.push(v));
-            }
+            Sample::Uwb(u) => self.push_uwb(u),
+            Sample::Vo(v) => self.push_vo(v),
         }
+    }
+
+    fn push_uwb(&mut self, u: &UwbSample) {
+        self.tu.push(u.t_s);
+        self.pu.push(u.p_world_mm);
+    }
+
+    fn push_vo(&mut self, v: &VoSample) {
+        self.tv.push(v.t_s);
+        self.pv.push(v.p_vo_mm);
+        self.pj.push(self.join.push(v));
     }
 
     fn len(&self) -> usize {
@@ -932,13 +928,5 @@ mod tests {
         assert!(d.uwb_delay_s.abs() < 0.05, "{d:?}");
         assert!(d.vo_top_speed_mm_s < 1000.0, "{d:?}");
         assert_eq!(warnings(&mut delay_check(), &f), []);
-        // What the opening check holds of the samples gives the estimates of the samples
-        // themselves, sessions and all.
-        let mut held = Held::default();
-        f.iter().for_each(|s| held.push(s));
-        assert_eq!(delay_of(held.uwb(), held.vo_joined(), 2.0), Some(d));
-        let fit = estimate_frame(&uwb, &vo, 30.0, true);
-        assert!(fit.is_some());
-        assert_eq!(frame_of(held.uwb(), held.vo(), 30.0, true), fit);
     }
 }
