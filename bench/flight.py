@@ -1,5 +1,7 @@
-"""What the bench scripts share: the `scfuse fuse` command on a simulated flight."""
+"""What the bench scripts share: their command line, the order of their runs, and the
+`scfuse fuse` command on a simulated flight."""
 
+import argparse
 import os
 
 
@@ -13,3 +15,20 @@ def fuse_command(binary, flight, out):
         "--vo", os.path.join(flight, "vo.csv"),
         "--out", out,
     ]
+
+
+def arguments(doc, runs):
+    """The command line both scripts take, `FLIGHT BIN [BIN ...] [--runs N]` (N defaulting
+    to `runs`), parsed; `doc`'s first line describes it."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("flight")
+    ap.add_argument("bins", nargs="+")
+    ap.add_argument("--runs", type=int, default=runs)
+    return ap.parse_args()
+
+
+def in_turns(bins, runs):
+    """Each binary once a round for `runs` rounds, the order reversed every other round, so
+    that the machine's drift falls on all of them alike."""
+    for i in range(runs):
+        yield from (bins if i % 2 == 0 else bins[::-1])

@@ -20,7 +20,6 @@ which neither the instruction counts of callgrind nor the wall time on a machine
 speed drifts can show. No timed assertion is made: this is a measuring tool.
 """
 
-import argparse
 import os
 import re
 import statistics
@@ -28,7 +27,7 @@ import subprocess
 import sys
 import tempfile
 
-from flight import fuse_command
+from flight import arguments, fuse_command, in_turns
 
 SWITCH = re.compile(
     r"\[(\d+)\]\s+([\d.]+): sched:sched_switch: prev_comm=(.+?) prev_pid=(\d+) .*?"
@@ -76,18 +75,12 @@ def one_run(binary, flight, data):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("flight")
-    ap.add_argument("bins", nargs="+")
-    ap.add_argument("--runs", type=int, default=10)
-    a = ap.parse_args()
+    a = arguments(__doc__, 10)
     results = {b: [] for b in a.bins}
     with tempfile.TemporaryDirectory() as d:
         data = os.path.join(d, "sched.data")
-        for i in range(a.runs):
-            order = a.bins if i % 2 == 0 else a.bins[::-1]
-            for b in order:
-                results[b].append(one_run(b, a.flight, data))
+        for b in in_turns(a.bins, a.runs):
+            results[b].append(one_run(b, a.flight, data))
     for b in a.bins:
         cols = [statistics.median(c) for c in zip(*results[b])]
         print(

@@ -11,31 +11,24 @@ quartile, median and best over N rounds (default 60). Compare builds within one 
 this script, never across runs.
 """
 
-import argparse
 import os
 import subprocess
 import tempfile
 import time
 
-from flight import fuse_command
+from flight import arguments, fuse_command, in_turns
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("flight")
-    ap.add_argument("bins", nargs="+")
-    ap.add_argument("--runs", type=int, default=60)
-    a = ap.parse_args()
+    a = arguments(__doc__, 60)
     times = {b: [] for b in a.bins}
     with tempfile.TemporaryDirectory() as d:
-        for i in range(a.runs):
-            order = a.bins if i % 2 == 0 else a.bins[::-1]
-            for b in order:
-                out = os.path.join(d, f"fused-{a.bins.index(b)}.csv")
-                cmd = fuse_command(b, a.flight, out)
-                t0 = time.perf_counter()
-                subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
-                times[b].append(time.perf_counter() - t0)
+        for b in in_turns(a.bins, a.runs):
+            out = os.path.join(d, f"fused-{a.bins.index(b)}.csv")
+            cmd = fuse_command(b, a.flight, out)
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
+            times[b].append(time.perf_counter() - t0)
     for b in a.bins:
         v = sorted(times[b])
         q = lambda p: 1e3 * v[int(p * (len(v) - 1))]
