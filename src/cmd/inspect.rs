@@ -102,6 +102,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "tx_mm": t.t_mm.x,
             "ty_mm": t.t_mm.y,
             "rms_mm": t.rms_mm,
+            "mirrored_rms_mm": t.mirrored_rms_mm,
             "fixes": t.n,
         })),
         "vo_scale": f.vo_scale.map(|s| json!({
@@ -281,15 +282,23 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         let moved = fr.rotation_moves_mm();
         let _ = writeln!(
             out,
-            "vo frame: a rigid fit to {} UWB fixes over the first {} s: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual",
+            "vo frame: a rigid fit to {} UWB fixes over the first {} s{}: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual ({:.0} mm with the VO's y negated)",
             fr.n,
             c.frame_fit_s,
+            if f.session_mode && !frame_fitted(cfg) {
+                " of its first session"
+            } else {
+                ""
+            },
             fr.theta_rad.to_degrees(),
             fr.t_mm.x,
             fr.t_mm.y,
-            fr.rms_mm
+            fr.rms_mm,
+            fr.mirrored_rms_mm
         );
-        if moved >= c.beta_mm && !frame_fitted(cfg) {
+        if fr.looks_mirrored() {
+            warn.push(scfuse_core::align::mirror_warning(fr, c.frame_fit_s));
+        } else if moved >= c.beta_mm && !frame_fitted(cfg) && !f.session_mode {
             warn.push(format!(
                 "that rotation moves the VO track by about {moved:.0} mm, past β = {} mm, and a VO taken in the world frame is never rotated back: set correction.vo_frame = \"estimate\", or log a reset column (SPEC §7.3)",
                 c.beta_mm

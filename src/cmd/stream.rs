@@ -17,7 +17,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use scfuse_core::config::DelaySetting;
+use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::stream::{estimate_json, StreamEngine};
 use scfuse_core::{Config, EventKind, Outputs};
 
@@ -244,9 +244,10 @@ impl<W: Write> Sinks<W> {
 
 /// The configuration a live stream runs: an estimated delay (`"auto"`) needs the whole
 /// log, so it is said on stderr and taken as 0 (the pipeline's opening check then measures
-/// the delay the records carry). Fixed delays are applied as replay applies them
-/// ([`StreamEngine`] holds records for them); how long that holds the records is said on
-/// stderr.
+/// the delay the records carry); so does a fitted VO frame (`vo_frame = "estimate"`), taken
+/// as the world frame, whose rotation or mirror the same check reports. Fixed delays are
+/// applied as replay applies them ([`StreamEngine`] holds records for them); how long that
+/// holds the records is said on stderr.
 fn live(mut cfg: Config) -> Config {
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
         eprintln!(
@@ -255,6 +256,15 @@ fn live(mut cfg: Config) -> Config {
              time.delay_check_s seconds and reported, to be set as a number"
         );
         cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+    }
+    if cfg.correction.vo_frame == VoFrame::Estimate {
+        eprintln!(
+            "scfuse: warning: correction.vo_frame = \"estimate\" fits the whole log and is \
+             taken as \"world\" by stream; a rotation or mirror of the VO frame is measured \
+             over the first correction.frame_fit_s seconds and reported (--vo-frame session \
+             places each VO session at the stops instead, SPEC §7.3)"
+        );
+        cfg.correction.vo_frame = VoFrame::World;
     }
     cfg
 }
@@ -271,7 +281,7 @@ pub fn run(a: Args) -> Result<()> {
     let session = match a.vo_frame {
         Some(FrameArg::Session) => true,
         Some(FrameArg::World) => false,
-        None => cfg.correction.vo_frame == scfuse_core::config::VoFrame::Session,
+        None => cfg.correction.vo_frame == VoFrame::Session,
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
     if let Some(hold_s) = engine.hold_s() {

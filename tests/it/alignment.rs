@@ -144,3 +144,122 @@ fn irregular_data_10_hz_gaps_duplicates_and_long_or_short_hovers() {
         }
     }
 }
+
+/// A simulated flight as a real rig logs it, through the importers: the UWB as a Pozyx
+/// export (`id;x;y;z;time`, whole millimetres, wall-clock time, 0.2 s late) and the VO as
+/// a T265 pose CSV (epoch milliseconds, metres, the camera's axes and quaternion, in the
+/// frame it booted in: at the origin, turned 0.6 rad from the plan's), with a
+/// relocalisation jump of 0.5 m at 60 s. `import pozyx` and `import t265` with one `--t0`
+/// each put both on one clock; `fuse` with `examples/real-logs.toml` must find the delay
+/// and the frame and score the stops within a few millimetres of the simulator's own
+/// logs, and without it must warn about the delay.
+#[test]
+fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
+    use crate::util::{eval_value, ok, scfuse, Scratch};
+    const EPOCH_S: f64 = 1_797_415_200.0; // 2026-12-16 10:00:00 UTC
+    let (delay, theta) = (0.2, 0.6f64);
+    let d = Scratch::new("rig");
+    ok(scfuse(&["simulate", "--seed", "3", "--out", &d.s("sim")]));
+    let uwb = scfuse_core::io::read_uwb("uwb.csv", &d.read("sim/uwb.csv")).expect("uwb");
+    let vo = scfuse_core::io::read_vo("vo.csv", &d.read("sim/vo.csv")).expect("vo");
+    let mut pozyx = String::from("id;x;y;z;time\n");
+    for u in &uwb {
+        let ms = ((u.t_s + delay) * 1000.0).round() as u64;
+        let (m, s) = (ms / 60_000, ms % 60_000);
+        pozyx += &format!(
+            "0x6733;{:.0};{:.0};1000;2026-12-16 10:{m:02}:{:02}.{:03}\n",
+            u.p_world_mm.x,
+            u.p_world_mm.y,
+            s / 1000,
+            s % 1000
+        );
+    }
+    let mut t265 = String::from(
+        "timestamp_ms,translation_x,translation_y,translation_z,\
+         rotation_w,rotation_x,rotation_y,rotation_z,tracker_confidence\n",
+    );
+    let first = vo.samples[0].p_vo_mm;
+    let (sn, cs) = (-theta).sin_cos();
+    for v in &vo.samples {
+        let q = v.p_vo_mm - first;
+        // The boot frame's plane coordinates, then the camera's axes: x right, y up,
+        // z backwards (forward = −z, left = −x).
+        let (mut fx, mut lx) = (cs * q.x - sn * q.y, sn * q.x + cs * q.y);
+        if v.t_s >= 60.0 {
+            (fx, lx) = (fx + 300.0, lx - 400.0);
+        }
+        let yaw = v.yaw_rad.unwrap_or(0.0);
+        t265 += &format!(
+            "{:.3},{:.6},0.000000,{:.6},{:.6},0,{:.6},0,3\n",
+            (EPOCH_S + v.t_s) * 1000.0,
+            -lx / 1000.0,
+            -fx / 1000.0,
+            (yaw / 2.0).cos(),
+            (yaw / 2.0).sin()
+        );
+    }
+    d.write("pozyx.csv", &pozyx);
+    d.write("t265.csv", &t265);
+    let (u, v) = (d.s("uwb.csv"), d.s("vo.csv"));
+    let e = ok(scfuse(&[
+        "import",
+        "pozyx",
+        &d.s("pozyx.csv"),
+        "--t0",
+        "2026-12-16 10:00:00.000",
+        "--out",
+        &u,
+    ]));
+    assert!(e.contains(&format!("{} samples written", uwb.len())), "{e}");
+    let e = ok(scfuse(&[
+        "import",
+        "t265",
+        &d.s("t265.csv"),
+        "--t0",
+        &format!("{EPOCH_S}"),
+        "--out",
+        &v,
+    ]));
+    assert!(e.contains("2 VO sessions"), "one relocalisation: {e}");
+    let (plan, truth) = (d.s("sim/plan.csv"), d.s("sim/truth.csv"));
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/real-logs.toml");
+    let fused = |uwb: &str, vo: &str, extra: &[&str]| {
+        let (out, stops) = (d.s("fused.csv"), d.s("stops.csv"));
+        let mut args = vec![
+            "fuse", "--plan", &plan, "--uwb", uwb, "--vo", vo, "--out", &out, "--stops", &stops,
+        ];
+        args.extend_from_slice(extra);
+        let err = ok(scfuse(&args));
+        let o = scfuse(&[
+            "eval", "--plan", &plan, "--truth", &truth, "--stops", &stops, &out,
+        ]);
+        (err, crate::util::stdout(&o))
+    };
+    let (_, own) = fused(&d.s("sim/uwb.csv"), &d.s("sim/vo.csv"), &[]);
+    let (err, rig) = fused(&u, &v, &["--config", cfg]);
+    let after = |prefix: &str, end: char| -> f64 {
+        err.split(prefix)
+            .nth(1)
+            .and_then(|r| r.split(end).next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("no {prefix:?} in {err}"))
+    };
+    let est = after("note: UWB delay estimated at ", ' ');
+    assert!((est - delay).abs() < 0.03, "delay {est} s: {err}");
+    let rot = after("note: VO frame fitted: rotation ", '°');
+    assert!(
+        (rot - theta.to_degrees()).abs() < 1.5,
+        "rotation {rot}°: {err}"
+    );
+    let (a, b) = (
+        eval_value(&own, "stop_err_mean_mm"),
+        eval_value(&rig, "stop_err_mean_mm"),
+    );
+    assert!(
+        b < a + 5.0,
+        "from the rig's logs {b} mm, from the simulator's {a} mm"
+    );
+    assert_eq!(eval_value(&rig, "stops_missed"), 0.0, "{rig}");
+    let (err, _) = fused(&u, &v, &[]);
+    assert!(err.contains("the UWB looks 0.2"), "{err}");
+}

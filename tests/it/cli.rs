@@ -394,6 +394,60 @@ fn fuse_warns_about_a_rotated_vo_frame() {
     );
 }
 
+/// A VO log with x and y swapped (NED against the UWB's ENU), which no rotation of its
+/// frame undoes: `fuse` says so once, on standard error and in the events, whether the VO
+/// is taken in the world frame, fitted to the UWB (`vo_frame = "estimate"`) or taken in
+/// sessions (a `reset` column); the same logs unswapped draw no such warning.
+#[test]
+fn fuse_warns_about_a_mirrored_vo_in_every_vo_frame() {
+    let d = Scratch::new("mirrored-vo");
+    let f = write_flight(&d.0, &FlightSpec::default());
+    let c = d.write("estimate.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let mut sessions = f.vo.samples.clone();
+    sessions.iter_mut().for_each(|v| v.reset = Some(0));
+    for (name, samples, reset) in [("vo", &f.vo.samples, false), ("sessions", &sessions, true)] {
+        let swapped: Vec<_> = samples
+            .iter()
+            .map(|v| scfuse_core::VoSample {
+                p_vo_mm: scfuse_core::p2(v.p_vo_mm.y, v.p_vo_mm.x),
+                ..*v
+            })
+            .collect();
+        for (dir, vo, mirrored) in [("plain", samples, false), ("swapped", &swapped, true)] {
+            let dir = format!("{name}-{dir}");
+            std::fs::create_dir_all(d.path(&dir)).expect("mkdir");
+            for f in ["plan.csv", "uwb.csv"] {
+                std::fs::copy(d.path(f), d.path(&format!("{dir}/{f}"))).expect("copy");
+            }
+            d.write(&format!("{dir}/vo.csv"), &io::write_vo(vo, reset));
+            let configs: &[&[&str]] = if reset {
+                &[&[]]
+            } else {
+                &[&[], &["--config", &c]]
+            };
+            for extra in configs {
+                let ev = d.s(&format!("{dir}/events.ndjson"));
+                let mut args = vec!["--out", "-", "--events", &ev];
+                args.extend_from_slice(extra);
+                let err = ok(fuse_in(&d, &dir, &args));
+                let said = err
+                    .lines()
+                    .filter(|l| l.contains("warning: ") && l.contains("the VO looks mirrored"))
+                    .count();
+                let events = warnings_in(&d.read(&format!("{dir}/events.ndjson")), "mirrored");
+                assert_eq!(
+                    (said, events),
+                    (usize::from(mirrored), usize::from(mirrored)),
+                    "{dir} {extra:?}: {err}"
+                );
+                if mirrored {
+                    assert!(!err.contains("looks rotated"), "{dir} {extra:?}: {err}");
+                }
+            }
+        }
+    }
+}
+
 /// A UWB log that lags the VO by 0.25 s, fused with `time.uwb_delay_s` at its default 0:
 /// `fuse` says so on standard error and in the events, with the delay that would remove it;
 /// the warning changes no output row. With the delay set, with the check off

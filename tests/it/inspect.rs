@@ -220,6 +220,24 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let fitted = run(&["--config", &fit]);
     assert!(fitted.contains("vo_frame = \"estimate\""), "{fitted}");
     assert!(!fitted.contains("warning: that rotation"), "{fitted}");
+    assert!(!world.contains("mirrored") && !fitted.contains("mirrored"));
+    // The VO turned and with x and y swapped (NED against the UWB's ENU): a mirror, which
+    // fitting the frame does not undo, so it is said either way, instead of the rotation.
+    let swapped = edited(&d, "turned.csv", "swapped.csv", |_, f| {
+        f.swap(1, 2);
+        true
+    });
+    for extra in [&[][..], &["--config", &fit]] {
+        let mut args = vec!["--uwb", uwb.as_str(), "--vo", &swapped];
+        args.extend_from_slice(extra);
+        let m = inspect_args(&args);
+        let line = m
+            .lines()
+            .find(|l| l.starts_with("warning: the VO looks mirrored"))
+            .unwrap_or_else(|| panic!("no mirror warning: {m}"));
+        assert!(line.contains("swap its x and y"), "{line}");
+        assert!(!m.contains("warning: that rotation"), "{m}");
+    }
     // The UWB alone: its lines and the plan's, nothing of a VO.
     let (sparse_uwb, plan) = (d.s("sparse.csv"), d.s("f/plan.csv"));
     let alone = inspect_args(&["--uwb", &sparse_uwb, "--plan", &plan]);

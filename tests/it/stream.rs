@@ -266,6 +266,40 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     assert_eq!(lag_warnings(&lines), 1, "{err}");
 }
 
+/// `vo_frame = "estimate"` fits the whole log, which a live stream does not have: `stream`
+/// says so and takes the VO as in the world frame, and the opening check then reports a VO
+/// with x and y swapped (NED against ENU) as mirrored, as `fuse` does.
+#[test]
+fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
+    let d = Scratch::new("stream-mirror");
+    let (_, mut logs) = records(6);
+    write_logs(&d, &logs);
+    for v in &mut logs.vo.samples {
+        v.p_vo_mm = scfuse_core::p2(v.p_vo_mm.y, v.p_vo_mm.x);
+    }
+    let input = lines_of(&logs).join("\n") + "\n";
+    let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let mirrored = |lines: &[serde_json::Value]| {
+        events(lines, "warning")
+            .into_iter()
+            .filter(|e| {
+                e["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("the VO looks mirrored"))
+            })
+            .count()
+    };
+    let plan = d.s("plan.csv");
+    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &fit], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("\"estimate\" fits the whole log"), "{err}");
+    assert_eq!(mirrored(&lines), 1, "{err}");
+    let (code, lines, err) = run_stream(&["--plan", &plan], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("fits the whole log"), "{err}");
+    assert_eq!(mirrored(&lines), 1, "{err}");
+}
+
 /// On live input, the records held for the sensors' delays come out once a quiet spell has
 /// made them due, not with the next record (here: the end of the input, which never comes
 /// while the test waits).

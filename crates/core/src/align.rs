@@ -241,9 +241,26 @@ pub struct Transform {
     pub spread_mm: f64,
     /// Pairs used.
     pub n: usize,
+    /// RMS residual (mm) of the same fit to the VO reflected (its y negated): well below
+    /// `rms_mm` when the VO's axes are mirrored against the UWB's, a left-handed frame
+    /// against a right-handed one (NED against ENU, say), which no rotation undoes.
+    pub mirrored_rms_mm: f64,
 }
 
+/// A reflected VO fits this many times better than the VO as logged before it is taken
+/// to be mirrored ([`Transform::looks_mirrored`]). A ratio of the data's own residuals:
+/// the right-handed fit leaves the UWB's noise and the wrong one that noise and more, so a
+/// track with any turn in it tells the two apart, and a straight one (both fits alike)
+/// never trips it.
+pub const MIRROR_RATIO: f64 = 2.0;
+
 impl Transform {
+    /// Whether the VO looks mirrored against the UWB: its reflection fits at least
+    /// [`MIRROR_RATIO`] times better than any rotation of it.
+    pub fn looks_mirrored(&self) -> bool {
+        self.mirrored_rms_mm * MIRROR_RATIO <= self.rms_mm
+    }
+
     /// How far (mm) the fit's rotation moves the VO track, at the track's RMS distance
     /// from its centroid: what the check of a world-frame VO holds to β.
     pub fn rotation_moves_mm(&self) -> f64 {
@@ -255,6 +272,16 @@ impl Transform {
         let (s, c) = self.theta_rad.sin_cos();
         p2(c * p.x - s * p.y, s * p.x + c * p.y) * self.scale + self.t_mm
     }
+}
+
+/// The samples of `vo` up to the end of its first session (SPEC §7.3: the first change of
+/// `reset`), the part of a VO in sessions that has one frame.
+pub fn first_session(vo: &[VoSample]) -> &[VoSample] {
+    let n = vo
+        .iter()
+        .position(|v| vo.first().is_some_and(|f| v.reset != f.reset))
+        .unwrap_or(vo.len());
+    &vo[..n]
 }
 
 /// Fits `world_from_vo` to UWB fixes and the VO interpolated at their times, over the first
@@ -282,13 +309,24 @@ fn frame_of(u: Track, v: Track, span_s: f64, with_scale: bool) -> Option<Transfo
     if pairs.len() < 10 {
         return None;
     }
+    let tr = fit(&pairs, with_scale)?;
+    let mirrored: Vec<(P2, P2)> = pairs.iter().map(|&(v, w)| (p2(v.x, -v.y), w)).collect();
+    Some(Transform {
+        mirrored_rms_mm: fit(&mirrored, with_scale).map_or(f64::INFINITY, |m| m.rms_mm),
+        ..tr
+    })
+}
+
+/// The 2D Umeyama fit of the pairs `(vo, world)`; `None` when the VO moved too little for
+/// a rotation to be observable.
+fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
     let n = pairs.len() as f64;
     let (mv, mw) = pairs
         .iter()
         .fold((P2::zeros(), P2::zeros()), |(a, b), (v, w)| (a + v, b + w));
     let (mv, mw) = (mv / n, mw / n);
     let (mut sxx, mut sxy, mut var_v) = (0.0, 0.0, 0.0);
-    for (v, w) in &pairs {
+    for (v, w) in pairs {
         let (a, b) = (v - mv, w - mw);
         sxx += a.x * b.x + a.y * b.y;
         sxy += a.x * b.y - a.y * b.x;
@@ -314,6 +352,7 @@ fn frame_of(u: Track, v: Track, span_s: f64, with_scale: bool) -> Option<Transfo
         rms_mm: 0.0,
         spread_mm: (var_v / n).sqrt(),
         n: pairs.len(),
+        mirrored_rms_mm: f64::INFINITY,
     };
     let rms = (pairs
         .iter()
@@ -370,8 +409,8 @@ struct DelayCheck {
 /// [`OpeningCheck::MAX_SAMPLES`].
 #[derive(Clone, Debug)]
 pub struct OpeningCheck {
-    /// The frame check's window (s) and tolerance (β, mm), until it is made.
-    frame: Option<(f64, f64)>,
+    /// The frame check, until it is made.
+    frame: Option<FrameCheck>,
     /// The delay check, until it is made.
     delay: Option<DelayCheck>,
     t0: Option<f64>,
@@ -394,6 +433,10 @@ struct Held {
     /// The same with its sessions joined ([`SessionJoin`]; the delay check).
     pj: Vec<P2>,
     join: SessionJoin,
+    /// How many of the VO samples belong to its first session (the frame check: a reboot
+    /// starts another frame), and that session's `reset`.
+    first_session: usize,
+    first_reset: Option<Option<i64>>,
 }
 
 impl Held {
@@ -418,6 +461,10 @@ impl Held {
     }
 
     fn push_vo(&mut self, v: &VoSample) {
+        let first = *self.first_reset.get_or_insert(v.reset);
+        if self.first_session == self.tv.len() && v.reset == first {
+            self.first_session += 1;
+        }
         self.tv.push(v.t_s);
         self.pv.push(v.p_vo_mm);
         self.pj.push(self.join.push(v));
@@ -438,6 +485,14 @@ impl Held {
         Track {
             t: &self.tv,
             p: &self.pv,
+        }
+    }
+
+    /// [`Self::vo`] up to the end of its first session.
+    fn vo_first_session(&self) -> Track<'_> {
+        Track {
+            t: &self.tv[..self.first_session],
+            p: &self.pv[..self.first_session],
         }
     }
 
@@ -464,10 +519,15 @@ impl OpeningCheck {
         }
     }
 
-    /// Also checks the VO frame over the first `span_s` seconds, against the tolerance
-    /// `beta_mm`.
-    pub fn frame(mut self, span_s: f64, beta_mm: f64) -> Self {
-        self.frame = Some((span_s, beta_mm));
+    /// Also checks the VO frame over the first `span_s` seconds (of its first session): for
+    /// a mirror, and with `rotation` (a VO taken in the world frame) for a rotation that
+    /// moves the track by the tolerance `beta_mm`.
+    pub fn frame(mut self, span_s: f64, beta_mm: f64, rotation: bool) -> Self {
+        self.frame = Some(FrameCheck {
+            span_s,
+            beta_mm,
+            rotation,
+        });
         self
     }
 
@@ -500,7 +560,7 @@ impl OpeningCheck {
         let t0 = *self.t0.get_or_insert(s.t_s());
         let (elapsed, full) = (s.t_s() - t0, self.held.len() >= Self::MAX_SAMPLES);
         let mut out = Vec::new();
-        if self.frame.is_some_and(|f| elapsed > f.0) || full {
+        if self.frame.is_some_and(|f| elapsed > f.span_s) || full {
             out.extend(self.check_frame());
         }
         if self.delay.is_some_and(|d| elapsed > d.span_s) || full {
@@ -533,8 +593,8 @@ impl OpeningCheck {
     }
 
     fn check_frame(&mut self) -> Option<String> {
-        let (span_s, beta_mm) = self.frame.take()?;
-        frame_warning(&self.held, span_s, self.seen(span_s), beta_mm)
+        let c = self.frame.take()?;
+        frame_warning(&self.held, c, self.seen(c.span_s))
     }
 
     fn check_delay(&mut self) -> Option<String> {
@@ -549,10 +609,22 @@ impl Default for OpeningCheck {
     }
 }
 
-fn frame_warning(held: &Held, span_s: f64, span: f64, beta_mm: f64) -> Option<String> {
-    let f = frame_of(held.uwb(), held.vo(), span_s, false)?;
+/// What the opening check holds the VO frame to.
+#[derive(Clone, Copy, Debug)]
+struct FrameCheck {
+    span_s: f64,
+    beta_mm: f64,
+    /// Whether a rotation is an error too (a VO taken in the world frame).
+    rotation: bool,
+}
+
+fn frame_warning(held: &Held, c: FrameCheck, span: f64) -> Option<String> {
+    let f = frame_of(held.uwb(), held.vo_first_session(), c.span_s, false)?;
+    if f.looks_mirrored() {
+        return Some(mirror_warning(&f, span));
+    }
     let moved = f.rotation_moves_mm();
-    (moved >= beta_mm).then(|| {
+    (c.rotation && moved >= c.beta_mm).then(|| {
         format!(
             "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
              fixes over the first {:.0} s, {:.0} mm RMS residual), which moves the VO \
@@ -567,6 +639,19 @@ fn frame_warning(held: &Held, span_s: f64, span: f64, beta_mm: f64) -> Option<St
             moved
         )
     })
+}
+
+/// The warning for a VO whose fit `f`, over its first `span_s` seconds, looks mirrored
+/// ([`Transform::looks_mirrored`]).
+pub fn mirror_warning(f: &Transform, span_s: f64) -> String {
+    format!(
+        "the VO looks mirrored against the UWB: over the first {span_s:.0} s, a rigid fit \
+         to {} UWB fixes leaves {:.0} mm RMS, the same fit to the VO with its y negated \
+         {:.0} mm; its axes are left-handed against the UWB's (a VO in NED against a UWB \
+         in ENU, say), which no frame rotation undoes: swap its x and y columns (scfuse \
+         import csv --kind vo --map x_mm=y_mm --map y_mm=x_mm ...), or negate its y",
+        f.n, f.rms_mm, f.mirrored_rms_mm
+    )
 }
 
 fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
@@ -734,7 +819,7 @@ mod tests {
     }
 
     fn frame_check() -> OpeningCheck {
-        OpeningCheck::new().frame(30.0, 30.0)
+        OpeningCheck::new().frame(30.0, 30.0, true)
     }
 
     #[test]
@@ -785,6 +870,80 @@ mod tests {
                 proptest::prop_assert!(w.is_empty(), "{:?}", w);
             }
         }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// A VO with its axes mirrored (y negated, then turned and shifted anyhow) is warned
+        /// about as mirrored, once, whether or not it is taken in the world frame, and a
+        /// right-handed one never is.
+        #[test]
+        fn a_mirrored_vo_is_told_from_a_rotated_one(
+            deg in -180.0f64..180.0,
+            dx in -2000.0f64..2000.0,
+            dy in -2000.0f64..2000.0,
+            rotation: bool,
+        ) {
+            let (s, c) = deg.to_radians().sin_cos();
+            let turn = move |p: P2| p2(c * p.x - s * p.y, s * p.x + c * p.y) + p2(dx, dy);
+            let check = || OpeningCheck::new().frame(30.0, 30.0, rotation);
+            let w = warnings(&mut check(), &square_flight(35.0, |p| turn(p2(p.x, -p.y))));
+            proptest::prop_assert_eq!(w.len(), 1, "{:?}", w);
+            proptest::prop_assert!(w[0].1.contains("looks mirrored"), "{:?}", w);
+            let w = warnings(&mut check(), &square_flight(35.0, turn));
+            proptest::prop_assert!(w.iter().all(|m| !m.1.contains("mirrored")), "{:?}", w);
+            proptest::prop_assert_eq!(w.len(), usize::from(rotation && deg.abs() >= 8.0));
+        }
+    }
+
+    /// A VO in NED (x north, y east) against a UWB in ENU is the same plane with x and y
+    /// swapped: a reflection, named with its fix; and a straight track, where a reflection
+    /// and a rotation fit alike, is not taken for one.
+    #[test]
+    fn ned_against_enu_is_a_mirror_and_a_straight_track_is_neither() {
+        let w = warnings(&mut frame_check(), &square_flight(35.0, |p| p2(p.y, p.x)));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].1.contains("swap its x and y"), "{w:?}");
+        let line = |t: f64| p2(400.0 * t.clamp(0.0, 20.0), 0.0);
+        let flight: Vec<Sample> = (0..35 * 200)
+            .map(|k| {
+                let t = k as f64 / 200.0;
+                if k % 7 == 0 {
+                    Sample::Uwb(UwbSample::at(t, line(t)))
+                } else {
+                    Sample::Vo(VoSample::at(t, p2(line(t).x, -line(t).y)))
+                }
+            })
+            .collect();
+        assert_eq!(warnings(&mut frame_check(), &flight), []);
+    }
+
+    /// In sessions (SPEC §7.3) only the first session's frame is held to the UWB: a reboot
+    /// at 20 s, after which the VO starts again from (0, 0) in a frame of its own, mirrored
+    /// here, says nothing; a first session mirrored does.
+    #[test]
+    fn in_sessions_the_first_one_is_checked_for_a_mirror() {
+        let sessions = |first_mirrored: bool| -> Vec<Sample> {
+            let mut f = square_flight(35.0, |p| p);
+            for s in &mut f {
+                if let Sample::Vo(v) = s {
+                    let later = v.t_s >= 20.0;
+                    v.reset = Some(i64::from(later));
+                    let p = v.p_vo_mm;
+                    if later {
+                        v.p_vo_mm = p2(p.y, p.x) - p2(300.0, 100.0);
+                    } else if first_mirrored {
+                        v.p_vo_mm = p2(p.x, -p.y);
+                    }
+                }
+            }
+            f
+        };
+        let check = || OpeningCheck::new().frame(30.0, 30.0, false);
+        assert_eq!(warnings(&mut check(), &sessions(false)), []);
+        let w = warnings(&mut check(), &sessions(true));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].1.contains("looks mirrored"), "{w:?}");
     }
 
     #[test]
@@ -854,7 +1013,7 @@ mod tests {
             0.3,
         );
         let mut check = OpeningCheck::new()
-            .frame(30.0, 30.0)
+            .frame(30.0, 30.0, true)
             .delay(60.0, 2.0, 0.0, 30.0);
         let w = warnings(&mut check, &f);
         assert_eq!(w.len(), 2, "{w:?}");

@@ -6,7 +6,7 @@
 //! assumes (SPEC §2's delay, §3's units and frames, §4's noise, §5's rates, §7.3's
 //! sessions). Pure: the logs in, numbers out.
 
-use crate::align::{estimate_delay, estimate_frame, Delay, Transform};
+use crate::align::{estimate_delay, estimate_frame, first_session, Delay, Transform};
 use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
@@ -294,8 +294,9 @@ pub struct Inspection {
     /// The delay between the logs as they are, before any configured delay
     /// ([`estimate_delay`], within `time.max_delay_s`).
     pub delay: Option<Delay>,
-    /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]),
-    /// when the VO is taken to be in the world frame.
+    /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]):
+    /// of the whole VO when `fuse` fits its frame (`vo_frame = "estimate"`), else of its
+    /// first session (all of it, without a `reset` column).
     pub frame: Option<Transform>,
     /// [`vo_scale`].
     pub vo_scale: Option<VoScale>,
@@ -334,9 +335,16 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         session_mode,
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
-        frame: (!session_mode)
-            .then(|| estimate_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s, false))
-            .flatten(),
+        frame: estimate_frame(
+            &uwb_ok,
+            if cfg.correction.vo_frame == crate::config::VoFrame::Estimate {
+                &vo_ok
+            } else {
+                first_session(&vo_ok)
+            },
+            cfg.correction.frame_fit_s,
+            false,
+        ),
         vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
     }

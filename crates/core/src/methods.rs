@@ -1305,15 +1305,16 @@ impl Warnings {
     }
 }
 
-/// The [`OpeningCheck`] a [`Pipeline`] running `m` under `cfg` makes, if any: of the VO
-/// frame when the VO is taken to be in the world frame (`session` false, `vo_frame` not
-/// `"estimate"`), and of the UWB delay when that is fixed, for a method that reads the VO.
+/// The [`OpeningCheck`] a [`Pipeline`] running `m` under `cfg` makes, if any, for a
+/// method that reads the VO: of the VO frame unless `vo_frame = "estimate"` has fitted it
+/// already (for a mirror, and for a rotation when the VO is taken to be in the world
+/// frame, `session` false), and of the UWB delay when that is fixed.
 pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCheck> {
     let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
     let (c, time) = (&cfg.correction, &cfg.time);
     let mut check = OpeningCheck::new();
-    if reads_vo && !session && c.vo_frame != VoFrame::Estimate {
-        check = check.frame(c.frame_fit_s, c.beta_mm);
+    if reads_vo && c.vo_frame != VoFrame::Estimate {
+        check = check.frame(c.frame_fit_s, c.beta_mm, !session);
     }
     if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
         check = check.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);
