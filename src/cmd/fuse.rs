@@ -176,11 +176,15 @@ pub fn run(a: Args) -> Result<()> {
     for (t, message) in &w.first {
         eprintln!("scfuse: warning: at {t:.3} s: {message}");
     }
-    if w.total > w.first.len() {
+    let shown = w.first.len() + w.whole.len();
+    if w.total > shown {
         eprintln!(
             "scfuse: warning: {} more warnings; --events FILE keeps them all",
-            w.total - w.first.len()
+            w.total - shown
         );
+    }
+    for (t, message) in &w.whole {
+        eprintln!("scfuse: warning: at {t:.3} s: {message}");
     }
     let st = out.stats;
     if st.out_of_order + st.non_finite > 0 {

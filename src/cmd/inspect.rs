@@ -272,10 +272,19 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         Some((s, e)) => {
             let _ = writeln!(out, "overlap: {s:.3}–{e:.3} s ({:.1} s)", e - s);
         }
-        None => warn.push(
-            "the two logs share no time: they need a common origin (`scfuse import … --t0`)".into(),
-        ),
+        None => {
+            let _ = writeln!(out, "overlap: none");
+        }
     }
+    // `fuse`'s own check of the two time bases, on the rows as logged.
+    let span = |c: &scfuse_core::inspect::Cadence| scfuse_core::align::Span {
+        range: c.span_s,
+        n: c.n,
+    };
+    warn.extend(scfuse_core::align::time_base_warnings(
+        span(&f.uwb),
+        span(&f.vo),
+    ));
     delay_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {

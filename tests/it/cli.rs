@@ -448,6 +448,84 @@ fn fuse_warns_about_a_mirrored_vo_in_every_vo_frame() {
     }
 }
 
+/// Two logs that are not on one clock in seconds: the UWB's times in ms under `t_s`, or
+/// on the Unix epoch against a VO from 0. `fuse` used to fuse them without a word; it now
+/// says at the end, on standard error and in the events, what is wrong and how to put it
+/// right, and `inspect` says the same; and on standard error it comes after the first 20
+/// warnings however many came before it (here, with a plan of 30 more stops far away, the
+/// missed stops). The logs as simulated draw neither warning.
+#[test]
+fn fuse_and_inspect_warn_about_logs_on_two_time_bases() {
+    let d = Scratch::new("time-bases");
+    let f = write_flight(&d.0, &FlightSpec::default());
+    let far: String = (0..30).map(|k| format!("{},20000,5\n", 1000 * k)).collect();
+    let many = d.read("plan.csv") + &far;
+    for (name, scale, shift, says) in [
+        (
+            "ms",
+            1000.0,
+            0.0,
+            "the UWB log's times look like ms under a t_s header",
+        ),
+        ("epoch", 1.0, 1_797_415_200.0, "they share no time"),
+        (
+            "many",
+            1000.0,
+            0.0,
+            "the UWB log's times look like ms under a t_s header",
+        ),
+        ("same", 1.0, 0.0, ""),
+    ] {
+        let mut uwb = f.uwb.clone();
+        uwb.iter_mut().for_each(|u| u.t_s = u.t_s * scale + shift);
+        std::fs::create_dir_all(d.path(name)).expect("mkdir");
+        for f in ["plan.csv", "vo.csv"] {
+            std::fs::copy(d.path(f), d.path(&format!("{name}/{f}"))).expect("copy");
+        }
+        d.write(&format!("{name}/uwb.csv"), &io::write_uwb(&uwb));
+        if name == "many" {
+            d.write("many/plan.csv", &many);
+        }
+        let ev = d.s(&format!("{name}/events.ndjson"));
+        let err = ok(fuse_in(&d, name, &["--out", "-", "--events", &ev]));
+        let events = d.read(&format!("{name}/events.ndjson"));
+        let o = scfuse(&[
+            "inspect",
+            "--uwb",
+            &d.s(&format!("{name}/uwb.csv")),
+            "--vo",
+            &d.s("vo.csv"),
+        ]);
+        let inspected = stdout(&o);
+        if says.is_empty() {
+            for text in [&err, &events, &inspected] {
+                assert!(
+                    !text.contains("time origin") && !text.contains("t_s header"),
+                    "{text}"
+                );
+            }
+            continue;
+        }
+        assert_eq!(
+            err.lines()
+                .filter(|l| l.starts_with("scfuse: warning: at ") && l.contains(says))
+                .count(),
+            1,
+            "{name}: {err}"
+        );
+        assert_eq!(warnings_in(&events, says), 1, "{name}");
+        if name == "many" {
+            assert!(warnings_in(&events, "missed") >= 30, "{events}");
+            assert!(err.contains("more warnings; --events FILE"), "{err}");
+        }
+        assert!(
+            inspected.contains(&format!("warning: {}", "the UWB log")),
+            "{inspected}"
+        );
+        assert!(inspected.contains(says), "{inspected}");
+    }
+}
+
 /// A UWB log that lags the VO by 0.25 s, fused with `time.uwb_delay_s` at its default 0:
 /// `fuse` says so on standard error and in the events, with the delay that would remove it;
 /// the warning changes no output row. With the delay set, with the check off

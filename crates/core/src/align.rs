@@ -609,7 +609,96 @@ impl Default for OpeningCheck {
     }
 }
 
-/// What the opening check holds the VO frame to.
+/// The times a sensor's samples cover: the first, the last and how many (the time-base
+/// check, [`time_base_warnings`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Span {
+    /// Time of the first and of the last sample (s), once there is one.
+    pub range: Option<(f64, f64)>,
+    /// Samples.
+    pub n: usize,
+}
+
+impl Span {
+    /// Takes the next sample's time (in time order).
+    pub fn push(&mut self, t: f64) {
+        self.n += 1;
+        let first = self.range.map_or(t, |r| r.0);
+        self.range = Some((first, t));
+    }
+
+    /// The span of the times `ts` (in time order).
+    pub fn of(ts: impl IntoIterator<Item = f64>) -> Self {
+        let mut s = Self::default();
+        ts.into_iter().for_each(|t| s.push(t));
+        s
+    }
+
+    /// Its length (s), when it has 10 samples or more over a positive time: what the
+    /// check compares.
+    fn length(&self) -> Option<f64> {
+        let (a, b) = self.range?;
+        (self.n >= 10 && b > a).then_some(b - a)
+    }
+}
+
+/// The two logs share less than this part of the shorter one's span before they are
+/// taken to be on different clocks ([`time_base_warnings`]).
+pub const MIN_SHARED: f64 = 0.5;
+
+/// What the time bases of the UWB (`u`) and the VO (`v`) say, beyond SPEC, which takes
+/// both logs to be in seconds on one clock (§2, §3): a warning when they share no time or
+/// less than [`MIN_SHARED`] of the shorter one's span (two clocks, or one log cut from
+/// another flight: the fusion then pairs samples of different moments, where no delay
+/// within `time.max_delay_s` reaches), or instead, when one log spans about 10³, 10⁶ or
+/// 10⁹ times the other's time (to within 15 %: a log in ms, µs or ns under a `t_s` header,
+/// where the filter sees a fix every few tens of seconds), one that names the unit. Logs
+/// of fewer than 10 samples
+/// or no time (the stand-in VO of a UWB-only run) are not judged.
+pub fn time_base_warnings(u: Span, v: Span) -> Vec<String> {
+    let (Some(lu), Some(lv)) = (u.length(), v.length()) else {
+        return Vec::new();
+    };
+    let ((u0, u1), (v0, v1)) = (u.range.unwrap_or_default(), v.range.unwrap_or_default());
+    let mut out = Vec::new();
+    let ratio = lu.max(lv) / lu.min(lv);
+    let (longer, shorter) = if lu > lv {
+        ("UWB", "VO")
+    } else {
+        ("VO", "UWB")
+    };
+    let unit = [(1e3, "ms", "ms"), (1e6, "µs", "us"), (1e9, "ns", "ns")]
+        .into_iter()
+        .find(|(k, _, _)| (ratio / k - 1.0).abs() <= 0.15);
+    if let Some((_, name, column)) = unit {
+        out.push(format!(
+            "the {longer} log spans {:.0} s, {ratio:.0} times the {shorter} log's {:.1} s: if \
+             both cover one flight, the {longer} log's times look like {name} under a t_s \
+             header (SPEC §3 times are seconds; `scfuse import csv --map t_{column}=COL` \
+             converts them)",
+            lu.max(lv),
+            lu.min(lv),
+        ));
+        // What the two logs share means nothing until they are in one unit.
+        return out;
+    }
+    let shared = u1.min(v1) - u0.max(v0);
+    if shared < MIN_SHARED * lu.min(lv) {
+        let what = if shared <= 0.0 {
+            "share no time".to_string()
+        } else {
+            format!("share only {shared:.1} s")
+        };
+        out.push(format!(
+            "the UWB log covers {u0:.3}–{u1:.3} s and the VO log {v0:.3}–{v1:.3} s: they \
+             {what}, so the fusion pairs samples of different moments; they need a common \
+             time origin (`scfuse import … --t0`), or the offset as time.uwb_delay_s"
+        ));
+    }
+    out
+}
+
+/// What the opening check holds the VO frame to./// What the opening check holds the VO frame to.
 #[derive(Clone, Copy, Debug)]
 struct FrameCheck {
     span_s: f64,
@@ -944,6 +1033,69 @@ mod tests {
         let w = warnings(&mut check(), &sessions(true));
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].1.contains("looks mirrored"), "{w:?}");
+    }
+
+    /// `n` samples evenly over `a..=b` seconds.
+    fn span(a: f64, b: f64, n: usize) -> Span {
+        Span::of((0..n).map(|k| a + (b - a) * k as f64 / (n - 1) as f64))
+    }
+
+    /// A flight's two logs on one clock in seconds draw nothing, however long either is
+    /// against the other (a VO that stopped halfway) or however short the stand-in VO of
+    /// a UWB-only run; a log in ms, µs or ns under `t_s` is named with its unit, and logs
+    /// on two clocks are said to share no time, or too little of it.
+    #[test]
+    fn the_time_bases_are_checked_for_a_unit_and_a_common_origin() {
+        let (u, v) = (span(0.4, 720.0, 19_000), span(0.0, 720.5, 144_000));
+        assert_eq!(time_base_warnings(u, v), Vec::<String>::new());
+        assert_eq!(
+            time_base_warnings(u, span(0.0, 360.0, 72_000)),
+            Vec::<String>::new()
+        );
+        assert_eq!(
+            time_base_warnings(u, span(0.0, 0.0, 1)),
+            Vec::<String>::new()
+        );
+        assert_eq!(
+            time_base_warnings(u, span(0.0, 5.0, 9)),
+            Vec::<String>::new()
+        );
+        for (k, unit, column) in [
+            (1e3, "ms", "t_ms"),
+            (1e6, "µs", "t_us"),
+            (1e9, "ns", "t_ns"),
+        ] {
+            let w = time_base_warnings(span(0.4 * k, 720.0 * k, 19_000), v);
+            assert_eq!(w.len(), 1, "{w:?}");
+            assert!(w[0].starts_with("the UWB log spans"), "{w:?}");
+            assert!(w[0].contains(&format!("look like {unit} under")), "{w:?}");
+            assert!(w[0].contains(&format!("--map {column}=COL")), "{w:?}");
+            let w = time_base_warnings(u, span(0.0, 720.5 * k, 144_000));
+            assert!(w[0].starts_with("the VO log spans"), "{w:?}");
+        }
+        let epoch = span(1.7e9, 1.7e9 + 720.0, 19_000);
+        let w = time_base_warnings(epoch, v);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("they share no time"), "{w:?}");
+        let w = time_base_warnings(span(500.0, 1220.0, 19_000), v);
+        assert!(w[0].contains("they share only 220.5 s"), "{w:?}");
+    }
+
+    proptest::proptest! {
+        /// The two logs are said to be on two clocks exactly when they share less than half
+        /// of the shorter one's span.
+        #[test]
+        fn logs_on_two_clocks_are_told_by_what_they_share(
+            u0 in -1000.0f64..1000.0,
+            lu in 10.0f64..900.0,
+            v0 in -1000.0f64..1000.0,
+            lv in 10.0f64..900.0,
+        ) {
+            let (u, v) = (span(u0, u0 + lu, 50), span(v0, v0 + lv, 400));
+            let shared = (u0 + lu).min(v0 + lv) - u0.max(v0);
+            let warned = time_base_warnings(u, v).iter().any(|w| w.contains("share"));
+            proptest::prop_assert_eq!(warned, shared < MIN_SHARED * lu.min(lv));
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use crate::align::OpeningCheck;
+use crate::align::{OpeningCheck, Span};
 use crate::config::{Config, DelaySetting, Divergence, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
@@ -1279,13 +1279,17 @@ pub struct InputStats {
 
 /// The warning events of a run besides the dropped input samples (which [`InputStats`]
 /// counts): a missed stop, a capped instance, a rotated VO frame, a non-finite estimate
-/// dropped. The first [`Warnings::KEPT`] are kept with their time, and all are counted, so
-/// that a caller without an events sink can still say what went wrong.
+/// dropped. The first [`Warnings::KEPT`] are kept with their time, and those about the
+/// logs as a whole (their time bases, said at the end), and all are counted, so that a
+/// caller without an events sink can still say what went wrong.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Warnings {
     /// The first warnings: time (s) and message.
     pub first: Vec<(f64, String)>,
-    /// How many there were.
+    /// The warnings about the logs as a whole, kept however many came before them: what is
+    /// wrong with the whole run is said even when it caused the warnings before it.
+    pub whole: Vec<(f64, String)>,
+    /// How many there were, both kinds.
     pub total: usize,
 }
 
@@ -1305,12 +1309,17 @@ impl Warnings {
     }
 }
 
+/// Whether method `m` reads the VO (all but the two UWB-only baselines, §8).
+fn reads_vo(m: Method) -> bool {
+    !matches!(m, Method::Uwb | Method::CtraUwb)
+}
+
 /// The [`OpeningCheck`] a [`Pipeline`] running `m` under `cfg` makes, if any, for a
 /// method that reads the VO: of the VO frame unless `vo_frame = "estimate"` has fitted it
 /// already (for a mirror, and for a rotation when the VO is taken to be in the world
 /// frame, `session` false), and of the UWB delay when that is fixed.
 pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCheck> {
-    let reads_vo = !matches!(m, Method::Uwb | Method::CtraUwb);
+    let reads_vo = reads_vo(m);
     let (c, time) = (&cfg.correction, &cfg.time);
     let mut check = OpeningCheck::new();
     if reads_vo && c.vo_frame != VoFrame::Estimate {
@@ -1332,6 +1341,9 @@ pub struct Pipeline {
     stats: InputStats,
     opening: Option<OpeningCheck>,
     warnings: Warnings,
+    /// The accepted samples' times, for [`crate::align::time_base_warnings`] at the end,
+    /// when the method reads the VO.
+    spans: Option<(Span, Span)>,
 }
 
 impl Pipeline {
@@ -1344,6 +1356,7 @@ impl Pipeline {
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
+            spans: reads_vo(m).then(Default::default),
         }
     }
 
@@ -1407,6 +1420,12 @@ impl Pipeline {
         }
         *last = s.t_s();
         self.stats.accepted += 1;
+        if let Some((u, v)) = self.spans.as_mut() {
+            match s {
+                Sample::Uwb(_) => u.push(s.t_s()),
+                Sample::Vo(_) => v.push(s.t_s()),
+            }
+        }
         let before = out.events.len();
         if let Some(c) = self.opening.as_mut() {
             let w = c.push(s);
@@ -1437,6 +1456,16 @@ impl Pipeline {
         }
         self.fuser.finish(out);
         self.warnings.see(&out.events[before..]);
+        for message in self
+            .spans
+            .take()
+            .map(|(u, v)| crate::align::time_base_warnings(u, v))
+            .unwrap_or_default()
+        {
+            self.warnings.whole.push((t, message.clone()));
+            self.warnings.total += 1;
+            out.event(t, EventKind::Warning { message });
+        }
     }
 
     /// The stops resolved so far.
