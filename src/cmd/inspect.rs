@@ -276,15 +276,8 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             let _ = writeln!(out, "overlap: none");
         }
     }
-    // `fuse`'s own check of the two time bases, on the rows as logged.
-    let span = |c: &scfuse_core::inspect::Cadence| scfuse_core::align::Span {
-        range: c.span_s,
-        n: c.n,
-    };
-    warn.extend(scfuse_core::align::time_base_warnings(
-        span(&f.uwb),
-        span(&f.vo),
-    ));
+    // `fuse`'s own checks of the time bases and length units.
+    warn.extend(f.whole.warnings());
     delay_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {

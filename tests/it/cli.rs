@@ -448,36 +448,38 @@ fn fuse_warns_about_a_mirrored_vo_in_every_vo_frame() {
     }
 }
 
-/// Two logs that are not on one clock in seconds: the UWB's times in ms under `t_s`, or
-/// on the Unix epoch against a VO from 0. `fuse` used to fuse them without a word; it now
-/// says at the end, on standard error and in the events, what is wrong and how to put it
-/// right, and `inspect` says the same; and on standard error it comes after the first 20
+/// Two logs that are not on one clock in seconds or in one length unit: the UWB's times in
+/// ms under `t_s`, or on the Unix epoch against a VO from 0, or its positions in metres
+/// under `_mm`. `fuse` used to fuse them without a word but for the stops it missed; it
+/// now says at the end, on standard error and in the events, what is wrong and how to put
+/// it right, and `inspect` says the same; and on standard error it comes after the first 20
 /// warnings however many came before it (here, with a plan of 30 more stops far away, the
 /// missed stops). The logs as simulated draw neither warning.
 #[test]
-fn fuse_and_inspect_warn_about_logs_on_two_time_bases() {
+fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
     let d = Scratch::new("time-bases");
     let f = write_flight(&d.0, &FlightSpec::default());
     let far: String = (0..30).map(|k| format!("{},20000,5\n", 1000 * k)).collect();
     let many = d.read("plan.csv") + &far;
-    for (name, scale, shift, says) in [
+    let ms = "the UWB log's times look like ms under a t_s header";
+    for (name, scale, shift, metres, says) in [
+        ("ms", 1000.0, 0.0, false, ms),
+        ("epoch", 1.0, 1_797_415_200.0, false, "they share no time"),
+        ("many", 1000.0, 0.0, false, ms),
         (
-            "ms",
-            1000.0,
+            "metres",
+            1.0,
             0.0,
-            "the UWB log's times look like ms under a t_s header",
+            true,
+            "the UWB's lengths look like metres under an _mm",
         ),
-        ("epoch", 1.0, 1_797_415_200.0, "they share no time"),
-        (
-            "many",
-            1000.0,
-            0.0,
-            "the UWB log's times look like ms under a t_s header",
-        ),
-        ("same", 1.0, 0.0, ""),
+        ("same", 1.0, 0.0, false, ""),
     ] {
         let mut uwb = f.uwb.clone();
         uwb.iter_mut().for_each(|u| u.t_s = u.t_s * scale + shift);
+        if metres {
+            uwb.iter_mut().for_each(|u| u.p_world_mm /= 1000.0);
+        }
         std::fs::create_dir_all(d.path(name)).expect("mkdir");
         for f in ["plan.csv", "vo.csv"] {
             std::fs::copy(d.path(f), d.path(&format!("{name}/{f}"))).expect("copy");
@@ -495,34 +497,34 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases() {
             &d.s(&format!("{name}/uwb.csv")),
             "--vo",
             &d.s("vo.csv"),
+            "--plan",
+            &d.s(&format!("{name}/plan.csv")),
         ]);
         let inspected = stdout(&o);
         if says.is_empty() {
             for text in [&err, &events, &inspected] {
-                assert!(
-                    !text.contains("time origin") && !text.contains("t_s header"),
-                    "{text}"
-                );
+                for phrase in ["time origin", "t_s header", "_mm header"] {
+                    assert!(!text.contains(phrase), "{text}");
+                }
             }
             continue;
         }
+        // In metres the UWB is held to the plan and the VO to it: two warnings.
+        let n = if metres { 2 } else { 1 };
         assert_eq!(
             err.lines()
                 .filter(|l| l.starts_with("scfuse: warning: at ") && l.contains(says))
                 .count(),
-            1,
+            n,
             "{name}: {err}"
         );
-        assert_eq!(warnings_in(&events, says), 1, "{name}");
+        assert_eq!(warnings_in(&events, says), n, "{name}");
         if name == "many" {
             assert!(warnings_in(&events, "missed") >= 30, "{events}");
             assert!(err.contains("more warnings; --events FILE"), "{err}");
         }
-        assert!(
-            inspected.contains(&format!("warning: {}", "the UWB log")),
-            "{inspected}"
-        );
-        assert!(inspected.contains(says), "{inspected}");
+        assert!(inspected.contains("\nwarning: the UWB"), "{inspected}");
+        assert_eq!(inspected.matches(says).count(), n, "{inspected}");
     }
 }
 

@@ -12,6 +12,7 @@ use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
+use crate::whole::Whole;
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -302,6 +303,9 @@ pub struct Inspection {
     pub vo_scale: Option<VoScale>,
     /// [`stop_approaches`] within 10 γ, when a plan is given.
     pub stops: Vec<Option<f64>>,
+    /// What `fuse` checks of the logs as a whole at its end ([`Whole`]: time bases and
+    /// length units), of the rows in time order.
+    pub whole: Whole,
 }
 
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
@@ -347,6 +351,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         ),
         vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
+        whole: Whole::of(&uwb_ok, &vo_ok, plan),
     }
 }
 

@@ -48,6 +48,7 @@ pub mod multilat;
 pub mod run;
 pub mod stream;
 pub mod types;
+pub mod whole;
 
 pub use config::{Config, Method};
 pub use error::Error;

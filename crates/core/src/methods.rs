@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use crate::align::{OpeningCheck, Span};
+use crate::align::OpeningCheck;
 use crate::config::{Config, DelaySetting, Divergence, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
@@ -17,6 +17,7 @@ use crate::types::{
     median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
     UwbSample, VoSample, P2,
 };
+use crate::whole::Whole;
 
 /// A fusion method as a streaming state machine.
 pub trait Fuser: Send {
@@ -1341,9 +1342,9 @@ pub struct Pipeline {
     stats: InputStats,
     opening: Option<OpeningCheck>,
     warnings: Warnings,
-    /// The accepted samples' times, for [`crate::align::time_base_warnings`] at the end,
-    /// when the method reads the VO.
-    spans: Option<(Span, Span)>,
+    /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
+    /// units), checked at the end, when the method reads the VO.
+    whole: Option<Whole>,
 }
 
 impl Pipeline {
@@ -1356,7 +1357,7 @@ impl Pipeline {
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
-            spans: reads_vo(m).then(Default::default),
+            whole: reads_vo(m).then(|| Whole::new(plan)),
         }
     }
 
@@ -1420,11 +1421,8 @@ impl Pipeline {
         }
         *last = s.t_s();
         self.stats.accepted += 1;
-        if let Some((u, v)) = self.spans.as_mut() {
-            match s {
-                Sample::Uwb(_) => u.push(s.t_s()),
-                Sample::Vo(_) => v.push(s.t_s()),
-            }
+        if let Some(w) = self.whole.as_mut() {
+            w.push(s);
         }
         let before = out.events.len();
         if let Some(c) = self.opening.as_mut() {
@@ -1456,12 +1454,7 @@ impl Pipeline {
         }
         self.fuser.finish(out);
         self.warnings.see(&out.events[before..]);
-        for message in self
-            .spans
-            .take()
-            .map(|(u, v)| crate::align::time_base_warnings(u, v))
-            .unwrap_or_default()
-        {
+        for message in self.whole.take().map(|w| w.warnings()).unwrap_or_default() {
             self.warnings.whole.push((t, message.clone()));
             self.warnings.total += 1;
             out.event(t, EventKind::Warning { message });

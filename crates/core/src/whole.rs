@@ -1,0 +1,350 @@
+//! What two logs and a plan say as a whole, checked at the end of a run, beyond SPEC:
+//! whether the logs share one time base in seconds (SPEC §2–§3) and one length unit in
+//! millimetres with each other and the plan (SPEC §3). Each mistake otherwise shows only
+//! as missed stops or a track that follows the UWB, with nothing to say why. Kept per
+//! sample: times, a count and sums of positions ([`Span`]); no sample is held.
+
+use crate::types::{Sample, P2};
+
+/// The times and positions a sensor's samples cover: the first and last time, how many,
+/// and sums of their positions from the first one (the spread, without the cancellation
+/// of coordinates far from the origin).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Span {
+    /// Samples.
+    n: usize,
+    /// Time of the first and of the last sample (s), when `n` > 0.
+    first_t: f64,
+    last_t: f64,
+    /// The first sample's position, and the sums of the positions from it and of their
+    /// squared lengths.
+    origin: P2,
+    sum: P2,
+    sum_sq: f64,
+}
+
+impl Span {
+    /// Takes the next sample's time (in time order) and position: a few additions, on
+    /// every sample of a run.
+    #[inline]
+    pub fn push(&mut self, t: f64, p: P2) {
+        if self.n == 0 {
+            (self.first_t, self.origin) = (t, p);
+        }
+        self.n += 1;
+        self.last_t = t;
+        let d = p - self.origin;
+        self.sum += d;
+        self.sum_sq += d.norm_squared();
+    }
+
+    /// Time of the first and of the last sample (s), once there is one.
+    pub fn range(&self) -> Option<(f64, f64)> {
+        (self.n > 0).then_some((self.first_t, self.last_t))
+    }
+
+    /// The span of the samples `(t, p)` (in time order).
+    pub fn of(samples: impl IntoIterator<Item = (f64, P2)>) -> Self {
+        let mut s = Self::default();
+        samples.into_iter().for_each(|(t, p)| s.push(t, p));
+        s
+    }
+
+    /// Its length (s), when it has 10 samples or more over a positive time: what the
+    /// time-base check compares.
+    fn length(&self) -> Option<f64> {
+        let (a, b) = self.range()?;
+        (self.n >= 10 && b > a).then_some(b - a)
+    }
+
+    /// The RMS distance (mm) of the positions from their mean, when there are 10 or more
+    /// and it is positive.
+    fn spread_mm(&self) -> Option<f64> {
+        let n = self.n as f64;
+        let mean = self.sum / n;
+        let s = (self.sum_sq / n - mean.norm_squared()).max(0.0).sqrt();
+        (self.n >= 10 && s > 0.0).then_some(s)
+    }
+}
+
+/// The RMS distance (mm) of the plan's stops from their mean, when there are two or more
+/// apart.
+pub fn plan_spread_mm(plan: &[P2]) -> Option<f64> {
+    let n = plan.len() as f64;
+    let mean = plan.iter().fold(P2::zeros(), |a, p| a + p) / n;
+    let s = (plan.iter().map(|p| (p - mean).norm_squared()).sum::<f64>() / n).sqrt();
+    (plan.len() >= 2 && s > 0.0).then_some(s)
+}
+
+/// What a run keeps for the checks of this module: each sensor's [`Span`] and the plan's
+/// spread.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Whole {
+    uwb: Span,
+    vo: Span,
+    plan_mm: Option<f64>,
+}
+
+impl Whole {
+    /// Before any sample, for the plan `plan`.
+    pub fn new(plan: &[P2]) -> Self {
+        Self {
+            plan_mm: plan_spread_mm(plan),
+            ..Self::default()
+        }
+    }
+
+    /// The logs `uwb` and `vo` (each in time order) whole, and the plan.
+    pub fn of(uwb: &[crate::UwbSample], vo: &[crate::VoSample], plan: &[P2]) -> Self {
+        let mut w = Self::new(plan);
+        uwb.iter().for_each(|u| w.uwb.push(u.t_s, u.p_world_mm));
+        vo.iter().for_each(|v| w.vo.push(v.t_s, v.p_vo_mm));
+        w
+    }
+
+    /// Takes the next accepted sample.
+    pub fn push(&mut self, s: &Sample) {
+        match s {
+            Sample::Uwb(u) => self.uwb.push(u.t_s, u.p_world_mm),
+            Sample::Vo(v) => self.vo.push(v.t_s, v.p_vo_mm),
+        }
+    }
+
+    /// The warnings of [`time_base_warnings`], then of [`length_warnings`].
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = time_base_warnings(&self.uwb, &self.vo);
+        w.extend(length_warnings(&self.uwb, &self.vo, self.plan_mm));
+        w
+    }
+}
+
+/// One log's spread is within this factor of 1000 times the other's before the smaller
+/// one is taken to be in metres ([`length_warnings`]): tracks of one flight in one unit
+/// spread alike (a VO that loses its references, a plan of a few stops of a longer
+/// flight: a few times apart at most), and a unit mistaken is a thousand.
+pub const UNIT_TOLERANCE: f64 = 3.0;
+
+/// What the spreads of the UWB (`u`), the VO (`v`) and the plan (RMS mm, as
+/// [`plan_spread_mm`] gives it) say: for the UWB against the plan, and the VO against the
+/// UWB (or the plan, without a UWB to compare), a warning when one spreads between
+/// 1000 / [`UNIT_TOLERANCE`] and 1000 · [`UNIT_TOLERANCE`] times as far as the other,
+/// naming the one that looks like metres under an `_mm` header (SPEC §3 lengths are mm).
+pub fn length_warnings(u: &Span, v: &Span, plan_mm: Option<f64>) -> Vec<String> {
+    let (su, sv) = (u.spread_mm(), v.spread_mm());
+    let pairs = [
+        (("UWB", su), ("plan", plan_mm)),
+        (
+            ("VO", sv),
+            if su.is_some() {
+                ("UWB", su)
+            } else {
+                ("plan", plan_mm)
+            },
+        ),
+    ];
+    let mut out = Vec::new();
+    for ((a, sa), (b, sb)) in pairs {
+        let (Some(sa), Some(sb)) = (sa, sb) else {
+            continue;
+        };
+        let ratio = sa.max(sb) / sa.min(sb);
+        if !(1000.0 / UNIT_TOLERANCE..=1000.0 * UNIT_TOLERANCE).contains(&ratio) {
+            continue;
+        }
+        let (small, large) = if sa < sb { (a, b) } else { (b, a) };
+        out.push(format!(
+            "the {a}'s positions spread {sa:.1} mm RMS about their mean and the {b}'s \
+             {sb:.1} mm, {ratio:.0} times apart: the {small}'s lengths look like metres \
+             under an _mm header, against the {large}'s millimetres (SPEC §3 lengths are \
+             mm; `scfuse import csv --map x_m=COL --map y_m=COL` converts them)"
+        ));
+    }
+    out
+}
+
+/// The two logs share less than this part of the shorter one's span before they are
+/// taken to be on different clocks ([`time_base_warnings`]).
+pub const MIN_SHARED: f64 = 0.5;
+
+/// What the time bases of the UWB (`u`) and the VO (`v`) say, beyond SPEC, which takes
+/// both logs to be in seconds on one clock (§2, §3): a warning when they share no time or
+/// less than [`MIN_SHARED`] of the shorter one's span (two clocks, or one log cut from
+/// another flight: the fusion then pairs samples of different moments, where no delay
+/// within `time.max_delay_s` reaches), or instead, when one log spans about 10³, 10⁶ or
+/// 10⁹ times the other's time (to within 15 %: a log in ms, µs or ns under a `t_s` header,
+/// where the filter sees a fix every few tens of seconds), one that names the unit. Logs
+/// of fewer than 10 samples
+/// or no time (the stand-in VO of a UWB-only run) are not judged.
+pub fn time_base_warnings(u: &Span, v: &Span) -> Vec<String> {
+    let (Some(lu), Some(lv)) = (u.length(), v.length()) else {
+        return Vec::new();
+    };
+    let ((u0, u1), (v0, v1)) = (u.range().unwrap_or_default(), v.range().unwrap_or_default());
+    let mut out = Vec::new();
+    let ratio = lu.max(lv) / lu.min(lv);
+    let (longer, shorter) = if lu > lv {
+        ("UWB", "VO")
+    } else {
+        ("VO", "UWB")
+    };
+    let unit = [(1e3, "ms", "ms"), (1e6, "µs", "us"), (1e9, "ns", "ns")]
+        .into_iter()
+        .find(|(k, _, _)| (ratio / k - 1.0).abs() <= 0.15);
+    if let Some((_, name, column)) = unit {
+        out.push(format!(
+            "the {longer} log spans {:.0} s, {ratio:.0} times the {shorter} log's {:.1} s: if \
+             both cover one flight, the {longer} log's times look like {name} under a t_s \
+             header (SPEC §3 times are seconds; `scfuse import csv --map t_{column}=COL` \
+             converts them)",
+            lu.max(lv),
+            lu.min(lv),
+        ));
+        // What the two logs share means nothing until they are in one unit.
+        return out;
+    }
+    let shared = u1.min(v1) - u0.max(v0);
+    if shared < MIN_SHARED * lu.min(lv) {
+        let what = if shared <= 0.0 {
+            "share no time".to_string()
+        } else {
+            format!("share only {shared:.1} s")
+        };
+        out.push(format!(
+            "the UWB log covers {u0:.3}–{u1:.3} s and the VO log {v0:.3}–{v1:.3} s: they \
+             {what}, so the fusion pairs samples of different moments; they need a common \
+             time origin (`scfuse import … --t0`), or the offset as time.uwb_delay_s"
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` samples evenly over `a..=b` seconds.
+    fn span(a: f64, b: f64, n: usize) -> Span {
+        Span::of((0..n).map(|k| (a + (b - a) * k as f64 / (n - 1) as f64, P2::zeros())))
+    }
+
+    /// A flight's two logs on one clock in seconds draw nothing, however long either is
+    /// against the other (a VO that stopped halfway) or however short the stand-in VO of
+    /// a UWB-only run; a log in ms, µs or ns under `t_s` is named with its unit, and logs
+    /// on two clocks are said to share no time, or too little of it.
+    #[test]
+    fn the_time_bases_are_checked_for_a_unit_and_a_common_origin() {
+        let (u, v) = (span(0.4, 720.0, 19_000), span(0.0, 720.5, 144_000));
+        assert_eq!(time_base_warnings(&u, &v), Vec::<String>::new());
+        assert_eq!(
+            time_base_warnings(&u, &span(0.0, 360.0, 72_000)),
+            Vec::<String>::new()
+        );
+        assert_eq!(
+            time_base_warnings(&u, &span(0.0, 0.0, 1)),
+            Vec::<String>::new()
+        );
+        assert_eq!(
+            time_base_warnings(&u, &span(0.0, 5.0, 9)),
+            Vec::<String>::new()
+        );
+        for (k, unit, column) in [
+            (1e3, "ms", "t_ms"),
+            (1e6, "µs", "t_us"),
+            (1e9, "ns", "t_ns"),
+        ] {
+            let w = time_base_warnings(&span(0.4 * k, 720.0 * k, 19_000), &v);
+            assert_eq!(w.len(), 1, "{w:?}");
+            assert!(w[0].starts_with("the UWB log spans"), "{w:?}");
+            assert!(w[0].contains(&format!("look like {unit} under")), "{w:?}");
+            assert!(w[0].contains(&format!("--map {column}=COL")), "{w:?}");
+            let w = time_base_warnings(&u, &span(0.0, 720.5 * k, 144_000));
+            assert!(w[0].starts_with("the VO log spans"), "{w:?}");
+        }
+        let epoch = span(1.7e9, 1.7e9 + 720.0, 19_000);
+        let w = time_base_warnings(&epoch, &v);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("they share no time"), "{w:?}");
+        let w = time_base_warnings(&span(500.0, 1220.0, 19_000), &v);
+        assert!(w[0].contains("they share only 220.5 s"), "{w:?}");
+    }
+
+    proptest::proptest! {
+        /// The two logs are said to be on two clocks exactly when they share less than half
+        /// of the shorter one's span.
+        #[test]
+        fn logs_on_two_clocks_are_told_by_what_they_share(
+            u0 in -1000.0f64..1000.0,
+            lu in 10.0f64..900.0,
+            v0 in -1000.0f64..1000.0,
+            lv in 10.0f64..900.0,
+        ) {
+            let (u, v) = (span(u0, u0 + lu, 50), span(v0, v0 + lv, 400));
+            let shared = (u0 + lu).min(v0 + lv) - u0.max(v0);
+            let warned = time_base_warnings(&u, &v).iter().any(|w| w.contains("share"));
+            proptest::prop_assert_eq!(warned, shared < MIN_SHARED * lu.min(lv));
+        }
+    }
+
+    /// `n` positions on a circle of radius `r` (mm) about `c`, a second apart.
+    fn ring(c: P2, r: f64, n: usize) -> Span {
+        Span::of((0..n).map(|k| {
+            let a = k as f64 * 0.7;
+            (k as f64, c + P2::new(a.cos(), a.sin()) * r)
+        }))
+    }
+
+    /// The spread is the RMS distance from the mean, exact far from the origin too.
+    #[test]
+    fn a_span_spreads_as_its_positions_do() {
+        let far = P2::new(3.0e7, -2.0e7);
+        let s = ring(far, 1500.0, 400).spread_mm().expect("spread");
+        assert!((s - 1500.0).abs() < 1.0, "{s}");
+        assert_eq!(ring(far, 0.0, 400).spread_mm(), None);
+        assert_eq!(ring(far, 10.0, 9).spread_mm(), None);
+        let plan = [P2::new(0.0, 0.0), P2::new(2000.0, 0.0)];
+        assert_eq!(plan_spread_mm(&plan), Some(1000.0));
+        assert_eq!(plan_spread_mm(&plan[..1]), None);
+    }
+
+    /// One flight in millimetres draws nothing, a VO that lost a third of its lengths or
+    /// a plan of a few of the flight's stops included; a UWB, VO or plan in metres is
+    /// named, against each log it is compared with.
+    #[test]
+    fn a_log_or_plan_in_metres_is_named() {
+        let o = P2::new(1500.0, 1500.0);
+        let plan: Vec<P2> = (0..16)
+            .map(|k| o + P2::new((k as f64).cos(), (k as f64).sin()) * 1500.0)
+            .collect();
+        let pm = plan_spread_mm(&plan);
+        let (u, v) = (ring(o, 1500.0, 3000), ring(o, 1450.0, 20_000));
+        assert_eq!(length_warnings(&u, &v, pm), Vec::<String>::new());
+        assert_eq!(
+            length_warnings(&u, &ring(o, 900.0, 20_000), pm),
+            Vec::<String>::new()
+        );
+        assert_eq!(
+            length_warnings(&u, &v, plan_spread_mm(&plan[..3])),
+            Vec::<String>::new()
+        );
+        let um = ring(o / 1000.0, 1.5, 3000);
+        let w = length_warnings(&um, &v, pm);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w.iter()
+                .all(|m| m.contains("the UWB's lengths look like metres")),
+            "{w:?}"
+        );
+        let w = length_warnings(&u, &ring(o / 1000.0, 1.45, 20_000), pm);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("the VO's lengths look like metres"), "{w:?}");
+        let w = length_warnings(&u, &v, pm.map(|s| s / 1000.0));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("the plan's lengths look like metres"),
+            "{w:?}"
+        );
+        // Without a UWB to compare with, the VO is held to the plan.
+        let w = length_warnings(&Span::default(), &ring(o / 1000.0, 1.45, 20_000), pm);
+        assert!(w[0].contains("the VO's lengths look like metres"), "{w:?}");
+    }
+}
