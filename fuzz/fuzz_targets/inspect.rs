@@ -1,6 +1,7 @@
 //! `scfuse inspect`'s findings on any pair of logs the readers accept (the bytes before the
 //! first NUL are the UWB log, the rest the VO log, read keeping times that go back, as
-//! `inspect` reads them): never a panic, and every number found finite.
+//! `inspect` reads them): never a panic, every number found finite, and the warnings about
+//! the logs as a whole (their time bases and length units) with finite numbers only.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -28,4 +29,10 @@ fuzz_target!(|data: &[u8]| {
     assert!(finite(f.uwb_sigma_mm) && finite(f.vo_summary.top_speed_mm_s));
     assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
     assert!(f.stops.iter().all(|d| finite(*d)));
+    assert!(f.frame.is_none_or(|t| t.rms_mm.is_finite() && t.mirrored_rms_mm.is_finite()));
+    assert!(f.plan_order.in_order <= f.plan_order.reached && f.plan_order.reached <= plan.len());
+    // The checks of the logs as a whole print only finite numbers.
+    for w in f.whole.warnings() {
+        assert!(!w.contains("NaN") && !w.contains("inf"), "{w}");
+    }
 });

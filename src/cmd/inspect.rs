@@ -112,6 +112,8 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "p90": s.p90,
         })),
         "stop_closest_uwb_mm": f.stops,
+        "stops_reached": f.plan_order.reached,
+        "stops_reached_in_order": f.plan_order.in_order,
         "warnings": warnings,
     })
 }
@@ -399,7 +401,14 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
             );
         }
     }
-    let _ = writeln!(out, "{line}");
+    let o = f.plan_order;
+    let _ = writeln!(out, "{line}; {} in the plan's order", o.in_order);
+    if let Some(k) = o.first_out_of_order {
+        warn.push(format!(
+            "the UWB track reaches {} stops, but only {} of them one after another in the plan's order (the first out of order: stop {k}); Algorithm 1 looks for the stops in that order (SPEC §6) and `fuse` will miss the others as skipped: list the stops in the order flown",
+            o.reached, o.in_order
+        ));
+    }
     let far: Vec<String> = f
         .stops
         .iter()

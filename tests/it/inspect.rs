@@ -107,6 +107,27 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         )),
         "{clean}"
     );
+    assert!(
+        clean.contains(&format!("; {stops} in the plan's order")),
+        "{clean}"
+    );
+    // The plan listed backwards: every stop reached, few in its order, and said.
+    let mut rows: Vec<String> = d.read("f/plan.csv").lines().map(str::to_string).collect();
+    rows[1..].reverse();
+    d.write("reversed.csv", &(rows.join("\n") + "\n"));
+    let reversed = inspect(&d, "f/uwb.csv", "reversed.csv");
+    let warning = reversed
+        .lines()
+        .find(|l| {
+            l.starts_with(&format!(
+                "warning: the UWB track reaches {stops} stops, but only"
+            ))
+        })
+        .unwrap_or_else(|| panic!("no order warning: {reversed}"));
+    assert!(
+        warning.contains("list the stops in the order flown"),
+        "{warning}"
+    );
     let scale = number_after(&clean, "the VO covered ");
     assert!((scale - 1.0).abs() < 0.05, "{clean}");
     // The same findings as JSON, numbers as found.

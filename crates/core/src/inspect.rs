@@ -172,6 +172,56 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
     best
 }
 
+/// Which stops of a plan the UWB track reaches in the plan's order ([`stops_in_order`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PlanOrder {
+    /// Stops the track comes within γ of at all.
+    pub reached: usize,
+    /// Of them, the most that it reaches one after another in the plan's order (the first
+    /// time within γ of each after the one before it, taken greedily).
+    pub in_order: usize,
+    /// The first stop reached, but not after the stop before it in the plan.
+    pub first_out_of_order: Option<usize>,
+}
+
+/// How the UWB track's visits follow the plan's order, which Algorithm 1 takes the stops
+/// in (SPEC §6): for each stop in turn, the first time a UWB position (the median of a
+/// fix and its neighbours, as in [`stop_approaches`]) comes within `gamma_mm` of it after
+/// the previous stop was reached. A plan listed in another order than flown reaches its
+/// stops out of order, and `fuse` then misses them as skipped; a plan that loops over the
+/// same points, in the order flown, does not.
+pub fn stops_in_order(plan: &[P2], uwb: &[UwbSample], gamma_mm: f64) -> PlanOrder {
+    let index = StopIndex::new(plan, gamma_mm);
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); plan.len()];
+    let mut scratch = Vec::new();
+    for w in uwb.windows(5) {
+        let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
+        index.near(p, |k| {
+            if (p - plan[k]).norm() <= gamma_mm {
+                times[k].push(w[2].t_s);
+            }
+        });
+    }
+    let mut order = PlanOrder::default();
+    let mut after = f64::NEG_INFINITY;
+    for (k, ts) in times.iter().enumerate() {
+        if ts.is_empty() {
+            continue;
+        }
+        order.reached += 1;
+        match ts.iter().find(|&&t| t > after) {
+            Some(&t) => {
+                order.in_order += 1;
+                after = t;
+            }
+            None => {
+                order.first_out_of_order.get_or_insert(k);
+            }
+        }
+    }
+    order
+}
+
 /// The VO's distances against the UWB's: over windows of [`SCALE_WINDOW_S`] in which the
 /// UWB moved at least [`SCALE_MIN_MM`], the VO's displacement over the UWB's. Both are
 /// chords of the same motion, so a rotation or shift of the VO frame leaves them alike,
@@ -303,6 +353,8 @@ pub struct Inspection {
     pub vo_scale: Option<VoScale>,
     /// [`stop_approaches`] within 10 γ, when a plan is given.
     pub stops: Vec<Option<f64>>,
+    /// [`stops_in_order`] within γ.
+    pub plan_order: PlanOrder,
     /// What `fuse` checks of the logs as a whole at its end ([`Whole`]: time bases and
     /// length units), of the rows in time order.
     pub whole: Whole,
@@ -351,6 +403,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         ),
         vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
+        plan_order: stops_in_order(plan, &uwb_ok, cfg.detector.gamma_mm),
         whole: Whole::of(&uwb_ok, &vo_ok, plan),
     }
 }
@@ -423,6 +476,53 @@ mod tests {
         assert!(a[0].expect("hovered") < 10.0, "{a:?}");
         assert_eq!(a[1], None, "{a:?}");
         assert!((a[2].expect("near") - 400.0).abs() < 10.0, "{a:?}");
+    }
+
+    /// A flight that hovers 2 s at each point of `points` in turn, at 27 Hz, hopping
+    /// between them in 1 s.
+    fn tour(points: &[P2]) -> Vec<UwbSample> {
+        let mut out = Vec::new();
+        let mut t = 0.0;
+        for w in points
+            .windows(2)
+            .chain(std::iter::once(&points[points.len() - 1..]))
+        {
+            let (a, b) = (w[0], *w.get(1).unwrap_or(&w[0]));
+            for k in 0..81 {
+                let f = (k as f64 / 27.0 - 2.0).clamp(0.0, 1.0);
+                out.push(UwbSample::at(t, a + (b - a) * f));
+                t += 1.0 / 27.0;
+            }
+        }
+        out
+    }
+
+    /// A plan in the order flown is reached in order, a loop over the same points too;
+    /// the same plan reversed is not, and says where its order first breaks.
+    #[test]
+    fn the_plan_order_is_held_to_the_visits() {
+        let pts = [
+            p2(0.0, 0.0),
+            p2(1000.0, 0.0),
+            p2(1000.0, 1000.0),
+            p2(0.0, 1000.0),
+        ];
+        let all = |n| PlanOrder {
+            reached: n,
+            in_order: n,
+            first_out_of_order: None,
+        };
+        assert_eq!(stops_in_order(&pts, &tour(&pts), 100.0), all(4));
+        let looped: Vec<P2> = pts.iter().chain(&pts).copied().collect();
+        assert_eq!(stops_in_order(&looped, &tour(&looped), 100.0), all(8));
+        let reversed: Vec<P2> = pts.iter().rev().copied().collect();
+        let o = stops_in_order(&reversed, &tour(&pts), 100.0);
+        assert_eq!((o.reached, o.in_order), (4, 1), "{o:?}");
+        assert_eq!(o.first_out_of_order, Some(1), "{o:?}");
+        // A stop never reached is not out of order.
+        let far = [pts[0], p2(9000.0, 0.0), pts[1]];
+        let o = stops_in_order(&far, &tour(&pts), 100.0);
+        assert_eq!((o.reached, o.in_order, o.first_out_of_order), (2, 2, None));
     }
 
     #[test]
