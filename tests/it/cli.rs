@@ -503,7 +503,12 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
         let inspected = stdout(&o);
         if says.is_empty() {
             for text in [&err, &events, &inspected] {
-                for phrase in ["time origin", "t_s header", "_mm header"] {
+                for phrase in [
+                    "time origin",
+                    "t_s header",
+                    "_mm header",
+                    "stops were missed",
+                ] {
                     assert!(!text.contains(phrase), "{text}");
                 }
             }
@@ -522,6 +527,12 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
         if name == "many" {
             assert!(warnings_in(&events, "missed") >= 30, "{events}");
             assert!(err.contains("more warnings; --events FILE"), "{err}");
+            // And the count of the stops missed, after the first 20 too.
+            let summary = err
+                .lines()
+                .find(|l| l.contains(" of the plan's 46 stops were missed: "))
+                .unwrap_or_else(|| panic!("no summary: {err}"));
+            assert!(summary.contains("scfuse inspect --plan"), "{summary}");
         }
         assert!(inspected.contains("\nwarning: the UWB"), "{inspected}");
         assert_eq!(inspected.matches(says).count(), n, "{inspected}");

@@ -1345,6 +1345,8 @@ pub struct Pipeline {
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units), checked at the end, when the method reads the VO.
     whole: Option<Whole>,
+    /// Stops in the plan (for the count of those missed, at the end).
+    plan_len: usize,
 }
 
 impl Pipeline {
@@ -1358,6 +1360,7 @@ impl Pipeline {
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan)),
+            plan_len: plan.len(),
         }
     }
 
@@ -1454,7 +1457,29 @@ impl Pipeline {
         }
         self.fuser.finish(out);
         self.warnings.see(&out.events[before..]);
-        for message in self.whole.take().map(|w| w.warnings()).unwrap_or_default() {
+        let missed = self
+            .fuser
+            .stops()
+            .iter()
+            .filter(|s| s.source == StopSource::Missed)
+            .count();
+        let stops = self.plan_len;
+        let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
+            format!(
+                "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
+                 unit or order than the flight's, or logs that do not cover the flight, miss \
+                 most of them; `scfuse inspect --plan` says how close the UWB comes to each \
+                 stop and how many it reaches in the plan's order"
+            )
+        });
+        for message in self
+            .whole
+            .take()
+            .map(|w| w.warnings())
+            .unwrap_or_default()
+            .into_iter()
+            .chain(most_missed)
+        {
             self.warnings.whole.push((t, message.clone()));
             self.warnings.total += 1;
             out.event(t, EventKind::Warning { message });

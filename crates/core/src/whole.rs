@@ -281,7 +281,11 @@ mod tests {
             let (u, v) = (span(u0, u0 + lu, 50), span(v0, v0 + lv, 400));
             let shared = (u0 + lu).min(v0 + lv) - u0.max(v0);
             let warned = time_base_warnings(&u, &v).iter().any(|w| w.contains("share"));
-            proptest::prop_assert_eq!(warned, shared < MIN_SHARED * lu.min(lv));
+            // Off the boundary itself, where the spans' own rounding decides.
+            let limit = MIN_SHARED * lu.min(lv);
+            if (shared - limit).abs() > 1e-6 {
+                proptest::prop_assert_eq!(warned, shared < limit);
+            }
         }
     }
 
