@@ -1281,8 +1281,9 @@ pub struct InputStats {
 /// The warning events of a run besides the dropped input samples (which [`InputStats`]
 /// counts): a missed stop, a capped instance, a rotated VO frame, a non-finite estimate
 /// dropped. The first [`Warnings::KEPT`] are kept with their time, and those about the
-/// logs as a whole (their time bases, said at the end), and all are counted, so that a
-/// caller without an events sink can still say what went wrong.
+/// run as a whole (said at the end: the logs' time bases and length units, most of the
+/// plan's stops missed), and all are counted, so that a caller without an events sink can
+/// still say what went wrong.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Warnings {
     /// The first warnings: time (s) and message.

@@ -120,8 +120,9 @@ impl Whole {
 
 /// One log's spread is within this factor of 1000 times the other's before the smaller
 /// one is taken to be in metres ([`length_warnings`]): tracks of one flight in one unit
-/// spread alike (a VO that loses its references, a plan of a few stops of a longer
-/// flight: a few times apart at most), and a unit mistaken is a thousand.
+/// spread alike, within a few times of each other (a VO that loses its references; a plan
+/// of a few stops of a longer flight, the labyrinth's two hovers against its UWB track: 8),
+/// and a unit mistaken is a thousand.
 pub const UNIT_TOLERANCE: f64 = 3.0;
 
 /// What the spreads of the UWB (`u`), the VO (`v`) and the plan (RMS mm, as
@@ -173,8 +174,7 @@ pub const MIN_SHARED: f64 = 0.5;
 /// within `time.max_delay_s` reaches), or instead, when one log spans about 10³, 10⁶ or
 /// 10⁹ times the other's time (to within 15 %: a log in ms, µs or ns under a `t_s` header,
 /// where the filter sees a fix every few tens of seconds), one that names the unit. Logs
-/// of fewer than 10 samples
-/// or no time (the stand-in VO of a UWB-only run) are not judged.
+/// of fewer than 10 samples or over no time are not judged.
 pub fn time_base_warnings(u: &Span, v: &Span) -> Vec<String> {
     let (Some(lu), Some(lv)) = (u.length(), v.length()) else {
         return Vec::new();
