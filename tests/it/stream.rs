@@ -300,6 +300,48 @@ fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
     assert_eq!(mirrored(&lines), 1, "{err}");
 }
 
+/// Live records whose two sensors are stamped on two clocks (the UWB's 100 s ahead of the
+/// VO's), arriving in the order of the moments they measure: every VO record comes 100 s
+/// before the UWB's latest, which a merge of two logs on one clock never gives, and the
+/// stream says so at once, at the tenth, not at its end. The records on one clock draw
+/// nothing of the kind.
+#[test]
+fn records_on_two_clocks_are_said_while_the_stream_runs() {
+    let d = Scratch::new("stream-two-clocks");
+    let (lines, logs) = records(7);
+    write_logs(&d, &logs);
+    let plan = d.s("plan.csv");
+    let behind = |lines: &[serde_json::Value]| -> Vec<f64> {
+        events(lines, "warning")
+            .into_iter()
+            .filter(|e| {
+                e["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("VO samples came more than 1.0 s before"))
+            })
+            .map(|e| e["t_s"].as_f64().expect("t"))
+            .collect()
+    };
+    let (code, out, err) = run_stream(&["--plan", &plan], &(lines.join("\n") + "\n"));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(behind(&out), Vec::<f64>::new());
+    let two: Vec<String> = lines_of(&logs)
+        .iter()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).expect("json");
+            if v["sensor"] == "uwb" {
+                v["t_s"] = (v["t_s"].as_f64().expect("t") + 100.0).into();
+            }
+            v.to_string()
+        })
+        .collect();
+    let (code, out, err) = run_stream(&["--plan", &plan], &(two.join("\n") + "\n"));
+    assert_eq!(code, 0, "{err}");
+    let at = behind(&out);
+    assert_eq!(at.len(), 1, "{err}");
+    assert!(at[0] < 1.0, "said at {} s of the VO's clock", at[0]);
+}
+
 /// On live input, the records held for the sensors' delays come out once a quiet spell has
 /// made them due, not with the next record (here: the end of the input, which never comes
 /// while the test waits).

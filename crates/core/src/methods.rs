@@ -1360,7 +1360,7 @@ impl Pipeline {
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
-            whole: reads_vo(m).then(|| Whole::new(plan)),
+            whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
             plan_len: plan.len(),
         }
     }
@@ -1425,10 +1425,10 @@ impl Pipeline {
         }
         *last = s.t_s();
         self.stats.accepted += 1;
-        if let Some(w) = self.whole.as_mut() {
-            w.push(s);
-        }
         let before = out.events.len();
+        if let Some(message) = self.whole.as_mut().and_then(|w| w.push(s)) {
+            out.event(s.t_s(), EventKind::Warning { message });
+        }
         if let Some(c) = self.opening.as_mut() {
             let w = c.push(s);
             if !c.pending() {

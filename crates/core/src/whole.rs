@@ -9,11 +9,12 @@ use crate::types::{Sample, P2};
 /// The times and positions a sensor's samples cover: the first and last time, how many,
 /// and sums of their positions from the first one (the spread, without the cancellation
 /// of coordinates far from the origin).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Span {
     /// Samples.
     n: usize,
-    /// Time of the first and of the last sample (s), when `n` > 0.
+    /// Time of the first and of the last sample (s), when `n` > 0; before any, −∞ for
+    /// the last, which no sample is behind.
     first_t: f64,
     last_t: f64,
     /// The first sample's position, and the sums of the positions from it and of their
@@ -21,6 +22,19 @@ pub struct Span {
     origin: P2,
     sum: P2,
     sum_sq: f64,
+}
+
+impl Default for Span {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            first_t: f64::NEG_INFINITY,
+            last_t: f64::NEG_INFINITY,
+            origin: P2::zeros(),
+            sum: P2::zeros(),
+            sum_sq: 0.0,
+        }
+    }
 }
 
 impl Span {
@@ -77,37 +91,87 @@ pub fn plan_spread_mm(plan: &[P2]) -> Option<f64> {
 }
 
 /// What a run keeps for the checks of this module: each sensor's [`Span`] and the plan's
-/// spread.
+/// spread, and the samples that came well before the other sensor's latest.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Whole {
     uwb: Span,
     vo: Span,
     plan_mm: Option<f64>,
+    /// A sample this far (s) before the other sensor's latest is counted as behind it:
+    /// `ekf.gap_s`, past which the filter itself restarts.
+    behind_s: f64,
+    behind: usize,
+    behind_max_s: f64,
 }
 
+/// Samples behind the other sensor ([`Whole::push`]) before it is said: enough that a few
+/// records held up once in a bridge do not trip it.
+pub const BEHIND_COUNT: usize = 10;
+
 impl Whole {
-    /// Before any sample, for the plan `plan`.
-    pub fn new(plan: &[P2]) -> Self {
+    /// Before any sample, for the plan `plan`, a sample counted as behind the other
+    /// sensor's latest when it is `behind_s` before it.
+    pub fn new(plan: &[P2], behind_s: f64) -> Self {
         Self {
             plan_mm: plan_spread_mm(plan),
+            behind_s,
             ..Self::default()
         }
     }
 
     /// The logs `uwb` and `vo` (each in time order) whole, and the plan.
     pub fn of(uwb: &[crate::UwbSample], vo: &[crate::VoSample], plan: &[P2]) -> Self {
-        let mut w = Self::new(plan);
+        let mut w = Self::new(plan, f64::INFINITY);
         uwb.iter().for_each(|u| w.uwb.push(u.t_s, u.p_world_mm));
         vo.iter().for_each(|v| w.vo.push(v.t_s, v.p_vo_mm));
         w
     }
 
-    /// Takes the next accepted sample.
-    pub fn push(&mut self, s: &Sample) {
-        match s {
-            Sample::Uwb(u) => self.uwb.push(u.t_s, u.p_world_mm),
-            Sample::Vo(v) => self.vo.push(v.t_s, v.p_vo_mm),
+    /// Takes the next accepted sample. In a merge of two logs on one clock (replay, or a
+    /// live stream whose records arrive in time) no sample comes before the other
+    /// sensor's latest; live records stamped on two clocks, or arriving far apart, do.
+    /// Returns a warning at the [`BEHIND_COUNT`]th sample more than `behind_s` behind, at
+    /// once: a stream must not wait for its end to say that its pairs are wrong.
+    #[inline]
+    pub fn push(&mut self, s: &Sample) -> Option<String> {
+        let (t, lag) = match s {
+            Sample::Uwb(u) => {
+                self.uwb.push(u.t_s, u.p_world_mm);
+                (u.t_s, self.vo.last_t - u.t_s)
+            }
+            Sample::Vo(v) => {
+                self.vo.push(v.t_s, v.p_vo_mm);
+                (v.t_s, self.uwb.last_t - v.t_s)
+            }
+        };
+        // Before the other sensor's first sample its `last_t` is −∞, and `lag` too.
+        if lag > self.behind_s {
+            return self.behind(s, t, lag);
         }
+        None
+    }
+
+    /// Counts a sample `lag` seconds behind the other sensor's latest; the warning at the
+    /// [`BEHIND_COUNT`]th.
+    #[cold]
+    #[inline(never)]
+    fn behind(&mut self, s: &Sample, t: f64, lag: f64) -> Option<String> {
+        self.behind += 1;
+        self.behind_max_s = self.behind_max_s.max(lag);
+        let (name, other_name, other_t) = match s {
+            Sample::Uwb(_) => ("UWB", "VO", self.vo.last_t),
+            Sample::Vo(_) => ("VO", "UWB", self.uwb.last_t),
+        };
+        (self.behind == BEHIND_COUNT).then(|| {
+            format!(
+                "{BEHIND_COUNT} {name} samples came more than {:.1} s before the {other_name}'s \
+                 latest (up to {:.3} s, at {t:.3} s against {other_t:.3} s): the two sensors' \
+                 stamps are on two clocks, or their records arrive that far apart, and the \
+                 fusion pairs samples of different moments; stamp both on one clock (SPEC \
+                 §2), or set time.arrival_jitter_s to how late the later one arrives",
+                self.behind_s, self.behind_max_s
+            )
+        })
     }
 
     /// The warnings of [`time_base_warnings`], then of [`length_warnings`].
@@ -350,5 +414,47 @@ mod tests {
         // Without a UWB to compare with, the VO is held to the plan.
         let w = length_warnings(&Span::default(), &ring(o / 1000.0, 1.45, 20_000), pm);
         assert!(w[0].contains("the VO's lengths look like metres"), "{w:?}");
+    }
+
+    /// Samples in a merge of one clock are never behind the other sensor; those stamped on
+    /// two clocks are, and the tenth behind is said once, with how far.
+    #[test]
+    fn samples_behind_the_other_sensor_are_said_at_the_tenth() {
+        use crate::types::{UwbSample, VoSample};
+        let merged = |offset: f64| -> Vec<Sample> {
+            (0..400)
+                .map(|k| {
+                    let t = f64::from(k) * 0.01;
+                    if k % 4 == 0 {
+                        Sample::Uwb(UwbSample::at(t + offset, P2::zeros()))
+                    } else {
+                        Sample::Vo(VoSample::at(t, P2::zeros()))
+                    }
+                })
+                .collect()
+        };
+        let said = |offset: f64| -> Vec<(usize, String)> {
+            let mut w = Whole::new(&[], 1.0);
+            merged(offset)
+                .iter()
+                .enumerate()
+                .filter_map(|(k, s)| w.push(s).map(|m| (k, m)))
+                .collect()
+        };
+        assert_eq!(said(0.0), Vec::new());
+        assert_eq!(said(0.9), Vec::new());
+        let w = said(100.0);
+        assert_eq!(w.len(), 1, "{w:?}");
+        // A UWB sample in every four, the VO's 100 s behind it: the tenth VO sample is the
+        // 14th sample.
+        assert_eq!(w[0].0, 13, "{w:?}");
+        assert!(
+            w[0].1.starts_with(
+                "10 VO samples came more than 1.0 s before the UWB's latest (up to 99.990 s"
+            ),
+            "{w:?}"
+        );
+        let w = said(-100.0);
+        assert!(w[0].1.starts_with("10 UWB samples"), "{w:?}");
     }
 }
