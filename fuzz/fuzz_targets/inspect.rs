@@ -31,6 +31,8 @@ fuzz_target!(|data: &[u8]| {
     assert!(f.stops.iter().all(|d| finite(*d)));
     assert!(f.frame.is_none_or(|t| t.rms_mm.is_finite() && t.mirrored_rms_mm.is_finite()));
     assert!(f.plan_order.in_order <= f.plan_order.reached && f.plan_order.reached <= plan.len());
+    assert!(f.plan_order.visits.iter().all(|v| finite(*v)));
+    assert!(f.vo_plan_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
     // The checks of the logs as a whole print only finite numbers.
     for w in f.whole.warnings() {
         assert!(!w.contains("NaN") && !w.contains("inf"), "{w}");

@@ -114,6 +114,12 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         "stop_closest_uwb_mm": f.stops,
         "stops_reached": f.plan_order.reached,
         "stops_reached_in_order": f.plan_order.in_order,
+        "vo_plan_scale": f.vo_plan_scale.map(|s| json!({
+            "hops": s.windows,
+            "median": s.median,
+            "p10": s.p10,
+            "p90": s.p90,
+        })),
         "warnings": warnings,
     })
 }
@@ -332,14 +338,34 @@ fn scale_lines(f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
         "vo scale: over {} windows of {SCALE_WINDOW_S} s in which the UWB moved {SCALE_MIN_MM} mm or more, the VO covered {:.2} of the UWB's distance (median; 10th percentile {:.2}, 90th {:.2})",
         sc.windows, sc.median, sc.p10, sc.p90
     );
+    let plan = f.vo_plan_scale;
+    if let Some(p) = plan {
+        let _ = writeln!(
+            out,
+            "vo scale against the plan: over {} hops of {SCALE_MIN_MM} mm or more between stops the UWB visited in order, the VO covered {:.2} of the planned distance between the middles of the visits (median; 10th percentile {:.2}, 90th {:.2})",
+            p.windows, p.median, p.p10, p.p90
+        );
+    }
     if !(0.5..=2.0).contains(&sc.median) {
         warn.push(format!(
             "the VO's lengths are {:.2} of the UWB's: check the VO log's length unit (mm, or a _m suffix)",
             sc.median
         ));
     } else if (sc.median - 1.0).abs() > 0.1 {
+        // The plan, when its hops were flown, says which of the two misreads.
+        let which = match plan {
+            Some(p) if (p.median - sc.median).abs() <= 0.1 => format!(
+                "against the plan's hops the VO covers {:.2} too, so the VO misreads distances (a VO that loses its visual references does)",
+                p.median
+            ),
+            Some(p) if (p.median - 1.0).abs() <= 0.1 => format!(
+                "against the plan's hops the VO covers {:.2}, so the UWB misreads distances (its ranges, or its anchors' positions)",
+                p.median
+            ),
+            _ => "one of the two misreads distances".into(),
+        };
         warn.push(format!(
-            "the VO's lengths are {:.2} of the UWB's over the windows compared: one of the two misreads distances, and `fuse` corrects the VO at the stops only",
+            "the VO's lengths are {:.2} of the UWB's over the windows compared: {which}, and `fuse` corrects the VO at the stops only",
             sc.median
         ));
     }
@@ -408,11 +434,11 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
             );
         }
     }
-    let o = f.plan_order;
+    let o = &f.plan_order;
     let _ = writeln!(out, "{line}; {} in the plan's order", o.in_order);
     if let Some(k) = o.first_out_of_order {
         warn.push(format!(
-            "the UWB track reaches {} stops, but only {} of them one after another in the plan's order (the first out of order: stop {k}); Algorithm 1 looks for the stops in that order (SPEC §6) and `fuse` will miss the others as skipped: list the stops in the order flown",
+            "the UWB track reaches {} stops, but only {} of them one after another in the plan's order (the first out of order: stop {k}); Algorithm 1 looks for the stops in that order (SPEC §6) and `fuse` will miss the others as skipped: if the plan is not in the order flown, list its stops in that order",
             o.reached, o.in_order
         ));
     }

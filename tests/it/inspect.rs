@@ -111,6 +111,25 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         clean.contains(&format!("; {stops} in the plan's order")),
         "{clean}"
     );
+    // A VO that reads 0.8 of every length: the plan's hops, flown, say it is the VO.
+    let short = edited(&d, "f/vo.csv", "short.csv", |_, f| {
+        map_fields(&mut f[1..3], 3, |p| vec![p[0] * 0.8, p[1] * 0.8]);
+        true
+    });
+    let (u, p) = (d.s("f/uwb.csv"), d.s("f/plan.csv"));
+    let text = inspect_args(&["--uwb", &u, "--vo", &short, "--plan", &p]);
+    let plan_line = line(&text, "vo scale against the plan: ");
+    let plan_scale = number_after(&plan_line, "the VO covered ");
+    assert!((plan_scale - 0.8).abs() < 0.03, "{text}");
+    assert!(
+        text.contains("against the plan's hops the VO covers 0.8")
+            && text.contains("so the VO misreads distances"),
+        "{text}"
+    );
+    assert!(
+        clean.contains("vo scale against the plan: over "),
+        "{clean}"
+    );
     // The plan listed backwards: every stop reached, few in its order, and said.
     let mut rows: Vec<String> = d.read("f/plan.csv").lines().map(str::to_string).collect();
     rows[1..].reverse();
@@ -125,7 +144,7 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         })
         .unwrap_or_else(|| panic!("no order warning: {reversed}"));
     assert!(
-        warning.contains("list the stops in the order flown"),
+        warning.contains("list its stops in that order"),
         "{warning}"
     );
     let scale = number_after(&clean, "the VO covered ");

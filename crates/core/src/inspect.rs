@@ -173,23 +173,31 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
 }
 
 /// Which stops of a plan the UWB track reaches in the plan's order ([`stops_in_order`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct PlanOrder {
     /// Stops the track comes within γ of at all.
     pub reached: usize,
-    /// Of them, the most that it reaches one after another in the plan's order (the first
-    /// time within γ of each after the one before it, taken greedily).
+    /// Of them, the most that it reaches one after another in the plan's order (a longest
+    /// chain of stops whose visits' times increase).
     pub in_order: usize,
     /// The first stop reached, but not after the stop before it in the plan.
     pub first_out_of_order: Option<usize>,
+    /// For each stop reached in order, the middle (s) of that visit: of the run of UWB
+    /// positions within γ from the first, with no gap over [`VISIT_GAP_S`] (the hover).
+    pub visits: Vec<Option<f64>>,
 }
 
+/// A visit of a stop ([`PlanOrder::visits`]) goes on across a gap this long (s) in the UWB
+/// positions within γ: the noise takes a hovering track in and out of γ.
+pub const VISIT_GAP_S: f64 = 0.5;
+
 /// How the UWB track's visits follow the plan's order, which Algorithm 1 takes the stops
-/// in (SPEC §6): for each stop in turn, the first time a UWB position (the median of a
-/// fix and its neighbours, as in [`stop_approaches`]) comes within `gamma_mm` of it after
-/// the previous stop was reached. A plan listed in another order than flown reaches its
-/// stops out of order, and `fuse` then misses them as skipped; a plan that loops over the
-/// same points, in the order flown, does not.
+/// in (SPEC §6): the most stops that the UWB positions (the median of a fix and its
+/// neighbours, as in [`stop_approaches`]) come within `gamma_mm` of one after another in
+/// the plan's order, a stop it never reaches or reaches only out of turn left out. A plan
+/// listed in another order than flown reaches its stops out of order, and `fuse` then
+/// misses them as skipped; a plan that loops over the same points, in the order flown,
+/// does not, nor does a flight that misses a stop now and then.
 pub fn stops_in_order(plan: &[P2], uwb: &[UwbSample], gamma_mm: f64) -> PlanOrder {
     let index = StopIndex::new(plan, gamma_mm);
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); plan.len()];
@@ -202,24 +210,98 @@ pub fn stops_in_order(plan: &[P2], uwb: &[UwbSample], gamma_mm: f64) -> PlanOrde
             }
         });
     }
-    let mut order = PlanOrder::default();
-    let mut after = f64::NEG_INFINITY;
-    for (k, ts) in times.iter().enumerate() {
-        if ts.is_empty() {
-            continue;
-        }
-        order.reached += 1;
-        match ts.iter().find(|&&t| t > after) {
-            Some(&t) => {
-                order.in_order += 1;
-                after = t;
-            }
-            None => {
-                order.first_out_of_order.get_or_insert(k);
-            }
+    // The longest chain of (stop, time) with both increasing, one time a stop: a longest
+    // strictly increasing subsequence of the times, the stops in order and each stop's
+    // times latest first (so that no two of one stop chain).
+    let pairs: Vec<(usize, f64)> = times
+        .iter()
+        .enumerate()
+        .flat_map(|(k, ts)| ts.iter().rev().map(move |&t| (k, t)))
+        .collect();
+    // tails[j]: the pair ending the best chain of length j + 1 found so far (least time);
+    // back[i]: the pair before pair i in its chain.
+    let mut tails: Vec<usize> = Vec::new();
+    let mut back: Vec<Option<usize>> = vec![None; pairs.len()];
+    for (i, &(_, t)) in pairs.iter().enumerate() {
+        let j = tails.partition_point(|&m| pairs[m].1 < t);
+        back[i] = j.checked_sub(1).map(|j| tails[j]);
+        if j == tails.len() {
+            tails.push(i);
+        } else {
+            tails[j] = i;
         }
     }
+    let mut order = PlanOrder {
+        reached: times.iter().filter(|ts| !ts.is_empty()).count(),
+        in_order: tails.len(),
+        first_out_of_order: None,
+        visits: vec![None; plan.len()],
+    };
+    let mut at = tails.last().copied();
+    while let Some(i) = at {
+        let (k, t) = pairs[i];
+        // The visit: the run of times within γ around the chosen one, no gap over
+        // VISIT_GAP_S.
+        let ts = &times[k];
+        let j = ts.partition_point(|&x| x < t);
+        let (mut a, mut b) = (j, j);
+        while a > 0 && ts[a] - ts[a - 1] <= VISIT_GAP_S {
+            a -= 1;
+        }
+        while b + 1 < ts.len() && ts[b + 1] - ts[b] <= VISIT_GAP_S {
+            b += 1;
+        }
+        order.visits[k] = Some(0.5 * (ts[a] + ts[b]));
+        at = back[i];
+    }
+    order.first_out_of_order = times
+        .iter()
+        .zip(&order.visits)
+        .position(|(ts, v)| !ts.is_empty() && v.is_none());
     order
+}
+
+/// The VO's distances against the plan's: over the hops between consecutive stops that the
+/// UWB visited in order ([`PlanOrder::visits`]) and that are [`SCALE_MIN_MM`] long or more,
+/// the VO's displacement between the middles of the two visits (within one session) over
+/// the planned distance. The plan is the flight's own measure, so this tells which of the
+/// two sensors misreads when [`vo_scale`] says they disagree; at least 3 hops.
+pub fn vo_plan_scale(plan: &[P2], visits: &[Option<f64>], vo: &[VoSample]) -> Option<VoScale> {
+    let tv: Vec<f64> = vo.iter().map(|v| v.t_s).collect();
+    let ratios: Vec<f64> = plan
+        .windows(2)
+        .zip(visits.windows(2))
+        .filter_map(|(p, t)| {
+            let ((a, b), l) = ((t[0]?, t[1]?), (p[1] - p[0]).norm());
+            let ((va, sa), (vb, sb)) = (vo_at(&tv, vo, a)?, vo_at(&tv, vo, b)?);
+            let r = (vb - va).norm() / l;
+            (l >= SCALE_MIN_MM && sa == sb && r.is_finite()).then_some(r)
+        })
+        .collect();
+    if ratios.len() < 3 {
+        return None;
+    }
+    VoScale::of(ratios)
+}
+
+/// The VO position at `t` (`tv` the times of `vo`): a sample's own, or between two samples
+/// of one session; with that session.
+fn vo_at(tv: &[f64], vo: &[VoSample], t: f64) -> Option<(P2, Option<i64>)> {
+    let j = tv.partition_point(|&x| x < t);
+    let b = vo.get(j)?;
+    if b.t_s == t {
+        return Some((b.p_vo_mm, b.reset));
+    }
+    let a = vo.get(j.checked_sub(1)?)?;
+    if a.reset != b.reset {
+        return None;
+    }
+    let w = if b.t_s > a.t_s {
+        (t - a.t_s) / (b.t_s - a.t_s)
+    } else {
+        0.0
+    };
+    Some((a.p_vo_mm + (b.p_vo_mm - a.p_vo_mm) * w, a.reset))
 }
 
 /// The VO's distances against the UWB's: over windows of [`SCALE_WINDOW_S`] in which the
@@ -237,6 +319,19 @@ pub struct VoScale {
     pub p10: f64,
     /// 90th percentile.
     pub p90: f64,
+}
+
+impl VoScale {
+    /// The summary of `ratios` (any order); `None` for none.
+    fn of(mut ratios: Vec<f64>) -> Option<Self> {
+        ratios.sort_by(f64::total_cmp);
+        Some(Self {
+            windows: ratios.len(),
+            median: quantile(&ratios, 0.5)?,
+            p10: quantile(&ratios, 0.1)?,
+            p90: quantile(&ratios, 0.9)?,
+        })
+    }
 }
 
 /// The span (s) of a [`VoScale`] window.
@@ -273,25 +368,7 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
         );
         (b >= a + 3).then(|| median_p2(&mut scratch, uwb[a..b].iter().map(|u| u.p_world_mm)))
     };
-    // The VO position at `t`: a sample's own, or between two samples of one session; with
-    // that session.
-    let vo_at = |t: f64| {
-        let j = tv.partition_point(|&x| x < t);
-        let b = vo.get(j)?;
-        if b.t_s == t {
-            return Some((b.p_vo_mm, b.reset));
-        }
-        let a = vo.get(j.checked_sub(1)?)?;
-        if a.reset != b.reset {
-            return None;
-        }
-        let w = if b.t_s > a.t_s {
-            (t - a.t_s) / (b.t_s - a.t_s)
-        } else {
-            0.0
-        };
-        Some((a.p_vo_mm + (b.p_vo_mm - a.p_vo_mm) * w, a.reset))
-    };
+    let vo_at = |t: f64| vo_at(&tv, vo, t);
     let start = tu.first()?.max(*tv.first()?);
     let end = tu.last()?.min(*tv.last()?);
     // Windows counted, not stepped in time, so that no span of times (however long, or
@@ -316,13 +393,7 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
             }
         }
     }
-    ratios.sort_by(f64::total_cmp);
-    Some(VoScale {
-        windows: ratios.len(),
-        median: quantile(&ratios, 0.5)?,
-        p10: quantile(&ratios, 0.1)?,
-        p90: quantile(&ratios, 0.9)?,
-    })
+    VoScale::of(ratios)
 }
 
 /// Everything [`inspect`] finds.
@@ -355,6 +426,8 @@ pub struct Inspection {
     pub stops: Vec<Option<f64>>,
     /// [`stops_in_order`] within γ.
     pub plan_order: PlanOrder,
+    /// [`vo_plan_scale`] over those visits.
+    pub vo_plan_scale: Option<VoScale>,
     /// What `fuse` checks of the logs as a whole at its end ([`Whole`]: time bases and
     /// length units), of the rows in time order.
     pub whole: Whole,
@@ -382,6 +455,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         (s < e).then_some((s, e))
     });
     let session_mode = crate::methods::session_mode(cfg, vo.has_reset);
+    let plan_order = stops_in_order(plan, &uwb_ok, cfg.detector.gamma_mm);
     Inspection {
         uwb_filter_gaps: count_gaps(&tu, cfg.ekf.gap_s),
         uwb: uc,
@@ -403,7 +477,8 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         ),
         vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
-        plan_order: stops_in_order(plan, &uwb_ok, cfg.detector.gamma_mm),
+        vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_ok),
+        plan_order,
         whole: Whole::of(&uwb_ok, &vo_ok, plan),
     }
 }
@@ -507,22 +582,55 @@ mod tests {
             p2(1000.0, 1000.0),
             p2(0.0, 1000.0),
         ];
-        let all = |n| PlanOrder {
-            reached: n,
-            in_order: n,
-            first_out_of_order: None,
-        };
-        assert_eq!(stops_in_order(&pts, &tour(&pts), 100.0), all(4));
+        let counts = |o: &PlanOrder| (o.reached, o.in_order, o.first_out_of_order);
+        let o = stops_in_order(&pts, &tour(&pts), 100.0);
+        assert_eq!(counts(&o), (4, 4, None));
+        // Each visit's middle: `tour` hovers 2 s at each point, 3 s apart, and comes within
+        // γ of it 0.1 s before (the last point it never leaves).
+        for (k, v) in o.visits.iter().enumerate().take(3) {
+            let mid = v.expect("visited");
+            assert!((mid - (3.0 * k as f64 + 1.0)).abs() < 0.1, "{k}: {mid}");
+        }
         let looped: Vec<P2> = pts.iter().chain(&pts).copied().collect();
-        assert_eq!(stops_in_order(&looped, &tour(&looped), 100.0), all(8));
+        let o = stops_in_order(&looped, &tour(&looped), 100.0);
+        assert_eq!(counts(&o), (8, 8, None));
         let reversed: Vec<P2> = pts.iter().rev().copied().collect();
         let o = stops_in_order(&reversed, &tour(&pts), 100.0);
         assert_eq!((o.reached, o.in_order), (4, 1), "{o:?}");
-        assert_eq!(o.first_out_of_order, Some(1), "{o:?}");
+        assert!(o.first_out_of_order.is_some(), "{o:?}");
         // A stop never reached is not out of order.
         let far = [pts[0], p2(9000.0, 0.0), pts[1]];
         let o = stops_in_order(&far, &tour(&pts), 100.0);
-        assert_eq!((o.reached, o.in_order, o.first_out_of_order), (2, 2, None));
+        assert_eq!(counts(&o), (2, 2, None));
+        // A stop reached only on a later lap is left out, and the rest stay in order: the
+        // flight missed stop 1 on its first lap (a plan of two laps, the first without it).
+        let flown = [pts[0], pts[2], pts[3], pts[0], pts[1], pts[2], pts[3]];
+        let o = stops_in_order(&looped, &tour(&flown), 100.0);
+        assert_eq!((o.reached, o.in_order), (8, 7), "{o:?}");
+        assert_eq!(o.first_out_of_order, Some(1), "{o:?}");
+    }
+
+    /// The VO against the plan's hops: 0.8 of them for a VO that reads 0.8 of every
+    /// length, whatever its frame; nothing over fewer than 3 hops.
+    #[test]
+    fn the_vo_is_held_to_the_plans_hops() {
+        let pts = [
+            p2(0.0, 0.0),
+            p2(1000.0, 0.0),
+            p2(1000.0, 1000.0),
+            p2(0.0, 1000.0),
+            p2(0.0, 0.0),
+        ];
+        let uwb = tour(&pts);
+        let vo: Vec<VoSample> = uwb
+            .iter()
+            .map(|u| VoSample::at(u.t_s, p2(-u.p_world_mm.y, u.p_world_mm.x) * 0.8))
+            .collect();
+        let visits = stops_in_order(&pts, &uwb, 100.0).visits;
+        let s = vo_plan_scale(&pts, &visits, &vo).expect("four hops");
+        assert_eq!(s.windows, 4);
+        assert!((s.median - 0.8).abs() < 0.01, "{s:?}");
+        assert_eq!(vo_plan_scale(&pts[..3], &visits[..3], &vo), None);
     }
 
     #[test]
