@@ -155,7 +155,7 @@ fn irregular_data_10_hz_gaps_duplicates_and_long_or_short_hovers() {
 /// logs, and without it must warn about the delay.
 #[test]
 fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
-    use crate::util::{eval_value, ok, scfuse, Scratch};
+    use crate::util::{eval_value, number_between, ok, scfuse, Scratch};
     const EPOCH_S: f64 = 1_797_415_200.0; // 2026-12-16 10:00:00 UTC
     let (delay, theta) = (0.2, 0.6f64);
     let d = Scratch::new("rig");
@@ -237,16 +237,9 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
     };
     let (_, own) = fused(&d.s("sim/uwb.csv"), &d.s("sim/vo.csv"), &[]);
     let (err, rig) = fused(&u, &v, &["--config", cfg]);
-    let after = |prefix: &str, end: char| -> f64 {
-        err.split(prefix)
-            .nth(1)
-            .and_then(|r| r.split(end).next())
-            .and_then(|x| x.parse().ok())
-            .unwrap_or_else(|| panic!("no {prefix:?} in {err}"))
-    };
-    let est = after("note: UWB delay estimated at ", ' ');
+    let est = number_between(&err, "note: UWB delay estimated at ", ' ');
     assert!((est - delay).abs() < 0.03, "delay {est} s: {err}");
-    let rot = after("note: VO frame fitted: rotation ", '°');
+    let rot = number_between(&err, "note: VO frame fitted: rotation ", '°');
     assert!(
         (rot - theta.to_degrees()).abs() < 1.5,
         "rotation {rot}°: {err}"
@@ -260,6 +253,8 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
         "from the rig's logs {b} mm, from the simulator's {a} mm"
     );
     assert_eq!(eval_value(&rig, "stops_missed"), 0.0, "{rig}");
+    // The camera's axes mapped to the plane are right-handed, as the UWB's are.
+    assert!(!err.contains("mirrored"), "{err}");
     let (err, _) = fused(&u, &v, &[]);
     assert!(err.contains("the UWB looks 0.2"), "{err}");
 }

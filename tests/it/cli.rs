@@ -2,7 +2,8 @@
 
 use crate::flight::FlightSpec;
 use crate::util::{
-    eval_value, fuse, fuse_in, ok, scfuse, stderr, stdout, tune_in, write_flight, Scratch,
+    eval_value, fuse, fuse_in, number_between, ok, scfuse, stderr, stdout, tune_in, write_flight,
+    Scratch,
 };
 use scfuse_core::{io, run, Config, Method};
 
@@ -724,9 +725,9 @@ fn fuse_reports_the_estimated_delay_and_frame() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    let delay = number_after(&err, "note: UWB delay estimated at ", ' ');
+    let delay = number_between(&err, "note: UWB delay estimated at ", ' ');
     assert!((delay - 0.3).abs() < 0.05, "{err}");
-    let theta = number_after(&err, "note: VO frame fitted: rotation ", '°');
+    let theta = number_between(&err, "note: VO frame fitted: rotation ", '°');
     assert!((theta + 30.0).abs() < 2.0, "{err}");
     assert!(
         !err.contains("looks rotated"),
@@ -738,15 +739,6 @@ fn fuse_reports_the_estimated_delay_and_frame() {
         first[0].contains("\"delay_estimate\"") && first[1].contains("\"frame_estimate\""),
         "{first:?}"
     );
-}
-
-/// The number in `text` between `prefix` and the next `end`.
-fn number_after(text: &str, prefix: &str, end: char) -> f64 {
-    text.split(prefix)
-        .nth(1)
-        .and_then(|r| r.split(end).next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no number after {prefix:?} in {text}"))
 }
 
 /// `d`'s VO log as a VO in a frame of its own would log it: rotated by `deg` about its

@@ -105,6 +105,15 @@ pub fn write_flight(dir: &Path, spec: &crate::flight::FlightSpec) -> crate::flig
     f
 }
 
+/// The number in `text` between `prefix` and the next `end`.
+pub fn number_between(text: &str, prefix: &str, end: char) -> f64 {
+    text.split(prefix)
+        .nth(1)
+        .and_then(|r| r.split(end).next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {prefix:?} in {text}"))
+}
+
 /// The value of row `key` in the markdown table `scfuse eval` prints.
 pub fn eval_value(text: &str, key: &str) -> f64 {
     let line = text
