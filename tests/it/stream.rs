@@ -304,42 +304,65 @@ fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
 /// VO's), arriving in the order of the moments they measure: every VO record comes 100 s
 /// before the UWB's latest, which a merge of two logs on one clock never gives, and the
 /// stream says so at once, at the tenth, not at its end. The records on one clock draw
-/// nothing of the kind.
+/// nothing of the kind. A UWB in metres is said early too.
 #[test]
 fn records_on_two_clocks_are_said_while_the_stream_runs() {
     let d = Scratch::new("stream-two-clocks");
     let (lines, logs) = records(7);
     write_logs(&d, &logs);
     let plan = d.s("plan.csv");
-    let behind = |lines: &[serde_json::Value]| -> Vec<f64> {
-        events(lines, "warning")
-            .into_iter()
-            .filter(|e| {
-                e["message"]
-                    .as_str()
-                    .is_some_and(|m| m.contains("VO samples came more than 1.0 s before"))
-            })
-            .map(|e| e["t_s"].as_f64().expect("t"))
-            .collect()
-    };
+    let behind = "VO samples came more than 1.0 s before";
     let (code, out, err) = run_stream(&["--plan", &plan], &(lines.join("\n") + "\n"));
     assert_eq!(code, 0, "{err}");
-    assert_eq!(behind(&out), Vec::<f64>::new());
-    let two: Vec<String> = lines_of(&logs)
+    assert_eq!(warned_at(&out, behind), Vec::<f64>::new());
+    let two = uwb_edited(&logs, |v| {
+        v["t_s"] = (v["t_s"].as_f64().expect("t") + 100.0).into();
+    });
+    let (code, out, err) = run_stream(&["--plan", &plan], &two);
+    assert_eq!(code, 0, "{err}");
+    let at = warned_at(&out, behind);
+    assert_eq!(at.len(), 1, "{err}");
+    assert!(at[0] < 1.0, "said at {} s of the VO's clock", at[0]);
+    // The UWB in metres under `_mm`: said at its 1024th fix, not at the end of the flight.
+    let metres = uwb_edited(&logs, |v| {
+        for k in ["x_mm", "y_mm"] {
+            v[k] = (v[k].as_f64().expect("mm") / 1000.0).into();
+        }
+    });
+    let (code, out, err) = run_stream(&["--plan", &plan], &metres);
+    assert_eq!(code, 0, "{err}");
+    let said = warned_at(&out, "the UWB's lengths look like metres");
+    let end = logs.uwb.last().expect("fixes").t_s;
+    assert_eq!(said.len(), 2, "against the plan and the VO: {err}");
+    assert!(
+        said.iter().all(|&t| t < end / 2.0),
+        "said at {said:?} of {end} s"
+    );
+}
+
+/// The logs' records in merged time order, each UWB record changed by `edit`: the input
+/// of a stream.
+fn uwb_edited(logs: &scfuse_sim::SimLogs, edit: impl Fn(&mut serde_json::Value)) -> String {
+    let lines: Vec<String> = lines_of(logs)
         .iter()
         .map(|l| {
             let mut v: serde_json::Value = serde_json::from_str(l).expect("json");
             if v["sensor"] == "uwb" {
-                v["t_s"] = (v["t_s"].as_f64().expect("t") + 100.0).into();
+                edit(&mut v);
             }
             v.to_string()
         })
         .collect();
-    let (code, out, err) = run_stream(&["--plan", &plan], &(two.join("\n") + "\n"));
-    assert_eq!(code, 0, "{err}");
-    let at = behind(&out);
-    assert_eq!(at.len(), 1, "{err}");
-    assert!(at[0] < 1.0, "said at {} s of the VO's clock", at[0]);
+    lines.join("\n") + "\n"
+}
+
+/// The times of the `warning` events among `lines` whose message holds `needle`.
+fn warned_at(lines: &[serde_json::Value], needle: &str) -> Vec<f64> {
+    events(lines, "warning")
+        .into_iter()
+        .filter(|e| e["message"].as_str().is_some_and(|m| m.contains(needle)))
+        .map(|e| e["t_s"].as_f64().expect("t"))
+        .collect()
 }
 
 /// On live input, the records held for the sensors' delays come out once a quiet spell has

@@ -1281,9 +1281,9 @@ pub struct InputStats {
 /// The warning events of a run besides the dropped input samples (which [`InputStats`]
 /// counts): a missed stop, a capped instance, a rotated VO frame, a non-finite estimate
 /// dropped. The first [`Warnings::KEPT`] are kept with their time, and those about the
-/// run as a whole (said at the end: the logs' time bases and length units, most of the
-/// plan's stops missed), and all are counted, so that a caller without an events sink can
-/// still say what went wrong.
+/// run as a whole ([`crate::whole`]: the logs' time bases and length units, records on two
+/// clocks; most of the plan's stops missed), and all are counted, so that a caller without
+/// an events sink can still say what went wrong.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Warnings {
     /// The first warnings: time (s) and message.
@@ -1426,9 +1426,7 @@ impl Pipeline {
         *last = s.t_s();
         self.stats.accepted += 1;
         let before = out.events.len();
-        if let Some(message) = self.whole.as_mut().and_then(|w| w.push(s)) {
-            out.event(s.t_s(), EventKind::Warning { message });
-        }
+        let whole = self.whole.as_mut().is_some_and(|w| w.push(s));
         if let Some(c) = self.opening.as_mut() {
             let w = c.push(s);
             if !c.pending() {
@@ -1441,7 +1439,26 @@ impl Pipeline {
         }
         self.fuser.push(s, out);
         self.warnings.see(&out.events[before..]);
+        if whole {
+            self.say_whole_now(s.t_s(), out);
+        }
         true
+    }
+
+    /// Emits what [`Whole::push`] had to say.
+    #[cold]
+    #[inline(never)]
+    fn say_whole_now(&mut self, t: f64, out: &mut Outputs) {
+        for message in self.whole.as_mut().map(Whole::said).unwrap_or_default() {
+            self.say_whole(t, message, out);
+        }
+    }
+
+    /// Emits a warning about the run as a whole, kept in [`Warnings::whole`].
+    fn say_whole(&mut self, t: f64, message: String, out: &mut Outputs) {
+        self.warnings.whole.push((t, message.clone()));
+        self.warnings.total += 1;
+        out.event(t, EventKind::Warning { message });
     }
 
     /// Ends the data.
@@ -1481,9 +1498,7 @@ impl Pipeline {
             .into_iter()
             .chain(most_missed)
         {
-            self.warnings.whole.push((t, message.clone()));
-            self.warnings.total += 1;
-            out.event(t, EventKind::Warning { message });
+            self.say_whole(t, message, out);
         }
     }
 

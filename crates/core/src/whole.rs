@@ -92,7 +92,7 @@ pub fn plan_spread_mm(plan: &[P2]) -> Option<f64> {
 
 /// What a run keeps for the checks of this module: each sensor's [`Span`] and the plan's
 /// spread, and the samples that came well before the other sensor's latest.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Whole {
     uwb: Span,
     vo: Span,
@@ -102,11 +102,21 @@ pub struct Whole {
     behind_s: f64,
     behind: usize,
     behind_max_s: f64,
+    /// Whether [`length_warnings`] have been said already, early ([`EARLY_EVERY`]).
+    lengths_said: bool,
+    /// What [`Whole::push`] has to say, until [`Whole::said`] takes it.
+    pending: Vec<String>,
 }
 
 /// Samples behind the other sensor ([`Whole::push`]) before it is said: enough that a few
 /// records held up once in a bridge do not trip it.
 pub const BEHIND_COUNT: usize = 10;
+
+/// The length units are checked at every this many UWB fixes too (about 38 s at SPEC's
+/// 27 Hz), so that a live stream says at once what it would otherwise say at its end: over
+/// part of a flight the UWB covers part of the plan, which can only hide a unit mistaken
+/// (a ratio nearer 1), never show one that is not; the VO and the UWB cover the same part.
+pub const EARLY_EVERY: usize = 1024;
 
 impl Whole {
     /// Before any sample, for the plan `plan`, a sample counted as behind the other
@@ -130,13 +140,18 @@ impl Whole {
     /// Takes the next accepted sample. In a merge of two logs on one clock (replay, or a
     /// live stream whose records arrive in time) no sample comes before the other
     /// sensor's latest; live records stamped on two clocks, or arriving far apart, do.
-    /// Returns a warning at the [`BEHIND_COUNT`]th sample more than `behind_s` behind, at
-    /// once: a stream must not wait for its end to say that its pairs are wrong.
+    /// Returns whether it has something to say ([`Whole::said`]): a warning at the
+    /// [`BEHIND_COUNT`]th sample more than `behind_s` behind, at once (a stream must not
+    /// wait for its end to say that its pairs are wrong), and the length warnings at the
+    /// first [`EARLY_EVERY`]th UWB fix that has any.
     #[inline]
-    pub fn push(&mut self, s: &Sample) -> Option<String> {
+    pub fn push(&mut self, s: &Sample) -> bool {
         let (t, lag) = match s {
             Sample::Uwb(u) => {
                 self.uwb.push(u.t_s, u.p_world_mm);
+                if self.uwb.n.is_multiple_of(EARLY_EVERY) && !self.lengths_said {
+                    return self.early_lengths();
+                }
                 (u.t_s, self.vo.last_t - u.t_s)
             }
             Sample::Vo(v) => {
@@ -145,39 +160,55 @@ impl Whole {
             }
         };
         // Before the other sensor's first sample its `last_t` is −∞, and `lag` too.
-        if lag > self.behind_s {
-            return self.behind(s, t, lag);
-        }
-        None
+        lag > self.behind_s && self.behind(s, t, lag)
+    }
+
+    /// What [`Whole::push`] had to say.
+    pub fn said(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.pending)
+    }
+
+    /// [`length_warnings`] so far, once they say something.
+    #[cold]
+    #[inline(never)]
+    fn early_lengths(&mut self) -> bool {
+        self.pending = length_warnings(&self.uwb, &self.vo, self.plan_mm);
+        self.lengths_said = !self.pending.is_empty();
+        self.lengths_said
     }
 
     /// Counts a sample `lag` seconds behind the other sensor's latest; the warning at the
     /// [`BEHIND_COUNT`]th.
     #[cold]
     #[inline(never)]
-    fn behind(&mut self, s: &Sample, t: f64, lag: f64) -> Option<String> {
+    fn behind(&mut self, s: &Sample, t: f64, lag: f64) -> bool {
         self.behind += 1;
         self.behind_max_s = self.behind_max_s.max(lag);
         let (name, other_name, other_t) = match s {
             Sample::Uwb(_) => ("UWB", "VO", self.vo.last_t),
             Sample::Vo(_) => ("VO", "UWB", self.uwb.last_t),
         };
-        (self.behind == BEHIND_COUNT).then(|| {
-            format!(
-                "{BEHIND_COUNT} {name} samples came more than {:.1} s before the {other_name}'s \
+        if self.behind != BEHIND_COUNT {
+            return false;
+        }
+        self.pending.push(format!(
+            "{BEHIND_COUNT} {name} samples came more than {:.1} s before the {other_name}'s \
                  latest (up to {:.3} s, at {t:.3} s against {other_t:.3} s): the two sensors' \
                  stamps are on two clocks, or their records arrive that far apart, and the \
                  fusion pairs samples of different moments; stamp both on one clock (SPEC \
                  §2), or set time.arrival_jitter_s to how late the later one arrives",
-                self.behind_s, self.behind_max_s
-            )
-        })
+            self.behind_s, self.behind_max_s
+        ));
+        true
     }
 
-    /// The warnings of [`time_base_warnings`], then of [`length_warnings`].
+    /// The warnings of [`time_base_warnings`], then of [`length_warnings`] unless
+    /// [`Whole::push`] has said them.
     pub fn warnings(&self) -> Vec<String> {
         let mut w = time_base_warnings(&self.uwb, &self.vo);
-        w.extend(length_warnings(&self.uwb, &self.vo, self.plan_mm));
+        if !self.lengths_said {
+            w.extend(length_warnings(&self.uwb, &self.vo, self.plan_mm));
+        }
         w
     }
 }
@@ -438,7 +469,10 @@ mod tests {
             merged(offset)
                 .iter()
                 .enumerate()
-                .filter_map(|(k, s)| w.push(s).map(|m| (k, m)))
+                .flat_map(|(k, s)| {
+                    let said = if w.push(s) { w.said() } else { Vec::new() };
+                    said.into_iter().map(move |m| (k, m))
+                })
                 .collect()
         };
         assert_eq!(said(0.0), Vec::new());
