@@ -146,21 +146,22 @@ impl Whole {
     /// first [`EARLY_EVERY`]th UWB fix that has any.
     #[inline]
     pub fn push(&mut self, s: &Sample) -> bool {
-        let (t, lag) = match s {
+        let (t, lag, early) = match s {
             Sample::Uwb(u) => {
                 self.uwb.push(u.t_s, u.p_world_mm);
-                if self.uwb.n.is_multiple_of(EARLY_EVERY) && !self.lengths_said {
-                    return self.early_lengths();
-                }
-                (u.t_s, self.vo.last_t - u.t_s)
+                let early = self.uwb.n.is_multiple_of(EARLY_EVERY)
+                    && !self.lengths_said
+                    && self.early_lengths();
+                (u.t_s, self.vo.last_t - u.t_s, early)
             }
             Sample::Vo(v) => {
                 self.vo.push(v.t_s, v.p_vo_mm);
-                (v.t_s, self.uwb.last_t - v.t_s)
+                (v.t_s, self.uwb.last_t - v.t_s, false)
             }
         };
-        // Before the other sensor's first sample its `last_t` is −∞, and `lag` too.
-        lag > self.behind_s && self.behind(s, t, lag)
+        // Before the other sensor's first sample its `last_t` is −∞, and `lag` too. (`|`,
+        // not `||`: a sample behind is counted whatever else it has to say.)
+        (lag > self.behind_s && self.behind(s, t, lag)) | early
     }
 
     /// What [`Whole::push`] had to say.
@@ -172,8 +173,9 @@ impl Whole {
     #[cold]
     #[inline(never)]
     fn early_lengths(&mut self) -> bool {
-        self.pending = length_warnings(&self.uwb, &self.vo, self.plan_mm);
-        self.lengths_said = !self.pending.is_empty();
+        let w = length_warnings(&self.uwb, &self.vo, self.plan_mm);
+        self.lengths_said = !w.is_empty();
+        self.pending.extend(w);
         self.lengths_said
     }
 
@@ -490,5 +492,19 @@ mod tests {
         );
         let w = said(-100.0);
         assert!(w[0].1.starts_with("10 UWB samples"), "{w:?}");
+    }
+
+    /// The early length check, at every 1024th UWB fix, does not keep that fix from being
+    /// counted as behind.
+    #[test]
+    fn every_sample_behind_is_counted() {
+        use crate::types::{UwbSample, VoSample};
+        let mut w = Whole::new(&[P2::zeros(), P2::new(1000.0, 0.0)], 1.0);
+        w.push(&Sample::Vo(VoSample::at(500.0, P2::zeros())));
+        for k in 0..2 * EARLY_EVERY {
+            w.push(&Sample::Uwb(UwbSample::at(k as f64 * 0.01, P2::zeros())));
+        }
+        assert_eq!(w.behind, 2 * EARLY_EVERY);
+        assert_eq!(w.said().len(), 1, "the tenth, said once");
     }
 }
