@@ -274,16 +274,6 @@ impl Transform {
     }
 }
 
-/// The samples of `vo` up to the end of its first session (SPEC §7.3: the first change of
-/// `reset`), the part of a VO in sessions that has one frame.
-pub fn first_session(vo: &[VoSample]) -> &[VoSample] {
-    let n = vo
-        .iter()
-        .position(|v| vo.first().is_some_and(|f| v.reset != f.reset))
-        .unwrap_or(vo.len());
-    &vo[..n]
-}
-
 /// Fits `world_from_vo` to UWB fixes and the VO interpolated at their times, over the first
 /// `span_s` seconds of overlap (2D Umeyama; `with_scale` also fits a scale).
 pub fn estimate_frame(
@@ -294,6 +284,18 @@ pub fn estimate_frame(
 ) -> Option<Transform> {
     let h = Held::of(uwb, vo);
     frame_of(h.uwb(), h.vo(), span_s, with_scale)
+}
+
+/// [`estimate_frame`] over the VO's first session only (SPEC §7.3: up to the first change
+/// of `reset`; all of a VO without one), the part of a VO in sessions that has one frame:
+/// the fit the opening check makes.
+pub fn estimate_first_session_frame(
+    uwb: &[UwbSample],
+    vo: &[VoSample],
+    span_s: f64,
+) -> Option<Transform> {
+    let h = Held::of(uwb, vo);
+    frame_of(h.uwb(), h.vo_first_session(), span_s, false)
 }
 
 /// [`estimate_frame`] of the UWB track `u` and the VO track `v` (its own positions).

@@ -6,7 +6,9 @@
 //! assumes (SPEC §2's delay, §3's units and frames, §4's noise, §5's rates, §7.3's
 //! sessions). Pure: the logs in, numbers out.
 
-use crate::align::{estimate_delay, estimate_frame, first_session, Delay, Transform};
+use crate::align::{
+    estimate_delay, estimate_first_session_frame, estimate_frame, Delay, Transform,
+};
 use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
@@ -465,16 +467,11 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         session_mode,
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
-        frame: estimate_frame(
-            &uwb_ok,
-            if cfg.correction.vo_frame == crate::config::VoFrame::Estimate {
-                &vo_ok
-            } else {
-                first_session(&vo_ok)
-            },
-            cfg.correction.frame_fit_s,
-            false,
-        ),
+        frame: if cfg.correction.vo_frame == crate::config::VoFrame::Estimate {
+            estimate_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s, false)
+        } else {
+            estimate_first_session_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s)
+        },
         vo_scale: vo_scale(&uwb_ok, &vo_ok),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
         vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_ok),
