@@ -159,19 +159,30 @@ pub fn vo_summary(vo: &[VoSample], cfg: &Config) -> VoSummary {
 /// within `radius_mm`. A UWB position is the coordinate-wise median of a fix and its two
 /// neighbours on each side, so that a spike alone does not reach a stop.
 pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Option<f64>> {
-    let index = StopIndex::new(plan, radius_mm);
     let mut best: Vec<Option<f64>> = vec![None; plan.len()];
+    near_stops(plan, uwb, radius_mm, |k, _, d| {
+        if best[k].is_none_or(|b| d < b) {
+            best[k] = Some(d);
+        }
+    });
+    best
+}
+
+/// Calls `f(k, t, d)` for every stop `k` of `plan` within `radius_mm` of a UWB position:
+/// the coordinate-wise median of a fix and its two neighbours on each side (a spike alone
+/// reaches no stop), `t` the middle fix's time, `d` its finite distance to the stop.
+fn near_stops(plan: &[P2], uwb: &[UwbSample], radius_mm: f64, mut f: impl FnMut(usize, f64, f64)) {
+    let index = StopIndex::new(plan, radius_mm);
     let mut scratch = Vec::new();
     for w in uwb.windows(5) {
         let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
         index.near(p, |k| {
             let d = (p - plan[k]).norm();
-            if d.is_finite() && d <= radius_mm && best[k].is_none_or(|b| d < b) {
-                best[k] = Some(d);
+            if d.is_finite() && d <= radius_mm {
+                f(k, w[2].t_s, d);
             }
         });
     }
-    best
 }
 
 /// Which stops of a plan the UWB track reaches in the plan's order ([`stops_in_order`]).
@@ -201,17 +212,8 @@ pub const VISIT_GAP_S: f64 = 0.5;
 /// misses them as skipped; a plan that loops over the same points, in the order flown,
 /// does not, nor does a flight that misses a stop now and then.
 pub fn stops_in_order(plan: &[P2], uwb: &[UwbSample], gamma_mm: f64) -> PlanOrder {
-    let index = StopIndex::new(plan, gamma_mm);
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); plan.len()];
-    let mut scratch = Vec::new();
-    for w in uwb.windows(5) {
-        let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
-        index.near(p, |k| {
-            if (p - plan[k]).norm() <= gamma_mm {
-                times[k].push(w[2].t_s);
-            }
-        });
-    }
+    near_stops(plan, uwb, gamma_mm, |k, t, _| times[k].push(t));
     // The longest chain of (stop, time) with both increasing, one time a stop: a longest
     // strictly increasing subsequence of the times, the stops in order and each stop's
     // times latest first (so that no two of one stop chain).
