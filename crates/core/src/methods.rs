@@ -1346,8 +1346,6 @@ pub struct Pipeline {
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units), checked at the end, when the method reads the VO.
     whole: Option<Whole>,
-    /// Stops in the plan (for the count of those missed, at the end).
-    plan_len: usize,
 }
 
 impl Pipeline {
@@ -1361,7 +1359,6 @@ impl Pipeline {
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
-            plan_len: plan.len(),
         }
     }
 
@@ -1475,13 +1472,13 @@ impl Pipeline {
         }
         self.fuser.finish(out);
         self.warnings.see(&out.events[before..]);
-        let missed = self
-            .fuser
-            .stops()
+        // At the end every stop of the plan has its record, missed or not.
+        let records = self.fuser.stops();
+        let stops = records.len();
+        let missed = records
             .iter()
             .filter(|s| s.source == StopSource::Missed)
             .count();
-        let stops = self.plan_len;
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
