@@ -284,15 +284,8 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             let _ = writeln!(out, "overlap: none");
         }
     }
-    // `fuse`'s own checks of the time bases and length units; logs too short for those
-    // are still told that they share no time.
-    let whole = f.whole.warnings();
-    if f.overlap_s.is_none() && !whole.iter().any(|w| w.contains("they share no time")) {
-        warn.push(
-            "the two logs share no time: they need a common origin (`scfuse import … --t0`)".into(),
-        );
-    }
-    warn.extend(whole);
+    // `fuse`'s own checks of the time bases and length units.
+    warn.extend(f.whole.warnings());
     delay_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {

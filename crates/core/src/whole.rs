@@ -58,7 +58,8 @@ impl Span {
     }
 
     /// The span of the samples `(t, p)` (in time order).
-    pub fn of(samples: impl IntoIterator<Item = (f64, P2)>) -> Self {
+    #[cfg(test)]
+    fn of(samples: impl IntoIterator<Item = (f64, P2)>) -> Self {
         let mut s = Self::default();
         samples.into_iter().for_each(|(t, p)| s.push(t, p));
         s
@@ -271,36 +272,18 @@ pub const MIN_SHARED: f64 = 0.5;
 /// within `time.max_delay_s` reaches), or instead, when one log spans about 10³, 10⁶ or
 /// 10⁹ times the other's time (to within 15 %: a log in ms, µs or ns under a `t_s` header,
 /// where the filter sees a fix every few tens of seconds), one that names the unit. Logs
-/// of fewer than 10 samples or over no time are not judged.
+/// of fewer than 10 samples or over no time are judged only for sharing no time at all.
 pub fn time_base_warnings(u: &Span, v: &Span) -> Vec<String> {
-    let (Some(lu), Some(lv)) = (u.length(), v.length()) else {
+    let (Some((u0, u1)), Some((v0, v1))) = (u.range(), v.range()) else {
         return Vec::new();
     };
-    let ((u0, u1), (v0, v1)) = (u.range().unwrap_or_default(), v.range().unwrap_or_default());
-    let mut out = Vec::new();
-    let ratio = lu.max(lv) / lu.min(lv);
-    let (longer, shorter) = if lu > lv {
-        ("UWB", "VO")
-    } else {
-        ("VO", "UWB")
-    };
-    let unit = [(1e3, "ms", "ms"), (1e6, "µs", "us"), (1e9, "ns", "ns")]
-        .into_iter()
-        .find(|(k, _, _)| (ratio / k - 1.0).abs() <= 0.15);
-    if let Some((_, name, column)) = unit {
-        out.push(format!(
-            "the {longer} log spans {:.0} s, {ratio:.0} times the {shorter} log's {:.1} s: if \
-             both cover one flight, the {longer} log's times look like {name} under a t_s \
-             header (SPEC §3 times are seconds; `scfuse import csv --map t_{column}=COL` \
-             converts them)",
-            lu.max(lv),
-            lu.min(lv),
-        ));
-        // What the two logs share means nothing until they are in one unit.
-        return out;
-    }
     let shared = u1.min(v1) - u0.max(v0);
-    if shared < MIN_SHARED * lu.min(lv) {
+    let lengths = u.length().zip(v.length());
+    let mut out = Vec::new();
+    if let Some(unit) = lengths.and_then(|(lu, lv)| unit_warning(lu, lv)) {
+        // What the two logs share means nothing until they are in one unit.
+        out.push(unit);
+    } else if shared <= 0.0 || lengths.is_some_and(|(lu, lv)| shared < MIN_SHARED * lu.min(lv)) {
         let what = if shared <= 0.0 {
             "share no time".to_string()
         } else {
@@ -313,6 +296,28 @@ pub fn time_base_warnings(u: &Span, v: &Span) -> Vec<String> {
         ));
     }
     out
+}
+
+/// The warning for logs of lengths `lu` and `lv` (s) about 10³, 10⁶ or 10⁹ times apart.
+fn unit_warning(lu: f64, lv: f64) -> Option<String> {
+    let ratio = lu.max(lv) / lu.min(lv);
+    let (longer, shorter) = if lu > lv {
+        ("UWB", "VO")
+    } else {
+        ("VO", "UWB")
+    };
+    let unit = [(1e3, "ms", "ms"), (1e6, "µs", "us"), (1e9, "ns", "ns")]
+        .into_iter()
+        .find(|(k, _, _)| (ratio / k - 1.0).abs() <= 0.15);
+    let (_, name, column) = unit?;
+    Some(format!(
+        "the {longer} log spans {:.0} s, {ratio:.0} times the {shorter} log's {:.1} s: if \
+         both cover one flight, the {longer} log's times look like {name} under a t_s \
+         header (SPEC §3 times are seconds; `scfuse import csv --map t_{column}=COL` \
+         converts them)",
+        lu.max(lv),
+        lu.min(lv),
+    ))
 }
 
 #[cfg(test)]
@@ -344,6 +349,10 @@ mod tests {
             time_base_warnings(&u, &span(0.0, 5.0, 9)),
             Vec::<String>::new()
         );
+        // Too short to be judged for its unit or for how much it shares, but not for
+        // sharing nothing.
+        let w = time_base_warnings(&u, &span(900.0, 905.0, 9));
+        assert!(w.len() == 1 && w[0].contains("they share no time"), "{w:?}");
         for (k, unit, column) in [
             (1e3, "ms", "t_ms"),
             (1e6, "µs", "t_us"),
