@@ -80,6 +80,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         })
     };
     let v = &f.vo_summary;
+    let [su, sv, sp] = f.whole.spreads_mm();
     json!({
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
@@ -112,6 +113,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "p90": s.p90,
         })),
         "stop_closest_uwb_mm": f.stops,
+        "spread_mm": { "uwb": su, "vo": sv, "plan": sp },
         "stops_reached": f.plan_order.reached,
         "stops_reached_in_order": f.plan_order.in_order,
         "vo_plan_scale": f.vo_plan_scale.map(|s| json!({
@@ -285,6 +287,18 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         }
     }
     // `fuse`'s own checks of the time bases and length units.
+    let spreads: Vec<String> = ["UWB", "VO", "plan"]
+        .iter()
+        .zip(f.whole.spreads_mm())
+        .filter_map(|(name, s)| s.map(|s| format!("{name} {s:.1} mm")))
+        .collect();
+    if !spreads.is_empty() {
+        let _ = writeln!(
+            out,
+            "spread about the mean (RMS): {} (one in metres would be a thousandth of the others)",
+            spreads.join(", ")
+        );
+    }
     warn.extend(f.whole.warnings());
     delay_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);

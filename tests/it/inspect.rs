@@ -244,6 +244,14 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         ),
         "{metres}"
     );
+    // The spreads `fuse`'s length check compares: the VO's a thousandth of the UWB's.
+    let spread = line(&metres, "spread about the mean (RMS): ");
+    let (su, sv) = (number_after(&spread, "UWB "), number_after(&spread, "VO "));
+    assert!((sv * 1000.0 / su - 1.0).abs() < 0.1, "{spread}");
+    assert!(
+        metres.contains("the VO's lengths look like metres"),
+        "{metres}"
+    );
     let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
     let run = |extra: &[&str]| {
         let mut args = vec!["--uwb", uwb.as_str(), "--vo", &turned];

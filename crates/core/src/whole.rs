@@ -205,6 +205,12 @@ impl Whole {
         true
     }
 
+    /// The RMS spreads (mm) of the UWB, the VO and the plan about their means, that
+    /// [`length_warnings`] holds to each other; `None` where there is too little to tell.
+    pub fn spreads_mm(&self) -> [Option<f64>; 3] {
+        [self.uwb.spread_mm(), self.vo.spread_mm(), self.plan_mm]
+    }
+
     /// The warnings of [`time_base_warnings`], then of [`length_warnings`] unless
     /// [`Whole::push`] has said them.
     pub fn warnings(&self) -> Vec<String> {
