@@ -186,6 +186,21 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let configured = inspect_args(&["--uwb", &late_uwb, "--vo", &vo, "--config", &set]);
     assert!(configured.contains("s behind the VO"), "{configured}");
     assert!(!configured.contains("warning:"), "{configured}");
+    // What pairs the logs by time is judged with the configured delay subtracted, as
+    // `fuse` fuses them: the frame residual and the VO's lengths of the logs on time.
+    let residual = |text: &str| -> f64 {
+        let head = text.split(" mm RMS residual").next().unwrap_or_default();
+        head.rsplit(' ')
+            .next()
+            .and_then(|n| n.parse().ok())
+            .expect(text)
+    };
+    let (on_time, lagged) = (residual(&clean), residual(&late));
+    assert_eq!(residual(&configured), on_time, "{configured}");
+    assert!(lagged > on_time + 3.0, "{late}");
+    let covered = |text: &str| number_after(text, "the VO covered ");
+    assert_eq!(covered(&configured), covered(&clean), "{configured}");
+    assert!(covered(&late) < covered(&clean) - 0.03, "{late}");
     // One fix in five: 5.4 Hz, below the rate of a §5 fit.
     edited(&d, "f/uwb.csv", "sparse.csv", |k, _| k % 5 == 0);
     let sparse = inspect(&d, "sparse.csv", "f/plan.csv");

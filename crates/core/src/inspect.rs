@@ -422,7 +422,10 @@ pub struct Inspection {
     pub delay: Option<Delay>,
     /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]):
     /// of the whole VO when `fuse` fits its frame (`vo_frame = "estimate"`), else of its
-    /// first session (all of it, without a `reset` column).
+    /// first session (all of it, without a `reset` column). Like everything below that
+    /// pairs the two logs by time, it is made on the times `fuse` fuses them on
+    /// ([`crate::run::aligned`]: the configured delays subtracted, an `"auto"` one as
+    /// `fuse` estimates it), so a delay that is configured does not show in its residual.
     pub frame: Option<Transform>,
     /// [`vo_scale`].
     pub vo_scale: Option<VoScale>,
@@ -459,7 +462,10 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         (s < e).then_some((s, e))
     });
     let session_mode = crate::methods::session_mode(cfg, vo.has_reset);
-    let plan_order = stops_in_order(plan, &uwb_ok, cfg.detector.gamma_mm);
+    // What the two logs say together is judged on the times `fuse` fuses them on; the
+    // delay alone is estimated on the logs as they are.
+    let (uwb_al, vo_al) = crate::run::aligned(cfg, &uwb_ok, &vo_ok);
+    let plan_order = stops_in_order(plan, &uwb_al, cfg.detector.gamma_mm);
     Inspection {
         uwb_filter_gaps: count_gaps(&tu, cfg.ekf.gap_s),
         uwb: uc,
@@ -470,15 +476,15 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
         frame: if cfg.correction.vo_frame == crate::config::VoFrame::Estimate {
-            estimate_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s, false)
+            estimate_frame(&uwb_al, &vo_al, cfg.correction.frame_fit_s, false)
         } else {
-            estimate_first_session_frame(&uwb_ok, &vo_ok, cfg.correction.frame_fit_s)
+            estimate_first_session_frame(&uwb_al, &vo_al, cfg.correction.frame_fit_s)
         },
-        vo_scale: vo_scale(&uwb_ok, &vo_ok),
+        vo_scale: vo_scale(&uwb_al, &vo_al),
         stops: stop_approaches(plan, &uwb_ok, 10.0 * cfg.detector.gamma_mm),
-        vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_ok),
+        vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_al),
         plan_order,
-        whole: Whole::of(&uwb_ok, &vo_ok, plan),
+        whole: Whole::of(&uwb_al, &vo_al, plan),
     }
 }
 
@@ -607,6 +613,52 @@ mod tests {
         let o = stops_in_order(&looped, &tour(&flown), 100.0);
         assert_eq!((o.reached, o.in_order), (8, 7), "{o:?}");
         assert_eq!(o.first_out_of_order, Some(1), "{o:?}");
+    }
+
+    /// The frame fit pairs the logs on the times `fuse` fuses them on: a UWB 0.3 s late
+    /// leaves a residual as the logs are, none with that delay configured or estimated.
+    #[test]
+    fn the_frame_is_fitted_on_the_times_fuse_fuses_on() {
+        use crate::config::{Auto, DelaySetting};
+        let square = [
+            p2(0.0, 0.0),
+            p2(1000.0, 0.0),
+            p2(1000.0, 1000.0),
+            p2(0.0, 1000.0),
+        ];
+        let pts: Vec<P2> = (0..12).map(|k| square[k % 4]).collect();
+        let track = tour(&pts);
+        let vo = VoLog {
+            samples: track
+                .iter()
+                .map(|u| VoSample::at(u.t_s, u.p_world_mm))
+                .collect(),
+            has_reset: false,
+        };
+        let late: Vec<UwbSample> = track
+            .iter()
+            .map(|u| UwbSample {
+                t_s: u.t_s + 0.3,
+                ..*u
+            })
+            .collect();
+        let fit = |d: DelaySetting| {
+            let mut cfg = Config::default();
+            cfg.time.uwb_delay_s = d;
+            let f = inspect(&cfg, &late, &vo, &pts);
+            let delay = f.delay.expect("delay").uwb_delay_s;
+            assert!((delay - 0.3).abs() < 0.02, "{d:?}: {delay}");
+            let fr = f.frame.expect("frame");
+            (fr.rms_mm, f.plan_order.in_order)
+        };
+        let (unset, order) = fit(DelaySetting::Fixed(0.0));
+        assert!(unset > 50.0, "{unset}");
+        assert_eq!(order, 12);
+        let (set, order) = fit(DelaySetting::Fixed(0.3));
+        assert!(set < 1e-6, "{set}");
+        assert_eq!(order, 12);
+        let (auto, _) = fit(DelaySetting::Auto(Auto::Auto));
+        assert!(auto < unset / 5.0, "{auto} against {unset}");
     }
 
     /// The VO against the plan's hops: 0.8 of them for a VO that reads 0.8 of every

@@ -95,6 +95,48 @@ impl RunOutput {
     }
 }
 
+/// `uwb` with `d` subtracted from its times (SPEC §2: a delay is subtracted from its
+/// sensor's timestamps).
+pub fn shift_uwb(uwb: &[UwbSample], d: f64) -> Vec<UwbSample> {
+    uwb.iter()
+        .map(|u| UwbSample {
+            t_s: u.t_s - d,
+            ..*u
+        })
+        .collect()
+}
+
+/// `vo` with `d` subtracted from its times, as [`shift_uwb`].
+pub fn shift_vo(vo: &[VoSample], d: f64) -> Vec<VoSample> {
+    vo.iter()
+        .map(|v| VoSample {
+            t_s: v.t_s - d,
+            ..*v
+        })
+        .collect()
+}
+
+/// The UWB delay `time.uwb_delay_s = "auto"` estimates: against the VO with its own
+/// fixed delay subtracted, within `time.max_delay_s`.
+fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align::Delay> {
+    let vo_shifted = shift_vo(vo, cfg.time.vo_delay_s);
+    align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s)
+}
+
+/// Both logs on the times `fuse` fuses them on: each sensor's delay subtracted, the
+/// UWB's estimated as [`prepare`] estimates it when it is `"auto"` (0 when it cannot be).
+pub fn aligned(
+    cfg: &Config,
+    uwb: &[UwbSample],
+    vo: &[VoSample],
+) -> (Vec<UwbSample>, Vec<VoSample>) {
+    let uwb_delay = match cfg.time.uwb_delay_s {
+        DelaySetting::Fixed(d) => d,
+        DelaySetting::Auto(_) => auto_delay(cfg, uwb, vo).map_or(0.0, |d| d.uwb_delay_s),
+    };
+    (shift_uwb(uwb, uwb_delay), shift_vo(vo, cfg.time.vo_delay_s))
+}
+
 /// Resolves what replay can look ahead for: `time.uwb_delay_s = "auto"` (cross-correlated
 /// speed profiles) and `vo_frame = "estimate"` (a fitted world_from_vo applied to the VO).
 /// Returns the configuration with a fixed delay, the VO to use, and the events that report
@@ -110,17 +152,8 @@ pub fn prepare<'a>(
         .first()
         .map_or(0.0, |u| u.t_s)
         .min(vo.samples.first().map_or(0.0, |v| v.t_s));
-    let shift_vo = |vo: &[VoSample], d: f64| -> Vec<VoSample> {
-        vo.iter()
-            .map(|v| VoSample {
-                t_s: v.t_s - d,
-                ..*v
-            })
-            .collect()
-    };
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
-        let vo_shifted = shift_vo(&vo.samples, cfg.time.vo_delay_s);
-        let kind = match align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s) {
+        let kind = match auto_delay(&cfg, uwb, &vo.samples) {
             Some(d) => {
                 cfg.time.uwb_delay_s = DelaySetting::Fixed(d.uwb_delay_s);
                 EventKind::DelayEstimate {
@@ -141,13 +174,7 @@ pub fn prepare<'a>(
     }
     let mut vo = Cow::Borrowed(vo);
     if cfg.correction.vo_frame == VoFrame::Estimate {
-        let uwb_shifted: Vec<UwbSample> = uwb
-            .iter()
-            .map(|u| UwbSample {
-                t_s: u.t_s - cfg.time.uwb_delay(),
-                ..*u
-            })
-            .collect();
+        let uwb_shifted = shift_uwb(uwb, cfg.time.uwb_delay());
         let vo_shifted = shift_vo(&vo.samples, cfg.time.vo_delay_s);
         let fit = align::estimate_frame(
             &uwb_shifted,
