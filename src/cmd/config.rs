@@ -18,10 +18,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let text = match a.check {
-        Some(p) => {
-            let cfg = crate::files::config(Some(&p))?;
-            toml::to_string_pretty(&cfg)?
-        }
+        Some(p) => crate::files::config(Some(&p))?.to_toml(),
         None => Config::defaults_toml(),
     };
     print!("{text}");

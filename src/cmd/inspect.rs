@@ -321,7 +321,11 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             fr.mirrored_rms_mm
         );
         if fr.looks_mirrored() {
-            warn.push(scfuse_core::align::mirror_warning(fr, c.frame_fit_s));
+            warn.push(scfuse_core::align::mirror_warning(
+                fr,
+                c.frame_fit_s,
+                &c.vo_axes,
+            ));
         } else if moved >= c.beta_mm && !frame_fitted(cfg) && !f.session_mode {
             warn.push(format!(
                 "that rotation moves the VO track by about {moved:.0} mm, past β = {} mm, and a VO taken in the world frame is never rotated back: set correction.vo_frame = \"estimate\", or log a reset column (SPEC §7.3)",

@@ -449,6 +449,90 @@ fn fuse_warns_about_a_mirrored_vo_in_every_vo_frame() {
     }
 }
 
+/// `correction.vo_axes` takes a VO whose axes are not the world's (mirrored, or turned by
+/// quarter turns) as the world's. Each of the seven other signed permutations of a
+/// simulated flight's VO draws a warning that names the setting (a mirror's whatever the
+/// VO frame, a turn's in the world frame), and with it `fuse` writes the flight's own
+/// rows, byte for byte, and warns of nothing. A setting the VO does not need is warned
+/// about, with the one it needs.
+#[test]
+fn the_vo_axes_setting_takes_a_mirrored_or_turned_vo_as_the_world() {
+    use scfuse_core::{p2, P2};
+    let d = Scratch::new("vo-axes");
+    let f = write_flight(&d.0, &FlightSpec::default());
+    let own = fuse(&d, &["--out", "-"]);
+    ok(own.clone());
+    // The VO axis of world x and of world y, and the logged position of a world one.
+    type Logged = fn(P2) -> P2;
+    let cases: [(&str, &str, Logged); 7] = [
+        ("y", "x", |p| p2(p.y, p.x)),
+        ("x", "-y", |p| p2(p.x, -p.y)),
+        ("-x", "y", |p| p2(-p.x, p.y)),
+        ("-y", "-x", |p| p2(-p.y, -p.x)),
+        ("-y", "x", |p| p2(p.y, -p.x)),
+        ("y", "-x", |p| p2(-p.y, p.x)),
+        ("-x", "-y", |p| p2(-p.x, -p.y)),
+    ];
+    let estimate = "[correction]\nvo_frame = \"estimate\"\n";
+    for (a, b, logged) in cases {
+        let dir = format!("axes_{a}_{b}").replace('-', "m");
+        std::fs::create_dir_all(d.path(&dir)).expect("mkdir");
+        for f in ["plan.csv", "uwb.csv"] {
+            std::fs::copy(d.path(f), d.path(&format!("{dir}/{f}"))).expect("copy");
+        }
+        let vo: Vec<_> =
+            f.vo.samples
+                .iter()
+                .map(|v| scfuse_core::VoSample {
+                    p_vo_mm: logged(v.p_vo_mm),
+                    ..*v
+                })
+                .collect();
+        d.write(&format!("{dir}/vo.csv"), &io::write_vo(&vo, false));
+        let setting = format!("vo_axes = [\"{a}\", \"{b}\"]");
+        let mirror =
+            (a.trim_start_matches('-') == "y") != (a.starts_with('-') != b.starts_with('-'));
+        let err = ok(fuse_in(&d, &dir, &["--out", "-"]));
+        if mirror {
+            assert!(err.contains("the VO looks mirrored"), "{dir}: {err}");
+            assert!(
+                err.contains(&format!("set correction.{setting}")),
+                "{dir}: {err}"
+            );
+        } else {
+            assert!(err.contains("the VO frame looks rotated"), "{dir}: {err}");
+        }
+        let axes = d.write(
+            &format!("{dir}/axes.toml"),
+            &format!("[correction]\n{setting}\n"),
+        );
+        let o = fuse_in(&d, &dir, &["--out", "-", "--config", &axes]);
+        let err = ok(o.clone());
+        assert!(!err.contains("warning"), "{dir}: {err}");
+        assert!(
+            o.stdout == own.stdout,
+            "{dir}: the rows differ from the flight's own"
+        );
+        // Fitted, a mirror is still said without the setting, and nothing with it.
+        let fit = d.write(&format!("{dir}/fit.toml"), estimate);
+        let err = ok(fuse_in(&d, &dir, &["--out", "-", "--config", &fit]));
+        assert_eq!(err.contains("looks mirrored"), mirror, "{dir}: {err}");
+        let both = d.write(
+            &format!("{dir}/both.toml"),
+            &format!("{estimate}{setting}\n"),
+        );
+        let err = ok(fuse_in(&d, &dir, &["--out", "-", "--config", &both]));
+        assert!(!err.contains("looks mirrored"), "{dir}: {err}");
+    }
+    // The VO as simulated, taken as swapped: the warning names the axes as logged.
+    let swap = d.write("swap.toml", "[correction]\nvo_axes = [\"y\", \"x\"]\n");
+    let err = ok(fuse(&d, &["--out", "-", "--config", &swap]));
+    assert!(
+        err.contains(r#"set correction.vo_axes = ["x", "y"]"#),
+        "{err}"
+    );
+}
+
 /// Two logs that are not on one clock in seconds or in one length unit: the UWB's times in
 /// ms under `t_s`, or on the Unix epoch against a VO from 0, or its positions in metres
 /// under `_mm`. `fuse` used to fuse them without a word but for the stops it missed; it

@@ -298,6 +298,21 @@ fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("fits the whole log"), "{err}");
     assert_eq!(mirrored(&lines), 1, "{err}");
+    // With the axes the warning names, the swapped records stream as the VO as simulated.
+    let names = events(&lines, "warning").into_iter().any(|e| {
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains(r#"set correction.vo_axes = ["y", "x"]"#))
+    });
+    assert!(names, "{lines:?}");
+    let axes = d.write("axes.toml", "[correction]\nvo_axes = [\"y\", \"x\"]\n");
+    let (code, fixed, err) = run_stream(&["--plan", &plan, "--config", &axes], &input);
+    assert_eq!(code, 0, "{err}");
+    let (_, plain) = records(6);
+    let plain_input = lines_of(&plain).join("\n") + "\n";
+    let (code, as_simulated, err) = run_stream(&["--plan", &plan], &plain_input);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(fixed, as_simulated);
 }
 
 /// Live records whose two sensors are stamped on two clocks (the UWB's 100 s ahead of the

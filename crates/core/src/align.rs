@@ -6,6 +6,7 @@
 //! estimates online, over the first seconds of any run, to warn about a VO whose frame is
 //! rotated and about a UWB delay left uncorrected.
 
+use crate::config::VoAxes;
 use crate::types::{p2, Sample, UwbSample, VoSample, P2};
 
 /// Grid step (s) of the speed profiles.
@@ -245,6 +246,9 @@ pub struct Transform {
     /// `rms_mm` when the VO's axes are mirrored against the UWB's, a left-handed frame
     /// against a right-handed one (NED against ENU, say), which no rotation undoes.
     pub mirrored_rms_mm: f64,
+    /// The rotation (rad) of that fit to the reflected VO: with it, the axes that take the
+    /// VO as the world's ([`crate::config::VoAxes::reflection_near`]).
+    pub mirrored_theta_rad: f64,
 }
 
 /// A reflected VO fits this many times better than the VO as logged before it is taken
@@ -313,8 +317,10 @@ fn frame_of(u: Track, v: Track, span_s: f64, with_scale: bool) -> Option<Transfo
     }
     let tr = fit(&pairs, with_scale)?;
     let mirrored: Vec<(P2, P2)> = pairs.iter().map(|&(v, w)| (p2(v.x, -v.y), w)).collect();
+    let m = fit(&mirrored, with_scale);
     Some(Transform {
-        mirrored_rms_mm: fit(&mirrored, with_scale).map_or(f64::INFINITY, |m| m.rms_mm),
+        mirrored_rms_mm: m.map_or(f64::INFINITY, |m| m.rms_mm),
+        mirrored_theta_rad: m.map_or(0.0, |m| m.theta_rad),
         ..tr
     })
 }
@@ -355,6 +361,7 @@ fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
         spread_mm: (var_v / n).sqrt(),
         n: pairs.len(),
         mirrored_rms_mm: f64::INFINITY,
+        mirrored_theta_rad: 0.0,
     };
     let rms = (pairs
         .iter()
@@ -418,6 +425,8 @@ pub struct OpeningCheck {
     t0: Option<f64>,
     t_last: f64,
     held: Held,
+    /// `correction.vo_axes`: the VO's positions are held in the world's axes.
+    axes: VoAxes,
 }
 
 /// The times and positions the estimates of a delay and a frame read: what the opening
@@ -518,6 +527,7 @@ impl OpeningCheck {
             t0: None,
             t_last: f64::NEG_INFINITY,
             held: Held::default(),
+            axes: VoAxes::default(),
         }
     }
 
@@ -530,6 +540,13 @@ impl OpeningCheck {
             beta_mm,
             rotation,
         });
+        self
+    }
+
+    /// Takes the VO's samples in the world's axes by `correction.vo_axes` = `axes`, as the
+    /// method does, and tells a mirror as the axes of the log itself ([`mirror_warning`]).
+    pub fn axes(mut self, axes: VoAxes) -> Self {
+        self.axes = axes;
         self
     }
 
@@ -570,7 +587,12 @@ impl OpeningCheck {
         }
         if self.pending() {
             self.t_last = s.t_s();
-            self.held.push(s);
+            match s {
+                Sample::Vo(v) if !self.axes.is_identity() => {
+                    self.held.push(&Sample::Vo(self.axes.sample(v)));
+                }
+                _ => self.held.push(s),
+            }
         } else {
             self.held = Held::default();
         }
@@ -596,7 +618,7 @@ impl OpeningCheck {
 
     fn check_frame(&mut self) -> Option<String> {
         let c = self.frame.take()?;
-        frame_warning(&self.held, c, self.seen(c.span_s))
+        frame_warning(&self.held, c, self.seen(c.span_s), &self.axes)
     }
 
     fn check_delay(&mut self) -> Option<String> {
@@ -620,10 +642,10 @@ struct FrameCheck {
     rotation: bool,
 }
 
-fn frame_warning(held: &Held, c: FrameCheck, span: f64) -> Option<String> {
+fn frame_warning(held: &Held, c: FrameCheck, span: f64, axes: &VoAxes) -> Option<String> {
     let f = frame_of(held.uwb(), held.vo_first_session(), c.span_s, false)?;
     if f.looks_mirrored() {
-        return Some(mirror_warning(&f, span));
+        return Some(mirror_warning(&f, span, axes));
     }
     let moved = f.rotation_moves_mm();
     (c.rotation && moved >= c.beta_mm).then(|| {
@@ -645,14 +667,26 @@ fn frame_warning(held: &Held, c: FrameCheck, span: f64) -> Option<String> {
 
 /// The warning for a VO whose fit `f`, over its first `span_s` seconds, looks mirrored
 /// ([`Transform::looks_mirrored`]).
-pub fn mirror_warning(f: &Transform, span_s: f64) -> String {
+///
+/// It names the `correction.vo_axes` that fits best, after `configured` (the VO's axes
+/// as the fit saw them): the reflection at the quarter turn nearest the reflected fit's
+/// rotation, whose remainder a VO frame of its own (`vo_frame`) then takes.
+pub fn mirror_warning(f: &Transform, span_s: f64, configured: &VoAxes) -> String {
+    let axes = VoAxes::reflection_near(f.mirrored_theta_rad).after(configured);
+    let names: Vec<String> = axes.into();
+    let swap = if names == ["y", "x"] {
+        ", or swap its x and y columns (scfuse import csv --kind vo --map x_mm=y_mm --map \
+         y_mm=x_mm ...)"
+    } else {
+        ""
+    };
     format!(
         "the VO looks mirrored against the UWB: over the first {span_s:.0} s, a rigid fit \
          to {} UWB fixes leaves {:.0} mm RMS, the same fit to the VO with its y negated \
          {:.0} mm; its axes are left-handed against the UWB's (a VO in NED against a UWB \
-         in ENU, say), which no frame rotation undoes: swap its x and y columns (scfuse \
-         import csv --kind vo --map x_mm=y_mm --map y_mm=x_mm ...), or negate its y",
-        f.n, f.rms_mm, f.mirrored_rms_mm
+         in ENU, say), which no frame rotation undoes: set correction.vo_axes = \
+         [\"{}\", \"{}\"] (beyond SPEC: the VO axis of world x, then of world y){swap}",
+        f.n, f.rms_mm, f.mirrored_rms_mm, names[0], names[1]
     )
 }
 

@@ -136,6 +136,146 @@ pub enum VoFrame {
     Estimate,
 }
 
+/// Beyond SPEC: which axis of the VO log each world axis is, with its sign
+/// (`correction.vo_axes`): `["x", "y"]` (the default) takes the log as it is, `["y", "x"]`
+/// swaps its columns (a VO in NED, x north and y east, against a UWB in ENU), `["x", "-y"]`
+/// negates its y, `["-y", "x"]` turns it by a quarter turn. SPEC §3 takes the VO's axes
+/// as the world's (or a session's, §7.3, which a rotation reaches but no reflection does);
+/// a mirrored VO is told apart by `align::Transform::looks_mirrored`. Each VO sample's
+/// position and `yaw_rad` are mapped before anything reads them, its `platform_yaw_rad`
+/// (world frame, §7.3) is not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<String>", into = "Vec<String>")]
+pub struct VoAxes {
+    /// For world x and world y: the VO axis it is (0: x, 1: y) and whether negated (four
+    /// bytes: the configuration is copied into every method).
+    axes: [(u8, bool); 2],
+}
+
+impl Default for VoAxes {
+    fn default() -> Self {
+        Self {
+            axes: [(0, false), (1, false)],
+        }
+    }
+}
+
+impl VoAxes {
+    /// Whether it takes the log as it is.
+    pub fn is_identity(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Whether it is a reflection (one axis negated or the two swapped, not both).
+    pub fn mirrors(&self) -> bool {
+        let [(a, na), (_, nb)] = self.axes;
+        (a == 1) != (na != nb)
+    }
+
+    /// The reflection `R(θ)·diag(1, −1)` (y negated, then turned by θ) at the quarter turn
+    /// nearest `theta_rad`: the axes of a VO whose reflection fits the UWB at a rotation
+    /// of `theta_rad` ([`crate::align::Transform::mirrored_theta_rad`]).
+    pub fn reflection_near(theta_rad: f64) -> Self {
+        let quarter = (theta_rad / std::f64::consts::FRAC_PI_2).round();
+        // R(kπ/2)·diag(1, −1): world x = c·x + s·y, world y = s·x − c·y.
+        let axes = match quarter.rem_euclid(4.0) as u8 {
+            0 => [(0, false), (1, true)],
+            1 => [(1, false), (0, false)],
+            2 => [(0, true), (1, false)],
+            _ => [(1, true), (0, true)],
+        };
+        Self { axes }
+    }
+
+    /// `self` applied after `first`: the axes of a log that `first` maps, then `self`.
+    pub fn after(&self, first: &VoAxes) -> Self {
+        let axes = self.axes.map(|(j, neg)| {
+            let (i, neg_first) = first.axes[usize::from(j)];
+            (i, neg != neg_first)
+        });
+        Self { axes }
+    }
+
+    /// The axes that map the world's back to the log's.
+    pub fn inverse(&self) -> Self {
+        let mut axes = [(0, false); 2];
+        for (i, &(j, neg)) in (0u8..).zip(&self.axes) {
+            axes[usize::from(j)] = (i, neg);
+        }
+        Self { axes }
+    }
+
+    /// A VO position in the world's axes.
+    pub fn apply(&self, p: crate::types::P2) -> crate::types::P2 {
+        let pick = |(i, neg): (u8, bool)| {
+            let v = p[usize::from(i)];
+            if neg {
+                -v
+            } else {
+                v
+            }
+        };
+        crate::types::p2(pick(self.axes[0]), pick(self.axes[1]))
+    }
+
+    /// A VO yaw (rad, counter-clockwise from its x) in the world's axes: the heading's unit
+    /// vector mapped as a position (the yaw itself, bit for bit, for the identity).
+    pub fn yaw(&self, yaw_rad: f64) -> f64 {
+        if self.is_identity() {
+            return yaw_rad;
+        }
+        let (s, c) = yaw_rad.sin_cos();
+        let h = self.apply(crate::types::p2(c, s));
+        h.y.atan2(h.x)
+    }
+
+    /// A VO sample in the world's axes (its `platform_yaw_rad` is the world's already).
+    pub fn sample(&self, v: &crate::types::VoSample) -> crate::types::VoSample {
+        crate::types::VoSample {
+            p_vo_mm: self.apply(v.p_vo_mm),
+            yaw_rad: v.yaw_rad.map(|y| self.yaw(y)),
+            ..*v
+        }
+    }
+}
+
+impl TryFrom<Vec<String>> for VoAxes {
+    type Error = String;
+
+    fn try_from(names: Vec<String>) -> Result<Self, String> {
+        let axis = |name: &str| match name.trim() {
+            "x" | "+x" => Some((0, false)),
+            "-x" => Some((0, true)),
+            "y" | "+y" => Some((1, false)),
+            "-y" => Some((1, true)),
+            _ => None,
+        };
+        let expected = r#"correction.vo_axes must name the VO axis of world x and of world y, each "x", "y", "-x" or "-y", one of each (["x", "y"] takes the log as it is, ["y", "x"] swaps its columns)"#;
+        match names.as_slice() {
+            [a, b] => match (axis(a), axis(b)) {
+                (Some(a), Some(b)) if a.0 != b.0 => Ok(Self { axes: [a, b] }),
+                _ => Err(format!("{expected}, got {names:?}")),
+            },
+            _ => Err(format!("{expected}, got {names:?}")),
+        }
+    }
+}
+
+impl From<VoAxes> for Vec<String> {
+    fn from(a: VoAxes) -> Self {
+        a.axes
+            .iter()
+            .map(|&(i, neg)| {
+                format!(
+                    "{}{}",
+                    if neg { "-" } else { "" },
+                    ["x", "y"][usize::from(i)]
+                )
+            })
+            .collect()
+    }
+}
+
 /// `"auto"` in the configuration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -357,6 +497,9 @@ pub struct CorrectionConfig {
     pub persist_s: f64,
     /// Frame of the VO log.
     pub vo_frame: VoFrame,
+    /// Beyond SPEC: the VO log's axes as the world's ([`VoAxes`]; `["x", "y"]`, SPEC's,
+    /// by default).
+    pub vo_axes: VoAxes,
     /// VO older than this (s) is stale.
     pub vo_stale_s: f64,
     /// UWB older than this (s) is stale: no divergence decisions.
@@ -410,6 +553,7 @@ impl Default for CorrectionConfig {
             divergence: Divergence::Any,
             persist_s: 0.5,
             vo_frame: VoFrame::Auto,
+            vo_axes: VoAxes::default(),
             vo_stale_s: 0.1,
             uwb_stale_s: 0.2,
             uwb_lost_vo_after_s: 0.0,
@@ -518,8 +662,14 @@ impl Config {
 
     /// The defaults as TOML, with every key (what `scfuse config --defaults` prints).
     pub fn defaults_toml() -> String {
+        Config::default().to_toml()
+    }
+
+    /// The configuration as TOML, with every key, arrays on one line (what `scfuse config
+    /// --check` prints).
+    pub fn to_toml(&self) -> String {
         // Serialising a plain struct of numbers, strings and arrays cannot fail.
-        toml::to_string_pretty(&Config::default()).unwrap_or_default()
+        toml::to_string(self).unwrap_or_default()
     }
 
     /// Checks every constraint the algorithms rely on (SPEC §9).
@@ -696,6 +846,97 @@ pub(crate) fn line_col(text: &str, pos: usize) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::types::p2;
+
+    /// Every signed permutation of the two axes, by its names.
+    fn all_axes() -> Vec<VoAxes> {
+        let names = ["x", "-x", "y", "-y"];
+        let mut out = Vec::new();
+        for a in names {
+            for b in names {
+                if let Ok(axes) = VoAxes::try_from(vec![a.to_string(), b.to_string()]) {
+                    out.push(axes);
+                }
+            }
+        }
+        out
+    }
+
+    /// The eight signed permutations read back from their names; their maps are exact,
+    /// undone by their inverses, composed by `after`, and mirror when their determinant
+    /// is −1; a yaw turns as the heading's vector does.
+    #[test]
+    fn vo_axes_are_the_signed_permutations_of_the_plane() {
+        let all = all_axes();
+        assert_eq!(all.len(), 8);
+        let p = p2(1234.5678, -0.000321);
+        for a in &all {
+            let names: Vec<String> = (*a).into();
+            assert_eq!(VoAxes::try_from(names.clone()).as_ref(), Ok(a));
+            let (ex, ey) = (a.apply(p2(1.0, 0.0)), a.apply(p2(0.0, 1.0)));
+            let det = ex.x * ey.y - ex.y * ey.x;
+            assert_eq!(a.mirrors(), det < 0.0, "{names:?}");
+            let q = a.apply(p);
+            assert!(
+                q.x.abs() == p.x.abs() || q.x.abs() == p.y.abs(),
+                "{names:?}"
+            );
+            assert_eq!(a.inverse().apply(q), p, "{names:?}");
+            for b in &all {
+                assert_eq!(b.after(a).apply(p), b.apply(a.apply(p)));
+            }
+            for yaw in [0.3, -2.0, 3.0] {
+                let h = a.apply(p2(f64::cos(yaw), f64::sin(yaw)));
+                let turned = a.yaw(yaw);
+                assert!((turned.cos() - h.x).abs() < 1e-12, "{names:?} {yaw}");
+                assert!((turned.sin() - h.y).abs() < 1e-12, "{names:?} {yaw}");
+            }
+        }
+        assert!(VoAxes::default().is_identity());
+        assert_eq!(VoAxes::default().yaw(7.5), 7.5);
+        assert_eq!(all.iter().filter(|a| a.mirrors()).count(), 4);
+    }
+
+    /// The reflection nearest a fit's rotation: y negated, then turned by the nearest
+    /// quarter turn.
+    #[test]
+    fn the_reflection_near_a_rotation_is_the_quarter_turn_of_a_negated_y() {
+        let p = p2(3.0, 5.0);
+        for k in -4..8 {
+            let quarter = f64::from(k) * std::f64::consts::FRAC_PI_2;
+            for off in [-0.7, 0.0, 0.7] {
+                let r = VoAxes::reflection_near(quarter + off);
+                assert!(r.mirrors());
+                let (s, c) = quarter.sin_cos();
+                let want = p2(c * p.x + s * p.y, s * p.x - c * p.y);
+                assert!((r.apply(p) - want).norm() < 1e-9, "{k} {off}");
+            }
+        }
+    }
+
+    #[test]
+    fn vo_axes_that_are_not_one_of_each_are_refused_with_the_key() {
+        for bad in [
+            r#"vo_axes = ["x", "x"]"#,
+            r#"vo_axes = ["y", "-y"]"#,
+            r#"vo_axes = ["x", "z"]"#,
+            r#"vo_axes = ["x"]"#,
+            r#"vo_axes = ["x", "y", "x"]"#,
+        ] {
+            let e = Config::from_toml("c.toml", &format!("[correction]\n{bad}\n"))
+                .expect_err(bad)
+                .to_string();
+            assert!(
+                e.contains("c.toml:2:") && e.contains("correction.vo_axes"),
+                "{e}"
+            );
+        }
+        let cfg =
+            Config::from_toml("c.toml", "[correction]\nvo_axes = [\"y\", \"x\"]\n").expect("swap");
+        assert!(cfg.correction.vo_axes.mirrors());
+        let back = Config::from_toml("again", &cfg.to_toml()).expect("round trip");
+        assert_eq!(back, cfg);
+    }
 
     #[test]
     fn defaults_round_trip_through_toml() {

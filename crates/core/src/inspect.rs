@@ -445,6 +445,7 @@ pub struct Inspection {
 /// [`keep_in_order`] keeps, as the importers would (the others are counted in the
 /// cadence).
 pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Inspection {
+    let vo = &*crate::run::in_world_axes(cfg, vo);
     let tu: Vec<f64> = uwb.iter().map(|u| u.t_s).collect();
     let tv: Vec<f64> = vo.samples.iter().map(|v| v.t_s).collect();
     // The rows the importers would keep: the fewest dropped for the times to be in order.

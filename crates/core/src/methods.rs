@@ -8,7 +8,7 @@
 use std::collections::VecDeque;
 
 use crate::align::OpeningCheck;
-use crate::config::{Config, DelaySetting, Divergence, Method, VoFrame};
+use crate::config::{Config, DelaySetting, Divergence, Method, VoAxes, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Init, Tracker};
@@ -47,14 +47,52 @@ pub fn session_mode(cfg: &Config, vo_has_reset: bool) -> bool {
     }
 }
 
-/// Builds the method `m`.
+/// Builds the method `m`, fed its VO in the world's axes (`correction.vo_axes`).
 pub fn build(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Box<dyn Fuser> {
-    match m {
+    let fuser: Box<dyn Fuser> = match m {
         Method::SelfCorrective => Box::new(SelfCorrective::new(cfg, plan, session, true)),
         Method::Hybrid => Box::new(Hybrid::new(cfg, plan, session)),
         Method::Vo | Method::Uwb | Method::CtraUwb | Method::FusionAvg | Method::FusionDirect => {
             Box::new(Baseline::new(m, cfg, plan, session))
         }
+    };
+    let axes = cfg.correction.vo_axes;
+    if axes.is_identity() {
+        fuser
+    } else {
+        Box::new(InWorldAxes { inner: fuser, axes })
+    }
+}
+
+/// Beyond SPEC: a method whose VO samples come in axes of their own
+/// (`correction.vo_axes`), each mapped to the world's before the method reads it. The
+/// default takes the VO as it is and builds no wrapper, so its samples pay nothing.
+struct InWorldAxes {
+    inner: Box<dyn Fuser>,
+    axes: VoAxes,
+}
+
+impl Fuser for InWorldAxes {
+    fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        match sample {
+            Sample::Vo(v) => self.inner.push(&Sample::Vo(self.axes.sample(v)), out),
+            Sample::Uwb(_) => self.inner.push(sample, out),
+        }
+    }
+    fn finish(&mut self, out: &mut Outputs) {
+        self.inner.finish(out);
+    }
+    fn stops(&self) -> &[StopRecord] {
+        self.inner.stops()
+    }
+    fn restarts(&self) -> usize {
+        self.inner.restarts()
+    }
+    fn method(&self) -> Method {
+        self.inner.method()
+    }
+    fn rate_rules(&self) -> RateRules {
+        self.inner.rate_rules()
     }
 }
 
@@ -1325,7 +1363,9 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
     let (c, time) = (&cfg.correction, &cfg.time);
     let mut check = OpeningCheck::new();
     if reads_vo && c.vo_frame != VoFrame::Estimate {
-        check = check.frame(c.frame_fit_s, c.beta_mm, !session);
+        check = check
+            .frame(c.frame_fit_s, c.beta_mm, !session)
+            .axes(c.vo_axes);
     }
     if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
         check = check.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);

@@ -137,10 +137,23 @@ pub fn aligned(
     (shift_uwb(uwb, uwb_delay), shift_vo(vo, cfg.time.vo_delay_s))
 }
 
+/// `vo` in the world's axes (`correction.vo_axes`: as it is by default).
+pub fn in_world_axes<'a>(cfg: &Config, vo: &'a VoLog) -> Cow<'a, VoLog> {
+    let axes = cfg.correction.vo_axes;
+    if axes.is_identity() {
+        return Cow::Borrowed(vo);
+    }
+    Cow::Owned(VoLog {
+        samples: vo.samples.iter().map(|v| axes.sample(v)).collect(),
+        ..*vo
+    })
+}
+
 /// Resolves what replay can look ahead for: `time.uwb_delay_s = "auto"` (cross-correlated
 /// speed profiles) and `vo_frame = "estimate"` (a fitted world_from_vo applied to the VO).
-/// Returns the configuration with a fixed delay, the VO to use, and the events that report
-/// what was estimated.
+/// Returns the configuration with a fixed delay, the VO to use (in its own axes, which
+/// the pipeline maps by `correction.vo_axes`), and the events that report what was
+/// estimated.
 pub fn prepare<'a>(
     cfg: &Config,
     uwb: &[UwbSample],
@@ -172,10 +185,14 @@ pub fn prepare<'a>(
         };
         events.push(Event { t_s: t0, kind });
     }
+    let logged = vo;
     let mut vo = Cow::Borrowed(vo);
     if cfg.correction.vo_frame == VoFrame::Estimate {
+        // Fitted in the world's axes (`correction.vo_axes`), and put back in the log's own,
+        // which the pipeline maps again.
+        let axes = cfg.correction.vo_axes;
         let uwb_shifted = shift_uwb(uwb, cfg.time.uwb_delay());
-        let vo_shifted = shift_vo(&vo.samples, cfg.time.vo_delay_s);
+        let vo_shifted = shift_vo(&in_world_axes(&cfg, logged).samples, cfg.time.vo_delay_s);
         let fit = align::estimate_frame(
             &uwb_shifted,
             &vo_shifted,
@@ -184,8 +201,11 @@ pub fn prepare<'a>(
         );
         let kind = match fit {
             Some(tr) => {
+                // A signed permutation and its inverse are exact: the pipeline sees the
+                // fitted positions bit for bit.
+                let back = axes.inverse();
                 for v in &mut vo.to_mut().samples {
-                    v.p_vo_mm = tr.apply(v.p_vo_mm);
+                    v.p_vo_mm = back.apply(tr.apply(axes.apply(v.p_vo_mm)));
                 }
                 EventKind::FrameEstimate {
                     theta_rad: tr.theta_rad,
@@ -254,6 +274,7 @@ pub fn opening_warnings(
     vo: &VoLog,
 ) -> Vec<String> {
     let (cfg, vo, _) = prepare(cfg, uwb, vo);
+    let vo = in_world_axes(&cfg, &vo);
     let Some(mut check) =
         crate::methods::opening_check(method, &cfg, session_mode(&cfg, vo.has_reset))
     else {

@@ -280,6 +280,8 @@ pub struct StreamEngine {
     last_vo_yaw: Option<f64>,
     last_z: Option<f64>,
     warned_full: bool,
+    /// `correction.vo_axes`, for the latest VO yaw in the world's axes.
+    vo_axes: crate::config::VoAxes,
 }
 
 impl StreamEngine {
@@ -302,6 +304,7 @@ impl StreamEngine {
             last_vo_yaw: None,
             last_z: None,
             warned_full: false,
+            vo_axes: cfg.correction.vo_axes,
         }
     }
 
@@ -326,7 +329,8 @@ impl StreamEngine {
             self.last_t = self.last_t.max(s.t_s());
             match s {
                 Sample::Vo(v) => {
-                    self.last_vo_yaw = v.yaw_rad.or(self.last_vo_yaw);
+                    let yaw = v.yaw_rad.map(|y| self.vo_axes.yaw(y));
+                    self.last_vo_yaw = yaw.or(self.last_vo_yaw);
                     self.last_z = v.z_mm.or(self.last_z);
                 }
                 Sample::Uwb(u) => self.last_z = u.z_mm.or(self.last_z),
