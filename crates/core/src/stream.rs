@@ -602,6 +602,23 @@ mod tests {
         }
     }
 
+    /// The yaw handed to the autopilot is the VO's in the world's axes
+    /// (`correction.vo_axes`): a quarter turn less the yaw for a VO with x and y swapped.
+    #[test]
+    fn the_latest_vo_yaw_is_in_the_worlds_axes() {
+        let record = br#"{"sensor":"vo","t_s":1.0,"x_mm":10,"y_mm":-2,"yaw_rad":0.3}"#;
+        let mut cfg = Config::default();
+        let mut plain = StreamEngine::new(&cfg, &[p2(0.0, 0.0)], false);
+        plain.push_line(record);
+        assert_eq!(plain.last_vo_yaw(), Some(0.3));
+        cfg.correction.vo_axes = crate::config::VoAxes::try_from(vec!["y".into(), "x".into()])
+            .expect("swap");
+        let mut swapped = StreamEngine::new(&cfg, &[p2(0.0, 0.0)], false);
+        swapped.push_line(record);
+        let yaw = swapped.last_vo_yaw().expect("yaw");
+        assert!((yaw - (std::f64::consts::FRAC_PI_2 - 0.3)).abs() < 1e-12, "{yaw}");
+    }
+
     #[test]
     fn json_and_csv_records() {
         let r = parse_line(
