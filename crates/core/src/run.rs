@@ -273,8 +273,8 @@ pub fn opening_warnings(
     uwb: &[UwbSample],
     vo: &VoLog,
 ) -> Vec<String> {
+    // The check maps the VO's axes itself (`correction.vo_axes`), as the pipeline's does.
     let (cfg, vo, _) = prepare(cfg, uwb, vo);
-    let vo = in_world_axes(&cfg, &vo);
     let Some(mut check) =
         crate::methods::opening_check(method, &cfg, session_mode(&cfg, vo.has_reset))
     else {
@@ -294,7 +294,70 @@ pub fn opening_warnings(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::VoAxes;
     use crate::types::p2;
+
+    /// A stop-and-go tour of a 1 m square for `seconds`: UWB at 27 Hz and VO at 200 Hz, the
+    /// VO's positions as `logged` writes them.
+    fn tour(seconds: f64, logged: fn(P2) -> P2) -> (Vec<UwbSample>, VoLog) {
+        let corners = [
+            p2(0.0, 0.0),
+            p2(1000.0, 0.0),
+            p2(1000.0, 1000.0),
+            p2(0.0, 1000.0),
+        ];
+        let at = |t: f64| {
+            let k = (t / 4.0).floor() as usize;
+            let f = ((t % 4.0) - 1.0).clamp(0.0, 2.0) / 2.0;
+            let (a, b) = (corners[k % 4], corners[(k + 1) % 4]);
+            a + (b - a) * f
+        };
+        let uwb = (0..(seconds * 27.0) as usize)
+            .map(|k| UwbSample::at(k as f64 / 27.0, at(k as f64 / 27.0)))
+            .collect();
+        let samples = (0..(seconds * 200.0) as usize)
+            .map(|k| VoSample::at(k as f64 / 200.0, logged(at(k as f64 / 200.0))))
+            .collect();
+        (
+            uwb,
+            VoLog {
+                samples,
+                has_reset: false,
+            },
+        )
+    }
+
+    /// `correction.vo_axes` on every path of replay: the opening warnings that `tune` and
+    /// `compare` print name the setting a swapped VO needs and say nothing once it is set,
+    /// and the replay with it gives the estimates of the VO as flown, in the world frame and
+    /// fitted.
+    #[test]
+    fn the_vo_axes_are_taken_on_every_path_of_replay() {
+        let (uwb, flown) = tour(40.0, |p| p);
+        let (_, swapped) = tour(40.0, |p| p2(p.y, p.x));
+        let m = Method::SelfCorrective;
+        let mut cfg = Config::default();
+        let w = opening_warnings(m, &cfg, &uwb, &swapped);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains(r#"set correction.vo_axes = ["y", "x"]"#),
+            "{w:?}"
+        );
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
+        for frame in [VoFrame::World, VoFrame::Estimate] {
+            cfg.correction.vo_frame = frame;
+            cfg.correction.vo_axes = VoAxes::default();
+            let want = replay(m, &cfg, &plan, &uwb, &flown);
+            cfg.correction.vo_axes = VoAxes::try_from(vec!["y".into(), "x".into()]).expect("swap");
+            assert_eq!(
+                opening_warnings(m, &cfg, &uwb, &swapped),
+                Vec::<String>::new()
+            );
+            let got = replay(m, &cfg, &plan, &uwb, &swapped);
+            assert_eq!(got.estimates, want.estimates, "{frame:?}");
+            assert_eq!(got.stops, want.stops, "{frame:?}");
+        }
+    }
 
     #[test]
     fn merge_orders_by_corrected_time_uwb_first_on_ties() {

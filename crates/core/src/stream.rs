@@ -611,12 +611,15 @@ mod tests {
         let mut plain = StreamEngine::new(&cfg, &[p2(0.0, 0.0)], false);
         plain.push_line(record);
         assert_eq!(plain.last_vo_yaw(), Some(0.3));
-        cfg.correction.vo_axes = crate::config::VoAxes::try_from(vec!["y".into(), "x".into()])
-            .expect("swap");
+        cfg.correction.vo_axes =
+            crate::config::VoAxes::try_from(vec!["y".into(), "x".into()]).expect("swap");
         let mut swapped = StreamEngine::new(&cfg, &[p2(0.0, 0.0)], false);
         swapped.push_line(record);
         let yaw = swapped.last_vo_yaw().expect("yaw");
-        assert!((yaw - (std::f64::consts::FRAC_PI_2 - 0.3)).abs() < 1e-12, "{yaw}");
+        assert!(
+            (yaw - (std::f64::consts::FRAC_PI_2 - 0.3)).abs() < 1e-12,
+            "{yaw}"
+        );
     }
 
     #[test]
