@@ -138,10 +138,63 @@ impl VpeBuilder {
     }
 }
 
-/// A MAVLink link: encodes and sends.
+/// Where a [`Link`]'s messages go: a MAVLink connection (or, in tests, a stand-in).
+#[cfg(feature = "mavlink")]
+pub trait Transport: Send {
+    /// Sends one message; the error's text when it fails.
+    fn send(
+        &mut self,
+        header: &mavlink::MavHeader,
+        msg: &mavlink::dialects::common::MavMessage,
+    ) -> Result<(), String>;
+}
+
+#[cfg(feature = "mavlink")]
+impl Transport for mavlink::Connection<mavlink::dialects::common::MavMessage> {
+    fn send(
+        &mut self,
+        header: &mavlink::MavHeader,
+        msg: &mavlink::dialects::common::MavMessage,
+    ) -> Result<(), String> {
+        // The crate's errors print over several lines: one line for a message.
+        mavlink::MavConnection::send(self, header, msg)
+            .map(|_| ())
+            .map_err(|e| {
+                e.to_string()
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+    }
+}
+
+/// Opens a [`Transport`] (again).
+#[cfg(feature = "mavlink")]
+pub type Opener = Box<dyn FnMut() -> std::io::Result<Box<dyn Transport>> + Send>;
+
+/// Sends that fail one after another before a [`Link`] takes its transport for broken
+/// and opens it again: one failure can be a datagram refused for a moment, three in a row
+/// at 30 Hz are a link gone (a USB serial adapter unplugged, a flight controller
+/// rebooting).
+#[cfg(feature = "mavlink")]
+pub const BROKEN_AFTER: u32 = 3;
+
+/// How often (wall clock) a broken [`Link`] tries to open its transport again.
+#[cfg(feature = "mavlink")]
+pub const REOPEN_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// A MAVLink link: encodes and sends. It never stops the stream: a send that fails is
+/// counted, and after [`BROKEN_AFTER`] in a row the transport is dropped and opened
+/// again, at once and then at most every [`REOPEN_EVERY`], the messages meanwhile counted
+/// as dropped (beyond SPEC §13, which names the messages, not the link's failures).
 #[cfg(feature = "mavlink")]
 pub struct Link {
-    conn: mavlink::Connection<mavlink::dialects::common::MavMessage>,
+    transport: Option<Box<dyn Transport>>,
+    open: Opener,
+    addr: String,
+    reopen_every: std::time::Duration,
+    next_open: std::time::Instant,
+    failures_in_a_row: u32,
     system_id: u8,
     component_id: u8,
     seq: u8,
@@ -151,42 +204,106 @@ pub struct Link {
     pub sent_heartbeats: u64,
     /// Send failures (counted, never fatal: the stream goes on).
     pub send_errors: u64,
+    /// Times the transport was opened again after it broke.
+    pub reopened: u64,
+    /// Messages not sent because the transport was broken and could not be opened again.
+    pub dropped: u64,
 }
 
 #[cfg(feature = "mavlink")]
 impl Link {
     /// Opens `addr` as the mavlink crate writes addresses (`udpout:HOST:PORT`,
-    /// `serial:DEV:BAUD`), MAVLink 2.
+    /// `serial:DEV:BAUD`), MAVLink 2. An address that does not open now is an error; one
+    /// that breaks later is opened again.
     pub fn open(addr: &str, cfg: &MavlinkConfig) -> anyhow::Result<Self> {
         use anyhow::Context;
-        use mavlink::MavConnection;
-        let mut conn = mavlink::connect::<mavlink::dialects::common::MavMessage>(addr)
-            .with_context(|| format!("cannot open MAVLink link {addr}"))?;
-        conn.set_protocol_version(mavlink::MavlinkVersion::V2);
+        let target = addr.to_string();
+        let opener: Opener = Box::new(move || {
+            let mut conn = mavlink::connect::<mavlink::dialects::common::MavMessage>(&target)?;
+            mavlink::MavConnection::set_protocol_version(&mut conn, mavlink::MavlinkVersion::V2);
+            Ok(Box::new(conn) as Box<dyn Transport>)
+        });
+        Self::with(opener, addr, cfg, REOPEN_EVERY)
+            .with_context(|| format!("cannot open MAVLink link {addr}"))
+    }
+
+    /// A link over what `open` opens (now, and again when it breaks), named `addr` in
+    /// messages, trying again at most every `reopen_every`.
+    pub fn with(
+        mut open: Opener,
+        addr: &str,
+        cfg: &MavlinkConfig,
+        reopen_every: std::time::Duration,
+    ) -> std::io::Result<Self> {
+        let transport = open()?;
         Ok(Self {
-            conn,
+            transport: Some(transport),
+            open,
+            addr: addr.to_string(),
+            reopen_every,
+            next_open: std::time::Instant::now(),
+            failures_in_a_row: 0,
             system_id: cfg.system_id,
             component_id: cfg.component_id,
             seq: 0,
             sent_vpe: 0,
             sent_heartbeats: 0,
             send_errors: 0,
+            reopened: 0,
+            dropped: 0,
         })
     }
 
+    /// Whether the transport is open (not broken, or opened again).
+    #[cfg(test)]
+    fn is_open(&self) -> bool {
+        self.transport.is_some()
+    }
+
     fn send(&mut self, msg: &mavlink::dialects::common::MavMessage) -> bool {
-        use mavlink::MavConnection;
+        let now = std::time::Instant::now();
+        if self.transport.is_none() && now >= self.next_open {
+            match (self.open)() {
+                Ok(t) => {
+                    self.transport = Some(t);
+                    self.reopened += 1;
+                    eprintln!("scfuse: MAVLink link {} open again", self.addr);
+                }
+                Err(_) => self.next_open = now + self.reopen_every,
+            }
+        }
+        let Some(transport) = self.transport.as_mut() else {
+            self.dropped += 1;
+            return false;
+        };
         let header = mavlink::MavHeader {
             system_id: self.system_id.into(),
             component_id: self.component_id,
             sequence: self.seq,
         };
         self.seq = self.seq.wrapping_add(1);
-        let ok = self.conn.send(&header, msg).is_ok();
-        if !ok {
-            self.send_errors += 1;
+        match transport.send(&header, msg) {
+            Ok(()) => {
+                self.failures_in_a_row = 0;
+                true
+            }
+            Err(e) => {
+                self.send_errors += 1;
+                self.failures_in_a_row += 1;
+                if self.failures_in_a_row >= BROKEN_AFTER {
+                    self.failures_in_a_row = 0;
+                    self.transport = None;
+                    self.next_open = now;
+                    eprintln!(
+                        "scfuse: MAVLink link {}: {BROKEN_AFTER} sends in a row failed \
+                         ({e}); opening it again, at most every {:.1} s",
+                        self.addr,
+                        self.reopen_every.as_secs_f64()
+                    );
+                }
+                false
+            }
         }
-        ok
     }
 
     /// Sends a HEARTBEAT (an onboard controller, not an autopilot).
@@ -252,6 +369,105 @@ mod tests {
         });
         let p = rotated.position_m(p2(2000.0, 0.0), 0.0);
         assert!((p[0] - 1.0).abs() < 1e-12 && p[1].abs() < 1e-12, "{p:?}");
+    }
+
+    /// A transport that fails while `down` is set, and an opener that fails then too,
+    /// counting the opens.
+    #[cfg(feature = "mavlink")]
+    #[derive(Clone, Default)]
+    struct Wire(std::sync::Arc<std::sync::Mutex<(bool, usize, usize)>>);
+
+    #[cfg(feature = "mavlink")]
+    impl Wire {
+        fn set_down(&self, down: bool) {
+            self.0.lock().expect("wire").0 = down;
+        }
+        /// (opens, messages through).
+        fn counts(&self) -> (usize, usize) {
+            let w = self.0.lock().expect("wire");
+            (w.1, w.2)
+        }
+        fn opener(&self) -> Opener {
+            let w = self.clone();
+            Box::new(move || {
+                let mut s = w.0.lock().expect("wire");
+                if s.0 {
+                    return Err(std::io::Error::other("no such device"));
+                }
+                s.1 += 1;
+                Ok(Box::new(w.clone()) as Box<dyn Transport>)
+            })
+        }
+    }
+
+    #[cfg(feature = "mavlink")]
+    impl Transport for Wire {
+        fn send(
+            &mut self,
+            _: &mavlink::MavHeader,
+            _: &mavlink::dialects::common::MavMessage,
+        ) -> Result<(), String> {
+            let mut s = self.0.lock().expect("wire");
+            if s.0 {
+                return Err("input/output error".into());
+            }
+            s.2 += 1;
+            Ok(())
+        }
+    }
+
+    /// A link that breaks is opened again when it can be, and the stream never stops: one
+    /// failure keeps the transport, three in a row drop it, the messages while it cannot
+    /// be opened are counted as dropped, and the first message after it can be goes
+    /// through a new one.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn a_broken_link_is_opened_again() {
+        let wire = Wire::default();
+        let cfg = MavlinkConfig::default();
+        let mut link =
+            Link::with(wire.opener(), "test", &cfg, std::time::Duration::ZERO).expect("opens");
+        let v = VpeBuilder::new(&cfg, UsecClock::Sensor)
+            .offer(
+                &Estimate {
+                    t_s: 1.0,
+                    p_world_mm: p2(1.0, 2.0),
+                    source: Source::Vo,
+                    mutual_err_mm: None,
+                    var_mm2: None,
+                },
+                None,
+                None,
+            )
+            .expect("a message");
+        for _ in 0..5 {
+            link.vpe(&v);
+        }
+        assert_eq!(wire.counts(), (1, 5));
+        // One failure is not a broken link.
+        wire.set_down(true);
+        link.vpe(&v);
+        wire.set_down(false);
+        link.heartbeat();
+        assert!(link.is_open());
+        assert_eq!((link.send_errors, link.reopened), (1, 0));
+        assert_eq!(wire.counts(), (1, 6));
+        // Three in a row are: the next sends try to open it again, and drop their message.
+        wire.set_down(true);
+        for _ in 0..10 {
+            link.vpe(&v);
+        }
+        assert!(!link.is_open());
+        assert_eq!((link.send_errors, link.dropped), (4, 7));
+        wire.set_down(false);
+        link.vpe(&v);
+        link.heartbeat();
+        assert!(link.is_open());
+        assert_eq!(
+            (link.reopened, link.sent_vpe, link.sent_heartbeats),
+            (1, 6, 2)
+        );
+        assert_eq!(wire.counts(), (2, 8));
     }
 
     #[test]

@@ -508,8 +508,9 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
     #[cfg(feature = "mavlink")]
     if let Some(l) = &sinks.link {
         line.push_str(&format!(
-            " mavlink_vpe={} mavlink_heartbeats={} mavlink_errors={}",
-            l.sent_vpe, l.sent_heartbeats, l.send_errors
+            " mavlink_vpe={} mavlink_heartbeats={} mavlink_errors={} mavlink_reopened={} \
+             mavlink_dropped={}",
+            l.sent_vpe, l.sent_heartbeats, l.send_errors, l.reopened, l.dropped
         ));
     }
     if sinks.restart_cmd_errors > 0 {

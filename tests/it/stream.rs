@@ -592,6 +592,52 @@ fn udp_refuses_a_non_loopback_address_by_default() {
     assert!(stderr(&o).contains("--allow-remote"), "{}", stderr(&o));
 }
 
+/// A serial link to the flight controller unplugged in flight and plugged back in (a
+/// pseudo-terminal closed, and another at the same path half a second later): the stream
+/// goes on, opens the link again, and pymavlink reads messages from both; what could not
+/// be sent in between is counted.
+#[test]
+fn a_serial_link_unplugged_and_plugged_back_in_is_opened_again() {
+    require_pymavlink();
+    let d = Scratch::new("stream-serial");
+    let (lines, logs) = records(15);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("records.ndjson"), lines.join("\n") + "\n").expect("records");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/serial_reopen.py");
+    let o = Command::new("python3")
+        .args([
+            script,
+            env!("CARGO_BIN_EXE_scfuse"),
+            &d.s("plan.csv"),
+            &d.s("records.ndjson"),
+            &d.s(""),
+        ])
+        .output()
+        .expect("python3");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("one JSON line from the script");
+    let err = r["stderr"].as_str().expect("stderr");
+    assert_eq!(r["code"], 0, "{err}");
+    let (before, after) = (
+        r["before"].as_u64().expect("before"),
+        r["after"].as_u64().expect("after"),
+    );
+    assert!(
+        before >= 100 && after >= 100,
+        "{before} then {after}: {err}"
+    );
+    assert!(err.contains("sends in a row failed"), "{err}");
+    assert!(err.contains("open again"), "{err}");
+    assert!(summary_value(err, "mavlink_reopened") >= 1, "{err}");
+    // Every message counted as sent was read, but for any a busy machine's pty cut short.
+    let sent = summary_value(err, "mavlink_vpe");
+    assert!(
+        before + after <= sent && 10 * (before + after) >= 9 * sent,
+        "{before} + {after} read of {sent} sent: {err}"
+    );
+}
+
 #[test]
 fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
     require_pymavlink();
