@@ -176,18 +176,52 @@ struct Sinks<W: Write> {
     on_restart: Option<String>,
     children: Vec<std::process::Child>,
     restart_cmd_errors: u64,
+    /// NDJSON lines not written because standard output failed while MAVLink went on.
+    lines_lost: u64,
 }
 
 impl<W: Write> Sinks<W> {
+    /// Whether the fused position goes to an autopilot, which must outlive standard output.
+    fn feeds_autopilot(&self) -> bool {
+        #[cfg(feature = "mavlink")]
+        return self.link.is_some();
+        #[cfg(not(feature = "mavlink"))]
+        false
+    }
+
+    /// Writes `self.line` to standard output, flushed. Beyond SPEC: when standard output
+    /// fails (a full disk, a logger that died) while MAVLink feeds the autopilot, that is
+    /// said once on stderr and the lines are counted from then on instead, so that the
+    /// autopilot keeps its position; without MAVLink the failure ends the stream.
+    fn write_line(&mut self) -> Result<()> {
+        if self.lines_lost > 0 {
+            self.lines_lost += 1;
+            return Ok(());
+        }
+        let written = self
+            .out
+            .write_all(self.line.as_bytes())
+            .and_then(|()| self.out.flush());
+        match written {
+            Ok(()) => Ok(()),
+            Err(e) if self.feeds_autopilot() => {
+                eprintln!(
+                    "scfuse: warning: writing standard output failed ({e}); its lines are \
+                     dropped from now on (counted as stdout_lines_lost), and MAVLink goes on"
+                );
+                self.lines_lost = 1;
+                Ok(())
+            }
+            Err(e) => Err(e).context("writing standard output"),
+        }
+    }
+
     fn emit(&mut self, out: &Outputs, yaw: Option<f64>, z: Option<f64>) -> Result<()> {
         for ev in &out.events {
             self.line.clear();
             self.line.push_str(&scfuse_core::io::event_json(ev));
             self.line.push('\n');
-            self.out
-                .write_all(self.line.as_bytes())
-                .context("writing standard output")?;
-            self.out.flush().context("writing standard output")?;
+            self.write_line()?;
             match &ev.kind {
                 EventKind::Correction { .. } | EventKind::VoAligned { .. } => {
                     if let Some(b) = self.vpe.as_mut() {
@@ -202,10 +236,7 @@ impl<W: Write> Sinks<W> {
             self.line.clear();
             estimate_json(&mut self.line, e);
             self.line.push('\n');
-            self.out
-                .write_all(self.line.as_bytes())
-                .context("writing standard output")?;
-            self.out.flush().context("writing standard output")?;
+            self.write_line()?;
             if let Some(v) = self.vpe.as_mut().and_then(|b| b.offer(e, yaw, z)) {
                 #[cfg(feature = "mavlink")]
                 if let Some(l) = self.link.as_mut() {
@@ -320,6 +351,7 @@ pub fn run(a: Args) -> Result<()> {
         on_restart: a.on_restart.clone(),
         children: Vec::new(),
         restart_cmd_errors: 0,
+        lines_lost: 0,
     };
 
     let term = Arc::new(AtomicBool::new(false));
@@ -408,7 +440,6 @@ pub fn run(a: Args) -> Result<()> {
     let z = engine.last_z_mm();
     let out = engine.finish().clone();
     sinks.emit(&out, yaw, z)?;
-    sinks.out.flush().context("writing standard output")?;
     summary(&engine, &sinks, reported_dropped, started.elapsed());
     Ok(())
 }
@@ -512,6 +543,9 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
              mavlink_dropped={}",
             l.sent_vpe, l.sent_heartbeats, l.send_errors, l.reopened, l.dropped
         ));
+    }
+    if sinks.lines_lost > 0 {
+        line.push_str(&format!(" stdout_lines_lost={}", sinks.lines_lost));
     }
     if sinks.restart_cmd_errors > 0 {
         line.push_str(&format!(" restart_cmd_errors={}", sinks.restart_cmd_errors));

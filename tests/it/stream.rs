@@ -638,6 +638,67 @@ fn a_serial_link_unplugged_and_plugged_back_in_is_opened_again() {
     );
 }
 
+/// Standard output that fails (its reader gone) does not cut the autopilot off: with
+/// MAVLink the stream says so once, counts the lines it could not write, and sends every
+/// message it sends with standard output intact; without MAVLink the failure ends it.
+#[test]
+fn a_failing_standard_output_does_not_stop_the_mavlink_feed() {
+    let d = Scratch::new("stream-stdout-gone");
+    let (lines, logs) = records(16);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("records.ndjson"), lines.join("\n") + "\n").expect("records");
+    // A receiver that never reads: the datagrams queue or are dropped, never refused.
+    let rx = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let link = format!("udpout:{}", rx.local_addr().expect("addr"));
+    let run = |mavlink: bool, reader: bool| {
+        let plan = d.s("plan.csv");
+        let mut args = vec!["stream", "--plan", &plan];
+        if mavlink {
+            args.extend(["--mavlink", &link]);
+        }
+        let mut child = Command::new(env!("CARGO_BIN_EXE_scfuse"))
+            .args(&args)
+            .stdin(std::fs::File::open(d.path("records.ndjson")).expect("records"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("scfuse stream");
+        let out = child.stdout.take().expect("stdout");
+        let kept = if reader {
+            Some(std::thread::spawn(move || {
+                std::io::read_to_string(out)
+                    .expect("stdout")
+                    .lines()
+                    .count()
+            }))
+        } else {
+            drop(out);
+            None
+        };
+        let o = child.wait_with_output().expect("wait");
+        let n = kept.map(|k| k.join().expect("reader"));
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+            n,
+        )
+    };
+    let (code, intact, n) = run(true, true);
+    assert_eq!(code, Some(0), "{intact}");
+    let (code, cut, _) = run(true, false);
+    assert_eq!(code, Some(0), "{cut}");
+    assert!(cut.contains("writing standard output failed"), "{cut}");
+    assert_eq!(
+        summary_value(&cut, "mavlink_vpe"),
+        summary_value(&intact, "mavlink_vpe")
+    );
+    let lost = summary_value(&cut, "stdout_lines_lost");
+    assert!(lost > 0 && lost <= n.expect("lines") as u64, "{cut}");
+    let (code, alone, _) = run(false, false);
+    assert_eq!(code, Some(1), "{alone}");
+    assert!(alone.contains("writing standard output"), "{alone}");
+}
+
 #[test]
 fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
     require_pymavlink();
