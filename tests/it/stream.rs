@@ -353,6 +353,22 @@ fn records_on_two_clocks_are_said_while_the_stream_runs() {
         said.iter().all(|&t| t < end / 2.0),
         "said at {said:?} of {end} s"
     );
+    // The UWB's times in ms under `t_s`: said at its 1024th fix too, once, besides the
+    // count of samples behind. The records as they are draw neither.
+    let ms = "the UWB log's times look like ms under a t_s header";
+    let (_, out, _) = run_stream(&["--plan", &plan], &(lines.join("\n") + "\n"));
+    assert_eq!(warned_at(&out, "look like ms"), Vec::<f64>::new());
+    let in_ms = uwb_edited(&logs, |v| {
+        v["t_s"] = (v["t_s"].as_f64().expect("t") * 1000.0).into();
+    });
+    let (code, out, err) = run_stream(&["--plan", &plan], &in_ms);
+    assert_eq!(code, 0, "{err}");
+    let said = warned_at(&out, ms);
+    assert_eq!(said.len(), 1, "{err}");
+    assert!(
+        said[0] < 1000.0 * end / 2.0,
+        "said at {said:?} of {end} s, in ms"
+    );
 }
 
 /// The logs' records in merged time order, each UWB record changed by `edit`: the input

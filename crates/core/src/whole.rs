@@ -105,6 +105,11 @@ pub struct Whole {
     behind_max_s: f64,
     /// Whether [`length_warnings`] have been said already, early ([`EARLY_EVERY`]).
     lengths_said: bool,
+    /// Whether a time unit mistaken ([`early_unit_warning`]) has been said already, early.
+    units_said: bool,
+    /// VO samples at the last early check: the time units are judged early only while
+    /// both sensors are still sending.
+    vo_n_checked: usize,
     /// What [`Whole::push`] has to say, until [`Whole::said`] takes it.
     pending: Vec<String>,
 }
@@ -117,7 +122,27 @@ pub const BEHIND_COUNT: usize = 10;
 /// 27 Hz), so that a live stream says at once what it would otherwise say at its end: over
 /// part of a flight the UWB covers part of the plan, which can only hide a unit mistaken
 /// (a ratio nearer 1), never show one that is not; the VO and the UWB cover the same part.
+/// The time units are checked then too ([`early_unit_warning`]).
 pub const EARLY_EVERY: usize = 1024;
+
+/// The shorter log spans at least this long (s) before a time unit mistaken is said early
+/// ([`early_unit_warning`]).
+pub const EARLY_MIN_SPAN_S: f64 = 10.0;
+
+/// A time unit mistaken ([`time_base_warnings`]'s first kind), judged over part of the
+/// logs while both are still sending (a live stream): logs of one flight on one clock
+/// span alike as they grow, and one that started later spans less, but by 10³ (within
+/// 15 %) only for a moment of a few milliseconds per second the other ran alone, so the
+/// shorter must span [`EARLY_MIN_SPAN_S`] first: the other would then have run alone for
+/// hours. What the logs share is left to the end, as a VO that stops halfway shares all
+/// of its span, and to [`Whole::push`]'s count of samples behind the other sensor's
+/// latest, which a stream on two clocks trips at once.
+pub fn early_unit_warning(u: &Span, v: &Span) -> Option<String> {
+    let (lu, lv) = u.length().zip(v.length())?;
+    (lu.min(lv) >= EARLY_MIN_SPAN_S)
+        .then(|| unit_warning(lu, lv))
+        .flatten()
+}
 
 impl Whole {
     /// Before any sample, for the plan `plan`, a sample counted as behind the other
@@ -151,8 +176,8 @@ impl Whole {
             Sample::Uwb(u) => {
                 self.uwb.push(u.t_s, u.p_world_mm);
                 let early = self.uwb.n.is_multiple_of(EARLY_EVERY)
-                    && !self.lengths_said
-                    && self.early_lengths();
+                    && !(self.lengths_said && self.units_said)
+                    && self.early();
                 (u.t_s, self.vo.last_t - u.t_s, early)
             }
             Sample::Vo(v) => {
@@ -170,14 +195,27 @@ impl Whole {
         std::mem::take(&mut self.pending)
     }
 
-    /// [`length_warnings`] so far, once they say something.
+    /// [`length_warnings`] and [`early_unit_warning`] so far, each once it says something;
+    /// whether either did now.
     #[cold]
     #[inline(never)]
-    fn early_lengths(&mut self) -> bool {
-        let w = length_warnings(&self.uwb, &self.vo, self.plan_mm);
-        self.lengths_said = !w.is_empty();
-        self.pending.extend(w);
-        self.lengths_said
+    fn early(&mut self) -> bool {
+        let before = self.pending.len();
+        if !self.lengths_said {
+            let w = length_warnings(&self.uwb, &self.vo, self.plan_mm);
+            self.lengths_said = !w.is_empty();
+            self.pending.extend(w);
+        }
+        // Spans compared as they grow: in a replay of logs in two units, the log of the
+        // smaller times ends long before the other, which then grows alone.
+        let vo_sending = self.vo.n > self.vo_n_checked;
+        self.vo_n_checked = self.vo.n;
+        if !self.units_said && vo_sending {
+            let w = early_unit_warning(&self.uwb, &self.vo);
+            self.units_said = w.is_some();
+            self.pending.extend(w);
+        }
+        self.pending.len() > before
     }
 
     /// Counts a sample `lag` seconds behind the other sensor's latest; the warning at the
@@ -211,10 +249,13 @@ impl Whole {
         [self.uwb.spread_mm(), self.vo.spread_mm(), self.plan_mm]
     }
 
-    /// The warnings of [`time_base_warnings`], then of [`length_warnings`] unless
-    /// [`Whole::push`] has said them.
+    /// The warnings of [`time_base_warnings`], then of [`length_warnings`], each unless
+    /// [`Whole::push`] has said one of its kind.
     pub fn warnings(&self) -> Vec<String> {
-        let mut w = time_base_warnings(&self.uwb, &self.vo);
+        let mut w = Vec::new();
+        if !self.units_said {
+            w.extend(time_base_warnings(&self.uwb, &self.vo));
+        }
         if !self.lengths_said {
             w.extend(length_warnings(&self.uwb, &self.vo, self.plan_mm));
         }
@@ -378,6 +419,69 @@ mod tests {
         assert!(w[0].contains("they share no time"), "{w:?}");
         let w = time_base_warnings(&span(500.0, 1220.0, 19_000), &v);
         assert!(w[0].contains("they share only 220.5 s"), "{w:?}");
+    }
+
+    /// Live, a log in ms is said at a 1024th UWB fix while both logs are still sending,
+    /// and not again at the end; in a replay the log of the smaller times has ended by
+    /// then, and the end says it. Logs on one clock, one of them started late, draw
+    /// nothing early.
+    #[test]
+    fn a_time_unit_is_said_early_while_both_logs_grow() {
+        let samples = |w: &mut Whole, uwb_k: f64, from: usize, to: usize| {
+            let mut said = Vec::new();
+            for i in from..to {
+                let t = i as f64 / 200.0;
+                if i % 8 == 0 {
+                    let u = crate::UwbSample::at(t * uwb_k, P2::zeros());
+                    if w.push(&Sample::Uwb(u)) {
+                        said.extend(w.said().into_iter().map(|m| (t, m)));
+                    }
+                }
+                w.push(&Sample::Vo(crate::VoSample::at(t, P2::zeros())));
+            }
+            said
+        };
+        let mut live = Whole::new(&[], 1e9);
+        let said = samples(&mut live, 1000.0, 0, 200 * 100);
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(
+            said[0].1.contains("look like ms") && said[0].0 < 45.0,
+            "{said:?}"
+        );
+        assert!(live.warnings().is_empty(), "{:?}", live.warnings());
+        // One clock, the UWB 30 s late: nothing early, nothing at the end.
+        let mut late = Whole::new(&[], 1e9);
+        let mut said = Vec::new();
+        for i in 0..200 * 100 {
+            let t = i as f64 / 200.0;
+            if t >= 30.0 && i % 8 == 0 {
+                said.extend(
+                    late.push(&Sample::Uwb(crate::UwbSample::at(t, P2::zeros())))
+                        .then(|| late.said()),
+                );
+            }
+            late.push(&Sample::Vo(crate::VoSample::at(t, P2::zeros())));
+        }
+        assert!(said.is_empty() && late.warnings().is_empty(), "{said:?}");
+        // A replay, merged by time: the VO ends at 100 s, and the UWB in ms (its fixes
+        // stamped from 0 to 100,000) goes on alone. Nothing early; the end says it, at
+        // 1000 times.
+        let mut replay = Whole::new(&[], 1e9);
+        let uwb: Vec<f64> = (0..100 * 27).map(|i| i as f64 / 27.0 * 1000.0).collect();
+        let vo: Vec<f64> = (0..100 * 200).map(|i| i as f64 / 200.0).collect();
+        let (mut a, mut b) = (0, 0);
+        while a < uwb.len() || b < vo.len() {
+            let said = if b >= vo.len() || (a < uwb.len() && uwb[a] <= vo[b]) {
+                a += 1;
+                replay.push(&Sample::Uwb(crate::UwbSample::at(uwb[a - 1], P2::zeros())))
+            } else {
+                b += 1;
+                replay.push(&Sample::Vo(crate::VoSample::at(vo[b - 1], P2::zeros())))
+            };
+            assert!(!said, "{:?}", replay.said());
+        }
+        let w = replay.warnings();
+        assert!(w.len() == 1 && w[0].contains("1000 times"), "{w:?}");
     }
 
     proptest::proptest! {
