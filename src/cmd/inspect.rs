@@ -247,6 +247,17 @@ fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut St
     } else {
         "taken in the world frame, SPEC §7.3"
     };
+    // Every finding below is of the VO in the world's axes, as the methods take it.
+    let axes = cfg.correction.vo_axes;
+    let mode = if axes.is_identity() {
+        mode.to_string()
+    } else {
+        let names: Vec<String> = axes.into();
+        format!(
+            "{mode}; its axes taken as the world's by correction.vo_axes = [\"{}\", \"{}\"]",
+            names[0], names[1]
+        )
+    };
     let _ = writeln!(
         out,
         "vo {}: {}",

@@ -524,6 +524,28 @@ fn the_vo_axes_setting_takes_a_mirrored_or_turned_vo_as_the_world() {
         let err = ok(fuse_in(&d, &dir, &["--out", "-", "--config", &both]));
         assert!(!err.contains("looks mirrored"), "{dir}: {err}");
     }
+    // `inspect` reads the swapped VO as `fuse` does: with the setting, in the world's
+    // axes, and says so; without it, the same warning.
+    let (u, v) = (d.s("axes_y_x/uwb.csv"), d.s("axes_y_x/vo.csv"));
+    let inspect = |extra: &[&str]| {
+        let mut args = vec!["inspect", "--uwb", &u, "--vo", &v];
+        args.extend_from_slice(extra);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let bare = inspect(&[]);
+    assert!(
+        bare.contains(r#"set correction.vo_axes = ["y", "x"]"#),
+        "{bare}"
+    );
+    let axes = d.s("axes_y_x/axes.toml");
+    let set = inspect(&["--config", &axes]);
+    assert!(!set.contains("warning:"), "{set}");
+    assert!(
+        set.contains(r#"its axes taken as the world's by correction.vo_axes = ["y", "x"]"#),
+        "{set}"
+    );
     // The VO as simulated, taken as swapped: the warning names the axes as logged.
     let swap = d.write("swap.toml", "[correction]\nvo_axes = [\"y\", \"x\"]\n");
     let err = ok(fuse(&d, &["--out", "-", "--config", &swap]));
