@@ -79,6 +79,16 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "times_going_back": c.backwards,
         })
     };
+    // A VoScale: how many ratios (`count` names them), their median and 10th and 90th
+    // percentiles.
+    let scale = |s: &scfuse_core::inspect::VoScale, count: &str| {
+        json!({
+            count: s.windows,
+            "median": s.median,
+            "p10": s.p10,
+            "p90": s.p90,
+        })
+    };
     let v = &f.vo_summary;
     let [su, sv, sp] = f.whole.spreads_mm();
     json!({
@@ -106,22 +116,12 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "mirrored_rms_mm": t.mirrored_rms_mm,
             "fixes": t.n,
         })),
-        "vo_scale": f.vo_scale.map(|s| json!({
-            "windows": s.windows,
-            "median": s.median,
-            "p10": s.p10,
-            "p90": s.p90,
-        })),
+        "vo_scale": f.vo_scale.map(|s| scale(&s, "windows")),
         "stop_closest_uwb_mm": f.stops,
         "spread_mm": { "uwb": su, "vo": sv, "plan": sp },
         "stops_reached": f.plan_order.reached,
         "stops_reached_in_order": f.plan_order.in_order,
-        "vo_plan_scale": f.vo_plan_scale.map(|s| json!({
-            "hops": s.windows,
-            "median": s.median,
-            "p10": s.p10,
-            "p90": s.p90,
-        })),
+        "vo_plan_scale": f.vo_plan_scale.map(|s| scale(&s, "hops")),
         "warnings": warnings,
     })
 }
@@ -252,11 +252,7 @@ fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut St
     let mode = if axes.is_identity() {
         mode.to_string()
     } else {
-        let names: Vec<String> = axes.into();
-        format!(
-            "{mode}; its axes taken as the world's by correction.vo_axes = [\"{}\", \"{}\"]",
-            names[0], names[1]
-        )
+        format!("{mode}; its axes taken as the world's by correction.vo_axes = {axes}")
     };
     let _ = writeln!(
         out,

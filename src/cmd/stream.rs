@@ -181,14 +181,6 @@ struct Sinks<W: Write> {
 }
 
 impl<W: Write> Sinks<W> {
-    /// Whether the fused position goes to an autopilot, which must outlive standard output.
-    fn feeds_autopilot(&self) -> bool {
-        #[cfg(feature = "mavlink")]
-        return self.link.is_some();
-        #[cfg(not(feature = "mavlink"))]
-        false
-    }
-
     /// Writes `self.line` to standard output, flushed. Beyond SPEC: when standard output
     /// fails (a full disk, a logger that died) while MAVLink feeds the autopilot, that is
     /// said once on stderr and the lines are counted from then on instead, so that the
@@ -204,7 +196,8 @@ impl<W: Write> Sinks<W> {
             .and_then(|()| self.out.flush());
         match written {
             Ok(()) => Ok(()),
-            Err(e) if self.feeds_autopilot() => {
+            // A builder of MAVLink messages: the fused position goes to an autopilot.
+            Err(e) if self.vpe.is_some() => {
                 eprintln!(
                     "scfuse: warning: writing standard output failed ({e}); its lines are \
                      dropped from now on (counted as stdout_lines_lost), and MAVLink goes on"

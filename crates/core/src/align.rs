@@ -673,8 +673,7 @@ fn frame_warning(held: &Held, c: FrameCheck, span: f64, axes: &VoAxes) -> Option
 /// rotation, whose remainder a VO frame of its own (`vo_frame`) then takes.
 pub fn mirror_warning(f: &Transform, span_s: f64, configured: &VoAxes) -> String {
     let axes = VoAxes::reflection_near(f.mirrored_theta_rad).after(configured);
-    let names: Vec<String> = axes.into();
-    let swap = if names == ["y", "x"] {
+    let swap = if Vec::<String>::from(axes) == ["y", "x"] {
         ", or swap its x and y columns (scfuse import csv --kind vo --map x_mm=y_mm --map \
          y_mm=x_mm ...)"
     } else {
@@ -684,9 +683,9 @@ pub fn mirror_warning(f: &Transform, span_s: f64, configured: &VoAxes) -> String
         "the VO looks mirrored against the UWB: over the first {span_s:.0} s, a rigid fit \
          to {} UWB fixes leaves {:.0} mm RMS, the same fit to the VO with its y negated \
          {:.0} mm; its axes are left-handed against the UWB's (a VO in NED against a UWB \
-         in ENU, say), which no frame rotation undoes: set correction.vo_axes = \
-         [\"{}\", \"{}\"] (beyond SPEC: the VO axis of world x, then of world y){swap}",
-        f.n, f.rms_mm, f.mirrored_rms_mm, names[0], names[1]
+         in ENU, say), which no frame rotation undoes: set correction.vo_axes = {axes} \
+         (beyond SPEC: the VO axis of world x, then of world y){swap}",
+        f.n, f.rms_mm, f.mirrored_rms_mm
     )
 }
 

@@ -250,29 +250,37 @@ impl TryFrom<Vec<String>> for VoAxes {
             "-y" => Some((1, true)),
             _ => None,
         };
-        let expected = r#"correction.vo_axes must name the VO axis of world x and of world y, each "x", "y", "-x" or "-y", one of each (["x", "y"] takes the log as it is, ["y", "x"] swaps its columns)"#;
-        match names.as_slice() {
-            [a, b] => match (axis(a), axis(b)) {
-                (Some(a), Some(b)) if a.0 != b.0 => Ok(Self { axes: [a, b] }),
-                _ => Err(format!("{expected}, got {names:?}")),
-            },
-            _ => Err(format!("{expected}, got {names:?}")),
+        if let [Some(a), Some(b)] = names.iter().map(|n| axis(n)).collect::<Vec<_>>()[..] {
+            if a.0 != b.0 {
+                return Ok(Self { axes: [a, b] });
+            }
         }
+        Err(format!(
+            r#"correction.vo_axes must name the VO axis of world x and of world y, each "x", "y", "-x" or "-y", one of each (["x", "y"] takes the log as it is, ["y", "x"] swaps its columns), got {names:?}"#
+        ))
     }
+}
+
+/// As the configuration writes it: `["y", "x"]`.
+impl std::fmt::Display for VoAxes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [a, b] = self.axes.map(axis_name);
+        write!(f, "[\"{a}\", \"{b}\"]")
+    }
+}
+
+/// The name of a VO axis, with its sign: `"x"`, `"-y"`.
+fn axis_name((i, neg): (u8, bool)) -> String {
+    format!(
+        "{}{}",
+        if neg { "-" } else { "" },
+        ["x", "y"][usize::from(i)]
+    )
 }
 
 impl From<VoAxes> for Vec<String> {
     fn from(a: VoAxes) -> Self {
-        a.axes
-            .iter()
-            .map(|&(i, neg)| {
-                format!(
-                    "{}{}",
-                    if neg { "-" } else { "" },
-                    ["x", "y"][usize::from(i)]
-                )
-            })
-            .collect()
+        a.axes.map(axis_name).into()
     }
 }
 
@@ -873,6 +881,10 @@ mod tests {
         for a in &all {
             let names: Vec<String> = (*a).into();
             assert_eq!(VoAxes::try_from(names.clone()).as_ref(), Ok(a));
+            // Written as the configuration writes it.
+            let line = format!("[correction]\nvo_axes = {a}\n");
+            let cfg = Config::from_toml("c.toml", &line).expect("its own text");
+            assert_eq!(&cfg.correction.vo_axes, a, "{line}");
             let (ex, ey) = (a.apply(p2(1.0, 0.0)), a.apply(p2(0.0, 1.0)));
             let det = ex.x * ey.y - ex.y * ey.x;
             assert_eq!(a.mirrors(), det < 0.0, "{names:?}");

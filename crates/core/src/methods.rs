@@ -1384,7 +1384,8 @@ pub struct Pipeline {
     opening: Option<OpeningCheck>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
-    /// units), checked at the end, when the method reads the VO.
+    /// units, samples behind the other sensor's), when the method reads the VO: checked as
+    /// they come, and at the end.
     whole: Option<Whole>,
 }
 
