@@ -2,8 +2,8 @@
 
 use crate::flight::FlightSpec;
 use crate::util::{
-    eval_value, fuse, fuse_in, number_between, ok, scfuse, stderr, stdout, tune_in, write_flight,
-    Scratch,
+    eval_value, fuse, fuse_in, inspect_args, number_between, ok, scfuse, stderr, stdout, tune_in,
+    write_flight, Scratch,
 };
 use scfuse_core::{io, run, Config, Method};
 
@@ -416,11 +416,7 @@ fn fuse_warns_about_a_mirrored_vo_in_every_vo_frame() {
             .collect();
         for (dir, vo, mirrored) in [("plain", samples, false), ("swapped", &swapped, true)] {
             let dir = format!("{name}-{dir}");
-            std::fs::create_dir_all(d.path(&dir)).expect("mkdir");
-            for f in ["plan.csv", "uwb.csv"] {
-                std::fs::copy(d.path(f), d.path(&format!("{dir}/{f}"))).expect("copy");
-            }
-            d.write(&format!("{dir}/vo.csv"), &io::write_vo(vo, reset));
+            d.variant(&dir, "vo.csv", &io::write_vo(vo, reset));
             let configs: &[&[&str]] = if reset {
                 &[&[]]
             } else {
@@ -462,24 +458,21 @@ fn the_vo_axes_setting_takes_a_mirrored_or_turned_vo_as_the_world() {
     let f = write_flight(&d.0, &FlightSpec::default());
     let own = fuse(&d, &["--out", "-"]);
     ok(own.clone());
-    // The VO axis of world x and of world y, and the logged position of a world one.
+    // The VO axis of world x and of world y, whether that is a mirror (or a turn), and the
+    // logged position of a world one.
     type Logged = fn(P2) -> P2;
-    let cases: [(&str, &str, Logged); 7] = [
-        ("y", "x", |p| p2(p.y, p.x)),
-        ("x", "-y", |p| p2(p.x, -p.y)),
-        ("-x", "y", |p| p2(-p.x, p.y)),
-        ("-y", "-x", |p| p2(-p.y, -p.x)),
-        ("-y", "x", |p| p2(p.y, -p.x)),
-        ("y", "-x", |p| p2(-p.y, p.x)),
-        ("-x", "-y", |p| p2(-p.x, -p.y)),
+    let cases: [(&str, &str, bool, Logged); 7] = [
+        ("y", "x", true, |p| p2(p.y, p.x)),
+        ("x", "-y", true, |p| p2(p.x, -p.y)),
+        ("-x", "y", true, |p| p2(-p.x, p.y)),
+        ("-y", "-x", true, |p| p2(-p.y, -p.x)),
+        ("-y", "x", false, |p| p2(p.y, -p.x)),
+        ("y", "-x", false, |p| p2(-p.y, p.x)),
+        ("-x", "-y", false, |p| p2(-p.x, -p.y)),
     ];
     let estimate = "[correction]\nvo_frame = \"estimate\"\n";
-    for (a, b, logged) in cases {
+    for (a, b, mirror, logged) in cases {
         let dir = format!("axes_{a}_{b}").replace('-', "m");
-        std::fs::create_dir_all(d.path(&dir)).expect("mkdir");
-        for f in ["plan.csv", "uwb.csv"] {
-            std::fs::copy(d.path(f), d.path(&format!("{dir}/{f}"))).expect("copy");
-        }
         let vo: Vec<_> =
             f.vo.samples
                 .iter()
@@ -488,10 +481,8 @@ fn the_vo_axes_setting_takes_a_mirrored_or_turned_vo_as_the_world() {
                     ..*v
                 })
                 .collect();
-        d.write(&format!("{dir}/vo.csv"), &io::write_vo(&vo, false));
+        d.variant(&dir, "vo.csv", &io::write_vo(&vo, false));
         let setting = format!("vo_axes = [\"{a}\", \"{b}\"]");
-        let mirror =
-            (a.trim_start_matches('-') == "y") != (a.starts_with('-') != b.starts_with('-'));
         let err = ok(fuse_in(&d, &dir, &["--out", "-"]));
         if mirror {
             assert!(err.contains("the VO looks mirrored"), "{dir}: {err}");
@@ -528,11 +519,9 @@ fn the_vo_axes_setting_takes_a_mirrored_or_turned_vo_as_the_world() {
     // axes, and says so; without it, the same warning.
     let (u, v) = (d.s("axes_y_x/uwb.csv"), d.s("axes_y_x/vo.csv"));
     let inspect = |extra: &[&str]| {
-        let mut args = vec!["inspect", "--uwb", &u, "--vo", &v];
+        let mut args = vec!["--uwb", &u, "--vo", &v];
         args.extend_from_slice(extra);
-        let o = scfuse(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        String::from_utf8_lossy(&o.stdout).into_owned()
+        inspect_args(&args)
     };
     let bare = inspect(&[]);
     assert!(
@@ -587,19 +576,14 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
         if metres {
             uwb.iter_mut().for_each(|u| u.p_world_mm /= 1000.0);
         }
-        std::fs::create_dir_all(d.path(name)).expect("mkdir");
-        for f in ["plan.csv", "vo.csv"] {
-            std::fs::copy(d.path(f), d.path(&format!("{name}/{f}"))).expect("copy");
-        }
-        d.write(&format!("{name}/uwb.csv"), &io::write_uwb(&uwb));
+        d.variant(name, "uwb.csv", &io::write_uwb(&uwb));
         if name == "many" {
             d.write("many/plan.csv", &many);
         }
         let ev = d.s(&format!("{name}/events.ndjson"));
         let err = ok(fuse_in(&d, name, &["--out", "-", "--events", &ev]));
         let events = d.read(&format!("{name}/events.ndjson"));
-        let o = scfuse(&[
-            "inspect",
+        let inspected = inspect_args(&[
             "--uwb",
             &d.s(&format!("{name}/uwb.csv")),
             "--vo",
@@ -607,7 +591,6 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
             "--plan",
             &d.s(&format!("{name}/plan.csv")),
         ]);
-        let inspected = stdout(&o);
         if says.is_empty() {
             for text in [&err, &events, &inspected] {
                 for phrase in [
@@ -654,15 +637,11 @@ fn fuse_and_inspect_warn_about_logs_on_two_time_bases_or_in_metres() {
 fn fuse_warns_about_a_uwb_delay_left_uncorrected() {
     let d = Scratch::new("uwb-lag");
     write_flight(&d.0, &FlightSpec::default());
-    std::fs::create_dir_all(d.path("lag")).expect("mkdir");
     let mut uwb = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
     for u in &mut uwb {
         u.t_s += 0.25;
     }
-    d.write("lag/uwb.csv", &io::write_uwb(&uwb));
-    for f in ["plan.csv", "vo.csv"] {
-        std::fs::copy(d.path(f), d.path(&format!("lag/{f}"))).expect("copy");
-    }
+    d.variant("lag", "uwb.csv", &io::write_uwb(&uwb));
     let lagged = |cfg: Option<&str>, out: &str| {
         let (ev, out) = (
             d.s(&format!("lag/{out}.ndjson")),

@@ -2,17 +2,7 @@
 //! wrong: a UWB delay, a sparse UWB, a plan in another unit, a time going back, a VO frame
 //! turned, a VO in metres, a malformed line.
 
-use crate::util::{ok, scfuse, stderr, stdout, Scratch};
-
-/// `scfuse inspect` with `args`, which must succeed: its standard output.
-fn inspect_args(args: &[&str]) -> String {
-    let mut all = vec!["inspect"];
-    all.extend_from_slice(args);
-    let o = scfuse(&all);
-    let text = stdout(&o);
-    ok(o);
-    text
-}
+use crate::util::{inspect_args, ok, scfuse, stderr, Scratch};
 
 /// `scfuse inspect` on the UWB log `uwb` of `d`, its simulated VO and the plan `plan`.
 fn inspect(d: &Scratch, uwb: &str, plan: &str) -> String {

@@ -46,6 +46,15 @@ fn write_logs(d: &Scratch, logs: &scfuse_sim::SimLogs) {
     std::fs::write(d.path("vo.csv"), io::write_vo(&logs.vo.samples, false)).expect("vo");
 }
 
+/// A simulated flight's plan (`plan.csv`) and its records in merged order
+/// (`records.ndjson`) in `d`, for a stream fed by hand; the records and the logs.
+fn write_records(d: &Scratch, seed: u64) -> (Vec<String>, scfuse_sim::SimLogs) {
+    let (lines, logs) = records(seed);
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    std::fs::write(d.path("records.ndjson"), lines.join("\n") + "\n").expect("records");
+    (lines, logs)
+}
+
 fn spawn_stream(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_scfuse"))
         .arg("stream")
@@ -272,23 +281,14 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
 #[test]
 fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
     let d = Scratch::new("stream-mirror");
-    let (_, mut logs) = records(6);
+    let (as_flown, mut logs) = records(6);
     write_logs(&d, &logs);
     for v in &mut logs.vo.samples {
         v.p_vo_mm = scfuse_core::p2(v.p_vo_mm.y, v.p_vo_mm.x);
     }
     let input = lines_of(&logs).join("\n") + "\n";
     let fit = d.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
-    let mirrored = |lines: &[serde_json::Value]| {
-        events(lines, "warning")
-            .into_iter()
-            .filter(|e| {
-                e["message"]
-                    .as_str()
-                    .is_some_and(|m| m.contains("the VO looks mirrored"))
-            })
-            .count()
-    };
+    let mirrored = |lines: &[serde_json::Value]| warned_at(lines, "the VO looks mirrored").len();
     let plan = d.s("plan.csv");
     let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &fit], &input);
     assert_eq!(code, 0, "{err}");
@@ -299,18 +299,12 @@ fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
     assert!(!err.contains("fits the whole log"), "{err}");
     assert_eq!(mirrored(&lines), 1, "{err}");
     // With the axes the warning names, the swapped records stream as the VO as simulated.
-    let names = events(&lines, "warning").into_iter().any(|e| {
-        e["message"]
-            .as_str()
-            .is_some_and(|m| m.contains(r#"set correction.vo_axes = ["y", "x"]"#))
-    });
-    assert!(names, "{lines:?}");
+    let names = warned_at(&lines, r#"set correction.vo_axes = ["y", "x"]"#);
+    assert_eq!(names.len(), 1, "{lines:?}");
     let axes = d.write("axes.toml", "[correction]\nvo_axes = [\"y\", \"x\"]\n");
     let (code, fixed, err) = run_stream(&["--plan", &plan, "--config", &axes], &input);
     assert_eq!(code, 0, "{err}");
-    let (_, plain) = records(6);
-    let plain_input = lines_of(&plain).join("\n") + "\n";
-    let (code, as_simulated, err) = run_stream(&["--plan", &plan], &plain_input);
+    let (code, as_simulated, err) = run_stream(&["--plan", &plan], &(as_flown.join("\n") + "\n"));
     assert_eq!(code, 0, "{err}");
     assert_eq!(fixed, as_simulated);
 }
@@ -616,9 +610,7 @@ fn udp_refuses_a_non_loopback_address_by_default() {
 fn a_serial_link_unplugged_and_plugged_back_in_is_opened_again() {
     require_pymavlink();
     let d = Scratch::new("stream-serial");
-    let (lines, logs) = records(15);
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
-    std::fs::write(d.path("records.ndjson"), lines.join("\n") + "\n").expect("records");
+    write_records(&d, 15);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/serial_reopen.py");
     let o = Command::new("python3")
         .args([
@@ -660,9 +652,7 @@ fn a_serial_link_unplugged_and_plugged_back_in_is_opened_again() {
 #[test]
 fn a_failing_standard_output_does_not_stop_the_mavlink_feed() {
     let d = Scratch::new("stream-stdout-gone");
-    let (lines, logs) = records(16);
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
-    std::fs::write(d.path("records.ndjson"), lines.join("\n") + "\n").expect("records");
+    write_records(&d, 16);
     // A receiver that never reads: the datagrams queue or are dropped, never refused.
     let rx = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
     let link = format!("udpout:{}", rx.local_addr().expect("addr"));
@@ -719,8 +709,7 @@ fn a_failing_standard_output_does_not_stop_the_mavlink_feed() {
 fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
     require_pymavlink();
     let d = Scratch::new("stream-mavlink");
-    let (lines, logs) = records(14);
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let (lines, logs) = write_records(&d, 14);
     let port = free_udp_port();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/mavlink_rx.py");
     let mut rx = Command::new("python3")

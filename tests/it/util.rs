@@ -76,6 +76,19 @@ impl Scratch {
         std::fs::write(self.path(f), text).expect("write");
         self.s(f)
     }
+    /// The logs of the flight in `self` (`plan.csv`, `uwb.csv`, `vo.csv`) in the folder
+    /// `dir`, with the one named `name` written as `text` instead.
+    pub fn variant(&self, dir: &str, name: &str, text: &str) {
+        std::fs::create_dir_all(self.path(dir)).expect("mkdir");
+        for f in ["plan.csv", "uwb.csv", "vo.csv"] {
+            let to = self.path(&format!("{dir}/{f}"));
+            if f == name {
+                std::fs::write(to, text).expect("write");
+            } else {
+                std::fs::copy(self.path(f), to).expect("copy");
+            }
+        }
+    }
     pub fn read(&self, f: &str) -> String {
         std::fs::read_to_string(self.path(f)).unwrap_or_else(|e| panic!("{f}: {e}"))
     }
@@ -103,6 +116,16 @@ pub fn write_flight(dir: &Path, spec: &crate::flight::FlightSpec) -> crate::flig
     std::fs::write(dir.join("vo.csv"), io::write_vo(&f.vo.samples, false)).expect("vo");
     std::fs::write(dir.join("truth.csv"), io::write_truth(&f.truth)).expect("truth");
     f
+}
+
+/// `scfuse inspect` with `args`, which must succeed: its standard output.
+pub fn inspect_args(args: &[&str]) -> String {
+    let mut all = vec!["inspect"];
+    all.extend_from_slice(args);
+    let o = scfuse(&all);
+    let text = stdout(&o);
+    ok(o);
+    text
 }
 
 /// The number in `text` between `prefix` and the next `end`.

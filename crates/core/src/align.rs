@@ -723,10 +723,10 @@ fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn track(t: f64) -> P2 {
+    pub(crate) fn track(t: f64) -> P2 {
         // Stop-and-go along a square: speed varies, which the correlation needs. Hovering at
         // the start before t = 0.
         let t = t.max(0.0);

@@ -636,13 +636,7 @@ mod tests {
                 .collect(),
             has_reset: false,
         };
-        let late: Vec<UwbSample> = track
-            .iter()
-            .map(|u| UwbSample {
-                t_s: u.t_s + 0.3,
-                ..*u
-            })
-            .collect();
+        let late = crate::run::shift_uwb(&track, -0.3);
         let fit = |d: DelaySetting| {
             let mut cfg = Config::default();
             cfg.time.uwb_delay_s = d;

@@ -297,26 +297,15 @@ mod tests {
     use crate::config::VoAxes;
     use crate::types::p2;
 
-    /// A stop-and-go tour of a 1 m square for `seconds`: UWB at 27 Hz and VO at 200 Hz, the
-    /// VO's positions as `logged` writes them.
+    /// The stop-and-go square of the opening check's tests for `seconds`: UWB at 27 Hz and
+    /// VO at 200 Hz, the VO's positions as `logged` writes them.
     fn tour(seconds: f64, logged: fn(P2) -> P2) -> (Vec<UwbSample>, VoLog) {
-        let corners = [
-            p2(0.0, 0.0),
-            p2(1000.0, 0.0),
-            p2(1000.0, 1000.0),
-            p2(0.0, 1000.0),
-        ];
-        let at = |t: f64| {
-            let k = (t / 4.0).floor() as usize;
-            let f = ((t % 4.0) - 1.0).clamp(0.0, 2.0) / 2.0;
-            let (a, b) = (corners[k % 4], corners[(k + 1) % 4]);
-            a + (b - a) * f
-        };
+        use crate::align::tests::track;
         let uwb = (0..(seconds * 27.0) as usize)
-            .map(|k| UwbSample::at(k as f64 / 27.0, at(k as f64 / 27.0)))
+            .map(|k| UwbSample::at(k as f64 / 27.0, track(k as f64 / 27.0)))
             .collect();
         let samples = (0..(seconds * 200.0) as usize)
-            .map(|k| VoSample::at(k as f64 / 200.0, logged(at(k as f64 / 200.0))))
+            .map(|k| VoSample::at(k as f64 / 200.0, logged(track(k as f64 / 200.0))))
             .collect();
         (
             uwb,
