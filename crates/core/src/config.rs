@@ -552,6 +552,12 @@ pub struct CorrectionConfig {
     /// `detector.hover_speed_mm_s` keeps one hover; 0 ends it at the first VO sample that
     /// does not hover (SPEC §6's speed test at every sample).
     pub hover_anchor_radius_mm: f64,
+    /// `hover_anchor`: before a hover has `hover_anchor_min_fixes` fixes, output the VO
+    /// unmoved while the mean offset of the hover's fixes so far is within
+    /// `hover_anchor_k` standard errors of zero, the standard error from the noise of
+    /// one fix pooled over the flight's earlier hovers (SPEC §7.1's selection otherwise,
+    /// and always before a first hover has ended); false waits for `min_fixes`.
+    pub hover_anchor_early: bool,
 }
 
 impl Default for CorrectionConfig {
@@ -576,6 +582,7 @@ impl Default for CorrectionConfig {
             hover_anchor_k: 2.0,
             hover_anchor_reject_k: 3.0,
             hover_anchor_radius_mm: 100.0,
+            hover_anchor_early: true,
         }
     }
 }

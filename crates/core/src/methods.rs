@@ -219,6 +219,9 @@ struct HoverAnchor {
     /// squared norms.
     inliers: (u32, P2, f64),
     scratch: Vec<f64>,
+    /// `hover_anchor_early`: over the flight's hovers that ended with an estimate, Σ (n − 1)
+    /// σ² of their inlier offsets and Σ (n − 1), which pool the variance of one fix's offset.
+    pooled: Option<(f64, f64)>,
 }
 
 /// The fixes one hover anchor keeps (2.5 minutes at 27 Hz); older ones are forgotten.
@@ -249,6 +252,7 @@ impl HoverAnchor {
             since_fit: None,
             inliers: (0, P2::zeros(), 0.0),
             scratch: Vec::new(),
+            pooled: cfg.correction.hover_anchor_early.then_some((0.0, 0.0)),
         }
     }
 
@@ -260,14 +264,26 @@ impl HoverAnchor {
     }
 
     /// The drone left while the VO still hovers (a frozen VO): no anchoring until the VO
-    /// moves again.
+    /// moves again. The hover's offsets, which include the drone's travel, are not pooled.
     fn let_go(&mut self) {
-        self.reset();
+        self.clear();
         self.let_go = true;
     }
 
-    /// Starts the hover's offsets over.
+    /// Ends the hover: its fixes' noise joins the pool ([`HoverAnchor::early`]) and its
+    /// offsets start over.
     fn reset(&mut self) {
+        if let (Some((_, var_mean)), Some(_)) = (self.estimate(), self.pooled) {
+            let n = f64::from(self.inliers.0);
+            self.pooled = self
+                .pooled
+                .map(|(sum_var, dof)| (sum_var + (n - 1.0) * var_mean * n, dof + n - 1.0));
+        }
+        self.clear();
+    }
+
+    /// Starts the hover's offsets over.
+    fn clear(&mut self) {
         self.vo = None;
         self.began = None;
         self.far_since = None;
@@ -435,10 +451,35 @@ impl HoverAnchor {
         Some((mean, var / n))
     }
 
+    /// Before the hover has `min_fixes` fixes (`hover_anchor_early`): the variance of the
+    /// mean of its n fixes so far, σ²/n with σ² pooled over the flight's earlier hovers,
+    /// and whether that mean is within `k` of its standard errors of zero. The fixes'
+    /// own scatter says nothing yet, the earlier hovers' does: the same sensor in the same
+    /// facility, measured the same way. A hover that disagrees is left to SPEC §7.1 until
+    /// its own fixes can size the offset; one fix is never enough to move the VO by.
+    /// `None` without fixes or before a first hover has ended with an estimate.
+    fn early(&self) -> Option<(f64, bool)> {
+        let (sum_var, dof) = self.pooled?;
+        let n = self.offsets.len();
+        if n == 0 || dof < 1.0 {
+            return None;
+        }
+        let n = n as f64;
+        let mean = self.offsets.iter().fold(P2::zeros(), |a, d| a + d) / n;
+        let var_mean = sum_var / dof / n;
+        Some((var_mean, mean.norm() <= self.k * var_mean.sqrt()))
+    }
+
     /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
-    /// offset's), and whether it moved y_o; `None` before enough fixes.
+    /// offset's), and whether it moved y_o; `None` before enough fixes, except for a
+    /// hover that agrees early ([`HoverAnchor::early`]), output unmoved.
     fn anchor(&self, y_o: P2) -> Option<(P2, f64, bool)> {
-        let (mean, var_mean) = self.estimate()?;
+        let Some((mean, var_mean)) = self.estimate() else {
+            return match self.early()? {
+                (var_mean, true) => Some((y_o, var_mean, false)),
+                (_, false) => None,
+            };
+        };
         let agree = mean.norm() <= self.k * var_mean.sqrt();
         Some(if agree {
             (y_o, var_mean, false)
@@ -1625,6 +1666,53 @@ mod tests {
 
     fn anchor() -> HoverAnchor {
         HoverAnchor::new(&Config::default())
+    }
+
+    /// `hover_anchor_early`: a hover's first fixes anchor nothing until an earlier hover
+    /// has ended and pooled its noise (and never with the rule off); then a hover whose
+    /// first fix agrees with the VO within k pooled standard errors outputs the VO
+    /// unmoved, one that disagrees is left to SPEC §7.1 (`None`), never moved by a few
+    /// fixes, and a hover let go of (a frozen VO) pools nothing.
+    #[test]
+    fn a_hover_agrees_early_on_the_noise_of_the_hovers_before() {
+        let first = |a: &mut HoverAnchor, offset: P2| {
+            a.see_vo(P2::zeros());
+            a.see_uwb(offset);
+            a.anchor(P2::new(5.0, 5.0))
+        };
+        let mut off = HoverAnchor::new(&{
+            let mut c = Config::default();
+            c.correction.hover_anchor_early = false;
+            c
+        });
+        let mut a = anchor();
+        for h in [&mut a, &mut off] {
+            assert_eq!(first(h, P2::new(10.0, 0.0)), None, "no earlier hover");
+            feed(h, 200, P2::new(10.0, 0.0), 3, |_| {});
+            assert!(h.estimate().is_some());
+            h.moved();
+        }
+        assert_eq!(first(&mut off, P2::new(10.0, 0.0)), None);
+        // 70 mm on each axis: one fix's offset has σ² ≈ 2 × 70², so the limit at n = 1
+        // is 2 × 99 mm.
+        let (sum_var, dof) = a.pooled.expect("pooled");
+        let sigma = (sum_var / dof).sqrt();
+        assert!((sigma - 70.0 * 2f64.sqrt()).abs() < 15.0, "σ {sigma:.1} mm");
+        let (q, var, moved) = first(&mut a, P2::new(100.0, 0.0)).expect("agrees");
+        assert_eq!((q, moved), (P2::new(5.0, 5.0), false));
+        assert!((var - sigma * sigma).abs() < 1e-6 * var);
+        a.moved();
+        assert_eq!(first(&mut a, P2::new(0.0, 3.0 * sigma)), None, "disagrees");
+        // The second fix halves the variance of the mean: the same offset now disagrees.
+        a.moved();
+        assert!(first(&mut a, P2::new(1.5 * sigma, 0.0)).is_some());
+        a.see_uwb(P2::new(1.5 * sigma, 0.0));
+        assert_eq!(a.anchor(P2::zeros()), None);
+        // A frozen VO's hover includes the drone's travel: let go of, it is not pooled.
+        let before = a.pooled;
+        feed(&mut a, 50, P2::new(500.0, 0.0), 4, |_| {});
+        a.let_go();
+        assert_eq!(a.pooled, before);
     }
 
     /// The inlier test refitted now, from all the hover's offsets.

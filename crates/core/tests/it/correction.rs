@@ -198,6 +198,16 @@ fn hover_span(f: &Flight, stop: i64) -> (f64, f64) {
 /// Self-corrective's rows under `cfg` while the truth hovers at `stop`, from 1 s into the
 /// hover: their source and their distance from the truth.
 fn hover_rows(f: &Flight, cfg: &Config, stop: i64) -> Vec<(Source, f64)> {
+    hover_rows_in(f, cfg, stop, 1.0..f64::INFINITY)
+}
+
+/// [`hover_rows`] from `within.start` to `within.end` seconds into the hover.
+fn hover_rows_in(
+    f: &Flight,
+    cfg: &Config,
+    stop: i64,
+    within: std::ops::Range<f64>,
+) -> Vec<(Source, f64)> {
     let out = run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo);
     let start = hover_span(f, stop).0;
     out.estimates
@@ -208,7 +218,7 @@ fn hover_rows(f: &Flight, cfg: &Config, stop: i64) -> Vec<(Source, f64)> {
                 .partition_point(|s| s.t_s < e.t_s)
                 .min(f.truth.len() - 1);
             let s = f.truth[k];
-            (s.stop == Some(stop) && e.t_s > start + 1.0)
+            (s.stop == Some(stop) && within.contains(&(e.t_s - start)))
                 .then(|| (e.source, (e.p_world_mm - s.p_world_mm).norm()))
         })
         .collect()
@@ -264,6 +274,63 @@ fn hover_anchor_moves_an_offset_vo_and_keeps_an_agreeing_one() {
         rows.len()
     );
     assert!(mean_err(&rows) < 10.0, "{:.1} mm", mean_err(&rows));
+}
+
+/// Beyond SPEC, `correction.hover_anchor_early`: with 7 Hz UWB a hover needs 1.4 s for
+/// its 10 fixes, and until then SPEC §7.1 outputs the filtered UWB, which at that rate
+/// overshoots each arrival. From the second hover on, the noise the earlier hovers pooled
+/// lets the first fixes confirm an agreeing VO: over the first 1.5 s of each later hover
+/// most rows are the VO and the error falls. The first hover, with nothing pooled, is the
+/// same either way, and so is a hover whose VO is off by the shortfall of a segment.
+#[test]
+fn hover_anchor_confirms_an_agreeing_vo_from_a_hovers_first_fixes() {
+    let late = |early: bool| {
+        let mut cfg = anchoring(Config::default().correction.hover_anchor_reject_k);
+        cfg.correction.hover_anchor_early = early;
+        cfg
+    };
+    let agree = fly(&FlightSpec {
+        uwb_hz: 7.0,
+        ..FlightSpec::default()
+    });
+    let (mut on, mut off) = (Vec::new(), Vec::new());
+    for stop in 1..16 {
+        on.extend(hover_rows_in(&agree, &late(true), stop, 0.0..1.5));
+        off.extend(hover_rows_in(&agree, &late(false), stop, 0.0..1.5));
+    }
+    let vo_share = |rows: &[(Source, f64)]| {
+        rows.iter().filter(|r| r.0 == Source::Vo).count() as f64 / rows.len() as f64
+    };
+    let (e_on, e_off) = (mean_err(&on), mean_err(&off));
+    eprintln!(
+        "first 1.5 s of hovers 1-15: VO {:.2} of the rows, {e_on:.1} mm; without the rule {:.2}, {e_off:.1} mm",
+        vo_share(&on),
+        vo_share(&off)
+    );
+    assert!(
+        vo_share(&on) > 0.8 && vo_share(&on) > vo_share(&off) + 0.2,
+        "VO {:.2} against {:.2} of the rows",
+        vo_share(&on),
+        vo_share(&off)
+    );
+    assert!(e_on < 0.8 * e_off, "{e_on:.1} mm against {e_off:.1} mm");
+    assert_eq!(
+        hover_rows_in(&agree, &late(true), 0, 0.0..1.5),
+        hover_rows_in(&agree, &late(false), 0, 0.0..1.5)
+    );
+    // The VO under-reports segment 4 by 80 %: at stop 5 it is 400 mm off, twice the
+    // limit of one fix, so the hover waits for its own fixes as before. (An offset near
+    // the limit can pass for a fix or two: ARCHITECTURE.md, "What the reproduction
+    // found", item 8.)
+    let offset = fly(&FlightSpec {
+        uwb_hz: 7.0,
+        vo_scale: vec![(4, 0.2)],
+        ..FlightSpec::default()
+    });
+    assert_eq!(
+        hover_rows_in(&offset, &late(true), 5, 0.0..1.5),
+        hover_rows_in(&offset, &late(false), 5, 0.0..1.5)
+    );
 }
 
 /// Beyond SPEC, `correction.hover_anchor` keeps to the hover's inliers: with every tenth
