@@ -558,6 +558,13 @@ pub struct CorrectionConfig {
     /// one fix pooled over the flight's earlier hovers (SPEC §7.1's selection otherwise,
     /// and always before a first hover has ended); false waits for `min_fixes`.
     pub hover_anchor_early: bool,
+    /// Beyond SPEC: at the end of a stop instance whose hover the anchor has measured
+    /// (`methods::HoverAnchor`, with the `hover_anchor_*` settings above, whether or not
+    /// `hover_anchor` sets the output), correct the VO by the hover's mean UWB offset when
+    /// it is at least β and more than `hover_anchor_k` standard errors from zero, instead
+    /// of by s_i − y_o,i when the instance diverged (SPEC §7.2); SPEC's rule where the
+    /// hover has too few fixes. Off (false) is SPEC's behaviour.
+    pub hover_anchor_corrects: bool,
 }
 
 impl Default for CorrectionConfig {
@@ -583,6 +590,7 @@ impl Default for CorrectionConfig {
             hover_anchor_reject_k: 3.0,
             hover_anchor_radius_mm: 100.0,
             hover_anchor_early: true,
+            hover_anchor_corrects: false,
         }
     }
 }

@@ -182,7 +182,9 @@ impl Cadence {
 /// tracker's own "failed") is never anchored, and for a VO log without a confidence, fresh
 /// filtered UWB farther than γ from the anchored position for `absent_s` (SPEC §6's
 /// absence rule) lets go until the VO moves again. The divergence decisions and the
-/// corrections of §7.2 are SPEC's, unchanged.
+/// corrections of §7.2 are SPEC's, unchanged, unless `correction.hover_anchor_corrects`
+/// lets the anchor decide and size the corrections ([`HoverAnchor::correction`]); that
+/// option measures the hovers whether or not the anchor sets the output.
 ///
 /// The mean is taken over the hover's inliers ([`HoverAnchor::estimate`]): a multipath
 /// spike or a logger glitch would otherwise move it by its error over n (one 4 m fix of a
@@ -451,6 +453,14 @@ impl HoverAnchor {
         Some((mean, var / n))
     }
 
+    /// The hover's mean offset (the VO's error there) and whether it is more than `k`
+    /// standard errors from zero, once there are `min_fixes` fixes
+    /// (`correction.hover_anchor_corrects`).
+    fn correction(&self) -> Option<(P2, bool)> {
+        let (mean, var_mean) = self.estimate()?;
+        Some((mean, mean.norm() > self.k * var_mean.sqrt()))
+    }
+
     /// Before the hover has `min_fixes` fixes (`hover_anchor_early`): the variance of the
     /// mean of its n fixes so far, σ²/n with σ² pooled over the flight's earlier hovers,
     /// and whether that mean is within `k` of its standard errors of zero. The fixes'
@@ -562,8 +572,13 @@ pub struct SelfCorrective {
     stops: Vec<StopRecord>,
     restarts: usize,
     last_y_o: Option<(f64, P2)>,
-    /// `correction.hover_anchor` (never for the aligner, which corrects nothing).
+    /// `correction.hover_anchor` or `hover_anchor_corrects` (never for the aligner, which
+    /// corrects nothing).
     hover: Option<HoverAnchor>,
+    /// `correction.hover_anchor`: the anchor sets the output at a hover.
+    anchor_output: bool,
+    /// `correction.hover_anchor_corrects`: the anchor decides and sizes the corrections.
+    anchor_corrects: bool,
     /// The warning about the plan ([`crate::detector::close_stops`]), emitted at the first
     /// sample.
     plan_warning: Option<String>,
@@ -606,7 +621,11 @@ impl SelfCorrective {
             stops: Vec::new(),
             restarts: 0,
             last_y_o: None,
-            hover: (correct && cfg.correction.hover_anchor).then(|| HoverAnchor::new(cfg)),
+            hover: (correct
+                && (cfg.correction.hover_anchor || cfg.correction.hover_anchor_corrects))
+                .then(|| HoverAnchor::new(cfg)),
+            anchor_output: cfg.correction.hover_anchor,
+            anchor_corrects: cfg.correction.hover_anchor_corrects,
             plan_warning: crate::detector::close_stops(plan, cfg.detector.gamma_mm),
         }
     }
@@ -763,6 +782,7 @@ impl SelfCorrective {
         y_u: Option<P2>,
         speed: Option<f64>,
     ) -> Option<(P2, Source, Option<f64>)> {
+        let anchor_output = self.anchor_output;
         let h = self.hover.as_mut()?;
         let hovering = h.holds(y_o, speed.is_some_and(|s| s < self.hover_speed_mm_s));
         // A VO the tracker itself reports as failed (confidence 0, a T265's "failed") is
@@ -786,6 +806,10 @@ impl SelfCorrective {
                 h.let_go();
                 return None;
             }
+        }
+        // With `hover_anchor_corrects` alone, the anchor measures but SPEC §7.1 outputs.
+        if !anchor_output {
+            return None;
         }
         Some(if moved {
             (q, Source::Fused, Some(var))
@@ -945,6 +969,13 @@ impl SelfCorrective {
                 })
         };
         let mut delta = None;
+        // Beyond SPEC (`correction.hover_anchor_corrects`): the hover's mean UWB offset,
+        // once the anchor has one, decides and sizes the correction.
+        let anchored = self
+            .hover
+            .as_ref()
+            .filter(|_| self.anchor_corrects)
+            .and_then(HoverAnchor::correction);
         let (est, source) = if !self.diverged {
             match closest(&self.inst_vo, s_i, true) {
                 Some(v) => (Some(v), StopSource::Vo),
@@ -957,7 +988,7 @@ impl SelfCorrective {
                         .or_else(|| closest(&self.inst_vo, s, false));
                     if let Some(y_oi) = y_oi {
                         let d = s - y_oi;
-                        if self.correct && d.norm() >= self.beta_mm {
+                        if self.correct && anchored.is_none() && d.norm() >= self.beta_mm {
                             delta = Some(d);
                         }
                     }
@@ -969,6 +1000,11 @@ impl SelfCorrective {
                 },
             }
         };
+        if let Some((mean, significant)) = anchored {
+            if self.correct && significant && mean.norm() >= self.beta_mm {
+                delta = Some(mean);
+            }
+        }
         let source = if est.is_none() {
             StopSource::Missed
         } else {

@@ -4,6 +4,22 @@
 use crate::flight::{fly, Flight, FlightSpec};
 use scfuse_core::{run, Config, EventKind, Method, Source};
 
+/// The corrections of a run: (stop, dx, dy) in mm.
+fn corrections(out: &run::RunOutput) -> Vec<(usize, f64, f64)> {
+    out.events
+        .iter()
+        .filter_map(|e| match e.kind {
+            EventKind::Correction {
+                index,
+                dx_mm,
+                dy_mm,
+                ..
+            } => Some((index, dx_mm, dy_mm)),
+            _ => None,
+        })
+        .collect()
+}
+
 #[test]
 fn one_under_reported_segment_gets_one_correction_of_its_size() {
     // Segment 4 -> 5, (3000,1000) -> (3000,1500), 500 mm, reported as 300 mm.
@@ -19,19 +35,7 @@ fn one_under_reported_segment_gets_one_correction_of_its_size() {
         &f.uwb,
         &f.vo,
     );
-    let corrections: Vec<_> = out
-        .events
-        .iter()
-        .filter_map(|e| match e.kind {
-            EventKind::Correction {
-                index,
-                dx_mm,
-                dy_mm,
-                ..
-            } => Some((index, dx_mm, dy_mm)),
-            _ => None,
-        })
-        .collect();
+    let corrections = corrections(&out);
     assert_eq!(corrections.len(), 1, "{corrections:?}");
     let (index, dx, dy) = corrections[0];
     assert_eq!(index, 5, "at the stop after the segment");
@@ -506,4 +510,45 @@ fn hover_anchor_outlives_an_instance_that_ends_mid_hover() {
     cfg.correction.hover_anchor_radius_mm = 0.0;
     let rows = after(&cfg);
     assert!(rows.iter().filter(|s| **s != Source::Fused).count() > 50);
+}
+
+/// Beyond SPEC, `correction.hover_anchor_corrects`: SPEC §7.2 corrects by the cluster
+/// mode of the filtered UWB against the VO, and with sparse fixes (7 Hz, 70 mm) UWB error
+/// alone crosses β at many stops of flights whose VO is right. The anchor corrects by the
+/// hover's mean offset, only where it is β or more and significant: a fraction of those
+/// corrections. On the flight whose VO under-reports segment 4 by 200 mm, it corrects
+/// once, at stop 5, by the VO's error there within a few standard errors.
+#[test]
+fn hover_anchor_corrects_by_the_hovers_offset_not_by_uwb_noise() {
+    let mut cfg = Config::default();
+    cfg.correction.hover_anchor_corrects = true;
+    let run =
+        |f: &Flight, cfg: &Config| run::replay(Method::SelfCorrective, cfg, &f.plan, &f.uwb, &f.vo);
+    let (mut spec_n, mut anchored_n) = (0, 0);
+    for seed in 1..=4 {
+        let agree = fly(&FlightSpec {
+            seed,
+            uwb_hz: 7.0,
+            ..FlightSpec::default()
+        });
+        spec_n += corrections(&run(&agree, &Config::default())).len();
+        anchored_n += corrections(&run(&agree, &cfg)).len();
+    }
+    eprintln!(
+        "agreeing sensors, 4 flights at 7 Hz: {spec_n} corrections by SPEC's rule, {anchored_n} by the anchor's"
+    );
+    assert!(spec_n >= 16 && 3 * anchored_n < spec_n);
+    let offset = fly(&FlightSpec {
+        vo_scale: vec![(4, 0.6)],
+        ..FlightSpec::default()
+    });
+    let out = run(&offset, &cfg);
+    // Without `hover_anchor` the output stays SPEC §7.1's.
+    assert!(out.estimates.iter().all(|e| e.source != Source::Fused));
+    let c = corrections(&out);
+    assert_eq!(c.len(), 1, "{c:?}");
+    let (index, dx, dy) = c[0];
+    assert_eq!(index, 5);
+    // The hover's 135 fixes: a standard error of 99/√135 ≈ 8.5 mm (both axes).
+    assert!(dx.hypot(dy - 200.0) < 25.0, "({dx:.1}, {dy:.1})");
 }
