@@ -33,6 +33,7 @@ proptest! {
         sorted in any::<bool>(),
         session in any::<bool>(),
         hover_anchor in any::<bool>(),
+        anchor_corrects in any::<bool>(),
     ) {
         if sorted {
             samples.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
@@ -40,6 +41,7 @@ proptest! {
         let plan = vec![p2(1000.0, 0.0), p2(1500.0, 0.0), p2(1000.0, 0.0)];
         let mut cfg = Config::default();
         cfg.correction.hover_anchor = hover_anchor;
+        cfg.correction.hover_anchor_corrects = anchor_corrects;
         for m in Method::ALL {
             let mut p = Pipeline::new(m, &cfg, &plan, session);
             let mut out = Outputs::default();
@@ -297,7 +299,7 @@ fn options() -> impl Strategy<Value = Config> {
             prop_oneof![Just(0.0), Just(5.0)],
         ),
         (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
-        (0u8..3, 0u8..4, any::<bool>(), any::<bool>()),
+        (0u8..6, 0u8..4, any::<bool>(), any::<bool>()),
         (
             prop_oneof![Just(0.0), Just(1.0)],
             any::<bool>(),
@@ -342,11 +344,14 @@ fn options() -> impl Strategy<Value = Config> {
                 if persist {
                     cfg.correction.divergence = Divergence::Persist;
                 }
-                // Off, on with SPEC's speed test at every sample, on with the radius.
-                cfg.correction.hover_anchor = anchor > 0;
+                // Off; on with SPEC's speed test at every sample; on with the radius; the
+                // same without the early rule; with its corrections; its corrections alone.
+                cfg.correction.hover_anchor = (1..5).contains(&anchor);
                 if anchor == 1 {
                     cfg.correction.hover_anchor_radius_mm = 0.0;
                 }
+                cfg.correction.hover_anchor_early = anchor != 3;
+                cfg.correction.hover_anchor_corrects = anchor >= 4;
                 cfg.correction.vo_frame = [
                     VoFrame::Auto,
                     VoFrame::World,
