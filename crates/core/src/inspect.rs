@@ -449,9 +449,14 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
     let tu: Vec<f64> = uwb.iter().map(|u| u.t_s).collect();
     let tv: Vec<f64> = vo.samples.iter().map(|v| v.t_s).collect();
     // The rows the importers would keep: the fewest dropped for the times to be in order.
-    fn in_order<T: Copy>(rows: &[T], ts: &[f64]) -> Vec<T> {
+    // Borrowed when every row is kept, as in any log whose times never go back.
+    fn in_order<'a, T: Copy>(rows: &'a [T], ts: &[f64]) -> std::borrow::Cow<'a, [T]> {
+        let keep = keep_in_order(ts);
+        if keep.iter().all(|&k| k) {
+            return std::borrow::Cow::Borrowed(rows);
+        }
         rows.iter()
-            .zip(keep_in_order(ts))
+            .zip(keep)
             .filter_map(|(r, k)| k.then_some(*r))
             .collect()
     }

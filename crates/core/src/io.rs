@@ -76,6 +76,8 @@ pub fn read_uwb_with(file: &str, text: &str, back: Backwards) -> Result<Vec<UwbS
     let mut out = Vec::with_capacity(text.len() / 24);
     r.feed(file, text, &mut out)?;
     r.finish(file)?;
+    // As `read_vo_with`.
+    out.shrink_to_fit();
     Ok(out)
 }
 
@@ -258,6 +260,9 @@ pub fn read_vo_with(file: &str, text: &str, back: Backwards) -> Result<VoLog, Er
     let mut samples = Vec::with_capacity(text.len() / 24);
     r.feed(file, text, &mut samples)?;
     let has_reset = r.finish(file)?;
+    // The capacity guessed from the text's length is up to twice the rows of a log of
+    // long rows; a whole log is kept for the length of a command (`inspect`, `eval`).
+    samples.shrink_to_fit();
     Ok(VoLog { samples, has_reset })
 }
 

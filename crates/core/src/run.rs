@@ -116,25 +116,38 @@ pub fn shift_vo(vo: &[VoSample], d: f64) -> Vec<VoSample> {
         .collect()
 }
 
+/// `rows` with `d` subtracted from their times by `shift`, borrowed when `d` is 0 (the
+/// default): a whole log is not copied to move it by nothing.
+fn shifted<'a, T: Clone>(rows: &'a [T], d: f64, shift: fn(&[T], f64) -> Vec<T>) -> Cow<'a, [T]> {
+    if d == 0.0 {
+        Cow::Borrowed(rows)
+    } else {
+        Cow::Owned(shift(rows, d))
+    }
+}
+
 /// The UWB delay `time.uwb_delay_s = "auto"` estimates: against the VO with its own
 /// fixed delay subtracted, within `time.max_delay_s`.
 fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align::Delay> {
-    let vo_shifted = shift_vo(vo, cfg.time.vo_delay_s);
+    let vo_shifted = shifted(vo, cfg.time.vo_delay_s, shift_vo);
     align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s)
 }
 
 /// Both logs on the times `fuse` fuses them on: each sensor's delay subtracted, the
 /// UWB's estimated as [`prepare`] estimates it when it is `"auto"` (0 when it cannot be).
-pub fn aligned(
+pub fn aligned<'a>(
     cfg: &Config,
-    uwb: &[UwbSample],
-    vo: &[VoSample],
-) -> (Vec<UwbSample>, Vec<VoSample>) {
+    uwb: &'a [UwbSample],
+    vo: &'a [VoSample],
+) -> (Cow<'a, [UwbSample]>, Cow<'a, [VoSample]>) {
     let uwb_delay = match cfg.time.uwb_delay_s {
         DelaySetting::Fixed(d) => d,
         DelaySetting::Auto(_) => auto_delay(cfg, uwb, vo).map_or(0.0, |d| d.uwb_delay_s),
     };
-    (shift_uwb(uwb, uwb_delay), shift_vo(vo, cfg.time.vo_delay_s))
+    (
+        shifted(uwb, uwb_delay, shift_uwb),
+        shifted(vo, cfg.time.vo_delay_s, shift_vo),
+    )
 }
 
 /// `vo` in the world's axes (`correction.vo_axes`: as it is by default).
