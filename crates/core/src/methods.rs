@@ -275,11 +275,9 @@ impl HoverAnchor {
     /// Ends the hover: its fixes' noise joins the pool ([`HoverAnchor::early`]) and its
     /// offsets start over.
     fn reset(&mut self) {
-        if let (Some((_, var_mean)), Some(_)) = (self.estimate(), self.pooled) {
+        if let (Some((_, var_mean)), Some((sum_var, dof))) = (self.estimate(), self.pooled) {
             let n = f64::from(self.inliers.0);
-            self.pooled = self
-                .pooled
-                .map(|(sum_var, dof)| (sum_var + (n - 1.0) * var_mean * n, dof + n - 1.0));
+            self.pooled = Some((sum_var + (n - 1.0) * var_mean * n, dof + n - 1.0));
         }
         self.clear();
     }
@@ -458,7 +456,13 @@ impl HoverAnchor {
     /// (`correction.hover_anchor_corrects`).
     fn correction(&self) -> Option<(P2, bool)> {
         let (mean, var_mean) = self.estimate()?;
-        Some((mean, mean.norm() > self.k * var_mean.sqrt()))
+        Some((mean, self.beyond_k(mean, var_mean)))
+    }
+
+    /// Whether the mean offset `mean` is more than `k` of its standard errors (variance
+    /// `var_mean`) from zero: the sensors disagree.
+    fn beyond_k(&self, mean: P2, var_mean: f64) -> bool {
+        mean.norm() > self.k * var_mean.sqrt()
     }
 
     /// Before the hover has `min_fixes` fixes (`hover_anchor_early`): the variance of the
@@ -477,7 +481,7 @@ impl HoverAnchor {
         let n = n as f64;
         let mean = self.offsets.iter().fold(P2::zeros(), |a, d| a + d) / n;
         let var_mean = sum_var / dof / n;
-        Some((var_mean, mean.norm() <= self.k * var_mean.sqrt()))
+        Some((var_mean, !self.beyond_k(mean, var_mean)))
     }
 
     /// The anchored position of the hovering `y_o` and its variance (mm²: the mean
@@ -490,8 +494,7 @@ impl HoverAnchor {
                 (_, false) => None,
             };
         };
-        let agree = mean.norm() <= self.k * var_mean.sqrt();
-        Some(if agree {
+        Some(if !self.beyond_k(mean, var_mean) {
             (y_o, var_mean, false)
         } else {
             (y_o + mean, var_mean, true)
