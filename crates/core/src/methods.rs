@@ -1385,6 +1385,18 @@ impl Fuser for Hybrid {
     }
 }
 
+/// A sensor's samples dropped a step back longer than `ekf.gap_s` since it was last
+/// accepted ([`Pipeline::drop_out_of_order`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StepBack {
+    /// None.
+    None,
+    /// One, at this time: a record out of turn, or the first of a clock gone back.
+    Once(f64),
+    /// More, and said.
+    Said,
+}
+
 /// Counters of the input checks.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct InputStats {
@@ -1460,6 +1472,10 @@ pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
     last_vo_t: f64,
+    /// Per sensor (UWB, VO), since its last sample accepted: how far a step back longer
+    /// than `gap_s` has got ([`Pipeline::drop_out_of_order`]).
+    stepped_back: [StepBack; 2],
+    gap_s: f64,
     stats: InputStats,
     opening: Option<OpeningCheck>,
     warnings: Warnings,
@@ -1476,6 +1492,8 @@ impl Pipeline {
             fuser: build(m, cfg, plan, session),
             last_uwb_t: f64::NEG_INFINITY,
             last_vo_t: f64::NEG_INFINITY,
+            stepped_back: [StepBack::None; 2],
+            gap_s: cfg.ekf.gap_s,
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             warnings: Warnings::default(),
@@ -1488,22 +1506,51 @@ impl Pipeline {
         &self.warnings
     }
 
-    /// Counts and reports a sample at `t_s` dropped because its sensor's previous sample
-    /// was at `previous_t_s`, later (SPEC §2: non-decreasing times per sensor). [`push`]
-    /// does it; so does a caller that holds samples before pushing them
-    /// ([`crate::stream::StreamEngine`] applying the sensors' delays).
+    /// Counts and reports a sample of `sensor` ([`Sample::sensor`]) at `t_s` dropped
+    /// because that sensor's previous sample was at `previous_t_s`, later (SPEC §2:
+    /// non-decreasing times per sensor). [`push`] does it; so does a caller that holds
+    /// samples before pushing them ([`crate::stream::StreamEngine`] applying the sensors'
+    /// delays).
+    ///
+    /// Two samples in a row a step back longer than `ekf.gap_s` are more than a record
+    /// out of turn: the sensor's clock went back (a device clock that restarted, as a
+    /// rebooted T265's may), and every sample of it is dropped until its times pass the
+    /// one before the step, which may be the rest of the flight. That is said once per
+    /// step, at the second sample, in a warning about the run as a whole, with what to do.
     ///
     /// [`push`]: Self::push
-    pub fn drop_out_of_order(&mut self, t_s: f64, previous_t_s: f64, out: &mut Outputs) {
+    pub fn drop_out_of_order(
+        &mut self,
+        sensor: &'static str,
+        t_s: f64,
+        previous_t_s: f64,
+        out: &mut Outputs,
+    ) {
         self.stats.out_of_order += 1;
         out.event(
             t_s,
             EventKind::Warning {
                 message: format!(
-                    "sample at {t_s:.6} s before the previous one at {previous_t_s:.6} s dropped"
+                    "{sensor} sample at {t_s:.6} s before the previous one at {previous_t_s:.6} s dropped"
                 ),
             },
         );
+        let step = &mut self.stepped_back[usize::from(sensor == "VO")];
+        match *step {
+            StepBack::None if previous_t_s - t_s > self.gap_s => *step = StepBack::Once(t_s),
+            StepBack::Once(first_t_s) => {
+                *step = StepBack::Said;
+                self.say_whole(
+                    t_s,
+                    format!(
+                        "the {sensor}'s clock went back by {:.3} s, from {previous_t_s:.6} to {first_t_s:.6} s: its samples are dropped until their times pass {previous_t_s:.6} s (SPEC §2); a device clock that restarted (a T265 rebooted) does this, and stamping both sensors on the companion computer's clock avoids it (examples/bridge)",
+                        previous_t_s - first_t_s
+                    ),
+                    out,
+                );
+            }
+            _ => {}
+        }
     }
 
     /// Checks and processes one sample; returns whether it was accepted.
@@ -1538,10 +1585,11 @@ impl Pipeline {
         };
         if s.t_s() < *last {
             let previous = *last;
-            self.drop_out_of_order(s.t_s(), previous, out);
+            self.drop_out_of_order(s.sensor(), s.t_s(), previous, out);
             return false;
         }
         *last = s.t_s();
+        self.stepped_back[usize::from(matches!(s, Sample::Vo(_)))] = StepBack::None;
         self.stats.accepted += 1;
         let before = out.events.len();
         let whole = self.whole.as_mut().is_some_and(|w| w.push(s));

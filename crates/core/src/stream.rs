@@ -387,9 +387,12 @@ impl StreamEngine {
         let Some(r) = self.reorder.as_mut() else {
             return self.feed(s);
         };
+        let sensor = s.sensor();
         if let Err((t, previous)) = r.hold(s) {
             self.stats.rejected += 1;
-            return self.pipeline.drop_out_of_order(t, previous, &mut self.out);
+            return self
+                .pipeline
+                .drop_out_of_order(sensor, t, previous, &mut self.out);
         }
         let full = r.len() > MAX_HELD;
         while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(false)) {
@@ -920,5 +923,68 @@ mod tests {
         let (a, _, sa) = run_lines(&on, &last);
         let (b, _, sb) = run_lines(&off, &last);
         assert_eq!((a, sa.accepted), (b, sb.accepted));
+    }
+
+    /// A VO whose clock goes back (a device restarted: 1.9 s here, past `ekf.gap_s`) loses
+    /// its records until their times pass the one before the step (SPEC §2): each is
+    /// counted and warned about, naming the sensor, and the step is said once, with what
+    /// to do; a second step, after the sensor came back, is said again. A record a
+    /// fraction of a second out of turn, or one stray record however far back, is no
+    /// clock going back.
+    #[test]
+    fn a_sensor_clock_that_goes_back_is_said_once_per_step() {
+        let flight = |back_s: f64, again: bool, stray: bool| -> (Vec<String>, usize) {
+            let (mut lines, mut last, mut dropped) = (Vec::new(), f64::NEG_INFINITY, 0);
+            for k in 0..600 {
+                let t = f64::from(k) * 0.01;
+                if k % 5 == 0 {
+                    lines.push(format!("uwb,{t},{},0", f64::from(k)));
+                }
+                let tv = match k {
+                    _ if stray => t - if k == 300 { back_s } else { 0.0 },
+                    200.. if again && k >= 450 => t - 2.0 * back_s,
+                    200.. => t - back_s,
+                    _ => t,
+                };
+                if tv < last {
+                    dropped += 1;
+                } else {
+                    last = tv;
+                }
+                lines.push(format!("vo,{tv},{},1", f64::from(k)));
+            }
+            (lines, dropped)
+        };
+        let cfg = Config::default();
+        for (back_s, again, stray, said) in [
+            (1.9, false, false, 1),
+            (1.2, true, false, 2),
+            (0.5, false, false, 0),
+            (3.0, false, true, 0),
+        ] {
+            let (lines, dropped) = flight(back_s, again, stray);
+            let (_, warn, s) = run_lines(&cfg, &lines);
+            assert!(dropped > 0);
+            assert_eq!(s.rejected as usize, dropped);
+            let per_record = warn
+                .iter()
+                .filter(|w| w.starts_with("VO sample at"))
+                .count();
+            assert_eq!(per_record, dropped);
+            let back: Vec<&String> = warn
+                .iter()
+                .filter(|w| w.contains("clock went back"))
+                .collect();
+            assert_eq!(back.len(), said, "{back:?}");
+            if said > 0 {
+                // From the record before the step (at 1.99 s) to the first after it.
+                let step = format!(
+                    "the VO's clock went back by {:.3} s, from 1.990000 to {:.6} s",
+                    back_s - 0.01,
+                    2.0 - back_s
+                );
+                assert!(back[0].starts_with(&step), "{}", back[0]);
+            }
+        }
     }
 }
