@@ -94,6 +94,10 @@ pub struct Args {
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "false", action = clap::ArgAction::Set)]
     hover_anchor: Vec<bool>,
+    /// The hover anchor's corrections off and/or on (`correction.hover_anchor_corrects`,
+    /// beyond SPEC): `false,true` scores both; without it, the configuration's.
+    #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set)]
+    hover_anchor_corrects: Option<Vec<bool>>,
     /// Gross-fix gates of component A (`ekf.gate_k`, beyond SPEC; 0 is off): `0,5`
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "0")]
@@ -120,13 +124,13 @@ fn f(v: Option<f64>) -> String {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -144,6 +148,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.rate_scale,
             p.k_sig,
             p.hover_anchor,
+            p.hover_anchor_corrects,
             p.gate_k,
             f(m.stop_err_mean_mm),
             f(m.stop_err_sd_mm),
@@ -172,6 +177,10 @@ pub fn run(a: Args) -> Result<()> {
         rate_scale: a.rate_scale.clone(),
         k_sig: a.k_sig.clone(),
         hover_anchor: a.hover_anchor.clone(),
+        hover_anchor_corrects: a
+            .hover_anchor_corrects
+            .clone()
+            .unwrap_or_else(|| vec![base.correction.hover_anchor_corrects]),
         gate_k: a.gate_k.clone(),
     };
     let points = grid.points();
@@ -233,6 +242,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.k2 == first.k2
                                 && p.k_sig == first.k_sig
                                 && p.hover_anchor == first.hover_anchor
+                                && p.hover_anchor_corrects == first.hover_anchor_corrects
                                 && p.gate_k == first.gate_k
                                 && p.reading() == first.reading()
                         })
@@ -300,7 +310,7 @@ pub fn run(a: Args) -> Result<()> {
             p.k2,
             p.reading(),
             p.k_sig,
-            if p.hover_anchor { "on" } else { "off" },
+            p.hover_anchor_label(),
             if p.gate_k > 0.0 {
                 p.gate_k.to_string()
             } else {

@@ -248,6 +248,53 @@ const ONE_READING: [&str; 8] = [
     "1",
 ];
 
+/// `tune --hover-anchor-corrects false,true` scores the anchor's corrections (beyond
+/// SPEC) beside SPEC's, with them in the ranked table's anchor column; without the flag,
+/// the `--config` file's setting is kept, not overridden.
+#[test]
+fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
+    let d = Scratch::new("tune-corrects");
+    let run = |out: &str, extra: &[&str]| {
+        let out = d.s(out);
+        let mut a = vec![
+            "tune",
+            "--trials",
+            "2",
+            "--hover-anchor",
+            "true",
+            "--out",
+            &out,
+        ];
+        a.extend(ONE_READING);
+        a.extend(["--beta-mm", "30"]);
+        a.extend(extra);
+        let o = scfuse(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = run("both", &["--hover-anchor-corrects", "false,true"]);
+    assert!(stdout(&o).contains("| on+corrections |"), "{}", stdout(&o));
+    let both = d.read("both/tune.csv");
+    let (rows, col) = table(&both);
+    let mut corrects: Vec<&str> = rows
+        .iter()
+        .map(|r| r[col("hover_anchor_corrects")])
+        .collect();
+    corrects.sort_unstable();
+    assert_eq!(corrects, ["false", "true"]);
+    let restarts: Vec<&str> = rows.iter().map(|r| r[col("restarts")]).collect();
+    assert_ne!(restarts[0], restarts[1], "the corrections reach the runs");
+    let file = d.write(
+        "c.toml",
+        "[correction]\nhover_anchor = true\nhover_anchor_corrects = true\n",
+    );
+    run("file", &["--config", &file]);
+    let kept = d.read("file/tune.csv");
+    let (rows, col) = table(&kept);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0][col("hover_anchor_corrects")], "true");
+}
+
 #[test]
 fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
     let d = Scratch::new("tune");

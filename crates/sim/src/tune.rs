@@ -35,6 +35,8 @@ pub struct Point {
     pub k_sig: f64,
     /// Beyond SPEC: `correction.hover_anchor`.
     pub hover_anchor: bool,
+    /// Beyond SPEC: `correction.hover_anchor_corrects`.
+    pub hover_anchor_corrects: bool,
     /// Beyond SPEC: `ekf.gate_k` (0: off).
     pub gate_k: f64,
 }
@@ -53,6 +55,7 @@ impl Point {
         c.ekf.rate_scale = self.rate_scale;
         c.derive.k_sig = self.k_sig;
         c.correction.hover_anchor = self.hover_anchor;
+        c.correction.hover_anchor_corrects = self.hover_anchor_corrects;
         c.ekf.gate_k = self.gate_k;
         c
     }
@@ -68,6 +71,17 @@ impl Point {
             NoiseOrder::Notebook => "notebook-order",
         };
         format!("{m}/{o}/×{}", self.rate_scale)
+    }
+
+    /// Hover anchoring as a label: `off`, `on` (the output rule), `on+corrections` (the
+    /// output rule and `hover_anchor_corrects`), `corrections` (those alone).
+    pub fn hover_anchor_label(&self) -> &'static str {
+        match (self.hover_anchor, self.hover_anchor_corrects) {
+            (false, false) => "off",
+            (true, false) => "on",
+            (true, true) => "on+corrections",
+            (false, true) => "corrections",
+        }
     }
 }
 
@@ -85,7 +99,7 @@ impl std::fmt::Display for Point {
             self.k2,
             self.reading(),
             self.k_sig,
-            if self.hover_anchor { "on" } else { "off" },
+            self.hover_anchor_label(),
         )?;
         if self.gate_k > 0.0 {
             write!(f, "{}", self.gate_k)
@@ -118,6 +132,8 @@ pub struct Grid {
     pub k_sig: Vec<f64>,
     /// `correction.hover_anchor` off and/or on.
     pub hover_anchor: Vec<bool>,
+    /// `correction.hover_anchor_corrects` off and/or on.
+    pub hover_anchor_corrects: Vec<bool>,
     /// `ekf.gate_k` values (0: off).
     pub gate_k: Vec<f64>,
 }
@@ -139,9 +155,13 @@ impl Grid {
             rate_scale: d.ekf.rate_scale,
             k_sig: d.derive.k_sig,
             hover_anchor: d.correction.hover_anchor,
+            hover_anchor_corrects: d.correction.hover_anchor_corrects,
             gate_k: d.ekf.gate_k,
         }];
         expand(&mut points, &self.gate_k, |p, v| p.gate_k = v);
+        expand(&mut points, &self.hover_anchor_corrects, |p, v| {
+            p.hover_anchor_corrects = v;
+        });
         expand(&mut points, &self.hover_anchor, |p, v| p.hover_anchor = v);
         expand(&mut points, &self.k_sig, |p, v| p.k_sig = v);
         expand(&mut points, &self.model, |p, v| p.model = v);
@@ -271,6 +291,7 @@ mod tests {
             rate_scale: vec![1.0],
             k_sig: vec![3.0],
             hover_anchor: vec![false],
+            hover_anchor_corrects: vec![false],
             gate_k: vec![0.0],
         };
         let pts = g.points();
@@ -295,6 +316,38 @@ mod tests {
             .map(|p| p.apply(&Config::default()).correction.hover_anchor)
             .collect();
         assert_eq!(on, [false, false, true, true]);
+        // And its corrections, outside it.
+        let corrects = Grid {
+            hover_anchor_corrects: vec![false, true],
+            ..both.clone()
+        };
+        let c: Vec<(bool, bool)> = corrects
+            .points()
+            .iter()
+            .map(|p| {
+                let c = p.apply(&Config::default()).correction;
+                (c.hover_anchor, c.hover_anchor_corrects)
+            })
+            .collect();
+        assert_eq!(
+            c,
+            [
+                (false, false),
+                (false, false),
+                (true, false),
+                (true, false),
+                (false, true),
+                (false, true),
+                (true, true),
+                (true, true)
+            ]
+        );
+        let labels: Vec<&str> = corrects
+            .points()
+            .iter()
+            .map(Point::hover_anchor_label)
+            .collect();
+        assert_eq!(labels[2..5], ["on", "on", "corrections"]);
         // So does the gate.
         let gated = Grid {
             gate_k: vec![0.0, 5.0],
