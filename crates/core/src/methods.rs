@@ -1385,16 +1385,18 @@ impl Fuser for Hybrid {
     }
 }
 
-/// A sensor's samples dropped a step back longer than `ekf.gap_s` since it was last
-/// accepted ([`Pipeline::drop_out_of_order`]).
+/// A sensor's samples dropped a step back longer than `ekf.gap_s` after its sample
+/// accepted at `previous` (s) ([`Pipeline::drop_out_of_order`]). A later drop after
+/// another `previous` is another step: a sample was accepted in between. Keyed so, the
+/// accepted samples, the hot path, need not touch it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum StepBack {
     /// None.
     None,
-    /// One, at this time: a record out of turn, or the first of a clock gone back.
-    Once(f64),
+    /// One, at `first`: a record out of turn, or the first of a clock gone back.
+    Once { previous: f64, first: f64 },
     /// More, and said.
-    Said,
+    Said { previous: f64 },
 }
 
 /// Counters of the input checks.
@@ -1472,8 +1474,8 @@ pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
     last_vo_t: f64,
-    /// Per sensor (UWB, VO), since its last sample accepted: how far a step back longer
-    /// than `gap_s` has got ([`Pipeline::drop_out_of_order`]).
+    /// Per sensor (UWB, VO): how far its latest step back longer than `gap_s` has got
+    /// ([`Pipeline::drop_out_of_order`]).
     stepped_back: [StepBack; 2],
     gap_s: f64,
     stats: InputStats,
@@ -1537,9 +1539,10 @@ impl Pipeline {
         );
         let step = &mut self.stepped_back[usize::from(sensor == "VO")];
         match *step {
-            StepBack::None if previous_t_s - t_s > self.gap_s => *step = StepBack::Once(t_s),
-            StepBack::Once(first_t_s) => {
-                *step = StepBack::Said;
+            StepBack::Said { previous } if previous == previous_t_s => {}
+            StepBack::Once { previous, first } if previous == previous_t_s => {
+                let first_t_s = first;
+                *step = StepBack::Said { previous };
                 self.say_whole(
                     t_s,
                     format!(
@@ -1548,6 +1551,12 @@ impl Pipeline {
                     ),
                     out,
                 );
+            }
+            _ if previous_t_s - t_s > self.gap_s => {
+                *step = StepBack::Once {
+                    previous: previous_t_s,
+                    first: t_s,
+                };
             }
             _ => {}
         }
@@ -1589,7 +1598,6 @@ impl Pipeline {
             return false;
         }
         *last = s.t_s();
-        self.stepped_back[usize::from(matches!(s, Sample::Vo(_)))] = StepBack::None;
         self.stats.accepted += 1;
         let before = out.events.len();
         let whole = self.whole.as_mut().is_some_and(|w| w.push(s));
