@@ -96,8 +96,12 @@ impl RunOutput {
 }
 
 /// `uwb` with `d` subtracted from its times (SPEC §2: a delay is subtracted from its
-/// sensor's timestamps).
-pub fn shift_uwb(uwb: &[UwbSample], d: f64) -> Vec<UwbSample> {
+/// sensor's timestamps); borrowed when `d` is 0, the default, so that a whole log is not
+/// copied to move it by nothing.
+pub fn shift_uwb(uwb: &[UwbSample], d: f64) -> Cow<'_, [UwbSample]> {
+    if d == 0.0 {
+        return Cow::Borrowed(uwb);
+    }
     uwb.iter()
         .map(|u| UwbSample {
             t_s: u.t_s - d,
@@ -107,7 +111,10 @@ pub fn shift_uwb(uwb: &[UwbSample], d: f64) -> Vec<UwbSample> {
 }
 
 /// `vo` with `d` subtracted from its times, as [`shift_uwb`].
-pub fn shift_vo(vo: &[VoSample], d: f64) -> Vec<VoSample> {
+pub fn shift_vo(vo: &[VoSample], d: f64) -> Cow<'_, [VoSample]> {
+    if d == 0.0 {
+        return Cow::Borrowed(vo);
+    }
     vo.iter()
         .map(|v| VoSample {
             t_s: v.t_s - d,
@@ -116,20 +123,10 @@ pub fn shift_vo(vo: &[VoSample], d: f64) -> Vec<VoSample> {
         .collect()
 }
 
-/// `rows` with `d` subtracted from their times by `shift`, borrowed when `d` is 0 (the
-/// default): a whole log is not copied to move it by nothing.
-fn shifted<'a, T: Clone>(rows: &'a [T], d: f64, shift: fn(&[T], f64) -> Vec<T>) -> Cow<'a, [T]> {
-    if d == 0.0 {
-        Cow::Borrowed(rows)
-    } else {
-        Cow::Owned(shift(rows, d))
-    }
-}
-
 /// The UWB delay `time.uwb_delay_s = "auto"` estimates: against the VO with its own
 /// fixed delay subtracted, within `time.max_delay_s`.
 fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align::Delay> {
-    let vo_shifted = shifted(vo, cfg.time.vo_delay_s, shift_vo);
+    let vo_shifted = shift_vo(vo, cfg.time.vo_delay_s);
     align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s)
 }
 
@@ -144,10 +141,7 @@ pub fn aligned<'a>(
         DelaySetting::Fixed(d) => d,
         DelaySetting::Auto(_) => auto_delay(cfg, uwb, vo).map_or(0.0, |d| d.uwb_delay_s),
     };
-    (
-        shifted(uwb, uwb_delay, shift_uwb),
-        shifted(vo, cfg.time.vo_delay_s, shift_vo),
-    )
+    (shift_uwb(uwb, uwb_delay), shift_vo(vo, cfg.time.vo_delay_s))
 }
 
 /// `vo` in the world's axes (`correction.vo_axes`: as it is by default).
@@ -205,7 +199,8 @@ pub fn prepare<'a>(
         // which the pipeline maps again.
         let axes = cfg.correction.vo_axes;
         let uwb_shifted = shift_uwb(uwb, cfg.time.uwb_delay());
-        let vo_shifted = shift_vo(&in_world_axes(&cfg, logged).samples, cfg.time.vo_delay_s);
+        let world = in_world_axes(&cfg, logged);
+        let vo_shifted = shift_vo(&world.samples, cfg.time.vo_delay_s);
         let fit = align::estimate_frame(
             &uwb_shifted,
             &vo_shifted,
