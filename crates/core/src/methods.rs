@@ -971,14 +971,8 @@ impl SelfCorrective {
                         .total_cmp(&(b - target).norm_squared())
                 })
         };
-        let mut delta = None;
-        // Beyond SPEC (`correction.hover_anchor_corrects`): the hover's mean UWB offset,
-        // once the anchor has one, decides and sizes the correction.
-        let anchored = self
-            .hover
-            .as_ref()
-            .filter(|_| self.anchor_corrects)
-            .and_then(HoverAnchor::correction);
+        // SPEC §7.2's correction of a diverged instance, s_i − y_o,i.
+        let mut spec_delta = None;
         let (est, source) = if !self.diverged {
             match closest(&self.inst_vo, s_i, true) {
                 Some(v) => (Some(v), StopSource::Vo),
@@ -989,12 +983,7 @@ impl SelfCorrective {
                 Some(s) => {
                     let y_oi = closest(&self.inst_vo, s, true)
                         .or_else(|| closest(&self.inst_vo, s, false));
-                    if let Some(y_oi) = y_oi {
-                        let d = s - y_oi;
-                        if self.correct && anchored.is_none() && d.norm() >= self.beta_mm {
-                            delta = Some(d);
-                        }
-                    }
+                    spec_delta = y_oi.map(|y_oi| s - y_oi);
                     (Some(s), end.source)
                 }
                 None => match closest(&self.inst_vo, s_i, true) {
@@ -1003,11 +992,19 @@ impl SelfCorrective {
                 },
             }
         };
-        if let Some((mean, significant)) = anchored {
-            if self.correct && significant && mean.norm() >= self.beta_mm {
-                delta = Some(mean);
-            }
+        // Beyond SPEC (`correction.hover_anchor_corrects`): the hover's mean UWB offset,
+        // once the anchor has one, decides and sizes the correction instead. Either is
+        // made when it is β or more.
+        let anchored = self
+            .hover
+            .as_ref()
+            .filter(|_| self.anchor_corrects)
+            .and_then(HoverAnchor::correction);
+        let delta = match anchored {
+            Some((mean, significant)) => significant.then_some(mean),
+            None => spec_delta,
         }
+        .filter(|d| self.correct && d.norm() >= self.beta_mm);
         let source = if est.is_none() {
             StopSource::Missed
         } else {
@@ -1385,6 +1382,9 @@ impl Fuser for Hybrid {
     }
 }
 
+/// The sensors' names in messages, by [`Pipeline::drop_out_of_order`]'s `vo`.
+const SENSORS: [&str; 2] = ["UWB", "VO"];
+
 /// A sensor's samples dropped a step back longer than `ekf.gap_s` after its sample
 /// accepted at `previous` (s) ([`Pipeline::drop_out_of_order`]). A later drop after
 /// another `previous` is another step: a sample was accepted in between. Keyed so, the
@@ -1508,8 +1508,8 @@ impl Pipeline {
         &self.warnings
     }
 
-    /// Counts and reports a sample of `sensor` ([`Sample::sensor`]) at `t_s` dropped
-    /// because that sensor's previous sample was at `previous_t_s`, later (SPEC §2:
+    /// Counts and reports a sample at `t_s`, of the VO when `vo` and else of the UWB,
+    /// dropped because that sensor's previous sample was at `previous_t_s`, later (SPEC §2:
     /// non-decreasing times per sensor). [`push`] does it; so does a caller that holds
     /// samples before pushing them ([`crate::stream::StreamEngine`] applying the sensors'
     /// delays).
@@ -1521,14 +1521,9 @@ impl Pipeline {
     /// step, at the second sample, in a warning about the run as a whole, with what to do.
     ///
     /// [`push`]: Self::push
-    pub fn drop_out_of_order(
-        &mut self,
-        sensor: &'static str,
-        t_s: f64,
-        previous_t_s: f64,
-        out: &mut Outputs,
-    ) {
+    pub fn drop_out_of_order(&mut self, vo: bool, t_s: f64, previous_t_s: f64, out: &mut Outputs) {
         self.stats.out_of_order += 1;
+        let sensor = SENSORS[usize::from(vo)];
         out.event(
             t_s,
             EventKind::Warning {
@@ -1537,7 +1532,7 @@ impl Pipeline {
                 ),
             },
         );
-        let step = &mut self.stepped_back[usize::from(sensor == "VO")];
+        let step = &mut self.stepped_back[usize::from(vo)];
         match *step {
             StepBack::Said { previous } if previous == previous_t_s => {}
             StepBack::Once { previous, first } if previous == previous_t_s => {
@@ -1594,7 +1589,7 @@ impl Pipeline {
         };
         if s.t_s() < *last {
             let previous = *last;
-            self.drop_out_of_order(s.sensor(), s.t_s(), previous, out);
+            self.drop_out_of_order(matches!(s, Sample::Vo(_)), s.t_s(), previous, out);
             return false;
         }
         *last = s.t_s();

@@ -387,12 +387,12 @@ impl StreamEngine {
         let Some(r) = self.reorder.as_mut() else {
             return self.feed(s);
         };
-        let sensor = s.sensor();
+        let vo = matches!(s, Sample::Vo(_));
         if let Err((t, previous)) = r.hold(s) {
             self.stats.rejected += 1;
             return self
                 .pipeline
-                .drop_out_of_order(sensor, t, previous, &mut self.out);
+                .drop_out_of_order(vo, t, previous, &mut self.out);
         }
         let full = r.len() > MAX_HELD;
         while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(false)) {

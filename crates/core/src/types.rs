@@ -111,14 +111,6 @@ impl Sample {
             Sample::Vo(v) => v.t_s,
         }
     }
-
-    /// The sensor's name in messages: `UWB` or `VO`.
-    pub fn sensor(&self) -> &'static str {
-        match self {
-            Sample::Uwb(_) => "UWB",
-            Sample::Vo(_) => "VO",
-        }
-    }
 }
 
 /// Where an output row comes from (SPEC §3).
