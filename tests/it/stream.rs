@@ -475,6 +475,118 @@ fn a_record_stamped_far_ahead_loses_its_sensor_unless_held_as_a_glitch() {
     assert_eq!(events(&out, "stop"), events(&want, "stop"));
 }
 
+/// A flight's records with the VO's clock restarted half-way (the device rebooted, its
+/// stamps from 0 again), with its `reset` counter stepped there when `reset`; the VO
+/// records after the restart stamped before the last one before it, and the restart's
+/// time on the flight's clock.
+fn vo_clock_restarted(lines: &[String], reset: bool) -> (Vec<String>, usize, f64) {
+    let mut values: Vec<serde_json::Value> = lines
+        .iter()
+        .map(|l| serde_json::from_str(l).expect("record"))
+        .collect();
+    let k = values.len() / 2;
+    let at = values[k..]
+        .iter()
+        .find(|v| v["sensor"] == "vo")
+        .and_then(|v| v["t_s"].as_f64())
+        .expect("a VO record after half-way");
+    let before = values[..k]
+        .iter()
+        .rev()
+        .find(|v| v["sensor"] == "vo")
+        .and_then(|v| v["t_s"].as_f64())
+        .expect("a VO record before half-way");
+    let mut behind = 0;
+    for (i, v) in values.iter_mut().enumerate() {
+        if v["sensor"] == "vo" {
+            if reset {
+                v["reset"] = serde_json::json!(i64::from(i >= k));
+            }
+            if i >= k {
+                let t = v["t_s"].as_f64().expect("t_s") - at;
+                v["t_s"] = serde_json::json!(t);
+                behind += usize::from(t < before);
+            }
+        }
+    }
+    let out = values.iter().map(|v| v.to_string()).collect();
+    (out, behind, at)
+}
+
+/// Messages of the `warning` events that contain `needle`.
+fn warnings_with<'a>(lines: &'a [serde_json::Value], needle: &str) -> Vec<&'a str> {
+    events(lines, "warning")
+        .into_iter()
+        .filter_map(|e| e["message"].as_str())
+        .filter(|m| m.contains(needle))
+        .collect()
+}
+
+/// Beyond SPEC, `time.clock_step = "rebase"`: a VO whose clock restarts half-way through
+/// the flight loses the rest of the flight under SPEC §2 (its records are behind the step
+/// until the end), said in a handful of warnings, not one a record; rebased onto the
+/// stream's clock, at the second record in a row behind both sensors or at once at a new
+/// session, the flight gives the stops of the clean one.
+#[test]
+fn a_vo_clock_that_restarts_is_lost_under_spec_and_followed_when_rebased() {
+    let d = Scratch::new("stream-clock-restart");
+    let (lines, logs) = records(5);
+    let plan = d.write("plan.csv", &io::write_plan(&logs.plan));
+    let clean = lines.join("\n") + "\n";
+    let (_, want, _) = run_stream(&["--plan", &plan], &clean);
+    let want_stops = events(&want, "stop");
+    let rebase = d.write("rebase.toml", "[time]\nclock_step = \"rebase\"\n");
+    for reset in [false, true] {
+        let (restarted, after, at) = vo_clock_restarted(&lines, reset);
+        let input = restarted.join("\n") + "\n";
+        // SPEC §2: every VO record after the restart is dropped, two warned about.
+        let (code, out, err) = run_stream(&["--plan", &plan], &input);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(summary_value(&err, "rejected"), after as u64, "{err}");
+        assert_eq!(warnings_with(&out, "VO sample at").len(), 2, "{err}");
+        let counted = warnings_with(&out, "more VO samples were dropped");
+        assert_eq!(counted.len(), 1);
+        assert!(
+            counted[0].starts_with(&format!("{} more", after - 2)),
+            "{}",
+            counted[0]
+        );
+        // Rebased: one record dropped (none at a new session), the stops of the clean
+        // flight within a millimetre.
+        let (code, out, err) = run_stream(&["--plan", &plan, "--config", &rebase], &input);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(summary_value(&err, "rejected"), u64::from(!reset), "{err}");
+        let moved = warnings_with(&out, "are moved on by");
+        assert_eq!(moved.len(), 1, "{moved:?}");
+        let why = if reset {
+            "at a new VO session"
+        } else {
+            "two records in a row"
+        };
+        assert!(moved[0].contains(why), "{}", moved[0]);
+        let stops = events(&out, "stop");
+        assert_eq!(stops.len(), want_stops.len());
+        let mut worst: f64 = 0.0;
+        for (a, b) in stops.iter().zip(&want_stops) {
+            assert_eq!(a["source"], b["source"], "{a} {b}");
+            let d = |k: &str| a[k].as_f64().unwrap_or(f64::NAN) - b[k].as_f64().unwrap_or(f64::NAN);
+            let e = d("x_mm").hypot(d("y_mm"));
+            worst = worst.max(if a["source"] == "missed" { 0.0 } else { e });
+        }
+        assert!(
+            worst < 1.0,
+            "reset {reset}: a stop {worst} mm from the clean flight's"
+        );
+        // The estimates after the restart are on the flight's clock.
+        let last = estimates(&out).last().and_then(|e| e["t_s"].as_f64());
+        let want_last = estimates(&want).last().and_then(|e| e["t_s"].as_f64());
+        assert!(
+            (last.unwrap_or(0.0) - want_last.unwrap_or(f64::NAN)).abs() < 0.05,
+            "{last:?} {want_last:?} (restart at {at})"
+        );
+    }
+}
+
 #[test]
 fn malformed_out_of_order_and_oversize_records_are_counted_and_skipped() {
     let d = Scratch::new("stream-bad");

@@ -109,6 +109,22 @@ pub enum OmegaMeas {
     Slope,
 }
 
+/// What `stream` does with a sensor whose clock steps back by more than `ekf.gap_s`
+/// (beyond SPEC; `time.clock_step`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClockStep {
+    /// SPEC §2: a backwards step is a data error; the sensor's records are dropped until
+    /// their times pass the one before the step.
+    #[default]
+    Drop,
+    /// The sensor's later records are moved onto the stream's clock: by the other
+    /// sensor's latest time, at a VO record that starts a new session (`reset`) or at the
+    /// second record in a row of a clock that went back behind both sensors
+    /// (`stream::ClockRebase`).
+    Rebase,
+}
+
 /// When the mutual error sets the divergence flag (SPEC §7.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -346,6 +362,11 @@ pub struct TimeConfig {
     /// every later record of its sensor a backwards step, skipped for the rest of the
     /// stream.
     pub glitch_ahead_s: f64,
+    /// Beyond SPEC, `stream` only: `"drop"` (SPEC §2) drops a sensor's records after its
+    /// clock stepped back by more than `ekf.gap_s` until their times pass the step, which
+    /// for a device clock that restarted is the rest of the flight; `"rebase"` moves them
+    /// onto the stream's clock instead ([`ClockStep`]). Replay keeps SPEC's data error.
+    pub clock_step: ClockStep,
 }
 
 impl Default for TimeConfig {
@@ -358,6 +379,7 @@ impl Default for TimeConfig {
             rate_adaptive: true,
             arrival_jitter_s: 0.0,
             glitch_ahead_s: 0.0,
+            clock_step: ClockStep::Drop,
         }
     }
 }

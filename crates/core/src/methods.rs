@@ -1477,6 +1477,8 @@ pub struct Pipeline {
     /// Per sensor (UWB, VO): how far its latest step back longer than `gap_s` has got
     /// ([`Pipeline::drop_out_of_order`]).
     stepped_back: [StepBack; 2],
+    /// Per sensor: samples dropped behind a step back already said, not warned one by one.
+    unsaid: [u64; 2],
     gap_s: f64,
     stats: InputStats,
     opening: Option<OpeningCheck>,
@@ -1495,6 +1497,7 @@ impl Pipeline {
             last_uwb_t: f64::NEG_INFINITY,
             last_vo_t: f64::NEG_INFINITY,
             stepped_back: [StepBack::None; 2],
+            unsaid: [0; 2],
             gap_s: cfg.ekf.gap_s,
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
@@ -1524,6 +1527,13 @@ impl Pipeline {
     pub fn drop_out_of_order(&mut self, vo: bool, t_s: f64, previous_t_s: f64, out: &mut Outputs) {
         self.stats.out_of_order += 1;
         let sensor = SENSORS[usize::from(vo)];
+        let step = &mut self.stepped_back[usize::from(vo)];
+        if matches!(*step, StepBack::Said { previous } if previous == previous_t_s) {
+            // Said already, with what follows: counted, and their number said at the end,
+            // not a warning a sample (200 a second of a VO lost for the rest of a flight).
+            self.unsaid[usize::from(vo)] += 1;
+            return;
+        }
         out.event(
             t_s,
             EventKind::Warning {
@@ -1532,16 +1542,14 @@ impl Pipeline {
                 ),
             },
         );
-        let step = &mut self.stepped_back[usize::from(vo)];
         match *step {
-            StepBack::Said { previous } if previous == previous_t_s => {}
             StepBack::Once { previous, first } if previous == previous_t_s => {
                 let first_t_s = first;
                 *step = StepBack::Said { previous };
                 self.say_whole(
                     t_s,
                     format!(
-                        "the {sensor}'s clock went back by {:.3} s, from {previous_t_s:.6} to {first_t_s:.6} s: its samples are dropped until their times pass {previous_t_s:.6} s (SPEC §2); a device clock that restarted (a T265 rebooted) does this, and stamping both sensors on the companion computer's clock avoids it (examples/bridge)",
+                        "the {sensor}'s clock went back by {:.3} s, from {previous_t_s:.6} to {first_t_s:.6} s: its samples are dropped until their times pass {previous_t_s:.6} s (SPEC §2); a device clock that restarted (a T265 rebooted) does this, and stamping both sensors on the companion computer's clock avoids it (examples/bridge), as does time.clock_step = \"rebase\" in `stream`; the samples dropped after this one are counted, not warned one by one",
                         previous_t_s - first_t_s
                     ),
                     out,
@@ -1651,6 +1659,15 @@ impl Pipeline {
             .iter()
             .filter(|s| s.source == StopSource::Missed)
             .count();
+        let unsaid = (0..2).filter(|&k| self.unsaid[k] > 0).map(|k| {
+            format!(
+                "{} more {} samples were dropped behind its clock's step back, counted and \
+                 not warned one by one (time.clock_step = \"rebase\" moves them onto the \
+                 stream's clock)",
+                self.unsaid[k], SENSORS[k]
+            )
+        });
+        let unsaid: Vec<String> = unsaid.collect();
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
@@ -1665,6 +1682,7 @@ impl Pipeline {
             .map(|w| w.warnings())
             .unwrap_or_default()
             .into_iter()
+            .chain(unsaid)
             .chain(most_missed)
         {
             self.say_whole(t, message, out);

@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use serde::Deserialize;
 
+use crate::config::ClockStep;
 use crate::csv::push_fixed;
 use crate::error::quote;
 use crate::methods::Pipeline;
@@ -260,6 +261,103 @@ impl Reorder {
     }
 }
 
+/// Beyond SPEC, `time.clock_step = "rebase"`: a sensor whose clock stepped back by more
+/// than `ekf.gap_s` (a T265 whose clock restarted with it, an NTP step on a bridge) has its
+/// later records moved onto the stream's clock, where SPEC §2 drops them until their times
+/// pass the step, which for a restarted clock is the rest of the flight.
+///
+/// A step is taken for a clock that went back, not a record out of turn, at a VO record
+/// behind that starts a new session (its `reset` changed), or at the second record in a
+/// row behind, not before the first, and behind the other sensor's latest record too: a
+/// record stamped far *ahead* (a glitch, `time.glitch_ahead_s`) leaves the records after it
+/// level with the other sensor's, so it is not taken for one, and without the other sensor
+/// nothing is. The first record on the new clock is then placed at the latest time of
+/// either sensor: records come in stamp order, so that is the stream's "now" to within a
+/// sample interval of the sparser sensor, which is what the move can leave between the
+/// two sensors' times. The first record of a step found by two in a row is dropped as the
+/// pipeline drops it. On one clock stepped back (both sensors), each sensor is moved in
+/// turn by its own step, which agree within as much.
+#[derive(Debug)]
+struct ClockRebase {
+    gap_s: f64,
+    /// Per sensor (UWB, VO): added to its stamps (s).
+    offset: [f64; 2],
+    /// The latest moved stamp passed on.
+    last: [f64; 2],
+    /// The record just before, when it was behind by a step: its moved stamp, and the
+    /// latest time of either sensor when it came.
+    behind: [Option<(f64, f64)>; 2],
+    /// The latest VO record's `reset`.
+    reset: Option<i64>,
+}
+
+impl ClockRebase {
+    fn new(gap_s: f64) -> Self {
+        Self {
+            gap_s,
+            offset: [0.0; 2],
+            last: [f64::NEG_INFINITY; 2],
+            behind: [None; 2],
+            reset: None,
+        }
+    }
+
+    /// `s` on the stream's clock, and the warning a step taken gives.
+    fn apply(&mut self, mut s: Sample) -> (Sample, Option<String>) {
+        let (k, new_session) = match &s {
+            Sample::Uwb(_) => (0, false),
+            Sample::Vo(v) => {
+                let changed = matches!((v.reset, self.reset), (Some(a), Some(b)) if a != b);
+                self.reset = v.reset.or(self.reset);
+                (1, changed)
+            }
+        };
+        let raw = s.t_s();
+        let t = raw + self.offset[k];
+        let mut warning = None;
+        if t < self.last[k] - self.gap_s {
+            let other = self.last[1 - k];
+            let behind_other = other.is_finite() && t < other - self.gap_s;
+            let now = self.last[k].max(other);
+            let start = match self.behind[k] {
+                _ if new_session => Some((t, now)),
+                Some((b, then)) if behind_other && t >= b => Some((b, then)),
+                _ => None,
+            };
+            self.behind[k] = None;
+            if let Some((start, now)) = start {
+                let shift = now - start;
+                self.offset[k] += shift;
+                let sensor = ["UWB", "VO"][k];
+                let why = if new_session {
+                    "at a new VO session"
+                } else {
+                    "two records in a row, behind the other sensor's too"
+                };
+                warning = Some(format!(
+                    "the {sensor}'s clock went back by {:.3} s ({why}): its records from \
+                     {:.6} s on its clock are moved on by {shift:.6} s, onto the stream's \
+                     clock, where the sensors' times may differ by up to a sample interval \
+                     (time.clock_step = \"rebase\")",
+                    self.last[k] - start,
+                    start - (self.offset[k] - shift),
+                ));
+            } else {
+                self.behind[k] = Some((t, now));
+            }
+        } else {
+            self.behind[k] = None;
+        }
+        let t = raw + self.offset[k];
+        match &mut s {
+            Sample::Uwb(u) => u.t_s = t,
+            Sample::Vo(v) => v.t_s = t,
+        }
+        self.last[k] = self.last[k].max(t);
+        (s, warning)
+    }
+}
+
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
 /// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
 /// pipeline as it comes; otherwise through a reorder (`Reorder`) that subtracts the delays
@@ -268,6 +366,8 @@ impl Reorder {
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
+    /// `time.clock_step = "rebase"`.
+    rebase: Option<ClockRebase>,
     /// `time.glitch_ahead_s` (0: off).
     glitch_ahead_s: f64,
     /// The latest stamp of the records passed on, and a record stamped too far ahead of
@@ -295,6 +395,8 @@ impl StreamEngine {
         Self {
             pipeline: Pipeline::new(cfg.method, cfg, plan, session),
             reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
+            rebase: (cfg.time.clock_step == ClockStep::Rebase)
+                .then(|| ClockRebase::new(cfg.ekf.gap_s)),
             glitch_ahead_s: cfg.time.glitch_ahead_s,
             latest_t: f64::NEG_INFINITY,
             suspect: None,
@@ -412,8 +514,11 @@ impl StreamEngine {
     }
 
     fn warn(&mut self, msg: String) {
-        self.out
-            .event(self.last_t, EventKind::Warning { message: msg });
+        self.warn_at(self.last_t, msg);
+    }
+
+    fn warn_at(&mut self, t_s: f64, msg: String) {
+        self.out.event(t_s, EventKind::Warning { message: msg });
     }
 
     fn tally(&mut self) -> &Outputs {
@@ -430,6 +535,15 @@ impl StreamEngine {
             Ok(Line::Skip) => {}
             Ok(Line::Record(s)) => {
                 self.stats.records += 1;
+                let s = match self.rebase.as_mut().map(|r| r.apply(s)) {
+                    None => s,
+                    Some((s, warning)) => {
+                        if let Some(w) = warning {
+                            self.warn_at(s.t_s(), w);
+                        }
+                        s
+                    }
+                };
                 self.screen(s);
             }
             Err(e) => {
@@ -927,10 +1041,11 @@ mod tests {
 
     /// A VO whose clock goes back (a device restarted: 1.9 s here, past `ekf.gap_s`) loses
     /// its records until their times pass the one before the step (SPEC §2): each is
-    /// counted and warned about, naming the sensor, and the step is said once, with what
-    /// to do; a second step, after the sensor came back, is said again. A record a
-    /// fraction of a second out of turn, or one stray record however far back, is no
-    /// clock going back.
+    /// counted, the first two of a step warned about one by one, naming the sensor, and
+    /// the step is said once, with what to do; the rest are counted in one warning at the
+    /// end. A second step, after the sensor came back, is said again. A record a fraction
+    /// of a second out of turn, or one stray record however far back, is no clock going
+    /// back, and each of its records is warned about.
     #[test]
     fn a_sensor_clock_that_goes_back_is_said_once_per_step() {
         let flight = |back_s: f64, again: bool, stray: bool| -> (Vec<String>, usize) {
@@ -970,12 +1085,23 @@ mod tests {
                 .iter()
                 .filter(|w| w.starts_with("VO sample at"))
                 .count();
-            assert_eq!(per_record, dropped);
+            assert_eq!(per_record, if said == 0 { dropped } else { 2 * said });
             let back: Vec<&String> = warn
                 .iter()
                 .filter(|w| w.contains("clock went back"))
                 .collect();
             assert_eq!(back.len(), said, "{back:?}");
+            let counted: Vec<&String> = warn
+                .iter()
+                .filter(|w| w.contains("more VO samples were dropped"))
+                .collect();
+            if said == 0 {
+                assert!(counted.is_empty(), "{counted:?}");
+            } else {
+                let n = format!("{} more VO samples were dropped", dropped - 2 * said);
+                assert_eq!(counted.len(), 1, "{counted:?}");
+                assert!(counted[0].starts_with(&n), "{}", counted[0]);
+            }
             if said > 0 {
                 // From the record before the step (at 1.99 s) to the first after it.
                 let step = format!(
@@ -986,5 +1112,77 @@ mod tests {
                 assert!(back[0].starts_with(&step), "{}", back[0]);
             }
         }
+    }
+
+    /// `time.clock_step = "rebase"` on the guards of `ClockRebase`: one clock stepped back
+    /// under both sensors (an NTP step on the bridge) moves each of them, a record dropped
+    /// of each, and the estimates are the clean flight's, on its clock, within a VO
+    /// interval; a record stamped far ahead, a stray record far behind, and a sensor with
+    /// no other to compare with, move nothing.
+    #[test]
+    fn a_clock_stepped_back_is_rebased_only_when_both_sensors_say_so() {
+        // UWB at 20 Hz and VO at 100 Hz for 6 s; from 3 s the records are stamped
+        // `step_s` earlier (`vo_only`: the VO's alone), or one record is off.
+        let flight = |step_s: f64, vo_only: bool, one_off: Option<(u32, f64)>| {
+            let mut lines = Vec::new();
+            for k in 0..600_u32 {
+                let t = f64::from(k) * 0.01;
+                let back = if k >= 300 { step_s } else { 0.0 };
+                let off = |sensor: usize| match one_off {
+                    Some((at, by)) if at == k && sensor == 1 => by,
+                    _ => 0.0,
+                };
+                if k % 5 == 0 && !vo_only {
+                    lines.push(format!("uwb,{},{},0", t - back, f64::from(k)));
+                }
+                if k % 5 == 0 && vo_only {
+                    lines.push(format!("uwb,{t},{},0", f64::from(k)));
+                }
+                lines.push(format!("vo,{},{},1", t - back + off(1), f64::from(k)));
+            }
+            lines
+        };
+        let mut cfg = Config::default();
+        cfg.time.clock_step = ClockStep::Rebase;
+        let moved = |w: &[String]| w.iter().filter(|m| m.contains("are moved on by")).count();
+        let (clean, _, _) = run_lines(&cfg, &flight(0.0, false, None));
+        // Both sensors 50 s back at 3 s: each moved once, one record of each dropped.
+        let (est, warn, s) = run_lines(&cfg, &flight(50.0, false, None));
+        assert_eq!((moved(&warn), s.rejected), (2, 2), "{warn:?}");
+        let after = |e: &[Estimate]| e.iter().filter(|e| e.t_s > 3.2).count();
+        assert!(
+            after(&est) + 5 >= after(&clean),
+            "{} {}",
+            after(&est),
+            after(&clean)
+        );
+        let last = |e: &[Estimate]| e.last().map_or(f64::NAN, |e| e.t_s);
+        assert!(
+            (last(&est) - last(&clean)).abs() <= 0.0101,
+            "{} {}",
+            last(&est),
+            last(&clean)
+        );
+        // SPEC's drop loses both sensors until their stamps pass 3 s again: all of it.
+        let (_, _, s) = run_lines(&Config::default(), &flight(50.0, false, None));
+        assert_eq!(s.rejected, 360);
+        // The VO's alone: moved onto the UWB's clock.
+        let (est, warn, s) = run_lines(&cfg, &flight(50.0, true, None));
+        assert_eq!((moved(&warn), s.rejected), (1, 1), "{warn:?}");
+        assert!((last(&est) - last(&clean)).abs() <= 0.0101);
+        // A VO record stamped 1000 s ahead at 3 s: the records after it are level with
+        // the UWB's, no clock step; SPEC's drop follows (time.glitch_ahead_s is for this).
+        let (_, warn, s) = run_lines(&cfg, &flight(0.0, false, Some((300, 1000.0))));
+        assert_eq!((moved(&warn), s.rejected), (0, 299), "{warn:?}");
+        // One stray VO record 30 s behind: dropped alone.
+        let (_, warn, s) = run_lines(&cfg, &flight(0.0, false, Some((300, -30.0))));
+        assert_eq!((moved(&warn), s.rejected), (0, 1), "{warn:?}");
+        // The VO alone, its clock 50 s back: nothing to tell a step from a glitch by.
+        let vo_alone: Vec<String> = flight(50.0, true, None)
+            .into_iter()
+            .filter(|l| l.starts_with("vo"))
+            .collect();
+        let (_, warn, s) = run_lines(&cfg, &vo_alone);
+        assert_eq!((moved(&warn), s.rejected), (0, 300), "{warn:?}");
     }
 }
