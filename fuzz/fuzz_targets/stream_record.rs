@@ -1,6 +1,6 @@
 //! NDJSON stream records on any bytes, one or many lines through a live engine: never a
 //! panic, every output finite, and the counters add up, with and without sensor delays
-//! and the glitch hold.
+//! and the glitch hold and the clock rebase.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -12,11 +12,13 @@ fuzz_target!(|data: &[u8]| {
     let _ = parse_line(data);
     let plan = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
     // Records fused as they come, and held for the sensors' delays (`Reorder`) with
-    // records stamped far ahead held as possible glitches (`time.glitch_ahead_s`).
+    // records stamped far ahead held as possible glitches (`time.glitch_ahead_s`) and
+    // clocks that step back moved onto the stream's (`time.clock_step`).
     let mut delayed = Config::default();
     delayed.time.uwb_delay_s = DelaySetting::Fixed(0.25);
     delayed.time.vo_delay_s = -0.01;
     delayed.time.glitch_ahead_s = 1.0;
+    delayed.time.clock_step = scfuse_core::config::ClockStep::Rebase;
     for cfg in [Config::default(), delayed] {
         let mut engine = StreamEngine::new(&cfg, &plan, false);
         let mut lines = 0u64;

@@ -325,6 +325,11 @@ impl ClockRebase {
                 _ => None,
             };
             self.behind[k] = None;
+            // A move that leaves the stamps finite (any finite stamps can come in).
+            let start = start.filter(|&(start, now)| {
+                let offset = self.offset[k] + (now - start);
+                offset.is_finite() && (raw + offset).is_finite()
+            });
             if let Some((start, now)) = start {
                 let shift = now - start;
                 self.offset[k] += shift;
@@ -796,16 +801,48 @@ mod tests {
 
         #[test]
         fn any_text_line_through_the_engine_gives_finite_output(lines in proptest::collection::vec(".{0,60}", 0..50)) {
-            let mut e = StreamEngine::new(&Config::default(), &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
-            for l in &lines {
-                let out = e.push_line(l.as_bytes());
-                for est in &out.estimates {
-                    prop_assert!(est.p_world_mm.iter().all(|v| v.is_finite()));
+            let mut rebase = Config::default();
+            rebase.time.clock_step = ClockStep::Rebase;
+            for cfg in [Config::default(), rebase] {
+                let mut e = StreamEngine::new(&cfg, &[p2(0.0, 0.0), p2(1000.0, 0.0)], false);
+                for l in &lines {
+                    let out = e.push_line(l.as_bytes());
+                    for est in &out.estimates {
+                        prop_assert!(est.t_s.is_finite());
+                        prop_assert!(est.p_world_mm.iter().all(|v| v.is_finite()));
+                    }
+                    prop_assert!(out.events.iter().all(|ev| ev.t_s.is_finite()));
                 }
+                e.finish();
+                let s = e.stats();
+                prop_assert_eq!(s.lines, lines.len() as u64);
             }
-            e.finish();
-            let s = e.stats();
-            prop_assert_eq!(s.lines, lines.len() as u64);
+        }
+
+        /// Records in order, or out of turn by less than `ekf.gap_s`, or one far behind
+        /// alone: `time.clock_step = "rebase"` moves nothing, and the stream is SPEC's
+        /// bit for bit.
+        #[test]
+        fn rebase_changes_nothing_without_a_clock_step(
+            jitter in proptest::collection::vec((0u8..3, -0.9f64..0.2), 40..200),
+            stray in proptest::option::of((0usize..200, -500.0f64..-2.0)),
+        ) {
+            let mut lines = Vec::new();
+            for (k, &(sensor, dt)) in jitter.iter().enumerate() {
+                let mut t = k as f64 * 0.02 + if k % 7 == 3 { dt } else { 0.0 };
+                if stray.is_some_and(|(at, _)| at == k) {
+                    t += stray.map_or(0.0, |s| s.1);
+                }
+                let name = if sensor == 0 { "uwb" } else { "vo" };
+                lines.push(format!("{name},{t},{},{}", k as f64 * 3.0, sensor));
+            }
+            let mut rebase = Config::default();
+            rebase.time.clock_step = ClockStep::Rebase;
+            let (a, wa, sa) = run_lines(&Config::default(), &lines);
+            let (b, wb, sb) = run_lines(&rebase, &lines);
+            prop_assert_eq!(a, b);
+            prop_assert_eq!(wa, wb);
+            prop_assert_eq!(sa, sb);
         }
     }
 
