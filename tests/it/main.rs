@@ -11,6 +11,7 @@ mod bridge;
 mod cli;
 mod demo;
 mod inspect;
+mod numpy;
 mod real_data;
 mod soak;
 mod stream;

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{fuse, scfuse, stderr, Scratch};
+use crate::util::{fuse, require_python_module, scfuse, stderr, Scratch};
 use scfuse_core::io;
 use scfuse_sim::{simulate, Case, Scenario};
 
@@ -132,17 +132,6 @@ fn free_udp_port() -> u16 {
         .local_addr()
         .expect("addr")
         .port()
-}
-
-fn require_pymavlink() {
-    let ok = Command::new("python3")
-        .args(["-c", "import pymavlink"])
-        .status()
-        .is_ok_and(|s| s.success());
-    assert!(
-        ok,
-        "pymavlink is required for this test: `pip install pymavlink` (.ci/run installs it)"
-    );
 }
 
 #[test]
@@ -720,7 +709,7 @@ fn udp_refuses_a_non_loopback_address_by_default() {
 /// be sent in between is counted.
 #[test]
 fn a_serial_link_unplugged_and_plugged_back_in_is_opened_again() {
-    require_pymavlink();
+    require_python_module("pymavlink");
     let d = Scratch::new("stream-serial");
     write_records(&d, 15);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/serial_reopen.py");
@@ -819,7 +808,7 @@ fn a_failing_standard_output_does_not_stop_the_mavlink_feed() {
 
 #[test]
 fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
-    require_pymavlink();
+    require_python_module("pymavlink");
     let d = Scratch::new("stream-mavlink");
     let (lines, logs) = write_records(&d, 14);
     let port = free_udp_port();

@@ -150,3 +150,17 @@ pub fn eval_value(text: &str, key: &str) -> f64 {
         .parse()
         .expect("number")
 }
+
+/// Fails unless python3 can import `module`: the Python tools the tests drive (pymavlink,
+/// numpy) are test dependencies, which `.ci/run` installs; a missing one fails the test,
+/// never skips it.
+pub fn require_python_module(module: &str) {
+    let ok = Command::new("python3")
+        .args(["-c", &format!("import {module}")])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "{module} is required for this test: `pip install {module}` (.ci/run installs it)"
+    );
+}
