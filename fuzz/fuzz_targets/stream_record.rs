@@ -1,6 +1,6 @@
 //! NDJSON stream records on any bytes, one or many lines through a live engine: never a
 //! panic, every output finite, and the counters add up, with and without sensor delays
-//! and the glitch hold and the clock rebase.
+//! and the glitch hold, the clock rebase and a UWB delay estimated live.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -19,7 +19,13 @@ fuzz_target!(|data: &[u8]| {
     delayed.time.vo_delay_s = -0.01;
     delayed.time.glitch_ahead_s = 1.0;
     delayed.time.clock_step = scfuse_core::config::ClockStep::Rebase;
-    for cfg in [Config::default(), delayed] {
+    // The UWB delay estimated live (`"auto"`) over a window short enough for a fuzz
+    // input's times to close it.
+    let mut auto = Config::default();
+    auto.time.uwb_delay_s = DelaySetting::Auto(scfuse_core::config::Auto::Auto);
+    auto.time.delay_check_s = 2.0;
+    auto.time.vo_delay_s = 0.01;
+    for cfg in [Config::default(), delayed, auto] {
         let mut engine = StreamEngine::new(&cfg, &plan, false);
         let mut lines = 0u64;
         for line in data.split(|&b| b == b'\n') {

@@ -266,20 +266,30 @@ impl<W: Write> Sinks<W> {
     }
 }
 
-/// The configuration a live stream runs: an estimated delay (`"auto"`) needs the whole
-/// log, so it is said on stderr and taken as 0 (the pipeline's opening check then measures
-/// the delay the records carry); so does a fitted VO frame (`vo_frame = "estimate"`), taken
-/// as the world frame, whose rotation or mirror the same check reports. Fixed delays are
-/// applied as replay applies them ([`StreamEngine`] holds records for them); how long that
-/// holds the records is said on stderr.
+/// The configuration a live stream runs: an estimated delay (`"auto"`), which replay takes
+/// from the whole log, is estimated over the first `time.delay_check_s` seconds and taken
+/// on from there ([`StreamEngine`]), which is said on stderr (with no such window it is
+/// taken as 0, and the same check then has nothing to report); a fitted VO frame
+/// (`vo_frame = "estimate"`) is taken as the world frame, whose rotation or mirror the
+/// opening check reports. Fixed delays are applied as replay applies them
+/// ([`StreamEngine`] holds records for them); how long that holds the records is said on
+/// stderr.
 fn live(mut cfg: Config) -> Config {
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
-        eprintln!(
-            "scfuse: warning: time.uwb_delay_s = \"auto\" needs the whole log and is taken as 0 \
-             by stream; a UWB delay the records carry is measured over the first \
-             time.delay_check_s seconds and reported, to be set as a number"
-        );
-        cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+        if cfg.time.delay_check_s > 0.0 {
+            eprintln!(
+                "scfuse: time.uwb_delay_s = \"auto\": stream estimates the UWB delay over \
+                 the first {} s of the records (time.delay_check_s) and takes it on from \
+                 there (a delay_estimate event); replay estimates it over the whole log",
+                cfg.time.delay_check_s
+            );
+        } else {
+            eprintln!(
+                "scfuse: warning: time.uwb_delay_s = \"auto\" with time.delay_check_s = 0 \
+                 has no window to estimate the delay over live, and is taken as 0 by stream"
+            );
+            cfg.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+        }
     }
     if cfg.correction.vo_frame == VoFrame::Estimate {
         eprintln!(

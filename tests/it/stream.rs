@@ -256,12 +256,58 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     let n = (logs.uwb.len() + logs.vo.samples.len()) as u64;
     assert_eq!(summary_value(&err, "accepted"), n);
 
-    // "auto" cannot look ahead live: said, and taken as 0 (the lag is reported again).
+    // "auto" cannot look ahead live: it is estimated over the first 60 s and taken on
+    // there, with replay's event, and the UWB records it puts before the last one fused
+    // are dropped, counted in one warning. From then on the stream is the fixed delay's,
+    // within the estimate's error.
     let auto = d.write("auto.toml", "[time]\nuwb_delay_s = \"auto\"\n");
-    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &auto], &input);
+    let (code, auto_lines, err) = run_stream(&["--plan", &plan, "--config", &auto], &input);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("\"auto\" needs the whole log"), "{err}");
-    assert_eq!(lag_warnings(&lines), 1, "{err}");
+    assert!(
+        err.contains("estimates the UWB delay over the first 60 s"),
+        "{err}"
+    );
+    assert_eq!(lag_warnings(&auto_lines), 0, "{err}");
+    let estimate = events(&auto_lines, "delay_estimate");
+    assert_eq!(estimate.len(), 1, "{err}");
+    let (at, delay) = (
+        estimate[0]["t_s"].as_f64().expect("t"),
+        estimate[0]["uwb_delay_s"].as_f64().expect("delay"),
+    );
+    assert!((60.0..61.0).contains(&at), "{at}");
+    assert!((delay - 0.25).abs() < 0.03, "{delay}");
+    let dropped = summary_value(&err, "rejected");
+    // About the delay's worth of UWB fixes (27 Hz), said once.
+    assert!((3..=10).contains(&dropped), "{err}");
+    let said = warned_at(
+        &auto_lines,
+        "UWB records dropped as the estimated delay took effect",
+    );
+    assert_eq!(said.len(), 1, "{err}");
+    assert_eq!(summary_value(&err, "accepted") + dropped, n);
+    // The stops after it: those of the stream with the delay set, within 2 mm.
+    let stops_after = |lines: &[serde_json::Value]| -> Vec<(f64, f64)> {
+        events(lines, "stop")
+            .into_iter()
+            .filter(|e| e["t_s"].as_f64().is_some_and(|t| t > at + 5.0))
+            .filter_map(|e| Some((e["x_mm"].as_f64()?, e["y_mm"].as_f64()?)))
+            .collect()
+    };
+    let (want, got) = (stops_after(&lines), stops_after(&auto_lines));
+    assert!(want.len() >= 4, "{want:?}");
+    assert_eq!(want.len(), got.len());
+    for (a, b) in want.iter().zip(&got) {
+        assert!((a.0 - b.0).hypot(a.1 - b.1) < 2.0, "{a:?} {b:?}");
+    }
+    // With no window to estimate it over, "auto" is 0, and said.
+    let none = d.write(
+        "none.toml",
+        "[time]\nuwb_delay_s = \"auto\"\ndelay_check_s = 0\n",
+    );
+    let (code, lines, err) = run_stream(&["--plan", &plan, "--config", &none], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("is taken as 0 by stream"), "{err}");
+    assert!(events(&lines, "delay_estimate").is_empty());
 }
 
 /// `vo_frame = "estimate"` fits the whole log, which a live stream does not have: `stream`

@@ -391,6 +391,9 @@ struct DelayCheck {
     configured_s: f64,
     /// β (mm).
     beta_mm: f64,
+    /// Keep the estimate for the caller to take on ([`OpeningCheck::estimating`]) instead
+    /// of warning.
+    estimate: bool,
 }
 
 /// The checks of a run's opening seconds, which leave the method as it is and warn, once
@@ -427,6 +430,9 @@ pub struct OpeningCheck {
     held: Held,
     /// `correction.vo_axes`: the VO's positions are held in the world's axes.
     axes: VoAxes,
+    /// The delay estimated when [`OpeningCheck::estimating`], once its window has closed
+    /// (`None` inside when it could not be estimated), until taken.
+    estimated: Option<Option<Delay>>,
 }
 
 /// The times and positions the estimates of a delay and a frame read: what the opening
@@ -528,6 +534,7 @@ impl OpeningCheck {
             t_last: f64::NEG_INFINITY,
             held: Held::default(),
             axes: VoAxes::default(),
+            estimated: None,
         }
     }
 
@@ -560,9 +567,26 @@ impl OpeningCheck {
                 max_lag_s,
                 configured_s,
                 beta_mm,
+                estimate: false,
             });
         }
         self
+    }
+
+    /// The delay check keeps its estimate of the delay, for the caller to take on
+    /// ([`OpeningCheck::take_estimated`]), instead of warning about it: `stream` with
+    /// `time.uwb_delay_s = "auto"` (beyond SPEC, which has `"auto"` look at the whole log).
+    pub fn estimating(mut self) -> Self {
+        if let Some(d) = self.delay.as_mut() {
+            d.estimate = true;
+        }
+        self
+    }
+
+    /// The delay [`OpeningCheck::estimating`] found, once its window has closed: `Some(None)`
+    /// when it could not be estimated (too little motion). Taken once.
+    pub fn take_estimated(&mut self) -> Option<Option<Delay>> {
+        self.estimated.take()
     }
 
     /// Whether a check is still to be made.
@@ -623,6 +647,14 @@ impl OpeningCheck {
 
     fn check_delay(&mut self) -> Option<String> {
         let c = self.delay.take()?;
+        if c.estimate {
+            self.estimated = Some(delay_of(
+                self.held.uwb(),
+                self.held.vo_joined(),
+                c.max_lag_s,
+            ));
+            return None;
+        }
         delay_warning(&self.held, c, self.seen(c.span_s))
     }
 }

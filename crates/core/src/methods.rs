@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use crate::align::OpeningCheck;
+use crate::align::{Delay, OpeningCheck};
 use crate::config::{Config, DelaySetting, Divergence, Method, VoAxes, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
@@ -1482,6 +1482,9 @@ pub struct Pipeline {
     gap_s: f64,
     stats: InputStats,
     opening: Option<OpeningCheck>,
+    /// What the opening check estimated of the UWB delay when asked to
+    /// ([`Pipeline::estimate_uwb_delay`]), kept when the check is done, until taken.
+    estimated_delay: Option<Option<Delay>>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
@@ -1501,6 +1504,7 @@ impl Pipeline {
             gap_s: cfg.ekf.gap_s,
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
+            estimated_delay: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
         }
@@ -1509,6 +1513,27 @@ impl Pipeline {
     /// The warnings so far, besides the dropped samples.
     pub fn warnings(&self) -> &Warnings {
         &self.warnings
+    }
+
+    /// Has the opening check estimate the UWB delay left in the samples over its window
+    /// (`time.delay_check_s`) for the caller to take on, instead of warning about it
+    /// ([`OpeningCheck::estimating`]; [`Pipeline::take_estimated_delay`]). Nothing to do
+    /// for a method that does not read the VO, or with no delay check configured.
+    pub fn estimate_uwb_delay(&mut self) {
+        self.opening = self.opening.take().map(OpeningCheck::estimating);
+    }
+
+    /// The delay [`Pipeline::estimate_uwb_delay`] asked for, once its window has closed:
+    /// `Some(None)` when it could not be estimated. Taken once.
+    pub fn take_estimated_delay(&mut self) -> Option<Option<Delay>> {
+        self.estimated_delay
+            .take()
+            .or_else(|| self.opening.as_mut().and_then(OpeningCheck::take_estimated))
+    }
+
+    /// The time of the latest UWB sample accepted (−∞ before the first).
+    pub fn last_uwb_t(&self) -> f64 {
+        self.last_uwb_t
     }
 
     /// Counts and reports a sample at `t_s`, of the VO when `vo` and else of the UWB,
@@ -1608,6 +1633,7 @@ impl Pipeline {
             let w = c.push(s);
             if !c.pending() {
                 // Checked: nothing more to do per sample.
+                self.estimated_delay = c.take_estimated();
                 self.opening = None;
             }
             for message in w {

@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use serde::Deserialize;
 
-use crate::config::ClockStep;
+use crate::config::{ClockStep, DelaySetting};
 use crate::csv::push_fixed;
 use crate::error::quote;
 use crate::methods::Pipeline;
@@ -363,16 +363,41 @@ impl ClockRebase {
     }
 }
 
+/// Where `time.uwb_delay_s = "auto"` is in a stream (beyond SPEC, whose `"auto"` looks at
+/// the whole log; [`StreamEngine`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum LiveDelay {
+    /// A fixed delay, or the estimate taken on and caught up with.
+    Off,
+    /// Waiting for the opening check's estimate.
+    Pending,
+    /// The estimate `d` (s) taken on: a UWB record whose corrected time is before `until`,
+    /// the latest UWB sample fused before it, is dropped and counted.
+    CatchUp { d: f64, until: f64, dropped: u64 },
+}
+
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
 /// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
 /// pipeline as it comes; otherwise through a reorder (`Reorder`) that subtracts the delays
-/// and merges the sensors on the corrected times as replay does ([`crate::run::merged`]). An
-/// estimated delay (`"auto"`) needs the whole log and is taken as 0.
+/// and merges the sensors on the corrected times as replay does ([`crate::run::merged`]).
+///
+/// An estimated UWB delay (`"auto"`), which replay takes from the whole log, is estimated
+/// live over the first `time.delay_check_s` seconds (the opening check's window, for a
+/// method that reads the VO) and taken on from there, with a `delay_estimate` event as
+/// replay's; until then it is 0. From then on records go through the reorder with it. The
+/// UWB records that it puts at or before the latest UWB sample already fused (those of
+/// the delay's length, for a UWB found late) are dropped, counted and said in one warning.
+/// A method that does not read the VO has no such check, and its delay stays 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
     /// `time.clock_step = "rebase"`.
     rebase: Option<ClockRebase>,
+    /// `time.uwb_delay_s = "auto"`.
+    live_delay: LiveDelay,
+    /// The sensors' other delay settings, for the reorder an estimate starts.
+    vo_delay_s: f64,
+    jitter_s: f64,
     /// `time.glitch_ahead_s` (0: off).
     glitch_ahead_s: f64,
     /// The latest stamp of the records passed on, and a record stamped too far ahead of
@@ -397,11 +422,29 @@ impl StreamEngine {
             cfg.time.vo_delay_s,
             cfg.time.arrival_jitter_s,
         );
+        let auto = matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_));
+        let pipeline = if auto {
+            // The opening check's delay check, set up as for a fixed 0, keeps its estimate.
+            let mut fixed = cfg.clone();
+            fixed.time.uwb_delay_s = DelaySetting::Fixed(0.0);
+            let mut p = Pipeline::new(cfg.method, &fixed, plan, session);
+            p.estimate_uwb_delay();
+            p
+        } else {
+            Pipeline::new(cfg.method, cfg, plan, session)
+        };
         Self {
-            pipeline: Pipeline::new(cfg.method, cfg, plan, session),
+            pipeline,
             reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
             rebase: (cfg.time.clock_step == ClockStep::Rebase)
                 .then(|| ClockRebase::new(cfg.ekf.gap_s)),
+            live_delay: if auto {
+                LiveDelay::Pending
+            } else {
+                LiveDelay::Off
+            },
+            vo_delay_s: dv,
+            jitter_s: j,
             glitch_ahead_s: cfg.time.glitch_ahead_s,
             latest_t: f64::NEG_INFINITY,
             suspect: None,
@@ -434,6 +477,9 @@ impl StreamEngine {
         if self.pipeline.push(&s, &mut self.out) {
             self.stats.accepted += 1;
             self.last_t = self.last_t.max(s.t_s());
+            if self.live_delay == LiveDelay::Pending {
+                self.take_on_delay();
+            }
             match s {
                 Sample::Vo(v) => {
                     let yaw = v.yaw_rad.map(|y| self.vo_axes.yaw(y));
@@ -445,6 +491,42 @@ impl StreamEngine {
         } else {
             self.stats.rejected += 1;
         }
+    }
+
+    /// `"auto"`: takes on the delay the opening check estimated, once it has.
+    #[cold]
+    fn take_on_delay(&mut self) {
+        let Some(estimate) = self.pipeline.take_estimated_delay() else {
+            return;
+        };
+        let t = self.last_t;
+        let Some(d) = estimate else {
+            self.live_delay = LiveDelay::Off;
+            return self.warn_at(
+                t,
+                "uwb delay not estimated over the stream's first time.delay_check_s seconds \
+                 (too little overlap or speed variation); using 0 s"
+                    .into(),
+            );
+        };
+        self.out.event(
+            t,
+            EventKind::DelayEstimate {
+                uwb_delay_s: d.uwb_delay_s,
+                correlation: d.correlation,
+            },
+        );
+        // What the reorder holds on the old delays goes now, then the new delay holds.
+        self.live_delay = LiveDelay::Off;
+        while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(true)) {
+            self.feed(s);
+        }
+        self.reorder = Some(Reorder::new(d.uwb_delay_s, self.vo_delay_s, self.jitter_s));
+        self.live_delay = LiveDelay::CatchUp {
+            d: d.uwb_delay_s,
+            until: self.pipeline.last_uwb_t(),
+            dropped: 0,
+        };
     }
 
     /// Beyond SPEC, `time.glitch_ahead_s` (X): a record stamped more than X ahead of every
@@ -491,6 +573,23 @@ impl StreamEngine {
 
     /// A record: to the pipeline, or held and what is due released.
     fn record(&mut self, s: Sample) {
+        if let (LiveDelay::CatchUp { d, until, dropped }, Sample::Uwb(u)) =
+            (&mut self.live_delay, &s)
+        {
+            if u.t_s - *d < *until {
+                *dropped += 1;
+                self.stats.rejected += 1;
+                return;
+            }
+            let n = *dropped;
+            self.live_delay = LiveDelay::Off;
+            if n > 0 {
+                self.warn(format!(
+                    "{n} UWB records dropped as the estimated delay took effect: the delay put \
+                     them before the latest UWB sample fused"
+                ));
+            }
+        }
         let Some(r) = self.reorder.as_mut() else {
             return self.feed(s);
         };
@@ -1221,5 +1320,30 @@ mod tests {
             .collect();
         let (_, warn, s) = run_lines(&cfg, &vo_alone);
         assert_eq!((moved(&warn), s.rejected), (0, 300), "{warn:?}");
+    }
+
+    /// `time.uwb_delay_s = "auto"` live, where its window holds no motion to estimate a
+    /// delay by: said at the window's end, and the delay stays 0 (the records fused as they
+    /// come, none dropped).
+    #[test]
+    fn an_auto_delay_with_nothing_to_estimate_it_by_stays_0_and_is_said() {
+        let mut lines = Vec::new();
+        for k in 0..7000_u32 {
+            let t = f64::from(k) * 0.01;
+            if k % 5 == 0 {
+                lines.push(format!("uwb,{t},0,0"));
+            }
+            lines.push(format!("vo,{t},0,0"));
+        }
+        let mut auto = Config::default();
+        auto.time.uwb_delay_s = DelaySetting::Auto(crate::config::Auto::Auto);
+        let (est, warn, s) = run_lines(&auto, &lines);
+        let (est_0, _, s_0) = run_lines(&Config::default(), &lines);
+        assert_eq!((est, s.rejected), (est_0, s_0.rejected));
+        let said: Vec<&String> = warn
+            .iter()
+            .filter(|w| w.starts_with("uwb delay not estimated over the stream's first"))
+            .collect();
+        assert_eq!(said.len(), 1, "{warn:?}");
     }
 }
