@@ -328,7 +328,9 @@ impl Default for DelaySetting {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
-    /// Delay (s) subtracted from UWB timestamps, or `"auto"` (replay only).
+    /// Delay (s) subtracted from UWB timestamps, or `"auto"`: estimated over the whole log
+    /// in replay, and in `stream` over its first `delay_check_s` seconds, then taken on
+    /// (beyond SPEC; [`crate::stream::StreamEngine`]).
     pub uwb_delay_s: DelaySetting,
     /// Delay (s) subtracted from VO timestamps.
     pub vo_delay_s: f64,
