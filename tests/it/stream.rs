@@ -39,6 +39,15 @@ fn lines_of(logs: &scfuse_sim::SimLogs) -> Vec<String> {
         .collect()
 }
 
+/// The logs of [`records`] with the UWB stamped `lag_s` late (as a real UWB lags).
+fn uwb_late(seed: u64, lag_s: f64) -> scfuse_sim::SimLogs {
+    let (_, mut logs) = records(seed);
+    for u in &mut logs.uwb {
+        u.t_s += lag_s;
+    }
+    logs
+}
+
 /// Writes the logs as `scfuse fuse` reads them: plan.csv, uwb.csv and vo.csv in `d`.
 fn write_logs(d: &Scratch, logs: &scfuse_sim::SimLogs) {
     std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
@@ -201,10 +210,7 @@ fn the_summary_counts_the_sparse_fixes_filtered_on_position_alone() {
 #[test]
 fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_does() {
     let d = Scratch::new("stream-lag");
-    let (_, mut logs) = records(5);
-    for u in &mut logs.uwb {
-        u.t_s += 0.25;
-    }
+    let logs = uwb_late(5, 0.25);
     let input = lines_of(&logs).join("\n") + "\n";
     write_logs(&d, &logs);
     let plan = d.s("plan.csv");
@@ -620,6 +626,62 @@ fn a_vo_clock_that_restarts_is_lost_under_spec_and_followed_when_rebased() {
             "{last:?} {want_last:?} (restart at {at})"
         );
     }
+}
+
+/// `examples/live.toml` (the live options beyond SPEC together) on a bridge that forwards
+/// the devices' own clocks, with all three of its faults in one flight: the UWB 0.25 s
+/// late, one UWB record stamped far ahead, and the VO's clock restarting half-way (after
+/// the delay's window). Every stop is found, and the stops after the delay is taken on and
+/// the clock moved are those of the flight without the glitch and the restart, with the
+/// delay set, within 3 mm.
+#[test]
+fn the_live_example_configuration_rides_out_a_late_uwb_a_glitch_and_a_restarted_clock() {
+    let d = Scratch::new("stream-live-example");
+    let logs = uwb_late(9, 0.25);
+    let plan = d.write("plan.csv", &io::write_plan(&logs.plan));
+    let lagged = lines_of(&logs);
+    let (mut faulty, _, restart_at) = vo_clock_restarted(&lagged, false);
+    let k = faulty.len() / 4;
+    faulty.insert(
+        k,
+        r#"{"sensor":"uwb","t_s":5000.0,"x_mm":0,"y_mm":0}"#.into(),
+    );
+    let live = format!("{}/examples/live.toml", env!("CARGO_MANIFEST_DIR"));
+    let (code, out, err) = run_stream(
+        &["--plan", &plan, "--config", &live],
+        &(faulty.join("\n") + "\n"),
+    );
+    assert_eq!(code, 0, "{err}");
+    let set = d.write("set.toml", "[time]\nuwb_delay_s = 0.25\n");
+    let (_, want, _) = run_stream(
+        &["--plan", &plan, "--config", &set],
+        &(lagged.join("\n") + "\n"),
+    );
+    let said = |needle: &str| warnings_with(&out, needle).len();
+    assert_eq!(said("dropped as a glitch"), 1, "{err}");
+    assert_eq!(
+        said("are moved on by"),
+        1,
+        "{:?}",
+        warnings_with(&out, "moved on")
+    );
+    let estimate = events(&out, "delay_estimate");
+    assert_eq!(estimate.len(), 1, "{err}");
+    let at = estimate[0]["t_s"].as_f64().expect("t");
+    assert!(at < restart_at, "{at} {restart_at}");
+    let (got, want) = (events(&out, "stop"), events(&want, "stop"));
+    assert_eq!(got.len(), want.len());
+    assert!(got.iter().all(|s| s["source"] != "missed"), "{err}");
+    let mut compared = 0;
+    for (a, b) in got.iter().zip(&want) {
+        // The instances that begin after both (one lasts under 10 s).
+        if b["t_s"].as_f64().is_some_and(|t| t > restart_at + 10.0) {
+            let e = |k: &str| a[k].as_f64().expect(k) - b[k].as_f64().expect(k);
+            assert!(e("x_mm").hypot(e("y_mm")) < 3.0, "{a} {b}");
+            compared += 1;
+        }
+    }
+    assert!(compared >= 4, "{compared}");
 }
 
 #[test]

@@ -282,7 +282,7 @@ struct ClockRebase {
     gap_s: f64,
     /// Per sensor (UWB, VO): added to its stamps (s).
     offset: [f64; 2],
-    /// The latest moved stamp passed on.
+    /// The latest moved stamp passed on ([`ClockRebase::passed`]).
     last: [f64; 2],
     /// The record just before, when it was behind by a step: its moved stamp, and the
     /// latest time of either sensor when it came.
@@ -358,8 +358,15 @@ impl ClockRebase {
             Sample::Uwb(u) => u.t_s = t,
             Sample::Vo(v) => v.t_s = t,
         }
-        self.last[k] = self.last[k].max(t);
         (s, warning)
+    }
+
+    /// `s`, moved, was passed on: not held as a possible glitch, or held and let go
+    /// ([`StreamEngine::screen`]). Only such records count as a sensor's latest, so that a
+    /// glitch stamped far ahead, which the screen drops, moves no clock.
+    fn passed(&mut self, s: &Sample) {
+        let k = usize::from(matches!(s, Sample::Vo(_)));
+        self.last[k] = self.last[k].max(s.t_s());
     }
 }
 
@@ -567,6 +574,9 @@ impl StreamEngine {
     }
 
     fn pass(&mut self, s: Sample) {
+        if let Some(r) = self.rebase.as_mut() {
+            r.passed(&s);
+        }
         self.latest_t = self.latest_t.max(s.t_s());
         self.record(s);
     }
