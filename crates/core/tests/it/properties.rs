@@ -608,6 +608,13 @@ proptest! {
         for m in Method::ALL {
             stream_equals_replay(&f, &cfg, m, &lines)?;
         }
+        // A clock rebase (`time.clock_step`) has nothing to move in a flight whose clocks
+        // never step back, VO reboots (`reset`) and gaps included.
+        let mut rebase = cfg.clone();
+        rebase.time.clock_step = scfuse_core::config::ClockStep::Rebase;
+        for m in [Method::SelfCorrective, Method::FusionDirect] {
+            stream_equals_replay(&f, &rebase, m, &lines)?;
+        }
     }
 
     /// Records that come behind later-stamped records of the other sensor, by no more than
