@@ -1382,6 +1382,15 @@ impl Fuser for Hybrid {
     }
 }
 
+/// What the warnings about a clock stepped back say of `time.clock_step`, without the
+/// rebase and with it ([`Pipeline::set_clock_rebase`]).
+pub(crate) const REBASE_HINTS: [&str; 2] = [
+    ", as does time.clock_step = \"rebase\" in `stream`",
+    "; time.clock_step = \"rebase\" did not move it: it moves a clock behind both sensors, \
+     not a sensor behind a record of its own stamped far ahead (time.glitch_ahead_s) or a \
+     sensor alone",
+];
+
 /// The sensors' names in messages, by [`Pipeline::drop_out_of_order`]'s `vo`.
 const SENSORS: [&str; 2] = ["UWB", "VO"];
 
@@ -1479,6 +1488,9 @@ pub struct Pipeline {
     stepped_back: [StepBack; 2],
     /// Per sensor: samples dropped behind a step back already said, not warned one by one.
     unsaid: [u64; 2],
+    /// Whether the caller moves stepped clocks (`time.clock_step = "rebase"`), for the
+    /// warnings ([`Pipeline::set_clock_rebase`]).
+    clock_rebase: bool,
     gap_s: f64,
     stats: InputStats,
     opening: Option<OpeningCheck>,
@@ -1501,6 +1513,7 @@ impl Pipeline {
             last_vo_t: f64::NEG_INFINITY,
             stepped_back: [StepBack::None; 2],
             unsaid: [0; 2],
+            clock_rebase: false,
             gap_s: cfg.ekf.gap_s,
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
@@ -1529,6 +1542,18 @@ impl Pipeline {
         self.estimated_delay
             .take()
             .or_else(|| self.opening.as_mut().and_then(OpeningCheck::take_estimated))
+    }
+
+    /// Tells the pipeline that its caller follows a clock stepped back
+    /// (`time.clock_step = "rebase"`, [`crate::stream::StreamEngine`]), so that a step it
+    /// still has to drop samples for is said as one the rebase did not take.
+    pub fn set_clock_rebase(&mut self, on: bool) {
+        self.clock_rebase = on;
+    }
+
+    /// What the warnings about a clock stepped back say of `time.clock_step`.
+    fn rebase_hint(&self) -> &'static str {
+        REBASE_HINTS[usize::from(self.clock_rebase)]
     }
 
     /// The time of the latest UWB sample accepted (−∞ before the first).
@@ -1574,8 +1599,9 @@ impl Pipeline {
                 self.say_whole(
                     t_s,
                     format!(
-                        "the {sensor}'s clock went back by {:.3} s, from {previous_t_s:.6} to {first_t_s:.6} s: its samples are dropped until their times pass {previous_t_s:.6} s (SPEC §2); a device clock that restarted (a T265 rebooted) does this, and stamping both sensors on the companion computer's clock avoids it (examples/bridge), as does time.clock_step = \"rebase\" in `stream`; the samples dropped after this one are counted, not warned one by one",
-                        previous_t_s - first_t_s
+                        "the {sensor}'s clock went back by {:.3} s, from {previous_t_s:.6} to {first_t_s:.6} s: its samples are dropped until their times pass {previous_t_s:.6} s (SPEC §2); a device clock that restarted (a T265 rebooted) does this, and stamping both sensors on the companion computer's clock avoids it (examples/bridge){}; the samples dropped after this one are counted, not warned one by one",
+                        previous_t_s - first_t_s,
+                        self.rebase_hint(),
                     ),
                     out,
                 );
@@ -1688,9 +1714,10 @@ impl Pipeline {
         let unsaid = (0..2).filter(|&k| self.unsaid[k] > 0).map(|k| {
             format!(
                 "{} more {} samples were dropped behind its clock's step back, counted and \
-                 not warned one by one (time.clock_step = \"rebase\" moves them onto the \
-                 stream's clock)",
-                self.unsaid[k], SENSORS[k]
+                 not warned one by one{}",
+                self.unsaid[k],
+                SENSORS[k],
+                self.rebase_hint()
             )
         });
         let unsaid: Vec<String> = unsaid.collect();

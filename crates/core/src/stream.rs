@@ -430,7 +430,7 @@ impl StreamEngine {
             cfg.time.arrival_jitter_s,
         );
         let auto = matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_));
-        let pipeline = if auto {
+        let mut pipeline = if auto {
             // The opening check's delay check, set up as for a fixed 0, keeps its estimate.
             let mut fixed = cfg.clone();
             fixed.time.uwb_delay_s = DelaySetting::Fixed(0.0);
@@ -440,6 +440,7 @@ impl StreamEngine {
         } else {
             Pipeline::new(cfg.method, cfg, plan, session)
         };
+        pipeline.set_clock_rebase(cfg.time.clock_step == ClockStep::Rebase);
         Self {
             pipeline,
             reorder: (du != 0.0 || dv != 0.0 || j > 0.0).then(|| Reorder::new(du, dv, j)),
@@ -950,7 +951,12 @@ mod tests {
             let (a, wa, sa) = run_lines(&Config::default(), &lines);
             let (b, wb, sb) = run_lines(&rebase, &lines);
             prop_assert_eq!(a, b);
-            prop_assert_eq!(wa, wb);
+            // The same warnings, but for what a step the rebase did not take says of it.
+            let said = |w: &[String]| -> Vec<String> {
+                let [drop, rebase] = crate::methods::REBASE_HINTS;
+                w.iter().map(|m| m.replace(drop, "").replace(rebase, "")).collect()
+            };
+            prop_assert_eq!(said(&wa), said(&wb));
             prop_assert_eq!(sa, sb);
         }
     }
@@ -1320,6 +1326,13 @@ mod tests {
         // the UWB's, no clock step; SPEC's drop follows (time.glitch_ahead_s is for this).
         let (_, warn, s) = run_lines(&cfg, &flight(0.0, false, Some((300, 1000.0))));
         assert_eq!((moved(&warn), s.rejected), (0, 299), "{warn:?}");
+        // Said as a step the rebase did not take, with why.
+        let not_moved = "time.clock_step = \"rebase\" did not move it";
+        assert_eq!(
+            warn.iter().filter(|w| w.contains(not_moved)).count(),
+            2,
+            "{warn:?}"
+        );
         // One stray VO record 30 s behind: dropped alone.
         let (_, warn, s) = run_lines(&cfg, &flight(0.0, false, Some((300, -30.0))));
         assert_eq!((moved(&warn), s.rejected), (0, 1), "{warn:?}");
