@@ -77,6 +77,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "gaps": c.gaps,
             "repeated_times": c.repeated,
             "times_going_back": c.backwards,
+            "longest_step_back_s": c.longest_back.map(|(a, b)| a - b),
         })
     };
     // A VoScale: how many ratios (`count` names them), their median and 10th and 90th
@@ -197,8 +198,20 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
     }
     for (c, file) in [(&f.uwb, Some(&a.uwb)), (&f.vo, a.vo.as_ref())] {
         if let (true, Some(file)) = (c.backwards > 0, file) {
+            // A step back longer than the filter's gap limit that the next row stays behind
+            // is a clock that went back (a device that restarted), not a row out of turn.
+            let clock = c
+                .longest_back
+                .filter(|(a, b)| a - b > cfg.ekf.gap_s)
+                .map(|(a, b)| {
+                    format!(
+                        " (the longest step back, {:.3} s from {a:.6} to {b:.6} s, is longer than ekf.gap_s: a clock that went back, as a device's that restarted does; `scfuse stream` with time.clock_step = \"rebase\" follows such a clock live)",
+                        a - b
+                    )
+                })
+                .unwrap_or_default();
             warn.push(format!(
-                "{}: {} rows have a time before the row above; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
+                "{}: {} rows have a time before the row above{clock}; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
                 file.display(),
                 c.backwards
             ));

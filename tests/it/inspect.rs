@@ -224,8 +224,22 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let back = inspect(&d, "back.csv", "f/plan.csv");
     assert!(back.contains("; 1 going back"), "{back}");
     assert!(
-        back.contains("1 rows have a time before the row above"),
+        back.contains("1 rows have a time before the row above;"),
         "{back}"
+    );
+    // That was one row out of turn. The UWB's clock 10 s back from its 300th fix on, the
+    // rows after it staying behind, is a clock that went back, and said to be one.
+    edited(&d, "f/uwb.csv", "stepped.csv", |k, f| {
+        if k >= 300 {
+            map_fields(&mut f[..1], 6, |t| vec![t[0] - 10.0]);
+        }
+        true
+    });
+    let stepped = inspect(&d, "stepped.csv", "f/plan.csv");
+    assert!(
+        stepped.contains("1 rows have a time before the row above (the longest step back, ")
+            && stepped.contains("a clock that went back"),
+        "{stepped}"
     );
     // The VO turned by 0.5 rad in its own frame: the rotation, named, and no warning when
     // `fuse` is to fit the frame.

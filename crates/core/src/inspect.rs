@@ -31,6 +31,10 @@ pub struct Cadence {
     pub repeated: usize,
     /// Rows with a time before the row before (`fuse` refuses such a log, SPEC §9).
     pub backwards: usize,
+    /// The longest step back after which the next row is still behind the row before the
+    /// step (a clock that went back, not one row out of turn): the times of the row before
+    /// the step and of the row after it (s).
+    pub longest_back: Option<(f64, f64)>,
     /// Intervals longer than the gap limit the cadence was taken with.
     pub gaps: usize,
     /// The longest interval: its start (s) and length (s).
@@ -53,13 +57,17 @@ pub fn cadence(ts: &[f64], gap_s: f64) -> Cadence {
     };
     c.gaps = count_gaps(ts, gap_s);
     let mut dts = Vec::with_capacity(ts.len().saturating_sub(1));
-    for w in ts.windows(2) {
+    for (i, w) in ts.windows(2).enumerate() {
         let dt = w[1] - w[0];
         if !dt.is_finite() {
             continue;
         }
         if dt < 0.0 {
             c.backwards += 1;
+            let stays = ts.get(i + 2).is_some_and(|&next| next < w[0]);
+            if stays && c.longest_back.is_none_or(|(a, b)| w[0] - w[1] > a - b) {
+                c.longest_back = Some((w[0], w[1]));
+            }
         } else if dt == 0.0 {
             c.repeated += 1;
         } else {
@@ -511,6 +519,14 @@ mod tests {
         let c = cadence(&ts, 0.2);
         assert_eq!(c.n, 153);
         assert_eq!((c.repeated, c.backwards, c.gaps), (1, 1, 2), "{c:?}");
+        // Its next row (7.0) is past the one before it: one row out of turn, no clock.
+        assert_eq!(c.longest_back, None, "{c:?}");
+        // The rows after it behind too: a clock that went back.
+        let mut clock = ts.clone();
+        clock.truncate(152);
+        clock.extend([1.0, 1.04, 1.08]);
+        let stepped = cadence(&clock, 0.2);
+        assert_eq!(stepped.longest_back, Some((ts[151], 1.0)), "{stepped:?}");
         assert!((c.rate_hz().expect("rate") - 25.0).abs() < 1e-6, "{c:?}");
         let (at, len) = c.longest.expect("longest");
         assert!(
