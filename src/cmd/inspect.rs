@@ -77,7 +77,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "gaps": c.gaps,
             "repeated_times": c.repeated,
             "times_going_back": c.backwards,
-            "longest_step_back_s": c.longest_back.map(|(a, b)| a - b),
+            "clock_went_back_s": c.longest_back.map(|(a, b)| a - b),
         })
     };
     // A VoScale: how many ratios (`count` names them), their median and 10th and 90th
