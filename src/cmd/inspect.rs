@@ -60,6 +60,13 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
+/// The longest step back of `c` that is a clock that went back (a device that restarted),
+/// not a row out of turn: one the next row stays behind ([`Cadence::longest_back`]),
+/// longer than the filter's gap limit `ekf.gap_s`. The times before and after it.
+fn clock_went_back(cfg: &Config, c: &Cadence) -> Option<(f64, f64)> {
+    c.longest_back.filter(|(a, b)| a - b > cfg.ekf.gap_s)
+}
+
 /// The findings as one JSON object: every number as found (null where there is none), and
 /// the warnings' texts.
 fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value {
@@ -77,7 +84,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "gaps": c.gaps,
             "repeated_times": c.repeated,
             "times_going_back": c.backwards,
-            "clock_went_back_s": c.longest_back.map(|(a, b)| a - b),
+            "clock_went_back_s": clock_went_back(cfg, c).map(|(a, b)| a - b),
         })
     };
     // A VoScale: how many ratios (`count` names them), their median and 10th and 90th
@@ -198,11 +205,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
     }
     for (c, file) in [(&f.uwb, Some(&a.uwb)), (&f.vo, a.vo.as_ref())] {
         if let (true, Some(file)) = (c.backwards > 0, file) {
-            // A step back longer than the filter's gap limit that the next row stays behind
-            // is a clock that went back (a device that restarted), not a row out of turn.
-            let clock = c
-                .longest_back
-                .filter(|(a, b)| a - b > cfg.ekf.gap_s)
+            let clock = clock_went_back(cfg, c)
                 .map(|(a, b)| {
                     format!(
                         " (the longest step back, {:.3} s from {a:.6} to {b:.6} s, is longer than ekf.gap_s: a clock that went back, as a device's that restarted does; `scfuse stream` with time.clock_step = \"rebase\" follows such a clock live)",

@@ -241,6 +241,16 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
             && stepped.contains("a clock that went back"),
         "{stepped}"
     );
+    // `--json` says the same: the step for the clock, nothing for the row out of turn.
+    let clock_back = |uwb: &str| {
+        let (u, v) = (d.s(uwb), d.s("f/vo.csv"));
+        let j: serde_json::Value =
+            serde_json::from_str(&inspect_args(&["--uwb", &u, "--vo", &v, "--json"]))
+                .expect("json");
+        j["uwb"]["clock_went_back_s"].as_f64()
+    };
+    assert!(clock_back("stepped.csv").is_some_and(|s| (s - 10.0).abs() < 0.1));
+    assert_eq!(clock_back("back.csv"), None);
     // The VO turned by 0.5 rad in its own frame: the rotation, named, and no warning when
     // `fuse` is to fit the frame.
     let (sn, cs) = 0.5f64.sin_cos();

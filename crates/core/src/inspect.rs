@@ -32,8 +32,8 @@ pub struct Cadence {
     /// Rows with a time before the row before (`fuse` refuses such a log, SPEC §9).
     pub backwards: usize,
     /// The longest step back after which the next row is still behind the row before the
-    /// step (a clock that went back, not one row out of turn): the times of the row before
-    /// the step and of the row after it (s).
+    /// step (one row out of turn is not one): the times of the row before the step and of
+    /// the row after it (s). Longer than `ekf.gap_s`, it is a clock that went back.
     pub longest_back: Option<(f64, f64)>,
     /// Intervals longer than the gap limit the cadence was taken with.
     pub gaps: usize,

@@ -1391,8 +1391,8 @@ pub(crate) const REBASE_HINTS: [&str; 2] = [
      sensor alone",
 ];
 
-/// The sensors' names in messages, by [`Pipeline::drop_out_of_order`]'s `vo`.
-const SENSORS: [&str; 2] = ["UWB", "VO"];
+/// The sensors' names in messages, indexed by whether the sample is the VO's.
+pub(crate) const SENSORS: [&str; 2] = ["UWB", "VO"];
 
 /// A sensor's samples dropped a step back longer than `ekf.gap_s` after its sample
 /// accepted at `previous` (s) ([`Pipeline::drop_out_of_order`]). A later drop after
@@ -1460,7 +1460,10 @@ fn reads_vo(m: Method) -> bool {
 /// The [`OpeningCheck`] a [`Pipeline`] running `m` under `cfg` makes, if any, for a
 /// method that reads the VO: of the VO frame unless `vo_frame = "estimate"` has fitted it
 /// already (for a mirror, and for a rotation when the VO is taken to be in the world
-/// frame, `session` false), and of the UWB delay when that is fixed.
+/// frame, `session` false), and of the UWB delay: when that is fixed, of the delay left;
+/// when it is an `"auto"` nothing resolved beforehand (a live stream, which has no whole
+/// log to look ahead in), an estimate kept for the caller to take on
+/// ([`Pipeline::take_estimated_delay`]).
 pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCheck> {
     let reads_vo = reads_vo(m);
     let (c, time) = (&cfg.correction, &cfg.time);
@@ -1470,8 +1473,15 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
             .frame(c.frame_fit_s, c.beta_mm, !session)
             .axes(c.vo_axes);
     }
-    if let (true, DelaySetting::Fixed(d)) = (reads_vo, time.uwb_delay_s) {
-        check = check.delay(time.delay_check_s, time.max_delay_s, d, c.beta_mm);
+    if reads_vo {
+        let (configured, estimating) = match time.uwb_delay_s {
+            DelaySetting::Fixed(d) => (d, false),
+            DelaySetting::Auto(_) => (0.0, true),
+        };
+        check = check.delay(time.delay_check_s, time.max_delay_s, configured, c.beta_mm);
+        if estimating {
+            check = check.estimating();
+        }
     }
     check.pending().then_some(check)
 }
@@ -1494,8 +1504,8 @@ pub struct Pipeline {
     gap_s: f64,
     stats: InputStats,
     opening: Option<OpeningCheck>,
-    /// What the opening check estimated of the UWB delay when asked to
-    /// ([`Pipeline::estimate_uwb_delay`]), kept when the check is done, until taken.
+    /// What the opening check estimated of an unresolved `"auto"` UWB delay, kept when
+    /// the check is done, until taken ([`Pipeline::take_estimated_delay`]).
     estimated_delay: Option<Option<Delay>>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
@@ -1528,16 +1538,10 @@ impl Pipeline {
         &self.warnings
     }
 
-    /// Has the opening check estimate the UWB delay left in the samples over its window
-    /// (`time.delay_check_s`) for the caller to take on, instead of warning about it
-    /// ([`OpeningCheck::estimating`]; [`Pipeline::take_estimated_delay`]). Nothing to do
-    /// for a method that does not read the VO, or with no delay check configured.
-    pub fn estimate_uwb_delay(&mut self) {
-        self.opening = self.opening.take().map(OpeningCheck::estimating);
-    }
-
-    /// The delay [`Pipeline::estimate_uwb_delay`] asked for, once its window has closed:
-    /// `Some(None)` when it could not be estimated. Taken once.
+    /// The UWB delay an unresolved `"auto"` has the opening check estimate over its
+    /// window ([`opening_check`]), once that has closed: `Some(None)` when it could not be
+    /// estimated. Taken once. Never for a method that does not read the VO, or with no
+    /// window (`time.delay_check_s = 0`).
     pub fn take_estimated_delay(&mut self) -> Option<Option<Delay>> {
         self.estimated_delay
             .take()

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use crate::config::{ClockStep, DelaySetting};
 use crate::csv::push_fixed;
 use crate::error::quote;
-use crate::methods::Pipeline;
+use crate::methods::{Pipeline, SENSORS};
 use crate::run::next_merged;
 use crate::types::{p2, Estimate, EventKind, Outputs, Sample, UwbSample, VoSample};
 use crate::{Config, P2};
@@ -331,21 +331,20 @@ impl ClockRebase {
                 offset.is_finite() && (raw + offset).is_finite()
             });
             if let Some((start, now)) = start {
-                let shift = now - start;
+                let (shift, own) = (now - start, start - self.offset[k]);
                 self.offset[k] += shift;
-                let sensor = ["UWB", "VO"][k];
                 let why = if new_session {
                     "at a new VO session"
                 } else {
                     "two records in a row, behind the other sensor's too"
                 };
                 warning = Some(format!(
-                    "the {sensor}'s clock went back by {:.3} s ({why}): its records from \
-                     {:.6} s on its clock are moved on by {shift:.6} s, onto the stream's \
-                     clock, where the sensors' times may differ by up to a sample interval \
+                    "the {}'s clock went back by {:.3} s ({why}): its records from {own:.6} \
+                     s on its clock are moved on by {shift:.6} s, onto the stream's clock, \
+                     where the sensors' times may differ by up to a sample interval \
                      (time.clock_step = \"rebase\")",
+                    SENSORS[k],
                     self.last[k] - start,
-                    start - (self.offset[k] - shift),
                 ));
             } else {
                 self.behind[k] = Some((t, now));
@@ -429,17 +428,9 @@ impl StreamEngine {
             cfg.time.vo_delay_s,
             cfg.time.arrival_jitter_s,
         );
+        // An "auto" delay reaches the pipeline unresolved: its opening check estimates it.
         let auto = matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_));
-        let mut pipeline = if auto {
-            // The opening check's delay check, set up as for a fixed 0, keeps its estimate.
-            let mut fixed = cfg.clone();
-            fixed.time.uwb_delay_s = DelaySetting::Fixed(0.0);
-            let mut p = Pipeline::new(cfg.method, &fixed, plan, session);
-            p.estimate_uwb_delay();
-            p
-        } else {
-            Pipeline::new(cfg.method, cfg, plan, session)
-        };
+        let mut pipeline = Pipeline::new(cfg.method, cfg, plan, session);
         pipeline.set_clock_rebase(cfg.time.clock_step == ClockStep::Rebase);
         Self {
             pipeline,
@@ -554,10 +545,7 @@ impl StreamEngine {
                 self.pass(held);
             } else {
                 self.stats.rejected += 1;
-                let name = match held {
-                    Sample::Uwb(_) => "UWB",
-                    Sample::Vo(_) => "VO",
-                };
+                let name = SENSORS[usize::from(matches!(held, Sample::Vo(_)))];
                 let (t, next) = (held.t_s(), s.t_s());
                 self.warn(format!(
                     "{name} record at {t:.6} s dropped as a glitch: the next record came \
