@@ -376,6 +376,14 @@ fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
 /// simulated flights at no delay, the estimate of [`estimate_delay`] scatters by about
 /// 0.02 s (at most 0.037 s), and at the paper's 400 mm/s cruise 0.1 s is 40 mm, past
 /// β = 30 mm.
+///
+/// A floor taken from the data was tried in session 26 and not kept: three standard
+/// errors of the estimate, the error from the spread of the delays of six stretches of
+/// the same profiles. On the first 60 s of 16 simulated worst-case flights at no delay,
+/// the estimates scattered by 0.025 s (standard deviation) while the stretches put their
+/// error at 0.007 to 0.026 s, and seed 7 read −0.055 s at 5.8 of its standard errors:
+/// the stretches' errors are not independent, and that floor warned falsely where this
+/// one does not (at most 0.058 s over those flights).
 pub const DELAY_WARN_S: f64 = 0.1;
 /// The correlation of the speed profiles the delay warning needs.
 pub const DELAY_WARN_CORRELATION: f64 = 0.5;
