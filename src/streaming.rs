@@ -240,8 +240,14 @@ fn spawn_writer(
                     Batch::Commit => commit = true,
                 }
             }
-            sink.write_all(&text)
-                .and_then(|()| sink.flush())
+            // What is left is the header when no rows came: written for a run that ends
+            // well (a file of no rows), not for one that failed before its first row, so
+            // that standard output then carries nothing but the error on stderr.
+            if commit {
+                sink.write_all(&text)
+                    .with_context(|| format!("{name}: cannot write"))?;
+            }
+            sink.flush()
                 .with_context(|| format!("{name}: cannot write"))
         })();
         drop(sink);

@@ -1,17 +1,12 @@
 //! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
 
-use crate::util::{fuse, scfuse, stderr, Scratch};
+use crate::util::{fuse, scfuse, stderr, stdout, Scratch};
 
 const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
 const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
 const VO: &str = "t_s,x_mm,y_mm\n0.000,0,0\n0.005,0,0\n";
 
-fn fuse_with(
-    plan: &str,
-    uwb: &str,
-    vo: &str,
-    config: Option<&str>,
-) -> (Option<i32>, String, Scratch) {
+fn fuse_with(plan: &str, uwb: &str, vo: &str, config: Option<&str>) -> Failed {
     let d = Scratch::new(&format!(
         "bad-{:x}",
         fxhash(plan, uwb, vo, config.unwrap_or(""))
@@ -26,7 +21,21 @@ fn fuse_with(
         args.extend(["--config", &c]);
     }
     let o = fuse(&d, &args);
-    (o.status.code(), stderr(&o), d)
+    Failed {
+        code: o.status.code(),
+        err: stderr(&o),
+        out: stdout(&o),
+        d,
+    }
+}
+
+/// What a `fuse --out -` run that should fail left: its exit code, standard error and
+/// standard output, and its folder.
+struct Failed {
+    code: Option<i32>,
+    err: String,
+    out: String,
+    d: Scratch,
 }
 
 fn fxhash(a: &str, b: &str, c: &str, e: &str) -> u64 {
@@ -36,16 +45,13 @@ fn fxhash(a: &str, b: &str, c: &str, e: &str) -> u64 {
     h.finish()
 }
 
-fn expect_error(
-    case: (Option<i32>, String, Scratch),
-    file: &str,
-    line: usize,
-    col: usize,
-    what: &str,
-) {
-    let (code, err, d) = case;
+fn expect_error(case: Failed, file: &str, line: usize, col: usize, what: &str) {
+    let Failed { code, err, out, d } = case;
     assert_eq!(code, Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "one line: {err}");
+    // Not even the header of the fused output: a reader of standard output sees no
+    // table from a run that failed before its first row.
+    assert_eq!(out, "", "standard output of a failed run");
     assert!(!err.contains("panicked"), "{err}");
     let loc = format!("{}:{line}:{col}: ", d.s(file));
     assert!(err.contains(&loc), "expected {loc} in {err}");
@@ -366,4 +372,93 @@ fn import_refuses_an_option_its_format_does_not_read() {
     // The options a format does read are taken.
     let o = run(&["csv", "--kind", "uwb", "--delimiter", ","]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A number that overflows once converted to internal units (metres to millimetres) is
+/// an error at its cell, not an infinity passed on.
+#[test]
+fn a_number_that_overflows_in_millimetres() {
+    expect_error(
+        fuse_with(PLAN, "t_s,x_m,y_m\n0,0,0\n0.04,1e307,1\n", VO, None),
+        "uwb.csv",
+        3,
+        6,
+        "overflows",
+    );
+}
+
+/// The import command's own arguments: each mistake is one line, exit code 1, and no
+/// output file; a CSV whose every row is dropped says so, with the counts, rather than
+/// that it has no rows.
+#[test]
+fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
+    let d = Scratch::new("import-bad-args");
+    let uwb = d.write("in.csv", UWB);
+    let two = d.write("two.csv", "id,x_m,y_m,z_m\n0,0,0,1\n1,5,0,1\n");
+    let nan = d.write("nan.csv", "t_s,x_mm,y_mm\n0,nan,1\n0.1,,2\n0.2,3,NULL\n");
+    let bare = d.write("bare.csv", "0,nan,1\n");
+    let out = d.s("out.csv");
+    for (args, what) in [
+        (
+            vec!["csv", &uwb, "--t0", "yesterday"],
+            "--t0: expected YYYY-MM-DD HH:MM:SS.fff or seconds, got \"yesterday\"",
+        ),
+        (
+            vec!["ranges", &uwb],
+            "ranges --layout wide needs --anchors ANCHORS.csv",
+        ),
+        (
+            vec!["ranges", &uwb, "--anchors", &two],
+            "two.csv: at least three anchors are needed",
+        ),
+        (
+            vec!["csv", &uwb, "--map", "t_s"],
+            "--map expects NAME=COL (e.g. t_ms=time), got \"t_s\"",
+        ),
+        (
+            vec!["csv", &nan],
+            "nan.csv:2:1: no usable rows: all 3 data rows dropped (3 row with nan or an empty cell)",
+        ),
+        (
+            vec![
+                "csv", &bare, "--no-header", "--map", "t_s=1", "--map", "x_mm=2", "--map",
+                "y_mm=3",
+            ],
+            "bare.csv:1:1: no usable rows: all 1 data rows dropped",
+        ),
+    ] {
+        let mut all = vec!["import"];
+        all.extend(args.iter().copied());
+        all.extend(["--out", out.as_str()]);
+        let o = scfuse(&all);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains(what) && !e.contains("panicked"),
+            "{args:?}: expected {what:?} in {e}"
+        );
+        assert!(!d.path("out.csv").exists(), "{args:?}");
+    }
+    // A header error is said as it is, even when every row is dropped as well.
+    let no_y = d.write("no-y.csv", "t_s,x_mm\n0,nan\n");
+    let o = scfuse(&["import", "csv", &no_y, "--out", &out]);
+    let e = stderr(&o);
+    assert!(e.contains("no-y.csv:1:1: missing column"), "{e}");
+}
+
+/// `stream --max-line-bytes` outside what a line buffer and a UDP datagram can hold is
+/// refused before anything is read.
+#[test]
+fn stream_refuses_a_line_cap_it_cannot_hold() {
+    let d = Scratch::new("stream-cap");
+    let plan = d.write("plan.csv", PLAN);
+    for cap in ["0", "65001"] {
+        let o = scfuse(&["stream", "--plan", &plan, "--max-line-bytes", cap]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{cap}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains("--max-line-bytes must be between 1 and 65000"),
+            "{cap}: {e}"
+        );
+    }
 }

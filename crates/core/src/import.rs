@@ -42,6 +42,17 @@ impl Report {
     }
 }
 
+/// The rows `report` dropped, by reason: "all 2 data rows dropped (2 row with nan or an
+/// empty cell)".
+fn dropped_list(report: &Report) -> String {
+    let why: Vec<String> = report
+        .dropped
+        .iter()
+        .map(|(why, n)| format!("{n} {why}"))
+        .collect();
+    format!("all {} data rows dropped ({})", report.rows, why.join(", "))
+}
+
 /// The reason a row dropped by [`keep_in_order`] is counted under.
 const OUT_OF_ORDER: &str = "time out of order";
 
@@ -530,18 +541,29 @@ pub fn csv_log(
         LogKind::Uwb => crate::io::read_uwb_with(file, &renamed, keep).map(Samples::Uwb),
         LogKind::Vo => crate::io::read_vo_with(file, &renamed, keep).map(Samples::Vo),
     };
-    // The header made up for a headerless file is not one of its lines.
+    // The header made up for a headerless file is not one of its lines; and when every
+    // data row was dropped, the error says so, not that the file has none.
+    let all_dropped = report.rows > 0 && report.n_dropped() == report.rows;
     let out = read.map_err(|e| match e {
         Error::Parse {
             file,
             line,
             col,
             msg,
-        } if !layout.header && line > 1 => Error::Parse {
+        } => Error::Parse {
+            line: if !layout.header && line > 1 {
+                line - 1
+            } else {
+                line
+            },
+            // Past the header (a header's own error is said as it is).
+            msg: if all_dropped && line > 1 {
+                format!("no usable rows: {}", dropped_list(&report))
+            } else {
+                msg
+            },
             file,
-            line: line - 1,
             col,
-            msg,
         },
         e => e,
     })?;
