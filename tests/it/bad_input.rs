@@ -462,3 +462,77 @@ fn stream_refuses_a_line_cap_it_cannot_hold() {
         );
     }
 }
+
+/// Every validation rule of the configuration is an error at the key that breaks it,
+/// one line, exit code 1 (`config --check`, the same check every command runs).
+#[test]
+fn config_check_names_each_rule_at_its_key() {
+    let d = Scratch::new("config-rules");
+    for (toml, line, col, what) in [
+        (
+            "[detector]\nk1 = 0\nk2 = 0\n",
+            2,
+            6,
+            "detector.k1 must be at least 1",
+        ),
+        (
+            "[detector]\nmax_points = 0\n",
+            2,
+            14,
+            "detector.max_points must be at least 1",
+        ),
+        (
+            "[detector]\nhover_speed_mm_s = 50.0\ndepart_speed_mm_s = 40.0\n",
+            3,
+            21,
+            "detector.depart_speed_mm_s must not be below detector.hover_speed_mm_s",
+        ),
+        (
+            "[detector]\nvo_speed_min_span_s = 0.5\n",
+            2,
+            23,
+            "detector.vo_speed_min_span_s must not exceed detector.vo_speed_window_s",
+        ),
+        (
+            "[correction]\nuwb_lost_vo_after_s = -1.0\n",
+            2,
+            23,
+            "correction.uwb_lost_vo_after_s must be 0 (off) or positive",
+        ),
+        (
+            "[correction]\nmax_instance_vo = 0\n",
+            2,
+            19,
+            "correction.max_instance_vo must be at least 1",
+        ),
+        (
+            "[correction]\nhover_anchor_min_fixes = 1\n",
+            2,
+            26,
+            "correction.hover_anchor_min_fixes must be at least 2",
+        ),
+        (
+            "[time]\nvo_delay_s = nan\n",
+            2,
+            14,
+            "time.vo_delay_s must be finite",
+        ),
+        (
+            "[ekf]\nq = [1.0, 1.0, -1.0, 1.0, 1.0, 1.0]\n",
+            2,
+            5,
+            "ekf.q[2] must be a non-negative finite number",
+        ),
+        ("[ekf]\ngap_s = 0.0\n", 2, 9, "ekf.gap_s"),
+    ] {
+        let c = d.write("c.toml", toml);
+        let o = scfuse(&["config", "--check", &c]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{toml}: {e}");
+        let at = format!("{c}:{line}:{col}: {what}");
+        assert!(
+            e.lines().count() == 1 && e.contains(&at),
+            "{toml}: expected {at:?} in {e}"
+        );
+    }
+}
