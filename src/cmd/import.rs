@@ -122,18 +122,13 @@ fn tell(name: &str, n: usize, r: &Report) {
     for note in &r.notes {
         eprintln!("scfuse: {name}: {note}");
     }
-    let dropped: Vec<String> = r
-        .dropped
-        .iter()
-        .map(|(why, k)| format!("{k} {why}"))
-        .collect();
     eprintln!(
         "scfuse: {name}: {} rows read, {n} samples written{}",
         r.rows,
-        if dropped.is_empty() {
+        if r.dropped.is_empty() {
             String::new()
         } else {
-            format!(", dropped: {}", dropped.join(", "))
+            format!(", dropped: {}", r.dropped_text())
         }
     );
 }
@@ -325,6 +320,14 @@ pub fn run(a: Args) -> Result<()> {
         (None, None) => (String::new(), None),
     };
     let Some((n, first, last)) = written else {
+        // Why: every row was dropped, for the reasons counted (or there were none).
+        if report.n_dropped() > 0 {
+            bail!(
+                "{name}: no usable samples: {} rows read, dropped: {}",
+                report.rows,
+                report.dropped_text()
+            );
+        }
         bail!("{name}: no usable samples");
     };
     if report.t0_abs.is_some() || t0.is_some() {

@@ -397,6 +397,9 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
     let two = d.write("two.csv", "id,x_m,y_m,z_m\n0,0,0,1\n1,5,0,1\n");
     let nan = d.write("nan.csv", "t_s,x_mm,y_mm\n0,nan,1\n0.1,,2\n0.2,3,NULL\n");
     let bare = d.write("bare.csv", "0,nan,1\n");
+    let a3 = d.write("a3.csv", "id,x_m,y_m,z_m\n0,0,0,1\n1,5,0,1\n2,0,5,1\n");
+    let headed = d.write("headed.csv", "time,r0,r1,r2\n0.0,1,2,3\n");
+    let one_range = d.write("one.txt", "range2 0.1 1.0 0 0 0 1 1\n");
     let out = d.s("out.csv");
     for (args, what) in [
         (
@@ -425,6 +428,14 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
                 "y_mm=3",
             ],
             "bare.csv:1:1: no usable rows: all 1 data rows dropped",
+        ),
+        (
+            vec!["ranges", &headed, "--anchors", &a3, "--tags", "1"],
+            "headed.csv:1:1: expected a time, found \"time\" (the wide layout has no header line)",
+        ),
+        (
+            vec!["ranges", "--layout", "sequential", &one_range],
+            "one.txt: no usable samples: 1 rows read, dropped: 1 fewer than three recent anchors",
         ),
     ] {
         let mut all = vec!["import"];

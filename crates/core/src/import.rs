@@ -40,17 +40,14 @@ impl Report {
     pub fn n_dropped(&self) -> usize {
         self.dropped.values().sum()
     }
-}
 
-/// The rows `report` dropped, by reason: "all 2 data rows dropped (2 row with nan or an
-/// empty cell)".
-fn dropped_list(report: &Report) -> String {
-    let why: Vec<String> = report
-        .dropped
-        .iter()
-        .map(|(why, n)| format!("{n} {why}"))
-        .collect();
-    format!("all {} data rows dropped ({})", report.rows, why.join(", "))
+    /// The rows dropped, by reason: "2 fewer than three ranges, 1 time out of order".
+    pub fn dropped_text(&self) -> String {
+        let why: Vec<String> = (self.dropped.iter())
+            .map(|(why, n)| format!("{n} {why}"))
+            .collect();
+        why.join(", ")
+    }
 }
 
 /// The reason a row dropped by [`keep_in_order`] is counted under.
@@ -558,7 +555,11 @@ pub fn csv_log(
             },
             // Past the header (a header's own error is said as it is).
             msg: if all_dropped && line > 1 {
-                format!("no usable rows: {}", dropped_list(&report))
+                format!(
+                    "no usable rows: all {} data rows dropped ({})",
+                    report.rows,
+                    report.dropped_text()
+                )
             } else {
                 msg
             },
@@ -837,11 +838,17 @@ pub fn ranges_wide(
         }
         report.rows += 1;
         let t = parse_time(f[0]).ok_or_else(|| {
+            // A first row that is not one is most likely a header, which this layout has not.
+            let hint = if report.rows == 1 {
+                " (the wide layout has no header line)"
+            } else {
+                ""
+            };
             Error::parse(
                 file,
                 line_no,
                 1,
-                format!("expected a time, found {}", quote(f[0])),
+                format!("expected a time, found {}{hint}", quote(f[0])),
             )
         })?;
         ranges.clear();
