@@ -98,10 +98,24 @@ fn identity(path: &Path) -> Option<std::path::PathBuf> {
         .ok()
 }
 
+/// Refuses a command that names standard input (`-`) for two of its inputs: the first to
+/// read it would take all of it and the other would find an empty file.
+pub fn one_stdin(inputs: &[(&str, &Path)]) -> Result<()> {
+    let mut stdin = inputs.iter().filter(|(_, p)| p.as_os_str() == "-");
+    if let (Some((a, _)), Some((b, _))) = (stdin.next(), stdin.next()) {
+        anyhow::bail!(
+            "{a} and {b} both name standard input (-): only one input can read it; give the other a file"
+        );
+    }
+    Ok(())
+}
+
 /// Refuses a command whose outputs would overwrite one of its inputs or each other
-/// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows). Each path
-/// comes with the option that named it.
+/// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows), and, by
+/// [`one_stdin`], one whose inputs name standard input twice. Each path comes with the
+/// option that named it.
 pub fn distinct_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    one_stdin(inputs)?;
     for (k, &(out_opt, out)) in outputs.iter().enumerate() {
         let Some(id) = identity(out) else {
             continue;

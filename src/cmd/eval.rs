@@ -62,6 +62,13 @@ pub fn report(m: &Metrics, with_stops: bool) -> String {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let mut inputs = vec![
+        ("--plan", a.plan.as_path()),
+        ("--truth", a.truth.as_path()),
+        ("the fused output", a.fused.as_path()),
+    ];
+    inputs.extend(a.stops.as_deref().map(|p| ("--stops", p)));
+    crate::files::one_stdin(&inputs)?;
     let plan: Vec<P2> = crate::files::plan(&a.plan)?
         .iter()
         .map(|s| s.p_mm)

@@ -31,6 +31,11 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let mut inputs = vec![("--uwb", a.uwb.as_path())];
+    inputs.extend(a.vo.as_deref().map(|p| ("--vo", p)));
+    inputs.extend(a.plan.as_deref().map(|p| ("--plan", p)));
+    inputs.extend(a.config.as_deref().map(|p| ("--config", p)));
+    crate::files::one_stdin(&inputs)?;
     let cfg = crate::files::config(a.config.as_deref())?;
     if let Err(msg) = cfg.validate() {
         bail!("{msg}");

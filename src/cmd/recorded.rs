@@ -64,7 +64,16 @@ impl Recorded {
     /// `fuse` would warn of its opening seconds (a rotated VO frame, a UWB delay left in
     /// it): once, as every run on it would meet the same.
     pub fn load(&self, cfg: &Config) -> Result<Vec<Recording>> {
-        self.files()
+        let files = self.files();
+        if let Some((_, [plan, uwb, vo, truth])) = files.first() {
+            crate::files::one_stdin(&[
+                ("--plan", plan.as_path()),
+                ("--uwb", uwb.as_path()),
+                ("--vo", vo.as_path()),
+                ("--truth", truth.as_path()),
+            ])?;
+        }
+        files
             .into_iter()
             .map(|(name, [plan, uwb, vo, truth])| {
                 let logs = SimLogs {

@@ -1,6 +1,6 @@
 //! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
 
-use crate::util::{fuse, scfuse, stderr, stdout, Scratch};
+use crate::util::{fuse, scfuse, scfuse_piped, stderr, stdout, Scratch};
 
 const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
 const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
@@ -546,4 +546,58 @@ fn config_check_names_each_rule_at_its_key() {
             "{toml}: expected {at:?} in {e}"
         );
     }
+}
+
+/// A log may come on standard input (`-`), through a pipe, with the same output as from
+/// its file; two inputs on standard input are refused in one line, since the first to
+/// read it would take it all and leave the other an empty file.
+#[test]
+fn standard_input_serves_one_input_and_only_one() {
+    let d = Scratch::new("stdin-inputs");
+    let f = d.s("f");
+    let o = scfuse(&["simulate", "--case", "worst", "--seed", "3", "--out", &f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (plan, uwb, vo, truth) = (
+        d.s("f/plan.csv"),
+        d.s("f/uwb.csv"),
+        d.s("f/vo.csv"),
+        d.s("f/truth.csv"),
+    );
+    let from_files = scfuse(&["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo]);
+    assert!(from_files.status.success(), "{}", stderr(&from_files));
+    // Many times what a pipe holds (64 KiB), so that the reader meets short reads.
+    let vo_len = std::fs::metadata(&vo).expect("vo").len();
+    assert!(vo_len > 512 << 10, "a VO log of {vo_len} bytes");
+    for (which, file) in [("--uwb", &uwb), ("--vo", &vo)] {
+        let mut args = vec!["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo];
+        let k = args.iter().position(|a| *a == which).expect("option") + 1;
+        args[k] = "-";
+        let piped = scfuse_piped(&args, std::fs::read(file).expect("log"));
+        assert!(piped.status.success(), "{which} -: {}", stderr(&piped));
+        assert!(piped.stdout == from_files.stdout, "{which} -: other bytes");
+    }
+    let fused = d.write("fused.csv", &stdout(&from_files));
+    for args in [
+        vec!["fuse", "--plan", &plan, "--uwb", "-", "--vo", "-"],
+        vec!["inspect", "--uwb", "-", "--vo", &vo, "--plan", "-"],
+        vec!["eval", "--plan", &plan, "--truth", "-", "-"],
+        vec![
+            "compare", "--plan", "-", "--uwb", &uwb, "--vo", "-", "--truth", &truth,
+        ],
+        vec!["import", "ranges", "-", "--anchors", "-", "--out", &fused],
+    ] {
+        let o = scfuse_piped(&args, std::fs::read(&uwb).expect("log"));
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains("both name standard input (-)"),
+            "{args:?}: {e}"
+        );
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    assert_eq!(
+        d.read("fused.csv"),
+        stdout(&from_files),
+        "import refused before writing"
+    );
 }

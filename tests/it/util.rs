@@ -12,6 +12,27 @@ pub fn scfuse(args: &[&str]) -> Output {
         .expect("run scfuse")
 }
 
+/// [`scfuse`] with `input` written to its standard input through a pipe (by a thread of
+/// its own, so that a large input cannot fill the pipe while the command waits).
+pub fn scfuse_piped(args: &[&str], input: Vec<u8>) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn scfuse");
+    let mut stdin = child.stdin.take().expect("stdin");
+    let feeder = std::thread::spawn(move || {
+        // A command that refuses its arguments closes its input unread.
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().expect("wait");
+    feeder.join().expect("feeder");
+    out
+}
+
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
