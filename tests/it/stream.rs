@@ -175,6 +175,56 @@ fn stream_equals_fuse_and_flushes_at_end_of_input() {
     assert_eq!(summary_value(&err, "uwb_position_only_dense"), 0);
 }
 
+/// `--vo-frame session` takes the VO in a frame of its own, anchored at the stops, as
+/// `fuse` does with `correction.vo_frame = "session"`; `--vo-frame world`, and the
+/// configuration's `auto` for records without a `reset`, take it as the plan's, as `fuse`
+/// does with `"world"`. On a VO shifted 3 m from the plan the two readings differ.
+#[test]
+fn the_vo_frame_option_chooses_between_session_and_world() {
+    let d = Scratch::new("stream-vo-frame");
+    let (_, mut logs) = records(5);
+    for v in &mut logs.vo.samples {
+        v.p_vo_mm.x += 3000.0;
+    }
+    write_logs(&d, &logs);
+    let input = lines_of(&logs).join("\n") + "\n";
+    let replay = |frame: &str| {
+        let c = d.write(
+            &format!("{frame}.toml"),
+            &format!("[correction]\nvo_frame = \"{frame}\"\n"),
+        );
+        let out = d.s(&format!("{frame}.csv"));
+        let o = fuse(&d, &["--out", &out, "--config", &c]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        io::read_fused("f", &d.read(&format!("{frame}.csv"))).expect("fused")
+    };
+    let (session, world) = (replay("session"), replay("world"));
+    let apart = session
+        .iter()
+        .zip(&world)
+        .map(|(a, b)| (a.p_world_mm - b.p_world_mm).norm())
+        .fold(0.0, f64::max);
+    assert!(apart > 100.0, "the two readings differ: {apart} mm at most");
+    let plan = d.s("plan.csv");
+    for (frame, fused) in [
+        (Some("session"), &session),
+        (Some("world"), &world),
+        (None, &world),
+    ] {
+        let mut args = vec!["--plan", plan.as_str()];
+        args.extend(frame.map(|f| ["--vo-frame", f]).into_iter().flatten());
+        let (code, out, err) = run_stream(&args, &input);
+        assert_eq!(code, 0, "{frame:?}: {err}");
+        let est = estimates(&out);
+        assert_eq!(est.len(), fused.len(), "{frame:?}");
+        for (a, b) in est.iter().zip(fused.iter()) {
+            let x = a["x_mm"].as_f64().expect("x") - b.p_world_mm.x;
+            let y = a["y_mm"].as_f64().expect("y") - b.p_world_mm.y;
+            assert!(x.abs() < 2e-3 && y.abs() < 2e-3, "{frame:?} at {} s", b.t_s);
+        }
+    }
+}
+
 /// UWB at 7 Hz puts at most 4 fixes in a §5 window: once the window has filled, the
 /// filter measures their position alone (`time.rate_adaptive`), and the summary counts
 /// them; with SPEC's fixed windows it counts none.
