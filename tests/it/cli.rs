@@ -892,3 +892,62 @@ fn fuse_reads_unix_times() {
         }
     }
 }
+
+/// The caps that bound a stop instance's memory (`detector.max_points` on Algorithm 1's
+/// list L, `correction.max_instance_vo` on the VO samples it keeps) end or trim the
+/// instance and say so, once each: every stop is still found, from the points gathered
+/// up to the cap, and nothing in the output is lost or NaN.
+#[test]
+fn the_caps_of_a_stop_instance_end_or_trim_it_and_say_so() {
+    let d = Scratch::new("instance-caps");
+    write_flight(&d.0, &FlightSpec::default());
+    let caps = d.write(
+        "caps.toml",
+        "[detector]\nmax_points = 5\n[correction]\nmax_instance_vo = 10\n",
+    );
+    let (events, stops) = (d.s("events.ndjson"), d.s("stops.csv"));
+    let args = ["--out", "-", "--stops", &stops, "--events", &events];
+    let uncapped = ok_stdout(fuse(&d, &args));
+    let n_rows = uncapped.lines().count();
+    let mut capped_args = args.to_vec();
+    capped_args.extend(["--config", &caps]);
+    let capped = ok_stdout(fuse(&d, &capped_args));
+    assert_eq!(
+        capped.lines().count(),
+        n_rows,
+        "one row per sample either way"
+    );
+    assert!(!capped.to_lowercase().contains("nan"));
+    let ev = d.read("events.ndjson");
+    let rows = io::read_stops("s", &d.read("stops.csv")).expect("stops");
+    assert!(!rows.is_empty());
+    for (index, est, source) in &rows {
+        assert!(
+            est.is_some() && source.name() == "cluster",
+            "stop {index}: {source:?}"
+        );
+        // Each stop instance ended at the cap, with its five points.
+        let said = format!("stop {index} ended by the cap of 5 points");
+        assert_eq!(warnings_in(&ev, &said), 1, "{said}");
+    }
+    let n_points: Vec<String> = (d.read("stops.csv").lines().skip(1))
+        .map(|l| l.split(',').nth(11).unwrap_or_default().to_string())
+        .collect();
+    assert!(n_points.iter().all(|n| n == "5"), "{n_points:?}");
+    // The VO cap is said once an instance, at most.
+    let trimmed = warnings_in(
+        &ev,
+        "stop instance holds 10 VO samples; later ones are not kept",
+    );
+    assert!(
+        (1..=rows.len()).contains(&trimmed),
+        "{trimmed} for {} stops",
+        rows.len()
+    );
+}
+
+/// The standard output of a command that succeeded.
+fn ok_stdout(o: std::process::Output) -> String {
+    assert!(o.status.success(), "{}", stderr(&o));
+    stdout(&o)
+}
