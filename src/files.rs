@@ -78,9 +78,15 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
 
 /// Where `path` points, for telling two paths to one file apart: the canonical path of
 /// a file that exists, else its canonical folder joined with its name, else the absolute
-/// path as written (standard streams: none).
+/// path as written (standard streams, and devices and pipes, which several outputs may
+/// share, as `--out /dev/null --stops /dev/null`: none).
 fn identity(path: &Path) -> Option<std::path::PathBuf> {
-    if path.as_os_str() == "-" {
+    if path.as_os_str() == "-"
+        || matches!(
+            crate::replace::place(path),
+            crate::replace::Place::Direct(_)
+        )
+    {
         return None;
     }
     std::fs::canonicalize(path)

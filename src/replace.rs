@@ -5,8 +5,45 @@
 //! or the new one, never a part. The streaming `fuse` writes its temporary files as it
 //! goes; every other output goes through [`write()`]. Tested through `fuse`
 //! (tests/it/cli.rs).
+//!
+//! An output that is not a file ([`place`]: `/dev/null`, `/dev/stdout`, a named pipe) is
+//! written straight to, since a rename would replace the device itself (as root, `--out
+//! /dev/null` once left a regular file at `/dev/null`, which every program on the machine
+//! then wrote into and read from). A symbolic link to a file stays a link: the file it
+//! points to is replaced.
 
 use std::path::{Path, PathBuf};
+
+/// How an output reaches its path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Place {
+    /// Written to `tmp` beside `dest` (a file, or nothing yet), then moved into place
+    /// whole ([`replace`]).
+    Replace { tmp: PathBuf, dest: PathBuf },
+    /// Written straight to the path: a character or block device, a FIFO or a socket,
+    /// which no rename may take the place of (and which holds no previous output).
+    Direct(PathBuf),
+}
+
+/// Where the output for `path` goes ([`Place`]). A path that names a file through
+/// symbolic links is replaced at the file, so that the links stay.
+pub fn place(path: &Path) -> Place {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => {
+            let dest = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+            Place::Replace {
+                tmp: temp_path(&dest),
+                dest,
+            }
+        }
+        // A folder is left to the rename, which refuses it.
+        Ok(m) if !m.is_dir() => Place::Direct(path.to_path_buf()),
+        _ => Place::Replace {
+            tmp: temp_path(path),
+            dest: path.to_path_buf(),
+        },
+    }
+}
 
 /// The temporary file beside `path` that becomes it.
 pub fn temp_path(path: &Path) -> PathBuf {
@@ -17,10 +54,13 @@ pub fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` to `path` in one step: to [`temp_path`], then [`replace`] (the temporary
-/// file is removed if that fails).
+/// file is removed if that fails); straight to a path that is not a file ([`place`]).
 pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    let r = std::fs::write(&tmp, bytes).and_then(|()| replace(&tmp, path));
+    let (tmp, dest) = match place(path) {
+        Place::Direct(p) => return std::fs::write(p, bytes),
+        Place::Replace { tmp, dest } => (tmp, dest),
+    };
+    let r = std::fs::write(&tmp, bytes).and_then(|()| replace(&tmp, &dest));
     if r.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -24,6 +24,7 @@ use scfuse_core::run::{self, RunOutput};
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 use crate::affinity::Helpers;
+use crate::replace::Place;
 
 /// Bytes read from a log at a time.
 const CHUNK_BYTES: usize = 1 << 17;
@@ -206,19 +207,15 @@ fn spawn_writer(
     let (tx, rx) = sync_channel::<Batch>(DEPTH);
     let (back_tx, back_rx) = sync_channel::<Vec<Estimate>>(DEPTH + 2);
     let stdout = path.as_os_str() == "-";
-    let tmp = (!stdout).then(|| crate::replace::temp_path(&path));
-    let mut sink: Box<dyn Write + Send> = match &tmp {
+    let place = (!stdout).then(|| crate::replace::place(&path));
+    let mut sink: Box<dyn Write + Send> = match &place {
         None => Box::new(std::io::stdout()),
-        Some(t) => {
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("{}: cannot create folder", dir.display()))?;
-            }
-            Box::new(
-                std::fs::File::create(t)
-                    .with_context(|| format!("{}: cannot write", path.display()))?,
-            )
-        }
+        Some(p) => Box::new(create(&path, p)?),
+    };
+    // The temporary file to move into place at the end, for an output that is a file.
+    let tmp = match place {
+        Some(Place::Replace { tmp, dest }) => Some((tmp, dest)),
+        _ => None,
     };
     let h = std::thread::spawn(move || -> Result<()> {
         helpers.enter();
@@ -251,10 +248,10 @@ fn spawn_writer(
                 .with_context(|| format!("{name}: cannot write"))
         })();
         drop(sink);
-        if let Some(t) = tmp {
+        if let Some((t, dest)) = tmp {
             let complete = commit && written.is_ok();
             let r = if complete {
-                crate::replace::replace(&t, &path)
+                crate::replace::replace(&t, &dest)
             } else {
                 Ok(())
             };
@@ -268,25 +265,40 @@ fn spawn_writer(
     Ok((tx, back_rx, h))
 }
 
+/// Opens what an output at `path` is written to as it goes ([`Place`]): its temporary file,
+/// in a folder created if need be, or the device or pipe itself.
+fn create(path: &Path, place: &Place) -> Result<std::fs::File> {
+    let to = match place {
+        Place::Direct(p) => p,
+        Place::Replace { tmp, .. } => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            }
+            tmp
+        }
+    };
+    std::fs::File::create(to).with_context(|| format!("{}: cannot write", path.display()))
+}
+
 /// The events file, written as events come (NDJSON), into place on success.
 struct EventSink {
     path: PathBuf,
-    tmp: PathBuf,
+    /// The temporary file and where it goes, for events written to a file.
+    tmp: Option<(PathBuf, PathBuf)>,
     file: std::io::BufWriter<std::fs::File>,
 }
 
 impl EventSink {
     fn create(path: &Path) -> Result<Self> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
-        }
-        let tmp = crate::replace::temp_path(path);
-        let file = std::fs::File::create(&tmp)
-            .with_context(|| format!("{}: cannot write", path.display()))?;
+        let place = crate::replace::place(path);
+        let file = create(path, &place)?;
         Ok(Self {
             path: path.to_path_buf(),
-            tmp,
+            tmp: match place {
+                Place::Replace { tmp, dest } => Some((tmp, dest)),
+                Place::Direct(_) => None,
+            },
             file: std::io::BufWriter::new(file),
         })
     }
@@ -303,15 +315,20 @@ impl EventSink {
         self.file
             .flush()
             .with_context(|| format!("{}: cannot write", self.path.display()))?;
-        crate::replace::replace(&self.tmp, &self.path)
-            .with_context(|| format!("{}: cannot write", self.path.display()))
+        match &self.tmp {
+            Some((tmp, dest)) => crate::replace::replace(tmp, dest)
+                .with_context(|| format!("{}: cannot write", self.path.display())),
+            None => Ok(()),
+        }
     }
 }
 
 impl Drop for EventSink {
     fn drop(&mut self) {
         // After a commit the temporary file has been moved into place and this does nothing.
-        let _ = std::fs::remove_file(&self.tmp);
+        if let Some((tmp, _)) = &self.tmp {
+            let _ = std::fs::remove_file(tmp);
+        }
     }
 }
 

@@ -342,6 +342,62 @@ fn fuse_replaces_its_previous_outputs_and_leaves_nothing_else() {
     assert_eq!(left.len(), 1, "left behind: {left:?}");
 }
 
+/// An output that is not a file is written to, never replaced: `--out /dev/null` (every
+/// output at once, which the check of outputs naming one another lets through), a named
+/// pipe read as `fuse` writes it, and `import --out /dev/null`; a symbolic link to a file
+/// stays a link, and the file it points to gets the output. (A rename over `/dev/null`
+/// once left a regular file there, as root, which every program then wrote into and
+/// read from.)
+#[test]
+fn outputs_that_are_not_files_are_written_to_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = Scratch::new("not-files");
+    write_flight(&d.0, &FlightSpec::default());
+    let expected = d.s("expected.csv");
+    ok(fuse(&d, &["--out", &expected]));
+    let expected = d.read("expected.csv");
+    let is_null =
+        || std::fs::symlink_metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device());
+    assert!(is_null(), "/dev/null is not a device before the test");
+    let all = [
+        "--out",
+        "/dev/null",
+        "--stops",
+        "/dev/null",
+        "--events",
+        "/dev/null",
+    ];
+    ok(fuse(&d, &all));
+    assert!(is_null(), "fuse replaced /dev/null");
+    ok(scfuse(&[
+        "import",
+        "csv",
+        &d.s("uwb.csv"),
+        "--out",
+        "/dev/null",
+    ]));
+    assert!(is_null(), "import replaced /dev/null");
+
+    let fifo = d.path("pipe");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).expect("read the pipe"))
+    };
+    ok(fuse(&d, &["--out", &d.s("pipe")]));
+    assert_eq!(reader.join().expect("reader"), expected);
+    let kind = std::fs::symlink_metadata(&fifo).expect("pipe").file_type();
+    assert!(kind.is_fifo(), "the pipe was replaced: {kind:?}");
+
+    d.write("real.csv", "an older output\n");
+    std::os::unix::fs::symlink("real.csv", d.path("link.csv")).expect("symlink");
+    ok(fuse(&d, &["--out", &d.s("link.csv")]));
+    let link = std::fs::symlink_metadata(d.path("link.csv")).expect("link");
+    assert!(link.file_type().is_symlink(), "the link was replaced");
+    assert_eq!(d.read("real.csv"), expected);
+}
+
 /// The `warning` events of an events file whose line holds `needle`.
 fn warnings_in(events: &str, needle: &str) -> usize {
     events
