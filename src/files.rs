@@ -59,6 +59,19 @@ pub fn config(path: Option<&Path>) -> Result<Config> {
     }
 }
 
+/// Creates the output folder `dir` of a command that writes several files, before any
+/// work: a path that is taken by a file fails here, in one line, not after a run of
+/// minutes whose results it then cannot hold.
+pub fn out_folder(dir: &Path) -> Result<()> {
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        anyhow::bail!(
+            "{}: expected a folder for the outputs, found a file (or a device); name another",
+            dir.display()
+        );
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))
+}
+
 /// Writes `text` to `path` (`-` is standard output), creating parent folders; a file is put
 /// into place whole ([`crate::replace::write`]).
 pub fn write(path: &Path, text: &str) -> Result<()> {

@@ -182,6 +182,9 @@ pub fn run(a: Args) -> Result<()> {
             .collect();
         crate::files::distinct_outputs(&inputs, &[("--out", out.as_path())])?;
     }
+    if let Some(dir) = &a.figures {
+        crate::files::out_folder(dir)?;
+    }
     let recordings = a.recorded.load(&base)?;
     // Rows in parallel, each on every recording; collected in the rows' order.
     let rows: Vec<Row> = plan_rows(&a.beta_mm, base.correction.hover_anchor)

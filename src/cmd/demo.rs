@@ -64,6 +64,7 @@ pub fn run(a: Args) -> Result<()> {
             anyhow::bail!("--beta-mm values must be positive, got {b}");
         }
     }
+    crate::files::out_folder(&a.out)?;
     let e = Experiment {
         scenario: scenario.clone(),
         trials: a.trials as usize,

@@ -58,6 +58,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.closed_loop && a.fault != Fault::None {
         anyhow::bail!("--fault and --closed-loop cannot be combined");
     }
+    crate::files::out_folder(&a.out)?;
     let logs = if a.closed_loop {
         closed_loop(
             &sc,

@@ -192,6 +192,7 @@ pub fn run(a: Args) -> Result<()> {
             bail!("the grid's setting {p}: {e}");
         }
     }
+    crate::files::out_folder(&a.out)?;
     let recorded = a.recorded.load(&base)?;
     let source = if recorded.is_empty() {
         format!("{} simulated {} trials", a.trials, a.case.name())

@@ -601,3 +601,31 @@ fn standard_input_serves_one_input_and_only_one() {
         "import refused before writing"
     );
 }
+
+/// A command that writes a folder of outputs refuses, before any work and with nothing on
+/// standard output, a folder path that a file already takes (`demo` once ran the whole
+/// experiment and printed its table, then failed to write it).
+#[test]
+fn an_output_folder_taken_by_a_file_is_refused_before_any_work() {
+    let d = Scratch::new("out-folder-file");
+    let file = d.write("taken", "a file\n");
+    let sim = d.s("sim");
+    let o = scfuse(&["simulate", "--out", &sim]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for args in [
+        vec!["demo", "--out", &file, "--trials", "1"],
+        vec!["simulate", "--out", &file],
+        vec!["tune", "--out", &file, "--trials", "1"],
+        vec!["compare", "--recording", &sim, "--figures", &file],
+    ] {
+        let o = scfuse(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains("expected a folder for the outputs, found a file"),
+            "{args:?}: {e}"
+        );
+        assert!(o.stdout.is_empty(), "{args:?}: {}", stdout(&o));
+        assert_eq!(d.read("taken"), "a file\n");
+    }
+}
