@@ -4,8 +4,9 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use anyhow::Result;
+use scfuse_core::io::TruthSample;
 use scfuse_core::metrics::{evaluate, summarize, Metrics};
-use scfuse_core::{io, StopRecord, P2};
+use scfuse_core::{io, Estimate, StopRecord, P2};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -76,11 +77,15 @@ pub fn run(a: Args) -> Result<()> {
     let truth = crate::files::truth(&a.truth)?;
     let name = a.fused.display().to_string();
     let fused = io::read_fused(&name, &crate::files::read_text(&a.fused)?)?;
-    let stops: Option<Vec<StopRecord>> = match &a.stops {
+    // Read once: standard input (`--stops -`) cannot be read twice.
+    let stops_text = match &a.stops {
+        Some(p) => Some((p.display().to_string(), crate::files::read_text(p)?)),
         None => None,
-        Some(p) => {
-            let name = p.display().to_string();
-            let rows = io::read_stops(&name, &crate::files::read_text(p)?)?;
+    };
+    let stops: Option<Vec<StopRecord>> = match &stops_text {
+        None => None,
+        Some((name, text)) => {
+            let rows = io::read_stops(name, text)?;
             Some(
                 rows.into_iter()
                     .map(|(index, est, source)| {
@@ -91,13 +96,31 @@ pub fn run(a: Args) -> Result<()> {
             )
         }
     };
-    let restarts = match &a.stops {
-        Some(p) => count_corrected(&crate::files::read_text(p)?),
-        None => 0,
-    };
+    let restarts = stops_text.as_ref().map_or(0, |(_, t)| count_corrected(t));
+    if let Some(w) = overlap_warning(&fused, &truth) {
+        eprintln!("scfuse: warning: {w}");
+    }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
     print!("{}", report(&m, stops.is_some()));
     Ok(())
+}
+
+/// What to say when less than half of the fused output's time span lies within the
+/// truth's: the metrics against the truth then cover little or nothing of the flight
+/// (two clocks not aligned: `import --t0`), which their dashes alone do not explain.
+fn overlap_warning(fused: &[Estimate], truth: &[TruthSample]) -> Option<String> {
+    let span = |a: f64, b: f64| (b - a).max(0.0);
+    let (f0, f1) = (fused.first()?.t_s, fused.last()?.t_s);
+    let (t0, t1) = (truth.first()?.t_s, truth.last()?.t_s);
+    let shared = span(f0.max(t0), f1.min(t1));
+    (shared < 0.5 * span(f0, f1)).then(|| {
+        format!(
+            "the fused output ({f0:.3}–{f1:.3} s) and the truth ({t0:.3}–{t1:.3} s) share \
+             {shared:.3} s: the metrics against the truth cover {:.0} % of the output at \
+             most; are their clocks on one time origin (scfuse import --t0)?",
+            100.0 * shared / span(f0, f1).max(f64::MIN_POSITIVE)
+        )
+    })
 }
 
 /// Counts rows with `corrected = 1` in a stops file (already validated by `read_stops`).

@@ -155,6 +155,45 @@ fn eval_prints_the_metrics() {
     assert!(value("restarts") >= 1.0);
     assert!(value("stop_err_mean_mm") < 40.0, "{text}");
     assert!(text.matches("\n| ").count() >= 16);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+
+    // The stops on standard input count the same restarts (the file was read twice, and
+    // standard input cannot be).
+    let (plan, truth, fused) = (d.s("plan.csv"), d.s("truth.csv"), d.s("fused.csv"));
+    let piped = crate::util::scfuse_piped(
+        &[
+            "eval", "--plan", &plan, "--truth", &truth, &fused, "--stops", "-",
+        ],
+        d.read("stops.csv").into_bytes(),
+    );
+    assert_eq!(stdout(&piped), text, "{}", stderr(&piped));
+
+    // A fused output on another clock than the truth's: the metrics against the truth
+    // are empty, and stderr says why.
+    let late: String = (d.read("fused.csv").lines().enumerate())
+        .map(|(k, l)| match l.split_once(',') {
+            Some((t, rest)) if k > 0 => {
+                let t: f64 = t.parse().expect("time");
+                format!("{:.6},{rest}\n", t + 5000.0)
+            }
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let late = d.write("late.csv", &late);
+    let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &late]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("scfuse: warning: the fused output (5000.")
+            && e.contains("share 0.000 s")
+            && e.contains("scfuse import --t0"),
+        "{e}"
+    );
+    assert!(
+        stdout(&o).contains("| rmse_truth_mm | - |"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
