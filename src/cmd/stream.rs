@@ -304,6 +304,14 @@ fn live(mut cfg: Config) -> Config {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    // Without --listen the records come on standard input, which the plan or the
+    // configuration must then not take.
+    let mut inputs = vec![("--plan", a.plan.as_path())];
+    inputs.extend(a.config.as_deref().map(|c| ("--config", c)));
+    if a.listen.is_none() {
+        inputs.push(("the records (no --listen)", std::path::Path::new("-")));
+    }
+    crate::files::one_stdin(&inputs)?;
     let cfg = live(crate::files::config(a.config.as_deref())?);
     let plan: Vec<_> = crate::files::plan(&a.plan)?
         .iter()

@@ -585,6 +585,8 @@ fn standard_input_serves_one_input_and_only_one() {
             "compare", "--plan", "-", "--uwb", &uwb, "--vo", "-", "--truth", &truth,
         ],
         vec!["import", "ranges", "-", "--anchors", "-", "--out", &fused],
+        // Without --listen, stream's records come on standard input.
+        vec!["stream", "--plan", "-"],
     ] {
         let o = scfuse_piped(&args, std::fs::read(&uwb).expect("log"));
         let e = stderr(&o);
