@@ -217,6 +217,21 @@ impl Link {
     /// that breaks later is opened again.
     pub fn open(addr: &str, cfg: &MavlinkConfig) -> anyhow::Result<Self> {
         use anyhow::Context;
+        // The link kinds of the mavlink crate's `connect`; any other is said as such, not
+        // as the crate's bare "Protocol unsupported".
+        const KINDS: [&str; 7] = [
+            "udpout", "udpin", "udpbcast", "tcpout", "tcpin", "serial", "file",
+        ];
+        if !addr
+            .split_once(':')
+            .is_some_and(|(kind, _)| KINDS.contains(&kind))
+        {
+            anyhow::bail!(
+                "--mavlink {addr:?}: expected KIND:ADDRESS with KIND one of {} \
+                 (udpout:127.0.0.1:14550, serial:/dev/ttyUSB0:57600)",
+                KINDS.join(", ")
+            );
+        }
         let target = addr.to_string();
         let opener: Opener = Box::new(move || {
             let mut conn = mavlink::connect::<mavlink::dialects::common::MavMessage>(&target)?;

@@ -631,3 +631,22 @@ fn an_output_folder_taken_by_a_file_is_refused_before_any_work() {
         assert_eq!(d.read("taken"), "a file\n");
     }
 }
+
+/// A `--mavlink` address of a kind the MAVLink library does not open is refused in one
+/// line that lists the kinds, before any record is read.
+#[test]
+fn stream_refuses_a_mavlink_address_of_no_known_kind() {
+    let d = Scratch::new("stream-mavlink-kind");
+    let plan = d.write("plan.csv", PLAN);
+    for addr in ["bogus", "udp:127.0.0.1:14550", "/dev/ttyUSB0"] {
+        let o = scfuse(&["stream", "--plan", &plan, "--mavlink", addr]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{addr}: {e}");
+        assert!(
+            e.lines().count() == 1
+                && e.contains(&format!("--mavlink {addr:?}: expected KIND:ADDRESS"))
+                && e.contains("udpout, udpin, udpbcast, tcpout, tcpin, serial, file"),
+            "{addr}: {e}"
+        );
+    }
+}
