@@ -650,3 +650,28 @@ fn stream_refuses_a_mavlink_address_of_no_known_kind() {
         );
     }
 }
+
+/// A log separated by semicolons, tabs or blanks (a spreadsheet's export) is told so, with
+/// the import that writes it with commas.
+#[test]
+fn a_header_with_another_delimiter_is_told_so() {
+    for (uwb, hint) in [
+        (
+            "t_s;x_mm;y_mm\n0;0;0\n",
+            "separated by semicolons, not commas: `scfuse import csv FILE --delimiter ';'",
+        ),
+        (
+            "t_s\tx_mm\ty_mm\n0\t0\t0\n",
+            "separated by tabs, not commas: `scfuse import csv FILE --delimiter $'\\t'",
+        ),
+        (
+            "t_s x_mm y_mm\n0 0 0\n",
+            "separated by blanks, not commas: `scfuse import csv FILE --delimiter ' '",
+        ),
+    ] {
+        expect_error(fuse_with(PLAN, uwb, VO, None), "uwb.csv", 1, 1, hint);
+    }
+    // A comma-separated header that lacks a column has no such hint.
+    let f = fuse_with(PLAN, "t_s,x_mm\n0,0\n", VO, None);
+    assert!(!f.err.contains("separated by"), "{}", f.err);
+}

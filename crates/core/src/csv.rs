@@ -857,6 +857,34 @@ fn default_name(s: &Spec) -> String {
     }
 }
 
+/// A hint for a header line that has no comma but another delimiter (a spreadsheet's
+/// semicolons, tabs): SPEC §3 files are comma-separated, and `scfuse import csv` reads the
+/// others.
+fn other_delimiter(header: &str) -> String {
+    if header.contains(',') {
+        return String::new();
+    }
+    let Some((d, name)) = [
+        (';', "semicolons"),
+        ('\t', "tabs"),
+        ('|', "bars"),
+        (' ', "blanks"),
+    ]
+    .into_iter()
+    .find(|(d, _)| header.contains(*d)) else {
+        return String::new();
+    };
+    let arg = if d == '\t' {
+        "$'\\t'".to_string()
+    } else {
+        format!("'{d}'")
+    };
+    format!(
+        " (this header is separated by {name}, not commas: `scfuse import csv FILE \
+         --delimiter {arg} --out OUT.csv` writes it with commas)"
+    )
+}
+
 fn header(
     file: &str,
     line: usize,
@@ -897,7 +925,11 @@ fn header(
                 file,
                 line,
                 1,
-                format!("missing column: expected {} in the header", s.expected()),
+                format!(
+                    "missing column: expected {} in the header{}",
+                    s.expected(),
+                    other_delimiter(text)
+                ),
             ));
         }
     }
