@@ -130,11 +130,18 @@ pub fn one_stdin(inputs: &[(&str, &Path)]) -> Result<()> {
 }
 
 /// Refuses a command whose outputs would overwrite one of its inputs or each other
-/// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows), and, by
-/// [`one_stdin`], one whose inputs name standard input twice. Each path comes with the
+/// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows), one that
+/// names standard output for two outputs, and, by [`one_stdin`], one whose inputs name
+/// standard input twice. Each path comes with the
 /// option that named it.
 pub fn distinct_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     one_stdin(inputs)?;
+    let mut stdout = outputs.iter().filter(|(_, p)| p.as_os_str() == "-");
+    if let (Some((a, _)), Some((b, _))) = (stdout.next(), stdout.next()) {
+        anyhow::bail!(
+            "{a} and {b} both name standard output (-): their lines would be mixed; give the other a file"
+        );
+    }
     for (k, &(out_opt, out)) in outputs.iter().enumerate() {
         let Some(id) = identity(out) else {
             continue;

@@ -21,6 +21,9 @@ fn main() -> ExitCode {
     };
     match cmd::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader of standard output that stopped reading (`scfuse fuse --out - | head`):
+        // quiet, as a Unix tool killed by SIGPIPE is, with its exit code (128 + 13).
+        Err(e) if broken_pipe(&e) => ExitCode::from(141),
         Err(e) => {
             // One line with the cause chain (SPEC §13).
             let msg = format!("{e:#}").replace('\n', " ");
@@ -28,6 +31,14 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// Whether `e` comes of writing to a pipe whose reader has gone.
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// A usage error in one line, as every other error (SPEC §13: exit code 2): clap's message,

@@ -675,3 +675,46 @@ fn a_header_with_another_delimiter_is_told_so() {
     let f = fuse_with(PLAN, "t_s,x_mm\n0,0\n", VO, None);
     assert!(!f.err.contains("separated by"), "{}", f.err);
 }
+
+/// Two outputs on standard output are refused (their lines would be mixed), and a reader
+/// of standard output that stops early (`| head`) ends `fuse` quietly, with the exit code
+/// of a Unix tool killed by SIGPIPE, not with an error message.
+#[test]
+fn standard_output_serves_one_output_and_a_reader_may_stop_early() {
+    use std::io::{BufRead, BufReader};
+    let d = Scratch::new("stdout-outputs");
+    let f = d.s("f");
+    let o = scfuse(&["simulate", "--case", "worst", "--seed", "3", "--out", &f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (plan, uwb, vo) = (d.s("f/plan.csv"), d.s("f/uwb.csv"), d.s("f/vo.csv"));
+    let base = ["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo];
+    for extra in [
+        ["--out", "-", "--events", "-"],
+        ["--stops", "-", "--events", "-"],
+    ] {
+        let o = scfuse(&[&base[..], &extra[..]].concat());
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}: {e}");
+        assert!(
+            e.lines().count() == 1 && e.contains("both name standard output (-)"),
+            "{extra:?}: {e}"
+        );
+        assert!(o.stdout.is_empty(), "{extra:?}");
+    }
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .args(base)
+        .args(["--out", "-"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut first)
+        .expect("a line");
+    assert_eq!(first, "t_s,x_mm,y_mm,source,mutual_err_mm\n");
+    // The reader is gone (its end of the pipe dropped with it).
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(out.status.code(), Some(141), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "", "quiet");
+}
