@@ -19,11 +19,12 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => return usage_error(&e),
     };
+    let may_be_cut = cli.output_may_be_cut();
     match cmd::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         // A reader of standard output that stopped reading (`scfuse fuse --out - | head`):
         // quiet, as a Unix tool killed by SIGPIPE is, with its exit code (128 + 13).
-        Err(e) if broken_pipe(&e) => ExitCode::from(141),
+        Err(e) if may_be_cut && broken_pipe(&e) => ExitCode::from(141),
         Err(e) => {
             // One line with the cause chain (SPEC §13).
             let msg = format!("{e:#}").replace('\n', " ");

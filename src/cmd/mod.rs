@@ -51,6 +51,15 @@ enum Command {
     Config(config::Args),
 }
 
+impl Cli {
+    /// Whether the command's standard output is a result a reader may stop taking
+    /// (`| head`), not a live feed: every command but `stream`, whose consumer going away
+    /// is an error worth a message (README, "On the drone").
+    pub fn output_may_be_cut(&self) -> bool {
+        !matches!(self.command, Command::Stream(_))
+    }
+}
+
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(a),
