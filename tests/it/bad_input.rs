@@ -548,21 +548,29 @@ fn config_check_names_each_rule_at_its_key() {
     }
 }
 
+/// A simulated worst-case flight in the folder `f` of `d` (seed 3): its plan, UWB, VO and
+/// truth files.
+fn simulated(d: &Scratch) -> [String; 4] {
+    let o = scfuse(&[
+        "simulate",
+        "--case",
+        "worst",
+        "--seed",
+        "3",
+        "--out",
+        &d.s("f"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    ["plan", "uwb", "vo", "truth"].map(|f| d.s(&format!("f/{f}.csv")))
+}
+
 /// A log may come on standard input (`-`), through a pipe, with the same output as from
 /// its file; two inputs on standard input are refused in one line, since the first to
 /// read it would take it all and leave the other an empty file.
 #[test]
 fn standard_input_serves_one_input_and_only_one() {
     let d = Scratch::new("stdin-inputs");
-    let f = d.s("f");
-    let o = scfuse(&["simulate", "--case", "worst", "--seed", "3", "--out", &f]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let (plan, uwb, vo, truth) = (
-        d.s("f/plan.csv"),
-        d.s("f/uwb.csv"),
-        d.s("f/vo.csv"),
-        d.s("f/truth.csv"),
-    );
+    let [plan, uwb, vo, truth] = simulated(&d);
     let from_files = scfuse(&["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo]);
     assert!(from_files.status.success(), "{}", stderr(&from_files));
     // Many times what a pipe holds (64 KiB), so that the reader meets short reads.
@@ -683,10 +691,7 @@ fn a_header_with_another_delimiter_is_told_so() {
 fn standard_output_serves_one_output_and_a_reader_may_stop_early() {
     use std::io::{BufRead, BufReader};
     let d = Scratch::new("stdout-outputs");
-    let f = d.s("f");
-    let o = scfuse(&["simulate", "--case", "worst", "--seed", "3", "--out", &f]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let (plan, uwb, vo) = (d.s("f/plan.csv"), d.s("f/uwb.csv"), d.s("f/vo.csv"));
+    let [plan, uwb, vo, _] = simulated(&d);
     let base = ["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo];
     for extra in [
         ["--out", "-", "--events", "-"],
