@@ -191,12 +191,19 @@ pub fn run(a: Args) -> Result<()> {
         .into_par_iter()
         .map(|r| score(&base, &recordings, r))
         .collect();
-    println!(
+    let table = format!(
         "every method on {}; stop errors (mm) over the plan's stops, path errors against the \
-         ideal path and the truth:",
-        described(&recordings)
+         ideal path and the truth:\n{}",
+        described(&recordings),
+        markdown(&rows)
     );
-    print!("{}", markdown(&rows));
+    // With the CSV on standard output (`--out -`), the table for the eye goes to stderr,
+    // so that standard output holds the CSV alone.
+    if a.out.as_deref().is_some_and(|o| o.as_os_str() == "-") {
+        eprint!("{table}");
+    } else {
+        print!("{table}");
+    }
     if let Some(out) = &a.out {
         crate::files::write(out, &csv(&rows, recordings.len()))?;
     }

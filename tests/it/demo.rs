@@ -485,6 +485,19 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     };
     let (said, csv) = compare(&[&a, &b], "both.csv");
     assert!(said.contains("every method on 2 recordings"), "{said}");
+    // With `--out -`, standard output holds the CSV alone and the table goes to stderr.
+    let o = scfuse(&[
+        "compare",
+        "--out",
+        "-",
+        "--recording",
+        &a,
+        "--recording",
+        &b,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), csv, "the CSV alone on standard output");
+    assert!(stderr(&o).contains(&said), "{}", stderr(&o));
     let (rows, col) = table(&csv);
     // Self-corrective and hybrid at β = 30, 60; the five baselines; self-corrective
     // hover-anchored at both β.
