@@ -63,6 +63,11 @@ pub fn config(path: Option<&Path>) -> Result<Config> {
 /// work: a path that is taken by a file fails here, in one line, not after a run of
 /// minutes whose results it then cannot hold.
 pub fn out_folder(dir: &Path) -> Result<()> {
+    if dir.as_os_str() == "-" {
+        anyhow::bail!(
+            "-: expected a folder for the outputs, not standard output (it holds one file)"
+        );
+    }
     if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
         anyhow::bail!(
             "{}: expected a folder for the outputs, found a file (or a device); name another",

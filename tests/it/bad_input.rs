@@ -638,6 +638,10 @@ fn an_output_folder_taken_by_a_file_is_refused_before_any_work() {
         assert!(o.stdout.is_empty(), "{args:?}: {}", stdout(&o));
         assert_eq!(d.read("taken"), "a file\n");
     }
+    // Nor is standard output a folder (it made one named "-").
+    let o = scfuse(&["simulate", "--out", "-"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not standard output"), "{}", stderr(&o));
 }
 
 /// A `--mavlink` address of a kind the MAVLink library does not open is refused in one
