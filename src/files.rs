@@ -137,8 +137,7 @@ pub fn one_stdin(inputs: &[(&str, &Path)]) -> Result<()> {
 /// Refuses a command whose outputs would overwrite one of its inputs or each other
 /// (`fuse --vo vo.csv --out vo.csv` would replace the log with the fused rows), one that
 /// names standard output for two outputs, and, by [`one_stdin`], one whose inputs name
-/// standard input twice. Each path comes with the
-/// option that named it.
+/// standard input twice. Each path comes with the option that named it.
 pub fn distinct_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     one_stdin(inputs)?;
     let mut stdout = outputs.iter().filter(|(_, p)| p.as_os_str() == "-");
