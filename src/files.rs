@@ -99,12 +99,7 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
 /// path as written (standard streams, and devices and pipes, which several outputs may
 /// share, as `--out /dev/null --stops /dev/null`: none).
 fn identity(path: &Path) -> Option<std::path::PathBuf> {
-    if path.as_os_str() == "-"
-        || matches!(
-            crate::replace::place(path),
-            crate::replace::Place::Direct(_)
-        )
-    {
+    if path.as_os_str() == "-" || crate::replace::is_device(path) {
         return None;
     }
     std::fs::canonicalize(path)

@@ -6,7 +6,7 @@
 //! goes; every other output goes through [`write()`]. Tested through `fuse`
 //! (tests/it/cli.rs).
 //!
-//! An output that is not a file ([`place`]: `/dev/null`, `/dev/stdout`, a named pipe) is
+//! An output that is not a file ([`staged`]: `/dev/null`, `/dev/stdout`, a named pipe) is
 //! written straight to, since a rename would replace the device itself (as root, `--out
 //! /dev/null` once left a regular file at `/dev/null`, which every program on the machine
 //! then wrote into and read from). A symbolic link to a file stays a link: the file it
@@ -14,35 +14,37 @@
 
 use std::path::{Path, PathBuf};
 
-/// How an output reaches its path.
+/// An output written to a temporary file beside its destination, then moved into place
+/// whole ([`replace`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Place {
-    /// Written to `tmp` beside `dest` (a file, or nothing yet), then moved into place
-    /// whole ([`replace`]).
-    Replace { tmp: PathBuf, dest: PathBuf },
-    /// Written straight to the path: a character or block device, a FIFO or a socket,
-    /// which no rename may take the place of (and which holds no previous output).
-    Direct(PathBuf),
+pub struct Staged {
+    pub tmp: PathBuf,
+    pub dest: PathBuf,
 }
 
-/// Where the output for `path` goes ([`Place`]). A path that names a file through
-/// symbolic links is replaced at the file, so that the links stay.
-pub fn place(path: &Path) -> Place {
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_file() => {
-            let dest = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-            Place::Replace {
-                tmp: temp_path(&dest),
-                dest,
-            }
-        }
-        // A folder is left to the rename, which refuses it.
-        Ok(m) if !m.is_dir() => Place::Direct(path.to_path_buf()),
-        _ => Place::Replace {
-            tmp: temp_path(path),
-            dest: path.to_path_buf(),
-        },
+/// Whether `path` names something that is neither a file nor a folder: a character or
+/// block device, a FIFO or a socket, which no rename may take the place of, which holds
+/// no previous output, and which several outputs may share.
+pub fn is_device(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
+/// How the output for `path` is written: staged ([`Staged`]) for a file or a path with
+/// nothing there yet, `None` (straight to the path) for a device ([`is_device`]). A path
+/// that names a file through symbolic links is replaced at the file, so that the links
+/// stay; a folder is left to the rename, which refuses it.
+pub fn staged(path: &Path) -> Option<Staged> {
+    if is_device(path) {
+        return None;
     }
+    let dest = match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
+        _ => path.to_path_buf(),
+    };
+    Some(Staged {
+        tmp: temp_path(&dest),
+        dest,
+    })
 }
 
 /// The temporary file beside `path` that becomes it.
@@ -54,11 +56,10 @@ pub fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` to `path` in one step: to [`temp_path`], then [`replace`] (the temporary
-/// file is removed if that fails); straight to a path that is not a file ([`place`]).
+/// file is removed if that fails); straight to a device ([`staged`]).
 pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let (tmp, dest) = match place(path) {
-        Place::Direct(p) => return std::fs::write(p, bytes),
-        Place::Replace { tmp, dest } => (tmp, dest),
+    let Some(Staged { tmp, dest }) = staged(path) else {
+        return std::fs::write(path, bytes);
     };
     let r = std::fs::write(&tmp, bytes).and_then(|()| replace(&tmp, &dest));
     if r.is_err() {

@@ -24,7 +24,7 @@ use scfuse_core::run::{self, RunOutput};
 use scfuse_core::{Config, Estimate, Outputs, Sample, UwbSample, VoSample, P2};
 
 use crate::affinity::Helpers;
-use crate::replace::Place;
+use crate::replace::Staged;
 
 /// Bytes read from a log at a time.
 const CHUNK_BYTES: usize = 1 << 17;
@@ -207,15 +207,12 @@ fn spawn_writer(
     let (tx, rx) = sync_channel::<Batch>(DEPTH);
     let (back_tx, back_rx) = sync_channel::<Vec<Estimate>>(DEPTH + 2);
     let stdout = path.as_os_str() == "-";
-    let place = (!stdout).then(|| crate::replace::place(&path));
-    let mut sink: Box<dyn Write + Send> = match &place {
-        None => Box::new(std::io::stdout()),
-        Some(p) => Box::new(create(&path, p)?),
-    };
     // The temporary file to move into place at the end, for an output that is a file.
-    let tmp = match place {
-        Some(Place::Replace { tmp, dest }) => Some((tmp, dest)),
-        _ => None,
+    let staged = (!stdout).then(|| crate::replace::staged(&path)).flatten();
+    let mut sink: Box<dyn Write + Send> = if stdout {
+        Box::new(std::io::stdout())
+    } else {
+        Box::new(create(&path, staged.as_ref())?)
     };
     let h = std::thread::spawn(move || -> Result<()> {
         helpers.enter();
@@ -248,15 +245,15 @@ fn spawn_writer(
                 .with_context(|| format!("{name}: cannot write"))
         })();
         drop(sink);
-        if let Some((t, dest)) = tmp {
+        if let Some(Staged { tmp, dest }) = staged {
             let complete = commit && written.is_ok();
             let r = if complete {
-                crate::replace::replace(&t, &dest)
+                crate::replace::replace(&tmp, &dest)
             } else {
                 Ok(())
             };
             if !complete || r.is_err() {
-                let _ = std::fs::remove_file(&t);
+                let _ = std::fs::remove_file(&tmp);
             }
             r.with_context(|| format!("{name}: cannot write"))?;
         }
@@ -265,12 +262,13 @@ fn spawn_writer(
     Ok((tx, back_rx, h))
 }
 
-/// Opens what an output at `path` is written to as it goes ([`Place`]): its temporary file,
-/// in a folder created if need be, or the device or pipe itself.
-fn create(path: &Path, place: &Place) -> Result<std::fs::File> {
-    let to = match place {
-        Place::Direct(p) => p,
-        Place::Replace { tmp, .. } => {
+/// Opens what an output at `path` is written to as it goes: its temporary file, in a
+/// folder created if need be, or, not staged, the device or pipe itself
+/// ([`crate::replace::staged`]).
+fn create(path: &Path, staged: Option<&Staged>) -> Result<std::fs::File> {
+    let to = match staged {
+        None => path,
+        Some(Staged { tmp, .. }) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("{}: cannot create folder", dir.display()))?;
@@ -285,20 +283,17 @@ fn create(path: &Path, place: &Place) -> Result<std::fs::File> {
 struct EventSink {
     path: PathBuf,
     /// The temporary file and where it goes, for events written to a file.
-    tmp: Option<(PathBuf, PathBuf)>,
+    staged: Option<Staged>,
     file: std::io::BufWriter<std::fs::File>,
 }
 
 impl EventSink {
     fn create(path: &Path) -> Result<Self> {
-        let place = crate::replace::place(path);
-        let file = create(path, &place)?;
+        let staged = crate::replace::staged(path);
+        let file = create(path, staged.as_ref())?;
         Ok(Self {
             path: path.to_path_buf(),
-            tmp: match place {
-                Place::Replace { tmp, dest } => Some((tmp, dest)),
-                Place::Direct(_) => None,
-            },
+            staged,
             file: std::io::BufWriter::new(file),
         })
     }
@@ -315,8 +310,8 @@ impl EventSink {
         self.file
             .flush()
             .with_context(|| format!("{}: cannot write", self.path.display()))?;
-        match &self.tmp {
-            Some((tmp, dest)) => crate::replace::replace(tmp, dest)
+        match &self.staged {
+            Some(Staged { tmp, dest }) => crate::replace::replace(tmp, dest)
                 .with_context(|| format!("{}: cannot write", self.path.display())),
             None => Ok(()),
         }
@@ -326,7 +321,7 @@ impl EventSink {
 impl Drop for EventSink {
     fn drop(&mut self) {
         // After a commit the temporary file has been moved into place and this does nothing.
-        if let Some((tmp, _)) = &self.tmp {
+        if let Some(Staged { tmp, .. }) = &self.staged {
             let _ = std::fs::remove_file(tmp);
         }
     }
