@@ -7,10 +7,27 @@ use anyhow::{Context, Result};
 use scfuse_core::io::{self, PlanStop, TruthSample, VoLog};
 use scfuse_core::{Config, UwbSample};
 
-/// Reads a file as UTF-8 text (`-` is standard input).
+/// Whether an input of this command has taken standard input ([`take_stdin`]).
+static STDIN_TAKEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Takes standard input for an input named `-`, once per command: a second input on it
+/// would read an empty file, or the first input's rest, without a word. The commands
+/// that list their inputs say which two first ([`one_stdin`]); this holds for every
+/// command, whatever it reads.
+pub fn take_stdin() -> Result<()> {
+    if STDIN_TAKEN.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        anyhow::bail!(
+            "-: standard input was read already, by another input of this command: only one input can be -; give the others files"
+        );
+    }
+    Ok(())
+}
+
+/// Reads a file as UTF-8 text (`-` is standard input, [`take_stdin`]).
 pub fn read_text(path: &Path) -> Result<String> {
     let name = path.display().to_string();
     let bytes = if name == "-" {
+        take_stdin()?;
         let mut b = Vec::new();
         std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
             .context("reading standard input")?;
@@ -117,14 +134,18 @@ fn identity(path: &Path) -> Option<std::path::PathBuf> {
         .ok()
 }
 
-/// Refuses a command that names standard input (`-`) for two of its inputs: the first to
-/// read it would take all of it and the other would find an empty file.
+/// Refuses a command that names standard input (`-`) for two of its inputs, before it
+/// reads any: the first to read it would take all of it ([`take_stdin`] stops the second
+/// anyway, but cannot name the two options).
 pub fn one_stdin(inputs: &[(&str, &Path)]) -> Result<()> {
-    let mut stdin = inputs.iter().filter(|(_, p)| p.as_os_str() == "-");
-    if let (Some((a, _)), Some((b, _))) = (stdin.next(), stdin.next()) {
-        anyhow::bail!(
-            "{a} and {b} both name standard input (-): only one input can read it; give the other a file"
-        );
+    once_on_dash(inputs, "standard input", "only one input can read it")
+}
+
+/// Refuses two of `paths` named `-` (the standard stream `stream`), saying `why`.
+fn once_on_dash(paths: &[(&str, &Path)], stream: &str, why: &str) -> Result<()> {
+    let mut dash = paths.iter().filter(|(_, p)| p.as_os_str() == "-");
+    if let (Some((a, _)), Some((b, _))) = (dash.next(), dash.next()) {
+        anyhow::bail!("{a} and {b} both name {stream} (-): {why}; give the other a file");
     }
     Ok(())
 }
@@ -135,12 +156,7 @@ pub fn one_stdin(inputs: &[(&str, &Path)]) -> Result<()> {
 /// standard input twice. Each path comes with the option that named it.
 pub fn distinct_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     one_stdin(inputs)?;
-    let mut stdout = outputs.iter().filter(|(_, p)| p.as_os_str() == "-");
-    if let (Some((a, _)), Some((b, _))) = (stdout.next(), stdout.next()) {
-        anyhow::bail!(
-            "{a} and {b} both name standard output (-): their lines would be mixed; give the other a file"
-        );
-    }
+    once_on_dash(outputs, "standard output", "their lines would be mixed")?;
     for (k, &(out_opt, out)) in outputs.iter().enumerate() {
         let Some(id) = identity(out) else {
             continue;

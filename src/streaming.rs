@@ -50,6 +50,7 @@ type Msg<T> = Result<Vec<T>>;
 
 fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
     if path.as_os_str() == "-" {
+        crate::files::take_stdin()?;
         return Ok(Box::new(std::io::stdin()));
     }
     let f =

@@ -610,6 +610,24 @@ fn standard_input_serves_one_input_and_only_one() {
         stdout(&from_files),
         "import refused before writing"
     );
+    // A command that does not list its inputs up front: the second to read standard
+    // input is stopped (an empty configuration there was taken for the defaults).
+    let demo = [
+        "demo",
+        "--scenario",
+        "-",
+        "--config",
+        "-",
+        "--out",
+        &d.s("demo"),
+    ];
+    let o = scfuse_piped(&demo, Vec::new());
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.lines().count() == 1 && e.contains("-: standard input was read already"),
+        "{e}"
+    );
 }
 
 /// A command that writes a folder of outputs refuses, before any work and with nothing on
