@@ -58,6 +58,18 @@ fn expect_error(case: Failed, file: &str, line: usize, col: usize, what: &str) {
     assert!(err.contains(what), "expected {what:?} in {err}");
 }
 
+/// Asserts that `o` is a refusal: exit code 1, one line on stderr holding each of `what`,
+/// no panic, and nothing on standard output; `case` names the case in a failure.
+fn refused(o: &std::process::Output, what: &[&str], case: &str) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{case}: {e}");
+    assert!(
+        e.lines().count() == 1 && what.iter().all(|w| e.contains(w)) && !e.contains("panicked"),
+        "{case}: expected {what:?} in {e}"
+    );
+    assert!(o.stdout.is_empty(), "{case}: {}", stdout(o));
+}
+
 #[test]
 fn non_finite_numbers() {
     expect_error(
@@ -288,23 +300,19 @@ fn an_output_over_an_input_is_refused() {
     d.write("uwb.csv", UWB);
     d.write("vo.csv", VO);
     // One line, exit code 1, naming the option of the input that would be overwritten.
-    let refused = |o: std::process::Output, what: &str| {
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{e}");
-        assert!(e.lines().count() == 1 && e.contains(what), "{e}");
-    };
+    let refused_as = |o: std::process::Output, what: &str| refused(&o, &[what], what);
     // The same file written another way, an input, then two outputs.
     let vo_again = format!(
         "{}/../{}/vo.csv",
         d.0.display(),
         d.0.file_name().expect("name").to_string_lossy()
     );
-    refused(fuse(&d, &["--out", &vo_again]), "is also --vo");
-    refused(
+    refused_as(fuse(&d, &["--out", &vo_again]), "is also --vo");
+    refused_as(
         fuse(&d, &["--out", &d.s("f.csv"), "--stops", &d.s("plan.csv")]),
         "is also --plan",
     );
-    refused(
+    refused_as(
         fuse(&d, &["--out", &d.s("f.csv"), "--events", &d.s("f.csv")]),
         "is also --out",
     );
@@ -312,13 +320,13 @@ fn an_output_over_an_input_is_refused() {
     assert_eq!(d.read("plan.csv"), PLAN);
     assert!(!d.path("f.csv").exists());
     let uwb = d.s("uwb.csv");
-    refused(
+    refused_as(
         scfuse(&["import", "csv", &uwb, "--out", &uwb]),
         "is also the input",
     );
     assert_eq!(d.read("uwb.csv"), UWB);
     let truth = d.write("truth.csv", UWB);
-    refused(
+    refused_as(
         scfuse(&["plan", "--from-truth", &truth, "--out", &truth]),
         "is also --from-truth",
     );
@@ -441,13 +449,7 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
         let mut all = vec!["import"];
         all.extend(args.iter().copied());
         all.extend(["--out", out.as_str()]);
-        let o = scfuse(&all);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
-        assert!(
-            e.lines().count() == 1 && e.contains(what) && !e.contains("panicked"),
-            "{args:?}: expected {what:?} in {e}"
-        );
+        refused(&scfuse(&all), &[what], &format!("{args:?}"));
         assert!(!d.path("out.csv").exists(), "{args:?}");
     }
     // A header error is said as it is, even when every row is dropped as well.
@@ -465,12 +467,7 @@ fn stream_refuses_a_line_cap_it_cannot_hold() {
     let plan = d.write("plan.csv", PLAN);
     for cap in ["0", "65001"] {
         let o = scfuse(&["stream", "--plan", &plan, "--max-line-bytes", cap]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{cap}: {e}");
-        assert!(
-            e.lines().count() == 1 && e.contains("--max-line-bytes must be between 1 and 65000"),
-            "{cap}: {e}"
-        );
+        refused(&o, &["--max-line-bytes must be between 1 and 65000"], cap);
     }
 }
 
@@ -537,14 +534,8 @@ fn config_check_names_each_rule_at_its_key() {
         ("[ekf]\ngap_s = 0.0\n", 2, 9, "ekf.gap_s"),
     ] {
         let c = d.write("c.toml", toml);
-        let o = scfuse(&["config", "--check", &c]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{toml}: {e}");
         let at = format!("{c}:{line}:{col}: {what}");
-        assert!(
-            e.lines().count() == 1 && e.contains(&at),
-            "{toml}: expected {at:?} in {e}"
-        );
+        refused(&scfuse(&["config", "--check", &c]), &[&at], toml);
     }
 }
 
@@ -597,13 +588,7 @@ fn standard_input_serves_one_input_and_only_one() {
         vec!["stream", "--plan", "-"],
     ] {
         let o = scfuse_piped(&args, std::fs::read(&uwb).expect("log"));
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
-        assert!(
-            e.lines().count() == 1 && e.contains("both name standard input (-)"),
-            "{args:?}: {e}"
-        );
-        assert!(o.stdout.is_empty(), "{args:?}");
+        refused(&o, &["both name standard input (-)"], &format!("{args:?}"));
     }
     assert_eq!(
         d.read("fused.csv"),
@@ -622,12 +607,7 @@ fn standard_input_serves_one_input_and_only_one() {
         &d.s("demo"),
     ];
     let o = scfuse_piped(&demo, Vec::new());
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(
-        e.lines().count() == 1 && e.contains("-: standard input was read already"),
-        "{e}"
-    );
+    refused(&o, &["-: standard input was read already"], "demo");
 }
 
 /// A command that writes a folder of outputs refuses, before any work and with nothing on
@@ -646,20 +626,13 @@ fn an_output_folder_taken_by_a_file_is_refused_before_any_work() {
         vec!["tune", "--out", &file, "--trials", "1"],
         vec!["compare", "--recording", &sim, "--figures", &file],
     ] {
-        let o = scfuse(&args);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
-        assert!(
-            e.lines().count() == 1 && e.contains("expected a folder for the outputs, found a file"),
-            "{args:?}: {e}"
-        );
-        assert!(o.stdout.is_empty(), "{args:?}: {}", stdout(&o));
+        let what = "expected a folder for the outputs, found a file";
+        refused(&scfuse(&args), &[what], &format!("{args:?}"));
         assert_eq!(d.read("taken"), "a file\n");
     }
     // Nor is standard output a folder (it made one named "-").
     let o = scfuse(&["simulate", "--out", "-"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("not standard output"), "{}", stderr(&o));
+    refused(&o, &["not standard output"], "simulate --out -");
 }
 
 /// A `--mavlink` address of a kind the MAVLink library does not open is refused in one
@@ -670,14 +643,9 @@ fn stream_refuses_a_mavlink_address_of_no_known_kind() {
     let plan = d.write("plan.csv", PLAN);
     for addr in ["bogus", "udp:127.0.0.1:14550", "/dev/ttyUSB0"] {
         let o = scfuse(&["stream", "--plan", &plan, "--mavlink", addr]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{addr}: {e}");
-        assert!(
-            e.lines().count() == 1
-                && e.contains(&format!("--mavlink {addr:?}: expected KIND:ADDRESS"))
-                && e.contains("udpout, udpin, udpbcast, tcpout, tcpin, serial, file"),
-            "{addr}: {e}"
-        );
+        let kind = format!("--mavlink {addr:?}: expected KIND:ADDRESS");
+        let kinds = "udpout, udpin, udpbcast, tcpout, tcpin, serial, file";
+        refused(&o, &[&kind, kinds], addr);
     }
 }
 
@@ -720,13 +688,11 @@ fn standard_output_serves_one_output_and_a_reader_may_stop_early() {
         ["--stops", "-", "--events", "-"],
     ] {
         let o = scfuse(&[&base[..], &extra[..]].concat());
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{extra:?}: {e}");
-        assert!(
-            e.lines().count() == 1 && e.contains("both name standard output (-)"),
-            "{extra:?}: {e}"
+        refused(
+            &o,
+            &["both name standard output (-)"],
+            &format!("{extra:?}"),
         );
-        assert!(o.stdout.is_empty(), "{extra:?}");
     }
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scfuse"))
         .args(base)
