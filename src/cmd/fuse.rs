@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::{io, run, Config, EventKind, Method};
+use scfuse_core::{align, io, run, Config, EventKind, Method};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -49,8 +49,10 @@ fn estimate_note(kind: &EventKind) -> String {
         EventKind::DelayEstimate {
             uwb_delay_s,
             correlation,
+            standard_error_s,
         } => format!(
-            "note: UWB delay estimated at {uwb_delay_s:.3} s (speed profiles correlate at {correlation:.2})"
+            "note: UWB delay estimated at {uwb_delay_s:.3}{} s (speed profiles correlate at {correlation:.2})",
+            align::plus_minus(*standard_error_s)
         ),
         EventKind::FrameEstimate {
             theta_rad,

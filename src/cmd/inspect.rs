@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::types::quantile;
-use scfuse_core::{Config, P2};
+use scfuse_core::{align, Config, P2};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -120,6 +120,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "uwb_delay_s": d.uwb_delay_s,
             "correlation": d.correlation,
             "vo_top_speed_mm_s": d.vo_top_speed_mm_s,
+            "standard_error_s": d.standard_error(),
         })),
         "vo_frame": f.frame.map(|t| json!({
             "theta_rad": t.theta_rad,
@@ -427,8 +428,9 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
     };
     let _ = writeln!(
         out,
-        "delay: the UWB looks {:.3} s {word} the VO (their speed profiles correlate at {:.2} at that lag; VO top speed {:.0} mm/s)",
+        "delay: the UWB looks {:.3}{} s {word} the VO (their speed profiles correlate at {:.2} at that lag; VO top speed {:.0} mm/s)",
         d.uwb_delay_s.abs(),
+        align::plus_minus(d.standard_error()),
         d.correlation,
         d.vo_top_speed_mm_s
     );

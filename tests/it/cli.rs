@@ -811,6 +811,82 @@ fn fuse_warns_about_a_uwb_delay_left_uncorrected() {
     assert_eq!(said, 1, "{}", stderr(&o));
 }
 
+/// The delay warning holds a noisy UWB to its own scatter: on a simulated flight whose
+/// UWB ranges are twice as noisy (`examples/stress/uwb-noise-2x.toml`), seed 14's first
+/// 60 s read the UWB 0.15 s ahead at no delay, which the fixed 0.1 s floor took for a
+/// delay; its standard error, 0.045 s, puts it within 3.5 of them, and nothing is said.
+/// The same UWB 0.4 s late is warned about, the delay with its standard error (0.3 s late
+/// is not: the same 0.15 s short, it reads 0.15 s).
+#[test]
+fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
+    let d = Scratch::new("uwb-noisy-lag");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/stress/uwb-noise-2x.toml"
+    );
+    let o = scfuse(&[
+        "simulate",
+        "--scenario",
+        scenario,
+        "--seed",
+        "14",
+        "--out",
+        &d.s(""),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = fuse(&d, &["--out", &d.s("fused.csv")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("the UWB looks"), "{}", stderr(&o));
+    // What the check found and let pass, from `inspect` on the same 60 s.
+    // The log `name` with its times moved by `shift`, up to `until`.
+    let moved = |name: &str, shift: f64, until: f64| {
+        let text = d.read(name);
+        let mut lines = text.lines();
+        let mut out = format!("{}\n", lines.next().expect("header"));
+        for l in lines {
+            let (t, rest) = l.split_once(',').expect("row");
+            let t: f64 = t.parse().expect("time");
+            if t + shift < until {
+                out += &format!("{:.6},{rest}\n", t + shift);
+            }
+        }
+        out
+    };
+    d.write("uwb-60.csv", &moved("uwb.csv", 0.0, 60.0));
+    d.write("vo-60.csv", &moved("vo.csv", 0.0, 60.0));
+    let j: serde_json::Value = serde_json::from_str(&inspect_args(&[
+        "--uwb",
+        &d.s("uwb-60.csv"),
+        "--vo",
+        &d.s("vo-60.csv"),
+        "--json",
+    ]))
+    .expect("json");
+    let delay = j["delay"]["uwb_delay_s"].as_f64().expect("delay");
+    let se = j["delay"]["standard_error_s"]
+        .as_f64()
+        .expect("standard error");
+    assert!(
+        delay.abs() >= 0.1 && delay.abs() < 3.5 * se,
+        "{delay} ± {se}"
+    );
+    let late = moved("uwb.csv", 0.4, f64::INFINITY);
+    d.variant("late", "uwb.csv", &late);
+    let o = fuse_in(&d, "late", &["--out", &d.s("late/fused.csv")]);
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.contains("the UWB looks"))
+        .unwrap_or_else(|| panic!("no delay warning: {err}"));
+    let said = number_between(line, "the UWB looks ", ' ');
+    let se = number_between(line, &format!("the UWB looks {said:.2} ± "), ' ');
+    assert!(
+        (said - 0.3).abs() < 4.0 * se && se > 0.0 && se < 0.075,
+        "{line}"
+    );
+    assert!(line.contains("s behind the VO"), "{line}");
+}
+
 /// A stop the flight never reaches is skipped over and reported missed; `fuse` says so on
 /// standard error (the pipeline's warnings), so that it is not lost without `--stops` or
 /// `--events`.

@@ -24,6 +24,11 @@ pub struct Delay {
     /// The VO's top speed on the profile correlated (mm/s): what a delay taken for
     /// simultaneity puts between the sensors, per second of it.
     pub vo_top_speed_mm_s: f64,
+    /// The standard error of `uwb_delay_s` (s), from the data: the Newey–West error of
+    /// the shift that lays the VO's speed profile over the UWB's, from their misfit, so
+    /// how far the UWB's noise alone moves the estimate on this flight. Infinite when the
+    /// profiles leave nothing to measure it by.
+    pub standard_error_s: f64,
 }
 
 impl Delay {
@@ -33,12 +38,26 @@ impl Delay {
         self.vo_top_speed_mm_s * left_s.abs()
     }
 
-    /// Whether `left_s` of this delay matters against β = `beta_mm`: [`DELAY_WARN_S`] or
-    /// more, found at a correlation of [`DELAY_WARN_CORRELATION`] or more, putting β/2 or
+    /// The standard error (s), when the profiles measured one.
+    pub fn standard_error(&self) -> Option<f64> {
+        self.standard_error_s
+            .is_finite()
+            .then_some(self.standard_error_s)
+    }
+
+    /// The least delay (s) this estimate tells from none: [`DELAY_WARN_S`], or
+    /// [`DELAY_WARN_Z`] standard errors of it when the UWB is too noisy, too sparse or the
+    /// span too short for that (infinite when it has no standard error).
+    pub fn warn_floor_s(&self) -> f64 {
+        DELAY_WARN_S.max(DELAY_WARN_Z * self.standard_error_s)
+    }
+
+    /// Whether `left_s` of this delay matters against β = `beta_mm`: at least
+    /// [`Delay::warn_floor_s`], found at a correlation of [`DELAY_WARN_CORRELATION`] or more, putting β/2 or
     /// more between the sensors ([`Delay::apart_mm`]). The rule of the opening check and
     /// of `scfuse inspect`.
     pub fn matters(&self, left_s: f64, beta_mm: f64) -> bool {
-        left_s.abs() >= DELAY_WARN_S
+        left_s.abs() >= self.warn_floor_s()
             && self.correlation >= DELAY_WARN_CORRELATION
             && self.apart_mm(left_s) >= 0.5 * beta_mm
     }
@@ -221,10 +240,81 @@ fn delay_of(u: Track, v: Track, max_lag_s: f64) -> Option<Delay> {
     Some(Delay {
         uwb_delay_s: (kb as f64 + frac) * GRID_S,
         correlation: cb,
+        standard_error_s: delay_standard_error(&su, &sv, kb),
         // `f64::max` passes over the NaN of undefined speeds.
         vo_top_speed_mm_s: sv.iter().copied().fold(0.0, f64::max),
     })
 }
+
+/// The standard error (s) of a delay found at lag `k` grid steps of the speed profiles
+/// `su` (UWB) and `sv` (VO), from their own misfit: a heteroscedasticity and
+/// autocorrelation consistent (Newey–West) error of the shift that best lays `sv` over
+/// `su`. Near the peak `su(t) ≈ a·sv(t − τ) + b`, so a residual `r` moves the shift by
+/// `−Σ r·ṡ / Σ ṡ²` (ṡ = a·sv′, the slope the shift reads); the residuals of a smoothed and
+/// differenced profile are correlated over the smoothing span and more, so the variance
+/// sums their products with ṡ over lags up to [`SE_LAGS_S`] with Bartlett weights. The
+/// UWB's noise, its rate and the span correlated all enter through the residuals and the
+/// count of pairs; nothing is assumed about the sensor.
+fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> f64 {
+    let n = su.len().min(sv.len()) as isize;
+    // The VO's slope (mm/s per s) at the sample under each UWB one, NaN where undefined.
+    let slope = |j: isize| -> f64 {
+        if j < 1 || j + 1 >= n {
+            return f64::NAN;
+        }
+        (sv[(j + 1) as usize] - sv[(j - 1) as usize]) / (2.0 * GRID_S)
+    };
+    let pair = |i: isize| -> Option<(f64, f64, f64)> {
+        let j = i - k;
+        if i < 0 || i >= n || j < 0 || j >= n {
+            return None;
+        }
+        let (a, b, d) = (su[i as usize], sv[j as usize], slope(j));
+        (!a.is_nan() && !b.is_nan() && !d.is_nan()).then_some((a, b, d))
+    };
+    // Least squares su = a·sv + b over the defined pairs.
+    let (mut m, mut sa, mut sb, mut sbb, mut sab) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..n {
+        if let Some((a, b, _)) = pair(i) {
+            m += 1.0;
+            sa += a;
+            sb += b;
+            sbb += b * b;
+            sab += a * b;
+        }
+    }
+    let var_b = sbb - sb * sb / m.max(1.0);
+    if m < 40.0 || var_b <= 1e-9 {
+        return f64::INFINITY;
+    }
+    let gain = (sab - sa * sb / m) / var_b;
+    let offset = (sa - gain * sb) / m;
+    // The score of each pair, r·ṡ, and the information Σ ṡ².
+    let mut w = vec![0.0; n as usize];
+    let mut info = 0.0;
+    for i in 0..n {
+        if let Some((a, b, d)) = pair(i) {
+            let ds = gain * d;
+            w[i as usize] = (a - gain * b - offset) * ds;
+            info += ds * ds;
+        }
+    }
+    if info <= 1e-9 {
+        return f64::INFINITY;
+    }
+    let lags = (SE_LAGS_S / GRID_S).round() as usize;
+    let mut var = w.iter().map(|x| x * x).sum::<f64>();
+    for l in 1..=lags.min(w.len().saturating_sub(1)) {
+        let c: f64 = w.iter().zip(&w[l..]).map(|(a, b)| a * b).sum();
+        var += 2.0 * (1.0 - l as f64 / (lags + 1) as f64) * c;
+    }
+    var.max(0.0).sqrt() / info
+}
+
+/// The longest lag (s) over which [`delay_standard_error`] sums the residuals'
+/// products: past the smoothing span and the differences over it (2 × [`SMOOTH_S`]), with
+/// room for the slower misfit of a noisy speed.
+const SE_LAGS_S: f64 = 2.0;
 
 /// A 2D similarity `world = s·R(θ)·vo + t`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -385,6 +475,22 @@ fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
 /// the stretches' errors are not independent, and that floor warned falsely where this
 /// one does not (at most 0.058 s over those flights).
 pub const DELAY_WARN_S: f64 = 0.1;
+/// Standard errors ([`Delay::standard_error_s`]) a delay must reach before it is warned
+/// about, when they put it past [`DELAY_WARN_S`]: a floor that rises with the UWB's noise
+/// and falls with its rate and the span correlated, as the estimate's own scatter does.
+///
+/// Measured in session 27 on the first 60 s of 24 simulated worst-case flights each
+/// (seeds 1–24) at no delay, against the scatter of the estimates about it: at the
+/// default noise the standard error averaged 0.022 s against an RMS error of 0.024 s, with
+/// UWB ranges twice as noisy (`examples/stress/uwb-noise-2x.toml`) 0.046 against 0.055 s,
+/// at 10 Hz 0.036 against 0.028 s and at 7 Hz 0.043 against 0.032 s. The largest error was
+/// 3.3 standard errors (seed 14, twice as noisy: −0.146 s, which the fixed 0.1 s warned
+/// about, as it did seed 7); the tails are a little heavier than a normal law's, so the
+/// threshold sits past 3. At 3.5 none of the 96 flights drew a false warning, and at a
+/// real lag of 0.2 s 24 of 24 were warned about at the default noise and at 10 Hz, 22 at
+/// 7 Hz and 19 twice as noisy (22 at the fixed floor, two of the flights it warned about
+/// at no delay too).
+pub const DELAY_WARN_Z: f64 = 3.5;
 /// The correlation of the speed profiles the delay warning needs.
 pub const DELAY_WARN_CORRELATION: f64 = 0.5;
 
@@ -729,6 +835,12 @@ pub fn mirror_warning(f: &Transform, span_s: f64, configured: &VoAxes) -> String
     )
 }
 
+/// ` ± 0.050` for a standard error of 0.05 s, nothing without one: after a delay in the
+/// messages that state one.
+pub fn plus_minus(standard_error_s: Option<f64>) -> String {
+    standard_error_s.map_or_else(String::new, |e| format!(" ± {e:.3}"))
+}
+
 fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
     let DelayCheck {
         max_lag_s,
@@ -742,12 +854,13 @@ fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
         return None;
     }
     Some(format!(
-        "the UWB looks {:.2} s {} the VO (their speed profiles over the first {:.0} s \
+        "the UWB looks {:.2}{} s {} the VO (their speed profiles over the first {:.0} s \
          correlate best at that lag, at {:.2}) with time.uwb_delay_s = {}: at the VO's top \
          speed there, {:.0} mm/s, that puts {:.0} mm between two samples of the same \
          moment, which β can take for a divergence; set time.uwb_delay_s = {:.2}, or \
          \"auto\" (SPEC §2)",
         d.uwb_delay_s.abs(),
+        plus_minus(d.standard_error()),
         if d.uwb_delay_s > 0.0 {
             "behind"
         } else {
@@ -832,6 +945,86 @@ pub(crate) mod tests {
             "{f:?}"
         );
         assert!(estimate_delay(&uwb[..5], &vo, 1.0).is_none());
+    }
+
+    /// The estimates of `seeds` flights of `secs` seconds along [`track`] at no delay, the
+    /// UWB at `rate_hz` with white noise of `sd_mm` per axis.
+    fn delays_at(sd_mm: f64, rate_hz: f64, secs: f64, seeds: u64) -> Vec<Delay> {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let n = Normal::new(0.0, sd_mm).expect("sd");
+        let vo: Vec<VoSample> = (0..(secs * 200.0) as usize)
+            .map(|k| VoSample::at(k as f64 / 200.0, track(k as f64 / 200.0)))
+            .collect();
+        (0..seeds)
+            .map(|seed| {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+                let uwb: Vec<UwbSample> = (0..(secs * rate_hz) as usize)
+                    .map(|k| {
+                        let t = k as f64 / rate_hz;
+                        let noise = p2(n.sample(&mut rng), n.sample(&mut rng));
+                        UwbSample::at(t, track(t) + noise)
+                    })
+                    .collect();
+                estimate_delay(&uwb, &vo, 1.0).expect("delay")
+            })
+            .collect()
+    }
+
+    /// The standard error the estimate gives itself follows the scatter of the estimates
+    /// over many flights, and with it the UWB's noise, its rate and the span correlated.
+    #[test]
+    fn a_delay_s_standard_error_follows_its_scatter() {
+        let summary = |d: &[Delay]| {
+            let rms =
+                (d.iter().map(|d| d.uwb_delay_s.powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+            let se = d.iter().map(|d| d.standard_error_s).sum::<f64>() / d.len() as f64;
+            (rms, se)
+        };
+        let base = summary(&delays_at(60.0, 27.0, 60.0, 24));
+        for (case, (rms, se)) in [
+            ("60 mm at 27 Hz over 60 s", base),
+            ("120 mm", summary(&delays_at(120.0, 27.0, 60.0, 24))),
+            ("7 Hz", summary(&delays_at(60.0, 7.0, 60.0, 24))),
+        ] {
+            assert!(se.is_finite() && se > 0.0, "{case}: {se}");
+            let ratio = rms / se;
+            assert!(
+                (0.6..1.6).contains(&ratio),
+                "{case}: RMS {rms} s, SE {se} s"
+            );
+        }
+        let noisy = summary(&delays_at(120.0, 27.0, 60.0, 8)).1;
+        let sparse = summary(&delays_at(60.0, 7.0, 60.0, 8)).1;
+        let long = summary(&delays_at(60.0, 27.0, 240.0, 8)).1;
+        assert!(
+            (1.5..2.6).contains(&(noisy / base.1)),
+            "{noisy} against {}",
+            base.1
+        );
+        assert!(sparse > 1.3 * base.1, "{sparse} against {}", base.1);
+        assert!(long < 0.7 * base.1, "{long} against {}", base.1);
+    }
+
+    /// A delay is warned about past 0.1 s, or past 3.5 of its standard errors when those
+    /// put it further: a noisy estimate of 0.15 s is not told from none.
+    #[test]
+    fn the_warning_floor_rises_with_the_standard_error() {
+        let d = |se: f64| Delay {
+            uwb_delay_s: 0.15,
+            correlation: 0.9,
+            vo_top_speed_mm_s: 400.0,
+            standard_error_s: se,
+        };
+        assert!(d(0.01).matters(0.15, 30.0));
+        assert!(d(0.01).matters(0.1, 30.0));
+        assert!(!d(0.01).matters(0.09, 30.0));
+        assert!(!d(0.05).matters(0.15, 30.0));
+        assert!(d(0.05).matters(0.18, 30.0));
+        assert!(!d(f64::INFINITY).matters(1.0, 30.0));
+        assert_eq!(d(f64::INFINITY).standard_error(), None);
+        assert_eq!(plus_minus(Some(0.0504)), " ± 0.050");
+        assert_eq!(plus_minus(None), "");
     }
 
     #[test]

@@ -179,6 +179,7 @@ pub fn prepare<'a>(
                 EventKind::DelayEstimate {
                     uwb_delay_s: d.uwb_delay_s,
                     correlation: d.correlation,
+                    standard_error_s: d.standard_error(),
                 }
             }
             None => {

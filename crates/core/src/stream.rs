@@ -513,6 +513,7 @@ impl StreamEngine {
             EventKind::DelayEstimate {
                 uwb_delay_s: d.uwb_delay_s,
                 correlation: d.correlation,
+                standard_error_s: d.standard_error(),
             },
         );
         // What the reorder holds on the old delays goes now, then the new delay holds.

@@ -293,6 +293,11 @@ pub enum EventKind {
         uwb_delay_s: f64,
         /// Correlation of the speed profiles at that delay.
         correlation: f64,
+        /// The estimate's standard error (s) from the data (beyond SPEC;
+        /// `align::Delay::standard_error_s`); left out when the profiles leave nothing to
+        /// measure it by.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        standard_error_s: Option<f64>,
     },
     /// The world_from_vo found by `vo_frame = "estimate"`.
     FrameEstimate {
