@@ -242,8 +242,23 @@ mod tests {
     #[test]
     fn scenario_toml_round_trips_and_rejects_unknown_keys() {
         let sc = Scenario::default();
-        let back = Scenario::from_toml("s", &sc.to_toml()).expect("parses");
+        let text = sc.to_toml();
+        let back = Scenario::from_toml("s", &text).expect("parses");
         assert_eq!(sc, back);
+        // Points one to a line, other arrays inline; a scenario with more anchors too.
+        assert!(
+            text.contains("stops = [\n    [1000.0, 0.0],\n    [1500.0, 0.0],\n"),
+            "{text}"
+        );
+        assert!(text.contains("\nloss_scale = [0.82, 0.92]\n"), "{text}");
+        let mut more = sc.clone();
+        more.uwb.anchors.push([1500.0, 1500.0, 2500.0]);
+        let text = more.to_toml();
+        assert!(
+            text.contains("    [1500.0, 1500.0, 2500.0],\n]\n"),
+            "{text}"
+        );
+        assert_eq!(Scenario::from_toml("s", &text).expect("parses"), more);
         let e = Scenario::from_toml("s.toml", "[uwb]\nrate = 3\n").unwrap_err();
         assert!(e.starts_with("s.toml:2:1:"), "{e}");
         let e = Scenario::from_toml("s.toml", "[flight]\nstops = [[0.0, 0.0]]\n").unwrap_err();

@@ -269,10 +269,32 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The scenario as TOML.
+    /// The scenario as TOML: arrays inline, as `scfuse config --defaults` writes them,
+    /// but an array of points (the stops, the anchors) one point to a line.
     pub fn to_toml(&self) -> String {
         // Plain numbers, arrays and tables: cannot fail.
-        toml::to_string_pretty(self).unwrap_or_default()
+        let text = toml::to_string(self).unwrap_or_default();
+        let mut out = String::with_capacity(text.len() + 256);
+        for line in text.lines() {
+            match line
+                .split_once(" = [[")
+                .and_then(|(key, rest)| Some((key, rest.strip_suffix("]]")?)))
+            {
+                // Numbers only, so "], [" only ever parts two points.
+                Some((key, points)) => {
+                    out += &format!("{key} = [\n");
+                    for p in points.split("], [") {
+                        out += &format!("    [{p}],\n");
+                    }
+                    out += "]\n";
+                }
+                None => {
+                    out += line;
+                    out.push('\n');
+                }
+            }
+        }
+        out
     }
 
     /// Checks the constraints the simulator relies on.
