@@ -8,10 +8,10 @@ the standard errors it gives itself, the largest error in those standard errors.
 runs `scfuse fuse` on the whole flight and counts the runs that warned of a delay.
 
     cargo build --release
-    python3 bench/delay_scatter.py [--seeds 24] [--lags 0,0.2] [--keep DIR]
+    python3 bench/delay_scatter.py [--seeds 24] [--lags 0,0.05,0.1,0.2] [--keep DIR]
 
 Scenarios: the default lab and examples/stress/{uwb-noise-2x,uwb-10hz,uwb-7hz}.toml.
-About a minute for 24 seeds and two lags.
+About twenty seconds for 24 seeds and four lags.
 """
 import argparse
 import json
@@ -76,7 +76,7 @@ def one(d, lag):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=24)
-    ap.add_argument("--lags", default="0,0.2")
+    ap.add_argument("--lags", default="0,0.05,0.1,0.2")
     ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")
     a = ap.parse_args()
     base = a.keep or tempfile.mkdtemp(prefix="scfuse-delay-")

@@ -53,9 +53,9 @@ impl Delay {
     }
 
     /// Whether `left_s` of this delay matters against β = `beta_mm`: at least
-    /// [`Delay::warn_floor_s`], found at a correlation of [`DELAY_WARN_CORRELATION`] or more, putting β/2 or
-    /// more between the sensors ([`Delay::apart_mm`]). The rule of the opening check and
-    /// of `scfuse inspect`.
+    /// [`Delay::warn_floor_s`], found at a correlation of [`DELAY_WARN_CORRELATION`] or
+    /// more, putting β/2 or more between the sensors ([`Delay::apart_mm`]). The rule of
+    /// the opening check and of `scfuse inspect`.
     pub fn matters(&self, left_s: f64, beta_mm: f64) -> bool {
         left_s.abs() >= self.warn_floor_s()
             && self.correlation >= DELAY_WARN_CORRELATION
@@ -462,34 +462,33 @@ fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
     Some(Transform { rms_mm: rms, ..tr })
 }
 
-/// Below this residual delay (s) the opening check says nothing: over 30 to 120 s of the
-/// simulated flights at no delay, the estimate of [`estimate_delay`] scatters by about
-/// 0.02 s (at most 0.037 s), and at the paper's 400 mm/s cruise 0.1 s is 40 mm, past
-/// β = 30 mm.
-///
-/// A floor taken from the data was tried in session 26 and not kept: three standard
-/// errors of the estimate, the error from the spread of the delays of six stretches of
-/// the same profiles. On the first 60 s of 16 simulated worst-case flights at no delay,
-/// the estimates scattered by 0.025 s (standard deviation) while the stretches put their
-/// error at 0.007 to 0.026 s, and seed 7 read −0.055 s at 5.8 of its standard errors:
-/// the stretches' errors are not independent, and that floor warned falsely where this
-/// one does not (at most 0.058 s over those flights).
-pub const DELAY_WARN_S: f64 = 0.1;
+/// Below this residual delay (s) the opening check says nothing, however sure of it the
+/// estimate is: the lower end of the lags SPEC §2 gives real UWB. At the paper's 400 mm/s
+/// cruise 0.05 s is 20 mm, and on three simulated worst-case flights 0.05 and 0.08 s left
+/// in the logs raised `eval`'s `rmse_truth_mm` by 5 and 8–9 mm (session 26). Until session
+/// 27, when the estimate had no standard error, the floor was 0.1 s, past the estimate's
+/// scatter over the first 60 s (up to 0.058 s at the default noise).
+pub const DELAY_WARN_S: f64 = 0.05;
 /// Standard errors ([`Delay::standard_error_s`]) a delay must reach before it is warned
 /// about, when they put it past [`DELAY_WARN_S`]: a floor that rises with the UWB's noise
 /// and falls with its rate and the span correlated, as the estimate's own scatter does.
 ///
-/// Measured in session 27 on the first 60 s of 24 simulated worst-case flights each
-/// (seeds 1–24) at no delay, against the scatter of the estimates about it: at the
-/// default noise the standard error averaged 0.022 s against an RMS error of 0.024 s, with
-/// UWB ranges twice as noisy (`examples/stress/uwb-noise-2x.toml`) 0.046 against 0.055 s,
-/// at 10 Hz 0.036 against 0.028 s and at 7 Hz 0.043 against 0.032 s. The largest error was
-/// 3.3 standard errors (seed 14, twice as noisy: −0.146 s, which the fixed 0.1 s warned
-/// about, as it did seed 7); the tails are a little heavier than a normal law's, so the
-/// threshold sits past 3. At 3.5 none of the 96 flights drew a false warning, and at a
-/// real lag of 0.2 s 24 of 24 were warned about at the default noise and at 10 Hz, 22 at
-/// 7 Hz and 19 twice as noisy (22 at the fixed floor, two of the flights it warned about
-/// at no delay too).
+/// Measured in session 27 by `bench/delay_scatter.py` on the first 60 s of 24 simulated
+/// worst-case flights each (seeds 1–24) at no delay, against the scatter of the
+/// estimates about it: at the default noise the standard error averaged 0.022 s against
+/// an RMS error of 0.024 s, with UWB ranges twice as noisy
+/// (`examples/stress/uwb-noise-2x.toml`) 0.046 against 0.055 s, at 10 Hz 0.036 against
+/// 0.028 s and at 7 Hz 0.043 against 0.032 s. The largest error was 3.2 standard errors
+/// (seed 14, twice as noisy: −0.146 s, which the fixed 0.1 s of the sessions before
+/// warned about, as it did seed 7's −0.117 s); the tails are a little heavier than a
+/// normal law's, so the threshold sits past 3. At 3.5 none of the 96 flights draws a false
+/// warning; at a real lag of 0.1 s 20 of the 24 are warned about at the default noise,
+/// and at 0.2 s 24 of 24 at the default noise and at 10 Hz, 22 at 7 Hz and 19 twice as
+/// noisy.
+///
+/// A floor from the data tried in session 26 and not kept: three standard errors from the
+/// spread of the delays of six stretches of the same profiles. Seed 7 read −0.055 s at 5.8
+/// of those: the stretches' errors are not independent.
 pub const DELAY_WARN_Z: f64 = 3.5;
 /// The correlation of the speed profiles the delay warning needs.
 pub const DELAY_WARN_CORRELATION: f64 = 0.5;
@@ -527,9 +526,10 @@ struct DelayCheck {
 ///   0.05–0.5 s (SPEC §2), and a lag taken for simultaneity puts the two sensors apart by
 ///   the lag times the speed along every segment, which β reads as a divergence. The check
 ///   estimates the delay left in the samples it is given (delays applied) as `delay_s =
-///   "auto"` would ([`estimate_delay`]), and warns when it is [`DELAY_WARN_S`] or more, at
-///   a correlation of [`DELAY_WARN_CORRELATION`] or more, and puts β/2 or more between the
-///   sensors at the VO's top speed, naming the setting that would remove it.
+///   "auto"` would ([`estimate_delay`]), and warns when it is [`DELAY_WARN_S`] or more and
+///   [`DELAY_WARN_Z`] of its standard errors, at a correlation of
+///   [`DELAY_WARN_CORRELATION`] or more, and puts β/2 or more between the sensors at the
+///   VO's top speed, naming the setting that would remove it.
 ///
 /// The check holds the samples of its longer window, and no more than
 /// [`OpeningCheck::MAX_SAMPLES`].
@@ -1006,7 +1006,7 @@ pub(crate) mod tests {
         assert!(long < 0.7 * base.1, "{long} against {}", base.1);
     }
 
-    /// A delay is warned about past 0.1 s, or past 3.5 of its standard errors when those
+    /// A delay is warned about past 0.05 s, or past 3.5 of its standard errors when those
     /// put it further: a noisy estimate of 0.15 s is not told from none.
     #[test]
     fn the_warning_floor_rises_with_the_standard_error() {
@@ -1017,8 +1017,10 @@ pub(crate) mod tests {
             standard_error_s: se,
         };
         assert!(d(0.01).matters(0.15, 30.0));
-        assert!(d(0.01).matters(0.1, 30.0));
-        assert!(!d(0.01).matters(0.09, 30.0));
+        assert!(d(0.02).matters(0.071, 30.0));
+        assert!(!d(0.02).matters(0.069, 30.0));
+        assert!(d(0.01).matters(0.05, 30.0));
+        assert!(!d(0.01).matters(0.045, 30.0));
         assert!(!d(0.05).matters(0.15, 30.0));
         assert!(d(0.05).matters(0.18, 30.0));
         assert!(!d(f64::INFINITY).matters(1.0, 30.0));
@@ -1253,7 +1255,7 @@ pub(crate) mod tests {
 
     /// A delay left in the logs is warned about once, when the window closes, with the
     /// setting that removes it (the configured 0.1 s plus what is left); within
-    /// [`DELAY_WARN_S`], or with the check off, nothing is said.
+    /// [`Delay::warn_floor_s`], or with the check off, nothing is said.
     #[test]
     fn a_uwb_delay_left_in_the_logs_is_warned_about_with_its_setting() {
         for (lag, word) in [(0.3, "behind"), (-0.25, "ahead of")] {
@@ -1271,6 +1273,21 @@ pub(crate) mod tests {
             assert!((said - (0.1 + lag)).abs() < 0.04, "{msg}");
         }
         assert_eq!(warnings(&mut delay_check(), &lagged_flight(70.0, 0.03)), []);
+        // Past 0.05 s a delay the estimate is sure of is said: 0.1 s of the sessions
+        // before would have let 0.08 s pass.
+        let w = warnings(&mut delay_check(), &lagged_flight(70.0, 0.08));
+        assert_eq!(w.len(), 1, "{w:?}");
+        let said: f64 = w[0]
+            .1
+            .split("looks ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|x| x.parse().ok())
+            .expect("a delay");
+        assert!(
+            (said - 0.08).abs() <= 0.015 && w[0].1.contains(" ± 0.0"),
+            "{w:?}"
+        );
         let off = OpeningCheck::new().delay(0.0, 2.0, 0.0, 30.0);
         assert!(!off.pending());
     }
