@@ -522,7 +522,8 @@ struct DelayCheck {
 ///   transform [`estimate_frame`] would apply, and warns when its rotation moves the VO
 ///   track, at the track's RMS distance from its centroid, by β or more.
 /// - **The UWB delay** ([`OpeningCheck::delay`]), for a fixed `time.uwb_delay_s` (0 by
-///   default), over the first `time.delay_check_s` seconds. Real UWB lags the VO by
+///   default), over the first `time.delay_check_s` seconds (twice as many, and so on,
+///   while they hold too little motion to correlate). Real UWB lags the VO by
 ///   0.05–0.5 s (SPEC §2), and a lag taken for simultaneity puts the two sensors apart by
 ///   the lag times the speed along every segment, which β reads as a divergence. The check
 ///   estimates the delay left in the samples it is given (delays applied) as `delay_s =
@@ -544,9 +545,30 @@ pub struct OpeningCheck {
     held: Held,
     /// `correction.vo_axes`: the VO's positions are held in the world's axes.
     axes: VoAxes,
-    /// The delay estimated when [`OpeningCheck::estimating`], once its window has closed
-    /// (`None` inside when it could not be estimated), until taken.
-    estimated: Option<Option<Delay>>,
+    /// What [`OpeningCheck::estimating`] found when its window closed, until taken.
+    estimated: Option<Estimated>,
+}
+
+/// What the delay check of [`OpeningCheck::estimating`] found when its window closed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Estimated {
+    /// The delay.
+    Delay(Delay),
+    /// Nothing yet over the first `seen_s` seconds (too little motion: a drone still on
+    /// the ground, say); the check goes on over the first `next_s` seconds, twice its
+    /// window, with the samples it holds.
+    NotYet {
+        /// Seconds of data correlated.
+        seen_s: f64,
+        /// The window of the next try (s).
+        next_s: f64,
+    },
+    /// Nothing, and no more tries: the data ended, or the check holds
+    /// [`OpeningCheck::MAX_SAMPLES`].
+    Never {
+        /// Seconds of data correlated.
+        seen_s: f64,
+    },
 }
 
 /// The times and positions the estimates of a delay and a frame read: what the opening
@@ -697,9 +719,9 @@ impl OpeningCheck {
         self
     }
 
-    /// The delay [`OpeningCheck::estimating`] found, once its window has closed: `Some(None)`
-    /// when it could not be estimated (too little motion). Taken once.
-    pub fn take_estimated(&mut self) -> Option<Option<Delay>> {
+    /// What [`OpeningCheck::estimating`] found when its window closed (a window that
+    /// found nothing doubles, [`Estimated::NotYet`]). Taken once.
+    pub fn take_estimated(&mut self) -> Option<Estimated> {
         self.estimated.take()
     }
 
@@ -721,7 +743,7 @@ impl OpeningCheck {
             out.extend(self.check_frame());
         }
         if self.delay.is_some_and(|d| elapsed > d.span_s) || full {
-            out.extend(self.check_delay());
+            out.extend(self.check_delay(full));
         }
         if self.pending() {
             self.t_last = s.t_s();
@@ -743,7 +765,7 @@ impl OpeningCheck {
         let out: Vec<String> = self
             .check_frame()
             .into_iter()
-            .chain(self.check_delay())
+            .chain(self.check_delay(true))
             .collect();
         self.held = Held::default();
         out
@@ -759,17 +781,33 @@ impl OpeningCheck {
         frame_warning(&self.held, c, self.seen(c.span_s), &self.axes)
     }
 
-    fn check_delay(&mut self) -> Option<String> {
+    /// The delay check, when its window has closed; `last` when no more data can come to
+    /// it (the end of the data, or the check full).
+    ///
+    /// A window with too little motion to correlate (a drone still on the ground) leaves
+    /// the check to try again over twice the window, with the samples it holds, until the
+    /// data end or it holds [`OpeningCheck::MAX_SAMPLES`].
+    fn check_delay(&mut self, last: bool) -> Option<String> {
         let c = self.delay.take()?;
+        let seen_s = self.seen(c.span_s);
+        let Some(d) = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s) else {
+            if last {
+                self.estimated = c.estimate.then_some(Estimated::Never { seen_s });
+            } else {
+                let next_s = 2.0 * c.span_s;
+                self.delay = Some(DelayCheck {
+                    span_s: next_s,
+                    ..c
+                });
+                self.estimated = c.estimate.then_some(Estimated::NotYet { seen_s, next_s });
+            }
+            return None;
+        };
         if c.estimate {
-            self.estimated = Some(delay_of(
-                self.held.uwb(),
-                self.held.vo_joined(),
-                c.max_lag_s,
-            ));
+            self.estimated = Some(Estimated::Delay(d));
             return None;
         }
-        delay_warning(&self.held, c, self.seen(c.span_s))
+        delay_warning(&d, c, seen_s)
     }
 }
 
@@ -841,15 +879,15 @@ pub fn plus_minus(standard_error_s: Option<f64>) -> String {
     standard_error_s.map_or_else(String::new, |e| format!(" ± {e:.3}"))
 }
 
-fn delay_warning(held: &Held, c: DelayCheck, span: f64) -> Option<String> {
+/// The warning about the delay `d` the check found over its first `span` seconds, if it
+/// matters. The samples come with the configured delays applied: all that is found is
+/// left.
+fn delay_warning(d: &Delay, c: DelayCheck, span: f64) -> Option<String> {
     let DelayCheck {
-        max_lag_s,
         configured_s,
         beta_mm,
         ..
     } = c;
-    // The samples come with the configured delays applied: all that is found is left.
-    let d = delay_of(held.uwb(), held.vo_joined(), max_lag_s)?;
     if !d.matters(d.uwb_delay_s, beta_mm) {
         return None;
     }
@@ -1068,6 +1106,56 @@ pub(crate) mod tests {
             .collect();
         out.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
         out
+    }
+
+    /// The UWB `lag_s` late on a flight that stands still for `idle_s` seconds, then
+    /// flies [`track`]'s square, `secs` seconds in all.
+    fn idle_then_lagged(idle_s: f64, secs: f64, lag_s: f64) -> Vec<Sample> {
+        let f = square_flight(secs, |p| p)
+            .into_iter()
+            .map(|s| match s {
+                Sample::Uwb(u) => {
+                    let noise = u.p_world_mm - track(u.t_s);
+                    Sample::Uwb(UwbSample::at(u.t_s, track(u.t_s - idle_s) + noise))
+                }
+                Sample::Vo(v) => Sample::Vo(VoSample::at(v.t_s, track(v.t_s - idle_s))),
+            })
+            .collect();
+        lagged(f, lag_s)
+    }
+
+    /// A window that holds no motion to correlate (a drone still on the ground) leaves
+    /// the delay check to try again over twice the window: a delay left is warned about
+    /// once the flight has moved, at 120 s, and a flight that never moves draws nothing.
+    #[test]
+    fn a_delay_check_with_nothing_to_correlate_tries_a_window_twice_as_long() {
+        let w = warnings(&mut delay_check(), &idle_then_lagged(80.0, 150.0, 0.3));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!((120.0..120.5).contains(&w[0].0), "{w:?}");
+        assert!(w[0].1.contains("over the first 120 s"), "{w:?}");
+        let mut check = delay_check().estimating();
+        let mut tries = Vec::new();
+        for s in &idle_then_lagged(300.0, 290.0, 0.3) {
+            check.push(s);
+            tries.extend(check.take_estimated());
+        }
+        check.finish();
+        tries.extend(check.take_estimated());
+        let seen = |e: &Estimated| match e {
+            Estimated::NotYet { seen_s, next_s } => (*seen_s, *next_s),
+            Estimated::Never { seen_s } => (*seen_s, 0.0),
+            Estimated::Delay(d) => panic!("{d:?}"),
+        };
+        let got: Vec<(f64, f64)> = tries.iter().map(seen).collect();
+        assert_eq!(got.len(), 4, "{got:?}");
+        for (k, window) in [60.0, 120.0, 240.0].into_iter().enumerate() {
+            assert!(
+                (got[k].0 - window).abs() < 0.1 && got[k].1 == 2.0 * window,
+                "{got:?}"
+            );
+        }
+        assert!(matches!(tries[3], Estimated::Never { .. }), "{got:?}");
+        assert!((got[3].0 - 290.0).abs() < 0.5, "{got:?}");
     }
 
     /// The angle (°) a frame warning names.

@@ -329,8 +329,9 @@ impl Default for DelaySetting {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
     /// Delay (s) subtracted from UWB timestamps, or `"auto"`: estimated over the whole log
-    /// in replay, and in `stream` over its first `delay_check_s` seconds, then taken on
-    /// (beyond SPEC; [`crate::stream::StreamEngine`]).
+    /// in replay, and in `stream` over its first `delay_check_s` seconds (doubled while
+    /// they hold too little motion), then taken on (beyond SPEC;
+    /// [`crate::stream::StreamEngine`]).
     pub uwb_delay_s: DelaySetting,
     /// Delay (s) subtracted from VO timestamps.
     pub vo_delay_s: f64,
@@ -338,7 +339,8 @@ pub struct TimeConfig {
     pub max_delay_s: f64,
     /// Beyond SPEC: with a fixed `uwb_delay_s`, the seconds at the start of the data over
     /// which the delay left in the logs is estimated, with a `warning` when it matters
-    /// (`align::OpeningCheck`); 0 checks nothing. The output is unchanged either way.
+    /// (`align::OpeningCheck`; doubled while they hold too little motion to correlate); 0
+    /// checks nothing. The output is unchanged either way.
     pub delay_check_s: f64,
     /// Beyond SPEC: the §6 VO speed window and the §7.1 staleness limits widen to a
     /// sensor's own sampling interval when it is sparser than SPEC's rates (below ~7.5 Hz

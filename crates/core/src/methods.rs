@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use crate::align::{Delay, OpeningCheck};
+use crate::align::{Estimated, OpeningCheck};
 use crate::config::{Config, DelaySetting, Divergence, Method, VoAxes, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
@@ -1506,7 +1506,7 @@ pub struct Pipeline {
     opening: Option<OpeningCheck>,
     /// What the opening check estimated of an unresolved `"auto"` UWB delay, kept when
     /// the check is done, until taken ([`Pipeline::take_estimated_delay`]).
-    estimated_delay: Option<Option<Delay>>,
+    estimated_delay: Option<Estimated>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
@@ -1538,11 +1538,11 @@ impl Pipeline {
         &self.warnings
     }
 
-    /// The UWB delay an unresolved `"auto"` has the opening check estimate over its
-    /// window ([`opening_check`]), once that has closed: `Some(None)` when it could not be
-    /// estimated. Taken once. Never for a method that does not read the VO, or with no
-    /// window (`time.delay_check_s = 0`).
-    pub fn take_estimated_delay(&mut self) -> Option<Option<Delay>> {
+    /// What the opening check found of an unresolved `"auto"` UWB delay over its window
+    /// ([`opening_check`]), once that has closed: the delay, nothing yet (the window then
+    /// doubles), or nothing. Taken once. Never for a method that does not read the VO,
+    /// or with no window (`time.delay_check_s = 0`).
+    pub fn take_estimated_delay(&mut self) -> Option<Estimated> {
         self.estimated_delay
             .take()
             .or_else(|| self.opening.as_mut().and_then(OpeningCheck::take_estimated))

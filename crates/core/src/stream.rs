@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use serde::Deserialize;
 
+use crate::align::{Estimated, OpeningCheck};
 use crate::config::{ClockStep, DelaySetting};
 use crate::csv::push_fixed;
 use crate::error::quote;
@@ -389,8 +390,9 @@ enum LiveDelay {
 ///
 /// An estimated UWB delay (`"auto"`), which replay takes from the whole log, is estimated
 /// live over the first `time.delay_check_s` seconds (the opening check's window, for a
-/// method that reads the VO) and taken on from there, with a `delay_estimate` event as
-/// replay's; until then it is 0. From then on records go through the reorder with it. The
+/// method that reads the VO; a window with too little motion to correlate is said once,
+/// and doubled until one is enough) and taken on from there, with a `delay_estimate`
+/// event as replay's; until then it is 0. From then on records go through the reorder with it. The
 /// UWB records that it puts before the latest UWB sample already fused (those of
 /// the delay's length, for a UWB found late) are dropped, counted and said in one warning.
 /// A method that does not read the VO has no such check, and its delay stays 0.
@@ -401,6 +403,8 @@ pub struct StreamEngine {
     rebase: Option<ClockRebase>,
     /// `time.uwb_delay_s = "auto"`.
     live_delay: LiveDelay,
+    /// Whether a window of the live delay estimate has found nothing (said once).
+    delay_tried: bool,
     /// The sensors' other delay settings, for the reorder an estimate starts.
     vo_delay_s: f64,
     jitter_s: f64,
@@ -442,6 +446,7 @@ impl StreamEngine {
             } else {
                 LiveDelay::Off
             },
+            delay_tried: false,
             vo_delay_s: dv,
             jitter_s: j,
             glitch_ahead_s: cfg.time.glitch_ahead_s,
@@ -499,14 +504,41 @@ impl StreamEngine {
             return;
         };
         let t = self.last_t;
-        let Some(d) = estimate else {
-            self.live_delay = LiveDelay::Off;
-            return self.warn_at(
-                t,
-                "uwb delay not estimated over the stream's first time.delay_check_s seconds \
-                 (too little overlap or speed variation); using 0 s"
-                    .into(),
-            );
+        let d = match estimate {
+            Estimated::Delay(d) => d,
+            // Said at the first window only: the tries after it are silent until one finds
+            // the delay or the last fails.
+            Estimated::NotYet { seen_s, next_s } => {
+                if !self.delay_tried {
+                    self.delay_tried = true;
+                    self.warn_at(
+                        t,
+                        format!(
+                            "uwb delay not estimated over the stream's first {seen_s:.0} s \
+                             (too little overlap or speed variation); using 0 s until it is, \
+                             trying again over the first {next_s:.0} s, and so on, the window \
+                             doubled each time"
+                        ),
+                    );
+                }
+                return;
+            }
+            Estimated::Never { seen_s } => {
+                self.live_delay = LiveDelay::Off;
+                let message = if self.delay_tried {
+                    format!(
+                        "uwb delay still not estimated over the stream's first {seen_s:.0} s, \
+                         {} samples, the most its check holds; using 0 s from here on",
+                        OpeningCheck::MAX_SAMPLES
+                    )
+                } else {
+                    format!(
+                        "uwb delay not estimated over the stream's first {seen_s:.0} s (too \
+                         little overlap or speed variation); using 0 s"
+                    )
+                };
+                return self.warn_at(t, message);
+            }
         };
         self.out.event(
             t,
@@ -1332,6 +1364,60 @@ mod tests {
             .collect();
         let (_, warn, s) = run_lines(&cfg, &vo_alone);
         assert_eq!((moved(&warn), s.rejected), (0, 300), "{warn:?}");
+    }
+
+    /// A live `"auto"` whose first window holds no motion (a drone still on the ground)
+    /// tries again over twice the window, and so on: the delay is found once the flight
+    /// has moved, and taken on; the first window's failure is said once.
+    #[test]
+    fn an_auto_delay_not_found_in_its_first_window_is_tried_again_over_a_longer_one() {
+        let (lag, idle) = (0.3, 80.0);
+        // Records in the order of their stamps, the UWB's late by `lag`.
+        let mut records: Vec<(f64, String)> = Vec::new();
+        for k in 0..40_000_u32 {
+            let t = f64::from(k) * 0.005;
+            let p = crate::align::tests::track(t - idle);
+            records.push((t, format!("vo,{t:.3},{:.1},{:.1}", p.x, p.y)));
+            if k % 8 == 0 {
+                let u = t + lag;
+                records.push((u, format!("uwb,{u:.3},{:.1},{:.1}", p.x, p.y)));
+            }
+        }
+        records.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut cfg = Config::default();
+        cfg.time.uwb_delay_s = DelaySetting::Auto(crate::config::Auto::Auto);
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let mut e = StreamEngine::new(&cfg, &plan, false);
+        let mut events = Vec::new();
+        for (_, l) in &records {
+            events.extend(e.push_line(l.as_bytes()).events.iter().cloned());
+        }
+        events.extend(e.finish().events.iter().cloned());
+        let found: Vec<(f64, f64)> = events
+            .iter()
+            .filter_map(|ev| match ev.kind {
+                EventKind::DelayEstimate { uwb_delay_s, .. } => Some((ev.t_s, uwb_delay_s)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(found.len(), 1, "{events:?}");
+        let (at, d) = found[0];
+        assert!((120.0..121.0).contains(&at), "found at {at} s");
+        assert!((d - lag).abs() < 0.03, "{d}");
+        let said: Vec<&String> = events
+            .iter()
+            .filter_map(|ev| match &ev.kind {
+                EventKind::Warning { message } if message.contains("delay not estimated") => {
+                    Some(message)
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(
+            said[0].contains("first 60 s") && said[0].contains("trying again over the first 120 s"),
+            "{said:?}"
+        );
     }
 
     /// `time.uwb_delay_s = "auto"` live, where its window holds no motion to estimate a
