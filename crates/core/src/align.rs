@@ -493,6 +493,11 @@ pub const DELAY_WARN_Z: f64 = 3.5;
 /// The correlation of the speed profiles the delay warning needs.
 pub const DELAY_WARN_CORRELATION: f64 = 0.5;
 
+/// A VO whose speed profile never passes this (mm/s) has not flown: the floor of SPEC
+/// §5's static test (a speed at or below it is measured as 0), the opening check's test
+/// of a window with a flight in it to correlate.
+pub const STILL_MM_S: f64 = 30.0;
+
 /// The settings of [`OpeningCheck::delay`].
 #[derive(Clone, Copy, Debug)]
 struct DelayCheck {
@@ -515,7 +520,8 @@ struct DelayCheck {
 /// - **The VO frame** ([`OpeningCheck::frame`]), for a VO log taken to be in the world
 ///   frame (SPEC §7.3 `vo_frame = "world"`, the default for a log without a `reset`
 ///   column), over the first `frame_fit_s` seconds (the window of `vo_frame =
-///   "estimate"`). The correction vectors of SPEC §7.2 only shift the VO. A VO in a frame
+///   "estimate"`; twice as many, and so on, while the VO moves too little there for a
+///   rotation to show). The correction vectors of SPEC §7.2 only shift the VO. A VO in a frame
 ///   of its own, rotated (a T265 starts along the drone's heading), is then never put
 ///   right: wherever the rotation moves it more than β from the UWB the output is the
 ///   filtered UWB, and every stop is "corrected" again. The check fits the rigid
@@ -740,7 +746,7 @@ impl OpeningCheck {
         let (elapsed, full) = (s.t_s() - t0, self.held.len() >= Self::MAX_SAMPLES);
         let mut out = Vec::new();
         if self.frame.is_some_and(|f| elapsed > f.span_s) || full {
-            out.extend(self.check_frame());
+            out.extend(self.check_frame(full));
         }
         if self.delay.is_some_and(|d| elapsed > d.span_s) || full {
             out.extend(self.check_delay(full));
@@ -763,7 +769,7 @@ impl OpeningCheck {
     /// calls return none.
     pub fn finish(&mut self) -> Vec<String> {
         let out: Vec<String> = self
-            .check_frame()
+            .check_frame(true)
             .into_iter()
             .chain(self.check_delay(true))
             .collect();
@@ -776,21 +782,44 @@ impl OpeningCheck {
         (self.t_last - self.t0.unwrap_or(self.t_last)).min(span_s)
     }
 
-    fn check_frame(&mut self) -> Option<String> {
+    /// The frame check, when its window has closed; `last` as for
+    /// [`OpeningCheck::check_delay`]. A window in which the VO moved too little for a
+    /// rotation to show (a drone still on the ground) leaves the check to try again over
+    /// twice the window, as the delay check does.
+    fn check_frame(&mut self, last: bool) -> Option<String> {
         let c = self.frame.take()?;
-        frame_warning(&self.held, c, self.seen(c.span_s), &self.axes)
+        let span = self.seen(c.span_s);
+        let Some(f) = frame_of(
+            self.held.uwb(),
+            self.held.vo_first_session(),
+            c.span_s,
+            false,
+        ) else {
+            if !last {
+                self.frame = Some(FrameCheck {
+                    span_s: 2.0 * c.span_s,
+                    ..c
+                });
+            }
+            return None;
+        };
+        frame_warning(&f, c, span, &self.axes)
     }
 
     /// The delay check, when its window has closed; `last` when no more data can come to
     /// it (the end of the data, or the check full).
     ///
-    /// A window with too little motion to correlate (a drone still on the ground) leaves
-    /// the check to try again over twice the window, with the samples it holds, until the
-    /// data end or it holds [`OpeningCheck::MAX_SAMPLES`].
+    /// A window with too little motion to correlate (a drone still on the ground, or
+    /// hovering: a VO never faster than [`STILL_MM_S`]) leaves the check to try again over
+    /// twice the window, with the samples it holds, until the data end or it holds
+    /// [`OpeningCheck::MAX_SAMPLES`]. A hover's wobble can correlate, but at a lag that
+    /// tells nothing of the flight's.
     fn check_delay(&mut self, last: bool) -> Option<String> {
         let c = self.delay.take()?;
         let seen_s = self.seen(c.span_s);
-        let Some(d) = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s) else {
+        let d = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s)
+            .filter(|d| d.vo_top_speed_mm_s > STILL_MM_S);
+        let Some(d) = d else {
             if last {
                 self.estimated = c.estimate.then_some(Estimated::Never { seen_s });
             } else {
@@ -826,10 +855,10 @@ struct FrameCheck {
     rotation: bool,
 }
 
-fn frame_warning(held: &Held, c: FrameCheck, span: f64, axes: &VoAxes) -> Option<String> {
-    let f = frame_of(held.uwb(), held.vo_first_session(), c.span_s, false)?;
+/// The warning about the frame `f` fitted over the first `span` seconds, if any.
+fn frame_warning(f: &Transform, c: FrameCheck, span: f64, axes: &VoAxes) -> Option<String> {
     if f.looks_mirrored() {
-        return Some(mirror_warning(&f, span, axes));
+        return Some(mirror_warning(f, span, axes));
     }
     let moved = f.rotation_moves_mm();
     (c.rotation && moved >= c.beta_mm).then(|| {
@@ -1109,8 +1138,13 @@ pub(crate) mod tests {
     }
 
     /// The UWB `lag_s` late on a flight that stands still for `idle_s` seconds, then
-    /// flies [`track`]'s square, `secs` seconds in all.
-    fn idle_then_lagged(idle_s: f64, secs: f64, lag_s: f64) -> Vec<Sample> {
+    /// flies [`track`]'s square, `secs` seconds in all, the VO at `vo_from_world`.
+    fn idle_then(
+        idle_s: f64,
+        secs: f64,
+        lag_s: f64,
+        vo_from_world: impl Fn(P2) -> P2,
+    ) -> Vec<Sample> {
         let f = square_flight(secs, |p| p)
             .into_iter()
             .map(|s| match s {
@@ -1118,10 +1152,16 @@ pub(crate) mod tests {
                     let noise = u.p_world_mm - track(u.t_s);
                     Sample::Uwb(UwbSample::at(u.t_s, track(u.t_s - idle_s) + noise))
                 }
-                Sample::Vo(v) => Sample::Vo(VoSample::at(v.t_s, track(v.t_s - idle_s))),
+                Sample::Vo(v) => {
+                    Sample::Vo(VoSample::at(v.t_s, vo_from_world(track(v.t_s - idle_s))))
+                }
             })
             .collect();
         lagged(f, lag_s)
+    }
+
+    fn idle_then_lagged(idle_s: f64, secs: f64, lag_s: f64) -> Vec<Sample> {
+        idle_then(idle_s, secs, lag_s, |p| p)
     }
 
     /// A window that holds no motion to correlate (a drone still on the ground) leaves
@@ -1156,6 +1196,56 @@ pub(crate) mod tests {
         }
         assert!(matches!(tries[3], Estimated::Never { .. }), "{got:?}");
         assert!((got[3].0 - 290.0).abs() < 0.5, "{got:?}");
+    }
+
+    /// A hover's wobble, seen by both sensors, correlates at some lag, but tells nothing
+    /// of the flight's: a window whose VO never passes [`STILL_MM_S`] is tried again,
+    /// and the delay is taken from the window with the flight in it.
+    #[test]
+    fn a_hover_s_wobble_is_no_flight_to_take_a_delay_from() {
+        let wobble = |t: f64| p2(8.0 * (1.3 * t).sin(), 6.0 * (0.7 * t).cos());
+        let lag = 0.3;
+        let flight: Vec<Sample> = idle_then(80.0, 150.0, 0.0, |p| p)
+            .into_iter()
+            .map(|s| match s {
+                // The UWB's noise a tenth of the square flight's, and late by `lag`.
+                Sample::Uwb(u) => {
+                    let noise = (u.p_world_mm - track(u.t_s - 80.0)) * 0.1;
+                    let t = u.t_s - lag;
+                    Sample::Uwb(UwbSample::at(u.t_s, track(t - 80.0) + wobble(t) + noise))
+                }
+                Sample::Vo(v) => Sample::Vo(VoSample::at(v.t_s, v.p_vo_mm + wobble(v.t_s))),
+            })
+            .collect();
+        let hover = flight.iter().filter(|s| s.t_s() < 60.0);
+        let u: Vec<UwbSample> = hover
+            .clone()
+            .filter_map(|s| match s {
+                Sample::Uwb(u) => Some(*u),
+                Sample::Vo(_) => None,
+            })
+            .collect();
+        let v: Vec<VoSample> = hover
+            .filter_map(|s| match s {
+                Sample::Vo(v) => Some(*v),
+                Sample::Uwb(_) => None,
+            })
+            .collect();
+        let d = estimate_delay(&u, &v, 2.0).expect("the wobble correlates");
+        assert!(d.vo_top_speed_mm_s < STILL_MM_S, "{d:?}");
+        let mut check = delay_check().estimating();
+        let mut found = Vec::new();
+        for s in &flight {
+            check.push(s);
+            found.extend(check.take_estimated().map(|e| (s.t_s(), e)));
+        }
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(matches!(found[0].1, Estimated::NotYet { .. }), "{found:?}");
+        let Estimated::Delay(d) = found[1].1 else {
+            panic!("{found:?}")
+        };
+        assert!((120.0..120.5).contains(&found[1].0), "{found:?}");
+        assert!((d.uwb_delay_s - lag).abs() < 0.03, "{d:?}");
     }
 
     /// The angle (°) a frame warning names.
@@ -1193,6 +1283,26 @@ pub(crate) mod tests {
         assert!((angle(msg) + 10.0).abs() < 1.0, "{msg}");
         assert!(msg.contains("first 30 s"), "{msg}");
         assert!(msg.contains("vo_frame = \"estimate\""), "{msg}");
+    }
+
+    /// A first window in which the VO hardly moved (a drone still on the ground) shows
+    /// no rotation: the frame check tries twice the window, and warns there.
+    #[test]
+    fn a_frame_check_with_too_little_motion_tries_a_window_twice_as_long() {
+        let (s, c) = 10f64.to_radians().sin_cos();
+        let flight = idle_then(40.0, 70.0, 0.0, |p| {
+            p2(c * p.x - s * p.y, s * p.x + c * p.y)
+        });
+        let w = warnings(&mut frame_check(), &flight);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!((60.0..60.1).contains(&w[0].0), "{w:?}");
+        assert!((angle(&w[0].1) + 10.0).abs() < 1.0, "{w:?}");
+        assert!(w[0].1.contains("first 60 s"), "{w:?}");
+        // Never moving: nothing to say, at the end either.
+        let still = idle_then(100.0, 90.0, 0.0, |p| {
+            p2(c * p.x - s * p.y, s * p.x + c * p.y)
+        });
+        assert_eq!(warnings(&mut frame_check(), &still), []);
     }
 
     #[test]
