@@ -128,6 +128,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "ty_mm": t.t_mm.y,
             "rms_mm": t.rms_mm,
             "mirrored_rms_mm": t.mirrored_rms_mm,
+            "spread_mm": t.spread_mm,
             "fixes": t.n,
         })),
         "vo_scale": f.vo_scale.map(|s| scale(&s, "windows")),
@@ -335,7 +336,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         let moved = fr.rotation_moves_mm();
         let _ = writeln!(
             out,
-            "vo frame: a rigid fit to {} UWB fixes over the first {} s{}: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual ({:.0} mm with the VO's y negated)",
+            "vo frame: a rigid fit to {} UWB fixes over the first {} s{}: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual ({:.0} mm with the VO's y negated) against the VO track's spread of {:.0} mm",
             fr.n,
             c.frame_fit_s,
             if f.session_mode && !frame_fitted(cfg) {
@@ -347,8 +348,12 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             fr.t_mm.x,
             fr.t_mm.y,
             fr.rms_mm,
-            fr.mirrored_rms_mm
+            fr.mirrored_rms_mm,
+            fr.spread_mm
         );
+        if frame_fitted(cfg) {
+            warn.extend(fr.poor_fit_warning(c.frame_fit_s));
+        }
         if fr.looks_mirrored() {
             warn.push(scfuse_core::align::mirror_warning(
                 fr,

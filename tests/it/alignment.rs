@@ -253,8 +253,10 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
         "from the rig's logs {b} mm, from the simulator's {a} mm"
     );
     assert_eq!(eval_value(&rig, "stops_missed"), 0.0, "{rig}");
-    // The camera's axes mapped to the plane are right-handed, as the UWB's are.
+    // The camera's axes mapped to the plane are right-handed, as the UWB's are, and the
+    // fit explains the track.
     assert!(!err.contains("mirrored"), "{err}");
+    assert!(!err.contains("does not follow the UWB's shape"), "{err}");
     let (err, _) = fused(&u, &v, &[]);
     assert!(err.contains("the UWB looks 0.2"), "{err}");
 }

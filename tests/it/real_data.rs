@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::util::{eval_value, fuse, ok, scfuse, stderr, stdout, Scratch};
+use crate::util::{eval_value, fuse, number_between, ok, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
 
@@ -432,6 +432,10 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
             &["--method", m, "--config", &cfg, "--out", &d.s(&out)],
         ));
         assert!(e.contains("VO frame fitted"), "{e}");
+        // The odometry drifts: its fit leaves more than the track's own spread, said.
+        let rms = number_between(&e, "the VO frame fitted over the first 30 s leaves ", ' ');
+        let spread = number_between(&e, "against the VO track's spread of ", ' ');
+        assert!(rms > 1.2 * spread, "{e}");
         rmse.push(rmse_truth(&d, &plan, &truth, &out));
     }
     let [vo, filtered, sc] = rmse[..] else {

@@ -341,6 +341,13 @@ pub struct Transform {
     pub mirrored_theta_rad: f64,
 }
 
+/// A frame fit whose RMS residual is this share of the VO track's own spread or more
+/// explains too little of the track to be trusted ([`Transform::poor_fit_warning`]): a
+/// ratio of the data's own lengths. On the simulated 12-minute flight the fit leaves 86 mm
+/// against a spread of 650 mm (0.13; `scfuse inspect` prints both), and on the labyrinth's
+/// wheel odometry (README, "The labyrinth log") 997 against 705 mm (1.41).
+pub const POOR_FIT_RATIO: f64 = 0.5;
+
 /// A reflected VO fits this many times better than the VO as logged before it is taken
 /// to be mirrored ([`Transform::looks_mirrored`]). A ratio of the data's own residuals:
 /// the right-handed fit leaves the UWB's noise and the wrong one that noise and more, so a
@@ -359,6 +366,23 @@ impl Transform {
     /// from its centroid: what the check of a world-frame VO holds to β.
     pub fn rotation_moves_mm(&self) -> f64 {
         self.theta_rad.abs() * self.spread_mm
+    }
+
+    /// A warning when the fit, over the first `span_s` seconds, leaves
+    /// [`POOR_FIT_RATIO`] of the VO track's spread or more: the VO does not follow the
+    /// UWB's shape there, and the frame `vo_frame = "estimate"` applies is a poor one.
+    pub fn poor_fit_warning(&self, span_s: f64) -> Option<String> {
+        (self.rms_mm >= POOR_FIT_RATIO * self.spread_mm).then(|| {
+            format!(
+                "the VO frame fitted over the first {span_s:.0} s leaves {:.0} mm RMS \
+                 between the VO and the UWB, against the VO track's spread of {:.0} mm \
+                 about its centre: the VO does not follow the UWB's shape there (an \
+                 odometry that drifts or misreads lengths, a delay between the sensors, or \
+                 a VO log in another unit), and the frame applied explains little of it; \
+                 `scfuse inspect` compares the two sensors' lengths and delay",
+                self.rms_mm, self.spread_mm
+            )
+        })
     }
 
     /// Applies the transform to a VO point.

@@ -208,8 +208,10 @@ pub fn prepare<'a>(
             cfg.correction.frame_fit_s,
             cfg.correction.frame_fit_scale,
         );
+        let mut poor = None;
         let kind = match fit {
             Some(tr) => {
+                poor = tr.poor_fit_warning(cfg.correction.frame_fit_s);
                 // A signed permutation and its inverse are exact: the pipeline sees the
                 // fitted positions bit for bit.
                 let back = axes.inverse();
@@ -232,6 +234,12 @@ pub fn prepare<'a>(
             },
         };
         events.push(Event { t_s: t0, kind });
+        if let Some(message) = poor {
+            events.push(Event {
+                t_s: t0,
+                kind: EventKind::Warning { message },
+            });
+        }
         vo.to_mut().has_reset = false;
         cfg.correction.vo_frame = VoFrame::World;
     }
