@@ -452,6 +452,15 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
             cfg.correction.beta_mm,
             d.uwb_delay_s + vo_delay
         ));
+    } else if left.abs() >= align::DELAY_WARN_S && left.abs() < d.warn_floor_s() {
+        // Why a delay that would otherwise be warned about is not.
+        let _ = writeln!(
+            out,
+            "delay: the {:.3} s left is within {} standard errors of none ({:.3} s): not told from none, and not warned about",
+            left.abs(),
+            align::DELAY_WARN_Z,
+            d.warn_floor_s()
+        );
     }
 }
 

@@ -870,6 +870,15 @@ fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
         delay.abs() >= 0.1 && delay.abs() < 3.5 * se,
         "{delay} ± {se}"
     );
+    // Its lines say why it is not warned about.
+    let text = inspect_args(&["--uwb", &d.s("uwb-60.csv"), "--vo", &d.s("vo-60.csv")]);
+    assert!(
+        text.contains(&format!(
+            "left is within 3.5 standard errors of none ({:.3} s): not told from none",
+            3.5 * se
+        )) && !text.contains("warning: with time.uwb_delay_s"),
+        "{text}"
+    );
     let late = moved("uwb.csv", 0.4, f64::INFINITY);
     d.variant("late", "uwb.csv", &late);
     let o = fuse_in(&d, "late", &["--out", &d.s("late/fused.csv")]);
