@@ -392,10 +392,11 @@ enum LiveDelay {
 /// live over the first `time.delay_check_s` seconds (the opening check's window, for a
 /// method that reads the VO; a window with too little motion to correlate is said once,
 /// and doubled until one is enough) and taken on from there, with a `delay_estimate`
-/// event as replay's; until then it is 0. From then on records go through the reorder with it. The
-/// UWB records that it puts before the latest UWB sample already fused (those of
-/// the delay's length, for a UWB found late) are dropped, counted and said in one warning.
-/// A method that does not read the VO has no such check, and its delay stays 0.
+/// event as replay's; until then it is 0. From then on records go through the reorder
+/// with it. The UWB records that it puts before the latest UWB sample already fused
+/// (those of the delay's length, for a UWB found late) are dropped, counted and said in
+/// one warning. A method that does not read the VO has no such check, and its delay
+/// stays 0.
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
