@@ -61,8 +61,9 @@ impl Recorded {
     }
 
     /// Reads every recording (a bad file stops with its own error) and says on stderr what
-    /// `fuse` would warn of its opening seconds (a rotated VO frame, a UWB delay left in
-    /// it): once, as every run on it would meet the same.
+    /// `fuse` would warn of its preparation and its opening seconds (a fitted VO frame
+    /// that explains little, a rotated one, a UWB delay left in it): once, as every run on
+    /// it would meet the same.
     pub fn load(&self, cfg: &Config) -> Result<Vec<Recording>> {
         let files = self.files();
         if let Some((_, [plan, uwb, vo, truth])) = files.first() {

@@ -280,10 +280,11 @@ pub fn replay_prepared(
     RunOutput::of(&p, out)
 }
 
-/// What the [`Pipeline`] of `method` under `cfg` would warn about the opening seconds of
-/// these logs ([`crate::methods::opening_check`]: a rotated VO frame, a UWB delay left in
-/// them), without running the method: for a caller that runs many settings on one
-/// recording (`scfuse tune`) and says it once.
+/// What [`prepare`] (an `"auto"` delay or a fitted frame that failed, or a poor fit) and
+/// the [`Pipeline`] of `method` under `cfg` would warn about the opening seconds of these
+/// logs ([`crate::methods::opening_check`]: a rotated VO frame, a UWB delay left in them),
+/// without running the method: for a caller that runs many settings on one recording
+/// (`scfuse tune`, `scfuse compare`) and says it once.
 pub fn opening_warnings(
     method: Method,
     cfg: &Config,
@@ -291,13 +292,19 @@ pub fn opening_warnings(
     vo: &VoLog,
 ) -> Vec<String> {
     // The check maps the VO's axes itself (`correction.vo_axes`), as the pipeline's does.
-    let (cfg, vo, _) = prepare(cfg, uwb, vo);
+    let (cfg, vo, events) = prepare(cfg, uwb, vo);
+    let mut out: Vec<String> = events
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::Warning { message } => Some(message),
+            _ => None,
+        })
+        .collect();
     let Some(mut check) =
         crate::methods::opening_check(method, &cfg, session_mode(&cfg, vo.has_reset))
     else {
-        return Vec::new();
+        return out;
     };
-    let mut out = Vec::new();
     for s in merged(uwb, &vo.samples, &cfg) {
         out.extend(check.push(&s));
         if !check.pending() {
@@ -363,6 +370,33 @@ mod tests {
             assert_eq!(got.estimates, want.estimates, "{frame:?}");
             assert_eq!(got.stops, want.stops, "{frame:?}");
         }
+    }
+
+    /// What the preparation of a recording warns of is among its opening warnings, which
+    /// `tune` and `compare` print: a fitted frame that leaves more than the VO track's
+    /// spread (a VO that does not follow the UWB's shape), and nothing for one that does.
+    #[test]
+    fn a_poor_frame_fit_is_among_the_opening_warnings() {
+        let (uwb, flown) = tour(40.0, |p| p);
+        // The VO at a third of the flight's size (a length unit or scale misread), which
+        // no rigid fit lays over the UWB.
+        let (_, wrong) = tour(40.0, |p| p2(p.y, 500.0 - p.x) * 0.3);
+        let m = Method::SelfCorrective;
+        let mut cfg = Config::default();
+        cfg.correction.vo_frame = VoFrame::Estimate;
+        let poor = "does not follow the UWB's shape";
+        let w = opening_warnings(m, &cfg, &uwb, &wrong);
+        assert!(w.iter().any(|w| w.contains(poor)), "{w:?}");
+        let w = opening_warnings(m, &cfg, &uwb, &flown);
+        assert!(!w.iter().any(|w| w.contains(poor)), "{w:?}");
+        // The same in replay's events.
+        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
+        let said = |vo: &VoLog| {
+            replay(m, &cfg, &plan, &uwb, vo).events.iter().any(
+                |e| matches!(&e.kind, EventKind::Warning { message } if message.contains(poor)),
+            )
+        };
+        assert!(said(&wrong) && !said(&flown));
     }
 
     #[test]
