@@ -366,6 +366,48 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
     assert!(events(&lines, "delay_estimate").is_empty());
 }
 
+/// Live `"auto"` on a UWB twice as noisy (`examples/stress/uwb-noise-2x.toml`, seed 14),
+/// stamped 0.3 s late: the first 60 s give an estimate too loose to take on (its standard
+/// error puts more than β/2 between the sensors at the VO's top speed), which is said
+/// with the estimate, and the delay is taken from the first 120 s instead, the window
+/// doubled. The same flight at the default noise takes it at 60 s (the test above).
+#[test]
+fn a_loose_live_delay_estimate_waits_for_a_longer_window() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/stress/uwb-noise-2x.toml"
+    ))
+    .expect("scenario");
+    let scenario = Scenario::from_toml("uwb-noise-2x.toml", &text).expect("scenario");
+    let mut logs = simulate(&scenario, Case::Worst, 14);
+    for u in &mut logs.uwb {
+        u.t_s += 0.3;
+    }
+    let d = Scratch::new("stream-loose-delay");
+    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+    let input = lines_of(&logs).join("\n") + "\n";
+    let auto = d.write("auto.toml", "[time]\nuwb_delay_s = \"auto\"\n");
+    let (code, lines, err) = run_stream(&["--plan", &d.s("plan.csv"), "--config", &auto], &input);
+    assert_eq!(code, 0, "{err}");
+    let loose = warned_at(&lines, "too loosely to take on");
+    assert_eq!(loose.len(), 1, "{err}");
+    assert!((60.0..60.5).contains(&loose[0]), "{loose:?}");
+    let estimate = events(&lines, "delay_estimate");
+    assert_eq!(estimate.len(), 1, "{err}");
+    let at = estimate[0]["t_s"].as_f64().expect("t");
+    let (delay, se) = (
+        estimate[0]["uwb_delay_s"].as_f64().expect("delay"),
+        estimate[0]["standard_error_s"]
+            .as_f64()
+            .expect("standard error"),
+    );
+    assert!((120.0..120.5).contains(&at), "{at}");
+    assert!(
+        (delay - 0.3).abs() < 3.5 * se && se < 0.04,
+        "{delay} ± {se}"
+    );
+}
+
 /// `vo_frame = "estimate"` fits the whole log, which a live stream does not have: `stream`
 /// says so and takes the VO as in the world frame, and the opening check then reports a VO
 /// with x and y swapped (NED against ENU) as mirrored, as `fuse` does.

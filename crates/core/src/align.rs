@@ -45,6 +45,13 @@ impl Delay {
             .then_some(self.standard_error_s)
     }
 
+    /// Whether the estimate is tight enough to take on (live `"auto"`): what its standard
+    /// error puts between the sensors at the VO's top speed is under β/2 = `beta_mm`/2, the
+    /// tolerance the warning holds a delay left to ([`Delay::matters`]).
+    pub fn tight(&self, beta_mm: f64) -> bool {
+        self.apart_mm(self.standard_error_s) < 0.5 * beta_mm
+    }
+
     /// The least delay (s) this estimate tells from none: [`DELAY_WARN_S`], or
     /// [`DELAY_WARN_Z`] standard errors of it when the UWB is too noisy, too sparse or the
     /// span too short for that (infinite when it has no standard error).
@@ -585,13 +592,15 @@ pub enum Estimated {
     /// The delay.
     Delay(Delay),
     /// Nothing yet over the first `seen_s` seconds (too little motion: a drone still on
-    /// the ground, say); the check goes on over the first `next_s` seconds, twice its
-    /// window, with the samples it holds.
+    /// the ground, say), or only a `loose` estimate ([`Delay::tight`]); the check goes on
+    /// over the first `next_s` seconds, twice its window, with the samples it holds.
     NotYet {
         /// Seconds of data correlated.
         seen_s: f64,
         /// The window of the next try (s).
         next_s: f64,
+        /// The estimate found, too loose to take on.
+        loose: Option<Delay>,
     },
     /// Nothing, and no more tries: the data ended, or the check holds
     /// [`OpeningCheck::MAX_SAMPLES`].
@@ -837,13 +846,17 @@ impl OpeningCheck {
     /// hovering: a VO never faster than [`STILL_MM_S`]) leaves the check to try again over
     /// twice the window, with the samples it holds, until the data end or it holds
     /// [`OpeningCheck::MAX_SAMPLES`]. A hover's wobble can correlate, but at a lag that
-    /// tells nothing of the flight's.
+    /// tells nothing of the flight's. An estimate to take on
+    /// ([`OpeningCheck::estimating`]) that is not [`Delay::tight`] does the same: a noisier
+    /// or sparser UWB is given a longer window.
     fn check_delay(&mut self, last: bool) -> Option<String> {
         let c = self.delay.take()?;
         let seen_s = self.seen(c.span_s);
         let d = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s)
             .filter(|d| d.vo_top_speed_mm_s > STILL_MM_S);
-        let Some(d) = d else {
+        // An estimate to take on must be tight; the last window's is taken as it is.
+        let loose = d.filter(|d| c.estimate && !last && !d.tight(c.beta_mm));
+        let Some(d) = d.filter(|_| loose.is_none()) else {
             if last {
                 self.estimated = c.estimate.then_some(Estimated::Never { seen_s });
             } else {
@@ -852,7 +865,11 @@ impl OpeningCheck {
                     span_s: next_s,
                     ..c
                 });
-                self.estimated = c.estimate.then_some(Estimated::NotYet { seen_s, next_s });
+                self.estimated = c.estimate.then_some(Estimated::NotYet {
+                    seen_s,
+                    next_s,
+                    loose,
+                });
             }
             return None;
         };
@@ -1116,6 +1133,8 @@ pub(crate) mod tests {
         assert!(d(0.05).matters(0.18, 30.0));
         assert!(!d(f64::INFINITY).matters(1.0, 30.0));
         assert_eq!(d(f64::INFINITY).standard_error(), None);
+        // Tight enough to take on live: 4 mm at 400 mm/s against β/2 = 15 mm; 20 mm not.
+        assert!(d(0.01).tight(30.0) && !d(0.05).tight(30.0) && d(0.05).tight(60.0));
         assert_eq!(plus_minus(Some(0.0504)), " ± 0.050");
         assert_eq!(plus_minus(None), "");
     }
@@ -1206,7 +1225,7 @@ pub(crate) mod tests {
         check.finish();
         tries.extend(check.take_estimated());
         let seen = |e: &Estimated| match e {
-            Estimated::NotYet { seen_s, next_s } => (*seen_s, *next_s),
+            Estimated::NotYet { seen_s, next_s, .. } => (*seen_s, *next_s),
             Estimated::Never { seen_s } => (*seen_s, 0.0),
             Estimated::Delay(d) => panic!("{d:?}"),
         };

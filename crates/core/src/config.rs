@@ -330,7 +330,7 @@ impl Default for DelaySetting {
 pub struct TimeConfig {
     /// Delay (s) subtracted from UWB timestamps, or `"auto"`: estimated over the whole log
     /// in replay, and in `stream` over its first `delay_check_s` seconds (doubled while
-    /// they hold too little motion), then taken on (beyond SPEC;
+    /// they hold too little motion, or the estimate is too loose), then taken on (beyond SPEC;
     /// [`crate::stream::StreamEngine`]).
     pub uwb_delay_s: DelaySetting,
     /// Delay (s) subtracted from VO timestamps.

@@ -390,8 +390,8 @@ enum LiveDelay {
 ///
 /// An estimated UWB delay (`"auto"`), which replay takes from the whole log, is estimated
 /// live over the first `time.delay_check_s` seconds (the opening check's window, for a
-/// method that reads the VO; a window with too little motion to correlate is said once,
-/// and doubled until one is enough) and taken on from there, with a `delay_estimate`
+/// method that reads the VO; a window with too little motion to correlate, or whose
+/// estimate is too loose to take on, is said once, and doubled until one is enough) and taken on from there, with a `delay_estimate`
 /// event as replay's; until then it is 0. From then on records go through the reorder
 /// with it. The UWB records that it puts before the latest UWB sample already fused
 /// (those of the delay's length, for a UWB found late) are dropped, counted and said in
@@ -404,8 +404,11 @@ pub struct StreamEngine {
     rebase: Option<ClockRebase>,
     /// `time.uwb_delay_s = "auto"`.
     live_delay: LiveDelay,
-    /// Whether a window of the live delay estimate has found nothing (said once).
+    /// Whether a window of the live delay estimate has found nothing to take on (said
+    /// once).
     delay_tried: bool,
+    /// β (mm), for what the live delay estimate says.
+    beta_mm: f64,
     /// The sensors' other delay settings, for the reorder an estimate starts.
     vo_delay_s: f64,
     jitter_s: f64,
@@ -448,6 +451,7 @@ impl StreamEngine {
                 LiveDelay::Off
             },
             delay_tried: false,
+            beta_mm: cfg.correction.beta_mm,
             vo_delay_s: dv,
             jitter_s: j,
             glitch_ahead_s: cfg.time.glitch_ahead_s,
@@ -509,16 +513,33 @@ impl StreamEngine {
             Estimated::Delay(d) => d,
             // Said at the first window only: the tries after it are silent until one finds
             // the delay or the last fails.
-            Estimated::NotYet { seen_s, next_s } => {
+            Estimated::NotYet {
+                seen_s,
+                next_s,
+                loose,
+            } => {
                 if !self.delay_tried {
                     self.delay_tried = true;
+                    let found = match loose {
+                        None => format!(
+                            "not estimated over the stream's first {seen_s:.0} s (too little \
+                             overlap or speed variation)"
+                        ),
+                        Some(d) => format!(
+                            "estimated at {:.3}{} s over the stream's first {seen_s:.0} s, too \
+                             loosely to take on (its standard error is {:.0} mm at the VO's \
+                             top speed, against β/2 = {:.0} mm)",
+                            d.uwb_delay_s,
+                            crate::align::plus_minus(d.standard_error()),
+                            d.apart_mm(d.standard_error_s),
+                            0.5 * self.beta_mm
+                        ),
+                    };
                     self.warn_at(
                         t,
                         format!(
-                            "uwb delay not estimated over the stream's first {seen_s:.0} s \
-                             (too little overlap or speed variation); using 0 s until it is, \
-                             trying again over the first {next_s:.0} s, and so on, the window \
-                             doubled each time"
+                            "uwb delay {found}; using 0 s until it is, trying again over the \
+                             first {next_s:.0} s, and so on, the window doubled each time"
                         ),
                     );
                 }
