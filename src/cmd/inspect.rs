@@ -452,7 +452,10 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
             cfg.correction.beta_mm,
             d.uwb_delay_s + vo_delay
         ));
-    } else if left.abs() >= align::DELAY_WARN_S && left.abs() < d.warn_floor_s() {
+    } else if d.standard_error().is_some()
+        && left.abs() >= align::DELAY_WARN_S
+        && left.abs() < d.warn_floor_s()
+    {
         // Why a delay that would otherwise be warned about is not.
         let _ = writeln!(
             out,

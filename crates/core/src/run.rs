@@ -130,6 +130,28 @@ fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align:
     align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s)
 }
 
+/// The warning about an `"auto"` delay `d` the whole logs estimate only loosely
+/// ([`align::Delay::tight`]): taken on all the same, as SPEC §2 has it, but said.
+fn loose_delay_warning(d: &align::Delay, cfg: &Config) -> String {
+    let why = match d.standard_error() {
+        Some(e) => format!(
+            "its standard error alone puts {:.0} mm between two samples of the same moment at \
+             the VO's top speed ({:.0} mm/s), against β/2 = {:.0} mm",
+            d.apart_mm(e),
+            d.vo_top_speed_mm_s,
+            0.5 * cfg.correction.beta_mm
+        ),
+        None => "the speed profiles leave nothing to measure its error by".into(),
+    };
+    format!(
+        "the UWB delay estimated over the whole logs, {:.3}{} s, is loose: {why} (a noisy or \
+         sparse UWB, or a short flight); a fixed time.uwb_delay_s measured on a longer flight \
+         of the same rig serves better",
+        d.uwb_delay_s,
+        align::plus_minus(d.standard_error()),
+    )
+}
+
 /// Both logs on the times `fuse` fuses them on: each sensor's delay subtracted, the
 /// UWB's estimated as [`prepare`] estimates it when it is `"auto"` (0 when it cannot be).
 pub fn aligned<'a>(
@@ -173,9 +195,11 @@ pub fn prepare<'a>(
         .map_or(0.0, |u| u.t_s)
         .min(vo.samples.first().map_or(0.0, |v| v.t_s));
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
+        let mut loose = None;
         let kind = match auto_delay(&cfg, uwb, &vo.samples) {
             Some(d) => {
                 cfg.time.uwb_delay_s = DelaySetting::Fixed(d.uwb_delay_s);
+                loose = (!d.tight(cfg.correction.beta_mm)).then(|| loose_delay_warning(&d, &cfg));
                 EventKind::DelayEstimate {
                     uwb_delay_s: d.uwb_delay_s,
                     correlation: d.correlation,
@@ -192,6 +216,12 @@ pub fn prepare<'a>(
             }
         };
         events.push(Event { t_s: t0, kind });
+        if let Some(message) = loose {
+            events.push(Event {
+                t_s: t0,
+                kind: EventKind::Warning { message },
+            });
+        }
     }
     let logged = vo;
     let mut vo = Cow::Borrowed(vo);
@@ -370,6 +400,41 @@ mod tests {
             assert_eq!(got.estimates, want.estimates, "{frame:?}");
             assert_eq!(got.stops, want.stops, "{frame:?}");
         }
+    }
+
+    /// An `"auto"` delay the whole logs estimate loosely is taken on, and said: a UWB this
+    /// noisy over 20 s leaves a standard error past β/2 at the VO's top speed; the same
+    /// flight's clean fixes say nothing.
+    #[test]
+    fn a_loose_auto_delay_is_taken_and_said() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let (clean, vo) = tour(20.0, |p| p);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let n = Normal::new(0.0, 250.0).expect("sd");
+        let noisy: Vec<UwbSample> = clean
+            .iter()
+            .map(|u| {
+                UwbSample::at(
+                    u.t_s,
+                    u.p_world_mm + p2(n.sample(&mut rng), n.sample(&mut rng)),
+                )
+            })
+            .collect();
+        let mut cfg = Config::default();
+        cfg.time.uwb_delay_s = DelaySetting::Auto(crate::config::Auto::Auto);
+        let said = |uwb: &[UwbSample]| -> (bool, bool) {
+            let (cfg, _, events) = prepare(&cfg, uwb, &vo);
+            let loose = events.iter().any(|e| {
+                matches!(&e.kind, EventKind::Warning { message } if message.contains("is loose"))
+            });
+            (
+                loose,
+                matches!(cfg.time.uwb_delay_s, DelaySetting::Fixed(_)),
+            )
+        };
+        assert_eq!(said(&noisy), (true, true));
+        assert_eq!(said(&clean), (false, true));
     }
 
     /// What the preparation of a recording warns of is among its opening warnings, which

@@ -527,12 +527,18 @@ impl StreamEngine {
                         ),
                         Some(d) => format!(
                             "estimated at {:.3}{} s over the stream's first {seen_s:.0} s, too \
-                             loosely to take on (its standard error is {:.0} mm at the VO's \
-                             top speed, against β/2 = {:.0} mm)",
+                             loosely to take on ({})",
                             d.uwb_delay_s,
                             crate::align::plus_minus(d.standard_error()),
-                            d.apart_mm(d.standard_error_s),
-                            0.5 * self.beta_mm
+                            d.standard_error().map_or_else(
+                                || "nothing measures its error".into(),
+                                |e| format!(
+                                    "its standard error is {:.0} mm at the VO's top speed, \
+                                     against β/2 = {:.0} mm",
+                                    d.apart_mm(e),
+                                    0.5 * self.beta_mm
+                                )
+                            )
                         ),
                     };
                     self.warn_at(

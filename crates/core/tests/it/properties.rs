@@ -637,6 +637,49 @@ proptest! {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
+    /// Live `"auto"`, its window short enough to close within the flight, found, loose or
+    /// empty and doubled: whatever the stream estimates and says is finite, and every
+    /// estimate comes out.
+    #[test]
+    fn a_live_auto_delay_says_only_finite_numbers(
+        f in flight(),
+        cfg in options(),
+        window in prop_oneof![Just(1.0), Just(3.0), Just(8.0)],
+    ) {
+        use scfuse_core::config::{Auto, DelaySetting};
+        let mut cfg = live(cfg);
+        cfg.time.uwb_delay_s = DelaySetting::Auto(Auto::Auto);
+        cfg.time.delay_check_s = window;
+        let lines = arriving(&f, 0.0, 0.0);
+        for m in [Method::SelfCorrective, Method::FusionDirect] {
+            let cfg = Config { method: m, ..cfg.clone() };
+            let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
+            let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
+            let mut got = Outputs::default();
+            for l in &lines {
+                let o = engine.push_line(l.as_bytes());
+                got.estimates.extend_from_slice(&o.estimates);
+                got.events.extend_from_slice(&o.events);
+            }
+            let o = engine.finish();
+            got.estimates.extend_from_slice(&o.estimates);
+            got.events.extend_from_slice(&o.events);
+            let text = scfuse_core::io::write_events(&got.events);
+            prop_assert!(
+                !text.contains("null") && !text.contains("NaN") && !text.contains("inf"),
+                "{:?}: {}", m, text
+            );
+            prop_assert!(got
+                .estimates
+                .iter()
+                .all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
+            prop_assert_eq!(engine.held(), 0);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
     /// With `time.glitch_ahead_s`, a UWB record stamped far ahead of the stream, anywhere
     /// in a flight (the first record too), is dropped as a glitch, and the rest is replay
     /// of the flight without it bit for bit (its one warning apart); both sensors falling
