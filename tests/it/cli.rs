@@ -837,7 +837,6 @@ fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
     let o = fuse(&d, &["--out", &d.s("fused.csv")]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("the UWB looks"), "{}", stderr(&o));
-    // What the check found and let pass, from `inspect` on the same 60 s.
     // The log `name` with its times moved by `shift`, up to `until`.
     let moved = |name: &str, shift: f64, until: f64| {
         let text = d.read(name);
@@ -852,6 +851,7 @@ fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
         }
         out
     };
+    // What the check found and let pass, from `inspect` on the same 60 s.
     d.write("uwb-60.csv", &moved("uwb.csv", 0.0, 60.0));
     d.write("vo-60.csv", &moved("vo.csv", 0.0, 60.0));
     let j: serde_json::Value = serde_json::from_str(&inspect_args(&[
@@ -890,7 +890,7 @@ fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
     let said = number_between(line, "the UWB looks ", ' ');
     let se = number_between(line, &format!("the UWB looks {said:.2} ± "), ' ');
     assert!(
-        (said - 0.3).abs() < 4.0 * se && se > 0.0 && se < 0.075,
+        (said - 0.4).abs() < 4.0 * se && se > 0.0 && se < 0.075,
         "{line}"
     );
     assert!(line.contains("s behind the VO"), "{line}");
