@@ -368,9 +368,10 @@ fn a_lag_in_the_records_is_reported_and_a_configured_delay_is_applied_as_fuse_do
 
 /// Live `"auto"` on a UWB twice as noisy (`examples/stress/uwb-noise-2x.toml`, seed 14),
 /// stamped 0.3 s late: the first 60 s give an estimate too loose to take on (its standard
-/// error puts more than β/2 between the sensors at the VO's top speed), which is said
-/// with the estimate, and the delay is taken from the first 120 s instead, the window
-/// doubled. The same flight at the default noise takes it at 60 s (the test above).
+/// error puts more than β/2 between the sensors at the VO's top speed, and it is within
+/// 3.5 of them of none), which is said with the estimate, and the delay is taken from
+/// the first 120 s instead, the window doubled. 0.4 s late, the estimate is as loose but
+/// told from none, and taken at 60 s, as at the default noise (the test above).
 #[test]
 fn a_loose_live_delay_estimate_waits_for_a_longer_window() {
     let text = std::fs::read_to_string(concat!(
@@ -379,15 +380,29 @@ fn a_loose_live_delay_estimate_waits_for_a_longer_window() {
     ))
     .expect("scenario");
     let scenario = Scenario::from_toml("uwb-noise-2x.toml", &text).expect("scenario");
-    let mut logs = simulate(&scenario, Case::Worst, 14);
-    for u in &mut logs.uwb {
-        u.t_s += 0.3;
-    }
+    let flight = simulate(&scenario, Case::Worst, 14);
     let d = Scratch::new("stream-loose-delay");
-    std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
-    let input = lines_of(&logs).join("\n") + "\n";
+    std::fs::write(d.path("plan.csv"), io::write_plan(&flight.plan)).expect("plan");
     let auto = d.write("auto.toml", "[time]\nuwb_delay_s = \"auto\"\n");
-    let (code, lines, err) = run_stream(&["--plan", &d.s("plan.csv"), "--config", &auto], &input);
+    let late = |lag_s: f64| {
+        let mut logs = flight.clone();
+        for u in &mut logs.uwb {
+            u.t_s += lag_s;
+        }
+        run_stream(
+            &["--plan", &d.s("plan.csv"), "--config", &auto],
+            &(lines_of(&logs).join("\n") + "\n"),
+        )
+    };
+    // 0.4 s late, the first 60 s read the delay as loosely, but 3.5 standard errors tell
+    // it from none: taken at once.
+    let (code, lines, err) = late(0.4);
+    assert_eq!(code, 0, "{err}");
+    assert!(warned_at(&lines, "too loosely").is_empty(), "{err}");
+    let estimate = events(&lines, "delay_estimate");
+    assert_eq!(estimate.len(), 1, "{err}");
+    assert!((60.0..60.5).contains(&estimate[0]["t_s"].as_f64().expect("t")));
+    let (code, lines, err) = late(0.3);
     assert_eq!(code, 0, "{err}");
     let loose = warned_at(&lines, "too loosely to take on");
     assert_eq!(loose.len(), 1, "{err}");

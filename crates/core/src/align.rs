@@ -592,7 +592,8 @@ pub enum Estimated {
     /// The delay.
     Delay(Delay),
     /// Nothing yet over the first `seen_s` seconds (too little motion: a drone still on
-    /// the ground, say), or only a `loose` estimate ([`Delay::tight`]); the check goes on
+    /// the ground, say), or only a `loose` estimate (neither [`Delay::tight`] nor told
+    /// from none, [`Delay::warn_floor_s`]); the check goes on
     /// over the first `next_s` seconds, twice its window, with the samples it holds.
     NotYet {
         /// Seconds of data correlated.
@@ -847,15 +848,19 @@ impl OpeningCheck {
     /// twice the window, with the samples it holds, until the data end or it holds
     /// [`OpeningCheck::MAX_SAMPLES`]. A hover's wobble can correlate, but at a lag that
     /// tells nothing of the flight's. An estimate to take on
-    /// ([`OpeningCheck::estimating`]) that is not [`Delay::tight`] does the same: a noisier
-    /// or sparser UWB is given a longer window.
+    /// ([`OpeningCheck::estimating`]) that is neither [`Delay::tight`] nor told from none
+    /// ([`Delay::warn_floor_s`]) does the same: a noisier or sparser UWB is given a longer
+    /// window.
     fn check_delay(&mut self, last: bool) -> Option<String> {
         let c = self.delay.take()?;
         let seen_s = self.seen(c.span_s);
         let d = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s)
             .filter(|d| d.vo_top_speed_mm_s > STILL_MM_S);
-        // An estimate to take on must be tight; the last window's is taken as it is.
-        let loose = d.filter(|d| c.estimate && !last && !d.tight(c.beta_mm));
+        // An estimate to take on must be tight, or told from none (then nearer the truth
+        // than 0 however loose); the last window's is taken as it is.
+        let loose = d.filter(|d| {
+            c.estimate && !last && !d.tight(c.beta_mm) && d.uwb_delay_s.abs() < d.warn_floor_s()
+        });
         let Some(d) = d.filter(|_| loose.is_none()) else {
             if last {
                 self.estimated = c.estimate.then_some(Estimated::Never { seen_s });

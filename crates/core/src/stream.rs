@@ -534,9 +534,11 @@ impl StreamEngine {
                                 || "nothing measures its error".into(),
                                 |e| format!(
                                     "its standard error is {:.0} mm at the VO's top speed, \
-                                     against β/2 = {:.0} mm",
+                                     against β/2 = {:.0} mm, and it is within {} of them of \
+                                     none",
                                     d.apart_mm(e),
-                                    0.5 * self.beta_mm
+                                    0.5 * self.beta_mm,
+                                    crate::align::DELAY_WARN_Z
                                 )
                             )
                         ),
