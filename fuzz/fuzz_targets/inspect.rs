@@ -30,8 +30,8 @@ fuzz_target!(|data: &[u8]| {
     assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
     assert!(f.stops.iter().all(|d| finite(*d)));
     assert!(f.frame.is_none_or(|t| t.rms_mm.is_finite() && t.mirrored_rms_mm.is_finite()));
-    // A delay's standard error is a number, or infinite when nothing measures it.
-    assert!(f.delay.is_none_or(|d| d.uwb_delay_s.is_finite() && !d.standard_error_s.is_nan()));
+    // A delay's standard error is a finite number, or none when nothing measures it.
+    assert!(f.delay.is_none_or(|d| d.uwb_delay_s.is_finite() && d.standard_error_s.is_none_or(|e| e.is_finite() && e >= 0.0)));
     assert!(f.frame.is_none_or(|t| t.spread_mm.is_finite()));
     assert!(f.plan_order.in_order <= f.plan_order.reached && f.plan_order.reached <= plan.len());
     assert!(f.plan_order.visits.iter().all(|v| finite(*v)));

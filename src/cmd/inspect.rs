@@ -120,7 +120,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "uwb_delay_s": d.uwb_delay_s,
             "correlation": d.correlation,
             "vo_top_speed_mm_s": d.vo_top_speed_mm_s,
-            "standard_error_s": d.standard_error(),
+            "standard_error_s": d.standard_error_s,
         })),
         "vo_frame": f.frame.map(|t| json!({
             "theta_rad": t.theta_rad,
@@ -435,7 +435,7 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
         out,
         "delay: the UWB looks {:.3}{} s {word} the VO (their speed profiles correlate at {:.2} at that lag; VO top speed {:.0} mm/s)",
         d.uwb_delay_s.abs(),
-        align::plus_minus(d.standard_error()),
+        align::plus_minus(d.standard_error_s),
         d.correlation,
         d.vo_top_speed_mm_s
     );
@@ -452,9 +452,9 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
             cfg.correction.beta_mm,
             d.uwb_delay_s + vo_delay
         ));
-    } else if d.standard_error().is_some()
+    } else if d.standard_error_s.is_some()
         && left.abs() >= align::DELAY_WARN_S
-        && left.abs() < d.warn_floor_s()
+        && !d.told_from_none(left)
     {
         // Why a delay that would otherwise be warned about is not.
         let _ = writeln!(

@@ -268,8 +268,9 @@ impl<W: Write> Sinks<W> {
 
 /// The configuration a live stream runs: an estimated delay (`"auto"`), which replay takes
 /// from the whole log, is estimated over the first `time.delay_check_s` seconds (a window
-/// with too little motion doubled) and taken on from there ([`StreamEngine`]), which is said on stderr (with no such window it is
-/// taken as 0, and the same check then has nothing to report); a fitted VO frame
+/// with too little motion doubled) and taken on from there ([`StreamEngine`]), which is
+/// said on stderr (with no such window it is taken as 0, and the same check then has
+/// nothing to report); a fitted VO frame
 /// (`vo_frame = "estimate"`) is taken as the world frame, whose rotation or mirror the
 /// opening check reports. Fixed delays are applied as replay applies them
 /// ([`StreamEngine`] holds records for them); how long that holds the records is said on

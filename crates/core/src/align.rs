@@ -26,9 +26,9 @@ pub struct Delay {
     pub vo_top_speed_mm_s: f64,
     /// The standard error of `uwb_delay_s` (s), from the data: the Newey–West error of
     /// the shift that lays the VO's speed profile over the UWB's, from their misfit, so
-    /// how far the UWB's noise alone moves the estimate on this flight. Infinite when the
+    /// how far the UWB's noise alone moves the estimate on this flight. `None` when the
     /// profiles leave nothing to measure it by.
-    pub standard_error_s: f64,
+    pub standard_error_s: Option<f64>,
 }
 
 impl Delay {
@@ -38,33 +38,48 @@ impl Delay {
         self.vo_top_speed_mm_s * left_s.abs()
     }
 
-    /// The standard error (s), when the profiles measured one.
-    pub fn standard_error(&self) -> Option<f64> {
-        self.standard_error_s
-            .is_finite()
-            .then_some(self.standard_error_s)
-    }
-
     /// Whether the estimate is tight enough to take on (live `"auto"`): what its standard
     /// error puts between the sensors at the VO's top speed is under β/2 = `beta_mm`/2, the
     /// tolerance the warning holds a delay left to ([`Delay::matters`]).
     pub fn tight(&self, beta_mm: f64) -> bool {
-        self.apart_mm(self.standard_error_s) < 0.5 * beta_mm
+        self.standard_error_s
+            .is_some_and(|e| self.apart_mm(e) < 0.5 * beta_mm)
+    }
+
+    /// Why the estimate is not [`Delay::tight`], for a message: what its standard error
+    /// puts between the sensors against β/2, or that nothing measures it.
+    pub fn looseness(&self, beta_mm: f64) -> String {
+        match self.standard_error_s {
+            Some(e) => format!(
+                "its standard error alone puts {:.0} mm between two samples of the same \
+                 moment at the VO's top speed ({:.0} mm/s), against β/2 = {:.0} mm",
+                self.apart_mm(e),
+                self.vo_top_speed_mm_s,
+                0.5 * beta_mm
+            ),
+            None => "the speed profiles leave nothing to measure its error by".into(),
+        }
     }
 
     /// The least delay (s) this estimate tells from none: [`DELAY_WARN_S`], or
     /// [`DELAY_WARN_Z`] standard errors of it when the UWB is too noisy, too sparse or the
     /// span too short for that (infinite when it has no standard error).
     pub fn warn_floor_s(&self) -> f64 {
-        DELAY_WARN_S.max(DELAY_WARN_Z * self.standard_error_s)
+        self.standard_error_s
+            .map_or(f64::INFINITY, |e| DELAY_WARN_S.max(DELAY_WARN_Z * e))
     }
 
-    /// Whether `left_s` of this delay matters against β = `beta_mm`: at least
-    /// [`Delay::warn_floor_s`], found at a correlation of [`DELAY_WARN_CORRELATION`] or
-    /// more, putting β/2 or more between the sensors ([`Delay::apart_mm`]). The rule of
+    /// Whether `left_s` of this delay is told from none: at least [`Delay::warn_floor_s`].
+    pub fn told_from_none(&self, left_s: f64) -> bool {
+        left_s.abs() >= self.warn_floor_s()
+    }
+
+    /// Whether `left_s` of this delay matters against β = `beta_mm`: told from none
+    /// ([`Delay::told_from_none`]), found at a correlation of [`DELAY_WARN_CORRELATION`]
+    /// or more, putting β/2 or more between the sensors ([`Delay::apart_mm`]). The rule of
     /// the opening check and of `scfuse inspect`.
     pub fn matters(&self, left_s: f64, beta_mm: f64) -> bool {
-        left_s.abs() >= self.warn_floor_s()
+        self.told_from_none(left_s)
             && self.correlation >= DELAY_WARN_CORRELATION
             && self.apart_mm(left_s) >= 0.5 * beta_mm
     }
@@ -262,7 +277,7 @@ fn delay_of(u: Track, v: Track, max_lag_s: f64) -> Option<Delay> {
 /// sums their products with ṡ over lags up to [`SE_LAGS_S`] with Bartlett weights. The
 /// UWB's noise, its rate and the span correlated all enter through the residuals and the
 /// count of pairs; nothing is assumed about the sensor.
-fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> f64 {
+fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> Option<f64> {
     let n = su.len().min(sv.len()) as isize;
     // The VO's slope (mm/s per s) at the sample under each UWB one, NaN where undefined.
     let slope = |j: isize| -> f64 {
@@ -292,7 +307,7 @@ fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> f64 {
     }
     let var_b = sbb - sb * sb / m.max(1.0);
     if m < 40.0 || var_b <= 1e-9 {
-        return f64::INFINITY;
+        return None;
     }
     let gain = (sab - sa * sb / m) / var_b;
     let offset = (sa - gain * sb) / m;
@@ -307,7 +322,7 @@ fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> f64 {
         }
     }
     if info <= 1e-9 {
-        return f64::INFINITY;
+        return None;
     }
     let lags = (SE_LAGS_S / GRID_S).round() as usize;
     let mut var = w.iter().map(|x| x * x).sum::<f64>();
@@ -315,7 +330,7 @@ fn delay_standard_error(su: &[f64], sv: &[f64], k: isize) -> f64 {
         let c: f64 = w.iter().zip(&w[l..]).map(|(a, b)| a * b).sum();
         var += 2.0 * (1.0 - l as f64 / (lags + 1) as f64) * c;
     }
-    var.max(0.0).sqrt() / info
+    Some(var.max(0.0).sqrt() / info).filter(|e| e.is_finite())
 }
 
 /// The longest lag (s) over which [`delay_standard_error`] sums the residuals'
@@ -854,17 +869,19 @@ impl OpeningCheck {
     fn check_delay(&mut self, last: bool) -> Option<String> {
         let c = self.delay.take()?;
         let seen_s = self.seen(c.span_s);
-        let d = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s)
+        let found = delay_of(self.held.uwb(), self.held.vo_joined(), c.max_lag_s)
             .filter(|d| d.vo_top_speed_mm_s > STILL_MM_S);
-        // An estimate to take on must be tight, or told from none (then nearer the truth
-        // than 0 however loose); the last window's is taken as it is.
-        let loose = d.filter(|d| {
-            c.estimate && !last && !d.tight(c.beta_mm) && d.uwb_delay_s.abs() < d.warn_floor_s()
-        });
-        let Some(d) = d.filter(|_| loose.is_none()) else {
-            if last {
+        match found {
+            Some(d) if !c.estimate => return delay_warning(&d, c, seen_s),
+            // An estimate to take on is tight, or told from none (then nearer the truth
+            // than 0 however loose); the last window's is taken as it is.
+            Some(d) if last || d.tight(c.beta_mm) || d.told_from_none(d.uwb_delay_s) => {
+                self.estimated = Some(Estimated::Delay(d));
+            }
+            None if last => {
                 self.estimated = c.estimate.then_some(Estimated::Never { seen_s });
-            } else {
+            }
+            loose => {
                 let next_s = 2.0 * c.span_s;
                 self.delay = Some(DelayCheck {
                     span_s: next_s,
@@ -876,13 +893,8 @@ impl OpeningCheck {
                     loose,
                 });
             }
-            return None;
-        };
-        if c.estimate {
-            self.estimated = Some(Estimated::Delay(d));
-            return None;
         }
-        delay_warning(&d, c, seen_s)
+        None
     }
 }
 
@@ -973,7 +985,7 @@ fn delay_warning(d: &Delay, c: DelayCheck, span: f64) -> Option<String> {
          moment, which β can take for a divergence; set time.uwb_delay_s = {:.2}, or \
          \"auto\" (SPEC §2)",
         d.uwb_delay_s.abs(),
-        plus_minus(d.standard_error()),
+        plus_minus(d.standard_error_s),
         if d.uwb_delay_s > 0.0 {
             "behind"
         } else {
@@ -1091,7 +1103,11 @@ pub(crate) mod tests {
         let summary = |d: &[Delay]| {
             let rms =
                 (d.iter().map(|d| d.uwb_delay_s.powi(2)).sum::<f64>() / d.len() as f64).sqrt();
-            let se = d.iter().map(|d| d.standard_error_s).sum::<f64>() / d.len() as f64;
+            let se = d
+                .iter()
+                .map(|d| d.standard_error_s.expect("a standard error"))
+                .sum::<f64>()
+                / d.len() as f64;
             (rms, se)
         };
         let base = summary(&delays_at(60.0, 27.0, 60.0, 24));
@@ -1127,7 +1143,7 @@ pub(crate) mod tests {
             uwb_delay_s: 0.15,
             correlation: 0.9,
             vo_top_speed_mm_s: 400.0,
-            standard_error_s: se,
+            standard_error_s: se.is_finite().then_some(se),
         };
         assert!(d(0.01).matters(0.15, 30.0));
         assert!(d(0.02).matters(0.071, 30.0));
@@ -1137,7 +1153,7 @@ pub(crate) mod tests {
         assert!(!d(0.05).matters(0.15, 30.0));
         assert!(d(0.05).matters(0.18, 30.0));
         assert!(!d(f64::INFINITY).matters(1.0, 30.0));
-        assert_eq!(d(f64::INFINITY).standard_error(), None);
+        assert!(!d(f64::INFINITY).tight(1e9) && !d(f64::INFINITY).told_from_none(1e9));
         // Tight enough to take on live: 4 mm at 400 mm/s against β/2 = 15 mm; 20 mm not.
         assert!(d(0.01).tight(30.0) && !d(0.05).tight(30.0) && d(0.05).tight(60.0));
         assert_eq!(plus_minus(Some(0.0504)), " ± 0.050");

@@ -133,22 +133,13 @@ fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align:
 /// The warning about an `"auto"` delay `d` the whole logs estimate only loosely
 /// ([`align::Delay::tight`]): taken on all the same, as SPEC §2 has it, but said.
 fn loose_delay_warning(d: &align::Delay, cfg: &Config) -> String {
-    let why = match d.standard_error() {
-        Some(e) => format!(
-            "its standard error alone puts {:.0} mm between two samples of the same moment at \
-             the VO's top speed ({:.0} mm/s), against β/2 = {:.0} mm",
-            d.apart_mm(e),
-            d.vo_top_speed_mm_s,
-            0.5 * cfg.correction.beta_mm
-        ),
-        None => "the speed profiles leave nothing to measure its error by".into(),
-    };
     format!(
-        "the UWB delay estimated over the whole logs, {:.3}{} s, is loose: {why} (a noisy or \
+        "the UWB delay estimated over the whole logs, {:.3}{} s, is loose: {} (a noisy or \
          sparse UWB, or a short flight); a fixed time.uwb_delay_s measured on a longer flight \
          of the same rig serves better",
         d.uwb_delay_s,
-        align::plus_minus(d.standard_error()),
+        align::plus_minus(d.standard_error_s),
+        d.looseness(cfg.correction.beta_mm)
     )
 }
 
@@ -203,7 +194,7 @@ pub fn prepare<'a>(
                 EventKind::DelayEstimate {
                     uwb_delay_s: d.uwb_delay_s,
                     correlation: d.correlation,
-                    standard_error_s: d.standard_error(),
+                    standard_error_s: d.standard_error_s,
                 }
             }
             None => {

@@ -527,20 +527,11 @@ impl StreamEngine {
                         ),
                         Some(d) => format!(
                             "estimated at {:.3}{} s over the stream's first {seen_s:.0} s, too \
-                             loosely to take on ({})",
+                             loosely to take on ({}, and it is within {} of them of none)",
                             d.uwb_delay_s,
-                            crate::align::plus_minus(d.standard_error()),
-                            d.standard_error().map_or_else(
-                                || "nothing measures its error".into(),
-                                |e| format!(
-                                    "its standard error is {:.0} mm at the VO's top speed, \
-                                     against β/2 = {:.0} mm, and it is within {} of them of \
-                                     none",
-                                    d.apart_mm(e),
-                                    0.5 * self.beta_mm,
-                                    crate::align::DELAY_WARN_Z
-                                )
-                            )
+                            crate::align::plus_minus(d.standard_error_s),
+                            d.looseness(self.beta_mm),
+                            crate::align::DELAY_WARN_Z
                         ),
                     };
                     self.warn_at(
@@ -575,7 +566,7 @@ impl StreamEngine {
             EventKind::DelayEstimate {
                 uwb_delay_s: d.uwb_delay_s,
                 correlation: d.correlation,
-                standard_error_s: d.standard_error(),
+                standard_error_s: d.standard_error_s,
             },
         );
         // What the reorder holds on the old delays goes now, then the new delay holds.
@@ -1159,23 +1150,36 @@ mod tests {
     }
 
     /// `lines` through an engine with `cfg`: the estimates, the warnings and the counters.
-    fn run_lines(cfg: &Config, lines: &[String]) -> (Vec<Estimate>, Vec<String>, StreamStats) {
+    /// What an engine running `cfg` over a plan of two stops puts out for `lines`, then
+    /// at their end, and its counts; nothing is left held.
+    fn run_outputs(cfg: &Config, lines: &[String]) -> (Outputs, StreamStats) {
         let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
         let mut e = StreamEngine::new(cfg, &plan, false);
-        let (mut est, mut warn) = (Vec::new(), Vec::new());
+        let mut all = Outputs::default();
         let mut take = |o: &Outputs| {
-            est.extend_from_slice(&o.estimates);
-            warn.extend(o.events.iter().filter_map(|e| match &e.kind {
-                EventKind::Warning { message } => Some(message.clone()),
-                _ => None,
-            }));
+            all.estimates.extend_from_slice(&o.estimates);
+            all.events.extend_from_slice(&o.events);
         };
         for l in lines {
             take(e.push_line(l.as_bytes()));
         }
         take(e.finish());
         assert_eq!(e.held(), 0);
-        (est, warn, e.stats())
+        (all, e.stats())
+    }
+
+    /// [`run_outputs`]: the estimates, the warnings' texts and the counts.
+    fn run_lines(cfg: &Config, lines: &[String]) -> (Vec<Estimate>, Vec<String>, StreamStats) {
+        let (all, stats) = run_outputs(cfg, lines);
+        let warn = all
+            .events
+            .iter()
+            .filter_map(|e| match &e.kind {
+                EventKind::Warning { message } => Some(message.clone()),
+                _ => None,
+            })
+            .collect();
+        (all.estimates, warn, stats)
     }
 
     #[test]
@@ -1416,13 +1420,8 @@ mod tests {
         records.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut cfg = Config::default();
         cfg.time.uwb_delay_s = DelaySetting::Auto(crate::config::Auto::Auto);
-        let plan = [p2(0.0, 0.0), p2(1000.0, 0.0)];
-        let mut e = StreamEngine::new(&cfg, &plan, false);
-        let mut events = Vec::new();
-        for (_, l) in &records {
-            events.extend(e.push_line(l.as_bytes()).events.iter().cloned());
-        }
-        events.extend(e.finish().events.iter().cloned());
+        let lines: Vec<String> = records.into_iter().map(|(_, l)| l).collect();
+        let events = run_outputs(&cfg, &lines).0.events;
         let found: Vec<(f64, f64)> = events
             .iter()
             .filter_map(|ev| match ev.kind {

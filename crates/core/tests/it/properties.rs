@@ -544,6 +544,20 @@ fn stream_equals_replay(
     stream_equals_replay_but_glitches(f, cfg, m, lines, 0)
 }
 
+/// What `engine` puts out for `lines`, then at their end.
+fn streamed(engine: &mut scfuse_core::stream::StreamEngine, lines: &[String]) -> Outputs {
+    let mut got = Outputs::default();
+    for l in lines {
+        let o = engine.push_line(l.as_bytes());
+        got.estimates.extend_from_slice(&o.estimates);
+        got.events.extend_from_slice(&o.events);
+    }
+    let o = engine.finish();
+    got.estimates.extend_from_slice(&o.estimates);
+    got.events.extend_from_slice(&o.events);
+    got
+}
+
 /// [`stream_equals_replay`] where `lines` also holds `glitches` records that the engine
 /// drops as glitches (`time.glitch_ahead_s`), each with its warning, which replay of `f`
 /// does not have.
@@ -561,15 +575,7 @@ fn stream_equals_replay_but_glitches(
     let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
     let r = scfuse_core::run::replay(m, &cfg, &f.plan, &f.uwb, &f.vo);
     let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
-    let mut got = Outputs::default();
-    for l in lines {
-        let o = engine.push_line(l.as_bytes());
-        got.estimates.extend_from_slice(&o.estimates);
-        got.events.extend_from_slice(&o.events);
-    }
-    let o = engine.finish();
-    got.estimates.extend_from_slice(&o.estimates);
-    got.events.extend_from_slice(&o.events);
+    let mut got = streamed(&mut engine, lines);
     let n = got.events.len();
     got.events.retain(|e| {
         !matches!(
@@ -655,15 +661,7 @@ proptest! {
             let cfg = Config { method: m, ..cfg.clone() };
             let session = scfuse_core::methods::session_mode(&cfg, f.vo.has_reset);
             let mut engine = scfuse_core::stream::StreamEngine::new(&cfg, &f.plan, session);
-            let mut got = Outputs::default();
-            for l in &lines {
-                let o = engine.push_line(l.as_bytes());
-                got.estimates.extend_from_slice(&o.estimates);
-                got.events.extend_from_slice(&o.events);
-            }
-            let o = engine.finish();
-            got.estimates.extend_from_slice(&o.estimates);
-            got.events.extend_from_slice(&o.events);
+            let got = streamed(&mut engine, &lines);
             let text = scfuse_core::io::write_events(&got.events);
             prop_assert!(
                 !text.contains("null") && !text.contains("NaN") && !text.contains("inf"),
