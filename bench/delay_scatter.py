@@ -8,7 +8,10 @@ the standard errors it gives itself, the largest error in those standard errors.
 runs `scfuse fuse` on the whole flight and counts the runs that warned of a delay.
 
     cargo build --release
-    python3 bench/delay_scatter.py [--seeds 24] [--lags 0,0.05,0.1,0.2] [--keep DIR]
+    python3 bench/delay_scatter.py [--seeds 24] [--lags 0,0.05,0.1,0.2] [--keep DIR] [--bin B]
+
+`--bin` runs another build of scfuse: one from before the standard error (commit 41e4739)
+prints the warnings its fixed 0.1 s floor gave, with dashes for the standard errors.
 
 Scenarios: the default lab and examples/stress/{uwb-noise-2x,uwb-10hz,uwb-7hz}.toml.
 About twenty seconds for 24 seeds and four lags.
@@ -21,13 +24,13 @@ import subprocess
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.path.join(ROOT, "target", "release", "scfuse")
+BIN = [os.path.join(ROOT, "target", "release", "scfuse")]
 SCENARIOS = ["default", "uwb-noise-2x", "uwb-10hz", "uwb-7hz"]
 WINDOW_S = 60.0
 
 
 def run(args):
-    return subprocess.run([BIN] + args, capture_output=True, text=True, check=False)
+    return subprocess.run(BIN + args, capture_output=True, text=True, check=False)
 
 
 def simulate(base, scenario, seed):
@@ -78,19 +81,24 @@ def main():
     ap.add_argument("--seeds", type=int, default=24)
     ap.add_argument("--lags", default="0,0.05,0.1,0.2")
     ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")
+    ap.add_argument("--bin", help="the scfuse binary to run (default: target/release/scfuse)")
     a = ap.parse_args()
+    if a.bin:
+        BIN[0] = a.bin
     base = a.keep or tempfile.mkdtemp(prefix="scfuse-delay-")
     print(f"{'scenario':<14}{'lag s':>6}{'flights':>8}{'rms err s':>10}{'mean se s':>10}"
           f"{'max |z|':>8}{'warned':>7}")
     for scenario in SCENARIOS:
         for lag in [float(x) for x in a.lags.split(",")]:
             rows = [one(simulate(base, scenario, s), lag) for s in range(1, a.seeds + 1)]
-            est = [(e, se) for e, se, _ in rows if e is not None and se is not None]
-            rms = math.sqrt(sum(e * e for e, _ in est) / len(est))
-            mse = sum(se for _, se in est) / len(est)
-            z = max(abs(e / se) for e, se in est)
+            errs = [e for e, _, _ in rows if e is not None]
+            ses = [(e, se) for e, se, _ in rows if e is not None and se is not None]
+            rms = math.sqrt(sum(e * e for e in errs) / len(errs))
+            # A build without standard errors gives none: dashes.
+            mse = f"{sum(se for _, se in ses) / len(ses):.3f}" if ses else "-"
+            z = f"{max(abs(e / se) for e, se in ses):.1f}" if ses else "-"
             warned = sum(w for _, _, w in rows)
-            print(f"{scenario:<14}{lag:>6.2f}{len(rows):>8}{rms:>10.3f}{mse:>10.3f}{z:>8.1f}"
+            print(f"{scenario:<14}{lag:>6.2f}{len(rows):>8}{rms:>10.3f}{mse:>10}{z:>8}"
                   f"{warned:>7}")
     if not a.keep:
         subprocess.run(["rm", "-rf", base], check=False)
