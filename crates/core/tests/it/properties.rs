@@ -643,9 +643,9 @@ proptest! {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
-    /// Live `"auto"`, its window short enough to close within the flight, found, loose or
-    /// empty and doubled: whatever the stream estimates and says is finite, and every
-    /// estimate comes out.
+    /// Live `"auto"`, its window short enough to close within the flight (and to double,
+    /// where it finds nothing to take on): whatever the stream estimates and says is
+    /// finite, and nothing is left held.
     #[test]
     fn a_live_auto_delay_says_only_finite_numbers(
         f in flight(),
