@@ -141,12 +141,22 @@ impl VpeBuilder {
 /// Where a [`Link`]'s messages go: a MAVLink connection (or, in tests, a stand-in).
 #[cfg(feature = "mavlink")]
 pub trait Transport: Send {
-    /// Sends one message; the error's text when it fails.
+    /// Sends one message: whether it went anywhere (a `udpin` link that no peer has sent
+    /// to yet has no one to send to), or the error's text when it failed.
     fn send(
         &mut self,
         header: &mavlink::MavHeader,
         msg: &mavlink::dialects::common::MavMessage,
-    ) -> Result<(), String>;
+    ) -> Result<bool, String>;
+}
+
+/// An error's text on one line (the mavlink crate's print over several).
+#[cfg(feature = "mavlink")]
+fn one_line(e: impl std::fmt::Display) -> String {
+    e.to_string()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 #[cfg(feature = "mavlink")]
@@ -155,17 +165,98 @@ impl Transport for mavlink::Connection<mavlink::dialects::common::MavMessage> {
         &mut self,
         header: &mavlink::MavHeader,
         msg: &mavlink::dialects::common::MavMessage,
-    ) -> Result<(), String> {
-        // The crate's errors print over several lines: one line for a message.
+    ) -> Result<bool, String> {
+        // The crate sends nothing, and says it wrote 0 bytes, where it has no peer.
         mavlink::MavConnection::send(self, header, msg)
-            .map(|_| ())
-            .map_err(|e| {
-                e.to_string()
-                    .split_whitespace()
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            })
+            .map(|n| n > 0)
+            .map_err(one_line)
     }
+}
+
+/// MAVLink 2 frames written to a byte sink: the transports of `tcpout:` and `file:`,
+/// which [`Link::open`] opens itself.
+#[cfg(feature = "mavlink")]
+struct Frames<W>(W);
+
+#[cfg(feature = "mavlink")]
+impl<W: std::io::Write + Send> Transport for Frames<W> {
+    fn send(
+        &mut self,
+        header: &mavlink::MavHeader,
+        msg: &mavlink::dialects::common::MavMessage,
+    ) -> Result<bool, String> {
+        mavlink::write_v2_msg(&mut self.0, *header, msg)
+            .map(|_| true)
+            .map_err(one_line)
+    }
+}
+
+/// The kinds of `--mavlink` address [`Link::open`] takes: the mavlink crate opens the
+/// first four, scfuse the last two ([`tcp_opener`], [`file_opener`]).
+#[cfg(feature = "mavlink")]
+pub const KINDS: [&str; 6] = ["udpout", "udpin", "udpbcast", "serial", "tcpout", "file"];
+
+/// How long opening a `tcpout:` link may take. The stream waits for it, at the start and
+/// at each try to open a broken link again (at most every [`REOPEN_EVERY`]): an autopilot
+/// or a SITL on the companion computer or its network answers in well under this, and an
+/// address that does not answer costs the stream no more than this a second.
+#[cfg(feature = "mavlink")]
+pub const TCP_CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(200);
+
+/// How long one send on a `tcpout:` link may block (a peer that stopped reading): past
+/// it the send fails, is counted, and [`BROKEN_AFTER`] such failures reopen the link.
+#[cfg(feature = "mavlink")]
+pub const TCP_WRITE_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Opens `tcpout:HOST:PORT` (`target` = `HOST:PORT`): a TCP client to an autopilot's
+/// MAVLink port (ArduPilot's SITL listens on 5760). The mavlink crate's own `tcpout`
+/// connects with no time limit and sends with none, which would stall the stream behind
+/// an address that does not answer; this one is bounded by [`TCP_CONNECT_TIMEOUT`] and
+/// [`TCP_WRITE_TIMEOUT`]. The name is resolved once, here.
+#[cfg(feature = "mavlink")]
+fn tcp_opener(target: &str) -> std::io::Result<Opener> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let addrs: Vec<_> = target.to_socket_addrs()?.collect();
+    if addrs.is_empty() {
+        return Err(std::io::Error::other(format!(
+            "{target} resolves to no address"
+        )));
+    }
+    Ok(Box::new(move || {
+        let mut last = None;
+        for a in &addrs {
+            match TcpStream::connect_timeout(a, TCP_CONNECT_TIMEOUT) {
+                Ok(s) => {
+                    s.set_nodelay(true)?;
+                    s.set_write_timeout(Some(TCP_WRITE_TIMEOUT))?;
+                    return Ok(Box::new(Frames(s)) as Box<dyn Transport>);
+                }
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.unwrap_or_else(|| std::io::Error::other("no address to connect to")))
+    }))
+}
+
+/// Opens `file:PATH`: the frames written to `path`, as they would go on the wire (a
+/// recording for pymavlink's `mavlink_connection(PATH)` or a replay tool). The file is
+/// created, or emptied, at the first open and appended to when a broken link is opened
+/// again. The mavlink crate's `file:` reads a file and sends nothing, so scfuse opens this
+/// kind itself.
+#[cfg(feature = "mavlink")]
+fn file_opener(path: &str) -> Opener {
+    let path = std::path::PathBuf::from(path);
+    let mut opened = false;
+    Box::new(move || {
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(opened)
+            .truncate(!opened)
+            .open(&path)?;
+        opened = true;
+        Ok(Box::new(Frames(f)) as Box<dyn Transport>)
+    })
 }
 
 /// Opens a [`Transport`] (again).
@@ -208,38 +299,52 @@ pub struct Link {
     pub reopened: u64,
     /// Messages not sent because the transport was broken and could not be opened again.
     pub dropped: u64,
+    /// Messages the transport had no one to send to (a `udpin` link before a peer has
+    /// sent to it): not counted as sent.
+    pub undelivered: u64,
 }
 
 #[cfg(feature = "mavlink")]
 impl Link {
-    /// Opens `addr` as the mavlink crate writes addresses (`udpout:HOST:PORT`,
-    /// `serial:DEV:BAUD`), MAVLink 2. An address that does not open now is an error; one
-    /// that breaks later is opened again.
+    /// Opens `addr`, MAVLink 2: `KIND:ADDRESS` with a kind of [`KINDS`], written as the
+    /// mavlink crate writes addresses (`udpout:HOST:PORT`, `serial:DEV:BAUD`,
+    /// `tcpout:HOST:PORT`, `file:PATH`). An address that does not open now is an error;
+    /// one that breaks later is opened again.
     pub fn open(addr: &str, cfg: &MavlinkConfig) -> anyhow::Result<Self> {
         use anyhow::Context;
-        // The link kinds of the mavlink crate's `connect`; any other is said as such, not
-        // as the crate's bare "Protocol unsupported".
-        const KINDS: [&str; 7] = [
-            "udpout", "udpin", "udpbcast", "tcpout", "tcpin", "serial", "file",
-        ];
-        if !addr
-            .split_once(':')
-            .is_some_and(|(kind, _)| KINDS.contains(&kind))
-        {
-            anyhow::bail!(
+        let cannot = || format!("cannot open MAVLink link {addr}");
+        let opener: Opener = match addr.split_once(':') {
+            Some(("tcpout", target)) => tcp_opener(target).with_context(cannot)?,
+            Some(("file", path)) => file_opener(path),
+            // A server waits for its client, before the first record and again after
+            // every break: the stream would stop behind it.
+            Some(("tcpin", _)) => anyhow::bail!(
+                "--mavlink {addr:?}: tcpin is not taken, as it waits for the autopilot to \
+                 connect, before the first record and after every break, and the stream \
+                 would stop meanwhile; connect to it with tcpout:HOST:PORT (ArduPilot's \
+                 SITL listens on TCP 5760), or use udpin:HOST:PORT"
+            ),
+            Some((kind, _)) if KINDS.contains(&kind) => {
+                let target = addr.to_string();
+                Box::new(move || {
+                    let mut conn =
+                        mavlink::connect::<mavlink::dialects::common::MavMessage>(&target)?;
+                    mavlink::MavConnection::set_protocol_version(
+                        &mut conn,
+                        mavlink::MavlinkVersion::V2,
+                    );
+                    Ok(Box::new(conn) as Box<dyn Transport>)
+                })
+            }
+            // Said as such, not as the crate's bare "Protocol unsupported".
+            _ => anyhow::bail!(
                 "--mavlink {addr:?}: expected KIND:ADDRESS with KIND one of {} \
-                 (udpout:127.0.0.1:14550, serial:/dev/ttyUSB0:57600)",
+                 (udpout:127.0.0.1:14550, serial:/dev/ttyUSB0:57600, tcpout:127.0.0.1:5760, \
+                 file:sent.mavlink)",
                 KINDS.join(", ")
-            );
-        }
-        let target = addr.to_string();
-        let opener: Opener = Box::new(move || {
-            let mut conn = mavlink::connect::<mavlink::dialects::common::MavMessage>(&target)?;
-            mavlink::MavConnection::set_protocol_version(&mut conn, mavlink::MavlinkVersion::V2);
-            Ok(Box::new(conn) as Box<dyn Transport>)
-        });
-        Self::with(opener, addr, cfg, REOPEN_EVERY)
-            .with_context(|| format!("cannot open MAVLink link {addr}"))
+            ),
+        };
+        Self::with(opener, addr, cfg, REOPEN_EVERY).with_context(cannot)
     }
 
     /// A link over what `open` opens (now, and again when it breaks), named `addr` in
@@ -266,6 +371,7 @@ impl Link {
             send_errors: 0,
             reopened: 0,
             dropped: 0,
+            undelivered: 0,
         })
     }
 
@@ -298,9 +404,20 @@ impl Link {
         };
         self.seq = self.seq.wrapping_add(1);
         match transport.send(&header, msg) {
-            Ok(()) => {
+            Ok(delivered) => {
                 self.failures_in_a_row = 0;
-                true
+                if !delivered {
+                    if self.undelivered == 0 {
+                        eprintln!(
+                            "scfuse: MAVLink link {}: no peer to send to yet (a udpin link \
+                             sends to whoever sent to it last); its messages are counted as \
+                             undelivered (mavlink_undelivered) until one does",
+                            self.addr
+                        );
+                    }
+                    self.undelivered += 1;
+                }
+                delivered
             }
             Err(e) => {
                 self.send_errors += 1;
@@ -421,14 +538,190 @@ mod tests {
             &mut self,
             _: &mavlink::MavHeader,
             _: &mavlink::dialects::common::MavMessage,
-        ) -> Result<(), String> {
+        ) -> Result<bool, String> {
             let mut s = self.0.lock().expect("wire");
             if s.0 {
                 return Err("input/output error".into());
             }
             s.2 += 1;
-            Ok(())
+            Ok(true)
         }
+    }
+
+    /// A transport with no one to send to, as the crate's `udpin` before a peer.
+    #[cfg(feature = "mavlink")]
+    struct Deaf;
+
+    #[cfg(feature = "mavlink")]
+    impl Transport for Deaf {
+        fn send(
+            &mut self,
+            _: &mavlink::MavHeader,
+            _: &mavlink::dialects::common::MavMessage,
+        ) -> Result<bool, String> {
+            Ok(false)
+        }
+    }
+
+    #[cfg(feature = "mavlink")]
+    fn a_vpe() -> Vpe {
+        VpeBuilder::new(&MavlinkConfig::default(), UsecClock::Sensor)
+            .offer(
+                &Estimate {
+                    t_s: 1.0,
+                    p_world_mm: p2(1000.0, 2000.0),
+                    source: Source::Vo,
+                    mutual_err_mm: None,
+                    var_mm2: None,
+                },
+                None,
+                None,
+            )
+            .expect("a message")
+    }
+
+    /// Messages a transport had no one to send to are counted as undelivered, not as
+    /// sent, and are no failure of the link.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn messages_with_no_peer_are_counted_undelivered() {
+        let opener: Opener = Box::new(|| Ok(Box::new(Deaf) as Box<dyn Transport>));
+        let mut link = Link::with(
+            opener,
+            "deaf",
+            &MavlinkConfig::default(),
+            std::time::Duration::ZERO,
+        )
+        .expect("opens");
+        for _ in 0..4 {
+            link.vpe(&a_vpe());
+        }
+        link.heartbeat();
+        assert!(link.is_open());
+        assert_eq!(
+            (link.sent_vpe, link.sent_heartbeats, link.undelivered),
+            (0, 0, 5)
+        );
+        assert_eq!((link.send_errors, link.dropped, link.reopened), (0, 0, 0));
+    }
+
+    /// Every message of a frame stream, decoded by the mavlink crate's own reader.
+    #[cfg(feature = "mavlink")]
+    fn decoded(bytes: &[u8]) -> Vec<(mavlink::MavHeader, mavlink::dialects::common::MavMessage)> {
+        let mut r = mavlink::MavlinkReader::new(bytes);
+        std::iter::from_fn(|| {
+            r.read_any_message::<mavlink::dialects::common::MavMessage>()
+                .ok()
+        })
+        .collect()
+    }
+
+    /// `file:PATH` writes the frames as they go on the wire, in order and numbered; a
+    /// broken link opened again appends to the file instead of emptying it.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn a_file_link_records_the_frames_and_appends_when_opened_again() {
+        use mavlink::dialects::common::MavMessage;
+        let dir = std::env::temp_dir().join(format!("scfuse-mavfile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("sent.mavlink");
+        std::fs::write(&path, b"old contents").expect("write");
+        let addr = format!("file:{}", path.display());
+        let mut link = Link::open(&addr, &MavlinkConfig::default()).expect("opens");
+        link.heartbeat();
+        link.vpe(&a_vpe());
+        assert_eq!((link.sent_heartbeats, link.sent_vpe), (1, 1));
+        let msgs = decoded(&std::fs::read(&path).expect("read"));
+        assert_eq!(msgs.len(), 2, "the old contents are gone");
+        assert!(matches!(msgs[0].1, MavMessage::HEARTBEAT(_)));
+        let MavMessage::VISION_POSITION_ESTIMATE(v) = &msgs[1].1 else {
+            panic!("{:?}", msgs[1]);
+        };
+        // World (1000, 2000) mm: NED north 2 m, east 1 m.
+        assert_eq!((v.x, v.y), (2.0, 1.0));
+        assert_eq!((msgs[0].0.sequence, msgs[1].0.sequence), (0, 1));
+        assert_eq!(
+            msgs[1].0.component_id,
+            MavlinkConfig::default().component_id
+        );
+        // Opened again (after a break): appended.
+        let mut open = file_opener(&path.display().to_string());
+        for _ in 0..2 {
+            let mut t = open().expect("opens");
+            t.send(&msgs[1].0, &msgs[1].1).expect("sends");
+        }
+        let msgs = decoded(&std::fs::read(&path).expect("read"));
+        assert_eq!(
+            msgs.len(),
+            2,
+            "the first open of an opener empties the file"
+        );
+        drop(link);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `tcpout:HOST:PORT` connects to a listening autopilot and its frames arrive whole;
+    /// a port that nothing listens on is an error at once, in one line.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn a_tcp_link_reaches_a_listener_and_a_closed_port_is_an_error() {
+        use std::io::Read;
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        let port = listener.local_addr().expect("addr").port();
+        let mut link = Link::open(
+            &format!("tcpout:127.0.0.1:{port}"),
+            &MavlinkConfig::default(),
+        )
+        .expect("connects");
+        let (mut peer, _) = listener.accept().expect("accept");
+        link.heartbeat();
+        link.vpe(&a_vpe());
+        drop(link);
+        let mut bytes = Vec::new();
+        peer.read_to_end(&mut bytes).expect("read");
+        let msgs = decoded(&bytes);
+        assert_eq!(msgs.len(), 2, "{} bytes", bytes.len());
+        assert!(matches!(
+            msgs[1].1,
+            mavlink::dialects::common::MavMessage::VISION_POSITION_ESTIMATE(_)
+        ));
+        drop(peer);
+        drop(listener);
+        let err = Link::open(
+            &format!("tcpout:127.0.0.1:{port}"),
+            &MavlinkConfig::default(),
+        )
+        .err()
+        .expect("nothing listens");
+        let text = format!("{err:#}");
+        assert!(
+            text.starts_with(&format!(
+                "cannot open MAVLink link tcpout:127.0.0.1:{port}: "
+            )),
+            "{text}"
+        );
+        assert!(!text.contains('\n'), "{text}");
+    }
+
+    /// The kinds that the mavlink crate opens are still kinds its address parser takes
+    /// (built with the features of Cargo.toml): a crate that dropped one would otherwise
+    /// answer "Protocol unsupported" only when a user tried it.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn the_kinds_left_to_the_crate_are_the_crates() {
+        for kind in KINDS.iter().filter(|k| !matches!(**k, "tcpout" | "file")) {
+            let addr = match *kind {
+                "serial" => "serial:/dev/ttyUSB0:57600".to_string(),
+                k => format!("{k}:127.0.0.1:14550"),
+            };
+            assert!(
+                mavlink::ConnectionAddress::parse_address(&addr).is_ok(),
+                "{addr}"
+            );
+        }
+        // And the ones scfuse opens itself are not left to it by mistake: the crate's
+        // `file:` reads and its `tcpout` is not built in.
+        assert!(mavlink::ConnectionAddress::parse_address("tcpout:127.0.0.1:5760").is_err());
     }
 
     /// A link that breaks is opened again when it can be, and the stream never stops: one

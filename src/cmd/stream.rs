@@ -552,8 +552,8 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
     if let Some(l) = &sinks.link {
         line.push_str(&format!(
             " mavlink_vpe={} mavlink_heartbeats={} mavlink_errors={} mavlink_reopened={} \
-             mavlink_dropped={}",
-            l.sent_vpe, l.sent_heartbeats, l.send_errors, l.reopened, l.dropped
+             mavlink_dropped={} mavlink_undelivered={}",
+            l.sent_vpe, l.sent_heartbeats, l.send_errors, l.reopened, l.dropped, l.undelivered
         ));
     }
     if sinks.lines_lost > 0 {

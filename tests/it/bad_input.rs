@@ -641,12 +641,20 @@ fn an_output_folder_taken_by_a_file_is_refused_before_any_work() {
 fn stream_refuses_a_mavlink_address_of_no_known_kind() {
     let d = Scratch::new("stream-mavlink-kind");
     let plan = d.write("plan.csv", PLAN);
-    for addr in ["bogus", "udp:127.0.0.1:14550", "/dev/ttyUSB0"] {
+    for addr in [
+        "bogus",
+        "udp:127.0.0.1:14550",
+        "/dev/ttyUSB0",
+        "tcp:127.0.0.1:5760",
+    ] {
         let o = scfuse(&["stream", "--plan", &plan, "--mavlink", addr]);
         let kind = format!("--mavlink {addr:?}: expected KIND:ADDRESS");
-        let kinds = "udpout, udpin, udpbcast, tcpout, tcpin, serial, file";
+        let kinds = "udpout, udpin, udpbcast, serial, tcpout, file";
         refused(&o, &[&kind, kinds], addr);
     }
+    // A TCP server would wait for its client: refused, with what to use instead.
+    let o = scfuse(&["stream", "--plan", &plan, "--mavlink", "tcpin:0.0.0.0:5760"]);
+    refused(&o, &["tcpin is not taken", "tcpout:HOST:PORT"], "tcpin");
 }
 
 /// A log separated by semicolons, tabs or blanks (a spreadsheet's export) is told so, with

@@ -1058,6 +1058,27 @@ fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
     let status = rx.wait().expect("receiver");
     assert!(status.success(), "receiver failed");
     assert!(started.elapsed() < Duration::from_secs(100));
+    check_received(&received, &out, &err, &logs);
+    // The restart command ran once per VO restart request.
+    std::thread::sleep(Duration::from_millis(300));
+    let ran = std::fs::read_to_string(&restarts_file).unwrap_or_default();
+    assert_eq!(
+        ran.lines().count(),
+        events(&out, "vo_restart").len(),
+        "{ran}"
+    );
+}
+
+/// What `tests/py/mavlink_rx.py` printed of the messages of a stream run (its standard
+/// output `out` and error `err`, on the flight of `logs`), held to the run: every
+/// message the stream counts as sent, at 30 Hz, a HEARTBEAT, each position that of the
+/// estimate of its timestamp in NED metres, `reset_counter` the corrections so far.
+fn check_received(
+    received: &str,
+    out: &[serde_json::Value],
+    err: &str,
+    logs: &scfuse_sim::SimLogs,
+) {
     let msgs: Vec<serde_json::Value> = received
         .lines()
         .map(|l| serde_json::from_str(l).expect("json"))
@@ -1070,7 +1091,7 @@ fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
     assert!(hb >= 1, "no HEARTBEAT");
     assert_eq!(
         vpe.len() as u64,
-        summary_value(&err, "mavlink_vpe"),
+        summary_value(err, "mavlink_vpe"),
         "every message arrived"
     );
     // ~30 Hz in data time over the flight.
@@ -1080,8 +1101,8 @@ fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
         "{} messages over {span} s",
         vpe.len()
     );
-    let est = estimates(&out);
-    let corrections: Vec<f64> = events(&out, "correction")
+    let est = estimates(out);
+    let corrections: Vec<f64> = events(out, "correction")
         .iter()
         .map(|e| e["t_s"].as_f64().expect("t"))
         .collect();
@@ -1126,12 +1147,53 @@ fn mavlink_reaches_pymavlink_with_matching_positions_and_reset_counter() {
         .as_u64()
         .expect("counter");
     assert_eq!(last, corrections.len() as u64);
-    // The restart command ran once per VO restart request.
-    std::thread::sleep(Duration::from_millis(300));
-    let ran = std::fs::read_to_string(&restarts_file).unwrap_or_default();
-    assert_eq!(
-        ran.lines().count(),
-        events(&out, "vo_restart").len(),
-        "{ran}"
-    );
+}
+
+/// Beyond the UDP of the test above: `--mavlink file:PATH` records the frames as they go
+/// on the wire, and `--mavlink tcpout:HOST:PORT` reaches a TCP server (ArduPilot's SITL
+/// listens on 5760); pymavlink reads both, with the same checks.
+#[test]
+fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
+    require_python_module("pymavlink");
+    let d = Scratch::new("stream-mavlink-file-tcp");
+    let (lines, logs) = write_records(&d, 14);
+    let input = lines.join("\n") + "\n";
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/mavlink_rx.py");
+    let receive = |where_: &str| {
+        Command::new("python3")
+            .args([script, where_, "3", "120"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("python3")
+    };
+    let stream_to = |addr: &str| {
+        let (code, out, err) = run_stream(&["--plan", &d.s("plan.csv"), "--mavlink", addr], &input);
+        assert_eq!(code, 0, "{addr}: {err}");
+        (out, err)
+    };
+    // A recording, read once the stream has ended.
+    let file = d.s("sent.mavlink");
+    let (out, err) = stream_to(&format!("file:{file}"));
+    let rx = receive(&format!("file:{file}"));
+    let o = rx.wait_with_output().expect("receiver");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let received = String::from_utf8_lossy(&o.stdout);
+    check_received(received.trim_start_matches("ready\n"), &out, &err, &logs);
+    // A TCP server, listening before the stream starts.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let mut rx = receive(&format!("tcpin:127.0.0.1:{port}"));
+    let mut rx_out = BufReader::new(rx.stdout.take().expect("stdout"));
+    let mut ready = String::new();
+    rx_out.read_line(&mut ready).expect("ready");
+    assert_eq!(ready.trim(), "ready");
+    let (out, err) = stream_to(&format!("tcpout:127.0.0.1:{port}"));
+    let mut received = String::new();
+    std::io::Read::read_to_string(&mut rx_out, &mut received).expect("receiver output");
+    assert!(rx.wait().expect("receiver").success(), "receiver failed");
+    check_received(&received, &out, &err, &logs);
+    assert_eq!(summary_value(&err, "mavlink_undelivered"), 0, "{err}");
 }

@@ -1,7 +1,9 @@
-"""Receives MAVLink from `scfuse stream --mavlink udpout:...` with pymavlink, a real MAVLink
+"""Receives MAVLink from `scfuse stream --mavlink ...` with pymavlink, a real MAVLink
 implementation, and prints each VISION_POSITION_ESTIMATE and HEARTBEAT as one JSON line.
 
-usage: mavlink_rx.py PORT [IDLE_S] [MAX_S]
+usage: mavlink_rx.py WHERE [IDLE_S] [MAX_S]
+WHERE: a UDP port to listen on (for `udpout:`), `tcpin:HOST:PORT` (a server for `tcpout:`)
+or `file:PATH` (what `file:PATH` recorded: read to its end).
 Prints "ready" once listening; exits after IDLE_S seconds without a message (once one has
 arrived) or after MAX_S seconds in all.
 """
@@ -14,11 +16,18 @@ import time
 os.environ["MAVLINK20"] = "1"  # decode MAVLink 2 extension fields (covariance, reset_counter)
 from pymavlink import mavutil  # noqa: E402
 
-port = int(sys.argv[1])
+where = sys.argv[1]
 idle_s = float(sys.argv[2]) if len(sys.argv) > 2 else 3.0
 max_s = float(sys.argv[3]) if len(sys.argv) > 3 else 120.0
-conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
-conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+recording = where.startswith("file:")
+if recording:
+    # Frames as they went on the wire, with no log timestamps between them.
+    conn = mavutil.mavlink_connection(where[len("file:"):], dialect="common", notimestamps=True)
+elif where.startswith("tcpin:"):
+    conn = mavutil.mavlink_connection(where, dialect="common")
+else:
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{int(where)}", dialect="common")
+    conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
 print("ready", flush=True)
 start = time.time()
 last = None
@@ -26,8 +35,10 @@ while True:
     now = time.time()
     if now - start > max_s or (last is not None and now - last > idle_s):
         break
-    m = conn.recv_match(blocking=True, timeout=0.2)
+    m = conn.recv_match(blocking=not recording, timeout=0.2)
     if m is None:
+        if recording:
+            break
         continue
     last = time.time()
     t = m.get_type()
