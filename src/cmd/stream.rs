@@ -174,7 +174,10 @@ struct Sinks<W: Write> {
     #[cfg(feature = "mavlink")]
     link: Option<crate::mavlink_out::Link>,
     on_restart: Option<String>,
-    children: Vec<std::process::Child>,
+    /// The `--on-restart` commands still running, with the stop and time they were run
+    /// for.
+    children: Vec<(std::process::Child, usize, f64)>,
+    /// `--on-restart` commands that could not be started or that failed.
     restart_cmd_errors: u64,
     /// NDJSON lines not written because standard output failed while MAVLink went on.
     lines_lost: u64,
@@ -255,14 +258,58 @@ impl<W: Write> Sinks<W> {
             .stdout(std::process::Stdio::null())
             .spawn()
         {
-            Ok(c) => self.children.push(c),
-            Err(_) => self.restart_cmd_errors += 1,
+            Ok(c) => self.children.push((c, index, t)),
+            Err(e) => {
+                self.restart_cmd_errors += 1;
+                eprintln!(
+                    "scfuse: --on-restart for stop {index} at {t:.3} s could not be run: {e}"
+                );
+            }
         }
     }
 
+    /// Forgets the `--on-restart` commands that have ended, saying on stderr (and
+    /// counting) each that failed: a T265 that was not rebooted is no silent matter.
     fn reap(&mut self) {
+        let mut failed = 0;
         self.children
-            .retain_mut(|c| matches!(c.try_wait(), Ok(None)));
+            .retain_mut(|(c, index, t)| match c.try_wait() {
+                Ok(None) => true,
+                Ok(Some(status)) => {
+                    if !status.success() {
+                        failed += 1;
+                        eprintln!(
+                            "scfuse: --on-restart for stop {index} at {t:.3} s failed: {status}"
+                        );
+                    }
+                    false
+                }
+                Err(e) => {
+                    failed += 1;
+                    eprintln!("scfuse: --on-restart for stop {index} at {t:.3} s: {e}");
+                    false
+                }
+            });
+        self.restart_cmd_errors += failed;
+    }
+
+    /// At the end of the stream: waits up to [`RESTART_CMD_GRACE`] for the `--on-restart`
+    /// commands still running, so that their failures are counted, and says how many are
+    /// left running.
+    fn reap_at_end(&mut self) {
+        let until = Instant::now() + RESTART_CMD_GRACE;
+        self.reap();
+        while !self.children.is_empty() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(10));
+            self.reap();
+        }
+        if !self.children.is_empty() {
+            eprintln!(
+                "scfuse: {} --on-restart command(s) still running at the end of the stream \
+                 (not waited for)",
+                self.children.len()
+            );
+        }
     }
 }
 
@@ -452,9 +499,14 @@ pub fn run(a: Args) -> Result<()> {
     let z = engine.last_z_mm();
     let out = engine.finish().clone();
     sinks.emit(&out, yaw, z)?;
-    summary(&engine, &sinks, reported_dropped, started.elapsed());
+    let elapsed = started.elapsed();
+    sinks.reap_at_end();
+    summary(&engine, &sinks, reported_dropped, elapsed);
     Ok(())
 }
+
+/// How long the end of a stream waits for `--on-restart` commands still running.
+const RESTART_CMD_GRACE: Duration = Duration::from_secs(2);
 
 /// How long the loop waits for input before it does its timed work (heartbeat, signals,
 /// reaping, the quiet release); a timeout also measures the quiet.

@@ -1149,6 +1149,40 @@ fn check_received(
     assert_eq!(last, corrections.len() as u64);
 }
 
+/// An `--on-restart` command that fails (a T265 that was not rebooted) is said on stderr
+/// with its stop and counted, each time; one that succeeds is not.
+#[test]
+fn a_failing_restart_command_is_said_and_counted() {
+    let d = Scratch::new("stream-restart-fails");
+    let (lines, _) = write_records(&d, 14);
+    let input = lines.join("\n") + "\n";
+    let plan = d.s("plan.csv");
+    let (code, out, err) = run_stream(&["--plan", &plan, "--on-restart", "exit 3"], &input);
+    assert_eq!(code, 0, "{err}");
+    let restarts = events(&out, "vo_restart");
+    assert!(!restarts.is_empty(), "the worst case asks for VO restarts");
+    assert_eq!(
+        summary_value(&err, "restart_cmd_errors"),
+        restarts.len() as u64,
+        "{err}"
+    );
+    let said: Vec<_> = err
+        .lines()
+        .filter(|l| l.contains("--on-restart for stop"))
+        .collect();
+    assert_eq!(said.len(), restarts.len(), "{err}");
+    assert!(
+        said.iter().all(|l| l.ends_with("failed: exit status: 3")),
+        "{said:?}"
+    );
+    let (code, _, err) = run_stream(&["--plan", &plan, "--on-restart", "true"], &input);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !err.contains("restart_cmd_errors") && !err.contains("--on-restart"),
+        "{err}"
+    );
+}
+
 /// Beyond the UDP of the test above: `--mavlink file:PATH` records the frames as they go
 /// on the wire, and `--mavlink tcpout:HOST:PORT` reaches a TCP server (ArduPilot's SITL
 /// listens on 5760); pymavlink reads both, with the same checks.
