@@ -1,8 +1,13 @@
 #!/usr/bin/env python3
 """Reads a Pozyx tag and a RealSense T265 and sends their samples to `scfuse stream` over UDP.
 
-    scfuse stream --plan plan.csv --listen 127.0.0.1:9870 --mavlink serial:/dev/ttyACM0:57600 &
-    python3 scfuse_bridge.py --udp 127.0.0.1:9870 --pozyx /dev/ttyACM1
+    python3 scfuse_bridge.py --udp 127.0.0.1:9870 --pozyx /dev/ttyACM1 &
+    scfuse stream --plan plan.csv --listen 127.0.0.1:9870 --mavlink serial:/dev/ttyACM0:57600 \
+        --vo-frame session --on-restart "kill -USR1 $!"
+
+SIGUSR1 restarts the T265's pose stream (its pose starts again at (0, 0), in the frame of
+the drone's heading then): the VO reboot of the paper, which scfuse asks for with
+`vo_restart` and `--on-restart`. The records after it carry the next `reset`.
 
 Needs `pypozyx` for the tag and `pyrealsense2==2.53.1.*` for the T265 (T265 support was
 removed from later librealsense releases). Both are imported only when their device is
@@ -12,10 +17,15 @@ One record per datagram, as JSON (SPEC §13):
     {"sensor":"uwb","t_s":..,"x_mm":..,"y_mm":..,"z_mm":..}
     {"sensor":"vo","t_s":..,"x_mm":..,"y_mm":..,"z_mm":..,"yaw_rad":..,"confidence":..,"reset":..}
 Both sensors are stamped with this computer's monotonic clock, so they share one time base.
+
+`reset` starts at a value of its own at every start of the bridge (`boot_session`): a
+bridge started again by its service manager opens the T265 again, at (0, 0) in a new
+frame, and scfuse must see a new VO session there (SPEC §3: any change of `reset`).
 """
 import argparse
 import json
 import math
+import signal
 import socket
 import threading
 import time
@@ -49,11 +59,22 @@ def t265_planar(translation_m, rotation_wxyz):
     return (-tz * 1000.0, -tx * 1000.0, ty * 1000.0, yaw)
 
 
+def boot_session():
+    """The first `reset` of this start of the bridge: the wall clock in milliseconds.
+
+    A bridge that began at 0 at every start would send a T265 opened again (a restart of
+    the bridge's service, a crash) under the `reset` it had before whenever no
+    relocalisation had raised it, and scfuse would take the new frame for the old one. Each
+    relocalisation or restart of the pose stream adds 1.
+    """
+    return int(time.time() * 1000)
+
+
 class VoRecorder:
     """Builds VO records from T265 poses, counting relocalisation jumps as new sessions."""
 
-    def __init__(self, reset=0):
-        self.reset = reset
+    def __init__(self, reset=None):
+        self.reset = boot_session() if reset is None else reset
         self._last = None
 
     def record(self, t_s, translation_m, rotation_wxyz, confidence):
@@ -99,7 +120,7 @@ def run_pozyx(port, sender, stop):  # pragma: no cover - needs the device
             sender.send(uwb_record(time.monotonic(), pos.x, pos.y, pos.z))
 
 
-def run_t265(sender, stop):  # pragma: no cover - needs the device
+def run_t265(sender, stop, restart):  # pragma: no cover - needs the device
     import pyrealsense2 as rs  # noqa: PLC0415 - imported only with the device
 
     pipe = rs.pipeline()
@@ -109,6 +130,12 @@ def run_t265(sender, stop):  # pragma: no cover - needs the device
     vo = VoRecorder()
     try:
         while not stop.is_set():
+            if restart.is_set():
+                # The pose starts again at (0, 0): a new session.
+                restart.clear()
+                pipe.stop()
+                pipe.start(cfg)
+                vo.rebooted()
             frames = pipe.wait_for_frames()
             pose = frames.get_pose_frame()
             if not pose:
@@ -128,11 +155,13 @@ def main():  # pragma: no cover - needs the devices
     a = ap.parse_args()
     sender = Sender(a.udp)
     stop = threading.Event()
+    restart = threading.Event()
+    signal.signal(signal.SIGUSR1, lambda *_: restart.set())
     threads = []
     if a.pozyx:
         threads.append(threading.Thread(target=run_pozyx, args=(a.pozyx, sender, stop), daemon=True))
     if not a.no_t265:
-        threads.append(threading.Thread(target=run_t265, args=(sender, stop), daemon=True))
+        threads.append(threading.Thread(target=run_t265, args=(sender, stop, restart), daemon=True))
     for th in threads:
         th.start()
     try:

@@ -2,6 +2,7 @@
 import json
 import math
 import sys
+import time
 import unittest
 
 import scfuse_bridge as b
@@ -33,7 +34,7 @@ class BridgeTest(unittest.TestCase):
         self.assertAlmostEqual(yaw, math.radians(30))
 
     def test_relocalisation_jumps_start_a_new_session(self):
-        vo = b.VoRecorder()
+        vo = b.VoRecorder(reset=0)
         q = (1.0, 0.0, 0.0, 0.0)
         r0 = vo.record(0.000, (0.0, 0, 0.0), q, 3)
         r1 = vo.record(0.005, (0.0, 0, -0.002), q, 3)
@@ -42,6 +43,24 @@ class BridgeTest(unittest.TestCase):
         vo.rebooted()
         self.assertEqual(vo.record(2.0, (0, 0, 0), q, 3)["reset"], 2)
         self.assertEqual(r2["confidence"], 1)
+
+    def test_a_bridge_started_again_starts_a_new_session(self):
+        # Two starts of the bridge, each opening the T265 at (0, 0) with no relocalisation:
+        # their records must differ in `reset`, or scfuse takes the second frame for the first.
+        q = (1.0, 0.0, 0.0, 0.0)
+        first = b.VoRecorder().record(0.0, (0.0, 0.0, 0.0), q, 3)
+        time.sleep(0.002)
+        again = b.VoRecorder().record(5.0, (0.0, 0.0, 0.0), q, 3)
+        self.assertNotEqual(first["reset"], again["reset"])
+        # And a relocalisation or a restart of the pose stream within one start moves it on
+        # from its own start.
+        vo = b.VoRecorder()
+        start = vo.reset
+        vo.rebooted()
+        self.assertEqual(vo.record(6.0, (0, 0, 0), q, 3)["reset"], start + 1)
+        # An integer JSON carries exactly (scfuse reads it as a 64-bit integer).
+        self.assertLess(start, 2**53)
+        self.assertEqual(json.loads(b.encode(first))["reset"], first["reset"])
 
     def test_datagrams_are_spec_records(self):
         d = b.encode(b.VoRecorder().record(3.25, (0.1, 0.0, -0.2), (1.0, 0, 0, 0), 2))

@@ -25,7 +25,7 @@ fn bridge_unit_tests_pass_without_device_libraries() {
         .expect("python3");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("Ran 5 tests"), "{err}");
+    assert!(err.contains("Ran 6 tests"), "{err}");
 }
 
 #[test]
@@ -63,5 +63,112 @@ fn bridge_records_are_accepted_by_the_stream() {
     assert!(
         err.contains("records=100 accepted=100 malformed=0"),
         "{err}"
+    );
+}
+
+/// A bridge started again (by `--on-restart`, or by its service manager) opens the T265
+/// again at (0, 0) in a new frame, and its records must start a new VO session. A
+/// closed-loop flight of the simulator, whose VO reboots into new frames, is sent as the
+/// bridge started again at each reboot would send it live (`tests/py/bridge_replay.py`):
+/// the stream anchors every session and gives exactly the estimates `fuse` gives on the
+/// logs with their `reset` column. A bridge that began `reset` at 0 at every start (before
+/// session 28) gives one session.
+#[test]
+fn a_bridge_started_again_starts_a_new_vo_session() {
+    let d = Scratch::new("bridge-restart");
+    let o = crate::util::scfuse(&[
+        "simulate",
+        "--closed-loop",
+        "--seed",
+        "1",
+        "--out",
+        &d.s(""),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let vo = d.read("vo.csv");
+    let mut sessions: Vec<&str> = vo
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).expect("reset"))
+        .collect();
+    sessions.dedup();
+    assert!(
+        sessions.len() >= 3,
+        "the flight reboots its VO: {sessions:?}"
+    );
+    let o = crate::util::scfuse(&[
+        "fuse",
+        "--plan",
+        &d.s("plan.csv"),
+        "--uwb",
+        &d.s("uwb.csv"),
+        "--vo",
+        &d.s("vo.csv"),
+        "--out",
+        &d.s("fused.csv"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fused = d.read("fused.csv");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/bridge_replay.py");
+    let stream = |mode: &str| {
+        let records = Command::new("python3")
+            .args([script, &d.s(""), mode])
+            .output()
+            .expect("python3");
+        assert!(
+            records.status.success(),
+            "{}",
+            String::from_utf8_lossy(&records.stderr)
+        );
+        let o = crate::util::scfuse_piped(
+            &[
+                "stream",
+                "--plan",
+                &d.s("plan.csv"),
+                "--vo-frame",
+                "session",
+            ],
+            records.stdout,
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("json"))
+            .collect();
+        let aligned = lines.iter().filter(|v| v["event"] == "vo_aligned").count();
+        let rows: Vec<String> = lines
+            .iter()
+            .filter(|v| v.get("event").is_none())
+            .map(|v| {
+                format!(
+                    "{:.6},{:.3},{:.3},{}",
+                    v["t_s"].as_f64().expect("t"),
+                    v["x_mm"].as_f64().expect("x"),
+                    v["y_mm"].as_f64().expect("y"),
+                    v["source"].as_str().expect("source")
+                )
+            })
+            .collect();
+        (aligned, rows)
+    };
+    let (aligned, rows) = stream("restarted");
+    assert_eq!(aligned, sessions.len(), "every session anchored");
+    let want: Vec<String> = fused
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit_once(',').expect("row").0.to_string())
+        .collect();
+    assert_eq!(rows.len(), want.len());
+    let differ = rows.iter().zip(&want).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differ,
+        0,
+        "first: {:?}",
+        rows.iter().zip(&want).find(|(a, b)| a != b)
+    );
+    let (aligned, _) = stream("from-zero");
+    assert_eq!(
+        aligned, 1,
+        "a bridge that began at 0 each time shows one session"
     );
 }
