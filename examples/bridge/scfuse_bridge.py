@@ -116,8 +116,12 @@ def run_pozyx(port, sender, stop):  # pragma: no cover - needs the device
     tag = pypozyx.PozyxSerial(port)
     pos = pypozyx.Coordinates()
     while not stop.is_set():
-        if tag.doPositioning(pos, pypozyx.PozyxConstants.DIMENSION_3D) == pypozyx.POZYX_SUCCESS:
-            sender.send(uwb_record(time.monotonic(), pos.x, pos.y, pos.z))
+        # The ranges of a fix are measured during the call, which takes tens of
+        # milliseconds: stamped at its end, every fix would lag by half of it.
+        t0 = time.monotonic()
+        ok = tag.doPositioning(pos, pypozyx.PozyxConstants.DIMENSION_3D) == pypozyx.POZYX_SUCCESS
+        if ok:
+            sender.send(uwb_record(0.5 * (t0 + time.monotonic()), pos.x, pos.y, pos.z))
 
 
 def run_t265(sender, stop, restart):  # pragma: no cover - needs the device
