@@ -125,8 +125,11 @@ fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
     era * 146_097 + doe - 719_468
 }
 
-/// Parses a wall-clock time `YYYY-MM-DD[ T]H:MM:SS[.fff]` (no time zone: the log's local
-/// time) or a number (UNIX seconds, or milliseconds when above 1e11) into seconds.
+/// Parses a wall-clock time `YYYY-MM-DD[ T]H:MM:SS[.fff]` (the log's local time) or a
+/// number (UNIX seconds, or milliseconds when above 1e11) into seconds. A wall-clock time
+/// may end in a UTC offset, ISO 8601's `Z`, `±HH:MM`, `±HHMM` or `±HH` (what Python's
+/// `datetime.isoformat()` writes for an aware time): it is then taken to UTC, so that two
+/// logs written with different offsets share one time base.
 pub fn parse_time(s: &str) -> Option<f64> {
     let s = s.trim();
     if let Ok(v) = s.parse::<f64>() {
@@ -144,7 +147,8 @@ pub fn parse_time(s: &str) -> Option<f64> {
     if d.next().is_some() || !(1..=12).contains(&mo) || !(1..=31).contains(&da) {
         return None;
     }
-    let mut t = time.trim_end_matches('Z').split(':');
+    let (time, offset_s) = utc_offset(time)?;
+    let mut t = time.split(':');
     let (h, mi, sec) = (
         t.next()?.parse::<i64>().ok()?,
         t.next()?.parse::<i64>().ok()?,
@@ -157,7 +161,31 @@ pub fn parse_time(s: &str) -> Option<f64> {
     {
         return None;
     }
-    Some((days_from_civil(y, mo, da) * 86_400 + h * 3600 + mi * 60) as f64 + sec)
+    Some((days_from_civil(y, mo, da) * 86_400 + h * 3600 + mi * 60 - offset_s) as f64 + sec)
+}
+
+/// A wall-clock time of day without its UTC offset, and the offset (s east of UTC; 0 with
+/// none or `Z`). `None` for an offset that is not one (more than 18 h, minutes past 59).
+fn utc_offset(time: &str) -> Option<(&str, i64)> {
+    if let Some(t) = time.strip_suffix('Z') {
+        return Some((t, 0));
+    }
+    let Some(k) = time.rfind(['+', '-']) else {
+        return Some((time, 0));
+    };
+    let (t, off) = time.split_at(k);
+    let sign = if off.starts_with('-') { -1 } else { 1 };
+    let digits: String = off[1..].chars().filter(|&c| c != ':').collect();
+    if !digits.bytes().all(|b| b.is_ascii_digit()) || !matches!(digits.len(), 2 | 4) {
+        return None;
+    }
+    let h: i64 = digits[..2].parse().ok()?;
+    let m: i64 = if digits.len() == 4 {
+        digits[2..].parse().ok()?
+    } else {
+        0
+    };
+    (h <= 18 && m < 60).then_some((t, sign * (h * 3600 + m * 60)))
 }
 
 /// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
@@ -1161,11 +1189,27 @@ mod tests {
                 < 1e-6
         );
         assert_eq!(parse_time("1970-01-02 00:00:00"), Some(86_400.0));
+        // A UTC offset takes the time to UTC, in any of ISO 8601's spellings.
+        let utc = parse_time("2019-05-16 08:24:06.577").expect("utc");
+        for aware in [
+            "2019-05-16T10:24:06.577+02:00",
+            "2019-05-16T10:24:06.577+0200",
+            "2019-05-16T10:24:06.577+02",
+            "2019-05-16T03:54:06.577-04:30",
+            "2019-05-16T08:24:06.577Z",
+        ] {
+            let t = parse_time(aware).unwrap_or_else(|| panic!("{aware}"));
+            assert!((t - utc).abs() < 1e-6, "{aware}: {t} against {utc}");
+        }
         assert_eq!(parse_time("1557995046577"), Some(1_557_995_046.577));
         for bad in [
             "2019-13-16 10:24:06",
             "10:24:06",
             "2019-05-16 25:00:00",
+            "2019-05-16 10:24:06+2",
+            "2019-05-16 10:24:06+02:75",
+            "2019-05-16 10:24:06+24:00",
+            "2019-05-16 10:24:06+0x:00",
             "yesterday",
         ] {
             assert!(parse_time(bad).is_none(), "{bad}");
