@@ -4,8 +4,9 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use anyhow::Result;
+use scfuse_core::align::{plus_minus, Delay, DELAY_WARN_CORRELATION};
 use scfuse_core::io::TruthSample;
-use scfuse_core::metrics::{evaluate, summarize, Metrics};
+use scfuse_core::metrics::{evaluate, lag_to_truth, summarize, Metrics, LAG_TO_TRUTH_WARN_S};
 use scfuse_core::{io, Estimate, StopRecord, P2};
 
 #[derive(clap::Args, Debug)]
@@ -27,7 +28,9 @@ fn opt(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"))
 }
 
-pub fn report(m: &Metrics, with_stops: bool) -> String {
+/// The metrics table, then the stops table; `lag` the output's lag behind the truth
+/// ([`lag_to_truth`], beyond SPEC §10), in the last rows of the metrics.
+pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
     let s = summarize(std::slice::from_ref(m));
     let mut t = String::new();
     let _ = writeln!(t, "| metric | value |\n|---|---|");
@@ -44,6 +47,24 @@ pub fn report(m: &Metrics, with_stops: bool) -> String {
     let _ = writeln!(t, "| vo_selected_pct | {} |", opt(s.vo_selected_pct));
     let _ = writeln!(t, "| outputs | {} |", m.n_outputs);
     let _ = writeln!(t, "| hover_windows | {} |", m.per_stop.len());
+    let value = |v: Option<f64>, decimals: usize| {
+        v.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+    };
+    let _ = writeln!(
+        t,
+        "| lag_to_truth_s | {} |",
+        value(lag.map(|d| d.uwb_delay_s), 3)
+    );
+    let _ = writeln!(
+        t,
+        "| lag_to_truth_se_s | {} |",
+        value(lag.and_then(|d| d.standard_error_s), 3)
+    );
+    let _ = writeln!(
+        t,
+        "| lag_to_truth_correlation | {} |",
+        value(lag.map(|d| d.correlation), 2)
+    );
     let _ = writeln!(
         t,
         "\n| stop | stop_err_mm | stop_bias_mm | detect_err_mm | outputs |\n|---|---|---|---|---|"
@@ -100,8 +121,12 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(w) = overlap_warning(&fused, &truth) {
         eprintln!("scfuse: warning: {w}");
     }
+    let lag = lag_to_truth(&fused, &truth);
+    if let Some(w) = lag.as_ref().and_then(lag_warning) {
+        eprintln!("scfuse: warning: {w}");
+    }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
-    print!("{}", report(&m, stops.is_some()));
+    print!("{}", report(&m, stops.is_some(), lag.as_ref()));
     Ok(())
 }
 
@@ -121,6 +146,30 @@ fn overlap_warning(fused: &[Estimate], truth: &[TruthSample]) -> Option<String> 
             100.0 * shared / span(f0, f1).max(f64::MIN_POSITIVE)
         )
     })
+}
+
+/// What to say of a lag of the output behind the truth ([`lag_to_truth`]) that no filter
+/// explains: past [`LAG_TO_TRUTH_WARN_S`], told from none by its standard error, at a
+/// correlation that says the motions match.
+fn lag_warning(d: &Delay) -> Option<String> {
+    let lag = d.uwb_delay_s;
+    (lag.abs() >= LAG_TO_TRUTH_WARN_S
+        && d.told_from_none(lag)
+        && d.correlation >= DELAY_WARN_CORRELATION)
+        .then(|| {
+            format!(
+                "the output runs {:.3}{} s {} the truth (their speed profiles correlate \
+                 best at that lag, at {:.2}), more than a filter lags: are their clocks on \
+                 one time origin (scfuse import --t0)? The metrics against the truth count \
+                 the lag as error, up to {:.0} mm at the output's top speed of {:.0} mm/s",
+                lag.abs(),
+                plus_minus(d.standard_error_s),
+                if lag > 0.0 { "behind" } else { "ahead of" },
+                d.correlation,
+                d.apart_mm(lag),
+                d.vo_top_speed_mm_s
+            )
+        })
 }
 
 /// Counts rows with `corrected = 1` in a stops file (already validated by `read_stops`).

@@ -156,6 +156,14 @@ fn eval_prints_the_metrics() {
     assert!(value("stop_err_mean_mm") < 40.0, "{text}");
     assert!(text.matches("\n| ").count() >= 16);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    // Beyond SPEC §10: the output's lag behind the truth, the filtered UWB's (which the
+    // output is at times) and no clock's: under the warning's second.
+    let lag = value("lag_to_truth_s");
+    assert!((0.0..0.5).contains(&lag), "{text}");
+    assert!(
+        value("lag_to_truth_se_s") < 0.05 && value("lag_to_truth_correlation") > 0.8,
+        "{text}"
+    );
 
     // The stops on standard input count the same restarts (the file was read twice, and
     // standard input cannot be).
@@ -180,6 +188,27 @@ fn eval_prints_the_metrics() {
         })
         .collect();
     let late = d.write("late.csv", &late);
+    // Two seconds late, as a truth on a clock of its own can put it: said, with the lag.
+    let shifted: String = (d.read("fused.csv").lines().enumerate())
+        .map(|(k, l)| match l.split_once(',') {
+            Some((t, rest)) if k > 0 => {
+                let t: f64 = t.parse().expect("time");
+                format!("{:.6},{rest}\n", t + 2.0)
+            }
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let shifted = d.write("shifted.csv", &shifted);
+    let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &shifted]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    let said = number_between(&e, "scfuse: warning: the output runs ", ' ');
+    assert!((said - (2.0 + lag)).abs() < 0.1, "{e}");
+    assert!(
+        e.contains(" s behind the truth") && e.contains("scfuse import --t0"),
+        "{e}"
+    );
+    assert!((eval_value(&stdout(&o), "lag_to_truth_s") - said).abs() < 0.001);
     let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &late]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);

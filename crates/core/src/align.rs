@@ -227,8 +227,48 @@ pub fn estimate_delay(uwb: &[UwbSample], vo: &[VoSample], max_lag_s: f64) -> Opt
     delay_of(h.uwb(), h.vo_joined(), max_lag_s)
 }
 
+/// How late the track `late` (times `late_t`, positions `late_p`) runs behind the track
+/// `early`, within ±`max_lag_s`, by the cross-correlation of speed profiles of
+/// [`estimate_delay`] (`uwb_delay_s` of the result: positive when `late` is late). For a
+/// fused output against its truth (`scfuse eval`), whose clocks can differ.
+pub fn track_lag(
+    late_t: &[f64],
+    late_p: &[P2],
+    early_t: &[f64],
+    early_p: &[P2],
+    max_lag_s: f64,
+) -> Option<Delay> {
+    let n = late_t.len().min(late_p.len());
+    let m = early_t.len().min(early_p.len());
+    delay_with(
+        Track {
+            t: &late_t[..n],
+            p: &late_p[..n],
+        },
+        Track {
+            t: &early_t[..m],
+            p: &early_p[..m],
+        },
+        max_lag_s,
+        Some(ALIAS_CORRELATION),
+    )
+}
+
+/// How much lower than the highest a peak of the correlation may be and still be taken
+/// for the lag by [`track_lag`], when it is nearer zero: a flight that repeats a lap
+/// correlates about as well at a lap's lag as at its own, and the lag nearest zero that
+/// explains the data as well is the one to take (a clock off by exactly a lap cannot be
+/// told from none).
+const ALIAS_CORRELATION: f64 = 0.05;
+
 /// [`estimate_delay`] of the UWB track `u` and the VO track `v` (its sessions joined).
 fn delay_of(u: Track, v: Track, max_lag_s: f64) -> Option<Delay> {
+    delay_with(u, v, max_lag_s, None)
+}
+
+/// [`delay_of`], the lag taken at the highest correlation, or with `alias` at the local
+/// peak nearest zero whose correlation is within `alias` of the highest.
+fn delay_with(u: Track, v: Track, max_lag_s: f64, alias: Option<f64>) -> Option<Delay> {
     let (tu, pu, tv, pv) = (u.t, u.p, v.t, v.p);
     let (t0, t1) = (
         tu.first()?.min(*tv.first()?) - max_lag_s,
@@ -251,8 +291,27 @@ fn delay_of(u: Track, v: Track, max_lag_s: f64) -> Option<Delay> {
     if cb < 0.3 {
         return None;
     }
+    // `scores` is in the order of k.
+    let at = |k: isize| {
+        scores
+            .binary_search_by_key(&k, |s| s.0)
+            .ok()
+            .map(|i| scores[i].1)
+    };
+    let (kb, cb) = match alias {
+        None => (kb, cb),
+        Some(tol) => scores
+            .iter()
+            .filter(|&&(k, c)| {
+                c >= cb - tol
+                    && at(k - 1).is_none_or(|l| l <= c)
+                    && at(k + 1).is_none_or(|r| r <= c)
+            })
+            .min_by_key(|s| s.0.abs())
+            .copied()
+            .unwrap_or((kb, cb)),
+    };
     // Parabolic refinement around the peak.
-    let at = |k: isize| scores.iter().find(|s| s.0 == k).map(|s| s.1);
     let frac = match (at(kb - 1), at(kb + 1)) {
         (Some(l), Some(r)) if (l - 2.0 * cb + r).abs() > 1e-12 => {
             (0.5 * (l - r) / (l - 2.0 * cb + r)).clamp(-0.5, 0.5)

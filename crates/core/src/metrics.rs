@@ -309,6 +309,37 @@ pub fn evaluate(
     }
 }
 
+/// The longest lag (s) [`lag_to_truth`] looks for, either way: the flights of one hop
+/// pattern repeated make aliases at a hop's period, which a window of many hops tells
+/// from the true lag by their lower correlation. A quarter of the time the two share,
+/// when that is shorter.
+pub const LAG_TO_TRUTH_MAX_S: f64 = 60.0;
+
+/// A lag of the output behind the truth (s) past which [`lag_to_truth`]'s caller warns:
+/// more than a causal filter here lags, so a clock. The CTRA-filtered UWB of SPEC §4–§5
+/// lags the simulated 12-minute flight's truth by 0.21 s, and the real labyrinth log's
+/// (7.8 Hz) by 0.39 ± 0.12 s (README, "The output's lag").
+pub const LAG_TO_TRUTH_WARN_S: f64 = 1.0;
+
+/// How late the output `out` runs behind the truth (`uwb_delay_s` of the result, s;
+/// negative: ahead), by the cross-correlation of their speed profiles
+/// ([`crate::align::track_lag`]), with its standard error and correlation. A causal
+/// filter lags by its smoothing; a lag well past [`LAG_TO_TRUTH_WARN_S`] is two clocks
+/// on different origins, which the metrics against the truth would count as error.
+/// `None` when the two share too little motion to tell.
+pub fn lag_to_truth(out: &[Estimate], truth: &[TruthSample]) -> Option<crate::align::Delay> {
+    let (f0, f1) = (out.first()?.t_s, out.last()?.t_s);
+    let (t0, t1) = (truth.first()?.t_s, truth.last()?.t_s);
+    let shared = f1.min(t1) - f0.max(t0);
+    let max_lag_s = LAG_TO_TRUTH_MAX_S.min(0.25 * shared.max(0.0));
+    if max_lag_s <= 0.0 {
+        return None;
+    }
+    let (ot, op): (Vec<f64>, Vec<P2>) = out.iter().map(|e| (e.t_s, e.p_world_mm)).unzip();
+    let (tt, tp): (Vec<f64>, Vec<P2>) = truth.iter().map(|e| (e.t_s, e.p_world_mm)).unzip();
+    crate::align::track_lag(&ot, &op, &tt, &tp, max_lag_s)
+}
+
 /// Mean and sample standard deviation; `None` when empty (sd 0 for one value).
 pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
     if v.is_empty() {
@@ -384,6 +415,80 @@ mod tests {
             p_world_mm: p2(x, y),
             stop,
         }
+    }
+
+    fn est(t: f64, p: P2) -> Estimate {
+        Estimate {
+            t_s: t,
+            p_world_mm: p,
+            source: Source::Vo,
+            mutual_err_mm: None,
+            var_mm2: None,
+        }
+    }
+
+    /// The lag of an output behind its truth is found either way, past the aliases of a
+    /// repeated hop pattern, and a pair that shares no time has none.
+    #[test]
+    fn the_lag_to_truth_is_recovered() {
+        // Hops of different lengths and durations at irregular times: a flight whose speed
+        // profile does not repeat (one that repeats exactly has a lag only up to its period).
+        let track = |t: f64| {
+            let x: f64 = (0..40)
+                .map(|k| {
+                    let kf = f64::from(k);
+                    let (start, dur) = (
+                        3.0 * kf + f64::from(k * k % 7) * 0.4,
+                        1.0 + f64::from(k % 3) * 0.5,
+                    );
+                    let u = ((t - start) / dur).clamp(0.0, 1.0);
+                    let len =
+                        if k % 2 == 0 { 1.0 } else { -1.0 } * (300.0 + 150.0 * f64::from(k % 4));
+                    len * u * u * (3.0 - 2.0 * u)
+                })
+                .sum();
+            p2(x, 0.0)
+        };
+        let truth: Vec<TruthSample> = (0..12_000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                ts(t, track(t).x, track(t).y, None)
+            })
+            .collect();
+        for lag in [0.0, 0.3, -2.0, 5.0, -17.0] {
+            let out: Vec<Estimate> = (0..24_000)
+                .map(|k| {
+                    let t = k as f64 * 0.005;
+                    est(t, track(t - lag))
+                })
+                .collect();
+            let d = lag_to_truth(&out, &truth).expect("a lag");
+            assert!((d.uwb_delay_s - lag).abs() < 0.03, "{lag}: {d:?}");
+            assert!(d.correlation > 0.9, "{lag}: {d:?}");
+        }
+        // A flight that repeats a lap (here every 4 s) correlates as well a lap away: the
+        // lag nearest zero is taken.
+        let lap = crate::align::tests::track;
+        let truth_laps: Vec<TruthSample> = (0..6_000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                ts(t, lap(t).x, lap(t).y, None)
+            })
+            .collect();
+        for lag in [0.3, -0.6] {
+            let out: Vec<Estimate> = (0..12_000)
+                .map(|k| {
+                    let t = k as f64 * 0.005;
+                    est(t, lap(t - lag))
+                })
+                .collect();
+            let d = lag_to_truth(&out, &truth_laps).expect("a lag");
+            assert!((d.uwb_delay_s - lag).abs() < 0.03, "laps, {lag}: {d:?}");
+        }
+        let apart: Vec<Estimate> = (0..100)
+            .map(|k| est(500.0 + k as f64, track(k as f64)))
+            .collect();
+        assert!(lag_to_truth(&apart, &truth).is_none());
     }
 
     #[test]
