@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
-use scfuse_core::metrics::{evaluate, summarize, Summary, TruthCursor};
+use scfuse_core::metrics::{evaluate, lag_to_truth, summarize, Summary, TruthCursor};
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
@@ -46,6 +46,9 @@ struct Row {
     beta_mm: Option<f64>,
     anchored: bool,
     summary: Summary,
+    /// The output's lag behind the truth (s, [`lag_to_truth`], beyond SPEC §10), averaged
+    /// over the recordings that tell one.
+    lag_s: Option<f64>,
 }
 
 /// The rows to run: every method as configured at each β it uses, then self-corrective
@@ -80,20 +83,25 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
     if anchored {
         cfg.correction.hover_anchor = true;
     }
-    let metrics: Vec<_> = recordings
+    let (metrics, lags): (Vec<_>, Vec<_>) = recordings
         .iter()
         .map(|r| {
             let plan = r.logs.plan_points();
             let out = replay(method, &cfg, &plan, &r.logs.uwb, &r.logs.vo);
             let stops = method.has_detector().then_some(out.stops.as_slice());
-            evaluate(&plan, &r.logs.truth, &out.estimates, stops, out.restarts)
+            (
+                evaluate(&plan, &r.logs.truth, &out.estimates, stops, out.restarts),
+                lag_to_truth(&out.estimates, &r.logs.truth).map(|d| d.uwb_delay_s),
+            )
         })
-        .collect();
+        .unzip();
+    let told: Vec<f64> = lags.into_iter().flatten().collect();
     Row {
         method,
         beta_mm,
         anchored,
         summary: summarize(&metrics),
+        lag_s: (!told.is_empty()).then(|| told.iter().sum::<f64>() / told.len() as f64),
     }
 }
 
@@ -125,11 +133,12 @@ fn cells(r: &Row) -> Vec<String> {
         f(Some(s.restarts)),
         f(Some(s.stops_missed)),
         f(s.vo_selected_pct),
+        f(r.lag_s),
     ]
 }
 
 /// The columns: the CSV's names, and the markdown's.
-const HEADER: [(&str, &str); 12] = [
+const HEADER: [(&str, &str); 13] = [
     ("method", "method"),
     ("reading", "reading"),
     ("beta_mm", "β mm"),
@@ -142,6 +151,7 @@ const HEADER: [(&str, &str); 12] = [
     ("restarts", "restarts"),
     ("stops_missed", "missed"),
     ("vo_selected_pct", "VO selected %"),
+    ("lag_to_truth_s", "lag s"),
 ];
 
 fn markdown(rows: &[Row]) -> String {

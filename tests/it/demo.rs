@@ -583,7 +583,12 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
         &fused,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    for key in ["stop_err_mean_mm", "rmse_path_mm", "rmse_truth_mm"] {
+    for key in [
+        "stop_err_mean_mm",
+        "rmse_path_mm",
+        "rmse_truth_mm",
+        "lag_to_truth_s",
+    ] {
         let (ours, evaluated) = (
             value(&rows_a, "ctra-uwb", "configured", "", key),
             eval_value(&stdout(&o), key),
