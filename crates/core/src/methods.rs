@@ -1507,6 +1507,10 @@ pub struct Pipeline {
     /// What the opening check estimated of an unresolved `"auto"` UWB delay, kept when
     /// the check is done, until taken ([`Pipeline::take_estimated_delay`]).
     estimated_delay: Option<Estimated>,
+    /// A second estimate of the UWB delay left, over a later window
+    /// ([`Pipeline::recheck_delay`]), and what it found, until taken.
+    recheck: Option<OpeningCheck>,
+    rechecked: Option<Estimated>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
@@ -1528,6 +1532,8 @@ impl Pipeline {
             stats: InputStats::default(),
             opening: opening_check(m, cfg, session),
             estimated_delay: None,
+            recheck: None,
+            rechecked: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
         }
@@ -1546,6 +1552,26 @@ impl Pipeline {
         self.estimated_delay
             .take()
             .or_else(|| self.opening.as_mut().and_then(OpeningCheck::take_estimated))
+    }
+
+    /// Estimates the UWB delay left in the samples from the next one on, over `span_s`
+    /// seconds (a window with too little motion, or a loose estimate, doubled as the
+    /// opening check's), within ±`max_lag_s`, held to β = `beta_mm`: for a live `"auto"`
+    /// that has taken on its first estimate ([`crate::stream::StreamEngine`]). What it
+    /// finds is taken with [`Pipeline::take_rechecked_delay`].
+    pub fn recheck_delay(&mut self, span_s: f64, max_lag_s: f64, beta_mm: f64) {
+        let check = OpeningCheck::new()
+            .delay(span_s, max_lag_s, 0.0, beta_mm)
+            .estimating();
+        self.recheck = check.pending().then_some(check);
+        self.rechecked = None;
+    }
+
+    /// What [`Pipeline::recheck_delay`] found, once its window has closed. Taken once.
+    pub fn take_rechecked_delay(&mut self) -> Option<Estimated> {
+        self.rechecked
+            .take()
+            .or_else(|| self.recheck.as_mut().and_then(OpeningCheck::take_estimated))
     }
 
     /// Tells the pipeline that its caller follows a clock stepped back
@@ -1670,6 +1696,14 @@ impl Pipeline {
                 out.event(s.t_s(), EventKind::Warning { message });
             }
         }
+        if let Some(c) = self.recheck.as_mut() {
+            // An estimating check: it says nothing, it keeps what it finds.
+            c.push(s);
+            if !c.pending() {
+                self.rechecked = c.take_estimated();
+                self.recheck = None;
+            }
+        }
         self.fuser.push(s, out);
         self.warnings.see(&out.events[before..]);
         if whole {
@@ -1706,6 +1740,8 @@ impl Pipeline {
         {
             out.event(t, EventKind::Warning { message });
         }
+        // A delay found at the end of the data would apply to nothing.
+        self.recheck = None;
         self.fuser.finish(out);
         self.warnings.see(&out.events[before..]);
         // At the end every stop of the plan has its record, missed or not.

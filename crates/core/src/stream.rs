@@ -383,6 +383,11 @@ enum LiveDelay {
     CatchUp { d: f64, until: f64, dropped: u64 },
 }
 
+/// `v` (s) to the millisecond, never as "-0.000".
+fn millis(v: f64) -> String {
+    format!("{:.3}", (v * 1000.0).round() / 1000.0 + 0.0)
+}
+
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
 /// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
 /// pipeline as it comes; otherwise through a reorder (`Reorder`) that subtracts the delays
@@ -396,7 +401,8 @@ enum LiveDelay {
 /// with it. The UWB records that it puts before the latest UWB sample already fused
 /// (those of the delay's length, for a UWB found late) are dropped, counted and said in
 /// one warning. A method that does not read the VO has no such check, and its delay
-/// stays 0.
+/// stays 0. The delay taken on is checked once more over the next twice the window, and
+/// moved when what it leaves matters.
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
@@ -407,6 +413,12 @@ pub struct StreamEngine {
     /// Whether a window of the live delay estimate has found nothing to take on (said
     /// once).
     delay_tried: bool,
+    /// The delay taken on (s) and when (s), while its recheck is open
+    /// ([`StreamEngine::take_on_recheck`]).
+    rechecking: Option<(f64, f64)>,
+    /// `time.delay_check_s` and `time.max_delay_s`, for the recheck.
+    delay_check_s: f64,
+    max_delay_s: f64,
     /// β (mm), for what the live delay estimate says.
     beta_mm: f64,
     /// The sensors' other delay settings, for the reorder an estimate starts.
@@ -451,6 +463,9 @@ impl StreamEngine {
                 LiveDelay::Off
             },
             delay_tried: false,
+            rechecking: None,
+            delay_check_s: cfg.time.delay_check_s,
+            max_delay_s: cfg.time.max_delay_s,
             beta_mm: cfg.correction.beta_mm,
             vo_delay_s: dv,
             jitter_s: j,
@@ -488,6 +503,9 @@ impl StreamEngine {
             self.last_t = self.last_t.max(s.t_s());
             if self.live_delay == LiveDelay::Pending {
                 self.take_on_delay();
+            }
+            if self.rechecking.is_some() {
+                self.take_on_recheck();
             }
             match s {
                 Sample::Vo(v) => {
@@ -569,17 +587,87 @@ impl StreamEngine {
                 standard_error_s: d.standard_error_s,
             },
         );
-        // What the reorder holds on the old delays goes now, then the new delay holds.
+        self.apply_delay(d.uwb_delay_s);
+        // Checked once more, over twice the first window, on the samples it now delays.
+        self.pipeline
+            .recheck_delay(2.0 * self.delay_check_s, self.max_delay_s, self.beta_mm);
+        self.rechecking = Some((d.uwb_delay_s, t));
+    }
+
+    /// Moves the stream onto the UWB delay `d_s`: what the reorder holds on the old
+    /// delays goes now, then the new delay holds, and the UWB records it puts before the
+    /// latest UWB sample fused are dropped ([`LiveDelay::CatchUp`]).
+    fn apply_delay(&mut self, d_s: f64) {
         self.live_delay = LiveDelay::Off;
         while let Some(s) = self.reorder.as_mut().and_then(|r| r.release(true)) {
             self.feed(s);
         }
-        self.reorder = Some(Reorder::new(d.uwb_delay_s, self.vo_delay_s, self.jitter_s));
+        self.reorder = Some(Reorder::new(d_s, self.vo_delay_s, self.jitter_s));
         self.live_delay = LiveDelay::CatchUp {
-            d: d.uwb_delay_s,
+            d: d_s,
             until: self.pipeline.last_uwb_t(),
             dropped: 0,
         };
+    }
+
+    /// `"auto"`, beyond the first estimate: the delay its recheck finds left in the
+    /// samples, once. One that matters as the delay warning holds it ([`crate::align::Delay::matters`]:
+    /// told from none by 3.5 standard errors, β/2 or more between the sensors) and is
+    /// tight ([`crate::align::Delay::tight`]) is added to the delay taken on, said, and a second
+    /// `delay_estimate` event gives the sum; anything less leaves the delay as it is,
+    /// silently. A UWB whose latency changed during the flight, or a first window whose
+    /// motion told the delay poorly, is followed so.
+    #[cold]
+    fn take_on_recheck(&mut self) {
+        let Some(found) = self.pipeline.take_rechecked_delay() else {
+            return;
+        };
+        let Some((taken, since)) = self.rechecking else {
+            return;
+        };
+        let r = match found {
+            Estimated::Delay(r) => r,
+            // The window doubles; the check goes on.
+            Estimated::NotYet { .. } => return,
+            Estimated::Never { .. } => {
+                self.rechecking = None;
+                return;
+            }
+        };
+        self.rechecking = None;
+        let total = taken + r.uwb_delay_s;
+        if !(r.matters(r.uwb_delay_s, self.beta_mm)
+            && r.tight(self.beta_mm)
+            && total.abs() <= self.max_delay_s)
+        {
+            return;
+        }
+        let t = self.last_t;
+        self.warn_at(
+            t,
+            format!(
+                "uwb delay moved: the {} s taken on at {since:.0} s leaves {:.3}{} s \
+                 over the {:.0} s after it (their speed profiles correlate best at that lag, \
+                 at {:.2}; {:.0} mm between two samples of the same moment at the VO's top \
+                 speed); taking on {} s from here",
+                millis(taken),
+                r.uwb_delay_s,
+                crate::align::plus_minus(r.standard_error_s),
+                t - since,
+                r.correlation,
+                r.apart_mm(r.uwb_delay_s),
+                millis(total)
+            ),
+        );
+        self.out.event(
+            t,
+            EventKind::DelayEstimate {
+                uwb_delay_s: total,
+                correlation: r.correlation,
+                standard_error_s: r.standard_error_s,
+            },
+        );
+        self.apply_delay(total);
     }
 
     /// Beyond SPEC, `time.glitch_ahead_s` (X): a record stamped more than X ahead of every
@@ -1400,17 +1488,19 @@ mod tests {
         assert_eq!((moved(&warn), s.rejected), (0, 300), "{warn:?}");
     }
 
-    /// A live `"auto"` whose first window holds no motion (a drone still on the ground)
-    /// tries again over twice the window, and so on: the delay is found once the flight
-    /// has moved, and taken on; the first window's failure is said once.
-    #[test]
-    fn an_auto_delay_not_found_in_its_first_window_is_tried_again_over_a_longer_one() {
-        let (lag, idle) = (0.3, 80.0);
-        // Records in the order of their stamps, the UWB's late by `lag`.
+    /// A live `"auto"` stream of `secs` of the square stop-and-go track, VO at 200 Hz and UWB
+    /// at 25 Hz, in the order of their stamps; `at(t)` gives the track's time at stream
+    /// time `t` and how late the UWB is stamped then. Its events, and the `delay_estimate`
+    /// ones as (time, delay).
+    fn live_auto(
+        secs: f64,
+        at: impl Fn(f64) -> (f64, f64),
+    ) -> (Vec<crate::types::Event>, Vec<(f64, f64)>) {
         let mut records: Vec<(f64, String)> = Vec::new();
-        for k in 0..40_000_u32 {
+        for k in 0..(secs / 0.005).round() as u32 {
             let t = f64::from(k) * 0.005;
-            let p = crate::align::tests::track(t - idle);
+            let (track_t, lag) = at(t);
+            let p = crate::align::tests::track(track_t);
             records.push((t, format!("vo,{t:.3},{:.1},{:.1}", p.x, p.y)));
             if k % 8 == 0 {
                 let u = t + lag;
@@ -1422,13 +1512,23 @@ mod tests {
         cfg.time.uwb_delay_s = DelaySetting::Auto(crate::config::Auto::Auto);
         let lines: Vec<String> = records.into_iter().map(|(_, l)| l).collect();
         let events = run_outputs(&cfg, &lines).0.events;
-        let found: Vec<(f64, f64)> = events
+        let found = events
             .iter()
             .filter_map(|ev| match ev.kind {
                 EventKind::DelayEstimate { uwb_delay_s, .. } => Some((ev.t_s, uwb_delay_s)),
                 _ => None,
             })
             .collect();
+        (events, found)
+    }
+
+    /// A live `"auto"` whose first window holds no motion (a drone still on the ground)
+    /// tries again over twice the window, and so on: the delay is found once the flight
+    /// has moved, and taken on; the first window's failure is said once.
+    #[test]
+    fn an_auto_delay_not_found_in_its_first_window_is_tried_again_over_a_longer_one() {
+        let (lag, idle) = (0.3, 80.0);
+        let (events, found) = live_auto(200.0, |t| (t - idle, lag));
         assert_eq!(found.len(), 1, "{events:?}");
         let (at, d) = found[0];
         assert!((120.0..121.0).contains(&at), "found at {at} s");
@@ -1445,6 +1545,40 @@ mod tests {
         assert_eq!(said.len(), 1, "{said:?}");
         assert!(
             said[0].contains("first 60 s") && said[0].contains("trying again over the first 120 s"),
+            "{said:?}"
+        );
+    }
+
+    /// A live `"auto"` checks the delay it took on once more, over the next twice its
+    /// window: a UWB whose latency grows by 0.3 s after 70 s (its first window read none)
+    /// is followed, said, and a second `delay_estimate` gives the new delay; a delay that
+    /// holds (the flight of the test above, and here before the change) is not moved.
+    #[test]
+    fn a_live_auto_delay_that_moves_later_is_followed() {
+        let (lag, change_s) = (0.3, 70.0);
+        let (events, found) = live_auto(220.0, |t| (t, if t < change_s { 0.0 } else { lag }));
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(
+            (60.0..61.0).contains(&found[0].0) && found[0].1.abs() < 0.03,
+            "{found:?}"
+        );
+        // The recheck's window: the 120 s after the first.
+        assert!((180.0..181.0).contains(&found[1].0), "{found:?}");
+        assert!((found[1].1 - lag).abs() < 0.06, "{found:?}");
+        let said: Vec<&String> = events
+            .iter()
+            .filter_map(|ev| match &ev.kind {
+                EventKind::Warning { message } if message.starts_with("uwb delay moved") => {
+                    Some(message)
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(
+            said[0].contains("the 0.000 s taken on at 60 s leaves 0.2")
+                && said[0].contains("s over the 120 s after it (")
+                && said[0].ends_with(&format!("taking on {} s from here", millis(found[1].1))),
             "{said:?}"
         );
     }
