@@ -161,7 +161,7 @@ fn lag_warning(d: &Delay) -> Option<String> {
                 "the output runs {:.3}{} s {} the truth (their speed profiles correlate \
                  best at that lag, at {:.2}), more than a filter lags: are their clocks on \
                  one time origin (scfuse import --t0)? The metrics against the truth count \
-                 the lag as error, up to {:.0} mm at the output's top speed of {:.0} mm/s",
+                 the lag as error, up to {:.0} mm at the truth's top speed of {:.0} mm/s",
                 lag.abs(),
                 plus_minus(d.standard_error_s),
                 if lag > 0.0 { "behind" } else { "ahead of" },
