@@ -4,9 +4,9 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use scfuse_core::align::{plus_minus, Delay, DELAY_WARN_CORRELATION};
+use scfuse_core::align::Delay;
 use scfuse_core::io::TruthSample;
-use scfuse_core::metrics::{evaluate, lag_to_truth, summarize, Metrics, LAG_TO_TRUTH_WARN_S};
+use scfuse_core::metrics::{evaluate, lag_to_truth, lag_warning, summarize, Metrics};
 use scfuse_core::{io, Estimate, StopRecord, P2};
 
 #[derive(clap::Args, Debug)]
@@ -122,7 +122,7 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("scfuse: warning: {w}");
     }
     let lag = lag_to_truth(&fused, &truth);
-    if let Some(w) = lag.as_ref().and_then(lag_warning) {
+    if let Some(w) = lag.as_ref().and_then(|d| lag_warning(d, "the output")) {
         eprintln!("scfuse: warning: {w}");
     }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
@@ -146,30 +146,6 @@ fn overlap_warning(fused: &[Estimate], truth: &[TruthSample]) -> Option<String> 
             100.0 * shared / span(f0, f1).max(f64::MIN_POSITIVE)
         )
     })
-}
-
-/// What to say of a lag of the output behind the truth ([`lag_to_truth`]) that no filter
-/// explains: past [`LAG_TO_TRUTH_WARN_S`], told from none by its standard error, at a
-/// correlation that says the motions match.
-fn lag_warning(d: &Delay) -> Option<String> {
-    let lag = d.uwb_delay_s;
-    (lag.abs() >= LAG_TO_TRUTH_WARN_S
-        && d.told_from_none(lag)
-        && d.correlation >= DELAY_WARN_CORRELATION)
-        .then(|| {
-            format!(
-                "the output runs {:.3}{} s {} the truth (their speed profiles correlate \
-                 best at that lag, at {:.2}), more than a filter lags: are their clocks on \
-                 one time origin (scfuse import --t0)? The metrics against the truth count \
-                 the lag as error, up to {:.0} mm at the truth's top speed of {:.0} mm/s",
-                lag.abs(),
-                plus_minus(d.standard_error_s),
-                if lag > 0.0 { "behind" } else { "ahead of" },
-                d.correlation,
-                d.apart_mm(lag),
-                d.vo_top_speed_mm_s
-            )
-        })
 }
 
 /// Counts rows with `corrected = 1` in a stops file (already validated by `read_stops`).

@@ -94,10 +94,34 @@ impl Recorded {
                 for w in warnings {
                     eprintln!("scfuse: warning: {name}: {w}");
                 }
+                if let Some(w) = truth_clock_warning(cfg, &logs) {
+                    eprintln!("scfuse: warning: {name}: {w}");
+                }
                 Ok(Recording { name, logs })
             })
             .collect()
     }
+}
+
+/// What to say when the UWB log, its configured delay taken off, runs a second or more
+/// behind or ahead of the truth ([`scfuse_core::metrics::lag_warning`]): a truth on
+/// another clock, which would score every setting against the wrong moments. The raw
+/// fixes have no filter's lag, and a UWB's own latency is under a second.
+fn truth_clock_warning(cfg: &Config, logs: &SimLogs) -> Option<String> {
+    let d = cfg.time.uwb_delay();
+    let fixes: Vec<scfuse_core::Estimate> = logs
+        .uwb
+        .iter()
+        .map(|u| scfuse_core::Estimate {
+            t_s: u.t_s - d,
+            p_world_mm: u.p_world_mm,
+            source: scfuse_core::Source::Uwb,
+            mutual_err_mm: None,
+            var_mm2: None,
+        })
+        .collect();
+    let lag = scfuse_core::metrics::lag_to_truth(&fixes, &logs.truth)?;
+    scfuse_core::metrics::lag_warning(&lag, "the UWB log")
 }
 
 /// What the scores of `recordings` were taken on, for messages.

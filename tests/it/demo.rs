@@ -485,6 +485,35 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     };
     let (said, csv) = compare(&[&a, &b], "both.csv");
     assert!(said.contains("every method on 2 recordings"), "{said}");
+    // A truth on a clock of its own, 3 s behind the logs: said before any score, of the
+    // recording it is in only.
+    let late = d.s("late");
+    std::fs::create_dir_all(&late).expect("dir");
+    for f in ["plan.csv", "uwb.csv", "vo.csv"] {
+        std::fs::copy(d.path(&format!("a/{f}")), d.path(&format!("late/{f}"))).expect("copy");
+    }
+    let truth: String = (d.read("a/truth.csv").lines().enumerate())
+        .map(|(k, l)| match l.split_once(',') {
+            Some((t, rest)) if k > 0 => {
+                format!("{:.6},{rest}\n", t.parse::<f64>().expect("time") + 3.0)
+            }
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    d.write("late/truth.csv", &truth);
+    let o = scfuse(&["compare", "--recording", &a, "--recording", &late]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    let lagged: Vec<&str> = e
+        .lines()
+        .filter(|l| l.contains("ahead of the truth"))
+        .collect();
+    assert_eq!(lagged.len(), 1, "{e}");
+    assert!(
+        lagged[0].contains(&format!("the recording {late}: the UWB log runs 3.0")),
+        "{e}"
+    );
+    assert!(!stderr(&scfuse(&["compare", "--recording", &a])).contains("of the truth"));
     // With `--out -`, standard output holds the CSV alone and the table goes to stderr.
     let o = scfuse(&[
         "compare",

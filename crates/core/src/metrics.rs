@@ -340,6 +340,31 @@ pub fn lag_to_truth(out: &[Estimate], truth: &[TruthSample]) -> Option<crate::al
     crate::align::track_lag(&ot, &op, &tt, &tp, max_lag_s)
 }
 
+/// What to say of a lag `d` of `what` (`"the output"`, `"the UWB log"`) behind the truth
+/// ([`lag_to_truth`]) that no filter explains: past [`LAG_TO_TRUTH_WARN_S`], told from
+/// none by its standard error, at a correlation that says the motions match
+/// ([`crate::align::DELAY_WARN_CORRELATION`]).
+pub fn lag_warning(d: &crate::align::Delay, what: &str) -> Option<String> {
+    let lag = d.uwb_delay_s;
+    (lag.abs() >= LAG_TO_TRUTH_WARN_S
+        && d.told_from_none(lag)
+        && d.correlation >= crate::align::DELAY_WARN_CORRELATION)
+        .then(|| {
+            format!(
+                "{what} runs {:.3}{} s {} the truth (their speed profiles correlate best at \
+                 that lag, at {:.2}), more than a filter lags: are their clocks on one time \
+                 origin (scfuse import --t0)? The metrics against the truth count the lag as \
+                 error, up to {:.0} mm at the truth's top speed of {:.0} mm/s",
+                lag.abs(),
+                crate::align::plus_minus(d.standard_error_s),
+                if lag > 0.0 { "behind" } else { "ahead of" },
+                d.correlation,
+                d.apart_mm(lag),
+                d.vo_top_speed_mm_s
+            )
+        })
+}
+
 /// Mean and sample standard deviation; `None` when empty (sd 0 for one value).
 pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
     if v.is_empty() {
