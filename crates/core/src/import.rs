@@ -561,6 +561,10 @@ pub fn csv_log(
         .map(|(to, from)| (from.as_str(), to.as_str()))
         .collect();
     let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs), &mut report);
+    let renamed = match kind {
+        LogKind::Vo => quaternion_yaw(file, &renamed, !layout.header, &mut report)?,
+        LogKind::Uwb => renamed,
+    };
     let keep = crate::io::Backwards::Keep;
     let read = match kind {
         LogKind::Uwb => crate::io::read_uwb_with(file, &renamed, keep).map(Samples::Uwb),
@@ -604,6 +608,125 @@ pub fn csv_log(
         }
     };
     Ok((out, report))
+}
+
+/// The columns of an orientation quaternion that [`csv_log`] turns into `yaw_rad`.
+const QUATERNION: [&str; 4] = ["quat_w", "quat_x", "quat_y", "quat_z"];
+
+/// A VO log's `quat_w`, `quat_x`, `quat_y`, `quat_z` (an orientation quaternion about a z
+/// axis up, as ROS odometry and the flight stacks give it) become an appended `yaw_rad`
+/// column: the heading, `atan2(2(wz + xy), w² + x² − y² − z²)`, which does not need the
+/// quaternion to be of unit length. `text` is returned as it is without them. All four or
+/// none; not beside a `yaw_rad`. `headerless`: the first line is a made-up header, not one
+/// of the file's (for the line numbers of errors).
+fn quaternion_yaw(
+    file: &str,
+    text: &str,
+    headerless: bool,
+    report: &mut Report,
+) -> Result<String, Error> {
+    let mut lines = text.split_inclusive('\n').enumerate();
+    let mut out = String::with_capacity(text.len() + text.len() / 8);
+    let mut cols = None;
+    for (k, line) in lines.by_ref() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            out.push_str(line);
+            continue;
+        }
+        let names: Vec<&str> = t.split(',').map(str::trim).collect();
+        let at: Vec<Option<usize>> = QUATERNION
+            .iter()
+            .map(|q| names.iter().position(|n| n == q))
+            .collect();
+        let line_no = k + 1 - usize::from(headerless);
+        match at.iter().filter(|c| c.is_some()).count() {
+            0 => {
+                out.push_str(line);
+                out.extend(lines.map(|(_, l)| l));
+                return Ok(out);
+            }
+            4 if names.contains(&"yaw_rad") => {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    1,
+                    "expected yaw_rad or a quaternion (quat_w, quat_x, quat_y, quat_z), \
+                     found both: map one",
+                ))
+            }
+            4 => {}
+            _ => {
+                let missing: Vec<&str> = QUATERNION
+                    .iter()
+                    .zip(&at)
+                    .filter(|(_, c)| c.is_none())
+                    .map(|(q, _)| *q)
+                    .collect();
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    1,
+                    format!(
+                        "expected the four columns quat_w, quat_x, quat_y, quat_z of an \
+                         orientation quaternion, found no {}",
+                        missing.join(", ")
+                    ),
+                ));
+            }
+        }
+        let body = line.trim_end_matches(['\n', '\r']);
+        out.push_str(body);
+        out.push_str(",yaw_rad");
+        out.push_str(&line[body.len()..]);
+        cols = Some(at.iter().map(|c| c.unwrap_or(0)).collect::<Vec<_>>());
+        break;
+    }
+    let Some(cols) = cols else {
+        return Ok(out);
+    };
+    for (k, line) in lines {
+        let body = line.trim_end_matches(['\n', '\r']);
+        let t = body.trim();
+        if t.is_empty() || t.starts_with('#') {
+            out.push_str(line);
+            continue;
+        }
+        let fields: Vec<&str> = body.split(',').collect();
+        let mut q = [0.0; 4];
+        for (i, &c) in cols.iter().enumerate() {
+            let cell = fields.get(c).map_or("", |f| f.trim());
+            q[i] = match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                _ => {
+                    let col = 1 + fields
+                        .iter()
+                        .take(c)
+                        .map(|f| f.chars().count() + 1)
+                        .sum::<usize>();
+                    return Err(Error::parse(
+                        file,
+                        k + 1 - usize::from(headerless),
+                        col,
+                        format!(
+                            "column {}: expected a number, found {}",
+                            QUATERNION[i],
+                            quote(cell)
+                        ),
+                    ));
+                }
+            };
+        }
+        let [w, x, y, z] = q;
+        let yaw = (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z);
+        out.push_str(body);
+        out.push_str(&format!(",{yaw:.9}"));
+        out.push_str(&line[body.len()..]);
+    }
+    report
+        .notes
+        .push("yaw_rad from the quaternion quat_w, quat_x, quat_y, quat_z".into());
+    Ok(out)
 }
 
 /// A `t_s` column of wall-clock times (`YYYY-MM-DD HH:MM:SS.fff`) becomes seconds since
@@ -1529,6 +1652,79 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("g.csv:2:5:"), "{e}");
+    }
+
+    /// ROS odometry (`rostopic echo -p`), its quaternion mapped: the yaw about z, of a
+    /// quaternion of any length; all four or none, not beside a yaw_rad; a bad cell named.
+    #[test]
+    fn a_quaternion_gives_the_vo_yaw() {
+        let header = "%time,field.pose.pose.position.x,field.pose.pose.position.y,\
+                      field.pose.pose.orientation.x,field.pose.pose.orientation.y,\
+                      field.pose.pose.orientation.z,field.pose.pose.orientation.w";
+        let (yaw, k) = (0.3f64, 2.0);
+        let (sz, cz) = ((yaw / 2.0).sin(), (yaw / 2.0).cos());
+        let text = format!(
+            "{header}\n1700000000000000000,1.0,0.5,0,0,{sz},{cz}\n\
+             1700000000005000000,1.001,0.5,0,0,{},{}\n",
+            k * sz,
+            k * cz
+        );
+        let mut map: Vec<(String, String)> = [
+            ("t_ns", "%time"),
+            ("x_m", "field.pose.pose.position.x"),
+            ("y_m", "field.pose.pose.position.y"),
+            ("quat_x", "field.pose.pose.orientation.x"),
+            ("quat_y", "field.pose.pose.orientation.y"),
+            ("quat_z", "field.pose.pose.orientation.z"),
+            ("quat_w", "field.pose.pose.orientation.w"),
+        ]
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+        let (s, r) =
+            csv_log("odom.csv", &text, LogKind::Vo, &map, CsvLayout::default()).expect("import");
+        let Samples::Vo(v) = s else { panic!("vo") };
+        assert_eq!(v.samples.len(), 2);
+        for s in &v.samples {
+            assert!((s.yaw_rad.expect("yaw") - yaw).abs() < 1e-9, "{s:?}");
+        }
+        assert_eq!(v.samples[0].p_vo_mm, p2(1000.0, 500.0));
+        assert!(r.notes.iter().any(|n| n.contains("quaternion")), "{r:?}");
+        // A cell that is no number is named by line and column.
+        let bad = text.replacen(&format!(",{sz},"), ",x,", 1);
+        let e = csv_log("odom.csv", &bad, LogKind::Vo, &map, CsvLayout::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("odom.csv:2:")
+                && e.contains("column quat_z: expected a number, found \"x\""),
+            "{e}"
+        );
+        // Three of the four.
+        map.retain(|(to, _)| to != "quat_w");
+        let e = csv_log("odom.csv", &text, LogKind::Vo, &map, CsvLayout::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("odom.csv:1:1:") && e.contains("found no quat_w"),
+            "{e}"
+        );
+        // And beside a yaw_rad.
+        map.push(("quat_w".into(), "field.pose.pose.orientation.w".into()));
+        let with_yaw = text
+            .replacen("%time,", "%time,yaw,", 1)
+            .replace("000000,", "000000,0.1,");
+        map.push(("yaw_rad".into(), "yaw".into()));
+        let e = csv_log(
+            "odom.csv",
+            &with_yaw,
+            LogKind::Vo,
+            &map,
+            CsvLayout::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("found both: map one"), "{e}");
     }
 
     // Real lines of ../shared/data/tuc-labyrinth/Indoor_UWB_GT.txt (CC BY-SA 4.0):
