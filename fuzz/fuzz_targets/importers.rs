@@ -14,6 +14,7 @@ fn finite_uwb(u: &[scfuse_core::UwbSample]) {
 
 fn finite_vo(v: &[scfuse_core::VoSample]) {
     assert!(v.iter().all(|s| s.t_s.is_finite() && s.p_vo_mm.iter().all(|x| x.is_finite())));
+    assert!(v.iter().all(|s| s.yaw_rad.is_none_or(f64::is_finite)));
     assert!(v.windows(2).all(|w| w[0].t_s <= w[1].t_s));
 }
 
@@ -46,7 +47,13 @@ fuzz_target!(|data: &[u8]| {
         2 | 3 => {
             let kind = if pick % 7 == 2 { LogKind::Uwb } else { LogKind::Vo };
             let header = pick & 0x40 == 0;
-            let map = [("t_s".to_string(), if header { "time" } else { "1" }.to_string())];
+            let mut map = vec![("t_s".to_string(), if header { "time" } else { "1" }.to_string())];
+            // A VO log's quaternion, turned into its yaw (seed `csv_vo_quat.csv`).
+            if kind == LogKind::Vo && pick & 0x20 != 0 {
+                for (to, from) in [("quat_w", "qw"), ("quat_x", "qx"), ("quat_y", "qy"), ("quat_z", "qz")] {
+                    map.push((to.to_string(), from.to_string()));
+                }
+            }
             let delimiter = match pick >> 7 {
                 0 => ',',
                 _ if header => ';',
