@@ -611,12 +611,13 @@ impl StreamEngine {
     }
 
     /// `"auto"`, beyond the first estimate: the delay its recheck finds left in the
-    /// samples, once. One that matters as the delay warning holds it ([`crate::align::Delay::matters`]:
-    /// told from none by 3.5 standard errors, β/2 or more between the sensors) and is
-    /// tight ([`crate::align::Delay::tight`]) is added to the delay taken on, said, and a second
-    /// `delay_estimate` event gives the sum; anything less leaves the delay as it is,
-    /// silently. A UWB whose latency changed during the flight, or a first window whose
-    /// motion told the delay poorly, is followed so.
+    /// samples, once. One that matters as the delay warning holds it
+    /// ([`crate::align::Delay::matters`]: told from none by 3.5 standard errors, β/2 or
+    /// more between the sensors) and is tight ([`crate::align::Delay::tight`]) is added
+    /// to the delay taken on, said, and a second `delay_estimate` event gives the sum;
+    /// anything less leaves the delay as it is, silently. A UWB whose latency changed
+    /// during the flight, or a first window whose motion told the delay poorly, is
+    /// followed so.
     #[cold]
     fn take_on_recheck(&mut self) {
         let Some(found) = self.pipeline.take_rechecked_delay() else {
