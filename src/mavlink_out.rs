@@ -174,9 +174,26 @@ impl Transport for mavlink::Connection<mavlink::dialects::common::MavMessage> {
 }
 
 /// MAVLink 2 frames written to a byte sink: the transports of `tcpout:` and `file:`,
-/// which [`Link::open`] opens itself.
+/// which [`Link::open`] opens itself. With `tlog`, each frame follows the wall-clock time
+/// it was written at (µs since the UNIX epoch, 8 bytes big-endian): the telemetry log of
+/// MAVProxy and QGroundControl, which their tools replay and plot.
 #[cfg(feature = "mavlink")]
-struct Frames<W>(W);
+struct Frames<W> {
+    sink: W,
+    tlog: bool,
+    buf: Vec<u8>,
+}
+
+#[cfg(feature = "mavlink")]
+impl<W> Frames<W> {
+    fn new(sink: W, tlog: bool) -> Self {
+        Self {
+            sink,
+            tlog,
+            buf: Vec::with_capacity(300),
+        }
+    }
+}
 
 #[cfg(feature = "mavlink")]
 impl<W: std::io::Write + Send> Transport for Frames<W> {
@@ -185,9 +202,17 @@ impl<W: std::io::Write + Send> Transport for Frames<W> {
         header: &mavlink::MavHeader,
         msg: &mavlink::dialects::common::MavMessage,
     ) -> Result<bool, String> {
-        mavlink::write_v2_msg(&mut self.0, *header, msg)
-            .map(|_| true)
-            .map_err(one_line)
+        // One write a message, its time and frame together.
+        self.buf.clear();
+        if self.tlog {
+            let us = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_micros() as u64);
+            self.buf.extend_from_slice(&us.to_be_bytes());
+        }
+        mavlink::write_v2_msg(&mut self.buf, *header, msg).map_err(one_line)?;
+        self.sink.write_all(&self.buf).map_err(one_line)?;
+        Ok(true)
     }
 }
 
@@ -229,7 +254,7 @@ fn tcp_opener(target: &str) -> std::io::Result<Opener> {
                 Ok(s) => {
                     s.set_nodelay(true)?;
                     s.set_write_timeout(Some(TCP_WRITE_TIMEOUT))?;
-                    return Ok(Box::new(Frames(s)) as Box<dyn Transport>);
+                    return Ok(Box::new(Frames::new(s, false)) as Box<dyn Transport>);
                 }
                 Err(e) => last = Some(e),
             }
@@ -239,12 +264,15 @@ fn tcp_opener(target: &str) -> std::io::Result<Opener> {
 }
 
 /// Opens `file:PATH`: the frames written to `path`, as they would go on the wire (a
-/// recording for pymavlink's `mavlink_connection(PATH)` or a replay tool). The file is
-/// created, or emptied, at the first open and appended to when a broken link is opened
-/// again. The mavlink crate's `file:` reads a file and sends nothing, so scfuse opens this
-/// kind itself.
+/// recording for pymavlink's `mavlink_connection(PATH, notimestamps=True)`), or, for a
+/// path ending in `.tlog`, as a telemetry log ([`Frames`]: each frame after its time,
+/// which MAVProxy's and QGroundControl's tools open as they are). The file is created,
+/// or emptied, at the first open and appended to when a broken link is opened again. The
+/// mavlink crate's `file:` reads a file and sends nothing, so scfuse opens this kind
+/// itself.
 #[cfg(feature = "mavlink")]
 fn file_opener(path: &str) -> Opener {
+    let tlog = path.ends_with(".tlog");
     let path = std::path::PathBuf::from(path);
     let mut opened = false;
     Box::new(move || {
@@ -255,7 +283,7 @@ fn file_opener(path: &str) -> Opener {
             .truncate(!opened)
             .open(&path)?;
         opened = true;
-        Ok(Box::new(Frames(f)) as Box<dyn Transport>)
+        Ok(Box::new(Frames::new(f, tlog)) as Box<dyn Transport>)
     })
 }
 
@@ -656,6 +684,34 @@ mod tests {
             2,
             "the first open of an opener empties the file"
         );
+        drop(link);
+        // A `.tlog` puts each frame after the time it was written (µs, big-endian).
+        let tlog = dir.join("sent.tlog");
+        let mut link = Link::open(
+            &format!("file:{}", tlog.display()),
+            &MavlinkConfig::default(),
+        )
+        .expect("opens");
+        link.heartbeat();
+        link.vpe(&a_vpe());
+        let bytes = std::fs::read(&tlog).expect("read");
+        let now_us = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .expect("clock")
+            .as_micros() as u64;
+        let mut rest = &bytes[..];
+        for _ in 0..2 {
+            let us = u64::from_be_bytes(rest[..8].try_into().expect("8 bytes"));
+            assert!(
+                us <= now_us && now_us - us < 60_000_000,
+                "{us} against {now_us}"
+            );
+            assert_eq!(rest[8], 0xFD, "a MAVLink 2 frame after the time");
+            assert!(!decoded(&rest[8..]).is_empty());
+            // The frame: a 10-byte header, the payload, a 2-byte checksum.
+            rest = &rest[8 + 12 + usize::from(rest[9])..];
+        }
+        assert!(rest.is_empty(), "{} bytes left", rest.len());
         drop(link);
         let _ = std::fs::remove_dir_all(&dir);
     }

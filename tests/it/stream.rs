@@ -1184,7 +1184,7 @@ fn a_failing_restart_command_is_said_and_counted() {
 }
 
 /// Beyond the UDP of the test above: `--mavlink file:PATH` records the frames as they go
-/// on the wire, and `--mavlink tcpout:HOST:PORT` reaches a TCP server (ArduPilot's SITL
+/// on the wire (as a telemetry log for a `.tlog`), and `--mavlink tcpout:HOST:PORT` reaches a TCP server (ArduPilot's SITL
 /// listens on 5760); pymavlink reads both, with the same checks.
 #[test]
 fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
@@ -1206,14 +1206,16 @@ fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
         assert_eq!(code, 0, "{addr}: {err}");
         (out, err)
     };
-    // A recording, read once the stream has ended.
-    let file = d.s("sent.mavlink");
-    let (out, err) = stream_to(&format!("file:{file}"));
-    let rx = receive(&format!("file:{file}"));
-    let o = rx.wait_with_output().expect("receiver");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let received = String::from_utf8_lossy(&o.stdout);
-    check_received(received.trim_start_matches("ready\n"), &out, &err, &logs);
+    // A recording, and a telemetry log, read once the stream has ended.
+    for name in ["sent.mavlink", "sent.tlog"] {
+        let file = d.s(name);
+        let (out, err) = stream_to(&format!("file:{file}"));
+        let rx = receive(&format!("file:{file}"));
+        let o = rx.wait_with_output().expect("receiver");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let received = String::from_utf8_lossy(&o.stdout);
+        check_received(received.trim_start_matches("ready\n"), &out, &err, &logs);
+    }
     // A TCP server, listening before the stream starts.
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())

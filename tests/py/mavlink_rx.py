@@ -3,7 +3,7 @@ implementation, and prints each VISION_POSITION_ESTIMATE and HEARTBEAT as one JS
 
 usage: mavlink_rx.py WHERE [IDLE_S] [MAX_S]
 WHERE: a UDP port to listen on (for `udpout:`), `tcpin:HOST:PORT` (a server for `tcpout:`)
-or `file:PATH` (what `file:PATH` recorded: read to its end).
+or `file:PATH` (what `file:PATH` recorded, a `.tlog` too: read to its end).
 Prints "ready" once listening; exits after IDLE_S seconds without a message (once one has
 arrived) or after MAX_S seconds in all.
 """
@@ -21,8 +21,9 @@ idle_s = float(sys.argv[2]) if len(sys.argv) > 2 else 3.0
 max_s = float(sys.argv[3]) if len(sys.argv) > 3 else 120.0
 recording = where.startswith("file:")
 if recording:
-    # Frames as they went on the wire, with no log timestamps between them.
-    conn = mavutil.mavlink_connection(where[len("file:"):], dialect="common", notimestamps=True)
+    # Frames as they went on the wire, or a telemetry log (.tlog: each after its time).
+    path = where[len("file:"):]
+    conn = mavutil.mavlink_connection(path, dialect="common", notimestamps=not path.endswith(".tlog"))
 elif where.startswith("tcpin:"):
     conn = mavutil.mavlink_connection(where, dialect="common")
 else:
