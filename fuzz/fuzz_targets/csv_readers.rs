@@ -27,6 +27,12 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(f) = io::read_fused("f.csv", text) {
         assert!(f.iter().all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
     }
+    // `scfuse stream`'s output, as `eval` reads it (seed `stream_output.ndjson`).
+    if let Ok(f) = io::read_fused_ndjson("f.ndjson", text) {
+        assert!(f.iter().all(|e| e.t_s.is_finite() && e.p_world_mm.iter().all(|v| v.is_finite())));
+        assert!(f.iter().all(|e| e.mutual_err_mm.is_none_or(f64::is_finite)));
+        assert!(f.windows(2).all(|w| w[0].t_s <= w[1].t_s));
+    }
     let _ = io::read_stops("f.csv", text);
     let _ = scfuse_core::import::anchors("f.csv", text);
 });

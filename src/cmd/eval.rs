@@ -17,7 +17,8 @@ pub struct Args {
     /// Truth (motion capture or simulation).
     #[arg(long)]
     truth: PathBuf,
-    /// Fused output of `scfuse fuse`.
+    /// Fused output of `scfuse fuse` (CSV), or the standard output of `scfuse stream`
+    /// (NDJSON: its estimates; the events are skipped).
     fused: PathBuf,
     /// Stops output of `scfuse fuse` (for the detection error and missed stops).
     #[arg(long)]
@@ -97,7 +98,13 @@ pub fn run(a: Args) -> Result<()> {
         .collect();
     let truth = crate::files::truth(&a.truth)?;
     let name = a.fused.display().to_string();
-    let fused = io::read_fused(&name, &crate::files::read_text(&a.fused)?)?;
+    let text = crate::files::read_text(&a.fused)?;
+    // `scfuse stream`'s output (NDJSON) as well as `fuse`'s CSV.
+    let fused = if text.trim_start().starts_with('{') {
+        io::read_fused_ndjson(&name, &text)?
+    } else {
+        io::read_fused(&name, &text)?
+    };
     // Read once: standard input (`--stops -`) cannot be read twice.
     let stops_text = match &a.stops {
         Some(p) => Some((p.display().to_string(), crate::files::read_text(p)?)),

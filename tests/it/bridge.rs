@@ -96,17 +96,7 @@ fn a_bridge_started_again_starts_a_new_vo_session() {
         sessions.len() >= 3,
         "the flight reboots its VO: {sessions:?}"
     );
-    let o = crate::util::scfuse(&[
-        "fuse",
-        "--plan",
-        &d.s("plan.csv"),
-        "--uwb",
-        &d.s("uwb.csv"),
-        "--vo",
-        &d.s("vo.csv"),
-        "--out",
-        &d.s("fused.csv"),
-    ]);
+    let o = crate::util::fuse(&d, &["--out", &d.s("fused.csv")]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fused = d.read("fused.csv");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/bridge_replay.py");

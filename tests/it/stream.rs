@@ -1149,6 +1149,66 @@ fn check_received(
     assert_eq!(last, corrections.len() as u64);
 }
 
+/// `scfuse eval` scores `stream`'s standard output (NDJSON, its events skipped) as it
+/// scores `fuse`'s CSV of the same flight: the same tables, line for line. A line that is
+/// no estimate's is named by line.
+#[test]
+fn eval_reads_the_streams_output_as_fuses() {
+    let d = Scratch::new("eval-ndjson");
+    let (_, logs) = write_records(&d, 14);
+    write_logs(&d, &logs);
+    std::fs::write(d.path("truth.csv"), io::write_truth(&logs.truth)).expect("truth");
+    let o = Command::new(env!("CARGO_BIN_EXE_scfuse"))
+        .args(["stream", "--plan", &d.s("plan.csv")])
+        .stdin(std::fs::File::open(d.path("records.ndjson")).expect("records"))
+        .output()
+        .expect("stream");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(d.path("live.ndjson"), &o.stdout).expect("write");
+    let o = crate::util::fuse(&d, &["--out", &d.s("fused.csv")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let eval = |fused: &str| {
+        crate::util::scfuse(&[
+            "eval",
+            "--plan",
+            &d.s("plan.csv"),
+            "--truth",
+            &d.s("truth.csv"),
+            &d.s(fused),
+        ])
+    };
+    let (live, replay) = (eval("live.ndjson"), eval("fused.csv"));
+    assert!(
+        live.status.success(),
+        "{}",
+        String::from_utf8_lossy(&live.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&live.stdout),
+        String::from_utf8_lossy(&replay.stdout)
+    );
+    assert!(String::from_utf8_lossy(&live.stdout).contains("| outputs | "));
+    // A line that is no estimate's.
+    let text = d.read("live.ndjson");
+    let mut lines: Vec<&str> = text.lines().collect();
+    let k = lines
+        .iter()
+        .position(|l| !l.contains("\"event\""))
+        .expect("an estimate");
+    lines[k] = "{\"t_s\":1.0,\"x_mm\":\"far\",\"y_mm\":0,\"source\":\"vo\"}";
+    d.write("bad.ndjson", &lines.join("\n"));
+    let o = eval("bad.ndjson");
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains(&format!(
+            "bad.ndjson:{}:1: expected a finite number x_mm",
+            k + 1
+        )) && e.lines().count() == 1,
+        "{e}"
+    );
+}
+
 /// An `--on-restart` command that fails (a T265 that was not rebooted) is said on stderr
 /// with its stop and counted, each time; one that succeeds is not.
 #[test]

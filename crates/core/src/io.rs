@@ -399,6 +399,97 @@ pub fn read_fused(file: &str, text: &str) -> Result<Vec<Estimate>, Error> {
     Ok(out)
 }
 
+/// Reads the estimates of `scfuse stream`'s standard output (NDJSON, one object a line;
+/// the events, which carry an `event` key, are skipped): `t_s`, `x_mm`, `y_mm`, `source`
+/// and an optional `mutual_err_mm`, held to what [`read_fused`] holds the CSV to.
+pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error> {
+    let mut out = Vec::new();
+    let mut prev = f64::NEG_INFINITY;
+    for (k, line) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let t = line.trim();
+        if t.is_empty() {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_str(t).map_err(|e| {
+            Error::parse(
+                file,
+                line_no,
+                e.column(),
+                format!("expected a JSON object of `scfuse stream`'s output: {e}"),
+            )
+        })?;
+        let Some(o) = v.as_object() else {
+            return Err(Error::parse(file, line_no, 1, "expected a JSON object"));
+        };
+        if o.contains_key("event") {
+            continue;
+        }
+        let num = |key: &str| -> Result<f64, Error> {
+            o.get(key)
+                .and_then(serde_json::Value::as_f64)
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    Error::parse(
+                        file,
+                        line_no,
+                        1,
+                        format!(
+                            "expected a finite number {key} in an estimate, found {}",
+                            quote(t)
+                        ),
+                    )
+                })
+        };
+        let t_s = num("t_s")?;
+        if t_s < prev {
+            return Err(Error::parse(
+                file,
+                line_no,
+                1,
+                format!("expected non-decreasing timestamps, found {t_s} after {prev}"),
+            ));
+        }
+        prev = t_s;
+        let source = match o.get("source").and_then(serde_json::Value::as_str) {
+            Some("vo") => Source::Vo,
+            Some("uwb") => Source::Uwb,
+            Some("fused") => Source::Fused,
+            _ => {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    1,
+                    format!(
+                        "expected source vo, uwb or fused in an estimate, found {}",
+                        quote(t)
+                    ),
+                ))
+            }
+        };
+        let mutual_err_mm = match o.get("mutual_err_mm") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(_) => Some(num("mutual_err_mm")?),
+        };
+        out.push(Estimate {
+            t_s,
+            p_world_mm: p2(num("x_mm")?, num("y_mm")?),
+            source,
+            mutual_err_mm,
+            var_mm2: None,
+        });
+    }
+    if out.is_empty() {
+        return Err(Error::parse(
+            file,
+            0,
+            0,
+            "expected at least one estimate (a line with t_s, x_mm, y_mm and source)",
+        ));
+    }
+    Ok(out)
+}
+
 /// Reads a stops output file (SPEC §3) back: index, estimate and source of each stop.
 pub fn read_stops(file: &str, text: &str) -> Result<Vec<(usize, Option<P2>, StopSource)>, Error> {
     const S: [Spec; 4] = [
