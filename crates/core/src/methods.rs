@@ -1508,9 +1508,8 @@ pub struct Pipeline {
     /// the check is done, until taken ([`Pipeline::take_estimated_delay`]).
     estimated_delay: Option<Estimated>,
     /// A second estimate of the UWB delay left, over a later window
-    /// ([`Pipeline::recheck_delay`]), and what it found, until taken.
+    /// ([`Pipeline::recheck_delay`]): kept until what it found is taken.
     recheck: Option<OpeningCheck>,
-    rechecked: Option<Estimated>,
     warnings: Warnings,
     /// What the accepted samples say as a whole ([`Whole`]: their time bases and length
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
@@ -1533,7 +1532,6 @@ impl Pipeline {
             opening: opening_check(m, cfg, session),
             estimated_delay: None,
             recheck: None,
-            rechecked: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
         }
@@ -1564,14 +1562,18 @@ impl Pipeline {
             .delay(span_s, max_lag_s, 0.0, beta_mm)
             .estimating();
         self.recheck = check.pending().then_some(check);
-        self.rechecked = None;
     }
 
-    /// What [`Pipeline::recheck_delay`] found, once its window has closed. Taken once.
+    /// What [`Pipeline::recheck_delay`] found, once its window has closed (a window that
+    /// doubles says so, and the check goes on). Taken once; the check is dropped when it
+    /// is done.
     pub fn take_rechecked_delay(&mut self) -> Option<Estimated> {
-        self.rechecked
-            .take()
-            .or_else(|| self.recheck.as_mut().and_then(OpeningCheck::take_estimated))
+        let c = self.recheck.as_mut()?;
+        let found = c.take_estimated();
+        if !c.pending() {
+            self.recheck = None;
+        }
+        found
     }
 
     /// Tells the pipeline that its caller follows a clock stepped back
@@ -1697,12 +1699,9 @@ impl Pipeline {
             }
         }
         if let Some(c) = self.recheck.as_mut() {
-            // An estimating check: it says nothing, it keeps what it finds.
+            // An estimating check: it says nothing, it keeps what it finds (and a done
+            // one ignores the sample) until it is taken.
             c.push(s);
-            if !c.pending() {
-                self.rechecked = c.take_estimated();
-                self.recheck = None;
-            }
         }
         self.fuser.push(s, out);
         self.warnings.see(&out.events[before..]);
