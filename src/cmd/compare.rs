@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
-use scfuse_core::metrics::{evaluate, lag_to_truth, summarize, Summary, TruthCursor};
+use scfuse_core::metrics::{evaluate, output_lag_to_truth, summarize, Summary, TruthCursor};
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
@@ -46,7 +46,7 @@ struct Row {
     beta_mm: Option<f64>,
     anchored: bool,
     summary: Summary,
-    /// The output's lag behind the truth (s, [`lag_to_truth`], beyond SPEC §10), averaged
+    /// The output's lag behind the truth (s, [`output_lag_to_truth`], beyond SPEC §10), averaged
     /// over the recordings that tell one.
     lag_s: Option<f64>,
 }
@@ -91,7 +91,7 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
             let stops = method.has_detector().then_some(out.stops.as_slice());
             (
                 evaluate(&plan, &r.logs.truth, &out.estimates, stops, out.restarts),
-                lag_to_truth(&out.estimates, &r.logs.truth).map(|d| d.uwb_delay_s),
+                output_lag_to_truth(&out.estimates, &r.logs.truth).map(|d| d.uwb_delay_s),
             )
         })
         .unzip();

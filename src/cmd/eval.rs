@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use scfuse_core::align::Delay;
 use scfuse_core::io::TruthSample;
-use scfuse_core::metrics::{evaluate, lag_to_truth, lag_warning, summarize, Metrics};
+use scfuse_core::metrics::{evaluate, lag_warning, output_lag_to_truth, summarize, Metrics};
 use scfuse_core::{io, Estimate, StopRecord, P2};
 
 #[derive(clap::Args, Debug)]
@@ -30,7 +30,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// The metrics table, then the stops table; `lag` the output's lag behind the truth
-/// ([`lag_to_truth`], beyond SPEC §10), in the last rows of the metrics.
+/// ([`output_lag_to_truth`], beyond SPEC §10), in the last rows of the metrics.
 pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
     let s = summarize(std::slice::from_ref(m));
     let mut t = String::new();
@@ -128,7 +128,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(w) = overlap_warning(&fused, &truth) {
         eprintln!("scfuse: warning: {w}");
     }
-    let lag = lag_to_truth(&fused, &truth);
+    let lag = output_lag_to_truth(&fused, &truth);
     if let Some(w) = lag.as_ref().and_then(|d| lag_warning(d, "the output")) {
         eprintln!("scfuse: warning: {w}");
     }

@@ -109,18 +109,8 @@ impl Recorded {
 /// fixes have no filter's lag, and a UWB's own latency is under a second.
 fn truth_clock_warning(cfg: &Config, logs: &SimLogs) -> Option<String> {
     let d = cfg.time.uwb_delay();
-    let fixes: Vec<scfuse_core::Estimate> = logs
-        .uwb
-        .iter()
-        .map(|u| scfuse_core::Estimate {
-            t_s: u.t_s - d,
-            p_world_mm: u.p_world_mm,
-            source: scfuse_core::Source::Uwb,
-            mutual_err_mm: None,
-            var_mm2: None,
-        })
-        .collect();
-    let lag = scfuse_core::metrics::lag_to_truth(&fixes, &logs.truth)?;
+    let fixes = logs.uwb.iter().map(|u| (u.t_s - d, u.p_world_mm));
+    let lag = scfuse_core::metrics::lag_to_truth(fixes, &logs.truth)?;
     scfuse_core::metrics::lag_warning(&lag, "the UWB log")
 }
 

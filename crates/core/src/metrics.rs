@@ -321,23 +321,31 @@ pub const LAG_TO_TRUTH_MAX_S: f64 = 60.0;
 /// (7.8 Hz) by 0.39 ± 0.12 s (README, "The output's lag").
 pub const LAG_TO_TRUTH_WARN_S: f64 = 1.0;
 
-/// How late the output `out` runs behind the truth (`uwb_delay_s` of the result, s;
-/// negative: ahead), by the cross-correlation of their speed profiles
-/// ([`crate::align::track_lag`]), with its standard error and correlation. A causal
-/// filter lags by its smoothing; a lag well past [`LAG_TO_TRUTH_WARN_S`] is two clocks
-/// on different origins, which the metrics against the truth would count as error.
-/// `None` when the two share too little motion to tell.
-pub fn lag_to_truth(out: &[Estimate], truth: &[TruthSample]) -> Option<crate::align::Delay> {
-    let (f0, f1) = (out.first()?.t_s, out.last()?.t_s);
+/// How late a track, `(t_s, p_world_mm)` in time order (an output's estimates, a log's
+/// fixes), runs behind the truth (`uwb_delay_s` of the result, s; negative: ahead), by
+/// the cross-correlation of their speed profiles ([`crate::align::track_lag`]), with its
+/// standard error and correlation. A causal filter lags by its smoothing; a lag well past
+/// [`LAG_TO_TRUTH_WARN_S`] is two clocks on different origins, which the metrics against
+/// the truth would count as error. `None` when the two share too little motion to tell.
+pub fn lag_to_truth(
+    track: impl IntoIterator<Item = (f64, P2)>,
+    truth: &[TruthSample],
+) -> Option<crate::align::Delay> {
+    let (ot, op): (Vec<f64>, Vec<P2>) = track.into_iter().unzip();
+    let (f0, f1) = (*ot.first()?, *ot.last()?);
     let (t0, t1) = (truth.first()?.t_s, truth.last()?.t_s);
     let shared = f1.min(t1) - f0.max(t0);
     let max_lag_s = LAG_TO_TRUTH_MAX_S.min(0.25 * shared.max(0.0));
     if max_lag_s <= 0.0 {
         return None;
     }
-    let (ot, op): (Vec<f64>, Vec<P2>) = out.iter().map(|e| (e.t_s, e.p_world_mm)).unzip();
     let (tt, tp): (Vec<f64>, Vec<P2>) = truth.iter().map(|e| (e.t_s, e.p_world_mm)).unzip();
     crate::align::track_lag(&ot, &op, &tt, &tp, max_lag_s)
+}
+
+/// [`lag_to_truth`] of an output's estimates.
+pub fn output_lag_to_truth(out: &[Estimate], truth: &[TruthSample]) -> Option<crate::align::Delay> {
+    lag_to_truth(out.iter().map(|e| (e.t_s, e.p_world_mm)), truth)
 }
 
 /// What to say of a lag `d` of `what` (`"the output"`, `"the UWB log"`) behind the truth
@@ -442,16 +450,6 @@ mod tests {
         }
     }
 
-    fn est(t: f64, p: P2) -> Estimate {
-        Estimate {
-            t_s: t,
-            p_world_mm: p,
-            source: Source::Vo,
-            mutual_err_mm: None,
-            var_mm2: None,
-        }
-    }
-
     /// The lag of an output behind its truth is found either way, past the aliases of a
     /// repeated hop pattern, and a pair that shares no time has none.
     #[test]
@@ -474,46 +472,37 @@ mod tests {
                 .sum();
             p2(x, 0.0)
         };
-        let truth: Vec<TruthSample> = (0..12_000)
-            .map(|k| {
-                let t = k as f64 * 0.01;
-                ts(t, track(t).x, track(t).y, None)
-            })
-            .collect();
-        for lag in [0.0, 0.3, -2.0, 5.0, -17.0] {
-            let out: Vec<Estimate> = (0..24_000)
+        // `secs` of `path`'s truth at 100 Hz, and the lag found of the same path `lag` s
+        // late at 200 Hz.
+        let lag_of = |path: &dyn Fn(f64) -> P2, secs: f64, lag: f64| {
+            let truth: Vec<TruthSample> = (0..(secs * 100.0) as u32)
                 .map(|k| {
-                    let t = k as f64 * 0.005;
-                    est(t, track(t - lag))
+                    let t = f64::from(k) * 0.01;
+                    ts(t, path(t).x, path(t).y, None)
                 })
                 .collect();
-            let d = lag_to_truth(&out, &truth).expect("a lag");
+            let out = (0..(secs * 200.0) as u32).map(|k| {
+                let t = f64::from(k) * 0.005;
+                (t, path(t - lag))
+            });
+            lag_to_truth(out, &truth).expect("a lag")
+        };
+        for lag in [0.0, 0.3, -2.0, 5.0, -17.0] {
+            let d = lag_of(&track, 120.0, lag);
             assert!((d.uwb_delay_s - lag).abs() < 0.03, "{lag}: {d:?}");
             assert!(d.correlation > 0.9, "{lag}: {d:?}");
         }
         // A flight that repeats a lap (here every 4 s) correlates as well a lap away: the
         // lag nearest zero is taken.
-        let lap = crate::align::tests::track;
-        let truth_laps: Vec<TruthSample> = (0..6_000)
-            .map(|k| {
-                let t = k as f64 * 0.01;
-                ts(t, lap(t).x, lap(t).y, None)
-            })
-            .collect();
         for lag in [0.3, -0.6] {
-            let out: Vec<Estimate> = (0..12_000)
-                .map(|k| {
-                    let t = k as f64 * 0.005;
-                    est(t, lap(t - lag))
-                })
-                .collect();
-            let d = lag_to_truth(&out, &truth_laps).expect("a lag");
+            let d = lag_of(&crate::align::tests::track, 60.0, lag);
             assert!((d.uwb_delay_s - lag).abs() < 0.03, "laps, {lag}: {d:?}");
         }
-        let apart: Vec<Estimate> = (0..100)
-            .map(|k| est(500.0 + k as f64, track(k as f64)))
+        let truth: Vec<TruthSample> = (0..100)
+            .map(|k| ts(f64::from(k), track(f64::from(k)).x, 0.0, None))
             .collect();
-        assert!(lag_to_truth(&apart, &truth).is_none());
+        let apart = (0..100).map(|k| (500.0 + f64::from(k), track(f64::from(k))));
+        assert!(lag_to_truth(apart, &truth).is_none());
     }
 
     #[test]
