@@ -25,8 +25,13 @@ pub struct Args {
     stops: Option<PathBuf>,
 }
 
+/// `v` with `decimals` decimals, or `-` for none.
+fn opt_to(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
 fn opt(v: Option<f64>) -> String {
-    v.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"))
+    opt_to(v, 2)
 }
 
 /// The metrics table, then the stops table; `lag` the output's lag behind the truth
@@ -48,24 +53,13 @@ pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
     let _ = writeln!(t, "| vo_selected_pct | {} |", opt(s.vo_selected_pct));
     let _ = writeln!(t, "| outputs | {} |", m.n_outputs);
     let _ = writeln!(t, "| hover_windows | {} |", m.per_stop.len());
-    let value = |v: Option<f64>, decimals: usize| {
-        v.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
-    };
-    let _ = writeln!(
-        t,
-        "| lag_to_truth_s | {} |",
-        value(lag.map(|d| d.uwb_delay_s), 3)
-    );
-    let _ = writeln!(
-        t,
-        "| lag_to_truth_se_s | {} |",
-        value(lag.and_then(|d| d.standard_error_s), 3)
-    );
-    let _ = writeln!(
-        t,
-        "| lag_to_truth_correlation | {} |",
-        value(lag.map(|d| d.correlation), 2)
-    );
+    for (key, v, decimals) in [
+        ("lag_to_truth_s", lag.map(|d| d.uwb_delay_s), 3),
+        ("lag_to_truth_se_s", lag.and_then(|d| d.standard_error_s), 3),
+        ("lag_to_truth_correlation", lag.map(|d| d.correlation), 2),
+    ] {
+        let _ = writeln!(t, "| {key} | {} |", opt_to(v, decimals));
+    }
     let _ = writeln!(
         t,
         "\n| stop | stop_err_mm | stop_bias_mm | detect_err_mm | outputs |\n|---|---|---|---|---|"
