@@ -2,8 +2,8 @@
 
 use crate::flight::FlightSpec;
 use crate::util::{
-    eval_value, fuse, fuse_in, inspect_args, number_between, ok, scfuse, stderr, stdout, tune_in,
-    write_flight, Scratch,
+    eval_value, fuse, fuse_in, inspect_args, number_between, ok, scfuse, stderr, stdout,
+    times_moved, tune_in, write_flight, Scratch,
 };
 use scfuse_core::{io, run, Config, Method};
 
@@ -178,27 +178,10 @@ fn eval_prints_the_metrics() {
 
     // A fused output on another clock than the truth's: the metrics against the truth
     // are empty, and stderr says why.
-    let late: String = (d.read("fused.csv").lines().enumerate())
-        .map(|(k, l)| match l.split_once(',') {
-            Some((t, rest)) if k > 0 => {
-                let t: f64 = t.parse().expect("time");
-                format!("{:.6},{rest}\n", t + 5000.0)
-            }
-            _ => format!("{l}\n"),
-        })
-        .collect();
-    let late = d.write("late.csv", &late);
+    let moved = |by_s: f64| times_moved(&d.read("fused.csv"), by_s, f64::INFINITY);
+    let late = d.write("late.csv", &moved(5000.0));
     // Two seconds late, as a truth on a clock of its own can put it: said, with the lag.
-    let shifted: String = (d.read("fused.csv").lines().enumerate())
-        .map(|(k, l)| match l.split_once(',') {
-            Some((t, rest)) if k > 0 => {
-                let t: f64 = t.parse().expect("time");
-                format!("{:.6},{rest}\n", t + 2.0)
-            }
-            _ => format!("{l}\n"),
-        })
-        .collect();
-    let shifted = d.write("shifted.csv", &shifted);
+    let shifted = d.write("shifted.csv", &moved(2.0));
     let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &shifted]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
@@ -867,19 +850,7 @@ fn a_noisy_uwb_is_held_to_its_own_scatter_in_the_delay_warning() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("the UWB looks"), "{}", stderr(&o));
     // The log `name` with its times moved by `shift`, up to `until`.
-    let moved = |name: &str, shift: f64, until: f64| {
-        let text = d.read(name);
-        let mut lines = text.lines();
-        let mut out = format!("{}\n", lines.next().expect("header"));
-        for l in lines {
-            let (t, rest) = l.split_once(',').expect("row");
-            let t: f64 = t.parse().expect("time");
-            if t + shift < until {
-                out += &format!("{:.6},{rest}\n", t + shift);
-            }
-        }
-        out
-    };
+    let moved = |name: &str, shift: f64, until: f64| times_moved(&d.read(name), shift, until);
     // What the check found and let pass, from `inspect` on the same 60 s.
     d.write("uwb-60.csv", &moved("uwb.csv", 0.0, 60.0));
     d.write("vo-60.csv", &moved("vo.csv", 0.0, 60.0));

@@ -492,14 +492,7 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     for f in ["plan.csv", "uwb.csv", "vo.csv"] {
         std::fs::copy(d.path(&format!("a/{f}")), d.path(&format!("late/{f}"))).expect("copy");
     }
-    let truth: String = (d.read("a/truth.csv").lines().enumerate())
-        .map(|(k, l)| match l.split_once(',') {
-            Some((t, rest)) if k > 0 => {
-                format!("{:.6},{rest}\n", t.parse::<f64>().expect("time") + 3.0)
-            }
-            _ => format!("{l}\n"),
-        })
-        .collect();
+    let truth = crate::util::times_moved(&d.read("a/truth.csv"), 3.0, f64::INFINITY);
     d.write("late/truth.csv", &truth);
     let o = scfuse(&["compare", "--recording", &a, "--recording", &late]);
     assert!(o.status.success(), "{}", stderr(&o));

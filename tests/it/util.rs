@@ -139,6 +139,21 @@ pub fn write_flight(dir: &Path, spec: &crate::flight::FlightSpec) -> crate::flig
     f
 }
 
+/// A CSV whose first column is `t_s` (a log, a truth, a fused output) with every time
+/// moved by `shift_s`, the rows kept while their moved time is under `until_s`.
+pub fn times_moved(csv: &str, shift_s: f64, until_s: f64) -> String {
+    let mut lines = csv.lines();
+    let mut out = format!("{}\n", lines.next().expect("header"));
+    for l in lines {
+        let (t, rest) = l.split_once(',').expect("row");
+        let t = t.parse::<f64>().expect("time") + shift_s;
+        if t < until_s {
+            out += &format!("{t:.6},{rest}\n");
+        }
+    }
+    out
+}
+
 /// `scfuse inspect` with `args`, which must succeed: its standard output.
 pub fn inspect_args(args: &[&str]) -> String {
     let mut all = vec!["inspect"];

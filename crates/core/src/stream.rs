@@ -1491,12 +1491,9 @@ mod tests {
 
     /// A live `"auto"` stream of `secs` of the square stop-and-go track, VO at 200 Hz and UWB
     /// at 25 Hz, in the order of their stamps; `at(t)` gives the track's time at stream
-    /// time `t` and how late the UWB is stamped then. Its events, and the `delay_estimate`
-    /// ones as (time, delay).
-    fn live_auto(
-        secs: f64,
-        at: impl Fn(f64) -> (f64, f64),
-    ) -> (Vec<crate::types::Event>, Vec<(f64, f64)>) {
+    /// time `t` and how late the UWB is stamped then. Its warnings, and its
+    /// `delay_estimate` events as (time, delay).
+    fn live_auto(secs: f64, at: impl Fn(f64) -> (f64, f64)) -> (Vec<String>, Vec<(f64, f64)>) {
         let mut records: Vec<(f64, String)> = Vec::new();
         for k in 0..(secs / 0.005).round() as u32 {
             let t = f64::from(k) * 0.005;
@@ -1520,7 +1517,14 @@ mod tests {
                 _ => None,
             })
             .collect();
-        (events, found)
+        let warnings = events
+            .into_iter()
+            .filter_map(|ev| match ev.kind {
+                EventKind::Warning { message } => Some(message),
+                _ => None,
+            })
+            .collect();
+        (warnings, found)
     }
 
     /// A live `"auto"` whose first window holds no motion (a drone still on the ground)
@@ -1529,21 +1533,16 @@ mod tests {
     #[test]
     fn an_auto_delay_not_found_in_its_first_window_is_tried_again_over_a_longer_one() {
         let (lag, idle) = (0.3, 80.0);
-        let (events, found) = live_auto(200.0, |t| (t - idle, lag));
-        assert_eq!(found.len(), 1, "{events:?}");
+        let (warnings, found) = live_auto(200.0, |t| (t - idle, lag));
+        assert_eq!(found.len(), 1, "{found:?}");
         let (at, d) = found[0];
         assert!((120.0..121.0).contains(&at), "found at {at} s");
         assert!((d - lag).abs() < 0.03, "{d}");
-        let said: Vec<&String> = events
+        let said: Vec<&String> = warnings
             .iter()
-            .filter_map(|ev| match &ev.kind {
-                EventKind::Warning { message } if message.contains("delay not estimated") => {
-                    Some(message)
-                }
-                _ => None,
-            })
+            .filter(|w| w.contains("delay not estimated"))
             .collect();
-        assert_eq!(said.len(), 1, "{said:?}");
+        assert_eq!(said.len(), 1, "{warnings:?}");
         assert!(
             said[0].contains("first 60 s") && said[0].contains("trying again over the first 120 s"),
             "{said:?}"
@@ -1557,7 +1556,7 @@ mod tests {
     #[test]
     fn a_live_auto_delay_that_moves_later_is_followed() {
         let (lag, change_s) = (0.3, 70.0);
-        let (events, found) = live_auto(220.0, |t| (t, if t < change_s { 0.0 } else { lag }));
+        let (warnings, found) = live_auto(220.0, |t| (t, if t < change_s { 0.0 } else { lag }));
         assert_eq!(found.len(), 2, "{found:?}");
         assert!(
             (60.0..61.0).contains(&found[0].0) && found[0].1.abs() < 0.03,
@@ -1566,16 +1565,11 @@ mod tests {
         // The recheck's window: the 120 s after the first.
         assert!((180.0..181.0).contains(&found[1].0), "{found:?}");
         assert!((found[1].1 - lag).abs() < 0.06, "{found:?}");
-        let said: Vec<&String> = events
+        let said: Vec<&String> = warnings
             .iter()
-            .filter_map(|ev| match &ev.kind {
-                EventKind::Warning { message } if message.starts_with("uwb delay moved") => {
-                    Some(message)
-                }
-                _ => None,
-            })
+            .filter(|w| w.starts_with("uwb delay moved"))
             .collect();
-        assert_eq!(said.len(), 1, "{said:?}");
+        assert_eq!(said.len(), 1, "{warnings:?}");
         assert!(
             said[0].contains("the 0.000 s taken on at 60 s leaves 0.2")
                 && said[0].contains("s over the 120 s after it (")
