@@ -177,11 +177,19 @@ impl Transport for mavlink::Connection<mavlink::dialects::common::MavMessage> {
 /// which [`Link::open`] opens itself. With `tlog`, each frame follows the wall-clock time
 /// it was written at (µs since the UNIX epoch, 8 bytes big-endian): the telemetry log of
 /// MAVProxy and QGroundControl, which their tools replay and plot.
+///
+/// A write that stops part of the way through a frame (a `tcpout:` peer that stopped
+/// reading for [`TCP_WRITE_TIMEOUT`]) leaves the rest of that frame pending: the next send
+/// writes it first, so the byte stream never holds a cut frame followed by another one,
+/// which would cost the peer's parser the next message too. A send that cannot finish
+/// the pending rest fails without starting its own frame.
 #[cfg(feature = "mavlink")]
 struct Frames<W> {
     sink: W,
     tlog: bool,
     buf: Vec<u8>,
+    /// Bytes of `buf` already written: `buf[written..]` is a frame's pending rest.
+    written: usize,
 }
 
 #[cfg(feature = "mavlink")]
@@ -191,7 +199,25 @@ impl<W> Frames<W> {
             sink,
             tlog,
             buf: Vec::with_capacity(300),
+            written: 0,
         }
+    }
+}
+
+#[cfg(feature = "mavlink")]
+impl<W: std::io::Write> Frames<W> {
+    /// Writes what is left of `buf`, keeping count of what went, until all of it has or
+    /// a write fails.
+    fn write_rest(&mut self) -> std::io::Result<()> {
+        while self.written < self.buf.len() {
+            match self.sink.write(&self.buf[self.written..]) {
+                Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+                Ok(n) => self.written += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
     }
 }
 
@@ -202,8 +228,11 @@ impl<W: std::io::Write + Send> Transport for Frames<W> {
         header: &mavlink::MavHeader,
         msg: &mavlink::dialects::common::MavMessage,
     ) -> Result<bool, String> {
+        // A frame cut short before goes on first (see [`Frames`]).
+        self.write_rest().map_err(one_line)?;
         // One write a message, its time and frame together.
         self.buf.clear();
+        self.written = 0;
         if self.tlog {
             let us = std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
@@ -211,7 +240,7 @@ impl<W: std::io::Write + Send> Transport for Frames<W> {
             self.buf.extend_from_slice(&us.to_be_bytes());
         }
         mavlink::write_v2_msg(&mut self.buf, *header, msg).map_err(one_line)?;
-        self.sink.write_all(&self.buf).map_err(one_line)?;
+        self.write_rest().map_err(one_line)?;
         Ok(true)
     }
 }
@@ -714,6 +743,77 @@ mod tests {
         assert!(rest.is_empty(), "{} bytes left", rest.len());
         drop(link);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A sink that takes `budget` more bytes, then times out, as a TCP socket whose peer
+    /// stopped reading does.
+    #[cfg(feature = "mavlink")]
+    struct Stalling {
+        got: Vec<u8>,
+        budget: usize,
+    }
+
+    #[cfg(feature = "mavlink")]
+    impl std::io::Write for Stalling {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.budget == 0 {
+                return Err(std::io::ErrorKind::TimedOut.into());
+            }
+            let n = b.len().min(self.budget).min(7);
+            self.budget -= n;
+            self.got.extend_from_slice(&b[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// A send that times out part of the way through its frame leaves the rest pending:
+    /// the next send finishes that frame before its own (or fails, starting nothing),
+    /// so the peer reads whole frames, every one of them, in order.
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn a_frame_cut_short_is_finished_before_the_next() {
+        use mavlink::dialects::common::{MavMessage, VISION_POSITION_ESTIMATE_DATA};
+        let msg = MavMessage::VISION_POSITION_ESTIMATE(VISION_POSITION_ESTIMATE_DATA {
+            usec: 1,
+            x: 2.0,
+            y: 1.0,
+            ..Default::default()
+        });
+        let header = mavlink::MavHeader {
+            system_id: 1,
+            component_id: 197,
+            sequence: 0,
+        };
+        let mut frames = Frames::new(
+            Stalling {
+                got: Vec::new(),
+                budget: 20,
+            },
+            false,
+        );
+        let seq = |n: u8| mavlink::MavHeader {
+            sequence: n,
+            ..header
+        };
+        assert!(frames.send(&seq(0), &msg).is_err(), "cut after 20 bytes");
+        assert_eq!(frames.sink.got.len(), 20);
+        // Still stalled: the rest cannot go, and the next frame is not begun.
+        assert!(frames.send(&seq(1), &msg).is_err());
+        assert_eq!(frames.sink.got.len(), 20);
+        // The peer reads again: the first frame's rest, then the third whole.
+        frames.sink.budget = usize::MAX;
+        assert_eq!(frames.send(&seq(2), &msg), Ok(true));
+        let msgs = decoded(&frames.sink.got);
+        assert_eq!(
+            msgs.iter().map(|(h, _)| h.sequence).collect::<Vec<_>>(),
+            [0, 2],
+            "{} bytes",
+            frames.sink.got.len()
+        );
+        assert!(msgs.iter().all(|(_, m)| *m == msg));
     }
 
     /// `tcpout:HOST:PORT` connects to a listening autopilot and its frames arrive whole;
