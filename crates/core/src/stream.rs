@@ -388,6 +388,16 @@ fn millis(v: f64) -> String {
     format!("{:.3}", (v * 1000.0).round() / 1000.0 + 0.0)
 }
 
+/// A live `"auto"` delay's recheck under way ([`StreamEngine::take_on_recheck`]).
+#[derive(Clone, Copy, Debug)]
+struct Recheck {
+    /// The delay taken on (s), and when (s).
+    taken: f64,
+    taken_at: f64,
+    /// When this recheck's window began (s).
+    from: f64,
+}
+
 /// The stream engine: a [`Pipeline`] fed line by line. With the sensors' delays of
 /// `cfg.time` and `time.arrival_jitter_s` at 0 (the defaults), each record goes to the
 /// pipeline as it comes; otherwise through a reorder (`Reorder`) that subtracts the delays
@@ -401,8 +411,8 @@ fn millis(v: f64) -> String {
 /// with it. The UWB records that it puts before the latest UWB sample already fused
 /// (those of the delay's length, for a UWB found late) are dropped, counted and said in
 /// one warning. A method that does not read the VO has no such check, and its delay
-/// stays 0. The delay taken on is checked once more over the next twice the window, and
-/// moved when what it leaves matters.
+/// stays 0. The delay taken on is checked again over each next twice the window, to the
+/// end of the stream, and moved when what it leaves matters.
 pub struct StreamEngine {
     pipeline: Pipeline,
     reorder: Option<Reorder>,
@@ -413,9 +423,9 @@ pub struct StreamEngine {
     /// Whether a window of the live delay estimate has found nothing to take on (said
     /// once).
     delay_tried: bool,
-    /// The delay taken on (s) and when (s), while its recheck is open
-    /// ([`StreamEngine::take_on_recheck`]).
-    rechecking: Option<(f64, f64)>,
+    /// The recheck of the live delay taken on, from the first estimate to the end of
+    /// the stream ([`StreamEngine::take_on_recheck`]).
+    rechecking: Option<Recheck>,
     /// `time.delay_check_s` and `time.max_delay_s`, for the recheck.
     delay_check_s: f64,
     max_delay_s: f64,
@@ -588,10 +598,20 @@ impl StreamEngine {
             },
         );
         self.apply_delay(d.uwb_delay_s);
-        // Checked once more, over twice the first window, on the samples it now delays.
+        self.recheck(d.uwb_delay_s, t, t);
+    }
+
+    /// Checks the UWB delay `taken` (s), taken on at `taken_at` (s), from `t` (s) over the
+    /// next twice the opening window, on the samples it now delays
+    /// ([`Pipeline::recheck_delay`]).
+    fn recheck(&mut self, taken: f64, taken_at: f64, t: f64) {
         self.pipeline
             .recheck_delay(2.0 * self.delay_check_s, self.max_delay_s, self.beta_mm);
-        self.rechecking = Some((d.uwb_delay_s, t));
+        self.rechecking = Some(Recheck {
+            taken,
+            taken_at,
+            from: t,
+        });
     }
 
     /// Moves the stream onto the UWB delay `d_s`: what the reorder holds on the old
@@ -610,51 +630,54 @@ impl StreamEngine {
         };
     }
 
-    /// `"auto"`, beyond the first estimate: the delay its recheck finds left in the
-    /// samples, once. One that matters as the delay warning holds it
+    /// `"auto"`, beyond the first estimate: the delay each recheck finds left in the
+    /// samples. One that matters as the delay warning holds it
     /// ([`crate::align::Delay::matters`]: told from none by 3.5 standard errors, β/2 or
     /// more between the sensors) and is tight ([`crate::align::Delay::tight`]) is added
-    /// to the delay taken on, said, and a second `delay_estimate` event gives the sum;
-    /// anything less leaves the delay as it is, silently. A UWB whose latency changed
-    /// during the flight, or a first window whose motion told the delay poorly, is
-    /// followed so.
+    /// to the delay taken on, said, and another `delay_estimate` event gives the sum;
+    /// anything less leaves the delay as it is, silently. Either way the next recheck
+    /// begins, over the next window ([`StreamEngine::recheck`]), for as long as the stream
+    /// goes on: a UWB whose latency changes during the flight, once or again, or a first
+    /// window whose motion told the delay poorly, is followed so.
     #[cold]
     fn take_on_recheck(&mut self) {
         let Some(found) = self.pipeline.take_rechecked_delay() else {
             return;
         };
-        let Some((taken, since)) = self.rechecking else {
+        let Some(Recheck {
+            taken,
+            taken_at,
+            from,
+        }) = self.rechecking
+        else {
             return;
         };
+        let t = self.last_t;
         let r = match found {
             Estimated::Delay(r) => r,
             // The window doubles; the check goes on.
             Estimated::NotYet { .. } => return,
-            Estimated::Never { .. } => {
-                self.rechecking = None;
-                return;
-            }
+            // Too little motion over the longest window: a fresh one from here.
+            Estimated::Never { .. } => return self.recheck(taken, taken_at, t),
         };
-        self.rechecking = None;
         let total = taken + r.uwb_delay_s;
         if !(r.matters(r.uwb_delay_s, self.beta_mm)
             && r.tight(self.beta_mm)
             && total.abs() <= self.max_delay_s)
         {
-            return;
+            return self.recheck(taken, taken_at, t);
         }
-        let t = self.last_t;
         self.warn_at(
             t,
             format!(
-                "uwb delay moved: the {} s taken on at {since:.0} s leaves {:.3}{} s \
-                 over the {:.0} s after it (their speed profiles correlate best at that lag, \
-                 at {:.2}; {:.0} mm between two samples of the same moment at the VO's top \
-                 speed); taking on {} s from here",
+                "uwb delay moved: the {} s taken on at {taken_at:.0} s leaves {:.3}{} s \
+                 over the {:.0} s from {from:.0} s (their speed profiles correlate best at \
+                 that lag, at {:.2}; {:.0} mm between two samples of the same moment at the \
+                 VO's top speed); taking on {} s from here",
                 millis(taken),
                 r.uwb_delay_s,
                 crate::align::plus_minus(r.standard_error_s),
-                t - since,
+                t - from,
                 r.correlation,
                 r.apart_mm(r.uwb_delay_s),
                 millis(total)
@@ -669,6 +692,7 @@ impl StreamEngine {
             },
         );
         self.apply_delay(total);
+        self.recheck(total, t, t);
     }
 
     /// Beyond SPEC, `time.glitch_ahead_s` (X): a record stamped more than X ahead of every
@@ -1549,33 +1573,75 @@ mod tests {
         );
     }
 
-    /// A live `"auto"` checks the delay it took on once more, over the next twice its
-    /// window: a UWB whose latency grows by 0.3 s after 70 s (its first window read none)
-    /// is followed, said, and a second `delay_estimate` gives the new delay; a delay that
-    /// holds (the flight of the test above, and here before the change) is not moved.
+    /// A live `"auto"` checks the delay it took on again and again, each time over the
+    /// next twice its window: a UWB whose latency grows by 0.3 s after 70 s (its first
+    /// window read none) and by 0.3 s more after 190 s is followed both times, each move
+    /// said and given by a `delay_estimate`; a delay that holds (the flight of the test
+    /// above, and here before each change and after the last) is not moved.
     #[test]
     fn a_live_auto_delay_that_moves_later_is_followed() {
-        let (lag, change_s) = (0.3, 70.0);
-        let (warnings, found) = live_auto(220.0, |t| (t, if t < change_s { 0.0 } else { lag }));
-        assert_eq!(found.len(), 2, "{found:?}");
+        let lag = |t: f64| match t {
+            t if t < 70.0 => 0.0,
+            t if t < 190.0 => 0.3,
+            _ => 0.6,
+        };
+        let (warnings, found) = live_auto(430.0, |t| (t, lag(t)));
+        assert_eq!(found.len(), 3, "{found:?}");
         assert!(
             (60.0..61.0).contains(&found[0].0) && found[0].1.abs() < 0.03,
             "{found:?}"
         );
-        // The recheck's window: the 120 s after the first.
+        // The rechecks' windows: the 120 s after the first, and the 120 s after that
+        // (whose 10 s before the second change hardly move its estimate). The window
+        // after them, 300 to 420 s, finds the delay held.
         assert!((180.0..181.0).contains(&found[1].0), "{found:?}");
-        assert!((found[1].1 - lag).abs() < 0.06, "{found:?}");
+        assert!((found[1].1 - 0.3).abs() < 0.06, "{found:?}");
+        assert!((300.0..301.0).contains(&found[2].0), "{found:?}");
+        assert!((found[2].1 - 0.6).abs() < 0.06, "{found:?}");
         let said: Vec<&String> = warnings
             .iter()
             .filter(|w| w.starts_with("uwb delay moved"))
             .collect();
-        assert_eq!(said.len(), 1, "{warnings:?}");
+        assert_eq!(said.len(), 2, "{warnings:?}");
         assert!(
             said[0].contains("the 0.000 s taken on at 60 s leaves 0.2")
-                && said[0].contains("s over the 120 s after it (")
+                && said[0].contains("s over the 120 s from 60 s (")
                 && said[0].ends_with(&format!("taking on {} s from here", millis(found[1].1))),
             "{said:?}"
         );
+        assert!(
+            said[1].contains(&format!(
+                "the {} s taken on at 180 s leaves 0.",
+                millis(found[1].1)
+            )) && said[1].contains("s over the 120 s from 180 s (")
+                && said[1].ends_with(&format!("taking on {} s from here", millis(found[2].1))),
+            "{said:?}"
+        );
+    }
+
+    /// A recheck whose window never holds motion enough (a drone parked for half an hour
+    /// after its first minutes) gives up at the longest window, as the opening check
+    /// does, and a fresh one begins: the latency that grew while the drone was parked is
+    /// followed once it flies again.
+    #[test]
+    fn a_recheck_that_finds_nothing_begins_again() {
+        let (lag, parked, flies) = (0.3, 100.0, 2200.0);
+        let track_t = |t: f64| match t {
+            t if t < parked => t,
+            t if t < flies => parked,
+            t => t - (flies - parked),
+        };
+        let (warnings, found) =
+            live_auto(2600.0, |t| (track_t(t), if t < parked { 0.0 } else { lag }));
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(found[0].0 < 61.0 && found[0].1.abs() < 0.03, "{found:?}");
+        assert!(found[1].0 > flies, "{found:?}");
+        assert!((found[1].1 - lag).abs() < 0.06, "{found:?}");
+        let said = warnings
+            .iter()
+            .filter(|w| w.starts_with("uwb delay moved"))
+            .count();
+        assert_eq!(said, 1, "{warnings:?}");
     }
 
     /// `time.uwb_delay_s = "auto"` live, where its window holds no motion to estimate a
