@@ -16,12 +16,13 @@ prints the warnings its fixed 0.1 s floor gave, with dashes for the standard err
 Scenarios: the default lab and examples/stress/{uwb-noise-2x,uwb-10hz,uwb-7hz}.toml.
 About twenty seconds for 24 seeds and four lags.
 """
-import argparse
 import json
 import math
 import os
 import subprocess
 import tempfile
+
+from flight import lag_arguments
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = [os.path.join(ROOT, "target", "release", "scfuse")]
@@ -77,19 +78,14 @@ def one(d, lag):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=24)
-    ap.add_argument("--lags", default="0,0.05,0.1,0.2")
-    ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")
-    ap.add_argument("--bin", help="the scfuse binary to run (default: target/release/scfuse)")
-    a = ap.parse_args()
+    a = lag_arguments(__doc__, 24, "0,0.05,0.1,0.2")
     if a.bin:
         BIN[0] = a.bin
     base = a.keep or tempfile.mkdtemp(prefix="scfuse-delay-")
     print(f"{'scenario':<14}{'lag s':>6}{'flights':>8}{'rms err s':>10}{'mean se s':>10}"
           f"{'max |z|':>8}{'warned':>7}")
     for scenario in SCENARIOS:
-        for lag in [float(x) for x in a.lags.split(",")]:
+        for lag in a.lags:
             rows = [one(simulate(base, scenario, s), lag) for s in range(1, a.seeds + 1)]
             errs = [e for e, _, _ in rows if e is not None]
             ses = [(e, se) for e, se, _ in rows if e is not None and se is not None]

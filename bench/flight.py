@@ -32,3 +32,17 @@ def in_turns(bins, runs):
     that the machine's drift falls on all of them alike."""
     for i in range(runs):
         yield from (bins if i % 2 == 0 else bins[::-1])
+
+
+def lag_arguments(doc, seeds, lags):
+    """The command line of the scripts that move the UWB's times by lags, `[--seeds N]
+    [--lags L,L,...] [--keep DIR] [--bin B]` (N defaulting to `seeds`, the lags to
+    `lags`), parsed; `doc`'s first line describes it. `lags` comes back as floats."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=seeds)
+    ap.add_argument("--lags", default=lags)
+    ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")
+    ap.add_argument("--bin", help="the scfuse binary to run (default: target/release/scfuse)")
+    a = ap.parse_args()
+    a.lags = [float(x) for x in a.lags.split(",")]
+    return a

@@ -14,12 +14,13 @@ move. Prints, for each scenario and lag, the streams, the delay estimates they g
 
 About a minute a seed on the 2-core machine of the README.
 """
-import argparse
 import json
 import os
 import subprocess
 import tempfile
 import tomllib
+
+from flight import lag_arguments
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = [os.path.join(ROOT, "target", "release", "scfuse")]
@@ -111,12 +112,7 @@ def stream(d, lag, config):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=6)
-    ap.add_argument("--lags", default="0,0.1,0.2")
-    ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")
-    ap.add_argument("--bin", help="the scfuse binary to run (default: target/release/scfuse)")
-    a = ap.parse_args()
+    a = lag_arguments(__doc__, 6, "0,0.1,0.2")
     if a.bin:
         BIN[0] = a.bin
     base = a.keep or tempfile.mkdtemp(prefix="scfuse-recheck-")
@@ -136,7 +132,7 @@ def main():
                 run(["simulate", "--scenario", scenario, "--case", "worst", "--seed",
                      str(seed), "--out", d])
             flights.append(d)
-        for lag in [float(x) for x in a.lags.split(",")]:
+        for lag in a.lags:
             rows = [stream(d, lag, config) for d in flights]
             firsts = [e[0] for e, _ in rows if e]
             err = f"{max(abs(x - lag) for x in firsts):.3f}" if firsts else "-"
