@@ -391,8 +391,9 @@ fn millis(v: f64) -> String {
 /// A live `"auto"` delay's recheck under way ([`StreamEngine::take_on_recheck`]).
 #[derive(Clone, Copy, Debug)]
 struct Recheck {
-    /// The delay taken on (s), and when (s).
+    /// The delay taken on (s).
     taken: f64,
+    /// When it was taken on (s).
     taken_at: f64,
     /// When this recheck's window began (s).
     from: f64,
