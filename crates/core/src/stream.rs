@@ -1620,6 +1620,26 @@ mod tests {
         );
     }
 
+    /// A UWB whose latency falls (0.3 s, then on time from 190 s) is followed back: the
+    /// recheck over 180 to 300 s finds the delay taken on too long and moves it down.
+    #[test]
+    fn a_live_auto_delay_that_shrinks_is_followed() {
+        let (warnings, found) = live_auto(430.0, |t| (t, if t < 190.0 { 0.3 } else { 0.0 }));
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(
+            (60.0..61.0).contains(&found[0].0) && (found[0].1 - 0.3).abs() < 0.03,
+            "{found:?}"
+        );
+        assert!((300.0..301.0).contains(&found[1].0), "{found:?}");
+        assert!(found[1].1.abs() < 0.06, "{found:?}");
+        let said: Vec<&String> = warnings
+            .iter()
+            .filter(|w| w.starts_with("uwb delay moved"))
+            .collect();
+        assert_eq!(said.len(), 1, "{warnings:?}");
+        assert!(said[0].contains(" leaves -0."), "{said:?}");
+    }
+
     /// A recheck whose window never holds motion enough (a drone parked for half an hour
     /// after its first minutes) gives up at the longest window, as the opening check
     /// does, and a fresh one begins: the latency that grew while the drone was parked is
