@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
+use scfuse_core::inspect::{
+    delay_moves, inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S,
+};
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
 
@@ -122,6 +124,15 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "vo_top_speed_mm_s": d.vo_top_speed_mm_s,
             "standard_error_s": d.standard_error_s,
         })),
+        "delay_along": f.delay_along.iter().map(|w| json!({
+            "t0_s": w.t0_s,
+            "t1_s": w.t1_s,
+            "uwb_delay_s": w.delay.map(|d| d.uwb_delay_s),
+            "standard_error_s": w.delay.and_then(|d| d.standard_error_s),
+            "correlation": w.delay.map(|d| d.correlation),
+        })).collect::<Vec<_>>(),
+        "delay_moves": delay_moves(&f.delay_along, cfg.correction.beta_mm)
+            .map(|[(a, _), (b, _)]| [a, b]),
         "vo_frame": f.frame.map(|t| json!({
             "theta_rad": t.theta_rad,
             "tx_mm": t.t_mm.x,
@@ -331,6 +342,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
     }
     warn.extend(f.whole.warnings());
     delay_lines(cfg, f, out, warn);
+    delay_along_lines(cfg, f, out, warn);
     scale_lines(f, out, warn);
     if let Some(fr) = &f.frame {
         let moved = fr.rotation_moves_mm();
@@ -465,6 +477,47 @@ fn delay_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<St
             d.warn_floor_s()
         );
     }
+}
+
+/// The delay along the logs, window by window, and a warning when it moved.
+fn delay_along_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
+    let along = &f.delay_along;
+    let found: Vec<f64> = along
+        .iter()
+        .filter_map(|w| w.delay.map(|d| d.uwb_delay_s))
+        .collect();
+    let (Some(lo), Some(hi)) = (
+        found.iter().copied().reduce(f64::min),
+        found.iter().copied().reduce(f64::max),
+    ) else {
+        return;
+    };
+    let window_s = along[0].t1_s - along[0].t0_s;
+    let _ = writeln!(
+        out,
+        "delay along the logs: over {} windows of {window_s:.0} s (at least twice time.delay_check_s), {} estimated, from {lo:.3} to {hi:.3} s",
+        along.len(),
+        found.len()
+    );
+    let Some(pair) = delay_moves(along, cfg.correction.beta_mm) else {
+        return;
+    };
+    let [a, b] = pair.map(|(k, d)| {
+        let w = &along[k];
+        format!(
+            "{:.3}{} s over {:.0}–{:.0} s",
+            d.uwb_delay_s,
+            align::plus_minus(d.standard_error_s),
+            w.t0_s,
+            w.t1_s
+        )
+    });
+    warn.push(format!(
+        "the UWB delay moves along the logs: {} against {}, told apart by more than {} standard errors: one delay for the whole log (a fixed time.uwb_delay_s, or replay's \"auto\") leaves the difference in part of it, where `scfuse stream`'s \"auto\" follows it window by window",
+        a,
+        b,
+        align::DELAY_WARN_Z
+    ));
 }
 
 /// How close the UWB track comes to each stop of the plan.

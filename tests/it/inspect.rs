@@ -10,6 +10,19 @@ fn inspect(d: &Scratch, uwb: &str, plan: &str) -> String {
     inspect_args(&["--uwb", &u, "--vo", &v, "--plan", &p])
 }
 
+/// Simulates the flight both tests inspect into `f` of `d` (best case, seed 4).
+fn simulated(d: &Scratch) {
+    ok(scfuse(&[
+        "simulate",
+        "--case",
+        "best",
+        "--seed",
+        "4",
+        "--out",
+        &d.s("f"),
+    ]));
+}
+
 /// The number after `key` in `text` (the first occurrence).
 fn number_after(text: &str, key: &str) -> f64 {
     let at = text
@@ -57,15 +70,7 @@ fn map_fields(fields: &mut [String], dp: usize, f: impl Fn(&[f64]) -> Vec<f64>) 
 #[test]
 fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_miss() {
     let d = Scratch::new("inspect");
-    ok(scfuse(&[
-        "simulate",
-        "--case",
-        "best",
-        "--seed",
-        "4",
-        "--out",
-        &d.s("f"),
-    ]));
+    simulated(&d);
     let stops = d.read("f/plan.csv").lines().count() - 1;
     // As simulated: SPEC's rates, no delay, nothing to warn about.
     let clean = inspect(&d, "f/uwb.csv", "f/plan.csv");
@@ -332,4 +337,54 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let o = scfuse(&["inspect", "--uwb", &bad, "--vo", &d.s("f/vo.csv")]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("bad.csv:3:"), "{}", stderr(&o));
+}
+
+/// A UWB whose latency grows by 0.3 s a minute into the flight: the delay along the logs
+/// (windows of at least twice `time.delay_check_s`, 20 s here) reads it in the second
+/// window and not in the first, and a warning says that one delay for the whole log
+/// leaves the difference; the flight as simulated has no such warning. `--json` gives
+/// the windows and the two told apart.
+#[test]
+fn inspect_warns_when_the_uwb_delay_moves_along_the_logs() {
+    let d = Scratch::new("inspect-along");
+    simulated(&d);
+    let config = d.write("c.toml", "[time]\ndelay_check_s = 20\n");
+    let step = edited(&d, "f/uwb.csv", "step.csv", |_, f| {
+        map_fields(&mut f[..1], 6, |t| {
+            vec![if t[0] >= 60.0 { t[0] + 0.3 } else { t[0] }]
+        });
+        true
+    });
+    let (v, p) = (d.s("f/vo.csv"), d.s("f/plan.csv"));
+    let run = |u: &str, json: bool| {
+        let mut args = vec!["--uwb", u, "--vo", &v, "--plan", &p, "--config", &config];
+        if json {
+            args.push("--json");
+        }
+        inspect_args(&args)
+    };
+    let clean = run(&d.s("f/uwb.csv"), false);
+    assert!(
+        clean.contains("delay along the logs: over 2 windows of ")
+            && !clean.contains("the UWB delay moves"),
+        "{clean}"
+    );
+    let moved = run(&step, false);
+    let warning = moved
+        .lines()
+        .find(|l| l.starts_with("warning: the UWB delay moves along the logs: "))
+        .unwrap_or_else(|| panic!("no warning: {moved}"));
+    let first = number_after(warning, "along the logs: ");
+    let second = number_after(warning, " against ");
+    assert!(
+        first.abs() < 0.05 && (second - 0.3).abs() < 0.05,
+        "{warning}"
+    );
+    let j: serde_json::Value = serde_json::from_str(&run(&step, true)).expect("json");
+    assert_eq!(
+        j["delay_along"].as_array().expect("windows").len(),
+        2,
+        "{j}"
+    );
+    assert_eq!(j["delay_moves"], serde_json::json!([0, 1]), "{j}");
 }
