@@ -208,6 +208,15 @@ fn main() {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    // Issue 6's target, said in so many words: both halves, from the medians above.
+    let met = |ok: bool| if ok { "met" } else { "not met" };
+    println!(
+        "issue 6's target: end to end in 20 ms or less: {} ({:.1} ms); at least 300× numpy: {} ({:.0}×)",
+        met(r_med <= 0.020),
+        1e3 * r_med,
+        met(n_med / r_med >= 300.0),
+        n_med / r_med
+    );
     let fused = std::fs::read(&rs_out).unwrap();
     // The same files through `--method vo` (each VO sample mapped and written, no filter,
     // no detector): what the reading and writing side costs in the real process.
