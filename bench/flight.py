@@ -34,11 +34,14 @@ def in_turns(bins, runs):
         yield from (bins if i % 2 == 0 else bins[::-1])
 
 
-def lag_arguments(doc, seeds, lags):
+def lag_arguments(doc, seeds, lags, extra=()):
     """The command line of the scripts that move the UWB's times by lags, `[--seeds N]
     [--lags L,L,...] [--keep DIR] [--bin B]` (N defaulting to `seeds`, the lags to
-    `lags`), parsed; `doc`'s first line describes it. `lags` comes back as floats."""
+    `lags`) and the `extra` options, (name, argparse keywords) pairs, parsed; `doc`'s
+    first line describes it. `lags` comes back as floats."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    for name, kw in extra:
+        ap.add_argument(name, **kw)
     ap.add_argument("--seeds", type=int, default=seeds)
     ap.add_argument("--lags", default=lags)
     ap.add_argument("--keep", help="keep the flights in this folder (and reuse them)")

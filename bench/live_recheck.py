@@ -10,7 +10,11 @@ move. Prints, for each scenario and lag, the streams, the delay estimates they g
 (first and any later), the first estimate's largest error, and the streams that moved.
 
     cargo build --release
-    python3 bench/live_recheck.py [--seeds 6] [--lags 0,0.1,0.2] [--keep DIR] [--bin B]
+    python3 bench/live_recheck.py [--seeds 6] [--lags 0,0.1,0.2] [--repeat K] [--keep DIR]
+        [--bin B]
+
+`--repeat 5` flies the plan's stops five times over: hour-long streams, about 29 rechecks
+each.
 
 About a minute a seed on the 2-core machine of the README.
 """
@@ -55,15 +59,17 @@ def toml_text(table, prefix=""):
     return "\n".join(lines + rest) + "\n"
 
 
-def scenario_file(base, name):
-    """The 12-minute flight, with the stress scenario `name`'s keys laid over it."""
-    path = os.path.join(base, f"{name}.toml")
+def scenario_file(base, name, repeat):
+    """The 12-minute flight, its stops flown `repeat` times over, with the stress scenario
+    `name`'s keys laid over it."""
+    path = os.path.join(base, f"{name}-x{repeat}.toml")
     with open(os.path.join(ROOT, "examples", "lab-12min.toml"), "rb") as f:
         s = tomllib.load(f)
     if name != "lab-12min":
         with open(os.path.join(ROOT, "examples", "stress", f"{name}.toml"), "rb") as f:
             for section, keys in tomllib.load(f).items():
                 s.setdefault(section, {}).update(keys)
+    s["flight"]["stops"] = s["flight"]["stops"] * repeat
     with open(path, "w") as f:
         f.write(toml_text(s))
     return path
@@ -112,7 +118,10 @@ def stream(d, lag, config):
 
 
 def main():
-    a = lag_arguments(__doc__, 6, "0,0.1,0.2")
+    a = lag_arguments(__doc__, 6, "0,0.1,0.2", extra=[
+        ("--repeat", dict(type=int, default=1,
+                          help="fly the 12-minute flight's stops this many times over")),
+    ])
     if a.bin:
         BIN[0] = a.bin
     base = a.keep or tempfile.mkdtemp(prefix="scfuse-recheck-")
@@ -124,10 +133,10 @@ def main():
           f"{'moved':>6}")
     total, total_moved = 0, 0
     for name in SCENARIOS:
-        scenario = scenario_file(base, name)
+        scenario = scenario_file(base, name, a.repeat)
         flights = []
         for seed in range(1, a.seeds + 1):
-            d = os.path.join(base, f"{name}-{seed}")
+            d = os.path.join(base, f"{name}-x{a.repeat}-{seed}")
             if not os.path.exists(os.path.join(d, "vo.csv")):
                 run(["simulate", "--scenario", scenario, "--case", "worst", "--seed",
                      str(seed), "--out", d])

@@ -428,8 +428,8 @@ pub struct Inspection {
     /// The delay between the logs as they are, before any configured delay
     /// ([`estimate_delay`], within `time.max_delay_s`).
     pub delay: Option<Delay>,
-    /// The same delay along the logs, window by window ([`delay_along`]: windows of the
-    /// live recheck's twice `time.delay_check_s`).
+    /// The same delay along the logs, window by window ([`delay_along`]: windows of at
+    /// least twice `time.delay_check_s`, the live recheck's).
     pub delay_along: Vec<DelayWindow>,
     /// A rigid fit of the VO to the UWB over `correction.frame_fit_s` ([`estimate_frame`]):
     /// of the whole VO when `fuse` fits its frame (`vo_frame = "estimate"`), else of its
@@ -470,11 +470,11 @@ pub struct DelayWindow {
 /// [`estimate_delay`] over consecutive windows of the logs' `overlap` (s), within
 /// ±`max_lag_s`, when the overlap holds two windows of `window_s` seconds or more (else
 /// none): as many windows as it holds, of one length (`window_s` or a little more), so
-/// that together they cover it to its end. At most [`MAX_DELAY_WINDOWS`], longer when
-/// the overlap would hold more. One estimate over a whole log blends a latency that changed during the flight
-/// (replay's `"auto"`, and [`Inspection::delay`]); the live `"auto"` follows it window by
-/// window, over windows of this length ([`crate::stream::StreamEngine`]). Beyond SPEC §2.
-/// The logs are in time order.
+/// that together they cover it to its end; at most [`MAX_DELAY_WINDOWS`], longer when the
+/// overlap would hold more. One estimate over a whole log blends a latency that changed
+/// during the flight (replay's `"auto"`, and [`Inspection::delay`]); the live `"auto"`
+/// follows it window by window, over windows of this length
+/// ([`crate::stream::StreamEngine`]). Beyond SPEC §2. The logs are in time order.
 pub fn delay_along(
     uwb: &[UwbSample],
     vo: &[VoSample],
@@ -513,14 +513,13 @@ pub fn delay_along(
 }
 
 /// The two windows of `along` ([`delay_along`]) whose delays are told apart the most
-/// (their indices, in order, and their delays),
-/// held to β = `beta_mm` as the delay warning holds a delay to none
-/// ([`crate::align::Delay::matters`]): both found at a correlation of
-/// [`crate::align::DELAY_WARN_CORRELATION`] or more, their difference at least
-/// [`crate::align::DELAY_WARN_S`] and [`crate::align::DELAY_WARN_Z`] standard errors of it
-/// (the two windows' errors combined), and putting β/2 or more between two samples of the
-/// same moment at the slower window's VO top speed. `None` when no two are: the delay
-/// held along the logs, as far as they tell.
+/// (their indices, in order, and their delays), held to β = `beta_mm` as the delay
+/// warning holds a delay to none ([`crate::align::Delay::matters`]): both found at a
+/// correlation of [`crate::align::DELAY_WARN_CORRELATION`] or more, their difference at
+/// least [`crate::align::DELAY_WARN_S`] and [`crate::align::DELAY_WARN_Z`] standard errors
+/// of it (the two windows' errors combined), and putting β/2 or more between two samples
+/// of the same moment at the slower window's VO top speed. `None` when no two are: the
+/// delay held along the logs, as far as they tell.
 pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay); 2]> {
     use crate::align::{DELAY_WARN_CORRELATION, DELAY_WARN_S, DELAY_WARN_Z};
     let told: Vec<(usize, Delay, f64)> = along
