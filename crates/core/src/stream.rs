@@ -388,13 +388,57 @@ fn millis(v: f64) -> String {
     format!("{:.3}", (v * 1000.0).round() / 1000.0 + 0.0)
 }
 
+/// The UWB delay a live `"auto"` has taken on.
+#[derive(Clone, Copy, Debug)]
+struct Taken {
+    /// The delay (s).
+    delay_s: f64,
+    /// The standard error (s) of the estimate it was taken from: the first window's, or
+    /// that of the recheck that moved it there.
+    standard_error_s: f64,
+    /// When it was taken on (s).
+    at_s: f64,
+}
+
+impl Taken {
+    /// The standard error (s) of what the recheck `r` finds left of this delay: its own
+    /// and this delay's combined, the delay taken on being itself an estimate, off by its
+    /// own error.
+    fn combined_error_s(&self, r: &crate::align::Delay) -> Option<f64> {
+        r.standard_error_s.map(|e| e.hypot(self.standard_error_s))
+    }
+
+    /// The delay to take on (s) when the recheck `r` finds enough of this one left: what
+    /// it finds matters against β = `beta_mm` as the delay warning holds a delay to none
+    /// ([`crate::align::Delay::matters`]), with the errors of both estimates combined
+    /// ([`Taken::combined_error_s`]); it is tight ([`crate::align::Delay::tight`]); and the
+    /// sum is within ±`max_delay_s`. `None` leaves the delay as it is.
+    fn moved_by(&self, r: &crate::align::Delay, beta_mm: f64, max_delay_s: f64) -> Option<f64> {
+        let left = crate::align::Delay {
+            standard_error_s: self.combined_error_s(r),
+            ..*r
+        };
+        let total = self.delay_s + r.uwb_delay_s;
+        (left.matters(r.uwb_delay_s, beta_mm) && r.tight(beta_mm) && total.abs() <= max_delay_s)
+            .then_some(total)
+    }
+
+    /// The delay `d` estimated, taken on at `t` (s).
+    fn from(d: crate::align::Delay, t: f64) -> Self {
+        Self {
+            delay_s: d.uwb_delay_s,
+            // A delay taken on is tight, so it has a standard error.
+            standard_error_s: d.standard_error_s.unwrap_or(0.0),
+            at_s: t,
+        }
+    }
+}
+
 /// A live `"auto"` delay's recheck under way ([`StreamEngine::take_on_recheck`]).
 #[derive(Clone, Copy, Debug)]
 struct Recheck {
-    /// The delay taken on (s).
-    taken: f64,
-    /// When it was taken on (s).
-    taken_at: f64,
+    /// The delay it checks.
+    taken: Taken,
     /// When this recheck's window began (s).
     from: f64,
 }
@@ -599,20 +643,15 @@ impl StreamEngine {
             },
         );
         self.apply_delay(d.uwb_delay_s);
-        self.recheck(d.uwb_delay_s, t, t);
+        self.recheck(Taken::from(d, t), t);
     }
 
-    /// Checks the UWB delay `taken` (s), taken on at `taken_at` (s), from `t` (s) over the
-    /// next twice the opening window, on the samples it now delays
-    /// ([`Pipeline::recheck_delay`]).
-    fn recheck(&mut self, taken: f64, taken_at: f64, t: f64) {
+    /// Checks the UWB delay `taken` from `t` (s) over the next twice the opening window,
+    /// on the samples it now delays ([`Pipeline::recheck_delay`]).
+    fn recheck(&mut self, taken: Taken, t: f64) {
         self.pipeline
             .recheck_delay(2.0 * self.delay_check_s, self.max_delay_s, self.beta_mm);
-        self.rechecking = Some(Recheck {
-            taken,
-            taken_at,
-            from: t,
-        });
+        self.rechecking = Some(Recheck { taken, from: t });
     }
 
     /// Moves the stream onto the UWB delay `d_s`: what the reorder holds on the old
@@ -645,12 +684,7 @@ impl StreamEngine {
         let Some(found) = self.pipeline.take_rechecked_delay() else {
             return;
         };
-        let Some(Recheck {
-            taken,
-            taken_at,
-            from,
-        }) = self.rechecking
-        else {
+        let Some(Recheck { taken, from }) = self.rechecking else {
             return;
         };
         let t = self.last_t;
@@ -659,26 +693,25 @@ impl StreamEngine {
             // The window doubles; the check goes on.
             Estimated::NotYet { .. } => return,
             // Too little motion over the longest window: a fresh one from here.
-            Estimated::Never { .. } => return self.recheck(taken, taken_at, t),
+            Estimated::Never { .. } => return self.recheck(taken, t),
         };
-        let total = taken + r.uwb_delay_s;
-        if !(r.matters(r.uwb_delay_s, self.beta_mm)
-            && r.tight(self.beta_mm)
-            && total.abs() <= self.max_delay_s)
-        {
-            return self.recheck(taken, taken_at, t);
-        }
+        let Some(total) = taken.moved_by(&r, self.beta_mm, self.max_delay_s) else {
+            return self.recheck(taken, t);
+        };
+        let combined = taken.combined_error_s(&r);
         self.warn_at(
             t,
             format!(
-                "uwb delay moved: the {} s taken on at {taken_at:.0} s leaves {:.3}{} s \
-                 over the {:.0} s from {from:.0} s (their speed profiles correlate best at \
-                 that lag, at {:.2}; {:.0} mm between two samples of the same moment at the \
-                 VO's top speed); taking on {} s from here",
-                millis(taken),
+                "uwb delay moved: the {} s taken on at {:.0} s leaves {:.3}{} s over the \
+                 {:.0} s from {from:.0} s ({} with the error of the delay taken on; their \
+                 speed profiles correlate best at that lag, at {:.2}; {:.0} mm between two \
+                 samples of the same moment at the VO's top speed); taking on {} s from here",
+                millis(taken.delay_s),
+                taken.at_s,
                 r.uwb_delay_s,
                 crate::align::plus_minus(r.standard_error_s),
                 t - from,
+                crate::align::plus_minus(combined).trim_start(),
                 r.correlation,
                 r.apart_mm(r.uwb_delay_s),
                 millis(total)
@@ -693,7 +726,13 @@ impl StreamEngine {
             },
         );
         self.apply_delay(total);
-        self.recheck(total, t, t);
+        self.recheck(
+            Taken {
+                delay_s: total,
+                ..Taken::from(r, t)
+            },
+            t,
+        );
     }
 
     /// Beyond SPEC, `time.glitch_ahead_s` (X): a record stamped more than X ahead of every
@@ -1638,6 +1677,37 @@ mod tests {
             .collect();
         assert_eq!(said.len(), 1, "{warnings:?}");
         assert!(said[0].contains(" leaves -0."), "{said:?}");
+    }
+
+    /// A recheck holds what it finds left to the errors of both estimates: at 10 Hz, an
+    /// hour-long simulated stream (seed 6 of `bench/live_recheck.py --repeat 5`) took on
+    /// 0.041 ± 0.035 s, and a window 40 minutes later found −0.098 ± 0.025 s left, 3.9 of
+    /// its own standard errors but 2.3 of the two combined: no move (the next windows
+    /// found the delay held). The same residual against an exact delay moves it.
+    #[test]
+    fn a_recheck_counts_the_error_of_the_delay_taken_on() {
+        let r = crate::align::Delay {
+            uwb_delay_s: -0.098,
+            correlation: 0.88,
+            vo_top_speed_mm_s: 402.0,
+            standard_error_s: Some(0.025),
+        };
+        let taken = Taken {
+            delay_s: 0.041,
+            standard_error_s: 0.035,
+            at_s: 60.0,
+        };
+        assert_eq!(taken.moved_by(&r, 30.0, 2.0), None);
+        let exact = Taken {
+            standard_error_s: 0.0,
+            ..taken
+        };
+        let total = exact.moved_by(&r, 30.0, 2.0).expect("moves");
+        assert!((total - (0.041 - 0.098)).abs() < 1e-12, "{total}");
+        let combined = taken.combined_error_s(&r).expect("an error");
+        assert!((combined - 0.043).abs() < 0.001, "{combined}");
+        // Past time.max_delay_s, never.
+        assert_eq!(exact.moved_by(&r, 30.0, 0.05), None);
     }
 
     /// A recheck whose window never holds motion enough (a drone parked for half an hour
