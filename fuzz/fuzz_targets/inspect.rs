@@ -34,10 +34,10 @@ fuzz_target!(|data: &[u8]| {
     assert!(f.delay.is_none_or(|d| d.uwb_delay_s.is_finite() && d.standard_error_s.is_none_or(|e| e.is_finite() && e >= 0.0)));
     assert!(f.frame.is_none_or(|t| t.spread_mm.is_finite()));
     // The delay along the logs: bounded windows, finite numbers, and its comparison.
-    assert!(f.delay_along.len() <= inspect::MAX_DELAY_WINDOWS);
+    assert!(f.delay_along.len() <= scfuse_core::align::MAX_DELAY_WINDOWS);
     assert!(f.delay_along.iter().all(|w| w.t0_s.is_finite() && w.t1_s.is_finite() && w.t0_s <= w.t1_s));
     assert!(f.delay_along.iter().all(|w| w.delay.is_none_or(|d| d.uwb_delay_s.is_finite())));
-    let _ = inspect::delay_moves(&f.delay_along, 30.0);
+    let _ = scfuse_core::align::delay_moves(&f.delay_along, 30.0);
     assert!(f.plan_order.in_order <= f.plan_order.reached && f.plan_order.reached <= plan.len());
     assert!(f.plan_order.visits.iter().all(|v| finite(*v)));
     assert!(f.vo_plan_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));

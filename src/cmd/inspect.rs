@@ -7,9 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
-use scfuse_core::inspect::{
-    delay_moves, inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S,
-};
+use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
 
@@ -131,7 +129,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "standard_error_s": w.delay.and_then(|d| d.standard_error_s),
             "correlation": w.delay.map(|d| d.correlation),
         })).collect::<Vec<_>>(),
-        "delay_moves": delay_moves(&f.delay_along, cfg.correction.beta_mm)
+        "delay_moves": align::delay_moves(&f.delay_along, cfg.correction.beta_mm)
             .map(|[(a, _), (b, _)]| [a, b]),
         "vo_frame": f.frame.map(|t| json!({
             "theta_rad": t.theta_rad,
@@ -499,25 +497,9 @@ fn delay_along_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut 
         along.len(),
         found.len()
     );
-    let Some(pair) = delay_moves(along, cfg.correction.beta_mm) else {
-        return;
-    };
-    let [a, b] = pair.map(|(k, d)| {
-        let w = &along[k];
-        format!(
-            "{:.3}{} s over {:.0}–{:.0} s",
-            d.uwb_delay_s,
-            align::plus_minus(d.standard_error_s),
-            w.t0_s,
-            w.t1_s
-        )
-    });
-    warn.push(format!(
-        "the UWB delay moves along the logs: {} against {}, told apart by more than {} standard errors: one delay for the whole log (a fixed time.uwb_delay_s, or replay's \"auto\") leaves the difference in part of it, where `scfuse stream`'s \"auto\" follows it window by window",
-        a,
-        b,
-        align::DELAY_WARN_Z
-    ));
+    if let Some(pair) = align::delay_moves(along, cfg.correction.beta_mm) {
+        warn.push(align::delay_moves_warning(along, pair));
+    }
 }
 
 /// How close the UWB track comes to each stop of the plan.

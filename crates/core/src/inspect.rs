@@ -7,7 +7,8 @@
 //! sessions). Pure: the logs in, numbers out.
 
 use crate::align::{
-    estimate_delay, estimate_first_session_frame, estimate_frame, Delay, Transform,
+    delay_along, estimate_delay, estimate_first_session_frame, estimate_frame, Delay, DelayWindow,
+    Transform,
 };
 use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
@@ -451,101 +452,6 @@ pub struct Inspection {
     pub whole: Whole,
 }
 
-/// The most windows [`delay_along`] cuts the logs into: 33 hours of them at the default
-/// 120 s, and a bound on the work whatever the times (a log whose times reach far ahead).
-pub const MAX_DELAY_WINDOWS: usize = 1000;
-
-/// The UWB delay over one window of the logs ([`delay_along`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DelayWindow {
-    /// The window (s): its samples are those with `t0_s ≤ t < t1_s` (`t ≤ t1_s` in the
-    /// last window).
-    pub t0_s: f64,
-    /// Its end (s).
-    pub t1_s: f64,
-    /// [`estimate_delay`] on its samples.
-    pub delay: Option<Delay>,
-}
-
-/// [`estimate_delay`] over consecutive windows of the logs' `overlap` (s), within
-/// ±`max_lag_s`, when the overlap holds two windows of `window_s` seconds or more (else
-/// none): as many windows as it holds, of one length (`window_s` or a little more), so
-/// that together they cover it to its end; at most [`MAX_DELAY_WINDOWS`], longer when the
-/// overlap would hold more. One estimate over a whole log blends a latency that changed
-/// during the flight (replay's `"auto"`, and [`Inspection::delay`]); the live `"auto"`
-/// follows it window by window, over windows of this length
-/// ([`crate::stream::StreamEngine`]). Beyond SPEC §2. The logs are in time order.
-pub fn delay_along(
-    uwb: &[UwbSample],
-    vo: &[VoSample],
-    overlap: (f64, f64),
-    window_s: f64,
-    max_lag_s: f64,
-) -> Vec<DelayWindow> {
-    let (s, e) = overlap;
-    // Written to hold for a NaN too: no windows then.
-    let windows = (e - s) / window_s;
-    if window_s.is_nan() || window_s <= 0.0 || windows.is_nan() || windows < 2.0 {
-        return Vec::new();
-    }
-    let n = windows.min(MAX_DELAY_WINDOWS as f64).floor() as usize;
-    let w = (e - s) / n as f64;
-    (0..n)
-        .map(|k| {
-            let last = k + 1 == n;
-            let (t0_s, t1_s) = (
-                s + k as f64 * w,
-                if last { e } else { s + (k + 1) as f64 * w },
-            );
-            // Samples at t0_s ≤ t < t1_s; the last window takes in the overlap's end too.
-            let before_end = |t: f64| t < t1_s || (last && t <= t1_s);
-            let u = &uwb
-                [uwb.partition_point(|x| x.t_s < t0_s)..uwb.partition_point(|x| before_end(x.t_s))];
-            let v = &vo
-                [vo.partition_point(|x| x.t_s < t0_s)..vo.partition_point(|x| before_end(x.t_s))];
-            DelayWindow {
-                t0_s,
-                t1_s,
-                delay: estimate_delay(u, v, max_lag_s),
-            }
-        })
-        .collect()
-}
-
-/// The two windows of `along` ([`delay_along`]) whose delays are told apart the most
-/// (their indices, in order, and their delays), held to β = `beta_mm` as the delay
-/// warning holds a delay to none ([`crate::align::Delay::matters`]): both found at a
-/// correlation of [`crate::align::DELAY_WARN_CORRELATION`] or more, their difference at
-/// least [`crate::align::DELAY_WARN_S`] and [`crate::align::DELAY_WARN_Z`] standard errors
-/// of it (the two windows' errors combined), and putting β/2 or more between two samples
-/// of the same moment at the slower window's VO top speed. `None` when no two are: the
-/// delay held along the logs, as far as they tell.
-pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay); 2]> {
-    use crate::align::{DELAY_WARN_CORRELATION, DELAY_WARN_S, DELAY_WARN_Z};
-    let told: Vec<(usize, Delay, f64)> = along
-        .iter()
-        .enumerate()
-        .filter_map(|(k, w)| {
-            let d = w.delay?;
-            let se = d.standard_error_s?;
-            (d.correlation >= DELAY_WARN_CORRELATION).then_some((k, d, se))
-        })
-        .collect();
-    let mut best: Option<([(usize, Delay); 2], f64)> = None;
-    for (i, (a, da, sa)) in told.iter().enumerate() {
-        for (b, db, sb) in &told[i + 1..] {
-            let diff = (db.uwb_delay_s - da.uwb_delay_s).abs();
-            let speed = da.vo_top_speed_mm_s.min(db.vo_top_speed_mm_s);
-            let apart = diff >= DELAY_WARN_S.max(DELAY_WARN_Z * sa.hypot(*sb))
-                && speed * diff >= 0.5 * beta_mm;
-            if apart && best.is_none_or(|(_, d)| diff > d) {
-                best = Some(([(*a, *da), (*b, *db)], diff));
-            }
-        }
-    }
-    best.map(|(pair, _)| pair)
-}
-
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
 /// `plan` (empty for none). The estimates look at the rows in time order only: the rows
 /// [`keep_in_order`] keeps, as the importers would (the others are counted in the
@@ -615,58 +521,6 @@ mod tests {
     use crate::types::p2;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
-
-    /// UWB (27 Hz, 30 mm of noise) and VO (200 Hz) along [`crate::align::tests::track`]
-    /// for `secs`, the UWB's fixes stamped `lag(t)` late.
-    fn lagged(secs: f64, lag: impl Fn(f64) -> f64) -> (Vec<UwbSample>, Vec<VoSample>) {
-        use crate::align::tests::track;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let n = Normal::new(0.0, 30.0).expect("sd");
-        let uwb = (0..(secs * 27.0) as usize)
-            .map(|k| {
-                let t = k as f64 / 27.0;
-                let noise = p2(n.sample(&mut rng), n.sample(&mut rng));
-                UwbSample::at(t + lag(t), track(t) + noise)
-            })
-            .collect();
-        let vo = (0..(secs * 200.0) as usize)
-            .map(|k| {
-                let t = k as f64 / 200.0;
-                VoSample::at(t, track(t))
-            })
-            .collect();
-        (uwb, vo)
-    }
-
-    /// A UWB whose latency grows by 0.3 s half-way through the logs: the windows along
-    /// them read 0 s, then 0.3 s, and are told apart; one latency throughout is told
-    /// apart nowhere; an overlap shorter than two windows has no windows.
-    #[test]
-    fn the_delay_along_the_logs_shows_a_latency_that_changed() {
-        let (uwb, vo) = lagged(480.0, |t| if t < 240.0 { 0.0 } else { 0.3 });
-        let along = delay_along(&uwb, &vo, (0.0, 480.0), 120.0, 2.0);
-        assert_eq!(along.len(), 4);
-        let d: Vec<f64> = along
-            .iter()
-            .map(|w| w.delay.expect("estimated").uwb_delay_s)
-            .collect();
-        for (k, want) in [0.0, 0.0, 0.3, 0.3].into_iter().enumerate() {
-            assert!((d[k] - want).abs() < 0.03, "{d:?}");
-        }
-        assert_eq!((along[1].t0_s, along[1].t1_s), (120.0, 240.0));
-        let [(a, _), (b, _)] = delay_moves(&along, 30.0).expect("moves");
-        assert!(a < 2 && b >= 2, "{a} {b}");
-        let (uwb, vo) = lagged(480.0, |_| 0.3);
-        let along = delay_along(&uwb, &vo, (0.0, 480.0), 120.0, 2.0);
-        assert_eq!(along.len(), 4);
-        assert_eq!(delay_moves(&along, 30.0), None);
-        assert!(delay_along(&uwb, &vo, (0.0, 230.0), 120.0, 2.0).is_empty());
-        assert!(delay_along(&uwb, &vo, (0.0, 480.0), 0.0, 2.0).is_empty());
-        // An overlap reaching far ahead is cut into no more than the most windows.
-        let far = delay_along(&uwb, &vo, (0.0, 1e15), 120.0, 2.0);
-        assert_eq!(far.len(), MAX_DELAY_WINDOWS);
-        assert_eq!(far.last().map(|w| w.t1_s), Some(1e15));
-    }
 
     #[test]
     fn the_cadence_counts_rates_gaps_repeats_and_steps_back() {

@@ -130,6 +130,29 @@ fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align:
     align::estimate_delay(uwb, &vo_shifted, cfg.time.max_delay_s)
 }
 
+/// The warning of replay's `"auto"` about a UWB delay that moves along the logs
+/// ([`align::delay_along`] over windows of twice `time.delay_check_s`, as `scfuse inspect`
+/// reads it; [`align::delay_moves`]), which the one delay it takes for the whole logs
+/// leaves in part of them. Beyond SPEC §2.
+fn moving_delay_warning(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<String> {
+    let vo_shifted = shift_vo(vo, cfg.time.vo_delay_s);
+    let span = |t: &mut dyn Iterator<Item = f64>| {
+        let first = t.next()?;
+        Some((first, t.last().unwrap_or(first)))
+    };
+    let (u0, u1) = span(&mut uwb.iter().map(|u| u.t_s))?;
+    let (v0, v1) = span(&mut vo_shifted.iter().map(|v| v.t_s))?;
+    let along = align::delay_along(
+        uwb,
+        &vo_shifted,
+        (u0.max(v0), u1.min(v1)),
+        2.0 * cfg.time.delay_check_s,
+        cfg.time.max_delay_s,
+    );
+    align::delay_moves(&along, cfg.correction.beta_mm)
+        .map(|pair| align::delay_moves_warning(&along, pair))
+}
+
 /// The warning about an `"auto"` delay `d` the whole logs estimate only loosely
 /// ([`align::Delay::tight`]): taken on all the same, as SPEC §2 has it, but said.
 fn loose_delay_warning(d: &align::Delay, cfg: &Config) -> String {
@@ -189,8 +212,12 @@ pub fn prepare<'a>(
         let mut loose = None;
         let kind = match auto_delay(&cfg, uwb, &vo.samples) {
             Some(d) => {
+                loose = if d.tight(cfg.correction.beta_mm) {
+                    moving_delay_warning(&cfg, uwb, &vo.samples)
+                } else {
+                    Some(loose_delay_warning(&d, &cfg))
+                };
                 cfg.time.uwb_delay_s = DelaySetting::Fixed(d.uwb_delay_s);
-                loose = (!d.tight(cfg.correction.beta_mm)).then(|| loose_delay_warning(&d, &cfg));
                 EventKind::DelayEstimate {
                     uwb_delay_s: d.uwb_delay_s,
                     correlation: d.correlation,
@@ -339,6 +366,47 @@ pub fn opening_warnings(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Replay's `"auto"` takes one delay for the whole logs, and says so when the delay
+    /// moves along them: a UWB 0.3 s later from half-way reads 0.15 s over the whole, and
+    /// a warning names the windows before and after; a constant lag gives no warning.
+    #[test]
+    fn an_auto_delay_that_moves_along_the_logs_is_warned_about() {
+        use crate::config::{Auto, DelaySetting};
+        let mut cfg = Config::default();
+        cfg.time.uwb_delay_s = DelaySetting::Auto(Auto::Auto);
+        let warnings = |lag: &dyn Fn(f64) -> f64| {
+            let (uwb, samples) = crate::align::tests::stamped_late(480.0, lag);
+            let vo = VoLog {
+                samples,
+                has_reset: false,
+            };
+            let (fixed, _, events) = prepare(&cfg, &uwb, &vo);
+            let said: Vec<String> = events
+                .into_iter()
+                .filter_map(|e| match e.kind {
+                    EventKind::Warning { message } => Some(message),
+                    _ => None,
+                })
+                .collect();
+            (fixed.time.uwb_delay(), said)
+        };
+        let (d, said) = warnings(&|t| if t < 240.0 { 0.0 } else { 0.3 });
+        assert!((d - 0.15).abs() < 0.05, "{d}");
+        assert_eq!(said.len(), 1, "{said:?}");
+        let first: f64 = said[0]
+            .strip_prefix("the UWB delay moves along the logs: ")
+            .and_then(|r| r.split(' ').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("{said:?}"));
+        assert!(
+            first.abs() < 0.03 && said[0].contains(" s over 0–160 s against 0.30"),
+            "{said:?}"
+        );
+        let (d, said) = warnings(&|_| 0.3);
+        assert!((d - 0.3).abs() < 0.02, "{d}");
+        assert!(said.is_empty(), "{said:?}");
+    }
     use crate::config::VoAxes;
     use crate::types::p2;
 

@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use serde::Deserialize;
 
-use crate::align::{Estimated, OpeningCheck};
+use crate::align::{millis, Estimated, OpeningCheck};
 use crate::config::{ClockStep, DelaySetting};
 use crate::csv::push_fixed;
 use crate::error::quote;
@@ -381,11 +381,6 @@ enum LiveDelay {
     /// The estimate `d` (s) taken on: a UWB record whose corrected time is before `until`,
     /// the latest UWB sample fused before it, is dropped and counted.
     CatchUp { d: f64, until: f64, dropped: u64 },
-}
-
-/// `v` (s) to the millisecond, never as "-0.000".
-fn millis(v: f64) -> String {
-    format!("{:.3}", (v * 1000.0).round() / 1000.0 + 0.0)
 }
 
 /// The UWB delay a live `"auto"` has taken on.
