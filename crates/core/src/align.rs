@@ -418,8 +418,8 @@ pub struct DelayWindow {
 /// none): as many windows as it holds, of one length (`window_s` or a little more), so
 /// that together they cover it to its end; at most [`MAX_DELAY_WINDOWS`], longer when the
 /// overlap would hold more. One estimate over a whole log blends a latency that changed
-/// during the flight (replay's `"auto"`, and [`crate::inspect::Inspection::delay`]); the live `"auto"`
-/// follows it window by window, over windows of this length
+/// during the flight (replay's `"auto"`, and [`crate::inspect::Inspection::delay`]); the
+/// live `"auto"` follows it window by window, over windows of this length
 /// ([`crate::stream::StreamEngine`]). Beyond SPEC §2. The logs are in time order.
 pub fn delay_along(
     uwb: &[UwbSample],
@@ -460,12 +460,11 @@ pub fn delay_along(
 
 /// The two windows of `along` ([`delay_along`]) whose delays are told apart the most
 /// (their indices, in order, and their delays), held to β = `beta_mm` as the delay
-/// warning holds a delay to none ([`Delay::matters`]): both found at a
-/// correlation of [`DELAY_WARN_CORRELATION`] or more, their difference at
-/// least [`DELAY_WARN_S`] and [`DELAY_WARN_Z`] standard errors
-/// of it (the two windows' errors combined), and putting β/2 or more between two samples
-/// of the same moment at the slower window's VO top speed. `None` when no two are: the
-/// delay held along the logs, as far as they tell.
+/// warning holds a delay to none ([`Delay::matters`]): both found at a correlation of
+/// [`DELAY_WARN_CORRELATION`] or more, their difference at least [`DELAY_WARN_S`] and
+/// [`DELAY_WARN_Z`] standard errors of it (the two windows' errors combined), and putting
+/// β/2 or more between two samples of the same moment at the slower window's VO top
+/// speed. `None` when no two are: the delay held along the logs, as far as they tell.
 pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay); 2]> {
     let told: Vec<(usize, Delay, f64)> = along
         .iter()
@@ -496,13 +495,13 @@ pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay
 /// does with them.
 pub fn delay_moves_warning(along: &[DelayWindow], pair: [(usize, Delay); 2]) -> String {
     let [a, b] = pair.map(|(k, d)| {
-        let w = &along[k];
+        let window = along.get(k).map_or_else(String::new, |w| {
+            format!(" over {:.0}–{:.0} s", w.t0_s, w.t1_s)
+        });
         format!(
-            "{:.3}{} s over {:.0}–{:.0} s",
+            "{:.3}{} s{window}",
             d.uwb_delay_s,
-            plus_minus(d.standard_error_s),
-            w.t0_s,
-            w.t1_s
+            plus_minus(d.standard_error_s)
         )
     });
     format!(

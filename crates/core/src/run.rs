@@ -209,10 +209,11 @@ pub fn prepare<'a>(
         .map_or(0.0, |u| u.t_s)
         .min(vo.samples.first().map_or(0.0, |v| v.t_s));
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
-        let mut loose = None;
+        let mut said = None;
         let kind = match auto_delay(&cfg, uwb, &vo.samples) {
             Some(d) => {
-                loose = if d.tight(cfg.correction.beta_mm) {
+                // A loose estimate is said; a tight one, if it moves along the logs.
+                said = if d.tight(cfg.correction.beta_mm) {
                     moving_delay_warning(&cfg, uwb, &vo.samples)
                 } else {
                     Some(loose_delay_warning(&d, &cfg))
@@ -234,7 +235,7 @@ pub fn prepare<'a>(
             }
         };
         events.push(Event { t_s: t0, kind });
-        if let Some(message) = loose {
+        if let Some(message) = said {
             events.push(Event {
                 t_s: t0,
                 kind: EventKind::Warning { message },
@@ -366,6 +367,8 @@ pub fn opening_warnings(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::VoAxes;
+    use crate::types::p2;
 
     /// Replay's `"auto"` takes one delay for the whole logs, and says so when the delay
     /// moves along them: a UWB 0.3 s later from half-way reads 0.15 s over the whole, and
@@ -407,8 +410,6 @@ mod tests {
         assert!((d - 0.3).abs() < 0.02, "{d}");
         assert!(said.is_empty(), "{said:?}");
     }
-    use crate::config::VoAxes;
-    use crate::types::p2;
 
     /// The stop-and-go square of the opening check's tests for `seconds`: UWB at 27 Hz and
     /// VO at 200 Hz, the VO's positions as `logged` writes them.
