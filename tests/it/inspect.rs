@@ -374,6 +374,9 @@ fn inspect_warns_when_the_uwb_delay_moves_along_the_logs() {
         .lines()
         .find(|l| l.starts_with("warning: the UWB delay moves along the logs: "))
         .unwrap_or_else(|| panic!("no warning: {moved}"));
+    // The whole log's estimate is a blend of the two.
+    let whole = number_after(&moved, "the UWB looks ");
+    assert!((0.1..0.2).contains(&whole), "{moved}");
     let first = number_after(warning, "along the logs: ");
     let second = number_after(warning, " against ");
     assert!(
