@@ -83,6 +83,25 @@ impl Delay {
             && self.correlation >= DELAY_WARN_CORRELATION
             && self.apart_mm(left_s) >= 0.5 * beta_mm
     }
+
+    /// The standard error (s) of this estimate's difference from another estimate of the
+    /// same delay whose own standard error is `other_se_s`: the two combined.
+    pub fn combined_error_s(&self, other_se_s: f64) -> Option<f64> {
+        self.standard_error_s.map(|e| e.hypot(other_se_s))
+    }
+
+    /// Whether this estimate tells the delay from `other_s`, an estimate of it off by its
+    /// own standard error `other_se_s`: the difference [`Delay::matters`] against β =
+    /// `beta_mm`, with the two errors combined ([`Delay::combined_error_s`]). How a live
+    /// recheck tells a delay that moved from the one taken on, and `scfuse inspect` two
+    /// windows of the logs apart ([`delay_moves`]).
+    pub fn moved_from(&self, other_s: f64, other_se_s: f64, beta_mm: f64) -> bool {
+        let against = Delay {
+            standard_error_s: self.combined_error_s(other_se_s),
+            ..*self
+        };
+        against.matters(self.uwb_delay_s - other_s, beta_mm)
+    }
 }
 
 /// A gap (s) between two samples across which the speed profiles do not interpolate: a
@@ -459,12 +478,10 @@ pub fn delay_along(
 }
 
 /// The two windows of `along` ([`delay_along`]) whose delays are told apart the most
-/// (their indices, in order, and their delays), held to β = `beta_mm` as the delay
-/// warning holds a delay to none ([`Delay::matters`]): both found at a correlation of
-/// [`DELAY_WARN_CORRELATION`] or more, their difference at least [`DELAY_WARN_S`] and
-/// [`DELAY_WARN_Z`] standard errors of it (the two windows' errors combined), and putting
-/// β/2 or more between two samples of the same moment at the slower window's VO top
-/// speed. `None` when no two are: the delay held along the logs, as far as they tell.
+/// (their indices, in order, and their delays), held to β = `beta_mm`: both found at a
+/// correlation of [`DELAY_WARN_CORRELATION`] or more, and the later one's delay moved from
+/// the earlier's ([`Delay::moved_from`], at the later window's VO top speed). `None` when
+/// no two are: the delay held along the logs, as far as they tell.
 pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay); 2]> {
     let told: Vec<(usize, Delay, f64)> = along
         .iter()
@@ -477,12 +494,9 @@ pub fn delay_moves(along: &[DelayWindow], beta_mm: f64) -> Option<[(usize, Delay
         .collect();
     let mut best: Option<([(usize, Delay); 2], f64)> = None;
     for (i, (a, da, sa)) in told.iter().enumerate() {
-        for (b, db, sb) in &told[i + 1..] {
+        for (b, db, _) in &told[i + 1..] {
             let diff = (db.uwb_delay_s - da.uwb_delay_s).abs();
-            let speed = da.vo_top_speed_mm_s.min(db.vo_top_speed_mm_s);
-            let apart = diff >= DELAY_WARN_S.max(DELAY_WARN_Z * sa.hypot(*sb))
-                && speed * diff >= 0.5 * beta_mm;
-            if apart && best.is_none_or(|(_, d)| diff > d) {
+            if db.moved_from(da.uwb_delay_s, *sa, beta_mm) && best.is_none_or(|(_, d)| diff > d) {
                 best = Some(([(*a, *da), (*b, *db)], diff));
             }
         }

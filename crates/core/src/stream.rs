@@ -396,25 +396,17 @@ struct Taken {
 }
 
 impl Taken {
-    /// The standard error (s) of what the recheck `r` finds left of this delay: its own
-    /// and this delay's combined, the delay taken on being itself an estimate, off by its
-    /// own error.
-    fn combined_error_s(&self, r: &crate::align::Delay) -> Option<f64> {
-        r.standard_error_s.map(|e| e.hypot(self.standard_error_s))
-    }
-
     /// The delay to take on (s) when the recheck `r` finds enough of this one left: what
-    /// it finds matters against β = `beta_mm` as the delay warning holds a delay to none
-    /// ([`crate::align::Delay::matters`]), with the errors of both estimates combined
-    /// ([`Taken::combined_error_s`]); it is tight ([`crate::align::Delay::tight`]); and the
-    /// sum is within ±`max_delay_s`. `None` leaves the delay as it is.
+    /// it finds has moved from this delay, this being itself an estimate off by its own
+    /// error ([`crate::align::Delay::moved_from`]); it is tight
+    /// ([`crate::align::Delay::tight`]); and the sum is within ±`max_delay_s`. `None`
+    /// leaves the delay as it is.
     fn moved_by(&self, r: &crate::align::Delay, beta_mm: f64, max_delay_s: f64) -> Option<f64> {
-        let left = crate::align::Delay {
-            standard_error_s: self.combined_error_s(r),
-            ..*r
-        };
         let total = self.delay_s + r.uwb_delay_s;
-        (left.matters(r.uwb_delay_s, beta_mm) && r.tight(beta_mm) && total.abs() <= max_delay_s)
+        // `r` is what is left of this delay: it moved from none.
+        (r.moved_from(0.0, self.standard_error_s, beta_mm)
+            && r.tight(beta_mm)
+            && total.abs() <= max_delay_s)
             .then_some(total)
     }
 
@@ -693,7 +685,7 @@ impl StreamEngine {
         let Some(total) = taken.moved_by(&r, self.beta_mm, self.max_delay_s) else {
             return self.recheck(taken, t);
         };
-        let combined = taken.combined_error_s(&r);
+        let combined = r.combined_error_s(taken.standard_error_s);
         self.warn_at(
             t,
             format!(
@@ -1699,7 +1691,9 @@ mod tests {
         };
         let total = exact.moved_by(&r, 30.0, 2.0).expect("moves");
         assert!((total - (0.041 - 0.098)).abs() < 1e-12, "{total}");
-        let combined = taken.combined_error_s(&r).expect("an error");
+        let combined = r
+            .combined_error_s(taken.standard_error_s)
+            .expect("an error");
         assert!((combined - 0.043).abs() < 0.001, "{combined}");
         // Past time.max_delay_s, never.
         assert_eq!(exact.moved_by(&r, 30.0, 0.05), None);
