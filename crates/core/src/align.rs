@@ -432,8 +432,9 @@ pub struct DelayWindow {
     pub delay: Option<Delay>,
 }
 
-/// [`estimate_delay`] over consecutive windows of the logs' `overlap` (s), within
-/// ±`max_lag_s`, when the overlap holds two windows of `window_s` seconds or more (else
+/// [`estimate_delay`] over consecutive windows of the time the logs share (from the later
+/// first sample to the earlier last), within ±`max_lag_s`, when it holds two windows of
+/// `window_s` seconds or more (else
 /// none): as many windows as it holds, of one length (`window_s` or a little more), so
 /// that together they cover it to its end; at most [`MAX_DELAY_WINDOWS`], longer when the
 /// overlap would hold more. One estimate over a whole log blends a latency that changed
@@ -443,11 +444,14 @@ pub struct DelayWindow {
 pub fn delay_along(
     uwb: &[UwbSample],
     vo: &[VoSample],
-    overlap: (f64, f64),
     window_s: f64,
     max_lag_s: f64,
 ) -> Vec<DelayWindow> {
-    let (s, e) = overlap;
+    let (Some(u0), Some(u1), Some(v0), Some(v1)) = (uwb.first(), uwb.last(), vo.first(), vo.last())
+    else {
+        return Vec::new();
+    };
+    let (s, e) = (u0.t_s.max(v0.t_s), u1.t_s.min(v1.t_s));
     // Written to hold for a NaN too: no windows then.
     let windows = (e - s) / window_s;
     if window_s.is_nan() || window_s <= 0.0 || windows.is_nan() || windows < 2.0 {
@@ -1247,9 +1251,17 @@ pub(crate) mod tests {
     /// apart nowhere; an overlap shorter than two windows has no windows.
     #[test]
     fn the_delay_along_the_logs_shows_a_latency_that_changed() {
-        let (uwb, vo) = stamped_late(480.0, |t| if t < 240.0 { 0.0 } else { 0.3 });
-        let along = delay_along(&uwb, &vo, (0.0, 480.0), 120.0, 2.0);
+        // 490 s of logs: four windows of at least 120 s, of one length, end to end.
+        let (uwb, vo) = stamped_late(490.0, |t| if t < 240.0 { 0.0 } else { 0.3 });
+        let along = delay_along(&uwb, &vo, 120.0, 2.0);
         assert_eq!(along.len(), 4);
+        assert_eq!(along[0].t0_s, 0.0);
+        assert_eq!(along[3].t1_s, vo.last().expect("vo").t_s);
+        for w in along.windows(2) {
+            assert_eq!(w[0].t1_s, w[1].t0_s);
+            assert!((w[0].t1_s - w[0].t0_s - (w[1].t1_s - w[1].t0_s)).abs() < 1e-9);
+        }
+        assert!(along[0].t1_s - along[0].t0_s >= 120.0);
         let d: Vec<f64> = along
             .iter()
             .map(|w| w.delay.expect("estimated").uwb_delay_s)
@@ -1257,17 +1269,21 @@ pub(crate) mod tests {
         for (k, want) in [0.0, 0.0, 0.3, 0.3].into_iter().enumerate() {
             assert!((d[k] - want).abs() < 0.03, "{d:?}");
         }
-        assert_eq!((along[1].t0_s, along[1].t1_s), (120.0, 240.0));
         let [(a, _), (b, _)] = delay_moves(&along, 30.0).expect("moves");
         assert!(a < 2 && b >= 2, "{a} {b}");
-        let (uwb, vo) = stamped_late(480.0, |_| 0.3);
-        let along = delay_along(&uwb, &vo, (0.0, 480.0), 120.0, 2.0);
+        let (uwb, vo) = stamped_late(490.0, |_| 0.3);
+        let along = delay_along(&uwb, &vo, 120.0, 2.0);
         assert_eq!(along.len(), 4);
         assert_eq!(delay_moves(&along, 30.0), None);
-        assert!(delay_along(&uwb, &vo, (0.0, 230.0), 120.0, 2.0).is_empty());
-        assert!(delay_along(&uwb, &vo, (0.0, 480.0), 0.0, 2.0).is_empty());
-        // An overlap reaching far ahead is cut into no more than the most windows.
-        let far = delay_along(&uwb, &vo, (0.0, 1e15), 120.0, 2.0);
+        // Less than two windows shared, or no window length: no windows.
+        assert!(delay_along(&uwb, &vo, 250.0, 2.0).is_empty());
+        assert!(delay_along(&uwb, &vo, 0.0, 2.0).is_empty());
+        assert!(delay_along(&uwb[..0], &vo, 120.0, 2.0).is_empty());
+        // Logs whose times reach far ahead are cut into no more than the most windows.
+        let (mut uwb, mut vo) = (uwb, vo);
+        uwb.push(UwbSample::at(1e15, p2(0.0, 0.0)));
+        vo.push(VoSample::at(1e15, p2(0.0, 0.0)));
+        let far = delay_along(&uwb, &vo, 120.0, 2.0);
         assert_eq!(far.len(), MAX_DELAY_WINDOWS);
         assert_eq!(far.last().map(|w| w.t1_s), Some(1e15));
     }

@@ -493,15 +493,12 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         session_mode,
         overlap_s,
         delay: estimate_delay(&uwb_ok, &vo_ok, cfg.time.max_delay_s),
-        delay_along: overlap_s.map_or_else(Vec::new, |o| {
-            delay_along(
-                &uwb_ok,
-                &vo_ok,
-                o,
-                2.0 * cfg.time.delay_check_s,
-                cfg.time.max_delay_s,
-            )
-        }),
+        delay_along: delay_along(
+            &uwb_ok,
+            &vo_ok,
+            2.0 * cfg.time.delay_check_s,
+            cfg.time.max_delay_s,
+        ),
         frame: if cfg.correction.vo_frame == crate::config::VoFrame::Estimate {
             estimate_frame(&uwb_al, &vo_al, cfg.correction.frame_fit_s, false)
         } else {

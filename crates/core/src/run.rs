@@ -136,16 +136,9 @@ fn auto_delay(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<align:
 /// leaves in part of them. Beyond SPEC §2.
 fn moving_delay_warning(cfg: &Config, uwb: &[UwbSample], vo: &[VoSample]) -> Option<String> {
     let vo_shifted = shift_vo(vo, cfg.time.vo_delay_s);
-    let span = |t: &mut dyn Iterator<Item = f64>| {
-        let first = t.next()?;
-        Some((first, t.last().unwrap_or(first)))
-    };
-    let (u0, u1) = span(&mut uwb.iter().map(|u| u.t_s))?;
-    let (v0, v1) = span(&mut vo_shifted.iter().map(|v| v.t_s))?;
     let along = align::delay_along(
         uwb,
         &vo_shifted,
-        (u0.max(v0), u1.min(v1)),
         2.0 * cfg.time.delay_check_s,
         cfg.time.max_delay_s,
     );
