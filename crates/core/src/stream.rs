@@ -1540,6 +1540,11 @@ mod tests {
         assert_eq!((moved(&warn), s.rejected), (0, 300), "{warn:?}");
     }
 
+    /// The warnings of `warnings` that start with `start`.
+    fn saying<'a>(warnings: &'a [String], start: &str) -> Vec<&'a String> {
+        warnings.iter().filter(|w| w.starts_with(start)).collect()
+    }
+
     /// A live `"auto"` stream of `secs` of the square stop-and-go track, VO at 200 Hz and UWB
     /// at 25 Hz, in the order of their stamps; `at(t)` gives the track's time at stream
     /// time `t` and how late the UWB is stamped then. Its warnings, and its
@@ -1589,10 +1594,7 @@ mod tests {
         let (at, d) = found[0];
         assert!((120.0..121.0).contains(&at), "found at {at} s");
         assert!((d - lag).abs() < 0.03, "{d}");
-        let said: Vec<&String> = warnings
-            .iter()
-            .filter(|w| w.contains("delay not estimated"))
-            .collect();
+        let said = saying(&warnings, "uwb delay not estimated");
         assert_eq!(said.len(), 1, "{warnings:?}");
         assert!(
             said[0].contains("first 60 s") && said[0].contains("trying again over the first 120 s"),
@@ -1625,10 +1627,7 @@ mod tests {
         assert!((found[1].1 - 0.3).abs() < 0.06, "{found:?}");
         assert!((300.0..301.0).contains(&found[2].0), "{found:?}");
         assert!((found[2].1 - 0.6).abs() < 0.06, "{found:?}");
-        let said: Vec<&String> = warnings
-            .iter()
-            .filter(|w| w.starts_with("uwb delay moved"))
-            .collect();
+        let said = saying(&warnings, "uwb delay moved");
         assert_eq!(said.len(), 2, "{warnings:?}");
         assert!(
             said[0].contains("the 0.000 s taken on at 60 s leaves 0.2")
@@ -1658,10 +1657,7 @@ mod tests {
         );
         assert!((300.0..301.0).contains(&found[1].0), "{found:?}");
         assert!(found[1].1.abs() < 0.06, "{found:?}");
-        let said: Vec<&String> = warnings
-            .iter()
-            .filter(|w| w.starts_with("uwb delay moved"))
-            .collect();
+        let said = saying(&warnings, "uwb delay moved");
         assert_eq!(said.len(), 1, "{warnings:?}");
         assert!(said[0].contains(" leaves -0."), "{said:?}");
     }
@@ -1717,10 +1713,7 @@ mod tests {
         assert!(found[0].0 < 61.0 && found[0].1.abs() < 0.03, "{found:?}");
         assert!(found[1].0 > flies, "{found:?}");
         assert!((found[1].1 - lag).abs() < 0.06, "{found:?}");
-        let said = warnings
-            .iter()
-            .filter(|w| w.starts_with("uwb delay moved"))
-            .count();
+        let said = saying(&warnings, "uwb delay moved").len();
         assert_eq!(said, 1, "{warnings:?}");
     }
 
@@ -1742,10 +1735,7 @@ mod tests {
         let (est, warn, s) = run_lines(&auto, &lines);
         let (est_0, _, s_0) = run_lines(&Config::default(), &lines);
         assert_eq!((est, s.rejected), (est_0, s_0.rejected));
-        let said: Vec<&String> = warn
-            .iter()
-            .filter(|w| w.starts_with("uwb delay not estimated over the stream's first"))
-            .collect();
+        let said = saying(&warn, "uwb delay not estimated over the stream's first");
         assert_eq!(said.len(), 1, "{warn:?}");
     }
 }
