@@ -188,6 +188,16 @@ fn utc_offset(time: &str) -> Option<(&str, i64)> {
     (h <= 18 && m < 60).then_some((t, sign * (h * 3600 + m * 60)))
 }
 
+/// The 1-based character column at which field `i` of `line` (fields separated by `sep`)
+/// begins: for the errors that name a cell.
+fn field_column(line: &str, sep: char, i: usize) -> usize {
+    1 + line
+        .split(sep)
+        .take(i)
+        .map(|f| f.chars().count() + 1)
+        .sum::<usize>()
+}
+
 /// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
 /// wall-clock time, several tags in one file. Without `tag`, the tag with most rows is taken
 /// (and named in the report). `t_s` counts from the first record of the chosen tag. The
@@ -221,13 +231,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
             }
             continue;
         };
-        let col = |i: usize| {
-            line.split(';')
-                .take(i)
-                .map(|s| s.chars().count() + 1)
-                .sum::<usize>()
-                + 1
-        };
+        let col = |i: usize| field_column(line, ';', i);
         let width = h.iter().max().copied().unwrap_or(0) + 1;
         if f.len() < width {
             return Err(Error::parse(
@@ -699,15 +703,10 @@ fn quaternion_yaw(
             q[i] = match cell.parse::<f64>() {
                 Ok(v) if v.is_finite() => v,
                 _ => {
-                    let col = 1 + fields
-                        .iter()
-                        .take(c)
-                        .map(|f| f.chars().count() + 1)
-                        .sum::<usize>();
                     return Err(Error::parse(
                         file,
                         k + 1 - usize::from(headerless),
-                        col,
+                        field_column(body, ',', c),
                         format!(
                             "column {}: expected a number, found {}",
                             QUATERNION[i],
@@ -1695,8 +1694,9 @@ mod tests {
         let e = csv_log("odom.csv", &bad, LogKind::Vo, &map, CsvLayout::default())
             .unwrap_err()
             .to_string();
+        // Its column: after `1700000000000000000,1.0,0.5,0,0,`.
         assert!(
-            e.starts_with("odom.csv:2:")
+            e.starts_with("odom.csv:2:33:")
                 && e.contains("column quat_z: expected a number, found \"x\""),
             "{e}"
         );
