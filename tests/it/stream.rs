@@ -1244,8 +1244,9 @@ fn a_failing_restart_command_is_said_and_counted() {
 }
 
 /// Beyond the UDP of the test above: `--mavlink file:PATH` records the frames as they go
-/// on the wire (as a telemetry log for a `.tlog`), and `--mavlink tcpout:HOST:PORT` reaches a TCP server (ArduPilot's SITL
-/// listens on 5760); pymavlink reads both, with the same checks.
+/// on the wire (as a telemetry log for a `.tlog`), and `--mavlink tcpout:HOST:PORT`
+/// reaches a TCP server (ArduPilot's SITL listens on 5760); pymavlink reads all three,
+/// with the same checks.
 #[test]
 fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
     require_python_module("pymavlink");
