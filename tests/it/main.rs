@@ -10,6 +10,7 @@ mod bad_input;
 mod bridge;
 mod cli;
 mod demo;
+mod docs;
 mod inspect;
 mod numpy;
 mod real_data;

@@ -1,0 +1,105 @@
+//! The README's contents list and in-page links, held to its headings.
+
+use std::collections::HashMap;
+
+/// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
+/// `-` and spaces removed, spaces made hyphens; a repeated anchor gets `-1`, `-2`, ….
+fn anchor(heading: &str, seen: &mut HashMap<String, usize>) -> String {
+    let slug: String = heading
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | ' '))
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect();
+    let n = seen.entry(slug.clone()).or_insert(0);
+    let out = if *n == 0 { slug } else { format!("{slug}-{n}") };
+    *n += 1;
+    out
+}
+
+/// The headings of a markdown text outside code blocks: (level, text, anchor).
+fn headings(text: &str) -> Vec<(usize, String, String)> {
+    let (mut fenced, mut seen, mut out) = (false, HashMap::new(), Vec::new());
+    for line in text.lines() {
+        if line.starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        let level = line.bytes().take_while(|&b| b == b'#').count();
+        if fenced || level == 0 || !line[level..].starts_with(' ') {
+            continue;
+        }
+        let title = line[level + 1..].trim().to_string();
+        let a = anchor(&title, &mut seen);
+        out.push((level, title, a));
+    }
+    out
+}
+
+/// The in-page link targets (`](#…)`) of a markdown text.
+fn in_page_links(text: &str) -> Vec<String> {
+    text.split("](#")
+        .skip(1)
+        .filter_map(|rest| rest.split_once(')').map(|(a, _)| a.to_string()))
+        .collect()
+}
+
+fn read(name: &str) -> String {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn every_in_page_link_of_the_docs_names_one_of_their_headings() {
+    for name in ["README.md", "ARCHITECTURE.md"] {
+        let text = read(name);
+        let anchors: Vec<String> = headings(&text).into_iter().map(|h| h.2).collect();
+        for link in in_page_links(&text) {
+            assert!(
+                anchors.contains(&link),
+                "{name}: #{link} names no heading (headings: {anchors:?})"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_readme_contents_list_every_section_in_order() {
+    let text = read("README.md");
+    let all = headings(&text);
+    let contents = text
+        .split("## Contents")
+        .nth(1)
+        .and_then(|rest| rest.split("\n## ").next())
+        .expect("README.md has a Contents section");
+    let listed = in_page_links(contents);
+    let expected: Vec<String> = all
+        .iter()
+        .filter(|h| h.0 >= 2 && h.1 != "Contents")
+        .map(|h| h.2.clone())
+        .collect();
+    assert_eq!(
+        listed, expected,
+        "README.md's contents against its headings"
+    );
+}
+
+#[test]
+fn anchors_follow_github() {
+    let mut seen = HashMap::new();
+    assert_eq!(
+        anchor("On the drone: `scfuse stream` and MAVLink", &mut seen),
+        "on-the-drone-scfuse-stream-and-mavlink"
+    );
+    assert_eq!(
+        anchor("Stops closer than 2γ", &mut seen),
+        "stops-closer-than-2γ"
+    );
+    assert_eq!(anchor("`\"auto\"` live", &mut seen), "auto-live");
+    assert_eq!(
+        anchor("Results beside the paper's Table 1", &mut seen),
+        "results-beside-the-papers-table-1"
+    );
+    assert_eq!(anchor("Fuzzing", &mut seen), "fuzzing");
+    assert_eq!(anchor("Fuzzing", &mut seen), "fuzzing-1");
+}
