@@ -23,6 +23,10 @@ pub struct Args {
     /// Stops output of `scfuse fuse` (for the detection error and missed stops).
     #[arg(long)]
     stops: Option<PathBuf>,
+    /// Print one JSON object instead of the tables: the same metrics unrounded (null where
+    /// there is none), the stops, and the warnings' texts (still said on stderr too).
+    #[arg(long)]
+    json: bool,
 }
 
 /// `v` with `decimals` decimals, or `-` for none.
@@ -119,16 +123,62 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     let restarts = stops_text.as_ref().map_or(0, |(_, t)| count_corrected(t));
-    if let Some(w) = overlap_warning(&fused, &truth) {
-        eprintln!("scfuse: warning: {w}");
-    }
     let lag = output_lag_to_truth(&fused, &truth);
-    if let Some(w) = lag.as_ref().and_then(|d| lag_warning(d, "the output")) {
+    let warnings: Vec<String> = overlap_warning(&fused, &truth)
+        .into_iter()
+        .chain(lag.as_ref().and_then(|d| lag_warning(d, "the output")))
+        .collect();
+    for w in &warnings {
         eprintln!("scfuse: warning: {w}");
     }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
-    print!("{}", report(&m, stops.is_some(), lag.as_ref()));
+    if a.json {
+        println!("{}", json(&m, stops.is_some(), lag.as_ref(), &warnings));
+    } else {
+        print!("{}", report(&m, stops.is_some(), lag.as_ref()));
+    }
     Ok(())
+}
+
+/// The metrics of [`report`] as one JSON object, unrounded: a number that is not there
+/// (no hover window, no stops file, no lag found) is null, never NaN. The keys are the
+/// tables' names; the stops are `stops`, one object per hover window.
+fn json(m: &Metrics, with_stops: bool, lag: Option<&Delay>, warnings: &[String]) -> String {
+    use serde_json::{json, Value};
+    let num = |v: Option<f64>| v.filter(|v| v.is_finite()).map_or(Value::Null, Value::from);
+    let s = summarize(std::slice::from_ref(m));
+    let stops: Vec<Value> = m
+        .per_stop
+        .iter()
+        .map(|p| {
+            json!({
+                "stop": p.index,
+                "stop_err_mm": num(p.stop_err_mm),
+                "stop_bias_mm": num(p.stop_bias_mm),
+                "detect_err_mm": num(p.detect_err_mm),
+                "outputs": p.n,
+            })
+        })
+        .collect();
+    json!({
+        "stop_err_mean_mm": num(s.stop_err_mean_mm),
+        "stop_err_sd_mm": num(s.stop_err_sd_mm),
+        "stop_bias_mm": num(s.stop_bias_mm),
+        "detect_err_mean_mm": num(s.detect_err_mean_mm.filter(|_| with_stops)),
+        "stops_missed": with_stops.then_some(m.stops_missed),
+        "rmse_path_mm": num(s.rmse_path_mm),
+        "rmse_truth_mm": num(s.rmse_truth_mm),
+        "restarts": m.restarts,
+        "vo_selected_pct": num(s.vo_selected_pct),
+        "outputs": m.n_outputs,
+        "hover_windows": m.per_stop.len(),
+        "lag_to_truth_s": num(lag.map(|d| d.uwb_delay_s)),
+        "lag_to_truth_se_s": num(lag.and_then(|d| d.standard_error_s)),
+        "lag_to_truth_correlation": num(lag.map(|d| d.correlation)),
+        "stops": stops,
+        "warnings": warnings,
+    })
+    .to_string()
 }
 
 /// What to say when less than half of the fused output's time span lies within the

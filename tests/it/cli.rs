@@ -209,6 +209,87 @@ fn eval_prints_the_metrics() {
 }
 
 #[test]
+fn eval_json_gives_the_tables_numbers_unrounded_and_null_where_there_is_none() {
+    let d = Scratch::new("eval-json");
+    write_flight(&d.0, &FlightSpec::default());
+    let o = fuse(
+        &d,
+        &["--out", &d.s("fused.csv"), "--stops", &d.s("stops.csv")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (plan, truth, fused, stops) = (
+        d.s("plan.csv"),
+        d.s("truth.csv"),
+        d.s("fused.csv"),
+        d.s("stops.csv"),
+    );
+    let eval = |extra: &[&str]| {
+        let mut args = vec!["eval", "--plan", &plan, "--truth", &truth];
+        args.extend_from_slice(extra);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (stdout(&o), stderr(&o))
+    };
+    let (table, _) = eval(&[&fused, "--stops", &stops]);
+    let (text, _) = eval(&[&fused, "--stops", &stops, "--json"]);
+    let j: serde_json::Value = serde_json::from_str(&text).expect(&text);
+    // Every number of the table, to its rounding; the counts exactly.
+    for (key, decimals) in [
+        ("stop_err_mean_mm", 2),
+        ("stop_err_sd_mm", 2),
+        ("stop_bias_mm", 2),
+        ("detect_err_mean_mm", 2),
+        ("rmse_path_mm", 2),
+        ("rmse_truth_mm", 2),
+        ("vo_selected_pct", 2),
+        ("lag_to_truth_s", 3),
+        ("lag_to_truth_se_s", 3),
+        ("lag_to_truth_correlation", 2),
+        ("stops_missed", 0),
+        ("restarts", 0),
+        ("outputs", 0),
+        ("hover_windows", 0),
+    ] {
+        let v = j[key].as_f64().unwrap_or_else(|| panic!("{key} in {text}"));
+        let shown = eval_value(&table, key);
+        assert!(
+            (v - shown).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-9,
+            "{key}: {v} against the table's {shown}"
+        );
+    }
+    let per_stop = j["stops"].as_array().expect("stops");
+    assert_eq!(per_stop.len() as f64, eval_value(&table, "hover_windows"));
+    for (k, s) in per_stop.iter().enumerate() {
+        assert_eq!(s["stop"].as_u64(), Some(k as u64), "{s}");
+        assert!(s["stop_err_mm"].as_f64().is_some_and(|e| e > 0.0), "{s}");
+        assert!(s["detect_err_mm"].as_f64().is_some(), "{s}");
+    }
+    assert_eq!(j["warnings"], serde_json::json!([]));
+
+    // Without the stops: no detection error and no count of missed stops, null; on
+    // another clock than the truth's, nothing against the truth, and the warning's text.
+    let moved = d.write(
+        "late.csv",
+        &times_moved(&d.read("fused.csv"), 5000.0, f64::INFINITY),
+    );
+    let (text, err) = eval(&[&moved, "--json"]);
+    let j: serde_json::Value = serde_json::from_str(&text).expect(&text);
+    for key in [
+        "detect_err_mean_mm",
+        "stops_missed",
+        "rmse_truth_mm",
+        "stop_err_mean_mm",
+    ] {
+        assert!(j[key].is_null(), "{key} in {text}");
+    }
+    assert!(j["rmse_path_mm"].as_f64().is_some(), "{text}");
+    let w = j["warnings"][0].as_str().expect("a warning");
+    assert!(w.starts_with("the fused output (5000."), "{w}");
+    assert!(err.contains(w), "said on stderr too: {err}");
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+}
+
+#[test]
 fn config_defaults_print_and_check() {
     let o = scfuse(&["config", "--defaults"]);
     assert!(o.status.success());
