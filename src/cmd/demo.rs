@@ -101,6 +101,10 @@ pub fn run(a: Args) -> Result<()> {
     let table = report::table(&rows, &averages);
     let md = report::markdown(&table);
     print!("{md}");
+    let betas = beta_comparison(&results, &a.beta_mm);
+    if let Some(b) = &betas {
+        print!("\n{}", b.markdown());
+    }
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
     let stops = &scenario.flight.stops;
     let k = scfuse_sim::fault::target_stop(stops.len());
@@ -145,7 +149,7 @@ pub fn run(a: Args) -> Result<()> {
             &table,
             &figures,
             &header,
-            &notes(&table),
+            &notes(&table, betas.as_ref()),
             &faults,
             &fault_text,
         );
@@ -159,8 +163,99 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
+/// Self-corrective at the first two β of the run, compared trial by trial on the same
+/// flights, in each case (the paper's reading of reboots): the paper's finding that β =
+/// 30 mm beats 60 mm at the stops, held to the trials' own scatter (beyond the paper).
+struct BetaComparison {
+    betas_mm: (f64, f64),
+    cases: Vec<(Case, experiment::Paired)>,
+}
+
+fn beta_comparison(results: &[experiment::RunResult], betas: &[f64]) -> Option<BetaComparison> {
+    let (&b0, &b1) = (betas.first()?, betas.get(1)?);
+    let key = |case, beta_mm| experiment::Key {
+        method: Method::SelfCorrective,
+        case,
+        beta_mm: Some(beta_mm),
+        reading: Reading::Paper,
+    };
+    let cases: Vec<_> = [Case::Worst, Case::Best]
+        .into_iter()
+        .filter_map(|c| Some((c, experiment::paired(results, key(c, b0), key(c, b1))?)))
+        .collect();
+    (!cases.is_empty()).then_some(BetaComparison {
+        betas_mm: (b0, b1),
+        cases,
+    })
+}
+
+impl BetaComparison {
+    /// What one case shows: which β is better when a paired t-test at 95 % tells the
+    /// difference from none ([`experiment::Paired::told_apart`]), else that the trials do
+    /// not tell them apart.
+    fn verdict(&self, p: &experiment::Paired) -> String {
+        let (b0, b1) = self.betas_mm;
+        match p.told_apart() {
+            Some(true) => {
+                let better = if p.mean_diff_mm < 0.0 { b0 } else { b1 };
+                format!("β = {better} mm is better (paired t-test, 95 %)")
+            }
+            Some(false) => "not told apart (paired t-test, 95 %)".into(),
+            None => "one trial: no test".into(),
+        }
+    }
+
+    fn markdown(&self) -> String {
+        let (b0, b1) = self.betas_mm;
+        let mut s = format!(
+            "Self-corrective, β = {b0} against {b1} mm on the same trials (the mean stop error of each trial at {b0} mm less that at {b1} mm, averaged; ± its standard error):\n\n\
+             | case | difference mm | ± mm | trials better at {b0} mm | reading |\n|---|---|---|---|---|\n"
+        );
+        for (c, p) in &self.cases {
+            let se = p
+                .standard_error_mm
+                .map_or_else(|| "–".to_string(), |e| format!("{e:.2}"));
+            s += &format!(
+                "| {} | {:+.2} | {se} | {}/{} | {} |\n",
+                c.name(),
+                p.mean_diff_mm,
+                p.a_better,
+                p.n,
+                self.verdict(p)
+            );
+        }
+        s
+    }
+
+    /// The report's note: the paper found β = 30 mm better (5.13 against 16.67 mm).
+    fn note(&self) -> String {
+        let (b0, b1) = self.betas_mm;
+        let cases: Vec<String> = self
+            .cases
+            .iter()
+            .map(|(c, p)| {
+                let se = p
+                    .standard_error_mm
+                    .map_or_else(String::new, |e| format!(" ± {e:.1}"));
+                format!(
+                    "{} case {:+.1}{se} mm, better at {b0} mm in {} of {} trials: {}",
+                    c.name(),
+                    p.mean_diff_mm,
+                    p.a_better,
+                    p.n,
+                    self.verdict(p)
+                )
+            })
+            .collect();
+        format!(
+            "β = {b0} against {b1} mm, trial by trial on the same flights (each trial's mean stop error at {b0} mm less that at {b1} mm; the paper found 30 mm better, 5.13 against 16.67 mm in the worst case): {}.",
+            cases.join("; ")
+        )
+    }
+}
+
 /// Findings a reader should take from the table, computed from it.
-fn notes(table: &[TableRow]) -> Vec<String> {
+fn notes(table: &[TableRow], betas: Option<&BetaComparison>) -> Vec<String> {
     let get = |m: Method, c: Option<Case>, b: Option<f64>, r: Reading| {
         table
             .iter()
@@ -218,6 +313,7 @@ fn notes(table: &[TableRow]) -> Vec<String> {
             "Beyond the paper, β = 30 mm: anchoring the hovering VO on the hover's mean raw UWB offset (the hover-anchored rows) gives {wa:.1} mm at the stops in the worst case instead of {w:.1}, and {ba:.1} instead of {b:.1} in the best, with the same stops found and corrected; off by default (README, 'Beyond the paper: hover anchoring')."
         ));
     }
+    n.extend(betas.map(BetaComparison::note));
     n.push("Raw rows (VO and raw UWB path RMSE) are calibrated to the paper within ±25 %; every processed row is an outcome, not a fit.".into());
     n
 }

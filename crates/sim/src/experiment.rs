@@ -229,3 +229,170 @@ pub fn rows(results: &[RunResult]) -> Vec<Row> {
         })
         .collect()
 }
+
+/// Two rows compared trial by trial: the same simulated flights fused two ways, so each
+/// trial's difference is free of what the flights themselves vary by (beyond the paper,
+/// which reports means only).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Paired {
+    /// Trials with a mean stop error in both rows.
+    pub n: usize,
+    /// Mean over those trials of row a's mean stop error less row b's (mm).
+    pub mean_diff_mm: f64,
+    /// Its standard error (mm): the differences' sample standard deviation over √n;
+    /// `None` with fewer than 2 trials.
+    pub standard_error_mm: Option<f64>,
+    /// Trials in which row a's mean stop error is below row b's.
+    pub a_better: usize,
+}
+
+impl Paired {
+    /// Whether the mean difference is told apart from none by a two-sided paired t-test at
+    /// 95 % (|mean| over its standard error beyond Student's t quantile with n − 1 degrees
+    /// of freedom); `None` with fewer than 2 trials.
+    pub fn told_apart(&self) -> Option<bool> {
+        let se = self.standard_error_mm?;
+        Some(self.mean_diff_mm.abs() > t_975(self.n - 1) * se)
+    }
+}
+
+/// Student's t quantile 0.975 for `df` degrees of freedom (a table to 30, then
+/// 1.96 + 2.5/df, within 0.002 of the exact value beyond).
+pub fn t_975(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::INFINITY,
+        1..=30 => T[df - 1],
+        _ => 1.96 + 2.5 / df as f64,
+    }
+}
+
+/// Row `a` against row `b` by trial: each trial's mean stop error (SPEC §10, over its hover
+/// windows) in `a` less that in `b`. `None` when no trial has both.
+pub fn paired(results: &[RunResult], a: Key, b: Key) -> Option<Paired> {
+    let trial_mean = |k: Key, t: usize| {
+        results
+            .iter()
+            .find(|r| r.key == k && r.trial == t)
+            .and_then(|r| summarize(std::slice::from_ref(&r.metrics)).stop_err_mean_mm)
+    };
+    let mut trials: Vec<usize> = results.iter().map(|r| r.trial).collect();
+    trials.sort_unstable();
+    trials.dedup();
+    let d: Vec<f64> = trials
+        .into_iter()
+        .filter_map(|t| Some(trial_mean(a, t)? - trial_mean(b, t)?))
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let standard_error_mm = (d.len() >= 2).then(|| {
+        let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (var / n).sqrt()
+    });
+    Some(Paired {
+        n: d.len(),
+        mean_diff_mm: mean,
+        standard_error_mm,
+        a_better: d.iter().filter(|&&x| x < 0.0).count(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scfuse_core::metrics::StopMetric;
+
+    fn result(key: Key, trial: usize, stop_errs: &[f64]) -> RunResult {
+        let per_stop = stop_errs
+            .iter()
+            .enumerate()
+            .map(|(index, &e)| StopMetric {
+                index,
+                stop_err_mm: Some(e),
+                stop_bias_mm: None,
+                detect_err_mm: None,
+                n: 1,
+            })
+            .collect();
+        RunResult {
+            key,
+            trial,
+            metrics: Metrics {
+                per_stop,
+                ..Metrics::default()
+            },
+        }
+    }
+
+    fn key(beta_mm: f64) -> Key {
+        Key {
+            method: Method::SelfCorrective,
+            case: Case::Worst,
+            beta_mm: Some(beta_mm),
+            reading: Reading::Paper,
+        }
+    }
+
+    #[test]
+    fn a_paired_comparison_differences_each_trials_mean_stop_error() {
+        let (a, b) = (key(30.0), key(60.0));
+        // Trial means: a 11, 20, 33; b 10, 25, 30: differences 1, −5, 3 (mean −1/3).
+        let results = [
+            result(a, 0, &[10.0, 12.0]),
+            result(b, 0, &[10.0]),
+            result(a, 1, &[20.0]),
+            result(b, 1, &[20.0, 30.0]),
+            result(b, 2, &[30.0]),
+            result(a, 2, &[33.0]),
+        ];
+        let p = paired(&results, a, b).expect("three trials");
+        assert_eq!((p.n, p.a_better), (3, 1));
+        assert!((p.mean_diff_mm + 1.0 / 3.0).abs() < 1e-12, "{p:?}");
+        // Sample variance of (1, −5, 3) about −1/3: (16/9 + 196/9 + 100/9)/2 = 52/3.
+        let se = p.standard_error_mm.expect("a standard error");
+        assert!((se - (52.0f64 / 9.0).sqrt()).abs() < 1e-12, "{p:?}");
+        // The other way round: the difference changes sign, the error does not.
+        let q = paired(&results, b, a).expect("three trials");
+        assert!(
+            (q.mean_diff_mm - 1.0 / 3.0).abs() < 1e-12 && q.a_better == 2,
+            "{q:?}"
+        );
+
+        // A trial with no hover window in one row is left out; one trial has no error.
+        let one = [
+            result(a, 0, &[10.0]),
+            result(b, 0, &[12.0]),
+            result(a, 1, &[]),
+        ];
+        let p = paired(&one, a, b).expect("one trial");
+        assert_eq!((p.n, p.a_better, p.standard_error_mm), (1, 1, None));
+        assert!((p.mean_diff_mm + 2.0).abs() < 1e-12);
+        assert_eq!(paired(&one, a, key(90.0)), None);
+        assert_eq!(p.told_apart(), None);
+    }
+
+    #[test]
+    fn a_difference_is_told_apart_at_students_quantile() {
+        let p = |mean_diff_mm, n| Paired {
+            n,
+            mean_diff_mm,
+            standard_error_mm: Some(1.0),
+            a_better: 0,
+        };
+        // Ten trials: t = 2.262 at 9 degrees of freedom, where a normal 1.96 would call
+        // 2.1 standard errors a difference.
+        assert_eq!(p(2.1, 10).told_apart(), Some(false));
+        assert_eq!(p(-2.3, 10).told_apart(), Some(true));
+        assert_eq!(p(4.0, 3).told_apart(), Some(false));
+        assert_eq!(p(2.0, 1000).told_apart(), Some(true));
+        assert!((t_975(31) - 2.040).abs() < 0.002 && (t_975(120) - 1.980).abs() < 0.002);
+        assert!(t_975(0).is_infinite());
+    }
+}
