@@ -190,19 +190,10 @@ fn beta_comparison(results: &[experiment::RunResult], betas: &[f64]) -> Option<B
 }
 
 impl BetaComparison {
-    /// What one case shows: which β is better when a paired t-test at 95 % tells the
-    /// difference from none ([`experiment::Paired::told_apart`]), else that the trials do
-    /// not tell them apart.
+    /// What one case shows ([`experiment::Paired::verdict`]).
     fn verdict(&self, p: &experiment::Paired) -> String {
         let (b0, b1) = self.betas_mm;
-        match p.told_apart() {
-            Some(true) => {
-                let better = if p.mean_diff_mm < 0.0 { b0 } else { b1 };
-                format!("β = {better} mm is better (paired t-test, 95 %)")
-            }
-            Some(false) => "not told apart (paired t-test, 95 %)".into(),
-            None => "one trial: no test".into(),
-        }
+        p.verdict(&format!("β = {b0} mm"), &format!("β = {b1} mm"))
     }
 
     fn markdown(&self) -> String {

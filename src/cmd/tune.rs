@@ -119,6 +119,25 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// The first two β compared flight by flight at the best setting's other values (the
+/// paper's β finding held to the flights' scatter, beyond the paper): the line to print.
+fn beta_at_best(scored: &[Scored], best: Option<&Scored>, betas: &[f64]) -> Option<String> {
+    let (&b0, &b1, best) = (betas.first()?, betas.get(1)?, best?);
+    let at = |b| tune::with_beta(scored, &best.point, b);
+    let (x, y) = (at(b0)?, at(b1)?);
+    let p = scfuse_sim::experiment::paired_values(&x.per_flight_mm, &y.per_flight_mm)?;
+    let se = p
+        .standard_error_mm
+        .map_or_else(String::new, |e| format!(" ± {e:.2}"));
+    Some(format!(
+        "β = {b0} against {b1} mm at the best setting's other values, flight by flight (each flight's mean stop error at {b0} mm less that at {b1} mm): {:+.2}{se} mm, better at {b0} mm on {} of {} flights: {}",
+        p.mean_diff_mm,
+        p.a_better,
+        p.n,
+        p.verdict(&format!("β = {b0} mm"), &format!("β = {b1} mm"))
+    ))
+}
+
 fn f(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.3}"))
 }
@@ -328,6 +347,9 @@ pub fn run(a: Args) -> Result<()> {
         if let Some(e) = err(&|p| p.beta_mm == b) {
             println!("best at β = {b} mm: {e:.2} mm mean stop error");
         }
+    }
+    if let Some(line) = beta_at_best(&scored, ranked.first(), &grid.beta_mm) {
+        println!("{line}");
     }
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
-use crate::util::{eval_value, fuse_in, scfuse, stderr, stdout, tune_in, Scratch};
+use crate::util::{eval_value, fuse_in, number_between, scfuse, stderr, stdout, tune_in, Scratch};
 
 const FIGURES: [&str; 7] = [
     "fig4a_raw",
@@ -325,6 +325,45 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
     let (rows, col) = table(&kept);
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0][col("hover_anchor_corrects")], "true");
+}
+
+#[test]
+fn tune_compares_the_two_betas_flight_by_flight_at_the_best_setting() {
+    let d = Scratch::new("tune-beta");
+    let tune = |trials: &str, betas: &str, out: &str| {
+        let out = d.s(out);
+        let mut args = vec![
+            "tune",
+            "--trials",
+            trials,
+            "--beta-mm",
+            betas,
+            "--out",
+            &out,
+        ];
+        args.extend(ONE_READING);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    let text = tune("3", "30,60", "t");
+    let best = |b: &str| number_between(&text, &format!("best at β = {b} mm: "), ' ');
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("β = 30 against 60 mm at the best setting's other values"))
+        .unwrap_or_else(|| panic!("the comparison in {text}"));
+    // Only β varies: the two settings compared are the two best, and every flight has the
+    // same hover windows, so the mean of the differences is the difference of the means.
+    let diff = number_between(line, "less that at 60 mm): ", ' ');
+    assert!((diff - (best("30") - best("60"))).abs() < 0.02, "{line}");
+    assert!(
+        line.contains(" ± ") && line.contains(" of 3 flights: "),
+        "{line}"
+    );
+    assert!(line.ends_with("(paired t-test, 95 %)"), "{line}");
+    // One β: nothing to compare.
+    let text = tune("1", "30", "one");
+    assert!(!text.contains(" against "), "{text}");
 }
 
 #[test]

@@ -256,6 +256,21 @@ impl Paired {
     }
 }
 
+impl Paired {
+    /// What the comparison shows, `a` and `b` naming the two settings: which is better when
+    /// [`Paired::told_apart`], else that the flights do not tell them apart.
+    pub fn verdict(&self, a: &str, b: &str) -> String {
+        match self.told_apart() {
+            Some(true) => {
+                let better = if self.mean_diff_mm < 0.0 { a } else { b };
+                format!("{better} is better (paired t-test, 95 %)")
+            }
+            Some(false) => "not told apart (paired t-test, 95 %)".into(),
+            None => "one flight: no test".into(),
+        }
+    }
+}
+
 /// Student's t quantile 0.975 for `df` degrees of freedom (a table to 30, then
 /// 1.96 + 2.5/df, within 0.002 of the exact value beyond).
 pub fn t_975(df: usize) -> f64 {
@@ -274,18 +289,35 @@ pub fn t_975(df: usize) -> f64 {
 /// Row `a` against row `b` by trial: each trial's mean stop error (SPEC §10, over its hover
 /// windows) in `a` less that in `b`. `None` when no trial has both.
 pub fn paired(results: &[RunResult], a: Key, b: Key) -> Option<Paired> {
-    let trial_mean = |k: Key, t: usize| {
-        results
-            .iter()
-            .find(|r| r.key == k && r.trial == t)
-            .and_then(|r| summarize(std::slice::from_ref(&r.metrics)).stop_err_mean_mm)
-    };
     let mut trials: Vec<usize> = results.iter().map(|r| r.trial).collect();
     trials.sort_unstable();
     trials.dedup();
-    let d: Vec<f64> = trials
-        .into_iter()
-        .filter_map(|t| Some(trial_mean(a, t)? - trial_mean(b, t)?))
+    let per_trial = |k: Key| -> Vec<Option<f64>> {
+        trials
+            .iter()
+            .map(|&t| {
+                results
+                    .iter()
+                    .find(|r| r.key == k && r.trial == t)
+                    .and_then(|r| mean_stop_err_mm(&r.metrics))
+            })
+            .collect()
+    };
+    paired_values(&per_trial(a), &per_trial(b))
+}
+
+/// One run's mean stop error (mm) over its hover windows, if it has any.
+pub fn mean_stop_err_mm(m: &Metrics) -> Option<f64> {
+    summarize(std::slice::from_ref(m)).stop_err_mean_mm
+}
+
+/// Two settings' values on the same flights, flight `i` at index `i` of both: the
+/// differences `a[i] − b[i]` of the flights that have both. `None` when none has both.
+pub fn paired_values(a: &[Option<f64>], b: &[Option<f64>]) -> Option<Paired> {
+    let d: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter_map(|(&x, &y)| Some(x? - y?))
         .collect();
     if d.is_empty() {
         return None;

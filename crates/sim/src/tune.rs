@@ -9,7 +9,7 @@ use scfuse_core::metrics::{evaluate, summarize, Summary};
 use scfuse_core::run::replay;
 use scfuse_core::{Config, Method};
 
-use crate::experiment::trial_seed;
+use crate::experiment::{mean_stop_err_mm, trial_seed};
 use crate::{simulate, Case, Scenario, SimLogs};
 
 /// One setting of the tuned parameters.
@@ -200,6 +200,9 @@ pub struct Scored {
     pub summary: Summary,
     /// Trials scored.
     pub trials: usize,
+    /// Each flight's mean stop error (mm), in the flights' order: two settings are
+    /// compared flight by flight with [`crate::experiment::paired_values`].
+    pub per_flight_mm: Vec<Option<f64>>,
 }
 
 /// Flights to score on: simulated trials, or any logs with truth.
@@ -249,6 +252,7 @@ pub fn run(
             point: *p,
             summary: summarize(&ms),
             trials: ms.len(),
+            per_flight_mm: ms.iter().map(mean_stop_err_mm).collect(),
         }
     };
     if parallel {
@@ -256,6 +260,12 @@ pub fn run(
     } else {
         points.iter().map(one).collect()
     }
+}
+
+/// The point of `scored` that is `at` with β set to `beta_mm`, all else equal.
+pub fn with_beta(scored: &[Scored], at: &Point, beta_mm: f64) -> Option<Scored> {
+    let want = Point { beta_mm, ..*at };
+    scored.iter().find(|s| s.point == want).cloned()
 }
 
 /// Best first: lowest mean stop error, then lowest path RMSE; unscored last.
