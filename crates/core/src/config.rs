@@ -680,6 +680,75 @@ pub struct Config {
     pub mavlink: MavlinkConfig,
 }
 
+/// One comment per configuration key, `section.key`, for [`Config::to_toml_commented`]:
+/// its meaning, unit, choices and SPEC section (a test holds the list to the keys).
+pub const KEY_DOCS: &[(&str, &str)] = &[
+    ("method", "method of `fuse` and `stream`: self-corrective (SPEC §4–§7), hybrid,\nfusion-avg, fusion-direct, vo, uwb or ctra-uwb (§8)"),
+    ("time.uwb_delay_s", "s subtracted from the UWB's timestamps (SPEC §2; real UWB lags 0.05–0.5 s),\nor \"auto\": estimated from the logs"),
+    ("time.vo_delay_s", "s subtracted from the VO's timestamps (SPEC §2)"),
+    ("time.max_delay_s", "s: the largest delay (or clock offset) \"auto\" looks for, either way"),
+    ("time.delay_check_s", "beyond SPEC: s at the start over which a delay left in the logs is\nestimated and warned about (the output is unchanged); 0 checks nothing"),
+    ("time.rate_adaptive", "beyond SPEC: the VO speed window and the staleness limits widen on sparse\nsensors, and the §5 fit adapts to sparse or dense UWB; nothing changes at SPEC's rates"),
+    ("time.arrival_jitter_s", "beyond SPEC, stream only: s a record may come behind a later-stamped\nrecord of the other sensor and still be merged in stamp order"),
+    ("time.glitch_ahead_s", "beyond SPEC, stream only: s ahead of the stream past which a record waits\nfor the next, and is dropped as a glitch if that one is earlier; 0: SPEC §2"),
+    ("time.clock_step", "stream only: \"drop\" (SPEC §2) or \"rebase\" (beyond SPEC: a sensor clock\nthat went back is moved onto the stream's clock)"),
+    ("ekf.model", "\"ctra\" (SPEC §4), or \"paper\": eq. (1) as printed, no acceleration in the position"),
+    ("ekf.noise_order", "how the printed Q and R map onto (x, y, v, ψ, ω, a): \"paper\" (SPEC §4) or\n\"notebook\" (3rd and 4th entries swapped)"),
+    ("ekf.rate_scale", "1 (SPEC §4), or 1000: the reading \"rates in m/s, m/s²\" (v and a entries ×10⁶)"),
+    ("ekf.q", "process noise of (x, y, v, ψ, ω, a) per nominal step t0_s, as the paper prints it\n(mm, rad, s; read in noise_order)"),
+    ("ekf.r", "measurement noise of the six measurements §5 derives, as the paper prints it"),
+    ("ekf.p0", "initial covariance: P0 = p0 · I"),
+    ("ekf.t0_s", "s: the nominal Pozyx step Q refers to (1/27 s); Q is scaled by T/t0_s"),
+    ("ekf.gap_s", "s: a UWB gap longer than this re-initialises the filter (SPEC §4)"),
+    ("ekf.gate_k", "beyond SPEC: leave out of the filter a fix this many median distances from\nthe median of the 5 before it (a gross fix), with a warning; 0 keeps every fix"),
+    ("ekf.gate_window_s", "s: the window of gate_k's median distance"),
+    ("derive.window_s", "s: the §5 least-squares window W"),
+    ("derive.v_min_mm_s", "mm/s: the static test's speed floor (SPEC §5)"),
+    ("derive.k_sig", "the static test: |v| ≤ max(v_min_mm_s, k_sig σ_v) is static (SPEC §5)"),
+    ("derive.omega_meas", "how ω is measured: \"zero\" (SPEC §5: straight segments) or \"slope\""),
+    ("derive.omega_clip_rad_s", "rad/s: clip of a measured ω"),
+    ("derive.a_clip_mm_s2", "mm/s²: clip of a measured a"),
+    ("detector.gamma_mm", "mm: γ, the distance from a stop within which Algorithm 1 gathers (SPEC §6)"),
+    ("detector.alpha_mm", "mm: α, the neighbour distance of Algorithm 1"),
+    ("detector.k1", "neighbour count from which a point is a candidate (C)"),
+    ("detector.k2", "neighbour count that ends the instance"),
+    ("detector.max_points", "cap on the points an instance keeps; reaching it ends it as K2 would"),
+    ("detector.hover_speed_mm_s", "mm/s: VO speed below which the drone hovers (SPEC §6)"),
+    ("detector.depart_speed_mm_s", "mm/s: VO speed above which a drone that hovered has departed"),
+    ("detector.vo_speed_window_s", "s: the window of the VO speed"),
+    ("detector.vo_speed_min_span_s", "s: the span of VO samples the speed needs"),
+    ("detector.absent_s", "s with nothing within γ of the stop that end its instance"),
+    ("correction.beta_mm", "mm: β, the mutual error past which the filtered UWB is output and the\nstop flagged as diverged (SPEC §7.1)"),
+    ("correction.divergence", "when the divergence flag is set: \"any\" sample with e ≥ β, or \"persist\""),
+    ("correction.persist_s", "s of e ≥ β that divergence = \"persist\" needs"),
+    ("correction.vo_frame", "the VO log's frame (SPEC §7.3): \"auto\" (world, or session with a reset\ncolumn), \"world\", \"session\", or \"estimate\" (beyond SPEC: fitted to the UWB)"),
+    ("correction.vo_axes", "beyond SPEC: the VO's axes as the world's, e.g. [\"y\", \"x\"] or [\"x\", \"-y\"]"),
+    ("correction.vo_stale_s", "s after which the VO is stale (SPEC §7.1)"),
+    ("correction.uwb_stale_s", "s after which the UWB is stale: no divergence decisions (SPEC §7.1)"),
+    ("correction.uwb_lost_vo_after_s", "beyond SPEC: s without UWB after which the VO is output whatever the\nlast selection; 0: SPEC §7.1"),
+    ("correction.restart_near_only", "beyond SPEC: no filter restart at a stop estimate fresh UWB puts\nfarther than γ away; false: SPEC §7.2"),
+    ("correction.theta_min_travel_mm", "mm a new VO session travels before its rotation is estimated (§7.3)"),
+    ("correction.fusion_vo_max_age_s", "s: the oldest VO sample fusion-avg averages (SPEC §8)"),
+    ("correction.max_instance_vo", "cap on the VO samples one instance keeps"),
+    ("correction.frame_fit_s", "s of overlap vo_frame = \"estimate\" fits over; also the window of the check\nfor a rotated VO frame"),
+    ("correction.frame_fit_scale", "vo_frame = \"estimate\": also fit a scale"),
+    ("correction.hover_anchor", "beyond SPEC: while the VO hovers, anchor it on the hover's mean raw UWB\noffset (README, \"Beyond the paper: hover anchoring\"); false: SPEC §7.1"),
+    ("correction.hover_anchor_min_fixes", "hover_anchor: fixes a hover needs before its mean anchors the VO"),
+    ("correction.hover_anchor_k", "hover_anchor: standard errors of the mean offset within which the VO is\noutput unmoved"),
+    ("correction.hover_anchor_reject_k", "hover_anchor: median distances from the median offset past which a fix\nis left out of the mean; 0 keeps every fix"),
+    ("correction.hover_anchor_radius_mm", "hover_anchor: mm from where a hover began within which the VO stays in\nit, whatever its speed"),
+    ("correction.hover_anchor_early", "hover_anchor: before min_fixes, use the noise of earlier hovers"),
+    ("correction.hover_anchor_corrects", "beyond SPEC: correct the VO at a stop by the hover's mean offset\ninstead of SPEC §7.2's rule"),
+    ("mavlink.rate_hz", "Hz of data time: the most VISION_POSITION_ESTIMATE messages sent (SPEC §13)"),
+    ("mavlink.world_to_enu_rad", "rad, counter-clockwise, from the world frame to ENU (0: world x east)"),
+    ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
+    ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
+    ("mavlink.z_var_m2", "m²: the variance of z"),
+    ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
+    ("mavlink.system_id", "MAVLink system id"),
+    ("mavlink.component_id", "MAVLink component id (197: MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY)"),
+];
+
 impl Config {
     /// Parses TOML `text`, rejecting unknown keys, and validates it. `origin` names the
     /// source in errors.
@@ -711,7 +780,40 @@ impl Config {
 
     /// The defaults as TOML, with every key (what `scfuse config --defaults` prints).
     pub fn defaults_toml() -> String {
-        Config::default().to_toml()
+        Config::default().to_toml_commented()
+    }
+
+    /// [`Config::to_toml`] with each key's meaning, unit and SPEC section as a comment
+    /// above it ([`KEY_DOCS`]): what `scfuse config --defaults` and `--check` print, to
+    /// edit into a facility's file. The comments change nothing when it is read back.
+    pub fn to_toml_commented(&self) -> String {
+        let mut out = String::from(
+            "# scfuse configuration: every key with its value; the defaults are the paper's\n\
+             # and SPEC's. A file needs only the keys it changes; unknown keys are errors.\n",
+        );
+        let (mut section, mut after_header) = (String::new(), false);
+        for line in self.to_toml().lines() {
+            let header = line.strip_prefix('[').and_then(|l| l.strip_suffix(']'));
+            if let Some(name) = header {
+                section = format!("{name}.");
+            } else if let Some((key, _)) = line.split_once(" = ") {
+                let full = format!("{section}{key}");
+                if let Some((_, doc)) = KEY_DOCS.iter().find(|(k, _)| *k == full) {
+                    if !after_header {
+                        out.push('\n');
+                    }
+                    for d in doc.lines() {
+                        out.push_str("# ");
+                        out.push_str(d);
+                        out.push('\n');
+                    }
+                }
+            }
+            out.push_str(line);
+            out.push('\n');
+            after_header = header.is_some();
+        }
+        out
     }
 
     /// The configuration as TOML, with every key, arrays on one line (what `scfuse config
@@ -997,6 +1099,43 @@ mod tests {
         let cfg = Config::from_toml("defaults", &text).expect("defaults parse");
         assert_eq!(cfg, Config::default());
         assert!(text.contains("alpha_mm = 10.0"), "{text}");
+    }
+
+    #[test]
+    fn every_key_of_the_printed_configuration_has_its_comment_and_no_other() {
+        let (mut section, mut keys) = (String::new(), Vec::new());
+        for line in Config::default().to_toml().lines() {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = format!("{name}.");
+            } else if let Some((key, _)) = line.split_once(" = ") {
+                keys.push(format!("{section}{key}"));
+            }
+        }
+        let documented: Vec<String> = KEY_DOCS.iter().map(|(k, _)| k.to_string()).collect();
+        assert_eq!(
+            keys, documented,
+            "KEY_DOCS in the order the keys are printed"
+        );
+        for (k, doc) in KEY_DOCS {
+            assert!(!doc.is_empty() && !doc.ends_with('\n'), "{k}: {doc:?}");
+        }
+        // Commented, the text reads back as what was printed, a changed value included;
+        // each key's comment sits right above it.
+        let mut cfg = Config::default();
+        cfg.correction.beta_mm = 60.0;
+        let text = cfg.to_toml_commented();
+        assert_eq!(Config::from_toml("c.toml", &text).expect("commented"), cfg);
+        assert!(
+            text.contains("# mm: β, the mutual error past which the filtered UWB is output and the\n# stop flagged as diverged (SPEC §7.1)\nbeta_mm = 60.0\n"),
+            "{text}"
+        );
+        assert_eq!(
+            text.lines().filter(|l| l.starts_with('#')).count(),
+            2 + KEY_DOCS
+                .iter()
+                .map(|(_, d)| d.lines().count())
+                .sum::<usize>()
+        );
     }
 
     #[test]
