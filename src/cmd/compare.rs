@@ -12,6 +12,7 @@ use scfuse_core::metrics::{evaluate, output_lag_to_truth, summarize, Summary, Tr
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
+use scfuse_sim::experiment::{paired_values, Paired};
 
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
@@ -49,6 +50,12 @@ struct Row {
     /// The output's lag behind the truth (s, [`output_lag_to_truth`], beyond SPEC §10), averaged
     /// over the recordings that tell one.
     lag_s: Option<f64>,
+    /// The stop error of every hover window of every recording, in that order: the same
+    /// windows for every row (they come from the truth), so rows compare stop by stop.
+    per_stop_mm: Vec<Option<f64>>,
+    /// This row's stop errors less the first row's, stop by stop (beyond SPEC; `None` in
+    /// the first row itself): [`with_paired`].
+    paired: Option<Paired>,
 }
 
 /// The rows to run: every method as configured at each β it uses, then self-corrective
@@ -102,7 +109,28 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
         anchored,
         summary: summarize(&metrics),
         lag_s: (!told.is_empty()).then(|| told.iter().sum::<f64>() / told.len() as f64),
+        per_stop_mm: metrics
+            .iter()
+            .flat_map(|m| m.per_stop.iter().map(|p| p.stop_err_mm))
+            .collect(),
+        paired: None,
     }
+}
+
+/// Every row after the first compared with it stop by stop (`experiment::paired_values`):
+/// the table's first row is self-corrective at the first β, as configured, the method a
+/// facility weighs the others against. A few millimetres between two rows' means can be
+/// the stops' own scatter; the differences at the same stops, and their standard error,
+/// say whether it is more. The stops of one flight are not independent trials, so the
+/// test is a guide, not a proof (README, "Every method at once").
+fn with_paired(mut rows: Vec<Row>) -> Vec<Row> {
+    let Some(first) = rows.first().map(|r| r.per_stop_mm.clone()) else {
+        return rows;
+    };
+    for r in rows.iter_mut().skip(1) {
+        r.paired = paired_values(&r.per_stop_mm, &first);
+    }
+    rows
 }
 
 fn reading(r: &Row) -> &'static str {
@@ -134,11 +162,16 @@ fn cells(r: &Row) -> Vec<String> {
         f(Some(s.stops_missed)),
         f(s.vo_selected_pct),
         f(r.lag_s),
+        f(r.paired.map(|p| p.mean_diff_mm)),
+        f(r.paired.and_then(|p| p.standard_error_mm)),
+        r.paired
+            .and_then(|p| p.told_apart())
+            .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
     ]
 }
 
 /// The columns: the CSV's names, and the markdown's.
-const HEADER: [(&str, &str); 13] = [
+const HEADER: [(&str, &str); 16] = [
     ("method", "method"),
     ("reading", "reading"),
     ("beta_mm", "β mm"),
@@ -152,6 +185,9 @@ const HEADER: [(&str, &str); 13] = [
     ("stops_missed", "missed"),
     ("vo_selected_pct", "VO selected %"),
     ("lag_to_truth_s", "lag s"),
+    ("stop_err_vs_first_mm", "Δ stop err vs row 1"),
+    ("stop_err_vs_first_se_mm", "± (SE)"),
+    ("stop_err_vs_first_told_apart", "told apart"),
 ];
 
 fn markdown(rows: &[Row]) -> String {
@@ -197,13 +233,16 @@ pub fn run(a: Args) -> Result<()> {
     }
     let recordings = a.recorded.load(&base)?;
     // Rows in parallel, each on every recording; collected in the rows' order.
-    let rows: Vec<Row> = plan_rows(&a.beta_mm, base.correction.hover_anchor)
-        .into_par_iter()
-        .map(|r| score(&base, &recordings, r))
-        .collect();
+    let rows: Vec<Row> = with_paired(
+        plan_rows(&a.beta_mm, base.correction.hover_anchor)
+            .into_par_iter()
+            .map(|r| score(&base, &recordings, r))
+            .collect(),
+    );
     let table = format!(
         "every method on {}; stop errors (mm) over the plan's stops, path errors against the \
-         ideal path and the truth:\n{}",
+         ideal path and the truth; Δ: each row's stop errors less row 1's at the same stops \
+         (mean, its standard error, and whether a paired t-test at 95 % tells it from none):\n{}",
         described(&recordings),
         markdown(&rows)
     );

@@ -628,6 +628,34 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     };
     assert_ne!(stop("configured", "30"), stop("configured", "60"));
     assert!(stop("hover-anchored", "30") < stop("configured", "30"));
+    // Each row against the first, stop by stop over both recordings: every method is
+    // scored at the same hover windows, so where every window has outputs the mean of the
+    // differences is the difference of the means (the CSV keeps 3 decimals).
+    assert!(rows[0][col("stop_err_vs_first_mm")].is_empty(), "{csv}");
+    let first = stop("configured", "30");
+    for r in &rows[1..] {
+        let num = |c: &str| -> f64 { r[col(c)].parse().unwrap_or_else(|_| panic!("{c}: {r:?}")) };
+        assert!(
+            (num("stop_err_vs_first_mm") - (num("stop_err_mean_mm") - first)).abs() < 0.003,
+            "{r:?}"
+        );
+        assert!(num("stop_err_vs_first_se_mm") > 0.0, "{r:?}");
+        assert!(
+            ["yes", "no"].contains(&r[col("stop_err_vs_first_told_apart")]),
+            "{r:?}"
+        );
+    }
+    // The VO alone, far off in the worst case, is told apart.
+    let apart = |method: &str, reading: &str, beta: &str| {
+        rows.iter()
+            .find(|r| {
+                r[col("method")] == method
+                    && r[col("reading")] == reading
+                    && r[col("beta_mm")] == beta
+            })
+            .map(|r| r[col("stop_err_vs_first_told_apart")])
+    };
+    assert_eq!(apart("vo", "configured", ""), Some("yes"), "{csv}");
     // Self-corrective at SPEC's settings scores as `tune` scores the same point.
     let out = d.s("tune");
     let mut args = vec!["tune", "--out", &out, "--recording", &a, "--recording", &b];
