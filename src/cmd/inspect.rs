@@ -108,6 +108,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
         "uwb_sigma_mm": f.uwb_sigma_mm,
+        "vo_sigma_mm": f.vo_sigma_mm,
         "vo": cadence(&f.vo),
         "vo_sessions": v.sessions,
         "vo_confidence": v.confidence,
@@ -237,6 +238,21 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         }
     }
     if a.vo.is_some() {
+        if let Some(s) = f.vo_sigma_mm {
+            let _ = writeln!(
+                out,
+                "vo noise: σ ≈ {s:.1} mm per axis (each pose against the median of its four neighbours)"
+            );
+        }
+        if let (true, Some(u), Some(v)) = (
+            scfuse_core::inspect::swapped_logs(f.uwb_sigma_mm, f.vo_sigma_mm),
+            f.uwb_sigma_mm,
+            f.vo_sigma_mm,
+        ) {
+            warn.push(format!(
+                "the VO log is noisier than the UWB log (σ ≈ {v:.1} against {u:.1} mm per axis), where the UWB is the noisy sensor and the VO the clean one (SPEC §1): are --uwb and --vo given for each other?"
+            ));
+        }
         both_lines(cfg, f, &mut out, &mut warn);
     }
     if let Some(p) = &a.plan {

@@ -106,6 +106,17 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         clean.contains(&format!("; {stops} in the plan's order")),
         "{clean}"
     );
+    // The VO's own noise, the clean sensor's: about the simulated 1 mm, far below the UWB's.
+    let vo_sigma = number_after(&line(&clean, "vo noise: "), "σ ≈ ");
+    assert!((0.3..3.0).contains(&vo_sigma), "{clean}");
+    // The two logs given for each other: the noisy one is then the VO, and said.
+    let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
+    let swapped = inspect_args(&["--uwb", &v, "--vo", &u, "--plan", &p]);
+    let w = line(&swapped, "warning: the VO log is noisier than the UWB log");
+    assert!(
+        (number_after(&w, "σ ≈ ") - sigma).abs() < 0.2 && w.ends_with("given for each other?"),
+        "{w}"
+    );
     // A VO that reads 0.8 of every length: the plan's hops, flown, say it is the VO.
     let short = edited(&d, "f/vo.csv", "short.csv", |_, f| {
         map_fields(&mut f[1..3], 3, |p| vec![p[0] * 0.8, p[1] * 0.8]);

@@ -108,22 +108,48 @@ const NOISE_SPAN_S: f64 = 0.5;
 /// line cancels in the neighbours' median, so a flight gives the noise as well as a hover
 /// does; `None` with fewer than five fixes so close together.
 pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
+    let track: Vec<(f64, P2)> = uwb.iter().map(|u| (u.t_s, u.p_world_mm)).collect();
+    noise_sigma_mm(&track)
+}
+
+/// [`uwb_noise_sigma_mm`] of the VO's positions (in its own frame: the estimate is
+/// frame-free). Beyond SPEC: the VO is the clean sensor (SPEC §1, ~1 mm), so a VO log
+/// much noisier than its UWB log is one of the two given for the other.
+pub fn vo_noise_sigma_mm(vo: &[VoSample]) -> Option<f64> {
+    let track: Vec<(f64, P2)> = vo.iter().map(|v| (v.t_s, v.p_vo_mm)).collect();
+    noise_sigma_mm(&track)
+}
+
+/// The noise of a track of `(t_s, position)` in time order, as [`uwb_noise_sigma_mm`]
+/// describes it.
+fn noise_sigma_mm(track: &[(f64, P2)]) -> Option<f64> {
     // The median of four: the mean of the middle two, so that a steady motion cancels.
     let mid4 = |mut v: [f64; 4]| {
         v.sort_by(f64::total_cmp);
         0.5 * (v[1] + v[2])
     };
-    let d: Vec<f64> = uwb
+    let d: Vec<f64> = track
         .windows(5)
-        .filter(|w| w[4].t_s - w[0].t_s <= NOISE_SPAN_S)
+        .filter(|w| w[4].0 - w[0].0 <= NOISE_SPAN_S)
         .map(|w| {
-            let n = [w[0], w[1], w[3], w[4]].map(|u| u.p_world_mm);
+            let n = [w[0], w[1], w[3], w[4]].map(|u| u.1);
             let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
-            (w[2].p_world_mm - m).norm()
+            (w[2].1 - m).norm()
         })
         .filter(|d| d.is_finite())
         .collect();
     (!d.is_empty()).then(|| median(&mut Vec::new(), d.into_iter()) / NEIGHBOUR_FACTOR)
+}
+
+/// How much noisier (per-axis σ) a VO log must be than its UWB log for [`swapped_logs`]:
+/// a real pair is the other way round by one to two orders of magnitude (~1 mm against
+/// 30 to 80 mm, SPEC §1).
+pub const SWAPPED_NOISE_RATIO: f64 = 5.0;
+
+/// Beyond SPEC: whether the logs look given for each other, the VO log's noise
+/// ([`vo_noise_sigma_mm`]) more than [`SWAPPED_NOISE_RATIO`] times the UWB log's.
+pub fn swapped_logs(uwb_sigma_mm: Option<f64>, vo_sigma_mm: Option<f64>) -> bool {
+    matches!((uwb_sigma_mm, vo_sigma_mm), (Some(u), Some(v)) if v > SWAPPED_NOISE_RATIO * u)
 }
 
 /// What the VO log says of itself.
@@ -420,6 +446,8 @@ pub struct Inspection {
     pub uwb_filter_gaps: usize,
     /// [`uwb_noise_sigma_mm`].
     pub uwb_sigma_mm: Option<f64>,
+    /// [`vo_noise_sigma_mm`].
+    pub vo_sigma_mm: Option<f64>,
     /// [`vo_summary`].
     pub vo_summary: VoSummary,
     /// Whether the VO is taken in sessions (SPEC §7.3: a `reset` column, or `vo_frame`).
@@ -489,6 +517,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         uwb: uc,
         vo: vc,
         uwb_sigma_mm: uwb_noise_sigma_mm(&uwb_ok),
+        vo_sigma_mm: vo_noise_sigma_mm(&vo_ok),
         vo_summary: vo_summary(&vo_ok, cfg),
         session_mode,
         overlap_s,
@@ -563,6 +592,21 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    #[test]
+    fn logs_are_taken_as_swapped_only_when_the_vo_is_much_the_noisier() {
+        assert!(swapped_logs(Some(1.0), Some(60.0)));
+        assert!(!swapped_logs(Some(60.0), Some(1.0)));
+        assert!(!swapped_logs(Some(10.0), Some(SWAPPED_NOISE_RATIO * 10.0)));
+        assert!(!swapped_logs(None, Some(60.0)) && !swapped_logs(Some(1.0), None));
+        // The VO's estimate is the UWB's on the same positions.
+        let u = noisy(20.0, 300.0, 2_000, 9);
+        let v: Vec<VoSample> = u
+            .iter()
+            .map(|f| VoSample::at(f.t_s, f.p_world_mm))
+            .collect();
+        assert_eq!(vo_noise_sigma_mm(&v), uwb_noise_sigma_mm(&u));
     }
 
     #[test]
@@ -825,7 +869,7 @@ mod tests {
             "{f:?}"
         );
         assert!(
-            finite(f.uwb_sigma_mm) && finite(f.vo_summary.top_speed_mm_s),
+            finite(f.uwb_sigma_mm) && finite(f.vo_sigma_mm) && finite(f.vo_summary.top_speed_mm_s),
             "{f:?}"
         );
         assert!(f.stops.iter().all(|d| finite(*d)), "{f:?}");
