@@ -230,33 +230,32 @@ pub fn rows(results: &[RunResult]) -> Vec<Row> {
         .collect()
 }
 
-/// Two rows compared trial by trial: the same simulated flights fused two ways, so each
-/// trial's difference is free of what the flights themselves vary by (beyond the paper,
-/// which reports means only).
+/// Two settings compared on the same units, the stop errors (mm) of each: the same
+/// simulated trials or recorded flights fused two ways (`demo`, `tune`), or the same
+/// stops (`compare`). Each unit's difference is free of what the units themselves vary
+/// by (beyond the paper, which reports means only).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Paired {
-    /// Trials with a mean stop error in both rows.
+    /// Units with a value in both settings.
     pub n: usize,
-    /// Mean over those trials of row a's mean stop error less row b's (mm).
+    /// Mean over those units of setting a's value less setting b's (mm).
     pub mean_diff_mm: f64,
     /// Its standard error (mm): the differences' sample standard deviation over √n;
-    /// `None` with fewer than 2 trials.
+    /// `None` with fewer than 2 units.
     pub standard_error_mm: Option<f64>,
-    /// Trials in which row a's mean stop error is below row b's.
+    /// Units at which setting a's value is below setting b's.
     pub a_better: usize,
 }
 
 impl Paired {
     /// Whether the mean difference is told apart from none by a two-sided paired t-test at
     /// 95 % (|mean| over its standard error beyond Student's t quantile with n − 1 degrees
-    /// of freedom); `None` with fewer than 2 trials.
+    /// of freedom); `None` with fewer than 2 units.
     pub fn told_apart(&self) -> Option<bool> {
         let se = self.standard_error_mm?;
         Some(self.mean_diff_mm.abs() > t_975(self.n - 1) * se)
     }
-}
 
-impl Paired {
     /// What the comparison shows, `a` and `b` naming the two settings: which is better when
     /// [`Paired::told_apart`], else that the flights do not tell them apart.
     pub fn verdict(&self, a: &str, b: &str) -> String {
@@ -266,7 +265,7 @@ impl Paired {
                 format!("{better} is better (paired t-test, 95 %)")
             }
             Some(false) => "not told apart (paired t-test, 95 %)".into(),
-            None => "one flight: no test".into(),
+            None => "one value each: no test".into(),
         }
     }
 }
