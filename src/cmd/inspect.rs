@@ -244,15 +244,6 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
                 "vo noise: σ ≈ {s:.1} mm per axis (each pose against the median of its four neighbours)"
             );
         }
-        if let (true, Some(u), Some(v)) = (
-            scfuse_core::inspect::swapped_logs(f.uwb_sigma_mm, f.vo_sigma_mm),
-            f.uwb_sigma_mm,
-            f.vo_sigma_mm,
-        ) {
-            warn.push(format!(
-                "the VO log is noisier than the UWB log (σ ≈ {v:.1} against {u:.1} mm per axis), where the UWB is the noisy sensor and the VO the clean one (SPEC §1): are --uwb and --vo given for each other?"
-            ));
-        }
         both_lines(cfg, f, &mut out, &mut warn);
     }
     if let Some(p) = &a.plan {

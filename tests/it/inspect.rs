@@ -112,10 +112,30 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     // The two logs given for each other: the noisy one is then the VO, and said.
     let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
     let swapped = inspect_args(&["--uwb", &v, "--vo", &u, "--plan", &p]);
-    let w = line(&swapped, "warning: the VO log is noisier than the UWB log");
+    let w = line(
+        &swapped,
+        "warning: the VO's positions are noisier than the UWB's",
+    );
     assert!(
-        (number_after(&w, "σ ≈ ") - sigma).abs() < 0.2 && w.ends_with("given for each other?"),
+        (number_after(&w, "σ ≈ ") - sigma).abs() < 0.1 * sigma
+            && w.ends_with("given for each other?"),
         "{w}"
+    );
+    // `fuse` says it too, as soon as it has its first samples of both.
+    let e = stderr(&scfuse(&[
+        "fuse",
+        "--plan",
+        &p,
+        "--uwb",
+        &v,
+        "--vo",
+        &u,
+        "--out",
+        &d.s("swapped.csv"),
+    ]));
+    assert!(
+        e.contains("warning: at ") && e.contains("the VO's positions are noisier than the UWB's"),
+        "{e}"
     );
     // A VO that reads 0.8 of every length: the plan's hops, flown, say it is the VO.
     let short = edited(&d, "f/vo.csv", "short.csv", |_, f| {

@@ -123,21 +123,29 @@ pub fn vo_noise_sigma_mm(vo: &[VoSample]) -> Option<f64> {
 /// The noise of a track of `(t_s, position)` in time order, as [`uwb_noise_sigma_mm`]
 /// describes it.
 fn noise_sigma_mm(track: &[(f64, P2)]) -> Option<f64> {
+    sigma_of_distances(track.windows(5).filter_map(neighbour_distance).collect())
+}
+
+/// The distance of the middle one of five consecutive positions `(t_s, p)` from the
+/// coordinate-wise median of the other four, when the five span at most the §5 window
+/// and it is finite: one term of [`uwb_noise_sigma_mm`].
+pub(crate) fn neighbour_distance(w: &[(f64, P2)]) -> Option<f64> {
     // The median of four: the mean of the middle two, so that a steady motion cancels.
     let mid4 = |mut v: [f64; 4]| {
         v.sort_by(f64::total_cmp);
         0.5 * (v[1] + v[2])
     };
-    let d: Vec<f64> = track
-        .windows(5)
-        .filter(|w| w[4].0 - w[0].0 <= NOISE_SPAN_S)
-        .map(|w| {
-            let n = [w[0], w[1], w[3], w[4]].map(|u| u.1);
-            let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
-            (w[2].1 - m).norm()
-        })
-        .filter(|d| d.is_finite())
-        .collect();
+    let [a, b, c, d, e] = <[(f64, P2); 5]>::try_from(w).ok()?;
+    if e.0 - a.0 > NOISE_SPAN_S {
+        return None;
+    }
+    let n = [a, b, d, e].map(|u| u.1);
+    let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
+    Some((c.1 - m).norm()).filter(|d| d.is_finite())
+}
+
+/// The per-axis σ (mm) that [`neighbour_distance`]s `d` give, when there are any.
+pub(crate) fn sigma_of_distances(d: Vec<f64>) -> Option<f64> {
     (!d.is_empty()).then(|| median(&mut Vec::new(), d.into_iter()) / NEIGHBOUR_FACTOR)
 }
 

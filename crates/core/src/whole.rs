@@ -2,7 +2,9 @@
 //! whether the logs share one time base in seconds (SPEC §2–§3) and one length unit in
 //! millimetres with each other and the plan (SPEC §3). Each mistake otherwise shows only
 //! as missed stops or a track that follows the UWB, with nothing to say why. Kept per
-//! sample: times, a count and sums of positions ([`Span`]); no sample is held.
+//! sample: times, a count and sums of positions ([`Span`]); no sample is held, but for
+//! the last five of each sensor while its first [`NOISE_PROBE`] noise terms are taken
+//! ([`NoiseProbe`]: two logs given for each other).
 
 use crate::types::{Sample, P2};
 
@@ -82,6 +84,68 @@ impl Span {
     }
 }
 
+/// Noise terms ([`crate::inspect`]'s neighbour distances) each sensor's probe takes from
+/// its first samples: enough for a steady median, and 2.6 s of VO, 19 s of UWB at SPEC's
+/// rates, so that a stream says it early.
+pub const NOISE_PROBE: usize = 512;
+
+/// The fewest noise terms of each sensor the end of a run judges on, when a log was too
+/// short for [`NOISE_PROBE`].
+const NOISE_PROBE_MIN: usize = 32;
+
+/// A sensor's noise from its first positions, as [`crate::inspect::uwb_noise_sigma_mm`]
+/// reads a whole log: the last five positions, and the distances of the middle one from
+/// the median of the others, until there are [`NOISE_PROBE`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NoiseProbe {
+    last: [(f64, P2); 5],
+    seen: usize,
+    d: Vec<f64>,
+}
+
+impl NoiseProbe {
+    /// Whether it has all the terms it takes.
+    #[inline]
+    fn full(&self) -> bool {
+        self.d.len() >= NOISE_PROBE
+    }
+
+    /// Takes the next position (in time order), while it is not full.
+    fn push(&mut self, t: f64, p: P2) {
+        self.last.copy_within(1.., 0);
+        self.last[4] = (t, p);
+        self.seen += 1;
+        if self.seen >= 5 {
+            self.d
+                .extend(crate::inspect::neighbour_distance(&self.last));
+        }
+    }
+
+    /// The per-axis σ (mm), once it has `min` terms.
+    fn sigma_mm(&self, min: usize) -> Option<f64> {
+        (self.d.len() >= min)
+            .then(|| crate::inspect::sigma_of_distances(self.d.clone()))
+            .flatten()
+    }
+}
+
+/// The warning when the VO's first positions are more than
+/// [`crate::inspect::SWAPPED_NOISE_RATIO`] times as noisy as the UWB's
+/// ([`crate::inspect::swapped_logs`]), each probe with `min` terms at least.
+fn swapped_warning(uwb: &NoiseProbe, vo: &NoiseProbe, min: usize) -> Option<String> {
+    let (u, v) = (uwb.sigma_mm(min), vo.sigma_mm(min));
+    crate::inspect::swapped_logs(u, v).then(|| {
+        format!(
+            "the VO's positions are noisier than the UWB's (σ ≈ {:.1} against {:.1} mm per axis, \
+             each against the median of its four neighbours, over their first samples), \
+             where the UWB is the noisy sensor and the VO the clean one (SPEC §1): are the \
+             UWB and VO logs given for each other?",
+            v.unwrap_or_default(),
+            u.unwrap_or_default()
+        )
+    })
+}
+
 /// The RMS distance (mm) of the plan's stops from their mean, when there are two or more
 /// apart.
 pub fn plan_spread_mm(plan: &[P2]) -> Option<f64> {
@@ -110,6 +174,11 @@ pub struct Whole {
     /// VO samples at the last early check: the time units are judged early only while
     /// both sensors are still sending.
     vo_n_checked: usize,
+    /// Each sensor's noise from its first samples ([`NoiseProbe`]).
+    uwb_noise: NoiseProbe,
+    vo_noise: NoiseProbe,
+    /// Whether [`swapped_warning`] has been judged (once both probes were full).
+    swapped_judged: bool,
     /// What [`Whole::push`] has to say, until [`Whole::said`] takes it.
     pending: Vec<String>,
 }
@@ -158,8 +227,18 @@ impl Whole {
     /// The logs `uwb` and `vo` (each in time order) whole, and the plan.
     pub fn of(uwb: &[crate::UwbSample], vo: &[crate::VoSample], plan: &[P2]) -> Self {
         let mut w = Self::new(plan, f64::INFINITY);
-        uwb.iter().for_each(|u| w.uwb.push(u.t_s, u.p_world_mm));
-        vo.iter().for_each(|v| w.vo.push(v.t_s, v.p_vo_mm));
+        for u in uwb {
+            w.uwb.push(u.t_s, u.p_world_mm);
+            if !w.uwb_noise.full() {
+                w.uwb_noise.push(u.t_s, u.p_world_mm);
+            }
+        }
+        for v in vo {
+            w.vo.push(v.t_s, v.p_vo_mm);
+            if !w.vo_noise.full() {
+                w.vo_noise.push(v.t_s, v.p_vo_mm);
+            }
+        }
         w
     }
 
@@ -169,25 +248,57 @@ impl Whole {
     /// Returns whether it has something to say ([`Whole::said`]): a warning at the
     /// [`BEHIND_COUNT`]th sample more than `behind_s` behind, at once (a stream must not
     /// wait for its end to say that its pairs are wrong), and the length warnings at the
-    /// first [`EARLY_EVERY`]th UWB fix that has any.
+    /// first [`EARLY_EVERY`]th UWB fix that has any, and the logs given for each other
+    /// once both noise probes are full ([`swapped_warning`]).
     #[inline]
     pub fn push(&mut self, s: &Sample) -> bool {
-        let (t, lag, early) = match s {
+        let (t, lag, early, probed) = match s {
             Sample::Uwb(u) => {
                 self.uwb.push(u.t_s, u.p_world_mm);
+                let probed = !self.uwb_noise.full() && self.probe_uwb(u.t_s, u.p_world_mm);
                 let early = self.uwb.n.is_multiple_of(EARLY_EVERY)
                     && !(self.lengths_said && self.units_said)
                     && self.early();
-                (u.t_s, self.vo.last_t - u.t_s, early)
+                (u.t_s, self.vo.last_t - u.t_s, early, probed)
             }
             Sample::Vo(v) => {
                 self.vo.push(v.t_s, v.p_vo_mm);
-                (v.t_s, self.uwb.last_t - v.t_s, false)
+                let probed = !self.vo_noise.full() && self.probe_vo(v.t_s, v.p_vo_mm);
+                (v.t_s, self.uwb.last_t - v.t_s, false, probed)
             }
         };
         // Before the other sensor's first sample its `last_t` is −∞, and `lag` too. (`|`,
         // not `||`: a sample behind is counted whatever else it has to say.)
-        (lag > self.behind_s && self.behind(s, t, lag)) | early
+        (lag > self.behind_s && self.behind(s, t, lag)) | early | probed
+    }
+
+    /// A UWB position into its noise probe; whether the logs, judged once both probes are
+    /// full, look given for each other ([`Whole::judge_swapped`]).
+    #[cold]
+    #[inline(never)]
+    fn probe_uwb(&mut self, t: f64, p: P2) -> bool {
+        self.uwb_noise.push(t, p);
+        self.judge_swapped()
+    }
+
+    /// [`Whole::probe_uwb`] for a VO position.
+    #[cold]
+    #[inline(never)]
+    fn probe_vo(&mut self, t: f64, p: P2) -> bool {
+        self.vo_noise.push(t, p);
+        self.judge_swapped()
+    }
+
+    /// [`swapped_warning`] on the full probes, once both are; whether it said something.
+    fn judge_swapped(&mut self) -> bool {
+        if self.swapped_judged || !(self.uwb_noise.full() && self.vo_noise.full()) {
+            return false;
+        }
+        self.swapped_judged = true;
+        let w = swapped_warning(&self.uwb_noise, &self.vo_noise, NOISE_PROBE);
+        let said = w.is_some();
+        self.pending.extend(w);
+        said
     }
 
     /// What [`Whole::push`] had to say.
@@ -249,8 +360,9 @@ impl Whole {
         [self.uwb.spread_mm(), self.vo.spread_mm(), self.plan_mm]
     }
 
-    /// The warnings of [`time_base_warnings`], then of [`length_warnings`], each unless
-    /// [`Whole::push`] has said one of its kind.
+    /// The warnings of [`time_base_warnings`], then of [`length_warnings`], then of
+    /// [`swapped_warning`] (on what the probes took, if they were never full), each
+    /// unless [`Whole::push`] has said or judged one of its kind.
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
         if !self.units_said {
@@ -258,6 +370,13 @@ impl Whole {
         }
         if !self.lengths_said {
             w.extend(length_warnings(&self.uwb, &self.vo, self.plan_mm));
+        }
+        if !self.swapped_judged {
+            w.extend(swapped_warning(
+                &self.uwb_noise,
+                &self.vo_noise,
+                NOISE_PROBE_MIN,
+            ));
         }
         w
     }
@@ -370,6 +489,62 @@ fn unit_warning(lu: f64, lv: f64) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{UwbSample, VoSample};
+
+    /// A zig-zag of `amp_mm` about a steady motion along x: noise a neighbour median sees.
+    fn zigzag(t: f64, k: usize, amp_mm: f64) -> P2 {
+        let s = if k.is_multiple_of(2) { amp_mm } else { -amp_mm };
+        P2::new(300.0 * t + s, -s)
+    }
+
+    /// The logs given for each other are said once, as soon as both probes are full (a
+    /// stream says it early), and at the end of a short run; the right way round, never.
+    #[test]
+    fn a_vo_noisier_than_the_uwb_is_said_once_as_logs_given_for_each_other() {
+        let run = |uwb_amp: f64, vo_amp: f64, seconds: f64| {
+            let mut w = Whole::new(&[], f64::INFINITY);
+            let mut said = Vec::new();
+            let (mut ku, mut kv) = (0usize, 0usize);
+            while (kv as f64) * 0.005 < seconds {
+                let t = kv as f64 * 0.005;
+                if kv.is_multiple_of(7) {
+                    let s = Sample::Uwb(UwbSample::at(t, zigzag(t, ku, uwb_amp)));
+                    if w.push(&s) {
+                        said.push((t, w.said()));
+                    }
+                    ku += 1;
+                }
+                let s = Sample::Vo(VoSample::at(t, zigzag(t, kv, vo_amp)));
+                if w.push(&s) {
+                    said.push((t, w.said()));
+                }
+                kv += 1;
+            }
+            (said, w.warnings())
+        };
+        // Swapped: the "UWB" at 200/7 Hz is the clean one. Said when the UWB's probe is full
+        // (its 512th term, about 18 s in), once.
+        let (said, end) = run(1.0, 60.0, 60.0);
+        assert_eq!(said.len(), 1, "{said:?}");
+        let (t, w) = &said[0];
+        assert!((17.0..20.0).contains(t), "at {t} s");
+        assert!(
+            w.len() == 1 && w[0].starts_with("the VO's positions are noisier than the UWB's"),
+            "{w:?}"
+        );
+        assert!(end.is_empty(), "not again at the end: {end:?}");
+        // A run too short to fill the UWB's probe: said at its end.
+        let (said, end) = run(1.0, 60.0, 5.0);
+        assert!(said.is_empty() && end.len() == 1, "{said:?} {end:?}");
+        // The right way round, or the two alike: nothing.
+        for (u, v) in [(60.0, 1.0), (20.0, 20.0), (0.0, 0.0)] {
+            let (said, end) = run(u, v, 30.0);
+            assert!(
+                said.is_empty() && end.is_empty(),
+                "{u} {v}: {said:?} {end:?}"
+            );
+        }
+    }
 
     /// `n` samples evenly over `a..=b` seconds.
     fn span(a: f64, b: f64, n: usize) -> Span {
