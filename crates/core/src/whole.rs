@@ -93,6 +93,11 @@ pub const NOISE_PROBE: usize = 512;
 /// short for [`NOISE_PROBE`].
 const NOISE_PROBE_MIN: usize = 32;
 
+/// Tracks of one flight in one unit spread within this factor of each other, a hovering
+/// start included (a VO still within a few mm against the UWB's noise); a unit mistaken
+/// is a thousand.
+const SAME_UNIT_SPREAD: f64 = 100.0;
+
 /// A sensor's noise from its first positions, as [`crate::inspect::uwb_noise_sigma_mm`]
 /// reads a whole log: the last five positions, and the distances of the middle one from
 /// the median of the others, until there are [`NOISE_PROBE`].
@@ -131,8 +136,19 @@ impl NoiseProbe {
 
 /// The warning when the VO's first positions are more than
 /// [`crate::inspect::SWAPPED_NOISE_RATIO`] times as noisy as the UWB's
-/// ([`crate::inspect::swapped_logs`]), each probe with `min` terms at least.
-fn swapped_warning(uwb: &NoiseProbe, vo: &NoiseProbe, min: usize) -> Option<String> {
+/// ([`crate::inspect::swapped_logs`]), each probe with `min` terms at least. Not judged
+/// when the two tracks spread more than [`SAME_UNIT_SPREAD`] times apart: one is then in
+/// another length unit ([`length_warnings`] says which), and its noise in it.
+fn swapped_warning(
+    (uwb, uwb_span): (&NoiseProbe, &Span),
+    (vo, vo_span): (&NoiseProbe, &Span),
+    min: usize,
+) -> Option<String> {
+    if let (Some(a), Some(b)) = (uwb_span.spread_mm(), vo_span.spread_mm()) {
+        if a.max(b) > SAME_UNIT_SPREAD * a.min(b) {
+            return None;
+        }
+    }
     let (u, v) = (uwb.sigma_mm(min), vo.sigma_mm(min));
     crate::inspect::swapped_logs(u, v).then(|| {
         format!(
@@ -295,7 +311,11 @@ impl Whole {
             return false;
         }
         self.swapped_judged = true;
-        let w = swapped_warning(&self.uwb_noise, &self.vo_noise, NOISE_PROBE);
+        let w = swapped_warning(
+            (&self.uwb_noise, &self.uwb),
+            (&self.vo_noise, &self.vo),
+            NOISE_PROBE,
+        );
         let said = w.is_some();
         self.pending.extend(w);
         said
@@ -373,8 +393,8 @@ impl Whole {
         }
         if !self.swapped_judged {
             w.extend(swapped_warning(
-                &self.uwb_noise,
-                &self.vo_noise,
+                (&self.uwb_noise, &self.uwb),
+                (&self.vo_noise, &self.vo),
                 NOISE_PROBE_MIN,
             ));
         }
@@ -544,6 +564,26 @@ mod tests {
                 "{u} {v}: {said:?} {end:?}"
             );
         }
+        // A UWB in metres under `_mm`: its noise reads 0.06 "mm", less than the VO's, but
+        // that is the unit's doing (the length check says so), not logs given for each
+        // other.
+        let mut w = Whole::new(&[], f64::INFINITY);
+        let mut said = Vec::new();
+        for k in 0..20_000usize {
+            let t = k as f64 * 0.005;
+            if k.is_multiple_of(7) {
+                let p = zigzag(t, k / 7, 60.0) / 1000.0;
+                if w.push(&Sample::Uwb(UwbSample::at(t, p))) {
+                    said.extend(w.said());
+                }
+            }
+            if w.push(&Sample::Vo(VoSample::at(t, zigzag(t, k, 1.0)))) {
+                said.extend(w.said());
+            }
+        }
+        said.extend(w.warnings());
+        assert!(said.iter().all(|m| !m.contains("noisier")), "{said:?}");
+        assert!(said.iter().any(|m| m.contains("like metres")), "{said:?}");
     }
 
     /// `n` samples evenly over `a..=b` seconds.
