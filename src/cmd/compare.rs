@@ -17,6 +17,7 @@ use scfuse_sim::experiment::{paired_values, Paired};
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
 use crate::report::plots::{self, Plot, Series, Style};
+use crate::report::{self, Figure};
 
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("recordings_given").required(true).args(["plan", "recordings"])))]
@@ -262,8 +263,46 @@ pub fn run(a: Args) -> Result<()> {
             .first()
             .copied()
             .unwrap_or(base.correction.beta_mm);
-        figures(dir, &base, beta, first)?;
-        eprintln!("scfuse: figures of {} in {}", first.name, dir.display());
+        let [paths, error] = figures(dir, &base, beta, first)?;
+        let figs = [
+            Figure {
+                name: "compare_paths".into(),
+                title: format!("Paths of {}", first.name),
+                caption: format!(
+                    "Self-corrective at β = {beta} mm, the CTRA-filtered UWB, the VO and the average fusion, each over the truth (grey) and the plan's stops (+)."
+                ),
+                svg: paths,
+            },
+            Figure {
+                name: "compare_error".into(),
+                title: format!("Distance to the truth, {}", first.name),
+                caption: format!(
+                    "Each method's distance to the truth at each of its outputs, with β = {beta} mm marked."
+                ),
+                svg: error,
+            },
+        ];
+        let intro = format!(
+            "scfuse {}: every method of the paper's Table 1 on {}, scored against the truth (SPEC §10; stop errors over the plan's stops, path errors against the ideal path and the truth). Δ: each row's stop errors less row 1's at the same stops, the mean, its standard error and whether a paired t-test at 95 % tells it from none (beyond SPEC; the stops of one flight are not independent trials, so take it as a guide). Figures of {}.",
+            env!("CARGO_PKG_VERSION"),
+            described(&recordings),
+            first.name
+        );
+        let header: Vec<&str> = HEADER.iter().map(|h| h.1).collect();
+        let body: Vec<Vec<String>> = rows.iter().map(cells).collect();
+        let html = report::page(
+            "scfuse compare: Table 1 on recordings",
+            &intro,
+            &header,
+            &body,
+            &figs,
+        );
+        crate::files::write(&dir.join("report.html"), &html)?;
+        eprintln!(
+            "scfuse: figures of {} and report.html in {}",
+            first.name,
+            dir.display()
+        );
     }
     Ok(())
 }
@@ -278,7 +317,7 @@ const SHOWN: [(Method, RGBColor); 4] = [
 
 /// `compare_paths` (each shown method's output over the truth and the plan) and
 /// `compare_error` (its distance to the truth at each output) for one recording.
-fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()> {
+fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<[String; 2]> {
     plots::init_fonts()?;
     let mut cfg = base.clone();
     cfg.correction.beta_mm = beta_mm;
@@ -326,7 +365,7 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
             legend_mid: false,
         })
         .collect();
-    plots::save(dir, "compare_paths", (1800, 520), &Plot::Panels(panels))?;
+    let paths_svg = plots::save(dir, "compare_paths", (1800, 520), &Plot::Panels(panels))?;
     let mut y_max: f64 = 0.0;
     let series = SHOWN
         .iter()
@@ -358,8 +397,8 @@ fn figures(dir: &Path, base: &Config, beta_mm: f64, r: &Recording) -> Result<()>
         y_max: (1.2 * y_max).max(2.0 * beta_mm),
         y_desc: "mm".into(),
     };
-    plots::save(dir, "compare_error", (1400, 520), &plot)?;
-    Ok(())
+    let error_svg = plots::save(dir, "compare_error", (1400, 520), &plot)?;
+    Ok([paths_svg, error_svg])
 }
 
 /// The corners of the box holding the middle 98 % of the outputs' x and of their y (none

@@ -240,6 +240,66 @@ pub struct Figure {
     pub svg: String,
 }
 
+/// The style sheet of every report.
+const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:0 auto;padding:1.2em;color:#222;line-height:1.45}\
+table{border-collapse:collapse;font-size:0.9em;margin:0.8em 0}th,td{border:1px solid #ccc;padding:3px 7px}td{text-align:right}td:first-child,td:nth-child(2){text-align:left}\
+th{background:#f3f3f3}.paper{color:#777}figure{margin:1.6em 0;border-top:1px solid #eee;padding-top:0.8em}figure svg{max-width:100%;height:auto;display:block}\
+figcaption{font-size:0.92em;color:#444;max-width:62em}code{background:#f5f5f5;padding:0 3px}";
+
+/// The start of a self-contained page titled `title`, up to its body.
+fn page_head(title: &str) -> String {
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>{STYLE}</style></head><body>\n",
+        esc(title)
+    )
+}
+
+/// The figures, inline.
+fn figures_html(h: &mut String, figures: &[Figure]) {
+    for fig in figures {
+        let _ = writeln!(
+            h,
+            "<figure id=\"{}\"><h3>{}</h3>\n{}\n<figcaption>{}</figcaption></figure>",
+            fig.name,
+            esc(&fig.title),
+            fig.svg
+                .trim_start_matches("<?xml version=\"1.0\" encoding=\"UTF-8\"?>")
+                .trim(),
+            esc(&fig.caption)
+        );
+    }
+}
+
+/// A self-contained page: a title, a paragraph, one table (`header`, then `rows` of cells
+/// as text) and the figures inline (`scfuse compare --figures`).
+pub fn page(
+    title: &str,
+    intro: &str,
+    header: &[&str],
+    rows: &[Vec<String>],
+    figures: &[Figure],
+) -> String {
+    let mut h = page_head(title);
+    let _ = writeln!(
+        h,
+        "<h1>{}</h1>\n<p>{}</p>\n<table><tr>",
+        esc(title),
+        esc(intro)
+    );
+    for c in header {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    h.push_str("</tr>\n");
+    for r in rows {
+        let c: Vec<String> = r.iter().map(|c| esc(c)).collect();
+        let _ = writeln!(h, "<tr><td>{}</td></tr>", c.join("</td><td>"));
+    }
+    h.push_str("</table>\n");
+    figures_html(&mut h, figures);
+    h.push_str("</body></html>\n");
+    h
+}
+
 /// The self-contained HTML report.
 pub fn html(
     rows: &[TableRow],
@@ -249,13 +309,7 @@ pub fn html(
     faults: &[MatrixRow],
     fault_text: &FaultText,
 ) -> String {
-    let mut h = String::new();
-    h.push_str("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">");
-    h.push_str("<title>scfuse demo: Table 1 on the simulated lab testbed</title><style>");
-    h.push_str("body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:0 auto;padding:1.2em;color:#222;line-height:1.45}");
-    h.push_str("table{border-collapse:collapse;font-size:0.9em;margin:0.8em 0}th,td{border:1px solid #ccc;padding:3px 7px}td{text-align:right}td:first-child,td:nth-child(2){text-align:left}");
-    h.push_str("th{background:#f3f3f3}.paper{color:#777}figure{margin:1.6em 0;border-top:1px solid #eee;padding-top:0.8em}figure svg{max-width:100%;height:auto;display:block}");
-    h.push_str("figcaption{font-size:0.92em;color:#444;max-width:62em}code{background:#f5f5f5;padding:0 3px}</style></head><body>\n");
+    let mut h = page_head("scfuse demo: Table 1 on the simulated lab testbed");
     let _ = writeln!(
         h,
         "<h1>scfuse: the paper's Table 1 on the simulated lab testbed</h1>\n<p>{}</p>",
@@ -290,18 +344,7 @@ pub fn html(
         h.push_str("</table>\n");
     }
     h.push_str("<h2>Figures</h2>\n");
-    for fig in figures {
-        let _ = writeln!(
-            h,
-            "<figure id=\"{}\"><h3>{}</h3>\n{}\n<figcaption>{}</figcaption></figure>",
-            fig.name,
-            esc(&fig.title),
-            fig.svg
-                .trim_start_matches("<?xml version=\"1.0\" encoding=\"UTF-8\"?>")
-                .trim(),
-            esc(&fig.caption)
-        );
-    }
+    figures_html(&mut h, figures);
     h.push_str("</body></html>\n");
     h
 }

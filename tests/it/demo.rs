@@ -774,6 +774,25 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
         let svg = d.read(&format!("figs/{f}.svg"));
         assert!(svg.contains("<svg") && svg.contains("<polyline"), "{f}.svg");
     }
+    // With them a self-contained report: the table, one row per method as the CSV has
+    // it, and both figures inline.
+    let html = d.read("figs/report.html");
+    assert_eq!(html.matches("<svg").count(), 2, "two figures inline");
+    for f in ["compare_paths", "compare_error"] {
+        assert!(html.contains(&format!("<figure id=\"{f}\">")), "{f}");
+    }
+    assert_eq!(
+        html.matches("<tr><td>").count(),
+        rows.len(),
+        "one row per method"
+    );
+    assert!(
+        html.contains("<th>Δ stop err vs row 1</th>"),
+        "the paired columns"
+    );
+    for external in ["<link", "<script", "src=\"http", "href=\"http", "@import"] {
+        assert!(!html.contains(external), "{external} in the report");
+    }
     // Its table never overwrites a recording.
     let uwb = d.read("a/uwb.csv");
     let o = scfuse(&["compare", "--recording", &a, "--out", &d.s("a/uwb.csv")]);
