@@ -91,12 +91,12 @@ pub const NOISE_PROBE: usize = 512;
 
 /// The fewest noise terms of each sensor the end of a run judges on, when a log was too
 /// short for [`NOISE_PROBE`].
-const NOISE_PROBE_MIN: usize = 32;
+pub const NOISE_PROBE_MIN: usize = 32;
 
 /// Tracks of one flight in one unit spread within this factor of each other, a hovering
 /// start included (a VO still within a few mm against the UWB's noise); a unit mistaken
 /// is a thousand.
-const SAME_UNIT_SPREAD: f64 = 100.0;
+pub const SAME_UNIT_SPREAD: f64 = 100.0;
 
 /// A sensor's noise from its first positions, as [`crate::inspect::uwb_noise_sigma_mm`]
 /// reads a whole log: the last five positions, and the distances of the middle one from
@@ -139,7 +139,7 @@ impl NoiseProbe {
 /// ([`crate::inspect::swapped_logs`]), each probe with `min` terms at least. Not judged
 /// when the two tracks spread more than [`SAME_UNIT_SPREAD`] times apart: one is then in
 /// another length unit ([`length_warnings`] says which), and its noise in it.
-fn swapped_warning(
+pub fn swapped_warning(
     (uwb, uwb_span): (&NoiseProbe, &Span),
     (vo, vo_span): (&NoiseProbe, &Span),
     min: usize,
