@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, Flights, Grid, Scored};
 use scfuse_sim::Case;
 
@@ -142,12 +143,43 @@ fn f(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.3}"))
 }
 
+/// Each ranked setting against the first, flight by flight (beyond the paper: whether the
+/// flights tell it from the best, or the ranking between them is the flights' scatter);
+/// `None` for the first itself, and where fewer than 2 flights score both.
+fn against_best(ranked: &[Scored]) -> Vec<Option<Paired>> {
+    let Some(best) = ranked.first() else {
+        return Vec::new();
+    };
+    ranked
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            (i > 0)
+                .then(|| paired_values(&s.per_flight_mm, &best.per_flight_mm))
+                .flatten()
+                .filter(|p| p.standard_error_mm.is_some())
+        })
+        .collect()
+}
+
+/// The three cells of [`against_best`]: the mean difference, its standard error, and
+/// whether a paired t-test at 95 % tells it from none.
+fn against_cells(p: Option<Paired>) -> [String; 3] {
+    [
+        f(p.map(|p| p.mean_diff_mm)),
+        f(p.and_then(|p| p.standard_error_mm)),
+        p.and_then(|p| p.told_apart())
+            .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
+    ]
+}
+
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
+    let against = against_best(ranked);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
-        let _ = writeln!(
+        let _ = write!(
             t,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
@@ -179,6 +211,7 @@ fn csv(ranked: &[Scored]) -> String {
             m.stops_missed,
             s.trials
         );
+        let _ = writeln!(t, ",{}", against_cells(against[i]).join(","));
     }
     t
 }
@@ -316,12 +349,13 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | stop err mean | sd | path RMSE | restarts | missed |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | stop err mean | sd | path RMSE | restarts | missed | Δ vs rank 1 | ± (SE) | told apart |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let against = against_best(&ranked);
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -340,7 +374,20 @@ pub fn run(a: Args) -> Result<()> {
             f(m.stop_err_sd_mm),
             f(m.rmse_path_mm),
             m.restarts,
-            m.stops_missed
+            m.stops_missed,
+            against_cells(against[i]).join(" | ")
+        );
+    }
+    let tested: Vec<bool> = against
+        .iter()
+        .filter_map(|p| p.and_then(|p| p.told_apart()))
+        .collect();
+    if !tested.is_empty() {
+        println!(
+            "{} of the other {} settings are not told apart from rank 1 over these {} flights (paired t-test, 95 %; tune.csv has every one)",
+            tested.iter().filter(|&&t| !t).count(),
+            tested.len(),
+            ranked.first().map_or(0, |b| b.trials)
         );
     }
     for &b in &grid.beta_mm {

@@ -361,6 +361,29 @@ fn tune_compares_the_two_betas_flight_by_flight_at_the_best_setting() {
         "{line}"
     );
     assert!(line.ends_with("(paired t-test, 95 %)"), "{line}");
+    // Every setting against rank 1 on the same flights, in tune.csv and said in a line.
+    let csv = d.read("t/tune.csv");
+    let (rows, col) = self::table(&csv);
+    assert!(rows[0][col("stop_err_vs_best_mm")].is_empty(), "{csv}");
+    let num = |r: &[&str], c: &str| -> f64 { r[col(c)].parse().unwrap_or_else(|_| panic!("{c}")) };
+    for r in &rows[1..] {
+        let expected = num(r, "stop_err_mean_mm") - num(&rows[0], "stop_err_mean_mm");
+        assert!(
+            (num(r, "stop_err_vs_best_mm") - expected).abs() < 0.003,
+            "{r:?}"
+        );
+        assert!(
+            ["yes", "no"].contains(&r[col("stop_err_vs_best_told_apart")]),
+            "{r:?}"
+        );
+    }
+    assert!(
+        text.contains(&format!(
+            "of the other {} settings are not told apart from rank 1 over these 3 flights",
+            rows.len() - 1
+        )),
+        "{text}"
+    );
     // One β: nothing to compare.
     let text = tune("1", "30", "one");
     assert!(!text.contains(" against "), "{text}");
