@@ -168,25 +168,39 @@ pub fn run(a: Args) -> Result<()> {
 /// 30 mm beats 60 mm at the stops, held to the trials' own scatter (beyond the paper).
 struct BetaComparison {
     betas_mm: (f64, f64),
-    cases: Vec<(Case, experiment::Paired)>,
+    /// Per case: SPEC's output rule, and with the hover anchor (the demo's
+    /// `hover-anchored` rows, beyond SPEC) where the run has them.
+    cases: Vec<(Case, Reading, experiment::Paired)>,
 }
 
 fn beta_comparison(results: &[experiment::RunResult], betas: &[f64]) -> Option<BetaComparison> {
     let (&b0, &b1) = (betas.first()?, betas.get(1)?);
-    let key = |case, beta_mm| experiment::Key {
+    let key = |case, reading, beta_mm| experiment::Key {
         method: Method::SelfCorrective,
         case,
         beta_mm: Some(beta_mm),
-        reading: Reading::Paper,
+        reading,
     };
-    let cases: Vec<_> = [Case::Worst, Case::Best]
+    let cases: Vec<_> = [Reading::Paper, Reading::HoverAnchor]
         .into_iter()
-        .filter_map(|c| Some((c, experiment::paired(results, key(c, b0), key(c, b1))?)))
+        .flat_map(|r| [Case::Worst, Case::Best].map(|c| (c, r)))
+        .filter_map(|(c, r)| {
+            let p = experiment::paired(results, key(c, r, b0), key(c, r, b1))?;
+            Some((c, r, p))
+        })
         .collect();
     (!cases.is_empty()).then_some(BetaComparison {
         betas_mm: (b0, b1),
         cases,
     })
+}
+
+/// The output rule a reading of the β comparison runs: SPEC §7.1's, or the hover anchor.
+fn rule(r: Reading) -> &'static str {
+    match r {
+        Reading::HoverAnchor => "hover-anchored",
+        _ => "SPEC",
+    }
 }
 
 impl BetaComparison {
@@ -200,15 +214,16 @@ impl BetaComparison {
         let (b0, b1) = self.betas_mm;
         let mut s = format!(
             "Self-corrective, β = {b0} against {b1} mm on the same trials (the mean stop error of each trial at {b0} mm less that at {b1} mm, averaged; ± its standard error):\n\n\
-             | case | difference mm | ± mm | trials better at {b0} mm | reading |\n|---|---|---|---|---|\n"
+             | case | output rule | difference mm | ± mm | trials better at {b0} mm | reading |\n|---|---|---|---|---|---|\n"
         );
-        for (c, p) in &self.cases {
+        for (c, r, p) in &self.cases {
             let se = p
                 .standard_error_mm
                 .map_or_else(|| "–".to_string(), |e| format!("{e:.2}"));
             s += &format!(
-                "| {} | {:+.2} | {se} | {}/{} | {} |\n",
+                "| {} | {} | {:+.2} | {se} | {}/{} | {} |\n",
                 c.name(),
+                rule(*r),
                 p.mean_diff_mm,
                 p.a_better,
                 p.n,
@@ -224,7 +239,8 @@ impl BetaComparison {
         let cases: Vec<String> = self
             .cases
             .iter()
-            .map(|(c, p)| {
+            .filter(|(_, r, _)| *r == Reading::Paper)
+            .map(|(c, _, p)| {
                 let se = p
                     .standard_error_mm
                     .map_or_else(String::new, |e| format!(" ± {e:.1}"));

@@ -167,30 +167,32 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
     // β = 30 against 60 mm trial by trial: every trial has the same hover windows, so
     // the mean of the differences is the difference of the table's two pooled means.
     let (rows, col) = self::table(&csv);
-    let pooled = |case: &str, beta: &str| -> f64 {
+    let pooled = |case: &str, reading: &str, beta: &str| -> f64 {
         let r = rows
             .iter()
             .find(|r| {
                 r[col("method")] == "self-corrective"
                     && r[col("case")] == case
                     && r[col("beta_mm")] == beta
-                    && r.last() == Some(&"paper")
+                    && r.last() == Some(&reading)
             })
-            .unwrap_or_else(|| panic!("self-corrective {case} {beta} in {csv}"));
+            .unwrap_or_else(|| panic!("self-corrective {case} {reading} {beta} in {csv}"));
         r[col("stop_err_mean_mm")].parse().expect("number")
     };
-    for case in ["worst", "best"] {
-        let line = table
-            .lines()
-            .find(|l| l.starts_with(&format!("| {case} | ")))
-            .unwrap_or_else(|| panic!("the β comparison's {case} row in {table}"));
-        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-        let diff: f64 = cells[2].parse().expect("difference");
-        let se: f64 = cells[3].parse().expect("standard error");
-        let expected = pooled(case, "30") - pooled(case, "60");
-        assert!((diff - expected).abs() < 0.02, "{line}: {expected}");
-        assert!(se > 0.0 && cells[4].ends_with("/2"), "{line}");
-        assert!(cells[5].contains("paired t-test"), "{line}");
+    for (rule, reading) in [("SPEC", "paper"), ("hover-anchored", "hover-anchored")] {
+        for case in ["worst", "best"] {
+            let line = table
+                .lines()
+                .find(|l| l.starts_with(&format!("| {case} | {rule} | ")))
+                .unwrap_or_else(|| panic!("the β comparison's {case} {rule} row in {table}"));
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            let diff: f64 = cells[3].parse().expect("difference");
+            let se: f64 = cells[4].parse().expect("standard error");
+            let expected = pooled(case, reading, "30") - pooled(case, reading, "60");
+            assert!((diff - expected).abs() < 0.02, "{line}: {expected}");
+            assert!(se > 0.0 && cells[5].ends_with("/2"), "{line}");
+            assert!(cells[6].contains("paired t-test"), "{line}");
+        }
     }
     assert!(
         html.contains("β = 30 against 60 mm, trial by trial"),
