@@ -461,13 +461,15 @@ fn a_fitted_frame_is_taken_as_world_live_and_a_mirrored_vo_is_reported() {
 /// VO's), arriving in the order of the moments they measure: every VO record comes 100 s
 /// before the UWB's latest, which a merge of two logs on one clock never gives, and the
 /// stream says so at once, at the tenth, not at its end. The records on one clock draw
-/// nothing of the kind. A UWB in metres is said early too.
+/// nothing of the kind. A UWB in metres, its times in ms, and the two sensors given for
+/// each other are said early too.
 #[test]
 fn records_on_two_clocks_are_said_while_the_stream_runs() {
     let d = Scratch::new("stream-two-clocks");
     let (lines, logs) = records(7);
     write_logs(&d, &logs);
     let plan = d.s("plan.csv");
+    let out_of = |lines: &[String]| run_stream(&["--plan", &plan], &(lines.join("\n") + "\n")).1;
     let behind = "VO samples came more than 1.0 s before";
     let (code, out, err) = run_stream(&["--plan", &plan], &(lines.join("\n") + "\n"));
     assert_eq!(code, 0, "{err}");
@@ -495,6 +497,29 @@ fn records_on_two_clocks_are_said_while_the_stream_runs() {
         said.iter().all(|&t| t < end / 2.0),
         "said at {said:?} of {end} s"
     );
+    // The two sensors given for each other: said once, as soon as the sparser has 512
+    // noise terms (about 19 s at 27 Hz), not at the end. The records as they are: never.
+    let swapped = "the VO's positions are noisier than the UWB's";
+    assert_eq!(warned_at(&out_of(&lines), swapped), Vec::<f64>::new());
+    let given_for_each_other: Vec<String> = lines
+        .iter()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).expect("json");
+            let sensor = if v["sensor"] == "uwb" { "vo" } else { "uwb" };
+            serde_json::json!({
+                "sensor": sensor, "t_s": v["t_s"], "x_mm": v["x_mm"], "y_mm": v["y_mm"],
+            })
+            .to_string()
+        })
+        .collect();
+    let (code, out, err) = run_stream(
+        &["--plan", &plan],
+        &(given_for_each_other.join("\n") + "\n"),
+    );
+    assert_eq!(code, 0, "{err}");
+    let said = warned_at(&out, swapped);
+    assert_eq!(said.len(), 1, "{err}");
+    assert!((15.0..25.0).contains(&said[0]), "said at {said:?}");
     // The UWB's times in ms under `t_s`: said at its 1024th fix too, once, besides the
     // count of samples behind. The records as they are draw neither.
     let ms = "the UWB log's times look like ms under a t_s header";
