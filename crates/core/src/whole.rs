@@ -115,8 +115,11 @@ impl NoiseProbe {
         self.d.len() >= NOISE_PROBE
     }
 
-    /// Takes the next position (in time order), while it is not full.
+    /// Takes the next position (in time order); nothing once it is full.
     fn push(&mut self, t: f64, p: P2) {
+        if self.full() {
+            return;
+        }
         self.last.copy_within(1.., 0);
         self.last[4] = (t, p);
         self.seen += 1;
@@ -245,15 +248,11 @@ impl Whole {
         let mut w = Self::new(plan, f64::INFINITY);
         for u in uwb {
             w.uwb.push(u.t_s, u.p_world_mm);
-            if !w.uwb_noise.full() {
-                w.uwb_noise.push(u.t_s, u.p_world_mm);
-            }
+            w.uwb_noise.push(u.t_s, u.p_world_mm);
         }
         for v in vo {
             w.vo.push(v.t_s, v.p_vo_mm);
-            if !w.vo_noise.full() {
-                w.vo_noise.push(v.t_s, v.p_vo_mm);
-            }
+            w.vo_noise.push(v.t_s, v.p_vo_mm);
         }
         w
     }
@@ -271,7 +270,7 @@ impl Whole {
         let (t, lag, early, probed) = match s {
             Sample::Uwb(u) => {
                 self.uwb.push(u.t_s, u.p_world_mm);
-                let probed = !self.uwb_noise.full() && self.probe_uwb(u.t_s, u.p_world_mm);
+                let probed = !self.uwb_noise.full() && self.probe(s);
                 let early = self.uwb.n.is_multiple_of(EARLY_EVERY)
                     && !(self.lengths_said && self.units_said)
                     && self.early();
@@ -279,7 +278,7 @@ impl Whole {
             }
             Sample::Vo(v) => {
                 self.vo.push(v.t_s, v.p_vo_mm);
-                let probed = !self.vo_noise.full() && self.probe_vo(v.t_s, v.p_vo_mm);
+                let probed = !self.vo_noise.full() && self.probe(s);
                 (v.t_s, self.uwb.last_t - v.t_s, false, probed)
             }
         };
@@ -288,20 +287,15 @@ impl Whole {
         (lag > self.behind_s && self.behind(s, t, lag)) | early | probed
     }
 
-    /// A UWB position into its noise probe; whether the logs, judged once both probes are
-    /// full, look given for each other ([`Whole::judge_swapped`]).
+    /// The sample's position into its sensor's noise probe; whether the logs, judged once
+    /// both probes are full, look given for each other ([`Whole::judge_swapped`]).
     #[cold]
     #[inline(never)]
-    fn probe_uwb(&mut self, t: f64, p: P2) -> bool {
-        self.uwb_noise.push(t, p);
-        self.judge_swapped()
-    }
-
-    /// [`Whole::probe_uwb`] for a VO position.
-    #[cold]
-    #[inline(never)]
-    fn probe_vo(&mut self, t: f64, p: P2) -> bool {
-        self.vo_noise.push(t, p);
+    fn probe(&mut self, s: &Sample) -> bool {
+        match s {
+            Sample::Uwb(u) => self.uwb_noise.push(u.t_s, u.p_world_mm),
+            Sample::Vo(v) => self.vo_noise.push(v.t_s, v.p_vo_mm),
+        }
         self.judge_swapped()
     }
 
