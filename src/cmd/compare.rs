@@ -163,12 +163,10 @@ fn cells(r: &Row) -> Vec<String> {
         f(Some(s.stops_missed)),
         f(s.vo_selected_pct),
         f(r.lag_s),
-        f(r.paired.map(|p| p.mean_diff_mm)),
-        f(r.paired.and_then(|p| p.standard_error_mm)),
-        r.paired
-            .and_then(|p| p.told_apart())
-            .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
     ]
+    .into_iter()
+    .chain(report::paired_cells(r.paired))
+    .collect()
 }
 
 /// The columns: the CSV's names, and the markdown's.

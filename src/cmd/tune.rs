@@ -162,17 +162,6 @@ fn against_best(ranked: &[Scored]) -> Vec<Option<Paired>> {
         .collect()
 }
 
-/// The three cells of [`against_best`]: the mean difference, its standard error, and
-/// whether a paired t-test at 95 % tells it from none.
-fn against_cells(p: Option<Paired>) -> [String; 3] {
-    [
-        f(p.map(|p| p.mean_diff_mm)),
-        f(p.and_then(|p| p.standard_error_mm)),
-        p.and_then(|p| p.told_apart())
-            .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
-    ]
-}
-
 fn csv(ranked: &[Scored]) -> String {
     let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
     let against = against_best(ranked);
@@ -211,7 +200,7 @@ fn csv(ranked: &[Scored]) -> String {
             m.stops_missed,
             s.trials
         );
-        let _ = writeln!(t, ",{}", against_cells(against[i]).join(","));
+        let _ = writeln!(t, ",{}", crate::report::paired_cells(against[i]).join(","));
     }
     t
 }
@@ -375,7 +364,7 @@ pub fn run(a: Args) -> Result<()> {
             f(m.rmse_path_mm),
             m.restarts,
             m.stops_missed,
-            against_cells(against[i]).join(" | ")
+            crate::report::paired_cells(against[i]).join(" | ")
         );
     }
     let tested: Vec<bool> = against

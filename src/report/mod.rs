@@ -228,6 +228,20 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The three table cells of a paired comparison (`compare`'s rows against the first,
+/// `tune`'s settings against the best): the mean difference and its standard error (mm, 3
+/// decimals), and `yes` or `no` for whether a paired t-test at 95 % tells it from none;
+/// empty where there is no comparison.
+pub fn paired_cells(p: Option<scfuse_sim::experiment::Paired>) -> [String; 3] {
+    let mm = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.3}"));
+    [
+        mm(p.map(|p| p.mean_diff_mm)),
+        mm(p.and_then(|p| p.standard_error_mm)),
+        p.and_then(|p| p.told_apart())
+            .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
+    ]
+}
+
 /// A figure of the report.
 pub struct Figure {
     /// File stem (`fig4a_raw`).
