@@ -106,6 +106,14 @@ pub fn run(a: Args) -> Result<()> {
         print!("\n{}", b.markdown());
     }
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
+    crate::files::write(
+        &a.out.join("trials.csv"),
+        &report::trials_csv(&results, a.seed),
+    )?;
+    crate::files::write(
+        &a.out.join("per_stop.csv"),
+        &report::per_stop_csv(&results, a.seed),
+    )?;
     let stops = &scenario.flight.stops;
     let k = scfuse_sim::fault::target_stop(stops.len());
     let fault_stop = stops
@@ -136,7 +144,8 @@ pub fn run(a: Args) -> Result<()> {
         let header = format!(
             "scfuse {} — {} trials per case, seed {}, β ∈ {:?} mm; {:.1} s. Command: scfuse demo --trials {} --seed {}. \
              Table 1 uses the paper's reading of VO reboots (world-frame VO, a reboot only changes w); the closed-loop rows reboot the simulated VO (SPEC §13); \
-             the hover-anchored rows turn on correction.hover_anchor, an output rule beyond SPEC (README, \"Beyond the paper: hover anchoring\").",
+             the hover-anchored rows turn on correction.hover_anchor, an output rule beyond SPEC (README, \"Beyond the paper: hover anchoring\"). \
+             Beside this page, trials.csv and per_stop.csv hold the trials the table is made of, each with the seed of its flight (scfuse simulate --case CASE --seed SEED).",
             env!("CARGO_PKG_VERSION"),
             a.trials,
             a.seed,

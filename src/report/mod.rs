@@ -5,9 +5,10 @@ pub mod plots;
 
 use std::fmt::Write;
 
+use scfuse_core::metrics::StopMetric;
 use scfuse_core::metrics::Summary;
 use scfuse_core::Method;
-use scfuse_sim::experiment::{Key, Reading, Row};
+use scfuse_sim::experiment::{trial_seed, Key, Reading, Row, RunResult};
 use scfuse_sim::fault::{MatrixRow, BOUND_ALL_STOPS_MM, BOUND_WORST_MM};
 use scfuse_sim::Case;
 
@@ -218,6 +219,81 @@ pub fn csv(rows: &[TableRow]) -> String {
             s.stops_missed,
             r.reading.name()
         );
+    }
+    t
+}
+
+/// The identity columns of a trial's rows in `trials.csv` and `per_stop.csv`: the table
+/// row it belongs to, the trial, and the seed of its flight, which `scfuse simulate --case
+/// CASE --seed SEED` (with the demo's `--scenario`) writes again.
+const TRIAL_HEAD: &str = "method,case,beta_mm,reading,trial,seed";
+
+fn trial_cells(r: &RunResult, base_seed: u64) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        r.key.method.name(),
+        r.key.case.name(),
+        r.key
+            .beta_mm
+            .map_or_else(String::new, |b| format!("{b:.0}")),
+        r.key.reading.name(),
+        r.trial,
+        trial_seed(base_seed, r.key.case, r.trial)
+    )
+}
+
+fn mm3(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |v| format!("{v:.3}"))
+}
+
+/// `demo`'s `trials.csv`: one row per table row and trial, that trial's SPEC §10 metrics
+/// (the stop figures are means over its hovered stops), so that the table's means and
+/// the β comparison can be taken again, or tested otherwise, from the trials themselves.
+pub fn trials_csv(results: &[RunResult], base_seed: u64) -> String {
+    let mut t = format!(
+        "{TRIAL_HEAD},stop_err_mean_mm,stop_bias_mean_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,vo_selected_pct,hovered_stops\n"
+    );
+    for r in results {
+        let m = &r.metrics;
+        let mean = |f: fn(&StopMetric) -> Option<f64>| {
+            let v: Vec<f64> = m.per_stop.iter().filter_map(f).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{},{},{},{},{}",
+            trial_cells(r, base_seed),
+            mm3(mean(|s| s.stop_err_mm)),
+            mm3(mean(|s| s.stop_bias_mm)),
+            mm3(mean(|s| s.detect_err_mm)),
+            mm3(m.rmse_path_mm),
+            mm3(m.rmse_truth_mm),
+            m.restarts,
+            m.stops_missed,
+            mm3(m.vo_selected_pct),
+            m.per_stop.len()
+        );
+    }
+    t
+}
+
+/// `demo`'s `per_stop.csv`: one row per table row, trial and hovered stop (SPEC §10's
+/// per-stop figures, from which the table pools its mean and standard deviation).
+pub fn per_stop_csv(results: &[RunResult], base_seed: u64) -> String {
+    let mut t = format!("{TRIAL_HEAD},stop,stop_err_mm,stop_bias_mm,detect_err_mm,outputs\n");
+    for r in results {
+        let id = trial_cells(r, base_seed);
+        for s in &r.metrics.per_stop {
+            let _ = writeln!(
+                t,
+                "{id},{},{},{},{},{}",
+                s.index,
+                mm3(s.stop_err_mm),
+                mm3(s.stop_bias_mm),
+                mm3(s.detect_err_mm),
+                s.n
+            );
+        }
     }
     t
 }

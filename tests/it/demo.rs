@@ -198,6 +198,13 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         html.contains("β = 30 against 60 mm, trial by trial"),
         "the report's note"
     );
+    the_trial_files_hold_what_the_tables_are_made_of(&d, "par", &csv, &table);
+    assert!(
+        html.contains("trials.csv and per_stop.csv"),
+        "the report names them"
+    );
+    assert_eq!(d.read("par/trials.csv"), d.read("ser/trials.csv"));
+    assert_eq!(d.read("par/per_stop.csv"), d.read("ser/per_stop.csv"));
     // The fault matrix: in stdout, faults.csv and the report, one row per fault.
     assert!(table.contains("## Fault matrix"), "{table}");
     for f in scfuse_sim::fault::ALL {
@@ -223,6 +230,102 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
     // Self-contained: nothing is fetched from elsewhere.
     for external in ["<link", "<script", "src=\"http", "href=\"http", "@import"] {
         assert!(!html.contains(external), "{external} in the report");
+    }
+}
+
+/// A trial of `demo` is taken again from its seed in `trials.csv`: `simulate` writes its
+/// flight, and `fuse` and `eval` score it as the demo did (to the rounding of the CSV
+/// files between them), in SPEC's reading, hover-anchored, in the closed loop, and for a
+/// baseline.
+#[test]
+fn a_demo_trial_is_simulated_again_from_its_seed() {
+    let d = Scratch::new("demo-trial");
+    let o = scfuse(&[
+        "demo",
+        "--trials",
+        "1",
+        "--seed",
+        "7",
+        "--no-figures",
+        "--no-faults",
+        "--out",
+        &d.s("demo"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let trials = d.read("demo/trials.csv");
+    let (rows, col) = table(&trials);
+    let row = |method: &str, beta: &str, reading: &str| {
+        rows.iter()
+            .find(|r| {
+                r[col("method")] == method
+                    && r[col("case")] == "worst"
+                    && r[col("beta_mm")] == beta
+                    && r[col("reading")] == reading
+            })
+            .unwrap_or_else(|| panic!("{method} {beta} {reading} in {trials}"))
+    };
+    let seed = row("self-corrective", "30", "paper")[col("seed")];
+    for (dir, closed) in [("t", None), ("tc", Some("--closed-loop"))] {
+        let out = d.s(dir);
+        let mut args = vec!["simulate", "--case", "worst", "--seed", seed, "--out", &out];
+        args.extend(closed);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let anchored = d.write("anchored.toml", "[correction]\nhover_anchor = true\n");
+    for (method, beta, reading, dir, extra) in [
+        ("self-corrective", "30", "paper", "t", vec![]),
+        (
+            "self-corrective",
+            "60",
+            "paper",
+            "t",
+            vec!["--beta-mm", "60"],
+        ),
+        (
+            "self-corrective",
+            "30",
+            "hover-anchored",
+            "t",
+            vec!["--config", anchored.as_str()],
+        ),
+        ("vo", "", "paper", "t", vec!["--method", "vo"]),
+        // The simulator reboots the VO as β = 30 mm asks (SPEC §7.3's sessions).
+        ("self-corrective", "30", "closed-loop", "tc", vec![]),
+    ] {
+        let r = row(method, beta, reading);
+        assert_eq!(r[col("seed")], seed, "one flight for every method");
+        let (fused, stops) = (
+            d.s(&format!("{dir}/fused.csv")),
+            d.s(&format!("{dir}/stops.csv")),
+        );
+        let mut args = vec!["--out", fused.as_str(), "--stops", stops.as_str()];
+        args.extend_from_slice(&extra);
+        let o = fuse_in(&d, dir, &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (plan, truth) = (
+            d.s(&format!("{dir}/plan.csv")),
+            d.s(&format!("{dir}/truth.csv")),
+        );
+        let mut eval = vec!["eval", "--plan", &plan, "--truth", &truth, &fused];
+        if method != "vo" {
+            eval.extend_from_slice(&["--stops", &stops]);
+        }
+        let o = scfuse(&eval);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = stdout(&o);
+        for (metric, column, tolerance) in [
+            ("stop_err_mean_mm", "stop_err_mean_mm", 0.05),
+            ("rmse_path_mm", "rmse_path_mm", 0.05),
+            ("restarts", "restarts", 0.0),
+        ] {
+            let demo: f64 = r[col(column)].parse().expect("number");
+            let again = eval_value(&text, metric);
+            assert!(
+                (demo - again).abs() <= tolerance + 1e-9,
+                "{method} {beta} {reading} {metric}: {demo} in the demo, {again} again"
+            );
+        }
     }
 }
 
@@ -832,6 +935,111 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     let o = scfuse(&["compare"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--recording"), "{}", stderr(&o));
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, var.sqrt())
+}
+
+/// `demo`'s `per_stop.csv` pools into `table.csv`'s stop mean and standard deviation, its
+/// `trials.csv` averages into the table's path RMSE and restarts, and the trials' paired
+/// differences give the printed β comparison (`stdout`) its mean and standard error.
+fn the_trial_files_hold_what_the_tables_are_made_of(
+    d: &Scratch,
+    dir: &str,
+    table_csv: &str,
+    stdout: &str,
+) {
+    let (rows, col) = table(table_csv);
+    let per_stop = d.read(&format!("{dir}/per_stop.csv"));
+    let (stops, scol) = table(&per_stop);
+    let trials_text = d.read(&format!("{dir}/trials.csv"));
+    let (trials, tcol) = table(&trials_text);
+    let num = |v: &str| -> f64 { v.parse().unwrap_or_else(|_| panic!("number {v:?}")) };
+    for r in &rows {
+        let (m, case, beta, reading) = (
+            r[col("method")],
+            r[col("case")],
+            r[col("beta_mm")],
+            r[col("reading")],
+        );
+        let of = |x: &[&str], c: &dyn Fn(&str) -> usize| {
+            x[c("method")] == m
+                && (case == "average" || x[c("case")] == case)
+                && x[c("beta_mm")] == beta
+                && x[c("reading")] == reading
+        };
+        let errs: Vec<f64> = stops
+            .iter()
+            .filter(|s| of(s, &scol))
+            .map(|s| num(s[scol("stop_err_mm")]))
+            .collect();
+        let row_trials: Vec<&Vec<&str>> = trials.iter().filter(|t| of(t, &tcol)).collect();
+        let cases = if case == "average" { 2 } else { 1 };
+        assert_eq!(row_trials.len(), 2 * cases, "{m} {case} {beta} {reading}");
+        let hovered: usize = row_trials
+            .iter()
+            .map(|t| num(t[tcol("hovered_stops")]) as usize)
+            .sum();
+        assert!(hovered >= 16 * row_trials.len(), "{m} {case}: {hovered}");
+        assert_eq!(errs.len(), hovered, "{m} {case} {beta} {reading}");
+        let (mean, sd) = mean_sd(&errs);
+        let near = |a: f64, b: &str, what: &str| {
+            assert!(
+                (a - num(b)).abs() < 0.002,
+                "{m} {case} {beta} {reading} {what}: {a} from the trials, {b} in the table"
+            );
+        };
+        near(mean, r[col("stop_err_mean_mm")], "stop error mean");
+        near(sd, r[col("stop_err_sd_mm")], "stop error sd");
+        let over_trials = |c: &str| {
+            row_trials.iter().map(|t| num(t[tcol(c)])).sum::<f64>() / row_trials.len() as f64
+        };
+        near(
+            over_trials("rmse_path_mm"),
+            r[col("rmse_path_mm")],
+            "path RMSE",
+        );
+        near(over_trials("restarts"), r[col("restarts")], "restarts");
+    }
+    // The β comparison, from the trials' own means.
+    for (rule, reading) in [("SPEC", "paper"), ("hover-anchored", "hover-anchored")] {
+        for case in ["worst", "best"] {
+            let at = |beta: &str| -> Vec<f64> {
+                let mut v: Vec<(usize, f64)> = trials
+                    .iter()
+                    .filter(|t| {
+                        t[tcol("method")] == "self-corrective"
+                            && t[tcol("case")] == case
+                            && t[tcol("beta_mm")] == beta
+                            && t[tcol("reading")] == reading
+                    })
+                    .map(|t| {
+                        (
+                            num(t[tcol("trial")]) as usize,
+                            num(t[tcol("stop_err_mean_mm")]),
+                        )
+                    })
+                    .collect();
+                v.sort_by_key(|x| x.0);
+                v.into_iter().map(|x| x.1).collect()
+            };
+            let diffs: Vec<f64> = at("30").iter().zip(at("60")).map(|(a, b)| a - b).collect();
+            assert_eq!(diffs.len(), 2);
+            let (mean, sd) = mean_sd(&diffs);
+            let line = stdout
+                .lines()
+                .find(|l| l.starts_with(&format!("| {case} | {rule} | ")))
+                .unwrap_or_else(|| panic!("the β comparison's {case} {rule} row"));
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            assert!((mean - num(cells[3])).abs() < 0.006, "{line}: {mean}");
+            let se = sd / (diffs.len() as f64).sqrt();
+            assert!((se - num(cells[4])).abs() < 0.006, "{line}: {se}");
+        }
+    }
 }
 
 /// The rows of a CSV and the index of a header column.
