@@ -12,7 +12,7 @@ use scfuse_core::metrics::{evaluate, output_lag_to_truth, summarize, Summary, Tr
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
-use scfuse_sim::experiment::{paired_values, Paired};
+use scfuse_sim::experiment::{paired_clustered, Paired};
 
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
@@ -54,6 +54,10 @@ struct Row {
     /// The stop error of every hover window of every recording, in that order: the same
     /// windows for every row (they come from the truth), so rows compare stop by stop.
     per_stop_mm: Vec<Option<f64>>,
+    /// The place of each of those windows: its recording, and the first stop of that
+    /// recording's plan within γ of its own ([`places`]; a flight of several laps lists
+    /// each place once a lap).
+    per_stop_place: Vec<(usize, usize)>,
     /// This row's stop errors less the first row's, stop by stop (beyond SPEC; `None` in
     /// the first row itself): [`with_paired`].
     paired: Option<Paired>,
@@ -114,22 +118,53 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
             .iter()
             .flat_map(|m| m.per_stop.iter().map(|p| p.stop_err_mm))
             .collect(),
+        per_stop_place: metrics
+            .iter()
+            .zip(recordings)
+            .enumerate()
+            .flat_map(|(k, (m, r))| {
+                let place = places(&r.logs.plan_points(), cfg.detector.gamma_mm);
+                m.per_stop
+                    .iter()
+                    .map(move |p| (k, place.get(p.index).copied().unwrap_or(p.index)))
+                    .collect::<Vec<_>>()
+            })
+            .collect(),
         paired: None,
     }
 }
 
-/// Every row after the first compared with it stop by stop (`experiment::paired_values`):
-/// the table's first row is self-corrective at the first β, as configured, the method a
-/// facility weighs the others against. A few millimetres between two rows' means can be
-/// the stops' own scatter; the differences at the same stops, and their standard error,
-/// say whether it is more. The stops of one flight are not independent trials, so the
-/// test is a guide, not a proof (README, "Every method at once").
+/// For each stop of a plan, the index of the first stop within `gamma_mm` of it (itself
+/// if none before): the stops at one place, lap after lap, share the index.
+fn places(plan: &[scfuse_core::P2], gamma_mm: f64) -> Vec<usize> {
+    (0..plan.len())
+        .map(|i| {
+            (0..=i)
+                .find(|&j| (plan[j] - plan[i]).norm() <= gamma_mm)
+                .unwrap_or(i)
+        })
+        .collect()
+}
+
+/// Every row after the first compared with it stop by stop
+/// (`experiment::paired_clustered`): the table's first row is self-corrective at the first
+/// β, as configured, the method a facility weighs the others against. A few millimetres
+/// between two rows' means can be the stops' own scatter; the differences at the same
+/// stops, and their standard error, say whether it is more. The visits of one place in one
+/// recording (the laps of a flight) share what that place does to the sensors, so they are
+/// one cluster of the test, which counts places, not visits. Neighbouring places can
+/// share a bias too, so the test is a guide, not a proof (README, "Every method at once").
 fn with_paired(mut rows: Vec<Row>) -> Vec<Row> {
-    let Some(first) = rows.first().map(|r| r.per_stop_mm.clone()) else {
+    let Some((first, places)) = rows
+        .first()
+        .map(|r| (r.per_stop_mm.clone(), r.per_stop_place.clone()))
+    else {
         return rows;
     };
     for r in rows.iter_mut().skip(1) {
-        r.paired = paired_values(&r.per_stop_mm, &first);
+        // Every row is scored at the same windows (they come from the truth).
+        debug_assert_eq!(r.per_stop_place, places);
+        r.paired = paired_clustered(&r.per_stop_mm, &first, &places);
     }
     rows
 }
@@ -241,7 +276,8 @@ pub fn run(a: Args) -> Result<()> {
     let table = format!(
         "every method on {}; stop errors (mm) over the plan's stops, path errors against the \
          ideal path and the truth; Δ: each row's stop errors less row 1's at the same stops \
-         (mean, its standard error, and whether a paired t-test at 95 % tells it from none):\n{}",
+         (mean, its standard error, and whether a paired t-test at 95 % over the plan's places \
+         tells it from none):\n{}",
         described(&recordings),
         markdown(&rows)
     );
@@ -281,7 +317,7 @@ pub fn run(a: Args) -> Result<()> {
             },
         ];
         let intro = format!(
-            "scfuse {}: every method of the paper's Table 1 on {}, scored against the truth (SPEC §10; stop errors over the plan's stops, path errors against the ideal path and the truth). Δ: each row's stop errors less row 1's at the same stops, the mean, its standard error and whether a paired t-test at 95 % tells it from none (beyond SPEC; the stops of one flight are not independent trials, so take it as a guide). Figures of {}.",
+            "scfuse {}: every method of the paper's Table 1 on {}, scored against the truth (SPEC §10; stop errors over the plan's stops, path errors against the ideal path and the truth). Δ: each row's stop errors less row 1's at the same stops, the mean, its standard error and whether a paired t-test at 95 % tells it from none (beyond SPEC; the visits of one place, lap after lap, count as one; neighbouring stops can still share a bias, so take it as a guide). Figures of {}.",
             env!("CARGO_PKG_VERSION"),
             described(&recordings),
             first.name
@@ -431,4 +467,49 @@ fn bounds<'a>(points: impl Iterator<Item = &'a (f64, f64)>) -> (f64, f64, f64, f
     }
     let pad = 0.1 * (x1 - x0).max(y1 - y0).max(100.0);
     (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scfuse_core::p2;
+    use scfuse_sim::experiment::paired_values;
+
+    /// A plan flown twice lists each place twice: the two visits share an index, and so
+    /// does a stop within γ of an earlier one.
+    #[test]
+    fn the_stops_of_a_lapped_plan_fall_into_places() {
+        let lap = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
+        let mut plan: Vec<_> = lap.iter().chain(&lap).copied().collect();
+        plan.push(p2(1060.0, 30.0));
+        assert_eq!(places(&plan, 100.0), [0, 1, 2, 0, 1, 2, 1]);
+        assert_eq!(places(&plan, 10.0), [0, 1, 2, 0, 1, 2, 6]);
+    }
+
+    /// The rows are compared place by place: a difference repeated at every visit of three
+    /// places (+1, +2, +4 mm) over four laps is not told apart from none, as twelve
+    /// independent stops would tell it.
+    #[test]
+    fn rows_are_compared_by_place_not_by_visit() {
+        let row = |per_stop_mm: Vec<Option<f64>>| Row {
+            method: Method::SelfCorrective,
+            beta_mm: Some(30.0),
+            anchored: false,
+            summary: Summary::default(),
+            lag_s: None,
+            per_stop_place: (0..12).map(|i| (0, i % 3)).collect(),
+            per_stop_mm,
+            paired: None,
+        };
+        let first = row(vec![Some(10.0); 12]);
+        let other = row((0..12)
+            .map(|i| Some(10.0 + [1.0, 2.0, 4.0][i % 3]))
+            .collect());
+        let plain = paired_values(&other.per_stop_mm, &first.per_stop_mm).expect("pairs");
+        assert_eq!(plain.told_apart(), Some(true));
+        let rows = with_paired(vec![first, other]);
+        assert_eq!(rows[0].paired, None);
+        let p = rows[1].paired.expect("compared");
+        assert_eq!((p.n, p.dof, p.told_apart()), (12, 2, Some(false)));
+    }
 }

@@ -666,6 +666,96 @@ fn tune_scores_several_recordings_together() {
     );
 }
 
+/// On a flight that visits three places three times, `compare` tests each row against the
+/// first over the places: its standard error is the larger of the plain one and the
+/// cluster-robust one over the places, from the stop errors `eval` gives for each method.
+#[test]
+fn compare_counts_the_visits_of_one_place_as_one() {
+    let d = Scratch::new("compare-laps");
+    let scenario = d.write(
+        "laps.toml",
+        "[flight]\nstops = [[1000.0, 0.0], [2000.0, 0.0], [2000.0, 1000.0], [1000.0, 0.0], \
+         [2000.0, 0.0], [2000.0, 1000.0], [1000.0, 0.0], [2000.0, 0.0], [2000.0, 1000.0]]\n",
+    );
+    let o = scfuse(&[
+        "simulate",
+        "--scenario",
+        &scenario,
+        "--seed",
+        "3",
+        "--out",
+        &d.s("f"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (plan, uwb, vo, truth) = (
+        d.s("f/plan.csv"),
+        d.s("f/uwb.csv"),
+        d.s("f/vo.csv"),
+        d.s("f/truth.csv"),
+    );
+    let out = d.s("compare.csv");
+    let o = scfuse(&[
+        "compare", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--truth", &truth, "--out", &out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = d.read("compare.csv");
+    let (rows, col) = table(&csv);
+    // Each stop's error as eval gives it, for the first row (self-corrective at 30 mm) and
+    // for the raw UWB.
+    let per_stop = |method: &str| -> Vec<f64> {
+        let (fused, stops) = (
+            d.s(&format!("{method}.csv")),
+            d.s(&format!("{method}-stops.csv")),
+        );
+        let o = fuse_in(
+            &d,
+            "f",
+            &["--method", method, "--out", &fused, "--stops", &stops],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &fused, "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let j: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+        j["stops"]
+            .as_array()
+            .expect("stops")
+            .iter()
+            .map(|s| s["stop_err_mm"].as_f64().expect("a stop error"))
+            .collect()
+    };
+    let (first, raw) = (per_stop("self-corrective"), per_stop("uwb"));
+    assert_eq!((first.len(), raw.len()), (9, 9));
+    let d_mm: Vec<f64> = raw.iter().zip(&first).map(|(a, b)| a - b).collect();
+    let n = d_mm.len() as f64;
+    let mean = d_mm.iter().sum::<f64>() / n;
+    let plain = (d_mm.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let sums: Vec<f64> = (0..3)
+        .map(|place| d_mm.iter().skip(place).step_by(3).map(|x| x - mean).sum())
+        .collect();
+    let clustered = (sums.iter().map(|s| s * s).sum::<f64>() / (n * n) * 3.0 / 2.0).sqrt();
+    assert!(
+        (plain - clustered).abs() > 0.01,
+        "the places matter here: {plain} {clustered}"
+    );
+    let r = rows
+        .iter()
+        .find(|r| r[col("method")] == "uwb")
+        .unwrap_or_else(|| panic!("uwb in {csv}"));
+    let num = |c: &str| -> f64 { r[col(c)].parse().unwrap_or_else(|_| panic!("{c}: {r:?}")) };
+    assert!(
+        (num("stop_err_vs_first_mm") - mean).abs() < 0.002,
+        "{r:?}: {mean}"
+    );
+    let se = plain.max(clustered);
+    assert!(
+        (num("stop_err_vs_first_se_mm") - se).abs() < 0.002,
+        "{r:?}: {se}"
+    );
+    // Two degrees of freedom: Student's 4.303, not the 2.306 of nine independent stops.
+    let told = if mean.abs() > 4.303 * se { "yes" } else { "no" };
+    assert_eq!(r[col("stop_err_vs_first_told_apart")], told, "{r:?}");
+}
+
 #[test]
 fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     let d = Scratch::new("compare");

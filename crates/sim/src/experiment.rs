@@ -245,15 +245,19 @@ pub struct Paired {
     pub standard_error_mm: Option<f64>,
     /// Units at which setting a's value is below setting b's.
     pub a_better: usize,
+    /// The test's degrees of freedom: n − 1 for independent units ([`paired_values`]),
+    /// one less than the number of clusters for units that come in clusters
+    /// ([`paired_clustered`]).
+    pub dof: usize,
 }
 
 impl Paired {
     /// Whether the mean difference is told apart from none by a two-sided paired t-test at
-    /// 95 % (|mean| over its standard error beyond Student's t quantile with n − 1 degrees
-    /// of freedom); `None` with fewer than 2 units.
+    /// 95 % (|mean| over its standard error beyond Student's t quantile with [`Paired::dof`]
+    /// degrees of freedom); `None` with fewer than 2 units (or clusters).
     pub fn told_apart(&self) -> Option<bool> {
         let se = self.standard_error_mm?;
-        Some(self.mean_diff_mm.abs() > t_975(self.n - 1) * se)
+        Some(self.mean_diff_mm.abs() > t_975(self.dof) * se)
     }
 
     /// What the comparison shows, `a` and `b` naming the two settings: which is better when
@@ -332,6 +336,54 @@ pub fn paired_values(a: &[Option<f64>], b: &[Option<f64>]) -> Option<Paired> {
         mean_diff_mm: mean,
         standard_error_mm,
         a_better: d.iter().filter(|&&x| x < 0.0).count(),
+        dof: d.len() - 1,
+    })
+}
+
+/// [`paired_values`] for units that come in clusters, `cluster[i]` naming unit `i`'s
+/// (`compare`'s stops: the visits of one place in one recording, whose errors share what
+/// that place does to the sensors, lap after lap). The mean is over the units, as there.
+/// Its standard error is the larger of [`paired_values`]'s and the cluster-robust one
+/// (CR1: the sums of each cluster's deviations from the mean, squared, over n², times
+/// G/(G − 1) for G clusters), each a guard against the other's blind spot: the
+/// cluster-robust one sees a place's bias repeated at every visit, the plain one the scatter
+/// within places (a VO drift that grows lap after lap at every place alike, which the
+/// clusters' sums cancel). The test has G − 1 degrees of freedom. With one unit a cluster
+/// the two errors are the same. `None` when no unit has both values; no standard error
+/// with fewer than 2 clusters.
+pub fn paired_clustered<C: Ord + Copy>(
+    a: &[Option<f64>],
+    b: &[Option<f64>],
+    cluster: &[C],
+) -> Option<Paired> {
+    let d: Vec<(C, f64)> = a
+        .iter()
+        .zip(b)
+        .zip(cluster)
+        .filter_map(|((&x, &y), &c)| Some((c, x? - y?)))
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    let n = d.len() as f64;
+    let mean = d.iter().map(|x| x.1).sum::<f64>() / n;
+    let mut sums = std::collections::BTreeMap::<C, f64>::new();
+    for &(c, x) in &d {
+        *sums.entry(c).or_default() += x - mean;
+    }
+    let g = sums.len();
+    let standard_error_mm = (g >= 2).then(|| {
+        let clustered: f64 =
+            sums.values().map(|s| s * s).sum::<f64>() / (n * n) * g as f64 / (g - 1) as f64;
+        let plain = d.iter().map(|x| (x.1 - mean).powi(2)).sum::<f64>() / (n - 1.0) / n;
+        clustered.max(plain).sqrt()
+    });
+    Some(Paired {
+        n: d.len(),
+        mean_diff_mm: mean,
+        standard_error_mm,
+        a_better: d.iter().filter(|x| x.1 < 0.0).count(),
+        dof: g.saturating_sub(1),
     })
 }
 
@@ -411,11 +463,12 @@ mod tests {
 
     #[test]
     fn a_difference_is_told_apart_at_students_quantile() {
-        let p = |mean_diff_mm, n| Paired {
+        let p = |mean_diff_mm, n: usize| Paired {
             n,
             mean_diff_mm,
             standard_error_mm: Some(1.0),
             a_better: 0,
+            dof: n - 1,
         };
         // Ten trials: t = 2.262 at 9 degrees of freedom, where a normal 1.96 would call
         // 2.1 standard errors a difference.
@@ -425,5 +478,63 @@ mod tests {
         assert_eq!(p(2.0, 1000).told_apart(), Some(true));
         assert!((t_975(31) - 2.040).abs() < 0.002 && (t_975(120) - 1.980).abs() < 0.002);
         assert!(t_975(0).is_infinite());
+    }
+
+    /// Units in clusters: with one a cluster, the plain paired test; with a place's
+    /// difference repeated at every visit, the test counts places, not visits; with a
+    /// difference that varies within places alone, the plain error stands.
+    #[test]
+    fn clustered_units_are_tested_by_their_clusters() {
+        let a: Vec<Option<f64>> = [3.0, 1.0, 4.0, 1.5, 5.0, 9.0, 2.0, 6.0].map(Some).to_vec();
+        let b: Vec<Option<f64>> = [1.0, 1.5, 2.0, 1.0, 2.5, 6.0, 2.5, 3.0].map(Some).to_vec();
+        let alone: Vec<usize> = (0..a.len()).collect();
+        let plain = paired_values(&a, &b).expect("pairs");
+        let c = paired_clustered(&a, &b, &alone).expect("pairs");
+        assert_eq!(
+            (c.n, c.a_better, c.dof),
+            (plain.n, plain.a_better, plain.dof)
+        );
+        assert!((c.mean_diff_mm - plain.mean_diff_mm).abs() < 1e-12);
+        let (se, plain_se) = (
+            c.standard_error_mm.unwrap(),
+            plain.standard_error_mm.unwrap(),
+        );
+        assert!((se - plain_se).abs() < 1e-12, "{se} {plain_se}");
+        // Three places visited four times each, each place's difference the same at every
+        // visit (+1, +2, +4 mm, nothing else varies): twelve visits would tell +2.33 mm
+        // from none; three places, whose own differences scatter by 1.5 mm, do not.
+        let per_place = [1.0, 2.0, 4.0];
+        let d: Vec<Option<f64>> = (0..12).map(|i| Some(per_place[i % 3])).collect();
+        let zero = vec![Some(0.0); 12];
+        let places: Vec<usize> = (0..12).map(|i| i % 3).collect();
+        assert_eq!(paired_values(&d, &zero).unwrap().told_apart(), Some(true));
+        let c = paired_clustered(&d, &zero, &places).expect("pairs");
+        assert_eq!((c.n, c.dof), (12, 2));
+        // CR1 of a mean over equal clusters: the cluster means' standard error.
+        let (m, sd) = (
+            7.0 / 3.0,
+            ((1.0f64 - 7.0 / 3.0).powi(2) * 1.0
+                + (2.0f64 - 7.0 / 3.0).powi(2)
+                + (4.0f64 - 7.0 / 3.0).powi(2))
+            .sqrt()
+                / 2f64.sqrt(),
+        );
+        assert!((c.mean_diff_mm - m).abs() < 1e-12);
+        assert!((c.standard_error_mm.unwrap() - sd / 3f64.sqrt()).abs() < 1e-12);
+        assert_eq!(c.told_apart(), Some(false));
+        // A difference that grows lap after lap alike at every place: the clusters' sums
+        // cancel, and the plain standard error is kept.
+        let lap: Vec<Option<f64>> = (0..12).map(|i| Some(1.0 + (i / 3) as f64)).collect();
+        let c = paired_clustered(&lap, &zero, &places).expect("pairs");
+        let plain = paired_values(&lap, &zero).expect("pairs");
+        assert!(c.standard_error_mm.unwrap() > 0.0);
+        assert!((c.standard_error_mm.unwrap() - plain.standard_error_mm.unwrap()).abs() < 1e-12);
+        assert_eq!(c.dof, 2);
+        // One cluster: a mean, no test; a unit missing a value is left out.
+        let one = paired_clustered(&d, &zero, &[0; 12]).expect("pairs");
+        assert_eq!((one.standard_error_mm, one.told_apart()), (None, None));
+        let mut gap = d.clone();
+        gap[0] = None;
+        assert_eq!(paired_clustered(&gap, &zero, &places).unwrap().n, 11);
     }
 }
