@@ -140,7 +140,7 @@ pub fn run(a: Args) -> Result<()> {
         rows
     };
     if !a.no_figures {
-        let figures = figures(&a.out, &scenario, &config, a.seed, &table)?;
+        let figures = figures(&a.out, &scenario, &config, a.seed, &table, betas.as_ref())?;
         let header = format!(
             "scfuse {} — {} trials per case, seed {}, β ∈ {:?} mm; {:.1} s. Command: scfuse demo --trials {} --seed {}. \
              Table 1 uses the paper's reading of VO reboots (world-frame VO, a reboot only changes w); the closed-loop rows reboot the simulated VO (SPEC §13); \
@@ -172,6 +172,9 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
+/// One trial's mean stop errors (mm) at the second β and at the first.
+type Pair = (f64, f64);
+
 /// Self-corrective at the first two β of the run, compared trial by trial on the same
 /// flights, in each case (the paper's reading of reboots): the paper's finding that β =
 /// 30 mm beats 60 mm at the stops, held to the trials' own scatter (beyond the paper).
@@ -180,6 +183,9 @@ struct BetaComparison {
     /// Per case: SPEC's output rule, and with the hover anchor (the demo's
     /// `hover-anchored` rows, beyond SPEC) where the run has them.
     cases: Vec<(Case, Reading, experiment::Paired)>,
+    /// The same cases' trials: each trial's mean stop error at the second β and at the
+    /// first (the pairs the comparison differences).
+    trials: Vec<(Case, Reading, Vec<Pair>)>,
 }
 
 fn beta_comparison(results: &[experiment::RunResult], betas: &[f64]) -> Option<BetaComparison> {
@@ -198,9 +204,25 @@ fn beta_comparison(results: &[experiment::RunResult], betas: &[f64]) -> Option<B
             Some((c, r, p))
         })
         .collect();
+    let trials = cases
+        .iter()
+        .map(|&(c, r, _)| {
+            let (at0, at1) = (
+                experiment::per_trial(results, key(c, r, b0)),
+                experiment::per_trial(results, key(c, r, b1)),
+            );
+            let pairs = at1
+                .iter()
+                .zip(&at0)
+                .filter_map(|(&x, &y)| Some((x?, y?)))
+                .collect();
+            (c, r, pairs)
+        })
+        .collect();
     (!cases.is_empty()).then_some(BetaComparison {
         betas_mm: (b0, b1),
         cases,
+        trials,
     })
 }
 
@@ -213,6 +235,52 @@ fn rule(r: Reading) -> &'static str {
 }
 
 impl BetaComparison {
+    /// Each trial's mean stop error at the first β against the second, a point per trial,
+    /// SPEC's rule filled and the hover anchor's hollow, over the line on which the two
+    /// are equal: a point below it is a trial better at the first β.
+    fn plot(&self) -> Plot {
+        let (b0, b1) = self.betas_mm;
+        let all = self
+            .trials
+            .iter()
+            .flat_map(|t| t.2.iter().flat_map(|p| [p.0, p.1]));
+        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
+        let pad = ((hi - lo) * 0.08).max(1.0);
+        let (lo, hi) = ((lo - pad).max(0.0), hi + pad);
+        let mut series = vec![Series::new(
+            "",
+            GREY,
+            Style::Line(1),
+            vec![(lo, lo), (hi, hi)],
+        )];
+        for (c, r, pairs) in &self.trials {
+            let color = if *c == Case::Worst { FILT_C } else { VO_C };
+            let style = if *r == Reading::HoverAnchor {
+                Style::Rings(5)
+            } else {
+                Style::Dots(5)
+            };
+            series.push(Series::new(
+                &format!("{} case, {}", c.name(), rule(*r)),
+                color,
+                style,
+                pairs.clone(),
+            ));
+        }
+        Plot::Scatter {
+            title: format!("Each trial's mean stop error, β = {b0} against {b1} mm"),
+            series,
+            bounds: (lo, hi, lo, hi),
+            axes: (
+                format!("at β = {b1} mm (mm)"),
+                format!("at β = {b0} mm (mm)"),
+            ),
+        }
+    }
+
     /// What one case shows ([`experiment::Paired::verdict`]).
     fn verdict(&self, p: &experiment::Paired) -> String {
         let (b0, b1) = self.betas_mm;
@@ -399,6 +467,7 @@ fn figures(
     cfg: &Config,
     seed: u64,
     table: &[TableRow],
+    betas: Option<&BetaComparison>,
 ) -> Result<Vec<Figure>> {
     plots::init_fonts()?;
     let worst = Case1::new(sc, cfg, Case::Worst, seed);
@@ -636,6 +705,25 @@ fn figures(
             y_desc: "mm".into(),
         },
     )?;
+
+    if let Some(b) = betas {
+        let (b0, b1) = b.betas_mm;
+        let verdicts: Vec<String> = b
+            .cases
+            .iter()
+            .map(|(c, r, p)| format!("{} case, {}: {}", c.name(), rule(*r), b.verdict(p)))
+            .collect();
+        add(
+            "fig9_beta_trials",
+            &format!("β = {b0} against {b1} mm, trial by trial (beyond the paper)"),
+            format!(
+                "Each point is one simulated trial: its mean stop error with self-corrective at β = {b0} mm (up) against β = {b1} mm (across), the same flight fused both ways; below the grey line a trial is better at {b0} mm. Filled: SPEC's output rule; hollow: with the hover anchor. The paper found {b0} mm better (5.13 against 16.67 mm, worst case). The paired t-test (95 %): {}.",
+                verdicts.join("; ")
+            ),
+            (760, 720),
+            b.plot(),
+        )?;
+    }
 
     if let Some(&(k, anchor)) = worst.logs.anchor_loss.first() {
         let win: Vec<f64> = worst

@@ -70,6 +70,18 @@ pub enum Plot {
     },
     /// Plan views side by side.
     Panels(Vec<Plot>),
+    /// Two lengths against each other (mm), such as one value of each trial under two
+    /// settings.
+    Scatter {
+        /// Title.
+        title: String,
+        /// Series, drawn in order.
+        series: Vec<Series>,
+        /// (x0, x1, y0, y1) in mm.
+        bounds: (f64, f64, f64, f64),
+        /// Axis names (x, y).
+        axes: (String, String),
+    },
     /// Grouped bars with ± sd whiskers.
     Bars {
         /// Title.
@@ -203,6 +215,63 @@ where
     Ok(())
 }
 
+/// The legend of the named series, at `pos`.
+fn draw_legend<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    pos: SeriesLabelPosition,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(150, 150, 150))
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// A plan view, or any two lengths against each other: the series over a mesh with the
+/// given bounds (x0, x1, y0, y1) and axis names, and the legend at `legend`.
+fn xy_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[Series],
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    (x_desc, y_desc): (&str, &str),
+    legend: SeriesLabelPosition,
+) -> Result<()> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(58)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(9)
+        .y_labels(9)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .light_line_style(RGBColor(246, 246, 246))
+        .bold_line_style(RGBColor(222, 222, 222))
+        .draw()
+        .map_err(err)?;
+    for s in series {
+        draw_series(&mut chart, s)?;
+    }
+    draw_legend(&mut chart, legend)
+}
+
 fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> Result<()> {
     match plot {
         Plot::Panels(views) => {
@@ -216,45 +285,31 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
             series,
             bounds,
             legend_mid,
-        } => {
-            let (x0, x1, y0, y1) = *bounds;
-            let mut chart = ChartBuilder::on(root)
-                .caption(title, (FONT, 20))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(58)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc("x (mm)")
-                .y_desc("y (mm)")
-                .x_labels(9)
-                .y_labels(9)
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
-                .light_line_style(RGBColor(246, 246, 246))
-                .bold_line_style(RGBColor(222, 222, 222))
-                .draw()
-                .map_err(err)?;
-            for s in series {
-                draw_series(&mut chart, s)?;
-            }
-            chart
-                .configure_series_labels()
-                .position(if *legend_mid {
-                    SeriesLabelPosition::MiddleMiddle
-                } else {
-                    SeriesLabelPosition::UpperRight
-                })
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .label_font((FONT, 13))
-                .draw()
-                .map_err(err)?;
-        }
+        } => xy_chart(
+            root,
+            title,
+            series,
+            *bounds,
+            ("x (mm)", "y (mm)"),
+            if *legend_mid {
+                SeriesLabelPosition::MiddleMiddle
+            } else {
+                SeriesLabelPosition::UpperRight
+            },
+        )?,
+        Plot::Scatter {
+            title,
+            series,
+            bounds,
+            axes,
+        } => xy_chart(
+            root,
+            title,
+            series,
+            *bounds,
+            (&axes.0, &axes.1),
+            SeriesLabelPosition::UpperLeft,
+        )?,
         Plot::Bars {
             title,
             labels,
@@ -325,14 +380,7 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                 });
                 chart.draw_series(bars).map_err(err)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .label_font((FONT, 13))
-                .draw()
-                .map_err(err)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
         Plot::Heat {
             title,
@@ -464,14 +512,7 @@ fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> 
                         PathElement::new(vec![(x, yy), (x + 18, yy)], c.stroke_width(2))
                     });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .label_font((FONT, 13))
-                .draw()
-                .map_err(err)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
     }
     Ok(())

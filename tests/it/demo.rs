@@ -2,13 +2,14 @@
 
 use crate::util::{eval_value, fuse_in, number_between, scfuse, stderr, stdout, tune_in, Scratch};
 
-const FIGURES: [&str; 7] = [
+const FIGURES: [&str; 8] = [
     "fig4a_raw",
     "fig4b_filtered",
     "fig5_outliers",
     "fig6_self_corrective",
     "fig7_fusions",
     "fig8_bars",
+    "fig9_beta_trials",
     "mutual_error",
 ];
 

@@ -292,21 +292,25 @@ pub fn t_975(df: usize) -> f64 {
 /// Row `a` against row `b` by trial: each trial's mean stop error (SPEC §10, over its hover
 /// windows) in `a` less that in `b`. `None` when no trial has both.
 pub fn paired(results: &[RunResult], a: Key, b: Key) -> Option<Paired> {
+    paired_values(&per_trial(results, a), &per_trial(results, b))
+}
+
+/// Row `k`'s mean stop error of each trial of the results, in trial order (every trial of
+/// any row has a place; `None` where row `k` has no run or no hover window in it), as
+/// [`paired`] compares them.
+pub fn per_trial(results: &[RunResult], k: Key) -> Vec<Option<f64>> {
     let mut trials: Vec<usize> = results.iter().map(|r| r.trial).collect();
     trials.sort_unstable();
     trials.dedup();
-    let per_trial = |k: Key| -> Vec<Option<f64>> {
-        trials
-            .iter()
-            .map(|&t| {
-                results
-                    .iter()
-                    .find(|r| r.key == k && r.trial == t)
-                    .and_then(|r| mean_stop_err_mm(&r.metrics))
-            })
-            .collect()
-    };
-    paired_values(&per_trial(a), &per_trial(b))
+    trials
+        .iter()
+        .map(|&t| {
+            results
+                .iter()
+                .find(|r| r.key == k && r.trial == t)
+                .and_then(|r| mean_stop_err_mm(&r.metrics))
+        })
+        .collect()
 }
 
 /// One run's mean stop error (mm) over its hover windows, if it has any.
