@@ -711,7 +711,11 @@ fn figures(
         let verdicts: Vec<String> = b
             .cases
             .iter()
-            .map(|(c, r, p)| format!("{} case, {}: {}", c.name(), rule(*r), b.verdict(p)))
+            .map(|(c, r, p)| {
+                let v = b.verdict(p);
+                let v = v.trim_end_matches(" (paired t-test, 95 %)");
+                format!("{} case, {}: {v}", c.name(), rule(*r))
+            })
             .collect();
         add(
             "fig9_beta_trials",
