@@ -240,45 +240,28 @@ impl BetaComparison {
     /// are equal: a point below it is a trial better at the first β.
     fn plot(&self) -> Plot {
         let (b0, b1) = self.betas_mm;
-        let all = self
+        let groups = self
             .trials
             .iter()
-            .flat_map(|t| t.2.iter().flat_map(|p| [p.0, p.1]));
-        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-        let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
-        let pad = ((hi - lo) * 0.08).max(1.0);
-        let (lo, hi) = ((lo - pad).max(0.0), hi + pad);
-        let mut series = vec![Series::new(
-            "",
-            GREY,
-            Style::Line(1),
-            vec![(lo, lo), (hi, hi)],
-        )];
-        for (c, r, pairs) in &self.trials {
-            let color = if *c == Case::Worst { FILT_C } else { VO_C };
-            let style = if *r == Reading::HoverAnchor {
-                Style::Rings(5)
-            } else {
-                Style::Dots(5)
-            };
-            series.push(Series::new(
-                &format!("{} case, {}", c.name(), rule(*r)),
-                color,
-                style,
-                pairs.clone(),
-            ));
-        }
-        Plot::Scatter {
-            title: format!("Each trial's mean stop error, β = {b0} against {b1} mm"),
-            series,
-            bounds: (lo, hi, lo, hi),
-            axes: (
+            .map(|(c, r, pairs)| {
+                let color = if *c == Case::Worst { FILT_C } else { VO_C };
+                let style = if *r == Reading::HoverAnchor {
+                    Style::Rings(5)
+                } else {
+                    Style::Dots(5)
+                };
+                let name = format!("{} case, {}", c.name(), rule(*r));
+                Series::new(&name, color, style, pairs.clone())
+            })
+            .collect();
+        plots::paired_scatter(
+            format!("Each trial's mean stop error, β = {b0} against {b1} mm"),
+            (
                 format!("at β = {b1} mm (mm)"),
                 format!("at β = {b0} mm (mm)"),
             ),
-        }
+            groups,
+        )
     }
 
     /// What one case shows ([`experiment::Paired::verdict`]).

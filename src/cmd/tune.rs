@@ -11,7 +11,8 @@ use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, Flights, Grid, Scored};
 use scfuse_sim::Case;
 
-use crate::report::plots::{self, Plot};
+use crate::report::plots::{self, Plot, Series, Style};
+use plotters::style::RGBColor;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum ModelArg {
@@ -120,12 +121,45 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// The best setting's other values at the first two β: each β with its scores.
+fn beta_pair(
+    scored: &[Scored],
+    best: Option<&Scored>,
+    betas: &[f64],
+) -> Option<((f64, Scored), (f64, Scored))> {
+    let (&b0, &b1, best) = (betas.first()?, betas.get(1)?, best?);
+    let at = |b| tune::with_beta(scored, &best.point, b);
+    Some(((b0, at(b0)?), (b1, at(b1)?)))
+}
+
+/// `beta_flights`: [`beta_pair`]'s flights, each flight's mean stop error at the first β
+/// against that at the second (the figure of the printed comparison).
+fn beta_flights_plot(((b0, x), (b1, y)): &((f64, Scored), (f64, Scored)), flights: &str) -> Plot {
+    let pts = y
+        .per_flight_mm
+        .iter()
+        .zip(&x.per_flight_mm)
+        .filter_map(|(&a, &b)| Some((a?, b?)))
+        .collect();
+    plots::paired_scatter(
+        format!("Each flight's mean stop error, β = {b0} against {b1} mm"),
+        (
+            format!("at β = {b1} mm (mm)"),
+            format!("at β = {b0} mm (mm)"),
+        ),
+        vec![Series::new(
+            &format!("{flights}, the best setting's other values"),
+            RGBColor(200, 40, 40),
+            Style::Dots(5),
+            pts,
+        )],
+    )
+}
+
 /// The first two β compared flight by flight at the best setting's other values (the
 /// paper's β finding held to the flights' scatter, beyond the paper): the line to print.
 fn beta_at_best(scored: &[Scored], best: Option<&Scored>, betas: &[f64]) -> Option<String> {
-    let (&b0, &b1, best) = (betas.first()?, betas.get(1)?, best?);
-    let at = |b| tune::with_beta(scored, &best.point, b);
-    let (x, y) = (at(b0)?, at(b1)?);
+    let ((b0, x), (b1, y)) = beta_pair(scored, best, betas)?;
     let p = scfuse_sim::experiment::paired_values(&x.per_flight_mm, &y.per_flight_mm)?;
     let se = p
         .standard_error_mm
@@ -235,10 +269,13 @@ pub fn run(a: Args) -> Result<()> {
     }
     crate::files::out_folder(&a.out)?;
     let recorded = a.recorded.load(&base)?;
-    let source = if recorded.is_empty() {
-        format!("{} simulated {} trials", a.trials, a.case.name())
+    let (source, flights_label) = if recorded.is_empty() {
+        let trials = format!("{} simulated {} trials", a.trials, a.case.name());
+        (trials.clone(), trials)
     } else {
-        super::recorded::described(&recorded)
+        let n = recorded.len();
+        let label = format!("{n} recording{}", if n == 1 { "" } else { "s" });
+        (super::recorded::described(&recorded), label)
     };
     let flights = if recorded.is_empty() {
         let sc = super::simulate::load_scenario(a.scenario.as_deref())?;
@@ -386,6 +423,14 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(line) = beta_at_best(&scored, ranked.first(), &grid.beta_mm) {
         println!("{line}");
+    }
+    if let Some(pair) = beta_pair(&scored, ranked.first(), &grid.beta_mm) {
+        plots::save(
+            &a.out,
+            "beta_flights",
+            (760, 720),
+            &beta_flights_plot(&pair, &flights_label),
+        )?;
     }
     Ok(())
 }

@@ -51,6 +51,33 @@ impl Series {
 /// One group of bars: name, colour, and per category the mean and sd (if any).
 pub type BarGroup = (String, RGBColor, Vec<Option<(f64, f64)>>);
 
+/// One value of each unit (a trial, a flight) under two settings, a point per unit, over
+/// the grey line on which the two are equal: below it, a unit is better under the
+/// setting on the y axis. `axes` names the x and y settings; the bounds fit every point.
+pub fn paired_scatter(title: String, axes: (String, String), groups: Vec<Series>) -> Plot {
+    let all = groups
+        .iter()
+        .flat_map(|g| g.pts.iter().flat_map(|p| [p.0, p.1]));
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
+    let pad = ((hi - lo) * 0.08).max(1.0);
+    let (lo, hi) = ((lo - pad).max(0.0), hi + pad);
+    let diagonal = Series::new(
+        "",
+        RGBColor(150, 150, 150),
+        Style::Line(1),
+        vec![(lo, lo), (hi, hi)],
+    );
+    Plot::Scatter {
+        title,
+        series: std::iter::once(diagonal).chain(groups).collect(),
+        bounds: (lo, hi, lo, hi),
+        axes,
+    }
+}
+
 /// A legend glyph: two strokes and a circle of radius r with its style.
 type Glyph = (Vec<(i32, i32)>, Vec<(i32, i32)>, i32, ShapeStyle);
 

@@ -204,6 +204,14 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         html.contains("trials.csv and per_stop.csv"),
         "the report names them"
     );
+    // The β comparison's figure: a point per trial of each case and output rule (2 × 2
+    // × 2 trials), and the four legend glyphs.
+    let fig9 = d.read("par/fig9_beta_trials.svg");
+    assert_eq!(
+        fig9.matches("<circle").count(),
+        8 + 4,
+        "fig9_beta_trials.svg"
+    );
     assert_eq!(d.read("par/trials.csv"), d.read("ser/trials.csv"));
     assert_eq!(d.read("par/per_stop.csv"), d.read("ser/per_stop.csv"));
     // The fault matrix: in stdout, faults.csv and the report, one row per fault.
@@ -490,9 +498,14 @@ fn tune_compares_the_two_betas_flight_by_flight_at_the_best_setting() {
         )),
         "{text}"
     );
+    // Its figure: a point per flight, and the legend's.
+    let svg = d.read("t/beta_flights.svg");
+    assert_eq!(svg.matches("<circle").count(), 3 + 1, "beta_flights.svg");
+    assert!(d.path("t/beta_flights.png").exists());
     // One β: nothing to compare.
     let text = tune("1", "30", "one");
     assert!(!text.contains(" against "), "{text}");
+    assert!(!d.path("one/beta_flights.svg").exists());
 }
 
 #[test]
