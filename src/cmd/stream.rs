@@ -374,6 +374,9 @@ pub fn run(a: Args) -> Result<()> {
         None => cfg.correction.vo_frame == VoFrame::Session,
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
+    if a.mavlink.is_some() {
+        engine.watch_covariance(cfg.mavlink.uwb_var);
+    }
     if let Some(hold_s) = engine.hold_s() {
         let t = &cfg.time;
         eprintln!(

@@ -1319,3 +1319,104 @@ fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
     check_received(&received, &out, &err, &logs);
     assert_eq!(summary_value(&err, "mavlink_undelivered"), 0, "{err}");
 }
+
+/// The variance sent for filtered UWB: with SPEC's P (`mavlink.uwb_var = "p"`), the
+/// stream says once that it understates the error, and it does, by two orders of
+/// magnitude in variance against the truth; with `"consistent"` nothing is said and what
+/// is sent is within a small factor of the error the truth shows (pymavlink decodes both
+/// recordings). The VO's configured variance is left as it is.
+#[test]
+fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_innovations() {
+    require_python_module("pymavlink");
+    let d = Scratch::new("stream-uwb-var");
+    let (lines, logs) = write_records(&d, 14);
+    let input = lines.join("\n") + "\n";
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/mavlink_rx.py");
+    let consistent = d.write("consistent.toml", "[mavlink]\nuwb_var = \"consistent\"\n");
+    let truth = |t: f64| {
+        let k = logs
+            .truth
+            .partition_point(|s| s.t_s < t)
+            .clamp(1, logs.truth.len() - 1);
+        let (a, b) = (&logs.truth[k - 1], &logs.truth[k]);
+        let f = ((t - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0);
+        a.p_world_mm + (b.p_world_mm - a.p_world_mm) * f
+    };
+    // (the said warnings, the mean squared error per axis over the mean variance sent, for
+    // the messages made from filtered UWB)
+    let run = |extra: &[&str], name: &str| -> (Vec<String>, f64) {
+        let file = d.s(name);
+        let addr = format!("file:{file}");
+        let plan = d.s("plan.csv");
+        let mut args = vec!["--plan", plan.as_str(), "--mavlink", addr.as_str()];
+        args.extend_from_slice(extra);
+        let (code, out, err) = run_stream(&args, &input);
+        assert_eq!(code, 0, "{err}");
+        let said: Vec<String> = events(&out, "warning")
+            .iter()
+            .filter_map(|w| w["message"].as_str())
+            .filter(|m| m.contains("understates its error"))
+            .map(str::to_string)
+            .collect();
+        let o = Command::new("python3")
+            .args([script, &addr, "3", "120"])
+            .output()
+            .expect("python3");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let est = estimates(&out);
+        let (mut err2, mut var, mut n) = (0.0, 0.0, 0usize);
+        let mut k = 0;
+        for line in String::from_utf8_lossy(&o.stdout).lines().skip(1) {
+            let m: serde_json::Value = serde_json::from_str(line).expect("json");
+            if m["type"] != "VISION_POSITION_ESTIMATE" {
+                continue;
+            }
+            let usec = m["usec"].as_u64().expect("usec");
+            while k < est.len()
+                && ((est[k]["t_s"].as_f64().expect("t") * 1e6).round() as u64) < usec
+            {
+                k += 1;
+            }
+            let e = est[k];
+            let cov = m["covariance"][0].as_f64().expect("covariance") * 1e6;
+            if e["source"] != "uwb" {
+                assert!(
+                    (cov - 100.0).abs() < 1e-3,
+                    "the VO's configured variance: {cov}"
+                );
+                continue;
+            }
+            let p = scfuse_core::p2(
+                m["y"].as_f64().expect("y") * 1000.0,
+                m["x"].as_f64().expect("x") * 1000.0,
+            );
+            err2 += (p - truth(usec as f64 / 1e6)).norm_squared() / 2.0;
+            var += cov;
+            n += 1;
+        }
+        assert!(n > 100, "{n} messages from filtered UWB");
+        (said, err2 / var)
+    };
+    let (said_p, p_ratio) = run(&[], "p.mavlink");
+    assert_eq!(said_p.len(), 1, "said once: {said_p:?}");
+    assert!(p_ratio > 100.0, "P understates: {p_ratio}");
+    let (said, ratio) = run(&["--config", consistent.as_str()], "consistent.mavlink");
+    assert!(said.is_empty(), "{said:?}");
+    assert!((0.5..10.0).contains(&ratio), "{ratio}");
+    assert!(ratio < p_ratio / 20.0, "{ratio} against {p_ratio}");
+    // The filtered UWB alone (ctra-uwb, every output from the filter): what is left above
+    // 1 is not self-corrective's switch to the filter when it disagrees with the VO.
+    let alone = d.write(
+        "ctra-uwb.toml",
+        "method = \"ctra-uwb\"\n[mavlink]\nuwb_var = \"consistent\"\n",
+    );
+    let (said, ctra_ratio) = run(&["--config", alone.as_str()], "ctra-uwb.mavlink");
+    assert!(said.is_empty(), "{said:?}");
+    assert!((0.5..10.0).contains(&ctra_ratio), "{ctra_ratio}");
+    eprintln!(
+        "filtered UWB, mean squared error per axis over the mean variance sent: {p_ratio:.1} \
+         with P, {ratio:.2} with \"consistent\", {ctra_ratio:.2} for ctra-uwb with \
+         \"consistent\"; with P, stream said: {}",
+        said_p[0]
+    );
+}

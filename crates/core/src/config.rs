@@ -109,6 +109,20 @@ pub enum OmegaMeas {
     Slope,
 }
 
+/// The position variance sent over MAVLink while the filtered UWB is the active source
+/// (`mavlink.uwb_var`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum UwbVar {
+    /// The EKF's P (SPEC §13). With SPEC §4's R (25 mm² on x and y) it claims a few
+    /// millimetres for a UWB whose fixes scatter by tens.
+    #[default]
+    P,
+    /// Beyond SPEC: P times how much larger the filter's x–y innovations run than P and R
+    /// predict ([`crate::filter::Consistency`]), never less than P.
+    Consistent,
+}
+
 /// What `stream` does with a sensor whose clock steps back by more than `ekf.gap_s`
 /// (beyond SPEC; `time.clock_step`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -635,6 +649,9 @@ pub struct MavlinkConfig {
     pub origin_mm: [f64; 3],
     /// Position variance (m²) sent while the VO is the active source.
     pub vo_var_m2: f64,
+    /// Position variance sent while the filtered UWB is the active source: the EKF's P
+    /// (SPEC §13), or P made consistent with the filter's innovations (beyond SPEC).
+    pub uwb_var: UwbVar,
     /// Variance of z (m²).
     pub z_var_m2: f64,
     /// Variance of roll, pitch and yaw (rad²).
@@ -652,6 +669,7 @@ impl Default for MavlinkConfig {
             world_to_enu_rad: 0.0,
             origin_mm: [0.0; 3],
             vo_var_m2: 1e-4,
+            uwb_var: UwbVar::P,
             z_var_m2: 1e-4,
             angle_var_rad2: 0.01,
             system_id: 1,
@@ -743,6 +761,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("mavlink.world_to_enu_rad", "rad, counter-clockwise, from the world frame to ENU (0: world x east)"),
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
     ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
+    ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations)"),
     ("mavlink.z_var_m2", "m²: the variance of z"),
     ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
     ("mavlink.system_id", "MAVLink system id"),

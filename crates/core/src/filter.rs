@@ -36,6 +36,59 @@ impl Init {
     }
 }
 
+/// How much larger the filter's x–y innovations run than its P and R predict (beyond
+/// SPEC; `mavlink.uwb_var = "consistent"`). Before each update the innovation of x and y,
+/// r = (x, y) − (x⁻, y⁻), has the covariance S = P⁻_xy + R_xy if P and R are right, and
+/// its normalised square rᵀ S⁻¹ r (NIS) then averages 2. The ratio is an exponentially
+/// weighted mean of NIS / 2 over about [`Consistency::TAU_S`] of data time, so it follows
+/// the data at any rate. SPEC §4's R (25 mm² on x and y) beside a Pozyx whose fixes
+/// scatter by 70 mm reads hundreds: P, which the MAVLink covariance carries, then claims
+/// millimetres for an error of centimetres.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Consistency {
+    mean_half_nis: f64,
+    first_t: Option<f64>,
+    last_t: f64,
+}
+
+impl Consistency {
+    /// Time constant (s, data time) of the mean.
+    pub const TAU_S: f64 = 10.0;
+
+    /// Takes one update's innovation `r` (mm) with the filter's prior x–y covariance plus
+    /// R (`s`: xx, xy, yy; mm²), at time `t` (s). A singular `s` is skipped.
+    pub fn push(&mut self, t: f64, r: P2, (sxx, sxy, syy): (f64, f64, f64)) {
+        let det = sxx * syy - sxy * sxy;
+        if !(det > 0.0 && det.is_finite()) {
+            return;
+        }
+        let nis = (r.x * r.x * syy - 2.0 * r.x * r.y * sxy + r.y * r.y * sxx) / det;
+        if !nis.is_finite() {
+            return;
+        }
+        let w = match self.first_t {
+            None => {
+                self.first_t = Some(t);
+                1.0
+            }
+            Some(_) => 1.0 - (-(t - self.last_t).max(0.0) / Self::TAU_S).exp(),
+        };
+        self.mean_half_nis += w * (0.5 * nis - self.mean_half_nis);
+        self.last_t = t;
+    }
+
+    /// The ratio: about 1 for a filter whose P and R fit its data, above it when the
+    /// innovations run larger; `None` before a first update.
+    pub fn ratio(&self) -> Option<f64> {
+        self.first_t.map(|_| self.mean_half_nis)
+    }
+
+    /// Data time (s) the ratio has been taken over.
+    pub fn span_s(&self) -> f64 {
+        self.first_t.map_or(0.0, |t0| self.last_t - t0)
+    }
+}
+
 /// A fix the gate refused (`ekf.gate_k`): its distance from the fixes before it and the
 /// limit it exceeded (mm).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,6 +206,15 @@ pub struct Tracker<const N: usize> {
     /// Per channel, with `ekf.gate_k` > 0.
     gates: Option<[Gate; N]>,
     gated: Option<Gated>,
+    /// The innovations' consistency with P and R, once asked for
+    /// ([`Tracker::track_consistency`], or `mavlink.uwb_var = "consistent"`).
+    consistency: Option<Consistency>,
+    /// [`Tracker::position_var`] scales P by the consistency ratio
+    /// (`mavlink.uwb_var = "consistent"`).
+    consistent_var: bool,
+    /// What it scales P by: the ratio where that is above 1 with `consistent_var`, else
+    /// 1 (a product that leaves P's bits as they are).
+    var_scale: f64,
 }
 
 impl<const N: usize> Tracker<N> {
@@ -170,7 +232,23 @@ impl<const N: usize> Tracker<N> {
             gap_s: cfg.ekf.gap_s,
             gates: (cfg.ekf.gate_k > 0.0).then(|| std::array::from_fn(|_| Gate::new(cfg))),
             gated: None,
+            consistent_var: cfg.mavlink.uwb_var == crate::config::UwbVar::Consistent,
+            var_scale: 1.0,
+            consistency: (cfg.mavlink.uwb_var == crate::config::UwbVar::Consistent)
+                .then(Consistency::default),
         }
+    }
+
+    /// Estimates, from here on, how consistent the filter's innovations are with its P and
+    /// R ([`Consistency`]; beyond SPEC, for `stream` to say when the covariance it sends
+    /// understates the error). The estimates are unchanged.
+    pub fn track_consistency(&mut self) {
+        self.consistency.get_or_insert_with(Consistency::default);
+    }
+
+    /// [`Consistency::ratio`], once tracked and updated.
+    pub fn consistency(&self) -> Option<&Consistency> {
+        self.consistency.as_ref().filter(|c| c.ratio().is_some())
     }
 
     /// Channel `ch` carries precise positions (the VO of `fusion-direct`): its §5 fits
@@ -219,6 +297,15 @@ impl<const N: usize> Tracker<N> {
         let m = self.derivers[ch].push(t, p.x, p.y);
         if let Some(f) = self.ekf.as_mut().filter(|_| init.is_none()) {
             f.predict(t);
+            if let Some(c) = self.consistency.as_mut() {
+                let r = p2(m.u[IX] - f.s[IX], m.u[IY] - f.s[IY]);
+                let (rx, ry) = (self.noise.r[IX], self.noise.r[IY]);
+                let s = (f.p[(IX, IX)] + rx, f.p[(IX, IY)], f.p[(IY, IY)] + ry);
+                c.push(t, r, s);
+                if self.consistent_var {
+                    self.var_scale = c.ratio().map_or(1.0, |r| r.max(1.0));
+                }
+            }
             if f.update(&m.u, &m.mask).is_err() {
                 init = Some(Init::Numerical);
             }
@@ -255,11 +342,12 @@ impl<const N: usize> Tracker<N> {
         })
     }
 
-    /// Mean of the x and y posterior variances (mm²).
+    /// Mean of the x and y posterior variances (mm²); with `mavlink.uwb_var =
+    /// "consistent"`, times the [`Consistency`] ratio where that is above 1.
     pub fn position_var(&self) -> Option<f64> {
         self.ekf
             .as_ref()
-            .map(|f| 0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]))
+            .map(|f| 0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]) * self.var_scale)
     }
 
     /// Time of the last sample.
@@ -278,6 +366,61 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
+
+    /// A hover whose fixes scatter as R says reads about 1; one that scatters by 70 mm,
+    /// beside SPEC's 5 mm, hundreds. Tracking changes no estimate; `mavlink.uwb_var =
+    /// "consistent"` scales the variance by the ratio.
+    #[test]
+    fn the_innovations_tell_how_far_p_and_r_understate_the_scatter() {
+        let hover = |sd: f64, cfg: &Config, track: bool| {
+            let mut tr = Tracker::<1>::new(cfg);
+            if track {
+                tr.track_consistency();
+            }
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            let n = Normal::new(0.0, sd).expect("sd");
+            for k in 0..1600 {
+                let p = p2(1000.0 + n.sample(&mut rng), 500.0 + n.sample(&mut rng));
+                tr.push(0, k as f64 / 27.0, p);
+            }
+            tr
+        };
+        let spec = Config::default();
+        let matched = hover(5.0, &spec, true);
+        let c = matched.consistency().expect("tracked");
+        let ratio = c.ratio().expect("updated");
+        assert!((0.6..1.6).contains(&ratio), "{ratio}");
+        // From the first update after the initialising fix to the last.
+        assert!((c.span_s() - 1598.0 / 27.0).abs() < 1e-9, "{}", c.span_s());
+        let wide = hover(70.0, &spec, true);
+        let ratio = wide
+            .consistency()
+            .and_then(Consistency::ratio)
+            .expect("ratio");
+        assert!(ratio > 50.0, "{ratio}");
+        // Tracking alone changes nothing the filter gives.
+        let untracked = hover(70.0, &spec, false);
+        assert!(untracked.consistency().is_none());
+        assert_eq!(untracked.position(), wide.position());
+        assert_eq!(untracked.position_var(), wide.position_var());
+        // "consistent": the variance times the ratio (never below P).
+        let mut cfg = Config::default();
+        cfg.mavlink.uwb_var = crate::config::UwbVar::Consistent;
+        let scaled = hover(70.0, &cfg, false);
+        let (p, v) = (
+            wide.position_var().expect("var"),
+            scaled.position_var().expect("var"),
+        );
+        assert!((v / p - ratio).abs() < 1e-9 * ratio, "{v} {p} {ratio}");
+        assert_eq!(scaled.position(), wide.position());
+        let scaled_matched = hover(5.0, &cfg, false);
+        let r = scaled_matched.consistency().and_then(Consistency::ratio);
+        let (p, v) = (
+            matched.position_var().expect("var"),
+            scaled_matched.position_var().expect("var"),
+        );
+        assert!(v >= p && (v / p - r.expect("ratio").max(1.0)).abs() < 1e-9);
+    }
 
     #[test]
     fn filtered_hover_beats_raw_noise() {

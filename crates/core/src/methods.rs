@@ -11,7 +11,7 @@ use crate::align::{Estimated, OpeningCheck};
 use crate::config::{Config, DelaySetting, Divergence, Method, VoAxes, VoFrame};
 use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
-use crate::filter::{Init, Tracker};
+use crate::filter::{Consistency, Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::types::{
     median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
@@ -35,6 +35,26 @@ pub trait Fuser: Send {
     /// method without one).
     fn rate_rules(&self) -> RateRules {
         RateRules::default()
+    }
+    /// Starts estimating how consistent the innovations of the filters whose variance the
+    /// estimates carry are with their P and R ([`Consistency`]; beyond SPEC). The estimates
+    /// are unchanged. Nothing for a method without a filter.
+    fn track_consistency(&mut self) {}
+    /// That estimate, once tracked and updated: the filter's whose innovations run the
+    /// furthest past its P and R.
+    fn consistency(&self) -> Option<Consistency> {
+        None
+    }
+}
+
+/// The one of two filters' consistency estimates whose innovations run the furthest past
+/// its P and R.
+fn worse(a: Option<&Consistency>, b: Option<&Consistency>) -> Option<Consistency> {
+    let ratio = |c: &Option<&Consistency>| c.and_then(Consistency::ratio);
+    if ratio(&b) > ratio(&a) {
+        b.copied()
+    } else {
+        a.or(b).copied()
     }
 }
 
@@ -93,6 +113,12 @@ impl Fuser for InWorldAxes {
     }
     fn rate_rules(&self) -> RateRules {
         self.inner.rate_rules()
+    }
+    fn track_consistency(&mut self) {
+        self.inner.track_consistency();
+    }
+    fn consistency(&self) -> Option<Consistency> {
+        self.inner.consistency()
     }
 }
 
@@ -1156,6 +1182,14 @@ impl Fuser for SelfCorrective {
         self.uwb.rate_rules()
     }
 
+    fn track_consistency(&mut self) {
+        self.uwb.track_consistency();
+    }
+
+    fn consistency(&self) -> Option<Consistency> {
+        self.uwb.consistency().copied()
+    }
+
     fn method(&self) -> Method {
         Method::SelfCorrective
     }
@@ -1297,6 +1331,16 @@ impl Fuser for Baseline {
         self.single.rate_rules() + self.direct.rate_rules()
     }
 
+    fn track_consistency(&mut self) {
+        self.single.track_consistency();
+        self.direct.track_consistency();
+    }
+
+    fn consistency(&self) -> Option<Consistency> {
+        // One of the two runs, by method.
+        worse(self.single.consistency(), self.direct.consistency())
+    }
+
     fn method(&self) -> Method {
         self.method
     }
@@ -1375,6 +1419,16 @@ impl Fuser for Hybrid {
     fn rate_rules(&self) -> RateRules {
         // The UWB filter's; the fusion filter sees the same fixes, averaged.
         self.sc.rate_rules()
+    }
+
+    fn track_consistency(&mut self) {
+        self.sc.track_consistency();
+        self.fusion.track_consistency();
+    }
+
+    fn consistency(&self) -> Option<Consistency> {
+        let sc = self.sc.consistency();
+        worse(sc.as_ref(), self.fusion.consistency())
     }
 
     fn method(&self) -> Method {
@@ -1794,6 +1848,17 @@ impl Pipeline {
     /// What the rate rules beyond SPEC did to the UWB filter's measurements.
     pub fn rate_rules(&self) -> RateRules {
         self.fuser.rate_rules()
+    }
+
+    /// [`Fuser::track_consistency`] (beyond SPEC; `stream` asks for it when it sends the
+    /// covariance over MAVLink).
+    pub fn track_consistency(&mut self) {
+        self.fuser.track_consistency();
+    }
+
+    /// [`Fuser::consistency`].
+    pub fn consistency(&self) -> Option<Consistency> {
+        self.fuser.consistency()
     }
 
     /// The input counters.

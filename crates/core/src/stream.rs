@@ -480,7 +480,23 @@ pub struct StreamEngine {
     warned_full: bool,
     /// `correction.vo_axes`, for the latest VO yaw in the world's axes.
     vo_axes: crate::config::VoAxes,
+    /// With the covariance sent (MAVLink, [`StreamEngine::watch_covariance`]): whether
+    /// the variance sent for filtered UWB is the EKF's P (`mavlink.uwb_var = "p"`), and
+    /// whether it has been said to understate the error.
+    covariance: Option<CovarianceWatch>,
 }
+
+/// [`StreamEngine::watch_covariance`]'s state.
+#[derive(Clone, Copy, Debug)]
+struct CovarianceWatch {
+    sends_p: bool,
+    said: bool,
+}
+
+/// The consistency ratio ([`crate::filter::Consistency`]) past which `stream` says that the
+/// EKF's P it sends understates the filtered UWB's error: innovations ten times their
+/// predicted variance, P's standard deviation about a third of what the data show.
+pub const COVARIANCE_RATIO_SAID: f64 = 10.0;
 
 impl StreamEngine {
     /// An engine running `cfg.method` over `plan`.
@@ -521,7 +537,47 @@ impl StreamEngine {
             last_z: None,
             warned_full: false,
             vo_axes: cfg.correction.vo_axes,
+            covariance: None,
         }
+    }
+
+    /// The estimates' variances go to the autopilot (`--mavlink`): estimate from here on
+    /// how consistent the filter's innovations are with its P and R
+    /// ([`crate::filter::Consistency`]; the estimates are unchanged), and, while the
+    /// variance sent for filtered UWB is P (`mavlink.uwb_var = "p"`, SPEC §13), say once
+    /// when they run more than [`COVARIANCE_RATIO_SAID`] times what P and R predict, after
+    /// [`crate::filter::Consistency::TAU_S`] of updates.
+    pub fn watch_covariance(&mut self, uwb_var: crate::config::UwbVar) {
+        self.pipeline.track_consistency();
+        self.covariance = Some(CovarianceWatch {
+            sends_p: uwb_var == crate::config::UwbVar::P,
+            said: false,
+        });
+    }
+
+    /// [`StreamEngine::watch_covariance`]'s check, after a UWB sample.
+    fn check_covariance(&mut self) {
+        let Some(w) = self.covariance.filter(|w| w.sends_p && !w.said) else {
+            return;
+        };
+        let Some(c) = self.pipeline.consistency() else {
+            return;
+        };
+        let ratio = c.ratio().unwrap_or(0.0);
+        if c.span_s() < crate::filter::Consistency::TAU_S || ratio <= COVARIANCE_RATIO_SAID {
+            return;
+        }
+        self.covariance = Some(CovarianceWatch { said: true, ..w });
+        self.warn(format!(
+            "the UWB filter's x-y innovations run {ratio:.0} times the variance its P and R \
+             predict (a mean over about the last {:.0} s): the position variance sent over \
+             MAVLink for filtered UWB, the EKF's P (SPEC §13), understates its error about \
+             {:.0}-fold in standard deviation, or more; set mavlink.uwb_var = \"consistent\" \
+             to send P scaled to the innovations, or floor it on the autopilot (ArduPilot \
+             VISO_POS_M_NSE, PX4 EKF2_EVP_NOISE)",
+            crate::filter::Consistency::TAU_S,
+            ratio.sqrt()
+        ));
     }
 
     /// With sensor delays or an arrival jitter, the longest a record waits for the other
@@ -555,7 +611,10 @@ impl StreamEngine {
                     self.last_vo_yaw = yaw.or(self.last_vo_yaw);
                     self.last_z = v.z_mm.or(self.last_z);
                 }
-                Sample::Uwb(u) => self.last_z = u.z_mm.or(self.last_z),
+                Sample::Uwb(u) => {
+                    self.last_z = u.z_mm.or(self.last_z);
+                    self.check_covariance();
+                }
             }
         } else {
             self.stats.rejected += 1;
