@@ -246,7 +246,8 @@ impl<const N: usize> Tracker<N> {
         self.consistency.get_or_insert_with(Consistency::default);
     }
 
-    /// [`Consistency::ratio`], once tracked and updated.
+    /// The innovations' consistency with P and R ([`Consistency::ratio`]), once tracked
+    /// and updated at least once.
     pub fn consistency(&self) -> Option<&Consistency> {
         self.consistency.as_ref().filter(|c| c.ratio().is_some())
     }
