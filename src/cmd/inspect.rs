@@ -11,6 +11,12 @@ use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WIN
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
 
+/// How many times the filter's R (as a standard deviation) the UWB's measured noise may be
+/// before `inspect` says that the filter's P, which `stream --mavlink` sends, understates
+/// its error: three, where the innovations run about ten times their prediction
+/// (`stream::COVARIANCE_RATIO_SAID`).
+const UWB_PAST_R: f64 = 3.0;
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// UWB log (SPEC §3).
@@ -211,9 +217,20 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         cfg.ekf.gap_s
     );
     if let Some(s) = f.uwb_sigma_mm {
+        // The filter's R on x (SPEC §4, as configured): a UWB that scatters well past it
+        // leaves the filter's P claiming less than it errs by (README, "The covariance
+        // sent").
+        let r_mm = scfuse_core::ekf::Noise::from_config(&cfg.ekf).r[scfuse_core::ekf::IX].sqrt();
+        let against_r = if s > UWB_PAST_R * r_mm {
+            format!(
+                "; the filter's R takes {r_mm:.1} mm (ekf.r), so its P claims less than the filtered UWB errs by, and `stream --mavlink` sends that P unless mavlink.uwb_var = \"consistent\""
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             out,
-            "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours)"
+            "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours){against_r}"
         );
     }
     rate_warnings(cfg, f, &mut warn);

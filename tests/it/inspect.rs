@@ -92,6 +92,13 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     assert!((rate(&line(&clean, "vo ")) - 200.0).abs() < 1.0, "{clean}");
     let sigma = number_after(&clean, "σ ≈ ");
     assert!((30.0..120.0).contains(&sigma), "{clean}");
+    // Against SPEC's R of 25 mm² (5 mm): the covariance `stream --mavlink` sends is said.
+    assert!(
+        line(&clean, "uwb noise: ").contains(
+            "the filter's R takes 5.0 mm (ekf.r), so its P claims less than the filtered UWB errs by"
+        ),
+        "{clean}"
+    );
     assert!(
         number_after(&clean, "the UWB looks ").abs() < 0.05,
         "{clean}"
@@ -109,6 +116,13 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     // The VO's own noise, the clean sensor's: about the simulated 1 mm, far below the UWB's.
     let vo_sigma = number_after(&line(&clean, "vo noise: "), "σ ≈ ");
     assert!((0.3..3.0).contains(&vo_sigma), "{clean}");
+    // With an R that fits the UWB's scatter, nothing is said of it.
+    let fits = d.write(
+        "r-fits.toml",
+        "[ekf]\nr = [5000.0, 5000.0, 0.01, 0.01, 0.01, 0.09]\n",
+    );
+    let fitted = inspect_args(&["--uwb", &d.s("f/uwb.csv"), "--config", &fits]);
+    assert!(!line(&fitted, "uwb noise: ").contains("ekf.r"), "{fitted}");
     // The two logs given for each other: the noisy one is then the VO, and said.
     let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
     let swapped = inspect_args(&["--uwb", &v, "--vo", &u, "--plan", &p]);
