@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
-use scfuse_core::metrics::{evaluate, output_lag_to_truth, summarize, Summary, TruthCursor};
+use scfuse_core::metrics::{
+    evaluate, hover_windows, output_lag_to_truth, summarize, Summary, TruthCursor,
+};
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
 use scfuse_core::{Config, Estimate, Method};
@@ -54,10 +56,6 @@ struct Row {
     /// The stop error of every hover window of every recording, in that order: the same
     /// windows for every row (they come from the truth), so rows compare stop by stop.
     per_stop_mm: Vec<Option<f64>>,
-    /// The place of each of those windows: its recording, and the first stop of that
-    /// recording's plan within γ of its own ([`places`]; a flight of several laps lists
-    /// each place once a lap).
-    per_stop_place: Vec<(usize, usize)>,
     /// This row's stop errors less the first row's, stop by stop (beyond SPEC; `None` in
     /// the first row itself): [`with_paired`].
     paired: Option<Paired>,
@@ -118,20 +116,27 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
             .iter()
             .flat_map(|m| m.per_stop.iter().map(|p| p.stop_err_mm))
             .collect(),
-        per_stop_place: metrics
-            .iter()
-            .zip(recordings)
-            .enumerate()
-            .flat_map(|(k, (m, r))| {
-                let place = places(&r.logs.plan_points(), cfg.detector.gamma_mm);
-                m.per_stop
-                    .iter()
-                    .map(move |p| (k, place.get(p.index).copied().unwrap_or(p.index)))
-                    .collect::<Vec<_>>()
-            })
-            .collect(),
         paired: None,
     }
+}
+
+/// The place of each hover window of every recording, in [`Row::per_stop_mm`]'s order
+/// (every row is scored at these windows, which come from the truth): its recording, and
+/// the first stop of that recording's plan within γ of its own ([`places`]; a flight of
+/// several laps lists each place once a lap).
+fn window_places(recordings: &[Recording], gamma_mm: f64) -> Vec<(usize, usize)> {
+    recordings
+        .iter()
+        .enumerate()
+        .flat_map(|(k, r)| {
+            let plan = r.logs.plan_points();
+            let place = places(&plan, gamma_mm);
+            hover_windows(&r.logs.truth, &plan)
+                .into_iter()
+                .map(move |w| (k, place.get(w.stop).copied().unwrap_or(w.stop)))
+                .collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 /// For each stop of a plan, the index of the first stop within `gamma_mm` of it (itself
@@ -154,17 +159,12 @@ fn places(plan: &[scfuse_core::P2], gamma_mm: f64) -> Vec<usize> {
 /// recording (the laps of a flight) share what that place does to the sensors, so they are
 /// one cluster of the test, which counts places, not visits. Neighbouring places can
 /// share a bias too, so the test is a guide, not a proof (README, "Every method at once").
-fn with_paired(mut rows: Vec<Row>) -> Vec<Row> {
-    let Some((first, places)) = rows
-        .first()
-        .map(|r| (r.per_stop_mm.clone(), r.per_stop_place.clone()))
-    else {
+fn with_paired(mut rows: Vec<Row>, places: &[(usize, usize)]) -> Vec<Row> {
+    let Some(first) = rows.first().map(|r| r.per_stop_mm.clone()) else {
         return rows;
     };
     for r in rows.iter_mut().skip(1) {
-        // Every row is scored at the same windows (they come from the truth).
-        debug_assert_eq!(r.per_stop_place, places);
-        r.paired = paired_clustered(&r.per_stop_mm, &first, &places);
+        r.paired = paired_clustered(&r.per_stop_mm, &first, places);
     }
     rows
 }
@@ -272,6 +272,7 @@ pub fn run(a: Args) -> Result<()> {
             .into_par_iter()
             .map(|r| score(&base, &recordings, r))
             .collect(),
+        &window_places(&recordings, base.detector.gamma_mm),
     );
     let table = format!(
         "every method on {}; stop errors (mm) over the plan's stops, path errors against the \
@@ -497,7 +498,6 @@ mod tests {
             anchored: false,
             summary: Summary::default(),
             lag_s: None,
-            per_stop_place: (0..12).map(|i| (0, i % 3)).collect(),
             per_stop_mm,
             paired: None,
         };
@@ -507,7 +507,8 @@ mod tests {
             .collect());
         let plain = paired_values(&other.per_stop_mm, &first.per_stop_mm).expect("pairs");
         assert_eq!(plain.told_apart(), Some(true));
-        let rows = with_paired(vec![first, other]);
+        let places: Vec<(usize, usize)> = (0..12).map(|i| (0, i % 3)).collect();
+        let rows = with_paired(vec![first, other], &places);
         assert_eq!(rows[0].paired, None);
         let p = rows[1].paired.expect("compared");
         assert_eq!((p.n, p.dof, p.told_apart()), (12, 2, Some(false)));
