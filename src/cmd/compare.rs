@@ -19,7 +19,7 @@ use scfuse_sim::experiment::{paired_clustered, Paired};
 use super::demo::{AVG_C, FILT_C, GREY, SC_C, VO_C};
 use super::recorded::{described, Recorded, Recording};
 use crate::report::plots::{self, Plot, Series, Style};
-use crate::report::{self, Figure};
+use crate::report::{self, mm3, Figure};
 
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("recordings_given").required(true).args(["plan", "recordings"])))]
@@ -177,10 +177,6 @@ fn reading(r: &Row) -> &'static str {
     }
 }
 
-fn f(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |v| format!("{v:.3}"))
-}
-
 /// A row's cells, in the order of [`HEADER`].
 fn cells(r: &Row) -> Vec<String> {
     let s = &r.summary;
@@ -188,16 +184,16 @@ fn cells(r: &Row) -> Vec<String> {
         r.method.name().to_string(),
         reading(r).to_string(),
         r.beta_mm.map_or_else(String::new, |b| format!("{b}")),
-        f(s.stop_err_mean_mm),
-        f(s.stop_err_sd_mm),
-        f(s.stop_bias_mm),
-        f(s.detect_err_mean_mm),
-        f(s.rmse_path_mm),
-        f(s.rmse_truth_mm),
-        f(Some(s.restarts)),
-        f(Some(s.stops_missed)),
-        f(s.vo_selected_pct),
-        f(r.lag_s),
+        mm3(s.stop_err_mean_mm),
+        mm3(s.stop_err_sd_mm),
+        mm3(s.stop_bias_mm),
+        mm3(s.detect_err_mean_mm),
+        mm3(s.rmse_path_mm),
+        mm3(s.rmse_truth_mm),
+        mm3(Some(s.restarts)),
+        mm3(Some(s.stops_missed)),
+        mm3(s.vo_selected_pct),
+        mm3(r.lag_s),
     ]
     .into_iter()
     .chain(report::paired_cells(r.paired))

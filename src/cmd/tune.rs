@@ -11,6 +11,7 @@ use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, Flights, Grid, Scored};
 use scfuse_sim::Case;
 
+use crate::report::mm3;
 use crate::report::plots::{self, Plot, Series, Style};
 use plotters::style::RGBColor;
 
@@ -173,10 +174,6 @@ fn beta_at_best(scored: &[Scored], best: Option<&Scored>, betas: &[f64]) -> Opti
     ))
 }
 
-fn f(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |v| format!("{v:.3}"))
-}
-
 /// Each ranked setting against the first, flight by flight (beyond the paper: whether the
 /// flights tell it from the best, or the ranking between them is the flights' scatter);
 /// `None` for the first itself, and where fewer than 2 flights score both.
@@ -224,12 +221,12 @@ fn csv(ranked: &[Scored]) -> String {
             p.hover_anchor,
             p.hover_anchor_corrects,
             p.gate_k,
-            f(m.stop_err_mean_mm),
-            f(m.stop_err_sd_mm),
-            f(m.stop_bias_mm),
-            f(m.detect_err_mean_mm),
-            f(m.rmse_path_mm),
-            f(m.rmse_truth_mm),
+            mm3(m.stop_err_mean_mm),
+            mm3(m.stop_err_sd_mm),
+            mm3(m.stop_bias_mm),
+            mm3(m.detect_err_mean_mm),
+            mm3(m.rmse_path_mm),
+            mm3(m.rmse_truth_mm),
             m.restarts,
             m.stops_missed,
             s.trials
@@ -396,9 +393,9 @@ pub fn run(a: Args) -> Result<()> {
             } else {
                 "off".to_string()
             },
-            f(m.stop_err_mean_mm),
-            f(m.stop_err_sd_mm),
-            f(m.rmse_path_mm),
+            mm3(m.stop_err_mean_mm),
+            mm3(m.stop_err_sd_mm),
+            mm3(m.rmse_path_mm),
             m.restarts,
             m.stops_missed,
             crate::report::paired_cells(against[i]).join(" | ")

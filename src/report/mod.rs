@@ -5,8 +5,7 @@ pub mod plots;
 
 use std::fmt::Write;
 
-use scfuse_core::metrics::StopMetric;
-use scfuse_core::metrics::Summary;
+use scfuse_core::metrics::{summarize, Summary};
 use scfuse_core::Method;
 use scfuse_sim::experiment::{trial_seed, Key, Reading, Row, RunResult};
 use scfuse_sim::fault::{MatrixRow, BOUND_ALL_STOPS_MM, BOUND_WORST_MM};
@@ -200,7 +199,6 @@ pub fn csv(rows: &[TableRow]) -> String {
     let mut t = String::from(
         "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,reading\n",
     );
-    let g = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.3}"));
     for r in rows {
         let s = &r.summary;
         let _ = writeln!(
@@ -209,12 +207,12 @@ pub fn csv(rows: &[TableRow]) -> String {
             r.method.name(),
             r.case.map_or("average", |c| c.name()),
             r.beta_mm.map_or_else(String::new, |b| format!("{b:.0}")),
-            g(s.stop_err_mean_mm),
-            g(s.stop_err_sd_mm),
-            g(s.stop_bias_mm),
-            g(s.detect_err_mean_mm),
-            g(s.rmse_path_mm),
-            g(s.rmse_truth_mm),
+            mm3(s.stop_err_mean_mm),
+            mm3(s.stop_err_sd_mm),
+            mm3(s.stop_bias_mm),
+            mm3(s.detect_err_mean_mm),
+            mm3(s.rmse_path_mm),
+            mm3(s.rmse_truth_mm),
             s.restarts,
             s.stops_missed,
             r.reading.name()
@@ -242,7 +240,9 @@ fn trial_cells(r: &RunResult, base_seed: u64) -> String {
     )
 }
 
-fn mm3(v: Option<f64>) -> String {
+/// A number as a CSV cell (and a cell of `compare`'s and `tune`'s tables): 3 decimals,
+/// empty where there is none.
+pub fn mm3(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.3}"))
 }
 
@@ -255,17 +255,14 @@ pub fn trials_csv(results: &[RunResult], base_seed: u64) -> String {
     );
     for r in results {
         let m = &r.metrics;
-        let mean = |f: fn(&StopMetric) -> Option<f64>| {
-            let v: Vec<f64> = m.per_stop.iter().filter_map(f).collect();
-            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-        };
+        let s = summarize(std::slice::from_ref(m));
         let _ = writeln!(
             t,
             "{},{},{},{},{},{},{},{},{},{}",
             trial_cells(r, base_seed),
-            mm3(mean(|s| s.stop_err_mm)),
-            mm3(mean(|s| s.stop_bias_mm)),
-            mm3(mean(|s| s.detect_err_mm)),
+            mm3(s.stop_err_mean_mm),
+            mm3(s.stop_bias_mm),
+            mm3(s.detect_err_mean_mm),
             mm3(m.rmse_path_mm),
             mm3(m.rmse_truth_mm),
             m.restarts,
@@ -309,10 +306,9 @@ fn esc(s: &str) -> String {
 /// decimals), and `yes` or `no` for whether a paired t-test at 95 % tells it from none;
 /// empty where there is no comparison.
 pub fn paired_cells(p: Option<scfuse_sim::experiment::Paired>) -> [String; 3] {
-    let mm = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.3}"));
     [
-        mm(p.map(|p| p.mean_diff_mm)),
-        mm(p.and_then(|p| p.standard_error_mm)),
+        mm3(p.map(|p| p.mean_diff_mm)),
+        mm3(p.and_then(|p| p.standard_error_mm)),
         p.and_then(|p| p.told_apart())
             .map_or_else(String::new, |t| if t { "yes" } else { "no" }.to_string()),
     ]
