@@ -11,12 +11,6 @@ use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WIN
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
 
-/// How many times the filter's R (as a standard deviation) the UWB's measured noise may be
-/// before `inspect` says that the filter's P, which `stream --mavlink` sends, understates
-/// its error: three, where the innovations run about ten times their prediction
-/// (`stream::COVARIANCE_RATIO_SAID`).
-const UWB_PAST_R: f64 = 3.0;
-
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// UWB log (SPEC §3).
@@ -221,7 +215,10 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         // leaves the filter's P claiming less than it errs by (README, "The covariance
         // sent").
         let r_mm = scfuse_core::ekf::Noise::from_config(&cfg.ekf).r[scfuse_core::ekf::IX].sqrt();
-        let against_r = if s > UWB_PAST_R * r_mm {
+        // Past it as `stream --mavlink`'s innovations are when it says so: the variance
+        // ratio COVARIANCE_RATIO_SAID, in standard deviations.
+        let past = scfuse_core::stream::COVARIANCE_RATIO_SAID.sqrt();
+        let against_r = if s > past * r_mm {
             format!(
                 "; the filter's R takes {r_mm:.1} mm (ekf.r), so its P claims less than the filtered UWB errs by, and `stream --mavlink` sends that P unless mavlink.uwb_var = \"consistent\""
             )

@@ -698,6 +698,23 @@ pub struct Config {
     pub mavlink: MavlinkConfig,
 }
 
+/// Each line of the TOML [`Config::to_toml`] prints, with the `section.key` it sets (none
+/// for a `[section]` header or another line).
+fn printed_keys(text: &str) -> Vec<(&str, Option<String>)> {
+    let mut section = String::new();
+    text.lines()
+        .map(|line| {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = format!("{name}.");
+                (line, None)
+            } else {
+                let key = line.split_once(" = ").map(|(k, _)| format!("{section}{k}"));
+                (line, key)
+            }
+        })
+        .collect()
+}
+
 /// One comment per configuration key, `section.key`, for [`Config::to_toml_commented`]:
 /// its meaning, unit, choices and SPEC section (a test holds the list to the keys).
 pub const KEY_DOCS: &[(&str, &str)] = &[
@@ -810,13 +827,10 @@ impl Config {
             "# scfuse configuration: every key with its value; the defaults are the paper's\n\
              # and SPEC's. A file needs only the keys it changes; unknown keys are errors.\n",
         );
-        let (mut section, mut after_header) = (String::new(), false);
-        for line in self.to_toml().lines() {
-            let header = line.strip_prefix('[').and_then(|l| l.strip_suffix(']'));
-            if let Some(name) = header {
-                section = format!("{name}.");
-            } else if let Some((key, _)) = line.split_once(" = ") {
-                let full = format!("{section}{key}");
+        let mut after_header = false;
+        for (line, key) in printed_keys(&self.to_toml()) {
+            let header = line.starts_with('[') && line.ends_with(']');
+            if let Some(full) = key {
                 if let Some((_, doc)) = KEY_DOCS.iter().find(|(k, _)| *k == full) {
                     if !after_header {
                         out.push('\n');
@@ -830,7 +844,7 @@ impl Config {
             }
             out.push_str(line);
             out.push('\n');
-            after_header = header.is_some();
+            after_header = header;
         }
         out
     }
@@ -1122,14 +1136,10 @@ mod tests {
 
     #[test]
     fn every_key_of_the_printed_configuration_has_its_comment_and_no_other() {
-        let (mut section, mut keys) = (String::new(), Vec::new());
-        for line in Config::default().to_toml().lines() {
-            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-                section = format!("{name}.");
-            } else if let Some((key, _)) = line.split_once(" = ") {
-                keys.push(format!("{section}{key}"));
-            }
-        }
+        let keys: Vec<String> = printed_keys(&Config::default().to_toml())
+            .into_iter()
+            .filter_map(|(_, k)| k)
+            .collect();
         let documented: Vec<String> = KEY_DOCS.iter().map(|(k, _)| k.to_string()).collect();
         assert_eq!(
             keys, documented,

@@ -220,6 +220,7 @@ pub struct Tracker<const N: usize> {
 impl<const N: usize> Tracker<N> {
     /// A tracker that initialises on its first sample.
     pub fn new(cfg: &Config) -> Self {
+        let consistent_var = cfg.mavlink.uwb_var == crate::config::UwbVar::Consistent;
         Self {
             ekf: None,
             derivers: std::array::from_fn(|_| {
@@ -232,10 +233,9 @@ impl<const N: usize> Tracker<N> {
             gap_s: cfg.ekf.gap_s,
             gates: (cfg.ekf.gate_k > 0.0).then(|| std::array::from_fn(|_| Gate::new(cfg))),
             gated: None,
-            consistent_var: cfg.mavlink.uwb_var == crate::config::UwbVar::Consistent,
+            consistent_var,
             var_scale: 1.0,
-            consistency: (cfg.mavlink.uwb_var == crate::config::UwbVar::Consistent)
-                .then(Consistency::default),
+            consistency: consistent_var.then(Consistency::default),
         }
     }
 
