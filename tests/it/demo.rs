@@ -1042,10 +1042,7 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
+    scfuse_core::metrics::mean_sd(v).expect("values")
 }
 
 /// `demo`'s `per_stop.csv` pools into `table.csv`'s stop mean and standard deviation, its

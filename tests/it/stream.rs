@@ -1334,13 +1334,7 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/mavlink_rx.py");
     let consistent = d.write("consistent.toml", "[mavlink]\nuwb_var = \"consistent\"\n");
     let truth = |t: f64| {
-        let k = logs
-            .truth
-            .partition_point(|s| s.t_s < t)
-            .clamp(1, logs.truth.len() - 1);
-        let (a, b) = (&logs.truth[k - 1], &logs.truth[k]);
-        let f = ((t - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0);
-        a.p_world_mm + (b.p_world_mm - a.p_world_mm) * f
+        scfuse_core::metrics::truth_at(&logs.truth, t).expect("a message within the truth")
     };
     // (the said warnings, the mean squared error per axis over the mean variance sent, for
     // the messages made from filtered UWB)
