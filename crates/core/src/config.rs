@@ -605,6 +605,13 @@ pub struct CorrectionConfig {
     /// of by s_i − y_o,i when the instance diverged (SPEC §7.2); SPEC's rule where the
     /// hover has too few fixes. Off (false) is SPEC's behaviour.
     pub hover_anchor_corrects: bool,
+    /// Beyond SPEC: β is at least this many standard deviations of the filtered UWB's
+    /// error at a hover, as the flight measures it (`noise_floor::NoiseFloor`: the
+    /// scatter of y_u − y_o within the hovers, and that of the hover means across the
+    /// planned segments, which the VO's scale loss does not reach), for the output
+    /// selection, the divergence flag and the correction alike, from the fourth hover
+    /// on. 0 (the default) keeps β fixed: SPEC §7.1.
+    pub beta_noise_k: f64,
 }
 
 impl Default for CorrectionConfig {
@@ -631,6 +638,7 @@ impl Default for CorrectionConfig {
             hover_anchor_radius_mm: 100.0,
             hover_anchor_early: true,
             hover_anchor_corrects: false,
+            beta_noise_k: 0.0,
         }
     }
 }
@@ -774,6 +782,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("correction.hover_anchor_radius_mm", "hover_anchor: mm from where a hover began within which the VO stays in\nit, whatever its speed"),
     ("correction.hover_anchor_early", "hover_anchor: before min_fixes, use the noise of earlier hovers"),
     ("correction.hover_anchor_corrects", "beyond SPEC: correct the VO at a stop by the hover's mean offset\ninstead of SPEC §7.2's rule"),
+    ("correction.beta_noise_k", "beyond SPEC: β is at least this many σ of the filtered UWB's error at the\nhovers, as the flight measures it (README, \"A UWB noisier than β\"); 0: SPEC §7.1"),
     ("mavlink.rate_hz", "Hz, in data time: the highest rate of VISION_POSITION_ESTIMATE messages (SPEC §13)"),
     ("mavlink.world_to_enu_rad", "rad, counter-clockwise, from the world frame to ENU (0: world x east)"),
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
@@ -941,6 +950,7 @@ impl Config {
         pos("correction.persist_s", c.persist_s)?;
         pos("correction.hover_anchor_k", c.hover_anchor_k)?;
         nonneg("correction.hover_anchor_reject_k", c.hover_anchor_reject_k)?;
+        nonneg("correction.beta_noise_k", c.beta_noise_k)?;
         nonneg(
             "correction.hover_anchor_radius_mm",
             c.hover_anchor_radius_mm,
@@ -1204,6 +1214,11 @@ mod tests {
                 "[correction]\nhover_anchor_min_fixes = 5000\n",
                 "at most 4096",
                 "c.toml:2:26:",
+            ),
+            (
+                "[correction]\nbeta_noise_k = -3\n",
+                "beta_noise_k",
+                "c.toml:2:16:",
             ),
             (
                 "[correction]\nhover_anchor_radius_mm = -5\n",

@@ -80,6 +80,7 @@ pub mod io;
 pub mod methods;
 pub mod metrics;
 pub mod multilat;
+pub mod noise_floor;
 pub mod run;
 pub mod stream;
 pub mod types;

@@ -13,6 +13,7 @@ use crate::derive::RateRules;
 use crate::detector::{Detector, InstanceEnd, Obs, Step, VoSpeed};
 use crate::filter::{Consistency, Init, Tracker};
 use crate::frame::{FrameChange, Frames};
+use crate::noise_floor::NoiseFloor;
 use crate::types::{
     median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
     UwbSample, VoSample, P2,
@@ -611,6 +612,11 @@ pub struct SelfCorrective {
     /// The warning about the plan ([`crate::detector::close_stops`]), emitted at the first
     /// sample.
     plan_warning: Option<String>,
+    /// `correction.beta_noise_k`: β raised to the filtered UWB's error at the hovers
+    /// (never for the aligner, which corrects nothing).
+    noise_floor: Option<NoiseFloor>,
+    /// Whether the raised β has been said.
+    beta_raised_said: bool,
 }
 
 impl SelfCorrective {
@@ -656,7 +662,18 @@ impl SelfCorrective {
             anchor_output: cfg.correction.hover_anchor,
             anchor_corrects: cfg.correction.hover_anchor_corrects,
             plan_warning: crate::detector::close_stops(plan, cfg.detector.gamma_mm),
+            noise_floor: (correct && cfg.correction.beta_noise_k > 0.0)
+                .then(|| NoiseFloor::new(cfg.correction.beta_noise_k)),
+            beta_raised_said: false,
         }
+    }
+
+    /// β in effect (mm): `correction.beta_mm`, or the noise floor where that is larger
+    /// (`correction.beta_noise_k`).
+    pub fn beta_mm(&self) -> f64 {
+        self.noise_floor
+            .as_ref()
+            .map_or(self.beta_mm, |f| f.beta(self.beta_mm))
     }
 
     /// The latest corrected VO position `(t, y_o)`, if any (for `hybrid`).
@@ -744,8 +761,13 @@ impl SelfCorrective {
             self.det.active_stop().is_some(),
             bearing,
         );
-        if let (Some(h), false) = (self.hover.as_mut(), matches!(change, FrameChange::None)) {
-            h.reset();
+        if !matches!(change, FrameChange::None) {
+            if let Some(h) = self.hover.as_mut() {
+                h.reset();
+            }
+            if let Some(f) = self.noise_floor.as_mut() {
+                f.frame_changed();
+            }
         }
         self.frame_change_events(t, change, out);
         let y_o_pre = self.frames.map(x_o);
@@ -782,6 +804,11 @@ impl SelfCorrective {
             y_u
         };
         let (p, source, mutual) = self.select(t, y_o, y_u);
+        if let (Some(f), Some(y_u), true) = (self.noise_floor.as_mut(), y_u, hovering) {
+            if self.det.active_stop().is_some() && self.uwb_cadence.fresh(t) {
+                f.see(y_u - y_o);
+            }
+        }
         let (p, source, var) = self.hover_output(t, v, y_o, y_u, speed).unwrap_or_else(|| {
             let var = match source {
                 Source::Uwb => self.uwb.position_var(),
@@ -901,7 +928,7 @@ impl SelfCorrective {
             }
             Some(y_u) => {
                 let e = (y_o - y_u).norm();
-                let ok = e < self.beta_mm;
+                let ok = e < self.beta_mm();
                 self.last_cmp_ok = ok;
                 if ok {
                     self.persist_since = None;
@@ -982,6 +1009,55 @@ impl SelfCorrective {
         });
     }
 
+    /// `correction.beta_noise_k` at the end of an instance, after its correction (`delta`)
+    /// and its anchoring were decided: the first β raised past `correction.beta_mm` is said.
+    fn noise_floor_at_end(&mut self, t: f64, delta: Option<P2>, anchored: bool, out: &mut Outputs) {
+        let Some(f) = self.noise_floor.as_mut() else {
+            return;
+        };
+        f.corrected(delta);
+        if anchored {
+            f.frame_changed();
+        }
+        let beta = f.beta(self.beta_mm);
+        if let (Some(sigma), false) = (f.sigma(), self.beta_raised_said) {
+            if beta > self.beta_mm {
+                self.beta_raised_said = true;
+                out.event(
+                    t,
+                    EventKind::Warning {
+                        message: format!(
+                            "beta raised from {:.1} to {beta:.1} mm: the filtered UWB errs by σ ≈ {sigma:.1} mm per axis at the hovers (correction.beta_noise_k = {}); it follows the hovers from here",
+                            self.beta_mm,
+                            f.k()
+                        ),
+                    },
+                );
+            }
+        }
+    }
+
+    /// `correction.beta_noise_k` at the end of data: the β in effect, when raised.
+    fn say_final_beta(&self, out: &mut Outputs) {
+        let Some(f) = self.noise_floor.as_ref() else {
+            return;
+        };
+        let beta = f.beta(self.beta_mm);
+        if let (Some(sigma), true) = (f.sigma(), beta > self.beta_mm) {
+            out.event(
+                self.last_t,
+                EventKind::Warning {
+                    message: format!(
+                        "beta ended at {beta:.1} mm, raised from {:.1}: the filtered UWB erred by σ ≈ {sigma:.1} mm per axis over the last {} hovers (correction.beta_noise_k = {})",
+                        self.beta_mm,
+                        f.hovers(),
+                        f.k()
+                    ),
+                },
+            );
+        }
+    }
+
     /// Component C at the end of instance i (SPEC §7.2).
     fn end_instance(&mut self, end: InstanceEnd, out: &mut Outputs) {
         let t = end.t_end;
@@ -1026,11 +1102,14 @@ impl SelfCorrective {
             .as_ref()
             .filter(|_| self.anchor_corrects)
             .and_then(HoverAnchor::correction);
+        if let Some(f) = self.noise_floor.as_mut() {
+            f.close_hover(s_i);
+        }
         let delta = match anchored {
             Some((mean, significant)) => significant.then_some(mean),
             None => spec_delta,
         }
-        .filter(|d| self.correct && d.norm() >= self.beta_mm);
+        .filter(|d| self.correct && d.norm() >= self.beta_mm());
         let source = if est.is_none() {
             StopSource::Missed
         } else {
@@ -1130,6 +1209,7 @@ impl SelfCorrective {
             .map(|v| v.x_o)
             .collect();
         let anchored = self.frames.instance_ended(est, &hover);
+        self.noise_floor_at_end(t, delta, anchored, out);
         // Ending the instance does not end the hover: a correction moves y_o, and the
         // hover's offsets with it (`Frames::correct` translates the session's mapping).
         if let Some(h) = self.hover.as_mut() {
@@ -1164,6 +1244,7 @@ impl Fuser for SelfCorrective {
         if let Some(end) = self.det.finish(self.last_t) {
             self.end_instance(end, out);
         }
+        self.say_final_beta(out);
         let done = self.stops.iter().map(|s| s.index + 1).max().unwrap_or(0);
         for k in done..self.det.plan().len() {
             self.record_missed(k, self.last_t, "never reached", out);

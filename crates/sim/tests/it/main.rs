@@ -154,6 +154,100 @@ fn hover_anchor_lowers_the_stop_error() {
     );
 }
 
+/// The paper's laboratory three times as large, with a noisier UWB (ranges σ 120 mm
+/// instead of 82): its filtered UWB errs by several times SPEC's β = 30 mm at the stops.
+fn noisy_hall() -> scfuse_sim::Scenario {
+    let mut sc = scfuse_sim::Scenario::default();
+    let s = 3.0;
+    for p in &mut sc.flight.stops {
+        p[0] *= s;
+        p[1] *= s;
+    }
+    for a in &mut sc.uwb.anchors {
+        a[0] *= s;
+        a[1] *= s;
+    }
+    for c in &mut sc.uwb.columns {
+        c.x *= s;
+        c.y *= s;
+    }
+    let scale = |r: &mut scfuse_sim::scenario::Rect| {
+        r.x0 *= s;
+        r.y0 *= s;
+        r.x1 *= s;
+        r.y1 *= s;
+    };
+    if let Some(z) = sc.uwb.multipath_zone.as_mut() {
+        scale(z);
+    }
+    scale(&mut sc.vo.loss_zone);
+    sc.uwb.range_sd_mm = 120.0;
+    sc
+}
+
+/// Self-corrective's mean stop error per case (mm) over `trials`, at β = 30 mm.
+fn self_corrective_stops(
+    sc: scfuse_sim::Scenario,
+    cfg: scfuse_core::Config,
+    trials: usize,
+) -> Vec<(Case, f64)> {
+    let e = Experiment {
+        scenario: sc,
+        trials,
+        betas: vec![30.0],
+        config: cfg,
+        methods: vec![Method::SelfCorrective],
+        closed_loop_methods: vec![],
+        anchored_methods: vec![],
+        ..Experiment::default()
+    };
+    let r = rows(&run(&e, true, &|| {}));
+    Case::ALL
+        .into_iter()
+        .map(|c| {
+            let s = summary(&r, Method::SelfCorrective, c, Some(30.0));
+            (c, s.stop_err_mean_mm.expect("stops"))
+        })
+        .collect()
+}
+
+/// Beyond SPEC: `correction.beta_noise_k` raises β to the filtered UWB's own error at the
+/// hovers. Where that error is well above β (the noisy hall) and the VO is right (the
+/// best case), it must lower the stop error by 15 % or more; where the VO loses its
+/// references (the worst case), and anywhere in the paper's laboratory, it must not raise
+/// it by more than 1.5 mm.
+#[test]
+fn beta_noise_floor_follows_a_noisy_uwb() {
+    let mut raised = scfuse_core::Config::default();
+    raised.correction.beta_noise_k = 3.0;
+    let spec = self_corrective_stops(noisy_hall(), scfuse_core::Config::default(), 10);
+    let floor = self_corrective_stops(noisy_hall(), raised.clone(), 10);
+    for ((c, a), (_, b)) in spec.iter().zip(&floor) {
+        eprintln!("noisy hall, {c:?}: SPEC {a:.2} mm, beta_noise_k = 3 {b:.2} mm");
+        let bound = match c {
+            Case::Best => 0.85 * a,
+            Case::Worst => a + 1.5,
+        };
+        assert!(
+            *b < bound,
+            "{c:?}: {b:.2} mm with the floor, {a:.2} mm SPEC"
+        );
+    }
+    let spec = self_corrective_stops(
+        scfuse_sim::Scenario::default(),
+        scfuse_core::Config::default(),
+        10,
+    );
+    let floor = self_corrective_stops(scfuse_sim::Scenario::default(), raised, 10);
+    for ((c, a), (_, b)) in spec.iter().zip(&floor) {
+        eprintln!("laboratory, {c:?}: SPEC {a:.2} mm, beta_noise_k = 3 {b:.2} mm");
+        assert!(
+            *b < a + 1.5,
+            "{c:?}: {b:.2} mm with the floor, {a:.2} mm SPEC"
+        );
+    }
+}
+
 #[test]
 fn parallel_equals_serial() {
     let e = Experiment {
