@@ -8,7 +8,8 @@ simulator's best or worst case, its VO loss confined to one stop. Set "bad" (see
 100-123): the worst case over two stops at a scale of 0.7-0.8, and the VO's scale off by
 up to 10 % everywhere. Every flight is simulated, fused with each configuration given
 (`spec` for the defaults, `method=M` for another method, `beta=B` for a fixed β in mm,
-or a TOML file) and scored with `scfuse eval`; the means over each set are printed.
+or a TOML file) and scored with `scfuse eval`; the means over each set are printed, and how many
+of its flights `fuse` warned that β is below the filtered UWB's noise.
 
     cargo build --release
     python3 bench/facilities.py spec examples/beta-noise.toml
@@ -109,7 +110,7 @@ def main():
         r = subprocess.run([binary] + cmd, capture_output=True, text=True)
         if r.returncode:
             sys.exit(f"scfuse {' '.join(cmd)}: {r.stderr.strip()}")
-        return r.stdout
+        return r.stdout, r.stderr
 
     def flight(seed):
         d = os.path.join(work, f"f{seed}")
@@ -130,22 +131,23 @@ def main():
         else:
             extra = ["--config", os.path.abspath(cfg)]
         out = f"{d}/fused-{tag}.csv"
-        run(["fuse"] + extra + ["--plan", f"{d}/plan.csv", "--uwb", f"{d}/uwb.csv", "--vo", f"{d}/vo.csv", "--out", out])
-        m = json.loads(run(["eval", "--plan", f"{d}/plan.csv", "--truth", f"{d}/truth.csv", out, "--json"]))
-        return m["stop_err_mean_mm"], m["rmse_path_mm"]
+        _, said = run(["fuse"] + extra + ["--plan", f"{d}/plan.csv", "--uwb", f"{d}/uwb.csv", "--vo", f"{d}/vo.csv", "--out", out])
+        m = json.loads(run(["eval", "--plan", f"{d}/plan.csv", "--truth", f"{d}/truth.csv", out, "--json"])[0])
+        return m["stop_err_mean_mm"], m["rmse_path_mm"], "below the filtered UWB's noise" in said
 
     with ThreadPoolExecutor(2) as ex:
         dirs = {name: list(ex.map(flight, seeds)) for name, seeds in SETS.items()}
-        print("| configuration | set | stop error mean mm | worst flight mm | path RMSE mm |")
-        print("|---|---|---|---|---|")
+        print("| configuration | set | stop error mean mm | worst flight mm | path RMSE mm | β said below the UWB's noise |")
+        print("|---|---|---|---|---|---|")
         for tag, cfg in enumerate(args.configs):
             for name, ds in dirs.items():
                 res = list(ex.map(lambda d: score(d, cfg, tag), ds))
                 stop = [r[0] for r in res]
                 path = [r[1] for r in res]
+                said = sum(r[2] for r in res)
                 print(
                     f"| {cfg} | {name} ({len(ds)} flights) | {statistics.mean(stop):.1f} | "
-                    f"{max(stop):.1f} | {statistics.mean(path):.1f} |"
+                    f"{max(stop):.1f} | {statistics.mean(path):.1f} | {said} |"
                 )
                 sys.stdout.flush()
 

@@ -1212,3 +1212,64 @@ fn ok_stdout(o: std::process::Output) -> String {
     assert!(o.status.success(), "{}", stderr(&o));
     stdout(&o)
 }
+
+/// A UWB far noisier than β (the laboratory with ranges of σ 250 mm instead of 82): `fuse`
+/// says so at the end, with the filtered UWB's σ at the hovers and the setting that
+/// follows it; with `examples/beta-noise.toml` it says where β rose to and ended, and the
+/// stops come out well under SPEC's, which are the filtered UWB's. A flight of the paper's
+/// laboratory is not told.
+#[test]
+fn a_beta_below_the_uwb_noise_is_said_and_the_noise_floor_follows_it() {
+    let d = Scratch::new("beta-noise");
+    let noisy = d.write("noisy.toml", "[uwb]\nrange_sd_mm = 250.0\n");
+    let sim = |dir: &str, extra: &[&str]| {
+        let out = d.s(dir);
+        let mut args = vec!["simulate", "--case", "best", "--seed", "2", "--out", &out];
+        args.extend_from_slice(extra);
+        ok(scfuse(&args));
+    };
+    sim("noisy", &["--scenario", &noisy]);
+    sim("lab", &[]);
+    let stop_error = |dir: &str, fused: &str| {
+        let (p, t, f) = (
+            d.s(&format!("{dir}/plan.csv")),
+            d.s(&format!("{dir}/truth.csv")),
+            d.s(&format!("{dir}/{fused}")),
+        );
+        eval_value(
+            &stdout(&scfuse(&["eval", "--plan", &p, "--truth", &t, &f])),
+            "stop_err_mean_mm",
+        )
+    };
+    let spec = ok(fuse_in(&d, "noisy", &["--out", &d.s("noisy/spec.csv")]));
+    let said = "beta = 30.0 mm is below the filtered UWB's noise as the hovers read it";
+    assert!(spec.contains(said), "{spec}");
+    let sigma = number_between(&spec, "one to the next): σ ≈ ", ' ');
+    assert!(sigma > 20.0, "{spec}");
+    assert!(
+        spec.contains("correction.beta_noise_k = 3 raises beta"),
+        "{spec}"
+    );
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/beta-noise.toml");
+    let raised = ok(fuse_in(
+        &d,
+        "noisy",
+        &["--config", config, "--out", &d.s("noisy/raised.csv")],
+    ));
+    assert!(!raised.contains(said), "{raised}");
+    assert!(raised.contains("beta raised from 30.0 to "), "{raised}");
+    let ended = number_between(&raised, "beta ended at ", ' ');
+    // Not to the digit: a raised β changes the restarts, and the filter's track with them.
+    assert!(
+        (ended - 3.0 * sigma).abs() < 0.05 * ended,
+        "β {ended} mm against 3 σ = {:.1} mm measured by the run without it: {raised}",
+        3.0 * sigma
+    );
+    let (a, b) = (
+        stop_error("noisy", "spec.csv"),
+        stop_error("noisy", "raised.csv"),
+    );
+    assert!(b < 0.6 * a, "stop error {b:.2} mm raised, {a:.2} mm SPEC");
+    let lab = ok(fuse_in(&d, "lab", &["--out", &d.s("lab/spec.csv")]));
+    assert!(!lab.contains("below the filtered UWB's noise"), "{lab}");
+}

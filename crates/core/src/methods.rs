@@ -46,6 +46,11 @@ pub trait Fuser: Send {
     fn consistency(&self) -> Option<Consistency> {
         None
     }
+    /// What the method has to say about the run as a whole once the data have ended
+    /// (kept in [`Warnings::whole`], said however many warnings came before).
+    fn run_notes(&self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// The one of two filters' consistency estimates whose innovations run the furthest past
@@ -612,11 +617,17 @@ pub struct SelfCorrective {
     /// The warning about the plan ([`crate::detector::close_stops`]), emitted at the first
     /// sample.
     plan_warning: Option<String>,
-    /// `correction.beta_noise_k`: β raised to the filtered UWB's error at the hovers
-    /// (never for the aligner, which corrects nothing).
+    /// The filtered UWB's error at the hovers: with `correction.beta_noise_k`, β raised
+    /// to it; without, measured for a warning at the end (never for the aligner, which
+    /// corrects nothing).
     noise_floor: Option<NoiseFloor>,
     /// Whether the raised β has been said.
     beta_raised_said: bool,
+    /// β in effect (mm): `beta_mm`, or the noise floor's where larger, brought up to date
+    /// whenever the floor moves.
+    beta_now_mm: f64,
+    /// Whether the latest VO sample hovered (SPEC §6's speed test).
+    vo_hovering: bool,
 }
 
 impl SelfCorrective {
@@ -662,18 +673,17 @@ impl SelfCorrective {
             anchor_output: cfg.correction.hover_anchor,
             anchor_corrects: cfg.correction.hover_anchor_corrects,
             plan_warning: crate::detector::close_stops(plan, cfg.detector.gamma_mm),
-            noise_floor: (correct && cfg.correction.beta_noise_k > 0.0)
-                .then(|| NoiseFloor::new(cfg.correction.beta_noise_k)),
+            noise_floor: correct.then(|| NoiseFloor::new(cfg.correction.beta_noise_k)),
             beta_raised_said: false,
+            beta_now_mm: cfg.correction.beta_mm,
+            vo_hovering: false,
         }
     }
 
     /// β in effect (mm): `correction.beta_mm`, or the noise floor where that is larger
     /// (`correction.beta_noise_k`).
-    pub fn beta_mm(&self) -> f64 {
-        self.noise_floor
-            .as_ref()
-            .map_or(self.beta_mm, |f| f.beta(self.beta_mm))
+    pub fn beta_now_mm(&self) -> f64 {
+        self.beta_now_mm
     }
 
     /// The latest corrected VO position `(t, y_o)`, if any (for `hybrid`).
@@ -700,6 +710,22 @@ impl SelfCorrective {
         }
     }
 
+    /// At a UWB fix: the filtered UWB against the latest VO, for the noise floor, while
+    /// an instance is active and the fresh VO hovers (d is measured at the fixes, where
+    /// the filter moves: the VO samples between two fixes add nothing).
+    fn see_noise_floor(&mut self, t: f64) {
+        let Some(f) = self.noise_floor.as_mut() else {
+            return;
+        };
+        if !(self.vo_hovering && self.det.active_stop().is_some() && self.vo_cadence.fresh(t)) {
+            return;
+        }
+        if let (Some(y_u), Some((_, y_o))) = (self.uwb.position(), self.last_y_o) {
+            f.see(y_u - y_o);
+            self.beta_now_mm = f.beta(self.beta_mm);
+        }
+    }
+
     fn emit(&mut self, out: &mut Outputs, e: Estimate) {
         if self.mode != Some(e.source) {
             self.mode = Some(e.source);
@@ -722,6 +748,7 @@ impl SelfCorrective {
         }
         let step = self.det.step(&Obs::Uwb { t, y_u });
         self.handle_step(t, step, out);
+        self.see_noise_floor(t);
         if !self.vo_cadence.fresh(t) || !self.frames.session().aligned() {
             if let Some(y_u) = self.uwb.position() {
                 let e = Estimate {
@@ -803,12 +830,8 @@ impl SelfCorrective {
         } else {
             y_u
         };
+        self.vo_hovering = hovering;
         let (p, source, mutual) = self.select(t, y_o, y_u);
-        if let (Some(f), Some(y_u), true) = (self.noise_floor.as_mut(), y_u, hovering) {
-            if self.det.active_stop().is_some() && self.uwb_cadence.fresh(t) {
-                f.see(y_u - y_o);
-            }
-        }
         let (p, source, var) = self.hover_output(t, v, y_o, y_u, speed).unwrap_or_else(|| {
             let var = match source {
                 Source::Uwb => self.uwb.position_var(),
@@ -928,7 +951,7 @@ impl SelfCorrective {
             }
             Some(y_u) => {
                 let e = (y_o - y_u).norm();
-                let ok = e < self.beta_mm();
+                let ok = e < self.beta_now_mm;
                 self.last_cmp_ok = ok;
                 if ok {
                     self.persist_since = None;
@@ -1037,25 +1060,21 @@ impl SelfCorrective {
         }
     }
 
-    /// `correction.beta_noise_k` at the end of data: the β in effect, when raised.
-    fn say_final_beta(&self, out: &mut Outputs) {
-        let Some(f) = self.noise_floor.as_ref() else {
-            return;
-        };
-        let beta = f.beta(self.beta_mm);
-        if let (Some(sigma), true) = (f.sigma(), beta > self.beta_mm) {
-            out.event(
-                self.last_t,
-                EventKind::Warning {
-                    message: format!(
-                        "beta ended at {beta:.1} mm, raised from {:.1}: the filtered UWB erred by σ ≈ {sigma:.1} mm per axis over the last {} hovers (correction.beta_noise_k = {})",
-                        self.beta_mm,
-                        f.hovers(),
-                        f.k()
-                    ),
-                },
-            );
+    /// At the end of data: with `correction.beta_noise_k`, the β in effect, when raised;
+    /// without, a β below the filtered UWB's noise ([`crate::noise_floor::below_noise`]).
+    fn beta_note(&self) -> Option<String> {
+        let f = self.noise_floor.as_ref()?;
+        if f.k() == 0.0 {
+            return crate::noise_floor::below_noise(f, self.beta_mm);
         }
+        let beta = f.beta(self.beta_mm);
+        let sigma = f.sigma().filter(|_| beta > self.beta_mm)?;
+        Some(format!(
+            "beta ended at {beta:.1} mm, raised from {:.1}: the filtered UWB erred by σ ≈ {sigma:.1} mm per axis over the last {} hovers (correction.beta_noise_k = {})",
+            self.beta_mm,
+            f.hovers(),
+            f.k()
+        ))
     }
 
     /// Component C at the end of instance i (SPEC §7.2).
@@ -1104,12 +1123,13 @@ impl SelfCorrective {
             .and_then(HoverAnchor::correction);
         if let Some(f) = self.noise_floor.as_mut() {
             f.close_hover(s_i);
+            self.beta_now_mm = f.beta(self.beta_mm);
         }
         let delta = match anchored {
             Some((mean, significant)) => significant.then_some(mean),
             None => spec_delta,
         }
-        .filter(|d| self.correct && d.norm() >= self.beta_mm());
+        .filter(|d| self.correct && d.norm() >= self.beta_now_mm);
         let source = if est.is_none() {
             StopSource::Missed
         } else {
@@ -1244,7 +1264,6 @@ impl Fuser for SelfCorrective {
         if let Some(end) = self.det.finish(self.last_t) {
             self.end_instance(end, out);
         }
-        self.say_final_beta(out);
         let done = self.stops.iter().map(|s| s.index + 1).max().unwrap_or(0);
         for k in done..self.det.plan().len() {
             self.record_missed(k, self.last_t, "never reached", out);
@@ -1269,6 +1288,10 @@ impl Fuser for SelfCorrective {
 
     fn consistency(&self) -> Option<Consistency> {
         self.uwb.consistency().copied()
+    }
+
+    fn run_notes(&self) -> Vec<String> {
+        self.beta_note().into_iter().collect()
     }
 
     fn method(&self) -> Method {
@@ -1510,6 +1533,10 @@ impl Fuser for Hybrid {
     fn consistency(&self) -> Option<Consistency> {
         let sc = self.sc.consistency();
         worse(sc.as_ref(), self.fusion.consistency())
+    }
+
+    fn run_notes(&self) -> Vec<String> {
+        self.sc.run_notes()
     }
 
     fn method(&self) -> Method {
@@ -1911,6 +1938,7 @@ impl Pipeline {
             .into_iter()
             .chain(unsaid)
             .chain(most_missed)
+            .chain(self.fuser.run_notes())
         {
             self.say_whole(t, message, out);
         }

@@ -10,26 +10,30 @@
 //! flight measures that error itself, at the hovers, where the drone stands still and the
 //! VO is precise over seconds:
 //!
-//! - **Within a hover**, d = y_u − y_o at each hovering VO sample scatters by the filtered
-//!   UWB's fluctuation, the arrival transient included (the VO's own noise is ~1 mm). σ_w²
+//! - **Within a hover**, d = y_u − y_o at each UWB fix while the VO hovers scatters by the
+//!   filtered UWB's fluctuation, the arrival transient included (the VO's own noise is ~1
+//!   mm). σ_w²
 //!   is the median over the hovers of that variance per axis (a hover that a frozen VO
 //!   spoils does not carry it); during the first hover, the hover so far.
 //! - **From one hover to the next**, the hover means of d differ by the change of the UWB's
 //!   bias between the two places and by what the VO lost on the segment between them. The
-//!   VO's loss (its scale, SPEC §1) lies along the segment, so the component across the
-//!   planned segment is the UWB's alone: its robust scale (median absolute value over
-//!   0.6745, over √2 for a difference of two) is σ_m, the scatter of a hover's mean. Until
+//!   VO's loss of scale (SPEC §1) lies along the segment, and a turn of its course across
+//!   it, while the UWB's bias has no direction: of the differences' robust scales across
+//!   and along the planned segments (median absolute value over 0.6745, over √2 for a
+//!   difference of two) the smaller is σ_m, the scatter of a hover's mean. Until
 //!   differences are known, σ_m² is taken as σ_w², a prior worth [`PRIOR_DIFFERENCES`]
 //!   differences that the measured ones outweigh as they come.
 //!
 //! σ = √(σ_w² + σ_m²) per axis is then the error of a single filtered fix at a hover, and
 //! β is raised to `k` σ: for a right VO, the 2-D mutual error exceeds `k` σ with
-//! probability exp(−k²/2) (1.1 % at `k` = 3). A VO that loses scale on every segment
-//! stays out of σ, so the threshold does not grow with the error it must catch.
+//! probability exp(−k²/2) (1.1 % at `k` = 3). A VO that loses scale on every segment,
+//! or drifts in heading, stays out of σ, so the threshold does not grow with the error it
+//! must catch; one wrong both ways at once (a frame turned by a large angle, which the
+//! opening check of the VO frame warns about) is taken for UWB noise.
 
 use crate::types::{median, p2, P2};
 
-/// VO samples a hover needs to count.
+/// Fixes a hover needs to count.
 const MIN_HOVER_SAMPLES: usize = 10;
 
 /// The weight, in differences across a segment, of the prior σ_m = σ_w.
@@ -54,6 +58,8 @@ pub struct NoiseFloor {
     /// |d's hover mean − the previous one's| across the planned segment between them
     /// (mm), oldest first.
     cross: Vec<f64>,
+    /// The same along the segment.
+    along: Vec<f64>,
     /// The previous hover's mean of d, as the VO stands now (after the corrections since),
     /// and its planned stop.
     prev: Option<(P2, P2)>,
@@ -65,7 +71,8 @@ pub struct NoiseFloor {
 }
 
 impl NoiseFloor {
-    /// A floor of `k` standard deviations (`correction.beta_noise_k`, positive).
+    /// A floor of `k` standard deviations (`correction.beta_noise_k`; 0 measures σ and
+    /// leaves β as it is).
     pub fn new(k: f64) -> Self {
         Self {
             k,
@@ -74,6 +81,7 @@ impl NoiseFloor {
             sum_sq: 0.0,
             hover_vars: Vec::new(),
             cross: Vec::new(),
+            along: Vec::new(),
             prev: None,
             closed: None,
             sigma: None,
@@ -86,7 +94,7 @@ impl NoiseFloor {
         self.k
     }
 
-    /// A hovering VO sample of the active instance with fresh UWB: `d` = y_u − y_o (mm).
+    /// A UWB fix of the active instance while the fresh VO hovers: `d` = y_u − y_o (mm).
     pub fn see(&mut self, d: P2) {
         if !(d.x.is_finite() && d.y.is_finite()) {
             return;
@@ -118,9 +126,12 @@ impl NoiseFloor {
             if let Some((prev_mean, prev_plan)) = self.prev {
                 let seg = plan_mm - prev_plan;
                 let len = seg.norm();
-                let c = p2(-seg.y, seg.x).dot(&(mean - prev_mean)) / len;
-                if len > 0.0 && c.is_finite() {
-                    push_capped(&mut self.cross, c.abs());
+                let dm = mean - prev_mean;
+                let across = p2(-seg.y, seg.x).dot(&dm) / len;
+                let along = seg.dot(&dm) / len;
+                if len > 0.0 && across.is_finite() && along.is_finite() {
+                    push_capped(&mut self.cross, across.abs());
+                    push_capped(&mut self.along, along.abs());
                 }
             }
             self.closed = Some((mean, plan_mm));
@@ -169,21 +180,40 @@ impl NoiseFloor {
         self.sigma.map_or(beta_mm, |s| beta_mm.max(self.k * s))
     }
 
-    /// σ from the within-hover variance `var_w` and the differences across segments.
+    /// σ from the within-hover variance `var_w` and the differences between hovers: the
+    /// smaller of their scales across and along the segments, since a VO that loses scale
+    /// adds to the one and a VO turned off its course to the other, and the UWB to both.
     fn update_sigma(&mut self, var_w: f64) {
         let n = self.cross.len() as f64;
         let var_m_measured = if self.cross.is_empty() {
             0.0
         } else {
-            let s = median(&mut self.scratch, self.cross.iter().copied())
-                / HALF_NORMAL_MEDIAN
-                / std::f64::consts::SQRT_2;
+            let across = median(&mut self.scratch, self.cross.iter().copied());
+            let along = median(&mut self.scratch, self.along.iter().copied());
+            let s = across.min(along) / HALF_NORMAL_MEDIAN / std::f64::consts::SQRT_2;
             s * s
         };
         let var_m = (n * var_m_measured + PRIOR_DIFFERENCES * var_w) / (n + PRIOR_DIFFERENCES);
         let s = (var_w + var_m).sqrt();
         self.sigma = s.is_finite().then_some(s);
     }
+}
+
+/// The `correction.beta_noise_k` a warning suggests.
+pub const SUGGESTED_K: f64 = 3.0;
+
+/// Without `correction.beta_noise_k`: the warning that `beta_mm` is half or less of
+/// [`SUGGESTED_K`] σ of the filtered UWB at the hovers, where SPEC's output rule hands a
+/// right VO to the UWB at many of its samples; `None` below that, or before σ is known.
+pub fn below_noise(floor: &NoiseFloor, beta_mm: f64) -> Option<String> {
+    let sigma = floor.sigma()?;
+    let floor_mm = SUGGESTED_K * sigma;
+    (floor_mm >= 2.0 * beta_mm).then(|| {
+        format!(
+            "beta = {beta_mm:.1} mm is below the filtered UWB's noise as the hovers read it (its disagreement with the VO within them and from one to the next): σ ≈ {sigma:.1} mm per axis over the last {} hovers, {SUGGESTED_K} σ = {floor_mm:.1} mm; the output left the VO for the filtered UWB wherever they disagreed by beta. If the VO is right at the hovers, correction.beta_noise_k = {SUGGESTED_K} raises beta to that noise (README, \"A UWB noisier than β\")",
+            floor.hovers()
+        )
+    })
 }
 
 /// Appends `v`, dropping the oldest past [`MAX_HOVERS`].
@@ -201,9 +231,16 @@ mod tests {
     use rand_distr::{Distribution, Normal};
 
     /// Hovers along a zig-zag plan: each hover's d scatters by `within` per axis around
-    /// the stop's bias (`bias` per axis) less the VO's error, which grows along every
-    /// segment by `loss` of its length (a scale loss).
-    fn fly(floor: &mut NoiseFloor, stops: usize, within: f64, bias: f64, loss: f64, seed: u64) {
+    /// the stop's bias (`bias` per axis) less the VO's error, which grows on every segment
+    /// by `vo.0` of its length along it (a scale loss) and `vo.1` across it (a turn).
+    fn fly(
+        floor: &mut NoiseFloor,
+        stops: usize,
+        within: f64,
+        bias: f64,
+        vo: (f64, f64),
+        seed: u64,
+    ) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let nw = Normal::new(0.0, within).unwrap();
         let nb = Normal::new(0.0, bias).unwrap();
@@ -212,8 +249,10 @@ mod tests {
         for i in 0..stops {
             let y = if i % 2 == 0 { 0.0 } else { 700.0 };
             let plan = p2(1000.0 * i as f64, y);
-            // The VO falls short of the segment: its error points back along it.
-            vo_err -= (plan - prev) * loss;
+            // The VO falls short of the segment (its error points back along it) and
+            // turns off it.
+            let seg = plan - prev;
+            vo_err -= seg * vo.0 + p2(-seg.y, seg.x) * vo.1;
             prev = plan;
             let b = p2(nb.sample(&mut rng), nb.sample(&mut rng));
             for _ in 0..200 {
@@ -229,25 +268,30 @@ mod tests {
     #[test]
     fn the_floor_is_the_error_of_a_fix_at_a_hover() {
         let mut f = NoiseFloor::new(3.0);
-        fly(&mut f, 40, 20.0, 30.0, 0.0, 1);
+        fly(&mut f, 40, 20.0, 30.0, (0.0, 0.0), 1);
         let s = f.sigma().expect("known after 40 hovers");
         let truth = (20.0f64.powi(2) + 30.0f64.powi(2)).sqrt();
         assert!((s - truth).abs() < 0.2 * truth, "σ {s} against {truth}");
         assert!((f.beta(30.0) - 3.0 * s).abs() < 1e-9);
         // A quiet UWB leaves SPEC's β.
         let mut q = NoiseFloor::new(3.0);
-        fly(&mut q, 40, 2.0, 3.0, 0.0, 2);
+        fly(&mut q, 40, 2.0, 3.0, (0.0, 0.0), 2);
         assert_eq!(q.beta(30.0), 30.0);
     }
 
     #[test]
-    fn a_vo_that_loses_scale_on_every_segment_does_not_raise_the_floor() {
+    fn a_vo_that_loses_scale_or_turns_on_every_segment_does_not_raise_the_floor() {
         // 10 % of each 1.22 m segment: 122 mm of VO error a segment, along it.
         let mut lossy = NoiseFloor::new(3.0);
-        fly(&mut lossy, 40, 5.0, 5.0, 0.1, 3);
+        fly(&mut lossy, 40, 5.0, 5.0, (0.1, 0.0), 3);
         let s = lossy.sigma().expect("known");
         assert!(s < 12.0, "σ {s}: the scale loss leaked into the floor");
         assert_eq!(lossy.beta(30.0), 30.0);
+        // A course 6° off on every segment: 128 mm across a 1.22 m one.
+        let mut turned = NoiseFloor::new(3.0);
+        fly(&mut turned, 40, 5.0, 5.0, (0.0, 0.105), 9);
+        let s = turned.sigma().expect("known");
+        assert!(s < 12.0, "σ {s}: the turn leaked into the floor");
     }
 
     #[test]
@@ -289,6 +333,21 @@ mod tests {
         );
         hover(&mut f, p2(3000.0, 0.0), p2(0.0, 480.0));
         assert_eq!(f.cross, vec![10.0, 20.0]);
+    }
+
+    #[test]
+    fn measuring_only_leaves_beta_and_warns_past_twice_it() {
+        let mut f = NoiseFloor::new(0.0);
+        fly(&mut f, 10, 30.0, 30.0, (0.0, 0.0), 7);
+        let s = f.sigma().expect("measured");
+        assert_eq!(f.beta(30.0), 30.0, "k = 0 never moves β");
+        let w = below_noise(&f, 30.0).expect("3 σ ≈ 127 mm ≥ 60 mm");
+        assert!(w.contains(&format!("σ ≈ {s:.1} mm")), "{w}");
+        assert!(w.contains("beta_noise_k = 3"), "{w}");
+        assert_eq!(below_noise(&f, 3.0 * s / 1.9), None, "3 σ under twice β");
+        let mut quiet = NoiseFloor::new(0.0);
+        fly(&mut quiet, 10, 5.0, 5.0, (0.0, 0.0), 8);
+        assert_eq!(below_noise(&quiet, 30.0), None);
     }
 
     #[test]

@@ -109,9 +109,10 @@ fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
         all.len(),
         "every warning but the two drops: {all:?}"
     );
+    // The warnings about the run as a whole are kept apart, whatever came before them.
     assert_eq!(
         w.first.len(),
-        w.total.min(scfuse_core::methods::Warnings::KEPT)
+        (w.total - w.whole.len()).min(scfuse_core::methods::Warnings::KEPT)
     );
     assert!(
         w.first.iter().any(|(_, m)| m.starts_with("stop 2 missed")),
