@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
 use scfuse_sim::experiment::{paired_values, Paired};
-use scfuse_sim::tune::{self, Flights, Grid, Scored};
+use scfuse_sim::tune::{self, off_or, Flights, Grid, Scored};
 use scfuse_sim::Case;
 
 use crate::report::mm3;
@@ -105,6 +105,10 @@ pub struct Args {
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "0")]
     gate_k: Vec<f64>,
+    /// β raised to this many standard deviations of the filtered UWB's error at the
+    /// hovers (`correction.beta_noise_k`, beyond SPEC; 0 is off): `0,3` scores both.
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    beta_noise_k: Vec<f64>,
     /// Scenario of the simulated trials.
     #[arg(long, conflicts_with_all = RECORDED)]
     scenario: Option<PathBuf>,
@@ -194,14 +198,14 @@ fn against_best(ranked: &[Scored]) -> Vec<Option<Paired>> {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
     let against = against_best(ranked);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -221,6 +225,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.hover_anchor,
             p.hover_anchor_corrects,
             p.gate_k,
+            p.beta_noise_k,
             mm3(m.stop_err_mean_mm),
             mm3(m.stop_err_sd_mm),
             mm3(m.stop_bias_mm),
@@ -254,6 +259,7 @@ pub fn run(a: Args) -> Result<()> {
             .clone()
             .unwrap_or_else(|| vec![base.correction.hover_anchor_corrects]),
         gate_k: a.gate_k.clone(),
+        beta_noise_k: a.beta_noise_k.clone(),
     };
     let points = grid.points();
     if points.is_empty() {
@@ -320,6 +326,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.hover_anchor == first.hover_anchor
                                 && p.hover_anchor_corrects == first.hover_anchor_corrects
                                 && p.gate_k == first.gate_k
+                                && p.beta_noise_k == first.beta_noise_k
                                 && p.reading() == first.reading()
                         })
                     })
@@ -372,13 +379,13 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | stop err mean | sd | path RMSE | restarts | missed | Δ vs rank 1 | ± (SE) | told apart |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | restarts | missed | Δ vs rank 1 | ± (SE) | told apart |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let against = against_best(&ranked);
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -388,11 +395,8 @@ pub fn run(a: Args) -> Result<()> {
             p.reading(),
             p.k_sig,
             p.hover_anchor_label(),
-            if p.gate_k > 0.0 {
-                p.gate_k.to_string()
-            } else {
-                "off".to_string()
-            },
+            off_or(p.gate_k),
+            off_or(p.beta_noise_k),
             mm3(m.stop_err_mean_mm),
             mm3(m.stop_err_sd_mm),
             mm3(m.rmse_path_mm),

@@ -39,6 +39,8 @@ pub struct Point {
     pub hover_anchor_corrects: bool,
     /// Beyond SPEC: `ekf.gate_k` (0: off).
     pub gate_k: f64,
+    /// Beyond SPEC: `correction.beta_noise_k` (0: off).
+    pub beta_noise_k: f64,
 }
 
 impl Point {
@@ -57,6 +59,7 @@ impl Point {
         c.correction.hover_anchor = self.hover_anchor;
         c.correction.hover_anchor_corrects = self.hover_anchor_corrects;
         c.ekf.gate_k = self.gate_k;
+        c.correction.beta_noise_k = self.beta_noise_k;
         c
     }
 
@@ -86,7 +89,7 @@ impl Point {
 }
 
 /// The setting in the words of `tune`'s ranked table: `α 10 mm, β 30 mm, γ 100 mm, K1 25,
-/// K2 500, ctra/paper-order/×1, k_sig 3, hover anchor off, gate k off`.
+/// K2 500, ctra/paper-order/×1, k_sig 3, hover anchor off, gate k off, β noise k off`.
 impl std::fmt::Display for Point {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
@@ -101,11 +104,21 @@ impl std::fmt::Display for Point {
             self.k_sig,
             self.hover_anchor_label(),
         )?;
-        if self.gate_k > 0.0 {
-            write!(f, "{}", self.gate_k)
-        } else {
-            f.write_str("off")
-        }
+        write!(
+            f,
+            "{}, β noise k {}",
+            off_or(self.gate_k),
+            off_or(self.beta_noise_k)
+        )
+    }
+}
+
+/// A value of which 0 turns its option off, as a label: `off` or the value.
+pub fn off_or(v: f64) -> String {
+    if v > 0.0 {
+        v.to_string()
+    } else {
+        "off".to_string()
     }
 }
 
@@ -136,11 +149,13 @@ pub struct Grid {
     pub hover_anchor_corrects: Vec<bool>,
     /// `ekf.gate_k` values (0: off).
     pub gate_k: Vec<f64>,
+    /// `correction.beta_noise_k` values (0: off).
+    pub beta_noise_k: Vec<f64>,
 }
 
 impl Grid {
     /// Every combination, skipping K2 < K1, in a fixed order: the dimensions below from the
-    /// outermost (`gate_k`) to the innermost (`alpha_mm`).
+    /// outermost (`beta_noise_k`) to the innermost (`alpha_mm`).
     pub fn points(&self) -> Vec<Point> {
         let d = Config::default();
         // Every field is set by one dimension below; these values are only placeholders.
@@ -157,7 +172,9 @@ impl Grid {
             hover_anchor: d.correction.hover_anchor,
             hover_anchor_corrects: d.correction.hover_anchor_corrects,
             gate_k: d.ekf.gate_k,
+            beta_noise_k: d.correction.beta_noise_k,
         }];
+        expand(&mut points, &self.beta_noise_k, |p, v| p.beta_noise_k = v);
         expand(&mut points, &self.gate_k, |p, v| p.gate_k = v);
         expand(&mut points, &self.hover_anchor_corrects, |p, v| {
             p.hover_anchor_corrects = v;
@@ -303,6 +320,7 @@ mod tests {
             hover_anchor: vec![false],
             hover_anchor_corrects: vec![false],
             gate_k: vec![0.0],
+            beta_noise_k: vec![0.0],
         };
         let pts = g.points();
         assert_eq!(pts.len(), 2);
@@ -369,5 +387,22 @@ mod tests {
             .map(|p| p.apply(&Config::default()).ekf.gate_k)
             .collect();
         assert_eq!(k, [0.0, 0.0, 0.0, 0.0, 5.0, 5.0, 5.0, 5.0]);
+        // And the noise floor of β, outermost.
+        let floored = Grid {
+            beta_noise_k: vec![0.0, 3.0],
+            ..gated
+        };
+        let points = floored.points();
+        let k: Vec<f64> = points
+            .iter()
+            .map(|p| p.apply(&Config::default()).correction.beta_noise_k)
+            .collect();
+        assert_eq!(k[..8], [0.0; 8]);
+        assert_eq!(k[8..], [3.0; 8]);
+        assert!(
+            points[8].to_string().ends_with("gate k off, β noise k 3"),
+            "{}",
+            points[8]
+        );
     }
 }
