@@ -842,12 +842,15 @@ impl<'s> Reader<'s> {
                 file,
                 self.last_line.max(1) + 1,
                 1,
-                "expected data rows after the header, found none",
+                NO_DATA_ROWS,
             ));
         }
         Ok((layout, self.rows))
     }
 }
+
+/// What a file with a header and no data rows is told (SPEC §9).
+pub const NO_DATA_ROWS: &str = "expected data rows after the header, found none";
 
 fn default_name(s: &Spec) -> String {
     match s.kind {

@@ -313,14 +313,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
                 .iter()
                 .max_by_key(|(_, &n)| n)
                 .map(|(t, _)| t.to_string());
-            let best = best.ok_or_else(|| {
-                Error::parse(
-                    file,
-                    2,
-                    1,
-                    "expected data rows after the header, found none",
-                )
-            })?;
+            let best = best.ok_or_else(|| Error::parse(file, 2, 1, crate::csv::NO_DATA_ROWS))?;
             if counts.len() > 1 {
                 report.notes.push(format!(
                     "{} tags in the file; took {best} ({} rows); choose with --tag",

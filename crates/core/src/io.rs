@@ -526,6 +526,26 @@ pub fn read_stops(file: &str, text: &str) -> Result<Vec<(usize, Option<P2>, Stop
         };
         out.push((idx, est, source));
         Ok(())
+    })
+    .map_err(|e| match e {
+        // `fuse` writes the header alone for a method without a detector.
+        Error::Parse { msg, file, line, col } if msg == crate::csv::NO_DATA_ROWS => {
+            let without: Vec<&str> = crate::Method::ALL
+                .into_iter()
+                .filter(|m| !m.has_detector())
+                .map(crate::Method::name)
+                .collect();
+            Error::Parse {
+                msg: format!(
+                    "{msg}: a method without a stop detector ({}) writes the header only; evaluate its output without --stops",
+                    without.join(", ")
+                ),
+                file,
+                line,
+                col,
+            }
+        }
+        e => e,
     })?;
     Ok(out)
 }
@@ -990,6 +1010,18 @@ mod tests {
         assert_eq!(
             read_stops("s", &text).expect("ok"),
             vec![(0, None, StopSource::Missed)]
+        );
+    }
+
+    #[test]
+    fn a_stops_file_of_a_method_without_a_detector_is_told_as_such() {
+        let header = write_stops(&[]);
+        let e = read_stops("s.csv", &header)
+            .expect_err("no rows")
+            .to_string();
+        assert!(
+            e.starts_with("s.csv:2:1: expected data rows after the header, found none: a method without a stop detector (fusion-avg, fusion-direct, vo, uwb, ctra-uwb) writes the header only"),
+            "{e}"
         );
     }
 }
