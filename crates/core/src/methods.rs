@@ -822,6 +822,8 @@ impl SelfCorrective {
             if let Some(h) = self.hover.as_mut() {
                 h.reset();
             }
+            // A VO not yet placed in the world is no hover to measure the UWB against.
+            self.vo_hovering = false;
             return;
         };
         self.last_y_o = Some((t, y_o));

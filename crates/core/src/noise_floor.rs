@@ -12,9 +12,8 @@
 //!
 //! - **Within a hover**, d = y_u − y_o at each UWB fix while the VO hovers scatters by the
 //!   filtered UWB's fluctuation, the arrival transient included (the VO's own noise is ~1
-//!   mm). σ_w²
-//!   is the median over the hovers of that variance per axis (a hover that a frozen VO
-//!   spoils does not carry it); during the first hover, the hover so far.
+//!   mm). σ_w² is the median over the hovers of that variance per axis (a hover that a
+//!   frozen VO spoils does not carry it); during the first hover, the hover so far.
 //! - **From one hover to the next**, the hover means of d differ by the change of the UWB's
 //!   bias between the two places and by what the VO lost on the segment between them. The
 //!   VO's loss of scale (SPEC §1) lies along the segment, and a turn of its course across
@@ -34,7 +33,7 @@
 use crate::types::{median, p2, P2};
 
 /// Fixes a hover needs to count.
-const MIN_HOVER_SAMPLES: usize = 10;
+const MIN_HOVER_FIXES: usize = 10;
 
 /// The weight, in differences across a segment, of the prior σ_m = σ_w.
 pub const PRIOR_DIFFERENCES: f64 = 2.0;
@@ -102,7 +101,7 @@ impl NoiseFloor {
         self.n += 1;
         self.sum += d;
         self.sum_sq += d.norm_squared();
-        if self.hover_vars.is_empty() && self.n >= MIN_HOVER_SAMPLES {
+        if self.hover_vars.is_empty() && self.n >= MIN_HOVER_FIXES {
             let v = self.current_var();
             self.update_sigma(v);
         }
@@ -119,7 +118,7 @@ impl NoiseFloor {
     /// the correction is decided with [`NoiseFloor::beta`]; then [`NoiseFloor::corrected`].
     pub fn close_hover(&mut self, plan_mm: P2) {
         self.closed = None;
-        if self.n >= MIN_HOVER_SAMPLES {
+        if self.n >= MIN_HOVER_FIXES {
             let mean = self.sum / self.n as f64;
             let v = self.current_var();
             push_capped(&mut self.hover_vars, v);
@@ -297,12 +296,12 @@ mod tests {
     #[test]
     fn the_first_hover_sets_the_floor_as_it_goes_with_the_prior_on_its_mean() {
         let mut f = NoiseFloor::new(3.0);
-        for k in 0..MIN_HOVER_SAMPLES {
+        for k in 0..MIN_HOVER_FIXES {
             assert_eq!(f.sigma(), None, "after {k} samples");
             // ±40 mm on x, alternately: a variance of 40² / 2 per axis.
             f.see(p2(if k % 2 == 0 { 40.0 } else { -40.0 }, 0.0));
         }
-        let var_w = 1600.0 * MIN_HOVER_SAMPLES as f64 / (2.0 * (MIN_HOVER_SAMPLES as f64 - 1.0));
+        let var_w = 1600.0 * MIN_HOVER_FIXES as f64 / (2.0 * (MIN_HOVER_FIXES as f64 - 1.0));
         // No difference across a segment yet: σ_m² is the prior, σ_w².
         let s = f.sigma().expect("known from the 10th sample");
         assert!((s - (2.0 * var_w).sqrt()).abs() < 1e-9, "σ {s}");
