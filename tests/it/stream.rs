@@ -1414,3 +1414,32 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
         said_p[0]
     );
 }
+
+/// The end of a stream says, as `fuse` does, that β is below the filtered UWB's noise on
+/// a flight whose UWB ranges scatter by 250 mm (the laboratory's scenario otherwise), and
+/// where β ended with `examples/beta-noise.toml`; the laboratory's own flight is not told.
+#[test]
+fn the_end_of_a_stream_says_a_beta_below_the_uwb_noise() {
+    let d = Scratch::new("stream-beta-noise");
+    let mut noisy = Scenario::default();
+    noisy.uwb.range_sd_mm = 250.0;
+    for (name, sc) in [("noisy", noisy), ("lab", Scenario::default())] {
+        let logs = simulate(&sc, Case::Best, 2);
+        std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+        let records = d.path(&format!("{name}.ndjson"));
+        std::fs::write(&records, lines_of(&logs).join("\n") + "\n").expect("records");
+        let (code, lines, err) = run_stream_file(&["--plan", &d.s("plan.csv")], &records);
+        assert_eq!(code, 0, "{err}");
+        let said = warnings_with(&lines, "is below the filtered UWB's noise");
+        assert_eq!(said.len(), usize::from(name == "noisy"), "{name}: {said:?}");
+        if name == "noisy" {
+            let config = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/beta-noise.toml");
+            let (code, lines, err) =
+                run_stream_file(&["--plan", &d.s("plan.csv"), "--config", config], &records);
+            assert_eq!(code, 0, "{err}");
+            assert!(warnings_with(&lines, "is below the filtered UWB's noise").is_empty());
+            assert_eq!(warnings_with(&lines, "beta raised from 30.0").len(), 1);
+            assert_eq!(warnings_with(&lines, "beta ended at").len(), 1);
+        }
+    }
+}
