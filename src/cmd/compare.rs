@@ -142,13 +142,7 @@ fn window_places(recordings: &[Recording], gamma_mm: f64) -> Vec<(usize, usize)>
 /// For each stop of a plan, the index of the first stop within `gamma_mm` of it (itself
 /// if none before): the stops at one place, lap after lap, share the index.
 fn places(plan: &[scfuse_core::P2], gamma_mm: f64) -> Vec<usize> {
-    (0..plan.len())
-        .map(|i| {
-            (0..=i)
-                .find(|&j| (plan[j] - plan[i]).norm() <= gamma_mm)
-                .unwrap_or(i)
-        })
-        .collect()
+    scfuse_core::detector::first_within(plan, gamma_mm)
 }
 
 /// Every row after the first compared with it stop by stop

@@ -334,6 +334,27 @@ impl std::hash::Hasher for CellHasher {
     }
 }
 
+/// For each of `points`, the index of the first point within `radius` (mm) of it, itself
+/// when none comes before: the stops at one place, lap after lap, share the index. Near
+/// linear in the points (a [`StopIndex`] of cell `radius`), where a scan of the earlier
+/// points would be quadratic.
+pub fn first_within(points: &[P2], radius: f64) -> Vec<usize> {
+    let index = StopIndex::new(points, radius.max(1e-6));
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let mut first = i;
+            index.near(p, |j| {
+                if j < first && (points[j] - p).norm() <= radius {
+                    first = j;
+                }
+            });
+            first
+        })
+        .collect()
+}
+
 fn cell_of(p: P2, side: f64) -> (i64, i64) {
     // `as` saturates, so even a far-off position gives a valid (if shared) cell.
     ((p.x / side).floor() as i64, (p.y / side).floor() as i64)
@@ -581,6 +602,34 @@ fn beats(c: u32, j: usize, cb: u32, b: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn first_within_is_the_scan_of_the_earlier_points() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for radius in [10.0, 100.0, 250.0] {
+            // Laps of a plan with a few hundred stops, each visit off by up to 40 mm.
+            let base: Vec<P2> = (0..300)
+                .map(|_| crate::p2(rng.gen_range(-3e3..3e3), rng.gen_range(-3e3..3e3)))
+                .collect();
+            let points: Vec<P2> = (0..3)
+                .flat_map(|_| base.clone())
+                .map(|p| p + crate::p2(rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)))
+                .collect();
+            let scan: Vec<usize> = (0..points.len())
+                .map(|i| {
+                    (0..=i)
+                        .find(|&j| (points[j] - points[i]).norm() <= radius)
+                        .unwrap_or(i)
+                })
+                .collect();
+            assert_eq!(
+                super::first_within(&points, radius),
+                scan,
+                "radius {radius}"
+            );
+        }
+    }
+
     use super::*;
     use crate::types::p2;
 
