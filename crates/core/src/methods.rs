@@ -15,8 +15,8 @@ use crate::filter::{Consistency, Init, Tracker};
 use crate::frame::{FrameChange, Frames};
 use crate::noise_floor::NoiseFloor;
 use crate::types::{
-    median, median_p2, Estimate, Event, EventKind, Outputs, Sample, Source, StopRecord, StopSource,
-    UwbSample, VoSample, P2,
+    median, median_p2, Estimate, Event, EventKind, Moments, Outputs, Sample, Source, StopRecord,
+    StopSource, UwbSample, VoSample, P2,
 };
 use crate::whole::Whole;
 
@@ -251,7 +251,7 @@ struct HoverAnchor {
     since_fit: Option<usize>,
     /// The inliers of `offsets` under the test in force: their count, sum and sum of
     /// squared norms.
-    inliers: (u32, P2, f64),
+    inliers: Moments,
     scratch: Vec<f64>,
     /// `hover_anchor_early`: over the flight's hovers that ended with an estimate, Σ (n − 1)
     /// σ² of their inlier offsets and Σ (n − 1), which pool the variance of one fix's offset.
@@ -284,7 +284,7 @@ impl HoverAnchor {
             centre: P2::zeros(),
             limit: f64::INFINITY,
             since_fit: None,
-            inliers: (0, P2::zeros(), 0.0),
+            inliers: Moments::default(),
             scratch: Vec::new(),
             pooled: cfg.correction.hover_anchor_early.then_some((0.0, 0.0)),
         }
@@ -308,7 +308,7 @@ impl HoverAnchor {
     /// offsets start over.
     fn reset(&mut self) {
         if let (Some((_, var_mean)), Some((sum_var, dof))) = (self.estimate(), self.pooled) {
-            let n = f64::from(self.inliers.0);
+            let n = f64::from(self.inliers.n());
             self.pooled = Some((sum_var + (n - 1.0) * var_mean * n, dof + n - 1.0));
         }
         self.clear();
@@ -321,7 +321,7 @@ impl HoverAnchor {
         self.far_since = None;
         self.offsets.clear();
         self.since_fit = None;
-        self.inliers = (0, P2::zeros(), 0.0);
+        self.inliers = Moments::default();
     }
 
     /// Whether fresh filtered UWB (`y_u`, `None` when stale) has put the drone farther than
@@ -409,14 +409,11 @@ impl HoverAnchor {
     /// Adds (`sign` 1) or removes (−1) offset `d` from the inlier sums, if an inlier.
     fn count(&mut self, d: P2, sign: f64) {
         if self.is_inlier(d) {
-            let (n, sum, sum_sq) = &mut self.inliers;
-            *n = if sign > 0.0 {
-                *n + 1
+            if sign > 0.0 {
+                self.inliers.add(d);
             } else {
-                n.saturating_sub(1)
-            };
-            *sum += d * sign;
-            *sum_sq += sign * d.norm_squared();
+                self.inliers.remove(d);
+            }
         }
     }
 
@@ -463,7 +460,7 @@ impl HoverAnchor {
             (P2::zeros(), f64::INFINITY)
         };
         self.since_fit = Some(0);
-        self.inliers = (0, P2::zeros(), 0.0);
+        self.inliers = Moments::default();
         for i in 0..self.offsets.len() {
             self.count(self.offsets[i], 1.0);
         }
@@ -472,15 +469,10 @@ impl HoverAnchor {
     /// The mean offset of the hover's inliers ([`HoverAnchor::fit`]) and its variance
     /// (mm², σ²/n), once there are `min_fixes` fixes and 2 inliers.
     fn estimate(&self) -> Option<(P2, f64)> {
-        let (n, sum, sum_sq) = self.inliers;
-        if self.since_fit.is_none() || n < 2 {
-            return None;
-        }
-        let n = f64::from(n);
-        let mean = sum / n;
-        // Unbiased variance of the offsets (both axes), then of their mean.
-        let var = ((sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
-        Some((mean, var / n))
+        self.since_fit?;
+        // The unbiased variance of the offsets (both axes), then of their mean.
+        let (mean, var) = self.inliers.mean_var()?;
+        Some((mean, var / f64::from(self.inliers.n())))
     }
 
     /// The hover's mean offset (the VO's error there) and whether it is more than `k`
@@ -678,12 +670,6 @@ impl SelfCorrective {
             beta_now_mm: cfg.correction.beta_mm,
             vo_hovering: false,
         }
-    }
-
-    /// β in effect (mm): `correction.beta_mm`, or the noise floor where that is larger
-    /// (`correction.beta_noise_k`).
-    pub fn beta_now_mm(&self) -> f64 {
-        self.beta_now_mm
     }
 
     /// The latest corrected VO position `(t, y_o)`, if any (for `hybrid`).
@@ -2159,12 +2145,12 @@ mod tests {
         let mut a = anchor();
         feed(&mut a, 200, P2::new(120.0, -40.0), 5, |_| {});
         let (mean, var) = a.estimate().expect("anchored");
-        let n = a.inliers.0;
+        let n = a.inliers.n();
         let delta = P2::new(100.0, -50.0);
         a.shift(delta);
         let (mean2, var2) = a.estimate().expect("still anchored");
         assert!((mean2 - (mean - delta)).norm() < 1e-9, "{mean2:?}");
-        assert!((var2 - var).abs() < 1e-9 * var && a.inliers.0 == n);
+        assert!((var2 - var).abs() < 1e-9 * var && a.inliers.n() == n);
         assert_eq!(a.began, Some(delta));
         // The end of a stop instance: a correction shifts, none keeps, a new alignment
         // (or the rule before the radius) starts over.

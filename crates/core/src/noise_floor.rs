@@ -30,10 +30,10 @@
 //! must catch; one wrong both ways at once (a frame turned by a large angle, which the
 //! opening check of the VO frame warns about) is taken for UWB noise.
 
-use crate::types::{median, p2, P2};
+use crate::types::{median, p2, Moments, P2};
 
 /// Fixes a hover needs to count.
-const MIN_HOVER_FIXES: usize = 10;
+const MIN_HOVER_FIXES: u32 = 10;
 
 /// The weight, in differences across a segment, of the prior σ_m = σ_w.
 pub const PRIOR_DIFFERENCES: f64 = 2.0;
@@ -48,10 +48,8 @@ const HALF_NORMAL_MEDIAN: f64 = 0.674_489_750_196_081_7;
 #[derive(Clone, Debug)]
 pub struct NoiseFloor {
     k: f64,
-    /// This hover: samples, sum and sum of squares of d.
-    n: usize,
-    sum: P2,
-    sum_sq: f64,
+    /// This hover's d.
+    hover: Moments,
     /// The within-hover variance of d per axis (mm²) of each closed hover, oldest first.
     hover_vars: Vec<f64>,
     /// |d's hover mean − the previous one's| across the planned segment between them
@@ -75,9 +73,7 @@ impl NoiseFloor {
     pub fn new(k: f64) -> Self {
         Self {
             k,
-            n: 0,
-            sum: P2::zeros(),
-            sum_sq: 0.0,
+            hover: Moments::default(),
             hover_vars: Vec::new(),
             cross: Vec::new(),
             along: Vec::new(),
@@ -98,29 +94,26 @@ impl NoiseFloor {
         if !(d.x.is_finite() && d.y.is_finite()) {
             return;
         }
-        self.n += 1;
-        self.sum += d;
-        self.sum_sq += d.norm_squared();
-        if self.hover_vars.is_empty() && self.n >= MIN_HOVER_FIXES {
-            let v = self.current_var();
-            self.update_sigma(v);
+        self.hover.add(d);
+        if self.hover_vars.is_empty() {
+            if let Some((_, var)) = self.measured() {
+                self.update_sigma(var);
+            }
         }
     }
 
-    /// The current hover's variance of d per axis (mm²); it has 2 samples or more.
-    fn current_var(&self) -> f64 {
-        let n = self.n as f64;
-        let mean = self.sum / n;
-        (self.sum_sq - n * mean.norm_squared()).max(0.0) / (2.0 * (n - 1.0))
+    /// The current hover's mean of d and its variance per axis (mm²), once it has
+    /// [`MIN_HOVER_FIXES`].
+    fn measured(&self) -> Option<(P2, f64)> {
+        let (mean, var) = self.hover.mean_var()?;
+        (self.hover.n() >= MIN_HOVER_FIXES).then_some((mean, 0.5 * var))
     }
 
     /// The instance at the planned stop `plan_mm` ended: its hover is measured, before
     /// the correction is decided with [`NoiseFloor::beta`]; then [`NoiseFloor::corrected`].
     pub fn close_hover(&mut self, plan_mm: P2) {
         self.closed = None;
-        if self.n >= MIN_HOVER_FIXES {
-            let mean = self.sum / self.n as f64;
-            let v = self.current_var();
+        if let Some((mean, v)) = self.measured() {
             push_capped(&mut self.hover_vars, v);
             if let Some((prev_mean, prev_plan)) = self.prev {
                 let seg = plan_mm - prev_plan;
@@ -137,9 +130,7 @@ impl NoiseFloor {
             let var_w = median(&mut self.scratch, self.hover_vars.iter().copied());
             self.update_sigma(var_w);
         }
-        self.n = 0;
-        self.sum = P2::zeros();
-        self.sum_sq = 0.0;
+        self.hover = Moments::default();
     }
 
     /// The VO was corrected by `correction` at the stop just closed, if it was.
@@ -301,7 +292,8 @@ mod tests {
             // ±40 mm on x, alternately: a variance of 40² / 2 per axis.
             f.see(p2(if k % 2 == 0 { 40.0 } else { -40.0 }, 0.0));
         }
-        let var_w = 1600.0 * MIN_HOVER_FIXES as f64 / (2.0 * (MIN_HOVER_FIXES as f64 - 1.0));
+        let n = f64::from(MIN_HOVER_FIXES);
+        let var_w = 1600.0 * n / (2.0 * (n - 1.0));
         // No difference across a segment yet: σ_m² is the prior, σ_w².
         let s = f.sigma().expect("known from the 10th sample");
         assert!((s - (2.0 * var_w).sqrt()).abs() < 1e-9, "σ {s}");

@@ -19,6 +19,47 @@ pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) 
     *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
+/// Count, sum and sum of squared lengths of 2-D offsets (mm): their mean and variance
+/// without keeping them (the hover anchor's inliers, the noise floor's hovers).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Moments {
+    n: u32,
+    sum: P2,
+    sum_sq: f64,
+}
+
+impl Moments {
+    /// Adds `d`.
+    pub(crate) fn add(&mut self, d: P2) {
+        self.n += 1;
+        self.sum += d;
+        self.sum_sq += d.norm_squared();
+    }
+
+    /// Takes out `d`, added before.
+    pub(crate) fn remove(&mut self, d: P2) {
+        self.n = self.n.saturating_sub(1);
+        self.sum -= d;
+        self.sum_sq -= d.norm_squared();
+    }
+
+    /// How many offsets.
+    pub(crate) fn n(&self) -> u32 {
+        self.n
+    }
+
+    /// Their mean and unbiased variance (mm², both axes summed), with 2 or more.
+    pub(crate) fn mean_var(&self) -> Option<(P2, f64)> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = f64::from(self.n);
+        let mean = self.sum / n;
+        let var = ((self.sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
+        Some((mean, var))
+    }
+}
+
 /// The `q` quantile (0 to 1) of the ascending `sorted`, by nearest rank; `None` when it is
 /// empty.
 pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
