@@ -174,22 +174,19 @@ fn reading(r: &Row) -> &'static str {
 /// A row's cells, in the order of [`HEADER`].
 fn cells(r: &Row) -> Vec<String> {
     let s = &r.summary;
-    vec![
+    [
         r.method.name().to_string(),
         reading(r).to_string(),
         r.beta_mm.map_or_else(String::new, |b| format!("{b}")),
-        mm3(s.stop_err_mean_mm),
-        mm3(s.stop_err_sd_mm),
-        mm3(s.stop_bias_mm),
-        mm3(s.detect_err_mean_mm),
-        mm3(s.rmse_path_mm),
-        mm3(s.rmse_truth_mm),
+    ]
+    .into_iter()
+    .chain(report::summary_cells(s))
+    .chain([
         mm3(Some(s.restarts)),
         mm3(Some(s.stops_missed)),
         mm3(s.vo_selected_pct),
         mm3(r.lag_s),
-    ]
-    .into_iter()
+    ])
     .chain(report::paired_cells(r.paired))
     .collect()
 }

@@ -205,7 +205,7 @@ fn csv(ranked: &[Scored]) -> String {
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -226,12 +226,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.hover_anchor_corrects,
             p.gate_k,
             p.beta_noise_k,
-            mm3(m.stop_err_mean_mm),
-            mm3(m.stop_err_sd_mm),
-            mm3(m.stop_bias_mm),
-            mm3(m.detect_err_mean_mm),
-            mm3(m.rmse_path_mm),
-            mm3(m.rmse_truth_mm),
+            crate::report::summary_cells(m).join(","),
             m.restarts,
             m.stops_missed,
             s.trials

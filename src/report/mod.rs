@@ -203,16 +203,11 @@ pub fn csv(rows: &[TableRow]) -> String {
         let s = &r.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{:.3},{:.3},{}",
             r.method.name(),
             r.case.map_or("average", |c| c.name()),
             r.beta_mm.map_or_else(String::new, |b| format!("{b:.0}")),
-            mm3(s.stop_err_mean_mm),
-            mm3(s.stop_err_sd_mm),
-            mm3(s.stop_bias_mm),
-            mm3(s.detect_err_mean_mm),
-            mm3(s.rmse_path_mm),
-            mm3(s.rmse_truth_mm),
+            summary_cells(s).join(","),
             s.restarts,
             s.stops_missed,
             r.reading.name()
@@ -244,6 +239,20 @@ fn trial_cells(r: &RunResult, base_seed: u64) -> String {
 /// empty where there is none.
 pub fn mm3(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.3}"))
+}
+
+/// The SPEC §10 figures of `s` as [`mm3`] cells, in `table.csv`'s order (SPEC §13): stop
+/// error mean, its sd, the stop bias, the detection error, the path and truth RMSE.
+pub fn summary_cells(s: &Summary) -> [String; 6] {
+    [
+        s.stop_err_mean_mm,
+        s.stop_err_sd_mm,
+        s.stop_bias_mm,
+        s.detect_err_mean_mm,
+        s.rmse_path_mm,
+        s.rmse_truth_mm,
+    ]
+    .map(mm3)
 }
 
 /// `demo`'s `trials.csv`: one row per table row and trial, that trial's SPEC §10 metrics
