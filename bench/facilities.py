@@ -104,7 +104,12 @@ def main():
     ap.add_argument("--bin", default="target/release/scfuse")
     args = ap.parse_args()
     binary = os.path.abspath(args.bin)
-    work = tempfile.mkdtemp(prefix="scfuse-facilities-")
+    with tempfile.TemporaryDirectory(prefix="scfuse-facilities-") as work:
+        compare(binary, work, args.configs)
+
+
+def compare(binary, work, configs):
+    """Simulates the facilities into `work` and prints the table for `configs`."""
 
     def run(cmd):
         r = subprocess.run([binary] + cmd, capture_output=True, text=True)
@@ -139,7 +144,7 @@ def main():
         dirs = {name: list(ex.map(flight, seeds)) for name, seeds in SETS.items()}
         print("| configuration | set | stop error mean mm | worst flight mm | path RMSE mm | β said below the UWB's noise |")
         print("|---|---|---|---|---|---|")
-        for tag, cfg in enumerate(args.configs):
+        for tag, cfg in enumerate(configs):
             for name, ds in dirs.items():
                 res = list(ex.map(lambda d: score(d, cfg, tag), ds))
                 stop = [r[0] for r in res]
