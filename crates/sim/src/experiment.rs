@@ -321,33 +321,16 @@ pub fn mean_stop_err_mm(m: &Metrics) -> Option<f64> {
 /// Two settings' values on the same flights, flight `i` at index `i` of both: the
 /// differences `a[i] − b[i]` of the flights that have both. `None` when none has both.
 pub fn paired_values(a: &[Option<f64>], b: &[Option<f64>]) -> Option<Paired> {
-    let d: Vec<f64> = a
-        .iter()
-        .zip(b)
-        .filter_map(|(&x, &y)| Some(x? - y?))
-        .collect();
-    if d.is_empty() {
-        return None;
-    }
-    let n = d.len() as f64;
-    let mean = d.iter().sum::<f64>() / n;
-    let standard_error_mm = (d.len() >= 2).then(|| {
-        let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        (var / n).sqrt()
-    });
-    Some(Paired {
-        n: d.len(),
-        mean_diff_mm: mean,
-        standard_error_mm,
-        a_better: d.iter().filter(|&&x| x < 0.0).count(),
-        dof: d.len() - 1,
-    })
+    // Each unit its own cluster: the cluster-robust error is then the plain one.
+    let alone: Vec<usize> = (0..a.len()).collect();
+    paired_clustered(a, b, &alone)
 }
 
-/// [`paired_values`] for units that come in clusters, `cluster[i]` naming unit `i`'s
-/// (`compare`'s stops: the visits of one place in one recording, whose errors share what
-/// that place does to the sensors, lap after lap). The mean is over the units, as there.
-/// Its standard error is the larger of [`paired_values`]'s and the cluster-robust one
+/// Two settings' values on the same units, as [`paired_values`], for units that come in
+/// clusters, `cluster[i]` naming unit `i`'s (`compare`'s stops: the visits of one place in
+/// one recording, whose errors share what that place does to the sensors, lap after lap).
+/// The mean is over the units. Its standard error is the larger of the plain one (the
+/// differences' sample standard deviation over √n) and the cluster-robust one
 /// (CR1: the sums of each cluster's deviations from the mean, squared, over n², times
 /// G/(G − 1) for G clusters), each a guard against the other's blind spot: the
 /// cluster-robust one sees a place's bias repeated at every visit, the plain one the scatter
@@ -492,18 +475,16 @@ mod tests {
         let a: Vec<Option<f64>> = [3.0, 1.0, 4.0, 1.5, 5.0, 9.0, 2.0, 6.0].map(Some).to_vec();
         let b: Vec<Option<f64>> = [1.0, 1.5, 2.0, 1.0, 2.5, 6.0, 2.5, 3.0].map(Some).to_vec();
         let alone: Vec<usize> = (0..a.len()).collect();
-        let plain = paired_values(&a, &b).expect("pairs");
         let c = paired_clustered(&a, &b, &alone).expect("pairs");
-        assert_eq!(
-            (c.n, c.a_better, c.dof),
-            (plain.n, plain.a_better, plain.dof)
-        );
-        assert!((c.mean_diff_mm - plain.mean_diff_mm).abs() < 1e-12);
-        let (se, plain_se) = (
-            c.standard_error_mm.unwrap(),
-            plain.standard_error_mm.unwrap(),
-        );
-        assert!((se - plain_se).abs() < 1e-12, "{se} {plain_se}");
+        // The plain paired test, by hand: differences 2, −0.5, 2, 0.5, 2.5, 3, −0.5, 3.
+        let d = [2.0, -0.5, 2.0, 0.5, 2.5, 3.0, -0.5, 3.0];
+        let mean = d.iter().sum::<f64>() / 8.0;
+        let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 7.0).sqrt();
+        assert_eq!((c.n, c.a_better, c.dof), (8, 2, 7));
+        assert!((c.mean_diff_mm - mean).abs() < 1e-12);
+        let se = c.standard_error_mm.unwrap();
+        assert!((se - sd / 8f64.sqrt()).abs() < 1e-12, "{se}");
+        assert_eq!(paired_values(&a, &b), Some(c));
         // Three places visited four times each, each place's difference the same at every
         // visit (+1, +2, +4 mm, nothing else varies): twelve visits would tell +2.33 mm
         // from none; three places, whose own differences scatter by 1.5 mm, do not.
@@ -530,9 +511,9 @@ mod tests {
         // cancel, and the plain standard error is kept.
         let lap: Vec<Option<f64>> = (0..12).map(|i| Some(1.0 + (i / 3) as f64)).collect();
         let c = paired_clustered(&lap, &zero, &places).expect("pairs");
-        let plain = paired_values(&lap, &zero).expect("pairs");
-        assert!(c.standard_error_mm.unwrap() > 0.0);
-        assert!((c.standard_error_mm.unwrap() - plain.standard_error_mm.unwrap()).abs() < 1e-12);
+        // The plain error of the twelve: 1, 1, 1, 2, 2, 2, …, 4, 4, 4 about their mean 2.5.
+        let plain = (3.0 * (2.25 + 0.25 + 0.25 + 2.25) / 11.0 / 12.0f64).sqrt();
+        assert!((c.standard_error_mm.unwrap() - plain).abs() < 1e-12);
         assert_eq!(c.dof, 2);
         // One cluster: a mean, no test; a unit missing a value is left out.
         let one = paired_clustered(&d, &zero, &[0; 12]).expect("pairs");
