@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
+use scfuse_core::detector::first_within;
 use scfuse_core::metrics::{
     evaluate, hover_windows, output_lag_to_truth, summarize, Summary, TruthCursor,
 };
@@ -122,7 +123,7 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
 
 /// The place of each hover window of every recording, in [`Row::per_stop_mm`]'s order
 /// (every row is scored at these windows, which come from the truth): its recording, and
-/// the first stop of that recording's plan within γ of its own ([`places`]; a flight of
+/// the first stop of that recording's plan within γ of its own ([`first_within`]; a flight of
 /// several laps lists each place once a lap).
 fn window_places(recordings: &[Recording], gamma_mm: f64) -> Vec<(usize, usize)> {
     recordings
@@ -130,19 +131,13 @@ fn window_places(recordings: &[Recording], gamma_mm: f64) -> Vec<(usize, usize)>
         .enumerate()
         .flat_map(|(k, r)| {
             let plan = r.logs.plan_points();
-            let place = places(&plan, gamma_mm);
+            let place = first_within(&plan, gamma_mm);
             hover_windows(&r.logs.truth, &plan)
                 .into_iter()
                 .map(move |w| (k, place.get(w.stop).copied().unwrap_or(w.stop)))
                 .collect::<Vec<_>>()
         })
         .collect()
-}
-
-/// For each stop of a plan, the index of the first stop within `gamma_mm` of it (itself
-/// if none before): the stops at one place, lap after lap, share the index.
-fn places(plan: &[scfuse_core::P2], gamma_mm: f64) -> Vec<usize> {
-    scfuse_core::detector::first_within(plan, gamma_mm)
 }
 
 /// Every row after the first compared with it stop by stop
@@ -470,8 +465,8 @@ mod tests {
         let lap = [p2(0.0, 0.0), p2(1000.0, 0.0), p2(1000.0, 1000.0)];
         let mut plan: Vec<_> = lap.iter().chain(&lap).copied().collect();
         plan.push(p2(1060.0, 30.0));
-        assert_eq!(places(&plan, 100.0), [0, 1, 2, 0, 1, 2, 1]);
-        assert_eq!(places(&plan, 10.0), [0, 1, 2, 0, 1, 2, 6]);
+        assert_eq!(first_within(&plan, 100.0), [0, 1, 2, 0, 1, 2, 1]);
+        assert_eq!(first_within(&plan, 10.0), [0, 1, 2, 0, 1, 2, 6]);
     }
 
     /// The rows are compared place by place: a difference repeated at every visit of three
