@@ -635,3 +635,50 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
     assert!(off.iter().all(|&e| e > 150.0), "{off:?}");
     assert!(off.iter().any(|&e| e > 3000.0), "{off:?}");
 }
+
+/// Beyond SPEC, on real fixes: the variance `stream --mavlink` sends for filtered UWB
+/// (`ctra-uwb` here) against the error the truth shows, the mean squared error per axis
+/// over the mean variance. SPEC's P understates it a thousandfold; `mavlink.uwb_var =
+/// "consistent"` (P scaled to the innovations, plus the filter's lag) must bring the
+/// labyrinth's within a factor of 2 in standard deviation (its truth is the tag's). The
+/// trolley's truth is the body's centroid, 16 cm from the tag, an error no innovation
+/// shows; there it must still be ten times nearer than P's.
+#[test]
+fn the_consistent_variance_follows_real_fixes() {
+    use scfuse_core::config::UwbVar;
+    use scfuse_core::types::Source;
+    let calibration = |fixes: &[scfuse_core::UwbSample], truth: &[TruthSample], v: UwbVar| {
+        let mut cfg = scfuse_core::Config::default();
+        cfg.mavlink.uwb_var = v;
+        let vo = scfuse_core::io::VoLog {
+            samples: vec![],
+            has_reset: false,
+        };
+        let plan = [scfuse_core::p2(0.0, 0.0), scfuse_core::p2(1000.0, 0.0)];
+        let out = scfuse_core::run::replay(scfuse_core::Method::CtraUwb, &cfg, &plan, fixes, &vo);
+        let (mut e2, mut var) = (0.0, 0.0);
+        for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
+            if let (Some(v), Some(t)) = (e.var_mm2, truth_at(truth, e.t_s)) {
+                e2 += 0.5 * (e.p_world_mm - t).norm_squared();
+                var += v;
+            }
+        }
+        assert!(var > 0.0, "no variance sent");
+        e2 / var
+    };
+    let d = Scratch::new("real-consistent-var");
+    let (fixes, truth) = labyrinth(&d);
+    let trolley = Scratch::new("real-consistent-var-trolley");
+    let trolley_truth = centroid_truth(&trolley);
+    let trolley_fixes = import(&trolley, "uwb.csv", &[]);
+    for (name, fixes, truth, most) in [
+        ("labyrinth", &fixes, &truth, 4.0),
+        ("trolley", &trolley_fixes, &trolley_truth, f64::INFINITY),
+    ] {
+        let p = calibration(fixes, truth, UwbVar::P);
+        let c = calibration(fixes, truth, UwbVar::Consistent);
+        eprintln!("{name}: error over variance {p:.0} with P, {c:.2} with \"consistent\"");
+        assert!(p > 1000.0, "{name}: {p:.0} with P");
+        assert!(c < most && c < p / 10.0, "{name}: {c:.2}, {p:.0} with P");
+    }
+}

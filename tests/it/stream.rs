@@ -1323,8 +1323,9 @@ fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
 /// The variance sent for filtered UWB: with SPEC's P (`mavlink.uwb_var = "p"`), the
 /// stream says once that it understates the error, and it does, by two orders of
 /// magnitude in variance against the truth; with `"consistent"` nothing is said and what
-/// is sent is within a small factor of the error the truth shows (pymavlink decodes both
-/// recordings). The VO's configured variance is left as it is.
+/// is sent is within a factor of 2 of the error the truth shows, for self-corrective and
+/// for `ctra-uwb` (pymavlink decodes the recordings). The VO's configured variance is left
+/// as it is.
 #[test]
 fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_innovations() {
     require_python_module("pymavlink");
@@ -1396,17 +1397,17 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
     assert!(p_ratio > 100.0, "P understates: {p_ratio}");
     let (said, ratio) = run(&["--config", consistent.as_str()], "consistent.mavlink");
     assert!(said.is_empty(), "{said:?}");
-    assert!((0.5..10.0).contains(&ratio), "{ratio}");
+    assert!((0.5..2.0).contains(&ratio), "{ratio}");
     assert!(ratio < p_ratio / 20.0, "{ratio} against {p_ratio}");
-    // The filtered UWB alone (ctra-uwb, every output from the filter): what is left above
-    // 1 is not self-corrective's switch to the filter when it disagrees with the VO.
+    // The filtered UWB alone (ctra-uwb, every output from the filter), which does not
+    // switch to the filter when it disagrees with the VO.
     let alone = d.write(
         "ctra-uwb.toml",
         "method = \"ctra-uwb\"\n[mavlink]\nuwb_var = \"consistent\"\n",
     );
     let (said, ctra_ratio) = run(&["--config", alone.as_str()], "ctra-uwb.mavlink");
     assert!(said.is_empty(), "{said:?}");
-    assert!((0.5..10.0).contains(&ctra_ratio), "{ctra_ratio}");
+    assert!((0.5..2.0).contains(&ctra_ratio), "{ctra_ratio}");
     eprintln!(
         "filtered UWB, mean squared error per axis over the mean variance sent: {p_ratio:.1} \
          with P, {ratio:.2} with \"consistent\", {ctra_ratio:.2} for ctra-uwb with \

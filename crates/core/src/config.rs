@@ -658,7 +658,8 @@ pub struct MavlinkConfig {
     /// Position variance (m²) sent while the VO is the active source.
     pub vo_var_m2: f64,
     /// Position variance sent while the filtered UWB is the active source: the EKF's P
-    /// (SPEC §13), or P made consistent with the filter's innovations (beyond SPEC).
+    /// (SPEC §13), or P made consistent with the filter's innovations, plus its lag
+    /// (beyond SPEC; [`crate::filter::Consistency`]).
     pub uwb_var: UwbVar,
     /// Variance of z (m²).
     pub z_var_m2: f64,
@@ -787,7 +788,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("mavlink.world_to_enu_rad", "rad, counter-clockwise, from the world frame to ENU (0: world x east)"),
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
     ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
-    ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations)"),
+    ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations,\nplus the lag they show)"),
     ("mavlink.z_var_m2", "m²: the variance of z"),
     ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
     ("mavlink.system_id", "MAVLink system id"),

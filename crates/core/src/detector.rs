@@ -336,7 +336,7 @@ impl std::hash::Hasher for CellHasher {
 
 /// For each of `points`, the index of the first point within `radius` (mm) of it, itself
 /// when none comes before: the stops at one place, lap after lap, share the index. Near
-/// linear in the points (a [`StopIndex`] of cell `radius`), where a scan of the earlier
+/// linear in the points (a `StopIndex` of cell `radius`), where a scan of the earlier
 /// points would be quadratic.
 pub fn first_within(points: &[P2], radius: f64) -> Vec<usize> {
     let index = StopIndex::new(points, radius.max(1e-6));

@@ -44,16 +44,35 @@ impl Init {
 /// the data at any rate. SPEC §4's R (25 mm² on x and y) beside a Pozyx whose fixes
 /// scatter by 70 mm reads hundreds: P, which the MAVLink covariance carries, then claims
 /// millimetres for an error of centimetres.
+///
+/// P times the ratio is the error of a filter that only averages its fixes. SPEC's Q and
+/// R (a steady gain of about 0.05) also make it lag: through an arrival or a departure
+/// the estimate trails the drone by centimetres, an error no scaling of P holds, and one
+/// the innovations show, since each measures the fix against the prediction: while the
+/// filter lags, they share its sign. [`Consistency::lag_var`] reads it from their mean
+/// over the last few fixes. (What neither sees is the UWB's own bias, common to the fix
+/// and the estimate.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Consistency {
     mean_half_nis: f64,
     first_t: Option<f64>,
     last_t: f64,
+    /// Exponentially weighted mean of the innovation, by [`Consistency::LAG_WEIGHT`].
+    lag: P2,
+    /// Its variance factor for white innovations (Σ of the squared weights).
+    lag_f: f64,
+    /// Exponentially weighted mean of the innovation's squared norm over `TAU_S`.
+    mean_r2: f64,
 }
 
 impl Consistency {
     /// Time constant (s, data time) of the mean.
     pub const TAU_S: f64 = 10.0;
+    /// Weight of each update in the mean innovation that reads the filter's lag: the
+    /// shortest mean whose own scatter, for white innovations, is a quarter of theirs in
+    /// standard deviation (a weight w gives w / (2 − w) of their variance: 1/16), about
+    /// the last eight fixes at any rate.
+    pub const LAG_WEIGHT: f64 = 2.0 / 17.0;
 
     /// Takes one update's innovation `r` (mm) with the filter's prior x–y covariance plus
     /// R (`s`: xx, xy, yy; mm²), at time `t` (s). A singular `s` is skipped.
@@ -66,14 +85,20 @@ impl Consistency {
         if !nis.is_finite() {
             return;
         }
-        let w = match self.first_t {
+        let (w, wl) = match self.first_t {
             None => {
                 self.first_t = Some(t);
-                1.0
+                (1.0, 1.0)
             }
-            Some(_) => 1.0 - (-(t - self.last_t).max(0.0) / Self::TAU_S).exp(),
+            Some(_) => (
+                1.0 - (-(t - self.last_t).max(0.0) / Self::TAU_S).exp(),
+                Self::LAG_WEIGHT,
+            ),
         };
         self.mean_half_nis += w * (0.5 * nis - self.mean_half_nis);
+        self.mean_r2 += w * (r.norm_squared() - self.mean_r2);
+        self.lag += (r - self.lag) * wl;
+        self.lag_f = (1.0 - wl) * (1.0 - wl) * self.lag_f + wl * wl;
         self.last_t = t;
     }
 
@@ -81,6 +106,14 @@ impl Consistency {
     /// innovations run larger; `None` before a first update.
     pub fn ratio(&self) -> Option<f64> {
         self.first_t.map(|_| self.mean_half_nis)
+    }
+
+    /// The squared lag of the filter per axis (mm²): the squared mean innovation over
+    /// about the last eight fixes ([`Consistency::LAG_WEIGHT`]), less what white
+    /// innovations of the mean square of the last [`Consistency::TAU_S`] would give it
+    /// (never below 0).
+    pub fn lag_var(&self) -> f64 {
+        (0.5 * (self.lag.norm_squared() - self.lag_f * self.mean_r2)).max(0.0)
     }
 
     /// Data time (s) the ratio has been taken over.
@@ -344,11 +377,16 @@ impl<const N: usize> Tracker<N> {
     }
 
     /// Mean of the x and y posterior variances (mm²); with `mavlink.uwb_var =
-    /// "consistent"`, times the [`Consistency`] ratio where that is above 1.
+    /// "consistent"`, times the [`Consistency`] ratio where that is above 1, plus the
+    /// filter's squared lag ([`Consistency::lag_var`]).
     pub fn position_var(&self) -> Option<f64> {
-        self.ekf
-            .as_ref()
-            .map(|f| 0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]) * self.var_scale)
+        self.ekf.as_ref().map(|f| {
+            let lag = match (&self.consistency, self.consistent_var) {
+                (Some(c), true) => c.lag_var(),
+                _ => 0.0,
+            };
+            0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]) * self.var_scale + lag
+        })
     }
 
     /// Time of the last sample.
@@ -412,7 +450,11 @@ mod tests {
             wide.position_var().expect("var"),
             scaled.position_var().expect("var"),
         );
-        assert!((v / p - ratio).abs() < 1e-9 * ratio, "{v} {p} {ratio}");
+        let lag = scaled.consistency().map_or(f64::NAN, Consistency::lag_var);
+        assert!(
+            (v - (p * ratio + lag)).abs() < 1e-9 * v,
+            "{v} {p} {ratio} {lag}"
+        );
         assert_eq!(scaled.position(), wide.position());
         let scaled_matched = hover(5.0, &cfg, false);
         let r = scaled_matched.consistency().and_then(Consistency::ratio);
@@ -420,7 +462,43 @@ mod tests {
             matched.position_var().expect("var"),
             scaled_matched.position_var().expect("var"),
         );
-        assert!(v >= p && (v / p - r.expect("ratio").max(1.0)).abs() < 1e-9);
+        let lag = scaled_matched
+            .consistency()
+            .map_or(f64::NAN, Consistency::lag_var);
+        assert!(v >= p && (v - (p * r.expect("ratio").max(1.0) + lag)).abs() < 1e-9 * v);
+    }
+
+    /// The lag term reads the mean of the innovations, not their scatter: innovations of
+    /// σ = 70 mm about a mean b on x give about b²/2 per axis (less the 1/16 of it the mean's
+    /// own scatter takes), and about none for b = 0.
+    #[test]
+    fn the_mean_innovation_reads_the_lag_and_not_the_noise() {
+        let sd = 70.0;
+        let mean_lag = |b: f64| {
+            let mut c = Consistency::default();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let n = Normal::new(0.0, sd).expect("sd");
+            let (mut sum, mut count) = (0.0, 0.0);
+            for k in 0..8000 {
+                let r = p2(b + n.sample(&mut rng), n.sample(&mut rng));
+                c.push(k as f64 / 27.0, r, (5000.0, 0.0, 5000.0));
+                if k >= 300 {
+                    sum += c.lag_var();
+                    count += 1.0;
+                }
+            }
+            sum / count
+        };
+        let none = mean_lag(0.0);
+        assert!(none < 0.05 * sd * sd, "{none}");
+        for b in [35.0, 70.0, 140.0] {
+            let want = 0.5 * b * b * (1.0 - 1.0 / 16.0);
+            let got = mean_lag(b);
+            assert!(
+                (got / want - 1.0).abs() < 0.15,
+                "b {b}: {got} against {want}"
+            );
+        }
     }
 
     #[test]

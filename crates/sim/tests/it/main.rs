@@ -248,6 +248,73 @@ fn beta_noise_floor_follows_a_noisy_uwb() {
     }
 }
 
+/// Beyond SPEC: with `mavlink.uwb_var = "consistent"` the variance carried by the
+/// estimates made from filtered UWB (what `stream --mavlink` sends) must match the error
+/// the truth shows, as a mean over a flight: the mean squared error per axis over the mean
+/// variance within 0.5 to 2, on the laboratory, a UWB at 10 Hz, a UWB twice as noisy and
+/// the noisy hall, both cases, three flights each, for `ctra-uwb` and self-corrective.
+/// SPEC's P (`"p"`) must understate it 20-fold or more everywhere.
+#[test]
+fn the_consistent_variance_matches_the_filtered_uwb_error() {
+    use scfuse_core::config::UwbVar;
+    use scfuse_core::run::replay;
+    use scfuse_core::types::Source;
+    let mut ten_hz = scfuse_sim::Scenario::default();
+    ten_hz.uwb.rate_hz = 10.0;
+    let mut twice = scfuse_sim::Scenario::default();
+    twice.uwb.range_sd_mm *= 2.0;
+    let scenarios = [
+        ("laboratory", scfuse_sim::Scenario::default()),
+        ("UWB at 10 Hz", ten_hz),
+        ("UWB twice as noisy", twice),
+        ("noisy hall", noisy_hall()),
+    ];
+    // Σ squared error per axis, Σ variance, over the estimates from filtered UWB.
+    let calibration = |sc: &scfuse_sim::Scenario, case: Case, seed: u64, m: Method, v: UwbVar| {
+        let logs = scfuse_sim::simulate(sc, case, seed);
+        let mut cfg = scfuse_core::Config::default();
+        cfg.mavlink.uwb_var = v;
+        let out = replay(m, &cfg, &logs.plan_points(), &logs.uwb, &logs.vo);
+        let (mut e2, mut var) = (0.0, 0.0);
+        for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
+            let (Some(v), Some(t)) = (
+                e.var_mm2,
+                scfuse_core::metrics::truth_at(&logs.truth, e.t_s),
+            ) else {
+                continue;
+            };
+            e2 += 0.5 * (e.p_world_mm - t).norm_squared();
+            var += v;
+        }
+        (e2, var)
+    };
+    for (name, sc) in &scenarios {
+        for case in Case::ALL {
+            for m in [Method::CtraUwb, Method::SelfCorrective] {
+                let sum = |v: UwbVar| {
+                    (1..=3).fold((0.0, 0.0), |(a, b), seed| {
+                        let (e2, var) = calibration(sc, case, seed, m, v);
+                        (a + e2, b + var)
+                    })
+                };
+                let (e2, var) = sum(UwbVar::Consistent);
+                let (e2_p, var_p) = sum(UwbVar::P);
+                assert!(var > 0.0 && var_p > 0.0, "{name} {case:?} {m}: no variance");
+                let (ratio, p_ratio) = (e2 / var, e2_p / var_p);
+                eprintln!(
+                    "{name}, {case:?}, {m}: error over variance {p_ratio:.1} with P, \
+                     {ratio:.2} consistent"
+                );
+                assert!(
+                    (0.5..2.0).contains(&ratio),
+                    "{name} {case:?} {m}: {ratio:.2} with \"consistent\""
+                );
+                assert!(p_ratio > 20.0, "{name} {case:?} {m}: {p_ratio:.1} with P");
+            }
+        }
+    }
+}
+
 #[test]
 fn parallel_equals_serial() {
     let e = Experiment {
