@@ -248,6 +248,9 @@ pub struct Tracker<const N: usize> {
     /// What it scales P by: the ratio where that is above 1 with `consistent_var`, else
     /// 1 (a product that leaves P's bits as they are).
     var_scale: f64,
+    /// What it then adds: the filter's squared lag with `consistent_var`
+    /// ([`Consistency::lag_var`]), else 0.
+    var_lag: f64,
 }
 
 impl<const N: usize> Tracker<N> {
@@ -268,6 +271,7 @@ impl<const N: usize> Tracker<N> {
             gated: None,
             consistent_var,
             var_scale: 1.0,
+            var_lag: 0.0,
             consistency: consistent_var.then(Consistency::default),
         }
     }
@@ -338,6 +342,7 @@ impl<const N: usize> Tracker<N> {
                 c.push(t, r, s);
                 if self.consistent_var {
                     self.var_scale = c.ratio().map_or(1.0, |r| r.max(1.0));
+                    self.var_lag = c.lag_var();
                 }
             }
             if f.update(&m.u, &m.mask).is_err() {
@@ -380,13 +385,9 @@ impl<const N: usize> Tracker<N> {
     /// "consistent"`, times the [`Consistency`] ratio where that is above 1, plus the
     /// filter's squared lag ([`Consistency::lag_var`]).
     pub fn position_var(&self) -> Option<f64> {
-        self.ekf.as_ref().map(|f| {
-            let lag = match (&self.consistency, self.consistent_var) {
-                (Some(c), true) => c.lag_var(),
-                _ => 0.0,
-            };
-            0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]) * self.var_scale + lag
-        })
+        self.ekf
+            .as_ref()
+            .map(|f| 0.5 * (f.p[(IX, IX)] + f.p[(IY, IY)]) * self.var_scale + self.var_lag)
     }
 
     /// Time of the last sample.
