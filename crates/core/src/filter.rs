@@ -37,7 +37,11 @@ impl Init {
 }
 
 /// How much larger the filter's x–y innovations run than its P and R predict (beyond
-/// SPEC; `mavlink.uwb_var = "consistent"`). Before each update the innovation of x and y,
+/// SPEC; `mavlink.uwb_var = "consistent"`). Only the innovations of the tracker's first
+/// channel count, the UWB's wherever there are two (`fusion-direct`): the UWB is the
+/// absolute sensor, "good on average" (SPEC §1), so its innovations measure the
+/// estimate's error, where a VO whose error accumulates pulls the filter with it and its
+/// own innovations stay small. Before each update the innovation of x and y,
 /// r = (x, y) − (x⁻, y⁻), has the covariance S = P⁻_xy + R_xy if P and R are right, and
 /// its normalised square rᵀ S⁻¹ r (NIS) then averages 2. The ratio is an exponentially
 /// weighted mean of NIS / 2 over about [`Consistency::TAU_S`] of data time, so it follows
@@ -335,7 +339,7 @@ impl<const N: usize> Tracker<N> {
         let m = self.derivers[ch].push(t, p.x, p.y);
         if let Some(f) = self.ekf.as_mut().filter(|_| init.is_none()) {
             f.predict(t);
-            if let Some(c) = self.consistency.as_mut() {
+            if let Some(c) = self.consistency.as_mut().filter(|_| ch == 0) {
                 let r = p2(m.u[IX] - f.s[IX], m.u[IY] - f.s[IY]);
                 let (rx, ry) = (self.noise.r[IX], self.noise.r[IY]);
                 let s = (f.p[(IX, IX)] + rx, f.p[(IX, IY)], f.p[(IY, IY)] + ry);

@@ -253,7 +253,12 @@ fn beta_noise_floor_follows_a_noisy_uwb() {
 /// the truth shows, as a mean over a flight: the mean squared error per axis over the mean
 /// variance within 0.5 to 2, on the laboratory, a UWB at 10 Hz, a UWB twice as noisy and
 /// the noisy hall, both cases, three flights each, for `ctra-uwb` and self-corrective.
-/// SPEC's P (`"p"`) must understate it 20-fold or more everywhere.
+/// `fusion-direct`'s fused rows, whose filter the VO pulls, must not understate it by
+/// more than 2 either (where the VO is right they overstate it: the UWB's innovations
+/// read its noise beside a P the VO keeps small). `fusion-avg` filters the mean of the
+/// two sensors, so a VO's drift is in every fix it takes and no innovation shows it:
+/// there "consistent" must only be ten times nearer than P, as for every method. SPEC's
+/// P (`"p"`) must understate it 20-fold or more everywhere.
 #[test]
 fn the_consistent_variance_matches_the_filtered_uwb_error() {
     use scfuse_core::config::UwbVar;
@@ -276,7 +281,7 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
         cfg.mavlink.uwb_var = v;
         let out = replay(m, &cfg, &logs.plan_points(), &logs.uwb, &logs.vo);
         let (mut e2, mut var) = (0.0, 0.0);
-        for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
+        for e in out.estimates.iter().filter(|e| e.source != Source::Vo) {
             let (Some(v), Some(t)) = (
                 e.var_mm2,
                 scfuse_core::metrics::truth_at(&logs.truth, e.t_s),
@@ -290,7 +295,12 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
     };
     for (name, sc) in &scenarios {
         for case in Case::ALL {
-            for m in [Method::CtraUwb, Method::SelfCorrective] {
+            for (m, least, most) in [
+                (Method::CtraUwb, 0.5, 2.0),
+                (Method::SelfCorrective, 0.5, 2.0),
+                (Method::FusionDirect, 0.0, 2.0),
+                (Method::FusionAvg, 0.0, f64::INFINITY),
+            ] {
                 let sum = |v: UwbVar| {
                     (1..=3).fold((0.0, 0.0), |(a, b), seed| {
                         let (e2, var) = calibration(sc, case, seed, m, v);
@@ -306,8 +316,8 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
                      {ratio:.2} consistent"
                 );
                 assert!(
-                    (0.5..2.0).contains(&ratio),
-                    "{name} {case:?} {m}: {ratio:.2} with \"consistent\""
+                    (least..most).contains(&ratio) && ratio < p_ratio / 10.0,
+                    "{name} {case:?} {m}: {ratio:.2} with \"consistent\", {p_ratio:.1} with P"
                 );
                 assert!(p_ratio > 20.0, "{name} {case:?} {m}: {p_ratio:.1} with P");
             }
