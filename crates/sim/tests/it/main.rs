@@ -325,6 +325,54 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
     }
 }
 
+/// The consistent variance follows the flight's phase, not only its mean: on three
+/// worst-case laboratory flights, the error over the variance sent stays within 0.5 to 2
+/// both at the hovers (the truth at a stop) and between them, and what is sent between
+/// them is larger, as the error is (the filter's lag).
+#[test]
+fn the_consistent_variance_follows_the_phase() {
+    use scfuse_core::config::UwbVar;
+    use scfuse_core::run::replay;
+    use scfuse_core::types::Source;
+    let mut cfg = scfuse_core::Config::default();
+    cfg.mavlink.uwb_var = UwbVar::Consistent;
+    for m in [Method::CtraUwb, Method::SelfCorrective] {
+        // Per phase (moving, hovering): Σ squared error per axis, Σ variance, count.
+        let mut sums = [[0.0f64; 3]; 2];
+        for seed in 1..=3 {
+            let logs = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, seed);
+            let out = replay(m, &cfg, &logs.plan_points(), &logs.uwb, &logs.vo);
+            let mut k = 0;
+            for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
+                while logs.truth.get(k + 1).is_some_and(|s| s.t_s <= e.t_s) {
+                    k += 1;
+                }
+                let (Some(v), Some(t)) = (
+                    e.var_mm2,
+                    scfuse_core::metrics::truth_at(&logs.truth, e.t_s),
+                ) else {
+                    continue;
+                };
+                let s = &mut sums[usize::from(logs.truth[k].stop.is_some())];
+                s[0] += 0.5 * (e.p_world_mm - t).norm_squared();
+                s[1] += v;
+                s[2] += 1.0;
+            }
+        }
+        let sd_sent = |s: [f64; 3]| (s[1] / s[2]).sqrt();
+        for (phase, s) in ["between the stops", "at the hovers"].iter().zip(sums) {
+            let ratio = s[0] / s[1];
+            eprintln!(
+                "{m}, {phase}: error {:.1} mm per axis, {:.1} mm sent, error over variance {ratio:.2}",
+                (s[0] / s[2]).sqrt(),
+                sd_sent(s)
+            );
+            assert!((0.5..2.0).contains(&ratio), "{m} {phase}: {ratio:.2}");
+        }
+        assert!(sd_sent(sums[0]) > sd_sent(sums[1]), "{m}: {sums:?}");
+    }
+}
+
 #[test]
 fn parallel_equals_serial() {
     let e = Experiment {
