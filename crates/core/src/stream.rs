@@ -573,8 +573,8 @@ impl StreamEngine {
              predict (a mean over about the last {:.0} s): the position variance sent over \
              MAVLink for filtered UWB, the EKF's P (SPEC §13), understates its error about \
              {:.0}-fold in standard deviation, or more; set mavlink.uwb_var = \"consistent\" \
-             to send P scaled to the innovations plus the lag they show, or floor it on the autopilot (ArduPilot \
-             VISO_POS_M_NSE, PX4 EKF2_EVP_NOISE)",
+             to send P scaled to the innovations plus the lag they show, or floor it on \
+             the autopilot (ArduPilot VISO_POS_M_NSE, PX4 EKF2_EVP_NOISE)",
             crate::filter::Consistency::TAU_S,
             ratio.sqrt()
         ));
