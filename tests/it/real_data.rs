@@ -646,7 +646,7 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
 #[test]
 fn the_consistent_variance_follows_real_fixes() {
     use scfuse_core::config::UwbVar;
-    use scfuse_core::types::Source;
+    use scfuse_core::metrics::{variance_fit, VarianceFit};
     let calibration = |fixes: &[scfuse_core::UwbSample], truth: &[TruthSample], v: UwbVar| {
         let mut cfg = scfuse_core::Config::default();
         cfg.mavlink.uwb_var = v;
@@ -656,15 +656,9 @@ fn the_consistent_variance_follows_real_fixes() {
         };
         let plan = [scfuse_core::p2(0.0, 0.0), scfuse_core::p2(1000.0, 0.0)];
         let out = scfuse_core::run::replay(scfuse_core::Method::CtraUwb, &cfg, &plan, fixes, &vo);
-        let (mut e2, mut var) = (0.0, 0.0);
-        for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
-            if let (Some(v), Some(t)) = (e.var_mm2, truth_at(truth, e.t_s)) {
-                e2 += 0.5 * (e.p_world_mm - t).norm_squared();
-                var += v;
-            }
-        }
-        assert!(var > 0.0, "no variance sent");
-        e2 / var
+        // Both phases: these recordings have no plan of stops.
+        let [a, b] = variance_fit(&out.estimates, truth, &[]);
+        VarianceFit::plus(a, b).ratio().expect("a variance sent")
     };
     let d = Scratch::new("real-consistent-var");
     let (fixes, truth) = labyrinth(&d);

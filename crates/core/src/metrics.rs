@@ -388,6 +388,65 @@ pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
     Some((m, sd))
 }
 
+/// Beyond SPEC §10: how the variance estimates carry (`var_mm2`, what `stream --mavlink`
+/// sends for filtered UWB and fused rows) compares with their error against the truth,
+/// as sums over a set of estimates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VarianceFit {
+    /// Σ squared error per axis (mm²): half the squared distance to the truth.
+    pub err2_mm2: f64,
+    /// Σ variance carried (mm²).
+    pub var_mm2: f64,
+    /// How many estimates.
+    pub n: usize,
+}
+
+impl VarianceFit {
+    /// The mean squared error per axis over the mean variance: 1 for a variance that
+    /// matches the error, above it where the variance understates it.
+    pub fn ratio(&self) -> Option<f64> {
+        (self.var_mm2 > 0.0).then(|| self.err2_mm2 / self.var_mm2)
+    }
+
+    /// The RMS error per axis and the RMS standard deviation carried (mm).
+    pub fn rms_mm(&self) -> Option<(f64, f64)> {
+        let n = self.n as f64;
+        (self.n > 0).then(|| ((self.err2_mm2 / n).sqrt(), (self.var_mm2 / n).sqrt()))
+    }
+
+    /// Both sets together.
+    pub fn plus(self, o: Self) -> Self {
+        Self {
+            err2_mm2: self.err2_mm2 + o.err2_mm2,
+            var_mm2: self.var_mm2 + o.var_mm2,
+            n: self.n + o.n,
+        }
+    }
+}
+
+/// [`VarianceFit`] of the estimates in `out` that carry a variance and are not the VO's
+/// (whose variance is configured), within the truth: `[between the hover windows, within
+/// them]` (`windows` from [`hover_windows`]).
+pub fn variance_fit(
+    out: &[Estimate],
+    truth: &[TruthSample],
+    windows: &[HoverWindow],
+) -> [VarianceFit; 2] {
+    let mut fit = [VarianceFit::default(); 2];
+    let mut cursor = TruthCursor::new(truth);
+    for e in out.iter().filter(|e| e.source != Source::Vo) {
+        let (Some(var), Some(t)) = (e.var_mm2, cursor.at(e.t_s)) else {
+            continue;
+        };
+        let hover = windows.iter().any(|w| (w.t0..=w.t1).contains(&e.t_s));
+        let f = &mut fit[usize::from(hover)];
+        f.err2_mm2 += 0.5 * (e.p_world_mm - t).norm_squared();
+        f.var_mm2 += var;
+        f.n += 1;
+    }
+    fit
+}
+
 /// The table row over several runs: stop statistics over all stops of all runs, the
 /// other figures averaged over runs (SPEC §10, the paper's Table 1).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -448,6 +507,49 @@ mod tests {
             p_world_mm: p2(x, y),
             stop,
         }
+    }
+
+    /// The variance carried against the error, split at the hover windows; the VO's rows and
+    /// rows without a variance or outside the truth are left out.
+    #[test]
+    fn the_variance_fit_sums_error_and_variance_by_phase() {
+        let truth = [ts(0.0, 0.0, 0.0, None), ts(10.0, 1000.0, 0.0, None)];
+        let windows = [HoverWindow {
+            stop: 0,
+            t0: 4.0,
+            t1: 6.0,
+            truth_mean: p2(500.0, 0.0),
+        }];
+        let e = |t: f64, x: f64, source: Source, var: Option<f64>| Estimate {
+            t_s: t,
+            p_world_mm: p2(x, 30.0),
+            source,
+            mutual_err_mm: None,
+            var_mm2: var,
+        };
+        let out = [
+            e(1.0, 100.0, Source::Uwb, Some(100.0)),
+            e(2.0, 240.0, Source::Fused, Some(300.0)),
+            e(5.0, 500.0, Source::Uwb, Some(900.0)),
+            e(5.5, 550.0, Source::Vo, Some(1.0)),
+            e(7.0, 700.0, Source::Uwb, None),
+            e(11.0, 0.0, Source::Uwb, Some(1.0)),
+        ];
+        let [moving, hover] = variance_fit(&out, &truth, &windows);
+        // Between the hovers: errors (0, 30) and (40, 30): 900/2 + 2500/2 per axis.
+        assert_eq!(
+            moving,
+            VarianceFit {
+                err2_mm2: 1700.0,
+                var_mm2: 400.0,
+                n: 2
+            }
+        );
+        assert_eq!(moving.ratio(), Some(4.25));
+        assert_eq!(hover.ratio(), Some(450.0 / 900.0));
+        assert_eq!(hover.rms_mm(), Some((450.0f64.sqrt(), 30.0)));
+        assert_eq!(moving.plus(hover).n, 3);
+        assert_eq!(VarianceFit::default().ratio(), None);
     }
 
     /// The lag of an output behind its truth is found either way, past the aliases of a

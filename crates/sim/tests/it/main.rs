@@ -248,6 +248,21 @@ fn beta_noise_floor_follows_a_noisy_uwb() {
     }
 }
 
+/// [`scfuse_core::metrics::variance_fit`] of method `m` on `logs` with `mavlink.uwb_var =
+/// v`: between the SPEC §10 hover windows and within them.
+fn variance_fit(
+    logs: &scfuse_sim::SimLogs,
+    m: Method,
+    v: scfuse_core::config::UwbVar,
+) -> [scfuse_core::metrics::VarianceFit; 2] {
+    let mut cfg = scfuse_core::Config::default();
+    cfg.mavlink.uwb_var = v;
+    let plan = logs.plan_points();
+    let out = scfuse_core::run::replay(m, &cfg, &plan, &logs.uwb, &logs.vo);
+    let windows = scfuse_core::metrics::hover_windows(&logs.truth, &plan);
+    scfuse_core::metrics::variance_fit(&out.estimates, &logs.truth, &windows)
+}
+
 /// Beyond SPEC: with `mavlink.uwb_var = "consistent"` the variance carried by the
 /// estimates made from filtered UWB (what `stream --mavlink` sends) must match the error
 /// the truth shows, as a mean over a flight: the mean squared error per axis over the mean
@@ -262,8 +277,7 @@ fn beta_noise_floor_follows_a_noisy_uwb() {
 #[test]
 fn the_consistent_variance_matches_the_filtered_uwb_error() {
     use scfuse_core::config::UwbVar;
-    use scfuse_core::run::replay;
-    use scfuse_core::types::Source;
+    use scfuse_core::metrics::VarianceFit;
     let mut ten_hz = scfuse_sim::Scenario::default();
     ten_hz.uwb.rate_hz = 10.0;
     let mut twice = scfuse_sim::Scenario::default();
@@ -274,43 +288,27 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
         ("UWB twice as noisy", twice),
         ("noisy hall", noisy_hall()),
     ];
-    // Σ squared error per axis, Σ variance, over the estimates from filtered UWB.
-    let calibration = |sc: &scfuse_sim::Scenario, case: Case, seed: u64, m: Method, v: UwbVar| {
-        let logs = scfuse_sim::simulate(sc, case, seed);
-        let mut cfg = scfuse_core::Config::default();
-        cfg.mavlink.uwb_var = v;
-        let out = replay(m, &cfg, &logs.plan_points(), &logs.uwb, &logs.vo);
-        let (mut e2, mut var) = (0.0, 0.0);
-        for e in out.estimates.iter().filter(|e| e.source != Source::Vo) {
-            let (Some(v), Some(t)) = (
-                e.var_mm2,
-                scfuse_core::metrics::truth_at(&logs.truth, e.t_s),
-            ) else {
-                continue;
-            };
-            e2 += 0.5 * (e.p_world_mm - t).norm_squared();
-            var += v;
-        }
-        (e2, var)
-    };
     for (name, sc) in &scenarios {
         for case in Case::ALL {
+            let flights: Vec<_> = (1..=3)
+                .map(|seed| scfuse_sim::simulate(sc, case, seed))
+                .collect();
             for (m, least, most) in [
                 (Method::CtraUwb, 0.5, 2.0),
                 (Method::SelfCorrective, 0.5, 2.0),
                 (Method::FusionDirect, 0.0, 2.0),
                 (Method::FusionAvg, 0.0, f64::INFINITY),
             ] {
-                let sum = |v: UwbVar| {
-                    (1..=3).fold((0.0, 0.0), |(a, b), seed| {
-                        let (e2, var) = calibration(sc, case, seed, m, v);
-                        (a + e2, b + var)
-                    })
+                // Over the three flights, both phases.
+                let ratio = |v: UwbVar| {
+                    flights
+                        .iter()
+                        .flat_map(|logs| variance_fit(logs, m, v))
+                        .fold(VarianceFit::default(), VarianceFit::plus)
+                        .ratio()
+                        .unwrap_or_else(|| panic!("{name} {case:?} {m}: no variance"))
                 };
-                let (e2, var) = sum(UwbVar::Consistent);
-                let (e2_p, var_p) = sum(UwbVar::P);
-                assert!(var > 0.0 && var_p > 0.0, "{name} {case:?} {m}: no variance");
-                let (ratio, p_ratio) = (e2 / var, e2_p / var_p);
+                let (ratio, p_ratio) = (ratio(UwbVar::Consistent), ratio(UwbVar::P));
                 eprintln!(
                     "{name}, {case:?}, {m}: error over variance {p_ratio:.1} with P, \
                      {ratio:.2} consistent"
@@ -327,49 +325,39 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
 
 /// The consistent variance follows the flight's phase, not only its mean: on three
 /// worst-case laboratory flights, the error over the variance sent stays within 0.5 to 2
-/// both at the hovers (the truth at a stop) and between them, and what is sent between
+/// both within the SPEC §10 hover windows and between them, and what is sent between
 /// them is larger, as the error is (the filter's lag).
 #[test]
 fn the_consistent_variance_follows_the_phase() {
     use scfuse_core::config::UwbVar;
-    use scfuse_core::run::replay;
-    use scfuse_core::types::Source;
-    let mut cfg = scfuse_core::Config::default();
-    cfg.mavlink.uwb_var = UwbVar::Consistent;
+    use scfuse_core::metrics::VarianceFit;
+    let flights: Vec<_> = (1..=3)
+        .map(|seed| scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, seed))
+        .collect();
     for m in [Method::CtraUwb, Method::SelfCorrective] {
-        // Per phase (moving, hovering): Σ squared error per axis, Σ variance, count.
-        let mut sums = [[0.0f64; 3]; 2];
-        for seed in 1..=3 {
-            let logs = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, seed);
-            let out = replay(m, &cfg, &logs.plan_points(), &logs.uwb, &logs.vo);
-            let mut k = 0;
-            for e in out.estimates.iter().filter(|e| e.source == Source::Uwb) {
-                while logs.truth.get(k + 1).is_some_and(|s| s.t_s <= e.t_s) {
-                    k += 1;
-                }
-                let (Some(v), Some(t)) = (
-                    e.var_mm2,
-                    scfuse_core::metrics::truth_at(&logs.truth, e.t_s),
-                ) else {
-                    continue;
-                };
-                let s = &mut sums[usize::from(logs.truth[k].stop.is_some())];
-                s[0] += 0.5 * (e.p_world_mm - t).norm_squared();
-                s[1] += v;
-                s[2] += 1.0;
-            }
-        }
-        let sd_sent = |s: [f64; 3]| (s[1] / s[2]).sqrt();
-        for (phase, s) in ["between the stops", "at the hovers"].iter().zip(sums) {
-            let ratio = s[0] / s[1];
+        let fits = flights
+            .iter()
+            .map(|logs| variance_fit(logs, m, UwbVar::Consistent))
+            .fold([VarianceFit::default(); 2], |[a, b], [c, d]| {
+                [a.plus(c), b.plus(d)]
+            });
+        let mut sent = [0.0; 2];
+        for ((phase, fit), sd) in ["between the stops", "at the hovers"]
+            .iter()
+            .zip(fits)
+            .zip(&mut sent)
+        {
+            let ((err, s), ratio) = (
+                fit.rms_mm().expect("estimates"),
+                fit.ratio().expect("a variance"),
+            );
+            *sd = s;
             eprintln!(
-                "{m}, {phase}: error {:.1} mm per axis, {:.1} mm sent, error over variance {ratio:.2}",
-                (s[0] / s[2]).sqrt(),
-                sd_sent(s)
+                "{m}, {phase}: error {err:.1} mm per axis, {s:.1} mm sent, error over variance {ratio:.2}"
             );
             assert!((0.5..2.0).contains(&ratio), "{m} {phase}: {ratio:.2}");
         }
-        assert!(sd_sent(sums[0]) > sd_sent(sums[1]), "{m}: {sums:?}");
+        assert!(sent[0] > sent[1], "{m}: {sent:?}");
     }
 }
 
