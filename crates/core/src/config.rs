@@ -609,8 +609,8 @@ pub struct CorrectionConfig {
     /// error at a hover, as the flight measures it (`noise_floor::NoiseFloor`: the
     /// scatter of y_u − y_o within the hovers, and that of the hover means across the
     /// planned segments, which the VO's scale loss does not reach), for the output
-    /// selection, the divergence flag and the correction alike, from the fourth hover
-    /// on. 0 (the default) keeps β fixed: SPEC §7.1.
+    /// selection, the divergence flag and the correction alike, from the tenth UWB fix
+    /// of the first hover on. 0 (the default) keeps β fixed: SPEC §7.1.
     pub beta_noise_k: f64,
 }
 

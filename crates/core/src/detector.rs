@@ -602,6 +602,9 @@ fn beats(c: u32, j: usize, cb: u32, b: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::types::p2;
+
     #[test]
     fn first_within_is_the_scan_of_the_earlier_points() {
         use rand::{Rng, SeedableRng};
@@ -609,11 +612,11 @@ mod tests {
         for radius in [10.0, 100.0, 250.0] {
             // Laps of a plan with a few hundred stops, each visit off by up to 40 mm.
             let base: Vec<P2> = (0..300)
-                .map(|_| crate::p2(rng.gen_range(-3e3..3e3), rng.gen_range(-3e3..3e3)))
+                .map(|_| p2(rng.gen_range(-3e3..3e3), rng.gen_range(-3e3..3e3)))
                 .collect();
             let points: Vec<P2> = (0..3)
                 .flat_map(|_| base.clone())
-                .map(|p| p + crate::p2(rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)))
+                .map(|p| p + p2(rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)))
                 .collect();
             let scan: Vec<usize> = (0..points.len())
                 .map(|i| {
@@ -622,16 +625,9 @@ mod tests {
                         .unwrap_or(i)
                 })
                 .collect();
-            assert_eq!(
-                super::first_within(&points, radius),
-                scan,
-                "radius {radius}"
-            );
+            assert_eq!(first_within(&points, radius), scan, "radius {radius}");
         }
     }
-
-    use super::*;
-    use crate::types::p2;
 
     #[test]
     fn consecutive_stops_within_two_gamma_are_named() {

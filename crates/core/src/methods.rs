@@ -386,8 +386,8 @@ impl HoverAnchor {
     fn see_uwb(&mut self, u: P2) {
         if let Some(y_o) = self.vo {
             if self.offsets.len() == HOVER_MAX_FIXES {
-                if let Some(d) = self.offsets.pop_front() {
-                    self.count(d, -1.0);
+                if let Some(d) = self.offsets.pop_front().filter(|&d| self.is_inlier(d)) {
+                    self.inliers.remove(d);
                 }
             }
             let d = u - y_o;
@@ -406,14 +406,10 @@ impl HoverAnchor {
         (d - self.centre).norm() <= self.limit
     }
 
-    /// Adds (`sign` 1) or removes (−1) offset `d` from the inlier sums, if an inlier.
-    fn count(&mut self, d: P2, sign: f64) {
+    /// Adds offset `d` to the inlier sums, if an inlier.
+    fn count(&mut self, d: P2) {
         if self.is_inlier(d) {
-            if sign > 0.0 {
-                self.inliers.add(d);
-            } else {
-                self.inliers.remove(d);
-            }
+            self.inliers.add(d);
         }
     }
 
@@ -436,7 +432,7 @@ impl HoverAnchor {
             self.fit();
         } else {
             self.since_fit = self.since_fit.map(|k| k + 1);
-            self.count(d, 1.0);
+            self.count(d);
         }
         self.is_inlier(d)
     }
@@ -462,7 +458,7 @@ impl HoverAnchor {
         self.since_fit = Some(0);
         self.inliers = Moments::default();
         for i in 0..self.offsets.len() {
-            self.count(self.offsets[i], 1.0);
+            self.count(self.offsets[i]);
         }
     }
 
@@ -1030,7 +1026,9 @@ impl SelfCorrective {
         if anchored {
             f.frame_changed();
         }
-        let beta = f.beta(self.beta_mm);
+        // The β of this instance's decision (`close_hover` set it; what follows it here
+        // moves the chain of hover means, not σ).
+        let beta = self.beta_now_mm;
         if let (Some(sigma), false) = (f.sigma(), self.beta_raised_said) {
             if beta > self.beta_mm {
                 self.beta_raised_said = true;
