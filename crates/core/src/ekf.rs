@@ -820,7 +820,12 @@ mod tests {
     #[test]
     fn wrap_angle_range() {
         use std::f64::consts::PI;
-        for a in [-10.0, -PI, -1e-18, 0.0, PI, 3.0 * PI, 7.0] {
+        // The float just below −π: a + π is one ulp below 0, where rem_euclid rounds up
+        // to exactly 2π, the case the guard turns back into −π.
+        let below = f64::from_bits((-PI).to_bits() + 1);
+        assert!(below < -PI);
+        assert_eq!(wrap_angle(below), -PI);
+        for a in [-10.0, below, -PI, -1e-18, 0.0, PI, 3.0 * PI, 7.0] {
             let w = wrap_angle(a);
             assert!((-PI..PI).contains(&w), "{a} -> {w}");
             assert_relative_eq!(

@@ -2183,4 +2183,83 @@ mod tests {
         assert_eq!(a.began, None);
         assert!(!a.holds(P2::new(10.0, 0.0), false) && a.holds(P2::new(500.0, 0.0), true));
     }
+
+    /// The innovations' consistency (`stream --mavlink`'s warning, `mavlink.uwb_var =
+    /// "consistent"`) is reported, once asked for, by every method that filters the UWB,
+    /// its two filters' worse for `fusion-direct`'s and `hybrid`'s; never by `vo` or
+    /// `uwb`, which filter nothing, nor when not asked for.
+    #[test]
+    fn every_filtering_method_reports_its_consistency() {
+        let cfg = Config::default();
+        let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let noise = Normal::new(0.0, 70.0).expect("sd");
+        let mut samples = Vec::new();
+        for k in 0..270 {
+            let t = f64::from(k) / 27.0;
+            let u = P2::new(1000.0 + noise.sample(&mut rng), noise.sample(&mut rng));
+            samples.push(Sample::Uwb(UwbSample::at(t, u)));
+            for j in 0..7 {
+                samples.push(Sample::Vo(VoSample::at(
+                    t + f64::from(j) / 189.0,
+                    P2::new(1000.0, 0.0),
+                )));
+            }
+        }
+        for m in [
+            Method::SelfCorrective,
+            Method::Hybrid,
+            Method::FusionAvg,
+            Method::FusionDirect,
+            Method::CtraUwb,
+            Method::Uwb,
+            Method::Vo,
+        ] {
+            for tracked in [true, false] {
+                let mut p = Pipeline::new(m, &cfg, &plan, false);
+                if tracked {
+                    p.track_consistency();
+                }
+                let mut out = Outputs::default();
+                for s in &samples {
+                    p.push(s, &mut out);
+                    out.clear();
+                }
+                let ratio = p.consistency().and_then(|c| c.ratio());
+                let filters = !matches!(m, Method::Uwb | Method::Vo);
+                match ratio {
+                    Some(r) => {
+                        assert!(tracked && filters && r.is_finite() && r > 0.0, "{m:?}: {r}")
+                    }
+                    None => assert!(!(tracked && filters), "{m:?} tracked, no ratio"),
+                }
+            }
+        }
+        // Of two filters, the one whose innovations say P understates the error more.
+        let seen = |r_mm: f64| {
+            let mut c = Consistency::default();
+            for k in 0..20 {
+                c.push(
+                    f64::from(k) * 0.1,
+                    P2::new(r_mm, -r_mm),
+                    (100.0, 0.0, 100.0),
+                );
+            }
+            c
+        };
+        let (calm, wild) = (seen(10.0), seen(40.0));
+        assert!(wild.ratio() > calm.ratio());
+        for (a, b) in [(Some(&calm), Some(&wild)), (Some(&wild), Some(&calm))] {
+            assert_eq!(worse(a, b).and_then(|c| c.ratio()), wild.ratio());
+        }
+        assert_eq!(
+            worse(None, Some(&calm)).and_then(|c| c.ratio()),
+            calm.ratio()
+        );
+        assert_eq!(
+            worse(Some(&calm), None).and_then(|c| c.ratio()),
+            calm.ratio()
+        );
+        assert!(worse(None, None).is_none());
+    }
 }
