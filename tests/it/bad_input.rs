@@ -146,6 +146,13 @@ fn bad_plans() {
         3,
         "finite number",
     );
+    expect_error(
+        fuse_with("x_mm,y_mm,hover_s\n0,0,5\n1000,0,-1\n", UWB, VO, None),
+        "plan.csv",
+        3,
+        8,
+        "column hover_s: expected a non-negative number, found \"-1\"",
+    );
 }
 
 #[test]

@@ -340,7 +340,13 @@ pub fn read_plan(file: &str, text: &str) -> Result<Vec<PlanStop>, Error> {
         last_line = r.line;
         let hover_s = r.num(2)?;
         if hover_s.is_some_and(|h| h < 0.0) {
-            return Err(r.error(2, "column hover_s: expected a non-negative number"));
+            return Err(r.error(
+                2,
+                format!(
+                    "column hover_s: expected a non-negative number, found {}",
+                    quote(r.text(2).unwrap_or_default())
+                ),
+            ));
         }
         out.push(PlanStop {
             p_mm: p2(r.req(0)?, r.req(1)?),
@@ -405,9 +411,13 @@ pub fn read_fused(file: &str, text: &str) -> Result<Vec<Estimate>, Error> {
 pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error> {
     let mut out = Vec::new();
     let mut prev = f64::NEG_INFINITY;
+    let (mut lines, mut events) = (0, 0usize);
     for (k, line) in text.lines().enumerate() {
         let line_no = k + 1;
-        let t = line.trim();
+        lines = line_no;
+        let t = line.trim_start();
+        let lead = line.len() - t.len();
+        let t = t.trim_end();
         if t.is_empty() {
             continue;
         }
@@ -415,16 +425,33 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
             Error::parse(
                 file,
                 line_no,
-                e.column(),
-                format!("expected a JSON object of `scfuse stream`'s output: {e}"),
+                lead + e.column().max(1),
+                format!(
+                    "expected a JSON object of `scfuse stream`'s output: {}",
+                    json_error_text(&e)
+                ),
             )
         })?;
         let Some(o) = v.as_object() else {
-            return Err(Error::parse(file, line_no, 1, "expected a JSON object"));
+            return Err(Error::parse(
+                file,
+                line_no,
+                lead + 1,
+                format!("expected a JSON object, found {}", quote(t)),
+            ));
         };
         if o.contains_key("event") {
+            events += 1;
             continue;
         }
+        // Where a key's value is in the line (its key's first quote; the object's start
+        // when the key is missing), and the value as written.
+        let at = |key: &str| lead + t.find(&format!("\"{key}\"")).unwrap_or(0) + 1;
+        let found = |key: &str| match o.get(key) {
+            None => "nothing".to_string(),
+            Some(serde_json::Value::String(text)) => quote(text),
+            Some(other) => other.to_string().chars().take(40).collect(),
+        };
         let num = |key: &str| -> Result<f64, Error> {
             o.get(key)
                 .and_then(serde_json::Value::as_f64)
@@ -433,11 +460,8 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
                     Error::parse(
                         file,
                         line_no,
-                        1,
-                        format!(
-                            "expected a finite number {key} in an estimate, found {}",
-                            quote(t)
-                        ),
+                        at(key),
+                        format!("key {key}: expected a finite number, found {}", found(key)),
                     )
                 })
         };
@@ -446,8 +470,8 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
             return Err(Error::parse(
                 file,
                 line_no,
-                1,
-                format!("expected non-decreasing timestamps, found {t_s} after {prev}"),
+                at("t_s"),
+                format!("key t_s: expected non-decreasing timestamps, found {t_s} after {prev}"),
             ));
         }
         prev = t_s;
@@ -459,10 +483,10 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
                 return Err(Error::parse(
                     file,
                     line_no,
-                    1,
+                    at("source"),
                     format!(
-                        "expected source vo, uwb or fused in an estimate, found {}",
-                        quote(t)
+                        "key source: expected vo, uwb or fused, found {}",
+                        found("source")
                     ),
                 ))
             }
@@ -482,12 +506,25 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
     if out.is_empty() {
         return Err(Error::parse(
             file,
-            0,
-            0,
-            "expected at least one estimate (a line with t_s, x_mm, y_mm and source)",
+            lines + 1,
+            1,
+            format!(
+                "expected at least one estimate (a line with t_s, x_mm, y_mm and source), found none in {lines} line{} ({events} event{})",
+                if lines == 1 { "" } else { "s" },
+                if events == 1 { "" } else { "s" },
+            ),
         ));
     }
     Ok(out)
+}
+
+/// A JSON error's text without serde's own "at line L column C", which counts within the
+/// one line parsed (always line 1): the caller names the file's line and column.
+fn json_error_text(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let tail = format!(" at line {} column {}", e.line(), e.column());
+    text.strip_suffix(&tail)
+        .map_or(text.clone(), str::to_string)
 }
 
 /// Reads a stops output file (SPEC §3) back: index, estimate and source of each stop.
@@ -762,6 +799,58 @@ mod tests {
 
     use proptest::strategy::Strategy;
 
+    /// `stream`'s output read back (`eval`): the events skipped, each estimate's keys
+    /// checked, and a bad one named by the file's line, the column of its key and the
+    /// value found, never the whole line (nor serde's own position, which counts within
+    /// the one line it parsed).
+    #[test]
+    fn stream_output_is_read_back_and_its_faults_located() {
+        let good = "{\"t_s\":0.5,\"event\":\"mode\",\"source\":\"uwb\"}\n\
+                    {\"t_s\":0.5,\"x_mm\":1.5,\"y_mm\":-2,\"source\":\"uwb\",\"mutual_err_mm\":null}\n\
+                    \n  {\"t_s\":0.6,\"x_mm\":3,\"y_mm\":4,\"source\":\"vo\",\"mutual_err_mm\":7.25}\n";
+        let e = read_fused_ndjson("s.ndjson", good).expect("reads");
+        assert_eq!(e.len(), 2);
+        assert_eq!(
+            (e[0].t_s, e[0].p_world_mm, e[0].source),
+            (0.5, p2(1.5, -2.0), Source::Uwb)
+        );
+        assert_eq!((e[1].source, e[1].mutual_err_mm), (Source::Vo, Some(7.25)));
+        let ok = "{\"t_s\":1,\"x_mm\":1,\"y_mm\":2,\"source\":\"vo\"}\n";
+        for (text, want) in [
+            (
+                format!("{ok}{{\"t_s\":2,\"x_mm\":1,\"y_mm\":2,\"source\":\"magic\"}}\n"),
+                "s.ndjson:2:28: key source: expected vo, uwb or fused, found \"magic\"",
+            ),
+            (
+                format!("{ok}{{\"t_s\":2,\"x_mm\":null,\"y_mm\":2,\"source\":\"vo\"}}\n"),
+                "s.ndjson:2:10: key x_mm: expected a finite number, found null",
+            ),
+            (
+                format!("{ok}{{\"t_s\":2,\"y_mm\":2,\"source\":\"vo\"}}\n"),
+                "s.ndjson:2:1: key x_mm: expected a finite number, found nothing",
+            ),
+            (
+                format!("{ok}{{\"t_s\":0.5,\"x_mm\":1,\"y_mm\":2,\"source\":\"vo\"}}\n"),
+                "s.ndjson:2:2: key t_s: expected non-decreasing timestamps, found 0.5 after 1",
+            ),
+            (
+                format!("{ok}   {{\"t_s\":2,,}}\n"),
+                "s.ndjson:2:13: expected a JSON object of `scfuse stream`'s output: key must be a string",
+            ),
+            (
+                format!("{ok}[1, 2]\n"),
+                "s.ndjson:2:1: expected a JSON object, found \"[1, 2]\"",
+            ),
+            (
+                "{\"event\":\"stop\",\"t_s\":0}\n{\"event\":\"stop\",\"t_s\":1}\n".to_string(),
+                "s.ndjson:3:1: expected at least one estimate (a line with t_s, x_mm, y_mm and source), found none in 2 lines (2 events)",
+            ),
+        ] {
+            let e = read_fused_ndjson("s.ndjson", &text).unwrap_err().to_string();
+            assert_eq!(e, want, "{text}");
+        }
+    }
+
     #[test]
     fn vo_confidence_out_of_range_is_located() {
         let text = "t_s,x_mm,y_mm,confidence\n0.0,1,2,3\n0.1,1,2,4\n";
@@ -1010,6 +1099,13 @@ mod tests {
         assert_eq!(
             read_stops("s", &text).expect("ok"),
             vec![(0, None, StopSource::Missed)]
+        );
+        let odd = text.replace(",missed,", ",skipped,");
+        assert_eq!(
+            read_stops("s.csv", &odd)
+                .expect_err("bad source")
+                .to_string(),
+            "s.csv:2:20: column source: expected vo, cluster, density or missed, found \"skipped\""
         );
     }
 
