@@ -69,3 +69,12 @@ pub fn quote(s: &str) -> String {
     out.push('"');
     out
 }
+
+/// A JSON error's text without serde's own "at line L column C", which counts within the
+/// one line parsed (always line 1): the caller names the input's line and column.
+pub fn json_error_text(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let tail = format!(" at line {} column {}", e.line(), e.column());
+    text.strip_suffix(&tail)
+        .map_or(text.clone(), str::to_string)
+}

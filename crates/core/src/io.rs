@@ -428,7 +428,7 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
                 lead + e.column().max(1),
                 format!(
                     "expected a JSON object of `scfuse stream`'s output: {}",
-                    json_error_text(&e)
+                    crate::error::json_error_text(&e)
                 ),
             )
         })?;
@@ -516,15 +516,6 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
         ));
     }
     Ok(out)
-}
-
-/// A JSON error's text without serde's own "at line L column C", which counts within the
-/// one line parsed (always line 1): the caller names the file's line and column.
-fn json_error_text(e: &serde_json::Error) -> String {
-    let text = e.to_string();
-    let tail = format!(" at line {} column {}", e.line(), e.column());
-    text.strip_suffix(&tail)
-        .map_or(text.clone(), str::to_string)
 }
 
 /// Reads a stops output file (SPEC §3) back: index, estimate and source of each stop.

@@ -105,7 +105,14 @@ pub fn parse_line(bytes: &[u8]) -> Result<Line, String> {
         return Ok(Line::Skip);
     }
     if line.starts_with('{') {
-        let r: Raw = serde_json::from_str(line).map_err(|e| format!("invalid JSON record: {e}"))?;
+        let r: Raw = serde_json::from_str(line).map_err(|e| {
+            let lead = text.len() - text.trim_start().len();
+            format!(
+                "invalid JSON record at column {}: {}",
+                lead + e.column().max(1),
+                crate::error::json_error_text(&e)
+            )
+        })?;
         return build(&r.sensor, r.t_s, r.x_mm, r.y_mm, Some(&r)).map(Line::Record);
     }
     let f: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -1142,6 +1149,12 @@ mod tests {
                 String::from_utf8_lossy(bad)
             );
         }
+        // A JSON fault is placed by its column in the input line, leading blanks counted
+        // (serde's own position counts within the trimmed record, always its line 1).
+        assert_eq!(
+            parse_line(br#"  {"sensor":"uwb","t_s":0,,}"#),
+            Err("invalid JSON record at column 27: key must be a string".to_string())
+        );
     }
 
     proptest! {
