@@ -402,7 +402,13 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
         let q = [r.req(4)?, r.req(5)?, r.req(6)?, r.req(7)?];
         let conf = r.num(8)?;
         if conf.is_some_and(|c| !(0.0..=3.0).contains(&c)) {
-            return Err(r.error(8, "column tracker_confidence: expected a value in 0..3"));
+            return Err(r.error(
+                8,
+                format!(
+                    "column tracker_confidence: expected a value in 0..3, found {}",
+                    r.text(8).unwrap_or_default()
+                ),
+            ));
         }
         poses.push((t, tr, q, conf));
         Ok(())
@@ -1397,6 +1403,13 @@ mod tests {
         assert_eq!(
             v.iter().map(|s| s.reset.unwrap_or(-1)).collect::<Vec<_>>(),
             vec![0, 0, 1]
+        );
+        let bad = text.replace(",0,3\n1005.0", ",0,5\n1005.0");
+        assert_eq!(
+            t265("t.csv", &bad, 250.0)
+                .expect_err("confidence 5")
+                .to_string(),
+            "t.csv:2:29: column tracker_confidence: expected a value in 0..3, found 5"
         );
         assert!(r.notes[0].contains("2 VO sessions"));
         let e = t265(
