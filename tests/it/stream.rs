@@ -1227,7 +1227,7 @@ fn eval_reads_the_streams_output_as_fuses() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         e.contains(&format!(
-            "bad.ndjson:{}:1: expected a finite number x_mm",
+            "bad.ndjson:{}:12: key x_mm: expected a finite number, found \"far\"",
             k + 1
         )) && e.lines().count() == 1,
         "{e}"

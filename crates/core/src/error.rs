@@ -71,10 +71,13 @@ pub fn quote(s: &str) -> String {
 }
 
 /// A JSON error's text without serde's own "at line L column C", which counts within the
-/// one line parsed (always line 1): the caller names the input's line and column.
+/// one line parsed (always line 1): the caller names the input's line and column. Rust's
+/// type names in it are said in words (`expected f64` → `expected a number`).
 pub fn json_error_text(e: &serde_json::Error) -> String {
     let text = e.to_string();
     let tail = format!(" at line {} column {}", e.line(), e.column());
     text.strip_suffix(&tail)
-        .map_or(text.clone(), str::to_string)
+        .unwrap_or(&text)
+        .replace("expected f64", "expected a number")
+        .replace("expected i64", "expected an integer")
 }

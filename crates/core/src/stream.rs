@@ -1155,6 +1155,17 @@ mod tests {
             parse_line(br#"  {"sensor":"uwb","t_s":0,,}"#),
             Err("invalid JSON record at column 27: key must be a string".to_string())
         );
+        assert_eq!(
+            parse_line(br#"{"sensor":"vo","t_s":0,"x_mm":"a","y_mm":0,"reset":1.5}"#),
+            Err(
+                r#"invalid JSON record at column 33: invalid type: string "a", expected a number"#
+                    .to_string()
+            )
+        );
+        assert_eq!(
+            parse_line(br#"{"sensor":"vo","t_s":0,"x_mm":1,"y_mm":0,"reset":1.5}"#),
+            Err("invalid JSON record at column 52: invalid type: floating point `1.5`, expected an integer".to_string())
+        );
     }
 
     proptest! {
