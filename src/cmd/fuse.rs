@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     config: Option<PathBuf>,
     /// Mutual error threshold β (mm); overrides the configuration.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     beta_mm: Option<f64>,
     /// Fused output CSV (`-` for standard output).
     #[arg(long, default_value = "-")]

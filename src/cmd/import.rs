@@ -73,14 +73,14 @@ pub struct Args {
     #[arg(long)]
     tags: Option<usize>,
     /// Tag height (mm) for multilateration (default: the anchors' mean height).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     tag_z_mm: Option<f64>,
     /// Range residual (mm) above which the worst range of a fix is dropped (default: 500).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     reject_mm: Option<f64>,
     /// Sequential ranges: newest range per anchor within this window (s) are combined
     /// (default: 0.6).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     window_s: Option<f64>,
     /// Sequential ranges: stamp each fix with the mean time of its ranges (default), or
     /// with the newest range's time (the fix then lags by about half a polling cycle).
@@ -88,7 +88,7 @@ pub struct Args {
     stamp: Option<StampArg>,
     /// T265: a pose jump above this (mm) is a relocalisation (a new VO session; default:
     /// 250).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     jump_mm: Option<f64>,
     /// CSV: what the file holds (default: uwb).
     #[arg(long, value_enum)]
@@ -192,8 +192,47 @@ fn refuse_unread(a: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a numeric option no importer could run with: a NaN or infinite tag height, a
+/// residual limit, window or jump that is not positive (an infinite limit or jump, which
+/// drops or splits nothing, is allowed; an infinite window is not).
+fn refuse_bad_values(a: &Args) -> Result<()> {
+    let checks = [
+        (
+            "--tag-z-mm",
+            a.tag_z_mm,
+            a.tag_z_mm.is_some_and(f64::is_finite),
+            "a finite number",
+        ),
+        (
+            "--reject-mm",
+            a.reject_mm,
+            a.reject_mm.is_some_and(|v| v > 0.0),
+            "a positive number",
+        ),
+        (
+            "--window-s",
+            a.window_s,
+            a.window_s.is_some_and(|v| v > 0.0 && v.is_finite()),
+            "a positive finite number",
+        ),
+        (
+            "--jump-mm",
+            a.jump_mm,
+            a.jump_mm.is_some_and(|v| v > 0.0),
+            "a positive number",
+        ),
+    ];
+    for (name, value, ok, what) in checks {
+        if let Some(v) = value.filter(|_| !ok) {
+            bail!("{name} must be {what}, got {v}");
+        }
+    }
+    Ok(())
+}
+
 pub fn run(a: Args) -> Result<()> {
     refuse_unread(&a)?;
+    refuse_bad_values(&a)?;
     let mut inputs = vec![("the input", a.input.as_path())];
     inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
     crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;

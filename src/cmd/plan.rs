@@ -11,10 +11,10 @@ pub struct Args {
     #[arg(long)]
     from_truth: PathBuf,
     /// A hover is truth speed below this (mm/s) ...
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 50.0)]
     max_speed_mm_s: f64,
     /// ... for at least this long (s).
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.5)]
     min_hover_s: f64,
     /// Output plan.
     #[arg(long)]

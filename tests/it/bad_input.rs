@@ -223,9 +223,18 @@ fn beta_override_is_validated() {
     d.write("plan.csv", PLAN);
     d.write("uwb.csv", UWB);
     d.write("vo.csv", VO);
-    let o = fuse(&d, &["--beta-mm", "0"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("beta_mm"), "{}", stderr(&o));
+    for beta in ["0", "-5"] {
+        // A negative β reaches the check rather than reading as an option of its own.
+        let o = fuse(&d, &["--beta-mm", beta]);
+        assert_eq!(o.status.code(), Some(1));
+        let e = stderr(&o);
+        assert!(
+            e.contains(&format!(
+                "correction.beta_mm must be a positive finite number, got {beta}"
+            )),
+            "{e}"
+        );
+    }
 }
 
 /// A grid value `tune` cannot run is refused before any trial, on one line that names the
@@ -452,6 +461,23 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
             vec!["ranges", "--layout", "sequential", &one_range],
             "one.txt: no usable samples: 1 rows read, dropped: 1 fewer than three recent anchors",
         ),
+        // Negative numbers reach the checks (a tag below the anchors' origin is one).
+        (
+            vec!["ranges", &uwb, "--anchors", &a3, "--reject-mm", "-1"],
+            "--reject-mm must be a positive number, got -1",
+        ),
+        (
+            vec!["ranges", &uwb, "--anchors", &a3, "--tag-z-mm", "nan"],
+            "--tag-z-mm must be a finite number, got NaN",
+        ),
+        (
+            vec!["ranges", "--layout", "sequential", &one_range, "--window-s", "0"],
+            "--window-s must be a positive finite number, got 0",
+        ),
+        (
+            vec!["t265", &uwb, "--jump-mm", "-250"],
+            "--jump-mm must be a positive number, got -250",
+        ),
     ] {
         let mut all = vec!["import"];
         all.extend(args.iter().copied());
@@ -459,6 +485,37 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
         refused(&scfuse(&all), &[what], &format!("{args:?}"));
         assert!(!d.path("out.csv").exists(), "{args:?}");
     }
+    // A tag height below the anchors' origin is taken: ranges from (1, 1, −0.25) m.
+    let below = d.write(
+        "below.csv",
+        "0.0,1.887459,4.308422,4.308422\n0.1,1.887459,4.308422,4.308422\n",
+    );
+    let o = scfuse(&[
+        "import",
+        "ranges",
+        &below,
+        "--anchors",
+        &a3,
+        "--tag-z-mm",
+        "-250",
+        "--out",
+        &out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fix = d.read("out.csv");
+    let row: Vec<f64> = fix
+        .lines()
+        .nth(1)
+        .expect("a fix")
+        .split(',')
+        .take(3)
+        .map(|v| v.parse().expect("number"))
+        .collect();
+    assert!(
+        (row[1] - 1000.0).abs() < 1.0 && (row[2] - 1000.0).abs() < 1.0,
+        "{fix}"
+    );
+    std::fs::remove_file(d.path("out.csv")).expect("remove");
     // A header error is said as it is, even when every row is dropped as well.
     let no_y = d.write("no-y.csv", "t_s,x_mm\n0,nan\n");
     let o = scfuse(&["import", "csv", &no_y, "--out", &out]);
