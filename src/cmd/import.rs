@@ -123,8 +123,9 @@ fn tell(name: &str, n: usize, r: &Report) {
         eprintln!("scfuse: {name}: {note}");
     }
     eprintln!(
-        "scfuse: {name}: {} rows read, {n} samples written{}",
-        r.rows,
+        "scfuse: {name}: {} read, {} written{}",
+        import::counted(r.rows, "rows"),
+        import::counted(n, "samples"),
         if r.dropped.is_empty() {
             String::new()
         } else {
@@ -362,8 +363,8 @@ pub fn run(a: Args) -> Result<()> {
         // Why: every row was dropped, for the reasons counted (or there were none).
         if report.n_dropped() > 0 {
             bail!(
-                "{name}: no usable samples: {} rows read, dropped: {}",
-                report.rows,
+                "{name}: no usable samples: {} read, dropped: {}",
+                import::counted(report.rows, "rows"),
                 report.dropped_text()
             );
         }

@@ -245,9 +245,13 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
                 })
                 .unwrap_or_default();
             warn.push(format!(
-                "{}: {} rows have a time before the row above{clock}; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
+                "{}: {} a time before the row above{clock}; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
                 file.display(),
-                c.backwards
+                if c.backwards == 1 {
+                    "1 row has".to_string()
+                } else {
+                    format!("{} rows have", c.backwards)
+                }
             ));
         }
     }
@@ -570,13 +574,15 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
         let shown = far.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
         let more = far.len().saturating_sub(10);
         warn.push(format!(
-            "the UWB track never comes within γ = {gamma} mm of {} stops: {shown}{}; Algorithm 1 cannot find them there (a plan in another frame or unit, or stops the flight skipped)",
+            "the UWB track never comes within γ = {gamma} mm of {} {}: {shown}{}; Algorithm 1 cannot find {} there (a plan in another frame or unit, or stops the flight skipped)",
             far.len(),
+            if far.len() == 1 { "stop" } else { "stops" },
             if more > 0 {
                 format!(" and {more} more")
             } else {
                 String::new()
-            }
+            },
+            if far.len() == 1 { "it" } else { "them" },
         ));
     }
 }

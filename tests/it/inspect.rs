@@ -274,7 +274,7 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     let back = inspect(&d, "back.csv", "f/plan.csv");
     assert!(back.contains("; 1 going back"), "{back}");
     assert!(
-        back.contains("1 rows have a time before the row above;"),
+        back.contains("1 row has a time before the row above;"),
         "{back}"
     );
     // That was one row out of turn. The UWB's clock 10 s back from its 300th fix on, the
@@ -287,7 +287,7 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
     });
     let stepped = inspect(&d, "stepped.csv", "f/plan.csv");
     assert!(
-        stepped.contains("1 rows have a time before the row above (the longest step back, ")
+        stepped.contains("1 row has a time before the row above (the longest step back, ")
             && stepped.contains("a clock that went back"),
         "{stepped}"
     );

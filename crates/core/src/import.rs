@@ -44,14 +44,27 @@ impl Report {
     /// The rows dropped, by reason: "2 fewer than three ranges, 1 time out of order".
     pub fn dropped_text(&self) -> String {
         let why: Vec<String> = (self.dropped.iter())
-            .map(|(why, n)| format!("{n} {why}"))
+            .map(|(why, n)| counted(*n, why))
             .collect();
         why.join(", ")
     }
 }
 
+/// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`, `samples`),
+/// that word in the singular when `n` is 1: "1 time out of order", "2 times out of order".
+/// A phrase of another first word is kept as it is ("2 fewer than three ranges").
+pub fn counted(n: usize, phrase: &str) -> String {
+    let (first, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
+    let word = match first {
+        "rows" | "times" | "ranges" | "samples" if n == 1 => &first[..first.len() - 1],
+        _ => first,
+    };
+    let sep = if rest.is_empty() { "" } else { " " };
+    format!("{n} {word}{sep}{rest}")
+}
+
 /// The reason a row dropped by [`keep_in_order`] is counted under.
-const OUT_OF_ORDER: &str = "time out of order";
+const OUT_OF_ORDER: &str = "times out of order";
 
 /// Which of the rows, whose times are `times` in row order, to keep so that the times
 /// never go back, dropping as few rows as possible: a longest non-decreasing subsequence,
@@ -339,7 +352,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
     }
     for (id, n) in &counts {
         if *id != chosen {
-            report.add(&format!("other tag {id}"), *n);
+            report.add(&format!("rows of other tag {id}"), *n);
         }
     }
     Ok((out, report))
@@ -552,7 +565,7 @@ pub fn csv_log(
                 f.is_empty() || f.eq_ignore_ascii_case("nan") || f.eq_ignore_ascii_case("null")
             });
             if bad {
-                report.drop("row with nan or an empty cell");
+                report.drop("rows with nan or an empty cell");
                 cleaned.push('\n');
                 continue;
             }
@@ -591,8 +604,9 @@ pub fn csv_log(
             // Past the header (a header's own error is said as it is).
             msg: if all_dropped && line > 1 {
                 format!(
-                    "no usable rows: all {} data rows dropped ({})",
+                    "no usable rows: all {} data {} dropped ({})",
                     report.rows,
+                    if report.rows == 1 { "row" } else { "rows" },
                     report.dropped_text()
                 )
             } else {
@@ -1387,6 +1401,31 @@ mod tests {
         let back = "id;x;y;z;time\n0x6733;1;1;0;2019-05-16 10:24:07.000\n0x6733;2;2;0;2019-05-16 10:24:06.000\n";
         let (u, r) = pozyx("p.csv", back, None).expect("import");
         assert_eq!((u.len(), r.n_dropped()), (1, 1));
+    }
+
+    /// A count and its noun agree; a phrase of no known plural noun is left as it is.
+    #[test]
+    fn counts_agree_with_their_nouns() {
+        assert_eq!(counted(1, "times out of order"), "1 time out of order");
+        assert_eq!(counted(2, "times out of order"), "2 times out of order");
+        assert_eq!(counted(0, "rows"), "0 rows");
+        assert_eq!(counted(1, "rows"), "1 row");
+        assert_eq!(counted(1, "samples"), "1 sample");
+        assert_eq!(
+            counted(1, "ranges rejected as outliers"),
+            "1 range rejected as outliers"
+        );
+        assert_eq!(
+            counted(1, "fewer than three ranges"),
+            "1 fewer than three ranges"
+        );
+        let mut r = Report::default();
+        r.drop(OUT_OF_ORDER);
+        r.add("rows with nan or an empty cell", 3);
+        assert_eq!(
+            r.dropped_text(),
+            "3 rows with nan or an empty cell, 1 time out of order"
+        );
     }
 
     #[test]
