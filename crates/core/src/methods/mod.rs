@@ -1,0 +1,340 @@
+//! Every method of the paper behind one streaming interface (SPEC §7, §8): samples in
+//! timestamp order in, estimates and events out.
+//!
+//! [`SelfCorrective`] is the paper's method (components A, B and C); the baselines of
+//! Table 1 and the `hybrid` variant reuse its pieces ([`Baseline`], [`Hybrid`]). Beyond
+//! the paper, `correction.hover_anchor` anchors the VO on the UWB at the hovers
+//! (`hover_anchor`). [`Pipeline`] wraps any of them with the input checks every caller
+//! needs (finite values, per-sensor time order).
+
+use crate::config::{Config, Method, VoAxes, VoFrame};
+use crate::derive::RateRules;
+use crate::filter::{Consistency, Init, Tracker};
+use crate::types::{EventKind, Outputs, Sample, StopRecord, P2};
+
+mod baseline;
+mod hover_anchor;
+mod pipeline;
+mod self_corrective;
+
+pub use baseline::{Baseline, Hybrid};
+use hover_anchor::HoverAnchor;
+pub(crate) use hover_anchor::HOVER_MAX_FIXES;
+#[cfg(test)]
+pub(crate) use pipeline::REBASE_HINTS;
+pub(crate) use pipeline::SENSORS;
+pub use pipeline::{opening_check, InputStats, Pipeline, Warnings};
+pub use self_corrective::SelfCorrective;
+
+/// A fusion method as a streaming state machine.
+pub trait Fuser: Send {
+    /// Processes one sample; appends what it produces to `out`.
+    fn push(&mut self, sample: &Sample, out: &mut Outputs);
+    /// Ends the data: closes an open stop instance and reports stops never reached.
+    fn finish(&mut self, out: &mut Outputs);
+    /// The stops resolved so far (empty for methods without a detector).
+    fn stops(&self) -> &[StopRecord];
+    /// Number of VO restarts (corrections) requested.
+    fn restarts(&self) -> usize;
+    /// Which method this is.
+    fn method(&self) -> Method;
+    /// What the rate rules beyond SPEC did to the UWB filter's measurements (none for a
+    /// method without one).
+    fn rate_rules(&self) -> RateRules {
+        RateRules::default()
+    }
+    /// Starts estimating how consistent the innovations of the filters whose variance the
+    /// estimates carry are with their P and R ([`Consistency`]; beyond SPEC). The estimates
+    /// are unchanged. Nothing for a method without a filter.
+    fn track_consistency(&mut self) {}
+    /// That estimate, once tracked and updated: the filter's whose innovations run the
+    /// furthest past its P and R.
+    fn consistency(&self) -> Option<Consistency> {
+        None
+    }
+    /// What the method has to say about the run as a whole once the data have ended
+    /// (kept in [`Warnings::whole`], said however many warnings came before).
+    fn run_notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// The one of two filters' consistency estimates whose innovations run the furthest past
+/// its P and R.
+fn worse(a: Option<&Consistency>, b: Option<&Consistency>) -> Option<Consistency> {
+    let ratio = |c: &Option<&Consistency>| c.and_then(Consistency::ratio);
+    if ratio(&b) > ratio(&a) {
+        b.copied()
+    } else {
+        a.or(b).copied()
+    }
+}
+
+/// Whether VO positions are per-session frames (SPEC §7.3 default rule).
+pub fn session_mode(cfg: &Config, vo_has_reset: bool) -> bool {
+    match cfg.correction.vo_frame {
+        VoFrame::World | VoFrame::Estimate => false,
+        VoFrame::Session => true,
+        VoFrame::Auto => vo_has_reset,
+    }
+}
+
+/// Builds the method `m`, fed its VO in the world's axes (`correction.vo_axes`).
+pub fn build(m: Method, cfg: &Config, plan: &[P2], session: bool) -> Box<dyn Fuser> {
+    let fuser: Box<dyn Fuser> = match m {
+        Method::SelfCorrective => Box::new(SelfCorrective::new(cfg, plan, session, true)),
+        Method::Hybrid => Box::new(Hybrid::new(cfg, plan, session)),
+        Method::Vo | Method::Uwb | Method::CtraUwb | Method::FusionAvg | Method::FusionDirect => {
+            Box::new(Baseline::new(m, cfg, plan, session))
+        }
+    };
+    let axes = cfg.correction.vo_axes;
+    if axes.is_identity() {
+        fuser
+    } else {
+        Box::new(InWorldAxes { inner: fuser, axes })
+    }
+}
+
+/// Beyond SPEC: a method whose VO samples come in axes of their own
+/// (`correction.vo_axes`), each mapped to the world's before the method reads it. The
+/// default takes the VO as it is and builds no wrapper, so its samples pay nothing.
+struct InWorldAxes {
+    inner: Box<dyn Fuser>,
+    axes: VoAxes,
+}
+
+impl Fuser for InWorldAxes {
+    fn push(&mut self, sample: &Sample, out: &mut Outputs) {
+        match sample {
+            Sample::Vo(v) => self.inner.push(&Sample::Vo(self.axes.sample(v)), out),
+            Sample::Uwb(_) => self.inner.push(sample, out),
+        }
+    }
+    fn finish(&mut self, out: &mut Outputs) {
+        self.inner.finish(out);
+    }
+    fn stops(&self) -> &[StopRecord] {
+        self.inner.stops()
+    }
+    fn restarts(&self) -> usize {
+        self.inner.restarts()
+    }
+    fn method(&self) -> Method {
+        self.inner.method()
+    }
+    fn rate_rules(&self) -> RateRules {
+        self.inner.rate_rules()
+    }
+    fn track_consistency(&mut self) {
+        self.inner.track_consistency();
+    }
+    fn consistency(&self) -> Option<Consistency> {
+        self.inner.consistency()
+    }
+}
+
+/// A sensor's last sample and its staleness limit (SPEC §7.1: VO 0.1 s, UWB 0.2 s, several
+/// samples at 200 and 27 Hz). With `time.rate_adaptive` the limit is at least 1.5 times
+/// the shorter of the last two sampling intervals, so that it does not flicker between
+/// the samples of a sparser sensor, while a single gap does not stretch it.
+#[derive(Clone, Copy, Debug)]
+struct Cadence {
+    base_s: f64,
+    adaptive: bool,
+    last: Option<f64>,
+    /// The interval before the last one.
+    last_dt: f64,
+    limit_s: f64,
+}
+
+impl Cadence {
+    /// No sample yet, a limit of `base_s`.
+    fn new(base_s: f64, cfg: &Config) -> Self {
+        Self {
+            base_s,
+            adaptive: cfg.time.rate_adaptive,
+            last: None,
+            last_dt: f64::INFINITY,
+            limit_s: base_s,
+        }
+    }
+
+    /// A sample at `t`.
+    fn push(&mut self, t: f64) {
+        let dt = self.last.map(|l| t - l);
+        self.last = Some(t);
+        if let Some(dt) = dt.filter(|&dt| self.adaptive && dt > 0.0) {
+            self.limit_s = self.base_s.max(1.5 * self.last_dt.min(dt));
+            self.last_dt = dt;
+        }
+    }
+
+    /// The time of the last sample.
+    fn last(&self) -> Option<f64> {
+        self.last
+    }
+
+    /// Whether a sample came within the limit before `t`.
+    fn fresh(&self, t: f64) -> bool {
+        self.last.is_some_and(|l| t - l <= self.limit_s)
+    }
+
+    /// The limit (s).
+    fn limit(&self) -> f64 {
+        self.limit_s
+    }
+}
+
+/// Feeds `p` at `t` to `tracker`'s channel `ch` and reports what the tracker did: a
+/// (re-)initialisation ([`filter_event`]) and a refused fix ([`gate_event`]).
+fn track<const N: usize>(out: &mut Outputs, tracker: &mut Tracker<N>, ch: usize, t: f64, p: P2) {
+    if let Some(init) = tracker.push(ch, t, p) {
+        filter_event(out, t, init, p);
+    }
+    gate_event(out, t, tracker);
+}
+
+/// The `warning` of a fix the tracker's gate refused (`ekf.gate_k`), if it did.
+fn gate_event<const N: usize>(out: &mut Outputs, t: f64, tracker: &Tracker<N>) {
+    if let Some(g) = tracker.gated() {
+        out.event(
+            t,
+            EventKind::Warning {
+                message: format!(
+                    "gross fix left out of the filter (ekf.gate_k): {:.0} mm from the fixes before it, limit {:.0} mm",
+                    g.distance_mm, g.limit_mm
+                ),
+            },
+        );
+    }
+}
+
+fn filter_event(out: &mut Outputs, t: f64, init: Init, p: P2) {
+    out.event(
+        t,
+        EventKind::FilterRestart {
+            reason: init.reason(),
+            x_mm: p.x,
+            y_mm: p.y,
+        },
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::{UwbSample, VoSample};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A plan whose consecutive stops are closer than 2γ is warned about once, at the first
+    /// sample, by the methods with a detector; the others and a plan spread out say nothing.
+    #[test]
+    fn a_plan_of_close_stops_is_warned_about_once() {
+        let cfg = Config::default();
+        let close = [P2::new(0.0, 0.0), P2::new(120.0, 0.0), P2::new(1000.0, 0.0)];
+        let apart = [P2::new(0.0, 0.0), P2::new(500.0, 0.0)];
+        let uwb = |t: f64| Sample::Uwb(UwbSample::at(t, P2::new(2000.0, 0.0)));
+        for (m, plan, want) in [
+            (Method::SelfCorrective, &close[..], 1),
+            (Method::Hybrid, &close[..], 1),
+            (Method::CtraUwb, &close[..], 0),
+            (Method::SelfCorrective, &apart[..], 0),
+        ] {
+            let mut p = Pipeline::new(m, &cfg, plan, false);
+            let mut out = Outputs::default();
+            for k in 0..3 {
+                p.push(&uwb(0.5 + 0.04 * f64::from(k)), &mut out);
+            }
+            let warned: Vec<_> = out
+                .events
+                .iter()
+                .filter(|e| {
+                    matches!(&e.kind, EventKind::Warning { message } if message.starts_with("the plan's stops 0 and 1 are 120 mm apart"))
+                })
+                .collect();
+            assert_eq!(warned.len(), want, "{m:?}: {:?}", out.events);
+            assert!(warned.iter().all(|e| e.t_s == 0.5));
+        }
+    }
+
+    /// The innovations' consistency (`stream --mavlink`'s warning, `mavlink.uwb_var =
+    /// "consistent"`) is reported, once asked for, by every method that filters the UWB,
+    /// its two filters' worse for `fusion-direct`'s and `hybrid`'s; never by `vo` or
+    /// `uwb`, which filter nothing, nor when not asked for.
+    #[test]
+    fn every_filtering_method_reports_its_consistency() {
+        let cfg = Config::default();
+        let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let noise = Normal::new(0.0, 70.0).expect("sd");
+        let mut samples = Vec::new();
+        for k in 0..270 {
+            let t = f64::from(k) / 27.0;
+            let u = P2::new(1000.0 + noise.sample(&mut rng), noise.sample(&mut rng));
+            samples.push(Sample::Uwb(UwbSample::at(t, u)));
+            for j in 0..7 {
+                samples.push(Sample::Vo(VoSample::at(
+                    t + f64::from(j) / 189.0,
+                    P2::new(1000.0, 0.0),
+                )));
+            }
+        }
+        for m in [
+            Method::SelfCorrective,
+            Method::Hybrid,
+            Method::FusionAvg,
+            Method::FusionDirect,
+            Method::CtraUwb,
+            Method::Uwb,
+            Method::Vo,
+        ] {
+            for tracked in [true, false] {
+                let mut p = Pipeline::new(m, &cfg, &plan, false);
+                if tracked {
+                    p.track_consistency();
+                }
+                let mut out = Outputs::default();
+                for s in &samples {
+                    p.push(s, &mut out);
+                    out.clear();
+                }
+                let ratio = p.consistency().and_then(|c| c.ratio());
+                let filters = !matches!(m, Method::Uwb | Method::Vo);
+                match ratio {
+                    Some(r) => {
+                        assert!(tracked && filters && r.is_finite() && r > 0.0, "{m:?}: {r}")
+                    }
+                    None => assert!(!(tracked && filters), "{m:?} tracked, no ratio"),
+                }
+            }
+        }
+        // Of two filters, the one whose innovations say P understates the error more.
+        let seen = |r_mm: f64| {
+            let mut c = Consistency::default();
+            for k in 0..20 {
+                c.push(
+                    f64::from(k) * 0.1,
+                    P2::new(r_mm, -r_mm),
+                    (100.0, 0.0, 100.0),
+                );
+            }
+            c
+        };
+        let (calm, wild) = (seen(10.0), seen(40.0));
+        assert!(wild.ratio() > calm.ratio());
+        for (a, b) in [(Some(&calm), Some(&wild)), (Some(&wild), Some(&calm))] {
+            assert_eq!(worse(a, b).and_then(|c| c.ratio()), wild.ratio());
+        }
+        assert_eq!(
+            worse(None, Some(&calm)).and_then(|c| c.ratio()),
+            calm.ratio()
+        );
+        assert_eq!(
+            worse(Some(&calm), None).and_then(|c| c.ratio()),
+            calm.ratio()
+        );
+        assert!(worse(None, None).is_none());
+    }
+}
