@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 use scfuse_core::align::Delay;
 use scfuse_core::io::TruthSample;
-use scfuse_core::metrics::{evaluate, lag_warning, output_lag_to_truth, summarize, Metrics};
+use scfuse_core::metrics::{
+    evaluate, hover_windows, lag_warning, output_lag_to_truth, summarize, within_share, Metrics,
+    WITHIN_MM,
+};
 use scfuse_core::{io, Estimate, StopRecord, P2};
 
 #[derive(clap::Args, Debug)]
@@ -27,6 +30,16 @@ pub struct Args {
     /// there is none), the stops, and the warnings' texts (still said on stderr too).
     #[arg(long)]
     json: bool,
+    /// The bound (mm) of `within_pct` and `stop_within_pct`, the share of the outputs within
+    /// it of the truth (beyond SPEC §10; the mission's 5 cm by default).
+    #[arg(long, allow_negative_numbers = true, default_value_t = WITHIN_MM)]
+    within_mm: f64,
+}
+
+/// [`within_share`]'s bound (mm) and what it found: of all the outputs, of the hovers'.
+pub struct Within {
+    pub mm: f64,
+    pub pct: [Option<f64>; 2],
 }
 
 /// `v` with `decimals` decimals, or `-` for none.
@@ -38,9 +51,10 @@ fn opt(v: Option<f64>) -> String {
     opt_to(v, 2)
 }
 
-/// The metrics table, then the stops table; `lag` the output's lag behind the truth
-/// ([`output_lag_to_truth`], beyond SPEC §10), in the last rows of the metrics.
-pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
+/// The metrics table, then the stops table; `within` the share of the outputs near the
+/// truth ([`within_share`]) and `lag` the output's lag behind it ([`output_lag_to_truth`]),
+/// both beyond SPEC §10, in the last rows of the metrics.
+pub fn report(m: &Metrics, with_stops: bool, within: &Within, lag: Option<&Delay>) -> String {
     let s = summarize(std::slice::from_ref(m));
     let mut t = String::new();
     let _ = writeln!(t, "| metric | value |\n|---|---|");
@@ -53,6 +67,9 @@ pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
     }
     let _ = writeln!(t, "| rmse_path_mm | {} |", opt(s.rmse_path_mm));
     let _ = writeln!(t, "| rmse_truth_mm | {} |", opt(s.rmse_truth_mm));
+    let _ = writeln!(t, "| within_mm | {} |", within.mm);
+    let _ = writeln!(t, "| within_pct | {} |", opt(within.pct[0]));
+    let _ = writeln!(t, "| stop_within_pct | {} |", opt(within.pct[1]));
     let _ = writeln!(t, "| restarts | {} |", m.restarts);
     let _ = writeln!(t, "| vo_selected_pct | {} |", opt(s.vo_selected_pct));
     let _ = writeln!(t, "| outputs | {} |", m.n_outputs);
@@ -83,6 +100,12 @@ pub fn report(m: &Metrics, with_stops: bool, lag: Option<&Delay>) -> String {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if !(a.within_mm > 0.0 && a.within_mm.is_finite()) {
+        anyhow::bail!(
+            "--within-mm must be a positive finite number, got {}",
+            a.within_mm
+        );
+    }
     let mut inputs = vec![
         ("--plan", a.plan.as_path()),
         ("--truth", a.truth.as_path()),
@@ -132,10 +155,17 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("scfuse: warning: {w}");
     }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
+    let within = Within {
+        mm: a.within_mm,
+        pct: within_share(&fused, &truth, &hover_windows(&truth, &plan), a.within_mm),
+    };
     if a.json {
-        println!("{}", json(&m, stops.is_some(), lag.as_ref(), &warnings));
+        println!(
+            "{}",
+            json(&m, stops.is_some(), &within, lag.as_ref(), &warnings)
+        );
     } else {
-        print!("{}", report(&m, stops.is_some(), lag.as_ref()));
+        print!("{}", report(&m, stops.is_some(), &within, lag.as_ref()));
     }
     Ok(())
 }
@@ -143,7 +173,13 @@ pub fn run(a: Args) -> Result<()> {
 /// The metrics of [`report`] as one JSON object, unrounded: a number that is not there
 /// (no hover window, no stops file, no lag found) is null, never NaN. The keys are the
 /// tables' names; the stops are `stops`, one object per hover window.
-fn json(m: &Metrics, with_stops: bool, lag: Option<&Delay>, warnings: &[String]) -> String {
+fn json(
+    m: &Metrics,
+    with_stops: bool,
+    within: &Within,
+    lag: Option<&Delay>,
+    warnings: &[String],
+) -> String {
     use serde_json::{json, Value};
     let num = |v: Option<f64>| v.filter(|v| v.is_finite()).map_or(Value::Null, Value::from);
     let s = summarize(std::slice::from_ref(m));
@@ -168,6 +204,9 @@ fn json(m: &Metrics, with_stops: bool, lag: Option<&Delay>, warnings: &[String])
         "stops_missed": with_stops.then_some(m.stops_missed),
         "rmse_path_mm": num(s.rmse_path_mm),
         "rmse_truth_mm": num(s.rmse_truth_mm),
+        "within_mm": within.mm,
+        "within_pct": num(within.pct[0]),
+        "stop_within_pct": num(within.pct[1]),
         "restarts": m.restarts,
         "vo_selected_pct": num(s.vo_selected_pct),
         "outputs": m.n_outputs,

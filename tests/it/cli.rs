@@ -241,6 +241,9 @@ fn eval_json_gives_the_tables_numbers_unrounded_and_null_where_there_is_none() {
         ("detect_err_mean_mm", 2),
         ("rmse_path_mm", 2),
         ("rmse_truth_mm", 2),
+        ("within_mm", 0),
+        ("within_pct", 2),
+        ("stop_within_pct", 2),
         ("vo_selected_pct", 2),
         ("lag_to_truth_s", 3),
         ("lag_to_truth_se_s", 3),
@@ -255,6 +258,49 @@ fn eval_json_gives_the_tables_numbers_unrounded_and_null_where_there_is_none() {
         assert!(
             (v - shown).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-9,
             "{key}: {v} against the table's {shown}"
+        );
+    }
+    // The share within the bound grows with the bound, and is higher at the hovers than
+    // along the flight here (the filtered UWB lags between the stops).
+    let share = |mm: &str| {
+        let (text, _) = eval(&[&fused, "--json", "--within-mm", mm]);
+        let j: serde_json::Value = serde_json::from_str(&text).expect(&text);
+        let pct = |k: &str| j[k].as_f64().unwrap_or_else(|| panic!("{k} in {text}"));
+        (pct("within_pct"), pct("stop_within_pct"))
+    };
+    let (tight, mission, loose) = (share("5"), share("50"), share("1000"));
+    assert_eq!(
+        mission,
+        (
+            j["within_pct"].as_f64().expect("within"),
+            j["stop_within_pct"].as_f64().expect("stop within")
+        )
+    );
+    assert!(
+        tight.0 < mission.0 && mission.0 < loose.0 && loose.0 <= 100.0,
+        "{tight:?} {mission:?} {loose:?}"
+    );
+    assert!(
+        tight.1 < mission.1 && mission.1 <= loose.1,
+        "{tight:?} {mission:?} {loose:?}"
+    );
+    assert!(mission.1 > mission.0, "{mission:?}");
+    for bad in ["0", "-5", "nan"] {
+        let o = scfuse(&[
+            "eval",
+            "--plan",
+            &plan,
+            "--truth",
+            &truth,
+            &fused,
+            "--within-mm",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{bad}");
+        assert!(
+            stderr(&o).contains("--within-mm must be a positive finite number"),
+            "{}",
+            stderr(&o)
         );
     }
     let per_stop = j["stops"].as_array().expect("stops");

@@ -860,6 +860,12 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
     };
     assert_ne!(stop("configured", "30"), stop("configured", "60"));
     assert!(stop("hover-anchored", "30") < stop("configured", "30"));
+    // Nearer at the stops, within 5 cm of them more often.
+    let within = |reading: &str| value(&rows, "self-corrective", reading, "30", "stop_within_pct");
+    assert!(
+        within("configured") < within("hover-anchored") && within("hover-anchored") <= 100.0,
+        "{csv}"
+    );
     // Each row against the first, stop by stop over both recordings: every method is
     // scored at the same hover windows, so where every window has outputs the mean of the
     // differences is the difference of the means (the CSV keeps 3 decimals).
@@ -940,6 +946,7 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
         "stop_err_mean_mm",
         "rmse_path_mm",
         "rmse_truth_mm",
+        "stop_within_pct",
         "lag_to_truth_s",
     ] {
         let (ours, evaluated) = (

@@ -447,6 +447,38 @@ pub fn variance_fit(
     fit
 }
 
+/// The mission's bound (mm): the drone is to stay within 5 cm of its flight plan, so the
+/// position it acts on within 5 cm of where it is ([`within_share`]; beyond SPEC §10).
+pub const WITHIN_MM: f64 = 50.0;
+
+/// The share (%) of the outputs within `within_mm` of the truth at their time, beyond
+/// SPEC §10: `[of all the outputs within the truth, of those within a hover window]`
+/// (`windows` from [`hover_windows`]), `None` where there are none. What the mean errors
+/// do not say: how often the flight controller's position is good enough, a hover's
+/// jitter counted sample by sample.
+pub fn within_share(
+    out: &[Estimate],
+    truth: &[TruthSample],
+    windows: &[HoverWindow],
+    within_mm: f64,
+) -> [Option<f64>; 2] {
+    let (mut all, mut hover) = ([0usize; 2], [0usize; 2]);
+    let mut cursor = TruthCursor::new(truth);
+    for e in out {
+        let Some(t) = cursor.at(e.t_s) else {
+            continue;
+        };
+        let ok = usize::from((e.p_world_mm - t).norm() <= within_mm);
+        all[0] += 1;
+        all[1] += ok;
+        if windows.iter().any(|w| (w.t0..=w.t1).contains(&e.t_s)) {
+            hover[0] += 1;
+            hover[1] += ok;
+        }
+    }
+    [all, hover].map(|[n, ok]| (n > 0).then(|| 100.0 * ok as f64 / n as f64))
+}
+
 /// The table row over several runs: stop statistics over all stops of all runs, the
 /// other figures averaged over runs (SPEC §10, the paper's Table 1).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -507,6 +539,39 @@ mod tests {
             p_world_mm: p2(x, y),
             stop,
         }
+    }
+
+    /// The share within the bound, of all outputs and of those in a hover window; the
+    /// outputs outside the truth counted in neither, the bound itself within.
+    #[test]
+    fn the_share_within_the_bound_counts_each_output_once() {
+        let truth: Vec<_> = (0..=10).map(|k| ts(f64::from(k), 0.0, 0.0, None)).collect();
+        let est = |t: f64, err: f64| Estimate {
+            t_s: t,
+            p_world_mm: p2(err, 0.0),
+            source: Source::Uwb,
+            mutual_err_mm: None,
+            var_mm2: None,
+        };
+        let out = [
+            est(0.5, 10.0),
+            est(1.5, 50.0),
+            est(2.5, 80.0),
+            est(6.0, 20.0),
+            est(7.0, 200.0),
+            est(11.0, 0.0),
+        ];
+        let windows = [HoverWindow {
+            stop: 0,
+            t0: 5.0,
+            t1: 8.0,
+            truth_mean: p2(0.0, 0.0),
+        }];
+        let [all, hover] = within_share(&out, &truth, &windows, 50.0);
+        assert_eq!(all, Some(60.0), "3 of the 5 within the truth");
+        assert_eq!(hover, Some(50.0), "1 of the 2 in the window");
+        assert_eq!(within_share(&out, &truth, &[], 1000.0), [Some(100.0), None]);
+        assert_eq!(within_share(&[], &truth, &windows, 50.0), [None, None]);
     }
 
     /// The variance carried against the error, split at the hover windows; the VO's rows and
