@@ -1,5 +1,5 @@
-//! Beyond the paper: the VO anchored on the raw UWB of the current hover
-//! (`correction.hover_anchor`, `correction.hover_anchor_corrects`; see [`HoverAnchor`]).
+//! The hover anchor: an output rule and a correction rule beyond SPEC §7, behind
+//! `correction.hover_anchor` and `correction.hover_anchor_corrects` ([`HoverAnchor`]).
 
 use std::collections::VecDeque;
 

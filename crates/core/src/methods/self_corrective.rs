@@ -11,6 +11,8 @@ use crate::types::{
     Estimate, EventKind, Outputs, Sample, Source, StopRecord, StopSource, UwbSample, VoSample, P2,
 };
 
+/// A VO sample of the active stop instance, kept for its y_o,i (SPEC §7.2): raw and
+/// mapped, whether it hovered, and its session.
 #[derive(Clone, Copy, Debug)]
 struct InstVo {
     x_o: P2,
