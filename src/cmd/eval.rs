@@ -38,7 +38,9 @@ pub struct Args {
 
 /// [`within_share`]'s bound (mm) and what it found: of all the outputs, of the hovers'.
 pub struct Within {
+    /// The bound (mm).
     pub mm: f64,
+    /// The share (%) within it: of all the outputs, of those in the hover windows.
     pub pct: [Option<f64>; 2],
 }
 
