@@ -198,14 +198,14 @@ fn against_best(ranked: &[Scored]) -> Vec<Option<Paired>> {
 }
 
 fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
+    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
     let against = against_best(ranked);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -227,6 +227,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.gate_k,
             p.beta_noise_k,
             crate::report::summary_cells(m).join(","),
+            mm3(s.stop_within_pct),
             m.restarts,
             m.stops_missed,
             s.trials

@@ -619,6 +619,23 @@ fn tune_ranks_a_grid_deterministically_on_simulation_and_on_logs() {
             );
         }
     }
+    // The share of the hovers' outputs within 5 cm: a percentage, higher anchored.
+    let within = |beta: &str, anchor: &str| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| {
+                r[col("beta_mm")] == beta
+                    && r[col("k_sig")] == "3"
+                    && r[col("hover_anchor")] == anchor
+                    && r[col("gate_k")] == "0"
+            })
+            .expect("the row");
+        r[col("stop_within_pct")].parse().expect("share")
+    };
+    for beta in ["30", "60"] {
+        let (off, on) = (within(beta, "false"), within(beta, "true"));
+        assert!(0.0 < off && off < on && on <= 100.0, "β {beta}: {off} {on}");
+    }
 }
 
 /// Two simulated flights with their truth, as recordings in the folders `a` and `b` of `d`.
