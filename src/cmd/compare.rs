@@ -10,8 +10,7 @@ use plotters::style::RGBColor;
 use rayon::prelude::*;
 use scfuse_core::detector::first_within;
 use scfuse_core::metrics::{
-    evaluate, hover_windows, output_lag_to_truth, summarize, within_share, Summary, TruthCursor,
-    WITHIN_MM,
+    evaluate, hover_windows, output_lag_to_truth, summarize, Summary, TruthCursor,
 };
 use scfuse_core::run::replay;
 use scfuse_core::types::quantile;
@@ -55,9 +54,6 @@ struct Row {
     /// The output's lag behind the truth (s, [`output_lag_to_truth`], beyond SPEC §10), averaged
     /// over the recordings that tell one.
     lag_s: Option<f64>,
-    /// The share (%) of the outputs in the hover windows within 5 cm of the truth
-    /// ([`within_share`], beyond SPEC), averaged over the recordings that have one.
-    stop_within_pct: Option<f64>,
     /// The stop error of every hover window of every recording, in that order: the same
     /// windows for every row (they come from the truth), so rows compare stop by stop.
     per_stop_mm: Vec<Option<f64>>,
@@ -98,33 +94,25 @@ fn score(base: &Config, recordings: &[Recording], row: (Method, Option<f64>, boo
     if anchored {
         cfg.correction.hover_anchor = true;
     }
-    let (metrics, (lags, within)): (Vec<_>, (Vec<_>, Vec<_>)) = recordings
+    let (metrics, lags): (Vec<_>, Vec<_>) = recordings
         .iter()
         .map(|r| {
             let plan = r.logs.plan_points();
             let out = replay(method, &cfg, &plan, &r.logs.uwb, &r.logs.vo);
             let stops = method.has_detector().then_some(out.stops.as_slice());
-            let windows = hover_windows(&r.logs.truth, &plan);
             (
                 evaluate(&plan, &r.logs.truth, &out.estimates, stops, out.restarts),
-                (
-                    output_lag_to_truth(&out.estimates, &r.logs.truth).map(|d| d.uwb_delay_s),
-                    within_share(&out.estimates, &r.logs.truth, &windows, WITHIN_MM)[1],
-                ),
+                output_lag_to_truth(&out.estimates, &r.logs.truth).map(|d| d.uwb_delay_s),
             )
         })
         .unzip();
-    let mean = |v: Vec<Option<f64>>| {
-        let v: Vec<f64> = v.into_iter().flatten().collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-    };
+    let told: Vec<f64> = lags.into_iter().flatten().collect();
     Row {
         method,
         beta_mm,
         anchored,
         summary: summarize(&metrics),
-        lag_s: mean(lags),
-        stop_within_pct: mean(within),
+        lag_s: (!told.is_empty()).then(|| told.iter().sum::<f64>() / told.len() as f64),
         per_stop_mm: metrics
             .iter()
             .flat_map(|m| m.per_stop.iter().map(|p| p.stop_err_mm))
@@ -189,7 +177,7 @@ fn cells(r: &Row) -> Vec<String> {
     .into_iter()
     .chain(report::summary_cells(s))
     .chain([
-        mm3(r.stop_within_pct),
+        mm3(s.stop_within_pct),
         mm3(Some(s.restarts)),
         mm3(Some(s.stops_missed)),
         mm3(s.vo_selected_pct),
@@ -494,7 +482,6 @@ mod tests {
             anchored: false,
             summary: Summary::default(),
             lag_s: None,
-            stop_within_pct: None,
             per_stop_mm,
             paired: None,
         };

@@ -227,7 +227,7 @@ fn csv(ranked: &[Scored]) -> String {
             p.gate_k,
             p.beta_noise_k,
             crate::report::summary_cells(m).join(","),
-            mm3(s.stop_within_pct),
+            mm3(m.stop_within_pct),
             m.restarts,
             m.stops_missed,
             s.trials

@@ -242,6 +242,9 @@ pub struct Metrics {
     pub stops_missed: usize,
     /// Share of outputs whose source is the VO (%).
     pub vo_selected_pct: Option<f64>,
+    /// Share (%) of the outputs within [`WITHIN_MM`] of the truth, of all of them and of
+    /// those in the hover windows ([`within_share`], beyond SPEC).
+    pub within_pct: [Option<f64>; 2],
     /// Number of outputs.
     pub n_outputs: usize,
 }
@@ -305,6 +308,7 @@ pub fn evaluate(
             s.iter().filter(|r| r.source == StopSource::Missed).count()
         }),
         vo_selected_pct: (!out.is_empty()).then(|| 100.0 * vo as f64 / out.len() as f64),
+        within_pct: within_share(out, truth, &windows, WITHIN_MM),
         n_outputs: out.len(),
     }
 }
@@ -434,11 +438,12 @@ pub fn variance_fit(
 ) -> [VarianceFit; 2] {
     let mut fit = [VarianceFit::default(); 2];
     let mut cursor = TruthCursor::new(truth);
+    let mut in_window = WindowCursor::new(windows);
     for e in out.iter().filter(|e| e.source != Source::Vo) {
         let (Some(var), Some(t)) = (e.var_mm2, cursor.at(e.t_s)) else {
             continue;
         };
-        let hover = windows.iter().any(|w| (w.t0..=w.t1).contains(&e.t_s));
+        let hover = in_window.contains(e.t_s);
         let f = &mut fit[usize::from(hover)];
         f.err2_mm2 += 0.5 * (e.p_world_mm - t).norm_squared();
         f.var_mm2 += var;
@@ -464,6 +469,7 @@ pub fn within_share(
 ) -> [Option<f64>; 2] {
     let (mut all, mut hover) = ([0usize; 2], [0usize; 2]);
     let mut cursor = TruthCursor::new(truth);
+    let mut in_window = WindowCursor::new(windows);
     for e in out {
         let Some(t) = cursor.at(e.t_s) else {
             continue;
@@ -471,12 +477,32 @@ pub fn within_share(
         let ok = usize::from((e.p_world_mm - t).norm() <= within_mm);
         all[0] += 1;
         all[1] += ok;
-        if windows.iter().any(|w| (w.t0..=w.t1).contains(&e.t_s)) {
+        if in_window.contains(e.t_s) {
             hover[0] += 1;
             hover[1] += ok;
         }
     }
     [all, hover].map(|[n, ok]| (n > 0).then(|| 100.0 * ok as f64 / n as f64))
+}
+
+/// Whether times asked in non-decreasing order (a run's outputs) fall in a hover window:
+/// the windows in time order, as [`hover_windows`] gives them, walked once.
+struct WindowCursor<'a> {
+    windows: &'a [HoverWindow],
+    k: usize,
+}
+
+impl<'a> WindowCursor<'a> {
+    fn new(windows: &'a [HoverWindow]) -> Self {
+        Self { windows, k: 0 }
+    }
+
+    fn contains(&mut self, t: f64) -> bool {
+        while self.windows.get(self.k).is_some_and(|w| w.t1 < t) {
+            self.k += 1;
+        }
+        self.windows.get(self.k).is_some_and(|w| w.t0 <= t)
+    }
 }
 
 /// The table row over several runs: stop statistics over all stops of all runs, the
@@ -501,6 +527,8 @@ pub struct Summary {
     pub stops_missed: f64,
     /// Mean VO-selected share (%).
     pub vo_selected_pct: Option<f64>,
+    /// Mean share (%) of the hover windows' outputs within [`WITHIN_MM`] of the truth.
+    pub stop_within_pct: Option<f64>,
 }
 
 /// Summarises runs.
@@ -525,6 +553,7 @@ pub fn summarize(runs: &[Metrics]) -> Summary {
         restarts: runs.iter().map(|m| m.restarts as f64).sum::<f64>() / n,
         stops_missed: runs.iter().map(|m| m.stops_missed as f64).sum::<f64>() / n,
         vo_selected_pct: per_run(|m| m.vo_selected_pct),
+        stop_within_pct: per_run(|m| m.within_pct[1]),
     }
 }
 

@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 use scfuse_core::config::{MotionModel, NoiseOrder};
-use scfuse_core::metrics::{evaluate, hover_windows, summarize, within_share, Summary, WITHIN_MM};
+use scfuse_core::metrics::{evaluate, summarize, Summary};
 use scfuse_core::run::replay;
 use scfuse_core::{Config, Method};
 
@@ -220,9 +220,6 @@ pub struct Scored {
     /// Each flight's mean stop error (mm), in the flights' order: two settings are
     /// compared flight by flight with [`crate::experiment::paired_values`].
     pub per_flight_mm: Vec<Option<f64>>,
-    /// The share (%) of the outputs in the hover windows within 5 cm of the truth
-    /// ([`within_share`], beyond SPEC §10), averaged over the flights.
-    pub stop_within_pct: Option<f64>,
 }
 
 /// Flights to score on: simulated trials, or any logs with truth.
@@ -252,34 +249,27 @@ pub fn run(
 ) -> Vec<Scored> {
     let one = |p: &Point| {
         let cfg = p.apply(base);
-        let (ms, within): (Vec<_>, Vec<_>) = flights
+        let ms: Vec<_> = flights
             .logs
             .iter()
             .map(|l| {
                 let plan = l.plan_points();
                 let out = replay(Method::SelfCorrective, &cfg, &plan, &l.uwb, &l.vo);
-                let windows = hover_windows(&l.truth, &plan);
-                (
-                    evaluate(
-                        &plan,
-                        &l.truth,
-                        &out.estimates,
-                        Some(&out.stops),
-                        out.restarts,
-                    ),
-                    within_share(&out.estimates, &l.truth, &windows, WITHIN_MM)[1],
+                evaluate(
+                    &plan,
+                    &l.truth,
+                    &out.estimates,
+                    Some(&out.stops),
+                    out.restarts,
                 )
             })
-            .unzip();
+            .collect();
         tick();
-        let within: Vec<f64> = within.into_iter().flatten().collect();
         Scored {
             point: *p,
             summary: summarize(&ms),
             trials: ms.len(),
             per_flight_mm: ms.iter().map(mean_stop_err_mm).collect(),
-            stop_within_pct: (!within.is_empty())
-                .then(|| within.iter().sum::<f64>() / within.len() as f64),
         }
     };
     if parallel {
