@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
+use scfuse_core::error::counted;
 use scfuse_core::import::{self, LogKind, RangeOptions, RangeStamp, Report, Samples};
 use scfuse_core::io;
 
@@ -124,8 +125,8 @@ fn tell(name: &str, n: usize, r: &Report) {
     }
     eprintln!(
         "scfuse: {name}: {} read, {} written{}",
-        import::counted(r.rows, "rows"),
-        import::counted(n, "samples"),
+        counted(r.rows, "rows"),
+        counted(n, "samples"),
         if r.dropped.is_empty() {
             String::new()
         } else {
@@ -364,7 +365,7 @@ pub fn run(a: Args) -> Result<()> {
         if report.n_dropped() > 0 {
             bail!(
                 "{name}: no usable samples: {} read, dropped: {}",
-                import::counted(report.rows, "rows"),
+                counted(report.rows, "rows"),
                 report.dropped_text()
             );
         }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{DelaySetting, VoFrame};
+use scfuse_core::error::counted;
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
@@ -245,13 +246,10 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
                 })
                 .unwrap_or_default();
             warn.push(format!(
-                "{}: {} a time before the row above{clock}; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
+                "{}: {} {} a time before the row above{clock}; `fuse` refuses such a log (SPEC §9), and `scfuse import csv` keeps the longest run in order",
                 file.display(),
-                if c.backwards == 1 {
-                    "1 row has".to_string()
-                } else {
-                    format!("{} rows have", c.backwards)
-                }
+                counted(c.backwards, "rows"),
+                if c.backwards == 1 { "has" } else { "have" }
             ));
         }
     }
@@ -574,9 +572,8 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
         let shown = far.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
         let more = far.len().saturating_sub(10);
         warn.push(format!(
-            "the UWB track never comes within γ = {gamma} mm of {} {}: {shown}{}; Algorithm 1 cannot find {} there (a plan in another frame or unit, or stops the flight skipped)",
-            far.len(),
-            if far.len() == 1 { "stop" } else { "stops" },
+            "the UWB track never comes within γ = {gamma} mm of {}: {shown}{}; Algorithm 1 cannot find {} there (a plan in another frame or unit, or stops the flight skipped)",
+            counted(far.len(), "stops"),
             if more > 0 {
                 format!(" and {more} more")
             } else {

@@ -444,14 +444,14 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
         ),
         (
             vec!["csv", &nan],
-            "nan.csv:2:1: no usable rows: all 3 data rows dropped (3 rows with nan or an empty cell)",
+            "nan.csv:2:1: no usable rows: 3 rows read, all dropped (3 rows with nan or an empty cell)",
         ),
         (
             vec![
                 "csv", &bare, "--no-header", "--map", "t_s=1", "--map", "x_mm=2", "--map",
                 "y_mm=3",
             ],
-            "bare.csv:1:1: no usable rows: all 1 data row dropped (1 row with nan or an empty cell)",
+            "bare.csv:1:1: no usable rows: 1 row read, all dropped (1 row with nan or an empty cell)",
         ),
         (
             vec!["ranges", &headed, "--anchors", &a3, "--tags", "1"],

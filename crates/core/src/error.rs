@@ -81,3 +81,43 @@ pub fn json_error_text(e: &serde_json::Error) -> String {
         .replace("expected f64", "expected a number")
         .replace("expected i64", "expected an integer")
 }
+
+/// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`,
+/// `samples`, `lines`, `events`, `stops`), that word in the singular when `n` is 1: "1 time
+/// out of order", "2 times out of order". A phrase of another first word is kept as it is
+/// ("2 fewer than three ranges").
+pub fn counted(n: usize, phrase: &str) -> String {
+    let (first, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
+    let word = match first {
+        "rows" | "times" | "ranges" | "samples" | "lines" | "events" | "stops" if n == 1 => {
+            &first[..first.len() - 1]
+        }
+        _ => first,
+    };
+    let sep = if rest.is_empty() { "" } else { " " };
+    format!("{n} {word}{sep}{rest}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A count and its noun agree; a phrase of no known plural noun is left as it is.
+    #[test]
+    fn counts_agree_with_their_nouns() {
+        assert_eq!(counted(1, "times out of order"), "1 time out of order");
+        assert_eq!(counted(2, "times out of order"), "2 times out of order");
+        assert_eq!(counted(0, "rows"), "0 rows");
+        assert_eq!(counted(1, "rows"), "1 row");
+        assert_eq!(counted(1, "samples"), "1 sample");
+        assert_eq!(
+            counted(1, "ranges rejected as outliers"),
+            "1 range rejected as outliers"
+        );
+        assert_eq!(
+            counted(1, "fewer than three ranges"),
+            "1 fewer than three ranges"
+        );
+        assert_eq!(counted(1, "stops"), "1 stop");
+    }
+}

@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 
 use crate::csv::{read, Kind, Spec};
-use crate::error::{quote, Error};
+use crate::error::{counted, quote, Error};
 use crate::multilat::{self, Anchor};
 use crate::types::{p2, UwbSample, VoSample, P2};
 
@@ -48,19 +48,6 @@ impl Report {
             .collect();
         why.join(", ")
     }
-}
-
-/// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`, `samples`),
-/// that word in the singular when `n` is 1: "1 time out of order", "2 times out of order".
-/// A phrase of another first word is kept as it is ("2 fewer than three ranges").
-pub fn counted(n: usize, phrase: &str) -> String {
-    let (first, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
-    let word = match first {
-        "rows" | "times" | "ranges" | "samples" if n == 1 => &first[..first.len() - 1],
-        _ => first,
-    };
-    let sep = if rest.is_empty() { "" } else { " " };
-    format!("{n} {word}{sep}{rest}")
 }
 
 /// The reason a row dropped by [`keep_in_order`] is counted under.
@@ -604,9 +591,8 @@ pub fn csv_log(
             // Past the header (a header's own error is said as it is).
             msg: if all_dropped && line > 1 {
                 format!(
-                    "no usable rows: all {} data {} dropped ({})",
-                    report.rows,
-                    if report.rows == 1 { "row" } else { "rows" },
+                    "no usable rows: {} read, all dropped ({})",
+                    counted(report.rows, "rows"),
                     report.dropped_text()
                 )
             } else {
@@ -1403,22 +1389,9 @@ mod tests {
         assert_eq!((u.len(), r.n_dropped()), (1, 1));
     }
 
-    /// A count and its noun agree; a phrase of no known plural noun is left as it is.
+    /// The reasons a report counts agree with their counts.
     #[test]
-    fn counts_agree_with_their_nouns() {
-        assert_eq!(counted(1, "times out of order"), "1 time out of order");
-        assert_eq!(counted(2, "times out of order"), "2 times out of order");
-        assert_eq!(counted(0, "rows"), "0 rows");
-        assert_eq!(counted(1, "rows"), "1 row");
-        assert_eq!(counted(1, "samples"), "1 sample");
-        assert_eq!(
-            counted(1, "ranges rejected as outliers"),
-            "1 range rejected as outliers"
-        );
-        assert_eq!(
-            counted(1, "fewer than three ranges"),
-            "1 fewer than three ranges"
-        );
+    fn the_rows_dropped_are_counted_in_words() {
         let mut r = Report::default();
         r.drop(OUT_OF_ORDER);
         r.add("rows with nan or an empty cell", 3);

@@ -509,9 +509,9 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
             lines + 1,
             1,
             format!(
-                "expected at least one estimate (a line with t_s, x_mm, y_mm and source), found none in {lines} line{} ({events} event{})",
-                if lines == 1 { "" } else { "s" },
-                if events == 1 { "" } else { "s" },
+                "expected at least one estimate (a line with t_s, x_mm, y_mm and source), found none in {} ({})",
+                crate::error::counted(lines, "lines"),
+                crate::error::counted(events, "events"),
             ),
         ));
     }
