@@ -194,42 +194,30 @@ fn refuse_unread(a: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Refuses a numeric option no importer could run with: a NaN or infinite tag height, a
-/// residual limit, window or jump that is not positive (an infinite limit or jump, which
-/// drops or splits nothing, is allowed; an infinite window is not).
+/// Refuses a numeric option no importer could run with, by the core's own checks
+/// (`RangeOptions::check`, `check_jump_mm`: a NaN or infinite tag height, a residual limit,
+/// window or jump that is not positive), named by its flag. A default is always valid, so
+/// only a value given on the command line is refused.
 fn refuse_bad_values(a: &Args) -> Result<()> {
-    let checks = [
-        (
-            "--tag-z-mm",
-            a.tag_z_mm,
-            a.tag_z_mm.is_some_and(f64::is_finite),
-            "a finite number",
+    let d = RangeOptions::default();
+    let ranges = RangeOptions {
+        tag_z_mm: a.tag_z_mm,
+        reject_mm: a.reject_mm.unwrap_or(d.reject_mm),
+        window_s: a.window_s.unwrap_or(d.window_s),
+        stamp: d.stamp,
+    };
+    let checked = ranges
+        .check()
+        .and_then(|()| import::check_jump_mm(a.jump_mm.unwrap_or(JUMP_MM)));
+    match checked {
+        Ok(()) => Ok(()),
+        Err(e) => bail!(
+            "--{} must be {}, got {}",
+            e.field.replace('_', "-"),
+            e.expected,
+            e.value
         ),
-        (
-            "--reject-mm",
-            a.reject_mm,
-            a.reject_mm.is_some_and(|v| v > 0.0),
-            "a positive number",
-        ),
-        (
-            "--window-s",
-            a.window_s,
-            a.window_s.is_some_and(|v| v > 0.0 && v.is_finite()),
-            "a positive finite number",
-        ),
-        (
-            "--jump-mm",
-            a.jump_mm,
-            a.jump_mm.is_some_and(|v| v > 0.0),
-            "a positive number",
-        ),
-    ];
-    for (name, value, ok, what) in checks {
-        if let Some(v) = value.filter(|_| !ok) {
-            bail!("{name} must be {what}, got {v}");
-        }
     }
-    Ok(())
 }
 
 pub fn run(a: Args) -> Result<()> {

@@ -369,6 +369,7 @@ pub fn t265_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
 /// `rotation_y`, `rotation_z`, optional `tracker_confidence` (0–3). A jump between two
 /// poses larger than `jump_mm` is a relocalisation and starts a new session (`reset` + 1).
 pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Report), Error> {
+    check_jump_mm(jump_mm).map_err(|e| refused(file, e))?;
     // librealsense's frame timestamp is in ms, its translation in m.
     let text = rename_header(
         text,
@@ -926,6 +927,85 @@ impl Default for RangeOptions {
     }
 }
 
+/// An importer option no importer can run with (SPEC §9: such a value is an error, not a
+/// NaN in the output or a log silently emptied): the option's field, what it must be and
+/// the value given. [`ranges_wide`] and [`ranges_sequential`] refuse their
+/// [`RangeOptions`] with it, [`t265`] its jump; a caller that names options otherwise (the
+/// command line's flags) can map [`InvalidOption::field`] to its own name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InvalidOption {
+    /// The field of [`RangeOptions`], or `jump_mm` for [`t265`].
+    pub field: &'static str,
+    /// What it must be.
+    pub expected: &'static str,
+    /// The value given.
+    pub value: f64,
+}
+
+impl std::fmt::Display for InvalidOption {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Self {
+            field,
+            expected,
+            value,
+        } = self;
+        write!(f, "{field} must be {expected}, got {value}")
+    }
+}
+
+impl InvalidOption {
+    /// `Ok` where `ok`, else this option's error.
+    fn unless(
+        ok: bool,
+        field: &'static str,
+        expected: &'static str,
+        value: f64,
+    ) -> Result<(), Self> {
+        if ok {
+            Ok(())
+        } else {
+            Err(Self {
+                field,
+                expected,
+                value,
+            })
+        }
+    }
+}
+
+impl RangeOptions {
+    /// Checks that a multilateration can run with these options: a finite tag height, a
+    /// positive residual limit (an infinite one drops no range) and a positive, finite
+    /// window (an infinite one would combine a range with every later one).
+    pub fn check(&self) -> Result<(), InvalidOption> {
+        if let Some(z) = self.tag_z_mm {
+            InvalidOption::unless(z.is_finite(), "tag_z_mm", "a finite number", z)?;
+        }
+        InvalidOption::unless(
+            self.reject_mm > 0.0,
+            "reject_mm",
+            "a positive number",
+            self.reject_mm,
+        )?;
+        InvalidOption::unless(
+            self.window_s > 0.0 && self.window_s.is_finite(),
+            "window_s",
+            "a positive finite number",
+            self.window_s,
+        )
+    }
+}
+
+/// Checks [`t265`]'s relocalisation jump: positive (an infinite one splits no session).
+pub fn check_jump_mm(jump_mm: f64) -> Result<(), InvalidOption> {
+    InvalidOption::unless(jump_mm > 0.0, "jump_mm", "a positive number", jump_mm)
+}
+
+/// The error of an option `check` refused, for a file's importer.
+fn refused(file: &str, e: InvalidOption) -> Error {
+    Error::Invalid(format!("{file}: cannot import with {e}"))
+}
+
 fn mean_z(a: &[Anchor]) -> f64 {
     a.iter().map(|a| a.z).sum::<f64>() / a.len().max(1) as f64
 }
@@ -949,6 +1029,7 @@ pub fn ranges_wide(
     tag: usize,
     opt: &RangeOptions,
 ) -> Result<(Vec<UwbSample>, Report), Error> {
+    opt.check().map_err(|e| refused(file, e))?;
     if tag >= n_tags || n_tags == 0 {
         return Err(Error::Invalid(format!(
             "{file}: tag {tag} out of range (the layout has {n_tags} tags)"
@@ -1160,6 +1241,7 @@ pub fn ranges_sequential(
     text: &str,
     opt: &RangeOptions,
 ) -> Result<(Vec<UwbSample>, Report), Error> {
+    opt.check().map_err(|e| refused(file, e))?;
     let mut report = Report::default();
     let mut latest: BTreeMap<String, (f64, Anchor, f64)> = BTreeMap::new();
     let mut out: Vec<UwbSample> = Vec::new();
@@ -1557,6 +1639,100 @@ mod tests {
             &RangeOptions::default()
         )
         .is_err());
+    }
+
+    /// An option no multilateration can run with is refused by both range importers and
+    /// named by its field, before any row is read; the limits that only switch a rule off
+    /// (an infinite residual limit, an infinite jump) are taken.
+    #[test]
+    fn options_no_importer_can_run_with_are_refused() {
+        let d = RangeOptions::default();
+        assert_eq!(d.check(), Ok(()));
+        let bad = [
+            (
+                "tag_z_mm",
+                RangeOptions {
+                    tag_z_mm: Some(f64::NAN),
+                    ..d
+                },
+            ),
+            (
+                "tag_z_mm",
+                RangeOptions {
+                    tag_z_mm: Some(f64::INFINITY),
+                    ..d
+                },
+            ),
+            (
+                "reject_mm",
+                RangeOptions {
+                    reject_mm: 0.0,
+                    ..d
+                },
+            ),
+            (
+                "reject_mm",
+                RangeOptions {
+                    reject_mm: f64::NAN,
+                    ..d
+                },
+            ),
+            (
+                "window_s",
+                RangeOptions {
+                    window_s: -0.5,
+                    ..d
+                },
+            ),
+            (
+                "window_s",
+                RangeOptions {
+                    window_s: f64::INFINITY,
+                    ..d
+                },
+            ),
+            (
+                "window_s",
+                RangeOptions {
+                    window_s: f64::NAN,
+                    ..d
+                },
+            ),
+        ];
+        for (field, opt) in bad {
+            assert_eq!(opt.check().map_err(|e| e.field), Err(field), "{opt:?}");
+            let e = ranges_sequential("s.txt", SEQ, &opt).expect_err("refused");
+            assert!(
+                e.to_string()
+                    .starts_with(&format!("s.txt: cannot import with {field} must be")),
+                "{e}"
+            );
+            let anchors = [Anchor {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+            }; 3];
+            assert!(ranges_wide("w.csv", "", &anchors, 1, 0, &opt).is_err());
+        }
+        let lax = RangeOptions {
+            reject_mm: f64::INFINITY,
+            ..d
+        };
+        assert_eq!(lax.check(), Ok(()));
+        assert_eq!(
+            ranges_sequential("s.txt", SEQ, &lax)
+                .expect("imports")
+                .0
+                .len(),
+            3
+        );
+        for jump in [0.0, -1.0, f64::NAN] {
+            let e = t265("t.csv", "t_s\n", jump)
+                .expect_err("refused")
+                .to_string();
+            assert!(e.contains("jump_mm must be a positive number"), "{e}");
+        }
+        assert_eq!(check_jump_mm(f64::INFINITY), Ok(()));
     }
 
     /// A tag moving at 400 mm/s in a 2.4 m square of four anchors polled in turn every
