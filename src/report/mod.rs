@@ -163,7 +163,7 @@ fn label(r: &TableRow) -> (String, String, String) {
 }
 
 /// The printed cells of a row; `paper` formats the paper's value shown beside ours.
-fn cells(r: &TableRow, paper: impl Fn(f64) -> String) -> [String; 9] {
+fn cells(r: &TableRow, paper: impl Fn(f64) -> String) -> [String; 10] {
     let (name, case, beta) = label(r);
     let s = &r.summary;
     let p = |i: usize| r.paper.map_or_else(String::new, |v| paper(v[i]));
@@ -175,42 +175,48 @@ fn cells(r: &TableRow, paper: impl Fn(f64) -> String) -> [String; 9] {
         format!("{}{}", f(s.stop_err_sd_mm), p(1)),
         format!("{}{}", f(s.rmse_path_mm), p(2)),
         f(s.detect_err_mean_mm),
+        s.stop_within_pct
+            .map_or_else(|| "–".into(), |v| format!("{v:.1}")),
         format!("{:.1}", s.restarts),
         format!("{:.1}", s.stops_missed),
     ]
 }
 
-/// The Table 1 analogue as markdown, ours beside the paper's.
+/// The Table 1 analogue as markdown, ours beside the paper's; beyond the paper, the share
+/// of the outputs at the stops within the mission's 5 cm of the truth
+/// ([`scfuse_core::metrics::WITHIN_MM`]).
 pub fn markdown(rows: &[TableRow]) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "| method | case | β mm | stop err mean (paper) | stop err sd (paper) | path RMSE (paper) | detect err | restarts | missed |"
+        "| method | case | β mm | stop err mean (paper) | stop err sd (paper) | path RMSE (paper) | detect err | at stops within 5 cm % | restarts | missed |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let _ = writeln!(t, "| {} |", cells(r, |v| format!(" ({v:.2})")).join(" | "));
     }
     t
 }
 
-/// `table.csv` (SPEC §13 columns, then `reading`).
+/// `table.csv` (SPEC §13 columns, then `reading` and `stop_within_pct`, the mean share
+/// of a run's hover-window outputs within 5 cm of the truth).
 pub fn csv(rows: &[TableRow]) -> String {
     let mut t = String::from(
-        "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,reading\n",
+        "method,case,beta_mm,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,reading,stop_within_pct\n",
     );
     for r in rows {
         let s = &r.summary;
         let _ = writeln!(
             t,
-            "{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{:.3},{:.3},{},{}",
             r.method.name(),
             r.case.map_or("average", |c| c.name()),
             r.beta_mm.map_or_else(String::new, |b| format!("{b:.0}")),
             summary_cells(s).join(","),
             s.restarts,
             s.stops_missed,
-            r.reading.name()
+            r.reading.name(),
+            mm3(s.stop_within_pct)
         );
     }
     t
@@ -260,14 +266,14 @@ pub fn summary_cells(s: &Summary) -> [String; 6] {
 /// the β comparison can be taken again, or tested otherwise, from the trials themselves.
 pub fn trials_csv(results: &[RunResult], base_seed: u64) -> String {
     let mut t = format!(
-        "{TRIAL_HEAD},stop_err_mean_mm,stop_bias_mean_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,vo_selected_pct,hovered_stops\n"
+        "{TRIAL_HEAD},stop_err_mean_mm,stop_bias_mean_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,restarts,stops_missed,vo_selected_pct,hovered_stops,stop_within_pct\n"
     );
     for r in results {
         let m = &r.metrics;
         let s = summarize(std::slice::from_ref(m));
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             trial_cells(r, base_seed),
             mm3(s.stop_err_mean_mm),
             mm3(s.stop_bias_mm),
@@ -277,7 +283,8 @@ pub fn trials_csv(results: &[RunResult], base_seed: u64) -> String {
             m.restarts,
             m.stops_missed,
             mm3(m.vo_selected_pct),
-            m.per_stop.len()
+            m.per_stop.len(),
+            mm3(m.within_pct[1])
         );
     }
     t
@@ -410,7 +417,7 @@ pub fn html(
         "<h1>scfuse: the paper's Table 1 on the simulated lab testbed</h1>\n<p>{}</p>",
         esc(header)
     );
-    h.push_str("<h2>Table 1 analogue</h2>\n<p>Ours, with the paper's value in grey where it reports one (mm; stop error = mean instantaneous error over the hover windows, SPEC §10).</p>\n<table><tr><th>method</th><th>case</th><th>β mm</th><th>stop err mean</th><th>stop err sd</th><th>path RMSE</th><th>detect err</th><th>restarts</th><th>missed</th></tr>\n");
+    h.push_str("<h2>Table 1 analogue</h2>\n<p>Ours, with the paper's value in grey where it reports one (mm; stop error = mean instantaneous error over the hover windows, SPEC §10; beyond the paper, the share of the outputs in the hover windows within 5 cm of the truth, the mission's bound, averaged over the runs).</p>\n<table><tr><th>method</th><th>case</th><th>β mm</th><th>stop err mean</th><th>stop err sd</th><th>path RMSE</th><th>detect err</th><th>at stops within 5 cm %</th><th>restarts</th><th>missed</th></tr>\n");
     for r in rows {
         let mut c = cells(r, |v| format!(" <span class=\"paper\">({v:.2})</span>"));
         c[0] = esc(&c[0]);

@@ -152,9 +152,35 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
     // Beside SPEC's self-corrective rows, the hover-anchored ones: one per case and β.
     let anchored = csv
         .lines()
-        .filter(|l| l.ends_with(",hover-anchored"))
+        .filter(|l| l.contains(",hover-anchored,"))
         .count();
     assert_eq!(anchored, 2 * 2, "{csv}");
+    // The share within 5 cm at the stops follows the stop errors: the raw UWB (about 8 cm
+    // off at the stops) keeps least of its outputs within the bound, the hover anchor more
+    // than SPEC's rule.
+    let (rows, col) = self::table(&csv);
+    let within = |method: &str, case: &str, beta: &str, reading: &str| -> f64 {
+        rows.iter()
+            .find(|r| {
+                r[col("method")] == method
+                    && r[col("case")] == case
+                    && r[col("beta_mm")] == beta
+                    && r[col("reading")] == reading
+            })
+            .unwrap_or_else(|| panic!("{method} {case} {beta} {reading} in {csv}"))
+            [col("stop_within_pct")]
+        .parse()
+        .expect("a percentage")
+    };
+    let raw = within("uwb", "average", "", "paper");
+    for case in ["worst", "best"] {
+        let spec = within("self-corrective", case, "30", "paper");
+        let anchored = within("self-corrective", case, "30", "hover-anchored");
+        assert!(
+            raw < spec && spec < anchored,
+            "{case}: {raw} {spec} {anchored}"
+        );
+    }
     let html = d.read("par/report.html");
     assert_eq!(html.matches("<svg").count(), FIGURES.len());
     for f in FIGURES {
@@ -175,7 +201,7 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
                 r[col("method")] == "self-corrective"
                     && r[col("case")] == case
                     && r[col("beta_mm")] == beta
-                    && r.last() == Some(&reading)
+                    && r[col("reading")] == reading
             })
             .unwrap_or_else(|| panic!("self-corrective {case} {reading} {beta} in {csv}"));
         r[col("stop_err_mean_mm")].parse().expect("number")
@@ -1129,6 +1155,14 @@ fn the_trial_files_hold_what_the_tables_are_made_of(
             "path RMSE",
         );
         near(over_trials("restarts"), r[col("restarts")], "restarts");
+        // The share within 5 cm at the stops is a percentage, the mean of the trials'.
+        let within = num(r[col("stop_within_pct")]);
+        assert!((0.0..=100.0).contains(&within), "{m} {case}: {within}");
+        near(
+            over_trials("stop_within_pct"),
+            r[col("stop_within_pct")],
+            "share within 5 cm",
+        );
     }
     // The β comparison, from the trials' own means.
     for (rule, reading) in [("SPEC", "paper"), ("hover-anchored", "hover-anchored")] {
