@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
 use scfuse_sim::experiment::{paired_values, Paired};
-use scfuse_sim::tune::{self, off_or, Flights, Grid, Scored};
+use scfuse_sim::tune::{self, off_or, Criterion, Flights, Grid, Scored};
 use scfuse_sim::Case;
 
 use crate::report::mm3;
@@ -25,6 +25,25 @@ enum ModelArg {
 enum OrderArg {
     Paper,
     Notebook,
+}
+
+/// `--rank-by`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum RankArg {
+    /// The lowest mean stop error, then path RMSE (the paper's criterion).
+    StopErr,
+    /// The highest share of the outputs at the stops within 5 cm of the truth, then the
+    /// lowest mean stop error.
+    Within,
+}
+
+impl From<RankArg> for Criterion {
+    fn from(r: RankArg) -> Self {
+        match r {
+            RankArg::StopErr => Criterion::StopErr,
+            RankArg::Within => Criterion::Within,
+        }
+    }
 }
 
 impl From<ModelArg> for MotionModel {
@@ -118,6 +137,11 @@ pub struct Args {
     /// Tune on recordings with truth instead of simulated trials.
     #[command(flatten)]
     recorded: super::recorded::Recorded,
+    /// What ranks the settings: the mean stop error, or the share of the outputs at the
+    /// stops within 5 cm of the truth (the mission's bound; beyond the paper). Rank 1 is
+    /// compared with the others flight by flight by the same figure.
+    #[arg(long, value_enum, default_value = "stop-err")]
+    rank_by: RankArg,
     /// Score the settings one after the other (the results are the same).
     #[arg(long)]
     serial: bool,
@@ -178,28 +202,51 @@ fn beta_at_best(scored: &[Scored], best: Option<&Scored>, betas: &[f64]) -> Opti
     ))
 }
 
-/// Each ranked setting against the first, flight by flight (beyond the paper: whether the
-/// flights tell it from the best, or the ranking between them is the flights' scatter);
-/// `None` for the first itself, and where fewer than 2 flights score both.
-fn against_best(ranked: &[Scored]) -> Vec<Option<Paired>> {
+/// Each ranked setting against the first, flight by flight by the ranking's figure
+/// (beyond the paper: whether the flights tell it from the best, or the ranking between
+/// them is the flights' scatter): the stop error's difference (mm), or the share within
+/// 5 cm's (percentage points, negative where fewer are within); `None` for the first
+/// itself, and where fewer than 2 flights score both.
+fn against_best(ranked: &[Scored], by: Criterion) -> Vec<Option<Paired>> {
     let Some(best) = ranked.first() else {
         return Vec::new();
     };
+    let best_values = by.per_flight(best);
     ranked
         .iter()
         .enumerate()
         .map(|(i, s)| {
             (i > 0)
-                .then(|| paired_values(&s.per_flight_mm, &best.per_flight_mm))
+                .then(|| paired_values(&by.per_flight(s), &best_values))
                 .flatten()
                 .filter(|p| p.standard_error_mm.is_some())
+                // The share outside less the best's is the best's share within less this.
+                .map(|p| match by {
+                    Criterion::StopErr => p,
+                    Criterion::Within => Paired {
+                        mean_diff_mm: -p.mean_diff_mm,
+                        ..p
+                    },
+                })
         })
         .collect()
 }
 
-fn csv(ranked: &[Scored]) -> String {
-    let mut t = String::from("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart\n");
-    let against = against_best(ranked);
+/// The names of `tune.csv`'s three columns of the comparison with rank 1.
+fn against_best_columns(by: Criterion) -> &'static str {
+    match by {
+        Criterion::StopErr => {
+            "stop_err_vs_best_mm,stop_err_vs_best_se_mm,stop_err_vs_best_told_apart"
+        }
+        Criterion::Within => {
+            "stop_within_vs_best_pct,stop_within_vs_best_se_pct,stop_within_vs_best_told_apart"
+        }
+    }
+}
+
+fn csv(ranked: &[Scored], by: Criterion) -> String {
+    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
+    let against = against_best(ranked, by);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
@@ -290,8 +337,9 @@ pub fn run(a: Args) -> Result<()> {
     );
     let scored = tune::run(&flights, &base, &points, !a.serial, &|| pb.inc(1));
     pb.finish_and_clear();
-    let ranked = tune::ranked(&scored);
-    crate::files::write(&a.out.join("tune.csv"), &csv(&ranked))?;
+    let by = Criterion::from(a.rank_by);
+    let ranked = tune::ranked(&scored, by);
+    crate::files::write(&a.out.join("tune.csv"), &csv(&ranked, by))?;
 
     // Heatmaps: stop error over α × K1 for each β (at the first reading and γ, K2 of the
     // grid), and the best stop error of each reading at each β.
@@ -370,18 +418,25 @@ pub fn run(a: Args) -> Result<()> {
         &plot,
     )?;
 
+    let (by_what, delta) = match by {
+        Criterion::StopErr => ("the mean stop error", "Δ stop err vs rank 1 mm"),
+        Criterion::Within => (
+            "the share of the outputs at the stops within 5 cm of the truth",
+            "Δ within 5 cm vs rank 1 %",
+        ),
+    };
     println!(
-        "{} settings scored on {source}; best first (full list in {}):",
+        "{} settings scored on {source}; best first by {by_what} (full list in {}):",
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | restarts | missed | Δ vs rank 1 | ± (SE) | told apart |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let against = against_best(&ranked);
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | at stops within 5 cm % | restarts | missed | {delta} | ± (SE) | told apart |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let against = against_best(&ranked, by);
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -396,6 +451,8 @@ pub fn run(a: Args) -> Result<()> {
             mm3(m.stop_err_mean_mm),
             mm3(m.stop_err_sd_mm),
             mm3(m.rmse_path_mm),
+            m.stop_within_pct
+                .map_or_else(|| "–".into(), |v| format!("{v:.1}")),
             m.restarts,
             m.stops_missed,
             crate::report::paired_cells(against[i]).join(" | ")

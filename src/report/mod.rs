@@ -244,7 +244,15 @@ fn trial_cells(r: &RunResult, base_seed: u64) -> String {
 /// A number as a CSV cell (and a cell of `compare`'s and `tune`'s tables): 3 decimals,
 /// empty where there is none.
 pub fn mm3(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |v| format!("{v:.3}"))
+    v.map_or_else(String::new, |v| {
+        let s = format!("{v:.3}");
+        // What rounds to zero is 0: a negated zero difference, or one of −1e−9 from rounding,
+        // has no sign to show.
+        match s.strip_prefix('-') {
+            Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+            _ => s,
+        }
+    })
 }
 
 /// The SPEC §10 figures of `s` as [`mm3`] cells, in `table.csv`'s order (SPEC §13): stop
@@ -540,4 +548,19 @@ pub fn fault_csv(rows: &[MatrixRow]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mm3;
+
+    #[test]
+    fn a_cell_that_rounds_to_zero_has_no_sign() {
+        assert_eq!(mm3(Some(-0.0)), "0.000");
+        assert_eq!(mm3(Some(-1e-9)), "0.000");
+        assert_eq!(mm3(Some(-0.0006)), "-0.001");
+        assert_eq!(mm3(Some(-12.5)), "-12.500");
+        assert_eq!(mm3(Some(2.71249)), "2.712");
+        assert_eq!(mm3(None), "");
+    }
 }

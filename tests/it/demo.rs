@@ -467,6 +467,76 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
     assert_eq!(rows[0][col("hover_anchor_corrects")], "true");
 }
 
+/// `tune --rank-by within` ranks by the share of the outputs at the stops within 5 cm
+/// (highest first), compares rank 1 with the others by that share flight by flight, and
+/// scores the same settings with the same figures as the default ranking by stop error.
+#[test]
+fn tune_ranks_by_the_share_within_5_cm_when_asked() {
+    let d = Scratch::new("tune-within");
+    let run = |out: &str, extra: &[&str]| {
+        let out = d.s(out);
+        let mut a = vec![
+            "tune",
+            "--trials",
+            "3",
+            "--hover-anchor",
+            "false,true",
+            "--out",
+            &out,
+        ];
+        a.extend(ONE_READING);
+        a.extend(extra);
+        let o = scfuse(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = run("within", &["--rank-by", "within"]);
+    assert!(
+        stdout(&o).contains("best first by the share of the outputs at the stops within 5 cm"),
+        "{}",
+        stdout(&o)
+    );
+    let within = d.read("within/tune.csv");
+    let (rows, col) = table(&within);
+    assert_eq!(rows.len(), 4, "{within}");
+    let num = |r: &Vec<&str>, c: &str| -> f64 { r[col(c)].parse().expect("number") };
+    for pair in rows.windows(2) {
+        assert!(num(&pair[0], "stop_within_pct") >= num(&pair[1], "stop_within_pct"));
+    }
+    // Hover anchoring keeps more outputs within the bound: both anchored settings first.
+    assert!(
+        rows[..2].iter().all(|r| r[col("hover_anchor")] == "true"),
+        "{within}"
+    );
+    assert_eq!(rows[0][col("stop_within_vs_best_pct")], "");
+    for r in &rows[1..] {
+        // Every flight scores both: the mean difference is that of the means.
+        let d_pct = num(r, "stop_within_vs_best_pct");
+        let expected = num(r, "stop_within_pct") - num(&rows[0], "stop_within_pct");
+        assert!(d_pct <= 0.0 && (d_pct - expected).abs() < 0.002, "{r:?}");
+        assert!(["yes", "no"].contains(&r[col("stop_within_vs_best_told_apart")]));
+    }
+    assert!(!within.contains("stop_err_vs_best"));
+    run("err", &[]);
+    let by_err = d.read("err/tune.csv");
+    let (err_rows, ecol) = table(&by_err);
+    assert!(by_err.contains("stop_err_vs_best_mm"));
+    let key = |r: &Vec<&str>, c: &dyn Fn(&str) -> usize| {
+        [
+            c("beta_mm"),
+            c("hover_anchor"),
+            c("stop_err_mean_mm"),
+            c("stop_within_pct"),
+        ]
+        .map(|i| r[i].to_string())
+    };
+    let mut a: Vec<_> = rows.iter().map(|r| key(r, &col)).collect();
+    let mut b: Vec<_> = err_rows.iter().map(|r| key(r, &ecol)).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the same settings, the same figures");
+}
+
 #[test]
 fn tune_compares_the_two_betas_flight_by_flight_at_the_best_setting() {
     let d = Scratch::new("tune-beta");

@@ -220,6 +220,37 @@ pub struct Scored {
     /// Each flight's mean stop error (mm), in the flights' order: two settings are
     /// compared flight by flight with [`crate::experiment::paired_values`].
     pub per_flight_mm: Vec<Option<f64>>,
+    /// Each flight's share (%) of the hover windows' outputs within 5 cm of the truth
+    /// ([`scfuse_core::metrics::WITHIN_MM`]), in the flights' order.
+    pub per_flight_within_pct: Vec<Option<f64>>,
+}
+
+/// What [`ranked`] orders the settings by (beyond the paper, which tuned by the stop
+/// accuracy alone).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Criterion {
+    /// The lowest mean stop error (SPEC §10), then the lowest path RMSE.
+    #[default]
+    StopErr,
+    /// The highest share of the outputs at the stops within 5 cm of the truth (the
+    /// mission's bound), then the lowest mean stop error.
+    Within,
+}
+
+impl Criterion {
+    /// Each flight's value of `s` by this criterion, lower better (for [`Criterion::Within`]
+    /// the share *outside* 5 cm, 100 less the share within), so that two settings are
+    /// compared flight by flight the same way whatever the criterion.
+    pub fn per_flight(self, s: &Scored) -> Vec<Option<f64>> {
+        match self {
+            Criterion::StopErr => s.per_flight_mm.clone(),
+            Criterion::Within => s
+                .per_flight_within_pct
+                .iter()
+                .map(|w| w.map(|w| 100.0 - w))
+                .collect(),
+        }
+    }
 }
 
 /// Flights to score on: simulated trials, or any logs with truth.
@@ -270,6 +301,7 @@ pub fn run(
             summary: summarize(&ms),
             trials: ms.len(),
             per_flight_mm: ms.iter().map(mean_stop_err_mm).collect(),
+            per_flight_within_pct: ms.iter().map(|m| m.within_pct[1]).collect(),
         }
     };
     if parallel {
@@ -285,14 +317,22 @@ pub fn with_beta(scored: &[Scored], at: &Point, beta_mm: f64) -> Option<Scored> 
     scored.iter().find(|s| s.point == want).cloned()
 }
 
-/// Best first: lowest mean stop error, then lowest path RMSE; unscored last.
-pub fn ranked(scored: &[Scored]) -> Vec<Scored> {
+/// Best first by `by`; unscored last. The sort is stable: settings equal by both keys
+/// keep the grid's order.
+pub fn ranked(scored: &[Scored], by: Criterion) -> Vec<Scored> {
     let mut v = scored.to_vec();
     let key = |s: &Scored| {
-        (
-            s.summary.stop_err_mean_mm.unwrap_or(f64::INFINITY),
-            s.summary.rmse_path_mm.unwrap_or(f64::INFINITY),
-        )
+        let err = s.summary.stop_err_mean_mm.unwrap_or(f64::INFINITY);
+        match by {
+            Criterion::StopErr => (err, s.summary.rmse_path_mm.unwrap_or(f64::INFINITY)),
+            // Higher is better: the share outside the bound, lower better.
+            Criterion::Within => (
+                s.summary
+                    .stop_within_pct
+                    .map_or(f64::INFINITY, |w| 100.0 - w),
+                err,
+            ),
+        }
     };
     v.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
@@ -304,6 +344,66 @@ pub fn ranked(scored: &[Scored]) -> Vec<Scored> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two criteria order the same settings differently where a lower mean error
+    /// keeps fewer outputs within the bound (a bias under 5 cm against a scatter across
+    /// it); ties by the first key go to the second, and an unscored setting is last.
+    #[test]
+    fn the_share_within_5_cm_ranks_by_itself_then_by_the_stop_error() {
+        let point = Point {
+            alpha_mm: 10.0,
+            beta_mm: 30.0,
+            gamma_mm: 100.0,
+            k1: 50,
+            k2: 500,
+            model: MotionModel::Ctra,
+            noise_order: NoiseOrder::Paper,
+            rate_scale: 1.0,
+            k_sig: 3.0,
+            hover_anchor: false,
+            hover_anchor_corrects: false,
+            gate_k: 0.0,
+            beta_noise_k: 0.0,
+        };
+        let at = |err: Option<f64>, within: Option<f64>, path: f64| Scored {
+            point,
+            summary: Summary {
+                stop_err_mean_mm: err,
+                stop_within_pct: within,
+                rmse_path_mm: Some(path),
+                ..Summary::default()
+            },
+            trials: 1,
+            per_flight_mm: vec![err],
+            per_flight_within_pct: vec![within],
+        };
+        let scored = [
+            at(Some(20.0), Some(99.0), 30.0),
+            at(Some(15.0), Some(90.0), 30.0),
+            at(None, None, 10.0),
+            at(Some(18.0), Some(99.0), 20.0),
+            at(Some(15.0), Some(95.0), 25.0),
+        ];
+        let order = |by| -> Vec<Option<f64>> {
+            ranked(&scored, by)
+                .iter()
+                .map(|s| s.summary.rmse_path_mm)
+                .collect()
+        };
+        // By error: 15 (path 25), 15 (path 30), 18, 20, unscored.
+        assert_eq!(
+            order(Criterion::StopErr),
+            [25.0, 30.0, 20.0, 30.0, 10.0].map(Some)
+        );
+        // By share: 99 % (error 18), 99 % (error 20), 95 %, 90 %, unscored.
+        assert_eq!(
+            order(Criterion::Within),
+            [20.0, 30.0, 25.0, 30.0, 10.0].map(Some)
+        );
+        // Compared flight by flight as the share outside, lower better.
+        assert_eq!(Criterion::Within.per_flight(&scored[1]), [Some(10.0)]);
+        assert_eq!(Criterion::StopErr.per_flight(&scored[1]), [Some(15.0)]);
+    }
 
     #[test]
     fn grid_skips_k2_below_k1_and_parallel_equals_serial() {
@@ -330,7 +430,7 @@ mod tests {
         for (x, y) in a.iter().zip(&b) {
             assert_eq!(x.summary, y.summary);
         }
-        let r = ranked(&a);
+        let r = ranked(&a, Criterion::StopErr);
         assert!(r[0].summary.stop_err_mean_mm <= r[1].summary.stop_err_mean_mm);
         // Hover anchoring doubles the grid and reaches the configuration.
         let both = Grid {
