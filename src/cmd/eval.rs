@@ -157,9 +157,15 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("scfuse: warning: {w}");
     }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
+    // `evaluate` has the share at the mission's bound; another bound takes a pass of its own.
+    let pct = if a.within_mm == WITHIN_MM {
+        m.within_pct
+    } else {
+        within_share(&fused, &truth, &hover_windows(&truth, &plan), a.within_mm)
+    };
     let within = Within {
         mm: a.within_mm,
-        pct: within_share(&fused, &truth, &hover_windows(&truth, &plan), a.within_mm),
+        pct,
     };
     if a.json {
         println!(
