@@ -83,6 +83,14 @@ pub fn report(m: &Metrics, with_stops: bool, within: &Within, lag: Option<&Delay
     ] {
         let _ = writeln!(t, "| {key} | {} |", opt_to(v, decimals));
     }
+    if m.per_stop.is_empty() {
+        // No table with no rows: say why there are no stop figures.
+        let _ = writeln!(
+            t,
+            "\nno hover windows: the truth has no hover at a planned stop (SPEC §10: its `stop` column, or below 100 mm/s for 1 s or more within 300 mm of the next stop in plan order), so there are no stop figures"
+        );
+        return t;
+    }
     let _ = writeln!(
         t,
         "\n| stop | stop_err_mm | stop_bias_mm | detect_err_mm | outputs |\n|---|---|---|---|---|"

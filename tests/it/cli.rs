@@ -1319,3 +1319,33 @@ fn a_beta_below_the_uwb_noise_is_said_and_the_noise_floor_follows_it() {
     let lab = ok(fuse_in(&d, "lab", &["--out", &d.s("lab/spec.csv")]));
     assert!(!lab.contains("below the filtered UWB's noise"), "{lab}");
 }
+
+/// A flight with no hover (a trolley that never stops): `eval` gives its path figures and
+/// says in a sentence why there are no stop figures, instead of a stops table with no rows.
+#[test]
+fn eval_says_why_a_flight_without_hovers_has_no_stop_figures() {
+    let d = Scratch::new("eval-no-hover");
+    let plan = d.write("plan.csv", "x_mm,y_mm\n0,0\n3000,0\n");
+    let mut rows = String::from("t_s,x_mm,y_mm\n");
+    let mut fused = String::from("t_s,x_mm,y_mm,source\n");
+    for k in 0..=60 {
+        let t = k as f64 * 0.1;
+        rows.push_str(&format!("{t:.1},{:.1},0\n", 500.0 * t));
+        fused.push_str(&format!("{t:.1},{:.1},20,uwb\n", 500.0 * t));
+    }
+    let truth = d.write("truth.csv", &rows);
+    let out = d.write("fused.csv", &fused);
+    let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert_eq!(eval_value(&text, "hover_windows"), 0.0);
+    assert!(
+        (eval_value(&text, "rmse_truth_mm") - 20.0).abs() < 0.01,
+        "{text}"
+    );
+    assert!(
+        text.contains("no hover windows: the truth has no hover"),
+        "{text}"
+    );
+    assert!(!text.contains("| stop |"), "{text}");
+}
