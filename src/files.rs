@@ -1,7 +1,7 @@
 //! Reading and writing files for the commands: every error names the path.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use scfuse_core::io::{self, PlanStop, TruthSample, VoLog};
@@ -69,11 +69,18 @@ pub fn truth(path: &Path) -> Result<Vec<TruthSample>> {
     named(path, io::read_truth)
 }
 
-pub fn config(path: Option<&Path>) -> Result<Config> {
-    match path {
-        None => Ok(Config::default()),
-        Some(p) => named(p, Config::from_toml),
-    }
+/// The configuration a command's `--config` files make, layered in order, each over those
+/// before (`Config::from_toml_layers`); with none, the defaults.
+pub fn config(paths: &[PathBuf]) -> Result<Config> {
+    let texts = paths
+        .iter()
+        .map(|p| Ok((p.display().to_string(), read_text(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let layers: Vec<(&str, &str)> = texts
+        .iter()
+        .map(|(o, t)| (o.as_str(), t.as_str()))
+        .collect();
+    Ok(Config::from_toml_layers(&layers)?)
 }
 
 /// Creates the output folder `dir` of a command that writes several files, before any

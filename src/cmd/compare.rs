@@ -32,8 +32,9 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "30,60")]
     beta_mm: Vec<f64>,
     /// Fuser configuration (TOML); β is the table's.
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Also write the table as CSV here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -232,7 +233,7 @@ fn csv(rows: &[Row], n_recordings: usize) -> String {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let base = crate::files::config(a.config.as_deref())?;
+    let base = crate::files::config(&a.config)?;
     for &b in &a.beta_mm {
         if !(b.is_finite() && b > 0.0) {
             bail!("--beta-mm values must be positive, got {b}");

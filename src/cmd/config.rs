@@ -13,15 +13,17 @@ pub struct Args {
     #[arg(long)]
     defaults: bool,
     /// Check a configuration file and print it with every default filled in, commented as
-    /// `--defaults` is.
+    /// `--defaults` is. Repeated, the files are merged as a repeated `--config` merges them,
+    /// each over those before, and the result is printed.
     #[arg(long, value_name = "FILE")]
-    check: Option<PathBuf>,
+    check: Vec<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let text = match a.check {
-        Some(p) => crate::files::config(Some(&p))?.to_toml_commented(),
-        None => Config::defaults_toml(),
+    let text = if a.check.is_empty() {
+        Config::defaults_toml()
+    } else {
+        crate::files::config(&a.check)?.to_toml_commented()
     };
     print!("{text}");
     Ok(())

@@ -33,8 +33,9 @@ pub struct Args {
     #[arg(long)]
     scenario: Option<PathBuf>,
     /// Fuser configuration (TOML).
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Run the trials one after the other (the results are the same).
     #[arg(long)]
     serial: bool,
@@ -58,7 +59,7 @@ const ANCHOR_C: RGBColor = RGBColor(0, 0, 0);
 pub fn run(a: Args) -> Result<()> {
     let started = Instant::now();
     let scenario = super::simulate::load_scenario(a.scenario.as_deref())?;
-    let config = crate::files::config(a.config.as_deref())?;
+    let config = crate::files::config(&a.config)?;
     for &b in &a.beta_mm {
         if !(b.is_finite() && b > 0.0) {
             anyhow::bail!("--beta-mm values must be positive, got {b}");

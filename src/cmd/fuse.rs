@@ -21,8 +21,9 @@ pub struct Args {
     #[arg(long, value_parser = parse_method)]
     method: Option<Method>,
     /// Configuration file (TOML; `scfuse config --defaults` prints one).
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Mutual error threshold β (mm); overrides the configuration.
     #[arg(long, allow_negative_numbers = true)]
     beta_mm: Option<f64>,
@@ -110,12 +111,12 @@ pub fn run(a: Args) -> Result<()> {
         ("--uwb", a.uwb.as_path()),
         ("--vo", a.vo.as_path()),
     ];
-    inputs.extend(a.config.as_deref().map(|c| ("--config", c)));
+    inputs.extend(a.config.iter().map(|c| ("--config", c.as_path())));
     let mut outputs = vec![("--out", a.out.as_path())];
     outputs.extend(a.stops.as_deref().map(|p| ("--stops", p)));
     outputs.extend(a.events.as_deref().map(|p| ("--events", p)));
     crate::files::distinct_outputs(&inputs, &outputs)?;
-    let mut cfg = crate::files::config(a.config.as_deref())?;
+    let mut cfg = crate::files::config(&a.config)?;
     if let Some(m) = a.method {
         cfg.method = m;
     }

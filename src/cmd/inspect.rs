@@ -24,8 +24,9 @@ pub struct Args {
     #[arg(long)]
     plan: Option<PathBuf>,
     /// Configuration file (the limits the logs are held to: staleness, gap, γ, β, delay).
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Print one JSON object (the findings as numbers, and the warnings) instead of lines.
     #[arg(long)]
     json: bool,
@@ -35,9 +36,9 @@ pub fn run(a: Args) -> Result<()> {
     let mut inputs = vec![("--uwb", a.uwb.as_path())];
     inputs.extend(a.vo.as_deref().map(|p| ("--vo", p)));
     inputs.extend(a.plan.as_deref().map(|p| ("--plan", p)));
-    inputs.extend(a.config.as_deref().map(|p| ("--config", p)));
+    inputs.extend(a.config.iter().map(|p| ("--config", p.as_path())));
     crate::files::one_stdin(&inputs)?;
-    let cfg = crate::files::config(a.config.as_deref())?;
+    let cfg = crate::files::config(&a.config)?;
     if let Err(msg) = cfg.validate() {
         bail!("{msg}");
     }

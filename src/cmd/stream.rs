@@ -40,8 +40,9 @@ pub struct Args {
     #[arg(long)]
     plan: PathBuf,
     /// Configuration file (TOML).
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Read UDP datagrams on this address (one or more records a datagram) instead of
     /// stdin. Loopback unless --allow-remote.
     #[arg(long, value_name = "ADDR")]
@@ -355,12 +356,12 @@ pub fn run(a: Args) -> Result<()> {
     // Without --listen the records come on standard input, which the plan or the
     // configuration must then not take.
     let mut inputs = vec![("--plan", a.plan.as_path())];
-    inputs.extend(a.config.as_deref().map(|c| ("--config", c)));
+    inputs.extend(a.config.iter().map(|c| ("--config", c.as_path())));
     if a.listen.is_none() {
         inputs.push(("the records (no --listen)", std::path::Path::new("-")));
     }
     crate::files::one_stdin(&inputs)?;
-    let cfg = live(crate::files::config(a.config.as_deref())?);
+    let cfg = live(crate::files::config(&a.config)?);
     let plan: Vec<_> = crate::files::plan(&a.plan)?
         .iter()
         .map(|s| s.p_mm)

@@ -132,8 +132,9 @@ pub struct Args {
     #[arg(long, conflicts_with_all = RECORDED)]
     scenario: Option<PathBuf>,
     /// Base configuration (the grid overrides its tuned keys).
+    /// Repeat it to layer files, each over those before (a later file's keys win).
     #[arg(long)]
-    config: Option<PathBuf>,
+    config: Vec<PathBuf>,
     /// Tune on recordings with truth instead of simulated trials.
     #[command(flatten)]
     recorded: super::recorded::Recorded,
@@ -285,7 +286,7 @@ fn csv(ranked: &[Scored], by: Criterion) -> String {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let base = crate::files::config(a.config.as_deref())?;
+    let base = crate::files::config(&a.config)?;
     let grid = Grid {
         alpha_mm: a.alpha_mm.clone(),
         beta_mm: a.beta_mm.clone(),

@@ -1349,3 +1349,54 @@ fn eval_says_why_a_flight_without_hovers_has_no_stop_figures() {
     );
     assert!(!text.contains("| stop |"), "{text}");
 }
+
+/// `--config` repeated layers the files, each over those before: `fuse` with a facility's
+/// file and an example's writes what it writes with the one file `config --check` prints
+/// of the two, which holds both files' keys and the later value where both set one; an
+/// error in the second file names that file.
+#[test]
+fn repeated_configs_layer_each_over_those_before() {
+    let d = Scratch::new("config-layers");
+    write_flight(
+        &d.path(""),
+        &FlightSpec {
+            hover_s: 4.0,
+            ..FlightSpec::default()
+        },
+    );
+    let root = env!("CARGO_MANIFEST_DIR");
+    let site = d.write(
+        "site.toml",
+        "[correction]\nbeta_mm = 45.0\nhover_anchor = false\n[detector]\nalpha_mm = 15.0\n",
+    );
+    let example = format!("{root}/examples/hover-anchor.toml");
+    let o = scfuse(&["config", "--check", &site, "--check", &example]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let merged_text = stdout(&o);
+    for key in ["beta_mm = 45.0", "alpha_mm = 15.0", "hover_anchor = true"] {
+        assert!(merged_text.contains(key), "{key} in {merged_text}");
+    }
+    let merged = d.write("merged.toml", &merged_text);
+    let run = |out: &str, configs: &[&str]| {
+        let mut extra = Vec::new();
+        for c in configs {
+            extra.extend(["--config", c]);
+        }
+        let out = d.s(out);
+        extra.extend(["--out", &out]);
+        ok(fuse_in(&d, "", &extra));
+        d.read(&out)
+    };
+    let layered = run("layered.csv", &[&site, &example]);
+    assert_eq!(layered, run("merged.csv", &[&merged]));
+    // The order matters: the site's hover_anchor = false over the example's turns it off.
+    assert_ne!(layered, run("reversed.csv", &[&example, &site]));
+    let bad = d.write("bad.toml", "[correction]\n\nbeta_mm = -1.0\n");
+    let o = scfuse(&["config", "--check", &site, "--check", &bad]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!("{bad}:3:11: correction.beta_mm")),
+        "{e}"
+    );
+}

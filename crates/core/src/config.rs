@@ -799,23 +799,55 @@ impl Config {
     /// Parses TOML `text`, rejecting unknown keys, and validates it. `origin` names the
     /// source in errors.
     pub fn from_toml(origin: &str, text: &str) -> Result<Self, Error> {
-        let cfg: Config = toml::from_str(text).map_err(|e| {
-            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-            Error::Config {
-                file: origin.to_string(),
-                line,
-                col,
+        Self::from_toml_layers(&[(origin, text)])
+    }
+
+    /// Several TOML files, `(origin, text)` in order, each over those before it (beyond
+    /// SPEC: a facility's file, then an example's such as `examples/robust.toml`): their
+    /// tables merge key by key, and a key a later file sets replaces the earlier value
+    /// (an array whole). Each file is read as [`Config::from_toml`] reads one, so an
+    /// unknown key or a value of the wrong type is an error at its own file, line and
+    /// column; the merged configuration is then validated, and an error points at the
+    /// value in the last file that sets the key at fault (a key none sets, such as a
+    /// default K2 below a K1 one file sets, is reported at that last file, line 0).
+    pub fn from_toml_layers(layers: &[(&str, &str)]) -> Result<Self, Error> {
+        let mut merged = toml::Table::new();
+        for &(origin, text) in layers {
+            let at = |e: toml::de::Error| {
+                let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+                Error::Config {
+                    file: origin.to_string(),
+                    line,
+                    col,
+                    msg: e.message().replace('\n', " "),
+                }
+            };
+            // The file alone: its syntax, keys and types.
+            toml::from_str::<Config>(text).map_err(at)?;
+            merge_tables(&mut merged, toml::from_str(text).map_err(at)?);
+        }
+        let last = layers.last().map_or("", |l| l.0);
+        // Each file is a valid configuration, so their union deserialises as one does.
+        let cfg: Config = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Config {
+                file: last.to_string(),
+                line: 0,
+                col: 0,
                 msg: e.message().replace('\n', " "),
-            }
-        })?;
+            })?;
         cfg.validate().map_err(|msg| {
-            // Messages start with the key at fault: point at its value when the file sets it.
-            let (line, col) = msg
-                .split_whitespace()
-                .next()
-                .map_or((0, 0), |key| locate_key(text, key));
+            // Messages start with the key at fault: point at its value in the last file
+            // that sets it.
+            let key = msg.split_whitespace().next().unwrap_or("");
+            let (file, (line, col)) = layers
+                .iter()
+                .rev()
+                .map(|&(origin, text)| (origin, locate_key(text, key)))
+                .find(|(_, at)| at.0 > 0)
+                .unwrap_or((last, (0, 0)));
             Error::Config {
-                file: origin.to_string(),
+                file: file.to_string(),
                 line,
                 col,
                 msg,
@@ -1024,6 +1056,19 @@ pub fn locate_key(text: &str, dotted: &str) -> (usize, usize) {
     (0, 0)
 }
 
+/// Merges `over` into `base`: a table into a table key by key, any other value replacing
+/// what was there ([`Config::from_toml_layers`]).
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 /// 1-based line and column of byte offset `pos` in `text`.
 pub(crate) fn line_col(text: &str, pos: usize) -> (usize, usize) {
     let pos = pos.min(text.len());
@@ -1176,6 +1221,73 @@ mod tests {
                 .map(|(_, d)| d.lines().count())
                 .sum::<usize>()
         );
+    }
+
+    /// Files in order, each over those before: tables merge key by key whatever way a
+    /// file writes them (a section, dotted keys), a later value wins, and the result is the
+    /// one file that says it all.
+    #[test]
+    fn layered_files_merge_key_by_key_the_later_winning() {
+        let site =
+            "[correction]\nbeta_mm = 45.0\nvo_frame = \"estimate\"\n[detector]\nalpha_mm = 15.0\n";
+        let example = "correction.beta_mm = 60.0\ncorrection.hover_anchor = true\n[time]\nuwb_delay_s = \"auto\"\n";
+        let layered =
+            Config::from_toml_layers(&[("site.toml", site), ("ex.toml", example)]).expect("valid");
+        let one = Config::from_toml(
+            "all.toml",
+            "[correction]\nbeta_mm = 60.0\nvo_frame = \"estimate\"\nhover_anchor = true\n\
+             [detector]\nalpha_mm = 15.0\n[time]\nuwb_delay_s = \"auto\"\n",
+        )
+        .expect("valid");
+        assert_eq!(layered, one);
+        assert_ne!(layered, Config::from_toml("s", site).expect("valid"));
+        // No file: the defaults.
+        assert_eq!(
+            Config::from_toml_layers(&[]).expect("valid"),
+            Config::default()
+        );
+    }
+
+    /// Each file's own errors are at its own line and column; the merged configuration's
+    /// at the last file that sets the key at fault, and a constraint that only the merge
+    /// breaks, or only the merge meets, is judged on the merge.
+    #[test]
+    fn layered_errors_name_the_file_that_holds_them() {
+        let good = "[detector]\nalpha_mm = 10.0\n";
+        let e = Config::from_toml_layers(&[("a.toml", good), ("b.toml", "[ekf]\n\nbogus = 1\n")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("b.toml:3:1:") && e.contains("bogus"), "{e}");
+        let e = Config::from_toml_layers(&[
+            ("a.toml", "[detector]\nalpha_mm = \"x\"\n"),
+            ("b.toml", good),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("a.toml:2:"), "{e}");
+        // A K1 above the default K2 is an error alone and fine under a larger K2.
+        let k1 = "[detector]\nk1 = 600\n";
+        assert!(Config::from_toml("a.toml", k1).is_err());
+        let both =
+            Config::from_toml_layers(&[("a.toml", k1), ("b.toml", "[detector]\nk2 = 1000\n")])
+                .expect("valid together");
+        assert_eq!((both.detector.k1, both.detector.k2), (600, 1000));
+        let e =
+            Config::from_toml_layers(&[("a.toml", k1), ("b.toml", "# k2\n[detector]\nk2 = 550\n")])
+                .unwrap_err()
+                .to_string();
+        assert!(
+            e.starts_with("b.toml:3:6: detector.k2 (550) must not be below"),
+            "{e}"
+        );
+        // A value the last file sets wrong is at its own line, even where an earlier sets it.
+        let e = Config::from_toml_layers(&[
+            ("a.toml", "[correction]\nbeta_mm = 30.0\n"),
+            ("b.toml", "[correction]\nbeta_mm = 0.0\n"),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("b.toml:2:11:"), "{e}");
     }
 
     #[test]
