@@ -56,6 +56,44 @@ pub(super) const AVG_C: RGBColor = RGBColor(150, 60, 170);
 const DIR_C: RGBColor = RGBColor(20, 150, 170);
 const ANCHOR_C: RGBColor = RGBColor(0, 0, 0);
 
+/// The command that makes these results again, for the report: every option that changes
+/// them (the trials, the seed, β, the scenario, each configuration in order, the fault
+/// matrix left out), not the output folder or `--serial`, which change nothing in them.
+fn command_line(a: &Args) -> String {
+    let betas: Vec<String> = a.beta_mm.iter().map(f64::to_string).collect();
+    let mut c = format!(
+        "scfuse demo --trials {} --seed {} --beta-mm {}",
+        a.trials,
+        a.seed,
+        betas.join(",")
+    );
+    let paths = a
+        .scenario
+        .iter()
+        .map(|p| ("--scenario", p))
+        .chain(a.config.iter().map(|p| ("--config", p)));
+    for (flag, p) in paths {
+        c.push_str(&format!(" {flag} {}", shell_word(&p.display().to_string())));
+    }
+    if a.no_faults {
+        c.push_str(" --no-faults");
+    }
+    c
+}
+
+/// `s` as one word of a POSIX shell: as it is when it needs no quoting, else in single
+/// quotes.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"_-./,:=+@%".contains(&b));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
     let started = Instant::now();
     let scenario = super::simulate::load_scenario(a.scenario.as_deref())?;
@@ -143,7 +181,7 @@ pub fn run(a: Args) -> Result<()> {
     if !a.no_figures {
         let figures = figures(&a.out, &scenario, &config, a.seed, &table, betas.as_ref())?;
         let header = format!(
-            "scfuse {} — {} trials per case, seed {}, β ∈ {:?} mm; {:.1} s. Command: scfuse demo --trials {} --seed {}. \
+            "scfuse {} — {} trials per case, seed {}, β ∈ {:?} mm; {:.1} s. Command: {}. \
              Table 1 uses the paper's reading of VO reboots (world-frame VO, a reboot only changes w); the closed-loop rows reboot the simulated VO (SPEC §13); \
              the hover-anchored rows turn on correction.hover_anchor, an output rule beyond SPEC (README, \"Beyond the paper: hover anchoring\"). \
              Beside this page, trials.csv and per_stop.csv hold the trials the table is made of, each with the seed of its flight (scfuse simulate --case CASE --seed SEED).",
@@ -152,8 +190,7 @@ pub fn run(a: Args) -> Result<()> {
             a.seed,
             a.beta_mm,
             started.elapsed().as_secs_f64(),
-            a.trials,
-            a.seed
+            command_line(&a)
         );
         let html = report::html(
             &table,
@@ -844,4 +881,54 @@ fn plan_bounds(logs: &SimLogs, sc: &Scenario) -> (f64, f64, f64, f64) {
     });
     let pad = 0.15 * (x1 - x0).max(y1 - y0);
     (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: super::Args,
+    }
+
+    fn line(args: &[&str]) -> String {
+        let cli = Cli::parse_from(std::iter::once("demo").chain(args.iter().copied()));
+        super::command_line(&cli.a)
+    }
+
+    /// The report's command names every option that changes the results, in an order a
+    /// shell takes back, and none that does not.
+    #[test]
+    fn the_reports_command_makes_the_same_results_again() {
+        assert_eq!(
+            line(&[]),
+            "scfuse demo --trials 10 --seed 1 --beta-mm 30,60"
+        );
+        assert_eq!(
+            line(&[
+                "--trials",
+                "3",
+                "--seed",
+                "7",
+                "--beta-mm",
+                "45,22.5",
+                "--scenario",
+                "s.toml",
+                "--config",
+                "my site.toml",
+                "--config",
+                "c.toml",
+                "--no-faults",
+                "--serial",
+                "--out",
+                "x",
+            ]),
+            "scfuse demo --trials 3 --seed 7 --beta-mm 45,22.5 --scenario s.toml \
+             --config 'my site.toml' --config c.toml --no-faults"
+        );
+        assert_eq!(super::shell_word("it's"), r"'it'\''s'");
+        assert_eq!(super::shell_word(""), "''");
+    }
 }

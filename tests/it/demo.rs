@@ -182,6 +182,11 @@ fn demo_parallel_equals_serial_and_the_report_is_complete() {
         );
     }
     let html = d.read("par/report.html");
+    // The report names the command that makes its results again.
+    assert!(
+        html.contains("Command: scfuse demo --trials 2 --seed 1 --beta-mm 30,60."),
+        "the report's command"
+    );
     assert_eq!(html.matches("<svg").count(), FIGURES.len());
     for f in FIGURES {
         assert!(html.contains(&format!("<figure id=\"{f}\">")), "{f}");
