@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_core::metrics::Summary;
 use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, off_or, Criterion, Flights, Grid, Scored};
 use scfuse_sim::Case;
@@ -26,6 +27,9 @@ enum OrderArg {
     Paper,
     Notebook,
 }
+
+/// A figure of a setting's summary, lower better (the heatmaps').
+type Figure = fn(&Summary) -> Option<f64>;
 
 /// `--rank-by`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -342,17 +346,33 @@ pub fn run(a: Args) -> Result<()> {
     let ranked = tune::ranked(&scored, by);
     crate::files::write(&a.out.join("tune.csv"), &csv(&ranked, by))?;
 
-    // Heatmaps: stop error over α × K1 for each β (at the first reading and γ, K2 of the
-    // grid), and the best stop error of each reading at each β.
+    // Heatmaps: the ranking's figure over α × K1 for each β (at the first reading and γ,
+    // K2 of the grid), and its best of each reading at each β. The figure is lower better
+    // either way, so the darker cell is the worse: the mean stop error, or with `--rank-by
+    // within` the share of the outputs at the stops beyond 5 cm.
     plots::init_fonts()?;
     let first = points[0];
-    let err = |pred: &dyn Fn(&tune::Point) -> bool| -> Option<f64> {
+    let (figure, figure_name, best_name): (Figure, &str, &str) = match by {
+        Criterion::StopErr => (
+            |s| s.stop_err_mean_mm,
+            "Mean stop error (mm)",
+            "Best mean stop error (mm)",
+        ),
+        Criterion::Within => (
+            |s| s.stop_within_pct.map(|w| 100.0 - w),
+            "Outputs at the stops beyond 5 cm (%)",
+            "Fewest outputs at the stops beyond 5 cm (%)",
+        ),
+    };
+    let lowest = |value: Figure, pred: &dyn Fn(&tune::Point) -> bool| {
         scored
             .iter()
             .filter(|s| pred(&s.point))
-            .filter_map(|s| s.summary.stop_err_mean_mm)
+            .filter_map(|s| value(&s.summary))
             .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
     };
+    let best = |pred: &dyn Fn(&tune::Point) -> bool| lowest(figure, pred);
+    let err = |pred: &dyn Fn(&tune::Point) -> bool| lowest(|s| s.stop_err_mean_mm, pred);
     for &b in &grid.beta_mm {
         let values: Vec<Vec<Option<f64>>> = grid
             .k1
@@ -361,7 +381,7 @@ pub fn run(a: Args) -> Result<()> {
                 grid.alpha_mm
                     .iter()
                     .map(|&al| {
-                        err(&|p| {
+                        best(&|p| {
                             p.k1 == k1
                                 && p.alpha_mm == al
                                 && p.beta_mm == b
@@ -379,7 +399,7 @@ pub fn run(a: Args) -> Result<()> {
             })
             .collect();
         let plot = Plot::Heat {
-            title: format!("Mean stop error (mm), β = {b} mm, {}", first.reading()),
+            title: format!("{figure_name}, β = {b} mm, {}", first.reading()),
             x_labels: grid.alpha_mm.iter().map(|v| format!("{v}")).collect(),
             y_labels: grid.k1.iter().map(|v| format!("{v}")).collect(),
             axes: ("α (mm)".into(), "K1".into()),
@@ -401,12 +421,12 @@ pub fn run(a: Args) -> Result<()> {
         .map(|r| {
             grid.beta_mm
                 .iter()
-                .map(|&b| err(&|p| p.reading() == *r && p.beta_mm == b))
+                .map(|&b| best(&|p| p.reading() == *r && p.beta_mm == b))
                 .collect()
         })
         .collect();
     let plot = Plot::Heat {
-        title: "Best mean stop error (mm) of each Q/R reading".into(),
+        title: format!("{best_name} of each Q/R reading"),
         x_labels: grid.beta_mm.iter().map(|v| format!("β = {v}")).collect(),
         y_labels: readings.clone(),
         axes: ("β (mm)".into(), String::new()),

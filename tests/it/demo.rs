@@ -522,10 +522,19 @@ fn tune_ranks_by_the_share_within_5_cm_when_asked() {
         assert!(["yes", "no"].contains(&r[col("stop_within_vs_best_told_apart")]));
     }
     assert!(!within.contains("stop_err_vs_best"));
+    // The heatmaps show the ranking's figure, lower better either way.
+    let heat = d.read("within/heatmap_readings.svg");
+    assert!(
+        heat.contains("Fewest outputs at the stops beyond 5 cm"),
+        "the title"
+    );
     run("err", &[]);
     let by_err = d.read("err/tune.csv");
     let (err_rows, ecol) = table(&by_err);
     assert!(by_err.contains("stop_err_vs_best_mm"));
+    assert!(d
+        .read("err/heatmap_readings.svg")
+        .contains("Best mean stop error (mm)"));
     let key = |r: &Vec<&str>, c: &dyn Fn(&str) -> usize| {
         [
             c("beta_mm"),
