@@ -242,7 +242,7 @@ fn trial_cells(r: &RunResult, base_seed: u64) -> String {
 }
 
 /// A number as a CSV cell (and a cell of `compare`'s and `tune`'s tables): 3 decimals,
-/// empty where there is none.
+/// no sign on what rounds to zero, empty where there is none.
 pub fn mm3(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| {
         let s = format!("{v:.3}");
