@@ -232,6 +232,26 @@ fn csv(rows: &[Row], n_recordings: usize) -> String {
     t
 }
 
+/// The command that makes the report's table again: the recordings as given, each
+/// configuration in order and β (not the outputs).
+fn command_line(a: &Args) -> String {
+    let betas: Vec<String> = a.beta_mm.iter().map(f64::to_string).collect();
+    let mut c = String::from("scfuse compare");
+    let paths = a
+        .recorded
+        .flags()
+        .into_iter()
+        .chain(a.config.iter().map(|p| ("--config", p)));
+    for (flag, p) in paths {
+        c.push_str(&format!(
+            " {flag} {}",
+            report::shell_word(&p.display().to_string())
+        ));
+    }
+    c.push_str(&format!(" --beta-mm {}", betas.join(",")));
+    c
+}
+
 pub fn run(a: Args) -> Result<()> {
     let base = crate::files::config(&a.config)?;
     for &b in &a.beta_mm {
@@ -303,10 +323,11 @@ pub fn run(a: Args) -> Result<()> {
             },
         ];
         let intro = format!(
-            "scfuse {}: every method of the paper's Table 1 on {}, scored against the truth (SPEC §10; stop errors over the plan's stops, path errors against the ideal path and the truth). Δ: each row's stop errors less row 1's at the same stops, the mean, its standard error and whether a paired t-test at 95 % tells it from none (beyond SPEC; the visits of one place, lap after lap, count as one; neighbouring stops can still share a bias, so take it as a guide). Figures of {}.",
+            "scfuse {}: every method of the paper's Table 1 on {}, scored against the truth (SPEC §10; stop errors over the plan's stops, path errors against the ideal path and the truth). Δ: each row's stop errors less row 1's at the same stops, the mean, its standard error and whether a paired t-test at 95 % tells it from none (beyond SPEC; the visits of one place, lap after lap, count as one; neighbouring stops can still share a bias, so take it as a guide). Figures of {}. Command: {}.",
             env!("CARGO_PKG_VERSION"),
             described(&recordings),
-            first.name
+            first.name,
+            command_line(&a)
         );
         let header: Vec<&str> = HEADER.iter().map(|h| h.1).collect();
         let body: Vec<Vec<String>> = rows.iter().map(cells).collect();

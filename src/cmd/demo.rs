@@ -73,25 +73,15 @@ fn command_line(a: &Args) -> String {
         .map(|p| ("--scenario", p))
         .chain(a.config.iter().map(|p| ("--config", p)));
     for (flag, p) in paths {
-        c.push_str(&format!(" {flag} {}", shell_word(&p.display().to_string())));
+        c.push_str(&format!(
+            " {flag} {}",
+            report::shell_word(&p.display().to_string())
+        ));
     }
     if a.no_faults {
         c.push_str(" --no-faults");
     }
     c
-}
-
-/// `s` as one word of a POSIX shell: as it is when it needs no quoting, else in single
-/// quotes.
-fn shell_word(s: &str) -> String {
-    let plain = !s.is_empty()
-        && s.bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b"_-./,:=+@%".contains(&b));
-    if plain {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', r"'\''"))
-    }
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -928,7 +918,7 @@ mod tests {
             "scfuse demo --trials 3 --seed 7 --beta-mm 45,22.5 --scenario s.toml \
              --config 'my site.toml' --config c.toml --no-faults"
         );
-        assert_eq!(super::shell_word("it's"), r"'it'\''s'");
-        assert_eq!(super::shell_word(""), "''");
+        assert_eq!(crate::report::shell_word("it's"), r"'it'\''s'");
+        assert_eq!(crate::report::shell_word(""), "''");
     }
 }

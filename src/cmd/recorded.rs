@@ -55,6 +55,21 @@ impl Recorded {
             .collect()
     }
 
+    /// The recordings as they were given, flag by flag (for a report's command).
+    pub fn flags(&self) -> Vec<(&'static str, &PathBuf)> {
+        let given = [
+            ("--plan", &self.plan),
+            ("--uwb", &self.uwb),
+            ("--vo", &self.vo),
+            ("--truth", &self.truth),
+        ];
+        given
+            .into_iter()
+            .filter_map(|(f, p)| p.as_ref().map(|p| (f, p)))
+            .chain(self.recordings.iter().map(|d| ("--recording", d)))
+            .collect()
+    }
+
     /// Every file of every recording.
     pub fn paths(&self) -> Vec<PathBuf> {
         self.files().into_iter().flat_map(|(_, f)| f).collect()

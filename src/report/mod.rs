@@ -241,6 +241,19 @@ fn trial_cells(r: &RunResult, base_seed: u64) -> String {
     )
 }
 
+/// `s` as one word of a POSIX shell: as it is when it needs no quoting, else in single
+/// quotes (the commands the reports name).
+pub fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"_-./,:=+@%".contains(&b));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
 /// A number as a CSV cell (and a cell of `compare`'s and `tune`'s tables): 3 decimals,
 /// no sign on what rounds to zero, empty where there is none.
 pub fn mm3(v: Option<f64>) -> String {

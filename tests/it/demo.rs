@@ -1156,6 +1156,13 @@ fn compare_puts_every_method_side_by_side_as_fuse_and_eval_score_it() {
         html.contains("<th>Δ stop err vs row 1</th>"),
         "the paired columns"
     );
+    // It names the command that makes its table again (the HTML escapes nothing here).
+    assert!(
+        html.contains(&format!(
+            "Command: scfuse compare --recording {a} --recording {b} --beta-mm 30,60."
+        )),
+        "the report's command"
+    );
     for external in ["<link", "<script", "src=\"http", "href=\"http", "@import"] {
         assert!(!html.contains(external), "{external} in the report");
     }
