@@ -152,6 +152,10 @@ impl Fuser for Baseline {
         worse(self.single.consistency(), self.direct.consistency())
     }
 
+    fn run_notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     fn method(&self) -> Method {
         self.method
     }

@@ -38,25 +38,21 @@ pub trait Fuser: Send {
     fn restarts(&self) -> usize;
     /// Which method this is.
     fn method(&self) -> Method;
+    // No method has a default below: a wrapper (`InWorldAxes`) that left one out would
+    // silently drop what its method says, as it once dropped the run's notes.
     /// What the rate rules beyond SPEC did to the UWB filter's measurements (none for a
     /// method without one).
-    fn rate_rules(&self) -> RateRules {
-        RateRules::default()
-    }
+    fn rate_rules(&self) -> RateRules;
     /// Starts estimating how consistent the innovations of the filters whose variance the
     /// estimates carry are with their P and R ([`Consistency`]; beyond SPEC). The estimates
     /// are unchanged. Nothing for a method without a filter.
-    fn track_consistency(&mut self) {}
+    fn track_consistency(&mut self);
     /// That estimate, once tracked and updated: the filter's whose innovations run the
     /// furthest past its P and R.
-    fn consistency(&self) -> Option<Consistency> {
-        None
-    }
+    fn consistency(&self) -> Option<Consistency>;
     /// What the method has to say about the run as a whole once the data have ended
     /// (kept in [`Warnings::whole`], said however many warnings came before).
-    fn run_notes(&self) -> Vec<String> {
-        Vec::new()
-    }
+    fn run_notes(&self) -> Vec<String>;
 }
 
 /// The one of two filters' consistency estimates whose innovations run the furthest past
@@ -131,6 +127,9 @@ impl Fuser for InWorldAxes {
     }
     fn consistency(&self) -> Option<Consistency> {
         self.inner.consistency()
+    }
+    fn run_notes(&self) -> Vec<String> {
+        self.inner.run_notes()
     }
 }
 
@@ -257,6 +256,56 @@ mod tests {
             assert_eq!(warned.len(), want, "{m:?}: {:?}", out.events);
             assert!(warned.iter().all(|e| e.t_s == 0.5));
         }
+    }
+
+    /// A VO taken in other axes (`correction.vo_axes`) goes through a wrapper that must
+    /// pass on everything the method says: the end of a run over a UWB noisier than β
+    /// notes it (`noise_floor::below_noise`) with the axes swapped as without them (the
+    /// flight hovers on the diagonal, which the swap leaves where it is).
+    #[test]
+    fn a_vo_in_other_axes_keeps_the_methods_notes_about_the_run() {
+        let plan = [P2::new(1000.0, 1000.0), P2::new(2000.0, 2000.0)];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let noise = Normal::new(0.0, 300.0).expect("sd");
+        let mut samples = Vec::new();
+        for k in 0..540 {
+            let t = f64::from(k) / 27.0;
+            let u = P2::new(
+                1000.0 + noise.sample(&mut rng),
+                1000.0 + noise.sample(&mut rng),
+            );
+            samples.push(Sample::Uwb(UwbSample::at(t, u)));
+            for j in 0..7 {
+                samples.push(Sample::Vo(VoSample::at(
+                    t + f64::from(j) / 189.0,
+                    P2::new(1000.0, 1000.0),
+                )));
+            }
+        }
+        let notes = |axes: &str| {
+            let mut cfg = Config::from_toml("c", &format!("[correction]\nvo_axes = {axes}\n"))
+                .expect("config");
+            cfg.correction.beta_mm = 30.0;
+            let mut p = Pipeline::new(Method::SelfCorrective, &cfg, &plan, false);
+            let mut out = Outputs::default();
+            for s in &samples {
+                p.push(s, &mut out);
+            }
+            out.clear();
+            p.finish(&mut out);
+            out.events
+                .iter()
+                .filter_map(|e| match &e.kind {
+                    EventKind::Warning { message } if message.starts_with("beta = ") => {
+                        Some(message.clone())
+                    }
+                    _ => None,
+                })
+                .collect::<Vec<_>>()
+        };
+        let plain = notes(r#"["x", "y"]"#);
+        assert_eq!(plain.len(), 1, "the note of a β below the noise: {plain:?}");
+        assert_eq!(notes(r#"["y", "x"]"#), plain);
     }
 
     /// The innovations' consistency (`stream --mavlink`'s warning, `mavlink.uwb_var =
