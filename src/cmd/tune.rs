@@ -7,7 +7,6 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use scfuse_core::config::{MotionModel, NoiseOrder};
-use scfuse_core::metrics::Summary;
 use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, off_or, Criterion, Flights, Grid, Scored};
 use scfuse_sim::Case;
@@ -27,9 +26,6 @@ enum OrderArg {
     Paper,
     Notebook,
 }
-
-/// A figure of a setting's summary, lower better (the heatmaps').
-type Figure = fn(&Summary) -> Option<f64>;
 
 /// `--rank-by`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -352,27 +348,23 @@ pub fn run(a: Args) -> Result<()> {
     // within` the share of the outputs at the stops beyond 5 cm.
     plots::init_fonts()?;
     let first = points[0];
-    let (figure, figure_name, best_name): (Figure, &str, &str) = match by {
-        Criterion::StopErr => (
-            |s| s.stop_err_mean_mm,
-            "Mean stop error (mm)",
-            "Best mean stop error (mm)",
-        ),
+    let (figure_name, best_name) = match by {
+        Criterion::StopErr => ("Mean stop error (mm)", "Best mean stop error (mm)"),
         Criterion::Within => (
-            |s| s.stop_within_pct.map(|w| 100.0 - w),
             "Outputs at the stops beyond 5 cm (%)",
             "Fewest outputs at the stops beyond 5 cm (%)",
         ),
     };
-    let lowest = |value: Figure, pred: &dyn Fn(&tune::Point) -> bool| {
+    // The lowest figure of `by` among the settings `pred` picks.
+    let lowest = |by: Criterion, pred: &dyn Fn(&tune::Point) -> bool| {
         scored
             .iter()
             .filter(|s| pred(&s.point))
-            .filter_map(|s| value(&s.summary))
+            .filter_map(|s| by.figure(&s.summary))
             .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
     };
-    let best = |pred: &dyn Fn(&tune::Point) -> bool| lowest(figure, pred);
-    let err = |pred: &dyn Fn(&tune::Point) -> bool| lowest(|s| s.stop_err_mean_mm, pred);
+    let best = |pred: &dyn Fn(&tune::Point) -> bool| lowest(by, pred);
+    let err = |pred: &dyn Fn(&tune::Point) -> bool| lowest(Criterion::StopErr, pred);
     for &b in &grid.beta_mm {
         let values: Vec<Vec<Option<f64>>> = grid
             .k1

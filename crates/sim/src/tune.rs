@@ -237,18 +237,28 @@ pub enum Criterion {
     Within,
 }
 
+/// The share (%) of the outputs beyond the bound, of a share within it: the figure
+/// [`Criterion::Within`] ranks by, lower better as the stop error is.
+fn beyond(within_pct: Option<f64>) -> Option<f64> {
+    within_pct.map(|w| 100.0 - w)
+}
+
 impl Criterion {
-    /// Each flight's value of `s` by this criterion, lower better (for [`Criterion::Within`]
-    /// the share *outside* 5 cm, 100 less the share within), so that two settings are
+    /// A setting's figure by this criterion, lower better: its mean stop error, or the
+    /// share of its outputs at the stops beyond 5 cm (what `tune`'s heatmaps show).
+    pub fn figure(self, s: &Summary) -> Option<f64> {
+        match self {
+            Criterion::StopErr => s.stop_err_mean_mm,
+            Criterion::Within => beyond(s.stop_within_pct),
+        }
+    }
+
+    /// Each flight's figure ([`Criterion::figure`]) of `s`, so that two settings are
     /// compared flight by flight the same way whatever the criterion.
     pub fn per_flight(self, s: &Scored) -> Vec<Option<f64>> {
         match self {
             Criterion::StopErr => s.per_flight_mm.clone(),
-            Criterion::Within => s
-                .per_flight_within_pct
-                .iter()
-                .map(|w| w.map(|w| 100.0 - w))
-                .collect(),
+            Criterion::Within => s.per_flight_within_pct.iter().map(|&w| beyond(w)).collect(),
         }
     }
 }
@@ -322,17 +332,13 @@ pub fn with_beta(scored: &[Scored], at: &Point, beta_mm: f64) -> Option<Scored> 
 pub fn ranked(scored: &[Scored], by: Criterion) -> Vec<Scored> {
     let mut v = scored.to_vec();
     let key = |s: &Scored| {
-        let err = s.summary.stop_err_mean_mm.unwrap_or(f64::INFINITY);
-        match by {
-            Criterion::StopErr => (err, s.summary.rmse_path_mm.unwrap_or(f64::INFINITY)),
-            // Higher is better: the share outside the bound, lower better.
-            Criterion::Within => (
-                s.summary
-                    .stop_within_pct
-                    .map_or(f64::INFINITY, |w| 100.0 - w),
-                err,
-            ),
-        }
+        // Ties go to the path RMSE, or under the share to the stop error.
+        let then = match by {
+            Criterion::StopErr => s.summary.rmse_path_mm,
+            Criterion::Within => s.summary.stop_err_mean_mm,
+        };
+        let last = |v: Option<f64>| v.unwrap_or(f64::INFINITY);
+        (last(by.figure(&s.summary)), last(then))
     };
     v.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
