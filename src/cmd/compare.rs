@@ -236,20 +236,12 @@ fn csv(rows: &[Row], n_recordings: usize) -> String {
 /// configuration in order and β (not the outputs).
 fn command_line(a: &Args) -> String {
     let betas: Vec<String> = a.beta_mm.iter().map(f64::to_string).collect();
-    let mut c = String::from("scfuse compare");
-    let paths = a
-        .recorded
-        .flags()
-        .into_iter()
-        .chain(a.config.iter().map(|p| ("--config", p)));
-    for (flag, p) in paths {
-        c.push_str(&format!(
-            " {flag} {}",
-            report::shell_word(&p.display().to_string())
-        ));
-    }
-    c.push_str(&format!(" --beta-mm {}", betas.join(",")));
-    c
+    let paths = a.recorded.flags().into_iter();
+    let c = report::with_paths(
+        "scfuse compare".into(),
+        paths.chain(a.config.iter().map(|p| ("--config", p))),
+    );
+    format!("{c} --beta-mm {}", betas.join(","))
 }
 
 pub fn run(a: Args) -> Result<()> {

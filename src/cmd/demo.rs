@@ -61,23 +61,14 @@ const ANCHOR_C: RGBColor = RGBColor(0, 0, 0);
 /// matrix left out), not the output folder or `--serial`, which change nothing in them.
 fn command_line(a: &Args) -> String {
     let betas: Vec<String> = a.beta_mm.iter().map(f64::to_string).collect();
-    let mut c = format!(
+    let c = format!(
         "scfuse demo --trials {} --seed {} --beta-mm {}",
         a.trials,
         a.seed,
         betas.join(",")
     );
-    let paths = a
-        .scenario
-        .iter()
-        .map(|p| ("--scenario", p))
-        .chain(a.config.iter().map(|p| ("--config", p)));
-    for (flag, p) in paths {
-        c.push_str(&format!(
-            " {flag} {}",
-            report::shell_word(&p.display().to_string())
-        ));
-    }
+    let paths = a.scenario.iter().map(|p| ("--scenario", p));
+    let mut c = report::with_paths(c, paths.chain(a.config.iter().map(|p| ("--config", p))));
     if a.no_faults {
         c.push_str(" --no-faults");
     }

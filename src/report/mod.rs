@@ -254,6 +254,21 @@ pub fn shell_word(s: &str) -> String {
     }
 }
 
+/// `command` followed by each `(flag, path)` of `paths`, the path as one shell word: the
+/// commands `demo`'s and `compare`'s reports name.
+pub fn with_paths<'a>(
+    mut command: String,
+    paths: impl IntoIterator<Item = (&'a str, &'a std::path::PathBuf)>,
+) -> String {
+    for (flag, p) in paths {
+        command.push(' ');
+        command.push_str(flag);
+        command.push(' ');
+        command.push_str(&shell_word(&p.display().to_string()));
+    }
+    command
+}
+
 /// A number as a CSV cell (and a cell of `compare`'s and `tune`'s tables): 3 decimals,
 /// no sign on what rounds to zero, empty where there is none.
 pub fn mm3(v: Option<f64>) -> String {

@@ -409,6 +409,9 @@ mod tests {
         // Compared flight by flight as the share outside, lower better.
         assert_eq!(Criterion::Within.per_flight(&scored[1]), [Some(10.0)]);
         assert_eq!(Criterion::StopErr.per_flight(&scored[1]), [Some(15.0)]);
+        assert_eq!(Criterion::Within.figure(&scored[1].summary), Some(10.0));
+        assert_eq!(Criterion::StopErr.figure(&scored[1].summary), Some(15.0));
+        assert_eq!(Criterion::Within.figure(&scored[2].summary), None);
     }
 
     #[test]
