@@ -5,7 +5,7 @@
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::error::counted;
 use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
@@ -38,10 +38,8 @@ pub fn run(a: Args) -> Result<()> {
     inputs.extend(a.plan.as_deref().map(|p| ("--plan", p)));
     inputs.extend(a.config.iter().map(|p| ("--config", p.as_path())));
     crate::files::one_stdin(&inputs)?;
+    // Validated as it is read (`Config::from_toml_layers`).
     let cfg = crate::files::config(&a.config)?;
-    if let Err(msg) = cfg.validate() {
-        bail!("{msg}");
-    }
     let uwb = crate::files::uwb_any_order(&a.uwb)?;
     let vo = match &a.vo {
         Some(p) => crate::files::vo_any_order(p)?,
