@@ -425,6 +425,17 @@ const ONE_READING: [&str; 8] = [
     "1",
 ];
 
+/// `tune` on [`ONE_READING`] with `extra`, into the folder `out` of `d`; it must succeed.
+fn tune_one_reading(d: &Scratch, out: &str, extra: &[&str]) -> std::process::Output {
+    let out = d.s(out);
+    let mut a = vec!["tune", "--out", &out];
+    a.extend(ONE_READING);
+    a.extend(extra);
+    let o = scfuse(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
 /// `tune --hover-anchor-corrects false,true` scores the anchor's corrections (beyond
 /// SPEC) beside SPEC's, with them in the ranked table's anchor column; without the flag,
 /// the `--config` file's setting is kept, not overridden.
@@ -432,22 +443,9 @@ const ONE_READING: [&str; 8] = [
 fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
     let d = Scratch::new("tune-corrects");
     let run = |out: &str, extra: &[&str]| {
-        let out = d.s(out);
-        let mut a = vec![
-            "tune",
-            "--trials",
-            "2",
-            "--hover-anchor",
-            "true",
-            "--out",
-            &out,
-        ];
-        a.extend(ONE_READING);
-        a.extend(["--beta-mm", "30"]);
+        let mut a = vec!["--trials", "2", "--hover-anchor", "true", "--beta-mm", "30"];
         a.extend(extra);
-        let o = scfuse(&a);
-        assert!(o.status.success(), "{}", stderr(&o));
-        o
+        tune_one_reading(&d, out, &a)
     };
     let o = run("both", &["--hover-anchor-corrects", "false,true"]);
     assert!(stdout(&o).contains("| on+corrections |"), "{}", stdout(&o));
@@ -479,21 +477,9 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
 fn tune_ranks_by_the_share_within_5_cm_when_asked() {
     let d = Scratch::new("tune-within");
     let run = |out: &str, extra: &[&str]| {
-        let out = d.s(out);
-        let mut a = vec![
-            "tune",
-            "--trials",
-            "3",
-            "--hover-anchor",
-            "false,true",
-            "--out",
-            &out,
-        ];
-        a.extend(ONE_READING);
+        let mut a = vec!["--trials", "3", "--hover-anchor", "false,true"];
         a.extend(extra);
-        let o = scfuse(&a);
-        assert!(o.status.success(), "{}", stderr(&o));
-        o
+        tune_one_reading(&d, out, &a)
     };
     let o = run("within", &["--rank-by", "within"]);
     assert!(

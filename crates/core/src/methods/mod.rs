@@ -227,6 +227,23 @@ mod tests {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
 
+    /// A hover at `at`: `fixes` UWB fixes at 27 Hz scattered by `sd_mm` per axis (seeded),
+    /// and a still VO at 189 Hz, seven samples after each fix.
+    fn hover(at: P2, sd_mm: f64, fixes: u32, seed: u64) -> Vec<Sample> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, sd_mm).expect("sd");
+        let mut samples = Vec::new();
+        for k in 0..fixes {
+            let t = f64::from(k) / 27.0;
+            let u = at + P2::new(noise.sample(&mut rng), noise.sample(&mut rng));
+            samples.push(Sample::Uwb(UwbSample::at(t, u)));
+            for j in 0..7 {
+                samples.push(Sample::Vo(VoSample::at(t + f64::from(j) / 189.0, at)));
+            }
+        }
+        samples
+    }
+
     /// A plan whose consecutive stops are closer than 2γ is warned about once, at the first
     /// sample, by the methods with a detector; the others and a plan spread out say nothing.
     #[test]
@@ -265,23 +282,7 @@ mod tests {
     #[test]
     fn a_vo_in_other_axes_keeps_the_methods_notes_about_the_run() {
         let plan = [P2::new(1000.0, 1000.0), P2::new(2000.0, 2000.0)];
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let noise = Normal::new(0.0, 300.0).expect("sd");
-        let mut samples = Vec::new();
-        for k in 0..540 {
-            let t = f64::from(k) / 27.0;
-            let u = P2::new(
-                1000.0 + noise.sample(&mut rng),
-                1000.0 + noise.sample(&mut rng),
-            );
-            samples.push(Sample::Uwb(UwbSample::at(t, u)));
-            for j in 0..7 {
-                samples.push(Sample::Vo(VoSample::at(
-                    t + f64::from(j) / 189.0,
-                    P2::new(1000.0, 1000.0),
-                )));
-            }
-        }
+        let samples = hover(P2::new(1000.0, 1000.0), 300.0, 540, 11);
         let notes = |axes: &str| {
             let mut cfg = Config::from_toml("c", &format!("[correction]\nvo_axes = {axes}\n"))
                 .expect("config");
@@ -316,20 +317,7 @@ mod tests {
     fn every_filtering_method_reports_its_consistency() {
         let cfg = Config::default();
         let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let noise = Normal::new(0.0, 70.0).expect("sd");
-        let mut samples = Vec::new();
-        for k in 0..270 {
-            let t = f64::from(k) / 27.0;
-            let u = P2::new(1000.0 + noise.sample(&mut rng), noise.sample(&mut rng));
-            samples.push(Sample::Uwb(UwbSample::at(t, u)));
-            for j in 0..7 {
-                samples.push(Sample::Vo(VoSample::at(
-                    t + f64::from(j) / 189.0,
-                    P2::new(1000.0, 0.0),
-                )));
-            }
-        }
+        let samples = hover(P2::new(1000.0, 0.0), 70.0, 270, 7);
         for m in [
             Method::SelfCorrective,
             Method::Hybrid,
