@@ -1712,7 +1712,13 @@ mod tests {
                 y: 0.0,
                 z: 0.0,
             }; 3];
-            assert!(ranges_wide("w.csv", "", &anchors, 1, 0, &opt).is_err());
+            // Refused for the option, not for the empty log.
+            let e = ranges_wide("w.csv", "", &anchors, 1, 0, &opt).expect_err("refused");
+            assert!(
+                e.to_string()
+                    .starts_with(&format!("w.csv: cannot import with {field} must be")),
+                "{e}"
+            );
         }
         let lax = RangeOptions {
             reject_mm: f64::INFINITY,
