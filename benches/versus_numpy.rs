@@ -137,6 +137,18 @@ fn floor(u: &Path, v: &Path, out: &Path, fused: &[u8]) -> [f64; 5] {
 }
 
 fn main() {
+    // The numpy side needs numpy: say so in one line before any work, rather than after
+    // the fixture is built, in a panic quoting Python's traceback.
+    let has_numpy = Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_numpy {
+        eprintln!(
+            "versus_numpy: needs python3 with numpy, not found here (python3 -m pip install numpy)"
+        );
+        std::process::exit(1);
+    }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("examples/lab-12min.toml")).unwrap();
     let sc = Scenario::from_toml("lab-12min.toml", &text).unwrap();
