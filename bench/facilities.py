@@ -9,10 +9,13 @@ simulator's best or worst case, its VO loss confined to one stop. Set "bad" (see
 up to 10 % everywhere. Every flight is simulated, fused with each configuration given
 (`spec` for the defaults, `method=M` for another method, `beta=B` for a fixed β in mm,
 or a TOML file) and scored with `scfuse eval`; the means over each set are printed, and how many
-of its flights `fuse` warned that β is below the filtered UWB's noise.
+of its flights `fuse` warned that β is below the filtered UWB's noise. With `--per-flight`,
+a second table gives each flight's facility and its stop error under every configuration:
+where a configuration loses, and on which halls, rates and noise levels.
 
     cargo build --release
     python3 bench/facilities.py spec examples/beta-noise.toml
+    python3 bench/facilities.py --per-flight method=vo examples/hover-anchor.toml
 
 takes about a minute per configuration on two cores.
 """
@@ -102,13 +105,36 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="+", help="spec, method=M, beta=B or a TOML file")
     ap.add_argument("--bin", default="target/release/scfuse")
+    ap.add_argument("--per-flight", action="store_true", help="also each flight's stop error")
     args = ap.parse_args()
     binary = os.path.abspath(args.bin)
     with tempfile.TemporaryDirectory(prefix="scfuse-facilities-") as work:
-        compare(binary, work, args.configs)
+        compare(binary, work, args.configs, args.per_flight)
 
 
-def compare(binary, work, configs):
+def facility(seed):
+    """What facility `seed` is, in a few words: hall, UWB rate and noise, VO rate, cruise,
+    hover and case."""
+    toml, case = scenario(seed)
+    keys = {}
+    section = ""
+    for line in toml.splitlines():
+        if line.startswith("["):
+            section = line.strip("[]")
+        elif "=" in line:
+            k, v = (x.strip() for x in line.split("=", 1))
+            keys[f"{section}.{k}"] = v
+    stops = json.loads(keys["flight.stops"])  # a TOML array of numbers is JSON too
+    xs, ys = [p[0] for p in stops], [p[1] for p in stops]
+    hall = f"{(max(xs) - min(xs)) / 1000:.0f}×{(max(ys) - min(ys)) / 1000:.0f} m"
+    return (
+        f"{case}, stops over {hall}, UWB {float(keys['uwb.rate_hz']):.0f} Hz σ "
+        f"{float(keys['uwb.range_sd_mm']):.0f} mm, VO {float(keys['vo.rate_hz']):.0f} Hz, "
+        f"{keys['flight.cruise_mm_s']} mm/s, hovers {keys['flight.hover_s']} s"
+    )
+
+
+def compare(binary, work, configs, per_flight=False):
     """Simulates the facilities into `work` and prints the table for `configs`."""
 
     def run(cmd):
@@ -144,10 +170,13 @@ def compare(binary, work, configs):
         dirs = {name: list(ex.map(flight, seeds)) for name, seeds in SETS.items()}
         print("| configuration | set | stop error mean mm | worst flight mm | path RMSE mm | β said below the UWB's noise |")
         print("|---|---|---|---|---|---|")
+        flights = {}
         for tag, cfg in enumerate(configs):
             for name, ds in dirs.items():
                 res = list(ex.map(lambda d: score(d, cfg, tag), ds))
                 stop = [r[0] for r in res]
+                for seed, e in zip(SETS[name], stop):
+                    flights.setdefault((name, seed), []).append(e)
                 path = [r[1] for r in res]
                 said = sum(r[2] for r in res)
                 print(
@@ -155,6 +184,13 @@ def compare(binary, work, configs):
                     f"{max(stop):.1f} | {statistics.mean(path):.1f} | {said} |"
                 )
                 sys.stdout.flush()
+        if per_flight:
+            print()
+            print("| set | seed | facility | " + " | ".join(configs) + " |")
+            print("|---|---|---|" + "---|" * len(configs))
+            for (name, seed), errs in flights.items():
+                cells = " | ".join(f"{e:.1f}" for e in errs)
+                print(f"| {name} | {seed} | {facility(seed)} | {cells} |")
 
 
 if __name__ == "__main__":
