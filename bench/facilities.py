@@ -39,7 +39,8 @@ def pts(points):
 
 
 def scenario(seed):
-    """The scenario TOML of facility `seed`, and its case."""
+    """The scenario TOML of facility `seed`, its case, and what it is in a few words (the
+    stops' extent, UWB rate and noise, VO rate, cruise, hovers)."""
     rng = random.Random(seed)
     bad = seed >= 100
     w = rng.choice([3000, 6000, 10000, 20000])
@@ -98,7 +99,12 @@ y0 = {zone[1]}
 x1 = {zone[2]}
 y1 = {zone[3]}
 """
-    return toml, case
+    xs, ys = [p[0] for p in stops], [p[1] for p in stops]
+    what = (
+        f"{case}, stops over {(max(xs) - min(xs)) / 1000:.0f}×{(max(ys) - min(ys)) / 1000:.0f} m, "
+        f"UWB {uwb_hz:.0f} Hz σ {range_sd:.0f} mm, VO {vo_hz:.0f} Hz, {cruise} mm/s, hovers {hover} s"
+    )
+    return toml, case, what
 
 
 def main():
@@ -110,28 +116,6 @@ def main():
     binary = os.path.abspath(args.bin)
     with tempfile.TemporaryDirectory(prefix="scfuse-facilities-") as work:
         compare(binary, work, args.configs, args.per_flight)
-
-
-def facility(seed):
-    """What facility `seed` is, in a few words: hall, UWB rate and noise, VO rate, cruise,
-    hover and case."""
-    toml, case = scenario(seed)
-    keys = {}
-    section = ""
-    for line in toml.splitlines():
-        if line.startswith("["):
-            section = line.strip("[]")
-        elif "=" in line:
-            k, v = (x.strip() for x in line.split("=", 1))
-            keys[f"{section}.{k}"] = v
-    stops = json.loads(keys["flight.stops"])  # a TOML array of numbers is JSON too
-    xs, ys = [p[0] for p in stops], [p[1] for p in stops]
-    hall = f"{(max(xs) - min(xs)) / 1000:.0f}×{(max(ys) - min(ys)) / 1000:.0f} m"
-    return (
-        f"{case}, stops over {hall}, UWB {float(keys['uwb.rate_hz']):.0f} Hz σ "
-        f"{float(keys['uwb.range_sd_mm']):.0f} mm, VO {float(keys['vo.rate_hz']):.0f} Hz, "
-        f"{keys['flight.cruise_mm_s']} mm/s, hovers {keys['flight.hover_s']} s"
-    )
 
 
 def compare(binary, work, configs, per_flight=False):
@@ -146,7 +130,7 @@ def compare(binary, work, configs, per_flight=False):
     def flight(seed):
         d = os.path.join(work, f"f{seed}")
         os.makedirs(d)
-        toml, case = scenario(seed)
+        toml, case, _ = scenario(seed)
         with open(os.path.join(d, "scenario-in.toml"), "w") as f:
             f.write(toml)
         run(["simulate", "--scenario", f"{d}/scenario-in.toml", "--case", case, "--seed", str(seed), "--out", d])
@@ -190,7 +174,7 @@ def compare(binary, work, configs, per_flight=False):
             print("|---|---|---|" + "---|" * len(configs))
             for (name, seed), errs in flights.items():
                 cells = " | ".join(f"{e:.1f}" for e in errs)
-                print(f"| {name} | {seed} | {facility(seed)} | {cells} |")
+                print(f"| {name} | {seed} | {scenario(seed)[2]} | {cells} |")
 
 
 if __name__ == "__main__":
