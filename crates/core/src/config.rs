@@ -119,7 +119,9 @@ pub enum UwbVar {
     #[default]
     P,
     /// Beyond SPEC: P times how much larger the filter's x–y innovations run than P and R
-    /// predict ([`crate::filter::Consistency`]), never less than P.
+    /// predict ([`crate::filter::Consistency`]), never less than P, plus the filter's lag;
+    /// for `fusion-avg` and `hybrid`, whose filter takes the mean of the two sensors, also
+    /// the VO's share of that mean, which no innovation shows.
     Consistent,
 }
 
@@ -788,7 +790,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("mavlink.world_to_enu_rad", "rad, counter-clockwise, from the world frame to ENU (0: world x east)"),
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
     ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
-    ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations,\nplus the lag they show)"),
+    ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations,\nplus the lag they show, and for fusion-avg and hybrid the VO's share of their mean)"),
     ("mavlink.z_var_m2", "m²: the variance of z"),
     ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
     ("mavlink.system_id", "MAVLink system id"),

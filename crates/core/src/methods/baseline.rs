@@ -1,7 +1,7 @@
 //! The Table 1 baselines and the paper's future-work hybrid (SPEC §8).
 
 use super::{gate_event, track, worse, Cadence, Fuser, SelfCorrective};
-use crate::config::{Config, Method};
+use crate::config::{Config, Method, UwbVar};
 use crate::derive::RateRules;
 use crate::filter::{Consistency, Tracker};
 use crate::types::{Estimate, Outputs, Sample, Source, StopRecord, P2};
@@ -41,6 +41,78 @@ impl VoWorld {
     }
 }
 
+/// The share of the VO's error in a position averaged from the two sensors, for the
+/// variance `fusion-avg` and `hybrid` send with `mavlink.uwb_var = "consistent"` (beyond
+/// SPEC §13, which sends P).
+///
+/// Their filter takes x = ½(x_o + x_u) (SPEC §8), so half of the VO's error is in every fix
+/// it is given. The VO's error drifts slowly, the filter follows it, and the innovations,
+/// which [`Consistency`] scales P by, never show it: in the simulated worst case the
+/// error ran 4 to 46 times the consistent variance. The two sensors' disagreement
+/// d = x_o − x_u = e_o − e_u does show it: its running mean over [`VoShare::TAU_S`] of data
+/// time, d̄, averages the UWB's noise away, and ¼|d̄|², shared by the two axes, estimates
+/// the squared error ¼|ē_o + ē_u|² of the average's slow part when the slow errors of
+/// the two sensors are independent (both have the same expectation then). That is added to
+/// the variance; the estimates are unchanged.
+#[derive(Clone, Debug, Default)]
+struct VoShare {
+    last_t: Option<f64>,
+    mean: P2,
+}
+
+impl VoShare {
+    /// s: the time constant of the disagreement's mean (about 54 fixes at 27 Hz). Between
+    /// 1 and 5 s the error over the variance moved by 0.1 at most in the test that holds
+    /// it (`the_consistent_variance_matches_the_filtered_uwb_error`).
+    const TAU_S: f64 = 2.0;
+
+    /// A share to keep, with `mavlink.uwb_var = "consistent"` only.
+    fn new(cfg: &Config) -> Option<Self> {
+        (cfg.mavlink.uwb_var == UwbVar::Consistent).then(Self::default)
+    }
+
+    /// The two sensors' positions at `t`: the VO's and the UWB fix's.
+    fn see(&mut self, t: f64, vo: P2, uwb: P2) {
+        let w = self
+            .last_t
+            .map_or(1.0, |t0| 1.0 - (-(t - t0).max(0.0) / Self::TAU_S).exp());
+        self.mean += (vo - uwb - self.mean) * w;
+        self.last_t = Some(t);
+    }
+
+    /// Per axis (mm²): ¼|d̄|² over the two axes.
+    fn var(&self) -> f64 {
+        self.mean.norm_squared() / 8.0
+    }
+}
+
+/// A fix averaged with the VO position `vo` when that is no older than `max_age` (SPEC §8),
+/// its disagreement kept by `share`; the fix alone otherwise.
+fn averaged(
+    share: &mut Option<VoShare>,
+    vo: Option<(f64, P2)>,
+    t: f64,
+    uwb: P2,
+    max_age: f64,
+) -> P2 {
+    match vo {
+        Some((tv, p)) if t - tv <= max_age => {
+            if let Some(s) = share.as_mut() {
+                s.see(t, p, uwb);
+            }
+            (p + uwb) * 0.5
+        }
+        _ => uwb,
+    }
+}
+
+/// The variance of a fused output: the filter's, plus the VO's share when kept.
+fn fused_var(filter: &Tracker<1>, share: &Option<VoShare>) -> Option<f64> {
+    filter
+        .position_var()
+        .map(|v| v + share.as_ref().map_or(0.0, VoShare::var))
+}
+
 /// The Table 1 baselines (SPEC §8): `vo`, `uwb`, `ctra-uwb`, `fusion-avg`,
 /// `fusion-direct`.
 #[derive(Clone, Debug)]
@@ -51,6 +123,8 @@ pub struct Baseline {
     direct: Tracker<2>,
     last_vo: Option<(f64, P2)>,
     vo_cadence: Cadence,
+    /// `fusion-avg`'s VO share, with `mavlink.uwb_var = "consistent"`.
+    vo_share: Option<VoShare>,
 }
 
 impl Baseline {
@@ -63,6 +137,7 @@ impl Baseline {
             direct: Tracker::new(cfg).precise_channel(1),
             last_vo: None,
             vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s, cfg),
+            vo_share: VoShare::new(cfg).filter(|_| method == Method::FusionAvg),
         }
     }
 
@@ -102,13 +177,11 @@ impl Fuser for Baseline {
             }
             (Method::FusionAvg, Sample::Uwb(u)) => {
                 let max_age = self.vo_cadence.limit();
-                let x = match self.last_vo {
-                    Some((tv, p)) if t - tv <= max_age => (p + u.p_world_mm) * 0.5,
-                    _ => u.p_world_mm,
-                };
+                let x = averaged(&mut self.vo_share, self.last_vo, t, u.p_world_mm, max_age);
                 track(out, &mut self.single, 0, t, x);
                 if let Some(p) = self.single.position() {
-                    Self::row(out, t, p, Source::Fused, self.single.position_var());
+                    let var = fused_var(&self.single, &self.vo_share);
+                    Self::row(out, t, p, Source::Fused, var);
                 }
             }
             (Method::FusionDirect, s) => {
@@ -169,6 +242,8 @@ pub struct Hybrid {
     fusion: Tracker<1>,
     beta_mm: f64,
     vo_cadence: Cadence,
+    /// The fusion's VO share, with `mavlink.uwb_var = "consistent"`.
+    vo_share: Option<VoShare>,
     scratch: Outputs,
 }
 
@@ -180,6 +255,7 @@ impl Hybrid {
             fusion: Tracker::new(cfg),
             beta_mm: cfg.correction.beta_mm,
             vo_cadence: Cadence::new(cfg.correction.fusion_vo_max_age_s, cfg),
+            vo_share: VoShare::new(cfg),
             scratch: Outputs::default(),
         }
     }
@@ -192,10 +268,8 @@ impl Fuser for Hybrid {
         }
         if let Sample::Uwb(u) = sample {
             let max_age = self.vo_cadence.limit();
-            let x = match self.sc.last_y_o() {
-                Some((tv, p)) if u.t_s - tv <= max_age => (p + u.p_world_mm) * 0.5,
-                _ => u.p_world_mm,
-            };
+            let last_y_o = self.sc.last_y_o();
+            let x = averaged(&mut self.vo_share, last_y_o, u.t_s, u.p_world_mm, max_age);
             // Not `track`: this filter restarts at the same UWB gaps as the self-corrective
             // one, whose `filter_restart` events `sc` already reports below.
             self.fusion.push(0, u.t_s, x);
@@ -211,7 +285,7 @@ impl Fuser for Hybrid {
                 Some(p) => out.estimate(Estimate {
                     p_world_mm: p,
                     source: Source::Fused,
-                    var_mm2: self.fusion.position_var(),
+                    var_mm2: fused_var(&self.fusion, &self.vo_share),
                     ..e
                 }),
                 None => out.estimate(e),
@@ -252,5 +326,45 @@ impl Fuser for Hybrid {
 
     fn method(&self) -> Method {
         Method::Hybrid
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::p2;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A VO off by a constant 40 mm in x beside exact fixes: the average is off by 20 mm, a
+    /// mean square of 200 mm² per axis, which is what the share says once the disagreement's
+    /// mean has settled. With fixes scattering by 60 mm around the same place it says about
+    /// that too: the noise is averaged away, bar the ~8 mm² its mean keeps.
+    #[test]
+    fn the_vo_share_is_the_squared_error_half_the_vo_offset_puts_in_the_average() {
+        let vo = p2(1040.0, 500.0);
+        let mut share = VoShare::default();
+        for k in 0..400 {
+            share.see(f64::from(k) / 27.0, vo, p2(1000.0, 500.0));
+        }
+        assert!((share.var() - 200.0).abs() < 1e-9, "{}", share.var());
+        let mut noisy = VoShare::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let noise = Normal::new(0.0, 60.0).expect("σ > 0");
+        let mut vars = Vec::new();
+        for k in 0..2700 {
+            let fix = p2(
+                1000.0 + noise.sample(&mut rng),
+                500.0 + noise.sample(&mut rng),
+            );
+            noisy.see(f64::from(k) / 27.0, vo, fix);
+            if k >= 270 {
+                vars.push(noisy.var());
+            }
+        }
+        let mean = vars.iter().sum::<f64>() / vars.len() as f64;
+        assert!((190.0..230.0).contains(&mean), "{mean}");
+        // SPEC's P is sent by default: no share kept.
+        assert!(VoShare::new(&Config::default()).is_none());
     }
 }

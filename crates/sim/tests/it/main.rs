@@ -271,9 +271,11 @@ fn variance_fit(
 /// `fusion-direct`'s fused rows, whose filter the VO pulls, must not understate it by
 /// more than 2 either (where the VO is right they overstate it: the UWB's innovations
 /// read its noise beside a P the VO keeps small). `fusion-avg` filters the mean of the
-/// two sensors, so a VO's drift is in every fix it takes and no innovation shows it:
-/// there "consistent" must only be ten times nearer than P, as for every method. SPEC's
-/// P (`"p"`) must understate it 20-fold or more everywhere.
+/// two sensors, so half a VO's drift is in every fix it takes and no innovation shows it;
+/// "consistent" adds that share, read from the two sensors' disagreement, and must be
+/// within 0.5 to 2 there too (4.3 to 46 in the worst case without it). Everywhere
+/// "consistent" must be ten times nearer than P, and SPEC's P (`"p"`) must understate the
+/// error 20-fold or more.
 #[test]
 fn the_consistent_variance_matches_the_filtered_uwb_error() {
     use scfuse_core::config::UwbVar;
@@ -297,7 +299,8 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
                 (Method::CtraUwb, 0.5, 2.0),
                 (Method::SelfCorrective, 0.5, 2.0),
                 (Method::FusionDirect, 0.0, 2.0),
-                (Method::FusionAvg, 0.0, f64::INFINITY),
+                (Method::FusionAvg, 0.5, 2.0),
+                (Method::Hybrid, 0.5, 2.0),
             ] {
                 // Over the three flights, both phases.
                 let ratio = |v: UwbVar| {
