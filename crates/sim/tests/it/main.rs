@@ -276,21 +276,26 @@ fn variance_fit(
 /// within 0.5 to 2 there too (4.3 to 46 in the worst case without it). Everywhere
 /// "consistent" must be ten times nearer than P, and SPEC's P (`"p"`) must understate the
 /// error 20-fold or more.
-#[test]
-fn the_consistent_variance_matches_the_filtered_uwb_error() {
-    use scfuse_core::config::UwbVar;
-    use scfuse_core::metrics::VarianceFit;
+/// The scenarios the variances sent are held to: the laboratory, its UWB at 10 Hz, its UWB
+/// twice as noisy, and the noisy hall.
+fn variance_scenarios() -> [(&'static str, scfuse_sim::Scenario); 4] {
     let mut ten_hz = scfuse_sim::Scenario::default();
     ten_hz.uwb.rate_hz = 10.0;
     let mut twice = scfuse_sim::Scenario::default();
     twice.uwb.range_sd_mm *= 2.0;
-    let scenarios = [
+    [
         ("laboratory", scfuse_sim::Scenario::default()),
         ("UWB at 10 Hz", ten_hz),
         ("UWB twice as noisy", twice),
         ("noisy hall", noisy_hall()),
-    ];
-    for (name, sc) in &scenarios {
+    ]
+}
+
+#[test]
+fn the_consistent_variance_matches_the_filtered_uwb_error() {
+    use scfuse_core::config::UwbVar;
+    use scfuse_core::metrics::VarianceFit;
+    for (name, sc) in &variance_scenarios() {
         for case in Case::ALL {
             let flights: Vec<_> = (1..=3)
                 .map(|seed| scfuse_sim::simulate(sc, case, seed))
@@ -535,5 +540,49 @@ mod faults {
         let (a, b) = (get(&spec, "none"), get(&near, "none"));
         assert!((a.stop_err_mean_mm - b.stop_err_mean_mm).abs() < 0.5);
         assert!(b.worst_err_mm <= a.worst_err_mm + 1.0);
+    }
+}
+
+/// The VO's variance is configured (`mavlink.vo_var_m2`, SPEC §13), not measured: the
+/// self-corrective rows whose source is the VO, over the same scenarios (three flights of
+/// each case), err by what it says in the laboratory and by more where the UWB that
+/// corrects the VO is noisier or sparser. The selection keeps it bounded (the VO is output
+/// only within β of the filtered UWB): the mean squared error per axis over the configured
+/// variance must stay below 6, and not below 0.5.
+#[test]
+fn the_configured_vo_variance_against_the_vo_rows_error() {
+    use scfuse_core::types::Source;
+    let cfg = scfuse_core::Config::default();
+    let vo_var_mm2 = cfg.mavlink.vo_var_m2 * 1e6;
+    for (name, sc) in &variance_scenarios() {
+        for case in Case::ALL {
+            let (mut err2, mut n) = (0.0, 0usize);
+            for seed in 1..=3 {
+                let logs = scfuse_sim::simulate(sc, case, seed);
+                let plan = logs.plan_points();
+                let out = scfuse_core::run::replay(
+                    Method::SelfCorrective,
+                    &cfg,
+                    &plan,
+                    &logs.uwb,
+                    &logs.vo,
+                );
+                let mut truth = scfuse_core::metrics::TruthCursor::new(&logs.truth);
+                for e in out.estimates.iter().filter(|e| e.source == Source::Vo) {
+                    if let Some(t) = truth.at(e.t_s) {
+                        err2 += 0.5 * (e.p_world_mm - t).norm_squared();
+                        n += 1;
+                    }
+                }
+            }
+            assert!(n > 1000, "{name} {case:?}: {n} VO rows");
+            let ratio = err2 / n as f64 / vo_var_mm2;
+            eprintln!(
+                "{name}, {case:?}: the VO rows err by {:.1} mm per axis, over the configured \
+                 variance {ratio:.2}",
+                (err2 / n as f64).sqrt()
+            );
+            assert!((0.5..6.0).contains(&ratio), "{name} {case:?}: {ratio:.2}");
+        }
     }
 }
