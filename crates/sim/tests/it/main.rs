@@ -263,19 +263,6 @@ fn variance_fit(
     scfuse_core::metrics::variance_fit(&out.estimates, &logs.truth, &windows)
 }
 
-/// Beyond SPEC: with `mavlink.uwb_var = "consistent"` the variance carried by the
-/// estimates made from filtered UWB (what `stream --mavlink` sends) must match the error
-/// the truth shows, as a mean over a flight: the mean squared error per axis over the mean
-/// variance within 0.5 to 2, on the laboratory, a UWB at 10 Hz, a UWB twice as noisy and
-/// the noisy hall, both cases, three flights each, for `ctra-uwb` and self-corrective.
-/// `fusion-direct`'s fused rows, whose filter the VO pulls, must not understate it by
-/// more than 2 either (where the VO is right they overstate it: the UWB's innovations
-/// read its noise beside a P the VO keeps small). `fusion-avg` filters the mean of the
-/// two sensors, so half a VO's drift is in every fix it takes and no innovation shows it;
-/// "consistent" adds that share, read from the two sensors' disagreement, and must be
-/// within 0.5 to 2 there too (4.3 to 46 in the worst case without it). Everywhere
-/// "consistent" must be ten times nearer than P, and SPEC's P (`"p"`) must understate the
-/// error 20-fold or more.
 /// The scenarios the variances sent are held to: the laboratory, its UWB at 10 Hz, its UWB
 /// twice as noisy, and the noisy hall.
 fn variance_scenarios() -> [(&'static str, scfuse_sim::Scenario); 4] {
@@ -291,6 +278,20 @@ fn variance_scenarios() -> [(&'static str, scfuse_sim::Scenario); 4] {
     ]
 }
 
+/// Beyond SPEC: with `mavlink.uwb_var = "consistent"` the variance carried by the
+/// estimates made from filtered UWB (what `stream --mavlink` sends) must match the error
+/// the truth shows, as a mean over a flight: the mean squared error per axis over the mean
+/// variance within 0.5 to 2, on the laboratory, a UWB at 10 Hz, a UWB twice as noisy and
+/// the noisy hall, both cases, three flights each, for `ctra-uwb` and self-corrective.
+/// `fusion-direct`'s fused rows, whose filter the VO pulls, must not understate it by
+/// more than 2 either (where the VO is right they overstate it: the UWB's innovations
+/// read its noise beside a P the VO keeps small). `fusion-avg`, and `hybrid`'s fusion,
+/// filter the mean of the two sensors, so half a VO's drift is in every fix they take and
+/// no innovation shows it;
+/// "consistent" adds that share, read from the two sensors' disagreement, and must be
+/// within 0.5 to 2 there too (4.3 to 46 in the worst case without it). Everywhere
+/// "consistent" must be ten times nearer than P, and SPEC's P (`"p"`) must understate the
+/// error 20-fold or more.
 #[test]
 fn the_consistent_variance_matches_the_filtered_uwb_error() {
     use scfuse_core::config::UwbVar;
