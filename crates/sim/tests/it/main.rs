@@ -289,7 +289,8 @@ fn variance_scenarios() -> [(&'static str, scfuse_sim::Scenario); 4] {
 /// filter the mean of the two sensors, so half a VO's drift is in every fix they take and
 /// no innovation shows it;
 /// "consistent" adds that share, read from the two sensors' disagreement, and must be
-/// within 0.5 to 2 there too (4.3 to 46 in the worst case without it). Everywhere
+/// within 0.5 to 2 there too (`fusion-avg`: 4.3 to 46 in the worst case without it;
+/// `hybrid`, which averages the corrected VO, about the same with it or without). Everywhere
 /// "consistent" must be ten times nearer than P, and SPEC's P (`"p"`) must understate the
 /// error 20-fold or more.
 #[test]
