@@ -198,6 +198,12 @@ pub fn run(a: Args) -> Result<()> {
             st.non_finite
         );
     }
+    if st.repeats_skipped > 0 {
+        eprintln!(
+            "scfuse: note: {} UWB fixes skipped, each repeating the position of the fix before it exactly (ekf.skip_repeats)",
+            st.repeats_skipped
+        );
+    }
     Ok(())
 }
 

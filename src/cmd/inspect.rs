@@ -107,6 +107,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
     json!({
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
+        "uwb_repeated_positions": f.uwb_repeats.count(),
         "uwb_sigma_mm": f.uwb_sigma_mm,
         "vo_sigma_mm": f.vo_sigma_mm,
         "vo": cadence(&f.vo),
@@ -229,6 +230,24 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             out,
             "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours){against_r}"
         );
+    }
+    let r = &f.uwb_repeats;
+    if r.count() > 0 {
+        let _ = writeln!(
+            out,
+            "uwb repeats: {} fixes repeat the position of the fix before them exactly ({} at a later time, {} at the same time){}",
+            r.count(),
+            r.later,
+            r.same_time,
+            if cfg.ekf.skip_repeats {
+                "; fuse skips them (ekf.skip_repeats)"
+            } else {
+                ""
+            }
+        );
+    }
+    if r.many() && !cfg.ekf.skip_repeats {
+        warn.push(r.message());
     }
     rate_warnings(cfg, f, &mut warn);
     if let Some(vo) = &a.vo {

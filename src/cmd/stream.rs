@@ -618,6 +618,11 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
     if sinks.restart_cmd_errors > 0 {
         line.push_str(&format!(" restart_cmd_errors={}", sinks.restart_cmd_errors));
     }
+    // Accepted, and skipped by `ekf.skip_repeats` (beyond SPEC).
+    let repeats = engine.pipeline().stats().repeats_skipped;
+    if repeats > 0 {
+        line.push_str(&format!(" uwb_repeats_skipped={repeats}"));
+    }
     eprintln!("{line}");
 }
 

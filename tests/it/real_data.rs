@@ -193,6 +193,84 @@ fn the_real_pozyx_export_imports() {
     assert!(e.contains("samples written"), "{e}");
 }
 
+/// Beyond SPEC: the genuine Pozyx export repeats no fix, and the dataset authors' join of
+/// the same tag's fixes onto a people counter's clock (the first 200 rows of
+/// `XOVIS_UWB.csv`, each counter row given the nearest fix) repeats 40 of 200. `inspect`
+/// counts and warns about those, and not about the export; `fuse` warns the same way, and
+/// with `ekf.skip_repeats` skips them, saying how many.
+#[test]
+fn a_real_uwb_log_joined_onto_another_clock_is_told_by_its_repeated_fixes() {
+    let d = Scratch::new("real-repeats");
+    let sdu = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sdu-pozyx-occupant");
+    ok(scfuse(&[
+        "import",
+        "csv",
+        &format!("{sdu}/XOVIS_UWB_head.csv"),
+        "--delimiter",
+        ";",
+        "--kind",
+        "uwb",
+        "--map",
+        "t_ms=XOVIS_TIME",
+        "--map",
+        "x_mm=UWB_X",
+        "--map",
+        "y_mm=UWB_Y",
+        "--out",
+        &d.s("joined.csv"),
+    ]));
+    ok(scfuse(&[
+        "import",
+        "pozyx",
+        &format!("{sdu}/raw_uwbtags_head.csv"),
+        "--out",
+        &d.s("export.csv"),
+    ]));
+    let inspect = |log: &str| stdout(&scfuse(&["inspect", "--uwb", &d.s(log)]));
+    let joined = inspect("joined.csv");
+    assert!(
+        joined.contains(
+            "uwb repeats: 40 fixes repeat the position of the fix before them exactly (32 at a \
+             later time, 8 at the same time)"
+        ) && joined.contains("warning: 40 of 200 UWB fixes (20 %) repeat"),
+        "{joined}"
+    );
+    let export = inspect("export.csv");
+    assert!(
+        export.contains("0 repeated times")
+            && !export.contains("uwb repeats")
+            && !export.contains("repeat the position"),
+        "{export}"
+    );
+    std::fs::write(d.path("plan.csv"), "0,0\n1000,0\n").expect("plan");
+    std::fs::write(d.path("vo.csv"), "t_s,x_mm,y_mm\n0,0,0\n").expect("vo");
+    std::fs::write(d.path("skip.toml"), "[ekf]\nskip_repeats = true\n").expect("config");
+    let run = |extra: &[&str]| {
+        let (p, u, v, o) = (
+            d.s("plan.csv"),
+            d.s("joined.csv"),
+            d.s("vo.csv"),
+            d.s("fused.csv"),
+        );
+        let mut args = vec![
+            "fuse", "--plan", &p, "--uwb", &u, "--vo", &v, "--method", "ctra-uwb", "--out", &o,
+        ];
+        args.extend_from_slice(extra);
+        let e = ok(scfuse(&args));
+        (e, d.read("fused.csv").lines().count() - 1)
+    };
+    let (spec, rows) = run(&[]);
+    assert!(spec.contains("40 of 200 UWB fixes (20 %) repeat"), "{spec}");
+    assert_eq!(rows, 200, "SPEC: a row a fix");
+    let skip = d.s("skip.toml");
+    let (skipped, rows) = run(&["--config", &skip]);
+    assert!(
+        skipped.contains("40 UWB fixes skipped") && !skipped.contains("of 200 UWB fixes"),
+        "{skipped}"
+    );
+    assert_eq!(rows, 160, "a row a fix taken");
+}
+
 const LABYRINTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tuc-labyrinth");
 
 /// The numbers of the labyrinth file `name` whose lines start with `kind`, a line each.

@@ -442,6 +442,11 @@ pub struct EkfConfig {
     pub gate_k: f64,
     /// `gate_k`: the window (s) of the median distance.
     pub gate_window_s: f64,
+    /// Beyond SPEC: a UWB fix that repeats the position of the fix before it exactly
+    /// (a row written twice, or a fix read again by a logger polling faster than the UWB
+    /// updates) is skipped before every method, and counted (`whole::Repeats`). SPEC's
+    /// (false) filters it as a new fix, and warns when there are many.
+    pub skip_repeats: bool,
 }
 
 impl Default for EkfConfig {
@@ -457,6 +462,7 @@ impl Default for EkfConfig {
             gap_s: 1.0,
             gate_k: 0.0,
             gate_window_s: 1.0,
+            skip_repeats: false,
         }
     }
 }
@@ -748,6 +754,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("ekf.gap_s", "s: a UWB gap longer than this re-initialises the filter (SPEC §4)"),
     ("ekf.gate_k", "beyond SPEC: leave out of the filter a fix this many median distances from\nthe median of the 5 before it (a gross fix), with a warning; 0 keeps every fix"),
     ("ekf.gate_window_s", "s: the window of gate_k's median distance"),
+    ("ekf.skip_repeats", "beyond SPEC: skip, and count, a UWB fix that repeats the position of the fix\nbefore it exactly (a row written twice, a log resampled or polled faster than the\nUWB updates); false filters it again, as SPEC §4 does, with a warning when many do"),
     ("derive.window_s", "s: the §5 least-squares window W"),
     ("derive.v_min_mm_s", "mm/s: the static test's speed floor (SPEC §5)"),
     ("derive.k_sig", "the static test: |v| ≤ max(v_min_mm_s, k_sig σ_v) is static (SPEC §5)"),

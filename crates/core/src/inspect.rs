@@ -15,7 +15,7 @@ use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
-use crate::whole::Whole;
+use crate::whole::{Repeats, Whole};
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -486,6 +486,9 @@ pub struct Inspection {
     /// What `fuse` checks of the logs as a whole at its end ([`Whole`]: time bases and
     /// length units), of the rows in time order.
     pub whole: Whole,
+    /// The UWB fixes that repeat the position of the fix before them exactly, of the rows
+    /// in time order, as `fuse` counts them ([`Repeats`]).
+    pub uwb_repeats: Repeats,
 }
 
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
@@ -546,6 +549,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_al),
         plan_order,
         whole: Whole::of(&uwb_al, &vo_al, plan),
+        uwb_repeats: Repeats::of(&uwb_ok),
     }
 }
 

@@ -396,6 +396,115 @@ impl Whole {
     }
 }
 
+/// Share of the UWB fixes repeating the one before them ([`Repeats`]) at or above which a
+/// run says so. A real fix does not repeat the one before it: at the whole millimetres a
+/// Pozyx reports and a σ of 10 mm per axis, two fixes in a row agree in both coordinates
+/// about once in 1,300 (1/(4πσ²)), and at 5 mm once in 300. A log resampled onto another
+/// sensor's clock repeats a third of its fixes or more (the nearest-time join in
+/// `../shared/data/sdu-pozyx-occupant`, `XOVIS_UWB.csv`: 301 of 939 rows), one read twice
+/// as fast as the UWB updates half of them.
+pub const REPEAT_SHARE: f64 = 0.05;
+
+/// The fewest repeats a run says ([`REPEAT_SHARE`]).
+pub const REPEAT_MIN: u64 = 20;
+
+/// UWB fixes that repeat the position of the fix before them exactly, both coordinates
+/// bit for bit (beyond SPEC; README, "Repeated fixes"): rows written twice, at the same
+/// time, or a fix read again later, by a logger polling faster than the UWB updates or a
+/// log resampled onto another clock. SPEC §4 filters each as a new measurement (at the same
+/// time, an update without a prediction), which weighs a repeated fix twice and lets the
+/// filter follow the noise; `ekf.skip_repeats` takes each fix once. Kept per fix: the
+/// previous position and three counts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Repeats {
+    last: Option<P2>,
+    /// Fixes seen.
+    pub fixes: u64,
+    /// Repeats at the time of the fix before them.
+    pub same_time: u64,
+    /// Repeats at a later time.
+    pub later: u64,
+    /// Whether [`Repeats::warning`] has said it.
+    said: bool,
+}
+
+impl Repeats {
+    /// The counts over a whole log (in time order), as a run would make them.
+    pub fn of(uwb: &[crate::UwbSample]) -> Self {
+        let mut r = Self::default();
+        let mut before = f64::NEG_INFINITY;
+        for u in uwb {
+            r.see(u.p_world_mm, u.t_s == before);
+            before = u.t_s;
+        }
+        r
+    }
+
+    /// Takes the next fix, in time order (`same_time`: at the time of the fix before);
+    /// whether it repeats that fix's position.
+    #[inline]
+    pub fn see(&mut self, p: P2, same_time: bool) -> bool {
+        self.fixes += 1;
+        let repeat = self.last == Some(p);
+        self.last = Some(p);
+        if repeat {
+            if same_time {
+                self.same_time += 1;
+            } else {
+                self.later += 1;
+            }
+        }
+        repeat
+    }
+
+    /// Repeats seen.
+    pub fn count(&self) -> u64 {
+        self.same_time + self.later
+    }
+
+    /// Whether they are [`REPEAT_MIN`] and [`REPEAT_SHARE`] of the fixes, or more.
+    pub fn many(&self) -> bool {
+        let n = self.count();
+        n >= REPEAT_MIN && n as f64 >= REPEAT_SHARE * self.fixes as f64
+    }
+
+    /// The warning, once, when there are [`Repeats::many`] and `ekf.skip_repeats` is off
+    /// (`skipping` false); nothing with it on, whose skips the input counters report.
+    pub fn warning(&mut self, skipping: bool) -> Option<String> {
+        if self.said || skipping || !self.many() {
+            return None;
+        }
+        self.said = true;
+        Some(self.message())
+    }
+
+    /// What [`Repeats::warning`] says, whether or not it has been said.
+    pub fn message(&self) -> String {
+        let n = self.count();
+        let kinds: Vec<String> = [
+            (
+                self.later,
+                "at a later time: a log resampled onto another clock, or read faster than \
+                 the UWB updates",
+            ),
+            (self.same_time, "at the same time: rows written twice"),
+        ]
+        .iter()
+        .filter(|(k, _)| *k > 0)
+        .map(|(k, what)| format!("{k} {what}"))
+        .collect();
+        format!(
+            "{n} of {} UWB fixes ({:.0} %) repeat the position of the fix before them exactly \
+             ({}): each is filtered as a new fix (SPEC §4), which weighs it twice and lets the \
+             filter follow the noise; ekf.skip_repeats = true takes each fix once (README, \
+             \"Repeated fixes\")",
+            self.fixes,
+            100.0 * n as f64 / self.fixes.max(1) as f64,
+            kinds.join("; ")
+        )
+    }
+}
+
 /// One log's spread is within this factor of 1000 times the other's before the smaller
 /// one is taken to be in metres ([`length_warnings`]): tracks of one flight in one unit
 /// spread alike, within a few times of each other (a VO that loses its references; a plan
@@ -834,5 +943,60 @@ mod tests {
         }
         assert_eq!(w.behind, 2 * EARLY_EVERY);
         assert_eq!(w.said().len(), 1, "the tenth, said once");
+    }
+
+    /// Repeats are counted by kind against the fix before, said once past both floors,
+    /// and not at all while `ekf.skip_repeats` skips them.
+    #[test]
+    fn repeated_fixes_are_counted_by_kind_and_said_once_past_both_floors() {
+        let p = |k: u64| P2::new(k as f64, 0.5);
+        let mut r = Repeats::default();
+        // A fix, the same fix at the same time, then read again later: one of each kind.
+        assert!(!r.see(p(0), false));
+        assert!(r.see(p(0), true));
+        assert!(r.see(p(0), false));
+        // The same position after another one is no repeat.
+        assert!(!r.see(p(1), false));
+        assert!(!r.see(p(0), false));
+        assert_eq!((r.fixes, r.same_time, r.later, r.count()), (5, 1, 1, 2));
+        assert!(!r.many(), "fewer than REPEAT_MIN");
+        // 19 more fixes read again later: 21 repeats in 43 fixes.
+        for k in 2..21 {
+            r.see(p(k), false);
+            r.see(p(k), false);
+        }
+        assert_eq!(r.count(), 21);
+        assert!(r.many());
+        assert_eq!(
+            r.warning(true),
+            None,
+            "skipped repeats are counted, not warned"
+        );
+        let w = r.warning(false).expect("said");
+        assert!(
+            w.starts_with("21 of 43 UWB fixes (49 %)")
+                && w.contains("20 at a later time")
+                && w.contains("1 at the same time")
+                && w.contains("ekf.skip_repeats = true"),
+            "{w}"
+        );
+        assert_eq!(r.warning(false), None, "once");
+        // One in 25 fixes, many of them: below the share.
+        let mut sparse = Repeats::default();
+        for k in 0..1000 {
+            sparse.see(p(k), false);
+            if k % 25 == 0 {
+                sparse.see(p(k), false);
+            }
+        }
+        assert_eq!(sparse.count(), 40);
+        assert!(!sparse.many(), "4 % is below REPEAT_SHARE");
+        // A whole log gives the counts a run makes.
+        let log: Vec<UwbSample> = [(0.0, 0), (0.0, 0), (0.1, 0), (0.2, 1)]
+            .iter()
+            .map(|&(t, k)| UwbSample::at(t, p(k)))
+            .collect();
+        let of = Repeats::of(&log);
+        assert_eq!((of.fixes, of.same_time, of.later), (4, 1, 1));
     }
 }

@@ -244,6 +244,71 @@ mod tests {
         samples
     }
 
+    /// Beyond SPEC: `ekf.skip_repeats` skips a UWB fix that repeats the one before it, so
+    /// a log whose every fix was read again half a period later, or written twice, runs
+    /// exactly as the log without the repeats; SPEC's default filters them, and warns.
+    #[test]
+    fn skipped_repeats_give_the_run_of_the_log_without_them() {
+        let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
+        let base = hover(P2::new(1000.0, 0.0), 20.0, 540, 5);
+        let with_repeats = |same_time: bool| -> Vec<Sample> {
+            let mut out = Vec::new();
+            for s in &base {
+                out.push(*s);
+                if let Sample::Uwb(u) = s {
+                    let dt = if same_time { 0.0 } else { 0.5 / 27.0 };
+                    out.push(Sample::Uwb(UwbSample::at(u.t_s + dt, u.p_world_mm)));
+                }
+            }
+            // The merge's order: by time, UWB first on equal times (SPEC §2).
+            out.sort_by(|a, b| {
+                a.t_s()
+                    .total_cmp(&b.t_s())
+                    .then(matches!(a, Sample::Vo(_)).cmp(&matches!(b, Sample::Vo(_))))
+            });
+            out
+        };
+        let run = |cfg: &Config, m: Method, samples: &[Sample]| {
+            let mut p = Pipeline::new(m, cfg, &plan, false);
+            let mut out = Outputs::default();
+            for s in samples {
+                assert!(p.push(s, &mut out));
+            }
+            p.finish(&mut out);
+            (out, p.stats(), p.warnings().whole.clone())
+        };
+        let spec = Config::default();
+        let mut skip = Config::default();
+        skip.ekf.skip_repeats = true;
+        for m in [Method::SelfCorrective, Method::CtraUwb, Method::FusionAvg] {
+            let (plain, _, _) = run(&spec, m, &base);
+            for same_time in [false, true] {
+                let logs = with_repeats(same_time);
+                let (skipped, st, whole) = run(&skip, m, &logs);
+                assert_eq!(st.repeats_skipped, 540, "{m:?}");
+                assert!(
+                    whole.iter().all(|(_, w)| !w.contains("repeat")),
+                    "{whole:?}"
+                );
+                assert_eq!(skipped.estimates, plain.estimates, "{m:?} {same_time}");
+                let (filtered, st, whole) = run(&spec, m, &logs);
+                assert_eq!(st.repeats_skipped, 0);
+                assert_ne!(
+                    filtered.estimates, plain.estimates,
+                    "{m:?}: SPEC filters them"
+                );
+                let said: Vec<_> = whole.iter().filter(|(_, w)| w.contains("repeat")).collect();
+                assert_eq!(said.len(), 1, "{m:?}: {whole:?}");
+                // Said early, at the 1024th fix, as a stream would need it.
+                assert!(
+                    said[0].1.starts_with("512 of 1024 UWB fixes (50 %)"),
+                    "{}",
+                    said[0].1
+                );
+            }
+        }
+    }
+
     /// A plan whose consecutive stops are closer than 2γ is warned about once, at the first
     /// sample, by the methods with a detector; the others and a plan spread out say nothing.
     #[test]

@@ -7,7 +7,7 @@ use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
 use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
-use crate::whole::Whole;
+use crate::whole::{Repeats, Whole, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
 /// rebase and with it ([`Pipeline::set_clock_rebase`]).
@@ -44,6 +44,9 @@ pub struct InputStats {
     pub non_finite: u64,
     /// Samples dropped for a timestamp before the previous one of the same sensor.
     pub out_of_order: u64,
+    /// UWB fixes accepted and skipped for repeating the position of the fix before them
+    /// exactly (`ekf.skip_repeats`, beyond SPEC; counted in `accepted` too).
+    pub repeats_skipped: u64,
 }
 
 /// The warning events of a run besides the dropped input samples (which [`InputStats`]
@@ -142,6 +145,10 @@ pub struct Pipeline {
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
     /// they come, and at the end.
     whole: Option<Whole>,
+    /// The UWB fixes that repeat the one before them (beyond SPEC), for every method.
+    repeats: Repeats,
+    /// `ekf.skip_repeats`.
+    skip_repeats: bool,
 }
 
 impl Pipeline {
@@ -161,6 +168,8 @@ impl Pipeline {
             recheck: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
+            repeats: Repeats::default(),
+            skip_repeats: cfg.ekf.skip_repeats,
         }
     }
 
@@ -305,13 +314,24 @@ impl Pipeline {
             Sample::Uwb(_) => &mut self.last_uwb_t,
             Sample::Vo(_) => &mut self.last_vo_t,
         };
-        if s.t_s() < *last {
-            let previous = *last;
+        let previous = *last;
+        if s.t_s() < previous {
             self.drop_out_of_order(matches!(s, Sample::Vo(_)), s.t_s(), previous, out);
             return false;
         }
         *last = s.t_s();
         self.stats.accepted += 1;
+        if let Sample::Uwb(u) = s {
+            let repeat = self.repeats.see(u.p_world_mm, u.t_s == previous);
+            if self.repeats.fixes.is_multiple_of(EARLY_EVERY as u64) {
+                self.say_repeats(u.t_s, out);
+            }
+            if repeat && self.skip_repeats {
+                // No new fix: no method sees it, nor do the checks of the logs.
+                self.stats.repeats_skipped += 1;
+                return true;
+            }
+        }
         let before = out.events.len();
         let whole = self.whole.as_mut().is_some_and(|w| w.push(s));
         if let Some(c) = self.opening.as_mut() {
@@ -343,6 +363,15 @@ impl Pipeline {
     #[inline(never)]
     fn say_whole_now(&mut self, t: f64, out: &mut Outputs) {
         for message in self.whole.as_mut().map(Whole::said).unwrap_or_default() {
+            self.say_whole(t, message, out);
+        }
+    }
+
+    /// Emits [`Repeats::warning`], if it has something to say (once).
+    #[cold]
+    #[inline(never)]
+    fn say_repeats(&mut self, t: f64, out: &mut Outputs) {
+        if let Some(message) = self.repeats.warning(self.skip_repeats) {
             self.say_whole(t, message, out);
         }
     }
@@ -387,6 +416,7 @@ impl Pipeline {
             )
         });
         let unsaid: Vec<String> = unsaid.collect();
+        let repeats = self.repeats.warning(self.skip_repeats);
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
@@ -402,6 +432,7 @@ impl Pipeline {
             .unwrap_or_default()
             .into_iter()
             .chain(unsaid)
+            .chain(repeats)
             .chain(most_missed)
             .chain(self.fuser.run_notes())
         {
