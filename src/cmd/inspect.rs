@@ -107,7 +107,10 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
     json!({
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
-        "uwb_repeated_positions": f.uwb_repeats.count(),
+        "uwb_repeats": {
+            "later": f.uwb_repeats.later,
+            "same_time": f.uwb_repeats.same_time,
+        },
         "uwb_sigma_mm": f.uwb_sigma_mm,
         "vo_sigma_mm": f.vo_sigma_mm,
         "vo": cadence(&f.vo),

@@ -235,6 +235,15 @@ fn a_real_uwb_log_joined_onto_another_clock_is_told_by_its_repeated_fixes() {
         ) && joined.contains("warning: 40 of 200 UWB fixes (20 %) repeat"),
         "{joined}"
     );
+    let j: serde_json::Value = serde_json::from_str(&stdout(&scfuse(&[
+        "inspect",
+        "--uwb",
+        &d.s("joined.csv"),
+        "--json",
+    ])))
+    .expect("json");
+    assert_eq!(j["uwb_repeats"]["later"], 32, "{j}");
+    assert_eq!(j["uwb_repeats"]["same_time"], 8, "{j}");
     let export = inspect("export.csv");
     assert!(
         export.contains("0 repeated times")

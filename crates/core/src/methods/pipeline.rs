@@ -118,7 +118,9 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 
 /// A method with the input checks every caller needs: a sample with a non-finite value,
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
-/// `warning` event and counted, never processed (SPEC §2, §9).
+/// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, a UWB fix that
+/// repeats the position of the fix before it is counted ([`Repeats`], a warning when many
+/// do), and with `ekf.skip_repeats` skipped before the method.
 pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
