@@ -107,6 +107,8 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
     json!({
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
+        "uwb_gross_fixes": f.uwb_gross.0,
+        "uwb_zero_fixes": f.uwb_zeros.zeros,
         "uwb_repeats": {
             "later": f.uwb_repeats.later,
             "same_time": f.uwb_repeats.same_time,
@@ -252,6 +254,23 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
     if r.many() && !cfg.ekf.skip_repeats {
         warn.push(r.message());
     }
+    if f.uwb_zeros.zeros > 0 {
+        let _ = writeln!(out, "uwb fixes at exactly (0, 0): {}", f.uwb_zeros.zeros);
+    }
+    if f.uwb_zeros.zeros >= scfuse_core::whole::ZERO_FIXES_MIN {
+        warn.push(f.uwb_zeros.message(cfg.ekf.gate_k > 0.0));
+    }
+    let (gross, k) = f.uwb_gross;
+    let _ = writeln!(
+        out,
+        "uwb gross fixes: {gross} farther from the median of the {} fixes before them than {k} times that distance's median over ekf.gate_window_s{}",
+        scfuse_core::filter::GATE_NEIGHBOURS,
+        if cfg.ekf.gate_k > 0.0 {
+            "; fuse leaves them out (ekf.gate_k)"
+        } else {
+            ""
+        }
+    );
     rate_warnings(cfg, f, &mut warn);
     if let Some(vo) = &a.vo {
         vo_lines(cfg, f, vo, widened, &mut out);

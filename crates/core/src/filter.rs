@@ -216,6 +216,29 @@ impl Gate {
     }
 }
 
+/// The `ekf.gate_k` that [`gross_fixes`] reads a log with while the gate is off: the value
+/// of `examples/gate.toml`.
+pub const GATE_PROBE_K: f64 = 5.0;
+
+/// How many fixes of a whole UWB log (in time order) the gate with `ekf.gate_k = k` would
+/// leave out (beyond SPEC; `scfuse inspect`, README "Gross fixes"), its windows cleared at
+/// each gap longer than `ekf.gap_s`, where the filter restarts.
+pub fn gross_fixes(uwb: &[crate::UwbSample], cfg: &Config, k: f64) -> usize {
+    let mut c = cfg.clone();
+    c.ekf.gate_k = k;
+    let mut gate = Gate::new(&c);
+    let mut before = f64::NEG_INFINITY;
+    uwb.iter()
+        .filter(|u| {
+            if u.t_s - before > cfg.ekf.gap_s {
+                gate.clear();
+            }
+            before = u.t_s;
+            gate.check(u.t_s, u.p_world_mm).is_some()
+        })
+        .count()
+}
+
 /// What a §5 fit of UWB fixes needs besides SPEC's 4 ([`FitLimits`]): with
 /// `time.rate_adaptive`, fixes spanning 1.5 nominal Pozyx steps (`ekf.t0_s`, half of what
 /// SPEC's 4 span at its 27 Hz, so that above that rate the fit waits for the time SPEC's

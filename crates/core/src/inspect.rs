@@ -15,7 +15,7 @@ use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
-use crate::whole::{Repeats, Whole};
+use crate::whole::{Repeats, Whole, ZeroFixes};
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -489,6 +489,11 @@ pub struct Inspection {
     /// The UWB fixes that repeat the position of the fix before them exactly, of the rows
     /// in time order, as `fuse` counts them ([`Repeats`]).
     pub uwb_repeats: Repeats,
+    /// The fixes the gross-fix gate would leave out ([`crate::filter::gross_fixes`]), at
+    /// `ekf.gate_k`, or [`crate::filter::GATE_PROBE_K`] while it is off: with that `k`.
+    pub uwb_gross: (usize, f64),
+    /// The fixes at exactly (0, 0), as `fuse` counts them ([`ZeroFixes`]).
+    pub uwb_zeros: ZeroFixes,
 }
 
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
@@ -550,6 +555,15 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         plan_order,
         whole: Whole::of(&uwb_al, &vo_al, plan),
         uwb_repeats: Repeats::of(&uwb_ok),
+        uwb_zeros: ZeroFixes::of(&uwb_ok),
+        uwb_gross: {
+            let k = if cfg.ekf.gate_k > 0.0 {
+                cfg.ekf.gate_k
+            } else {
+                crate::filter::GATE_PROBE_K
+            };
+            (crate::filter::gross_fixes(&uwb_ok, cfg, k), k)
+        },
     }
 }
 

@@ -505,6 +505,65 @@ impl Repeats {
     }
 }
 
+/// The fewest UWB fixes at exactly (0, 0) a run says ([`ZeroFixes`]).
+pub const ZERO_FIXES_MIN: u64 = 3;
+
+/// UWB fixes at exactly (0, 0), both coordinates (beyond SPEC; README, "Gross fixes"):
+/// what some loggers write for a fix that failed. A real fix lands there bit for bit about
+/// once in 600 fixes hovering on the origin at whole millimetres and σ = 10 mm, and never
+/// elsewhere; SPEC filters each, and one pulls the filter metres toward the origin.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ZeroFixes {
+    /// Fixes seen.
+    pub fixes: u64,
+    /// Of them, at exactly (0, 0).
+    pub zeros: u64,
+    /// Whether [`ZeroFixes::warning`] has said it.
+    said: bool,
+}
+
+impl ZeroFixes {
+    /// The counts over a whole log.
+    pub fn of(uwb: &[crate::UwbSample]) -> Self {
+        let mut z = Self::default();
+        uwb.iter().for_each(|u| z.see(u.p_world_mm));
+        z
+    }
+
+    /// Takes the next fix.
+    #[inline]
+    pub fn see(&mut self, p: P2) {
+        self.fixes += 1;
+        self.zeros += u64::from(p.x == 0.0 && p.y == 0.0);
+    }
+
+    /// The warning, once, when there are [`ZERO_FIXES_MIN`] or more; `gated` when
+    /// `ekf.gate_k` is on.
+    pub fn warning(&mut self, gated: bool) -> Option<String> {
+        if self.said || self.zeros < ZERO_FIXES_MIN {
+            return None;
+        }
+        self.said = true;
+        Some(self.message(gated))
+    }
+
+    /// What [`ZeroFixes::warning`] says.
+    pub fn message(&self, gated: bool) -> String {
+        let remedy = if gated {
+            "ekf.gate_k leaves such gross fixes out one by one, not a run of them; dropping \
+             those rows from the log leaves out all"
+        } else {
+            "drop those rows from the log, or set ekf.gate_k = 5 to leave such gross fixes out"
+        };
+        format!(
+            "{} of {} UWB fixes lie at exactly (0, 0), the position some loggers write for a \
+             failed fix: SPEC §4 filters each as a fix, which pulls the filter toward the \
+             origin; {remedy} (README, \"Gross fixes\")",
+            self.zeros, self.fixes
+        )
+    }
+}
+
 /// One log's spread is within this factor of 1000 times the other's before the smaller
 /// one is taken to be in metres ([`length_warnings`]): tracks of one flight in one unit
 /// spread alike, within a few times of each other (a VO that loses its references; a plan
@@ -943,6 +1002,31 @@ mod tests {
         }
         assert_eq!(w.behind, 2 * EARLY_EVERY);
         assert_eq!(w.said().len(), 1, "the tenth, said once");
+    }
+
+    /// Fixes at exactly (0, 0) are counted, and said once from the third, with the remedy
+    /// that fits the gate's setting.
+    #[test]
+    fn fixes_at_the_origin_are_said_once_from_the_third() {
+        let mut z = ZeroFixes::default();
+        for p in [P2::new(0.0, 0.0), P2::new(0.0, 1.0), P2::new(-0.0, 0.0)] {
+            z.see(p);
+        }
+        assert_eq!((z.fixes, z.zeros), (3, 2), "-0 is 0, (0, 1) is not");
+        assert_eq!(z.warning(false), None, "two");
+        z.see(P2::zeros());
+        assert!(z.message(true).contains("not a run of them"));
+        let w = z.warning(false).expect("said");
+        assert!(
+            w.starts_with("3 of 4 UWB fixes lie at exactly (0, 0)") && w.contains("ekf.gate_k = 5"),
+            "{w}"
+        );
+        assert_eq!(z.warning(false), None, "once");
+        let log = [
+            UwbSample::at(0.0, P2::zeros()),
+            UwbSample::at(0.1, P2::new(5.0, 0.0)),
+        ];
+        assert_eq!(ZeroFixes::of(&log).zeros, 1);
     }
 
     /// Repeats are counted by kind against the fix before, said once past both floors,

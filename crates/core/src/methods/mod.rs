@@ -309,6 +309,38 @@ mod tests {
         }
     }
 
+    /// Beyond SPEC: fixes at exactly (0, 0), a failed fix as some loggers write it, are
+    /// warned about once, at the end of a short run, by every method; two are not.
+    #[test]
+    fn fixes_at_the_origin_are_warned_about_by_every_method() {
+        let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
+        for zeros in [2usize, 3] {
+            let mut samples = hover(P2::new(1000.0, 0.0), 20.0, 270, 9);
+            let fixes = samples.iter_mut().filter_map(|s| match s {
+                Sample::Uwb(u) => Some(u),
+                Sample::Vo(_) => None,
+            });
+            for u in fixes.skip(50).step_by(50).take(zeros) {
+                u.p_world_mm = P2::zeros();
+            }
+            for m in [Method::SelfCorrective, Method::CtraUwb, Method::Uwb] {
+                let mut p = Pipeline::new(m, &Config::default(), &plan, false);
+                let mut out = Outputs::default();
+                samples.iter().for_each(|s| {
+                    p.push(s, &mut out);
+                });
+                p.finish(&mut out);
+                let said = p
+                    .warnings()
+                    .whole
+                    .iter()
+                    .filter(|(_, w)| w.contains("at exactly (0, 0)"))
+                    .count();
+                assert_eq!(said, usize::from(zeros == 3), "{m:?}, {zeros} zeros");
+            }
+        }
+    }
+
     /// A plan whose consecutive stops are closer than 2γ is warned about once, at the first
     /// sample, by the methods with a detector; the others and a plan spread out say nothing.
     #[test]

@@ -7,7 +7,7 @@ use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
 use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
-use crate::whole::{Repeats, Whole, EARLY_EVERY};
+use crate::whole::{Repeats, Whole, ZeroFixes, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
 /// rebase and with it ([`Pipeline::set_clock_rebase`]).
@@ -120,7 +120,8 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
 /// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, a UWB fix that
 /// repeats the position of the fix before it is counted ([`Repeats`], a warning when many
-/// do), and with `ekf.skip_repeats` skipped before the method.
+/// do), and with `ekf.skip_repeats` skipped before the method; a fix at exactly (0, 0)
+/// is counted too ([`ZeroFixes`], a warning from three).
 pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
@@ -151,6 +152,10 @@ pub struct Pipeline {
     repeats: Repeats,
     /// `ekf.skip_repeats`.
     skip_repeats: bool,
+    /// The UWB fixes at exactly (0, 0) (beyond SPEC), for every method.
+    zeros: ZeroFixes,
+    /// Whether `ekf.gate_k` is on, for what [`ZeroFixes::warning`] advises.
+    gated: bool,
 }
 
 impl Pipeline {
@@ -172,6 +177,8 @@ impl Pipeline {
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
             repeats: Repeats::default(),
             skip_repeats: cfg.ekf.skip_repeats,
+            zeros: ZeroFixes::default(),
+            gated: cfg.ekf.gate_k > 0.0,
         }
     }
 
@@ -325,8 +332,9 @@ impl Pipeline {
         self.stats.accepted += 1;
         if let Sample::Uwb(u) = s {
             let repeat = self.repeats.see(u.p_world_mm, u.t_s == previous);
+            self.zeros.see(u.p_world_mm);
             if self.repeats.fixes.is_multiple_of(EARLY_EVERY as u64) {
-                self.say_repeats(u.t_s, out);
+                self.say_suspects(u.t_s, out);
             }
             if repeat && self.skip_repeats {
                 // No new fix: no method sees it, nor do the checks of the logs.
@@ -369,11 +377,16 @@ impl Pipeline {
         }
     }
 
-    /// Emits [`Repeats::warning`], if it has something to say (once).
+    /// Emits [`Repeats::warning`] and [`ZeroFixes::warning`], if they have something to
+    /// say (each once).
     #[cold]
     #[inline(never)]
-    fn say_repeats(&mut self, t: f64, out: &mut Outputs) {
-        if let Some(message) = self.repeats.warning(self.skip_repeats) {
+    fn say_suspects(&mut self, t: f64, out: &mut Outputs) {
+        let said = [
+            self.repeats.warning(self.skip_repeats),
+            self.zeros.warning(self.gated),
+        ];
+        for message in said.into_iter().flatten() {
             self.say_whole(t, message, out);
         }
     }
@@ -418,7 +431,10 @@ impl Pipeline {
             )
         });
         let unsaid: Vec<String> = unsaid.collect();
-        let repeats = self.repeats.warning(self.skip_repeats);
+        let repeats = [
+            self.repeats.warning(self.skip_repeats),
+            self.zeros.warning(self.gated),
+        ];
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
@@ -434,7 +450,7 @@ impl Pipeline {
             .unwrap_or_default()
             .into_iter()
             .chain(unsaid)
-            .chain(repeats)
+            .chain(repeats.into_iter().flatten())
             .chain(most_missed)
             .chain(self.fuser.run_notes())
         {
