@@ -198,6 +198,12 @@ pub fn run(a: Args) -> Result<()> {
             st.non_finite
         );
     }
+    if st.zeros_skipped > 0 {
+        eprintln!(
+            "scfuse: note: {} UWB fixes at exactly (0, 0) skipped (ekf.skip_zero_fixes)",
+            st.zeros_skipped
+        );
+    }
     if st.repeats_skipped > 0 {
         eprintln!(
             "scfuse: note: {} UWB fixes skipped, each repeating the position of the fix before it exactly (ekf.skip_repeats)",

@@ -255,9 +255,18 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         warn.push(r.message());
     }
     if f.uwb_zeros.zeros > 0 {
-        let _ = writeln!(out, "uwb fixes at exactly (0, 0): {}", f.uwb_zeros.zeros);
+        let _ = writeln!(
+            out,
+            "uwb fixes at exactly (0, 0): {}{}",
+            f.uwb_zeros.zeros,
+            if cfg.ekf.skip_zero_fixes {
+                "; fuse skips them (ekf.skip_zero_fixes)"
+            } else {
+                ""
+            }
+        );
     }
-    if f.uwb_zeros.zeros >= scfuse_core::whole::ZERO_FIXES_MIN {
+    if f.uwb_zeros.zeros >= scfuse_core::whole::ZERO_FIXES_MIN && !cfg.ekf.skip_zero_fixes {
         warn.push(f.uwb_zeros.message(cfg.ekf.gate_k > 0.0));
     }
     let (gross, k) = f.uwb_gross;

@@ -618,10 +618,13 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
     if sinks.restart_cmd_errors > 0 {
         line.push_str(&format!(" restart_cmd_errors={}", sinks.restart_cmd_errors));
     }
-    // Accepted, and skipped by `ekf.skip_repeats` (beyond SPEC).
-    let repeats = engine.pipeline().stats().repeats_skipped;
-    if repeats > 0 {
-        line.push_str(&format!(" uwb_repeats_skipped={repeats}"));
+    // Accepted, and skipped by `ekf.skip_repeats` or `ekf.skip_zero_fixes` (beyond SPEC).
+    let st = engine.pipeline().stats();
+    if st.repeats_skipped > 0 {
+        line.push_str(&format!(" uwb_repeats_skipped={}", st.repeats_skipped));
+    }
+    if st.zeros_skipped > 0 {
+        line.push_str(&format!(" uwb_zeros_skipped={}", st.zeros_skipped));
     }
     eprintln!("{line}");
 }

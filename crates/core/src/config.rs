@@ -447,6 +447,10 @@ pub struct EkfConfig {
     /// updates) is skipped before every method, and counted (`whole::Repeats`). SPEC's
     /// (false) filters it as a new fix, and warns when there are many.
     pub skip_repeats: bool,
+    /// Beyond SPEC: a UWB fix at exactly (0, 0), where some loggers write a fix that
+    /// failed, is skipped before every method, and counted (`whole::ZeroFixes`). SPEC's
+    /// (false) filters it, and warns from three.
+    pub skip_zero_fixes: bool,
 }
 
 impl Default for EkfConfig {
@@ -463,6 +467,7 @@ impl Default for EkfConfig {
             gate_k: 0.0,
             gate_window_s: 1.0,
             skip_repeats: false,
+            skip_zero_fixes: false,
         }
     }
 }
@@ -755,6 +760,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("ekf.gate_k", "beyond SPEC: leave out of the filter a fix this many median distances from\nthe median of the 5 before it (a gross fix), with a warning; 0 keeps every fix"),
     ("ekf.gate_window_s", "s: the window of gate_k's median distance"),
     ("ekf.skip_repeats", "beyond SPEC: skip, and count, a UWB fix that repeats the position of the fix\nbefore it exactly (a row written twice, a log resampled or polled faster than the\nUWB updates); false filters it again, as SPEC §4 does, with a warning when many do"),
+    ("ekf.skip_zero_fixes", "beyond SPEC: skip, and count, a UWB fix at exactly (0, 0), where some loggers\nwrite a fix that failed; false filters it, as SPEC §4 does, with a warning from three"),
     ("derive.window_s", "s: the §5 least-squares window W"),
     ("derive.v_min_mm_s", "mm/s: the static test's speed floor (SPEC §5)"),
     ("derive.k_sig", "the static test: |v| ≤ max(v_min_mm_s, k_sig σ_v) is static (SPEC §5)"),

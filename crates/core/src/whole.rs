@@ -526,21 +526,26 @@ impl ZeroFixes {
     /// The counts over a whole log.
     pub fn of(uwb: &[crate::UwbSample]) -> Self {
         let mut z = Self::default();
-        uwb.iter().for_each(|u| z.see(u.p_world_mm));
+        uwb.iter().for_each(|u| {
+            z.see(u.p_world_mm);
+        });
         z
     }
 
-    /// Takes the next fix.
+    /// Takes the next fix; whether it lies at (0, 0).
     #[inline]
-    pub fn see(&mut self, p: P2) {
+    pub fn see(&mut self, p: P2) -> bool {
         self.fixes += 1;
-        self.zeros += u64::from(p.x == 0.0 && p.y == 0.0);
+        let zero = p.x == 0.0 && p.y == 0.0;
+        self.zeros += u64::from(zero);
+        zero
     }
 
     /// The warning, once, when there are [`ZERO_FIXES_MIN`] or more; `gated` when
-    /// `ekf.gate_k` is on.
-    pub fn warning(&mut self, gated: bool) -> Option<String> {
-        if self.said || self.zeros < ZERO_FIXES_MIN {
+    /// `ekf.gate_k` is on; nothing while `ekf.skip_zero_fixes` skips them (`skipping`),
+    /// whose skips the input counters report.
+    pub fn warning(&mut self, gated: bool, skipping: bool) -> Option<String> {
+        if self.said || skipping || self.zeros < ZERO_FIXES_MIN {
             return None;
         }
         self.said = true;
@@ -550,10 +555,10 @@ impl ZeroFixes {
     /// What [`ZeroFixes::warning`] says.
     pub fn message(&self, gated: bool) -> String {
         let remedy = if gated {
-            "ekf.gate_k leaves such gross fixes out one by one, not a run of them; dropping \
-             those rows from the log leaves out all"
+            "ekf.gate_k leaves such gross fixes out one by one, not a run of them; \
+             ekf.skip_zero_fixes = true leaves out all"
         } else {
-            "drop those rows from the log, or set ekf.gate_k = 5 to leave such gross fixes out"
+            "ekf.skip_zero_fixes = true leaves them out"
         };
         format!(
             "{} of {} UWB fixes lie at exactly (0, 0), the position some loggers write for a \
@@ -1013,15 +1018,17 @@ mod tests {
             z.see(p);
         }
         assert_eq!((z.fixes, z.zeros), (3, 2), "-0 is 0, (0, 1) is not");
-        assert_eq!(z.warning(false), None, "two");
+        assert_eq!(z.warning(false, false), None, "two");
         z.see(P2::zeros());
         assert!(z.message(true).contains("not a run of them"));
-        let w = z.warning(false).expect("said");
+        assert_eq!(z.warning(false, true), None, "skipped, not warned");
+        let w = z.warning(false, false).expect("said");
         assert!(
-            w.starts_with("3 of 4 UWB fixes lie at exactly (0, 0)") && w.contains("ekf.gate_k = 5"),
+            w.starts_with("3 of 4 UWB fixes lie at exactly (0, 0)")
+                && w.contains("ekf.skip_zero_fixes = true"),
             "{w}"
         );
-        assert_eq!(z.warning(false), None, "once");
+        assert_eq!(z.warning(false, false), None, "once");
         let log = [
             UwbSample::at(0.0, P2::zeros()),
             UwbSample::at(0.1, P2::new(5.0, 0.0)),

@@ -310,7 +310,8 @@ mod tests {
     }
 
     /// Beyond SPEC: fixes at exactly (0, 0), a failed fix as some loggers write it, are
-    /// warned about once, at the end of a short run, by every method; two are not.
+    /// warned about once, at the end of a short run, by every method; two are not. With
+    /// `ekf.skip_zero_fixes` the run is that of the log without them, and says nothing.
     #[test]
     fn fixes_at_the_origin_are_warned_about_by_every_method() {
         let plan = [P2::new(1000.0, 0.0), P2::new(2000.0, 0.0)];
@@ -337,6 +338,27 @@ mod tests {
                     .filter(|(_, w)| w.contains("at exactly (0, 0)"))
                     .count();
                 assert_eq!(said, usize::from(zeros == 3), "{m:?}, {zeros} zeros");
+                let run = |cfg: &Config, samples: &[Sample]| {
+                    let mut p = Pipeline::new(m, cfg, &plan, false);
+                    let mut out = Outputs::default();
+                    samples.iter().for_each(|s| {
+                        p.push(s, &mut out);
+                    });
+                    p.finish(&mut out);
+                    (out.estimates, p.stats(), p.warnings().whole.clone())
+                };
+                let mut skip = Config::default();
+                skip.ekf.skip_zero_fixes = true;
+                let (skipped, st, whole) = run(&skip, &samples);
+                let kept: Vec<Sample> = samples
+                    .iter()
+                    .filter(|s| !matches!(s, Sample::Uwb(u) if u.p_world_mm == P2::zeros()))
+                    .copied()
+                    .collect();
+                let (without, _, _) = run(&Config::default(), &kept);
+                assert_eq!(st.zeros_skipped, zeros as u64);
+                assert_eq!(skipped, without, "{m:?}");
+                assert!(whole.iter().all(|(_, w)| !w.contains("(0, 0)")));
             }
         }
     }

@@ -47,6 +47,9 @@ pub struct InputStats {
     /// UWB fixes accepted and skipped for repeating the position of the fix before them
     /// exactly (`ekf.skip_repeats`, beyond SPEC; counted in `accepted` too).
     pub repeats_skipped: u64,
+    /// UWB fixes accepted and skipped for lying at exactly (0, 0) (`ekf.skip_zero_fixes`,
+    /// beyond SPEC; counted in `accepted` too, not in `repeats_skipped`).
+    pub zeros_skipped: u64,
 }
 
 /// The warning events of a run besides the dropped input samples (which [`InputStats`]
@@ -121,7 +124,7 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 /// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, a UWB fix that
 /// repeats the position of the fix before it is counted ([`Repeats`], a warning when many
 /// do), and with `ekf.skip_repeats` skipped before the method; a fix at exactly (0, 0)
-/// is counted too ([`ZeroFixes`], a warning from three).
+/// too ([`ZeroFixes`], a warning from three; `ekf.skip_zero_fixes`).
 pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
@@ -156,6 +159,8 @@ pub struct Pipeline {
     zeros: ZeroFixes,
     /// Whether `ekf.gate_k` is on, for what [`ZeroFixes::warning`] advises.
     gated: bool,
+    /// `ekf.skip_zero_fixes`.
+    skip_zeros: bool,
 }
 
 impl Pipeline {
@@ -179,6 +184,7 @@ impl Pipeline {
             skip_repeats: cfg.ekf.skip_repeats,
             zeros: ZeroFixes::default(),
             gated: cfg.ekf.gate_k > 0.0,
+            skip_zeros: cfg.ekf.skip_zero_fixes,
         }
     }
 
@@ -332,12 +338,16 @@ impl Pipeline {
         self.stats.accepted += 1;
         if let Sample::Uwb(u) = s {
             let repeat = self.repeats.see(u.p_world_mm, u.t_s == previous);
-            self.zeros.see(u.p_world_mm);
+            let zero = self.zeros.see(u.p_world_mm);
             if self.repeats.fixes.is_multiple_of(EARLY_EVERY as u64) {
                 self.say_suspects(u.t_s, out);
             }
+            // No new fix, or no fix: no method sees it, nor do the checks of the logs.
+            if zero && self.skip_zeros {
+                self.stats.zeros_skipped += 1;
+                return true;
+            }
             if repeat && self.skip_repeats {
-                // No new fix: no method sees it, nor do the checks of the logs.
                 self.stats.repeats_skipped += 1;
                 return true;
             }
@@ -384,7 +394,7 @@ impl Pipeline {
     fn say_suspects(&mut self, t: f64, out: &mut Outputs) {
         let said = [
             self.repeats.warning(self.skip_repeats),
-            self.zeros.warning(self.gated),
+            self.zeros.warning(self.gated, self.skip_zeros),
         ];
         for message in said.into_iter().flatten() {
             self.say_whole(t, message, out);
@@ -433,7 +443,7 @@ impl Pipeline {
         let unsaid: Vec<String> = unsaid.collect();
         let repeats = [
             self.repeats.warning(self.skip_repeats),
-            self.zeros.warning(self.gated),
+            self.zeros.warning(self.gated, self.skip_zeros),
         ];
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
