@@ -149,6 +149,8 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         })),
         "vo_scale": f.vo_scale.map(|s| scale(&s, "windows")),
         "stop_closest_uwb_mm": f.stops,
+        "hovers": f.hovers.len(),
+        "stop_nearest_hover_mm": f.stop_hovers,
         "spread_mm": { "uwb": su, "vo": sv, "plan": sp },
         "stops_reached": f.plan_order.reached,
         "stops_reached_in_order": f.plan_order.in_order,
@@ -574,6 +576,41 @@ fn delay_along_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut 
     }
 }
 
+/// Hovers the drone found before it gathers a stop's fixes within γ ([`hover_lines`]).
+const HOVERS_JUDGED: usize = 3;
+
+/// Where the drone hovered against the plan's stops (beyond SPEC): the median UWB fix of
+/// each stop's nearest VO hover, and a warning when the stops lie more than γ from theirs
+/// at the median, which the closest approach, made on the way, does not show.
+fn hover_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<String>) {
+    let gamma = cfg.detector.gamma_mm;
+    let mut d: Vec<(usize, f64)> = f
+        .stop_hovers
+        .iter()
+        .enumerate()
+        .filter_map(|(k, d)| d.map(|d| (k, d)))
+        .collect();
+    d.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let sorted: Vec<f64> = d.iter().map(|x| x.1).collect();
+    let (Some(&(kw, w)), Some(median), Some(p90)) =
+        (d.last(), quantile(&sorted, 0.5), quantile(&sorted, 0.9))
+    else {
+        return;
+    };
+    let within = sorted.iter().filter(|&&x| x <= gamma).count();
+    let _ = writeln!(
+        out,
+        "hovers: {} (the VO below detector.hover_speed_mm_s for {} s or more); the median UWB fix of the nearest one lies within γ of {within} stops (median {median:.0} mm, farthest {w:.0} mm at stop {kw})",
+        f.hovers.len(),
+        scfuse_core::inspect::HOVER_MIN_S
+    );
+    if f.hovers.len() >= HOVERS_JUDGED && median > gamma {
+        warn.push(format!(
+            "the drone hovered a median of {median:.0} mm from the plan's stops (the median UWB fix of each stop's nearest VO hover), more than γ = {gamma} mm: Algorithm 1 gathers the filtered UWB within γ of a stop (SPEC §6), so `fuse` estimates the stops the drone stood farther from without the UWB (from the hovering VO) or misses them, though the UWB track passes within γ on its way; check the plan against the flight, or set detector.gamma_mm above {p90:.0} (90 % of the stops have their hover within that)"
+        ));
+    }
+}
+
 /// How close the UWB track comes to each stop of the plan.
 fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn: &mut Vec<String>) {
     let gamma = cfg.detector.gamma_mm;
@@ -601,6 +638,7 @@ fn stop_lines(cfg: &Config, f: &Inspection, plan: &Path, out: &mut String, warn:
     }
     let o = &f.plan_order;
     let _ = writeln!(out, "{line}; {} in the plan's order", o.in_order);
+    hover_lines(cfg, f, out, warn);
     if let Some(k) = o.first_out_of_order {
         warn.push(format!(
             "the UWB track reaches {} stops, but only {} of them one after another in the plan's order (the first out of order: stop {k}); Algorithm 1 looks for the stops in that order (SPEC §6) and `fuse` will miss the others as skipped: if the plan is not in the order flown, list its stops in that order",

@@ -436,3 +436,57 @@ fn inspect_warns_when_the_uwb_delay_moves_along_the_logs() {
     );
     assert_eq!(j["delay_moves"], serde_json::json!([0, 1]), "{j}");
 }
+
+/// Beyond SPEC: a plan 150 mm off the hovers, more than γ, which the UWB track still comes
+/// within γ of on its way (the closest approach, made while flying, does not show it), is
+/// named by where the drone hovered; the plan as flown is not, every stop with its hover.
+#[test]
+fn inspect_names_a_plan_the_drone_hovered_farther_than_gamma_from() {
+    let d = Scratch::new("inspect-hovers");
+    simulated(&d);
+    let stops = d.read("f/plan.csv").lines().count() - 1;
+    let clean = inspect(&d, "f/uwb.csv", "f/plan.csv");
+    assert!(
+        clean.contains(&format!("lies within γ of {stops} stops"))
+            && number_after(&clean, "lies within γ of ") as usize == stops
+            && !clean.contains("the drone hovered a median"),
+        "{clean}"
+    );
+    let near = number_after(&clean, &format!("lies within γ of {stops} stops (median "));
+    assert!(near < 30.0, "{clean}");
+    edited(&d, "f/plan.csv", "off.csv", |_, f| {
+        map_fields(&mut f[..2], 3, |v| vec![v[0] + 90.0, v[1] + 120.0]);
+        true
+    });
+    let off = inspect(&d, "f/uwb.csv", "off.csv");
+    let w = off
+        .lines()
+        .find(|l| l.starts_with("warning: the drone hovered a median of "))
+        .unwrap_or_else(|| panic!("{off}"));
+    let median = number_after(w, "a median of ");
+    assert!((110.0..160.0).contains(&median), "{w}");
+    assert!(w.contains("set detector.gamma_mm above"), "{w}");
+    // What made it worth saying: fuse estimates most of those stops without the UWB (from
+    // the hovering VO; the 12-minute flight misses most of its stops instead).
+    let (u, v, p) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("off.csv"));
+    let stops_out = d.s("stops.csv");
+    ok(scfuse(&[
+        "fuse",
+        "--plan",
+        &p,
+        "--uwb",
+        &u,
+        "--vo",
+        &v,
+        "--out",
+        &d.s("fused.csv"),
+        "--stops",
+        &stops_out,
+    ]));
+    let from_uwb = d
+        .read("stops.csv")
+        .lines()
+        .filter(|l| matches!(l.split(',').nth(5), Some("cluster" | "density")))
+        .count();
+    assert!(2 * from_uwb < stops, "{from_uwb} of {stops} from the UWB");
+}

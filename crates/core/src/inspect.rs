@@ -228,6 +228,78 @@ fn near_stops(plan: &[P2], uwb: &[UwbSample], radius_mm: f64, mut f: impl FnMut(
     }
 }
 
+/// The shortest VO hover [`hovers`] takes (s): a hover of the paper's laboratory lasts about
+/// 5 s, and a second of the VO below the hover speed is no pause in a segment.
+pub const HOVER_MIN_S: f64 = 1.0;
+
+/// A hover of the drone as the VO shows it ([`hovers`]): when it began and ended (s) and
+/// the coordinate-wise median of the UWB fixes over it (mm), where the drone hovered.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hover {
+    /// Its first and last VO samples' times.
+    pub t0_s: f64,
+    /// See `t0_s`.
+    pub t1_s: f64,
+    /// The median UWB fix over it.
+    pub uwb_mm: P2,
+}
+
+/// The hovers of a flight (beyond SPEC; `scfuse inspect`): runs of VO samples (in time
+/// order) whose SPEC §6 speed stays below `detector.hover_speed_mm_s` for
+/// [`HOVER_MIN_S`] or more, a VO session's start ending a run, each with the median of
+/// the UWB fixes over it (3 or more), both logs on one clock. The VO tells when the drone
+/// stood; the UWB, centred where the drone was, tells where.
+pub fn hovers(uwb: &[UwbSample], vo: &[VoSample], cfg: &Config) -> Vec<Hover> {
+    let mut speed = VoSpeed::new(&cfg.detector, cfg.time.rate_adaptive);
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    let mut run: Option<(f64, f64)> = None;
+    let mut session = None;
+    for v in vo {
+        if v.reset != session {
+            session = v.reset;
+            speed.clear();
+            runs.extend(run.take());
+        }
+        let still = speed
+            .push(v.t_s, v.p_vo_mm)
+            .is_some_and(|s| s < cfg.detector.hover_speed_mm_s);
+        match (still, run.as_mut()) {
+            (true, Some(r)) => r.1 = v.t_s,
+            (true, None) => run = Some((v.t_s, v.t_s)),
+            (false, _) => runs.extend(run.take()),
+        }
+    }
+    runs.extend(run);
+    let mut scratch = Vec::new();
+    runs.into_iter()
+        .filter(|(a, b)| b - a >= HOVER_MIN_S)
+        .filter_map(|(t0_s, t1_s)| {
+            let from = uwb.partition_point(|u| u.t_s < t0_s);
+            let to = uwb.partition_point(|u| u.t_s <= t1_s);
+            let over = uwb.get(from..to).filter(|w| w.len() >= 3)?;
+            Some(Hover {
+                t0_s,
+                t1_s,
+                uwb_mm: median_p2(&mut scratch, over.iter().map(|u| u.p_world_mm)),
+            })
+        })
+        .collect()
+}
+
+/// For each stop of `plan`, the distance (mm) to the nearest of `hovers`: how far from it
+/// the drone stood, where [`stop_approaches`] says how close it came on its way.
+pub fn stop_hover_distances(plan: &[P2], hovers: &[Hover]) -> Vec<Option<f64>> {
+    plan.iter()
+        .map(|s| {
+            hovers
+                .iter()
+                .map(|h| (h.uwb_mm - s).norm())
+                .filter(|d| d.is_finite())
+                .reduce(f64::min)
+        })
+        .collect()
+}
+
 /// Which stops of a plan the UWB track reaches in the plan's order ([`stops_in_order`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PlanOrder {
@@ -494,6 +566,10 @@ pub struct Inspection {
     pub uwb_gross: (usize, f64),
     /// The fixes at exactly (0, 0), as `fuse` counts them ([`ZeroFixes`]).
     pub uwb_zeros: ZeroFixes,
+    /// The flight's [`hovers`], on the times `fuse` fuses the logs on.
+    pub hovers: Vec<Hover>,
+    /// [`stop_hover_distances`] of the plan to them, when a plan is given.
+    pub stop_hovers: Vec<Option<f64>>,
 }
 
 /// Inspects the logs `uwb` and `vo` (each in file order) under `cfg`, and their fit to
@@ -528,6 +604,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
     // delay alone is estimated on the logs as they are.
     let (uwb_al, vo_al) = crate::run::aligned(cfg, &uwb_ok, &vo_ok);
     let plan_order = stops_in_order(plan, &uwb_al, cfg.detector.gamma_mm);
+    let hovers_found = hovers(&uwb_al, &vo_al, cfg);
     Inspection {
         uwb_filter_gaps: count_gaps(&tu, cfg.ekf.gap_s),
         uwb: uc,
@@ -556,6 +633,8 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         whole: Whole::of(&uwb_al, &vo_al, plan),
         uwb_repeats: Repeats::of(&uwb_ok),
         uwb_zeros: ZeroFixes::of(&uwb_ok),
+        stop_hovers: stop_hover_distances(plan, &hovers_found),
+        hovers: hovers_found,
         uwb_gross: {
             let k = if cfg.ekf.gate_k > 0.0 {
                 cfg.ekf.gate_k

@@ -511,7 +511,8 @@ pub const ZERO_FIXES_MIN: u64 = 3;
 /// UWB fixes at exactly (0, 0), both coordinates (beyond SPEC; README, "Gross fixes"):
 /// what some loggers write for a fix that failed. A real fix lands there bit for bit about
 /// once in 600 fixes hovering on the origin at whole millimetres and σ = 10 mm, and never
-/// elsewhere; SPEC filters each, and one pulls the filter metres toward the origin.
+/// elsewhere; SPEC filters each, and each pulls the filter toward the origin, as far away
+/// as the drone is from it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ZeroFixes {
     /// Fixes seen.

@@ -448,9 +448,10 @@ impl Pipeline {
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
-                 unit or order than the flight's, or logs that do not cover the flight, miss \
-                 most of them; `scfuse inspect --plan` says how close the UWB comes to each \
-                 stop and how many it reaches in the plan's order"
+                 unit or order than the flight's, one whose stops lie more than γ from where \
+                 the drone hovered, or logs that do not cover the flight, miss most of them; \
+                 `scfuse inspect --plan` says how close the UWB comes to each stop, how far \
+                 from it the drone hovered, and how many it reaches in the plan's order"
             )
         });
         for message in self
