@@ -246,31 +246,27 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             r.count(),
             r.later,
             r.same_time,
-            if cfg.ekf.skip_repeats {
+            if r.skips() {
                 "; fuse skips them (ekf.skip_repeats)"
             } else {
                 ""
             }
         );
     }
-    if r.many() && !cfg.ekf.skip_repeats {
-        warn.push(r.message());
-    }
+    warn.extend(r.pending());
     if f.uwb_zeros.zeros > 0 {
         let _ = writeln!(
             out,
             "uwb fixes at exactly (0, 0): {}{}",
             f.uwb_zeros.zeros,
-            if cfg.ekf.skip_zero_fixes {
+            if f.uwb_zeros.skips() {
                 "; fuse skips them (ekf.skip_zero_fixes)"
             } else {
                 ""
             }
         );
     }
-    if f.uwb_zeros.zeros >= scfuse_core::whole::ZERO_FIXES_MIN && !cfg.ekf.skip_zero_fixes {
-        warn.push(f.uwb_zeros.message(cfg.ekf.gate_k > 0.0));
-    }
+    warn.extend(f.uwb_zeros.pending());
     let (gross, k) = f.uwb_gross;
     let _ = writeln!(
         out,

@@ -166,9 +166,10 @@ pub const GATE_NEIGHBOURS: usize = 5;
 const GATE_MIN_FIXES: usize = 5;
 
 impl Gate {
-    fn new(cfg: &Config) -> Self {
+    /// At `k` times the median distance, the rest as `cfg` has it.
+    fn new(k: f64, cfg: &Config) -> Self {
         Self {
-            k: cfg.ekf.gate_k,
+            k,
             window_s: cfg.ekf.gate_window_s,
             floor_mm: cfg.detector.alpha_mm,
             before: VecDeque::new(),
@@ -224,9 +225,7 @@ pub const GATE_PROBE_K: f64 = 5.0;
 /// leave out (beyond SPEC; `scfuse inspect`, README "Gross fixes"), its windows cleared at
 /// each gap longer than `ekf.gap_s`, where the filter restarts.
 pub fn gross_fixes(uwb: &[crate::UwbSample], cfg: &Config, k: f64) -> usize {
-    let mut c = cfg.clone();
-    c.ekf.gate_k = k;
-    let mut gate = Gate::new(&c);
+    let mut gate = Gate::new(k, cfg);
     let mut before = f64::NEG_INFINITY;
     uwb.iter()
         .filter(|u| {
@@ -294,7 +293,8 @@ impl<const N: usize> Tracker<N> {
             cfg_model: cfg.ekf.model,
             noise: Noise::from_config(&cfg.ekf),
             gap_s: cfg.ekf.gap_s,
-            gates: (cfg.ekf.gate_k > 0.0).then(|| std::array::from_fn(|_| Gate::new(cfg))),
+            gates: (cfg.ekf.gate_k > 0.0)
+                .then(|| std::array::from_fn(|_| Gate::new(cfg.ekf.gate_k, cfg))),
             gated: None,
             consistent_var,
             var_scale: 1.0,

@@ -248,7 +248,9 @@ pub struct Hover {
 /// order) whose SPEC §6 speed stays below `detector.hover_speed_mm_s` for
 /// [`HOVER_MIN_S`] or more, a VO session's start ending a run, each with the median of
 /// the UWB fixes over it (3 or more), both logs on one clock. The VO tells when the drone
-/// stood; the UWB, centred where the drone was, tells where.
+/// stood; the UWB, centred where the drone was, tells where. Not
+/// [`crate::metrics::hover_runs`], which reads the truth with a speed of its own: this is
+/// the detector's own hover, by the speed and across the sessions it reads the VO with.
 pub fn hovers(uwb: &[UwbSample], vo: &[VoSample], cfg: &Config) -> Vec<Hover> {
     let mut speed = VoSpeed::new(&cfg.detector, cfg.time.rate_adaptive);
     let mut runs: Vec<(f64, f64)> = Vec::new();
@@ -631,8 +633,8 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_al),
         plan_order,
         whole: Whole::of(&uwb_al, &vo_al, plan),
-        uwb_repeats: Repeats::of(&uwb_ok),
-        uwb_zeros: ZeroFixes::of(&uwb_ok),
+        uwb_repeats: Repeats::of(&uwb_ok, &cfg.ekf),
+        uwb_zeros: ZeroFixes::of(&uwb_ok, &cfg.ekf),
         stop_hovers: stop_hover_distances(plan, &hovers_found),
         hovers: hovers_found,
         uwb_gross: {

@@ -6,6 +6,7 @@
 //! the last five of each sensor while its first [`NOISE_PROBE`] noise terms are taken
 //! ([`NoiseProbe`]: two logs given for each other).
 
+use crate::config::EkfConfig;
 use crate::types::{Sample, P2};
 
 /// The times and positions a sensor's samples cover: the first and last time, how many,
@@ -417,6 +418,8 @@ pub const REPEAT_MIN: u64 = 20;
 /// previous position and three counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Repeats {
+    /// `ekf.skip_repeats`.
+    skip: bool,
     last: Option<P2>,
     /// Fixes seen.
     pub fixes: u64,
@@ -429,9 +432,17 @@ pub struct Repeats {
 }
 
 impl Repeats {
-    /// The counts over a whole log (in time order), as a run would make them.
-    pub fn of(uwb: &[crate::UwbSample]) -> Self {
-        let mut r = Self::default();
+    /// Before any fix, under `ekf`'s `skip_repeats`.
+    pub fn new(ekf: &EkfConfig) -> Self {
+        Self {
+            skip: ekf.skip_repeats,
+            ..Self::default()
+        }
+    }
+
+    /// The counts over a whole log (in time order), as a run under `ekf` would make them.
+    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
+        let mut r = Self::new(ekf);
         let mut before = f64::NEG_INFINITY;
         for u in uwb {
             r.see(u.p_world_mm, u.t_s == before);
@@ -457,6 +468,11 @@ impl Repeats {
         repeat
     }
 
+    /// Whether a run skips them (`ekf.skip_repeats`).
+    pub fn skips(&self) -> bool {
+        self.skip
+    }
+
     /// Repeats seen.
     pub fn count(&self) -> u64 {
         self.same_time + self.later
@@ -468,18 +484,20 @@ impl Repeats {
         n >= REPEAT_MIN && n as f64 >= REPEAT_SHARE * self.fixes as f64
     }
 
-    /// The warning, once, when there are [`Repeats::many`] and `ekf.skip_repeats` is off
-    /// (`skipping` false); nothing with it on, whose skips the input counters report.
-    pub fn warning(&mut self, skipping: bool) -> Option<String> {
-        if self.said || skipping || !self.many() {
-            return None;
-        }
-        self.said = true;
-        Some(self.message())
+    /// The warning due, said or not: when there are [`Repeats::many`] and they are not
+    /// skipped (skips are reported by the input counters).
+    pub fn pending(&self) -> Option<String> {
+        (!self.skip && self.many()).then(|| self.message())
     }
 
-    /// What [`Repeats::warning`] says, whether or not it has been said.
-    pub fn message(&self) -> String {
+    /// [`Repeats::pending`], once.
+    pub fn warning(&mut self) -> Option<String> {
+        let w = self.pending().filter(|_| !self.said);
+        self.said |= w.is_some();
+        w
+    }
+
+    fn message(&self) -> String {
         let n = self.count();
         let kinds: Vec<String> = [
             (
@@ -515,6 +533,10 @@ pub const ZERO_FIXES_MIN: u64 = 3;
 /// as the drone is from it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ZeroFixes {
+    /// `ekf.skip_zero_fixes`.
+    skip: bool,
+    /// Whether `ekf.gate_k` is on, for the remedy the warning names.
+    gated: bool,
     /// Fixes seen.
     pub fixes: u64,
     /// Of them, at exactly (0, 0).
@@ -524,9 +546,18 @@ pub struct ZeroFixes {
 }
 
 impl ZeroFixes {
-    /// The counts over a whole log.
-    pub fn of(uwb: &[crate::UwbSample]) -> Self {
-        let mut z = Self::default();
+    /// Before any fix, under `ekf`'s `skip_zero_fixes` and `gate_k`.
+    pub fn new(ekf: &EkfConfig) -> Self {
+        Self {
+            skip: ekf.skip_zero_fixes,
+            gated: ekf.gate_k > 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// The counts over a whole log, under `ekf`.
+    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
+        let mut z = Self::new(ekf);
         uwb.iter().for_each(|u| {
             z.see(u.p_world_mm);
         });
@@ -542,20 +573,26 @@ impl ZeroFixes {
         zero
     }
 
-    /// The warning, once, when there are [`ZERO_FIXES_MIN`] or more; `gated` when
-    /// `ekf.gate_k` is on; nothing while `ekf.skip_zero_fixes` skips them (`skipping`),
-    /// whose skips the input counters report.
-    pub fn warning(&mut self, gated: bool, skipping: bool) -> Option<String> {
-        if self.said || skipping || self.zeros < ZERO_FIXES_MIN {
-            return None;
-        }
-        self.said = true;
-        Some(self.message(gated))
+    /// Whether a run skips them (`ekf.skip_zero_fixes`).
+    pub fn skips(&self) -> bool {
+        self.skip
     }
 
-    /// What [`ZeroFixes::warning`] says.
-    pub fn message(&self, gated: bool) -> String {
-        let remedy = if gated {
+    /// The warning due, said or not: from [`ZERO_FIXES_MIN`], when they are not skipped
+    /// (skips are reported by the input counters).
+    pub fn pending(&self) -> Option<String> {
+        (!self.skip && self.zeros >= ZERO_FIXES_MIN).then(|| self.message())
+    }
+
+    /// [`ZeroFixes::pending`], once.
+    pub fn warning(&mut self) -> Option<String> {
+        let w = self.pending().filter(|_| !self.said);
+        self.said |= w.is_some();
+        w
+    }
+
+    fn message(&self) -> String {
+        let remedy = if self.gated {
             "ekf.gate_k leaves such gross fixes out one by one, not a run of them; \
              ekf.skip_zero_fixes = true leaves out all"
         } else {
@@ -1019,22 +1056,36 @@ mod tests {
             z.see(p);
         }
         assert_eq!((z.fixes, z.zeros), (3, 2), "-0 is 0, (0, 1) is not");
-        assert_eq!(z.warning(false, false), None, "two");
+        assert_eq!(z.warning(), None, "two");
         z.see(P2::zeros());
-        assert!(z.message(true).contains("not a run of them"));
-        assert_eq!(z.warning(false, true), None, "skipped, not warned");
-        let w = z.warning(false, false).expect("said");
+        let log = [
+            UwbSample::at(0.0, P2::zeros()),
+            UwbSample::at(0.1, P2::new(5.0, 0.0)),
+        ];
+        let mut ekf = crate::config::EkfConfig::default();
+        assert_eq!(ZeroFixes::of(&log, &ekf).zeros, 1);
+        // Three of four under the other settings: gated, the remedy names what the gate
+        // leaves; skipped, nothing is said.
+        let three: Vec<UwbSample> = [0.0, 0.0, 5.0, 0.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &x)| UwbSample::at(k as f64 * 0.1, P2::new(x, 0.0)))
+            .collect();
+        ekf.gate_k = 5.0;
+        let gated = ZeroFixes::of(&three, &ekf).pending().expect("due");
+        assert!(gated.contains("not a run of them"), "{gated}");
+        ekf.skip_zero_fixes = true;
+        let skipped = ZeroFixes::of(&three, &ekf);
+        assert!(skipped.skips() && skipped.zeros == 3);
+        assert_eq!(skipped.pending(), None, "skipped, not warned");
+        let w = z.warning().expect("said");
         assert!(
             w.starts_with("3 of 4 UWB fixes lie at exactly (0, 0)")
                 && w.contains("ekf.skip_zero_fixes = true"),
             "{w}"
         );
-        assert_eq!(z.warning(false, false), None, "once");
-        let log = [
-            UwbSample::at(0.0, P2::zeros()),
-            UwbSample::at(0.1, P2::new(5.0, 0.0)),
-        ];
-        assert_eq!(ZeroFixes::of(&log).zeros, 1);
+        assert_eq!(z.warning(), None, "once");
+        assert_eq!(z.pending(), Some(w), "still due, for a whole log's report");
     }
 
     /// Repeats are counted by kind against the fix before, said once past both floors,
@@ -1059,12 +1110,18 @@ mod tests {
         }
         assert_eq!(r.count(), 21);
         assert!(r.many());
+        let skip = crate::config::EkfConfig {
+            skip_repeats: true,
+            ..Default::default()
+        };
+        let skipped = Repeats { skip: true, ..r };
+        assert!(skipped.skips() && Repeats::new(&skip).skips());
         assert_eq!(
-            r.warning(true),
+            skipped.pending(),
             None,
             "skipped repeats are counted, not warned"
         );
-        let w = r.warning(false).expect("said");
+        let w = r.warning().expect("said");
         assert!(
             w.starts_with("21 of 43 UWB fixes (49 %)")
                 && w.contains("20 at a later time")
@@ -1072,7 +1129,7 @@ mod tests {
                 && w.contains("ekf.skip_repeats = true"),
             "{w}"
         );
-        assert_eq!(r.warning(false), None, "once");
+        assert_eq!(r.warning(), None, "once");
         // One in 25 fixes, many of them: below the share.
         let mut sparse = Repeats::default();
         for k in 0..1000 {
@@ -1088,7 +1145,7 @@ mod tests {
             .iter()
             .map(|&(t, k)| UwbSample::at(t, p(k)))
             .collect();
-        let of = Repeats::of(&log);
+        let of = Repeats::of(&log, &crate::config::EkfConfig::default());
         assert_eq!((of.fixes, of.same_time, of.later), (4, 1, 1));
     }
 }

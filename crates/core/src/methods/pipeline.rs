@@ -153,14 +153,8 @@ pub struct Pipeline {
     whole: Option<Whole>,
     /// The UWB fixes that repeat the one before them (beyond SPEC), for every method.
     repeats: Repeats,
-    /// `ekf.skip_repeats`.
-    skip_repeats: bool,
     /// The UWB fixes at exactly (0, 0) (beyond SPEC), for every method.
     zeros: ZeroFixes,
-    /// Whether `ekf.gate_k` is on, for what [`ZeroFixes::warning`] advises.
-    gated: bool,
-    /// `ekf.skip_zero_fixes`.
-    skip_zeros: bool,
 }
 
 impl Pipeline {
@@ -180,11 +174,8 @@ impl Pipeline {
             recheck: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
-            repeats: Repeats::default(),
-            skip_repeats: cfg.ekf.skip_repeats,
-            zeros: ZeroFixes::default(),
-            gated: cfg.ekf.gate_k > 0.0,
-            skip_zeros: cfg.ekf.skip_zero_fixes,
+            repeats: Repeats::new(&cfg.ekf),
+            zeros: ZeroFixes::new(&cfg.ekf),
         }
     }
 
@@ -343,11 +334,11 @@ impl Pipeline {
                 self.say_suspects(u.t_s, out);
             }
             // No new fix, or no fix: no method sees it, nor do the checks of the logs.
-            if zero && self.skip_zeros {
+            if zero && self.zeros.skips() {
                 self.stats.zeros_skipped += 1;
                 return true;
             }
-            if repeat && self.skip_repeats {
+            if repeat && self.repeats.skips() {
                 self.stats.repeats_skipped += 1;
                 return true;
             }
@@ -392,13 +383,16 @@ impl Pipeline {
     #[cold]
     #[inline(never)]
     fn say_suspects(&mut self, t: f64, out: &mut Outputs) {
-        let said = [
-            self.repeats.warning(self.skip_repeats),
-            self.zeros.warning(self.gated, self.skip_zeros),
-        ];
-        for message in said.into_iter().flatten() {
+        for message in self.suspect_warnings() {
             self.say_whole(t, message, out);
         }
+    }
+
+    /// [`Repeats::warning`] and [`ZeroFixes::warning`], each once.
+    fn suspect_warnings(&mut self) -> impl Iterator<Item = String> {
+        [self.repeats.warning(), self.zeros.warning()]
+            .into_iter()
+            .flatten()
     }
 
     /// Emits a warning about the run as a whole, kept in [`Warnings::whole`].
@@ -441,10 +435,7 @@ impl Pipeline {
             )
         });
         let unsaid: Vec<String> = unsaid.collect();
-        let repeats = [
-            self.repeats.warning(self.skip_repeats),
-            self.zeros.warning(self.gated, self.skip_zeros),
-        ];
+        let suspects: Vec<String> = self.suspect_warnings().collect();
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
@@ -461,7 +452,7 @@ impl Pipeline {
             .unwrap_or_default()
             .into_iter()
             .chain(unsaid)
-            .chain(repeats.into_iter().flatten())
+            .chain(suspects)
             .chain(most_missed)
             .chain(self.fuser.run_notes())
         {
