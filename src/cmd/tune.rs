@@ -1,5 +1,5 @@
-//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig, hover anchoring and
-//! the gross-fix gate, scored on simulated trials or on logs with truth (SPEC §13); a ranked
+//! `scfuse tune`: a grid over α, β, γ, K1, K2, the Q/R readings, k_sig, the §5 window,
+//! hover anchoring and the gross-fix gate, scored on simulated trials or on logs with truth (SPEC §13); a ranked
 //! CSV, heatmaps and the best settings.
 
 use std::fmt::Write;
@@ -112,6 +112,10 @@ pub struct Args {
     /// Static-test thresholds k_sig of the measurement derivation (SPEC §5).
     #[arg(long, value_delimiter = ',', default_value = "3")]
     k_sig: Vec<f64>,
+    /// Windows W (s) of the measurement derivation's least-squares fits (SPEC §5): `0.5,0.8`
+    /// scores both; without it, the configuration's. A sparser UWB puts fewer fixes in W.
+    #[arg(long, value_delimiter = ',')]
+    window_s: Option<Vec<f64>>,
     /// Hover anchoring off and/or on (`correction.hover_anchor`, beyond SPEC): `false,true`
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "false", action = clap::ArgAction::Set)]
@@ -246,14 +250,14 @@ fn against_best_columns(by: Criterion) -> &'static str {
 }
 
 fn csv(ranked: &[Scored], by: Criterion) -> String {
-    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
+    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,window_s,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
     let against = against_best(ranked, by);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -270,6 +274,7 @@ fn csv(ranked: &[Scored], by: Criterion) -> String {
             },
             p.rate_scale,
             p.k_sig,
+            p.window_s,
             p.hover_anchor,
             p.hover_anchor_corrects,
             p.gate_k,
@@ -297,6 +302,10 @@ pub fn run(a: Args) -> Result<()> {
         noise_order: a.noise_order.iter().map(|&o| o.into()).collect(),
         rate_scale: a.rate_scale.clone(),
         k_sig: a.k_sig.clone(),
+        window_s: a
+            .window_s
+            .clone()
+            .unwrap_or_else(|| vec![base.derive.window_s]),
         hover_anchor: a.hover_anchor.clone(),
         hover_anchor_corrects: a
             .hover_anchor_corrects
@@ -380,6 +389,7 @@ pub fn run(a: Args) -> Result<()> {
                                 && p.gamma_mm == first.gamma_mm
                                 && p.k2 == first.k2
                                 && p.k_sig == first.k_sig
+                                && p.window_s == first.window_s
                                 && p.hover_anchor == first.hover_anchor
                                 && p.hover_anchor_corrects == first.hover_anchor_corrects
                                 && p.gate_k == first.gate_k
@@ -443,13 +453,15 @@ pub fn run(a: Args) -> Result<()> {
         points.len(),
         a.out.join("tune.csv").display()
     );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | at stops within 5 cm % | restarts | missed | {delta} | ± (SE) | told apart |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | W s | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | at stops within 5 cm % | restarts | missed | {delta} | ± (SE) | told apart |");
+    println!(
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     let against = against_best(&ranked, by);
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -458,6 +470,7 @@ pub fn run(a: Args) -> Result<()> {
             p.k2,
             p.reading(),
             p.k_sig,
+            p.window_s,
             p.hover_anchor_label(),
             off_or(p.gate_k),
             off_or(p.beta_noise_k),

@@ -470,6 +470,48 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
     assert_eq!(rows[0][col("hover_anchor_corrects")], "true");
 }
 
+/// `tune --window-s` scores the §5 window beside the configuration's: on the simulated
+/// testbed with a 10 Hz UWB, whose 0.5 s window holds 5 or 6 fixes, the 0.7 s window's 8
+/// give the better stops (README, "Sparse UWB"); without the flag, the `--config` file's
+/// window is kept.
+#[test]
+fn tune_scores_the_derivation_window_or_keeps_the_configurations() {
+    let d = Scratch::new("tune-window");
+    let sc = d.write("u10.toml", "[uwb]\nrate_hz = 10.0\n");
+    let base = ["--trials", "3", "--beta-mm", "30", "--scenario", &sc];
+    let o = tune_one_reading(
+        &d,
+        "both",
+        &[&base[..], &["--window-s", "0.5,0.7"]].concat(),
+    );
+    let csv = d.read("both/tune.csv");
+    let (rows, col) = table(&csv);
+    let ranked: Vec<&str> = rows.iter().map(|r| r[col("window_s")]).collect();
+    assert_eq!(ranked, ["0.7", "0.5"], "{csv}");
+    let err = |i: usize| -> f64 {
+        rows[i][col("stop_err_mean_mm")]
+            .parse()
+            .expect("stop error")
+    };
+    assert!(err(0) + 3.0 < err(1), "{csv}");
+    assert!(
+        stdout(&o).contains("| ctra/paper-order/×1 | 3 | 0.7 | off |"),
+        "{}",
+        stdout(&o)
+    );
+    let file = d.write("w.toml", "[derive]\nwindow_s = 0.7\n");
+    tune_one_reading(&d, "file", &[&base[..], &["--config", &file]].concat());
+    let kept = d.read("file/tune.csv");
+    let (rows, col) = table(&kept);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0][col("window_s")], "0.7");
+    // The same setting on the same trials: the same figures.
+    let both_row = csv.lines().nth(1).expect("rank 1");
+    let kept_row = kept.lines().nth(1).expect("rank 1");
+    let cut = |r: &str| r.split(',').take(24).collect::<Vec<_>>().join(",");
+    assert_eq!(cut(both_row), cut(kept_row));
+}
+
 /// `tune --rank-by within` ranks by the share of the outputs at the stops within 5 cm
 /// (highest first), compares rank 1 with the others by that share flight by flight, and
 /// scores the same settings with the same figures as the default ranking by stop error.

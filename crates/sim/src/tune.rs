@@ -33,6 +33,9 @@ pub struct Point {
     pub rate_scale: f64,
     /// The §5 static test's k_sig: a sample is static when |v| ≤ max(v_min, k_sig σ_v).
     pub k_sig: f64,
+    /// The §5 least-squares window W (s): how many fixes a velocity fit holds, and so how
+    /// noisy the speed the filter takes as exact is, at the UWB's rate.
+    pub window_s: f64,
     /// Beyond SPEC: `correction.hover_anchor`.
     pub hover_anchor: bool,
     /// Beyond SPEC: `correction.hover_anchor_corrects`.
@@ -56,6 +59,7 @@ impl Point {
         c.ekf.noise_order = self.noise_order;
         c.ekf.rate_scale = self.rate_scale;
         c.derive.k_sig = self.k_sig;
+        c.derive.window_s = self.window_s;
         c.correction.hover_anchor = self.hover_anchor;
         c.correction.hover_anchor_corrects = self.hover_anchor_corrects;
         c.ekf.gate_k = self.gate_k;
@@ -89,12 +93,13 @@ impl Point {
 }
 
 /// The setting in the words of `tune`'s ranked table: `α 10 mm, β 30 mm, γ 100 mm, K1 25,
-/// K2 500, ctra/paper-order/×1, k_sig 3, hover anchor off, gate k off, β noise k off`.
+/// K2 500, ctra/paper-order/×1, k_sig 3, W 0.5 s, hover anchor off, gate k off, β noise k
+/// off`.
 impl std::fmt::Display for Point {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "α {} mm, β {} mm, γ {} mm, K1 {}, K2 {}, {}, k_sig {}, hover anchor {}, gate k ",
+            "α {} mm, β {} mm, γ {} mm, K1 {}, K2 {}, {}, k_sig {}, W {} s, hover anchor {}, gate k ",
             self.alpha_mm,
             self.beta_mm,
             self.gamma_mm,
@@ -102,6 +107,7 @@ impl std::fmt::Display for Point {
             self.k2,
             self.reading(),
             self.k_sig,
+            self.window_s,
             self.hover_anchor_label(),
         )?;
         write!(
@@ -143,6 +149,8 @@ pub struct Grid {
     pub rate_scale: Vec<f64>,
     /// Static-test thresholds k_sig (SPEC §5).
     pub k_sig: Vec<f64>,
+    /// §5 windows W (s).
+    pub window_s: Vec<f64>,
     /// `correction.hover_anchor` off and/or on.
     pub hover_anchor: Vec<bool>,
     /// `correction.hover_anchor_corrects` off and/or on.
@@ -169,6 +177,7 @@ impl Grid {
             noise_order: d.ekf.noise_order,
             rate_scale: d.ekf.rate_scale,
             k_sig: d.derive.k_sig,
+            window_s: d.derive.window_s,
             hover_anchor: d.correction.hover_anchor,
             hover_anchor_corrects: d.correction.hover_anchor_corrects,
             gate_k: d.ekf.gate_k,
@@ -181,6 +190,7 @@ impl Grid {
         });
         expand(&mut points, &self.hover_anchor, |p, v| p.hover_anchor = v);
         expand(&mut points, &self.k_sig, |p, v| p.k_sig = v);
+        expand(&mut points, &self.window_s, |p, v| p.window_s = v);
         expand(&mut points, &self.model, |p, v| p.model = v);
         expand(&mut points, &self.noise_order, |p, v| p.noise_order = v);
         expand(&mut points, &self.rate_scale, |p, v| p.rate_scale = v);
@@ -366,6 +376,7 @@ mod tests {
             noise_order: NoiseOrder::Paper,
             rate_scale: 1.0,
             k_sig: 3.0,
+            window_s: 0.5,
             hover_anchor: false,
             hover_anchor_corrects: false,
             gate_k: 0.0,
@@ -426,6 +437,7 @@ mod tests {
             noise_order: vec![NoiseOrder::Paper],
             rate_scale: vec![1.0],
             k_sig: vec![3.0],
+            window_s: vec![0.5],
             hover_anchor: vec![false],
             hover_anchor_corrects: vec![false],
             gate_k: vec![0.0],
@@ -509,9 +521,23 @@ mod tests {
         assert_eq!(k[..8], [0.0; 8]);
         assert_eq!(k[8..], [3.0; 8]);
         assert!(
-            points[8].to_string().ends_with("gate k off, β noise k 3"),
+            points[8]
+                .to_string()
+                .ends_with("k_sig 3, W 0.5 s, hover anchor off, gate k off, β noise k 3"),
             "{}",
             points[8]
         );
+        // And the §5 window, inside k_sig: each value once per α.
+        let windowed = Grid {
+            window_s: vec![0.5, 0.8],
+            ..floored
+        };
+        let w: Vec<f64> = windowed
+            .points()
+            .iter()
+            .map(|p| p.apply(&Config::default()).derive.window_s)
+            .collect();
+        assert_eq!(w.len(), 32);
+        assert!(w.chunks(4).all(|c| c == [0.5, 0.5, 0.8, 0.8]), "{w:?}");
     }
 }
