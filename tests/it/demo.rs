@@ -471,9 +471,9 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
 }
 
 /// `tune --window-s` scores the §5 window beside the configuration's: on the simulated
-/// testbed with a 10 Hz UWB, whose 0.5 s window holds 5 or 6 fixes, the 0.7 s window's 8
-/// give the better stops (README, "Sparse UWB"); without the flag, the `--config` file's
-/// window is kept.
+/// testbed with a 10 Hz UWB, whose 0.5 s window holds 5 or 6 fixes, the 0.7 s window's 7
+/// or 8 give the better stops (README, "The window of a sparse UWB's fits"); without the
+/// flag, the `--config` file's window is kept.
 #[test]
 fn tune_scores_the_derivation_window_or_keeps_the_configurations() {
     let d = Scratch::new("tune-window");

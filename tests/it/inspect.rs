@@ -248,6 +248,15 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         sparse.contains("warning: the UWB runs at 5.4 Hz, below 8 Hz"),
         "{sparse}"
     );
+    // One fix in three: 9 Hz, where a filled window holds 5 fixes, a fit of few.
+    edited(&d, "f/uwb.csv", "thin.csv", |k, _| k % 3 == 0);
+    let thin = inspect(&d, "thin.csv", "f/plan.csv");
+    assert!(
+        thin.contains("warning: the UWB runs at 9.0 Hz: a §5 window of 0.5 s holds 5 fixes"),
+        "{thin}"
+    );
+    assert!(!sparse.contains("fixes (14 at SPEC's 27 Hz)"), "{sparse}");
+    assert!(!clean.contains("fixes (14 at SPEC's 27 Hz)"), "{clean}");
     // A plan in metres read as millimetres: no stop is reached.
     edited(&d, "f/plan.csv", "plan-m.csv", |_, f| {
         map_fields(&mut f[..2], 6, |p| vec![p[0] / 1000.0, p[1] / 1000.0]);
