@@ -95,6 +95,22 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
             1000.0 * limits.min_span_s
         ));
     }
+    // A tenth of the fits or more: a sensor that runs so, not the refills after a gap.
+    if r.few > 0 && r.few * 10 >= r.fitted {
+        let w = cfg.derive.window_s;
+        notes.push(format!(
+            "{} of {} UWB fixes took their speed from a filled §5 window of fewer than {} \
+             fixes (derive.window_s = {w} s: a UWB of about {:.0} to {:.0} Hz), a speed the \
+             filter takes as exact; `scfuse tune --window-s {w},0.7,0.9 --recording DIR` \
+             scores longer windows on recordings with truth (README, \"The window of a \
+             sparse UWB's fits\")",
+            r.few,
+            r.fitted,
+            scfuse_core::derive::FEW_FIT,
+            (limits.steady_min - 1) as f64 / w,
+            (scfuse_core::derive::FEW_FIT - 1) as f64 / w,
+        ));
+    }
     notes
 }
 
@@ -222,6 +238,7 @@ mod tests {
         let r = scfuse_core::derive::RateRules {
             sparse: 3,
             dense: 2,
+            ..Default::default()
         };
         let spec = rate_notes(r, &Config::default()).join("\n");
         assert!(
@@ -241,5 +258,22 @@ mod tests {
             "{other}"
         );
         assert!(rate_notes(scfuse_core::derive::RateRules::default(), &cfg).is_empty());
+        // Fits of few fixes, a tenth of all or more: the command that scores the window.
+        let few = |few, fitted| {
+            let r = scfuse_core::derive::RateRules {
+                few,
+                fitted,
+                ..Default::default()
+            };
+            rate_notes(r, &Config::default()).join("\n")
+        };
+        let said = few(10, 100);
+        assert!(
+            said.starts_with("10 of 100 UWB fixes took their speed from a filled §5 window of fewer than 8 fixes (derive.window_s = 0.5 s: a UWB of about 8 to 14 Hz)")
+                && said.contains("`scfuse tune --window-s 0.5,0.7,0.9 --recording DIR`"),
+            "{said}"
+        );
+        assert_eq!(few(9, 100), "");
+        assert_eq!(few(0, 0), "");
     }
 }

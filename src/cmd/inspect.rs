@@ -340,18 +340,12 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
     // The fixes a filled window holds at this rate: those at t_n − kΔ ≥ t_n − W.
     let w = cfg.derive.window_s;
     let held = (w * hz + 1e-9).floor() as usize + 1;
-    if (limits.steady_min..FEW_FIXES).contains(&held) {
+    if (limits.steady_min..scfuse_core::derive::FEW_FIT).contains(&held) {
         warn.push(format!(
             "the UWB runs at {hz:.1} Hz: a §5 window of {w} s holds {held} fixes (14 at SPEC's 27 Hz), and the filter takes the speed of a fit of so few as exact; score longer windows on recordings with truth (`scfuse tune --window-s {w},0.7,0.9 --recording DIR`; README, \"The window of a sparse UWB's fits\")"
         ));
     }
 }
-
-/// A filled §5 window holding fewer fixes than this, and enough for a fit, is named with
-/// the `tune` command that scores longer ones: on the simulated testbed at 10 Hz a 0.7 s
-/// window's 7 or 8 fixes beat SPEC's 0.5 s's 5 or 6 (README, "The window of a sparse
-/// UWB's fits").
-const FEW_FIXES: usize = 8;
 
 /// The VO's timing, sessions, confidence and speed.
 fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut String) {

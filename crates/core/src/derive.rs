@@ -17,6 +17,12 @@ pub const MAX_WINDOW: usize = 4096;
 /// Fewest samples of a full fit (SPEC §5: with fewer than 4, x and y only).
 const MIN_FIT: usize = 4;
 
+/// A filled window's fit of fewer fixes than this is counted ([`RateRules::few`]): on the
+/// simulated testbed with a 10 Hz UWB, whose 0.5 s windows hold 5 or 6, a 0.7 s window's 7
+/// or 8 gave stops 10 mm closer to the truth (README, "The window of a sparse UWB's
+/// fits"), so that `fuse` and `inspect` can name the `tune` command that scores it.
+pub const FEW_FIT: usize = 8;
+
 /// What a §5 window needs for a full fit besides SPEC's 4 samples: the rate rules beyond
 /// SPEC (`time.rate_adaptive`; ARCHITECTURE.md, "Sensor rates"). SPEC's windows were written
 /// for its 27 Hz, where 4 samples span 0.11 s and a window of W = 0.5 s holds 13.
@@ -66,6 +72,11 @@ pub struct RateRules {
     /// Samples whose window spanned less than [`FitLimits::min_span_s`]: a sensor too
     /// dense for SPEC's 4 samples.
     pub dense: u64,
+    /// Samples fitted from a filled window of fewer than [`FEW_FIT`] fixes (counted only:
+    /// the fit is SPEC's).
+    pub few: u64,
+    /// Samples fitted, of any window.
+    pub fitted: u64,
 }
 
 impl std::ops::Add for RateRules {
@@ -74,6 +85,8 @@ impl std::ops::Add for RateRules {
         Self {
             sparse: self.sparse + o.sparse,
             dense: self.dense + o.dense,
+            few: self.few + o.few,
+            fitted: self.fitted + o.fitted,
         }
     }
 }
@@ -105,6 +118,8 @@ pub struct Deriver {
     /// gap longer than W).
     filling_since: Option<f64>,
     rules: RateRules,
+    /// Precise positions ([`Deriver::set_precise`]): no fit is counted in `rules.few`.
+    precise: bool,
     window: VecDeque<(f64, f64, f64)>,
     v_hist: VecDeque<(f64, f64)>,
     psi_hist: VecDeque<(f64, f64)>,
@@ -118,6 +133,7 @@ impl Deriver {
             limits: FitLimits::SPEC,
             filling_since: None,
             rules: RateRules::default(),
+            precise: false,
             window: VecDeque::new(),
             v_hist: VecDeque::new(),
             psi_hist: VecDeque::new(),
@@ -130,6 +146,14 @@ impl Deriver {
             steady_min: limits.steady_min.max(MIN_FIT),
             ..limits
         };
+    }
+
+    /// Marks the positions as precise (the VO channel of `fusion-direct`): SPEC's rule
+    /// alone ([`FitLimits::SPEC`]), and its fits are not counted in [`RateRules::few`] and
+    /// `fitted`, which are about a UWB's.
+    pub fn set_precise(&mut self) {
+        self.set_limits(FitLimits::SPEC);
+        self.precise = true;
     }
 
     /// What the rate rules did so far (kept across [`Deriver::clear`]).
@@ -206,6 +230,12 @@ impl Deriver {
         }
         if stt <= 1e-12 {
             return xy_only;
+        }
+        if !self.precise {
+            self.rules.fitted += 1;
+            if n < FEW_FIT && t - filling_since >= w {
+                self.rules.few += 1;
+            }
         }
         let (vx, vy) = (stx / stt, sty / stt);
         let mut rss = 0.0;
@@ -420,6 +450,40 @@ mod tests {
         assert_eq!(rules(0.9 * dense).dense, 0);
     }
 
+    /// Fits of a filled window of fewer than [`FEW_FIT`] fixes are counted, and nothing
+    /// else changes: at 10 Hz every fit once the window has filled (6 fixes a window), at
+    /// 27 Hz none (14), and none of precise positions.
+    #[test]
+    fn the_fits_of_few_fixes_are_counted_once_the_window_has_filled() {
+        let rules = |hz: f64, precise: bool| {
+            let mut d = Deriver::new(DeriveConfig::default());
+            d.set_limits(FitLimits {
+                steady_min: 5,
+                ..FitLimits::SPEC
+            });
+            if precise {
+                d.set_precise();
+            }
+            let fits = (0..60)
+                .filter(|&k| {
+                    let t = k as f64 / hz;
+                    d.push(t, 200.0 * t + if k % 2 == 0 { 5.0 } else { -5.0 }, 0.0)
+                        .mask
+                        != MASK_XY
+                })
+                .count();
+            (fits as u64, d.rate_rules())
+        };
+        let (fits, r) = rules(10.0, false);
+        assert_eq!((r.fitted, fits), (57, 57));
+        // Fixes 5 (t = 0.5 s) onwards hold 6: the window has filled.
+        assert_eq!(r.few, 55);
+        let (fits, r) = rules(27.0, false);
+        assert_eq!((r.fitted, r.few), (fits, 0));
+        let (_, r) = rules(10.0, true);
+        assert_eq!((r.fitted, r.few), (0, 0));
+    }
+
     #[test]
     fn a_sparse_sensor_s_minimal_fits_measure_position_only_once_the_window_is_full() {
         // Which of 30 fixes get a full fit, at `hz`, with SPEC's rule (4) or 5 once the
@@ -457,7 +521,9 @@ mod tests {
             d.rate_rules(),
             RateRules {
                 sparse: 6,
-                dense: 0
+                dense: 0,
+                few: 0,
+                fitted: 1
             }
         );
         d.clear();

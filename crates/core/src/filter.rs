@@ -320,7 +320,7 @@ impl<const N: usize> Tracker<N> {
     /// follow SPEC's rule alone, not [`uwb_fit_limits`].
     pub fn precise_channel(mut self, ch: usize) -> Self {
         if let Some(d) = self.derivers.get_mut(ch) {
-            d.set_limits(FitLimits::SPEC);
+            d.set_precise();
         }
         self
     }
