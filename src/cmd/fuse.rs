@@ -101,14 +101,15 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
         notes.push(format!(
             "{} of {} UWB fixes took their speed from a filled §5 window of fewer than {} \
              fixes (derive.window_s = {w} s: a UWB of about {:.0} to {:.0} Hz), a speed the \
-             filter takes as exact; `scfuse tune --window-s {w},0.7,0.9 --recording DIR` \
-             scores longer windows on recordings with truth (README, \"The window of a \
-             sparse UWB's fits\")",
+             filter takes as exact; `scfuse tune --window-s {} --recording DIR` scores \
+             longer windows on recordings with truth (README, \"The window of a sparse \
+             UWB's fits\")",
             r.few,
             r.fitted,
             scfuse_core::derive::FEW_FIT,
             (limits.steady_min - 1) as f64 / w,
             (scfuse_core::derive::FEW_FIT - 1) as f64 / w,
+            super::tune::longer_windows(w),
         ));
     }
     notes

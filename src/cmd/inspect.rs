@@ -337,12 +337,15 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
             "the UWB runs at {hz:.1} Hz, above {d:.0} Hz: a §5 fit waits for its time span (time.rate_adaptive; README, \"Dense UWB\")"
         ));
     }
-    // The fixes a filled window holds at this rate: those at t_n − kΔ ≥ t_n − W.
+    // The fixes a filled window holds at a rate: those at t_n − kΔ ≥ t_n − W.
     let w = cfg.derive.window_s;
-    let held = (w * hz + 1e-9).floor() as usize + 1;
-    if (limits.steady_min..scfuse_core::derive::FEW_FIT).contains(&held) {
+    let held = |hz: f64| (w * hz + 1e-9).floor() as usize + 1;
+    let (n, nominal) = (held(hz), held(1.0 / cfg.ekf.t0_s));
+    if (limits.steady_min..scfuse_core::derive::FEW_FIT).contains(&n) {
         warn.push(format!(
-            "the UWB runs at {hz:.1} Hz: a §5 window of {w} s holds {held} fixes (14 at SPEC's 27 Hz), and the filter takes the speed of a fit of so few as exact; score longer windows on recordings with truth (`scfuse tune --window-s {w},0.7,0.9 --recording DIR`; README, \"The window of a sparse UWB's fits\")"
+            "the UWB runs at {hz:.1} Hz: a §5 window of {w} s holds {n} fixes ({nominal} at the nominal {:.0} Hz of ekf.t0_s), and the filter takes the speed of a fit of so few as exact; score longer windows on recordings with truth (`scfuse tune --window-s {} --recording DIR`; README, \"The window of a sparse UWB's fits\")",
+            1.0 / cfg.ekf.t0_s,
+            super::tune::longer_windows(w)
         ));
     }
 }

@@ -155,6 +155,13 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// The `--window-s` values `fuse` and `inspect` suggest for a sparse UWB's fits: the
+/// configured window W, 1.4 W and 1.8 W to the nearest 0.05 s (0.5, 0.7, 0.9 at SPEC's).
+pub fn longer_windows(w: f64) -> String {
+    let round = |v: f64| ((v * 20.0).round() / 20.0).max(0.05);
+    format!("{w},{},{}", round(1.4 * w), round(1.8 * w))
+}
+
 /// The best setting's other values at the first two β: each β with its scores.
 fn beta_pair(
     scored: &[Scored],
@@ -513,4 +520,14 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_longer_windows_suggested_are_the_configured_one_and_two_longer() {
+        assert_eq!(super::longer_windows(0.5), "0.5,0.7,0.9");
+        assert_eq!(super::longer_windows(0.7), "0.7,1,1.25");
+        assert_eq!(super::longer_windows(0.01), "0.01,0.05,0.05");
+    }
 }

@@ -255,8 +255,14 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         thin.contains("warning: the UWB runs at 9.0 Hz: a §5 window of 0.5 s holds 5 fixes"),
         "{thin}"
     );
-    assert!(!sparse.contains("fixes (14 at SPEC's 27 Hz)"), "{sparse}");
-    assert!(!clean.contains("fixes (14 at SPEC's 27 Hz)"), "{clean}");
+    assert!(
+        !sparse.contains("fixes (14 at the nominal 27 Hz of ekf.t0_s)"),
+        "{sparse}"
+    );
+    assert!(
+        !clean.contains("fixes (14 at the nominal 27 Hz of ekf.t0_s)"),
+        "{clean}"
+    );
     // A plan in metres read as millimetres: no stop is reached.
     edited(&d, "f/plan.csv", "plan-m.csv", |_, f| {
         map_fields(&mut f[..2], 6, |p| vec![p[0] / 1000.0, p[1] / 1000.0]);
