@@ -584,10 +584,11 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
         .iter()
         .filter(|r| r.source == scfuse_core::StopSource::Missed)
         .count();
-    // The UWB fixes the rate rules beyond SPEC filtered on position alone (`fuse` notes).
+    // The UWB fixes the rate rules beyond SPEC filtered on position alone, and those fitted
+    // from a filled window of few fixes (`fuse` notes both).
     let rules = engine.pipeline().rate_rules();
     let mut line = format!(
-        "scfuse: stream summary: lines={} records={} accepted={} malformed={} oversize={} rejected={} queue_dropped={} estimates={} events={} stops={} missed={} restarts={} uwb_position_only_sparse={} uwb_position_only_dense={} seconds={:.3}",
+        "scfuse: stream summary: lines={} records={} accepted={} malformed={} oversize={} rejected={} queue_dropped={} estimates={} events={} stops={} missed={} restarts={} uwb_position_only_sparse={} uwb_position_only_dense={} uwb_fits_few={} seconds={:.3}",
         s.lines,
         s.records,
         s.accepted,
@@ -602,6 +603,7 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
         engine.pipeline().restarts(),
         rules.sparse,
         rules.dense,
+        rules.few,
         elapsed.as_secs_f64()
     );
     #[cfg(feature = "mavlink")]

@@ -170,9 +170,11 @@ fn stream_equals_fuse_and_flushes_at_end_of_input() {
     assert_eq!(summary_value(&err, "records"), lines.len() as u64);
     assert_eq!(summary_value(&err, "accepted"), lines.len() as u64);
     assert_eq!(summary_value(&err, "estimates"), est.len() as u64);
-    // At SPEC's rates the rate rules beyond SPEC hold nothing back.
+    // At SPEC's rates the rate rules beyond SPEC hold nothing back, and no filled window
+    // holds few fixes.
     assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0);
     assert_eq!(summary_value(&err, "uwb_position_only_dense"), 0);
+    assert_eq!(summary_value(&err, "uwb_fits_few"), 0);
 }
 
 /// `--vo-frame session` takes the VO in a frame of its own, anchored at the stops, as
@@ -247,9 +249,12 @@ fn the_summary_counts_the_sparse_fixes_filtered_on_position_alone() {
     // 72 fixes: the 4th fits while the window first fills; the 5th to the 72nd do not.
     assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 68, "{err}");
     assert_eq!(summary_value(&err, "uwb_position_only_dense"), 0);
+    assert_eq!(summary_value(&err, "uwb_fits_few"), 0, "{err}");
+    // SPEC's rule fits those 68 from their windows of 4, and they are counted as few.
     let (code, _, err) = run_stream(&["--plan", &d.s("plan.csv"), "--config", &spec], &input);
     assert_eq!(code, 0, "{err}");
     assert_eq!(summary_value(&err, "uwb_position_only_sparse"), 0, "{err}");
+    assert_eq!(summary_value(&err, "uwb_fits_few"), 68, "{err}");
 }
 
 /// A live stream whose UWB records carry a 0.25 s lag in their stamps, sent in the order
