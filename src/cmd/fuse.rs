@@ -95,8 +95,8 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
             1000.0 * limits.min_span_s
         ));
     }
-    // A tenth of the fits or more: a sensor that runs so, not the refills after a gap.
-    if r.few > 0 && r.few * 10 >= r.fitted {
+    // A tenth of the fixes or more: a sensor that runs so, not the refills after a gap.
+    if r.few > 0 && r.few * 10 >= r.fixes {
         let w = cfg.derive.window_s;
         notes.push(format!(
             "{} of {} UWB fixes took their speed from a filled §5 window of fewer than {} \
@@ -105,7 +105,7 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
              longer windows on recordings with truth (README, \"The window of a sparse \
              UWB's fits\")",
             r.few,
-            r.fitted,
+            r.fixes,
             scfuse_core::derive::FEW_FIT,
             (limits.steady_min - 1) as f64 / w,
             (scfuse_core::derive::FEW_FIT - 1) as f64 / w,
@@ -260,10 +260,10 @@ mod tests {
         );
         assert!(rate_notes(scfuse_core::derive::RateRules::default(), &cfg).is_empty());
         // Fits of few fixes, a tenth of all or more: the command that scores the window.
-        let few = |few, fitted| {
+        let few = |few, fixes| {
             let r = scfuse_core::derive::RateRules {
                 few,
-                fitted,
+                fixes,
                 ..Default::default()
             };
             rate_notes(r, &Config::default()).join("\n")

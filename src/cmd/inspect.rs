@@ -146,6 +146,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "mirrored_rms_mm": t.mirrored_rms_mm,
             "spread_mm": t.spread_mm,
             "fixes": t.n,
+            "gross_fixes_left_out": t.left_out,
         })),
         "vo_scale": f.vo_scale.map(|s| scale(&s, "windows")),
         "stop_closest_uwb_mm": f.stops,
@@ -427,7 +428,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
         let moved = fr.rotation_moves_mm();
         let _ = writeln!(
             out,
-            "vo frame: a rigid fit to {} UWB fixes over the first {} s{}: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual ({:.0} mm with the VO's y negated) against the VO track's spread of {:.0} mm",
+            "vo frame: a rigid fit to {} UWB fixes over the first {} s{}{}: rotation {:.1}°, translation ({:.0}, {:.0}) mm, {:.0} mm RMS residual ({:.0} mm with the VO's y negated) against the VO track's spread of {:.0} mm",
             fr.n,
             c.frame_fit_s,
             if f.session_mode && !frame_fitted(cfg) {
@@ -435,6 +436,7 @@ fn both_lines(cfg: &Config, f: &Inspection, out: &mut String, warn: &mut Vec<Str
             } else {
                 ""
             },
+            fr.left_out_text(),
             fr.theta_rad.to_degrees(),
             fr.t_mm.x,
             fr.t_mm.y,

@@ -546,6 +546,9 @@ pub struct Transform {
     pub spread_mm: f64,
     /// Pairs used.
     pub n: usize,
+    /// Pairs left out as gross: farther from a first fit to all of them than
+    /// [`FRAME_GROSS_K`] times its median residual (beyond SPEC).
+    pub left_out: usize,
     /// RMS residual (mm) of the same fit to the VO reflected (its y negated): well below
     /// `rms_mm` when the VO's axes are mirrored against the UWB's, a left-handed frame
     /// against a right-handed one (NED against ENU, say), which no rotation undoes.
@@ -554,6 +557,13 @@ pub struct Transform {
     /// VO as the world's ([`crate::config::VoAxes::reflection_near`]).
     pub mirrored_theta_rad: f64,
 }
+
+/// A pair farther from a first frame fit than this many times its median residual is a
+/// gross UWB fix, left out of the fit made again without it. A ratio of the data's own
+/// residuals, far out in any normal scatter's tail (about 15 σ of the distance of a 2D
+/// normal), so that an ordinary log loses nothing and a fit is made once: one fix 65 m
+/// off in the first seconds (a logger's 65535 mm) read a world-frame VO as turned by 150°.
+pub const FRAME_GROSS_K: f64 = 10.0;
 
 /// A frame fit whose RMS residual is this share of the VO track's own spread or more
 /// explains too little of the track to be trusted ([`Transform::poor_fit_warning`]): a
@@ -574,6 +584,16 @@ impl Transform {
     /// [`MIRROR_RATIO`] times better than any rotation of it.
     pub fn looks_mirrored(&self) -> bool {
         self.mirrored_rms_mm * MIRROR_RATIO <= self.rms_mm
+    }
+
+    /// `, N gross fixes left out` when the fit left any out ([`FRAME_GROSS_K`]), else
+    /// nothing: what the texts that name the fit's fixes add.
+    pub fn left_out_text(&self) -> String {
+        match self.left_out {
+            0 => String::new(),
+            1 => ", 1 gross fix left out".to_string(),
+            k => format!(", {k} gross fixes left out"),
+        }
     }
 
     /// How far (mm) the fit's rotation moves the VO track, at the track's RMS distance
@@ -643,7 +663,29 @@ fn frame_of(u: Track, v: Track, span_s: f64, with_scale: bool) -> Option<Transfo
     if pairs.len() < 10 {
         return None;
     }
-    let tr = fit(&pairs, with_scale)?;
+    let first = fit(&pairs, with_scale)?;
+    // Gross fixes out, and the fit made again, when there are any (FRAME_GROSS_K).
+    let residuals: Vec<f64> = pairs
+        .iter()
+        .map(|(v, w)| (first.apply(*v) - w).norm())
+        .collect();
+    // Never below 1 mm: a fit that leaves next to nothing (a VO copied from the UWB) has
+    // no gross fix to find.
+    let limit =
+        (FRAME_GROSS_K * crate::types::median(&mut Vec::new(), residuals.iter().copied())).max(1.0);
+    let kept: Vec<(P2, P2)> = pairs
+        .iter()
+        .zip(&residuals)
+        .filter(|&(_, &r)| r <= limit)
+        .map(|(&p, _)| p)
+        .collect();
+    let (pairs, tr) = if kept.len() < pairs.len() && kept.len() >= 10 {
+        let tr = fit(&kept, with_scale)?;
+        let left_out = pairs.len() - kept.len();
+        (kept, Transform { left_out, ..tr })
+    } else {
+        (pairs, first)
+    };
     let mirrored: Vec<(P2, P2)> = pairs.iter().map(|&(v, w)| (p2(v.x, -v.y), w)).collect();
     let m = fit(&mirrored, with_scale);
     Some(Transform {
@@ -688,6 +730,7 @@ fn fit(pairs: &[(P2, P2)], with_scale: bool) -> Option<Transform> {
         rms_mm: 0.0,
         spread_mm: (var_v / n).sqrt(),
         n: pairs.len(),
+        left_out: 0,
         mirrored_rms_mm: f64::INFINITY,
         mirrored_theta_rad: 0.0,
     };
@@ -1114,7 +1157,7 @@ fn frame_warning(f: &Transform, c: FrameCheck, span: f64, axes: &VoAxes) -> Opti
     (c.rotation && moved >= c.beta_mm).then(|| {
         format!(
             "the VO frame looks rotated by {:.1}° from the UWB's (a rigid fit to {} UWB \
-             fixes over the first {:.0} s, {:.0} mm RMS residual), which moves the VO \
+             fixes over the first {:.0} s{}, {:.0} mm RMS residual), which moves the VO \
              track by about {:.0} mm; the VO is taken to be in the world frame \
              (vo_frame = \"world\"), where a rotation is never corrected: set \
              correction.vo_frame = \"estimate\", or give the VO log a reset column \
@@ -1122,6 +1165,7 @@ fn frame_warning(f: &Transform, c: FrameCheck, span: f64, axes: &VoAxes) -> Opti
             f.theta_rad.to_degrees(),
             f.n,
             span,
+            f.left_out_text(),
             f.rms_mm,
             moved
         )
@@ -1335,6 +1379,40 @@ pub(crate) mod tests {
             "{f:?}"
         );
         assert!(estimate_delay(&uwb[..5], &vo, 1.0).is_none());
+    }
+
+    /// A gross UWB fix in the fit's window is left out and the fit made again: one fix 65 m
+    /// off turned a world-frame VO by tens of degrees before. A log without one is fitted
+    /// once, as it was.
+    #[test]
+    fn a_gross_fix_is_left_out_of_the_frame_fit() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let n = Normal::new(0.0, 60.0).expect("sd");
+        let clean: Vec<UwbSample> = (0..400)
+            .map(|k| {
+                let t = k as f64 / 27.0;
+                UwbSample::at(t, track(t) + p2(n.sample(&mut rng), n.sample(&mut rng)))
+            })
+            .collect();
+        let vo: Vec<VoSample> = (0..3000)
+            .map(|k| VoSample::at(k as f64 / 200.0, track(k as f64 / 200.0)))
+            .collect();
+        let plain = estimate_frame(&clean, &vo, 30.0, false).expect("frame");
+        assert_eq!(plain.left_out, 0);
+        assert_eq!(plain.n, 400);
+        assert!(plain.theta_rad.abs() < 0.02, "{plain:?}");
+        let mut gross = clean.clone();
+        gross[50].p_world_mm = p2(65535.0, gross[50].p_world_mm.y);
+        let f = estimate_frame(&gross, &vo, 30.0, false).expect("frame");
+        assert_eq!((f.left_out, f.n), (1, 399));
+        assert!(f.theta_rad.abs() < 0.02, "{f:?}");
+        assert!(f.left_out_text() == ", 1 gross fix left out");
+        // The fit to every pair, the one made before: turned by the one fix.
+        let pairs: Vec<(P2, P2)> = gross.iter().map(|u| (track(u.t_s), u.p_world_mm)).collect();
+        let all = fit(&pairs, false).expect("fit");
+        assert!(all.theta_rad.abs() > 0.1, "{all:?}");
     }
 
     /// The estimates of `seeds` flights of `secs` seconds along [`track`] at no delay, the

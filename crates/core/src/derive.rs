@@ -75,8 +75,8 @@ pub struct RateRules {
     /// Samples fitted from a filled window of fewer than [`FEW_FIT`] fixes (counted only:
     /// the fit is SPEC's).
     pub few: u64,
-    /// Samples fitted, of any window.
-    pub fitted: u64,
+    /// Samples derived, fitted or not.
+    pub fixes: u64,
 }
 
 impl std::ops::Add for RateRules {
@@ -86,7 +86,7 @@ impl std::ops::Add for RateRules {
             sparse: self.sparse + o.sparse,
             dense: self.dense + o.dense,
             few: self.few + o.few,
-            fitted: self.fitted + o.fitted,
+            fixes: self.fixes + o.fixes,
         }
     }
 }
@@ -149,8 +149,8 @@ impl Deriver {
     }
 
     /// Marks the positions as precise (the VO channel of `fusion-direct`): SPEC's rule
-    /// alone ([`FitLimits::SPEC`]), and its fits are not counted in [`RateRules::few`] and
-    /// `fitted`, which are about a UWB's.
+    /// alone ([`FitLimits::SPEC`]), and its samples are not counted in [`RateRules::few`]
+    /// and `fixes`, which are about a UWB's.
     pub fn set_precise(&mut self) {
         self.set_limits(FitLimits::SPEC);
         self.precise = true;
@@ -171,6 +171,9 @@ impl Deriver {
 
     /// Derives the measurement for the position `(x, y)` (mm) at `t` (s).
     pub fn push(&mut self, t: f64, x: f64, y: f64) -> Derived {
+        if !self.precise {
+            self.rules.fixes += 1;
+        }
         let w = self.cfg.window_s;
         let horizon = t - w - 1e-9;
         trim(&mut self.window, horizon, |e| e.0);
@@ -231,11 +234,8 @@ impl Deriver {
         if stt <= 1e-12 {
             return xy_only;
         }
-        if !self.precise {
-            self.rules.fitted += 1;
-            if n < FEW_FIT && t - filling_since >= w {
-                self.rules.few += 1;
-            }
+        if !self.precise && n < FEW_FIT && t - filling_since >= w {
+            self.rules.few += 1;
         }
         let (vx, vy) = (stx / stt, sty / stt);
         let mut rss = 0.0;
@@ -475,13 +475,13 @@ mod tests {
             (fits as u64, d.rate_rules())
         };
         let (fits, r) = rules(10.0, false);
-        assert_eq!((r.fitted, fits), (57, 57));
+        assert_eq!((r.fixes, fits), (60, 57));
         // Fixes 5 (t = 0.5 s) onwards hold 6: the window has filled.
         assert_eq!(r.few, 55);
         let (fits, r) = rules(27.0, false);
-        assert_eq!((r.fitted, r.few), (fits, 0));
+        assert_eq!((r.fixes, fits, r.few), (60, 57, 0));
         let (_, r) = rules(10.0, true);
-        assert_eq!((r.fitted, r.few), (0, 0));
+        assert_eq!((r.fixes, r.few), (0, 0));
     }
 
     #[test]
@@ -523,7 +523,7 @@ mod tests {
                 sparse: 6,
                 dense: 0,
                 few: 0,
-                fitted: 1
+                fixes: 10
             }
         );
         d.clear();
