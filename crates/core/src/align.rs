@@ -152,7 +152,7 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<f64> {
         .collect();
     // Differences over the smoothing span itself: the noise of a fix averages out in both.
     let h = half.max(1) as usize;
-    (0..n)
+    let mut speeds: Vec<f64> = (0..n)
         .map(|k| {
             match (
                 k.checked_sub(h).and_then(|a| smooth[a]),
@@ -162,7 +162,30 @@ fn speed_profile(ts: &[f64], ps: &[P2], t0: f64, n: usize) -> Vec<f64> {
                 _ => f64::NAN,
             }
         })
-        .collect()
+        .collect();
+    drop_spikes(&mut speeds);
+    speeds
+}
+
+/// A speed of the profile more than this many times its 95th percentile (or than
+/// [`STILL_MM_S`], if that is more) is a gross fix's, not the drone's: left undefined.
+/// On an ordinary flight the top speed is within 1.5 of the 95th percentile and nothing
+/// is left out; one UWB fix 65 m off in the first minute (a logger's 65535 mm) made a
+/// spike of thousands of m/s that no lag correlated with, and the delay went unestimated.
+pub const SPIKE_K: f64 = 10.0;
+
+/// Marks as undefined (NaN) the speeds of `v` past [`SPIKE_K`] times its 95th percentile.
+fn drop_spikes(v: &mut [f64]) {
+    let mut finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if finite.is_empty() {
+        return;
+    }
+    let k = (finite.len() - 1) * 95 / 100;
+    let p95 = *finite.select_nth_unstable_by(k, f64::total_cmp).1;
+    let bound = SPIKE_K * p95.max(STILL_MM_S);
+    for x in v.iter_mut().filter(|x| **x > bound) {
+        *x = f64::NAN;
+    }
 }
 
 /// The VO's positions with its sessions (SPEC §7.3, a change of `reset`) joined, a sample
@@ -1379,6 +1402,48 @@ pub(crate) mod tests {
             "{f:?}"
         );
         assert!(estimate_delay(&uwb[..5], &vo, 1.0).is_none());
+    }
+
+    /// A gross UWB fix makes a spike in its speed profile that is left undefined, and the
+    /// delay is estimated as without it; the profile of an ordinary track keeps every speed.
+    #[test]
+    fn a_gross_fix_does_not_hide_the_delay() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let n = Normal::new(0.0, 30.0).expect("sd");
+        let delay = 0.3;
+        let mut uwb: Vec<UwbSample> = (0..800)
+            .map(|k| {
+                let t = k as f64 / 27.0;
+                UwbSample::at(
+                    t,
+                    track(t - delay) + p2(n.sample(&mut rng), n.sample(&mut rng)),
+                )
+            })
+            .collect();
+        let vo: Vec<VoSample> = (0..6000)
+            .map(|k| VoSample::at(k as f64 / 200.0, track(k as f64 / 200.0)))
+            .collect();
+        let clean = estimate_delay(&uwb, &vo, 1.0).expect("delay");
+        uwb[300].p_world_mm = p2(65535.0, 0.0);
+        let d = estimate_delay(&uwb, &vo, 1.0).expect("delay with a gross fix");
+        assert!((d.uwb_delay_s - delay).abs() < 0.03, "{d:?}");
+        assert!(
+            (d.uwb_delay_s - clean.uwb_delay_s).abs() < 0.01,
+            "{d:?} {clean:?}"
+        );
+        let (ts, ps): (Vec<f64>, Vec<P2>) = uwb.iter().map(|u| (u.t_s, u.p_world_mm)).unzip();
+        let grid = (29.0 / GRID_S) as usize;
+        let profile = speed_profile(&ts, &ps, 0.0, grid);
+        let spiked = profile.iter().filter(|v| v.is_nan()).count();
+        let (ts, ps): (Vec<f64>, Vec<P2>) = vo.iter().map(|v| (v.t_s, v.p_vo_mm)).unzip();
+        let undefined = speed_profile(&ts, &ps, 0.0, grid)
+            .iter()
+            .filter(|v| v.is_nan())
+            .count();
+        // The ends of a profile are undefined either way; the spike's span beside them.
+        assert!(spiked > undefined + 5, "{spiked} against {undefined}");
     }
 
     /// A gross UWB fix in the fit's window is left out and the fit made again: one fix 65 m
