@@ -109,6 +109,7 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         "uwb_filter_gaps": f.uwb_filter_gaps,
         "uwb_gross_fixes": f.uwb_gross.0,
         "uwb_zero_fixes": f.uwb_zeros.zeros,
+        "uwb_spikes": f.uwb_spikes.spikes,
         "uwb_repeats": {
             "later": f.uwb_repeats.later,
             "same_time": f.uwb_repeats.same_time,
@@ -268,6 +269,18 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         );
     }
     warn.extend(f.uwb_zeros.pending());
+    let s = &f.uwb_spikes;
+    if s.spikes > 0 {
+        let _ = writeln!(
+            out,
+            "uwb spikes: {} of {} fixes jumped away from the fix before them and back with the next, by up to {:.0} mm (more than {} times the typical step)",
+            s.spikes,
+            s.fixes,
+            s.largest_mm,
+            scfuse_core::whole::SPIKE_STEP_K
+        );
+    }
+    warn.extend(s.pending());
     let (gross, k) = f.uwb_gross;
     let _ = writeln!(
         out,

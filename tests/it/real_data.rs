@@ -631,6 +631,32 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
     assert!(plain > 6.0, "plain mean {plain:.1} mm (the gross fix kept)");
 }
 
+/// The static log's one gross fix, 4 m off between fixes a few millimetres apart, is said
+/// as a spike by `fuse` for every method (beyond SPEC; README, "Gross fixes"); with the
+/// gate on, the gate's own warning says it instead.
+#[test]
+fn fuse_says_the_real_static_logs_spike() {
+    let d = Scratch::new("real-static-spike");
+    static_fixes(&d);
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    d.write("plan.csv", "0,0\n1000,0\n");
+    let out = d.s("fused.csv");
+    let said = "1 of 398 UWB fixes jumped away from the fix before them and back with the next, by up to 3966 mm";
+    for m in ["ctra-uwb", "self-corrective", "uwb"] {
+        let e = ok(fuse(&d, &["--method", m, "--out", &out]));
+        assert!(e.contains(said), "{m}: {e}");
+    }
+    let gate = format!("{}/examples/gate.toml", env!("CARGO_MANIFEST_DIR"));
+    let e = ok(fuse(
+        &d,
+        &["--method", "ctra-uwb", "--config", &gate, "--out", &out],
+    ));
+    assert!(
+        !e.contains("jumped away") && e.contains("gross fix left out"),
+        "{e}"
+    );
+}
+
 /// The largest and the RMS distance of `points` from `centre` (mm).
 fn spread(points: impl Iterator<Item = scfuse_core::P2>, centre: scfuse_core::P2) -> (f64, f64) {
     let (mut worst, mut sum_sq, mut n) = (0.0f64, 0.0, 0.0);

@@ -15,7 +15,7 @@ use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
-use crate::whole::{Repeats, Whole, ZeroFixes};
+use crate::whole::{Repeats, Spikes, Whole, ZeroFixes};
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -568,6 +568,9 @@ pub struct Inspection {
     pub uwb_gross: (usize, f64),
     /// The fixes at exactly (0, 0), as `fuse` counts them ([`ZeroFixes`]).
     pub uwb_zeros: ZeroFixes,
+    /// The fixes that jump far away and back, as `fuse` counts them ([`Spikes`]; the
+    /// fixes at (0, 0) left out).
+    pub uwb_spikes: Spikes,
     /// The flight's [`hovers`], on the times `fuse` fuses the logs on.
     pub hovers: Vec<Hover>,
     /// [`stop_hover_distances`] of the plan to them, when a plan is given.
@@ -635,6 +638,14 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         whole: Whole::of(&uwb_al, &vo_al, plan),
         uwb_repeats: Repeats::of(&uwb_ok, &cfg.ekf),
         uwb_zeros: ZeroFixes::of(&uwb_ok, &cfg.ekf),
+        uwb_spikes: Spikes::of(
+            &uwb_ok
+                .iter()
+                .filter(|u| u.p_world_mm != P2::zeros())
+                .copied()
+                .collect::<Vec<_>>(),
+            &cfg.ekf,
+        ),
         stop_hovers: stop_hover_distances(plan, &hovers_found),
         hovers: hovers_found,
         uwb_gross: {

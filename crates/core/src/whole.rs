@@ -607,6 +607,103 @@ impl ZeroFixes {
     }
 }
 
+/// Times the typical step between consecutive UWB fixes past which a fix that jumps away
+/// from the one before it and back to it with the next is a spike ([`Spikes`]). A ratio of
+/// the data's own steps: none of the logs this repository carries, real or simulated, has
+/// a step of 20 typical ones but the static trolley log's one 4 m fix.
+pub const SPIKE_STEP_K: f64 = 20.0;
+
+/// UWB fixes that jump far from the fix before them and come back with the next (beyond
+/// SPEC; README, "Gross fixes"): a logger's glitch (65535 mm, a fix of another tag), a
+/// multipath spike of metres. SPEC's filter, whose R trusts a fix to 5 mm and whose §5 fit
+/// turns the jump into a speed it takes as exact, follows it for a moment: one fix 65 m
+/// off on the 12-minute flight put the output metres away for a second. Counted for every
+/// method, one fix late (the spike is told by the fix after it), and said from the first;
+/// with `ekf.gate_k` on, the gate's own warnings say them instead. The typical step is an
+/// exponential mean over about 20 steps, of the steps not a spike's (nor the way back).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Spikes {
+    /// Whether `ekf.gate_k` is on (it warns about the fixes it leaves out itself).
+    gated: bool,
+    /// The fix before the last, and the last.
+    before: Option<P2>,
+    last: Option<P2>,
+    /// The last fix but one came back from a spike: its step is not a typical one.
+    back: bool,
+    /// The typical step (mm).
+    step_mm: Option<f64>,
+    /// Fixes judged (all but the first and the last).
+    pub fixes: u64,
+    /// Of them, spikes.
+    pub spikes: u64,
+    /// The longest spike's jump (mm).
+    pub largest_mm: f64,
+    /// Whether [`Spikes::warning`] has said it.
+    said: bool,
+}
+
+impl Spikes {
+    /// Before any fix, under `ekf`'s `gate_k`.
+    pub fn new(ekf: &EkfConfig) -> Self {
+        Self {
+            gated: ekf.gate_k > 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// The counts over a whole log, under `ekf`.
+    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
+        let mut s = Self::new(ekf);
+        uwb.iter().for_each(|u| s.see(u.p_world_mm));
+        s
+    }
+
+    /// Takes the next fix, and judges the one before it.
+    #[inline]
+    pub fn see(&mut self, p: P2) {
+        if let (Some(a), Some(b)) = (self.before, self.last) {
+            self.fixes += 1;
+            let away = (b - a).norm();
+            let spike = self.step_mm.is_some_and(|s| {
+                let limit = SPIKE_STEP_K * s.max(1.0);
+                away > limit
+                    && (p - b).norm_squared() > limit * limit
+                    && 4.0 * (p - a).norm_squared() < away * away
+            });
+            if spike {
+                self.spikes += 1;
+                self.largest_mm = self.largest_mm.max(away);
+            } else if !self.back {
+                self.step_mm = Some(self.step_mm.map_or(away, |s| 0.95 * s + 0.05 * away));
+            }
+            self.back = spike;
+        }
+        self.before = self.last;
+        self.last = Some(p);
+    }
+
+    /// The warning due, said or not: from the first spike, while the gate is off.
+    pub fn pending(&self) -> Option<String> {
+        (!self.gated && self.spikes > 0).then(|| {
+            format!(
+                "{} of {} UWB fixes jumped away from the fix before them and back with the \
+                 next, by up to {:.0} mm, more than {SPIKE_STEP_K} times the typical step \
+                 (gross fixes: a logger's glitch, a multipath spike): SPEC §4 filters each, \
+                 and the filter follows it for a moment; ekf.gate_k = 5 leaves such fixes \
+                 out (README, \"Gross fixes\")",
+                self.spikes, self.fixes, self.largest_mm
+            )
+        })
+    }
+
+    /// [`Spikes::pending`], once.
+    pub fn warning(&mut self) -> Option<String> {
+        let w = self.pending().filter(|_| !self.said);
+        self.said |= w.is_some();
+        w
+    }
+}
+
 /// One log's spread is within this factor of 1000 times the other's before the smaller
 /// one is taken to be in metres ([`length_warnings`]): tracks of one flight in one unit
 /// spread alike, within a few times of each other (a VO that loses its references; a plan
@@ -720,6 +817,65 @@ mod tests {
     fn zigzag(t: f64, k: usize, amp_mm: f64) -> P2 {
         let s = if k.is_multiple_of(2) { amp_mm } else { -amp_mm };
         P2::new(300.0 * t + s, -s)
+    }
+
+    /// A fix that jumps 20 typical steps away and back is a spike, counted once, and the way
+    /// back neither counts nor stretches the typical step; a jump that stays (the drone
+    /// did move) is none; with the gate on, nothing is said.
+    #[test]
+    fn a_fix_that_jumps_away_and_back_is_a_spike() {
+        let track = |k: usize| zigzag(k as f64 / 27.0, k, 20.0);
+        let run = |edit: &dyn Fn(usize, P2) -> P2, ekf: &EkfConfig| {
+            let mut s = Spikes::new(ekf);
+            for k in 0..300 {
+                s.see(edit(k, track(k)));
+            }
+            s
+        };
+        let ekf = EkfConfig::default();
+        let plain = run(&|_, p| p, &ekf);
+        assert_eq!((plain.spikes, plain.fixes), (0, 298));
+        assert_eq!(plain.pending(), None);
+        // Two spikes, far apart: each once, the second as long as the first.
+        let spiked = run(
+            &|k, p| match k {
+                100 | 200 => p + P2::new(4000.0, 0.0),
+                _ => p,
+            },
+            &ekf,
+        );
+        assert_eq!(spiked.spikes, 2);
+        assert!((spiked.largest_mm - 4000.0).abs() < 100.0, "{spiked:?}");
+        assert!(spiked
+            .pending()
+            .expect("said")
+            .starts_with("2 of 298 UWB fixes jumped away from the fix before them and back"));
+        // A step that stays: a move, not a spike.
+        let moved = run(
+            &|k, p| {
+                if k >= 100 {
+                    p + P2::new(4000.0, 0.0)
+                } else {
+                    p
+                }
+            },
+            &ekf,
+        );
+        assert_eq!(moved.spikes, 0);
+        let gated = run(
+            &|k, p| {
+                if k == 100 {
+                    p + P2::new(4000.0, 0.0)
+                } else {
+                    p
+                }
+            },
+            &EkfConfig {
+                gate_k: 5.0,
+                ..EkfConfig::default()
+            },
+        );
+        assert_eq!((gated.spikes, gated.pending()), (1, None));
     }
 
     /// The logs given for each other are said once, as soon as both probes are full (a

@@ -7,7 +7,7 @@ use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
 use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
-use crate::whole::{Repeats, Whole, ZeroFixes, EARLY_EVERY};
+use crate::whole::{Repeats, Spikes, Whole, ZeroFixes, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
 /// rebase and with it ([`Pipeline::set_clock_rebase`]).
@@ -124,7 +124,8 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 /// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, a UWB fix that
 /// repeats the position of the fix before it is counted ([`Repeats`], a warning when many
 /// do), and with `ekf.skip_repeats` skipped before the method; a fix at exactly (0, 0)
-/// too ([`ZeroFixes`], a warning from three; `ekf.skip_zero_fixes`).
+/// too ([`ZeroFixes`], a warning from three; `ekf.skip_zero_fixes`); and a fix that jumps
+/// far away and back is counted and said ([`Spikes`]).
 pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
@@ -155,6 +156,9 @@ pub struct Pipeline {
     repeats: Repeats,
     /// The UWB fixes at exactly (0, 0) (beyond SPEC), for every method.
     zeros: ZeroFixes,
+    /// The UWB fixes that jump far away and back (beyond SPEC), for every method; fixes
+    /// skipped as zeros or repeats are not seen.
+    spikes: Spikes,
 }
 
 impl Pipeline {
@@ -176,6 +180,7 @@ impl Pipeline {
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
             repeats: Repeats::new(&cfg.ekf),
             zeros: ZeroFixes::new(&cfg.ekf),
+            spikes: Spikes::new(&cfg.ekf),
         }
     }
 
@@ -342,6 +347,9 @@ impl Pipeline {
                 self.stats.repeats_skipped += 1;
                 return true;
             }
+            if !zero {
+                self.spikes.see(u.p_world_mm);
+            }
         }
         let before = out.events.len();
         let whole = self.whole.as_mut().is_some_and(|w| w.push(s));
@@ -388,11 +396,15 @@ impl Pipeline {
         }
     }
 
-    /// [`Repeats::warning`] and [`ZeroFixes::warning`], each once.
+    /// [`Repeats::warning`], [`ZeroFixes::warning`] and [`Spikes::warning`], each once.
     fn suspect_warnings(&mut self) -> impl Iterator<Item = String> {
-        [self.repeats.warning(), self.zeros.warning()]
-            .into_iter()
-            .flatten()
+        [
+            self.repeats.warning(),
+            self.zeros.warning(),
+            self.spikes.warning(),
+        ]
+        .into_iter()
+        .flatten()
     }
 
     /// Emits a warning about the run as a whole, kept in [`Warnings::whole`].
