@@ -108,11 +108,11 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
         "uwb": cadence(&f.uwb),
         "uwb_filter_gaps": f.uwb_filter_gaps,
         "uwb_gross_fixes": f.uwb_gross.0,
-        "uwb_zero_fixes": f.uwb_zeros.zeros,
-        "uwb_spikes": f.uwb_spikes.spikes,
+        "uwb_zero_fixes": f.uwb_suspects.zeros.zeros,
+        "uwb_spikes": f.uwb_suspects.spikes.spikes,
         "uwb_repeats": {
-            "later": f.uwb_repeats.later,
-            "same_time": f.uwb_repeats.same_time,
+            "later": f.uwb_suspects.repeats.later,
+            "same_time": f.uwb_suspects.repeats.same_time,
         },
         "uwb_sigma_mm": f.uwb_sigma_mm,
         "vo_sigma_mm": f.vo_sigma_mm,
@@ -240,7 +240,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours){against_r}"
         );
     }
-    let r = &f.uwb_repeats;
+    let r = &f.uwb_suspects.repeats;
     if r.count() > 0 {
         let _ = writeln!(
             out,
@@ -255,21 +255,20 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             }
         );
     }
-    warn.extend(r.pending());
-    if f.uwb_zeros.zeros > 0 {
+    let z = &f.uwb_suspects.zeros;
+    if z.zeros > 0 {
         let _ = writeln!(
             out,
             "uwb fixes at exactly (0, 0): {}{}",
-            f.uwb_zeros.zeros,
-            if f.uwb_zeros.skips() {
+            z.zeros,
+            if z.skips() {
                 "; fuse skips them (ekf.skip_zero_fixes)"
             } else {
                 ""
             }
         );
     }
-    warn.extend(f.uwb_zeros.pending());
-    let s = &f.uwb_spikes;
+    let s = &f.uwb_suspects.spikes;
     if s.spikes > 0 {
         let _ = writeln!(
             out,
@@ -280,7 +279,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             scfuse_core::whole::SPIKE_STEP_K
         );
     }
-    warn.extend(s.pending());
+    warn.extend(f.uwb_suspects.pending().into_iter().flatten());
     let (gross, k) = f.uwb_gross;
     let _ = writeln!(
         out,

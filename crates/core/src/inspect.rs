@@ -15,7 +15,7 @@ use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
 use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
-use crate::whole::{Repeats, Spikes, Whole, ZeroFixes};
+use crate::whole::{UwbSuspects, Whole};
 
 /// The timing of one sensor's log, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -560,17 +560,13 @@ pub struct Inspection {
     /// What `fuse` checks of the logs as a whole at its end ([`Whole`]: time bases and
     /// length units), of the rows in time order.
     pub whole: Whole,
-    /// The UWB fixes that repeat the position of the fix before them exactly, of the rows
-    /// in time order, as `fuse` counts them ([`Repeats`]).
-    pub uwb_repeats: Repeats,
+    /// The UWB fixes that repeat the position of the fix before them exactly, lie at (0,
+    /// 0) or jump away and back, of the rows in time order, as `fuse` counts them
+    /// ([`UwbSuspects`]).
+    pub uwb_suspects: UwbSuspects,
     /// The fixes the gross-fix gate would leave out ([`crate::filter::gross_fixes`]), at
     /// `ekf.gate_k`, or [`crate::filter::GATE_PROBE_K`] while it is off: with that `k`.
     pub uwb_gross: (usize, f64),
-    /// The fixes at exactly (0, 0), as `fuse` counts them ([`ZeroFixes`]).
-    pub uwb_zeros: ZeroFixes,
-    /// The fixes that jump far away and back, as `fuse` counts them ([`Spikes`]; the
-    /// fixes at (0, 0) left out).
-    pub uwb_spikes: Spikes,
     /// The flight's [`hovers`], on the times `fuse` fuses the logs on.
     pub hovers: Vec<Hover>,
     /// [`stop_hover_distances`] of the plan to them, when a plan is given.
@@ -636,16 +632,7 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         vo_plan_scale: vo_plan_scale(plan, &plan_order.visits, &vo_al),
         plan_order,
         whole: Whole::of(&uwb_al, &vo_al, plan),
-        uwb_repeats: Repeats::of(&uwb_ok, &cfg.ekf),
-        uwb_zeros: ZeroFixes::of(&uwb_ok, &cfg.ekf),
-        uwb_spikes: Spikes::of(
-            &uwb_ok
-                .iter()
-                .filter(|u| u.p_world_mm != P2::zeros())
-                .copied()
-                .collect::<Vec<_>>(),
-            &cfg.ekf,
-        ),
+        uwb_suspects: UwbSuspects::of(&uwb_ok, &cfg.ekf),
         stop_hovers: stop_hover_distances(plan, &hovers_found),
         hovers: hovers_found,
         uwb_gross: {

@@ -427,8 +427,6 @@ pub struct Repeats {
     pub same_time: u64,
     /// Repeats at a later time.
     pub later: u64,
-    /// Whether [`Repeats::warning`] has said it.
-    said: bool,
 }
 
 impl Repeats {
@@ -438,17 +436,6 @@ impl Repeats {
             skip: ekf.skip_repeats,
             ..Self::default()
         }
-    }
-
-    /// The counts over a whole log (in time order), as a run under `ekf` would make them.
-    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
-        let mut r = Self::new(ekf);
-        let mut before = f64::NEG_INFINITY;
-        for u in uwb {
-            r.see(u.p_world_mm, u.t_s == before);
-            before = u.t_s;
-        }
-        r
     }
 
     /// Takes the next fix, in time order (`same_time`: at the time of the fix before);
@@ -488,13 +475,6 @@ impl Repeats {
     /// skipped (skips are reported by the input counters).
     pub fn pending(&self) -> Option<String> {
         (!self.skip && self.many()).then(|| self.message())
-    }
-
-    /// [`Repeats::pending`], once.
-    pub fn warning(&mut self) -> Option<String> {
-        let w = self.pending().filter(|_| !self.said);
-        self.said |= w.is_some();
-        w
     }
 
     fn message(&self) -> String {
@@ -541,8 +521,6 @@ pub struct ZeroFixes {
     pub fixes: u64,
     /// Of them, at exactly (0, 0).
     pub zeros: u64,
-    /// Whether [`ZeroFixes::warning`] has said it.
-    said: bool,
 }
 
 impl ZeroFixes {
@@ -553,15 +531,6 @@ impl ZeroFixes {
             gated: ekf.gate_k > 0.0,
             ..Self::default()
         }
-    }
-
-    /// The counts over a whole log, under `ekf`.
-    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
-        let mut z = Self::new(ekf);
-        uwb.iter().for_each(|u| {
-            z.see(u.p_world_mm);
-        });
-        z
     }
 
     /// Takes the next fix; whether it lies at (0, 0).
@@ -582,13 +551,6 @@ impl ZeroFixes {
     /// (skips are reported by the input counters).
     pub fn pending(&self) -> Option<String> {
         (!self.skip && self.zeros >= ZERO_FIXES_MIN).then(|| self.message())
-    }
-
-    /// [`ZeroFixes::pending`], once.
-    pub fn warning(&mut self) -> Option<String> {
-        let w = self.pending().filter(|_| !self.said);
-        self.said |= w.is_some();
-        w
     }
 
     fn message(&self) -> String {
@@ -638,8 +600,6 @@ pub struct Spikes {
     pub spikes: u64,
     /// The longest spike's jump (mm).
     pub largest_mm: f64,
-    /// Whether [`Spikes::warning`] has said it.
-    said: bool,
 }
 
 impl Spikes {
@@ -649,13 +609,6 @@ impl Spikes {
             gated: ekf.gate_k > 0.0,
             ..Self::default()
         }
-    }
-
-    /// The counts over a whole log, under `ekf`.
-    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
-        let mut s = Self::new(ekf);
-        uwb.iter().for_each(|u| s.see(u.p_world_mm));
-        s
     }
 
     /// Takes the next fix, and judges the one before it.
@@ -695,12 +648,95 @@ impl Spikes {
             )
         })
     }
+}
 
-    /// [`Spikes::pending`], once.
-    pub fn warning(&mut self) -> Option<String> {
-        let w = self.pending().filter(|_| !self.said);
-        self.said |= w.is_some();
-        w
+/// Which option leaves a UWB fix out of every method ([`UwbSuspects::see`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Skip {
+    /// A fix at (0, 0), with `ekf.skip_zero_fixes`.
+    Zero,
+    /// A repeat, with `ekf.skip_repeats`.
+    Repeat,
+}
+
+/// The UWB fixes a run counts before any method sees them (beyond SPEC): repeats
+/// ([`Repeats`]), fixes at (0, 0) ([`ZeroFixes`]) and spikes ([`Spikes`]), taken in one
+/// order, where a fix at (0, 0) or a fix skipped by its option is no fix for the spikes;
+/// and their warnings, each said once. `Pipeline` counts a run with it and `inspect` a
+/// whole log ([`UwbSuspects::of`]), so the two count alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UwbSuspects {
+    /// The repeats.
+    pub repeats: Repeats,
+    /// The fixes at (0, 0).
+    pub zeros: ZeroFixes,
+    /// The spikes.
+    pub spikes: Spikes,
+    /// Which of the three warnings ([`UwbSuspects::pending`]) have been said.
+    said: [bool; 3],
+}
+
+impl UwbSuspects {
+    /// Before any fix, under `ekf`'s options.
+    pub fn new(ekf: &EkfConfig) -> Self {
+        Self {
+            repeats: Repeats::new(ekf),
+            zeros: ZeroFixes::new(ekf),
+            spikes: Spikes::new(ekf),
+            said: [false; 3],
+        }
+    }
+
+    /// The counts over a whole log (in time order), as a run under `ekf` makes them.
+    pub fn of(uwb: &[crate::UwbSample], ekf: &EkfConfig) -> Self {
+        let mut s = Self::new(ekf);
+        let mut before = f64::NEG_INFINITY;
+        for u in uwb {
+            s.see(u.p_world_mm, u.t_s == before);
+            before = u.t_s;
+        }
+        s
+    }
+
+    /// Takes the next fix, in time order (`same_time`: at the time of the fix before);
+    /// which option, if any, leaves it out of every method.
+    #[inline]
+    pub fn see(&mut self, p: P2, same_time: bool) -> Option<Skip> {
+        let repeat = self.repeats.see(p, same_time);
+        let zero = self.zeros.see(p);
+        if zero && self.zeros.skips() {
+            return Some(Skip::Zero);
+        }
+        if repeat && self.repeats.skips() {
+            return Some(Skip::Repeat);
+        }
+        if !zero {
+            self.spikes.see(p);
+        }
+        None
+    }
+
+    /// Fixes seen.
+    pub fn fixes(&self) -> u64 {
+        self.repeats.fixes
+    }
+
+    /// The warnings due, said or not: of the repeats, the zeros and the spikes.
+    pub fn pending(&self) -> [Option<String>; 3] {
+        [
+            self.repeats.pending(),
+            self.zeros.pending(),
+            self.spikes.pending(),
+        ]
+    }
+
+    /// The warnings due and not said yet, each said once.
+    pub fn warnings(&mut self) -> Vec<String> {
+        let due = self.pending();
+        due.into_iter()
+            .zip(&mut self.said)
+            .filter_map(|(w, said)| w.filter(|_| !*said).inspect(|_| *said = true))
+            .collect()
     }
 }
 
@@ -1207,19 +1243,23 @@ mod tests {
     /// that fits the gate's setting.
     #[test]
     fn fixes_at_the_origin_are_said_once_from_the_third() {
-        let mut z = ZeroFixes::default();
+        let mut z = UwbSuspects::default();
         for p in [P2::new(0.0, 0.0), P2::new(0.0, 1.0), P2::new(-0.0, 0.0)] {
-            z.see(p);
+            z.see(p, false);
         }
-        assert_eq!((z.fixes, z.zeros), (3, 2), "-0 is 0, (0, 1) is not");
-        assert_eq!(z.warning(), None, "two");
-        z.see(P2::zeros());
+        assert_eq!(
+            (z.zeros.fixes, z.zeros.zeros),
+            (3, 2),
+            "-0 is 0, (0, 1) is not"
+        );
+        assert_eq!(z.warnings(), Vec::<String>::new(), "two");
+        z.see(P2::zeros(), false);
         let log = [
             UwbSample::at(0.0, P2::zeros()),
             UwbSample::at(0.1, P2::new(5.0, 0.0)),
         ];
         let mut ekf = crate::config::EkfConfig::default();
-        assert_eq!(ZeroFixes::of(&log, &ekf).zeros, 1);
+        assert_eq!(UwbSuspects::of(&log, &ekf).zeros.zeros, 1);
         // Three of four under the other settings: gated, the remedy names what the gate
         // leaves; skipped, nothing is said.
         let three: Vec<UwbSample> = [0.0, 0.0, 5.0, 0.0]
@@ -1228,20 +1268,35 @@ mod tests {
             .map(|(k, &x)| UwbSample::at(k as f64 * 0.1, P2::new(x, 0.0)))
             .collect();
         ekf.gate_k = 5.0;
-        let gated = ZeroFixes::of(&three, &ekf).pending().expect("due");
+        let gated = UwbSuspects::of(&three, &ekf).zeros.pending().expect("due");
         assert!(gated.contains("not a run of them"), "{gated}");
         ekf.skip_zero_fixes = true;
-        let skipped = ZeroFixes::of(&three, &ekf);
-        assert!(skipped.skips() && skipped.zeros == 3);
-        assert_eq!(skipped.pending(), None, "skipped, not warned");
-        let w = z.warning().expect("said");
-        assert!(
-            w.starts_with("3 of 4 UWB fixes lie at exactly (0, 0)")
-                && w.contains("ekf.skip_zero_fixes = true"),
-            "{w}"
+        let mut skipped = UwbSuspects::new(&ekf);
+        let skips: Vec<Option<Skip>> = three
+            .iter()
+            .map(|u| skipped.see(u.p_world_mm, false))
+            .collect();
+        assert_eq!(
+            skips,
+            [Some(Skip::Zero), Some(Skip::Zero), None, Some(Skip::Zero)]
         );
-        assert_eq!(z.warning(), None, "once");
-        assert_eq!(z.pending(), Some(w), "still due, for a whole log's report");
+        assert!(skipped.zeros.skips() && skipped.zeros.zeros == 3);
+        assert_eq!(skipped.pending(), [None, None, None], "skipped, not warned");
+        // Skipped fixes are no fixes for the spikes: one seen, none judged.
+        assert_eq!(skipped.spikes.fixes, 0);
+        let w = z.warnings();
+        assert_eq!(w.len(), 1);
+        assert!(
+            w[0].starts_with("3 of 4 UWB fixes lie at exactly (0, 0)")
+                && w[0].contains("ekf.skip_zero_fixes = true"),
+            "{w:?}"
+        );
+        assert_eq!(z.warnings(), Vec::<String>::new(), "once");
+        assert_eq!(
+            z.pending()[1].as_ref(),
+            Some(&w[0]),
+            "still due, for a whole log's report"
+        );
     }
 
     /// Repeats are counted by kind against the fix before, said once past both floors,
@@ -1277,7 +1332,7 @@ mod tests {
             None,
             "skipped repeats are counted, not warned"
         );
-        let w = r.warning().expect("said");
+        let w = r.pending().expect("due");
         assert!(
             w.starts_with("21 of 43 UWB fixes (49 %)")
                 && w.contains("20 at a later time")
@@ -1285,7 +1340,13 @@ mod tests {
                 && w.contains("ekf.skip_repeats = true"),
             "{w}"
         );
-        assert_eq!(r.warning(), None, "once");
+        // Said once by the run's counters.
+        let mut run = UwbSuspects {
+            repeats: r,
+            ..UwbSuspects::default()
+        };
+        assert_eq!(run.warnings(), [w]);
+        assert_eq!(run.warnings(), Vec::<String>::new(), "once");
         // One in 25 fixes, many of them: below the share.
         let mut sparse = Repeats::default();
         for k in 0..1000 {
@@ -1301,7 +1362,7 @@ mod tests {
             .iter()
             .map(|&(t, k)| UwbSample::at(t, p(k)))
             .collect();
-        let of = Repeats::of(&log, &crate::config::EkfConfig::default());
+        let of = UwbSuspects::of(&log, &crate::config::EkfConfig::default()).repeats;
         assert_eq!((of.fixes, of.same_time, of.later), (4, 1, 1));
     }
 }

@@ -7,7 +7,7 @@ use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
 use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
-use crate::whole::{Repeats, Spikes, Whole, ZeroFixes, EARLY_EVERY};
+use crate::whole::{Skip, UwbSuspects, Whole, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
 /// rebase and with it ([`Pipeline::set_clock_rebase`]).
@@ -121,11 +121,10 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 
 /// A method with the input checks every caller needs: a sample with a non-finite value,
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
-/// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, a UWB fix that
-/// repeats the position of the fix before it is counted ([`Repeats`], a warning when many
-/// do), and with `ekf.skip_repeats` skipped before the method; a fix at exactly (0, 0)
-/// too ([`ZeroFixes`], a warning from three; `ekf.skip_zero_fixes`); and a fix that jumps
-/// far away and back is counted and said ([`Spikes`]).
+/// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, the UWB fixes
+/// that repeat the fix before them, lie at exactly (0, 0) or jump far away and back are
+/// counted and said ([`UwbSuspects`]), and with `ekf.skip_repeats` or
+/// `ekf.skip_zero_fixes` the first two are skipped before the method.
 pub struct Pipeline {
     fuser: Box<dyn Fuser>,
     last_uwb_t: f64,
@@ -152,13 +151,9 @@ pub struct Pipeline {
     /// units, samples behind the other sensor's), when the method reads the VO: checked as
     /// they come, and at the end.
     whole: Option<Whole>,
-    /// The UWB fixes that repeat the one before them (beyond SPEC), for every method.
-    repeats: Repeats,
-    /// The UWB fixes at exactly (0, 0) (beyond SPEC), for every method.
-    zeros: ZeroFixes,
-    /// The UWB fixes that jump far away and back (beyond SPEC), for every method; fixes
-    /// skipped as zeros or repeats are not seen.
-    spikes: Spikes,
+    /// The UWB fixes that repeat the one before them, lie at (0, 0) or jump away and back
+    /// (beyond SPEC), for every method.
+    suspects: UwbSuspects,
 }
 
 impl Pipeline {
@@ -178,9 +173,7 @@ impl Pipeline {
             recheck: None,
             warnings: Warnings::default(),
             whole: reads_vo(m).then(|| Whole::new(plan, cfg.ekf.gap_s)),
-            repeats: Repeats::new(&cfg.ekf),
-            zeros: ZeroFixes::new(&cfg.ekf),
-            spikes: Spikes::new(&cfg.ekf),
+            suspects: UwbSuspects::new(&cfg.ekf),
         }
     }
 
@@ -333,22 +326,18 @@ impl Pipeline {
         *last = s.t_s();
         self.stats.accepted += 1;
         if let Sample::Uwb(u) = s {
-            let repeat = self.repeats.see(u.p_world_mm, u.t_s == previous);
-            let zero = self.zeros.see(u.p_world_mm);
-            if self.repeats.fixes.is_multiple_of(EARLY_EVERY as u64) {
+            let skip = self.suspects.see(u.p_world_mm, u.t_s == previous);
+            if self.suspects.fixes().is_multiple_of(EARLY_EVERY as u64) {
                 self.say_suspects(u.t_s, out);
             }
-            // No new fix, or no fix: no method sees it, nor do the checks of the logs.
-            if zero && self.zeros.skips() {
-                self.stats.zeros_skipped += 1;
-                return true;
+            // No fix, or no new fix: no method sees it, nor do the checks of the logs.
+            match skip {
+                Some(Skip::Zero) => self.stats.zeros_skipped += 1,
+                Some(Skip::Repeat) => self.stats.repeats_skipped += 1,
+                None => {}
             }
-            if repeat && self.repeats.skips() {
-                self.stats.repeats_skipped += 1;
+            if skip.is_some() {
                 return true;
-            }
-            if !zero {
-                self.spikes.see(u.p_world_mm);
             }
         }
         let before = out.events.len();
@@ -386,25 +375,13 @@ impl Pipeline {
         }
     }
 
-    /// Emits [`Repeats::warning`] and [`ZeroFixes::warning`], if they have something to
-    /// say (each once).
+    /// Emits [`UwbSuspects::warnings`], if they have something to say (each once).
     #[cold]
     #[inline(never)]
     fn say_suspects(&mut self, t: f64, out: &mut Outputs) {
-        for message in self.suspect_warnings() {
+        for message in self.suspects.warnings() {
             self.say_whole(t, message, out);
         }
-    }
-
-    /// [`Repeats::warning`], [`ZeroFixes::warning`] and [`Spikes::warning`], each once.
-    fn suspect_warnings(&mut self) -> impl Iterator<Item = String> {
-        [
-            self.repeats.warning(),
-            self.zeros.warning(),
-            self.spikes.warning(),
-        ]
-        .into_iter()
-        .flatten()
     }
 
     /// Emits a warning about the run as a whole, kept in [`Warnings::whole`].
@@ -447,7 +424,7 @@ impl Pipeline {
             )
         });
         let unsaid: Vec<String> = unsaid.collect();
-        let suspects: Vec<String> = self.suspect_warnings().collect();
+        let suspects = self.suspects.warnings();
         let most_missed = (missed >= 2 && 2 * missed >= stops).then(|| {
             format!(
                 "{missed} of the plan's {stops} stops were missed: a plan in another frame, \
