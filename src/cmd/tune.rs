@@ -358,8 +358,8 @@ pub fn run(a: Args) -> Result<()> {
     let ranked = tune::ranked(&scored, by);
     crate::files::write(&a.out.join("tune.csv"), &csv(&ranked, by))?;
 
-    // Heatmaps: the ranking's figure over α × K1 for each β (at the first reading and γ,
-    // K2 of the grid), and its best of each reading at each β. The figure is lower better
+    // Heatmaps: the ranking's figure over α × K1 for each β (every other dimension at the
+    // grid's first value), and its best of each reading at each β. The figure is lower better
     // either way, so the darker cell is the worse: the mean stop error, or with `--rank-by
     // within` the share of the outputs at the stops beyond 5 cm.
     plots::init_fonts()?;
@@ -389,20 +389,15 @@ pub fn run(a: Args) -> Result<()> {
                 grid.alpha_mm
                     .iter()
                     .map(|&al| {
-                        best(&|p| {
-                            p.k1 == k1
-                                && p.alpha_mm == al
-                                && p.beta_mm == b
-                                && p.gamma_mm == first.gamma_mm
-                                && p.k2 == first.k2
-                                && p.k_sig == first.k_sig
-                                && p.window_s == first.window_s
-                                && p.hover_anchor == first.hover_anchor
-                                && p.hover_anchor_corrects == first.hover_anchor_corrects
-                                && p.gate_k == first.gate_k
-                                && p.beta_noise_k == first.beta_noise_k
-                                && p.reading() == first.reading()
-                        })
+                        // The first setting with this cell's α, K1 and β: every other
+                        // dimension at its first value, whichever the grid adds.
+                        let cell = tune::Point {
+                            k1,
+                            alpha_mm: al,
+                            beta_mm: b,
+                            ..first
+                        };
+                        best(&|p| *p == cell)
                     })
                     .collect()
             })
