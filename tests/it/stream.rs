@@ -1330,7 +1330,8 @@ fn mavlink_recorded_to_a_file_and_sent_over_tcp_reaches_pymavlink() {
 /// magnitude in variance against the truth; with `"consistent"` nothing is said and what
 /// is sent is within a factor of 2 of the error the truth shows, for self-corrective and
 /// for `ctra-uwb` (pymavlink decodes the recordings). The VO's configured variance is left
-/// as it is.
+/// as it is, and `mavlink.vo_var = "consistent"` raises it, never below, to what the hovers
+/// measured.
 #[test]
 fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_innovations() {
     require_python_module("pymavlink");
@@ -1344,7 +1345,7 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
     };
     // (the said warnings, the mean squared error per axis over the mean variance sent, for
     // the messages made from filtered UWB)
-    let run = |extra: &[&str], name: &str| -> (Vec<String>, f64) {
+    let run = |extra: &[&str], name: &str| -> (Vec<String>, f64, Vec<f64>) {
         let file = d.s(name);
         let addr = format!("file:{file}");
         let plan = d.s("plan.csv");
@@ -1365,6 +1366,7 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let est = estimates(&out);
         let (mut err2, mut var, mut n) = (0.0, 0.0, 0usize);
+        let mut vo_cov = Vec::new();
         let mut k = 0;
         for line in String::from_utf8_lossy(&o.stdout).lines().skip(1) {
             let m: serde_json::Value = serde_json::from_str(line).expect("json");
@@ -1380,10 +1382,7 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
             let e = est[k];
             let cov = m["covariance"][0].as_f64().expect("covariance") * 1e6;
             if e["source"] != "uwb" {
-                assert!(
-                    (cov - 100.0).abs() < 1e-3,
-                    "the VO's configured variance: {cov}"
-                );
+                vo_cov.push(cov);
                 continue;
             }
             let p = scfuse_core::p2(
@@ -1395,13 +1394,23 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
             n += 1;
         }
         assert!(n > 100, "{n} messages from filtered UWB");
-        (said, err2 / var)
+        (said, err2 / var, vo_cov)
     };
-    let (said_p, p_ratio) = run(&[], "p.mavlink");
+    let configured =
+        |covs: &[f64]| covs.len() > 100 && covs.iter().all(|c| (c - 100.0).abs() < 1e-3);
+    let (said_p, p_ratio, vo_cov) = run(&[], "p.mavlink");
+    assert!(
+        configured(&vo_cov),
+        "the VO's configured variance: {vo_cov:?}"
+    );
     assert_eq!(said_p.len(), 1, "said once: {said_p:?}");
     assert!(p_ratio > 100.0, "P understates: {p_ratio}");
-    let (said, ratio) = run(&["--config", consistent.as_str()], "consistent.mavlink");
+    let (said, ratio, vo_cov) = run(&["--config", consistent.as_str()], "consistent.mavlink");
     assert!(said.is_empty(), "{said:?}");
+    assert!(
+        configured(&vo_cov),
+        "the VO's configured variance: {vo_cov:?}"
+    );
     assert!((0.5..2.0).contains(&ratio), "{ratio}");
     assert!(ratio < p_ratio / 20.0, "{ratio} against {p_ratio}");
     // The filtered UWB alone (ctra-uwb, every output from the filter), which does not
@@ -1410,14 +1419,25 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
         "ctra-uwb.toml",
         "method = \"ctra-uwb\"\n[mavlink]\nuwb_var = \"consistent\"\n",
     );
-    let (said, ctra_ratio) = run(&["--config", alone.as_str()], "ctra-uwb.mavlink");
+    let (said, ctra_ratio, _) = run(&["--config", alone.as_str()], "ctra-uwb.mavlink");
     assert!(said.is_empty(), "{said:?}");
     assert!((0.5..2.0).contains(&ctra_ratio), "{ctra_ratio}");
+    let measured = d.write("vo-var.toml", "[mavlink]\nvo_var = \"consistent\"\n");
+    let (_, _, vo_cov) = run(&["--config", measured.as_str()], "vo-var.mavlink");
+    let (low, high) = vo_cov
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &c| (l.min(c), h.max(c)));
+    assert!(vo_cov.len() > 100, "{} messages from the VO", vo_cov.len());
+    assert!(low > 100.0 - 1e-3, "below the configured variance: {low}");
+    assert!(high > 110.0, "never raised: {high}");
     eprintln!(
         "filtered UWB, mean squared error per axis over the mean variance sent: {p_ratio:.1} \
          with P, {ratio:.2} with \"consistent\", {ctra_ratio:.2} for ctra-uwb with \
-         \"consistent\"; with P, stream said: {}",
-        said_p[0]
+         \"consistent\"; with P, stream said: {}; the VO's measured variance {:.1} to {:.1} \
+         mm per axis",
+        said_p[0],
+        low.sqrt(),
+        high.sqrt()
     );
 }
 

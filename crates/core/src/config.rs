@@ -125,6 +125,21 @@ pub enum UwbVar {
     Consistent,
 }
 
+/// The position variance sent over MAVLink while the VO is the active source
+/// (`mavlink.vo_var`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum VoVar {
+    /// `mavlink.vo_var_m2` as configured (SPEC §13).
+    #[default]
+    Configured,
+    /// Beyond SPEC, for self-corrective and `hybrid`: the variance of the stop estimates
+    /// the corrections move the VO to, measured on the flight at the hovers
+    /// ([`crate::noise_floor::NoiseFloor::mean_var`]), never less than `vo_var_m2`: after
+    /// a correction the VO carries the error of the UWB that corrected it.
+    Consistent,
+}
+
 /// What `stream` does with a sensor whose clock steps back by more than `ekf.gap_s`
 /// (beyond SPEC; `time.clock_step`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -674,6 +689,9 @@ pub struct MavlinkConfig {
     /// (SPEC §13), or P made consistent with the filter's innovations, plus its lag
     /// (beyond SPEC; [`crate::filter::Consistency`]).
     pub uwb_var: UwbVar,
+    /// Position variance sent while the VO is the active source: `vo_var_m2` (SPEC §13),
+    /// or beyond SPEC the error of the stop estimates that correct it, never less.
+    pub vo_var: VoVar,
     /// Variance of z (m²).
     pub z_var_m2: f64,
     /// Variance of roll, pitch and yaw (rad²).
@@ -692,6 +710,7 @@ impl Default for MavlinkConfig {
             origin_mm: [0.0; 3],
             vo_var_m2: 1e-4,
             uwb_var: UwbVar::P,
+            vo_var: VoVar::Configured,
             z_var_m2: 1e-4,
             angle_var_rad2: 0.01,
             system_id: 1,
@@ -804,6 +823,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
     ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
     ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations,\nplus the lag they show, and for fusion-avg and hybrid the VO's share of their mean)"),
+    ("mavlink.vo_var", "the position variance sent while the VO is the source: \"configured\",\nvo_var_m2 (SPEC §13), or \"consistent\" (beyond SPEC, self-corrective and hybrid: the\nscatter of the stop estimates that correct the VO, measured at the hovers, never less\nthan vo_var_m2)"),
     ("mavlink.z_var_m2", "m²: the variance of z"),
     ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
     ("mavlink.system_id", "MAVLink system id"),

@@ -64,6 +64,8 @@ pub struct NoiseFloor {
     closed: Option<(P2, P2)>,
     /// σ per axis (mm), once known.
     sigma: Option<f64>,
+    /// σ_m², the variance per axis of a hover's mean of d (mm²), once known.
+    var_m: Option<f64>,
     scratch: Vec<f64>,
 }
 
@@ -80,6 +82,7 @@ impl NoiseFloor {
             prev: None,
             closed: None,
             sigma: None,
+            var_m: None,
             scratch: Vec::new(),
         }
     }
@@ -159,6 +162,12 @@ impl NoiseFloor {
         self.sigma
     }
 
+    /// σ_m² per axis (mm²): the scatter of a hover's mean of d, what the stop estimate a
+    /// correction moves the VO to errs by, once known.
+    pub fn mean_var(&self) -> Option<f64> {
+        self.var_m
+    }
+
     /// The hovers σ is measured over (the most recent, up to 64), the current one
     /// included while it is the first.
     pub fn hovers(&self) -> usize {
@@ -186,6 +195,7 @@ impl NoiseFloor {
         let var_m = (n * var_m_measured + PRIOR_DIFFERENCES * var_w) / (n + PRIOR_DIFFERENCES);
         let s = (var_w + var_m).sqrt();
         self.sigma = s.is_finite().then_some(s);
+        self.var_m = self.sigma.map(|_| var_m);
     }
 }
 
@@ -263,6 +273,14 @@ mod tests {
         let truth = (20.0f64.powi(2) + 30.0f64.powi(2)).sqrt();
         assert!((s - truth).abs() < 0.2 * truth, "σ {s} against {truth}");
         assert!((f.beta(30.0) - 3.0 * s).abs() < 1e-9);
+        // A hover's mean of 200 fixes errs by the stop's bias and 1/200 of the scatter
+        // (the smaller of two scales, across and along, reads a little low).
+        let sigma_m = f.mean_var().expect("known with σ").sqrt();
+        let truth = (30.0f64.powi(2) + 20.0f64.powi(2) / 200.0).sqrt();
+        assert!(
+            (sigma_m - truth).abs() < 0.25 * truth,
+            "σ_m {sigma_m} against {truth}"
+        );
         // A quiet UWB leaves SPEC's β.
         let mut q = NoiseFloor::new(3.0);
         fly(&mut q, 40, 2.0, 3.0, (0.0, 0.0), 2);
@@ -297,6 +315,7 @@ mod tests {
         // No difference across a segment yet: σ_m² is the prior, σ_w².
         let s = f.sigma().expect("known from the 10th sample");
         assert!((s - (2.0 * var_w).sqrt()).abs() < 1e-9, "σ {s}");
+        assert_eq!(f.mean_var(), Some(var_w));
         assert!((f.beta(30.0) - 3.0 * s).abs() < 1e-9);
     }
 

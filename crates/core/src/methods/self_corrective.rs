@@ -80,6 +80,9 @@ pub struct SelfCorrective {
     beta_now_mm: f64,
     /// Whether the latest VO sample hovered (SPEC §6's speed test).
     vo_hovering: bool,
+    /// `mavlink.vo_var = "consistent"`: the configured VO variance (mm²), the least the
+    /// VO rows carry, which the noise floor's [`NoiseFloor::mean_var`] raises.
+    vo_var_mm2: Option<f64>,
 }
 
 impl SelfCorrective {
@@ -129,6 +132,8 @@ impl SelfCorrective {
             beta_raised_said: false,
             beta_now_mm: cfg.correction.beta_mm,
             vo_hovering: false,
+            vo_var_mm2: (cfg.mavlink.vo_var == crate::config::VoVar::Consistent)
+                .then_some(cfg.mavlink.vo_var_m2 * 1e6),
         }
     }
 
@@ -283,7 +288,7 @@ impl SelfCorrective {
         let (p, source, var) = self.hover_output(t, v, y_o, y_u, speed).unwrap_or_else(|| {
             let var = match source {
                 Source::Uwb => self.uwb.position_var(),
-                _ => None,
+                _ => self.vo_var(),
             };
             (p, source, var)
         });
@@ -297,6 +302,15 @@ impl SelfCorrective {
                 var_mm2: var,
             },
         );
+    }
+
+    /// `mavlink.vo_var = "consistent"`: the variance of a VO row (mm² per axis), the
+    /// scatter of the stop estimates that correct the VO once the hovers have measured it,
+    /// never less than the configured one; `None` for the configured one alone.
+    fn vo_var(&self) -> Option<f64> {
+        let configured = self.vo_var_mm2?;
+        let floor = self.noise_floor.as_ref().and_then(NoiseFloor::mean_var);
+        Some(floor.map_or(configured, |v| v.max(configured)))
     }
 
     /// `correction.hover_anchor` at a VO sample (see [`HoverAnchor`]): the anchored output
@@ -341,7 +355,7 @@ impl SelfCorrective {
         Some(if moved {
             (q, Source::Fused, Some(var))
         } else {
-            (q, Source::Vo, None)
+            (q, Source::Vo, self.vo_var())
         })
     }
 

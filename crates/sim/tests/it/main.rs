@@ -545,46 +545,101 @@ mod faults {
     }
 }
 
-/// The VO's variance is configured (`mavlink.vo_var_m2`, SPEC §13), not measured: the
-/// self-corrective rows whose source is the VO, over the same scenarios (three flights of
-/// each case), err by what it says in the laboratory and by more where the UWB that
-/// corrects the VO is noisier or sparser. The selection keeps it bounded (the VO is output
-/// only within β of the filtered UWB): the mean squared error per axis over the configured
-/// variance must stay below 6, and not below 0.5.
+/// The VO's variance, configured (`mavlink.vo_var_m2`, SPEC §13) or, beyond SPEC, measured
+/// (`mavlink.vo_var = "consistent"`): the self-corrective rows whose source is the VO, over
+/// the same scenarios (three flights of each case), err by what the configured variance
+/// says in the laboratory and by more where the UWB that corrects the VO is noisier or
+/// sparser. The selection keeps it bounded (the VO is output only within β of the
+/// filtered UWB): the mean squared error per axis over the configured variance must stay
+/// below 6, and not below 0.5. The measured one follows the UWB (the scatter of the
+/// stop estimates the corrections move the VO to): its ratio must stay within 0.4 to 2,
+/// nearer 1 at its farthest than the configured one's, and the variance it carries must
+/// grow from the laboratory to every noisier or sparser UWB. The variance takes no part
+/// in the estimates, which must be the same bits either way.
 #[test]
-fn the_configured_vo_variance_against_the_vo_rows_error() {
+fn the_vo_variance_against_the_vo_rows_error() {
     use scfuse_core::types::Source;
-    let cfg = scfuse_core::Config::default();
-    let vo_var_mm2 = cfg.mavlink.vo_var_m2 * 1e6;
+    let configured = scfuse_core::Config::default();
+    let vo_var_mm2 = configured.mavlink.vo_var_m2 * 1e6;
+    let mut cfg = configured.clone();
+    cfg.mavlink.vo_var = scfuse_core::config::VoVar::Consistent;
+    // The farthest ratio of each reading from 1, as |ln ratio|.
+    let (mut far_configured, mut far_consistent) = (0.0f64, 0.0f64);
+    let mut lab_carried = 0.0f64;
     for (name, sc) in &variance_scenarios() {
         for case in Case::ALL {
-            let (mut err2, mut n) = (0.0, 0usize);
+            let (mut err2, mut var, mut n) = (0.0, 0.0, 0usize);
             for seed in 1..=3 {
                 let logs = scfuse_sim::simulate(sc, case, seed);
                 let plan = logs.plan_points();
-                let out = scfuse_core::run::replay(
-                    Method::SelfCorrective,
-                    &cfg,
-                    &plan,
-                    &logs.uwb,
-                    &logs.vo,
-                );
+                let replay = |cfg: &scfuse_core::Config| {
+                    scfuse_core::run::replay(
+                        Method::SelfCorrective,
+                        cfg,
+                        &plan,
+                        &logs.uwb,
+                        &logs.vo,
+                    )
+                };
+                let out = replay(&cfg);
+                if seed == 1 {
+                    let plain = replay(&configured);
+                    assert!(
+                        plain
+                            .estimates
+                            .iter()
+                            .zip(&out.estimates)
+                            .all(|(a, b)| a.p_world_mm == b.p_world_mm && a.source == b.source),
+                        "{name} {case:?}: the estimates moved with the variance"
+                    );
+                    assert!(plain
+                        .estimates
+                        .iter()
+                        .all(|e| e.source != Source::Vo || e.var_mm2.is_none()));
+                }
                 let mut truth = scfuse_core::metrics::TruthCursor::new(&logs.truth);
                 for e in out.estimates.iter().filter(|e| e.source == Source::Vo) {
                     if let Some(t) = truth.at(e.t_s) {
                         err2 += 0.5 * (e.p_world_mm - t).norm_squared();
+                        let v = e.var_mm2.expect("a VO row's measured variance");
+                        assert!(v >= vo_var_mm2, "{name} {case:?}: {v} below the configured");
+                        var += v;
                         n += 1;
                     }
                 }
             }
             assert!(n > 1000, "{name} {case:?}: {n} VO rows");
             let ratio = err2 / n as f64 / vo_var_mm2;
+            let measured = err2 / var;
             eprintln!(
-                "{name}, {case:?}: the VO rows err by {:.1} mm per axis, over the configured \
-                 variance {ratio:.2}",
-                (err2 / n as f64).sqrt()
+                "{name}, {case:?}: the VO rows err by {:.1} mm per axis; over the configured \
+                 variance {ratio:.2}; the measured one carries {:.1} mm, {measured:.2}",
+                (err2 / n as f64).sqrt(),
+                (var / n as f64).sqrt()
             );
             assert!((0.5..6.0).contains(&ratio), "{name} {case:?}: {ratio:.2}");
+            assert!(
+                (0.4..2.0).contains(&measured),
+                "{name} {case:?}: {measured:.2}"
+            );
+            far_configured = far_configured.max(ratio.ln().abs());
+            far_consistent = far_consistent.max(measured.ln().abs());
+            let carried = var / n as f64;
+            // The laboratory comes first.
+            if *name == "laboratory" {
+                lab_carried = lab_carried.max(carried);
+            } else {
+                assert!(
+                    carried > lab_carried,
+                    "{name} {case:?}: carries {carried:.0} mm², the laboratory {lab_carried:.0}"
+                );
+            }
         }
     }
+    assert!(
+        far_consistent < far_configured,
+        "measured {:.2}×, configured {:.2}× at the farthest",
+        far_consistent.exp(),
+        far_configured.exp()
+    );
 }
