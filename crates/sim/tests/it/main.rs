@@ -584,6 +584,7 @@ fn the_vo_variance_against_the_vo_rows_error() {
                 let out = replay(&cfg);
                 if seed == 1 {
                     let plain = replay(&configured);
+                    assert_eq!(plain.estimates.len(), out.estimates.len());
                     assert!(
                         plain
                             .estimates
