@@ -376,7 +376,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     let mut engine = StreamEngine::new(&cfg, &plan, session);
     if a.mavlink.is_some() {
-        engine.watch_covariance(cfg.mavlink.uwb_var);
+        engine.watch_covariance(&cfg.mavlink);
     }
     if let Some(hold_s) = engine.hold_s() {
         let t = &cfg.time;

@@ -1441,6 +1441,56 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
     );
 }
 
+/// The VO's configured variance (`mavlink.vo_var_m2`): `stream --mavlink` says once that it
+/// understates where the stop estimates that correct the VO scatter by more than twice
+/// that variance (a UWB at 10 Hz, whose VO rows err by 16 to 17 mm per axis against
+/// the 10 mm configured: `the_vo_variance_against_the_vo_rows_error`), not in the
+/// laboratory (either case), never without `--mavlink`, and not once `mavlink.vo_var = "consistent"`
+/// sends the measured variance.
+#[test]
+fn the_stream_says_when_the_configured_vo_variance_understates() {
+    let d = Scratch::new("stream-vo-var");
+    let mut sparse = Scenario::default();
+    sparse.uwb.rate_hz = 10.0;
+    let consistent = d.write("vo.toml", "[mavlink]\nvo_var = \"consistent\"\n");
+    let needle = "of mavlink.vo_var_m2 sent while the VO is the source";
+    for (name, sc, case) in [
+        ("sparse", sparse, Case::Worst),
+        ("lab", Scenario::default(), Case::Worst),
+        ("lab", Scenario::default(), Case::Best),
+    ] {
+        let logs = simulate(&sc, case, 1);
+        std::fs::write(d.path("plan.csv"), io::write_plan(&logs.plan)).expect("plan");
+        let records = d.path(&format!("{name}.ndjson"));
+        std::fs::write(&records, lines_of(&logs).join("\n") + "\n").expect("records");
+        let link = format!("file:{}", d.s(&format!("{name}.mavlink")));
+        let plan = d.s("plan.csv");
+        for (extra, expect) in [
+            (vec!["--mavlink", link.as_str()], name == "sparse"),
+            (vec![], false),
+            (
+                vec!["--mavlink", link.as_str(), "--config", consistent.as_str()],
+                false,
+            ),
+        ] {
+            let mut args = vec!["--plan", plan.as_str()];
+            args.extend(extra.iter().copied());
+            let (code, lines, err) = run_stream_file(&args, &records);
+            assert_eq!(code, 0, "{err}");
+            let said = warnings_with(&lines, needle);
+            assert_eq!(
+                said.len(),
+                usize::from(expect),
+                "{name} {extra:?}: {said:?}"
+            );
+            if let Some(w) = said.first() {
+                assert!(w.contains("set mavlink.vo_var = \"consistent\""), "{w}");
+                eprintln!("{name}: {w}");
+            }
+        }
+    }
+}
+
 /// The end of a stream says, as `fuse` does, that β is below the filtered UWB's noise on
 /// a flight whose UWB ranges scatter by 250 mm (the laboratory's scenario otherwise), and
 /// where β ended with `examples/beta-noise.toml`; the laboratory's own flight is not told.

@@ -488,8 +488,9 @@ pub struct StreamEngine {
     /// `correction.vo_axes`, for the latest VO yaw in the world's axes.
     vo_axes: crate::config::VoAxes,
     /// With the covariance sent (MAVLink, [`StreamEngine::watch_covariance`]): whether
-    /// the variance sent for filtered UWB is the EKF's P (`mavlink.uwb_var = "p"`), and
-    /// whether it has been said to understate the error.
+    /// the variance sent for filtered UWB is the EKF's P (`mavlink.uwb_var = "p"`) and
+    /// the VO's the configured one, and whether each has been said to understate the
+    /// error.
     covariance: Option<CovarianceWatch>,
 }
 
@@ -498,12 +499,25 @@ pub struct StreamEngine {
 struct CovarianceWatch {
     sends_p: bool,
     said: bool,
+    /// `mavlink.vo_var = "configured"`: the variance sent for the VO (mm² per axis).
+    vo_configured_mm2: Option<f64>,
+    vo_said: bool,
 }
 
 /// The consistency ratio ([`crate::filter::Consistency`]) past which `stream` says that the
 /// EKF's P it sends understates the filtered UWB's error: innovations ten times their
 /// predicted variance, P's standard deviation about a third of what the data show.
 pub const COVARIANCE_RATIO_SAID: f64 = 10.0;
+
+/// How many times the configured VO variance (`mavlink.vo_var_m2`) the variance of the stop
+/// estimates that correct the VO must exceed before `stream` says that the configured one
+/// understates the VO's error (the simulated laboratory's stop estimates scatter by about
+/// 1.25 times the default's).
+pub const VO_VAR_RATIO_SAID: f64 = 2.0;
+
+/// The hovers that must have measured that variance first (the first ones lean on the
+/// within-hover scatter: [`crate::noise_floor::PRIOR_DIFFERENCES`]).
+pub const VO_VAR_HOVERS_SAID: usize = 5;
 
 impl StreamEngine {
     /// An engine running `cfg.method` over `plan`.
@@ -553,17 +567,24 @@ impl StreamEngine {
     /// ([`crate::filter::Consistency`]; the estimates are unchanged), and, while the
     /// variance sent for filtered UWB is P (`mavlink.uwb_var = "p"`, SPEC §13), say once
     /// when they run more than [`COVARIANCE_RATIO_SAID`] times what P and R predict, after
-    /// [`crate::filter::Consistency::TAU_S`] of updates.
-    pub fn watch_covariance(&mut self, uwb_var: crate::config::UwbVar) {
+    /// [`crate::filter::Consistency::TAU_S`] of updates. While the VO's is the configured
+    /// one (`mavlink.vo_var = "configured"`), say once when the stop estimates that
+    /// correct the VO scatter by [`VO_VAR_RATIO_SAID`] times it, over
+    /// [`VO_VAR_HOVERS_SAID`] hovers or more.
+    pub fn watch_covariance(&mut self, m: &crate::config::MavlinkConfig) {
         self.pipeline.track_consistency();
         self.covariance = Some(CovarianceWatch {
-            sends_p: uwb_var == crate::config::UwbVar::P,
+            sends_p: m.uwb_var == crate::config::UwbVar::P,
             said: false,
+            vo_configured_mm2: (m.vo_var == crate::config::VoVar::Configured)
+                .then_some(m.vo_var_m2 * 1e6),
+            vo_said: false,
         });
     }
 
-    /// [`StreamEngine::watch_covariance`]'s check, after a UWB sample.
+    /// [`StreamEngine::watch_covariance`]'s checks, after a UWB sample.
     fn check_covariance(&mut self) {
+        self.check_vo_variance();
         let Some(w) = self.covariance.filter(|w| w.sends_p && !w.said) else {
             return;
         };
@@ -584,6 +605,33 @@ impl StreamEngine {
              the autopilot (ArduPilot VISO_POS_M_NSE, PX4 EKF2_EVP_NOISE)",
             crate::filter::Consistency::TAU_S,
             ratio.sqrt()
+        ));
+    }
+
+    /// [`StreamEngine::watch_covariance`]'s check of the VO's configured variance.
+    fn check_vo_variance(&mut self) {
+        let Some(w) = self.covariance.filter(|w| !w.vo_said) else {
+            return;
+        };
+        let Some(configured) = w.vo_configured_mm2 else {
+            return;
+        };
+        let Some((var, hovers)) = self.pipeline.vo_anchor_var() else {
+            return;
+        };
+        if hovers < VO_VAR_HOVERS_SAID || var <= VO_VAR_RATIO_SAID * configured {
+            return;
+        }
+        self.covariance = Some(CovarianceWatch { vo_said: true, ..w });
+        self.warn(format!(
+            "the stop estimates that correct the VO scatter by σ_m ≈ {:.1} mm per axis over \
+             the last {hovers} hovers (the hover means of the mutual error, one hover to the \
+             next), {:.1} times the {:.1} mm of mavlink.vo_var_m2 sent while the VO is the \
+             source: after a correction the VO errs by up to about that; set \
+             mavlink.vo_var = \"consistent\" to send it, or raise vo_var_m2",
+            var.sqrt(),
+            (var / configured).sqrt(),
+            configured.sqrt()
         ));
     }
 

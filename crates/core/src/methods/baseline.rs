@@ -225,6 +225,10 @@ impl Fuser for Baseline {
         worse(self.single.consistency(), self.direct.consistency())
     }
 
+    fn vo_anchor_var(&self) -> Option<(f64, usize)> {
+        None
+    }
+
     fn run_notes(&self) -> Vec<String> {
         Vec::new()
     }
@@ -318,6 +322,10 @@ impl Fuser for Hybrid {
     fn consistency(&self) -> Option<Consistency> {
         let sc = self.sc.consistency();
         worse(sc.as_ref(), self.fusion.consistency())
+    }
+
+    fn vo_anchor_var(&self) -> Option<(f64, usize)> {
+        self.sc.vo_anchor_var()
     }
 
     fn run_notes(&self) -> Vec<String> {

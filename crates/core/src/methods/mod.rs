@@ -50,6 +50,10 @@ pub trait Fuser: Send {
     /// That estimate, once tracked and updated: the filter's whose innovations run the
     /// furthest past its P and R.
     fn consistency(&self) -> Option<Consistency>;
+    /// The variance per axis (mm²) of the stop estimates the corrections move the VO to,
+    /// as the hovers have measured it ([`crate::noise_floor::NoiseFloor::mean_var`]), and
+    /// over how many hovers; `None` for a method that corrects no VO, or before it is known.
+    fn vo_anchor_var(&self) -> Option<(f64, usize)>;
     /// What the method has to say about the run as a whole once the data have ended
     /// (kept in [`Warnings::whole`], said however many warnings came before).
     fn run_notes(&self) -> Vec<String>;
@@ -127,6 +131,9 @@ impl Fuser for InWorldAxes {
     }
     fn consistency(&self) -> Option<Consistency> {
         self.inner.consistency()
+    }
+    fn vo_anchor_var(&self) -> Option<(f64, usize)> {
+        self.inner.vo_anchor_var()
     }
     fn run_notes(&self) -> Vec<String> {
         self.inner.run_notes()

@@ -475,6 +475,11 @@ impl Pipeline {
         self.fuser.consistency()
     }
 
+    /// [`Fuser::vo_anchor_var`].
+    pub fn vo_anchor_var(&self) -> Option<(f64, usize)> {
+        self.fuser.vo_anchor_var()
+    }
+
     /// The input counters.
     pub fn stats(&self) -> InputStats {
         self.stats

@@ -754,6 +754,11 @@ impl Fuser for SelfCorrective {
         self.uwb.consistency().copied()
     }
 
+    fn vo_anchor_var(&self) -> Option<(f64, usize)> {
+        let f = self.noise_floor.as_ref()?;
+        Some((f.mean_var()?, f.hovers()))
+    }
+
     fn run_notes(&self) -> Vec<String> {
         self.beta_note().into_iter().collect()
     }
