@@ -7,8 +7,8 @@ use anyhow::Result;
 use scfuse_core::align::Delay;
 use scfuse_core::io::TruthSample;
 use scfuse_core::metrics::{
-    evaluate, hover_windows, lag_warning, output_lag_to_truth, summarize, within_share, Metrics,
-    WITHIN_MM,
+    evaluate, hover_windows, lag_warning, output_lag_to_truth, source_err_axis, summarize,
+    within_share, Metrics, WITHIN_MM,
 };
 use scfuse_core::{io, Estimate, StopRecord, P2};
 
@@ -42,6 +42,9 @@ pub struct Within {
     pub mm: f64,
     /// The share (%) within it: of all the outputs, of those in the hover windows.
     pub pct: [Option<f64>; 2],
+    /// The RMS error per axis (mm) of the outputs whose source is the VO
+    /// ([`source_err_axis`]): the σ of `mavlink.vo_var_m2` on this flight.
+    pub vo_err_axis_mm: Option<f64>,
 }
 
 /// `v` with `decimals` decimals, or `-` for none.
@@ -74,6 +77,7 @@ pub fn report(m: &Metrics, with_stops: bool, within: &Within, lag: Option<&Delay
     let _ = writeln!(t, "| stop_within_pct | {} |", opt(within.pct[1]));
     let _ = writeln!(t, "| restarts | {} |", m.restarts);
     let _ = writeln!(t, "| vo_selected_pct | {} |", opt(s.vo_selected_pct));
+    let _ = writeln!(t, "| vo_err_axis_mm | {} |", opt(within.vo_err_axis_mm));
     let _ = writeln!(t, "| outputs | {} |", m.n_outputs);
     let _ = writeln!(t, "| hover_windows | {} |", m.per_stop.len());
     for (key, v, decimals) in [
@@ -174,6 +178,7 @@ pub fn run(a: Args) -> Result<()> {
     let within = Within {
         mm: a.within_mm,
         pct,
+        vo_err_axis_mm: source_err_axis(&fused, &truth, scfuse_core::types::Source::Vo),
     };
     if a.json {
         println!(
@@ -225,6 +230,7 @@ fn json(
         "stop_within_pct": num(within.pct[1]),
         "restarts": m.restarts,
         "vo_selected_pct": num(s.vo_selected_pct),
+        "vo_err_axis_mm": num(within.vo_err_axis_mm),
         "outputs": m.n_outputs,
         "hover_windows": m.per_stop.len(),
         "lag_to_truth_s": num(lag.map(|d| d.uwb_delay_s)),

@@ -147,6 +147,7 @@ fn eval_prints_the_metrics() {
         "restarts",
         "stops_missed",
         "vo_selected_pct",
+        "vo_err_axis_mm",
     ] {
         assert!(text.contains(&format!("| {key} |")), "{key} in {text}");
     }
@@ -245,6 +246,7 @@ fn eval_json_gives_the_tables_numbers_unrounded_and_null_where_there_is_none() {
         ("within_pct", 2),
         ("stop_within_pct", 2),
         ("vo_selected_pct", 2),
+        ("vo_err_axis_mm", 2),
         ("lag_to_truth_s", 3),
         ("lag_to_truth_se_s", 3),
         ("lag_to_truth_correlation", 2),

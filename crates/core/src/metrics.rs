@@ -452,6 +452,22 @@ pub fn variance_fit(
     fit
 }
 
+/// The RMS error per axis (mm) against the truth of the outputs whose source is `source`,
+/// beyond SPEC §10; `None` where none lies within the truth. For the VO's rows, the
+/// standard deviation whose square (in m²) `mavlink.vo_var_m2` is to be on the facility's
+/// own flights.
+pub fn source_err_axis(out: &[Estimate], truth: &[TruthSample], source: Source) -> Option<f64> {
+    let mut cursor = TruthCursor::new(truth);
+    let (mut err2, mut n) = (0.0, 0usize);
+    for e in out.iter().filter(|e| e.source == source) {
+        if let Some(t) = cursor.at(e.t_s) {
+            err2 += 0.5 * (e.p_world_mm - t).norm_squared();
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (err2 / n as f64).sqrt())
+}
+
 /// The mission's bound (mm): the drone is to stay within 5 cm of its flight plan, so the
 /// position it acts on within 5 cm of where it is ([`within_share`]; beyond SPEC §10).
 pub const WITHIN_MM: f64 = 50.0;
@@ -601,6 +617,31 @@ mod tests {
         assert_eq!(hover, Some(50.0), "1 of the 2 in the window");
         assert_eq!(within_share(&out, &truth, &[], 1000.0), [Some(100.0), None]);
         assert_eq!(within_share(&[], &truth, &windows, 50.0), [None, None]);
+    }
+
+    /// The RMS error per axis of one source's rows: the others and the rows outside the
+    /// truth left out; none for a source with no row within it.
+    #[test]
+    fn the_error_per_axis_of_one_source_leaves_the_others_out() {
+        let truth: Vec<_> = (0..=10).map(|k| ts(f64::from(k), 0.0, 0.0, None)).collect();
+        let est = |t: f64, x: f64, y: f64, source: Source| Estimate {
+            t_s: t,
+            p_world_mm: p2(x, y),
+            source,
+            mutual_err_mm: None,
+            var_mm2: None,
+        };
+        let out = [
+            est(1.0, 30.0, 40.0, Source::Vo),
+            est(2.0, 500.0, 0.0, Source::Uwb),
+            est(3.0, 0.0, 0.0, Source::Vo),
+            est(11.0, 900.0, 0.0, Source::Vo),
+        ];
+        // (50² + 0²) / 2 rows / 2 axes = 625: 25 mm.
+        assert_eq!(source_err_axis(&out, &truth, Source::Vo), Some(25.0));
+        let uwb = source_err_axis(&out, &truth, Source::Uwb).expect("one row");
+        assert!((uwb - 500.0 / 2f64.sqrt()).abs() < 1e-9, "{uwb}");
+        assert_eq!(source_err_axis(&out, &truth, Source::Fused), None);
     }
 
     /// The variance carried against the error, split at the hover windows; the VO's rows and
