@@ -36,12 +36,13 @@ pub struct Args {
     within_mm: f64,
 }
 
-/// [`within_share`]'s bound (mm) and what it found: of all the outputs, of the hovers'.
-pub struct Within {
+/// The figures beyond SPEC §10 besides the lag: [`within_share`]'s bound (mm) and what it
+/// found, of all the outputs and of the hovers', and the VO rows' error per axis.
+pub struct BeyondSpec {
     /// The bound (mm).
-    pub mm: f64,
+    pub within_mm: f64,
     /// The share (%) within it: of all the outputs, of those in the hover windows.
-    pub pct: [Option<f64>; 2],
+    pub within_pct: [Option<f64>; 2],
     /// The RMS error per axis (mm) of the outputs whose source is the VO
     /// ([`source_err_axis`]): the σ of `mavlink.vo_var_m2` on this flight.
     pub vo_err_axis_mm: Option<f64>,
@@ -56,10 +57,10 @@ fn opt(v: Option<f64>) -> String {
     opt_to(v, 2)
 }
 
-/// The metrics table, then the stops table; `within` the share of the outputs near the
-/// truth ([`within_share`]) and `lag` the output's lag behind it ([`output_lag_to_truth`]),
-/// both beyond SPEC §10, in the last rows of the metrics.
-pub fn report(m: &Metrics, with_stops: bool, within: &Within, lag: Option<&Delay>) -> String {
+/// The metrics table, then the stops table; `beyond` the share of the outputs near the
+/// truth ([`within_share`]) and the VO rows' error per axis, and `lag` the output's lag
+/// behind the truth ([`output_lag_to_truth`]), all beyond SPEC §10, in the metrics' rows.
+pub fn report(m: &Metrics, with_stops: bool, beyond: &BeyondSpec, lag: Option<&Delay>) -> String {
     let s = summarize(std::slice::from_ref(m));
     let mut t = String::new();
     let _ = writeln!(t, "| metric | value |\n|---|---|");
@@ -72,12 +73,12 @@ pub fn report(m: &Metrics, with_stops: bool, within: &Within, lag: Option<&Delay
     }
     let _ = writeln!(t, "| rmse_path_mm | {} |", opt(s.rmse_path_mm));
     let _ = writeln!(t, "| rmse_truth_mm | {} |", opt(s.rmse_truth_mm));
-    let _ = writeln!(t, "| within_mm | {} |", within.mm);
-    let _ = writeln!(t, "| within_pct | {} |", opt(within.pct[0]));
-    let _ = writeln!(t, "| stop_within_pct | {} |", opt(within.pct[1]));
+    let _ = writeln!(t, "| within_mm | {} |", beyond.within_mm);
+    let _ = writeln!(t, "| within_pct | {} |", opt(beyond.within_pct[0]));
+    let _ = writeln!(t, "| stop_within_pct | {} |", opt(beyond.within_pct[1]));
     let _ = writeln!(t, "| restarts | {} |", m.restarts);
     let _ = writeln!(t, "| vo_selected_pct | {} |", opt(s.vo_selected_pct));
-    let _ = writeln!(t, "| vo_err_axis_mm | {} |", opt(within.vo_err_axis_mm));
+    let _ = writeln!(t, "| vo_err_axis_mm | {} |", opt(beyond.vo_err_axis_mm));
     let _ = writeln!(t, "| outputs | {} |", m.n_outputs);
     let _ = writeln!(t, "| hover_windows | {} |", m.per_stop.len());
     for (key, v, decimals) in [
@@ -175,18 +176,18 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         within_share(&fused, &truth, &hover_windows(&truth, &plan), a.within_mm)
     };
-    let within = Within {
-        mm: a.within_mm,
-        pct,
+    let beyond = BeyondSpec {
+        within_mm: a.within_mm,
+        within_pct: pct,
         vo_err_axis_mm: source_err_axis(&fused, &truth, scfuse_core::types::Source::Vo),
     };
     if a.json {
         println!(
             "{}",
-            json(&m, stops.is_some(), &within, lag.as_ref(), &warnings)
+            json(&m, stops.is_some(), &beyond, lag.as_ref(), &warnings)
         );
     } else {
-        print!("{}", report(&m, stops.is_some(), &within, lag.as_ref()));
+        print!("{}", report(&m, stops.is_some(), &beyond, lag.as_ref()));
     }
     Ok(())
 }
@@ -197,7 +198,7 @@ pub fn run(a: Args) -> Result<()> {
 fn json(
     m: &Metrics,
     with_stops: bool,
-    within: &Within,
+    beyond: &BeyondSpec,
     lag: Option<&Delay>,
     warnings: &[String],
 ) -> String {
@@ -225,12 +226,12 @@ fn json(
         "stops_missed": with_stops.then_some(m.stops_missed),
         "rmse_path_mm": num(s.rmse_path_mm),
         "rmse_truth_mm": num(s.rmse_truth_mm),
-        "within_mm": within.mm,
-        "within_pct": num(within.pct[0]),
-        "stop_within_pct": num(within.pct[1]),
+        "within_mm": beyond.within_mm,
+        "within_pct": num(beyond.within_pct[0]),
+        "stop_within_pct": num(beyond.within_pct[1]),
         "restarts": m.restarts,
         "vo_selected_pct": num(s.vo_selected_pct),
-        "vo_err_axis_mm": num(within.vo_err_axis_mm),
+        "vo_err_axis_mm": num(beyond.vo_err_axis_mm),
         "outputs": m.n_outputs,
         "hover_windows": m.per_stop.len(),
         "lag_to_truth_s": num(lag.map(|d| d.uwb_delay_s)),
