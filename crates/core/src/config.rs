@@ -133,10 +133,12 @@ pub enum VoVar {
     /// `mavlink.vo_var_m2` as configured (SPEC §13).
     #[default]
     Configured,
-    /// Beyond SPEC, for self-corrective and `hybrid`: the variance of the stop estimates
-    /// the corrections move the VO to, measured on the flight at the hovers
-    /// ([`crate::noise_floor::NoiseFloor::mean_var`]), never less than `vo_var_m2`: after
-    /// a correction the VO carries the error of the UWB that corrected it.
+    /// Beyond SPEC, for self-corrective and `hybrid`: once a correction, a session's
+    /// anchoring or a frame fit has placed the VO from the UWB, the variance of the stop
+    /// estimates the corrections move the VO to, measured on the flight at the hovers
+    /// ([`crate::noise_floor::NoiseFloor::mean_var`]), never less than `vo_var_m2`; before,
+    /// `vo_var_m2`. After a correction the VO carries the error of the UWB that corrected
+    /// it.
     Consistent,
 }
 
@@ -823,7 +825,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("mavlink.origin_mm", "mm: the world position of the autopilot's local origin (x, y, z)"),
     ("mavlink.vo_var_m2", "m²: the position variance sent while the VO is the source"),
     ("mavlink.uwb_var", "the position variance sent while the filtered UWB is the source: \"p\", the\nEKF's P (SPEC §13), or \"consistent\" (beyond SPEC: P scaled to the filter's innovations,\nplus the lag they show, and for fusion-avg and hybrid the VO's share of their mean)"),
-    ("mavlink.vo_var", "the position variance sent while the VO is the source: \"configured\",\nvo_var_m2 (SPEC §13), or \"consistent\" (beyond SPEC, self-corrective and hybrid: the\nscatter of the stop estimates that correct the VO, measured at the hovers, never less\nthan vo_var_m2)"),
+    ("mavlink.vo_var", "the position variance sent while the VO is the source: \"configured\",\nvo_var_m2 (SPEC §13), or \"consistent\" (beyond SPEC, self-corrective and hybrid: once the\nVO has been placed from the UWB, the scatter of the stop estimates that correct it,\nmeasured at the hovers, never less than vo_var_m2)"),
     ("mavlink.z_var_m2", "m²: the variance of z"),
     ("mavlink.angle_var_rad2", "rad²: the variance of roll, pitch and yaw"),
     ("mavlink.system_id", "MAVLink system id"),

@@ -81,8 +81,14 @@ pub struct SelfCorrective {
     /// Whether the latest VO sample hovered (SPEC §6's speed test).
     vo_hovering: bool,
     /// `mavlink.vo_var = "consistent"`: the configured VO variance (mm²), the least the
-    /// VO rows carry, which the noise floor's [`NoiseFloor::mean_var`] raises.
+    /// VO rows carry, which the noise floor's [`NoiseFloor::mean_var`] raises once the VO
+    /// has been placed from the UWB.
     vo_var_mm2: Option<f64>,
+    /// Whether the VO's place in the world has come from the UWB: a correction (SPEC
+    /// §7.2), a session anchored at a stop (§7.3), or a frame fitted to the UWB
+    /// (`correction.vo_frame = "estimate"`). Until then a world-frame VO is where its log
+    /// puts it, as exact as `vo_var_m2` says.
+    vo_from_uwb: bool,
 }
 
 impl SelfCorrective {
@@ -134,6 +140,7 @@ impl SelfCorrective {
             vo_hovering: false,
             vo_var_mm2: (cfg.mavlink.vo_var == crate::config::VoVar::Consistent)
                 .then_some(cfg.mavlink.vo_var_m2 * 1e6),
+            vo_from_uwb: cfg.correction.vo_frame == crate::config::VoFrame::Estimate,
         }
     }
 
@@ -304,12 +311,17 @@ impl SelfCorrective {
         );
     }
 
-    /// `mavlink.vo_var = "consistent"`: the variance of a VO row (mm² per axis), the
-    /// scatter of the stop estimates that correct the VO once the hovers have measured it,
-    /// never less than the configured one; `None` for the configured one alone.
+    /// `mavlink.vo_var = "consistent"`: the variance of a VO row (mm² per axis). Once the
+    /// VO has been placed from the UWB, the scatter of the stop estimates that correct it,
+    /// as the hovers have measured it, never less than the configured one; before, the
+    /// configured one. `None` for the configured one alone.
     fn vo_var(&self) -> Option<f64> {
         let configured = self.vo_var_mm2?;
-        let floor = self.noise_floor.as_ref().and_then(NoiseFloor::mean_var);
+        let floor = self
+            .noise_floor
+            .as_ref()
+            .and_then(NoiseFloor::mean_var)
+            .filter(|_| self.vo_from_uwb);
         Some(floor.map_or(configured, |v| v.max(configured)))
     }
 
@@ -441,6 +453,8 @@ impl SelfCorrective {
         let s = self.frames.session();
         match change {
             FrameChange::Aligned => {
+                // A session is anchored on a stop estimate (SPEC §7.3).
+                self.vo_from_uwb = true;
                 if let (Some(th), Some(tb)) = (s.theta, s.translation()) {
                     out.event(
                         t,
@@ -601,6 +615,7 @@ impl SelfCorrective {
         };
         if let Some(d) = delta {
             self.frames.correct(d);
+            self.vo_from_uwb = true;
             self.restarts += 1;
             let w = self.frames.w();
             out.event(
@@ -693,6 +708,7 @@ impl SelfCorrective {
             .map(|v| v.x_o)
             .collect();
         let anchored = self.frames.instance_ended(est, &hover);
+        self.vo_from_uwb |= anchored;
         self.noise_floor_at_end(t, delta, anchored, out);
         // Ending the instance does not end the hover: a correction moves y_o, and the
         // hover's offsets with it (`Frames::correct` translates the session's mapping).

@@ -551,14 +551,16 @@ mod faults {
 /// says in the laboratory and by more where the UWB that corrects the VO is noisier or
 /// sparser. The selection keeps it bounded (the VO is output only within β of the
 /// filtered UWB): the mean squared error per axis over the configured variance must stay
-/// below 6, and not below 0.5. The measured one follows the UWB (the scatter of the
-/// stop estimates the corrections move the VO to): its ratio must stay within 0.4 to 2,
+/// below 6, and not below 0.5. The measured one is the configured one until the first
+/// correction places the VO from the UWB, which must make the VO rows err by more, and
+/// then follows the UWB (the scatter of the stop estimates the corrections move the VO
+/// to): its ratio must stay within 0.4 to 2,
 /// nearer 1 at its farthest than the configured one's, and the variance it carries must
 /// grow from the laboratory to every noisier or sparser UWB. The variance takes no part
 /// in the estimates, which must be the same bits either way.
 #[test]
 fn the_vo_variance_against_the_vo_rows_error() {
-    use scfuse_core::types::Source;
+    use scfuse_core::types::{EventKind, Source};
     let configured = scfuse_core::Config::default();
     let vo_var_mm2 = configured.mavlink.vo_var_m2 * 1e6;
     let mut cfg = configured.clone();
@@ -569,6 +571,8 @@ fn the_vo_variance_against_the_vo_rows_error() {
     for (name, sc) in &variance_scenarios() {
         for case in Case::ALL {
             let (mut err2, mut var, mut n) = (0.0, 0.0, 0usize);
+            // The squared error per axis and the rows, before the first correction and after.
+            let mut split = [(0.0, 0usize); 2];
             for seed in 1..=3 {
                 let logs = scfuse_sim::simulate(sc, case, seed);
                 let plan = logs.plan_points();
@@ -598,12 +602,28 @@ fn the_vo_variance_against_the_vo_rows_error() {
                         .iter()
                         .all(|e| e.source != Source::Vo || e.var_mm2.is_none()));
                 }
+                let first_correction = out
+                    .events
+                    .iter()
+                    .find(|e| matches!(e.kind, EventKind::Correction { .. }))
+                    .map_or(f64::INFINITY, |e| e.t_s);
                 let mut truth = scfuse_core::metrics::TruthCursor::new(&logs.truth);
                 for e in out.estimates.iter().filter(|e| e.source == Source::Vo) {
                     if let Some(t) = truth.at(e.t_s) {
-                        err2 += 0.5 * (e.p_world_mm - t).norm_squared();
+                        let e2 = 0.5 * (e.p_world_mm - t).norm_squared();
+                        err2 += e2;
+                        let part = &mut split[usize::from(e.t_s >= first_correction)];
+                        part.0 += e2;
+                        part.1 += 1;
                         let v = e.var_mm2.expect("a VO row's measured variance");
                         assert!(v >= vo_var_mm2, "{name} {case:?}: {v} below the configured");
+                        // The simulated VO is in the world frame: until a correction
+                        // places it from the UWB, it carries the configured variance.
+                        assert!(
+                            e.t_s >= first_correction || v == vo_var_mm2,
+                            "{name} {case:?}: {v} at {} before the first correction",
+                            e.t_s
+                        );
                         var += v;
                         n += 1;
                     }
@@ -612,11 +632,21 @@ fn the_vo_variance_against_the_vo_rows_error() {
             assert!(n > 1000, "{name} {case:?}: {n} VO rows");
             let ratio = err2 / n as f64 / vo_var_mm2;
             let measured = err2 / var;
+            let [before, after] = split.map(|(e2, n)| (e2 / n.max(1) as f64).sqrt());
             eprintln!(
-                "{name}, {case:?}: the VO rows err by {:.1} mm per axis; over the configured \
+                "{name}, {case:?}: the VO rows err by {:.1} mm per axis ({before:.1} before the \
+                 first correction, {} rows; {after:.1} after, {}); over the configured \
                  variance {ratio:.2}; the measured one carries {:.1} mm, {measured:.2}",
                 (err2 / n as f64).sqrt(),
+                split[0].1,
+                split[1].1,
                 (var / n as f64).sqrt()
+            );
+            // What the measured variance rests on: a VO placed from the UWB errs by more
+            // than the VO placed as its log puts it (here, in the world frame exactly).
+            assert!(
+                split.iter().all(|p| p.1 > 1000) && after > before,
+                "{name} {case:?}: {split:?}"
             );
             assert!((0.5..6.0).contains(&ratio), "{name} {case:?}: {ratio:.2}");
             assert!(
