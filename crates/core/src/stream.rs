@@ -511,8 +511,8 @@ pub const COVARIANCE_RATIO_SAID: f64 = 10.0;
 
 /// How many times the configured VO variance (`mavlink.vo_var_m2`) the variance of the stop
 /// estimates that correct the VO must exceed before `stream` says that the configured one
-/// understates the VO's error (the simulated laboratory's stop estimates have about 1.25
-/// times the default's).
+/// understates the VO's error: 1.4 times its standard deviation, which neither case of the
+/// simulated laboratory reaches with the default (`tests/it/stream.rs`).
 pub const VO_VAR_RATIO_SAID: f64 = 2.0;
 
 /// The hovers that must have measured that variance first (the first ones lean on the

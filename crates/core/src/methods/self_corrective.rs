@@ -84,11 +84,11 @@ pub struct SelfCorrective {
     /// VO rows carry, which the noise floor's [`NoiseFloor::mean_var`] raises once the VO
     /// has been placed from the UWB.
     vo_var_mm2: Option<f64>,
-    /// Whether the VO's place in the world has come from the UWB: a correction (SPEC
-    /// §7.2), a session anchored at a stop (§7.3), or a frame fitted to the UWB
-    /// (`correction.vo_frame = "estimate"`). Until then a world-frame VO is where its log
-    /// puts it, as exact as `vo_var_m2` says.
-    vo_from_uwb: bool,
+    /// Whether the VO is placed from the UWB from the start: every session anchored at a
+    /// stop (§7.3), or a frame fitted to the UWB (`correction.vo_frame = "estimate"`).
+    /// Otherwise it is from the first correction (`restarts`, SPEC §7.2); until then a
+    /// world-frame VO is where its log puts it, as exact as `vo_var_m2` says.
+    vo_placed_from_uwb: bool,
 }
 
 impl SelfCorrective {
@@ -140,7 +140,8 @@ impl SelfCorrective {
             vo_hovering: false,
             vo_var_mm2: (cfg.mavlink.vo_var == crate::config::VoVar::Consistent)
                 .then_some(cfg.mavlink.vo_var_m2 * 1e6),
-            vo_from_uwb: cfg.correction.vo_frame == crate::config::VoFrame::Estimate,
+            vo_placed_from_uwb: session
+                || cfg.correction.vo_frame == crate::config::VoFrame::Estimate,
         }
     }
 
@@ -321,7 +322,7 @@ impl SelfCorrective {
             .noise_floor
             .as_ref()
             .and_then(NoiseFloor::mean_var)
-            .filter(|_| self.vo_from_uwb);
+            .filter(|_| self.vo_placed_from_uwb || self.restarts > 0);
         Some(floor.map_or(configured, |v| v.max(configured)))
     }
 
@@ -453,8 +454,6 @@ impl SelfCorrective {
         let s = self.frames.session();
         match change {
             FrameChange::Aligned => {
-                // A session is anchored on a stop estimate (SPEC §7.3).
-                self.vo_from_uwb = true;
                 if let (Some(th), Some(tb)) = (s.theta, s.translation()) {
                     out.event(
                         t,
@@ -615,7 +614,6 @@ impl SelfCorrective {
         };
         if let Some(d) = delta {
             self.frames.correct(d);
-            self.vo_from_uwb = true;
             self.restarts += 1;
             let w = self.frames.w();
             out.event(
@@ -708,7 +706,6 @@ impl SelfCorrective {
             .map(|v| v.x_o)
             .collect();
         let anchored = self.frames.instance_ended(est, &hover);
-        self.vo_from_uwb |= anchored;
         self.noise_floor_at_end(t, delta, anchored, out);
         // Ending the instance does not end the hover: a correction moves y_o, and the
         // hover's offsets with it (`Frames::correct` translates the session's mapping).

@@ -673,4 +673,30 @@ fn the_vo_variance_against_the_vo_rows_error() {
         far_consistent.exp(),
         far_configured.exp()
     );
+    // Sessions anchored at the stops (SPEC §7.3) place the VO from the UWB from its first
+    // row: no wait for a correction, the measured variance once the hovers have it.
+    cfg.correction.vo_frame = scfuse_core::config::VoFrame::Session;
+    let logs = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, 1);
+    let out = scfuse_core::run::replay(
+        Method::SelfCorrective,
+        &cfg,
+        &logs.plan_points(),
+        &logs.uwb,
+        &logs.vo,
+    );
+    let first_correction = out
+        .events
+        .iter()
+        .find(|e| matches!(e.kind, EventKind::Correction { .. }))
+        .map_or(f64::INFINITY, |e| e.t_s);
+    let raised = out
+        .estimates
+        .iter()
+        .filter(|e| e.source == Source::Vo && e.t_s < first_correction)
+        .filter(|e| e.var_mm2.is_some_and(|v| v > vo_var_mm2))
+        .count();
+    assert!(
+        raised > 1000,
+        "session mode: {raised} rows raised before the first correction"
+    );
 }
