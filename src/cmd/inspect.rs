@@ -196,6 +196,15 @@ fn timing(c: &Cadence, what: &str, gap_key: &str, gap_s: f64) -> String {
     t
 }
 
+/// What the counts of a kind of UWB fix end with when `option` makes `fuse` skip them.
+fn skipped_by(skips: bool, option: &str) -> String {
+    if skips {
+        format!("; fuse skips them ({option})")
+    } else {
+        String::new()
+    }
+}
+
 /// The findings as lines, and the warnings.
 fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<String>) {
     let mut out = String::new();
@@ -248,11 +257,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             r.count(),
             r.later,
             r.same_time,
-            if r.skips() {
-                "; fuse skips them (ekf.skip_repeats)"
-            } else {
-                ""
-            }
+            skipped_by(r.skips(), "ekf.skip_repeats")
         );
     }
     let z = &f.uwb_suspects.zeros;
@@ -261,11 +266,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             out,
             "uwb fixes at exactly (0, 0): {}{}",
             z.zeros,
-            if z.skips() {
-                "; fuse skips them (ekf.skip_zero_fixes)"
-            } else {
-                ""
-            }
+            skipped_by(z.skips(), "ekf.skip_zero_fixes")
         );
     }
     let s = &f.uwb_suspects.spikes;

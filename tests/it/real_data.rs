@@ -105,8 +105,7 @@ fn multilaterated_and_filtered_tag_track_matches_motion_capture() {
     assert!(p95 <= 2.0 * (med_q + lever), "p95 {p95:.0} mm");
 
     // End to end through the CTRA filter: better than the raw fixes against the truth.
-    let plan = d.write("plan.csv", "0,0\n1000,0\n");
-    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    let plan = uwb_only(&d);
     let mut rmse = Vec::new();
     for m in ["uwb", "ctra-uwb"] {
         let out = format!("fused-{m}.csv");
@@ -419,8 +418,7 @@ fn the_whole_labyrinth_log_multilaterates_within_the_ranges_error() {
 fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
     let d = Scratch::new("real-labyrinth-sparse");
     labyrinth(&d);
-    d.write("plan.csv", "0,0\n1000,0\n");
-    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    uwb_only(&d);
     let spec = d.write("spec.toml", "[time]\nrate_adaptive = false\n");
     let truth = d.s("truth.csv");
     let plan = d.s("plan.csv");
@@ -535,6 +533,13 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     );
 }
 
+/// A plan of two stops 1 m apart and a VO of one sample at the origin, in `plan.csv` and
+/// `vo.csv` of `d`, for a UWB-only log run by `fuse`; the plan's path.
+fn uwb_only(d: &Scratch) -> String {
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    d.write("plan.csv", "0,0\n1000,0\n")
+}
+
 /// Tag 0's fixes of the vendored static slice (`UWB_static_pos1_deg0_400rows.csv`),
 /// imported into `uwb.csv` of `d`, and the mean of the good ones ([`good_mean`]).
 fn static_fixes(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, scfuse_core::P2) {
@@ -638,8 +643,7 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
 fn fuse_says_the_real_static_logs_spike() {
     let d = Scratch::new("real-static-spike");
     static_fixes(&d);
-    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
-    d.write("plan.csv", "0,0\n1000,0\n");
+    uwb_only(&d);
     let out = d.s("fused.csv");
     let said = "1 of 398 UWB fixes jumped away from the fix before them and back with the next, by up to 3966 mm";
     for m in ["ctra-uwb", "self-corrective", "uwb"] {
@@ -681,8 +685,7 @@ fn spread(points: impl Iterator<Item = scfuse_core::P2>, centre: scfuse_core::P2
 fn the_filter_holds_a_real_static_log_at_its_rate() {
     let d = Scratch::new("real-static-filter");
     let (uwb, good_mean) = static_fixes(&d);
-    d.write("plan.csv", "0,0\n1000,0\n");
-    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    uwb_only(&d);
     let worst = |name: &str, config: &str| {
         let cfg = d.write(&format!("{name}.toml"), config);
         let out = format!("{name}.csv");
