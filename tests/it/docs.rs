@@ -1,6 +1,9 @@
-//! The README's contents list and in-page links, held to its headings.
+//! The README's contents list and in-page links, held to its headings, and its tables
+//! of `demo`'s results held to what `demo` prints.
 
 use std::collections::HashMap;
+
+use crate::util::{scfuse, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
 /// `-` and spaces removed, spaces made hyphens; a repeated anchor gets `-1`, `-2`, ….
@@ -102,4 +105,53 @@ fn anchors_follow_github() {
     );
     assert_eq!(anchor("Fuzzing", &mut seen), "fuzzing");
     assert_eq!(anchor("Fuzzing", &mut seen), "fuzzing-1");
+}
+
+/// The data rows of each markdown table in `text` (the lines after a table's `|---`
+/// separator, up to its end), one block a table.
+fn table_rows(text: &str) -> Vec<Vec<&str>> {
+    let (mut out, mut rows, mut in_table) = (Vec::new(), Vec::new(), false);
+    for line in text.lines() {
+        if in_table && line.starts_with('|') {
+            rows.push(line);
+            continue;
+        }
+        if in_table {
+            out.push(std::mem::take(&mut rows));
+        }
+        in_table = line.starts_with("|---");
+    }
+    if in_table {
+        out.push(rows);
+    }
+    out
+}
+
+/// The README gives `demo`'s tables (the Table 1 analogue, the paired β comparison and the
+/// fault matrix) as the command prints them with its defaults: every row of every table
+/// `demo` prints stands in the README, the rows of a table together and in order, so a
+/// change that moves a figure cannot leave the README's copy behind.
+#[test]
+fn the_readme_gives_the_tables_demo_prints() {
+    let d = Scratch::new("docs-demo");
+    let o = scfuse(&["demo", "--no-figures", "--out", &d.s("demo")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed = stdout(&o);
+    let tables = table_rows(&printed);
+    assert_eq!(tables.len(), 3, "demo prints three tables:\n{printed}");
+    let readme = read("README.md");
+    let lines: Vec<&str> = readme.lines().collect();
+    for rows in tables {
+        assert!(
+            rows.len() >= 4,
+            "a table of demo's with {} rows",
+            rows.len()
+        );
+        let found = lines.windows(rows.len()).any(|w| w == rows.as_slice());
+        assert!(
+            found,
+            "README.md does not give this table of `demo` as printed (its first row: {})",
+            rows[0]
+        );
+    }
 }
