@@ -1,5 +1,6 @@
-//! The README's contents list and in-page links, held to its headings, and its tables
-//! of `demo`'s results held to what `demo` prints.
+//! The README held to what it describes: its contents list and in-page links to its
+//! headings, its tables of `demo`'s results to what `demo` prints, and its table of
+//! commands to each command's `--help`.
 
 use std::collections::HashMap;
 
@@ -152,6 +153,76 @@ fn the_readme_gives_the_tables_demo_prints() {
             found,
             "README.md does not give this table of `demo` as printed (its first row: {})",
             rows[0]
+        );
+    }
+}
+
+/// The long options a `--help` text lists (`--name`, where clap starts an option's line
+/// with it or with its short form, `-o, --name`), but `--help` and `--version`.
+fn long_options(help: &str) -> Vec<String> {
+    help.lines()
+        .filter_map(|line| {
+            let l = line.trim_start();
+            let l = match l.as_bytes() {
+                [b'-', c, b',', b' ', ..] if c.is_ascii_alphanumeric() => &l[4..],
+                _ => l,
+            };
+            let name: String = l
+                .strip_prefix("--")?
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+                .collect();
+            Some(format!("--{name}"))
+        })
+        .filter(|o| o != "--help" && o != "--version")
+        .collect()
+}
+
+/// The README's table of commands names every option of every subcommand, in that
+/// command's row, as `--help` lists them: an option added to the binary and not to the
+/// table fails here.
+#[test]
+fn the_command_table_names_every_option_of_each_command() {
+    let readme = read("README.md");
+    let table = readme
+        .split("## Command line")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").nth(1))
+        .expect("README.md has a command table under \"Command line\"");
+    let commands = [
+        "demo", "simulate", "fuse", "eval", "compare", "import", "inspect", "plan", "stream",
+        "tune", "config",
+    ];
+    let top = stdout(&scfuse(&["--help"]));
+    for c in commands {
+        assert!(
+            top.contains(&format!("  {c} ")),
+            "scfuse --help lists {c}:\n{top}"
+        );
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| `scfuse {c} ")))
+            .unwrap_or_else(|| panic!("README.md's command table has no row for {c}"));
+        let help = stdout(&scfuse(&[c, "--help"]));
+        let options = long_options(&help);
+        assert!(!options.is_empty(), "{c} --help lists no options:\n{help}");
+        for o in options {
+            let named = row.match_indices(&o).any(|(i, _)| {
+                !row[i + o.len()..].starts_with(|ch: char| ch.is_ascii_alphanumeric() || ch == '-')
+            });
+            assert!(named, "README.md's row for `scfuse {c}` does not name {o}");
+        }
+    }
+    let listed = top
+        .split("Commands:")
+        .nth(1)
+        .and_then(|r| r.split("Options:").next())
+        .expect("scfuse --help lists its commands");
+    for line in listed.lines().filter(|l| !l.trim().is_empty()) {
+        let name = line.split_whitespace().next().unwrap_or_default();
+        assert!(
+            name == "help" || commands.contains(&name),
+            "scfuse {name} is missing from this test's list of commands"
         );
     }
 }
