@@ -1,6 +1,6 @@
 //! The README held to what it describes: its contents list and in-page links to its
-//! headings, its tables of `demo`'s results to what `demo` prints, and its table of
-//! commands to each command's `--help`.
+//! headings, its tables of `demo`'s results to what `demo` prints, its table of commands
+//! to each command's `--help`, and its table of the options beyond SPEC to `scfuse config`.
 
 use std::collections::HashMap;
 
@@ -225,4 +225,105 @@ fn the_command_table_names_every_option_of_each_command() {
             "scfuse {name} is missing from this test's list of commands"
         );
     }
+}
+
+/// `scfuse config --defaults` as `section.key` (or `key` at the top) → its value's text.
+fn defaults() -> HashMap<String, String> {
+    let text = stdout(&scfuse(&["config", "--defaults"]));
+    let (mut section, mut out) = (String::new(), HashMap::new());
+    for line in text.lines().map(str::trim) {
+        if let Some(s) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            section = format!("{s}.");
+        } else if let Some((k, v)) = line.split_once(" = ").filter(|_| !line.starts_with('#')) {
+            out.insert(format!("{section}{k}"), v.trim().to_string());
+        }
+    }
+    out
+}
+
+/// Whether a default as the README writes it (`60`, `true`, `` `"drop"` ``) is the value
+/// `config --defaults` prints (`60.0`, `true`, `"drop"`).
+fn same_value(readme: &str, printed: &str) -> bool {
+    let r = readme.trim_matches('`');
+    match (r.parse::<f64>(), printed.parse::<f64>()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => r == printed,
+    }
+}
+
+/// The README's table of the options beyond SPEC names keys that exist, with the defaults
+/// `scfuse config --defaults` prints, and a value it names (`vo_frame = "estimate"`) is
+/// one `config --check` takes. A bare key (`hover_anchor_k`) is in the section of the key
+/// before it in its row.
+#[test]
+fn the_table_of_options_beyond_spec_gives_real_keys_and_their_defaults() {
+    let readme = read("README.md");
+    let table = readme
+        .split("\n| key (default) | what it does | where it is measured |\n|---|---|---|\n")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").next())
+        .expect("README.md has the table of options beyond SPEC");
+    let defaults = defaults();
+    let d = Scratch::new("docs-keys");
+    let (mut keys, mut checked) = (0, 0);
+    for row in table.lines() {
+        let cell = row.split('|').nth(1).expect("a row with cells");
+        let mut section = String::new();
+        // Each `token` of the cell, with what follows it up to the next comma.
+        for (i, part) in cell.split('`').enumerate().skip(1).step_by(2) {
+            let after = cell.split('`').nth(i + 1).unwrap_or_default();
+            let (name, value) = match part.split_once(" = ") {
+                Some((k, v)) => (k, Some(v)),
+                None => (part, None),
+            };
+            let is_key = name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '.')
+                && (name.contains('.') || name.contains('_'));
+            if !is_key {
+                continue;
+            }
+            let key = match name.split_once('.') {
+                Some((s, _)) => {
+                    section = format!("{s}.");
+                    name.to_string()
+                }
+                None => format!("{section}{name}"),
+            };
+            let printed = defaults
+                .get(&key)
+                .unwrap_or_else(|| panic!("README.md's `{key}` is no key of config --defaults"));
+            keys += 1;
+            // The default in brackets right after the key, in the README's words: `(60)`,
+            // or a backticked value, `(`"p"`)`.
+            let bracketed = match after.trim_start().strip_prefix('(') {
+                Some("") => cell.split('`').nth(i + 2),
+                Some(v) => v.split_once(')').map(|(v, _)| v),
+                None => None,
+            };
+            if let Some(v) = bracketed {
+                assert!(
+                    same_value(v, printed),
+                    "README.md gives `{key}` the default {v}, config --defaults {printed}"
+                );
+                checked += 1;
+            }
+            if let Some(v) = value {
+                let (s, k) = key.split_once('.').expect("a key in a section");
+                let f = d.write(&format!("{k}.toml"), &format!("[{s}]\n{k} = {v}\n"));
+                let o = scfuse(&["config", "--check", &f]);
+                assert!(
+                    o.status.success(),
+                    "README.md's `{key} = {v}` is refused: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            }
+        }
+    }
+    // The table's 26 keys and 16 defaults when this test was written: fewer means the
+    // parsing above stopped reading some of them.
+    assert!(
+        keys >= 26 && checked >= 16,
+        "{keys} keys, {checked} defaults read"
+    );
 }
