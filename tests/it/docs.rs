@@ -1,6 +1,7 @@
 //! The README held to what it describes: its contents list and in-page links to its
 //! headings, its tables of `demo`'s results to what `demo` prints, its table of commands
-//! to each command's `--help`, and its table of the options beyond SPEC to `scfuse config`.
+//! to each command's `--help`, and its table of the options beyond SPEC to `scfuse config`;
+//! ARCHITECTURE.md's module table to the crates' modules.
 
 use std::collections::HashMap;
 
@@ -326,4 +327,58 @@ fn the_table_of_options_beyond_spec_gives_real_keys_and_their_defaults() {
         keys >= 26 && checked >= 16,
         "{keys} keys, {checked} defaults read"
     );
+}
+
+/// The modules a crate's root declares (`pub mod x;` or `mod x;`), from its source.
+fn modules(root: &str) -> Vec<String> {
+    read(root)
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let l = l.strip_prefix("pub ").unwrap_or(l);
+            l.strip_prefix("mod ")?
+                .strip_suffix(';')
+                .map(str::to_string)
+        })
+        .collect()
+}
+
+/// ARCHITECTURE.md's table maps every module of the three crates: a module added without
+/// its row fails here. A row names a module as `scfuse-core::x` or `scfuse-sim::x`, or,
+/// for the binary, in backticks after "`scfuse` binary:"; a row may list more after a
+/// comma (`` `scfuse-core::csv`, `io` ``).
+#[test]
+fn the_architecture_table_maps_every_module() {
+    let arch = read("ARCHITECTURE.md");
+    let rows: Vec<&str> = arch
+        .split("| crate / module | what | paper / SPEC |")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").next())
+        .expect("ARCHITECTURE.md has the module table")
+        .lines()
+        .map(|l| l.split('|').nth(1).unwrap_or_default())
+        .collect();
+    let named = |prefix: &str, m: &str| {
+        rows.iter().any(|cell| {
+            cell.trim_start().starts_with(prefix)
+                && (cell.contains(&format!("{prefix}{m}`"))
+                    || cell.contains(&format!("::{m}`"))
+                    || cell.contains(&format!(" `{m}`"))
+                    || cell.contains(&format!("`{m}/")))
+        })
+    };
+    for (root, prefix) in [
+        ("crates/core/src/lib.rs", "`scfuse-core::"),
+        ("crates/sim/src/lib.rs", "`scfuse-sim"),
+        ("src/main.rs", "`scfuse` binary:"),
+    ] {
+        let ms = modules(root);
+        assert!(ms.len() >= 3, "{root} declares {ms:?}");
+        for m in ms {
+            assert!(
+                named(prefix, &m),
+                "ARCHITECTURE.md's module table has no row for {m} of {root}"
+            );
+        }
+    }
 }
