@@ -382,3 +382,62 @@ fn the_architecture_table_maps_every_module() {
         }
     }
 }
+
+/// The text of row `key`'s value in the markdown table `scfuse eval` prints.
+fn eval_text<'t>(text: &'t str, key: &str) -> &'t str {
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("| {key} | ")))
+        .and_then(|rest| rest.strip_suffix(" |"))
+        .unwrap_or_else(|| panic!("no {key} in {text}"))
+}
+
+/// The README's round trip under "Command line" (`simulate --case worst --seed 3`, `fuse`,
+/// `eval`) gives the shares within 5 cm that `eval` prints, with SPEC's rule and with the
+/// hover anchor.
+#[test]
+fn the_readme_round_trip_gives_the_shares_eval_prints() {
+    let d = Scratch::new("docs-round-trip");
+    let f = |name: &str| d.s(&format!("flight/{name}"));
+    let o = scfuse(&[
+        "simulate",
+        "--case",
+        "worst",
+        "--seed",
+        "3",
+        "--out",
+        &f(""),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let anchor = format!("{}/examples/hover-anchor.toml", env!("CARGO_MANIFEST_DIR"));
+    let (plan, uwb, vo, truth) = (f("plan.csv"), f("uwb.csv"), f("vo.csv"), f("truth.csv"));
+    let (fused, stops) = (f("fused.csv"), f("stops.csv"));
+    let shares = |extra: &[&str]| {
+        let mut args = vec![
+            "fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--out", &fused, "--stops", &stops,
+        ];
+        args.extend_from_slice(extra);
+        let o = scfuse(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = scfuse(&[
+            "eval", "--plan", &plan, "--truth", &truth, &fused, "--stops", &stops,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = stdout(&o);
+        (
+            eval_text(&text, "within_pct").to_string(),
+            eval_text(&text, "stop_within_pct").to_string(),
+        )
+    };
+    let (all, hovers) = shares(&[]);
+    let (all_a, hovers_a) = shares(&["--config", &anchor]);
+    let readme = read("README.md")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    for said in [
+        format!("on this flight {all} % of all the outputs and {hovers} % of those at the hovers"),
+        format!("hover anchoring\") {all_a} % and {hovers_a} %."),
+    ] {
+        assert!(readme.contains(&said), "README.md should say: {said}");
+    }
+}
