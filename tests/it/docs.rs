@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use crate::util::{scfuse, stdout, Scratch};
+use crate::util::{ok, scfuse, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
 /// `-` and spaces removed, spaces made hyphens; a repeated anchor gets `-1`, `-2`, ….
@@ -137,8 +137,8 @@ fn table_rows(text: &str) -> Vec<Vec<&str>> {
 fn the_readme_gives_the_tables_demo_prints() {
     let d = Scratch::new("docs-demo");
     let o = scfuse(&["demo", "--no-figures", "--out", &d.s("demo")]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let printed = stdout(&o);
+    ok(o);
     let tables = table_rows(&printed);
     assert_eq!(tables.len(), 3, "demo prints three tables:\n{printed}");
     let readme = read("README.md");
@@ -398,7 +398,7 @@ fn eval_text<'t>(text: &'t str, key: &str) -> &'t str {
 fn the_readme_round_trip_gives_the_shares_eval_prints() {
     let d = Scratch::new("docs-round-trip");
     let f = |name: &str| d.s(&format!("flight/{name}"));
-    let o = scfuse(&[
+    ok(scfuse(&[
         "simulate",
         "--case",
         "worst",
@@ -406,8 +406,7 @@ fn the_readme_round_trip_gives_the_shares_eval_prints() {
         "3",
         "--out",
         &f(""),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ]));
     let anchor = format!("{}/examples/hover-anchor.toml", env!("CARGO_MANIFEST_DIR"));
     let (plan, uwb, vo, truth) = (f("plan.csv"), f("uwb.csv"), f("vo.csv"), f("truth.csv"));
     let (fused, stops) = (f("fused.csv"), f("stops.csv"));
@@ -416,13 +415,12 @@ fn the_readme_round_trip_gives_the_shares_eval_prints() {
             "fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--out", &fused, "--stops", &stops,
         ];
         args.extend_from_slice(extra);
-        let o = scfuse(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        ok(scfuse(&args));
         let o = scfuse(&[
             "eval", "--plan", &plan, "--truth", &truth, &fused, "--stops", &stops,
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let text = stdout(&o);
+        ok(o);
         (
             eval_text(&text, "within_pct").to_string(),
             eval_text(&text, "stop_within_pct").to_string(),
