@@ -439,3 +439,58 @@ fn the_readme_round_trip_gives_the_shares_eval_prints() {
         assert!(readme.contains(&said), "README.md should say: {said}");
     }
 }
+
+/// The README's shell blocks (```sh), as a user copies them: every one runs, in order, in
+/// one folder (later blocks use the files of earlier ones, as the README says), with
+/// `cargo run --release --` and `target/release/scfuse` standing for the binary under
+/// test, and no scfuse command in them fails. Left out: the two commands of the README's
+/// top (the demo runs here in another block; the tests would run themselves), and the
+/// blocks that need what is not here: a user's own Pozyx and T265 exports, the drone's
+/// serial devices, valgrind.
+#[test]
+fn every_shell_block_of_the_readme_runs() {
+    let readme = read("README.md");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let d = Scratch::new("docs-shell");
+    for dir in ["tests", "examples"] {
+        std::os::unix::fs::symlink(format!("{root}/{dir}"), d.path(dir)).expect("symlink");
+    }
+    let bin = env!("CARGO_BIN_EXE_scfuse");
+    let blocks: Vec<&str> = readme
+        .split("```sh\n")
+        .skip(1)
+        .filter_map(|rest| rest.split_once("```").map(|(b, _)| b))
+        .collect();
+    let needs_what_is_not_here = ["cargo test", "pozyx.csv --t0", "/dev/tty", "valgrind"];
+    let mut ran = 0;
+    for block in &blocks {
+        if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
+            continue;
+        }
+        let script = block
+            .replace("cargo run --release --", bin)
+            .replace("target/release/scfuse", bin);
+        let o = std::process::Command::new("bash")
+            .args(["-c", &script])
+            .current_dir(&d.0)
+            .output()
+            .expect("run bash");
+        let err = String::from_utf8_lossy(&o.stderr);
+        let failed: Vec<&str> = err
+            .lines()
+            .filter(|l| l.starts_with("scfuse: error"))
+            .collect();
+        assert!(
+            o.status.success() && failed.is_empty(),
+            "this block of README.md fails ({}):\n{block}\n{}",
+            o.status,
+            failed.join("\n")
+        );
+        ran += 1;
+    }
+    assert!(
+        ran >= 20 && ran + 4 == blocks.len(),
+        "{ran} of {} blocks ran",
+        blocks.len()
+    );
+}
