@@ -1,5 +1,5 @@
-//! The README held to what it describes: its contents list and in-page links to its
-//! headings, its tables of `demo`'s results to what `demo` prints, its table of commands
+//! The README held to what it describes: its shell blocks run, its contents list and
+//! in-page links match its headings, its tables of `demo`'s results to what `demo` prints, its table of commands
 //! to each command's `--help`, and its table of the options beyond SPEC to `scfuse config`;
 //! ARCHITECTURE.md's module table to the crates' modules.
 
