@@ -1,7 +1,8 @@
-//! The README held to what it describes: its shell blocks run, its contents list and
-//! in-page links match its headings, its tables of `demo`'s results to what `demo` prints, its table of commands
-//! to each command's `--help`, and its table of the options beyond SPEC to `scfuse config`;
-//! ARCHITECTURE.md's module table to the crates' modules.
+//! The README held to what it describes: its shell blocks run; its contents list and
+//! in-page links match its headings; its tables of `demo`'s results, its round trip's
+//! shares, its table of commands and its table of the options beyond SPEC are what
+//! `demo`, `eval`, `--help` and `scfuse config` print. ARCHITECTURE.md's module table
+//! names the crates' modules.
 
 use std::collections::HashMap;
 
