@@ -441,10 +441,94 @@ fn the_readme_round_trip_gives_the_shares_eval_prints() {
     }
 }
 
+/// What the README quotes a shell block as printing: (a line of the block that tells it
+/// apart, the file it prints into, or `None` for its standard output and error, the quote).
+/// Each quote stands in the README and in what the block prints, blanks and line breaks
+/// aside.
+const QUOTED: &[(&str, Option<&str>, &str)] = &[
+    (
+        "> f/uwb-glitch.csv",
+        None,
+        "1999 rows read, 1998 samples written, dropped: 1 time out of order",
+    ),
+    (
+        "L=tests/data/tuc-labyrinth",
+        None,
+        "233 rows read, 231 samples written, dropped: 2 fewer than three recent anchors",
+    ),
+    (
+        "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
+        None,
+        "vo scale: over 81 windows of 2 s in which the UWB moved 500 mm or more, the VO \
+         covered 0.71 of the UWB's distance (median; 10th percentile 0.24, 90th 0.96)",
+    ),
+    (
+        "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
+        None,
+        "delay: the UWB looks 0.114 ± 0.070 s behind the VO (their speed profiles correlate \
+         at 0.60 at that lag; VO top speed 393 mm/s)",
+    ),
+    (
+        "f/plan-off.csv",
+        None,
+        "the drone hovered a median of 137 mm from the plan's stops",
+    ),
+    (
+        "> f/uwb-ms.csv",
+        None,
+        "the UWB log spans 720811 s, 1000 times the VO log's 720.8 s: if both cover one \
+         flight, the UWB log's times look like ms under a t_s header",
+    ),
+    (
+        "--out f/vo-ned.csv",
+        None,
+        "the VO looks mirrored against the UWB: over the first 30 s, a rigid fit to 785 UWB \
+         fixes leaves 305 mm RMS, the same fit to the VO with its y negated 86 mm",
+    ),
+    (
+        "> f/uwb-late.csv",
+        None,
+        "warning: at 60.005 s: the UWB looks 0.19 ± 0.018 s behind the VO (their speed \
+         profiles over the first 60 s correlate best at that lag, at 0.94) with \
+         time.uwb_delay_s = 0.000 s: at the VO's top speed there, 401 mm/s, that puts 75 mm \
+         between two samples of the same moment, which β can take for a divergence; set \
+         time.uwb_delay_s = 0.19, or \"auto\" (SPEC §2)",
+    ),
+    (
+        "> f/uwb-spike.csv",
+        None,
+        "1 of 1022 UWB fixes jumped away from the fix before them and back with the next, by \
+         up to 63483 mm",
+    ),
+    (
+        "> f/uwb-zeros.csv",
+        None,
+        "20 of 1024 UWB fixes lie at exactly (0, 0), the position some loggers write for a \
+         failed fix",
+    ),
+    (
+        "S=tests/data/sdu-pozyx-occupant",
+        None,
+        "uwb repeats: 40 fixes repeat the position of the fix before them exactly (32 at a \
+         later time, 8 at the same time)",
+    ),
+    (
+        "> auto.ndjson",
+        Some("auto.ndjson"),
+        "7 UWB records dropped as the estimated delay took effect",
+    ),
+];
+
+/// `text` with every run of blanks and line breaks made one space.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 /// The README's shell blocks (```sh), as a user copies them: every one runs, in order, in
 /// one folder (later blocks use the files of earlier ones, as the README says), with
 /// `cargo run --release --` and `target/release/scfuse` standing for the binary under
-/// test, and no scfuse command in them fails. Left out: the two commands of the README's
+/// test, and no scfuse command in them fails; what the README quotes them as printing
+/// ([`QUOTED`]) is what they print. Left out: the two commands of the README's
 /// top (the demo runs here in another block; the tests would run themselves), and the
 /// blocks that need what is not here: a user's own Pozyx and T265 exports, the drone's
 /// serial devices, valgrind.
@@ -463,7 +547,7 @@ fn every_shell_block_of_the_readme_runs() {
         .filter_map(|rest| rest.split_once("```").map(|(b, _)| b))
         .collect();
     let needs_what_is_not_here = ["cargo test", "pozyx.csv --t0", "/dev/tty", "valgrind"];
-    let mut ran = 0;
+    let (mut ran, mut quoted) = (0, 0);
     for block in &blocks {
         if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
             continue;
@@ -487,8 +571,29 @@ fn every_shell_block_of_the_readme_runs() {
             o.status,
             failed.join("\n")
         );
+        let printed = one_line(&format!("{}\n{err}", String::from_utf8_lossy(&o.stdout)));
+        for (_, file, quote) in QUOTED.iter().filter(|q| block.contains(q.0)) {
+            let printed = match file {
+                Some(f) => one_line(&std::fs::read_to_string(d.path(f)).expect("its file")),
+                None => printed.clone(),
+            };
+            assert!(
+                printed.contains(quote),
+                "this block of README.md does not print {quote:?}:\n{block}"
+            );
+            quoted += 1;
+        }
         ran += 1;
     }
+    let text = one_line(&readme);
+    for (_, _, quote) in QUOTED {
+        assert!(text.contains(quote), "README.md does not quote {quote:?}");
+    }
+    assert_eq!(
+        quoted,
+        QUOTED.len(),
+        "every quote checked against its block"
+    );
     assert!(
         ran >= 20 && ran + 4 == blocks.len(),
         "{ran} of {} blocks ran",
