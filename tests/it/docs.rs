@@ -519,6 +519,71 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     ),
 ];
 
+/// The README's figures of what a shell block's `eval` runs give: (a line of the block
+/// that tells it apart, rows the block prints, the README's words for them). The rows are
+/// `eval`'s, to two decimals; the README may round them further.
+const FIGURES: &[(&str, &[&str], &[&str])] = &[
+    (
+        "L=tests/data/tuc-labyrinth",
+        &["| rmse_truth_mm | 196.97 |", "| rmse_truth_mm | 227.63 |"],
+        &["`rmse_truth_mm` is 197 for the raw fixes and 228 filtered"],
+    ),
+    (
+        "--out f/vo-ned.csv",
+        &[
+            "| stop_err_mean_mm | 21.52 | | restarts | 21 | | vo_selected_pct | 44.26 |",
+            "| stop_err_mean_mm | 17.10 | | restarts | 73 | | vo_selected_pct | 14.57 |",
+        ],
+        &["73 restarts instead of 21, and the VO selected at 14.6 % of the outputs instead \
+           of 44.3 %. The mean stop error even falls, from 21.5 to 17.1 mm"],
+    ),
+    (
+        "> f/uwb-spike.csv",
+        &[
+            "| stop_err_mean_mm | 26.45 | | rmse_truth_mm | 89.27 |",
+            "| stop_err_mean_mm | 21.51 | | rmse_truth_mm | 46.18 |",
+        ],
+        &["from 21.52 to 26.45 mm at the stops and from 46.19 to 89.27 mm RMS against the \
+           truth: SPEC's filter follows it metres away for a moment. With the gate, 21.51 \
+           and 46.18 mm"],
+    ),
+    (
+        "> f/uwb-zeros.csv",
+        &[
+            "| stop_err_mean_mm | 56.07 | | stop_within_pct | 61.40 |",
+            "| stop_err_mean_mm | 20.85 | | stop_within_pct | 95.25 |",
+            "| stop_err_mean_mm | 20.86 | | stop_within_pct | 95.23 |",
+            "| stop_err_mean_mm | 136.87 |",
+            "| stop_err_mean_mm | 177.26 |",
+            "| stop_err_mean_mm | 24.06 | | stop_within_pct | 94.33 |",
+        ],
+        &[
+            "a stop error of 56.07 mm",
+            "with 61.4 % of the outputs at the stops within 5 cm",
+            "the gate gives 20.85 mm and 95.3 %, `skip_zero_fixes` 20.86 mm and 95.2 %",
+            "The runs (633 fixes) give 136.87 mm, and 177.26 mm with the gate",
+            "`skip_zero_fixes` gives 24.06 mm and 94.3 %",
+        ],
+    ),
+    (
+        "> f/uwb-polled.csv",
+        &[
+            "| stop_err_mean_mm | 21.52 | | detect_err_mean_mm | 10.30 | | stop_within_pct | 95.53 |",
+            "| stop_err_mean_mm | 28.85 | | detect_err_mean_mm | 17.97 | | stop_within_pct | 85.56 |",
+            "| stop_err_mean_mm | 29.87 | | detect_err_mean_mm | 19.33 | | stop_within_pct | 84.50 |",
+        ],
+        &["SPEC's filter takes the stop error from 21.52 mm to 28.85 mm with the fixes read \
+           again (29.87 mm with the rows written twice), the detection error from 10.30 to \
+           17.97 mm (19.33), and the share of the outputs at the stops within 5 cm from 95.5 \
+           to 85.6 % (84.5 %)"],
+    ),
+    (
+        "| grep vo_err",
+        &["| vo_err_axis_mm | 14.18 |"],
+        &["14.18 mm (`vo_var_m2 = 2.0e-4`)"],
+    ),
+];
+
 /// `text` with every run of blanks and line breaks made one space.
 fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -528,10 +593,10 @@ fn one_line(text: &str) -> String {
 /// one folder (later blocks use the files of earlier ones, as the README says), with
 /// `cargo run --release --` and `target/release/scfuse` standing for the binary under
 /// test, and no scfuse command in them fails; what the README quotes them as printing
-/// ([`QUOTED`]) is what they print. Left out: the two commands of the README's
-/// top (the demo runs here in another block; the tests would run themselves), and the
-/// blocks that need what is not here: a user's own Pozyx and T265 exports, the drone's
-/// serial devices, valgrind.
+/// ([`QUOTED`]) and the figures it gives of their `eval` runs ([`FIGURES`]) are what
+/// they print. Left out: the two commands of the README's top (the demo runs here in
+/// another block; the tests would run themselves), and the blocks that need what is not
+/// here: a user's own Pozyx and T265 exports, the drone's serial devices, valgrind.
 #[test]
 fn every_shell_block_of_the_readme_runs() {
     let readme = read("README.md");
@@ -547,7 +612,7 @@ fn every_shell_block_of_the_readme_runs() {
         .filter_map(|rest| rest.split_once("```").map(|(b, _)| b))
         .collect();
     let needs_what_is_not_here = ["cargo test", "pozyx.csv --t0", "/dev/tty", "valgrind"];
-    let (mut ran, mut quoted) = (0, 0);
+    let (mut ran, mut quoted, mut figured) = (0, 0, 0);
     for block in &blocks {
         if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
             continue;
@@ -583,12 +648,29 @@ fn every_shell_block_of_the_readme_runs() {
             );
             quoted += 1;
         }
+        for (_, rows, _) in FIGURES.iter().filter(|f| block.contains(f.0)) {
+            for row in *rows {
+                assert!(
+                    printed.contains(row),
+                    "this block of README.md does not print {row:?}:\n{block}"
+                );
+            }
+            figured += 1;
+        }
         ran += 1;
     }
     let text = one_line(&readme);
     for (_, _, quote) in QUOTED {
         assert!(text.contains(quote), "README.md does not quote {quote:?}");
     }
+    for words in FIGURES.iter().flat_map(|f| f.2.iter()) {
+        assert!(text.contains(words), "README.md does not say {words:?}");
+    }
+    assert_eq!(
+        figured,
+        FIGURES.len(),
+        "every figure checked against its block"
+    );
     assert_eq!(
         quoted,
         QUOTED.len(),
