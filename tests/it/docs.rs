@@ -271,7 +271,7 @@ fn the_table_of_options_beyond_spec_gives_real_keys_and_their_defaults() {
     for row in table.lines() {
         let cell = row.split('|').nth(1).expect("a row with cells");
         let mut section = String::new();
-        // Each `token` of the cell, with what follows it up to the next comma.
+        // Each backticked token of the cell, and the text after it up to the next one.
         for (i, part) in cell.split('`').enumerate().skip(1).step_by(2) {
             let after = cell.split('`').nth(i + 1).unwrap_or_default();
             let (name, value) = match part.split_once(" = ") {
@@ -617,9 +617,11 @@ fn every_shell_block_of_the_readme_runs() {
         if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
             continue;
         }
+        // Through a mark, so that a binary under target/release is not replaced again.
         let script = block
-            .replace("cargo run --release --", bin)
-            .replace("target/release/scfuse", bin);
+            .replace("cargo run --release --", "\u{0}")
+            .replace("target/release/scfuse", "\u{0}")
+            .replace('\u{0}', bin);
         let o = std::process::Command::new("bash")
             .args(["-c", &script])
             .current_dir(&d.0)
