@@ -133,7 +133,8 @@ fn table_rows(text: &str) -> Vec<Vec<&str>> {
 /// The README gives `demo`'s tables (the Table 1 analogue, the paired β comparison and the
 /// fault matrix) as the command prints them with its defaults: every row of every table
 /// `demo` prints stands in the README, the rows of a table together and in order, so a
-/// change that moves a figure cannot leave the README's copy behind.
+/// change that moves a figure cannot leave the README's copy behind. So do the ratios and
+/// figures its reading of the table takes from them.
 #[test]
 fn the_readme_gives_the_tables_demo_prints() {
     let d = Scratch::new("docs-demo");
@@ -156,6 +157,42 @@ fn the_readme_gives_the_tables_demo_prints() {
             "README.md does not give this table of `demo` as printed (its first row: {})",
             rows[0]
         );
+    }
+    // The README's reading of Table 1 ("What holds and what does not"), from the same run.
+    let stop_err = |method: &str, case: &str, beta: &str| -> f64 {
+        let row = table_rows(&printed)[0]
+            .iter()
+            .map(|r| r.split(" | ").collect::<Vec<_>>())
+            .find(|c| c[0] == format!("| {method}") && c[1] == case && c[2] == beta)
+            .unwrap_or_else(|| panic!("no row {method}, {case}, {beta} in:\n{printed}"));
+        let mean = row[3].split(' ').next().expect("a mean");
+        mean.parse().expect("a number")
+    };
+    let sc = stop_err("Self-corrective", "worst", "30");
+    let said = [
+        format!(
+            "{:.1}× better at the stops than the average fusion, {:.1}× better than the \
+             direct fusion and {:.1}× better than the VO alone",
+            stop_err("CTRA Kalman fusion (avg)", "worst", "–") / sc,
+            stop_err("Direct CTRA Kalman fusion", "worst", "–") / sc,
+            stop_err("RealSense (VO)", "worst", "–") / sc,
+        ),
+        format!(
+            "worse than the VO alone ({:.0} vs {:.1} mm)",
+            stop_err("Self-corrective", "best", "30"),
+            stop_err("RealSense (VO)", "best", "–"),
+        ),
+        format!(
+            "{:.1} mm at the stops in the worst case instead of {:.1}, the same stops found \
+             and corrected, and {:.1} mm in the best case, below the VO alone",
+            stop_err("Self-corrective, hover-anchored", "worst", "30"),
+            sc,
+            stop_err("Self-corrective, hover-anchored", "best", "30"),
+        ),
+    ];
+    let text = one_line(&readme);
+    for s in said {
+        assert!(text.contains(&s), "README.md should say: {s}");
     }
 }
 
