@@ -621,6 +621,69 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
     ),
 ];
 
+/// The README's summary of `compare` on the labyrinth log (under "Every method at once"),
+/// its rows at β = 30 mm, held to the table `compare` printed (`printed`): each README
+/// row's stop error, truth RMSE and difference from row 1, to the README's one decimal.
+fn check_compare_summary(printed: &str, readme: &str) {
+    let summary: Vec<&str> = readme
+        .split("| method (β = 30 mm where it applies) |")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").next())
+        .expect("README.md has the summary of compare")
+        .lines()
+        .skip(2)
+        .collect();
+    let rows: Vec<Vec<&str>> = printed
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .filter(|c: &Vec<&str>| c[3] == "30" || c[3].is_empty())
+        .collect();
+    assert_eq!(
+        rows.len(),
+        summary.len(),
+        "compare's rows at β = 30 mm:\n{printed}"
+    );
+    // One decimal, a half rounded up as a reader rounds compare's three (641.250 reads
+    // 641.3), a negative with the README's minus sign.
+    let mm = |v: &str| -> String {
+        let v: f64 = v.parse().expect("a number");
+        let t = format!("{:.1}", (v.abs() * 10.0).round() / 10.0);
+        if v < 0.0 {
+            format!("−{t}")
+        } else {
+            t
+        }
+    };
+    for (row, line) in rows.iter().zip(&summary) {
+        let name = match row[2] {
+            "hover-anchored" => format!("{}, hover-anchored", row[1]),
+            _ => row[1].to_string(),
+        };
+        assert!(
+            line.starts_with(&format!("| {name}")),
+            "README.md's row {line:?} is not {name}'s"
+        );
+        let delta = match row[15] {
+            "" => " |".to_string(),
+            d => {
+                let d = mm(d);
+                let d = if d.starts_with('−') {
+                    d
+                } else {
+                    format!("+{d}")
+                };
+                format!(" {d} ± {}; {} |", mm(row[16]), row[17])
+            }
+        };
+        let want = format!(" | {} | {} |{delta}", mm(row[4]), mm(row[9]));
+        assert!(
+            line.ends_with(&want),
+            "README.md's row {line:?} should end {want:?} (compare: {row:?})"
+        );
+    }
+}
+
 /// `text` with every run of blanks and line breaks made one space.
 fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -649,7 +712,7 @@ fn every_shell_block_of_the_readme_runs() {
         .filter_map(|rest| rest.split_once("```").map(|(b, _)| b))
         .collect();
     let needs_what_is_not_here = ["cargo test", "pozyx.csv --t0", "/dev/tty", "valgrind"];
-    let (mut ran, mut quoted, mut figured) = (0, 0, 0);
+    let (mut ran, mut quoted, mut figured, mut compared) = (0, 0, 0, false);
     for block in &blocks {
         if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
             continue;
@@ -687,6 +750,10 @@ fn every_shell_block_of_the_readme_runs() {
             );
             quoted += 1;
         }
+        if block.contains("compare --plan lab/hovers.csv") {
+            check_compare_summary(&String::from_utf8_lossy(&o.stdout), &readme);
+            compared = true;
+        }
         for (_, rows, _) in FIGURES.iter().filter(|f| block.contains(f.0)) {
             for row in *rows {
                 assert!(
@@ -710,6 +777,7 @@ fn every_shell_block_of_the_readme_runs() {
         FIGURES.len(),
         "every figure checked against its block"
     );
+    assert!(compared, "the summary of compare checked against its block");
     assert_eq!(
         quoted,
         QUOTED.len(),
