@@ -556,10 +556,26 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     ),
 ];
 
-/// The README's figures of what a shell block's `eval` runs give: (a line of the block
-/// that tells it apart, rows the block prints, the README's words for them). The rows are
-/// `eval`'s, to two decimals; the README may round them further.
+/// The README's figures of what a shell block's `eval` or `tune` runs give: (a line of the
+/// block that tells it apart, rows the block prints, the README's words for them). The
+/// README may round the rows' figures further.
 const FIGURES: &[(&str, &[&str], &[&str])] = &[
+    (
+        "--recording rec/a --recording rec/b",
+        &[
+            "| 30 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 20.682 |",
+            "| 60 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 22.904 |",
+            "| 30 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 19.814 |",
+            "| 60 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 17.062 |",
+            "| 30 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 21.550 |",
+            "| 60 | 100 | 100 | 500 | ctra/paper-order/×1 | 3 | 0.5 | off | off | off | 28.745 |",
+        ],
+        &[
+            "| `rec/a` alone | 19.814 | **17.062** |",
+            "| `rec/b` alone | **21.550** | 28.745 |",
+            "| both | **20.682** | 22.904 |",
+        ],
+    ),
     (
         "L=tests/data/tuc-labyrinth",
         &["| rmse_truth_mm | 196.97 |", "| rmse_truth_mm | 227.63 |"],
@@ -693,10 +709,11 @@ fn one_line(text: &str) -> String {
 /// one folder (later blocks use the files of earlier ones, as the README says), with
 /// `cargo run --release --` and `target/release/scfuse` standing for the binary under
 /// test, and no scfuse command in them fails; what the README quotes them as printing
-/// ([`QUOTED`]) and the figures it gives of their `eval` runs ([`FIGURES`]) are what
-/// they print. Left out: the two commands of the README's top (the demo runs here in
-/// another block; the tests would run themselves), and the blocks that need what is not
-/// here: a user's own Pozyx and T265 exports, the drone's serial devices, valgrind.
+/// ([`QUOTED`]) and the figures it gives of their runs ([`FIGURES`], and `compare`'s
+/// summary) are what they print. Left out: the two commands of the README's top (the demo
+/// runs here in another block; the tests would run themselves), and the blocks that need
+/// what is not here: a user's own Pozyx and T265 exports, the drone's serial devices,
+/// valgrind.
 #[test]
 fn every_shell_block_of_the_readme_runs() {
     let readme = read("README.md");
