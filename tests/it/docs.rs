@@ -700,6 +700,61 @@ fn check_compare_summary(printed: &str, readme: &str) {
     }
 }
 
+/// The README's table of self-corrective's stop error by §5 window ("The window of a
+/// sparse UWB's fits"), held to the two `tune.csv` files its block writes (`tune-w10`,
+/// `tune-w27` in `dir`): every figure as the file has it, the best of each row in bold.
+fn check_window_table(dir: &std::path::Path, readme: &str) {
+    let table: Vec<&str> = readme
+        .split("| W (s) | 0.5 (SPEC) | 0.6 | 0.7 | 0.8 | 0.9 | 1.0 |")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").next())
+        .expect("README.md has the table of windows")
+        .lines()
+        .skip(2)
+        .collect();
+    assert_eq!(table.len(), 4, "four rows: {table:?}");
+    for line in table {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let (rate, beta) = match cells[1] {
+            "UWB 10 Hz, β = 30 mm" => ("w10", "30"),
+            "UWB 10 Hz, β = 60 mm" => ("w10", "60"),
+            "UWB 27 Hz, β = 30 mm" => ("w27", "30"),
+            "UWB 27 Hz, β = 60 mm" => ("w27", "60"),
+            other => panic!("a row of the table of windows: {other:?}"),
+        };
+        let csv =
+            std::fs::read_to_string(dir.join(format!("tune-{rate}/tune.csv"))).expect("tune.csv");
+        let header: Vec<&str> = csv.lines().next().expect("a header").split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+        let (b, w, e) = (col("beta_mm"), col("window_s"), col("stop_err_mean_mm"));
+        let of = |window: &str| -> String {
+            csv.lines()
+                .skip(1)
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .find(|c| c[b] == beta && c[w] == window)
+                .map(|c| c[e].to_string())
+                .unwrap_or_else(|| panic!("no β = {beta}, W = {window} in tune-{rate}"))
+        };
+        let figures: Vec<String> = ["0.5", "0.6", "0.7", "0.8", "0.9", "1"]
+            .iter()
+            .map(|w| of(w))
+            .collect();
+        let value = |f: &String| f.parse::<f64>().expect("a number");
+        let best = figures
+            .iter()
+            .min_by(|x, y| value(x).total_cmp(&value(y)))
+            .expect("six figures");
+        for (cell, figure) in cells[2..8].iter().zip(&figures) {
+            let want = if figure == best {
+                format!("**{figure}**")
+            } else {
+                figure.clone()
+            };
+            assert_eq!(*cell, want, "README.md's {line:?} against tune-{rate}");
+        }
+    }
+}
+
 /// `text` with every run of blanks and line breaks made one space.
 fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -709,8 +764,8 @@ fn one_line(text: &str) -> String {
 /// one folder (later blocks use the files of earlier ones, as the README says), with
 /// `cargo run --release --` and `target/release/scfuse` standing for the binary under
 /// test, and no scfuse command in them fails; what the README quotes them as printing
-/// ([`QUOTED`]) and the figures it gives of their runs ([`FIGURES`], and `compare`'s
-/// summary) are what they print. Left out: the two commands of the README's top (the demo
+/// ([`QUOTED`]) and the figures it gives of their runs ([`FIGURES`], and the tables of
+/// `compare` and of the §5 windows) are what they print. Left out: the two commands of the README's top (the demo
 /// runs here in another block; the tests would run themselves), and the blocks that need
 /// what is not here: a user's own Pozyx and T265 exports, the drone's serial devices,
 /// valgrind.
@@ -729,7 +784,8 @@ fn every_shell_block_of_the_readme_runs() {
         .filter_map(|rest| rest.split_once("```").map(|(b, _)| b))
         .collect();
     let needs_what_is_not_here = ["cargo test", "pozyx.csv --t0", "/dev/tty", "valgrind"];
-    let (mut ran, mut quoted, mut figured, mut compared) = (0, 0, 0, false);
+    let (mut ran, mut quoted, mut figured) = (0, 0, 0);
+    let (mut compared, mut windowed) = (false, false);
     for block in &blocks {
         if needs_what_is_not_here.iter().any(|n| block.contains(n)) {
             continue;
@@ -767,6 +823,10 @@ fn every_shell_block_of_the_readme_runs() {
             );
             quoted += 1;
         }
+        if block.contains("--out tune-w27") {
+            check_window_table(&d.0, &readme);
+            windowed = true;
+        }
         if block.contains("compare --plan lab/hovers.csv") {
             check_compare_summary(&String::from_utf8_lossy(&o.stdout), &readme);
             compared = true;
@@ -794,7 +854,10 @@ fn every_shell_block_of_the_readme_runs() {
         FIGURES.len(),
         "every figure checked against its block"
     );
-    assert!(compared, "the summary of compare checked against its block");
+    assert!(
+        compared && windowed,
+        "the summaries of compare and of the windows checked against their blocks"
+    );
     assert_eq!(
         quoted,
         QUOTED.len(),
