@@ -702,8 +702,30 @@ fn check_compare_summary(printed: &str, readme: &str) {
 
 /// The README's table of self-corrective's stop error by §5 window ("The window of a
 /// sparse UWB's fits"), held to the two `tune.csv` files its block writes (`tune-w10`,
-/// `tune-w27` in `dir`): every figure as the file has it, the best of each row in bold.
+/// `tune-w27` in `dir`): every figure as the file has it, the best of each row in bold,
+/// and the paired differences and shares the paragraph after it gives.
 fn check_window_table(dir: &std::path::Path, readme: &str) {
+    // The row of `tune-{rate}/tune.csv` at β and W, by column name.
+    let tune = |rate: &str| std::fs::read_to_string(dir.join(format!("tune-{rate}/tune.csv")));
+    let (w10, w27) = (
+        tune("w10").expect("tune-w10"),
+        tune("w27").expect("tune-w27"),
+    );
+    let row = |rate: &str, beta: &str, window: &str| -> HashMap<String, String> {
+        let csv = if rate == "w10" { &w10 } else { &w27 };
+        let header: Vec<&str> = csv.lines().next().expect("a header").split(',').collect();
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                header
+                    .iter()
+                    .zip(l.split(','))
+                    .map(|(h, v)| (h.to_string(), v.to_string()))
+                    .collect::<HashMap<_, _>>()
+            })
+            .find(|r| r["beta_mm"] == beta && r["window_s"] == window)
+            .unwrap_or_else(|| panic!("no β = {beta}, W = {window} in tune-{rate}"))
+    };
     let table: Vec<&str> = readme
         .split("| W (s) | 0.5 (SPEC) | 0.6 | 0.7 | 0.8 | 0.9 | 1.0 |")
         .nth(1)
@@ -713,6 +735,7 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
         .skip(2)
         .collect();
     assert_eq!(table.len(), 4, "four rows: {table:?}");
+    let windows = ["0.5", "0.6", "0.7", "0.8", "0.9", "1"];
     for line in table {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
         let (rate, beta) = match cells[1] {
@@ -722,22 +745,9 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
             "UWB 27 Hz, β = 60 mm" => ("w27", "60"),
             other => panic!("a row of the table of windows: {other:?}"),
         };
-        let csv =
-            std::fs::read_to_string(dir.join(format!("tune-{rate}/tune.csv"))).expect("tune.csv");
-        let header: Vec<&str> = csv.lines().next().expect("a header").split(',').collect();
-        let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
-        let (b, w, e) = (col("beta_mm"), col("window_s"), col("stop_err_mean_mm"));
-        let of = |window: &str| -> String {
-            csv.lines()
-                .skip(1)
-                .map(|l| l.split(',').collect::<Vec<_>>())
-                .find(|c| c[b] == beta && c[w] == window)
-                .map(|c| c[e].to_string())
-                .unwrap_or_else(|| panic!("no β = {beta}, W = {window} in tune-{rate}"))
-        };
-        let figures: Vec<String> = ["0.5", "0.6", "0.7", "0.8", "0.9", "1"]
+        let figures: Vec<String> = windows
             .iter()
-            .map(|w| of(w))
+            .map(|w| row(rate, beta, w)["stop_err_mean_mm"].clone())
             .collect();
         let value = |f: &String| f.parse::<f64>().expect("a number");
         let best = figures
@@ -752,6 +762,36 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
             };
             assert_eq!(*cell, want, "README.md's {line:?} against tune-{rate}");
         }
+    }
+    let f = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().expect(k) };
+    let told = |r: &HashMap<String, String>| match r["stop_err_vs_best_told_apart"].as_str() {
+        "yes" => "told apart",
+        _ => "not told apart",
+    };
+    let (spec10, best10) = (row("w10", "60", "0.5"), row("w10", "60", "0.7"));
+    let w27 = row("w27", "60", "0.6");
+    let said = [
+        format!(
+            "SPEC's 0.5 s is {:.1} ± {:.1} mm worse at β = 60 mm flight by flight, {}",
+            f(&spec10, "stop_err_vs_best_mm"),
+            f(&spec10, "stop_err_vs_best_se_mm"),
+            told(&spec10)
+        ),
+        format!(
+            "its share of the outputs at the stops within 5 cm is {:.1} % against {:.1} %",
+            f(&spec10, "stop_within_pct"),
+            f(&best10, "stop_within_pct")
+        ),
+        format!(
+            "(0.6 s: +{:.1} ± {:.1} mm, {})",
+            f(&w27, "stop_err_vs_best_mm"),
+            f(&w27, "stop_err_vs_best_se_mm"),
+            told(&w27)
+        ),
+    ];
+    let text = one_line(readme);
+    for s in said {
+        assert!(text.contains(&s), "README.md should say: {s}");
     }
 }
 
