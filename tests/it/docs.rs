@@ -513,8 +513,9 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     (
         "> f/uwb-ms.csv",
         None,
-        "the UWB log spans 720811 s, 1000 times the VO log's 720.8 s: if both cover one \
-         flight, the UWB log's times look like ms under a t_s header",
+        "warning: at 720812.133 s: the UWB log spans 720811 s, 1000 times the VO log's \
+         720.8 s: if both cover one flight, the UWB log's times look like ms under a t_s \
+         header",
     ),
     (
         "--out f/vo-ned.csv",
@@ -554,12 +555,35 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
         Some("auto.ndjson"),
         "7 UWB records dropped as the estimated delay took effect",
     ),
+    (
+        "> auto.ndjson",
+        Some("auto.ndjson"),
+        "{\"t_s\":60.005,\"event\":\"delay_estimate\",\"uwb_delay_s\":0.27348488263933574,",
+    ),
 ];
 
-/// The README's figures of what a shell block's `eval` or `tune` runs give: (a line of the
-/// block that tells it apart, rows the block prints, the README's words for them). The
-/// README may round the rows' figures further.
+/// The README's figures of what a shell block's runs give: (a line of the block that tells
+/// it apart, what the block prints, the README's words for it). The README may round the
+/// printed figures further.
 const FIGURES: &[(&str, &[&str], &[&str])] = &[
+    (
+        "f/plan-off.csv",
+        &[
+            "the UWB track comes within γ = 100 mm of 96 (closest approach: median 44 mm,",
+            "lies within γ of 0 stops (median 137 mm,",
+            "check the plan against the flight, or set detector.gamma_mm above 146 ",
+            "lies within γ of 96 stops (median 3 mm,",
+            "71 of the plan's 96 stops were missed",
+        ],
+        &[
+            "the UWB track comes within γ of all 96 stops (closest approach 44 mm at the \
+             median, made flying past)",
+            "lies within γ of none (median 137 mm)",
+            "check the plan against the flight, or set detector.gamma_mm above 146`; `fuse` \
+             misses 71 of the 96 stops",
+            "On the plan as flown the hovers lie 3 mm from the stops at the median",
+        ],
+    ),
     (
         "--recording rec/a --recording rec/b",
         &[
