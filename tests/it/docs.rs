@@ -50,7 +50,7 @@ fn in_page_links(text: &str) -> Vec<String> {
         .collect()
 }
 
-fn read(name: &str) -> String {
+pub(crate) fn read(name: &str) -> String {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -112,7 +112,7 @@ fn anchors_follow_github() {
 
 /// The data rows of each markdown table in `text` (the lines after a table's `|---`
 /// separator, up to its end), one block a table.
-fn table_rows(text: &str) -> Vec<Vec<&str>> {
+pub(crate) fn table_rows(text: &str) -> Vec<Vec<&str>> {
     let (mut out, mut rows, mut in_table) = (Vec::new(), Vec::new(), false);
     for line in text.lines() {
         if in_table && line.starts_with('|') {
@@ -820,7 +820,7 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
 }
 
 /// `text` with every run of blanks and line breaks made one space.
-fn one_line(text: &str) -> String {
+pub(crate) fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 

@@ -13,6 +13,7 @@ mod demo;
 mod docs;
 mod inspect;
 mod numpy;
+mod readme_demo;
 mod real_data;
 mod soak;
 mod stream;

@@ -1,0 +1,299 @@
+//! The README's figures of `demo` run another way than the default (a stress scenario,
+//! another configuration, more trials), held to what those runs print. The default run's
+//! tables are held in `docs`.
+
+use crate::docs::{one_line, read, table_rows};
+use crate::util::{ok, scfuse, stdout, Scratch};
+
+/// `scfuse demo` with `args` (figures off), its standard output.
+fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
+    let out = d.s(name);
+    let mut all = vec!["demo", "--no-figures", "--out", &out];
+    all.extend_from_slice(args);
+    let o = scfuse(&all);
+    let text = stdout(&o);
+    ok(o);
+    text
+}
+
+/// `path` in the repository.
+fn repo(path: &str) -> String {
+    format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The cells of the row of `table` (its data rows) whose first cells are `first`, each
+/// without the paper's value in brackets.
+fn row<'t>(table: &[&'t str], first: &[&str]) -> Vec<&'t str> {
+    table
+        .iter()
+        .map(|r| {
+            r.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().split(" (").next().unwrap_or_default())
+                .collect::<Vec<_>>()
+        })
+        .find(|cells| cells.len() >= first.len() && cells[..first.len()] == *first)
+        .unwrap_or_else(|| panic!("no row {first:?} in {table:#?}"))
+}
+
+/// A decimal as printed (`68.45`), rounded half up to `places` as a reader rounds it
+/// (`68.5`), by its digits rather than its binary value.
+fn round_text(text: &str, places: usize) -> String {
+    let (sign, digits) = match text.strip_prefix('-') {
+        Some(rest) => ("-", rest),
+        None => ("", text.strip_prefix('+').unwrap_or(text)),
+    };
+    let (int, frac) = digits.split_once('.').unwrap_or((digits, ""));
+    let frac = format!("{frac:0<width$}", width = places + 1);
+    let scaled: u64 = format!("{int}{}", &frac[..places]).parse().expect("digits");
+    let up = frac.as_bytes()[places] >= b'5';
+    let n = scaled + u64::from(up);
+    let s = format!("{n:0>width$}", width = places + 1);
+    let (i, f) = s.split_at(s.len() - places);
+    if places == 0 {
+        format!("{sign}{i}")
+    } else {
+        format!("{sign}{i}.{f}")
+    }
+}
+
+#[test]
+fn round_text_rounds_half_up_by_the_digits() {
+    assert_eq!(round_text("68.45", 1), "68.5");
+    assert_eq!(round_text("94.85", 1), "94.9");
+    assert_eq!(round_text("12.73", 1), "12.7");
+    assert_eq!(round_text("9.96", 1), "10.0");
+    assert_eq!(round_text("-0.35", 1), "-0.4");
+    assert_eq!(round_text("20.03", 0), "20");
+    assert_eq!(round_text("7", 1), "7.0");
+}
+
+/// Asserts that README.md says each of `said` (blanks and line breaks aside).
+fn readme_says(said: &[String]) {
+    let text = one_line(&read("README.md"));
+    for s in said {
+        assert!(text.contains(s.as_str()), "README.md should say: {s}");
+    }
+}
+
+/// "Sparse UWB": the 7 Hz table's figures after the rule, and the 10 Hz sentence's.
+/// The figures before it come from commit `a7a8ea7` (the README's `git worktree`
+/// command) and stand here as the README gives them.
+#[test]
+fn the_readme_figures_of_the_sparse_uwb_demos_are_what_demo_prints() {
+    let d = Scratch::new("readme-sparse");
+    let at7 = demo(
+        &d,
+        "7hz",
+        &[
+            "--scenario",
+            &repo("examples/stress/uwb-7hz.toml"),
+            "--trials",
+            "10",
+            "--no-faults",
+        ],
+    );
+    let t = &table_rows(&at7)[0];
+    let rows = [
+        (
+            "CTRA-filtered Pozyx",
+            ["CTRA-filtered Pozyx", "average", "–"],
+            "62.40",
+            "50.61",
+        ),
+        (
+            "self-corrective, worst, β = 30 mm",
+            ["Self-corrective", "worst", "30"],
+            "65.38",
+            "54.47",
+        ),
+        (
+            "self-corrective, worst, β = 60 mm",
+            ["Self-corrective", "worst", "60"],
+            "62.27",
+            "53.57",
+        ),
+        (
+            "self-corrective, best, β = 30 mm",
+            ["Self-corrective", "best", "30"],
+            "66.10",
+            "53.16",
+        ),
+        (
+            "self-corrective, best, β = 60 mm",
+            ["Self-corrective", "best", "60"],
+            "62.02",
+            "52.48",
+        ),
+    ];
+    let said: Vec<String> = rows
+        .iter()
+        .map(|(label, first, stop, path)| {
+            let r = row(t, first);
+            format!("| {label} | {stop} → {} | {path} → {} |", r[3], r[5])
+        })
+        .collect();
+    readme_says(&said);
+
+    let at10 = demo(
+        &d,
+        "10hz",
+        &[
+            "--scenario",
+            &repo("examples/stress/uwb-10hz.toml"),
+            "--trials",
+            "10",
+            "--no-faults",
+        ],
+    );
+    let t = &table_rows(&at10)[0];
+    let pctra = row(t, &["CTRA-filtered Pozyx", "average", "–"]);
+    // Self-corrective's stop errors before the rule, by (case, β).
+    let before = [
+        ("worst", "30", 46.93),
+        ("worst", "60", 41.62),
+        ("best", "30", 42.62),
+        ("best", "60", 33.88),
+    ];
+    let moves: Vec<f64> = before
+        .iter()
+        .map(|(case, beta, was)| {
+            let now: f64 = row(t, &["Self-corrective", case, beta])[3]
+                .parse()
+                .expect("a figure");
+            now - was
+        })
+        .collect();
+    let (lo, hi) = moves
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &m| {
+            (a.min(m), b.max(m))
+        });
+    let signed = |v: f64| {
+        let t = format!("{:.1}", v.abs());
+        if v < 0.0 {
+            format!("−{t}")
+        } else {
+            format!("+{t}")
+        }
+    };
+    readme_says(&[format!(
+        "moves the filtered UWB from 44.59 to {} mm at the stops and from 35.97 to {} mm \
+             along the path, and self-corrective's stops by {} to {} mm (best case, β = 60 \
+             mm: 33.88 → {}).",
+        pctra[3],
+        pctra[5],
+        signed(lo),
+        signed(hi),
+        row(t, &["Self-corrective", "best", "60"])[3],
+    )]);
+}
+
+/// "Beyond the paper: hover anchoring": the table of SPEC's rows against the anchored ones
+/// (`demo --config examples/hover-anchor.toml` against `demo`), the fault matrix's stops,
+/// and the worth of leaving gross fixes out (`hover_anchor_reject_k = 0`).
+#[test]
+fn the_readme_figures_of_the_hover_anchor_demos_are_what_demo_prints() {
+    let d = Scratch::new("readme-anchor");
+    let spec = demo(&d, "spec", &[]);
+    let anchored = demo(
+        &d,
+        "anchored",
+        &["--config", &repo("examples/hover-anchor.toml")],
+    );
+    let kept = d.write(
+        "kept.toml",
+        "[correction]\nhover_anchor = true\nhover_anchor_reject_k = 0\n",
+    );
+    let all_kept = demo(&d, "kept", &["--config", &kept]);
+    let (s, a) = (&table_rows(&spec)[0], &table_rows(&anchored)[0]);
+    let mut said: Vec<String> = [
+        ("Self-corrective", "worst", "30"),
+        ("Self-corrective", "worst", "60"),
+        ("Self-corrective", "best", "30"),
+        ("Self-corrective", "best", "60"),
+        ("Self-corrective, closed loop", "worst", "30"),
+    ]
+    .iter()
+    .map(|&(m, case, beta)| {
+        let (r, q) = (row(s, &[m, case, beta]), row(a, &[m, case, beta]));
+        format!(
+            "| {m} | {case} | {beta} | {} → **{}** | {} → {} | {} → {} |",
+            r[3], q[3], r[4], q[4], r[5], q[5]
+        )
+    })
+    .collect();
+    // The fault matrix: the stop error of the run without a fault, and at the stops the
+    // fault reaches for the NLOS burst and the 10 s outage at a stop.
+    let (fs, fa, fk) = (
+        &table_rows(&spec)[2],
+        &table_rows(&anchored)[2],
+        &table_rows(&all_kept)[2],
+    );
+    let stops = |t: &[&str], fault: &str, col: usize| round_text(row(t, &[fault])[col], 1);
+    said.push(format!(
+        "Every row of its fault matrix improves too: {} → {} mm at the stops without a fault, \
+         {} → {} mm at the stops of an NLOS burst, {} → {} mm after a 10 s UWB outage at a \
+         stop.",
+        stops(fs, "none", 4),
+        stops(fa, "none", 4),
+        stops(fs, "nlos-burst", 5),
+        stops(fa, "nlos-burst", 5),
+        stops(fs, "uwb-outage-stop-10s", 5),
+        stops(fa, "uwb-outage-stop-10s", 5),
+    ));
+    let figure = |t: &[&str]| -> f64 { row(t, &["none"])[4].parse().expect("a figure") };
+    let (without, with, every) = (figure(fs), figure(fa), figure(fk));
+    said.push(format!(
+        "Leaving gross fixes out is worth {} mm of the {} without a fault ({} mm with every \
+         fix kept",
+        round_text(&format!("{:.2}", every - with), 1),
+        round_text(&format!("{:.2}", without - with), 1),
+        round_text(row(fk, &["none"])[4], 1),
+    ));
+    readme_says(&said);
+}
+
+/// "Results beside the paper's Table 1": the β comparison over 30 trials, and the other
+/// reading of Q and R (`examples/rate-scale-1000.toml`).
+#[test]
+fn the_readme_figures_of_30_trials_and_of_rates_in_m_per_s_are_what_demo_prints() {
+    let d = Scratch::new("readme-trials");
+    let thirty = demo(&d, "thirty", &["--trials", "30", "--no-faults"]);
+    let b = &table_rows(&thirty)[1];
+    let pair = |case: &str, rule: &str| {
+        let r = row(b, &[case, rule]);
+        (r[2], r[3], r[4].split('/').next().unwrap_or_default())
+    };
+    let (w, bst) = (pair("worst", "SPEC"), pair("best", "SPEC"));
+    let (wa, ba) = (
+        pair("worst", "hover-anchored"),
+        pair("best", "hover-anchored"),
+    );
+    let rates = demo(
+        &d,
+        "rates",
+        &[
+            "--config",
+            &repo("examples/rate-scale-1000.toml"),
+            "--no-faults",
+        ],
+    );
+    let pctra = row(
+        &table_rows(&rates)[0],
+        &["CTRA-filtered Pozyx", "average", "–"],
+    );
+    readme_says(&[
+        format!(
+            "SPEC's rule gives worst {} ± {} mm (better at 30 mm in {} of 30 trials; not told \
+             apart) and best {} ± {} mm ({} of 30; β = 60 mm is better); with the hover anchor \
+             (below) β moves the stops by half a millimetre or less, {} ± {} (not told apart) \
+             and {} ± {} (60 mm better).",
+            w.0, w.1, w.2, bst.0, bst.1, bst.2, wa.0, wa.1, ba.0, ba.1
+        ),
+        format!(
+            "(filtered UWB {} mm at the stops instead of 22.2: not better in this testbed)",
+            round_text(pctra[3], 1)
+        ),
+    ]);
+}
