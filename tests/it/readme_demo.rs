@@ -16,6 +16,12 @@ fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
     text
 }
 
+/// `demo`'s default run (figures off), once for the tests of this module.
+fn default_demo() -> &'static str {
+    static RUN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| demo(&Scratch::new("readme-default"), "default", &[]))
+}
+
 /// `path` in the repository.
 fn repo(path: &str) -> String {
     format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
@@ -195,7 +201,7 @@ fn the_readme_figures_of_the_sparse_uwb_demos_are_what_demo_prints() {
 #[test]
 fn the_readme_figures_of_the_hover_anchor_demos_are_what_demo_prints() {
     let d = Scratch::new("readme-anchor");
-    let spec = demo(&d, "spec", &[]);
+    let spec = default_demo();
     let anchored = demo(
         &d,
         "anchored",
@@ -206,7 +212,7 @@ fn the_readme_figures_of_the_hover_anchor_demos_are_what_demo_prints() {
         "[correction]\nhover_anchor = true\nhover_anchor_reject_k = 0\n",
     );
     let all_kept = demo(&d, "kept", &["--config", &kept]);
-    let (s, a) = (&table_rows(&spec)[0], &table_rows(&anchored)[0]);
+    let (s, a) = (&table_rows(spec)[0], &table_rows(&anchored)[0]);
     let mut said: Vec<String> = [
         ("Self-corrective", "worst", "30"),
         ("Self-corrective", "worst", "60"),
@@ -226,7 +232,7 @@ fn the_readme_figures_of_the_hover_anchor_demos_are_what_demo_prints() {
     // The fault matrix: the stop error of the run without a fault, and at the stops the
     // fault reaches for the NLOS burst and the 10 s outage at a stop.
     let (fs, fa, fk) = (
-        &table_rows(&spec)[2],
+        &table_rows(spec)[2],
         &table_rows(&anchored)[2],
         &table_rows(&all_kept)[2],
     );
@@ -295,5 +301,139 @@ fn the_readme_figures_of_30_trials_and_of_rates_in_m_per_s_are_what_demo_prints(
             "(filtered UWB {} mm at the stops instead of 22.2: not better in this testbed)",
             round_text(pctra[3], 1)
         ),
+    ]);
+}
+
+/// The largest worst error of a fault matrix (its "worst err mm" column).
+fn worst_of_matrix(matrix: &[&str]) -> f64 {
+    matrix
+        .iter()
+        .map(|r| row(&[r], &[])[7].parse::<f64>().expect("mm"))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The largest change between two runs of a Table 1 figure in one of the columns `cols`,
+/// over the rows `keep` selects by method.
+fn largest_move(a: &[&str], b: &[&str], keep: impl Fn(&str) -> bool, cols: &[usize]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| {
+            let (x, y) = (row(&[x], &[]), row(&[y], &[]));
+            assert_eq!(x[..3], y[..3], "the two runs' rows in the same order");
+            let kept = keep(x[0]);
+            cols.iter()
+                .filter(move |_| kept)
+                .filter_map(move |&c| {
+                    let (u, v) = (x[c].parse::<f64>().ok()?, y[c].parse::<f64>().ok()?);
+                    Some((u - v).abs())
+                })
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Table 1's columns of a stop error, and of every figure in mm (the stop error, its
+/// standard deviation, the path RMSE, the detection error).
+const STOP_ERR: &[usize] = &[3];
+const IN_MM: &[usize] = &[3, 4, 5, 6];
+
+/// "Sensor faults" and "Beyond the paper: hover anchoring": the fault matrix with the
+/// options beyond SPEC (`examples/uwb-lost-vo.toml`, `robust.toml`, `beyond-spec.toml`).
+#[test]
+fn the_readme_figures_of_the_fault_options_are_what_demo_prints() {
+    let d = Scratch::new("readme-faults");
+    let spec = table_rows(default_demo());
+    let run = |name: &str| {
+        demo(
+            &d,
+            name,
+            &["--config", &repo(&format!("examples/{name}.toml"))],
+        )
+    };
+    let (lost, robust, beyond) = (run("uwb-lost-vo"), run("robust"), run("beyond-spec"));
+    let (lost, robust, beyond) = (table_rows(&lost), table_rows(&robust), table_rows(&beyond));
+    let at = |t: &[&str], fault: &str, col: usize| row(t, &[fault])[col].to_string();
+    let one = |t: &[&str], fault: &str, col: usize| round_text(row(t, &[fault])[col], 1);
+    let paper = |m: &str| !m.contains("closed loop");
+    readme_says(&[
+        format!(
+            "brings the 10 s outages to {} and {} mm at the stops they reach and the worst \
+             error back to {} mm",
+            at(&lost[2], "uwb-outage-segment-10s", 5),
+            at(&lost[2], "uwb-outage-stop-10s", 5),
+            at(&lost[2], "uwb-outage-stop-10s", 7),
+        ),
+        format!(
+            "keeps every fault's worst error at or below {:.1} mm (the NLOS burst), with \
+             vo-freeze at {} mm; the figures in mm of the Table 1 rows of the paper's reading \
+             move by at most {:.2} mm (their stop errors by {:.2}), and the closed-loop rows' \
+             stop errors by up to {:.1} mm.",
+            worst_of_matrix(&robust[2]),
+            at(&robust[2], "vo-freeze", 7),
+            largest_move(&spec[0], &robust[0], paper, IN_MM),
+            largest_move(&spec[0], &robust[0], paper, STOP_ERR),
+            largest_move(
+                &spec[0],
+                &robust[0],
+                |m| m.contains("closed loop"),
+                STOP_ERR
+            ),
+        ),
+        format!(
+            "no fault of the matrix exceeds {:.1} mm worst (SPEC's defaults: {:.1} mm), and \
+             the stops a 10 s UWB outage reaches are at {} mm (from a departure) and {} mm \
+             (at a stop) instead of {} and {} mm.",
+            worst_of_matrix(&beyond[2]),
+            worst_of_matrix(&spec[2]),
+            one(&beyond[2], "uwb-outage-segment-10s", 5),
+            one(&beyond[2], "uwb-outage-stop-10s", 5),
+            one(&spec[2], "uwb-outage-segment-10s", 5),
+            one(&spec[2], "uwb-outage-stop-10s", 5),
+        ),
+    ]);
+    // The largest is the NLOS burst's, as the README says.
+    assert_eq!(
+        row(&robust[2], &["nlos-burst"])[7],
+        format!("{:.1}", worst_of_matrix(&robust[2]))
+    );
+}
+
+/// "A UWB noisier than β": `examples/beta-noise.toml` in the laboratory.
+#[test]
+fn the_readme_figures_of_beta_noise_are_what_demo_prints() {
+    let d = Scratch::new("readme-beta-noise");
+    let spec = table_rows(default_demo());
+    let raised = demo(
+        &d,
+        "raised",
+        &["--config", &repo("examples/beta-noise.toml")],
+    );
+    let raised = table_rows(&raised);
+    let sc = |t: &[&str], case: &str| row(t, &["Self-corrective", case, "30"])[3].to_string();
+    let anchored = largest_move(
+        &spec[0],
+        &raised[0],
+        |m| m.ends_with("hover-anchored"),
+        STOP_ERR,
+    );
+    assert!(
+        anchored <= 0.2,
+        "the hover-anchored rows move by {anchored:.2} mm"
+    );
+    readme_says(&[
+        format!(
+            "self-corrective at β = 30 mm goes from {} to {} mm in the best case and from {} to \
+             {} mm in the worst",
+            sc(&spec[0], "best"),
+            sc(&raised[0], "best"),
+            sc(&spec[0], "worst"),
+            sc(&raised[0], "worst"),
+        ),
+        format!(
+            "`vo-scale-loss` (the VO 12 % short on every segment) costs most: {} → {} mm",
+            row(&spec[2], &["vo-scale-loss"])[4],
+            row(&raised[2], &["vo-scale-loss"])[4],
+        ),
+        "the hover-anchored rows move by 0.2 mm or less".to_string(),
     ]);
 }
