@@ -437,3 +437,50 @@ fn the_readme_figures_of_beta_noise_are_what_demo_prints() {
         "the hover-anchored rows move by 0.2 mm or less".to_string(),
     ]);
 }
+
+/// "A hover's extent": the hover-anchored rows of `examples/hover-anchor-speed-only.toml`
+/// against the radius's, on the laboratory and with a 20 mm wobble, 5 trials.
+#[test]
+fn the_readme_figures_of_a_hovers_extent_are_what_demo_prints() {
+    let d = Scratch::new("readme-extent");
+    let speed_only = repo("examples/hover-anchor-speed-only.toml");
+    let wobble = repo("examples/stress/wobble-20mm.toml");
+    let cells = |name: &str, args: &[&str]| -> Vec<String> {
+        let mut all = vec!["--trials", "5", "--no-faults"];
+        all.extend_from_slice(args);
+        let printed = demo(&d, name, &all);
+        let t = &table_rows(&printed)[0];
+        [
+            ("worst", "30"),
+            ("worst", "60"),
+            ("best", "30"),
+            ("best", "60"),
+        ]
+        .iter()
+        .map(|(case, beta)| row(t, &["Self-corrective, hover-anchored", case, beta])[3].to_string())
+        .collect()
+    };
+    let line = |label: &str, before: Vec<String>, after: Vec<String>| {
+        let pairs: Vec<String> = before
+            .iter()
+            .zip(&after)
+            .map(|(b, a)| format!("{b} → {a}"))
+            .collect();
+        format!("| {label} | {} |", pairs.join(", "))
+    };
+    readme_says(&[
+        line(
+            "`cargo run --release -- demo --trials 5 --no-faults`",
+            cells("lab-speed", &["--config", &speed_only]),
+            cells("lab-radius", &[]),
+        ),
+        line(
+            "the same with `--scenario examples/stress/wobble-20mm.toml`",
+            cells(
+                "wobble-speed",
+                &["--scenario", &wobble, "--config", &speed_only],
+            ),
+            cells("wobble-radius", &["--scenario", &wobble]),
+        ),
+    ]);
+}
