@@ -484,3 +484,86 @@ fn the_readme_figures_of_a_hovers_extent_are_what_demo_prints() {
         ),
     ]);
 }
+
+/// "Corrections from the anchor": `examples/hover-anchor.toml` against
+/// `hover-anchor-corrects.toml`, over 30 trials in the laboratory (the stop errors, the
+/// restarts, the 10 s outages of the fault matrix) and over 10 at 7 Hz.
+#[test]
+fn the_readme_figures_of_the_anchors_corrections_are_what_demo_prints() {
+    let d = Scratch::new("readme-corrects");
+    let (spec_rule, anchor_rule) = (
+        repo("examples/hover-anchor.toml"),
+        repo("examples/hover-anchor-corrects.toml"),
+    );
+    let lab = |name: &str, config: &str| demo(&d, name, &["--trials", "30", "--config", config]);
+    let (a, c) = (lab("lab-spec", &spec_rule), lab("lab-anchor", &anchor_rule));
+    let (a, c) = (table_rows(&a), table_rows(&c));
+    fn sc<'t>(t: &[&'t str], case: &str, beta: &str) -> Vec<&'t str> {
+        row(t, &["Self-corrective", case, beta])
+    }
+    let stops = |t: &[&str], fault: &str| round_text(row(t, &[fault])[5], 1);
+    let mut said = vec![
+        format!(
+            "the self-corrective stop error falls from {} to {} mm (worst, β = 30 mm; restarts \
+             {} → {} a flight) and from {} to {} mm (best, β = 30; restarts {} → {})",
+            sc(&a[0], "worst", "30")[3],
+            sc(&c[0], "worst", "30")[3],
+            sc(&a[0], "worst", "30")[8],
+            sc(&c[0], "worst", "30")[8],
+            sc(&a[0], "best", "30")[3],
+            sc(&c[0], "best", "30")[3],
+            sc(&a[0], "best", "30")[8],
+            sc(&c[0], "best", "30")[8],
+        ),
+        format!(
+            "got worse (stops 9–10: {} → {} mm from a departure, {} → {} mm at a stop)",
+            stops(&a[2], "uwb-outage-segment-10s"),
+            stops(&c[2], "uwb-outage-segment-10s"),
+            stops(&a[2], "uwb-outage-stop-10s"),
+            stops(&c[2], "uwb-outage-stop-10s"),
+        ),
+    ];
+    for case in ["worst", "best"] {
+        let fall: f64 = sc(&a[0], case, "60")[3].parse::<f64>().expect("mm")
+            - sc(&c[0], case, "60")[3].parse::<f64>().expect("mm");
+        assert!(
+            (0.0..=0.1).contains(&fall),
+            "at β = 60 mm ({case}) the stop error falls by {fall:.2} mm, \"by 0.1 mm or nothing\""
+        );
+    }
+    let at7 = |name: &str, config: &str| {
+        let seven = repo("examples/stress/uwb-7hz.toml");
+        let args = [
+            "--scenario",
+            &seven,
+            "--trials",
+            "10",
+            "--no-faults",
+            "--config",
+            config,
+        ];
+        table_rows(&demo(&d, name, &args))[0]
+            .iter()
+            .map(|r| r.to_string())
+            .collect::<Vec<_>>()
+    };
+    let (a7, c7) = (at7("7hz-spec", &spec_rule), at7("7hz-anchor", &anchor_rule));
+    let (a7, c7): (Vec<&str>, Vec<&str>) = (
+        a7.iter().map(String::as_str).collect(),
+        c7.iter().map(String::as_str).collect(),
+    );
+    let pair = |case: &str, beta: &str| {
+        format!("{} to {}", sc(&a7, case, beta)[3], sc(&c7, case, beta)[3])
+    };
+    said.push(format!(
+        "it halves the restarts (worst, β = 30 mm: {} → {}) and the stop error falls from {} \
+         mm (worst, β = 30), {}, {} and {} mm (best, β = 60)",
+        sc(&a7, "worst", "30")[8],
+        sc(&c7, "worst", "30")[8],
+        pair("worst", "30"),
+        pair("worst", "60"),
+        pair("best", "30"),
+        pair("best", "60"),
+    ));
+    readme_says(&said);
+}
