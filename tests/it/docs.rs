@@ -110,6 +110,13 @@ fn anchors_follow_github() {
     assert_eq!(anchor("Fuzzing", &mut seen), "fuzzing-1");
 }
 
+/// `demo`'s default run (figures off), its standard output: run once for every test that
+/// reads it.
+pub(crate) fn default_demo() -> &'static str {
+    static RUN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| crate::readme_demo::demo(&Scratch::new("docs-demo"), "default", &[]))
+}
+
 /// The data rows of each markdown table in `text` (the lines after a table's `|---`
 /// separator, up to its end), one block a table.
 pub(crate) fn table_rows(text: &str) -> Vec<Vec<&str>> {
@@ -137,10 +144,7 @@ pub(crate) fn table_rows(text: &str) -> Vec<Vec<&str>> {
 /// figures its reading of the table takes from them.
 #[test]
 fn the_readme_gives_the_tables_demo_prints() {
-    let d = Scratch::new("docs-demo");
-    let o = scfuse(&["demo", "--no-figures", "--out", &d.s("demo")]);
-    let printed = stdout(&o);
-    ok(o);
+    let printed = default_demo();
     let tables = table_rows(&printed);
     assert_eq!(tables.len(), 3, "demo prints three tables:\n{printed}");
     let readme = read("README.md");

@@ -2,11 +2,11 @@
 //! another configuration, more trials), held to what those runs print. The default run's
 //! tables are held in `docs`.
 
-use crate::docs::{one_line, read, table_rows};
+use crate::docs::{default_demo, one_line, read, table_rows};
 use crate::util::{ok, scfuse, stdout, Scratch};
 
 /// `scfuse demo` with `args` (figures off), its standard output.
-fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
+pub(crate) fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
     let out = d.s(name);
     let mut all = vec!["demo", "--no-figures", "--out", &out];
     all.extend_from_slice(args);
@@ -14,12 +14,6 @@ fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
     let text = stdout(&o);
     ok(o);
     text
-}
-
-/// `demo`'s default run (figures off), once for the tests of this module.
-fn default_demo() -> &'static str {
-    static RUN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    RUN.get_or_init(|| demo(&Scratch::new("readme-default"), "default", &[]))
 }
 
 /// `path` in the repository.
