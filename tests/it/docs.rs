@@ -145,7 +145,7 @@ pub(crate) fn table_rows(text: &str) -> Vec<Vec<&str>> {
 #[test]
 fn the_readme_gives_the_tables_demo_prints() {
     let printed = default_demo();
-    let tables = table_rows(&printed);
+    let tables = table_rows(printed);
     assert_eq!(tables.len(), 3, "demo prints three tables:\n{printed}");
     let readme = read("README.md");
     let lines: Vec<&str> = readme.lines().collect();
@@ -164,7 +164,7 @@ fn the_readme_gives_the_tables_demo_prints() {
     }
     // The README's reading of Table 1 ("What holds and what does not"), from the same run.
     let stop_err = |method: &str, case: &str, beta: &str| -> f64 {
-        let row = table_rows(&printed)[0]
+        let row = table_rows(printed)[0]
             .iter()
             .map(|r| r.split(" | ").collect::<Vec<_>>())
             .find(|c| c[0] == format!("| {method}") && c[1] == case && c[2] == beta)
