@@ -77,8 +77,8 @@ fn readme_says(said: &[String]) {
 }
 
 /// "Sparse UWB": the 7 Hz table's figures after the rule, and the 10 Hz sentence's.
-/// The figures before it come from commit `a7a8ea7` (the README's `git worktree`
-/// command) and stand here as the README gives them.
+/// The figures before it stand here as commit `a7a8ea7` prints them (the README's `git
+/// worktree` command; checked in session 40).
 #[test]
 fn the_readme_figures_of_the_sparse_uwb_demos_are_what_demo_prints() {
     let d = Scratch::new("readme-sparse");
