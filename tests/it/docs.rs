@@ -510,6 +510,17 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
          at 0.60 at that lag; VO top speed 393 mm/s)",
     ),
     (
+        "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
+        None,
+        "uwb noise: σ ≈ 39.0 mm per axis (",
+    ),
+    (
+        "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
+        None,
+        "); the filter's R takes 5.0 mm (ekf.r), so its P claims less than the filtered UWB \
+         errs by, and `stream --mavlink` sends that P unless mavlink.uwb_var = \"consistent\"",
+    ),
+    (
         "f/plan-off.csv",
         None,
         "the drone hovered a median of 137 mm from the plan's stops",
