@@ -1,6 +1,6 @@
 //! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
 
-use crate::util::{fuse, scfuse, scfuse_piped, stderr, stdout, Scratch};
+use crate::util::{fuse, scfuse, scfuse_piped, simulated, stderr, stdout, Scratch};
 
 const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
 const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
@@ -601,22 +601,6 @@ fn config_check_names_each_rule_at_its_key() {
         let at = format!("{c}:{line}:{col}: {what}");
         refused(&scfuse(&["config", "--check", &c]), &[&at], toml);
     }
-}
-
-/// A simulated worst-case flight in the folder `f` of `d` (seed 3): its plan, UWB, VO and
-/// truth files.
-fn simulated(d: &Scratch) -> [String; 4] {
-    let o = scfuse(&[
-        "simulate",
-        "--case",
-        "worst",
-        "--seed",
-        "3",
-        "--out",
-        &d.s("f"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    ["plan", "uwb", "vo", "truth"].map(|f| d.s(&format!("f/{f}.csv")))
 }
 
 /// A log may come on standard input (`-`), through a pipe, with the same output as from

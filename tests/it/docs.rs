@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use crate::util::{ok, scfuse, stdout, Scratch};
+use crate::util::{demo, eval_text, ok, repo, scfuse, simulated, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
 /// `-` and spaces removed, spaces made hyphens; a repeated anchor gets `-1`, `-2`, ….
@@ -114,7 +114,7 @@ fn anchors_follow_github() {
 /// reads it.
 pub(crate) fn default_demo() -> &'static str {
     static RUN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    RUN.get_or_init(|| crate::readme_demo::demo(&Scratch::new("docs-demo"), "default", &[]))
+    RUN.get_or_init(|| demo(&Scratch::new("docs-demo"), "default", &[]))
 }
 
 /// The data rows of each markdown table in `text` (the lines after a table's `|---`
@@ -194,10 +194,19 @@ fn the_readme_gives_the_tables_demo_prints() {
             stop_err("Self-corrective, hover-anchored", "best", "30"),
         ),
     ];
-    let text = one_line(&readme);
-    for s in said {
-        assert!(text.contains(&s), "README.md should say: {s}");
-    }
+    readme_says(&said);
+}
+
+/// The data rows of the markdown table of `text` whose header line begins with `header`
+/// (the lines after its `|---` separator, up to the table's end).
+fn table_under<'t>(text: &'t str, header: &str) -> Vec<&'t str> {
+    let (_, rest) = text
+        .split_once(header)
+        .unwrap_or_else(|| panic!("no table headed {header:?}"));
+    rest.lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .collect()
 }
 
 /// The long options a `--help` text lists (`--name`, where clap starts an option's line
@@ -227,11 +236,7 @@ fn long_options(help: &str) -> Vec<String> {
 #[test]
 fn the_command_table_names_every_option_of_each_command() {
     let readme = read("README.md");
-    let table = readme
-        .split("## Command line")
-        .nth(1)
-        .and_then(|rest| rest.split("\n\n").nth(1))
-        .expect("README.md has a command table under \"Command line\"");
+    let table = table_under(&readme, "| command | what |");
     let commands = [
         "demo", "simulate", "fuse", "eval", "compare", "import", "inspect", "plan", "stream",
         "tune", "config",
@@ -243,7 +248,7 @@ fn the_command_table_names_every_option_of_each_command() {
             "scfuse --help lists {c}:\n{top}"
         );
         let row = table
-            .lines()
+            .iter()
             .find(|l| l.starts_with(&format!("| `scfuse {c} ")))
             .unwrap_or_else(|| panic!("README.md's command table has no row for {c}"));
         let help = stdout(&scfuse(&[c, "--help"]));
@@ -301,15 +306,14 @@ fn same_value(readme: &str, printed: &str) -> bool {
 #[test]
 fn the_table_of_options_beyond_spec_gives_real_keys_and_their_defaults() {
     let readme = read("README.md");
-    let table = readme
-        .split("\n| key (default) | what it does | where it is measured |\n|---|---|---|\n")
-        .nth(1)
-        .and_then(|rest| rest.split("\n\n").next())
-        .expect("README.md has the table of options beyond SPEC");
+    let table = table_under(
+        &readme,
+        "| key (default) | what it does | where it is measured |",
+    );
     let defaults = defaults();
     let d = Scratch::new("docs-keys");
     let (mut keys, mut checked) = (0, 0);
-    for row in table.lines() {
+    for row in table {
         let cell = row.split('|').nth(1).expect("a row with cells");
         let mut section = String::new();
         // Each backticked token of the cell, and the text after it up to the next one.
@@ -392,12 +396,8 @@ fn modules(root: &str) -> Vec<String> {
 #[test]
 fn the_architecture_table_maps_every_module() {
     let arch = read("ARCHITECTURE.md");
-    let rows: Vec<&str> = arch
-        .split("| crate / module | what | paper / SPEC |")
-        .nth(1)
-        .and_then(|rest| rest.split("\n\n").next())
-        .expect("ARCHITECTURE.md has the module table")
-        .lines()
+    let rows: Vec<&str> = table_under(&arch, "| crate / module | what | paper / SPEC |")
+        .into_iter()
         .map(|l| l.split('|').nth(1).unwrap_or_default())
         .collect();
     let named = |prefix: &str, m: &str| {
@@ -425,33 +425,14 @@ fn the_architecture_table_maps_every_module() {
     }
 }
 
-/// The text of row `key`'s value in the markdown table `scfuse eval` prints.
-fn eval_text<'t>(text: &'t str, key: &str) -> &'t str {
-    text.lines()
-        .find_map(|l| l.strip_prefix(&format!("| {key} | ")))
-        .and_then(|rest| rest.strip_suffix(" |"))
-        .unwrap_or_else(|| panic!("no {key} in {text}"))
-}
-
 /// The README's round trip under "Command line" (`simulate --case worst --seed 3`, `fuse`,
 /// `eval`) gives the shares within 5 cm that `eval` prints, with SPEC's rule and with the
 /// hover anchor.
 #[test]
 fn the_readme_round_trip_gives_the_shares_eval_prints() {
     let d = Scratch::new("docs-round-trip");
-    let f = |name: &str| d.s(&format!("flight/{name}"));
-    ok(scfuse(&[
-        "simulate",
-        "--case",
-        "worst",
-        "--seed",
-        "3",
-        "--out",
-        &f(""),
-    ]));
-    let anchor = format!("{}/examples/hover-anchor.toml", env!("CARGO_MANIFEST_DIR"));
-    let (plan, uwb, vo, truth) = (f("plan.csv"), f("uwb.csv"), f("vo.csv"), f("truth.csv"));
-    let (fused, stops) = (f("fused.csv"), f("stops.csv"));
+    let [plan, uwb, vo, truth] = simulated(&d);
+    let (fused, stops) = (d.s("f/fused.csv"), d.s("f/stops.csv"));
     let shares = |extra: &[&str]| {
         let mut args = vec![
             "fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--out", &fused, "--stops", &stops,
@@ -469,17 +450,11 @@ fn the_readme_round_trip_gives_the_shares_eval_prints() {
         )
     };
     let (all, hovers) = shares(&[]);
-    let (all_a, hovers_a) = shares(&["--config", &anchor]);
-    let readme = read("README.md")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ");
-    for said in [
+    let (all_a, hovers_a) = shares(&["--config", &repo("examples/hover-anchor.toml")]);
+    readme_says(&[
         format!("on this flight {all} % of all the outputs and {hovers} % of those at the hovers"),
         format!("hover anchoring\") {all_a} % and {hovers_a} %."),
-    ] {
-        assert!(readme.contains(&said), "README.md should say: {said}");
-    }
+    ]);
 }
 
 /// What the README quotes a shell block as printing: (a line of the block that tells it
@@ -680,14 +655,7 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
 /// its rows at β = 30 mm, held to the table `compare` printed (`printed`): each README
 /// row's stop error, truth RMSE and difference from row 1, to the README's one decimal.
 fn check_compare_summary(printed: &str, readme: &str) {
-    let summary: Vec<&str> = readme
-        .split("| method (β = 30 mm where it applies) |")
-        .nth(1)
-        .and_then(|rest| rest.split("\n\n").next())
-        .expect("README.md has the summary of compare")
-        .lines()
-        .skip(2)
-        .collect();
+    let summary = table_under(readme, "| method (β = 30 mm where it applies) |");
     let rows: Vec<Vec<&str>> = printed
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
@@ -765,14 +733,10 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
             .find(|r| r["beta_mm"] == beta && r["window_s"] == window)
             .unwrap_or_else(|| panic!("no β = {beta}, W = {window} in tune-{rate}"))
     };
-    let table: Vec<&str> = readme
-        .split("| W (s) | 0.5 (SPEC) | 0.6 | 0.7 | 0.8 | 0.9 | 1.0 |")
-        .nth(1)
-        .and_then(|rest| rest.split("\n\n").next())
-        .expect("README.md has the table of windows")
-        .lines()
-        .skip(2)
-        .collect();
+    let table = table_under(
+        readme,
+        "| W (s) | 0.5 (SPEC) | 0.6 | 0.7 | 0.8 | 0.9 | 1.0 |",
+    );
     assert_eq!(table.len(), 4, "four rows: {table:?}");
     let windows = ["0.5", "0.6", "0.7", "0.8", "0.9", "1"];
     for line in table {
@@ -828,15 +792,20 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
             told(&w27)
         ),
     ];
-    let text = one_line(readme);
-    for s in said {
-        assert!(text.contains(&s), "README.md should say: {s}");
-    }
+    readme_says(&said);
 }
 
 /// `text` with every run of blanks and line breaks made one space.
 pub(crate) fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Asserts that README.md says each of `said` (blanks and line breaks aside).
+pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
+    let text = one_line(&read("README.md"));
+    for s in said.iter().map(AsRef::as_ref) {
+        assert!(text.contains(s), "README.md should say: {s}");
+    }
 }
 
 /// The README's shell blocks (```sh), as a user copies them: every one runs, in order, in
@@ -921,13 +890,8 @@ fn every_shell_block_of_the_readme_runs() {
         }
         ran += 1;
     }
-    let text = one_line(&readme);
-    for (_, _, quote) in QUOTED {
-        assert!(text.contains(quote), "README.md does not quote {quote:?}");
-    }
-    for words in FIGURES.iter().flat_map(|f| f.2.iter()) {
-        assert!(text.contains(words), "README.md does not say {words:?}");
-    }
+    readme_says(&QUOTED.iter().map(|q| q.2).collect::<Vec<_>>());
+    readme_says(&FIGURES.iter().flat_map(|f| f.2.iter()).collect::<Vec<_>>());
     assert_eq!(
         figured,
         FIGURES.len(),

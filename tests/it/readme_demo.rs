@@ -2,24 +2,8 @@
 //! another configuration, more trials), held to what those runs print. The default run's
 //! tables are held in `docs`.
 
-use crate::docs::{default_demo, one_line, read, table_rows};
-use crate::util::{ok, scfuse, stdout, Scratch};
-
-/// `scfuse demo` with `args` (figures off), its standard output.
-pub(crate) fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
-    let out = d.s(name);
-    let mut all = vec!["demo", "--no-figures", "--out", &out];
-    all.extend_from_slice(args);
-    let o = scfuse(&all);
-    let text = stdout(&o);
-    ok(o);
-    text
-}
-
-/// `path` in the repository.
-fn repo(path: &str) -> String {
-    format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
-}
+use crate::docs::{default_demo, readme_says, table_rows};
+use crate::util::{demo, repo, Scratch};
 
 /// The cells of the row of `table` (its data rows) whose first cells are `first`, each
 /// without the paper's value in brackets.
@@ -68,14 +52,6 @@ fn round_text_rounds_half_up_by_the_digits() {
     assert_eq!(round_text("7", 1), "7.0");
 }
 
-/// Asserts that README.md says each of `said` (blanks and line breaks aside).
-fn readme_says(said: &[String]) {
-    let text = one_line(&read("README.md"));
-    for s in said {
-        assert!(text.contains(s.as_str()), "README.md should say: {s}");
-    }
-}
-
 /// "Sparse UWB": the 7 Hz table's figures after the rule, and the 10 Hz sentence's.
 /// The figures before it stand here as commit `a7a8ea7` prints them (the README's `git
 /// worktree` command; checked in session 40).
@@ -94,41 +70,21 @@ fn the_readme_figures_of_the_sparse_uwb_demos_are_what_demo_prints() {
         ],
     );
     let t = &table_rows(&at7)[0];
+    // (method, case, β) and the stop error and path RMSE before the rule.
     let rows = [
-        (
-            "CTRA-filtered Pozyx",
-            ["CTRA-filtered Pozyx", "average", "–"],
-            "62.40",
-            "50.61",
-        ),
-        (
-            "self-corrective, worst, β = 30 mm",
-            ["Self-corrective", "worst", "30"],
-            "65.38",
-            "54.47",
-        ),
-        (
-            "self-corrective, worst, β = 60 mm",
-            ["Self-corrective", "worst", "60"],
-            "62.27",
-            "53.57",
-        ),
-        (
-            "self-corrective, best, β = 30 mm",
-            ["Self-corrective", "best", "30"],
-            "66.10",
-            "53.16",
-        ),
-        (
-            "self-corrective, best, β = 60 mm",
-            ["Self-corrective", "best", "60"],
-            "62.02",
-            "52.48",
-        ),
+        (["CTRA-filtered Pozyx", "average", "–"], "62.40", "50.61"),
+        (["Self-corrective", "worst", "30"], "65.38", "54.47"),
+        (["Self-corrective", "worst", "60"], "62.27", "53.57"),
+        (["Self-corrective", "best", "30"], "66.10", "53.16"),
+        (["Self-corrective", "best", "60"], "62.02", "52.48"),
     ];
     let said: Vec<String> = rows
         .iter()
-        .map(|(label, first, stop, path)| {
+        .map(|(first, stop, path)| {
+            let label = match first {
+                [m, "average", _] => m.to_string(),
+                [_, case, beta] => format!("self-corrective, {case}, β = {beta} mm"),
+            };
             let r = row(t, first);
             format!("| {label} | {stop} → {} | {path} → {} |", r[3], r[5])
         })

@@ -173,18 +173,50 @@ pub fn number_between(text: &str, prefix: &str, end: char) -> f64 {
         .unwrap_or_else(|| panic!("no number after {prefix:?} in {text}"))
 }
 
+/// The text of row `key`'s value in the markdown table `scfuse eval` prints, as printed.
+pub fn eval_text<'t>(text: &'t str, key: &str) -> &'t str {
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("| {key} |")))
+        .and_then(|rest| rest.split('|').next())
+        .map(str::trim)
+        .unwrap_or_else(|| panic!("no {key} in {text}"))
+}
+
 /// The value of row `key` in the markdown table `scfuse eval` prints.
 pub fn eval_value(text: &str, key: &str) -> f64 {
-    let line = text
-        .lines()
-        .find(|l| l.starts_with(&format!("| {key} |")))
-        .unwrap_or_else(|| panic!("no {key} in {text}"));
-    line.split('|')
-        .nth(2)
-        .expect("value")
-        .trim()
-        .parse()
-        .expect("number")
+    eval_text(text, key).parse().expect("number")
+}
+
+/// `path` in the repository.
+pub fn repo(path: &str) -> String {
+    format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A simulated worst-case flight in the folder `f` of `d` (seed 3, the README's round
+/// trip): its plan, UWB, VO and truth files.
+pub fn simulated(d: &Scratch) -> [String; 4] {
+    ok(scfuse(&[
+        "simulate",
+        "--case",
+        "worst",
+        "--seed",
+        "3",
+        "--out",
+        &d.s("f"),
+    ]));
+    ["plan", "uwb", "vo", "truth"].map(|f| d.s(&format!("f/{f}.csv")))
+}
+
+/// `scfuse demo` with `args` into the folder `name` of `d`, figures off: its standard
+/// output.
+pub fn demo(d: &Scratch, name: &str, args: &[&str]) -> String {
+    let out = d.s(name);
+    let mut all = vec!["demo", "--no-figures", "--out", &out];
+    all.extend_from_slice(args);
+    let o = scfuse(&all);
+    let text = stdout(&o);
+    ok(o);
+    text
 }
 
 /// Fails unless python3 can import `module`: the Python tools the tests drive (pymavlink,
