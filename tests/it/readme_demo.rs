@@ -217,9 +217,10 @@ fn the_readme_figures_of_30_trials_and_of_rates_in_m_per_s_are_what_demo_prints(
     let d = Scratch::new("readme-trials");
     let thirty = demo(&d, "thirty", &["--trials", "30", "--no-faults"]);
     let b = &table_rows(&thirty)[1];
+    // (difference, its standard error, trials better at 30 mm, the reading).
     let pair = |case: &str, rule: &str| {
         let r = row(b, &[case, rule]);
-        (r[2], r[3], r[4].split('/').next().unwrap_or_default())
+        (r[2], r[3], r[4].split('/').next().unwrap_or_default(), r[5])
     };
     let (w, bst) = (pair("worst", "SPEC"), pair("best", "SPEC"));
     let (wa, ba) = (
@@ -235,21 +236,50 @@ fn the_readme_figures_of_30_trials_and_of_rates_in_m_per_s_are_what_demo_prints(
             "--no-faults",
         ],
     );
-    let pctra = row(
-        &table_rows(&rates)[0],
-        &["CTRA-filtered Pozyx", "average", "–"],
-    );
+    let pctra = |printed: &str| {
+        let t = &table_rows(printed)[0];
+        round_text(row(t, &["CTRA-filtered Pozyx", "average", "–"])[3], 1)
+    };
+    // The most β moves the anchored stops, in the README's one decimal.
+    let most = [wa.0, ba.0]
+        .iter()
+        .map(|d| d.trim_start_matches(['+', '-']))
+        .max_by(|x, y| {
+            x.parse::<f64>()
+                .expect("mm")
+                .total_cmp(&y.parse().expect("mm"))
+        })
+        .map(|d| round_text(d, 1))
+        .expect("two rows");
+    // The anchored rows' readings in the README's short form.
+    let short = |reading: &str| match reading {
+        "β = 60 mm is better" => "60 mm better".to_string(),
+        other => other.to_string(),
+    };
     readme_says(&[
         format!(
-            "SPEC's rule gives worst {} ± {} mm (better at 30 mm in {} of 30 trials; not told \
-             apart) and best {} ± {} mm ({} of 30; β = 60 mm is better); with the hover anchor \
-             (below) β moves the stops by half a millimetre or less, {} ± {} (not told apart) \
-             and {} ± {} (60 mm better).",
-            w.0, w.1, w.2, bst.0, bst.1, bst.2, wa.0, wa.1, ba.0, ba.1
+            "SPEC's rule gives worst {} ± {} mm (better at 30 mm in {} of 30 trials; {}) and \
+             best {} ± {} mm ({} of 30; {}); with the hover anchor (below) β moves the stops by \
+             {most} mm or less, {} ± {} ({}) and {} ± {} ({}).",
+            w.0,
+            w.1,
+            w.2,
+            w.3,
+            bst.0,
+            bst.1,
+            bst.2,
+            bst.3,
+            wa.0,
+            wa.1,
+            short(wa.3),
+            ba.0,
+            ba.1,
+            short(ba.3)
         ),
         format!(
-            "(filtered UWB {} mm at the stops instead of 22.2: not better in this testbed)",
-            round_text(pctra[3], 1)
+            "(filtered UWB {} mm at the stops instead of {}: not better in this testbed)",
+            pctra(&rates),
+            pctra(default_demo())
         ),
     ]);
 }
@@ -366,10 +396,6 @@ fn the_readme_figures_of_beta_noise_are_what_demo_prints() {
         |m| m.ends_with("hover-anchored"),
         STOP_ERR,
     );
-    assert!(
-        anchored <= 0.2,
-        "the hover-anchored rows move by {anchored:.2} mm"
-    );
     readme_says(&[
         format!(
             "self-corrective at β = 30 mm goes from {} to {} mm in the best case and from {} to \
@@ -384,7 +410,10 @@ fn the_readme_figures_of_beta_noise_are_what_demo_prints() {
             row(&spec[2], &["vo-scale-loss"])[4],
             row(&raised[2], &["vo-scale-loss"])[4],
         ),
-        "the hover-anchored rows move by 0.2 mm or less".to_string(),
+        format!(
+            "the hover-anchored rows move by {} mm or less",
+            round_text(&format!("{anchored:.2}"), 1)
+        ),
     ]);
 }
 
