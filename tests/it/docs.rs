@@ -795,18 +795,7 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
     readme_says(&said);
 }
 
-/// `text` with every run of blanks and line breaks made one space.
-pub(crate) fn one_line(text: &str) -> String {
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-/// Asserts that README.md says each of `said` (blanks and line breaks aside).
-pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
-    let text = one_line(&read("README.md"));
-    for s in said.iter().map(AsRef::as_ref) {
-        assert!(text.contains(s), "README.md should say: {s}");
-    }
-}
+pub(crate) use crate::readme_text::{one_line, readme_says};
 
 /// The README's shell blocks (```sh), as a user copies them: every one runs, in order, in
 /// one folder (later blocks use the files of earlier ones, as the README says), with

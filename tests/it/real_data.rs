@@ -3,6 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
+use crate::readme_text::{readme_says, thousands};
 use crate::util::{eval_value, fuse, number_between, ok, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
@@ -573,8 +574,8 @@ fn good_mean(uwb: &[scfuse_core::UwbSample]) -> scfuse_core::P2 {
 /// trolley standing still (tests/data/cuhksz-trolley, `UWB_static_pos1_deg0_400rows.csv`),
 /// one fix of which is 4 m off, under a VO that hovers 40 mm from the UWB. The anchored
 /// position must be the mean of the good fixes: the 4 m fix alone would move a plain mean
-/// by 10 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows. Prints the figures
-/// of the README's "Beyond the paper: hover anchoring".
+/// by about 13 mm, which `hover_anchor_reject_k = 0` (every fix kept) shows. Prints the figures
+/// of the README's "Beyond the paper: hover anchoring", and holds the README to them.
 #[test]
 fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
     let d = Scratch::new("real-static-anchor");
@@ -634,6 +635,10 @@ fn hover_anchor_ignores_a_gross_fix_of_a_real_static_log() {
         "robust anchor {robust:.1} mm from the good fixes' mean"
     );
     assert!(plain > 6.0, "plain mean {plain:.1} mm (the gross fix kept)");
+    readme_says(&[format!(
+        "the anchored position stays within 2 mm of the mean of the good fixes ({robust:.1} \
+         mm), where keeping every fix moves it by up to {plain:.1} mm"
+    )]);
 }
 
 /// The static log's one gross fix, 4 m off between fixes a few millimetres apart, is said
@@ -680,7 +685,7 @@ fn spread(points: impl Iterator<Item = scfuse_core::P2>, centre: scfuse_core::P2
 /// span 1.5 nominal steps, and the track stays within the gross fix's pull; with
 /// `ekf.gate_k = 5` the gross fix is left out too, with a warning, and the track stays
 /// within a few cm of the good fixes' mean. Prints the figures of the README's "Dense
-/// UWB" and "Gross fixes".
+/// UWB" and "Gross fixes", and holds the README to them.
 #[test]
 fn the_filter_holds_a_real_static_log_at_its_rate() {
     let d = Scratch::new("real-static-filter");
@@ -714,19 +719,17 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
         eprintln!(
             "ctra-uwb, {name}: farthest {worst:.0} mm, RMS {rms:.1} mm from the good fixes' mean"
         );
-        (worst, warned, said)
+        (worst, rms, warned, said)
     };
     let good = uwb
         .iter()
         .map(|u| u.p_world_mm)
         .filter(|p| (p - good_mean).norm() < 1000.0);
-    eprintln!(
-        "the good fixes: RMS {:.1} mm from their mean",
-        spread(good, good_mean).1
-    );
-    let (spec, _, spec_said) = worst("spec", "[time]\nrate_adaptive = false\n");
-    let (adaptive, none, said) = worst("default", "");
-    let (gated, warned, _) = worst("gated", "[ekf]\ngate_k = 5\n");
+    let scatter = spread(good, good_mean).1;
+    eprintln!("the good fixes: RMS {scatter:.1} mm from their mean");
+    let (spec, spec_rms, _, spec_said) = worst("spec", "[time]\nrate_adaptive = false\n");
+    let (adaptive, adaptive_rms, none, said) = worst("default", "");
+    let (gated, gated_rms, warned, _) = worst("gated", "[ekf]\ngate_k = 5\n");
     // `fuse` says when the dense rule held fits back, and only then.
     assert!(said && !spec_said);
     assert!(spec > 500.0, "SPEC's rule: {spec:.0} mm");
@@ -750,6 +753,21 @@ fn the_filter_holds_a_real_static_log_at_its_rate() {
     assert!(!off.is_empty() && off.len() <= 4, "{off:?}");
     assert!(off.iter().all(|&e| e > 150.0), "{off:?}");
     assert!(off.iter().any(|&e| e > 3000.0), "{off:?}");
+    // The README's "Dense UWB" and "Gross fixes" give these figures.
+    let near = off.iter().copied().fold(f64::INFINITY, f64::min);
+    readme_says(&[
+        format!(
+            "Against the mean of the good fixes (all but the 4 m one, scattered by \
+             {scatter:.0} mm RMS), SPEC's rule strays up to {spec:.0} mm (RMS {spec_rms:.0} \
+             mm), the default up to {adaptive:.0} mm, the pull of the 4 m fix (RMS \
+             {adaptive_rms:.0} mm)"
+        ),
+        format!(
+            "it refuses the 4 m fix and one about {near:.0} mm off, and the track stays within \
+             {gated:.0} mm of the good fixes' mean (RMS {gated_rms:.0} mm;"
+        ),
+    ]);
+    assert_eq!(off.len(), 2, "the README names two fixes refused: {off:?}");
 }
 
 /// Beyond SPEC, on real fixes: the variance `stream --mavlink` sends for filtered UWB
@@ -781,6 +799,7 @@ fn the_consistent_variance_follows_real_fixes() {
     let trolley = Scratch::new("real-consistent-var-trolley");
     let trolley_truth = centroid_truth(&trolley);
     let trolley_fixes = import(&trolley, "uwb.csv", &[]);
+    let mut read = Vec::new();
     for (name, fixes, truth, most) in [
         ("labyrinth", &fixes, &truth, 4.0),
         ("trolley", &trolley_fixes, &trolley_truth, f64::INFINITY),
@@ -790,5 +809,20 @@ fn the_consistent_variance_follows_real_fixes() {
         eprintln!("{name}: error over variance {p:.0} with P, {c:.2} with \"consistent\"");
         assert!(p > 1000.0, "{name}: {p:.0} with P");
         assert!(c < most && c < p / 10.0, "{name}: {c:.2}, {p:.0} with P");
+        read.push((p, c));
     }
+    // The README's "The covariance sent".
+    let [(lab_p, lab_c), (trolley_p, trolley_c)] = read[..] else {
+        panic!("two recordings")
+    };
+    readme_says(&[
+        format!(
+            "the labyrinth's {} with P, {lab_c:.2} with `\"consistent\"`",
+            thousands(lab_p)
+        ),
+        format!(
+            "the trolley's {} and {trolley_c:.1} (601 at `c9eed31`)",
+            thousands(trolley_p)
+        ),
+    ]);
 }

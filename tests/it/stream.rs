@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::docs::readme_says;
 use crate::util::{fuse, require_python_module, scfuse, stderr, Scratch};
 use scfuse_core::io;
 use scfuse_sim::{simulate, Case, Scenario};
@@ -1439,6 +1440,20 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
         low.sqrt(),
         high.sqrt()
     );
+    // The README's "The covariance sent" gives these figures.
+    readme_says(&[
+        format!(
+            "{p_ratio:.1} with P ({:.0}-fold in standard deviation), {ratio:.2} with \
+             `\"consistent\"` (1 for a covariance that matches the error), {ctra_ratio:.2} \
+             for `ctra-uwb`",
+            p_ratio.sqrt()
+        ),
+        format!(
+            "the VO's messages carry {:.1} to {:.1} mm.",
+            low.sqrt(),
+            high.sqrt()
+        ),
+    ]);
 }
 
 /// The VO's configured variance (`mavlink.vo_var_m2`): `stream --mavlink` says once that it
@@ -1486,6 +1501,12 @@ fn the_stream_says_when_the_configured_vo_variance_understates() {
             if let Some(w) = said.first() {
                 assert!(w.contains("set mavlink.vo_var = \"consistent\""), "{w}");
                 eprintln!("{name}: {w}");
+                // The README quotes it with its two explanations left out.
+                let (head, rest) = w.split_once(" (").expect("an explanation in brackets");
+                let (_, rest) = rest.split_once("), ").expect("its end");
+                let (mid, rest) = rest.split_once(": ").expect("the source");
+                let (_, tail) = rest.split_once("; ").expect("the advice");
+                readme_says(&[format!("`{head} (…), {mid}: … {tail}`")]);
             }
         }
     }

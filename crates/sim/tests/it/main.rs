@@ -8,6 +8,10 @@ use scfuse_core::Method;
 use scfuse_sim::experiment::{rows, run, Experiment, Reading, Row};
 use scfuse_sim::Case;
 
+#[path = "../../../../tests/it/readme_text.rs"]
+mod readme_text;
+use readme_text::{readme_says, thousands};
+
 fn summary(rows: &[Row], m: Method, c: Case, beta: Option<f64>) -> Summary {
     rows.iter()
         .find(|r| {
@@ -23,6 +27,19 @@ fn summary(rows: &[Row], m: Method, c: Case, beta: Option<f64>) -> Summary {
 
 fn within(v: f64, target: f64, tol: f64) -> bool {
     (v - target).abs() <= tol * target
+}
+
+/// The smallest and largest of `v`, each with two decimals, as the README gives a range
+/// (`0.87 to 1.29`).
+fn range2(v: &[f64]) -> String {
+    range(v, 2)
+}
+
+/// The smallest and largest of `v` with `places` decimals (`3.1 to 8.7`).
+fn range(v: &[f64], places: usize) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    format!("{lo:.places$} to {hi:.places$}")
 }
 
 #[test]
@@ -222,6 +239,11 @@ fn beta_noise_floor_follows_a_noisy_uwb() {
     raised.correction.beta_noise_k = 3.0;
     let spec = self_corrective_stops(noisy_hall(), scfuse_core::Config::default(), 10);
     let floor = self_corrective_stops(noisy_hall(), raised.clone(), 10);
+    // The README's "A UWB noisier than β" gives both cases (best first).
+    readme_says(&[format!(
+        "where the best case goes from {:.2} to {:.2} mm and the worst from {:.2} to {:.2}",
+        spec[0].1, floor[0].1, spec[1].1, floor[1].1
+    )]);
     for ((c, a), (_, b)) in spec.iter().zip(&floor) {
         eprintln!("noisy hall, {c:?}: SPEC {a:.2} mm, beta_noise_k = 3 {b:.2} mm");
         let bound = match c {
@@ -297,6 +319,8 @@ fn variance_scenarios() -> [(&'static str, scfuse_sim::Scenario); 4] {
 fn the_consistent_variance_matches_the_filtered_uwb_error() {
     use scfuse_core::config::UwbVar;
     use scfuse_core::metrics::VarianceFit;
+    // Per method and case, over the scenarios: the ratio with "consistent" and with P.
+    let mut read: Vec<(Method, Case, f64, f64)> = Vec::new();
     for (name, sc) in &variance_scenarios() {
         for case in Case::ALL {
             let flights: Vec<_> = (1..=3)
@@ -328,9 +352,44 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
                     "{name} {case:?} {m}: {ratio:.2} with \"consistent\", {p_ratio:.1} with P"
                 );
                 assert!(p_ratio > 20.0, "{name} {case:?} {m}: {p_ratio:.1} with P");
+                read.push((m, case, ratio, p_ratio));
             }
         }
     }
+    // The README's "The covariance sent" gives these ranges.
+    let of = |ms: &[Method], cases: &[Case], p: bool| -> Vec<f64> {
+        read.iter()
+            .filter(|r| ms.contains(&r.0) && cases.contains(&r.1))
+            .map(|r| if p { r.3 } else { r.2 })
+            .collect()
+    };
+    let filtered = [Method::CtraUwb, Method::SelfCorrective];
+    let with_p = of(&filtered, &Case::ALL, true);
+    let (lo, hi) = (
+        with_p.iter().copied().fold(f64::INFINITY, f64::min),
+        with_p.iter().copied().fold(0.0, f64::max),
+    );
+    let (best, worst) = (&[Case::Best][..], &[Case::Worst][..]);
+    readme_says(&[
+        format!(
+            "{} with `\"consistent\"` (1.75 to 4.71 at `c9eed31`), {} to {} with P.",
+            range2(&of(&filtered, &Case::ALL, false)),
+            thousands(lo),
+            thousands(hi)
+        ),
+        format!(
+            "read {} where the VO loses its references and {} where it is right",
+            range2(&of(&[Method::FusionDirect], worst, false)),
+            range2(&of(&[Method::FusionDirect], best, false))
+        ),
+        format!(
+            "The same sim test prints {} in the worst case and {} in the best for \
+             `fusion-avg`, {} for `hybrid`",
+            range2(&of(&[Method::FusionAvg], worst, false)),
+            range2(&of(&[Method::FusionAvg], best, false)),
+            range2(&of(&[Method::Hybrid], &Case::ALL, false))
+        ),
+    ]);
 }
 
 /// The consistent variance follows the flight's phase, not only its mean: on three
@@ -344,6 +403,8 @@ fn the_consistent_variance_follows_the_phase() {
     let flights: Vec<_> = (1..=3)
         .map(|seed| scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, seed))
         .collect();
+    // Per method: the error and what is sent (mm per axis) and their ratio, per phase.
+    let mut read = Vec::new();
     for m in [Method::CtraUwb, Method::SelfCorrective] {
         let fits = flights
             .iter()
@@ -362,6 +423,7 @@ fn the_consistent_variance_follows_the_phase() {
                 fit.ratio().expect("a variance"),
             );
             *sd = s;
+            read.push((err, s, ratio));
             eprintln!(
                 "{m}, {phase}: error {err:.1} mm per axis, {s:.1} mm sent, error over variance {ratio:.2}"
             );
@@ -369,6 +431,16 @@ fn the_consistent_variance_follows_the_phase() {
         }
         assert!(sent[0] > sent[1], "{m}: {sent:?}");
     }
+    // The README's "The covariance sent": ctra-uwb's rows between the windows and within
+    // them, then self-corrective's ratios.
+    let [between, at, sc_between, sc_at] = read[..] else {
+        panic!("two methods, two phases: {read:?}")
+    };
+    readme_says(&[format!(
+        "`ctra-uwb`'s error is {:.1} mm per axis against {:.1} mm sent ({:.2} in variance), \
+         within them {:.1} against {:.1} mm ({:.2}); self-corrective's {:.2} and {:.2}.",
+        between.0, between.1, between.2, at.0, at.1, at.2, sc_between.2, sc_at.2
+    )]);
 }
 
 #[test]
@@ -545,6 +617,72 @@ mod faults {
     }
 }
 
+/// What [`the_vo_variance_against_the_vo_rows_error`] reads of one scenario and case: the
+/// RMS error per axis of self-corrective's VO rows (mm), its square over the configured
+/// variance, the RMS of the measured variance they carry (mm) and the error's square over
+/// it, the error before the first correction and after it, and the rows before it.
+#[derive(Debug, Clone, Copy)]
+struct VoRows {
+    err: f64,
+    ratio: f64,
+    carried: f64,
+    measured: f64,
+    before: f64,
+    after: f64,
+    rows_before: usize,
+}
+
+/// The README's sentences ("The covariance sent") of `read`: the four scenarios of
+/// [`variance_scenarios`], best case then worst.
+fn vo_rows_said(read: &[VoRows]) -> Vec<String> {
+    let [lab_b, lab_w, ten_b, ten_w, two_b, two_w, hall_b, hall_w] = read[..] else {
+        panic!("four scenarios, two cases: {read:?}")
+    };
+    let err = |p: [VoRows; 2]| range(&p.map(|r| r.err), 1);
+    let all = |f: fn(&VoRows) -> f64| read.iter().map(f).collect::<Vec<_>>();
+    vec![
+        format!(
+            "err by {:.1} and {:.1} mm per axis in the laboratory (best and worst case, {:.2} \
+             and {:.2} times the variance), but by {} mm with the UWB at 10 Hz, {} mm with it \
+             twice as noisy, and {:.1} mm in the noisy hall's worst case ({:.2} times)",
+            lab_b.err,
+            lab_w.err,
+            lab_b.ratio,
+            lab_w.ratio,
+            err([ten_b, ten_w]),
+            err([two_b, two_w]),
+            hall_w.err,
+            hall_w.ratio
+        ),
+        format!(
+            "before it they err by {} mm (the simulated VO starts in the world frame exactly), \
+             after it by {} mm.",
+            range(&all(|r| r.before), 1),
+            range(&all(|r| r.after), 1)
+        ),
+        format!(
+            "{:.1} and {:.1} mm in the laboratory, {:.1} and {:.1} mm at 10 Hz, {:.1} and {:.1} \
+             mm twice as noisy, {:.1} and {:.1} mm in the noisy hall, so the squared error over \
+             the variance runs {} where the configured one runs {}.",
+            lab_b.carried,
+            lab_w.carried,
+            ten_b.carried,
+            ten_w.carried,
+            two_b.carried,
+            two_w.carried,
+            hall_b.carried,
+            hall_w.carried,
+            range2(&all(|r| r.measured)),
+            range2(&all(|r| r.ratio))
+        ),
+        format!(
+            "the noisy hall's best case, whose VO rows err by {:.1} mm for the first {}.",
+            hall_b.before,
+            thousands(hall_b.rows_before as f64)
+        ),
+    ]
+}
+
 /// The VO's variance, configured (`mavlink.vo_var_m2`, SPEC §13) or, beyond SPEC, measured
 /// (`mavlink.vo_var = "consistent"`): the self-corrective rows whose source is the VO, over
 /// the same scenarios (three flights of each case), err by what the configured variance
@@ -568,6 +706,8 @@ fn the_vo_variance_against_the_vo_rows_error() {
     // The farthest ratio of each reading from 1, as |ln ratio|.
     let (mut far_configured, mut far_consistent) = (0.0f64, 0.0f64);
     let mut lab_carried = 0.0f64;
+    // Per scenario and case (in the order of `variance_scenarios` and `Case::ALL`).
+    let mut read: Vec<VoRows> = Vec::new();
     for (name, sc) in &variance_scenarios() {
         for case in Case::ALL {
             let (mut err2, mut var, mut n) = (0.0, 0.0, 0usize);
@@ -653,6 +793,15 @@ fn the_vo_variance_against_the_vo_rows_error() {
                 (0.4..2.0).contains(&measured),
                 "{name} {case:?}: {measured:.2}"
             );
+            read.push(VoRows {
+                err: (err2 / n as f64).sqrt(),
+                ratio,
+                carried: (var / n as f64).sqrt(),
+                measured,
+                before,
+                after,
+                rows_before: split[0].1,
+            });
             far_configured = far_configured.max(ratio.ln().abs());
             far_consistent = far_consistent.max(measured.ln().abs());
             let carried = var / n as f64;
@@ -673,6 +822,7 @@ fn the_vo_variance_against_the_vo_rows_error() {
         far_consistent.exp(),
         far_configured.exp()
     );
+    readme_says(&vo_rows_said(&read));
     // Sessions anchored at the stops (SPEC §7.3) place the VO from the UWB from its first
     // row: no wait for a correction, the measured variance once the hovers have it.
     cfg.correction.vo_frame = scfuse_core::config::VoFrame::Session;

@@ -1,0 +1,187 @@
+//! The README's figures of `bench/facilities.py` (the 48 random facilities of "A UWB noisier
+//! than β" and of "The static test's threshold flips the β ranking"), held to what the
+//! script prints when it runs the binary under test.
+
+use crate::docs::{readme_says, table_rows};
+
+/// `python3 bench/facilities.py ARGS` with the binary under test, from the repository's
+/// root (the script names its configurations by their paths there); its standard output.
+fn facilities(args: &[&str]) -> String {
+    let o = std::process::Command::new("python3")
+        .arg("bench/facilities.py")
+        .args(["--bin", env!("CARGO_BIN_EXE_scfuse")])
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run python3 bench/facilities.py");
+    assert!(
+        o.status.success(),
+        "bench/facilities.py {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).expect("UTF-8")
+}
+
+/// One configuration's figures over one set of flights, as the script's first table gives
+/// them: the mean stop error, the worst flight's, the mean path RMSE (mm, as printed) and
+/// how many flights `fuse` said β is below the UWB's noise.
+struct SetRow {
+    stop: String,
+    worst: String,
+    path: String,
+    said: usize,
+}
+
+impl SetRow {
+    /// The row's cells: configuration, set, stop error, worst flight, path RMSE, count.
+    fn new(cells: &[&str]) -> Self {
+        SetRow {
+            stop: cells[2].to_string(),
+            worst: cells[3].to_string(),
+            path: cells[4].to_string(),
+            said: cells[5].parse().expect("a count"),
+        }
+    }
+}
+
+/// The script's first table: per configuration, its rows for the `good` set (the VO right)
+/// and the `bad` set (the VO lost), in that order.
+fn summary(printed: &str) -> Vec<(String, SetRow, SetRow)> {
+    let tables = table_rows(printed);
+    let rows: Vec<Vec<&str>> = tables[0]
+        .iter()
+        .map(|r| r.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    rows.chunks(2)
+        .map(|pair| {
+            assert!(
+                pair.len() == 2
+                    && pair[0][1].starts_with("good")
+                    && pair[1][1].starts_with("bad")
+                    && pair[0][0] == pair[1][0],
+                "rows of one configuration, good then bad: {pair:?}"
+            );
+            (
+                pair[0][0].to_string(),
+                SetRow::new(&pair[0]),
+                SetRow::new(&pair[1]),
+            )
+        })
+        .collect()
+}
+
+/// "A UWB noisier than β": its table of seven configurations over the two sets, the count
+/// of flights whose `fuse` said β is below the noise, and, from `--per-flight`, the flights
+/// it names where the anchor loses to the VO alone and the range of the anchored stops where
+/// the VO fails. "The static test's threshold": what k_sig = 4 does on the same flights.
+#[test]
+fn the_readme_gives_what_bench_facilities_prints() {
+    let configs = [
+        ("spec", "self-corrective, SPEC"),
+        ("beta=60", "β = 60 mm"),
+        ("method=vo", "the VO alone"),
+        ("method=ctra-uwb", "filtered UWB (`ctra-uwb`)"),
+        ("examples/beta-noise.toml", "`beta_noise_k = 3`"),
+        ("examples/hover-anchor.toml", "hover anchor"),
+        ("examples/beta-noise-anchored.toml", "both"),
+    ];
+    let args: Vec<&str> = configs.iter().map(|c| c.0).collect();
+    // The README's command, its configurations in its order.
+    readme_says(&[format!("python3 bench/facilities.py {}", args.join(" "))]);
+    let printed = facilities(&args);
+    let rows = summary(&printed);
+    assert_eq!(rows.len(), configs.len(), "{printed}");
+    let readme_rows: Vec<String> = rows
+        .iter()
+        .zip(configs)
+        .map(|((cfg, g, b), (arg, label))| {
+            assert_eq!(cfg, arg);
+            format!(
+                "| {label} | {} | {} | {} | {} |",
+                g.stop, g.worst, b.stop, b.worst
+            )
+        })
+        .collect();
+    let readme = crate::docs::read("README.md");
+    let lines: Vec<&str> = readme.lines().collect();
+    assert!(
+        lines.windows(readme_rows.len()).any(|w| w == readme_rows),
+        "README.md's table of the facilities should be:\n{}",
+        readme_rows.join("\n")
+    );
+    let (_, spec_good, spec_bad) = &rows[0];
+    let said = spec_good.said + spec_bad.said;
+    readme_says(&[format!(
+        "in {said} of the 48 facilities above (the script's last column, which counts them: \
+         {} and {})",
+        spec_good.said, spec_bad.said
+    )]);
+
+    // The flights where the anchor loses most to the VO alone, and the anchored stops where
+    // the VO fails.
+    let printed = facilities(&[
+        "--per-flight",
+        "method=vo",
+        "examples/hover-anchor.toml",
+        "examples/beta-noise-anchored.toml",
+    ]);
+    let tables = table_rows(&printed);
+    let flights: Vec<Vec<&str>> = tables[1]
+        .iter()
+        .map(|r| r.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(flights.len(), 48, "{printed}");
+    let flight = |seed: &str| {
+        flights
+            .iter()
+            .find(|f| f[1] == seed)
+            .unwrap_or_else(|| panic!("no flight {seed} in:\n{printed}"))
+    };
+    let (f7, f20) = (flight("7"), flight("20"));
+    assert_eq!(
+        f7[4], f7[5],
+        "seed 7 errs the same with or without beta_noise_k"
+    );
+    assert!(
+        f7[2].contains("UWB 27 Hz σ 40 mm") && f7[2].contains("hovers 3.0 s"),
+        "seed 7 is the README's facility: {}",
+        f7[2]
+    );
+    readme_says(&[format!(
+        "seed 7 (27 Hz, σ 40 mm, 3 s hovers) errs by {} mm hover-anchored, with or without \
+         `beta_noise_k`, against {} mm for the VO alone; seed 20 by {} against {} mm",
+        f7[4], f7[3], f20[4], f20[3]
+    )]);
+    let anchored_bad: Vec<f64> = flights
+        .iter()
+        .filter(|f| f[0] == "bad")
+        .map(|f| f[4].parse().expect("a stop error"))
+        .collect();
+    let lo = anchored_bad.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = anchored_bad.iter().copied().fold(0.0, f64::max);
+    readme_says(&[format!(
+        "the same anchor holds the stops at {lo:.0} to {hi:.0} mm (seeds 100 to 123)"
+    )]);
+
+    // k_sig = 4 against SPEC's 3 on the same flights.
+    let printed = facilities(&["spec", "examples/k-sig-4.toml"]);
+    let rows = summary(&printed);
+    let ((_, sg, sb), (_, kg, kb)) = (&rows[0], &rows[1]);
+    readme_says(&[
+        "`python3 bench/facilities.py spec examples/k-sig-4.toml`".to_string(),
+        format!(
+            "{} → {} mm at the stops where the VO is right (worst flight {} → {}) and {} → \
+             {} mm where it fails, the path {} → {} and {} → {} mm",
+            sg.stop,
+            kg.stop,
+            sg.worst,
+            kg.worst,
+            sb.stop,
+            kb.stop,
+            sg.path,
+            kg.path,
+            sb.path,
+            kb.path
+        ),
+    ]);
+}
