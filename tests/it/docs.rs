@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use crate::util::{demo, eval_text, ok, repo, scfuse, simulated, stdout, Scratch};
+use crate::util::{csv_rows, demo, eval_text, ok, repo, scfuse, simulated, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
 /// `-` and spaces removed, spaces made hyphens; a repeated anchor gets `-1`, `-2`, ….
@@ -199,7 +199,7 @@ fn the_readme_gives_the_tables_demo_prints() {
 
 /// The data rows of the markdown table of `text` whose header line begins with `header`
 /// (the lines after its `|---` separator, up to the table's end).
-fn table_under<'t>(text: &'t str, header: &str) -> Vec<&'t str> {
+pub(crate) fn table_under<'t>(text: &'t str, header: &str) -> Vec<&'t str> {
     let (_, rest) = text
         .split_once(header)
         .unwrap_or_else(|| panic!("no table headed {header:?}"));
@@ -718,19 +718,12 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
         tune("w10").expect("tune-w10"),
         tune("w27").expect("tune-w27"),
     );
+    let (w10, w27) = (csv_rows(&w10), csv_rows(&w27));
     let row = |rate: &str, beta: &str, window: &str| -> HashMap<String, String> {
-        let csv = if rate == "w10" { &w10 } else { &w27 };
-        let header: Vec<&str> = csv.lines().next().expect("a header").split(',').collect();
-        csv.lines()
-            .skip(1)
-            .map(|l| {
-                header
-                    .iter()
-                    .zip(l.split(','))
-                    .map(|(h, v)| (h.to_string(), v.to_string()))
-                    .collect::<HashMap<_, _>>()
-            })
+        let rows = if rate == "w10" { &w10 } else { &w27 };
+        rows.iter()
             .find(|r| r["beta_mm"] == beta && r["window_s"] == window)
+            .cloned()
             .unwrap_or_else(|| panic!("no β = {beta}, W = {window} in tune-{rate}"))
     };
     let table = table_under(

@@ -16,6 +16,7 @@ mod numpy;
 mod readme_bench;
 mod readme_demo;
 mod readme_text;
+mod readme_tune;
 mod real_data;
 mod soak;
 mod stream;

@@ -22,7 +22,7 @@ fn row<'t>(table: &[&'t str], first: &[&str]) -> Vec<&'t str> {
 
 /// A decimal as printed (`68.45`), rounded half up to `places` as a reader rounds it
 /// (`68.5`), by its digits rather than its binary value.
-fn round_text(text: &str, places: usize) -> String {
+pub(crate) fn round_text(text: &str, places: usize) -> String {
     let (sign, digits) = match text.strip_prefix('-') {
         Some(rest) => ("-", rest),
         None => ("", text.strip_prefix('+').unwrap_or(text)),
@@ -545,4 +545,117 @@ fn the_readme_figures_of_the_anchors_corrections_are_what_demo_prints() {
         pair("best", "60"),
     ));
     readme_says(&said);
+}
+
+/// "Gross fixes": the gate (`examples/gate.toml`) over 30 trials against SPEC's filter: the
+/// paper-reading and closed-loop self-corrective rows' stop errors fall within the range
+/// the README gives, the hover-anchored rows move by less than 0.3 mm, and every fault
+/// row's mean stop error falls with no worst error larger.
+#[test]
+fn the_readme_figures_of_the_gate_over_30_trials_are_what_demo_prints() {
+    let d = Scratch::new("readme-gate");
+    let plain = demo(&d, "plain", &["--trials", "30"]);
+    let gated = demo(
+        &d,
+        "gated",
+        &["--trials", "30", "--config", &repo("examples/gate.toml")],
+    );
+    let (plain, gated) = (table_rows(&plain), table_rows(&gated));
+    let stop = |t: &[&str], method: &str, case: &str, beta: &str| -> f64 {
+        row(t, &[method, case, beta])[3].parse().expect("mm")
+    };
+    let mut falls = Vec::new();
+    for method in ["Self-corrective", "Self-corrective, closed loop"] {
+        for case in ["best", "worst"] {
+            for beta in ["30", "60"] {
+                falls.push(
+                    stop(&plain[0], method, case, beta) - stop(&gated[0], method, case, beta),
+                );
+            }
+        }
+    }
+    assert!(falls.iter().all(|f| *f > 0.0), "{falls:?}");
+    let anchored = largest_move(
+        &plain[0],
+        &gated[0],
+        |m| m == "Self-corrective, hover-anchored",
+        STOP_ERR,
+    );
+    assert!(anchored < 0.3, "the anchored rows move by {anchored:.2} mm");
+    for (p, g) in plain[2].iter().zip(&gated[2]) {
+        let (p, g) = (row(&[p], &[]), row(&[g], &[]));
+        assert_eq!(p[0], g[0]);
+        let mm = |r: &[&str], c: usize| r[c].parse::<f64>().expect("mm");
+        assert!(
+            mm(&g, 4) < mm(&p, 4) && mm(&g, 7) <= mm(&p, 7),
+            "{}: {} → {} mm, worst {} → {}",
+            p[0],
+            p[4],
+            g[4],
+            p[7],
+            g[7]
+        );
+    }
+    let one = |v: f64| round_text(&format!("{v:.2}"), 1);
+    let lo = falls.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = falls.iter().copied().fold(0.0, f64::max);
+    readme_says(&[format!(
+        "closed-loop self-corrective rows fall by {} to {} mm (worst case, β = 30 mm: {} → {} \
+         mm), the hover-anchored rows move by less than 0.3 mm either way, and every fault \
+         row's mean stop error falls, with no worst error larger",
+        one(lo),
+        one(hi),
+        row(&plain[0], &["Self-corrective", "worst", "30"])[3],
+        row(&gated[0], &["Self-corrective", "worst", "30"])[3],
+    )]);
+}
+
+/// "The static test's threshold flips the β ranking": k_sig = 4 (`examples/k-sig-4.toml`)
+/// over 30 trials, β = 30 mm ahead in the worst case and behind in the best, and what it
+/// costs on the fault matrix's long UWB outages against the default's.
+#[test]
+fn the_readme_figures_of_k_sig_4_are_what_demo_prints() {
+    let d = Scratch::new("readme-k-sig");
+    let k4 = repo("examples/k-sig-4.toml");
+    let thirty = demo(
+        &d,
+        "thirty",
+        &["--trials", "30", "--no-faults", "--config", &k4],
+    );
+    let b = &table_rows(&thirty)[1];
+    let (w, bst) = (row(b, &["worst", "SPEC"]), row(b, &["best", "SPEC"]));
+    assert_eq!(w[5], "β = 30 mm is better", "{w:?}");
+    assert_eq!(bst[5], "β = 60 mm is better", "{bst:?}");
+    let faults = demo(&d, "faults", &["--config", &k4]);
+    // The error at the two stops each fault reaches (its "stops 9–10 err mm"), k_sig = 4
+    // and the default's.
+    let reached =
+        |printed: &str, fault: &str| row(&table_rows(printed)[2], &[fault])[5].to_string();
+    let at = |fault: &str| (reached(&faults, fault), reached(default_demo(), fault));
+    let (s5, s10, a10) = (
+        at("uwb-outage-segment-5s"),
+        at("uwb-outage-segment-10s"),
+        at("uwb-outage-stop-10s"),
+    );
+    readme_says(&[
+        format!(
+            "β = 30 mm is better by {} ± {} mm, told apart (in {} of 30 trials), while in the \
+             best case β = 60 mm stays better, by {} ± {} mm.",
+            w[2].trim_start_matches('-'),
+            w[3],
+            w[4].split('/').next().unwrap_or_default(),
+            bst[2].trim_start_matches('+'),
+            bst[3]
+        ),
+        format!(
+            "at {} mm, against {} mm at k_sig = 3 (the fault matrix under \"Reliability\"; 10 \
+             s from a departure: {} against {}; 10 s at a stop: {} against {}).",
+            round_text(&s5.0, 1),
+            round_text(&s5.1, 1),
+            round_text(&s10.0, 1),
+            round_text(&s10.1, 1),
+            round_text(&a10.0, 1),
+            round_text(&a10.1, 1)
+        ),
+    ]);
 }

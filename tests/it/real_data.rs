@@ -452,6 +452,42 @@ fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
         adaptive < spec - 1.0,
         "default {adaptive:.1} mm, SPEC's fixed rule {spec:.1} mm"
     );
+    readme_says(&[format!(
+        "`ctra-uwb` errs by {adaptive:.1} mm RMS against the truth instead of {spec:.1} mm \
+         with `time.rate_adaptive = false`"
+    )]);
+}
+
+/// The gross-fix gate beyond SPEC (`ekf.gate_k`, `examples/gate.toml`) on the two moving
+/// real logs, `ctra-uwb` against their truth: the README's "Gross fixes" gives what it does
+/// there (the trolley's track a little better, the labyrinth's a little worse: its
+/// sequentially polled fixes err in runs, and the gate refuses good fixes after bad ones).
+#[test]
+fn the_gate_on_the_moving_real_logs() {
+    let gate = format!("{}/examples/gate.toml", env!("CARGO_MANIFEST_DIR"));
+    let with_and_without = |d: &Scratch| -> [f64; 2] {
+        let plan = uwb_only(d);
+        let truth = d.s("truth.csv");
+        [vec![], vec!["--config", gate.as_str()]].map(|extra| {
+            let out = d.s("fused.csv");
+            let mut args = vec!["--method", "ctra-uwb", "--out", &out];
+            args.extend(extra);
+            ok(fuse(d, &args));
+            rmse_truth(d, &plan, &truth, "fused.csv")
+        })
+    };
+    let trolley = Scratch::new("real-gate-trolley");
+    centroid_truth(&trolley);
+    import(&trolley, "uwb.csv", &[]);
+    let [t_plain, t_gated] = with_and_without(&trolley);
+    let lab = Scratch::new("real-gate-labyrinth");
+    labyrinth(&lab);
+    let [l_plain, l_gated] = with_and_without(&lab);
+    assert!(t_gated < t_plain && l_gated > l_plain);
+    readme_says(&[format!(
+        "goes from {t_plain:.1} to {t_gated:.1} mm RMS against the motion capture, but the \
+         labyrinth log's `ctra-uwb` goes from {l_plain:.1} to {l_gated:.1} mm"
+    )]);
 }
 
 /// Both sensors of the labyrinth: its wheel odometry, dead-reckoned by `import odometry`

@@ -232,3 +232,18 @@ pub fn require_python_module(module: &str) {
         "{module} is required for this test: `pip install {module}` (.ci/run installs it)"
     );
 }
+
+/// The rows of a CSV file with a header (as `tune` writes `tune.csv`), each by column name.
+pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .zip(l.split(','))
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
+}
