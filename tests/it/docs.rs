@@ -161,6 +161,7 @@ fn the_readme_gives_the_tables_demo_prints() {
             "README.md does not give this table of `demo` as printed (its first row: {})",
             rows[0]
         );
+        rows.iter().for_each(|r| logged(r));
     }
     // The README's reading of Table 1 ("What holds and what does not"), from the same run.
     let stop_err = |method: &str, case: &str, beta: &str| -> f64 {
@@ -704,6 +705,7 @@ fn check_compare_summary(printed: &str, readme: &str) {
             line.ends_with(&want),
             "README.md's row {line:?} should end {want:?} (compare: {row:?})"
         );
+        logged(line);
     }
 }
 
@@ -758,6 +760,7 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
             };
             assert_eq!(*cell, want, "README.md's {line:?} against tune-{rate}");
         }
+        logged(line);
     }
     let f = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().expect(k) };
     let told = |r: &HashMap<String, String>| match r["stop_err_vs_best_told_apart"].as_str() {
@@ -788,7 +791,7 @@ fn check_window_table(dir: &std::path::Path, readme: &str) {
     readme_says(&said);
 }
 
-pub(crate) use crate::readme_text::{one_line, readme_says};
+pub(crate) use crate::readme_text::{logged, one_line, readme_says};
 
 /// The README's shell blocks (```sh), as a user copies them: every one runs, in order, in
 /// one folder (later blocks use the files of earlier ones, as the README says), with

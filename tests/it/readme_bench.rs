@@ -2,7 +2,7 @@
 //! than β" and of "The static test's threshold flips the β ranking"), held to what the
 //! script prints when it runs the binary under test.
 
-use crate::docs::{readme_says, table_rows};
+use crate::docs::{logged, readme_says, table_rows};
 
 /// `python3 bench/facilities.py ARGS` with the binary under test, from the repository's
 /// root (the script names its configurations by their paths there); its standard output.
@@ -109,6 +109,7 @@ fn the_readme_gives_what_bench_facilities_prints() {
         "README.md's table of the facilities should be:\n{}",
         readme_rows.join("\n")
     );
+    readme_rows.iter().for_each(|r| logged(r));
     let (_, spec_good, spec_bad) = &rows[0];
     let said = spec_good.said + spec_bad.said;
     readme_says(&[format!(

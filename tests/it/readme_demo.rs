@@ -659,3 +659,132 @@ fn the_readme_figures_of_k_sig_4_are_what_demo_prints() {
         ),
     ]);
 }
+
+/// "Corrections from the anchor": `examples/beyond-spec.toml` against the same file without
+/// its `hover_anchor_corrects` line, over 30 trials: every fault row's stop error falls or
+/// stays; at the two stops the faults reach, the rows the README names rise and no other;
+/// and the closed-loop rows gain at the stops but lose along the path.
+#[test]
+fn the_readme_figures_of_beyond_spec_without_the_anchors_corrections_are_what_demo_prints() {
+    let d = Scratch::new("readme-beyond");
+    let beyond = repo("examples/beyond-spec.toml");
+    let text = std::fs::read_to_string(&beyond).expect("beyond-spec.toml");
+    let without: String = text
+        .lines()
+        .filter(|l| !l.starts_with("hover_anchor_corrects"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without, text, "beyond-spec.toml sets hover_anchor_corrects");
+    let without = d.write("without.toml", &without);
+    let run = |name: &str, config: &str| {
+        table_rows(&demo(&d, name, &["--trials", "30", "--config", config]))
+            .into_iter()
+            .map(|t| t.into_iter().map(str::to_string).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    let (w, b) = (run("with", &beyond), run("without", &without));
+    fn strs(t: &[String]) -> Vec<&str> {
+        t.iter().map(String::as_str).collect()
+    }
+    let (w_faults, b_faults) = (strs(&w[2]), strs(&b[2]));
+    let mm =
+        |t: &[&str], fault: &str, col: usize| -> f64 { row(t, &[fault])[col].parse().expect("mm") };
+    let mut rose = Vec::new();
+    for r in &b_faults {
+        let fault = row(&[r], &[])[0];
+        assert!(
+            mm(&w_faults, fault, 4) <= mm(&b_faults, fault, 4),
+            "{fault}: the stop error rose with the anchor's corrections"
+        );
+        if mm(&w_faults, fault, 5) > mm(&b_faults, fault, 5) {
+            rose.push(fault);
+        }
+    }
+    assert_eq!(
+        rose,
+        ["nlos-burst", "vo-freeze", "vo-jump", "vo-reset-storm"],
+        "the rows whose stops 9–10 rise"
+    );
+    let rise = |fault: &str| mm(&w_faults, fault, 5) - mm(&b_faults, fault, 5);
+    let (freeze, jump) = (
+        format!("{:.2}", rise("vo-freeze")),
+        format!("{:.2}", rise("vo-jump")),
+    );
+    assert_eq!(freeze, jump, "the VO freeze and jump rise alike");
+    let both = |fault: &str, col: usize, places: usize| {
+        let cell = |t: &[&str]| round_text(row(t, &[fault])[col], places);
+        format!("{} → {}", cell(&b_faults), cell(&w_faults))
+    };
+    let (w1, b1) = (strs(&w[0]), strs(&b[0]));
+    let closed = |t: &[&str], col: usize| {
+        row(t, &["Self-corrective, closed loop", "worst", "30"])[col].to_string()
+    };
+    readme_says(&[format!(
+        "the stop error of every fault row falls or stays (10 s outage from a departure: {} \
+         mm; at a stop: {} mm); at the two stops a fault reaches the NLOS burst ({} mm) and \
+         the reset storm ({} mm) rise, and the VO freeze and jump by {freeze} mm. The \
+         closed-loop rows, which reboot the VO at every correction, gain less (worst, β = 30 \
+         mm: {} → {} mm at the stops, but {} → {} mm along the path).",
+        both("uwb-outage-segment-10s", 4, 2),
+        both("uwb-outage-stop-10s", 4, 2),
+        both("nlos-burst", 5, 1),
+        both("vo-reset-storm", 5, 1),
+        closed(&b1, 3),
+        closed(&w1, 3),
+        closed(&b1, 5),
+        closed(&w1, 5),
+    )]);
+}
+
+/// "Corrections from the anchor", its last table: self-corrective's stop error on five
+/// variations of the testbed (`examples/stress/…`, 5 trials), SPEC's rows → the
+/// hover-anchored ones, and the path RMSE falling in every cell.
+#[test]
+fn the_readme_table_of_the_stress_scenarios_is_what_demo_prints() {
+    let d = Scratch::new("readme-stress");
+    let readme = crate::docs::read("README.md");
+    let table = crate::docs::table_under(
+        &readme,
+        "| `examples/stress/…` | worst, β = 30 | worst, β = 60 | best, β = 30 | best, β = 60 |",
+    );
+    assert_eq!(table.len(), 5, "five scenarios");
+    for line in table {
+        let name = line
+            .split('`')
+            .nth(1)
+            .unwrap_or_else(|| panic!("a scenario's name in {line:?}"));
+        let scenario = repo(&format!("examples/stress/{name}.toml"));
+        let printed = demo(
+            &d,
+            name,
+            &["--scenario", &scenario, "--trials", "5", "--no-faults"],
+        );
+        let t1 = &table_rows(&printed)[0];
+        let cells: Vec<String> = [
+            ("worst", "30"),
+            ("worst", "60"),
+            ("best", "30"),
+            ("best", "60"),
+        ]
+        .iter()
+        .map(|(case, beta)| {
+            let spec = row(t1, &["Self-corrective", case, beta]);
+            let anchored = row(t1, &["Self-corrective, hover-anchored", case, beta]);
+            let path = |r: &[&str]| r[5].parse::<f64>().expect("mm");
+            assert!(
+                path(&anchored) < path(&spec),
+                "{name} {case} {beta}: the path RMSE {} → {}",
+                spec[5],
+                anchored[5]
+            );
+            format!("{} → {}", spec[3], anchored[3])
+        })
+        .collect();
+        let want = format!(" | {} |", cells.join(" | "));
+        assert!(
+            line.ends_with(&want),
+            "README.md's row {line:?} should end {want:?}"
+        );
+        crate::docs::logged(line);
+    }
+}

@@ -22,6 +22,21 @@ pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
     let text = one_line(&text);
     for s in said.iter().map(AsRef::as_ref) {
         assert!(text.contains(s), "README.md should say: {s}");
+        logged(s);
+    }
+}
+
+/// With `SCFUSE_README_LOG=FILE`, appends `s` to FILE (one line, blanks made one): the
+/// README text a test held to what the code prints, for `tests/readme_coverage.py`.
+pub(crate) fn logged(s: &str) {
+    if let Some(path) = std::env::var_os("SCFUSE_README_LOG") {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .expect("SCFUSE_README_LOG");
+        writeln!(f, "{}", one_line(s)).expect("SCFUSE_README_LOG");
     }
 }
 

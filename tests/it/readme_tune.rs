@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use crate::docs::{read, readme_says, table_under};
+use crate::docs::{logged, read, readme_says, table_under};
 use crate::readme_demo::round_text;
 use crate::util::{csv_rows, ok, scfuse, stdout, Scratch};
 
@@ -101,6 +101,7 @@ fn the_readme_gives_what_tune_prints_of_k_sig() {
         "| k_sig | β = 30 mm | β = 60 mm | path RMSE at the best β = 30 setting |",
     );
     assert_eq!(table, want, "README.md's table of k_sig against tune-k");
+    want.iter().for_each(|r| logged(r));
     // "At k_sig = 4 and 5 the best setting at β = 30 mm beats the best at β = 60 mm, as in
     // the paper, and the path improves as k_sig grows."
     for k in ks {
