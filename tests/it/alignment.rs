@@ -6,6 +6,10 @@ use scfuse_core::metrics::{evaluate, summarize};
 use scfuse_core::{p2, run, Config, EventKind, Method, StopSource};
 use scfuse_sim::{simulate, Case, Scenario};
 
+use crate::readme_text::readme_says;
+use crate::util::{eval_value, ok, scfuse, simulated_worst, stdout, Scratch};
+use scfuse_core::io;
+
 #[test]
 fn auto_delay_and_estimated_frame_recover_a_misaligned_recording() {
     let logs = simulate(&Scenario::default(), Case::Best, 21);
@@ -259,4 +263,58 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
     assert!(!err.contains("does not follow the UWB's shape"), "{err}");
     let (err, _) = fused(&u, &v, &[]);
     assert!(err.contains("the UWB looks 0.2"), "{err}");
+}
+
+/// "A UWB delay left in the logs": lags below the 0.1 s an older warning let pass still
+/// cost the path, which is why the warning is held to the estimate's standard error
+/// instead. On the worst-case flights of seeds 1 to 3, the UWB's times moved 0.05 and
+/// 0.08 s later and fused as they are (`time.uwb_delay_s` at 0), `eval`'s
+/// `rmse_truth_mm` must rise with the lag on each, by what the README gives.
+#[test]
+fn small_uwb_lags_left_in_the_logs_cost_the_path() {
+    let d = Scratch::new("small-lags");
+    let mut by_lag = vec![Vec::new(); 3];
+    for seed in ["1", "2", "3"] {
+        let dir = format!("s{seed}");
+        let [plan, uwb, vo, truth] = simulated_worst(&d, seed, &dir);
+        let uwb =
+            io::read_uwb("uwb.csv", &std::fs::read_to_string(uwb).expect("uwb")).expect("uwb");
+        let mut last = 0.0;
+        for (lag, rmse) in [0.0, 0.05, 0.08].iter().zip(&mut by_lag) {
+            let late: Vec<_> = uwb
+                .iter()
+                .map(|u| scfuse_core::UwbSample {
+                    t_s: u.t_s + lag,
+                    ..*u
+                })
+                .collect();
+            let (u, fused) = (
+                d.s(&format!("{dir}/uwb-{lag}.csv")),
+                d.s(&format!("{dir}/f-{lag}.csv")),
+            );
+            std::fs::write(&u, io::write_uwb(&late)).expect("write");
+            ok(scfuse(&[
+                "fuse", "--plan", &plan, "--uwb", &u, "--vo", &vo, "--out", &fused,
+            ]));
+            let o = scfuse(&["eval", "--plan", &plan, "--truth", &truth, &fused]);
+            let e = eval_value(&stdout(&o), "rmse_truth_mm");
+            assert!(
+                e > last,
+                "seed {seed}, {lag} s late: {e:.1} mm, not above {last:.1}"
+            );
+            last = e;
+            rmse.push(format!("{e:.1}"));
+        }
+    }
+    let [none, five, eight] = &by_lag[..] else {
+        unreachable!()
+    };
+    let list = |v: &[String]| format!("{}, {} and {}", v[0], v[1], v[2]);
+    readme_says(&[format!(
+        "raise `eval`'s `rmse_truth_mm` from {} mm to {} mm and to {} mm on the worst-case \
+         flights of seeds 1 to 3",
+        list(none),
+        list(five),
+        list(eight)
+    )]);
 }

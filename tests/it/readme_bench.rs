@@ -4,22 +4,90 @@
 
 use crate::docs::{logged, readme_says, table_rows};
 
-/// `python3 bench/facilities.py ARGS` with the binary under test, from the repository's
-/// root (the script names its configurations by their paths there); its standard output.
-fn facilities(args: &[&str]) -> String {
+/// `python3 bench/SCRIPT ARGS` with the binary under test, from the repository's root (the
+/// scripts name configurations by their paths there); its standard output.
+fn bench_script(script: &str, args: &[&str]) -> String {
     let o = std::process::Command::new("python3")
-        .arg("bench/facilities.py")
+        .arg(format!("bench/{script}"))
         .args(["--bin", env!("CARGO_BIN_EXE_scfuse")])
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
-        .expect("run python3 bench/facilities.py");
+        .unwrap_or_else(|e| panic!("run python3 bench/{script}: {e}"));
     assert!(
         o.status.success(),
-        "bench/facilities.py {args:?}: {}",
+        "bench/{script} {args:?}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8(o.stdout).expect("UTF-8")
+}
+
+fn facilities(args: &[&str]) -> String {
+    bench_script("facilities.py", args)
+}
+
+/// "A UWB delay left in the logs": the table of `bench/delay_scatter.py` (24 simulated
+/// worst-case flights per scenario; the delay estimates' RMS error, their mean standard
+/// error, the largest error in standard errors over the lags, and the `fuse` runs that
+/// warn at each lag). Its last column is the script run on an older build, commit
+/// `41e4739`, which the README names.
+#[test]
+fn the_readme_gives_what_bench_delay_scatter_prints() {
+    let printed = bench_script("delay_scatter.py", &[]);
+    // scenario, lag, flights, RMS error, mean standard error, max |z|, warned.
+    let rows: Vec<Vec<&str>> = printed
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert!(rows.iter().all(|r| r.len() == 7), "{printed}");
+    let mut scenarios: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    scenarios.dedup();
+    assert_eq!(scenarios.len(), 4, "{printed}");
+    let readme = crate::docs::read("README.md");
+    let table = crate::docs::table_under(
+        &readme,
+        "| scenario | RMS error | mean standard error | largest error in them |",
+    );
+    assert_eq!(table.len(), scenarios.len());
+    for (name, line) in scenarios.iter().zip(table) {
+        let lags: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == *name).collect();
+        assert_eq!(lags.len(), 4, "the lags 0, 0.05, 0.1 and 0.2 s");
+        assert!(
+            lags.iter().all(|r| r[2..5] == lags[0][2..5]),
+            "one scatter per scenario, whatever the lag: {lags:?}"
+        );
+        let largest = lags
+            .iter()
+            .map(|r| r[5])
+            .max_by(|a, b| {
+                a.parse::<f64>()
+                    .expect("|z|")
+                    .total_cmp(&b.parse().expect("|z|"))
+            })
+            .expect("four lags");
+        let warned: Vec<&str> = lags.iter().map(|r| r[6]).collect();
+        let label = match *name {
+            "default" => "default".to_string(),
+            other => format!("`examples/stress/{other}.toml`"),
+        };
+        let of = if *name == "default" {
+            format!(" of {}", lags[0][2])
+        } else {
+            String::new()
+        };
+        let want = format!(
+            "| {label} | {} s | {} s | {largest} | {}{of} |",
+            lags[0][3],
+            lags[0][4],
+            warned.join(" / ")
+        );
+        assert!(
+            line.starts_with(&want),
+            "README.md's row {line:?} should begin {want:?}"
+        );
+        logged(&want);
+    }
 }
 
 /// One configuration's figures over one set of flights, as the script's first table gives

@@ -195,16 +195,22 @@ pub fn repo(path: &str) -> String {
 /// A simulated worst-case flight in the folder `f` of `d` (seed 3, the README's round
 /// trip): its plan, UWB, VO and truth files.
 pub fn simulated(d: &Scratch) -> [String; 4] {
+    simulated_worst(d, "3", "f")
+}
+
+/// `scfuse simulate --case worst --seed SEED` into the folder `dir` of `d`: its plan, UWB,
+/// VO and truth files.
+pub fn simulated_worst(d: &Scratch, seed: &str, dir: &str) -> [String; 4] {
     ok(scfuse(&[
         "simulate",
         "--case",
         "worst",
         "--seed",
-        "3",
+        seed,
         "--out",
-        &d.s("f"),
+        &d.s(dir),
     ]));
-    ["plan", "uwb", "vo", "truth"].map(|f| d.s(&format!("f/{f}.csv")))
+    ["plan", "uwb", "vo", "truth"].map(|f| d.s(&format!("{dir}/{f}.csv")))
 }
 
 /// `scfuse demo` with `args` into the folder `name` of `d`, figures off: its standard
