@@ -15,6 +15,7 @@ mod inspect;
 mod numpy;
 mod readme_bench;
 mod readme_demo;
+mod readme_runs;
 mod readme_text;
 mod readme_tune;
 mod real_data;

@@ -313,7 +313,7 @@ fn labyrinth_truth() -> Vec<TruthSample> {
 
 /// Imports the labyrinth's ranges (`uwb.csv`) and truth (`truth.csv`) into `d` as a user
 /// would, checking what the importers report.
-fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
+pub(crate) fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthSample>) {
     let input = format!("{LABYRINTH}/Indoor_UWB_Input.txt");
     let e = ok(scfuse(&[
         "import",
@@ -572,7 +572,7 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
 
 /// A plan of two stops 1 m apart and a VO of one sample at the origin, in `plan.csv` and
 /// `vo.csv` of `d`, for a UWB-only log run by `fuse`; the plan's path.
-fn uwb_only(d: &Scratch) -> String {
+pub(crate) fn uwb_only(d: &Scratch) -> String {
     d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
     d.write("plan.csv", "0,0\n1000,0\n")
 }

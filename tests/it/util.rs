@@ -253,3 +253,30 @@ pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
         })
         .collect()
 }
+
+/// The logs of a flight with its truth, as files: plan, UWB, VO, truth.
+pub struct Logs<'a> {
+    pub plan: &'a str,
+    pub uwb: &'a str,
+    pub vo: &'a str,
+    pub truth: &'a str,
+}
+
+/// `scfuse fuse --method METHOD --out OUT` on `logs`, then `scfuse eval` of OUT against
+/// their truth: what `eval` prints.
+pub fn fuse_and_eval(logs: &Logs, method: &str, out: &str) -> String {
+    ok(scfuse(&[
+        "fuse", "--plan", logs.plan, "--uwb", logs.uwb, "--vo", logs.vo, "--method", method,
+        "--out", out,
+    ]));
+    eval_file(logs, out)
+}
+
+/// `scfuse eval` of the fused file `fused` against the plan and truth of `logs`: what it
+/// prints.
+pub fn eval_file(logs: &Logs, fused: &str) -> String {
+    let o = scfuse(&["eval", "--plan", logs.plan, "--truth", logs.truth, fused]);
+    let text = stdout(&o);
+    ok(o);
+    text
+}
