@@ -558,6 +558,26 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
 /// printed figures further.
 const FIGURES: &[(&str, &[&str], &[&str])] = &[
     (
+        "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
+        &[
+            "the 0.114 s left is within 3.5 standard errors of none (0.246 s)",
+            "delay: the UWB looks 0.114 ± 0.070 s behind the VO",
+            "warning: the UWB runs at 7.8 Hz, below 8 Hz",
+            "warning: the VO's lengths are 0.71 of the UWB's",
+            "leaves 997 mm RMS between the VO and the UWB, against the VO track's spread of \
+             705 mm",
+            "warning: the UWB track never comes within γ = 100 mm of 1 stop: 1 (101 mm);",
+        ],
+        &[
+            "(`the 0.114 s left is within 3.5 standard errors of none (0.246 s)`): it is 1.6 \
+             of its standard errors",
+            "four warnings: the UWB's 7.8 Hz is below the 8 Hz of a §5 fit; the odometry's \
+             lengths are 0.71 of the UWB's; the frame fitted to it leaves 997 mm RMS against \
+             the odometry track's spread of 705 mm",
+            "`the UWB track never comes within γ = 100 mm of 1 stop: 1 (101 mm)`",
+        ],
+    ),
+    (
         "f/plan-off.csv",
         &[
             "the UWB track comes within γ = 100 mm of 96 (closest approach: median 44 mm,",

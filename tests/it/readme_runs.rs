@@ -26,6 +26,17 @@ fn shifted(fused: &str, by: f64, out: &str) {
     std::fs::write(out, text).expect("write");
 }
 
+/// The 12-minute flight of `examples/lab-12min.toml`, simulated into the folder `f` of `d`.
+fn twelve_minutes(d: &Scratch) {
+    ok(scfuse(&[
+        "simulate",
+        "--scenario",
+        &repo("examples/lab-12min.toml"),
+        "--out",
+        &d.s("f"),
+    ]));
+}
+
 /// "The output's lag": `eval`'s `lag_to_truth_s` and `rmse_truth_mm` for every method on
 /// the 12-minute flight, and the filtered outputs' error moved earlier by their lag; the
 /// filtered UWB's stop error before and after; the warning for an output moved 2 s later;
@@ -34,13 +45,7 @@ fn shifted(fused: &str, by: f64, out: &str) {
 fn the_readme_figures_of_the_outputs_lag_are_what_eval_prints() {
     let d = Scratch::new("readme-lag");
     let f = |name: &str| d.s(&format!("f/{name}"));
-    ok(scfuse(&[
-        "simulate",
-        "--scenario",
-        &repo("examples/lab-12min.toml"),
-        "--out",
-        &d.s("f"),
-    ]));
+    twelve_minutes(&d);
     let (plan, uwb, vo, truth) = (f("plan.csv"), f("uwb.csv"), f("vo.csv"), f("truth.csv"));
     let logs = Logs {
         plan: &plan,
@@ -130,5 +135,104 @@ fn the_readme_figures_of_the_outputs_lag_are_what_eval_prints() {
     readme_says(&[format!(
         "the raw fixes lag by {} s and the filtered ones by {} s",
         lags[0], lags[1]
+    )]);
+}
+
+/// The figure after `label` in the line of `printed` that begins with `line` (`0.99` of
+/// `covered 0.99 of`), as printed.
+fn figure_after<'t>(printed: &'t str, line: &str, label: &str) -> &'t str {
+    printed
+        .lines()
+        .filter(|l| l.starts_with(line))
+        .find_map(|l| l.split_once(label))
+        .and_then(|(_, rest)| rest.split([' ', ',', ')']).next())
+        .unwrap_or_else(|| panic!("no {line:?} … {label:?} in:\n{printed}"))
+}
+
+/// `scfuse inspect ARGS`: what it prints, standard output and error.
+fn inspect(args: &[&str]) -> String {
+    let mut all = vec!["inspect"];
+    all.extend_from_slice(args);
+    let o = scfuse(&all);
+    format!("{}{}", stdout(&o), ok(o))
+}
+
+/// "Before fusing: `scfuse inspect`": each of the labyrinth's sensors held to the motion
+/// capture (the truth given as the other log), and the VO's lengths on the 12-minute
+/// flight, against the UWB's and the plan's, as they are and with the VO 0.8 of its size.
+#[test]
+fn the_readme_figures_of_inspect_against_the_truth_and_the_plan_are_what_it_prints() {
+    let lab = Scratch::new("readme-inspect-lab");
+    labyrinth(&lab);
+    ok(scfuse(&[
+        "import",
+        "odometry",
+        &repo("tests/data/tuc-labyrinth/Indoor_UWB_Input.txt"),
+        "--out",
+        &lab.s("odo.csv"),
+    ]));
+    let (uwb, odo, truth) = (lab.s("uwb.csv"), lab.s("odo.csv"), lab.s("truth.csv"));
+    let delay = inspect(&["--uwb", &uwb, "--vo", &truth]);
+    let covered = |printed: &str, at: &str| {
+        (
+            figure_after(printed, at, "covered ").to_string(),
+            figure_after(printed, at, "10th percentile ").to_string(),
+        )
+    };
+    let odo_scale = covered(&inspect(&["--uwb", &truth, "--vo", &odo]), "vo scale:");
+    let uwb_scale = figure_after(
+        &inspect(&["--uwb", &truth, "--vo", &uwb]),
+        "vo scale:",
+        "covered ",
+    )
+    .to_string();
+    let behind = delay
+        .lines()
+        .find_map(|l| l.strip_prefix("delay: the UWB looks "))
+        .and_then(|l| l.split(" s behind").next())
+        .unwrap_or_else(|| panic!("no delay in:\n{delay}"));
+    readme_says(&[
+        format!("the UWB reads {behind} s behind, no firmer"),
+        format!(
+            "the odometry covers {} of the truth's distance (10th percentile {}) and the UWB \
+             fixes (`--uwb lab/truth.csv --vo lab/uwb.csv`) {uwb_scale} of it",
+            odo_scale.0, odo_scale.1
+        ),
+    ]);
+
+    let d = Scratch::new("readme-inspect-12min");
+    twelve_minutes(&d);
+    let (uwb, vo, plan) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
+    let printed = inspect(&["--uwb", &uwb, "--vo", &vo, "--plan", &plan]);
+    let against_uwb = covered(&printed, "vo scale:");
+    let against_plan = covered(&printed, "vo scale against the plan:");
+    let hops = figure_after(&printed, "vo scale against the plan:", "over ");
+    // The VO 0.8 of its size: the README's "multiplied by 0.8".
+    let logs = scfuse_core::io::read_vo("vo.csv", &d.read("f/vo.csv")).expect("vo");
+    let small: Vec<_> = logs
+        .samples
+        .iter()
+        .map(|v| scfuse_core::VoSample {
+            p_vo_mm: v.p_vo_mm * 0.8,
+            ..*v
+        })
+        .collect();
+    let small_vo = d.write(
+        "f/vo-small.csv",
+        &scfuse_core::io::write_vo(&small, logs.has_reset),
+    );
+    let printed = inspect(&["--uwb", &uwb, "--vo", &small_vo, "--plan", &plan]);
+    let small_uwb = figure_after(&printed, "vo scale:", "covered ");
+    let small_plan = figure_after(&printed, "vo scale against the plan:", "covered ");
+    assert!(
+        printed.contains("so the VO misreads distances"),
+        "{printed}"
+    );
+    readme_says(&[format!(
+        "finds the VO covering {} of the UWB's distance, 10th percentile {}, and {} of the \
+         plan's over {hops} hops, 10th percentile {}: the hops past surface X, where the \
+         simulated VO reads 0.85 of its lengths. With the VO's positions multiplied by 0.8, \
+         {small_uwb} and {small_plan}, and the warning says that the VO misreads.",
+        against_uwb.0, against_uwb.1, against_plan.0, against_plan.1
     )]);
 }
