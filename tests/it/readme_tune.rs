@@ -1,5 +1,5 @@
 //! The README's figures of the `scfuse tune` runs its prose gives ("Tuning: `scfuse
-//! tune`": the static test's threshold, hover anchoring), held to what those runs print and
+//! tune`": the default grid, the static test's threshold, hover anchoring), held to what those runs print and
 //! write. The table of §5 windows, whose commands are a shell block, is held in `docs`.
 
 use std::collections::HashMap;
@@ -18,13 +18,17 @@ fn tune(d: &Scratch, name: &str, grid: &[&str]) -> (String, Vec<Row>) {
     let mut args = vec!["--trials", "10"];
     args.extend_from_slice(grid);
     args.extend_from_slice(&["--noise-order", "paper", "--rate-scale", "1", "--k1", "25"]);
-    readme_says(&[format!(
-        "`cargo run --release -- tune {} --out {name}`",
-        args.join(" ")
-    )]);
+    tune_as_given(d, name, &args)
+}
+
+/// `scfuse tune ARGS --out NAME` in `d`, which the README gives as `cargo run --release --
+/// tune ARGS --out NAME`: what it prints and the rows of its `tune.csv`.
+fn tune_as_given(d: &Scratch, name: &str, args: &[&str]) -> (String, Vec<Row>) {
+    let given: Vec<&str> = args.iter().copied().chain(["--out", name]).collect();
+    readme_says(&[format!("`cargo run --release -- tune {}`", given.join(" "))]);
     let out = d.s(name);
     let mut all = vec!["tune"];
-    all.extend_from_slice(&args);
+    all.extend_from_slice(args);
     all.extend_from_slice(&["--out", &out]);
     let o = scfuse(&all);
     let printed = stdout(&o);
@@ -156,4 +160,112 @@ fn the_readme_gives_what_tune_prints_of_the_hover_anchor() {
         mm(s60, "rmse_path_mm"),
         mm(a60, "rmse_path_mm"),
     )]);
+}
+
+/// "Tuning: `scfuse tune`": the default grid's printout as the README quotes it, line for
+/// line, and what the README reads in it: how many settings three flights cannot tell
+/// from the best, by the stop error and by the share within 5 cm (the same setting first
+/// both ways), α = 10 mm best, K1 without effect, the paper's Q/R order ahead of the
+/// notebook's and the `×1000` reading behind both; the demo's restarts at each β; and the
+/// last line over 10 trials.
+#[test]
+fn the_readme_gives_what_tune_prints_by_default() {
+    let d = Scratch::new("readme-tune-default");
+    let (printed, rows) = tune_as_given(&d, "tune", &[]);
+    let readme = read("README.md");
+    let lines: Vec<&str> = readme.lines().collect();
+    // The README ran it in its own folder.
+    let printed = printed.replace(&format!("{}/", d.0.display()), "");
+    let out: Vec<&str> = printed.lines().collect();
+    assert!(
+        lines.windows(out.len()).any(|w| w == out.as_slice()),
+        "README.md should quote `tune --out tune` as it prints:\n{printed}"
+    );
+    out.iter().for_each(|l| logged(l));
+    // "77 of the other 95 settings are not told apart from rank 1 over these 3 flights"
+    let untold = |printed: &str| -> (String, String) {
+        let line = printed
+            .lines()
+            .find(|l| l.contains("settings are not told apart from rank 1"))
+            .unwrap_or_else(|| panic!("no count of settings not told apart:\n{printed}"));
+        let words: Vec<&str> = line.split(' ').collect();
+        (words[0].to_string(), words[4].to_string())
+    };
+    let (n, of) = untold(&printed);
+    let (within, wrows) = tune_as_given(&d, "tunew", &["--rank-by", "within"]);
+    let (wn, _) = untold(&within);
+    let setting = |r: &Row| {
+        let mut keys: Vec<(String, String)> = r
+            .iter()
+            .filter(|(k, _)| {
+                !k.starts_with("stop_")
+                    && !k.starts_with("rmse_")
+                    && !["rank", "detect_err_mean_mm", "restarts", "stops_missed"]
+                        .contains(&k.as_str())
+            })
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        keys.sort();
+        keys
+    };
+    assert_eq!(
+        setting(&rows[0]),
+        setting(&wrows[0]),
+        "the same setting first"
+    );
+    readme_says(&[
+        format!("Three trials cannot rank most of the grid: {n} of the {of} settings are not told apart from the best"),
+        format!(
+            "the same setting is first, with {} % of its outputs at the stops within the bound, \
+             and {wn} of the others are not told apart from it. α = 10 mm, the paper's choice, \
+             is best.",
+            round_text(&wrows[0]["stop_within_pct"], 1)
+        ),
+    ]);
+    assert_eq!(rows[0]["alpha_mm"], "10");
+    // K1 changes nothing: the settings that differ only by K1 score the same.
+    let mut by_rest: HashMap<Vec<(String, String)>, Vec<String>> = HashMap::new();
+    for r in &rows {
+        let rest: Vec<_> = setting(r).into_iter().filter(|(k, _)| k != "k1").collect();
+        by_rest
+            .entry(rest)
+            .or_default()
+            .push(r["stop_err_mean_mm"].clone());
+    }
+    assert!(
+        by_rest
+            .values()
+            .all(|v| v.len() == 3 && v.iter().all(|e| *e == v[0])),
+        "K1 moves a stop error: {by_rest:?}"
+    );
+    let best_of = |order: &str, scale: &str| {
+        value(
+            best(&rows, |r| {
+                r["noise_order"] == order && r["rate_scale"] == scale
+            }),
+            "stop_err_mean_mm",
+        )
+    };
+    let (paper, notebook) = (best_of("paper", "1"), best_of("notebook", "1"));
+    let thousand = best_of("paper", "1000").min(best_of("notebook", "1000"));
+    assert!(
+        paper < notebook && notebook < thousand,
+        "{paper} {notebook} {thousand}"
+    );
+    // The demo's restarts per flight at each β, worst case.
+    let t1 = &crate::docs::table_rows(crate::docs::default_demo())[0];
+    let restarts = |beta: &str| {
+        t1.iter()
+            .map(|r| r.split(" | ").collect::<Vec<_>>())
+            .find(|c| c[0] == "| Self-corrective" && c[1] == "worst" && c[2] == beta)
+            .map(|c| c[8].to_string())
+            .unwrap_or_else(|| panic!("no self-corrective row at β = {beta}"))
+    };
+    readme_says(&[format!(
+        "β only changes how many corrections are made: {} against {} restarts per flight in the demo",
+        restarts("30"),
+        restarts("60")
+    )]);
+    let (t10, _) = tune_as_given(&d, "t10", &["--trials", "10"]);
+    readme_says(&[format!("the last line reads {}", paired(&t10))]);
 }
