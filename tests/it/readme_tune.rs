@@ -1,6 +1,7 @@
 //! The README's figures of the `scfuse tune` runs its prose gives ("Tuning: `scfuse
-//! tune`": the default grid, the static test's threshold, hover anchoring), held to what those runs print and
-//! write. The table of §5 windows, whose commands are a shell block, is held in `docs`.
+//! tune`": the default grid, the static test's threshold, hover anchoring), held to what
+//! those runs print and write. The table of §5 windows, whose commands are a shell block,
+//! is held in `docs`.
 
 use std::collections::HashMap;
 
