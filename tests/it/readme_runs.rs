@@ -2,7 +2,7 @@
 //! block), held to what those runs print.
 
 use crate::docs::{logged, read, readme_says, table_under};
-use crate::real_data::{labyrinth, uwb_only};
+use crate::real_data::{labyrinth, labyrinth_with_odometry, uwb_only};
 use crate::util::{eval_text, fuse_and_eval, ok, repo, scfuse, stdout, Logs, Scratch};
 
 /// `fused` with every time moved by `by` seconds (the README's `awk` line: the first
@@ -163,15 +163,8 @@ fn inspect(args: &[&str]) -> String {
 #[test]
 fn the_readme_figures_of_inspect_against_the_truth_and_the_plan_are_what_it_prints() {
     let lab = Scratch::new("readme-inspect-lab");
-    labyrinth(&lab);
-    ok(scfuse(&[
-        "import",
-        "odometry",
-        &repo("tests/data/tuc-labyrinth/Indoor_UWB_Input.txt"),
-        "--out",
-        &lab.s("odo.csv"),
-    ]));
-    let (uwb, odo, truth) = (lab.s("uwb.csv"), lab.s("odo.csv"), lab.s("truth.csv"));
+    let (_, odo) = labyrinth_with_odometry(&lab);
+    let (uwb, truth) = (lab.s("uwb.csv"), lab.s("truth.csv"));
     let delay = inspect(&["--uwb", &uwb, "--vo", &truth]);
     let covered = |printed: &str, at: &str| {
         (
@@ -234,5 +227,227 @@ fn the_readme_figures_of_inspect_against_the_truth_and_the_plan_are_what_it_prin
          simulated VO reads 0.85 of its lengths. With the VO's positions multiplied by 0.8, \
          {small_uwb} and {small_plan}, and the warning says that the VO misreads.",
         against_uwb.0, against_uwb.1, against_plan.0, against_plan.1
+    )]);
+}
+
+/// `from` with `edit` applied to the fields of each data line (the header kept), written
+/// to `to`: the README's `awk` lines.
+fn rewrite(from: &str, to: &str, edit: impl Fn(&mut Vec<String>)) {
+    let mut text = String::new();
+    for (i, line) in std::fs::read_to_string(from)
+        .expect("a log")
+        .lines()
+        .enumerate()
+    {
+        if i == 0 {
+            text.push_str(line);
+        } else {
+            let mut fields: Vec<String> = line.split(',').map(str::to_string).collect();
+            edit(&mut fields);
+            text.push_str(&fields.join(","));
+        }
+        text.push('\n');
+    }
+    std::fs::write(to, text).expect("write");
+}
+
+/// A field of a CSV line, as a number.
+fn num(fields: &[String], i: usize) -> f64 {
+    fields[i].parse().expect("a number")
+}
+
+/// The `scfuse: warning: ` lines of `said` that contain `needle`, without their prefix.
+fn warnings<'t>(said: &'t str, needle: &str) -> Vec<&'t str> {
+    said.lines()
+        .filter_map(|l| l.strip_prefix("scfuse: warning: "))
+        .filter(|l| l.contains(needle))
+        .collect()
+}
+
+/// The three spreads `inspect` prints (`spread about the mean (RMS): UWB …, VO …, plan …`).
+fn spreads(printed: &str) -> Vec<String> {
+    let line = printed
+        .lines()
+        .find_map(|l| l.strip_prefix("spread about the mean (RMS): "))
+        .unwrap_or_else(|| panic!("no spreads in:\n{printed}"));
+    line.split(" (")
+        .next()
+        .expect("the spreads")
+        .split(", ")
+        .map(|s| {
+            s.split(' ')
+                .nth(1)
+                .unwrap_or_else(|| panic!("{s}"))
+                .to_string()
+        })
+        .collect()
+}
+
+/// "Two time bases, or metres" and "Logs given for each other": the spreads `inspect`
+/// prints for the labyrinth and for five simulated flights, the warnings of `fuse` on the
+/// 12-minute flight with its UWB in metres and with its two logs swapped, and the UWB's
+/// noise `inspect` reads in metres.
+#[test]
+fn the_readme_figures_of_lengths_in_another_unit_and_of_swapped_logs_are_what_scfuse_says() {
+    let lab = Scratch::new("readme-units-lab");
+    let (plan, odo) = labyrinth_with_odometry(&lab);
+    let fit = lab.write("fit.toml", "[correction]\nvo_frame = \"estimate\"\n");
+    let s = spreads(&inspect(&[
+        "--uwb",
+        &lab.s("uwb.csv"),
+        "--vo",
+        &odo,
+        "--plan",
+        &plan,
+        "--config",
+        &fit,
+    ]));
+    let ratio = |s: &[String]| {
+        let v: Vec<f64> = s.iter().map(|x| x.parse().expect("mm")).collect();
+        let hi = v.iter().copied().fold(0.0, f64::max);
+        hi / v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let d = Scratch::new("readme-units");
+    let simulated = (1..=5)
+        .map(|seed| {
+            let dir = format!("s{seed}");
+            ok(scfuse(&[
+                "simulate",
+                "--seed",
+                &seed.to_string(),
+                "--out",
+                &d.s(&dir),
+            ]));
+            let f = |name: &str| d.s(&format!("{dir}/{name}"));
+            ratio(&spreads(&inspect(&[
+                "--uwb",
+                &f("uwb.csv"),
+                "--vo",
+                &f("vo.csv"),
+                "--plan",
+                &f("plan.csv"),
+            ])))
+        })
+        .fold(0.0, f64::max);
+    readme_says(&[format!(
+        "the largest ratio is {:.1}, the labyrinth's plan of two hovers against its UWB track \
+         (its `inspect` command in \"Before fusing\" below: UWB {} mm, odometry {} mm, plan {} \
+         mm); on the simulated flights of `simulate --seed 1` to `--seed 5` they are within \
+         {simulated:.2} of each other.",
+        ratio(&s),
+        s[0],
+        s[1],
+        s[2]
+    )]);
+
+    twelve_minutes(&d);
+    let f = |name: &str| d.s(&format!("f/{name}"));
+    let metres = f("uwb-m.csv");
+    rewrite(&f("uwb.csv"), &metres, |l| {
+        for i in [1, 2] {
+            l[i] = format!("{:.6}", num(l, i) / 1000.0);
+        }
+    });
+    let fused = |uwb: &str, vo: &str, out: &str| {
+        ok(scfuse(&[
+            "fuse",
+            "--plan",
+            &f("plan.csv"),
+            "--uwb",
+            uwb,
+            "--vo",
+            vo,
+            "--out",
+            &f(out),
+        ]))
+    };
+    let said = fused(&metres, &f("vo.csv"), "m.csv");
+    let against_plan = warnings(&said, "the UWB's positions spread");
+    let against_vo = warnings(&said, "the VO's positions spread");
+    assert_eq!((against_plan.len(), against_vo.len()), (1, 1), "{said}");
+    let head = against_plan[0].split(" (").next().expect("a warning");
+    // "the VO's positions spread 850.4 mm RMS about their mean and the UWB's 0.9 mm, 974
+    // times apart"
+    let words: Vec<&str> = against_vo[0].split(' ').collect();
+    let at = words
+        .iter()
+        .position(|w| *w == "times")
+        .expect("times apart");
+    readme_says(&[
+        format!("`warning: {head} (…)`"),
+        format!(
+            "and the same against the VO's {} mm, {} times.",
+            words[words.iter().position(|w| *w == "spread").expect("spread") + 1],
+            words[at - 1]
+        ),
+    ]);
+    let noise = inspect(&["--uwb", &metres, "--vo", &f("vo.csv")]);
+    let sigma = figure_after(&noise, "uwb noise:", "σ ≈ ");
+    readme_says(&[format!("reads `uwb noise: σ ≈ {sigma} mm`")]);
+    let said = fused(&f("vo.csv"), &f("uwb.csv"), "swapped.csv");
+    let swapped = warnings(&said, "noisier than the UWB's");
+    assert_eq!(swapped.len(), 1, "{said}");
+    let (head, rest) = swapped[0].split_once(", each against").expect("its σ");
+    let question = rest.rsplit_once(": ").expect("its question").1;
+    readme_says(&[format!("`warning: {head}, …): {question}`")]);
+}
+
+/// "Aligning time and frames": `"auto"` on the labyrinth (`lab/fit.toml` with
+/// `uwb_delay_s = "auto"`) warns that its estimate is loose; on the 12-minute flight with
+/// its UWB 0.2 s late it is tight and says nothing.
+#[test]
+fn the_readme_figures_of_a_loose_auto_delay_are_what_fuse_says() {
+    let lab = Scratch::new("readme-auto-lab");
+    let (plan, odo) = labyrinth_with_odometry(&lab);
+    let fit = lab.write(
+        "fit.toml",
+        "[correction]\nvo_frame = \"estimate\"\n[time]\nuwb_delay_s = \"auto\"\n",
+    );
+    let said = ok(scfuse(&[
+        "fuse",
+        "--plan",
+        &plan,
+        "--uwb",
+        &lab.s("uwb.csv"),
+        "--vo",
+        &odo,
+        "--config",
+        &fit,
+        "--out",
+        &lab.s("fused.csv"),
+    ]));
+    let loose = warnings(&said, "is loose");
+    assert_eq!(loose.len(), 1, "{said}");
+    let (head, _) = loose[0].split_once(" (a noisy").expect("its causes");
+    readme_says(&[format!("`{head} (…)`")]);
+
+    let d = Scratch::new("readme-auto-late");
+    twelve_minutes(&d);
+    let f = |name: &str| d.s(&format!("f/{name}"));
+    rewrite(&f("uwb.csv"), &f("uwb-late.csv"), |l| {
+        l[0] = format!("{:.6}", num(l, 0) + 0.2);
+    });
+    let auto = d.write("auto.toml", "[time]\nuwb_delay_s = \"auto\"\n");
+    let said = ok(scfuse(&[
+        "fuse",
+        "--plan",
+        &f("plan.csv"),
+        "--uwb",
+        &f("uwb-late.csv"),
+        "--vo",
+        &f("vo.csv"),
+        "--config",
+        &auto,
+        "--out",
+        &f("late.csv"),
+    ]));
+    assert!(warnings(&said, "delay").is_empty(), "{said}");
+    let read = said
+        .lines()
+        .find_map(|l| l.strip_prefix("scfuse: note: UWB delay estimated at "))
+        .and_then(|l| l.split(" s (").next())
+        .unwrap_or_else(|| panic!("no delay note: {said}"));
+    readme_says(&[format!(
+        "the 12-minute flight 0.2 s late reads {read} s and says nothing"
     )]);
 }

@@ -353,6 +353,33 @@ pub(crate) fn labyrinth(d: &Scratch) -> (Vec<scfuse_core::UwbSample>, Vec<TruthS
     (fixes, truth)
 }
 
+/// The plan of the hovers of `truth.csv` in `d` (`plan --from-truth --min-hover-s 1`),
+/// written to `out`.
+fn hovers_of_the_truth(d: &Scratch, out: &str) {
+    let truth = d.s("truth.csv");
+    ok(scfuse(&[
+        "plan",
+        "--from-truth",
+        &truth,
+        "--min-hover-s",
+        "1",
+        "--out",
+        out,
+    ]));
+}
+
+/// The labyrinth as the README's block prepares both sensors: [`labyrinth`], its wheel
+/// odometry dead-reckoned into `odo.csv` and the plan of the truth's hovers in
+/// `hovers.csv` (`plan --from-truth --min-hover-s 1`); their paths (plan, odometry).
+pub(crate) fn labyrinth_with_odometry(d: &Scratch) -> (String, String) {
+    labyrinth(d);
+    let (plan, odo) = (d.s("hovers.csv"), d.s("odo.csv"));
+    hovers_of_the_truth(d, &plan);
+    let input = format!("{LABYRINTH}/Indoor_UWB_Input.txt");
+    ok(scfuse(&["import", "odometry", &input, "--out", &odo]));
+    (plan, odo)
+}
+
 /// `scfuse eval`'s `rmse_truth_mm` of the fused file `fused` in `d`.
 fn rmse_truth(d: &Scratch, plan: &str, truth: &str, fused: &str) -> f64 {
     let o = scfuse(&["eval", "--plan", plan, "--truth", truth, &d.s(fused)]);
@@ -525,15 +552,7 @@ fn with_a_drifting_odometer_self_corrective_keeps_to_the_filtered_uwb() {
     // The plan from the truth's two hovers, the start and 13 s in (7.8 Hz truth: its
     // speed is taken over neighbouring samples).
     let plan = d.s("plan.csv");
-    ok(scfuse(&[
-        "plan",
-        "--from-truth",
-        &d.s("truth.csv"),
-        "--min-hover-s",
-        "1",
-        "--out",
-        &plan,
-    ]));
+    hovers_of_the_truth(&d, &plan);
     let stops = io::read_plan("plan.csv", &d.read("plan.csv")).expect("plan");
     let at = [(1652.0, 2219.0), (1934.0, 2208.0)];
     assert_eq!(stops.len(), 2);
