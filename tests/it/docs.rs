@@ -6,6 +6,7 @@
 
 use std::collections::HashMap;
 
+use crate::readme_demo::round_text;
 use crate::util::{csv_rows, demo, eval_text, ok, repo, scfuse, simulated, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
@@ -113,8 +114,22 @@ fn anchors_follow_github() {
 /// `demo`'s default run (figures off), its standard output: run once for every test that
 /// reads it.
 pub(crate) fn default_demo() -> &'static str {
-    static RUN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    RUN.get_or_init(|| demo(&Scratch::new("docs-demo"), "default", &[]))
+    &default_demo_run().0
+}
+
+/// The `trials.csv` of [`default_demo`]'s run.
+pub(crate) fn default_demo_trials() -> &'static str {
+    &default_demo_run().1
+}
+
+/// [`default_demo`]'s standard output and `trials.csv`.
+fn default_demo_run() -> &'static (String, String) {
+    static RUN: std::sync::OnceLock<(String, String)> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let d = Scratch::new("docs-demo");
+        let printed = demo(&d, "default", &[]);
+        (printed, d.read("default/trials.csv"))
+    })
 }
 
 /// The data rows of each markdown table in `text` (the lines after a table's `|---`
@@ -164,13 +179,17 @@ fn the_readme_gives_the_tables_demo_prints() {
         rows.iter().for_each(|r| logged(r));
     }
     // The README's reading of Table 1 ("What holds and what does not"), from the same run.
-    let stop_err = |method: &str, case: &str, beta: &str| -> f64 {
-        let row = table_rows(printed)[0]
+    let cell = |method: &str, case: &str, beta: &str, col: usize| -> String {
+        table_rows(printed)[0]
             .iter()
             .map(|r| r.split(" | ").collect::<Vec<_>>())
             .find(|c| c[0] == format!("| {method}") && c[1] == case && c[2] == beta)
-            .unwrap_or_else(|| panic!("no row {method}, {case}, {beta} in:\n{printed}"));
-        let mean = row[3].split(' ').next().expect("a mean");
+            .map(|c| c[col].to_string())
+            .unwrap_or_else(|| panic!("no row {method}, {case}, {beta}"))
+    };
+    let stop_err = |method: &str, case: &str, beta: &str| -> f64 {
+        let mean = cell(method, case, beta, 3);
+        let mean = mean.split(' ').next().expect("a mean");
         mean.parse().expect("a number")
     };
     let sc = stop_err("Self-corrective", "worst", "30");
@@ -194,8 +213,78 @@ fn the_readme_gives_the_tables_demo_prints() {
             sc,
             stop_err("Self-corrective, hover-anchored", "best", "30"),
         ),
+        format!(
+            "in the best case the anchored rows ({:.1} at β = 30 mm, {:.1} at β = 60 mm) are \
+             below the VO alone ({:.1} mm)",
+            stop_err("Self-corrective, hover-anchored", "best", "30"),
+            stop_err("Self-corrective, hover-anchored", "best", "60"),
+            stop_err("RealSense (VO)", "best", "–"),
+        ),
+        format!(
+            "at the stops the VO of the worst case is right at some and far off at others, {} \
+             % within 5 cm, and self-corrective keeps {} % of its outputs within it there, the \
+             hover anchor {} %.",
+            cell("RealSense (VO)", "worst", "–", 7),
+            cell("Self-corrective", "worst", "30", 7),
+            cell("Self-corrective, hover-anchored", "worst", "30", 7),
+        ),
+        trials_said(default_demo_trials()),
     ];
     readme_says(&said);
+}
+
+/// The README's reading of `fig9_beta_trials` from `trials.csv`: in the worst case, the
+/// trials better at 60 mm and by how much, and the trials far better at 30 mm with their
+/// stop errors at both β.
+fn trials_said(trials: &str) -> String {
+    let rows = csv_rows(trials);
+    let at = |beta: &str| -> Vec<(String, f64)> {
+        rows.iter()
+            .filter(|r| {
+                r["method"] == "self-corrective"
+                    && r["case"] == "worst"
+                    && r["reading"] == "paper"
+                    && r["beta_mm"] == beta
+            })
+            .map(|r| {
+                (
+                    r["trial"].clone(),
+                    r["stop_err_mean_mm"].parse().expect("mm"),
+                )
+            })
+            .collect()
+    };
+    let (b30, b60) = (at("30"), at("60"));
+    assert_eq!(b30.len(), b60.len());
+    let mut above = Vec::new();
+    let mut below = Vec::new();
+    for ((trial, e30), (t60, e60)) in b30.iter().zip(&b60) {
+        assert_eq!(trial, t60, "the trials in one order");
+        if e30 > e60 {
+            above.push(e30 - e60);
+        } else {
+            below.push((trial.clone(), *e60, *e30));
+        }
+    }
+    assert_eq!(below.len(), 2, "two trials far below the line: {below:?}");
+    let one = |v: f64| round_text(&format!("{v:.3}"), 1);
+    let lo = above.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = above.iter().copied().fold(0.0, f64::max);
+    format!(
+        "In the worst case {} of the {} trials sit above the line, better at 60 mm by {} to {} \
+         mm, and two sit far below it: trials {} and {} of `trials.csv`, {} and {} mm at 60 mm \
+         against {} and {} at 30 mm.",
+        above.len(),
+        b30.len(),
+        one(lo),
+        one(hi),
+        below[0].0,
+        below[1].0,
+        one(below[0].1),
+        one(below[1].1),
+        one(below[0].2),
+        one(below[1].2)
+    )
 }
 
 /// The data rows of the markdown table of `text` whose header line begins with `header`

@@ -464,6 +464,22 @@ fn the_readme_figures_of_a_hovers_extent_are_what_demo_prints() {
     ]);
 }
 
+/// `demo --scenario examples/stress/uwb-7hz.toml --trials 10 --no-faults --config CONFIG`
+/// into the folder `name` of `d`: what it prints.
+fn at_7_hz(d: &Scratch, name: &str, config: &str) -> String {
+    let seven = repo("examples/stress/uwb-7hz.toml");
+    let args = [
+        "--scenario",
+        &seven,
+        "--trials",
+        "10",
+        "--no-faults",
+        "--config",
+        config,
+    ];
+    demo(d, name, &args)
+}
+
 /// "Corrections from the anchor": `examples/hover-anchor.toml` against
 /// `hover-anchor-corrects.toml`, over 30 trials in the laboratory (the stop errors, the
 /// restarts, the 10 s outages of the fault matrix) and over 10 at 7 Hz.
@@ -511,17 +527,7 @@ fn the_readme_figures_of_the_anchors_corrections_are_what_demo_prints() {
         );
     }
     let at7 = |name: &str, config: &str| {
-        let seven = repo("examples/stress/uwb-7hz.toml");
-        let args = [
-            "--scenario",
-            &seven,
-            "--trials",
-            "10",
-            "--no-faults",
-            "--config",
-            config,
-        ];
-        table_rows(&demo(&d, name, &args))[0]
+        table_rows(&at_7_hz(&d, name, config))[0]
             .iter()
             .map(|r| r.to_string())
             .collect::<Vec<_>>()
@@ -787,4 +793,79 @@ fn the_readme_table_of_the_stress_scenarios_is_what_demo_prints() {
         );
         crate::docs::logged(line);
     }
+}
+
+/// "Beyond the paper: hover anchoring", its early rule: `examples/hover-anchor.toml`
+/// against the same with `hover_anchor_early = false`, at 7 Hz (10 trials) and in the
+/// laboratory (10 trials with the fault matrix): the anchored rows' stop errors, and the
+/// only fault rows the rule does not improve.
+#[test]
+fn the_readme_figures_of_the_early_anchor_rule_are_what_demo_prints() {
+    let d = Scratch::new("readme-early");
+    let early = repo("examples/hover-anchor.toml");
+    let text = std::fs::read_to_string(&early).expect("hover-anchor.toml");
+    assert!(text.contains("hover_anchor_early = true"), "{text}");
+    let late = d.write(
+        "late.toml",
+        &text.replace("hover_anchor_early = true", "hover_anchor_early = false"),
+    );
+    let run = |name: &str, args: &[&str]| demo(&d, name, args);
+    let (on7, off7) = (at_7_hz(&d, "on7", &early), at_7_hz(&d, "off7", &late));
+    let (on, off) = (
+        run("on", &["--config", &early]),
+        run("off", &["--config", &late]),
+    );
+    let anchored = |printed: &str, case: &str, beta: &str| -> String {
+        row(
+            &table_rows(printed)[0],
+            &["Self-corrective, hover-anchored", case, beta],
+        )[3]
+        .to_string()
+    };
+    let cells = [
+        ("worst", "30"),
+        ("worst", "60"),
+        ("best", "30"),
+        ("best", "60"),
+    ];
+    let pairs: Vec<String> = cells
+        .iter()
+        .map(|(c, b)| format!("{} to {}", anchored(&off7, c, b), anchored(&on7, c, b)))
+        .collect();
+    let falls: Vec<f64> = cells
+        .iter()
+        .map(|(c, b)| {
+            let mm = |p: &str| anchored(p, c, b).parse::<f64>().expect("mm");
+            mm(&off) - mm(&on)
+        })
+        .collect();
+    let one = |v: f64| round_text(&format!("{v:.2}"), 1);
+    let lo = falls.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = falls.iter().copied().fold(0.0, f64::max);
+    // The fault rows whose stop error the early rule does not lower.
+    let (on_f, off_f) = (table_rows(&on)[2].clone(), table_rows(&off)[2].clone());
+    let stop = |t: &[&str], fault: &str| row(t, &[fault])[4].parse::<f64>().expect("mm");
+    let not_better: Vec<&str> = off_f
+        .iter()
+        .map(|r| row(&[r], &[])[0])
+        .filter(|f| stop(&on_f, f) >= stop(&off_f, f))
+        .collect();
+    assert_eq!(not_better, ["vo-scale-loss", "clock-step"]);
+    let scale = |t: &[&str]| round_text(row(t, &["vo-scale-loss"])[4], 1);
+    readme_says(&[format!(
+        "and the stop error falls from {} mm (worst, β = 30 mm), {}, {} and {} (best, β = 60 \
+         mm); at 27 Hz by {} to {} mm. Its cost: one fix cannot tell a VO off by less than 2σ \
+         (about 200 mm for the simulated UWB), so such a VO can be output for a fix or two \
+         (the `vo-scale-loss` fault's stops: {} → {} mm; with `clock-step`, +{:.2} mm, the \
+         only rows of the matrix it does not improve).",
+        pairs[0],
+        pairs[1],
+        pairs[2],
+        pairs[3],
+        one(lo),
+        one(hi),
+        scale(&off_f),
+        scale(&on_f),
+        stop(&on_f, "clock-step") - stop(&off_f, "clock-step"),
+    )]);
 }
