@@ -719,10 +719,19 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
         &[
             "| stop_err_mean_mm | 26.45 | | rmse_truth_mm | 89.27 |",
             "| stop_err_mean_mm | 21.51 | | rmse_truth_mm | 46.18 |",
+            "warning: at 39.039 s: 1 of 1022 UWB fixes jumped away",
+            "delay: the UWB looks 0.004 ± 0.006 s behind the VO (",
+            "vo frame: a rigid fit to 784 UWB fixes over the first 30 s, 1 gross fix left out:",
+            ", 85 mm RMS residual (",
         ],
-        &["from 21.52 to 26.45 mm at the stops and from 46.19 to 89.27 mm RMS against the \
-           truth: SPEC's filter follows it metres away for a moment. With the gate, 21.51 \
-           and 46.18 mm"],
+        &[
+            "from 21.52 to 26.45 mm at the stops and from 46.19 to 89.27 mm RMS against the \
+             truth: SPEC's filter follows it metres away for a moment. With the gate, 21.51 \
+             and 46.18 mm",
+            "(at 39.039 s, the first multiple of 1,024 fixes)",
+            "it reads `delay: the UWB looks 0.004 ± 0.006 s behind the VO` and `a rigid fit to \
+             784 UWB fixes over the first 30 s, 1 gross fix left out: … 85 mm RMS residual`",
+        ],
     ),
     (
         "> f/uwb-zeros.csv",

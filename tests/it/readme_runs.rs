@@ -197,6 +197,16 @@ fn the_readme_figures_of_inspect_against_the_truth_and_the_plan_are_what_it_prin
     twelve_minutes(&d);
     let (uwb, vo, plan) = (d.s("f/uwb.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
     let printed = inspect(&["--uwb", &uwb, "--vo", &vo, "--plan", &plan]);
+    // The log without the spike of "Gross fixes": its delay and frame fit.
+    let delay = printed
+        .lines()
+        .find_map(|l| l.strip_prefix("delay: the UWB looks "))
+        .and_then(|l| l.split(" s behind").next())
+        .unwrap_or_else(|| panic!("no delay in:\n{printed}"));
+    let residual = figure_after(&printed, "vo frame:", "mm, ");
+    readme_says(&[format!(
+        "as on the log without the fix ({delay} s, {residual} mm)"
+    )]);
     let against_uwb = covered(&printed, "vo scale:");
     let against_plan = covered(&printed, "vo scale against the plan:");
     let hops = figure_after(&printed, "vo scale against the plan:", "over ");
@@ -450,4 +460,95 @@ fn the_readme_figures_of_a_loose_auto_delay_are_what_fuse_says() {
     readme_says(&[format!(
         "the 12-minute flight 0.2 s late reads {read} s and says nothing"
     )]);
+}
+
+/// A figure of a warning, as printed: the word after `label` (`80.6` of `to 80.6 mm`).
+fn word_after<'t>(text: &'t str, label: &str) -> &'t str {
+    text.split_once(label)
+        .and_then(|(_, rest)| rest.split([' ', ':', ',']).next())
+        .unwrap_or_else(|| panic!("no {label:?} in {text}"))
+}
+
+/// "A UWB noisier than β": what `fuse --config examples/beta-noise.toml` says of β on the
+/// worst case of seed 1 (where it rose and where it ended), how far β ends on five
+/// flights of each case, and that without the option no flight of the laboratory (seeds 1
+/// to 10, both cases) is told that β is below the UWB's noise.
+#[test]
+fn the_readme_figures_of_the_beta_noise_floor_are_what_fuse_says() {
+    let d = Scratch::new("readme-beta-noise");
+    let config = repo("examples/beta-noise.toml");
+    let (mut ends, mut sigmas, mut told) = (Vec::new(), Vec::new(), 0);
+    for case in ["best", "worst"] {
+        for seed in 1..=10 {
+            let dir = format!("{case}{seed}");
+            ok(scfuse(&[
+                "simulate",
+                "--case",
+                case,
+                "--seed",
+                &seed.to_string(),
+                "--out",
+                &d.s(&dir),
+            ]));
+            let f = |name: &str| d.s(&format!("{dir}/{name}"));
+            let (plan, uwb, vo) = (f("plan.csv"), f("uwb.csv"), f("vo.csv"));
+            let fuse = |extra: &[&str]| {
+                let mut args = vec!["fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo];
+                args.extend_from_slice(extra);
+                ok(scfuse(&args))
+            };
+            told += warnings(
+                &fuse(&["--out", &f("spec.csv")]),
+                "below the filtered UWB's noise",
+            )
+            .len();
+            if seed > 5 {
+                continue;
+            }
+            let said = fuse(&["--config", &config, "--out", &f("floor.csv")]);
+            let ended = warnings(&said, "beta ended at");
+            assert_eq!(ended.len(), 1, "{case} {seed}: {said}");
+            ends.push(
+                word_after(ended[0], "beta ended at ")
+                    .parse::<f64>()
+                    .expect("mm"),
+            );
+            sigmas.push(word_after(ended[0], "σ ≈ ").parse::<f64>().expect("mm"));
+            if case == "worst" && seed == 1 {
+                let raised = warnings(&said, "beta raised from");
+                assert_eq!(raised.len(), 1, "{said}");
+                let at = word_after(raised[0], "at ");
+                let from = word_after(raised[0], "raised from ");
+                let to = word_after(raised[0], " to ");
+                readme_says(&[
+                    format!(
+                        "says `beta raised from {from} to {to} mm …` at {at} s, in the first hover"
+                    ),
+                    format!(
+                        "`beta ended at {} mm … σ ≈ {} mm per axis over the last {} hovers`",
+                        word_after(ended[0], "beta ended at "),
+                        word_after(ended[0], "σ ≈ "),
+                        word_after(ended[0], "over the last ")
+                    ),
+                ]);
+            }
+        }
+    }
+    assert_eq!(told, 0, "no flight of the laboratory is told");
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(0.0, f64::max);
+        format!("{lo:.0} to {hi:.0}")
+    };
+    readme_says(&[
+        "in none of 20 flights of the paper's laboratory (`simulate --case best|worst --seed 1` \
+         to `10`)"
+            .to_string(),
+        format!(
+            "where β, ending at {} mm (`simulate --case best|worst --seed 1` to `5`, then `fuse \
+             --config examples/beta-noise.toml`: σ ≈ {} mm)",
+            range(&ends),
+            range(&sigmas)
+        ),
+    ]);
 }
