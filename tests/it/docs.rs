@@ -702,8 +702,17 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
     ),
     (
         "L=tests/data/tuc-labyrinth",
-        &["| rmse_truth_mm | 196.97 |", "| rmse_truth_mm | 227.63 |"],
-        &["`rmse_truth_mm` is 197 for the raw fixes and 228 filtered"],
+        &[
+            "| rmse_truth_mm | 196.97 |",
+            "| rmse_truth_mm | 227.63 |",
+            "| rmse_truth_mm | 908.15 | | vo_selected_pct | 100.00 |",
+            "| rmse_truth_mm | 247.44 | | vo_selected_pct | 1.29 |",
+        ],
+        &[
+            "`rmse_truth_mm` is 197 for the raw fixes and 228 filtered",
+            "The odometry alone errs by 908 mm RMS, the filtered UWB by 228 mm, and \
+             self-corrective by 247 mm, with the odometry selected at 1.3 % of the outputs",
+        ],
     ),
     (
         "--out f/vo-ned.csv",

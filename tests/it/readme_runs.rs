@@ -2,6 +2,7 @@
 //! block), held to what those runs print.
 
 use crate::docs::{logged, read, readme_says, table_under};
+use crate::readme_demo::round_text;
 use crate::real_data::{labyrinth, labyrinth_with_odometry, uwb_only};
 use crate::util::{eval_text, fuse_and_eval, ok, repo, scfuse, stdout, Logs, Scratch};
 
@@ -551,4 +552,56 @@ fn the_readme_figures_of_the_beta_noise_floor_are_what_fuse_says() {
             range(&sigmas)
         ),
     ]);
+}
+
+/// "Every method at once": `compare` on the 12-minute flight of six laps, its paired
+/// comparison with row 1 counting places, not visits: the standard errors of the raw
+/// UWB's row and of the hover anchor's at β = 30 mm, over the plan's places.
+#[test]
+fn the_readme_figures_of_compare_by_places_are_what_it_prints() {
+    let d = Scratch::new("readme-compare-places");
+    twelve_minutes(&d);
+    let f = |name: &str| d.s(&format!("f/{name}"));
+    let o = scfuse(&[
+        "compare",
+        "--plan",
+        &f("plan.csv"),
+        "--uwb",
+        &f("uwb.csv"),
+        "--vo",
+        &f("vo.csv"),
+        "--truth",
+        &f("truth.csv"),
+    ]);
+    let printed = stdout(&o);
+    ok(o);
+    let se = |method: &str, reading: &str, beta: &str| -> String {
+        let row: Vec<&str> = printed
+            .lines()
+            .map(|l| {
+                l.trim_matches('|')
+                    .split('|')
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+            })
+            .find(|c| c.len() > 15 && c[0] == method && c[1] == reading && c[2] == beta)
+            .unwrap_or_else(|| panic!("no row {method} {reading} {beta} in:\n{printed}"));
+        round_text(row[15], 2)
+    };
+    // The plan's places: its stops within γ (100 mm) of one another are one place.
+    let plan = scfuse_core::io::read_plan("plan.csv", &d.read("f/plan.csv")).expect("plan");
+    let mut places: Vec<scfuse_core::P2> = Vec::new();
+    for s in &plan {
+        if places.iter().all(|p| (*p - s.p_mm).norm() > 100.0) {
+            places.push(s.p_mm);
+        }
+    }
+    readme_says(&[format!(
+        "the raw UWB's standard error against row 1 is {} mm over its {} places, and the \
+         hover anchor's {} at β = 30 mm, where the {} stops taken one by one",
+        se("uwb", "configured", ""),
+        places.len(),
+        se("self-corrective", "hover-anchored", "30"),
+        plan.len()
+    )]);
 }
