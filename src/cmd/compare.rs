@@ -141,6 +141,14 @@ fn window_places(recordings: &[Recording], gamma_mm: f64) -> Vec<(usize, usize)>
         .collect()
 }
 
+/// How many places `window_places` holds: the clusters of the paired test.
+fn count_places(places: &[(usize, usize)]) -> usize {
+    places
+        .iter()
+        .collect::<std::collections::BTreeSet<_>>()
+        .len()
+}
+
 /// Every row after the first compared with it stop by stop
 /// (`experiment::paired_clustered`): the table's first row is self-corrective at the first
 /// β, as configured, the method a facility weighs the others against. A few millimetres
@@ -264,19 +272,21 @@ pub fn run(a: Args) -> Result<()> {
     }
     let recordings = a.recorded.load(&base)?;
     // Rows in parallel, each on every recording; collected in the rows' order.
+    let places = window_places(&recordings, base.detector.gamma_mm);
     let rows: Vec<Row> = with_paired(
         plan_rows(&a.beta_mm, base.correction.hover_anchor)
             .into_par_iter()
             .map(|r| score(&base, &recordings, r))
             .collect(),
-        &window_places(&recordings, base.detector.gamma_mm),
+        &places,
     );
     let table = format!(
         "every method on {}; stop errors (mm) over the plan's stops, path errors against the \
          ideal path and the truth; Δ: each row's stop errors less row 1's at the same stops \
-         (mean, its standard error, and whether a paired t-test at 95 % over the plan's places \
-         tells it from none):\n{}",
+         (mean, its standard error, and whether a paired t-test at 95 % over {} places tells \
+         it from none; a recording's stops within γ of one another are one place):\n{}",
         described(&recordings),
+        count_places(&places),
         markdown(&rows)
     );
     // With the CSV on standard output (`--out -`), the table for the eye goes to stderr,

@@ -867,6 +867,12 @@ fn compare_counts_the_visits_of_one_place_as_one() {
         "compare", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--truth", &truth, "--out", &out,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // The table says over how many places it tests: the three, not the nine stops.
+    assert!(
+        stdout(&o).contains("a paired t-test at 95 % over 3 places tells it"),
+        "{}",
+        stdout(&o)
+    );
     let csv = d.read("compare.csv");
     let (rows, col) = table(&csv);
     // Each stop's error as eval gives it, for the first row (self-corrective at 30 mm) and

@@ -588,19 +588,13 @@ fn the_readme_figures_of_compare_by_places_are_what_it_prints() {
             .unwrap_or_else(|| panic!("no row {method} {reading} {beta} in:\n{printed}"));
         round_text(row[15], 2)
     };
-    // The plan's places: its stops within γ (100 mm) of one another are one place.
     let plan = scfuse_core::io::read_plan("plan.csv", &d.read("f/plan.csv")).expect("plan");
-    let mut places: Vec<scfuse_core::P2> = Vec::new();
-    for s in &plan {
-        if places.iter().all(|p| (*p - s.p_mm).norm() > 100.0) {
-            places.push(s.p_mm);
-        }
-    }
+    let places = word_after(&printed, "at 95 % over ");
     readme_says(&[format!(
         "the raw UWB's standard error against row 1 is {} mm over its {} places, and the \
          hover anchor's {} at β = 30 mm, where the {} stops taken one by one",
         se("uwb", "configured", ""),
-        places.len(),
+        places,
         se("self-corrective", "hover-anchored", "30"),
         plan.len()
     )]);
