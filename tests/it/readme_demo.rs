@@ -376,6 +376,22 @@ fn the_readme_figures_of_the_fault_options_are_what_demo_prints() {
         row(&robust[2], &["nlos-burst"])[7],
         format!("{:.1}", worst_of_matrix(&robust[2]))
     );
+    // Without the options: the frozen UWB of a long outage, and the VO freeze's restart.
+    let outage = [
+        "uwb-outage-segment-5s",
+        "uwb-outage-segment-10s",
+        "uwb-outage-stop-10s",
+    ]
+    .map(|f| at(&spec[2], f, 7).parse::<f64>().expect("mm"))
+    .into_iter()
+    .fold(0.0, f64::max);
+    readme_says(&[
+        format!("while the drone flies on (worst {outage:.0} mm)"),
+        format!(
+            "at a stop the drone left ~500 mm behind (the {} mm worst)",
+            at(&spec[2], "vo-freeze", 7)
+        ),
+    ]);
 }
 
 /// "A UWB noisier than β": `examples/beta-noise.toml` in the laboratory.
