@@ -1,6 +1,7 @@
-//! The README's figures of `bench/facilities.py` (the 48 random facilities of "A UWB noisier
-//! than β" and of "The static test's threshold flips the β ranking"), held to what the
-//! script prints when it runs the binary under test.
+//! The README's figures of the scripts under `bench/` that score scfuse rather than time
+//! it: `facilities.py` (the 48 random facilities of "A UWB noisier than β" and of "The
+//! static test's threshold flips the β ranking") and `delay_scatter.py` ("A UWB delay left
+//! in the logs"), held to what they print when they run the binary under test.
 
 use crate::docs::{logged, readme_says, table_rows};
 

@@ -1,5 +1,5 @@
-//! The README's figures of `fuse` and `eval` runs its prose gives (rather than a shell
-//! block), held to what those runs print.
+//! The README's figures of the `fuse`, `eval`, `inspect` and `compare` runs its prose gives
+//! (rather than a shell block), held to what those runs print.
 
 use crate::docs::{logged, read, readme_says, table_under};
 use crate::readme_demo::round_text;
@@ -9,22 +9,7 @@ use crate::util::{eval_text, fuse_and_eval, ok, repo, scfuse, stdout, Logs, Scra
 /// `fused` with every time moved by `by` seconds (the README's `awk` line: the first
 /// column, `%.6f`), written to `out`.
 fn shifted(fused: &str, by: f64, out: &str) {
-    let mut text = String::new();
-    for (i, line) in std::fs::read_to_string(fused)
-        .expect("fused")
-        .lines()
-        .enumerate()
-    {
-        match (i, line.split_once(',')) {
-            (0, _) | (_, None) => text.push_str(line),
-            (_, Some((t, rest))) => {
-                let t: f64 = t.parse().expect("a time");
-                text.push_str(&format!("{:.6},{rest}", t + by));
-            }
-        }
-        text.push('\n');
-    }
-    std::fs::write(out, text).expect("write");
+    rewrite(fused, out, |l| l[0] = format!("{:.6}", num(l, 0) + by));
 }
 
 /// The 12-minute flight of `examples/lab-12min.toml`, simulated into the folder `f` of `d`.
