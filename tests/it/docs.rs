@@ -600,8 +600,9 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     (
         "--out f/vo-ned.csv",
         None,
-        "the VO looks mirrored against the UWB: over the first 30 s, a rigid fit to 785 UWB \
-         fixes leaves 305 mm RMS, the same fit to the VO with its y negated 86 mm",
+        "warning: at 30.002 s: the VO looks mirrored against the UWB: over the first 30 s, a \
+         rigid fit to 785 UWB fixes leaves 305 mm RMS, the same fit to the VO with its y \
+         negated 86 mm",
     ),
     (
         "> f/uwb-late.csv",
