@@ -12,6 +12,14 @@ fn shifted(fused: &str, by: f64, out: &str) {
     rewrite(fused, out, |l| l[0] = format!("{:.6}", num(l, 0) + by));
 }
 
+/// `--plan`, `--uwb` and `--vo` with the logs `simulate` wrote into the folder `dir` of `d`.
+fn the_logs(d: &Scratch, dir: &str) -> Vec<String> {
+    ["plan", "uwb", "vo"]
+        .iter()
+        .flat_map(|k| [format!("--{k}"), d.s(&format!("{dir}/{k}.csv"))])
+        .collect()
+}
+
 /// The 12-minute flight of `examples/lab-12min.toml`, simulated into the folder `f` of `d`.
 fn twelve_minutes(d: &Scratch) {
     ok(scfuse(&[
@@ -547,17 +555,10 @@ fn the_readme_figures_of_compare_by_places_are_what_it_prints() {
     let d = Scratch::new("readme-compare-places");
     twelve_minutes(&d);
     let f = |name: &str| d.s(&format!("f/{name}"));
-    let o = scfuse(&[
-        "compare",
-        "--plan",
-        &f("plan.csv"),
-        "--uwb",
-        &f("uwb.csv"),
-        "--vo",
-        &f("vo.csv"),
-        "--truth",
-        &f("truth.csv"),
-    ]);
+    let mut args = vec!["compare".to_string()];
+    args.extend(the_logs(&d, "f"));
+    args.extend(["--truth".to_string(), f("truth.csv")]);
+    let o = scfuse(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let printed = stdout(&o);
     ok(o);
     let se = |method: &str, reading: &str, beta: &str| -> String {
@@ -582,5 +583,67 @@ fn the_readme_figures_of_compare_by_places_are_what_it_prints() {
         places,
         se("self-corrective", "hover-anchored", "30"),
         plan.len()
+    )]);
+}
+
+/// "Corrections from the anchor": why the anchor's corrections need
+/// `correction.uwb_lost_vo_after_s`. On the worst case of seed 24 with a 10 s UWB outage
+/// from an arrival, stop 9's error with the anchor's corrections alone, with SPEC's
+/// corrections under the anchor, and with both options of `examples/beyond-spec.toml`.
+#[test]
+fn the_readme_figures_of_the_anchors_corrections_in_an_outage_are_what_eval_prints() {
+    let d = Scratch::new("readme-outage-24");
+    ok(scfuse(&[
+        "simulate",
+        "--fault",
+        "uwb-outage-stop-10s",
+        "--seed",
+        "24",
+        "--out",
+        &d.s("o"),
+    ]));
+    let f = |name: &str| d.s(&format!("o/{name}"));
+    let stop9 = |config: &str| -> f64 {
+        let (out, stops) = (f(&format!("f-{config}.csv")), f(&format!("s-{config}.csv")));
+        let mut args = vec![
+            "fuse".to_string(),
+            "--config".to_string(),
+            repo(&format!("examples/{config}.toml")),
+        ];
+        args.extend(the_logs(&d, "o"));
+        args.extend([
+            "--out".to_string(),
+            out.clone(),
+            "--stops".to_string(),
+            stops.clone(),
+        ]);
+        ok(scfuse(&args.iter().map(String::as_str).collect::<Vec<_>>()));
+        let o = scfuse(&[
+            "eval",
+            "--plan",
+            &f("plan.csv"),
+            "--truth",
+            &f("truth.csv"),
+            &out,
+            "--stops",
+            &stops,
+        ]);
+        let printed = stdout(&o);
+        ok(o);
+        printed
+            .lines()
+            .find_map(|l| l.strip_prefix("| 9 | "))
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|e| e.parse().ok())
+            .unwrap_or_else(|| panic!("no stop 9 in:\n{printed}"))
+    };
+    let (corrects, spec, beyond) = (
+        stop9("hover-anchor-corrects"),
+        stop9("hover-anchor"),
+        stop9("beyond-spec"),
+    );
+    readme_says(&[format!(
+        "stop 9 errs by {corrects:.0} mm, against {spec:.0} mm with SPEC's corrections \
+         (`examples/hover-anchor.toml`) and {beyond:.0} mm with `examples/beyond-spec.toml`"
     )]);
 }
