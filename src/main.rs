@@ -6,6 +6,37 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::Parser;
 
+/// A diagnostic line on standard error (`eprintln!`'s arguments) that cannot panic: when
+/// standard error is gone (its reader closed, as in `scfuse fuse … 2>&1 | head`), the line
+/// is dropped and the run goes on, since its output files and exit code do not depend on
+/// it. `eprintln!` panics there (exit code 101).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// `print!` for a command's report on standard output, as a `Result`: a reader that stopped
+/// reading (`| head`) ends the command quietly with exit code 141 (`main`), where `print!`
+/// would panic.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($arg)*)
+            .map_err(|e| anyhow::Error::new(e).context("writing to standard output"))
+    }};
+}
+
+/// [`out!`] with a line break.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*)
+            .map_err(|e| anyhow::Error::new(e).context("writing to standard output"))
+    }};
+}
+
 mod affinity;
 mod cmd;
 mod files;
@@ -28,7 +59,7 @@ fn main() -> ExitCode {
         Err(e) => {
             // One line with the cause chain (SPEC §13).
             let msg = format!("{e:#}").replace('\n', " ");
-            eprintln!("scfuse: error: {msg}");
+            say!("scfuse: error: {msg}");
             ExitCode::from(1)
         }
     }
@@ -55,7 +86,7 @@ fn usage_error(e: &clap::Error) -> ExitCode {
         let _ = e.print();
         return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
     }
-    eprintln!("scfuse: {}", one_line(&e.render().to_string()));
+    say!("scfuse: {}", one_line(&e.render().to_string()));
     ExitCode::from(2)
 }
 

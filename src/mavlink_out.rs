@@ -445,7 +445,7 @@ impl Link {
                 Ok(t) => {
                     self.transport = Some(t);
                     self.reopened += 1;
-                    eprintln!("scfuse: MAVLink link {} open again", self.addr);
+                    say!("scfuse: MAVLink link {} open again", self.addr);
                 }
                 Err(_) => self.next_open = now + self.reopen_every,
             }
@@ -465,7 +465,7 @@ impl Link {
                 self.failures_in_a_row = 0;
                 if !delivered {
                     if self.undelivered == 0 {
-                        eprintln!(
+                        say!(
                             "scfuse: MAVLink link {}: no peer to send to yet (a udpin link \
                              sends to whoever sent to it last); its messages are counted as \
                              undelivered (mavlink_undelivered) until one does",
@@ -483,7 +483,7 @@ impl Link {
                     self.failures_in_a_row = 0;
                     self.transport = None;
                     self.next_open = now;
-                    eprintln!(
+                    say!(
                         "scfuse: MAVLink link {}: {BROKEN_AFTER} sends in a row failed \
                          ({e}); opening it again, at most every {:.1} s",
                         self.addr,

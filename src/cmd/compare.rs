@@ -292,9 +292,9 @@ pub fn run(a: Args) -> Result<()> {
     // With the CSV on standard output (`--out -`), the table for the eye goes to stderr,
     // so that standard output holds the CSV alone.
     if a.out.as_deref().is_some_and(|o| o.as_os_str() == "-") {
-        eprint!("{table}");
+        say!("{}", table.strip_suffix('\n').unwrap_or(&table));
     } else {
-        print!("{table}");
+        out!("{table}")?;
     }
     if let Some(out) = &a.out {
         crate::files::write(out, &csv(&rows, recordings.len()))?;
@@ -341,7 +341,7 @@ pub fn run(a: Args) -> Result<()> {
             &figs,
         );
         crate::files::write(&dir.join("report.html"), &html)?;
-        eprintln!(
+        say!(
             "scfuse: figures of {} and report.html in {}",
             first.name,
             dir.display()

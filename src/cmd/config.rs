@@ -25,6 +25,6 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         crate::files::config(&a.check)?.to_toml_commented()
     };
-    print!("{text}");
+    out!("{text}")?;
     Ok(())
 }

@@ -120,10 +120,10 @@ pub fn run(a: Args) -> Result<()> {
         .collect();
     let table = report::table(&rows, &averages);
     let md = report::markdown(&table);
-    print!("{md}");
+    out!("{md}")?;
     let betas = beta_comparison(&results, &a.beta_mm);
     if let Some(b) = &betas {
-        print!("\n{}", b.markdown());
+        out!("\n{}", b.markdown())?;
     }
     crate::files::write(&a.out.join("table.csv"), &report::csv(&table))?;
     crate::files::write(
@@ -151,11 +151,11 @@ pub fn run(a: Args) -> Result<()> {
             a.seed,
             !a.serial,
         );
-        print!(
+        out!(
             "\n## Fault matrix\n\n{}\n\n{}",
             fault_text.intro,
             report::fault_markdown(&rows, &fault_text)
-        );
+        )?;
         crate::files::write(&a.out.join("faults.csv"), &report::fault_csv(&rows))?;
         rows
     };
@@ -183,7 +183,7 @@ pub fn run(a: Args) -> Result<()> {
         );
         crate::files::write(&a.out.join("report.html"), &html)?;
     }
-    eprintln!(
+    say!(
         "scfuse: wrote {} in {:.1} s",
         a.out.display(),
         started.elapsed().as_secs_f64()

@@ -167,7 +167,7 @@ pub fn run(a: Args) -> Result<()> {
         .chain(lag.as_ref().and_then(|d| lag_warning(d, "the output")))
         .collect();
     for w in &warnings {
-        eprintln!("scfuse: warning: {w}");
+        say!("scfuse: warning: {w}");
     }
     let m = evaluate(&plan, &truth, &fused, stops.as_deref(), restarts);
     // `evaluate` has the share at the mission's bound; another bound takes a pass of its own.
@@ -182,12 +182,12 @@ pub fn run(a: Args) -> Result<()> {
         vo_err_axis_mm: source_err_axis(&fused, &truth, scfuse_core::types::Source::Vo),
     };
     if a.json {
-        println!(
+        outln!(
             "{}",
             json(&m, stops.is_some(), &beyond, lag.as_ref(), &warnings)
-        );
+        )?;
     } else {
-        print!("{}", report(&m, stops.is_some(), &beyond, lag.as_ref()));
+        out!("{}", report(&m, stops.is_some(), &beyond, lag.as_ref()))?;
     }
     Ok(())
 }

@@ -155,7 +155,7 @@ pub fn run(a: Args) -> Result<()> {
         let vo = crate::files::vo(&a.vo)?;
         let (fixed, vo, pre) = run::prepare(&cfg, &uwb, &vo);
         for e in &pre {
-            eprintln!("scfuse: {}", estimate_note(&e.kind));
+            say!("scfuse: {}", estimate_note(&e.kind));
         }
         let out = run::replay_prepared(cfg.method, &fixed, &plan, &uwb, &vo, pre);
         crate::files::write(&a.out, &io::write_fused(&out.estimates))?;
@@ -181,7 +181,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     if let Some(p) = &a.stops {
         if !cfg.method.has_detector() {
-            eprintln!(
+            say!(
                 "scfuse: note: {} has no stop detector; {} holds the header only",
                 cfg.method,
                 p.display()
@@ -190,25 +190,25 @@ pub fn run(a: Args) -> Result<()> {
         crate::files::write(p, &io::write_stops(&out.stops))?;
     }
     for note in rate_notes(out.rate_rules, &cfg) {
-        eprintln!("scfuse: note: {note}");
+        say!("scfuse: note: {note}");
     }
     let w = &out.warnings;
     for (t, message) in &w.first {
-        eprintln!("scfuse: warning: at {t:.3} s: {message}");
+        say!("scfuse: warning: at {t:.3} s: {message}");
     }
     let shown = w.first.len() + w.whole.len();
     if w.total > shown {
-        eprintln!(
+        say!(
             "scfuse: warning: {} more warnings; --events FILE keeps them all",
             w.total - shown
         );
     }
     for (t, message) in &w.whole {
-        eprintln!("scfuse: warning: at {t:.3} s: {message}");
+        say!("scfuse: warning: at {t:.3} s: {message}");
     }
     let st = out.stats;
     if st.out_of_order + st.non_finite > 0 {
-        eprintln!(
+        say!(
             "scfuse: warning: {} samples dropped ({} out of order, {} non-finite); see the warning events",
             st.out_of_order + st.non_finite,
             st.out_of_order,
@@ -216,13 +216,13 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     if st.zeros_skipped > 0 {
-        eprintln!(
+        say!(
             "scfuse: note: {} UWB fixes at exactly (0, 0) skipped (ekf.skip_zero_fixes)",
             st.zeros_skipped
         );
     }
     if st.repeats_skipped > 0 {
-        eprintln!(
+        say!(
             "scfuse: note: {} UWB fixes skipped, each repeating the position of the fix before it exactly (ekf.skip_repeats)",
             st.repeats_skipped
         );

@@ -121,9 +121,9 @@ impl Args {
 
 fn tell(name: &str, n: usize, r: &Report) {
     for note in &r.notes {
-        eprintln!("scfuse: {name}: {note}");
+        say!("scfuse: {name}: {note}");
     }
-    eprintln!(
+    say!(
         "scfuse: {name}: {} read, {} written{}",
         counted(r.rows, "rows"),
         counted(n, "samples"),

@@ -55,11 +55,11 @@ pub fn run(a: Args) -> Result<()> {
     let found = inspect(&cfg, &uwb, &vo, &plan);
     let (lines, warnings) = report(&cfg, &found, &plan, &a);
     if a.json {
-        println!("{}", json(&cfg, &found, &warnings));
+        outln!("{}", json(&cfg, &found, &warnings))?;
     } else {
-        print!("{lines}");
+        out!("{lines}")?;
         for w in warnings {
-            println!("warning: {w}");
+            outln!("warning: {w}")?;
         }
     }
     Ok(())

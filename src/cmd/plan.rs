@@ -45,7 +45,7 @@ pub fn run(a: Args) -> Result<()> {
         })
         .collect();
     crate::files::write(&a.out, &io::write_plan(&plan))?;
-    eprintln!(
+    say!(
         "scfuse: {} stops written to {}",
         plan.len(),
         a.out.display()

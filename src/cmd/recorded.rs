@@ -107,10 +107,10 @@ impl Recorded {
                     &logs.vo,
                 );
                 for w in warnings {
-                    eprintln!("scfuse: warning: {name}: {w}");
+                    say!("scfuse: warning: {name}: {w}");
                 }
                 if let Some(w) = truth_clock_warning(cfg, &logs) {
-                    eprintln!("scfuse: warning: {name}: {w}");
+                    say!("scfuse: warning: {name}: {w}");
                 }
                 Ok(Recording { name, logs })
             })

@@ -77,7 +77,7 @@ pub fn run(a: Args) -> Result<()> {
     w("truth.csv", io::write_truth(&logs.truth))?;
     w("plan.csv", io::write_plan(&logs.plan))?;
     w("scenario.toml", sc.to_toml())?;
-    eprintln!(
+    say!(
         "scfuse: simulated {} case, seed {}: {} UWB fixes, {} VO samples, {:.1} s, VO scale at surface X {:.2}, anchor loss at stops {:?}",
         a.case.name(),
         a.seed,

@@ -202,7 +202,7 @@ impl<W: Write> Sinks<W> {
             Ok(()) => Ok(()),
             // A builder of MAVLink messages: the fused position goes to an autopilot.
             Err(e) if self.vpe.is_some() => {
-                eprintln!(
+                say!(
                     "scfuse: warning: writing standard output failed ({e}); its lines are \
                      dropped from now on (counted as stdout_lines_lost), and MAVLink goes on"
                 );
@@ -262,9 +262,7 @@ impl<W: Write> Sinks<W> {
             Ok(c) => self.children.push((c, index, t)),
             Err(e) => {
                 self.restart_cmd_errors += 1;
-                eprintln!(
-                    "scfuse: --on-restart for stop {index} at {t:.3} s could not be run: {e}"
-                );
+                say!("scfuse: --on-restart for stop {index} at {t:.3} s could not be run: {e}");
             }
         }
     }
@@ -279,15 +277,13 @@ impl<W: Write> Sinks<W> {
                 Ok(Some(status)) => {
                     if !status.success() {
                         failed += 1;
-                        eprintln!(
-                            "scfuse: --on-restart for stop {index} at {t:.3} s failed: {status}"
-                        );
+                        say!("scfuse: --on-restart for stop {index} at {t:.3} s failed: {status}");
                     }
                     false
                 }
                 Err(e) => {
                     failed += 1;
-                    eprintln!("scfuse: --on-restart for stop {index} at {t:.3} s: {e}");
+                    say!("scfuse: --on-restart for stop {index} at {t:.3} s: {e}");
                     false
                 }
             });
@@ -305,7 +301,7 @@ impl<W: Write> Sinks<W> {
             self.reap();
         }
         if !self.children.is_empty() {
-            eprintln!(
+            say!(
                 "scfuse: {} --on-restart command(s) still running at the end of the stream \
                  (not waited for)",
                 self.children.len()
@@ -326,14 +322,14 @@ impl<W: Write> Sinks<W> {
 fn live(mut cfg: Config) -> Config {
     if matches!(cfg.time.uwb_delay_s, DelaySetting::Auto(_)) {
         if cfg.time.delay_check_s > 0.0 {
-            eprintln!(
+            say!(
                 "scfuse: time.uwb_delay_s = \"auto\": stream estimates the UWB delay over \
                  the first {} s of the records (time.delay_check_s) and takes it on from \
                  there (a delay_estimate event); replay estimates it over the whole log",
                 cfg.time.delay_check_s
             );
         } else {
-            eprintln!(
+            say!(
                 "scfuse: warning: time.uwb_delay_s = \"auto\" with time.delay_check_s = 0 \
                  has no window to estimate the delay over live, and is taken as 0 by stream"
             );
@@ -341,7 +337,7 @@ fn live(mut cfg: Config) -> Config {
         }
     }
     if cfg.correction.vo_frame == VoFrame::Estimate {
-        eprintln!(
+        say!(
             "scfuse: warning: correction.vo_frame = \"estimate\" fits the whole log and is \
              taken as \"world\" by stream; a rotation or mirror of the VO frame is measured \
              over the first correction.frame_fit_s seconds and reported (--vo-frame session \
@@ -380,7 +376,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(hold_s) = engine.hold_s() {
         let t = &cfg.time;
-        eprintln!(
+        say!(
             "scfuse: time.uwb_delay_s = {}, time.vo_delay_s = {} and time.arrival_jitter_s = \
              {} applied: records are held up to {} s (of their own time) to be merged on the \
              corrected times, and the estimates come that much later (README, \"On the \
@@ -434,7 +430,7 @@ pub fn run(a: Args) -> Result<()> {
                 bail!("--listen {addr} is not a loopback address; add --allow-remote to accept records from the network");
             }
             let sock = UdpSocket::bind(addr).with_context(|| format!("cannot listen on {addr}"))?;
-            eprintln!(
+            say!(
                 "scfuse: listening on udp {}",
                 sock.local_addr().map_or(addr, |a| a)
             );
@@ -628,7 +624,7 @@ fn summary<W: Write>(engine: &StreamEngine, sinks: &Sinks<W>, udp_dropped: u64, 
     if st.zeros_skipped > 0 {
         line.push_str(&format!(" uwb_zeros_skipped={}", st.zeros_skipped));
     }
-    eprintln!("{line}");
+    say!("{line}");
 }
 
 #[cfg(test)]

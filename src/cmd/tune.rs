@@ -450,19 +450,19 @@ pub fn run(a: Args) -> Result<()> {
             "Δ within 5 cm vs rank 1 %",
         ),
     };
-    println!(
+    outln!(
         "{} settings scored on {source}; best first by {by_what} (full list in {}):",
         points.len(),
         a.out.join("tune.csv").display()
-    );
-    println!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | W s | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | at stops within 5 cm % | restarts | missed | {delta} | ± (SE) | told apart |");
-    println!(
+    )?;
+    outln!("| rank | α mm | β mm | γ mm | K1 | K2 | reading | k_sig | W s | hover anchor | gate k | β noise k | stop err mean | sd | path RMSE | at stops within 5 cm % | restarts | missed | {delta} | ± (SE) | told apart |")?;
+    outln!(
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    );
+    )?;
     let against = against_best(&ranked, by);
     for (i, s) in ranked.iter().take(5).enumerate() {
         let (p, m) = (&s.point, &s.summary);
-        println!(
+        outln!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
             i + 1,
             p.alpha_mm,
@@ -484,27 +484,27 @@ pub fn run(a: Args) -> Result<()> {
             m.restarts,
             m.stops_missed,
             crate::report::paired_cells(against[i]).join(" | ")
-        );
+        )?;
     }
     let tested: Vec<bool> = against
         .iter()
         .filter_map(|p| p.and_then(|p| p.told_apart()))
         .collect();
     if !tested.is_empty() {
-        println!(
+        outln!(
             "{} of the other {} settings are not told apart from rank 1 over these {} flights (paired t-test, 95 %; tune.csv has every one)",
             tested.iter().filter(|&&t| !t).count(),
             tested.len(),
             ranked.first().map_or(0, |b| b.trials)
-        );
+        )?;
     }
     for &b in &grid.beta_mm {
         if let Some(e) = err(&|p| p.beta_mm == b) {
-            println!("best at β = {b} mm: {e:.2} mm mean stop error");
+            outln!("best at β = {b} mm: {e:.2} mm mean stop error")?;
         }
     }
     if let Some(line) = beta_at_best(&scored, ranked.first(), &grid.beta_mm) {
-        println!("{line}");
+        outln!("{line}")?;
     }
     if let Some(pair) = beta_pair(&scored, ranked.first(), &grid.beta_mm) {
         plots::save(

@@ -1,6 +1,8 @@
 //! SPEC §9: every kind of bad input exits 1 with one line naming file, line and column.
 
-use crate::util::{fuse, scfuse, scfuse_piped, simulated, stderr, stdout, Scratch};
+use std::io::{BufReader, Read};
+
+use crate::util::{fuse, ok, scfuse, scfuse_piped, simulated, stderr, stdout, Scratch};
 
 const PLAN: &str = "x_mm,y_mm\n0,0\n1000,0\n";
 const UWB: &str = "t_s,x_mm,y_mm\n0.00,0,0\n0.04,1,1\n";
@@ -766,4 +768,101 @@ fn standard_output_serves_one_output_and_a_reader_may_stop_early() {
     let out = child.wait_with_output().expect("wait");
     assert_eq!(out.status.code(), Some(141), "{}", stderr(&out));
     assert_eq!(stderr(&out), "", "quiet");
+}
+
+/// Standard error whose reader is gone (`scfuse fuse … 2>&1 | head -1`): the warnings are
+/// dropped, never a panic (`eprintln!` panics there, exit code 101, as `fuse` did on a
+/// run with many warnings before session 41), and the run's files and exit code are what
+/// they are with standard error read.
+#[test]
+fn a_closed_standard_error_loses_the_warnings_but_not_the_run() {
+    let d = Scratch::new("closed-stderr");
+    let [plan, uwb, vo, _] = simulated(&d);
+    // The first 2 s of each log: every later stop is missed, one warning each.
+    let head = |path: &str, rows: usize, name: &str| {
+        let text = std::fs::read_to_string(path).expect("log");
+        let kept: String = text.lines().take(rows).map(|l| format!("{l}\n")).collect();
+        d.write(name, &kept)
+    };
+    let (uwb, vo) = (head(&uwb, 60, "uwb-2s.csv"), head(&vo, 400, "vo-2s.csv"));
+    let run = |out: &str, read_stderr: bool| {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scfuse"))
+            .args([
+                "fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--out", out,
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        let err = child.stderr.take().expect("stderr");
+        let said = if read_stderr {
+            let mut s = String::new();
+            BufReader::new(err).read_to_string(&mut s).expect("stderr");
+            s
+        } else {
+            // The reader is gone before the first warning.
+            drop(err);
+            String::new()
+        };
+        (child.wait().expect("wait"), said)
+    };
+    let (read, said) = run(&d.s("read.csv"), true);
+    assert!(read.success(), "{said}");
+    assert!(said.matches("missed").count() > 10, "{said}");
+    let (closed, _) = run(&d.s("closed.csv"), false);
+    assert_eq!(
+        closed.code(),
+        Some(0),
+        "exit status with standard error closed"
+    );
+    assert_eq!(d.read("closed.csv"), d.read("read.csv"));
+}
+
+/// Standard output whose reader is gone, for the commands that print a report (`demo`,
+/// `tune`, `eval`, `inspect`, `compare`, `config`): exit code 141, quietly, or success when
+/// the report was all written before the reader left; never a panic.
+#[test]
+fn a_report_to_a_closed_standard_output_ends_quietly() {
+    let d = Scratch::new("closed-stdout");
+    let [plan, uwb, vo, truth] = simulated(&d);
+    ok(scfuse(&[
+        "fuse",
+        "--plan",
+        &plan,
+        "--uwb",
+        &uwb,
+        "--vo",
+        &vo,
+        "--out",
+        &d.s("f.csv"),
+    ]));
+    let fused = d.s("f.csv");
+    let (demo, tune) = (d.s("demo"), d.s("tune"));
+    let commands: [Vec<&str>; 6] = [
+        vec!["demo", "--trials", "1", "--no-figures", "--out", &demo],
+        vec!["tune", "--trials", "1", "--out", &tune],
+        vec!["eval", "--plan", &plan, "--truth", &truth, &fused],
+        vec!["inspect", "--plan", &plan, "--uwb", &uwb, "--vo", &vo],
+        vec![
+            "compare", "--plan", &plan, "--uwb", &uwb, "--vo", &vo, "--truth", &truth,
+        ],
+        vec!["config", "--defaults"],
+    ];
+    for args in commands {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scfuse"))
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("wait");
+        let err = stderr(&out);
+        assert!(
+            matches!(out.status.code(), Some(0 | 141)) && !err.contains("panicked"),
+            "scfuse {}: {:?}: {err}",
+            args[0],
+            out.status
+        );
+    }
 }
