@@ -1,5 +1,8 @@
 //! `scfuse`: the command line of scfuse (SPEC §13). The algorithms live in `scfuse-core`;
 //! this binary owns argument parsing, files, reports and streaming.
+// Standard output and error go through `out!`/`outln!` and `say!`, which cannot panic when
+// their reader has gone; `print!` and `eprint!` would.
+#![warn(clippy::print_stdout, clippy::print_stderr)]
 
 use std::process::ExitCode;
 
