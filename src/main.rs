@@ -27,7 +27,7 @@ macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
         write!(std::io::stdout(), $($arg)*)
-            .map_err(|e| anyhow::Error::new(e).context("writing to standard output"))
+            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
     }};
 }
 
@@ -36,7 +36,7 @@ macro_rules! outln {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
         writeln!(std::io::stdout(), $($arg)*)
-            .map_err(|e| anyhow::Error::new(e).context("writing to standard output"))
+            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
     }};
 }
 
@@ -54,7 +54,15 @@ fn main() -> ExitCode {
         Err(e) => return usage_error(&e),
     };
     let may_be_cut = cli.output_may_be_cut();
-    match cmd::run(cli) {
+    // What `out!` left in standard output's buffer (a report without a last line break) is
+    // written here, so that its failure is an error too, not lost at exit.
+    let done = cmd::run(cli).and_then(|()| {
+        use std::io::Write as _;
+        std::io::stdout()
+            .flush()
+            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
+    });
+    match done {
         Ok(()) => ExitCode::SUCCESS,
         // A reader of standard output that stopped reading (`scfuse fuse --out - | head`):
         // quiet, as a Unix tool killed by SIGPIPE is, with its exit code (128 + 13).

@@ -820,7 +820,8 @@ fn a_closed_standard_error_loses_the_warnings_but_not_the_run() {
 
 /// Standard output whose reader is gone, for the commands that print a report (`demo`,
 /// `tune`, `eval`, `inspect`, `compare`, `config`): exit code 141, quietly, or success when
-/// the report was all written before the reader left; never a panic.
+/// the report was all written before the reader left; never a panic. One that cannot be
+/// written (`/dev/full`) is an error in one line, exit code 1.
 #[test]
 fn a_report_to_a_closed_standard_output_ends_quietly() {
     let d = Scratch::new("closed-stdout");
@@ -861,6 +862,24 @@ fn a_report_to_a_closed_standard_output_ends_quietly() {
         assert!(
             matches!(out.status.code(), Some(0 | 141)) && !err.contains("panicked"),
             "scfuse {}: {:?}: {err}",
+            args[0],
+            out.status
+        );
+        // A standard output that cannot be written (a full disk) is an error, in one line.
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_scfuse"))
+            .args(&args)
+            .stdout(full)
+            .output()
+            .expect("run");
+        let err = stderr(&out);
+        assert!(
+            out.status.code() == Some(1)
+                && err.ends_with("scfuse: error: writing standard output: No space left on device (os error 28)\n"),
+            "scfuse {} to /dev/full: {:?}: {err}",
             args[0],
             out.status
         );
