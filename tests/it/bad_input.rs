@@ -95,6 +95,29 @@ fn non_finite_numbers() {
         6,
         "finite number",
     );
+    // Finite, but no sensor's: a logger's 32-bit float maximum for a failed fix, in the
+    // UWB log, the VO log and the plan (in metres there).
+    expect_error(
+        fuse_with(PLAN, "t_s,x_mm,y_mm\n0,0,0\n0.04,1,3.4028235e38\n", VO, None),
+        "uwb.csv",
+        3,
+        8,
+        "expected a length within ±1e15 mm",
+    );
+    expect_error(
+        fuse_with(PLAN, UWB, "t_s,x_mm,y_mm\n0,0,0\n0.005,-1e300,0\n", None),
+        "vo.csv",
+        3,
+        7,
+        "expected a length within ±1e15 mm",
+    );
+    expect_error(
+        fuse_with("x_m,y_m\n0,0\n1e13,0\n", UWB, VO, None),
+        "plan.csv",
+        3,
+        1,
+        "expected a length within ±1e15 mm",
+    );
 }
 
 #[test]

@@ -7,6 +7,7 @@
 //! no allocation per row.
 
 use crate::error::{quote, Error};
+use crate::types::MAX_LENGTH_MM;
 
 /// What a column holds and how its name is matched.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,6 +96,8 @@ pub struct Col {
     pub name: String,
     /// Whether an empty field is an error.
     pub required: bool,
+    /// Whether the column is a length, held to [`MAX_LENGTH_MM`].
+    pub length: bool,
 }
 
 /// Where each spec'd column sits.
@@ -201,7 +204,19 @@ impl Row<'_> {
                 } else {
                     v * scale
                 };
-                if v.is_finite() {
+                if c.length && v.abs() > MAX_LENGTH_MM {
+                    // Past the bound, but finite: a logger's number for a failed fix.
+                    Err(Error::parse(
+                        self.file,
+                        self.line,
+                        char_col(self.text, at),
+                        format!(
+                            "column {name}: expected a length within ±1e15 mm, found {} (a \
+                             logger's value for a failed fix?)",
+                            quote(text)
+                        ),
+                    ))
+                } else if v.is_finite() {
                     Ok(Some(v))
                 } else {
                     Err(Error::parse(
@@ -786,6 +801,7 @@ impl<'s> Reader<'s> {
                             scale: 1.0,
                             name: default_name(s),
                             required: s.required,
+                            length: matches!(s.kind, Kind::Length),
                         })
                     })
                     .collect(),
@@ -918,6 +934,7 @@ fn header(
                     scale,
                     name: name.to_string(),
                     required: s.required,
+                    length: matches!(s.kind, Kind::Length),
                 });
             }
         }
@@ -1391,6 +1408,29 @@ mod tests {
         assert_eq!(v, vec![(1.0, 15.0, None), (2.0, 20.0, None)]);
         let v = collect("t_us,x_m,q\r\n5,0.001,3\r\n").expect("ok");
         assert_eq!(v, vec![(5e-6, 1.0, Some(3.0))]);
+    }
+
+    /// A length past [`MAX_LENGTH_MM`] (a logger's 3.4e38 for a failed fix) is refused where
+    /// it stands, in any unit; the bound itself, and a time of any size, are read.
+    #[test]
+    fn a_length_past_the_bound_is_refused_where_it_stands() {
+        let e = collect("t_s,x_mm\n0,1\n1,3.4028235e38\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "f.csv:3:3: column x_mm: expected a length within ±1e15 mm, found \"3.4028235e38\" \
+             (a logger's value for a failed fix?)"
+        );
+        let e = collect("t_s,x_m\n0,-2e12\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("f.csv:2:3: column x_m: expected a length within"),
+            "{e}"
+        );
+        let v = collect("t_s,x_mm\n0,1e15\n1,-999999999999999\n").expect("within the bound");
+        assert_eq!(v[0].1, 1e15);
+        assert_eq!(v[1].1, -999_999_999_999_999.0);
+        assert_eq!(collect("t_s,x_mm\n1e300,1\n").expect("a time")[0].0, 1e300);
     }
 
     #[test]

@@ -59,9 +59,24 @@ fn opt_finite(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
     v.map(|v| finite(name, v)).transpose()
 }
 
+/// A length of a record: finite and within [`crate::types::MAX_LENGTH_MM`], as the CSV
+/// readers hold a log's.
+fn length(name: &str, v: f64) -> Result<f64, String> {
+    if v.abs() <= crate::types::MAX_LENGTH_MM {
+        Ok(v)
+    } else if v.is_finite() {
+        Err(format!("{name}: expected a length within ±1e15 mm"))
+    } else {
+        Err(format!("{name}: expected a finite number"))
+    }
+}
+
 fn build(sensor: &str, t: f64, x: f64, y: f64, r: Option<&Raw>) -> Result<Sample, String> {
-    let (t, x, y) = (finite("t_s", t)?, finite("x_mm", x)?, finite("y_mm", y)?);
-    let z = opt_finite("z_mm", r.and_then(|r| r.z_mm))?;
+    let (t, x, y) = (finite("t_s", t)?, length("x_mm", x)?, length("y_mm", y)?);
+    let z = r
+        .and_then(|r| r.z_mm)
+        .map(|z| length("z_mm", z))
+        .transpose()?;
     match sensor {
         "uwb" => Ok(Sample::Uwb(UwbSample {
             t_s: t,
@@ -1188,6 +1203,10 @@ mod tests {
             br#"{"sensor":"uwb","t_s":"0","x_mm":0,"y_mm":0}"#,
             br#"{"sensor":"vo","t_s":0,"x_mm":0,"y_mm":0,"confidence":9}"#,
             br#"{"sensor":"uwb","t_s":1e999,"x_mm":0,"y_mm":0}"#,
+            // A length no sensor gives (a logger's 3.4e38 for a failed fix).
+            b"uwb,0,3.4028235e38,0",
+            br#"{"sensor":"vo","t_s":0,"x_mm":0,"y_mm":-1e300}"#,
+            br#"{"sensor":"uwb","t_s":0,"x_mm":0,"y_mm":0,"z_mm":1e16}"#,
             b"\xff\xfe",
             b"{",
         ] {
@@ -1197,6 +1216,11 @@ mod tests {
                 String::from_utf8_lossy(bad)
             );
         }
+        assert_eq!(
+            parse_line(b"uwb,0,3.4028235e38,0"),
+            Err("x_mm: expected a length within ±1e15 mm".to_string())
+        );
+        assert!(parse_line(b"uwb,0,1e15,-1e15").is_ok(), "the bound itself");
         // A JSON fault is placed by its column in the input line, leading blanks counted
         // (serde's own position counts within the trimmed record, always its line 1).
         assert_eq!(

@@ -10,6 +10,13 @@ pub fn p2(x: f64, y: f64) -> P2 {
     P2::new(x, y)
 }
 
+/// The largest length (mm) a log may give, a million kilometres, beyond SPEC §3: no
+/// sensor of a facility measures that far, and some loggers write a huge number such as
+/// 3.4e38, a 32-bit float's largest, for a fix that failed. Past it the squares and sums
+/// of the filter and of the checks overflow to infinity. Every plain decimal of up to 15
+/// digits (the readers' fast path) lies within it.
+pub const MAX_LENGTH_MM: f64 = 1e15;
+
 /// The median of `values` (the upper one of an even count), using `scratch`; `values`
 /// must not be empty.
 pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {
