@@ -424,7 +424,8 @@ fn import_refuses_an_option_its_format_does_not_read() {
 }
 
 /// A number that overflows once converted to internal units (metres to millimetres) is
-/// an error at its cell, not an infinity passed on.
+/// an error at its cell, not an infinity passed on: a length past the bound of every
+/// length.
 #[test]
 fn a_number_that_overflows_in_millimetres() {
     expect_error(
@@ -432,7 +433,7 @@ fn a_number_that_overflows_in_millimetres() {
         "uwb.csv",
         3,
         6,
-        "overflows",
+        "expected a length within ±1e15 mm, found \"1e307\"",
     );
 }
 
