@@ -98,7 +98,12 @@ fn non_finite_numbers() {
     // Finite, but no sensor's: a logger's 32-bit float maximum for a failed fix, in the
     // UWB log, the VO log and the plan (in metres there).
     expect_error(
-        fuse_with(PLAN, "t_s,x_mm,y_mm\n0,0,0\n0.04,1,3.4028235e38\n", VO, None),
+        fuse_with(
+            PLAN,
+            "t_s,x_mm,y_mm\n0,0,0\n0.04,1,3.4028235e38\n",
+            VO,
+            None,
+        ),
         "uwb.csv",
         3,
         8,
