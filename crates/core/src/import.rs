@@ -512,12 +512,40 @@ fn to_commas(line: &str, delimiter: char) -> String {
     }
 }
 
+/// For each column of `header` (a comma-separated header line), its factor to mm if it is
+/// a length by its SPEC §3 name once `map` (`(to, from)` pairs) has renamed it: `x_m`,
+/// `y_cm`, `z_mm` and so on; `None` for every other column.
+fn length_scales(header: &str, map: &[(String, String)]) -> Vec<Option<f64>> {
+    header
+        .trim_end_matches(['\n', '\r'])
+        .split(',')
+        .map(|name| {
+            let name = name.trim();
+            let to = map
+                .iter()
+                .find(|(_, from)| from == name)
+                .map_or(name, |(to, _)| to.as_str());
+            let (axis, unit) = to.split_once('_')?;
+            if !["x", "y", "z"].contains(&axis) {
+                return None;
+            }
+            match unit {
+                "mm" => Some(1.0),
+                "cm" => Some(10.0),
+                "m" => Some(1000.0),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
 /// A generic CSV log: `map` renames its columns to SPEC §3 names with unit suffixes
 /// (`("t_ms", "time")` takes `t_ms` from the column `time`; `("t_s", "2")` the second
 /// column of a file without a header), `layout` gives its separator and whether it has a
 /// header. Rows holding `nan`, `null` or an empty cell are dropped and counted, and so are
-/// the fewest rows that put the times out of order ([`keep_in_order`]); everything else
-/// malformed is an error.
+/// rows with a length past [`crate::types::MAX_LENGTH_MM`] (a logger's number for a failed
+/// fix, beyond SPEC) and the fewest rows that put the times out of order
+/// ([`keep_in_order`]); everything else malformed is an error.
 pub fn csv_log(
     file: &str,
     text: &str,
@@ -539,21 +567,44 @@ pub fn csv_log(
         cleaned.push_str(&names.join(","));
         cleaned.push('\n');
     }
+    // Each column's factor to mm if it is a length (`x_m` after the map: 1000).
+    let mut lengths: Vec<Option<f64>> = if layout.header {
+        Vec::new()
+    } else {
+        let first = cleaned.lines().next().unwrap_or_default();
+        length_scales(first, map)
+    };
     for line in text.split_inclusive('\n') {
         let t = line.trim();
         let data = header_seen && !t.is_empty() && !t.starts_with('#');
-        if !t.is_empty() && !t.starts_with('#') {
-            header_seen = true;
-        }
         let line = to_commas(line, layout.delimiter);
+        if !header_seen && !t.is_empty() && !t.starts_with('#') {
+            header_seen = true;
+            lengths = length_scales(&line, map);
+        }
         if data {
             report.rows += 1;
-            let bad = line.trim_end_matches(['\n', '\r']).split(',').any(|f| {
-                let f = f.trim();
+            let fields = || {
+                line.trim_end_matches(['\n', '\r'])
+                    .split(',')
+                    .map(str::trim)
+            };
+            let bad = fields().any(|f| {
                 f.is_empty() || f.eq_ignore_ascii_case("nan") || f.eq_ignore_ascii_case("null")
             });
-            if bad {
-                report.drop("rows with nan or an empty cell");
+            // A length no sensor gives: a logger's number for a failed fix (3.4e38).
+            let far = fields().zip(&lengths).any(|(f, scale)| {
+                scale.is_some_and(|k| {
+                    f.parse::<f64>()
+                        .is_ok_and(|v| (v * k).abs() > crate::types::MAX_LENGTH_MM)
+                })
+            });
+            if bad || far {
+                report.drop(if bad {
+                    "rows with nan or an empty cell"
+                } else {
+                    "rows with a length beyond ±1e15 mm (a logger's value for a failed fix)"
+                });
                 cleaned.push('\n');
                 continue;
             }
@@ -1843,6 +1894,35 @@ mod tests {
         assert_eq!(u.len(), 2);
         assert_eq!(u[1].p_world_mm, p2(1100.0, 2100.0));
         assert_eq!(r.n_dropped(), 2);
+        // A logger's 3.4e38 for a failed fix, in metres: the row dropped and counted; a
+        // time of that size is not a length, and such a row is the reader's to refuse.
+        let far = "time;posX;posY\n0.0;1.0;2.0\n0.1;3.4028235e38;2.0\n0.2;1.1;2.1\n";
+        let (s, r) = csv_log("g.csv", far, LogKind::Uwb, &map, semi).expect("import");
+        let Samples::Uwb(u) = s else { panic!("uwb") };
+        assert_eq!(u.len(), 2);
+        assert_eq!(
+            r.dropped_text(),
+            "1 row with a length beyond ±1e15 mm (a logger's value for a failed fix)"
+        );
+        let headerless = CsvLayout {
+            delimiter: ',',
+            header: false,
+        };
+        let cols = vec![
+            ("t_s".to_string(), "1".to_string()),
+            ("x_mm".to_string(), "2".to_string()),
+            ("y_mm".to_string(), "3".to_string()),
+        ];
+        let (s, r) = csv_log(
+            "g.csv",
+            "0,1,2\n1,2,-1e300\n2,3,4\n",
+            LogKind::Uwb,
+            &cols,
+            headerless,
+        )
+        .expect("import");
+        let Samples::Uwb(u) = s else { panic!("uwb") };
+        assert_eq!((u.len(), r.n_dropped()), (2, 1));
         let e = csv_log("g.csv", "time;posX\n0;1\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
             .to_string();
