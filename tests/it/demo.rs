@@ -1,6 +1,8 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
-use crate::util::{eval_value, fuse_in, number_between, scfuse, stderr, stdout, tune_in, Scratch};
+use crate::util::{
+    eval_value, fuse_in, number_between, scfuse, simulated_worst, stderr, stdout, tune_in, Scratch,
+};
 
 const FIGURES: [&str; 8] = [
     "fig4a_raw",
@@ -17,16 +19,7 @@ const FIGURES: [&str; 8] = [
 fn simulate_is_deterministic_and_writes_spec_files() {
     let d = Scratch::new("simulate");
     for (dir, seed) in [("a", "4"), ("b", "4"), ("c", "5")] {
-        let o = scfuse(&[
-            "simulate",
-            "--case",
-            "worst",
-            "--seed",
-            seed,
-            "--out",
-            &d.s(dir),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        simulated_worst(&d, seed, dir);
     }
     for f in [
         "uwb.csv",
