@@ -85,6 +85,12 @@ impl Spec {
     }
 }
 
+/// The factor to mm of a column named `name` if it is the length `base` (`x_m` of `x`:
+/// 1000), matched as the readers match their headers; `None` otherwise.
+pub fn length_scale(name: &str, base: &'static str) -> Option<f64> {
+    Spec::req(base, Kind::Length).matches(name)
+}
+
 /// One located column.
 #[derive(Clone, Debug)]
 pub struct Col {

@@ -525,16 +525,9 @@ fn length_scales(header: &str, map: &[(String, String)]) -> Vec<Option<f64>> {
                 .iter()
                 .find(|(_, from)| from == name)
                 .map_or(name, |(to, _)| to.as_str());
-            let (axis, unit) = to.split_once('_')?;
-            if !["x", "y", "z"].contains(&axis) {
-                return None;
-            }
-            match unit {
-                "mm" => Some(1.0),
-                "cm" => Some(10.0),
-                "m" => Some(1000.0),
-                _ => None,
-            }
+            ["x", "y", "z"]
+                .into_iter()
+                .find_map(|axis| crate::csv::length_scale(to, axis))
         })
         .collect()
 }
@@ -1894,8 +1887,7 @@ mod tests {
         assert_eq!(u.len(), 2);
         assert_eq!(u[1].p_world_mm, p2(1100.0, 2100.0));
         assert_eq!(r.n_dropped(), 2);
-        // A logger's 3.4e38 for a failed fix, in metres: the row dropped and counted; a
-        // time of that size is not a length, and such a row is the reader's to refuse.
+        // A logger's 3.4e38 for a failed fix, in metres: the row dropped and counted.
         let far = "time;posX;posY\n0.0;1.0;2.0\n0.1;3.4028235e38;2.0\n0.2;1.1;2.1\n";
         let (s, r) = csv_log("g.csv", far, LogKind::Uwb, &map, semi).expect("import");
         let Samples::Uwb(u) = s else { panic!("uwb") };

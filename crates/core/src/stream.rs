@@ -62,12 +62,11 @@ fn opt_finite(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
 /// A length of a record: finite and within [`crate::types::MAX_LENGTH_MM`], as the CSV
 /// readers hold a log's.
 fn length(name: &str, v: f64) -> Result<f64, String> {
+    let v = finite(name, v)?;
     if v.abs() <= crate::types::MAX_LENGTH_MM {
         Ok(v)
-    } else if v.is_finite() {
-        Err(format!("{name}: expected a length within ±1e15 mm"))
     } else {
-        Err(format!("{name}: expected a finite number"))
+        Err(format!("{name}: expected a length within ±1e15 mm"))
     }
 }
 

@@ -6,7 +6,7 @@ use crate::align::{Estimated, OpeningCheck};
 use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
-use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
+use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, MAX_LENGTH_MM, P2};
 use crate::whole::{Skip, UwbSuspects, Whole, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
@@ -40,7 +40,8 @@ enum StepBack {
 pub struct InputStats {
     /// Samples accepted.
     pub accepted: u64,
-    /// Samples dropped for a non-finite value.
+    /// Samples dropped for a non-finite value, or a position beyond
+    /// [`crate::types::MAX_LENGTH_MM`] (a logger's number for a failed fix).
     pub non_finite: u64,
     /// Samples dropped for a timestamp before the previous one of the same sensor.
     pub out_of_order: u64,
@@ -119,7 +120,8 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
     check.pending().then_some(check)
 }
 
-/// A method with the input checks every caller needs: a sample with a non-finite value,
+/// A method with the input checks every caller needs: a sample with a non-finite value or
+/// a position beyond [`MAX_LENGTH_MM`] (the CSV readers' and the stream parser's bound too),
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
 /// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, the UWB fixes
 /// that repeat the fix before them, lie at exactly (0, 0) or jump far away and back are
@@ -290,26 +292,38 @@ impl Pipeline {
 
     /// Checks and processes one sample; returns whether it was accepted.
     pub fn push(&mut self, s: &Sample, out: &mut Outputs) -> bool {
-        let finite = match s {
-            Sample::Uwb(u) => u.t_s.is_finite() && u.p_world_mm.iter().all(|v| v.is_finite()),
+        // A position within the bound is finite too: one comparison a coordinate, as
+        // `is_finite` costs.
+        let within = |p: &P2| p.iter().all(|v| v.abs() <= MAX_LENGTH_MM);
+        let usable = match s {
+            Sample::Uwb(u) => u.t_s.is_finite() && within(&u.p_world_mm),
             Sample::Vo(v) => {
                 v.t_s.is_finite()
-                    && v.p_vo_mm.iter().all(|x| x.is_finite())
+                    && within(&v.p_vo_mm)
                     && v.yaw_rad.is_none_or(f64::is_finite)
                     && v.platform_yaw_rad.is_none_or(f64::is_finite)
             }
         };
-        if !finite {
+        if !usable {
             self.stats.non_finite += 1;
             let t = if s.t_s().is_finite() {
                 s.t_s()
             } else {
                 self.last_uwb_t.max(self.last_vo_t).max(0.0)
             };
+            let p = match s {
+                Sample::Uwb(u) => u.p_world_mm,
+                Sample::Vo(v) => v.p_vo_mm,
+            };
+            let message = if p.iter().all(|v| v.is_finite()) && !within(&p) {
+                "sample with a position beyond ±1e15 mm dropped (a logger's value for a failed fix?)"
+            } else {
+                "sample with a non-finite value dropped"
+            };
             out.event(
                 t,
                 EventKind::Warning {
-                    message: "sample with a non-finite value dropped".into(),
+                    message: message.into(),
                 },
             );
             return false;

@@ -87,6 +87,8 @@ fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
     let mut uwb = f.uwb.clone();
     uwb[100].p_world_mm.x = f64::NAN;
     uwb[200].t_s = -1.0;
+    // A logger's number for a failed fix, finite but no sensor's: dropped as a NaN is.
+    uwb[300].p_world_mm.y = 3.4028235e38;
     let out = run::replay(
         Method::SelfCorrective,
         &Config::default(),
@@ -94,7 +96,8 @@ fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
         &uwb,
         &f.vo,
     );
-    assert_eq!(out.stats.non_finite + out.stats.out_of_order, 2);
+    assert_eq!(out.stats.non_finite + out.stats.out_of_order, 3);
+    assert_eq!(out.stats.non_finite, 2);
     let w = &out.warnings;
     let all: Vec<&str> = out
         .events
@@ -105,9 +108,14 @@ fn the_pipeline_keeps_the_warnings_but_not_the_drops() {
         })
         .collect();
     assert_eq!(
-        w.total + 2,
+        w.total + 3,
         all.len(),
-        "every warning but the two drops: {all:?}"
+        "every warning but the three drops: {all:?}"
+    );
+    assert!(
+        all.iter()
+            .any(|m| m.starts_with("sample with a position beyond ±1e15 mm dropped")),
+        "{all:?}"
     );
     // The warnings about the run as a whole are kept apart, whatever came before them.
     assert_eq!(
