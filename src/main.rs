@@ -26,18 +26,15 @@ macro_rules! say {
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        write!(std::io::stdout(), $($arg)*)
-            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
+        write!(std::io::stdout(), $($arg)*).map_err(crate::stdout_error)
     }};
 }
 
 /// [`out!`] with a line break.
 macro_rules! outln {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        writeln!(std::io::stdout(), $($arg)*)
-            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
-    }};
+    ($($arg:tt)*) => {
+        out!("{}\n", format_args!($($arg)*))
+    };
 }
 
 mod affinity;
@@ -58,9 +55,7 @@ fn main() -> ExitCode {
     // written here, so that its failure is an error too, not lost at exit.
     let done = cmd::run(cli).and_then(|()| {
         use std::io::Write as _;
-        std::io::stdout()
-            .flush()
-            .map_err(|e| anyhow::Error::new(e).context("writing standard output"))
+        std::io::stdout().flush().map_err(stdout_error)
     });
     match done {
         Ok(()) => ExitCode::SUCCESS,
@@ -74,6 +69,12 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// A failed write to standard output, as [`out!`] and `main` report it; [`broken_pipe`]
+/// still finds the I/O error under the context.
+fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    anyhow::Error::new(e).context("writing standard output")
 }
 
 /// Whether `e` comes of writing to a pipe whose reader has gone.
