@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use crate::readme_demo::round_text;
+use crate::readme_text::{extent, round_text};
 use crate::util::{csv_rows, demo, eval_text, ok, repo, scfuse, simulated, stdout, Scratch};
 
 /// GitHub's anchor for a heading: lowercased, every character but letters, digits, `_`,
@@ -268,8 +268,7 @@ fn trials_said(trials: &str) -> String {
     }
     assert_eq!(below.len(), 2, "two trials far below the line: {below:?}");
     let one = |v: f64| round_text(&format!("{v:.3}"), 1);
-    let lo = above.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = above.iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = extent(&above);
     format!(
         "In the worst case {} of the {} trials sit above the line, better at 60 mm by {} to {} \
          mm, and two sit far below it: trials {} and {} of `trials.csv`, {} and {} mm at 60 mm \

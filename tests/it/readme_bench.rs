@@ -227,10 +227,9 @@ fn the_readme_gives_what_bench_facilities_prints() {
         .filter(|f| f[0] == "bad")
         .map(|f| f[4].parse().expect("a stop error"))
         .collect();
-    let lo = anchored_bad.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = anchored_bad.iter().copied().fold(0.0, f64::max);
     readme_says(&[format!(
-        "the same anchor holds the stops at {lo:.0} to {hi:.0} mm (seeds 100 to 123)"
+        "the same anchor holds the stops at {} mm (seeds 100 to 123)",
+        crate::readme_text::range(&anchored_bad, 0)
     )]);
 
     // k_sig = 4 against SPEC's 3 on the same flights.

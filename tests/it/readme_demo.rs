@@ -3,6 +3,7 @@
 //! tables are held in `docs`.
 
 use crate::docs::{default_demo, readme_says, table_rows};
+use crate::readme_text::{extent, round_text};
 use crate::util::{demo, repo, Scratch};
 
 /// The cells of the row of `table` (its data rows) whose first cells are `first`, each
@@ -18,38 +19,6 @@ fn row<'t>(table: &[&'t str], first: &[&str]) -> Vec<&'t str> {
         })
         .find(|cells| cells.len() >= first.len() && cells[..first.len()] == *first)
         .unwrap_or_else(|| panic!("no row {first:?} in {table:#?}"))
-}
-
-/// A decimal as printed (`68.45`), rounded half up to `places` as a reader rounds it
-/// (`68.5`), by its digits rather than its binary value.
-pub(crate) fn round_text(text: &str, places: usize) -> String {
-    let (sign, digits) = match text.strip_prefix('-') {
-        Some(rest) => ("-", rest),
-        None => ("", text.strip_prefix('+').unwrap_or(text)),
-    };
-    let (int, frac) = digits.split_once('.').unwrap_or((digits, ""));
-    let frac = format!("{frac:0<width$}", width = places + 1);
-    let scaled: u64 = format!("{int}{}", &frac[..places]).parse().expect("digits");
-    let up = frac.as_bytes()[places] >= b'5';
-    let n = scaled + u64::from(up);
-    let s = format!("{n:0>width$}", width = places + 1);
-    let (i, f) = s.split_at(s.len() - places);
-    if places == 0 {
-        format!("{sign}{i}")
-    } else {
-        format!("{sign}{i}.{f}")
-    }
-}
-
-#[test]
-fn round_text_rounds_half_up_by_the_digits() {
-    assert_eq!(round_text("68.45", 1), "68.5");
-    assert_eq!(round_text("94.85", 1), "94.9");
-    assert_eq!(round_text("12.73", 1), "12.7");
-    assert_eq!(round_text("9.96", 1), "10.0");
-    assert_eq!(round_text("-0.35", 1), "-0.4");
-    assert_eq!(round_text("20.03", 0), "20");
-    assert_eq!(round_text("7", 1), "7.0");
 }
 
 /// "Sparse UWB": the 7 Hz table's figures after the rule, and the 10 Hz sentence's.
@@ -619,8 +588,7 @@ fn the_readme_figures_of_the_gate_over_30_trials_are_what_demo_prints() {
         );
     }
     let one = |v: f64| round_text(&format!("{v:.2}"), 1);
-    let lo = falls.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = falls.iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = extent(&falls);
     readme_says(&[format!(
         "closed-loop self-corrective rows fall by {} to {} mm (worst case, β = 30 mm: {} → {} \
          mm), the hover-anchored rows move by less than 0.3 mm either way, and every fault \
@@ -856,8 +824,7 @@ fn the_readme_figures_of_the_early_anchor_rule_are_what_demo_prints() {
         })
         .collect();
     let one = |v: f64| round_text(&format!("{v:.2}"), 1);
-    let lo = falls.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = falls.iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = extent(&falls);
     // The fault rows whose stop error the early rule does not lower.
     let (on_f, off_f) = (table_rows(&on)[2].clone(), table_rows(&off)[2].clone());
     let stop = |t: &[&str], fault: &str| row(t, &[fault])[4].parse::<f64>().expect("mm");

@@ -2,7 +2,7 @@
 //! (rather than a shell block), held to what those runs print.
 
 use crate::docs::{logged, read, readme_says, table_under};
-use crate::readme_demo::round_text;
+use crate::readme_text::{extent, range, round_text};
 use crate::real_data::{labyrinth, labyrinth_with_odometry, uwb_only};
 use crate::util::{eval_text, fuse_and_eval, ok, repo, scfuse, stdout, Logs, Scratch};
 
@@ -308,8 +308,8 @@ fn the_readme_figures_of_lengths_in_another_unit_and_of_swapped_logs_are_what_sc
     ]));
     let ratio = |s: &[String]| {
         let v: Vec<f64> = s.iter().map(|x| x.parse().expect("mm")).collect();
-        let hi = v.iter().copied().fold(0.0, f64::max);
-        hi / v.iter().copied().fold(f64::INFINITY, f64::min)
+        let (lo, hi) = extent(&v);
+        hi / lo
     };
     let d = Scratch::new("readme-units");
     let simulated = (1..=5)
@@ -529,11 +529,6 @@ fn the_readme_figures_of_the_beta_noise_floor_are_what_fuse_says() {
         }
     }
     assert_eq!(told, 0, "no flight of the laboratory is told");
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(0.0, f64::max);
-        format!("{lo:.0} to {hi:.0}")
-    };
     readme_says(&[
         "in none of 20 flights of the paper's laboratory (`simulate --case best|worst --seed 1` \
          to `10`)"
@@ -541,8 +536,8 @@ fn the_readme_figures_of_the_beta_noise_floor_are_what_fuse_says() {
         format!(
             "where β, ending at {} mm (`simulate --case best|worst --seed 1` to `5`, then `fuse \
              --config examples/beta-noise.toml`: σ ≈ {} mm)",
-            range(&ends),
-            range(&sigmas)
+            range(&ends, 0),
+            range(&sigmas, 0)
         ),
     ]);
 }

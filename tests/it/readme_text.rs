@@ -40,6 +40,21 @@ pub(crate) fn logged(s: &str) {
     }
 }
 
+/// The smallest and the largest of `v`.
+pub(crate) fn extent(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        })
+}
+
+/// The smallest and largest of `v` with `places` decimals, as the README gives a range
+/// (`3.1 to 8.7`).
+pub(crate) fn range(v: &[f64], places: usize) -> String {
+    let (lo, hi) = extent(v);
+    format!("{lo:.places$} to {hi:.places$}")
+}
+
 /// `v` rounded to a whole number, its thousands separated by commas (`3,159`), as the
 /// README writes a count.
 pub(crate) fn thousands(v: f64) -> String {
@@ -64,4 +79,36 @@ fn thousands_are_separated_by_commas() {
     assert_eq!(thousands(180_749.6), "180,750");
     assert_eq!(thousands(1_000_000.0), "1,000,000");
     assert_eq!(thousands(-1234.0), "-1,234");
+}
+
+/// A decimal as printed (`68.45`), rounded half up to `places` as a reader rounds it
+/// (`68.5`), by its digits rather than its binary value.
+pub(crate) fn round_text(text: &str, places: usize) -> String {
+    let (sign, digits) = match text.strip_prefix('-') {
+        Some(rest) => ("-", rest),
+        None => ("", text.strip_prefix('+').unwrap_or(text)),
+    };
+    let (int, frac) = digits.split_once('.').unwrap_or((digits, ""));
+    let frac = format!("{frac:0<width$}", width = places + 1);
+    let scaled: u64 = format!("{int}{}", &frac[..places]).parse().expect("digits");
+    let up = frac.as_bytes()[places] >= b'5';
+    let n = scaled + u64::from(up);
+    let s = format!("{n:0>width$}", width = places + 1);
+    let (i, f) = s.split_at(s.len() - places);
+    if places == 0 {
+        format!("{sign}{i}")
+    } else {
+        format!("{sign}{i}.{f}")
+    }
+}
+
+#[test]
+fn round_text_rounds_half_up_by_the_digits() {
+    assert_eq!(round_text("68.45", 1), "68.5");
+    assert_eq!(round_text("94.85", 1), "94.9");
+    assert_eq!(round_text("12.73", 1), "12.7");
+    assert_eq!(round_text("9.96", 1), "10.0");
+    assert_eq!(round_text("-0.35", 1), "-0.4");
+    assert_eq!(round_text("20.03", 0), "20");
+    assert_eq!(round_text("7", 1), "7.0");
 }

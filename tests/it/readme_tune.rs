@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use crate::docs::{logged, read, readme_says, table_under};
-use crate::readme_demo::round_text;
+use crate::readme_text::round_text;
 use crate::util::{csv_rows, ok, scfuse, stdout, Scratch};
 
 type Row = HashMap<String, String>;

@@ -8,9 +8,11 @@ use scfuse_core::Method;
 use scfuse_sim::experiment::{rows, run, Experiment, Reading, Row};
 use scfuse_sim::Case;
 
+// Shared with the root crate's tests, which use more of it.
 #[path = "../../../../tests/it/readme_text.rs"]
+#[allow(dead_code)]
 mod readme_text;
-use readme_text::{readme_says, thousands};
+use readme_text::{extent, range, readme_says, thousands};
 
 fn summary(rows: &[Row], m: Method, c: Case, beta: Option<f64>) -> Summary {
     rows.iter()
@@ -33,13 +35,6 @@ fn within(v: f64, target: f64, tol: f64) -> bool {
 /// (`0.87 to 1.29`).
 fn range2(v: &[f64]) -> String {
     range(v, 2)
-}
-
-/// The smallest and largest of `v` with `places` decimals (`3.1 to 8.7`).
-fn range(v: &[f64], places: usize) -> String {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    format!("{lo:.places$} to {hi:.places$}")
 }
 
 #[test]
@@ -365,10 +360,7 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
     };
     let filtered = [Method::CtraUwb, Method::SelfCorrective];
     let with_p = of(&filtered, &Case::ALL, true);
-    let (lo, hi) = (
-        with_p.iter().copied().fold(f64::INFINITY, f64::min),
-        with_p.iter().copied().fold(0.0, f64::max),
-    );
+    let (lo, hi) = extent(&with_p);
     let (best, worst) = (&[Case::Best][..], &[Case::Worst][..]);
     readme_says(&[
         format!(
