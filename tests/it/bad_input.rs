@@ -455,6 +455,11 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
     let a3 = d.write("a3.csv", "id,x_m,y_m,z_m\n0,0,0,1\n1,5,0,1\n2,0,5,1\n");
     let headed = d.write("headed.csv", "time,r0,r1,r2\n0.0,1,2,3\n");
     let one_range = d.write("one.txt", "range2 0.1 1.0 0 0 0 1 1\n");
+    let failed_fix = d.write(
+        "pozyx.csv",
+        "id;x;y;z;time\n0x6733;1995;946;552;2019-05-16 10:24:06.577\n\
+         0x6733;3.4028235e38;946;552;2019-05-16 10:24:06.685\n",
+    );
     let out = d.s("out.csv");
     for (args, what) in [
         (
@@ -504,6 +509,12 @@ fn import_refuses_bad_arguments_and_unusable_files_in_one_line() {
         (
             vec!["ranges", "--layout", "sequential", &one_range, "--window-s", "0"],
             "--window-s must be a positive finite number, got 0",
+        ),
+        // A logger's number for a failed fix is refused in the file it is in, not written
+        // on for `fuse` to refuse at a line of the imported file.
+        (
+            vec!["pozyx", &failed_fix],
+            "pozyx.csv:3:8: column x: expected a length within ±1e15 mm, found \"3.4028235e38\"",
         ),
         (
             vec!["t265", &uwb, "--jump-mm", "-250"],

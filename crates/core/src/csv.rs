@@ -216,11 +216,7 @@ impl Row<'_> {
                         self.file,
                         self.line,
                         char_col(self.text, at),
-                        format!(
-                            "column {name}: expected a length within ±1e15 mm, found {} (a \
-                             logger's value for a failed fix?)",
-                            quote(text)
-                        ),
+                        beyond_bound(name, text),
                     ))
                 } else if v.is_finite() {
                     Ok(Some(v))
@@ -1222,6 +1218,15 @@ pub fn parse_f64(text: &str) -> Result<f64, std::num::ParseFloatError> {
         (end, Some((v, _))) if end == text.len() => Ok(v),
         _ => text.parse(),
     }
+}
+
+/// The error for a length past [`MAX_LENGTH_MM`] in column `name`, which read `text`.
+pub(crate) fn beyond_bound(name: &str, text: &str) -> String {
+    format!(
+        "column {name}: expected a length within ±1e15 mm, found {} (a logger's value for a \
+         failed fix?)",
+        quote(text)
+    )
 }
 
 #[cfg(test)]

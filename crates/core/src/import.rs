@@ -244,21 +244,20 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
                 ),
             ));
         }
+        // Pozyx lengths are in mm; past the readers' bound is refused as they refuse it.
         let num = |i: usize, name: &str| -> Result<f64, Error> {
-            f[i].parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    Error::parse(
-                        file,
-                        line_no,
-                        col(i),
-                        format!(
-                            "column {name}: expected a finite number, found {}",
-                            quote(f[i])
-                        ),
-                    )
-                })
+            let v = f[i].parse::<f64>().ok().filter(|v| v.is_finite());
+            let fail = |message| Error::parse(file, line_no, col(i), message);
+            match v {
+                Some(v) if v.abs() > crate::types::MAX_LENGTH_MM => {
+                    Err(fail(crate::csv::beyond_bound(name, f[i])))
+                }
+                Some(v) => Ok(v),
+                None => Err(fail(format!(
+                    "column {name}: expected a finite number, found {}",
+                    quote(f[i])
+                ))),
+            }
         };
         let t = parse_time(f[h[4]]).ok_or_else(|| {
             Error::parse(
@@ -1145,6 +1144,11 @@ pub fn ranges_wide(
                             ),
                         )
                     })?;
+                if r * 1000.0 > crate::types::MAX_LENGTH_MM {
+                    let name = format!("a{a}-t{tg}");
+                    let e = crate::csv::beyond_bound(&name, cell);
+                    return Err(Error::parse(file, line_no, col, e));
+                }
                 ranges.push((anchors[a], r * 1000.0));
             }
             col += cell.chars().count() + 1;
@@ -1253,6 +1257,17 @@ impl<'a> Record<'a> {
     }
 }
 
+impl Record<'_> {
+    /// Field `i`, in m, as a length in mm within [`crate::types::MAX_LENGTH_MM`].
+    fn metres(&self, i: usize, name: &str) -> Result<f64, Error> {
+        let v = self.num(i)? * 1000.0;
+        if v.abs() > crate::types::MAX_LENGTH_MM {
+            return Err(self.error(i, crate::csv::beyond_bound(name, self.fields[i].1)));
+        }
+        Ok(v)
+    }
+}
+
 /// The records of `kind` with whether to keep each ([`keep_in_order`] on their times,
 /// field 1; a record whose time does not parse is an error when read).
 fn records_in_order<'a>(file: &'a str, text: &'a str, kind: &'a str) -> Vec<(Record<'a>, bool)> {
@@ -1295,9 +1310,9 @@ pub fn ranges_sequential(
         rec.expect(7, "range2 t range cov x y id")?;
         let (t, r, ax, ay) = (
             rec.num(1)?,
-            rec.num(2)? * 1000.0,
-            rec.num(4)? * 1000.0,
-            rec.num(5)? * 1000.0,
+            rec.metres(2, "range")?,
+            rec.metres(4, "anchor_x")?,
+            rec.metres(5, "anchor_y")?,
         );
         if !kept {
             report.drop(OUT_OF_ORDER);
@@ -1388,10 +1403,11 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
             y += (v * s + lat * c) * dt;
             yaw = crate::ekf::wrap_angle(yaw + w * dt);
         }
-        if !(x.is_finite() && y.is_finite() && yaw.is_finite()) {
+        let far = |v: f64| v.is_nan() || v.abs() > crate::types::MAX_LENGTH_MM;
+        if far(x) || far(y) || !yaw.is_finite() {
             return Err(rec.error(
                 0,
-                "expected speeds whose integral stays finite, found an overflow".into(),
+                "expected speeds whose integral stays within ±1e15 mm, found an overflow".into(),
             ));
         }
         prev = Some(now);
@@ -1502,6 +1518,19 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.starts_with("p.csv:2:21: column time"), "{e}");
+        // A logger's number for a failed fix is refused where it stands, not written on.
+        let e = pozyx(
+            "p.csv",
+            "id;x;y;z;time\n0x6733;1995;3.4028235e38;552;2019-05-16 10:24:06.577\n",
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            e,
+            "p.csv:2:13: column y: expected a length within ±1e15 mm, found \"3.4028235e38\" \
+             (a logger's value for a failed fix?)"
+        );
         let e = pozyx("p.csv", "id,x,y,z,time\n", None)
             .unwrap_err()
             .to_string();
@@ -1621,28 +1650,22 @@ mod tests {
                 >= 1
         );
         assert_eq!(r.rows, 2);
-        let e = ranges_wide(
-            "w.csv",
-            &WIDE.replacen(",4.09,", ",4.x9,", 1),
-            &a,
-            3,
-            0,
-            &RangeOptions::default(),
-        )
-        .unwrap_err()
-        .to_string();
+        let refused = |text: &str| {
+            ranges_wide("w.csv", text, &a, 3, 0, &RangeOptions::default())
+                .unwrap_err()
+                .to_string()
+        };
+        let e = refused(&WIDE.replacen(",4.09,", ",4.x9,", 1));
         assert!(e.starts_with("w.csv:1:24: expected a range"), "{e}");
-        let e = ranges_wide(
-            "w.csv",
-            "2022-08-15 9:37:27.039,4.09\n",
-            &a,
-            3,
-            0,
-            &RangeOptions::default(),
-        )
-        .unwrap_err()
-        .to_string();
+        let e = refused("2022-08-15 9:37:27.039,4.09\n");
         assert!(e.contains("expected 25 fields"), "{e}");
+        // A logger's number for a failed range is refused at its cell, not multilaterated.
+        let e = refused(&WIDE.replacen(",4.09,", ",3.4e38,", 1));
+        assert_eq!(
+            e,
+            "w.csv:1:24: column a0-t0: expected a length within ±1e15 mm, found \"3.4e38\" (a \
+             logger's value for a failed fix?)"
+        );
         // Missing cells are missing ranges.
         let holes = WIDE.replacen(",4.09,3.81,4.19,", ",,3.81,4.19,", 1);
         assert_eq!(
@@ -1669,14 +1692,19 @@ mod tests {
         assert_eq!(r.dropped.get("fewer than three recent anchors"), Some(&2));
         let last = u.last().expect("fix").p_world_mm;
         assert!((last - p2(1652.0, 2219.0)).norm() < 200.0, "{last}");
-        let e = ranges_sequential(
-            "s.txt",
-            &SEQ.replacen("2.95522014829822", "x", 1),
-            &RangeOptions::default(),
-        )
-        .unwrap_err()
-        .to_string();
+        let with_range = |range: &str| {
+            let text = SEQ.replacen("2.95522014829822", range, 1);
+            ranges_sequential("s.txt", &text, &RangeOptions::default())
+                .unwrap_err()
+                .to_string()
+        };
+        let e = with_range("x");
         assert!(e.starts_with("s.txt:1:"), "{e}");
+        let e = with_range("3.4e38");
+        assert!(
+            e.starts_with("s.txt:1:26: column range: expected a length within ±1e15 mm"),
+            "{e}"
+        );
         assert!(ranges_sequential(
             "s.txt",
             "odom2diff 0.1 0 0 0 0.5 0 0 0\n",
@@ -1867,6 +1895,17 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("o.txt:1:13:"), "{e}");
+        // Finite speeds that carry the robot past any length a sensor gives.
+        let e = wheel_odometry(
+            "o.txt",
+            "odom2diff 0 1e300 1e300 0 0.2\nodom2diff 1 1e300 1e300 0 0.2\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("o.txt:2:1: expected speeds whose integral stays within ±1e15 mm"),
+            "{e}"
+        );
         assert!(wheel_odometry("o.txt", "range2 0 1 0.01 0 0 1 0\n").is_err());
     }
 
