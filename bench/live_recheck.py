@@ -16,7 +16,8 @@ move. Prints, for each scenario and lag, the streams, the delay estimates they g
 `--repeat 5` flies the plan's stops five times over: hour-long streams, about 29 rechecks
 each.
 
-About a minute a seed on the 2-core machine of the README.
+About 6 s a seed on the 2-core machine of the README (40 s for the default six);
+`cargo test` runs the default and checks the README's sentence.
 """
 import json
 import os

@@ -1,7 +1,8 @@
 //! The README's figures of the scripts under `bench/` that score scfuse rather than time
 //! it: `facilities.py` (the 48 random facilities of "A UWB noisier than β" and of "The
-//! static test's threshold flips the β ranking") and `delay_scatter.py` ("A UWB delay left
-//! in the logs"), held to what they print when they run the binary under test.
+//! static test's threshold flips the β ranking"), `delay_scatter.py` ("A UWB delay left
+//! in the logs") and `live_recheck.py` ("On the drone"), held to what they print when they
+//! run the binary under test.
 
 use crate::docs::{logged, readme_says, table_rows};
 
@@ -252,5 +253,42 @@ fn the_readme_gives_what_bench_facilities_prints() {
             sb.path,
             kb.path
         ),
+    ]);
+}
+
+/// "On the drone", false moves: `bench/live_recheck.py` streams 72 simulated worst-case
+/// flights (four UWB scenarios, seeds 1 to 6, three lags) with a live `"auto"` delay,
+/// whose lag is constant along each flight, so that every move a recheck makes is false.
+/// Each stream's first estimate is within 0.1 s of its lag, and none moves. (The README's
+/// hour-long `--repeat 5` run takes five times as long and is not run here.)
+#[test]
+fn the_readme_gives_what_bench_live_recheck_prints() {
+    let printed = bench_script("live_recheck.py", &[]);
+    // scenario, lag, streams, estimates, max error of the first estimate, moved.
+    let rows: Vec<Vec<&str>> = printed
+        .lines()
+        .skip(1)
+        .filter(|l| !l.contains("moved their delay"))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(rows.len(), 12, "four scenarios, three lags each: {printed}");
+    let num = |s: &str| {
+        s.parse::<f64>()
+            .unwrap_or_else(|_| panic!("{s}: {printed}"))
+    };
+    let mut streams = 0.0;
+    for r in &rows {
+        assert_eq!(r.len(), 6, "{printed}");
+        assert_eq!(r[2], "6", "seeds 1 to 6: {printed}");
+        assert!(num(r[3]) >= num(r[2]), "every stream estimates: {printed}");
+        assert!(num(r[4]) < 0.1, "first estimates near the lag: {printed}");
+        assert_eq!(r[5], "0", "a false move: {printed}");
+        streams += num(r[2]);
+    }
+    let last = format!("{streams} streams, 0 moved their delay");
+    assert!(printed.contains(&last), "{printed}");
+    readme_says(&[
+        "seeds 1 to 6, their UWB stamps 0, 0.1 and 0.2 s late".to_string(),
+        format!("None of its {streams} streams moved its delay"),
     ]);
 }
