@@ -770,7 +770,10 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
         &["SPEC's filter takes the stop error from 21.52 mm to 28.85 mm with the fixes read \
            again (29.87 mm with the rows written twice), the detection error from 10.30 to \
            17.97 mm (19.33), and the share of the outputs at the stops within 5 cm from 95.5 \
-           to 85.6 % (84.5 %)"],
+           to 85.6 % (84.5 %)",
+          // "Gross fixes" gives the clean log's figures of this run beside the zeros'.
+          "(21.52 mm on `f/uwb.csv`, \"Repeated fixes\" below)",
+          "at the stops within 5 cm (95.5 %)"],
     ),
     (
         "| grep vo_err",
@@ -834,6 +837,30 @@ fn check_compare_summary(printed: &str, readme: &str) {
         );
         logged(line);
     }
+    // The rows at β = 60 mm against their β = 30 mm rows: the largest change of a stop
+    // error or a truth RMSE, which the paragraph after the table bounds.
+    let cells: Vec<Vec<&str>> = printed
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    let value = |c: &str| c.parse::<f64>().expect("a number");
+    let mut pairs = 0;
+    let mut largest = 0.0f64;
+    for r60 in cells.iter().filter(|c| c[3] == "60") {
+        let r30 = (cells.iter())
+            .find(|c| c[3] == "30" && c[1..3] == r60[1..3])
+            .unwrap_or_else(|| panic!("no β = 30 mm row for {r60:?}"));
+        for k in [4, 9] {
+            largest = largest.max((value(r60[k]) - value(r30[k])).abs());
+        }
+        pairs += 1;
+    }
+    assert!(pairs >= 2, "rows at β = 60 mm:\n{printed}");
+    readme_says(&[format!(
+        "β = 60 mm moves no stop error and no truth RMSE by more than {} mm here",
+        round_text(&format!("{largest:.3}"), 1)
+    )]);
 }
 
 /// The README's table of self-corrective's stop error by §5 window ("The window of a

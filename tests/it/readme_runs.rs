@@ -642,3 +642,78 @@ fn the_readme_figures_of_the_anchors_corrections_in_an_outage_are_what_eval_prin
          (`examples/hover-anchor.toml`) and {beyond:.0} mm with `examples/beyond-spec.toml`"
     )]);
 }
+
+/// A `stop` event: index, estimate (none for a missed stop), source, points.
+type StopEvent = (u64, Option<scfuse_core::P2>, String, u64);
+
+/// The stops of a self-corrective run on the labyrinth with `config` in `d`: each `stop`
+/// event of its `--events` file, in order.
+fn labyrinth_stops(d: &Scratch, config: &str) -> Vec<StopEvent> {
+    let (plan, odo) = labyrinth_with_odometry(d);
+    let (cfg, events) = (d.write("fit.toml", config), d.s("events.ndjson"));
+    ok(scfuse(&[
+        "fuse",
+        "--plan",
+        &plan,
+        "--uwb",
+        &d.s("uwb.csv"),
+        "--vo",
+        &odo,
+        "--config",
+        &cfg,
+        "--out",
+        &d.s("fused.csv"),
+        "--events",
+        &events,
+    ]));
+    (d.read("events.ndjson").lines())
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("an event"))
+        .filter(|e| e["event"] == "stop")
+        .map(|e| {
+            let n = |k: &str| e[k].as_u64().unwrap_or_else(|| panic!("{k} in {e}"));
+            let (x, y) = (e["x_mm"].as_f64(), e["y_mm"].as_f64());
+            let at = x.zip(y).map(|(x, y)| scfuse_core::p2(x, y));
+            let source = e["source"].as_str().expect("source").to_string();
+            (n("index"), at, source, n("n_points"))
+        })
+        .collect()
+}
+
+/// "Your own logs", both sensors: the labyrinth's two stops as self-corrective's events
+/// give them, with the odometry placed by a frame fit (`lab/fit.toml`), and with SPEC's
+/// fixed §5 windows as well.
+#[test]
+fn the_readme_figures_of_the_labyrinths_stops_are_what_fuse_reports() {
+    let fit = "[correction]\nvo_frame = \"estimate\"\n";
+    let d = Scratch::new("readme-labyrinth-stops");
+    let stops = labyrinth_stops(&d, fit);
+    let plan: Vec<scfuse_core::P2> = (d.read("hovers.csv").lines().skip(1))
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("mm")).collect();
+            scfuse_core::p2(v[0], v[1])
+        })
+        .collect();
+    assert_eq!(plan.len(), 2, "the truth's two hovers");
+    let off = |s: &StopEvent| (s.1.expect("an estimate") - plan[s.0 as usize]).norm();
+    let kinds =
+        |s: &[StopEvent]| -> Vec<(u64, String)> { s.iter().map(|e| (e.0, e.2.clone())).collect() };
+    let want = |a: &str, b: &str| vec![(0, a.to_string()), (1, b.to_string())];
+    assert_eq!(kinds(&stops), want("density", "vo"), "{stops:?}");
+    let fixed = Scratch::new("readme-labyrinth-stops-fixed");
+    let spec = labyrinth_stops(&fixed, &format!("{fit}[time]\nrate_adaptive = false\n"));
+    assert_eq!(kinds(&spec), want("density", "missed"), "{spec:?}");
+    readme_says(&[
+        format!(
+            "stop 0 gets an estimate {:.0} mm from its planned point, from {} filtered \
+             fixes, and stop 1 one from the hovering odometry, {:.2} m off",
+            off(&stops[0]),
+            stops[0].3,
+            off(&stops[1]) / 1000.0
+        ),
+        format!(
+            "stop 0 came from {} fixes {:.0} mm off and stop 1 was missed",
+            spec[0].3,
+            off(&spec[0])
+        ),
+    ]);
+}
