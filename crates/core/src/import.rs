@@ -1255,9 +1255,7 @@ impl<'a> Record<'a> {
                 )
             })
     }
-}
 
-impl Record<'_> {
     /// Field `i`, in m, as a length in mm within [`crate::types::MAX_LENGTH_MM`].
     fn metres(&self, i: usize, name: &str) -> Result<f64, Error> {
         let v = self.num(i)? * 1000.0;
