@@ -24,6 +24,13 @@ fn bench_script(script: &str, args: &[&str]) -> String {
     String::from_utf8(o.stdout).expect("UTF-8")
 }
 
+/// The rows of a script's table (`printed` after its header line), split at blanks.
+fn columns(printed: &str) -> Vec<Vec<&str>> {
+    (printed.lines().skip(1))
+        .map(|l| l.split_whitespace().collect())
+        .collect()
+}
+
 fn facilities(args: &[&str]) -> String {
     bench_script("facilities.py", args)
 }
@@ -37,11 +44,7 @@ fn facilities(args: &[&str]) -> String {
 fn the_readme_gives_what_bench_delay_scatter_prints() {
     let printed = bench_script("delay_scatter.py", &[]);
     // scenario, lag, flights, RMS error, mean standard error, max |z|, warned.
-    let rows: Vec<Vec<&str>> = printed
-        .lines()
-        .skip(1)
-        .map(|l| l.split_whitespace().collect())
-        .collect();
+    let rows = columns(&printed);
     assert!(rows.iter().all(|r| r.len() == 7), "{printed}");
     let mut scenarios: Vec<&str> = rows.iter().map(|r| r[0]).collect();
     scenarios.dedup();
@@ -264,20 +267,17 @@ fn the_readme_gives_what_bench_facilities_prints() {
 #[test]
 fn the_readme_gives_what_bench_live_recheck_prints() {
     let printed = bench_script("live_recheck.py", &[]);
-    // scenario, lag, streams, estimates, max error of the first estimate, moved.
-    let rows: Vec<Vec<&str>> = printed
-        .lines()
-        .skip(1)
-        .filter(|l| !l.contains("moved their delay"))
-        .map(|l| l.split_whitespace().collect())
-        .collect();
+    // scenario, lag, streams, estimates, max error of the first estimate, moved; then the
+    // total.
+    let all = columns(&printed);
+    let (total, rows) = all.split_last().expect("a total line");
     assert_eq!(rows.len(), 12, "four scenarios, three lags each: {printed}");
     let num = |s: &str| {
         s.parse::<f64>()
             .unwrap_or_else(|_| panic!("{s}: {printed}"))
     };
     let mut streams = 0.0;
-    for r in &rows {
+    for r in rows {
         assert_eq!(r.len(), 6, "{printed}");
         assert_eq!(r[2], "6", "seeds 1 to 6: {printed}");
         assert!(num(r[3]) >= num(r[2]), "every stream estimates: {printed}");
@@ -286,7 +286,7 @@ fn the_readme_gives_what_bench_live_recheck_prints() {
         streams += num(r[2]);
     }
     let last = format!("{streams} streams, 0 moved their delay");
-    assert!(printed.contains(&last), "{printed}");
+    assert_eq!(total.join(" "), last, "{printed}");
     readme_says(&[
         "seeds 1 to 6, their UWB stamps 0, 0.1 and 0.2 s late".to_string(),
         format!("None of its {streams} streams moved its delay"),

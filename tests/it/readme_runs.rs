@@ -402,24 +402,11 @@ fn the_readme_figures_of_lengths_in_another_unit_and_of_swapped_logs_are_what_sc
 #[test]
 fn the_readme_figures_of_a_loose_auto_delay_are_what_fuse_says() {
     let lab = Scratch::new("readme-auto-lab");
-    let (plan, odo) = labyrinth_with_odometry(&lab);
-    let fit = lab.write(
-        "fit.toml",
+    let said = fuse_labyrinth(
+        &lab,
         "[correction]\nvo_frame = \"estimate\"\n[time]\nuwb_delay_s = \"auto\"\n",
+        &[],
     );
-    let said = ok(scfuse(&[
-        "fuse",
-        "--plan",
-        &plan,
-        "--uwb",
-        &lab.s("uwb.csv"),
-        "--vo",
-        &odo,
-        "--config",
-        &fit,
-        "--out",
-        &lab.s("fused.csv"),
-    ]));
     let loose = warnings(&said, "is loose");
     assert_eq!(loose.len(), 1, "{said}");
     let (head, _) = loose[0].split_once(" (a noisy").expect("its causes");
@@ -643,29 +630,30 @@ fn the_readme_figures_of_the_anchors_corrections_in_an_outage_are_what_eval_prin
     )]);
 }
 
+/// `fuse` on the labyrinth as the README's block prepares it ([`labyrinth_with_odometry`]),
+/// with the configuration `config` (`fit.toml`) and the `extra` arguments, into
+/// `fused.csv` of `d`; what it said.
+fn fuse_labyrinth(d: &Scratch, config: &str, extra: &[&str]) -> String {
+    let (plan, odo) = labyrinth_with_odometry(d);
+    let (cfg, uwb, out) = (
+        d.write("fit.toml", config),
+        d.s("uwb.csv"),
+        d.s("fused.csv"),
+    );
+    let mut args = vec![
+        "fuse", "--plan", &plan, "--uwb", &uwb, "--vo", &odo, "--config", &cfg, "--out", &out,
+    ];
+    args.extend(extra);
+    ok(scfuse(&args))
+}
+
 /// A `stop` event: index, estimate (none for a missed stop), source, points.
 type StopEvent = (u64, Option<scfuse_core::P2>, String, u64);
 
 /// The stops of a self-corrective run on the labyrinth with `config` in `d`: each `stop`
 /// event of its `--events` file, in order.
 fn labyrinth_stops(d: &Scratch, config: &str) -> Vec<StopEvent> {
-    let (plan, odo) = labyrinth_with_odometry(d);
-    let (cfg, events) = (d.write("fit.toml", config), d.s("events.ndjson"));
-    ok(scfuse(&[
-        "fuse",
-        "--plan",
-        &plan,
-        "--uwb",
-        &d.s("uwb.csv"),
-        "--vo",
-        &odo,
-        "--config",
-        &cfg,
-        "--out",
-        &d.s("fused.csv"),
-        "--events",
-        &events,
-    ]));
+    fuse_labyrinth(d, config, &["--events", &d.s("events.ndjson")]);
     (d.read("events.ndjson").lines())
         .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("an event"))
         .filter(|e| e["event"] == "stop")

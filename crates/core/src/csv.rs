@@ -7,7 +7,7 @@
 //! no allocation per row.
 
 use crate::error::{quote, Error};
-use crate::types::MAX_LENGTH_MM;
+use crate::types::is_length;
 
 /// What a column holds and how its name is matched.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,7 +102,7 @@ pub struct Col {
     pub name: String,
     /// Whether an empty field is an error.
     pub required: bool,
-    /// Whether the column is a length, held to [`MAX_LENGTH_MM`].
+    /// Whether the column is a length, held to [`crate::types::MAX_LENGTH_MM`].
     pub length: bool,
 }
 
@@ -210,8 +210,9 @@ impl Row<'_> {
                 } else {
                     v * scale
                 };
-                if c.length && v.abs() > MAX_LENGTH_MM {
-                    // Past the bound, but finite: a logger's number for a failed fix.
+                if c.length && !v.is_nan() && !is_length(v) {
+                    // Past the bound (an overflow of the unit's scale too): a
+                    // logger's number for a failed fix.
                     Err(Error::parse(
                         self.file,
                         self.line,
@@ -1220,7 +1221,7 @@ pub fn parse_f64(text: &str) -> Result<f64, std::num::ParseFloatError> {
     }
 }
 
-/// The error for a length past [`MAX_LENGTH_MM`] in column `name`, which read `text`.
+/// The error for a length past [`crate::types::MAX_LENGTH_MM`] in column `name`, which read `text`.
 pub(crate) fn beyond_bound(name: &str, text: &str) -> String {
     format!(
         "column {name}: expected a length within ±1e15 mm, found {} (a logger's value for a \
@@ -1421,7 +1422,7 @@ mod tests {
         assert_eq!(v, vec![(5e-6, 1.0, Some(3.0))]);
     }
 
-    /// A length past [`MAX_LENGTH_MM`] (a logger's 3.4e38 for a failed fix) is refused where
+    /// A length past [`crate::types::MAX_LENGTH_MM`] (a logger's 3.4e38 for a failed fix) is refused where
     /// it stands, in any unit; the bound itself, and a time of any size, are read.
     #[test]
     fn a_length_past_the_bound_is_refused_where_it_stands() {

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use crate::csv::{read, Kind, Spec};
 use crate::error::{counted, quote, Error};
 use crate::multilat::{self, Anchor};
-use crate::types::{p2, UwbSample, VoSample, P2};
+use crate::types::{is_length, p2, UwbSample, VoSample, P2};
 
 /// What an import produced beside the samples.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -249,9 +249,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
             let v = f[i].parse::<f64>().ok().filter(|v| v.is_finite());
             let fail = |message| Error::parse(file, line_no, col(i), message);
             match v {
-                Some(v) if v.abs() > crate::types::MAX_LENGTH_MM => {
-                    Err(fail(crate::csv::beyond_bound(name, f[i])))
-                }
+                Some(v) if !is_length(v) => Err(fail(crate::csv::beyond_bound(name, f[i]))),
                 Some(v) => Ok(v),
                 None => Err(fail(format!(
                     "column {name}: expected a finite number, found {}",
@@ -588,7 +586,7 @@ pub fn csv_log(
             let far = fields().zip(&lengths).any(|(f, scale)| {
                 scale.is_some_and(|k| {
                     f.parse::<f64>()
-                        .is_ok_and(|v| (v * k).abs() > crate::types::MAX_LENGTH_MM)
+                        .is_ok_and(|v| !v.is_nan() && !is_length(v * k))
                 })
             });
             if bad || far {
@@ -1144,7 +1142,7 @@ pub fn ranges_wide(
                             ),
                         )
                     })?;
-                if r * 1000.0 > crate::types::MAX_LENGTH_MM {
+                if !is_length(r * 1000.0) {
                     let name = format!("a{a}-t{tg}");
                     let e = crate::csv::beyond_bound(&name, cell);
                     return Err(Error::parse(file, line_no, col, e));
@@ -1259,7 +1257,7 @@ impl<'a> Record<'a> {
     /// Field `i`, in m, as a length in mm within [`crate::types::MAX_LENGTH_MM`].
     fn metres(&self, i: usize, name: &str) -> Result<f64, Error> {
         let v = self.num(i)? * 1000.0;
-        if v.abs() > crate::types::MAX_LENGTH_MM {
+        if !is_length(v) {
             return Err(self.error(i, crate::csv::beyond_bound(name, self.fields[i].1)));
         }
         Ok(v)
@@ -1401,8 +1399,7 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
             y += (v * s + lat * c) * dt;
             yaw = crate::ekf::wrap_angle(yaw + w * dt);
         }
-        let far = |v: f64| v.is_nan() || v.abs() > crate::types::MAX_LENGTH_MM;
-        if far(x) || far(y) || !yaw.is_finite() {
+        if !(is_length(x) && is_length(y) && yaw.is_finite()) {
             return Err(rec.error(
                 0,
                 "expected speeds whose integral stays within ±1e15 mm, found an overflow".into(),

@@ -63,7 +63,7 @@ fn opt_finite(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
 /// readers hold a log's.
 fn length(name: &str, v: f64) -> Result<f64, String> {
     let v = finite(name, v)?;
-    if v.abs() <= crate::types::MAX_LENGTH_MM {
+    if crate::types::is_length(v) {
         Ok(v)
     } else {
         Err(format!("{name}: expected a length within ±1e15 mm"))

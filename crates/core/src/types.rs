@@ -17,6 +17,12 @@ pub fn p2(x: f64, y: f64) -> P2 {
 /// digits (the readers' fast path) lies within it.
 pub const MAX_LENGTH_MM: f64 = 1e15;
 
+/// Whether `mm` is a length a log may give: within ±[`MAX_LENGTH_MM`], so finite too (the
+/// one test of the readers, the stream parser, the importers and `Pipeline`'s input check).
+pub fn is_length(mm: f64) -> bool {
+    mm.abs() <= MAX_LENGTH_MM
+}
+
 /// The median of `values` (the upper one of an even count), using `scratch`; `values`
 /// must not be empty.
 pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> f64 {

@@ -6,7 +6,7 @@ use crate::align::{Estimated, OpeningCheck};
 use crate::config::{Config, DelaySetting, Method, VoFrame};
 use crate::derive::RateRules;
 use crate::filter::Consistency;
-use crate::types::{Event, EventKind, Outputs, Sample, StopRecord, StopSource, MAX_LENGTH_MM, P2};
+use crate::types::{is_length, Event, EventKind, Outputs, Sample, StopRecord, StopSource, P2};
 use crate::whole::{Skip, UwbSuspects, Whole, EARLY_EVERY};
 
 /// What the warnings about a clock stepped back say of `time.clock_step`, without the
@@ -121,7 +121,7 @@ pub fn opening_check(m: Method, cfg: &Config, session: bool) -> Option<OpeningCh
 }
 
 /// A method with the input checks every caller needs: a sample with a non-finite value or
-/// a position beyond [`MAX_LENGTH_MM`] (the CSV readers' and the stream parser's bound too),
+/// a position beyond [`crate::types::MAX_LENGTH_MM`] (the CSV readers' and the stream parser's bound too),
 /// or with a timestamp before the previous sample of the same sensor, is dropped with a
 /// `warning` event and counted, never processed (SPEC §2, §9). Beyond SPEC, the UWB fixes
 /// that repeat the fix before them, lie at exactly (0, 0) or jump far away and back are
@@ -294,7 +294,7 @@ impl Pipeline {
     pub fn push(&mut self, s: &Sample, out: &mut Outputs) -> bool {
         // A position within the bound is finite too: one comparison a coordinate, as
         // `is_finite` costs.
-        let within = |p: &P2| p.iter().all(|v| v.abs() <= MAX_LENGTH_MM);
+        let within = |p: &P2| p.iter().all(|&v| is_length(v));
         let usable = match s {
             Sample::Uwb(u) => u.t_s.is_finite() && within(&u.p_world_mm),
             Sample::Vo(v) => {
