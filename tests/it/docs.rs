@@ -787,11 +787,14 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
 /// row's stop error, truth RMSE and difference from row 1, to the README's one decimal.
 fn check_compare_summary(printed: &str, readme: &str) {
     let summary = table_under(readme, "| method (β = 30 mm where it applies) |");
-    let rows: Vec<Vec<&str>> = printed
+    // compare's rows, each by its cells (column 3: β).
+    let cells: Vec<Vec<&str>> = printed
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
         .map(|l| l.split('|').map(str::trim).collect())
-        .filter(|c: &Vec<&str>| c[3] == "30" || c[3].is_empty())
+        .collect();
+    let rows: Vec<&Vec<&str>> = (cells.iter())
+        .filter(|c| c[3] == "30" || c[3].is_empty())
         .collect();
     assert_eq!(
         rows.len(),
@@ -839,11 +842,6 @@ fn check_compare_summary(printed: &str, readme: &str) {
     }
     // The rows at β = 60 mm against their β = 30 mm rows: the largest change of a stop
     // error or a truth RMSE, which the paragraph after the table bounds.
-    let cells: Vec<Vec<&str>> = printed
-        .lines()
-        .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
-        .map(|l| l.split('|').map(str::trim).collect())
-        .collect();
     let value = |c: &str| c.parse::<f64>().expect("a number");
     let mut pairs = 0;
     let mut largest = 0.0f64;
