@@ -287,8 +287,25 @@ fn the_readme_gives_what_bench_live_recheck_prints() {
     }
     let last = format!("{streams} streams, 0 moved their delay");
     assert_eq!(total.join(" "), last, "{printed}");
+    // Each scenario's three lags, the same for all, as the README writes them (0.10 reads
+    // 0.1).
+    let lags: Vec<Vec<String>> = (rows.chunks(3))
+        .map(|c| c.iter().map(|r| num(r[1]).to_string()).collect())
+        .collect();
+    assert!(lags.iter().all(|l| *l == lags[0]), "{printed}");
+    let lags = format!("{} and {}", lags[0][..2].join(", "), lags[0][2]);
+    // The laboratory's flight, then the stress scenarios laid over it.
+    let names: Vec<&str> = rows.chunks(3).map(|c| c[0][0]).collect();
+    let [lab, first, middle @ .., last] = &names[..] else {
+        panic!("the laboratory and two stress scenarios or more: {printed}")
+    };
+    let middle: String = middle.iter().map(|n| format!(", `{n}.toml`")).collect();
     readme_says(&[
-        "seeds 1 to 6, their UWB stamps 0, 0.1 and 0.2 s late".to_string(),
+        format!(
+            "`examples/{lab}.toml` alone and with the UWB of `examples/stress/{first}.toml`\
+             {middle} and `{last}.toml`"
+        ),
+        format!("seeds 1 to {}, their UWB stamps {lags} s late", rows[0][2]),
         format!("None of its {streams} streams moved its delay"),
     ]);
 }
