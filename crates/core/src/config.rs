@@ -87,6 +87,18 @@ pub enum MotionModel {
     Paper,
 }
 
+/// The course ψ a filter starts with when §5 has not measured one (SPEC §4 initialisation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitCourse {
+    /// SPEC §4: ψ = 0, the world's x axis, with P0's variance.
+    #[default]
+    Zero,
+    /// Beyond SPEC: no course until §5 measures one, so that the filter's first fixes do
+    /// not depend on the facility's axes ([`crate::ekf::Ctra::course_unknown`]).
+    Unknown,
+}
+
 /// How the printed Q and R entries map onto the state (SPEC §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -468,6 +480,10 @@ pub struct EkfConfig {
     /// failed, is skipped before every method, and counted (`whole::ZeroFixes`). SPEC's
     /// (false) filters it, and warns from three.
     pub skip_zero_fixes: bool,
+    /// The course a filter starts with, at the first fix or after a gap, when §5 has not
+    /// measured one: SPEC's ψ = 0 (`"zero"`), or beyond SPEC none (`"unknown"`), which
+    /// leaves the start independent of the facility's axes.
+    pub init_course: InitCourse,
 }
 
 impl Default for EkfConfig {
@@ -485,6 +501,7 @@ impl Default for EkfConfig {
             gate_window_s: 1.0,
             skip_repeats: false,
             skip_zero_fixes: false,
+            init_course: InitCourse::Zero,
         }
     }
 }
@@ -782,6 +799,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("ekf.gate_window_s", "s: the window of gate_k's median distance"),
     ("ekf.skip_repeats", "beyond SPEC: skip, and count, a UWB fix that repeats the position of the fix\nbefore it exactly (a row written twice, a log resampled or polled faster than the\nUWB updates); false filters it again, as SPEC §4 does, with a warning when many do"),
     ("ekf.skip_zero_fixes", "beyond SPEC: skip, and count, a UWB fix at exactly (0, 0), where some loggers\nwrite a fix that failed; false filters it, as SPEC §4 does, with a warning from three"),
+    ("ekf.init_course", "the course a filter starts with, at the first fix or after a gap, before §5\nmeasures one: \"zero\" (SPEC §4: ψ = 0, the world's x axis) or \"unknown\" (beyond SPEC: none,\nso that the first fixes are filtered alike whichever way the facility's axes point)"),
     ("derive.window_s", "s: the §5 least-squares window W"),
     ("derive.v_min_mm_s", "mm/s: the static test's speed floor (SPEC §5)"),
     ("derive.k_sig", "the static test: |v| ≤ max(v_min_mm_s, k_sig σ_v) is static (SPEC §5)"),

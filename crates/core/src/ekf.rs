@@ -204,6 +204,29 @@ fn jacobian_with(s: &State, ti: &TurnIntegrals, t: f64, model: MotionModel) -> M
     f
 }
 
+/// The prediction of a filter without a course ([`Ctra::course_unknown`]): takes out of
+/// `f` what ties the position to the speed, turn and course (rows x and y, columns v, ψ,
+/// ω, a) and returns what that part of `F P Fᵀ` adds to each axis's variance for a course
+/// drawn uniformly: half its trace, which turning the course does not change (those rows
+/// of F are a rotation by ψ of their value at ψ = 0).
+fn without_course(f: &mut Mat6, p: &Mat6) -> f64 {
+    const TIED: [usize; 4] = [IV, IPSI, IOMEGA, IA];
+    let mut trace = 0.0;
+    for row in [IX, IY] {
+        for &i in &TIED {
+            for &j in &TIED {
+                trace += f[(row, i)] * p[(i, j)] * f[(row, j)];
+            }
+        }
+    }
+    for row in [IX, IY] {
+        for &i in &TIED {
+            f[(row, i)] = 0.0;
+        }
+    }
+    0.5 * trace
+}
+
 /// `F P Fᵀ` for the Jacobian of [`jacobian_with`], which is the identity but for rows x
 /// and y (columns v, ψ, ω, a), `F[v,a]` and `F[ψ,ω]`: the rows and then the columns that
 /// F changes are combined, term by term in the order of the dense product, so the result
@@ -295,6 +318,9 @@ pub struct Ctra {
     /// `sin ψ`, `cos ψ`: every prediction to a VO timestamp needs them, and ψ only
     /// changes at a UWB fix.
     trig: SinCos,
+    /// Whether ψ is a course, as SPEC §4 takes it from the start; false from
+    /// [`Ctra::course_unknown`] until an update measures ψ.
+    course_known: bool,
 }
 
 impl Ctra {
@@ -307,7 +333,29 @@ impl Ctra {
             model,
             noise,
             trig: SinCos::new(),
+            course_known: true,
         }
+    }
+
+    /// Beyond SPEC (`ekf.init_course = "unknown"`): the filter starts with no course
+    /// rather than SPEC §4's ψ = 0, for a state whose v and a are 0 (an initialisation
+    /// without a measured ψ). SPEC's prior puts P0's speed along ψ = 0, the world's x axis,
+    /// so until §5 first measures a course the position's covariance grows along x only and
+    /// its x innovations alone move the speed: the first fixes of a flight are filtered
+    /// one way along x and another along y, and a facility whose axes point elsewhere gets
+    /// another run. Here, until an update measures ψ, the prediction spreads the speed's
+    /// share of the position covariance evenly over both axes, as for a course drawn
+    /// uniformly, and ties no position to the speed: v and a stay 0 and the position's
+    /// mean stays put, whichever way the axes point.
+    pub fn course_unknown(mut self) -> Self {
+        self.course_known = false;
+        self
+    }
+
+    /// Whether ψ is a course (false only after [`Ctra::course_unknown`], until an
+    /// update measures ψ).
+    pub fn course_known(&self) -> bool {
+        self.course_known
     }
 
     /// The first `N` turn integrals from the current state over `t` seconds
@@ -332,11 +380,20 @@ impl Ctra {
             return;
         }
         let ti = self.integrals::<3>(t);
-        let f = jacobian_with(&self.s, &ti, t, self.model);
+        let mut f = jacobian_with(&self.s, &ti, t, self.model);
+        let spread = if self.course_known {
+            0.0
+        } else {
+            without_course(&mut f, &self.p)
+        };
         self.s = motion_with(&self.s, &ti, t, self.model);
         let scale = t / self.noise.t0_s;
         let q = Mat6::from_diagonal(&(SVector::from(self.noise.q) * scale));
         self.p = propagate(&self.p, &f) + q;
+        if spread > 0.0 {
+            self.p[(IX, IX)] += spread;
+            self.p[(IY, IY)] += spread;
+        }
         self.t_s = t_s;
     }
 
@@ -347,10 +404,28 @@ impl Ctra {
     /// factored by Cholesky, Kᵀ = S⁻¹ H P by two triangular solves, and the Joseph form
     /// (I − KH) P (I − KH)ᵀ + K R Kᵀ is expanded as A + B Kᵀ with A = P − K H P and
     /// B = K R − A Hᵀ: two 6×6 products instead of three, and no generic matrix code.
+    ///
+    /// A filter without a course ([`Ctra::course_unknown`]) takes the first ψ measured as
+    /// its prior's: with no course there is no innovation in ψ, and SPEC's ψ = 0 would
+    /// leave a share R/(P + R) of itself in the posterior.
+    pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
+        if self.course_known || !mask[IPSI] {
+            return self.update_masked(u, mask);
+        }
+        let psi = self.s[IPSI];
+        self.s[IPSI] = u[IPSI];
+        let r = self.update_masked(u, mask);
+        if r.is_err() {
+            self.s[IPSI] = psi;
+        }
+        r
+    }
+
+    /// [`Ctra::update`] from the prior as it is.
     // The factorisation and the solves index two arrays by the same counters: written as
     // the textbook loops.
     #[allow(clippy::needless_range_loop)]
-    pub fn update(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
+    fn update_masked(&mut self, u: &State, mask: &Mask) -> Result<(), NotPositiveDefinite> {
         // Fixed 6×6 loops (unrolled by the compiler) with the unmeasured components
         // padded: their rows of S are those of the identity and their rows of P[m,:] and
         // columns of K are zero, which leaves the measured block exactly as it is.
@@ -480,6 +555,7 @@ impl Ctra {
         self.s = s_new;
         self.s[IPSI] = wrap_angle(self.s[IPSI]);
         self.p = Mat6::from_data(nalgebra::ArrayStorage(sym));
+        self.course_known |= mask[IPSI];
         Ok(())
     }
 
@@ -852,6 +928,94 @@ mod tests {
         assert!(f.s[IX] > 90.0 && f.s[IY] < -45.0);
         // -3.0 is 0.283 rad from 3.0 across ±π: the course must move the short way.
         assert!(f.s[IPSI] > 3.0 || f.s[IPSI] < -3.0, "psi {}", f.s[IPSI]);
+    }
+
+    /// A filter's run on a short track turned by `theta` (rad) about the origin, turned
+    /// back: four x, y fixes from a first fix without a course, a moving §5 measurement
+    /// (course 0.3 rad before the turn), and two fixes more.
+    fn turned_run(theta: f64, unknown: bool) -> (Vec<[f64; 2]>, Ctra) {
+        let (s, c) = theta.sin_cos();
+        let turn = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+        let back = |x: f64, y: f64| [c * x + s * y, -s * x + c * y];
+        let fixes = [
+            (1000.0, -20.0),
+            (1004.0, 9.0),
+            (991.0, 3.0),
+            (1012.0, -7.0),
+            (1019.0, 2.0),
+            (1027.0, 6.0),
+            (1035.0, 10.0),
+        ];
+        let (x0, y0) = turn(fixes[0].0, fixes[0].1);
+        let mut f = Ctra::new(
+            State::new(x0, y0, 0.0, 0.0, 0.0, 0.0),
+            0.0,
+            MotionModel::Ctra,
+            noise(),
+        );
+        if unknown {
+            f = f.course_unknown();
+        }
+        let mut track = Vec::new();
+        for (k, &(x, y)) in fixes.iter().enumerate() {
+            let (x, y) = turn(x, y);
+            f.predict(k as f64 * 0.037);
+            let (u, mask) = if k == 4 {
+                let u = State::new(x, y, 200.0, wrap_angle(0.3 + theta), 0.0, 0.0);
+                (u, [true; 6])
+            } else {
+                (State::new(x, y, 0.0, 0.0, 0.0, 0.0), MASK_XY)
+            };
+            assert_eq!(f.course_known(), !unknown || k > 4, "fix {k}");
+            f.update(&u, &mask).expect("pd");
+            track.push(back(f.s[IX], f.s[IY]));
+            let p = f.position_at(k as f64 * 0.037 + 0.02);
+            track.push(back(p[0], p[1]));
+        }
+        (track, f)
+    }
+
+    /// Without a course (`ekf.init_course = "unknown"`) a turned track gives the turned
+    /// filter, and the first course measured is the posterior's; SPEC's ψ = 0 filters the
+    /// same track another way once turned, and keeps a share of its 0 in the course.
+    #[test]
+    fn without_a_course_a_turned_track_gives_the_turned_filter() {
+        let apart = |a: &[[f64; 2]], b: &[[f64; 2]]| {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+                .fold(0.0, f64::max)
+        };
+        let (plain, f) = turned_run(0.0, true);
+        assert!(f.course_known());
+        for theta in [0.65, -2.0, std::f64::consts::PI] {
+            let (turned, g) = turned_run(theta, true);
+            assert!(apart(&plain, &turned) < 1e-9, "{theta}");
+            assert_relative_eq!(wrap_angle(g.s[IPSI] - theta), f.s[IPSI], epsilon = 1e-12);
+            let (spec_plain, _) = turned_run(0.0, false);
+            let (spec_turned, _) = turned_run(theta, false);
+            assert!(apart(&spec_plain, &spec_turned) > 0.1, "{theta}");
+        }
+        // The first course measured is the posterior's (to the rounding of its wrap);
+        // SPEC's prior of 0 keeps its share R/(P + R) of the innovation's 0.3 rad.
+        let first = |unknown: bool| {
+            let mut g = Ctra::new(
+                State::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+                0.0,
+                MotionModel::Ctra,
+                noise(),
+            );
+            if unknown {
+                g = g.course_unknown();
+            }
+            g.update(&State::new(0.0, 0.0, 200.0, 0.3, 0.0, 0.0), &[true; 6])
+                .expect("pd");
+            g.s[IPSI]
+        };
+        assert_relative_eq!(first(true), 0.3, epsilon = 1e-15);
+        let (p0, r) = (noise().p0[IPSI], noise().r[IPSI]);
+        assert_relative_eq!(first(false), 0.3 * p0 / (p0 + r), epsilon = 1e-12);
+        assert!(0.3 - first(false) > 1e-7);
     }
 
     #[test]

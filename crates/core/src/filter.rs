@@ -260,6 +260,7 @@ pub struct Tracker<const N: usize> {
     ekf: Option<Ctra>,
     derivers: [Deriver; N],
     cfg_model: crate::config::MotionModel,
+    init_course: crate::config::InitCourse,
     noise: Noise,
     gap_s: f64,
     /// Per channel, with `ekf.gate_k` > 0.
@@ -291,6 +292,7 @@ impl<const N: usize> Tracker<N> {
                 d
             }),
             cfg_model: cfg.ekf.model,
+            init_course: cfg.ekf.init_course,
             noise: Noise::from_config(&cfg.ekf),
             gap_s: cfg.ekf.gap_s,
             gates: (cfg.ekf.gate_k > 0.0)
@@ -377,8 +379,12 @@ impl<const N: usize> Tracker<N> {
             }
         }
         if init.is_some() {
-            let s = State::new(p.x, p.y, 0.0, m.psi().unwrap_or(0.0), 0.0, 0.0);
+            let psi = m.psi();
+            let s = State::new(p.x, p.y, 0.0, psi.unwrap_or(0.0), 0.0, 0.0);
             let mut f = Ctra::new(s, t, self.cfg_model, self.noise);
+            if psi.is_none() && self.init_course == crate::config::InitCourse::Unknown {
+                f = f.course_unknown();
+            }
             // P0 is diagonal and R positive, so this update cannot fail; if it ever did,
             // the state simply stays at the measurement.
             let _ = f.update(&m.u, &m.mask);

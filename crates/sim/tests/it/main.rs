@@ -9,6 +9,7 @@ use scfuse_sim::experiment::{rows, run, Experiment, Reading, Row};
 use scfuse_sim::Case;
 
 // Shared with the root crate's tests, which use more of it.
+mod equivariance;
 #[path = "../../../../tests/it/readme_text.rs"]
 #[allow(dead_code)]
 mod readme_text;

@@ -1,0 +1,388 @@
+//! Where the facility's origin is, which way its axes point and when its clock started are
+//! the facility's choice (SPEC §2: one world frame and one clock). A flight moved by a
+//! rigid motion of the plane should come out moved by the same motion, and a flight on a
+//! later clock on that clock, with every decision the same.
+//!
+//! A rule that read the coordinates or the times themselves, rather than their
+//! differences, distances and angles (a test against an axis or against t = 0, a count
+//! that depended on where a grid's cells fall, a heading not wrapped), would pass every
+//! simulated flight, which all start at t = 0 near the origin with the first hop along x,
+//! and fail on a real facility's frame. The flights here are the simulated laboratory's,
+//! both cases, moved after simulation so that the sensors' errors are the same ones.
+//!
+//! One rule of SPEC's does depend on the axes: §4 starts the filter at ψ = 0 when §5 has
+//! measured no course, and its P0 then puts the speed's uncertainty along the world's x
+//! axis (`ekf::Ctra::course_unknown`). With `ekf.init_course = "unknown"` (beyond SPEC)
+//! a rotation gives the same run; with SPEC's default it gives another run, as near as
+//! another seed's.
+
+use crate::readme_text::readme_says;
+use scfuse_core::config::InitCourse;
+use scfuse_core::io::{TruthSample, VoLog};
+use scfuse_core::metrics::{evaluate, summarize};
+use scfuse_core::types::{p2, Estimate, Event, StopRecord, UwbSample, P2};
+use scfuse_core::{run, Config, Method};
+use scfuse_sim::Case;
+
+/// A rotation of the plane by `theta` (rad) about the origin, then a shift by `shift`.
+#[derive(Clone, Copy)]
+struct Motion {
+    theta: f64,
+    shift: P2,
+}
+
+impl Motion {
+    fn apply(&self, p: P2) -> P2 {
+        let (s, c) = self.theta.sin_cos();
+        p2(c * p.x - s * p.y, s * p.x + c * p.y) + self.shift
+    }
+
+    fn undo(&self, q: P2) -> P2 {
+        let p = q - self.shift;
+        let (s, c) = (-self.theta).sin_cos();
+        p2(c * p.x - s * p.y, s * p.x + c * p.y)
+    }
+}
+
+/// A flight's logs, as `run::replay` takes them.
+struct Logs {
+    plan: Vec<P2>,
+    uwb: Vec<UwbSample>,
+    vo: VoLog,
+}
+
+fn simulated(case: Case, seed: u64) -> Logs {
+    let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
+    Logs {
+        plan: l.plan_points(),
+        uwb: l.uwb,
+        vo: l.vo,
+    }
+}
+
+/// `l` with every position moved by `m` (the VO's too: the open-loop VO logs in the world
+/// frame) and every heading turned by its angle.
+fn moved(l: &Logs, m: Motion) -> Logs {
+    let turn = |a: Option<f64>| a.map(|a| scfuse_core::ekf::wrap_angle(a + m.theta));
+    let mut vo = l.vo.clone();
+    for s in &mut vo.samples {
+        s.p_vo_mm = m.apply(s.p_vo_mm);
+        s.yaw_rad = turn(s.yaw_rad);
+        s.platform_yaw_rad = turn(s.platform_yaw_rad);
+    }
+    Logs {
+        plan: l.plan.iter().map(|&p| m.apply(p)).collect(),
+        uwb: l
+            .uwb
+            .iter()
+            .map(|u| UwbSample {
+                p_world_mm: m.apply(u.p_world_mm),
+                ..*u
+            })
+            .collect(),
+        vo,
+    }
+}
+
+/// `l` with every time `dt_s` later.
+fn later(l: &Logs, dt_s: f64) -> Logs {
+    let mut vo = l.vo.clone();
+    for s in &mut vo.samples {
+        s.t_s += dt_s;
+    }
+    Logs {
+        plan: l.plan.clone(),
+        uwb: l
+            .uwb
+            .iter()
+            .map(|u| UwbSample {
+                t_s: u.t_s + dt_s,
+                ..*u
+            })
+            .collect(),
+        vo,
+    }
+}
+
+/// An event's kind by name, without its numbers: the decisions a run took, in order.
+fn kinds(events: &[Event]) -> Vec<String> {
+    events
+        .iter()
+        .map(|e| {
+            let d = format!("{:?}", e.kind);
+            d.split([' ', '{', '('])
+                .next()
+                .unwrap_or_default()
+                .to_owned()
+        })
+        .collect()
+}
+
+/// How far apart two runs' outputs lie once `back` has taken the second's positions and
+/// times back to the first's: the largest difference of a position, a mutual error or a
+/// stop estimate (mm) and of a time (s). Panics, naming `what`, at the first decision
+/// taken otherwise: an estimate's source, a stop's source, points, correction or
+/// divergence, the order of the events' kinds.
+fn apart(
+    what: &str,
+    a: &run::RunOutput,
+    b: &run::RunOutput,
+    back: impl Fn(P2) -> P2,
+    dt_s: f64,
+) -> (f64, f64) {
+    assert_eq!(a.estimates.len(), b.estimates.len(), "{what}: estimates");
+    assert_eq!(a.restarts, b.restarts, "{what}: restarts");
+    let (ka, kb) = (kinds(&a.events), kinds(&b.events));
+    if let Some(i) = (0..ka.len().max(kb.len())).find(|&i| ka.get(i) != kb.get(i)) {
+        panic!(
+            "{what}: event {i}: {:?} against {:?}",
+            a.events.get(i),
+            b.events.get(i)
+        );
+    }
+    let (mut mm, mut s) = (0.0_f64, 0.0_f64);
+    for (i, (x, y)) in a.estimates.iter().zip(&b.estimates).enumerate() {
+        let Estimate {
+            t_s,
+            p_world_mm,
+            source,
+            mutual_err_mm,
+            ..
+        } = *y;
+        assert_eq!(x.source, source, "{what}: the source of estimate {i}");
+        assert_eq!(
+            x.mutual_err_mm.is_some(),
+            mutual_err_mm.is_some(),
+            "{what}: the mutual error of estimate {i}"
+        );
+        mm = mm.max((x.p_world_mm - back(p_world_mm)).norm());
+        if let (Some(e), Some(f)) = (x.mutual_err_mm, mutual_err_mm) {
+            mm = mm.max((e - f).abs());
+        }
+        s = s.max((x.t_s - (t_s - dt_s)).abs());
+    }
+    assert_eq!(a.stops.len(), b.stops.len(), "{what}: stops");
+    for (x, y) in a.stops.iter().zip(&b.stops) {
+        let StopRecord {
+            index,
+            est_mm,
+            source,
+            corrected,
+            n_points,
+            diverged,
+            ..
+        } = *y;
+        let same = (
+            x.source,
+            x.corrected,
+            x.n_points,
+            x.diverged,
+            x.est_mm.is_some(),
+        ) == (source, corrected, n_points, diverged, est_mm.is_some());
+        assert!(same, "{what}: stop {index}: {x:?} against {y:?}");
+        if let (Some(p), Some(q)) = (x.est_mm, est_mm) {
+            mm = mm.max((p - back(q)).norm());
+        }
+    }
+    (mm, s)
+}
+
+/// The configuration of the runs: SPEC's, or with `ekf.init_course = "unknown"`.
+fn config(course: InitCourse) -> Config {
+    let mut cfg = Config::default();
+    cfg.ekf.init_course = course;
+    cfg
+}
+
+/// About 37°, and a shift of tens of metres: a facility's own frame.
+const FACILITY: Motion = Motion {
+    theta: 0.65,
+    shift: P2::new(48_213.7, -20_517.3),
+};
+
+/// The flights of these tests: a worst and a best case.
+const FLIGHTS: [(Case, u64); 2] = [(Case::Worst, 2), (Case::Best, 3)];
+
+/// Runs every method on each flight and on `change` of it, and asserts the same decisions
+/// and, once `back` has undone the change, positions within a micrometre and times within
+/// `dt_tol_s` of `dt_s` later.
+fn same_runs(
+    cfg: &Config,
+    name: &str,
+    change: impl Fn(&Logs) -> Logs,
+    back: impl Fn(P2) -> P2 + Copy,
+    dt_s: f64,
+    dt_tol_s: f64,
+) {
+    for (case, seed) in FLIGHTS {
+        let l = simulated(case, seed);
+        let lc = change(&l);
+        for method in Method::ALL {
+            let a = run::replay(method, cfg, &l.plan, &l.uwb, &l.vo);
+            let b = run::replay(method, cfg, &lc.plan, &lc.uwb, &lc.vo);
+            let what = format!("{method}, {case:?} seed {seed}, {name}");
+            let (mm, s) = apart(&what, &a, &b, back, dt_s);
+            assert!(mm < 1e-6, "{what}: {mm:e} mm apart");
+            assert!(s <= dt_tol_s, "{what}: {s:e} s apart");
+            if method == Method::SelfCorrective {
+                assert!(a.restarts > 0, "{what}: a flight without corrections");
+            }
+        }
+    }
+}
+
+/// Every method, on a worst-case and a best-case flight moved tens of metres from the
+/// origin, with SPEC's configuration: the same decisions, the same positions moved back.
+#[test]
+fn a_flight_moved_gives_the_same_run_moved() {
+    let shift = FACILITY.shift;
+    same_runs(
+        &config(InitCourse::Zero),
+        "moved",
+        |l| moved(l, Motion { theta: 0.0, shift }),
+        |q| q - shift,
+        0.0,
+        0.0,
+    );
+}
+
+/// The same flights moved and turned, with `ekf.init_course = "unknown"`: the same
+/// decisions, the same positions moved back.
+#[test]
+fn a_flight_moved_and_turned_gives_the_same_run_with_no_initial_course() {
+    same_runs(
+        &config(InitCourse::Unknown),
+        "moved and turned",
+        |l| moved(l, FACILITY),
+        |q| FACILITY.undo(q),
+        0.0,
+        0.0,
+    );
+}
+
+/// The same flights on a clock that started a day earlier: the same decisions, every time
+/// a day later and every position the same (a day's 86,400 s keep f64 times to about
+/// 1e-11 s).
+#[test]
+fn a_flight_on_a_later_clock_gives_the_same_run_later() {
+    let dt_s = 86_400.0;
+    same_runs(
+        &config(InitCourse::Zero),
+        "a day later",
+        |l| later(l, dt_s),
+        |q| q,
+        dt_s,
+        1e-9,
+    );
+}
+
+/// With SPEC's ψ = 0, turning a flight changes its run from the second fix on (the test
+/// above would fail), by as much as another seed would: self-corrective's mean stop error
+/// over five flights of each case, each turned by three angles, moves by less than a
+/// millimetre, and by nothing with no initial course. Prints the figures of the README.
+#[test]
+fn with_specs_initial_course_a_turned_flight_is_another_flight_alike() {
+    let angles = [0.65, std::f64::consts::FRAC_PI_2, std::f64::consts::PI];
+    let mut largest = [0.0_f64; 2];
+    let mut n = 0;
+    for case in [Case::Worst, Case::Best] {
+        for seed in 1..=5 {
+            let l = simulated(case, seed);
+            let sim = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
+            for theta in angles {
+                let m = Motion {
+                    theta,
+                    shift: FACILITY.shift,
+                };
+                let lm = moved(&l, m);
+                let truth: Vec<_> = sim
+                    .truth
+                    .iter()
+                    .map(|t| TruthSample {
+                        p_world_mm: m.apply(t.p_world_mm),
+                        ..*t
+                    })
+                    .collect();
+                for (k, course) in [InitCourse::Zero, InitCourse::Unknown]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let cfg = config(course);
+                    let err = |plan: &[P2], truth: &[TruthSample], l: &Logs| {
+                        let out = run::replay(Method::SelfCorrective, &cfg, &l.plan, &l.uwb, &l.vo);
+                        let m =
+                            evaluate(plan, truth, &out.estimates, Some(&out.stops), out.restarts);
+                        summarize(&[m]).stop_err_mean_mm.expect("stops evaluated")
+                    };
+                    let d = err(&lm.plan, &truth, &lm) - err(&l.plan, &sim.truth, &l);
+                    largest[k] = largest[k].max(d.abs());
+                }
+                n += 1;
+            }
+        }
+    }
+    println!(
+        "{n} turned flights: self-corrective's mean stop error moved by up to {:.2} mm with \
+         SPEC's initial course, {:.2} mm with none",
+        largest[0], largest[1]
+    );
+    assert!(
+        largest[0] > 0.0,
+        "SPEC's ψ = 0 no longer depends on the axes"
+    );
+    assert!(largest[0] < 1.0, "{:.2} mm", largest[0]);
+    assert!(largest[1] < 1e-6, "{:e} mm", largest[1]);
+    readme_says(&[format!(
+        "self-corrective's mean stop error moves by up to {:.2} mm",
+        largest[0]
+    )]);
+}
+
+/// What no initial course does to the demo's trials (10 of each case, the laboratory, in
+/// the paper's reading): self-corrective's stops and the filtered UWB, each row at most a
+/// fifth of a millimetre worse than with SPEC's ψ = 0, and better summed over the rows.
+/// Prints the figures of the README.
+#[test]
+fn no_initial_course_on_the_demos_trials() {
+    use scfuse_sim::experiment::{rows, run, Experiment, Reading};
+    let table = |course: InitCourse| {
+        let e = Experiment {
+            methods: vec![Method::SelfCorrective, Method::CtraUwb],
+            closed_loop_methods: vec![],
+            anchored_methods: vec![],
+            config: config(course),
+            ..Experiment::default()
+        };
+        rows(&run(&e, true, &|| {}))
+            .into_iter()
+            .filter(|r| r.key.reading == Reading::Paper)
+            .map(|r| {
+                let name = match r.key.beta_mm {
+                    Some(b) => format!("{} {:?} β {b}", r.key.method, r.key.case),
+                    None => format!("{} {:?}", r.key.method, r.key.case),
+                };
+                (name, r.summary.stop_err_mean_mm.expect("stops evaluated"))
+            })
+            .collect::<Vec<_>>()
+    };
+    let (spec, none) = (table(InitCourse::Zero), table(InitCourse::Unknown));
+    assert_eq!(spec.len(), 6, "{spec:?}");
+    let mut said = Vec::new();
+    let (mut sum, mut least, mut most) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+    for ((name, a), (name_b, b)) in spec.iter().zip(&none) {
+        assert_eq!(name, name_b);
+        println!("{name}: {a:.2} mm with SPEC's initial course, {b:.2} mm with none");
+        assert!(b - a <= 0.2, "{name}: {b:.2} against {a:.2} mm");
+        sum += b - a;
+        // As the README's figures give it: the difference of the two rounded.
+        let d = ((a * 100.0).round() - (b * 100.0).round()) / 100.0;
+        least = least.min(d);
+        most = most.max(d);
+        said.push(format!("{a:.2} → {b:.2}"));
+    }
+    assert!(sum < 0.0, "{sum:.2} mm summed");
+    if least > 0.0 {
+        said.push(format!("in every row, by {least:.2} to {most:.2} mm"));
+    }
+    readme_says(&said);
+}
