@@ -386,3 +386,41 @@ fn no_initial_course_on_the_demos_trials() {
     }
     readme_says(&said);
 }
+
+/// With the VO frame fitted to the UWB (`correction.vo_frame = "estimate"`, as
+/// `examples/real-logs.toml` has it) the VO's own frame is the VO's: moving and turning the
+/// world about a VO left as it was, or the VO's frame under a world left as it was, gives
+/// the same decisions, the positions moved with the world, for every method (§7.3's fit,
+/// `align::estimate_frame`, finds the motion, and nothing after it reads the axes).
+#[test]
+fn a_fitted_vo_frame_follows_the_world_and_not_the_vo() {
+    let mut cfg = config(InitCourse::Unknown);
+    cfg.correction.vo_frame = scfuse_core::config::VoFrame::Estimate;
+    let vo_own = Motion {
+        theta: -2.2,
+        shift: p2(-3_000.0, 7_500.0),
+    };
+    same_runs(
+        &cfg,
+        "the world moved about the VO",
+        |l| Logs {
+            vo: l.vo.clone(),
+            ..moved(l, FACILITY)
+        },
+        |q| FACILITY.undo(q),
+        0.0,
+        0.0,
+    );
+    same_runs(
+        &cfg,
+        "the VO's frame moved",
+        |l| Logs {
+            plan: l.plan.clone(),
+            uwb: l.uwb.clone(),
+            vo: moved(l, vo_own).vo,
+        },
+        |q| q,
+        0.0,
+        0.0,
+    );
+}
