@@ -259,6 +259,22 @@ fn the_readme_gives_what_bench_facilities_prints() {
     ]);
 }
 
+/// "A facility's own axes": no initial course against SPEC's ψ = 0 on the same random
+/// facilities, whose plans point every way.
+#[test]
+fn the_readme_gives_what_bench_facilities_prints_with_no_initial_course() {
+    let printed = facilities(&["spec", "examples/no-initial-course.toml"]);
+    let rows = summary(&printed);
+    let ((_, sg, sb), (_, ng, nb)) = (&rows[0], &rows[1]);
+    readme_says(&[
+        "`python3 bench/facilities.py spec examples/no-initial-course.toml`".to_string(),
+        format!(
+            "{} → {} mm at the stops where the VO is right and {} → {} mm where it fails",
+            sg.stop, ng.stop, sb.stop, nb.stop
+        ),
+    ]);
+}
+
 /// "On the drone", false moves: `bench/live_recheck.py` streams 72 simulated worst-case
 /// flights (four UWB scenarios, seeds 1 to 6, three lags) with a live `"auto"` delay,
 /// whose lag is constant along each flight, so that every move a recheck makes is false.
