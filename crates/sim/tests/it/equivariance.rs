@@ -424,3 +424,41 @@ fn a_fitted_vo_frame_follows_the_world_and_not_the_vo() {
         0.0,
     );
 }
+
+/// `l` mirrored across the world's x axis (y → −y, every heading negated): the logs of a
+/// facility whose axes are left-handed.
+fn mirrored(l: &Logs) -> Logs {
+    let flip = |p: P2| p2(p.x, -p.y);
+    let mut vo = l.vo.clone();
+    for s in &mut vo.samples {
+        s.p_vo_mm = flip(s.p_vo_mm);
+        s.yaw_rad = s.yaw_rad.map(|a| -a);
+        s.platform_yaw_rad = s.platform_yaw_rad.map(|a| -a);
+    }
+    Logs {
+        plan: l.plan.iter().map(|&p| flip(p)).collect(),
+        uwb: l
+            .uwb
+            .iter()
+            .map(|u| UwbSample {
+                p_world_mm: flip(u.p_world_mm),
+                ..*u
+            })
+            .collect(),
+        vo,
+    }
+}
+
+/// A flight mirrored across the x axis gives the mirrored run, with SPEC's configuration:
+/// SPEC's ψ = 0 is its own mirror image, and no rule takes a turn one way for the other.
+#[test]
+fn a_flight_mirrored_gives_the_same_run_mirrored() {
+    same_runs(
+        &config(InitCourse::Zero),
+        "mirrored",
+        mirrored,
+        |q| p2(q.x, -q.y),
+        0.0,
+        0.0,
+    );
+}
