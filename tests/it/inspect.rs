@@ -248,6 +248,19 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         sparse.contains("warning: the UWB runs at 5.4 Hz, below 8 Hz"),
         "{sparse}"
     );
+    // With so few courses measured, SPEC's ψ = 0 shapes the run; not without a course.
+    let course = "SPEC's filter draws its course from the positions, from ψ = 0 along x";
+    assert!(sparse.contains(course), "{sparse}");
+    let none = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/no-initial-course.toml"
+    );
+    let (u, v, p) = (d.s("sparse.csv"), d.s("f/vo.csv"), d.s("f/plan.csv"));
+    let without = inspect_args(&["--uwb", &u, "--vo", &v, "--plan", &p, "--config", none]);
+    assert!(
+        without.contains("below 8 Hz") && !without.contains(course),
+        "{without}"
+    );
     // One fix in three: 9 Hz, where a filled window holds 5 fixes, a fit of few.
     edited(&d, "f/uwb.csv", "thin.csv", |k, _| k % 3 == 0);
     let thin = inspect(&d, "thin.csv", "f/plan.csv");

@@ -517,6 +517,101 @@ fn the_gate_on_the_moving_real_logs() {
     )]);
 }
 
+/// "A facility's own axes" on a real log: the labyrinth's fixes, truth and plan turned by
+/// five angles about the origin, `ctra-uwb` against the truth. With SPEC's ψ = 0 the error
+/// depends on which way the axes point; with no initial course
+/// (`examples/no-initial-course.toml`) it is the same in every frame. The trolley's dense
+/// fixes measure a course from their first fits, and neither configuration moves its error.
+#[test]
+fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
+    let none = format!(
+        "{}/examples/no-initial-course.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let d = Scratch::new("real-course-labyrinth");
+    let (fixes, truth) = labyrinth(&d);
+    d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
+    let mut rmse = [Vec::new(), Vec::new()];
+    for theta in [
+        0.0_f64,
+        0.65,
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::PI,
+        -1.2,
+    ] {
+        let (s, c) = theta.sin_cos();
+        let turn = |p: scfuse_core::P2| scfuse_core::p2(c * p.x - s * p.y, s * p.x + c * p.y);
+        let uwb: Vec<_> = fixes
+            .iter()
+            .map(|u| scfuse_core::UwbSample {
+                p_world_mm: turn(u.p_world_mm),
+                ..*u
+            })
+            .collect();
+        let turned: Vec<_> = truth
+            .iter()
+            .map(|t| TruthSample {
+                p_world_mm: turn(t.p_world_mm),
+                ..*t
+            })
+            .collect();
+        let plan: Vec<_> = [(0.0, 0.0), (1000.0, 0.0)]
+            .map(|(x, y)| io::PlanStop {
+                p_mm: turn(scfuse_core::p2(x, y)),
+                hover_s: None,
+            })
+            .to_vec();
+        d.write("uwb.csv", &io::write_uwb(&uwb));
+        let truth_csv = d.write("turned-truth.csv", &io::write_truth(&turned));
+        let plan_csv = d.write("plan.csv", &io::write_plan(&plan));
+        for (k, extra) in [vec![], vec!["--config", none.as_str()]]
+            .into_iter()
+            .enumerate()
+        {
+            let out = d.s("fused.csv");
+            let mut args = vec!["--method", "ctra-uwb", "--out", &out];
+            args.extend(extra);
+            let e = ok(fuse(&d, &args));
+            // `fuse` says so where SPEC's course is drawn from the positions alone.
+            let said = e.contains("SPEC's filter draws its course from the positions");
+            assert_eq!(said, k == 0, "{e}");
+            rmse[k].push(rmse_truth(&d, &plan_csv, &truth_csv, "fused.csv"));
+        }
+    }
+    let extent = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    };
+    let ((spec_lo, spec_hi), (none_lo, none_hi)) = (extent(&rmse[0]), extent(&rmse[1]));
+    println!(
+        "labyrinth, ctra-uwb, five frames: {spec_lo:.1} to {spec_hi:.1} mm with SPEC's initial \
+         course, {none_lo:.1} to {none_hi:.1} mm with none"
+    );
+    // The files hold µm: the runs without a course differ by the rounding of the turn.
+    assert!(none_hi - none_lo < 0.05, "{:?}", rmse[1]);
+    assert!(spec_hi - spec_lo > 5.0, "{:?}", rmse[0]);
+    readme_says(&[format!(
+        "from {spec_lo:.1} to {spec_hi:.1} mm RMS against the truth with SPEC's ψ = 0, and \
+         {none_hi:.1} mm in every frame without an initial course"
+    )]);
+    // The trolley, as it was logged.
+    let trolley = Scratch::new("real-course-trolley");
+    centroid_truth(&trolley);
+    import(&trolley, "uwb.csv", &[]);
+    let plan = uwb_only(&trolley);
+    let truth = trolley.s("truth.csv");
+    let [spec, none] = [vec![], vec!["--config", none.as_str()]].map(|extra| {
+        let out = trolley.s("fused.csv");
+        let mut args = vec!["--method", "ctra-uwb", "--out", &out];
+        args.extend(extra);
+        ok(fuse(&trolley, &args));
+        rmse_truth(&trolley, &plan, &truth, "fused.csv")
+    });
+    println!("trolley, ctra-uwb: {spec:.1} mm with SPEC's initial course, {none:.1} mm with none");
+    assert!((spec - none).abs() < 0.05, "{spec:.2} against {none:.2} mm");
+}
+
 /// Both sensors of the labyrinth: its wheel odometry, dead-reckoned by `import odometry`
 /// and placed in the world by the frame fit, stands for the VO. It drifts by about a metre,
 /// so at nearly every sample it disagrees with the filtered UWB by more than β, and
