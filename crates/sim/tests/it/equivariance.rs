@@ -8,7 +8,11 @@
 //! that depended on where a grid's cells fall, a heading not wrapped), would pass every
 //! simulated flight, which all start at t = 0 near the origin with the first hop along x,
 //! and fail on a real facility's frame. The flights here are the simulated laboratory's,
-//! both cases, moved after simulation so that the sensors' errors are the same ones.
+//! both cases, moved after simulation so that the sensors' errors are the same ones. They
+//! are two flights that no rounding tips over a threshold: on others, the 1e-13 mm a moved
+//! facility rounds differently can turn an α, β or γ comparison, and with it a decision
+//! (ARCHITECTURE.md, "What the reproduction found", item 10). A rule that read the axes
+//! changes these two at once, as SPEC's initial course does.
 //!
 //! One rule of SPEC's does depend on the axes: §4 starts the filter at ψ = 0 when §5 has
 //! measured no course, and its P0 then puts the speed's uncertainty along the world's x
