@@ -6,7 +6,7 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_core::config::{InitCourse, MotionModel, NoiseOrder};
 use scfuse_sim::experiment::{paired_values, Paired};
 use scfuse_sim::tune::{self, off_or, Criterion, Flights, Grid, Scored};
 use scfuse_sim::Case;
@@ -25,6 +25,24 @@ enum ModelArg {
 enum OrderArg {
     Paper,
     Notebook,
+}
+
+/// `--init-course`: `ekf.init_course`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum CourseArg {
+    /// SPEC §4: ψ = 0.
+    Zero,
+    /// Beyond SPEC: none until §5 measures one.
+    Unknown,
+}
+
+impl From<CourseArg> for InitCourse {
+    fn from(c: CourseArg) -> Self {
+        match c {
+            CourseArg::Zero => InitCourse::Zero,
+            CourseArg::Unknown => InitCourse::Unknown,
+        }
+    }
 }
 
 /// `--rank-by`.
@@ -132,6 +150,11 @@ pub struct Args {
     /// hovers (`correction.beta_noise_k`, beyond SPEC; 0 is off): `0,3` scores both.
     #[arg(long, value_delimiter = ',', default_value = "0")]
     beta_noise_k: Vec<f64>,
+    /// The course a filter starts with before §5 measures one (`ekf.init_course`): `zero`
+    /// (SPEC §4's ψ = 0), `unknown` (beyond SPEC: none), or `zero,unknown` to score both
+    /// (the reading column's `/no-course`); without it, the configuration's.
+    #[arg(long, value_delimiter = ',', value_enum)]
+    init_course: Option<Vec<CourseArg>>,
     /// Scenario of the simulated trials.
     #[arg(long, conflicts_with_all = RECORDED)]
     scenario: Option<PathBuf>,
@@ -257,14 +280,14 @@ fn against_best_columns(by: Criterion) -> &'static str {
 }
 
 fn csv(ranked: &[Scored], by: Criterion) -> String {
-    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,window_s,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
+    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,window_s,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,init_course,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
     let against = against_best(ranked, by);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -286,6 +309,10 @@ fn csv(ranked: &[Scored], by: Criterion) -> String {
             p.hover_anchor_corrects,
             p.gate_k,
             p.beta_noise_k,
+            match p.init_course {
+                InitCourse::Zero => "zero",
+                InitCourse::Unknown => "unknown",
+            },
             crate::report::summary_cells(m).join(","),
             mm3(m.stop_within_pct),
             m.restarts,
@@ -320,6 +347,10 @@ pub fn run(a: Args) -> Result<()> {
             .unwrap_or_else(|| vec![base.correction.hover_anchor_corrects]),
         gate_k: a.gate_k.clone(),
         beta_noise_k: a.beta_noise_k.clone(),
+        init_course: a.init_course.as_ref().map_or_else(
+            || vec![base.ekf.init_course],
+            |c| c.iter().map(|&c| c.into()).collect(),
+        ),
     };
     let points = grid.points();
     if points.is_empty() {

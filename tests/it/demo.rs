@@ -429,6 +429,42 @@ fn tune_one_reading(d: &Scratch, out: &str, extra: &[&str]) -> std::process::Out
     o
 }
 
+/// `tune --init-course zero,unknown` scores a start without a course (beyond SPEC) beside
+/// SPEC's ψ = 0, named in the reading column; without the flag, the `--config` file's
+/// setting is kept.
+#[test]
+fn tune_scores_the_initial_course_or_keeps_the_configurations() {
+    let d = Scratch::new("tune-course");
+    let run = |out: &str, extra: &[&str]| {
+        let mut a = vec!["--trials", "2", "--beta-mm", "30"];
+        a.extend(extra);
+        tune_one_reading(&d, out, &a)
+    };
+    let o = run("both", &["--init-course", "zero,unknown"]);
+    assert!(
+        stdout(&o).contains("| ctra/paper-order/×1/no-course |")
+            && stdout(&o).contains("| ctra/paper-order/×1 |"),
+        "{}",
+        stdout(&o)
+    );
+    let both = d.read("both/tune.csv");
+    let (rows, col) = table(&both);
+    let mut courses: Vec<&str> = rows.iter().map(|r| r[col("init_course")]).collect();
+    courses.sort_unstable();
+    assert_eq!(courses, ["unknown", "zero"]);
+    let errs: Vec<&str> = rows.iter().map(|r| r[col("stop_err_mean_mm")]).collect();
+    assert_ne!(errs[0], errs[1], "the course reaches the runs");
+    let none = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/no-initial-course.toml"
+    );
+    run("file", &["--config", none]);
+    let kept = d.read("file/tune.csv");
+    let (rows, col) = table(&kept);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0][col("init_course")], "unknown");
+}
+
 /// `tune --hover-anchor-corrects false,true` scores the anchor's corrections (beyond
 /// SPEC) beside SPEC's, with them in the ranked table's anchor column; without the flag,
 /// the `--config` file's setting is kept, not overridden.

@@ -4,7 +4,7 @@
 //! over points, results in grid order (parallel equals serial).
 
 use rayon::prelude::*;
-use scfuse_core::config::{MotionModel, NoiseOrder};
+use scfuse_core::config::{InitCourse, MotionModel, NoiseOrder};
 use scfuse_core::metrics::{evaluate, summarize, Summary};
 use scfuse_core::run::replay;
 use scfuse_core::{Config, Method};
@@ -44,6 +44,9 @@ pub struct Point {
     pub gate_k: f64,
     /// Beyond SPEC: `correction.beta_noise_k` (0: off).
     pub beta_noise_k: f64,
+    /// The course a filter starts with (`ekf.init_course`: SPEC's ψ = 0, or beyond SPEC
+    /// none), part of the reading of SPEC §4.
+    pub init_course: InitCourse,
 }
 
 impl Point {
@@ -64,10 +67,12 @@ impl Point {
         c.correction.hover_anchor_corrects = self.hover_anchor_corrects;
         c.ekf.gate_k = self.gate_k;
         c.correction.beta_noise_k = self.beta_noise_k;
+        c.ekf.init_course = self.init_course;
         c
     }
 
-    /// The Q/R reading as a label (`ctra/paper/×1`).
+    /// The reading of SPEC §4 as a label: model, Q/R order and rate scale
+    /// (`ctra/paper-order/×1`), and `/no-course` with `ekf.init_course = "unknown"`.
     pub fn reading(&self) -> String {
         let m = match self.model {
             MotionModel::Ctra => "ctra",
@@ -77,7 +82,11 @@ impl Point {
             NoiseOrder::Paper => "paper-order",
             NoiseOrder::Notebook => "notebook-order",
         };
-        format!("{m}/{o}/×{}", self.rate_scale)
+        let course = match self.init_course {
+            InitCourse::Zero => "",
+            InitCourse::Unknown => "/no-course",
+        };
+        format!("{m}/{o}/×{}{course}", self.rate_scale)
     }
 
     /// Hover anchoring as a label: `off`, `on` (the output rule), `on+corrections` (the
@@ -159,6 +168,8 @@ pub struct Grid {
     pub gate_k: Vec<f64>,
     /// `correction.beta_noise_k` values (0: off).
     pub beta_noise_k: Vec<f64>,
+    /// `ekf.init_course` values.
+    pub init_course: Vec<InitCourse>,
 }
 
 impl Grid {
@@ -182,7 +193,9 @@ impl Grid {
             hover_anchor_corrects: d.correction.hover_anchor_corrects,
             gate_k: d.ekf.gate_k,
             beta_noise_k: d.correction.beta_noise_k,
+            init_course: d.ekf.init_course,
         }];
+        expand(&mut points, &self.init_course, |p, v| p.init_course = v);
         expand(&mut points, &self.beta_noise_k, |p, v| p.beta_noise_k = v);
         expand(&mut points, &self.gate_k, |p, v| p.gate_k = v);
         expand(&mut points, &self.hover_anchor_corrects, |p, v| {
@@ -381,6 +394,7 @@ mod tests {
             hover_anchor_corrects: false,
             gate_k: 0.0,
             beta_noise_k: 0.0,
+            init_course: InitCourse::Zero,
         };
         let at = |err: Option<f64>, within: Option<f64>, path: f64| Scored {
             point,
@@ -442,6 +456,7 @@ mod tests {
             hover_anchor_corrects: vec![false],
             gate_k: vec![0.0],
             beta_noise_k: vec![0.0],
+            init_course: vec![InitCourse::Zero],
         };
         let pts = g.points();
         assert_eq!(pts.len(), 2);
@@ -539,5 +554,21 @@ mod tests {
             .collect();
         assert_eq!(w.len(), 32);
         assert!(w.chunks(4).all(|c| c == [0.5, 0.5, 0.8, 0.8]), "{w:?}");
+        // And the initial course, outermost, named in the reading.
+        let coursed = Grid {
+            init_course: vec![InitCourse::Zero, InitCourse::Unknown],
+            ..windowed
+        };
+        let points = coursed.points();
+        assert_eq!(points.len(), 64);
+        let (first, second) = points.split_at(32);
+        assert!(first
+            .iter()
+            .all(|p| p.apply(&Config::default()).ekf.init_course == InitCourse::Zero));
+        assert!(second
+            .iter()
+            .all(|p| p.apply(&Config::default()).ekf.init_course == InitCourse::Unknown));
+        assert_eq!(first[0].reading(), "ctra/paper-order/×1");
+        assert_eq!(second[0].reading(), "ctra/paper-order/×1/no-course");
     }
 }
