@@ -349,7 +349,7 @@ fn with_specs_initial_course_a_turned_flight_is_another_flight_alike() {
 #[test]
 fn no_initial_course_on_the_demos_trials() {
     use scfuse_sim::experiment::{rows, run, Experiment, Reading};
-    let table = |course: InitCourse| {
+    let results = |course: InitCourse| {
         let e = Experiment {
             methods: vec![Method::SelfCorrective, Method::CtraUwb],
             closed_loop_methods: vec![],
@@ -357,7 +357,39 @@ fn no_initial_course_on_the_demos_trials() {
             config: config(course),
             ..Experiment::default()
         };
-        rows(&run(&e, true, &|| {}))
+        run(&e, true, &|| {})
+    };
+    let (spec_runs, none_runs) = (results(InitCourse::Zero), results(InitCourse::Unknown));
+    // Where the difference lies: each stop's error, run by run, the first stop against the
+    // others (mm, summed over the runs of self-corrective).
+    let (mut first, mut others, mut n) = (0.0, 0.0_f64, 0);
+    for (a, b) in spec_runs.iter().zip(&none_runs) {
+        assert_eq!(a.key, b.key);
+        if a.key.method != Method::SelfCorrective {
+            continue;
+        }
+        n += 1;
+        for (x, y) in a.metrics.per_stop.iter().zip(&b.metrics.per_stop) {
+            let d = y.stop_err_mm.unwrap_or(0.0) - x.stop_err_mm.unwrap_or(0.0);
+            if x.index == 0 {
+                first += d;
+            } else {
+                others += d;
+            }
+        }
+    }
+    println!("self-corrective, summed over its runs: the first stop {first:.2} mm, the others {others:.2} mm");
+    assert!(
+        first < 0.0 && others.abs() < first.abs() / 4.0,
+        "{first:.2}, {others:.2}"
+    );
+    readme_says(&[format!(
+        "summed over self-corrective's {n} runs, {} mm at the first stop and {others:+.2} mm \
+         over all the others",
+        format!("{first:+.2}").replace('-', "−")
+    )]);
+    let table = |runs: &[scfuse_sim::experiment::RunResult]| {
+        rows(runs)
             .into_iter()
             .filter(|r| r.key.reading == Reading::Paper)
             .map(|r| {
@@ -369,7 +401,7 @@ fn no_initial_course_on_the_demos_trials() {
             })
             .collect::<Vec<_>>()
     };
-    let (spec, none) = (table(InitCourse::Zero), table(InitCourse::Unknown));
+    let (spec, none) = (table(&spec_runs), table(&none_runs));
     assert_eq!(spec.len(), 6, "{spec:?}");
     let mut said = Vec::new();
     let (mut sum, mut least, mut most) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
