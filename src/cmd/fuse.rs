@@ -80,9 +80,9 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
     let (sparse_hz, dense_hz) = limits.rates_hz(cfg.derive.window_s);
     let mut notes = Vec::new();
     if let (n @ 1.., Some(hz)) = (r.sparse, sparse_hz) {
-        // Most fixes measuring no course: SPEC's filter then draws one from the positions,
-        // from its ψ = 0 ("A facility's own axes").
-        let course = if n * 10 >= r.fixes && cfg.ekf.init_course == InitCourse::Zero {
+        // Half the fixes or more measuring no course: SPEC's filter then draws one from
+        // the positions, from its ψ = 0 ("A facility's own axes").
+        let course = if n * 2 >= r.fixes && cfg.ekf.init_course == InitCourse::Zero {
             "; with so few courses measured, SPEC's filter draws its course from the \
              positions, from ψ = 0 along x, and its run depends on the axes: \
              ekf.init_course = \"unknown\" holds none until one is measured (README, \
