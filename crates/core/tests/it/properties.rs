@@ -299,7 +299,7 @@ fn options() -> impl Strategy<Value = Config> {
             prop_oneof![Just(0.0), Just(5.0)],
         ),
         (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
-        (0u8..6, 0u8..4, any::<bool>(), any::<bool>()),
+        (0u8..6, 0u8..4, any::<bool>(), any::<bool>(), any::<bool>()),
         (
             prop_oneof![Just(0.0), Just(1.0)],
             any::<bool>(),
@@ -313,11 +313,12 @@ fn options() -> impl Strategy<Value = Config> {
             |(
                 (paper_model, notebook, rate_scale, gate_k),
                 (adaptive, auto_delay, slope, persist),
-                (anchor, frame, fit_scale, near_only),
+                (anchor, frame, fit_scale, near_only, no_course),
                 (lost_after, fixed_delay, beta, vo_delay, glitch_ahead),
             )| {
                 use scfuse_core::config::{
-                    Auto, DelaySetting, Divergence, MotionModel, NoiseOrder, OmegaMeas, VoFrame,
+                    Auto, DelaySetting, Divergence, InitCourse, MotionModel, NoiseOrder, OmegaMeas,
+                    VoFrame,
                 };
                 let mut cfg = Config::default();
                 if paper_model {
@@ -362,6 +363,9 @@ fn options() -> impl Strategy<Value = Config> {
                 cfg.correction.restart_near_only = near_only;
                 cfg.correction.uwb_lost_vo_after_s = lost_after;
                 cfg.correction.beta_mm = beta;
+                if no_course {
+                    cfg.ekf.init_course = InitCourse::Unknown;
+                }
                 cfg
             },
         )
