@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use scfuse_core::config::{DelaySetting, InitCourse, VoFrame};
+use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::{align, io, run, Config, EventKind, Method};
 
 #[derive(clap::Args, Debug)]
@@ -81,15 +81,8 @@ fn rate_notes(r: scfuse_core::derive::RateRules, cfg: &Config) -> Vec<String> {
     let mut notes = Vec::new();
     if let (n @ 1.., Some(hz)) = (r.sparse, sparse_hz) {
         // Half the fixes or more measuring no course: SPEC's filter then draws one from
-        // the positions, from its ψ = 0 ("A facility's own axes").
-        let course = if n * 2 >= r.fixes && cfg.ekf.init_course == InitCourse::Zero {
-            "; with so few courses measured, SPEC's filter draws its course from the \
-             positions, from ψ = 0 along x, and its run depends on the axes: \
-             ekf.init_course = \"unknown\" holds none until one is measured (README, \
-             \"A facility's own axes\")"
-        } else {
-            ""
-        };
+        // the positions, from its ψ = 0.
+        let course = super::few_courses(cfg, n * 2 >= r.fixes);
         notes.push(format!(
             "{n} UWB fixes filtered on their position alone: their §5 window, filled, \
              held only {} fixes (UWB below {hz:.0} Hz, or after a gap; \

@@ -341,12 +341,8 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
         return;
     };
     if let Some(s) = sparse_hz.filter(|&s| hz < s) {
-        // Few courses measured: SPEC's ψ = 0 then shapes the run ("A facility's own axes").
-        let course = if cfg.ekf.init_course == scfuse_core::config::InitCourse::Zero {
-            "; with so few courses measured, SPEC's filter draws its course from the positions, from ψ = 0 along x: ekf.init_course = \"unknown\" holds none until one is measured (README, \"A facility's own axes\")"
-        } else {
-            ""
-        };
+        // Too sparse for a fit: SPEC's filter draws its course from the positions.
+        let course = super::few_courses(cfg, true);
         warn.push(format!(
             "the UWB runs at {hz:.1} Hz, below {s:.0} Hz: a §5 window of {} s holds too few fixes for a fit, and the filter measures x, y only (time.rate_adaptive; README, \"Sparse UWB\"){course}",
             cfg.derive.window_s

@@ -16,6 +16,23 @@ mod simulate;
 mod stream;
 mod tune;
 
+/// What `fuse` and `inspect` add to their word on a UWB too sparse for §5 to measure a
+/// course at most fixes, under SPEC's initial course (README, "A facility's own axes").
+const FEW_COURSES: &str = "with so few courses measured, SPEC's filter draws its course from \
+    the positions, from ψ = 0 along x, and its run depends on the axes: ekf.init_course = \
+    \"unknown\" holds none until one is measured (README, \"A facility's own axes\")";
+
+/// [`FEW_COURSES`] as the end of a note or warning when `cfg` keeps SPEC's initial course
+/// and `few` holds; empty otherwise.
+fn few_courses(cfg: &scfuse_core::Config, few: bool) -> String {
+    let spec = cfg.ekf.init_course == scfuse_core::config::InitCourse::Zero;
+    if few && spec {
+        format!("; {FEW_COURSES}")
+    } else {
+        String::new()
+    }
+}
+
 /// Self-corrective UWB + visual-odometry fusion for indoor drones.
 #[derive(Parser, Debug)]
 #[command(name = "scfuse", version, about, long_about = None)]
