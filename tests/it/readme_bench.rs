@@ -237,42 +237,35 @@ fn the_readme_gives_what_bench_facilities_prints() {
     )]);
 
     // k_sig = 4 against SPEC's 3 on the same flights.
-    let printed = facilities(&["spec", "examples/k-sig-4.toml"]);
-    let rows = summary(&printed);
-    let ((_, sg, sb), (_, kg, kb)) = (&rows[0], &rows[1]);
-    readme_says(&[
-        "`python3 bench/facilities.py spec examples/k-sig-4.toml`".to_string(),
-        format!(
-            "{} → {} mm at the stops where the VO is right (worst flight {} → {}) and {} → \
+    let [(sg, sb), (kg, kb)] = against_spec("examples/k-sig-4.toml");
+    readme_says(&[format!(
+        "{} → {} mm at the stops where the VO is right (worst flight {} → {}) and {} → \
              {} mm where it fails, the path {} → {} and {} → {} mm",
-            sg.stop,
-            kg.stop,
-            sg.worst,
-            kg.worst,
-            sb.stop,
-            kb.stop,
-            sg.path,
-            kg.path,
-            sb.path,
-            kb.path
-        ),
-    ]);
+        sg.stop, kg.stop, sg.worst, kg.worst, sb.stop, kb.stop, sg.path, kg.path, sb.path, kb.path
+    )]);
+}
+
+/// `facilities.py` run with SPEC's configuration and with `config`, the README's command
+/// for it held: each configuration's rows of the two sets, good then bad.
+fn against_spec(config: &str) -> [(SetRow, SetRow); 2] {
+    readme_says(&[format!("`python3 bench/facilities.py spec {config}`")]);
+    let mut rows = summary(&facilities(&["spec", config])).into_iter();
+    let mut next = || {
+        let (_, good, bad) = rows.next().expect("a configuration's rows");
+        (good, bad)
+    };
+    [next(), next()]
 }
 
 /// "A facility's own axes": no initial course against SPEC's ψ = 0 on the same random
 /// facilities, whose plans point every way.
 #[test]
 fn the_readme_gives_what_bench_facilities_prints_with_no_initial_course() {
-    let printed = facilities(&["spec", "examples/no-initial-course.toml"]);
-    let rows = summary(&printed);
-    let ((_, sg, sb), (_, ng, nb)) = (&rows[0], &rows[1]);
-    readme_says(&[
-        "`python3 bench/facilities.py spec examples/no-initial-course.toml`".to_string(),
-        format!(
-            "{} → {} mm at the stops where the VO is right and {} → {} mm where it fails",
-            sg.stop, ng.stop, sb.stop, nb.stop
-        ),
-    ]);
+    let [(sg, sb), (ng, nb)] = against_spec("examples/no-initial-course.toml");
+    readme_says(&[format!(
+        "{} → {} mm at the stops where the VO is right and {} → {} mm where it fails",
+        sg.stop, ng.stop, sb.stop, nb.stop
+    )]);
 }
 
 /// "On the drone", false moves: `bench/live_recheck.py` streams 72 simulated worst-case

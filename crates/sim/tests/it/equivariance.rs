@@ -20,7 +20,7 @@
 //! a rotation gives the same run; with SPEC's default it gives another run, as near as
 //! another seed's.
 
-use crate::readme_text::readme_says;
+use crate::readme_text::{extent, readme_says};
 use scfuse_core::config::InitCourse;
 use scfuse_core::io::{TruthSample, VoLog};
 use scfuse_core::metrics::{evaluate, summarize};
@@ -64,28 +64,36 @@ fn simulated(case: Case, seed: u64) -> Logs {
     }
 }
 
-/// `l` with every position moved by `m` (the VO's too: the open-loop VO logs in the world
-/// frame) and every heading turned by its angle.
-fn moved(l: &Logs, m: Motion) -> Logs {
-    let turn = |a: Option<f64>| a.map(|a| scfuse_core::ekf::wrap_angle(a + m.theta));
+/// `l` with every position taken to `at` (the VO's too: the open-loop VO logs in the world
+/// frame) and every heading to `heading`.
+fn mapped(l: &Logs, at: impl Fn(P2) -> P2, heading: impl Fn(f64) -> f64) -> Logs {
     let mut vo = l.vo.clone();
     for s in &mut vo.samples {
-        s.p_vo_mm = m.apply(s.p_vo_mm);
-        s.yaw_rad = turn(s.yaw_rad);
-        s.platform_yaw_rad = turn(s.platform_yaw_rad);
+        s.p_vo_mm = at(s.p_vo_mm);
+        s.yaw_rad = s.yaw_rad.map(&heading);
+        s.platform_yaw_rad = s.platform_yaw_rad.map(&heading);
     }
     Logs {
-        plan: l.plan.iter().map(|&p| m.apply(p)).collect(),
+        plan: l.plan.iter().map(|&p| at(p)).collect(),
         uwb: l
             .uwb
             .iter()
             .map(|u| UwbSample {
-                p_world_mm: m.apply(u.p_world_mm),
+                p_world_mm: at(u.p_world_mm),
                 ..*u
             })
             .collect(),
         vo,
     }
+}
+
+/// `l` moved by `m`, every heading turned by its angle.
+fn moved(l: &Logs, m: Motion) -> Logs {
+    mapped(
+        l,
+        |p| m.apply(p),
+        |a| scfuse_core::ekf::wrap_angle(a + m.theta),
+    )
 }
 
 /// `l` with every time `dt_s` later.
@@ -343,9 +351,9 @@ fn with_specs_initial_course_a_turned_flight_is_another_flight_alike() {
 }
 
 /// What no initial course does to the demo's trials (10 of each case, the laboratory, in
-/// the paper's reading): self-corrective's stops and the filtered UWB, each row at most a
-/// fifth of a millimetre worse than with SPEC's ψ = 0, and better summed over the rows.
-/// Prints the figures of the README.
+/// the paper's reading): self-corrective's stops and the filtered UWB, every row lower than
+/// with SPEC's ψ = 0, and the difference the first stop's. Prints the figures of the
+/// README.
 #[test]
 fn no_initial_course_on_the_demos_trials() {
     use scfuse_sim::experiment::{rows, run, Experiment, Reading};
@@ -404,22 +412,18 @@ fn no_initial_course_on_the_demos_trials() {
     let (spec, none) = (table(&spec_runs), table(&none_runs));
     assert_eq!(spec.len(), 6, "{spec:?}");
     let mut said = Vec::new();
-    let (mut sum, mut least, mut most) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+    let mut lower = Vec::new();
     for ((name, a), (name_b, b)) in spec.iter().zip(&none) {
         assert_eq!(name, name_b);
         println!("{name}: {a:.2} mm with SPEC's initial course, {b:.2} mm with none");
-        assert!(b - a <= 0.2, "{name}: {b:.2} against {a:.2} mm");
-        sum += b - a;
         // As the README's figures give it: the difference of the two rounded.
         let d = ((a * 100.0).round() - (b * 100.0).round()) / 100.0;
-        least = least.min(d);
-        most = most.max(d);
+        assert!(d > 0.0, "{name}: {b:.2} against {a:.2} mm");
+        lower.push(d);
         said.push(format!("{a:.2} → {b:.2}"));
     }
-    assert!(sum < 0.0, "{sum:.2} mm summed");
-    if least > 0.0 {
-        said.push(format!("in every row, by {least:.2} to {most:.2} mm"));
-    }
+    let (least, most) = extent(&lower);
+    said.push(format!("in every row, by {least:.2} to {most:.2} mm"));
     readme_says(&said);
 }
 
@@ -464,25 +468,7 @@ fn a_fitted_vo_frame_follows_the_world_and_not_the_vo() {
 /// `l` mirrored across the world's x axis (y → −y, every heading negated): the logs of a
 /// facility whose axes are left-handed.
 fn mirrored(l: &Logs) -> Logs {
-    let flip = |p: P2| p2(p.x, -p.y);
-    let mut vo = l.vo.clone();
-    for s in &mut vo.samples {
-        s.p_vo_mm = flip(s.p_vo_mm);
-        s.yaw_rad = s.yaw_rad.map(|a| -a);
-        s.platform_yaw_rad = s.platform_yaw_rad.map(|a| -a);
-    }
-    Logs {
-        plan: l.plan.iter().map(|&p| flip(p)).collect(),
-        uwb: l
-            .uwb
-            .iter()
-            .map(|u| UwbSample {
-                p_world_mm: flip(u.p_world_mm),
-                ..*u
-            })
-            .collect(),
-        vo,
-    }
+    mapped(l, |p| p2(p.x, -p.y), |a| -a)
 }
 
 /// A flight mirrored across the x axis gives the mirrored run, with SPEC's configuration:

@@ -8,8 +8,8 @@ use scfuse_core::Method;
 use scfuse_sim::experiment::{rows, run, Experiment, Reading, Row};
 use scfuse_sim::Case;
 
-// Shared with the root crate's tests, which use more of it.
 mod equivariance;
+// Shared with the root crate's tests, which use more of it.
 #[path = "../../../../tests/it/readme_text.rs"]
 #[allow(dead_code)]
 mod readme_text;
