@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::readme_text::{readme_says, thousands};
+use crate::readme_text::{extent, range, readme_says, thousands};
 use crate::util::{eval_value, fuse, number_between, ok, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
@@ -519,9 +519,10 @@ fn the_gate_on_the_moving_real_logs() {
 
 /// "A facility's own axes" on a real log: the labyrinth's fixes, truth and plan turned by
 /// five angles about the origin, `ctra-uwb` against the truth. With SPEC's ψ = 0 the error
-/// depends on which way the axes point; with no initial course
-/// (`examples/no-initial-course.toml`) it is the same in every frame. The trolley's dense
-/// fixes measure a course from their first fits, and neither configuration moves its error.
+/// depends on which way the axes point, and even on the rounding of the turned fixes;
+/// with no initial course (`examples/no-initial-course.toml`) it is the same in every
+/// frame and at either rounding. The trolley's dense fixes measure a course from their
+/// first fits, and neither configuration moves its error.
 #[test]
 fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
     let none = format!(
@@ -531,24 +532,23 @@ fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
     let d = Scratch::new("real-course-labyrinth");
     let (fixes, truth) = labyrinth(&d);
     d.write("vo.csv", "t_s,x_mm,y_mm\n0,0,0\n");
-    let mut rmse = [Vec::new(), Vec::new()];
-    for theta in [
-        0.0_f64,
-        0.65,
-        std::f64::consts::FRAC_PI_2,
-        std::f64::consts::PI,
-        -1.2,
-    ] {
+    // `ctra-uwb`'s error with SPEC's initial course and with none, on the log turned by
+    // `theta` about the origin, its fixes rounded to `step_mm`.
+    let turned = |theta: f64, step_mm: f64| -> [f64; 2] {
         let (s, c) = theta.sin_cos();
         let turn = |p: scfuse_core::P2| scfuse_core::p2(c * p.x - s * p.y, s * p.x + c * p.y);
+        let round = |v: f64| (v / step_mm).round() * step_mm;
         let uwb: Vec<_> = fixes
             .iter()
-            .map(|u| scfuse_core::UwbSample {
-                p_world_mm: turn(u.p_world_mm),
-                ..*u
+            .map(|u| {
+                let p = turn(u.p_world_mm);
+                scfuse_core::UwbSample {
+                    p_world_mm: scfuse_core::p2(round(p.x), round(p.y)),
+                    ..*u
+                }
             })
             .collect();
-        let turned: Vec<_> = truth
+        let truth: Vec<_> = truth
             .iter()
             .map(|t| TruthSample {
                 p_world_mm: turn(t.p_world_mm),
@@ -562,39 +562,93 @@ fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
             })
             .to_vec();
         d.write("uwb.csv", &io::write_uwb(&uwb));
-        let truth_csv = d.write("turned-truth.csv", &io::write_truth(&turned));
+        let truth_csv = d.write("turned-truth.csv", &io::write_truth(&truth));
         let plan_csv = d.write("plan.csv", &io::write_plan(&plan));
-        for (k, extra) in [vec![], vec!["--config", none.as_str()]]
-            .into_iter()
-            .enumerate()
-        {
+        [vec![], vec!["--config", none.as_str()]].map(|extra| {
             let out = d.s("fused.csv");
             let mut args = vec!["--method", "ctra-uwb", "--out", &out];
+            let spec = extra.is_empty();
             args.extend(extra);
             let e = ok(fuse(&d, &args));
             // `fuse` says so where SPEC's course is drawn from the positions alone.
             let said = e.contains("SPEC's filter draws its course from the positions");
-            assert_eq!(said, k == 0, "{e}");
-            rmse[k].push(rmse_truth(&d, &plan_csv, &truth_csv, "fused.csv"));
-        }
-    }
-    let extent = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (lo, hi)
+            assert_eq!(said, spec, "{e}");
+            rmse_truth(&d, &plan_csv, &truth_csv, "fused.csv")
+        })
     };
-    let ((spec_lo, spec_hi), (none_lo, none_hi)) = (extent(&rmse[0]), extent(&rmse[1]));
-    println!(
-        "labyrinth, ctra-uwb, five frames: {spec_lo:.1} to {spec_hi:.1} mm with SPEC's initial \
-         course, {none_lo:.1} to {none_hi:.1} mm with none"
+    // The filter itself, on the log as it is: SPEC's runs with negative speeds, a course
+    // drawn from the positions; without a course none is held until a fit measures one.
+    let speeds = |course| {
+        let mut cfg = scfuse_core::Config::default();
+        cfg.ekf.init_course = course;
+        let mut t = scfuse_core::filter::Tracker::<1>::new(&cfg);
+        let mut v = Vec::new();
+        for u in &fixes {
+            t.push(0, u.t_s, u.p_world_mm);
+            let f = t.ekf().expect("initialised");
+            v.push((f.s[scfuse_core::ekf::IV], f.course_known()));
+        }
+        v
+    };
+    use scfuse_core::config::InitCourse;
+    let spec_v = speeds(InitCourse::Zero);
+    assert!(
+        spec_v.iter().filter(|(v, _)| *v < 0.0).count() > 10,
+        "{spec_v:?}"
     );
-    // The files hold µm: the runs without a course differ by the rounding of the turn.
-    assert!(none_hi - none_lo < 0.05, "{:?}", rmse[1]);
-    assert!(spec_hi - spec_lo > 5.0, "{:?}", rmse[0]);
-    readme_says(&[format!(
-        "from {spec_lo:.1} to {spec_hi:.1} mm RMS against the truth with SPEC's ψ = 0, and \
-         {none_hi:.1} mm in every frame without an initial course"
-    )]);
+    let none_v = speeds(InitCourse::Unknown);
+    assert!(
+        none_v.iter().all(|&(v, known)| known || v == 0.0),
+        "{none_v:?}"
+    );
+    assert!(none_v.iter().any(|&(_, known)| !known), "{none_v:?}");
+    let angles = [
+        0.0_f64,
+        0.65,
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::PI,
+        -1.2,
+    ];
+    // The files hold µm; the fixes rounded to them.
+    let runs: Vec<[f64; 2]> = angles.iter().map(|&a| turned(a, 0.001)).collect();
+    let (spec, without): (Vec<f64>, Vec<f64>) = runs.iter().map(|r| (r[0], r[1])).unzip();
+    let ((spec_lo, spec_hi), (none_lo, none_hi)) = (extent(&spec), extent(&without));
+    println!(
+        "labyrinth, ctra-uwb, five frames: {} mm with SPEC's initial course, {} mm with none",
+        range(&spec, 1),
+        range(&without, 1)
+    );
+    // The runs without a course differ by the rounding of the turn alone.
+    assert!(none_hi - none_lo < 0.05, "{without:?}");
+    assert!(spec_hi - spec_lo > 5.0, "{spec:?}");
+    // The second frame again, its fixes rounded to 0.1 mm instead of 1 µm.
+    let coarse = turned(angles[1], 0.1);
+    println!(
+        "the frame at {} rad, fixes to 0.1 mm: {:.1} mm with SPEC's initial course, {:.1} mm \
+         with none",
+        angles[1], coarse[0], coarse[1]
+    );
+    assert!(
+        (coarse[0] - runs[1][0]).abs() > 0.5,
+        "{coarse:?} {:?}",
+        runs[1]
+    );
+    assert!(
+        (coarse[1] - runs[1][1]).abs() < 0.05,
+        "{coarse:?} {:?}",
+        runs[1]
+    );
+    readme_says(&[
+        format!(
+            "from {spec_lo:.1} to {spec_hi:.1} mm RMS against the truth with SPEC's ψ = 0, \
+             and {none_hi:.1} mm in every frame without an initial course"
+        ),
+        format!(
+            "the fixes of the frame at 37° rounded to 0.1 mm instead of 1 µm read {:.1} mm \
+             instead of {:.1} with SPEC's, and {:.1} mm without a course",
+            coarse[0], runs[1][0], coarse[1]
+        ),
+    ]);
     // The trolley, as it was logged.
     let trolley = Scratch::new("real-course-trolley");
     centroid_truth(&trolley);
