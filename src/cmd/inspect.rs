@@ -284,7 +284,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
     let (gross, k) = f.uwb_gross;
     let _ = writeln!(
         out,
-        "uwb gross fixes: {gross} farther from the median of the {} fixes before them than {k} times that distance's median over ekf.gate_window_s{}",
+        "uwb gross fixes: {gross} farther from the spatial median of the {} fixes before them than {k} times that distance's median over ekf.gate_window_s{}",
         scfuse_core::filter::GATE_NEIGHBOURS,
         if cfg.ekf.gate_k > 0.0 {
             "; fuse leaves them out (ekf.gate_k)"

@@ -727,7 +727,7 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
         "> f/uwb-spike.csv",
         &[
             "| stop_err_mean_mm | 26.45 | | rmse_truth_mm | 89.27 |",
-            "| stop_err_mean_mm | 21.51 | | rmse_truth_mm | 46.18 |",
+            "| stop_err_mean_mm | 21.50 | | rmse_truth_mm | 46.18 |",
             "warning: at 39.039 s: 1 of 1022 UWB fixes jumped away",
             "delay: the UWB looks 0.004 ± 0.006 s behind the VO (",
             "vo frame: a rigid fit to 784 UWB fixes over the first 30 s, 1 gross fix left out:",
@@ -735,7 +735,7 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
         ],
         &[
             "from 21.52 to 26.45 mm at the stops and from 46.19 to 89.27 mm RMS against the \
-             truth: SPEC's filter follows it metres away for a moment. With the gate, 21.51 \
+             truth: SPEC's filter follows it metres away for a moment. With the gate, 21.50 \
              and 46.18 mm",
             "(at 39.039 s, the first multiple of 1,024 fixes)",
             "it reads `delay: the UWB looks 0.004 ± 0.006 s behind the VO` and `a rigid fit to \
@@ -746,17 +746,17 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
         "> f/uwb-zeros.csv",
         &[
             "| stop_err_mean_mm | 56.07 | | stop_within_pct | 61.40 |",
-            "| stop_err_mean_mm | 20.85 | | stop_within_pct | 95.25 |",
+            "| stop_err_mean_mm | 20.84 | | stop_within_pct | 95.27 |",
             "| stop_err_mean_mm | 20.86 | | stop_within_pct | 95.23 |",
             "| stop_err_mean_mm | 136.87 |",
-            "| stop_err_mean_mm | 177.26 |",
+            "| stop_err_mean_mm | 177.09 |",
             "| stop_err_mean_mm | 24.06 | | stop_within_pct | 94.33 |",
         ],
         &[
             "a stop error of 56.07 mm",
             "with 61.4 % of the outputs at the stops within 5 cm",
-            "the gate gives 20.85 mm and 95.3 %, `skip_zero_fixes` 20.86 mm and 95.2 %",
-            "The runs (633 fixes) give 136.87 mm, and 177.26 mm with the gate",
+            "the gate gives 20.84 mm and 95.3 %, `skip_zero_fixes` 20.86 mm and 95.2 %",
+            "The runs (633 fixes) give 136.87 mm, and 177.09 mm with the gate",
             "`skip_zero_fixes` gives 24.06 mm and 94.3 %",
         ],
     ),

@@ -463,7 +463,7 @@ pub struct EkfConfig {
     pub t0_s: f64,
     /// A UWB gap longer than this (s) re-initialises the filter.
     pub gap_s: f64,
-    /// Beyond SPEC: a position farther from the median of the 5 positions before it than
+    /// Beyond SPEC: a position farther from the spatial median of the 5 positions before it than
     /// `gate_k` times that distance's median over the last `gate_window_s` (and farther
     /// than `detector.alpha_mm`) is a gross fix (a multipath spike, a logger glitch): it
     /// updates neither the filter nor the §5 window, and is reported as a `warning` event
@@ -795,7 +795,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("ekf.p0", "initial covariance: P0 = p0 · I"),
     ("ekf.t0_s", "s: the nominal Pozyx step Q refers to (1/27 s); Q is scaled by T/t0_s"),
     ("ekf.gap_s", "s: a UWB gap longer than this re-initialises the filter (SPEC §4)"),
-    ("ekf.gate_k", "beyond SPEC: leave out of the filter a fix this many median distances from\nthe median of the 5 before it (a gross fix), with a warning; 0 keeps every fix"),
+    ("ekf.gate_k", "beyond SPEC: leave out of the filter a fix this many median distances from\nthe spatial median of the 5 before it (a gross fix), with a warning; 0 keeps every fix"),
     ("ekf.gate_window_s", "s: the window of gate_k's median distance"),
     ("ekf.skip_repeats", "beyond SPEC: skip, and count, a UWB fix that repeats the position of the fix\nbefore it exactly (a row written twice, a log resampled or polled faster than the\nUWB updates); false filters it again, as SPEC §4 does, with a warning when many do"),
     ("ekf.skip_zero_fixes", "beyond SPEC: skip, and count, a UWB fix at exactly (0, 0), where some loggers\nwrite a fix that failed; false filters it, as SPEC §4 does, with a warning from three"),
@@ -833,7 +833,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("correction.hover_anchor", "beyond SPEC: while the VO hovers, anchor it on the hover's mean raw UWB\noffset (README, \"Beyond the paper: hover anchoring\"); false: SPEC §7.1"),
     ("correction.hover_anchor_min_fixes", "hover_anchor: fixes a hover needs before its mean anchors the VO"),
     ("correction.hover_anchor_k", "hover_anchor: standard errors of the mean offset within which the VO is\noutput unmoved"),
-    ("correction.hover_anchor_reject_k", "hover_anchor: median distances from the median offset past which a fix\nis left out of the mean; 0 keeps every fix"),
+    ("correction.hover_anchor_reject_k", "hover_anchor: median distances from the offsets' spatial median past which a fix\nis left out of the mean; 0 keeps every fix"),
     ("correction.hover_anchor_radius_mm", "hover_anchor: mm from where a hover began within which the VO stays in\nit, whatever its speed"),
     ("correction.hover_anchor_early", "hover_anchor: before min_fixes, use the noise of earlier hovers"),
     ("correction.hover_anchor_corrects", "beyond SPEC: correct the VO at a stop by the hover's mean offset\ninstead of SPEC §7.2's rule"),

@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 use crate::config::Config;
 use crate::derive::{Deriver, FitLimits, RateRules};
 use crate::ekf::{Ctra, Noise, State, IPSI, IX, IY};
-use crate::types::{median, median_p2, p2, P2};
+use crate::types::{median, p2, spatial_median, P2};
 
 /// Why the tracker (re-)initialised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,7 +137,7 @@ pub struct Gated {
 }
 
 /// Beyond SPEC, `ekf.gate_k`: a gross fix (a multipath spike, a logger glitch) is far from
-/// the fixes around it. Its distance from the coordinate-wise median of the
+/// the fixes around it. Its distance from the spatial median of the
 /// [`GATE_NEIGHBOURS`] fixes before it is compared with `k` times the median of that same
 /// distance over the last `window_s`, so the scale is the data's own: the UWB's scatter
 /// at a hover, scatter plus motion along a segment. Not SPEC's R (σ = 5 mm for the
@@ -187,7 +187,7 @@ impl Gate {
     fn check(&mut self, t: f64, p: P2) -> Option<Gated> {
         let mut gated = None;
         if self.before.len() == GATE_NEIGHBOURS {
-            let centre = median_p2(&mut self.scratch, self.before.iter().copied());
+            let centre = spatial_median(self.before.make_contiguous(), None);
             let d = (p - centre).norm();
             while self
                 .recent

@@ -88,6 +88,156 @@ pub(crate) fn median_p2(scratch: &mut Vec<f64>, points: impl Iterator<Item = P2>
     )
 }
 
+/// Up to this many points [`spatial_median`] first tests each for being the median
+/// itself (O(n²)), where Weiszfeld's iteration would creep towards it.
+const SPATIAL_MEDIAN_VERTEX_TEST: usize = 16;
+/// The most steps [`spatial_median`] takes.
+const SPATIAL_MEDIAN_MAX_STEPS: usize = 100;
+/// [`spatial_median`] stops when a step moves less than this share of the points' mean
+/// distance from the estimate.
+const SPATIAL_MEDIAN_TOL: f64 = 1e-12;
+/// [`spatial_median`] takes Newton's step without comparing the sums when it moves less
+/// than this share of the points' mean distance from the estimate.
+const SPATIAL_MEDIAN_NEAR: f64 = 1e-6;
+
+/// The spatial (geometric) median of `points`, which must not be empty: the point that
+/// minimises the sum of the distances to them (beyond SPEC; the hover anchor's inlier test
+/// and the gross-fix gate). Unlike the coordinate-wise median it turns with the frame, so
+/// a turned flight gets the turned centre; like it, it ignores up to half the points
+/// whatever their errors, and for Gaussian points in the plane it is the more efficient
+/// (π/4 of the mean's against 2/π).
+///
+/// From `start`, or else from the mean, both of which turn and move with the points:
+/// Newton's step on the sum of distances where it lowers the sum, and Weiszfeld's
+/// otherwise, which always does (with Vardi and Zhang's where the estimate lands on a
+/// point: Vardi & Zhang, PNAS 97(4), 2000). Weiszfeld's alone converges linearly, about a
+/// binary digit a step on a Gaussian cloud, where Newton's takes a few steps. Up to
+/// [`SPATIAL_MEDIAN_VERTEX_TEST`] points, a point that is the median (the unit vectors to
+/// the others sum to no more than its multiplicity) is returned as it is. Two points, or
+/// any set whose minimisers form a segment, give the point of it the steps reach from the
+/// mean: the midpoint for two.
+pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
+    let n = points.len();
+    let mean = points.iter().fold(P2::zeros(), |a, p| a + p) / n as f64;
+    if n <= 2 {
+        return mean;
+    }
+    if n <= SPATIAL_MEDIAN_VERTEX_TEST {
+        for &x in points {
+            let at = Distances::at(points, x);
+            if at.pull.norm() <= at.same {
+                return x;
+            }
+        }
+    }
+    let mut y = start
+        .filter(|s| s.iter().all(|c| c.is_finite()))
+        .unwrap_or(mean);
+    let mut at = Distances::at(points, y);
+    for _ in 0..SPATIAL_MEDIAN_MAX_STEPS {
+        if at.inv_sum == 0.0 {
+            return y;
+        }
+        let tol = SPATIAL_MEDIAN_TOL * at.cost / n as f64;
+        let newton = at.newton();
+        if let Some(d) = newton.filter(|d| d.norm() <= tol) {
+            return y + d;
+        }
+        // Near the median the sum changes by less than its rounding: a step that small is
+        // taken as Newton's, which is then at its best.
+        let near = SPATIAL_MEDIAN_NEAR * at.cost / n as f64;
+        let newton = newton.map(|d| (d, Distances::at(points, y + d)));
+        let (next, at_next) = match newton {
+            Some((d, a)) if a.same == 0.0 && (a.cost <= at.cost || d.norm() <= near) => (y + d, a),
+            _ => {
+                let Some(q) = at.weiszfeld(y) else {
+                    return y;
+                };
+                (q, Distances::at(points, q))
+            }
+        };
+        let step = (next - y).norm();
+        (y, at) = (next, at_next);
+        if step <= tol {
+            break;
+        }
+    }
+    y
+}
+
+/// What [`spatial_median`] reads of the points at an estimate y: with v = x − y for each
+/// point x and d = |v|, the sum of distances Σ d, Σ v/d (the pull, the sum's negative
+/// gradient), Σ x/d and Σ 1/d over the points apart from y, how many lie at y, and the
+/// sum's Hessian Σ (|v|² I − v vᵀ)/d³ (its xx, yy and xy entries).
+struct Distances {
+    cost: f64,
+    pull: P2,
+    weighted: P2,
+    inv_sum: f64,
+    same: f64,
+    hessian: [f64; 3],
+}
+
+impl Distances {
+    fn at(points: &[P2], y: P2) -> Self {
+        let mut a = Self {
+            cost: 0.0,
+            pull: P2::zeros(),
+            weighted: P2::zeros(),
+            inv_sum: 0.0,
+            same: 0.0,
+            hessian: [0.0; 3],
+        };
+        for &x in points {
+            let v = x - y;
+            let d = v.norm();
+            if d == 0.0 {
+                a.same += 1.0;
+                continue;
+            }
+            let w = 1.0 / d;
+            let w3 = w * w * w;
+            a.cost += d;
+            a.pull += v * w;
+            a.weighted += x * w;
+            a.inv_sum += w;
+            a.hessian[0] += v.y * v.y * w3;
+            a.hessian[1] += v.x * v.x * w3;
+            a.hessian[2] -= v.x * v.y * w3;
+        }
+        a
+    }
+
+    /// Newton's step, off a point and where the Hessian is well conditioned (not all the
+    /// points on one line).
+    fn newton(&self) -> Option<P2> {
+        let [hxx, hyy, hxy] = self.hessian;
+        let det = hxx * hyy - hxy * hxy;
+        let trace = hxx + hyy;
+        (self.same == 0.0 && det > 1e-12 * trace * trace).then(|| {
+            p2(
+                (hyy * self.pull.x - hxy * self.pull.y) / det,
+                (hxx * self.pull.y - hxy * self.pull.x) / det,
+            )
+        })
+    }
+
+    /// Weiszfeld's next estimate from `y`, Vardi and Zhang's where points lie at `y`;
+    /// `None` where `y` is the median.
+    fn weiszfeld(&self, y: P2) -> Option<P2> {
+        let t = self.weighted / self.inv_sum;
+        if self.same == 0.0 {
+            return Some(t);
+        }
+        let r = self.pull.norm();
+        if r <= self.same {
+            return None;
+        }
+        let g = self.same / r;
+        Some(t * (1.0 - g) + y * g)
+    }
+}
+
 /// One UWB position fix in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UwbSample {
@@ -440,5 +590,101 @@ mod tests {
         );
         assert_eq!(quantile(&[2.0, 4.0], 0.5), Some(4.0));
         assert_eq!(quantile(&[], 0.5), None);
+    }
+
+    /// The sum of the distances from `y` to `points`.
+    fn cost(points: &[P2], y: P2) -> f64 {
+        points.iter().map(|p| (p - y).norm()).sum()
+    }
+
+    /// Points around (30, −20) mm (σ 70 mm), `bad` of them 4 m off along a diagonal.
+    fn cloud(n: usize, bad: usize, seed: u64) -> Vec<P2> {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 70.0).expect("sd");
+        (0..n)
+            .map(|i| {
+                let off = if i < bad { 4000.0 } else { 0.0 };
+                p2(
+                    30.0 + off + noise.sample(&mut rng),
+                    -20.0 + off + noise.sample(&mut rng),
+                )
+            })
+            .collect()
+    }
+
+    /// The spatial median minimises the sum of distances (no small step from it lowers
+    /// it), ignores fewer than half the points however far off, and turns and moves with
+    /// the points, where the coordinate-wise median does not turn.
+    #[test]
+    fn the_spatial_median_minimises_ignores_outliers_and_turns_with_the_frame() {
+        for (n, bad, seed) in [
+            (3, 1, 1),
+            (5, 2, 2),
+            (5, 0, 3),
+            (8, 3, 4),
+            (40, 19, 5),
+            (600, 250, 6),
+        ] {
+            let pts = cloud(n, bad, seed);
+            let m = spatial_median(&pts, None);
+            let c = cost(&pts, m);
+            for k in 0..16 {
+                let a = f64::from(k) * std::f64::consts::PI / 8.0;
+                let moved = m + p2(a.cos(), a.sin()) * 1e-3;
+                assert!(cost(&pts, moved) >= c - 1e-9 * c, "n {n}: not a minimum");
+            }
+            assert!((m - p2(30.0, -20.0)).norm() < 200.0, "n {n}: {m:?}");
+            let (sin, cos) = 0.65f64.sin_cos();
+            let turn = |p: P2| p2(cos * p.x - sin * p.y + 5e4, sin * p.x + cos * p.y - 3e3);
+            let turned: Vec<P2> = pts.iter().map(|&p| turn(p)).collect();
+            let tm = spatial_median(&turned, None);
+            assert!(
+                (tm - turn(m)).norm() < 1e-6,
+                "n {n}: {tm:?} against {:?}",
+                turn(m)
+            );
+            // From another start, the same point.
+            let warm = spatial_median(&pts, Some(m + p2(50.0, 80.0)));
+            assert!((warm - m).norm() < 1e-6, "n {n}: {warm:?} against {m:?}");
+        }
+        // The coordinate-wise median of a turned cloud is not the turned one's (of an
+        // even count, nor of an odd one whose medians along x and y are not one point).
+        let (sin, cos) = 0.65f64.sin_cos();
+        let turn = |p: P2| p2(cos * p.x - sin * p.y, sin * p.x + cos * p.y);
+        let mut s = vec![];
+        let moved = (10..20).filter(|&seed| {
+            let pts = cloud(6, 0, seed);
+            let cw = median_p2(&mut s, pts.iter().copied());
+            (median_p2(&mut s, pts.iter().map(|&p| turn(p))) - turn(cw)).norm() > 1.0
+        });
+        assert!(moved.count() >= 5);
+    }
+
+    /// The special sets: one point, two (the midpoint), a point that is the median (the
+    /// middle of three on a line; a point repeated by half the set), all the same, and an
+    /// estimate landing on a point (Vardi and Zhang's step).
+    #[test]
+    fn the_spatial_median_of_special_sets() {
+        let a = p2(1.0, 2.0);
+        assert_eq!(spatial_median(&[a], None), a);
+        assert_eq!(spatial_median(&[a, p2(3.0, 6.0)], None), p2(2.0, 4.0));
+        let line = [p2(0.0, 0.0), p2(10.0, 0.0), p2(1.0, 0.0)];
+        assert_eq!(spatial_median(&line, None), p2(1.0, 0.0));
+        let heavy = [a, a, a, p2(100.0, 0.0), p2(0.0, 100.0), p2(-50.0, -70.0)];
+        assert_eq!(spatial_median(&heavy, None), a);
+        assert_eq!(spatial_median(&[a; 20], None), a);
+        // 20 points (past the vertex test) whose mean is one of them, not the median.
+        let mut pts: Vec<P2> = (0..19).map(|i| p2(f64::from(i) * 10.0, 0.0)).collect();
+        pts.push(p2(90.0, 2000.0));
+        let mean = pts.iter().fold(P2::zeros(), |s, p| s + p) / 20.0;
+        pts.push(mean);
+        let m = spatial_median(&pts, Some(mean));
+        let c = cost(&pts, m);
+        for d in [p2(1e-3, 0.0), p2(-1e-3, 0.0), p2(0.0, 1e-3), p2(0.0, -1e-3)] {
+            assert!(cost(&pts, m + d) >= c - 1e-9 * c, "{m:?}");
+        }
+        assert!(m.iter().all(|c| c.is_finite()));
     }
 }

@@ -4,7 +4,7 @@
 use std::collections::VecDeque;
 
 use crate::config::Config;
-use crate::types::{median, median_p2, Moments, P2};
+use crate::types::{median, spatial_median, Moments, P2};
 
 /// Beyond the paper: the VO anchored on the raw UWB of the current hover
 /// (`correction.hover_anchor`, off by default; SPEC §7.1 outputs y_o or one filtered fix).
@@ -174,6 +174,7 @@ impl HoverAnchor {
         for d in &mut self.offsets {
             *d -= delta;
         }
+        self.centre -= delta;
         if self.since_fit.is_some() {
             self.fit();
         }
@@ -257,14 +258,17 @@ impl HoverAnchor {
 
     /// Fits the inlier test to the hover's offsets and counts its inliers afresh. An
     /// inlier lies within `reject_k` times the median distance from the offsets'
-    /// coordinate-wise median, or within α (SPEC §6's intra-cluster distance) of it,
-    /// whichever is wider; `reject_k` = 0 keeps every fix. The median ignores up to half
-    /// the fixes whatever their errors, and for Gaussian fixes the distance from the centre
-    /// exceeds 3 times its median with probability e^(−6.2), 0.2 %. The scale is the
-    /// fixes' own, as the standard error is: nothing is fitted to a noise level.
+    /// spatial median ([`spatial_median`], which turns with the frame), or within α
+    /// (SPEC §6's intra-cluster distance) of it, whichever is wider; `reject_k` = 0 keeps
+    /// every fix. The median ignores up to half the fixes whatever their errors, and for
+    /// Gaussian fixes the distance from the centre exceeds 3 times its median with
+    /// probability e^(−6.2), 0.2 %. The scale is the fixes' own, as the standard error is:
+    /// nothing is fitted to a noise level.
     pub(super) fn fit(&mut self) {
         (self.centre, self.limit) = if self.reject_k > 0.0 {
-            let centre = median_p2(&mut self.scratch, self.offsets.iter().copied());
+            // From the centre in force, if any: the hover's centre moves little per fix.
+            let start = self.since_fit.map(|_| self.centre);
+            let centre = spatial_median(self.offsets.make_contiguous(), start);
             let spread = median(
                 &mut self.scratch,
                 self.offsets.iter().map(|d| (d - centre).norm()),

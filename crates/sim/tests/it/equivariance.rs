@@ -272,6 +272,44 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_no_initial_course() {
     );
 }
 
+/// The same flights moved and turned with no initial course and the two options beyond
+/// SPEC that take a centre of several fixes on: the hover anchor and the gross-fix gate. Both centres are spatial medians (`types::spatial_median`), which turn
+/// with the frame, so the decisions stay the same: every refused fix and every anchored
+/// output. The flights exercise both: the gate refuses fixes, and the anchor moves outputs.
+#[test]
+fn a_flight_moved_and_turned_gives_the_same_run_with_the_anchor_and_the_gate() {
+    let mut cfg = config(InitCourse::Unknown);
+    cfg.correction.hover_anchor = true;
+    cfg.ekf.gate_k = 3.0;
+    let (mut refused, mut anchored) = (0, 0);
+    for (case, seed) in FLIGHTS {
+        let l = simulated(case, seed);
+        let out = run::replay(Method::SelfCorrective, &cfg, &l.plan, &l.uwb, &l.vo);
+        refused += out
+            .events
+            .iter()
+            .filter(|e| format!("{:?}", e.kind).contains("gross fix left out"))
+            .count();
+        anchored += out
+            .estimates
+            .iter()
+            .filter(|e| e.source == scfuse_core::types::Source::Fused)
+            .count();
+    }
+    assert!(
+        refused > 0 && anchored > 0,
+        "{refused} fixes refused, {anchored} anchored"
+    );
+    same_runs(
+        &cfg,
+        "moved and turned, anchored and gated",
+        |l| moved(l, FACILITY),
+        |q| FACILITY.undo(q),
+        0.0,
+        0.0,
+    );
+}
+
 /// The same flights on a clock that started a day earlier: the same decisions, every time
 /// a day later and every position the same (a day's 86,400 s keep f64 times to about
 /// 1e-11 s).
