@@ -117,16 +117,21 @@ const SPATIAL_MEDIAN_NEAR: f64 = 1e-6;
 /// any set whose minimisers form a segment, give the point of it the steps reach from the
 /// mean: the midpoint for two.
 pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
+    spatial_median_steps(points, start).0
+}
+
+/// [`spatial_median`], and how many steps it took.
+fn spatial_median_steps(points: &[P2], start: Option<P2>) -> (P2, usize) {
     let n = points.len();
     let mean = points.iter().fold(P2::zeros(), |a, p| a + p) / n as f64;
     if n <= 2 {
-        return mean;
+        return (mean, 0);
     }
     if n <= SPATIAL_MEDIAN_VERTEX_TEST {
         for &x in points {
             let at = Distances::at(points, x);
             if at.pull.norm() <= at.same {
-                return x;
+                return (x, 0);
             }
         }
     }
@@ -134,14 +139,16 @@ pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
         .filter(|s| s.iter().all(|c| c.is_finite()))
         .unwrap_or(mean);
     let mut at = Distances::at(points, y);
-    for _ in 0..SPATIAL_MEDIAN_MAX_STEPS {
+    let mut steps = 0;
+    while steps < SPATIAL_MEDIAN_MAX_STEPS {
+        steps += 1;
         if at.inv_sum == 0.0 {
-            return y;
+            return (y, steps);
         }
         let tol = SPATIAL_MEDIAN_TOL * at.cost / n as f64;
         let newton = at.newton();
         if let Some(d) = newton.filter(|d| d.norm() <= tol) {
-            return y + d;
+            return (y + d, steps);
         }
         // Near the median the sum changes by less than its rounding: a step that small is
         // taken as Newton's, which is then at its best.
@@ -151,7 +158,7 @@ pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
             Some((d, a)) if a.same == 0.0 && (a.cost <= at.cost || d.norm() <= near) => (y + d, a),
             _ => {
                 let Some(q) = at.weiszfeld(y) else {
-                    return y;
+                    return (y, steps);
                 };
                 (q, Distances::at(points, q))
             }
@@ -162,7 +169,7 @@ pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
             break;
         }
     }
-    y
+    (y, steps)
 }
 
 /// What [`spatial_median`] reads of the points at an estimate y: with v = x − y for each
@@ -660,6 +667,21 @@ mod tests {
             (median_p2(&mut s, pts.iter().map(|&p| turn(p))) - turn(cw)).norm() > 1.0
         });
         assert!(moved.count() >= 5);
+    }
+
+    /// Newton's steps: a few on Gaussian clouds from their mean, fewer from near the
+    /// median, where Weiszfeld's alone gains about a binary digit a step.
+    #[test]
+    fn the_spatial_median_takes_a_few_steps() {
+        for (n, seed) in [(50, 7), (300, 8), (4096, 9)] {
+            let pts = cloud(n, 0, seed);
+            let (m, cold) = spatial_median_steps(&pts, None);
+            let (_, warm) = spatial_median_steps(&pts, Some(m + p2(1.0, -1.0)));
+            assert!(
+                cold <= 8 && warm <= 6,
+                "n {n}: {cold} steps cold, {warm} warm"
+            );
+        }
     }
 
     /// The special sets: one point, two (the midpoint), a point that is the median (the
