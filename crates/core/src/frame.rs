@@ -9,7 +9,7 @@
 //! direction of its first motion before it is used.
 
 use crate::ekf::SinCos;
-use crate::types::{median_p2, p2, P2};
+use crate::types::{p2, spatial_median, P2};
 
 /// `R(θ) v` for `(sin θ, cos θ)`.
 fn rot((s, c): (f64, f64), v: P2) -> P2 {
@@ -196,9 +196,11 @@ impl Frames {
     }
 
     /// An instance ended with estimate `s_est`; `hover_vo` holds the raw VO positions of
-    /// the current session that hovered during it. Anchors a waiting session; returns
-    /// whether it did. Also restarts the θ motion reference (SPEC §7.3: motion since the
-    /// later of the session start and the end of the last instance).
+    /// the current session that hovered during it. Anchors a waiting session on
+    /// (s'_i, median hovering x_o), SPEC §7.3's median read as the spatial median
+    /// (`types::spatial_median`), which turns with the session's axes; returns whether it did.
+    /// Also restarts the θ motion reference (SPEC §7.3: motion since the later of the
+    /// session start and the end of the last instance).
     pub fn instance_ended(&mut self, s_est: Option<P2>, hover_vo: &[P2]) -> bool {
         if !self.session_mode {
             return false;
@@ -210,8 +212,7 @@ impl Frames {
         if s.pending == Pending::None {
             return false;
         }
-        let median =
-            (!hover_vo.is_empty()).then(|| median_p2(&mut Vec::new(), hover_vo.iter().copied()));
+        let median = (!hover_vo.is_empty()).then(|| spatial_median(hover_vo, None));
         match (s_est, median) {
             (Some(est), Some(m)) => {
                 s.anchor = Some((est, m));
@@ -294,7 +295,14 @@ mod tests {
         f.see(p2(0.0, 0.0), Some(2), Some(0.0), None, false, None);
         assert_eq!(f.session().pending, Pending::NextStop);
         assert!(f.map(p2(0.0, 0.0)).is_none());
-        let hover = [p2(500.0, 1.0), p2(501.0, -1.0), p2(499.0, 0.0)];
+        // Their spatial median is the middle one: the others pull it equally every way.
+        let hover = [
+            p2(500.0, 1.0),
+            p2(501.0, 0.0),
+            p2(500.0, 0.0),
+            p2(499.0, 0.0),
+            p2(500.0, -1.0),
+        ];
         assert!(f.instance_ended(Some(p2(2000.0, 0.0)), &hover));
         assert_eq!(f.map(p2(500.0, 0.0)), Some(p2(2000.0, 0.0)));
         f.correct(p2(0.0, 10.0));

@@ -522,3 +522,71 @@ fn a_flight_mirrored_gives_the_same_run_mirrored() {
         0.0,
     );
 }
+
+/// A rebooted VO starts each session at (0, 0) with its axes along the drone's heading
+/// (SPEC §7.3), which is the drone's choice, not the facility's: the same flight with each
+/// session's frame turned by its own angle gives the same run, in the same world frame,
+/// for every method. θ_b is measured from the session's motion, so it takes the turn
+/// back, and the anchor's median of the hovering VO positions is their spatial median,
+/// which turns with them (`frame::Frames::instance_ended`). The flights are the fault
+/// matrix's reset storm (nine sessions: the first anchored at the first stop's hover, the
+/// last at the next stop's after the storm).
+#[test]
+fn a_vo_session_turned_gives_the_same_run() {
+    let cfg = config(InitCourse::Zero);
+    for (case, seed) in FLIGHTS {
+        let sim = scfuse_sim::simulate_with(
+            &scfuse_sim::Scenario::default(),
+            case,
+            seed,
+            &scfuse_sim::fault::Fault::VoResetStorm,
+        );
+        let l = Logs {
+            plan: sim.plan_points(),
+            uwb: sim.uwb,
+            vo: sim.vo,
+        };
+        let mut vo = l.vo.clone();
+        let mut sessions = std::collections::BTreeSet::new();
+        for s in &mut vo.samples {
+            let b = s.reset.expect("a session log");
+            sessions.insert(b);
+            // An angle of each session's own, far from any multiple of a right angle.
+            let theta = 0.4 + 1.3 * b as f64;
+            let turn = Motion {
+                theta,
+                shift: P2::zeros(),
+            };
+            s.p_vo_mm = turn.apply(s.p_vo_mm);
+            s.yaw_rad = s.yaw_rad.map(|a| scfuse_core::ekf::wrap_angle(a + theta));
+        }
+        assert!(sessions.len() > 5, "{} sessions", sessions.len());
+        let lt = Logs {
+            plan: l.plan.clone(),
+            uwb: l.uwb.clone(),
+            vo,
+        };
+        let mut anchored = 0;
+        for method in Method::ALL {
+            let a = run::replay(method, &cfg, &l.plan, &l.uwb, &l.vo);
+            let b = run::replay(method, &cfg, &lt.plan, &lt.uwb, &lt.vo);
+            let what = format!("{method}, {case:?} seed {seed}, sessions turned");
+            let (mm, s) = apart(&what, &a, &b, |q| q, 0.0);
+            assert!(mm < 1e-6, "{what}: {mm:e} mm apart");
+            assert!(s == 0.0, "{what}: {s:e} s apart");
+            if method == Method::SelfCorrective {
+                anchored = kinds(&a.events)
+                    .iter()
+                    .filter(|k| k.as_str() == "VoAligned")
+                    .count();
+            }
+        }
+        println!(
+            "{case:?} seed {seed}: {} sessions, {anchored} anchored",
+            sessions.len()
+        );
+        // The first at the first stop's hover, the last at the hover after the storm (the
+        // ones between last 0.25 s each).
+        assert!(anchored >= 2, "{anchored} sessions anchored");
+    }
+}
