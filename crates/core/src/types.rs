@@ -101,11 +101,11 @@ const SPATIAL_MEDIAN_TOL: f64 = 1e-12;
 const SPATIAL_MEDIAN_NEAR: f64 = 1e-6;
 
 /// The spatial (geometric) median of `points`, which must not be empty: the point that
-/// minimises the sum of the distances to them: SPEC §7.3's "median hovering x_o", and
-/// beyond SPEC the centres of the hover anchor's inlier test and of the gross-fix gate. Unlike the coordinate-wise median it turns with the frame, so
-/// a turned flight gets the turned centre; like it, it ignores up to half the points
-/// whatever their errors, and for Gaussian points in the plane it is the more efficient
-/// (π/4 of the mean's against 2/π).
+/// minimises the sum of the distances to them. SPEC §7.3's "median hovering x_o", and
+/// beyond SPEC the centres of the hover anchor's inlier test and of the gross-fix gate.
+/// Unlike the coordinate-wise median it turns with the frame, so a turned flight gets the
+/// turned centre; like it, it ignores up to half the points whatever their errors, and for
+/// Gaussian points in the plane it is the more efficient (π/4 of the mean's against 2/π).
 ///
 /// From `start`, or else from the mean, both of which turn and move with the points:
 /// Newton's step on the sum of distances where it lowers the sum, and Weiszfeld's

@@ -273,9 +273,10 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_no_initial_course() {
 }
 
 /// The same flights moved and turned with no initial course and the two options beyond
-/// SPEC that take a centre of several fixes on: the hover anchor and the gross-fix gate. Both centres are spatial medians (`types::spatial_median`), which turn
-/// with the frame, so the decisions stay the same: every refused fix and every anchored
-/// output. The flights exercise both: the gate refuses fixes, and the anchor moves outputs.
+/// SPEC that take a centre of several fixes on: the hover anchor and the gross-fix gate.
+/// Both centres are spatial medians (`types::spatial_median`), which turn with the frame,
+/// so the decisions stay the same: every refused fix and every anchored output. The
+/// flights exercise both: the gate refuses fixes, and the anchor moves outputs.
 #[test]
 fn a_flight_moved_and_turned_gives_the_same_run_with_the_anchor_and_the_gate() {
     let mut cfg = config(InitCourse::Unknown);
