@@ -113,9 +113,10 @@ const SPATIAL_MEDIAN_NEAR: f64 = 1e-6;
 /// point: Vardi & Zhang, PNAS 97(4), 2000). Weiszfeld's alone converges linearly, about a
 /// binary digit a step on a Gaussian cloud, where Newton's takes a few steps. Up to
 /// [`SPATIAL_MEDIAN_VERTEX_TEST`] points, a point that is the median (the unit vectors to
-/// the others sum to no more than its multiplicity) is returned as it is. Two points, or
-/// any set whose minimisers form a segment, give the point of it the steps reach from the
-/// mean: the midpoint for two.
+/// the others sum to no more than its multiplicity) is returned as it is, before any step,
+/// and after the steps so is the point nearest the estimate if it is the median. Two
+/// points, or any set whose minimisers form a segment, give the point of it the steps reach
+/// from the mean: the midpoint for two.
 pub(crate) fn spatial_median(points: &[P2], start: Option<P2>) -> P2 {
     spatial_median_steps(points, start).0
 }
@@ -148,7 +149,8 @@ fn spatial_median_steps(points: &[P2], start: Option<P2>) -> (P2, usize) {
         let tol = SPATIAL_MEDIAN_TOL * at.cost / n as f64;
         let newton = at.newton();
         if let Some(d) = newton.filter(|d| d.norm() <= tol) {
-            return (y + d, steps);
+            let y = y + d;
+            return (at_point(points, y).unwrap_or(y), steps);
         }
         // Near the median the sum changes by less than its rounding: a step that small is
         // taken as Newton's, which is then at its best.
@@ -169,7 +171,19 @@ fn spatial_median_steps(points: &[P2], start: Option<P2>) -> (P2, usize) {
             break;
         }
     }
-    (y, steps)
+    (at_point(points, y).unwrap_or(y), steps)
+}
+
+/// The point of `points` nearest `y` if it is the median (the unit vectors to the others
+/// sum to no more than its multiplicity): where the sum of distances has its corner at a
+/// point, Newton's step, which models it as smooth, stops short of it.
+fn at_point(points: &[P2], y: P2) -> Option<P2> {
+    let nearest = points
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - y).norm_squared().total_cmp(&(b - y).norm_squared()))?;
+    let at = Distances::at(points, nearest);
+    (at.pull.norm() <= at.same).then_some(nearest)
 }
 
 /// What [`spatial_median`] reads of the points at an estimate y: with v = x − y for each
@@ -681,6 +695,31 @@ mod tests {
                 cold <= 8 && warm <= 6,
                 "n {n}: {cold} steps cold, {warm} warm"
             );
+        }
+    }
+
+    proptest::proptest! {
+        /// Any set, repeated points and lines included: a finite point whose sum of
+        /// distances is no larger than at the mean or at any of the points.
+        #[test]
+        fn the_spatial_median_is_no_worse_than_any_point(
+            raw in proptest::collection::vec((-2000i32..2000, -2000i32..2000, 0u8..4), 1..40),
+            scale in 0.001f64..1e6,
+        ) {
+            // Coordinates on a grid, so that repeats and lines come up.
+            let pts: Vec<P2> = raw
+                .iter()
+                .flat_map(|&(x, y, k)| {
+                    std::iter::repeat_n(p2(f64::from(x), f64::from(y / 100 * 100)) * scale, 1 + usize::from(k / 3))
+                })
+                .collect();
+            let m = spatial_median(&pts, None);
+            proptest::prop_assert!(m.iter().all(|c| c.is_finite()), "{m:?}");
+            let c = cost(&pts, m);
+            let mean = pts.iter().fold(P2::zeros(), |s, p| s + p) / pts.len() as f64;
+            for q in pts.iter().copied().chain([mean]) {
+                proptest::prop_assert!(c <= cost(&pts, q) * (1.0 + 1e-9), "{c} against {}", cost(&pts, q));
+            }
         }
     }
 
