@@ -262,9 +262,14 @@ fn a_flight_moved_gives_the_same_run_moved() {
 /// decisions, the same positions moved back.
 #[test]
 fn a_flight_moved_and_turned_gives_the_same_run_with_no_initial_course() {
+    same_runs_in_the_facility(&config(InitCourse::Unknown), "moved and turned");
+}
+
+/// [`same_runs`] of the flights moved and turned into [`FACILITY`]'s frame.
+fn same_runs_in_the_facility(cfg: &Config, name: &str) {
     same_runs(
-        &config(InitCourse::Unknown),
-        "moved and turned",
+        cfg,
+        name,
         |l| moved(l, FACILITY),
         |q| FACILITY.undo(q),
         0.0,
@@ -301,14 +306,7 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_the_anchor_and_the_gate() {
         refused > 0 && anchored > 0,
         "{refused} fixes refused, {anchored} anchored"
     );
-    same_runs(
-        &cfg,
-        "moved and turned, anchored and gated",
-        |l| moved(l, FACILITY),
-        |q| FACILITY.undo(q),
-        0.0,
-        0.0,
-    );
+    same_runs_in_the_facility(&cfg, "moved and turned, anchored and gated");
 }
 
 /// The same flights on a clock that started a day earlier: the same decisions, every time
