@@ -429,40 +429,68 @@ fn tune_one_reading(d: &Scratch, out: &str, extra: &[&str]) -> std::process::Out
     o
 }
 
+/// `tune` with `base` and `flag` set to both of `values`: one row for each, in `column`,
+/// whose `differ` figures differ (the setting reaches the runs); then with `base`,
+/// `--config config` and no `flag`: one row, with the file's `kept` in `column`. Returns
+/// the first run's stdout.
+#[allow(clippy::too_many_arguments)]
+fn tune_both_or_the_configurations(
+    d: &Scratch,
+    base: &[&str],
+    flag: &str,
+    values: [&str; 2],
+    column: &str,
+    differ: &str,
+    config: &str,
+    kept: &str,
+) -> String {
+    let both = values.join(",");
+    let o = tune_one_reading(d, "both", &[base, &[flag, &both]].concat());
+    let csv = d.read("both/tune.csv");
+    let (rows, col) = table(&csv);
+    let mut got: Vec<&str> = rows.iter().map(|r| r[col(column)]).collect();
+    got.sort_unstable();
+    let mut want = values;
+    want.sort_unstable();
+    assert_eq!(got, want, "{csv}");
+    assert_ne!(
+        rows[0][col(differ)],
+        rows[1][col(differ)],
+        "{flag} reaches the runs: {csv}"
+    );
+    tune_one_reading(d, "file", &[base, &["--config", config]].concat());
+    let csv = d.read("file/tune.csv");
+    let (rows, col) = table(&csv);
+    assert_eq!(rows.len(), 1, "{csv}");
+    assert_eq!(rows[0][col(column)], kept, "{csv}");
+    stdout(&o)
+}
+
 /// `tune --init-course zero,unknown` scores a start without a course (beyond SPEC) beside
 /// SPEC's ψ = 0, named in the reading column; without the flag, the `--config` file's
 /// setting is kept.
 #[test]
 fn tune_scores_the_initial_course_or_keeps_the_configurations() {
     let d = Scratch::new("tune-course");
-    let run = |out: &str, extra: &[&str]| {
-        let mut a = vec!["--trials", "2", "--beta-mm", "30"];
-        a.extend(extra);
-        tune_one_reading(&d, out, &a)
-    };
-    let o = run("both", &["--init-course", "zero,unknown"]);
-    assert!(
-        stdout(&o).contains("| ctra/paper-order/×1/no-course |")
-            && stdout(&o).contains("| ctra/paper-order/×1 |"),
-        "{}",
-        stdout(&o)
-    );
-    let both = d.read("both/tune.csv");
-    let (rows, col) = table(&both);
-    let mut courses: Vec<&str> = rows.iter().map(|r| r[col("init_course")]).collect();
-    courses.sort_unstable();
-    assert_eq!(courses, ["unknown", "zero"]);
-    let errs: Vec<&str> = rows.iter().map(|r| r[col("stop_err_mean_mm")]).collect();
-    assert_ne!(errs[0], errs[1], "the course reaches the runs");
     let none = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/examples/no-initial-course.toml"
     );
-    run("file", &["--config", none]);
-    let kept = d.read("file/tune.csv");
-    let (rows, col) = table(&kept);
-    assert_eq!(rows.len(), 1);
-    assert_eq!(rows[0][col("init_course")], "unknown");
+    let out = tune_both_or_the_configurations(
+        &d,
+        &["--trials", "2", "--beta-mm", "30"],
+        "--init-course",
+        ["zero", "unknown"],
+        "init_course",
+        "stop_err_mean_mm",
+        none,
+        "unknown",
+    );
+    assert!(
+        out.contains("| ctra/paper-order/×1/no-course |")
+            && out.contains("| ctra/paper-order/×1 |"),
+        "{out}"
+    );
 }
 
 /// `tune --hover-anchor-corrects false,true` scores the anchor's corrections (beyond
@@ -471,32 +499,21 @@ fn tune_scores_the_initial_course_or_keeps_the_configurations() {
 #[test]
 fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
     let d = Scratch::new("tune-corrects");
-    let run = |out: &str, extra: &[&str]| {
-        let mut a = vec!["--trials", "2", "--hover-anchor", "true", "--beta-mm", "30"];
-        a.extend(extra);
-        tune_one_reading(&d, out, &a)
-    };
-    let o = run("both", &["--hover-anchor-corrects", "false,true"]);
-    assert!(stdout(&o).contains("| on+corrections |"), "{}", stdout(&o));
-    let both = d.read("both/tune.csv");
-    let (rows, col) = table(&both);
-    let mut corrects: Vec<&str> = rows
-        .iter()
-        .map(|r| r[col("hover_anchor_corrects")])
-        .collect();
-    corrects.sort_unstable();
-    assert_eq!(corrects, ["false", "true"]);
-    let restarts: Vec<&str> = rows.iter().map(|r| r[col("restarts")]).collect();
-    assert_ne!(restarts[0], restarts[1], "the corrections reach the runs");
     let file = d.write(
         "c.toml",
         "[correction]\nhover_anchor = true\nhover_anchor_corrects = true\n",
     );
-    run("file", &["--config", &file]);
-    let kept = d.read("file/tune.csv");
-    let (rows, col) = table(&kept);
-    assert_eq!(rows.len(), 1);
-    assert_eq!(rows[0][col("hover_anchor_corrects")], "true");
+    let out = tune_both_or_the_configurations(
+        &d,
+        &["--trials", "2", "--hover-anchor", "true", "--beta-mm", "30"],
+        "--hover-anchor-corrects",
+        ["false", "true"],
+        "hover_anchor_corrects",
+        "restarts",
+        &file,
+        "true",
+    );
+    assert!(out.contains("| on+corrections |"), "{out}");
 }
 
 /// `tune --window-s` scores the §5 window beside the configuration's: on the simulated
