@@ -226,8 +226,21 @@ fn same_runs(
     dt_s: f64,
     dt_tol_s: f64,
 ) {
+    same_runs_of(simulated, cfg, name, change, back, dt_s, dt_tol_s);
+}
+
+/// [`same_runs`] on the flights `flight` simulates for [`FLIGHTS`].
+fn same_runs_of(
+    flight: impl Fn(Case, u64) -> Logs,
+    cfg: &Config,
+    name: &str,
+    change: impl Fn(&Logs) -> Logs,
+    back: impl Fn(P2) -> P2 + Copy,
+    dt_s: f64,
+    dt_tol_s: f64,
+) {
     for (case, seed) in FLIGHTS {
-        let l = simulated(case, seed);
+        let l = flight(case, seed);
         let lc = change(&l);
         for method in Method::ALL {
             let a = run::replay(method, cfg, &l.plan, &l.uwb, &l.vo);
@@ -534,58 +547,66 @@ fn a_flight_mirrored_gives_the_same_run_mirrored() {
 fn a_vo_session_turned_gives_the_same_run() {
     let cfg = config(InitCourse::Zero);
     for (case, seed) in FLIGHTS {
-        let sim = scfuse_sim::simulate_with(
-            &scfuse_sim::Scenario::default(),
-            case,
-            seed,
-            &scfuse_sim::fault::Fault::VoResetStorm,
-        );
-        let l = Logs {
-            plan: sim.plan_points(),
-            uwb: sim.uwb,
-            vo: sim.vo,
-        };
-        let mut vo = l.vo.clone();
-        let mut sessions = std::collections::BTreeSet::new();
-        for s in &mut vo.samples {
-            let b = s.reset.expect("a session log");
-            sessions.insert(b);
-            // An angle of each session's own, far from any multiple of a right angle.
-            let theta = 0.4 + 1.3 * b as f64;
-            let turn = Motion {
-                theta,
-                shift: P2::zeros(),
-            };
-            s.p_vo_mm = turn.apply(s.p_vo_mm);
-            s.yaw_rad = s.yaw_rad.map(|a| scfuse_core::ekf::wrap_angle(a + theta));
-        }
-        assert!(sessions.len() > 5, "{} sessions", sessions.len());
-        let lt = Logs {
-            plan: l.plan.clone(),
-            uwb: l.uwb.clone(),
-            vo,
-        };
-        let mut anchored = 0;
-        for method in Method::ALL {
-            let a = run::replay(method, &cfg, &l.plan, &l.uwb, &l.vo);
-            let b = run::replay(method, &cfg, &lt.plan, &lt.uwb, &lt.vo);
-            let what = format!("{method}, {case:?} seed {seed}, sessions turned");
-            let (mm, s) = apart(&what, &a, &b, |q| q, 0.0);
-            assert!(mm < 1e-6, "{what}: {mm:e} mm apart");
-            assert!(s == 0.0, "{what}: {s:e} s apart");
-            if method == Method::SelfCorrective {
-                anchored = kinds(&a.events)
-                    .iter()
-                    .filter(|k| k.as_str() == "VoAligned")
-                    .count();
-            }
-        }
+        let l = reset_storm(case, seed);
+        let sessions: std::collections::BTreeSet<i64> =
+            l.vo.samples.iter().filter_map(|s| s.reset).collect();
+        let out = run::replay(Method::SelfCorrective, &cfg, &l.plan, &l.uwb, &l.vo);
+        let anchored = kinds(&out.events)
+            .iter()
+            .filter(|k| k.as_str() == "VoAligned")
+            .count();
         println!(
             "{case:?} seed {seed}: {} sessions, {anchored} anchored",
             sessions.len()
         );
         // The first at the first stop's hover, the last at the hover after the storm (the
         // ones between last 0.25 s each).
+        assert!(sessions.len() > 5, "{} sessions", sessions.len());
         assert!(anchored >= 2, "{anchored} sessions anchored");
+    }
+    same_runs_of(
+        reset_storm,
+        &cfg,
+        "sessions turned",
+        sessions_turned,
+        |q| q,
+        0.0,
+        0.0,
+    );
+}
+
+/// The fault matrix's reset-storm flight: a VO log in session frames.
+fn reset_storm(case: Case, seed: u64) -> Logs {
+    let sim = scfuse_sim::simulate_with(
+        &scfuse_sim::Scenario::default(),
+        case,
+        seed,
+        &scfuse_sim::fault::Fault::VoResetStorm,
+    );
+    Logs {
+        plan: sim.plan_points(),
+        uwb: sim.uwb,
+        vo: sim.vo,
+    }
+}
+
+/// `l` with each VO session's frame turned about its origin by an angle of its own, far
+/// from any multiple of a right angle.
+fn sessions_turned(l: &Logs) -> Logs {
+    let mut vo = l.vo.clone();
+    for s in &mut vo.samples {
+        let b = s.reset.expect("a session log");
+        let theta = 0.4 + 1.3 * b as f64;
+        let turn = Motion {
+            theta,
+            shift: P2::zeros(),
+        };
+        s.p_vo_mm = turn.apply(s.p_vo_mm);
+        s.yaw_rad = s.yaw_rad.map(|a| scfuse_core::ekf::wrap_angle(a + theta));
+    }
+    Logs {
+        plan: l.plan.clone(),
+        uwb: l.uwb.clone(),
+        vo,
     }
 }
