@@ -56,11 +56,16 @@ struct Logs {
 }
 
 fn simulated(case: Case, seed: u64) -> Logs {
-    let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
-    Logs {
-        plan: l.plan_points(),
-        uwb: l.uwb,
-        vo: l.vo,
+    scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed).into()
+}
+
+impl From<scfuse_sim::SimLogs> for Logs {
+    fn from(l: scfuse_sim::SimLogs) -> Self {
+        Self {
+            plan: l.plan_points(),
+            uwb: l.uwb,
+            vo: l.vo,
+        }
     }
 }
 
@@ -349,16 +354,16 @@ fn with_specs_initial_course_a_turned_flight_is_another_flight_alike() {
     let mut n = 0;
     for case in [Case::Worst, Case::Best] {
         for seed in 1..=5 {
-            let l = simulated(case, seed);
             let sim = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
+            let sim_truth = sim.truth.clone();
+            let l = Logs::from(sim);
             for theta in angles {
                 let m = Motion {
                     theta,
                     shift: FACILITY.shift,
                 };
                 let lm = moved(&l, m);
-                let truth: Vec<_> = sim
-                    .truth
+                let truth: Vec<_> = sim_truth
                     .iter()
                     .map(|t| TruthSample {
                         p_world_mm: m.apply(t.p_world_mm),
@@ -376,7 +381,7 @@ fn with_specs_initial_course_a_turned_flight_is_another_flight_alike() {
                             evaluate(plan, truth, &out.estimates, Some(&out.stops), out.restarts);
                         summarize(&[m]).stop_err_mean_mm.expect("stops evaluated")
                     };
-                    let d = err(&lm.plan, &truth, &lm) - err(&l.plan, &sim.truth, &l);
+                    let d = err(&lm.plan, &truth, &lm) - err(&l.plan, &sim_truth, &l);
                     largest[k] = largest[k].max(d.abs());
                 }
                 n += 1;
@@ -577,17 +582,13 @@ fn a_vo_session_turned_gives_the_same_run() {
 
 /// The fault matrix's reset-storm flight: a VO log in session frames.
 fn reset_storm(case: Case, seed: u64) -> Logs {
-    let sim = scfuse_sim::simulate_with(
+    scfuse_sim::simulate_with(
         &scfuse_sim::Scenario::default(),
         case,
         seed,
         &scfuse_sim::fault::Fault::VoResetStorm,
-    );
-    Logs {
-        plan: sim.plan_points(),
-        uwb: sim.uwb,
-        vo: sim.vo,
-    }
+    )
+    .into()
 }
 
 /// `l` with each VO session's frame turned about its origin by an angle of its own, far
