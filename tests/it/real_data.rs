@@ -638,15 +638,24 @@ fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
         "{coarse:?} {:?}",
         runs[1]
     );
+    // The angles as the README gives them, in whole degrees.
+    let degrees: Vec<String> = angles[1..]
+        .iter()
+        .map(|a| format!("{:.0}°", a.to_degrees()).replace('-', "−"))
+        .collect();
     readme_says(&[
+        format!(
+            "by five angles (0, {}, {}, {} and {})",
+            degrees[0], degrees[1], degrees[2], degrees[3]
+        ),
         format!(
             "from {spec_lo:.1} to {spec_hi:.1} mm RMS against the truth with SPEC's ψ = 0, \
              and {none_hi:.1} mm in every frame without an initial course"
         ),
         format!(
-            "the fixes of the frame at 37° rounded to 0.1 mm instead of 1 µm read {:.1} mm \
+            "the fixes of the frame at {} rounded to 0.1 mm instead of 1 µm read {:.1} mm \
              instead of {:.1} with SPEC's, and {:.1} mm without a course",
-            coarse[0], runs[1][0], coarse[1]
+            degrees[0], coarse[0], runs[1][0], coarse[1]
         ),
     ]);
     // The trolley, as it was logged.
