@@ -220,22 +220,11 @@ const FACILITY: Motion = Motion {
 /// The flights of these tests: a worst and a best case.
 const FLIGHTS: [(Case, u64); 2] = [(Case::Worst, 2), (Case::Best, 3)];
 
-/// Runs every method on each flight and on `change` of it, and asserts the same decisions
-/// and, once `back` has undone the change, positions within a micrometre and times within
-/// `dt_tol_s` of `dt_s` later.
+/// Runs every method on each flight `flight` simulates for [`FLIGHTS`] (`simulated`, the
+/// laboratory's) and on `change` of it, and asserts the same decisions and, once `back` has
+/// undone the change, positions within a micrometre and times within `dt_tol_s` of `dt_s`
+/// later.
 fn same_runs(
-    cfg: &Config,
-    name: &str,
-    change: impl Fn(&Logs) -> Logs,
-    back: impl Fn(P2) -> P2 + Copy,
-    dt_s: f64,
-    dt_tol_s: f64,
-) {
-    same_runs_of(simulated, cfg, name, change, back, dt_s, dt_tol_s);
-}
-
-/// [`same_runs`] on the flights `flight` simulates for [`FLIGHTS`].
-fn same_runs_of(
     flight: impl Fn(Case, u64) -> Logs,
     cfg: &Config,
     name: &str,
@@ -267,6 +256,7 @@ fn same_runs_of(
 fn a_flight_moved_gives_the_same_run_moved() {
     let shift = FACILITY.shift;
     same_runs(
+        simulated,
         &config(InitCourse::Zero),
         "moved",
         |l| moved(l, Motion { theta: 0.0, shift }),
@@ -283,9 +273,10 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_no_initial_course() {
     same_runs_in_the_facility(&config(InitCourse::Unknown), "moved and turned");
 }
 
-/// [`same_runs`] of the flights moved and turned into [`FACILITY`]'s frame.
+/// [`same_runs`] of the laboratory's flights moved and turned into [`FACILITY`]'s frame.
 fn same_runs_in_the_facility(cfg: &Config, name: &str) {
     same_runs(
+        simulated,
         cfg,
         name,
         |l| moved(l, FACILITY),
@@ -334,6 +325,7 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_the_anchor_and_the_gate() {
 fn a_flight_on_a_later_clock_gives_the_same_run_later() {
     let dt_s = 86_400.0;
     same_runs(
+        simulated,
         &config(InitCourse::Zero),
         "a day later",
         |l| later(l, dt_s),
@@ -496,6 +488,7 @@ fn a_fitted_vo_frame_follows_the_world_and_not_the_vo() {
         shift: p2(-3_000.0, 7_500.0),
     };
     same_runs(
+        simulated,
         &cfg,
         "the world moved about the VO",
         |l| Logs {
@@ -507,6 +500,7 @@ fn a_fitted_vo_frame_follows_the_world_and_not_the_vo() {
         0.0,
     );
     same_runs(
+        simulated,
         &cfg,
         "the VO's frame moved",
         |l| Logs {
@@ -531,6 +525,7 @@ fn mirrored(l: &Logs) -> Logs {
 #[test]
 fn a_flight_mirrored_gives_the_same_run_mirrored() {
     same_runs(
+        simulated,
         &config(InitCourse::Zero),
         "mirrored",
         mirrored,
@@ -569,7 +564,7 @@ fn a_vo_session_turned_gives_the_same_run() {
         assert!(sessions.len() > 5, "{} sessions", sessions.len());
         assert!(anchored >= 2, "{anchored} sessions anchored");
     }
-    same_runs_of(
+    same_runs(
         reset_storm,
         &cfg,
         "sessions turned",
