@@ -564,8 +564,8 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     (
         "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
         None,
-        "vo scale: over 81 windows of 2 s in which the UWB moved 500 mm or more, the VO \
-         covered 0.71 of the UWB's distance (median; 10th percentile 0.24, 90th 0.96)",
+        "vo scale: over 79 windows of 2 s in which the UWB moved 500 mm or more, the VO \
+         covered 0.74 of the UWB's distance (median; 10th percentile 0.25, 90th 0.97)",
     ),
     (
         "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
@@ -587,7 +587,7 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     (
         "f/plan-off.csv",
         None,
-        "the drone hovered a median of 137 mm from the plan's stops",
+        "the drone hovered a median of 140 mm from the plan's stops",
     ),
     (
         "> f/uwb-ms.csv",
@@ -652,36 +652,36 @@ const FIGURES: &[(&str, &[&str], &[&str])] = &[
             "the 0.114 s left is within 3.5 standard errors of none (0.246 s)",
             "delay: the UWB looks 0.114 ± 0.070 s behind the VO",
             "warning: the UWB runs at 7.8 Hz, below 8 Hz",
-            "warning: the VO's lengths are 0.71 of the UWB's",
+            "warning: the VO's lengths are 0.74 of the UWB's",
             "leaves 997 mm RMS between the VO and the UWB, against the VO track's spread of \
              705 mm",
-            "warning: the UWB track never comes within γ = 100 mm of 1 stop: 1 (101 mm);",
+            "warning: the UWB track never comes within γ = 100 mm of 1 stop: 1 (131 mm);",
         ],
         &[
             "(`the 0.114 s left is within 3.5 standard errors of none (0.246 s)`): it is 1.6 \
              of its standard errors",
             "four warnings: the UWB's 7.8 Hz is below the 8 Hz of a §5 fit; the odometry's \
-             lengths are 0.71 of the UWB's; the frame fitted to it leaves 997 mm RMS against \
+             lengths are 0.74 of the UWB's; the frame fitted to it leaves 997 mm RMS against \
              the odometry track's spread of 705 mm",
-            "`the UWB track never comes within γ = 100 mm of 1 stop: 1 (101 mm)`",
+            "`the UWB track never comes within γ = 100 mm of 1 stop: 1 (131 mm)`",
         ],
     ),
     (
         "f/plan-off.csv",
         &[
-            "the UWB track comes within γ = 100 mm of 96 (closest approach: median 44 mm,",
-            "lies within γ of 0 stops (median 137 mm,",
-            "check the plan against the flight, or set detector.gamma_mm above 146 ",
-            "lies within γ of 96 stops (median 3 mm,",
+            "the UWB track comes within γ = 100 mm of 96 (closest approach: median 49 mm,",
+            "lies within γ of 0 stops (median 140 mm,",
+            "check the plan against the flight, or set detector.gamma_mm above 144 ",
+            "lies within γ of 96 stops (median 4 mm,",
             "71 of the plan's 96 stops were missed",
         ],
         &[
-            "the UWB track comes within γ of all 96 stops (closest approach 44 mm at the \
+            "the UWB track comes within γ of all 96 stops (closest approach 49 mm at the \
              median, made flying past)",
-            "lies within γ of none (median 137 mm)",
-            "check the plan against the flight, or set detector.gamma_mm above 146`; `fuse` \
+            "lies within γ of none (median 140 mm)",
+            "check the plan against the flight, or set detector.gamma_mm above 144`; `fuse` \
              misses 71 of the 96 stops",
-            "On the plan as flown the hovers lie 3 mm from the stops at the median",
+            "On the plan as flown the hovers lie 4 mm from the stops at the median",
         ],
     ),
     (

@@ -14,7 +14,7 @@ use crate::config::Config;
 use crate::detector::{StopIndex, VoSpeed};
 use crate::import::keep_in_order;
 use crate::io::VoLog;
-use crate::types::{median, median_p2, quantile, UwbSample, VoSample, P2};
+use crate::types::{median, quantile, spatial_median, UwbSample, VoSample, P2};
 use crate::whole::{UwbSuspects, Whole};
 
 /// The timing of one sensor's log, in file order.
@@ -199,7 +199,7 @@ pub fn vo_summary(vo: &[VoSample], cfg: &Config) -> VoSummary {
 }
 
 /// For each stop of `plan`, the distance (mm) of the closest UWB position to it, if one is
-/// within `radius_mm`. A UWB position is the coordinate-wise median of a fix and its two
+/// within `radius_mm`. A UWB position is the spatial median of a fix and its two
 /// neighbours on each side, so that a spike alone does not reach a stop.
 pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Option<f64>> {
     let mut best: Vec<Option<f64>> = vec![None; plan.len()];
@@ -212,13 +212,14 @@ pub fn stop_approaches(plan: &[P2], uwb: &[UwbSample], radius_mm: f64) -> Vec<Op
 }
 
 /// Calls `f(k, t, d)` for every stop `k` of `plan` within `radius_mm` of a UWB position:
-/// the coordinate-wise median of a fix and its two neighbours on each side (a spike alone
-/// reaches no stop), `t` the middle fix's time, `d` its finite distance to the stop.
+/// the spatial median ([`spatial_median`], which turns with the facility's axes) of a fix
+/// and its two neighbours on each side (two spikes among the five reach no stop), `t` the
+/// middle fix's time, `d` its finite distance to the stop.
 fn near_stops(plan: &[P2], uwb: &[UwbSample], radius_mm: f64, mut f: impl FnMut(usize, f64, f64)) {
     let index = StopIndex::new(plan, radius_mm);
-    let mut scratch = Vec::new();
     for w in uwb.windows(5) {
-        let p = median_p2(&mut scratch, w.iter().map(|u| u.p_world_mm));
+        let five: [P2; 5] = std::array::from_fn(|i| w[i].p_world_mm);
+        let p = spatial_median(&five, None);
         index.near(p, |k| {
             let d = (p - plan[k]).norm();
             if d.is_finite() && d <= radius_mm {
@@ -233,7 +234,7 @@ fn near_stops(plan: &[P2], uwb: &[UwbSample], radius_mm: f64, mut f: impl FnMut(
 pub const HOVER_MIN_S: f64 = 1.0;
 
 /// A hover of the drone as the VO shows it ([`hovers`]): when it began and ended (s) and
-/// the coordinate-wise median of the UWB fixes over it (mm), where the drone hovered.
+/// the spatial median of the UWB fixes over it (mm), where the drone hovered.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hover {
     /// Its first and last VO samples' times.
@@ -272,17 +273,19 @@ pub fn hovers(uwb: &[UwbSample], vo: &[VoSample], cfg: &Config) -> Vec<Hover> {
         }
     }
     runs.extend(run);
-    let mut scratch = Vec::new();
+    let mut fixes = Vec::new();
     runs.into_iter()
         .filter(|(a, b)| b - a >= HOVER_MIN_S)
         .filter_map(|(t0_s, t1_s)| {
             let from = uwb.partition_point(|u| u.t_s < t0_s);
             let to = uwb.partition_point(|u| u.t_s <= t1_s);
             let over = uwb.get(from..to).filter(|w| w.len() >= 3)?;
+            fixes.clear();
+            fixes.extend(over.iter().map(|u| u.p_world_mm));
             Some(Hover {
                 t0_s,
                 t1_s,
-                uwb_mm: median_p2(&mut scratch, over.iter().map(|u| u.p_world_mm)),
+                uwb_mm: spatial_median(&fixes, None),
             })
         })
         .collect()
@@ -475,9 +478,9 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
         uwb.iter().map(|u| u.t_s).collect(),
         vo.iter().map(|v| v.t_s).collect(),
     );
-    let mut scratch = Vec::new();
-    // The median of the fixes within ±SCALE_UWB_HALF_S of `t`, the whole span inside the
-    // log (at its ends a one-sided median would lag or lead a moving UWB).
+    let mut fixes = Vec::new();
+    // The spatial median of the fixes within ±SCALE_UWB_HALF_S of `t`, the whole span
+    // inside the log (at its ends a one-sided median would lag or lead a moving UWB).
     let (u_first, u_last) = (*tu.first()?, *tu.last()?);
     let mut uwb_at = |t: f64| {
         if t - SCALE_UWB_HALF_S < u_first || t + SCALE_UWB_HALF_S > u_last {
@@ -487,7 +490,11 @@ pub fn vo_scale(uwb: &[UwbSample], vo: &[VoSample]) -> Option<VoScale> {
             tu.partition_point(|&x| x < t - SCALE_UWB_HALF_S),
             tu.partition_point(|&x| x <= t + SCALE_UWB_HALF_S),
         );
-        (b >= a + 3).then(|| median_p2(&mut scratch, uwb[a..b].iter().map(|u| u.p_world_mm)))
+        (b >= a + 3).then(|| {
+            fixes.clear();
+            fixes.extend(uwb[a..b].iter().map(|u| u.p_world_mm));
+            spatial_median(&fixes, None)
+        })
     };
     let vo_at = |t: f64| vo_at(&tv, vo, t);
     let start = tu.first()?.max(*tv.first()?);

@@ -80,14 +80,6 @@ pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     sorted.get((last as f64 * q).round() as usize).copied()
 }
 
-/// The coordinate-wise [`median`] of `points`, which must not be empty.
-pub(crate) fn median_p2(scratch: &mut Vec<f64>, points: impl Iterator<Item = P2> + Clone) -> P2 {
-    p2(
-        median(scratch, points.clone().map(|p| p.x)),
-        median(scratch, points.map(|p| p.y)),
-    )
-}
-
 /// Up to this many points [`spatial_median`] first tests each for being the median
 /// itself (O(n²)), where Weiszfeld's iteration would creep towards it.
 const SPATIAL_MEDIAN_VERTEX_TEST: usize = 16;
@@ -672,13 +664,20 @@ mod tests {
         }
         // The coordinate-wise median of a turned cloud is not the turned one's (of an
         // even count, nor of an odd one whose medians along x and y are not one point).
+        let median_p2 = |s: &mut Vec<f64>, pts: &mut dyn Iterator<Item = P2>| {
+            let pts: Vec<P2> = pts.collect();
+            p2(
+                median(s, pts.iter().map(|p| p.x)),
+                median(s, pts.iter().map(|p| p.y)),
+            )
+        };
         let (sin, cos) = 0.65f64.sin_cos();
         let turn = |p: P2| p2(cos * p.x - sin * p.y, sin * p.x + cos * p.y);
         let mut s = vec![];
         let moved = (10..20).filter(|&seed| {
             let pts = cloud(6, 0, seed);
-            let cw = median_p2(&mut s, pts.iter().copied());
-            (median_p2(&mut s, pts.iter().map(|&p| turn(p))) - turn(cw)).norm() > 1.0
+            let cw = median_p2(&mut s, &mut pts.iter().copied());
+            (median_p2(&mut s, &mut pts.iter().map(|&p| turn(p))) - turn(cw)).norm() > 1.0
         });
         assert!(moved.count() >= 5);
     }

@@ -318,6 +318,69 @@ fn a_flight_moved_and_turned_gives_the_same_run_with_the_anchor_and_the_gate() {
     same_runs_in_the_facility(&cfg, "moved and turned, anchored and gated");
 }
 
+/// `inspect`'s readings of the flights moved and turned into [`FACILITY`]'s frame are the
+/// same distances, times and ratios, and its hover positions the same positions moved:
+/// the UWB positions it reads at each approach, each hover and each scale window are
+/// spatial medians, which turn with the frame. With the coordinate-wise median there
+/// (before session 45), the turned flights' closest approaches came out up to 6.7 mm from
+/// the flights' own, their hover positions up to 23 mm, and the best case's VO scale
+/// compared 39 windows instead of 42.
+#[test]
+fn inspect_reads_a_flight_moved_and_turned_alike() {
+    let cfg = Config::default();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * (1.0 + a.abs());
+    let same = |a: &[Option<f64>], b: &[Option<f64>]| {
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(x, y)| match (x, y) {
+                (Some(x), Some(y)) => close(*x, *y),
+                (x, y) => x == y,
+            })
+    };
+    for (case, seed) in FLIGHTS {
+        let l = simulated(case, seed);
+        let m = moved(&l, FACILITY);
+        let a = scfuse_core::inspect::inspect(&cfg, &l.uwb, &l.vo, &l.plan);
+        let b = scfuse_core::inspect::inspect(&cfg, &m.uwb, &m.vo, &m.plan);
+        let name = format!("{case:?} {seed}");
+        assert!(
+            a.stops.iter().flatten().count() >= 10,
+            "{name}: {:?}",
+            a.stops
+        );
+        assert!(
+            same(&a.stops, &b.stops),
+            "{name}: approaches {:?} against {:?}",
+            a.stops,
+            b.stops
+        );
+        assert!(
+            same(&a.stop_hovers, &b.stop_hovers),
+            "{name}: hovers {:?} against {:?}",
+            a.stop_hovers,
+            b.stop_hovers
+        );
+        assert!(
+            a.hovers.len() >= 10 && a.hovers.len() == b.hovers.len(),
+            "{name}"
+        );
+        for (h, g) in a.hovers.iter().zip(&b.hovers) {
+            assert!(
+                close(h.t0_s, g.t0_s) && close(h.t1_s, g.t1_s),
+                "{name}: {h:?} {g:?}"
+            );
+            assert!(
+                (FACILITY.apply(h.uwb_mm) - g.uwb_mm).norm() < 1e-6,
+                "{name}: {h:?} {g:?}"
+            );
+        }
+        let (sa, sb) = (a.vo_scale.expect("windows"), b.vo_scale.expect("windows"));
+        assert_eq!(sa.windows, sb.windows, "{name}");
+        for (x, y) in [(sa.median, sb.median), (sa.p10, sb.p10), (sa.p90, sb.p90)] {
+            assert!(close(x, y), "{name}: scale {sa:?} against {sb:?}");
+        }
+    }
+}
+
 /// The same flights on a clock that started a day earlier: the same decisions, every time
 /// a day later and every position the same (a day's 86,400 s keep f64 times to about
 /// 1e-11 s).
