@@ -29,6 +29,9 @@ fuzz_target!(|data: &[u8]| {
     assert!(finite(f.uwb_sigma_mm) && finite(f.vo_sigma_mm) && finite(f.vo_summary.top_speed_mm_s));
     assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
     assert!(f.stops.iter().all(|d| finite(*d)));
+    // The hovers' positions are spatial medians of the fixes: finite, as their distances.
+    assert!(f.hovers.iter().all(|h| h.uwb_mm.iter().all(|c| c.is_finite())));
+    assert!(f.stop_hovers.iter().all(|d| finite(*d)));
     assert!(f.frame.is_none_or(|t| t.rms_mm.is_finite() && t.mirrored_rms_mm.is_finite()));
     // A delay's standard error is a finite number, or none when nothing measures it.
     assert!(f.delay.is_none_or(|d| d.uwb_delay_s.is_finite() && d.standard_error_s.is_none_or(|e| e.is_finite() && e >= 0.0)));
