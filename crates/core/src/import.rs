@@ -360,23 +360,89 @@ pub fn t265_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
     )
 }
 
-/// T265 pose log, as librealsense's pose stream gives it, one pose a row: a time column
+/// A ROS pose (REP 103: x forward, y left, z up, as `realsense-ros` publishes the T265's
+/// odometry), mapped to the plane: (x_mm, y_mm, z_mm, yaw_rad), the yaw about z.
+pub fn ros_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
+    let [w, qx, qy, qz] = q_wxyz;
+    (
+        t_m[0] * 1000.0,
+        t_m[1] * 1000.0,
+        t_m[2] * 1000.0,
+        (2.0 * (w * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz)),
+    )
+}
+
+/// The ROS message fields [`t265`] reads from a ROS log, by the end of their column's name
+/// (`rostopic echo -p` writes `field.pose.pose.position.x` for an `Odometry`,
+/// `field.pose.position.x` for a `PoseStamped`), and the names it reads them as.
+const ROS_FIELDS: [(&str, &str); 7] = [
+    ("pose.position.x", "translation_x_m"),
+    ("pose.position.y", "translation_y_m"),
+    ("pose.position.z", "translation_z_m"),
+    ("pose.orientation.w", "rotation_w"),
+    ("pose.orientation.x", "rotation_x"),
+    ("pose.orientation.y", "rotation_y"),
+    ("pose.orientation.z", "rotation_z"),
+];
+
+/// The renaming that reads a ROS pose log (`rostopic echo -p` of `nav_msgs/Odometry` or
+/// `geometry_msgs/PoseStamped`) as a T265 log: each of [`ROS_FIELDS`] from the first column
+/// whose name ends with it, and the time from `field.header.stamp` (ns, the message's
+/// own stamp), or else `%time` (ns, when it was recorded). `None` when the header names
+/// no `pose.position.x`.
+fn ros_renames(text: &str) -> Option<Vec<(String, &'static str)>> {
+    let header = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let ending = |suffix: &str| {
+        names.iter().find(|n| {
+            n.strip_suffix(suffix)
+                .is_some_and(|pre| pre.is_empty() || pre.ends_with(['.', '/']))
+        })
+    };
+    ending("pose.position.x")?;
+    let mut renames: Vec<(String, &'static str)> = ROS_FIELDS
+        .iter()
+        .filter_map(|(suffix, to)| ending(suffix).map(|n| (n.to_string(), *to)))
+        .collect();
+    let stamp = ["field.header.stamp", "header.stamp", "%time"]
+        .into_iter()
+        .find(|t| names.contains(t));
+    renames.extend(stamp.map(|t| (t.to_string(), "t_ns")));
+    Some(renames)
+}
+
+/// T265 pose log, one pose a row, as librealsense's pose stream gives it: a time column
 /// (`timestamp_ms`, or `t_s`/`t_ms`/`t_us`/`t_ns`), `translation_x`, `translation_y`,
 /// `translation_z` (m, or with a `_m`/`_mm` suffix), `rotation_w`, `rotation_x`,
-/// `rotation_y`, `rotation_z`, optional `tracker_confidence` (0–3). A jump between two
-/// poses larger than `jump_mm` is a relocalisation and starts a new session (`reset` + 1).
+/// `rotation_y`, `rotation_z`, optional `tracker_confidence` (0–3), in the T265's own axes
+/// ([`t265_planar`]); or as `realsense-ros` publishes it and `rostopic echo -p` writes it
+/// (an `Odometry` or `PoseStamped` topic, its columns found by the ends of their names, in
+/// ROS axes, [`ros_planar`]; no confidence, which ROS carries only inside the covariance).
+/// A jump between two poses larger than `jump_mm` is a relocalisation and starts a new
+/// session (`reset` + 1).
 pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Report), Error> {
     check_jump_mm(jump_mm).map_err(|e| refused(file, e))?;
-    // librealsense's frame timestamp is in ms, its translation in m.
-    let text = rename_header(
-        text,
-        &[
+    let ros = ros_renames(text);
+    let planar = if ros.is_some() {
+        ros_planar
+    } else {
+        t265_planar
+    };
+    // librealsense's frame timestamp is in ms, its translation in m; ROS's stamps are in
+    // ns, its positions in m.
+    let renames: Vec<(&str, &str)> = match &ros {
+        Some(r) => r.iter().map(|(from, to)| (from.as_str(), *to)).collect(),
+        None => vec![
             ("timestamp_ms", "t_ms"),
             ("translation_x", "translation_x_m"),
             ("translation_y", "translation_y_m"),
             ("translation_z", "translation_z_m"),
         ],
-    );
+    };
+    let text = rename_header(text, &renames);
     const S: [Spec; 9] = [
         Spec::req("t", Kind::Time),
         Spec::req("translation_x", Kind::Length),
@@ -424,7 +490,7 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
             }
         }
         last = Some(tr);
-        let (x, y, z, yaw) = t265_planar(tr, q);
+        let (x, y, z, yaw) = planar(tr, q);
         let base = *t0.get_or_insert(t);
         report.t0_abs = Some(base);
         out.push(VoSample {
@@ -1587,6 +1653,73 @@ mod tests {
             .unwrap_err()
             .to_string()
             .starts_with("t.csv:4:"));
+    }
+
+    /// A ROS pose log (`rostopic echo -p` of `realsense-ros`'s odometry, or of a
+    /// `PoseStamped`) reads as the same poses in the plane as librealsense's log of the same
+    /// motion, whose axes are x right, y up and z backwards: position and yaw, its message
+    /// stamp before the time it was recorded, and a relocalisation jump a new session.
+    #[test]
+    fn a_ros_pose_log_reads_as_the_librealsense_log_of_the_same_motion() {
+        // (t_s, x, y, z forward-left-up in m, yaw about z in rad).
+        let motion: [(f64, f64, f64, f64, f64); 4] = [
+            (0.0, 0.5, 0.2, 1.0, 0.0),
+            (0.005, 0.502, 0.2, 1.0, 0.3),
+            (0.010, 0.504, 0.21, 1.0, -2.5),
+            (0.015, 1.504, 0.21, 1.0, -2.5),
+        ];
+        let mut rs = String::from(
+            "timestamp_ms,translation_x,translation_y,translation_z,rotation_w,rotation_x,\
+             rotation_y,rotation_z\n",
+        );
+        let mut odom = String::from(
+            "%time,field.header.seq,field.header.stamp,field.header.frame_id,\
+             field.child_frame_id,field.pose.pose.position.x,field.pose.pose.position.y,\
+             field.pose.pose.position.z,field.pose.pose.orientation.x,\
+             field.pose.pose.orientation.y,field.pose.pose.orientation.z,\
+             field.pose.pose.orientation.w,field.twist.twist.linear.x\n",
+        );
+        let mut pose = String::from(
+            "%time,field.header.stamp,field.pose.position.x,field.pose.position.y,\
+             field.pose.position.z,field.pose.orientation.x,field.pose.orientation.y,\
+             field.pose.orientation.z,field.pose.orientation.w\n",
+        );
+        for (k, (t, x, y, z, yaw)) in motion.iter().enumerate() {
+            let (s, c) = (0.5 * yaw).sin_cos();
+            // librealsense: (x_rs, y_rs, z_rs) = (−y, z, −x), and the yaw about its y axis.
+            rs.push_str(&format!(
+                "{},{},{},{},{c},0,{s},0\n",
+                t * 1000.0 + 77.0,
+                -y,
+                z,
+                -x
+            ));
+            let stamp = 1_600_000_000_000_000_000u64 + (t * 1e9).round() as u64;
+            odom.push_str(&format!(
+                "{},{k},{stamp},camera_odom_frame,camera_pose_frame,{x},{y},{z},0,0,{s},{c},0.1\n",
+                stamp + 40_000_000
+            ));
+            pose.push_str(&format!("{},{stamp},{x},{y},{z},0,0,{s},{c}\n", stamp + 9));
+        }
+        let (want, _) = t265("rs.csv", &rs, 250.0).expect("librealsense");
+        for (name, text) in [("odom.csv", odom), ("pose.csv", pose)] {
+            let (got, report) = t265(name, &text, 250.0).expect(name);
+            assert_eq!(got.len(), want.len(), "{name}");
+            for (g, w) in got.iter().zip(&want) {
+                // An f64 holds nanoseconds since 1970 to 256 ns, as it holds seconds.
+                assert!((g.t_s - w.t_s).abs() < 1e-6, "{name}: {g:?} {w:?}");
+                assert!((g.p_vo_mm - w.p_vo_mm).norm() < 1e-9, "{name}: {g:?} {w:?}");
+                assert!((g.z_mm.unwrap() - w.z_mm.unwrap()).abs() < 1e-9, "{name}");
+                let dyaw = crate::ekf::wrap_angle(g.yaw_rad.unwrap() - w.yaw_rad.unwrap());
+                assert!(dyaw.abs() < 1e-9, "{name}: {g:?} {w:?}");
+                assert_eq!((g.reset, g.confidence), (w.reset, None), "{name}");
+            }
+            assert_eq!(got[0].p_vo_mm, p2(500.0, 200.0), "{name}");
+            assert!((got[1].yaw_rad.unwrap() - 0.3).abs() < 1e-12, "{name}");
+            assert_eq!(got[3].reset, Some(1), "{name}");
+            // The message's own stamp, not when it was recorded.
+            assert_eq!(report.t0_abs, Some(1.6e9), "{name}");
+        }
     }
 
     fn trolley_anchors() -> Vec<Anchor> {
