@@ -414,6 +414,40 @@ fn ros_renames(text: &str) -> Option<Vec<(String, &'static str)>> {
     Some(renames)
 }
 
+/// `e`, an error of a ROS pose log read under the names of `renames` ([`ros_renames`]), in
+/// the log's own names: a column it has by its name, one it lacks by the end of the name
+/// looked for.
+fn in_ros_names(e: Error, renames: &[(String, &'static str)]) -> Error {
+    let Error::Parse {
+        file,
+        line,
+        col,
+        mut msg,
+    } = e
+    else {
+        return e;
+    };
+    for (from, to) in renames {
+        msg = msg.replace(&format!("column {to}:"), &format!("column {from}:"));
+    }
+    for (suffix, to) in ROS_FIELDS {
+        msg = msg.replace(
+            &format!("expected {to} in the header"),
+            &format!("expected a column whose name ends in {suffix} in the header"),
+        );
+    }
+    msg = msg.replace(
+        "expected t_s, t_ms, t_us or t_ns in the header",
+        "expected field.header.stamp, header.stamp or %time (ns) in the header",
+    );
+    Error::Parse {
+        file,
+        line,
+        col,
+        msg,
+    }
+}
+
 /// T265 pose log, one pose a row, as librealsense's pose stream gives it: a time column
 /// (`timestamp_ms`, or `t_s`/`t_ms`/`t_us`/`t_ns`), `translation_x`, `translation_y`,
 /// `translation_z` (m, or with a `_m`/`_mm` suffix), `rotation_w`, `rotation_x`,
@@ -476,6 +510,10 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
         }
         poses.push((t, tr, q, conf));
         Ok(())
+    })
+    .map_err(|e| match &ros {
+        Some(renames) => in_ros_names(e, renames),
+        None => e,
     })?;
     let mut reset = 0i64;
     let mut last: Option<[f64; 3]> = None;
@@ -1655,6 +1693,27 @@ mod tests {
             .starts_with("t.csv:4:"));
     }
 
+    /// `motion` (t_s, then x, y, z forward-left-up in m and the yaw about z) as `rostopic
+    /// echo -p` writes a `nav_msgs/Odometry` topic, recorded 40 ms after each stamp.
+    fn ros_odometry(motion: &[(f64, f64, f64, f64, f64)]) -> String {
+        let mut odom = String::from(
+            "%time,field.header.seq,field.header.stamp,field.header.frame_id,\
+             field.child_frame_id,field.pose.pose.position.x,field.pose.pose.position.y,\
+             field.pose.pose.position.z,field.pose.pose.orientation.x,\
+             field.pose.pose.orientation.y,field.pose.pose.orientation.z,\
+             field.pose.pose.orientation.w,field.twist.twist.linear.x\n",
+        );
+        for (k, (t, x, y, z, yaw)) in motion.iter().enumerate() {
+            let (s, c) = (0.5 * yaw).sin_cos();
+            let stamp = 1_600_000_000_000_000_000u64 + (t * 1e9).round() as u64;
+            odom.push_str(&format!(
+                "{},{k},{stamp},camera_odom_frame,camera_pose_frame,{x},{y},{z},0,0,{s},{c},0.1\n",
+                stamp + 40_000_000
+            ));
+        }
+        odom
+    }
+
     /// A ROS pose log (`rostopic echo -p` of `realsense-ros`'s odometry, or of a
     /// `PoseStamped`) reads as the same poses in the plane as librealsense's log of the same
     /// motion, whose axes are x right, y up and z backwards: position and yaw, its message
@@ -1672,19 +1731,12 @@ mod tests {
             "timestamp_ms,translation_x,translation_y,translation_z,rotation_w,rotation_x,\
              rotation_y,rotation_z\n",
         );
-        let mut odom = String::from(
-            "%time,field.header.seq,field.header.stamp,field.header.frame_id,\
-             field.child_frame_id,field.pose.pose.position.x,field.pose.pose.position.y,\
-             field.pose.pose.position.z,field.pose.pose.orientation.x,\
-             field.pose.pose.orientation.y,field.pose.pose.orientation.z,\
-             field.pose.pose.orientation.w,field.twist.twist.linear.x\n",
-        );
         let mut pose = String::from(
             "%time,field.header.stamp,field.pose.position.x,field.pose.position.y,\
              field.pose.position.z,field.pose.orientation.x,field.pose.orientation.y,\
              field.pose.orientation.z,field.pose.orientation.w\n",
         );
-        for (k, (t, x, y, z, yaw)) in motion.iter().enumerate() {
+        for (t, x, y, z, yaw) in motion {
             let (s, c) = (0.5 * yaw).sin_cos();
             // librealsense: (x_rs, y_rs, z_rs) = (−y, z, −x), and the yaw about its y axis.
             rs.push_str(&format!(
@@ -1695,14 +1747,10 @@ mod tests {
                 -x
             ));
             let stamp = 1_600_000_000_000_000_000u64 + (t * 1e9).round() as u64;
-            odom.push_str(&format!(
-                "{},{k},{stamp},camera_odom_frame,camera_pose_frame,{x},{y},{z},0,0,{s},{c},0.1\n",
-                stamp + 40_000_000
-            ));
             pose.push_str(&format!("{},{stamp},{x},{y},{z},0,0,{s},{c}\n", stamp + 9));
         }
         let (want, _) = t265("rs.csv", &rs, 250.0).expect("librealsense");
-        for (name, text) in [("odom.csv", odom), ("pose.csv", pose)] {
+        for (name, text) in [("odom.csv", ros_odometry(&motion)), ("pose.csv", pose)] {
             let (got, report) = t265(name, &text, 250.0).expect(name);
             assert_eq!(got.len(), want.len(), "{name}");
             for (g, w) in got.iter().zip(&want) {
@@ -1720,6 +1768,26 @@ mod tests {
             // The message's own stamp, not when it was recorded.
             assert_eq!(report.t0_abs, Some(1.6e9), "{name}");
         }
+        // Errors name the log's own columns, and what a missing one's name ends in.
+        let odom = ros_odometry(&motion);
+        let bad = odom.replacen(",0.502,", ",abc,", 1);
+        assert_eq!(
+            t265("o.csv", &bad, 250.0).unwrap_err().to_string(),
+            "o.csv:3:79: column field.pose.pose.position.x: expected a finite number, found \"abc\""
+        );
+        let no_w = odom.replace("field.pose.pose.orientation.w", "w");
+        assert_eq!(
+            t265("o.csv", &no_w, 250.0).unwrap_err().to_string(),
+            "o.csv:1:1: missing column: expected a column whose name ends in \
+             pose.orientation.w in the header"
+        );
+        let no_t = odom
+            .replace("%time", "when")
+            .replace("field.header.stamp", "s");
+        assert!(t265("o.csv", &no_t, 250.0)
+            .unwrap_err()
+            .to_string()
+            .contains("expected field.header.stamp, header.stamp or %time (ns)"));
     }
 
     fn trolley_anchors() -> Vec<Anchor> {
