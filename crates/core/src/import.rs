@@ -385,21 +385,33 @@ const ROS_FIELDS: [(&str, &str); 7] = [
     ("pose.orientation.z", "rotation_z"),
 ];
 
+/// The time columns of a ROS log, the first found taken: the message's own stamp (ns) as
+/// `rostopic echo -p` writes it, then when it was recorded (ns), then PlotJuggler's time
+/// (s).
+const ROS_TIMES: [(&str, &str); 4] = [
+    ("field.header.stamp", "t_ns"),
+    ("header.stamp", "t_ns"),
+    ("%time", "t_ns"),
+    ("__time", "t_s"),
+];
+
 /// The renaming that reads a ROS pose log (`rostopic echo -p` of `nav_msgs/Odometry` or
-/// `geometry_msgs/PoseStamped`) as a T265 log: each of [`ROS_FIELDS`] from the first column
-/// whose name ends with it, and the time from `field.header.stamp` (ns, the message's
-/// own stamp), or else `%time` (ns, when it was recorded). `None` when the header names
-/// no `pose.position.x`.
+/// `geometry_msgs/PoseStamped`, or PlotJuggler's CSV of one, whose paths have slashes) as
+/// a T265 log: each of [`ROS_FIELDS`] from the first column whose name ends with it, and
+/// the time from the first of [`ROS_TIMES`] there is. `None` when the header names no
+/// `pose.position.x`.
 fn ros_renames(text: &str) -> Option<Vec<(String, &'static str)>> {
     let header = text
         .lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with('#'))?;
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    // PlotJuggler writes the fields' paths with slashes.
     let ending = |suffix: &str| {
         names.iter().find(|n| {
-            n.strip_suffix(suffix)
-                .is_some_and(|pre| pre.is_empty() || pre.ends_with(['.', '/']))
+            n.replace('/', ".")
+                .strip_suffix(suffix)
+                .is_some_and(|pre| pre.is_empty() || pre.ends_with('.'))
         })
     };
     ending("pose.position.x")?;
@@ -407,10 +419,8 @@ fn ros_renames(text: &str) -> Option<Vec<(String, &'static str)>> {
         .iter()
         .filter_map(|(suffix, to)| ending(suffix).map(|n| (n.to_string(), *to)))
         .collect();
-    let stamp = ["field.header.stamp", "header.stamp", "%time"]
-        .into_iter()
-        .find(|t| names.contains(t));
-    renames.extend(stamp.map(|t| (t.to_string(), "t_ns")));
+    let stamp = ROS_TIMES.into_iter().find(|(t, _)| names.contains(t));
+    renames.extend(stamp.map(|(t, to)| (t.to_string(), to)));
     Some(renames)
 }
 
@@ -438,7 +448,7 @@ fn in_ros_names(e: Error, renames: &[(String, &'static str)]) -> Error {
     }
     msg = msg.replace(
         "expected t_s, t_ms, t_us or t_ns in the header",
-        "expected field.header.stamp, header.stamp or %time (ns) in the header",
+        "expected field.header.stamp, header.stamp, %time (ns) or __time (s) in the header",
     );
     Error::Parse {
         file,
@@ -1715,9 +1725,10 @@ mod tests {
     }
 
     /// A ROS pose log (`rostopic echo -p` of `realsense-ros`'s odometry, or of a
-    /// `PoseStamped`) reads as the same poses in the plane as librealsense's log of the same
-    /// motion, whose axes are x right, y up and z backwards: position and yaw, its message
-    /// stamp before the time it was recorded, and a relocalisation jump a new session.
+    /// `PoseStamped`, or PlotJuggler's CSV of the odometry) reads as the same poses in the
+    /// plane as librealsense's log of the same motion, whose axes are x right, y up and z
+    /// backwards: position and yaw, its message stamp before the time it was recorded, and
+    /// a relocalisation jump a new session.
     #[test]
     fn a_ros_pose_log_reads_as_the_librealsense_log_of_the_same_motion() {
         // (t_s, x, y, z forward-left-up in m, yaw about z in rad).
@@ -1736,6 +1747,11 @@ mod tests {
              field.pose.position.z,field.pose.orientation.x,field.pose.orientation.y,\
              field.pose.orientation.z,field.pose.orientation.w\n",
         );
+        let o = "/camera/odom/sample/pose/pose";
+        let mut plotjuggler = format!(
+            "__time,{o}/position/x,{o}/position/y,{o}/position/z,{o}/orientation/w,\
+             {o}/orientation/x,{o}/orientation/y,{o}/orientation/z\n"
+        );
         for (t, x, y, z, yaw) in motion {
             let (s, c) = (0.5 * yaw).sin_cos();
             // librealsense: (x_rs, y_rs, z_rs) = (−y, z, −x), and the yaw about its y axis.
@@ -1748,9 +1764,14 @@ mod tests {
             ));
             let stamp = 1_600_000_000_000_000_000u64 + (t * 1e9).round() as u64;
             pose.push_str(&format!("{},{stamp},{x},{y},{z},0,0,{s},{c}\n", stamp + 9));
+            plotjuggler.push_str(&format!("{:.6},{x},{y},{z},{c},0,0,{s}\n", 1.6e9 + t));
         }
         let (want, _) = t265("rs.csv", &rs, 250.0).expect("librealsense");
-        for (name, text) in [("odom.csv", ros_odometry(&motion)), ("pose.csv", pose)] {
+        for (name, text) in [
+            ("odom.csv", ros_odometry(&motion)),
+            ("pose.csv", pose),
+            ("plotjuggler.csv", plotjuggler),
+        ] {
             let (got, report) = t265(name, &text, 250.0).expect(name);
             assert_eq!(got.len(), want.len(), "{name}");
             for (g, w) in got.iter().zip(&want) {
@@ -1787,7 +1808,7 @@ mod tests {
         assert!(t265("o.csv", &no_t, 250.0)
             .unwrap_err()
             .to_string()
-            .contains("expected field.header.stamp, header.stamp or %time (ns)"));
+            .contains("expected field.header.stamp, header.stamp, %time (ns) or __time (s)"));
     }
 
     fn trolley_anchors() -> Vec<Anchor> {
