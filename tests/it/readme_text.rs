@@ -12,17 +12,31 @@ pub(crate) fn one_line(text: &str) -> String {
 /// Asserts that the workspace's README.md says each of `said` (blanks and line breaks
 /// aside).
 pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
+    document_says("README.md", said);
+    for s in said.iter().map(AsRef::as_ref) {
+        logged(s);
+    }
+}
+
+/// Asserts that the workspace's ARCHITECTURE.md says each of `said` (blanks and line
+/// breaks aside): the figures of "What the reproduction found" that a test measures.
+#[allow(dead_code)] // this crate's tests include the file without calling it
+pub(crate) fn architecture_says<S: AsRef<str>>(said: &[S]) {
+    document_says("ARCHITECTURE.md", said);
+}
+
+/// Asserts that the workspace's document `name` says each of `said`.
+fn document_says<S: AsRef<str>>(name: &str, said: &[S]) {
     // The workspace's root, from this crate's: the folder that holds both documents.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"))
         .ancestors()
         .find(|d| d.join("README.md").is_file() && d.join("ARCHITECTURE.md").is_file())
         .expect("the workspace's README.md");
-    let p = root.join("README.md");
+    let p = root.join(name);
     let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     let text = one_line(&text);
     for s in said.iter().map(AsRef::as_ref) {
-        assert!(text.contains(s), "README.md should say: {s}");
-        logged(s);
+        assert!(text.contains(s), "{name} should say: {s}");
     }
 }
 

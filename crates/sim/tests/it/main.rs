@@ -9,6 +9,7 @@ use scfuse_sim::experiment::{rows, run, Experiment, Reading, Row};
 use scfuse_sim::Case;
 
 mod equivariance;
+mod found;
 // Shared with the root crate's tests, which use more of it.
 #[path = "../../../../tests/it/readme_text.rs"]
 #[allow(dead_code)]
