@@ -74,3 +74,54 @@ fn the_filtered_uwb_error_decays_over_a_hover() {
         BINS as f64 * BIN_S
     )]);
 }
+
+/// Item 2: with SPEC's filter, the mutual error |y_o − y_u| passes β = 30 mm at a large
+/// share of the samples even where the VO is right (the best case), every stop instance is
+/// flagged as diverged, and stops "correct" a right VO by the filtered UWB's error. Over
+/// five laboratory flights of each case: at least 30 % of the samples above β in the best
+/// case and more in the worst, every stop diverged in both, and some best-case stops
+/// corrected, fewer than in the worst case.
+#[test]
+fn the_mutual_error_passes_beta_where_the_vo_is_right() {
+    assert_eq!(Case::ALL, [Case::Best, Case::Worst], "the order read below");
+    let cfg = Config::default();
+    let beta = cfg.correction.beta_mm;
+    let mut said = Vec::new();
+    let mut read = Vec::new();
+    for case in Case::ALL {
+        let (mut above, mut samples, mut diverged, mut corrected, mut stops) = (0, 0, 0, 0, 0);
+        for seed in 1..=5 {
+            let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
+            let plan = l.plan_points();
+            let out = run::replay(Method::SelfCorrective, &cfg, &plan, &l.uwb, &l.vo);
+            for m in out.estimates.iter().filter_map(|e| e.mutual_err_mm) {
+                samples += 1;
+                above += usize::from(m >= beta);
+            }
+            for s in &out.stops {
+                stops += 1;
+                diverged += usize::from(s.diverged);
+                corrected += usize::from(s.corrected);
+            }
+        }
+        let share = 100.0 * above as f64 / samples as f64;
+        eprintln!(
+            "{case:?}: the mutual error at or above β = {beta} mm at {share:.1} % of {samples} \
+             samples; {diverged} of {stops} stops diverged, {corrected} corrected"
+        );
+        assert_eq!(diverged, stops, "{case:?}");
+        read.push((share, corrected));
+        said.push((share, diverged, stops, corrected));
+    }
+    let [(best_share, best_corr), (worst_share, worst_corr)] = [read[0], read[1]];
+    assert!(best_share > 30.0 && worst_share > best_share, "{read:?}");
+    assert!(best_corr > 0 && worst_corr > best_corr, "{read:?}");
+    let [(b, bd, bs, bc), (w, _, _, wc)] = [said[0], said[1]];
+    architecture_says(&[format!(
+        "over five best-case flights at {b:.1} % of the samples, {w:.1} % in the worst \
+         case), so the output is the filtered UWB there. Every stop is flagged as diverged \
+         ({bd} of {bs} in each case), and a stop whose cluster mode is off by ≥ β is \
+         \"corrected\" by a UWB error: {bc} of the best case's {bs}, where the VO needs \
+         none ({wc} in the worst; `found::the_mutual_error_passes_beta_where_the_vo_is_right`)"
+    )]);
+}
