@@ -3,7 +3,7 @@
 //! tables are held in `docs`.
 
 use crate::docs::{default_demo, readme_says, table_rows};
-use crate::readme_text::{extent, round_text};
+use crate::readme_text::{architecture_says, extent, round_text};
 use crate::util::{demo, repo, Scratch};
 
 /// The cells of the row of `table` (its data rows) whose first cells are `first`, each
@@ -177,6 +177,19 @@ fn the_readme_figures_of_the_hover_anchor_demos_are_what_demo_prints() {
         round_text(row(fk, &["none"])[4], 1),
     ));
     readme_says(&said);
+    // ARCHITECTURE.md, "What the reproduction found", item 8: the default demo's
+    // hover-anchored rows at β = 30 mm.
+    let anchored_at_30 = |case: &str| {
+        round_text(
+            row(s, &["Self-corrective, hover-anchored", case, "30"])[3],
+            1,
+        )
+    };
+    architecture_says(&[format!(
+        "with the early rule below, {} and {} mm",
+        anchored_at_30("worst"),
+        anchored_at_30("best")
+    )]);
 }
 
 /// "Results beside the paper's Table 1": the β comparison over 30 trials, and the other

@@ -20,7 +20,6 @@ pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
 
 /// Asserts that the workspace's ARCHITECTURE.md says each of `said` (blanks and line
 /// breaks aside): the figures of "What the reproduction found" that a test measures.
-#[allow(dead_code)] // this crate's tests include the file without calling it
 pub(crate) fn architecture_says<S: AsRef<str>>(said: &[S]) {
     document_says("ARCHITECTURE.md", said);
 }
