@@ -363,13 +363,18 @@ pub fn t265_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
 /// A ROS pose (REP 103: x forward, y left, z up, as `realsense-ros` publishes the T265's
 /// odometry), mapped to the plane: (x_mm, y_mm, z_mm, yaw_rad), the yaw about z.
 pub fn ros_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
-    let [w, qx, qy, qz] = q_wxyz;
     (
         t_m[0] * 1000.0,
         t_m[1] * 1000.0,
         t_m[2] * 1000.0,
-        (2.0 * (w * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz)),
+        yaw_about_z(q_wxyz),
     )
+}
+
+/// The heading about a z axis up of the orientation quaternion `q_wxyz`,
+/// `atan2(2(wz + xy), w² + x² − y² − z²)`, which does not need it to be of unit length.
+fn yaw_about_z([w, x, y, z]: [f64; 4]) -> f64 {
+    (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z)
 }
 
 /// The ROS message fields [`t265`] reads from a ROS log, by the end of their column's name
@@ -424,10 +429,10 @@ fn ros_renames(text: &str) -> Option<Vec<(String, &'static str)>> {
     Some(renames)
 }
 
-/// `e`, an error of a ROS pose log read under the names of `renames` ([`ros_renames`]), in
-/// the log's own names: a column it has by its name, one it lacks by the end of the name
-/// looked for.
-fn in_ros_names(e: Error, renames: &[(String, &'static str)]) -> Error {
+/// `e`, an error of a ROS pose log read under the names of [`ros_renames`] (its columns
+/// already named back, [`named_back`]): a column it lacks by the end of the name looked
+/// for.
+fn in_ros_names(e: Error) -> Error {
     let Error::Parse {
         file,
         line,
@@ -437,9 +442,6 @@ fn in_ros_names(e: Error, renames: &[(String, &'static str)]) -> Error {
     else {
         return e;
     };
-    for (from, to) in renames {
-        msg = msg.replace(&format!("column {to}:"), &format!("column {from}:"));
-    }
     for (suffix, to) in ROS_FIELDS {
         msg = msg.replace(
             &format!("expected {to} in the header"),
@@ -521,9 +523,13 @@ pub fn t265(file: &str, text: &str, jump_mm: f64) -> Result<(Vec<VoSample>, Repo
         poses.push((t, tr, q, conf));
         Ok(())
     })
-    .map_err(|e| match &ros {
-        Some(renames) => in_ros_names(e, renames),
-        None => e,
+    .map_err(|e| {
+        let e = named_back(e, &renames);
+        if ros.is_some() {
+            in_ros_names(e)
+        } else {
+            e
+        }
     })?;
     let mut reset = 0i64;
     let mut last: Option<[f64; 3]> = None;
@@ -732,7 +738,7 @@ pub fn csv_log(
     // The header made up for a headerless file is not one of its lines; and when every
     // data row was dropped, the error says so, not that the file has none.
     let all_dropped = report.rows > 0 && report.n_dropped() == report.rows;
-    let out = read.map_err(|e| match e {
+    let out = read.map_err(|e| match named_back(e, &pairs) {
         Error::Parse {
             file,
             line,
@@ -774,8 +780,7 @@ const QUATERNION: [&str; 4] = ["quat_w", "quat_x", "quat_y", "quat_z"];
 
 /// A VO log's `quat_w`, `quat_x`, `quat_y`, `quat_z` (an orientation quaternion about a z
 /// axis up, as ROS odometry and the flight stacks give it) become an appended `yaw_rad`
-/// column: the heading, `atan2(2(wz + xy), w² + x² − y² − z²)`, which does not need the
-/// quaternion to be of unit length. `text` is returned as it is without them. All four or
+/// column: the heading ([`yaw_about_z`]). `text` is returned as it is without them. All four or
 /// none; not beside a `yaw_rad`. `headerless`: the first line is a made-up header, not one
 /// of the file's (for the line numbers of errors).
 fn quaternion_yaw(
@@ -871,8 +876,7 @@ fn quaternion_yaw(
                 }
             };
         }
-        let [w, x, y, z] = q;
-        let yaw = (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z);
+        let yaw = yaw_about_z(q);
         out.push_str(body);
         out.push_str(&format!(",{yaw:.9}"));
         out.push_str(&line[body.len()..]);
@@ -953,6 +957,35 @@ pub fn rename_header(text: &str, map: &[(&str, &str)]) -> String {
         out.push_str(ending);
     }
     out
+}
+
+/// `e`, an error of a log read with its header renamed by `map` ([`rename_header`]'s
+/// `(from, to)` pairs), with the column it names by the log's own name: `column t_ms:`
+/// of a header `timestamp_ms` read as `t_ms` is said as `column timestamp_ms:`.
+fn named_back(e: Error, map: &[(&str, &str)]) -> Error {
+    let Error::Parse {
+        file,
+        line,
+        col,
+        msg,
+    } = e
+    else {
+        return e;
+    };
+    let msg = msg
+        .strip_prefix("column ")
+        .and_then(|rest| rest.split_once(": "))
+        .and_then(|(name, tail)| {
+            let (from, _) = map.iter().find(|(_, to)| *to == name)?;
+            Some(format!("column {from}: {tail}"))
+        })
+        .unwrap_or(msg);
+    Error::Parse {
+        file,
+        line,
+        col,
+        msg,
+    }
 }
 
 /// Anchors file: `id,x_mm,y_mm,z_mm` (any length unit by suffix), one anchor a row.
@@ -1696,6 +1729,12 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("translation_z"), "{e}");
+        // Named as librealsense names it, not as it is read.
+        let bad = text.replace("1005.0,", "1005.0x,");
+        assert_eq!(
+            t265("t.csv", &bad, 250.0).unwrap_err().to_string(),
+            "t.csv:3:1: column timestamp_ms: expected a finite number, found \"1005.0x\""
+        );
         let bad = text.replace("1010.0,1.5", "1010.0,nan");
         assert!(t265("t.csv", &bad, 250.0)
             .unwrap_err()
@@ -2175,10 +2214,21 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("y_mm, y_cm or y_m"), "{e}");
+        // The column is named as the file names it, not as it was mapped.
         let e = csv_log("g.csv", "time;posX;posY\n0;1;x\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("g.csv:2:5:"), "{e}");
+        assert_eq!(
+            e,
+            "g.csv:2:5: column posY: expected a finite number, found \"x\""
+        );
+        let e = csv_log("g.csv", "0,1,2\n1,x,3\n", LogKind::Uwb, &cols, headerless)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "g.csv:2:3: column 2: expected a finite number, found \"x\""
+        );
     }
 
     /// ROS odometry (`rostopic echo -p`), its quaternion mapped: the yaw about z, of a
