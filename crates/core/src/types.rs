@@ -664,20 +664,19 @@ mod tests {
         }
         // The coordinate-wise median of a turned cloud is not the turned one's (of an
         // even count, nor of an odd one whose medians along x and y are not one point).
-        let median_p2 = |s: &mut Vec<f64>, pts: &mut dyn Iterator<Item = P2>| {
-            let pts: Vec<P2> = pts.collect();
+        let mut s = vec![];
+        let mut coordinate_wise = |pts: &[P2]| {
             p2(
-                median(s, pts.iter().map(|p| p.x)),
-                median(s, pts.iter().map(|p| p.y)),
+                median(&mut s, pts.iter().map(|p| p.x)),
+                median(&mut s, pts.iter().map(|p| p.y)),
             )
         };
         let (sin, cos) = 0.65f64.sin_cos();
         let turn = |p: P2| p2(cos * p.x - sin * p.y, sin * p.x + cos * p.y);
-        let mut s = vec![];
         let moved = (10..20).filter(|&seed| {
             let pts = cloud(6, 0, seed);
-            let cw = median_p2(&mut s, &mut pts.iter().copied());
-            (median_p2(&mut s, &mut pts.iter().map(|&p| turn(p))) - turn(cw)).norm() > 1.0
+            let turned: Vec<P2> = pts.iter().map(|&p| turn(p)).collect();
+            (coordinate_wise(&turned) - turn(coordinate_wise(&pts))).norm() > 1.0
         });
         assert!(moved.count() >= 5);
     }

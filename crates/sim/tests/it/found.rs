@@ -6,6 +6,26 @@ use scfuse_core::metrics::{hover_windows, TruthCursor};
 use scfuse_core::{run, Config, Method};
 use scfuse_sim::Case;
 
+/// The five laboratory flights of `case` the findings are measured on (seeds 1 to 5), each
+/// with its plan and `method`'s run under SPEC's defaults.
+fn five_flights(
+    case: Case,
+    method: Method,
+) -> impl Iterator<
+    Item = (
+        scfuse_sim::SimLogs,
+        Vec<scfuse_core::types::P2>,
+        run::RunOutput,
+    ),
+> {
+    (1..=5).map(move |seed| {
+        let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
+        let plan = l.plan_points();
+        let out = run::replay(method, &Config::default(), &plan, &l.uwb, &l.vo);
+        (l, plan, out)
+    })
+}
+
 /// The width (s) of the bins of time since a hover began.
 const BIN_S: f64 = 0.25;
 /// Bins over the first 4 s of each hover.
@@ -20,12 +40,8 @@ const BINS: usize = 16;
 /// both cases (the cases differ in the VO), so one case is run.
 #[test]
 fn the_filtered_uwb_error_decays_over_a_hover() {
-    let cfg = Config::default();
     let (mut sum, mut n) = ([0.0; BINS], [0usize; BINS]);
-    for seed in 1..=5 {
-        let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), Case::Worst, seed);
-        let plan = l.plan_points();
-        let out = run::replay(Method::CtraUwb, &cfg, &plan, &l.uwb, &l.vo);
+    for (l, plan, out) in five_flights(Case::Worst, Method::CtraUwb) {
         let windows = hover_windows(&l.truth, &plan);
         let mut truth = TruthCursor::new(&l.truth);
         let mut k = 0;
@@ -84,16 +100,12 @@ fn the_filtered_uwb_error_decays_over_a_hover() {
 #[test]
 fn the_mutual_error_passes_beta_where_the_vo_is_right() {
     assert_eq!(Case::ALL, [Case::Best, Case::Worst], "the order read below");
-    let cfg = Config::default();
-    let beta = cfg.correction.beta_mm;
+    let beta = Config::default().correction.beta_mm;
     let mut said = Vec::new();
     let mut read = Vec::new();
     for case in Case::ALL {
         let (mut above, mut samples, mut diverged, mut corrected, mut stops) = (0, 0, 0, 0, 0);
-        for seed in 1..=5 {
-            let l = scfuse_sim::simulate(&scfuse_sim::Scenario::default(), case, seed);
-            let plan = l.plan_points();
-            let out = run::replay(Method::SelfCorrective, &cfg, &plan, &l.uwb, &l.vo);
+        for (_, _, out) in five_flights(case, Method::SelfCorrective) {
             for m in out.estimates.iter().filter_map(|e| e.mutual_err_mm) {
                 samples += 1;
                 above += usize::from(m >= beta);
