@@ -888,7 +888,8 @@ impl Default for CsvLayout {
 /// them to blanks too (to `_` where blanks separate), so that it stays one field of the
 /// same width. Where the separator is not a comma, a comma in a field is a decimal comma,
 /// as spreadsheets write numbers in many locales (`1,5;2,25`): it becomes a point (in a
-/// header's names too, which keeps the columns apart; `--map` then names them so).
+/// header's names too, which keeps the columns apart; `--map` still names them as the
+/// file does, through [`header_name`]).
 fn to_commas(line: &str, delimiter: char) -> String {
     let decimal;
     let line = if delimiter != ',' && line.contains(',') {
@@ -935,6 +936,71 @@ fn to_commas(line: &str, delimiter: char) -> String {
         }
         d => line.replace(d, ","),
     }
+}
+
+/// A column name as [`to_commas`] leaves it in a header whose separator is `delimiter`: the
+/// name `--map` gives (`Pos,X`, as the file's header spells it) matched against the name
+/// the reader then sees (`Pos.X` in a `;` file, whose commas are decimal; `Pos X` for a
+/// quoted `"Pos,X"` in a `,` file; `Pos_X` for a quoted `"Pos X"` in a blank-separated one).
+/// A name can hold the separator, a comma where that is the separator, or a blank in a
+/// blank-separated file only in quotes, so the quoted form's changes apply to any name.
+fn header_name(name: &str, delimiter: char) -> String {
+    (name.chars())
+        .map(|c| match c {
+            ',' if delimiter != ',' => '.',
+            ' ' | '\t' if delimiter == ' ' => '_',
+            c if c == delimiter || c == ',' => ' ',
+            c => c,
+        })
+        .collect::<String>()
+        .trim()
+        .to_string()
+}
+
+/// An error at the header (line `line_no`, the line `header` once its separators are
+/// commas) for the first `--map` pair whose column it does not have: a misspelt name
+/// would otherwise surface as a SPEC column missing, far from its cause. `map` holds the
+/// names as the header reads ([`header_name`]), `given` as the user wrote them.
+fn mapped_columns_exist(
+    file: &str,
+    line_no: usize,
+    header: &str,
+    map: &[(String, String)],
+    given: &[(String, String)],
+) -> Result<(), Error> {
+    let names: Vec<&str> = (header.trim_end_matches(['\n', '\r']).split(','))
+        .map(str::trim)
+        .collect();
+    let Some(((to, _), (_, from))) = (map.iter().zip(given))
+        .find(|((_, from), _)| !names.contains(&from.as_str()))
+    else {
+        return Ok(());
+    };
+    const SHOWN: usize = 8;
+    let mut has = (names.iter().take(SHOWN))
+        .map(|n| quote(n))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > SHOWN {
+        has.push_str(&format!(", … ({} in all)", names.len()));
+    }
+    Err(Error::parse(
+        file,
+        line_no,
+        1,
+        format!(
+            "--map {to}={from}: expected a column {} in the header, which has {has}",
+            quote(from)
+        ),
+    ))
+}
+
+/// `--map`'s `(to, from)` pairs as `(from, to)`, as [`rename_header`] and [`named_back`]
+/// take them.
+fn pairs(map: &[(String, String)]) -> Vec<(&str, &str)> {
+    (map.iter())
+        .map(|(to, from)| (from.as_str(), to.as_str()))
+        .collect()
 }
 
 /// A column of a generic CSV, as [`csv_log`] reads it once its name is mapped.
@@ -1066,6 +1132,12 @@ pub fn csv_log(
 ) -> Result<(Samples, Report), Error> {
     let text = without_bom(text);
     let mut report = Report::default();
+    // The names the map gives, as the header reads once its separators are commas; the
+    // errors name the columns as given.
+    let given = map;
+    let map: &[(String, String)] = &(map.iter())
+        .map(|(to, from)| (to.clone(), header_name(from, layout.delimiter)))
+        .collect::<Vec<_>>();
     // A stamp split over two columns (ROS 2's whole seconds and nanoseconds): joined into
     // a `t_s` column added at the end of each line, so the file's own columns keep their
     // places for the errors.
@@ -1080,17 +1152,17 @@ pub fn csv_log(
     let mut header_seen = !layout.header;
     if !layout.header {
         // Name the columns 1, 2, … after the first data line's fields.
-        let n = text
-            .lines()
-            .map(str::trim)
-            .find(|t| !t.is_empty() && !t.starts_with('#'))
-            .map_or(0, |l| to_commas(l, layout.delimiter).split(',').count());
+        let first = (text.lines().enumerate())
+            .find(|(_, t)| !t.trim().is_empty() && !t.trim().starts_with('#'));
+        let n = first.map_or(0, |(_, l)| to_commas(l.trim(), layout.delimiter).split(',').count());
         let names: Vec<String> = (1..=n).map(|i| i.to_string()).collect();
         cleaned.push_str(&names.join(","));
         if split {
             cleaned.push_str(",t_s");
         }
         cleaned.push('\n');
+        let at = first.map_or(1, |(k, _)| k + 1);
+        mapped_columns_exist(file, at, &names.join(","), map, given)?;
     }
     // What each column is once mapped: read or not, the time, a length and its unit.
     let mut columns: Vec<CsvColumn> = if layout.header {
@@ -1105,6 +1177,7 @@ pub fn csv_log(
         let mut line = to_commas(line, layout.delimiter);
         if !header_seen && !t.is_empty() && !t.starts_with('#') {
             header_seen = true;
+            mapped_columns_exist(file, k + 1, &line, map, given)?;
             columns = csv_columns(&line, map, kind);
             if split {
                 line = with_field(&line, "t_s");
@@ -1150,11 +1223,7 @@ pub fn csv_log(
         }
         cleaned.push_str(&line);
     }
-    let pairs: Vec<(&str, &str)> = map
-        .iter()
-        .map(|(to, from)| (from.as_str(), to.as_str()))
-        .collect();
-    let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs), &mut report);
+    let renamed = wallclock_to_seconds(&rename_header(&cleaned, &pairs(map)), &mut report);
     let renamed = match kind {
         LogKind::Vo => quaternion_yaw(file, &renamed, !layout.header, &mut report)?,
         LogKind::Uwb => renamed,
@@ -1168,7 +1237,7 @@ pub fn csv_log(
     // data row was dropped, the error says so, not that the file has none.
     let all_dropped = report.rows > 0 && report.n_dropped() == report.rows;
     let out = read.map_err(|e| {
-        named_back(e, &pairs).map_parse(|line, msg| {
+        named_back(e, &pairs(given)).map_parse(|line, msg| {
             // Past the header (a header's own error is said as it is).
             let msg = if all_dropped && line > 1 {
                 format!(
@@ -3026,6 +3095,43 @@ mod tests {
         let Samples::Uwb(u) = s else { panic!("uwb") };
         assert_eq!(u.iter().map(|s| s.p_world_mm).collect::<Vec<_>>(), want);
         assert_eq!(u[1].t_s, 0.1);
+        // Names with the separator, a comma or blanks in them, mapped as the file spells
+        // them; an error names the column so too.
+        let odd = mapping(&[("t_s", "t, s"), ("x_mm", "Pos,X"), ("y_mm", "Pos;Y")]);
+        let named = |delimiter: char, text: &str| {
+            let layout = CsvLayout {
+                delimiter,
+                header: true,
+            };
+            csv_log("c.csv", text, LogKind::Uwb, &odd, layout).map(|(s, _)| match s {
+                Samples::Uwb(u) => u.iter().map(|s| s.p_world_mm).collect::<Vec<_>>(),
+                Samples::Vo(_) => panic!("uwb"),
+            })
+        };
+        for (delimiter, text) in [
+            (';', "\"t, s\";Pos,X;\"Pos;Y\"\n0;1;2\n0,1;3;4\n"),
+            (',', "\"t, s\",\"Pos,X\",Pos;Y\n0,1,2\n0.1,3,4\n"),
+            (' ', "\"t, s\" \"Pos,X\" \"Pos;Y\"\n0 1 2\n0.1 3 4\n"),
+            ('\t', "\"t, s\"\tPos,X\t\"Pos;Y\"\n0\t1\t2\n0,1\t3\t4\n"),
+        ] {
+            assert_eq!(
+                named(delimiter, text).expect("odd names"),
+                want,
+                "{delimiter:?}"
+            );
+        }
+        // A name the header does not have is said at the header, with what it has.
+        assert_eq!(
+            named(';', "t;PosX;\"Pos;Y\"\n0;1;2\n").unwrap_err().to_string(),
+            "c.csv:1:1: --map t_s=t, s: expected a column \"t, s\" in the header, which has \
+             \"t\", \"PosX\", \"Pos Y\""
+        );
+        assert_eq!(
+            named(';', "\"t, s\";Pos,X;\"Pos;Y\"\n0;1;2\n0,1;z;4\n")
+                .unwrap_err()
+                .to_string(),
+            "c.csv:3:5: column Pos,X: expected a finite number, found \"z\""
+        );
         // The other importers: a librealsense log and sequential ranges.
         let rs = "timestamp_ms,translation_x,translation_y,translation_z,rotation_w,rotation_x,\
                   rotation_y,rotation_z\n0,1,2,3,1,0,0,0\n5,1,2,3,1,0,0,0\n";
@@ -3083,7 +3189,11 @@ mod tests {
         let e = csv_log("g.csv", "time;posX\n0;1\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("y_mm, y_cm or y_m"), "{e}");
+        assert_eq!(
+            e,
+            "g.csv:1:1: --map y_m=posY: expected a column \"posY\" in the header, which has \
+             \"time\", \"posX\""
+        );
         // The column is named as the file names it, not as it was mapped.
         let e = csv_log("g.csv", "time;posX;posY\n0;1;x\n", LogKind::Uwb, &map, semi)
             .unwrap_err()
