@@ -26,7 +26,10 @@ fuzz_target!(|data: &[u8]| {
         assert!(finite(c.median_dt_s) && finite(c.p95_dt_s));
         assert!(c.longest.is_none_or(|(a, l)| a.is_finite() && l.is_finite()));
     }
-    assert!(finite(f.uwb_sigma_mm) && finite(f.vo_sigma_mm) && finite(f.vo_summary.top_speed_mm_s));
+    assert!([f.uwb_noise, f.vo_noise].iter().flatten().all(|n| {
+        n.sigma_mm.is_finite() && n.axes_mm.iter().all(|a| a.is_finite())
+    }));
+    assert!(finite(f.vo_summary.top_speed_mm_s));
     assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));
     assert!(f.stops.iter().all(|d| finite(*d)));
     // The hovers' positions are spatial medians of the fixes: finite, as their distances.

@@ -114,8 +114,10 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "later": f.uwb_suspects.repeats.later,
             "same_time": f.uwb_suspects.repeats.same_time,
         },
-        "uwb_sigma_mm": f.uwb_sigma_mm,
-        "vo_sigma_mm": f.vo_sigma_mm,
+        "uwb_sigma_mm": f.uwb_noise.map(|n| n.sigma_mm),
+        "uwb_sigma_axes_mm": f.uwb_noise.map(|n| n.axes_mm),
+        "vo_sigma_mm": f.vo_noise.map(|n| n.sigma_mm),
+        "vo_sigma_axes_mm": f.vo_noise.map(|n| n.axes_mm),
         "vo": cadence(&f.vo),
         "vo_sessions": v.sessions,
         "vo_confidence": v.confidence,
@@ -229,7 +231,8 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         f.uwb_filter_gaps,
         cfg.ekf.gap_s
     );
-    if let Some(s) = f.uwb_sigma_mm {
+    if let Some(n) = f.uwb_noise {
+        let s = n.sigma_mm;
         // The filter's R on x (SPEC §4, as configured): a UWB that scatters well past it
         // leaves the filter's P claiming less than it errs by (README, "The covariance
         // sent").
@@ -246,7 +249,10 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         };
         let _ = writeln!(
             out,
-            "uwb noise: σ ≈ {s:.1} mm per axis (each fix against the median of its four neighbours){against_r}"
+            "uwb noise: σ ≈ {s:.1} mm per axis (x {:.1}, y {:.1} mm; each fix against the median of its four neighbours){}{against_r}",
+            n.axes_mm[0],
+            n.axes_mm[1],
+            apart(&n)
         );
     }
     let r = &f.uwb_suspects.repeats;
@@ -315,10 +321,14 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         }
     }
     if a.vo.is_some() {
-        if let Some(s) = f.vo_sigma_mm {
+        if let Some(n) = f.vo_noise {
             let _ = writeln!(
                 out,
-                "vo noise: σ ≈ {s:.1} mm per axis (each pose against the median of its four neighbours)"
+                "vo noise: σ ≈ {:.1} mm per axis (x {:.1}, y {:.1} mm; each pose against the median of its four neighbours){}",
+                n.sigma_mm,
+                n.axes_mm[0],
+                n.axes_mm[1],
+                apart(&n)
             );
         }
         both_lines(cfg, f, &mut out, &mut warn);
@@ -365,6 +375,31 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
         ));
     }
 }
+
+/// How far apart a noise's σ along x and along y are, when that is past
+/// [`ANISOTROPY_SAID`] over enough offsets to tell; else nothing.
+fn apart(n: &scfuse_core::inspect::Noise) -> String {
+    let [x, y] = n.axes_mm;
+    let (hi, lo, along, other) = if x >= y {
+        (x, y, "x", "y")
+    } else {
+        (y, x, "y", "x")
+    };
+    if n.terms >= ANISOTROPY_TERMS && hi > ANISOTROPY_SAID * lo {
+        format!(
+            ": {:.1} times as noisy along {along} as along {other}, as the anchors' geometry can make a UWB, where ekf.r gives both one variance unless its first two entries are set apart",
+            hi / lo
+        )
+    } else {
+        String::new()
+    }
+}
+
+/// How much noisier along one axis than along the other a sensor must be for `inspect`
+/// to say so: past what a few hundred offsets of an isotropic noise scatter by.
+const ANISOTROPY_SAID: f64 = 1.5;
+/// The fewest offsets [`apart`] says the ratio on.
+const ANISOTROPY_TERMS: usize = 100;
 
 /// The VO's timing, sessions, confidence and speed.
 fn vo_lines(cfg: &Config, f: &Inspection, vo: &Path, widened: &str, out: &mut String) {

@@ -586,7 +586,7 @@ const QUOTED: &[(&str, Option<&str>, &str)] = &[
     (
         "inspect --uwb lab/uwb.csv --vo lab/odo.csv",
         None,
-        "uwb noise: σ ≈ 39.0 mm per axis (",
+        "uwb noise: σ ≈ 32.1 mm per axis (x 32.0, y 32.2 mm; ",
     ),
     (
         "inspect --uwb lab/uwb.csv --vo lab/odo.csv",

@@ -193,6 +193,64 @@ fn the_real_pozyx_export_imports() {
     assert!(e.contains("samples written"), "{e}");
 }
 
+/// Beyond SPEC: `inspect` reads a genuine Pozyx export's noise, at its 5.4 Hz (five fixes
+/// span 0.74 s, past the §5 window it reads a denser UWB over), along each axis: this
+/// occupant's tag is about three times as noisy along x as along y, which it says.
+#[test]
+fn inspect_reads_the_real_pozyxs_noise_along_each_axis() {
+    let d = Scratch::new("real-pozyx-noise");
+    // `inspect`'s noise line for the Pozyx export `input`, and its σ along x and y.
+    let noise = |input: &str, name: &str| {
+        ok(scfuse(&["import", "pozyx", input, "--out", &d.s(name)]));
+        let out = stdout(&scfuse(&["inspect", "--uwb", &d.s(name)]));
+        let line = (out.lines())
+            .find(|l| l.starts_with("uwb noise: σ ≈ "))
+            .unwrap_or_else(|| panic!("no noise line: {out}"))
+            .to_string();
+        let xy = (
+            number_between(&line, "(x ", ','),
+            number_between(&line, ", y ", ' '),
+        );
+        (line, xy)
+    };
+    let head = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/sdu-pozyx-occupant/raw_uwbtags_head.csv"
+    );
+    let (line, (x, y)) = noise(head, "head.csv");
+    assert!(x > 2.5 * y && y > 15.0, "{line}");
+    let ratio = number_between(
+        &line,
+        "mm; each fix against the median of its four neighbours): ",
+        ' ',
+    );
+    assert!((ratio - x / y).abs() < 0.06, "{line}");
+    assert!(
+        line.contains(" times as noisy along x as along y"),
+        "{line}"
+    );
+    let j: serde_json::Value = serde_json::from_str(&stdout(&scfuse(&[
+        "inspect",
+        "--uwb",
+        &d.s("head.csv"),
+        "--json",
+    ])))
+    .expect("JSON");
+    let axes = &j["uwb_sigma_axes_mm"];
+    assert!((axes[0].as_f64().expect("x") - x).abs() < 0.05, "{j}");
+    assert!((axes[1].as_f64().expect("y") - y).abs() < 0.05, "{j}");
+    // The whole export, as "Sparse UWB" in the README has it.
+    let whole = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/sdu-pozyx-occupant/raw_uwbtags.csv"
+    );
+    let (line, (x, y)) = noise(whole, "whole.csv");
+    assert!(x > 2.5 * y, "{line}");
+    readme_says(&[format!(
+        "reads its noise at {x:.1} mm along x and {y:.1} mm along y, three times as much along x"
+    )]);
+}
+
 /// Beyond SPEC: the genuine Pozyx export repeats no fix, and the dataset authors' join of
 /// the same tag's fixes onto a people counter's clock (the first 200 rows of
 /// `XOVIS_UWB.csv`, each counter row given the nearest fix) repeats 40 of 200. `inspect`

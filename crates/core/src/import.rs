@@ -971,8 +971,8 @@ fn mapped_columns_exist(
     let names: Vec<&str> = (header.trim_end_matches(['\n', '\r']).split(','))
         .map(str::trim)
         .collect();
-    let Some(((to, _), (_, from))) = (map.iter().zip(given))
-        .find(|((_, from), _)| !names.contains(&from.as_str()))
+    let Some(((to, _), (_, from))) =
+        (map.iter().zip(given)).find(|((_, from), _)| !names.contains(&from.as_str()))
     else {
         return Ok(());
     };
@@ -1154,7 +1154,9 @@ pub fn csv_log(
         // Name the columns 1, 2, … after the first data line's fields.
         let first = (text.lines().enumerate())
             .find(|(_, t)| !t.trim().is_empty() && !t.trim().starts_with('#'));
-        let n = first.map_or(0, |(_, l)| to_commas(l.trim(), layout.delimiter).split(',').count());
+        let n = first.map_or(0, |(_, l)| {
+            to_commas(l.trim(), layout.delimiter).split(',').count()
+        });
         let names: Vec<String> = (1..=n).map(|i| i.to_string()).collect();
         cleaned.push_str(&names.join(","));
         if split {
@@ -3122,7 +3124,9 @@ mod tests {
         }
         // A name the header does not have is said at the header, with what it has.
         assert_eq!(
-            named(';', "t;PosX;\"Pos;Y\"\n0;1;2\n").unwrap_err().to_string(),
+            named(';', "t;PosX;\"Pos;Y\"\n0;1;2\n")
+                .unwrap_err()
+                .to_string(),
             "c.csv:1:1: --map t_s=t, s: expected a column \"t, s\" in the header, which has \
              \"t\", \"PosX\", \"Pos Y\""
         );

@@ -95,58 +95,116 @@ pub fn count_gaps(ts: &[f64], gap_s: f64) -> usize {
         .count()
 }
 
-/// The median distance of a 2D Gaussian point from the coordinate-wise median of four
-/// others, in units of the per-axis σ (1.337, by simulation; a test checks it).
-const NEIGHBOUR_FACTOR: f64 = 1.337;
-/// The longest span (s) of the five fixes a noise estimate looks at: the §5 window, so that
-/// a gap or a turn does not pass for noise.
+/// The median offset, along one axis, of a Gaussian point from the median of four others,
+/// in units of that axis's σ (0.768, by simulation; a test checks it).
+const NEIGHBOUR_AXIS_FACTOR: f64 = 0.768;
+/// The span (s) of five fixes a noise estimate always takes: the §5 window.
 const NOISE_SPAN_S: f64 = 0.5;
+/// A sparser sensor's five fixes are taken over up to this many of their own median
+/// interval, so that a gap does not pass for noise while a 5 Hz Pozyx is still read.
+const NOISE_SPAN_INTERVALS: f64 = 6.0;
+/// Nor over more than this (s): twice the §5 window, over which a drone's acceleration
+/// moves the neighbours' median by ½ a h² (6 mm at 5 Hz and 400 mm/s²), little against
+/// any UWB's noise.
+const NOISE_SPAN_MAX_S: f64 = 1.0;
 
-/// The UWB fixes' noise, as a per-axis σ (mm): the median distance of each fix from the
-/// coordinate-wise median of its four neighbours (two before, two after, within
-/// 0.5 s, the §5 window), divided by what that distance is for Gaussian noise. Motion along a
-/// line cancels in the neighbours' median, so a flight gives the noise as well as a hover
-/// does; `None` with fewer than five fixes so close together.
-pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
+/// A track's noise (mm), from each position against the coordinate-wise median of its
+/// four neighbours ([`uwb_noise`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Noise {
+    /// The per-axis σ: the quadratic mean of the two axes' (so the σ of each for an
+    /// isotropic noise).
+    pub sigma_mm: f64,
+    /// σ along x and along y: each axis's median offset over that of Gaussian noise.
+    /// A UWB's noise need not be the same along both (the anchors' geometry: the real
+    /// Pozyx export in `../shared/data/sdu-pozyx-occupant` reads 86 mm along x and 29 along
+    /// y), where SPEC §4's R takes one variance for both.
+    pub axes_mm: [f64; 2],
+    /// The offsets it is the median of.
+    pub terms: usize,
+}
+
+impl Noise {
+    /// The estimate from the neighbour offsets `d`, when there are any.
+    pub(crate) fn of(d: &[P2]) -> Option<Self> {
+        if d.is_empty() {
+            return None;
+        }
+        let mut buf = Vec::new();
+        let mut axis = |f: fn(&P2) -> f64| {
+            median(&mut buf, d.iter().map(|p| f(p).abs())) / NEIGHBOUR_AXIS_FACTOR
+        };
+        let axes_mm = [axis(|p| p.x), axis(|p| p.y)];
+        Some(Self {
+            // hypot, so that no square overflows.
+            sigma_mm: axes_mm[0].hypot(axes_mm[1]) * std::f64::consts::FRAC_1_SQRT_2,
+            axes_mm,
+            terms: d.len(),
+        })
+    }
+}
+
+/// The UWB fixes' noise ([`Noise`]): each fix against the coordinate-wise median of its
+/// four neighbours (two before, two after), over at most the §5 window of 0.5 s, or six
+/// of the five's median interval for a sparser sensor (never more than 1 s), so that a
+/// gap or a turn does not pass for noise; each axis's median offset divided by what it is
+/// for Gaussian noise. Motion along a line cancels in the neighbours' median, so a flight gives the
+/// noise as well as a hover does; `None` with fewer than five fixes so close together.
+pub fn uwb_noise(uwb: &[UwbSample]) -> Option<Noise> {
     let track: Vec<(f64, P2)> = uwb.iter().map(|u| (u.t_s, u.p_world_mm)).collect();
-    noise_sigma_mm(&track)
+    noise(&track)
 }
 
-/// [`uwb_noise_sigma_mm`] of the VO's positions (in its own frame: the estimate is
-/// frame-free). Beyond SPEC: the VO is the clean sensor (SPEC §1, ~1 mm), so a VO log
-/// much noisier than its UWB log is one of the two given for the other.
-pub fn vo_noise_sigma_mm(vo: &[VoSample]) -> Option<f64> {
+/// [`uwb_noise`]'s per-axis σ (mm).
+pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
+    uwb_noise(uwb).map(|n| n.sigma_mm)
+}
+
+/// [`uwb_noise`] of the VO's positions (in its own frame: the estimate is frame-free).
+/// Beyond SPEC: the VO is the clean sensor (SPEC §1, ~1 mm), so a VO log much noisier
+/// than its UWB log is one of the two given for the other.
+pub fn vo_noise(vo: &[VoSample]) -> Option<Noise> {
     let track: Vec<(f64, P2)> = vo.iter().map(|v| (v.t_s, v.p_vo_mm)).collect();
-    noise_sigma_mm(&track)
+    noise(&track)
 }
 
-/// The noise of a track of `(t_s, position)` in time order, as [`uwb_noise_sigma_mm`]
-/// describes it.
-fn noise_sigma_mm(track: &[(f64, P2)]) -> Option<f64> {
-    sigma_of_distances(track.windows(5).filter_map(neighbour_distance).collect())
+/// [`vo_noise`]'s per-axis σ (mm).
+pub fn vo_noise_sigma_mm(vo: &[VoSample]) -> Option<f64> {
+    vo_noise(vo).map(|n| n.sigma_mm)
 }
 
-/// The distance of the middle one of five consecutive positions `(t_s, p)` from the
-/// coordinate-wise median of the other four, when the five span at most the §5 window
-/// and it is finite: one term of [`uwb_noise_sigma_mm`].
-pub(crate) fn neighbour_distance(w: &[(f64, P2)]) -> Option<f64> {
+/// The noise of a track of `(t_s, position)` in time order, as [`uwb_noise`] describes
+/// it.
+fn noise(track: &[(f64, P2)]) -> Option<Noise> {
+    Noise::of(
+        &track
+            .windows(5)
+            .filter_map(neighbour_offset)
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// The offset of the middle one of five consecutive positions `(t_s, p)` from the
+/// coordinate-wise median of the other four, when the five span at most
+/// [`NOISE_SPAN_S`], or [`NOISE_SPAN_INTERVALS`] of their median interval up to
+/// [`NOISE_SPAN_MAX_S`], and it is finite: one term of [`uwb_noise`].
+pub(crate) fn neighbour_offset(w: &[(f64, P2)]) -> Option<P2> {
     // The median of four: the mean of the middle two, so that a steady motion cancels.
     let mid4 = |mut v: [f64; 4]| {
         v.sort_by(f64::total_cmp);
         0.5 * (v[1] + v[2])
     };
     let [a, b, c, d, e] = <[(f64, P2); 5]>::try_from(w).ok()?;
-    if e.0 - a.0 > NOISE_SPAN_S {
+    let span = e.0 - a.0;
+    if span > NOISE_SPAN_S
+        && (span > NOISE_SPAN_MAX_S
+            || span > NOISE_SPAN_INTERVALS * mid4([b.0 - a.0, c.0 - b.0, d.0 - c.0, e.0 - d.0]))
+    {
         return None;
     }
     let n = [a, b, d, e].map(|u| u.1);
     let m = P2::new(mid4(n.map(|p| p.x)), mid4(n.map(|p| p.y)));
-    Some((c.1 - m).norm()).filter(|d| d.is_finite())
-}
-
-/// The per-axis σ (mm) that [`neighbour_distance`]s `d` give, when there are any.
-pub(crate) fn sigma_of_distances(d: Vec<f64>) -> Option<f64> {
-    (!d.is_empty()).then(|| median(&mut Vec::new(), d.into_iter()) / NEIGHBOUR_FACTOR)
+    Some(c.1 - m).filter(|d| d.norm().is_finite())
 }
 
 /// How much noisier (per-axis σ) a VO log must be than its UWB log for [`swapped_logs`]:
@@ -533,10 +591,10 @@ pub struct Inspection {
     pub vo: Cadence,
     /// UWB intervals longer than `ekf.gap_s`, where the filter re-initialises (SPEC §4).
     pub uwb_filter_gaps: usize,
-    /// [`uwb_noise_sigma_mm`].
-    pub uwb_sigma_mm: Option<f64>,
-    /// [`vo_noise_sigma_mm`].
-    pub vo_sigma_mm: Option<f64>,
+    /// [`uwb_noise`].
+    pub uwb_noise: Option<Noise>,
+    /// [`vo_noise`].
+    pub vo_noise: Option<Noise>,
     /// [`vo_summary`].
     pub vo_summary: VoSummary,
     /// Whether the VO is taken in sessions (SPEC §7.3: a `reset` column, or `vo_frame`).
@@ -617,8 +675,8 @@ pub fn inspect(cfg: &Config, uwb: &[UwbSample], vo: &VoLog, plan: &[P2]) -> Insp
         uwb_filter_gaps: count_gaps(&tu, cfg.ekf.gap_s),
         uwb: uc,
         vo: vc,
-        uwb_sigma_mm: uwb_noise_sigma_mm(&uwb_ok),
-        vo_sigma_mm: vo_noise_sigma_mm(&vo_ok),
+        uwb_noise: uwb_noise(&uwb_ok),
+        vo_noise: vo_noise(&vo_ok),
         vo_summary: vo_summary(&vo_ok, cfg),
         session_mode,
         overlap_s,
@@ -719,6 +777,68 @@ mod tests {
             .map(|f| VoSample::at(f.t_s, f.p_world_mm))
             .collect();
         assert_eq!(vo_noise_sigma_mm(&v), uwb_noise_sigma_mm(&u));
+    }
+
+    /// A fix `(t_s, p)` every `dt` s, or at jittered intervals of `dt` times 0.5 to 2, with
+    /// Gaussian noise of σ `sx` along x and `sy` along y, moving along x at `v_mm_s`.
+    fn track(sx: f64, sy: f64, v_mm_s: f64, dt: f64, jitter: bool, n: usize) -> Vec<(f64, P2)> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (ex, ey) = (
+            Normal::new(0.0, sx).expect("sd"),
+            Normal::new(0.0, sy).expect("sd"),
+        );
+        let u = rand_distr::Uniform::new(0.5, 2.0);
+        let mut t = 0.0;
+        (0..n)
+            .map(|_| {
+                t += if jitter { dt * u.sample(&mut rng) } else { dt };
+                let p = p2(v_mm_s * t + ex.sample(&mut rng), ey.sample(&mut rng));
+                (t, p)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_neighbour_factor_is_that_of_gaussian_noise() {
+        // Times 0, 1, 2, …: every window too long for the span rule, so drawn without it.
+        let t = track(1.0, 1.0, 0.0, 1.0, false, 300_000);
+        let d: Vec<P2> = (t.windows(5))
+            .map(|w| {
+                let w: Vec<_> = w.iter().map(|&(k, p)| (k * 1e-6, p)).collect();
+                neighbour_offset(&w).expect("within the span")
+            })
+            .collect();
+        let n = Noise::of(&d).expect("terms");
+        assert!((n.sigma_mm - 1.0).abs() < 0.01, "{n:?}");
+        assert!(n.axes_mm.iter().all(|a| (a - 1.0).abs() < 0.01), "{n:?}");
+        assert_eq!(n.terms, 300_000 - 4);
+        // Offsets whose squares overflow give a finite σ.
+        let far = Noise::of(&[p2(1e300, -1e300)]).expect("one term");
+        assert!(far.sigma_mm.is_finite() && far.sigma_mm > 1e300, "{far:?}");
+    }
+
+    #[test]
+    fn the_noise_is_read_along_each_axis_and_at_a_sparse_rate() {
+        for (dt, jitter, v) in [
+            (1.0 / 27.0, false, 400.0),
+            (0.185, true, 300.0),
+            (0.125, true, 0.0),
+        ] {
+            let n = noise(&track(80.0, 30.0, v, dt, jitter, 5_000)).expect("estimate");
+            let [x, y] = n.axes_mm;
+            assert!(
+                (x / 80.0 - 1.0).abs() < 0.06 && (y / 30.0 - 1.0).abs() < 0.06,
+                "{dt}: {n:?}"
+            );
+            // Most windows are taken, a 5 Hz Pozyx's (0.74 s of five fixes) too.
+            assert!(n.terms > 3_000, "{dt}: {n:?}");
+        }
+        // Five fixes a second apart or more, or one interval far past the others': none.
+        assert_eq!(noise(&track(80.0, 30.0, 0.0, 0.26, false, 500)), None);
+        let gap = [0.0, 0.1, 0.2, 0.3, 0.9].map(|t| (t, p2(0.0, 0.0)));
+        assert_eq!(neighbour_offset(&gap), None);
+        let even = [0.0, 0.2, 0.4, 0.6, 0.8].map(|t| (t, p2(0.0, 0.0)));
+        assert_eq!(neighbour_offset(&even), Some(p2(0.0, 0.0)));
     }
 
     #[test]
@@ -981,7 +1101,9 @@ mod tests {
             "{f:?}"
         );
         assert!(
-            finite(f.uwb_sigma_mm) && finite(f.vo_sigma_mm) && finite(f.vo_summary.top_speed_mm_s),
+            [f.uwb_noise, f.vo_noise].iter().flatten().all(|n| {
+                finite(Some(n.sigma_mm)) && n.axes_mm.iter().all(|a| finite(Some(*a)))
+            }) && finite(f.vo_summary.top_speed_mm_s),
             "{f:?}"
         );
         assert!(f.stops.iter().all(|d| finite(*d)), "{f:?}");

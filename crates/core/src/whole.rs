@@ -85,7 +85,7 @@ impl Span {
     }
 }
 
-/// Noise terms ([`crate::inspect`]'s neighbour distances) each sensor's probe takes from
+/// Noise terms ([`crate::inspect`]'s neighbour offsets) each sensor's probe takes from
 /// its first samples: enough for a steady median, and 2.6 s of VO, 19 s of UWB at SPEC's
 /// rates, so that a stream says it early.
 pub const NOISE_PROBE: usize = 512;
@@ -100,13 +100,13 @@ pub const NOISE_PROBE_MIN: usize = 32;
 pub const SAME_UNIT_SPREAD: f64 = 100.0;
 
 /// A sensor's noise from its first positions, as [`crate::inspect::uwb_noise_sigma_mm`]
-/// reads a whole log: the last five positions, and the distances of the middle one from
+/// reads a whole log: the last five positions, and the offsets of the middle one from
 /// the median of the others, until there are [`NOISE_PROBE`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct NoiseProbe {
     last: [(f64, P2); 5],
     seen: usize,
-    d: Vec<f64>,
+    d: Vec<P2>,
 }
 
 impl NoiseProbe {
@@ -125,15 +125,14 @@ impl NoiseProbe {
         self.last[4] = (t, p);
         self.seen += 1;
         if self.seen >= 5 {
-            self.d
-                .extend(crate::inspect::neighbour_distance(&self.last));
+            self.d.extend(crate::inspect::neighbour_offset(&self.last));
         }
     }
 
     /// The per-axis σ (mm), once it has `min` terms.
     fn sigma_mm(&self, min: usize) -> Option<f64> {
         (self.d.len() >= min)
-            .then(|| crate::inspect::sigma_of_distances(self.d.clone()))
+            .then(|| crate::inspect::Noise::of(&self.d).map(|n| n.sigma_mm))
             .flatten()
     }
 }
