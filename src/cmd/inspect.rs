@@ -252,7 +252,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             "uwb noise: σ ≈ {s:.1} mm per axis (x {:.1}, y {:.1} mm; each fix against the median of its four neighbours){}{against_r}",
             n.axes_mm[0],
             n.axes_mm[1],
-            apart(&n)
+            apart(&n, true)
         );
     }
     let r = &f.uwb_suspects.repeats;
@@ -328,7 +328,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
                 n.sigma_mm,
                 n.axes_mm[0],
                 n.axes_mm[1],
-                apart(&n)
+                apart(&n, false)
             );
         }
         both_lines(cfg, f, &mut out, &mut warn);
@@ -377,22 +377,32 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
 }
 
 /// How far apart a noise's σ along x and along y are, when that is past
-/// [`ANISOTROPY_SAID`] over enough offsets to tell; else nothing.
-fn apart(n: &scfuse_core::inspect::Noise) -> String {
+/// [`ANISOTROPY_SAID`] over enough offsets to tell; else nothing. For the UWB (`uwb`),
+/// what that means for the filter too.
+fn apart(n: &scfuse_core::inspect::Noise, uwb: bool) -> String {
     let [x, y] = n.axes_mm;
     let (hi, lo, along, other) = if x >= y {
         (x, y, "x", "y")
     } else {
         (y, x, "y", "x")
     };
-    if n.terms >= ANISOTROPY_TERMS && hi > ANISOTROPY_SAID * lo {
+    if n.terms < ANISOTROPY_TERMS || hi <= ANISOTROPY_SAID * lo {
+        return String::new();
+    }
+    let how = if lo > 0.0 {
         format!(
-            ": {:.1} times as noisy along {along} as along {other}, as the anchors' geometry can make a UWB, where ekf.r gives both one variance unless its first two entries are set apart",
+            "{:.1} times as noisy along {along} as along {other}",
             hi / lo
         )
     } else {
-        String::new()
-    }
+        format!("noisy along {along} only")
+    };
+    let filter = if uwb {
+        ", as the anchors' geometry can make a UWB, where ekf.r gives both one variance unless its first two entries are set apart"
+    } else {
+        ""
+    };
+    format!(": {how}{filter}")
 }
 
 /// How much noisier along one axis than along the other a sensor must be for `inspect`

@@ -518,3 +518,33 @@ fn inspect_names_a_plan_the_drone_hovered_farther_than_gamma_from() {
         .count();
     assert!(2 * from_uwb < stops, "{from_uwb} of {stops} from the UWB");
 }
+
+/// Beyond SPEC: `inspect` says a sensor's noise along x and along y apart only when they
+/// differ (the simulated UWB is as noisy along both), and a VO held still along y (a
+/// planar odometry on a rail, say) is said to be noisy along x only, not infinitely more.
+/// The genuine Pozyx export, three times as noisy along x, is in `real_data`.
+#[test]
+fn inspect_says_the_noise_along_each_axis_apart_only_when_they_differ() {
+    let d = Scratch::new("inspect-axes");
+    simulated(&d);
+    let rail = edited(&d, "f/vo.csv", "rail.csv", |_, f| {
+        f[2] = "0.000".to_string();
+        true
+    });
+    let out = inspect_args(&["--uwb", &d.s("f/uwb.csv"), "--vo", &rail]);
+    let line = |sensor: &str| {
+        (out.lines())
+            .find(|l| l.starts_with(&format!("{sensor} noise: σ ≈ ")))
+            .unwrap_or_else(|| panic!("no {sensor} noise line: {out}"))
+    };
+    let (x, y) = (
+        number_after(line("uwb"), "(x "),
+        number_after(line("uwb"), ", y "),
+    );
+    assert!((x / y - 1.0).abs() < 0.1, "{out}");
+    assert!(!line("uwb").contains("times as noisy"), "{out}");
+    assert!(line("vo").contains(", y 0.0 mm;"), "{out}");
+    assert!(line("vo").ends_with(": noisy along x only"), "{out}");
+    let words = || out.split(|c: char| !c.is_alphanumeric());
+    assert!(!words().any(|w| w == "inf" || w == "NaN"), "{out}");
+}
