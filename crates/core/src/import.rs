@@ -967,6 +967,7 @@ fn mapped_columns_exist(
     header: &str,
     map: &[(String, String)],
     given: &[(String, String)],
+    headerless: bool,
 ) -> Result<(), Error> {
     let names: Vec<&str> = (header.trim_end_matches(['\n', '\r']).split(','))
         .map(str::trim)
@@ -976,22 +977,24 @@ fn mapped_columns_exist(
     else {
         return Ok(());
     };
-    const SHOWN: usize = 8;
-    let mut has = (names.iter().take(SHOWN))
-        .map(|n| quote(n))
-        .collect::<Vec<_>>()
-        .join(", ");
-    if names.len() > SHOWN {
-        has.push_str(&format!(", … ({} in all)", names.len()));
-    }
+    let expected = if headerless {
+        format!("a column number from 1 to {}", names.len())
+    } else {
+        const SHOWN: usize = 8;
+        let mut has = (names.iter().take(SHOWN))
+            .map(|n| quote(n))
+            .collect::<Vec<_>>()
+            .join(", ");
+        if names.len() > SHOWN {
+            has.push_str(&format!(", … ({} in all)", names.len()));
+        }
+        format!("a column of the header, which has {has}")
+    };
     Err(Error::parse(
         file,
         line_no,
         1,
-        format!(
-            "--map {to}={from}: expected a column {} in the header, which has {has}",
-            quote(from)
-        ),
+        format!("--map {to}={}: expected {expected}", quote(from)),
     ))
 }
 
@@ -1164,7 +1167,7 @@ pub fn csv_log(
         }
         cleaned.push('\n');
         let at = first.map_or(1, |(k, _)| k + 1);
-        mapped_columns_exist(file, at, &names.join(","), map, given)?;
+        mapped_columns_exist(file, at, &names.join(","), map, given, true)?;
     }
     // What each column is once mapped: read or not, the time, a length and its unit.
     let mut columns: Vec<CsvColumn> = if layout.header {
@@ -1179,7 +1182,7 @@ pub fn csv_log(
         let mut line = to_commas(line, layout.delimiter);
         if !header_seen && !t.is_empty() && !t.starts_with('#') {
             header_seen = true;
-            mapped_columns_exist(file, k + 1, &line, map, given)?;
+            mapped_columns_exist(file, k + 1, &line, map, given, false)?;
             columns = csv_columns(&line, map, kind);
             if split {
                 line = with_field(&line, "t_s");
@@ -3127,7 +3130,7 @@ mod tests {
             named(';', "t;PosX;\"Pos;Y\"\n0;1;2\n")
                 .unwrap_err()
                 .to_string(),
-            "c.csv:1:1: --map t_s=t, s: expected a column \"t, s\" in the header, which has \
+            "c.csv:1:1: --map t_s=\"t, s\": expected a column of the header, which has \
              \"t\", \"PosX\", \"Pos Y\""
         );
         assert_eq!(
@@ -3195,7 +3198,7 @@ mod tests {
             .to_string();
         assert_eq!(
             e,
-            "g.csv:1:1: --map y_m=posY: expected a column \"posY\" in the header, which has \
+            "g.csv:1:1: --map y_m=\"posY\": expected a column of the header, which has \
              \"time\", \"posX\""
         );
         // The column is named as the file names it, not as it was mapped.
@@ -3205,6 +3208,13 @@ mod tests {
         assert_eq!(
             e,
             "g.csv:2:5: column posY: expected a finite number, found \"x\""
+        );
+        let e = csv_log("g.csv", "# a note\n0,1\n", LogKind::Uwb, &cols, headerless)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "g.csv:2:1: --map y_mm=\"3\": expected a column number from 1 to 2"
         );
         let e = csv_log("g.csv", "0,1,2\n1,x,3\n", LogKind::Uwb, &cols, headerless)
             .unwrap_err()
