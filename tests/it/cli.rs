@@ -1087,7 +1087,8 @@ fn the_example_files_load() {
         n += 1;
     }
     assert!(n >= 6, "{n} example files");
-    // The stress scenarios (README, "Beyond the paper: hover anchoring" and "Sparse UWB"):
+    // The stress scenarios (README, "Beyond the paper: hover anchoring", "Sparse UWB" and
+    // "A UWB noisier along one axis"):
     // partial scenario files, each a variation of the default testbed.
     let mut n = 0;
     for e in std::fs::read_dir(dir.join("stress")).expect("examples/stress") {
@@ -1098,7 +1099,7 @@ fn the_example_files_load() {
         assert_ne!(sc, scfuse_sim::Scenario::default(), "{name}");
         n += 1;
     }
-    assert_eq!(n, 6, "stress scenarios");
+    assert_eq!(n, 8, "stress scenarios");
 }
 
 /// With `examples/real-logs.toml` (`uwb_delay_s = "auto"`, `vo_frame = "estimate"`), `fuse`

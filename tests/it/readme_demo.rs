@@ -4,7 +4,7 @@
 
 use crate::docs::{default_demo, readme_says, table_rows};
 use crate::readme_text::{architecture_says, extent, round_text};
-use crate::util::{demo, repo, Scratch};
+use crate::util::{demo, number_between, ok, repo, scfuse, stdout, Scratch};
 
 /// The cells of the row of `table` (its data rows) whose first cells are `first`, each
 /// without the paper's value in brackets.
@@ -415,6 +415,24 @@ fn the_readme_figures_of_beta_noise_are_what_demo_prints() {
     ]);
 }
 
+/// The hover-anchored stop errors that `demo --trials TRIALS --no-faults ARGS` (into the
+/// folder `name` of `d`) prints, worst then best case, β = 30 then 60 mm.
+fn anchored_stops(d: &Scratch, name: &str, trials: &str, args: &[&str]) -> Vec<String> {
+    let mut all = vec!["--trials", trials, "--no-faults"];
+    all.extend_from_slice(args);
+    let printed = demo(d, name, &all);
+    let t = &table_rows(&printed)[0];
+    [
+        ("worst", "30"),
+        ("worst", "60"),
+        ("best", "30"),
+        ("best", "60"),
+    ]
+    .iter()
+    .map(|(case, beta)| row(t, &["Self-corrective, hover-anchored", case, beta])[3].to_string())
+    .collect()
+}
+
 /// "A hover's extent": the hover-anchored rows of `examples/hover-anchor-speed-only.toml`
 /// against the radius's, on the laboratory and with a 20 mm wobble, 5 trials.
 #[test]
@@ -422,21 +440,7 @@ fn the_readme_figures_of_a_hovers_extent_are_what_demo_prints() {
     let d = Scratch::new("readme-extent");
     let speed_only = repo("examples/hover-anchor-speed-only.toml");
     let wobble = repo("examples/stress/wobble-20mm.toml");
-    let cells = |name: &str, args: &[&str]| -> Vec<String> {
-        let mut all = vec!["--trials", "5", "--no-faults"];
-        all.extend_from_slice(args);
-        let printed = demo(&d, name, &all);
-        let t = &table_rows(&printed)[0];
-        [
-            ("worst", "30"),
-            ("worst", "60"),
-            ("best", "30"),
-            ("best", "60"),
-        ]
-        .iter()
-        .map(|(case, beta)| row(t, &["Self-corrective, hover-anchored", case, beta])[3].to_string())
-        .collect()
-    };
+    let cells = |name: &str, args: &[&str]| anchored_stops(&d, name, "5", args);
     let line = |label: &str, before: Vec<String>, after: Vec<String>| {
         let pairs: Vec<String> = before
             .iter()
@@ -864,4 +868,67 @@ fn the_readme_figures_of_the_early_anchor_rule_are_what_demo_prints() {
         scale(&on_f),
         stop(&on_f, "clock-step") - stop(&off_f, "clock-step"),
     )]);
+}
+
+/// "A UWB noisier along one axis": the hover-anchored rows of the lab, at 7 Hz and in the
+/// long hall, with and without `examples/hover-anchor-per-axis.toml`, 10 trials.
+#[test]
+fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
+    let d = Scratch::new("readme-per-axis");
+    let per_axis = repo("examples/hover-anchor-per-axis.toml");
+    let cells = |name: &str, args: &[&str]| anchored_stops(&d, name, "10", args);
+    let mut lines = vec![
+        "| hover-anchored stop error, 10 trials | as if as noisy along both → per axis |"
+            .to_string(),
+        "|---|---|".to_string(),
+    ];
+    for (label, scenario) in [
+        ("the lab", None),
+        ("the lab at 7 Hz", Some("examples/stress/uwb-7hz.toml")),
+        ("the long hall", Some("examples/stress/uwb-long-hall.toml")),
+        (
+            "the long hall at 7 Hz",
+            Some("examples/stress/uwb-long-hall-7hz.toml"),
+        ),
+    ] {
+        let s = scenario.map(repo);
+        let mut args = Vec::new();
+        if let Some(s) = &s {
+            args.extend(["--scenario", s.as_str()]);
+        }
+        let before = cells(&format!("{label}-both"), &args);
+        args.extend(["--config", per_axis.as_str()]);
+        let after = cells(&format!("{label}-each"), &args);
+        let pairs: Vec<String> = (before.iter().zip(&after))
+            .map(|(b, a)| format!("{b} → {a}"))
+            .collect();
+        let named = scenario.map_or(label.to_string(), |s| format!("{label} (`{s}`)"));
+        lines.push(format!("| {named} | {} |", pairs.join(", ")));
+    }
+    // The hall's noise, as `inspect` reads a flight of it.
+    let hall = repo("examples/stress/uwb-long-hall.toml");
+    ok(scfuse(&[
+        "simulate",
+        "--case",
+        "worst",
+        "--scenario",
+        &hall,
+        "--seed",
+        "1",
+        "--out",
+        &d.s("hall"),
+    ]));
+    let out = stdout(&scfuse(&["inspect", "--uwb", &d.s("hall/uwb.csv")]));
+    let line = (out.lines())
+        .find(|l| l.starts_with("uwb noise: "))
+        .unwrap_or_else(|| panic!("no noise line: {out}"));
+    let (x, y) = (
+        number_between(line, "(x ", ','),
+        number_between(line, ", y ", ' '),
+    );
+    assert!(line.contains("times as noisy along y as along x"), "{line}");
+    lines.push(format!(
+        "`inspect` reads its fixes at {x:.0} mm along x and {y:.0} along y"
+    ));
+    readme_says(&lines);
 }

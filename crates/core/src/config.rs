@@ -645,6 +645,13 @@ pub struct CorrectionConfig {
     /// one fix pooled over the flight's earlier hovers (SPEC §7.1's selection otherwise,
     /// and always before a first hover has ended); false waits for `min_fixes`.
     pub hover_anchor_early: bool,
+    /// `hover_anchor`: judge a hover's mean offset against the shape of the UWB's noise
+    /// pooled over the flight's earlier hovers (a Mahalanobis distance), so that a UWB
+    /// noisier along one axis than along the other (the anchors' geometry: `scfuse
+    /// inspect` says so) is held to each axis's own standard error; false (the default)
+    /// takes the noise as the same along both, which is exact for a UWB as noisy along
+    /// both and, before a first hover has ended, the rule either way.
+    pub hover_anchor_per_axis: bool,
     /// Beyond SPEC: at the end of a stop instance whose hover the anchor has measured
     /// (`methods::HoverAnchor`, with the `hover_anchor_*` settings above, whether or not
     /// `hover_anchor` sets the output), correct the VO by the hover's mean UWB offset when
@@ -684,6 +691,7 @@ impl Default for CorrectionConfig {
             hover_anchor_reject_k: 3.0,
             hover_anchor_radius_mm: 100.0,
             hover_anchor_early: true,
+            hover_anchor_per_axis: false,
             hover_anchor_corrects: false,
             beta_noise_k: 0.0,
         }
@@ -836,6 +844,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("correction.hover_anchor_reject_k", "hover_anchor: median distances from the offsets' spatial median past which a fix\nis left out of the mean; 0 keeps every fix"),
     ("correction.hover_anchor_radius_mm", "hover_anchor: mm from where a hover began within which the VO stays in\nit, whatever its speed"),
     ("correction.hover_anchor_early", "hover_anchor: before min_fixes, use the noise of earlier hovers"),
+    ("correction.hover_anchor_per_axis", "hover_anchor: hold the mean offset to the noise's shape along x and y, pooled\nover earlier hovers; false takes it as the same along both"),
     ("correction.hover_anchor_corrects", "beyond SPEC: correct the VO at a stop by the hover's mean offset\ninstead of SPEC §7.2's rule"),
     ("correction.beta_noise_k", "beyond SPEC: β is at least this many σ of the filtered UWB's error at the\nhovers, as the flight measures it (README, \"A UWB noisier than β\"); 0: SPEC §7.1"),
     ("mavlink.rate_hz", "Hz, in data time: the highest rate of VISION_POSITION_ESTIMATE messages (SPEC §13)"),

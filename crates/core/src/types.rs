@@ -33,12 +33,15 @@ pub(crate) fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) 
 }
 
 /// Count, sum and sum of squared lengths of 2-D offsets (mm): their mean and variance
-/// without keeping them (the hover anchor's inliers, the noise floor's hovers).
+/// without keeping them (the hover anchor's inliers, the noise floor's hovers); and the
+/// sums of x² and x·y, for their covariance.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Moments {
     n: u32,
     sum: P2,
     sum_sq: f64,
+    sum_xx: f64,
+    sum_xy: f64,
 }
 
 impl Moments {
@@ -47,6 +50,8 @@ impl Moments {
         self.n += 1;
         self.sum += d;
         self.sum_sq += d.norm_squared();
+        self.sum_xx += d.x * d.x;
+        self.sum_xy += d.x * d.y;
     }
 
     /// Takes out `d`, added before.
@@ -54,6 +59,8 @@ impl Moments {
         self.n = self.n.saturating_sub(1);
         self.sum -= d;
         self.sum_sq -= d.norm_squared();
+        self.sum_xx -= d.x * d.x;
+        self.sum_xy -= d.x * d.y;
     }
 
     /// How many offsets.
@@ -70,6 +77,20 @@ impl Moments {
         let mean = self.sum / n;
         let var = ((self.sum_sq / n - mean.norm_squared()) * n / (n - 1.0)).max(0.0);
         Some((mean, var))
+    }
+
+    /// Their unbiased covariance `[xx, xy, yy]` (mm²), with 2 or more.
+    pub(crate) fn cov(&self) -> Option<[f64; 3]> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = f64::from(self.n);
+        let m = self.sum / n;
+        let k = n / (n - 1.0);
+        let xx = ((self.sum_xx / n - m.x * m.x) * k).max(0.0);
+        let yy = (((self.sum_sq - self.sum_xx) / n - m.y * m.y) * k).max(0.0);
+        let xy = (self.sum_xy / n - m.x * m.y) * k;
+        Some([xx, xy, yy])
     }
 }
 

@@ -74,6 +74,9 @@ pub(super) struct HoverAnchor {
     /// `hover_anchor_early`: over the flight's hovers that ended with an estimate, Σ (n − 1)
     /// σ² of their inlier offsets and Σ (n − 1), which pool the variance of one fix's offset.
     pooled: Option<(f64, f64)>,
+    /// `hover_anchor_per_axis`: over the same hovers, Σ (n − 1) C of their inlier offsets
+    /// (C their unbiased covariance `[xx, xy, yy]`) and Σ (n − 1): the noise's shape.
+    shape: Option<([f64; 3], f64)>,
 }
 
 /// The fixes one hover anchor keeps (2.5 minutes at 27 Hz); older ones are forgotten.
@@ -83,6 +86,15 @@ pub(crate) const HOVER_MAX_FIXES: usize = 4096;
 /// has gained 1/[`HOVER_REFIT_FRACTION`] of its fixes since the last fit.
 const HOVER_EXACT_FIXES: usize = 256;
 const HOVER_REFIT_FRACTION: usize = 64;
+
+/// The degrees of freedom the pooled shape of the noise needs before
+/// `hover_anchor_per_axis` holds a hover to it ([`HoverAnchor::whitened`]): two hovers of
+/// ten fixes or so.
+const SHAPE_MIN_DOF: f64 = 18.0;
+/// The share by which that shape is drawn towards the same noise along both axes, so
+/// that a shape measured near-singular (a UWB still along one axis, quantised fixes)
+/// weighs no direction more than 1/SHAPE_SHRINK² = 400 times another.
+const SHAPE_SHRINK: f64 = 0.05;
 
 impl HoverAnchor {
     pub(super) fn new(cfg: &Config) -> Self {
@@ -105,6 +117,10 @@ impl HoverAnchor {
             inliers: Moments::default(),
             scratch: Vec::new(),
             pooled: cfg.correction.hover_anchor_early.then_some((0.0, 0.0)),
+            shape: cfg
+                .correction
+                .hover_anchor_per_axis
+                .then_some(([0.0; 3], 0.0)),
         }
     }
 
@@ -128,6 +144,11 @@ impl HoverAnchor {
         if let (Some((_, var_mean)), Some((sum_var, dof))) = (self.estimate(), self.pooled) {
             let n = f64::from(self.inliers.n());
             self.pooled = Some((sum_var + (n - 1.0) * var_mean * n, dof + n - 1.0));
+        }
+        if let (Some(c), Some((sum, dof))) = (self.inliers.cov(), self.shape) {
+            let n = f64::from(self.inliers.n());
+            let sum = [0, 1, 2].map(|i| sum[i] + (n - 1.0) * c[i]);
+            self.shape = Some((sum, dof + n - 1.0));
         }
         self.clear();
     }
@@ -302,9 +323,35 @@ impl HoverAnchor {
     }
 
     /// Whether the mean offset `mean` is more than `k` of its standard errors (variance
-    /// `var_mean`) from zero: the sensors disagree.
+    /// `var_mean`, both axes summed) from zero: the sensors disagree. With
+    /// `hover_anchor_per_axis` and a shape pooled, `mean` is measured in that shape
+    /// ([`HoverAnchor::whitened`]), so that each axis is held to its own standard error at
+    /// the same false-alarm rate.
     pub(super) fn beyond_k(&self, mean: P2, var_mean: f64) -> bool {
-        mean.norm() > self.k * var_mean.sqrt()
+        match self.whitened(mean) {
+            Some(d2) => d2 > self.k * self.k * var_mean,
+            None => mean.norm() > self.k * var_mean.sqrt(),
+        }
+    }
+
+    /// `mᵀ S⁻¹ m / 2` for the pooled shape S of the noise (its covariance over its trace,
+    /// drawn by [`SHAPE_SHRINK`] towards the same along both axes): |m|² for a noise as
+    /// large along both, so that the test of [`HoverAnchor::beyond_k`] is then the
+    /// isotropic one; `None` without the option or before [`SHAPE_MIN_DOF`].
+    pub(super) fn whitened(&self, m: P2) -> Option<f64> {
+        let ([xx, xy, yy], dof) = self.shape?;
+        let tr = xx + yy;
+        if dof < SHAPE_MIN_DOF || !(tr > 0.0 && tr.is_finite()) {
+            return None;
+        }
+        let keep = 1.0 - SHAPE_SHRINK;
+        let half = 0.5 * SHAPE_SHRINK;
+        let (a, b, c) = (keep * xx / tr + half, keep * xy / tr, keep * yy / tr + half);
+        // Positive: (1 − s)² (ac − b²) / tr² ≥ 0 for the pooled covariance, plus
+        // s (1 − s) / 2 + s² / 4.
+        let det = a * c - b * b;
+        let d2 = (c * m.x * m.x - 2.0 * b * m.x * m.y + a * m.y * m.y) / (2.0 * det);
+        d2.is_finite().then_some(d2)
     }
 
     /// Before the hover has `min_fixes` fixes (`hover_anchor_early`): the variance of the
@@ -372,6 +419,79 @@ mod tests {
 
     fn anchor() -> HoverAnchor {
         HoverAnchor::new(&Config::default())
+    }
+
+    /// `hover_anchor_per_axis`: once a hover of a UWB three times as noisy along x as
+    /// along y (σ 90 and 30 mm, as a real Pozyx tag reads) has ended, a VO off by 25 mm
+    /// along y (3.7 of its standard errors along y) is told at the next hover's 20 fixes
+    /// more than twice as often as by the test as if as noisy along both, whose standard
+    /// error takes both axes' 95 mm; and with the VO right it moves the VO less often (the
+    /// test along both is too lax along y and too eager along x, where most of the noise
+    /// is). A noise as large along both gives nearly the same decisions either way.
+    #[test]
+    fn per_axis_holds_each_axis_to_its_own_standard_error() {
+        let fed = |a: &mut HoverAnchor, n: usize, offset: P2, (sx, sy): (f64, f64), seed| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let (ex, ey) = (
+                Normal::new(0.0, sx).expect("sd"),
+                Normal::new(0.0, sy).expect("sd"),
+            );
+            for _ in 0..n {
+                a.see_vo(P2::zeros());
+                a.see_uwb(offset + P2::new(ex.sample(&mut rng), ey.sample(&mut rng)));
+            }
+        };
+        let pooled = |per_axis: bool, noise| {
+            let mut cfg = Config::default();
+            cfg.correction.hover_anchor_per_axis = per_axis;
+            let mut a = HoverAnchor::new(&cfg);
+            fed(&mut a, 200, P2::zeros(), noise, 1);
+            a.reset();
+            a
+        };
+        // The share of 400 hovers of 20 fixes at `offset` whose anchor moves the VO.
+        let moved = |a: &HoverAnchor, offset: P2, noise| {
+            let trials = 400;
+            let n = (0..trials)
+                .filter(|&seed| {
+                    let mut a = a.clone();
+                    fed(&mut a, 20, offset, noise, 100 + seed);
+                    a.anchor(P2::zeros()).expect("20 fixes").2
+                })
+                .count();
+            n as f64 / f64::from(trials as u32)
+        };
+        let pozyx = (90.0, 30.0);
+        let (each, both) = (pooled(true, pozyx), pooled(false, pozyx));
+        let off_y = P2::new(0.0, 25.0);
+        let (told_each, told_both) = (moved(&each, off_y, pozyx), moved(&both, off_y, pozyx));
+        assert!(
+            told_each > 0.6 && told_both < 0.35 && told_each > 2.0 * told_both,
+            "{told_each} {told_both}"
+        );
+        let (false_each, false_both) = (
+            moved(&each, P2::zeros(), pozyx),
+            moved(&both, P2::zeros(), pozyx),
+        );
+        assert!(
+            false_each < 0.07 && false_each < false_both,
+            "{false_each} {false_both}"
+        );
+        // As noisy along both: nearly the isotropic test's decisions (the shape measured
+        // is not exactly round), the same before any hover has ended.
+        let round = (60.0, 60.0);
+        let (each, both) = (pooled(true, round), pooled(false, round));
+        let (a, b) = (moved(&each, off_y, round), moved(&both, off_y, round));
+        assert!((a - b).abs() < 0.05, "{a} {b}");
+        let fresh = |per_axis| {
+            let mut cfg = Config::default();
+            cfg.correction.hover_anchor_per_axis = per_axis;
+            let mut a = HoverAnchor::new(&cfg);
+            fed(&mut a, 20, off_y, pozyx, 7);
+            a.anchor(P2::zeros())
+        };
+        assert_eq!(fresh(true), fresh(false));
+        assert!(each.whitened(P2::new(3.0, 4.0)).is_some() && both.whitened(P2::zeros()).is_none());
     }
 
     /// `hover_anchor_early`: a hover's first fixes anchor nothing until an earlier hover
