@@ -93,7 +93,7 @@ const HOVER_REFIT_FRACTION: usize = 64;
 const SHAPE_MIN_DOF: f64 = 18.0;
 /// The share by which that shape is drawn towards the same noise along both axes, so
 /// that a shape measured near-singular (a UWB still along one axis, quantised fixes)
-/// weighs no direction more than 1/SHAPE_SHRINK² = 400 times another.
+/// gives no direction a variance more than (2 − s)/s = 39 times another's.
 const SHAPE_SHRINK: f64 = 0.05;
 
 impl HoverAnchor {
