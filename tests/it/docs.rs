@@ -231,6 +231,15 @@ fn the_readme_gives_the_tables_demo_prints() {
         trials_said(default_demo_trials()),
     ];
     readme_says(&said);
+    // ARCHITECTURE.md's item 13 quotes the worst case's paired difference over 10 trials.
+    let worst = (table_rows(printed)[1].iter())
+        .map(|r| r.split(" | ").collect::<Vec<_>>())
+        .find(|c| c[0] == "| worst" && c[1] == "SPEC")
+        .map(|c| format!("{} ± {} mm", c[2], c[3]))
+        .expect("the worst case's SPEC row");
+    crate::readme_text::architecture_says(&[format!(
+        "over 10 trials the worst case's difference is {worst}"
+    )]);
 }
 
 /// The README's reading of `fig9_beta_trials` from `trials.csv`: in the worst case, the

@@ -264,6 +264,11 @@ fn the_readme_figures_of_30_trials_and_of_rates_in_m_per_s_are_what_demo_prints(
             pctra(default_demo())
         ),
     ]);
+    // ARCHITECTURE.md's item 13 quotes the same trials.
+    architecture_says(&[
+        format!("and over 30 {} ± {} mm", w.0, w.1),
+        format!("60 mm is better ({} ± {} mm over 30)", bst.0, bst.1),
+    ]);
 }
 
 /// The largest worst error of a fault matrix (its "worst err mm" column).
@@ -663,6 +668,20 @@ fn the_readme_figures_of_k_sig_4_are_what_demo_prints() {
             round_text(&s10.1, 1),
             round_text(&a10.0, 1),
             round_text(&a10.1, 1)
+        ),
+    ]);
+    // ARCHITECTURE.md's item 13 quotes the worst case's difference (30 less 60 mm), and
+    // its item 7 the outage.
+    architecture_says(&[
+        format!(
+            "paper's finding in the worst case, {} ± {} mm",
+            w[2].replace('-', "−"),
+            w[3]
+        ),
+        format!(
+            "(5 s from a departure: {} → {} mm)",
+            round_text(&s5.1, 1),
+            round_text(&s5.0, 1)
         ),
     ]);
 }
