@@ -973,3 +973,70 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
     ));
     readme_says(&lines);
 }
+
+/// ARCHITECTURE.md's item 11: self-corrective's stops with SPEC §6's departure test and
+/// without it, under a hover wobble of 2 and 40 mm, 5 trials; and at 40 mm the stop
+/// estimates' detection error and bias (worst case, β = 30 mm) from `table.csv`.
+#[test]
+fn the_architecture_figures_of_the_departure_test_under_a_wobble_are_what_demo_prints() {
+    let d = Scratch::new("arch-wobble");
+    let none = d.write("none.toml", "[detector]\ndepart_speed_mm_s = 1000000.0\n");
+    let cells = [
+        ("worst", "30"),
+        ("worst", "60"),
+        ("best", "30"),
+        ("best", "60"),
+    ];
+    let mut said = Vec::new();
+    for w in ["2", "40"] {
+        let scenario = d.write(
+            &format!("w{w}.toml"),
+            &format!("[flight]\nwobble_mm = {w}.0\n"),
+        );
+        let run = |name: &str, extra: &[&str]| {
+            let mut args = vec![
+                "--scenario",
+                scenario.as_str(),
+                "--trials",
+                "5",
+                "--no-faults",
+            ];
+            args.extend_from_slice(extra);
+            let printed = demo(&d, name, &args);
+            let table = std::fs::read_to_string(d.0.join(name).join("table.csv")).expect("table");
+            (printed, table)
+        };
+        let (spec, spec_csv) = run(&format!("spec{w}"), &[]);
+        let (off, off_csv) = run(&format!("none{w}"), &["--config", &none]);
+        let stop = |printed: &str, (case, beta): (&str, &str)| {
+            let t = &table_rows(printed)[0];
+            row(t, &["Self-corrective", case, beta])[3].to_string()
+        };
+        let pairs: Vec<String> = (cells.iter())
+            .map(|&c| format!("{} → {}", stop(&spec, c), stop(&off, c)))
+            .collect();
+        said.push(format!("at W = {w}: {}", pairs.join(", ")));
+        if w == "40" {
+            let worst = |csv: &str, col: &str| {
+                let rows = crate::util::csv_rows(csv);
+                let r = (rows.iter())
+                    .find(|r| {
+                        r["method"] == "self-corrective"
+                            && r["case"] == "worst"
+                            && r["beta_mm"] == "30"
+                    })
+                    .expect("self-corrective, worst, 30");
+                round_text(&r[col], 1)
+            };
+            said.push(format!(
+                "At 40 mm, the stop estimates' detection error fell from {} to {} mm (worst, β = 30) \
+                 and their bias rose from {} to {} mm.",
+                worst(&spec_csv, "detect_err_mean_mm"),
+                worst(&off_csv, "detect_err_mean_mm"),
+                worst(&spec_csv, "stop_bias_mm"),
+                worst(&off_csv, "stop_bias_mm"),
+            ));
+        }
+    }
+    architecture_says(&said);
+}
