@@ -142,6 +142,11 @@ pub struct Args {
     /// beyond SPEC): `false,true` scores both; without it, the configuration's.
     #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set)]
     hover_anchor_corrects: Option<Vec<bool>>,
+    /// The hover anchor's test as if as noisy along both axes and/or along each
+    /// (`correction.hover_anchor_per_axis`, beyond SPEC): `false,true` scores both; without
+    /// it, the configuration's.
+    #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set)]
+    hover_anchor_per_axis: Option<Vec<bool>>,
     /// Gross-fix gates of component A (`ekf.gate_k`, beyond SPEC; 0 is off): `0,5`
     /// scores both.
     #[arg(long, value_delimiter = ',', default_value = "0")]
@@ -280,14 +285,14 @@ fn against_best_columns(by: Criterion) -> &'static str {
 }
 
 fn csv(ranked: &[Scored], by: Criterion) -> String {
-    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,window_s,hover_anchor,hover_anchor_corrects,gate_k,beta_noise_k,init_course,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
+    let mut t = format!("rank,alpha_mm,beta_mm,gamma_mm,k1,k2,model,noise_order,rate_scale,k_sig,window_s,hover_anchor,hover_anchor_corrects,hover_anchor_per_axis,gate_k,beta_noise_k,init_course,stop_err_mean_mm,stop_err_sd_mm,stop_bias_mm,detect_err_mean_mm,rmse_path_mm,rmse_truth_mm,stop_within_pct,restarts,stops_missed,trials,{}\n", against_best_columns(by));
     let against = against_best(ranked, by);
     for (i, s) in ranked.iter().enumerate() {
         let p = &s.point;
         let m = &s.summary;
         let _ = write!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             i + 1,
             p.alpha_mm,
             p.beta_mm,
@@ -307,6 +312,7 @@ fn csv(ranked: &[Scored], by: Criterion) -> String {
             p.window_s,
             p.hover_anchor,
             p.hover_anchor_corrects,
+            p.hover_anchor_per_axis,
             p.gate_k,
             p.beta_noise_k,
             match p.init_course {
@@ -345,6 +351,10 @@ pub fn run(a: Args) -> Result<()> {
             .hover_anchor_corrects
             .clone()
             .unwrap_or_else(|| vec![base.correction.hover_anchor_corrects]),
+        hover_anchor_per_axis: a
+            .hover_anchor_per_axis
+            .clone()
+            .unwrap_or_else(|| vec![base.correction.hover_anchor_per_axis]),
         gate_k: a.gate_k.clone(),
         beta_noise_k: a.beta_noise_k.clone(),
         init_course: a.init_course.as_ref().map_or_else(

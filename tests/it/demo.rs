@@ -1,7 +1,8 @@
 //! `scfuse simulate` and `scfuse demo` as a user runs them.
 
 use crate::util::{
-    eval_value, fuse_in, number_between, scfuse, simulated_worst, stderr, stdout, tune_in, Scratch,
+    eval_value, fuse_in, number_between, repo, scfuse, simulated_worst, stderr, stdout, tune_in,
+    Scratch,
 };
 
 const FIGURES: [&str; 8] = [
@@ -514,6 +515,38 @@ fn tune_scores_the_anchors_corrections_or_keeps_the_configurations() {
         "true",
     );
     assert!(out.contains("| on+corrections |"), "{out}");
+}
+
+/// `tune --hover-anchor-per-axis false,true` scores the anchor's test along each axis
+/// (beyond SPEC) beside the test as if as noisy along both, in the long hall whose UWB is
+/// twice as noisy along y; without the flag, the `--config` file's setting is kept.
+#[test]
+fn tune_scores_the_anchors_test_per_axis_or_keeps_the_configurations() {
+    let d = Scratch::new("tune-per-axis");
+    let hall = repo("examples/stress/uwb-long-hall-7hz.toml");
+    let out = tune_both_or_the_configurations(
+        &d,
+        &[
+            "--trials",
+            "2",
+            "--hover-anchor",
+            "true",
+            "--beta-mm",
+            "30",
+            "--scenario",
+            &hall,
+        ],
+        "--hover-anchor-per-axis",
+        ["false", "true"],
+        "hover_anchor_per_axis",
+        "stop_err_mean_mm",
+        &repo("examples/hover-anchor-per-axis.toml"),
+        "true",
+    );
+    assert!(
+        out.contains("| on/per-axis |") && out.contains("| on |"),
+        "{out}"
+    );
 }
 
 /// `tune --window-s` scores the §5 window beside the configuration's: on the simulated

@@ -887,28 +887,22 @@ fn the_readme_figures_of_the_early_anchor_rule_are_what_demo_prints() {
         scale(&on_f),
         stop(&on_f, "clock-step") - stop(&off_f, "clock-step"),
     )]);
-    // ARCHITECTURE.md's item 8: SPEC's rule, the anchor without the early rule, with it.
+    // ARCHITECTURE.md's item 8: SPEC's rule against the anchor without the early rule
+    // (with it, held with the other anchor demos).
     let spec = |case: &str| {
         let t = &table_rows(default_demo())[0];
         let cell = row(t, &["Self-corrective", case, "30"])[3];
         round_text(cell.split(' ').next().expect("a mean"), 1)
     };
     let one_of = |printed: &str, case: &str| round_text(&anchored(printed, case, "30"), 1);
-    architecture_says(&[
-        format!(
-            "stop error fell from {} to {} mm (worst, β = 30 mm) and from {} to {} mm (best) \
+    architecture_says(&[format!(
+        "stop error fell from {} to {} mm (worst, β = 30 mm) and from {} to {} mm (best) \
              without the early rule below",
-            spec("worst"),
-            one_of(&off, "worst"),
-            spec("best"),
-            one_of(&off, "best")
-        ),
-        format!(
-            "with the early rule, {} and {} mm",
-            one_of(&on, "worst"),
-            one_of(&on, "best")
-        ),
-    ]);
+        spec("worst"),
+        one_of(&off, "worst"),
+        spec("best"),
+        one_of(&off, "best")
+    )]);
 }
 
 /// "A UWB noisier along one axis": the hover-anchored rows of the lab, at 7 Hz and in the

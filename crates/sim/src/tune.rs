@@ -40,6 +40,8 @@ pub struct Point {
     pub hover_anchor: bool,
     /// Beyond SPEC: `correction.hover_anchor_corrects`.
     pub hover_anchor_corrects: bool,
+    /// Beyond SPEC: `correction.hover_anchor_per_axis`.
+    pub hover_anchor_per_axis: bool,
     /// Beyond SPEC: `ekf.gate_k` (0: off).
     pub gate_k: f64,
     /// Beyond SPEC: `correction.beta_noise_k` (0: off).
@@ -65,6 +67,7 @@ impl Point {
         c.derive.window_s = self.window_s;
         c.correction.hover_anchor = self.hover_anchor;
         c.correction.hover_anchor_corrects = self.hover_anchor_corrects;
+        c.correction.hover_anchor_per_axis = self.hover_anchor_per_axis;
         c.ekf.gate_k = self.gate_k;
         c.correction.beta_noise_k = self.beta_noise_k;
         c.ekf.init_course = self.init_course;
@@ -90,13 +93,22 @@ impl Point {
     }
 
     /// Hover anchoring as a label: `off`, `on` (the output rule), `on+corrections` (the
-    /// output rule and `hover_anchor_corrects`), `corrections` (those alone).
+    /// output rule and `hover_anchor_corrects`), `corrections` (those alone); each but
+    /// `off` with `/per-axis` when `hover_anchor_per_axis` holds the anchor's test to the
+    /// noise along each axis.
     pub fn hover_anchor_label(&self) -> &'static str {
-        match (self.hover_anchor, self.hover_anchor_corrects) {
-            (false, false) => "off",
-            (true, false) => "on",
-            (true, true) => "on+corrections",
-            (false, true) => "corrections",
+        match (
+            self.hover_anchor,
+            self.hover_anchor_corrects,
+            self.hover_anchor_per_axis,
+        ) {
+            (false, false, _) => "off",
+            (true, false, false) => "on",
+            (true, true, false) => "on+corrections",
+            (false, true, false) => "corrections",
+            (true, false, true) => "on/per-axis",
+            (true, true, true) => "on+corrections/per-axis",
+            (false, true, true) => "corrections/per-axis",
         }
     }
 }
@@ -164,6 +176,8 @@ pub struct Grid {
     pub hover_anchor: Vec<bool>,
     /// `correction.hover_anchor_corrects` off and/or on.
     pub hover_anchor_corrects: Vec<bool>,
+    /// `correction.hover_anchor_per_axis` off and/or on.
+    pub hover_anchor_per_axis: Vec<bool>,
     /// `ekf.gate_k` values (0: off).
     pub gate_k: Vec<f64>,
     /// `correction.beta_noise_k` values (0: off).
@@ -191,6 +205,7 @@ impl Grid {
             window_s: d.derive.window_s,
             hover_anchor: d.correction.hover_anchor,
             hover_anchor_corrects: d.correction.hover_anchor_corrects,
+            hover_anchor_per_axis: d.correction.hover_anchor_per_axis,
             gate_k: d.ekf.gate_k,
             beta_noise_k: d.correction.beta_noise_k,
             init_course: d.ekf.init_course,
@@ -198,6 +213,9 @@ impl Grid {
         expand(&mut points, &self.init_course, |p, v| p.init_course = v);
         expand(&mut points, &self.beta_noise_k, |p, v| p.beta_noise_k = v);
         expand(&mut points, &self.gate_k, |p, v| p.gate_k = v);
+        expand(&mut points, &self.hover_anchor_per_axis, |p, v| {
+            p.hover_anchor_per_axis = v;
+        });
         expand(&mut points, &self.hover_anchor_corrects, |p, v| {
             p.hover_anchor_corrects = v;
         });
@@ -392,6 +410,7 @@ mod tests {
             window_s: 0.5,
             hover_anchor: false,
             hover_anchor_corrects: false,
+            hover_anchor_per_axis: false,
             gate_k: 0.0,
             beta_noise_k: 0.0,
             init_course: InitCourse::Zero,
@@ -454,6 +473,7 @@ mod tests {
             window_s: vec![0.5],
             hover_anchor: vec![false],
             hover_anchor_corrects: vec![false],
+            hover_anchor_per_axis: vec![false],
             gate_k: vec![0.0],
             beta_noise_k: vec![0.0],
             init_course: vec![InitCourse::Zero],
