@@ -231,6 +231,12 @@ impl Grid {
         expand(&mut points, &self.k1, |p, v| p.k1 = v);
         expand(&mut points, &self.alpha_mm, |p, v| p.alpha_mm = v);
         points.retain(|p| p.k2 >= p.k1);
+        // The anchor's test along each axis changes nothing where the anchor is off: such
+        // a point is the one without it, when the grid has that one too.
+        if self.hover_anchor_per_axis.contains(&false) {
+            points
+                .retain(|p| !p.hover_anchor_per_axis || p.hover_anchor || p.hover_anchor_corrects);
+        }
         points
     }
 }
@@ -532,6 +538,28 @@ mod tests {
             .map(Point::hover_anchor_label)
             .collect();
         assert_eq!(labels[2..5], ["on", "on", "corrections"]);
+        // And its test along each axis, where the anchor is on, once where it is off.
+        let per_axis = Grid {
+            hover_anchor_per_axis: vec![false, true],
+            ..both.clone()
+        };
+        let labels: Vec<&str> = (per_axis.points().iter())
+            .map(Point::hover_anchor_label)
+            .collect();
+        assert_eq!(
+            labels,
+            ["off", "off", "on", "on", "on/per-axis", "on/per-axis"]
+        );
+        let only = Grid {
+            hover_anchor_per_axis: vec![true],
+            hover_anchor: vec![false],
+            ..both.clone()
+        };
+        assert_eq!(
+            only.points().len(),
+            2,
+            "a grid of the anchor off keeps its points"
+        );
         // So does the gate.
         let gated = Grid {
             gate_k: vec![0.0, 5.0],
