@@ -104,7 +104,7 @@ const NOISE_SPAN_S: f64 = 0.5;
 /// interval, so that a gap does not pass for noise while a 5 Hz Pozyx is still read.
 const NOISE_SPAN_INTERVALS: f64 = 6.0;
 /// Nor over more than this (s): twice the §5 window, over which a drone's acceleration
-/// moves the neighbours' median by ½ a h² (6 mm at 5 Hz and 400 mm/s²), little against
+/// moves the neighbours' median by ½ a h² (8 mm at 5 Hz and 400 mm/s²), little against
 /// any UWB's noise.
 const NOISE_SPAN_MAX_S: f64 = 1.0;
 
