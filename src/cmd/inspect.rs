@@ -398,7 +398,7 @@ fn apart(n: &scfuse_core::inspect::Noise, uwb: bool) -> String {
         format!("noisy along {along} only")
     };
     let filter = if uwb {
-        ", as the anchors' geometry can make a UWB, where ekf.r gives both one variance unless its first two entries are set apart"
+        ", as the anchors' geometry can make a UWB, where SPEC's R and the hover anchor's test take one variance for both (correction.hover_anchor_per_axis holds the anchor's to each axis: README, \"A UWB noisier along one axis\")"
     } else {
         ""
     };
