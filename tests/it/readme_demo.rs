@@ -917,6 +917,7 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
             .to_string(),
         "|---|---|".to_string(),
     ];
+    let mut gains = Vec::new();
     for (label, scenario) in [
         ("the lab", None),
         ("the lab at 7 Hz", Some("examples/stress/uwb-7hz.toml")),
@@ -939,7 +940,16 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
             .collect();
         let named = scenario.map_or(label.to_string(), |s| format!("{label} (`{s}`)"));
         lines.push(format!("| {named} | {} |", pairs.join(", ")));
+        if label.starts_with("the long hall") {
+            let mm = |v: &String| v.parse::<f64>().expect("mm");
+            gains.extend(before.iter().zip(&after).map(|(b, a)| mm(b) - mm(a)));
+        }
     }
+    let most = gains.iter().copied().fold(f64::MIN, f64::max);
+    lines.push(format!(
+        "the long hall gains up to {} mm",
+        round_text(&format!("{most:.2}"), 1)
+    ));
     // The hall's noise, as `inspect` reads a flight of it.
     let hall = repo("examples/stress/uwb-long-hall.toml");
     ok(scfuse(&[
