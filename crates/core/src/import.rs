@@ -604,12 +604,6 @@ fn ros_columns(file: &str, text: &str, want: Option<&str>) -> Result<Option<RosL
         .collect();
     let stamp = ROS_TIMES.into_iter().find(|(t, _)| names.contains(t));
     renames.extend(stamp.map(|(t, to)| (t.to_string(), to)));
-    // `ros2 topic echo --csv`'s stamp, in whole seconds and nanoseconds (its header made
-    // by [`ros2_echo_header`]).
-    if stamp.is_none() && names.contains(&ROS2_SEC) && names.contains(&ROS2_NANOSEC) {
-        renames.push((ROS2_SEC.to_string(), "t_s"));
-        renames.push((ROS2_NANOSEC.to_string(), "t_nanosec"));
-    }
     let covariance = ["covariance0", "covariance[0;0]", "covariance.0"]
         .into_iter()
         .find_map(column);
@@ -661,7 +655,10 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
     opt.check().map_err(|e| refused(file, e))?;
     let text = without_bom(text);
     // `ros2 topic echo --csv`: its header made, one line above the file's first.
-    let ros2 = ros2_echo_header(text).map(|(h, message)| (format!("{h}\n{text}"), message));
+    let ros2 = match ros2_echo_header(text) {
+        Some((header, message)) => Some((ros2_with_stamps(file, &header, text)?, message)),
+        None => None,
+    };
     let text = ros2.as_ref().map_or(text, |(t, _)| t.as_str());
     let jump_mm = opt.jump_mm;
     let ros = ros_columns(file, text, opt.pose.as_deref())?;
@@ -697,7 +694,7 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
         ],
     };
     let text = rename_header(text, &renames);
-    const S: [Spec; 11] = [
+    const S: [Spec; 10] = [
         Spec::req("t", Kind::Time),
         Spec::req("translation_x", Kind::Length),
         Spec::req("translation_y", Kind::Length),
@@ -708,7 +705,6 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
         Spec::req("rotation_z", Kind::Number),
         Spec::opt("tracker_confidence", Kind::Number),
         Spec::opt(ROS_COVARIANCE, Kind::Number),
-        Spec::opt("t_nanosec", Kind::Integer),
     ];
     let lac = opt.linear_accel_cov.unwrap_or(LINEAR_ACCEL_COV);
     let mut out: Vec<VoSample> = Vec::new();
@@ -732,16 +728,7 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
             others += 1;
             return Ok(());
         }
-        let mut t = r.req(0)?;
-        if let Some(ns) = r.int(10)? {
-            if !(0..1_000_000_000).contains(&ns) {
-                return Err(r.error(
-                    10,
-                    format!("column t_nanosec: expected 0 to 999999999 nanoseconds, found {ns}"),
-                ));
-            }
-            t += ns as f64 * 1e-9;
-        }
+        let t = r.req(0)?;
         let tr = [r.req(1)? / 1000.0, r.req(2)? / 1000.0, r.req(3)? / 1000.0];
         let q = [r.req(4)?, r.req(5)?, r.req(6)?, r.req(7)?];
         let mut conf = r.num(8)?;
@@ -1057,6 +1044,37 @@ fn csv_columns(header: &str, map: &[(String, String)], kind: LogKind) -> Vec<Csv
             }
         })
         .collect()
+}
+
+/// `text`, the output of `ros2 topic echo --csv`, under the `header` it leaves out
+/// ([`ros2_echo_header`]), with each message's stamp (its first two fields, whole seconds
+/// and nanoseconds) joined exactly into a `t_s` field added at the line's end, as `import
+/// csv` joins a stamp split in two ([`joined_stamp`]); an error at the file's own line.
+fn ros2_with_stamps(file: &str, header: &str, text: &str) -> Result<String, Error> {
+    let unread = CsvColumn {
+        read: false,
+        time: false,
+        length: None,
+        split: None,
+    };
+    let mut columns = vec![unread; header.split(',').count()];
+    columns[0].split = Some(SplitStamp::Sec);
+    columns[1].split = Some(SplitStamp::Nanosec);
+    let mut out = String::with_capacity(text.len() + text.len() / 4 + header.len());
+    out.push_str(&with_field(header, "t_s"));
+    out.push('\n');
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            out.push_str(line);
+        } else {
+            out.push_str(&with_field(
+                line,
+                &joined_stamp(file, k + 1, line, &columns)?,
+            ));
+        }
+    }
+    Ok(out)
 }
 
 /// `e`, an error of a text read with a header line made above its first (a headerless
@@ -2406,10 +2424,11 @@ mod tests {
         );
         let late = pose.replacen(",10000000,", ",1000000000,", 1);
         assert_ne!(late, pose);
-        assert!(t265("p2.csv", &late, &d)
-            .unwrap_err()
-            .to_string()
-            .starts_with("p2.csv:3:"));
+        assert_eq!(
+            t265("p2.csv", &late, &d).unwrap_err().to_string(),
+            "p2.csv:3:12: expected a whole number of nanoseconds below 1000000000, found \
+             \"1000000000\""
+        );
     }
 
     /// A PlotJuggler CSV of two topics, realsense-ros's odometry and a motion-capture
