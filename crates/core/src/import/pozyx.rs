@@ -9,7 +9,8 @@ use crate::types::{is_length, p2, UwbSample};
 /// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
 /// wall-clock time, several tags in one file. Without `tag`, the tag with most rows is taken
 /// (and named in the report). `t_s` counts from the first record of the chosen tag. The
-/// fewest rows that put the times out of order are dropped and counted ([`keep_in_order`](super::keep_in_order)).
+/// fewest rows that put the times out of order are dropped and counted
+/// ([`keep_in_order`](super::keep_in_order)).
 pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample>, Report), Error> {
     let mut rows: Vec<(String, f64, f64, f64, f64, usize)> = Vec::new();
     let mut header = None;
