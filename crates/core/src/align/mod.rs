@@ -8,10 +8,29 @@
 
 use crate::types::{Sample, UwbSample, VoSample, P2};
 
+mod delay;
+mod frame;
+mod opening;
+
+pub use delay::{
+    delay_along, delay_moves, delay_moves_warning, estimate_delay, track_lag, Delay, DelayWindow,
+    MAX_DELAY_WINDOWS, SPIKE_K,
+};
+pub use frame::{
+    estimate_first_session_frame, estimate_frame, Transform, FRAME_GROSS_K, MIRROR_RATIO,
+    POOR_FIT_RATIO,
+};
+pub use opening::{
+    millis, mirror_warning, plus_minus, Estimated, OpeningCheck, DELAY_WARN_CORRELATION,
+    DELAY_WARN_S, DELAY_WARN_Z, STILL_MM_S,
+};
+
 /// A gap (s) between two samples across which the speed profiles do not interpolate: a
 /// sensor outage or a VO reboot is no motion to correlate.
 const MAX_GAP_S: f64 = 0.5;
 
+/// The position of the track `(ts, ps)` at `t`, interpolated between the samples on
+/// either side; `None` outside the track or across a gap longer than [`MAX_GAP_S`].
 fn interp(ts: &[f64], ps: &[P2], t: f64) -> Option<P2> {
     if ts.is_empty() || t < ts[0] || t > ts[ts.len() - 1] {
         return None;
@@ -148,23 +167,6 @@ impl Held {
         }
     }
 }
-
-mod delay;
-mod frame;
-mod opening;
-
-pub use delay::{
-    delay_along, delay_moves, delay_moves_warning, estimate_delay, track_lag, Delay, DelayWindow,
-    MAX_DELAY_WINDOWS, SPIKE_K,
-};
-pub use frame::{
-    estimate_first_session_frame, estimate_frame, Transform, FRAME_GROSS_K, MIRROR_RATIO,
-    POOR_FIT_RATIO,
-};
-pub use opening::{
-    millis, mirror_warning, plus_minus, Estimated, OpeningCheck, DELAY_WARN_CORRELATION,
-    DELAY_WARN_S, DELAY_WARN_Z, STILL_MM_S,
-};
 
 #[cfg(test)]
 pub(crate) mod tests {

@@ -224,10 +224,11 @@ fn csv_columns(header: &str, map: &[(String, String)], kind: LogKind) -> Vec<Csv
         .collect()
 }
 
-/// `text`, the output of `ros2 topic echo --csv`, under the `header` it leaves out
-/// ([`ros2_echo_header`]), with each message's stamp (its first two fields, whole seconds
-/// and nanoseconds) joined exactly into a `t_s` field added at the line's end, as `import
-/// csv` joins a stamp split in two ([`joined_stamp`]); an error at the file's own line.
+/// `text`, the output of `ros2 topic echo --csv`, under the `header` it leaves out (made
+/// by `t265`'s `ros2_echo_header`), with each message's stamp (its first two fields, whole
+/// seconds and nanoseconds) joined exactly into a `t_s` field added at the line's end, as
+/// `import csv` joins a stamp split in two ([`joined_stamp`]); an error at the file's own
+/// line.
 pub(super) fn ros2_with_stamps(file: &str, header: &str, text: &str) -> Result<String, Error> {
     let unread = CsvColumn {
         read: false,

@@ -66,11 +66,11 @@ impl Report {
 /// An importer option no importer can run with (SPEC §9: such a value is an error, not a
 /// NaN in the output or a log silently emptied): the option's field, what it must be and
 /// the value given. [`ranges_wide`] and [`ranges_sequential`] refuse their
-/// [`RangeOptions`] with it, [`t265`] its jump; a caller that names options otherwise (the
+/// [`RangeOptions`] with it, [`t265`](fn@t265) its jump; a caller that names options otherwise (the
 /// command line's flags) can map [`InvalidOption::field`] to its own name.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InvalidOption {
-    /// The field of [`RangeOptions`], or `jump_mm` for [`t265`].
+    /// The field of [`RangeOptions`], or `jump_mm` for [`t265`](fn@t265).
     pub field: &'static str,
     /// What it must be.
     pub expected: &'static str,

@@ -25,7 +25,7 @@ pub const MAX_HELD: usize = 65_536;
 /// later still is released as soon as it comes, the pipeline taking either sensor's
 /// samples in any order between them. What it costs is latency: the later sensor's
 /// records wait |d_uwb − d_vo| + J and one record more, or, on live input, until a quiet
-/// spell has made them due ([`StreamEngine::idle`]).
+/// spell has made them due ([`StreamEngine::idle`](super::StreamEngine::idle)).
 #[derive(Debug)]
 pub(super) struct Reorder {
     pub(super) uwb_delay_s: f64,
@@ -40,7 +40,7 @@ pub(super) struct Reorder {
     last_uwb: f64,
     last_vo: f64,
     /// How long no record has come (s of the caller's clock), from
-    /// [`StreamEngine::idle`]; 0 again at the next record.
+    /// [`StreamEngine::idle`](super::StreamEngine::idle); 0 again at the next record.
     pub(super) quiet_s: f64,
 }
 
