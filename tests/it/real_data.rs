@@ -3,7 +3,7 @@
 //! `scfuse import ranges`, filtered by `scfuse fuse --method ctra-uwb`, and both are scored
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
-use crate::readme_text::{extent, range, readme_says, thousands};
+use crate::readme_text::{architecture_says, extent, range, readme_says, thousands};
 use crate::util::{eval_value, fuse, number_between, ok, scfuse, stderr, stdout, Scratch};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
@@ -1096,4 +1096,171 @@ fn the_consistent_variance_follows_real_fixes() {
             thousands(trolley_p)
         ),
     ]);
+}
+
+/// ARCHITECTURE.md, item 15: SPEC §4's R for x and y raised together towards the noise the
+/// fixes carry (`[ekf] r = [R, R, …]`, R = 25, the paper's, 100, 400 and 1000 mm²), held
+/// to the truth of the simulated 12-minute flight, the labyrinth log and the cuhksz
+/// trolley's 20 s slice and two whole runs (`../shared/data/cuhksz-trolley/Dynamic`).
+/// Everywhere but the slice the filtered UWB, and on the flight self-corrective's stops,
+/// get worse as R grows: R is a gain, not a noise model, and none is drawn per axis.
+#[test]
+fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
+    const RS: [u32; 4] = [25, 100, 400, 1000];
+    let whole = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/cuhksz-trolley/Dynamic"
+    );
+    // `inspect`'s σ per axis of the UWB log `uwb`, rounded to a whole mm.
+    let sigma = |uwb: &str| {
+        let out = stdout(&scfuse(&["inspect", "--uwb", uwb]));
+        let line = (out.lines())
+            .find(|l| l.starts_with("uwb noise: σ ≈ "))
+            .unwrap_or_else(|| panic!("no noise line: {out}"))
+            .to_string();
+        number_between(&line, "σ ≈ ", ' ')
+    };
+    // The config of R, in `d`.
+    let config = |d: &Scratch, r: u32| {
+        d.write(
+            &format!("r{r}.toml"),
+            &format!("[ekf]\nr = [{r}.0, {r}.0, 0.01, 0.01, 0.01, 0.09]\n"),
+        )
+    };
+    // `ctra-uwb`'s RMS error against `truth.csv` of `d` at each R, on `uwb.csv` (a plan
+    // and a VO for a UWB-only run written first).
+    let filtered = |d: &Scratch| -> Vec<f64> {
+        let plan = uwb_only(d);
+        let truth = d.s("truth.csv");
+        (RS.iter())
+            .map(|&r| {
+                let (c, out) = (config(d, r), d.s("fused.csv"));
+                ok(fuse(
+                    d,
+                    &["--method", "ctra-uwb", "--config", &c, "--out", &out],
+                ));
+                rmse_truth(d, &plan, &truth, "fused.csv")
+            })
+            .collect()
+    };
+    let list = |v: &[f64]| format!("{:.1}, {:.1}, {:.1} and {:.1} mm", v[0], v[1], v[2], v[3]);
+    let rising = |v: &[f64]| v.windows(2).all(|w| w[1] > w[0]);
+
+    // The simulated flight: filtered UWB and self-corrective's stops.
+    let sim = Scratch::new("real-r-sim");
+    ok(scfuse(&[
+        "simulate",
+        "--scenario",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/examples/lab-12min.toml"),
+        "--out",
+        &sim.s("."),
+    ]));
+    let sim_sigma = sigma(&sim.s("uwb.csv"));
+    let sim_filtered = {
+        let plan = sim.s("plan.csv");
+        let truth = sim.s("truth.csv");
+        (RS.iter())
+            .map(|&r| {
+                let (c, out) = (config(&sim, r), sim.s("fused.csv"));
+                ok(fuse(
+                    &sim,
+                    &["--method", "ctra-uwb", "--config", &c, "--out", &out],
+                ));
+                rmse_truth(&sim, &plan, &truth, "fused.csv")
+            })
+            .collect::<Vec<f64>>()
+    };
+    let sim_stops: Vec<f64> = (RS.iter())
+        .map(|&r| {
+            let (c, out, stops) = (config(&sim, r), sim.s("sc.csv"), sim.s("stops.csv"));
+            ok(fuse(
+                &sim,
+                &["--config", &c, "--out", &out, "--stops", &stops],
+            ));
+            let (plan, truth) = (sim.s("plan.csv"), sim.s("truth.csv"));
+            let o = scfuse(&[
+                "eval", "--plan", &plan, "--truth", &truth, &out, "--stops", &stops,
+            ]);
+            eval_value(&ok_out(o), "stop_err_mean_mm")
+        })
+        .collect();
+
+    let lab = Scratch::new("real-r-labyrinth");
+    labyrinth(&lab);
+    let lab_sigma = sigma(&lab.s("uwb.csv"));
+    let lab_filtered = filtered(&lab);
+
+    let slice = Scratch::new("real-r-trolley");
+    centroid_truth(&slice);
+    import(&slice, "uwb.csv", &[]);
+    let slice_filtered = filtered(&slice);
+
+    // A whole run: its ranges and motion capture on the capture's first time.
+    let run = |name: &str| -> (f64, Vec<f64>) {
+        let d = Scratch::new(&format!("real-r-trolley-{name}"));
+        let mocap = format!("{whole}/motion_capture_dynamic_exp_{name}.csv");
+        let text = std::fs::read_to_string(&mocap).expect("motion capture");
+        let t0 = (text.lines().nth(1))
+            .and_then(|l| l.split(',').next())
+            .expect("a first capture")
+            .to_string();
+        let ranges = format!("{whole}/UWB_dynamic_exp_{name}.csv");
+        import_tag0(&d, &ranges, "uwb.csv", &["--t0", &t0]);
+        ok(scfuse(&[
+            "import",
+            "csv",
+            &mocap,
+            "--map",
+            "t_s=time",
+            "--map",
+            "x_m=x",
+            "--map",
+            "y_m=y",
+            "--t0",
+            &t0,
+            "--out",
+            &d.s("truth.csv"),
+        ]));
+        (sigma(&d.s("uwb.csv")), filtered(&d))
+    };
+    let (fast_sigma, fast) = run("fast");
+    let (mid_sigma, mid) = run("mid");
+
+    assert!(
+        rising(&sim_filtered) && rising(&sim_stops),
+        "{sim_filtered:?} {sim_stops:?}"
+    );
+    assert!(rising(&fast) && rising(&mid), "{fast:?} {mid:?}");
+    assert!(
+        (1..4).all(|k| lab_filtered[k] > lab_filtered[0]),
+        "{lab_filtered:?}"
+    );
+    assert!(slice_filtered[3] < slice_filtered[0], "{slice_filtered:?}");
+    let (lo, hi) = (fast_sigma.min(mid_sigma), fast_sigma.max(mid_sigma));
+    architecture_says(&[
+        format!(
+            "the simulated 12-minute flight (σ {sim_sigma:.0} mm by `inspect`) {}, and \
+             self-corrective's stops {}; the labyrinth log (σ {lab_sigma:.0} mm) {}",
+            list(&sim_filtered),
+            list(&sim_stops),
+            list(&lab_filtered)
+        ),
+        format!(
+            "imported as the README's 20 s slice is) {} (fast) and {} (mid)",
+            list(&fast).trim_end_matches(" mm"),
+            list(&mid)
+        )
+        .replacen(" (fast)", " mm (fast)", 1),
+        format!("σ {lo:.0} to {hi:.0} mm"),
+        format!(
+            "Only the 20 s slice gains ({:.1} → {:.1} mm at 1000 mm²)",
+            slice_filtered[0], slice_filtered[3]
+        ),
+    ]);
+}
+
+/// The standard output of a command that succeeded.
+fn ok_out(o: std::process::Output) -> String {
+    ok(o.clone());
+    stdout(&o)
 }
