@@ -1181,7 +1181,9 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
             let o = scfuse(&[
                 "eval", "--plan", &plan, "--truth", &truth, &out, "--stops", &stops,
             ]);
-            eval_value(&ok_out(o), "stop_err_mean_mm")
+            let text = stdout(&o);
+            ok(o);
+            eval_value(&text, "stop_err_mean_mm")
         })
         .collect();
 
@@ -1257,10 +1259,4 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
             slice_filtered[0], slice_filtered[3]
         ),
     ]);
-}
-
-/// The standard output of a command that succeeded.
-fn ok_out(o: std::process::Output) -> String {
-    ok(o.clone());
-    stdout(&o)
 }
