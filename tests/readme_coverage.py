@@ -9,6 +9,10 @@ shell blocks) that no logged text covers:
 
     SCFUSE_README_LOG=/tmp/readme.log cargo test --workspace
     python3 tests/readme_coverage.py /tmp/readme.log
+    python3 tests/readme_coverage.py /tmp/readme.log ARCHITECTURE.md
+
+The same log holds what the tests matched in ARCHITECTURE.md; the second argument names
+the document to read (README.md by default).
 
 The performance section's timings are measured, not computed, so they are counted apart.
 A figure listed is one a change could move without a test noticing; the README then needs
@@ -43,7 +47,8 @@ def one_line(text):
 
 def main():
     log = sys.argv[1] if len(sys.argv) > 1 else "/tmp/readme.log"
-    readme = open("README.md", encoding="utf-8").read()
+    document = sys.argv[2] if len(sys.argv) > 2 else "README.md"
+    readme = open(document, encoding="utf-8").read()
     flat, line_of = one_line(readme)
     covered = bytearray(len(flat))
     said = set(l.rstrip("\n") for l in open(log, encoding="utf-8") if l.strip())

@@ -917,7 +917,7 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
             .to_string(),
         "|---|---|".to_string(),
     ];
-    let mut gains = Vec::new();
+    let (mut gains, mut lab_moves) = (Vec::new(), Vec::new());
     for (label, scenario) in [
         ("the lab", None),
         ("the lab at 7 Hz", Some("examples/stress/uwb-7hz.toml")),
@@ -940,12 +940,16 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
             .collect();
         let named = scenario.map_or(label.to_string(), |s| format!("{label} (`{s}`)"));
         lines.push(format!("| {named} | {} |", pairs.join(", ")));
+        let mm = |v: &String| v.parse::<f64>().expect("mm");
+        let moves = before.iter().zip(&after).map(|(b, a)| mm(b) - mm(a));
         if label.starts_with("the long hall") {
-            let mm = |v: &String| v.parse::<f64>().expect("mm");
-            gains.extend(before.iter().zip(&after).map(|(b, a)| mm(b) - mm(a)));
+            gains.extend(moves);
+        } else {
+            lab_moves.extend(moves.map(f64::abs));
         }
     }
     let most = gains.iter().copied().fold(f64::MIN, f64::max);
+    let lab_most = lab_moves.iter().copied().fold(0.0, f64::max);
     lines.push(format!(
         "the long hall gains up to {} mm",
         round_text(&format!("{most:.2}"), 1)
@@ -976,6 +980,11 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
         "`inspect` reads its fixes at {x:.0} mm along x and {y:.0} along y"
     ));
     readme_says(&lines);
+    architecture_says(&[format!(
+        "within {lab_most:.2} mm in the round lab at 27 and 7 Hz, and up to {} mm better \
+         under anchors spread 7 m by 3 m ({x:.0} and {y:.0} mm;",
+        round_text(&format!("{most:.2}"), 1)
+    )]);
 }
 
 /// ARCHITECTURE.md's item 11: self-corrective's stops with SPEC §6's departure test and

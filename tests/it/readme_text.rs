@@ -22,6 +22,9 @@ pub(crate) fn readme_says<S: AsRef<str>>(said: &[S]) {
 /// breaks aside): the figures of "What the reproduction found" that a test measures.
 pub(crate) fn architecture_says<S: AsRef<str>>(said: &[S]) {
     document_says("ARCHITECTURE.md", said);
+    for s in said.iter().map(AsRef::as_ref) {
+        logged(s);
+    }
 }
 
 /// Asserts that the workspace's document `name` says each of `said`.
@@ -40,7 +43,8 @@ fn document_says<S: AsRef<str>>(name: &str, said: &[S]) {
 }
 
 /// With `SCFUSE_README_LOG=FILE`, appends `s` to FILE (one line, blanks made one): the
-/// README text a test held to what the code prints, for `tests/readme_coverage.py`.
+/// README or ARCHITECTURE text a test held to what the code prints, for
+/// `tests/readme_coverage.py`.
 pub(crate) fn logged(s: &str) {
     if let Some(path) = std::env::var_os("SCFUSE_README_LOG") {
         use std::io::Write;

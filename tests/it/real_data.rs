@@ -249,6 +249,7 @@ fn inspect_reads_the_real_pozyxs_noise_along_each_axis() {
     readme_says(&[format!(
         "reads its noise at {x:.1} mm along x and {y:.1} mm along y, three times as much along x"
     )]);
+    architecture_says(&[format!("is {x:.1} mm noisy along x and {y:.1} mm along y")]);
 }
 
 /// Beyond SPEC: the genuine Pozyx export repeats no fix, and the dataset authors' join of
@@ -541,6 +542,9 @@ fn at_a_sparse_rate_the_filter_skips_the_minimal_fits() {
         "`ctra-uwb` errs by {adaptive:.1} mm RMS against the truth instead of {spec:.1} mm \
          with `time.rate_adaptive = false`"
     )]);
+    architecture_says(&[format!(
+        "({spec:.1} to {adaptive:.1} mm since the range import"
+    )]);
 }
 
 /// The gross-fix gate beyond SPEC (`ekf.gate_k`, `examples/gate.toml`) on the two moving
@@ -572,6 +576,9 @@ fn the_gate_on_the_moving_real_logs() {
     readme_says(&[format!(
         "goes from {t_plain:.1} to {t_gated:.1} mm RMS against the motion capture, but the \
          labyrinth log's `ctra-uwb` goes from {l_plain:.1} to {l_gated:.1} mm"
+    )]);
+    architecture_says(&[format!(
+        "the trolley's moving slice improves from {t_plain:.1} to {t_gated:.1} mm RMS"
     )]);
 }
 
@@ -716,6 +723,10 @@ fn on_the_labyrinth_specs_initial_course_reads_the_axes() {
             degrees[0], coarse[0], runs[1][0], coarse[1]
         ),
     ]);
+    architecture_says(&[format!(
+        "its error there depends on the frame ({spec_lo:.1} to {spec_hi:.1} mm over five; \
+         {none_hi:.1} mm in each without a course;"
+    )]);
     // The trolley, as it was logged.
     let trolley = Scratch::new("real-course-trolley");
     centroid_truth(&trolley);
