@@ -5,6 +5,7 @@
 //! run the binary under test.
 
 use crate::docs::{logged, readme_says, table_rows};
+use crate::readme_text::architecture_says;
 
 /// `python3 bench/SCRIPT ARGS` with the binary under test, from the repository's root (the
 /// scripts name configurations by their paths there); its standard output.
@@ -183,6 +184,23 @@ fn the_readme_gives_what_bench_facilities_prints() {
         readme_rows.join("\n")
     );
     readme_rows.iter().for_each(|r| logged(r));
+    // ARCHITECTURE.md's item 14 reads the same rows.
+    let good = |k: usize| &rows[k].1.stop;
+    let bad = |k: usize| &rows[k].2.stop;
+    architecture_says(&[format!(
+        "SPEC's self-corrective is the filtered UWB ({} mm at the stops against `ctra-uwb`'s \
+         {}, the VO alone {}, where the VO is right), and β raised to 3 σ of the measured \
+         noise takes it to {} mm there, with no loss where the VO is lost ({} → {} mm), and to \
+         {} and {} mm with the hover anchor",
+        good(0),
+        good(3),
+        good(2),
+        good(4),
+        bad(0),
+        bad(4),
+        good(6),
+        bad(6)
+    )]);
     let (_, spec_good, spec_bad) = &rows[0];
     let said = spec_good.said + spec_bad.said;
     readme_says(&[format!(
