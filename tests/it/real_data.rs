@@ -1107,6 +1107,7 @@ fn the_consistent_variance_follows_real_fixes() {
             thousands(trolley_p)
         ),
     ]);
+    architecture_says(&[format!("the real labyrinth fixes {lab_c:.2} against")]);
 }
 
 /// ARCHITECTURE.md, item 15: SPEC §4's R for x and y raised together towards the noise the

@@ -14,7 +14,7 @@ mod found;
 #[path = "../../../../tests/it/readme_text.rs"]
 #[allow(dead_code)]
 mod readme_text;
-use readme_text::{extent, range, readme_says, thousands};
+use readme_text::{architecture_says, extent, range, readme_says, thousands};
 
 fn summary(rows: &[Row], m: Method, c: Case, beta: Option<f64>) -> Summary {
     rows.iter()
@@ -384,6 +384,17 @@ fn the_consistent_variance_matches_the_filtered_uwb_error() {
             range2(&of(&[Method::Hybrid], &Case::ALL, false))
         ),
     ]);
+    architecture_says(&[
+        format!(
+            "self-corrective and `ctra-uwb` each) {}, against",
+            range2(&of(&filtered, &Case::ALL, false))
+        ),
+        format!(
+            "the UWB's alone give {} there, and overstate it where the VO is right ({})",
+            range2(&of(&[Method::FusionDirect], worst, false)),
+            range2(&of(&[Method::FusionDirect], best, false))
+        ),
+    ]);
 }
 
 /// The consistent variance follows the flight's phase, not only its mean: on three
@@ -435,6 +446,13 @@ fn the_consistent_variance_follows_the_phase() {
          within them {:.1} against {:.1} mm ({:.2}); self-corrective's {:.2} and {:.2}.",
         between.0, between.1, between.2, at.0, at.1, at.2, sc_between.2, sc_at.2
     )]);
+    architecture_says(&[
+        format!(
+            "`ctra-uwb`'s error between the stops is {:.1} mm per axis against {:.1} mm sent",
+            between.0, between.1
+        ),
+        format!("at the hovers {:.1} against {:.1} mm.", at.0, at.1),
+    ]);
 }
 
 #[test]
@@ -817,6 +835,21 @@ fn the_vo_variance_against_the_vo_rows_error() {
         far_configured.exp()
     );
     readme_says(&vo_rows_said(&read));
+    // ARCHITECTURE.md's decision on the VO's variance sent reads the noisy hall's two cases.
+    let [.., hall_b, hall_w] = read[..] else {
+        panic!("eight cases: {read:?}")
+    };
+    let measured: Vec<f64> = read.iter().map(|r| r.measured).collect();
+    architecture_says(&[format!(
+        "the VO rows' squared error is {} times the variance sent: overstated in the noisy \
+         hall's best case (the VO rows err by {:.1} mm per axis, {:.1} mm sent) and \
+         understated in its worst ({:.1} against {:.1} mm)",
+        range2(&measured),
+        hall_b.err,
+        hall_b.carried,
+        hall_w.err,
+        hall_w.carried
+    )]);
     // Sessions anchored at the stops (SPEC §7.3) place the VO from the UWB from its first
     // row: no wait for a correction, the measured variance once the hovers have it.
     cfg.correction.vo_frame = scfuse_core::config::VoFrame::Session;
