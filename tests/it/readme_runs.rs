@@ -2,7 +2,7 @@
 //! (rather than a shell block), held to what those runs print.
 
 use crate::docs::{logged, read, readme_says, table_under};
-use crate::readme_text::{extent, range, round_text};
+use crate::readme_text::{architecture_says, extent, range, round_text};
 use crate::real_data::{labyrinth, labyrinth_with_odometry, uwb_only};
 use crate::util::{eval_text, fuse_and_eval, ok, repo, scfuse, stdout, Logs, Scratch};
 
@@ -58,6 +58,9 @@ fn the_readme_figures_of_the_outputs_lag_are_what_eval_prints() {
         "| method | lag_to_truth_s | rmse_truth_mm | shifted by its lag |",
     );
     let mut stops = Vec::new();
+    // Per method: its lag as eval prints it (with its standard error), its RMSE against the
+    // truth and, for the filtered ones, that RMSE with the output moved earlier by its lag.
+    let mut read = std::collections::BTreeMap::new();
     for line in &table {
         let m = line.split('`').nth(1).expect("a method");
         let out = f(&format!("out-{m}.csv"));
@@ -84,6 +87,14 @@ fn the_readme_figures_of_the_outputs_lag_are_what_eval_prints() {
         );
         assert_eq!(line.replace("| |", "|  |"), want.replace("| |", "|  |"));
         logged(line);
+        read.insert(
+            m.to_string(),
+            (
+                format!("{lag} ± {}", eval_text(&text, "lag_to_truth_se_s")),
+                eval_text(&text, "rmse_truth_mm").to_string(),
+                moved.clone(),
+            ),
+        );
         if m == "self-corrective" {
             let late = f("late.csv");
             shifted(&out, 2.0, &late);
@@ -130,6 +141,29 @@ fn the_readme_figures_of_the_outputs_lag_are_what_eval_prints() {
         "the raw fixes lag by {} s and the filtered ones by {} s",
         lags[0], lags[1]
     )]);
+    // ARCHITECTURE.md's item 12 reads the same runs, to a tenth of a millimetre.
+    let tenth = |v: &str| format!("{:.1}", v.parse::<f64>().expect("mm"));
+    let (uwb, ctra, sc) = (&read["uwb"], &read["ctra-uwb"], &read["self-corrective"]);
+    let sc_lag = sc.0.split(" ± ").next().expect("a lag");
+    architecture_says(&[
+        format!(
+            "the raw UWB lags by {} s and the CTRA-filtered UWB by {} s",
+            uwb.0, ctra.0
+        ),
+        format!("Self-corrective lags by {sc_lag} s"),
+        format!(
+            "takes its truth RMSE from {} to {} mm, a third of its squared error, but its stop \
+             error only from {} to {} mm",
+            tenth(&ctra.1),
+            tenth(&ctra.2),
+            tenth(&stops[0]),
+            tenth(&stops[1])
+        ),
+        format!(
+            "the filtered fixes lag by {} s and the raw ones by {} s",
+            lags[1], lags[0]
+        ),
+    ]);
 }
 
 /// The figure after `label` in the line of `printed` that begins with `line` (`0.99` of
