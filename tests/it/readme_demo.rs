@@ -322,6 +322,20 @@ fn the_readme_figures_of_the_fault_options_are_what_demo_prints() {
     let at = |t: &[&str], fault: &str, col: usize| row(t, &[fault])[col].to_string();
     let one = |t: &[&str], fault: &str, col: usize| round_text(row(t, &[fault])[col], 1);
     let paper = |m: &str| !m.contains("closed loop");
+    let whole = |t: &[&str], fault: &str, col: usize| {
+        format!("{:.0}", at(t, fault, col).parse::<f64>().expect("mm"))
+    };
+    let seg = "uwb-outage-segment-10s";
+    architecture_says(&[format!(
+        "a 10 s UWB outage from a departure gives {} mm mean stop error at the two stops it \
+         reaches and a worst instantaneous error of {} mm (`scfuse demo`, 10 trials); with \
+         `uwb_lost_vo_after_s = 1.0` (`examples/uwb-lost-vo.toml`) the same fault gives {} mm \
+         and {} mm",
+        one(&spec[2], seg, 5),
+        whole(&spec[2], seg, 7),
+        one(&lost[2], seg, 5),
+        whole(&lost[2], seg, 7)
+    )]);
     readme_says(&[
         format!(
             "brings the 10 s outages to {} and {} mm at the stops they reach and the worst \
