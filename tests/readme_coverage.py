@@ -103,4 +103,8 @@ PERFORMANCE = {
 }
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except BrokenPipeError:
+        # Read through `head`: the rest is not wanted.
+        sys.stderr.close()

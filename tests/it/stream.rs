@@ -1454,6 +1454,9 @@ fn the_variance_sent_for_filtered_uwb_is_said_to_understate_and_can_follow_the_i
             high.sqrt()
         ),
     ]);
+    crate::readme_text::architecture_says(&[format!(
+        "The same flight then reads {ratio:.2} (`ctra-uwb` {ctra_ratio:.2})"
+    )]);
 }
 
 /// The VO's configured variance (`mavlink.vo_var_m2`): `stream --mavlink` says once that it
