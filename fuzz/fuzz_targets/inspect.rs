@@ -27,7 +27,7 @@ fuzz_target!(|data: &[u8]| {
         assert!(c.longest.is_none_or(|(a, l)| a.is_finite() && l.is_finite()));
     }
     assert!([f.uwb_noise, f.vo_noise].iter().flatten().all(|n| {
-        n.sigma_mm.is_finite() && n.axes_mm.iter().all(|a| a.is_finite())
+        n.sigma_mm().is_finite() && n.axes_mm.iter().all(|a| a.is_finite())
     }));
     assert!(finite(f.vo_summary.top_speed_mm_s));
     assert!(f.vo_scale.is_none_or(|s| s.median.is_finite() && s.p10.is_finite() && s.p90.is_finite()));

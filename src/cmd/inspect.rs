@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use scfuse_core::config::{DelaySetting, VoFrame};
 use scfuse_core::error::counted;
-use scfuse_core::inspect::{inspect, Cadence, Inspection, SCALE_MIN_MM, SCALE_WINDOW_S};
+use scfuse_core::inspect::{inspect, Cadence, Inspection, Noise, SCALE_MIN_MM, SCALE_WINDOW_S};
 use scfuse_core::types::quantile;
 use scfuse_core::{align, Config, P2};
 
@@ -114,9 +114,9 @@ fn json(cfg: &Config, f: &Inspection, warnings: &[String]) -> serde_json::Value 
             "later": f.uwb_suspects.repeats.later,
             "same_time": f.uwb_suspects.repeats.same_time,
         },
-        "uwb_sigma_mm": f.uwb_noise.map(|n| n.sigma_mm),
+        "uwb_sigma_mm": f.uwb_noise.as_ref().map(Noise::sigma_mm),
         "uwb_sigma_axes_mm": f.uwb_noise.map(|n| n.axes_mm),
-        "vo_sigma_mm": f.vo_noise.map(|n| n.sigma_mm),
+        "vo_sigma_mm": f.vo_noise.as_ref().map(Noise::sigma_mm),
         "vo_sigma_axes_mm": f.vo_noise.map(|n| n.axes_mm),
         "vo": cadence(&f.vo),
         "vo_sessions": v.sessions,
@@ -232,7 +232,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
         cfg.ekf.gap_s
     );
     if let Some(n) = f.uwb_noise {
-        let s = n.sigma_mm;
+        let s = n.sigma_mm();
         // The filter's R on x (SPEC §4, as configured): a UWB that scatters well past it
         // leaves the filter's P claiming less than it errs by (README, "The covariance
         // sent").
@@ -325,7 +325,7 @@ fn report(cfg: &Config, f: &Inspection, plan: &[P2], a: &Args) -> (String, Vec<S
             let _ = writeln!(
                 out,
                 "vo noise: σ ≈ {:.1} mm per axis (x {:.1}, y {:.1} mm; each pose against the median of its four neighbours){}",
-                n.sigma_mm,
+                n.sigma_mm(),
                 n.axes_mm[0],
                 n.axes_mm[1],
                 apart(&n, false)
@@ -379,7 +379,7 @@ fn rate_warnings(cfg: &Config, f: &Inspection, warn: &mut Vec<String>) {
 /// How far apart a noise's σ along x and along y are, when that is past
 /// [`ANISOTROPY_SAID`] over enough offsets to tell; else nothing. For the UWB (`uwb`),
 /// what that means for the filter too.
-fn apart(n: &scfuse_core::inspect::Noise, uwb: bool) -> String {
+fn apart(n: &Noise, uwb: bool) -> String {
     let [x, y] = n.axes_mm;
     let (hi, lo, along, other) = if x >= y {
         (x, y, "x", "y")

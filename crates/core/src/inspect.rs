@@ -112,9 +112,6 @@ const NOISE_SPAN_MAX_S: f64 = 1.0;
 /// four neighbours ([`uwb_noise`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Noise {
-    /// The per-axis σ: the quadratic mean of the two axes' (so the σ of each for an
-    /// isotropic noise).
-    pub sigma_mm: f64,
     /// σ along x and along y: each axis's median offset over that of Gaussian noise.
     /// A UWB's noise need not be the same along both (the anchors' geometry: the real
     /// Pozyx export in `../shared/data/sdu-pozyx-occupant` reads 86 mm along x and 29 along
@@ -136,11 +133,15 @@ impl Noise {
         };
         let axes_mm = [axis(|p| p.x), axis(|p| p.y)];
         Some(Self {
-            // hypot, so that no square overflows.
-            sigma_mm: axes_mm[0].hypot(axes_mm[1]) * std::f64::consts::FRAC_1_SQRT_2,
             axes_mm,
             terms: d.len(),
         })
+    }
+
+    /// The per-axis σ (mm): the quadratic mean of the two axes' (so the σ of each for an
+    /// isotropic noise); by `hypot`, so that no square overflows.
+    pub fn sigma_mm(&self) -> f64 {
+        self.axes_mm[0].hypot(self.axes_mm[1]) * std::f64::consts::FRAC_1_SQRT_2
     }
 }
 
@@ -157,7 +158,7 @@ pub fn uwb_noise(uwb: &[UwbSample]) -> Option<Noise> {
 
 /// [`uwb_noise`]'s per-axis σ (mm).
 pub fn uwb_noise_sigma_mm(uwb: &[UwbSample]) -> Option<f64> {
-    uwb_noise(uwb).map(|n| n.sigma_mm)
+    uwb_noise(uwb).as_ref().map(Noise::sigma_mm)
 }
 
 /// [`uwb_noise`] of the VO's positions (in its own frame: the estimate is frame-free).
@@ -170,7 +171,7 @@ pub fn vo_noise(vo: &[VoSample]) -> Option<Noise> {
 
 /// [`vo_noise`]'s per-axis σ (mm).
 pub fn vo_noise_sigma_mm(vo: &[VoSample]) -> Option<f64> {
-    vo_noise(vo).map(|n| n.sigma_mm)
+    vo_noise(vo).as_ref().map(Noise::sigma_mm)
 }
 
 /// The noise of a track of `(t_s, position)` in time order, as [`uwb_noise`] describes
@@ -809,12 +810,15 @@ mod tests {
             })
             .collect();
         let n = Noise::of(&d).expect("terms");
-        assert!((n.sigma_mm - 1.0).abs() < 0.01, "{n:?}");
+        assert!((n.sigma_mm() - 1.0).abs() < 0.01, "{n:?}");
         assert!(n.axes_mm.iter().all(|a| (a - 1.0).abs() < 0.01), "{n:?}");
         assert_eq!(n.terms, 300_000 - 4);
         // Offsets whose squares overflow give a finite σ.
         let far = Noise::of(&[p2(1e300, -1e300)]).expect("one term");
-        assert!(far.sigma_mm.is_finite() && far.sigma_mm > 1e300, "{far:?}");
+        assert!(
+            far.sigma_mm().is_finite() && far.sigma_mm() > 1e300,
+            "{far:?}"
+        );
     }
 
     #[test]
@@ -1102,7 +1106,7 @@ mod tests {
         );
         assert!(
             [f.uwb_noise, f.vo_noise].iter().flatten().all(|n| {
-                finite(Some(n.sigma_mm)) && n.axes_mm.iter().all(|a| finite(Some(*a)))
+                finite(Some(n.sigma_mm())) && n.axes_mm.iter().all(|a| finite(Some(*a)))
             }) && finite(f.vo_summary.top_speed_mm_s),
             "{f:?}"
         );

@@ -132,7 +132,11 @@ impl NoiseProbe {
     /// The per-axis σ (mm), once it has `min` terms.
     fn sigma_mm(&self, min: usize) -> Option<f64> {
         (self.d.len() >= min)
-            .then(|| crate::inspect::Noise::of(&self.d).map(|n| n.sigma_mm))
+            .then(|| {
+                crate::inspect::Noise::of(&self.d)
+                    .as_ref()
+                    .map(crate::inspect::Noise::sigma_mm)
+            })
             .flatten()
     }
 }
