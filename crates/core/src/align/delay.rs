@@ -2,9 +2,55 @@
 //! (SPEC §2 `delay_s = "auto"`), its standard error, and the delay window by window along
 //! the logs.
 
-use super::opening::{plus_minus, DELAY_WARN_CORRELATION, DELAY_WARN_S, DELAY_WARN_Z, STILL_MM_S};
 use super::{interp, Held, Track};
 use crate::types::{UwbSample, VoSample, P2};
+
+/// Below this residual delay (s) the opening check says nothing, however sure of it the
+/// estimate is: the lower end of the lags SPEC §2 gives real UWB. At the paper's 400 mm/s
+/// cruise 0.05 s is 20 mm, and on three simulated worst-case flights 0.05 and 0.08 s left
+/// in the logs raised `eval`'s `rmse_truth_mm` by 5 and 8–9 mm (session 26). Until session
+/// 27, when the estimate had no standard error, the floor was 0.1 s, past the estimate's
+/// scatter over the first 60 s (up to 0.058 s at the default noise).
+pub const DELAY_WARN_S: f64 = 0.05;
+/// Standard errors ([`Delay::standard_error_s`]) a delay must reach before it is warned
+/// about, when they put it past [`DELAY_WARN_S`]: a floor that rises with the UWB's noise
+/// and falls with its rate and the span correlated, as the estimate's own scatter does.
+///
+/// Measured in session 27 by `bench/delay_scatter.py` on the first 60 s of 24 simulated
+/// worst-case flights each (seeds 1–24) at no delay, against the scatter of the
+/// estimates about it: at the default noise the standard error averaged 0.022 s against
+/// an RMS error of 0.024 s, with UWB ranges twice as noisy
+/// (`examples/stress/uwb-noise-2x.toml`) 0.046 against 0.055 s, at 10 Hz 0.036 against
+/// 0.028 s and at 7 Hz 0.043 against 0.032 s. The largest error was 3.2 standard errors
+/// (seed 14, twice as noisy: −0.146 s, which the fixed 0.1 s of the sessions before
+/// warned about, as it did seed 7's −0.117 s); the tails are a little heavier than a
+/// normal law's, so the threshold sits past 3. At 3.5 none of the 96 flights draws a false
+/// warning; at a real lag of 0.1 s 20 of the 24 are warned about at the default noise,
+/// and at 0.2 s 24 of 24 at the default noise and at 10 Hz, 22 at 7 Hz and 19 twice as
+/// noisy.
+///
+/// A floor from the data tried in session 26 and not kept: three standard errors from the
+/// spread of the delays of six stretches of the same profiles. Seed 7 read −0.055 s at 5.8
+/// of those: the stretches' errors are not independent.
+pub const DELAY_WARN_Z: f64 = 3.5;
+/// The correlation of the speed profiles the delay warning needs.
+pub const DELAY_WARN_CORRELATION: f64 = 0.5;
+
+/// A VO whose speed profile never passes this (mm/s) has not flown: the floor of SPEC
+/// §5's static test (a speed at or below it is measured as 0), the opening check's test
+/// of a window with a flight in it to correlate.
+pub const STILL_MM_S: f64 = 30.0;
+
+/// `v` (s) to the millisecond, never as "-0.000": a delay in a message.
+pub fn millis(v: f64) -> String {
+    format!("{:.3}", (v * 1000.0).round() / 1000.0 + 0.0)
+}
+
+/// ` ± 0.050` for a standard error of 0.05 s, nothing without one: after a delay in the
+/// messages that state one.
+pub fn plus_minus(standard_error_s: Option<f64>) -> String {
+    standard_error_s.map_or_else(String::new, |e| format!(" ± {e:.3}"))
+}
 
 /// Grid step (s) of the speed profiles.
 const GRID_S: f64 = 0.05;

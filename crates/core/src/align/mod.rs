@@ -13,17 +13,15 @@ mod frame;
 mod opening;
 
 pub use delay::{
-    delay_along, delay_moves, delay_moves_warning, estimate_delay, track_lag, Delay, DelayWindow,
-    MAX_DELAY_WINDOWS, SPIKE_K,
+    delay_along, delay_moves, delay_moves_warning, estimate_delay, millis, plus_minus, track_lag,
+    Delay, DelayWindow, DELAY_WARN_CORRELATION, DELAY_WARN_S, DELAY_WARN_Z, MAX_DELAY_WINDOWS,
+    SPIKE_K, STILL_MM_S,
 };
 pub use frame::{
     estimate_first_session_frame, estimate_frame, Transform, FRAME_GROSS_K, MIRROR_RATIO,
     POOR_FIT_RATIO,
 };
-pub use opening::{
-    millis, mirror_warning, plus_minus, Estimated, OpeningCheck, DELAY_WARN_CORRELATION,
-    DELAY_WARN_S, DELAY_WARN_Z, STILL_MM_S,
-};
+pub use opening::{mirror_warning, Estimated, OpeningCheck};
 
 /// A gap (s) between two samples across which the speed profiles do not interpolate: a
 /// sensor outage or a VO reboot is no motion to correlate.

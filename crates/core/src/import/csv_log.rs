@@ -2,8 +2,7 @@
 //! blank-separated files, quoted fields, decimal commas under another separator, a stamp
 //! split into seconds and nanoseconds, a quaternion's yaw, wall-clock times.
 
-use super::t265::yaw_about_z;
-use super::{field_column, in_order, parse_time, without_bom, Report};
+use super::{field_column, in_order, parse_time, without_bom, yaw_about_z, Report};
 use crate::csv::Kind;
 use crate::error::{counted, quote, Error};
 use crate::types::{is_length, UwbSample};

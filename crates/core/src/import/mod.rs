@@ -25,6 +25,12 @@ pub use t265::{
 };
 pub use wheel::wheel_odometry;
 
+/// The heading about a z axis up of the orientation quaternion `q_wxyz`,
+/// `atan2(2(wz + xy), w² + x² − y² − z²)`, which does not need it to be of unit length.
+fn yaw_about_z([w, x, y, z]: [f64; 4]) -> f64 {
+    (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z)
+}
+
 /// What an import produced beside the samples.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Report {

@@ -3,7 +3,7 @@
 //! `import t265`).
 
 use super::csv_log::{below_made_header, named_back, ros2_with_stamps};
-use super::{in_order, refused, rename_header, without_bom, InvalidOption, Report};
+use super::{in_order, refused, rename_header, without_bom, yaw_about_z, InvalidOption, Report};
 use crate::csv::{read, Kind, Spec};
 use crate::error::{quote, Error};
 use crate::types::{p2, VoSample};
@@ -35,12 +35,6 @@ pub fn ros_planar(t_m: [f64; 3], q_wxyz: [f64; 4]) -> (f64, f64, f64, f64) {
         t_m[2] * 1000.0,
         yaw_about_z(q_wxyz),
     )
-}
-
-/// The heading about a z axis up of the orientation quaternion `q_wxyz`,
-/// `atan2(2(wz + xy), w² + x² − y² − z²)`, which does not need it to be of unit length.
-pub(super) fn yaw_about_z([w, x, y, z]: [f64; 4]) -> f64 {
-    (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z)
 }
 
 /// The ROS message fields [`t265`] reads from a ROS log, by the end of their column's name
@@ -319,10 +313,9 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
     opt.check().map_err(|e| refused(file, e))?;
     let text = without_bom(text);
     // `ros2 topic echo --csv`: its header made, one line above the file's first.
-    let ros2 = match ros2_echo_header(text) {
-        Some((header, message)) => Some((ros2_with_stamps(file, &header, text)?, message)),
-        None => None,
-    };
+    let ros2 = ros2_echo_header(text)
+        .map(|(header, message)| Ok((ros2_with_stamps(file, &header, text)?, message)))
+        .transpose()?;
     let text = ros2.as_ref().map_or(text, |(t, _)| t.as_str());
     let jump_mm = opt.jump_mm;
     let ros = ros_columns(file, text, opt.pose.as_deref())?;

@@ -104,8 +104,9 @@ impl ClockRebase {
     }
 
     /// `s`, moved, was passed on: not held as a possible glitch, or held and let go
-    /// ([`StreamEngine::screen`](super::StreamEngine::screen)). Only such records count as a sensor's latest, so that a
-    /// glitch stamped far ahead, which the screen drops, moves no clock.
+    /// ([`StreamEngine::screen`](super::StreamEngine::screen)). Only such records count as
+    /// a sensor's latest, so that a glitch stamped far ahead, which the screen drops, moves
+    /// no clock.
     pub(super) fn passed(&mut self, s: &Sample) {
         let k = usize::from(matches!(s, Sample::Vo(_)));
         self.last[k] = self.last[k].max(s.t_s());
