@@ -2,7 +2,7 @@
 //! wrong: a UWB delay, a sparse UWB, a plan in another unit, a time going back, a VO frame
 //! turned, a VO in metres, a malformed line.
 
-use crate::util::{inspect_args, ok, scfuse, stderr, Scratch};
+use crate::util::{inspect_args, line_starting, noise_axes, ok, scfuse, stderr, Scratch};
 
 /// `scfuse inspect` on the UWB log `uwb` of `d`, its simulated VO and the plan `plan`.
 fn inspect(d: &Scratch, uwb: &str, plan: &str) -> String {
@@ -82,12 +82,7 @@ fn inspect_reads_rates_noise_delay_and_plan_fit_and_warns_about_what_fuse_would_
         let start = line[..end].rfind(' ').expect("space") + 1;
         line[start..end].parse::<f64>().expect("rate")
     };
-    let line = |text: &str, head: &str| {
-        text.lines()
-            .find(|l| l.starts_with(head))
-            .unwrap_or_else(|| panic!("no {head} line in {text}"))
-            .to_string()
-    };
+    let line = |text: &str, head: &str| line_starting(text, head).to_string();
     assert!((rate(&line(&clean, "uwb ")) - 27.0).abs() < 1.0, "{clean}");
     assert!((rate(&line(&clean, "vo ")) - 200.0).abs() < 1.0, "{clean}");
     let sigma = number_after(&clean, "σ ≈ ");
@@ -532,15 +527,8 @@ fn inspect_says_the_noise_along_each_axis_apart_only_when_they_differ() {
         true
     });
     let out = inspect_args(&["--uwb", &d.s("f/uwb.csv"), "--vo", &rail]);
-    let line = |sensor: &str| {
-        (out.lines())
-            .find(|l| l.starts_with(&format!("{sensor} noise: σ ≈ ")))
-            .unwrap_or_else(|| panic!("no {sensor} noise line: {out}"))
-    };
-    let (x, y) = (
-        number_after(line("uwb"), "(x "),
-        number_after(line("uwb"), ", y "),
-    );
+    let line = |sensor: &str| line_starting(&out, &format!("{sensor} noise: σ ≈ "));
+    let (x, y) = noise_axes(line("uwb"));
     assert!((x / y - 1.0).abs() < 0.1, "{out}");
     assert!(!line("uwb").contains("times as noisy"), "{out}");
     assert!(line("vo").contains(", y 0.0 mm;"), "{out}");

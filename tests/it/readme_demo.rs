@@ -4,7 +4,7 @@
 
 use crate::docs::{default_demo, readme_says, table_rows};
 use crate::readme_text::{architecture_says, extent, round_text};
-use crate::util::{demo, number_between, ok, repo, scfuse, stdout, Scratch};
+use crate::util::{demo, noise_axes, ok, repo, scfuse, uwb_noise_line, Scratch};
 
 /// The cells of the row of `table` (its data rows) whose first cells are `first`, each
 /// without the paper's value in brackets.
@@ -981,14 +981,8 @@ fn the_readme_figures_of_the_anchor_per_axis_are_what_demo_prints() {
         "--out",
         &d.s("hall"),
     ]));
-    let out = stdout(&scfuse(&["inspect", "--uwb", &d.s("hall/uwb.csv")]));
-    let line = (out.lines())
-        .find(|l| l.starts_with("uwb noise: "))
-        .unwrap_or_else(|| panic!("no noise line: {out}"));
-    let (x, y) = (
-        number_between(line, "(x ", ','),
-        number_between(line, ", y ", ' '),
-    );
+    let line = uwb_noise_line(&d.s("hall/uwb.csv"));
+    let (x, y) = noise_axes(&line);
     assert!(line.contains("times as noisy along y as along x"), "{line}");
     lines.push(format!(
         "`inspect` reads its fixes at {x:.0} mm along x and {y:.0} along y"

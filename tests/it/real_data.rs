@@ -4,7 +4,10 @@
 //! against the tag position computed from the motion-capture pose and the tag's lever arm.
 
 use crate::readme_text::{architecture_says, extent, range, readme_says, thousands};
-use crate::util::{eval_value, fuse, number_between, ok, scfuse, stderr, stdout, Scratch};
+use crate::util::{
+    eval_value, fuse, noise_axes, number_between, ok, scfuse, stderr, stdout, uwb_noise_line,
+    Scratch,
+};
 use scfuse_core::io::{self, TruthSample};
 use scfuse_core::metrics::truth_at;
 
@@ -202,15 +205,8 @@ fn inspect_reads_the_real_pozyxs_noise_along_each_axis() {
     // `inspect`'s noise line for the Pozyx export `input`, and its σ along x and y.
     let noise = |input: &str, name: &str| {
         ok(scfuse(&["import", "pozyx", input, "--out", &d.s(name)]));
-        let out = stdout(&scfuse(&["inspect", "--uwb", &d.s(name)]));
-        let line = (out.lines())
-            .find(|l| l.starts_with("uwb noise: σ ≈ "))
-            .unwrap_or_else(|| panic!("no noise line: {out}"))
-            .to_string();
-        let xy = (
-            number_between(&line, "(x ", ','),
-            number_between(&line, ", y ", ' '),
-        );
+        let line = uwb_noise_line(&d.s(name));
+        let xy = noise_axes(&line);
         (line, xy)
     };
     let head = concat!(
@@ -1124,14 +1120,7 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
         "/../shared/data/cuhksz-trolley/Dynamic"
     );
     // `inspect`'s σ per axis of the UWB log `uwb`, rounded to a whole mm.
-    let sigma = |uwb: &str| {
-        let out = stdout(&scfuse(&["inspect", "--uwb", uwb]));
-        let line = (out.lines())
-            .find(|l| l.starts_with("uwb noise: σ ≈ "))
-            .unwrap_or_else(|| panic!("no noise line: {out}"))
-            .to_string();
-        number_between(&line, "σ ≈ ", ' ')
-    };
+    let sigma = |uwb: &str| number_between(&uwb_noise_line(uwb), "σ ≈ ", ' ');
     // The config of R, in `d`.
     let config = |d: &Scratch, r: u32| {
         d.write(
@@ -1139,10 +1128,9 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
             &format!("[ekf]\nr = [{r}.0, {r}.0, 0.01, 0.01, 0.01, 0.09]\n"),
         )
     };
-    // `ctra-uwb`'s RMS error against `truth.csv` of `d` at each R, on `uwb.csv` (a plan
-    // and a VO for a UWB-only run written first).
-    let filtered = |d: &Scratch| -> Vec<f64> {
-        let plan = uwb_only(d);
+    // `ctra-uwb`'s RMS error against `truth.csv` of `d` at each R, on the logs of `d`
+    // with the plan `plan`.
+    let filtered = |d: &Scratch, plan: &str| -> Vec<f64> {
         let truth = d.s("truth.csv");
         (RS.iter())
             .map(|&r| {
@@ -1151,11 +1139,11 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
                     d,
                     &["--method", "ctra-uwb", "--config", &c, "--out", &out],
                 ));
-                rmse_truth(d, &plan, &truth, "fused.csv")
+                rmse_truth(d, plan, &truth, "fused.csv")
             })
             .collect()
     };
-    let list = |v: &[f64]| format!("{:.1}, {:.1}, {:.1} and {:.1} mm", v[0], v[1], v[2], v[3]);
+    let list = |v: &[f64]| format!("{:.1}, {:.1}, {:.1} and {:.1}", v[0], v[1], v[2], v[3]);
     let rising = |v: &[f64]| v.windows(2).all(|w| w[1] > w[0]);
 
     // The simulated flight: filtered UWB and self-corrective's stops.
@@ -1168,20 +1156,7 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
         &sim.s("."),
     ]));
     let sim_sigma = sigma(&sim.s("uwb.csv"));
-    let sim_filtered = {
-        let plan = sim.s("plan.csv");
-        let truth = sim.s("truth.csv");
-        (RS.iter())
-            .map(|&r| {
-                let (c, out) = (config(&sim, r), sim.s("fused.csv"));
-                ok(fuse(
-                    &sim,
-                    &["--method", "ctra-uwb", "--config", &c, "--out", &out],
-                ));
-                rmse_truth(&sim, &plan, &truth, "fused.csv")
-            })
-            .collect::<Vec<f64>>()
-    };
+    let sim_filtered = filtered(&sim, &sim.s("plan.csv"));
     let sim_stops: Vec<f64> = (RS.iter())
         .map(|&r| {
             let (c, out, stops) = (config(&sim, r), sim.s("sc.csv"), sim.s("stops.csv"));
@@ -1202,12 +1177,12 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
     let lab = Scratch::new("real-r-labyrinth");
     labyrinth(&lab);
     let lab_sigma = sigma(&lab.s("uwb.csv"));
-    let lab_filtered = filtered(&lab);
+    let lab_filtered = filtered(&lab, &uwb_only(&lab));
 
     let slice = Scratch::new("real-r-trolley");
     centroid_truth(&slice);
     import(&slice, "uwb.csv", &[]);
-    let slice_filtered = filtered(&slice);
+    let slice_filtered = filtered(&slice, &uwb_only(&slice));
 
     // A whole run: its ranges and motion capture on the capture's first time.
     let run = |name: &str| -> (f64, Vec<f64>) {
@@ -1235,7 +1210,7 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
             "--out",
             &d.s("truth.csv"),
         ]));
-        (sigma(&d.s("uwb.csv")), filtered(&d))
+        (sigma(&d.s("uwb.csv")), filtered(&d, &uwb_only(&d)))
     };
     let (fast_sigma, fast) = run("fast");
     let (mid_sigma, mid) = run("mid");
@@ -1253,18 +1228,17 @@ fn r_raised_towards_the_noise_is_worse_on_the_whole_logs() {
     let (lo, hi) = (fast_sigma.min(mid_sigma), fast_sigma.max(mid_sigma));
     architecture_says(&[
         format!(
-            "the simulated 12-minute flight (σ {sim_sigma:.0} mm by `inspect`) {}, and \
-             self-corrective's stops {}; the labyrinth log (σ {lab_sigma:.0} mm) {}",
+            "the simulated 12-minute flight (σ {sim_sigma:.0} mm by `inspect`) {} mm, and \
+             self-corrective's stops {} mm; the labyrinth log (σ {lab_sigma:.0} mm) {} mm",
             list(&sim_filtered),
             list(&sim_stops),
             list(&lab_filtered)
         ),
         format!(
-            "imported as the README's 20 s slice is) {} (fast) and {} (mid)",
-            list(&fast).trim_end_matches(" mm"),
+            "imported as the README's 20 s slice is) {} mm (fast) and {} mm (mid)",
+            list(&fast),
             list(&mid)
-        )
-        .replacen(" (fast)", " mm (fast)", 1),
+        ),
         format!("σ {lo:.0} to {hi:.0} mm"),
         format!(
             "Only the 20 s slice gains ({:.1} → {:.1} mm at 1000 mm²)",

@@ -164,6 +164,26 @@ pub fn inspect_args(args: &[&str]) -> String {
     text
 }
 
+/// The first line of `text` that begins with `head`.
+pub fn line_starting<'t>(text: &'t str, head: &str) -> &'t str {
+    (text.lines())
+        .find(|l| l.starts_with(head))
+        .unwrap_or_else(|| panic!("no line beginning {head:?} in {text}"))
+}
+
+/// `scfuse inspect --uwb uwb`'s line of the UWB's noise (`uwb noise: σ ≈ …`).
+pub fn uwb_noise_line(uwb: &str) -> String {
+    line_starting(&inspect_args(&["--uwb", uwb]), "uwb noise: σ ≈ ").to_string()
+}
+
+/// The σ along x and along y (mm) of a noise line of `scfuse inspect`.
+pub fn noise_axes(line: &str) -> (f64, f64) {
+    (
+        number_between(line, "(x ", ','),
+        number_between(line, ", y ", ' '),
+    )
+}
+
 /// The number in `text` between `prefix` and the next `end`.
 pub fn number_between(text: &str, prefix: &str, end: char) -> f64 {
     text.split(prefix)
