@@ -55,6 +55,20 @@ impl Report {
         }
     }
 
+    /// An error at the file's start unless a row was read (`expected {what}, found none`):
+    /// a file of none of the records an importer reads.
+    fn read_some(&self, file: &str, what: &str) -> Result<(), Error> {
+        if self.rows > 0 {
+            return Ok(());
+        }
+        Err(Error::parse(
+            file,
+            1,
+            1,
+            format!("expected {what}, found none"),
+        ))
+    }
+
     /// Total rows dropped.
     pub fn n_dropped(&self) -> usize {
         self.dropped.values().sum()
@@ -279,7 +293,7 @@ fn field_column(line: &str, sep: char, i: usize) -> usize {
 mod tests {
     use super::*;
     use crate::multilat::Anchor;
-    use crate::types::p2;
+    use crate::types::{p2, UwbSample};
 
     /// `import csv`'s `--map` pairs (SPEC name, the file's column), owned.
     pub(super) fn mapping(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
@@ -390,6 +404,35 @@ mod tests {
         assert_eq!(
             ranges_sequential("s.txt", &with_bom, &opt).expect("bom").0,
             ranges_sequential("s.txt", SEQ, &opt).expect("plain").0
+        );
+    }
+
+    /// A file with none of the records an importer reads (comments, another record type)
+    /// is an error at its start that names what was expected.
+    #[test]
+    fn a_file_of_no_records_is_said_at_its_start() {
+        let anchors = [Anchor {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        }; 3];
+        let opt = RangeOptions::default();
+        let none = "# nothing logged\n";
+        let said = |r: Result<(Vec<UwbSample>, Report), Error>| r.expect_err("none").to_string();
+        assert_eq!(
+            said(ranges_wide("w.csv", none, &anchors, 1, 0, &opt)),
+            "w.csv:1:1: expected rows of ranges, found none"
+        );
+        let other = "odom2diff 0.1 0.2 0.2 0 0.3\n";
+        assert_eq!(
+            said(ranges_sequential("s.txt", other, &opt)),
+            "s.txt:1:1: expected range2 lines, found none"
+        );
+        assert_eq!(
+            wheel_odometry("o.txt", "range2 0.1 2.9 0.01 -0.02 -0.01 105 0\n")
+                .expect_err("none")
+                .to_string(),
+            "o.txt:1:1: expected odom2diff lines, found none"
         );
     }
 

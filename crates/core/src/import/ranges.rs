@@ -285,14 +285,7 @@ pub fn ranges_wide(
             });
         }
     }
-    if report.rows == 0 {
-        return Err(Error::parse(
-            file,
-            1,
-            1,
-            "expected rows of ranges, found none",
-        ));
-    }
+    report.read_some(file, "rows of ranges")?;
     Ok((out, report))
 }
 
@@ -366,14 +359,7 @@ pub fn ranges_sequential(
             });
         }
     }
-    if report.rows == 0 {
-        return Err(Error::parse(
-            file,
-            1,
-            1,
-            "expected range2 lines, found none",
-        ));
-    }
+    report.read_some(file, "range2 lines")?;
     Ok((out, report))
 }
 

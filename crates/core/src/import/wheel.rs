@@ -62,14 +62,7 @@ pub fn wheel_odometry(file: &str, text: &str) -> Result<(Vec<VoSample>, Report),
             confidence: None,
         });
     }
-    if report.rows == 0 {
-        return Err(Error::parse(
-            file,
-            1,
-            1,
-            "expected odom2diff lines, found none",
-        ));
-    }
+    report.read_some(file, "odom2diff lines")?;
     Ok((out, report))
 }
 
