@@ -5,11 +5,16 @@
     scfuse stream --plan plan.csv --listen 127.0.0.1:9870 --mavlink serial:/dev/ttyACM0:57600 \
         --vo-frame session --on-restart "kill -USR1 $!"
 
+The tag is read over USB (`--pozyx PORT`, a Pozyx Creator tag by `pypozyx`), or from the
+MQTT positioning stream of a Pozyx gateway or server (`--pozyx-mqtt HOST[:PORT]`, topic
+`tags`, by `paho-mqtt`; `--tag ID` picks the drone's tag, else the first heard is taken
+and said on stderr).
+
 SIGUSR1 restarts the T265's pose stream (its pose starts again at (0, 0), in the frame of
 the drone's heading then): the VO reboot of the paper, which scfuse asks for with
 `vo_restart` and `--on-restart`. The records after it carry the next `reset`.
 
-Needs `pypozyx` for the tag and `pyrealsense2==2.53.1.*` for the T265 (T265 support was
+Needs `pypozyx` (or `paho-mqtt`) for the tag and `pyrealsense2==2.53.1.*` for the T265 (T265 support was
 removed from later librealsense releases). Both are imported only when their device is
 opened, so the record-building functions below run (and are tested) without them.
 
@@ -41,6 +46,60 @@ def uwb_record(t_s, x_mm, y_mm, z_mm=None):
     if z_mm is not None:
         rec["z_mm"] = float(z_mm)
     return rec
+
+
+class MqttTag:
+    """UWB records from the packets of the Pozyx MQTT positioning stream.
+
+    A packet is a JSON array of tag updates (`tagId`, `timestamp` in UNIX s, `success`,
+    `data.coordinates` in mm, `data.metrics.latency` in ms), as `scfuse import pozyx` reads
+    a recording of them. Only updates of `tag` with a position become records; without a
+    tag, the first tag heard is taken (`self.tag`, said once by `said`).
+
+    The records are stamped on this computer's monotonic clock, as the T265's are, not
+    with the gateway's `timestamp`, whose clock need not be this one's: a fix is stamped
+    with the packet's arrival less the gateway's latency, and the updates of a batched
+    packet keep their spacing by their `timestamp`s, the newest at the arrival.
+    """
+
+    def __init__(self, tag=None, said=None):
+        self.tag = None if tag is None else str(tag)
+        self.said = said or (lambda _msg: None)
+
+    def records(self, payload, arrival_s):
+        """The records of one packet (bytes or str) received at `arrival_s`."""
+        packet = json.loads(payload)
+        updates = packet if isinstance(packet, list) else [packet]
+        updates = [u for u in updates if isinstance(u, dict)]
+        if self.tag is None:
+            for u in updates:
+                if "tagId" in u:
+                    self.tag = str(u["tagId"])
+                    self.said(f"scfuse_bridge: taking tag {self.tag}, the first heard; choose with --tag")
+                    break
+        mine = []
+        for u in updates:
+            c = (u.get("data") or {}).get("coordinates")
+            ok = u.get("success") in (True, "true", "True")
+            if str(u.get("tagId")) != self.tag or not ok or not isinstance(c, dict):
+                continue
+            if not all(isinstance(c.get(k), (int, float)) for k in ("x", "y")):
+                continue
+            mine.append(u)
+        if not mine:
+            return []
+        stamps = [u.get("timestamp") for u in mine]
+        newest = max((t for t in stamps if isinstance(t, (int, float))), default=None)
+        out = []
+        for u, stamp in zip(mine, stamps):
+            latency = ((u.get("data") or {}).get("metrics") or {}).get("latency")
+            t = arrival_s - (latency / 1000.0 if isinstance(latency, (int, float)) else 0.0)
+            if newest is not None and isinstance(stamp, (int, float)):
+                t -= newest - stamp
+            c = u["data"]["coordinates"]
+            z = c.get("z")
+            out.append(uwb_record(t, c["x"], c["y"], z if isinstance(z, (int, float)) else None))
+        return out
 
 
 def t265_planar(translation_m, rotation_wxyz):
@@ -133,6 +192,35 @@ def run_pozyx(port, sender, stop):  # pragma: no cover - needs the device
             sender.send(uwb_record(0.5 * (t0 + time.monotonic()), pos.x, pos.y, pos.z))
 
 
+def run_pozyx_mqtt(addr, tag, sender, stop):  # pragma: no cover - needs a Pozyx gateway
+    import sys  # noqa: PLC0415
+
+    import paho.mqtt.client as mqtt  # noqa: PLC0415 - imported only with the gateway
+
+    host, _, port = addr.partition(":")
+    reader = MqttTag(tag, said=lambda msg: print(msg, file=sys.stderr))
+
+    def on_message(_client, _userdata, msg):
+        arrival = time.monotonic()
+        try:
+            records = reader.records(msg.payload, arrival)
+        except ValueError as e:  # not JSON: said, not sent
+            print(f"scfuse_bridge: a packet on {msg.topic} is not JSON: {e}", file=sys.stderr)
+            return
+        for r in records:
+            sender.send(r)
+
+    client = mqtt.Client()
+    client.on_message = on_message
+    client.connect(host, int(port or 1883))
+    client.subscribe("tags" if tag is None else f"tags/{tag}")
+    client.loop_start()
+    try:
+        stop.wait()
+    finally:
+        client.loop_stop()
+
+
 def run_t265(sender, stop, restart):  # pragma: no cover - needs the device
     import pyrealsense2 as rs  # noqa: PLC0415 - imported only with the device
 
@@ -164,6 +252,8 @@ def main():  # pragma: no cover - needs the devices
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--udp", default="127.0.0.1:9870", help="where scfuse stream --listen is")
     ap.add_argument("--pozyx", help="serial port of the Pozyx tag (omit to skip UWB)")
+    ap.add_argument("--pozyx-mqtt", metavar="HOST[:PORT]", help="the Pozyx MQTT stream's broker, in place of --pozyx")
+    ap.add_argument("--tag", help="with --pozyx-mqtt: the drone's tag id (default: the first heard)")
     ap.add_argument("--no-t265", action="store_true", help="do not open the T265")
     a = ap.parse_args()
     sender = Sender(a.udp)
@@ -171,8 +261,16 @@ def main():  # pragma: no cover - needs the devices
     restart = threading.Event()
     signal.signal(signal.SIGUSR1, lambda *_: restart.set())
     threads = []
+    if a.pozyx and a.pozyx_mqtt:
+        ap.error("--pozyx and --pozyx-mqtt are two ways to read one tag: give one")
+    if a.tag and not a.pozyx_mqtt:
+        ap.error("--tag is read with --pozyx-mqtt")
     if a.pozyx:
         threads.append(threading.Thread(target=run_pozyx, args=(a.pozyx, sender, stop), daemon=True))
+    if a.pozyx_mqtt:
+        threads.append(
+            threading.Thread(target=run_pozyx_mqtt, args=(a.pozyx_mqtt, a.tag, sender, stop), daemon=True)
+        )
     if not a.no_t265:
         threads.append(threading.Thread(target=run_t265, args=(sender, stop, restart), daemon=True))
     for th in threads:

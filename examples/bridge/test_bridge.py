@@ -17,6 +17,43 @@ class BridgeTest(unittest.TestCase):
     def test_device_libraries_are_not_imported(self):
         self.assertNotIn("pypozyx", sys.modules)
         self.assertNotIn("pyrealsense2", sys.modules)
+        self.assertNotIn("paho", sys.modules)
+
+    def test_mqtt_packets_become_uwb_records_on_this_clock(self):
+        def update(tag, ts, xyz, latency=20):
+            u = {"version": "2.0", "tagId": tag, "timestamp": ts, "success": xyz is not None,
+                 "data": {"metrics": {"latency": latency}}}
+            if xyz is not None:
+                u["data"]["coordinates"] = dict(zip("xyz", xyz))
+            return u
+
+        said = []
+        m = b.MqttTag(said=said.append)
+        # The first tag heard is taken, and said once; the gateway's latency is taken off.
+        r = m.records(json.dumps([update("30331", 1.6e9, (1995, 946, 552))]).encode(), 100.0)
+        self.assertEqual(r, [b.uwb_record(99.98, 1995, 946, 552)])
+        self.assertEqual(len(said), 1)
+        self.assertIn("30331", said[0])
+        # Another tag, a failed update, a position that is no number: no record.
+        self.assertEqual(m.records(json.dumps([update("7", 1.6e9, (1, 2, 3))]), 100.1), [])
+        self.assertEqual(m.records(json.dumps([update("30331", 1.6e9 + 0.1, None)]), 100.1), [])
+        bad = update("30331", 1.6e9, (1, 2, 3))
+        bad["data"]["coordinates"]["x"] = None
+        self.assertEqual(m.records(json.dumps([bad]), 100.1), [])
+        # A batched packet keeps its updates' spacing, the newest at the arrival less latency;
+        # a numeric tagId is the same tag, and z may be absent.
+        batch = [update(30331, 1.6e9 + 0.2, (1, 2)), update("30331", 1.6e9 + 0.3, (3, 4), latency=0)]
+        r = m.records(json.dumps(batch), 101.0)
+        self.assertEqual([x["x_mm"] for x in r], [1.0, 3.0])
+        self.assertAlmostEqual(r[0]["t_s"], 100.98 - 0.1, places=6)
+        self.assertAlmostEqual(r[1]["t_s"], 101.0, places=6)
+        self.assertNotIn("z_mm", r[0])
+        self.assertEqual(len(said), 1)
+        # A tag asked for is the one read; one update without the array's brackets reads too.
+        m = b.MqttTag(tag="7")
+        self.assertEqual(len(m.records(json.dumps(update("7", 1.6e9, (1, 2, 3))), 5.0)), 1)
+        with self.assertRaises(ValueError):
+            m.records(b"[{", 5.0)
 
     def test_uwb_record(self):
         r = b.uwb_record(1.5, 1000, 2000.5, 950)

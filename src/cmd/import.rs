@@ -9,7 +9,8 @@ use scfuse_core::io;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Format {
-    /// Pozyx tag export: `id;x;y;z;time` (mm, wall-clock time).
+    /// Pozyx tag export `id;x;y;z;time` (mm, wall-clock time), or a recording of the Pozyx
+    /// MQTT positioning stream (its JSON packets one a line, as `mosquitto_sub` writes them).
     Pozyx,
     /// T265 pose log: librealsense pose stream fields, or a ROS odometry or pose topic (`rostopic echo -p`, `ros2 topic echo --csv`, PlotJuggler); see the README.
     T265,

@@ -215,6 +215,49 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
         &u,
     ]));
     assert!(e.contains(&format!("{} samples written", uwb.len())), "{e}");
+    // The same fixes as the Pozyx MQTT stream gives them, recorded by `mosquitto_sub -v`
+    // (the topic before each packet): UNIX times, every tenth update a failed one, and a
+    // second tag's updates between: the same file, to the byte.
+    let mut mqtt = String::from("Connection Accepted.\n");
+    for (k, u) in uwb.iter().enumerate() {
+        let t = EPOCH_S + ((u.t_s + delay) * 1000.0).round() / 1000.0;
+        let fix = |tag: &str, x: f64, y: f64| {
+            format!(
+                "tags/{tag} [{{\"version\":\"2.0\",\"tagId\":\"{tag}\",\"timestamp\":{t:.3},\
+                 \"data\":{{\"coordinates\":{{\"x\":{x:.0},\"y\":{y:.0},\"z\":1000}}}},\
+                 \"success\":true}}]\n"
+            )
+        };
+        if k % 10 == 0 {
+            mqtt += &format!(
+                "tags/26339 [{{\"tagId\":\"26339\",\"timestamp\":{t:.3},\"data\":{{}},\
+                 \"success\":false}}]\n"
+            );
+        }
+        mqtt += &fix("26339", u.p_world_mm.x, u.p_world_mm.y);
+        if k % 3 == 0 {
+            mqtt += &fix("26340", 0.0, 0.0);
+        }
+    }
+    d.write("tags.json", &mqtt);
+    let e = ok(scfuse(&[
+        "import",
+        "pozyx",
+        &d.s("tags.json"),
+        "--t0",
+        &format!("{EPOCH_S}"),
+        "--out",
+        &d.s("uwb-mqtt.csv"),
+    ]));
+    assert_eq!(d.read("uwb-mqtt.csv"), d.read("uwb.csv"));
+    let failed = uwb.len().div_ceil(10);
+    assert!(
+        e.contains(&format!(
+            "{failed} updates without a position (success false)"
+        )) && e.contains("took 26339")
+            && e.contains("1 line holding no packet skipped"),
+        "{e}"
+    );
     let e = ok(scfuse(&[
         "import",
         "t265",

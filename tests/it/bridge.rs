@@ -25,16 +25,22 @@ fn bridge_unit_tests_pass_without_device_libraries() {
         .expect("python3");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("Ran 12 tests"), "{err}");
+    assert!(err.contains("Ran 13 tests"), "{err}");
 }
 
 #[test]
 fn bridge_records_are_accepted_by_the_stream() {
-    let gen = "import scfuse_bridge as b, math\n\
+    // The UWB half as the bridge reads it from the Pozyx MQTT stream, the USB tag's
+    // records being the same `uwb_record`.
+    let gen = "import scfuse_bridge as b, json, math\n\
                vo = b.VoRecorder()\n\
+               tag = b.MqttTag(tag='30331')\n\
                for k in range(50):\n\
                \x20   t = k * 0.02\n\
-               \x20   print(b.encode(b.uwb_record(t, 1000 + k, 0, 1000)).decode())\n\
+               \x20   u = {'tagId': '30331', 'timestamp': 1.6e9 + t, 'success': True,\n\
+               \x20        'data': {'coordinates': {'x': 1000 + k, 'y': 0, 'z': 1000}}}\n\
+               \x20   (r,) = tag.records(json.dumps([u]), t)\n\
+               \x20   print(b.encode(r).decode())\n\
                \x20   print(b.encode(vo.record(t + 0.001, (0.0, 0.0, -0.001 * k), (1.0, 0.0, 0.0, 0.0), 3)).decode())\n";
     let o = Command::new("python3")
         .args(["-c", gen])

@@ -106,13 +106,15 @@ pub fn json_error_text(e: &serde_json::Error) -> String {
 }
 
 /// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`,
-/// `samples`, `lines`, `events`, `stops`), that word in the singular when `n` is 1: "1 time
+/// `samples`, `lines`, `events`, `stops`, `updates`), that word in the singular when `n` is 1: "1 time
 /// out of order", "2 times out of order". A phrase of another first word is kept as it is
 /// ("2 fewer than three ranges").
 pub fn counted(n: usize, phrase: &str) -> String {
     let (first, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
     let word = match first {
-        "rows" | "times" | "ranges" | "samples" | "lines" | "events" | "stops" if n == 1 => {
+        "rows" | "times" | "ranges" | "samples" | "lines" | "events" | "stops" | "updates"
+            if n == 1 =>
+        {
             &first[..first.len() - 1]
         }
         _ => first,

@@ -1,4 +1,5 @@
-//! The Pozyx tag export (`id;x;y;z;time`): SPEC §13 `import pozyx`.
+//! The Pozyx tag export (`id;x;y;z;time`) and a recording of the Pozyx MQTT positioning
+//! stream: SPEC §13 `import pozyx`.
 
 use std::collections::BTreeMap;
 
@@ -6,13 +7,46 @@ use super::{field_column, in_order, parse_time, Report};
 use crate::error::{quote, Error};
 use crate::types::{is_length, p2, UwbSample};
 
-/// Pozyx tag log as the Pozyx tools export it: `id;x;y;z;time`, semicolon-separated, mm,
-/// wall-clock time, several tags in one file. Without `tag`, the tag with most rows is taken
-/// (and named in the report). `t_s` counts from the first record of the chosen tag. The
-/// fewest rows that put the times out of order are dropped and counted
+/// A position update of one tag, as read from either Pozyx format.
+struct Fix {
+    tag: String,
+    x: f64,
+    y: f64,
+    z: Option<f64>,
+    t: f64,
+}
+
+/// Pozyx tag log, in either of the two forms the Pozyx tools write:
+///
+/// - the tag export, `id;x;y;z;time`: semicolon-separated, mm, wall-clock time;
+/// - the MQTT positioning stream (Pozyx Creator and Enterprise, topic `tags`) as recorded,
+///   one packet a line: a JSON array of tag updates `{"tagId", "timestamp" (UNIX s),
+///   "success", "data": {"coordinates": {"x", "y", "z"}}}` (mm), as `mosquitto_sub`
+///   writes them, with or without a text before the packet (`mosquitto_sub -v`'s topic, a
+///   script's "Positioning update:"), an update without a position counted, not read.
+///
+/// Several tags may share one file. Without `tag`, the tag with most fixes is taken (and
+/// named in the report). `t_s` counts from the first fix of the chosen tag. The fewest rows
+/// that put the times out of order are dropped and counted
 /// ([`keep_in_order`](super::keep_in_order)).
 pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample>, Report), Error> {
-    let mut rows: Vec<(String, f64, f64, f64, f64, usize)> = Vec::new();
+    let mut report = Report::default();
+    let first = text
+        .lines()
+        .map(|l| l.trim().trim_start_matches('\u{feff}'))
+        .find(|l| !l.is_empty() && !l.starts_with('#'));
+    let (fixes, unit) = match first {
+        Some(l) if !l.contains(';') && text.contains("\"tagId\"") => {
+            (mqtt_fixes(file, text, tag, &mut report)?, "updates")
+        }
+        _ => (export_fixes(file, text, &mut report)?, "rows"),
+    };
+    choose(file, fixes, tag, report, unit)
+}
+
+/// The rows of a tag export, `id;x;y;z;time` ([`pozyx`]).
+fn export_fixes(file: &str, text: &str, report: &mut Report) -> Result<Vec<Fix>, Error> {
+    let mut rows = Vec::new();
     let mut header = None;
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
@@ -31,10 +65,7 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
                         file,
                         line_no,
                         1,
-                        format!(
-                            "expected the Pozyx header id;x;y;z;time, found {}",
-                            quote(line)
-                        ),
+                        format!("expected {EITHER}, found {}", quote(line)),
                     ))
                 }
             }
@@ -77,31 +108,295 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
                 ),
             )
         })?;
-        rows.push((
-            f[h[0]].to_string(),
-            num(h[1], "x")?,
-            num(h[2], "y")?,
-            num(h[3], "z")?,
+        rows.push(Fix {
+            tag: f[h[0]].to_string(),
+            x: num(h[1], "x")?,
+            y: num(h[2], "y")?,
+            z: Some(num(h[3], "z")?),
             t,
-            line_no,
-        ));
+        });
     }
     if header.is_none() {
         return Err(Error::parse(
             file,
             1,
             1,
-            "expected the Pozyx header id;x;y;z;time, found an empty file",
+            format!("expected {EITHER}, found an empty file"),
         ));
     }
-    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    for r in &rows {
-        *counts.entry(r.0.as_str()).or_default() += 1;
+    report.rows = rows.len();
+    Ok(rows)
+}
+
+/// What [`pozyx`] reads, said where a file is neither.
+const EITHER: &str =
+    "the Pozyx header id;x;y;z;time or the Pozyx MQTT stream's packets ([{\"tagId\": …}])";
+
+/// The reason an update of the MQTT stream without a position is dropped under.
+const FAILED: &str = "updates without a position (success false)";
+
+/// The updates of a recorded Pozyx MQTT positioning stream ([`pozyx`]): one packet a
+/// line, a JSON array of updates (or one update, the array's brackets left out), from the
+/// line's first `[` or `{` on. An update is read by its `tagId` (a string or a number),
+/// `timestamp` (UNIX seconds), `success` and `data.coordinates` (`x`, `y` in mm; `z` if a
+/// number); its other keys (the tag's sensors, the anchors heard, the metrics) are not
+/// read. Updates with `success` false (or none, and no coordinates) hold no position:
+/// those of `tag` (or of the tag taken) are dropped and counted, with their `errorCode`s
+/// in a note. Lines with no `[` or `{` (a subscriber's own messages) are counted and
+/// skipped. A malformed packet, or an update without one of the keys read, is an error at
+/// its line and column.
+fn mqtt_fixes(
+    file: &str,
+    text: &str,
+    tag: Option<&str>,
+    report: &mut Report,
+) -> Result<Vec<Fix>, Error> {
+    use serde_json::Value;
+    let mut fixes = Vec::new();
+    // Updates without a position, by tag, and their error codes by tag.
+    let mut failed: BTreeMap<String, usize> = BTreeMap::new();
+    let mut codes: BTreeMap<String, BTreeMap<String, usize>> = BTreeMap::new();
+    let mut other_lines = (0usize, None);
+    for (k, raw) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let line = raw.trim_end().trim_start_matches('\u{feff}');
+        let Some(start) = line.find(['[', '{']) else {
+            if !line.trim().is_empty() {
+                other_lines.0 += 1;
+                other_lines.1.get_or_insert((line_no, line));
+            }
+            continue;
+        };
+        let lead = line[..start].chars().count();
+        let packet = &line[start..];
+        let v: Value = serde_json::from_str(packet).map_err(|e| {
+            let why = if e.is_eof() {
+                "the line ends inside it (cut off, or a packet over several lines?)".to_string()
+            } else {
+                crate::error::json_error_text(&e)
+            };
+            Error::parse(
+                file,
+                line_no,
+                lead + e.column().max(1),
+                format!("expected a Pozyx MQTT packet, one a line: {why}"),
+            )
+        })?;
+        let updates = match v {
+            Value::Array(a) => a,
+            o @ Value::Object(_) => vec![o],
+            other => {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    lead + 1,
+                    format!(
+                        "expected a JSON array of tag updates, found {}",
+                        quote(&other.to_string())
+                    ),
+                ))
+            }
+        };
+        // Where a key is in the line (its first quote; the packet's start if absent).
+        let at = |key: &str| {
+            lead + packet
+                .find(&format!("\"{key}\""))
+                .map_or(0, |b| packet[..b].chars().count())
+                + 1
+        };
+        let found = |v: Option<&Value>| match v {
+            None => "nothing".to_string(),
+            Some(Value::String(s)) => quote(s),
+            Some(other) => quote(&other.to_string()),
+        };
+        for u in &updates {
+            let Some(o) = u.as_object() else {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    lead + 1,
+                    format!(
+                        "expected a tag update (a JSON object), found {}",
+                        found(Some(u))
+                    ),
+                ));
+            };
+            let id = match o.get("tagId") {
+                Some(Value::String(s)) => s.clone(),
+                Some(Value::Number(n)) => n.to_string(),
+                v => {
+                    return Err(Error::parse(
+                        file,
+                        line_no,
+                        at("tagId"),
+                        format!("key tagId: expected the tag's id, found {}", found(v)),
+                    ))
+                }
+            };
+            let coordinates = o
+                .get("data")
+                .and_then(|d| d.get("coordinates"))
+                .filter(|c| !c.is_null());
+            let success = match o.get("success") {
+                Some(Value::Bool(b)) => *b,
+                Some(Value::String(s)) if s.eq_ignore_ascii_case("true") => true,
+                Some(Value::String(s)) if s.eq_ignore_ascii_case("false") => false,
+                None => coordinates.is_some(),
+                v => {
+                    return Err(Error::parse(
+                        file,
+                        line_no,
+                        at("success"),
+                        format!("key success: expected true or false, found {}", found(v)),
+                    ))
+                }
+            };
+            let t = o
+                .get("timestamp")
+                .and_then(Value::as_f64)
+                .filter(|t| t.is_finite());
+            let Some(t) = t else {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    at("timestamp"),
+                    format!(
+                        "key timestamp: expected the time in UNIX seconds, found {}",
+                        found(o.get("timestamp"))
+                    ),
+                ));
+            };
+            if !success {
+                *failed.entry(id.clone()).or_default() += 1;
+                if let Some(c) = o.get("errorCode").filter(|c| !c.is_null()) {
+                    let c = c.as_str().map_or_else(|| c.to_string(), str::to_string);
+                    *codes.entry(id).or_default().entry(c).or_default() += 1;
+                }
+                continue;
+            }
+            let Some(c) = coordinates else {
+                return Err(Error::parse(
+                    file,
+                    line_no,
+                    at("data"),
+                    "key data.coordinates: expected the position of an update whose success \
+                     is true, found nothing",
+                ));
+            };
+            let num = |name: &str| -> Result<Option<f64>, Error> {
+                let v = c.get(name).filter(|v| !v.is_null());
+                let fail = |message| Error::parse(file, line_no, at("coordinates"), message);
+                match v.map(|v| v.as_f64().filter(|x| x.is_finite())) {
+                    None => Ok(None),
+                    Some(Some(x)) if !is_length(x) => Err(fail(crate::csv::beyond_bound(
+                        &format!("data.coordinates.{name}"),
+                        &x.to_string(),
+                    ))),
+                    Some(Some(x)) => Ok(Some(x)),
+                    Some(None) => Err(fail(format!(
+                        "key data.coordinates.{name}: expected a finite number (mm), found {}",
+                        found(v)
+                    ))),
+                }
+            };
+            let need = |name: &str| {
+                num(name)?.ok_or_else(|| {
+                    Error::parse(
+                        file,
+                        line_no,
+                        at("coordinates"),
+                        format!(
+                            "key data.coordinates.{name}: expected a number (mm), found nothing"
+                        ),
+                    )
+                })
+            };
+            fixes.push(Fix {
+                tag: id,
+                x: need("x")?,
+                y: need("y")?,
+                z: num("z")?,
+                t,
+            });
+        }
+        report.rows += updates.len();
     }
-    let mut report = Report {
-        rows: rows.len(),
-        ..Report::default()
+    if let (n, Some((line_no, line))) = other_lines {
+        report.notes.push(format!(
+            "{} holding no packet skipped (the first, line {line_no}: {})",
+            crate::error::counted(n, "lines"),
+            quote(line)
+        ));
+    }
+    if fixes.is_empty() {
+        let n: usize = failed.values().sum();
+        return Err(Error::parse(
+            file,
+            1,
+            1,
+            format!(
+                "expected a Pozyx update with a position, found none ({} without one)",
+                crate::error::counted(n, "updates")
+            ),
+        ));
+    }
+    // The tag whose failures count: the one asked for, else the one `choose` will take.
+    let counts = tag_counts(&fixes);
+    let mine = match tag {
+        Some(t) => {
+            if !counts.contains_key(t) && failed.contains_key(t) {
+                return Err(Error::Invalid(format!(
+                    "{file}: tag {} has no update with a position ({} without one)",
+                    quote(t),
+                    crate::error::counted(failed[t], "updates")
+                )));
+            }
+            t
+        }
+        None => most(&counts).map_or("", |(t, _)| t),
     };
+    for (id, n) in &failed {
+        if id == mine {
+            report.add(FAILED, *n);
+            if let Some(c) = codes.get(id) {
+                let list: Vec<String> = c.iter().map(|(c, n)| format!("{c} {n}")).collect();
+                report.notes.push(format!(
+                    "tag {id}: updates without a position by errorCode: {}",
+                    list.join(", ")
+                ));
+            }
+        } else {
+            report.add(&format!("updates of other tag {id}"), *n);
+        }
+    }
+    Ok(fixes)
+}
+
+/// The fixes of each tag.
+fn tag_counts(fixes: &[Fix]) -> BTreeMap<&str, usize> {
+    let mut counts = BTreeMap::new();
+    for f in fixes {
+        *counts.entry(f.tag.as_str()).or_default() += 1;
+    }
+    counts
+}
+
+/// The tag of most fixes, and how many (of those tied, the last by name).
+fn most<'a>(counts: &BTreeMap<&'a str, usize>) -> Option<(&'a str, usize)> {
+    counts.iter().map(|(&t, &n)| (t, n)).max_by_key(|&(_, n)| n)
+}
+
+/// The samples of `tag` (or of the tag of most fixes) among `fixes`, in order from their
+/// first ([`pozyx`]); the fixes of the other tags are counted as `unit` ("rows",
+/// "updates") of other tags.
+fn choose(
+    file: &str,
+    fixes: Vec<Fix>,
+    tag: Option<&str>,
+    mut report: Report,
+    unit: &str,
+) -> Result<(Vec<UwbSample>, Report), Error> {
+    let counts = tag_counts(&fixes);
     let chosen = match tag {
         Some(t) => {
             if !counts.contains_key(t) {
@@ -115,38 +410,35 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
             t.to_string()
         }
         None => {
-            let best = counts
-                .iter()
-                .max_by_key(|(_, &n)| n)
-                .map(|(t, _)| t.to_string());
-            let best = best.ok_or_else(|| Error::parse(file, 2, 1, crate::csv::NO_DATA_ROWS))?;
+            let (best, n) =
+                most(&counts).ok_or_else(|| Error::parse(file, 2, 1, crate::csv::NO_DATA_ROWS))?;
             if counts.len() > 1 {
                 report.notes.push(format!(
-                    "{} tags in the file; took {best} ({} rows); choose with --tag",
+                    "{} tags in the file; took {best} ({}); choose with --tag",
                     counts.len(),
-                    counts[best.as_str()]
+                    crate::error::counted(n, unit)
                 ));
             }
-            best
+            best.to_string()
         }
     };
-    let mine = rows.iter().filter(|r| r.0 == chosen).collect();
-    let mut out = Vec::new();
-    let mut t0 = None;
-    for (_, x, y, z, t, _) in in_order(mine, |r| r.4, &mut report) {
-        let base = *t0.get_or_insert(*t);
-        report.t0_abs = Some(base);
-        out.push(UwbSample {
-            t_s: t - base,
-            p_world_mm: p2(*x, *y),
-            z_mm: Some(*z),
-            quality: None,
-        });
-    }
     for (id, n) in &counts {
         if *id != chosen {
-            report.add(&format!("rows of other tag {id}"), *n);
+            report.add(&format!("{unit} of other tag {id}"), *n);
         }
+    }
+    let mine = fixes.iter().filter(|f| f.tag == chosen).collect();
+    let mut out = Vec::new();
+    let mut t0 = None;
+    for f in in_order(mine, |f| f.t, &mut report) {
+        let base = *t0.get_or_insert(f.t);
+        report.t0_abs = Some(base);
+        out.push(UwbSample {
+            t_s: f.t - base,
+            p_world_mm: p2(f.x, f.y),
+            z_mm: f.z,
+            quality: None,
+        });
     }
     Ok((out, report))
 }
@@ -221,5 +513,187 @@ mod tests {
         let back = "id;x;y;z;time\n0x6733;1;1;0;2019-05-16 10:24:07.000\n0x6733;2;2;0;2019-05-16 10:24:06.000\n";
         let (u, r) = pozyx("p.csv", back, None).expect("import");
         assert_eq!((u.len(), r.n_dropped()), (1, 1));
+    }
+
+    /// One update of the MQTT positioning stream, laid out as Pozyx documents it (the
+    /// version, the tag, the time, then the data: the tag's sensors, the anchors heard, the
+    /// position and the metrics).
+    fn update(tag: &str, t: f64, xyz: Option<(f64, f64, f64)>) -> String {
+        let tail = match xyz {
+            Some((x, y, z)) => format!(
+                "\"coordinates\":{{\"x\":{x},\"y\":{y},\"z\":{z}}},\"metrics\":{{\"latency\":28,\
+                 \"rates\":{{\"success\":9.8,\"update\":10.1,\"packetLoss\":0}}}}}},\"success\":true}}"
+            ),
+            None => "\"metrics\":{\"latency\":31}},\"success\":false,\"errorCode\":\"E1\"}"
+                .to_string(),
+        };
+        format!(
+            "{{\"version\":\"2.0\",\"tagId\":\"{tag}\",\"timestamp\":{t},\"data\":{{\"tagData\":\
+             {{\"blinkIndex\":127,\"acceleration\":{{\"x\":-12,\"y\":69,\"z\":949}}}},\
+             \"anchorData\":[{{\"tagId\":\"{tag}\",\"anchorId\":\"28205\",\"rss\":-82.12}}],{tail}"
+        )
+    }
+
+    /// A recorded MQTT stream: the subscriber's own messages, packets of one update with a
+    /// topic or a script's words before them, a failed update, another tag's updates, a
+    /// batched packet of two, a number as the tag's id, a time out of order.
+    fn recording() -> String {
+        let t0 = 1_615_984_968.807_171_8;
+        let p = |tag: &str, dt: f64, xyz| update(tag, t0 + dt, xyz);
+        [
+            "Connection Accepted.".to_string(),
+            "Subscribed to topic!".to_string(),
+            format!("[{}]", p("30331", 0.0, Some((1995.0, 946.0, 552.0)))),
+            format!(
+                "tags/30331 [{}]",
+                p("30331", 0.1, Some((1981.0, 961.0, 0.0)))
+            ),
+            format!("[{}]", p("30332", 0.12, Some((5.0, 6.0, 7.0)))),
+            format!("Positioning update: [{}]", p("30331", 0.2, None)),
+            format!(
+                "[{},{}]",
+                p("30331", 0.3, Some((2247.5, 926.0, 0.0))),
+                p("30331", 0.25, Some((9999.0, 9999.0, 0.0)))
+            ),
+            String::new(),
+            format!("[{}]", p("30331", 0.4, Some((1997.0, 955.0, 0.0))))
+                .replace("\"tagId\":\"30331\"", "\"tagId\":30331"),
+        ]
+        .join("\n")
+    }
+
+    #[test]
+    fn a_recorded_mqtt_stream_imports_as_the_tag_export_of_the_same_fixes() {
+        let (u, r) = pozyx("tags.json", &recording(), None).expect("import");
+        let got: Vec<(f64, f64, f64, Option<f64>)> = (u.iter())
+            .map(|s| {
+                let t = (s.t_s * 1e3).round() / 1e3;
+                (t, s.p_world_mm.x, s.p_world_mm.y, s.z_mm)
+            })
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (0.0, 1995.0, 946.0, Some(552.0)),
+                (0.1, 1981.0, 961.0, Some(0.0)),
+                (0.3, 2247.5, 926.0, Some(0.0)),
+                (0.4, 1997.0, 955.0, Some(0.0)),
+            ]
+        );
+        assert_eq!(r.t0_abs, Some(1_615_984_968.807_171_8));
+        assert_eq!(r.rows, 7, "updates read, of every tag");
+        assert_eq!(
+            r.dropped_text(),
+            "1 time out of order, 1 update of other tag 30332, \
+             1 update without a position (success false)"
+        );
+        assert_eq!(
+            r.notes,
+            [
+                "2 lines holding no packet skipped (the first, line 1: \"Connection Accepted.\")",
+                "tag 30331: updates without a position by errorCode: E1 1",
+                "2 tags in the file; took 30331 (5 updates); choose with --tag",
+            ]
+        );
+        // The same fixes as the tag export writes them, wall-clock time to the millisecond.
+        let export = "id;x;y;z;time\n30331;1995;946;552;2021-03-17 12:42:48.807\n\
+                      30331;1981;961;0;2021-03-17 12:42:48.907\n\
+                      30331;2247.5;926;0;2021-03-17 12:42:49.107\n\
+                      30331;1997;955;0;2021-03-17 12:42:49.207\n";
+        let (e, _) = pozyx("p.csv", export, None).expect("export");
+        assert_eq!(e.len(), u.len());
+        for (a, b) in e.iter().zip(&u) {
+            assert!((a.t_s - b.t_s).abs() < 1e-3, "{} {}", a.t_s, b.t_s);
+            assert_eq!((a.p_world_mm, a.z_mm), (b.p_world_mm, b.z_mm));
+        }
+        let (other, r) = pozyx("tags.json", &recording(), Some("30332")).expect("other tag");
+        assert_eq!(other.len(), 1);
+        assert_eq!(
+            r.dropped_text(),
+            "6 updates of other tag 30331",
+            "its fixes and its failure"
+        );
+    }
+
+    #[test]
+    fn a_malformed_mqtt_packet_is_refused_at_its_line_and_column() {
+        let good = format!("[{}]\n", update("7", 1.5e9, Some((1.0, 2.0, 3.0))));
+        let err = |text: &str| pozyx("tags.json", text, None).unwrap_err().to_string();
+        let cut = &good[..60];
+        assert_eq!(
+            err(&format!("{good}{cut}\n")),
+            "tags.json:2:60: expected a Pozyx MQTT packet, one a line: the line ends inside it \
+             (cut off, or a packet over several lines?)"
+        );
+        let e = err(&format!("{good}tags/7 {cut}\n"));
+        assert!(
+            e.starts_with("tags.json:2:67: expected a Pozyx MQTT packet"),
+            "{e}"
+        );
+        let e = err(&good.replace("\"timestamp\":1500000000", "\"timestamp\":\"noon\""));
+        assert_eq!(
+            e,
+            "tags.json:1:31: key timestamp: expected the time in UNIX seconds, found \"noon\""
+        );
+        let e = err(&good.replace("\"x\":1,", "\"x\":\"1\","));
+        assert!(
+            e.starts_with("tags.json:1:")
+                && e.ends_with(
+                    "key data.coordinates.x: expected a finite number (mm), found \"1\""
+                ),
+            "{e}"
+        );
+        let e = err(&good.replace("\"y\":2,", ""));
+        assert!(
+            e.ends_with("key data.coordinates.y: expected a number (mm), found nothing"),
+            "{e}"
+        );
+        let e = err(&good.replace("\"x\":1,", "\"x\":3.4028235e38,"));
+        assert!(e.contains("a logger's value for a failed fix?"), "{e}");
+        let e = err(&good.replace("\"tagId\":\"7\"", "\"tagId\":null"));
+        assert_eq!(
+            e,
+            "tags.json:1:19: key tagId: expected the tag's id, found \"null\""
+        );
+        let e = err(&good.replace("\"success\":true", "\"success\":1"));
+        assert!(
+            e.ends_with("key success: expected true or false, found \"1\""),
+            "{e}"
+        );
+        let no_position = good.replace(
+            &good[good.find("\"coordinates\"").unwrap()..good.find("\"metrics\"").unwrap()],
+            "",
+        );
+        let e = err(&no_position);
+        assert!(
+            e.contains("key data.coordinates: expected the position"),
+            "{e}"
+        );
+        let e = err("[1, 2]\n\"tagId\"\n");
+        assert_eq!(
+            e,
+            "tags.json:1:1: expected a tag update (a JSON object), found \"1\""
+        );
+        // No fix at all, or none of the tag asked for: said, not an empty file written.
+        let failed = format!("[{}]\n", update("7", 1.5e9, None));
+        assert_eq!(
+            err(&failed),
+            "tags.json:1:1: expected a Pozyx update with a position, found none \
+             (1 update without one)"
+        );
+        let both = format!("{good}[{}]\n", update("8", 1.5e9, None));
+        assert_eq!(
+            pozyx("tags.json", &both, Some("8"))
+                .unwrap_err()
+                .to_string(),
+            "tags.json: tag \"8\" has no update with a position (1 update without one)"
+        );
+        // Neither form: both are named.
+        let e = pozyx("p.txt", "hello\n", None).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "p.txt:1:1: expected the Pozyx header id;x;y;z;time or the Pozyx MQTT stream's \
+             packets ([{\"tagId\": …}]), found \"hello\""
+        );
     }
 }
