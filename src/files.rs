@@ -25,17 +25,22 @@ pub fn take_stdin() -> Result<()> {
 
 /// Reads a file as UTF-8 text (`-` is standard input, [`take_stdin`]).
 pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bytes(path)?;
+    Ok(scfuse_core::csv::utf8(&path.display().to_string(), &bytes)?.to_string())
+}
+
+/// The bytes of a file (`-`: standard input, once).
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     let name = path.display().to_string();
-    let bytes = if name == "-" {
+    if name == "-" {
         take_stdin()?;
         let mut b = Vec::new();
         std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
             .context("reading standard input")?;
-        b
+        Ok(b)
     } else {
-        std::fs::read(path).with_context(|| format!("{name}: cannot read"))?
-    };
-    Ok(scfuse_core::csv::utf8(&name, &bytes)?.to_string())
+        std::fs::read(path).with_context(|| format!("{name}: cannot read"))
+    }
 }
 
 fn named<T>(path: &Path, f: impl FnOnce(&str, &str) -> Result<T, scfuse_core::Error>) -> Result<T> {

@@ -21,6 +21,9 @@ enum Format {
     Odometry,
     /// Any CSV with a column mapping.
     Csv,
+    /// A ROS 1 bag (`rosbag record`, or librealsense's recorder): the positions or poses
+    /// of one topic (`--topic`); see the README.
+    Bag,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -102,9 +105,13 @@ pub struct Args {
     /// such a covariance is an error.
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     linear_accel_cov: Option<f64>,
-    /// CSV: what the file holds (default: uwb).
+    /// CSV, bag: what the file (the topic) holds (CSV default: uwb; bag default: vo for an
+    /// odometry or a transform, uwb for a point, to be given for a pose).
     #[arg(long, value_enum)]
     kind: Option<KindArg>,
+    /// Bag: the topic to read (default: the bag's one topic of a type read).
+    #[arg(long)]
+    topic: Option<String>,
     /// CSV: take SPEC column NAME (with its unit suffix) from the file's column COL; a stamp
     /// split in whole seconds and nanoseconds (ROS 2) maps as `t_sec` and `t_nanosec`.
     #[arg(long = "map", value_name = "NAME=COL")]
@@ -154,6 +161,9 @@ fn refuse_unread(a: &Args) -> Result<()> {
     let ranges = f == Format::Ranges;
     let wide = ranges && layout == Layout::Wide;
     let csv = f == Format::Csv;
+    let bag = f == Format::Bag;
+    let t265 = f == Format::T265;
+    let by_t265_bag = "`import t265` and `import bag`";
     let (by_ranges, by_wide, by_csv) = (
         "`import ranges`",
         "`import ranges --layout wide`",
@@ -183,25 +193,21 @@ fn refuse_unread(a: &Args) -> Result<()> {
             ranges && !wide,
             "`import ranges --layout sequential`",
         ),
-        (
-            "--jump-mm",
-            a.jump_mm.is_some(),
-            f == Format::T265,
-            "`import t265`",
-        ),
-        (
-            "--pose",
-            a.pose.is_some(),
-            f == Format::T265,
-            "`import t265`",
-        ),
+        ("--jump-mm", a.jump_mm.is_some(), t265 || bag, by_t265_bag),
+        ("--pose", a.pose.is_some(), t265, "`import t265`"),
         (
             "--linear-accel-cov",
             a.linear_accel_cov.is_some(),
-            f == Format::T265,
-            "`import t265`",
+            t265 || bag,
+            by_t265_bag,
         ),
-        ("--kind", a.kind.is_some(), csv, by_csv),
+        (
+            "--kind",
+            a.kind.is_some(),
+            csv || bag,
+            "`import csv` and `import bag`",
+        ),
+        ("--topic", a.topic.is_some(), bag, "`import bag`"),
         ("--map", !a.map.is_empty(), csv, by_csv),
         ("--delimiter", a.delimiter.is_some(), csv, by_csv),
         ("--no-header", a.no_header, csv, by_csv),
@@ -242,6 +248,14 @@ fn refuse_bad_values(a: &Args) -> Result<()> {
     }
 }
 
+/// The core's kind of a log.
+fn log_kind(k: KindArg) -> LogKind {
+    match k {
+        KindArg::Uwb => LogKind::Uwb,
+        KindArg::Vo => LogKind::Vo,
+    }
+}
+
 /// The options of `import t265`.
 fn t265_options(a: &Args) -> import::T265Options {
     let d = import::T265Options::default();
@@ -259,7 +273,12 @@ pub fn run(a: Args) -> Result<()> {
     inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
     crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;
     let name = a.input.display().to_string();
-    let text = crate::files::read_text(&a.input)?;
+    // A bag is binary; every other format is text.
+    let (bytes, text) = if a.format == Format::Bag {
+        (crate::files::read_bytes(&a.input)?, String::new())
+    } else {
+        (Vec::new(), crate::files::read_text(&a.input)?)
+    };
     let t0 = match &a.t0 {
         None => None,
         Some(s) => Some(import::parse_time(s).ok_or_else(|| {
@@ -331,10 +350,7 @@ pub fn run(a: Args) -> Result<()> {
                 };
                 map.push((to.trim().to_string(), from.trim().to_string()));
             }
-            let kind = match a.kind.unwrap_or(KindArg::Uwb) {
-                KindArg::Uwb => LogKind::Uwb,
-                KindArg::Vo => LogKind::Vo,
-            };
+            let kind = log_kind(a.kind.unwrap_or(KindArg::Uwb));
             let (s, r) = import::csv_log(
                 &name,
                 &text,
@@ -345,6 +361,21 @@ pub fn run(a: Args) -> Result<()> {
                     header: !a.no_header,
                 },
             )?;
+            match s {
+                Samples::Uwb(u) => uwb = Some(u),
+                Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),
+            }
+            r
+        }
+        Format::Bag => {
+            let d = import::BagOptions::default();
+            let opt = import::BagOptions {
+                topic: a.topic.clone(),
+                kind: a.kind.map(log_kind),
+                jump_mm: a.jump_mm.unwrap_or(d.jump_mm),
+                linear_accel_cov: a.linear_accel_cov,
+            };
+            let (s, r) = import::bag(&name, &bytes, &opt)?;
             match s {
                 Samples::Uwb(u) => uwb = Some(u),
                 Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),

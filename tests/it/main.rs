@@ -7,6 +7,7 @@ mod flight;
 
 mod alignment;
 mod bad_input;
+mod bag;
 mod bridge;
 mod cli;
 mod demo;

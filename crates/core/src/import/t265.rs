@@ -364,15 +364,12 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
         Spec::opt(ROS_COVARIANCE, Kind::Number),
     ];
     let lac = opt.linear_accel_cov.unwrap_or(LINEAR_ACCEL_COV);
-    let mut out: Vec<VoSample> = Vec::new();
     let mut report = Report::default();
     if let Some((_, message)) = &ros2 {
         report.notes.push(format!(
             "read as `ros2 topic echo --csv` of a {message} (its number of fields a line)"
         ));
     }
-    /// Time, translation (m), quaternion (w, x, y, z) and confidence of a row, checked.
-    type Pose = (f64, [f64; 3], [f64; 4], Option<f64>);
     let mut poses: Vec<Pose> = Vec::new();
     // Rows of other topics, and the first covariance not of realsense-ros's form (line,
     // text) where none was asked for.
@@ -452,10 +449,31 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
             ));
         }
     }
+    let out = sessions(poses, planar, jump_mm, &mut report);
+    Ok((out, report))
+}
+
+/// A pose's translation (m) and quaternion (w, x, y, z) mapped to the plane: (x_mm, y_mm,
+/// z_mm, yaw_rad) ([`t265_planar`], [`ros_planar`]).
+pub(super) type Planar = fn([f64; 3], [f64; 4]) -> (f64, f64, f64, f64);
+
+/// Time, translation (m), quaternion (w, x, y, z) and tracker confidence of a pose.
+pub(super) type Pose = (f64, [f64; 3], [f64; 4], Option<f64>);
+
+/// The VO samples of `poses` mapped to the plane by `planar`, without the fewest that put
+/// their times out of order, `t_s` from the first: a jump between two poses larger than
+/// `jump_mm` is a relocalisation and starts a new session (`reset` + 1), said in `report`.
+pub(super) fn sessions(
+    poses: Vec<Pose>,
+    planar: Planar,
+    jump_mm: f64,
+    report: &mut Report,
+) -> Vec<VoSample> {
+    let mut out = Vec::with_capacity(poses.len());
     let mut reset = 0i64;
     let mut last: Option<[f64; 3]> = None;
     let mut t0 = None;
-    for (t, tr, q, conf) in in_order(poses, |p| p.0, &mut report) {
+    for (t, tr, q, conf) in in_order(poses, |p| p.0, report) {
         if let Some(pl) = last {
             let d = ((tr[0] - pl[0]).powi(2) + (tr[1] - pl[1]).powi(2) + (tr[2] - pl[2]).powi(2))
                 .sqrt()
@@ -484,7 +502,7 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
             reset + 1
         ));
     }
-    Ok((out, report))
+    out
 }
 
 #[cfg(test)]

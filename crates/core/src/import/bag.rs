@@ -1,0 +1,716 @@
+//! ROS 1 bags (format 2.0, as `rosbag record` and librealsense's recorder write them): the
+//! positions or poses of one topic, beyond SPEC §13's `import` formats.
+//!
+//! A bag is a sequence of records, each a header of `name=value` fields and a data block
+//! (<http://wiki.ros.org/Bags/Format/2.0>). Messages sit in chunks, stored as they are or
+//! compressed (LZ4 frames or bzip2); each chunk holds the connection records (topic,
+//! message type) its messages refer to. The reader walks the records in file order and
+//! decodes only the messages of the pose types below, so a bag of images costs their
+//! decompression, not their decoding.
+
+use std::collections::BTreeMap;
+use std::io::Read;
+
+use super::t265::{realsense_ros_confidence, ros_planar, sessions, t265_planar, Pose};
+use super::{in_order, refused, InvalidOption, LogKind, Report, Samples};
+use crate::error::{counted, quote, Error};
+use crate::io::VoLog;
+use crate::types::{is_length, p2, UwbSample};
+
+/// How [`bag`] reads a bag.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagOptions {
+    /// The topic to read. `None`: the bag's one topic of a type read ([`BAG_TYPES`]), an
+    /// error naming them where it has several.
+    pub topic: Option<String>,
+    /// What the topic holds. `None`: VO for an odometry or a transform, UWB for a point;
+    /// a pose (`PoseStamped`, `PoseWithCovarianceStamped`) must be told.
+    pub kind: Option<LogKind>,
+    /// VO: a jump between two poses larger than this (mm) is a relocalisation and starts
+    /// a new session (as [`t265`](fn@super::t265) reads one).
+    pub jump_mm: f64,
+    /// VO from a `nav_msgs/Odometry`: realsense-ros's `linear_accel_cov`, by which the
+    /// tracker confidence is read from the pose covariance
+    /// ([`T265Options::linear_accel_cov`](super::T265Options::linear_accel_cov)).
+    pub linear_accel_cov: Option<f64>,
+}
+
+impl Default for BagOptions {
+    fn default() -> Self {
+        Self {
+            topic: None,
+            kind: None,
+            jump_mm: super::T265Options::default().jump_mm,
+            linear_accel_cov: None,
+        }
+    }
+}
+
+impl BagOptions {
+    /// Refuses options no bag could be read with: a jump or a `linear_accel_cov` that is
+    /// not a positive number.
+    pub fn check(&self) -> Result<(), InvalidOption> {
+        super::T265Options {
+            jump_mm: self.jump_mm,
+            pose: None,
+            linear_accel_cov: self.linear_accel_cov,
+        }
+        .check()
+    }
+}
+
+/// The message types [`bag`] reads, and what each holds by default (`None`: it must be
+/// told).
+pub const BAG_TYPES: [(&str, Option<LogKind>); 7] = [
+    ("nav_msgs/Odometry", Some(LogKind::Vo)),
+    ("geometry_msgs/TransformStamped", Some(LogKind::Vo)),
+    ("geometry_msgs/Transform", Some(LogKind::Vo)),
+    ("geometry_msgs/PoseStamped", None),
+    ("geometry_msgs/PoseWithCovarianceStamped", None),
+    ("geometry_msgs/Pose", None),
+    ("geometry_msgs/PointStamped", Some(LogKind::Uwb)),
+];
+
+/// The bag's first bytes.
+const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
+
+/// The record ops of the format read here.
+const OP_MESSAGE: u8 = 0x02;
+const OP_CHUNK: u8 = 0x05;
+const OP_CONNECTION: u8 = 0x07;
+
+/// A bounds-checked little-endian reader of a byte block, which says where it stands in
+/// the file.
+struct Cursor<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+/// Where a block is in the file: at a byte of it, or inside a chunk's decompressed data.
+#[derive(Clone, Copy)]
+enum Place {
+    File,
+    Chunk(usize),
+}
+
+impl Place {
+    fn at(self, pos: usize) -> String {
+        match self {
+            Place::File => format!("byte {pos}"),
+            Place::Chunk(c) => format!("byte {pos} of the chunk at byte {c}"),
+        }
+    }
+}
+
+impl<'a> Cursor<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let end = self.pos.checked_add(n).filter(|&e| e <= self.b.len())?;
+        let s = &self.b[self.pos..end];
+        self.pos = end;
+        Some(s)
+    }
+
+    fn u32(&mut self) -> Option<u32> {
+        self.take(4)
+            .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+    }
+
+    fn f64(&mut self) -> Option<f64> {
+        let s = self.take(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(s);
+        Some(f64::from_le_bytes(a))
+    }
+
+    fn f64s<const N: usize>(&mut self) -> Option<[f64; N]> {
+        let mut out = [0.0; N];
+        for v in &mut out {
+            *v = self.f64()?;
+        }
+        Some(out)
+    }
+
+    /// A ROS string: its length (u32), then its bytes.
+    fn string(&mut self) -> Option<&'a [u8]> {
+        let n = self.u32()? as usize;
+        self.take(n)
+    }
+
+    /// A ROS `std_msgs/Header`: its stamp (s), the sequence number and frame left.
+    fn header_stamp(&mut self) -> Option<f64> {
+        let _seq = self.u32()?;
+        let (sec, nsec) = (self.u32()?, self.u32()?);
+        self.string()?;
+        Some(f64::from(sec) + f64::from(nsec) * 1e-9)
+    }
+}
+
+/// One record: its header's fields and its data.
+struct Record<'a> {
+    fields: Vec<(&'a [u8], &'a [u8])>,
+    data: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Record<'a> {
+    fn field(&self, name: &str) -> Option<&'a [u8]> {
+        (self.fields.iter())
+            .find(|(n, _)| *n == name.as_bytes())
+            .map(|(_, v)| *v)
+    }
+
+    fn op(&self) -> Option<u8> {
+        self.field("op").and_then(|v| v.first().copied())
+    }
+
+    fn u32_field(&self, name: &str) -> Option<u32> {
+        let v = self.field(name).filter(|v| v.len() == 4)?;
+        Some(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
+    }
+
+    /// The `time` field of a message record: (s, and as written, seconds then
+    /// nanoseconds, to match two records of one time exactly).
+    fn time(&self) -> Option<(f64, u64)> {
+        let v = self.field("time").filter(|v| v.len() == 8)?;
+        let sec = u32::from_le_bytes([v[0], v[1], v[2], v[3]]);
+        let nsec = u32::from_le_bytes([v[4], v[5], v[6], v[7]]);
+        let key = (u64::from(sec) << 32) | u64::from(nsec);
+        Some((f64::from(sec) + f64::from(nsec) * 1e-9, key))
+    }
+}
+
+/// The `name=value` fields of a record header (or of a connection's data).
+fn fields(block: &[u8]) -> Option<Vec<(&[u8], &[u8])>> {
+    let mut c = Cursor { b: block, pos: 0 };
+    let mut out = Vec::new();
+    while c.pos < block.len() {
+        let f = c.string()?;
+        let eq = f.iter().position(|&b| b == b'=')?;
+        out.push((&f[..eq], &f[eq + 1..]));
+    }
+    Some(out)
+}
+
+/// The next record of `c`, `Ok(None)` at the block's end, `Err(at)` where the block ends
+/// inside a record or a header is malformed.
+fn next_record<'a>(c: &mut Cursor<'a>) -> Result<Option<Record<'a>>, usize> {
+    if c.pos == c.b.len() {
+        return Ok(None);
+    }
+    let at = c.pos;
+    let header = c.string().ok_or(at)?;
+    let data = c.string().ok_or(at)?;
+    let fields = fields(header).ok_or(at)?;
+    Ok(Some(Record { fields, data, at }))
+}
+
+/// A message's position (m), orientation (w, x, y, z) if it has one, the stamp of its
+/// header if it has one, and the first term of its pose covariance if it has one.
+struct Decoded {
+    p: [f64; 3],
+    q: Option<[f64; 4]>,
+    stamp: Option<f64>,
+    cov0: Option<f64>,
+}
+
+/// Decodes a message of one of [`BAG_TYPES`] (ROS 1 serialization: little-endian, a
+/// string as its length then its bytes); `None` where the data is too short.
+fn decode(ty: &str, data: &[u8]) -> Option<Decoded> {
+    let mut c = Cursor { b: data, pos: 0 };
+    // geometry_msgs/Quaternion is x, y, z, w.
+    let quat = |c: &mut Cursor| c.f64s::<4>().map(|[x, y, z, w]| [w, x, y, z]);
+    let d = match ty {
+        "nav_msgs/Odometry" => {
+            let stamp = c.header_stamp()?;
+            c.string()?; // child_frame_id
+            let p = c.f64s::<3>()?;
+            let q = quat(&mut c)?;
+            let cov = c.f64s::<36>()?;
+            Decoded {
+                p,
+                q: Some(q),
+                stamp: Some(stamp),
+                cov0: Some(cov[0]),
+            }
+        }
+        "geometry_msgs/TransformStamped" => {
+            let stamp = c.header_stamp()?;
+            c.string()?; // child_frame_id
+            Decoded {
+                p: c.f64s::<3>()?,
+                q: Some(quat(&mut c)?),
+                stamp: Some(stamp),
+                cov0: None,
+            }
+        }
+        "geometry_msgs/Transform" | "geometry_msgs/Pose" => Decoded {
+            p: c.f64s::<3>()?,
+            q: Some(quat(&mut c)?),
+            stamp: None,
+            cov0: None,
+        },
+        "geometry_msgs/PoseStamped" | "geometry_msgs/PoseWithCovarianceStamped" => {
+            let stamp = c.header_stamp()?;
+            let p = c.f64s::<3>()?;
+            let q = quat(&mut c)?;
+            let cov0 = if ty.ends_with("CovarianceStamped") {
+                Some(c.f64s::<36>()?[0])
+            } else {
+                None
+            };
+            Decoded {
+                p,
+                q: Some(q),
+                stamp: Some(stamp),
+                cov0,
+            }
+        }
+        "geometry_msgs/PointStamped" => {
+            let stamp = c.header_stamp()?;
+            Decoded {
+                p: c.f64s::<3>()?,
+                q: None,
+                stamp: Some(stamp),
+                cov0: None,
+            }
+        }
+        _ => return None,
+    };
+    Some(d)
+}
+
+/// A connection: its topic and message type.
+#[derive(Clone)]
+struct Connection {
+    topic: String,
+    ty: String,
+}
+
+/// A message of a type read, as found in the bag: its connection, record time (s), where
+/// it is, and what it decoded to (`None`: too short for its type).
+struct Message {
+    conn: u32,
+    time: f64,
+    time_key: u64,
+    at: String,
+    len: usize,
+    decoded: Option<Decoded>,
+}
+
+/// A message whose connection was not yet known: its connection, record time (s, and as
+/// written), where it is, and its data.
+type Pending = (u32, (f64, u64), String, Vec<u8>);
+
+/// What the walk over a bag's records found.
+#[derive(Default)]
+struct Walk {
+    connections: BTreeMap<u32, Connection>,
+    messages: Vec<Message>,
+    /// Messages by connection, of every type, decoded or not.
+    counts: BTreeMap<u32, usize>,
+    /// Messages whose connection came after them, kept whole to decode at the end.
+    pending: Vec<Pending>,
+    /// The tracker confidences of librealsense's recorder (`diagnostic_msgs/KeyValue`
+    /// messages of key `Tracker Confidence` on a pose's `metadata` topic): connection,
+    /// record time, value.
+    confidences: Vec<(u32, u64, f64)>,
+    /// Where the bag ends inside a record (a recording cut off), if it does.
+    cut: Option<String>,
+}
+
+impl Walk {
+    /// Keeps a message of connection `conn`, of type `ty`, if it is one read.
+    fn message(
+        &mut self,
+        conn: u32,
+        ty: &str,
+        (time, time_key): (f64, u64),
+        at: String,
+        data: &[u8],
+    ) {
+        if read_type(ty) {
+            self.messages.push(Message {
+                conn,
+                time,
+                time_key,
+                at,
+                len: data.len(),
+                decoded: decode(ty, data),
+            });
+        } else if ty == "diagnostic_msgs/KeyValue" {
+            let mut c = Cursor { b: data, pos: 0 };
+            if let (Some(b"Tracker Confidence"), Some(v)) = (c.string(), c.string()) {
+                let v = std::str::from_utf8(v)
+                    .ok()
+                    .and_then(|v| v.trim().parse().ok());
+                if let Some(v) = v.filter(|v: &f64| (0.0..=3.0).contains(v)) {
+                    self.confidences.push((conn, time_key, v));
+                }
+            }
+        }
+    }
+
+    fn record(&mut self, file: &str, r: &Record, place: Place) -> Result<(), Error> {
+        let bad =
+            |what: &str| Error::Invalid(format!("{file}: {}: expected {what}", place.at(r.at)));
+        match r.op() {
+            Some(OP_CONNECTION) => {
+                let conn = r
+                    .u32_field("conn")
+                    .ok_or_else(|| bad("a connection's id"))?;
+                let inner = fields(r.data).ok_or_else(|| bad("a connection's header"))?;
+                let text = |name: &str| {
+                    (inner.iter())
+                        .find(|(n, _)| *n == name.as_bytes())
+                        .map(|(_, v)| String::from_utf8_lossy(v).into_owned())
+                };
+                let topic = r
+                    .field("topic")
+                    .map(|v| String::from_utf8_lossy(v).into_owned())
+                    .or_else(|| text("topic"))
+                    .ok_or_else(|| bad("a connection's topic"))?;
+                let ty = text("type").ok_or_else(|| bad("a connection's message type"))?;
+                self.connections.insert(conn, Connection { topic, ty });
+            }
+            Some(OP_MESSAGE) => {
+                let conn = r
+                    .u32_field("conn")
+                    .ok_or_else(|| bad("a message's connection"))?;
+                let time = r.time().ok_or_else(|| bad("a message's time"))?;
+                *self.counts.entry(conn).or_default() += 1;
+                let at = place.at(r.at);
+                match self.connections.get(&conn).map(|c| c.ty.clone()) {
+                    Some(ty) => self.message(conn, &ty, time, at, r.data),
+                    None => self.pending.push((conn, time, at, r.data.to_vec())),
+                }
+            }
+            Some(OP_CHUNK) => {
+                let compression = r.field("compression").unwrap_or(b"none");
+                let size = r.u32_field("size").map(|s| s as usize);
+                let chunk = decompress(compression, r.data, size)
+                    .map_err(|why| bad(&format!("a chunk that decompresses: {why}")))?;
+                let mut c = Cursor { b: &chunk, pos: 0 };
+                loop {
+                    match next_record(&mut c) {
+                        Ok(Some(inner)) => self.record(file, &inner, Place::Chunk(r.at))?,
+                        Ok(None) => break,
+                        Err(at) => {
+                            return Err(Error::Invalid(format!(
+                                "{file}: {}: expected a record (a header and its data)",
+                                Place::Chunk(r.at).at(at)
+                            )))
+                        }
+                    }
+                }
+            }
+            // The bag header, the index data and the chunk infos: nothing to read.
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// Whether [`bag`] reads messages of type `ty`.
+fn read_type(ty: &str) -> bool {
+    BAG_TYPES.iter().any(|(t, _)| *t == ty)
+}
+
+/// A chunk's data, decompressed.
+fn decompress(how: &[u8], data: &[u8], size: Option<usize>) -> Result<Vec<u8>, String> {
+    let mut out = Vec::with_capacity(size.unwrap_or(data.len()).min(1 << 28));
+    match how {
+        b"none" => return Ok(data.to_vec()),
+        b"lz4" => lz4_flex::frame::FrameDecoder::new(data)
+            .read_to_end(&mut out)
+            .map_err(|e| format!("LZ4: {e}"))?,
+        b"bz2" => bzip2::read::BzDecoder::new(data)
+            .read_to_end(&mut out)
+            .map_err(|e| format!("bzip2: {e}"))?,
+        other => {
+            return Err(format!(
+                "a compression of none, lz4 or bz2, found {}",
+                quote(&String::from_utf8_lossy(other))
+            ))
+        }
+    };
+    if size.is_some_and(|s| s != out.len()) {
+        return Err(format!(
+            "{} bytes, as its header says, found {}",
+            size.unwrap_or_default(),
+            out.len()
+        ));
+    }
+    Ok(out)
+}
+
+/// The samples of one topic of a ROS 1 bag (see the module's documentation), with the
+/// report of what else the bag holds. Of the types of [`BAG_TYPES`]:
+///
+/// - the time is the message's header stamp (the sensor's own), else the record's time
+///   (when it was recorded: a `Transform` of librealsense's recorder, counted from the
+///   recording's start, or a header left unstamped, at 0), said in a note;
+/// - a VO is mapped to the plane as [`t265`](fn@super::t265) maps it: the T265's own axes for
+///   librealsense's recorder (its pose topics start with `/device_`), ROS axes otherwise
+///   (x forward, y left); its sessions split at relocalisation jumps; an odometry's
+///   tracker confidence is read from its pose covariance as realsense-ros sets it;
+/// - a UWB fix is the message's position (m), its height kept.
+///
+/// A message too short for its type, a record cut off inside a chunk, or a chunk that
+/// does not decompress is an error naming its byte; a bag that ends inside a record (a
+/// recording stopped abruptly) is read up to there, said in a note.
+pub fn bag(file: &str, bytes: &[u8], opt: &BagOptions) -> Result<(Samples, Report), Error> {
+    opt.check().map_err(|e| refused(file, e))?;
+    if !bytes.starts_with(MAGIC) {
+        let head: String = String::from_utf8_lossy(&bytes[..bytes.len().min(13)]).into_owned();
+        return Err(Error::Invalid(format!(
+            "{file}: byte 0: expected a ROS 1 bag (#ROSBAG V2.0), found {}",
+            quote(&head)
+        )));
+    }
+    let mut walk = Walk::default();
+    let mut c = Cursor {
+        b: bytes,
+        pos: MAGIC.len(),
+    };
+    loop {
+        match next_record(&mut c) {
+            Ok(Some(r)) => walk.record(file, &r, Place::File)?,
+            Ok(None) => break,
+            Err(at) => {
+                walk.cut = Some(Place::File.at(at));
+                break;
+            }
+        }
+    }
+    for (conn, time, at, data) in std::mem::take(&mut walk.pending) {
+        if let Some(ty) = walk.connections.get(&conn).map(|c| c.ty.clone()) {
+            walk.message(conn, &ty, time, at, &data);
+        }
+    }
+    read_topic(file, walk, opt)
+}
+
+/// The topics of a bag: each with its type and how many messages it has.
+fn topics(walk: &Walk) -> BTreeMap<String, (String, usize)> {
+    let mut out: BTreeMap<String, (String, usize)> = BTreeMap::new();
+    for (id, c) in &walk.connections {
+        let n = walk.counts.get(id).copied().unwrap_or(0);
+        let e = out.entry(c.topic.clone()).or_insert((c.ty.clone(), 0));
+        e.1 += n;
+    }
+    out
+}
+
+fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Report), Error> {
+    let all = topics(&walk);
+    let list = |pick: &dyn Fn(&str) -> bool| -> String {
+        let l: Vec<String> = (all.iter())
+            .filter(|(_, (ty, _))| pick(ty))
+            .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
+            .collect();
+        if l.is_empty() {
+            "none".to_string()
+        } else {
+            l.join(", ")
+        }
+    };
+    let refuse = |why: String| Error::Invalid(format!("{file}: {why}"));
+    let topic = match &opt.topic {
+        Some(t) => {
+            let Some((ty, _)) = all.get(t) else {
+                return Err(refuse(format!(
+                    "topic {} not found; the bag has {}",
+                    quote(t),
+                    list(&|_| true)
+                )));
+            };
+            if !read_type(ty) {
+                return Err(refuse(format!(
+                    "topic {t} is a {ty}, not a type read ({}); the bag's topics of a type \
+                     read: {}",
+                    type_names(),
+                    list(&read_type)
+                )));
+            }
+            t.clone()
+        }
+        None => {
+            let readable: Vec<&String> = (all.iter())
+                .filter(|(_, (ty, _))| read_type(ty))
+                .map(|(t, _)| t)
+                .collect();
+            match readable[..] {
+                [one] => one.clone(),
+                [] => {
+                    let cut = walk.cut.as_ref().map_or_else(String::new, |at| {
+                        format!(" (it ends inside a record at {at}: a recording stopped abruptly?)")
+                    });
+                    return Err(refuse(format!(
+                        "no topic of a type read ({}); the bag has {}{cut}",
+                        type_names(),
+                        list(&|_| true)
+                    )));
+                }
+                _ => {
+                    return Err(refuse(format!(
+                        "{} topics of a type read: choose one with --topic: {}",
+                        readable.len(),
+                        list(&read_type)
+                    )))
+                }
+            }
+        }
+    };
+    let ty = all[&topic].0.clone();
+    let default_kind = BAG_TYPES
+        .iter()
+        .find(|(t, _)| *t == ty)
+        .and_then(|(_, k)| *k);
+    let Some(kind) = opt.kind.or(default_kind) else {
+        return Err(refuse(format!(
+            "topic {topic} is a {ty}, which holds a UWB tag's position or a VO's pose: say \
+             which with --kind uwb or --kind vo"
+        )));
+    };
+    let mut report = Report::default();
+    let others: Vec<String> = (all.iter())
+        .filter(|(t, _)| **t != topic)
+        .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
+        .collect();
+    report.notes.push(format!(
+        "read topic {topic} ({ty}){}",
+        if others.is_empty() {
+            String::new()
+        } else {
+            format!("; not read: {}", others.join(", "))
+        }
+    ));
+    if let Some(at) = &walk.cut {
+        report.notes.push(format!(
+            "the bag ends inside a record at {at} (a recording stopped abruptly?): read up \
+             to there"
+        ));
+    }
+    let conns: Vec<u32> = (walk.connections.iter())
+        .filter(|(_, c)| c.topic == topic)
+        .map(|(id, _)| *id)
+        .collect();
+    let realsense = topic.starts_with("/device_") && ty == "geometry_msgs/Transform";
+    // librealsense's recorder writes each pose's tracker confidence on the pose's
+    // metadata topic, at the pose's record time.
+    let mut recorded_confidence: BTreeMap<u64, f64> = BTreeMap::new();
+    if let Some(meta) = topic.strip_suffix("/transform/data").filter(|_| realsense) {
+        let meta = format!("{meta}/metadata");
+        for (conn, key, v) in &walk.confidences {
+            if walk.connections.get(conn).is_some_and(|c| c.topic == meta) {
+                recorded_confidence.insert(*key, *v);
+            }
+        }
+    }
+    let lac = opt.linear_accel_cov.unwrap_or(super::LINEAR_ACCEL_COV);
+    let mut by_record_time = 0usize;
+    let mut foreign_cov: Option<f64> = None;
+    let mut poses: Vec<Pose> = Vec::new();
+    for m in walk.messages.iter().filter(|m| conns.contains(&m.conn)) {
+        report.rows += 1;
+        let Some(d) = &m.decoded else {
+            return Err(refuse(format!(
+                "{}: expected a {ty} message, found {} bytes, too few for one",
+                m.at, m.len
+            )));
+        };
+        let t = match d.stamp.filter(|&s| s > 0.0) {
+            Some(s) => s,
+            None => {
+                by_record_time += 1;
+                m.time
+            }
+        };
+        if !(t.is_finite() && d.p.iter().all(|v| v.is_finite() && is_length(v * 1000.0))) {
+            report.drop("messages with a position not finite or beyond ±1e15 mm");
+            continue;
+        }
+        let q = d.q.unwrap_or([1.0, 0.0, 0.0, 0.0]);
+        if !q.iter().all(|v| v.is_finite()) {
+            report.drop("messages with an orientation not finite");
+            continue;
+        }
+        let mut conf = recorded_confidence.get(&m.time_key).copied();
+        if let (Some(cov), true) = (d.cov0, ty == "nav_msgs/Odometry") {
+            conf = realsense_ros_confidence(cov, lac);
+            if conf.is_none() {
+                if opt.linear_accel_cov.is_some() {
+                    return Err(refuse(format!(
+                        "{}: expected realsense-ros's pose covariance, {lac} × 10^(3 − \
+                         confidence), found {cov}",
+                        m.at
+                    )));
+                }
+                foreign_cov.get_or_insert(cov);
+            }
+        }
+        poses.push((t, d.p, q, conf));
+    }
+    if by_record_time > 0 {
+        report.notes.push(format!(
+            "{} stamped with the time they were recorded{}",
+            counted(by_record_time, "messages"),
+            if realsense {
+                " (librealsense's recorder: seconds since the recording's start)"
+            } else {
+                " (their header has no stamp)"
+            }
+        ));
+    }
+    if let Some(cov) = foreign_cov {
+        for p in &mut poses {
+            p.3 = None;
+        }
+        report.notes.push(format!(
+            "no tracker confidence read: the pose covariance is not realsense-ros's, {lac} × \
+             10^(3 − confidence) (found {cov})"
+        ));
+    }
+    if poses.is_empty() {
+        return Err(refuse(format!(
+            "topic {topic} has no message with a position{}",
+            if report.n_dropped() > 0 {
+                format!(" (dropped: {})", report.dropped_text())
+            } else {
+                String::new()
+            }
+        )));
+    }
+    let samples = match kind {
+        LogKind::Vo => {
+            let planar = if realsense { t265_planar } else { ros_planar };
+            let samples = sessions(poses, planar, opt.jump_mm, &mut report);
+            Samples::Vo(VoLog {
+                samples,
+                has_reset: true,
+            })
+        }
+        LogKind::Uwb => {
+            let mut out = Vec::with_capacity(poses.len());
+            let mut t0 = None;
+            for (t, p, _, _) in in_order(poses, |p| p.0, &mut report) {
+                let base = *t0.get_or_insert(t);
+                report.t0_abs = Some(base);
+                out.push(UwbSample {
+                    t_s: t - base,
+                    p_world_mm: p2(p[0] * 1000.0, p[1] * 1000.0),
+                    z_mm: Some(p[2] * 1000.0),
+                    quality: None,
+                });
+            }
+            Samples::Uwb(out)
+        }
+    };
+    Ok((samples, report))
+}
+
+/// The message types read, for an error.
+fn type_names() -> String {
+    let names: Vec<&str> = BAG_TYPES.iter().map(|(t, _)| *t).collect();
+    names.join(", ")
+}
