@@ -384,6 +384,9 @@ impl Walk {
                     None => self.pending.push((conn, time, at, r.data.to_vec())),
                 }
             }
+            Some(OP_CHUNK) if matches!(place, Place::Chunk(_)) => {
+                return Err(bad("a connection or a message in a chunk, found a chunk"));
+            }
             Some(OP_CHUNK) => {
                 let compression = r.field("compression").unwrap_or(b"none");
                 let size = r.u32_field("size").map(|s| s as usize);
@@ -417,7 +420,9 @@ fn read_type(ty: &str) -> bool {
 
 /// A chunk's data, decompressed.
 fn decompress(how: &[u8], data: &[u8], size: Option<usize>) -> Result<Vec<u8>, String> {
-    let mut out = Vec::with_capacity(size.unwrap_or(data.len()).min(1 << 28));
+    // The size a header claims is only a hint: a corrupt one must not allocate much.
+    let hint = size.unwrap_or(0).min(data.len().saturating_mul(8));
+    let mut out = Vec::with_capacity(hint);
     match how {
         b"none" => return Ok(data.to_vec()),
         b"lz4" => lz4_flex::frame::FrameDecoder::new(data)
@@ -713,4 +718,146 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
 fn type_names() -> String {
     let names: Vec<&str> = BAG_TYPES.iter().map(|(t, _)| *t).collect();
     names.join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One record: its header's fields, then its data.
+    fn rec(fields: &[(&str, &[u8])], data: &[u8]) -> Vec<u8> {
+        let mut header = Vec::new();
+        for (name, value) in fields {
+            let f = [name.as_bytes(), b"=", value].concat();
+            header.extend((f.len() as u32).to_le_bytes());
+            header.extend(f);
+        }
+        let mut out = (header.len() as u32).to_le_bytes().to_vec();
+        out.extend(header);
+        out.extend((data.len() as u32).to_le_bytes());
+        out.extend(data);
+        out
+    }
+
+    /// A connection of `topic` and `ty`, as id 0.
+    fn connection(topic: &str, ty: &str) -> Vec<u8> {
+        let inner = rec(&[("type", ty.as_bytes()), ("md5sum", b"*")], b"");
+        // A connection's data is its fields alone (the record's own lengths stripped).
+        let fields_only = &inner[4..inner.len() - 4];
+        rec(
+            &[
+                ("op", &[OP_CONNECTION]),
+                ("conn", &0u32.to_le_bytes()),
+                ("topic", topic.as_bytes()),
+            ],
+            fields_only,
+        )
+    }
+
+    /// A message of connection 0 at `sec` s.
+    fn message(sec: u32, data: &[u8]) -> Vec<u8> {
+        let time = [sec.to_le_bytes(), 0u32.to_le_bytes()].concat();
+        rec(
+            &[
+                ("op", &[OP_MESSAGE]),
+                ("conn", &0u32.to_le_bytes()),
+                ("time", &time),
+            ],
+            data,
+        )
+    }
+
+    /// A `geometry_msgs/PointStamped` at `sec` s (its header stamped then), at (x, y, z) m.
+    fn point(sec: u32, p: [f64; 3]) -> Vec<u8> {
+        let mut m = [1u32.to_le_bytes(), sec.to_le_bytes(), 0u32.to_le_bytes()].concat();
+        m.extend(3u32.to_le_bytes());
+        m.extend(b"map");
+        for v in p {
+            m.extend(v.to_le_bytes());
+        }
+        m
+    }
+
+    fn chunk(compression: &str, records: &[u8]) -> Vec<u8> {
+        let size = (records.len() as u32).to_le_bytes();
+        rec(
+            &[
+                ("op", &[OP_CHUNK]),
+                ("compression", compression.as_bytes()),
+                ("size", &size),
+            ],
+            records,
+        )
+    }
+
+    fn uwb(bytes: &[u8]) -> Result<Vec<UwbSample>, String> {
+        match bag("b.bag", bytes, &BagOptions::default()) {
+            Ok((Samples::Uwb(u), _)) => Ok(u),
+            Ok((Samples::Vo(_), _)) => Err("VO".into()),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
+    #[test]
+    fn a_bag_made_by_hand_reads_and_its_faults_are_named_at_their_byte() {
+        let conn = connection("/uwb", "geometry_msgs/PointStamped");
+        let inner = [
+            conn,
+            message(7, &point(7, [1.0, 2.0, 0.5])),
+            message(8, &point(8, [1.5, 2.0, 0.5])),
+        ]
+        .concat();
+        let good = [MAGIC, &chunk("none", &inner)].concat();
+        let u = uwb(&good).expect("read");
+        assert_eq!(u.len(), 2);
+        assert_eq!(
+            (u[1].t_s, u[1].p_world_mm, u[1].z_mm),
+            (1.0, p2(1500.0, 2000.0), Some(500.0))
+        );
+        // A message too short for its type.
+        let short = point(9, [1.0, 2.0, 0.5]);
+        let cut = [&inner[..], &message(9, &short[..short.len() - 1])].concat();
+        let e = uwb(&[MAGIC, &chunk("none", &cut)].concat()).unwrap_err();
+        assert!(
+            e.starts_with("b.bag: byte ") && e.contains("of the chunk at byte 13: expected a geometry_msgs/PointStamped message, found 42 bytes, too few for one"),
+            "{e}"
+        );
+        // Chunks do not nest; a compression not read is named.
+        let nested = [MAGIC, &chunk("none", &chunk("none", &inner))].concat();
+        let e = uwb(&nested).unwrap_err();
+        assert_eq!(e, "b.bag: byte 0 of the chunk at byte 13: expected a connection or a message in a chunk, found a chunk");
+        let e = uwb(&[MAGIC, &chunk("zstd", &inner)].concat()).unwrap_err();
+        assert_eq!(e, "b.bag: byte 13: expected a chunk that decompresses: a compression of none, lz4 or bz2, found \"zstd\"");
+        // LZ4 and bzip2 chunks read as the plain one.
+        let mut lz4 = lz4_flex::frame::FrameEncoder::new(Vec::new());
+        std::io::Write::write_all(&mut lz4, &inner).expect("lz4");
+        let lz4 = lz4.finish().expect("lz4");
+        let size = (inner.len() as u32).to_le_bytes();
+        let c = rec(
+            &[
+                ("op", &[OP_CHUNK]),
+                ("compression", b"lz4"),
+                ("size", &size),
+            ],
+            &lz4,
+        );
+        assert_eq!(uwb(&[MAGIC, &c].concat()).expect("lz4"), u);
+        // A size that is not the data's is a chunk that does not decompress.
+        let c = rec(
+            &[
+                ("op", &[OP_CHUNK]),
+                ("compression", b"lz4"),
+                ("size", &9u32.to_le_bytes()),
+            ],
+            &lz4,
+        );
+        let e = uwb(&[MAGIC, &c].concat()).unwrap_err();
+        assert!(
+            e.ends_with(&format!(
+                "9 bytes, as its header says, found {}",
+                inner.len()
+            )),
+            "{e}"
+        );
+    }
 }
