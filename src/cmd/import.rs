@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use scfuse_core::error::counted;
 use scfuse_core::import::{self, LogKind, RangeOptions, RangeStamp, Report, Samples};
 use scfuse_core::io;
@@ -21,8 +21,9 @@ enum Format {
     Odometry,
     /// Any CSV with a column mapping.
     Csv,
-    /// A ROS 1 bag (`rosbag record`, or librealsense's recorder): the positions or poses
-    /// of one topic (`--topic`); see the README.
+    /// A ROS 1 bag (`rosbag record`, or librealsense's recorder), or a ROS 2 bag's MCAP
+    /// file (or its folder): the positions or poses of one topic (`--topic`); see the
+    /// README.
     Bag,
 }
 
@@ -248,6 +249,39 @@ fn refuse_bad_values(a: &Args) -> Result<()> {
     }
 }
 
+/// The MCAP file of a ROS 2 bag's folder (`ros2 bag record` writes `metadata.yaml` and
+/// the storage's files there).
+fn ros2_bag_file(dir: &std::path::Path) -> Result<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot read the folder", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    files.sort();
+    let with = |ext: &str| -> Vec<&PathBuf> {
+        (files.iter())
+            .filter(|p| p.extension().is_some_and(|e| e == ext))
+            .collect()
+    };
+    let mcap = with("mcap");
+    match (&mcap[..], with("db3").is_empty()) {
+        ([one], _) => Ok((*one).clone()),
+        ([], false) => bail!(
+            "{}: a ROS 2 bag stored in SQLite (.db3), which is not read: convert it to MCAP \
+             (`ros2 bag convert` with `storage_id: mcap`, or `rosbags-convert`) and import that",
+            dir.display()
+        ),
+        ([], true) => bail!(
+            "{}: a folder with no .mcap file (a ROS 2 bag's folder holds one)",
+            dir.display()
+        ),
+        (many, _) => bail!(
+            "{}: {} .mcap files (a bag split in several): import each",
+            dir.display(),
+            many.len()
+        ),
+    }
+}
+
 /// The core's kind of a log.
 fn log_kind(k: KindArg) -> LogKind {
     match k {
@@ -272,10 +306,16 @@ pub fn run(a: Args) -> Result<()> {
     let mut inputs = vec![("the input", a.input.as_path())];
     inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
     crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;
-    let name = a.input.display().to_string();
+    // A ROS 2 bag is a folder: its one MCAP file is read.
+    let input = if a.format == Format::Bag && a.input.is_dir() {
+        ros2_bag_file(&a.input)?
+    } else {
+        a.input.clone()
+    };
+    let name = input.display().to_string();
     // A bag is binary; every other format is text.
     let (bytes, text) = if a.format == Format::Bag {
-        (crate::files::read_bytes(&a.input)?, String::new())
+        (crate::files::read_bytes(&input)?, String::new())
     } else {
         (Vec::new(), crate::files::read_text(&a.input)?)
     };

@@ -100,11 +100,16 @@ fn a_bag_of_either_layout_and_any_compression_reads_as_the_t265_log_of_the_same_
     assert!(e.contains("2 VO sessions"), "{e}");
     let reference = d.read("t265-vo.csv");
     // realsense-ros's odometry (ROS axes, the header's stamp, the confidence in the pose
-    // covariance), with a camera's images beside it, stored plain, in LZ4 and in bzip2
-    // chunks: the same file each time.
+    // covariance), with a camera's images beside it: a ROS 1 bag stored plain, in LZ4 and
+    // in bzip2 chunks, and a ROS 2 bag (CDR in MCAP, plain or in zstd chunks; read by its
+    // folder, and by its file): the same file each time.
     let mut odometry = None;
-    for c in ["none", "lz4", "bz2"] {
-        let bag = write_bag(&d, "odometry", c, "track.csv", &format!("odometry-{c}.bag"));
+    for c in ["none", "lz4", "bz2", "mcap", "mcap-zstd"] {
+        let name = format!("odometry-{c}");
+        let mut bag = write_bag(&d, "odometry", c, "track.csv", &name);
+        if c == "mcap-zstd" {
+            bag = d.s(&format!("{name}/{name}.mcap"));
+        }
         let out = d.s(&format!("odometry-{c}.csv"));
         let e = import(&bag, &out, &[]);
         assert!(
@@ -164,6 +169,11 @@ fn a_bags_uwb_topic_is_chosen_and_its_faults_are_said() {
         e.contains("stamped with the time they were recorded (their header has no stamp)"),
         "{e}"
     );
+    // The same from a ROS 2 bag.
+    let same = d.read("uwb.csv");
+    let ros2 = write_bag(&d, "point", "mcap", "fixes.csv", "point-ros2");
+    import(&ros2, &out, &["--topic", "/uwb/raw"]);
+    assert_eq!(d.read("uwb.csv"), same);
     // A pose holds either sensor's: it must be told which.
     let poses = write_bag(&d, "poses", "none", "fixes.csv", "poses.bag");
     let o = scfuse(&["import", "bag", &poses, "--out", &out]);
@@ -212,7 +222,31 @@ fn a_bags_uwb_topic_is_chosen_and_its_faults_are_said() {
     // Not a bag; a topic it lacks; an option of another format.
     let o = scfuse(&["import", "bag", &d.s("fixes.csv"), "--out", &out]);
     assert!(
-        stderr(&o).contains("byte 0: expected a ROS 1 bag (#ROSBAG V2.0), found \"t_s,x_mm,y_mm"),
+        stderr(&o).contains(
+            "byte 0: expected a ROS 1 bag (#ROSBAG V2.0) or an MCAP file (a ROS 2 bag's \
+             .mcap), found \"t_s,x_mm,y_mm"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    // A ROS 2 bag in SQLite: named, with the way to one that reads; a folder without
+    // either.
+    let db3 = write_bag(&d, "point", "sqlite", "fixes.csv", "point-db3");
+    for input in [db3.clone(), format!("{db3}/point-db3.db3")] {
+        let o = scfuse(&["import", "bag", &input, "--out", &out]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains(
+                "a ROS 2 bag stored in SQLite (.db3), which is not read: \
+                 convert it to MCAP (`ros2 bag convert`"
+            ),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let o = scfuse(&["import", "bag", &d.s("sim"), "--out", &out]);
+    assert!(
+        stderr(&o).contains("a folder with no .mcap file"),
         "{}",
         stderr(&o)
     );

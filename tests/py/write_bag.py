@@ -1,7 +1,12 @@
 """Writes a simulated flight's samples as a ROS 1 bag, with the `rosbags` library (an
 implementation of the bag format independent of scfuse's reader), for `tests/it/bag.rs`.
 
-usage: write_bag.py LAYOUT COMPRESSION IN.csv OUT.bag
+usage: write_bag.py LAYOUT COMPRESSION IN.csv OUT
+
+OUT is a ROS 1 bag (COMPRESSION none, lz4 or bz2, of its chunks), or with COMPRESSION
+`mcap` or `mcap-zstd` a ROS 2 bag (a folder, its messages in CDR in OUT/OUT.mcap, the
+MCAP chunks plain or in zstd; the same layouts, but `realsense`); with `sqlite`, a ROS 2
+bag stored in SQLite (OUT/OUT.db3), which scfuse refuses with the way to convert it.
 
 IN.csv: `t_s,x_mm,y_mm,yaw_rad,confidence` (a VO track in the plane, the tracker
 confidence 0 to 3) or `t_s,x_mm,y_mm` (UWB fixes).
@@ -24,11 +29,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag1 import Writer
+from rosbags import rosbag1, rosbag2
 from rosbags.typesys import Stores, get_typestore
 
 EPOCH_S = 1_797_415_200
-ts = get_typestore(Stores.ROS1_NOETIC)
+ROS2 = sys.argv[2].startswith("mcap") or sys.argv[2] == "sqlite"
+ts = get_typestore(Stores.ROS2_HUMBLE if ROS2 else Stores.ROS1_NOETIC)
 T = ts.types
 Header, Time = T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"]
 Point, Quaternion, Vector3 = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"], T["geometry_msgs/msg/Vector3"]
@@ -40,7 +46,9 @@ def stamp(t):
 
 
 def header(seq, t, frame="odom_frame"):
-    return Header(seq=seq, stamp=stamp(t) if t is not None else Time(sec=0, nanosec=0), frame_id=frame)
+    at = stamp(t) if t is not None else Time(sec=0, nanosec=0)
+    # ROS 2's header has no sequence number.
+    return Header(stamp=at, frame_id=frame) if ROS2 else Header(seq=seq, stamp=at, frame_id=frame)
 
 
 def about_z(yaw):
@@ -52,18 +60,26 @@ def main():
     with open(src) as f:
         rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
     out = Path(out)
-    out.unlink(missing_ok=True)
-    w = Writer(out)
-    if compression != "none":
-        w.set_compression({"lz4": Writer.CompressionFormat.LZ4, "bz2": Writer.CompressionFormat.BZ2}[compression])
-    # Several chunks, so that a reader must walk them all.
-    w.chunk_threshold = 64 * 1024
+    if ROS2:
+        storage = rosbag2.StoragePlugin.SQLITE3 if compression == "sqlite" else rosbag2.StoragePlugin.MCAP
+        w = rosbag2.Writer(out, version=9, storage_plugin=storage)
+        if compression == "mcap-zstd":
+            w.set_compression(rosbag2.CompressionMode.STORAGE, rosbag2.CompressionFormat.ZSTD)
+        serialize = ts.serialize_cdr
+    else:
+        out.unlink(missing_ok=True)
+        w = rosbag1.Writer(out)
+        if compression != "none":
+            w.set_compression({"lz4": w.CompressionFormat.LZ4, "bz2": w.CompressionFormat.BZ2}[compression])
+        # Several chunks, so that a reader must walk them all.
+        w.chunk_threshold = 64 * 1024
+        serialize = ts.serialize_ros1
     with w:
         def conn(topic, name):
             return w.add_connection(topic, T[name].__msgtype__, typestore=ts)
 
         def put(c, t_rec, msg):
-            w.write(c, round(t_rec * 1e9), ts.serialize_ros1(msg, c.msgtype))
+            w.write(c, round(t_rec * 1e9), serialize(msg, c.msgtype))
 
         if layout == "odometry":
             odo, img = conn("/camera/odom/sample", "nav_msgs/msg/Odometry"), conn("/camera/fisheye1/image_raw", "sensor_msgs/msg/Image")

@@ -1,12 +1,18 @@
-//! ROS 1 bags (format 2.0, as `rosbag record` and librealsense's recorder write them): the
-//! positions or poses of one topic, beyond SPEC §13's `import` formats.
+//! ROS bags: the positions or poses of one topic, beyond SPEC §13's `import` formats.
 //!
-//! A bag is a sequence of records, each a header of `name=value` fields and a data block
-//! (<http://wiki.ros.org/Bags/Format/2.0>). Messages sit in chunks, stored as they are or
-//! compressed (LZ4 frames or bzip2); each chunk holds the connection records (topic,
-//! message type) its messages refer to. The reader walks the records in file order and
-//! decodes only the messages of the pose types below, so a bag of images costs their
-//! decompression, not their decoding.
+//! - A ROS 1 bag (format 2.0, as `rosbag record` and librealsense's recorder write it) is
+//!   a sequence of records, each a header of `name=value` fields and a data block
+//!   (<http://wiki.ros.org/Bags/Format/2.0>). Messages sit in chunks, stored as they are
+//!   or compressed (LZ4 frames or bzip2); each chunk holds the connection records (topic,
+//!   message type) its messages refer to.
+//! - A ROS 2 bag's MCAP file (the default storage since ROS 2 Iron) is a sequence of
+//!   records, each an opcode, a length and a content (<https://mcap.dev/spec>): schemas
+//!   (message types), channels (topics) and messages, in chunks stored as they are or
+//!   compressed (LZ4 frames or zstd); the messages are in CDR. A ROS 2 bag in SQLite is
+//!   refused, with the way to convert it.
+//!
+//! The reader walks the records in file order and decodes only the messages of the pose
+//! types below, so a bag of images costs their decompression, not their decoding.
 
 use std::collections::BTreeMap;
 use std::io::Read;
@@ -79,11 +85,27 @@ const OP_MESSAGE: u8 = 0x02;
 const OP_CHUNK: u8 = 0x05;
 const OP_CONNECTION: u8 = 0x07;
 
-/// A bounds-checked little-endian reader of a byte block, which says where it stands in
-/// the file.
+/// A bounds-checked reader of a byte block: little-endian and unaligned for ROS 1's
+/// serialization (and the records of either format); for CDR (ROS 2), in the byte order
+/// its encapsulation header says, each number aligned to its size from the data's start
+/// after that header.
 struct Cursor<'a> {
     b: &'a [u8],
     pos: usize,
+    /// CDR: where the data starts (alignment counts from there).
+    cdr_base: Option<usize>,
+    big_endian: bool,
+}
+
+/// How a message is serialized.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    /// ROS 1.
+    Ros1,
+    /// ROS 2's CDR.
+    Cdr,
+    /// Another: its messages are not decoded.
+    Other,
 }
 
 /// Where a block is in the file: at a byte of it, or inside a chunk's decompressed data.
@@ -103,6 +125,27 @@ impl Place {
 }
 
 impl<'a> Cursor<'a> {
+    /// A little-endian, unaligned reader of `b`.
+    fn new(b: &'a [u8]) -> Self {
+        Self {
+            b,
+            pos: 0,
+            cdr_base: None,
+            big_endian: false,
+        }
+    }
+
+    /// Skips to the next multiple of `n` from the CDR data's start.
+    fn align(&mut self, n: usize) -> Option<()> {
+        if let Some(base) = self.cdr_base {
+            let off = (self.pos - base) % n;
+            if off != 0 {
+                self.take(n - off)?;
+            }
+        }
+        Some(())
+    }
+
     fn take(&mut self, n: usize) -> Option<&'a [u8]> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.b.len())?;
         let s = &self.b[self.pos..end];
@@ -110,16 +153,40 @@ impl<'a> Cursor<'a> {
         Some(s)
     }
 
+    fn u16(&mut self) -> Option<u16> {
+        self.align(2)?;
+        let s = self.take(2)?;
+        Some(if self.big_endian {
+            u16::from_be_bytes([s[0], s[1]])
+        } else {
+            u16::from_le_bytes([s[0], s[1]])
+        })
+    }
+
     fn u32(&mut self) -> Option<u32> {
-        self.take(4)
-            .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+        self.align(4)?;
+        let s = self.take(4)?;
+        let a = [s[0], s[1], s[2], s[3]];
+        Some(if self.big_endian {
+            u32::from_be_bytes(a)
+        } else {
+            u32::from_le_bytes(a)
+        })
+    }
+
+    fn u64(&mut self) -> Option<u64> {
+        self.align(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Some(if self.big_endian {
+            u64::from_be_bytes(a)
+        } else {
+            u64::from_le_bytes(a)
+        })
     }
 
     fn f64(&mut self) -> Option<f64> {
-        let s = self.take(8)?;
-        let mut a = [0u8; 8];
-        a.copy_from_slice(s);
-        Some(f64::from_le_bytes(a))
+        self.u64().map(f64::from_bits)
     }
 
     fn f64s<const N: usize>(&mut self) -> Option<[f64; N]> {
@@ -130,18 +197,29 @@ impl<'a> Cursor<'a> {
         Some(out)
     }
 
-    /// A ROS string: its length (u32), then its bytes.
+    /// A string: its length (u32), then its bytes (in CDR, with a NUL counted in the
+    /// length).
     fn string(&mut self) -> Option<&'a [u8]> {
         let n = self.u32()? as usize;
-        self.take(n)
+        let s = self.take(n)?;
+        Some(match self.cdr_base {
+            Some(_) => s.strip_suffix(b"\0").unwrap_or(s),
+            None => s,
+        })
     }
 
-    /// A ROS `std_msgs/Header`: its stamp (s), the sequence number and frame left.
+    /// A ROS `std_msgs/Header`: its stamp (s). ROS 1's has a sequence number before it;
+    /// ROS 2's seconds are signed. The frame is left.
     fn header_stamp(&mut self) -> Option<f64> {
-        let _seq = self.u32()?;
-        let (sec, nsec) = (self.u32()?, self.u32()?);
+        let stamp = if self.cdr_base.is_some() {
+            let sec = self.u32()? as i32;
+            f64::from(sec) + f64::from(self.u32()?) * 1e-9
+        } else {
+            let _seq = self.u32()?;
+            f64::from(self.u32()?) + f64::from(self.u32()?) * 1e-9
+        };
         self.string()?;
-        Some(f64::from(sec) + f64::from(nsec) * 1e-9)
+        Some(stamp)
     }
 }
 
@@ -181,7 +259,7 @@ impl<'a> Record<'a> {
 
 /// The `name=value` fields of a record header (or of a connection's data).
 fn fields(block: &[u8]) -> Option<Vec<(&[u8], &[u8])>> {
-    let mut c = Cursor { b: block, pos: 0 };
+    let mut c = Cursor::new(block);
     let mut out = Vec::new();
     while c.pos < block.len() {
         let f = c.string()?;
@@ -213,10 +291,25 @@ struct Decoded {
     cov0: Option<f64>,
 }
 
-/// Decodes a message of one of [`BAG_TYPES`] (ROS 1 serialization: little-endian, a
-/// string as its length then its bytes); `None` where the data is too short.
-fn decode(ty: &str, data: &[u8]) -> Option<Decoded> {
-    let mut c = Cursor { b: data, pos: 0 };
+/// Decodes a message of one of [`BAG_TYPES`] (ROS 1's serialization: little-endian, a
+/// string as its length then its bytes; or CDR after its four-byte encapsulation header);
+/// `None` where the data is too short, or the serialization is not one of those.
+fn decode(ty: &str, data: &[u8], enc: Encoding) -> Option<Decoded> {
+    let mut c = Cursor::new(data);
+    match enc {
+        Encoding::Ros1 => {}
+        Encoding::Cdr => {
+            // CDR_BE or CDR_LE, then two bytes of options.
+            let head = c.take(4)?;
+            c.big_endian = match head[..2] {
+                [0, 0] => true,
+                [0, 1] => false,
+                _ => return None,
+            };
+            c.cdr_base = Some(4);
+        }
+        Encoding::Other => return None,
+    }
     // geometry_msgs/Quaternion is x, y, z, w.
     let quat = |c: &mut Cursor| c.f64s::<4>().map(|[x, y, z, w]| [w, x, y, z]);
     let d = match ty {
@@ -279,11 +372,13 @@ fn decode(ty: &str, data: &[u8]) -> Option<Decoded> {
     Some(d)
 }
 
-/// A connection: its topic and message type.
+/// A connection: its topic, message type (ROS 1's name: `nav_msgs/Odometry`) and
+/// serialization.
 #[derive(Clone)]
 struct Connection {
     topic: String,
     ty: String,
+    enc: Encoding,
 }
 
 /// A message of a type read, as found in the bag: its connection, record time (s), where
@@ -316,29 +411,30 @@ struct Walk {
     confidences: Vec<(u32, u64, f64)>,
     /// Where the bag ends inside a record (a recording cut off), if it does.
     cut: Option<String>,
+    /// MCAP: the schemas' message types (ROS 1's names), by id.
+    schemas: BTreeMap<u16, String>,
 }
 
 impl Walk {
-    /// Keeps a message of connection `conn`, of type `ty`, if it is one read.
-    fn message(
-        &mut self,
-        conn: u32,
-        ty: &str,
-        (time, time_key): (f64, u64),
-        at: String,
-        data: &[u8],
-    ) {
+    /// Keeps a message of connection `conn` if it is of a type read.
+    fn message(&mut self, conn: u32, (time, time_key): (f64, u64), at: String, data: &[u8]) {
+        let Some(Connection { ty, enc, .. }) = self.connections.get(&conn) else {
+            self.pending
+                .push((conn, (time, time_key), at, data.to_vec()));
+            return;
+        };
         if read_type(ty) {
+            let decoded = decode(ty, data, *enc);
             self.messages.push(Message {
                 conn,
                 time,
                 time_key,
                 at,
                 len: data.len(),
-                decoded: decode(ty, data),
+                decoded,
             });
-        } else if ty == "diagnostic_msgs/KeyValue" {
-            let mut c = Cursor { b: data, pos: 0 };
+        } else if ty == "diagnostic_msgs/KeyValue" && *enc == Encoding::Ros1 {
+            let mut c = Cursor::new(data);
             if let (Some(b"Tracker Confidence"), Some(v)) = (c.string(), c.string()) {
                 let v = std::str::from_utf8(v)
                     .ok()
@@ -370,7 +466,8 @@ impl Walk {
                     .or_else(|| text("topic"))
                     .ok_or_else(|| bad("a connection's topic"))?;
                 let ty = text("type").ok_or_else(|| bad("a connection's message type"))?;
-                self.connections.insert(conn, Connection { topic, ty });
+                let enc = Encoding::Ros1;
+                self.connections.insert(conn, Connection { topic, ty, enc });
             }
             Some(OP_MESSAGE) => {
                 let conn = r
@@ -378,11 +475,7 @@ impl Walk {
                     .ok_or_else(|| bad("a message's connection"))?;
                 let time = r.time().ok_or_else(|| bad("a message's time"))?;
                 *self.counts.entry(conn).or_default() += 1;
-                let at = place.at(r.at);
-                match self.connections.get(&conn).map(|c| c.ty.clone()) {
-                    Some(ty) => self.message(conn, &ty, time, at, r.data),
-                    None => self.pending.push((conn, time, at, r.data.to_vec())),
-                }
+                self.message(conn, time, place.at(r.at), r.data);
             }
             Some(OP_CHUNK) if matches!(place, Place::Chunk(_)) => {
                 return Err(bad("a connection or a message in a chunk, found a chunk"));
@@ -392,7 +485,7 @@ impl Walk {
                 let size = r.u32_field("size").map(|s| s as usize);
                 let chunk = decompress(compression, r.data, size)
                     .map_err(|why| bad(&format!("a chunk that decompresses: {why}")))?;
-                let mut c = Cursor { b: &chunk, pos: 0 };
+                let mut c = Cursor::new(&chunk);
                 loop {
                     match next_record(&mut c) {
                         Ok(Some(inner)) => self.record(file, &inner, Place::Chunk(r.at))?,
@@ -425,6 +518,10 @@ fn decompress(how: &[u8], data: &[u8], size: Option<usize>) -> Result<Vec<u8>, S
     let mut out = Vec::with_capacity(hint);
     match how {
         b"none" => return Ok(data.to_vec()),
+        b"zstd" => ruzstd::decoding::StreamingDecoder::new(data)
+            .map_err(|e| format!("zstd: {e}"))?
+            .read_to_end(&mut out)
+            .map_err(|e| format!("zstd: {e}"))?,
         b"lz4" => lz4_flex::frame::FrameDecoder::new(data)
             .read_to_end(&mut out)
             .map_err(|e| format!("LZ4: {e}"))?,
@@ -433,7 +530,7 @@ fn decompress(how: &[u8], data: &[u8], size: Option<usize>) -> Result<Vec<u8>, S
             .map_err(|e| format!("bzip2: {e}"))?,
         other => {
             return Err(format!(
-                "a compression of none, lz4 or bz2, found {}",
+                "a compression of none, lz4, bz2 or zstd, found {}",
                 quote(&String::from_utf8_lossy(other))
             ))
         }
@@ -465,34 +562,144 @@ fn decompress(how: &[u8], data: &[u8], size: Option<usize>) -> Result<Vec<u8>, S
 /// recording stopped abruptly) is read up to there, said in a note.
 pub fn bag(file: &str, bytes: &[u8], opt: &BagOptions) -> Result<(Samples, Report), Error> {
     opt.check().map_err(|e| refused(file, e))?;
-    if !bytes.starts_with(MAGIC) {
+    let mut walk = Walk::default();
+    if bytes.starts_with(MAGIC) {
+        let mut c = Cursor::new(bytes);
+        c.pos = MAGIC.len();
+        loop {
+            match next_record(&mut c) {
+                Ok(Some(r)) => walk.record(file, &r, Place::File)?,
+                Ok(None) => break,
+                Err(at) => {
+                    walk.cut = Some(Place::File.at(at));
+                    break;
+                }
+            }
+        }
+    } else if bytes.starts_with(MCAP_MAGIC) {
+        mcap_records(file, bytes, MCAP_MAGIC.len(), Place::File, &mut walk)?;
+    } else if bytes.starts_with(b"SQLite format 3\0") {
+        return Err(Error::Invalid(format!(
+            "{file}: a ROS 2 bag stored in SQLite (.db3), which is not read: convert it to \
+             MCAP (`ros2 bag convert` with `storage_id: mcap`, or `rosbags-convert`) and \
+             import the .mcap"
+        )));
+    } else {
         let head: String = String::from_utf8_lossy(&bytes[..bytes.len().min(13)]).into_owned();
         return Err(Error::Invalid(format!(
-            "{file}: byte 0: expected a ROS 1 bag (#ROSBAG V2.0), found {}",
+            "{file}: byte 0: expected a ROS 1 bag (#ROSBAG V2.0) or an MCAP file (a ROS 2 \
+             bag's .mcap), found {}",
             quote(&head)
         )));
     }
-    let mut walk = Walk::default();
-    let mut c = Cursor {
-        b: bytes,
-        pos: MAGIC.len(),
-    };
-    loop {
-        match next_record(&mut c) {
-            Ok(Some(r)) => walk.record(file, &r, Place::File)?,
-            Ok(None) => break,
-            Err(at) => {
-                walk.cut = Some(Place::File.at(at));
-                break;
-            }
-        }
-    }
     for (conn, time, at, data) in std::mem::take(&mut walk.pending) {
-        if let Some(ty) = walk.connections.get(&conn).map(|c| c.ty.clone()) {
-            walk.message(conn, &ty, time, at, &data);
+        if walk.connections.contains_key(&conn) {
+            walk.message(conn, time, at, &data);
         }
     }
     read_topic(file, walk, opt)
+}
+
+/// MCAP's first (and last) bytes.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// The MCAP records of `b` from `start` on into `walk`: the schemas (message types) and
+/// channels (topics), and the messages, in chunks (plain, LZ4 or zstd) or not
+/// (<https://mcap.dev/spec>). The footer ends the walk; a file that ends inside a record
+/// is read up to there.
+fn mcap_records(
+    file: &str,
+    b: &[u8],
+    start: usize,
+    place: Place,
+    walk: &mut Walk,
+) -> Result<(), Error> {
+    let mut c = Cursor::new(b);
+    c.pos = start;
+    while c.pos < b.len() {
+        let at = c.pos;
+        let (Some(op), Some(len)) = (c.take(1).map(|o| o[0]), c.u64()) else {
+            walk.cut = Some(place.at(at));
+            return Ok(());
+        };
+        let Some(body) = usize::try_from(len).ok().and_then(|n| c.take(n)) else {
+            if let Place::Chunk(_) = place {
+                return Err(Error::Invalid(format!(
+                    "{file}: {}: expected a record (an opcode, a length and its content)",
+                    place.at(at)
+                )));
+            }
+            walk.cut = Some(place.at(at));
+            return Ok(());
+        };
+        let bad = |what: &str| Error::Invalid(format!("{file}: {}: expected {what}", place.at(at)));
+        let mut r = Cursor::new(body);
+        let text = |r: &mut Cursor| r.string().map(|s| String::from_utf8_lossy(s).into_owned());
+        match op {
+            // Schema: id, name, encoding, data.
+            0x03 => {
+                let id = r.u16().ok_or_else(|| bad("a schema's id"))?;
+                let name = text(&mut r).ok_or_else(|| bad("a schema's name"))?;
+                walk.schemas.insert(id, name.replace("/msg/", "/"));
+            }
+            // Channel: id, schema id, topic, message encoding, metadata.
+            0x04 => {
+                let id = r.u16().ok_or_else(|| bad("a channel's id"))?;
+                let schema = r.u16().ok_or_else(|| bad("a channel's schema"))?;
+                let topic = text(&mut r).ok_or_else(|| bad("a channel's topic"))?;
+                let enc = text(&mut r).ok_or_else(|| bad("a channel's message encoding"))?;
+                let ty = walk.schemas.get(&schema).cloned().unwrap_or_default();
+                let enc = match enc.as_str() {
+                    "cdr" => Encoding::Cdr,
+                    "ros1" => Encoding::Ros1,
+                    _ => Encoding::Other,
+                };
+                walk.connections
+                    .insert(u32::from(id), Connection { topic, ty, enc });
+            }
+            // Message: channel, sequence, log time (ns), publish time, data.
+            0x05 => {
+                let head = (r.u16(), r.u32(), r.u64(), r.u64());
+                let (Some(ch), Some(_), Some(ns), Some(_)) = head else {
+                    return Err(bad("a message's channel, sequence and times"));
+                };
+                let conn = u32::from(ch);
+                *walk.counts.entry(conn).or_default() += 1;
+                let time = (ns as f64 * 1e-9, ns);
+                walk.message(conn, time, place.at(at), &body[r.pos..]);
+            }
+            // Chunk: start and end times, uncompressed size and CRC, compression, records.
+            0x06 if matches!(place, Place::Chunk(_)) => {
+                return Err(bad(
+                    "a schema, a channel or a message in a chunk, found a chunk",
+                ));
+            }
+            0x06 => {
+                let head = (r.u64(), r.u64(), r.u64(), r.u32());
+                let (Some(_), Some(_), Some(size), Some(_)) = head else {
+                    return Err(bad("a chunk's times and size"));
+                };
+                let how = r.string().ok_or_else(|| bad("a chunk's compression"))?;
+                let n = r.u64().and_then(|n| usize::try_from(n).ok());
+                let data = n
+                    .and_then(|n| r.take(n))
+                    .ok_or_else(|| bad("a chunk's records"))?;
+                let how: &[u8] = match how {
+                    b"" => b"none",
+                    other => other,
+                };
+                let size = usize::try_from(size).ok();
+                let chunk = decompress(how, data, size)
+                    .map_err(|why| bad(&format!("a chunk that decompresses: {why}")))?;
+                mcap_records(file, &chunk, 0, Place::Chunk(at), walk)?;
+            }
+            // Footer: the end of the data.
+            0x02 if matches!(place, Place::File) => return Ok(()),
+            // The header, the indexes, attachments, metadata, statistics: nothing to read.
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// The topics of a bag: each with its type and how many messages it has.
@@ -600,6 +807,15 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
         .filter(|(_, c)| c.topic == topic)
         .map(|(id, _)| *id)
         .collect();
+    if (conns.iter()).any(|c| {
+        walk.connections
+            .get(c)
+            .is_some_and(|c| c.enc == Encoding::Other)
+    }) {
+        return Err(refuse(format!(
+            "topic {topic}'s messages are in an encoding not read (ROS 1's, or CDR)"
+        )));
+    }
     let realsense = topic.starts_with("/device_") && ty == "geometry_msgs/Transform";
     // librealsense's recorder writes each pose's tracker confidence on the pose's
     // metadata topic, at the pose's record time.
@@ -826,8 +1042,8 @@ mod tests {
         let nested = [MAGIC, &chunk("none", &chunk("none", &inner))].concat();
         let e = uwb(&nested).unwrap_err();
         assert_eq!(e, "b.bag: byte 0 of the chunk at byte 13: expected a connection or a message in a chunk, found a chunk");
-        let e = uwb(&[MAGIC, &chunk("zstd", &inner)].concat()).unwrap_err();
-        assert_eq!(e, "b.bag: byte 13: expected a chunk that decompresses: a compression of none, lz4 or bz2, found \"zstd\"");
+        let e = uwb(&[MAGIC, &chunk("xz", &inner)].concat()).unwrap_err();
+        assert_eq!(e, "b.bag: byte 13: expected a chunk that decompresses: a compression of none, lz4, bz2 or zstd, found \"xz\"");
         // LZ4 and bzip2 chunks read as the plain one.
         let mut lz4 = lz4_flex::frame::FrameEncoder::new(Vec::new());
         std::io::Write::write_all(&mut lz4, &inner).expect("lz4");
@@ -857,6 +1073,109 @@ mod tests {
                 "9 bytes, as its header says, found {}",
                 inner.len()
             )),
+            "{e}"
+        );
+    }
+
+    /// An MCAP record: its opcode, its length, its content.
+    fn mcap_rec(op: u8, content: &[u8]) -> Vec<u8> {
+        [&[op][..], &(content.len() as u64).to_le_bytes(), content].concat()
+    }
+
+    fn mcap_string(s: &str) -> Vec<u8> {
+        [&(s.len() as u32).to_le_bytes()[..], s.as_bytes()].concat()
+    }
+
+    /// A `geometry_msgs/PointStamped` in CDR, big- or little-endian, stamped at `sec`.
+    fn cdr_point(big: bool, sec: i32, p: [f64; 3]) -> Vec<u8> {
+        let u32b = |v: u32| {
+            if big {
+                v.to_be_bytes()
+            } else {
+                v.to_le_bytes()
+            }
+        };
+        let mut m = vec![0, u8::from(!big), 0, 0];
+        m.extend(u32b(sec as u32));
+        m.extend(u32b(0));
+        m.extend(u32b(4)); // "map" and its NUL
+        m.extend(b"map\0");
+        // The stamp and the frame take 16 bytes of data: the point is aligned at 16.
+        for v in p {
+            m.extend(if big {
+                v.to_be_bytes()
+            } else {
+                v.to_le_bytes()
+            });
+        }
+        m
+    }
+
+    #[test]
+    fn an_mcap_file_made_by_hand_reads_cdr_of_either_byte_order() {
+        let schema = [
+            &1u16.to_le_bytes()[..],
+            &mcap_string("geometry_msgs/msg/PointStamped"),
+            &mcap_string("ros2msg"),
+            &0u32.to_le_bytes(),
+        ]
+        .concat();
+        let channel = [
+            &3u16.to_le_bytes()[..],
+            &1u16.to_le_bytes(),
+            &mcap_string("/uwb"),
+            &mcap_string("cdr"),
+            &0u32.to_le_bytes(),
+        ]
+        .concat();
+        let message = |big: bool, sec: i32, x: f64| {
+            let head = [
+                &3u16.to_le_bytes()[..],
+                &0u32.to_le_bytes(),
+                &(sec as u64 * 1_000_000_000).to_le_bytes(),
+                &0u64.to_le_bytes(),
+            ]
+            .concat();
+            mcap_rec(0x05, &[head, cdr_point(big, sec, [x, 2.0, 0.5])].concat())
+        };
+        let file = [
+            MCAP_MAGIC,
+            &mcap_rec(0x03, &schema),
+            &mcap_rec(0x04, &channel),
+            &message(false, 7, 1.0),
+            &message(true, 8, 1.5),
+            &mcap_rec(0x02, &[0; 20]),
+            MCAP_MAGIC,
+        ]
+        .concat();
+        let u = uwb(&file).expect("read");
+        assert_eq!(u.len(), 2);
+        assert_eq!(
+            (u[1].t_s, u[1].p_world_mm, u[1].z_mm),
+            (1.0, p2(1500.0, 2000.0), Some(500.0))
+        );
+        // Cut inside a record: read up to there.
+        let cut = &file[..file.len() - 40];
+        assert_eq!(uwb(cut).expect("cut").len(), 1);
+        // A message encoding not read: its topic's messages are not decoded, and said.
+        let other = [
+            &3u16.to_le_bytes()[..],
+            &1u16.to_le_bytes(),
+            &mcap_string("/uwb"),
+            &mcap_string("json"),
+            &0u32.to_le_bytes(),
+        ]
+        .concat();
+        let file = [
+            MCAP_MAGIC,
+            &mcap_rec(0x03, &schema),
+            &mcap_rec(0x04, &other),
+            &message(false, 7, 1.0),
+        ]
+        .concat();
+        let e = uwb(&file).unwrap_err();
+        assert!(
+            e.contains("topic /uwb's messages are in an encoding not read (ROS 1's, or CDR)"),
             "{e}"
         );
     }
