@@ -282,6 +282,18 @@ fn ros2_bag_file(dir: &std::path::Path) -> Result<PathBuf> {
     }
 }
 
+/// The samples of an importer that reads either sensor's log, kept as the one it is.
+fn keep(
+    s: Samples,
+    uwb: &mut Option<Vec<scfuse_core::UwbSample>>,
+    vo: &mut Option<(Vec<scfuse_core::VoSample>, bool)>,
+) {
+    match s {
+        Samples::Uwb(u) => *uwb = Some(u),
+        Samples::Vo(v) => *vo = Some((v.samples, v.has_reset)),
+    }
+}
+
 /// The core's kind of a log.
 fn log_kind(k: KindArg) -> LogKind {
     match k {
@@ -401,10 +413,7 @@ pub fn run(a: Args) -> Result<()> {
                     header: !a.no_header,
                 },
             )?;
-            match s {
-                Samples::Uwb(u) => uwb = Some(u),
-                Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),
-            }
+            keep(s, &mut uwb, &mut vo);
             r
         }
         Format::Bag => {
@@ -416,10 +425,7 @@ pub fn run(a: Args) -> Result<()> {
                 linear_accel_cov: a.linear_accel_cov,
             };
             let (s, r) = import::bag(&name, &bytes, &opt)?;
-            match s {
-                Samples::Uwb(u) => uwb = Some(u),
-                Samples::Vo(v) => vo = Some((v.samples, v.has_reset)),
-            }
+            keep(s, &mut uwb, &mut vo);
             r
         }
     };

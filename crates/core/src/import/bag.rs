@@ -30,7 +30,7 @@ pub struct BagOptions {
     /// error naming them where it has several.
     pub topic: Option<String>,
     /// What the topic holds. `None`: VO for an odometry or a transform, UWB for a point;
-    /// a pose (`PoseStamped`, `PoseWithCovarianceStamped`) must be told.
+    /// a pose (`Pose`, `PoseStamped`, `PoseWithCovarianceStamped`) must be told.
     pub kind: Option<LogKind>,
     /// VO: a jump between two poses larger than this (mm) is a relocalisation and starts
     /// a new session (as [`t265`](fn@super::t265) reads one).
@@ -65,8 +65,8 @@ impl BagOptions {
     }
 }
 
-/// The message types [`bag`] reads, and what each holds by default (`None`: it must be
-/// told).
+/// The message types [`bag`] reads, by their ROS 1 names (ROS 2's, `nav_msgs/msg/Odometry`
+/// and so on, read alike), and what each holds by default (`None`: it must be told).
 pub const BAG_TYPES: [(&str, Option<LogKind>); 7] = [
     ("nav_msgs/Odometry", Some(LogKind::Vo)),
     ("geometry_msgs/TransformStamped", Some(LogKind::Vo)),
