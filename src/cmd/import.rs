@@ -249,8 +249,8 @@ fn refuse_bad_values(a: &Args) -> Result<()> {
     }
 }
 
-/// The MCAP file of a ROS 2 bag's folder (`ros2 bag record` writes `metadata.yaml` and
-/// the storage's files there).
+/// The storage file of a ROS 2 bag's folder (`ros2 bag record` writes `metadata.yaml` and
+/// the storage's file there): its one `.mcap`, else its one `.db3`.
 fn ros2_bag_file(dir: &std::path::Path) -> Result<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("{}: cannot read the folder", dir.display()))?
@@ -262,24 +262,85 @@ fn ros2_bag_file(dir: &std::path::Path) -> Result<PathBuf> {
             .filter(|p| p.extension().is_some_and(|e| e == ext))
             .collect()
     };
-    let mcap = with("mcap");
-    match (&mcap[..], with("db3").is_empty()) {
-        ([one], _) => Ok((*one).clone()),
-        ([], false) => bail!(
-            "{}: a ROS 2 bag stored in SQLite (.db3), which is not read: convert it to MCAP \
-             (`ros2 bag convert` with `storage_id: mcap`, or `rosbags-convert`) and import that",
+    let (mcap, db3) = (with("mcap"), with("db3"));
+    match (&mcap[..], &db3[..]) {
+        ([one], _) | ([], [one]) => Ok((*one).clone()),
+        ([], []) => bail!(
+            "{}: a folder with no .mcap or .db3 file (a ROS 2 bag's folder holds one)",
             dir.display()
         ),
-        ([], true) => bail!(
-            "{}: a folder with no .mcap file (a ROS 2 bag's folder holds one)",
-            dir.display()
-        ),
-        (many, _) => bail!(
-            "{}: {} .mcap files (a bag split in several): import each",
+        ([], many) | (many, _) => bail!(
+            "{}: {} {} files (a bag split in several): import each",
             dir.display(),
-            many.len()
+            many.len(),
+            if mcap.is_empty() { ".db3" } else { ".mcap" }
         ),
     }
+}
+
+/// The topics and the messages of the topics of a type `import bag` reads, of a ROS 2
+/// bag stored in SQLite (rosbag2's `topics` and `messages` tables), in the order they were
+/// recorded.
+fn ros2_sqlite_rows(
+    path: &std::path::Path,
+) -> Result<(Vec<import::BagTopic>, Vec<import::BagRow>)> {
+    use rusqlite::{Connection, OpenFlags};
+    let name = path.display().to_string();
+    let db = Connection::open_with_flags(path, OpenFlags::SQLITE_OPEN_READ_ONLY)
+        .with_context(|| format!("{name}: cannot open as SQLite"))?;
+    let sql = |e: rusqlite::Error| anyhow::anyhow!("{name}: not a ROS 2 bag's SQLite storage: {e}");
+    let mut topics = Vec::new();
+    let mut q = db
+        .prepare(
+            "SELECT t.id, t.name, t.type, t.serialization_format, \
+             (SELECT COUNT(*) FROM messages m WHERE m.topic_id = t.id) FROM topics t ORDER BY t.id",
+        )
+        .map_err(sql)?;
+    let rows = q
+        .query_map([], |r| {
+            Ok(import::BagTopic {
+                id: r.get(0)?,
+                name: r.get(1)?,
+                ty: r.get(2)?,
+                encoding: r.get(3)?,
+                messages: r.get::<_, i64>(4)?.max(0) as usize,
+            })
+        })
+        .map_err(sql)?;
+    for t in rows {
+        topics.push(t.map_err(sql)?);
+    }
+    let read: Vec<String> = (topics.iter())
+        .filter(|t| {
+            let ty = t.ty.replace("/msg/", "/");
+            import::BAG_TYPES.iter().any(|(k, _)| *k == ty)
+        })
+        .map(|t| t.id.to_string())
+        .collect();
+    let mut messages = Vec::new();
+    if !read.is_empty() {
+        let mut q = db
+            .prepare(&format!(
+                "SELECT id, topic_id, timestamp, data FROM messages WHERE topic_id IN ({}) \
+                 ORDER BY timestamp, id",
+                read.join(",")
+            ))
+            .map_err(sql)?;
+        let rows = q
+            .query_map([], |r| {
+                Ok(import::BagRow {
+                    id: r.get(0)?,
+                    topic: r.get(1)?,
+                    time_ns: r.get::<_, i64>(2)?.max(0) as u64,
+                    data: r.get(3)?,
+                })
+            })
+            .map_err(sql)?;
+        for m in rows {
+            messages.push(m.map_err(sql)?);
+        }
+    }
+    Ok((topics, messages))
 }
 
 /// The samples of an importer that reads either sensor's log, kept as the one it is.
@@ -318,16 +379,20 @@ pub fn run(a: Args) -> Result<()> {
     let mut inputs = vec![("the input", a.input.as_path())];
     inputs.extend(a.anchors.as_deref().map(|p| ("--anchors", p)));
     crate::files::distinct_outputs(&inputs, &[("--out", a.out.as_path())])?;
-    // A ROS 2 bag is a folder: its one MCAP file is read.
+    // A ROS 2 bag is a folder: its storage file is read.
     let input = if a.format == Format::Bag && a.input.is_dir() {
         ros2_bag_file(&a.input)?
     } else {
         a.input.clone()
     };
     let name = input.display().to_string();
-    // A bag is binary; every other format is text.
-    let (bytes, text) = if a.format == Format::Bag {
+    // A bag is binary; every other format is text. A ROS 2 bag in SQLite is read by
+    // SQLite.
+    let sqlite = a.format == Format::Bag && input.extension().is_some_and(|e| e == "db3");
+    let (bytes, text) = if a.format == Format::Bag && !sqlite {
         (crate::files::read_bytes(&input)?, String::new())
+    } else if sqlite {
+        (Vec::new(), String::new())
     } else {
         (Vec::new(), crate::files::read_text(&a.input)?)
     };
@@ -424,7 +489,12 @@ pub fn run(a: Args) -> Result<()> {
                 jump_mm: a.jump_mm.unwrap_or(d.jump_mm),
                 linear_accel_cov: a.linear_accel_cov,
             };
-            let (s, r) = import::bag(&name, &bytes, &opt)?;
+            let (s, r) = if sqlite {
+                let (topics, rows) = ros2_sqlite_rows(&input)?;
+                import::bag_rows(&name, &topics, rows, &opt)?
+            } else {
+                import::bag(&name, &bytes, &opt)?
+            };
             keep(s, &mut uwb, &mut vo);
             r
         }

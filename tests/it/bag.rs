@@ -101,10 +101,10 @@ fn a_bag_of_either_layout_and_any_compression_reads_as_the_t265_log_of_the_same_
     let reference = d.read("t265-vo.csv");
     // realsense-ros's odometry (ROS axes, the header's stamp, the confidence in the pose
     // covariance), with a camera's images beside it: a ROS 1 bag stored plain, in LZ4 and
-    // in bzip2 chunks, and a ROS 2 bag (CDR in MCAP, plain or in zstd chunks; read by its
-    // folder, and by its file): the same file each time.
+    // in bzip2 chunks, and a ROS 2 bag (CDR in MCAP, plain or in zstd chunks, read by its
+    // folder and by its file; CDR in SQLite, by its folder): the same file each time.
     let mut odometry = None;
-    for c in ["none", "lz4", "bz2", "mcap", "mcap-zstd"] {
+    for c in ["none", "lz4", "bz2", "mcap", "mcap-zstd", "sqlite"] {
         let name = format!("odometry-{c}");
         let mut bag = write_bag(&d, "odometry", c, "track.csv", &name);
         if c == "mcap-zstd" {
@@ -229,24 +229,30 @@ fn a_bags_uwb_topic_is_chosen_and_its_faults_are_said() {
         "{}",
         stderr(&o)
     );
-    // A ROS 2 bag in SQLite: named, with the way to one that reads; a folder without
-    // either.
+    // A ROS 2 bag in SQLite, by its folder and by its file; an SQLite file of another
+    // kind; a folder with no bag.
     let db3 = write_bag(&d, "point", "sqlite", "fixes.csv", "point-db3");
     for input in [db3.clone(), format!("{db3}/point-db3.db3")] {
-        let o = scfuse(&["import", "bag", &input, "--out", &out]);
-        assert_eq!(o.status.code(), Some(1));
-        assert!(
-            stderr(&o).contains(
-                "a ROS 2 bag stored in SQLite (.db3), which is not read: \
-                 convert it to MCAP (`ros2 bag convert`"
-            ),
-            "{}",
-            stderr(&o)
-        );
+        import(&input, &out, &["--topic", "/uwb/raw"]);
+        assert_eq!(d.read("uwb.csv"), same);
     }
+    let other = d.s("other.db3");
+    let make = format!("import sqlite3; sqlite3.connect({other:?}).execute('create table a (b)')");
+    let o = std::process::Command::new("python3")
+        .args(["-c", &make])
+        .output()
+        .expect("python3");
+    assert!(o.status.success());
+    let o = scfuse(&["import", "bag", &other, "--out", &out]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("other.db3: not a ROS 2 bag's SQLite storage: no such table: "),
+        "{}",
+        stderr(&o)
+    );
     let o = scfuse(&["import", "bag", &d.s("sim"), "--out", &out]);
     assert!(
-        stderr(&o).contains("a folder with no .mcap file"),
+        stderr(&o).contains("a folder with no .mcap or .db3 file"),
         "{}",
         stderr(&o)
     );

@@ -6,7 +6,7 @@ usage: write_bag.py LAYOUT COMPRESSION IN.csv OUT
 OUT is a ROS 1 bag (COMPRESSION none, lz4 or bz2, of its chunks), or with COMPRESSION
 `mcap` or `mcap-zstd` a ROS 2 bag (a folder, its messages in CDR in OUT/OUT.mcap, the
 MCAP chunks plain or in zstd; the same layouts, but `realsense`); with `sqlite`, a ROS 2
-bag stored in SQLite (OUT/OUT.db3), which scfuse refuses with the way to convert it.
+bag stored in SQLite (OUT/OUT.db3, rosbag2's default storage up to Humble).
 
 IN.csv: `t_s,x_mm,y_mm,yaw_rad,confidence` (a VO track in the plane, the tracker
 confidence 0 to 3) or `t_s,x_mm,y_mm` (UWB fixes).

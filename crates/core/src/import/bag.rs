@@ -8,8 +8,8 @@
 //! - A ROS 2 bag's MCAP file (the default storage since ROS 2 Iron) is a sequence of
 //!   records, each an opcode, a length and a content (<https://mcap.dev/spec>): schemas
 //!   (message types), channels (topics) and messages, in chunks stored as they are or
-//!   compressed (LZ4 frames or zstd); the messages are in CDR. A ROS 2 bag in SQLite is
-//!   refused, with the way to convert it.
+//!   compressed (LZ4 frames or zstd); the messages are in CDR. A ROS 2 bag in SQLite
+//!   (`.db3`) is read from its tables' rows, which the caller queries ([`bag_rows`]).
 //!
 //! The reader walks the records in file order and decodes only the messages of the pose
 //! types below, so a bag of images costs their decompression, not their decoding.
@@ -580,9 +580,8 @@ pub fn bag(file: &str, bytes: &[u8], opt: &BagOptions) -> Result<(Samples, Repor
         mcap_records(file, bytes, MCAP_MAGIC.len(), Place::File, &mut walk)?;
     } else if bytes.starts_with(b"SQLite format 3\0") {
         return Err(Error::Invalid(format!(
-            "{file}: a ROS 2 bag stored in SQLite (.db3), which is not read: convert it to \
-             MCAP (`ros2 bag convert` with `storage_id: mcap`, or `rosbags-convert`) and \
-             import the .mcap"
+            "{file}: a ROS 2 bag stored in SQLite (.db3): its tables' rows are read by \
+             `import::bag_rows` (as `scfuse import bag` reads it), not its bytes"
         )));
     } else {
         let head: String = String::from_utf8_lossy(&bytes[..bytes.len().min(13)]).into_owned();
@@ -595,6 +594,71 @@ pub fn bag(file: &str, bytes: &[u8], opt: &BagOptions) -> Result<(Samples, Repor
     for (conn, time, at, data) in std::mem::take(&mut walk.pending) {
         if walk.connections.contains_key(&conn) {
             walk.message(conn, time, at, &data);
+        }
+    }
+    read_topic(file, walk, opt)
+}
+
+/// A topic of a ROS 2 bag stored in SQLite: a row of its `topics` table, and how many
+/// messages of it the `messages` table holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagTopic {
+    /// `topics.id`.
+    pub id: u32,
+    /// `topics.name`.
+    pub name: String,
+    /// `topics.type` (`nav_msgs/msg/Odometry`).
+    pub ty: String,
+    /// `topics.serialization_format` (`cdr`).
+    pub encoding: String,
+    /// Its messages.
+    pub messages: usize,
+}
+
+/// A message of a ROS 2 bag stored in SQLite: a row of its `messages` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagRow {
+    /// `messages.id`, which errors name.
+    pub id: i64,
+    /// `messages.topic_id`.
+    pub topic: u32,
+    /// `messages.timestamp` (ns): when it was recorded.
+    pub time_ns: u64,
+    /// `messages.data`: the message in its serialization.
+    pub data: Vec<u8>,
+}
+
+/// [`bag`] of a ROS 2 bag stored in SQLite (`.db3`, rosbag2's default storage up to ROS 2
+/// Humble), from the rows of its two tables as the caller read them: its `topics`, and the
+/// `messages` of the topics of a type read ([`BAG_TYPES`]; those of other types may be
+/// left out, their counts are in `topics`), in the order they were recorded.
+pub fn bag_rows(
+    file: &str,
+    topics: &[BagTopic],
+    rows: impl IntoIterator<Item = BagRow>,
+    opt: &BagOptions,
+) -> Result<(Samples, Report), Error> {
+    opt.check().map_err(|e| refused(file, e))?;
+    let mut walk = Walk::default();
+    for t in topics {
+        let enc = if t.encoding == "cdr" {
+            Encoding::Cdr
+        } else {
+            Encoding::Other
+        };
+        let c = Connection {
+            topic: t.name.clone(),
+            ty: t.ty.replace("/msg/", "/"),
+            enc,
+        };
+        walk.connections.insert(t.id, c);
+        walk.counts.insert(t.id, t.messages);
+    }
+    for r in rows {
+        let time = (r.time_ns as f64 * 1e-9, r.time_ns);
+        let at = format!("message {} (row id)", r.id);
+        if walk.connections.contains_key(&r.topic) {
+            walk.message(r.topic, time, at, &r.data);
         }
     }
     read_topic(file, walk, opt)
