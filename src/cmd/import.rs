@@ -144,8 +144,8 @@ fn tell(name: &str, n: usize, r: &Report) {
         say!("scfuse: {name}: {note}");
     }
     say!(
-        "scfuse: {name}: {} read, {} written{}",
-        counted(r.rows, "rows"),
+        "scfuse: {name}: {}, {} written{}",
+        r.rows_read(),
         counted(n, "samples"),
         if r.dropped.is_empty() {
             String::new()
@@ -531,8 +531,8 @@ pub fn run(a: Args) -> Result<()> {
         // Why: every row was dropped, for the reasons counted (or there were none).
         if report.n_dropped() > 0 {
             bail!(
-                "{name}: no usable samples: {} read, dropped: {}",
-                counted(report.rows, "rows"),
+                "{name}: no usable samples: {}, dropped: {}",
+                report.rows_read(),
                 report.dropped_text()
             );
         }

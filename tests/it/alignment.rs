@@ -251,6 +251,8 @@ fn a_pozyx_export_and_a_t265_log_import_and_fuse_like_the_simulators_logs() {
     ]));
     assert_eq!(d.read("uwb-mqtt.csv"), d.read("uwb.csv"));
     let failed = uwb.len().div_ceil(10);
+    let read = uwb.len() + failed + uwb.len().div_ceil(3);
+    assert!(e.contains(&format!("{read} updates read")), "{e}");
     assert!(
         e.contains(&format!(
             "{failed} updates without a position (success false)"

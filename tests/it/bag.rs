@@ -155,7 +155,12 @@ fn a_bags_uwb_topic_is_chosen_and_its_faults_are_said() {
         "{}",
         stderr(&o)
     );
-    import(&bag, &out, &["--topic", "/uwb/position"]);
+    let e = import(&bag, &out, &["--topic", "/uwb/position"]);
+    let n = fixes.len();
+    assert!(
+        e.contains(&format!("{n} messages read, {n} samples written")),
+        "{e}"
+    );
     let got = io::read_uwb("uwb.csv", &d.read("uwb.csv")).expect("uwb");
     assert_eq!(got.len(), fixes.len());
     for (g, f) in got.iter().zip(&fixes) {

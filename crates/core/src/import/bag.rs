@@ -848,7 +848,10 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
              which with --kind uwb or --kind vo"
         )));
     };
-    let mut report = Report::default();
+    let mut report = Report {
+        row_name: Some("messages"),
+        ..Report::default()
+    };
     let others: Vec<String> = (all.iter())
         .filter(|(t, _)| **t != topic)
         .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))

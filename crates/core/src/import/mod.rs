@@ -44,6 +44,9 @@ pub struct Report {
     pub notes: Vec<String>,
     /// The absolute time (s; UNIX or the log's own clock) that `t_s = 0` stands for.
     pub t0_abs: Option<f64>,
+    /// What a row of [`Report::rows`] is, where it is not a line of a file (a Pozyx MQTT
+    /// stream's `updates`, a bag's `messages`); `None`: rows.
+    pub row_name: Option<&'static str>,
 }
 
 impl Report {
@@ -69,6 +72,14 @@ impl Report {
             1,
             format!("expected {what}, found none"),
         ))
+    }
+
+    /// [`Report::rows`] in words: "3 rows read", "1 message read".
+    pub fn rows_read(&self) -> String {
+        format!(
+            "{} read",
+            counted(self.rows, self.row_name.unwrap_or("rows"))
+        )
     }
 
     /// Total rows dropped.

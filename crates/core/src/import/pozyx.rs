@@ -35,13 +35,14 @@ pub fn pozyx(file: &str, text: &str, tag: Option<&str>) -> Result<(Vec<UwbSample
         .lines()
         .map(|l| l.trim().trim_start_matches('\u{feff}'))
         .find(|l| !l.is_empty() && !l.starts_with('#'));
-    let (fixes, unit) = match first {
+    let fixes = match first {
         Some(l) if !l.contains(';') && text.contains("\"tagId\"") => {
-            (mqtt_fixes(file, text, tag, &mut report)?, "updates")
+            report.row_name = Some("updates");
+            mqtt_fixes(file, text, tag, &mut report)?
         }
-        _ => (export_fixes(file, text, &mut report)?, "rows"),
+        _ => export_fixes(file, text, &mut report)?,
     };
-    choose(file, fixes, tag, report, unit)
+    choose(file, fixes, tag, report)
 }
 
 /// The rows of a tag export, `id;x;y;z;time` ([`pozyx`]).
@@ -387,15 +388,15 @@ fn most<'a>(counts: &BTreeMap<&'a str, usize>) -> Option<(&'a str, usize)> {
 }
 
 /// The samples of `tag` (or of the tag of most fixes) among `fixes`, in order from their
-/// first ([`pozyx`]); the fixes of the other tags are counted as `unit` ("rows",
-/// "updates") of other tags.
+/// first ([`pozyx`]); the fixes of the other tags are counted as rows (or the report's
+/// [`row_name`](Report::row_name)) of other tags.
 fn choose(
     file: &str,
     fixes: Vec<Fix>,
     tag: Option<&str>,
     mut report: Report,
-    unit: &str,
 ) -> Result<(Vec<UwbSample>, Report), Error> {
+    let unit = report.row_name.unwrap_or("rows");
     let counts = tag_counts(&fixes);
     let chosen = match tag {
         Some(t) => {
