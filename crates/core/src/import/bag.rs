@@ -655,13 +655,19 @@ pub fn bag_rows(
         walk.counts.insert(t.id, t.messages);
     }
     for r in rows {
-        let time = (r.time_ns as f64 * 1e-9, r.time_ns);
         let at = format!("message {} (row id)", r.id);
         if walk.connections.contains_key(&r.topic) {
-            walk.message(r.topic, time, at, &r.data);
+            walk.message(r.topic, ns_time(r.time_ns), at, &r.data);
         }
     }
     read_topic(file, walk, opt)
+}
+
+/// A record time of ROS 2 (ns) as [`Record::time`] gives ROS 1's: (s, the time as
+/// written).
+fn ns_time(ns: u64) -> (f64, u64) {
+    let s = (ns / 1_000_000_000) as f64 + (ns % 1_000_000_000) as f64 * 1e-9;
+    (s, ns)
 }
 
 /// MCAP's first (and last) bytes.
@@ -682,11 +688,11 @@ fn mcap_records(
     c.pos = start;
     while c.pos < b.len() {
         let at = c.pos;
-        let (Some(op), Some(len)) = (c.take(1).map(|o| o[0]), c.u64()) else {
-            walk.cut = Some(place.at(at));
-            return Ok(());
-        };
-        let Some(body) = usize::try_from(len).ok().and_then(|n| c.take(n)) else {
+        let op = c.take(1).map(|o| o[0]);
+        let len = c.u64().and_then(|n| usize::try_from(n).ok());
+        let Some((op, body)) = op.zip(len.and_then(|n| c.take(n))) else {
+            // A file may end inside a record (a recording stopped abruptly); a chunk, whose
+            // size its own header gave, may not.
             if let Place::Chunk(_) = place {
                 return Err(Error::Invalid(format!(
                     "{file}: {}: expected a record (an opcode, a length and its content)",
@@ -729,8 +735,7 @@ fn mcap_records(
                 };
                 let conn = u32::from(ch);
                 *walk.counts.entry(conn).or_default() += 1;
-                let time = (ns as f64 * 1e-9, ns);
-                walk.message(conn, time, place.at(at), &body[r.pos..]);
+                walk.message(conn, ns_time(ns), place.at(at), &body[r.pos..]);
             }
             // Chunk: start and end times, uncompressed size and CRC, compression, records.
             0x06 if matches!(place, Place::Chunk(_)) => {
