@@ -785,14 +785,11 @@ fn topics(walk: &Walk) -> BTreeMap<String, (String, usize)> {
 fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Report), Error> {
     let all = topics(&walk);
     let list = |pick: &dyn Fn(&str) -> bool| -> String {
-        let l: Vec<String> = (all.iter())
-            .filter(|(_, (ty, _))| pick(ty))
-            .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
-            .collect();
+        let l = listed(all.iter().filter(|(_, (ty, _))| pick(ty)));
         if l.is_empty() {
             "none".to_string()
         } else {
-            l.join(", ")
+            l
         }
     };
     let refuse = |why: String| Error::Invalid(format!("{file}: {why}"));
@@ -857,16 +854,13 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
         row_name: Some("messages"),
         ..Report::default()
     };
-    let others: Vec<String> = (all.iter())
-        .filter(|(t, _)| **t != topic)
-        .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
-        .collect();
+    let others = listed(all.iter().filter(|(t, _)| **t != topic));
     report.notes.push(format!(
         "read topic {topic} ({ty}){}",
         if others.is_empty() {
             String::new()
         } else {
-            format!("; not read: {}", others.join(", "))
+            format!("; not read: {others}")
         }
     ));
     if let Some(at) = &walk.cut {
@@ -1002,6 +996,27 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
     Ok((samples, report))
 }
 
+/// Topics said in a note or an error, at most this many (a bag of librealsense's recorder
+/// has a topic for each of its options).
+const LISTED: usize = 12;
+
+/// Topics with their types and message counts, those of most messages first, at most
+/// [`LISTED`] of them and the number of the others: "/imu (sensor_msgs/Imu, 40000
+/// messages), … and 31 more topics".
+fn listed<'a>(topics: impl Iterator<Item = (&'a String, &'a (String, usize))>) -> String {
+    let mut t: Vec<_> = topics.collect();
+    t.sort_by(|a, b| b.1 .1.cmp(&a.1 .1));
+    let more = t.len().saturating_sub(LISTED);
+    let mut l: Vec<String> = (t.iter().take(LISTED))
+        .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
+        .collect();
+    if more > 0 {
+        let s = if more == 1 { "" } else { "s" };
+        l.push(format!("… and {more} more topic{s}"));
+    }
+    l.join(", ")
+}
+
 /// The message types read, for an error.
 fn type_names() -> String {
     let names: Vec<&str> = BAG_TYPES.iter().map(|(t, _)| *t).collect();
@@ -1029,13 +1044,18 @@ mod tests {
 
     /// A connection of `topic` and `ty`, as id 0.
     fn connection(topic: &str, ty: &str) -> Vec<u8> {
+        connection_id(0, topic, ty)
+    }
+
+    /// A connection of `topic` and `ty`, as id `id`.
+    fn connection_id(id: u32, topic: &str, ty: &str) -> Vec<u8> {
         let inner = rec(&[("type", ty.as_bytes()), ("md5sum", b"*")], b"");
         // A connection's data is its fields alone (the record's own lengths stripped).
         let fields_only = &inner[4..inner.len() - 4];
         rec(
             &[
                 ("op", &[OP_CONNECTION]),
-                ("conn", &0u32.to_le_bytes()),
+                ("conn", &id.to_le_bytes()),
                 ("topic", topic.as_bytes()),
             ],
             fields_only,
@@ -1250,5 +1270,43 @@ mod tests {
             e.contains("topic /uwb's messages are in an encoding not read (ROS 1's, or CDR)"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_bag_of_many_topics_names_those_of_most_messages_and_counts_the_rest() {
+        let mut inner = connection("/uwb", "geometry_msgs/PointStamped");
+        inner.extend(message(7, &point(7, [1.0, 2.0, 0.5])));
+        for k in 1..=14u32 {
+            inner.extend(connection_id(
+                k,
+                &format!("/device_0/sensor_0/option/o{k:02}/value"),
+                "std_msgs/Float32",
+            ));
+        }
+        // The option o14 has two messages, the others none.
+        for _ in 0..2 {
+            let time = [7u32.to_le_bytes(), 0u32.to_le_bytes()].concat();
+            inner.extend(rec(
+                &[
+                    ("op", &[OP_MESSAGE]),
+                    ("conn", &14u32.to_le_bytes()),
+                    ("time", &time),
+                ],
+                &[0; 4],
+            ));
+        }
+        let (_, r) = bag(
+            "b.bag",
+            &[MAGIC, &chunk("none", &inner)].concat(),
+            &BagOptions::default(),
+        )
+        .expect("read");
+        let note = &r.notes[0];
+        assert!(
+            note.starts_with("read topic /uwb (geometry_msgs/PointStamped); not read: /device_0/sensor_0/option/o14/value (std_msgs/Float32, 2 messages), /device_0/sensor_0/option/o01/value (std_msgs/Float32, 0 messages), "),
+            "{note}"
+        );
+        assert!(note.ends_with(", … and 2 more topics"), "{note}");
+        assert_eq!(r.row_name, Some("messages"));
     }
 }
