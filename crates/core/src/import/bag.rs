@@ -1005,7 +1005,7 @@ const LISTED: usize = 12;
 /// messages), … and 31 more topics".
 fn listed<'a>(topics: impl Iterator<Item = (&'a String, &'a (String, usize))>) -> String {
     let mut t: Vec<_> = topics.collect();
-    t.sort_by(|a, b| b.1 .1.cmp(&a.1 .1));
+    t.sort_by_key(|e| std::cmp::Reverse(e.1 .1));
     let more = t.len().saturating_sub(LISTED);
     let mut l: Vec<String> = (t.iter().take(LISTED))
         .map(|(t, (ty, n))| format!("{t} ({ty}, {})", counted(*n, "messages")))
