@@ -106,13 +106,14 @@ pub fn json_error_text(e: &serde_json::Error) -> String {
 }
 
 /// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`,
-/// `samples`, `lines`, `events`, `stops`, `updates`), that word in the singular when `n`
-/// is 1: "1 time out of order", "2 times out of order". A phrase of another first word is kept as it is
+/// `samples`, `lines`, `events`, `stops`, `updates`, `messages`), that word in the
+/// singular when `n` is 1: "1 time out of order", "2 times out of order". A phrase of another first word is kept as it is
 /// ("2 fewer than three ranges").
 pub fn counted(n: usize, phrase: &str) -> String {
     let (first, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
     let word = match first {
         "rows" | "times" | "ranges" | "samples" | "lines" | "events" | "stops" | "updates"
+        | "messages"
             if n == 1 =>
         {
             &first[..first.len() - 1]

@@ -413,6 +413,8 @@ struct Walk {
     cut: Option<String>,
     /// MCAP: the schemas' message types (ROS 1's names), by id.
     schemas: BTreeMap<u16, String>,
+    /// Messages of a connection the bag never describes (no topic: not read).
+    orphans: usize,
 }
 
 impl Walk {
@@ -594,6 +596,8 @@ pub fn bag(file: &str, bytes: &[u8], opt: &BagOptions) -> Result<(Samples, Repor
     for (conn, time, at, data) in std::mem::take(&mut walk.pending) {
         if walk.connections.contains_key(&conn) {
             walk.message(conn, time, at, &data);
+        } else {
+            walk.orphans += 1;
         }
     }
     read_topic(file, walk, opt)
@@ -863,6 +867,12 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
             format!("; not read: {others}")
         }
     ));
+    if walk.orphans > 0 {
+        report.notes.push(format!(
+            "{} of a connection the bag does not describe (no topic, no type): not read",
+            counted(walk.orphans, "messages")
+        ));
+    }
     if let Some(at) = &walk.cut {
         report.notes.push(format!(
             "the bag ends inside a record at {at} (a recording stopped abruptly?): read up \
@@ -1308,5 +1318,22 @@ mod tests {
         );
         assert!(note.ends_with(", … and 2 more topics"), "{note}");
         assert_eq!(r.row_name, Some("messages"));
+        // A message of a connection never described: said, not lost without a word.
+        let time = [7u32.to_le_bytes(), 0u32.to_le_bytes()].concat();
+        inner.extend(rec(
+            &[
+                ("op", &[OP_MESSAGE]),
+                ("conn", &99u32.to_le_bytes()),
+                ("time", &time),
+            ],
+            &[0; 4],
+        ));
+        let (_, r) = bag(
+            "b.bag",
+            &[MAGIC, &chunk("none", &inner)].concat(),
+            &BagOptions::default(),
+        )
+        .expect("read");
+        assert!(r.notes.contains(&"1 message of a connection the bag does not describe (no topic, no type): not read".to_string()), "{:?}", r.notes);
     }
 }

@@ -616,6 +616,12 @@ mod tests {
             r.dropped_text(),
             "3 rows with nan or an empty cell, 1 time out of order"
         );
+        assert_eq!(r.rows_read(), "0 rows read");
+        r.rows = 1;
+        r.row_name = Some("messages");
+        assert_eq!(r.rows_read(), "1 message read");
+        r.row_name = Some("updates");
+        assert_eq!(r.rows_read(), "1 update read");
     }
 
     /// The rows kept, as indices.
