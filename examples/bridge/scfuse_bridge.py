@@ -14,9 +14,10 @@ SIGUSR1 restarts the T265's pose stream (its pose starts again at (0, 0), in the
 the drone's heading then): the VO reboot of the paper, which scfuse asks for with
 `vo_restart` and `--on-restart`. The records after it carry the next `reset`.
 
-Needs `pypozyx` (or `paho-mqtt`) for the tag and `pyrealsense2==2.53.1.*` for the T265 (T265 support was
-removed from later librealsense releases). Both are imported only when their device is
-opened, so the record-building functions below run (and are tested) without them.
+Needs `pypozyx` (or `paho-mqtt`, 1.x or 2.x) for the tag and `pyrealsense2==2.53.1.*` for
+the T265 (T265 support was removed from later librealsense releases). Each is imported only
+when its device is opened, so the record-building functions below run (and are tested)
+without them.
 
 One record per datagram, as JSON (SPEC §13):
     {"sensor":"uwb","t_s":..,"x_mm":..,"y_mm":..,"z_mm":..}
@@ -210,10 +211,20 @@ def run_pozyx_mqtt(addr, tag, sender, stop):  # pragma: no cover - needs a Pozyx
         for r in records:
             sender.send(r)
 
-    client = mqtt.Client()
+    # paho-mqtt 2 asks which callback signatures are used (on_message's is the same in both);
+    # paho-mqtt 1 has no such argument.
+    api = getattr(mqtt, "CallbackAPIVersion", None)
+    client = mqtt.Client(api.VERSION2) if api else mqtt.Client()
+    topic = "tags" if tag is None else f"tags/{tag}"
+
+    def on_connect(client, *_):
+        # At every connection, so that a broker restarted is subscribed to again (paho
+        # reconnects by itself).
+        client.subscribe(topic)
+
+    client.on_connect = on_connect
     client.on_message = on_message
     client.connect(host, int(port or 1883))
-    client.subscribe("tags" if tag is None else f"tags/{tag}")
     client.loop_start()
     try:
         stop.wait()
