@@ -23,7 +23,8 @@ struct Fix {
 ///   one packet a line: a JSON array of tag updates `{"tagId", "timestamp" (UNIX s),
 ///   "success", "data": {"coordinates": {"x", "y", "z"}}}` (mm), as `mosquitto_sub`
 ///   writes them, with or without a text before the packet (`mosquitto_sub -v`'s topic, a
-///   script's "Positioning update:"), an update without a position counted, not read.
+///   script's "Positioning update:"), or wrapped in `mosquitto_sub -F %J`'s (or `%j`'s)
+///   object as its `payload`; an update without a position counted, not read.
 ///
 /// Several tags may share one file. Without `tag`, the tag with most fixes is taken (and
 /// named in the report). `t_s` counts from the first fix of the chosen tag. The fewest rows
@@ -183,6 +184,29 @@ fn mqtt_fixes(
                 format!("expected a Pozyx MQTT packet, one a line: {why}"),
             )
         })?;
+        // `mosquitto_sub -F %J` (or `%j`) wraps each packet in an object of the message's
+        // topic, time and so on, the packet under `payload` (as JSON, or as its text).
+        let v = match v {
+            Value::Object(mut o) if !o.contains_key("tagId") && o.contains_key("payload") => {
+                match o.remove("payload") {
+                    Some(Value::String(text)) => serde_json::from_str(&text).map_err(|e| {
+                        Error::parse(
+                            file,
+                            line_no,
+                            at_key(lead, packet, "payload"),
+                            format!(
+                                "key payload: expected a Pozyx MQTT packet, found text that is \
+                                     not one: {}",
+                                crate::error::json_error_text(&e)
+                            ),
+                        )
+                    })?,
+                    Some(p) => p,
+                    None => Value::Null,
+                }
+            }
+            v => v,
+        };
         let updates = match v {
             Value::Array(a) => a,
             o @ Value::Object(_) => vec![o],
@@ -198,13 +222,7 @@ fn mqtt_fixes(
                 ))
             }
         };
-        // Where a key is in the line (its first quote; the packet's start if absent).
-        let at = |key: &str| {
-            lead + packet
-                .find(&format!("\"{key}\""))
-                .map_or(0, |b| packet[..b].chars().count())
-                + 1
-        };
+        let at = |key: &str| at_key(lead, packet, key);
         let found = |v: Option<&Value>| match v {
             None => "nothing".to_string(),
             Some(Value::String(s)) => quote(s),
@@ -380,6 +398,15 @@ fn tag_counts(fixes: &[Fix]) -> BTreeMap<&str, usize> {
         *counts.entry(f.tag.as_str()).or_default() += 1;
     }
     counts
+}
+
+/// Where `key` is in a line (the column of its first quote) whose `packet` starts after
+/// `lead` characters; the packet's start if the key is absent.
+fn at_key(lead: usize, packet: &str, key: &str) -> usize {
+    lead + packet
+        .find(&format!("\"{key}\""))
+        .map_or(0, |b| packet[..b].chars().count())
+        + 1
 }
 
 /// The tag of most fixes, and how many (of those tied, the last by name).
@@ -613,6 +640,34 @@ mod tests {
             r.dropped_text(),
             "6 updates of other tag 30331",
             "its fixes and its failure"
+        );
+    }
+
+    #[test]
+    fn mosquitto_subs_json_output_reads_as_the_packets_it_wraps() {
+        let u = update("7", 1.5e9, Some((1.0, 2.0, 3.0)));
+        let v = update("7", 1.5e9 + 0.1, Some((4.0, 5.0, 6.0)));
+        // `-F %J`: the packet as JSON; `-F %j`: the packet as a string.
+        let text = format!(
+            "{{\"tst\":\"2026-12-18T10:00:00.000000Z+0000\",\"topic\":\"tags\",\"qos\":0,\
+             \"retain\":0,\"payloadlen\":300,\"payload\":[{u}]}}\n\
+             {{\"tst\":\"2026-12-18T10:00:00.100000Z+0000\",\"topic\":\"tags\",\"qos\":0,\
+             \"retain\":0,\"payloadlen\":300,\"payload\":{}}}\n",
+            serde_json::Value::String(format!("[{v}]"))
+        );
+        let (s, r) = pozyx("sub.json", &text, None).expect("import");
+        assert_eq!(s.len(), 2, "{r:?}");
+        assert_eq!(s[1].p_world_mm, p2(4.0, 5.0));
+        // A payload whose text is no packet (here, one bracket too many).
+        let bad = text.replace("\"payload\":\"[", "\"payload\":\"[[");
+        assert_ne!(bad, text);
+        let e = pozyx("sub.json", &bad, None).unwrap_err().to_string();
+        assert!(
+            e.starts_with("sub.json:2:")
+                && e.contains(
+                    "key payload: expected a Pozyx MQTT packet, found text that is not one"
+                ),
+            "{e}"
         );
     }
 
