@@ -105,6 +105,23 @@ pub fn json_error_text(e: &serde_json::Error) -> String {
         .replace("expected i64", "expected an integer")
 }
 
+/// The column of `key` in a line whose JSON `text` starts after `lead` characters: of
+/// its first quote, else of the text's start (a key absent). For an error at a key.
+pub fn json_key_column(lead: usize, text: &str, key: &str) -> usize {
+    let at = text.find(&format!("\"{key}\""));
+    lead + at.map_or(0, |b| text[..b].chars().count()) + 1
+}
+
+/// A JSON value as an error says it was found: "nothing" when absent, a string quoted,
+/// anything else as JSON writes it, cut at 40 characters.
+pub fn json_found(v: Option<&serde_json::Value>) -> String {
+    match v {
+        None => "nothing".to_string(),
+        Some(serde_json::Value::String(text)) => quote(text),
+        Some(other) => other.to_string().chars().take(40).collect(),
+    }
+}
+
 /// `n` and a phrase whose first word is a plural noun (`rows`, `times`, `ranges`,
 /// `samples`, `lines`, `events`, `stops`, `updates`, `messages`), that word in the
 /// singular when `n` is 1: "1 time out of order", "2 times out of order". A phrase of another first word is kept as it is

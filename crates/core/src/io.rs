@@ -456,12 +456,8 @@ pub fn read_fused_ndjson(file: &str, text: &str) -> Result<Vec<Estimate>, Error>
         }
         // Where a key's value is in the line (its key's first quote; the object's start
         // when the key is missing), and the value as written.
-        let at = |key: &str| lead + t.find(&format!("\"{key}\"")).unwrap_or(0) + 1;
-        let found = |key: &str| match o.get(key) {
-            None => "nothing".to_string(),
-            Some(serde_json::Value::String(text)) => quote(text),
-            Some(other) => other.to_string().chars().take(40).collect(),
-        };
+        let at = |key: &str| crate::error::json_key_column(lead, t, key);
+        let found = |key: &str| crate::error::json_found(o.get(key));
         let num = |key: &str| -> Result<f64, Error> {
             o.get(key)
                 .and_then(serde_json::Value::as_f64)

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use super::{field_column, in_order, parse_time, Report};
-use crate::error::{quote, Error};
+use crate::error::{json_found, json_key_column, quote, Error};
 use crate::types::{is_length, p2, UwbSample};
 
 /// A position update of one tag, as read from either Pozyx format.
@@ -193,7 +193,7 @@ fn mqtt_fixes(
                         Error::parse(
                             file,
                             line_no,
-                            at_key(lead, packet, "payload"),
+                            json_key_column(lead, packet, "payload"),
                             format!(
                                 "key payload: expected a Pozyx MQTT packet, found text that is \
                                      not one: {}",
@@ -222,12 +222,8 @@ fn mqtt_fixes(
                 ))
             }
         };
-        let at = |key: &str| at_key(lead, packet, key);
-        let found = |v: Option<&Value>| match v {
-            None => "nothing".to_string(),
-            Some(Value::String(s)) => quote(s),
-            Some(other) => quote(&other.to_string()),
-        };
+        let at = |key: &str| json_key_column(lead, packet, key);
+        let found = json_found;
         for u in &updates {
             let Some(o) = u.as_object() else {
                 return Err(Error::parse(
@@ -398,15 +394,6 @@ fn tag_counts(fixes: &[Fix]) -> BTreeMap<&str, usize> {
         *counts.entry(f.tag.as_str()).or_default() += 1;
     }
     counts
-}
-
-/// Where `key` is in a line (the column of its first quote) whose `packet` starts after
-/// `lead` characters; the packet's start if the key is absent.
-fn at_key(lead: usize, packet: &str, key: &str) -> usize {
-    lead + packet
-        .find(&format!("\"{key}\""))
-        .map_or(0, |b| packet[..b].chars().count())
-        + 1
 }
 
 /// The tag of most fixes, and how many (of those tied, the last by name).
@@ -709,11 +696,11 @@ mod tests {
         let e = err(&good.replace("\"tagId\":\"7\"", "\"tagId\":null"));
         assert_eq!(
             e,
-            "tags.json:1:19: key tagId: expected the tag's id, found \"null\""
+            "tags.json:1:19: key tagId: expected the tag's id, found null"
         );
         let e = err(&good.replace("\"success\":true", "\"success\":1"));
         assert!(
-            e.ends_with("key success: expected true or false, found \"1\""),
+            e.ends_with("key success: expected true or false, found 1"),
             "{e}"
         );
         let no_position = good.replace(
@@ -728,7 +715,7 @@ mod tests {
         let e = err("[1, 2]\n\"tagId\"\n");
         assert_eq!(
             e,
-            "tags.json:1:1: expected a tag update (a JSON object), found \"1\""
+            "tags.json:1:1: expected a tag update (a JSON object), found 1"
         );
         // No fix at all, or none of the tag asked for: said, not an empty file written.
         let failed = format!("[{}]\n", update("7", 1.5e9, None));
