@@ -311,10 +311,7 @@ fn ros2_sqlite_rows(
         topics.push(t.map_err(sql)?);
     }
     let read: Vec<String> = (topics.iter())
-        .filter(|t| {
-            let ty = t.ty.replace("/msg/", "/");
-            import::BAG_TYPES.iter().any(|(k, _)| *k == ty)
-        })
+        .filter(|t| import::reads_type(&t.ty))
         .map(|t| t.id.to_string())
         .collect();
     let mut messages = Vec::new();

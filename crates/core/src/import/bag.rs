@@ -246,14 +246,12 @@ impl<'a> Record<'a> {
         Some(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
     }
 
-    /// The `time` field of a message record: (s, and as written, seconds then
-    /// nanoseconds, to match two records of one time exactly).
-    fn time(&self) -> Option<(f64, u64)> {
+    /// The `time` field of a message record (ns; seconds then nanoseconds as written).
+    fn time_ns(&self) -> Option<u64> {
         let v = self.field("time").filter(|v| v.len() == 8)?;
         let sec = u32::from_le_bytes([v[0], v[1], v[2], v[3]]);
         let nsec = u32::from_le_bytes([v[4], v[5], v[6], v[7]]);
-        let key = (u64::from(sec) << 32) | u64::from(nsec);
-        Some((f64::from(sec) + f64::from(nsec) * 1e-9, key))
+        Some(u64::from(sec) * 1_000_000_000 + u64::from(nsec))
     }
 }
 
@@ -381,20 +379,20 @@ struct Connection {
     enc: Encoding,
 }
 
-/// A message of a type read, as found in the bag: its connection, record time (s), where
-/// it is, and what it decoded to (`None`: too short for its type).
+/// A message of a type read, as found in the bag: its connection, record time (ns: two
+/// records of one time match exactly), where it is, and what it decoded to (`None`: too
+/// short for its type).
 struct Message {
     conn: u32,
-    time: f64,
-    time_key: u64,
+    time_ns: u64,
     at: String,
     len: usize,
     decoded: Option<Decoded>,
 }
 
-/// A message whose connection was not yet known: its connection, record time (s, and as
-/// written), where it is, and its data.
-type Pending = (u32, (f64, u64), String, Vec<u8>);
+/// A message whose connection was not yet known: its connection, record time (ns), where
+/// it is, and its data.
+type Pending = (u32, u64, String, Vec<u8>);
 
 /// What the walk over a bag's records found.
 #[derive(Default)]
@@ -419,18 +417,16 @@ struct Walk {
 
 impl Walk {
     /// Keeps a message of connection `conn` if it is of a type read.
-    fn message(&mut self, conn: u32, (time, time_key): (f64, u64), at: String, data: &[u8]) {
+    fn message(&mut self, conn: u32, time_ns: u64, at: String, data: &[u8]) {
         let Some(Connection { ty, enc, .. }) = self.connections.get(&conn) else {
-            self.pending
-                .push((conn, (time, time_key), at, data.to_vec()));
+            self.pending.push((conn, time_ns, at, data.to_vec()));
             return;
         };
-        if read_type(ty) {
+        if reads_type(ty) {
             let decoded = decode(ty, data, *enc);
             self.messages.push(Message {
                 conn,
-                time,
-                time_key,
+                time_ns,
                 at,
                 len: data.len(),
                 decoded,
@@ -442,7 +438,7 @@ impl Walk {
                     .ok()
                     .and_then(|v| v.trim().parse().ok());
                 if let Some(v) = v.filter(|v: &f64| (0.0..=3.0).contains(v)) {
-                    self.confidences.push((conn, time_key, v));
+                    self.confidences.push((conn, time_ns, v));
                 }
             }
         }
@@ -475,7 +471,7 @@ impl Walk {
                 let conn = r
                     .u32_field("conn")
                     .ok_or_else(|| bad("a message's connection"))?;
-                let time = r.time().ok_or_else(|| bad("a message's time"))?;
+                let time = r.time_ns().ok_or_else(|| bad("a message's time"))?;
                 *self.counts.entry(conn).or_default() += 1;
                 self.message(conn, time, place.at(r.at), r.data);
             }
@@ -508,9 +504,17 @@ impl Walk {
     }
 }
 
-/// Whether [`bag`] reads messages of type `ty`.
-fn read_type(ty: &str) -> bool {
+/// Whether [`bag`] reads messages of type `ty`, by its ROS 1 name or its ROS 2 one
+/// (`nav_msgs/msg/Odometry`): a caller of [`bag_rows`] need only read those messages.
+pub fn reads_type(ty: &str) -> bool {
+    let ty = ros1_name(ty);
     BAG_TYPES.iter().any(|(t, _)| *t == ty)
+}
+
+/// A message type by its ROS 1 name, the one [`BAG_TYPES`] gives: ROS 2's
+/// `nav_msgs/msg/Odometry` is `nav_msgs/Odometry`.
+fn ros1_name(ty: &str) -> String {
+    ty.replace("/msg/", "/")
 }
 
 /// A chunk's data, decompressed.
@@ -652,7 +656,7 @@ pub fn bag_rows(
         };
         let c = Connection {
             topic: t.name.clone(),
-            ty: t.ty.replace("/msg/", "/"),
+            ty: ros1_name(&t.ty),
             enc,
         };
         walk.connections.insert(t.id, c);
@@ -661,17 +665,15 @@ pub fn bag_rows(
     for r in rows {
         let at = format!("message {} (row id)", r.id);
         if walk.connections.contains_key(&r.topic) {
-            walk.message(r.topic, ns_time(r.time_ns), at, &r.data);
+            walk.message(r.topic, r.time_ns, at, &r.data);
         }
     }
     read_topic(file, walk, opt)
 }
 
-/// A record time of ROS 2 (ns) as [`Record::time`] gives ROS 1's: (s, the time as
-/// written).
-fn ns_time(ns: u64) -> (f64, u64) {
-    let s = (ns / 1_000_000_000) as f64 + (ns % 1_000_000_000) as f64 * 1e-9;
-    (s, ns)
+/// A time in ns, in s.
+fn seconds(ns: u64) -> f64 {
+    (ns / 1_000_000_000) as f64 + (ns % 1_000_000_000) as f64 * 1e-9
 }
 
 /// MCAP's first (and last) bytes.
@@ -714,7 +716,7 @@ fn mcap_records(
             0x03 => {
                 let id = r.u16().ok_or_else(|| bad("a schema's id"))?;
                 let name = text(&mut r).ok_or_else(|| bad("a schema's name"))?;
-                walk.schemas.insert(id, name.replace("/msg/", "/"));
+                walk.schemas.insert(id, ros1_name(&name));
             }
             // Channel: id, schema id, topic, message encoding, metadata.
             0x04 => {
@@ -739,7 +741,7 @@ fn mcap_records(
                 };
                 let conn = u32::from(ch);
                 *walk.counts.entry(conn).or_default() += 1;
-                walk.message(conn, ns_time(ns), place.at(at), &body[r.pos..]);
+                walk.message(conn, ns, place.at(at), &body[r.pos..]);
             }
             // Chunk: start and end times, uncompressed size and CRC, compression, records.
             0x06 if matches!(place, Place::Chunk(_)) => {
@@ -806,19 +808,19 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
                     list(&|_| true)
                 )));
             };
-            if !read_type(ty) {
+            if !reads_type(ty) {
                 return Err(refuse(format!(
                     "topic {t} is a {ty}, not a type read ({}); the bag's topics of a type \
                      read: {}",
                     type_names(),
-                    list(&read_type)
+                    list(&reads_type)
                 )));
             }
             t.clone()
         }
         None => {
             let readable: Vec<&String> = (all.iter())
-                .filter(|(_, (ty, _))| read_type(ty))
+                .filter(|(_, (ty, _))| reads_type(ty))
                 .map(|(t, _)| t)
                 .collect();
             match readable[..] {
@@ -837,7 +839,7 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
                     return Err(refuse(format!(
                         "{} topics of a type read: choose one with --topic: {}",
                         readable.len(),
-                        list(&read_type)
+                        list(&reads_type)
                     )))
                 }
             }
@@ -920,7 +922,7 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
             Some(s) => s,
             None => {
                 by_record_time += 1;
-                m.time
+                seconds(m.time_ns)
             }
         };
         if !(t.is_finite() && d.p.iter().all(|v| v.is_finite() && is_length(v * 1000.0))) {
@@ -932,7 +934,7 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
             report.drop("messages with an orientation not finite");
             continue;
         }
-        let mut conf = recorded_confidence.get(&m.time_key).copied();
+        let mut conf = recorded_confidence.get(&m.time_ns).copied();
         if let (Some(cov), true) = (d.cov0, ty == "nav_msgs/Odometry") {
             conf = realsense_ros_confidence(cov, lac);
             if conf.is_none() {

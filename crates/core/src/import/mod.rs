@@ -17,7 +17,7 @@ mod records;
 mod t265;
 mod wheel;
 
-pub use bag::{bag, bag_rows, BagOptions, BagRow, BagTopic, BAG_TYPES};
+pub use bag::{bag, bag_rows, reads_type, BagOptions, BagRow, BagTopic, BAG_TYPES};
 pub use csv_log::{csv_log, rename_header, CsvLayout, LogKind, Samples};
 pub use pozyx::pozyx;
 pub use ranges::{anchors, ranges_sequential, ranges_wide, robust_fix, RangeOptions, RangeStamp};
