@@ -278,6 +278,21 @@ fn ros2_bag_file(dir: &std::path::Path) -> Result<PathBuf> {
     }
 }
 
+/// The first bytes of an SQLite database.
+const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
+
+/// Whether `path` is a file that starts as an SQLite database (standard input, `-`, is
+/// not looked into: it is read once, as bytes).
+fn is_sqlite(path: &std::path::Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 16];
+    path.as_os_str() != "-"
+        && std::fs::File::open(path)
+            .and_then(|mut f| f.read_exact(&mut head))
+            .is_ok()
+        && head == SQLITE_MAGIC
+}
+
 /// The topics and the messages of the topics of a type `import bag` reads, of a ROS 2
 /// bag stored in SQLite (rosbag2's `topics` and `messages` tables), in the order they were
 /// recorded.
@@ -385,9 +400,14 @@ pub fn run(a: Args) -> Result<()> {
     let name = input.display().to_string();
     // A bag is binary; every other format is text. A ROS 2 bag in SQLite is read by
     // SQLite.
-    let sqlite = a.format == Format::Bag && input.extension().is_some_and(|e| e == "db3");
+    // SQLite is told by the file's first bytes, whatever its name.
+    let sqlite = a.format == Format::Bag && is_sqlite(&input);
     let (bytes, text) = if a.format == Format::Bag && !sqlite {
-        (crate::files::read_bytes(&input)?, String::new())
+        let bytes = crate::files::read_bytes(&input)?;
+        if bytes.starts_with(SQLITE_MAGIC) {
+            bail!("{name}: a ROS 2 bag stored in SQLite is read from its file, not from standard input");
+        }
+        (bytes, String::new())
     } else if sqlite {
         (Vec::new(), String::new())
     } else {

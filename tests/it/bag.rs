@@ -234,13 +234,39 @@ fn a_bags_uwb_topic_is_chosen_and_its_faults_are_said() {
         "{}",
         stderr(&o)
     );
-    // A ROS 2 bag in SQLite, by its folder and by its file; an SQLite file of another
-    // kind; a folder with no bag.
+    // A ROS 2 bag in SQLite, by its folder, by its file and by its file renamed (told by
+    // its first bytes); not from standard input; an SQLite file of another kind; a folder
+    // with no bag, and one with two.
     let db3 = write_bag(&d, "point", "sqlite", "fixes.csv", "point-db3");
-    for input in [db3.clone(), format!("{db3}/point-db3.db3")] {
+    let renamed = d.s("renamed.bag");
+    std::fs::copy(format!("{db3}/point-db3.db3"), &renamed).expect("copy");
+    for input in [db3.clone(), format!("{db3}/point-db3.db3"), renamed.clone()] {
         import(&input, &out, &["--topic", "/uwb/raw"]);
         assert_eq!(d.read("uwb.csv"), same);
     }
+    let piped = crate::util::scfuse_piped(
+        &["import", "bag", "-", "--out", &out],
+        std::fs::read(&renamed).expect("read"),
+    );
+    assert_eq!(piped.status.code(), Some(1));
+    assert!(
+        stderr(&piped).contains(
+            "a ROS 2 bag stored in SQLite is read from its file, not from standard input"
+        ),
+        "{}",
+        stderr(&piped)
+    );
+    std::fs::copy(
+        format!("{ros2}/point-ros2.mcap"),
+        format!("{ros2}/second.mcap"),
+    )
+    .expect("copy");
+    let o = scfuse(&["import", "bag", &ros2, "--out", &out]);
+    assert!(
+        stderr(&o).contains("2 .mcap files (a bag split in several): import each"),
+        "{}",
+        stderr(&o)
+    );
     let other = d.s("other.db3");
     let make = format!("import sqlite3; sqlite3.connect({other:?}).execute('create table a (b)')");
     let o = std::process::Command::new("python3")
