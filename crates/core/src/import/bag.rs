@@ -1076,15 +1076,28 @@ mod tests {
 
     /// A message of connection 0 at `sec` s.
     fn message(sec: u32, data: &[u8]) -> Vec<u8> {
+        message_on(0, sec, data)
+    }
+
+    /// A message of connection `conn` at `sec` s.
+    fn message_on(conn: u32, sec: u32, data: &[u8]) -> Vec<u8> {
         let time = [sec.to_le_bytes(), 0u32.to_le_bytes()].concat();
         rec(
             &[
                 ("op", &[OP_MESSAGE]),
-                ("conn", &0u32.to_le_bytes()),
+                ("conn", &conn.to_le_bytes()),
                 ("time", &time),
             ],
             data,
         )
+    }
+
+    /// The report of a bag of one plain chunk of `records`, read with the defaults.
+    fn report_of(records: &[u8]) -> Report {
+        let bytes = [MAGIC, &chunk("none", records)].concat();
+        bag("b.bag", &bytes, &BagOptions::default())
+            .expect("read")
+            .1
     }
 
     /// A `geometry_msgs/PointStamped` at `sec` s (its header stamped then), at (x, y, z) m.
@@ -1297,22 +1310,9 @@ mod tests {
         }
         // The option o14 has two messages, the others none.
         for _ in 0..2 {
-            let time = [7u32.to_le_bytes(), 0u32.to_le_bytes()].concat();
-            inner.extend(rec(
-                &[
-                    ("op", &[OP_MESSAGE]),
-                    ("conn", &14u32.to_le_bytes()),
-                    ("time", &time),
-                ],
-                &[0; 4],
-            ));
+            inner.extend(message_on(14, 7, &[0; 4]));
         }
-        let (_, r) = bag(
-            "b.bag",
-            &[MAGIC, &chunk("none", &inner)].concat(),
-            &BagOptions::default(),
-        )
-        .expect("read");
+        let r = report_of(&inner);
         let note = &r.notes[0];
         assert!(
             note.starts_with("read topic /uwb (geometry_msgs/PointStamped); not read: /device_0/sensor_0/option/o14/value (std_msgs/Float32, 2 messages), /device_0/sensor_0/option/o01/value (std_msgs/Float32, 0 messages), "),
@@ -1321,21 +1321,8 @@ mod tests {
         assert!(note.ends_with(", … and 2 more topics"), "{note}");
         assert_eq!(r.row_name, Some("messages"));
         // A message of a connection never described: said, not lost without a word.
-        let time = [7u32.to_le_bytes(), 0u32.to_le_bytes()].concat();
-        inner.extend(rec(
-            &[
-                ("op", &[OP_MESSAGE]),
-                ("conn", &99u32.to_le_bytes()),
-                ("time", &time),
-            ],
-            &[0; 4],
-        ));
-        let (_, r) = bag(
-            "b.bag",
-            &[MAGIC, &chunk("none", &inner)].concat(),
-            &BagOptions::default(),
-        )
-        .expect("read");
+        inner.extend(message_on(99, 7, &[0; 4]));
+        let r = report_of(&inner);
         assert!(r.notes.contains(&"1 message of a connection the bag does not describe (no topic, no type): not read".to_string()), "{:?}", r.notes);
     }
 }
