@@ -929,8 +929,8 @@ fn read_topic(file: &str, walk: Walk, opt: &BagOptions) -> Result<(Samples, Repo
             report.drop("messages with a position not finite or beyond ±1e15 mm");
             continue;
         }
-        let q = d.q.unwrap_or([1.0, 0.0, 0.0, 0.0]);
-        if !q.iter().all(|v| v.is_finite()) {
+        let q = d.q;
+        if !q.iter().flatten().all(|v| v.is_finite()) {
             report.drop("messages with an orientation not finite");
             continue;
         }
@@ -1147,6 +1147,16 @@ mod tests {
             (u[1].t_s, u[1].p_world_mm, u[1].z_mm),
             (1.0, p2(1500.0, 2000.0), Some(500.0))
         );
+        // Points read as a VO: positions with no yaw (not the identity's 0).
+        let vo = BagOptions {
+            kind: Some(LogKind::Vo),
+            ..BagOptions::default()
+        };
+        let Ok((Samples::Vo(v), _)) = bag("b.bag", &good, &vo) else {
+            panic!("a VO");
+        };
+        assert_eq!(v.samples.len(), 2);
+        assert!(v.samples.iter().all(|s| s.yaw_rad.is_none()), "{v:?}");
         // A message too short for its type.
         let short = point(9, [1.0, 2.0, 0.5]);
         let cut = [&inner[..], &message(9, &short[..short.len() - 1])].concat();

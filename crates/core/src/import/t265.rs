@@ -416,7 +416,7 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
                 foreign.get_or_insert((r.line, found));
             }
         }
-        poses.push((t, tr, q, conf));
+        poses.push((t, tr, Some(q), conf));
         Ok(())
     })
     .map_err(|e| {
@@ -457,8 +457,9 @@ pub fn t265(file: &str, text: &str, opt: &T265Options) -> Result<(Vec<VoSample>,
 /// z_mm, yaw_rad) ([`t265_planar`], [`ros_planar`]).
 pub(super) type Planar = fn([f64; 3], [f64; 4]) -> (f64, f64, f64, f64);
 
-/// Time, translation (m), quaternion (w, x, y, z) and tracker confidence of a pose.
-pub(super) type Pose = (f64, [f64; 3], [f64; 4], Option<f64>);
+/// Time, translation (m), quaternion (w, x, y, z; `None` for a position alone) and tracker
+/// confidence of a pose.
+pub(super) type Pose = (f64, [f64; 3], Option<[f64; 4]>, Option<f64>);
 
 /// The VO samples of `poses` mapped to the plane by `planar`, without the fewest that put
 /// their times out of order, `t_s` from the first: a jump between two poses larger than
@@ -483,14 +484,15 @@ pub(super) fn sessions(
             }
         }
         last = Some(tr);
-        let (x, y, z, yaw) = planar(tr, q);
+        // A position without an orientation has no yaw, not the identity's.
+        let (x, y, z, yaw) = planar(tr, q.unwrap_or([1.0, 0.0, 0.0, 0.0]));
         let base = *t0.get_or_insert(t);
         report.t0_abs = Some(base);
         out.push(VoSample {
             t_s: t - base,
             p_vo_mm: p2(x, y),
             z_mm: Some(z),
-            yaw_rad: Some(yaw),
+            yaw_rad: q.map(|_| yaw),
             platform_yaw_rad: None,
             reset: Some(reset),
             confidence: conf,
