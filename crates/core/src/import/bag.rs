@@ -124,6 +124,24 @@ impl Place {
     }
 }
 
+/// Where a message is, said only by an error: at a byte of a block ([`Place`]), or a row
+/// of a SQLite bag's `messages` table. Kept as it is, so that a bag's every message costs
+/// no text.
+#[derive(Clone, Copy)]
+enum Where {
+    Byte(Place, usize),
+    Row(i64),
+}
+
+impl std::fmt::Display for Where {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Where::Byte(place, pos) => f.write_str(&place.at(pos)),
+            Where::Row(id) => write!(f, "message {id} (row id)"),
+        }
+    }
+}
+
 impl<'a> Cursor<'a> {
     /// A little-endian, unaligned reader of `b`.
     fn new(b: &'a [u8]) -> Self {
@@ -385,14 +403,14 @@ struct Connection {
 struct Message {
     conn: u32,
     time_ns: u64,
-    at: String,
+    at: Where,
     len: usize,
     decoded: Option<Decoded>,
 }
 
 /// A message whose connection was not yet known: its connection, record time (ns), where
 /// it is, and its data.
-type Pending = (u32, u64, String, Vec<u8>);
+type Pending = (u32, u64, Where, Vec<u8>);
 
 /// What the walk over a bag's records found.
 #[derive(Default)]
@@ -417,7 +435,7 @@ struct Walk {
 
 impl Walk {
     /// Keeps a message of connection `conn` if it is of a type read.
-    fn message(&mut self, conn: u32, time_ns: u64, at: String, data: &[u8]) {
+    fn message(&mut self, conn: u32, time_ns: u64, at: Where, data: &[u8]) {
         let Some(Connection { ty, enc, .. }) = self.connections.get(&conn) else {
             self.pending.push((conn, time_ns, at, data.to_vec()));
             return;
@@ -473,7 +491,7 @@ impl Walk {
                     .ok_or_else(|| bad("a message's connection"))?;
                 let time = r.time_ns().ok_or_else(|| bad("a message's time"))?;
                 *self.counts.entry(conn).or_default() += 1;
-                self.message(conn, time, place.at(r.at), r.data);
+                self.message(conn, time, Where::Byte(place, r.at), r.data);
             }
             Some(OP_CHUNK) if matches!(place, Place::Chunk(_)) => {
                 return Err(bad("a connection or a message in a chunk, found a chunk"));
@@ -663,7 +681,7 @@ pub fn bag_rows(
         walk.counts.insert(t.id, t.messages);
     }
     for r in rows {
-        let at = format!("message {} (row id)", r.id);
+        let at = Where::Row(r.id);
         if walk.connections.contains_key(&r.topic) {
             walk.message(r.topic, r.time_ns, at, &r.data);
         }
@@ -741,7 +759,7 @@ fn mcap_records(
                 };
                 let conn = u32::from(ch);
                 *walk.counts.entry(conn).or_default() += 1;
-                walk.message(conn, ns, place.at(at), &body[r.pos..]);
+                walk.message(conn, ns, Where::Byte(place, at), &body[r.pos..]);
             }
             // Chunk: start and end times, uncompressed size and CRC, compression, records.
             0x06 if matches!(place, Place::Chunk(_)) => {
